@@ -1,0 +1,35 @@
+#version 330 core
+// Phong: pass position, normal and material on; the fragment shader lights them.
+#include "camera.glsl"
+
+in vec3 in_position;  // world space, relative to the scene origin
+in vec3 in_normal;    // world space, unit or zero
+#if LIGHTING_POINT_CENTROID
+in vec3 in_centroid;
+flat out vec3 v_centroid;
+#endif
+#if MATERIAL_PER_VERTEX
+in vec3 in_ka;
+in vec3 in_kd;
+in vec3 in_ks;
+INTERPOLATION out vec3 v_ka;
+INTERPOLATION out vec3 v_kd;
+INTERPOLATION out vec3 v_ks;
+#endif
+
+INTERPOLATION out vec3 v_position_world;
+INTERPOLATION out vec3 v_normal_world;
+
+void main() {
+    gl_Position = clip_position(in_position);
+    v_position_world = in_position;
+    v_normal_world = in_normal;
+#if LIGHTING_POINT_CENTROID
+    v_centroid = in_centroid;
+#endif
+#if MATERIAL_PER_VERTEX
+    v_ka = in_ka;
+    v_kd = in_kd;
+    v_ks = in_ks;
+#endif
+}
