@@ -1,0 +1,48 @@
+"""glshade: Phong lighting, Gouraud and Phong shading, rendered headlessly in GLSL."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from . import camera, lighting, normals
+from .demo import demo_scene
+from .gl import GLContextError, Renderer
+from .image import Image
+from .io import load_mat, load_mesh
+from .normals import vertex_normals
+from .scene import Camera, Material, Mesh, PointLight, RenderOptions, Scene
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Camera",
+    "GLContextError",
+    "Image",
+    "Material",
+    "Mesh",
+    "PointLight",
+    "RenderOptions",
+    "Renderer",
+    "Scene",
+    "camera",
+    "demo_scene",
+    "lighting",
+    "load_mat",
+    "load_mesh",
+    "normals",
+    "render",
+    "vertex_normals",
+]
+
+_default: Renderer | None = None
+
+
+def render(scene: Scene, options: RenderOptions | None = None, **kwargs: Any) -> Image:
+    """Render ``scene`` on the GPU with a process-wide Renderer made on first use.
+
+    Keyword arguments are RenderOptions fields: shading, terms, preset, attenuation, ...
+    """
+    global _default
+    if _default is None:
+        _default = Renderer()
+    return _default.render(scene, options, **kwargs)

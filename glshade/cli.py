@@ -1,0 +1,272 @@
+"""The `glshade` command: demo | render | shader."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .demo import default_lights, demo_scene, framing_camera
+from .image import Image, atomic_write, write_png
+from .io import load_mat, load_mesh
+from .normals import WEIGHTINGS, vertex_normals
+from .scene import (
+    ATTENUATIONS,
+    PRESETS,
+    SHADINGS,
+    TERMS,
+    Material,
+    Mesh,
+    PointLight,
+    RenderOptions,
+    Scene,
+)
+
+FIGURE_TERMS = ("ambient", "diffuse", "specular", "all")
+FIGURE_SHADINGS = ("gouraud", "phong")
+
+
+def _add_render_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("render options (SPEC sections 4 and 6)")
+    g.add_argument("--shading", choices=SHADINGS, default="phong")
+    g.add_argument("--terms", default="all",
+                   help=f"all, or '+'-joined terms from {', '.join(TERMS)} (default all)")
+    g.add_argument("--preset", choices=PRESETS, default="standard")
+    g.add_argument("--attenuation", choices=ATTENUATIONS, default="none")
+    g.add_argument("--attenuation-coeffs", type=float, nargs=3, metavar=("C0", "C1", "C2"),
+                   help="fatt = 1/(c0 + c1 d + c2 d^2), with --attenuation quadratic")
+    g.add_argument("--interpolation", choices=("perspective", "screen"))
+    g.add_argument("--visibility", choices=("depth", "painter"))
+    g.add_argument("--lighting-point", choices=("surface", "centroid"))
+    g.add_argument("--reflection", choices=("phong", "blinn"), default="phong")
+
+
+def _options(args: argparse.Namespace, **override: Any) -> RenderOptions:
+    fields = dict(
+        shading=args.shading, terms=args.terms, preset=args.preset,
+        attenuation=args.attenuation,
+        attenuation_coeffs=tuple(args.attenuation_coeffs) if args.attenuation_coeffs else None,
+        interpolation=args.interpolation, visibility=args.visibility,
+        lighting_point=args.lighting_point, reflection=args.reflection,
+    )
+    fields.update(override)
+    return RenderOptions(**fields)
+
+
+def _add_scene_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("scene overrides")
+    g.add_argument("--size", type=int, nargs=2, metavar=("M", "N"),
+                   help="image rows and columns (default: the scene's, or 512 512)")
+    g.add_argument("--ka", type=float, nargs=3, metavar=("R", "G", "B"))
+    g.add_argument("--kd", type=float, nargs=3, metavar=("R", "G", "B"))
+    g.add_argument("--ks", type=float, nargs=3, metavar=("R", "G", "B"))
+    g.add_argument("--ncoeff", type=float, help="Phong exponent n >= 0")
+    g.add_argument("--light", type=float, nargs="+", action="append", metavar="X",
+                   help="a point light: X Y Z [R G B]; repeat for several (replaces the scene's)")
+    g.add_argument("--no-lights", action="store_true", help="render with zero lights")
+    g.add_argument("--camera", type=float, nargs=9,
+                   metavar=("Cx", "Cy", "Cz", "Kx", "Ky", "Kz", "ux", "uy", "uz"),
+                   help="look-at camera centre, target and up")
+    g.add_argument("--fov", type=float, default=40.0, help="vertical field of view, degrees")
+    g.add_argument("--ambient", type=float, nargs=3, metavar=("R", "G", "B"), help="Ia")
+    g.add_argument("--background", type=float, nargs=3, metavar=("R", "G", "B"), help="bC")
+    g.add_argument("--normals", choices=WEIGHTINGS, help="recompute vertex normals so weighted")
+    g.add_argument("--backend", choices=("auto", "egl", "osmesa"), help="GL context backend")
+
+
+def _load(source: str | None) -> Scene | Mesh:
+    if source is None or source == "demo":
+        return demo_scene()
+    path = Path(source)
+    if not path.exists():
+        raise ValueError(f"INPUT: no such file: {source}")
+    if path.suffix.lower() == ".mat":
+        return load_mat(path)
+    return load_mesh(path)
+
+
+def _scene(loaded: Scene | Mesh, args: argparse.Namespace) -> Scene:
+    """Apply the command line's overrides to a loaded scene or mesh."""
+    mesh = loaded.mesh if isinstance(loaded, Scene) else loaded
+    mat = mesh.material
+    if any(v is not None for v in (args.ka, args.kd, args.ks, args.ncoeff)):
+        mat = Material(
+            ka=mat.ka if args.ka is None else args.ka,
+            kd=mat.kd if args.kd is None else args.kd,
+            ks=mat.ks if args.ks is None else args.ks,
+            ncoeff=mat.ncoeff if args.ncoeff is None else args.ncoeff,
+        )
+    normals = mesh.normals
+    if args.normals:
+        normals = vertex_normals(mesh.vertices, mesh.faces, args.normals)
+    if mat is not mesh.material or normals is not mesh.normals:
+        mesh = Mesh(mesh.vertices, mesh.faces, mat, normals)
+    rows, cols = args.size if args.size else (None, None)
+    if args.camera:
+        c = np.array(args.camera)
+        h = 2 * np.tan(np.radians(args.fov) / 2)
+        r, k = (rows or 512), (cols or 512)
+        from .scene import Camera
+
+        camera = Camera.look_at(c[:3], c[3:6], c[6:], 1.0, h, h * k / r, r, k)
+    elif isinstance(loaded, Scene):
+        camera = loaded.camera
+        if rows:
+            camera = camera.with_resolution(rows, cols)
+    else:
+        camera = framing_camera(mesh, rows or 512, cols or 512, fov_deg=args.fov)
+    if args.no_lights:
+        lights: list[PointLight] = []
+    elif args.light:
+        lights = []
+        for spec in args.light:
+            if len(spec) not in (3, 6):
+                raise ValueError("--light: give X Y Z or X Y Z R G B")
+            lights.append(PointLight(spec[:3], spec[3:] if len(spec) == 6 else (1.0, 1.0, 1.0)))
+    elif isinstance(loaded, Scene):
+        lights = list(loaded.lights)
+    else:
+        lights = default_lights(camera, mesh)
+    base = loaded if isinstance(loaded, Scene) else None
+    Ia = args.ambient if args.ambient else (base.Ia if base else (0.3, 0.3, 0.3))
+    bC = args.background if args.background else (base.bC if base else (1.0, 1.0, 1.0))
+    return Scene(mesh=mesh, camera=camera, lights=lights, Ia=Ia, bC=bC)
+
+
+def _renderer(args: argparse.Namespace) -> Any:
+    from .gl import Renderer
+
+    return Renderer(backend=getattr(args, "backend", None))
+
+
+def figure_grid(images: dict[tuple[str, str], Image], cell: int = 320) -> np.ndarray:
+    """The seed's figure: rows gouraud, phong; columns ambient, diffuse, specular, all;
+    each cell labelled. Returns (H, W, 3) uint8."""
+    from PIL import Image as PILImage
+    from PIL import ImageDraw, ImageFont
+
+    label_h = 28
+    grid = PILImage.new("RGB", (cell * 4, (cell + label_h) * 2), "white")
+    draw = ImageDraw.Draw(grid)
+    try:
+        font: Any = ImageFont.load_default(size=18)
+    except TypeError:  # Pillow < 10.1
+        font = ImageFont.load_default()
+    for i, shading in enumerate(FIGURE_SHADINGS):
+        for j, term in enumerate(FIGURE_TERMS):
+            img = PILImage.fromarray(images[shading, term].to_uint8())
+            img.thumbnail((cell, cell), PILImage.Resampling.LANCZOS)
+            x, y = j * cell, i * (cell + label_h)
+            grid.paste(img, (x + (cell - img.width) // 2, y + label_h))
+            draw.text((x + 8, y + 4), f"{shading} / {term}", fill="black", font=font)
+    return np.asarray(grid)
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    scene = _scene(_load(args.mat), args)
+    out = Path(args.out)
+    renderer = _renderer(args)
+    images = {}
+    total = 0.0
+    for shading in FIGURE_SHADINGS:
+        for term in FIGURE_TERMS:
+            opts = _options(args, shading=shading, terms=term)
+            t0 = time.perf_counter()
+            image = renderer.render(scene, opts)
+            dt = time.perf_counter() - t0
+            total += dt
+            path = image.save(out / f"{shading}_{term}.png")
+            images[shading, term] = image
+            print(f"{path}  {image.shape[0]}x{image.shape[1]}  {dt * 1000:.1f} ms")
+    grid = write_png(out / "grid.png", figure_grid(images))
+    print(f"{grid}  grid  (render + readback of 8 images: {total * 1000:.1f} ms)")
+    renderer.release()
+    return 0
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    scene = _scene(_load(args.input), args)
+    opts = _options(args)
+    renderer = _renderer(args)
+    t0 = time.perf_counter()
+    image = renderer.render(scene, opts)
+    dt = time.perf_counter() - t0
+    path = image.save(args.out)
+    print(f"{path}  {image.shape[0]}x{image.shape[1]}  {opts.shading}/{'+'.join(sorted(opts.terms))}"
+          f"  {dt * 1000:.1f} ms  ({renderer.backend})")
+    for target, array in ((args.float, image.color), (args.depth, image.depth),
+                          (args.mask, image.mask)):
+        if target:
+            atomic_write(target, lambda tmp, a=array: np.save(tmp, np.ascontiguousarray(a)),
+                         suffix=".npy")
+            print(f"{target}")
+    renderer.release()
+    return 0
+
+
+def cmd_shader(args: argparse.Namespace) -> int:
+    from .gl.program import shader_sources
+
+    if args.lights < 0:
+        raise ValueError(f"--lights: must be >= 0, got {args.lights}")
+    opts = _options(args)
+    vert, frag = shader_sources(opts, args.lights, args.per_vertex)
+    if args.stage in ("vertex", "both"):
+        print(f"// ---- vertex shader ({opts.shading}) ----\n{vert}")
+    if args.stage in ("fragment", "both"):
+        print(f"// ---- fragment shader ({opts.shading}) ----\n{frag}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="glshade", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("demo", help="the eight-image figure: {ambient, diffuse, specular, "
+                       "all} x {gouraud, phong}, plus a labelled grid")
+    p.add_argument("--mat", help="a seed .mat scene (default: the built-in procedural scene)")
+    p.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
+    _add_render_options(p)
+    _add_scene_options(p)
+    p.set_defaults(func=cmd_demo)
+
+    p = sub.add_parser("render", help="render one image")
+    p.add_argument("input", nargs="?", default="demo",
+                   help="'demo' (built-in), a seed .mat, or a mesh file trimesh reads")
+    p.add_argument("--out", "-o", default="out/render.png", help="PNG path")
+    p.add_argument("--float", help="also write the float32 colour image as .npy")
+    p.add_argument("--depth", help="also write the float32 depth image as .npy")
+    p.add_argument("--mask", help="also write the coverage mask as .npy")
+    _add_render_options(p)
+    _add_scene_options(p)
+    p.set_defaults(func=cmd_render)
+
+    p = sub.add_parser("shader", help="print the specialised GLSL that runs for a scene")
+    p.add_argument("--lights", type=int, default=1, help="number of point lights")
+    p.add_argument("--per-vertex", action="store_true", help="per-vertex ka/kd/ks")
+    p.add_argument("--stage", choices=("vertex", "fragment", "both"), default="both")
+    _add_render_options(p)
+    p.set_defaults(func=cmd_shader)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except (ValueError, FileNotFoundError) as exc:
+        print(f"glshade {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except RuntimeError as exc:  # GLContextError and GL errors
+        print(f"glshade {args.command}: {exc}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

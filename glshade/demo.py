@@ -1,0 +1,105 @@
+"""Built-in procedural scenes: no data file needed."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .scene import Camera, Material, Mesh, PointLight, Scene
+
+__all__ = ["icosphere", "torus", "demo_scene", "framing_camera", "default_lights"]
+
+
+def icosphere(subdivisions: int = 1, radius: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """(V, 3) vertices and (T, 3) faces of an icosphere: 20 * 4**subdivisions triangles."""
+    if subdivisions < 0:
+        raise ValueError(f"subdivisions: must be >= 0, got {subdivisions}")
+    t = (1.0 + 5.0**0.5) / 2.0
+    v = np.array(
+        [[-1, t, 0], [1, t, 0], [-1, -t, 0], [1, -t, 0], [0, -1, t], [0, 1, t],
+         [0, -1, -t], [0, 1, -t], [t, 0, -1], [t, 0, 1], [-t, 0, -1], [-t, 0, 1]],
+        dtype=np.float64,
+    )
+    f = np.array(
+        [[0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4],
+         [11, 10, 2], [10, 7, 6], [7, 1, 8], [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8],
+         [3, 8, 9], [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1]],
+        dtype=np.int64,
+    )
+    v /= np.linalg.norm(v, axis=1, keepdims=True)
+    for _ in range(subdivisions):
+        edges = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
+        unique, inverse = np.unique(edges, axis=0, return_inverse=True)
+        mid = v[unique].mean(axis=1)
+        mid /= np.linalg.norm(mid, axis=1, keepdims=True)
+        m = inverse.reshape(3, -1).T + len(v)  # midpoints of edges 01, 12, 20
+        v = np.concatenate([v, mid])
+        a, b, c = f.T
+        ab, bc, ca = m.T
+        f = np.concatenate(
+            [np.stack(x, axis=1) for x in ((a, ab, ca), (b, bc, ab), (c, ca, bc), (ab, bc, ca))]
+        )
+    return v * radius, f
+
+
+def torus(
+    major: float = 1.0, minor: float = 0.35, n_major: int = 48, n_minor: int = 24
+) -> tuple[np.ndarray, np.ndarray]:
+    """(V, 3) vertices and (T, 3) faces of a torus about the z axis, outward winding."""
+    u = np.linspace(0, 2 * np.pi, n_major, endpoint=False)
+    w = np.linspace(0, 2 * np.pi, n_minor, endpoint=False)
+    uu, ww = np.meshgrid(u, w, indexing="ij")
+    r = major + minor * np.cos(ww)
+    v = np.stack([r * np.cos(uu), r * np.sin(uu), minor * np.sin(ww)], axis=-1).reshape(-1, 3)
+    i, j = np.meshgrid(np.arange(n_major), np.arange(n_minor), indexing="ij")
+    a = i * n_minor + j
+    b = ((i + 1) % n_major) * n_minor + j
+    c = ((i + 1) % n_major) * n_minor + (j + 1) % n_minor
+    d = i * n_minor + (j + 1) % n_minor
+    f = np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3), np.stack([a, c, d], -1).reshape(-1, 3)])
+    return v, f
+
+
+def framing_camera(
+    mesh: Mesh,
+    rows: int = 512,
+    cols: int = 512,
+    direction: np.ndarray | None = None,
+    up: np.ndarray | None = None,
+    fov_deg: float = 40.0,
+) -> Camera:
+    """A look-at camera that fits the mesh's bounding sphere in view from ``direction``."""
+    lo, hi = mesh.bounds
+    centre, radius = (lo + hi) / 2, max(float(np.linalg.norm(hi - lo)) / 2, 1e-9)
+    d = np.array([0.0, -1.0, 0.35]) if direction is None else np.asarray(direction, float)
+    d = d / np.linalg.norm(d)
+    distance = radius / np.sin(np.radians(fov_deg) / 2) * 1.05
+    H = W = 2 * np.tan(np.radians(fov_deg) / 2)  # sensor of focal length 1
+    if cols != rows:
+        W = H * cols / rows
+    return Camera.look_at(
+        centre + distance * d, centre, np.array([0.0, 0.0, 1.0]) if up is None else up,
+        1.0, H, W, rows, cols,
+    )
+
+
+def default_lights(camera: Camera, mesh: Mesh) -> list[PointLight]:
+    """One white light above, to the left of and a little behind the camera."""
+    lo, hi = mesh.bounds
+    centre = (lo + hi) / 2
+    x, y, _ = camera.rotation
+    offset = camera.position - centre
+    r = np.linalg.norm(offset)
+    return [PointLight(centre + offset + r * (0.6 * y - 0.5 * x), (1.0, 1.0, 1.0))]
+
+
+def demo_scene(rows: int = 512, cols: int = 512) -> Scene:
+    """A coarse icosphere (320 triangles) with per-vertex colour and a sharp highlight:
+    Gouraud's faceted highlight against Phong's round one."""
+    v, f = icosphere(2)
+    hue = 0.5 + 0.5 * v[:, 2:3]
+    colors = np.concatenate([0.9 - 0.5 * hue, 0.35 + 0.3 * hue, 0.3 + 0.6 * hue], axis=1)
+    material = Material(ka=0.5 * colors, kd=0.75 * colors, ks=(0.8, 0.8, 0.8), ncoeff=24.0)
+    mesh = Mesh(v, f, material)
+    camera = framing_camera(mesh, rows, cols, direction=np.array([0.0, -1.0, 0.25]))
+    return Scene(mesh=mesh, camera=camera, lights=default_lights(camera, mesh),
+                 Ia=(0.35, 0.35, 0.35), bC=(1.0, 1.0, 1.0))

@@ -1,0 +1,15 @@
+"""The GPU path: headless contexts, shader assembly and the Renderer."""
+
+from .context import BACKENDS, GLContextError, create_context
+from .program import assemble, program_defines, shader_sources
+from .renderer import Renderer
+
+__all__ = [
+    "BACKENDS",
+    "GLContextError",
+    "Renderer",
+    "assemble",
+    "create_context",
+    "program_defines",
+    "shader_sources",
+]

@@ -1,0 +1,299 @@
+"""The GPU renderer: one headless context, mesh buffers kept across frames.
+
+Per frame only uniforms change (camera, lights, material scalars); the painter's
+algorithm also rewrites the index buffer in its new order. Scene preparation (normals,
+matrices, the scene origin) is NumPy float64; the GPU sees positions relative to the
+mesh's centre, so coordinates far from the world origin lose nothing.
+"""
+
+from __future__ import annotations
+
+import time
+import weakref
+from collections import OrderedDict
+from typing import Any
+
+import moderngl
+import numpy as np
+
+from .. import camera as cam
+from ..image import Image
+from ..normals import face_normals, vertex_normals
+from ..scene import Mesh, RenderOptions, Scene, make_options
+from .context import create_context
+from .program import ProgramCache, program_defines, shader_files
+
+MESH_CACHE_SIZE = 8  # meshes whose GPU buffers are kept; older ones are released
+EPS_DISTANCE_REL = 1e-6  # lights/camera closer than this x the scene size are "at" P
+
+
+def scene_origin_and_scale(mesh: Mesh) -> tuple[np.ndarray, float]:
+    """The mesh's box centre (the origin the GPU works relative to) and its diagonal."""
+    lo, hi = mesh.bounds
+    return (lo + hi) / 2.0, max(float(np.linalg.norm(hi - lo)), 1e-30)
+
+
+def distance_epsilon(mesh: Mesh) -> float:
+    """SPEC section 5's 'within epsilon of P', scaled to the scene."""
+    return EPS_DISTANCE_REL * scene_origin_and_scale(mesh)[1]
+
+
+def mesh_normals(mesh: Mesh) -> np.ndarray:
+    """(V, 3) the mesh's own normals, or area-weighted vertex normals."""
+    return mesh.normals if mesh.normals is not None else vertex_normals(mesh.vertices, mesh.faces)
+
+
+def expanded_attributes(mesh: Mesh, normals: np.ndarray, flat: bool) -> dict[str, np.ndarray]:
+    """Per-corner (3T, k) attributes for the centroid lighting point (seed) and flat shading.
+
+    flat: face normals and the face's mean material; else vertex normals and materials.
+    """
+    F = mesh.faces
+    corners = F.reshape(-1)
+    out = {"in_position": mesh.vertices[corners]}
+    centroid = mesh.vertices[F].mean(axis=1)
+    out["in_centroid"] = np.repeat(centroid, 3, axis=0)
+    if flat:
+        out["in_normal"] = np.repeat(_unit_rows(face_normals(mesh.vertices, F)), 3, axis=0)
+    else:
+        out["in_normal"] = normals[corners]
+    if mesh.material.per_vertex:
+        mat = mesh.material.per_vertex_arrays(len(mesh.vertices))
+        per_corner = np.repeat(mat[F].mean(axis=1), 3, axis=0) if flat else mat[corners]
+        out["in_ka"], out["in_kd"], out["in_ks"] = np.split(per_corner, 3, axis=1)
+    return out
+
+
+def _unit_rows(v: np.ndarray) -> np.ndarray:
+    n = np.linalg.norm(v, axis=1, keepdims=True)
+    return np.where(n > 0, v / np.where(n > 0, n, 1.0), 0.0)
+
+
+class _MeshBuffers:
+    """GPU buffers of one mesh, built lazily per layout: 'indexed', 'centroid', 'flat'."""
+
+    def __init__(self, ctx: moderngl.Context, mesh: Mesh) -> None:
+        self.ctx = ctx
+        self.origin, self.scale = scene_origin_and_scale(mesh)
+        self.n_faces = len(mesh.faces)
+        self._mesh = weakref.ref(mesh)
+        self._normals: np.ndarray | None = None
+        self._layouts: dict[str, tuple[moderngl.Buffer, list[str], moderngl.Buffer | None]] = {}
+        self._vaos: dict[tuple[int, str, bool], moderngl.VertexArray] = {}
+        self._painter_ibo: dict[str, moderngl.Buffer] = {}
+
+    def normals(self, mesh: Mesh) -> np.ndarray:
+        if self._normals is None:
+            self._normals = mesh_normals(mesh)
+        return self._normals
+
+    def _layout(self, mesh: Mesh, kind: str) -> tuple[moderngl.Buffer, list[str], Any]:
+        if kind not in self._layouts:
+            if kind == "indexed":
+                attrs = {"in_position": mesh.vertices, "in_normal": self.normals(mesh)}
+                if mesh.material.per_vertex:
+                    mat = mesh.material.per_vertex_arrays(len(mesh.vertices))
+                    attrs["in_ka"], attrs["in_kd"], attrs["in_ks"] = np.split(mat, 3, axis=1)
+                ibo = self.ctx.buffer(mesh.faces.astype("u4").tobytes())
+            else:
+                attrs = expanded_attributes(mesh, self.normals(mesh), flat=kind == "flat")
+                ibo = None
+            for key in ("in_position", "in_centroid"):
+                if key in attrs:
+                    attrs[key] = attrs[key] - self.origin  # float64, then float32 on upload
+            names = list(attrs)
+            data = np.concatenate([attrs[k] for k in names], axis=1).astype("f4")
+            self._layouts[kind] = (self.ctx.buffer(data.tobytes()), names, ibo)
+        return self._layouts[kind]
+
+    def vertex_array(
+        self, mesh: Mesh, kind: str, program: moderngl.Program, painter: bool
+    ) -> moderngl.VertexArray:
+        key = (program.glo, kind, painter)
+        vao = self._vaos.get(key)
+        if vao is None:
+            vbo, names, ibo = self._layout(mesh, kind)
+            fmt = " ".join("3f" if n in program else "3x4" for n in names)
+            used = [n for n in names if n in program]
+            if painter:
+                ibo = self._painter_ibo.setdefault(
+                    kind, self.ctx.buffer(reserve=max(self.n_faces * 12, 4), dynamic=True)
+                )
+            vao = self.ctx.vertex_array(
+                program, [(vbo, fmt, *used)], index_buffer=ibo, index_element_size=4
+            )
+            self._vaos[key] = vao
+        return vao
+
+    def write_painter_order(self, mesh: Mesh, kind: str, camera: cam.Camera) -> None:
+        """Triangles sorted by mean vertex depth, farthest first (the seed's visibility)."""
+        zc = cam.world_to_camera(mesh.vertices, camera)[:, 2]
+        order = np.argsort(-zc[mesh.faces].mean(axis=1), kind="stable")
+        if kind == "indexed":
+            indices = mesh.faces[order]
+        else:
+            indices = order[:, None] * 3 + np.arange(3)
+        self._painter_ibo[kind].write(indices.astype("u4").tobytes())
+
+    def release(self) -> None:
+        for vao in self._vaos.values():
+            vao.release()
+        for vbo, _, ibo in self._layouts.values():
+            vbo.release()
+            if ibo is not None:
+                ibo.release()
+        for ibo in self._painter_ibo.values():
+            ibo.release()
+        self._vaos.clear()
+        self._layouts.clear()
+        self._painter_ibo.clear()
+
+    def alive(self) -> bool:
+        return self._mesh() is not None
+
+
+class Renderer:
+    """A reusable GPU renderer: one context; mesh buffers uploaded once and kept.
+
+    backend: 'egl' | 'osmesa' | 'auto' | None (GLSHADE_BACKEND); device_index: EGL device.
+    render(scene, **options) takes the options of RenderOptions and returns an Image.
+    Meshes are immutable, so their buffers are cached by identity (MESH_CACHE_SIZE kept).
+    """
+
+    def __init__(self, backend: str | None = None, device_index: int | None = None) -> None:
+        self.ctx = create_context(backend, device_index)
+        self.backend: str = self.ctx.extra["backend"]
+        self.programs = ProgramCache(self.ctx)
+        self._meshes: OrderedDict[int, _MeshBuffers] = OrderedDict()
+        self._target: tuple[tuple[int, int], moderngl.Framebuffer, list[Any]] | None = None
+        info = self.ctx.info
+        self.max_size = int(min(info["GL_MAX_RENDERBUFFER_SIZE"], *info["GL_MAX_VIEWPORT_DIMS"]))
+
+    # -- resources -------------------------------------------------------------------
+    def _buffers(self, mesh: Mesh) -> _MeshBuffers:
+        for key in [k for k, b in self._meshes.items() if not b.alive()]:
+            self._meshes.pop(key).release()  # the mesh is gone: free its GPU buffers
+        key = id(mesh)
+        buffers = self._meshes.get(key)
+        if buffers is None:
+            buffers = _MeshBuffers(self.ctx, mesh)
+            self._meshes[key] = buffers
+            while len(self._meshes) > MESH_CACHE_SIZE:
+                self._meshes.popitem(last=False)[1].release()
+        self._meshes.move_to_end(key)
+        return buffers
+
+    def _framebuffer(self, rows: int, cols: int) -> moderngl.Framebuffer:
+        for name, v in (("M", rows), ("N", cols)):
+            if v > self.max_size:
+                raise ValueError(
+                    f"{name}: {v} pixels exceeds this context's limit of {self.max_size}"
+                )
+        if self._target is None or self._target[0] != (rows, cols):
+            self._release_target()
+            color = self.ctx.renderbuffer((cols, rows), components=4, dtype="f4")
+            depth = self.ctx.depth_renderbuffer((cols, rows))
+            fbo = self.ctx.framebuffer(color_attachments=[color], depth_attachment=depth)
+            self._target = ((rows, cols), fbo, [color, depth])
+        return self._target[1]
+
+    def _release_target(self) -> None:
+        if self._target is not None:
+            self._target[1].release()
+            for rb in self._target[2]:
+                rb.release()
+            self._target = None
+
+    def release(self) -> None:
+        """Free every GL object and the context."""
+        for buffers in self._meshes.values():
+            buffers.release()
+        self._meshes.clear()
+        self._release_target()
+        self.programs.release()
+        loader = self.ctx.extra.get("loader") if isinstance(self.ctx.extra, dict) else None
+        self.ctx.release()
+        if loader is not None:
+            loader.release()
+
+    def __enter__(self) -> Renderer:
+        return self
+
+    def __exit__(self, *args: Any) -> None:
+        self.release()
+
+    # -- rendering -------------------------------------------------------------------
+    def program_for(self, scene: Scene, options: RenderOptions) -> moderngl.Program:
+        defines = program_defines(options, len(scene.lights), scene.mesh.material.per_vertex)
+        return self.programs.get(shader_files(options), defines)
+
+    def render(self, scene: Scene, options: RenderOptions | None = None, **kwargs: Any) -> Image:
+        """Render ``scene``; keyword arguments are RenderOptions fields."""
+        if not isinstance(scene, Scene):
+            raise ValueError("scene: expected a glshade.Scene")
+        opts = make_options(options, **kwargs)
+        t0 = time.perf_counter()
+        with self.ctx:
+            self.ctx.error  # noqa: B018  (reading it clears a stale error)
+            image = self._render(scene, opts)
+            error = self.ctx.error
+        if error != "GL_NO_ERROR":
+            raise RuntimeError(f"OpenGL error after rendering: {error}")
+        image.info["seconds"] = time.perf_counter() - t0
+        return image
+
+    def _render(self, scene: Scene, opts: RenderOptions) -> Image:
+        mesh, camera = scene.mesh, scene.camera
+        rows, cols = camera.rows, camera.cols
+        fbo = self._framebuffer(rows, cols)
+        fbo.use()
+        self.ctx.viewport = (0, 0, cols, rows)
+        fbo.clear(*scene.bC.tolist(), 0.0, depth=1.0)
+        if len(mesh.faces):
+            buffers = self._buffers(mesh)
+            program = self.program_for(scene, opts)
+            self._set_uniforms(program, scene, opts, buffers)
+            kind = (
+                "flat"
+                if opts.shading == "flat"
+                else ("centroid" if opts.lighting_point == "centroid" else "indexed")
+            )
+            painter = opts.visibility == "painter"
+            vao = buffers.vertex_array(mesh, kind, program, painter)
+            if painter:
+                buffers.write_painter_order(mesh, kind, camera)
+                self.ctx.disable(moderngl.DEPTH_TEST)
+            else:
+                self.ctx.enable(moderngl.DEPTH_TEST)
+                self.ctx.depth_func = "<"
+            self.ctx.disable(moderngl.CULL_FACE)
+            vao.render(moderngl.TRIANGLES, vertices=3 * buffers.n_faces)
+        raw = np.empty((rows, cols, 4), dtype=np.float32)
+        fbo.read_into(raw, components=4, dtype="f4")
+        top_down = raw[::-1]  # the one flip: GL's first row is the bottom, ours the top
+        depth = top_down[:, :, 3]
+        info = {"backend": self.backend, "options": opts}
+        return Image(color=top_down[:, :, :3], mask=depth > 0.0, depth=depth, info=info)
+
+    def _set_uniforms(
+        self, program: moderngl.Program, scene: Scene, opts: RenderOptions, buffers: _MeshBuffers
+    ) -> None:
+        mesh, camera, origin = scene.mesh, scene.camera, buffers.origin
+        near, far = cam.near_far(camera, mesh.bounds)
+        clip = cam.clip_from_world(camera, origin, near, far, opts.pixel_shift)
+        values: dict[str, Any] = {
+            "u_clip_from_world": clip.T,  # GL reads matrices column by column
+            "u_ambient_intensity": scene.Ia,
+            "u_camera_position": camera.position - origin,
+            "u_ncoeff": mesh.material.ncoeff,
+            "u_eps_distance": EPS_DISTANCE_REL * buffers.scale,
+            "u_light_position": scene.S - origin,
+            "u_light_intensity": scene.I0,
+            "u_attenuation": opts.quadratic,
+            "u_ka": mesh.material.ka,
+            "u_kd": mesh.material.kd,
+            "u_ks": mesh.material.ks,
+        }
+        for name, value in values.items():
+            if name in program and value is not None:
+                program[name].write(np.asarray(value, dtype="f4").tobytes())

@@ -1,0 +1,120 @@
+"""Loaders: the seed's .mat scenes and mesh files (through trimesh)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .scene import Camera, Material, Mesh, PointLight, Scene, as_float_array
+
+__all__ = ["load_mat", "load_mesh", "load_scene_file"]
+
+_MAT_KEYS = ("R", "F", "ka", "kd", "ks", "ncoeff", "Ia", "S", "I0", "C", "K", "u", "f",
+             "H", "W", "M", "N", "bC")
+
+
+def _mat_array(data: dict[str, Any], key: str, path: Path) -> np.ndarray:
+    if key not in data:
+        raise ValueError(f"{key}: missing from {path.name}")
+    try:
+        # integer-typed scalars (uint8/uint16) become float64 before any arithmetic
+        return np.asarray(data[key]).astype(np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{key}: not numeric in {path.name}") from exc
+
+
+def load_mat(path: str | os.PathLike[str]) -> Scene:
+    """The Scene of a seed .mat file: 3 x n arrays, 1-based faces, integer-typed scalars.
+
+    Transposes to n x 3, subtracts 1 from the faces and casts to float64 first (SPEC 1).
+    """
+    import scipy.io
+
+    path = Path(path)
+    try:
+        data = scipy.io.loadmat(str(path))
+    except FileNotFoundError:
+        raise
+    except Exception as exc:  # scipy raises many types for corrupt files
+        raise ValueError(f"path: {path.name} is not a readable MATLAB .mat file ({exc})") from exc
+    a = {k: _mat_array(data, k, path) for k in _MAT_KEYS}
+
+    def columns(key: str) -> np.ndarray:
+        v = a[key]
+        if v.ndim != 2 or 3 not in v.shape:
+            raise ValueError(f"{key}: expected a 3 x n array in {path.name}, got {v.shape}")
+        return v.T if v.shape[0] == 3 else v
+
+    def vector(key: str) -> np.ndarray:
+        return as_float_array(a[key].reshape(-1), key, (3,))
+
+    def scalar(key: str) -> float:
+        if a[key].size != 1:
+            raise ValueError(f"{key}: expected a scalar in {path.name}, got shape {a[key].shape}")
+        return float(a[key].reshape(()))
+
+    faces = columns("F") - 1.0
+    material = Material(ka=columns("ka"), kd=columns("kd"), ks=columns("ks"), ncoeff=scalar("ncoeff"))
+    mesh = Mesh(columns("R"), faces, material)
+    S, I0 = columns("S"), columns("I0")
+    if S.shape != I0.shape:
+        raise ValueError(f"I0: {I0.shape[0]} intensities for {S.shape[0]} lights in {path.name}")
+    lights = [PointLight(s, i) for s, i in zip(S, I0)]
+    camera = Camera.look_at(
+        vector("C"), vector("K"), vector("u"), scalar("f"), scalar("H"), scalar("W"),
+        int(scalar("M")), int(scalar("N")),
+    )
+    return Scene(mesh=mesh, camera=camera, lights=lights, Ia=vector("Ia"), bC=vector("bC"))
+
+
+def load_mesh(
+    path: str | os.PathLike[str],
+    ka: Any = None,
+    kd: Any = None,
+    ks: Any = None,
+    ncoeff: float = 16.0,
+    color: Any = (0.8, 0.8, 0.8),
+) -> Mesh:
+    """A Mesh from any file trimesh reads (OBJ, PLY, STL, OFF, GLB, ...).
+
+    Vertex colours c, when present, give the seed's material ka = 0.5c, kd = 0.75c, ks = c;
+    otherwise ``color`` does. ka, kd, ks given here override either.
+    """
+    import trimesh
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"path: no such mesh file: {path}")
+    try:
+        loaded = trimesh.load(str(path), force="mesh", process=False)
+    except Exception as exc:  # trimesh raises many types for corrupt files
+        raise ValueError(f"path: {path.name} could not be read as a mesh ({exc})") from exc
+    if not isinstance(loaded, trimesh.Trimesh):
+        raise ValueError(f"path: {path.name} holds no triangle mesh")
+    vertices = np.asarray(loaded.vertices, dtype=np.float64)
+    faces = np.asarray(loaded.faces, dtype=np.int64)
+    c: Any = as_float_array(color, "color", (3,))
+    visual = getattr(loaded, "visual", None)
+    if visual is not None and getattr(visual, "kind", None) == "vertex":
+        vc = np.asarray(visual.vertex_colors)
+        if vc.shape[0] == len(vertices):
+            c = vc[:, :3].astype(np.float64) / 255.0
+    base = Material.from_colors(c, ncoeff=ncoeff)
+    material = Material(
+        ka=base.ka if ka is None else ka,
+        kd=base.kd if kd is None else kd,
+        ks=base.ks if ks is None else ks,
+        ncoeff=ncoeff,
+    )
+    return Mesh(vertices, faces, material)
+
+
+def load_scene_file(path: str | os.PathLike[str]) -> Scene | Mesh:
+    """A .mat file gives a whole Scene; any other file a Mesh."""
+    path = Path(path)
+    if path.suffix.lower() == ".mat":
+        return load_mat(path)
+    return load_mesh(path)
