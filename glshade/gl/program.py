@@ -80,7 +80,7 @@ def program_defines(
         "TERM_DIFFUSE": lit and "diffuse" in terms,
         "TERM_SPECULAR": lit and "specular" in terms,
         "ATTENUATION": options.quadratic is not None and lit,
-        "REFLECTION_BLINN": options.reflection == "blinn",
+        "REFLECTION_BLINN": options.reflection == "blinn" and lit and "specular" in terms,
         "MATERIAL_PER_VERTEX": per_vertex_material,
         "LIGHTING_POINT_CENTROID": flat or options.lighting_point == "centroid",
         "INTERPOLATION": "flat"

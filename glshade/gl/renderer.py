@@ -169,6 +169,14 @@ class Renderer:
         info = self.ctx.info
         self.max_size = int(min(info["GL_MAX_RENDERBUFFER_SIZE"], *info["GL_MAX_VIEWPORT_DIMS"]))
 
+    def make_current(self) -> None:
+        """Make this renderer's context current on the calling thread.
+
+        glcontext's ``with ctx:`` is not re-entrant (an inner exit leaves no context
+        current), so the renderer enters once per call and never exits.
+        """
+        self.ctx.__enter__()
+
     # -- resources -------------------------------------------------------------------
     def _buffers(self, mesh: Mesh) -> _MeshBuffers:
         for key in [k for k, b in self._meshes.items() if not b.alive()]:
@@ -190,10 +198,13 @@ class Renderer:
                     f"{name}: {v} pixels exceeds this context's limit of {self.max_size}"
                 )
         if self._target is None or self._target[0] != (rows, cols):
-            self._release_target()
+            # make the new target before freeing the old: moderngl rebinds the framebuffer
+            # that was bound while it makes one, and a freed name there is a GL error
             color = self.ctx.renderbuffer((cols, rows), components=4, dtype="f4")
             depth = self.ctx.depth_renderbuffer((cols, rows))
             fbo = self.ctx.framebuffer(color_attachments=[color], depth_attachment=depth)
+            fbo.use()
+            self._release_target()
             self._target = ((rows, cols), fbo, [color, depth])
         return self._target[1]
 
@@ -206,6 +217,7 @@ class Renderer:
 
     def release(self) -> None:
         """Free every GL object and the context."""
+        self.make_current()
         for buffers in self._meshes.values():
             buffers.release()
         self._meshes.clear()
@@ -224,7 +236,9 @@ class Renderer:
 
     # -- rendering -------------------------------------------------------------------
     def program_for(self, scene: Scene, options: RenderOptions) -> moderngl.Program:
+        """The (cached) program specialised to this scene and these options."""
         defines = program_defines(options, len(scene.lights), scene.mesh.material.per_vertex)
+        self.make_current()
         return self.programs.get(shader_files(options), defines)
 
     def render(self, scene: Scene, options: RenderOptions | None = None, **kwargs: Any) -> Image:
@@ -233,10 +247,10 @@ class Renderer:
             raise ValueError("scene: expected a glshade.Scene")
         opts = make_options(options, **kwargs)
         t0 = time.perf_counter()
-        with self.ctx:
-            self.ctx.error  # noqa: B018  (reading it clears a stale error)
-            image = self._render(scene, opts)
-            error = self.ctx.error
+        self.make_current()
+        self.ctx.error  # noqa: B018  (reading it clears a stale error)
+        image = self._render(scene, opts)
+        error = self.ctx.error
         if error != "GL_NO_ERROR":
             raise RuntimeError(f"OpenGL error after rendering: {error}")
         image.info["seconds"] = time.perf_counter() - t0

@@ -1,0 +1,112 @@
+"""Validation: bad input gets a ValueError naming the argument (SPEC section 5)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import glshade
+from glshade.scene import RenderOptions, parse_terms
+
+TRI = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], dtype=float)
+
+
+def cam(**kw):
+    args = dict(C=[0, 0, 5], K=[0, 0, 0], u=[0, 1, 0], f=1, H=1, W=1, M=8, N=8)
+    args.update(kw)
+    return glshade.Camera.look_at(**args)
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(vertices=[[0, 0, np.nan]] * 3), "vertices"),
+        (dict(vertices=[[0, 0, np.inf]] * 3), "vertices"),
+        (dict(vertices=np.zeros((3, 2))), "vertices"),
+        (dict(faces=[[0, 1, 3]]), "faces"),
+        (dict(faces=[[0, -1, 2]]), "faces"),
+        (dict(faces=[[0, 1]]), "faces"),
+        (dict(faces=[[0.5, 1, 2]]), "faces"),
+        (dict(material=glshade.Material(ka=np.ones((4, 3)))), "ka"),
+    ],
+)
+def test_mesh_errors_name_the_argument(kwargs, name):
+    args = dict(vertices=TRI, faces=[[0, 1, 2]])
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=name):
+        glshade.Mesh(**args)
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(ncoeff=-1), "ncoeff"),
+        (dict(ncoeff=np.nan), "ncoeff"),
+        (dict(kd=[0.1, np.nan, 0.2]), "kd"),
+        (dict(ks=[[1, 2]]), "ks"),
+    ],
+)
+def test_material_errors_name_the_argument(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        glshade.Material(**kwargs)
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(C=[0, 0, 0]), "K"),
+        (dict(u=[0, 0, 1]), "u"),
+        (dict(f=0), "f"),
+        (dict(M=0), "M"),
+        (dict(N=2.5), "N"),
+        (dict(C=[0, np.inf, 1]), "C"),
+    ],
+)
+def test_camera_errors_name_the_argument(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        cam(**kwargs)
+
+
+def test_light_and_scene_errors():
+    with pytest.raises(ValueError, match="S"):
+        glshade.PointLight([0, np.nan, 0])
+    with pytest.raises(ValueError, match="I0"):
+        glshade.PointLight([0, 0, 0], [1, 1])
+    mesh = glshade.Mesh(TRI, [[0, 1, 2]])
+    with pytest.raises(ValueError, match="lights"):
+        glshade.Scene(mesh=mesh, camera=cam(), lights=[(0, 0, 1)])
+    with pytest.raises(ValueError, match="Ia"):
+        glshade.Scene(mesh=mesh, camera=cam(), Ia=[1, 1])
+
+
+def test_options():
+    assert parse_terms("all") == {"ambient", "diffuse", "specular"}
+    assert parse_terms("diffuse+specular") == {"diffuse", "specular"}
+    with pytest.raises(ValueError, match="terms"):
+        RenderOptions(terms="glow")
+    with pytest.raises(ValueError, match="shading"):
+        RenderOptions(shading="toon")
+    with pytest.raises(ValueError, match="attenuation_coeffs"):
+        RenderOptions(attenuation="quadratic")
+    seed = RenderOptions(preset="seed")
+    assert (seed.interpolation, seed.visibility, seed.lighting_point) == (
+        "screen", "painter", "centroid")
+    assert RenderOptions(preset="seed", visibility="depth").visibility == "depth"
+    assert RenderOptions(attenuation="inverse_square").quadratic == (0.0, 0.0, 1.0)
+
+
+def test_arrays_are_copied_read_only():
+    v = TRI.copy()
+    mesh = glshade.Mesh(v, [[0, 1, 2]])
+    v[0, 0] = 99.0
+    assert mesh.vertices[0, 0] == 0.0
+    with pytest.raises(ValueError):
+        mesh.vertices[0, 0] = 1.0
+
+
+def test_input_dtypes_and_layouts_are_accepted():
+    v = np.asfortranarray(np.array(TRI, dtype=np.float16))
+    f = np.array([[0, 1, 2, 0]], dtype=np.uint16)[:, :3]
+    mesh = glshade.Mesh(v, f, glshade.Material(ka=np.float32(0.5)))
+    assert mesh.vertices.dtype == np.float64 and mesh.faces.dtype == np.int64
+    np.testing.assert_array_equal(mesh.material.ka, [0.5, 0.5, 0.5])
