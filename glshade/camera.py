@@ -23,7 +23,7 @@ def look_at_rotation(C: np.ndarray, K: np.ndarray, u: np.ndarray) -> np.ndarray:
     """
     z = K - C
     nz = np.linalg.norm(z)
-    if nz <= EPS * max(1.0, np.linalg.norm(C)):
+    if nz <= EPS * max(1.0, float(np.linalg.norm(C))):
         raise ValueError("K: the target must differ from the camera centre C")
     z = z / nz
     nu = np.linalg.norm(u)
@@ -63,8 +63,9 @@ def near_far(camera: Camera, bounds: np.ndarray) -> tuple[float, float]:
     by 1%; when the camera is inside the box the near plane is far/1e5.
     """
     lo, hi = bounds
-    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
-                        for z in (lo[2], hi[2])])
+    corners = np.array(
+        [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
+    )
     z = world_to_camera(corners, camera)[:, 2]
     extent = float(np.linalg.norm(hi - lo))
     far = camera.far if camera.far is not None else max(float(z.max()) * 1.01, extent, 1e-6)
@@ -111,5 +112,7 @@ def orbit(
     """(n_views, 3) camera centres on a circle about the world z axis through ``target``."""
     az = np.linspace(0.0, 2.0 * np.pi, n_views, endpoint=False)
     el = np.radians(elevation_deg)
-    d = np.stack([np.cos(az) * np.cos(el), np.sin(az) * np.cos(el), np.full_like(az, np.sin(el))], 1)
+    d = np.stack(
+        [np.cos(az) * np.cos(el), np.sin(az) * np.cos(el), np.full_like(az, np.sin(el))], 1
+    )
     return np.asarray(target) + radius * d

@@ -34,12 +34,20 @@ FIGURE_SHADINGS = ("gouraud", "phong")
 def _add_render_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("render options (SPEC sections 4 and 6)")
     g.add_argument("--shading", choices=SHADINGS, default="phong")
-    g.add_argument("--terms", default="all",
-                   help=f"all, or '+'-joined terms from {', '.join(TERMS)} (default all)")
+    g.add_argument(
+        "--terms",
+        default="all",
+        help=f"all, or '+'-joined terms from {', '.join(TERMS)} (default all)",
+    )
     g.add_argument("--preset", choices=PRESETS, default="standard")
     g.add_argument("--attenuation", choices=ATTENUATIONS, default="none")
-    g.add_argument("--attenuation-coeffs", type=float, nargs=3, metavar=("C0", "C1", "C2"),
-                   help="fatt = 1/(c0 + c1 d + c2 d^2), with --attenuation quadratic")
+    g.add_argument(
+        "--attenuation-coeffs",
+        type=float,
+        nargs=3,
+        metavar=("C0", "C1", "C2"),
+        help="fatt = 1/(c0 + c1 d + c2 d^2), with --attenuation quadratic",
+    )
     g.add_argument("--interpolation", choices=("perspective", "screen"))
     g.add_argument("--visibility", choices=("depth", "painter"))
     g.add_argument("--lighting-point", choices=("surface", "centroid"))
@@ -48,11 +56,15 @@ def _add_render_options(p: argparse.ArgumentParser) -> None:
 
 def _options(args: argparse.Namespace, **override: Any) -> RenderOptions:
     fields = dict(
-        shading=args.shading, terms=args.terms, preset=args.preset,
+        shading=args.shading,
+        terms=args.terms,
+        preset=args.preset,
         attenuation=args.attenuation,
         attenuation_coeffs=tuple(args.attenuation_coeffs) if args.attenuation_coeffs else None,
-        interpolation=args.interpolation, visibility=args.visibility,
-        lighting_point=args.lighting_point, reflection=args.reflection,
+        interpolation=args.interpolation,
+        visibility=args.visibility,
+        lighting_point=args.lighting_point,
+        reflection=args.reflection,
     )
     fields.update(override)
     return RenderOptions(**fields)
@@ -60,18 +72,33 @@ def _options(args: argparse.Namespace, **override: Any) -> RenderOptions:
 
 def _add_scene_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("scene overrides")
-    g.add_argument("--size", type=int, nargs=2, metavar=("M", "N"),
-                   help="image rows and columns (default: the scene's, or 512 512)")
+    g.add_argument(
+        "--size",
+        type=int,
+        nargs=2,
+        metavar=("M", "N"),
+        help="image rows and columns (default: the scene's, or 512 512)",
+    )
     g.add_argument("--ka", type=float, nargs=3, metavar=("R", "G", "B"))
     g.add_argument("--kd", type=float, nargs=3, metavar=("R", "G", "B"))
     g.add_argument("--ks", type=float, nargs=3, metavar=("R", "G", "B"))
     g.add_argument("--ncoeff", type=float, help="Phong exponent n >= 0")
-    g.add_argument("--light", type=float, nargs="+", action="append", metavar="X",
-                   help="a point light: X Y Z [R G B]; repeat for several (replaces the scene's)")
+    g.add_argument(
+        "--light",
+        type=float,
+        nargs="+",
+        action="append",
+        metavar="X",
+        help="a point light: X Y Z [R G B]; repeat for several (replaces the scene's)",
+    )
     g.add_argument("--no-lights", action="store_true", help="render with zero lights")
-    g.add_argument("--camera", type=float, nargs=9,
-                   metavar=("Cx", "Cy", "Cz", "Kx", "Ky", "Kz", "ux", "uy", "uz"),
-                   help="look-at camera centre, target and up")
+    g.add_argument(
+        "--camera",
+        type=float,
+        nargs=9,
+        metavar=("Cx", "Cy", "Cz", "Kx", "Ky", "Kz", "ux", "uy", "uz"),
+        help="look-at camera centre, target and up",
+    )
     g.add_argument("--fov", type=float, default=40.0, help="vertical field of view, degrees")
     g.add_argument("--ambient", type=float, nargs=3, metavar=("R", "G", "B"), help="Ia")
     g.add_argument("--background", type=float, nargs=3, metavar=("R", "G", "B"), help="bC")
@@ -116,8 +143,8 @@ def _scene(loaded: Scene | Mesh, args: argparse.Namespace) -> Scene:
         camera = Camera.look_at(c[:3], c[3:6], c[6:], 1.0, h, h * k / r, r, k)
     elif isinstance(loaded, Scene):
         camera = loaded.camera
-        if rows:
-            camera = camera.with_resolution(rows, cols)
+        if args.size:
+            camera = camera.with_resolution(*args.size)
     else:
         camera = framing_camera(mesh, rows or 512, cols or 512, fov_deg=args.fov)
     if args.no_lights:
@@ -197,13 +224,19 @@ def cmd_render(args: argparse.Namespace) -> int:
     image = renderer.render(scene, opts)
     dt = time.perf_counter() - t0
     path = image.save(args.out)
-    print(f"{path}  {image.shape[0]}x{image.shape[1]}  {opts.shading}/{'+'.join(sorted(opts.terms))}"
-          f"  {dt * 1000:.1f} ms  ({renderer.backend})")
-    for target, array in ((args.float, image.color), (args.depth, image.depth),
-                          (args.mask, image.mask)):
+    print(
+        f"{path}  {image.shape[0]}x{image.shape[1]}  {opts.shading}/{'+'.join(sorted(opts.terms))}"
+        f"  {dt * 1000:.1f} ms  ({renderer.backend})"
+    )
+    for target, array in (
+        (args.float, image.color),
+        (args.depth, image.depth),
+        (args.mask, image.mask),
+    ):
         if target:
-            atomic_write(target, lambda tmp, a=array: np.save(tmp, np.ascontiguousarray(a)),
-                         suffix=".npy")
+            atomic_write(
+                target, lambda tmp, a=array: np.save(tmp, np.ascontiguousarray(a)), suffix=".npy"
+            )
             print(f"{target}")
     renderer.release()
     return 0
@@ -227,8 +260,11 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="glshade", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
 
-    p = sub.add_parser("demo", help="the eight-image figure: {ambient, diffuse, specular, "
-                       "all} x {gouraud, phong}, plus a labelled grid")
+    p = sub.add_parser(
+        "demo",
+        help="the eight-image figure: {ambient, diffuse, specular, "
+        "all} x {gouraud, phong}, plus a labelled grid",
+    )
     p.add_argument("--mat", help="a seed .mat scene (default: the built-in procedural scene)")
     p.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
     _add_render_options(p)
@@ -236,8 +272,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_demo)
 
     p = sub.add_parser("render", help="render one image")
-    p.add_argument("input", nargs="?", default="demo",
-                   help="'demo' (built-in), a seed .mat, or a mesh file trimesh reads")
+    p.add_argument(
+        "input",
+        nargs="?",
+        default="demo",
+        help="'demo' (built-in), a seed .mat, or a mesh file trimesh reads",
+    )
     p.add_argument("--out", "-o", default="out/render.png", help="PNG path")
     p.add_argument("--float", help="also write the float32 colour image as .npy")
     p.add_argument("--depth", help="also write the float32 depth image as .npy")

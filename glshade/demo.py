@@ -15,14 +15,45 @@ def icosphere(subdivisions: int = 1, radius: float = 1.0) -> tuple[np.ndarray, n
         raise ValueError(f"subdivisions: must be >= 0, got {subdivisions}")
     t = (1.0 + 5.0**0.5) / 2.0
     v = np.array(
-        [[-1, t, 0], [1, t, 0], [-1, -t, 0], [1, -t, 0], [0, -1, t], [0, 1, t],
-         [0, -1, -t], [0, 1, -t], [t, 0, -1], [t, 0, 1], [-t, 0, -1], [-t, 0, 1]],
+        [
+            [-1, t, 0],
+            [1, t, 0],
+            [-1, -t, 0],
+            [1, -t, 0],
+            [0, -1, t],
+            [0, 1, t],
+            [0, -1, -t],
+            [0, 1, -t],
+            [t, 0, -1],
+            [t, 0, 1],
+            [-t, 0, -1],
+            [-t, 0, 1],
+        ],
         dtype=np.float64,
     )
     f = np.array(
-        [[0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4],
-         [11, 10, 2], [10, 7, 6], [7, 1, 8], [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8],
-         [3, 8, 9], [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1]],
+        [
+            [0, 11, 5],
+            [0, 5, 1],
+            [0, 1, 7],
+            [0, 7, 10],
+            [0, 10, 11],
+            [1, 5, 9],
+            [5, 11, 4],
+            [11, 10, 2],
+            [10, 7, 6],
+            [7, 1, 8],
+            [3, 9, 4],
+            [3, 4, 2],
+            [3, 2, 6],
+            [3, 6, 8],
+            [3, 8, 9],
+            [4, 9, 5],
+            [2, 4, 11],
+            [6, 2, 10],
+            [8, 6, 7],
+            [9, 8, 1],
+        ],
         dtype=np.int64,
     )
     v /= np.linalg.norm(v, axis=1, keepdims=True)
@@ -55,7 +86,9 @@ def torus(
     b = ((i + 1) % n_major) * n_minor + j
     c = ((i + 1) % n_major) * n_minor + (j + 1) % n_minor
     d = i * n_minor + (j + 1) % n_minor
-    f = np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3), np.stack([a, c, d], -1).reshape(-1, 3)])
+    f = np.concatenate(
+        [np.stack([a, b, c], -1).reshape(-1, 3), np.stack([a, c, d], -1).reshape(-1, 3)]
+    )
     return v, f
 
 
@@ -77,8 +110,14 @@ def framing_camera(
     if cols != rows:
         W = H * cols / rows
     return Camera.look_at(
-        centre + distance * d, centre, np.array([0.0, 0.0, 1.0]) if up is None else up,
-        1.0, H, W, rows, cols,
+        centre + distance * d,
+        centre,
+        np.array([0.0, 0.0, 1.0]) if up is None else up,
+        1.0,
+        H,
+        W,
+        rows,
+        cols,
     )
 
 
@@ -101,5 +140,10 @@ def demo_scene(rows: int = 512, cols: int = 512) -> Scene:
     material = Material(ka=0.5 * colors, kd=0.75 * colors, ks=(0.8, 0.8, 0.8), ncoeff=24.0)
     mesh = Mesh(v, f, material)
     camera = framing_camera(mesh, rows, cols, direction=np.array([0.0, -1.0, 0.25]))
-    return Scene(mesh=mesh, camera=camera, lights=default_lights(camera, mesh),
-                 Ia=(0.35, 0.35, 0.35), bC=(1.0, 1.0, 1.0))
+    return Scene(
+        mesh=mesh,
+        camera=camera,
+        lights=default_lights(camera, mesh),
+        Ia=(0.35, 0.35, 0.35),
+        bC=(1.0, 1.0, 1.0),
+    )

@@ -35,7 +35,8 @@ class Image:
 
     @property
     def shape(self) -> tuple[int, int]:
-        return self.mask.shape  # type: ignore[return-value]
+        rows, cols = self.mask.shape
+        return rows, cols
 
     def to_uint8(self) -> np.ndarray:
         """(M, N, 3) uint8, SPEC section 4's 8-bit output."""
@@ -53,8 +54,9 @@ def atomic_write(path: str | os.PathLike[str], write: Any, suffix: str = "") -> 
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix or path.suffix,
-                               dir=path.parent)
+    fd, tmp = tempfile.mkstemp(
+        prefix=f".{path.name}.", suffix=suffix or path.suffix, dir=path.parent
+    )
     os.close(fd)
     try:
         write(tmp)

@@ -12,8 +12,26 @@ from .scene import Camera, Material, Mesh, PointLight, Scene, as_float_array
 
 __all__ = ["load_mat", "load_mesh", "load_scene_file"]
 
-_MAT_KEYS = ("R", "F", "ka", "kd", "ks", "ncoeff", "Ia", "S", "I0", "C", "K", "u", "f",
-             "H", "W", "M", "N", "bC")
+_MAT_KEYS = (
+    "R",
+    "F",
+    "ka",
+    "kd",
+    "ks",
+    "ncoeff",
+    "Ia",
+    "S",
+    "I0",
+    "C",
+    "K",
+    "u",
+    "f",
+    "H",
+    "W",
+    "M",
+    "N",
+    "bC",
+)
 
 
 def _mat_array(data: dict[str, Any], key: str, path: Path) -> np.ndarray:
@@ -57,15 +75,23 @@ def load_mat(path: str | os.PathLike[str]) -> Scene:
         return float(a[key].reshape(()))
 
     faces = columns("F") - 1.0
-    material = Material(ka=columns("ka"), kd=columns("kd"), ks=columns("ks"), ncoeff=scalar("ncoeff"))
+    material = Material(
+        ka=columns("ka"), kd=columns("kd"), ks=columns("ks"), ncoeff=scalar("ncoeff")
+    )
     mesh = Mesh(columns("R"), faces, material)
     S, I0 = columns("S"), columns("I0")
     if S.shape != I0.shape:
         raise ValueError(f"I0: {I0.shape[0]} intensities for {S.shape[0]} lights in {path.name}")
-    lights = [PointLight(s, i) for s, i in zip(S, I0)]
+    lights = [PointLight(s, i) for s, i in zip(S, I0, strict=True)]
     camera = Camera.look_at(
-        vector("C"), vector("K"), vector("u"), scalar("f"), scalar("H"), scalar("W"),
-        int(scalar("M")), int(scalar("N")),
+        vector("C"),
+        vector("K"),
+        vector("u"),
+        scalar("f"),
+        scalar("H"),
+        scalar("W"),
+        int(scalar("M")),
+        int(scalar("N")),
     )
     return Scene(mesh=mesh, camera=camera, lights=lights, Ia=vector("Ia"), bC=vector("bC"))
 

@@ -41,7 +41,7 @@ def phong_factor(r_dot_v: np.ndarray, ncoeff: float) -> np.ndarray:
         return np.ones_like(r_dot_v)  # max(R.V, 0)^0 = 1, R.V <= 0 included
     c = np.clip(r_dot_v, 0.0, 1.0)  # rounding can push R.V just past 1
     with np.errstate(under="ignore"):
-        return np.where(c > 0.0, c ** ncoeff, 0.0)
+        return np.where(c > 0.0, c**ncoeff, 0.0)
 
 
 def ambient_light(ka: np.ndarray, Ia: np.ndarray) -> np.ndarray:

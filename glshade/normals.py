@@ -33,9 +33,7 @@ def _scatter(faces: np.ndarray, per_corner: np.ndarray, n_vertices: int) -> np.n
     )
 
 
-def vertex_normals(
-    vertices: np.ndarray, faces: np.ndarray, weighting: str = "area"
-) -> np.ndarray:
+def vertex_normals(vertices: np.ndarray, faces: np.ndarray, weighting: str = "area") -> np.ndarray:
     """(V, 3) unit vertex normals, world space; zero where a vertex has no orientation.
 
     vertices: (V, 3) float64; faces: (T, 3) int, 0-based.

@@ -46,7 +46,9 @@ def as_float_array(value: Any, name: str, shape: tuple[int | None, ...]) -> np.n
         a = np.array(value, dtype=np.float64, order="C", copy=True)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{name}: expected numbers, got {type(value).__name__}") from exc
-    if a.ndim != len(shape) or any(s is not None and s != d for s, d in zip(shape, a.shape)):
+    if a.ndim != len(shape) or any(
+        s is not None and s != d for s, d in zip(shape, a.shape, strict=True)
+    ):
         want = "(" + ", ".join("n" if s is None else str(s) for s in shape) + ")"
         raise ValueError(f"{name}: expected shape {want}, got {a.shape}")
     if not np.all(np.isfinite(a)):
@@ -174,9 +176,7 @@ class PointLight:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "position", as_float_array(self.position, "S", (3,)))
-        object.__setattr__(
-            self, "intensity", _as_coefficient(self.intensity, "I0")
-        )
+        object.__setattr__(self, "intensity", _as_coefficient(self.intensity, "I0"))
         if self.intensity.ndim != 1:
             raise ValueError(f"I0: expected shape (3,), got {self.intensity.shape}")
 
@@ -186,8 +186,9 @@ class Camera:
     """A pinhole camera (SPEC section 2).
 
     position C (3,), rotation (3, 3) with rows x (right), y (up), z (viewing direction)
-    in world space, x = z × y (so det = -1: the image is not mirrored), intrinsics fx, fy, cx, cy in pixels (top-left origin, row 0 at the
-    top), resolution rows M x cols N, optional near/far planes (camera-space z).
+    in world space with x = z × y (det -1: the image is not mirrored), intrinsics fx, fy,
+    cx, cy in pixels (top-left origin, row 0 at the top), resolution rows M x cols N,
+    optional near/far planes (camera-space z).
     Build one with Camera.look_at(...) or Camera.from_intrinsics(...).
     """
 
@@ -257,7 +258,9 @@ class Camera:
             if v <= 0:
                 raise ValueError(f"{name}: must be > 0, got {v}")
         c = as_float_array(C, "C", (3,))
-        rot = _camera.look_at_rotation(c, as_float_array(K, "K", (3,)), as_float_array(u, "u", (3,)))
+        rot = _camera.look_at_rotation(
+            c, as_float_array(K, "K", (3,)), as_float_array(u, "u", (3,))
+        )
         fx, fy, cx, cy = _camera.sensor_intrinsics(f, H, W, _as_int(M, "M"), _as_int(N, "N"))
         return cls(c, rot, fx, fy, cx, cy, M, N, near, far)
 
@@ -292,8 +295,16 @@ class Camera:
         """The same view at another resolution (intrinsics scaled)."""
         sy, sx = _as_int(M, "M") / self.rows, _as_int(N, "N") / self.cols
         return Camera(
-            self.position, self.rotation, self.fx * sx, self.fy * sy, self.cx * sx,
-            self.cy * sy, M, N, self.near, self.far,
+            self.position,
+            self.rotation,
+            self.fx * sx,
+            self.fy * sy,
+            self.cx * sx,
+            self.cy * sy,
+            M,
+            N,
+            self.near,
+            self.far,
         )
 
 
@@ -382,7 +393,7 @@ class RenderOptions:
     terms: 'all', one term, or a '+'-joined combination of ambient, diffuse, specular.
     preset: standard | seed.
     attenuation: none | inverse_square | quadratic (then give attenuation_coeffs c0, c1, c2).
-    interpolation: perspective | screen (GLSL noperspective).
+    interpolation: perspective | screen (linear in screen space, as GLSL noperspective).
     visibility: depth (depth buffer) | painter (sorted by mean vertex depth).
     lighting_point: surface | centroid (the seed's: the triangle centroid).
     reflection: phong (R.V) | blinn (N.H).

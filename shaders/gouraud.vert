@@ -4,6 +4,7 @@
 // triangle centroid as the lighting point (LIGHTING_POINT_CENTROID).
 #include "camera.glsl"
 #include "lighting.glsl"
+#include "interpolation.glsl"
 
 in vec3 in_position;  // world space, relative to the scene origin
 in vec3 in_normal;    // world space, unit or zero
@@ -32,5 +33,5 @@ void main() {
 #else
     vec3 P = in_position;
 #endif
-    v_color = phong_light(P, safe_normalize(in_normal), in_ka, in_kd, in_ks);
+    v_color = TO_VARYING(phong_light(P, safe_normalize(in_normal), in_ka, in_kd, in_ks));
 }

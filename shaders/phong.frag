@@ -1,6 +1,7 @@
 #version 330 core
 // Phong: SPEC section 4 per fragment, with the interpolated normal renormalised.
 #include "lighting.glsl"
+#include "interpolation.glsl"
 #include "output.glsl"
 
 INTERPOLATION in vec3 v_position_world;
@@ -16,16 +17,18 @@ INTERPOLATION in vec3 v_ks;
 uniform vec3 u_ka;
 uniform vec3 u_kd;
 uniform vec3 u_ks;
-#define v_ka u_ka
-#define v_kd u_kd
-#define v_ks u_ks
 #endif
 
 void main() {
 #if LIGHTING_POINT_CENTROID
     vec3 P = v_centroid;
 #else
-    vec3 P = v_position_world;
+    vec3 P = FROM_VARYING(v_position_world);
 #endif
-    write_output(phong_light(P, safe_normalize(v_normal_world), v_ka, v_kd, v_ks));
+#if MATERIAL_PER_VERTEX
+    vec3 ka = FROM_VARYING(v_ka), kd = FROM_VARYING(v_kd), ks = FROM_VARYING(v_ks);
+#else
+    vec3 ka = u_ka, kd = u_kd, ks = u_ks;
+#endif
+    write_output(phong_light(P, safe_normalize(FROM_VARYING(v_normal_world)), ka, kd, ks));
 }

@@ -1,6 +1,7 @@
 #version 330 core
 // Phong: pass position, normal and material on; the fragment shader lights them.
 #include "camera.glsl"
+#include "interpolation.glsl"
 
 in vec3 in_position;  // world space, relative to the scene origin
 in vec3 in_normal;    // world space, unit or zero
@@ -22,14 +23,14 @@ INTERPOLATION out vec3 v_normal_world;
 
 void main() {
     gl_Position = clip_position(in_position);
-    v_position_world = in_position;
-    v_normal_world = in_normal;
+    v_position_world = TO_VARYING(in_position);
+    v_normal_world = TO_VARYING(in_normal);
 #if LIGHTING_POINT_CENTROID
     v_centroid = in_centroid;
 #endif
 #if MATERIAL_PER_VERTEX
-    v_ka = in_ka;
-    v_kd = in_kd;
-    v_ks = in_ks;
+    v_ka = TO_VARYING(in_ka);
+    v_kd = TO_VARYING(in_kd);
+    v_ks = TO_VARYING(in_ks);
 #endif
 }

@@ -29,7 +29,10 @@ def patch_scene(P, N, C, S, I0, ka=0.2, kd=0.5, ks=0.7, ncoeff=8.0, Ia=1.0, size
     up = np.cross(view, [0.0, 0.0, 1.0])
     up = [0.0, 0.0, 1.0] if np.linalg.norm(up) > 1e-6 * np.linalg.norm(view) else [0.0, 1.0, 0.0]
     camera = glshade.Camera.look_at(C, P, up, 2.0, 1.0, 1.0, size, size)
-    lights = [glshade.PointLight(s, i) for s, i in zip(np.reshape(S, (-1, 3)), np.reshape(I0, (-1, 3)))]
+    lights = [
+        glshade.PointLight(s, i)
+        for s, i in zip(np.reshape(S, (-1, 3)), np.reshape(I0, (-1, 3)), strict=True)
+    ]
     return glshade.Scene(mesh=mesh, camera=camera, lights=lights, Ia=Ia, bC=(0.0, 0.0, 0.0))
 
 
@@ -41,9 +44,18 @@ def shade_numpy(scene, terms="all", attenuation=None, **_):
     N = n / np.linalg.norm(n)
     opts = glshade.RenderOptions(terms=terms)
     return lighting.phong_light(
-        P, N, m.material.ka, m.material.kd, m.material.ks, Ia=scene.Ia,
-        C=scene.camera.position, ncoeff=m.material.ncoeff, S=scene.S, I0=scene.I0,
-        terms=opts.terms, attenuation=attenuation,
+        P,
+        N,
+        m.material.ka,
+        m.material.kd,
+        m.material.ks,
+        Ia=scene.Ia,
+        C=scene.camera.position,
+        ncoeff=m.material.ncoeff,
+        S=scene.S,
+        I0=scene.I0,
+        terms=opts.terms,
+        attenuation=attenuation,
     )
 
 

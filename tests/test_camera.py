@@ -31,7 +31,9 @@ def test_image_is_not_mirrored_and_row_zero_is_the_top(renderer):
     c = glshade.Camera.look_at([0, 0, 10], [0, 0, 0], [0, 1, 0], 1.0, 1.0, 1.0, 64, 64)
     right, up = c.rotation[0], c.rotation[1]
     centre = 2.0 * right + 2.0 * up
-    tri = centre + 0.5 * np.array([[-1, -1, 0], [1, -1, 0], [0, 1, 0]]) @ np.stack([right, up, [0, 0, 1]])
+    tri = centre + 0.5 * np.array([[-1, -1, 0], [1, -1, 0], [0, 1, 0]]) @ np.stack(
+        [right, up, [0, 0, 1]]
+    )
     scene = glshade.Scene(mesh=glshade.Mesh(tri, [[0, 1, 2]]), camera=c, Ia=(1, 1, 1))
     image = renderer.render(scene, terms="ambient")
     rows, cols = np.nonzero(image.mask)

@@ -82,13 +82,15 @@ def test_all_is_the_sum_of_the_terms(shade):
 
 def test_several_lights_add_up(shade):
     S = np.stack([light_at(20.0), light_at(60.0, 3.0, 90.0)])
-    both = patch_scene(ORIGIN, UP, (0.3, -2.0, 4.0), S, np.stack([I0, I0[::-1]]), ka=KA, kd=KD,
-                       ks=KS)
+    both = patch_scene(
+        ORIGIN, UP, (0.3, -2.0, 4.0), S, np.stack([I0, I0[::-1]]), ka=KA, kd=KD, ks=KS
+    )
     one = patch_scene(ORIGIN, UP, (0.3, -2.0, 4.0), S[0], I0, ka=KA, kd=KD, ks=KS)
     two = patch_scene(ORIGIN, UP, (0.3, -2.0, 4.0), S[1], I0[::-1], ka=KA, kd=KD, ks=KS)
     for t in ("diffuse", "specular"):
-        np.testing.assert_allclose(shade(both, terms=t), shade(one, terms=t) + shade(two, terms=t),
-                                   atol=1e-6)
+        np.testing.assert_allclose(
+            shade(both, terms=t), shade(one, terms=t) + shade(two, terms=t), atol=1e-6
+        )
 
 
 @pytest.mark.parametrize("coeffs", [(0.0, 0.0, 1.0), (1.0, 0.5, 0.25)])
@@ -103,8 +105,9 @@ def test_attenuation_divides_by_the_quadratic(shade, coeffs):
 def test_ncoeff_zero_gives_one_wherever_n_dot_l_is_positive(shade):
     S = light_at(45.0)
     C = light_at(60.0, 3.0, azimuth_deg=0.0)  # R.V < 0: still 0^0 = 1
-    np.testing.assert_allclose(shade(scene(S, C=C, ncoeff=0.0), terms="specular"), KS * I0,
-                               atol=1e-6)
+    np.testing.assert_allclose(
+        shade(scene(S, C=C, ncoeff=0.0), terms="specular"), KS * I0, atol=1e-6
+    )
 
 
 @pytest.mark.parametrize("n", [1e4, 1e6])
@@ -118,12 +121,14 @@ def test_huge_ncoeff_underflows_cleanly(shade, n):
 
 # NumPy-only properties of the building blocks ------------------------------------------
 
+
 def test_zero_normal_is_ambient_only():
     P = np.zeros((1, 3))
     N = lighting.safe_normalize(np.zeros((1, 3)))
-    S, I = np.array([[0.0, 0.0, 1.0]]), np.ones((1, 3))
-    out = lighting.phong_light(P, N, KA, KD, KS, Ia=np.ones(3), C=np.array([0, 0, 2.0]),
-                               ncoeff=0.0, S=S, I0=I)
+    S, I1 = np.array([[0.0, 0.0, 1.0]]), np.ones((1, 3))
+    out = lighting.phong_light(
+        P, N, KA, KD, KS, Ia=np.ones(3), C=np.array([0, 0, 2.0]), ncoeff=0.0, S=S, I0=I1
+    )
     np.testing.assert_array_equal(out[0], KA)
 
 
@@ -138,9 +143,9 @@ def test_light_at_the_point_and_camera_at_the_point_add_nothing():
 def test_vectorised_shapes_broadcast():
     P = np.random.default_rng(0).normal(size=(4, 5, 3))
     N = lighting.safe_normalize(P)
-    S, I = np.array([[3.0, 0, 0], [0, 3.0, 0]]), np.ones((2, 3))
-    assert lighting.diffuse_light(P, N, np.ones((4, 5, 3)), S, I).shape == (4, 5, 3)
-    assert lighting.specular_light(P, N, np.zeros(3) + 5, KS, 4.0, S, I).shape == (4, 5, 3)
+    S, I1 = np.array([[3.0, 0, 0], [0, 3.0, 0]]), np.ones((2, 3))
+    assert lighting.diffuse_light(P, N, np.ones((4, 5, 3)), S, I1).shape == (4, 5, 3)
+    assert lighting.specular_light(P, N, np.zeros(3) + 5, KS, 4.0, S, I1).shape == (4, 5, 3)
     assert lighting.ambient_light(KA, np.ones(3)).shape == (3,)
 
 

@@ -60,16 +60,27 @@ def _sphere_scene(n_lights: int, per_vertex: bool) -> glshade.Scene:
     else:
         material = glshade.Material((0.2, 0.1, 0.3), (0.5, 0.6, 0.4), (0.7, 0.7, 0.7), 6.0)
     camera = glshade.Camera.look_at([0, -4, 1], [0, 0, 0], [0, 0, 1], 2.0, 1.0, 1.0, 12, 12)
-    lights = [glshade.PointLight([2 * np.cos(k), -3, 2 * np.sin(k) + 1], [0.6, 0.7, 0.8])
-              for k in range(n_lights)]
-    return glshade.Scene(mesh=glshade.Mesh(v, f, material), camera=camera, lights=lights,
-                         Ia=(0.5, 0.5, 0.5))
+    lights = [
+        glshade.PointLight([2 * np.cos(k), -3, 2 * np.sin(k) + 1], [0.6, 0.7, 0.8])
+        for k in range(n_lights)
+    ]
+    return glshade.Scene(
+        mesh=glshade.Mesh(v, f, material), camera=camera, lights=lights, Ia=(0.5, 0.5, 0.5)
+    )
 
 
-VARIANTS = list(itertools.product(
-    ["flat", "gouraud", "phong"], [False, True], ["none", "inverse_square"], [0, 1, 3],
-    ["perspective", "screen"], ["surface", "centroid"], ["phong", "blinn"], ["depth", "painter"],
-))
+VARIANTS = list(
+    itertools.product(
+        ["flat", "gouraud", "phong"],
+        [False, True],
+        ["none", "inverse_square"],
+        [0, 1, 3],
+        ["perspective", "screen"],
+        ["surface", "centroid"],
+        ["phong", "blinn"],
+        ["depth", "painter"],
+    )
+)
 
 
 @pytest.mark.parametrize("shading", ["flat", "gouraud", "phong"])
@@ -83,12 +94,20 @@ def test_every_variant_compiles_and_renders(renderer, shading):
         if sh != shading:
             continue
         scene = scenes.setdefault((nl, pv), _sphere_scene(nl, pv))
-        base = dict(shading=sh, attenuation=att, interpolation=interp, lighting_point=lp,
-                    reflection=refl, visibility=vis)
+        base = dict(
+            shading=sh,
+            attenuation=att,
+            interpolation=interp,
+            lighting_point=lp,
+            reflection=refl,
+            visibility=vis,
+        )
         for t in ("all", "ambient", "diffuse", "specular", "none"):
             programs.add(id(renderer.program_for(scene, RenderOptions(terms=t, **base))))
-        out = {t: renderer.render(scene, terms=t, **base)
-               for t in ("all", "ambient", "diffuse", "specular", "none")}
+        out = {
+            t: renderer.render(scene, terms=t, **base)
+            for t in ("all", "ambient", "diffuse", "specular", "none")
+        }
         mask = out["all"].mask
         assert mask.sum() > 40
         for image in out.values():

@@ -90,7 +90,10 @@ def test_options():
         RenderOptions(attenuation="quadratic")
     seed = RenderOptions(preset="seed")
     assert (seed.interpolation, seed.visibility, seed.lighting_point) == (
-        "screen", "painter", "centroid")
+        "screen",
+        "painter",
+        "centroid",
+    )
     assert RenderOptions(preset="seed", visibility="depth").visibility == "depth"
     assert RenderOptions(attenuation="inverse_square").quadratic == (0.0, 0.0, 1.0)
 

@@ -49,8 +49,10 @@ class OSMesaLoader:
     """
 
     def __init__(self, library: str | None = None) -> None:
-        name = library or os.environ.get("GLSHADE_OSMESA_LIBRARY") or ctypes.util.find_library(
-            "OSMesa"
+        name = (
+            library
+            or os.environ.get("GLSHADE_OSMESA_LIBRARY")
+            or ctypes.util.find_library("OSMesa")
         )
         if not name:
             raise GLContextError(f"libOSMesa not found. {OSMESA_HELP}")
@@ -62,15 +64,31 @@ class OSMesaLoader:
         lib.OSMesaCreateContextAttribs.argtypes = [ctypes.POINTER(ctypes.c_int), ctypes.c_void_p]
         lib.OSMesaMakeCurrent.restype = ctypes.c_ubyte
         lib.OSMesaMakeCurrent.argtypes = [
-            ctypes.c_void_p, ctypes.c_void_p, ctypes.c_uint, ctypes.c_int, ctypes.c_int
+            ctypes.c_void_p,
+            ctypes.c_void_p,
+            ctypes.c_uint,
+            ctypes.c_int,
+            ctypes.c_int,
         ]
         lib.OSMesaGetProcAddress.restype = ctypes.c_void_p
         lib.OSMesaGetProcAddress.argtypes = [ctypes.c_char_p]
         lib.OSMesaDestroyContext.argtypes = [ctypes.c_void_p]
         attribs = (ctypes.c_int * 15)(
-            _OSMESA_FORMAT, _OSMESA_RGBA, _OSMESA_DEPTH_BITS, 24, _OSMESA_STENCIL_BITS, 8,
-            _OSMESA_ACCUM_BITS, 0, _OSMESA_PROFILE, _OSMESA_CORE_PROFILE,
-            _OSMESA_CONTEXT_MAJOR_VERSION, 3, _OSMESA_CONTEXT_MINOR_VERSION, 3, 0,
+            _OSMESA_FORMAT,
+            _OSMESA_RGBA,
+            _OSMESA_DEPTH_BITS,
+            24,
+            _OSMESA_STENCIL_BITS,
+            8,
+            _OSMESA_ACCUM_BITS,
+            0,
+            _OSMESA_PROFILE,
+            _OSMESA_CORE_PROFILE,
+            _OSMESA_CONTEXT_MAJOR_VERSION,
+            3,
+            _OSMESA_CONTEXT_MINOR_VERSION,
+            3,
+            0,
         )
         handle = lib.OSMesaCreateContextAttribs(attribs, None)
         if not handle:
@@ -102,9 +120,8 @@ class OSMesaLoader:
 
 def _create_egl(device_index: int) -> moderngl.Context:
     try:
-        return moderngl.create_standalone_context(
-            require=GL_VERSION, backend="egl", device_index=device_index
-        )
+        settings: dict[str, Any] = {"backend": "egl", "device_index": device_index}
+        return moderngl.create_standalone_context(require=GL_VERSION, **settings)
     except Exception as exc:  # glcontext raises plain Exceptions
         raise GLContextError(f"no EGL context ({exc}). {EGL_HELP}") from exc
 

@@ -10,7 +10,7 @@ variant a scene needs, so the GLSL that runs models only that scene.
 from __future__ import annotations
 
 import re
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -31,7 +31,7 @@ def shader_dir() -> Path:
     raise FileNotFoundError(f"glshade shaders not found next to {here}")
 
 
-@lru_cache(maxsize=None)
+@cache
 def _read(name: str) -> str:
     path = shader_dir() / name
     if not path.is_file():
@@ -83,9 +83,8 @@ def program_defines(
         "REFLECTION_BLINN": options.reflection == "blinn" and lit and "specular" in terms,
         "MATERIAL_PER_VERTEX": per_vertex_material,
         "LIGHTING_POINT_CENTROID": flat or options.lighting_point == "centroid",
-        "INTERPOLATION": "flat"
-        if flat
-        else ("noperspective" if options.interpolation == "screen" else "smooth"),
+        "INTERPOLATION": "flat" if flat else "smooth",
+        "SCREEN_SPACE": not flat and options.interpolation == "screen",
     }
 
 

@@ -262,7 +262,8 @@ class Renderer:
         fbo = self._framebuffer(rows, cols)
         fbo.use()
         self.ctx.viewport = (0, 0, cols, rows)
-        fbo.clear(*scene.bC.tolist(), 0.0, depth=1.0)
+        r, g, b = scene.bC.tolist()
+        fbo.clear(r, g, b, 0.0, depth=1.0)
         if len(mesh.faces):
             buffers = self._buffers(mesh)
             program = self.program_for(scene, opts)
@@ -310,4 +311,6 @@ class Renderer:
         }
         for name, value in values.items():
             if name in program and value is not None:
-                program[name].write(np.asarray(value, dtype="f4").tobytes())
+                uniform = program[name]
+                assert isinstance(uniform, moderngl.Uniform)
+                uniform.write(np.asarray(value, dtype="f4").tobytes())

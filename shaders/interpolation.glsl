@@ -1,0 +1,14 @@
+// interpolation.glsl: how varyings cross the triangle (SPEC section 6).
+//   INTERPOLATION   smooth (perspective-correct) or flat (flat shading)
+//   SCREEN_SPACE    1: screen-space linear interpolation (the seed's scanline fill)
+// Screen-space interpolation is built from perspective-correct interpolation: a*w
+// interpolated perspective-correctly, times gl_FragCoord.w = 1/w, is a interpolated
+// linearly in screen space. GLSL's noperspective would say it directly, but Mesa 22.3's
+// llvmpipe returns NaN for noperspective varyings of triangles it clips.
+#if SCREEN_SPACE
+#define TO_VARYING(a) ((a) * gl_Position.w)
+#define FROM_VARYING(a) ((a) * gl_FragCoord.w)
+#else
+#define TO_VARYING(a) (a)
+#define FROM_VARYING(a) (a)
+#endif

@@ -1,0 +1,127 @@
+"""Loaders: the seed's .mat format and mesh files through trimesh."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.io
+
+import glshade
+from glshade.demo import icosphere
+
+
+def write_seed_mat(path, n_lights=1):
+    """A small scene in the seed's layout: 3 x n arrays, 1-based uint16 faces, uint8 scalars."""
+    v, f = icosphere(1)
+    c = 0.5 + 0.25 * v
+    scipy.io.savemat(
+        path,
+        {
+            "R": v.T * 10,
+            "F": (f.T + 1).astype(np.uint16),
+            "ka": 0.5 * c.T,
+            "kd": 0.75 * c.T,
+            "ks": c.T,
+            "ncoeff": np.uint8(4),
+            "Ia": np.full((3, 1), 0.75),
+            "S": np.tile(np.array([[15], [40], [60]], np.uint8), (1, n_lights)),
+            "I0": np.ones((3, n_lights), np.uint8),
+            "C": np.array([[0.0], [-60.0], [10.0]]),
+            "K": np.zeros((3, 1)),
+            "u": np.array([[0.0], [0.0], [1.0]]),
+            "f": np.uint8(70),
+            "H": np.uint8(15),
+            "W": np.uint8(15),
+            "M": np.uint16(100),
+            "N": np.uint16(120),
+            "bC": np.ones((3, 1), np.uint8),
+        },
+    )
+    return v * 10, f
+
+
+def test_load_mat_transposes_rebases_and_casts(tmp_path):
+    v, f = write_seed_mat(tmp_path / "s.mat", n_lights=2)
+    scene = glshade.load_mat(tmp_path / "s.mat")
+    np.testing.assert_allclose(scene.mesh.vertices, v)
+    np.testing.assert_array_equal(scene.mesh.faces, f)
+    assert scene.mesh.material.ka.shape == (len(v), 3) and scene.mesh.material.ncoeff == 4.0
+    assert scene.S.shape == (2, 3) and scene.S.dtype == np.float64
+    np.testing.assert_array_equal(scene.S[0], [15, 40, 60])
+    c = scene.camera
+    assert (c.rows, c.cols) == (100, 120)
+    # f/W in float64: 70 * 120 / 15 = 560 (uint8 arithmetic would truncate)
+    assert (c.fx, c.fy, c.cx, c.cy) == (560.0, 70 * 100 / 15, 60.0, 50.0)
+    np.testing.assert_array_equal(scene.bC, [1, 1, 1])
+
+
+def test_load_mat_errors_name_the_field(tmp_path):
+    write_seed_mat(tmp_path / "s.mat")
+    data = scipy.io.loadmat(tmp_path / "s.mat")
+    del data["ks"]
+    scipy.io.savemat(
+        tmp_path / "missing.mat", {k: v for k, v in data.items() if not k.startswith("__")}
+    )
+    with pytest.raises(ValueError, match="ks"):
+        glshade.load_mat(tmp_path / "missing.mat")
+    (tmp_path / "junk.mat").write_bytes(b"MATLAB 5.0 not really" * 10)
+    with pytest.raises(ValueError, match="path"):
+        glshade.load_mat(tmp_path / "junk.mat")
+    data = scipy.io.loadmat(tmp_path / "s.mat")
+    data["F"] = data["F"] + 1000
+    scipy.io.savemat(
+        tmp_path / "range.mat", {k: v for k, v in data.items() if not k.startswith("__")}
+    )
+    with pytest.raises(ValueError, match="faces"):
+        glshade.load_mat(tmp_path / "range.mat")
+
+
+def test_the_seed_duck_loads(duck):
+    assert duck.mesh.vertices.shape == (8758, 3) and duck.mesh.faces.shape == (17504, 3)
+    assert duck.mesh.faces.min() == 0 and duck.mesh.faces.max() == 8757
+    assert duck.mesh.material.per_vertex and duck.mesh.material.ncoeff == 4.0
+    assert (duck.camera.rows, duck.camera.cols) == (1200, 1200)
+    np.testing.assert_allclose(duck.camera.fx, 70 * 1200 / 15)
+    np.testing.assert_array_equal(duck.S, [[15, 40, 60]])
+
+
+def test_load_mesh_uses_vertex_colours_and_overrides(tmp_path):
+    import trimesh
+
+    v, f = icosphere(1)
+    colors = np.tile([[200, 100, 50, 255]], (len(v), 1)).astype(np.uint8)
+    trimesh.Trimesh(v, f, vertex_colors=colors, process=False).export(tmp_path / "m.ply")
+    mesh = glshade.load_mesh(tmp_path / "m.ply", ncoeff=8)
+    c = np.array([200, 100, 50]) / 255
+    np.testing.assert_allclose(mesh.material.ks, np.tile(c, (len(v), 1)))
+    np.testing.assert_allclose(mesh.material.ka, np.tile(0.5 * c, (len(v), 1)))
+    assert mesh.material.ncoeff == 8
+    trimesh.Trimesh(v, f, process=False).export(tmp_path / "m.obj")
+    plain = glshade.load_mesh(tmp_path / "m.obj", kd=(0.1, 0.2, 0.3))
+    np.testing.assert_allclose(plain.material.kd, [0.1, 0.2, 0.3])
+    np.testing.assert_allclose(plain.material.ks, [0.8, 0.8, 0.8])
+    assert len(plain.faces) == len(f)
+
+
+def test_load_mesh_errors(tmp_path):
+    with pytest.raises(FileNotFoundError, match="path"):
+        glshade.load_mesh(tmp_path / "nope.obj")
+    (tmp_path / "bad.ply").write_bytes(b"ply\nformat nonsense\n")
+    with pytest.raises(ValueError, match="path"):
+        glshade.load_mesh(tmp_path / "bad.ply")
+
+
+def test_png_writing_is_atomic(tmp_path, monkeypatch):
+    from glshade.image import write_png
+
+    path = write_png(tmp_path / "a" / "x.png", np.zeros((4, 5, 3), np.uint8))
+    assert path.is_file()
+    from PIL import Image as PILImage
+
+    def boom(self, fp, *a, **k):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(PILImage.Image, "save", boom)
+    with pytest.raises(OSError):
+        write_png(tmp_path / "b.png", np.zeros((4, 5, 3), np.uint8))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a"]  # no partial or temp file
