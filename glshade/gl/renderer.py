@@ -18,55 +18,19 @@ import numpy as np
 
 from .. import camera as cam
 from ..image import Image
-from ..normals import face_normals, vertex_normals
+from ..prepare import (
+    EPS_DISTANCE_REL,
+    clip_matrix,
+    corner_attributes,
+    mesh_normals,
+    origin_and_scale,
+    painter_order,
+)
 from ..scene import Mesh, RenderOptions, Scene, make_options
 from .context import create_context
 from .program import ProgramCache, program_defines, shader_files
 
 MESH_CACHE_SIZE = 8  # meshes whose GPU buffers are kept; older ones are released
-EPS_DISTANCE_REL = 1e-6  # lights/camera closer than this x the scene size are "at" P
-
-
-def scene_origin_and_scale(mesh: Mesh) -> tuple[np.ndarray, float]:
-    """The mesh's box centre (the origin the GPU works relative to) and its diagonal."""
-    lo, hi = mesh.bounds
-    return (lo + hi) / 2.0, max(float(np.linalg.norm(hi - lo)), 1e-30)
-
-
-def distance_epsilon(mesh: Mesh) -> float:
-    """SPEC section 5's 'within epsilon of P', scaled to the scene."""
-    return EPS_DISTANCE_REL * scene_origin_and_scale(mesh)[1]
-
-
-def mesh_normals(mesh: Mesh) -> np.ndarray:
-    """(V, 3) the mesh's own normals, or area-weighted vertex normals."""
-    return mesh.normals if mesh.normals is not None else vertex_normals(mesh.vertices, mesh.faces)
-
-
-def expanded_attributes(mesh: Mesh, normals: np.ndarray, flat: bool) -> dict[str, np.ndarray]:
-    """Per-corner (3T, k) attributes for the centroid lighting point (seed) and flat shading.
-
-    flat: face normals and the face's mean material; else vertex normals and materials.
-    """
-    F = mesh.faces
-    corners = F.reshape(-1)
-    out = {"in_position": mesh.vertices[corners]}
-    centroid = mesh.vertices[F].mean(axis=1)
-    out["in_centroid"] = np.repeat(centroid, 3, axis=0)
-    if flat:
-        out["in_normal"] = np.repeat(_unit_rows(face_normals(mesh.vertices, F)), 3, axis=0)
-    else:
-        out["in_normal"] = normals[corners]
-    if mesh.material.per_vertex:
-        mat = mesh.material.per_vertex_arrays(len(mesh.vertices))
-        per_corner = np.repeat(mat[F].mean(axis=1), 3, axis=0) if flat else mat[corners]
-        out["in_ka"], out["in_kd"], out["in_ks"] = np.split(per_corner, 3, axis=1)
-    return out
-
-
-def _unit_rows(v: np.ndarray) -> np.ndarray:
-    n = np.linalg.norm(v, axis=1, keepdims=True)
-    return np.where(n > 0, v / np.where(n > 0, n, 1.0), 0.0)
 
 
 class _MeshBuffers:
@@ -74,7 +38,7 @@ class _MeshBuffers:
 
     def __init__(self, ctx: moderngl.Context, mesh: Mesh) -> None:
         self.ctx = ctx
-        self.origin, self.scale = scene_origin_and_scale(mesh)
+        self.origin, self.scale = origin_and_scale(mesh)
         self.n_faces = len(mesh.faces)
         self._mesh = weakref.ref(mesh)
         self._normals: np.ndarray | None = None
@@ -96,7 +60,7 @@ class _MeshBuffers:
                     attrs["in_ka"], attrs["in_kd"], attrs["in_ks"] = np.split(mat, 3, axis=1)
                 ibo = self.ctx.buffer(mesh.faces.astype("u4").tobytes())
             else:
-                attrs = expanded_attributes(mesh, self.normals(mesh), flat=kind == "flat")
+                attrs = corner_attributes(mesh, self.normals(mesh), flat=kind == "flat")
                 ibo = None
             for key in ("in_position", "in_centroid"):
                 if key in attrs:
@@ -127,8 +91,7 @@ class _MeshBuffers:
 
     def write_painter_order(self, mesh: Mesh, kind: str, camera: cam.Camera) -> None:
         """Triangles sorted by mean vertex depth, farthest first (the seed's visibility)."""
-        zc = cam.world_to_camera(mesh.vertices, camera)[:, 2]
-        order = np.argsort(-zc[mesh.faces].mean(axis=1), kind="stable")
+        order = painter_order(mesh, camera)
         if kind == "indexed":
             indices = mesh.faces[order]
         else:
@@ -294,8 +257,7 @@ class Renderer:
         self, program: moderngl.Program, scene: Scene, opts: RenderOptions, buffers: _MeshBuffers
     ) -> None:
         mesh, camera, origin = scene.mesh, scene.camera, buffers.origin
-        near, far = cam.near_far(camera, mesh.bounds)
-        clip = cam.clip_from_world(camera, origin, near, far, opts.pixel_shift)
+        clip = clip_matrix(scene, opts, origin)
         values: dict[str, Any] = {
             "u_clip_from_world": clip.T,  # GL reads matrices column by column
             "u_ambient_intensity": scene.Ia,
