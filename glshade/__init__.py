@@ -5,17 +5,20 @@ from __future__ import annotations
 from typing import Any
 
 from . import camera, lighting, normals
+from .compare import Comparison, compare
 from .demo import demo_scene
 from .gl import GLContextError, Renderer
 from .image import Image
 from .io import load_mat, load_mesh
 from .normals import vertex_normals
+from .reference import render_reference
 from .scene import Camera, Material, Mesh, PointLight, RenderOptions, Scene
 
 __version__ = "0.1.0"
 
 __all__ = [
     "Camera",
+    "Comparison",
     "GLContextError",
     "Image",
     "Material",
@@ -25,12 +28,14 @@ __all__ = [
     "Renderer",
     "Scene",
     "camera",
+    "compare",
     "demo_scene",
     "lighting",
     "load_mat",
     "load_mesh",
     "normals",
     "render",
+    "render_reference",
     "vertex_normals",
 ]
 

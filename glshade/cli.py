@@ -1,4 +1,4 @@
-"""The `glshade` command: demo | render | shader."""
+"""The `glshade` command: demo | render | parity | shader."""
 
 from __future__ import annotations
 
@@ -242,6 +242,31 @@ def cmd_render(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_parity(args: argparse.Namespace) -> int:
+    from .compare import compare, heatmap
+    from .reference import render_reference
+
+    scene = _scene(_load(args.input), args)
+    opts = _options(args)
+    renderer = _renderer(args)
+    t0 = time.perf_counter()
+    gl = renderer.render(scene, opts)
+    t1 = time.perf_counter()
+    cpu = render_reference(scene, opts)
+    t2 = time.perf_counter()
+    c = compare(gl, cpu, tol=args.tol)
+    print(
+        f"{opts.shading}/{'+'.join(sorted(opts.terms))}, preset {opts.preset}, "
+        f"{gl.shape[0]}x{gl.shape[1]}: GPU ({renderer.backend}) {1e3 * (t1 - t0):.1f} ms, "
+        f"CPU reference {1e3 * (t2 - t1):.1f} ms"
+    )
+    print(c.table())
+    path = write_png(args.out, heatmap(gl, cpu))
+    print(f"{path}  difference heat-map (black 0, yellow {c.max_abs:.3g}; cyan: coverage)")
+    renderer.release()
+    return 0
+
+
 def cmd_shader(args: argparse.Namespace) -> int:
     from .gl.program import shader_sources
 
@@ -285,6 +310,19 @@ def build_parser() -> argparse.ArgumentParser:
     _add_render_options(p)
     _add_scene_options(p)
     p.set_defaults(func=cmd_render)
+
+    p = sub.add_parser("parity", help="render on the GPU and the CPU reference and compare")
+    p.add_argument(
+        "input",
+        nargs="?",
+        default="demo",
+        help="'demo' (built-in), a seed .mat, or a mesh file trimesh reads",
+    )
+    p.add_argument("--out", "-o", default="out/parity.png", help="heat-map PNG path")
+    p.add_argument("--tol", type=float, default=1e-4, help="colour difference counted as off")
+    _add_render_options(p)
+    _add_scene_options(p)
+    p.set_defaults(func=cmd_parity)
 
     p = sub.add_parser("shader", help="print the specialised GLSL that runs for a scene")
     p.add_argument("--lights", type=int, default=1, help="number of point lights")

@@ -1,0 +1,111 @@
+"""Parity metrics between two renders of one scene, and a difference heat-map."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from .image import Image
+
+__all__ = ["Comparison", "compare"]
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """How two Images of the same scene differ.
+
+    Colour figures are over pixels both cover, on the float output; lsb on the 8-bit one.
+    outliers: pixels both cover whose float colours differ by more than ``tol``.
+    """
+
+    covered: int  # pixels covered by either
+    coverage_mismatch: int
+    coverage_mismatch_share: float
+    max_abs: float
+    mean_abs: float
+    rmse: float
+    max_lsb: int
+    outliers: int
+    tol: float
+    depth_max_rel: float
+    psnr: float
+    ssim: float
+
+    def as_dict(self) -> dict[str, float | int]:
+        return asdict(self)
+
+    def table(self) -> str:
+        """A two-column text table."""
+        rows = [
+            ("pixels covered (either)", f"{self.covered}"),
+            (
+                "coverage mismatches",
+                f"{self.coverage_mismatch} ({100 * self.coverage_mismatch_share:.4f}% of covered)",
+            ),
+            ("max |difference|", f"{self.max_abs:.3g}"),
+            ("mean |difference|", f"{self.mean_abs:.3g}"),
+            ("RMSE", f"{self.rmse:.3g}"),
+            (f"pixels above {self.tol:g}", f"{self.outliers}"),
+            ("8-bit max difference", f"{self.max_lsb} LSB"),
+            ("depth max relative diff.", f"{self.depth_max_rel:.3g}"),
+            ("PSNR (8-bit range)", f"{self.psnr:.2f} dB"),
+            ("SSIM", f"{self.ssim:.6f}"),
+        ]
+        width = max(len(r[0]) for r in rows)
+        return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
+
+
+def compare(a: Image, b: Image, tol: float = 1e-4) -> Comparison:
+    """Compare two renders (same size): coverage, colour, depth, PSNR and SSIM."""
+    from skimage.metrics import peak_signal_noise_ratio, structural_similarity
+
+    if a.shape != b.shape:
+        raise ValueError(f"b: shape {b.shape} differs from a's {a.shape}")
+    both = a.mask & b.mask
+    either = a.mask | b.mask
+    mismatch = int((a.mask != b.mask).sum())
+    diff = np.abs(a.color.astype(np.float64) - b.color.astype(np.float64))[both]
+    lsb = np.abs(a.to_uint8().astype(np.int16) - b.to_uint8().astype(np.int16))[both]
+    da, db = a.depth[both].astype(np.float64), b.depth[both].astype(np.float64)
+    ua, ub = a.to_uint8(), b.to_uint8()
+    with np.errstate(divide="ignore"):
+        psnr = (
+            float(peak_signal_noise_ratio(ua, ub, data_range=255))
+            if (ua != ub).any()
+            else float("inf")
+        )
+    ssim = (
+        float(structural_similarity(ua, ub, channel_axis=2, data_range=255))
+        if min(a.shape) >= 7
+        else float("nan")
+    )
+    n = int(either.sum())
+    return Comparison(
+        covered=n,
+        coverage_mismatch=mismatch,
+        coverage_mismatch_share=mismatch / n if n else 0.0,
+        max_abs=float(diff.max()) if diff.size else 0.0,
+        mean_abs=float(diff.mean()) if diff.size else 0.0,
+        rmse=float(np.sqrt((diff**2).mean())) if diff.size else 0.0,
+        max_lsb=int(lsb.max()) if lsb.size else 0,
+        outliers=int((diff.max(axis=1) > tol).sum()) if diff.size else 0,
+        tol=tol,
+        depth_max_rel=float((np.abs(da - db) / np.maximum(np.abs(db), 1e-30)).max())
+        if da.size
+        else 0.0,
+        psnr=psnr,
+        ssim=ssim,
+    )
+
+
+def heatmap(a: Image, b: Image, scale: float | None = None) -> np.ndarray:
+    """(M, N, 3) uint8: |a - b| (largest channel) from black through red to yellow,
+    scaled to ``scale`` (default: the largest difference); coverage mismatches in cyan."""
+    d = np.abs(a.color.astype(np.float64) - b.color.astype(np.float64)).max(axis=2)
+    d[~(a.mask & b.mask)] = 0.0
+    top = scale if scale else max(float(d.max()), 1e-30)
+    t = np.clip(d / top, 0.0, 1.0)
+    out = np.stack([np.clip(2 * t, 0, 1), np.clip(2 * t - 1, 0, 1), np.zeros_like(t)], axis=2)
+    out[a.mask != b.mask] = (0.0, 1.0, 1.0)
+    return np.rint(out * 255).astype(np.uint8)
