@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from .compare import Comparison, compare
 from .scene import Scene
 
@@ -31,33 +33,40 @@ def assert_parity(
 ) -> Comparison:
     """Render ``scene`` on the GPU and with the CPU reference and assert they agree.
 
-    Coverage may differ, and colours may exceed ``tol`` (and ``lsb``), on at most
-    ``share`` of the covered pixels: where the GPU's float32 vertex transform snaps a
-    vertex to another 1/256-pixel cell than float64 does, another triangle can win a
-    pixel. Everywhere else: colour within ``tol``, 8-bit within ``lsb``, depth within
-    ``depth_rtol``. Returns the Comparison.
+    On every pixel both cover: colour within ``tol``, 8-bit within ``lsb``, depth within
+    ``depth_rtol`` relative, and coverage the same, except on *ambiguous* pixels (an edge
+    within 1.5/256 pixel of the centre, see glshade.reference.ambiguous_pixels), where the
+    GPU's float32 vertex transform may snap a vertex to another sub-pixel cell than
+    float64 does and so hand the pixel to another triangle. Coverage mismatches must
+    also stay within ``share`` of the covered pixels. Returns the Comparison.
     """
     from . import render as gpu_render
-    from .reference import render_reference
+    from .reference import ambiguous_pixels, render_reference
 
     gl = renderer.render(scene, **options) if renderer is not None else gpu_render(scene, **options)
     cpu = render_reference(scene, **options)
     c = compare(gl, cpu, tol=tol)
-    allowed = int(share * c.covered)
+    ambiguous = ambiguous_pixels(scene, **options)
     both = gl.mask & cpu.mask
-    d = abs(gl.color.astype("f8") - cpu.color.astype("f8")).max(axis=2)
-    good = both & (d <= tol)  # pixels where the same triangle won
-    lsb_diff = abs(gl.to_uint8().astype(int) - cpu.to_uint8().astype(int)).max(axis=2)
-    rel = abs(gl.depth.astype("f8") - cpu.depth) / cpu.depth.clip(min=1e-30)
-    problems = []
-    if c.coverage_mismatch > allowed:
-        problems.append(f"{c.coverage_mismatch} coverage mismatches (allowed {allowed})")
-    if c.outliers > allowed:
-        problems.append(f"{c.outliers} pixels differ by more than {tol:g} (allowed {allowed})")
-    if (lsb_diff[both] > lsb).sum() > allowed:
-        problems.append(f"{int((lsb_diff[both] > lsb).sum())} pixels beyond {lsb} LSB")
-    if good.any() and rel[good].max() > depth_rtol:
-        problems.append(f"depth differs by {rel[good].max():.3g} relative (tol {depth_rtol:g})")
+    d = np.abs(gl.color.astype(np.float64) - cpu.color.astype(np.float64)).max(axis=2)
+    lsb_diff = np.abs(gl.to_uint8().astype(int) - cpu.to_uint8().astype(int)).max(axis=2)
+    rel = np.abs(gl.depth.astype(np.float64) - cpu.depth) / np.maximum(cpu.depth, 1e-30)
+    checks = {
+        "coverage differs": gl.mask != cpu.mask,
+        f"colour differs by more than {tol:g}": both & (d > tol),
+        f"8-bit colour differs by more than {lsb} LSB": both & (lsb_diff > lsb),
+        f"depth differs by more than {depth_rtol:g} relative": both & (rel > depth_rtol),
+    }
+    problems = [
+        f"{what} at {int((bad & ~ambiguous).sum())} unambiguous pixels"
+        for what, bad in checks.items()
+        if (bad & ~ambiguous).any()
+    ]
+    if c.coverage_mismatch > share * c.covered:
+        problems.append(
+            f"{c.coverage_mismatch} coverage mismatches exceed {share:.2%} of "
+            f"{c.covered} covered pixels"
+        )
     if problems:
         raise AssertionError(
             "GPU and CPU reference disagree: " + "; ".join(problems) + "\n" + c.table()

@@ -3,8 +3,9 @@
 SPEC section 7 in the terms measured on Mesa 22.3's llvmpipe (scripts/measure_coverage.py):
 vertices snap to 1/256 pixel (8 sub-pixel bits, round to nearest) in GL window
 coordinates; a pixel centre exactly on an edge belongs to the triangle when the edge is a
-left edge, or a top edge in image coordinates (row 0 at the top; in GL's y-up window
-coordinates that is the bottom edge). Zero-area triangles cover nothing. Coverage uses
+left edge or a bottom edge, as seen on screen (in image coordinates, rows down, the
+interior is above a bottom edge; in GL's y-up window coordinates it is the edge of least
+y). Zero-area triangles cover nothing. Coverage uses
 the snapped positions; attributes interpolate from the unsnapped ones, as llvmpipe's do
 (measured: 4e-6 against 3e-4 with snapped weights).
 
@@ -25,17 +26,24 @@ HALF = ONE // 2
 CHUNK_CANDIDATES = 1 << 21  # candidate (triangle, pixel) pairs evaluated at once
 
 
-def snap(v: np.ndarray) -> np.ndarray:
-    """Window coordinates (pixels) to fixed point, round to nearest, ties to even."""
-    return np.rint(v * ONE).astype(np.int64)
+def snap(v: np.ndarray, bits: int = SUBPIXEL_BITS) -> np.ndarray:
+    """Window coordinates (pixels) to 1/256-pixel fixed point, rounded to nearest.
+
+    bits < 8 rounds to a coarser grid first (for scripts/measure_coverage.py).
+    """
+    step = 1 << (SUBPIXEL_BITS - bits)
+    return np.rint(v * (ONE // step)).astype(np.int64) * step
 
 
-def edge_equations(X: np.ndarray, Y: np.ndarray) -> tuple[np.ndarray, ...]:
+def edge_equations(
+    X: np.ndarray, Y: np.ndarray, left: bool = True, bottom: bool = True
+) -> tuple[np.ndarray, ...]:
     """Edge k (opposite corner k) as E_k(p) = A_k px + B_k py + C_k, positive inside.
 
     X, Y: (T, 3) int64 fixed-point image coordinates (y down). Returns A, B, C, bias
     (T, 3) int64 and area2 (T,) = twice the signed area. A centre is covered when
-    E_k >= bias_k for every k; bias is 0 on left and top edges, 1 elsewhere.
+    E_k >= bias_k for every k; bias is 0 on left and bottom edges, 1 elsewhere (``left``
+    and ``bottom`` False flip the rule to right and top edges, for the measurement script).
     """
     xa, ya = X[:, [1, 2, 0]], Y[:, [1, 2, 0]]
     xb, yb = X[:, [2, 0, 1]], Y[:, [2, 0, 1]]
@@ -45,23 +53,35 @@ def edge_equations(X: np.ndarray, Y: np.ndarray) -> tuple[np.ndarray, ...]:
     area2 = A[:, 0] * X[:, 0] + B[:, 0] * Y[:, 0] + C[:, 0]
     sign = np.sign(area2)[:, None]
     A, B, C = A * sign, B * sign, C * sign
-    top_left = (A > 0) | ((A == 0) & (B > 0))  # interior to the right, or below
-    bias = np.where(top_left, 0, 1)
+    inward_x = A if left else -A  # > 0: the interior is to the right (a left edge)
+    inward_up = -B if bottom else B  # > 0: the interior is above (rows down: a bottom edge)
+    keep = (inward_x > 0) | ((A == 0) & (inward_up > 0))
+    bias = np.where(keep, 0, 1)
     return A, B, C, bias, np.abs(area2)
 
 
 def rasterize(
-    X: np.ndarray, Y: np.ndarray, rows: int, cols: int
+    X: np.ndarray,
+    Y: np.ndarray,
+    rows: int,
+    cols: int,
+    margin: float = 0.0,
+    rule: tuple[bool, bool] = (True, True),
 ) -> Iterator[tuple[np.ndarray, np.ndarray]]:
     """Covered pixels of (T, 3) fixed-point triangles, yielded chunk by chunk.
 
     Yields (tri, pixel): triangle index (F,) and flat pixel index row * cols + col (F,).
+    margin: move every edge outward by this many fixed-point units (negative: inward);
+    0 is the rasteriser llvmpipe matches. rule: (left, bottom) tie rule, see edge_equations.
     """
-    A, B, C, bias, area2 = edge_equations(X, Y)
-    c_lo = np.maximum(-((HALF - X.min(axis=1)) // ONE), 0)  # ceil((xmin - 1/2) / 1)
-    c_hi = np.minimum((X.max(axis=1) - HALF) // ONE, cols - 1)
-    r_lo = np.maximum(-((HALF - Y.min(axis=1)) // ONE), 0)
-    r_hi = np.minimum((Y.max(axis=1) - HALF) // ONE, rows - 1)
+    A, B, C, bias, area2 = edge_equations(X, Y, *rule)
+    if margin:
+        bias = bias - np.rint(margin * np.hypot(A, B)).astype(np.int64)
+    pad = int(np.ceil(max(margin, 0.0) * 2))
+    c_lo = np.maximum(-((HALF + pad - X.min(axis=1)) // ONE), 0)  # ceil((xmin - 1/2) / 1)
+    c_hi = np.minimum((X.max(axis=1) + pad - HALF) // ONE, cols - 1)
+    r_lo = np.maximum(-((HALF + pad - Y.min(axis=1)) // ONE), 0)
+    r_hi = np.minimum((Y.max(axis=1) + pad - HALF) // ONE, rows - 1)
     bw, bh = c_hi - c_lo + 1, r_hi - r_lo + 1
     live = np.nonzero((area2 > 0) & (bw > 0) & (bh > 0))[0]
     if len(live) == 0:

@@ -99,6 +99,43 @@ def _weights(
     return coeff, 1.0 / inv_w
 
 
+def _triangles(scene: Scene, opts: RenderOptions) -> tuple[np.ndarray, ...]:
+    """Corner clip coordinates (T, 3, 4), and the near/far-clipped sub-triangles."""
+    mesh = scene.mesh
+    origin, _ = origin_and_scale(mesh)
+    clip_from_world = clip_matrix(scene, opts, origin)
+    vertex_clip = np.concatenate([mesh.vertices - origin, np.ones((len(mesh.vertices), 1))], 1)
+    corner_clip = (vertex_clip @ clip_from_world.T)[mesh.faces]  # like gl_Position
+    return (corner_clip, *clip_near_far(corner_clip))
+
+
+AMBIGUITY_UNITS = 1.5  # fixed-point units (1/256 px) a float32 transform may move an edge
+
+
+def ambiguous_pixels(
+    scene: Scene, options: RenderOptions | None = None, **kwargs: Any
+) -> np.ndarray:
+    """(M, N) bool: pixels whose coverage changes when every edge moves by 1.5/256 pixel.
+
+    The GPU transforms vertices in float32, the reference in float64; where an edge passes
+    this close to a pixel centre the two may snap it to different sides, and another
+    triangle can win the pixel. Parity checks report such pixels apart.
+    """
+    opts = make_options(options, **kwargs)
+    rows, cols = scene.camera.rows, scene.camera.cols
+    if len(scene.mesh.faces) == 0:
+        return np.zeros((rows, cols), dtype=bool)
+    _, _, pos, _ = _triangles(scene, opts)
+    X, Y, *_ = _window(pos, rows, cols)
+    counts = []
+    for margin in (AMBIGUITY_UNITS, -AMBIGUITY_UNITS):
+        n = np.zeros(rows * cols, dtype=np.int64)
+        for _tri, pixel in rasterize(X, Y, rows, cols, margin):
+            n += np.bincount(pixel, minlength=rows * cols)
+        counts.append(n)
+    return (counts[0] != counts[1]).reshape(rows, cols)
+
+
 def render_reference(scene: Scene, options: RenderOptions | None = None, **kwargs: Any) -> Image:
     """Render ``scene`` on the CPU; the same arguments and result as glshade.render."""
     if not isinstance(scene, Scene):
@@ -115,11 +152,7 @@ def render_reference(scene: Scene, options: RenderOptions | None = None, **kwarg
 
     origin, _ = origin_and_scale(mesh)
     F = mesh.faces
-    clip_from_world = clip_matrix(scene, opts, origin)
-    vertex_clip = np.concatenate([mesh.vertices - origin, np.ones((len(mesh.vertices), 1))], 1)
-    vertex_clip = vertex_clip @ clip_from_world.T  # (V, 4), like gl_Position
-    corner_clip = vertex_clip[F]  # (T, 3, 4)
-    src, pos, bary = clip_near_far(corner_clip)
+    corner_clip, src, pos, bary = _triangles(scene, opts)
     if opts.visibility == "painter":
         rank_of_face = np.empty(len(F), dtype=np.int64)
         rank_of_face[painter_order(mesh, camera)] = np.arange(len(F))
