@@ -16,6 +16,7 @@ from collections.abc import Iterable
 import numpy as np
 
 EPSILON = 1e-6  # a shorter normal has no orientation
+EPS_COS = 1e-6  # N.L this small is 0: the light grazes the surface
 EPS_DISTANCE = 1e-9  # default: a light or camera this close to P is "at" P
 
 Quadratic = tuple[float, float, float] | None
@@ -35,13 +36,21 @@ def attenuation_factor(d: np.ndarray, attenuation: Quadratic = None) -> np.ndarr
     return 1.0 / (c0 + c1 * d + c2 * d * d)
 
 
-def phong_factor(r_dot_v: np.ndarray, ncoeff: float) -> np.ndarray:
-    """max(R.V, 0)^n with 0^0 = 1; clamped to 1 against rounding, no NaN for huge n."""
+def phong_factor(R: np.ndarray, V: np.ndarray, ncoeff: float) -> np.ndarray:
+    """max(R.V, 0)^n for unit R, V (..., 3), with 0^0 = 1, computed as the shader does:
+    1 - R.V = |R - V|^2 / 2 without cancellation, exp(n log(R.V)) without NaN."""
+    r_dot_v = np.einsum("...j,...j->...", R, V)
     if ncoeff == 0.0:
         return np.ones_like(r_dot_v)  # max(R.V, 0)^0 = 1, R.V <= 0 included
-    c = np.clip(r_dot_v, 0.0, 1.0)  # rounding can push R.V just past 1
-    with np.errstate(under="ignore"):
-        return np.where(c > 0.0, c**ncoeff, 0.0)
+    d = R - V
+    x = 0.5 * np.einsum("...j,...j->...", d, d)  # 1 - R.V
+    with np.errstate(divide="ignore", invalid="ignore", under="ignore"):
+        log_c = np.where(
+            x < 0.01,
+            -x * (1.0 + x * (0.5 + x * (1.0 / 3.0 + 0.25 * x))),  # log(1 - x)
+            np.log(np.where(r_dot_v > 0.0, r_dot_v, 1.0)),
+        )
+        return np.where(r_dot_v > 0.0, np.exp(ncoeff * log_c), 0.0)
 
 
 def ambient_light(ka: np.ndarray, Ia: np.ndarray) -> np.ndarray:
@@ -99,13 +108,15 @@ def specular_light(
     V = to_camera / np.where(seen, dc, 1.0)
     L, d, lit = _light_vectors(P, S, eps)
     n_dot_l = np.einsum("...j,...lj->...l", N, L)
+    Vl = np.broadcast_to(V[..., None, :], L.shape)
     if blinn:
-        r_dot_v = np.einsum("...j,...lj->...l", N, safe_normalize(L + V[..., None, :]))
+        Nl = np.broadcast_to(N[..., None, :], L.shape)
+        factor = phong_factor(Nl, safe_normalize(L + Vl), ncoeff)  # (N.H)^n
     else:
         R = 2.0 * n_dot_l[..., None] * N[..., None, :] - L
-        r_dot_v = np.einsum("...lj,...j->...l", R, V)
-    on = lit & (n_dot_l > 0.0) & seen  # [N.L > 0]: no highlight from behind
-    w = np.where(on, attenuation_factor(d, attenuation) * phong_factor(r_dot_v, ncoeff), 0.0)
+        factor = phong_factor(R, Vl, ncoeff)  # (R.V)^n
+    on = lit & (n_dot_l > EPS_COS) & seen  # [N.L > 0]: no highlight from behind
+    w = np.where(on, attenuation_factor(d, attenuation) * factor, 0.0)
     return np.asarray(ks) * (w @ I0)
 
 

@@ -9,6 +9,7 @@
 // All positions are world space relative to the scene origin (see glshade/camera.py).
 
 const float EPSILON = 1e-6;         // a shorter normal has no orientation
+const float EPS_COS = 1e-6;         // N.L this small is 0: the light grazes the surface
 
 uniform vec3 u_ambient_intensity;   // Ia
 uniform vec3 u_camera_position;     // C
@@ -35,10 +36,18 @@ float attenuation_factor(float d) {
 #endif
 }
 
-float phong_factor(float r_dot_v, float ncoeff) {
+// max(R.V, 0)^n for unit R and V. Near the highlight, float32 R.V has lost the digits a
+// large n magnifies; 1 - R.V = |R - V|^2 / 2 keeps them, and exp(n log(R.V)) underflows
+// to 0 for huge n, never NaN (pow(0, n) is undefined in GLSL).
+float phong_factor(vec3 R, vec3 V, float ncoeff) {
     if (ncoeff == 0.0) return 1.0;  // max(R.V, 0)^0 = 1, R.V <= 0 included
-    float c = clamp(r_dot_v, 0.0, 1.0);  // rounding can push R.V just past 1
-    return c > 0.0 ? pow(c, ncoeff) : 0.0;  // pow(0, n) is undefined in GLSL
+    float r_dot_v = dot(R, V);
+    if (r_dot_v <= 0.0) return 0.0;
+    vec3 d = R - V;
+    float x = 0.5 * dot(d, d);  // 1 - R.V
+    float log_c = x < 0.01 ? -x * (1.0 + x * (0.5 + x * (1.0 / 3.0 + 0.25 * x)))  // log(1 - x)
+                           : log(r_dot_v);
+    return exp(ncoeff * log_c);
 }
 
 vec3 ambient_light(vec3 ka, vec3 Ia) {
@@ -71,14 +80,14 @@ vec3 specular_light(vec3 P, vec3 N, vec3 C, vec3 ks, float ncoeff,
         if (d <= u_eps_distance) continue;  // a light at P adds nothing
         vec3 L = to_light / d;
         float n_dot_l = dot(N, L);
-        if (n_dot_l <= 0.0) continue;  // [N.L > 0]: no highlight from behind
+        if (n_dot_l <= EPS_COS) continue;  // [N.L > 0]: no highlight from behind
 #if REFLECTION_BLINN
-        float r_dot_v = dot(N, safe_normalize(L + V));
+        float factor = phong_factor(N, safe_normalize(L + V), ncoeff);  // (N.H)^n
 #else
         vec3 R = 2.0 * n_dot_l * N - L;
-        float r_dot_v = dot(R, V);
+        float factor = phong_factor(R, V, ncoeff);  // (R.V)^n
 #endif
-        total += attenuation_factor(d) * I0[i] * phong_factor(r_dot_v, ncoeff);
+        total += attenuation_factor(d) * I0[i] * factor;
     }
     return ks * total;
 }
