@@ -80,12 +80,20 @@ def near_far(camera: Camera, bounds: np.ndarray) -> tuple[float, float]:
 
 
 def clip_from_world(
-    camera: Camera, origin: np.ndarray, near: float, far: float, shift: float = 0.0
+    camera: Camera,
+    origin: np.ndarray,
+    near: float,
+    far: float,
+    shift: float = 0.0,
+    reversed_z: bool = False,
 ) -> np.ndarray:
     """(4, 4) float64 matrix taking [P - origin, 1] to GL clip coordinates.
 
     Clip x, y reproduce SPEC section 2's pixel mapping (GL window y points up, the one
-    flip happens at readback); clip w = zc; z maps [near, far] to NDC [-1, 1].
+    flip happens at readback); clip w = zc. z maps [near, far] to NDC [-1, 1], or with
+    reversed_z (for glClipControl's zero-to-one depth and a float depth buffer) to [1, 0]:
+    the float's precision then follows the depth, and distant surfaces 1e-3 apart do
+    not z-fight.
     """
     M, N = camera.rows, camera.cols
     cx, cy = camera.cx - shift, camera.cy - shift
@@ -93,7 +101,9 @@ def clip_from_world(
         [
             [2.0 * camera.fx / N, 0.0, 2.0 * cx / N - 1.0, 0.0],
             [0.0, 2.0 * camera.fy / M, 1.0 - 2.0 * cy / M, 0.0],
-            [0.0, 0.0, (far + near) / (far - near), -2.0 * far * near / (far - near)],
+            [0.0, 0.0, -near / (far - near), far * near / (far - near)]
+            if reversed_z
+            else [0.0, 0.0, (far + near) / (far - near), -2.0 * far * near / (far - near)],
             [0.0, 0.0, 1.0, 0.0],
         ]
     )

@@ -64,7 +64,9 @@ def painter_order(mesh: Mesh, camera: cam.Camera) -> np.ndarray:
     return np.argsort(-zc[mesh.faces].mean(axis=1), kind="stable")
 
 
-def clip_matrix(scene: Scene, options: RenderOptions, origin: np.ndarray) -> np.ndarray:
+def clip_matrix(
+    scene: Scene, options: RenderOptions, origin: np.ndarray, reversed_z: bool = False
+) -> np.ndarray:
     """(4, 4) float64: [P - origin, 1] to GL clip coordinates, near/far from the bounds."""
     near, far = cam.near_far(scene.camera, scene.mesh.bounds)
-    return cam.clip_from_world(scene.camera, origin, near, far, options.pixel_shift)
+    return cam.clip_from_world(scene.camera, origin, near, far, options.pixel_shift, reversed_z)

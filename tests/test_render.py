@@ -208,3 +208,15 @@ def test_resolution_beyond_the_context_limit_is_named(renderer):
     scene = glshade.Scene(mesh=glshade.Mesh(np.eye(3), [[0, 1, 2]]), camera=camera)
     with pytest.raises(ValueError, match=f"N: .*limit of {renderer.max_size}"):
         renderer.render(scene)
+
+
+def test_classic_depth_buffer_path_renders_the_same(renderer):
+    """Where glClipControl is missing the Renderer falls back to a 24-bit depth buffer."""
+    scene = glshade.demo_scene(64, 80)
+    with glshade.Renderer(reversed_z=False) as classic:
+        assert not classic.reversed_z
+        for shading in ("flat", "gouraud", "phong"):
+            a, b = renderer.render(scene, shading=shading), classic.render(scene, shading=shading)
+            np.testing.assert_array_equal(a.mask, b.mask)
+            assert np.abs(a.color - b.color).max() < 1e-6
+    renderer.make_current()

@@ -29,6 +29,7 @@ from ..prepare import (
 from ..scene import Mesh, RenderOptions, Scene, make_options
 from .context import create_context
 from .program import ProgramCache, program_defines, shader_files
+from .rawgl import GL_LOWER_LEFT, GL_ZERO_TO_ONE, FloatDepthBuffer, RawGL
 
 MESH_CACHE_SIZE = 8  # meshes whose GPU buffers are kept; older ones are released
 
@@ -115,20 +116,66 @@ class _MeshBuffers:
         return self._mesh() is not None
 
 
+class _Target:
+    """The render target: RGBA32F colour (rgb, camera depth in a) and a depth buffer,
+    float32 for reversed-Z (``gl`` given) or moderngl's own otherwise."""
+
+    def __init__(self, ctx: moderngl.Context, gl: RawGL | None, rows: int, cols: int) -> None:
+        self.ctx = ctx
+        self.size = (rows, cols)
+        self.color = ctx.renderbuffer((cols, rows), components=4, dtype="f4")
+        self.depth: Any
+        if gl is not None:
+            self.fbo = ctx.framebuffer(color_attachments=[self.color])
+            self.depth = FloatDepthBuffer(gl, self.fbo, (cols, rows))
+        else:
+            self.depth = ctx.depth_renderbuffer((cols, rows))
+            self.fbo = ctx.framebuffer(color_attachments=[self.color], depth_attachment=self.depth)
+        self.fbo.use()
+
+    def clear(self, background: np.ndarray) -> None:
+        self.fbo.use()
+        self.ctx.viewport = (0, 0, self.size[1], self.size[0])
+        r, g, b = background.tolist()
+        self.fbo.clear(r, g, b, 0.0, depth=1.0)  # alpha 0: no depth, not covered
+        if isinstance(self.depth, FloatDepthBuffer):
+            self.depth.clear(0.0)  # reversed-Z: 0 is the far plane
+
+    def release(self) -> None:
+        self.fbo.release()
+        self.color.release()
+        self.depth.release()
+
+
 class Renderer:
     """A reusable GPU renderer: one context; mesh buffers uploaded once and kept.
 
     backend: 'egl' | 'osmesa' | 'auto' | None (GLSHADE_BACKEND); device_index: EGL device.
+    reversed_z: None (default) uses reversed-Z with a float32 depth buffer where the
+    context has glClipControl, else a classic 24-bit depth buffer; True/False force it.
     render(scene, **options) takes the options of RenderOptions and returns an Image.
     Meshes are immutable, so their buffers are cached by identity (MESH_CACHE_SIZE kept).
     """
 
-    def __init__(self, backend: str | None = None, device_index: int | None = None) -> None:
+    def __init__(
+        self,
+        backend: str | None = None,
+        device_index: int | None = None,
+        reversed_z: bool | None = None,
+    ) -> None:
         self.ctx = create_context(backend, device_index)
         self.backend: str = self.ctx.extra["backend"]
         self.programs = ProgramCache(self.ctx)
         self._meshes: OrderedDict[int, _MeshBuffers] = OrderedDict()
-        self._target: tuple[tuple[int, int], moderngl.Framebuffer, list[Any]] | None = None
+        self._target: _Target | None = None
+        self.gl = RawGL(self.ctx)
+        # reversed-Z: zero-to-one clip depth, a float32 depth buffer, GREATER (where the
+        # context has glClipControl, GL 4.5 or ARB_clip_control); else the classic LESS
+        if reversed_z and not self.gl.has_reversed_z:
+            raise ValueError("reversed_z: this context has no glClipControl (GL 4.5)")
+        self.reversed_z = self.gl.has_reversed_z if reversed_z is None else reversed_z
+        if self.reversed_z:
+            self.gl.glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE)
         info = self.ctx.info
         self.max_size = int(min(info["GL_MAX_RENDERBUFFER_SIZE"], *info["GL_MAX_VIEWPORT_DIMS"]))
 
@@ -154,28 +201,23 @@ class Renderer:
         self._meshes.move_to_end(key)
         return buffers
 
-    def _framebuffer(self, rows: int, cols: int) -> moderngl.Framebuffer:
+    def _framebuffer(self, rows: int, cols: int) -> _Target:
         for name, v in (("M", rows), ("N", cols)):
             if v > self.max_size:
                 raise ValueError(
                     f"{name}: {v} pixels exceeds this context's limit of {self.max_size}"
                 )
-        if self._target is None or self._target[0] != (rows, cols):
+        if self._target is None or self._target.size != (rows, cols):
             # make the new target before freeing the old: moderngl rebinds the framebuffer
             # that was bound while it makes one, and a freed name there is a GL error
-            color = self.ctx.renderbuffer((cols, rows), components=4, dtype="f4")
-            depth = self.ctx.depth_renderbuffer((cols, rows))
-            fbo = self.ctx.framebuffer(color_attachments=[color], depth_attachment=depth)
-            fbo.use()
+            target = _Target(self.ctx, self.gl if self.reversed_z else None, rows, cols)
             self._release_target()
-            self._target = ((rows, cols), fbo, [color, depth])
-        return self._target[1]
+            self._target = target
+        return self._target
 
     def _release_target(self) -> None:
         if self._target is not None:
-            self._target[1].release()
-            for rb in self._target[2]:
-                rb.release()
+            self._target.release()
             self._target = None
 
     def release(self) -> None:
@@ -222,11 +264,8 @@ class Renderer:
     def _render(self, scene: Scene, opts: RenderOptions) -> Image:
         mesh, camera = scene.mesh, scene.camera
         rows, cols = camera.rows, camera.cols
-        fbo = self._framebuffer(rows, cols)
-        fbo.use()
-        self.ctx.viewport = (0, 0, cols, rows)
-        r, g, b = scene.bC.tolist()
-        fbo.clear(r, g, b, 0.0, depth=1.0)
+        target = self._framebuffer(rows, cols)
+        target.clear(scene.bC)
         if len(mesh.faces):
             buffers = self._buffers(mesh)
             program = self.program_for(scene, opts)
@@ -243,11 +282,11 @@ class Renderer:
                 self.ctx.disable(moderngl.DEPTH_TEST)
             else:
                 self.ctx.enable(moderngl.DEPTH_TEST)
-                self.ctx.depth_func = "<"
+                self.ctx.depth_func = ">" if self.reversed_z else "<"
             self.ctx.disable(moderngl.CULL_FACE)
             vao.render(moderngl.TRIANGLES, vertices=3 * buffers.n_faces)
         raw = np.empty((rows, cols, 4), dtype=np.float32)
-        fbo.read_into(raw, components=4, dtype="f4")
+        target.fbo.read_into(raw, components=4, dtype="f4")
         top_down = raw[::-1]  # the one flip: GL's first row is the bottom, ours the top
         depth = top_down[:, :, 3]
         info = {"backend": self.backend, "options": opts}
@@ -257,7 +296,7 @@ class Renderer:
         self, program: moderngl.Program, scene: Scene, opts: RenderOptions, buffers: _MeshBuffers
     ) -> None:
         mesh, camera, origin = scene.mesh, scene.camera, buffers.origin
-        clip = clip_matrix(scene, opts, origin)
+        clip = clip_matrix(scene, opts, origin, self.reversed_z)
         values: dict[str, Any] = {
             "u_clip_from_world": clip.T,  # GL reads matrices column by column
             "u_ambient_intensity": scene.Ia,
