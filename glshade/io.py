@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from .matfile import read_mat
 from .scene import Camera, Material, Mesh, PointLight, Scene, as_float_array
 
 __all__ = ["load_mat", "load_mesh", "load_scene_file"]
@@ -48,16 +49,12 @@ def load_mat(path: str | os.PathLike[str]) -> Scene:
     """The Scene of a seed .mat file: 3 x n arrays, 1-based faces, integer-typed scalars.
 
     Transposes to n x 3, subtracts 1 from the faces and casts to float64 first (SPEC 1).
+    Read by glshade.matfile, which fails cleanly on corrupted files.
     """
-    import scipy.io
-
     path = Path(path)
-    try:
-        data = scipy.io.loadmat(str(path))
-    except FileNotFoundError:
-        raise
-    except Exception as exc:  # scipy raises many types for corrupt files
-        raise ValueError(f"path: {path.name} is not a readable MATLAB .mat file ({exc})") from exc
+    if not path.is_file():
+        raise FileNotFoundError(f"path: no such .mat file: {path}")
+    data = read_mat(path)
     a = {k: _mat_array(data, k, path) for k in _MAT_KEYS}
 
     def columns(key: str) -> np.ndarray:

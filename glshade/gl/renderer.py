@@ -115,6 +115,11 @@ class _MeshBuffers:
     def alive(self) -> bool:
         return self._mesh() is not None
 
+    def n_objects(self) -> int:
+        """GL objects held: vertex and index buffers, vertex arrays."""
+        n_ibo = sum(ibo is not None for _, _, ibo in self._layouts.values())
+        return len(self._layouts) + n_ibo + len(self._vaos) + len(self._painter_ibo)
+
 
 class _Target:
     """The render target: RGBA32F colour (rgb, camera depth in a) and a depth buffer,
@@ -219,6 +224,23 @@ class Renderer:
         if self._target is not None:
             self._target.release()
             self._target = None
+
+    def live_objects(self) -> dict[str, int]:
+        """GL objects this renderer holds, by kind (programs are kept for reuse)."""
+        return {
+            "programs": len(self.programs),
+            "mesh objects": sum(b.n_objects() for b in self._meshes.values()),
+            "meshes": len(self._meshes),
+            "target objects": 0 if self._target is None else 3,
+        }
+
+    def forget(self) -> None:
+        """Release every mesh's buffers; keep the programs and the render target (freeing
+        the bound framebuffer would leave moderngl rebinding a dead name)."""
+        self.make_current()
+        for buffers in self._meshes.values():
+            buffers.release()
+        self._meshes.clear()
 
     def release(self) -> None:
         """Free every GL object and the context."""

@@ -1,0 +1,151 @@
+"""Bad input: clear errors naming the argument, no crash or hang on corrupted files, and a
+Renderer that renders the next scene correctly after a failed one."""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+import pytest
+import scipy.io
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import glshade
+from glshade.demo import icosphere
+
+from .test_io import write_seed_mat
+
+SETTINGS = settings(
+    max_examples=60,
+    deadline=5000,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+)
+
+
+def _valid_mesh_files() -> dict[str, bytes]:
+    import trimesh
+
+    v, f = icosphere(1)
+    colors = np.tile([[200, 100, 50, 255]], (len(v), 1)).astype(np.uint8)
+    mesh = trimesh.Trimesh(v, f, vertex_colors=colors, process=False)
+    out = {}
+    for ext in ("obj", "ply", "stl", "off"):
+        data = mesh.export(file_type=ext)
+        out[ext] = data.encode() if isinstance(data, str) else bytes(data)
+    return out
+
+
+MESH_FILES = _valid_mesh_files()
+
+
+def _valid_mat() -> bytes:
+    buf = io.BytesIO()
+    write_seed_mat(buf)
+    return buf.getvalue()
+
+
+MAT_FILE = _valid_mat()
+
+
+def corrupt(data: bytes, cut: float, flips: list[tuple[float, int]]) -> bytes:
+    b = bytearray(data[: max(1, int(len(data) * cut))])
+    for where, value in flips:
+        b[int(where * (len(b) - 1))] = value
+    return bytes(b)
+
+
+corruptions = st.tuples(
+    st.floats(0.0, 1.0),
+    st.lists(st.tuples(st.floats(0.0, 1.0), st.integers(0, 255)), max_size=8),
+)
+
+
+@SETTINGS
+@given(ext=st.sampled_from(sorted(MESH_FILES)), how=corruptions)
+def test_corrupted_mesh_files_fail_cleanly(tmp_path_factory, ext, how):
+    path = tmp_path_factory.mktemp("m") / f"bad.{ext}"
+    path.write_bytes(corrupt(MESH_FILES[ext], *how))
+    try:
+        mesh = glshade.load_mesh(path)
+    except ValueError as exc:
+        assert "path" in str(exc) or any(k in str(exc) for k in ("vertices", "faces", "ka"))
+    else:  # a corruption may still parse: then it is a valid Mesh
+        assert np.all(np.isfinite(mesh.vertices)) and mesh.faces.max(initial=-1) < len(
+            mesh.vertices
+        )
+
+
+@SETTINGS
+@given(data=st.binary(max_size=2048), ext=st.sampled_from(["obj", "ply", "stl", "off", "glb"]))
+def test_random_bytes_as_a_mesh_fail_cleanly(tmp_path_factory, data, ext):
+    path = tmp_path_factory.mktemp("r") / f"random.{ext}"
+    path.write_bytes(data)
+    try:
+        glshade.load_mesh(path)
+    except ValueError:
+        pass
+
+
+@SETTINGS
+@given(how=corruptions)
+def test_corrupted_mat_files_fail_cleanly(tmp_path_factory, how):
+    path = tmp_path_factory.mktemp("mat") / "bad.mat"
+    path.write_bytes(corrupt(MAT_FILE, *how))
+    try:
+        scene = glshade.load_mat(path)
+    except ValueError:
+        pass
+    else:
+        assert isinstance(scene, glshade.Scene)
+
+
+@SETTINGS
+@given(data=st.binary(max_size=2048))
+def test_random_bytes_as_a_mat_file_fail_cleanly(tmp_path_factory, data):
+    path = tmp_path_factory.mktemp("matr") / "random.mat"
+    path.write_bytes(data)
+    with pytest.raises(ValueError):
+        glshade.load_mat(path)
+
+
+def test_mat_values_are_validated(tmp_path):
+    write_seed_mat(tmp_path / "s.mat")
+    for key, bad, name in (
+        ("R", np.nan, "vertices"),
+        ("ncoeff", -1, "ncoeff"),
+        ("S", np.inf, "S"),
+        ("M", 0, "M"),
+    ):
+        data = {
+            k: v for k, v in scipy.io.loadmat(tmp_path / "s.mat").items() if not k.startswith("__")
+        }
+        data[key] = np.full_like(data[key], bad, dtype=np.float64)
+        scipy.io.savemat(tmp_path / "b.mat", data)
+        with pytest.raises(ValueError, match=name):
+            glshade.load_mat(tmp_path / "b.mat")
+
+
+def test_a_failed_render_leaves_the_renderer_working(renderer, monkeypatch):
+    good = glshade.demo_scene(48, 48)
+    want = renderer.render(good).color.copy()
+    too_big = good.replace(camera=good.camera.with_resolution(8, renderer.max_size + 1))
+    with pytest.raises(ValueError, match="N:"):
+        renderer.render(too_big)
+    np.testing.assert_array_equal(renderer.render(good).color, want)
+    # a failure in the middle of a frame, after GL state was changed
+    from glshade.gl import renderer as module
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("injected failure")
+
+    monkeypatch.setattr(module._MeshBuffers, "vertex_array", broken)
+    with pytest.raises(RuntimeError, match="injected"):
+        renderer.render(glshade.demo_scene(32, 40))
+    monkeypatch.undo()
+    assert renderer.ctx.error == "GL_NO_ERROR"
+    np.testing.assert_array_equal(renderer.render(good).color, want)
+    with pytest.raises(ValueError, match="scene"):
+        renderer.render("not a scene")  # type: ignore[arg-type]
+    np.testing.assert_array_equal(renderer.render(good).color, want)
