@@ -1,4 +1,4 @@
-"""The `glshade` command: demo | render | parity | shader."""
+"""The `glshade` command: demo | render | batch | parity | shader."""
 
 from __future__ import annotations
 
@@ -242,6 +242,12 @@ def cmd_render(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_batch(args: argparse.Namespace) -> int:
+    from .batch import main as batch_main
+
+    return batch_main(args)
+
+
 def cmd_parity(args: argparse.Namespace) -> int:
     from .compare import compare, heatmap
     from .reference import render_reference
@@ -310,6 +316,27 @@ def build_parser() -> argparse.ArgumentParser:
     _add_render_options(p)
     _add_scene_options(p)
     p.set_defaults(func=cmd_render)
+
+    p = sub.add_parser("batch", help="render the jobs of a manifest (JSON Lines or TOML)")
+    p.add_argument("jobs", help="manifest: .jsonl (one job a line) or .toml ([[job]] tables)")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="worker processes, one GL context each (default: the CPU count)",
+    )
+    p.add_argument("--shard", help="i/n: render the i-th of n deterministic slices")
+    p.add_argument("--resume", action="store_true", help="skip frames whose outputs exist")
+    p.add_argument("--no-write", action="store_true", help="render but write no image")
+    p.add_argument("--results", help="results file (default: JOBS.results.jsonl)")
+    p.add_argument(
+        "--progress",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="progress bar (default: when stderr is a terminal)",
+    )
+    p.add_argument("--backend", choices=("auto", "egl", "osmesa"), help="GL context backend")
+    p.set_defaults(func=cmd_batch)
 
     p = sub.add_parser("parity", help="render on the GPU and the CPU reference and compare")
     p.add_argument(

@@ -122,13 +122,16 @@ class _MeshBuffers:
 
 
 class _Target:
-    """The render target: RGBA32F colour (rgb, camera depth in a) and a depth buffer,
-    float32 for reversed-Z (``gl`` given) or moderngl's own otherwise."""
+    """A render target: RGBA colour and a depth buffer, float32 for reversed-Z (``gl``
+    given) or moderngl's own otherwise. dtype 'f4': rgb is the float colour, a the
+    camera depth; 'f1': 8-bit colour, which GL rounds as SPEC section 4 does."""
 
-    def __init__(self, ctx: moderngl.Context, gl: RawGL | None, rows: int, cols: int) -> None:
+    def __init__(
+        self, ctx: moderngl.Context, gl: RawGL | None, rows: int, cols: int, dtype: str
+    ) -> None:
         self.ctx = ctx
         self.size = (rows, cols)
-        self.color = ctx.renderbuffer((cols, rows), components=4, dtype="f4")
+        self.color = ctx.renderbuffer((cols, rows), components=4, dtype=dtype)
         self.depth: Any
         if gl is not None:
             self.fbo = ctx.framebuffer(color_attachments=[self.color])
@@ -172,7 +175,7 @@ class Renderer:
         self.backend: str = self.ctx.extra["backend"]
         self.programs = ProgramCache(self.ctx)
         self._meshes: OrderedDict[int, _MeshBuffers] = OrderedDict()
-        self._target: _Target | None = None
+        self._targets: dict[str, _Target] = {}  # by colour dtype: 'f4' float, 'f1' 8-bit
         self.gl = RawGL(self.ctx)
         # reversed-Z: zero-to-one clip depth, a float32 depth buffer, GREATER (where the
         # context has glClipControl, GL 4.5 or ARB_clip_control); else the classic LESS
@@ -206,24 +209,26 @@ class Renderer:
         self._meshes.move_to_end(key)
         return buffers
 
-    def _framebuffer(self, rows: int, cols: int) -> _Target:
+    def _framebuffer(self, rows: int, cols: int, dtype: str) -> _Target:
         for name, v in (("M", rows), ("N", cols)):
             if v > self.max_size:
                 raise ValueError(
                     f"{name}: {v} pixels exceeds this context's limit of {self.max_size}"
                 )
-        if self._target is None or self._target.size != (rows, cols):
+        old = self._targets.get(dtype)
+        if old is None or old.size != (rows, cols):
             # make the new target before freeing the old: moderngl rebinds the framebuffer
             # that was bound while it makes one, and a freed name there is a GL error
-            target = _Target(self.ctx, self.gl if self.reversed_z else None, rows, cols)
-            self._release_target()
-            self._target = target
-        return self._target
+            gl = self.gl if self.reversed_z else None
+            self._targets[dtype] = _Target(self.ctx, gl, rows, cols, dtype)
+            if old is not None:
+                old.release()
+        return self._targets[dtype]
 
-    def _release_target(self) -> None:
-        if self._target is not None:
-            self._target.release()
-            self._target = None
+    def _release_targets(self) -> None:
+        for target in self._targets.values():
+            target.release()
+        self._targets.clear()
 
     def live_objects(self) -> dict[str, int]:
         """GL objects this renderer holds, by kind (programs are kept for reuse)."""
@@ -231,7 +236,7 @@ class Renderer:
             "programs": len(self.programs),
             "mesh objects": sum(b.n_objects() for b in self._meshes.values()),
             "meshes": len(self._meshes),
-            "target objects": 0 if self._target is None else 3,
+            "target objects": 3 * len(self._targets),
         }
 
     def forget(self) -> None:
@@ -248,7 +253,7 @@ class Renderer:
         for buffers in self._meshes.values():
             buffers.release()
         self._meshes.clear()
-        self._release_target()
+        self._release_targets()
         self.programs.release()
         loader = self.ctx.extra.get("loader") if isinstance(self.ctx.extra, dict) else None
         self.ctx.release()
@@ -276,17 +281,40 @@ class Renderer:
         t0 = time.perf_counter()
         self.make_current()
         self.ctx.error  # noqa: B018  (reading it clears a stale error)
-        image = self._render(scene, opts)
+        top_down = self._read(self._draw(scene, opts, "f4"), 4, np.float32)
+        depth = top_down[:, :, 3]
+        info = {"backend": self.backend, "options": opts, "seconds": time.perf_counter() - t0}
+        return Image(color=top_down[:, :, :3], mask=depth > 0.0, depth=depth, info=info)
+
+    def render_uint8(
+        self, scene: Scene, options: RenderOptions | None = None, **kwargs: Any
+    ) -> np.ndarray:
+        """Render ``scene`` to (M, N, 3) uint8 colour only: an 8-bit target, a quarter of
+        the readback and no conversion on the CPU. Equals ``render(...).to_uint8()``
+        (GL rounds float to 8 bits as SPEC section 4 does)."""
+        if not isinstance(scene, Scene):
+            raise ValueError("scene: expected a glshade.Scene")
+        opts = make_options(options, **kwargs)
+        self.make_current()
+        self.ctx.error  # noqa: B018  (reading it clears a stale error)
+        return self._read(self._draw(scene, opts, "f1"), 3, np.uint8)
+
+    def _read(self, target: _Target, components: int, dtype: type) -> np.ndarray:
+        """Read the target back, row 0 at the top: the one place the image is flipped."""
+        rows, cols = target.size
+        raw: np.ndarray = np.empty((rows, cols, components), dtype=dtype)
+        target.fbo.read_into(
+            raw, components=components, alignment=1, dtype="f4" if dtype is np.float32 else "f1"
+        )
         error = self.ctx.error
         if error != "GL_NO_ERROR":
             raise RuntimeError(f"OpenGL error after rendering: {error}")
-        image.info["seconds"] = time.perf_counter() - t0
-        return image
+        return raw[::-1]  # GL's first row is the bottom, ours the top
 
-    def _render(self, scene: Scene, opts: RenderOptions) -> Image:
+    def _draw(self, scene: Scene, opts: RenderOptions, dtype: str) -> _Target:
         mesh, camera = scene.mesh, scene.camera
         rows, cols = camera.rows, camera.cols
-        target = self._framebuffer(rows, cols)
+        target = self._framebuffer(rows, cols, dtype)
         target.clear(scene.bC)
         if len(mesh.faces):
             buffers = self._buffers(mesh)
@@ -307,12 +335,7 @@ class Renderer:
                 self.ctx.depth_func = ">" if self.reversed_z else "<"
             self.ctx.disable(moderngl.CULL_FACE)
             vao.render(moderngl.TRIANGLES, vertices=3 * buffers.n_faces)
-        raw = np.empty((rows, cols, 4), dtype=np.float32)
-        target.fbo.read_into(raw, components=4, dtype="f4")
-        top_down = raw[::-1]  # the one flip: GL's first row is the bottom, ours the top
-        depth = top_down[:, :, 3]
-        info = {"backend": self.backend, "options": opts}
-        return Image(color=top_down[:, :, :3], mask=depth > 0.0, depth=depth, info=info)
+        return target
 
     def _set_uniforms(
         self, program: moderngl.Program, scene: Scene, opts: RenderOptions, buffers: _MeshBuffers
