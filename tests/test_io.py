@@ -112,16 +112,19 @@ def test_load_mesh_errors(tmp_path):
 
 
 def test_png_writing_is_atomic(tmp_path, monkeypatch):
+    from pathlib import Path
+
     from glshade.image import write_png
 
     path = write_png(tmp_path / "a" / "x.png", np.zeros((4, 5, 3), np.uint8))
     assert path.is_file()
-    from PIL import Image as PILImage
+    real = Path.write_bytes
 
-    def boom(self, fp, *a, **k):
+    def half_then_fail(self, data):
+        real(self, data[: len(data) // 2])
         raise OSError("disk full")
 
-    monkeypatch.setattr(PILImage.Image, "save", boom)
+    monkeypatch.setattr(Path, "write_bytes", half_then_fail)
     with pytest.raises(OSError):
         write_png(tmp_path / "b.png", np.zeros((4, 5, 3), np.uint8))
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a"]  # no partial or temp file
