@@ -1,11 +1,14 @@
 #!/usr/bin/env bash
 # Set up a fresh machine for glshade: Mesa's EGL/OSMesa (Debian packages) and a virtual
-# environment .venv with glshade and its test extras. Safe to run again: it installs only
-# what is missing.
+# environment .venv with glshade and its test extras; --tests adds Chromium for the
+# playground test. Safe to run again: it installs only what is missing.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 PACKAGES=(libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri libgles2 libosmesa6)
+if [ "${1:-}" = "--tests" ]; then
+  PACKAGES+=(chromium)  # the playground test runs docs/playground.html in headless WebGL2
+fi
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -51,13 +51,19 @@ def _resolve(name: str, seen: set[str]) -> str:
     return _INCLUDE.sub(include, _read(name))
 
 
-def assemble(name: str, defines: dict[str, Any] | None = None) -> str:
-    """The full GLSL of shader file ``name``: includes resolved, defines after #version."""
+def assemble(name: str, defines: dict[str, Any] | None = None, es: bool = False) -> str:
+    """The full GLSL of shader file ``name``: includes resolved, defines after #version.
+
+    es: emit GLSL ES 3.00 (WebGL2) instead: the same text under ``#version 300 es`` with
+    high float precision.
+    """
     text = _resolve(name, {name})
     lines = text.split("\n")
     if not lines[0].startswith("#version"):
         raise ValueError(f"shader {name!r} must start with a #version line")
     head = [f"#define {k} {_glsl_value(v)}" for k, v in sorted((defines or {}).items())]
+    if es:
+        return "\n".join(["#version 300 es", *head, "precision highp float;", *lines[1:]])
     return "\n".join([lines[0], *head, *lines[1:]])
 
 
@@ -96,12 +102,12 @@ def shader_files(options: RenderOptions) -> tuple[str, str]:
 
 
 def shader_sources(
-    options: RenderOptions, n_lights: int, per_vertex_material: bool
+    options: RenderOptions, n_lights: int, per_vertex_material: bool, es: bool = False
 ) -> tuple[str, str]:
-    """The exact (vertex, fragment) GLSL that runs for these options."""
+    """The exact (vertex, fragment) GLSL that runs for these options (es: GLSL ES 3.00)."""
     defines = program_defines(options, n_lights, per_vertex_material)
     vert, frag = shader_files(options)
-    return assemble(vert, defines), assemble(frag, defines)
+    return assemble(vert, defines, es), assemble(frag, defines, es)
 
 
 class ProgramCache:

@@ -1,0 +1,15 @@
+"""01: ambient light. ka * Ia alone: every surface point gets its own ambient colour,
+with no light direction at all, so the sphere is a flat disc of colour."""
+
+import argparse
+from pathlib import Path
+
+import glshade
+
+parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+parser.add_argument("--out", type=Path, default=Path("out/examples"))
+out = parser.parse_args().out
+
+scene = glshade.demo_scene(256, 256)
+image = glshade.render(scene, shading="phong", terms="ambient")
+print(image.save(out / "01_ambient.png"))
