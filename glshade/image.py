@@ -62,6 +62,7 @@ def atomic_write(path: str | os.PathLike[str], write: Any, suffix: str = "") -> 
     os.close(fd)
     try:
         write(tmp)
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp made it 0600; give it the usual mode
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -105,6 +106,12 @@ def encode_png(pixels: np.ndarray, level: int = 6) -> bytes:
     return (
         b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", idat) + chunk(b"IEND", b"")
     )
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def write_png(path: str | os.PathLike[str], pixels: np.ndarray, level: int = 6) -> Path:

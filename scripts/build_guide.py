@@ -1,0 +1,271 @@
+"""Build docs/guide.md, the GLSL lighting guide, from the real files.
+
+Every code excerpt is pulled from shaders/*.glsl and glshade/lighting.py when the guide
+is built, so the guide cannot drift from the code (tests/test_guide.py rebuilds it and
+compares); the figures are rendered by glshade into docs/img/.
+
+    python scripts/build_guide.py [--out docs] [--no-images]
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import html
+import re
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+SHADERS = ROOT / "shaders"
+LIGHTING_PY = ROOT / "glshade" / "lighting.py"
+
+PAIRS = [  # (GLSL function, NumPy function, what it is)
+    ("ambient_light", "ambient_light", "Ambient: ka Ia, light from everywhere."),
+    (
+        "diffuse_light",
+        "diffuse_light",
+        "Diffuse: kd I0 max(N.L, 0) summed over the lights: Lambert's cosine law.",
+    ),
+    (
+        "specular_light",
+        "specular_light",
+        "Specular: ks I0 max(R.V, 0)^n where N.L > 0, with R = 2(N.L)N - L, the mirror ray.",
+    ),
+    ("phong_factor", "phong_factor", "The highlight's falloff, (R.V)^n, computed stably."),
+    ("attenuation_factor", "attenuation_factor", "fatt(d): 1, or 1/(c0 + c1 d + c2 d^2)."),
+    ("safe_normalize", "safe_normalize", "Unit normals, and the zero vector for none."),
+    ("phong_light", "phong_light", "The sum of the terms the program was built with."),
+]
+
+GUARDS = [  # (SPEC section 5 case, a line of shaders/lighting.glsl, why the guard is there)
+    (
+        "N of (near) zero length",
+        "return len > EPSILON",
+        "normalising a zero vector divides by zero; a vertex with no orientation (cancelling "
+        "faces) or an interpolated normal passing through zero gets ambient light only",
+    ),
+    (
+        "a light within epsilon of P",
+        "if (d <= u_eps_distance) continue;",
+        "L = (S - P)/d is 0/0 there; the light adds nothing",
+    ),
+    (
+        "the camera within epsilon of P",
+        "if (dc <= u_eps_distance) return vec3(0.0);",
+        "V = (C - P)/|C - P| is 0/0 there; specular adds nothing",
+    ),
+    (
+        "N.L = 0 (a light grazing the surface)",
+        "if (n_dot_l <= EPS_COS) continue;",
+        "float rounding of an exact 0 must not switch a highlight on or off",
+    ),
+    (
+        "ncoeff = 0",
+        "if (ncoeff == 0.0) return 1.0;",
+        "GLSL's pow(0, 0) is undefined; SPEC says max(R.V, 0)^0 = 1 wherever N.L > 0",
+    ),
+    (
+        "R.V <= 0",
+        "if (r_dot_v <= 0.0) return 0.0;",
+        "pow(x, n) is undefined for x < 0 in GLSL, and max(R.V, 0) is 0 there",
+    ),
+    (
+        "ncoeff very large (1e4 and up)",
+        "return exp(ncoeff * log_c);",
+        "exp of a very negative number underflows to 0 cleanly; and log(R.V) comes from "
+        "|R - V|^2/2, which keeps the digits that float32 R.V loses next to the highlight "
+        "(GPU-vs-CPU difference at n = 1e4: 3.6e-4 with pow(R.V, n), 5.6e-6 with this)",
+    ),
+]
+
+
+def glsl_function(name: str, path: Path = SHADERS / "lighting.glsl") -> str:
+    """The text of GLSL function ``name``: from its signature to the closing brace."""
+    text = path.read_text()
+    m = re.search(rf"^\w+ {name}\(.*?^}}", text, flags=re.MULTILINE | re.DOTALL)
+    if not m:
+        raise ValueError(f"no GLSL function {name} in {path.name}")
+    return m.group(0)
+
+
+def glsl_main(path: Path) -> str:
+    return glsl_function("main", path)
+
+
+def python_function(name: str, path: Path = LIGHTING_PY) -> str:
+    """The source of Python function ``name`` in ``path``."""
+    text = path.read_text()
+    for node in ast.parse(text).body:
+        if isinstance(node, ast.FunctionDef) and node.name == name:
+            segment = ast.get_source_segment(text, node)
+            assert segment is not None
+            return segment
+    raise ValueError(f"no Python function {name} in {path.name}")
+
+
+def guard_line(fragment: str) -> str:
+    lines = [
+        ln.strip() for ln in (SHADERS / "lighting.glsl").read_text().splitlines() if fragment in ln
+    ]
+    if not lines:
+        raise ValueError(f"the guard {fragment!r} is not in shaders/lighting.glsl")
+    return lines[0]
+
+
+def side_by_side(left: str, right: str) -> str:
+    cell = '<td valign="top"><pre lang="{}">{}</pre></td>'
+    return (
+        "<table><tr><th>GLSL (shaders/lighting.glsl)</th>"
+        "<th>NumPy (glshade/lighting.py)</th></tr>\n<tr>"
+        + cell.format("glsl", html.escape(left))
+        + cell.format("python", html.escape(right))
+        + "</tr></table>"
+    )
+
+
+def render_images(img: Path) -> None:
+    import glshade
+    from glshade.cli import figure_grid
+    from glshade.image import write_png
+
+    img.mkdir(parents=True, exist_ok=True)
+    scene = glshade.demo_scene(320, 320)
+    with glshade.Renderer() as r:
+        images = {
+            (s, t): r.render(scene, shading=s, terms=t)
+            for s in ("gouraud", "phong")
+            for t in ("ambient", "diffuse", "specular", "all")
+        }
+        write_png(img / "figure.png", figure_grid(images, cell=240))
+        g, p = (images[s, "all"].to_uint8() for s in ("gouraud", "phong"))
+        highlight = images["phong", "specular"]
+        spec = np.where(highlight.mask, highlight.color.max(axis=2), 0.0)  # not the background
+        r0, c0 = np.unravel_index(np.argmax(spec), spec.shape)
+        r0, c0 = int(np.clip(r0 - 24, 0, 320 - 48)), int(np.clip(c0 - 24, 0, 320 - 48))
+        crops = [
+            np.kron(x[r0 : r0 + 48, c0 : c0 + 48], np.ones((5, 5, 1), np.uint8)) for x in (g, p)
+        ]
+        gap = np.full((240, 8, 3), 255, np.uint8)
+        write_png(img / "highlight.png", np.concatenate([crops[0], gap, crops[1]], axis=1))
+
+
+def guide() -> str:
+    from glshade.gl.program import shader_sources
+    from glshade.scene import RenderOptions
+
+    out = [
+        "# Learning GLSL lighting with glshade",
+        "",
+        "<!-- Generated by scripts/build_guide.py from shaders/ and glshade/lighting.py; "
+        "do not edit by hand. -->",
+        "",
+        "glshade implements the Phong reflection model once in GLSL "
+        "(`shaders/lighting.glsl`) and once in NumPy (`glshade/lighting.py`), line by line "
+        "alike; both renderers and the tests hold them to each other. This guide puts the "
+        "two side by side, shows what Gouraud and Phong shading do with them, and why each "
+        "guard against a hard case is there. Try it live in the "
+        "[playground](playground.html).",
+        "",
+        "## The model",
+        "",
+        "For a surface point P with unit normal N, the camera at C and point lights i at "
+        "S_i with intensity I0_i:",
+        "",
+        "```",
+        "L_i = (S_i - P)/d_i,   d_i = |S_i - P|,   V = (C - P)/|C - P|",
+        "R_i = 2 (N.L_i) N - L_i",
+        "ambient  = ka * Ia",
+        "diffuse  = sum_i fatt(d_i) * I0_i * kd * max(N.L_i, 0)",
+        "specular = sum_i fatt(d_i) * I0_i * ks * [N.L_i > 0] * max(R_i.V, 0)^ncoeff",
+        "colour   = ambient + diffuse + specular",
+        "```",
+        "",
+        "## Each function, in GLSL and in NumPy",
+        "",
+    ]
+    for glsl_name, py_name, what in PAIRS:
+        out += [
+            f"### `{glsl_name}`",
+            "",
+            what,
+            "",
+            side_by_side(glsl_function(glsl_name), python_function(py_name)),
+            "",
+        ]
+    out += [
+        "## Gouraud and Phong shading",
+        "",
+        "Both call the same `phong_light`; they differ only in where. Gouraud shading "
+        "calls it in the vertex shader, at each vertex, and the rasteriser interpolates "
+        "the colours (`shaders/gouraud.vert`):",
+        "",
+        "```glsl",
+        glsl_main(SHADERS / "gouraud.vert"),
+        "```",
+        "",
+        "Phong shading interpolates position, normal and material and calls it for every "
+        "fragment, after renormalising the normal (`shaders/phong.frag`):",
+        "",
+        "```glsl",
+        glsl_main(SHADERS / "phong.frag"),
+        "```",
+        "",
+        "Rows: Gouraud, Phong; columns: each term alone, then all three. On this coarse "
+        "sphere (320 triangles) Gouraud's highlight is a faceted star, Phong's a round "
+        "spot:",
+        "",
+        "![the demo figure](img/figure.png)",
+        "",
+        "The highlight, enlarged five times (Gouraud left, Phong right):",
+        "",
+        "![the highlight, Gouraud and Phong](img/highlight.png)",
+        "",
+        "Flat shading, for comparison, is the Gouraud program fed the face normal and "
+        "the centroid at all three corners, with `flat` varyings.",
+        "",
+        "## The hard cases, and why each guard is there",
+        "",
+        "SPEC section 5 defines a result for each case where the equations divide by "
+        "zero or leave GLSL's defined range. The guard, as it stands in "
+        "`shaders/lighting.glsl` (NumPy has its twin):",
+        "",
+        "| case | guard | why |",
+        "|---|---|---|",
+    ]
+    for case, fragment, why in GUARDS:
+        why = why.replace("|", "\\|")  # a bar inside a table cell
+        out.append(f"| {case} | `{guard_line(fragment)}` | {why} |")
+    vert, frag = shader_sources(RenderOptions(shading="phong", terms="diffuse+specular"), 2, False)
+    defines = [ln for ln in frag.split("\n") if ln.startswith(("#version", "#define"))]
+    out += [
+        "",
+        "## The program a scene gets",
+        "",
+        "Programs are specialised with `#define`s after `#version`, so a scene compiles "
+        "only what it needs. `glshade shader --shading phong --terms diffuse+specular "
+        "--lights 2` prints the whole source; its head:",
+        "",
+        "```glsl",
+        *defines,
+        "```",
+        "",
+    ]
+    return "\n".join(out)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--out", type=Path, default=ROOT / "docs")
+    parser.add_argument("--no-images", action="store_true")
+    args = parser.parse_args()
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "guide.md").write_text(guide())
+    if not args.no_images:
+        render_images(args.out / "img")
+    print(args.out / "guide.md")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,36 @@
+"""docs/guide.md is built from the real files by scripts/build_guide.py and so cannot
+drift: rebuilt here, it must equal the committed one."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "scripts"))
+
+import build_guide  # noqa: E402
+
+
+def test_the_guide_is_up_to_date():
+    assert (ROOT / "docs" / "guide.md").read_text() == build_guide.guide(), (
+        "docs/guide.md is stale: run python scripts/build_guide.py"
+    )
+
+
+def test_the_guide_holds_both_implementations_of_every_term():
+    text = build_guide.guide()
+    for name in ("ambient_light", "diffuse_light", "specular_light"):
+        assert f"vec3 {name}(" in text and f"def {name}(" in text
+    for image in ("img/figure.png", "img/highlight.png"):
+        assert image in text and (ROOT / "docs" / image).is_file()
+
+
+def test_every_guard_is_found_in_the_shader():
+    for _, fragment, _ in build_guide.GUARDS:
+        assert fragment in build_guide.guard_line(fragment)
+
+
+def test_the_readme_links_the_guide_and_the_playground():
+    readme = (ROOT / "README.md").read_text()
+    assert "docs/guide.md" in readme and "docs/playground.html" in readme
