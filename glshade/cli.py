@@ -1,4 +1,4 @@
-"""The `glshade` command: demo | render | batch | parity | shader."""
+"""The `glshade` command: demo | render | batch | parity | bench | shader."""
 
 from __future__ import annotations
 
@@ -242,6 +242,12 @@ def cmd_render(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_bench(args: argparse.Namespace) -> int:
+    from .bench import main as bench_main
+
+    return bench_main(args)
+
+
 def cmd_batch(args: argparse.Namespace) -> int:
     from .batch import main as batch_main
 
@@ -337,6 +343,21 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--backend", choices=("auto", "egl", "osmesa"), help="GL context backend")
     p.set_defaults(func=cmd_batch)
+
+    p = sub.add_parser("bench", help="speed against error: icospheres against the exact sphere")
+    p.add_argument("--subdivisions", type=int, nargs="+", default=list(range(8)))
+    p.add_argument("--resolutions", type=int, nargs="+", default=[256, 512, 1024])
+    p.add_argument(
+        "--samples",
+        type=int,
+        nargs="+",
+        default=[1, 4, 8],
+        help="MSAA sample counts (those past the context's limit are left out)",
+    )
+    p.add_argument("--no-cpu", action="store_true", help="leave out the CPU reference")
+    p.add_argument("--repeats", type=int, default=5, help="timed frames per configuration")
+    p.add_argument("--out", default="out/bench", help="folder for the CSV, table and plot")
+    p.set_defaults(func=cmd_bench)
 
     p = sub.add_parser("parity", help="render on the GPU and the CPU reference and compare")
     p.add_argument(

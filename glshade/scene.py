@@ -397,6 +397,10 @@ class RenderOptions:
     visibility: depth (depth buffer) | painter (sorted by mean vertex depth).
     lighting_point: surface | centroid (the seed's: the triangle centroid).
     reflection: phong (R.V) | blinn (N.H).
+    samples: multisample anti-aliasing on the GPU (1: none). With samples > 1 colour is
+    the samples' mean, so silhouettes blend with the background; mask means any sample
+    covered and depth at silhouette pixels is coverage-weighted. The CPU reference
+    renders one sample.
     """
 
     shading: str = "phong"
@@ -408,9 +412,12 @@ class RenderOptions:
     visibility: str | None = None
     lighting_point: str | None = None
     reflection: str = "phong"
+    samples: int = 1
 
     def __post_init__(self) -> None:
         _choice("shading", self.shading, SHADINGS)
+        if not isinstance(self.samples, int) or self.samples not in (1, 2, 4, 8, 16):
+            raise ValueError(f"samples: expected 1, 2, 4, 8 or 16, got {self.samples!r}")
         _choice("preset", self.preset, PRESETS)
         _choice("attenuation", self.attenuation, ATTENUATIONS)
         _choice("reflection", self.reflection, ("phong", "blinn"))

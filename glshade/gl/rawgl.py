@@ -29,6 +29,7 @@ _PROTOTYPES: dict[str, tuple[Any, ...]] = {
     "glDeleteRenderbuffers": (None, _i, ctypes.POINTER(_u)),
     "glBindRenderbuffer": (None, _u, _u),
     "glRenderbufferStorage": (None, _u, _u, _i, _i),
+    "glRenderbufferStorageMultisample": (None, _u, _i, _u, _i, _i),
     "glBindFramebuffer": (None, _u, _u),
     "glFramebufferRenderbuffer": (None, _u, _u, _u, _u),
     "glClearDepth": (None, ctypes.c_double),
@@ -63,13 +64,17 @@ class RawGL:
 class FloatDepthBuffer:
     """A GL_DEPTH_COMPONENT32F renderbuffer attached to a moderngl framebuffer."""
 
-    def __init__(self, gl: RawGL, fbo: moderngl.Framebuffer, size: tuple[int, int]) -> None:
+    def __init__(
+        self, gl: RawGL, fbo: moderngl.Framebuffer, size: tuple[int, int], samples: int = 0
+    ) -> None:
         self.gl = gl
         name = _u(0)
         gl.glGenRenderbuffers(1, ctypes.byref(name))
         self.name = name.value
         gl.glBindRenderbuffer(GL_RENDERBUFFER, self.name)
-        gl.glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT32F, size[0], size[1])
+        gl.glRenderbufferStorageMultisample(
+            GL_RENDERBUFFER, samples, GL_DEPTH_COMPONENT32F, size[0], size[1]
+        )
         gl.glBindRenderbuffer(GL_RENDERBUFFER, 0)
         gl.glBindFramebuffer(GL_FRAMEBUFFER, fbo.glo)
         gl.glFramebufferRenderbuffer(

@@ -124,22 +124,40 @@ class _MeshBuffers:
 class _Target:
     """A render target: RGBA colour and a depth buffer, float32 for reversed-Z (``gl``
     given) or moderngl's own otherwise. dtype 'f4': rgb is the float colour, a the
-    camera depth; 'f1': 8-bit colour, which GL rounds as SPEC section 4 does."""
+    camera depth; 'f1': 8-bit colour, which GL rounds as SPEC section 4 does.
+    samples > 1: multisampled buffers, resolved by averaging into ``read_fbo``."""
 
     def __init__(
-        self, ctx: moderngl.Context, gl: RawGL | None, rows: int, cols: int, dtype: str
+        self,
+        ctx: moderngl.Context,
+        gl: RawGL | None,
+        rows: int,
+        cols: int,
+        dtype: str,
+        samples: int = 1,
     ) -> None:
         self.ctx = ctx
         self.size = (rows, cols)
-        self.color = ctx.renderbuffer((cols, rows), components=4, dtype=dtype)
+        ms = samples if samples > 1 else 0
+        self.color = ctx.renderbuffer((cols, rows), components=4, dtype=dtype, samples=ms)
         self.depth: Any
         if gl is not None:
             self.fbo = ctx.framebuffer(color_attachments=[self.color])
-            self.depth = FloatDepthBuffer(gl, self.fbo, (cols, rows))
+            self.depth = FloatDepthBuffer(gl, self.fbo, (cols, rows), ms)
         else:
-            self.depth = ctx.depth_renderbuffer((cols, rows))
+            self.depth = ctx.depth_renderbuffer((cols, rows), samples=ms)
             self.fbo = ctx.framebuffer(color_attachments=[self.color], depth_attachment=self.depth)
+        self.resolved: Any = None
+        self.read_fbo = self.fbo
+        if ms:
+            self.resolved = ctx.renderbuffer((cols, rows), components=4, dtype=dtype)
+            self.read_fbo = ctx.framebuffer(color_attachments=[self.resolved])
         self.fbo.use()
+
+    def resolve(self) -> None:
+        """Average the samples into read_fbo (a no-op for one sample)."""
+        if self.read_fbo is not self.fbo:
+            self.ctx.copy_framebuffer(self.read_fbo, self.fbo)
 
     def clear(self, background: np.ndarray) -> None:
         self.fbo.use()
@@ -153,6 +171,9 @@ class _Target:
         self.fbo.release()
         self.color.release()
         self.depth.release()
+        if self.resolved is not None:
+            self.read_fbo.release()
+            self.resolved.release()
 
 
 class Renderer:
@@ -175,7 +196,8 @@ class Renderer:
         self.backend: str = self.ctx.extra["backend"]
         self.programs = ProgramCache(self.ctx)
         self._meshes: OrderedDict[int, _MeshBuffers] = OrderedDict()
-        self._targets: dict[str, _Target] = {}  # by colour dtype: 'f4' float, 'f1' 8-bit
+        self._targets: dict[tuple[str, int], _Target] = {}  # by (dtype 'f4'|'f1', samples)
+        self.max_samples = int(self.ctx.max_samples)
         self.gl = RawGL(self.ctx)
         # reversed-Z: zero-to-one clip depth, a float32 depth buffer, GREATER (where the
         # context has glClipControl, GL 4.5 or ARB_clip_control); else the classic LESS
@@ -209,21 +231,26 @@ class Renderer:
         self._meshes.move_to_end(key)
         return buffers
 
-    def _framebuffer(self, rows: int, cols: int, dtype: str) -> _Target:
+    def _framebuffer(self, rows: int, cols: int, dtype: str, samples: int) -> _Target:
         for name, v in (("M", rows), ("N", cols)):
             if v > self.max_size:
                 raise ValueError(
                     f"{name}: {v} pixels exceeds this context's limit of {self.max_size}"
                 )
-        old = self._targets.get(dtype)
+        if samples > max(self.max_samples, 1):
+            raise ValueError(
+                f"samples: {samples} exceeds this context's limit of {self.max_samples}"
+            )
+        key = (dtype, samples)
+        old = self._targets.get(key)
         if old is None or old.size != (rows, cols):
             # make the new target before freeing the old: moderngl rebinds the framebuffer
             # that was bound while it makes one, and a freed name there is a GL error
             gl = self.gl if self.reversed_z else None
-            self._targets[dtype] = _Target(self.ctx, gl, rows, cols, dtype)
+            self._targets[key] = _Target(self.ctx, gl, rows, cols, dtype, samples)
             if old is not None:
                 old.release()
-        return self._targets[dtype]
+        return self._targets[key]
 
     def _release_targets(self) -> None:
         for target in self._targets.values():
@@ -303,7 +330,7 @@ class Renderer:
         """Read the target back, row 0 at the top: the one place the image is flipped."""
         rows, cols = target.size
         raw: np.ndarray = np.empty((rows, cols, components), dtype=dtype)
-        target.fbo.read_into(
+        target.read_fbo.read_into(
             raw, components=components, alignment=1, dtype="f4" if dtype is np.float32 else "f1"
         )
         error = self.ctx.error
@@ -314,7 +341,7 @@ class Renderer:
     def _draw(self, scene: Scene, opts: RenderOptions, dtype: str) -> _Target:
         mesh, camera = scene.mesh, scene.camera
         rows, cols = camera.rows, camera.cols
-        target = self._framebuffer(rows, cols, dtype)
+        target = self._framebuffer(rows, cols, dtype, opts.samples)
         target.clear(scene.bC)
         if len(mesh.faces):
             buffers = self._buffers(mesh)
@@ -335,6 +362,7 @@ class Renderer:
                 self.ctx.depth_func = ">" if self.reversed_z else "<"
             self.ctx.disable(moderngl.CULL_FACE)
             vao.render(moderngl.TRIANGLES, vertices=3 * buffers.n_faces)
+        target.resolve()
         return target
 
     def _set_uniforms(

@@ -1,0 +1,383 @@
+"""Speed against error: flat, Gouraud and Phong shading of icospheres against the exact
+sphere, across subdivision, multisampling and resolution (`glshade bench`).
+
+Ground truth is the analytic per-pixel Phong shading of the exact unit sphere: each pixel
+is the mean of 4 x 4 sub-pixel rays, each intersected with the sphere in float64 and lit
+with its exact normal by glshade.lighting. Error is measured on *interior* pixels (every
+sub-sample of the pixel and of its 8 neighbours hits the sphere) and on *silhouette*
+pixels (those the sphere covers in part, and their neighbours), separately.
+"""
+
+from __future__ import annotations
+
+import csv
+import statistics
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import lighting
+from .demo import icosphere
+from .scene import Camera, Material, Mesh, PointLight, RenderOptions, Scene
+
+MATERIAL: dict[str, Any] = dict(
+    ka=(0.15, 0.1, 0.1), kd=(0.7, 0.45, 0.3), ks=(0.6, 0.6, 0.6), ncoeff=32.0
+)
+LIGHT = (2.0, -3.0, 3.0)
+EYE = (0.0, -3.2, 1.2)
+SUPER = 4  # sub-samples per pixel side for the ground truth
+
+
+@dataclass
+class Row:
+    renderer: str  # "gpu" or "cpu"
+    shading: str
+    subdivision: int
+    triangles: int
+    samples: int
+    resolution: int
+    ms: float
+    interior_rmse: float
+    interior_max: float
+    silhouette_rmse: float
+
+
+def camera(resolution: int) -> Camera:
+    return Camera.look_at(
+        EYE, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0), 1.3, 1.0, 1.0, resolution, resolution
+    )
+
+
+def sphere_scene(subdivision: int, resolution: int) -> Scene:
+    """An icosphere with the exact sphere's normals at its vertices."""
+    v, f = icosphere(subdivision)
+    mesh = Mesh(v, f, Material(**MATERIAL), normals=v)  # unit vertices: exact normals
+    return Scene(
+        mesh=mesh,
+        camera=camera(resolution),
+        lights=[PointLight(LIGHT)],
+        Ia=(1.0, 1.0, 1.0),
+        bC=(0.0, 0.0, 0.0),
+    )
+
+
+def ground_truth(resolution: int, block: int = 128) -> tuple[np.ndarray, np.ndarray]:
+    """(M, N, 3) box-filtered exact image and (M, N) covered fraction, float64, computed
+    ``block`` pixel rows at a time."""
+    parts = [
+        _truth_rows(resolution, r, min(r + block, resolution)) for r in range(0, resolution, block)
+    ]
+    return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
+
+
+def _truth_rows(resolution: int, r0: int, r1: int) -> tuple[np.ndarray, np.ndarray]:
+    cam = camera(resolution)
+    offsets = (np.arange(resolution * SUPER) + 0.5) / SUPER  # sub-sample centres, pixels
+    rows_at = (np.arange(r0 * SUPER, r1 * SUPER) + 0.5) / SUPER
+    cols, rows = np.meshgrid(offsets, rows_at)
+    d_cam = np.stack(
+        [(cols - cam.cx) / cam.fx, -(rows - cam.cy) / cam.fy, np.ones_like(rows)], axis=-1
+    )
+    d = d_cam @ cam.rotation
+    d /= np.linalg.norm(d, axis=-1, keepdims=True)
+    C = cam.position
+    b = d @ C
+    disc = b * b - (C @ C - 1.0)
+    hit = disc > 0
+    t = -b - np.sqrt(np.where(hit, disc, 0.0))
+    P = C + t[..., None] * d
+    m = Material(**MATERIAL)
+    color = lighting.phong_light(
+        P,
+        P,
+        m.ka,
+        m.kd,
+        m.ks,
+        Ia=np.ones(3),
+        C=C,
+        ncoeff=m.ncoeff,
+        S=np.array([LIGHT]),
+        I0=np.ones((1, 3)),
+    )
+    color = np.where(hit[..., None], color, 0.0)
+    n = r1 - r0
+    box = color.reshape(n, SUPER, resolution, SUPER, 3).mean(axis=(1, 3))
+    coverage = hit.reshape(n, SUPER, resolution, SUPER).mean(axis=(1, 3))
+    return box, coverage
+
+
+def regions(coverage: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Interior (fully covered, with all 8 neighbours) and silhouette (partly covered,
+    and their neighbours) pixel masks."""
+    full = coverage == 1.0
+    part = (coverage > 0.0) & ~full
+    interior = full.copy()
+    band = part.copy()
+    for dr in (-1, 0, 1):
+        for dc in (-1, 0, 1):
+            interior &= np.roll(np.roll(full, dr, 0), dc, 1)
+            band |= np.roll(np.roll(part, dr, 0), dc, 1)
+    return interior, band
+
+
+def _time(fn: Any, repeats: int) -> tuple[float, Any]:
+    out = fn()  # warm: programs compiled, buffers uploaded
+    samples = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        out = fn()
+        samples.append(time.perf_counter() - t)
+    return statistics.median(samples) * 1e3, out
+
+
+def sweep(
+    subdivisions: list[int],
+    resolutions: list[int],
+    samples: list[int],
+    shadings: tuple[str, ...] = ("flat", "gouraud", "phong"),
+    cpu: bool = True,
+    repeats: int = 5,
+    progress: Any = None,
+) -> list[Row]:
+    """Every (shading, subdivision, samples, resolution) on the GPU, and samples = 1 on the
+    CPU reference; returns the rows."""
+    from .gl import Renderer
+    from .reference import render_reference
+
+    rows: list[Row] = []
+    with Renderer() as renderer:
+        usable = [s for s in samples if s <= max(renderer.max_samples, 1)]
+        for res in resolutions:
+            truth, coverage = ground_truth(res)
+            interior, band = regions(coverage)
+            for k in subdivisions:
+                scene = sphere_scene(k, res)
+                tris = len(scene.mesh.faces)
+                for shading in shadings:
+                    runs = [("gpu", s) for s in usable] + ([("cpu", 1)] if cpu else [])
+                    for who, s in runs:
+                        opts = RenderOptions(shading=shading, samples=s)
+                        if who == "gpu":
+                            ms, image = _time(
+                                lambda o=opts, sc=scene: renderer.render(sc, o), repeats
+                            )
+                        else:
+                            ms, image = _time(
+                                lambda o=opts, sc=scene: render_reference(sc, o),
+                                max(1, repeats // 2),
+                            )
+                        err = np.abs(image.color.astype(np.float64) - truth).max(axis=2)
+                        row = Row(
+                            who,
+                            shading,
+                            k,
+                            tris,
+                            s,
+                            res,
+                            ms,
+                            float(np.sqrt((err[interior] ** 2).mean())),
+                            float(err[interior].max()),
+                            float(np.sqrt((err[band] ** 2).mean())),
+                        )
+                        rows.append(row)
+                        if progress:
+                            progress(row)
+    return rows
+
+
+def pareto(points: list[tuple[float, float]]) -> list[int]:
+    """Indices of the points no other point beats in both time and error, by time."""
+    order = sorted(range(len(points)), key=lambda i: (points[i][0], points[i][1]))
+    front, best = [], float("inf")
+    for i in order:
+        if points[i][1] < best:
+            front.append(i)
+            best = points[i][1]
+    return front
+
+
+def findings(rows: list[Row]) -> list[str]:
+    """What the sweep says, in sentences, from the GPU rows."""
+    out = []
+    gpu = [r for r in rows if r.renderer == "gpu" and r.samples == 1]
+    for res in sorted({r.resolution for r in gpu}):
+        at = {(r.shading, r.subdivision): r for r in gpu if r.resolution == res}
+        subs = sorted({k for _, k in at})
+        pairs = []
+        for j in subs:
+            p = at.get(("phong", j))
+            match = (
+                next(
+                    (
+                        at["gouraud", k]
+                        for k in subs
+                        if ("gouraud", k) in at
+                        and at["gouraud", k].interior_rmse <= p.interior_rmse
+                    ),
+                    None,
+                )
+                if p
+                else None
+            )
+            if p and match:
+                pairs.append(
+                    f"Phong at subdivision {j} ({p.triangles} triangles, RMSE "
+                    f"{p.interior_rmse:.1e}, {p.ms:.1f} ms) by subdivision {match.subdivision} "
+                    f"({match.triangles // p.triangles}x the triangles, "
+                    f"{match.ms / p.ms:.1f}x the time)"
+                )
+        if pairs:
+            out.append(f"{res} x {res}: Gouraud matches " + "; ".join(pairs) + ".")
+        phong = [at["phong", k] for k in subs if ("phong", k) in at]
+        gouraud = [at["gouraud", k] for k in subs if ("gouraud", k) in at]
+        if phong and gouraud:
+            bp = min(phong, key=lambda r: r.interior_rmse)
+            bg = min(gouraud, key=lambda r: r.interior_rmse)
+            out.append(
+                f"{res} x {res}: best interior RMSE in the sweep: Phong "
+                f"{bp.interior_rmse:.1e} (subdivision {bp.subdivision}), Gouraud "
+                f"{bg.interior_rmse:.1e} (subdivision {bg.subdivision})."
+            )
+    ms_rows = [r for r in rows if r.renderer == "gpu" and r.shading == "phong"]
+    top = max((r.subdivision for r in ms_rows), default=None)
+    for res in sorted({r.resolution for r in ms_rows}):
+        by_s = {r.samples: r for r in ms_rows if r.resolution == res and r.subdivision == top}
+        if 1 in by_s and len(by_s) > 1:
+            s = max(by_s)
+            a, b = by_s[1], by_s[s]
+            out.append(
+                f"{res} x {res}, Phong, subdivision {top}: {s}x MSAA takes the silhouette RMSE "
+                f"from {a.silhouette_rmse:.3f} to {b.silhouette_rmse:.3f} "
+                f"({a.silhouette_rmse / b.silhouette_rmse:.1f}x lower) for {b.ms / a.ms:.2f}x "
+                f"the time; interior RMSE {a.interior_rmse:.2e} -> {b.interior_rmse:.2e}."
+            )
+    return out
+
+
+def write_outputs(rows: list[Row], out: Path) -> dict[str, Path]:
+    """CSV, markdown table and the log-log plot (with the Pareto fronts) under ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {
+        "csv": out / "speed_vs_error.csv",
+        "md": out / "speed_vs_error.md",
+        "png": out / "speed_vs_error.png",
+    }
+    with open(paths["csv"], "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(asdict(rows[0])))
+        w.writeheader()
+        for r in rows:
+            w.writerow(asdict(r))
+    lines = [
+        "| renderer | shading | subdivision | triangles | MSAA | resolution | ms | "
+        "interior RMSE | interior max | silhouette RMSE |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r.renderer} | {r.shading} | {r.subdivision} | {r.triangles} | "
+            f"{r.samples} | {r.resolution} | {r.ms:.2f} | {r.interior_rmse:.3e} | "
+            f"{r.interior_max:.3e} | {r.silhouette_rmse:.3e} |"
+        )
+    lines += ["", *[f"- {s}" for s in findings(rows)], ""]
+    paths["md"].write_text("\n".join(lines))
+    _plot(rows, paths["png"])
+    return paths
+
+
+def _plot(rows: list[Row], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    colors = {"flat": "tab:gray", "gouraud": "tab:blue", "phong": "tab:orange"}
+    markers = {1: "o", 2: "v", 4: "s", 8: "D", 16: "P"}
+    fig, axes = plt.subplots(1, 2, figsize=(12, 5))
+    for ax, key, title in (
+        (axes[0], "interior_rmse", "interior RMSE"),
+        (axes[1], "silhouette_rmse", "silhouette RMSE"),
+    ):
+        pts = [(r.ms, getattr(r, key)) for r in rows]
+        for r, (x, y) in zip(rows, pts, strict=True):
+            face = colors[r.shading] if r.renderer == "gpu" else "none"
+            ax.scatter(
+                x,
+                y,
+                s=12 + 6 * r.subdivision,
+                marker=markers.get(r.samples, "o"),
+                facecolors=face,
+                edgecolors=colors[r.shading],
+                linewidths=0.8,
+                alpha=0.8,
+            )
+        front = pareto(pts)
+        ax.step(
+            [pts[i][0] for i in front],
+            [pts[i][1] for i in front],
+            where="post",
+            color="black",
+            linewidth=1.2,
+            label="Pareto front",
+        )
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("ms per frame (render + readback)")
+        ax.set_ylabel(title)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.set_title(f"{title} against time")
+    handles = [
+        plt.Line2D([], [], color=c, marker="o", linestyle="", label=s) for s, c in colors.items()
+    ]
+    handles += [
+        plt.Line2D([], [], color="k", marker=m, linestyle="", label=f"MSAA {s}")
+        for s, m in markers.items()
+        if any(r.samples == s for r in rows)
+    ]
+    handles += [
+        plt.Line2D(
+            [],
+            [],
+            color="k",
+            marker="o",
+            markerfacecolor="none",
+            linestyle="",
+            label="CPU reference",
+        ),
+        plt.Line2D([], [], color="black", label="Pareto front"),
+    ]
+    axes[1].legend(handles=handles, fontsize=8, loc="lower left")
+    fig.suptitle("icospheres against the exact sphere; marker size grows with subdivision")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(args: Any) -> int:
+    """`glshade bench`: run the sweep, print the table, write CSV, markdown and plot."""
+
+    def show(r: Row) -> None:
+        print(
+            f"{r.renderer:<4}{r.shading:<9}sub {r.subdivision}  {r.triangles:>7} tris  "
+            f"MSAA {r.samples}  {r.resolution:>4}px  {r.ms:8.2f} ms  interior RMSE "
+            f"{r.interior_rmse:.3e}  max {r.interior_max:.3e}  silhouette RMSE "
+            f"{r.silhouette_rmse:.3e}",
+            flush=True,
+        )
+
+    rows = sweep(
+        args.subdivisions,
+        args.resolutions,
+        args.samples,
+        cpu=not args.no_cpu,
+        repeats=args.repeats,
+        progress=show,
+    )
+    paths = write_outputs(rows, Path(args.out))
+    for line in findings(rows):
+        print(line)
+    for p in paths.values():
+        print(p)
+    return 0

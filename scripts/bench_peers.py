@@ -1,0 +1,156 @@
+"""glshade against its peers and the floor, in one run.
+
+Scenes: the seed duck (../shared) and icospheres of 1,280, 20,480 and 327,680 triangles,
+at 512 x 512, 1200 x 1200 and 2048 x 2048, rendered by:
+  glshade      Renderer.render: float colour, depth and mask read back (Phong, all terms)
+  glshade x4   the same with 4x MSAA, as pyrender always renders
+  floor        bare moderngl: the same program, buffers and target, clear + draw + read
+  pyrender     OffscreenRenderer on the same EGL/llvmpipe, colour and depth read back
+  reference    glshade's CPU reference
+Prints ms per frame (median of --repeats) and the ratios; then context creation plus the
+first frame in a fresh process.
+
+    python scripts/bench_peers.py [--repeats 7] [--mat ../shared/data/hw3.mat] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from pyrender_peer import PyrenderPeer, pyrender_scene  # noqa: E402
+
+import glshade  # noqa: E402
+from glshade.demo import default_lights, framing_camera, icosphere  # noqa: E402
+
+
+def timed(fn, repeats: int) -> float:
+    fn()
+    out = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        out.append(time.perf_counter() - t)
+    return statistics.median(out) * 1e3
+
+
+def floor_fn(renderer: glshade.Renderer, scene: glshade.Scene, opts: glshade.RenderOptions):
+    """A bare moderngl frame: glshade's own program, buffers and target, no Python
+    preparation: clear, draw, read the float target back."""
+    import moderngl
+
+    renderer.render(scene, opts)  # builds everything once
+    target = renderer._targets["f4", 1]
+    buffers = renderer._buffers(scene.mesh)
+    program = renderer.program_for(scene, opts)
+    vao = buffers.vertex_array(scene.mesh, "indexed", program, False)
+    rows, cols = target.size
+    raw = np.empty((rows, cols, 4), np.float32)
+    ctx = renderer.ctx
+
+    def frame() -> None:
+        target.clear(scene.bC)
+        ctx.enable(moderngl.DEPTH_TEST)
+        ctx.depth_func = ">" if renderer.reversed_z else "<"
+        vao.render(moderngl.TRIANGLES)
+        target.read_fbo.read_into(raw, components=4, dtype="f4")
+
+    return frame
+
+
+def scenes(mat: Path, quick: bool) -> dict[str, glshade.Scene]:
+    out = {}
+    if mat.is_file():
+        out["duck"] = glshade.load_mat(mat)
+    for k in (3, 5) if quick else (3, 5, 7):
+        v, f = icosphere(k)
+        mesh = glshade.Mesh(v, f, glshade.Material((0.1, 0.1, 0.1), (0.6, 0.5, 0.4), 0.5, 20))
+        camera = framing_camera(mesh, 512, 512)
+        out[f"icosphere{k}"] = glshade.Scene(
+            mesh=mesh,
+            camera=camera,
+            lights=default_lights(camera, mesh),
+            Ia=(0.3, 0.3, 0.3),
+            bC=(1.0, 1.0, 1.0),
+        )
+    return out
+
+
+FIRST_FRAME = """
+import time
+t0 = time.perf_counter()
+import glshade
+t1 = time.perf_counter()
+scene = glshade.load_mat({mat!r})
+t2 = time.perf_counter()
+r = glshade.Renderer()
+r.render(scene)
+t3 = time.perf_counter()
+print(f"{{(t1 - t0) * 1e3:.0f}} {{(t3 - t2) * 1e3:.0f}}")
+"""
+
+
+def main() -> None:
+    default_mat = Path(__file__).resolve().parents[2] / "shared" / "data" / "hw3.mat"
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--mat", type=Path, default=default_mat)
+    parser.add_argument("--repeats", type=int, default=7)
+    parser.add_argument("--quick", action="store_true", help="small scenes and sizes only")
+    args = parser.parse_args()
+    renderer = glshade.Renderer()
+    peer = PyrenderPeer()
+    sizes = (512,) if args.quick else (512, 1200, 2048)
+    print(f"{renderer.ctx.info['GL_RENDERER']}; ms per frame, median of {args.repeats}")
+    head = (
+        f"{'scene':<11}{'tris':>8}{'size':>6}{'glshade':>9}{'x4':>8}{'floor':>8}"
+        f"{'pyrender':>10}{'reference':>11}{'pyr/gl':>8}{'pyr/x4':>8}{'gl/floor':>9}"
+    )
+    print(head)
+    opts, opts4 = glshade.RenderOptions(), glshade.RenderOptions(samples=4)
+    for name, base in scenes(args.mat, args.quick).items():
+        for size in sizes:
+            scene = base.replace(camera=base.camera.with_resolution(size, size))
+            gl = timed(lambda s=scene: renderer.render(s, opts), args.repeats)
+            gl4 = timed(lambda s=scene: renderer.render(s, opts4), args.repeats)
+            floor = timed(floor_fn(renderer, scene, opts), args.repeats)
+            ps, _, _ = pyrender_scene(scene)
+            pyr = timed(lambda p=ps, n=size: peer.render(p, n, n), args.repeats)
+            renderer.make_current()
+            ref = timed(lambda s=scene: glshade.render_reference(s), 1)
+            print(
+                f"{name:<11}{len(scene.mesh.faces):>8}{size:>6}{gl:>9.1f}{gl4:>8.1f}"
+                f"{floor:>8.1f}{pyr:>10.1f}{ref:>11.0f}{pyr / gl:>8.1f}{pyr / gl4:>8.1f}"
+                f"{gl / floor:>9.2f}",
+                flush=True,
+            )
+    peer.release()
+    renderer.release()
+    if args.mat.is_file():
+        runs = []
+        for _ in range(3):
+            r = subprocess.run(
+                [sys.executable, "-c", FIRST_FRAME.format(mat=str(args.mat))],
+                capture_output=True,
+                text=True,
+                check=True,
+            )
+            runs.append([float(x) for x in r.stdout.split()])
+        imp = statistics.median(x[0] for x in runs)
+        first = statistics.median(x[1] for x in runs)
+        print(
+            f"fresh process: import glshade {imp:.0f} ms; Renderer() + first duck frame "
+            f"(1200 x 1200, compile, upload, draw, readback) {first:.0f} ms "
+            f"({'meets' if first <= 500 else 'MISSES'} the 500 ms target)"
+        )
+
+
+if __name__ == "__main__":
+    main()

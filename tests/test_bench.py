@@ -1,0 +1,61 @@
+"""`glshade bench`: the speed-against-error sweep on a small grid."""
+
+from __future__ import annotations
+
+import csv
+
+from glshade.bench import ground_truth, pareto, regions, sweep
+from glshade.cli import main
+
+
+def test_ground_truth_regions():
+    truth, coverage = ground_truth(64)
+    interior, band = regions(coverage)
+    assert interior.sum() > 500 and band.sum() > 50 and not (interior & band).any()
+    assert truth[~(coverage > 0)].max() == 0.0  # background is black
+
+
+def test_sweep_orders_the_shadings_as_expected():
+    rows = sweep([1, 2, 3, 4], [96], [1, 4], cpu=True, repeats=1)
+    at = {(r.renderer, r.shading, r.subdivision, r.samples): r for r in rows}
+    for k in (2, 3, 4):
+        assert at["gpu", "phong", k, 1].interior_rmse < at["gpu", "gouraud", k, 1].interior_rmse
+        assert at["gpu", "gouraud", k, 1].interior_rmse < at["gpu", "flat", k, 1].interior_rmse
+    phong = [at["gpu", "phong", k, 1].interior_rmse for k in (1, 2, 3, 4)]
+    assert phong == sorted(phong, reverse=True)  # finer meshes, smaller error
+    assert at["gpu", "phong", 4, 4].silhouette_rmse < 0.7 * at["gpu", "phong", 4, 1].silhouette_rmse
+    # the CPU reference computes the same image as the GPU, so the same error
+    ref, gpu = at["cpu", "phong", 4, 1], at["gpu", "phong", 4, 1]
+    assert abs(ref.interior_rmse - gpu.interior_rmse) < 1e-5
+
+
+def test_pareto_front():
+    pts = [(1.0, 5.0), (2.0, 3.0), (3.0, 4.0), (4.0, 1.0), (0.5, 9.0)]
+    assert pareto(pts) == [4, 0, 1, 3]
+
+
+def test_cli_writes_csv_table_and_plot(tmp_path, capsys):
+    assert (
+        main(
+            [
+                "bench",
+                "--subdivisions",
+                "1",
+                "3",
+                "--resolutions",
+                "48",
+                "--samples",
+                "1",
+                "--repeats",
+                "1",
+                "--out",
+                str(tmp_path),
+            ]
+        )
+        == 0
+    )
+    rows = list(csv.DictReader(open(tmp_path / "speed_vs_error.csv")))
+    assert len(rows) == 2 * 3 * 2  # subdivisions x shadings x (GPU, CPU)
+    assert "| gpu | phong |" in (tmp_path / "speed_vs_error.md").read_text()
+    assert (tmp_path / "speed_vs_error.png").stat().st_size > 10_000
+    assert "best interior RMSE in the sweep" in capsys.readouterr().out
