@@ -84,6 +84,9 @@ class PyrenderPeer:
 
     def release(self) -> None:
         for r in self._renderers.values():
-            r.delete()
+            try:
+                r.delete()
+            except Exception:  # its EGL display may already be gone at exit  # noqa: S110
+                pass
         self._renderers.clear()
         self._module.glRenderbufferStorageMultisample = self._original
