@@ -83,10 +83,12 @@ class PyrenderPeer:
         return self._renderers[key].render(pscene)
 
     def release(self) -> None:
-        for r in self._renderers.values():
-            try:
-                r.delete()
-            except Exception:  # its EGL display may already be gone at exit  # noqa: S110
-                pass
+        """Undo the patch. The renderers stay referenced until the process exits: deleting
+        one (also by garbage collection, in its __del__) calls eglTerminate on the EGL
+        display, which EGL shares per device with glshade's own context, and breaks it."""
+        _KEEP.extend(self._renderers.values())
         self._renderers.clear()
         self._module.glRenderbufferStorageMultisample = self._original
+
+
+_KEEP: list[object] = []
