@@ -38,6 +38,7 @@ FORMATS = {  # name -> suffix added to the output pattern
     "mask": ".mask.png",
 }
 CHUNK = 32  # consecutive views of one job handed to a worker at a time
+OPTION_KEYS = tuple(RenderOptions.__dataclass_fields__)  # shading, terms, preset, ...
 JOB_KEYS = {
     "id",
     "mesh",
@@ -50,18 +51,10 @@ JOB_KEYS = {
     "camera",
     "cameras",
     "size",
-    "shading",
-    "terms",
-    "preset",
-    "attenuation",
-    "attenuation_coeffs",
-    "interpolation",
-    "visibility",
-    "lighting_point",
-    "reflection",
     "output",
     "formats",
     "png_level",
+    *OPTION_KEYS,
 }
 PNG_LEVEL = 1  # zlib level of the batch's PNGs: fast, and little larger than at 6
 
@@ -172,23 +165,7 @@ def parse_job(raw: dict[str, Any], index: int) -> Job:
             or not all(isinstance(s, int) and s > 0 for s in size)
         ):
             raise ValueError(f"size: expected [rows, cols] of positive integers, got {size!r}")
-    options = RenderOptions(
-        **{
-            k: raw[k]
-            for k in (
-                "shading",
-                "terms",
-                "preset",
-                "attenuation",
-                "attenuation_coeffs",
-                "interpolation",
-                "visibility",
-                "lighting_point",
-                "reflection",
-            )
-            if k in raw
-        }
-    )
+    options = RenderOptions(**{k: raw[k] for k in OPTION_KEYS if k in raw})
     views = _views(raw)
     output = str(raw.get("output", "out/batch/{id}/{view:05d}"))
     for ext in (".png", ".npy"):

@@ -31,6 +31,15 @@ FIGURE_TERMS = ("ambient", "diffuse", "specular", "all")
 FIGURE_SHADINGS = ("gouraud", "phong")
 
 
+def _add_input(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "input",
+        nargs="?",
+        default="demo",
+        help="'demo' (built-in), a seed .mat, or a mesh file trimesh reads",
+    )
+
+
 def _add_render_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("render options (SPEC sections 4 and 6)")
     g.add_argument("--shading", choices=SHADINGS, default="phong")
@@ -309,12 +318,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_demo)
 
     p = sub.add_parser("render", help="render one image")
-    p.add_argument(
-        "input",
-        nargs="?",
-        default="demo",
-        help="'demo' (built-in), a seed .mat, or a mesh file trimesh reads",
-    )
+    _add_input(p)
     p.add_argument("--out", "-o", default="out/render.png", help="PNG path")
     p.add_argument("--float", help="also write the float32 colour image as .npy")
     p.add_argument("--depth", help="also write the float32 depth image as .npy")
@@ -360,12 +364,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_bench)
 
     p = sub.add_parser("parity", help="render on the GPU and the CPU reference and compare")
-    p.add_argument(
-        "input",
-        nargs="?",
-        default="demo",
-        help="'demo' (built-in), a seed .mat, or a mesh file trimesh reads",
-    )
+    _add_input(p)
     p.add_argument("--out", "-o", default="out/parity.png", help="heat-map PNG path")
     p.add_argument("--tol", type=float, default=1e-4, help="colour difference counted as off")
     _add_render_options(p)

@@ -58,7 +58,7 @@ def ambient_light(ka: np.ndarray, Ia: np.ndarray) -> np.ndarray:
     return np.asarray(ka) * np.asarray(Ia)
 
 
-def _light_vectors(P: np.ndarray, S: np.ndarray, eps: float) -> tuple[np.ndarray, ...]:
+def light_vector(P: np.ndarray, S: np.ndarray, eps: float) -> tuple[np.ndarray, ...]:
     """Unit directions L (..., L, 3) from P to each light, distances d, and lit = d > eps."""
     to_light = S - P[..., None, :]
     d = np.linalg.norm(to_light, axis=-1)
@@ -80,7 +80,7 @@ def diffuse_light(
     """kd * sum_i fatt(d_i) I0_i max(N.L_i, 0): (..., 3)."""
     P, N = np.asarray(P, dtype=np.float64), np.asarray(N, dtype=np.float64)
     S, I0 = np.asarray(S, dtype=np.float64).reshape(-1, 3), np.asarray(I0).reshape(-1, 3)
-    L, d, lit = _light_vectors(P, S, eps)
+    L, d, lit = light_vector(P, S, eps)
     n_dot_l = np.einsum("...j,...lj->...l", N, L)
     w = np.where(lit, attenuation_factor(d, attenuation) * np.maximum(n_dot_l, 0.0), 0.0)
     return np.asarray(kd) * (w @ I0)
@@ -106,7 +106,7 @@ def specular_light(
     dc = np.linalg.norm(to_camera, axis=-1, keepdims=True)
     seen = dc > eps  # camera at P: no specular
     V = to_camera / np.where(seen, dc, 1.0)
-    L, d, lit = _light_vectors(P, S, eps)
+    L, d, lit = light_vector(P, S, eps)
     n_dot_l = np.einsum("...j,...lj->...l", N, L)
     Vl = np.broadcast_to(V[..., None, :], L.shape)
     if blinn:

@@ -33,6 +33,7 @@ PAIRS = [  # (GLSL function, NumPy function, what it is)
         "specular_light",
         "Specular: ks I0 max(R.V, 0)^n where N.L > 0, with R = 2(N.L)N - L, the mirror ray.",
     ),
+    ("light_vector", "light_vector", "The direction and distance to a light, or none."),
     ("phong_factor", "phong_factor", "The highlight's falloff, (R.V)^n, computed stably."),
     ("attenuation_factor", "attenuation_factor", "fatt(d): 1, or 1/(c0 + c1 d + c2 d^2)."),
     ("safe_normalize", "safe_normalize", "Unit normals, and the zero vector for none."),
@@ -48,7 +49,7 @@ GUARDS = [  # (SPEC section 5 case, a line of shaders/lighting.glsl, why the gua
     ),
     (
         "a light within epsilon of P",
-        "if (d <= u_eps_distance) continue;",
+        "if (d <= u_eps_distance) return false;",
         "L = (S - P)/d is 0/0 there; the light adds nothing",
     ),
     (

@@ -54,14 +54,23 @@ vec3 ambient_light(vec3 ka, vec3 Ia) {
     return ka * Ia;
 }
 
+// The unit direction L from P to a light at S and the distance d; false when the light
+// is within u_eps_distance of P, where L = (S - P)/d would be 0/0.
+bool light_vector(vec3 P, vec3 S, out vec3 L, out float d) {
+    vec3 to_light = S - P;
+    d = length(to_light);
+    if (d <= u_eps_distance) return false;
+    L = to_light / d;
+    return true;
+}
+
 #if NUM_LIGHTS > 0
 vec3 diffuse_light(vec3 P, vec3 N, vec3 kd, vec3 S[NUM_LIGHTS], vec3 I0[NUM_LIGHTS]) {
     vec3 total = vec3(0.0);
     for (int i = 0; i < NUM_LIGHTS; ++i) {
-        vec3 to_light = S[i] - P;
-        float d = length(to_light);
-        if (d <= u_eps_distance) continue;  // a light at P adds nothing
-        vec3 L = to_light / d;
+        vec3 L;
+        float d;
+        if (!light_vector(P, S[i], L, d)) continue;  // a light at P adds nothing
         total += attenuation_factor(d) * I0[i] * max(dot(N, L), 0.0);
     }
     return kd * total;
@@ -75,10 +84,9 @@ vec3 specular_light(vec3 P, vec3 N, vec3 C, vec3 ks, float ncoeff,
     vec3 V = to_camera / dc;
     vec3 total = vec3(0.0);
     for (int i = 0; i < NUM_LIGHTS; ++i) {
-        vec3 to_light = S[i] - P;
-        float d = length(to_light);
-        if (d <= u_eps_distance) continue;  // a light at P adds nothing
-        vec3 L = to_light / d;
+        vec3 L;
+        float d;
+        if (!light_vector(P, S[i], L, d)) continue;  // a light at P adds nothing
         float n_dot_l = dot(N, L);
         if (n_dot_l <= EPS_COS) continue;  // [N.L > 0]: no highlight from behind
 #if REFLECTION_BLINN
