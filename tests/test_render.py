@@ -220,3 +220,22 @@ def test_classic_depth_buffer_path_renders_the_same(renderer):
             np.testing.assert_array_equal(a.mask, b.mask)
             assert np.abs(a.color - b.color).max() < 1e-6
     renderer.make_current()
+
+
+def test_render_into_a_previous_result(renderer):
+    a = glshade.demo_scene(40, 56)
+    b = a.replace(lights=[glshade.PointLight([3.0, -3.0, 0.0])])
+    image = renderer.render(a)
+    before = image.color.copy()
+    again = renderer.render(b, out=image)
+    assert again is image and not np.array_equal(image.color, before)
+    fresh = renderer.render(b)
+    np.testing.assert_array_equal(image.color, fresh.color)
+    np.testing.assert_array_equal(image.mask, fresh.mask)
+    np.testing.assert_array_equal(image.depth, fresh.depth)
+    u = renderer.render_uint8(a)
+    v = renderer.render_uint8(b, out=u)
+    assert v.base is u.base
+    np.testing.assert_array_equal(v, fresh.to_uint8())
+    with pytest.raises(ValueError, match="out:"):
+        renderer.render(glshade.demo_scene(24, 24), out=image)

@@ -176,6 +176,21 @@ class _Target:
             self.resolved.release()
 
 
+def _owner(view: np.ndarray, scene: Scene, components: int, dtype: type) -> np.ndarray:
+    """The readback buffer behind an array a Renderer returned, checked against the scene."""
+    raw = view.base
+    want = (scene.camera.rows, scene.camera.cols, components)
+    if not (
+        isinstance(raw, np.ndarray)
+        and raw.shape == want
+        and raw.dtype == dtype
+        and raw.flags.c_contiguous
+        and raw.flags.writeable
+    ):
+        raise ValueError(f"out: expected a result of this renderer of shape {want[:2]}")
+    return raw
+
+
 class Renderer:
     """A reusable GPU renderer: one context; mesh buffers uploaded once and kept.
 
@@ -300,36 +315,62 @@ class Renderer:
         self.make_current()
         return self.programs.get(shader_files(options), defines)
 
-    def render(self, scene: Scene, options: RenderOptions | None = None, **kwargs: Any) -> Image:
-        """Render ``scene``; keyword arguments are RenderOptions fields."""
+    def render(
+        self,
+        scene: Scene,
+        options: RenderOptions | None = None,
+        *,
+        out: Image | None = None,
+        **kwargs: Any,
+    ) -> Image:
+        """Render ``scene``; keyword arguments are RenderOptions fields.
+
+        out: an Image this renderer returned before, of the same size, to render into:
+        its arrays are overwritten and no new ones are allocated (for loops of frames).
+        """
         if not isinstance(scene, Scene):
             raise ValueError("scene: expected a glshade.Scene")
         opts = make_options(options, **kwargs)
         t0 = time.perf_counter()
         self.make_current()
         self.ctx.error  # noqa: B018  (reading it clears a stale error)
-        top_down = self._read(self._draw(scene, opts, "f4"), 4, np.float32)
+        into = None if out is None else _owner(out.color, scene, 4, np.float32)
+        top_down = self._read(self._draw(scene, opts, "f4"), 4, np.float32, into)
         depth = top_down[:, :, 3]
         info = {"backend": self.backend, "options": opts, "seconds": time.perf_counter() - t0}
+        if out is not None:
+            np.greater(depth, 0.0, out=out.mask)
+            out.info.clear()
+            out.info.update(info)
+            return out
         return Image(color=top_down[:, :, :3], mask=depth > 0.0, depth=depth, info=info)
 
     def render_uint8(
-        self, scene: Scene, options: RenderOptions | None = None, **kwargs: Any
+        self,
+        scene: Scene,
+        options: RenderOptions | None = None,
+        *,
+        out: np.ndarray | None = None,
+        **kwargs: Any,
     ) -> np.ndarray:
         """Render ``scene`` to (M, N, 3) uint8 colour only: an 8-bit target, a quarter of
         the readback and no conversion on the CPU. Equals ``render(...).to_uint8()``
-        (GL rounds float to 8 bits as SPEC section 4 does)."""
+        (GL rounds float to 8 bits as SPEC section 4 does). out: an array this method
+        returned before, of the same size, to render into."""
         if not isinstance(scene, Scene):
             raise ValueError("scene: expected a glshade.Scene")
         opts = make_options(options, **kwargs)
         self.make_current()
         self.ctx.error  # noqa: B018  (reading it clears a stale error)
-        return self._read(self._draw(scene, opts, "f1"), 3, np.uint8)
+        into = None if out is None else _owner(out, scene, 3, np.uint8)
+        return self._read(self._draw(scene, opts, "f1"), 3, np.uint8, into)
 
-    def _read(self, target: _Target, components: int, dtype: type) -> np.ndarray:
+    def _read(
+        self, target: _Target, components: int, dtype: type, into: np.ndarray | None = None
+    ) -> np.ndarray:
         """Read the target back, row 0 at the top: the one place the image is flipped."""
         rows, cols = target.size
-        raw: np.ndarray = np.empty((rows, cols, components), dtype=dtype)
+        raw: np.ndarray = np.empty((rows, cols, components), dtype=dtype) if into is None else into
         target.read_fbo.read_into(
             raw, components=components, alignment=1, dtype="f4" if dtype is np.float32 else "f1"
         )
