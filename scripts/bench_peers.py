@@ -7,8 +7,8 @@ at 512 x 512, 1200 x 1200 and 2048 x 2048, rendered by:
   floor        bare moderngl: the same program, buffers and target, clear + draw + read
   pyrender     OffscreenRenderer on the same EGL/llvmpipe, colour and depth read back
   reference    glshade's CPU reference
-Prints ms per frame (median of --repeats) and the ratios; then context creation plus the
-first frame in a fresh process.
+Prints ms per frame (median of --repeats, the renderers' frames taken in turn) and the
+ratios; then context creation plus the first frame in a fresh process.
 
     python scripts/bench_peers.py [--repeats 7] [--mat ../shared/data/hw3.mat] [--quick]
 """
@@ -40,6 +40,20 @@ def timed(fn, repeats: int) -> float:
         fn()
         out.append(time.perf_counter() - t)
     return statistics.median(out) * 1e3
+
+
+def interleaved(fns: dict, repeats: int) -> dict[str, float]:
+    """Median ms of each function, their frames taken in turn so that the machine's
+    drift falls on all of them alike."""
+    for fn in fns.values():
+        fn()
+    samples: dict[str, list[float]] = {k: [] for k in fns}
+    for _ in range(repeats):
+        for k, fn in fns.items():
+            t = time.perf_counter()
+            fn()
+            samples[k].append(time.perf_counter() - t)
+    return {k: statistics.median(v) * 1e3 for k, v in samples.items()}
 
 
 def floor_fn(renderer: glshade.Renderer, scene: glshade.Scene, opts: glshade.RenderOptions):
@@ -110,25 +124,36 @@ def main() -> None:
     sizes = (512,) if args.quick else (512, 1200, 2048)
     print(f"{renderer.ctx.info['GL_RENDERER']}; ms per frame, median of {args.repeats}")
     head = (
-        f"{'scene':<11}{'tris':>8}{'size':>6}{'glshade':>9}{'x4':>8}{'floor':>8}"
-        f"{'pyrender':>10}{'reference':>11}{'pyr/gl':>8}{'pyr/x4':>8}{'gl/floor':>9}"
+        f"{'scene':<11}{'tris':>8}{'size':>6}{'glshade':>9}{'reuse':>7}{'x4':>7}"
+        f"{'floor':>7}{'pyrender':>10}{'reference':>10}{'pyr/gl':>8}{'pyr/x4':>8}"
+        f"{'gl/floor':>9}{'reuse/fl':>9}"
     )
     print(head)
     opts, opts4 = glshade.RenderOptions(), glshade.RenderOptions(samples=4)
     for name, base in scenes(args.mat, args.quick).items():
         for size in sizes:
             scene = base.replace(camera=base.camera.with_resolution(size, size))
-            gl = timed(lambda s=scene: renderer.render(s, opts), args.repeats)
-            gl4 = timed(lambda s=scene: renderer.render(s, opts4), args.repeats)
-            floor = timed(floor_fn(renderer, scene, opts), args.repeats)
+            held = renderer.render(scene, opts)
             ps, _, _ = pyrender_scene(scene)
-            pyr = timed(lambda p=ps, n=size: peer.render(p, n, n), args.repeats)
-            renderer.make_current()
+
+            def pyrender_frame(p=ps, n=size) -> None:
+                peer.render(p, n, n)
+                renderer.make_current()
+
+            fns = {
+                "gl": lambda s=scene: renderer.render(s, opts),
+                "reuse": lambda s=scene, h=held: renderer.render(s, opts, out=h),
+                "x4": lambda s=scene: renderer.render(s, opts4),
+                "floor": floor_fn(renderer, scene, opts),
+                "pyr": pyrender_frame,
+            }
+            t = interleaved(fns, args.repeats)
             ref = timed(lambda s=scene: glshade.render_reference(s), 1)
             print(
-                f"{name:<11}{len(scene.mesh.faces):>8}{size:>6}{gl:>9.1f}{gl4:>8.1f}"
-                f"{floor:>8.1f}{pyr:>10.1f}{ref:>11.0f}{pyr / gl:>8.1f}{pyr / gl4:>8.1f}"
-                f"{gl / floor:>9.2f}",
+                f"{name:<11}{len(scene.mesh.faces):>8}{size:>6}{t['gl']:>9.1f}"
+                f"{t['reuse']:>7.1f}{t['x4']:>7.1f}{t['floor']:>7.1f}{t['pyr']:>10.1f}"
+                f"{ref:>10.0f}{t['pyr'] / t['gl']:>8.1f}{t['pyr'] / t['x4']:>8.1f}"
+                f"{t['gl'] / t['floor']:>9.2f}{t['reuse'] / t['floor']:>9.2f}",
                 flush=True,
             )
     peer.release()
