@@ -364,6 +364,31 @@ def _rss_mb() -> float:
         return float("nan")
 
 
+def render_chunk(
+    renderer: Any, cache: dict[str, Any], job: Job, views: list[int], stop: Any = None
+) -> Any:
+    """Render some views of one job; yields ("done", view, image, seconds) or
+    ("failed", views, reason): a bad scene fails the chunk, a bad view that view."""
+    try:
+        base = load_scene(job.source, cache)
+    except Exception as exc:
+        yield ("failed", views, f"{type(exc).__name__}: {exc}")
+        return
+    render = renderer.render_uint8 if job.colour_only else renderer.render
+    for v in views:
+        if stop is not None and stop.is_set():
+            return
+        try:
+            scene = base.replace(camera=view_camera(base, job.views[v]))
+            t0 = time.perf_counter()
+            image = render(scene, job.options)
+            seconds = time.perf_counter() - t0
+        except Exception as exc:
+            yield ("failed", [v], f"{type(exc).__name__}: {exc}")
+            continue
+        yield ("done", v, image, seconds)
+
+
 def worker_main(
     jobs: list[Job], tasks: Any, results: Any, stop: Any, write: bool, backend: str | None
 ) -> None:
@@ -398,29 +423,15 @@ def worker_main(
         if task is None:
             break
         j, views = task
-        job = jobs[j]
-        try:
-            base = load_scene(job.source, cache)
-        except Exception as exc:
-            results.put(("failed", j, views, f"{type(exc).__name__}: {exc}"))
-            continue
-        for v in views:
-            if stop.is_set():
-                break
-            try:
-                scene = base.replace(camera=view_camera(base, job.views[v]))
-                t0 = time.perf_counter()
-                render = renderer.render_uint8 if job.colour_only else renderer.render
-                image = render(scene, job.options)
-                seconds = time.perf_counter() - t0
-            except Exception as exc:
-                results.put(("failed", j, [v], f"{type(exc).__name__}: {exc}"))
-                continue
-            if write:
-                pending.append((writer.submit(write_outputs, job, v, image), j, v, seconds))
+        for item in render_chunk(renderer, cache, jobs[j], views, stop):
+            if item[0] == "failed":
+                results.put(("failed", j, item[1], item[2]))
+            elif write:
+                _, v, image, seconds = item
+                pending.append((writer.submit(write_outputs, jobs[j], v, image), j, v, seconds))
                 drain(2)  # encode and write beside rendering, at most 2 frames behind
             else:
-                results.put(("done", j, v, [], seconds))
+                results.put(("done", j, item[1], [], item[3]))
         if rss_first is None:
             rss_first = _rss_mb()
     drain(0)
@@ -489,12 +500,16 @@ def run_batch(
     results_path: str | os.PathLike[str] | None = None,
     progress: bool | None = None,
     backend: str | None = None,
+    engine: str = "processes",
 ) -> Summary:
     """Render every frame of a manifest (this shard of it); returns the Summary.
 
     Results (one JSON object a line: done frames, failed jobs and frames with reasons)
     go to ``results_path``, default ``<manifest>.results.jsonl`` (shard: ``.i-of-n``).
+    engine: "processes" (worker processes of this machine) or "ray" (Ray actors).
     """
+    if engine not in ("processes", "ray"):
+        raise ValueError(f"engine: expected processes or ray, got {engine!r}")
     i, n = shard
     if not (0 <= i < n):
         raise ValueError(f"shard: expected i/n with 0 <= i < n, got {i}/{n}")
@@ -543,7 +558,8 @@ def run_batch(
         total = sum(len(c[1]) for c in chunks)
         bar = _Progress(total, sys.stderr.isatty() if progress is None else progress)
         if chunks:
-            _dispatch(jobs, chunks, min(workers, len(chunks)), write, backend, summary, record, bar)
+            dispatch = _dispatch_ray if engine == "ray" else _dispatch
+            dispatch(jobs, chunks, min(workers, len(chunks)), write, backend, summary, record, bar)
         bar.update(summary, force=True)
         if bar.enabled:
             sys.stderr.write("\n")
@@ -561,6 +577,90 @@ def run_batch(
             }
         )
     return summary
+
+
+def _tally(msg: tuple, jobs: list[Job], summary: Summary, record: Any) -> None:
+    """Count and record one ("done", j, view, paths, seconds) or ("failed", j, views,
+    reason) message."""
+    if msg[0] == "done":
+        _, j, v, paths, seconds = msg
+        summary.done += 1
+        summary.last_done = time.perf_counter()
+        if summary.first_done is None:
+            summary.first_done = summary.last_done
+        summary.render_seconds += seconds
+        record(
+            {
+                "id": jobs[j].id,
+                "view": v,
+                "status": "done",
+                "outputs": paths,
+                "render_ms": round(seconds * 1e3, 3),
+            }
+        )
+    else:
+        _, j, views, reason = msg
+        summary.failed_frames += len(views)
+        summary.failed_jobs.add(jobs[j].id)
+        record({"id": jobs[j].id, "views": views, "status": "failed", "error": reason})
+
+
+class _RayRenderer:
+    """A Ray actor (made with ray.remote at run time): one Renderer, one scene cache."""
+
+    def __init__(self, jobs: list[Job], write: bool, backend: str | None) -> None:
+        from .gl import Renderer
+
+        self.jobs, self.write = jobs, write
+        self.renderer = Renderer(backend=backend)
+        self.cache: dict[str, Any] = {}
+
+    def run(self, j: int, views: list[int]) -> list[tuple]:
+        out: list[tuple] = []
+        for item in render_chunk(self.renderer, self.cache, self.jobs[j], views):
+            if item[0] == "failed":
+                out.append(("failed", j, item[1], item[2]))
+                continue
+            _, v, image, seconds = item
+            try:
+                paths = write_outputs(self.jobs[j], v, image) if self.write else []
+            except Exception as exc:
+                out.append(("failed", j, [v], f"write: {type(exc).__name__}: {exc}"))
+                continue
+            out.append(("done", j, v, paths, seconds))
+        return out
+
+
+def _dispatch_ray(
+    jobs: list[Job],
+    chunks: list[tuple[int, list[int]]],
+    n_actors: int,
+    write: bool,
+    backend: str | None,
+    summary: Summary,
+    record: Any,
+    bar: _Progress,
+) -> None:
+    """The same chunks on Ray actors, one Renderer each (a local Ray instance is started
+    when none is running; an existing cluster, ray.init(address=...), is used as it is)."""
+    import ray
+    from ray.util import ActorPool
+
+    started = not ray.is_initialized()
+    if started:
+        ray.init(num_cpus=n_actors, include_dashboard=False, log_to_driver=False)
+    try:
+        actor = ray.remote(num_cpus=1)(_RayRenderer)
+        pool = ActorPool([actor.remote(jobs, write, backend) for _ in range(n_actors)])
+        for messages in pool.map_unordered(lambda a, c: a.run.remote(*c), chunks):
+            for msg in messages:
+                _tally(msg, jobs, summary, record)
+            bar.update(summary)
+    except KeyboardInterrupt:
+        summary.interrupted = True
+    finally:
+        if started:
+            ray.shutdown()
 
 
 def _dispatch(
@@ -604,27 +704,8 @@ def _dispatch(
                     break
                 continue
             kind = msg[0]
-            if kind == "done":
-                _, j, v, paths, seconds = msg
-                summary.done += 1
-                summary.last_done = time.perf_counter()
-                if summary.first_done is None:
-                    summary.first_done = summary.last_done
-                summary.render_seconds += seconds
-                record(
-                    {
-                        "id": jobs[j].id,
-                        "view": v,
-                        "status": "done",
-                        "outputs": paths,
-                        "render_ms": round(seconds * 1e3, 3),
-                    }
-                )
-            elif kind == "failed":
-                _, j, views, reason = msg
-                summary.failed_frames += len(views)
-                summary.failed_jobs.add(jobs[j].id)
-                record({"id": jobs[j].id, "views": views, "status": "failed", "error": reason})
+            if kind in ("done", "failed"):
+                _tally(msg, jobs, summary, record)
             elif kind == "fatal":
                 record({"status": "worker failed", "error": msg[1]})
                 stop.set()
@@ -662,6 +743,7 @@ def main(args: Any) -> int:
             results_path=args.results,
             progress=args.progress,
             backend=args.backend,
+            engine=args.engine,
         )
     except FileNotFoundError as exc:
         raise ValueError(f"JOBS: {exc}") from exc

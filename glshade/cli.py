@@ -346,6 +346,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="progress bar (default: when stderr is a terminal)",
     )
     p.add_argument("--backend", choices=("auto", "egl", "osmesa"), help="GL context backend")
+    p.add_argument(
+        "--engine",
+        choices=("processes", "ray"),
+        default="processes",
+        help="worker processes here, or Ray actors (a local Ray instance, or the "
+        "cluster ray.init finds through RAY_ADDRESS)",
+    )
     p.set_defaults(func=cmd_batch)
 
     p = sub.add_parser("bench", help="speed against error: icospheres against the exact sphere")

@@ -1,0 +1,43 @@
+"""`glshade batch --engine ray`: the same manifest on Ray actors, one Renderer each,
+tested against a local Ray instance; the frames equal those of worker processes."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+from PIL import Image as PILImage
+
+from glshade.batch import run_batch
+
+
+def test_ray_actors_render_what_processes_render(tmp_path):
+    def manifest(out):
+        jobs = [
+            {
+                "id": "orbit",
+                "scene": "demo",
+                "size": [32, 40],
+                "cameras": {"orbit": {"views": 40}},
+                "output": str(out / "{view:02d}"),
+                "formats": ["png", "depth"],
+            },
+            {"id": "broken", "mesh": str(tmp_path / "missing.obj"), "output": str(out / "b")},
+        ]
+        path = tmp_path / f"{out.name}.jsonl"
+        path.write_text("\n".join(json.dumps(j) for j in jobs) + "\n")
+        return path
+
+    ray_out, proc_out = tmp_path / "ray", tmp_path / "proc"
+    s = run_batch(manifest(ray_out), workers=2, engine="ray", progress=False)
+    assert (s.done, s.failed_frames, s.failed_jobs) == (40, 1, {"broken"})
+    run_batch(manifest(proc_out), workers=2, progress=False)
+    for k in range(40):
+        a = np.asarray(PILImage.open(ray_out / f"{k:02d}.png"))
+        b = np.asarray(PILImage.open(proc_out / f"{k:02d}.png"))
+        np.testing.assert_array_equal(a, b)
+        np.testing.assert_array_equal(
+            np.load(ray_out / f"{k:02d}.depth.npy"), np.load(proc_out / f"{k:02d}.depth.npy")
+        )
+    records = (tmp_path / "ray.jsonl.results.jsonl").read_text()
+    assert '"status": "failed"' in records and "no such mesh file" in records
