@@ -87,3 +87,8 @@ def test_assert_parity_fails_when_the_renderers_disagree(renderer):
 
     with pytest.raises(AssertionError, match="colour differs by more than"):
         assert_parity(scene, renderer=Skewed(), terms="ambient")
+
+
+def test_the_reference_refuses_multisampling():
+    with pytest.raises(ValueError, match="samples"):
+        glshade.render_reference(SCENES["demo"], samples=4)

@@ -137,10 +137,13 @@ def ambiguous_pixels(
 
 
 def render_reference(scene: Scene, options: RenderOptions | None = None, **kwargs: Any) -> Image:
-    """Render ``scene`` on the CPU; the same arguments and result as glshade.render."""
+    """Render ``scene`` on the CPU; the same arguments and result as glshade.render
+    (one sample per pixel: samples > 1 is refused)."""
     if not isinstance(scene, Scene):
         raise ValueError("scene: expected a glshade.Scene")
     opts = make_options(options, **kwargs)
+    if opts.samples != 1:
+        raise ValueError(f"samples: the CPU reference renders one sample, got {opts.samples}")
     mesh, camera = scene.mesh, scene.camera
     rows, cols = camera.rows, camera.cols
     color = np.empty((rows * cols, 3), dtype=np.float32)
