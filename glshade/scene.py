@@ -29,6 +29,7 @@ __all__ = [
 TERMS = ("ambient", "diffuse", "specular")
 SHADINGS = ("flat", "gouraud", "phong")
 PRESETS = ("standard", "seed")
+PRESET_FIELDS = ("interpolation", "visibility", "lighting_point")  # what a preset decides
 ATTENUATIONS = ("none", "inverse_square", "quadratic")
 
 
@@ -476,5 +477,8 @@ def make_options(options: RenderOptions | None = None, **kwargs: Any) -> RenderO
     if not kwargs:
         return options
     merged = {k: getattr(options, k) for k in RenderOptions.__dataclass_fields__}
+    if "preset" in kwargs:  # the new preset's choices, unless given explicitly
+        for name in PRESET_FIELDS:
+            merged[name] = None
     merged.update(kwargs)
     return RenderOptions(**merged)

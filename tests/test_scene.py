@@ -113,3 +113,18 @@ def test_input_dtypes_and_layouts_are_accepted():
     mesh = glshade.Mesh(v, f, glshade.Material(ka=np.float32(0.5)))
     assert mesh.vertices.dtype == np.float64 and mesh.faces.dtype == np.int64
     np.testing.assert_array_equal(mesh.material.ka, [0.5, 0.5, 0.5])
+
+
+def test_updating_options_with_another_preset_takes_its_choices():
+    from glshade.scene import make_options
+
+    seed = RenderOptions(preset="seed", shading="gouraud")
+    back = make_options(seed, preset="standard")
+    assert (back.interpolation, back.visibility, back.lighting_point) == (
+        "perspective",
+        "depth",
+        "surface",
+    )
+    assert back.shading == "gouraud"
+    mixed = make_options(seed, preset="standard", visibility="painter")
+    assert mixed.visibility == "painter"
