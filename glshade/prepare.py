@@ -58,6 +58,32 @@ def corner_attributes(mesh: Mesh, normals: np.ndarray, flat: bool) -> dict[str, 
     return out
 
 
+def layout_kind(options: RenderOptions) -> str:
+    """How a mesh's attributes are laid out for these options: 'indexed' (per vertex),
+    'centroid' (per corner, the seed's lighting point) or 'flat' (per corner, face values)."""
+    if options.shading == "flat":
+        return "flat"
+    return "centroid" if options.lighting_point == "centroid" else "indexed"
+
+
+def vertex_attributes(
+    mesh: Mesh, normals: np.ndarray, kind: str, origin: np.ndarray
+) -> dict[str, np.ndarray]:
+    """The attributes both renderers interpolate, positions relative to ``origin``:
+    (V, 3) per vertex for the 'indexed' layout, (3T, 3) per corner for the others."""
+    if kind == "indexed":
+        attrs = {"in_position": mesh.vertices, "in_normal": normals}
+        if mesh.material.per_vertex:
+            mat = mesh.material.per_vertex_arrays(len(mesh.vertices))
+            attrs["in_ka"], attrs["in_kd"], attrs["in_ks"] = np.split(mat, 3, axis=1)
+    else:
+        attrs = corner_attributes(mesh, normals, flat=kind == "flat")
+    for key in ("in_position", "in_centroid"):
+        if key in attrs:
+            attrs[key] = attrs[key] - origin  # float64; the GPU gets it as float32
+    return attrs
+
+
 def painter_order(mesh: Mesh, camera: cam.Camera) -> np.ndarray:
     """(T,) face indices sorted by mean vertex depth, farthest first (the seed's order)."""
     zc = cam.world_to_camera(mesh.vertices, camera)[:, 2]

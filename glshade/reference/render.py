@@ -15,11 +15,12 @@ from .. import lighting
 from ..image import Image
 from ..prepare import (
     clip_matrix,
-    corner_attributes,
     distance_epsilon,
+    layout_kind,
     mesh_normals,
     origin_and_scale,
     painter_order,
+    vertex_attributes,
 )
 from ..scene import RenderOptions, Scene, make_options
 from .clip import clip_near_far
@@ -180,21 +181,10 @@ def _shade(
     """Colours of the visible fragments: (P, 3)."""
     mesh = scene.mesh
     F = mesh.faces
-    flat = opts.shading == "flat"
-    normals = mesh_normals(mesh)
-    if flat or opts.lighting_point == "centroid":
-        corner = {
-            k: v.reshape(len(F), 3, -1) for k, v in corner_attributes(mesh, normals, flat).items()
-        }
-    else:
-        attrs = {"in_position": mesh.vertices, "in_normal": normals}
-        if mesh.material.per_vertex:
-            mat = mesh.material.per_vertex_arrays(len(mesh.vertices))
-            attrs["in_ka"], attrs["in_kd"], attrs["in_ks"] = np.split(mat, 3, axis=1)
-        corner = {k: v[F] for k, v in attrs.items()}
-    for key in ("in_position", "in_centroid"):
-        if key in corner:
-            corner[key] = corner[key] - origin
+    kind = layout_kind(opts)
+    attrs = vertex_attributes(mesh, mesh_normals(mesh), kind, origin)
+    # (T, 3, 3): each face's three corners, gathered or already laid out per corner
+    corner = {k: v[F] if kind == "indexed" else v.reshape(len(F), 3, -1) for k, v in attrs.items()}
     uniform = {k: getattr(mesh.material, k) for k in ("ka", "kd", "ks")}
     light = dict(
         Ia=scene.Ia,
@@ -209,11 +199,11 @@ def _shade(
     )
     lighting_point = "in_centroid" if "in_centroid" in corner else "in_position"
 
-    def material(name: str, faces: np.ndarray, weights: np.ndarray | None) -> np.ndarray:
+    def material(name: str) -> np.ndarray:
+        """The interpolated coefficient of the visible fragments, or the uniform one."""
         if f"in_{name}" not in corner:
             return uniform[name]
-        values = corner[f"in_{name}"][faces]  # (P, 3, 3)
-        return values[:, 0] if weights is None else np.einsum("pi,pic->pc", weights, values)
+        return np.einsum("pi,pic->pc", coeff, corner[f"in_{name}"][tri])
 
     if opts.shading == "phong":  # phong.frag: interpolate, renormalise, light per fragment
         if lighting_point == "in_centroid":
@@ -224,9 +214,9 @@ def _shade(
         return lighting.phong_light(
             P,
             N,
-            material("ka", tri, coeff),
-            material("kd", tri, coeff),
-            material("ks", tri, coeff),
+            material("ka"),
+            material("kd"),
+            material("ks"),
             **light,
         )
     # gouraud.vert: light each corner of the visible triangles, then interpolate (flat:
@@ -243,7 +233,7 @@ def _shade(
         )
     ]
     v_color = lighting.phong_light(P, N, *mats, **light).reshape(n_f, 3, 3)[inverse]
-    if flat:
+    if kind == "flat":
         return v_color[:, 0]
     return np.einsum("pi,pic->pc", coeff, v_color)
 
