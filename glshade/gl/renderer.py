@@ -21,10 +21,11 @@ from ..image import Image
 from ..prepare import (
     EPS_DISTANCE_REL,
     clip_matrix,
-    corner_attributes,
+    layout_kind,
     mesh_normals,
     origin_and_scale,
     painter_order,
+    vertex_attributes,
 )
 from ..scene import Mesh, RenderOptions, Scene, make_options
 from .context import create_context
@@ -54,18 +55,8 @@ class _MeshBuffers:
 
     def _layout(self, mesh: Mesh, kind: str) -> tuple[moderngl.Buffer, list[str], Any]:
         if kind not in self._layouts:
-            if kind == "indexed":
-                attrs = {"in_position": mesh.vertices, "in_normal": self.normals(mesh)}
-                if mesh.material.per_vertex:
-                    mat = mesh.material.per_vertex_arrays(len(mesh.vertices))
-                    attrs["in_ka"], attrs["in_kd"], attrs["in_ks"] = np.split(mat, 3, axis=1)
-                ibo = self.ctx.buffer(mesh.faces.astype("u4").tobytes())
-            else:
-                attrs = corner_attributes(mesh, self.normals(mesh), flat=kind == "flat")
-                ibo = None
-            for key in ("in_position", "in_centroid"):
-                if key in attrs:
-                    attrs[key] = attrs[key] - self.origin  # float64, then float32 on upload
+            attrs = vertex_attributes(mesh, self.normals(mesh), kind, self.origin)
+            ibo = self.ctx.buffer(mesh.faces.astype("u4").tobytes()) if kind == "indexed" else None
             names = list(attrs)
             data = np.concatenate([attrs[k] for k in names], axis=1).astype("f4")
             self._layouts[kind] = (self.ctx.buffer(data.tobytes()), names, ibo)
@@ -291,10 +282,7 @@ class Renderer:
 
     def release(self) -> None:
         """Free every GL object and the context."""
-        self.make_current()
-        for buffers in self._meshes.values():
-            buffers.release()
-        self._meshes.clear()
+        self.forget()
         self._release_targets()
         self.programs.release()
         loader = self.ctx.extra.get("loader") if isinstance(self.ctx.extra, dict) else None
@@ -328,12 +316,8 @@ class Renderer:
         out: an Image this renderer returned before, of the same size, to render into:
         its arrays are overwritten and no new ones are allocated (for loops of frames).
         """
-        if not isinstance(scene, Scene):
-            raise ValueError("scene: expected a glshade.Scene")
-        opts = make_options(options, **kwargs)
         t0 = time.perf_counter()
-        self.make_current()
-        self.ctx.error  # noqa: B018  (reading it clears a stale error)
+        opts = self._begin(scene, options, kwargs)
         into = None if out is None else _owner(out.color, scene, 4, np.float32)
         top_down = self._read(self._draw(scene, opts, "f4"), 4, np.float32, into)
         depth = top_down[:, :, 3]
@@ -357,13 +341,20 @@ class Renderer:
         the readback and no conversion on the CPU. Equals ``render(...).to_uint8()``
         (GL rounds float to 8 bits as SPEC section 4 does). out: an array this method
         returned before, of the same size, to render into."""
+        opts = self._begin(scene, options, kwargs)
+        into = None if out is None else _owner(out, scene, 3, np.uint8)
+        return self._read(self._draw(scene, opts, "f1"), 3, np.uint8, into)
+
+    def _begin(
+        self, scene: Scene, options: RenderOptions | None, kwargs: dict[str, Any]
+    ) -> RenderOptions:
+        """Check the scene, settle the options, make the context current, clear errors."""
         if not isinstance(scene, Scene):
             raise ValueError("scene: expected a glshade.Scene")
         opts = make_options(options, **kwargs)
         self.make_current()
         self.ctx.error  # noqa: B018  (reading it clears a stale error)
-        into = None if out is None else _owner(out, scene, 3, np.uint8)
-        return self._read(self._draw(scene, opts, "f1"), 3, np.uint8, into)
+        return opts
 
     def _read(
         self, target: _Target, components: int, dtype: type, into: np.ndarray | None = None
@@ -388,11 +379,7 @@ class Renderer:
             buffers = self._buffers(mesh)
             program = self.program_for(scene, opts)
             self._set_uniforms(program, scene, opts, buffers)
-            kind = (
-                "flat"
-                if opts.shading == "flat"
-                else ("centroid" if opts.lighting_point == "centroid" else "indexed")
-            )
+            kind = layout_kind(opts)
             painter = opts.visibility == "painter"
             vao = buffers.vertex_array(mesh, kind, program, painter)
             if painter:
