@@ -356,7 +356,8 @@ def write_png16(path: str | os.PathLike[str], color: np.ndarray, level: int = PN
     return write_png(path, np.rint(np.clip(color, 0.0, 1.0) * 65535.0).astype(np.uint16), level)
 
 
-def _rss_mb() -> float:
+def resident_mb() -> float:
+    """This process's resident memory in MiB (Linux; NaN elsewhere)."""
     try:
         with open("/proc/self/statm") as fh:
             return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
@@ -433,10 +434,10 @@ def worker_main(
             else:
                 results.put(("done", j, item[1], [], item[3]))
         if rss_first is None:
-            rss_first = _rss_mb()
+            rss_first = resident_mb()
     drain(0)
     writer.shutdown(wait=True)
-    rss_last = _rss_mb()
+    rss_last = resident_mb()
     results.put(("exit", os.getpid(), rss_last if rss_first is None else rss_first, rss_last))
     renderer.release()
 

@@ -13,7 +13,7 @@ import numpy as np
 
 from .demo import default_lights, demo_scene, framing_camera
 from .image import Image, atomic_write, write_png
-from .io import load_mat, load_mesh
+from .io import load_scene_file
 from .normals import WEIGHTINGS, vertex_normals
 from .scene import (
     ATTENUATIONS,
@@ -118,12 +118,9 @@ def _add_scene_options(p: argparse.ArgumentParser) -> None:
 def _load(source: str | None) -> Scene | Mesh:
     if source is None or source == "demo":
         return demo_scene()
-    path = Path(source)
-    if not path.exists():
+    if not Path(source).exists():
         raise ValueError(f"INPUT: no such file: {source}")
-    if path.suffix.lower() == ".mat":
-        return load_mat(path)
-    return load_mesh(path)
+    return load_scene_file(source)
 
 
 def _scene(loaded: Scene | Mesh, args: argparse.Namespace) -> Scene:

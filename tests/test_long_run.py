@@ -8,14 +8,10 @@ import gc
 import numpy as np
 
 import glshade
+from glshade.batch import resident_mb as rss_mb
 from glshade.demo import default_lights, framing_camera, icosphere, torus
 
 RSS_GROWTH_MB = 50
-
-
-def rss_mb() -> float:
-    with open("/proc/self/statm") as fh:
-        return int(fh.read().split()[1]) * 4096 / 2**20
 
 
 def frames(n: int, rows: int = 96, cols: int = 128):
