@@ -6,13 +6,13 @@ from typing import Any
 
 from . import camera, lighting, normals
 from .compare import Comparison, compare
-from .demo import demo_scene
+from .demo import default_lights, demo_scene, make_scene
 from .gl import GLContextError, Renderer
 from .image import Image
 from .io import load_mat, load_mesh
 from .normals import vertex_normals
 from .reference import render_reference
-from .scene import Camera, Material, Mesh, PointLight, RenderOptions, Scene
+from .scene import Camera, Material, Mesh, Object, PointLight, RenderOptions, Scene
 
 __version__ = "0.1.0"
 
@@ -23,16 +23,19 @@ __all__ = [
     "Image",
     "Material",
     "Mesh",
+    "Object",
     "PointLight",
     "RenderOptions",
     "Renderer",
     "Scene",
     "camera",
     "compare",
+    "default_lights",
     "demo_scene",
     "lighting",
     "load_mat",
     "load_mesh",
+    "make_scene",
     "normals",
     "render",
     "render_reference",

@@ -155,7 +155,7 @@ def sweep(
             interior, band = regions(coverage)
             for k in subdivisions:
                 scene = sphere_scene(k, res)
-                tris = len(scene.mesh.faces)
+                tris = scene.n_faces
                 for shading in shadings:
                     runs = [("gpu", s) for s in usable] + ([("cpu", 1)] if cpu else [])
                     for who, s in runs:

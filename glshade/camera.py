@@ -6,12 +6,12 @@ mesh at 1e6 renders as it does at 0: the float32 uniforms only ever hold small n
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-if TYPE_CHECKING:
-    from .scene import Camera
+from ._validate import as_float_array, as_positive_int, as_scalar
 
 EPS = 1e-12
 
@@ -126,3 +126,200 @@ def orbit(
         [np.cos(az) * np.cos(el), np.sin(az) * np.cos(el), np.full_like(az, np.sin(el))], 1
     )
     return np.asarray(target) + radius * d
+
+
+@dataclass(frozen=True, eq=False)
+class Camera:
+    """A pinhole camera (SPEC section 2).
+
+    position C (3,), rotation (3, 3) with rows x (right), y (up), z (viewing direction)
+    in world space with x = z × y (det -1: the image is not mirrored), intrinsics fx, fy,
+    cx, cy in pixels (top-left origin, row 0 at the top), resolution rows M x cols N,
+    optional near/far planes (camera-space z).
+    Build one with Camera.look_at(...) or Camera.from_intrinsics(...).
+    """
+
+    position: Any
+    rotation: Any
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    rows: int
+    cols: int
+    near: float | None = None
+    far: float | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "position", as_float_array(self.position, "C", (3,)))
+        r = as_float_array(self.rotation, "rotation", (3, 3))
+        # rows x, y, z orthonormal with x = z cross y (SPEC 2): a left-handed frame, det -1
+        if not np.allclose(r @ r.T, np.eye(3), atol=1e-9) or np.linalg.det(r) > 0:
+            raise ValueError(
+                "rotation: rows must be orthonormal right, up, forward with right = forward x up"
+            )
+        object.__setattr__(self, "rotation", r)
+        for name in ("fx", "fy"):
+            v = as_scalar(getattr(self, name), name)
+            if v <= 0:
+                raise ValueError(f"{name}: focal length in pixels must be > 0, got {v}")
+            object.__setattr__(self, name, v)
+        for name in ("cx", "cy"):
+            object.__setattr__(self, name, as_scalar(getattr(self, name), name))
+        for name, label in (("rows", "M"), ("cols", "N")):
+            object.__setattr__(self, name, as_positive_int(getattr(self, name), label))
+        near = None if self.near is None else as_scalar(self.near, "near")
+        far = None if self.far is None else as_scalar(self.far, "far")
+        if near is not None and near <= 0:
+            raise ValueError(f"near: must be > 0, got {near}")
+        if near is not None and far is not None and far <= near:
+            raise ValueError(f"far: must be > near ({near}), got {far}")
+        object.__setattr__(self, "near", near)
+        object.__setattr__(self, "far", far)
+
+    @classmethod
+    def look_at(
+        cls,
+        C: Any,
+        K: Any,
+        u: Any,
+        f: float,
+        H: float,
+        W: float,
+        M: int,
+        N: int,
+        near: float | None = None,
+        far: float | None = None,
+    ) -> Camera:
+        """The assignment's camera: centre C, target K, up u, focal length f and sensor
+        H x W (same unit), image M rows x N columns."""
+        f = as_scalar(f, "f")
+        H = as_scalar(H, "H")
+        W = as_scalar(W, "W")
+        for name, v in (("f", f), ("H", H), ("W", W)):
+            if v <= 0:
+                raise ValueError(f"{name}: must be > 0, got {v}")
+        c = as_float_array(C, "C", (3,))
+        rot = look_at_rotation(c, as_float_array(K, "K", (3,)), as_float_array(u, "u", (3,)))
+        fx, fy, cx, cy = sensor_intrinsics(
+            f, H, W, as_positive_int(M, "M"), as_positive_int(N, "N")
+        )
+        return cls(c, rot, fx, fy, cx, cy, M, N, near, far)
+
+    @classmethod
+    def from_intrinsics(
+        cls,
+        fx: float,
+        fy: float,
+        cx: float,
+        cy: float,
+        M: int,
+        N: int,
+        C: Any,
+        K: Any | None = None,
+        u: Any | None = None,
+        rotation: Any | None = None,
+        near: float | None = None,
+        far: float | None = None,
+    ) -> Camera:
+        """OpenCV-style intrinsics (pixels, top-left origin) with a pose given either as
+        look-at (K, u) or as a rotation whose rows are right, up, forward."""
+        c = as_float_array(C, "C", (3,))
+        if rotation is None:
+            if K is None or u is None:
+                raise ValueError("rotation: give either rotation or both K and u")
+            rotation = look_at_rotation(
+                c, as_float_array(K, "K", (3,)), as_float_array(u, "u", (3,))
+            )
+        return cls(c, rotation, fx, fy, cx, cy, M, N, near, far)
+
+    @classmethod
+    def from_opencv(
+        cls,
+        K: Any,
+        R: Any,
+        t: Any,
+        M: int,
+        N: int,
+        near: float | None = None,
+        far: float | None = None,
+    ) -> Camera:
+        """A camera from OpenCV's (or BOP's) K, R, t: ``x_cam = R @ X_world + t`` with
+        camera x right, y down, z forward, and the first pixel's centre at u = v = 0.
+
+        K: (3, 3) intrinsics [[fx, 0, cx], [0, fy, cy], [0, 0, 1]] (no skew); R: (3, 3)
+        world-to-camera rotation (det +1); t: (3,) translation; M, N: image rows and
+        columns. Every point lands on the pixel ``cv2.projectPoints`` gives it.
+        """
+        K = as_float_array(K, "K", (3, 3))
+        R = as_float_array(R, "R", (3, 3))
+        t = as_float_array(np.reshape(t, -1) if np.size(t) == 3 else t, "t", (3,))
+        if K[0, 1] != 0 or K[1, 0] != 0 or np.any(K[2] != (0.0, 0.0, 1.0)):
+            raise ValueError(f"K: expected [[fx, 0, cx], [0, fy, cy], [0, 0, 1]], got {K.tolist()}")
+        if not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0:
+            raise ValueError("R: expected a rotation matrix (orthonormal, det +1)")
+        rotation = R * np.array([[1.0], [-1.0], [1.0]])  # OpenCV's y points down, ours up
+        centre = -R.T @ t
+        # OpenCV's first pixel centre is at 0, ours at 0.5 (SPEC section 11)
+        return cls(
+            centre, rotation, K[0, 0], K[1, 1], K[0, 2] + 0.5, K[1, 2] + 0.5, M, N, near, far
+        )
+
+    @classmethod
+    def from_gl_pose(
+        cls,
+        camera_to_world: Any,
+        fx: float,
+        fy: float,
+        cx: float,
+        cy: float,
+        M: int,
+        N: int,
+        near: float | None = None,
+        far: float | None = None,
+    ) -> Camera:
+        """A camera from an OpenGL / pyrender pose: the 4 x 4 camera-to-world matrix of a
+        camera that looks down its -z with y up, and intrinsics as pyrender's
+        ``IntrinsicsCamera`` takes them (pixels, top-left origin, pixel centres at +0.5,
+        the same convention as glshade's own cx, cy).
+        """
+        pose = as_float_array(camera_to_world, "camera_to_world", (4, 4))
+        Rg = pose[:3, :3]
+        if not np.allclose(pose[3], (0.0, 0.0, 0.0, 1.0)):
+            raise ValueError("camera_to_world: the last row must be [0, 0, 0, 1]")
+        if not np.allclose(Rg.T @ Rg, np.eye(3), atol=1e-6) or np.linalg.det(Rg) < 0:
+            raise ValueError("camera_to_world: the rotation part must be a rotation (det +1)")
+        x, y, z = Rg.T  # the camera's axes in world space (columns of the pose)
+        return cls(pose[:3, 3], np.stack([x, y, -z]), fx, fy, cx, cy, M, N, near, far)
+
+    def opencv(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(K, R, t) in OpenCV's convention (see from_opencv): K (3, 3), R (3, 3)
+        world-to-camera with y down, t (3,), so that ``x_cam = R @ X_world + t``."""
+        R = self.rotation * np.array([[1.0], [-1.0], [1.0]])
+        t = -R @ self.position
+        K = np.array([[self.fx, 0.0, self.cx - 0.5], [0.0, self.fy, self.cy - 0.5], [0, 0, 1.0]])
+        return K, R, t
+
+    def gl_pose(self) -> np.ndarray:
+        """(4, 4) camera-to-world pose in OpenGL's convention (looks down -z, y up)."""
+        x, y, z = self.rotation
+        pose = np.eye(4)
+        pose[:3, :3] = np.stack([x, y, -z], axis=1)
+        pose[:3, 3] = self.position
+        return pose
+
+    def with_resolution(self, M: int, N: int) -> Camera:
+        """The same view at another resolution (intrinsics scaled)."""
+        sy, sx = as_positive_int(M, "M") / self.rows, as_positive_int(N, "N") / self.cols
+        return Camera(
+            self.position,
+            self.rotation,
+            self.fx * sx,
+            self.fy * sy,
+            self.cx * sx,
+            self.cy * sy,
+            M,
+            N,
+            self.near,
+            self.far,
+        )

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from .demo import default_lights, demo_scene, framing_camera
+from .demo import demo_scene, make_scene
 from .image import Image, atomic_write, write_png
 from .io import load_scene_file
 from .normals import WEIGHTINGS, vertex_normals
@@ -20,8 +20,10 @@ from .scene import (
     PRESETS,
     SHADINGS,
     TERMS,
+    Camera,
     Material,
     Mesh,
+    Object,
     PointLight,
     RenderOptions,
     Scene,
@@ -125,8 +127,41 @@ def _load(source: str | None) -> Scene | Mesh:
 
 def _scene(loaded: Scene | Mesh, args: argparse.Namespace) -> Scene:
     """Apply the command line's overrides to a loaded scene or mesh."""
-    mesh = loaded.mesh if isinstance(loaded, Scene) else loaded
-    mat = mesh.material
+    base = loaded if isinstance(loaded, Scene) else None
+    given = loaded.items if isinstance(loaded, Scene) else (Object(loaded),)
+    objects = [_override(o, args) for o in given]
+    rows, cols = args.size if args.size else (None, None)
+    if args.camera:
+        c = np.array(args.camera)
+        h = 2 * np.tan(np.radians(args.fov) / 2)
+        r, k = (rows or 512), (cols or 512)
+        camera: Camera | None = Camera.look_at(c[:3], c[3:6], c[6:], 1.0, h, h * k / r, r, k)
+    elif base is not None:
+        camera = base.camera.with_resolution(*args.size) if args.size else base.camera
+    else:
+        camera = None  # make_scene frames it
+    lights: list[PointLight] | None = None
+    if args.no_lights:
+        lights = []
+    elif args.light:
+        lights = []
+        for spec in args.light:
+            if len(spec) not in (3, 6):
+                raise ValueError("--light: give X Y Z or X Y Z R G B")
+            lights.append(PointLight(spec[:3], spec[3:] if len(spec) == 6 else (1.0, 1.0, 1.0)))
+    elif base is not None:
+        lights = list(base.lights)
+    Ia = args.ambient if args.ambient else (base.Ia if base else (0.3, 0.3, 0.3))
+    bC = args.background if args.background else (base.bC if base else (1.0, 1.0, 1.0))
+    single = base is None or base.mesh is not None
+    source = objects[0].mesh if single else objects
+    return make_scene(source, camera, lights, Ia, bC, (rows or 512, cols or 512), args.fov)
+
+
+def _override(obj: Object, args: argparse.Namespace) -> Object:
+    """One object with the command line's material and normals overrides."""
+    mesh, mat = obj.mesh, obj.material
+    assert mat is not None
     if any(v is not None for v in (args.ka, args.kd, args.ks, args.ncoeff)):
         mat = Material(
             ka=mat.ka if args.ka is None else args.ka,
@@ -134,41 +169,18 @@ def _scene(loaded: Scene | Mesh, args: argparse.Namespace) -> Scene:
             ks=mat.ks if args.ks is None else args.ks,
             ncoeff=mat.ncoeff if args.ncoeff is None else args.ncoeff,
         )
-    normals = mesh.normals
     if args.normals:
-        normals = vertex_normals(mesh.vertices, mesh.faces, args.normals)
-    if mat is not mesh.material or normals is not mesh.normals:
-        mesh = Mesh(mesh.vertices, mesh.faces, mat, normals)
-    rows, cols = args.size if args.size else (None, None)
-    if args.camera:
-        c = np.array(args.camera)
-        h = 2 * np.tan(np.radians(args.fov) / 2)
-        r, k = (rows or 512), (cols or 512)
-        from .scene import Camera
-
-        camera = Camera.look_at(c[:3], c[3:6], c[6:], 1.0, h, h * k / r, r, k)
-    elif isinstance(loaded, Scene):
-        camera = loaded.camera
-        if args.size:
-            camera = camera.with_resolution(*args.size)
-    else:
-        camera = framing_camera(mesh, rows or 512, cols or 512, fov_deg=args.fov)
-    if args.no_lights:
-        lights: list[PointLight] = []
-    elif args.light:
-        lights = []
-        for spec in args.light:
-            if len(spec) not in (3, 6):
-                raise ValueError("--light: give X Y Z or X Y Z R G B")
-            lights.append(PointLight(spec[:3], spec[3:] if len(spec) == 6 else (1.0, 1.0, 1.0)))
-    elif isinstance(loaded, Scene):
-        lights = list(loaded.lights)
-    else:
-        lights = default_lights(camera, mesh)
-    base = loaded if isinstance(loaded, Scene) else None
-    Ia = args.ambient if args.ambient else (base.Ia if base else (0.3, 0.3, 0.3))
-    bC = args.background if args.background else (base.bC if base else (1.0, 1.0, 1.0))
-    return Scene(mesh=mesh, camera=camera, lights=lights, Ia=Ia, bC=bC)
+        mesh = Mesh(
+            mesh.vertices,
+            mesh.faces,
+            mesh.material,
+            vertex_normals(mesh.vertices, mesh.faces, args.normals),
+        )
+    if obj.identity and mesh is obj.mesh and mat is obj.mesh.material:
+        return obj
+    if obj.identity and obj.name is None:
+        return Object(Mesh(mesh.vertices, mesh.faces, mat, mesh.normals))
+    return Object(mesh, obj.pose, mat, obj.name, obj.allow_scale)
 
 
 def _renderer(args: argparse.Namespace) -> Any:

@@ -2,11 +2,21 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import Any
+
 import numpy as np
 
-from .scene import Camera, Material, Mesh, PointLight, Scene
+from .scene import Camera, Material, Mesh, Object, PointLight, Scene
 
-__all__ = ["icosphere", "torus", "demo_scene", "framing_camera", "default_lights"]
+__all__ = [
+    "icosphere",
+    "torus",
+    "demo_scene",
+    "framing_camera",
+    "default_lights",
+    "make_scene",
+]
 
 
 def icosphere(subdivisions: int = 1, radius: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
@@ -93,15 +103,16 @@ def torus(
 
 
 def framing_camera(
-    mesh: Mesh,
+    mesh: Mesh | np.ndarray,
     rows: int = 512,
     cols: int = 512,
     direction: np.ndarray | None = None,
     up: np.ndarray | None = None,
     fov_deg: float = 40.0,
 ) -> Camera:
-    """A look-at camera that fits the mesh's bounding sphere in view from ``direction``."""
-    lo, hi = mesh.bounds
+    """A look-at camera that fits the bounding sphere of ``mesh`` (a Mesh, or a (2, 3)
+    box) in view from ``direction``."""
+    lo, hi = mesh.bounds if isinstance(mesh, Mesh) else np.asarray(mesh, dtype=float)
     centre, radius = (lo + hi) / 2, max(float(np.linalg.norm(hi - lo)) / 2, 1e-9)
     d = np.array([0.0, -1.0, 0.35]) if direction is None else np.asarray(direction, float)
     d = d / np.linalg.norm(d)
@@ -121,14 +132,47 @@ def framing_camera(
     )
 
 
-def default_lights(camera: Camera, mesh: Mesh) -> list[PointLight]:
-    """One white light above, to the left of and a little behind the camera."""
-    lo, hi = mesh.bounds
+def default_lights(camera: Camera, bounds: Mesh | np.ndarray) -> list[PointLight]:
+    """The default light of a scene given without lights (the CLI, batch and make_scene):
+    one white point light above, to the left of and a little behind the camera, at the
+    camera's distance from the centre of ``bounds`` (a Mesh, or a (2, 3) box)."""
+    lo, hi = bounds.bounds if isinstance(bounds, Mesh) else np.asarray(bounds, dtype=float)
     centre = (lo + hi) / 2
     x, y, _ = camera.rotation
     offset = camera.position - centre
     r = np.linalg.norm(offset)
     return [PointLight(centre + offset + r * (0.6 * y - 0.5 * x), (1.0, 1.0, 1.0))]
+
+
+def make_scene(
+    source: Mesh | Object | Sequence[Object],
+    camera: Camera | None = None,
+    lights: Sequence[PointLight] | None = None,
+    Ia: Any = (0.3, 0.3, 0.3),
+    bC: Any = (1.0, 1.0, 1.0),
+    size: tuple[int, int] = (512, 512),
+    fov_deg: float = 40.0,
+) -> Scene:
+    """A Scene from a mesh or objects, as the CLI and batch build one.
+
+    camera: None frames the scene (``framing_camera``) at ``size`` (rows, cols) with a
+    vertical field of view of ``fov_deg``; lights: None gives ``default_lights`` (an
+    empty list gives none: ambient only).
+    """
+    objects = (source,) if isinstance(source, (Mesh, Object)) else tuple(source)
+    objects = tuple(Object(o) if isinstance(o, Mesh) else o for o in objects)
+    probe = Scene(objects=objects, camera=camera or _unit_camera())
+    if camera is None:
+        camera = framing_camera(probe.bounds, size[0], size[1], fov_deg=fov_deg)
+    if lights is None:
+        lights = default_lights(camera, probe.bounds)
+    if len(objects) == 1 and isinstance(source, Mesh):
+        return Scene(mesh=source, camera=camera, lights=lights, Ia=Ia, bC=bC)
+    return Scene(objects=objects, camera=camera, lights=lights, Ia=Ia, bC=bC)
+
+
+def _unit_camera() -> Camera:
+    return Camera.look_at((0.0, -1.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 1.0), 1, 1, 1, 1, 1)
 
 
 def demo_scene(rows: int = 512, cols: int = 512) -> Scene:

@@ -28,12 +28,18 @@ class Image:
     mask: (M, N) bool, True where a triangle covers the pixel centre.
     depth: (M, N) float32 camera-space z of covered pixels, 0 on the background.
     info: what was rendered (options, backend, timings) for reports.
+    object_id: (M, N) int32 index of the object seen in the scene's object list, -1 on
+    the background; None unless asked for (``outputs=("object_id",)``).
+    normals: (M, N, 3) float32 unit world-space normal that shading used, zero on the
+    background; None unless asked for (``outputs=("normals",)``).
     """
 
     color: np.ndarray
     mask: np.ndarray
     depth: np.ndarray
     info: dict[str, Any] = field(default_factory=dict)
+    object_id: np.ndarray | None = None
+    normals: np.ndarray | None = None
 
     @property
     def shape(self) -> tuple[int, int]:

@@ -5,11 +5,14 @@ Data flows one way: scene -> these quantities -> the GL renderer or the CPU refe
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Any
+
 import numpy as np
 
 from . import camera as cam
 from .normals import face_normals, vertex_normals
-from .scene import Mesh, RenderOptions, Scene
+from .scene import OUTPUTS, Material, Mesh, Object, RenderOptions, Scene
 
 EPS_DISTANCE_REL = 1e-6  # lights/camera closer than this x the scene size are "at" P
 
@@ -37,7 +40,9 @@ def unit_face_normals(mesh: Mesh) -> np.ndarray:
     return np.where(length > 0, n / np.where(length > 0, length, 1.0), 0.0)
 
 
-def corner_attributes(mesh: Mesh, normals: np.ndarray, flat: bool) -> dict[str, np.ndarray]:
+def corner_attributes(
+    mesh: Mesh, normals: np.ndarray, flat: bool, material: Material | None = None
+) -> dict[str, np.ndarray]:
     """Per-corner (3T, k) attributes for the centroid lighting point and flat shading.
 
     flat: face normals and the face's mean material; else vertex normals and materials.
@@ -51,8 +56,9 @@ def corner_attributes(mesh: Mesh, normals: np.ndarray, flat: bool) -> dict[str, 
         out["in_normal"] = np.repeat(unit_face_normals(mesh), 3, axis=0)
     else:
         out["in_normal"] = normals[corners]
-    if mesh.material.per_vertex:
-        mat = mesh.material.per_vertex_arrays(len(mesh.vertices))
+    material = mesh.material if material is None else material
+    if material.per_vertex:
+        mat = material.per_vertex_arrays(len(mesh.vertices))
         per_corner = np.repeat(mat[F].mean(axis=1), 3, axis=0) if flat else mat[corners]
         out["in_ka"], out["in_kd"], out["in_ks"] = np.split(per_corner, 3, axis=1)
     return out
@@ -67,32 +73,177 @@ def layout_kind(options: RenderOptions) -> str:
 
 
 def vertex_attributes(
-    mesh: Mesh, normals: np.ndarray, kind: str, origin: np.ndarray
+    mesh: Mesh,
+    normals: np.ndarray,
+    kind: str,
+    origin: np.ndarray,
+    material: Material | None = None,
 ) -> dict[str, np.ndarray]:
     """The attributes both renderers interpolate, positions relative to ``origin``:
-    (V, 3) per vertex for the 'indexed' layout, (3T, 3) per corner for the others."""
+    (V, 3) per vertex for the 'indexed' layout, (3T, 3) per corner for the others.
+    material: the object's (default: the mesh's own)."""
+    material = mesh.material if material is None else material
     if kind == "indexed":
         attrs = {"in_position": mesh.vertices, "in_normal": normals}
-        if mesh.material.per_vertex:
-            mat = mesh.material.per_vertex_arrays(len(mesh.vertices))
+        if material.per_vertex:
+            mat = material.per_vertex_arrays(len(mesh.vertices))
             attrs["in_ka"], attrs["in_kd"], attrs["in_ks"] = np.split(mat, 3, axis=1)
     else:
-        attrs = corner_attributes(mesh, normals, flat=kind == "flat")
+        attrs = corner_attributes(mesh, normals, flat=kind == "flat", material=material)
     for key in ("in_position", "in_centroid"):
         if key in attrs:
             attrs[key] = attrs[key] - origin  # float64; the GPU gets it as float32
     return attrs
 
 
-def painter_order(mesh: Mesh, camera: cam.Camera) -> np.ndarray:
-    """(T,) face indices sorted by mean vertex depth, farthest first (the seed's order)."""
-    zc = cam.world_to_camera(mesh.vertices, camera)[:, 2]
-    return np.argsort(-zc[mesh.faces].mean(axis=1), kind="stable")
+def painter_order(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
+    """All objects' triangles sorted together by mean vertex depth, farthest first (the
+    seed's order): (T,) object index and (T,) face index within that object, stable
+    (ties keep the objects' order, then the faces')."""
+    camera = scene.camera
+    depth = [
+        cam.world_to_camera(o.world_vertices(), camera)[:, 2][o.mesh.faces].mean(axis=1)
+        for o in scene.items
+    ]
+    none = [np.zeros(0, dtype=np.int64)]
+    obj = np.concatenate([np.full(len(d), i, dtype=np.int64) for i, d in enumerate(depth)] or none)
+    face = np.concatenate([np.arange(len(d), dtype=np.int64) for d in depth] or none)
+    order = np.argsort(-np.concatenate(depth or [np.zeros(0)]), kind="stable")
+    return obj[order], face[order]
 
 
-def clip_matrix(
-    scene: Scene, options: RenderOptions, origin: np.ndarray, reversed_z: bool = False
-) -> np.ndarray:
-    """(4, 4) float64: [P - origin, 1] to GL clip coordinates, near/far from the bounds."""
-    near, far = cam.near_far(scene.camera, scene.mesh.bounds)
-    return cam.clip_from_world(scene.camera, origin, near, far, options.pixel_shift, reversed_z)
+def painter_runs(obj: np.ndarray) -> list[tuple[int, int, int]]:
+    """Runs of one object in the global painter order: (object, start, stop) into it."""
+    if len(obj) == 0:
+        return []
+    cut = np.flatnonzero(np.diff(obj)) + 1
+    starts = np.concatenate([[0], cut])
+    stops = np.concatenate([cut, [len(obj)]])
+    return [(int(obj[a]), int(a), int(b)) for a, b in zip(starts, stops, strict=True)]
+
+
+def output_defines(outputs: frozenset[str]) -> dict[str, int]:
+    """The extra outputs' #defines, each its fragment output location (none: not asked)."""
+    names = [name for name in OUTPUTS if name in outputs]
+    return {f"OUTPUT_{name.upper()}": location for location, name in enumerate(names, 1)}
+
+
+@dataclass(frozen=True, eq=False)
+class DrawItem:
+    """One object of a frame, as both renderers consume it.
+
+    origin: (3,) the mesh's box centre in object space: vertex buffers hold P - origin.
+    world_from_local: (4, 4) float64 from those buffer coordinates to world space relative
+    to the frame's origin; normal_from_local: (3, 3) for normals (not renormalised);
+    uniforms: this object's uniform values (clip and model matrices, material, index).
+    """
+
+    index: int
+    obj: Object
+    origin: np.ndarray
+    world_from_local: np.ndarray
+    normal_from_local: np.ndarray
+    uniforms: dict[str, Any]
+
+    @property
+    def mesh(self) -> Mesh:
+        return self.obj.mesh
+
+    @property
+    def material(self) -> Material:
+        assert self.obj.material is not None
+        return self.obj.material
+
+    def world_attributes(self, kind: str) -> dict[str, np.ndarray]:
+        """vertex_attributes taken to the frame's world space (float64): what the vertex
+        shader computes from the buffers and the model matrices, for the reference."""
+        attrs = vertex_attributes(
+            self.mesh, mesh_normals(self.mesh), kind, self.origin, self.material
+        )
+        A, b = self.world_from_local[:3, :3], self.world_from_local[:3, 3]
+        for key in ("in_position", "in_centroid"):
+            if key in attrs:
+                attrs[key] = attrs[key] @ A.T + b
+        attrs["in_normal"] = attrs["in_normal"] @ self.normal_from_local.T
+        return attrs
+
+
+@dataclass(frozen=True, eq=False)
+class Frame:
+    """What one frame of a scene needs, prepared once in float64 for both renderers.
+
+    origin, scale: the scene's box centre (the GPU works relative to it) and diagonal;
+    near, far: the clip planes; uniforms: the scene-wide uniform values (camera, lights,
+    ambient, epsilon, attenuation) by their GLSL names; items: one DrawItem per object
+    with triangles, in the scene's order (the draw order).
+    """
+
+    origin: np.ndarray
+    scale: float
+    near: float
+    far: float
+    clip_from_world: np.ndarray
+    uniforms: dict[str, Any]
+    items: tuple[DrawItem, ...]
+
+
+def prepare_frame(scene: Scene, options: RenderOptions, reversed_z: bool = False) -> Frame:
+    """The unit of work both renderers consume (SPEC sections 2, 4 and 8)."""
+    lo, hi = scene.bounds
+    origin, scale = (lo + hi) / 2.0, max(float(np.linalg.norm(hi - lo)), 1e-30)
+    near, far = cam.near_far(scene.camera, scene.bounds)
+    clip = cam.clip_from_world(scene.camera, origin, near, far, options.pixel_shift, reversed_z)
+    uniforms: dict[str, Any] = {
+        "u_ambient_intensity": scene.Ia,
+        "u_camera_position": scene.camera.position - origin,
+        "u_eps_distance": EPS_DISTANCE_REL * scale,
+        "u_light_position": scene.S - origin,
+        "u_light_intensity": scene.I0,
+        "u_attenuation": options.quadratic,
+    }
+    items = []
+    for index, obj in enumerate(scene.items):
+        if len(obj.mesh.faces) == 0:
+            continue
+        mesh_origin, _ = origin_and_scale(obj.mesh)
+        local = np.eye(4)
+        local[:3, 3] = mesh_origin
+        to_world = np.eye(4)
+        to_world[:3, 3] = -origin
+        world_from_local = to_world @ obj.pose @ local
+        if obj.identity:  # exact: the scene of sections 1-7, unchanged
+            world_from_local = np.eye(4)
+            world_from_local[:3, 3] = mesh_origin - origin
+        normal_from_local = obj.normal_matrix
+        material = obj.material
+        assert material is not None
+        item_uniforms = {
+            "u_clip_from_object": (clip @ world_from_local).T,  # GL reads columns
+            "u_world_from_object": world_from_local.T,
+            "u_normal_from_object": normal_from_local.T,
+            "u_ncoeff": material.ncoeff,
+            "u_ka": material.ka,
+            "u_kd": material.kd,
+            "u_ks": material.ks,
+            "u_object_index": index,
+        }
+        items.append(
+            DrawItem(index, obj, mesh_origin, world_from_local, normal_from_local, item_uniforms)
+        )
+    return Frame(origin, scale, near, far, clip, uniforms, tuple(items))
+
+
+def lighting_arguments(frame: Frame, item: DrawItem, options: RenderOptions) -> dict[str, Any]:
+    """glshade.lighting's keyword arguments from the same uniforms the GPU gets."""
+    u = frame.uniforms
+    return dict(
+        Ia=u["u_ambient_intensity"],
+        C=u["u_camera_position"],
+        ncoeff=item.uniforms["u_ncoeff"],
+        S=u["u_light_position"],
+        I0=u["u_light_intensity"],
+        terms=options.terms,
+        attenuation=u["u_attenuation"],
+        eps=u["u_eps_distance"],
+        blinn=options.reflection == "blinn",
+    )

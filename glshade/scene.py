@@ -1,4 +1,5 @@
-"""Plain scene dataclasses: Material, Mesh, PointLight, Camera, Scene, RenderOptions.
+"""Plain scene dataclasses: Material, Mesh, PointLight, Object, Scene, RenderOptions
+(Camera lives in glshade.camera and is re-exported here).
 
 Every array is copied on construction into a read-only float64 (or int64) array, so a
 Renderer may cache GPU buffers by object identity. Symbols follow SPEC section 1.
@@ -12,12 +13,14 @@ from typing import Any
 
 import numpy as np
 
-from . import camera as _camera
+from ._validate import as_float_array, as_scalar, frozen
+from .camera import Camera
 
 __all__ = [
     "Material",
     "Mesh",
     "PointLight",
+    "Object",
     "Camera",
     "Scene",
     "RenderOptions",
@@ -31,40 +34,7 @@ SHADINGS = ("flat", "gouraud", "phong")
 PRESETS = ("standard", "seed")
 PRESET_FIELDS = ("interpolation", "visibility", "lighting_point")  # what a preset decides
 ATTENUATIONS = ("none", "inverse_square", "quadratic")
-
-
-def _frozen(a: np.ndarray) -> np.ndarray:
-    a.flags.writeable = False
-    return a
-
-
-def as_float_array(value: Any, name: str, shape: tuple[int | None, ...]) -> np.ndarray:
-    """Copy ``value`` into a read-only C-ordered float64 array of ``shape`` (None: any).
-
-    Raises ValueError naming ``name`` for a wrong shape, a non-numeric value, NaN or Inf.
-    """
-    try:
-        a = np.array(value, dtype=np.float64, order="C", copy=True)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name}: expected numbers, got {type(value).__name__}") from exc
-    if a.ndim != len(shape) or any(
-        s is not None and s != d for s, d in zip(shape, a.shape, strict=True)
-    ):
-        want = "(" + ", ".join("n" if s is None else str(s) for s in shape) + ")"
-        raise ValueError(f"{name}: expected shape {want}, got {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name}: contains NaN or Inf")
-    return _frozen(a)
-
-
-def _as_scalar(value: Any, name: str) -> float:
-    try:
-        v = float(np.asarray(value, dtype=np.float64).reshape(()))
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name}: expected one number, got {value!r}") from exc
-    if not np.isfinite(v):
-        raise ValueError(f"{name}: must be finite, got {v}")
-    return v
+OUTPUTS = ("object_id", "normals")  # per-pixel results beyond colour, depth and mask
 
 
 def _as_coefficient(value: Any, name: str) -> np.ndarray:
@@ -91,7 +61,7 @@ class Material:
     def __post_init__(self) -> None:
         for name in ("ka", "kd", "ks"):
             object.__setattr__(self, name, _as_coefficient(getattr(self, name), name))
-        n = _as_scalar(self.ncoeff, "ncoeff")
+        n = as_scalar(self.ncoeff, "ncoeff")
         if n < 0:
             raise ValueError(f"ncoeff: must be >= 0, got {n}")
         object.__setattr__(self, "ncoeff", n)
@@ -148,7 +118,7 @@ class Mesh:
             raise ValueError(
                 f"faces: index out of range [0, {len(v) - 1}]: min {f.min()}, max {f.max()}"
             )
-        object.__setattr__(self, "faces", _frozen(f))
+        object.__setattr__(self, "faces", frozen(f))
         if not isinstance(self.material, Material):
             raise ValueError("material: expected a glshade.Material")
         for name in ("ka", "kd", "ks"):
@@ -183,159 +153,121 @@ class PointLight:
 
 
 @dataclass(frozen=True, eq=False)
-class Camera:
-    """A pinhole camera (SPEC section 2).
+class Object:
+    """A mesh placed in the world (SPEC section 8).
 
-    position C (3,), rotation (3, 3) with rows x (right), y (up), z (viewing direction)
-    in world space with x = z × y (det -1: the image is not mirrored), intrinsics fx, fy,
-    cx, cy in pixels (top-left origin, row 0 at the top), resolution rows M x cols N,
-    optional near/far planes (camera-space z).
-    Build one with Camera.look_at(...) or Camera.from_intrinsics(...).
+    mesh: Mesh in its own (object) coordinates.
+    pose: (4, 4) rigid world_from_object (rotation and translation); None is the identity.
+    material: overrides the mesh's own Material (per-vertex arrays need the mesh's V rows).
+    name: a label for reports and errors.
+    allow_scale: accept a pose with scale or shear (any invertible linear part); normals
+    then use the inverse transpose.
     """
 
-    position: Any
-    rotation: Any
-    fx: float
-    fy: float
-    cx: float
-    cy: float
-    rows: int
-    cols: int
-    near: float | None = None
-    far: float | None = None
+    mesh: Mesh
+    pose: Any = None
+    material: Material | None = None
+    name: str | None = None
+    allow_scale: bool = False
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "position", as_float_array(self.position, "C", (3,)))
-        r = as_float_array(self.rotation, "rotation", (3, 3))
-        # rows x, y, z orthonormal with x = z cross y (SPEC 2): a left-handed frame, det -1
-        if not np.allclose(r @ r.T, np.eye(3), atol=1e-9) or np.linalg.det(r) > 0:
+        label = f" of object {self.name!r}" if self.name else ""
+        if not isinstance(self.mesh, Mesh):
             raise ValueError(
-                "rotation: rows must be orthonormal right, up, forward with right = forward x up"
+                f"mesh{label}: expected a glshade.Mesh, got {type(self.mesh).__name__}"
             )
-        object.__setattr__(self, "rotation", r)
-        for name in ("fx", "fy"):
-            v = _as_scalar(getattr(self, name), name)
-            if v <= 0:
-                raise ValueError(f"{name}: focal length in pixels must be > 0, got {v}")
-            object.__setattr__(self, name, v)
-        for name in ("cx", "cy"):
-            object.__setattr__(self, name, _as_scalar(getattr(self, name), name))
-        for name, label in (("rows", "M"), ("cols", "N")):
-            v = getattr(self, name)
-            if isinstance(v, float) and v.is_integer():
-                v = int(v)
-            if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or v < 1:
-                raise ValueError(f"{label}: image {name} must be a positive integer, got {v!r}")
-            object.__setattr__(self, name, int(v))
-        near = None if self.near is None else _as_scalar(self.near, "near")
-        far = None if self.far is None else _as_scalar(self.far, "far")
-        if near is not None and near <= 0:
-            raise ValueError(f"near: must be > 0, got {near}")
-        if near is not None and far is not None and far <= near:
-            raise ValueError(f"far: must be > near ({near}), got {far}")
-        object.__setattr__(self, "near", near)
-        object.__setattr__(self, "far", far)
-
-    @classmethod
-    def look_at(
-        cls,
-        C: Any,
-        K: Any,
-        u: Any,
-        f: float,
-        H: float,
-        W: float,
-        M: int,
-        N: int,
-        near: float | None = None,
-        far: float | None = None,
-    ) -> Camera:
-        """The assignment's camera: centre C, target K, up u, focal length f and sensor
-        H x W (same unit), image M rows x N columns."""
-        f = _as_scalar(f, "f")
-        H = _as_scalar(H, "H")
-        W = _as_scalar(W, "W")
-        for name, v in (("f", f), ("H", H), ("W", W)):
-            if v <= 0:
-                raise ValueError(f"{name}: must be > 0, got {v}")
-        c = as_float_array(C, "C", (3,))
-        rot = _camera.look_at_rotation(
-            c, as_float_array(K, "K", (3,)), as_float_array(u, "u", (3,))
-        )
-        fx, fy, cx, cy = _camera.sensor_intrinsics(f, H, W, _as_int(M, "M"), _as_int(N, "N"))
-        return cls(c, rot, fx, fy, cx, cy, M, N, near, far)
-
-    @classmethod
-    def from_intrinsics(
-        cls,
-        fx: float,
-        fy: float,
-        cx: float,
-        cy: float,
-        M: int,
-        N: int,
-        C: Any,
-        K: Any | None = None,
-        u: Any | None = None,
-        rotation: Any | None = None,
-        near: float | None = None,
-        far: float | None = None,
-    ) -> Camera:
-        """OpenCV-style intrinsics (pixels, top-left origin) with a pose given either as
-        look-at (K, u) or as a rotation whose rows are right, up, forward."""
-        c = as_float_array(C, "C", (3,))
-        if rotation is None:
-            if K is None or u is None:
-                raise ValueError("rotation: give either rotation or both K and u")
-            rotation = _camera.look_at_rotation(
-                c, as_float_array(K, "K", (3,)), as_float_array(u, "u", (3,))
+        pose = np.eye(4) if self.pose is None else as_float_array(self.pose, f"pose{label}", (4, 4))
+        if not np.array_equal(pose[3], (0.0, 0.0, 0.0, 1.0)):
+            raise ValueError(
+                f"pose{label}: the last row must be [0, 0, 0, 1], got {pose[3].tolist()}"
             )
-        return cls(c, rotation, fx, fy, cx, cy, M, N, near, far)
+        linear = pose[:3, :3]
+        det = float(np.linalg.det(linear))
+        if abs(det) < 1e-12 * max(1.0, float(np.abs(linear).max()) ** 3):
+            raise ValueError(f"pose{label}: singular (determinant {det:.3g})")
+        if not self.allow_scale and (
+            not np.allclose(linear @ linear.T, np.eye(3), atol=1e-6) or det < 0
+        ):
+            raise ValueError(
+                f"pose{label}: not rigid (the 3 x 3 part is not a rotation); "
+                "pass allow_scale=True for a scaled pose"
+            )
+        object.__setattr__(self, "pose", frozen(pose))
+        material = self.mesh.material if self.material is None else self.material
+        if not isinstance(material, Material):
+            raise ValueError(f"material{label}: expected a glshade.Material")
+        for name in ("ka", "kd", "ks"):
+            a = getattr(material, name)
+            if a.ndim == 2 and len(a) != len(self.mesh.vertices):
+                raise ValueError(
+                    f"{name}{label}: per-vertex array has {len(a)} rows, "
+                    f"mesh has {len(self.mesh.vertices)}"
+                )
+        object.__setattr__(self, "material", material)
 
-    def with_resolution(self, M: int, N: int) -> Camera:
-        """The same view at another resolution (intrinsics scaled)."""
-        sy, sx = _as_int(M, "M") / self.rows, _as_int(N, "N") / self.cols
-        return Camera(
-            self.position,
-            self.rotation,
-            self.fx * sx,
-            self.fy * sy,
-            self.cx * sx,
-            self.cy * sy,
-            M,
-            N,
-            self.near,
-            self.far,
+    @property
+    def identity(self) -> bool:
+        """True when the pose is exactly the identity (object space is world space)."""
+        return bool(np.array_equal(self.pose, np.eye(4)))
+
+    def world_vertices(self) -> np.ndarray:
+        """(V, 3) float64 vertex positions in world space (the mesh's own at the identity)."""
+        v = self.mesh.vertices
+        return v if self.identity else v @ self.pose[:3, :3].T + self.pose[:3, 3]
+
+    @property
+    def normal_matrix(self) -> np.ndarray:
+        """(3, 3) object-to-world matrix for normals: the inverse transpose of the pose's
+        linear part (the rotation itself for a rigid pose)."""
+        linear = self.pose[:3, :3]
+        return linear if not self.allow_scale else np.linalg.inv(linear).T
+
+    @property
+    def bounds(self) -> np.ndarray:
+        """(2, 3) world-space box enclosing the mesh's box under the pose."""
+        lo, hi = self.mesh.bounds
+        if self.identity:
+            return self.mesh.bounds
+        corners = np.array(
+            [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
         )
-
-
-def _as_int(v: Any, name: str) -> int:
-    if isinstance(v, float) and v.is_integer():
-        v = int(v)
-    if isinstance(v, np.ndarray) and v.size == 1:
-        v = v.reshape(()).item()
-    if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or v < 1:
-        raise ValueError(f"{name}: must be a positive integer, got {v!r}")
-    return int(v)
+        world = corners @ self.pose[:3, :3].T + self.pose[:3, 3]
+        return np.stack([world.min(axis=0), world.max(axis=0)])
 
 
 @dataclass(frozen=True, eq=False)
 class Scene:
     """Everything one image needs.
 
-    mesh: Mesh; lights: sequence of PointLight (L >= 0); Ia: (3,) ambient intensity;
-    camera: Camera; bC: (3,) background colour.
+    mesh: one Mesh in world space, or objects: a sequence of Object (posed meshes, each
+    with its material); give one of the two. ``Scene(mesh, camera, ...)`` is the scene of
+    one object at the identity pose. lights: sequence of PointLight (L >= 0); Ia: (3,)
+    ambient intensity; camera: Camera; bC: (3,) background colour.
+    After construction ``objects`` always holds the tuple of Objects.
     """
 
-    mesh: Mesh
-    camera: Camera
+    mesh: Mesh | None = None
+    camera: Camera = None  # type: ignore[assignment]  # required: checked below
     lights: Sequence[PointLight] = ()
     Ia: Any = (1.0, 1.0, 1.0)
     bC: Any = (0.0, 0.0, 0.0)
+    objects: Sequence[Object] | None = None
 
     def __post_init__(self) -> None:
-        if not isinstance(self.mesh, Mesh):
-            raise ValueError("mesh: expected a glshade.Mesh")
+        if self.objects is not None:
+            if self.mesh is not None:
+                raise ValueError("mesh: give either mesh or objects, not both")
+            objects = (self.objects,) if isinstance(self.objects, Object) else tuple(self.objects)
+            for i, obj in enumerate(objects):
+                if not isinstance(obj, Object):
+                    raise ValueError(
+                        f"objects[{i}]: expected a glshade.Object, got {type(obj).__name__}"
+                    )
+        elif not isinstance(self.mesh, Mesh):
+            raise ValueError("mesh: expected a glshade.Mesh (or give objects=[...])")
+        else:
+            objects = (Object(self.mesh),)
+        object.__setattr__(self, "objects", objects)
         if not isinstance(self.camera, Camera):
             raise ValueError("camera: expected a glshade.Camera")
         lights = (self.lights,) if isinstance(self.lights, PointLight) else tuple(self.lights)
@@ -349,6 +281,24 @@ class Scene:
             raise ValueError("Ia, bC: expected shape (3,)")
 
     @property
+    def items(self) -> tuple[Object, ...]:
+        """The scene's objects (a typed view of ``objects``)."""
+        return tuple(self.objects or ())
+
+    @property
+    def bounds(self) -> np.ndarray:
+        """(2, 3) world-space box of every non-empty object; zeros when there is none."""
+        boxes = [o.bounds for o in self.items if len(o.mesh.vertices)]
+        if not boxes:
+            return np.zeros((2, 3))
+        return np.stack([np.min([b[0] for b in boxes], 0), np.max([b[1] for b in boxes], 0)])
+
+    @property
+    def n_faces(self) -> int:
+        """Triangles over all objects."""
+        return sum(len(o.mesh.faces) for o in self.items)
+
+    @property
     def S(self) -> np.ndarray:
         """(L, 3) light positions."""
         return np.array([light.position for light in self.lights]).reshape(-1, 3)
@@ -359,10 +309,19 @@ class Scene:
         return np.array([light.intensity for light in self.lights]).reshape(-1, 3)
 
     def replace(self, **changes: Any) -> Scene:
-        """A copy with some fields replaced (arrays are shared, they are read-only)."""
-        fields = dict(
-            mesh=self.mesh, camera=self.camera, lights=self.lights, Ia=self.Ia, bC=self.bC
+        """A copy with some fields replaced (arrays are shared, they are read-only).
+        Replacing ``mesh`` drops the objects and replacing ``objects`` drops the mesh."""
+        fields: dict[str, Any] = dict(
+            camera=self.camera, lights=self.lights, Ia=self.Ia, bC=self.bC
         )
+        if self.mesh is not None:
+            fields["mesh"] = self.mesh
+        else:
+            fields["objects"] = self.objects
+        if "mesh" in changes:
+            fields.pop("objects", None)
+        if "objects" in changes:
+            fields.pop("mesh", None)
         fields.update(changes)
         return Scene(**fields)
 
@@ -402,6 +361,10 @@ class RenderOptions:
     the samples' mean, so silhouettes blend with the background; mask means any sample
     covered and depth at silhouette pixels is coverage-weighted. The CPU reference
     renders one sample.
+    outputs: extra per-pixel results, computed only when asked for: 'object_id' (the
+    index of the object seen, -1 on the background; with samples > 1 it comes from a
+    one-sample pass: the object at the pixel centre, never a blend) and 'normals' (the
+    unit world-space normal shading used, zero on the background).
     """
 
     shading: str = "phong"
@@ -414,6 +377,7 @@ class RenderOptions:
     lighting_point: str | None = None
     reflection: str = "phong"
     samples: int = 1
+    outputs: Any = ()
 
     def __post_init__(self) -> None:
         _choice("shading", self.shading, SHADINGS)
@@ -423,6 +387,14 @@ class RenderOptions:
         _choice("attenuation", self.attenuation, ATTENUATIONS)
         _choice("reflection", self.reflection, ("phong", "blinn"))
         object.__setattr__(self, "terms", parse_terms(self.terms))
+        outputs = (self.outputs,) if isinstance(self.outputs, str) else self.outputs
+        try:
+            outputs = frozenset(outputs)
+        except TypeError as exc:
+            raise ValueError(f"outputs: expected names, got {self.outputs!r}") from exc
+        for name in outputs:
+            _choice("outputs", name, OUTPUTS)
+        object.__setattr__(self, "outputs", outputs)
         seed = self.preset == "seed"
         defaults = {
             "interpolation": "screen" if seed else "perspective",

@@ -62,7 +62,7 @@ def floor_fn(renderer: glshade.Renderer, scene: glshade.Scene, opts: glshade.Ren
     import moderngl
 
     renderer.render(scene, opts)  # builds everything once
-    target = renderer._targets["f4", 1]
+    target = renderer._targets["f4", 1, ()]
     buffers = renderer._buffers(scene.mesh)
     program = renderer.program_for(scene, opts)
     vao = buffers.vertex_array(scene.mesh, "indexed", program, False)

@@ -23,7 +23,7 @@ import numpy as np
 
 import glshade
 from glshade.gl.program import shader_sources
-from glshade.prepare import clip_matrix, mesh_normals, origin_and_scale
+from glshade.prepare import mesh_normals, origin_and_scale, prepare_frame
 
 SIZE = 256
 BASE_COLOR = (0.85, 0.55, 0.35)  # ka and kd are slider x this; ks is slider x white
@@ -47,7 +47,8 @@ def page_data() -> dict:
     mesh = scene.mesh
     origin, scale = origin_and_scale(mesh)
     opts = glshade.RenderOptions()
-    clip = clip_matrix(scene, opts, origin, reversed_z=False)  # WebGL: [-1, 1] depth
+    frame = prepare_frame(scene, opts, reversed_z=False)  # WebGL: [-1, 1] depth
+    clip = frame.clip_from_world  # the one object sits at the identity, at the origin
     attrs = np.concatenate([mesh.vertices - origin, mesh_normals(mesh)], axis=1)
 
     def b64(a: np.ndarray) -> str:
@@ -167,7 +168,9 @@ function draw() {
   const at = name => gl.getUniformLocation(p, name);
   const set3 = (name, v) => { if (at(name)) gl.uniform3fv(at(name), v); };
   const set1 = (name, v) => { if (at(name)) gl.uniform1f(at(name), v); };
-  gl.uniformMatrix4fv(gl.getUniformLocation(p, "u_clip_from_world"), false, DATA.clip);
+  gl.uniformMatrix4fv(at("u_clip_from_object"), false, DATA.clip);
+  gl.uniformMatrix4fv(at("u_world_from_object"), false, [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]);
+  gl.uniformMatrix3fv(at("u_normal_from_object"), false, [1,0,0, 0,1,0, 0,0,1]);
   set3("u_camera_position", DATA.camera);
   set3("u_ambient_intensity", DATA.ambient);
   set3("u_light_position[0]", [value("lx") - DATA.origin[0], value("ly") - DATA.origin[1],

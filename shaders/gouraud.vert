@@ -6,10 +6,10 @@
 #include "lighting.glsl"
 #include "interpolation.glsl"
 
-in vec3 in_position;  // world space, relative to the scene origin
-in vec3 in_normal;    // world space, unit or zero
+in vec3 in_position;  // object space, relative to the mesh's centre
+in vec3 in_normal;    // object space, unit or zero
 #if LIGHTING_POINT_CENTROID
-in vec3 in_centroid;  // world space: the triangle's centroid
+in vec3 in_centroid;  // object space: the triangle's centroid
 #endif
 #if MATERIAL_PER_VERTEX
 in vec3 in_ka;
@@ -25,13 +25,20 @@ uniform vec3 u_ks;
 #endif
 
 INTERPOLATION out vec3 v_color;
+#ifdef OUTPUT_NORMALS
+INTERPOLATION out vec3 v_normal_world;
+#endif
 
 void main() {
     gl_Position = clip_position(in_position);
 #if LIGHTING_POINT_CENTROID
-    vec3 P = in_centroid;
+    vec3 P = world_position(in_centroid);
 #else
-    vec3 P = in_position;
+    vec3 P = world_position(in_position);
 #endif
-    v_color = TO_VARYING(phong_light(P, safe_normalize(in_normal), in_ka, in_kd, in_ks));
+    vec3 N = safe_normalize(world_normal(in_normal));
+    v_color = TO_VARYING(phong_light(P, N, in_ka, in_kd, in_ks));
+#ifdef OUTPUT_NORMALS
+    v_normal_world = TO_VARYING(N);
+#endif
 }

@@ -1,9 +1,21 @@
 // output.glsl: one RGBA32F target; rgb is the unclamped colour, a the camera-space
 // depth zc (> 0 on covered pixels, 0 on the background): colour, depth and coverage
-// mask come back in one readback.
+// mask come back in one readback. Extra outputs are compiled only when asked for, each
+// #define holding its attachment's location: OUTPUT_OBJECT_ID (the object's index,
+// an integer target) and OUTPUT_NORMALS (the unit world-space normal shading used).
 
 layout(location = 0) out vec4 out_color;
+#ifdef OUTPUT_OBJECT_ID
+uniform int u_object_index;
+layout(location = OUTPUT_OBJECT_ID) out int out_object_id;
+#endif
+#ifdef OUTPUT_NORMALS
+layout(location = OUTPUT_NORMALS) out vec4 out_normal;
+#endif
 
 void write_output(vec3 color) {
     out_color = vec4(color, 1.0 / gl_FragCoord.w);  // gl_FragCoord.w = 1 / zc
+#ifdef OUTPUT_OBJECT_ID
+    out_object_id = u_object_index + 1;  // 0 is the background
+#endif
 }

@@ -30,5 +30,9 @@ void main() {
 #else
     vec3 ka = u_ka, kd = u_kd, ks = u_ks;
 #endif
-    write_output(phong_light(P, safe_normalize(FROM_VARYING(v_normal_world)), ka, kd, ks));
+    vec3 N = safe_normalize(FROM_VARYING(v_normal_world));
+    write_output(phong_light(P, N, ka, kd, ks));
+#ifdef OUTPUT_NORMALS
+    out_normal = vec4(N, 0.0);
+#endif
 }

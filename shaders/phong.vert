@@ -3,8 +3,8 @@
 #include "camera.glsl"
 #include "interpolation.glsl"
 
-in vec3 in_position;  // world space, relative to the scene origin
-in vec3 in_normal;    // world space, unit or zero
+in vec3 in_position;  // object space, relative to the mesh's centre
+in vec3 in_normal;    // object space, unit or zero
 #if LIGHTING_POINT_CENTROID
 in vec3 in_centroid;
 flat out vec3 v_centroid;
@@ -23,10 +23,10 @@ INTERPOLATION out vec3 v_normal_world;
 
 void main() {
     gl_Position = clip_position(in_position);
-    v_position_world = TO_VARYING(in_position);
-    v_normal_world = TO_VARYING(in_normal);
+    v_position_world = TO_VARYING(world_position(in_position));
+    v_normal_world = TO_VARYING(world_normal(in_normal));
 #if LIGHTING_POINT_CENTROID
-    v_centroid = in_centroid;
+    v_centroid = world_position(in_centroid);
 #endif
 #if MATERIAL_PER_VERTEX
     v_ka = TO_VARYING(in_ka);

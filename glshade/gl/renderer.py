@@ -8,6 +8,7 @@ mesh's centre, so coordinates far from the world origin lose nothing.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 import weakref
 from collections import OrderedDict
@@ -16,33 +17,39 @@ from typing import Any
 import moderngl
 import numpy as np
 
-from .. import camera as cam
 from ..image import Image
 from ..prepare import (
-    EPS_DISTANCE_REL,
-    clip_matrix,
+    DrawItem,
+    Frame,
     layout_kind,
     mesh_normals,
     origin_and_scale,
+    output_defines,
     painter_order,
+    painter_runs,
+    prepare_frame,
     vertex_attributes,
 )
-from ..scene import Mesh, RenderOptions, Scene, make_options
+from ..scene import OUTPUTS, Material, Mesh, RenderOptions, Scene, make_options
 from .context import create_context
 from .program import ProgramCache, program_defines, shader_files
 from .rawgl import GL_LOWER_LEFT, GL_ZERO_TO_ONE, FloatDepthBuffer, RawGL
 
-MESH_CACHE_SIZE = 8  # meshes whose GPU buffers are kept; older ones are released
+MESH_CACHE_SIZE = 8  # meshes kept beyond those of the last frame; older ones are released
+_EXTRA = {"object_id": (1, "i4"), "normals": (4, "f4")}  # components and dtype per output
 
 
 class _MeshBuffers:
-    """GPU buffers of one mesh, built lazily per layout: 'indexed', 'centroid', 'flat'."""
+    """GPU buffers of one mesh (with one object's per-vertex material, if it has one),
+    in object space relative to the mesh's centre, built lazily per layout: 'indexed',
+    'centroid', 'flat'. Poses are uniforms, so a moved object re-uploads nothing."""
 
-    def __init__(self, ctx: moderngl.Context, mesh: Mesh) -> None:
+    def __init__(self, ctx: moderngl.Context, mesh: Mesh, material: Material) -> None:
         self.ctx = ctx
         self.origin, self.scale = origin_and_scale(mesh)
         self.n_faces = len(mesh.faces)
         self._mesh = weakref.ref(mesh)
+        self._material = weakref.ref(material)
         self._normals: np.ndarray | None = None
         self._layouts: dict[str, tuple[moderngl.Buffer, list[str], moderngl.Buffer | None]] = {}
         self._vaos: dict[tuple[int, str, bool], moderngl.VertexArray] = {}
@@ -53,9 +60,11 @@ class _MeshBuffers:
             self._normals = mesh_normals(mesh)
         return self._normals
 
-    def _layout(self, mesh: Mesh, kind: str) -> tuple[moderngl.Buffer, list[str], Any]:
+    def _layout(
+        self, mesh: Mesh, material: Material, kind: str
+    ) -> tuple[moderngl.Buffer, list[str], Any]:
         if kind not in self._layouts:
-            attrs = vertex_attributes(mesh, self.normals(mesh), kind, self.origin)
+            attrs = vertex_attributes(mesh, self.normals(mesh), kind, self.origin, material)
             ibo = self.ctx.buffer(mesh.faces.astype("u4").tobytes()) if kind == "indexed" else None
             names = list(attrs)
             data = np.concatenate([attrs[k] for k in names], axis=1).astype("f4")
@@ -63,12 +72,19 @@ class _MeshBuffers:
         return self._layouts[kind]
 
     def vertex_array(
-        self, mesh: Mesh, kind: str, program: moderngl.Program, painter: bool
+        self,
+        mesh: Mesh,
+        kind: str,
+        program: moderngl.Program,
+        painter: bool,
+        material: Material | None = None,
     ) -> moderngl.VertexArray:
         key = (program.glo, kind, painter)
         vao = self._vaos.get(key)
         if vao is None:
-            vbo, names, ibo = self._layout(mesh, kind)
+            vbo, names, ibo = self._layout(
+                mesh, mesh.material if material is None else material, kind
+            )
             fmt = " ".join("3f" if n in program else "3x4" for n in names)
             used = [n for n in names if n in program]
             if painter:
@@ -81,9 +97,8 @@ class _MeshBuffers:
             self._vaos[key] = vao
         return vao
 
-    def write_painter_order(self, mesh: Mesh, kind: str, camera: cam.Camera) -> None:
-        """Triangles sorted by mean vertex depth, farthest first (the seed's visibility)."""
-        order = painter_order(mesh, camera)
+    def write_painter_order(self, mesh: Mesh, kind: str, order: np.ndarray) -> None:
+        """The mesh's faces in the order given (the painter's, across all objects)."""
         if kind == "indexed":
             indices = mesh.faces[order]
         else:
@@ -104,7 +119,7 @@ class _MeshBuffers:
         self._painter_ibo.clear()
 
     def alive(self) -> bool:
-        return self._mesh() is not None
+        return self._mesh() is not None and self._material() is not None
 
     def n_objects(self) -> int:
         """GL objects held: vertex and index buffers, vertex arrays."""
@@ -126,18 +141,30 @@ class _Target:
         cols: int,
         dtype: str,
         samples: int = 1,
+        outputs: tuple[str, ...] = (),
     ) -> None:
         self.ctx = ctx
         self.size = (rows, cols)
         ms = samples if samples > 1 else 0
         self.color = ctx.renderbuffer((cols, rows), components=4, dtype=dtype, samples=ms)
+        # extra outputs, at the locations prepare.output_defines gives them: the object
+        # index + 1 (0: background) as int32, the normal as RGBA float
+        self.extras = {
+            name: ctx.renderbuffer(
+                (cols, rows), components=_EXTRA[name][0], dtype=_EXTRA[name][1], samples=ms
+            )
+            for name in outputs
+        }
+        attachments = [self.color, *self.extras.values()]
         self.depth: Any
         if gl is not None:
-            self.fbo = ctx.framebuffer(color_attachments=[self.color])
+            self.fbo = ctx.framebuffer(color_attachments=attachments)
             self.depth = FloatDepthBuffer(gl, self.fbo, (cols, rows), ms)
         else:
             self.depth = ctx.depth_renderbuffer((cols, rows), samples=ms)
-            self.fbo = ctx.framebuffer(color_attachments=[self.color], depth_attachment=self.depth)
+            self.fbo = ctx.framebuffer(color_attachments=attachments, depth_attachment=self.depth)
+        # the extras are cleared to zero bits through a framebuffer of their own
+        self.extras_fbo = ctx.framebuffer(list(self.extras.values())) if self.extras else None
         self.resolved: Any = None
         self.read_fbo = self.fbo
         if ms:
@@ -155,10 +182,31 @@ class _Target:
         self.ctx.viewport = (0, 0, self.size[1], self.size[0])
         r, g, b = background.tolist()
         self.fbo.clear(r, g, b, 0.0, depth=1.0)  # alpha 0: no depth, not covered
+        if self.extras_fbo is not None:  # after: the clear above reaches every attachment
+            self.extras_fbo.use()
+            self.extras_fbo.clear(0.0, 0.0, 0.0, 0.0)  # object 0 (background), normal 0
+            self.fbo.use()
         if isinstance(self.depth, FloatDepthBuffer):
             self.depth.clear(0.0)  # reversed-Z: 0 is the far plane
 
+    def read_extra(self, name: str) -> np.ndarray:
+        """One extra output, row 0 at the top: object index (M, N) int32 (-1 on the
+        background) or normals (M, N, 3) float32."""
+        components, dtype = _EXTRA[name]
+        rows, cols = self.size
+        raw = np.empty((rows, cols, components), dtype=dtype)
+        location = 1 + list(self.extras).index(name)
+        self.fbo.read_into(raw, components=components, attachment=location, dtype=dtype)
+        raw = raw[::-1]  # GL's first row is the bottom, ours the top
+        if name == "object_id":
+            return raw[:, :, 0] - 1
+        return np.ascontiguousarray(raw[:, :, :3])
+
     def release(self) -> None:
+        if self.extras_fbo is not None:
+            self.extras_fbo.release()
+        for extra in self.extras.values():
+            extra.release()
         self.fbo.release()
         self.color.release()
         self.depth.release()
@@ -201,8 +249,9 @@ class Renderer:
         self.ctx = create_context(backend, device_index)
         self.backend: str = self.ctx.extra["backend"]
         self.programs = ProgramCache(self.ctx)
-        self._meshes: OrderedDict[int, _MeshBuffers] = OrderedDict()
-        self._targets: dict[tuple[str, int], _Target] = {}  # by (dtype 'f4'|'f1', samples)
+        self._meshes: OrderedDict[tuple[int, int], _MeshBuffers] = OrderedDict()
+        # by (dtype 'f4'|'f1', samples, extra outputs)
+        self._targets: dict[tuple[str, int, tuple[str, ...]], _Target] = {}
         self.max_samples = int(self.ctx.max_samples)
         self.gl = RawGL(self.ctx)
         # reversed-Z: zero-to-one clip depth, a float32 depth buffer, GREATER (where the
@@ -224,20 +273,28 @@ class Renderer:
         self.ctx.__enter__()
 
     # -- resources -------------------------------------------------------------------
-    def _buffers(self, mesh: Mesh) -> _MeshBuffers:
+    def _buffers(self, mesh: Mesh, material: Material | None = None) -> _MeshBuffers:
+        """The buffers of ``mesh``; a per-vertex ``material`` (an object's own) is part of
+        the vertex data, so it is part of the key."""
+        material = mesh.material if material is None else material
         for key in [k for k, b in self._meshes.items() if not b.alive()]:
             self._meshes.pop(key).release()  # the mesh is gone: free its GPU buffers
-        key = id(mesh)
+        key = (id(mesh), id(material) if material.per_vertex else 0)
         buffers = self._meshes.get(key)
         if buffers is None:
-            buffers = _MeshBuffers(self.ctx, mesh)
+            buffers = _MeshBuffers(self.ctx, mesh, material)
             self._meshes[key] = buffers
-            while len(self._meshes) > MESH_CACHE_SIZE:
-                self._meshes.popitem(last=False)[1].release()
         self._meshes.move_to_end(key)
         return buffers
 
-    def _framebuffer(self, rows: int, cols: int, dtype: str, samples: int) -> _Target:
+    def _evict(self, keep: int) -> None:
+        """Release the least recently used meshes beyond the ``keep`` latest."""
+        while len(self._meshes) > max(keep, MESH_CACHE_SIZE):
+            self._meshes.popitem(last=False)[1].release()
+
+    def _framebuffer(
+        self, rows: int, cols: int, dtype: str, samples: int, outputs: tuple[str, ...] = ()
+    ) -> _Target:
         for name, v in (("M", rows), ("N", cols)):
             if v > self.max_size:
                 raise ValueError(
@@ -247,13 +304,13 @@ class Renderer:
             raise ValueError(
                 f"samples: {samples} exceeds this context's limit of {self.max_samples}"
             )
-        key = (dtype, samples)
+        key = (dtype, samples, outputs)
         old = self._targets.get(key)
         if old is None or old.size != (rows, cols):
             # make the new target before freeing the old: moderngl rebinds the framebuffer
             # that was bound while it makes one, and a freed name there is a GL error
             gl = self.gl if self.reversed_z else None
-            self._targets[key] = _Target(self.ctx, gl, rows, cols, dtype, samples)
+            self._targets[key] = _Target(self.ctx, gl, rows, cols, dtype, samples, outputs)
             if old is not None:
                 old.release()
         return self._targets[key]
@@ -269,7 +326,7 @@ class Renderer:
             "programs": len(self.programs),
             "mesh objects": sum(b.n_objects() for b in self._meshes.values()),
             "meshes": len(self._meshes),
-            "target objects": 3 * len(self._targets),
+            "target objects": sum(3 + 2 * len(t.extras) for t in self._targets.values()),
         }
 
     def forget(self) -> None:
@@ -297,9 +354,16 @@ class Renderer:
         self.release()
 
     # -- rendering -------------------------------------------------------------------
-    def program_for(self, scene: Scene, options: RenderOptions) -> moderngl.Program:
-        """The (cached) program specialised to this scene and these options."""
-        defines = program_defines(options, len(scene.lights), scene.mesh.material.per_vertex)
+    def program_for(
+        self, scene: Scene, options: RenderOptions, material: Material | None = None
+    ) -> moderngl.Program:
+        """The (cached) program specialised to this scene, these options and one object's
+        material (default: the first object's)."""
+        if material is None:
+            material = scene.items[0].material if scene.items else Material()
+        assert material is not None
+        defines = program_defines(options, len(scene.lights), material.per_vertex)
+        defines.update(output_defines(options.outputs))
         self.make_current()
         return self.programs.get(shader_files(options), defines)
 
@@ -317,17 +381,40 @@ class Renderer:
         its arrays are overwritten and no new ones are allocated (for loops of frames).
         """
         t0 = time.perf_counter()
-        opts = self._begin(scene, options, kwargs)
+        opts = requested = self._begin(scene, options, kwargs)
         into = None if out is None else _owner(out.color, scene, 4, np.float32)
-        top_down = self._read(self._draw(scene, opts, "f4"), 4, np.float32, into)
+        extras: dict[str, np.ndarray] = {}
+        if opts.outputs and opts.samples > 1:
+            # never a blend: the extras come from a one-sample pass (the pixel centre)
+            one = dataclasses.replace(opts, samples=1)
+            target = self._draw(scene, one, "f4")
+            extras = {name: target.read_extra(name) for name in sorted(one.outputs)}
+            opts = dataclasses.replace(opts, outputs=frozenset())
+        target = self._draw(scene, opts, "f4")
+        extras.update({name: target.read_extra(name) for name in sorted(opts.outputs)})
+        top_down = self._read(target, 4, np.float32, into)
         depth = top_down[:, :, 3]
-        info = {"backend": self.backend, "options": opts, "seconds": time.perf_counter() - t0}
+        info = {
+            "backend": self.backend,
+            "options": requested,
+            "objects": len(scene.items),
+            "seconds": time.perf_counter() - t0,
+        }
         if out is not None:
             np.greater(depth, 0.0, out=out.mask)
             out.info.clear()
             out.info.update(info)
+            for name in ("object_id", "normals"):
+                object.__setattr__(out, name, extras.get(name))
             return out
-        return Image(color=top_down[:, :, :3], mask=depth > 0.0, depth=depth, info=info)
+        return Image(
+            color=top_down[:, :, :3],
+            mask=depth > 0.0,
+            depth=depth,
+            info=info,
+            object_id=extras.get("object_id"),
+            normals=extras.get("normals"),
+        )
 
     def render_uint8(
         self,
@@ -342,6 +429,8 @@ class Renderer:
         (GL rounds float to 8 bits as SPEC section 4 does). out: an array this method
         returned before, of the same size, to render into."""
         opts = self._begin(scene, options, kwargs)
+        if opts.outputs:
+            raise ValueError("outputs: render_uint8 returns colour only; use render()")
         into = None if out is None else _owner(out, scene, 3, np.uint8)
         return self._read(self._draw(scene, opts, "f1"), 3, np.uint8, into)
 
@@ -371,48 +460,62 @@ class Renderer:
         return raw[::-1]  # GL's first row is the bottom, ours the top
 
     def _draw(self, scene: Scene, opts: RenderOptions, dtype: str) -> _Target:
-        mesh, camera = scene.mesh, scene.camera
-        rows, cols = camera.rows, camera.cols
-        target = self._framebuffer(rows, cols, dtype, opts.samples)
+        camera = scene.camera
+        outputs = tuple(name for name in OUTPUTS if name in opts.outputs)
+        target = self._framebuffer(camera.rows, camera.cols, dtype, opts.samples, outputs)
         target.clear(scene.bC)
-        if len(mesh.faces):
-            buffers = self._buffers(mesh)
-            program = self.program_for(scene, opts)
-            self._set_uniforms(program, scene, opts, buffers)
-            kind = layout_kind(opts)
-            painter = opts.visibility == "painter"
-            vao = buffers.vertex_array(mesh, kind, program, painter)
-            if painter:
-                buffers.write_painter_order(mesh, kind, camera)
-                self.ctx.disable(moderngl.DEPTH_TEST)
-            else:
-                self.ctx.enable(moderngl.DEPTH_TEST)
-                self.ctx.depth_func = ">" if self.reversed_z else "<"
-            self.ctx.disable(moderngl.CULL_FACE)
-            vao.render(moderngl.TRIANGLES, vertices=3 * buffers.n_faces)
+        frame = prepare_frame(scene, opts, self.reversed_z)
+        if not frame.items:
+            target.resolve()
+            return target
+        kind = layout_kind(opts)
+        painter = opts.visibility == "painter"
+        draws = []
+        for item in frame.items:
+            buffers = self._buffers(item.mesh, item.material)
+            program = self.program_for(scene, opts, item.material)
+            vao = buffers.vertex_array(item.mesh, kind, program, painter, item.material)
+            draws.append((item, buffers, program, vao))
+        self._evict(len(draws))
+        if painter:
+            self.ctx.disable(moderngl.DEPTH_TEST)
+        else:
+            self.ctx.enable(moderngl.DEPTH_TEST)
+            self.ctx.depth_func = ">" if self.reversed_z else "<"
+        self.ctx.disable(moderngl.CULL_FACE)
+        written: set[int] = set()  # programs holding this frame's scene-wide uniforms
+        if not painter:
+            for item, _, program, vao in draws:
+                self._set_uniforms(program, frame, item, written)
+                vao.render(moderngl.TRIANGLES, vertices=3 * len(item.mesh.faces))
+        else:
+            # the painter's order runs over all objects' triangles together: each object's
+            # index buffer holds its faces in that order, drawn in runs of one object
+            obj, face = painter_order(scene)
+            by_index = {d[0].index: d for d in draws}
+            start: dict[int, int] = {}
+            for index, (item, buffers, _, _) in by_index.items():
+                buffers.write_painter_order(item.mesh, kind, face[obj == index])
+                start[index] = 0
+            for index, a, b in painter_runs(obj):
+                item, _, program, vao = by_index[index]
+                self._set_uniforms(program, frame, item, written)
+                vao.render(moderngl.TRIANGLES, vertices=3 * (b - a), first=3 * start[index])
+                start[index] += b - a
         target.resolve()
         return target
 
     def _set_uniforms(
-        self, program: moderngl.Program, scene: Scene, opts: RenderOptions, buffers: _MeshBuffers
+        self, program: moderngl.Program, frame: Frame, item: DrawItem, written: set[int]
     ) -> None:
-        mesh, camera, origin = scene.mesh, scene.camera, buffers.origin
-        clip = clip_matrix(scene, opts, origin, self.reversed_z)
-        values: dict[str, Any] = {
-            "u_clip_from_world": clip.T,  # GL reads matrices column by column
-            "u_ambient_intensity": scene.Ia,
-            "u_camera_position": camera.position - origin,
-            "u_ncoeff": mesh.material.ncoeff,
-            "u_eps_distance": EPS_DISTANCE_REL * buffers.scale,
-            "u_light_position": scene.S - origin,
-            "u_light_intensity": scene.I0,
-            "u_attenuation": opts.quadratic,
-            "u_ka": mesh.material.ka,
-            "u_kd": mesh.material.kd,
-            "u_ks": mesh.material.ks,
-        }
+        """Write the frame's uniforms (once per program and frame) and the object's."""
+        values = item.uniforms
+        if program.glo not in written:
+            values = {**frame.uniforms, **values}
+            written.add(program.glo)
         for name, value in values.items():
             if name in program and value is not None:
                 uniform = program[name]
                 assert isinstance(uniform, moderngl.Uniform)
-                uniform.write(np.asarray(value, dtype="f4").tobytes())
+                dtype = "i4" if isinstance(value, int) else "f4"
+                uniform.write(np.asarray(value, dtype=dtype).tobytes())

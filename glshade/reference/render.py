@@ -14,13 +14,12 @@ import numpy as np
 from .. import lighting
 from ..image import Image
 from ..prepare import (
-    clip_matrix,
-    distance_epsilon,
+    DrawItem,
+    Frame,
     layout_kind,
-    mesh_normals,
-    origin_and_scale,
+    lighting_arguments,
     painter_order,
-    vertex_attributes,
+    prepare_frame,
 )
 from ..scene import RenderOptions, Scene, make_options
 from .clip import clip_near_far
@@ -100,14 +99,28 @@ def _weights(
     return coeff, 1.0 / inv_w
 
 
-def _triangles(scene: Scene, opts: RenderOptions) -> tuple[np.ndarray, ...]:
-    """Corner clip coordinates (T, 3, 4), and the near/far-clipped sub-triangles."""
-    mesh = scene.mesh
-    origin, _ = origin_and_scale(mesh)
-    clip_from_world = clip_matrix(scene, opts, origin)
-    vertex_clip = np.concatenate([mesh.vertices - origin, np.ones((len(mesh.vertices), 1))], 1)
-    corner_clip = (vertex_clip @ clip_from_world.T)[mesh.faces]  # like gl_Position
-    return (corner_clip, *clip_near_far(corner_clip))
+def _triangles(frame: Frame, kind: str) -> tuple[Any, ...]:
+    """All objects' triangles, in draw order (object by object).
+
+    Returns each item's attributes gathered per corner (T_i, 3, k) in the frame's world
+    space, the corner clip coordinates (T, 3, 4) like gl_Position, the item of each
+    triangle (T,), and the near/far-clipped sub-triangles (src, pos, bary).
+    """
+    corners: list[dict[str, np.ndarray]] = []
+    clips, owner = [], []
+    for n, item in enumerate(frame.items):
+        F = item.mesh.faces
+        attrs = item.world_attributes(kind)
+        corners.append(
+            {k: v[F] if kind == "indexed" else v.reshape(len(F), 3, -1) for k, v in attrs.items()}
+        )
+        A, b = item.world_from_local[:3, :3], item.world_from_local[:3, 3]
+        world = (item.mesh.vertices - item.origin) @ A.T + b
+        vertex_clip = np.concatenate([world, np.ones((len(world), 1))], 1)
+        clips.append((vertex_clip @ frame.clip_from_world.T)[F])
+        owner.append(np.full(len(F), n))
+    corner_clip = np.concatenate(clips)
+    return (corners, corner_clip, np.concatenate(owner), *clip_near_far(corner_clip))
 
 
 AMBIGUITY_UNITS = 1.5  # fixed-point units (1/256 px) a float32 transform may move an edge
@@ -124,9 +137,10 @@ def ambiguous_pixels(
     """
     opts = make_options(options, **kwargs)
     rows, cols = scene.camera.rows, scene.camera.cols
-    if len(scene.mesh.faces) == 0:
+    frame = prepare_frame(scene, opts)
+    if not frame.items:
         return np.zeros((rows, cols), dtype=bool)
-    _, _, pos, _ = _triangles(scene, opts)
+    *_, pos, _ = _triangles(frame, "indexed")
     X, Y, *_ = _window(pos, rows, cols)
     counts = []
     for margin in (AMBIGUITY_UNITS, -AMBIGUITY_UNITS):
@@ -145,58 +159,71 @@ def render_reference(scene: Scene, options: RenderOptions | None = None, **kwarg
     opts = make_options(options, **kwargs)
     if opts.samples != 1:
         raise ValueError(f"samples: the CPU reference renders one sample, got {opts.samples}")
-    mesh, camera = scene.mesh, scene.camera
+    camera = scene.camera
     rows, cols = camera.rows, camera.cols
     color = np.empty((rows * cols, 3), dtype=np.float32)
     color[:] = scene.bC.astype(np.float32)
     depth = np.zeros(rows * cols, dtype=np.float32)
-    info: dict[str, Any] = {"backend": "reference", "options": opts}
-    if len(mesh.faces) == 0:
-        return _image(color, depth, rows, cols, info)
+    extras: dict[str, np.ndarray] = {}
+    if "object_id" in opts.outputs:
+        extras["object_id"] = np.full(rows * cols, -1, dtype=np.int32)
+    if "normals" in opts.outputs:
+        extras["normals"] = np.zeros((rows * cols, 3), dtype=np.float32)
+    info: dict[str, Any] = {"backend": "reference", "options": opts, "objects": len(scene.items)}
+    frame = prepare_frame(scene, opts)
+    if not frame.items:
+        return _image(color, depth, rows, cols, info, extras)
 
-    origin, _ = origin_and_scale(mesh)
-    F = mesh.faces
-    corner_clip, src, pos, bary = _triangles(scene, opts)
-    if opts.visibility == "painter":
-        rank_of_face = np.empty(len(F), dtype=np.int64)
-        rank_of_face[painter_order(mesh, camera)] = np.arange(len(F))
+    kind = layout_kind(opts)
+    corners, corner_clip, owner, src, pos, bary = _triangles(frame, kind)
+    offsets = np.cumsum([0] + [len(item.mesh.faces) for item in frame.items])
+    if opts.visibility == "painter":  # all objects' triangles sorted together
+        obj, face = painter_order(scene)
+        item_of_object = {item.index: n for n, item in enumerate(frame.items)}
+        order = offsets[[item_of_object[o] for o in obj]] + face
+        rank_of_face = np.empty(len(owner), dtype=np.int64)
+        rank_of_face[order] = np.arange(len(owner))
     else:
-        rank_of_face = np.arange(len(F))
+        rank_of_face = np.arange(len(owner))  # draw order: object by object
     pixel, sub, b = _resolve(scene, opts, pos, rank_of_face[src])
     if len(pixel) == 0:
-        return _image(color, depth, rows, cols, info)
+        return _image(color, depth, rows, cols, info, extras)
 
     tri = src[sub]
     coeff, zc = _weights(
         b, pos[sub, :, 3], bary[sub], corner_clip[tri, :, 3], screen=opts.interpolation == "screen"
     )
-    color[pixel] = _shade(scene, opts, tri, coeff, origin)
     depth[pixel] = zc
-    return _image(color, depth, rows, cols, info)
+    for n, item in enumerate(frame.items):
+        here = owner[tri] == n
+        if not np.any(here):
+            continue
+        local = tri[here] - offsets[n]
+        args = lighting_arguments(frame, item, opts)
+        rgb, normal = _shade(corners[n], item, args, opts, kind, local, coeff[here])
+        color[pixel[here]] = rgb
+        if "object_id" in extras:
+            extras["object_id"][pixel[here]] = item.index
+        if "normals" in extras:
+            extras["normals"][pixel[here]] = normal
+    return _image(color, depth, rows, cols, info, extras)
 
 
 def _shade(
-    scene: Scene, opts: RenderOptions, tri: np.ndarray, coeff: np.ndarray, origin: np.ndarray
-) -> np.ndarray:
-    """Colours of the visible fragments: (P, 3)."""
-    mesh = scene.mesh
-    F = mesh.faces
-    kind = layout_kind(opts)
-    attrs = vertex_attributes(mesh, mesh_normals(mesh), kind, origin)
-    # (T, 3, 3): each face's three corners, gathered or already laid out per corner
-    corner = {k: v[F] if kind == "indexed" else v.reshape(len(F), 3, -1) for k, v in attrs.items()}
-    uniform = {k: getattr(mesh.material, k) for k in ("ka", "kd", "ks")}
-    light = dict(
-        Ia=scene.Ia,
-        C=scene.camera.position - origin,
-        ncoeff=mesh.material.ncoeff,
-        S=scene.S - origin,
-        I0=scene.I0,
-        terms=opts.terms,
-        attenuation=opts.quadratic,
-        eps=distance_epsilon(mesh),
-        blinn=opts.reflection == "blinn",
-    )
+    corner: dict[str, np.ndarray],
+    item: DrawItem,
+    light: dict[str, Any],
+    opts: RenderOptions,
+    kind: str,
+    tri: np.ndarray,
+    coeff: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Colours (P, 3) of one object's visible fragments, and the normals shading used.
+
+    corner: the object's (T, 3, k) attributes in world space; tri: (P,) its faces;
+    coeff: (P, 3) each fragment's weights over its face's corners.
+    """
+    uniform = {k: getattr(item.material, k) for k in ("ka", "kd", "ks")}
     lighting_point = "in_centroid" if "in_centroid" in corner else "in_position"
 
     def material(name: str) -> np.ndarray:
@@ -211,14 +238,8 @@ def _shade(
         else:
             P = np.einsum("pi,pic->pc", coeff, corner["in_position"][tri])
         N = lighting.safe_normalize(np.einsum("pi,pic->pc", coeff, corner["in_normal"][tri]))
-        return lighting.phong_light(
-            P,
-            N,
-            material("ka"),
-            material("kd"),
-            material("ks"),
-            **light,
-        )
+        rgb = lighting.phong_light(P, N, material("ka"), material("kd"), material("ks"), **light)
+        return rgb, N
     # gouraud.vert: light each corner of the visible triangles, then interpolate (flat:
     # the corners agree, and the first one is the provoking vertex)
     faces, inverse = np.unique(tri, return_inverse=True)
@@ -233,11 +254,29 @@ def _shade(
         )
     ]
     v_color = lighting.phong_light(P, N, *mats, **light).reshape(n_f, 3, 3)[inverse]
+    v_normal = N.reshape(n_f, 3, 3)[inverse]
     if kind == "flat":
-        return v_color[:, 0]
-    return np.einsum("pi,pic->pc", coeff, v_color)
+        return v_color[:, 0], lighting.safe_normalize(v_normal[:, 0])
+    normal = lighting.safe_normalize(np.einsum("pi,pic->pc", coeff, v_normal))
+    return np.einsum("pi,pic->pc", coeff, v_color), normal
 
 
-def _image(color: np.ndarray, depth: np.ndarray, rows: int, cols: int, info: dict) -> Image:
+def _image(
+    color: np.ndarray,
+    depth: np.ndarray,
+    rows: int,
+    cols: int,
+    info: dict,
+    extras: dict[str, np.ndarray],
+) -> Image:
     depth = depth.reshape(rows, cols)
-    return Image(color=color.reshape(rows, cols, 3), mask=depth > 0, depth=depth, info=info)
+    object_id = extras.get("object_id")
+    normals = extras.get("normals")
+    return Image(
+        color=color.reshape(rows, cols, 3),
+        mask=depth > 0,
+        depth=depth,
+        info=info,
+        object_id=None if object_id is None else object_id.reshape(rows, cols),
+        normals=None if normals is None else normals.reshape(rows, cols, 3),
+    )
