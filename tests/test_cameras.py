@@ -93,6 +93,7 @@ def test_from_gl_pose_matches_pyrender(renderer):
     import pyrender
     import trimesh
     from pyrender_peer import PyrenderPeer
+
     from .test_pyrender import silhouette
 
     rows, cols = 150, 200
