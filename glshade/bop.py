@@ -1,0 +1,152 @@
+"""Frames in the BOP benchmark's scene-wise layout (thodan/bop_toolkit,
+docs/bop_datasets_format.md), for pose-estimation and segmentation datasets.
+
+A scene directory holds ``rgb/{im:06d}.png``, ``depth/{im:06d}.png`` (uint16; depth in mm
+is the value times ``depth_scale``), ``mask/{im:06d}_{gt:06d}.png`` (each object alone,
+amodal), ``mask_visib/{im:06d}_{gt:06d}.png`` (its visible part), and three JSON files
+keyed by image id: ``scene_camera.json`` (cam_K, depth_scale, cam_R_w2c, cam_t_w2c),
+``scene_gt.json`` (per object: obj_id, cam_R_m2c, cam_t_m2c) and ``scene_gt_info.json``
+(bbox_obj, bbox_visib, px_count_all, px_count_valid, px_count_visib, visib_fract).
+Rotations are row-major 3 x 3, translations in mm, in OpenCV's camera frame (SPEC 11):
+``mm_per_unit`` says how many millimetres one scene unit is.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .image import atomic_write, write_png
+from .scene import Scene
+
+__all__ = ["render_frame", "write_frame", "write_scene_json", "read_scene_json"]
+
+JSON_FILES = ("scene_camera.json", "scene_gt.json", "scene_gt_info.json")
+
+
+def _bbox(mask: np.ndarray) -> list[int]:
+    """[x, y, width, height] of the mask's pixels; [-1, -1, -1, -1] when empty."""
+    rows, cols = np.nonzero(mask)
+    if len(rows) == 0:
+        return [-1, -1, -1, -1]
+    x, y = int(cols.min()), int(rows.min())
+    return [x, y, int(cols.max()) - x + 1, int(rows.max()) - y + 1]
+
+
+def render_frame(
+    renderer: Any,
+    scene: Scene,
+    obj_ids: Sequence[int] | None = None,
+    depth_scale: float = 0.1,
+    mm_per_unit: float = 1.0,
+    **options: Any,
+) -> dict[str, Any]:
+    """Render one BOP frame of ``scene``: colour, 16-bit depth, each object's amodal and
+    visible masks, and its records for the three JSON files.
+
+    obj_ids: the BOP object id of each scene object (default 1, 2, ...); depth_scale: mm
+    per depth unit of the 16-bit image; a depth beyond its range is a ValueError.
+    """
+    objects = scene.items
+    obj_ids = list(range(1, len(objects) + 1)) if obj_ids is None else list(obj_ids)
+    if len(obj_ids) != len(objects):
+        raise ValueError(f"obj_ids: {len(obj_ids)} ids for {len(objects)} objects")
+    if not depth_scale > 0:
+        raise ValueError(f"depth_scale: must be > 0, got {depth_scale}")
+    image = renderer.render(scene, outputs=("object_id",), **options)
+    depth_mm = image.depth.astype(np.float64) * mm_per_unit
+    depth = np.rint(depth_mm / depth_scale)
+    if depth.max(initial=0) > 65535:
+        raise ValueError(
+            f"depth_scale: depth {depth_mm.max():.1f} mm exceeds the 16-bit range at "
+            f"depth_scale {depth_scale} (largest {65535 * depth_scale:.1f} mm); raise it"
+        )
+    K, R_w2c, t_w2c = scene.camera.opencv()
+    gt, info, masks, visible = [], [], [], []
+    for k, (obj, obj_id) in enumerate(zip(objects, obj_ids, strict=True)):
+        alone = renderer.render(scene.replace(objects=[obj]), **options).mask  # amodal
+        seen = image.object_id == k
+        pose = obj.pose
+        R_m2c = R_w2c @ pose[:3, :3]
+        t_m2c = (R_w2c @ pose[:3, 3] + t_w2c) * mm_per_unit
+        gt.append(
+            {
+                "obj_id": int(obj_id),
+                "cam_R_m2c": R_m2c.ravel().tolist(),
+                "cam_t_m2c": t_m2c.tolist(),
+            }
+        )
+        n_all, n_visib = int(alone.sum()), int(seen.sum())
+        info.append(
+            {
+                "bbox_obj": _bbox(alone),
+                "bbox_visib": _bbox(seen),
+                "px_count_all": n_all,
+                "px_count_valid": n_all,  # rendered depth is valid wherever the object is
+                "px_count_visib": n_visib,
+                "visib_fract": n_visib / n_all if n_all else 0.0,
+            }
+        )
+        masks.append(alone)
+        visible.append(seen)
+    camera = {
+        "cam_K": K.ravel().tolist(),
+        "depth_scale": float(depth_scale),
+        "cam_R_w2c": R_w2c.ravel().tolist(),
+        "cam_t_w2c": (t_w2c * mm_per_unit).tolist(),
+    }
+    return {
+        "rgb": image.to_uint8(),
+        "depth": depth.astype(np.uint16),
+        "mask": masks,
+        "mask_visib": visible,
+        "camera": camera,
+        "gt": gt,
+        "gt_info": info,
+    }
+
+
+def frame_paths(root: str | os.PathLike[str], im_id: int, n_objects: int) -> list[Path]:
+    """Every image file one frame writes."""
+    root = Path(root)
+    paths = [root / "rgb" / f"{im_id:06d}.png", root / "depth" / f"{im_id:06d}.png"]
+    for kind in ("mask", "mask_visib"):
+        paths += [root / kind / f"{im_id:06d}_{k:06d}.png" for k in range(n_objects)]
+    return paths
+
+
+def write_frame(root: str | os.PathLike[str], im_id: int, frame: dict[str, Any]) -> list[Path]:
+    """Write one frame's images (atomically, each); the JSON records are the caller's to
+    collect for write_scene_json."""
+    paths = frame_paths(root, im_id, len(frame["mask"]))
+    images = [frame["rgb"], frame["depth"]]
+    images += [(m * 255).astype(np.uint8) for m in (*frame["mask"], *frame["mask_visib"])]
+    for path, pixels in zip(paths, images, strict=True):
+        write_png(path, pixels)
+    return paths
+
+
+def write_scene_json(root: str | os.PathLike[str], records: dict[int, dict[str, Any]]) -> None:
+    """Merge ``records`` (image id -> {'camera', 'gt', 'gt_info'}) into the scene's three
+    JSON files, keeping the images already recorded there (resumed runs), atomically."""
+    root = Path(root)
+    existing = read_scene_json(root)
+    for name, key in zip(JSON_FILES, ("camera", "gt", "gt_info"), strict=True):
+        merged = {int(k): v for k, v in existing[name].items()}
+        merged.update({int(im): r[key] for im, r in records.items()})
+        text = json.dumps({str(k): merged[k] for k in sorted(merged)}, indent=1)
+        atomic_write(root / name, lambda p, text=text: Path(p).write_text(text + "\n"))
+
+
+def read_scene_json(root: str | os.PathLike[str]) -> dict[str, dict[str, Any]]:
+    """The three JSON files of a scene directory (empty where absent)."""
+    out: dict[str, dict[str, Any]] = {}
+    for name in JSON_FILES:
+        path = Path(root) / name
+        out[name] = json.loads(path.read_text()) if path.is_file() else {}
+    return out

@@ -1,0 +1,156 @@
+"""A BOP scene written by glshade.bop, read back by the format's own definitions: model
+points projected with cam_K and cam_R_m2c / cam_t_m2c land in their object's mask, and
+depth times depth_scale is the rendered depth in mm."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from PIL import Image as PILImage
+
+import glshade
+from glshade import bop
+
+from .test_objects import posed_scene
+
+MM_PER_UNIT = 100.0  # scene units are decimetres
+
+
+def dilate(mask: np.ndarray) -> np.ndarray:
+    out = mask.copy()
+    for axis in (0, 1):
+        for shift in (1, -1):
+            out |= np.roll(mask, shift, axis=axis)
+    return out
+
+
+@pytest.fixture(scope="module")
+def written(tmp_path_factory, _session_renderer):
+    root = tmp_path_factory.mktemp("bop") / "000001"
+    scene = posed_scene(4)
+    records = {}
+    for im_id, angle in enumerate((0.0, 25.0)):
+        c = scene.camera
+        turn = np.radians(angle)
+        R = np.array([[np.cos(turn), -np.sin(turn), 0], [np.sin(turn), np.cos(turn), 0], [0, 0, 1]])
+        camera = glshade.Camera(R @ c.position, c.rotation @ R.T, c.fx, c.fy, c.cx, c.cy, 120, 160)
+        frame = bop.render_frame(
+            _session_renderer,
+            scene.replace(camera=camera),
+            obj_ids=[5, 7, 9, 11],
+            depth_scale=0.1,
+            mm_per_unit=MM_PER_UNIT,
+        )
+        bop.write_frame(root, im_id, frame)
+        records[im_id] = frame
+        records[im_id]["image"] = _session_renderer.render(scene.replace(camera=camera))
+    bop.write_scene_json(root, {k: v for k, v in records.items()})
+    return root, scene, records
+
+
+def test_model_points_land_in_their_masks(written):
+    root, scene, _ = written
+    cameras = json.loads((root / "scene_camera.json").read_text())
+    gts = json.loads((root / "scene_gt.json").read_text())
+    assert sorted(cameras) == sorted(gts) == ["0", "1"]
+    for im_id, gt_list in gts.items():
+        K = np.array(cameras[im_id]["cam_K"]).reshape(3, 3)
+        assert [g["obj_id"] for g in gt_list] == [5, 7, 9, 11]
+        for gt_id, gt in enumerate(gt_list):
+            obj = scene.objects[gt_id]
+            R = np.array(gt["cam_R_m2c"]).reshape(3, 3)
+            t = np.array(gt["cam_t_m2c"])
+            X = obj.mesh.vertices * MM_PER_UNIT  # the model, in mm
+            x = X @ R.T + t
+            uv = x[:, :2] / x[:, 2:] @ K[:2, :2].T + K[:2, 2]
+            name = f"{int(im_id):06d}_{gt_id:06d}.png"
+            mask = np.array(PILImage.open(root / "mask" / name)) > 0
+            rows, cols = np.rint(uv[:, 1]).astype(int), np.rint(uv[:, 0]).astype(int)
+            inside = (rows >= 0) & (rows < mask.shape[0]) & (cols >= 0) & (cols < mask.shape[1])
+            assert inside.mean() > 0.9
+            # vertices on the silhouette lie on the mask's edge: inside it, or one pixel off
+            assert dilate(mask)[rows[inside], cols[inside]].all()
+            # the centroids of faces turned towards the camera lie well inside the
+            # silhouette: every one lands on the mask (a half-pixel error would not)
+            corners = x[obj.mesh.faces]
+            normal = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+            centroid = corners.mean(axis=1)
+            facing = (
+                -(normal * centroid).sum(1)
+                / np.linalg.norm(normal, axis=1)
+                / np.linalg.norm(centroid, axis=1)
+            )
+            front = centroid[facing > 0.5]
+            uv_c = front[:, :2] / front[:, 2:] @ K[:2, :2].T + K[:2, 2]
+            r, c = np.rint(uv_c[:, 1]).astype(int), np.rint(uv_c[:, 0]).astype(int)
+            ok = (r >= 0) & (r < mask.shape[0]) & (c >= 0) & (c < mask.shape[1])
+            assert ok.sum() > 20
+            assert mask[r[ok], c[ok]].all(), (im_id, gt_id)
+
+
+def test_depth_times_depth_scale_is_the_rendered_depth(written):
+    root, _, records = written
+    cameras = json.loads((root / "scene_camera.json").read_text())
+    for im_id, frame in records.items():
+        depth = np.array(PILImage.open(root / "depth" / f"{im_id:06d}.png")).astype(np.float64)
+        scale = cameras[str(im_id)]["depth_scale"]
+        rendered = frame["image"].depth.astype(np.float64) * MM_PER_UNIT
+        assert np.abs(depth * scale - rendered).max() <= scale / 2 + 1e-3
+        assert np.array_equal(depth > 0, frame["image"].mask)
+
+
+def test_gt_info_counts_and_boxes(written):
+    root, _, _ = written
+    infos = json.loads((root / "scene_gt_info.json").read_text())
+    for im_id, info_list in infos.items():
+        union = np.zeros((120, 160), dtype=bool)
+        for gt_id, info in enumerate(info_list):
+            name = f"{int(im_id):06d}_{gt_id:06d}.png"
+            mask = np.array(PILImage.open(root / "mask" / name)) > 0
+            visib = np.array(PILImage.open(root / "mask_visib" / name)) > 0
+            assert not (visib & ~mask).any(), "the visible part lies inside the amodal mask"
+            assert not (visib & union).any(), "visible masks do not overlap"
+            union |= visib
+            assert info["px_count_all"] == mask.sum()
+            assert info["px_count_visib"] == visib.sum()
+            assert info["visib_fract"] == pytest.approx(visib.sum() / mask.sum())
+            x, y, w, h = info["bbox_visib"]
+            rows, cols = np.nonzero(visib)
+            assert (x, y, x + w - 1, y + h - 1) == (cols.min(), rows.min(), cols.max(), rows.max())
+        rgb = np.array(PILImage.open(root / "rgb" / f"{int(im_id):06d}.png"))
+        assert rgb.shape == (120, 160, 3)
+
+
+def test_rewriting_keeps_earlier_images(written, tmp_path):
+    root, _, records = written
+    before = json.loads((root / "scene_gt.json").read_text())
+    bop.write_scene_json(root, {1: records[1]})
+    assert json.loads((root / "scene_gt.json").read_text()) == before
+
+
+def test_depth_out_of_range_is_refused(_session_renderer):
+    with pytest.raises(ValueError, match="depth_scale: depth .* exceeds the 16-bit range"):
+        bop.render_frame(_session_renderer, posed_scene(2), depth_scale=1e-3, mm_per_unit=1e4)
+
+
+def test_the_camera_record_is_the_camera_rendered(written):
+    root, scene, records = written
+    cameras = json.loads((root / "scene_camera.json").read_text())
+    gts = json.loads((root / "scene_gt.json").read_text())
+    for im_id in cameras:
+        rec = cameras[im_id]
+        K = np.array(rec["cam_K"]).reshape(3, 3)
+        R = np.array(rec["cam_R_w2c"]).reshape(3, 3)
+        t = np.array(rec["cam_t_w2c"]) / MM_PER_UNIT
+        camera = glshade.Camera.from_opencv(K, R, t, 120, 160)
+        # re-rendering through the recorded camera gives the recorded image
+        again = glshade.render(scene.replace(camera=camera))
+        assert np.array_equal(again.mask, records[int(im_id)]["image"].mask)
+        for gt, obj in zip(gts[im_id], scene.objects, strict=True):
+            m2c = np.eye(4)
+            m2c[:3, :3], m2c[:3, 3] = R, t
+            m2c = m2c @ obj.pose
+            assert np.allclose(np.array(gt["cam_R_m2c"]).reshape(3, 3), m2c[:3, :3], atol=1e-12)
+            assert np.allclose(np.array(gt["cam_t_m2c"]) / MM_PER_UNIT, m2c[:3, 3], atol=1e-9)
