@@ -1,11 +1,16 @@
 """Speed against error: flat, Gouraud and Phong shading of icospheres against the exact
 sphere, across subdivision, multisampling and resolution (`glshade bench`).
 
-Ground truth is the analytic per-pixel Phong shading of the exact unit sphere: each pixel
-is the mean of 4 x 4 sub-pixel rays, each intersected with the sphere in float64 and lit
-with its exact normal by glshade.lighting. Error is measured on *interior* pixels (every
-sub-sample of the pixel and of its 8 neighbours hits the sphere) and on *silhouette*
-pixels (those the sphere covers in part, and their neighbours), separately.
+Ground truth is the analytic Phong shading of the exact unit sphere: rays intersected
+with the sphere in float64 and lit with its exact normal by glshade.lighting. Each figure
+is measured against what the render estimates:
+
+- interior pixels (every 4 x 4 sub-sample of the pixel and of its 8 neighbours hits the
+  sphere) of one-sample renders against the shading at the *pixel centre*, which is what
+  one sample estimates;
+- interior pixels of MSAA renders, and silhouette pixels (those the sphere covers in part,
+  and their neighbours) of every render, against the *box-filtered* truth, the mean of
+  4 x 4 sub-pixel rays, which is what coverage-weighted samples estimate.
 """
 
 from __future__ import annotations
@@ -64,19 +69,28 @@ def sphere_scene(subdivision: int, resolution: int) -> Scene:
     )
 
 
-def ground_truth(resolution: int, block: int = 128) -> tuple[np.ndarray, np.ndarray]:
-    """(M, N, 3) box-filtered exact image and (M, N) covered fraction, float64, computed
-    ``block`` pixel rows at a time."""
+def ground_truth(resolution: int, block: int = 128) -> tuple[np.ndarray, ...]:
+    """(M, N, 3) box-filtered exact image, (M, N) covered fraction and (M, N, 3) exact
+    shading at the pixel centres, float64, computed ``block`` pixel rows at a time."""
     parts = [
         _truth_rows(resolution, r, min(r + block, resolution)) for r in range(0, resolution, block)
     ]
-    return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
+    box, coverage = (np.concatenate([p[k] for p in parts]) for k in (0, 1))
+    centre = np.concatenate(
+        [
+            _rays(resolution, r, min(r + block, resolution), 1)[0]
+            for r in range(0, resolution, block)
+        ]
+    )
+    return box, coverage, centre
 
 
-def _truth_rows(resolution: int, r0: int, r1: int) -> tuple[np.ndarray, np.ndarray]:
+def _rays(resolution: int, r0: int, r1: int, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Exact colour (rows, cols, 3) and hit mask of n x n rays per pixel of rows r0..r1,
+    at the centres of an n x n grid over each pixel (n = 1: the pixel centre)."""
     cam = camera(resolution)
-    offsets = (np.arange(resolution * SUPER) + 0.5) / SUPER  # sub-sample centres, pixels
-    rows_at = (np.arange(r0 * SUPER, r1 * SUPER) + 0.5) / SUPER
+    offsets = (np.arange(resolution * n) + 0.5) / n  # sub-sample centres, pixels
+    rows_at = (np.arange(r0 * n, r1 * n) + 0.5) / n
     cols, rows = np.meshgrid(offsets, rows_at)
     d_cam = np.stack(
         [(cols - cam.cx) / cam.fx, -(rows - cam.cy) / cam.fy, np.ones_like(rows)], axis=-1
@@ -102,7 +116,11 @@ def _truth_rows(resolution: int, r0: int, r1: int) -> tuple[np.ndarray, np.ndarr
         S=np.array([LIGHT]),
         I0=np.ones((1, 3)),
     )
-    color = np.where(hit[..., None], color, 0.0)
+    return np.where(hit[..., None], color, 0.0), hit
+
+
+def _truth_rows(resolution: int, r0: int, r1: int) -> tuple[np.ndarray, np.ndarray]:
+    color, hit = _rays(resolution, r0, r1, SUPER)
     n = r1 - r0
     box = color.reshape(n, SUPER, resolution, SUPER, 3).mean(axis=(1, 3))
     coverage = hit.reshape(n, SUPER, resolution, SUPER).mean(axis=(1, 3))
@@ -151,7 +169,7 @@ def sweep(
     with Renderer() as renderer:
         usable = [s for s in samples if s <= max(renderer.max_samples, 1)]
         for res in resolutions:
-            truth, coverage = ground_truth(res)
+            truth, coverage, centre = ground_truth(res)
             interior, band = regions(coverage)
             for k in subdivisions:
                 scene = sphere_scene(k, res)
@@ -169,7 +187,10 @@ def sweep(
                                 lambda o=opts, sc=scene: render_reference(sc, o),
                                 max(1, repeats // 2),
                             )
-                        err = np.abs(image.color.astype(np.float64) - truth).max(axis=2)
+                        color = image.color.astype(np.float64)
+                        err = np.abs(color - truth).max(axis=2)  # against the box filter
+                        # one sample estimates the shading at the pixel centre
+                        inner = np.abs(color - centre).max(axis=2) if s == 1 else err
                         row = Row(
                             who,
                             shading,
@@ -178,8 +199,8 @@ def sweep(
                             s,
                             res,
                             ms,
-                            float(np.sqrt((err[interior] ** 2).mean())),
-                            float(err[interior].max()),
+                            float(np.sqrt((inner[interior] ** 2).mean())),
+                            float(inner[interior].max()),
                             float(np.sqrt((err[band] ** 2).mean())),
                         )
                         rows.append(row)

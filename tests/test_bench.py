@@ -4,15 +4,34 @@ from __future__ import annotations
 
 import csv
 
+import numpy as np
+
 from glshade.bench import ground_truth, pareto, regions, sweep
 from glshade.cli import main
 
 
 def test_ground_truth_regions():
-    truth, coverage = ground_truth(64)
+    truth, coverage, centre = ground_truth(64)
     interior, band = regions(coverage)
     assert interior.sum() > 500 and band.sum() > 50 and not (interior & band).any()
     assert truth[~(coverage > 0)].max() == 0.0  # background is black
+    assert centre[~(coverage > 0)].max() == 0.0
+
+
+def test_one_sample_renders_are_measured_at_the_pixel_centre():
+    # a fine one-sample Phong render estimates the shading at the pixel centre: against
+    # the box filter its interior error is the filter's, several times larger
+    from glshade.bench import sphere_scene
+    from glshade.reference import render_reference
+
+    truth, coverage, centre = ground_truth(96)
+    interior, _ = regions(coverage)
+    image = render_reference(sphere_scene(6, 96)).color.astype(float)
+    at_centre = np.abs(image - centre).max(axis=2)[interior]
+    boxed = np.abs(image - truth).max(axis=2)[interior]
+    assert at_centre.max() < 0.25 * boxed.max()
+    rows = sweep([6], [96], [1], shadings=("phong",), cpu=False, repeats=1)
+    assert abs(rows[0].interior_max - at_centre.max()) < 2e-4
 
 
 def test_sweep_orders_the_shadings_as_expected():
