@@ -63,6 +63,13 @@ def _add_render_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--visibility", choices=("depth", "painter"))
     g.add_argument("--lighting-point", choices=("surface", "centroid"))
     g.add_argument("--reflection", choices=("phong", "blinn"), default="phong")
+    g.add_argument(
+        "--max-error",
+        type=float,
+        metavar="E",
+        help="error budget (colour units, e.g. 0.0039 for 1/255): Gouraud on the triangles "
+        "whose estimated error against Phong is at most E, Phong on the rest",
+    )
 
 
 def _options(args: argparse.Namespace, **override: Any) -> RenderOptions:
@@ -76,6 +83,7 @@ def _options(args: argparse.Namespace, **override: Any) -> RenderOptions:
         visibility=args.visibility,
         lighting_point=args.lighting_point,
         reflection=args.reflection,
+        max_error=args.max_error,
     )
     fields.update(override)
     return RenderOptions(**fields)
@@ -220,7 +228,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
     total = 0.0
     for shading in FIGURE_SHADINGS:
         for term in FIGURE_TERMS:
-            opts = _options(args, shading=shading, terms=term)
+            budget = args.max_error if shading == "phong" else None  # Phong's images only
+            opts = _options(args, shading=shading, terms=term, max_error=budget)
             t0 = time.perf_counter()
             image = renderer.render(scene, opts)
             dt = time.perf_counter() - t0

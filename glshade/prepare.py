@@ -12,7 +12,7 @@ import numpy as np
 
 from . import camera as cam
 from .normals import face_normals, vertex_normals
-from .scene import OUTPUTS, Material, Mesh, Object, RenderOptions, Scene
+from .scene import OUTPUTS, Material, Mesh, Object, RenderOptions, Scene, make_options
 
 EPS_DISTANCE_REL = 1e-6  # lights/camera closer than this x the scene size are "at" P
 
@@ -247,3 +247,57 @@ def lighting_arguments(frame: Frame, item: DrawItem, options: RenderOptions) -> 
         eps=u["u_eps_distance"],
         blinn=options.reflection == "blinn",
     )
+
+
+# barycentric points where the error budget compares Gouraud with Phong: the centroid and
+# the three edge midpoints (shaders/estimate.vert holds the same four)
+ESTIMATE_POINTS = np.array(
+    [[1 / 3, 1 / 3, 1 / 3], [0.5, 0.5, 0.0], [0.0, 0.5, 0.5], [0.5, 0.0, 0.5]]
+)
+
+
+def estimate_options(options: RenderOptions) -> RenderOptions:
+    """The options the estimate is specialised to: ambient left out, since ka * Ia is
+    linear in the interpolated ka and so identical under Gouraud and Phong."""
+    return make_options(options, terms=options.terms - {"ambient"}, max_error=None)
+
+
+def gouraud_error(frame: Frame, item: DrawItem, options: RenderOptions) -> np.ndarray:
+    """(T,) the largest channel difference between Gouraud's and Phong's colour of each
+    face over ESTIMATE_POINTS (what shaders/estimate.vert computes on the GPU): the
+    error budget's estimate, in float64."""
+    from . import lighting
+
+    est = estimate_options(options)
+    attrs = item.world_attributes("indexed")
+    F = item.mesh.faces
+    light = lighting_arguments(frame, item, est)
+    P = attrs["in_position"][F]  # (T, 3, 3): face, corner, xyz
+    if options.lighting_point == "centroid":
+        P = np.repeat(P.mean(axis=1, keepdims=True), 3, axis=1)
+    M = attrs["in_normal"][F]
+    k = {
+        name: attrs[f"in_{name}"][F]
+        if f"in_{name}" in attrs
+        else np.broadcast_to(getattr(item.material, name), F.shape + (3,))
+        for name in ("ka", "kd", "ks")
+    }
+    T = len(F)
+    corner = lighting.phong_light(
+        P.reshape(-1, 3),
+        lighting.safe_normalize(M.reshape(-1, 3)),
+        *(k[n].reshape(-1, 3) for n in ("ka", "kd", "ks")),
+        **light,
+    ).reshape(T, 3, 3)
+
+    def at_points(a: np.ndarray) -> np.ndarray:
+        return np.einsum("sk,tkc->tsc", ESTIMATE_POINTS, a).reshape(-1, 3)
+
+    phong = lighting.phong_light(
+        at_points(P),
+        lighting.safe_normalize(at_points(M)),
+        *(at_points(k[n]) for n in ("ka", "kd", "ks")),
+        **light,
+    )
+    gouraud = at_points(corner)
+    return np.abs(phong - gouraud).reshape(T, -1).max(axis=1)

@@ -365,6 +365,10 @@ class RenderOptions:
     index of the object seen, -1 on the background; with samples > 1 it comes from a
     one-sample pass: the object at the pixel centre, never a blend) and 'normals' (the
     unit world-space normal shading used, zero on the background).
+    max_error: an error budget in colour units (for example 1/255) for shading='phong':
+    each frame, triangles whose Gouraud shading is estimated to differ from Phong's by at
+    most this much are drawn with Gouraud, the rest with Phong, into one depth buffer
+    (Image.info['split'] says how many of each and the estimated worst error).
     """
 
     shading: str = "phong"
@@ -378,6 +382,7 @@ class RenderOptions:
     reflection: str = "phong"
     samples: int = 1
     outputs: Any = ()
+    max_error: float | None = None
 
     def __post_init__(self) -> None:
         _choice("shading", self.shading, SHADINGS)
@@ -395,6 +400,18 @@ class RenderOptions:
         for name in outputs:
             _choice("outputs", name, OUTPUTS)
         object.__setattr__(self, "outputs", outputs)
+        if self.max_error is not None:
+            if isinstance(self.max_error, bool):
+                raise ValueError(f"max_error: expected a number, got {self.max_error!r}")
+            e = as_scalar(self.max_error, "max_error")
+            if e < 0:
+                raise ValueError(f"max_error: must be >= 0, got {e}")
+            if self.shading != "phong":
+                raise ValueError(
+                    f"max_error: an error budget chooses Gouraud or Phong per triangle; "
+                    f"it needs shading='phong', got {self.shading!r}"
+                )
+            object.__setattr__(self, "max_error", e)
         seed = self.preset == "seed"
         defaults = {
             "interpolation": "screen" if seed else "perspective",

@@ -21,6 +21,7 @@ from ..image import Image
 from ..prepare import (
     DrawItem,
     Frame,
+    estimate_options,
     layout_kind,
     mesh_normals,
     origin_and_scale,
@@ -32,7 +33,7 @@ from ..prepare import (
 )
 from ..scene import OUTPUTS, Material, Mesh, RenderOptions, Scene, make_options
 from .context import create_context
-from .program import ProgramCache, program_defines, shader_files
+from .program import ProgramCache, assemble, program_defines, shader_files
 from .rawgl import GL_LOWER_LEFT, GL_ZERO_TO_ONE, FloatDepthBuffer, RawGL
 
 MESH_CACHE_SIZE = 8  # meshes kept beyond those of the last frame; older ones are released
@@ -52,8 +53,11 @@ class _MeshBuffers:
         self._material = weakref.ref(material)
         self._normals: np.ndarray | None = None
         self._layouts: dict[str, tuple[moderngl.Buffer, list[str], moderngl.Buffer | None]] = {}
-        self._vaos: dict[tuple[int, str, bool], moderngl.VertexArray] = {}
-        self._painter_ibo: dict[str, moderngl.Buffer] = {}
+        self._vaos: dict[tuple[int, str, str | None], moderngl.VertexArray] = {}
+        # index buffers rewritten per frame: a subset of the faces or a new order (the
+        # painter's, the error budget's split), by (layout, role)
+        self._dynamic_ibo: dict[tuple[str, str], moderngl.Buffer] = {}
+        self._estimate: tuple[Any, ...] | None = None  # the error budget's estimate objects
 
     def normals(self, mesh: Mesh) -> np.ndarray:
         if self._normals is None:
@@ -76,10 +80,12 @@ class _MeshBuffers:
         mesh: Mesh,
         kind: str,
         program: moderngl.Program,
-        painter: bool,
+        role: str | None = None,
         material: Material | None = None,
     ) -> moderngl.VertexArray:
-        key = (program.glo, kind, painter)
+        """A vertex array of ``program`` over this mesh; ``role`` names a dynamic index
+        buffer (see write_faces) instead of the mesh's own faces."""
+        key = (program.glo, kind, role)
         vao = self._vaos.get(key)
         if vao is None:
             vbo, names, ibo = self._layout(
@@ -87,9 +93,9 @@ class _MeshBuffers:
             )
             fmt = " ".join("3f" if n in program else "3x4" for n in names)
             used = [n for n in names if n in program]
-            if painter:
-                ibo = self._painter_ibo.setdefault(
-                    kind, self.ctx.buffer(reserve=max(self.n_faces * 12, 4), dynamic=True)
+            if role is not None:
+                ibo = self._dynamic_ibo.setdefault(
+                    (kind, role), self.ctx.buffer(reserve=max(self.n_faces * 12, 4), dynamic=True)
                 )
             vao = self.ctx.vertex_array(
                 program, [(vbo, fmt, *used)], index_buffer=ibo, index_element_size=4
@@ -97,13 +103,69 @@ class _MeshBuffers:
             self._vaos[key] = vao
         return vao
 
-    def write_painter_order(self, mesh: Mesh, kind: str, order: np.ndarray) -> None:
-        """The mesh's faces in the order given (the painter's, across all objects)."""
+    def write_faces(self, mesh: Mesh, kind: str, role: str, faces: np.ndarray) -> None:
+        """The mesh's faces ``faces`` (indices, in drawing order) into the index buffer of
+        ``role`` (the painter's order across all objects, or one side of a split)."""
         if kind == "indexed":
-            indices = mesh.faces[order]
+            indices = mesh.faces[faces]
         else:
-            indices = order[:, None] * 3 + np.arange(3)
-        self._painter_ibo[kind].write(indices.astype("u4").tobytes())
+            indices = faces[:, None] * 3 + np.arange(3)
+        self._dynamic_ibo[kind, role].write(indices.astype("u4").tobytes())
+
+    def estimate(
+        self,
+        mesh: Mesh,
+        material: Material,
+        kind: str,
+        corners: moderngl.Program,
+        faces: moderngl.Program,
+    ) -> np.ndarray:
+        """(T,) float32 Gouraud-against-Phong error per face from estimate.vert: the corner
+        colours once per vertex (or corner, for the seed's centroid), then the error once
+        per face, both by transform feedback; the programs' uniforms must be set."""
+        key = (corners.glo, faces.glo, kind)
+        if self._estimate is None or self._estimate[0] != key:
+            self._release_estimate()
+            vbo, names, _ = self._layout(mesh, material, kind)
+            fmt = " ".join("3f" if n in corners else "3x4" for n in names)
+            first = self.ctx.vertex_array(
+                corners, [(vbo, fmt, *[n for n in names if n in corners])]
+            )
+            n_points = len(mesh.vertices) if kind == "indexed" else 3 * self.n_faces
+            colors = self.ctx.buffer(reserve=max(12 * n_points, 4))
+            attrs = vertex_attributes(mesh, self.normals(mesh), "indexed", self.origin, material)
+            F = mesh.faces
+            columns = [
+                c for c in ("in_position", "in_normal", "in_ka", "in_kd", "in_ks") if c in attrs
+            ]
+            prefix = {"in_position": "in_p", "in_normal": "in_n"}
+            static_names = [f"{prefix.get(c, c)}{k}" for c in columns for k in range(3)]
+            static = self.ctx.buffer(
+                np.concatenate([attrs[c][F].reshape(len(F), 9) for c in columns], 1)
+                .astype("f4")
+                .tobytes()
+            )
+            corner_colors = self.ctx.buffer(reserve=max(36 * self.n_faces, 4), dynamic=True)
+            second = self.ctx.vertex_array(
+                faces,
+                [
+                    (
+                        static,
+                        " ".join("3f" if n in faces else "3x4" for n in static_names),
+                        *[n for n in static_names if n in faces],
+                    ),
+                    (corner_colors, "3f 3f 3f", "in_c0", "in_c1", "in_c2"),
+                ],
+            )
+            errors = self.ctx.buffer(reserve=max(4 * self.n_faces, 4))
+            self._estimate = (key, first, colors, second, static, corner_colors, errors, n_points)
+        _, first, colors, second, _, corner_colors, errors, n_points = self._estimate
+        first.transform(colors, moderngl.POINTS, vertices=n_points)
+        c = np.frombuffer(colors.read(), dtype=np.float32).reshape(-1, 3)
+        per_face = c[mesh.faces] if kind == "indexed" else c.reshape(-1, 3, 3)
+        corner_colors.write(np.ascontiguousarray(per_face, dtype=np.float32).tobytes())
+        second.transform(errors, moderngl.POINTS, vertices=self.n_faces)
+        return np.frombuffer(errors.read(), dtype=np.float32)
 
     def release(self) -> None:
         for vao in self._vaos.values():
@@ -112,11 +174,18 @@ class _MeshBuffers:
             vbo.release()
             if ibo is not None:
                 ibo.release()
-        for ibo in self._painter_ibo.values():
+        for ibo in self._dynamic_ibo.values():
             ibo.release()
+        self._release_estimate()
         self._vaos.clear()
         self._layouts.clear()
-        self._painter_ibo.clear()
+        self._dynamic_ibo.clear()
+
+    def _release_estimate(self) -> None:
+        if self._estimate is not None:
+            for obj in self._estimate[1:-1]:
+                obj.release()
+            self._estimate = None
 
     def alive(self) -> bool:
         return self._mesh() is not None and self._material() is not None
@@ -124,7 +193,8 @@ class _MeshBuffers:
     def n_objects(self) -> int:
         """GL objects held: vertex and index buffers, vertex arrays."""
         n_ibo = sum(ibo is not None for _, _, ibo in self._layouts.values())
-        return len(self._layouts) + n_ibo + len(self._vaos) + len(self._painter_ibo)
+        n_estimate = 0 if self._estimate is None else 6
+        return len(self._layouts) + n_ibo + len(self._vaos) + len(self._dynamic_ibo) + n_estimate
 
 
 class _Target:
@@ -249,6 +319,8 @@ class Renderer:
         self.ctx = create_context(backend, device_index)
         self.backend: str = self.ctx.extra["backend"]
         self.programs = ProgramCache(self.ctx)
+        self._estimators: dict[tuple[Any, ...], moderngl.Program] = {}  # by defines
+        self._last_split: dict[str, Any] | None = None  # the error budget's last split
         self._meshes: OrderedDict[tuple[int, int], _MeshBuffers] = OrderedDict()
         # by (dtype 'f4'|'f1', samples, extra outputs)
         self._targets: dict[tuple[str, int, tuple[str, ...]], _Target] = {}
@@ -342,6 +414,9 @@ class Renderer:
         self.forget()
         self._release_targets()
         self.programs.release()
+        for program in self._estimators.values():
+            program.release()
+        self._estimators.clear()
         loader = self.ctx.extra.get("loader") if isinstance(self.ctx.extra, dict) else None
         self.ctx.release()
         if loader is not None:
@@ -400,6 +475,8 @@ class Renderer:
             "objects": len(scene.items),
             "seconds": time.perf_counter() - t0,
         }
+        if self._last_split is not None:
+            info["split"] = self._last_split
         if out is not None:
             np.greater(depth, 0.0, out=out.mask)
             out.info.clear()
@@ -463,47 +540,136 @@ class Renderer:
         camera = scene.camera
         outputs = tuple(name for name in OUTPUTS if name in opts.outputs)
         target = self._framebuffer(camera.rows, camera.cols, dtype, opts.samples, outputs)
-        target.clear(scene.bC)
         frame = prepare_frame(scene, opts, self.reversed_z)
+        self._last_split = None
+        buffers = [self._buffers(item.mesh, item.material) for item in frame.items]
+        self._evict(len(buffers))
+        written: set[int] = set()  # programs holding this frame's scene-wide uniforms
+        # which faces each shading draws: all of them, or the error budget's split (read
+        # back before the clear, which its readback would otherwise wait for)
+        shadings: list[dict[str, np.ndarray | None]] = [{opts.shading: None} for _ in buffers]
+        if opts.max_error is not None and frame.items:
+            shadings = self._split(scene, frame, opts, buffers, written)
+        target.clear(scene.bC)
         if not frame.items:
             target.resolve()
             return target
         kind = layout_kind(opts)
         painter = opts.visibility == "painter"
-        draws = []
-        for item in frame.items:
-            buffers = self._buffers(item.mesh, item.material)
-            program = self.program_for(scene, opts, item.material)
-            vao = buffers.vertex_array(item.mesh, kind, program, painter, item.material)
-            draws.append((item, buffers, program, vao))
-        self._evict(len(draws))
         if painter:
             self.ctx.disable(moderngl.DEPTH_TEST)
         else:
             self.ctx.enable(moderngl.DEPTH_TEST)
             self.ctx.depth_func = ">" if self.reversed_z else "<"
         self.ctx.disable(moderngl.CULL_FACE)
-        written: set[int] = set()  # programs holding this frame's scene-wide uniforms
+        draws: dict[tuple[int, str], tuple[DrawItem, moderngl.Program, Any]] = {}
+        for n, item in enumerate(frame.items):
+            for shading, faces in shadings[n].items():
+                o = (
+                    opts
+                    if shading == opts.shading
+                    else make_options(opts, shading=shading, max_error=None)
+                )
+                program = self.program_for(scene, o, item.material)
+                role = shading if (painter or faces is not None) else None
+                vao = buffers[n].vertex_array(item.mesh, kind, program, role, item.material)
+                if role is not None and not painter:
+                    assert faces is not None
+                    buffers[n].write_faces(item.mesh, kind, role, faces)
+                draws[n, shading] = (item, program, vao)
         if not painter:
-            for item, _, program, vao in draws:
-                self._set_uniforms(program, frame, item, written)
-                vao.render(moderngl.TRIANGLES, vertices=3 * len(item.mesh.faces))
+            for (n, shading), (item, program, vao) in draws.items():
+                faces = shadings[n][shading]
+                count = len(item.mesh.faces) if faces is None else len(faces)
+                if count:
+                    self._set_uniforms(program, frame, item, written)
+                    vao.render(moderngl.TRIANGLES, vertices=3 * count)
         else:
             # the painter's order runs over all objects' triangles together: each object's
-            # index buffer holds its faces in that order, drawn in runs of one object
+            # (and shading's) index buffer holds its faces in that order, drawn in runs
             obj, face = painter_order(scene)
-            by_index = {d[0].index: d for d in draws}
-            start: dict[int, int] = {}
-            for index, (item, buffers, _, _) in by_index.items():
-                buffers.write_painter_order(item.mesh, kind, face[obj == index])
-                start[index] = 0
-            for index, a, b in painter_runs(obj):
-                item, _, program, vao = by_index[index]
+            n_of = {item.index: n for n, item in enumerate(frame.items)}
+            item_of = np.array([n_of[o] for o in obj], dtype=np.int64)
+            names = sorted({sh for d in shadings for sh in d})
+            shading_of = np.zeros(len(obj), dtype=np.int64)
+            for n, split in enumerate(shadings):
+                for shading, faces in split.items():
+                    if faces is not None:
+                        mark = np.zeros(len(frame.items[n].mesh.faces), dtype=bool)
+                        mark[faces] = True
+                        here = item_of == n
+                        shading_of[here & mark[face.clip(0, len(mark) - 1)]] = names.index(shading)
+                    else:
+                        shading_of[item_of == n] = names.index(shading)
+            key = item_of * len(names) + shading_of
+            start: dict[tuple[int, str], int] = {}
+            for (n, shading), (item, _, _) in draws.items():
+                mine = key == n * len(names) + names.index(shading)
+                buffers[n].write_faces(item.mesh, kind, shading, face[mine])
+                start[n, shading] = 0
+            for k, a, b in painter_runs(key):
+                n, shading = k // len(names), names[k % len(names)]
+                item, program, vao = draws[n, shading]
                 self._set_uniforms(program, frame, item, written)
-                vao.render(moderngl.TRIANGLES, vertices=3 * (b - a), first=3 * start[index])
-                start[index] += b - a
+                vao.render(moderngl.TRIANGLES, vertices=3 * (b - a), first=3 * start[n, shading])
+                start[n, shading] += b - a
         target.resolve()
         return target
+
+    def _split(
+        self,
+        scene: Scene,
+        frame: Frame,
+        opts: RenderOptions,
+        buffers: list[_MeshBuffers],
+        written: set[int],
+    ) -> list[dict[str, np.ndarray | None]]:
+        """The error budget: per object, the faces whose estimated Gouraud error exceeds
+        ``opts.max_error`` are drawn with Phong, the others with Gouraud."""
+        t0 = time.perf_counter()
+        assert opts.max_error is not None
+        out: list[dict[str, np.ndarray | None]] = []
+        phong_faces, worst = [], 0.0
+        kind = layout_kind(opts)
+        for item, b in zip(frame.items, buffers, strict=True):
+            corners = self._estimator(scene, opts, item.material, corners=True)
+            faces_program = self._estimator(scene, opts, item.material, corners=False)
+            self._set_uniforms(corners, frame, item, written)
+            self._set_uniforms(faces_program, frame, item, written)
+            error = b.estimate(item.mesh, item.material, kind, corners, faces_program)
+            phong = error > opts.max_error
+            kept = error[~phong]
+            worst = max(worst, float(kept.max()) if len(kept) else 0.0)
+            faces = np.arange(len(error))
+            out.append({"gouraud": faces[~phong], "phong": faces[phong]})
+            phong_faces.append(faces[phong])
+        n_phong = sum(len(f) for f in phong_faces)
+        self._last_split = {
+            "phong_faces": phong_faces,
+            "triangles_phong": n_phong,
+            "triangles_gouraud": scene.n_faces - n_phong,
+            "estimated_max_error": worst,
+            "estimate_seconds": time.perf_counter() - t0,
+        }
+        return out
+
+    def _estimator(
+        self, scene: Scene, opts: RenderOptions, material: Material, corners: bool
+    ) -> moderngl.Program:
+        """estimate.vert specialised like the Phong program, for transform feedback: the
+        corner-colour pass or the per-face error pass."""
+        est = estimate_options(opts)
+        defines = program_defines(est, len(scene.lights), material.per_vertex)
+        defines["ESTIMATE_CORNERS"] = corners
+        key = tuple(sorted(defines.items()))
+        program = self._estimators.get(key)
+        if program is None:
+            varying = "v_color" if corners else "v_error"
+            program = self.ctx.program(
+                vertex_shader=assemble("estimate.vert", defines), varyings=(varying,)
+            )
+            self._estimators[key] = program
+        return program
 
     def _set_uniforms(
         self, program: moderngl.Program, frame: Frame, item: DrawItem, written: set[int]

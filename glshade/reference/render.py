@@ -16,6 +16,7 @@ from ..image import Image
 from ..prepare import (
     DrawItem,
     Frame,
+    gouraud_error,
     layout_kind,
     lighting_arguments,
     painter_order,
@@ -151,9 +152,21 @@ def ambiguous_pixels(
     return (counts[0] != counts[1]).reshape(rows, cols)
 
 
-def render_reference(scene: Scene, options: RenderOptions | None = None, **kwargs: Any) -> Image:
+def render_reference(
+    scene: Scene,
+    options: RenderOptions | None = None,
+    *,
+    split: list[np.ndarray] | None = None,
+    **kwargs: Any,
+) -> Image:
     """Render ``scene`` on the CPU; the same arguments and result as glshade.render
-    (one sample per pixel: samples > 1 is refused)."""
+    (one sample per pixel: samples > 1 is refused).
+
+    split: with max_error, the faces of each object (with faces, in scene order) to shade
+    with Phong, as the GPU's ``Image.info['split']['phong_faces']`` reports them; by
+    default the reference estimates its own (prepare.gouraud_error, float64), which can
+    differ from the GPU's float32 estimate on faces within rounding of the budget.
+    """
     if not isinstance(scene, Scene):
         raise ValueError("scene: expected a glshade.Scene")
     opts = make_options(options, **kwargs)
@@ -194,19 +207,69 @@ def render_reference(scene: Scene, options: RenderOptions | None = None, **kwarg
         b, pos[sub, :, 3], bary[sub], corner_clip[tri, :, 3], screen=opts.interpolation == "screen"
     )
     depth[pixel] = zc
+    phong_faces = _split(frame, opts, split, info) if opts.max_error is not None else None
     for n, item in enumerate(frame.items):
-        here = owner[tri] == n
-        if not np.any(here):
-            continue
-        local = tri[here] - offsets[n]
+        mine = owner[tri] == n
+        local_all = tri - offsets[n]
         args = lighting_arguments(frame, item, opts)
-        rgb, normal = _shade(corners[n], item, args, opts, kind, local, coeff[here])
-        color[pixel[here]] = rgb
-        if "object_id" in extras:
-            extras["object_id"][pixel[here]] = item.index
-        if "normals" in extras:
-            extras["normals"][pixel[here]] = normal
+        for shading, here in _by_shading(opts, mine, local_all, phong_faces, n):
+            if not np.any(here):
+                continue
+            o = (
+                opts
+                if shading == opts.shading
+                else make_options(opts, shading=shading, max_error=None)
+            )
+            rgb, normal = _shade(corners[n], item, args, o, kind, local_all[here], coeff[here])
+            color[pixel[here]] = rgb
+            if "object_id" in extras:
+                extras["object_id"][pixel[here]] = item.index
+            if "normals" in extras:
+                extras["normals"][pixel[here]] = normal
     return _image(color, depth, rows, cols, info, extras)
+
+
+def _split(
+    frame: Frame, opts: RenderOptions, given: list[np.ndarray] | None, info: dict[str, Any]
+) -> list[np.ndarray]:
+    """Per object, a (T,) bool mask of the faces the error budget shades with Phong."""
+    assert opts.max_error is not None
+    masks = []
+    if given is not None and len(given) != len(frame.items):
+        raise ValueError(f"split: {len(given)} arrays for {len(frame.items)} objects")
+    worst = 0.0
+    for n, item in enumerate(frame.items):
+        if given is not None:
+            mask = np.zeros(len(item.mesh.faces), dtype=bool)
+            mask[np.asarray(given[n], dtype=np.int64)] = True
+            masks.append(mask)
+            continue
+        error = gouraud_error(frame, item, opts)
+        masks.append(error > opts.max_error)
+        worst = max(worst, float(error[~masks[-1]].max(initial=0.0)))
+    n_phong = int(sum(m.sum() for m in masks))
+    info["split"] = {
+        "phong_faces": [np.flatnonzero(m) for m in masks],
+        "triangles_phong": n_phong,
+        "triangles_gouraud": sum(len(m) for m in masks) - n_phong,
+        "estimated_max_error": worst,
+    }
+    return masks
+
+
+def _by_shading(
+    opts: RenderOptions,
+    mine: np.ndarray,
+    local: np.ndarray,
+    phong_faces: list[np.ndarray] | None,
+    n: int,
+) -> list[tuple[str, np.ndarray]]:
+    """(shading, fragment mask) pairs for object n: one shading, or the budget's split."""
+    if phong_faces is None:
+        return [(opts.shading, mine)]
+    phong = np.zeros(len(mine), dtype=bool)
+    phong[mine] = phong_faces[n][local[mine]]
+    return [("gouraud", mine & ~phong), ("phong", phong)]
 
 
 def _shade(

@@ -1,0 +1,69 @@
+"""The error budget on the duck: Phong, Gouraud and ``max_error`` (default 1/255) at
+1200 x 1200, frames taken in turn (medians of --frames); the split, the estimate's share
+of the frame, and the pixels where the budgeted render differs from full Phong by more
+than the budget. Prints a table.
+
+    python scripts/bench_budget.py [--mat ../shared/data/hw3.mat] [--frames 15] [--budget E]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+
+import glshade
+
+
+def main() -> None:
+    default_mat = Path(__file__).resolve().parents[2] / "shared" / "data" / "hw3.mat"
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--mat", type=Path, default=default_mat)
+    ap.add_argument("--frames", type=int, default=15)
+    ap.add_argument("--budget", type=float, default=1 / 255)
+    args = ap.parse_args()
+    scene = glshade.load_mat(args.mat)
+    variants = {
+        "phong": {"shading": "phong"},
+        "gouraud": {"shading": "gouraud"},
+        f"max_error={args.budget:.4g}": {"shading": "phong", "max_error": args.budget},
+    }
+    samples: dict[str, list[float]] = {k: [] for k in variants}
+    estimate: list[float] = []
+    with glshade.Renderer() as r:
+        images = {k: r.render(scene, **o) for k, o in variants.items()}  # warm
+        for _ in range(args.frames):
+            for name, options in variants.items():
+                t = time.perf_counter()
+                image = r.render(scene, **options)
+                samples[name].append(time.perf_counter() - t)
+                if "split" in image.info:
+                    estimate.append(image.info["split"]["estimate_seconds"])
+    ms = {k: statistics.median(v) * 1e3 for k, v in samples.items()}
+    hybrid = list(variants)[2]
+    split = images[hybrid].info["split"]
+    print(f"duck, {scene.n_faces} triangles, {scene.camera.cols} x {scene.camera.rows}, all terms")
+    print(f"{'variant':<20}{'ms/frame':>10}{'/ phong':>9}")
+    for name, t in ms.items():
+        print(f"{name:<20}{t:>10.1f}{t / ms['phong']:>9.2f}")
+    est = statistics.median(estimate) * 1e3
+    print(
+        f"split: {split['triangles_phong']} triangles Phong, {split['triangles_gouraud']} "
+        f"Gouraud; estimated worst error of the Gouraud ones {split['estimated_max_error']:.2e}"
+    )
+    print(f"estimate: {est:.2f} ms, {est / ms[hybrid]:.1%} of the budgeted frame (target 10%)")
+    print(f"budgeted / phong: {ms[hybrid] / ms['phong']:.2f} (target 0.7)")
+    off = np.abs(images[hybrid].color - images["phong"].color).max(axis=2)
+    covered = int(images["phong"].mask.sum())
+    n_off = int((off > args.budget).sum())
+    print(
+        f"against full Phong: {n_off} of {covered} covered pixels ({n_off / covered:.3%}) "
+        f"beyond {args.budget:.4g} (target 0.1%), max {off.max():.3g}"
+    )
+
+
+if __name__ == "__main__":
+    main()

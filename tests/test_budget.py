@@ -1,0 +1,98 @@
+"""The error budget (RenderOptions.max_error): Gouraud where its estimated error against
+Phong is within the budget, Phong elsewhere, in one depth buffer, on both renderers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import glshade
+from glshade.prepare import gouraud_error, prepare_frame
+from glshade.reference import ambiguous_pixels, render_reference
+from glshade.scene import make_options
+
+from .test_objects import posed_scene
+
+BUDGET = 1 / 255
+
+
+def check_parity(gl, cpu, ambiguous, tol=1e-4):
+    assert not ((gl.mask != cpu.mask) & ~ambiguous).any()
+    both = gl.mask & cpu.mask & ~ambiguous
+    assert np.abs(gl.color - cpu.color).max(axis=2)[both].max() <= tol
+
+
+@pytest.mark.parametrize("preset", ["standard", "seed"])
+def test_hybrid_parity_on_the_duck(renderer, duck, preset):
+    gl = renderer.render(duck, max_error=BUDGET, preset=preset)
+    split = gl.info["split"]
+    assert 0 < split["triangles_phong"] < len(duck.mesh.faces)
+    cpu = render_reference(duck, max_error=BUDGET, preset=preset, split=split["phong_faces"])
+    check_parity(gl, cpu, ambiguous_pixels(duck, preset=preset))
+    # the reference's own float64 estimate splits the same faces
+    own = render_reference(duck, max_error=BUDGET, preset=preset)
+    assert np.array_equal(own.info["split"]["phong_faces"][0], split["phong_faces"][0])
+
+
+@pytest.mark.parametrize("preset", ["standard", "seed"])
+def test_hybrid_parity_on_posed_objects(renderer, preset):
+    scene = posed_scene(4)
+    options = dict(max_error=BUDGET, preset=preset, outputs=("object_id", "normals"))
+    gl = renderer.render(scene, **options)
+    phong = gl.info["split"]["phong_faces"]
+    assert len(phong) == 4 and any(len(p) for p in phong)
+    cpu = render_reference(scene, split=phong, **options)
+    ambiguous = ambiguous_pixels(scene, preset=preset)
+    check_parity(gl, cpu, ambiguous)
+    assert not ((gl.object_id != cpu.object_id) & ~ambiguous).any()
+    both = gl.mask & cpu.mask & ~ambiguous
+    assert np.abs(gl.normals - cpu.normals)[both].max() <= 1e-4
+
+
+def test_the_gpu_estimate_is_the_numpy_estimate(renderer):
+    # every face the two estimates split differently lies within float32 noise of the
+    # budget: the GLSL estimator and prepare.gouraud_error compute the same thing
+    scene = posed_scene(4)
+    opts = make_options(None, max_error=BUDGET)
+    frame = prepare_frame(scene, opts)
+    gl = renderer.render(scene, opts)
+    for item, phong in zip(frame.items, gl.info["split"]["phong_faces"], strict=True):
+        error = gouraud_error(frame, item, opts)
+        mine = np.zeros(len(error), dtype=bool)
+        mine[phong] = True
+        differ = mine != (error > BUDGET)
+        assert np.all(np.abs(error[differ] - BUDGET) < 1e-5)
+        assert error.max() > 10 * BUDGET  # the scene has highlights to find
+
+
+def test_the_budget_spans_gouraud_to_phong(renderer, duck):
+    gouraud = renderer.render(duck, shading="gouraud")
+    phong = renderer.render(duck)
+    lax = renderer.render(duck, max_error=10.0)
+    assert lax.info["split"]["triangles_phong"] == 0
+    assert np.array_equal(lax.color, gouraud.color)  # all within budget: Gouraud, exactly
+    strict = renderer.render(duck, max_error=0.0)
+    # faces whose estimate is exactly 0 (no light reaches them) stay Gouraud, where the
+    # two shadings agree up to float32 rounding
+    assert np.abs(strict.color - phong.color).max() < 1e-4
+
+
+def test_the_budget_holds_on_the_duck(renderer, duck):
+    phong = renderer.render(duck)
+    hybrid = renderer.render(duck, max_error=BUDGET)
+    off = np.abs(hybrid.color - phong.color).max(axis=2)
+    assert np.array_equal(hybrid.mask, phong.mask)
+    assert (off > BUDGET).sum() <= 0.001 * phong.mask.sum()
+    assert hybrid.info["split"]["estimated_max_error"] <= BUDGET
+    assert np.array_equal(renderer.render_uint8(duck, max_error=BUDGET), hybrid.to_uint8())
+
+
+def test_bad_budgets_are_named():
+    with pytest.raises(ValueError, match="max_error: .* needs shading='phong'"):
+        glshade.RenderOptions(shading="gouraud", max_error=0.01)
+    with pytest.raises(ValueError, match="max_error: must be >= 0"):
+        glshade.RenderOptions(max_error=-1)
+    with pytest.raises(ValueError, match="max_error: expected a number"):
+        glshade.RenderOptions(max_error=True)
+    with pytest.raises(ValueError, match="max_error: "):
+        glshade.RenderOptions(max_error=float("nan"))
