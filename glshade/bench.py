@@ -34,6 +34,7 @@ MATERIAL: dict[str, Any] = dict(
 LIGHT = (2.0, -3.0, 3.0)
 EYE = (0.0, -3.2, 1.2)
 SUPER = 4  # sub-samples per pixel side for the ground truth
+BUDGET = 1 / 255  # the error budget's rows: Phong with max_error = 1 LSB
 
 
 @dataclass
@@ -155,13 +156,14 @@ def sweep(
     subdivisions: list[int],
     resolutions: list[int],
     samples: list[int],
-    shadings: tuple[str, ...] = ("flat", "gouraud", "phong"),
+    shadings: tuple[str, ...] = ("flat", "gouraud", "phong", "budget"),
     cpu: bool = True,
     repeats: int = 5,
     progress: Any = None,
 ) -> list[Row]:
     """Every (shading, subdivision, samples, resolution) on the GPU, and samples = 1 on the
-    CPU reference; returns the rows."""
+    CPU reference; returns the rows. Shading 'budget' is Phong with max_error = BUDGET:
+    Gouraud on the triangles within it."""
     from .gl import Renderer
     from .reference import render_reference
 
@@ -177,7 +179,11 @@ def sweep(
                 for shading in shadings:
                     runs = [("gpu", s) for s in usable] + ([("cpu", 1)] if cpu else [])
                     for who, s in runs:
-                        opts = RenderOptions(shading=shading, samples=s)
+                        opts = (
+                            RenderOptions(samples=s, max_error=BUDGET)
+                            if shading == "budget"
+                            else RenderOptions(shading=shading, samples=s)
+                        )
                         if who == "gpu":
                             ms, image = _time(
                                 lambda o=opts, sc=scene: renderer.render(sc, o), repeats
@@ -262,6 +268,7 @@ def findings(rows: list[Row]) -> list[str]:
                 f"{bp.interior_rmse:.1e} (subdivision {bp.subdivision}), Gouraud "
                 f"{bg.interior_rmse:.1e} (subdivision {bg.subdivision})."
             )
+    out += budget_findings(rows)
     ms_rows = [r for r in rows if r.renderer == "gpu" and r.shading == "phong"]
     top = max((r.subdivision for r in ms_rows), default=None)
     for res in sorted({r.resolution for r in ms_rows}):
@@ -275,6 +282,36 @@ def findings(rows: list[Row]) -> list[str]:
                 f"({a.silhouette_rmse / b.silhouette_rmse:.1f}x lower) for {b.ms / a.ms:.2f}x "
                 f"the time; interior RMSE {a.interior_rmse:.2e} -> {b.interior_rmse:.2e}."
             )
+    return out
+
+
+def budget_findings(rows: list[Row]) -> list[str]:
+    """Where the error budget's front (time, interior RMSE; GPU, one sample) lies below
+    both pure fronts: the budget rows that no Gouraud or Phong row beats in both."""
+    out = []
+    gpu = [r for r in rows if r.renderer == "gpu" and r.samples == 1]
+    for res in sorted({r.resolution for r in gpu}):
+        here = [r for r in gpu if r.resolution == res]
+        pure = [r for r in here if r.shading in ("gouraud", "phong")]
+        budget = [r for r in here if r.shading == "budget"]
+        if not pure or not budget:
+            continue
+        ahead = [
+            b
+            for b in budget
+            if not any(p.ms <= b.ms and p.interior_rmse <= b.interior_rmse for p in pure)
+        ]
+        if ahead:
+            where = ", ".join(
+                f"subdivision {b.subdivision} ({b.ms:.1f} ms, RMSE {b.interior_rmse:.1e})"
+                for b in ahead
+            )
+            out.append(
+                f"{res} x {res}: the error budget (max_error 1/255) is ahead of both pure "
+                f"fronts at {where}."
+            )
+        else:
+            out.append(f"{res} x {res}: the error budget is ahead of neither pure front.")
     return out
 
 
@@ -314,7 +351,12 @@ def _plot(rows: list[Row], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    colors = {"flat": "tab:gray", "gouraud": "tab:blue", "phong": "tab:orange"}
+    colors = {
+        "flat": "tab:gray",
+        "gouraud": "tab:blue",
+        "phong": "tab:orange",
+        "budget": "tab:green",
+    }
     markers = {1: "o", 2: "v", 4: "s", 8: "D", 16: "P"}
     fig, axes = plt.subplots(1, 2, figsize=(12, 5))
     for ax, key, title in (

@@ -40,6 +40,10 @@ def test_sweep_orders_the_shadings_as_expected():
     for k in (2, 3, 4):
         assert at["gpu", "phong", k, 1].interior_rmse < at["gpu", "gouraud", k, 1].interior_rmse
         assert at["gpu", "gouraud", k, 1].interior_rmse < at["gpu", "flat", k, 1].interior_rmse
+    for k in (2, 3, 4):  # the budget lies between Gouraud and Phong
+        budget = at["gpu", "budget", k, 1].interior_rmse
+        assert at["gpu", "phong", k, 1].interior_rmse <= budget * 1.0001
+        assert budget <= at["gpu", "gouraud", k, 1].interior_rmse
     phong = [at["gpu", "phong", k, 1].interior_rmse for k in (1, 2, 3, 4)]
     assert phong == sorted(phong, reverse=True)  # finer meshes, smaller error
     assert at["gpu", "phong", 4, 4].silhouette_rmse < 0.7 * at["gpu", "phong", 4, 1].silhouette_rmse
@@ -74,7 +78,7 @@ def test_cli_writes_csv_table_and_plot(tmp_path, capsys):
         == 0
     )
     rows = list(csv.DictReader(open(tmp_path / "speed_vs_error.csv")))
-    assert len(rows) == 2 * 3 * 2  # subdivisions x shadings x (GPU, CPU)
+    assert len(rows) == 2 * 4 * 2  # subdivisions x shadings (with the budget) x (GPU, CPU)
     assert "| gpu | phong |" in (tmp_path / "speed_vs_error.md").read_text()
     assert (tmp_path / "speed_vs_error.png").stat().st_size > 10_000
     assert "best interior RMSE in the sweep" in capsys.readouterr().out
