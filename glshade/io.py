@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from .limits import DEFAULT_LIMITS, Limits, RefusedInput, check_mesh_file, trimesh_resolver
 from .matfile import read_mat
 from .scene import Camera, Material, Mesh, PointLight, Scene, as_float_array
 
@@ -100,19 +101,34 @@ def load_mesh(
     ks: Any = None,
     ncoeff: float = 16.0,
     color: Any = (0.8, 0.8, 0.8),
+    limits: Limits = DEFAULT_LIMITS,
 ) -> Mesh:
     """A Mesh from any file trimesh reads (OBJ, PLY, STL, OFF, GLB, ...).
 
     Vertex colours c, when present, give the seed's material ka = 0.5c, kd = 0.75c, ks = c;
-    otherwise ``color`` does. ka, kd, ks given here override either.
+    otherwise ``color`` does. ka, kd, ks given here override either. The file is treated
+    as untrusted (glshade.limits): its announced sizes are checked first, and the files
+    it names must lie beside it.
     """
     import trimesh
 
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"path: no such mesh file: {path}")
+    check_mesh_file(path, limits)
+    resolver = trimesh_resolver(path, limits)
     try:
-        loaded = trimesh.load(str(path), force="mesh", process=False)
+        with open(path, "rb") as fh:
+            loaded = trimesh.load(
+                fh,
+                file_type=path.suffix.lstrip(".").lower(),
+                force="mesh",
+                process=False,
+                resolver=resolver,
+            )
+        resolver.raise_refused()
+    except RefusedInput:
+        raise  # confinement and budgets speak for themselves
     except Exception as exc:  # trimesh raises many types for corrupt files
         raise ValueError(f"path: {path.name} could not be read as a mesh ({exc})") from exc
     if not isinstance(loaded, trimesh.Trimesh):

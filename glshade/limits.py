@@ -1,0 +1,291 @@
+"""Untrusted inputs: budgets checked before anything is allocated, and confinement of the
+files that assets and manifests name.
+
+Assets come from other people (downloaded model sets, uploads behind a service). A file
+they name (an MTL's ``map_Kd``, a glTF ``uri``, a manifest's ``mesh``) must resolve, after
+symlinks, inside the folder of the file that names it, or inside a folder the user
+allowed; anything else is refused before it is opened. ``data:`` URIs are allowed, every
+other scheme (``http:``, ``file:``, ...) is refused by name. Sizes are read from headers
+(PLY, binary STL, OFF, OBJ line counts, glTF JSON, image headers) and checked against
+``Limits`` before a loader allocates for them.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import struct
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+__all__ = [
+    "Limits",
+    "DEFAULT_LIMITS",
+    "RefusedInput",
+    "confine",
+    "check_mesh_file",
+    "check_image_file",
+]
+
+_SCHEME = re.compile(r"^([a-zA-Z][a-zA-Z0-9+.-]*):")
+
+
+class RefusedInput(ValueError):
+    """An asset refused before it was read: a budget exceeded, or a file it names that
+    lies outside where it may be read from."""
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Budgets for one asset; exceeding one is a ValueError naming it and its option.
+
+    max_texture_pixels: width x height of one image, from its header (64 megapixels).
+    max_vertices, max_faces: of one mesh, from the file's header or counts.
+    max_bytes: bytes of one asset and every file it names, together.
+    max_depth: nesting of a glTF's JSON and of its node hierarchy.
+    allow: folders besides the asset's own from which named files may be read.
+    """
+
+    max_texture_pixels: int = 64 * 2**20
+    max_vertices: int = 2**25
+    max_faces: int = 2**25
+    max_bytes: int = 2**30
+    max_depth: int = 64
+    allow: tuple[Path, ...] = field(default_factory=tuple)
+
+    def check(self, name: str, value: int, what: str) -> None:
+        """Raise when ``value`` exceeds the limit ``name`` (a field of this class)."""
+        limit = getattr(self, name)
+        if value > limit:
+            raise RefusedInput(
+                f"{what}: {value:,} exceeds the limit {name}={limit:,} "
+                f"(raise it with Limits({name}=...) or --{name.replace('_', '-')})"
+            )
+
+    def allowing(self, *folders: str | os.PathLike[str]) -> Limits:
+        """The same limits with more allowed folders."""
+        extra = tuple(Path(f).resolve() for f in folders)
+        return Limits(
+            self.max_texture_pixels,
+            self.max_vertices,
+            self.max_faces,
+            self.max_bytes,
+            self.max_depth,
+            self.allow + extra,
+        )
+
+
+DEFAULT_LIMITS = Limits()
+
+
+def confine(asset: str | os.PathLike[str], reference: str, limits: Limits = DEFAULT_LIMITS) -> Path:
+    """The file ``reference`` names inside ``asset``, resolved relative to the asset's
+    folder; a ValueError naming the asset, the reference and the resolved path when it
+    lies outside that folder (after symlinks) and outside ``limits.allow``, or when it is
+    a URI other than ``data:`` (which the caller decodes itself)."""
+    asset = Path(asset)
+    match = _SCHEME.match(reference)
+    if match and len(match.group(1)) > 1:  # one letter: a Windows drive, not a scheme
+        scheme = match.group(1).lower()
+        raise RefusedInput(
+            f"{asset.name}: refers to {reference[:80]!r}: {scheme}: URIs are not read "
+            "(only files beside the asset and data: URIs)"
+        )
+    resolved = (asset.resolve().parent / reference).resolve()
+    roots = [asset.resolve().parent, *limits.allow]
+    if not any(resolved.is_relative_to(root) for root in roots):
+        raise RefusedInput(
+            f"{asset.name}: refers to {reference!r}, which resolves to {resolved}, outside "
+            f"the asset's folder (allow a folder with --allow-path)"
+        )
+    return resolved
+
+
+def _depth(value: Any, limit: int) -> int:
+    """Nesting depth of a JSON value, iteratively (no recursion limit to hit)."""
+    deepest, stack = 0, [(value, 1)]
+    while stack:
+        v, d = stack.pop()
+        deepest = max(deepest, d)
+        if d > limit:
+            return d
+        if isinstance(v, dict):
+            stack.extend((x, d + 1) for x in v.values())
+        elif isinstance(v, list):
+            stack.extend((x, d + 1) for x in v)
+    return deepest
+
+
+def _gltf_json(path: Path, data: bytes) -> dict[str, Any]:
+    if data[:4] == b"glTF":
+        if len(data) < 20:
+            raise ValueError(f"path: {path.name} is a truncated GLB")
+        length, kind = struct.unpack_from("<I4s", data, 12)
+        if kind != b"JSON" or 20 + length > len(data):
+            raise ValueError(f"path: {path.name} has no valid GLB JSON chunk")
+        text = data[20 : 20 + length]
+    else:
+        text = data
+    try:
+        doc = json.loads(text)
+    except (ValueError, RecursionError) as exc:
+        raise ValueError(f"path: {path.name} holds no valid glTF JSON ({exc})") from exc
+    if not isinstance(doc, dict):
+        raise ValueError(f"path: {path.name} holds no glTF object")
+    return doc
+
+
+def _check_gltf(path: Path, data: bytes, limits: Limits) -> None:
+    doc = _gltf_json(path, data)
+    limits.check("max_depth", _depth(doc, limits.max_depth), f"{path.name}: JSON nesting")
+    nodes = doc.get("nodes", [])
+    children = {i: n.get("children", []) for i, n in enumerate(nodes) if isinstance(n, dict)}
+    deepest, stack, seen = 0, [(i, 1) for i in range(len(nodes))], set()
+    while stack:  # node hierarchy depth, and no cycles
+        i, d = stack.pop()
+        deepest = max(deepest, d)
+        if d > limits.max_depth:
+            break
+        for c in children.get(i, []):
+            if (i, c) in seen and d > len(nodes):
+                raise RefusedInput(f"path: {path.name}: the node hierarchy has a cycle")
+            seen.add((i, c))
+            stack.append((c, d + 1))
+    limits.check("max_depth", deepest, f"{path.name}: node nesting")
+    total = len(data)
+    for kind in ("buffers", "images"):
+        for entry in doc.get(kind, []):
+            uri = entry.get("uri") if isinstance(entry, dict) else None
+            if isinstance(uri, str) and not uri.startswith("data:"):
+                target = confine(path, uri, limits)
+                if target.is_file():
+                    total += target.stat().st_size
+            if kind == "buffers" and isinstance(entry, dict):
+                total = max(total, int(entry.get("byteLength", 0)))
+    limits.check("max_bytes", total, f"{path.name}: bytes with the files it names")
+    for accessor in doc.get("accessors", []):
+        count = int(accessor.get("count", 0)) if isinstance(accessor, dict) else 0
+        limits.check("max_vertices", count, f"{path.name}: an accessor's count")
+
+
+def _check_ply(path: Path, data: bytes, limits: Limits) -> None:
+    end = data.find(b"end_header")
+    if end < 0:
+        return  # not a PLY header we can read: the loader reports it
+    for line in data[:end].decode("ascii", "replace").splitlines():
+        parts = line.split()
+        if len(parts) == 3 and parts[0] == "element" and parts[2].isdigit():
+            name = {"vertex": "max_vertices", "face": "max_faces"}.get(parts[1])
+            if name:
+                limits.check(name, int(parts[2]), f"{path.name}: header 'element {parts[1]}'")
+
+
+def _check_stl(path: Path, data: bytes, limits: Limits) -> None:
+    if len(data) >= 84 and not data[:5].lower().startswith(b"solid"):
+        (count,) = struct.unpack_from("<I", data, 80)
+        limits.check("max_faces", count, f"{path.name}: header triangle count")
+    else:
+        limits.check("max_faces", data.count(b"facet normal"), f"{path.name}: facets")
+
+
+def _check_off(path: Path, data: bytes, limits: Limits) -> None:
+    lines = [ln for ln in data[:4096].decode("ascii", "replace").splitlines() if ln.strip()]
+    words = " ".join(lines[:2]).replace("OFF", " ").split()
+    if len(words) >= 2 and words[0].isdigit() and words[1].isdigit():
+        limits.check("max_vertices", int(words[0]), f"{path.name}: header vertex count")
+        limits.check("max_faces", int(words[1]), f"{path.name}: header face count")
+
+
+def _check_obj(path: Path, data: bytes, limits: Limits) -> None:
+    limits.check("max_vertices", data.count(b"\nv "), f"{path.name}: 'v' lines")
+    limits.check("max_faces", data.count(b"\nf "), f"{path.name}: 'f' lines")
+    for match in re.finditer(rb"^[ \t]*mtllib[ \t]+(.+?)[ \t]*$", data, re.MULTILINE):
+        confine(path, match.group(1).decode("utf-8", "replace"), limits)
+
+
+_CHECKS = {
+    ".ply": _check_ply,
+    ".stl": _check_stl,
+    ".off": _check_off,
+    ".obj": _check_obj,
+    ".glb": _check_gltf,
+    ".gltf": _check_gltf,
+}
+
+
+def check_mesh_file(path: str | os.PathLike[str], limits: Limits = DEFAULT_LIMITS) -> None:
+    """Check a mesh file's size and the counts its header announces against ``limits``
+    before a loader reads it; a ValueError names the limit that is exceeded."""
+    path = Path(path)
+    limits.check("max_bytes", path.stat().st_size, f"{path.name}: file size")
+    check = _CHECKS.get(path.suffix.lower())
+    if check is not None:
+        with open(path, "rb") as fh:
+            check(path, fh.read(), limits)
+
+
+def check_image_file(path: str | os.PathLike[str], limits: Limits = DEFAULT_LIMITS) -> None:
+    """Check an image's width x height from its header (nothing is decoded)."""
+    from PIL import Image as PILImage
+
+    path = Path(path)
+    limits.check("max_bytes", path.stat().st_size, f"{path.name}: file size")
+    try:
+        with warnings.catch_warnings():  # the size is checked below, against our limit
+            warnings.simplefilter("ignore", PILImage.DecompressionBombWarning)
+            with PILImage.open(path) as im:  # reads the header only
+                width, height = im.size
+    except PILImage.DecompressionBombError as exc:
+        raise RefusedInput(f"{path.name}: refused as a decompression bomb ({exc})") from exc
+    except OSError as exc:
+        raise ValueError(f"path: {path.name} is not an image Pillow reads ({exc})") from exc
+    limits.check("max_texture_pixels", width * height, f"{path.name}: {width} x {height} pixels")
+
+
+def checked_paths(
+    base: str | os.PathLike[str], references: Sequence[str], limits: Limits = DEFAULT_LIMITS
+) -> list[Path]:
+    """Each reference confined to the folder of the file ``base`` (a manifest, say)."""
+    return [confine(base, r, limits) for r in references]
+
+
+def trimesh_resolver(asset: str | os.PathLike[str], limits: Limits = DEFAULT_LIMITS) -> Any:
+    """A trimesh resolver for the files an asset names (MTL, textures, glTF buffers)
+    that confines them (``confine``), checks images' headers, and counts the bytes read
+    against ``limits.max_bytes``. trimesh swallows a resolver's errors for textures (it
+    warns and drops them), so each refusal is also kept in ``refused``: the caller
+    raises the first after loading (``raise_refused``)."""
+    from trimesh.resolvers import FilePathResolver
+
+    source = Path(asset)
+
+    class ConfinedResolver(FilePathResolver):
+        def __init__(self) -> None:
+            super().__init__(str(source))
+            self.total = source.stat().st_size
+
+            self.refused: list[RefusedInput] = []
+
+        def get(self, name: str) -> bytes:
+            try:
+                target = confine(source, name, limits)
+                if target.suffix.lower() in (".png", ".jpg", ".jpeg", ".bmp", ".tga", ".tif"):
+                    check_image_file(target, limits)
+                self.total += target.stat().st_size
+                limits.check(
+                    "max_bytes", self.total, f"{source.name}: bytes with the files it names"
+                )
+            except RefusedInput as exc:
+                self.refused.append(exc)
+                raise
+            return target.read_bytes()
+
+        def raise_refused(self) -> None:
+            if self.refused:
+                raise self.refused[0]
+
+    return ConfinedResolver()

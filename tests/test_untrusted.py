@@ -1,0 +1,254 @@
+"""Untrusted inputs (glshade.limits): crafted assets naming files outside their folder,
+URIs with schemes, decompression bombs, headers announcing huge meshes, deep nesting.
+Each is refused with its message, nothing outside is opened (a sentinel file's bytes
+never appear in any output), and refusing stays within a small memory budget."""
+
+from __future__ import annotations
+
+import json
+import struct
+import tracemalloc
+import zlib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import glshade
+from glshade.image import encode_png
+from glshade.limits import Limits, RefusedInput, check_image_file, check_mesh_file, confine
+
+SENTINEL = b"SENTINEL-7d1f0c-must-never-be-read"
+
+
+@pytest.fixture
+def sandbox(tmp_path):
+    """An asset folder, and beside it a secret folder holding a sentinel image."""
+    assets = tmp_path / "assets"
+    secret = tmp_path / "secret"
+    assets.mkdir()
+    secret.mkdir()
+    png = encode_png(np.full((4, 4, 3), 200, np.uint8))
+    # the sentinel rides in a PNG text chunk, so a texture read from it would carry it
+    text = b"tEXt" + b"Comment\x00" + SENTINEL
+    chunk = struct.pack(">I", len(text) - 4) + text + struct.pack(">I", zlib.crc32(text))
+    (secret / "secret.png").write_bytes(png[:-12] + chunk + png[-12:])
+    (secret / "secret.mtl").write_bytes(b"newmtl m\nKd 1 0 0\n# " + SENTINEL + b"\n")
+    return assets, secret
+
+
+def quad_obj(mtl: str, texture: str | None = None) -> str:
+    lines = [f"mtllib {mtl}", "v 0 0 0", "v 1 0 0", "v 1 1 0", "v 0 1 0"]
+    lines += ["vt 0 0", "vt 1 0", "vt 1 1", "vt 0 1", "usemtl m", "f 1/1 2/2 3/3", "f 1/1 3/3 4/4"]
+    return "\n".join(lines) + "\n"
+
+
+def write_obj(folder: Path, mtl_name: str, map_kd: str) -> Path:
+    (folder / "quad.obj").write_text(quad_obj(mtl_name))
+    if not mtl_name.startswith(("/", "..")):
+        (folder / mtl_name).write_text(f"newmtl m\nKd 1 1 1\nmap_Kd {map_kd}\n")
+    return folder / "quad.obj"
+
+
+def no_sentinel_in(folder: Path) -> None:
+    for path in folder.rglob("*"):
+        if path.is_file():
+            assert SENTINEL not in path.read_bytes(), path
+
+
+@pytest.mark.parametrize("how", ["relative", "absolute", "symlink"])
+def test_an_mtl_texture_outside_the_folder_is_refused(sandbox, how, tmp_path):
+    assets, secret = sandbox
+    target = secret / "secret.png"
+    if how == "relative":
+        ref = "../secret/secret.png"
+    elif how == "absolute":
+        ref = str(target)
+    else:
+        (assets / "link.png").symlink_to(target)
+        ref = "link.png"
+    obj = write_obj(assets, "quad.mtl", ref)
+    with pytest.raises(RefusedInput, match=r"quad.mtl|quad.obj") as err:
+        glshade.load_mesh(obj)
+    assert "outside the asset's folder" in str(err.value)
+    assert str(target.resolve()) in str(err.value)  # the resolved path is named
+
+
+def test_an_mtllib_outside_the_folder_is_refused(sandbox):
+    assets, secret = sandbox
+    obj = write_obj(assets, "../secret/secret.mtl", "unused.png")
+    with pytest.raises(RefusedInput, match="quad.obj: refers to '../secret/secret.mtl'"):
+        glshade.load_mesh(obj)
+
+
+def test_an_allowed_folder_may_be_read(sandbox):
+    assets, secret = sandbox
+    obj = write_obj(assets, "quad.mtl", "../secret/secret.png")
+    mesh = glshade.load_mesh(obj, limits=Limits().allowing(secret))
+    assert len(mesh.faces) == 2
+
+
+def gltf(uri: str) -> dict:
+    return {
+        "asset": {"version": "2.0"},
+        "buffers": [{"uri": uri, "byteLength": 36}],
+        "bufferViews": [{"buffer": 0, "byteLength": 36}],
+        "accessors": [
+            {
+                "bufferView": 0,
+                "componentType": 5126,
+                "count": 3,
+                "type": "VEC3",
+                "min": [0, 0, 0],
+                "max": [1, 1, 0],
+            }
+        ],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+        "nodes": [{"mesh": 0}],
+        "scenes": [{"nodes": [0]}],
+    }
+
+
+@pytest.mark.parametrize(
+    ("uri", "message"),
+    [
+        ("../secret/buffer.bin", "outside the asset's folder"),
+        ("file:///etc/passwd", "file: URIs are not read"),
+        ("http://example.invalid/buffer.bin", "http: URIs are not read"),
+        ("https://example.invalid/buffer.bin", "https: URIs are not read"),
+    ],
+)
+def test_a_gltf_uri_outside_or_with_a_scheme_is_refused(sandbox, uri, message):
+    assets, secret = sandbox
+    (secret / "buffer.bin").write_bytes(SENTINEL + bytes(36))
+    path = assets / "scene.gltf"
+    path.write_text(json.dumps(gltf(uri)))
+    with pytest.raises(RefusedInput, match=message):
+        glshade.load_mesh(path)
+
+
+def test_a_data_uri_is_allowed(tmp_path):
+    import base64
+
+    data = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], "<f4").tobytes()
+    path = tmp_path / "scene.gltf"
+    path.write_text(
+        json.dumps(gltf("data:application/octet-stream;base64," + base64.b64encode(data).decode()))
+    )
+    check_mesh_file(path)  # nothing refused
+
+
+def bomb_png(path: Path, side: int) -> None:
+    """A grey PNG of side x side zero pixels whose file is small: zlib of zeros."""
+    raw = zlib.compressobj(9)
+    row = b"\x00" * (side + 1)
+    body = b"".join(raw.compress(row) for _ in range(side)) + raw.flush()
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return (
+            struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+        )
+
+    ihdr = struct.pack(">IIBBBBB", side, side, 8, 0, 0, 0, 0)
+    path.write_bytes(
+        b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", body) + chunk(b"IEND", b"")
+    )
+
+
+def test_a_decompression_bomb_is_refused_from_its_header(tmp_path):
+    path = tmp_path / "bomb.png"
+    bomb_png(path, 12_000)  # 144 megapixels in a small file
+    assert path.stat().st_size < 300_000
+    tracemalloc.start()
+    with pytest.raises(RefusedInput, match="max_texture_pixels"):
+        check_image_file(path)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    assert peak < 200 * 2**20
+
+
+def test_a_bomb_named_by_an_mtl_is_refused(tmp_path):
+    bomb_png(tmp_path / "bomb.png", 12_000)
+    obj = write_obj(tmp_path, "quad.mtl", "bomb.png")
+    with pytest.raises(RefusedInput, match="bomb.png: 12000 x 12000 pixels: .* max_texture_pixels"):
+        glshade.load_mesh(obj)
+
+
+def test_a_ply_announcing_2_31_faces_is_refused(tmp_path):
+    path = tmp_path / "huge.ply"
+    header = (
+        "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
+        "property float y\nproperty float z\nelement face 2147483648\n"
+        "property list uchar int vertex_indices\nend_header\n"
+    )
+    path.write_bytes(header.encode() + bytes(1024 - len(header)))
+    assert path.stat().st_size == 1024
+    tracemalloc.start()
+    with pytest.raises(
+        RefusedInput,
+        match=r"huge.ply: header 'element face': 2,147,483,648 exceeds the limit max_faces",
+    ):
+        glshade.load_mesh(path)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    assert peak < 200 * 2**20
+
+
+def test_a_binary_stl_announcing_too_many_triangles_is_refused(tmp_path):
+    path = tmp_path / "huge.stl"
+    path.write_bytes(bytes(80) + struct.pack("<I", 2**31) + bytes(100))
+    with pytest.raises(RefusedInput, match="max_faces"):
+        glshade.load_mesh(path)
+
+
+def test_deep_gltf_nesting_is_refused(tmp_path):
+    doc = gltf("data:,")
+    deep: dict = {}
+    cursor = deep
+    for _ in range(200):
+        cursor["x"] = {}
+        cursor = cursor["x"]
+    doc["extras"] = deep
+    path = tmp_path / "deep.gltf"
+    path.write_text(json.dumps(doc))
+    with pytest.raises(RefusedInput, match="deep.gltf: JSON nesting: .* max_depth"):
+        glshade.load_mesh(path)
+    nodes = [{"children": [i + 1]} for i in range(100)] + [{"mesh": 0}]
+    doc = gltf("data:,")
+    doc["nodes"] = nodes
+    path.write_text(json.dumps(doc))
+    with pytest.raises(RefusedInput, match="node nesting"):
+        glshade.load_mesh(path)
+
+
+def test_confine_names_the_asset_the_reference_and_the_path(tmp_path):
+    asset = tmp_path / "a" / "x.obj"
+    asset.parent.mkdir()
+    asset.write_text("")
+    with pytest.raises(RefusedInput) as err:
+        confine(asset, "../../etc/passwd")
+    text = str(err.value)
+    assert "x.obj" in text and "'../../etc/passwd'" in text and str(Path("/etc/passwd")) in text
+    assert confine(asset, "sub/t.png") == (tmp_path / "a" / "sub" / "t.png").resolve()
+
+
+def test_refused_assets_leave_no_sentinel_in_outputs(sandbox, tmp_path):
+    assets, _ = sandbox
+    out = tmp_path / "out"
+    out.mkdir()
+    obj = write_obj(assets, "quad.mtl", "../secret/secret.png")
+    with pytest.raises(RefusedInput):
+        glshade.load_mesh(obj)
+    no_sentinel_in(out)
+    no_sentinel_in(assets)
+
+
+def test_no_pickles_are_loaded():
+    # every np.load in the package refuses pickles
+    root = Path(glshade.__file__).parent
+    for path in root.rglob("*.py"):
+        text = path.read_text()
+        for part in text.split("np.load(")[1:]:
+            call = part[: part.index(")")]
+            assert "allow_pickle=False" in call, f"{path.name}: np.load({call})"
+        assert "pickle.load" not in text and "eval(" not in text, path.name
