@@ -58,6 +58,15 @@ def render_frame(
         raise ValueError(f"obj_ids: {len(obj_ids)} ids for {len(objects)} objects")
     if not depth_scale > 0:
         raise ValueError(f"depth_scale: must be > 0, got {depth_scale}")
+    for name in ("outputs", "samples"):
+        if name in options:  # BOP's masks and depth are of pixel centres, never blended
+            raise ValueError(f"{name}: a BOP frame renders one sample with its own outputs")
+    for k, obj in enumerate(objects):
+        if obj.allow_scale:
+            raise ValueError(
+                f"objects[{k}]: BOP poses are rigid (cam_R_m2c a rotation); this object "
+                "allows a scaled pose"
+            )
     image = renderer.render(scene, outputs=("object_id",), **options)
     depth_mm = image.depth.astype(np.float64) * mm_per_unit
     depth = np.rint(depth_mm / depth_scale)

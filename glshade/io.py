@@ -8,7 +8,14 @@ from typing import Any
 
 import numpy as np
 
-from .limits import DEFAULT_LIMITS, Limits, RefusedInput, check_mesh_file, trimesh_resolver
+from .limits import (
+    DEFAULT_LIMITS,
+    Limits,
+    RefusedInput,
+    check_counts,
+    check_mesh_file,
+    trimesh_resolver,
+)
 from .matfile import read_mat
 from .scene import Camera, Material, Mesh, PointLight, Scene, as_float_array
 
@@ -133,6 +140,7 @@ def load_mesh(
         raise ValueError(f"path: {path.name} could not be read as a mesh ({exc})") from exc
     if not isinstance(loaded, trimesh.Trimesh):
         raise ValueError(f"path: {path.name} holds no triangle mesh")
+    check_counts(path.name, len(loaded.vertices), len(loaded.faces), limits)
     vertices = np.asarray(loaded.vertices, dtype=np.float64)
     faces = np.asarray(loaded.faces, dtype=np.int64)
     c: Any = as_float_array(color, "color", (3,))

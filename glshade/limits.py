@@ -12,12 +12,14 @@ other scheme (``http:``, ``file:``, ...) is refused by name. Sizes are read from
 
 from __future__ import annotations
 
+import base64
+import dataclasses
+import io
 import json
 import os
 import re
 import struct
 import warnings
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -47,6 +49,7 @@ class Limits:
     max_vertices, max_faces: of one mesh, from the file's header or counts.
     max_bytes: bytes of one asset and every file it names, together.
     max_depth: nesting of a glTF's JSON and of its node hierarchy.
+    max_json_bytes: a glTF's JSON text (parsing takes some 20 times its size).
     allow: folders besides the asset's own from which named files may be read.
     """
 
@@ -55,6 +58,7 @@ class Limits:
     max_faces: int = 2**25
     max_bytes: int = 2**30
     max_depth: int = 64
+    max_json_bytes: int = 2**23
     allow: tuple[Path, ...] = field(default_factory=tuple)
 
     def check(self, name: str, value: int, what: str) -> None:
@@ -63,20 +67,13 @@ class Limits:
         if value > limit:
             raise RefusedInput(
                 f"{what}: {value:,} exceeds the limit {name}={limit:,} "
-                f"(raise it with Limits({name}=...) or --{name.replace('_', '-')})"
+                f"(raise it with glshade.limits.Limits({name}=...))"
             )
 
     def allowing(self, *folders: str | os.PathLike[str]) -> Limits:
         """The same limits with more allowed folders."""
         extra = tuple(Path(f).resolve() for f in folders)
-        return Limits(
-            self.max_texture_pixels,
-            self.max_vertices,
-            self.max_faces,
-            self.max_bytes,
-            self.max_depth,
-            self.allow + extra,
-        )
+        return dataclasses.replace(self, allow=self.allow + extra)
 
 
 DEFAULT_LIMITS = Limits()
@@ -120,56 +117,125 @@ def _depth(value: Any, limit: int) -> int:
     return deepest
 
 
-def _gltf_json(path: Path, data: bytes) -> dict[str, Any]:
-    if data[:4] == b"glTF":
-        if len(data) < 20:
-            raise ValueError(f"path: {path.name} is a truncated GLB")
-        length, kind = struct.unpack_from("<I4s", data, 12)
-        if kind != b"JSON" or 20 + length > len(data):
-            raise ValueError(f"path: {path.name} has no valid GLB JSON chunk")
-        text = data[20 : 20 + length]
-    else:
-        text = data
+def _glb_chunks(path: Path, data: bytes) -> tuple[bytes, bytes]:
+    """(JSON text, binary chunk) of a GLB, or (data, b'') of a .gltf."""
+    if data[:4] != b"glTF":
+        return data, b""
+    if len(data) < 20:
+        raise RefusedInput(f"path: {path.name} is a truncated GLB")
+    length, kind = struct.unpack_from("<I4s", data, 12)
+    if kind != b"JSON" or 20 + length > len(data):
+        raise RefusedInput(f"path: {path.name} has no valid GLB JSON chunk")
+    text, rest = data[20 : 20 + length], data[20 + length :]
+    binary = b""
+    if len(rest) >= 8:
+        n, kind = struct.unpack_from("<I4s", rest, 0)
+        if kind == b"BIN\x00":
+            binary = rest[8 : 8 + n]
+    return text, binary
+
+
+def _node_depth(path: Path, nodes: list[Any]) -> int:
+    """Depth of the node hierarchy, each node visited once; a cycle is refused."""
+    children = [n.get("children", []) if isinstance(n, dict) else [] for n in nodes]
+    depth = [0] * len(nodes)
+    state = [0] * len(nodes)  # 0 new, 1 on the stack, 2 done
+    for root in range(len(nodes)):
+        if state[root]:
+            continue
+        stack = [(root, 0)]
+        state[root] = 1
+        while stack:
+            i, k = stack[-1]
+            kids = children[i]
+            if k < len(kids):
+                stack[-1] = (i, k + 1)
+                c = kids[k]
+                if not isinstance(c, int) or not 0 <= c < len(nodes):
+                    raise RefusedInput(f"path: {path.name}: node {i} has a bad child {c!r}")
+                if state[c] == 1:
+                    raise RefusedInput(f"path: {path.name}: the node hierarchy has a cycle")
+                if state[c] == 0:
+                    state[c] = 1
+                    stack.append((c, 0))
+            else:
+                stack.pop()
+                state[i] = 2
+                depth[i] = 1 + max((depth[c] for c in kids), default=0)
+    return max(depth, default=0)
+
+
+def _image_header(name: str, data: bytes, limits: Limits) -> None:
+    """Check an embedded image's size from its header bytes."""
+    from PIL import Image as PILImage
+
     try:
-        doc = json.loads(text)
-    except (ValueError, RecursionError) as exc:
-        raise ValueError(f"path: {path.name} holds no valid glTF JSON ({exc})") from exc
-    if not isinstance(doc, dict):
-        raise ValueError(f"path: {path.name} holds no glTF object")
-    return doc
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", PILImage.DecompressionBombWarning)
+            with PILImage.open(io.BytesIO(data)) as im:
+                width, height = im.size
+    except PILImage.DecompressionBombError as exc:
+        raise RefusedInput(f"{name}: refused as a decompression bomb ({exc})") from exc
+    except OSError:
+        return  # not an image Pillow reads: the loader reports it, or never decodes it
+    limits.check("max_texture_pixels", width * height, f"{name}: {width} x {height} pixels")
 
 
 def _check_gltf(path: Path, data: bytes, limits: Limits) -> None:
-    doc = _gltf_json(path, data)
+    text, binary = _glb_chunks(path, data)
+    limits.check("max_json_bytes", len(text), f"{path.name}: JSON bytes")
+    try:
+        doc = json.loads(text)
+    except (ValueError, RecursionError) as exc:
+        raise RefusedInput(f"path: {path.name} holds no valid glTF JSON ({exc})") from exc
+    if not isinstance(doc, dict):
+        raise RefusedInput(f"path: {path.name} holds no glTF object")
+    try:
+        _check_gltf_doc(path, doc, binary, len(data), limits)
+    except (TypeError, AttributeError, KeyError, IndexError, ValueError) as exc:
+        if isinstance(exc, RefusedInput):
+            raise
+        raise RefusedInput(f"path: {path.name}: malformed glTF ({exc})") from exc
+
+
+def _check_gltf_doc(
+    path: Path, doc: dict[str, Any], binary: bytes, size: int, limits: Limits
+) -> None:
     limits.check("max_depth", _depth(doc, limits.max_depth), f"{path.name}: JSON nesting")
-    nodes = doc.get("nodes", [])
-    children = {i: n.get("children", []) for i, n in enumerate(nodes) if isinstance(n, dict)}
-    deepest, stack, seen = 0, [(i, 1) for i in range(len(nodes))], set()
-    while stack:  # node hierarchy depth, and no cycles
-        i, d = stack.pop()
-        deepest = max(deepest, d)
-        if d > limits.max_depth:
-            break
-        for c in children.get(i, []):
-            if (i, c) in seen and d > len(nodes):
-                raise RefusedInput(f"path: {path.name}: the node hierarchy has a cycle")
-            seen.add((i, c))
-            stack.append((c, d + 1))
-    limits.check("max_depth", deepest, f"{path.name}: node nesting")
-    total = len(data)
-    for kind in ("buffers", "images"):
-        for entry in doc.get(kind, []):
-            uri = entry.get("uri") if isinstance(entry, dict) else None
-            if isinstance(uri, str) and not uri.startswith("data:"):
-                target = confine(path, uri, limits)
-                if target.is_file():
-                    total += target.stat().st_size
-            if kind == "buffers" and isinstance(entry, dict):
-                total = max(total, int(entry.get("byteLength", 0)))
+    limits.check(
+        "max_depth", _node_depth(path, list(doc.get("nodes", []))), f"{path.name}: node nesting"
+    )
+    total = size
+    for entry in doc.get("buffers", []):
+        uri = entry.get("uri")
+        if isinstance(uri, str) and not uri.startswith("data:"):
+            target = confine(path, uri, limits)
+            if target.is_file():
+                total += target.stat().st_size
+        total = max(total, int(entry.get("byteLength", 0)))
+    views = doc.get("bufferViews", [])
+    for k, image in enumerate(doc.get("images", [])):
+        name = f"{path.name}: images[{k}]"
+        uri = image.get("uri")
+        if isinstance(uri, str) and uri.startswith("data:"):
+            head = uri.split(",", 1)[1] if "," in uri else ""
+            _image_header(
+                name, base64.b64decode(head[:4096] + "=" * (-len(head[:4096]) % 4)), limits
+            )
+        elif isinstance(uri, str):
+            target = confine(path, uri, limits)
+            if target.is_file():
+                total += target.stat().st_size
+                check_image_file(target, limits)
+        elif "bufferView" in image:
+            view = views[int(image["bufferView"])]
+            start = int(view.get("byteOffset", 0))
+            _image_header(name, binary[start : start + min(int(view["byteLength"]), 4096)], limits)
     limits.check("max_bytes", total, f"{path.name}: bytes with the files it names")
     for accessor in doc.get("accessors", []):
-        count = int(accessor.get("count", 0)) if isinstance(accessor, dict) else 0
-        limits.check("max_vertices", count, f"{path.name}: an accessor's count")
+        limits.check(
+            "max_vertices", int(accessor.get("count", 0)), f"{path.name}: an accessor's count"
+        )
 
 
 def _check_ply(path: Path, data: bytes, limits: Limits) -> None:
@@ -201,8 +267,12 @@ def _check_off(path: Path, data: bytes, limits: Limits) -> None:
 
 
 def _check_obj(path: Path, data: bytes, limits: Limits) -> None:
+    data = b"\n" + data
     limits.check("max_vertices", data.count(b"\nv "), f"{path.name}: 'v' lines")
-    limits.check("max_faces", data.count(b"\nf "), f"{path.name}: 'f' lines")
+    triangles = sum(
+        max(len(m.group(1).split()) - 2, 0) for m in re.finditer(rb"\nf[ \t]+([^\n]*)", data)
+    )  # a polygon of k corners is k - 2 triangles
+    limits.check("max_faces", triangles, f"{path.name}: triangles of its 'f' lines")
     for match in re.finditer(rb"^[ \t]*mtllib[ \t]+(.+?)[ \t]*$", data, re.MULTILINE):
         confine(path, match.group(1).decode("utf-8", "replace"), limits)
 
@@ -218,14 +288,25 @@ _CHECKS = {
 
 
 def check_mesh_file(path: str | os.PathLike[str], limits: Limits = DEFAULT_LIMITS) -> None:
-    """Check a mesh file's size and the counts its header announces against ``limits``
-    before a loader reads it; a ValueError names the limit that is exceeded."""
+    """Check a mesh file's format, size and the counts its header announces against
+    ``limits`` before a loader reads it; a RefusedInput names what is exceeded. Only the
+    formats whose headers are checked are read (archives and others are refused)."""
     path = Path(path)
-    limits.check("max_bytes", path.stat().st_size, f"{path.name}: file size")
     check = _CHECKS.get(path.suffix.lower())
-    if check is not None:
-        with open(path, "rb") as fh:
-            check(path, fh.read(), limits)
+    if check is None:
+        raise RefusedInput(
+            f"path: {path.name}: not a mesh format glshade reads "
+            f"({', '.join(s.lstrip('.') for s in _CHECKS)})"
+        )
+    limits.check("max_bytes", path.stat().st_size, f"{path.name}: file size")
+    with open(path, "rb") as fh:
+        check(path, fh.read(), limits)
+
+
+def check_counts(name: str, vertices: int, faces: int, limits: Limits = DEFAULT_LIMITS) -> None:
+    """The backstop after loading: the counts a loader produced."""
+    limits.check("max_vertices", vertices, f"{name}: vertices loaded")
+    limits.check("max_faces", faces, f"{name}: faces loaded")
 
 
 def check_image_file(path: str | os.PathLike[str], limits: Limits = DEFAULT_LIMITS) -> None:
@@ -244,13 +325,6 @@ def check_image_file(path: str | os.PathLike[str], limits: Limits = DEFAULT_LIMI
     except OSError as exc:
         raise ValueError(f"path: {path.name} is not an image Pillow reads ({exc})") from exc
     limits.check("max_texture_pixels", width * height, f"{path.name}: {width} x {height} pixels")
-
-
-def checked_paths(
-    base: str | os.PathLike[str], references: Sequence[str], limits: Limits = DEFAULT_LIMITS
-) -> list[Path]:
-    """Each reference confined to the folder of the file ``base`` (a manifest, say)."""
-    return [confine(base, r, limits) for r in references]
 
 
 def trimesh_resolver(asset: str | os.PathLike[str], limits: Limits = DEFAULT_LIMITS) -> Any:
@@ -273,16 +347,16 @@ def trimesh_resolver(asset: str | os.PathLike[str], limits: Limits = DEFAULT_LIM
         def get(self, name: str) -> bytes:
             try:
                 target = confine(source, name, limits)
-                if target.suffix.lower() in (".png", ".jpg", ".jpeg", ".bmp", ".tga", ".tif"):
-                    check_image_file(target, limits)
                 self.total += target.stat().st_size
                 limits.check(
                     "max_bytes", self.total, f"{source.name}: bytes with the files it names"
                 )
+                data = target.read_bytes()
+                _image_header(target.name, data[:4096], limits)  # any image, any suffix
             except RefusedInput as exc:
                 self.refused.append(exc)
                 raise
-            return target.read_bytes()
+            return data
 
         def raise_refused(self) -> None:
             if self.refused:

@@ -23,11 +23,6 @@ def origin_and_scale(mesh: Mesh) -> tuple[np.ndarray, float]:
     return (lo + hi) / 2.0, max(float(np.linalg.norm(hi - lo)), 1e-30)
 
 
-def distance_epsilon(mesh: Mesh) -> float:
-    """SPEC section 5's 'within epsilon of P', scaled to the scene."""
-    return EPS_DISTANCE_REL * origin_and_scale(mesh)[1]
-
-
 def mesh_normals(mesh: Mesh) -> np.ndarray:
     """(V, 3) the mesh's own normals, or area-weighted vertex normals."""
     return mesh.normals if mesh.normals is not None else vertex_normals(mesh.vertices, mesh.faces)
@@ -132,10 +127,15 @@ def output_defines(outputs: frozenset[str]) -> dict[str, int]:
 class DrawItem:
     """One object of a frame, as both renderers consume it.
 
+    Each object is projected and lit relative to its own centre in world space, so far
+    apart objects keep the precision of a scene of one (SPEC sections 5 and 8).
     origin: (3,) the mesh's box centre in object space: vertex buffers hold P - origin.
     world_from_local: (4, 4) float64 from those buffer coordinates to world space relative
-    to the frame's origin; normal_from_local: (3, 3) for normals (not renormalised);
-    uniforms: this object's uniform values (clip and model matrices, material, index).
+    to the object's centre (the pose's linear part); normal_from_local: (3, 3) for
+    normals; clip_from_local: (4, 4) to GL clip coordinates; uniforms: this object's
+    uniform values by their GLSL names (matrices, material, camera and lights relative
+    to its centre, its index); rescaled: the pose has scale or shear, so normals are
+    renormalised per vertex after the transform.
     """
 
     index: int
@@ -143,6 +143,7 @@ class DrawItem:
     origin: np.ndarray
     world_from_local: np.ndarray
     normal_from_local: np.ndarray
+    clip_from_local: np.ndarray
     uniforms: dict[str, Any]
 
     @property
@@ -154,17 +155,25 @@ class DrawItem:
         assert self.obj.material is not None
         return self.obj.material
 
+    @property
+    def rescaled(self) -> bool:
+        return self.obj.allow_scale
+
     def world_attributes(self, kind: str) -> dict[str, np.ndarray]:
-        """vertex_attributes taken to the frame's world space (float64): what the vertex
+        """vertex_attributes taken to the object's world space (float64): what the vertex
         shader computes from the buffers and the model matrices, for the reference."""
+        from .lighting import safe_normalize
+
         attrs = vertex_attributes(
             self.mesh, mesh_normals(self.mesh), kind, self.origin, self.material
         )
-        A, b = self.world_from_local[:3, :3], self.world_from_local[:3, 3]
+        A = self.world_from_local[:3, :3]
         for key in ("in_position", "in_centroid"):
             if key in attrs:
-                attrs[key] = attrs[key] @ A.T + b
+                attrs[key] = attrs[key] @ A.T
         attrs["in_normal"] = attrs["in_normal"] @ self.normal_from_local.T
+        if self.rescaled:  # as phong.vert's NORMALS_RESCALED
+            attrs["in_normal"] = safe_normalize(attrs["in_normal"])
         return attrs
 
 
@@ -172,32 +181,27 @@ class DrawItem:
 class Frame:
     """What one frame of a scene needs, prepared once in float64 for both renderers.
 
-    origin, scale: the scene's box centre (the GPU works relative to it) and diagonal;
-    near, far: the clip planes; uniforms: the scene-wide uniform values (camera, lights,
-    ambient, epsilon, attenuation) by their GLSL names; items: one DrawItem per object
-    with triangles, in the scene's order (the draw order).
+    near, far: the clip planes (from the scene's bounds); uniforms: the scene-wide
+    uniform values (ambient, light intensities, attenuation) by their GLSL names; items:
+    one DrawItem per object with triangles, in the scene's order (the draw order).
     """
 
-    origin: np.ndarray
-    scale: float
     near: float
     far: float
-    clip_from_world: np.ndarray
     uniforms: dict[str, Any]
     items: tuple[DrawItem, ...]
+
+    def item_of(self, index: int) -> DrawItem | None:
+        """The item of scene object ``index`` (None for an object without faces)."""
+        return next((item for item in self.items if item.index == index), None)
 
 
 def prepare_frame(scene: Scene, options: RenderOptions, reversed_z: bool = False) -> Frame:
     """The unit of work both renderers consume (SPEC sections 2, 4 and 8)."""
-    lo, hi = scene.bounds
-    origin, scale = (lo + hi) / 2.0, max(float(np.linalg.norm(hi - lo)), 1e-30)
-    near, far = cam.near_far(scene.camera, scene.bounds)
-    clip = cam.clip_from_world(scene.camera, origin, near, far, options.pixel_shift, reversed_z)
+    camera = scene.camera
+    near, far = cam.near_far(camera, scene.bounds)
     uniforms: dict[str, Any] = {
         "u_ambient_intensity": scene.Ia,
-        "u_camera_position": scene.camera.position - origin,
-        "u_eps_distance": EPS_DISTANCE_REL * scale,
-        "u_light_position": scene.S - origin,
         "u_light_intensity": scene.I0,
         "u_attenuation": options.quadratic,
     }
@@ -205,22 +209,25 @@ def prepare_frame(scene: Scene, options: RenderOptions, reversed_z: bool = False
     for index, obj in enumerate(scene.items):
         if len(obj.mesh.faces) == 0:
             continue
-        mesh_origin, _ = origin_and_scale(obj.mesh)
-        local = np.eye(4)
-        local[:3, 3] = mesh_origin
-        to_world = np.eye(4)
-        to_world[:3, 3] = -origin
-        world_from_local = to_world @ obj.pose @ local
-        if obj.identity:  # exact: the scene of sections 1-7, unchanged
-            world_from_local = np.eye(4)
-            world_from_local[:3, 3] = mesh_origin - origin
+        mesh_origin, diagonal = origin_and_scale(obj.mesh)
+        linear = obj.pose[:3, :3]
+        # the object's centre in world space: its frame's origin (exact at the identity)
+        origin = obj.pose[:3, 3] + (mesh_origin if obj.identity else linear @ mesh_origin)
+        world_from_local = np.eye(4)
+        world_from_local[:3, :3] = linear
+        clip = cam.clip_from_world(camera, origin, near, far, options.pixel_shift, reversed_z)
+        clip_from_local = clip @ world_from_local
         normal_from_local = obj.normal_matrix
+        size = diagonal * abs(float(np.linalg.det(linear))) ** (1 / 3)
         material = obj.material
         assert material is not None
         item_uniforms = {
-            "u_clip_from_object": (clip @ world_from_local).T,  # GL reads columns
+            "u_clip_from_object": clip_from_local.T,  # GL reads columns
             "u_world_from_object": world_from_local.T,
             "u_normal_from_object": normal_from_local.T,
+            "u_camera_position": camera.position - origin,
+            "u_light_position": scene.S - origin,
+            "u_eps_distance": EPS_DISTANCE_REL * size,
             "u_ncoeff": material.ncoeff,
             "u_ka": material.ka,
             "u_kd": material.kd,
@@ -228,23 +235,36 @@ def prepare_frame(scene: Scene, options: RenderOptions, reversed_z: bool = False
             "u_object_index": index,
         }
         items.append(
-            DrawItem(index, obj, mesh_origin, world_from_local, normal_from_local, item_uniforms)
+            DrawItem(
+                index,
+                obj,
+                mesh_origin,
+                world_from_local,
+                normal_from_local,
+                clip_from_local,
+                item_uniforms,
+            )
         )
-    return Frame(origin, scale, near, far, clip, uniforms, tuple(items))
+    return Frame(near, far, uniforms, tuple(items))
+
+
+def item_defines(item: DrawItem) -> dict[str, int]:
+    """#defines one object adds to its programs."""
+    return {"NORMALS_RESCALED": 1} if item.rescaled else {}
 
 
 def lighting_arguments(frame: Frame, item: DrawItem, options: RenderOptions) -> dict[str, Any]:
     """glshade.lighting's keyword arguments from the same uniforms the GPU gets."""
-    u = frame.uniforms
+    u, o = frame.uniforms, item.uniforms
     return dict(
         Ia=u["u_ambient_intensity"],
-        C=u["u_camera_position"],
-        ncoeff=item.uniforms["u_ncoeff"],
-        S=u["u_light_position"],
+        C=o["u_camera_position"],
+        ncoeff=o["u_ncoeff"],
+        S=o["u_light_position"],
         I0=u["u_light_intensity"],
         terms=options.terms,
         attenuation=u["u_attenuation"],
-        eps=u["u_eps_distance"],
+        eps=o["u_eps_distance"],
         blinn=options.reflection == "blinn",
     )
 

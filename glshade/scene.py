@@ -181,9 +181,14 @@ class Object:
             raise ValueError(
                 f"pose{label}: the last row must be [0, 0, 0, 1], got {pose[3].tolist()}"
             )
+        if not isinstance(self.allow_scale, bool):
+            raise ValueError(
+                f"allow_scale{label}: expected True or False, got {self.allow_scale!r}"
+            )
         linear = pose[:3, :3]
         det = float(np.linalg.det(linear))
-        if abs(det) < 1e-12 * max(1.0, float(np.abs(linear).max()) ** 3):
+        big = float(np.abs(linear).max())
+        if not np.isfinite(det) or abs(det) <= 1e-12 * big**3:  # relative: any scale
             raise ValueError(f"pose{label}: singular (determinant {det:.3g})")
         if not self.allow_scale and (
             not np.allclose(linear @ linear.T, np.eye(3), atol=1e-6) or det < 0
@@ -217,10 +222,14 @@ class Object:
 
     @property
     def normal_matrix(self) -> np.ndarray:
-        """(3, 3) object-to-world matrix for normals: the inverse transpose of the pose's
-        linear part (the rotation itself for a rigid pose)."""
+        """(3, 3) object-to-world matrix for normals: the rotation itself for a rigid
+        pose; for a scaled one the inverse transpose of its linear part, times the cube
+        root of its determinant (directions as the inverse transpose gives them, lengths
+        near one whatever the scale: normals are renormalised after it)."""
         linear = self.pose[:3, :3]
-        return linear if not self.allow_scale else np.linalg.inv(linear).T
+        if not self.allow_scale:
+            return linear
+        return np.linalg.inv(linear).T * abs(float(np.linalg.det(linear))) ** (1 / 3)
 
     @property
     def bounds(self) -> np.ndarray:
@@ -287,8 +296,8 @@ class Scene:
 
     @property
     def bounds(self) -> np.ndarray:
-        """(2, 3) world-space box of every non-empty object; zeros when there is none."""
-        boxes = [o.bounds for o in self.items if len(o.mesh.vertices)]
+        """(2, 3) world-space box of every object with faces; zeros when there is none."""
+        boxes = [o.bounds for o in self.items if len(o.mesh.faces)]
         if not boxes:
             return np.zeros((2, 3))
         return np.stack([np.min([b[0] for b in boxes], 0), np.max([b[1] for b in boxes], 0)])

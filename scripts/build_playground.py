@@ -48,7 +48,7 @@ def page_data() -> dict:
     origin, scale = origin_and_scale(mesh)
     opts = glshade.RenderOptions()
     frame = prepare_frame(scene, opts, reversed_z=False)  # WebGL: [-1, 1] depth
-    clip = frame.clip_from_world  # the one object sits at the identity, at the origin
+    clip = frame.items[0].clip_from_local  # one object, at the identity pose
     attrs = np.concatenate([mesh.vertices - origin, mesh_normals(mesh)], axis=1)
 
     def b64(a: np.ndarray) -> str:

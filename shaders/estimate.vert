@@ -83,6 +83,9 @@ void main() {
     vec3 P0 = world_position(in_p0), P1 = world_position(in_p1), P2 = world_position(in_p2);
 #endif
     vec3 M0 = world_normal(in_n0), M1 = world_normal(in_n1), M2 = world_normal(in_n2);
+#ifdef NORMALS_RESCALED
+    M0 = safe_normalize(M0), M1 = safe_normalize(M1), M2 = safe_normalize(M2);  // phong.vert
+#endif
     vec3 points[4] = vec3[4](vec3(1.0 / 3.0), vec3(0.5, 0.5, 0.0), vec3(0.0, 0.5, 0.5),
                              vec3(0.5, 0.0, 0.5));
     float error = 0.0;

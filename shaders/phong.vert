@@ -24,7 +24,13 @@ INTERPOLATION out vec3 v_normal_world;
 void main() {
     gl_Position = clip_position(in_position);
     v_position_world = TO_VARYING(world_position(in_position));
+#ifdef NORMALS_RESCALED
+    // a scaled pose changes the normals' lengths: renormalise before interpolating
+    vec3 n = world_normal(in_normal);
+    v_normal_world = TO_VARYING(length(n) > 1e-6 ? n / length(n) : vec3(0.0));
+#else
     v_normal_world = TO_VARYING(world_normal(in_normal));
+#endif
 #if LIGHTING_POINT_CENTROID
     v_centroid = world_position(in_centroid);
 #endif

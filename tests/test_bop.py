@@ -154,3 +154,15 @@ def test_the_camera_record_is_the_camera_rendered(written):
             m2c = m2c @ obj.pose
             assert np.allclose(np.array(gt["cam_R_m2c"]).reshape(3, 3), m2c[:3, :3], atol=1e-12)
             assert np.allclose(np.array(gt["cam_t_m2c"]) / MM_PER_UNIT, m2c[:3, 3], atol=1e-9)
+
+
+def test_blended_or_scaled_frames_are_refused(_session_renderer):
+    scene = posed_scene(2)
+    with pytest.raises(ValueError, match="samples: a BOP frame renders one sample"):
+        bop.render_frame(_session_renderer, scene, samples=4)
+    with pytest.raises(ValueError, match="outputs: "):
+        bop.render_frame(_session_renderer, scene, outputs=("normals",))
+    obj = scene.objects[0]
+    scaled = glshade.Object(obj.mesh, obj.pose @ np.diag([2.0, 2.0, 2.0, 1.0]), allow_scale=True)
+    with pytest.raises(ValueError, match=r"objects\[0\]: BOP poses are rigid"):
+        bop.render_frame(_session_renderer, scene.replace(objects=[scaled]))

@@ -95,6 +95,82 @@ def test_a_posed_object_renders_as_the_mesh_moved_by_hand(renderer, shading):
         assert np.abs(a.depth - b.depth)[both].max() < 1e-5 * a.depth[both].max()
 
 
+@pytest.mark.parametrize(
+    "scale", [(3.0, 1.0, 0.3), (1e6, 1e6, 1e6), (1e-5, 1e-5, 1e-5), (0.5, 2.0, 1.0)]
+)
+@pytest.mark.parametrize("shading", ["gouraud", "phong"])
+def test_a_scaled_pose_renders_as_the_mesh_scaled_by_hand(renderer, scale, shading):
+    """Positions by the pose, normals by the inverse transpose renormalised per vertex
+    (SPEC 8), at any scale: the same image as the mesh scaled in NumPy."""
+    v, f = icosphere(3)
+    pose = np.diag([*scale, 1.0])
+    pose[:3, :3] = pose[:3, :3] @ rotation([1, 2, 3], 40)
+    pose[:3, 3] = np.array(scale) * 2.0
+    obj = glshade.Object(glshade.Mesh(v, f), pose, glshade.Material(ncoeff=40), allow_scale=True)
+    A = pose[:3, :3]
+    n = glshade.vertex_normals(v, f) @ np.linalg.inv(A)  # rows: n @ A^-1 = (A^-T n)^T
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    moved = glshade.Mesh(v @ A.T + pose[:3, 3], f, obj.material, normals=n)
+    camera = framing_camera(moved, 80, 100)
+    lights = glshade.default_lights(camera, moved)
+    posed = glshade.Scene(objects=[obj], camera=camera, lights=lights, Ia=(0.2,) * 3)
+    hand = glshade.Scene(mesh=moved, camera=camera, lights=lights, Ia=(0.2,) * 3)
+    for render in (renderer.render, render_reference):
+        a, b = render(posed, shading=shading), render(hand, shading=shading)
+        ambiguous = ambiguous_pixels(hand)
+        assert a.mask.sum() > 400
+        both = a.mask & b.mask & ~ambiguous
+        assert np.abs(a.color - b.color)[both].max() < 1e-4
+    cpu = render_reference(posed, shading=shading)
+    gl = renderer.render(posed, shading=shading)
+    both = gl.mask & cpu.mask & ~ambiguous_pixels(posed)
+    assert np.abs(gl.color - cpu.color)[both].max() < 1e-4
+
+
+def test_objects_sharing_a_mesh_keep_their_own_faces(renderer):
+    # one Mesh under two poses: each object's index buffers (painter's order, the error
+    # budget's split) are its own
+    v, f = torus(n_major=24, n_minor=12)
+    mesh = glshade.Mesh(v, f)
+    objects = [
+        glshade.Object(mesh, pose([1, 0, 0], 70, [-1.2, 0, 0])),
+        glshade.Object(
+            mesh, pose([0, 1, 0], 40, [1.2, 0.3, 0.2]), glshade.Material(kd=(0.9, 0.2, 0.2))
+        ),
+    ]
+    scene = make_scene(objects, size=(64, 96))
+    for options in ({"visibility": "painter"}, {"max_error": 1 / 255}, {"preset": "seed"}):
+        gl = renderer.render(scene, outputs=("object_id",), **options)
+        split = gl.info.get("split", {}).get("phong_faces")
+        cpu = render_reference(scene, outputs=("object_id",), split=split, **options)
+        ambiguous = ambiguous_pixels(
+            scene, **{k: v for k, v in options.items() if k != "max_error"}
+        )
+        both = gl.mask & cpu.mask & ~ambiguous
+        assert np.abs(gl.color - cpu.color)[both].max() < 1e-4, options
+        assert not ((gl.object_id != cpu.object_id) & ~ambiguous).any()
+
+
+def test_far_apart_objects_keep_their_precision(renderer):
+    # each object is lit relative to its own centre: 1e5 apart, the near one renders as
+    # it does alone
+    v, f = icosphere(3)
+    near = glshade.Object(glshade.Mesh(v, f), material=glshade.Material(ncoeff=200))
+    far = glshade.Object(glshade.Mesh(v, f), pose([0, 0, 1], 0, [1e5, 0.0, 0.0]))
+    camera = glshade.Camera.look_at([0.0, -4.0, 1.0], [0, 0, 0], [0, 0, 1], 1, 1, 1, 64, 64)
+    lights = [glshade.PointLight([2.0, -3.0, 3.0])]
+    both_scene = glshade.Scene(objects=[near, far], camera=camera, lights=lights)
+    alone = glshade.Scene(objects=[near], camera=camera, lights=lights)
+    for shading in ("gouraud", "phong"):
+        a = renderer.render(both_scene, shading=shading)
+        b = renderer.render(alone, shading=shading)
+        cpu = render_reference(both_scene, shading=shading)
+        m = a.mask & b.mask
+        assert m.sum() > 500
+        assert np.abs(a.color - b.color)[m].max() < 1e-5
+        assert np.abs(a.color - cpu.color)[m & cpu.mask].max() < 1e-4
+
+
 CASES = [
     (n, shading, preset, inside)
     for n, inside in ((2, False), (4, False), (5, True))
@@ -209,7 +285,12 @@ def test_bad_poses_and_objects_are_named():
     scaled = np.diag([2.0, 2.0, 2.0, 1.0])
     with pytest.raises(ValueError, match="pose of object 'mug': not rigid"):
         glshade.Object(mesh, scaled, name="mug")
-    assert glshade.Object(mesh, scaled, allow_scale=True).normal_matrix[0, 0] == 0.5
+    # the inverse transpose, scaled to keep normals' lengths near one
+    assert np.allclose(glshade.Object(mesh, scaled, allow_scale=True).normal_matrix, np.eye(3))
+    tiny = np.diag([1e-5, 1e-5, 1e-5, 1.0])  # any uniform scale is invertible
+    assert glshade.Object(mesh, tiny, allow_scale=True).identity is False
+    with pytest.raises(ValueError, match="allow_scale: expected True or False"):
+        glshade.Object(mesh, allow_scale="no")
     with pytest.raises(ValueError, match="pose of object 'mug': singular"):
         glshade.Object(mesh, np.diag([1.0, 0.0, 1.0, 1.0]), name="mug", allow_scale=True)
     with pytest.raises(ValueError, match="pose: contains NaN"):

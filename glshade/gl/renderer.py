@@ -22,6 +22,7 @@ from ..prepare import (
     DrawItem,
     Frame,
     estimate_options,
+    item_defines,
     layout_kind,
     mesh_normals,
     origin_and_scale,
@@ -50,7 +51,8 @@ class _MeshBuffers:
         self.origin, self.scale = origin_and_scale(mesh)
         self.n_faces = len(mesh.faces)
         self._mesh = weakref.ref(mesh)
-        self._material = weakref.ref(material)
+        # a per-vertex material is part of the vertex data, a uniform one is not
+        self._material = weakref.ref(material) if material.per_vertex else None
         self._normals: np.ndarray | None = None
         self._layouts: dict[str, tuple[moderngl.Buffer, list[str], moderngl.Buffer | None]] = {}
         self._vaos: dict[tuple[int, str, str | None], moderngl.VertexArray] = {}
@@ -188,7 +190,7 @@ class _MeshBuffers:
             self._estimate = None
 
     def alive(self) -> bool:
-        return self._mesh() is not None and self._material() is not None
+        return self._mesh() is not None and (self._material is None or self._material() is not None)
 
     def n_objects(self) -> int:
         """GL objects held: vertex and index buffers, vertex arrays."""
@@ -430,15 +432,20 @@ class Renderer:
 
     # -- rendering -------------------------------------------------------------------
     def program_for(
-        self, scene: Scene, options: RenderOptions, material: Material | None = None
+        self,
+        scene: Scene,
+        options: RenderOptions,
+        material: Material | None = None,
+        extra: dict[str, int] | None = None,
     ) -> moderngl.Program:
         """The (cached) program specialised to this scene, these options and one object's
-        material (default: the first object's)."""
+        material (default: the first object's) and defines (prepare.item_defines)."""
         if material is None:
             material = scene.items[0].material if scene.items else Material()
         assert material is not None
         defines = program_defines(options, len(scene.lights), material.per_vertex)
         defines.update(output_defines(options.outputs))
+        defines.update(extra or {})
         self.make_current()
         return self.programs.get(shader_files(options), defines)
 
@@ -545,74 +552,74 @@ class Renderer:
         buffers = [self._buffers(item.mesh, item.material) for item in frame.items]
         self._evict(len(buffers))
         written: set[int] = set()  # programs holding this frame's scene-wide uniforms
-        # which faces each shading draws: all of them, or the error budget's split (read
+        # each item's shading per face: one for all, or the error budget's split (read
         # back before the clear, which its readback would otherwise wait for)
-        shadings: list[dict[str, np.ndarray | None]] = [{opts.shading: None} for _ in buffers]
+        split: list[np.ndarray | None] = [None] * len(buffers)
         if opts.max_error is not None and frame.items:
-            shadings = self._split(scene, frame, opts, buffers, written)
+            split = self._split(scene, frame, opts, buffers, written)
         target.clear(scene.bC)
         if not frame.items:
             target.resolve()
             return target
         kind = layout_kind(opts)
         painter = opts.visibility == "painter"
+        shadings = ("gouraud", "phong") if opts.max_error is not None else (opts.shading,)
+        draws: dict[tuple[int, int], tuple[DrawItem, moderngl.Program, Any]] = {}
+        faces_of: dict[tuple[int, int], np.ndarray | None] = {}
+        for n, item in enumerate(frame.items):
+            for k, shading in enumerate(shadings):
+                faces = None if split[n] is None else np.flatnonzero(split[n] == k)
+                o = (
+                    opts
+                    if shading == opts.shading
+                    else make_options(opts, shading=shading, max_error=None)
+                )
+                program = self.program_for(scene, o, item.material, item_defines(item))
+                # objects may share a mesh (and its buffers): dynamic index buffers are the
+                # item's own
+                role = f"{shading}#{n}" if (painter or faces is not None) else None
+                vao = buffers[n].vertex_array(item.mesh, kind, program, role, item.material)
+                if role is not None and not painter:
+                    assert faces is not None
+                    buffers[n].write_faces(item.mesh, kind, role, faces)
+                draws[n, k] = (item, program, vao)
+                faces_of[n, k] = faces
         if painter:
             self.ctx.disable(moderngl.DEPTH_TEST)
         else:
             self.ctx.enable(moderngl.DEPTH_TEST)
             self.ctx.depth_func = ">" if self.reversed_z else "<"
         self.ctx.disable(moderngl.CULL_FACE)
-        draws: dict[tuple[int, str], tuple[DrawItem, moderngl.Program, Any]] = {}
-        for n, item in enumerate(frame.items):
-            for shading, faces in shadings[n].items():
-                o = (
-                    opts
-                    if shading == opts.shading
-                    else make_options(opts, shading=shading, max_error=None)
-                )
-                program = self.program_for(scene, o, item.material)
-                role = shading if (painter or faces is not None) else None
-                vao = buffers[n].vertex_array(item.mesh, kind, program, role, item.material)
-                if role is not None and not painter:
-                    assert faces is not None
-                    buffers[n].write_faces(item.mesh, kind, role, faces)
-                draws[n, shading] = (item, program, vao)
         if not painter:
-            for (n, shading), (item, program, vao) in draws.items():
-                faces = shadings[n][shading]
+            for nk, (item, program, vao) in draws.items():
+                faces = faces_of[nk]
                 count = len(item.mesh.faces) if faces is None else len(faces)
                 if count:
                     self._set_uniforms(program, frame, item, written)
                     vao.render(moderngl.TRIANGLES, vertices=3 * count)
         else:
-            # the painter's order runs over all objects' triangles together: each object's
-            # (and shading's) index buffer holds its faces in that order, drawn in runs
+            # the painter's order runs over all objects' triangles together: each draw's
+            # index buffer holds its faces in that order, drawn in runs of one draw
             obj, face = painter_order(scene)
             n_of = {item.index: n for n, item in enumerate(frame.items)}
             item_of = np.array([n_of[o] for o in obj], dtype=np.int64)
-            names = sorted({sh for d in shadings for sh in d})
             shading_of = np.zeros(len(obj), dtype=np.int64)
-            for n, split in enumerate(shadings):
-                for shading, faces in split.items():
-                    if faces is not None:
-                        mark = np.zeros(len(frame.items[n].mesh.faces), dtype=bool)
-                        mark[faces] = True
-                        here = item_of == n
-                        shading_of[here & mark[face.clip(0, len(mark) - 1)]] = names.index(shading)
-                    else:
-                        shading_of[item_of == n] = names.index(shading)
-            key = item_of * len(names) + shading_of
-            start: dict[tuple[int, str], int] = {}
-            for (n, shading), (item, _, _) in draws.items():
-                mine = key == n * len(names) + names.index(shading)
-                buffers[n].write_faces(item.mesh, kind, shading, face[mine])
-                start[n, shading] = 0
-            for k, a, b in painter_runs(key):
-                n, shading = k // len(names), names[k % len(names)]
-                item, program, vao = draws[n, shading]
+            for n, s in enumerate(split):
+                if s is not None:
+                    here = item_of == n
+                    shading_of[here] = s[face[here]]
+            draw_of = item_of * len(shadings) + shading_of
+            start: dict[tuple[int, int], int] = {}
+            for (n, k), (item, _, _) in draws.items():
+                mine = draw_of == n * len(shadings) + k
+                buffers[n].write_faces(item.mesh, kind, f"{shadings[k]}#{n}", face[mine])
+                start[n, k] = 0
+            for run, a, b in painter_runs(draw_of):
+                n, k = divmod(run, len(shadings))
+                item, program, vao = draws[n, k]
                 self._set_uniforms(program, frame, item, written)
-                vao.render(moderngl.TRIANGLES, vertices=3 * (b - a), first=3 * start[n, shading])
-                start[n, shading] += b - a
+                vao.render(moderngl.TRIANGLES, vertices=3 * (b - a), first=3 * start[n, k])
+                start[n, k] += b - a
         target.resolve()
         return target
 
@@ -623,26 +630,29 @@ class Renderer:
         opts: RenderOptions,
         buffers: list[_MeshBuffers],
         written: set[int],
-    ) -> list[dict[str, np.ndarray | None]]:
-        """The error budget: per object, the faces whose estimated Gouraud error exceeds
-        ``opts.max_error`` are drawn with Phong, the others with Gouraud."""
+    ) -> list[np.ndarray | None]:
+        """The error budget: per item, each face's shading, 0 (Gouraud) where its
+        estimated Gouraud error is within ``opts.max_error``, 1 (Phong) elsewhere."""
         t0 = time.perf_counter()
         assert opts.max_error is not None
-        out: list[dict[str, np.ndarray | None]] = []
-        phong_faces, worst = [], 0.0
+        est = estimate_options(opts)
+        lit = bool(scene.lights) and bool(est.terms)  # else Gouraud is Phong: no estimate
         kind = layout_kind(opts)
+        out: list[np.ndarray | None] = []
+        phong_faces = [np.zeros(0, dtype=np.int64) for _ in scene.items]
+        worst = 0.0
         for item, b in zip(frame.items, buffers, strict=True):
-            corners = self._estimator(scene, opts, item.material, corners=True)
-            faces_program = self._estimator(scene, opts, item.material, corners=False)
-            self._set_uniforms(corners, frame, item, written)
-            self._set_uniforms(faces_program, frame, item, written)
-            error = b.estimate(item.mesh, item.material, kind, corners, faces_program)
+            error = np.zeros(len(item.mesh.faces), dtype=np.float32)
+            if lit:
+                corners = self._estimator(scene, opts, item, corners=True)
+                faces_program = self._estimator(scene, opts, item, corners=False)
+                self._set_uniforms(corners, frame, item, written)
+                self._set_uniforms(faces_program, frame, item, written)
+                error = b.estimate(item.mesh, item.material, kind, corners, faces_program)
             phong = error > opts.max_error
-            kept = error[~phong]
-            worst = max(worst, float(kept.max()) if len(kept) else 0.0)
-            faces = np.arange(len(error))
-            out.append({"gouraud": faces[~phong], "phong": faces[phong]})
-            phong_faces.append(faces[phong])
+            worst = max(worst, float(error[~phong].max(initial=0.0)))
+            out.append(phong.astype(np.int64))
+            phong_faces[item.index] = np.flatnonzero(phong)
         n_phong = sum(len(f) for f in phong_faces)
         self._last_split = {
             "phong_faces": phong_faces,
@@ -654,12 +664,13 @@ class Renderer:
         return out
 
     def _estimator(
-        self, scene: Scene, opts: RenderOptions, material: Material, corners: bool
+        self, scene: Scene, opts: RenderOptions, item: DrawItem, corners: bool
     ) -> moderngl.Program:
         """estimate.vert specialised like the Phong program, for transform feedback: the
         corner-colour pass or the per-face error pass."""
         est = estimate_options(opts)
-        defines = program_defines(est, len(scene.lights), material.per_vertex)
+        defines = program_defines(est, len(scene.lights), item.material.per_vertex)
+        defines.update(item_defines(item))
         defines["ESTIMATE_CORNERS"] = corners
         key = tuple(sorted(defines.items()))
         program = self._estimators.get(key)

@@ -115,10 +115,9 @@ def _triangles(frame: Frame, kind: str) -> tuple[Any, ...]:
         corners.append(
             {k: v[F] if kind == "indexed" else v.reshape(len(F), 3, -1) for k, v in attrs.items()}
         )
-        A, b = item.world_from_local[:3, :3], item.world_from_local[:3, 3]
-        world = (item.mesh.vertices - item.origin) @ A.T + b
-        vertex_clip = np.concatenate([world, np.ones((len(world), 1))], 1)
-        clips.append((vertex_clip @ frame.clip_from_world.T)[F])
+        local = item.mesh.vertices - item.origin  # as the GPU's buffers hold them
+        vertex_clip = np.concatenate([local, np.ones((len(local), 1))], 1)
+        clips.append((vertex_clip @ item.clip_from_local.T)[F])  # like gl_Position
         owner.append(np.full(len(F), n))
     corner_clip = np.concatenate(clips)
     return (corners, corner_clip, np.concatenate(owner), *clip_near_far(corner_clip))
@@ -207,7 +206,9 @@ def render_reference(
         b, pos[sub, :, 3], bary[sub], corner_clip[tri, :, 3], screen=opts.interpolation == "screen"
     )
     depth[pixel] = zc
-    phong_faces = _split(frame, opts, split, info) if opts.max_error is not None else None
+    if split is not None and opts.max_error is None:
+        raise ValueError("split: only used with max_error")
+    phong_faces = _split(scene, frame, opts, split, info) if opts.max_error is not None else None
     for n, item in enumerate(frame.items):
         mine = owner[tri] == n
         local_all = tri - offsets[n]
@@ -230,28 +231,34 @@ def render_reference(
 
 
 def _split(
-    frame: Frame, opts: RenderOptions, given: list[np.ndarray] | None, info: dict[str, Any]
+    scene: Scene,
+    frame: Frame,
+    opts: RenderOptions,
+    given: list[np.ndarray] | None,
+    info: dict[str, Any],
 ) -> list[np.ndarray]:
-    """Per object, a (T,) bool mask of the faces the error budget shades with Phong."""
+    """Per item, a (T,) bool mask of the faces the error budget shades with Phong.
+    ``given``: the Phong faces of every scene object, as Image.info['split'] lists them."""
     assert opts.max_error is not None
-    masks = []
-    if given is not None and len(given) != len(frame.items):
-        raise ValueError(f"split: {len(given)} arrays for {len(frame.items)} objects")
-    worst = 0.0
-    for n, item in enumerate(frame.items):
+    if given is not None and len(given) != len(scene.items):
+        raise ValueError(f"split: {len(given)} arrays for {len(scene.items)} objects")
+    masks, worst = [], 0.0
+    phong_faces = [np.zeros(0, dtype=np.int64) for _ in scene.items]
+    for item in frame.items:
+        mask = np.zeros(len(item.mesh.faces), dtype=bool)
         if given is not None:
-            mask = np.zeros(len(item.mesh.faces), dtype=bool)
-            mask[np.asarray(given[n], dtype=np.int64)] = True
-            masks.append(mask)
-            continue
-        error = gouraud_error(frame, item, opts)
-        masks.append(error > opts.max_error)
-        worst = max(worst, float(error[~masks[-1]].max(initial=0.0)))
+            mask[np.asarray(given[item.index], dtype=np.int64)] = True
+        else:
+            error = gouraud_error(frame, item, opts)
+            mask = error > opts.max_error
+            worst = max(worst, float(error[~mask].max(initial=0.0)))
+        masks.append(mask)
+        phong_faces[item.index] = np.flatnonzero(mask)
     n_phong = int(sum(m.sum() for m in masks))
     info["split"] = {
-        "phong_faces": [np.flatnonzero(m) for m in masks],
+        "phong_faces": phong_faces,
         "triangles_phong": n_phong,
-        "triangles_gouraud": sum(len(m) for m in masks) - n_phong,
+        "triangles_gouraud": scene.n_faces - n_phong,
         "estimated_max_error": worst,
     }
     return masks
