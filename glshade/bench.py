@@ -26,6 +26,7 @@ import numpy as np
 
 from . import lighting
 from .demo import icosphere
+from .extras import require_extra
 from .scene import Camera, Material, Mesh, PointLight, RenderOptions, Scene
 
 MATERIAL: dict[str, Any] = dict(
@@ -420,6 +421,7 @@ def _plot(rows: list[Row], path: Path) -> None:
 
 def main(args: Any) -> int:
     """`glshade bench`: run the sweep, print the table, write CSV, markdown and plot."""
+    require_extra("matplotlib", "bench", "glshade bench")  # before any work: the plot needs it
 
     def show(r: Row) -> None:
         print(

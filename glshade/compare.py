@@ -71,12 +71,12 @@ def compare(a: Image, b: Image, tol: float = 1e-4) -> Comparison:
     ua, ub = a.to_uint8(), b.to_uint8()
     with np.errstate(divide="ignore"):
         psnr = (
-            float(peak_signal_noise_ratio(ua, ub, data_range=255))
+            float(peak_signal_noise_ratio(ua, ub, data_range=255))  # type: ignore[no-untyped-call]
             if (ua != ub).any()
             else float("inf")
         )
     ssim = (
-        float(structural_similarity(ua, ub, channel_axis=2, data_range=255))
+        float(structural_similarity(ua, ub, channel_axis=2, data_range=255))  # type: ignore[no-untyped-call]
         if min(a.shape) >= 7
         else float("nan")
     )
@@ -108,4 +108,5 @@ def heatmap(a: Image, b: Image, scale: float | None = None) -> np.ndarray:
     t = np.clip(d / top, 0.0, 1.0)
     out = np.stack([np.clip(2 * t, 0, 1), np.clip(2 * t - 1, 0, 1), np.zeros_like(t)], axis=2)
     out[a.mask != b.mask] = (0.0, 1.0, 1.0)
-    return np.rint(out * 255).astype(np.uint8)
+    pixels: np.ndarray = np.rint(out * 255).astype(np.uint8)
+    return pixels

@@ -16,22 +16,54 @@ __all__ = ["Image", "atomic_write", "encode_png", "to_uint8", "write_png"]
 
 
 def to_uint8(color: np.ndarray) -> np.ndarray:
-    """SPEC section 4: round(clamp(colour, 0, 1) * 255), no gamma."""
-    return np.rint(np.clip(color, 0.0, 1.0) * 255.0).astype(np.uint8)
+    """Quantise a float colour image to 8 bits: ``round(clamp(color, 0, 1) * 255)``, no gamma.
+
+    Parameters
+    ----------
+    color : (M, N, 3) or any shape, float
+        Linear colour, any range; values outside [0, 1] are clamped.
+
+    Returns
+    -------
+    numpy.ndarray
+        The same shape, uint8.
+
+    Examples
+    --------
+    >>> to_uint8(np.array([-0.5, 0.0, 0.5, 1.0, 1.07]))
+    array([  0,   0, 128, 255, 255], dtype=uint8)
+    """
+    pixels: np.ndarray = np.rint(np.clip(color, 0.0, 1.0) * 255.0).astype(np.uint8)
+    return pixels
 
 
 @dataclass(frozen=True, eq=False)
 class Image:
-    """A rendered image, row 0 at the top.
+    """A rendered image, row 0 at the top; both renderers return one.
 
-    color: (M, N, 3) float32, unclamped; background pixels hold bC.
-    mask: (M, N) bool, True where a triangle covers the pixel centre.
-    depth: (M, N) float32 camera-space z of covered pixels, 0 on the background.
-    info: what was rendered (options, backend, timings) for reports.
-    object_id: (M, N) int32 index of the object seen in the scene's object list, -1 on
-    the background; None unless asked for (``outputs=("object_id",)``).
-    normals: (M, N, 3) float32 unit world-space normal that shading used, zero on the
-    background; None unless asked for (``outputs=("normals",)``).
+    ``np.asarray(image)`` is ``color`` as float32, (M, N, 3). In a notebook the image
+    shows itself as its 8-bit PNG.
+
+    Parameters
+    ----------
+    color : (M, N, 3) float32
+        Linear colour, unclamped: the Phong sum ka Ia + kd ... + ks ... can exceed 1
+        where lights add up (the duck's brightest pixel is 1.07); background pixels
+        hold bC. Use ``to_float()`` for the clamped [0, 1] image that scikit-image
+        expects, ``to_uint8()`` for 8 bits.
+    mask : (M, N) bool
+        True where a triangle covers the pixel centre.
+    depth : (M, N) float32
+        Camera-space z (distance along the viewing axis) of covered pixels, 0 on the
+        background.
+    info : dict
+        What was rendered (options, backend, timings), for reports.
+    object_id : (M, N) int32 or None
+        Index of the object seen, in the scene's object list, -1 on the background;
+        None unless asked for (``outputs=("object_id",)``).
+    normals : (M, N, 3) float32 or None
+        The unit world-space normal that shading used, zero on the background; None
+        unless asked for (``outputs=("normals",)``).
     """
 
     color: np.ndarray
@@ -43,15 +75,57 @@ class Image:
 
     @property
     def shape(self) -> tuple[int, int]:
+        """(M, N): rows (height) and columns (width)."""
         rows, cols = self.mask.shape
         return rows, cols
 
+    def __array__(self, dtype: Any = None, copy: bool | None = None) -> np.ndarray:
+        """The NumPy array protocol: ``color`` as (M, N, 3) float32 (or ``dtype``)."""
+        if copy is False and dtype not in (None, np.float32, np.dtype(np.float32)):
+            raise ValueError("copy: False needs no conversion, but dtype asks for one")
+        out = np.asarray(self.color, dtype=np.float32 if dtype is None else dtype)
+        return out.copy() if copy and out is self.color else out
+
+    def _repr_png_(self) -> bytes:
+        """PNG bytes of ``to_uint8()``, for IPython and Jupyter."""
+        return encode_png(self.to_uint8())
+
+    def to_float(self) -> np.ndarray:
+        """The colour clamped to [0, 1], float32: scikit-image's float image convention.
+
+        Returns
+        -------
+        numpy.ndarray
+            (M, N, 3) float32 in [0, 1]; ``skimage.img_as_ubyte`` of it equals
+            ``to_uint8()``.
+        """
+        clamped: np.ndarray = np.clip(self.color, 0.0, 1.0).astype(np.float32, copy=False)
+        return clamped
+
     def to_uint8(self) -> np.ndarray:
-        """(M, N, 3) uint8, SPEC section 4's 8-bit output."""
+        """The 8-bit image, ``round(clamp(color, 0, 1) * 255)``, no gamma.
+
+        Returns
+        -------
+        numpy.ndarray
+            (M, N, 3) uint8, rows top to bottom: what ``PIL.Image.fromarray`` takes as
+            an "RGB" image and ``save`` writes.
+        """
         return to_uint8(self.color)
 
     def save(self, path: str | os.PathLike[str]) -> Path:
-        """Write the 8-bit colour image as PNG, atomically."""
+        """Write the 8-bit colour image as PNG, atomically.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The PNG file; its folder is made when missing.
+
+        Returns
+        -------
+        pathlib.Path
+            ``path``.
+        """
         return write_png(path, self.to_uint8())
 
 

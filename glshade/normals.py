@@ -73,4 +73,5 @@ def corner_angles(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     e2 = np.roll(p, 1, axis=1) - p
     cross = np.linalg.norm(np.cross(e1, e2), axis=2)
     dot = np.einsum("tij,tij->ti", e1, e2)
-    return np.arctan2(cross, dot)
+    angles: np.ndarray = np.arctan2(cross, dot)
+    return angles

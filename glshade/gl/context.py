@@ -10,6 +10,7 @@ from __future__ import annotations
 import ctypes
 import ctypes.util
 import os
+from collections.abc import Callable
 from typing import Any
 
 import moderngl
@@ -161,7 +162,11 @@ def create_context(backend: str | None = None, device_index: int | None = None) 
     if backend == "osmesa":
         return _tag(_create_osmesa(), "osmesa")
     errors = []
-    for name, make in (("egl", lambda: _create_egl(device_index)), ("osmesa", _create_osmesa)):
+    makers: tuple[tuple[str, Callable[[], moderngl.Context]], ...] = (
+        ("egl", lambda: _create_egl(device_index)),
+        ("osmesa", _create_osmesa),
+    )
+    for name, make in makers:
         try:
             return _tag(make(), name)
         except GLContextError as exc:
