@@ -1,8 +1,14 @@
-"""The `glshade` command: demo | render | batch | parity | bench | shader."""
+"""The ``glshade`` command: demo, render, batch, parity, bench, shader and doctor.
+
+``main(argv)`` runs it and returns the exit status: 0 on success, 1 when rendering
+failed (no GL context, a GL error, a failed batch job), 2 for bad input or a missing
+extra; a closed output pipe ends it quietly.
+"""
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from collections.abc import Sequence
@@ -11,7 +17,10 @@ from typing import Any
 
 import numpy as np
 
+from . import __version__
 from .demo import demo_scene, make_scene
+from .extras import MissingExtraError, require_extra
+from .figures import FIGURE_SHADINGS, FIGURE_TERMS, figure_grid
 from .image import Image, atomic_write, write_png
 from .io import load_scene_file
 from .normals import WEIGHTINGS, vertex_normals
@@ -29,8 +38,53 @@ from .scene import (
     Scene,
 )
 
-FIGURE_TERMS = ("ambient", "diffuse", "specular", "all")
-FIGURE_SHADINGS = ("gouraud", "phong")
+DESCRIPTION = """\
+Render triangle meshes with Phong lighting (ambient, diffuse and specular terms,
+point lights) and flat, Gouraud or Phong shading, headlessly on OpenGL through EGL
+or OSMesa, and check the result against a CPU reference renderer.
+
+Sizes print as width x height in pixels; --size takes the height (rows) first,
+then the width (columns), as a scene's M and N."""
+
+EPILOG = """\
+Run 'glshade COMMAND --help' for a command's options. When no OpenGL context can be
+made, 'glshade doctor' says which backends work and what to install."""
+
+
+class HelpFormatter(argparse.RawDescriptionHelpFormatter):
+    """Keeps the description's line breaks; adds "(default: ...)" to an option's help
+    when it has a default worth showing."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        help = action.help or ""
+        default = action.default
+        if "(default" in help or default in (None, False, argparse.SUPPRESS):
+            return help
+        shown = " ".join(map(str, default)) if isinstance(default, list | tuple) else default
+        return f"{help} (default: {shown})"
+
+
+class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("formatter_class", HelpFormatter)
+        super().__init__(*args, **kwargs)
+
+
+def size_text(image: Image) -> str:
+    """``"W x H"``: an image's width and height as image tools print them.
+
+    Parameters
+    ----------
+    image : Image
+        A rendered image, (M, N): M rows (height), N columns (width).
+
+    Returns
+    -------
+    str
+        ``f"{N} x {M}"``.
+    """
+    rows, cols = image.shape
+    return f"{cols} x {rows}"
 
 
 def _add_input(p: argparse.ArgumentParser) -> None:
@@ -43,26 +97,60 @@ def _add_input(p: argparse.ArgumentParser) -> None:
 
 
 def _add_render_options(p: argparse.ArgumentParser) -> None:
-    g = p.add_argument_group("render options (SPEC sections 4 and 6)")
-    g.add_argument("--shading", choices=SHADINGS, default="phong")
+    g = p.add_argument_group("render options")
+    g.add_argument(
+        "--shading",
+        choices=SHADINGS,
+        default="phong",
+        help="flat: one colour a triangle; gouraud: lit at the vertices, colours "
+        "interpolated; phong: normals interpolated, lit at every pixel",
+    )
     g.add_argument(
         "--terms",
         default="all",
-        help=f"all, or '+'-joined terms from {', '.join(TERMS)} (default all)",
+        help=f"all, or one or more of {', '.join(TERMS)} joined by '+'",
     )
-    g.add_argument("--preset", choices=PRESETS, default="standard")
-    g.add_argument("--attenuation", choices=ATTENUATIONS, default="none")
+    g.add_argument(
+        "--preset",
+        choices=PRESETS,
+        default="standard",
+        help="seed: the original assignment's choices (lighting at the triangle centroid, "
+        "painter's algorithm, screen-space interpolation)",
+    )
+    g.add_argument(
+        "--attenuation",
+        choices=ATTENUATIONS,
+        default="none",
+        help="how light falls off with distance d",
+    )
     g.add_argument(
         "--attenuation-coeffs",
         type=float,
         nargs=3,
         metavar=("C0", "C1", "C2"),
-        help="fatt = 1/(c0 + c1 d + c2 d^2), with --attenuation quadratic",
+        help="with --attenuation quadratic: the factor 1/(c0 + c1 d + c2 d^2)",
     )
-    g.add_argument("--interpolation", choices=("perspective", "screen"))
-    g.add_argument("--visibility", choices=("depth", "painter"))
-    g.add_argument("--lighting-point", choices=("surface", "centroid"))
-    g.add_argument("--reflection", choices=("phong", "blinn"), default="phong")
+    g.add_argument(
+        "--interpolation",
+        choices=("perspective", "screen"),
+        help="perspective-correct or screen-space interpolation (default: the preset's)",
+    )
+    g.add_argument(
+        "--visibility",
+        choices=("depth", "painter"),
+        help="depth buffer or painter's algorithm (default: the preset's)",
+    )
+    g.add_argument(
+        "--lighting-point",
+        choices=("surface", "centroid"),
+        help="light each surface point, or each triangle at its centroid (default: the preset's)",
+    )
+    g.add_argument(
+        "--reflection",
+        choices=("phong", "blinn"),
+        default="phong",
+        help="specular model: phong (R.V) or blinn (N.H)",
+    )
     g.add_argument(
         "--max-error",
         type=float,
@@ -95,12 +183,15 @@ def _add_scene_options(p: argparse.ArgumentParser) -> None:
         "--size",
         type=int,
         nargs=2,
-        metavar=("M", "N"),
-        help="image rows and columns (default: the scene's, or 512 512)",
+        metavar=("ROWS", "COLS"),
+        help="image height then width in pixels, as the scene's M and N "
+        "(default: the scene's, or 512 512)",
     )
-    g.add_argument("--ka", type=float, nargs=3, metavar=("R", "G", "B"))
-    g.add_argument("--kd", type=float, nargs=3, metavar=("R", "G", "B"))
-    g.add_argument("--ks", type=float, nargs=3, metavar=("R", "G", "B"))
+    g.add_argument("--ka", type=float, nargs=3, metavar=("R", "G", "B"), help="ambient reflectance")
+    g.add_argument("--kd", type=float, nargs=3, metavar=("R", "G", "B"), help="diffuse reflectance")
+    g.add_argument(
+        "--ks", type=float, nargs=3, metavar=("R", "G", "B"), help="specular reflectance"
+    )
     g.add_argument("--ncoeff", type=float, help="Phong exponent n >= 0")
     g.add_argument(
         "--light",
@@ -119,10 +210,23 @@ def _add_scene_options(p: argparse.ArgumentParser) -> None:
         help="look-at camera centre, target and up",
     )
     g.add_argument("--fov", type=float, default=40.0, help="vertical field of view, degrees")
-    g.add_argument("--ambient", type=float, nargs=3, metavar=("R", "G", "B"), help="Ia")
-    g.add_argument("--background", type=float, nargs=3, metavar=("R", "G", "B"), help="bC")
-    g.add_argument("--normals", choices=WEIGHTINGS, help="recompute vertex normals so weighted")
-    g.add_argument("--backend", choices=("auto", "egl", "osmesa"), help="GL context backend")
+    g.add_argument(
+        "--ambient", type=float, nargs=3, metavar=("R", "G", "B"), help="ambient light Ia"
+    )
+    g.add_argument(
+        "--background", type=float, nargs=3, metavar=("R", "G", "B"), help="background colour"
+    )
+    g.add_argument(
+        "--normals",
+        choices=WEIGHTINGS,
+        help="recompute vertex normals, weighting each face by its area, its corner "
+        "angle, or equally",
+    )
+    g.add_argument(
+        "--backend",
+        choices=("auto", "egl", "osmesa"),
+        help="OpenGL context: auto tries EGL, then OSMesa (default: GLSHADE_BACKEND, else auto)",
+    )
 
 
 def _load(source: str | None) -> Scene | Mesh:
@@ -197,29 +301,6 @@ def _renderer(args: argparse.Namespace) -> Any:
     return Renderer(backend=getattr(args, "backend", None))
 
 
-def figure_grid(images: dict[tuple[str, str], Image], cell: int = 320) -> np.ndarray:
-    """The seed's figure: rows gouraud, phong; columns ambient, diffuse, specular, all;
-    each cell labelled. Returns (H, W, 3) uint8."""
-    from PIL import Image as PILImage
-    from PIL import ImageDraw, ImageFont
-
-    label_h = 28
-    grid = PILImage.new("RGB", (cell * 4, (cell + label_h) * 2), "white")
-    draw = ImageDraw.Draw(grid)
-    try:
-        font: Any = ImageFont.load_default(size=18)
-    except TypeError:  # Pillow < 10.1
-        font = ImageFont.load_default()
-    for i, shading in enumerate(FIGURE_SHADINGS):
-        for j, term in enumerate(FIGURE_TERMS):
-            img = PILImage.fromarray(images[shading, term].to_uint8())
-            img.thumbnail((cell, cell), PILImage.Resampling.LANCZOS)
-            x, y = j * cell, i * (cell + label_h)
-            grid.paste(img, (x + (cell - img.width) // 2, y + label_h))
-            draw.text((x + 8, y + 4), f"{shading} / {term}", fill="black", font=font)
-    return np.asarray(grid)
-
-
 def cmd_demo(args: argparse.Namespace) -> int:
     scene = _scene(_load(args.mat), args)
     out = Path(args.out)
@@ -236,7 +317,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
             total += dt
             path = image.save(out / f"{shading}_{term}.png")
             images[shading, term] = image
-            print(f"{path}  {image.shape[0]}x{image.shape[1]}  {dt * 1000:.1f} ms")
+            print(f"{path}  {size_text(image)}  {dt * 1000:.1f} ms")
     grid = write_png(out / "grid.png", figure_grid(images))
     print(f"{grid}  grid  (render + readback of 8 images: {total * 1000:.1f} ms)")
     renderer.release()
@@ -252,7 +333,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     dt = time.perf_counter() - t0
     path = image.save(args.out)
     print(
-        f"{path}  {image.shape[0]}x{image.shape[1]}  {opts.shading}/{'+'.join(sorted(opts.terms))}"
+        f"{path}  {size_text(image)}  {opts.shading}/{'+'.join(sorted(opts.terms))}"
         f"  {dt * 1000:.1f} ms  ({renderer.backend})"
     )
     for target, array in (
@@ -296,7 +377,7 @@ def cmd_parity(args: argparse.Namespace) -> int:
     c = compare(gl, cpu, tol=args.tol)
     print(
         f"{opts.shading}/{'+'.join(sorted(opts.terms))}, preset {opts.preset}, "
-        f"{gl.shape[0]}x{gl.shape[1]}: GPU ({renderer.backend}) {1e3 * (t1 - t0):.1f} ms, "
+        f"{size_text(gl)}: GPU ({renderer.backend}) {1e3 * (t1 - t0):.1f} ms, "
         f"CPU reference {1e3 * (t2 - t1):.1f} ms"
     )
     print(c.table())
@@ -320,24 +401,40 @@ def cmd_shader(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_doctor(args: argparse.Namespace) -> int:
+    from .doctor import report
+
+    return report()
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="glshade", description=__doc__)
-    sub = parser.add_subparsers(dest="command", required=True)
+    """The ``glshade`` argument parser, with one subparser a command.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        Parses to a namespace whose ``func`` runs the command.
+    """
+    parser = _Parser(prog="glshade", description=DESCRIPTION, epilog=EPILOG)
+    parser.add_argument("--version", action="version", version=f"glshade {__version__}")
+    sub = parser.add_subparsers(
+        dest="command", required=True, metavar="COMMAND", parser_class=_Parser
+    )
 
     p = sub.add_parser(
         "demo",
-        help="the eight-image figure: {ambient, diffuse, specular, "
-        "all} x {gouraud, phong}, plus a labelled grid",
+        help="the eight-image figure: ambient, diffuse, specular and all terms, each "
+        "with Gouraud and Phong shading, plus a labelled grid",
     )
     p.add_argument("--mat", help="a seed .mat scene (default: the built-in procedural scene)")
-    p.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
+    p.add_argument("--out", default="out/demo", help="output folder")
     _add_render_options(p)
     _add_scene_options(p)
     p.set_defaults(func=cmd_demo)
 
     p = sub.add_parser("render", help="render one image")
     _add_input(p)
-    p.add_argument("--out", "-o", default="out/render.png", help="PNG path")
+    p.add_argument("--out", "-o", default="out/render.png", help="the 8-bit PNG to write")
     p.add_argument("--float", help="also write the float32 colour image as .npy")
     p.add_argument("--depth", help="also write the float32 depth image as .npy")
     p.add_argument("--mask", help="also write the coverage mask as .npy")
@@ -374,8 +471,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_batch)
 
     p = sub.add_parser("bench", help="speed against error: icospheres against the exact sphere")
-    p.add_argument("--subdivisions", type=int, nargs="+", default=list(range(8)))
-    p.add_argument("--resolutions", type=int, nargs="+", default=[256, 512, 1024])
+    p.add_argument(
+        "--subdivisions",
+        type=int,
+        nargs="+",
+        default=list(range(8)),
+        help="icosphere subdivision levels (level s has 20 x 4^s triangles)",
+    )
+    p.add_argument(
+        "--resolutions",
+        type=int,
+        nargs="+",
+        default=[256, 512, 1024],
+        help="square image sizes in pixels",
+    )
     p.add_argument(
         "--samples",
         type=int,
@@ -399,18 +508,57 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("shader", help="print the specialised GLSL that runs for a scene")
     p.add_argument("--lights", type=int, default=1, help="number of point lights")
     p.add_argument("--per-vertex", action="store_true", help="per-vertex ka/kd/ks")
-    p.add_argument("--stage", choices=("vertex", "fragment", "both"), default="both")
+    p.add_argument(
+        "--stage",
+        choices=("vertex", "fragment", "both"),
+        default="both",
+        help="which shader to print",
+    )
     _add_render_options(p)
     p.set_defaults(func=cmd_shader)
+
+    p = sub.add_parser(
+        "doctor",
+        help="which OpenGL backends work here (EGL devices, OSMesa), their versions and "
+        "limits, and what to install when one is missing",
+    )
+    p.set_defaults(func=cmd_doctor)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    """Run the ``glshade`` command.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments after the program name (default: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit status: 0 success; 1 rendering failed (no GL context, a GL error, a
+        failed batch job); 2 bad input, or a missing extra (said before any work);
+        141 the output pipe was closed (``glshade shader | head``), quietly.
+    """
     try:
+        status = _run(build_parser().parse_args(argv))
+        sys.stdout.flush()  # a closed pipe shows here, not at exit
+        return status
+    except BrokenPipeError:
+        # the reader has gone (head, less): stop quietly, and let the exit flush go nowhere
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+        return 128 + 13  # as a process killed by SIGPIPE
+
+
+def _run(args: argparse.Namespace) -> int:
+    try:
+        if getattr(args, "engine", None) == "ray":
+            require_extra("ray", "ray", "glshade batch --engine ray")
         return int(args.func(args))
-    except (ValueError, FileNotFoundError) as exc:
+    except (MissingExtraError, ValueError, FileNotFoundError) as exc:
         print(f"glshade {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except RuntimeError as exc:  # GLContextError and GL errors

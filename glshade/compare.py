@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -31,9 +31,6 @@ class Comparison:
     depth_max_rel: float
     psnr: float
     ssim: float
-
-    def as_dict(self) -> dict[str, float | int]:
-        return asdict(self)
 
     def table(self) -> str:
         """A two-column text table."""

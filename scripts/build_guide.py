@@ -128,7 +128,7 @@ def side_by_side(left: str, right: str) -> str:
 
 def render_images(img: Path) -> None:
     import glshade
-    from glshade.cli import figure_grid
+    from glshade.figures import figure_grid
     from glshade.image import write_png
 
     img.mkdir(parents=True, exist_ok=True)
