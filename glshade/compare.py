@@ -105,5 +105,4 @@ def heatmap(a: Image, b: Image, scale: float | None = None) -> np.ndarray:
     t = np.clip(d / top, 0.0, 1.0)
     out = np.stack([np.clip(2 * t, 0, 1), np.clip(2 * t - 1, 0, 1), np.zeros_like(t)], axis=2)
     out[a.mask != b.mask] = (0.0, 1.0, 1.0)
-    pixels: np.ndarray = np.rint(out * 255).astype(np.uint8)
-    return pixels
+    return np.rint(out * 255).astype(np.uint8)

@@ -33,8 +33,7 @@ def to_uint8(color: np.ndarray) -> np.ndarray:
     >>> to_uint8(np.array([-0.5, 0.0, 0.5, 1.0, 1.07]))
     array([  0,   0, 128, 255, 255], dtype=uint8)
     """
-    pixels: np.ndarray = np.rint(np.clip(color, 0.0, 1.0) * 255.0).astype(np.uint8)
-    return pixels
+    return np.rint(np.clip(color, 0.0, 1.0) * 255.0).astype(np.uint8)
 
 
 @dataclass(frozen=True, eq=False)
@@ -99,8 +98,7 @@ class Image:
             (M, N, 3) float32 in [0, 1]; ``skimage.img_as_ubyte`` of it equals
             ``to_uint8()``.
         """
-        clamped: np.ndarray = np.clip(self.color, 0.0, 1.0).astype(np.float32, copy=False)
-        return clamped
+        return np.clip(self.color, 0.0, 1.0).astype(np.float32, copy=False)
 
     def to_uint8(self) -> np.ndarray:
         """The 8-bit image, ``round(clamp(color, 0, 1) * 255)``, no gamma.

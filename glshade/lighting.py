@@ -33,8 +33,7 @@ def attenuation_factor(d: np.ndarray, attenuation: Quadratic = None) -> np.ndarr
     if attenuation is None:
         return np.ones_like(d)
     c0, c1, c2 = attenuation
-    fatt: np.ndarray = 1.0 / (c0 + c1 * d + c2 * d * d)
-    return fatt
+    return 1.0 / (c0 + c1 * d + c2 * d * d)
 
 
 def phong_factor(R: np.ndarray, V: np.ndarray, ncoeff: float) -> np.ndarray:
@@ -56,8 +55,7 @@ def phong_factor(R: np.ndarray, V: np.ndarray, ncoeff: float) -> np.ndarray:
 
 def ambient_light(ka: np.ndarray, Ia: np.ndarray) -> np.ndarray:
     """ka * Ia: (..., 3)."""
-    ambient: np.ndarray = np.asarray(ka) * np.asarray(Ia)
-    return ambient
+    return np.asarray(ka) * np.asarray(Ia)
 
 
 def light_vector(P: np.ndarray, S: np.ndarray, eps: float) -> tuple[np.ndarray, ...]:
@@ -85,8 +83,7 @@ def diffuse_light(
     L, d, lit = light_vector(P, S, eps)
     n_dot_l = np.einsum("...j,...lj->...l", N, L)
     w = np.where(lit, attenuation_factor(d, attenuation) * np.maximum(n_dot_l, 0.0), 0.0)
-    diffuse: np.ndarray = np.asarray(kd) * (w @ I0)
-    return diffuse
+    return np.asarray(kd) * (w @ I0)
 
 
 def specular_light(
@@ -120,8 +117,7 @@ def specular_light(
         factor = phong_factor(R, Vl, ncoeff)  # (R.V)^n
     on = lit & (n_dot_l > EPS_COS) & seen  # [N.L > 0]: no highlight from behind
     w = np.where(on, attenuation_factor(d, attenuation) * factor, 0.0)
-    specular: np.ndarray = np.asarray(ks) * (w @ I0)
-    return specular
+    return np.asarray(ks) * (w @ I0)
 
 
 def phong_light(

@@ -73,5 +73,4 @@ def corner_angles(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     e2 = np.roll(p, 1, axis=1) - p
     cross = np.linalg.norm(np.cross(e1, e2), axis=2)
     dot = np.einsum("tij,tij->ti", e1, e2)
-    angles: np.ndarray = np.arctan2(cross, dot)
-    return angles
+    return np.arctan2(cross, dot)

@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Set up a fresh machine for glshade: Mesa's EGL/OSMesa (Debian packages) and a virtual
-# environment .venv with glshade and its test extras; --tests adds Chromium for the
+# environment .venv with glshade installed editable. Plain: what `glshade demo` needs
+# (no extras). --tests: what the test command and CI need, the extra glshade[dev] (the
+# tests with glshade[bench] and glshade[ray], ruff, mypy, build), and Chromium for the
 # playground test. Safe to run again: it installs only what is missing.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -26,5 +28,9 @@ if [ ! -x .venv/bin/python ]; then
   "$PYTHON" -m venv .venv
 fi
 .venv/bin/python -m pip install -q --upgrade pip
-.venv/bin/python -m pip install -q -e ".[test]"
+if [ "${1:-}" = "--tests" ]; then
+  .venv/bin/python -m pip install -q -e ".[dev]"
+else
+  .venv/bin/python -m pip install -q -e .
+fi
 echo "setup: ready ($(.venv/bin/python -c 'import glshade, moderngl; print("glshade", glshade.__version__, "moderngl", moderngl.__version__)'))"

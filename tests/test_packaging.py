@@ -1,0 +1,108 @@
+"""Packaging: one version, the MIT licence, py.typed, extras that match the commands, and a
+user's script type-checked with mypy --strict against the installed package."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import tomllib
+from importlib import metadata
+from pathlib import Path
+
+import pytest
+
+import glshade
+
+ROOT = Path(__file__).resolve().parent.parent
+PACKAGE = Path(glshade.__file__).resolve().parent
+PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())
+
+
+def test_one_version_source():
+    project = PYPROJECT["project"]
+    assert "version" not in project and "version" in project["dynamic"]
+    assert PYPROJECT["tool"]["hatch"]["version"]["path"] == "glshade/__init__.py"
+    assert glshade.__version__ == metadata.version("glshade")
+    out = subprocess.run(
+        [sys.executable, "-m", "glshade", "--version"], capture_output=True, text=True, check=True
+    ).stdout
+    assert out.strip() == f"glshade {glshade.__version__}"
+
+
+def test_license_is_mit_as_declared_and_shipped():
+    assert PYPROJECT["project"]["license"] == "MIT"
+    assert PYPROJECT["project"]["license-files"] == ["LICENSE"]
+    text = (ROOT / "LICENSE").read_text()
+    assert text.startswith("MIT License") and "WITHOUT WARRANTY OF ANY KIND" in text
+    assert "docs" in PYPROJECT["tool"]["hatch"]["build"]["targets"]["sdist"]["include"]
+
+
+def test_the_package_is_marked_typed():
+    assert (PACKAGE / "py.typed").is_file()
+    assert "Typing :: Typed" in PYPROJECT["project"]["classifiers"]
+
+
+def requirement_names(extra: str) -> set[str]:
+    return {r.split(">")[0].split("[")[0] for r in PYPROJECT["project"]["optional-dependencies"][extra]}
+
+
+def test_extras_match_the_commands():
+    deps = PYPROJECT["project"]["optional-dependencies"]
+    assert requirement_names("bench") == {"matplotlib"}
+    assert requirement_names("ray") == {"ray"}
+    assert "glshade[bench,ray]" in deps["test"]  # the tests run glshade bench and Ray
+    assert {"pytest", "hypothesis", "scipy", "pyrender"} <= requirement_names("test")
+    assert not {"ruff", "mypy", "ray", "matplotlib"} & {
+        r.split(">")[0] for r in deps["test"] if not r.startswith("glshade[")
+    }
+    assert "glshade[test]" in deps["dev"] and {"ruff", "mypy"} <= requirement_names("dev")
+    runtime = {r.split(">")[0] for r in PYPROJECT["project"]["dependencies"]}
+    assert not {"matplotlib", "ray", "pytest", "ruff", "mypy"} & runtime
+
+
+def test_setup_installs_what_the_readme_commands_need():
+    setup = (ROOT / "scripts" / "setup.sh").read_text()
+    assert '-e ".[dev]"' in setup  # the test command: tests, lint and types, as CI runs them
+    readme = (ROOT / "README.md").read_text()
+    assert "bash scripts/setup.sh --tests && .venv/bin/python -m pytest" in readme
+
+
+def mypy(script: Path, cwd: Path) -> subprocess.CompletedProcess[str]:
+    if shutil.which("mypy") is None and not _has_module("mypy"):
+        pytest.fail("mypy is not installed: pip install 'glshade[dev]'")
+    env = dict(os.environ, PYTHONPATH=str(PACKAGE.parent))  # the glshade being tested
+    return subprocess.run(
+        [sys.executable, "-m", "mypy", "--strict", "--no-incremental", str(script)],
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
+def _has_module(name: str) -> bool:
+    import importlib.util
+
+    return importlib.util.find_spec(name) is not None
+
+
+def test_a_user_script_type_checks_strictly(tmp_path):
+    script = tmp_path / "user_script.py"
+    shutil.copy(ROOT / "tests" / "user_script.py", script)
+    r = mypy(script, tmp_path)
+    assert r.returncode == 0, r.stdout + r.stderr
+    # the check sees glshade's types: a wrong one is an error
+    bad = tmp_path / "bad.py"
+    bad.write_text(
+        "import glshade\n"
+        "image = glshade.render(glshade.demo_scene(8, 8))\n"
+        "rows: str = image.shape[0]\n"
+        "glshade.Renderer(backend=3)\n"
+    )
+    r = mypy(bad, tmp_path)
+    assert r.returncode == 1
+    assert 'bad.py:3: error: Incompatible types in assignment (expression has type "int"' in r.stdout
+    assert "bad.py:4: error: Argument \"backend\" to \"Renderer\"" in r.stdout
