@@ -45,7 +45,9 @@ def test_the_package_is_marked_typed():
 
 
 def requirement_names(extra: str) -> set[str]:
-    return {r.split(">")[0].split("[")[0] for r in PYPROJECT["project"]["optional-dependencies"][extra]}
+    return {
+        r.split(">")[0].split("[")[0] for r in PYPROJECT["project"]["optional-dependencies"][extra]
+    }
 
 
 def test_extras_match_the_commands():
@@ -104,5 +106,7 @@ def test_a_user_script_type_checks_strictly(tmp_path):
     )
     r = mypy(bad, tmp_path)
     assert r.returncode == 1
-    assert 'bad.py:3: error: Incompatible types in assignment (expression has type "int"' in r.stdout
-    assert "bad.py:4: error: Argument \"backend\" to \"Renderer\"" in r.stdout
+    assert (
+        'bad.py:3: error: Incompatible types in assignment (expression has type "int"' in r.stdout
+    )
+    assert 'bad.py:4: error: Argument "backend" to "Renderer"' in r.stdout

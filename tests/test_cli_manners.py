@@ -1,0 +1,144 @@
+"""The glshade command's manners: --version, python -m glshade, a closed pipe, help text,
+sizes as width x height, glshade doctor, and missing extras named before any work."""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+
+import pytest
+
+import glshade
+from glshade.cli import main
+
+COMMANDS = ("demo", "render", "batch", "bench", "parity", "shader", "doctor")
+
+
+def glshade_cmd(*args: str, **kwargs) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "glshade", *args],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        **kwargs,
+    )
+
+
+def test_version_and_python_m_glshade():
+    r = glshade_cmd("--version")
+    assert r.returncode == 0 and r.stdout == f"glshade {glshade.__version__}\n"
+    r = glshade_cmd("--help")
+    assert r.returncode == 0 and r.stdout.startswith("usage: glshade ")
+    assert all(c in r.stdout for c in COMMANDS)
+
+
+@pytest.mark.parametrize("command", ("", *COMMANDS))
+def test_help_is_written_for_users_and_shows_defaults(command, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main([command, "--help"] if command else ["--help"])
+    assert exit_.value.code == 0
+    text = capsys.readouterr().out
+    assert "SPEC" not in text and "`" not in text  # no file users lack, no markdown
+    assert not re.search(r"\b\d+x\d+\b", text)
+    if command in ("render", "parity", "demo", "shader"):
+        assert "(default: phong)" in text and "(default: standard)" in text
+        assert "(default: None)" not in text
+    if command == "bench":
+        assert "(default: 256 512 1024)" in text and "(default: 5)" in text
+
+
+def test_sizes_print_as_width_x_height(tmp_path, capsys):
+    assert main(["render", "-o", str(tmp_path / "r.png"), "--size", "20", "36"]) == 0
+    assert " 36 x 20 " in capsys.readouterr().out  # 20 rows, 36 columns
+    from PIL import Image as PILImage
+
+    assert PILImage.open(tmp_path / "r.png").size == (36, 20)  # Pillow's (width, height)
+
+
+def test_a_closed_pipe_ends_quietly():
+    # the shell pipeline of the issue: head reads one line and goes
+    r = subprocess.run(
+        f"{sys.executable} -m glshade shader | head -1",
+        shell=True,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert r.returncode == 0 and r.stderr == ""
+    assert r.stdout == "// ---- vertex shader (phong) ----\n"
+    # and deterministically: a pipe whose reader has already gone
+    read, write = os.pipe()
+    os.close(read)
+    p = subprocess.run(
+        [sys.executable, "-m", "glshade", "shader"],
+        stdout=write,
+        stderr=subprocess.PIPE,
+        text=True,
+        timeout=300,
+    )
+    os.close(write)
+    assert p.stderr == "" and p.returncode == 141  # 128 + SIGPIPE, as a C tool's
+
+
+def test_doctor_reports_backends_versions_and_limits():
+    r = glshade_cmd("doctor")
+    assert r.returncode == 0, r.stdout + r.stderr
+    out = r.stdout
+    assert re.search(r"^EGL: \d+ device\(s\)$", out, re.MULTILINE)
+    assert re.search(r"^  device 0: ", out, re.MULTILINE)
+    assert out.count("GL version    ") == out.count("test render") >= 2  # EGL and OSMesa
+    assert re.search(r"max size      \d+ x \d+ pixels", out)
+    assert re.search(r"max samples   \d+", out)
+    assert "test render   32 x 32" in out and out.rstrip().endswith("working context(s)")
+
+
+def test_doctor_says_what_to_install_when_a_backend_is_missing():
+    env = dict(os.environ, GLSHADE_OSMESA_LIBRARY="/nonexistent/libOSMesa.so")
+    r = glshade_cmd("doctor", env=env)
+    assert r.returncode == 0  # EGL still works
+    osmesa = r.stdout.partition("\nOSMesa:\n")[2]
+    assert "not working: libOSMesa could not be loaded" in osmesa
+    assert "apt-get install libosmesa6" in osmesa
+    assert "1 working context(s)" in r.stdout
+
+
+BLOCK = "import sys; sys.modules[{name!r}] = None; from glshade.cli import main; "
+
+
+def test_bench_without_its_extra_says_which_and_does_no_work(tmp_path):
+    out = tmp_path / "bench"
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            BLOCK.format(name="matplotlib") + f"sys.exit(main(['bench', '--out', {str(out)!r}]))",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert r.returncode == 2
+    assert "pip install 'glshade[bench]'" in r.stderr and "Traceback" not in r.stderr
+    assert r.stdout == "" and not out.exists()
+
+
+def test_batch_on_ray_without_its_extra_says_which_and_does_no_work(tmp_path):
+    jobs = tmp_path / "jobs.jsonl"
+    jobs.write_text('{"id": "a", "scene": "demo", "size": [8, 8], "output": "out/{view}"}\n')
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            BLOCK.format(name="ray")
+            + f"sys.exit(main(['batch', {str(jobs)!r}, '--engine', 'ray']))",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=tmp_path,
+    )
+    assert r.returncode == 2
+    assert "pip install 'glshade[ray]'" in r.stderr and "Traceback" not in r.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["jobs.jsonl"]  # no results, no frames
