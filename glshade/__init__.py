@@ -48,7 +48,34 @@ _default: Renderer | None = None
 def render(scene: Scene, options: RenderOptions | None = None, **kwargs: Any) -> Image:
     """Render ``scene`` on the GPU with a process-wide Renderer made on first use.
 
-    Keyword arguments are RenderOptions fields: shading, terms, preset, attenuation, ...
+    Parameters
+    ----------
+    scene : Scene
+        Mesh, camera, lights, ambient light and background, world space.
+    options : RenderOptions, optional
+        How to render; default ``RenderOptions()`` (Phong shading, all terms).
+    **kwargs
+        RenderOptions fields that override ``options``: shading, terms, preset,
+        attenuation, ...
+
+    Returns
+    -------
+    Image
+        (M, N) pixels, row 0 at the top: ``color`` (M, N, 3) float32 unclamped, ``mask``,
+        ``depth``.
+
+    Raises
+    ------
+    ValueError
+        For a bad option (the message names it).
+    GLContextError
+        When no OpenGL context can be made; ``glshade doctor`` says what to install.
+
+    Examples
+    --------
+    >>> image = render(demo_scene(24, 32), shading="gouraud")
+    >>> image.shape, image.color.dtype.name, bool(image.mask.any())
+    ((24, 32), 'float32', True)
     """
     global _default
     if _default is None:

@@ -302,6 +302,18 @@ def _renderer(args: argparse.Namespace) -> Any:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
+    """``glshade demo``: the eight-image figure and its labelled grid.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+    """
     scene = _scene(_load(args.mat), args)
     out = Path(args.out)
     renderer = _renderer(args)
@@ -325,6 +337,19 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
+    """``glshade render``: one image as PNG, and optionally its colour, depth and mask
+    as .npy.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+    """
     scene = _scene(_load(args.input), args)
     opts = _options(args)
     renderer = _renderer(args)
@@ -351,6 +376,18 @@ def cmd_render(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
+    """``glshade bench``: the speed-against-error sweep (needs glshade[bench]).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+    """
     from .bench import main as bench_main
 
     return bench_main(args)
@@ -363,6 +400,18 @@ def cmd_batch(args: argparse.Namespace) -> int:
 
 
 def cmd_parity(args: argparse.Namespace) -> int:
+    """``glshade parity``: the GPU and CPU reference renders compared, with a heat-map.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+    """
     from .compare import compare, heatmap
     from .reference import render_reference
 
@@ -388,6 +437,18 @@ def cmd_parity(args: argparse.Namespace) -> int:
 
 
 def cmd_shader(args: argparse.Namespace) -> int:
+    """``glshade shader``: print the specialised GLSL of a scene's program.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+    """
     from .gl.program import shader_sources
 
     if args.lights < 0:
@@ -402,6 +463,18 @@ def cmd_shader(args: argparse.Namespace) -> int:
 
 
 def cmd_doctor(args: argparse.Namespace) -> int:
+    """``glshade doctor``: the working OpenGL backends, their versions and limits.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        0 when a backend renders, 1 when none does.
+    """
     from .doctor import report
 
     return report()

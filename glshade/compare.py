@@ -13,10 +13,33 @@ __all__ = ["Comparison", "compare"]
 
 @dataclass(frozen=True)
 class Comparison:
-    """How two Images of the same scene differ.
+    """How two Images of the same scene differ (``compare``'s result).
 
-    Colour figures are over pixels both cover, on the float output; lsb on the 8-bit one.
-    outliers: pixels both cover whose float colours differ by more than ``tol``.
+    Colour figures are over pixels both images cover, on the float colour; ``max_lsb`` on
+    the 8-bit one. ``dataclasses.asdict(comparison)`` gives the figures as a dict.
+
+    Attributes
+    ----------
+    covered : int
+        Pixels covered by either image.
+    coverage_mismatch : int
+        Pixels covered by one image only.
+    coverage_mismatch_share : float
+        ``coverage_mismatch / covered``.
+    max_abs, mean_abs, rmse : float
+        Largest, mean and root-mean-square absolute colour difference (per channel).
+    max_lsb : int
+        Largest 8-bit difference.
+    outliers : int
+        Pixels whose float colours differ by more than ``tol`` in some channel.
+    tol : float
+        The threshold of ``outliers``.
+    depth_max_rel : float
+        Largest camera-space depth difference relative to the second image's depth.
+    psnr : float
+        PSNR of the 8-bit images in dB (inf when identical).
+    ssim : float
+        SSIM of the 8-bit images (nan below 7 x 7 pixels).
     """
 
     covered: int  # pixels covered by either
@@ -33,7 +56,12 @@ class Comparison:
     ssim: float
 
     def table(self) -> str:
-        """A two-column text table."""
+        """The figures as a two-column text table, one figure a line.
+
+        Returns
+        -------
+        str
+        """
         rows = [
             ("pixels covered (either)", f"{self.covered}"),
             (
@@ -54,7 +82,35 @@ class Comparison:
 
 
 def compare(a: Image, b: Image, tol: float = 1e-4) -> Comparison:
-    """Compare two renders (same size): coverage, colour, depth, PSNR and SSIM."""
+    """Compare two renders of one scene: coverage, colour, depth, PSNR and SSIM.
+
+    Parameters
+    ----------
+    a, b : Image
+        The two renders, of the same size; ``b`` is the reference for relative depth.
+    tol : float
+        Colour difference above which a pixel counts as an outlier.
+
+    Returns
+    -------
+    Comparison
+
+    Raises
+    ------
+    ValueError
+        When the sizes differ.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from glshade.image import Image
+    >>> def flat(value):
+    ...     return Image(np.full((8, 8, 3), value, np.float32), np.ones((8, 8), bool),
+    ...                  np.ones((8, 8), np.float32))
+    >>> c = compare(flat(0.25), flat(0.25 + 1 / 255))
+    >>> c.coverage_mismatch, c.max_lsb, round(c.max_abs, 4)
+    (0, 1, 0.0039)
+    """
     from skimage.metrics import peak_signal_noise_ratio, structural_similarity
 
     if a.shape != b.shape:
@@ -97,8 +153,23 @@ def compare(a: Image, b: Image, tol: float = 1e-4) -> Comparison:
 
 
 def heatmap(a: Image, b: Image, scale: float | None = None) -> np.ndarray:
-    """(M, N, 3) uint8: |a - b| (largest channel) from black through red to yellow,
-    scaled to ``scale`` (default: the largest difference); coverage mismatches in cyan."""
+    """A difference image: black where equal, through red, to yellow at ``scale``.
+
+    The colour is the largest channel's |a - b| on pixels both cover; coverage mismatches
+    are cyan.
+
+    Parameters
+    ----------
+    a, b : Image
+        The two renders, of the same size.
+    scale : float, optional
+        The difference shown as yellow (default: the largest difference).
+
+    Returns
+    -------
+    numpy.ndarray
+        (M, N, 3) uint8, rows top to bottom.
+    """
     d = np.abs(a.color.astype(np.float64) - b.color.astype(np.float64)).max(axis=2)
     d[~(a.mask & b.mask)] = 0.0
     top = scale if scale else max(float(d.max()), 1e-30)

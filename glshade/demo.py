@@ -20,7 +20,35 @@ __all__ = [
 
 
 def icosphere(subdivisions: int = 1, radius: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
-    """(V, 3) vertices and (T, 3) faces of an icosphere: 20 * 4**subdivisions triangles."""
+    """An icosphere: the icosahedron subdivided, its vertices pushed onto the sphere.
+
+    Parameters
+    ----------
+    subdivisions : int
+        Times each triangle is split in four (>= 0).
+    radius : float
+        The sphere's radius; it is centred on the origin.
+
+    Returns
+    -------
+    vertices : numpy.ndarray
+        (V, 3) float64.
+    faces : numpy.ndarray
+        (T, 3) int, T = 20 * 4**subdivisions, counter-clockwise seen from outside.
+
+    Raises
+    ------
+    ValueError
+        When ``subdivisions`` < 0.
+
+    Examples
+    --------
+    >>> v, f = icosphere(2)
+    >>> v.shape, f.shape
+    ((162, 3), (320, 3))
+    >>> bool(np.allclose(np.linalg.norm(v, axis=1), 1.0))
+    True
+    """
     if subdivisions < 0:
         raise ValueError(f"subdivisions: must be >= 0, got {subdivisions}")
     t = (1.0 + 5.0**0.5) / 2.0
@@ -85,7 +113,24 @@ def icosphere(subdivisions: int = 1, radius: float = 1.0) -> tuple[np.ndarray, n
 def torus(
     major: float = 1.0, minor: float = 0.35, n_major: int = 48, n_minor: int = 24
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(V, 3) vertices and (T, 3) faces of a torus about the z axis, outward winding."""
+    """A torus about the z axis, centred on the origin, with outward winding.
+
+    Parameters
+    ----------
+    major : float
+        Distance from the centre to the tube's centre.
+    minor : float
+        The tube's radius.
+    n_major, n_minor : int
+        Segments around the z axis and around the tube.
+
+    Returns
+    -------
+    vertices : numpy.ndarray
+        (n_major * n_minor, 3) float64.
+    faces : numpy.ndarray
+        (2 * n_major * n_minor, 3) int.
+    """
     u = np.linspace(0, 2 * np.pi, n_major, endpoint=False)
     w = np.linspace(0, 2 * np.pi, n_minor, endpoint=False)
     uu, ww = np.meshgrid(u, w, indexing="ij")
@@ -110,8 +155,26 @@ def framing_camera(
     up: np.ndarray | None = None,
     fov_deg: float = 40.0,
 ) -> Camera:
-    """A look-at camera that fits the bounding sphere of ``mesh`` (a Mesh, or a (2, 3)
-    box) in view from ``direction``."""
+    """A look-at camera that fits a bounding sphere in view from ``direction``.
+
+    Parameters
+    ----------
+    mesh : Mesh or (2, 3) float
+        What to frame: a mesh, or a box (lowest and highest corner), world space.
+    rows, cols : int
+        The image's height M and width N in pixels.
+    direction : (3,) float, optional
+        From the centre towards the camera, world space (default: (0, -1, 0.35)).
+    up : (3,) float, optional
+        The camera's up vector, world space (default: +z).
+    fov_deg : float
+        Vertical field of view in degrees.
+
+    Returns
+    -------
+    Camera
+        Focal length 1, the sensor sized to the field of view and the aspect ratio.
+    """
     lo, hi = mesh.bounds if isinstance(mesh, Mesh) else np.asarray(mesh, dtype=float)
     centre, radius = (lo + hi) / 2, max(float(np.linalg.norm(hi - lo)) / 2, 1e-9)
     d = np.array([0.0, -1.0, 0.35]) if direction is None else np.asarray(direction, float)
@@ -133,9 +196,23 @@ def framing_camera(
 
 
 def default_lights(camera: Camera, bounds: Mesh | np.ndarray) -> list[PointLight]:
-    """The default light of a scene given without lights (the CLI, batch and make_scene):
-    one white point light above, to the left of and a little behind the camera, at the
-    camera's distance from the centre of ``bounds`` (a Mesh, or a (2, 3) box)."""
+    """The default light of a scene given without lights (the CLI, batch and make_scene).
+
+    One white point light above, to the left of and a little behind the camera, at the
+    camera's distance from the centre of ``bounds``.
+
+    Parameters
+    ----------
+    camera : Camera
+        The camera the light is placed from.
+    bounds : Mesh or (2, 3) float
+        The lit mesh, or a box (lowest and highest corner), world space.
+
+    Returns
+    -------
+    list of PointLight
+        One light of intensity (1, 1, 1), world space.
+    """
     lo, hi = bounds.bounds if isinstance(bounds, Mesh) else np.asarray(bounds, dtype=float)
     centre = (lo + hi) / 2
     x, y, _ = camera.rotation
@@ -155,9 +232,26 @@ def make_scene(
 ) -> Scene:
     """A Scene from a mesh or objects, as the CLI and batch build one.
 
-    camera: None frames the scene (``framing_camera``) at ``size`` (rows, cols) with a
-    vertical field of view of ``fov_deg``; lights: None gives ``default_lights`` (an
-    empty list gives none: ambient only).
+    Parameters
+    ----------
+    source : Mesh, Object or sequence of Object
+        What the scene holds.
+    camera : Camera, optional
+        None frames the scene (``framing_camera``) at ``size`` with a vertical field of
+        view of ``fov_deg``.
+    lights : sequence of PointLight, optional
+        None gives ``default_lights``; an empty list gives none (ambient only).
+    Ia, bC : (3,) float
+        Ambient light and background colour.
+    size : (int, int)
+        (rows, cols): the height M and width N of a framed camera's image.
+    fov_deg : float
+        A framed camera's vertical field of view in degrees.
+
+    Returns
+    -------
+    Scene
+        One mesh when ``source`` is a Mesh, else objects.
     """
     objects = (source,) if isinstance(source, (Mesh, Object)) else tuple(source)
     objects = tuple(Object(o) if isinstance(o, Mesh) else o for o in objects)
@@ -176,8 +270,26 @@ def _unit_camera() -> Camera:
 
 
 def demo_scene(rows: int = 512, cols: int = 512) -> Scene:
-    """A coarse icosphere (320 triangles) with per-vertex colour and a sharp highlight:
-    Gouraud's faceted highlight against Phong's round one."""
+    """The built-in scene: a coarse icosphere with per-vertex colour and a sharp highlight.
+
+    Its 320 triangles show Gouraud's faceted highlight against Phong's round one.
+
+    Parameters
+    ----------
+    rows, cols : int
+        The image's height M and width N in pixels.
+
+    Returns
+    -------
+    Scene
+        The sphere, a framing camera, one light, ambient light 0.35 and a white background.
+
+    Examples
+    --------
+    >>> scene = demo_scene(48, 64)
+    >>> len(scene.mesh.faces), len(scene.lights)
+    (320, 1)
+    """
     v, f = icosphere(2)
     hue = 0.5 + 0.5 * v[:, 2:3]
     colors = np.concatenate([0.9 - 0.5 * hue, 0.35 + 0.3 * hue, 0.3 + 0.6 * hue], axis=1)

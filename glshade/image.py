@@ -128,9 +128,24 @@ class Image:
 
 
 def atomic_write(path: str | os.PathLike[str], write: Any, suffix: str = "") -> Path:
-    """Call write(tmp_path) for a temporary file beside ``path``, then rename it into place.
+    """Call ``write(tmp_path)`` for a temporary file beside ``path``, then rename it into place.
 
-    A failure or interruption leaves no partial file at ``path``.
+    A failure or interruption leaves no partial file at ``path``; the file gets the usual
+    mode (0666 less the umask).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file to write; its folder is made when missing.
+    write : callable
+        Takes the temporary file's path (a str) and writes the whole file there.
+    suffix : str
+        The temporary file's suffix (default: ``path``'s), for writers that add one.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -150,11 +165,34 @@ def atomic_write(path: str | os.PathLike[str], write: Any, suffix: str = "") -> 
 
 
 def encode_png(pixels: np.ndarray, level: int = 6) -> bytes:
-    """PNG bytes of (M, N) or (M, N, 3) uint8 or uint16 pixels.
+    """Encode pixels as PNG bytes, 8 or 16 bits, grey or RGB.
 
     Every row uses PNG's Sub filter and zlib's run-length strategy: on rendered images
     (flat background, smooth shading) that is smaller and about 2.7 times faster than
     Pillow's adaptive filtering at its level 1 (measured on the duck at 512 x 512).
+
+    Parameters
+    ----------
+    pixels : (M, N) or (M, N, 3) uint8 or uint16
+        Rows top to bottom.
+    level : int
+        zlib's compression level, 0 to 9.
+
+    Returns
+    -------
+    bytes
+        The PNG file.
+
+    Raises
+    ------
+    ValueError
+        For another dtype or shape.
+
+    Examples
+    --------
+    >>> png = encode_png(np.zeros((2, 3, 3), np.uint8))
+    >>> png[1:4], int.from_bytes(png[16:20], "big"), int.from_bytes(png[20:24], "big")
+    (b'PNG', 3, 2)
     """
     if pixels.dtype not in (np.uint8, np.uint16) or pixels.ndim not in (2, 3):
         raise ValueError(
@@ -193,6 +231,26 @@ def _umask() -> int:
 
 
 def write_png(path: str | os.PathLike[str], pixels: np.ndarray, level: int = 6) -> Path:
-    """Write (M, N[, 3]) uint8 or uint16 pixels as PNG, atomically (zlib level 0-9)."""
+    """Write pixels as a PNG file, atomically.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file; its folder is made when missing.
+    pixels : (M, N) or (M, N, 3) uint8 or uint16
+        Rows top to bottom.
+    level : int
+        zlib's compression level, 0 to 9.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Raises
+    ------
+    ValueError
+        For another dtype or shape.
+    """
     png = encode_png(np.asarray(pixels), level)
     return atomic_write(path, lambda tmp: Path(tmp).write_bytes(png))

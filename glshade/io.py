@@ -54,10 +54,31 @@ def _mat_array(data: dict[str, Any], key: str, path: Path) -> np.ndarray:
 
 
 def load_mat(path: str | os.PathLike[str]) -> Scene:
-    """The Scene of a seed .mat file: 3 x n arrays, 1-based faces, integer-typed scalars.
+    """Load a seed .mat file (the assignment's scene format) as a Scene.
 
-    Transposes to n x 3, subtracts 1 from the faces and casts to float64 first (SPEC 1).
-    Read by glshade.matfile, which fails cleanly on corrupted files.
+    The file holds 3 x n arrays, 1-based faces and integer-typed scalars; they are
+    transposed to n x 3, the faces made 0-based, and everything cast to float64 before any
+    arithmetic. The file is read by ``glshade.matfile``, which fails cleanly on corrupted
+    files.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The .mat file (MAT-5, compressed or not).
+
+    Returns
+    -------
+    Scene
+        Mesh (R, F, ka, kd, ks, ncoeff), camera (C, K, u, f, H, W, M, N), lights (S, I0),
+        Ia and bC, world space.
+
+    Raises
+    ------
+    FileNotFoundError
+        When ``path`` is not a file.
+    ValueError
+        When the file is not a valid .mat, or a variable is missing, not numeric or of the
+        wrong shape (the message names it).
     """
     path = Path(path)
     if not path.is_file():
@@ -110,12 +131,39 @@ def load_mesh(
     color: Any = (0.8, 0.8, 0.8),
     limits: Limits = DEFAULT_LIMITS,
 ) -> Mesh:
-    """A Mesh from any file trimesh reads (OBJ, PLY, STL, OFF, GLB, ...).
+    """Load a Mesh from any file trimesh reads (OBJ, PLY, STL, OFF, GLB, ...).
 
     Vertex colours c, when present, give the seed's material ka = 0.5c, kd = 0.75c, ks = c;
-    otherwise ``color`` does. ka, kd, ks given here override either. The file is treated
-    as untrusted (glshade.limits): its announced sizes are checked first, and the files
-    it names must lie beside it.
+    otherwise ``color`` does. ``ka``, ``kd``, ``ks`` given here override either. The file
+    is treated as untrusted (``glshade.limits``): its announced sizes are checked first,
+    and the files it names must lie beside it.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The mesh file.
+    ka, kd, ks : (3,) or (V, 3) float, optional
+        Reflectances that override the colour's.
+    ncoeff : float
+        The Phong exponent.
+    color : (3,) float
+        The colour of a mesh without vertex colours, in [0, 1].
+    limits : Limits
+        The bounds an untrusted file must keep within.
+
+    Returns
+    -------
+    Mesh
+        Vertices (V, 3) float64 as in the file, faces (T, 3) int64, the material; normals
+        None (computed at render time).
+
+    Raises
+    ------
+    FileNotFoundError
+        When ``path`` is not a file.
+    ValueError
+        When the file holds no triangle mesh, breaks a limit, or a material value is
+        invalid.
     """
     import trimesh
 
@@ -160,7 +208,23 @@ def load_mesh(
 
 
 def load_scene_file(path: str | os.PathLike[str]) -> Scene | Mesh:
-    """A .mat file gives a whole Scene; any other file a Mesh."""
+    """Load a .mat file as a whole Scene, any other file as a Mesh.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A seed .mat file, or a mesh file trimesh reads.
+
+    Returns
+    -------
+    Scene or Mesh
+        See ``load_mat`` and ``load_mesh``.
+
+    Raises
+    ------
+    FileNotFoundError, ValueError
+        As ``load_mat`` and ``load_mesh``.
+    """
     path = Path(path)
     if path.suffix.lower() == ".mat":
         return load_mat(path)

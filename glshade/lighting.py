@@ -23,13 +23,48 @@ Quadratic = tuple[float, float, float] | None
 
 
 def safe_normalize(v: np.ndarray) -> np.ndarray:
-    """(..., 3) unit vectors; those of length <= EPSILON become zero (ambient only)."""
+    """(..., 3) unit vectors; those of length <= EPSILON become zero (ambient only).
+
+    Parameters
+    ----------
+    v : (..., 3) float
+        Vectors in any frame.
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3) unit vectors, or zero where ``v`` has no direction (lit by ambient only).
+
+    Examples
+    --------
+    >>> safe_normalize(np.array([[3.0, 0.0, 4.0], [0.0, 0.0, 0.0]]))
+    array([[0.6, 0. , 0.8],
+           [0. , 0. , 0. ]])
+    """
     length = np.linalg.norm(v, axis=-1, keepdims=True)
     return np.where(length > EPSILON, v / np.where(length > EPSILON, length, 1.0), 0.0)
 
 
 def attenuation_factor(d: np.ndarray, attenuation: Quadratic = None) -> np.ndarray:
-    """fatt(d): 1 (the seed's) or 1/(c0 + c1 d + c2 d^2) for attenuation = (c0, c1, c2)."""
+    """fatt(d): 1 (the seed's) or 1/(c0 + c1 d + c2 d^2) for attenuation = (c0, c1, c2).
+
+    Parameters
+    ----------
+    d : numpy.ndarray
+        Distances from the surface point to a light, any shape.
+    attenuation : (c0, c1, c2) or None
+        The quadratic's coefficients; None for no fall-off.
+
+    Returns
+    -------
+    numpy.ndarray
+        fatt, the shape of ``d``.
+
+    Examples
+    --------
+    >>> attenuation_factor(np.array([1.0, 2.0]), (1.0, 0.0, 1.0))
+    array([0.5, 0.2])
+    """
     if attenuation is None:
         return np.ones_like(d)
     c0, c1, c2 = attenuation
@@ -37,8 +72,28 @@ def attenuation_factor(d: np.ndarray, attenuation: Quadratic = None) -> np.ndarr
 
 
 def phong_factor(R: np.ndarray, V: np.ndarray, ncoeff: float) -> np.ndarray:
-    """max(R.V, 0)^n for unit R, V (..., 3), with 0^0 = 1, computed as the shader does:
-    1 - R.V = |R - V|^2 / 2 without cancellation, exp(n log(R.V)) without NaN."""
+    """max(R.V, 0)^n for unit R, V, with 0^0 = 1, computed as the shader does.
+
+    1 - R.V = |R - V|^2 / 2 without cancellation, exp(n log(R.V)) without NaN.
+
+    Parameters
+    ----------
+    R, V : (..., 3) float
+        Unit vectors: the mirrored light direction (or N for Blinn) and the direction to
+        the camera (or the half vector H).
+    ncoeff : float
+        The Phong exponent n >= 0.
+
+    Returns
+    -------
+    numpy.ndarray
+        (...,) the factor in [0, 1].
+
+    Examples
+    --------
+    >>> phong_factor(np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.6, 0.8]), 2.0)
+    array(0.64)
+    """
     r_dot_v = np.einsum("...j,...j->...", R, V)
     if ncoeff == 0.0:
         return np.ones_like(r_dot_v)  # max(R.V, 0)^0 = 1, R.V <= 0 included
@@ -54,12 +109,49 @@ def phong_factor(R: np.ndarray, V: np.ndarray, ncoeff: float) -> np.ndarray:
 
 
 def ambient_light(ka: np.ndarray, Ia: np.ndarray) -> np.ndarray:
-    """ka * Ia: (..., 3)."""
+    """ka * Ia: the ambient term, (..., 3).
+
+    Parameters
+    ----------
+    ka : (3,) or (..., 3) float
+        Ambient reflectance.
+    Ia : (3,) float
+        Ambient light intensity.
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3), the broadcast of the two.
+
+    Examples
+    --------
+    >>> ambient_light(np.array([0.5, 0.5, 0.2]), np.array([0.3, 0.3, 0.3]))
+    array([0.15, 0.15, 0.06])
+    """
     return np.asarray(ka) * np.asarray(Ia)
 
 
 def light_vector(P: np.ndarray, S: np.ndarray, eps: float) -> tuple[np.ndarray, ...]:
-    """Unit directions L (..., L, 3) from P to each light, distances d, and lit = d > eps."""
+    """Unit directions L (..., L, 3) from P to each light, distances d, and lit = d > eps.
+
+    Parameters
+    ----------
+    P : (..., 3) float
+        Surface points, world space.
+    S : (L, 3) float
+        Light positions, world space.
+    eps : float
+        A light within this distance of P does not light it.
+
+    Returns
+    -------
+    L : numpy.ndarray
+        (..., L, 3) unit vectors, world space (zero where not lit).
+    d : numpy.ndarray
+        (..., L) distances.
+    lit : numpy.ndarray
+        (..., L) bool.
+    """
     to_light = S - P[..., None, :]
     d = np.linalg.norm(to_light, axis=-1)
     lit = d > eps  # a light at P adds nothing
@@ -77,7 +169,36 @@ def diffuse_light(
     attenuation: Quadratic = None,
     eps: float = EPS_DISTANCE,
 ) -> np.ndarray:
-    """kd * sum_i fatt(d_i) I0_i max(N.L_i, 0): (..., 3)."""
+    """kd * sum_i fatt(d_i) I0_i max(N.L_i, 0): the diffuse term, (..., 3).
+
+    Parameters
+    ----------
+    P : (..., 3) float
+        Surface points, world space.
+    N : (..., 3) float
+        Unit normals at P, world space; a zero normal gets no diffuse or specular light.
+    kd : (3,) or (..., 3) float
+        Diffuse reflectance.
+    S : (L, 3) float
+        Light positions, world space.
+    I0 : (L, 3) float
+        Light intensities (RGB).
+    attenuation : (c0, c1, c2) or None
+        fatt(d) = 1 / (c0 + c1 d + c2 d^2); None: fatt = 1 (the seed's).
+    eps : float
+        A light (or the camera) within this distance of P is "at" P and adds nothing.
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3), unclamped.
+
+    Examples
+    --------
+    >>> diffuse_light(np.zeros(3), np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.5, 0.0]),
+    ...               np.array([[0.0, 3.0, 4.0]]), np.ones((1, 3)))
+    array([0.8, 0.4, 0. ])
+    """
     P, N = np.asarray(P, dtype=np.float64), np.asarray(N, dtype=np.float64)
     S, I0 = np.asarray(S, dtype=np.float64).reshape(-1, 3), np.asarray(I0).reshape(-1, 3)
     L, d, lit = light_vector(P, S, eps)
@@ -99,7 +220,39 @@ def specular_light(
     eps: float = EPS_DISTANCE,
     blinn: bool = False,
 ) -> np.ndarray:
-    """ks * sum_i fatt(d_i) I0_i [N.L_i > 0] max(R_i.V, 0)^n, R_i = 2(N.L_i)N - L_i: (..., 3)."""
+    """ks * sum_i fatt(d_i) I0_i [N.L_i > 0] max(R_i.V, 0)^n: the specular term, (..., 3).
+
+    R_i = 2(N.L_i)N - L_i is the mirror direction of the light, V the unit vector to the
+    camera; with ``blinn``, (N.H_i)^n with H_i = normalize(L_i + V) replaces (R_i.V)^n.
+
+    Parameters
+    ----------
+    P : (..., 3) float
+        Surface points, world space.
+    N : (..., 3) float
+        Unit normals at P, world space; a zero normal gets no diffuse or specular light.
+    C : (3,) float
+        The camera centre, world space.
+    ks : (3,) or (..., 3) float
+        Specular reflectance.
+    ncoeff : float
+        The Phong exponent n >= 0.
+    S : (L, 3) float
+        Light positions, world space.
+    I0 : (L, 3) float
+        Light intensities (RGB).
+    attenuation : (c0, c1, c2) or None
+        fatt(d) = 1 / (c0 + c1 d + c2 d^2); None: fatt = 1 (the seed's).
+    eps : float
+        A light (or the camera) within this distance of P is "at" P and adds nothing.
+    blinn : bool
+        The Blinn-Phong half-vector form.
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3), unclamped.
+    """
     P, N = np.asarray(P, dtype=np.float64), np.asarray(N, dtype=np.float64)
     S, I0 = np.asarray(S, dtype=np.float64).reshape(-1, 3), np.asarray(I0).reshape(-1, 3)
     to_camera = np.asarray(C, dtype=np.float64) - P
@@ -137,7 +290,40 @@ def phong_light(
     eps: float = EPS_DISTANCE,
     blinn: bool = False,
 ) -> np.ndarray:
-    """ambient + diffuse + specular (the terms asked for), unclamped: (..., 3)."""
+    """ambient + diffuse + specular (the terms asked for), unclamped: (..., 3).
+
+    Parameters
+    ----------
+    P : (..., 3) float
+        Surface points, world space.
+    N : (..., 3) float
+        Unit normals at P, world space; a zero normal gets no diffuse or specular light.
+    ka, kd, ks : (3,) or (..., 3) float
+        Ambient, diffuse and specular reflectance.
+    Ia : (3,) float
+        Ambient light intensity.
+    C : (3,) float
+        The camera centre, world space.
+    ncoeff : float
+        The Phong exponent n >= 0.
+    S : (L, 3) float
+        Light positions, world space.
+    I0 : (L, 3) float
+        Light intensities (RGB).
+    terms : iterable of str
+        Which of "ambient", "diffuse", "specular" to add.
+    attenuation : (c0, c1, c2) or None
+        fatt(d) = 1 / (c0 + c1 d + c2 d^2); None: fatt = 1 (the seed's).
+    eps : float
+        A light (or the camera) within this distance of P is "at" P and adds nothing.
+    blinn : bool
+        The Blinn-Phong half-vector form of the specular term.
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3) the colour, unclamped: it can exceed 1 where terms and lights add up.
+    """
     terms = set(terms)
     P = np.asarray(P, dtype=np.float64)
     color = np.zeros(np.broadcast_shapes(P.shape, np.shape(N)))

@@ -93,7 +93,26 @@ def _matrix(payload: bytes, order: str, where: str) -> tuple[str, np.ndarray | N
 
 
 def read_mat(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
-    """Numeric variables of a level-5 .mat file, by name, as MATLAB shaped them."""
+    """Read the numeric variables of a MATLAB level-5 .mat file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file; zlib-compressed variables and either byte order are read.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        Each real numeric variable by name, shaped as MATLAB shaped it (at least 2-D,
+        column-major order undone), in its stored dtype and native byte order. Cells,
+        structs, strings and sparse matrices are skipped.
+
+    Raises
+    ------
+    ValueError
+        On anything not understood: a short or corrupted file, a length past the data, a
+        variable decompressing past ``MAX_BYTES``, an HDF5 (v7.3) file.
+    """
     where = os.path.basename(os.fspath(path))
     with open(path, "rb") as fh:
         data = fh.read()

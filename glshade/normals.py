@@ -19,17 +19,61 @@ def _face_normal_columns(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.nd
 
 
 def face_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """(T, 3) unnormalised face normals (R[b]-R[a]) x (R[c]-R[a]); length = 2 x area."""
+    """Unnormalised face normals (R[b] - R[a]) x (R[c] - R[a]), of length twice the area.
+
+    Parameters
+    ----------
+    vertices : (V, 3) float
+        Vertex positions, world space.
+    faces : (T, 3) int
+        0-based vertex indices, counter-clockwise seen from the front.
+
+    Returns
+    -------
+    numpy.ndarray
+        (T, 3) float64, world space.
+
+    Examples
+    --------
+    >>> face_normals(np.eye(3), np.array([[0, 1, 2]]))
+    array([[1., 1., 1.]])
+    """
     return np.stack(_face_normal_columns(np.asarray(vertices, np.float64), faces), axis=1)
 
 
 def vertex_normals(vertices: np.ndarray, faces: np.ndarray, weighting: str = "area") -> np.ndarray:
-    """(V, 3) unit vertex normals, world space; zero where a vertex has no orientation.
+    """Unit vertex normals, world space; zero where a vertex has no orientation.
 
-    vertices: (V, 3) float64; faces: (T, 3) int, 0-based.
-    weighting: 'area' (the face normal's length, the default), 'angle' (the corner angle),
-    or 'uniform' (each face counts once). Zero-area faces add nothing; a vertex whose sum
-    cancels to (near) zero, or that no face uses, gets the zero vector.
+    Zero-area faces add nothing; a vertex whose sum cancels to (near) zero, or that no face
+    uses, gets the zero vector.
+
+    Parameters
+    ----------
+    vertices : (V, 3) float
+        Vertex positions, world space.
+    faces : (T, 3) int
+        0-based vertex indices.
+    weighting : {"area", "angle", "uniform"}
+        How each face's normal counts at its corners: by the face's area (the default), by
+        the corner angle, or once.
+
+    Returns
+    -------
+    numpy.ndarray
+        (V, 3) float64, unit length or zero.
+
+    Raises
+    ------
+    ValueError
+        When ``weighting`` is none of the three.
+
+    Examples
+    --------
+    >>> vertex_normals(np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [5, 5, 5]]), [[0, 1, 2]])
+    array([[0., 0., 1.],
+           [0., 0., 1.],
+           [0., 0., 1.],
+           [0., 0., 0.]])
     """
     if weighting not in WEIGHTINGS:
         raise ValueError(f"weighting: expected one of {', '.join(WEIGHTINGS)}, got {weighting!r}")
@@ -67,7 +111,20 @@ def vertex_normals(vertices: np.ndarray, faces: np.ndarray, weighting: str = "ar
 
 
 def corner_angles(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """(T, 3) interior angle in radians at each corner of each face."""
+    """The interior angle at each corner of each face.
+
+    Parameters
+    ----------
+    vertices : (V, 3) float
+        Vertex positions.
+    faces : (T, 3) int
+        0-based vertex indices.
+
+    Returns
+    -------
+    numpy.ndarray
+        (T, 3) float64 radians, in the order of the face's vertices.
+    """
     p = vertices[faces]  # (T, 3, 3)
     e1 = np.roll(p, -1, axis=1) - p
     e2 = np.roll(p, 1, axis=1) - p

@@ -35,10 +35,37 @@ def assert_parity(
 
     On every pixel both cover: colour within ``tol``, 8-bit within ``lsb``, depth within
     ``depth_rtol`` relative, and coverage the same, except on *ambiguous* pixels (an edge
-    within 1.5/256 pixel of the centre, see glshade.reference.ambiguous_pixels), where the
-    GPU's float32 vertex transform may snap a vertex to another sub-pixel cell than
-    float64 does and so hand the pixel to another triangle. Coverage mismatches must
-    also stay within ``share`` of the covered pixels. Returns the Comparison.
+    within 1.5/256 pixel of the centre, see ``glshade.reference.ambiguous_pixels``), where
+    the GPU's float32 vertex transform may snap a vertex to another sub-pixel cell than
+    float64 does and so hand the pixel to another triangle. Coverage mismatches must also
+    stay within ``share`` of the covered pixels.
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene to render.
+    tol : float
+        Largest float colour difference on [0, 1].
+    lsb : int
+        Largest 8-bit colour difference.
+    depth_rtol : float
+        Largest relative camera-space depth difference.
+    share : float
+        Largest share of covered pixels whose coverage may differ.
+    renderer : Renderer, optional
+        The GPU renderer to use (default: ``glshade.render``'s shared one).
+    **options
+        RenderOptions fields, as for ``glshade.render``.
+
+    Returns
+    -------
+    Comparison
+        The comparison of the two renders.
+
+    Raises
+    ------
+    AssertionError
+        Naming each check that failed, with the comparison table.
     """
     from . import render as gpu_render
     from .reference import ambiguous_pixels, render_reference

@@ -96,12 +96,19 @@ def glsl_main(path: Path) -> str:
 
 
 def python_function(name: str, path: Path = LIGHTING_PY) -> str:
-    """The source of Python function ``name`` in ``path``."""
+    """The source of Python function ``name`` in ``path``, its docstring cut to the
+    summary line (the Parameters and Returns sections are the API's, not the maths')."""
     text = path.read_text()
     for node in ast.parse(text).body:
         if isinstance(node, ast.FunctionDef) and node.name == name:
             segment = ast.get_source_segment(text, node)
             assert segment is not None
+            doc = node.body[0]
+            if isinstance(doc, ast.Expr) and isinstance(doc.value, ast.Constant):
+                full = ast.get_source_segment(text, doc)
+                assert full is not None
+                summary = str(doc.value.value).strip().split("\n\n")[0]
+                segment = segment.replace(full, f'"""{summary}"""', 1)
             return segment
     raise ValueError(f"no Python function {name} in {path.name}")
 

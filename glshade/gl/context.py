@@ -45,8 +45,20 @@ _GL_UNSIGNED_BYTE = 0x1401
 class OSMesaLoader:
     """A moderngl loader over an OSMesa core-profile context made through ctypes.
 
-    moderngl.init_context(loader) asks it for GL function addresses; the context draws
-    into our own framebuffers, so the OSMesa buffer it is made current on is 1 x 1.
+    ``moderngl.init_context(loader)`` asks it for GL function addresses; the context draws
+    into glshade's own framebuffers, so the OSMesa buffer it is made current on is 1 x 1.
+
+    Parameters
+    ----------
+    library : str, optional
+        The OSMesa shared library (default: GLSHADE_OSMESA_LIBRARY, else the one
+        ``ctypes.util.find_library("OSMesa")`` finds).
+
+    Raises
+    ------
+    GLContextError
+        When the library cannot be found or loaded, or makes no GL 3.3 core context; the
+        message says what to install.
     """
 
     def __init__(self, library: str | None = None) -> None:
@@ -100,10 +112,28 @@ class OSMesaLoader:
         self.make_current()
 
     def make_current(self) -> None:
+        """Make this OSMesa context current on the calling thread.
+
+        Raises
+        ------
+        GLContextError
+            When OSMesa refuses.
+        """
         if not self._lib.OSMesaMakeCurrent(self._handle, self._buffer, _GL_UNSIGNED_BYTE, 1, 1):
             raise GLContextError("OSMesaMakeCurrent failed")
 
     def load_opengl_function(self, name: str) -> int:
+        """The address of GL function ``name``, 0 when there is none.
+
+        Parameters
+        ----------
+        name : str
+            A GL function name, e.g. "glClear".
+
+        Returns
+        -------
+        int
+        """
         return self._lib.OSMesaGetProcAddress(name.encode()) or 0
 
     def __enter__(self) -> OSMesaLoader:
@@ -114,6 +144,7 @@ class OSMesaLoader:
         pass
 
     def release(self) -> None:
+        """Destroy the OSMesa context (once; later calls do nothing)."""
         if self._handle:
             self._lib.OSMesaDestroyContext(self._handle)
             self._handle = None
@@ -142,9 +173,25 @@ def _create_osmesa() -> moderngl.Context:
 def create_context(backend: str | None = None, device_index: int | None = None) -> moderngl.Context:
     """A standalone moderngl context of at least OpenGL 3.3 core.
 
-    backend: 'egl', 'osmesa' or 'auto' (EGL, then OSMesa); None reads GLSHADE_BACKEND.
-    device_index: the EGL device; None reads GLSHADE_EGL_DEVICE (default 0).
-    Raises GLContextError saying what to install when no context can be made.
+    Parameters
+    ----------
+    backend : {"egl", "osmesa", "auto"}, optional
+        The context's backend; "auto" tries EGL, then OSMesa. None reads GLSHADE_BACKEND
+        (default "auto").
+    device_index : int, optional
+        The EGL device (see ``glshade doctor``); None reads GLSHADE_EGL_DEVICE (default 0).
+
+    Returns
+    -------
+    moderngl.Context
+        Its ``extra["backend"]`` names the backend that made it.
+
+    Raises
+    ------
+    ValueError
+        For an unknown backend or a negative or non-integer device index.
+    GLContextError
+        When no context can be made; the message says what to install.
     """
     backend = backend or os.environ.get("GLSHADE_BACKEND") or "auto"
     if backend not in BACKENDS:
