@@ -47,7 +47,7 @@ class Image:
     ----------
     color : (M, N, 3) float32
         Linear colour, unclamped: the Phong sum ka Ia + kd ... + ks ... can exceed 1
-        where lights add up (the duck's brightest pixel is 1.07); background pixels
+        where lights add up (1.0685 on the duck, Phong shading); background pixels
         hold bC. Use ``to_float()`` for the clamped [0, 1] image that scikit-image
         expects, ``to_uint8()`` for 8 bits.
     mask : (M, N) bool
