@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from ._validate import as_float_array
 from .limits import (
     DEFAULT_LIMITS,
     Limits,
@@ -17,7 +18,7 @@ from .limits import (
     trimesh_resolver,
 )
 from .matfile import read_mat
-from .scene import Camera, Material, Mesh, PointLight, Scene, as_float_array
+from .scene import Camera, Material, Mesh, PointLight, Scene
 
 __all__ = ["load_mat", "load_mesh", "load_scene_file"]
 
