@@ -21,6 +21,7 @@ from . import __version__
 from .demo import demo_scene, make_scene
 from .extras import MissingExtraError, require_extra
 from .figures import FIGURE_SHADINGS, FIGURE_TERMS, figure_grid
+from .gl.context import GLContextError
 from .image import Image, atomic_write, write_png
 from .io import load_scene_file
 from .normals import WEIGHTINGS, vertex_normals
@@ -636,6 +637,8 @@ def _run(args: argparse.Namespace) -> int:
         return 2
     except RuntimeError as exc:  # GLContextError and GL errors
         print(f"glshade {args.command}: {exc}", file=sys.stderr)
+        if isinstance(exc, GLContextError) and args.command != "doctor":
+            print("glshade doctor says which backends work and what to install", file=sys.stderr)
         return 1
 
 
