@@ -12,13 +12,24 @@ from .image import Image
 from .io import load_mat, load_mesh
 from .normals import vertex_normals
 from .reference import render_reference
-from .scene import Camera, Material, Mesh, Object, PointLight, RenderOptions, Scene
+from .scene import (
+    Camera,
+    DirectionalLight,
+    Material,
+    Mesh,
+    Object,
+    PointLight,
+    RenderOptions,
+    Scene,
+    SpotLight,
+)
 
 __version__ = "0.1.0"
 
 __all__ = [
     "Camera",
     "Comparison",
+    "DirectionalLight",
     "GLContextError",
     "Image",
     "Material",
@@ -28,6 +39,7 @@ __all__ = [
     "RenderOptions",
     "Renderer",
     "Scene",
+    "SpotLight",
     "camera",
     "compare",
     "default_lights",

@@ -31,12 +31,15 @@ from .scene import (
     SHADINGS,
     TERMS,
     Camera,
+    DirectionalLight,
+    Light,
     Material,
     Mesh,
     Object,
     PointLight,
     RenderOptions,
     Scene,
+    SpotLight,
 )
 
 DESCRIPTION = """\
@@ -202,6 +205,24 @@ def _add_scene_options(p: argparse.ArgumentParser) -> None:
         metavar="X",
         help="a point light: X Y Z [R G B]; repeat for several (replaces the scene's)",
     )
+    g.add_argument(
+        "--sun",
+        type=float,
+        nargs="+",
+        action="append",
+        metavar="D",
+        help="a directional light travelling along DX DY DZ [R G B]; repeatable (with "
+        "--light and --spot, replaces the scene's lights)",
+    )
+    g.add_argument(
+        "--spot",
+        type=float,
+        nargs="+",
+        action="append",
+        metavar="V",
+        help="a spot light: X Y Z DX DY DZ INNER OUTER [R G B], cone half-angles in "
+        "degrees, 0 <= INNER <= OUTER < 90; repeatable",
+    )
     g.add_argument("--no-lights", action="store_true", help="render with zero lights")
     g.add_argument(
         "--camera",
@@ -253,15 +274,24 @@ def _scene(loaded: Scene | Mesh, args: argparse.Namespace) -> Scene:
         camera = base.camera.with_resolution(*args.size) if args.size else base.camera
     else:
         camera = None  # make_scene frames it
-    lights: list[PointLight] | None = None
+    lights: list[Light] | None = None
     if args.no_lights:
         lights = []
-    elif args.light:
+    elif args.light or args.sun or args.spot:
         lights = []
-        for spec in args.light:
+        for spec in args.light or []:
             if len(spec) not in (3, 6):
                 raise ValueError("--light: give X Y Z or X Y Z R G B")
             lights.append(PointLight(spec[:3], spec[3:] if len(spec) == 6 else (1.0, 1.0, 1.0)))
+        for spec in args.sun or []:
+            if len(spec) not in (3, 6):
+                raise ValueError("--sun: give DX DY DZ or DX DY DZ R G B")
+            lights.append(DirectionalLight(spec[:3], spec[3:] if len(spec) == 6 else 1.0))
+        for spec in args.spot or []:
+            if len(spec) not in (8, 11):
+                raise ValueError("--spot: give X Y Z DX DY DZ INNER OUTER [R G B]")
+            rgb = spec[8:] if len(spec) == 11 else 1.0
+            lights.append(SpotLight(spec[:3], spec[3:6], spec[6], spec[7], rgb))
     elif base is not None:
         lights = list(base.lights)
     Ia = args.ambient if args.ambient else (base.Ia if base else (0.3, 0.3, 0.3))
@@ -452,10 +482,13 @@ def cmd_shader(args: argparse.Namespace) -> int:
     """
     from .gl.program import shader_sources
 
-    if args.lights < 0:
-        raise ValueError(f"--lights: must be >= 0, got {args.lights}")
+    for flag in ("lights", "suns", "spots"):
+        if getattr(args, flag) < 0:
+            raise ValueError(f"--{flag}: must be >= 0, got {getattr(args, flag)}")
     opts = _options(args)
-    vert, frag = shader_sources(opts, args.lights, args.per_vertex)
+    vert, frag = shader_sources(
+        opts, args.lights, args.per_vertex, n_directional=args.suns, n_spot=args.spots
+    )
     if args.stage in ("vertex", "both"):
         print(f"// ---- vertex shader ({opts.shading}) ----\n{vert}")
     if args.stage in ("fragment", "both"):
@@ -581,6 +614,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("shader", help="print the specialised GLSL that runs for a scene")
     p.add_argument("--lights", type=int, default=1, help="number of point lights")
+    p.add_argument("--suns", type=int, default=0, help="number of directional lights")
+    p.add_argument("--spots", type=int, default=0, help="number of spot lights")
     p.add_argument("--per-vertex", action="store_true", help="per-vertex ka/kd/ks")
     p.add_argument(
         "--stage",

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from .scene import Camera, Material, Mesh, Object, PointLight, Scene
+from .scene import Camera, Light, Material, Mesh, Object, PointLight, Scene
 
 __all__ = [
     "icosphere",
@@ -224,7 +224,7 @@ def default_lights(camera: Camera, bounds: Mesh | np.ndarray) -> list[PointLight
 def make_scene(
     source: Mesh | Object | Sequence[Object],
     camera: Camera | None = None,
-    lights: Sequence[PointLight] | None = None,
+    lights: Sequence[Light] | None = None,
     Ia: Any = (0.3, 0.3, 0.3),
     bC: Any = (1.0, 1.0, 1.0),
     size: tuple[int, int] = (512, 512),

@@ -6,7 +6,8 @@ CPU reference renderer and the tests call it. Argument order follows the assignm
 (attenuation, the distance epsilon, Blinn) comes in here as keywords.
 
 Shapes: P, N (..., 3) world space (N unit or zero); S, I0 (L, 3); ka, kd, ks (3,) or
-(..., 3); every function returns (..., 3).
+(..., 3); every function returns (..., 3). Point lights come as S, I0; directional and spot
+lights (SPEC 13) as the arrays of Scene.light_arrays, named as lighting.glsl's uniforms.
 """
 
 from __future__ import annotations
@@ -20,6 +21,10 @@ EPS_COS = 1e-6  # N.L this small is 0: the light grazes the surface
 EPS_DISTANCE = 1e-9  # default: a light or camera this close to P is "at" P
 
 Quadratic = tuple[float, float, float] | None
+NO_LIGHTS = np.zeros((0, 3))  # no directional or spot light: (0, 3) arrays
+NO_LIGHTS.flags.writeable = False
+NO_SPOT_COS = np.zeros((0, 2))
+NO_SPOT_COS.flags.writeable = False
 
 
 def safe_normalize(v: np.ndarray) -> np.ndarray:
@@ -273,6 +278,114 @@ def specular_light(
     return np.asarray(ks) * (w @ I0)
 
 
+# -- SPEC 13's light casters: directional and spot lights (lighting.glsl's LIGHT_CASTERS) --
+
+
+def view_vector(P: np.ndarray, C: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray]:
+    """The unit direction V (..., 3) from P to the camera C (zero where the camera is at P)
+    and seen (...,) = |C - P| > eps."""
+    to_camera = np.asarray(C, dtype=np.float64) - P
+    dc = np.linalg.norm(to_camera, axis=-1, keepdims=True)
+    seen = dc > eps
+    V = np.where(seen, to_camera / np.where(seen, dc, 1.0), 0.0)
+    return V, seen[..., 0]
+
+
+def caster_light(
+    N: np.ndarray,
+    L: np.ndarray,
+    V: np.ndarray,
+    seen: np.ndarray,
+    kd: np.ndarray,
+    ks: np.ndarray,
+    ncoeff: float,
+    *,
+    terms: Iterable[str] = ("diffuse", "specular"),
+    blinn: bool = False,
+) -> np.ndarray:
+    """Each light seen along unit L (..., L, 3): kd max(N.L, 0) + ks [N.L > 0] max(R.V, 0)^n,
+    R = 2(N.L)N - L; no specular where not seen (the camera at P). Returns (..., L, 3)."""
+    terms = set(terms)
+    n_dot_l = np.einsum("...j,...lj->...l", N, L)
+    color = np.zeros(L.shape)
+    if "diffuse" in terms:
+        color = color + np.asarray(kd)[..., None, :] * np.maximum(n_dot_l, 0.0)[..., None]
+    if "specular" in terms:
+        on = seen[..., None] & (n_dot_l > EPS_COS)  # [N.L > 0]: no highlight from behind
+        Vl = np.broadcast_to(V[..., None, :], L.shape)
+        if blinn:
+            Nl = np.broadcast_to(N[..., None, :], L.shape)
+            factor = phong_factor(Nl, safe_normalize(L + Vl), ncoeff)  # (N.H)^n
+        else:
+            factor = phong_factor(2.0 * n_dot_l[..., None] * N[..., None, :] - L, Vl, ncoeff)
+        color = color + np.asarray(ks)[..., None, :] * np.where(on, factor, 0.0)[..., None]
+    return color
+
+
+def directional_light(
+    P: np.ndarray,
+    N: np.ndarray,
+    kd: np.ndarray,
+    ks: np.ndarray,
+    *,
+    C: np.ndarray,
+    ncoeff: float,
+    directional_direction: np.ndarray,
+    directional_intensity: np.ndarray,
+    terms: Iterable[str] = ("diffuse", "specular"),
+    eps: float = EPS_DISTANCE,
+    blinn: bool = False,
+) -> np.ndarray:
+    """The suns: L = -D at every point, fatt = 1, no distance test. D, I0 (L, 3): (..., 3)."""
+    P, N = np.asarray(P, dtype=np.float64), np.asarray(N, dtype=np.float64)
+    V, seen = view_vector(P, C, eps)
+    D = np.asarray(directional_direction, dtype=np.float64).reshape(-1, 3)
+    L = np.broadcast_to(-D, np.broadcast_shapes(P.shape, N.shape)[:-1] + D.shape)
+    color = caster_light(N, L, V, seen, kd, ks, ncoeff, terms=terms, blinn=blinn)
+    return np.einsum("...lc,lc->...c", color, np.reshape(directional_intensity, (-1, 3)))
+
+
+def cone_factor(cos_theta: np.ndarray, cos_cone: np.ndarray) -> np.ndarray:
+    """clamp((cos(theta) - cos(outer)) / (cos(inner) - cos(outer)), 0, 1) for cos_theta
+    (..., L) and cos_cone (L, 2) = cos(inner), cos(outer); inner == outer is a hard edge."""
+    cos_inner, cos_outer = cos_cone[:, 0], cos_cone[:, 1]
+    band = cos_inner - cos_outer
+    hard = np.where(cos_theta >= cos_outer, 1.0, 0.0)
+    soft = np.clip((cos_theta - cos_outer) / np.where(band > 0.0, band, 1.0), 0.0, 1.0)
+    return np.where(band > 0.0, soft, hard)
+
+
+def spot_light(
+    P: np.ndarray,
+    N: np.ndarray,
+    kd: np.ndarray,
+    ks: np.ndarray,
+    *,
+    C: np.ndarray,
+    ncoeff: float,
+    spot_position: np.ndarray,
+    spot_direction: np.ndarray,
+    spot_cos: np.ndarray,
+    spot_intensity: np.ndarray,
+    terms: Iterable[str] = ("diffuse", "specular"),
+    attenuation: Quadratic = None,
+    eps: float = EPS_DISTANCE,
+    blinn: bool = False,
+) -> np.ndarray:
+    """The spots: a point light's L and fatt(d), times the cone factor at cos(theta) =
+    (-L).D. S, D, I0 (L, 3), spot_cos (L, 2): (..., 3)."""
+    P, N = np.asarray(P, dtype=np.float64), np.asarray(N, dtype=np.float64)
+    V, seen = view_vector(P, C, eps)
+    S = np.asarray(spot_position, dtype=np.float64).reshape(-1, 3)
+    L, d, lit = light_vector(P, S, eps)  # a light at P adds nothing
+    cone = cone_factor(
+        np.einsum("...lj,lj->...l", -L, spot_direction), np.reshape(spot_cos, (-1, 2))
+    )
+    w = np.where(lit, attenuation_factor(d, attenuation) * cone, 0.0)
+    color = caster_light(N, L, V, seen, kd, ks, ncoeff, terms=terms, blinn=blinn)
+    return np.einsum("...l,...lc,lc->...c", w, color, np.reshape(spot_intensity, (-1, 3)))
+
+
 def phong_light(
     P: np.ndarray,
     N: np.ndarray,
@@ -289,6 +402,12 @@ def phong_light(
     attenuation: Quadratic = None,
     eps: float = EPS_DISTANCE,
     blinn: bool = False,
+    directional_direction: np.ndarray = NO_LIGHTS,
+    directional_intensity: np.ndarray = NO_LIGHTS,
+    spot_position: np.ndarray = NO_LIGHTS,
+    spot_direction: np.ndarray = NO_LIGHTS,
+    spot_cos: np.ndarray = NO_SPOT_COS,
+    spot_intensity: np.ndarray = NO_LIGHTS,
 ) -> np.ndarray:
     """ambient + diffuse + specular (the terms asked for), unclamped: (..., 3).
 
@@ -307,9 +426,9 @@ def phong_light(
     ncoeff : float
         The Phong exponent n >= 0.
     S : (L, 3) float
-        Light positions, world space.
+        Point light positions, world space.
     I0 : (L, 3) float
-        Light intensities (RGB).
+        Point light intensities (RGB).
     terms : iterable of str
         Which of "ambient", "diffuse", "specular" to add.
     attenuation : (c0, c1, c2) or None
@@ -318,6 +437,14 @@ def phong_light(
         A light (or the camera) within this distance of P is "at" P and adds nothing.
     blinn : bool
         The Blinn-Phong half-vector form of the specular term.
+    directional_direction, directional_intensity : (Ld, 3) float
+        The suns of SPEC 13 (Scene.light_arrays): unit directions the light travels,
+        intensities; empty for none.
+    spot_position, spot_direction, spot_intensity : (Ls, 3) float
+        The spot lights (Scene.spot_S and Scene.light_arrays): positions, unit axes,
+        intensities; empty for none.
+    spot_cos : (Ls, 2) float
+        cos(inner), cos(outer) of each spot light's cone.
 
     Returns
     -------
@@ -334,5 +461,36 @@ def phong_light(
     if len(S) and "specular" in terms:
         color = color + specular_light(
             P, N, C, ks, ncoeff, S, I0, attenuation=attenuation, eps=eps, blinn=blinn
+        )
+    if len(directional_direction) and terms & {"diffuse", "specular"}:
+        color = color + directional_light(
+            P,
+            N,
+            kd,
+            ks,
+            directional_direction=directional_direction,
+            directional_intensity=directional_intensity,
+            C=C,
+            ncoeff=ncoeff,
+            terms=terms,
+            eps=eps,
+            blinn=blinn,
+        )
+    if len(spot_position) and terms & {"diffuse", "specular"}:
+        color = color + spot_light(
+            P,
+            N,
+            kd,
+            ks,
+            spot_position=spot_position,
+            spot_direction=spot_direction,
+            spot_cos=spot_cos,
+            spot_intensity=spot_intensity,
+            C=C,
+            ncoeff=ncoeff,
+            terms=terms,
+            attenuation=attenuation,
+            eps=eps,
+            blinn=blinn,
         )
     return color

@@ -203,6 +203,7 @@ def prepare_frame(scene: Scene, options: RenderOptions, reversed_z: bool = False
     uniforms: dict[str, Any] = {
         "u_ambient_intensity": scene.Ia,
         "u_light_intensity": scene.I0,
+        **{f"u_{k}": v for k, v in scene.light_arrays(origin).items()},  # SPEC 13
         "u_attenuation": options.quadratic,
     }
     items = []
@@ -266,6 +267,7 @@ def lighting_arguments(frame: Frame, item: DrawItem, options: RenderOptions) -> 
         attenuation=u["u_attenuation"],
         eps=o["u_eps_distance"],
         blinn=options.reflection == "blinn",
+        **{k[2:]: v for k, v in u.items() if k.startswith(("u_directional_", "u_spot_"))},
     )
 
 

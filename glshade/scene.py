@@ -1,5 +1,5 @@
-"""Plain scene dataclasses: Material, Mesh, PointLight, Object, Scene, RenderOptions
-(Camera lives in glshade.camera and is re-exported here).
+"""Plain scene dataclasses: Material, Mesh, PointLight, DirectionalLight, SpotLight, Object,
+Scene, RenderOptions (Camera lives in glshade.camera and is re-exported here).
 
 Every array is copied on construction into a read-only float64 (or int64) array, so a
 Renderer may cache GPU buffers by object identity. Symbols follow SPEC section 1.
@@ -20,6 +20,8 @@ __all__ = [
     "Material",
     "Mesh",
     "PointLight",
+    "DirectionalLight",
+    "SpotLight",
     "Object",
     "Camera",
     "Scene",
@@ -138,6 +140,22 @@ class Mesh:
         return np.stack([self.vertices.min(axis=0), self.vertices.max(axis=0)])
 
 
+def _as_intensity(value: Any) -> np.ndarray:
+    a = _as_coefficient(value, "I0")
+    if a.ndim != 1:
+        raise ValueError(f"I0: expected shape (3,), got {a.shape}")
+    return a
+
+
+def _as_direction(value: Any) -> np.ndarray:
+    """A unit (3,) direction; a zero vector has none."""
+    d = as_float_array(value, "direction", (3,))
+    length = float(np.linalg.norm(d))
+    if not length > 0.0:
+        raise ValueError(f"direction: must be a nonzero vector, got {d.tolist()}")
+    return frozen(d / length)
+
+
 @dataclass(frozen=True, eq=False)
 class PointLight:
     """A point light: position S (3,) world space and RGB intensity I0 (3,)."""
@@ -147,9 +165,56 @@ class PointLight:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "position", as_float_array(self.position, "S", (3,)))
-        object.__setattr__(self, "intensity", _as_coefficient(self.intensity, "I0"))
-        if self.intensity.ndim != 1:
-            raise ValueError(f"I0: expected shape (3,), got {self.intensity.shape}")
+        object.__setattr__(self, "intensity", _as_intensity(self.intensity))
+
+
+@dataclass(frozen=True, eq=False)
+class DirectionalLight:
+    """A directional light, the sun (SPEC 13): direction D (3,), the way the light travels
+    in world space (normalised on construction), and RGB intensity I0 (3,). L = -D at
+    every point, fatt = 1."""
+
+    direction: Any
+    intensity: Any = (1.0, 1.0, 1.0)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "direction", _as_direction(self.direction))
+        object.__setattr__(self, "intensity", _as_intensity(self.intensity))
+
+
+@dataclass(frozen=True, eq=False)
+class SpotLight:
+    """A spot light (SPEC 13): position S (3,) world space, axis direction D (3,)
+    (normalised on construction), cone half-angles inner <= outer in degrees with
+    0 <= inner <= outer < 90, and RGB intensity I0 (3,). Full light inside the inner cone,
+    none outside the outer, a smooth band between (a hard edge when inner == outer)."""
+
+    position: Any
+    direction: Any
+    inner: float
+    outer: float
+    intensity: Any = (1.0, 1.0, 1.0)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "position", as_float_array(self.position, "S", (3,)))
+        object.__setattr__(self, "direction", _as_direction(self.direction))
+        inner, outer = as_scalar(self.inner, "inner"), as_scalar(self.outer, "outer")
+        if not 0.0 <= outer < 90.0:
+            raise ValueError(f"outer: cone half-angle must be in [0, 90) degrees, got {outer}")
+        if not 0.0 <= inner <= outer:
+            raise ValueError(f"inner: cone half-angle must be in [0, outer={outer}], got {inner}")
+        object.__setattr__(self, "inner", inner)
+        object.__setattr__(self, "outer", outer)
+        object.__setattr__(self, "intensity", _as_intensity(self.intensity))
+
+    @property
+    def cos_cone(self) -> np.ndarray:
+        """(2,) cos(inner), cos(outer)."""
+        return np.cos(np.radians([self.inner, self.outer]))
+
+
+LIGHT_TYPES = (PointLight, DirectionalLight, SpotLight)
+Light = PointLight | DirectionalLight | SpotLight
 
 
 @dataclass(frozen=True, eq=False)
@@ -250,14 +315,15 @@ class Scene:
 
     mesh: one Mesh in world space, or objects: a sequence of Object (posed meshes, each
     with its material); give one of the two. ``Scene(mesh, camera, ...)`` is the scene of
-    one object at the identity pose. lights: sequence of PointLight (L >= 0); Ia: (3,)
-    ambient intensity; camera: Camera; bC: (3,) background colour.
+    one object at the identity pose. lights: any mix of PointLight, DirectionalLight and
+    SpotLight (none or more); Ia: (3,) ambient intensity; camera: Camera; bC: (3,)
+    background colour.
     After construction ``objects`` always holds the tuple of Objects.
     """
 
     mesh: Mesh | None = None
     camera: Camera = None  # type: ignore[assignment]  # required: checked below
-    lights: Sequence[PointLight] = ()
+    lights: Sequence[Light] = ()
     Ia: Any = (1.0, 1.0, 1.0)
     bC: Any = (0.0, 0.0, 0.0)
     objects: Sequence[Object] | None = None
@@ -279,10 +345,12 @@ class Scene:
         object.__setattr__(self, "objects", objects)
         if not isinstance(self.camera, Camera):
             raise ValueError("camera: expected a glshade.Camera")
-        lights = (self.lights,) if isinstance(self.lights, PointLight) else tuple(self.lights)
+        lights = (self.lights,) if isinstance(self.lights, LIGHT_TYPES) else tuple(self.lights)
         for i, light in enumerate(lights):
-            if not isinstance(light, PointLight):
-                raise ValueError(f"lights[{i}]: expected a glshade.PointLight")
+            if not isinstance(light, LIGHT_TYPES):
+                raise ValueError(
+                    f"lights[{i}]: expected a glshade.PointLight, DirectionalLight or SpotLight"
+                )
         object.__setattr__(self, "lights", lights)
         object.__setattr__(self, "Ia", _as_coefficient(self.Ia, "Ia"))
         object.__setattr__(self, "bC", _as_coefficient(self.bC, "bC"))
@@ -307,15 +375,44 @@ class Scene:
         """Triangles over all objects."""
         return sum(len(o.mesh.faces) for o in self.items)
 
+    def lights_of(self, kind: type) -> tuple[Any, ...]:
+        """The scene's lights of one type (PointLight, DirectionalLight or SpotLight)."""
+        return tuple(light for light in self.lights if isinstance(light, kind))
+
+    @property
+    def light_counts(self) -> tuple[int, int, int]:
+        """How many point, directional and spot lights the scene holds."""
+        kinds = [type(light) for light in self.lights]
+        return kinds.count(PointLight), kinds.count(DirectionalLight), kinds.count(SpotLight)
+
     @property
     def S(self) -> np.ndarray:
-        """(L, 3) light positions."""
-        return np.array([light.position for light in self.lights]).reshape(-1, 3)
+        """(L, 3) point light positions."""
+        points = self.lights_of(PointLight)
+        return np.array([light.position for light in points]).reshape(-1, 3)
 
     @property
     def I0(self) -> np.ndarray:
-        """(L, 3) light intensities."""
-        return np.array([light.intensity for light in self.lights]).reshape(-1, 3)
+        """(L, 3) point light intensities."""
+        points = self.lights_of(PointLight)
+        return np.array([light.intensity for light in points]).reshape(-1, 3)
+
+    def light_arrays(self, origin: Any = (0.0, 0.0, 0.0)) -> dict[str, np.ndarray]:
+        """The directional and spot lights' arrays (SPEC 13), named as the shaders'
+        uniforms without ``u_``; only the types the scene holds. Positions are relative
+        to ``origin``; directions unit; spot_cos (Ls, 2) is cos(inner), cos(outer)."""
+        out: dict[str, np.ndarray] = {}
+        suns = self.lights_of(DirectionalLight)
+        if suns:
+            out["directional_direction"] = np.array([light.direction for light in suns])
+            out["directional_intensity"] = np.array([light.intensity for light in suns])
+        spots = self.lights_of(SpotLight)
+        if spots:
+            out["spot_position"] = np.array([light.position for light in spots]) - origin
+            out["spot_direction"] = np.array([light.direction for light in spots])
+            out["spot_cos"] = np.array([light.cos_cone for light in spots])
+            out["spot_intensity"] = np.array([light.intensity for light in spots])
+        return out
 
     def replace(self, **changes: Any) -> Scene:
         """A copy with some fields replaced (arrays are shared, they are read-only).

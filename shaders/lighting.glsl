@@ -100,6 +100,94 @@ vec3 specular_light(vec3 P, vec3 N, vec3 C, vec3 ks, float ncoeff,
     return ks * total;
 }
 #endif
+#ifdef LIGHT_CASTERS
+
+// SPEC 13's light casters, compiled only where the scene holds them: for a scene of point
+// lights the assembler leaves every "#ifdef LIGHT_CASTERS" group out, so its program is
+// exactly the point-light one.
+//   NUM_DIRECTIONAL_LIGHTS, NUM_SPOT_LIGHTS   how many of each (undefined: none)
+//   CASTER_DIFFUSE, CASTER_SPECULAR           which of the two terms they add
+#ifdef NUM_DIRECTIONAL_LIGHTS
+uniform vec3 u_directional_direction[NUM_DIRECTIONAL_LIGHTS];  // D: the way the light travels
+uniform vec3 u_directional_intensity[NUM_DIRECTIONAL_LIGHTS];  // I0
+#endif
+#ifdef NUM_SPOT_LIGHTS
+uniform vec3 u_spot_position[NUM_SPOT_LIGHTS];   // S
+uniform vec3 u_spot_direction[NUM_SPOT_LIGHTS];  // D: the cone's axis, unit
+uniform vec2 u_spot_cos[NUM_SPOT_LIGHTS];        // cos(inner), cos(outer)
+uniform vec3 u_spot_intensity[NUM_SPOT_LIGHTS];  // I0
+#endif
+
+// The unit direction V from P to the camera C; false when the camera is at P.
+bool view_vector(vec3 P, vec3 C, out vec3 V) {
+    vec3 to_camera = C - P;
+    float dc = length(to_camera);
+    V = vec3(0.0);
+    if (dc <= u_eps_distance) return false;
+    V = to_camera / dc;
+    return true;
+}
+
+// One light seen along unit L: kd max(N.L, 0) + ks [N.L > 0] max(R.V, 0)^n, R = 2(N.L)N - L;
+// no specular where the camera is at P (seen false).
+vec3 caster_light(vec3 N, vec3 L, vec3 V, bool seen, vec3 kd, vec3 ks) {
+    float n_dot_l = dot(N, L);
+    vec3 color = vec3(0.0);
+#if CASTER_DIFFUSE
+    color += kd * max(n_dot_l, 0.0);
+#endif
+#if CASTER_SPECULAR
+    if (seen && n_dot_l > EPS_COS) {  // [N.L > 0]: no highlight from behind
+#if REFLECTION_BLINN
+        color += ks * phong_factor(N, safe_normalize(L + V), u_ncoeff);  // (N.H)^n
+#else
+        color += ks * phong_factor(2.0 * n_dot_l * N - L, V, u_ncoeff);  // (R.V)^n
+#endif
+    }
+#endif
+    return color;
+}
+
+#ifdef NUM_DIRECTIONAL_LIGHTS
+// The suns: L = -D at every point, fatt = 1, no distance test.
+vec3 directional_light(vec3 P, vec3 N, vec3 kd, vec3 ks) {
+    vec3 V;
+    bool seen = view_vector(P, u_camera_position, V);
+    vec3 total = vec3(0.0);
+    for (int i = 0; i < NUM_DIRECTIONAL_LIGHTS; ++i) {
+        vec3 L = -u_directional_direction[i];
+        total += u_directional_intensity[i] * caster_light(N, L, V, seen, kd, ks);
+    }
+    return total;
+}
+#endif
+
+#ifdef NUM_SPOT_LIGHTS
+// clamp((cos(theta) - cos(outer)) / (cos(inner) - cos(outer)), 0, 1): 1 inside the inner
+// cone, 0 outside the outer; inner == outer is a hard edge at the outer cone.
+float cone_factor(float cos_theta, vec2 cos_cone) {
+    float band = cos_cone.x - cos_cone.y;
+    if (band <= 0.0) return cos_theta >= cos_cone.y ? 1.0 : 0.0;
+    return clamp((cos_theta - cos_cone.y) / band, 0.0, 1.0);
+}
+
+// The spots: a point light's L and fatt(d), times the cone factor at cos(theta) = (-L).D.
+vec3 spot_light(vec3 P, vec3 N, vec3 kd, vec3 ks) {
+    vec3 V;
+    bool seen = view_vector(P, u_camera_position, V);
+    vec3 total = vec3(0.0);
+    for (int i = 0; i < NUM_SPOT_LIGHTS; ++i) {
+        vec3 L;
+        float d;
+        if (!light_vector(P, u_spot_position[i], L, d)) continue;  // a light at P adds nothing
+        float cone = cone_factor(dot(-L, u_spot_direction[i]), u_spot_cos[i]);
+        total += attenuation_factor(d) * cone * u_spot_intensity[i]
+                 * caster_light(N, L, V, seen, kd, ks);
+    }
+    return total;
+}
+#endif
+#endif
 
 vec3 phong_light(vec3 P, vec3 N, vec3 ka, vec3 kd, vec3 ks) {
     vec3 color = vec3(0.0);
@@ -112,6 +200,14 @@ vec3 phong_light(vec3 P, vec3 N, vec3 ka, vec3 kd, vec3 ks) {
 #if TERM_SPECULAR
     color += specular_light(P, N, u_camera_position, ks, u_ncoeff,
                             u_light_position, u_light_intensity);
+#endif
+#ifdef LIGHT_CASTERS
+#ifdef NUM_DIRECTIONAL_LIGHTS
+    color += directional_light(P, N, kd, ks);
+#endif
+#ifdef NUM_SPOT_LIGHTS
+    color += spot_light(P, N, kd, ks);
+#endif
 #endif
     return color;
 }

@@ -51,13 +51,57 @@ def _resolve(name: str, seen: set[str]) -> str:
     return _INCLUDE.sub(include, _read(name))
 
 
+_DIRECTIVE = re.compile(r"^[ \t]*#[ \t]*(ifdef|ifndef|if|elif|else|endif)\b[ \t]*(\w*)")
+
+
+def _drop_undefined(text: str, defines: dict[str, Any]) -> str:
+    """Leave out each ``#ifdef NAME`` ... ``#endif`` group whose NAME is neither among
+    ``defines`` nor #define'd in the text: the compiler would skip it anyway, and the
+    source then shows only code that runs (a scene without spot lights shows no spot
+    light code). A group with an #else or #elif of its own is kept whole."""
+    lines = text.split("\n")
+    out: list[str] = []
+    i = 0
+    while i < len(lines):
+        m = _DIRECTIVE.match(lines[i])
+        if m and m.group(1) == "ifdef" and m.group(2) not in defines:
+            own = re.compile(rf"^[ \t]*#[ \t]*define[ \t]+{m.group(2)}\b", re.MULTILINE)
+            end = None if own.search(text) else _group_end(lines, i)
+            if end is not None:
+                i = end + 1
+                continue
+        out.append(lines[i])
+        i += 1
+    return "\n".join(out)
+
+
+def _group_end(lines: list[str], start: int) -> int | None:
+    """The line of the #endif closing the group opened at ``start``; None when the group
+    has an #else/#elif of its own, or no end."""
+    depth = 0
+    for j in range(start, len(lines)):
+        m = _DIRECTIVE.match(lines[j])
+        if m is None:
+            continue
+        word = m.group(1)
+        if word in ("if", "ifdef", "ifndef"):
+            depth += 1
+        elif word == "endif":
+            depth -= 1
+            if depth == 0:
+                return j
+        elif depth == 1:  # else / elif of this group
+            return None
+    return None
+
+
 def assemble(name: str, defines: dict[str, Any] | None = None, es: bool = False) -> str:
     """The full GLSL of shader file ``name``: includes resolved, defines after #version.
 
     es: emit GLSL ES 3.00 (WebGL2) instead: the same text under ``#version 300 es`` with
     high float precision.
     """
-    text = _resolve(name, {name})
+    text = _drop_undefined(_resolve(name, {name}), defines or {})
     lines = text.split("\n")
     if not lines[0].startswith("#version"):
         raise ValueError(f"shader {name!r} must start with a #version line")
@@ -74,24 +118,45 @@ def _glsl_value(v: Any) -> str:
 
 
 def program_defines(
-    options: RenderOptions, n_lights: int, per_vertex_material: bool
+    options: RenderOptions,
+    n_lights: int,
+    per_vertex_material: bool,
+    n_directional: int = 0,
+    n_spot: int = 0,
 ) -> dict[str, Any]:
-    """The #defines of the program one scene needs (SPEC section 4 and 6 options)."""
+    """The #defines of the program one scene needs (SPEC sections 4, 6 and 13 options).
+
+    n_lights counts point lights; n_directional and n_spot the light casters of SPEC 13,
+    whose defines are only present where the scene holds them (and a lit term is on), so
+    a scene of point lights gets exactly the point-light program.
+    """
     terms = options.terms
     lit = n_lights > 0  # no light: diffuse and specular are identically zero
+    casters = n_directional + n_spot > 0 and bool(terms & {"diffuse", "specular"})
     flat = options.shading == "flat"
-    return {
+    defines: dict[str, Any] = {
         "NUM_LIGHTS": n_lights,
         "TERM_AMBIENT": "ambient" in terms,
         "TERM_DIFFUSE": lit and "diffuse" in terms,
         "TERM_SPECULAR": lit and "specular" in terms,
-        "ATTENUATION": options.quadratic is not None and lit,
-        "REFLECTION_BLINN": options.reflection == "blinn" and lit and "specular" in terms,
+        "ATTENUATION": options.quadratic is not None and (lit or n_spot > 0),
+        "REFLECTION_BLINN": options.reflection == "blinn"
+        and (lit or casters)
+        and "specular" in terms,
         "MATERIAL_PER_VERTEX": per_vertex_material,
         "LIGHTING_POINT_CENTROID": flat or options.lighting_point == "centroid",
         "INTERPOLATION": "flat" if flat else "smooth",
         "SCREEN_SPACE": not flat and options.interpolation == "screen",
     }
+    if casters:
+        defines["LIGHT_CASTERS"] = 1
+        defines["CASTER_DIFFUSE"] = "diffuse" in terms
+        defines["CASTER_SPECULAR"] = "specular" in terms
+        if n_directional:
+            defines["NUM_DIRECTIONAL_LIGHTS"] = n_directional
+        if n_spot:
+            defines["NUM_SPOT_LIGHTS"] = n_spot
+    return defines
 
 
 def shader_files(options: RenderOptions) -> tuple[str, str]:
@@ -102,10 +167,16 @@ def shader_files(options: RenderOptions) -> tuple[str, str]:
 
 
 def shader_sources(
-    options: RenderOptions, n_lights: int, per_vertex_material: bool, es: bool = False
+    options: RenderOptions,
+    n_lights: int,
+    per_vertex_material: bool,
+    es: bool = False,
+    n_directional: int = 0,
+    n_spot: int = 0,
 ) -> tuple[str, str]:
-    """The exact (vertex, fragment) GLSL that runs for these options (es: GLSL ES 3.00)."""
-    defines = program_defines(options, n_lights, per_vertex_material)
+    """The exact (vertex, fragment) GLSL that runs for these options (es: GLSL ES 3.00);
+    n_lights point lights, n_directional and n_spot light casters."""
+    defines = program_defines(options, n_lights, per_vertex_material, n_directional, n_spot)
     vert, frag = shader_files(options)
     return assemble(vert, defines, es), assemble(frag, defines, es)
 

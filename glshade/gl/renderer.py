@@ -443,7 +443,8 @@ class Renderer:
         if material is None:
             material = scene.items[0].material if scene.items else Material()
         assert material is not None
-        defines = program_defines(options, len(scene.lights), material.per_vertex)
+        n_point, n_directional, n_spot = scene.light_counts
+        defines = program_defines(options, n_point, material.per_vertex, n_directional, n_spot)
         defines.update(output_defines(options.outputs))
         defines.update(extra or {})
         self.make_current()
