@@ -1,0 +1,141 @@
+"""Benchmark: a point-light scene's frame time, this checkout against another revision.
+
+Light types (SPEC 13) must leave a scene of point lights as fast as before. This script
+extracts the base revision's glshade/ and shaders/ (``git archive``) into a temporary
+folder and starts two workers, one importing each version, each with its own Renderer on
+the same scene. Rounds alternate between them (A B B A ...) so that both see the same
+machine load; each round renders a few frames into a previous result (render(out=)).
+Prints the median ms per frame of each version and their ratio.
+
+    python scripts/bench_lights.py [--base main] [--mat ../shared/data/hw3.mat]
+                                   [--rounds 16] [--frames 4] [--backend egl]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tarfile
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+CASES = [("phong", "standard"), ("gouraud", "standard"), ("phong", "seed")]
+
+
+def worker(mat: str, backend: str | None) -> None:
+    """Answer 'CASE FRAMES' lines with the seconds those frames took."""
+    import glshade
+
+    scene = glshade.load_mat(mat) if mat else glshade.demo_scene()
+    renderer = glshade.Renderer(backend=backend)
+    out = {}
+    for shading, preset in CASES:  # compile, upload, allocate the results
+        out[shading, preset] = renderer.render(scene, shading=shading, preset=preset)
+    light = type(scene.lights[0]).__name__ if scene.lights else "none"
+    print(json.dumps({"version": glshade.__file__, "lights": light}), flush=True)
+    for line in sys.stdin:
+        case, frames = line.split()
+        shading, preset = CASES[int(case)]
+        t0 = time.perf_counter()
+        for _ in range(int(frames)):
+            renderer.render(scene, shading=shading, preset=preset, out=out[shading, preset])
+        print(time.perf_counter() - t0, flush=True)
+    renderer.release()
+
+
+def main() -> None:
+    default_mat = REPO.parent / "shared" / "data" / "hw3.mat"
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--base", default="main", help="git revision to compare against")
+    parser.add_argument("--mat", type=Path, default=default_mat, help="scene; demo if absent")
+    parser.add_argument("--rounds", type=int, default=16)
+    parser.add_argument("--frames", type=int, default=4)
+    parser.add_argument("--backend", default=None)
+    parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    mat = str(args.mat) if args.mat.is_file() else ""
+    if args.worker:
+        worker(mat, args.backend)
+        return
+
+    with tempfile.TemporaryDirectory(prefix="glshade-base-") as tmp:
+        archive = subprocess.run(
+            ["git", "archive", args.base, "glshade", "shaders"],
+            cwd=REPO,
+            check=True,
+            capture_output=True,
+        ).stdout
+        tar_path = Path(tmp) / "base.tar"
+        tar_path.write_bytes(archive)
+        with tarfile.open(tar_path) as tar:
+            tar.extractall(tmp, filter="data")
+        commit = subprocess.run(
+            ["git", "rev-parse", "--short", args.base], cwd=REPO, capture_output=True, text=True
+        ).stdout.strip()
+        head = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True, text=True
+        ).stdout.strip()
+        versions = {f"base {args.base} ({commit})": tmp, f"this checkout ({head}+)": str(REPO)}
+        argv = [sys.executable, __file__, "--worker", "--mat", str(args.mat)]
+        if args.backend:
+            argv += ["--backend", args.backend]
+        workers = {}
+        for name, path in versions.items():
+            env = dict(os.environ, PYTHONPATH=path)
+            workers[name] = subprocess.Popen(
+                argv, env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True
+            )
+        for name, w in workers.items():
+            assert w.stdout is not None
+            hello = json.loads(w.stdout.readline())
+            if not hello["version"].startswith(versions[name]):  # imported the wrong copy
+                raise RuntimeError(f"{name}: the worker imported {hello['version']}")
+            print(f"{name}: lights {hello['lights']}")
+        print(f"scene: {'the seed duck' if mat else 'the demo scene'}")
+
+        names = list(workers)
+        times: dict[tuple[str, int], list[float]] = {
+            (n, c): [] for n in names for c in range(len(CASES))
+        }
+        for r in range(args.rounds):
+            order = names if r % 2 == 0 else names[::-1]  # A B, B A, ...
+            for case in range(len(CASES)):
+                for name in order:
+                    w = workers[name]
+                    assert w.stdin is not None and w.stdout is not None
+                    w.stdin.write(f"{case} {args.frames}\n")
+                    w.stdin.flush()
+                    times[name, case].append(float(w.stdout.readline()) / args.frames)
+        for w in workers.values():
+            assert w.stdin is not None
+            w.stdin.close()
+            w.wait()
+
+    print(f"\nms per frame over {args.rounds} rounds x {args.frames} frames, interleaved;")
+    print("paired: median over rounds of this/base within a round (cancels load drift)")
+    print(f"{'shading':<10}{'preset':<10}{'med base':>10}{'med this':>10}{'paired':>9}")
+    for case, (shading, preset) in enumerate(CASES):
+        base, this = (times[n, case] for n in names)
+        paired = statistics.median(t / b for b, t in zip(base, this, strict=True))
+        print(
+            f"{shading:<10}{preset:<10}{statistics.median(base) * 1e3:>10.2f}"
+            f"{statistics.median(this) * 1e3:>10.2f}{paired:>9.3f}"
+        )
+    base, this = (
+        [sum(times[n, c][r] for c in range(len(CASES))) for r in range(args.rounds)] for n in names
+    )
+    paired = statistics.median(t / b for b, t in zip(base, this, strict=True))
+    print(
+        f"{'all three':<20}{statistics.median(base) * 1e3:>10.2f}"
+        f"{statistics.median(this) * 1e3:>10.2f}{paired:>9.3f}"
+    )
+
+
+if __name__ == "__main__":
+    main()
