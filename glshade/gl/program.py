@@ -54,19 +54,23 @@ def _resolve(name: str, seen: set[str]) -> str:
 _DIRECTIVE = re.compile(r"^[ \t]*#[ \t]*(ifdef|ifndef|if|elif|else|endif)\b[ \t]*(\w*)")
 
 
+# The light casters' #ifdef groups (SPEC 13): left out of the text where undefined, so
+# a scene's program shows only the light types it holds and a scene of point lights gets
+# exactly the point-light source.
+PRUNED_GROUPS = frozenset({"LIGHT_CASTERS", "NUM_DIRECTIONAL_LIGHTS", "NUM_SPOT_LIGHTS"})
+
+
 def _drop_undefined(text: str, defines: dict[str, Any]) -> str:
-    """Leave out each ``#ifdef NAME`` ... ``#endif`` group whose NAME is neither among
-    ``defines`` nor #define'd in the text: the compiler would skip it anyway, and the
-    source then shows only code that runs (a scene without spot lights shows no spot
-    light code). A group with an #else or #elif of its own is kept whole."""
+    """Leave out each ``#ifdef NAME`` ... ``#endif`` group with NAME in PRUNED_GROUPS but
+    not among ``defines``: the compiler would skip it anyway. A group with an #else or
+    #elif of its own is kept whole."""
     lines = text.split("\n")
     out: list[str] = []
     i = 0
     while i < len(lines):
         m = _DIRECTIVE.match(lines[i])
-        if m and m.group(1) == "ifdef" and m.group(2) not in defines:
-            own = re.compile(rf"^[ \t]*#[ \t]*define[ \t]+{m.group(2)}\b", re.MULTILINE)
-            end = None if own.search(text) else _group_end(lines, i)
+        if m and m.group(1) == "ifdef" and m.group(2) in PRUNED_GROUPS - defines.keys():
+            end = _group_end(lines, i)
             if end is not None:
                 i = end + 1
                 continue
