@@ -25,7 +25,14 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-CASES = [("phong", "standard"), ("gouraud", "standard"), ("phong", "seed")]
+# (shading, preset, rows = cols or None for the scene's own size); the small image makes
+# the per-frame CPU work, where light types could cost something, most of the frame
+CASES = [
+    ("phong", "standard", None),
+    ("gouraud", "standard", None),
+    ("phong", "seed", None),
+    ("phong", "standard", 96),
+]
 
 
 def worker(mat: str, backend: str | None) -> None:
@@ -34,17 +41,19 @@ def worker(mat: str, backend: str | None) -> None:
 
     scene = glshade.load_mat(mat) if mat else glshade.demo_scene()
     renderer = glshade.Renderer(backend=backend)
-    out = {}
-    for shading, preset in CASES:  # compile, upload, allocate the results
-        out[shading, preset] = renderer.render(scene, shading=shading, preset=preset)
+    scenes, out = {}, {}
+    for case, (shading, preset, size) in enumerate(CASES):  # compile, upload, allocate
+        camera = scene.camera if size is None else scene.camera.with_resolution(size, size)
+        scenes[case] = scene.replace(camera=camera)
+        out[case] = renderer.render(scenes[case], shading=shading, preset=preset)
     light = type(scene.lights[0]).__name__ if scene.lights else "none"
     print(json.dumps({"version": glshade.__file__, "lights": light}), flush=True)
     for line in sys.stdin:
         case, frames = line.split()
-        shading, preset = CASES[int(case)]
+        shading, preset, _ = CASES[int(case)]
         t0 = time.perf_counter()
         for _ in range(int(frames)):
-            renderer.render(scene, shading=shading, preset=preset, out=out[shading, preset])
+            renderer.render(scenes[int(case)], shading=shading, preset=preset, out=out[int(case)])
         print(time.perf_counter() - t0, flush=True)
     renderer.release()
 
@@ -119,12 +128,12 @@ def main() -> None:
 
     print(f"\nms per frame over {args.rounds} rounds x {args.frames} frames, interleaved;")
     print("paired: median over rounds of this/base within a round (cancels load drift)")
-    print(f"{'shading':<10}{'preset':<10}{'med base':>10}{'med this':>10}{'paired':>9}")
-    for case, (shading, preset) in enumerate(CASES):
+    print(f"{'shading':<10}{'preset':<10}{'size':<6}{'med base':>10}{'med this':>10}{'paired':>9}")
+    for case, (shading, preset, size) in enumerate(CASES):
         base, this = (times[n, case] for n in names)
         paired = statistics.median(t / b for b, t in zip(base, this, strict=True))
         print(
-            f"{shading:<10}{preset:<10}{statistics.median(base) * 1e3:>10.2f}"
+            f"{shading:<10}{preset:<10}{size or 'scene':<6}{statistics.median(base) * 1e3:>10.2f}"
             f"{statistics.median(this) * 1e3:>10.2f}{paired:>9.3f}"
         )
     base, this = (
@@ -132,7 +141,7 @@ def main() -> None:
     )
     paired = statistics.median(t / b for b, t in zip(base, this, strict=True))
     print(
-        f"{'all three':<20}{statistics.median(base) * 1e3:>10.2f}"
+        f"{'all':<26}{statistics.median(base) * 1e3:>10.2f}"
         f"{statistics.median(this) * 1e3:>10.2f}{paired:>9.3f}"
     )
 

@@ -153,6 +153,21 @@ def test_parity_with_one_light_of_each_type(renderer, shading, preset):
         assert c.covered > 1000
 
 
+@pytest.mark.parametrize("shading", ["flat", "gouraud", "phong"])
+def test_parity_with_posed_objects_under_every_light_type(renderer, shading):
+    """Two objects of different materials (u_ncoeff per object), one of them posed."""
+    base = mixed_scene()
+    v, f = icosphere(2)
+    t = np.radians(30.0)
+    pose = np.eye(4)
+    pose[:3, :3] = [[np.cos(t), -np.sin(t), 0], [np.sin(t), np.cos(t), 0], [0, 0, 1]]
+    pose[:3, 3] = [1.2, 0.5, -0.4]
+    shiny = glshade.Material((0.1, 0.1, 0.2), (0.3, 0.6, 0.5), (0.8, 0.8, 0.8), 40.0)
+    objects = [glshade.Object(base.mesh), glshade.Object(glshade.Mesh(0.5 * v, f), pose, shiny)]
+    scene = base.replace(objects=objects)
+    assert_parity(scene, renderer=renderer, shading=shading, reflection="blinn")
+
+
 @pytest.mark.parametrize("shading", ["gouraud", "phong"])
 def test_every_term_sums_over_lights_of_all_types(renderer, shading):
     """The mixed scene's diffuse + specular is the sum of each light's alone."""
