@@ -13,6 +13,7 @@ lights (SPEC 13) as the arrays of Scene.light_arrays, named as lighting.glsl's u
 from __future__ import annotations
 
 from collections.abc import Iterable
+from typing import Any
 
 import numpy as np
 
@@ -327,11 +328,11 @@ def directional_light(
     N: np.ndarray,
     kd: np.ndarray,
     ks: np.ndarray,
+    D: np.ndarray,
+    I0: np.ndarray,
     *,
     C: np.ndarray,
     ncoeff: float,
-    directional_direction: np.ndarray,
-    directional_intensity: np.ndarray,
     terms: Iterable[str] = ("diffuse", "specular"),
     eps: float = EPS_DISTANCE,
     blinn: bool = False,
@@ -339,10 +340,10 @@ def directional_light(
     """The suns: L = -D at every point, fatt = 1, no distance test. D, I0 (L, 3): (..., 3)."""
     P, N = np.asarray(P, dtype=np.float64), np.asarray(N, dtype=np.float64)
     V, seen = view_vector(P, C, eps)
-    D = np.asarray(directional_direction, dtype=np.float64).reshape(-1, 3)
+    D = np.asarray(D, dtype=np.float64).reshape(-1, 3)
     L = np.broadcast_to(-D, np.broadcast_shapes(P.shape, N.shape)[:-1] + D.shape)
     color = caster_light(N, L, V, seen, kd, ks, ncoeff, terms=terms, blinn=blinn)
-    return np.einsum("...lc,lc->...c", color, np.reshape(directional_intensity, (-1, 3)))
+    return np.einsum("...lc,lc->...c", color, np.reshape(I0, (-1, 3)))
 
 
 def cone_factor(cos_theta: np.ndarray, cos_cone: np.ndarray) -> np.ndarray:
@@ -360,30 +361,28 @@ def spot_light(
     N: np.ndarray,
     kd: np.ndarray,
     ks: np.ndarray,
+    S: np.ndarray,
+    D: np.ndarray,
+    cos_cone: np.ndarray,
+    I0: np.ndarray,
     *,
     C: np.ndarray,
     ncoeff: float,
-    spot_position: np.ndarray,
-    spot_direction: np.ndarray,
-    spot_cos: np.ndarray,
-    spot_intensity: np.ndarray,
     terms: Iterable[str] = ("diffuse", "specular"),
     attenuation: Quadratic = None,
     eps: float = EPS_DISTANCE,
     blinn: bool = False,
 ) -> np.ndarray:
     """The spots: a point light's L and fatt(d), times the cone factor at cos(theta) =
-    (-L).D. S, D, I0 (L, 3), spot_cos (L, 2): (..., 3)."""
+    (-L).D. S, D, I0 (L, 3), cos_cone (L, 2) = cos(inner), cos(outer): (..., 3)."""
     P, N = np.asarray(P, dtype=np.float64), np.asarray(N, dtype=np.float64)
     V, seen = view_vector(P, C, eps)
-    S = np.asarray(spot_position, dtype=np.float64).reshape(-1, 3)
+    S = np.asarray(S, dtype=np.float64).reshape(-1, 3)
     L, d, lit = light_vector(P, S, eps)  # a light at P adds nothing
-    cone = cone_factor(
-        np.einsum("...lj,lj->...l", -L, spot_direction), np.reshape(spot_cos, (-1, 2))
-    )
+    cone = cone_factor(np.einsum("...lj,lj->...l", -L, D), np.reshape(cos_cone, (-1, 2)))
     w = np.where(lit, attenuation_factor(d, attenuation) * cone, 0.0)
     color = caster_light(N, L, V, seen, kd, ks, ncoeff, terms=terms, blinn=blinn)
-    return np.einsum("...l,...lc,lc->...c", w, color, np.reshape(spot_intensity, (-1, 3)))
+    return np.einsum("...l,...lc,lc->...c", w, color, np.reshape(I0, (-1, 3)))
 
 
 def phong_light(
@@ -462,35 +461,15 @@ def phong_light(
         color = color + specular_light(
             P, N, C, ks, ncoeff, S, I0, attenuation=attenuation, eps=eps, blinn=blinn
         )
-    if len(directional_direction) and terms & {"diffuse", "specular"}:
+    lit = terms & {"diffuse", "specular"}
+    view: dict[str, Any] = dict(C=C, ncoeff=ncoeff, terms=terms, eps=eps, blinn=blinn)
+    if len(directional_direction) and lit:
         color = color + directional_light(
-            P,
-            N,
-            kd,
-            ks,
-            directional_direction=directional_direction,
-            directional_intensity=directional_intensity,
-            C=C,
-            ncoeff=ncoeff,
-            terms=terms,
-            eps=eps,
-            blinn=blinn,
+            P, N, kd, ks, directional_direction, directional_intensity, **view
         )
-    if len(spot_position) and terms & {"diffuse", "specular"}:
+    if len(spot_position) and lit:
         color = color + spot_light(
-            P,
-            N,
-            kd,
-            ks,
-            spot_position=spot_position,
-            spot_direction=spot_direction,
-            spot_cos=spot_cos,
-            spot_intensity=spot_intensity,
-            C=C,
-            ncoeff=ncoeff,
-            terms=terms,
-            attenuation=attenuation,
-            eps=eps,
-            blinn=blinn,
-        )
+            P, N, kd, ks, spot_position, spot_direction, spot_cos, spot_intensity,
+            attenuation=attenuation, **view,
+        )  # fmt: skip
     return color
