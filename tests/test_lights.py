@@ -19,8 +19,9 @@ from glshade import lighting
 from glshade.cli import main
 from glshade.demo import icosphere
 from glshade.gl import program as prog
-from glshade.reference import render_reference
-from glshade.scene import RenderOptions
+from glshade.prepare import gouraud_error, prepare_frame
+from glshade.reference import ambiguous_pixels, render_reference
+from glshade.scene import RenderOptions, make_options
 from glshade.testing import assert_parity
 
 KA, KD, KS = (0.1, 0.2, 0.3), np.array([0.5, 0.6, 0.7]), (0.4, 0.4, 0.4)
@@ -166,6 +167,24 @@ def test_parity_with_posed_objects_under_every_light_type(renderer, shading):
     objects = [glshade.Object(base.mesh), glshade.Object(glshade.Mesh(0.5 * v, f), pose, shiny)]
     scene = base.replace(objects=objects)
     assert_parity(scene, renderer=renderer, shading=shading, reflection="blinn")
+
+
+def test_error_budget_under_every_light_type(renderer):
+    """The budget's GPU estimate (estimate.vert) sees the light casters as the NumPy one
+    (prepare.gouraud_error) does, and the hybrid render matches the reference."""
+    scene = mixed_scene(("directional", "spot"))
+    opts = make_options(None, max_error=1 / 255)
+    gl = renderer.render(scene, opts)
+    frame = prepare_frame(scene, opts)
+    (item,), (phong,) = frame.items, gl.info["split"]["phong_faces"]
+    error = gouraud_error(frame, item, opts)
+    mine = np.zeros(len(error), dtype=bool)
+    mine[phong] = True
+    differ = mine != (error > 1 / 255)
+    assert np.all(np.abs(error[differ] - 1 / 255) < 1e-5) and 0 < mine.sum() < len(mine)
+    cpu = render_reference(scene, opts, split=gl.info["split"]["phong_faces"])
+    both = gl.mask & cpu.mask & ~ambiguous_pixels(scene)
+    assert np.abs(gl.color - cpu.color).max(axis=2)[both].max() <= 1e-4
 
 
 @pytest.mark.parametrize("shading", ["gouraud", "phong"])

@@ -670,7 +670,8 @@ class Renderer:
         """estimate.vert specialised like the Phong program, for transform feedback: the
         corner-colour pass or the per-face error pass."""
         est = estimate_options(opts)
-        defines = program_defines(est, len(scene.lights), item.material.per_vertex)
+        n_point, n_directional, n_spot = scene.light_counts
+        defines = program_defines(est, n_point, item.material.per_vertex, n_directional, n_spot)
         defines.update(item_defines(item))
         defines["ESTIMATE_CORNERS"] = corners
         key = tuple(sorted(defines.items()))
