@@ -5,7 +5,9 @@ extracts the base revision's glshade/ and shaders/ (``git archive``) into a temp
 folder and starts two workers, one importing each version, each with its own Renderer on
 the same scene. Rounds alternate between them (A B B A ...) so that both see the same
 machine load; each round renders a few frames into a previous result (render(out=)).
-Prints the median ms per frame of each version and their ratio.
+Prints the median ms per frame of each version and their ratio, and the CPU time of the
+per-frame setup where light types add work (prepare_frame and the program lookup).
+``--base HEAD`` runs the same code twice: the harness's own noise floor.
 
     python scripts/bench_lights.py [--base main] [--mat ../shared/data/hw3.mat]
                                    [--rounds 16] [--frames 4] [--backend egl]
@@ -22,7 +24,10 @@ import sys
 import tarfile
 import tempfile
 import time
+import timeit
 from pathlib import Path
+
+import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
 # (shading, preset, rows = cols or None for the scene's own size); the small image makes
@@ -48,8 +53,18 @@ def worker(mat: str, backend: str | None) -> None:
         out[case] = renderer.render(scenes[case], shading=shading, preset=preset)
     light = type(scene.lights[0]).__name__ if scene.lights else "none"
     print(json.dumps({"version": glshade.__file__, "lights": light}), flush=True)
+    from glshade.prepare import prepare_frame
+
+    options = glshade.RenderOptions()
     for line in sys.stdin:
         case, frames = line.split()
+        if case == "setup":  # the per-frame CPU work light types touch, 100 times a frame
+            t0 = time.perf_counter()
+            for _ in range(100 * int(frames)):
+                prepare_frame(scene, options)
+                renderer.program_for(scene, options)
+            print((time.perf_counter() - t0) / 100, flush=True)
+            continue
         shading, preset, _ = CASES[int(case)]
         t0 = time.perf_counter()
         for _ in range(int(frames)):
@@ -109,12 +124,12 @@ def main() -> None:
         print(f"scene: {'the seed duck' if mat else 'the demo scene'}")
 
         names = list(workers)
-        times: dict[tuple[str, int], list[float]] = {
-            (n, c): [] for n in names for c in range(len(CASES))
+        times: dict[tuple[str, int | str], list[float]] = {
+            (n, c): [] for n in names for c in [*range(len(CASES)), "setup"]
         }
         for r in range(args.rounds):
             order = names if r % 2 == 0 else names[::-1]  # A B, B A, ...
-            for case in range(len(CASES)):
+            for case in [*range(len(CASES)), "setup"]:
                 for name in order:
                     w = workers[name]
                     assert w.stdin is not None and w.stdout is not None
@@ -143,6 +158,35 @@ def main() -> None:
     print(
         f"{'all':<26}{statistics.median(base) * 1e3:>10.2f}"
         f"{statistics.median(this) * 1e3:>10.2f}{paired:>9.3f}"
+    )
+    base, this = (times[n, "setup"] for n in names)
+    paired = statistics.median(t / b for b, t in zip(base, this, strict=True))
+    print(
+        f"\nper-frame CPU setup (prepare_frame + program_for), us: base "
+        f"{statistics.median(base) * 1e6:.1f}, this {statistics.median(this) * 1e6:.1f}, "
+        f"paired {paired:.3f}"
+    )
+    # what this checkout adds to each frame, timed alone in-process: the light-type counts
+    # (once per object's program lookup), the casters' arrays and S, I0 by type
+    import glshade
+
+    scene = glshade.load_mat(mat) if mat else glshade.demo_scene()
+    origin = np.zeros(3)
+    n = 20000
+    added = (
+        min(
+            timeit.repeat(
+                lambda: (scene.light_counts, scene.light_arrays(origin), scene.S, scene.I0),
+                number=n,
+                repeat=5,
+            )
+        )
+        / n
+    )
+    small = statistics.median(times[names[1], len(CASES) - 1])
+    print(
+        f"light-type work per frame (light_counts, light_arrays, S and I0 by type): "
+        f"{added * 1e6:.1f} us = {added / small:.3%} of the {CASES[-1][2]}-pixel frame"
     )
 
 
