@@ -7,7 +7,8 @@ CPU reference renderer and the tests call it. Argument order follows the assignm
 
 Shapes: P, N (..., 3) world space (N unit or zero); S, I0 (L, 3); ka, kd, ks (3,) or
 (..., 3); every function returns (..., 3). Point lights come as S, I0; directional and spot
-lights (SPEC 13) as the arrays of Scene.light_arrays, named as lighting.glsl's uniforms.
+lights (SPEC 13) as the arrays of Scene.light_arrays and spot_S, named as lighting.glsl's
+uniforms.
 """
 
 from __future__ import annotations

@@ -203,7 +203,7 @@ def prepare_frame(scene: Scene, options: RenderOptions, reversed_z: bool = False
     uniforms: dict[str, Any] = {
         "u_ambient_intensity": scene.Ia,
         "u_light_intensity": scene.I0,
-        **{f"u_{k}": v for k, v in scene.light_arrays(origin).items()},  # SPEC 13
+        **{f"u_{k}": v for k, v in scene.light_arrays().items()},  # SPEC 13
         "u_attenuation": options.quadratic,
     }
     items = []
@@ -228,6 +228,7 @@ def prepare_frame(scene: Scene, options: RenderOptions, reversed_z: bool = False
             "u_normal_from_object": normal_from_local.T,
             "u_camera_position": camera.position - origin,
             "u_light_position": scene.S - origin,
+            "u_spot_position": scene.spot_S - origin,  # SPEC 13
             "u_eps_distance": EPS_DISTANCE_REL * size,
             "u_ncoeff": material.ncoeff,
             "u_ka": material.ka,
@@ -267,6 +268,7 @@ def lighting_arguments(frame: Frame, item: DrawItem, options: RenderOptions) -> 
         attenuation=u["u_attenuation"],
         eps=o["u_eps_distance"],
         blinn=options.reflection == "blinn",
+        spot_position=o["u_spot_position"],
         **{k[2:]: v for k, v in u.items() if k.startswith(("u_directional_", "u_spot_"))},
     )
 

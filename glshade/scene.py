@@ -397,10 +397,16 @@ class Scene:
         points = self.lights_of(PointLight)
         return np.array([light.intensity for light in points]).reshape(-1, 3)
 
-    def light_arrays(self, origin: Any = (0.0, 0.0, 0.0)) -> dict[str, np.ndarray]:
-        """The directional and spot lights' arrays (SPEC 13), named as the shaders'
-        uniforms without ``u_``; only the types the scene holds. Positions are relative
-        to ``origin``; directions unit; spot_cos (Ls, 2) is cos(inner), cos(outer)."""
+    @property
+    def spot_S(self) -> np.ndarray:
+        """(Ls, 3) spot light positions."""
+        spots = self.lights_of(SpotLight)
+        return np.array([light.position for light in spots]).reshape(-1, 3)
+
+    def light_arrays(self) -> dict[str, np.ndarray]:
+        """The directional and spot lights' arrays but positions (SPEC 13; positions are
+        ``spot_S``), named as the shaders' uniforms without ``u_``, only for the types the
+        scene holds: directions unit, spot_cos (Ls, 2) = cos(inner), cos(outer)."""
         out: dict[str, np.ndarray] = {}
         suns = self.lights_of(DirectionalLight)
         if suns:
@@ -408,7 +414,6 @@ class Scene:
             out["directional_intensity"] = np.array([light.intensity for light in suns])
         spots = self.lights_of(SpotLight)
         if spots:
-            out["spot_position"] = np.array([light.position for light in spots]) - origin
             out["spot_direction"] = np.array([light.direction for light in spots])
             out["spot_cos"] = np.array([light.cos_cone for light in spots])
             out["spot_intensity"] = np.array([light.intensity for light in spots])

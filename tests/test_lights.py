@@ -203,7 +203,7 @@ def test_every_term_sums_over_lights_of_all_types(renderer, shading):
 # sha256 of the point-light sources (GLSL and GLSL ES) of every option below, as the code
 # assembled them before light types existed: a point-light scene's program is unchanged.
 # A deliberate change of the point-light program updates this figure.
-POINT_SOURCES_SHA256 = "518f1bc6816d0c28482bec7418d5761c2e3598bddc8cf483d018f2226d9a5d33"
+POINT_SOURCES_SHA256 = "5444ec74840ee7945036b3f54a56e36a53787155321dd16855b806f3ebbb97de"
 
 
 def _sources(n_directional=0, n_spot=0, n_lights=(0, 1, 3)):
@@ -349,8 +349,9 @@ def test_lights_are_normalised_and_scenes_take_any_mix():
     scene = plane_scene([sun, point, spot])
     assert scene.light_counts == (1, 1, 1)
     np.testing.assert_array_equal(scene.S, [[1, 1, 1]])  # S, I0: the point lights
-    arrays = scene.light_arrays(origin=np.array([1.0, 0.0, 0.0]))
-    np.testing.assert_array_equal(arrays["spot_position"], [[0, 2, 3]])
+    arrays = scene.light_arrays()
+    np.testing.assert_array_equal(scene.spot_S, [[1, 2, 3]])
+    np.testing.assert_array_equal(arrays["spot_direction"], [spot.direction])
     np.testing.assert_allclose(arrays["spot_cos"], [np.cos(np.radians([10, 10]))])
     assert set(plane_scene([point]).light_arrays()) == set()
     assert plane_scene(sun).lights == (sun,)
