@@ -338,7 +338,35 @@ def directional_light(
     eps: float = EPS_DISTANCE,
     blinn: bool = False,
 ) -> np.ndarray:
-    """The suns: L = -D at every point, fatt = 1, no distance test. D, I0 (L, 3): (..., 3)."""
+    """The suns of SPEC 13: L = -D at every point, fatt = 1, no distance test, (..., 3).
+
+    Parameters
+    ----------
+    P : (..., 3) float
+        Surface points, world space.
+    N : (..., 3) float
+        Unit normals at P, world space; a zero normal gets no light.
+    kd, ks : (3,) or (..., 3) float
+        Diffuse and specular reflectance.
+    D : (L, 3) float
+        Unit directions the light travels, world space.
+    I0 : (L, 3) float
+        Light intensities (RGB).
+    C, ncoeff, terms, eps, blinn
+        As for phong_light; terms picks "diffuse" and "specular".
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3), unclamped.
+
+    Examples
+    --------
+    >>> directional_light(np.zeros(3), np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.5, 0.0]),
+    ...                   np.zeros(3), np.array([[0.0, -0.6, -0.8]]), np.ones((1, 3)),
+    ...                   C=np.array([0.0, 0.0, 5.0]), ncoeff=1.0)
+    array([0.8, 0.4, 0. ])
+    """
     P, N = np.asarray(P, dtype=np.float64), np.asarray(N, dtype=np.float64)
     V, seen = view_vector(P, C, eps)
     D = np.asarray(D, dtype=np.float64).reshape(-1, 3)
@@ -348,8 +376,27 @@ def directional_light(
 
 
 def cone_factor(cos_theta: np.ndarray, cos_cone: np.ndarray) -> np.ndarray:
-    """clamp((cos(theta) - cos(outer)) / (cos(inner) - cos(outer)), 0, 1) for cos_theta
-    (..., L) and cos_cone (L, 2) = cos(inner), cos(outer); inner == outer is a hard edge."""
+    """The spot cone factor clamp((cos(theta) - cos(outer)) / (cos(inner) - cos(outer)), 0, 1).
+
+    Parameters
+    ----------
+    cos_theta : (..., L) float
+        cos of the angle between each light's axis and the way to the point, (-L).D.
+    cos_cone : (L, 2) float
+        cos(inner), cos(outer) per light; inner == outer is a hard edge at the outer cone.
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., L) in [0, 1]: 1 inside the inner cone, 0 outside the outer.
+
+    Examples
+    --------
+    >>> cone_factor(np.array([[1.0], [0.9], [0.5]]), np.array([[0.95, 0.85]]))
+    array([[1. ],
+           [0.5],
+           [0. ]])
+    """
     cos_inner, cos_outer = cos_cone[:, 0], cos_cone[:, 1]
     band = cos_inner - cos_outer
     hard = np.where(cos_theta >= cos_outer, 1.0, 0.0)
@@ -374,8 +421,40 @@ def spot_light(
     eps: float = EPS_DISTANCE,
     blinn: bool = False,
 ) -> np.ndarray:
-    """The spots: a point light's L and fatt(d), times the cone factor at cos(theta) =
-    (-L).D. S, D, I0 (L, 3), cos_cone (L, 2) = cos(inner), cos(outer): (..., 3)."""
+    """The spots of SPEC 13: a point light's L and fatt(d) times the cone factor, (..., 3).
+
+    Parameters
+    ----------
+    P : (..., 3) float
+        Surface points, world space.
+    N : (..., 3) float
+        Unit normals at P, world space; a zero normal gets no light.
+    kd, ks : (3,) or (..., 3) float
+        Diffuse and specular reflectance.
+    S : (L, 3) float
+        Light positions, world space.
+    D : (L, 3) float
+        Unit cone axes, world space.
+    cos_cone : (L, 2) float
+        cos(inner), cos(outer) per light (see cone_factor).
+    I0 : (L, 3) float
+        Light intensities (RGB).
+    C, ncoeff, terms, attenuation, eps, blinn
+        As for phong_light; terms picks "diffuse" and "specular".
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3), unclamped.
+
+    Examples
+    --------
+    >>> spot_light(np.zeros(3), np.array([0.0, 0.0, 1.0]), np.ones(3), np.zeros(3),
+    ...            np.array([[0.0, 0.0, 2.0]]), np.array([[0.0, 0.0, -1.0]]),
+    ...            np.array([[0.9, 0.8]]), np.ones((1, 3)), C=np.array([0.0, 3.0, 3.0]),
+    ...            ncoeff=1.0, terms=("diffuse",))
+    array([1., 1., 1.])
+    """
     P, N = np.asarray(P, dtype=np.float64), np.asarray(N, dtype=np.float64)
     V, seen = view_vector(P, C, eps)
     S = np.asarray(S, dtype=np.float64).reshape(-1, 3)
