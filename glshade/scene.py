@@ -7,6 +7,7 @@ Renderer may cache GPU buffers by object identity. Symbols follow SPEC section 1
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -132,12 +133,13 @@ class Mesh:
                 self, "normals", as_float_array(self.normals, "normals", (len(v), 3))
             )
 
-    @property
+    @functools.cached_property
     def bounds(self) -> np.ndarray:
-        """(2, 3) axis-aligned box [min, max]; zeros for an empty mesh."""
+        """(2, 3) axis-aligned box [min, max]; zeros for an empty mesh (computed once:
+        a Mesh is immutable)."""
         if len(self.vertices) == 0:
-            return np.zeros((2, 3))
-        return np.stack([self.vertices.min(axis=0), self.vertices.max(axis=0)])
+            return frozen(np.zeros((2, 3)))
+        return frozen(np.stack([self.vertices.min(axis=0), self.vertices.max(axis=0)]))
 
 
 def _as_intensity(value: Any) -> np.ndarray:
