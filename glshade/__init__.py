@@ -10,6 +10,7 @@ from .demo import default_lights, demo_scene, make_scene
 from .gl import GLContextError, Renderer
 from .image import Image
 from .io import load_mat, load_mesh
+from .model import ShadingModel
 from .normals import vertex_normals
 from .reference import render_reference
 from .scene import Camera, Material, Mesh, Object, PointLight, RenderOptions, Scene
@@ -28,6 +29,7 @@ __all__ = [
     "RenderOptions",
     "Renderer",
     "Scene",
+    "ShadingModel",
     "camera",
     "compare",
     "default_lights",

@@ -32,14 +32,14 @@ def test_an_include_is_pulled_in_once_and_a_missing_one_is_an_error(tmp_path, mo
     )
     (tmp_path / "bad.vert").write_text('#version 330 core\n#include "nope.glsl"\n')
     monkeypatch.setattr(prog, "shader_dir", lambda: tmp_path)
-    prog._read.cache_clear()
+    prog._read_file.cache_clear()
     try:
         src = prog.assemble("main.vert")
         assert src.count("body_of_lighting") == 1 and "already included" in src
         with pytest.raises(FileNotFoundError, match="nope.glsl"):
             prog.assemble("bad.vert")
     finally:
-        prog._read.cache_clear()
+        prog._read_file.cache_clear()
 
 
 def test_program_models_only_what_the_scene_needs():

@@ -5,21 +5,40 @@ Shaders are package files (shaders/ in the source tree, glshade/shaders in the w
 string); specialisation lines ``#define NAME value`` go right after ``#version``, never
 substituted into the text (three.js, pyrender). ``program_defines`` decides which
 variant a scene needs, so the GLSL that runs models only that scene.
+
+Compiled sources carry ``#line`` directives, one source-string number per file, so a
+compile error names its file and line (``lighting.glsl:81(5): error: ...``); a
+ShadingModel (glshade.model) replaces lighting.glsl with the user's functions, whose
+lines keep the user's file and numbering. Programs are cached by the hash of their
+assembled source, so an edited file is compiled afresh.
 """
 
 from __future__ import annotations
 
+import hashlib
 import re
 from functools import cache
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 if TYPE_CHECKING:
     import moderngl
 
     from ..scene import RenderOptions
 
-_INCLUDE = re.compile(r'^[ \t]*#[ \t]*include[ \t]+"([^"]+)"[ \t]*$', re.MULTILINE)
+_INCLUDE = re.compile(r'^[ \t]*#[ \t]*include[ \t]+"([^"]+)"[ \t]*$')
+_LINE = re.compile(r'^#line (\d+) "([^"]+)"$')  # a symbolic #line: file name, not number
+
+
+class LightingSource(Protocol):
+    """What assembly needs of a shading model: the text that replaces lighting.glsl,
+    with symbolic ``#line N "file"`` directives where its lines come from."""
+
+    def lighting_source(self) -> str: ...
+
+
+class ShaderCompileError(RuntimeError):
+    """A GLSL compile or link error; the message names the user's file and line."""
 
 
 def shader_dir() -> Path:
@@ -31,40 +50,117 @@ def shader_dir() -> Path:
     raise FileNotFoundError(f"glshade shaders not found next to {here}")
 
 
-@cache
 def _read(name: str) -> str:
     path = shader_dir() / name
     if not path.is_file():
         raise FileNotFoundError(f"shader file {name!r} not found in {shader_dir()}")
+    stat = path.stat()
+    return _read_file(path, stat.st_mtime_ns, stat.st_size)  # an edited file is read anew
+
+
+@cache
+def _read_file(path: Path, mtime_ns: int, size: int) -> str:
     return path.read_text()
 
 
-def _resolve(name: str, seen: set[str]) -> str:
-    def include(match: re.Match[str]) -> str:
+def _resolve(name: str, seen: set[str], model: LightingSource | None) -> list[str]:
+    """The lines of ``name`` with its includes pulled in, each file opened by a symbolic
+    ``#line 1 "file"`` and the includer's numbering restored after it."""
+    text = model.lighting_source() if model is not None and name == "lighting.glsl" else None
+    out: list[str] = []
+    for number, line in enumerate((text or _read(name)).split("\n"), start=1):
+        match = _INCLUDE.match(line)
+        if match is None:
+            out.append(line)
+            continue
         target = match.group(1)
         if target in seen:
-            return f"// {target} already included"
+            out.append(f"// {target} already included")
+            continue
         seen.add(target)
-        body = _resolve(target, seen)
-        return f"// begin {target}\n{body.rstrip()}\n// end {target}"
+        body = _resolve(target, seen, model)
+        while body and not body[-1].strip():
+            body.pop()
+        out += [f"// begin {target}", f'#line 1 "{target}"', *body, f"// end {target}"]
+        out.append(f'#line {number + 1} "{name}"')
+    return out
 
-    return _INCLUDE.sub(include, _read(name))
 
-
-def assemble(name: str, defines: dict[str, Any] | None = None, es: bool = False) -> str:
-    """The full GLSL of shader file ``name``: includes resolved, defines after #version.
+def assemble(
+    name: str,
+    defines: dict[str, Any] | None = None,
+    es: bool = False,
+    model: LightingSource | None = None,
+) -> str:
+    """The full GLSL of shader file ``name``: includes resolved, defines after #version,
+    without #line directives (the text to read; ``assemble_mapped`` gives the one that is
+    compiled).
 
     es: emit GLSL ES 3.00 (WebGL2) instead: the same text under ``#version 300 es`` with
-    high float precision.
+    high float precision. model: a ShadingModel whose functions replace lighting.glsl's.
     """
-    text = _resolve(name, {name})
-    lines = text.split("\n")
+    lines = _assembled(name, defines, es, model)
+    return "\n".join(line for line in lines if not _LINE.match(line))
+
+
+def assemble_mapped(
+    name: str,
+    defines: dict[str, Any] | None = None,
+    es: bool = False,
+    model: LightingSource | None = None,
+) -> tuple[str, tuple[str, ...]]:
+    """The GLSL that is compiled, with ``#line`` directives, and the file of each number.
+
+    File k's line n is numbered k * LINE_BLOCK + n, source string k: Mesa 22.3 reports
+    source 0 for some errors of other strings, but always the right line, so map_log
+    reads the file from the line number."""
+    files: list[str] = []
+    out = []
+    for line in _assembled(name, defines, es, model):
+        match = _LINE.match(line)
+        if match is not None:
+            file = match.group(2)
+            if file not in files:
+                files.append(file)
+            number = files.index(file)
+            line = f"#line {number * LINE_BLOCK + int(match.group(1))} {number}"
+        out.append(line)
+    return "\n".join(out), tuple(files)
+
+
+def _assembled(
+    name: str, defines: dict[str, Any] | None, es: bool, model: LightingSource | None
+) -> list[str]:
+    lines = _resolve(name, {name}, model)
     if not lines[0].startswith("#version"):
         raise ValueError(f"shader {name!r} must start with a #version line")
     head = [f"#define {k} {_glsl_value(v)}" for k, v in sorted((defines or {}).items())]
+    start = f'#line 2 "{name}"'
     if es:
-        return "\n".join(["#version 300 es", *head, "precision highp float;", *lines[1:]])
-    return "\n".join([lines[0], *head, *lines[1:]])
+        return ["#version 300 es", *head, "precision highp float;", start, *lines[1:]]
+    return [lines[0], *head, start, *lines[1:]]
+
+
+LINE_BLOCK = 10000  # line numbers per file in compiled sources (see assemble_mapped)
+_MESA_LOCATION = re.compile(r"\b(\d+):(\d+)\((\d+)\)")  # Mesa: 0:12(5)
+_ANGLE_LOCATION = re.compile(r"\b(ERROR|WARNING): (\d+):(\d+):")  # ANGLE, glslang
+
+
+def source_line(line: int, files: tuple[str, ...]) -> tuple[str, int]:
+    """(file, line in that file) of a line number of a compiled source."""
+    number, line_in_file = divmod(line, LINE_BLOCK)
+    return (files[number] if number < len(files) else "?"), line_in_file
+
+
+def map_log(log: str, files: tuple[str, ...]) -> str:
+    """A compiler's log with each SOURCE:LINE replaced by FILE:LINE."""
+
+    def where(line: str) -> str:
+        file, n = source_line(int(line), files)
+        return f"{file}:{n}"
+
+    log = _MESA_LOCATION.sub(lambda m: f"{where(m[2])}({m[3]})", log)
+    return _ANGLE_LOCATION.sub(lambda m: f"{m[1]}: {where(m[3])}:", log)
 
 
 def _glsl_value(v: Any) -> str:
@@ -102,29 +198,45 @@ def shader_files(options: RenderOptions) -> tuple[str, str]:
 
 
 def shader_sources(
-    options: RenderOptions, n_lights: int, per_vertex_material: bool, es: bool = False
+    options: RenderOptions,
+    n_lights: int,
+    per_vertex_material: bool,
+    es: bool = False,
+    model: LightingSource | None = None,
 ) -> tuple[str, str]:
     """The exact (vertex, fragment) GLSL that runs for these options (es: GLSL ES 3.00)."""
     defines = program_defines(options, n_lights, per_vertex_material)
     vert, frag = shader_files(options)
-    return assemble(vert, defines, es), assemble(frag, defines, es)
+    return assemble(vert, defines, es, model), assemble(frag, defines, es, model)
 
 
 class ProgramCache:
-    """Programs of one context, cached by (files, defines)."""
+    """Programs of one context, cached by the hash of their assembled source."""
 
     def __init__(self, ctx: moderngl.Context) -> None:
         self.ctx = ctx
-        self._programs: dict[tuple[Any, ...], moderngl.Program] = {}
+        self._programs: dict[str, moderngl.Program] = {}
 
-    def get(self, files: tuple[str, str], defines: dict[str, Any]) -> moderngl.Program:
-        key = (files, tuple(sorted(defines.items())))
+    def get(
+        self,
+        files: tuple[str, str],
+        defines: dict[str, Any],
+        model: LightingSource | None = None,
+    ) -> moderngl.Program:
+        import moderngl
+
+        vert, vert_files = assemble_mapped(files[0], defines, model=model)
+        frag, frag_files = assemble_mapped(files[1], defines, model=model)
+        key = hashlib.sha256(f"{vert}\0{frag}".encode()).hexdigest()
         program = self._programs.get(key)
         if program is None:
-            program = self.ctx.program(
-                vertex_shader=assemble(files[0], defines),
-                fragment_shader=assemble(files[1], defines),
-            )
+            try:
+                program = self.ctx.program(vertex_shader=vert, fragment_shader=frag)
+            except moderngl.Error as exc:
+                message = str(exc)
+                stage = "fragment_shader" in message and "vertex_shader" not in message
+                mapped = map_log(message, frag_files if stage else vert_files)
+                raise ShaderCompileError(mapped) from None
             self._programs[key] = program
         return program
 

@@ -437,9 +437,11 @@ class Renderer:
         options: RenderOptions,
         material: Material | None = None,
         extra: dict[str, int] | None = None,
+        model: Any = None,
     ) -> moderngl.Program:
         """The (cached) program specialised to this scene, these options and one object's
-        material (default: the first object's) and defines (prepare.item_defines)."""
+        material (default: the first object's) and defines (prepare.item_defines); model:
+        a glshade.ShadingModel whose GLSL replaces lighting.glsl's functions."""
         if material is None:
             material = scene.items[0].material if scene.items else Material()
         assert material is not None
@@ -447,7 +449,7 @@ class Renderer:
         defines.update(output_defines(options.outputs))
         defines.update(extra or {})
         self.make_current()
-        return self.programs.get(shader_files(options), defines)
+        return self.programs.get(shader_files(options), defines, model)
 
     def render(
         self,
@@ -455,12 +457,14 @@ class Renderer:
         options: RenderOptions | None = None,
         *,
         out: Image | None = None,
+        model: Any = None,
         **kwargs: Any,
     ) -> Image:
         """Render ``scene``; keyword arguments are RenderOptions fields.
 
         out: an Image this renderer returned before, of the same size, to render into:
         its arrays are overwritten and no new ones are allocated (for loops of frames).
+        model: a glshade.ShadingModel, the user's GLSL lighting in place of glshade's.
         """
         t0 = time.perf_counter()
         opts = requested = self._begin(scene, options, kwargs)
@@ -469,10 +473,10 @@ class Renderer:
         if opts.outputs and opts.samples > 1:
             # never a blend: the extras come from a one-sample pass (the pixel centre)
             one = dataclasses.replace(opts, samples=1)
-            target = self._draw(scene, one, "f4")
+            target = self._draw(scene, one, "f4", model)
             extras = {name: target.read_extra(name) for name in sorted(one.outputs)}
             opts = dataclasses.replace(opts, outputs=frozenset())
-        target = self._draw(scene, opts, "f4")
+        target = self._draw(scene, opts, "f4", model)
         extras.update({name: target.read_extra(name) for name in sorted(opts.outputs)})
         top_down = self._read(target, 4, np.float32, into)
         depth = top_down[:, :, 3]
@@ -543,7 +547,7 @@ class Renderer:
             raise RuntimeError(f"OpenGL error after rendering: {error}")
         return raw[::-1]  # GL's first row is the bottom, ours the top
 
-    def _draw(self, scene: Scene, opts: RenderOptions, dtype: str) -> _Target:
+    def _draw(self, scene: Scene, opts: RenderOptions, dtype: str, model: Any = None) -> _Target:
         camera = scene.camera
         outputs = tuple(name for name in OUTPUTS if name in opts.outputs)
         target = self._framebuffer(camera.rows, camera.cols, dtype, opts.samples, outputs)
@@ -574,7 +578,7 @@ class Renderer:
                     if shading == opts.shading
                     else make_options(opts, shading=shading, max_error=None)
                 )
-                program = self.program_for(scene, o, item.material, item_defines(item))
+                program = self.program_for(scene, o, item.material, item_defines(item), model)
                 # objects may share a mesh (and its buffers): dynamic index buffers are the
                 # item's own
                 role = f"{shading}#{n}" if (painter or faces is not None) else None

@@ -156,6 +156,7 @@ def render_reference(
     options: RenderOptions | None = None,
     *,
     split: list[np.ndarray] | None = None,
+    model: Any = None,
     **kwargs: Any,
 ) -> Image:
     """Render ``scene`` on the CPU; the same arguments and result as glshade.render
@@ -165,6 +166,7 @@ def render_reference(
     with Phong, as the GPU's ``Image.info['split']['phong_faces']`` reports them; by
     default the reference estimates its own (prepare.gouraud_error, float64), which can
     differ from the GPU's float32 estimate on faces within rounding of the budget.
+    model: a glshade.ShadingModel whose NumPy functions replace glshade.lighting's.
     """
     if not isinstance(scene, Scene):
         raise ValueError("scene: expected a glshade.Scene")
@@ -221,7 +223,10 @@ def render_reference(
                 if shading == opts.shading
                 else make_options(opts, shading=shading, max_error=None)
             )
-            rgb, normal = _shade(corners[n], item, args, o, kind, local_all[here], coeff[here])
+            shading = lighting if model is None else model.numpy_lighting  # a ShadingModel's
+            rgb, normal = _shade(
+                corners[n], item, args, o, kind, local_all[here], coeff[here], shading
+            )
             color[pixel[here]] = rgb
             if "object_id" in extras:
                 extras["object_id"][pixel[here]] = item.index
@@ -287,11 +292,13 @@ def _shade(
     kind: str,
     tri: np.ndarray,
     coeff: np.ndarray,
+    lighting: Any = lighting,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Colours (P, 3) of one object's visible fragments, and the normals shading used.
 
     corner: the object's (T, 3, k) attributes in world space; tri: (P,) its faces;
-    coeff: (P, 3) each fragment's weights over its face's corners.
+    coeff: (P, 3) each fragment's weights over its face's corners; lighting:
+    glshade.lighting or a shading model's NumPy functions (model.numpy_lighting).
     """
     uniform = {k: getattr(item.material, k) for k in ("ka", "kd", "ks")}
     lighting_point = "in_centroid" if "in_centroid" in corner else "in_position"

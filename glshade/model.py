@@ -1,0 +1,262 @@
+"""Shading models as data (SPEC section 12): users' GLSL lighting with its NumPy mirror.
+
+A ShadingModel holds GLSL functions with the signatures of ``shaders/lighting.glsl``
+(all of them, or some, such as only ``specular_light``) and the NumPy functions they
+should match (by default glshade's own ``glshade.lighting``). ``render(..., model=m)``
+compiles the user's functions in place of glshade's, and ``render_reference(...,
+model=m)`` shades with the NumPy functions; flat, Gouraud and Phong all run them, because
+all three call the same lighting.
+
+    model = glshade.ShadingModel.from_file("my_lighting.glsl", functions=["specular_light"])
+    image = glshade.render(scene, model=model)
+
+The file is read again at each compile, so an edited file is picked up by a live
+Renderer. Splicing: each chosen function of the user's file replaces glshade's definition
+of the same name, and the file's own helper functions (names lighting.glsl does not
+define) go in before the first of them; the rest of the file (uniforms, constants) is
+glshade's. ``#line`` directives keep the user's file name and line numbers, so compile
+errors point at them.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import lighting
+
+__all__ = ["LIGHTING_FUNCTIONS", "TERM_FUNCTIONS", "NumpyLighting", "ShadingModel"]
+
+LIGHTING_FUNCTIONS = (
+    "safe_normalize",
+    "attenuation_factor",
+    "phong_factor",
+    "ambient_light",
+    "light_vector",
+    "diffuse_light",
+    "specular_light",
+    "phong_light",
+)
+TERM_FUNCTIONS = ("ambient_light", "diffuse_light", "specular_light")  # SPEC section 12
+_NOT_TYPES = {"return", "uniform", "const", "in", "out", "else", "if", "for", "while", "layout"}
+_SIGNATURE = re.compile(r"(\w+)\s+(\w+)\s*\(")
+
+
+def _blank_comments(text: str) -> str:
+    """``text`` with comments replaced by spaces (newlines kept), so offsets still match."""
+    return re.sub(
+        r"//[^\n]*|/\*.*?\*/", lambda m: re.sub(r"[^\n]", " ", m[0]), text, flags=re.DOTALL
+    )
+
+
+def function_spans(text: str) -> dict[str, tuple[int, int]]:
+    """Top-level function definitions of GLSL ``text``: name -> (first, last) line, 0-based.
+
+    A definition starts at a line-leading ``type name(`` outside any braces and ends at its
+    matching ``}`` (the end of the text when a brace is missing).
+    """
+    code = _blank_comments(text)
+    line_of = np.cumsum([0] + [c == "\n" for c in code])
+    spans: dict[str, tuple[int, int]] = {}
+    depth, i = 0, 0
+    while i < len(code):
+        c = code[i]
+        if c == "{":
+            depth += 1
+        elif c == "}":
+            depth -= 1
+        elif depth == 0 and (i == 0 or code[i - 1] == "\n"):
+            k = i
+            while k < len(code) and code[k] in " \t":
+                k += 1
+            m = _SIGNATURE.match(code, k)
+            if m and m[1] not in _NOT_TYPES:
+                body = re.compile(r"[;{]").search(code, m.end())
+                if body and body[0] == "{":
+                    j, level = body.start(), 0
+                    while j < len(code):
+                        level += {"{": 1, "}": -1}.get(code[j], 0)
+                        if level == 0:
+                            break
+                        j += 1
+                    spans[m[2]] = (int(line_of[i]), int(line_of[min(j, len(code) - 1)]))
+                    i = j + 1
+                    continue
+        i += 1
+    return spans
+
+
+class NumpyLighting:
+    """glshade.lighting with some functions replaced; ``phong_light`` adds up the
+    (replaced) term functions as glshade.lighting.phong_light does."""
+
+    def __init__(self, overrides: Mapping[str, Callable[..., Any]] | None = None) -> None:
+        overrides = dict(overrides or {})
+        for name in overrides:
+            if name not in LIGHTING_FUNCTIONS:
+                raise ValueError(
+                    f"numpy: {name!r} is not a lighting function ({', '.join(LIGHTING_FUNCTIONS)})"
+                )
+        self.overrides = overrides
+        self.safe_normalize = overrides.get("safe_normalize", lighting.safe_normalize)
+        self.ambient_light = overrides.get("ambient_light", lighting.ambient_light)
+        self.diffuse_light = overrides.get("diffuse_light", lighting.diffuse_light)
+        self.specular_light = overrides.get("specular_light", lighting.specular_light)
+        if "phong_light" in overrides:
+            self.phong_light = overrides["phong_light"]  # type: ignore[method-assign]
+
+    def phong_light(
+        self,
+        P: np.ndarray,
+        N: np.ndarray,
+        ka: np.ndarray,
+        kd: np.ndarray,
+        ks: np.ndarray,
+        *,
+        Ia: np.ndarray,
+        C: np.ndarray,
+        ncoeff: float,
+        S: np.ndarray,
+        I0: np.ndarray,
+        terms: Iterable[str] = ("ambient", "diffuse", "specular"),
+        **keywords: Any,
+    ) -> np.ndarray:
+        """ambient + diffuse + specular (the terms asked for), unclamped: (..., 3)."""
+        terms = set(terms)
+        P = np.asarray(P, dtype=np.float64)
+        color = np.zeros(np.broadcast_shapes(P.shape, np.shape(N)))
+        if "ambient" in terms:
+            color = color + self.ambient_light(ka, Ia)
+        if len(S) and "diffuse" in terms:
+            kw = {k: v for k, v in keywords.items() if k != "blinn"}
+            color = color + self.diffuse_light(P, N, kd, S, I0, **kw)
+        if len(S) and "specular" in terms:
+            color = color + self.specular_light(P, N, C, ks, ncoeff, S, I0, **keywords)
+        return color
+
+
+@dataclass(frozen=True, eq=False)
+class ShadingModel:
+    """GLSL lighting functions (a file or a string) and the NumPy functions they mirror.
+
+    path / text: the GLSL, a file (read again at each use) or a string named ``name``.
+    functions: which of the file's functions replace glshade's (default: every function
+    of lighting.glsl the file defines). numpy: NumPy functions replacing
+    glshade.lighting's of the same name (default: none, glshade's own model).
+    """
+
+    path: Path | None = None
+    text: str | None = None
+    name: str = "lighting.glsl"
+    functions: tuple[str, ...] | None = None
+    numpy: Mapping[str, Callable[..., Any]] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if (self.path is None) == (self.text is None):
+            raise ValueError("path: give a GLSL file or text, exactly one of them")
+        if self.functions is not None:
+            bad = [f for f in self.functions if f not in LIGHTING_FUNCTIONS]
+            if bad:
+                raise ValueError(
+                    f"functions: {', '.join(bad)} not in lighting.glsl "
+                    f"({', '.join(LIGHTING_FUNCTIONS)})"
+                )
+        object.__setattr__(self, "numpy_lighting", NumpyLighting(self.numpy))
+
+    numpy_lighting: NumpyLighting = field(init=False, repr=False)
+
+    @classmethod
+    def from_file(
+        cls,
+        path: str | Path,
+        functions: Iterable[str] | None = None,
+        numpy: Mapping[str, Callable[..., Any]] | None = None,
+    ) -> ShadingModel:
+        path = Path(path)
+        if not path.is_file():
+            raise ValueError(f"path: no such GLSL file: {path}")
+        return cls(
+            path=path,
+            name=str(path),
+            functions=None if functions is None else tuple(functions),
+            numpy=dict(numpy or {}),
+        )
+
+    @classmethod
+    def from_source(
+        cls,
+        text: str,
+        name: str = "user.glsl",
+        functions: Iterable[str] | None = None,
+        numpy: Mapping[str, Callable[..., Any]] | None = None,
+    ) -> ShadingModel:
+        return cls(
+            text=text,
+            name=name,
+            functions=None if functions is None else tuple(functions),
+            numpy=dict(numpy or {}),
+        )
+
+    def replace(self, **changes: Any) -> ShadingModel:
+        fields = {k: getattr(self, k) for k in ("path", "text", "name", "functions", "numpy")}
+        fields.update(changes)
+        return ShadingModel(**fields)
+
+    def source(self) -> str:
+        """The user's GLSL as it is now (a file is read again)."""
+        return self.path.read_text() if self.path is not None else str(self.text)
+
+    def chosen(self, text: str | None = None) -> tuple[str, ...]:
+        """The functions taken from the user's GLSL, in lighting.glsl's order."""
+        spans = function_spans(self.source() if text is None else text)
+        if self.functions is not None:
+            missing = [f for f in self.functions if f not in spans]
+            if missing:
+                raise ValueError(f"functions: {', '.join(missing)} not defined in {self.name}")
+            return tuple(f for f in LIGHTING_FUNCTIONS if f in self.functions)
+        chosen = tuple(f for f in LIGHTING_FUNCTIONS if f in spans)
+        if not chosen:
+            raise ValueError(
+                f"path: {self.name} defines none of lighting.glsl's functions "
+                f"({', '.join(LIGHTING_FUNCTIONS)})"
+            )
+        return chosen
+
+    def lighting_source(self) -> str:
+        """lighting.glsl with the chosen functions (and the file's helpers) spliced in,
+        with symbolic ``#line N "file"`` directives (glshade.gl.program numbers them)."""
+        from .gl.program import _read
+
+        base = _read("lighting.glsl")
+        user = self.source()
+        chosen = self.chosen(user)
+        base_spans, user_spans = function_spans(base), function_spans(user)
+        base_lines, user_lines = base.split("\n"), user.split("\n")
+        helpers = [n for n in user_spans if n not in base_spans]
+
+        def chunk(name: str) -> list[str]:
+            first, last = user_spans[name]
+            return [f'#line {first + 1} "{self.name}"', *user_lines[first : last + 1]]
+
+        replace = {base_spans[n][0]: (base_spans[n][1], n) for n in chosen}
+        out: list[str] = []
+        i, helpers_done = 0, False
+        while i < len(base_lines):
+            if i not in replace:
+                out.append(base_lines[i])
+                i += 1
+                continue
+            last, name = replace[i]
+            if not helpers_done:
+                for helper in helpers:
+                    out += chunk(helper)
+                helpers_done = True
+            out += chunk(name)
+            out.append(f'#line {last + 2} "lighting.glsl"')
+            i = last + 1
+        return "\n".join(out)
