@@ -1,0 +1,474 @@
+"""The parity check of users' shaders (SPEC section 12): a corpus of SPEC section 5's hard
+cases in flat, Gouraud and Phong, each a small scene rendered by the user's GLSL and by
+the NumPy reference, compared case by case.
+
+A case passes when every pixel both cover is within the tolerances (named as piglit's
+``probe`` and Khronos CTS's image compares name theirs):
+
+| tolerance | meaning |
+|---|---|
+| ``absolute`` | float colour, per channel (piglit's probe tolerance) |
+| ``lsb`` | 8-bit colour, per channel (CTS's integer threshold) |
+| ``pixel_budget`` | pixels allowed past either, per case (CTS's fuzzy error count) |
+| ``edge`` | a pixel passes when its 3 x 3 neighbourhood in the reference holds its colour, and coverage differences only on silhouettes (graphics autograders' edge allowance) |
+
+When a case fails, the check renders the reference again with each known mistake
+(glshade.mistakes) and names the one the submission matches best, with its hint.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import html
+import time
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .compare import heatmap
+from .image import Image, atomic_write, to_uint8, write_png
+from .model import TERM_FUNCTIONS, ShadingModel
+from .scene import Camera, Material, Mesh, PointLight, RenderOptions, Scene
+
+__all__ = ["CASES", "SHADINGS", "Tolerance", "CaseResult", "CheckResult", "run_check"]
+
+SIZE = 40  # pixels a side: the corpus is small scenes
+SHADINGS = ("flat", "gouraud", "phong")
+
+
+@dataclass(frozen=True)
+class Tolerance:
+    """Named as piglit and CTS name theirs; see the module's table."""
+
+    absolute: float = 1e-4  # glshade's own shaders: at most 3.4e-6 off (measured)
+    lsb: int = 1
+    pixel_budget: int = 0
+    edge: bool = True
+
+    def table(self) -> str:
+        return (
+            f"absolute {self.absolute:g}, lsb {self.lsb}, pixel budget {self.pixel_budget}, "
+            f"edge allowance {'3 x 3' if self.edge else 'none'}"
+        )
+
+
+def _grid(n: int = 8, extent: float = 1.0, bowl: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """A (n+1) x (n+1) grid over [-extent, extent]^2, z = bowl (x^2 + y^2)."""
+    t = np.linspace(-extent, extent, n + 1)
+    x, y = np.meshgrid(t, t, indexing="ij")
+    v = np.stack([x.ravel(), y.ravel(), bowl * (x.ravel() ** 2 + y.ravel() ** 2)], 1)
+    i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    a = (i * (n + 1) + j).ravel()
+    f = np.concatenate([np.stack([a, a + n + 1, a + n + 2], 1), np.stack([a, a + n + 2, a + 1], 1)])
+    return v, f
+
+
+def _camera(C: Any, K: Any = (0.0, 0.0, 0.0), up: Any = (0.0, 0.0, 1.0), **kw: Any) -> Camera:
+    return Camera.look_at(C, K, up, 1.0, 1.0, 1.0, SIZE, SIZE, **kw)
+
+
+MATERIAL = Material((0.2, 0.15, 0.1), (0.6, 0.5, 0.4), (0.8, 0.8, 0.8), 16.0)
+ABOVE = (0.0, -2.2, 1.6)  # camera above the quad
+
+
+def _quad(lights: Sequence[PointLight], ncoeff: float = 16.0, **kw: Any) -> Scene:
+    v, f = _grid()
+    m = Material(MATERIAL.ka, MATERIAL.kd, MATERIAL.ks, ncoeff)
+    return Scene(Mesh(v, f, m, kw.pop("normals", None)), _camera(ABOVE), list(lights), Ia=0.4)
+
+
+def _mirror(ncoeff: float) -> Scene:
+    """The quad with the light at the camera's mirror image: the highlight in the middle."""
+    return _quad([PointLight((0.0, 2.2, 1.6))], ncoeff)
+
+
+def _sphere(lights: Sequence[PointLight] | None = None, subdivisions: int = 1) -> Scene:
+    from .demo import icosphere
+
+    v, f = icosphere(subdivisions)
+    c = 0.5 + 0.4 * v
+    material = Material(0.3 * c, 0.6 * c, 0.8 * np.ones_like(c), 20.0)
+    if lights is None:
+        lights = [PointLight((-2.0, -3.0, 2.5))]
+    return Scene(Mesh(v, f, material), _camera((0.4, -3.2, 1.2)), list(lights), Ia=0.3)
+
+
+def _half_zero_normals() -> Scene:
+    v, f = _grid()
+    normals = np.where((v[:, 0] < 0)[:, None], 0.0, [0.0, 0.0, 1.0])
+    return _quad([PointLight((0.5, -0.5, 1.5))], normals=normals)
+
+
+def _light_on_surface() -> Scene:
+    v, f = _grid(bowl=0.4)
+    return Scene(
+        Mesh(v, f, MATERIAL), _camera(ABOVE), [PointLight(v[len(v) // 2])], Ia=0.4
+    )  # the light at the bowl's lowest vertex: d = 0 there
+
+
+def _camera_on_surface() -> Scene:
+    """The camera at a vertex of a bowl, looking across it (a surface through the camera
+    projects to a line, so the vertex's own triangles cover no pixel)."""
+    v, f = _grid(bowl=0.4)
+    C = v[4]  # the middle of one rim
+    camera = Camera.look_at(C, (0.0, 0.3, 0.2), (0, 0, 1), 1.0, 1.2, 1.2, SIZE, SIZE, near=0.01)
+    return Scene(Mesh(v, f, MATERIAL), camera, [PointLight((0.0, 0.0, 1.5))], Ia=0.4)
+
+
+CASES: dict[str, tuple[Callable[[], Scene], dict[str, Any]]] = {
+    "light_behind": (lambda: _quad([PointLight((0.3, 1.5, -0.8))]), {}),
+    "grazing": (lambda: _quad([PointLight((3.0, 0.4, 0.04))]), {}),
+    "light_on_surface": (_light_on_surface, {}),
+    "camera_on_surface": (_camera_on_surface, {}),
+    "zero_normal": (_half_zero_normals, {}),
+    "n_0": (lambda: _mirror(0.0), {}),
+    "n_1": (lambda: _mirror(1.0), {}),
+    "n_1e4": (lambda: _mirror(1e4), {}),
+    "n_1e6": (lambda: _mirror(1e6), {}),
+    "several_lights": (
+        lambda: _sphere(
+            [
+                PointLight((-2.0, -3.0, 2.5), (0.9, 0.3, 0.3)),
+                PointLight((2.5, -2.0, 0.5), (0.3, 0.9, 0.3)),
+                PointLight((0.0, -1.0, -3.0), (0.3, 0.3, 0.9)),
+            ]
+        ),
+        {},
+    ),
+    "attenuation": (
+        lambda: _sphere([PointLight((-1.0, -1.6, 1.2), (2.0, 2.0, 2.0))]),
+        {"attenuation": "quadratic", "attenuation_coeffs": (0.5, 0.3, 0.4)},
+    ),
+    "sphere": (_sphere, {}),
+}
+
+
+@dataclass
+class CaseResult:
+    """One case in one shading: the figures the report prints."""
+
+    case: str
+    shading: str
+    passed: bool
+    max_abs: float
+    rms: float
+    max_lsb: int
+    failing_pixels: int
+    coverage_mismatch: int
+    images: tuple[Image, Image] | None = None  # (the user's, the reference), when failed
+
+    @property
+    def key(self) -> str:
+        return f"{self.case}/{self.shading}"
+
+
+@dataclass
+class CheckResult:
+    """The whole check: case results, what was checked, and the diagnosis of a failure."""
+
+    source: str
+    results: list[CaseResult]
+    tolerance: Tolerance
+    seconds: float
+    mistake: tuple[str, str] | None = None  # (name, hint) of the mistake matched best
+    functions: dict[str, bool] = field(default_factory=dict)  # per term function: passes
+    todo: list[str] = field(default_factory=list)  # functions still holding a TODO
+    error: str | None = None  # a compile error, mapped to the user's file and line
+
+    @property
+    def passed(self) -> bool:
+        return self.error is None and all(r.passed for r in self.results)
+
+    def summary(self) -> str:
+        lines = [f"glshade check {self.source}: tolerances {self.tolerance.table()}"]
+        if self.error is not None:
+            return "\n".join([*lines, "compile error:", self.error.strip(), "FAIL"])
+        head = f"{'case':<28} {'result':<6} {'max':>9} {'rms':>9} {'LSB':>4} {'failing':>8}"
+        lines.append(head)
+        for r in self.results:
+            lines.append(
+                f"{r.key:<28} {'pass' if r.passed else 'FAIL':<6} {r.max_abs:>9.2e} "
+                f"{r.rms:>9.2e} {r.max_lsb:>4d} {r.failing_pixels:>8d}"
+            )
+        n_fail = sum(not r.passed for r in self.results)
+        for name in self.todo:
+            lines.append(f"{name}: still a TODO in the file")
+        for name, ok in self.functions.items():
+            if not ok:
+                lines.append(f"{name}: fails on its own (the others taken from glshade)")
+        if self.mistake is not None:
+            lines.append(f"looks like mistake '{self.mistake[0]}': {self.mistake[1]}")
+        verdict = "PASS" if self.passed else f"FAIL ({n_fail} of {len(self.results)} cases)"
+        lines.append(f"{verdict}  [{len(self.results)} renders each side, {self.seconds:.2f} s]")
+        return "\n".join(lines)
+
+
+def _compare(user: Image, ref: Image, tol: Tolerance) -> tuple[bool, dict[str, Any]]:
+    """Pass/fail and the figures of one case (NaN counts as failing everywhere)."""
+    a = user.color.astype(np.float64)
+    b = ref.color.astype(np.float64)
+    both = user.mask & ref.mask
+    with np.errstate(invalid="ignore"):
+        d = np.where(a == b, 0.0, np.abs(a - b))  # inf == inf: the same colour
+    d[np.isnan(d)] = np.inf  # NaN is no colour
+    ua = to_uint8(np.nan_to_num(a, nan=0.0)).astype(int)
+    ua[np.isnan(a)] = 1000
+    lsb = np.abs(ua - ref.to_uint8().astype(int)).max(axis=2)
+    bad = both & ((d.max(axis=2) > tol.absolute) | (lsb > tol.lsb))
+    coverage = user.mask != ref.mask
+    if tol.edge:
+        bad &= ~_in_neighbourhood(a, b, ref.mask, tol.absolute)
+        coverage &= ~_silhouette(ref.mask)
+    failing = int(bad.sum()) + int(coverage.sum())
+    dm = d.max(axis=2)[both]
+    figures = dict(
+        max_abs=float(dm.max()) if dm.size else 0.0,
+        rms=float(np.sqrt(np.mean(np.minimum(dm, 1e30) ** 2))) if dm.size else 0.0,
+        max_lsb=int(lsb[both].max()) if dm.size else 0,
+        failing_pixels=failing,
+        coverage_mismatch=int((user.mask != ref.mask).sum()),
+    )
+    return failing <= tol.pixel_budget, figures
+
+
+def _neighbours(shape: tuple[int, int]) -> Iterable[tuple[slice, slice, slice, slice]]:
+    rows, cols = shape
+    for dr in (-1, 0, 1):
+        for dc in (-1, 0, 1):
+            yield (
+                slice(max(dr, 0), rows + min(dr, 0)),
+                slice(max(dc, 0), cols + min(dc, 0)),
+                slice(max(-dr, 0), rows + min(-dr, 0)),
+                slice(max(-dc, 0), cols + min(-dc, 0)),
+            )
+
+
+def _in_neighbourhood(a: np.ndarray, b: np.ndarray, mask: np.ndarray, tol: float) -> np.ndarray:
+    """(M, N) bool: a's colour is within tol of some covered pixel of b's 3 x 3 around it,
+    on silhouette pixels only (the edge allowance)."""
+    edge = _silhouette(mask)
+    ok = np.zeros(mask.shape, dtype=bool)
+    for r0, c0, r1, c1 in _neighbours(mask.shape):
+        with np.errstate(invalid="ignore"):
+            close = (np.abs(a[r0, c0] - b[r1, c1]).max(axis=2) <= tol) & mask[r1, c1]
+        ok[r0, c0] |= close
+    return ok & edge
+
+
+def _silhouette(mask: np.ndarray) -> np.ndarray:
+    """(M, N) bool: pixels whose 3 x 3 neighbourhood is neither all covered nor all empty."""
+    any_on = np.zeros_like(mask)
+    all_on = np.ones_like(mask)
+    for r0, c0, r1, c1 in _neighbours(mask.shape):
+        any_on[r0, c0] |= mask[r1, c1]
+        all_on[r0, c0] &= mask[r1, c1]
+    return any_on & ~all_on
+
+
+Render = Callable[[Scene, RenderOptions], Image]
+
+
+def corpus(cases: Iterable[str] | None = None) -> list[tuple[str, Scene, RenderOptions]]:
+    """(case/shading, scene, options) of the corpus (all of it, or the cases named)."""
+    names = list(CASES) if cases is None else list(cases)
+    out = []
+    for name in names:
+        if name not in CASES:
+            raise ValueError(f"cases: unknown case {name!r} (known: {', '.join(CASES)})")
+        build, options = CASES[name]
+        scene = build()
+        for shading in SHADINGS:
+            out.append((f"{name}/{shading}", scene, RenderOptions(shading=shading, **options)))
+    return out
+
+
+def _reference(model: ShadingModel | None, shading_map: dict[str, str] | None = None) -> Render:
+    from .reference import render_reference
+
+    def render(scene: Scene, options: RenderOptions) -> Image:
+        if shading_map and options.shading in shading_map:
+            options = dataclasses.replace(options, shading=shading_map[options.shading])
+        return render_reference(scene, options, model=model)
+
+    return render
+
+
+def compare_renders(
+    user: Render,
+    reference: Render,
+    tolerance: Tolerance | None = None,
+    cases: Iterable[str] | None = None,
+    keep_images: bool = True,
+) -> list[CaseResult]:
+    """Run the corpus through two renderers and compare them case by case."""
+    tol = tolerance or Tolerance()
+    results = []
+    for key, scene, options in corpus(cases):
+        case, shading = key.split("/")
+        mine, ref = user(scene, options), reference(scene, options)
+        passed, figures = _compare(mine, ref, tol)
+        images = (mine, ref) if keep_images and not passed else None
+        results.append(CaseResult(case, shading, passed, images=images, **figures))
+    return results
+
+
+def _distance(results: list[CaseResult], candidate: Render) -> float:
+    """Mean squared difference between the submission's failing images and ``candidate``."""
+    total = 0.0
+    for r in results:
+        if r.images is None:
+            continue
+        case, options = CASES[r.case]
+        mine = r.images[0]
+        other = candidate(case(), RenderOptions(shading=r.shading, **options))
+        both = mine.mask & other.mask
+        a, b = mine.color.astype(np.float64)[both], other.color.astype(np.float64)[both]
+        with np.errstate(invalid="ignore"):
+            d = np.where(a == b, 0.0, a - b)
+        d[~np.isfinite(d)] = 1.0
+        total += float(np.mean(d**2)) if d.size else 0.0
+        total += float((mine.mask != other.mask).mean())
+    return total
+
+
+def diagnose(results: list[CaseResult], numpy: dict[str, Any] | None = None) -> tuple | None:
+    """(name, hint) of the known mistake whose reference matches the failing images
+    better than the correct reference does, the best such; None when none does."""
+    from .mistakes import MISTAKES
+
+    if all(r.images is None for r in results):
+        return None
+    base = ShadingModel.from_source("", numpy=numpy) if numpy else None
+    best: tuple[float, Any] = (_distance(results, _reference(base)), None)
+    with np.errstate(all="ignore"):  # a mistake may overflow, as the submission did
+        for mistake in MISTAKES:
+            model = ShadingModel.from_source("", numpy={**(numpy or {}), **mistake.numpy})
+            score = _distance(results, _reference(model, mistake.shading))
+            if score < best[0]:
+                best = (score, mistake)
+    return None if best[1] is None else (best[1].name, best[1].hint)
+
+
+def run_check(
+    model: ShadingModel,
+    renderer: Any = None,
+    tolerance: Tolerance | None = None,
+    report: str | Path | None = None,
+    diagnose_failures: bool = True,
+) -> CheckResult:
+    """Check ``model``'s GLSL against its NumPy functions over the corpus."""
+    from .gl.program import ShaderCompileError
+
+    tol = tolerance or Tolerance()
+    own = renderer is None
+    if own:
+        from .gl import Renderer
+
+        renderer = Renderer()
+    t0 = time.perf_counter()
+    try:
+        reference = _reference(model)
+
+        def user(scene: Scene, options: RenderOptions) -> Image:
+            return renderer.render(scene, options, model=model)
+
+        try:
+            results = compare_renders(user, reference, tol)
+        except ShaderCompileError as exc:
+            result = CheckResult(model.name, [], tol, time.perf_counter() - t0, error=str(exc))
+            if report is not None:
+                write_report(result, report)
+            return result
+        result = CheckResult(model.name, results, tol, time.perf_counter() - t0)
+        if not result.passed and diagnose_failures:
+            text = model.source()
+            result.todo = _todo_functions(model, text)
+            chosen = [f for f in model.chosen(text) if f in TERM_FUNCTIONS]
+            if len(chosen) > 1:
+                for name in chosen:
+                    alone = model.replace(functions=(name,))
+                    part = compare_renders(
+                        lambda s, o, m=alone: renderer.render(s, o, model=m),
+                        reference,
+                        tol,
+                        keep_images=False,
+                    )
+                    result.functions[name] = all(r.passed for r in part)
+            result.mistake = diagnose(results, dict(model.numpy))
+    finally:
+        if own:
+            renderer.release()
+    if report is not None:
+        write_report(result, report)
+    return result
+
+
+def _todo_functions(model: ShadingModel, text: str) -> list[str]:
+    from .model import function_spans
+
+    lines = text.split("\n")
+    spans = function_spans(text)
+    return [
+        name
+        for name in model.chosen(text)
+        if "TODO" in "\n".join(lines[spans[name][0] : spans[name][1] + 1])
+    ]
+
+
+def write_report(result: CheckResult, folder: str | Path) -> Path:
+    """Per failing case the user's image, the reference and a difference heat-map, and
+    index.html with them all and the table. Returns the page's path."""
+    folder = Path(folder)
+    rows = []
+    for r in result.results:
+        cells = ""
+        if r.images is not None:
+            mine, ref = r.images
+            stem = f"{r.case}_{r.shading}"
+            safe = Image(np.nan_to_num(mine.color, nan=1.0), mine.mask, mine.depth)
+            write_png(folder / f"{stem}_user.png", safe.to_uint8())
+            write_png(folder / f"{stem}_reference.png", ref.to_uint8())
+            write_png(folder / f"{stem}_diff.png", heatmap(safe, ref))
+            cells = "".join(
+                f'<img src="{stem}_{k}.png" title="{k}">' for k in ("user", "reference", "diff")
+            )
+        rows.append(
+            f"<tr class={'pass' if r.passed else 'fail'}><td>{r.key}</td>"
+            f"<td>{'pass' if r.passed else 'FAIL'}</td><td>{r.max_abs:.2e}</td>"
+            f"<td>{r.rms:.2e}</td><td>{r.max_lsb}</td><td>{r.failing_pixels}</td>"
+            f"<td>{cells}</td></tr>"
+        )
+    notes = []
+    if result.error:
+        notes.append(f"<h2>Compile error</h2><pre>{html.escape(result.error)}</pre>")
+    if result.mistake:
+        notes.append(
+            f"<h2>Looks like: {html.escape(result.mistake[0])}</h2>"
+            f"<p>{html.escape(result.mistake[1])}</p>"
+        )
+    for name in result.todo:
+        notes.append(f"<p><code>{name}</code> still holds a TODO.</p>")
+    for name, ok in result.functions.items():
+        notes.append(f"<p><code>{name}</code> {'passes' if ok else 'fails'} on its own.</p>")
+    verdict = "PASS" if result.passed else "FAIL"
+    page = f"""<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>glshade check: {verdict}</title>
+<style>
+body {{ font-family: sans-serif; margin: 1.5em; }}
+td, th {{ padding: 0.2em 0.6em; text-align: right; }}
+tr.fail td:nth-child(2) {{ color: #b00; font-weight: bold; }}
+img {{ width: 120px; height: 120px; image-rendering: pixelated; margin-right: 4px; }}
+</style></head><body>
+<h1>glshade check {html.escape(result.source)}: {verdict}</h1>
+<p>Tolerances: {html.escape(result.tolerance.table())}. Images: yours, the reference,
+|difference| (black 0, yellow the largest; cyan: coverage differs).</p>
+{"".join(notes)}
+<table><tr><th>case</th><th>result</th><th>max</th><th>rms</th><th>LSB</th>
+<th>failing px</th><th>images</th></tr>
+{chr(10).join(rows)}
+</table></body></html>
+"""
+    return atomic_write(folder / "index.html", lambda tmp: Path(tmp).write_text(page))

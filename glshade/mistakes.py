@@ -1,0 +1,195 @@
+"""Mistake models: glshade's lighting with a known student bug, in GLSL and in NumPy.
+
+Each Mistake changes lighting.glsl by a few exact text edits (its GLSL, for tests and
+for teachers) and glshade.lighting by the same bug (its NumPy, what the check compares a
+failing submission with); ``gouraud_for_phong`` changes the pipeline instead. When a
+submission matches a mistake better than the reference, the check names it and gives
+its hint (after the course autograders that keep images of known mistakes).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from . import lighting
+from .lighting import EPS_COS, EPS_DISTANCE, EPSILON, Quadratic, attenuation_factor
+from .model import ShadingModel
+
+__all__ = ["MISTAKES", "Mistake"]
+
+
+@dataclass(frozen=True)
+class Mistake:
+    """A known bug: its name, the hint a student gets, and how to reproduce it."""
+
+    name: str
+    hint: str
+    edits: tuple[tuple[str, str], ...] = ()  # (glshade's text, the bug's) in lighting.glsl
+    numpy: dict[str, Callable[..., Any]] = field(default_factory=dict)
+    shading: dict[str, str] = field(default_factory=dict)  # asked-for -> what ran
+
+    def glsl(self) -> str:
+        """lighting.glsl with this bug (the whole file)."""
+        from .gl.program import _read
+
+        text = _read("lighting.glsl")
+        for old, new in self.edits:
+            if text.count(old) != 1:
+                raise ValueError(f"mistake {self.name}: {old!r} is not once in lighting.glsl")
+            text = text.replace(old, new)
+        return text
+
+    def model(self) -> ShadingModel:
+        """The mistake as a shading model: its GLSL and its NumPy."""
+        return ShadingModel.from_source(self.glsl(), f"{self.name}.glsl", numpy=self.numpy)
+
+
+def _light_vector(P: np.ndarray, S: np.ndarray, eps: float, normalise: bool) -> tuple:
+    to_light = S - P[..., None, :]
+    d = np.linalg.norm(to_light, axis=-1)
+    lit = d > eps
+    L = to_light / np.where(lit, d, 1.0)[..., None] if normalise else to_light
+    return L, d, lit
+
+
+def _diffuse(clamp: bool = True, normalise: bool = True) -> Callable[..., np.ndarray]:
+    def diffuse_light(
+        P: Any,
+        N: Any,
+        kd: Any,
+        S: Any,
+        I0: Any,
+        *,
+        attenuation: Quadratic = None,
+        eps: float = EPS_DISTANCE,
+    ) -> np.ndarray:
+        P, N = np.asarray(P, dtype=np.float64), np.asarray(N, dtype=np.float64)
+        S, I0 = np.asarray(S, dtype=np.float64).reshape(-1, 3), np.asarray(I0).reshape(-1, 3)
+        L, d, lit = _light_vector(P, S, eps, normalise)
+        n_dot_l = np.einsum("...j,...lj->...l", N, L)
+        cos = np.maximum(n_dot_l, 0.0) if clamp else n_dot_l
+        w = np.where(lit, attenuation_factor(d, attenuation) * cos, 0.0)
+        return np.asarray(kd) * (w @ I0)
+
+    return diffuse_light
+
+
+def _specular(
+    gate: bool = True,
+    reflect_sign: float = 1.0,
+    halfway: bool = False,
+    normalise: bool = True,
+    eye_space: bool = False,
+) -> Callable[..., np.ndarray]:
+    def specular_light(
+        P: Any,
+        N: Any,
+        C: Any,
+        ks: Any,
+        ncoeff: float,
+        S: Any,
+        I0: Any,
+        *,
+        attenuation: Quadratic = None,
+        eps: float = EPS_DISTANCE,
+        blinn: bool = False,
+    ) -> np.ndarray:
+        P, N = np.asarray(P, dtype=np.float64), np.asarray(N, dtype=np.float64)
+        S, I0 = np.asarray(S, dtype=np.float64).reshape(-1, 3), np.asarray(I0).reshape(-1, 3)
+        to_camera = -P if eye_space else np.asarray(C, dtype=np.float64) - P
+        dc = np.linalg.norm(to_camera, axis=-1, keepdims=True)
+        seen = dc > eps
+        V = to_camera / np.where(seen, dc, 1.0)
+        L, d, lit = _light_vector(P, S, eps, normalise)
+        n_dot_l = np.einsum("...j,...lj->...l", N, L)
+        Vl = np.broadcast_to(V[..., None, :], L.shape)
+        if blinn or halfway:
+            Nl = np.broadcast_to(N[..., None, :], L.shape)
+            factor = lighting.phong_factor(Nl, lighting.safe_normalize(L + Vl), ncoeff)
+        else:
+            R = reflect_sign * (2.0 * n_dot_l[..., None] * N[..., None, :] - L)
+            factor = lighting.phong_factor(R, Vl, ncoeff)
+        on = lit & seen & ((n_dot_l > EPS_COS) if gate else True)
+        w = np.where(on, attenuation_factor(d, attenuation) * factor, 0.0)
+        return np.asarray(ks) * (w @ I0)
+
+    return specular_light
+
+
+def _no_normalize(v: np.ndarray) -> np.ndarray:
+    length = np.linalg.norm(v, axis=-1, keepdims=True)
+    return np.where(length > EPSILON, v, 0.0)
+
+
+_LIGHT_DIVIDE = ("    L = to_light / d;", "    L = to_light;")
+_EYE = ("    vec3 to_camera = C - P;", "    vec3 to_camera = -P;")
+
+MISTAKES = (
+    Mistake(
+        "nl_unclamped",
+        "N.L is not clamped: a light behind the surface subtracts light. "
+        "Use max(dot(N, L), 0.0) (SPEC section 4: max(N.L_i, 0)).",
+        (("max(dot(N, L), 0.0)", "dot(N, L)"),),
+        {"diffuse_light": _diffuse(clamp=False)},
+    ),
+    Mistake(
+        "l_unnormalised",
+        "L is not normalised: divide S - P by its length d, so that N.L is a cosine "
+        "(SPEC section 4: L_i = (S_i - P)/d_i).",
+        (_LIGHT_DIVIDE,),
+        {
+            "diffuse_light": _diffuse(normalise=False),
+            "specular_light": _specular(normalise=False),
+        },
+    ),
+    Mistake(
+        "n_unnormalised",
+        "N is not renormalised: an interpolated normal is shorter than 1 inside a "
+        "triangle. safe_normalize must return v / length(v) (and 0 for a zero vector).",
+        (("return len > EPSILON ? v / len : vec3(0.0);", "return len > EPSILON ? v : vec3(0.0);"),),
+        {"safe_normalize": _no_normalize},
+    ),
+    Mistake(
+        "no_specular_gate",
+        "The specular term has no [N.L > 0] gate: a light behind the surface still makes "
+        "a highlight. Skip the light when N.L <= 0 (the code tests N.L > 1e-6).",
+        (("        if (n_dot_l <= EPS_COS) continue;  // [N.L > 0]: no highlight from behind\n", ""),),
+        {"specular_light": _specular(gate=False)},
+    ),
+    Mistake(
+        "reflection_sign",
+        "R has the wrong sign: R = 2(N.L)N - L points away from the surface; GLSL's "
+        "reflect(I, N) wants the incident direction, reflect(-L, N), not reflect(L, N).",
+        (("vec3 R = 2.0 * n_dot_l * N - L;", "vec3 R = reflect(L, N);"),),
+        {"specular_light": _specular(reflect_sign=-1.0)},
+    ),
+    Mistake(
+        "halfway_vector",
+        "This is Blinn's N.H, not Phong's R.V: the highlight is wider. Phong's model "
+        "reflects L about N: R = 2(N.L)N - L, and raises max(R.V, 0) to n.",
+        (
+            (
+                "        float factor = phong_factor(R, V, ncoeff);  // (R.V)^n",
+                "        float factor = phong_factor(N, safe_normalize(L + V), ncoeff);",
+            ),
+        ),
+        {"specular_light": _specular(halfway=True)},
+    ),
+    Mistake(
+        "eye_space_view",
+        "Lighting in the wrong space: V = normalize(-P) assumes eye space (camera at the "
+        "origin), but glshade lights in world space: V = normalize(C - P).",
+        (_EYE,),
+        {"specular_light": _specular(eye_space=True)},
+    ),
+    Mistake(
+        "gouraud_for_phong",
+        "This is Gouraud shading where Phong was asked: light each fragment with the "
+        "interpolated, renormalised normal, not each vertex.",
+        shading={"phong": "gouraud"},
+    ),
+)
