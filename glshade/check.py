@@ -5,12 +5,11 @@ the NumPy reference, compared case by case.
 A case passes when every pixel both cover is within the tolerances (named as piglit's
 ``probe`` and Khronos CTS's image compares name theirs):
 
-| tolerance | meaning |
-|---|---|
-| ``absolute`` | float colour, per channel (piglit's probe tolerance) |
-| ``lsb`` | 8-bit colour, per channel (CTS's integer threshold) |
-| ``pixel_budget`` | pixels allowed past either, per case (CTS's fuzzy error count) |
-| ``edge`` | a pixel passes when its 3 x 3 neighbourhood in the reference holds its colour, and coverage differences only on silhouettes (graphics autograders' edge allowance) |
+- ``absolute``: float colour, per channel (piglit's ``probe`` tolerance);
+- ``lsb``: 8-bit colour, per channel (CTS's integer threshold compare);
+- ``pixel_budget``: pixels allowed past either, per case (CTS's fuzzy error count);
+- ``edge``: a silhouette pixel passes when the reference's 3 x 3 neighbourhood holds its
+  colour, and coverage may differ on silhouettes (the autograders' edge allowance).
 
 When a case fails, the check renders the reference again with each known mistake
 (glshade.mistakes) and names the one the submission matches best, with its hint.
@@ -119,7 +118,7 @@ def _camera_on_surface() -> Scene:
 
 
 CASES: dict[str, tuple[Callable[[], Scene], dict[str, Any]]] = {
-    "light_behind": (lambda: _quad([PointLight((0.3, 1.5, -0.8))]), {}),
+    "light_behind": (lambda: _quad([PointLight((0.3, 3.0, -0.3))]), {}),  # R.V > 0 behind
     "grazing": (lambda: _quad([PointLight((3.0, 0.4, 0.04))]), {}),
     "light_on_surface": (_light_on_surface, {}),
     "camera_on_surface": (_camera_on_surface, {}),
@@ -334,22 +333,29 @@ def _distance(results: list[CaseResult], candidate: Render) -> float:
     return total
 
 
+MATCH = 0.1  # a mistake explains a failure when it is this much closer than the reference
+
+
 def diagnose(results: list[CaseResult], numpy: dict[str, Any] | None = None) -> tuple | None:
     """(name, hint) of the known mistake whose reference matches the failing images
-    better than the correct reference does, the best such; None when none does."""
+    better than the correct reference does (by MATCH at least), the best such; None when
+    none does."""
     from .mistakes import MISTAKES
 
     if all(r.images is None for r in results):
         return None
     base = ShadingModel.from_source("", numpy=numpy) if numpy else None
-    best: tuple[float, Any] = (_distance(results, _reference(base)), None)
+    reference = _distance(results, _reference(base))
+    best: tuple[float, Any] = (reference, None)
     with np.errstate(all="ignore"):  # a mistake may overflow, as the submission did
         for mistake in MISTAKES:
             model = ShadingModel.from_source("", numpy={**(numpy or {}), **mistake.numpy})
             score = _distance(results, _reference(model, mistake.shading))
             if score < best[0]:
                 best = (score, mistake)
-    return None if best[1] is None else (best[1].name, best[1].hint)
+    if best[1] is None or best[0] > MATCH * reference:
+        return None
+    return best[1].name, best[1].hint
 
 
 def run_check(
@@ -372,11 +378,8 @@ def run_check(
     try:
         reference = _reference(model)
 
-        def user(scene: Scene, options: RenderOptions) -> Image:
-            return renderer.render(scene, options, model=model)
-
         try:
-            results = compare_renders(user, reference, tol)
+            results = compare_renders(_gpu(renderer, model), reference, tol)
         except ShaderCompileError as exc:
             result = CheckResult(model.name, [], tol, time.perf_counter() - t0, error=str(exc))
             if report is not None:
@@ -390,20 +393,23 @@ def run_check(
             if len(chosen) > 1:
                 for name in chosen:
                     alone = model.replace(functions=(name,))
-                    part = compare_renders(
-                        lambda s, o, m=alone: renderer.render(s, o, model=m),
-                        reference,
-                        tol,
-                        keep_images=False,
-                    )
+                    part = compare_renders(_gpu(renderer, alone), reference, tol, keep_images=False)
                     result.functions[name] = all(r.passed for r in part)
-            result.mistake = diagnose(results, dict(model.numpy))
+            if not result.todo:  # a TODO is its own hint
+                result.mistake = diagnose(results, dict(model.numpy))
     finally:
         if own:
             renderer.release()
     if report is not None:
         write_report(result, report)
     return result
+
+
+def _gpu(renderer: Any, model: ShadingModel) -> Render:
+    def render(scene: Scene, options: RenderOptions) -> Image:
+        return renderer.render(scene, options, model=model)
+
+    return render
 
 
 def _todo_functions(model: ShadingModel, text: str) -> list[str]:

@@ -1,4 +1,5 @@
-"""The ``glshade`` command: demo, render, batch, parity, bench, shader and doctor.
+"""The ``glshade`` command: demo, render, batch, parity, bench, shader, doctor, check and
+exercise.
 
 ``main(argv)`` runs it and returns the exit status: 0 on success, 1 when rendering
 failed (no GL context, a GL error, a failed batch job), 2 for bad input or a missing
@@ -481,6 +482,45 @@ def cmd_doctor(args: argparse.Namespace) -> int:
     return report()
 
 
+def cmd_check(args: argparse.Namespace) -> int:
+    from .check import run_check
+    from .model import ShadingModel, load_function
+
+    numpy = dict(load_function(spec) for spec in args.numpy or [])
+    model = ShadingModel.from_file(args.file, args.function, numpy)
+    result = run_check(model, renderer=_renderer(args), report=args.report)
+    print(result.summary())
+    if args.report:
+        print(f"{Path(args.report) / 'index.html'}  report")
+    return 0 if result.passed else 1
+
+
+def cmd_exercise(args: argparse.Namespace) -> int:
+    from .exercise import init
+
+    for path in init(args.dir, force=args.force):
+        print(path)
+    print(f"grade it: glshade check {Path(args.dir) / 'lighting.glsl'} --report report")
+    return 0
+
+
+def _add_check_parsers(sub: Any) -> None:
+    p = sub.add_parser("check", help="check your GLSL lighting against the NumPy reference")
+    p.add_argument("file", help="GLSL with lighting.glsl's signatures (all or some functions)")
+    p.add_argument("--function", action="append", metavar="NAME", help="take only NAME (repeat)")
+    p.add_argument(
+        "--numpy", action="append", metavar="MODULE:FUNCTION", help="the NumPy it must match"
+    )
+    p.add_argument("--report", metavar="DIR", help="images, heat-maps and index.html here")
+    p.add_argument("--backend", choices=("auto", "egl", "osmesa"), help="GL context backend")
+    p.set_defaults(func=cmd_check)
+    p = sub.add_parser("exercise", help="graded exercises: 'init DIR' writes a skeleton")
+    p.add_argument("action", choices=("init",))
+    p.add_argument("dir", metavar="DIR")
+    p.add_argument("--force", action="store_true", help="overwrite existing files")
+    p.set_defaults(func=cmd_exercise)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``glshade`` argument parser, with one subparser a command.
 
@@ -597,6 +637,8 @@ def build_parser() -> argparse.ArgumentParser:
         "limits, and what to install when one is missing",
     )
     p.set_defaults(func=cmd_doctor)
+
+    _add_check_parsers(sub)
     return parser
 
 

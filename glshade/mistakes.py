@@ -157,7 +157,13 @@ MISTAKES = (
         "no_specular_gate",
         "The specular term has no [N.L > 0] gate: a light behind the surface still makes "
         "a highlight. Skip the light when N.L <= 0 (the code tests N.L > 1e-6).",
-        (("        if (n_dot_l <= EPS_COS) continue;  // [N.L > 0]: no highlight from behind\n", ""),),
+        (
+            (
+                "        if (n_dot_l <= EPS_COS) continue;"
+                "  // [N.L > 0]: no highlight from behind\n",
+                "",
+            ),
+        ),
         {"specular_light": _specular(gate=False)},
     ),
     Mistake(

@@ -260,3 +260,38 @@ class ShadingModel:
             out.append(f'#line {last + 2} "lighting.glsl"')
             i = last + 1
         return "\n".join(out)
+
+
+def load_function(spec: str) -> tuple[str, Callable[..., Any]]:
+    """``module:function`` (or ``path/file.py:function``) -> (function name, function); the
+    name must be one of glshade.lighting's, whose function it replaces."""
+    import importlib
+    import importlib.util
+    import sys
+
+    module_name, _, attr = spec.rpartition(":")
+    if not module_name or not attr:
+        raise ValueError(f"numpy: expected module:function, got {spec!r}")
+    if attr not in LIGHTING_FUNCTIONS:
+        raise ValueError(
+            f"numpy: {attr!r} is not a lighting function ({', '.join(LIGHTING_FUNCTIONS)})"
+        )
+    if module_name.endswith(".py"):
+        path = Path(module_name)
+        if not path.is_file():
+            raise ValueError(f"numpy: no such file: {path}")
+        loader = importlib.util.spec_from_file_location(path.stem, path)
+        assert loader is not None and loader.loader is not None
+        module = importlib.util.module_from_spec(loader)
+        loader.loader.exec_module(module)
+    else:
+        if "" not in sys.path:
+            sys.path.insert(0, "")  # a module beside the user's files
+        try:
+            module = importlib.import_module(module_name)
+        except ImportError as exc:
+            raise ValueError(f"numpy: cannot import {module_name!r}: {exc}") from None
+    function = getattr(module, attr, None)
+    if not callable(function):
+        raise ValueError(f"numpy: {module_name} has no function {attr!r}")
+    return attr, function

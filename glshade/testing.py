@@ -1,19 +1,28 @@
 """Shader-vs-CPU parity assertions for users' own tests.
 
-from glshade.testing import assert_parity
+from glshade.testing import assert_parity, assert_shader_parity
 
 def test_my_scene():
     assert_parity(my_scene, shading="phong", terms="all")
+
+def test_my_specular():  # my GLSL specular_light against glshade.lighting's, every case
+    assert_shader_parity("my_lighting.glsl", functions=["specular_light"])
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .compare import Comparison, compare
 from .scene import Scene
+
+if TYPE_CHECKING:
+    from pathlib import Path
+
+    from .check import CheckResult, Tolerance
+    from .model import ShadingModel
 
 TOL = 1e-4  # float colour, on pixels both renderers cover
 LSB = 1  # 8-bit colour
@@ -99,3 +108,31 @@ def assert_parity(
             "GPU and CPU reference disagree: " + "; ".join(problems) + "\n" + c.table()
         )
     return c
+
+
+def check_shader(
+    glsl: str | Path | ShadingModel,
+    *,
+    functions: list[str] | None = None,
+    numpy: dict[str, Any] | None = None,
+    report: str | Path | None = None,
+    tolerance: Tolerance | None = None,
+    renderer: Any = None,
+) -> CheckResult:
+    """Check a GLSL lighting file (or a ShadingModel) against its NumPy functions (default
+    glshade.lighting) over the corpus of glshade.check; see CheckResult.summary()."""
+    from .check import run_check
+    from .model import ShadingModel
+
+    model = (
+        glsl if isinstance(glsl, ShadingModel) else ShadingModel.from_file(glsl, functions, numpy)
+    )
+    return run_check(model, renderer=renderer, tolerance=tolerance, report=report)
+
+
+def assert_shader_parity(glsl: str | Path | ShadingModel, **kwargs: Any) -> CheckResult:
+    """check_shader(...), raising AssertionError with the case table when a case fails."""
+    result = check_shader(glsl, **kwargs)
+    if not result.passed:
+        raise AssertionError(result.summary())
+    return result

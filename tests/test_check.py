@@ -1,0 +1,222 @@
+"""Users' shaders (SPEC section 12): shading models, the parity check, mistake models,
+exercises, and compile errors that name the user's file and line."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import glshade
+from glshade import check, exercise
+from glshade.cli import main
+from glshade.gl.program import ShaderCompileError, _read, shader_dir
+from glshade.mistakes import MISTAKES
+from glshade.testing import assert_shader_parity, check_shader
+
+LIGHTING = shader_dir() / "lighting.glsl"
+SPECULAR_ONLY = """// my specular, LearnOpenGL style
+float shininess(float n) { return n; }
+
+vec3 specular_light(vec3 P, vec3 N, vec3 C, vec3 ks, float ncoeff,
+                    vec3 S[NUM_LIGHTS], vec3 I0[NUM_LIGHTS]) {
+    vec3 V = normalize(C - P);
+    vec3 total = vec3(0.0);
+    for (int i = 0; i < NUM_LIGHTS; ++i) {
+        vec3 L = normalize(S[i] - P);
+        vec3 R = reflect(-L, N);
+        total += I0[i] * pow(max(dot(V, R), 0.0), shininess(ncoeff));
+    }
+    return ks * total;
+}
+"""
+
+
+def test_glshades_own_lighting_passes_every_case(renderer):
+    result = check_shader(LIGHTING, renderer=renderer)
+    assert result.passed, result.summary()
+    assert len(result.results) == 3 * len(check.CASES) == 36
+    assert {r.shading for r in result.results} == {"flat", "gouraud", "phong"}
+    assert max(r.max_abs for r in result.results) < check.Tolerance().absolute / 10
+
+
+@pytest.mark.parametrize("mistake", [m for m in MISTAKES if m.edits], ids=lambda m: m.name)
+def test_each_mistakes_glsl_fails_and_is_named(renderer, mistake, tmp_path):
+    path = tmp_path / "student.glsl"
+    path.write_text(mistake.glsl())
+    result = check_shader(path, renderer=renderer)
+    assert not result.passed
+    assert result.mistake is not None and result.mistake[0] == mistake.name, result.summary()
+    assert mistake.name in result.summary() and mistake.hint in result.summary()
+
+
+def test_a_mistakes_glsl_matches_its_own_numpy(renderer):
+    """The mistake models are the same bug on both sides: checked against each other,
+    the GLSL and the NumPy of a mistake agree."""
+    mistake = next(m for m in MISTAKES if m.name == "no_specular_gate")
+    assert check.run_check(mistake.model(), renderer=renderer).passed
+
+
+def test_gouraud_where_phong_was_asked_is_named(renderer):
+    """A pipeline mistake, not a lighting one: Phong asked, Gouraud drawn."""
+
+    def gouraud_for_phong(scene, options):
+        if options.shading == "phong":
+            options = dataclasses.replace(options, shading="gouraud")
+        return renderer.render(scene, options)
+
+    results = check.compare_renders(gouraud_for_phong, check._reference(None))
+    failed = {r.key for r in results if not r.passed}
+    assert failed and all(key.endswith("/phong") for key in failed)
+    assert check.diagnose(results)[0] == "gouraud_for_phong"
+
+
+def test_learnopengl_specular_fails_where_the_spec_says(renderer, tmp_path):
+    path = tmp_path / "mine.glsl"
+    path.write_text(SPECULAR_ONLY)
+    result = check_shader(path, renderer=renderer)
+    failed = {r.case for r in result.results if not r.passed}
+    assert {"light_behind", "attenuation", "n_1e4"} <= failed  # no gate, no fatt, pow
+    assert not result.passed
+
+
+def test_a_naive_pow_misses_at_huge_n(renderer):
+    naive = _read("lighting.glsl").replace(
+        "phong_factor(R, V, ncoeff);  // (R.V)^n", "pow(max(dot(R, V), 0.0), ncoeff);"
+    )
+    result = check.run_check(
+        glshade.ShadingModel.from_source(naive, "naive.glsl"), renderer, diagnose_failures=False
+    )
+    assert {r.case for r in result.results if not r.passed} == {"n_1e4", "n_1e6"}
+
+
+def test_numpy_functions_given_by_module_and_function(renderer, tmp_path, capsys):
+    """--numpy module:function: the user's NumPy is what the GLSL must match."""
+    (tmp_path / "gate.glsl").write_text(
+        next(m for m in MISTAKES if m.name == "no_specular_gate").glsl()
+    )
+    (tmp_path / "ungated.py").write_text(
+        "from glshade.mistakes import MISTAKES\n"
+        "specular_light = [m for m in MISTAKES if m.name == 'no_specular_gate'][0]"
+        ".numpy['specular_light']\n"
+    )
+    glsl, py = str(tmp_path / "gate.glsl"), str(tmp_path / "ungated.py")
+    assert main(["check", glsl, "--numpy", f"{py}:specular_light"]) == 0
+    assert main(["check", glsl]) == 1
+    assert "no_specular_gate" in capsys.readouterr().out
+    assert main(["check", glsl, "--numpy", f"{py}:not_lighting"]) == 2
+    assert "numpy" in capsys.readouterr().err
+
+
+def test_cli_check_passes_on_glshades_file_and_writes_a_report(tmp_path, capsys):
+    assert main(["check", str(LIGHTING), "--report", str(tmp_path / "ok")]) == 0
+    out = capsys.readouterr().out
+    assert "PASS" in out and "light_behind/phong" in out
+    assert (tmp_path / "ok" / "index.html").is_file()
+    assert not list((tmp_path / "ok").glob("*.png"))  # images only for failing cases
+
+
+def test_report_holds_images_reference_and_heatmap_of_failing_cases(renderer, tmp_path):
+    path = tmp_path / "s.glsl"
+    path.write_text(next(m for m in MISTAKES if m.name == "nl_unclamped").glsl())
+    result = check_shader(path, renderer=renderer, report=tmp_path / "report")
+    failing = [r for r in result.results if not r.passed]
+    page = (tmp_path / "report" / "index.html").read_text()
+    for r in failing:
+        for kind in ("user", "reference", "diff"):
+            assert (tmp_path / "report" / f"{r.case}_{r.shading}_{kind}.png").is_file()
+            assert f"{r.case}_{r.shading}_{kind}.png" in page
+    assert "nl_unclamped" in page and "FAIL" in page
+    with pytest.raises(AssertionError, match="nl_unclamped"):
+        assert_shader_parity(path, renderer=renderer)
+
+
+def _with_error_at(text: str, k: int) -> str:
+    lines = text.split("\n")
+    assert lines[k - 1].strip().startswith("total +=") or "return" in lines[k - 1], lines[k - 1]
+    lines[k - 1] = lines[k - 1].replace(";", " +* ;", 1)  # a syntax error on line k
+    return "\n".join(lines)
+
+
+def test_a_syntax_error_names_the_users_file_and_line(renderer, tmp_path):
+    text = LIGHTING.read_text()
+    k = next(i for i, line in enumerate(text.split("\n"), 1) if "return ka * Ia;" in line)
+    path = tmp_path / "student.glsl"
+    path.write_text(_with_error_at(text, k))
+    result = check_shader(path, renderer=renderer)
+    assert not result.passed and result.error is not None
+    assert f"{path}:{k}(" in result.error, result.error
+    # the same for a file holding only a few functions, spliced into glshade's
+    only = tmp_path / "specular.glsl"
+    k = next(i for i, line in enumerate(SPECULAR_ONLY.split("\n"), 1) if "total +=" in line)
+    only.write_text(_with_error_at(SPECULAR_ONLY, k))
+    with pytest.raises(ShaderCompileError, match=rf"{only}:{k}\("):
+        renderer.render(glshade.demo_scene(16, 16), model=glshade.ShadingModel.from_file(only))
+
+
+def test_an_edited_file_is_used_by_a_live_renderer(renderer, tmp_path):
+    path = tmp_path / "student.glsl"
+    path.write_text(LIGHTING.read_text())
+    model = glshade.ShadingModel.from_file(path)
+    assert check_shader(model, renderer=renderer).passed
+    scene = glshade.demo_scene(48, 48)
+    before = renderer.render(scene, model=model)
+    path.write_text(next(m for m in MISTAKES if m.name == "reflection_sign").glsl())
+    after = renderer.render(scene, model=model)
+    assert np.abs(after.color - before.color).max() > 0.05
+    result = check_shader(model, renderer=renderer)
+    assert not result.passed and result.mistake[0] == "reflection_sign"
+
+
+def test_render_and_reference_take_a_model(renderer):
+    """The same mistake on both sides renders the same image; flat, Gouraud and Phong
+    all run the user's functions."""
+    scene = glshade.demo_scene(40, 40)
+    model = next(m for m in MISTAKES if m.name == "eye_space_view").model()
+    for shading in ("flat", "gouraud", "phong"):
+        gl = renderer.render(scene, shading=shading, model=model)
+        cpu = glshade.render_reference(scene, shading=shading, model=model)
+        plain = renderer.render(scene, shading=shading)
+        assert np.abs(gl.color - cpu.color)[gl.mask & cpu.mask].max() < 1e-4
+        assert np.abs(gl.color - plain.color).max() > 0.01
+
+
+def test_exercise_skeleton_says_which_functions_are_missing(renderer, tmp_path, capsys):
+    assert main(["exercise", "init", str(tmp_path / "ex")]) == 0
+    readme = (tmp_path / "ex" / "README.md").read_text()
+    assert "glshade check lighting.glsl" in readme and "max(N.L_i, 0)" in readme
+    skeleton = tmp_path / "ex" / "lighting.glsl"
+    result = check_shader(skeleton, renderer=renderer)
+    assert not result.passed
+    assert result.todo == ["ambient_light", "diffuse_light", "specular_light"]
+    # write the ambient term: it now passes on its own, the other two still fail
+    skeleton.write_text(
+        skeleton.read_text().replace(
+            "    // TODO: ambient = ka * Ia\n    return vec3(0.0);", "    return ka * Ia;"
+        )
+    )
+    result = check_shader(skeleton, renderer=renderer)
+    assert result.todo == ["diffuse_light", "specular_light"]
+    assert result.functions == {
+        "ambient_light": True,
+        "diffuse_light": False,
+        "specular_light": False,
+    }
+    assert main(["exercise", "init", str(tmp_path / "ex")]) == 2  # no overwrite
+    assert "exists" in capsys.readouterr().err
+    assert exercise.skeleton().count("TODO") == 3
+
+
+def test_bad_arguments_name_themselves(tmp_path):
+    with pytest.raises(ValueError, match="functions"):
+        glshade.ShadingModel.from_file(LIGHTING, functions=["no_such"])
+    (tmp_path / "x.glsl").write_text("float nothing;\n")
+    with pytest.raises(ValueError, match="defines none"):
+        glshade.ShadingModel.from_file(tmp_path / "x.glsl").lighting_source()
+    with pytest.raises(ValueError, match="functions: diffuse_light not defined"):
+        glshade.ShadingModel.from_source(SPECULAR_ONLY, functions=["diffuse_light"]).chosen()
+    with pytest.raises(ValueError, match="path"):
+        glshade.ShadingModel.from_file(tmp_path / "missing.glsl")
+    with pytest.raises(ValueError, match="cases"):
+        check.corpus(["nope"])
