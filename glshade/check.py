@@ -71,12 +71,15 @@ def _camera(C: Any, K: Any = (0.0, 0.0, 0.0), up: Any = (0.0, 0.0, 1.0), **kw: A
 
 MATERIAL = Material((0.2, 0.15, 0.1), (0.6, 0.5, 0.4), (0.8, 0.8, 0.8), 16.0)
 ABOVE = (0.0, -2.2, 1.6)  # camera above the quad
+BACKGROUND = (0.45, 0.5, 0.55)
 
 
 def _quad(lights: Sequence[PointLight], ncoeff: float = 16.0, **kw: Any) -> Scene:
     v, f = _grid()
     m = Material(MATERIAL.ka, MATERIAL.kd, MATERIAL.ks, ncoeff)
-    return Scene(Mesh(v, f, m, kw.pop("normals", None)), _camera(ABOVE), list(lights), Ia=0.4)
+    return Scene(
+        Mesh(v, f, m, kw.pop("normals", None)), _camera(ABOVE), list(lights), Ia=0.4, bC=BACKGROUND
+    )
 
 
 def _mirror(ncoeff: float) -> Scene:
@@ -92,7 +95,9 @@ def _sphere(lights: Sequence[PointLight] | None = None, subdivisions: int = 1) -
     material = Material(0.3 * c, 0.6 * c, 0.8 * np.ones_like(c), 20.0)
     if lights is None:
         lights = [PointLight((-2.0, -3.0, 2.5))]
-    return Scene(Mesh(v, f, material), _camera((0.4, -3.2, 1.2)), list(lights), Ia=0.3)
+    return Scene(
+        Mesh(v, f, material), _camera((0.4, -3.2, 1.2)), list(lights), Ia=0.3, bC=BACKGROUND
+    )
 
 
 def _half_zero_normals() -> Scene:
@@ -104,7 +109,7 @@ def _half_zero_normals() -> Scene:
 def _light_on_surface() -> Scene:
     v, f = _grid(bowl=0.4)
     return Scene(
-        Mesh(v, f, MATERIAL), _camera(ABOVE), [PointLight(v[len(v) // 2])], Ia=0.4
+        Mesh(v, f, MATERIAL), _camera(ABOVE), [PointLight(v[len(v) // 2])], Ia=0.4, bC=BACKGROUND
     )  # the light at the bowl's lowest vertex: d = 0 there
 
 
@@ -114,7 +119,7 @@ def _camera_on_surface() -> Scene:
     v, f = _grid(bowl=0.4)
     C = v[4]  # the middle of one rim
     camera = Camera.look_at(C, (0.0, 0.3, 0.2), (0, 0, 1), 1.0, 1.2, 1.2, SIZE, SIZE, near=0.01)
-    return Scene(Mesh(v, f, MATERIAL), camera, [PointLight((0.0, 0.0, 1.5))], Ia=0.4)
+    return Scene(Mesh(v, f, MATERIAL), camera, [PointLight((0.0, 0.0, 1.5))], Ia=0.4, bC=BACKGROUND)
 
 
 CASES: dict[str, tuple[Callable[[], Scene], dict[str, Any]]] = {
