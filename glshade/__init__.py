@@ -12,6 +12,7 @@ from .image import Image
 from .io import load_mat, load_mesh
 from .model import ShadingModel
 from .normals import vertex_normals
+from .notebook import probe, show
 from .reference import render_reference
 from .scene import Camera, Material, Mesh, Object, PointLight, RenderOptions, Scene
 
@@ -39,8 +40,10 @@ __all__ = [
     "load_mesh",
     "make_scene",
     "normals",
+    "probe",
     "render",
     "render_reference",
+    "show",
     "vertex_normals",
 ]
 

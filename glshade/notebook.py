@@ -1,0 +1,216 @@
+"""Notebook helpers: ``show`` puts images in a labelled grid, ``probe`` prints the lighting
+equation at one pixel, from the CPU reference (the debugger a student needs).
+
+    glshade.show(gouraud, phong, diff=True)       # the two, and their |difference|
+    glshade.probe(scene, 120, 200, shading="phong")
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import lighting
+from .image import Image, encode_png, write_png
+from .scene import RenderOptions, Scene, make_options
+
+__all__ = ["Figure", "Probe", "probe", "show"]
+
+
+@dataclass(frozen=True, eq=False)
+class Figure:
+    """A grid of images with labels; shown by notebooks (``_repr_png_``)."""
+
+    pixels: np.ndarray  # (H, W, 3) uint8
+
+    def _repr_png_(self) -> bytes:
+        return encode_png(self.pixels)
+
+    def save(self, path: str | Path) -> Path:
+        return write_png(path, self.pixels)
+
+
+def _label(image: Image, i: int) -> str:
+    opts = image.info.get("options")
+    where = image.info.get("backend", "")
+    if isinstance(opts, RenderOptions):
+        return f"{opts.shading} ({where})" if where else opts.shading
+    return f"image {i}"
+
+
+def show(
+    *images: Image,
+    diff: bool = False,
+    labels: Sequence[str] | None = None,
+    cell: int = 256,
+    columns: int = 4,
+) -> Figure:
+    """A labelled grid of ``images``; diff: also each image's |difference| from the first
+    (black 0, yellow the largest; cyan where coverage differs)."""
+    from PIL import Image as PILImage
+    from PIL import ImageDraw, ImageFont
+
+    from .compare import heatmap
+
+    if not images or not all(isinstance(im, Image) for im in images):
+        raise ValueError("images: expected one or more glshade.Image")
+    if labels is not None and len(labels) != len(images):
+        raise ValueError(f"labels: expected {len(images)}, got {len(labels)}")
+    names = list(labels) if labels is not None else [_label(im, i) for i, im in enumerate(images)]
+    tiles = [im.to_uint8() for im in images]
+    if diff:
+        for im, name in zip(images[1:], names[1:], strict=True):
+            d = np.abs(im.color.astype(np.float64) - images[0].color).max(axis=2)
+            top = (
+                float(d[im.mask & images[0].mask].max()) if (im.mask & images[0].mask).any() else 0
+            )
+            tiles.append(heatmap(im, images[0]))
+            names.append(f"|{name} - {names[0]}| max {top:.3g}")
+    label_h = 22
+    cols = min(columns, len(tiles))
+    rows = -(-len(tiles) // cols)
+    grid = PILImage.new("RGB", (cols * cell, rows * (cell + label_h)), "white")
+    draw = ImageDraw.Draw(grid)
+    font = ImageFont.load_default()
+    for k, (tile, name) in enumerate(zip(tiles, names, strict=True)):
+        picture = PILImage.fromarray(tile)
+        picture.thumbnail((cell, cell), PILImage.Resampling.NEAREST)
+        x, y = (k % cols) * cell, (k // cols) * (cell + label_h)
+        grid.paste(picture, (x + (cell - picture.width) // 2, y + label_h))
+        draw.text((x + 4, y + 5), name, fill="black", font=font)
+    return Figure(np.asarray(grid))
+
+
+@dataclass
+class Probe:
+    """The lighting equation's pieces at one pixel (SPEC section 4), world space relative
+    to the scene origin as the shaders see it. Per light i: L[i], R[i], N.L[i], R.V[i]."""
+
+    row: int
+    col: int
+    covered: bool
+    color: np.ndarray  # the rendered pixel
+    P: np.ndarray | None = None
+    N: np.ndarray | None = None
+    V: np.ndarray | None = None
+    L: np.ndarray | None = None
+    R: np.ndarray | None = None
+    n_dot_l: np.ndarray | None = None
+    r_dot_v: np.ndarray | None = None
+    terms: dict[str, np.ndarray] = field(default_factory=dict)
+    shading: str = "phong"
+
+    def __str__(self) -> str:
+        def v(a: Any) -> str:
+            return "(" + ", ".join(f"{x: .4f}" for x in np.atleast_1d(a)) + ")"
+
+        head = f"pixel (row {self.row}, col {self.col})"
+        if not self.covered:
+            return f"{head}: background {v(self.color)}"
+        lines = [
+            f"{head}, {self.shading} shading: colour {v(self.color)}",
+            f"  P (lighting point) {v(self.P)}",
+            f"  N (unit normal)    {v(self.N)}",
+            f"  V (to the camera)  {v(self.V)}",
+        ]
+        assert self.L is not None and self.R is not None
+        assert self.n_dot_l is not None and self.r_dot_v is not None
+        for i in range(len(self.L)):
+            gate = "lit" if self.n_dot_l[i] > lighting.EPS_COS else "behind: [N.L > 0] = 0"
+            lines += [
+                f"  light {i}: L {v(self.L[i])}  R {v(self.R[i])}",
+                f"           N.L {self.n_dot_l[i]: .5f} ({gate})  R.V {self.r_dot_v[i]: .5f}",
+            ]
+        for name, value in self.terms.items():
+            lines.append(f"  {name:<9} {v(value)}")
+        if self.shading != "phong":
+            lines.append(
+                f"  ({self.shading} shading: the pixel's colour comes from its vertices; the "
+                "terms above are the equation at the pixel, as Phong shading lights it)"
+            )
+        return "\n".join(lines)
+
+
+def probe(
+    scene: Scene,
+    row: int,
+    col: int,
+    options: RenderOptions | None = None,
+    *,
+    model: Any = None,
+    quiet: bool = False,
+    **kwargs: Any,
+) -> Probe:
+    """Print (unless quiet) and return the lighting at pixel (row, col) of the reference
+    render: the lighting point P, N, L, V, R, N.L, R.V and each term.
+
+    The point and normal are those the reference interpolates for Phong shading there
+    (captured from its call of the lighting, so they are exactly what it uses)."""
+    from .model import NumpyLighting
+    from .prepare import distance_epsilon, origin_and_scale
+    from .reference import render_reference
+
+    opts = make_options(options, **kwargs)
+    rows, cols = scene.camera.rows, scene.camera.cols
+    for name, value, top in (("row", row, rows), ("col", col, cols)):
+        if not isinstance(value, int | np.integer) or not 0 <= value < top:
+            raise ValueError(f"{name}: expected an integer in [0, {top}), got {value!r}")
+    image = render_reference(scene, opts, model=model)
+    result = Probe(
+        row, col, bool(image.mask[row, col]), image.color[row, col], shading=opts.shading
+    )
+    if result.covered:
+        captured: dict[str, Any] = {}
+        base = model.numpy_lighting if model is not None else NumpyLighting()
+
+        class Capture(NumpyLighting):
+            def phong_light(self, P: Any, N: Any, ka: Any, kd: Any, ks: Any, **kw: Any) -> Any:
+                captured.update(P=P, N=N, ka=ka, kd=kd, ks=ks, **kw)
+                return base.phong_light(P, N, ka, kd, ks, **kw)
+
+        class Capturing:
+            numpy_lighting = Capture(getattr(base, "overrides", None))
+
+        render_reference(scene, dataclasses.replace(opts, shading="phong"), model=Capturing())
+        k = int(image.mask.ravel()[: row * cols + col].sum())  # fragments are in pixel order
+
+        def at(name: str) -> np.ndarray:
+            a = np.asarray(captured[name], dtype=np.float64)
+            return a[k] if a.ndim == 2 else a
+
+        P, N = at("P"), at("N")
+        origin, _ = origin_and_scale(scene.mesh)
+        S = scene.S - origin
+        C = scene.camera.position - origin
+        to_light = S - P
+        d = np.linalg.norm(to_light, axis=1, keepdims=True)
+        L = np.where(d > 0, to_light / np.where(d > 0, d, 1.0), 0.0)
+        V = lighting.safe_normalize(C - P)
+        n_dot_l = L @ N
+        R = 2.0 * n_dot_l[:, None] * N - L
+        light = dict(attenuation=opts.quadratic, eps=distance_epsilon(scene.mesh))
+        result.P, result.N, result.V, result.L, result.R = P, N, V, L, R
+        result.n_dot_l, result.r_dot_v = n_dot_l, R @ V
+        result.terms = {
+            "ambient": base.ambient_light(at("ka"), scene.Ia),
+            "diffuse": base.diffuse_light(P, N, at("kd"), S, scene.I0, **light),
+            "specular": base.specular_light(
+                P,
+                N,
+                C,
+                at("ks"),
+                scene.mesh.material.ncoeff,
+                S,
+                scene.I0,
+                blinn=opts.reflection == "blinn",
+                **light,
+            ),
+        }
+    if not quiet:
+        print(result)
+    return result

@@ -1,0 +1,65 @@
+"""Notebook helpers (show, probe, Image._repr_png_) and docs/notebook.ipynb, executed."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import glshade
+
+NOTEBOOK = Path(__file__).resolve().parent.parent / "docs" / "notebook.ipynb"
+
+
+def test_image_and_figure_show_themselves_as_png(renderer):
+    scene = glshade.demo_scene(32, 40)
+    a, b = renderer.render(scene, shading="gouraud"), renderer.render(scene)
+    assert a._repr_png_().startswith(b"\x89PNG")
+    figure = glshade.show(a, b, diff=True, cell=64)
+    assert figure._repr_png_().startswith(b"\x89PNG")
+    assert figure.pixels.shape[1] == 3 * 64  # two images and their difference
+    assert figure.pixels[30:, 128:].max() > 0  # the difference panel is not blank
+    with pytest.raises(ValueError, match="images"):
+        glshade.show()
+    with pytest.raises(ValueError, match="labels"):
+        glshade.show(a, labels=["x", "y"])
+
+
+@pytest.mark.parametrize("shading", ["phong", "gouraud"])
+def test_probe_takes_the_equation_apart_at_a_pixel(shading):
+    scene = glshade.demo_scene(48, 48)
+    p = glshade.probe(scene, 24, 22, shading=shading, quiet=True)
+    assert p.covered and p.N is not None and p.L is not None and p.R is not None
+    assert abs(np.linalg.norm(p.N) - 1.0) < 1e-9
+    assert np.allclose(p.n_dot_l, p.L @ p.N) and np.allclose(
+        p.R, 2 * p.n_dot_l[:, None] * p.N - p.L
+    )
+    total = sum(p.terms.values())
+    phong = glshade.render_reference(scene, shading="phong").color[24, 22]
+    assert np.abs(total - phong).max() < 1e-6  # the terms are what Phong shading adds up
+    if shading == "gouraud":
+        assert np.abs(p.color - phong).max() > 0  # Gouraud's pixel is interpolated
+    assert "N.L" in str(p) and "specular" in str(p)
+
+
+def test_probe_of_the_background_and_of_bad_pixels(capsys):
+    scene = glshade.demo_scene(16, 16)
+    p = glshade.probe(scene, 0, 0)
+    assert not p.covered and "background" in capsys.readouterr().out
+    with pytest.raises(ValueError, match="row"):
+        glshade.probe(scene, 16, 0)
+    with pytest.raises(ValueError, match="col"):
+        glshade.probe(scene, 0, -1)
+
+
+def test_the_notebook_runs():
+    import nbformat  # a test extra: no skip when it is missing
+    from nbclient import NotebookClient
+
+    nb = nbformat.read(NOTEBOOK, as_version=4)
+    NotebookClient(nb, timeout=300, kernel_name="python3").execute()
+    outputs = [o for cell in nb.cells if cell.cell_type == "code" for o in cell.outputs]
+    assert any("image/png" in o.get("data", {}) for o in outputs)
+    text = "".join(o.get("text", "") for o in outputs)
+    assert "P (lighting point)" in text and "ambient_light': True" in text
