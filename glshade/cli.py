@@ -456,7 +456,7 @@ def cmd_shader(args: argparse.Namespace) -> int:
     if args.lights < 0:
         raise ValueError(f"--lights: must be >= 0, got {args.lights}")
     opts = _options(args)
-    vert, frag = shader_sources(opts, args.lights, args.per_vertex)
+    vert, frag = shader_sources(opts, args.lights, args.per_vertex, live=True)
     if args.stage in ("vertex", "both"):
         print(f"// ---- vertex shader ({opts.shading}) ----\n{vert}")
     if args.stage in ("fragment", "both"):

@@ -1,5 +1,7 @@
 """01: ambient light. ka * Ia alone: every surface point gets its own ambient colour,
-with no light direction at all, so the sphere is a flat disc of colour."""
+with no light direction at all, so nothing on the sphere is shaded by a light: what you
+see is the material's ka, which varies over the demo sphere (blue at the top, red at the
+bottom), times the dim Ia of 0.35. Its outline is flat, its colours a gradient."""
 
 import argparse
 from pathlib import Path

@@ -133,6 +133,41 @@ def side_by_side(left: str, right: str) -> str:
     )
 
 
+def vectors_svg() -> str:
+    """The diagram of N, L, R, V and H at P, drawn from the model's own formulas."""
+    N = np.array([0.0, 1.0])
+    L = np.array([-np.sin(np.radians(50)), np.cos(np.radians(50))])
+    V = np.array([np.sin(np.radians(25)), np.cos(np.radians(25))])
+    R = 2 * (N @ L) * N - L
+    H = (L + V) / np.linalg.norm(L + V)
+    origin, scale = np.array([200.0, 200.0]), 150.0
+    colours = {"N": "#000", "L": "#d80", "R": "#c00", "V": "#06c", "H": "#080"}
+    parts = [
+        '<svg xmlns="http://www.w3.org/2000/svg" width="400" height="240" '
+        'font-family="sans-serif" font-size="16">',
+        '<defs><marker id="a" viewBox="0 0 10 10" refX="9" refY="5" markerWidth="7" '
+        'markerHeight="7" orient="auto"><path d="M0,0 L10,5 L0,10 z"/></marker></defs>',
+        '<line x1="20" y1="200" x2="380" y2="200" stroke="#888" stroke-width="3"/>',
+        '<text x="300" y="225" fill="#888">surface</text>',
+        '<circle cx="200" cy="200" r="4"/><text x="206" y="222">P</text>',
+    ]
+    for name, vec in (("N", N), ("L", L), ("R", R), ("V", V), ("H", H)):
+        x, y = origin + scale * np.array([vec[0], -vec[1]])
+        dash = ' stroke-dasharray="6,4"' if name == "H" else ""
+        parts.append(
+            f'<line x1="200" y1="200" x2="{x:.1f}" y2="{y:.1f}" stroke="{colours[name]}" '
+            f'stroke-width="2.5" marker-end="url(#a)"{dash}/>'
+        )
+        tx, ty = origin + (scale + 14) * np.array([vec[0], -vec[1]])
+        parts.append(
+            f'<text x="{tx - 6:.1f}" y="{ty + 5:.1f}" fill="{colours[name]}">{name}</text>'
+        )
+    parts.append(
+        '<text x="20" y="30" fill="#444">R = 2(N.L)N - L;  H = (L + V)/|L + V|</text></svg>'
+    )
+    return "\n".join(parts) + "\n"
+
+
 def render_images(img: Path) -> None:
     import glshade
     from glshade.figures import figure_grid
@@ -190,6 +225,22 @@ def guide() -> str:
         "colour   = ambient + diffuse + specular",
         "```",
         "",
+        "![N, L, R, V and H at a surface point P](img/vectors.svg)",
+        "",
+        "- All vectors are unit length and point away from P: L to the light, V to the "
+        "camera, N out of the surface. R is L mirrored about N.",
+        "- `[N.L_i > 0]` is 1 when the light is in front of the surface and 0 when it is "
+        "behind it or in its plane: a light behind the surface makes no highlight, even "
+        "where R.V happens to be positive. The code tests `N.L > 1e-6` (`EPS_COS`), so "
+        "that float rounding of an exact 0 cannot switch a highlight on.",
+        "- `fatt(d)` is the attenuation: 1 by default (the assignment's choice), `1/d^2` "
+        "with `attenuation=inverse_square`, or `1/(c0 + c1 d + c2 d^2)` with "
+        "`attenuation=quadratic`.",
+        "- Blinn-Phong (`reflection=blinn`) replaces max(R.V, 0) by max(N.H, 0) with the "
+        "halfway vector H = (L + V)/|L + V|: the highlight is wider for the same n.",
+        "- The colour is returned unclamped as a float image; the 8-bit image is "
+        "`round(clamp(colour, 0, 1) * 255)`, so a colour above 1 clips to white.",
+        "",
         "## Each function, in GLSL and in NumPy",
         "",
     ]
@@ -221,8 +272,9 @@ def guide() -> str:
         "```",
         "",
         "Rows: Gouraud, Phong; columns: each term alone, then all three. On this coarse "
-        "sphere (320 triangles) Gouraud's highlight is a faceted star, Phong's a round "
-        "spot:",
+        "sphere (320 triangles) no vertex sits at the highlight's centre, so Gouraud's "
+        "highlight is a dim, blurred patch spread over the triangles around the nearest "
+        "vertices, and Phong's a bright round spot:",
         "",
         "![the demo figure](img/figure.png)",
         "",
@@ -232,6 +284,21 @@ def guide() -> str:
         "",
         "Flat shading, for comparison, is the Gouraud program fed the face normal and "
         "the centroid at all three corners, with `flat` varyings.",
+        "",
+        "### How varyings cross the triangle",
+        "",
+        "`INTERPOLATION` is the interpolation qualifier of every varying: `smooth` "
+        "(perspective-correct, the default) or `flat` (flat shading: one value per "
+        "triangle). `TO_VARYING(a)` wraps each value the vertex shader hands on and "
+        "`FROM_VARYING(a)` each value the fragment shader reads; with perspective-correct "
+        "interpolation both are the identity, and with screen-space interpolation (the "
+        "seed's, `SCREEN_SPACE` 1) they multiply by w and by 1/w, so that the GPU's "
+        "perspective-correct interpolation becomes linear in screen space "
+        "(`shaders/interpolation.glsl`):",
+        "",
+        "```glsl",
+        (SHADERS / "interpolation.glsl").read_text().rstrip(),
+        "```",
         "",
         "## The hard cases, and why each guard is there",
         "",
@@ -246,14 +313,20 @@ def guide() -> str:
         why = why.replace("|", "\\|")  # a bar inside a table cell
         out.append(f"| {case} | `{guard_line(fragment)}` | {why} |")
     vert, frag = shader_sources(RenderOptions(shading="phong", terms="diffuse+specular"), 2, False)
-    defines = [ln for ln in frag.split("\n") if ln.startswith(("#version", "#define"))]
+    lines = frag.split("\n")
+    defines = [lines[0]]
+    for line in lines[1:]:
+        if not line.startswith("#define"):
+            break  # the head: the specialisation defines right after #version
+        defines.append(line)
     out += [
         "",
         "## The program a scene gets",
         "",
         "Programs are specialised with `#define`s after `#version`, so a scene compiles "
         "only what it needs. `glshade shader --shading phong --terms diffuse+specular "
-        "--lights 2` prints the whole source; its head:",
+        "--lights 2` prints the whole source, with only the branches of each `#if` that "
+        "these defines keep; its head:",
         "",
         "```glsl",
         *defines,
@@ -270,6 +343,8 @@ def main() -> None:
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "guide.md").write_text(guide())
+    (args.out / "img").mkdir(parents=True, exist_ok=True)
+    (args.out / "img" / "vectors.svg").write_text(vectors_svg())
     if not args.no_images:
         render_images(args.out / "img")
     print(args.out / "guide.md")

@@ -22,8 +22,19 @@ def test_the_guide_holds_both_implementations_of_every_term():
     text = build_guide.guide()
     for name in ("ambient_light", "diffuse_light", "specular_light"):
         assert f"vec3 {name}(" in text and f"def {name}(" in text
-    for image in ("img/figure.png", "img/highlight.png"):
+    for image in ("img/figure.png", "img/highlight.png", "img/vectors.svg"):
         assert image in text and (ROOT / "docs" / image).is_file()
+    assert (ROOT / "docs" / "img" / "vectors.svg").read_text() == build_guide.vectors_svg()
+
+
+def test_the_guide_explains_what_a_student_meets():
+    text = build_guide.guide()
+    for word in ("TO_VARYING", "FROM_VARYING", "INTERPOLATION", "halfway", "fatt", "clamp"):
+        assert word in text, word
+    assert "N.L > 1e-6" in text and "faceted star" not in text
+    head = text.split("its head:")[1].split("```")[1]
+    assert "#define NUM_LIGHTS 2" in head
+    assert "TO_VARYING" not in head  # the head is the specialisation, not interpolation.glsl
 
 
 def test_every_guard_is_found_in_the_shader():

@@ -203,11 +203,67 @@ def shader_sources(
     per_vertex_material: bool,
     es: bool = False,
     model: LightingSource | None = None,
+    live: bool = False,
 ) -> tuple[str, str]:
-    """The exact (vertex, fragment) GLSL that runs for these options (es: GLSL ES 3.00)."""
+    """The exact (vertex, fragment) GLSL that runs for these options (es: GLSL ES 3.00);
+    live: only the branches of each #if that the defines keep (``live_branches``)."""
     defines = program_defines(options, n_lights, per_vertex_material)
     vert, frag = shader_files(options)
-    return assemble(vert, defines, es, model), assemble(frag, defines, es, model)
+    sources = assemble(vert, defines, es, model), assemble(frag, defines, es, model)
+    if live:
+        return live_branches(sources[0]), live_branches(sources[1])
+    return sources
+
+
+_DIRECTIVE = re.compile(r"^[ \t]*#[ \t]*(if|ifdef|ifndef|elif|else|endif|define)\b[ \t]*(.*)$")
+
+
+def live_branches(text: str) -> str:
+    """GLSL ``text`` with the branches of #if/#ifdef/#elif/#else that its own #defines
+    rule out left out, and those directives with them (a small preprocessor for reading;
+    the compiler sees the whole text)."""
+    values: dict[str, str] = {}
+    stack: list[tuple[bool, bool]] = []  # (this branch is live, some branch was taken)
+    out = []
+
+    def evaluate(expr: str) -> bool:
+        expr = re.sub(r"//.*", "", expr)
+        expr = re.sub(r"defined\s*\(?\s*(\w+)\s*\)?", lambda m: str(int(m[1] in values)), expr)
+        expr = re.sub(r"[A-Za-z_]\w*", lambda m: values.get(m[0], "0"), expr)
+        expr = expr.replace("&&", " and ").replace("||", " or ")
+        expr = re.sub(r"!(?!=)", " not ", expr)
+        return bool(eval(expr, {"__builtins__": {}}))  # noqa: S307 (integers and operators)
+
+    for line in text.split("\n"):
+        match = _DIRECTIVE.match(line)
+        live = all(branch for branch, _ in stack)
+        if match is None:
+            if live:
+                out.append(line)
+            continue
+        kind, rest = match.groups()
+        if kind == "define":
+            if live:
+                name, _, value = rest.partition(" ")
+                if "(" not in name:
+                    values[name] = value.strip() or "1"
+                out.append(line)
+        elif kind in ("if", "ifdef", "ifndef"):
+            name = rest.split()[0] if rest.split() else ""
+            taken = {"if": lambda: evaluate(rest), "ifdef": lambda: name in values}.get(
+                kind, lambda: name not in values
+            )()
+            stack.append((taken, taken))
+        elif kind == "elif":
+            _, done = stack[-1]
+            taken = not done and evaluate(rest)
+            stack[-1] = (taken, done or taken)
+        elif kind == "else":
+            _, done = stack[-1]
+            stack[-1] = (not done, True)
+        else:
+            stack.pop()
+    return "\n".join(out)
 
 
 class ProgramCache:
