@@ -250,9 +250,10 @@ def live_branches(text: str) -> str:
                 out.append(line)
         elif kind in ("if", "ifdef", "ifndef"):
             name = rest.split()[0] if rest.split() else ""
-            taken = {"if": lambda: evaluate(rest), "ifdef": lambda: name in values}.get(
-                kind, lambda: name not in values
-            )()
+            if kind == "if":
+                taken = evaluate(rest)
+            else:
+                taken = (name in values) == (kind == "ifdef")
             stack.append((taken, taken))
         elif kind == "elif":
             _, done = stack[-1]
