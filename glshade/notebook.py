@@ -152,7 +152,6 @@ def probe(
     The point and normal are those the reference interpolates for Phong shading there
     (captured from its call of the lighting, so they are exactly what it uses)."""
     from .model import NumpyLighting
-    from .prepare import distance_epsilon, origin_and_scale
     from .reference import render_reference
 
     opts = make_options(options, **kwargs)
@@ -165,50 +164,48 @@ def probe(
         row, col, bool(image.mask[row, col]), image.color[row, col], shading=opts.shading
     )
     if result.covered:
-        captured: dict[str, Any] = {}
+        calls: list[dict[str, Any]] = []  # one per object with visible fragments, in order
         base = model.numpy_lighting if model is not None else NumpyLighting()
 
         class Capture(NumpyLighting):
             def phong_light(self, P: Any, N: Any, ka: Any, kd: Any, ks: Any, **kw: Any) -> Any:
-                captured.update(P=P, N=N, ka=ka, kd=kd, ks=ks, **kw)
+                calls.append(dict(P=P, N=N, ka=ka, kd=kd, ks=ks, **kw))
                 return base.phong_light(P, N, ka, kd, ks, **kw)
 
         class Capturing:
             numpy_lighting = Capture(getattr(base, "overrides", None))
 
-        render_reference(scene, dataclasses.replace(opts, shading="phong"), model=Capturing())
-        k = int(image.mask.ravel()[: row * cols + col].sum())  # fragments are in pixel order
+        phong = dataclasses.replace(opts, shading="phong", outputs=frozenset({"object_id"}))
+        ids = render_reference(scene, phong, model=Capturing()).object_id
+        assert ids is not None
+        flat_ids = ids.ravel()
+        p = row * cols + col
+        call = calls[int(np.searchsorted(np.unique(flat_ids[flat_ids >= 0]), flat_ids[p]))]
+        k = int((flat_ids[:p] == flat_ids[p]).sum())  # an object's fragments: pixel order
 
         def at(name: str) -> np.ndarray:
-            a = np.asarray(captured[name], dtype=np.float64)
+            a = np.asarray(call[name], dtype=np.float64)
             return a[k] if a.ndim == 2 else a
 
         P, N = at("P"), at("N")
-        origin, _ = origin_and_scale(scene.mesh)
-        S = scene.S - origin
-        C = scene.camera.position - origin
+        C, Ia = (np.asarray(call[k], dtype=np.float64) for k in ("C", "Ia"))
+        S, I0 = (np.asarray(call[k], dtype=np.float64).reshape(-1, 3) for k in ("S", "I0"))
         to_light = S - P
         d = np.linalg.norm(to_light, axis=1, keepdims=True)
         L = np.where(d > 0, to_light / np.where(d > 0, d, 1.0), 0.0)
         V = lighting.safe_normalize(C - P)
         n_dot_l = L @ N
         R = 2.0 * n_dot_l[:, None] * N - L
-        light = dict(attenuation=opts.quadratic, eps=distance_epsilon(scene.mesh))
+        light = dict(
+            attenuation=call.get("attenuation"), eps=call.get("eps", lighting.EPS_DISTANCE)
+        )
         result.P, result.N, result.V, result.L, result.R = P, N, V, L, R
         result.n_dot_l, result.r_dot_v = n_dot_l, R @ V
         result.terms = {
-            "ambient": base.ambient_light(at("ka"), scene.Ia),
-            "diffuse": base.diffuse_light(P, N, at("kd"), S, scene.I0, **light),
+            "ambient": base.ambient_light(at("ka"), Ia),
+            "diffuse": base.diffuse_light(P, N, at("kd"), S, I0, **light),
             "specular": base.specular_light(
-                P,
-                N,
-                C,
-                at("ks"),
-                scene.mesh.material.ncoeff,
-                S,
-                scene.I0,
-                blinn=opts.reflection == "blinn",
-                **light,
+                P, N, C, at("ks"), call["ncoeff"], S, I0, blinn=call.get("blinn", False), **light
             ),
         }
     if not quiet:
