@@ -223,9 +223,9 @@ def render_reference(
                 if shading == opts.shading
                 else make_options(opts, shading=shading, max_error=None)
             )
-            shading = lighting if model is None else model.numpy_lighting  # a ShadingModel's
+            functions = lighting if model is None else model.numpy_lighting  # a ShadingModel's
             rgb, normal = _shade(
-                corners[n], item, args, o, kind, local_all[here], coeff[here], shading
+                corners[n], item, args, o, kind, local_all[here], coeff[here], functions
             )
             color[pixel[here]] = rgb
             if "object_id" in extras:
