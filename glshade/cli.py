@@ -507,9 +507,13 @@ def cmd_exercise(args: argparse.Namespace) -> int:
 def _add_check_parsers(sub: Any) -> None:
     p = sub.add_parser("check", help="check your GLSL lighting against the NumPy reference")
     p.add_argument("file", help="GLSL with lighting.glsl's signatures (all or some functions)")
-    p.add_argument("--function", action="append", metavar="NAME", help="take only NAME (repeat)")
+    p.add_argument("--function", action="extend", nargs="+", metavar="NAME", help="take only these")
     p.add_argument(
-        "--numpy", action="append", metavar="MODULE:FUNCTION", help="the NumPy it must match"
+        "--numpy",
+        action="extend",
+        nargs="+",
+        metavar="MODULE:FUNCTION",
+        help="the NumPy functions it must match (default: glshade.lighting's)",
     )
     p.add_argument("--report", metavar="DIR", help="images, heat-maps and index.html here")
     p.add_argument("--backend", choices=("auto", "egl", "osmesa"), help="GL context backend")

@@ -103,6 +103,13 @@ def test_numpy_functions_given_by_module_and_function(renderer, tmp_path, capsys
     )
     glsl, py = str(tmp_path / "gate.glsl"), str(tmp_path / "ungated.py")
     assert main(["check", glsl, "--numpy", f"{py}:specular_light"]) == 0
+    assert (
+        main(["check", glsl, "--function", "specular_light", "--numpy", f"{py}:specular_light"])
+        == 0
+    )
+    assert (
+        main(["check", glsl, "--function", "diffuse_light", "ambient_light"]) == 0
+    )  # no bug there
     assert main(["check", glsl]) == 1
     assert "no_specular_gate" in capsys.readouterr().out
     assert main(["check", glsl, "--numpy", f"{py}:not_lighting"]) == 2

@@ -16,7 +16,9 @@ assembled source, so an edited file is compiled afresh.
 from __future__ import annotations
 
 import hashlib
+import os
 import re
+import time
 from functools import cache
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
@@ -41,6 +43,7 @@ class ShaderCompileError(RuntimeError):
     """A GLSL compile or link error; the message names the user's file and line."""
 
 
+@cache
 def shader_dir() -> Path:
     """Where the .glsl files live: inside the installed package, else the source tree."""
     here = Path(__file__).resolve().parent.parent
@@ -48,6 +51,22 @@ def shader_dir() -> Path:
         if (candidate / "lighting.glsl").is_file():
             return candidate
     raise FileNotFoundError(f"glshade shaders not found next to {here}")
+
+
+_STAMP: list[Any] = [0.0, None, ()]  # when, which folder, what it held
+STAMP_SECONDS = 0.5  # how often the shader files are looked at again
+
+
+def _shader_stamp() -> tuple[tuple[str, int, int], ...]:
+    """(name, mtime_ns, size) of every shader file, looked at again every STAMP_SECONDS:
+    it changes when one is edited."""
+    folder = shader_dir()
+    now = time.monotonic()
+    if now - _STAMP[0] > STAMP_SECONDS or _STAMP[1] != folder:
+        with os.scandir(folder) as entries:
+            stats = [(e.name, e.stat()) for e in entries if e.is_file()]
+        _STAMP[:] = [now, folder, tuple(sorted((n, s.st_mtime_ns, s.st_size) for n, s in stats))]
+    return _STAMP[2]
 
 
 def _read(name: str) -> str:
@@ -268,11 +287,16 @@ def live_branches(text: str) -> str:
 
 
 class ProgramCache:
-    """Programs of one context, cached by the hash of their assembled source."""
+    """Programs of one context, cached by the hash of their assembled source.
+
+    Assembling costs milliseconds, so the source hash is itself remembered by (files,
+    defines, the model's text, the shader files' stamps): an edited file, the user's or
+    glshade's, changes the key and is assembled and compiled afresh."""
 
     def __init__(self, ctx: moderngl.Context) -> None:
         self.ctx = ctx
         self._programs: dict[str, moderngl.Program] = {}
+        self._hashes: dict[tuple[Any, ...], str] = {}
 
     def get(
         self,
@@ -282,6 +306,12 @@ class ProgramCache:
     ) -> moderngl.Program:
         import moderngl
 
+        text = None if model is None else getattr(model, "source", model.lighting_source)()
+        known = (files, tuple(sorted(defines.items())), text, _shader_stamp())
+        key = self._hashes.get(known)
+        program = None if key is None else self._programs.get(key)
+        if program is not None:
+            return program
         vert, vert_files = assemble_mapped(files[0], defines, model=model)
         frag, frag_files = assemble_mapped(files[1], defines, model=model)
         key = hashlib.sha256(f"{vert}\0{frag}".encode()).hexdigest()
@@ -295,6 +325,9 @@ class ProgramCache:
                 mapped = map_log(message, frag_files if stage else vert_files)
                 raise ShaderCompileError(mapped) from None
             self._programs[key] = program
+        if len(self._hashes) > 4096:
+            self._hashes.clear()
+        self._hashes[known] = key
         return program
 
     def __len__(self) -> int:
@@ -304,3 +337,4 @@ class ProgramCache:
         for program in self._programs.values():
             program.release()
         self._programs.clear()
+        self._hashes.clear()
