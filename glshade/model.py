@@ -207,6 +207,11 @@ class ShadingModel:
         fields.update(changes)
         return ShadingModel(**fields)
 
+    def cache_key(self) -> tuple[Any, ...]:
+        """What the assembled source depends on: the file's text as it is now, and the
+        functions taken from it (glshade.gl.program.ProgramCache keys by it)."""
+        return self.name, self.source(), self.functions
+
     def source(self) -> str:
         """The user's GLSL as it is now (a file is read again)."""
         return self.path.read_text() if self.path is not None else str(self.text)

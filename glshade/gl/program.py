@@ -15,7 +15,9 @@ assembled source, so an edited file is compiled afresh.
 
 from __future__ import annotations
 
+import ast
 import hashlib
+import operator
 import os
 import re
 import time
@@ -237,6 +239,37 @@ def shader_sources(
 _DIRECTIVE = re.compile(r"^[ \t]*#[ \t]*(if|ifdef|ifndef|elif|else|endif|define)\b[ \t]*(.*)$")
 
 
+_COMPARE = {
+    ast.Eq: operator.eq,
+    ast.NotEq: operator.ne,
+    ast.Lt: operator.lt,
+    ast.LtE: operator.le,
+    ast.Gt: operator.gt,
+    ast.GtE: operator.ge,
+}
+_ARITHMETIC = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul}
+
+
+def _integer_expression(node: ast.expr) -> int:
+    """The value of a preprocessor condition: integers, not/and/or, comparisons, + - *."""
+    if isinstance(node, ast.Constant) and isinstance(node.value, int | float):
+        return int(node.value)
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.Not | ast.USub):
+        value = _integer_expression(node.operand)
+        return int(not value) if isinstance(node.op, ast.Not) else -value
+    if isinstance(node, ast.BoolOp):
+        values = [bool(_integer_expression(v)) for v in node.values]
+        return int(all(values) if isinstance(node.op, ast.And) else any(values))
+    if isinstance(node, ast.Compare) and len(node.ops) == 1 and type(node.ops[0]) in _COMPARE:
+        left, right = _integer_expression(node.left), _integer_expression(node.comparators[0])
+        return int(_COMPARE[type(node.ops[0])](left, right))
+    if isinstance(node, ast.BinOp) and type(node.op) in _ARITHMETIC:
+        return _ARITHMETIC[type(node.op)](
+            _integer_expression(node.left), _integer_expression(node.right)
+        )
+    raise ValueError(f"text: a preprocessor condition glshade cannot read: {ast.dump(node)}")
+
+
 def live_branches(text: str) -> str:
     """GLSL ``text`` with the branches of #if/#ifdef/#elif/#else that its own #defines
     rule out left out, and those directives with them (a small preprocessor for reading;
@@ -251,7 +284,7 @@ def live_branches(text: str) -> str:
         expr = re.sub(r"[A-Za-z_]\w*", lambda m: values.get(m[0], "0"), expr)
         expr = expr.replace("&&", " and ").replace("||", " or ")
         expr = re.sub(r"!(?!=)", " not ", expr)
-        return bool(eval(expr, {"__builtins__": {}}))  # noqa: S307 (integers and operators)
+        return bool(_integer_expression(ast.parse(expr.strip(), mode="eval").body))
 
     for line in text.split("\n"):
         match = _DIRECTIVE.match(line)
@@ -306,8 +339,8 @@ class ProgramCache:
     ) -> moderngl.Program:
         import moderngl
 
-        text = None if model is None else getattr(model, "source", model.lighting_source)()
-        known = (files, tuple(sorted(defines.items())), text, _shader_stamp())
+        token = None if model is None else getattr(model, "cache_key", model.lighting_source)()
+        known = (files, tuple(sorted(defines.items())), token, _shader_stamp())
         key = self._hashes.get(known)
         program = None if key is None else self._programs.get(key)
         if program is not None:
