@@ -341,7 +341,9 @@ def _distance(results: list[CaseResult], candidate: Render) -> float:
 MATCH = 0.1  # a mistake explains a failure when it is this much closer than the reference
 
 
-def diagnose(results: list[CaseResult], numpy: dict[str, Any] | None = None) -> tuple | None:
+def diagnose(
+    results: list[CaseResult], numpy: dict[str, Any] | None = None
+) -> tuple[str, str] | None:
     """(name, hint) of the known mistake whose reference matches the failing images
     better than the correct reference does (by MATCH at least), the best such; None when
     none does."""

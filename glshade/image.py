@@ -111,9 +111,6 @@ class Image:
         """
         return to_uint8(self.color)
 
-    def _repr_png_(self) -> bytes:
-        return encode_png(self.to_uint8())
-
     def save(self, path: str | os.PathLike[str]) -> Path:
         """Write the 8-bit colour image as PNG, atomically.
 

@@ -48,7 +48,9 @@ class Mistake:
         return ShadingModel.from_source(self.glsl(), f"{self.name}.glsl", numpy=self.numpy)
 
 
-def _light_vector(P: np.ndarray, S: np.ndarray, eps: float, normalise: bool) -> tuple:
+def _light_vector(
+    P: np.ndarray, S: np.ndarray, eps: float, normalise: bool
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     to_light = S - P[..., None, :]
     d = np.linalg.norm(to_light, axis=-1)
     lit = d > eps

@@ -103,10 +103,18 @@ class NumpyLighting:
                     f"numpy: {name!r} is not a lighting function ({', '.join(LIGHTING_FUNCTIONS)})"
                 )
         self.overrides = overrides
-        self.safe_normalize = overrides.get("safe_normalize", lighting.safe_normalize)
-        self.ambient_light = overrides.get("ambient_light", lighting.ambient_light)
-        self.diffuse_light = overrides.get("diffuse_light", lighting.diffuse_light)
-        self.specular_light = overrides.get("specular_light", lighting.specular_light)
+        self.safe_normalize: Callable[..., Any] = overrides.get(
+            "safe_normalize", lighting.safe_normalize
+        )
+        self.ambient_light: Callable[..., Any] = overrides.get(
+            "ambient_light", lighting.ambient_light
+        )
+        self.diffuse_light: Callable[..., Any] = overrides.get(
+            "diffuse_light", lighting.diffuse_light
+        )
+        self.specular_light: Callable[..., Any] = overrides.get(
+            "specular_light", lighting.specular_light
+        )
         if "phong_light" in overrides:
             self.phong_light = overrides["phong_light"]  # type: ignore[method-assign]
 
