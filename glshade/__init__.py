@@ -10,7 +10,9 @@ from .demo import default_lights, demo_scene, make_scene
 from .gl import GLContextError, Renderer
 from .image import Image
 from .io import load_mat, load_mesh
+from .model import ShadingModel
 from .normals import vertex_normals
+from .notebook import probe, show
 from .reference import render_reference
 from .scene import (
     Camera,
@@ -39,6 +41,7 @@ __all__ = [
     "RenderOptions",
     "Renderer",
     "Scene",
+    "ShadingModel",
     "SpotLight",
     "camera",
     "compare",
@@ -49,8 +52,10 @@ __all__ = [
     "load_mesh",
     "make_scene",
     "normals",
+    "probe",
     "render",
     "render_reference",
+    "show",
     "vertex_normals",
 ]
 

@@ -257,12 +257,12 @@ def test_sources_hold_only_the_light_types_of_the_scene():
 
 
 def test_undefined_light_type_groups_are_left_out():
-    text = "\n".join(
-        ["a", "#ifdef LIGHT_CASTERS", "x", "#if Y", "y", "#endif", "#endif", "b",
-         "#ifdef NUM_SPOT_LIGHTS", "z", "#else", "not z", "#endif", "#ifdef OTHER", "o",
-         "#endif", "#ifdef NUM_DIRECTIONAL_LIGHTS", "w", "#endif"]
-    )  # fmt: skip
-    assert prog._drop_undefined(text, {"NUM_DIRECTIONAL_LIGHTS": 1}).split("\n") == [
+    lines = ["a", "#ifdef LIGHT_CASTERS", "x", "#if Y", "y", "#endif", "#endif", "b",
+             "#ifdef NUM_SPOT_LIGHTS", "z", "#else", "not z", "#endif", "#ifdef OTHER", "o",
+             "#endif", "#ifdef NUM_DIRECTIONAL_LIGHTS", "w", "#endif"]  # fmt: skip
+    kept = prog._drop_undefined(lines, {"NUM_DIRECTIONAL_LIGHTS": 1})
+    assert len(kept) == len(lines)  # dropped lines are marked, so line numbers hold
+    assert [line for line in kept if line != prog.DROPPED] == [
         "a", "b", "#ifdef NUM_SPOT_LIGHTS", "z", "#else", "not z", "#endif", "#ifdef OTHER",
         "o", "#endif", "#ifdef NUM_DIRECTIONAL_LIGHTS", "w", "#endif",
     ]  # fmt: skip

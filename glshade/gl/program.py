@@ -5,23 +5,47 @@ Shaders are package files (shaders/ in the source tree, glshade/shaders in the w
 string); specialisation lines ``#define NAME value`` go right after ``#version``, never
 substituted into the text (three.js, pyrender). ``program_defines`` decides which
 variant a scene needs, so the GLSL that runs models only that scene.
+
+Compiled sources carry ``#line`` directives, one source-string number per file, so a
+compile error names its file and line (``lighting.glsl:81(5): error: ...``); a
+ShadingModel (glshade.model) replaces lighting.glsl with the user's functions, whose
+lines keep the user's file and numbering. Programs are cached by the hash of their
+assembled source, so an edited file is compiled afresh.
 """
 
 from __future__ import annotations
 
+import ast
+import hashlib
+import operator
+import os
 import re
+import time
 from functools import cache
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 if TYPE_CHECKING:
     import moderngl
 
     from ..scene import RenderOptions
 
-_INCLUDE = re.compile(r'^[ \t]*#[ \t]*include[ \t]+"([^"]+)"[ \t]*$', re.MULTILINE)
+_INCLUDE = re.compile(r'^[ \t]*#[ \t]*include[ \t]+"([^"]+)"[ \t]*$')
+_LINE = re.compile(r'^#line (\d+) "([^"]+)"$')  # a symbolic #line: file name, not number
 
 
+class LightingSource(Protocol):
+    """What assembly needs of a shading model: the text that replaces lighting.glsl,
+    with symbolic ``#line N "file"`` directives where its lines come from."""
+
+    def lighting_source(self) -> str: ...
+
+
+class ShaderCompileError(RuntimeError):
+    """A GLSL compile or link error; the message names the user's file and line."""
+
+
+@cache
 def shader_dir() -> Path:
     """Where the .glsl files live: inside the installed package, else the source tree."""
     here = Path(__file__).resolve().parent.parent
@@ -31,27 +55,59 @@ def shader_dir() -> Path:
     raise FileNotFoundError(f"glshade shaders not found next to {here}")
 
 
-@cache
+_STAMP: list[Any] = [0.0, None, ()]  # when, which folder, what it held
+STAMP_SECONDS = 0.5  # how often the shader files are looked at again
+
+
+def _shader_stamp() -> tuple[tuple[str, int, int], ...]:
+    """(name, mtime_ns, size) of every shader file, looked at again every STAMP_SECONDS:
+    it changes when one is edited."""
+    folder = shader_dir()
+    now = time.monotonic()
+    if now - _STAMP[0] > STAMP_SECONDS or _STAMP[1] != folder:
+        with os.scandir(folder) as entries:
+            stats = [(e.name, e.stat()) for e in entries if e.is_file()]
+        _STAMP[:] = [now, folder, tuple(sorted((n, s.st_mtime_ns, s.st_size) for n, s in stats))]
+    return _STAMP[2]
+
+
 def _read(name: str) -> str:
     path = shader_dir() / name
     if not path.is_file():
         raise FileNotFoundError(f"shader file {name!r} not found in {shader_dir()}")
+    stat = path.stat()
+    return _read_file(path, stat.st_mtime_ns, stat.st_size)  # an edited file is read anew
+
+
+@cache
+def _read_file(path: Path, mtime_ns: int, size: int) -> str:
     return path.read_text()
 
 
-def _resolve(name: str, seen: set[str]) -> str:
-    def include(match: re.Match[str]) -> str:
+def _resolve(name: str, seen: set[str], model: LightingSource | None) -> list[str]:
+    """The lines of ``name`` with its includes pulled in, each file opened by a symbolic
+    ``#line 1 "file"`` and the includer's numbering restored after it."""
+    text = model.lighting_source() if model is not None and name == "lighting.glsl" else None
+    out: list[str] = []
+    for number, line in enumerate((text or _read(name)).split("\n"), start=1):
+        match = _INCLUDE.match(line)
+        if match is None:
+            out.append(line)
+            continue
         target = match.group(1)
         if target in seen:
-            return f"// {target} already included"
+            out.append(f"// {target} already included")
+            continue
         seen.add(target)
-        body = _resolve(target, seen)
-        return f"// begin {target}\n{body.rstrip()}\n// end {target}"
+        body = _resolve(target, seen, model)
+        while body and not body[-1].strip():
+            body.pop()
+        out += [f"// begin {target}", f'#line 1 "{target}"', *body, f"// end {target}"]
+        out.append(f'#line {number + 1} "{name}"')
+    return out
 
-    return _INCLUDE.sub(include, _read(name))
 
-
-_DIRECTIVE = re.compile(r"^[ \t]*#[ \t]*(ifdef|ifndef|if|elif|else|endif)\b[ \t]*(\w*)")
+_GROUP_DIRECTIVE = re.compile(r"^[ \t]*#[ \t]*(ifdef|ifndef|if|elif|else|endif)\b[ \t]*(\w*)")
 
 
 # The light casters' #ifdef groups (SPEC 13): left out of the text where undefined, so
@@ -60,23 +116,28 @@ _DIRECTIVE = re.compile(r"^[ \t]*#[ \t]*(ifdef|ifndef|if|elif|else|endif)\b[ \t]
 PRUNED_GROUPS = frozenset({"LIGHT_CASTERS", "NUM_DIRECTIONAL_LIGHTS", "NUM_SPOT_LIGHTS"})
 
 
-def _drop_undefined(text: str, defines: dict[str, Any]) -> str:
-    """Leave out each ``#ifdef NAME`` ... ``#endif`` group with NAME in PRUNED_GROUPS but
-    not among ``defines``: the compiler would skip it anyway. A group with an #else or
-    #elif of its own is kept whole."""
-    lines = text.split("\n")
-    out: list[str] = []
+DROPPED = "\0dropped"  # a line left out: blank in the compiled text, gone from the readable
+
+
+def _drop_undefined(lines: list[str], defines: dict[str, Any]) -> list[str]:
+    """Mark each line of an ``#ifdef NAME`` ... ``#endif`` group with NAME in
+    PRUNED_GROUPS but not among ``defines`` as DROPPED: the compiler would skip it anyway.
+    A group with an #else or #elif of its own is kept whole; #line directives stay, so
+    compiled line numbers keep naming the user's lines."""
+    out = list(lines)
     i = 0
     while i < len(lines):
-        m = _DIRECTIVE.match(lines[i])
+        m = _GROUP_DIRECTIVE.match(lines[i])
         if m and m.group(1) == "ifdef" and m.group(2) in PRUNED_GROUPS - defines.keys():
             end = _group_end(lines, i)
             if end is not None:
+                for j in range(i, end + 1):
+                    if not _LINE.match(lines[j]):
+                        out[j] = DROPPED
                 i = end + 1
                 continue
-        out.append(lines[i])
         i += 1
-    return "\n".join(out)
+    return out
 
 
 def _group_end(lines: list[str], start: int) -> int | None:
@@ -84,7 +145,7 @@ def _group_end(lines: list[str], start: int) -> int | None:
     has an #else/#elif of its own, or no end."""
     depth = 0
     for j in range(start, len(lines)):
-        m = _DIRECTIVE.match(lines[j])
+        m = _GROUP_DIRECTIVE.match(lines[j])
         if m is None:
             continue
         word = m.group(1)
@@ -99,20 +160,84 @@ def _group_end(lines: list[str], start: int) -> int | None:
     return None
 
 
-def assemble(name: str, defines: dict[str, Any] | None = None, es: bool = False) -> str:
-    """The full GLSL of shader file ``name``: includes resolved, defines after #version.
+def assemble(
+    name: str,
+    defines: dict[str, Any] | None = None,
+    es: bool = False,
+    model: LightingSource | None = None,
+) -> str:
+    """The full GLSL of shader file ``name``: includes resolved, defines after #version,
+    without #line directives (the text to read; ``assemble_mapped`` gives the one that is
+    compiled).
 
     es: emit GLSL ES 3.00 (WebGL2) instead: the same text under ``#version 300 es`` with
-    high float precision.
+    high float precision. model: a ShadingModel whose functions replace lighting.glsl's.
     """
-    text = _drop_undefined(_resolve(name, {name}), defines or {})
-    lines = text.split("\n")
+    lines = _assembled(name, defines, es, model)
+    return "\n".join(line for line in lines if line != DROPPED and not _LINE.match(line))
+
+
+def assemble_mapped(
+    name: str,
+    defines: dict[str, Any] | None = None,
+    es: bool = False,
+    model: LightingSource | None = None,
+) -> tuple[str, tuple[str, ...]]:
+    """The GLSL that is compiled, with ``#line`` directives, and the file of each number.
+
+    File k's line n is numbered k * LINE_BLOCK + n, source string k: Mesa 22.3 reports
+    source 0 for some errors of other strings, but always the right line, so map_log
+    reads the file from the line number."""
+    files: list[str] = []
+    out = []
+    for line in _assembled(name, defines, es, model):
+        if line == DROPPED:
+            out.append("")
+            continue
+        match = _LINE.match(line)
+        if match is not None:
+            file = match.group(2)
+            if file not in files:
+                files.append(file)
+            number = files.index(file)
+            line = f"#line {number * LINE_BLOCK + int(match.group(1))} {number}"
+        out.append(line)
+    return "\n".join(out), tuple(files)
+
+
+def _assembled(
+    name: str, defines: dict[str, Any] | None, es: bool, model: LightingSource | None
+) -> list[str]:
+    lines = _drop_undefined(_resolve(name, {name}, model), defines or {})
     if not lines[0].startswith("#version"):
         raise ValueError(f"shader {name!r} must start with a #version line")
     head = [f"#define {k} {_glsl_value(v)}" for k, v in sorted((defines or {}).items())]
+    start = f'#line 2 "{name}"'
     if es:
-        return "\n".join(["#version 300 es", *head, "precision highp float;", *lines[1:]])
-    return "\n".join([lines[0], *head, *lines[1:]])
+        return ["#version 300 es", *head, "precision highp float;", start, *lines[1:]]
+    return [lines[0], *head, start, *lines[1:]]
+
+
+LINE_BLOCK = 10000  # line numbers per file in compiled sources (see assemble_mapped)
+_MESA_LOCATION = re.compile(r"\b(\d+):(\d+)\((\d+)\)")  # Mesa: 0:12(5)
+_ANGLE_LOCATION = re.compile(r"\b(ERROR|WARNING): (\d+):(\d+):")  # ANGLE, glslang
+
+
+def source_line(line: int, files: tuple[str, ...]) -> tuple[str, int]:
+    """(file, line in that file) of a line number of a compiled source."""
+    number, line_in_file = divmod(line, LINE_BLOCK)
+    return (files[number] if number < len(files) else "?"), line_in_file
+
+
+def map_log(log: str, files: tuple[str, ...]) -> str:
+    """A compiler's log with each SOURCE:LINE replaced by FILE:LINE."""
+
+    def where(line: str) -> str:
+        file, n = source_line(int(line), files)
+        return f"{file}:{n}"
+
+    log = _MESA_LOCATION.sub(lambda m: f"{where(m[2])}({m[3]})", log)
+    return _ANGLE_LOCATION.sub(lambda m: f"{m[1]}: {where(m[3])}:", log)
 
 
 def _glsl_value(v: Any) -> str:
@@ -177,30 +302,145 @@ def shader_sources(
     es: bool = False,
     n_directional: int = 0,
     n_spot: int = 0,
+    model: LightingSource | None = None,
+    live: bool = False,
 ) -> tuple[str, str]:
     """The exact (vertex, fragment) GLSL that runs for these options (es: GLSL ES 3.00);
-    n_lights point lights, n_directional and n_spot light casters."""
+    n_lights point lights, n_directional and n_spot light casters; live: only the
+    branches of each #if that the defines keep (``live_branches``)."""
     defines = program_defines(options, n_lights, per_vertex_material, n_directional, n_spot)
     vert, frag = shader_files(options)
-    return assemble(vert, defines, es), assemble(frag, defines, es)
+    sources = assemble(vert, defines, es, model), assemble(frag, defines, es, model)
+    if live:
+        return live_branches(sources[0]), live_branches(sources[1])
+    return sources
+
+
+_DIRECTIVE = re.compile(r"^[ \t]*#[ \t]*(if|ifdef|ifndef|elif|else|endif|define)\b[ \t]*(.*)$")
+
+
+_COMPARE = {
+    ast.Eq: operator.eq,
+    ast.NotEq: operator.ne,
+    ast.Lt: operator.lt,
+    ast.LtE: operator.le,
+    ast.Gt: operator.gt,
+    ast.GtE: operator.ge,
+}
+_ARITHMETIC = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul}
+
+
+def _integer_expression(node: ast.expr) -> int:
+    """The value of a preprocessor condition: integers, not/and/or, comparisons, + - *."""
+    if isinstance(node, ast.Constant) and isinstance(node.value, int | float):
+        return int(node.value)
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.Not | ast.USub):
+        value = _integer_expression(node.operand)
+        return int(not value) if isinstance(node.op, ast.Not) else -value
+    if isinstance(node, ast.BoolOp):
+        values = [bool(_integer_expression(v)) for v in node.values]
+        return int(all(values) if isinstance(node.op, ast.And) else any(values))
+    if isinstance(node, ast.Compare) and len(node.ops) == 1 and type(node.ops[0]) in _COMPARE:
+        left, right = _integer_expression(node.left), _integer_expression(node.comparators[0])
+        return int(_COMPARE[type(node.ops[0])](left, right))
+    if isinstance(node, ast.BinOp) and type(node.op) in _ARITHMETIC:
+        return _ARITHMETIC[type(node.op)](
+            _integer_expression(node.left), _integer_expression(node.right)
+        )
+    raise ValueError(f"text: a preprocessor condition glshade cannot read: {ast.dump(node)}")
+
+
+def live_branches(text: str) -> str:
+    """GLSL ``text`` with the branches of #if/#ifdef/#elif/#else that its own #defines
+    rule out left out, and those directives with them (a small preprocessor for reading;
+    the compiler sees the whole text)."""
+    values: dict[str, str] = {}
+    stack: list[tuple[bool, bool]] = []  # (this branch is live, some branch was taken)
+    out = []
+
+    def evaluate(expr: str) -> bool:
+        expr = re.sub(r"//.*", "", expr)
+        expr = re.sub(r"defined\s*\(?\s*(\w+)\s*\)?", lambda m: str(int(m[1] in values)), expr)
+        expr = re.sub(r"[A-Za-z_]\w*", lambda m: values.get(m[0], "0"), expr)
+        expr = expr.replace("&&", " and ").replace("||", " or ")
+        expr = re.sub(r"!(?!=)", " not ", expr)
+        return bool(_integer_expression(ast.parse(expr.strip(), mode="eval").body))
+
+    for line in text.split("\n"):
+        match = _DIRECTIVE.match(line)
+        live = all(branch for branch, _ in stack)
+        if match is None:
+            if live:
+                out.append(line)
+            continue
+        kind, rest = match.groups()
+        if kind == "define":
+            if live:
+                name, _, value = rest.partition(" ")
+                if "(" not in name:
+                    values[name] = value.strip() or "1"
+                out.append(line)
+        elif kind in ("if", "ifdef", "ifndef"):
+            name = rest.split()[0] if rest.split() else ""
+            if kind == "if":
+                taken = evaluate(rest)
+            else:
+                taken = (name in values) == (kind == "ifdef")
+            stack.append((taken, taken))
+        elif kind == "elif":
+            _, done = stack[-1]
+            taken = not done and evaluate(rest)
+            stack[-1] = (taken, done or taken)
+        elif kind == "else":
+            _, done = stack[-1]
+            stack[-1] = (not done, True)
+        else:
+            stack.pop()
+    return "\n".join(out)
 
 
 class ProgramCache:
-    """Programs of one context, cached by (files, defines)."""
+    """Programs of one context, cached by the hash of their assembled source.
+
+    Assembling costs milliseconds, so the source hash is itself remembered by (files,
+    defines, the model's text, the shader files' stamps): an edited file, the user's or
+    glshade's, changes the key and is assembled and compiled afresh."""
 
     def __init__(self, ctx: moderngl.Context) -> None:
         self.ctx = ctx
-        self._programs: dict[tuple[Any, ...], moderngl.Program] = {}
+        self._programs: dict[str, moderngl.Program] = {}
+        self._hashes: dict[tuple[Any, ...], str] = {}
 
-    def get(self, files: tuple[str, str], defines: dict[str, Any]) -> moderngl.Program:
-        key = (files, tuple(sorted(defines.items())))
+    def get(
+        self,
+        files: tuple[str, str],
+        defines: dict[str, Any],
+        model: LightingSource | None = None,
+    ) -> moderngl.Program:
+        import moderngl
+
+        token = None if model is None else getattr(model, "cache_key", model.lighting_source)()
+        known = (files, tuple(sorted(defines.items())), token, _shader_stamp())
+        key = self._hashes.get(known)
+        program = None if key is None else self._programs.get(key)
+        if program is not None:
+            return program
+        vert, vert_files = assemble_mapped(files[0], defines, model=model)
+        frag, frag_files = assemble_mapped(files[1], defines, model=model)
+        key = hashlib.sha256(f"{vert}\0{frag}".encode()).hexdigest()
         program = self._programs.get(key)
         if program is None:
-            program = self.ctx.program(
-                vertex_shader=assemble(files[0], defines),
-                fragment_shader=assemble(files[1], defines),
-            )
+            try:
+                program = self.ctx.program(vertex_shader=vert, fragment_shader=frag)
+            except moderngl.Error as exc:
+                message = str(exc)
+                stage = "fragment_shader" in message and "vertex_shader" not in message
+                mapped = map_log(message, frag_files if stage else vert_files)
+                raise ShaderCompileError(mapped) from None
             self._programs[key] = program
+        if len(self._hashes) > 4096:
+            self._hashes.clear()
+        self._hashes[known] = key
         return program
 
     def __len__(self) -> int:
@@ -210,3 +450,4 @@ class ProgramCache:
         for program in self._programs.values():
             program.release()
         self._programs.clear()
+        self._hashes.clear()
