@@ -559,8 +559,25 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--shard", help="i/n: render the i-th of n deterministic slices")
     p.add_argument("--resume", action="store_true", help="skip frames whose outputs exist")
+    p.add_argument(
+        "--status",
+        action="store_true",
+        help="render nothing: print what the results journal and the outputs say is done, "
+        "failed and missing (exit status 0 when every frame is done)",
+    )
+    p.add_argument(
+        "--dry-run", action="store_true", help="print each frame and its output paths only"
+    )
+    p.add_argument(
+        "--retries",
+        type=int,
+        default=2,
+        help="fresh workers a chunk gets after the worker holding it died (default 2)",
+    )
     p.add_argument("--no-write", action="store_true", help="render but write no image")
-    p.add_argument("--results", help="results file (default: JOBS.results.jsonl)")
+    p.add_argument(
+        "--results", help="results journal, appended to (default: JOBS.results.jsonl)"
+    )
     p.add_argument(
         "--progress",
         action=argparse.BooleanOptionalAction,

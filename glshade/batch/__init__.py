@@ -1,0 +1,45 @@
+"""Headless batch rendering: `glshade batch JOBS`.
+
+A manifest (JSON Lines, one job an object a line; or TOML with [[job]] tables) lists jobs;
+each names a scene (mesh file, seed .mat, or "demo"), overrides, lights, a camera or a
+camera set, render options, an output pattern and formats. Jobs expand, lazily, to frames
+(one per view); frames go, in chunks of one job's consecutive views, to supervised worker
+processes that each hold one GL context and keep meshes uploaded across views and jobs.
+
+- ``manifest``: reading, the strict job schema (``schema``), frames and output paths
+- ``worker``: scenes, cameras, rendering a chunk, writing a frame; the worker process
+- ``engines``: supervised worker processes, or Ray actors
+- ``journal``: the append-only, locked results file
+- ``tally``: the summary, the count of frames, the progress line
+- ``run``: run_batch, dry_run, status and the command's main
+"""
+
+from .journal import Journal, JournalError, JournalLocked, read_journal
+from .manifest import FORMATS, Job, JobSpec, expand, iter_frames, parse_job, read_manifest
+from .run import dry_run, main, run_batch, status
+from .tally import Summary
+from .worker import load_scene, resident_mb, view_camera, write_outputs, write_png16
+
+__all__ = [
+    "FORMATS",
+    "Job",
+    "JobSpec",
+    "Journal",
+    "JournalError",
+    "JournalLocked",
+    "Summary",
+    "dry_run",
+    "expand",
+    "iter_frames",
+    "load_scene",
+    "main",
+    "parse_job",
+    "read_journal",
+    "read_manifest",
+    "resident_mb",
+    "run_batch",
+    "status",
+    "view_camera",
+    "write_outputs",
+    "write_png16",
+]

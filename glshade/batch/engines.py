@@ -1,0 +1,336 @@
+"""Engines: supervised worker processes on this machine, or Ray actors.
+
+Both take chunks from a lazy iterator, so a shard of any size is generated as it is
+rendered. A worker that dies (a signal, an exit status) is noticed: the frames it held
+and had not reported go back to the front of the queue and a fresh worker takes them; a
+chunk whose worker died more than ``retries`` times is recorded as failed with the
+reason. A worker that cannot create its GL context says why; when no worker can, every
+frame left fails with that reason.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import pickle
+import signal
+import threading
+from collections import deque
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from multiprocessing.connection import wait
+from typing import Any
+
+from .manifest import Job
+from .tally import Chunk, Tally
+from .worker import describe, worker_main
+
+IN_FLIGHT = 2  # chunks handed to a worker ahead, so it never waits for the next
+
+
+class ChunkQueue:
+    """Chunks to render: requeued ones first, then the lazy source."""
+
+    def __init__(self, source: Iterator[Chunk]) -> None:
+        self.source, self.front = source, deque[Chunk]()
+
+    def pop(self) -> Chunk | None:
+        if self.front:
+            return self.front.popleft()
+        return next(self.source, None)
+
+    def requeue(self, chunk: Chunk) -> None:
+        self.front.appendleft(chunk)
+
+    def drain(self) -> Iterator[Chunk]:
+        while (c := self.pop()) is not None:
+            yield c
+
+
+def exit_reason(exitcode: int | None) -> str:
+    if exitcode is None:
+        return "no exit status"
+    if exitcode < 0:
+        try:
+            return f"killed by {signal.Signals(-exitcode).name}"
+        except ValueError:
+            return f"killed by signal {-exitcode}"
+    return f"exit status {exitcode}"
+
+
+def died(tally: Tally, queue: ChunkQueue, held: list[Chunk], reason: str, retries: int) -> None:
+    """Put back what a dead worker held: its first chunk (the one it was rendering) with
+    one more attempt, or failed past ``retries``; the others as they were."""
+    for k, chunk in enumerate(held):
+        if not chunk.views:
+            continue
+        if k == 0:
+            chunk = Chunk(chunk.j, chunk.views, chunk.attempts + 1)
+            if chunk.attempts > retries:
+                tally.failed(
+                    chunk.j,
+                    chunk.views,
+                    f"worker {reason} ({chunk.attempts} times on these frames)",
+                )
+                continue
+        queue.requeue(chunk)
+
+
+@dataclass
+class _Worker:
+    proc: Any
+    conn: Any
+    ready: bool = False
+    held: list[tuple[int, Chunk]] = field(default_factory=list)  # (chunk id, views left)
+
+
+def run_processes(
+    jobs: list[Job],
+    chunks: Iterator[Chunk],
+    n_workers: int,
+    write: bool,
+    backend: str | None,
+    tally: Tally,
+    retries: int,
+) -> None:
+    """Render the chunks on supervised worker processes (spawned: no GL state is
+    inherited). SIGINT or SIGTERM lets each worker finish its frame in hand, then stops."""
+    ctx = mp.get_context("spawn")
+    stop = ctx.RawValue("b", 0)  # lock-free: a worker killed mid-read can hold no lock
+    queue = ChunkQueue(chunks)
+    summary = tally.summary
+    workers: list[_Worker] = []
+    next_id = 0
+    startup_failures = 0
+    fatal: str | None = None
+    interrupted = threading.Event()
+
+    def spawn() -> None:
+        parent, child = ctx.Pipe()
+        proc = ctx.Process(
+            target=worker_main,
+            args=(jobs, child, stop, write, backend, os.getpid()),
+            daemon=True,
+        )
+        proc.start()
+        child.close()
+        workers.append(_Worker(proc, parent))
+
+    def feed(w: _Worker) -> None:
+        nonlocal next_id
+        while w.ready and len(w.held) < IN_FLIGHT and not stop.value:
+            chunk = queue.pop()
+            if chunk is None:
+                return
+            next_id += 1
+            w.held.append((next_id, Chunk(chunk.j, list(chunk.views), chunk.attempts)))
+            w.conn.send(("chunk", next_id, chunk.j, chunk.views))
+
+    def settle(w: _Worker, cid: int, j: int, views: list[int]) -> None:
+        for held_id, chunk in w.held:
+            if held_id == cid:
+                chunk.views = [v for v in chunk.views if v not in views]
+        w.held = [(i, c) for i, c in w.held if c.views]
+
+    def handle(w: _Worker, msg: tuple) -> None:
+        nonlocal fatal, startup_failures
+        kind = msg[0]
+        if kind in ("done", "failed"):
+            tally.message(msg)
+            settle(w, msg[1], msg[2], [msg[3]] if kind == "done" else msg[3])
+        elif kind == "ready":
+            w.ready = True
+        elif kind == "fatal":
+            startup_failures += 1
+            tally.record({"status": "worker failed", "pid": w.proc.pid, "error": msg[1]})
+            fatal = msg[1]
+        elif kind == "exit":
+            summary.workers.append((msg[1], msg[2], msg[3]))
+
+    def reap(w: _Worker) -> None:
+        """The worker's process has ended: read what it sent, then put back its frames."""
+        nonlocal startup_failures
+        try:
+            while w.conn.poll():
+                handle(w, w.conn.recv())
+        except (EOFError, OSError):
+            pass
+        w.proc.join()
+        workers.remove(w)
+        w.conn.close()
+        held = [c for _, c in w.held]
+        if w.proc.exitcode == 0 and not held:
+            return
+        reason = exit_reason(w.proc.exitcode)
+        if not w.ready and fatal is None:
+            startup_failures += 1
+        summary.workers_died += 1
+        tally.record(
+            {
+                "status": "worker died",
+                "pid": w.proc.pid,
+                "reason": reason,
+                "exitcode": w.proc.exitcode,
+                "frames_held": sum(len(c.views) for c in held),
+            }
+        )
+        if not stop.value:
+            died(tally, queue, held, reason, retries)
+
+    def on_signal(signum: int, frame: Any) -> None:
+        interrupted.set()
+        stop.value = 1
+
+    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        first = queue.pop()
+        if first is None:
+            return
+        queue.requeue(first)
+        for _ in range(n_workers):
+            spawn()
+        finishing = False
+        while workers:
+            for w in workers:
+                feed(w)
+            if not finishing and (stop.value or not any(w.held for w in workers)):
+                # nothing in hand anywhere: done unless the queue still has chunks
+                if stop.value or (c := queue.pop()) is None:
+                    finishing = True
+                    for w in workers:
+                        _send(w.conn, None)
+                else:
+                    queue.requeue(c)
+            by_key: dict[Any, _Worker] = {}
+            for w in workers:
+                by_key[w.conn] = w
+                by_key[w.proc.sentinel] = w
+            for key in wait(list(by_key), timeout=0.5):
+                w = by_key[key]
+                if w not in workers:
+                    continue
+                if key != w.proc.sentinel:  # a message, or the pipe closed
+                    try:
+                        handle(w, w.conn.recv())
+                        continue
+                    except (EOFError, OSError, pickle.UnpicklingError):
+                        pass
+                    w.proc.join(timeout=5)
+                if not w.proc.is_alive():
+                    reap(w)
+            if finishing or stop.value:
+                continue
+            if startup_failures > retries and not any(w.ready for w in workers):
+                reason = fatal or "workers died before their GL context was ready"
+                for w in workers:  # no worker can render here: fail what is left
+                    _send(w.conn, None)
+                for chunk in queue.drain():
+                    tally.failed(chunk.j, chunk.views, f"GL context: {reason}")
+                finishing = True
+                continue
+            while len(workers) < n_workers and startup_failures <= retries:
+                spawn()
+    finally:
+        stop.value = 1
+        for w in workers:
+            _send(w.conn, None)
+        for w in workers:
+            w.proc.join(timeout=10)
+            if w.proc.is_alive():
+                w.proc.kill()
+                w.proc.join()
+        for s, handler in old.items():
+            signal.signal(s, handler)
+    summary.interrupted = summary.interrupted or interrupted.is_set()
+
+
+def _send(conn: Any, msg: Any) -> None:
+    try:
+        conn.send(msg)
+    except OSError:
+        pass
+
+
+# -- Ray ----------------------------------------------------------------------------
+
+
+class _RayRenderer:
+    """A Ray actor (made with ray.remote at run time): one Renderer, one scene cache."""
+
+    def __init__(self, jobs: list[Job], write: bool, backend: str | None) -> None:
+        from ..gl import Renderer
+
+        self.jobs, self.write = jobs, write
+        self.renderer = Renderer(backend=backend)
+        self.cache: dict[str, Any] = {}
+
+    def run(self, j: int, views: list[int]) -> list[tuple]:
+        from .worker import render_chunk, write_outputs
+
+        out: list[tuple] = []
+        for item in render_chunk(self.renderer, self.cache, self.jobs[j], views):
+            if item[0] == "failed":
+                out.append(("failed", 0, j, item[1], item[2]))
+                continue
+            _, v, image, seconds = item
+            try:
+                paths = write_outputs(self.jobs[j], v, image) if self.write else []
+            except Exception as exc:
+                out.append(("failed", 0, j, [v], f"write: {describe(exc)}"))
+                continue
+            out.append(("done", 0, j, v, paths, seconds))
+        return out
+
+
+def run_ray(
+    jobs: list[Job],
+    chunks: Iterator[Chunk],
+    n_actors: int,
+    write: bool,
+    backend: str | None,
+    tally: Tally,
+    retries: int,
+) -> None:
+    """The same chunks on Ray actors, one Renderer each (a local Ray instance is started
+    when none is running; an existing cluster, ray.init(address=...), is used as it is).
+    The actors belong to this driver: Ray kills them when it goes. An actor that dies
+    is replaced and its chunk retried, as with worker processes."""
+    import ray
+    from ray.exceptions import RayActorError
+
+    started = not ray.is_initialized()
+    if started:
+        ray.init(num_cpus=n_actors, include_dashboard=False, log_to_driver=False)
+    queue = ChunkQueue(chunks)
+    try:
+        actor = ray.remote(num_cpus=1, max_restarts=0)(_RayRenderer)
+        actors: list[Any] = [actor.remote(jobs, write, backend) for _ in range(n_actors)]
+        idle = list(range(n_actors))
+        running: dict[Any, tuple[int, Chunk]] = {}
+        while True:
+            while idle and (chunk := queue.pop()) is not None:
+                a = idle.pop()
+                running[actors[a].run.remote(chunk.j, chunk.views)] = (a, chunk)
+            if not running:
+                break
+            ready, _ = ray.wait(list(running), num_returns=1, timeout=0.5)
+            for ref in ready:
+                a, chunk = running.pop(ref)
+                try:
+                    messages = ray.get(ref)
+                except RayActorError as exc:
+                    reason = str(exc).strip().splitlines()[0][:300]
+                    tally.summary.workers_died += 1
+                    tally.record({"status": "worker died", "reason": reason})
+                    died(tally, queue, [chunk], reason, retries)
+                    actors[a] = actor.remote(jobs, write, backend)
+                    idle.append(a)
+                    continue
+                for msg in messages:
+                    tally.message(msg)
+                idle.append(a)
+    except KeyboardInterrupt:
+        tally.summary.interrupted = True
+    finally:
+        if started:
+            ray.shutdown()

@@ -1,0 +1,281 @@
+"""A batch run from end to end, its dry run and its status: what `glshade batch` calls."""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from collections.abc import Iterator
+from itertools import groupby
+from pathlib import Path
+from typing import Any
+
+from .engines import run_processes, run_ray
+from .journal import Journal, JournalLocked, read_journal
+from .manifest import Job, check_outputs, iter_frames, parse_job, read_manifest, shard_range
+from .tally import Chunk, Progress, Summary, Tally
+
+CHUNK = 32  # consecutive views of one job handed to a worker at a time
+RETRIES = 2  # fresh workers a chunk gets after the one holding it died
+
+
+def results_file(
+    manifest: Path, shard: tuple[int, int], results_path: str | os.PathLike[str] | None
+) -> Path:
+    """``<manifest>.results.jsonl`` (shard i of n: ``<manifest>.i-of-n.results.jsonl``)."""
+    i, n = shard
+    suffix = f".{i}-of-{n}" if n > 1 else ""
+    return Path(results_path or manifest.with_name(manifest.name + suffix + ".results.jsonl"))
+
+
+def load_jobs(manifest: Path) -> tuple[list[Job], list[dict[str, Any]]]:
+    """(valid jobs, a record for each job that is not) of a manifest; ValueError when two
+    frames would write one path, FileNotFoundError when there is no manifest."""
+    jobs: list[Job] = []
+    failures = []
+    for k, raw in enumerate(read_manifest(manifest)):
+        try:
+            jobs.append(parse_job(raw, k, base=manifest.parent))
+        except (ValueError, TypeError) as exc:
+            job_id = str(raw.get("id", f"job{k}"))
+            failures.append(
+                {"id": job_id, "status": "failed", "line": raw.get("_line"), "error": str(exc)}
+            )
+    check_outputs(jobs)
+    return jobs, failures
+
+
+def _check(shard: tuple[int, int], workers: int | None, retries: int, engine: str) -> int:
+    if engine not in ("processes", "ray"):
+        raise ValueError(f"engine: expected processes or ray, got {engine!r}")
+    i, n = shard
+    if not (0 <= i < n):
+        raise ValueError(f"shard: expected i/n with 0 <= i < n, got {i}/{n}")
+    workers = workers or os.cpu_count() or 1
+    if workers < 1:
+        raise ValueError(f"workers: must be >= 1, got {workers}")
+    if retries < 0:
+        raise ValueError(f"retries: must be >= 0, got {retries}")
+    return workers
+
+
+def _chunks(
+    jobs: list[Job], shard: tuple[int, int], resume: bool, summary: Summary
+) -> Iterator[Chunk]:
+    """This shard's frames in chunks of one job's consecutive views, lazily; with
+    ``resume`` a frame whose outputs all exist is counted as skipped instead."""
+    for j, frames in groupby(iter_frames(jobs, shard), key=lambda f: f[0]):
+        views: list[int] = []
+        for _, v in frames:
+            if resume and all(os.path.exists(p) for p in jobs[j].outputs(v)):
+                summary.skipped += 1
+                continue
+            views.append(v)
+            if len(views) == CHUNK:
+                yield Chunk(j, views)
+                views = []
+        if views:
+            yield Chunk(j, views)
+
+
+def run_batch(
+    manifest: str | os.PathLike[str],
+    workers: int | None = None,
+    shard: tuple[int, int] = (0, 1),
+    resume: bool = False,
+    write: bool = True,
+    results_path: str | os.PathLike[str] | None = None,
+    progress: bool | None = None,
+    backend: str | None = None,
+    engine: str = "processes",
+    retries: int = RETRIES,
+) -> Summary:
+    """Render every frame of a manifest (this shard of it); returns the Summary.
+
+    The results journal (see journal.py) is ``results_path``, default
+    ``<manifest>.results.jsonl`` (shard: ``.i-of-n``); it is only opened, and appended
+    to, once the manifest has been read. engine: "processes" (supervised worker
+    processes of this machine) or "ray" (Ray actors). Raises JournalLocked when another
+    batch holds the journal, JournalError when it cannot be written.
+    """
+    workers = _check(shard, workers, retries, engine)
+    manifest = Path(manifest)
+    jobs, failures = load_jobs(manifest)
+    summary = Summary()
+    t_start = time.perf_counter()
+    with Journal(results_file(manifest, shard, results_path)) as journal:
+        journal.open_run(
+            manifest,
+            {
+                "workers": workers,
+                "shard": list(shard),
+                "resume": resume,
+                "write": write,
+                "engine": engine,
+                "backend": backend,
+                "retries": retries,
+            },
+        )
+        for rec in failures:
+            summary.failed_jobs.add(rec["id"])
+            journal.write(rec)
+        lo, hi = shard_range(jobs, shard)
+        summary.frames = hi - lo
+        bar = Progress(summary.frames, sys.stderr.isatty() if progress is None else progress)
+        tally = Tally(jobs, summary, journal.write, bar)
+        run = run_ray if engine == "ray" else run_processes
+        n = max(1, min(workers, -(-summary.frames // CHUNK)))
+        if summary.frames:
+            run(jobs, _chunks(jobs, shard, resume, summary), n, write, backend, tally, retries)
+        bar.finish(summary)
+        summary.seconds = time.perf_counter() - t_start
+        journal.write(
+            {
+                "status": "summary",
+                "frames": summary.frames,
+                "done": summary.done,
+                "skipped": summary.skipped,
+                "failed_frames": summary.failed_frames,
+                "missing": summary.missing,
+                "failed_jobs": sorted(summary.failed_jobs),
+                "workers_died": summary.workers_died,
+                "seconds": summary.seconds,
+                "interrupted": summary.interrupted,
+                "exit_status": summary.exit_status,
+            }
+        )
+    return summary
+
+
+def dry_run(
+    manifest: str | os.PathLike[str], shard: tuple[int, int] = (0, 1), out: Any = None
+) -> int:
+    """Print each frame of the shard (job, view, output paths) without rendering;
+    0, or 1 when a job is not valid."""
+    out = out or sys.stdout
+    manifest = Path(manifest)
+    jobs, failures = load_jobs(manifest)
+    for rec in failures:
+        print(f"job {rec['id']} (line {rec['line']}): {rec['error']}", file=out)
+    count = existing = 0
+    for j, v in iter_frames(jobs, shard):
+        paths = jobs[j].outputs(v)
+        existing += all(os.path.exists(p) for p in paths)
+        count += 1
+        print(f"{jobs[j].id}\t{v}\t" + "\t".join(paths), file=out)
+    print(
+        f"dry run: {count} frames in shard {shard[0]}/{shard[1]}, {existing} already "
+        f"written, {len(failures)} job(s) not valid",
+        file=out,
+    )
+    return 1 if failures else 0
+
+
+def status(
+    manifest: str | os.PathLike[str],
+    shard: tuple[int, int] = (0, 1),
+    results_path: str | os.PathLike[str] | None = None,
+    out: Any = None,
+    limit: int = 10,
+) -> int:
+    """Print what the journal and the outputs say of the shard's frames: done (every
+    output on disk), failed (recorded failed, outputs missing) and missing; 0 when every
+    frame is done, else 1."""
+    out = out or sys.stdout
+    manifest = Path(manifest)
+    jobs, failures = load_jobs(manifest)
+    path = results_file(manifest, shard, results_path)
+    records, bad = read_journal(path)
+    errors: dict[tuple[str, int | None], str] = {}
+    for rec in records:  # later records override earlier ones
+        if rec.get("status") == "failed":
+            for v in rec.get("views", [None]):
+                errors[(str(rec.get("id")), v)] = rec.get("error", "")
+        elif rec.get("status") == "done":
+            errors.pop((str(rec.get("id")), rec.get("view")), None)
+    done = failed = missing = 0
+    shown: list[str] = []
+    for j, v in iter_frames(jobs, shard):
+        job = jobs[j]
+        if all(os.path.exists(p) for p in job.outputs(v)):
+            done += 1
+            continue
+        reason = errors.get((job.id, v), errors.get((job.id, None)))
+        if reason is not None:
+            failed += 1
+            if len(shown) < limit:
+                shown.append(f"  failed: {job.id} view {v}: {reason}")
+        else:
+            missing += 1
+            if len(shown) < limit:
+                shown.append(f"  missing: {job.id} view {v}")
+    runs = [r for r in records if r.get("status") == "run"]
+    print(
+        f"{manifest.name} shard {shard[0]}/{shard[1]}: {done + failed + missing} frames: "
+        f"{done} done, {failed} failed, {missing} missing; "
+        f"{len(failures)} job(s) not valid",
+        file=out,
+    )
+    print(
+        f"journal {path}: {len(runs)} run(s), {len(records)} records"
+        + (f", {bad} unreadable line(s)" if bad else ""),
+        file=out,
+    )
+    for line in shown:
+        print(line, file=out)
+    for rec in failures:
+        print(f"  not valid: job {rec['id']} (line {rec['line']}): {rec['error']}", file=out)
+    return 0 if failed == missing == 0 and not failures else 1
+
+
+def _shard(text: str | None) -> tuple[int, int]:
+    if not text:
+        return (0, 1)
+    try:
+        i, n = (int(x) for x in text.split("/"))
+    except ValueError:
+        raise ValueError(f"--shard: expected i/n, got {text!r}") from None
+    if not 0 <= i < n:
+        raise ValueError(f"--shard: expected i/n with 0 <= i < n, got {text}")
+    return i, n
+
+
+def main(args: Any) -> int:
+    """The `glshade batch` command (see cli.py for its flags). Exit status: 0 every frame
+    of the shard done, 1 a frame or job failed (or the journal could not be written),
+    2 bad arguments or manifest (or another batch holds the journal), 130 interrupted."""
+    shard = _shard(args.shard)
+    if getattr(args, "status", False):
+        return status(args.jobs, shard, args.results)
+    if getattr(args, "dry_run", False):
+        return dry_run(args.jobs, shard)
+    try:
+        summary = run_batch(
+            args.jobs,
+            workers=args.workers,
+            shard=shard,
+            resume=args.resume,
+            write=not args.no_write,
+            results_path=args.results,
+            progress=args.progress,
+            backend=args.backend,
+            engine=args.engine,
+            retries=getattr(args, "retries", RETRIES),
+        )
+    except JournalLocked as exc:
+        print(f"glshade batch: {exc}", file=sys.stderr)
+        return 2
+    fps = summary.done / summary.seconds if summary.seconds else 0.0
+    print(
+        f"batch: {summary.done} frames rendered, {summary.skipped} skipped (resume), "
+        f"{summary.failed_frames} failed in {len(summary.failed_jobs)} job(s), "
+        f"{summary.missing} not rendered; {summary.workers_died} worker(s) died; "
+        f"{summary.seconds:.2f} s, {fps:.1f} frames/s ({summary.steady_fps:.1f} after "
+        "start-up)" + (" (interrupted)" if summary.interrupted else "")
+    )
+    for pid, first, last in summary.workers:
+        print(
+            f"  worker {pid}: resident {first:.0f} MB after its first chunk, {last:.0f} MB "
+            f"at the end ({last - first:+.1f} MB)"
+        )
+    return summary.exit_status

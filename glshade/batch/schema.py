@@ -1,0 +1,150 @@
+"""A strict reader of nested manifest values into frozen dataclasses.
+
+Each schema node is a dataclass whose field annotations say what a key holds: ``int``,
+``float`` (booleans refused for both), ``str``, ``Literal[...]``, ``tuple[float, float,
+float]``, ``list[X]``, a nested dataclass, ``X | None`` or a union told apart by the JSON
+kind of the value (a list, an object, a string, a number). A key not in the dataclass is
+rejected with its full path and the nearest valid name; a wrong type is named by path.
+Adding a key to the manifest is adding one field to one dataclass.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import types
+import typing
+from typing import Any, Literal, Union, get_args, get_origin
+
+REQUIRED = dataclasses.MISSING
+
+
+def unknown_key(path: str, key: str, valid: list[str]) -> ValueError:
+    """``path.key: unknown key; did you mean ...`` (or the valid names, none close)."""
+    near = difflib.get_close_matches(key, valid, n=1, cutoff=0.5)
+    hint = f"did you mean {near[0]!r}?" if near else f"valid keys: {', '.join(valid)}"
+    return ValueError(f"{_join(path, key)}: unknown key; {hint}")
+
+
+def _join(path: str, key: str) -> str:
+    return f"{path}.{key}" if path else key
+
+
+def _kind(value: Any) -> str:
+    if isinstance(value, bool):
+        return "a boolean"
+    if isinstance(value, (int, float)):
+        return "a number"
+    if isinstance(value, str):
+        return "a string"
+    if isinstance(value, list | tuple):
+        return "a list"
+    if isinstance(value, dict):
+        return "an object"
+    return type(value).__name__
+
+
+def read(cls: type, value: Any, path: str) -> Any:
+    """An instance of dataclass ``cls`` read from the mapping ``value`` (ValueError naming
+    the path of the first thing wrong)."""
+    if not isinstance(value, dict):
+        raise ValueError(f"{path}: expected an object, got {_kind(value)} ({value!r})")
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    for key in value:
+        if key not in fields:
+            raise unknown_key(path, str(key), list(fields))
+    kwargs = {}
+    for name, f in fields.items():
+        if name in value:
+            kwargs[name] = convert(hints[name], value[name], _join(path, name))
+        elif f.default is REQUIRED and f.default_factory is REQUIRED:
+            raise ValueError(f"{_join(path, name)}: missing")
+    try:
+        return cls(**kwargs)
+    except ValueError as exc:  # a dataclass's own check names the field; add the path
+        raise ValueError(f"{path}.{exc}" if path else str(exc)) from None
+
+
+def convert(tp: Any, value: Any, path: str) -> Any:
+    """``value`` checked (and converted: lists to tuples, ints to floats) against ``tp``."""
+    origin = get_origin(tp)
+    if origin in (Union, types.UnionType):
+        members = get_args(tp)
+        if value is None and type(None) in members:
+            return None
+        for member in members:
+            if member is not type(None) and _accepts(member, value):
+                return convert(member, value, path)
+        want = " or ".join(_describe(m) for m in members if m is not type(None))
+        raise ValueError(f"{path}: expected {want}, got {_kind(value)} ({value!r})")
+    if tp is Any:
+        return value
+    if origin is Literal:
+        choices = get_args(tp)
+        if isinstance(value, bool) or value not in choices:
+            raise ValueError(f"{path}: choose from {', '.join(map(str, choices))}, got {value!r}")
+        return value
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ValueError(f"{path}: expected true or false, got {value!r}")
+        return value
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            if isinstance(value, float) and value.is_integer() and abs(value) < 2**63:
+                return int(value)  # 1e9 in JSON or TOML is a float
+            raise ValueError(f"{path}: expected an integer, got {_kind(value)} ({value!r})")
+        return value
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f"{path}: expected a number, got {_kind(value)} ({value!r})")
+        if not math.isfinite(value):
+            raise ValueError(f"{path}: expected a finite number, got {value!r}")
+        return float(value)
+    if tp is str:
+        if not isinstance(value, str):
+            raise ValueError(f"{path}: expected a string, got {_kind(value)} ({value!r})")
+        return value
+    if origin is tuple:
+        args = get_args(tp)
+        if not isinstance(value, list | tuple) or len(value) != len(args):
+            raise ValueError(f"{path}: expected {len(args)} numbers, got {value!r}")
+        return tuple(
+            convert(a, v, f"{path}[{i}]") for i, (a, v) in enumerate(zip(args, value, strict=True))
+        )
+    if origin is list:
+        (item,) = get_args(tp)
+        if not isinstance(value, list | tuple):
+            raise ValueError(f"{path}: expected a list, got {_kind(value)} ({value!r})")
+        return [convert(item, v, f"{path}[{i}]") for i, v in enumerate(value)]
+    if dataclasses.is_dataclass(tp):
+        return read(tp, value, path)  # type: ignore[arg-type]
+    raise TypeError(f"schema: unsupported annotation {tp!r} at {path}")
+
+
+def _accepts(tp: Any, value: Any) -> bool:
+    """Whether ``value``'s JSON kind is the one ``tp`` reads (to pick a union member)."""
+    origin = get_origin(tp)
+    if origin in (list, tuple):
+        return isinstance(value, list | tuple)
+    if dataclasses.is_dataclass(tp):
+        return isinstance(value, dict)
+    if origin is Literal or tp is str:
+        return isinstance(value, str)
+    if tp in (int, float):
+        return isinstance(value, (int, float)) and not isinstance(value, bool)
+    return tp is bool and isinstance(value, bool)
+
+
+def _describe(tp: Any) -> str:
+    origin = get_origin(tp)
+    if origin is list:
+        return "a list"
+    if origin is tuple:
+        return f"{len(get_args(tp))} numbers"
+    if dataclasses.is_dataclass(tp):
+        return "an object"
+    if origin is Literal:
+        return "one of " + ", ".join(map(str, get_args(tp)))
+    return {int: "an integer", float: "a number", str: "a string"}.get(tp, str(tp))

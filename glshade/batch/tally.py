@@ -1,0 +1,132 @@
+"""What a batch counts and shows: the Summary, the tally of frames, the progress line."""
+
+from __future__ import annotations
+
+import shutil
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from .manifest import Job
+
+
+@dataclass
+class Summary:
+    frames: int = 0
+    done: int = 0
+    skipped: int = 0
+    failed_frames: int = 0
+    failed_jobs: set[str] = field(default_factory=set)
+    seconds: float = 0.0
+    render_seconds: float = 0.0
+    interrupted: bool = False
+    workers_died: int = 0
+    workers: list[tuple[int, float, float]] = field(default_factory=list)
+    first_done: float | None = None  # perf_counter of the first and last finished frame
+    last_done: float | None = None
+
+    @property
+    def missing(self) -> int:
+        """Frames of the shard neither finished, skipped nor recorded as failed."""
+        return self.frames - self.done - self.skipped - self.failed_frames
+
+    @property
+    def exit_status(self) -> int:
+        """130 interrupted, 1 any failed or missing frame (or failed job), else 0."""
+        if self.interrupted:
+            return 130
+        return 1 if self.failed_jobs or self.failed_frames or self.missing else 0
+
+    @property
+    def steady_fps(self) -> float:
+        """Frames per second between the first and the last finished frame (the workers'
+        start-up left out)."""
+        if self.first_done is None or self.last_done is None or self.done < 2:
+            return float("nan")
+        return (self.done - 1) / max(self.last_done - self.first_done, 1e-9)
+
+
+@dataclass
+class Chunk:
+    """Consecutive views of one job, and how many workers died holding them."""
+
+    j: int
+    views: list[int]
+    attempts: int = 0
+
+
+class Progress:
+    """One line on stderr, cut to the terminal's width (never wrapping)."""
+
+    def __init__(self, total: int, enabled: bool) -> None:
+        self.total, self.enabled = total, enabled
+        self.t0 = time.perf_counter()
+        self.last = 0.0
+
+    def update(self, s: Summary, force: bool = False) -> None:
+        now = time.perf_counter()
+        if not self.enabled or (not force and now - self.last < 0.5):
+            return
+        self.last = now
+        n = s.done + s.failed_frames
+        fps = s.done / max(now - self.t0, 1e-9)
+        eta = (self.total - n) / fps if fps > 0 else float("inf")
+        text = f" {n}/{self.total} {fps:.1f} frames/s ETA {eta:.0f} s failed {s.failed_frames}"
+        width = shutil.get_terminal_size((80, 24)).columns - 1
+        bar = max(width - len(text) - 2, 0)
+        filled = int(bar * n / max(self.total, 1))
+        line = (f"[{'#' * filled}{'-' * (bar - filled)}]" if bar >= 5 else "") + text
+        sys.stderr.write("\r" + line[:width].ljust(width))
+        sys.stderr.flush()
+
+    def finish(self, s: Summary) -> None:
+        self.update(s, force=True)
+        if self.enabled:
+            sys.stderr.write("\n")
+
+
+class Tally:
+    """Counts finished and failed frames into the Summary and records them."""
+
+    def __init__(
+        self,
+        jobs: list[Job],
+        summary: Summary,
+        record: Callable[[dict[str, Any]], None],
+        progress: Progress,
+    ) -> None:
+        self.jobs, self.summary, self.record, self.progress = jobs, summary, record, progress
+
+    def done(self, j: int, v: int, paths: list[str], seconds: float) -> None:
+        s = self.summary
+        self.record(
+            {
+                "id": self.jobs[j].id,
+                "view": v,
+                "status": "done",
+                "outputs": paths,
+                "render_ms": round(seconds * 1e3, 3),
+            }
+        )
+        s.done += 1
+        s.last_done = time.perf_counter()
+        if s.first_done is None:
+            s.first_done = s.last_done
+        s.render_seconds += seconds
+        self.progress.update(s)
+
+    def failed(self, j: int, views: list[int], reason: str) -> None:
+        self.record({"id": self.jobs[j].id, "views": views, "status": "failed", "error": reason})
+        self.summary.failed_frames += len(views)
+        self.summary.failed_jobs.add(self.jobs[j].id)
+        self.progress.update(self.summary)
+
+    def message(self, msg: tuple) -> None:
+        """A worker's ("done", chunk, j, view, paths, seconds) or ("failed", chunk, j,
+        views, reason)."""
+        if msg[0] == "done":
+            self.done(*msg[2:])
+        else:
+            self.failed(*msg[2:])
