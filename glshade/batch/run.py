@@ -60,15 +60,34 @@ def _check(shard: tuple[int, int], workers: int | None, retries: int, engine: st
 
 
 def _chunks(
-    jobs: list[Job], shard: tuple[int, int], resume: bool, summary: Summary
+    jobs: list[Job],
+    shard: tuple[int, int],
+    summary: Summary,
+    resume: Journal | None = None,
 ) -> Iterator[Chunk]:
-    """This shard's frames in chunks of one job's consecutive views, lazily; with
-    ``resume`` a frame whose outputs all exist is counted as skipped instead."""
+    """This shard's frames in chunks of one job's consecutive views, lazily. With a
+    journal to ``resume``, a frame whose outputs all exist is counted as skipped instead,
+    and recorded as done (found on disk) when the journal has no record of it (its run
+    was killed between writing it and recording it)."""
+    known: set[tuple[str, int]] = set()
+    if resume is not None:
+        records, _ = read_journal(resume.path)
+        known = {(r.get("id"), r.get("view")) for r in records if r.get("status") == "done"}
     for j, frames in groupby(iter_frames(jobs, shard), key=lambda f: f[0]):
         views: list[int] = []
         for _, v in frames:
-            if resume and all(os.path.exists(p) for p in jobs[j].outputs(v)):
+            if resume is not None and all(os.path.exists(p) for p in jobs[j].outputs(v)):
                 summary.skipped += 1
+                if (jobs[j].id, v) not in known:
+                    resume.write(
+                        {
+                            "id": jobs[j].id,
+                            "view": v,
+                            "status": "done",
+                            "outputs": jobs[j].outputs(v),
+                            "found_on_disk": True,
+                        }
+                    )
                 continue
             views.append(v)
             if len(views) == CHUNK:
@@ -126,7 +145,8 @@ def run_batch(
         run = run_ray if engine == "ray" else run_processes
         n = max(1, min(workers, -(-summary.frames // CHUNK)))
         if summary.frames:
-            run(jobs, _chunks(jobs, shard, resume, summary), n, write, backend, tally, retries)
+            chunks = _chunks(jobs, shard, summary, journal if resume else None)
+            run(jobs, chunks, n, write, backend, tally, retries)
         bar.finish(summary)
         summary.seconds = time.perf_counter() - t_start
         journal.write(
