@@ -198,7 +198,10 @@ def case_concurrent(folder: Path, views: int) -> Row:
     """Two batches of one manifest at once: the second refuses, the journal stays whole."""
     manifest = write_manifest(folder, [orbit_job(folder, views)])
     a = batch(manifest, "--workers", 1)
-    time.sleep(0.3)
+    results = Path(f"{manifest}.results.jsonl")
+    deadline = time.time() + 60
+    while time.time() < deadline and not (results.exists() and results.stat().st_size):
+        time.sleep(0.02)  # the first batch holds the journal
     b = batch(manifest, "--workers", 1)
     (ra, _, _), (rb, _, eb) = finish(a), finish(b)
     statuses = sorted((ra, rb))

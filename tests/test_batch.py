@@ -276,3 +276,153 @@ def test_cli_exit_status_and_bad_manifest(tmp_path, capsys):
     assert main(["batch", str(tmp_path / "none.jsonl")]) == 2
     assert "JOBS" in capsys.readouterr().err
     assert os.path.exists(tmp_path / "a.png")
+
+
+def test_npy_and_depth_are_not_written_with_a_direct_np_save(tmp_path, monkeypatch):
+    """An npy or depth write interrupted mid-way leaves no file, whole or partial."""
+    from glshade.batch import write_outputs
+
+    job = parse_job(
+        {
+            "scene": "demo",
+            "size": [8, 8],
+            "output": str(tmp_path / "f"),
+            "formats": ["npy", "depth"],
+        },
+        0,
+    )
+    image = glshade.Renderer().render(load_scene(job.source, {}), job.options)
+    real_save = np.save
+
+    def half_then_interrupt(path, array, *args, **kwargs):
+        real_save(path, array)
+        with open(path, "r+b") as fh:  # cut the file as a kill mid-write would
+            fh.truncate(40)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(np, "save", half_then_interrupt)
+    for fmt in ("npy", "depth"):
+        one = parse_job(
+            {"scene": "demo", "size": [8, 8], "output": str(tmp_path / fmt), "formats": [fmt]}, 0
+        )
+        with pytest.raises(KeyboardInterrupt):
+            write_outputs(one, 0, image)
+    assert list(tmp_path.iterdir()) == []  # neither the target nor a temporary file
+    monkeypatch.setattr(np, "save", real_save)
+    write_outputs(job, 0, image)
+    np.testing.assert_array_equal(np.load(tmp_path / "f.depth.npy"), image.depth)
+
+
+def demo_manifest(tmp_path, views=6, name="j.jsonl"):
+    return write_jobs(
+        tmp_path / name,
+        [
+            {
+                "id": "o",
+                "scene": "demo",
+                "size": [16, 16],
+                "cameras": {"orbit": {"views": views}},
+                "output": "o/{view}",  # relative: beside the manifest
+            }
+        ],
+    )
+
+
+def test_the_journal_is_appended_and_locked(tmp_path):
+    from glshade.batch import Journal, JournalLocked, read_journal
+
+    manifest = demo_manifest(tmp_path)
+    run_batch(manifest, workers=1, progress=False)
+    assert len(list((tmp_path / "o").glob("*.png"))) == 6
+    (tmp_path / "o" / "2.png").unlink()
+    run_batch(manifest, workers=1, resume=True, progress=False)
+    records, bad = read_journal(tmp_path / "j.jsonl.results.jsonl")
+    assert bad == 0
+    kinds = [r["status"] for r in records]
+    assert kinds.count("run") == 2 and kinds.count("summary") == 2 and kinds[0] == "run"
+    assert sorted(r["view"] for r in records if r["status"] == "done") == [0, 1, 2, 2, 3, 4, 5]
+    assert len({r["run"] for r in records}) == 2
+    run = records[0]
+    assert {"started", "argv", "args", "host", "glshade"} <= set(run)
+    with Journal(tmp_path / "j.jsonl.results.jsonl"):  # another batch holds it
+        with pytest.raises(JournalLocked, match="another batch"):
+            run_batch(manifest, workers=1, progress=False)
+        from glshade.cli import main
+
+        assert main(["batch", str(manifest), "--workers", "1"]) == 2
+
+
+def test_a_journal_that_cannot_be_written_stops_the_batch(tmp_path, capsys):
+    from glshade.batch import JournalError
+    from glshade.cli import main
+
+    manifest = demo_manifest(tmp_path, views=200)
+    with pytest.raises(JournalError, match="cannot write"):
+        run_batch(manifest, workers=1, results_path="/dev/full", progress=False)
+    assert main(["batch", str(manifest), "--workers", "1", "--results", "/dev/full"]) == 1
+    err = capsys.readouterr().err
+    assert "cannot write (No space left on device)" in err and "Traceback" not in err
+    assert len(list((tmp_path / "o").glob("*.png"))) < 200
+
+
+def test_status_and_dry_run(tmp_path, capsys):
+    from glshade.cli import main
+
+    manifest = demo_manifest(tmp_path)
+    assert main(["batch", str(manifest), "--dry-run"]) == 0
+    out = capsys.readouterr().out
+    assert f"o\t5\t{tmp_path / 'o' / '5.png'}" in out and "dry run: 6 frames" in out
+    assert not (tmp_path / "o").exists() and not (tmp_path / "j.jsonl.results.jsonl").exists()
+    assert main(["batch", str(manifest), "--status"]) == 1
+    assert "0 done, 0 failed, 6 missing" in capsys.readouterr().out
+    assert main(["batch", str(manifest), "--workers", "1"]) == 0
+    (tmp_path / "o" / "4.png").unlink()
+    with open(tmp_path / "j.jsonl.results.jsonl", "a") as fh:
+        fh.write(json.dumps({"id": "o", "views": [4], "status": "failed", "error": "boom"}) + "\n")
+    capsys.readouterr()
+    assert main(["batch", str(manifest), "--status"]) == 1
+    out = capsys.readouterr().out
+    assert "5 done, 1 failed, 0 missing" in out and "o view 4: boom" in out
+    assert main(["batch", str(manifest), "--resume", "--workers", "1"]) == 0
+    assert main(["batch", str(manifest), "--status"]) == 0
+
+
+def test_exit_statuses_agree_with_the_records(tmp_path):
+    from glshade.cli import main
+
+    ok = demo_manifest(tmp_path, views=2, name="ok.jsonl")
+    assert main(["batch", str(ok), "--workers", "1"]) == 0
+    bad = write_jobs(tmp_path / "bad.jsonl", [{"scene": "demo", "png_level": True}])
+    assert main(["batch", str(bad), "--workers", "1"]) == 1
+    summary = json.loads((tmp_path / "bad.jsonl.results.jsonl").read_text().splitlines()[-1])
+    assert summary["exit_status"] == 1 and summary["failed_jobs"] == ["job0"]
+    assert main(["batch", str(tmp_path / "none.jsonl")]) == 2
+    assert main(["batch", str(ok), "--shard", "2/2"]) == 2
+    (tmp_path / "bad.toml").write_text("[[job]\n")
+    before = (tmp_path / "bad.jsonl.results.jsonl").read_bytes()
+    assert (
+        main(
+            [
+                "batch",
+                str(tmp_path / "bad.toml"),
+                "--results",
+                str(tmp_path / "bad.jsonl.results.jsonl"),
+            ]
+        )
+        == 2
+    )
+    assert (tmp_path / "bad.jsonl.results.jsonl").read_bytes() == before  # not truncated
+
+
+def test_the_progress_line_fits_the_terminal(monkeypatch, capsys):
+    import os as _os
+
+    from glshade.batch.tally import Progress, Summary
+
+    for cols in (20, 80, 200):
+        monkeypatch.setattr(
+            "shutil.get_terminal_size", lambda *a, c=cols: _os.terminal_size((c, 24))
+        )
+        Progress(10**9, True).update(Summary(done=12345, failed_frames=3), force=True)
+        line = capsys.readouterr().err
+        assert line.startswith("\r") and "\n" not in line and len(line) - 1 == cols - 1

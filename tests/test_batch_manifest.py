@@ -1,0 +1,120 @@
+"""The strict manifest schema: unknown keys by path with the nearest name, types by path,
+booleans refused for numbers, relative paths, lazy views, duplicate outputs."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import pytest
+
+from glshade.batch import expand, iter_frames, parse_job, read_manifest, run_batch
+from glshade.batch.manifest import JobSpec, check_outputs
+from glshade.scene import RenderOptions
+
+
+def job(**keys):
+    return {"scene": "demo", **keys}
+
+
+@pytest.mark.parametrize(
+    "raw, message",
+    [
+        (
+            job(cameras={"orbit": {"views": 3, "up": [0, 0, 1]}}),
+            r"^cameras\.orbit\.up: unknown key",
+        ),
+        (job(material={"color": [1, 0, 0]}), r"^material\.color: unknown key; valid keys: ka"),
+        (
+            job(camera={"C": [0, -5, 1], "K": [0, 0, 0], "up": [0, 0, 1]}),
+            r"^camera\.up: unknown key; did you mean 'u'\?",
+        ),
+        (job(shadng="phong"), r"^shadng: unknown key; did you mean 'shading'\?"),
+        (
+            job(cameras={"orbit": {"views": 2, "elevation": "high"}}),
+            r"^cameras\.orbit\.elevation: expected a number",
+        ),
+        (job(formats=5), r"^formats: expected a list or one of png"),
+        (job(material="red"), r"^material: expected an object"),
+        (
+            job(cameras={"orbit": {"views": True}}),
+            r"^cameras\.orbit\.views: expected an integer, got a boolean",
+        ),
+        (job(png_level=True), r"^png_level: expected an integer, got a boolean"),
+        (job(cameras={"orbit": {"views": 0}}), r"^cameras\.orbit\.views: a positive integer"),
+        (job(lights=[{"position": [1, 2]}]), r"^lights\[0\]\.position: expected 3 numbers"),
+        (
+            job(lights=[{"position": [1, 2, True]}]),
+            r"^lights\[0\]\.position\[2\]: expected a number",
+        ),
+        (job(cameras=[{"C": [0, 1, 2]}]), r"^cameras\[0\]\.K: missing"),
+        (job(ambient=[0.1, float("nan"), 0.1]), r"^ambient\[1\]: expected a finite number"),
+        (job(formats=["png", "tiff"]), r"^formats\[1\]: choose from png"),
+        (job(size=[0, 10]), r"^size: expected \[rows, cols\] of positive"),
+        ({"mesh": "a.obj", "scene": "demo"}, r"mesh, mat, scene: give exactly one"),
+        (job(shading="toon"), r"shading"),
+    ],
+)
+def test_bad_jobs_name_their_path(raw, message):
+    with pytest.raises(ValueError, match=message):
+        parse_job(raw, 0)
+
+
+def test_the_schema_holds_every_render_option():
+    names = {f.name for f in dataclasses.fields(JobSpec)}
+    assert set(RenderOptions.__dataclass_fields__) <= names
+
+
+def test_relative_paths_resolve_against_the_manifest(tmp_path):
+    j = parse_job({"mesh": "meshes/a.obj", "output": "out/{view}"}, 0, base=tmp_path)
+    assert j.source["mesh"] == str(tmp_path / "meshes" / "a.obj")
+    assert j.base(3) == str(tmp_path / "out" / "3")
+    assert parse_job({"mesh": "/abs/a.obj"}, 0, base=tmp_path).source["mesh"] == "/abs/a.obj"
+
+
+def test_views_are_lazy_and_shards_are_computed():
+    j = parse_job(job(cameras={"orbit": {"views": 1e9}}, output="o/{view}"), 0)
+    assert len(j.views) == 10**9 and j.views[123_456_789]["orbit"] == (123_456_789, 10**9)
+    frames = list(iter_frames([j], (5, 10**7)))
+    assert frames == [(0, v) for v in range(500, 600)]
+    small = [
+        parse_job(job(id=f"j{k}", cameras={"orbit": {"views": 5 + k}}, output="o/{id}/{view}"), k)
+        for k in range(3)
+    ]
+    parts = [expand(small, (i, 4)) for i in range(4)]
+    assert sum(parts, []) == expand(small)
+
+
+def test_two_frames_writing_one_path_are_an_error(tmp_path):
+    a = parse_job(job(id="a", output=str(tmp_path / "x")), 0)
+    b = parse_job(job(id="b", output=str(tmp_path / "x")), 1)
+    with pytest.raises(ValueError, match="would both write"):
+        check_outputs([a, b])
+    c = parse_job(job(id="c", output=str(tmp_path / "x.16"), formats=["png"]), 2)
+    d = parse_job(job(id="d", output=str(tmp_path / "x"), formats=["png16"]), 3)
+    with pytest.raises(ValueError, match="x.16.png"):
+        check_outputs([c, d])
+    big = [
+        parse_job(
+            job(id=k, cameras={"orbit": {"views": 10**6}}, output=str(tmp_path / "{view}")), 0
+        )
+        for k in "ef"
+    ]
+    with pytest.raises(ValueError, match="would both write"):
+        check_outputs(big)  # past the one-by-one limit: the patterns are compared
+    manifest = tmp_path / "j.jsonl"
+    manifest.write_text(
+        json.dumps(job(id="a", output=str(tmp_path / "x")))
+        + "\n"
+        + json.dumps(job(id="b", output=str(tmp_path / "x")))
+        + "\n"
+    )
+    with pytest.raises(ValueError, match="would both write"):
+        run_batch(manifest, workers=1, progress=False)
+    assert not (tmp_path / "x.png").exists() and not (tmp_path / "j.jsonl.results.jsonl").exists()
+
+
+def test_toml_top_level_keys_are_checked(tmp_path):
+    (tmp_path / "j.toml").write_text('[[jobs]]\nscene = "demo"\n')
+    with pytest.raises(ValueError, match="jobs: unknown key; did you mean 'job'"):
+        read_manifest(tmp_path / "j.toml")
