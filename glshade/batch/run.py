@@ -69,7 +69,7 @@ def _chunks(
     journal to ``resume``, a frame whose outputs all exist is counted as skipped instead,
     and recorded as done (found on disk) when the journal has no record of it (its run
     was killed between writing it and recording it)."""
-    known: set[tuple[str, int]] = set()
+    known: set[tuple[Any, Any]] = set()
     if resume is not None:
         records, _ = read_journal(resume.path)
         known = {(r.get("id"), r.get("view")) for r in records if r.get("status") == "done"}
