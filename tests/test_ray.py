@@ -41,3 +41,23 @@ def test_ray_actors_render_what_processes_render(tmp_path):
         )
     records = (tmp_path / "ray.jsonl.results.jsonl").read_text()
     assert '"status": "failed"' in records and "no such mesh file" in records
+
+
+def test_an_actor_that_cannot_render_fails_its_frames_with_the_reason(tmp_path, monkeypatch):
+    monkeypatch.setenv("GLSHADE_EGL_DEVICE", "97")  # no such device: the actor's Renderer fails
+    path = tmp_path / "j.jsonl"
+    job = {
+        "id": "orbit",
+        "scene": "demo",
+        "size": [16, 16],
+        "cameras": {"orbit": {"views": 3}},
+        "output": str(tmp_path / "o" / "{view}"),
+    }
+    path.write_text(json.dumps(job) + "\n")
+    s = run_batch(path, workers=1, engine="ray", backend="egl", retries=1, progress=False)
+    assert (s.done, s.failed_frames, s.exit_status) == (0, 3, 1) and s.workers_died == 2
+    records = [
+        json.loads(x) for x in (tmp_path / "j.jsonl.results.jsonl").read_text().split("\n") if x
+    ]
+    failed = [r for r in records if r["status"] == "failed"]
+    assert failed and "2 times" in failed[0]["error"]
