@@ -575,9 +575,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="fresh workers a chunk gets after the worker holding it died (default 2)",
     )
     p.add_argument("--no-write", action="store_true", help="render but write no image")
-    p.add_argument(
-        "--results", help="results journal, appended to (default: JOBS.results.jsonl)"
-    )
+    p.add_argument("--results", help="results journal, appended to (default: JOBS.results.jsonl)")
     p.add_argument(
         "--progress",
         action=argparse.BooleanOptionalAction,

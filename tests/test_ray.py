@@ -61,3 +61,4 @@ def test_an_actor_that_cannot_render_fails_its_frames_with_the_reason(tmp_path, 
     ]
     failed = [r for r in records if r["status"] == "failed"]
     assert failed and "2 times" in failed[0]["error"]
+    assert "GLContextError" in failed[0]["error"] and "device index 97" in failed[0]["error"]

@@ -13,6 +13,7 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 import pickle
+import re
 import signal
 import threading
 from collections import deque
@@ -282,6 +283,14 @@ class _RayRenderer:
         return out
 
 
+def _ray_reason(exc: BaseException) -> str:
+    """The line of a Ray actor's death that names the error (its creation task's
+    exception when there is one), without terminal colours."""
+    lines = [re.sub(r"\x1b\[[0-9;]*m", "", x).strip() for x in str(exc).splitlines()]
+    named = [x for x in lines if re.match(r"^[\w.]*(Error|Exception)\b", x)]
+    return (named[-1] if named else next((x for x in lines if x), "no reason given"))[:300]
+
+
 def run_ray(
     jobs: list[Job],
     chunks: Iterator[Chunk],
@@ -319,7 +328,7 @@ def run_ray(
                 try:
                     messages = ray.get(ref)
                 except RayActorError as exc:
-                    reason = str(exc).strip().splitlines()[0][:300]
+                    reason = "died: " + _ray_reason(exc)
                     tally.summary.workers_died += 1
                     tally.record({"status": "worker died", "reason": reason})
                     died(tally, queue, [chunk], reason, retries)
