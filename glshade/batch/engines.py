@@ -125,7 +125,10 @@ def run_processes(
                 return
             next_id += 1
             w.held.append((next_id, Chunk(chunk.j, list(chunk.views), chunk.attempts)))
-            w.conn.send(("chunk", next_id, chunk.j, chunk.views))
+            try:
+                w.conn.send(("chunk", next_id, chunk.j, chunk.views))
+            except OSError:  # it died: reap() puts the chunk back with the others it held
+                return
 
     def settle(w: _Worker, cid: int, j: int, views: list[int]) -> None:
         for held_id, chunk in w.held:
