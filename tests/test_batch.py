@@ -426,3 +426,32 @@ def test_the_progress_line_fits_the_terminal(monkeypatch, capsys):
         Progress(10**9, True).update(Summary(done=12345, failed_frames=3), force=True)
         line = capsys.readouterr().err
         assert line.startswith("\r") and "\n" not in line and len(line) - 1 == cols - 1
+
+
+def test_a_worker_dies_with_the_batch(tmp_path):
+    """PR_SET_PDEATHSIG: a process that called die_with_parent is killed with its parent,
+    even while busy (not waiting on its pipe)."""
+    child = (
+        "import os, time; from glshade.batch.worker import die_with_parent; "
+        "die_with_parent(os.getppid()); print('ready', flush=True); time.sleep(120)"
+    )
+    parent = (
+        "import subprocess, sys, time; "
+        f"c = subprocess.Popen([sys.executable, '-c', {child!r}], stdout=subprocess.PIPE); "
+        "c.stdout.readline(); print(c.pid, flush=True); time.sleep(120)"
+    )
+    p = subprocess.Popen([sys.executable, "-c", parent], stdout=subprocess.PIPE, text=True)
+    pid = int(p.stdout.readline())
+    p.kill()
+    p.wait()
+
+    def alive() -> bool:
+        try:
+            return Path(f"/proc/{pid}/stat").read_text().rsplit(") ", 1)[1][0] != "Z"
+        except OSError:
+            return False
+
+    deadline = time.time() + 5
+    while time.time() < deadline and alive():
+        time.sleep(0.02)
+    assert not alive()
