@@ -66,20 +66,21 @@ def load_scene(source: dict[str, Any], cache: dict[str, Any]) -> Scene:
         else:
             scene = demo_scene()
         name = os.path.basename(source.get("mesh") or source.get("mat") or "demo")
-        if len(scene.mesh.faces) == 0:
+        mesh = the_mesh(scene)
+        if len(mesh.faces) == 0:
             raise ValueError(f"mesh: {name} has no faces")
-        if not np.all(np.isfinite(scene.mesh.vertices)):
+        if not np.all(np.isfinite(mesh.vertices)):
             raise ValueError(f"mesh: {name} has vertices that are not finite")
         m = source.get("material")
         if m:
-            base = scene.mesh.material
+            base = mesh.material
             mat = Material(
                 ka=m.get("ka", base.ka),
                 kd=m.get("kd", base.kd),
                 ks=m.get("ks", base.ks),
                 ncoeff=m.get("ncoeff", base.ncoeff),
             )
-            scene = scene.replace(mesh=Mesh(scene.mesh.vertices, scene.mesh.faces, mat))
+            scene = scene.replace(mesh=Mesh(mesh.vertices, mesh.faces, mat))
         if len(cache) > 16:
             cache.pop(next(iter(cache)))
         cache[key] = scene
@@ -98,13 +99,21 @@ def load_scene(source: dict[str, Any], cache: dict[str, Any]) -> Scene:
     return scene.replace(**changes) if changes else scene
 
 
+def the_mesh(scene: Scene) -> Mesh:
+    """The one mesh of a batch job's scene (a job names one mesh, .mat or the demo)."""
+    if scene.mesh is None:
+        raise ValueError("mesh: a batch job's scene holds one mesh")
+    return scene.mesh
+
+
 def view_camera(base: Scene, view: dict[str, Any]) -> Camera:
     """The Camera of one view spec, at the base scene's resolution."""
     camera = base.camera
     rows, cols = camera.rows, camera.cols
     if view.get("default"):
         return camera
-    lo, hi = base.mesh.bounds
+    mesh = the_mesh(base)
+    lo, hi = mesh.bounds
     centre = (lo + hi) / 2
     if "orbit" in view:
         k, n = view["orbit"]
@@ -113,7 +122,7 @@ def view_camera(base: Scene, view: dict[str, Any]) -> Camera:
         az = 2 * np.pi * k / n
         el = np.radians(view["elevation"])
         d = np.array([np.cos(az) * np.cos(el), np.sin(az) * np.cos(el), np.sin(el)])
-        c = framing_camera(base.mesh, rows, cols, direction=d, fov_deg=view["fov"])
+        c = framing_camera(mesh, rows, cols, direction=d, fov_deg=view["fov"])
         if view.get("radius"):
             c = Camera.look_at(
                 centre + float(view["radius"]) * d, centre, [0, 0, 1], c.fx, rows, cols, rows, cols
