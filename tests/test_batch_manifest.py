@@ -61,8 +61,12 @@ def test_bad_jobs_name_their_path(raw, message):
 
 
 def test_the_schema_holds_every_render_option():
+    from glshade.batch.manifest import NOT_OPTIONS
+
     names = {f.name for f in dataclasses.fields(JobSpec)}
-    assert set(RenderOptions.__dataclass_fields__) <= names
+    assert set(RenderOptions.__dataclass_fields__) - set(NOT_OPTIONS) <= names
+    with pytest.raises(ValueError, match="^outputs: unknown key"):
+        parse_job(job(outputs=["object_id"]), 0)
 
 
 def test_relative_paths_resolve_against_the_manifest(tmp_path):

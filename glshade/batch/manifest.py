@@ -119,9 +119,11 @@ class JobSpec:
     lighting_point: str | None = None
     reflection: str | None = None
     samples: int | None = None
+    max_error: float | None = None
 
 
-OPTION_KEYS = tuple(RenderOptions.__dataclass_fields__)  # shading, terms, preset, ...
+NOT_OPTIONS = ("outputs",)  # extra per-pixel results: no batch format writes them yet
+OPTION_KEYS = tuple(k for k in RenderOptions.__dataclass_fields__ if k not in NOT_OPTIONS)
 
 
 # -- reading ----------------------------------------------------------------------------
