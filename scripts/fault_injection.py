@@ -104,7 +104,7 @@ def decodes(path: Path) -> bool:
 def count(folder: Path, manifest: Path, expected: int) -> tuple[int, int, int, int]:
     """(frames on disk that decode, distinct frames recorded done, frames recorded
     failed, journal lines that are not JSON)."""
-    on_disk = sum(decodes(p) for p in (folder / "out").glob("*.png"))
+    on_disk = sum(decodes(p) for p in (folder / "out").glob("[!.]*.png"))
     records, bad = journal(Path(f"{manifest}.results.jsonl"))
     done = {(r["id"], r["view"]) for r in records if r.get("status") == "done"}
     failed = sum(len(r.get("views", [0])) for r in records if r.get("status") == "failed")
@@ -113,7 +113,7 @@ def count(folder: Path, manifest: Path, expected: int) -> tuple[int, int, int, i
 
 def wait_for(folder: Path, n: int, timeout: float = 120) -> None:
     deadline = time.time() + timeout
-    while time.time() < deadline and len(list((folder / "out").glob("*.png"))) < n:
+    while time.time() < deadline and len(list((folder / "out").glob("[!.]*.png"))) < n:
         time.sleep(0.05)
 
 
@@ -162,8 +162,9 @@ def case_worker_sigkill(folder: Path, views: int) -> Row:
     records, _ = journal(Path(f"{manifest}.results.jsonl"))
     deaths = [r for r in records if r.get("status") == "worker died"]
     note = f"{len(deaths)} death(s) recorded: {deaths[0]['reason'] if deaths else '-'}"
-    row = complete("worker SIGKILL", folder, manifest, views, rc, note)
-    row.lost = row.lost or not deaths
+    stray = [q.name for q in (folder / "out").iterdir() if q.name.startswith(".")]
+    row = complete("worker SIGKILL", folder, manifest, views, rc, f"{note}; {len(stray)} stray")
+    row.lost = row.lost or not deaths or bool(stray)
     return row
 
 
@@ -266,7 +267,7 @@ print(s.done, s.failed_frames, int(peak.group(1)) / 1024, ready, s.first_done - 
         return Row("views: 1e9, shard of 100", 100, 0, 0, 0, p.returncode, True, p.stderr[-90:])
     records, bad = journal(Path(f"{manifest}.0-of-{shards}.results.jsonl"))
     done = len({r["view"] for r in records if r.get("status") == "done"})
-    on_disk = sum(decodes(q) for q in (folder / "out").glob("*.png"))
+    on_disk = sum(decodes(q) for q in (folder / "out").glob("[!.]*.png"))
     rss_mb, ready_s = float(rss), float(ready)
     lost = not (done == on_disk == 100 and bad == 0 and rss_mb < 200 and ready_s < 5)
     return Row(
@@ -320,7 +321,7 @@ def case_strict_keys(folder: Path, views: int) -> Row:
     records, _ = journal(Path(f"{manifest}.results.jsonl"))
     errors = {r["id"]: r["error"] for r in records if r.get("status") == "failed"}
     named = sum(want in errors.get(k, "") for k, (_, want) in cases.items())
-    on_disk = sum(decodes(q) for q in (folder / "out").glob("*.png"))
+    on_disk = sum(decodes(q) for q in (folder / "out").glob("[!.]*.png"))
     lost = not (rc == 1 and named == len(cases) and on_disk == 0)
     return Row(
         "strict keys and types",
@@ -436,7 +437,7 @@ def case_journal_full(folder: Path, views: int) -> Row:
     finally:
         if mounted:
             umount(disk)
-    on_disk = sum(decodes(q) for q in (folder / "out").glob("*.png"))
+    on_disk = sum(decodes(q) for q in (folder / "out").glob("[!.]*.png"))
     clear = "cannot write" in err and "Traceback" not in err
     lost = not (rc == 1 and clear and bad == 0 and whole and on_disk < views)
     return Row("journal: disk full", views, on_disk, len(records), 0, rc, lost, err.strip()[-90:])

@@ -10,6 +10,7 @@ frame left fails with that reason.
 
 from __future__ import annotations
 
+import glob
 import multiprocessing as mp
 import os
 import pickle
@@ -20,6 +21,7 @@ from collections import deque
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from multiprocessing.connection import wait
+from pathlib import Path
 from typing import Any
 
 from .manifest import Job
@@ -75,6 +77,17 @@ def died(tally: Tally, queue: ChunkQueue, held: list[Chunk], reason: str, retrie
                 )
                 continue
         queue.requeue(chunk)
+
+
+def remove_temporaries(paths: list[str]) -> None:
+    """Remove what atomic_write left beside these outputs (``.NAME.*``) when the process
+    writing them was killed."""
+    for path in map(Path, paths):
+        for tmp in path.parent.glob(f".{glob.escape(path.name)}.*"):
+            try:
+                tmp.unlink()
+            except OSError:
+                pass
 
 
 @dataclass
@@ -178,6 +191,9 @@ def run_processes(
                 "frames_held": sum(len(c.views) for c in held),
             }
         )
+        for chunk in held:  # its temporary files: never renamed into place
+            for v in chunk.views:
+                remove_temporaries(jobs[chunk.j].outputs(v))
         if not stop.value:
             died(tally, queue, held, reason, retries)
 
