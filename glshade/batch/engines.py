@@ -149,7 +149,7 @@ def run_processes(
                 chunk.views = [v for v in chunk.views if v not in views]
         w.held = [(i, c) for i, c in w.held if c.views]
 
-    def handle(w: _Worker, msg: tuple) -> None:
+    def handle(w: _Worker, msg: tuple[Any, ...]) -> None:
         nonlocal fatal, startup_failures
         kind = msg[0]
         if kind in ("done", "failed"):
@@ -284,10 +284,10 @@ class _RayRenderer:
         self.renderer = Renderer(backend=backend)
         self.cache: dict[str, Any] = {}
 
-    def run(self, j: int, views: list[int]) -> list[tuple]:
+    def run(self, j: int, views: list[int]) -> list[tuple[Any, ...]]:
         from .worker import render_chunk, write_outputs
 
-        out: list[tuple] = []
+        out: list[tuple[Any, ...]] = []
         for item in render_chunk(self.renderer, self.cache, self.jobs[j], views):
             if item[0] == "failed":
                 out.append(("failed", 0, j, item[1], item[2]))

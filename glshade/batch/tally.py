@@ -123,7 +123,7 @@ class Tally:
         self.summary.failed_jobs.add(self.jobs[j].id)
         self.progress.update(self.summary)
 
-    def message(self, msg: tuple) -> None:
+    def message(self, msg: tuple[Any, ...]) -> None:
         """A worker's ("done", chunk, j, view, paths, seconds) or ("failed", chunk, j,
         views, reason)."""
         if msg[0] == "done":

@@ -187,7 +187,7 @@ def describe(exc: BaseException) -> str:
 
 def render_chunk(
     renderer: Any, cache: dict[str, Any], job: Job, views: list[int], stop: Any = None
-) -> Iterator[tuple]:
+) -> Iterator[tuple[Any, ...]]:
     """Render some views of one job; yields ("done", view, image, seconds) or
     ("failed", views, reason): a bad scene fails the chunk, a bad view that view.
     ``stop``: anything with a true ``value`` once the batch stops."""
