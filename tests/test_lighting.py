@@ -119,6 +119,36 @@ def test_huge_ncoeff_underflows_cleanly(shade, n):
     np.testing.assert_allclose(got, KS * I0 * np.cos(np.radians(5.0)) ** n, atol=1e-12)
 
 
+@pytest.mark.parametrize(("off_deg", "n"), [(5.7, 200.0), (1.8, 2000.0), (0.57, 2e4)])
+def test_specular_next_to_the_mirror_direction_is_cos_power(shade, off_deg, n):
+    """Where 1 - R.V < 0.01, log(R.V) comes from a series in 1 - R.V (phong_factor); here
+    n (1 - R.V) is about 1, so a wrong series term would move the result by n x^2/2 = 2e-3."""
+    S = light_at(30.0, azimuth_deg=0.0)
+    C = light_at(30.0 + off_deg, distance=3.0, azimuth_deg=180.0)  # off_deg past the mirror
+    got = shade(scene(S, C=C, ncoeff=n), terms="specular")
+    want = KS * I0 * np.cos(np.radians(off_deg)) ** n
+    assert 0.3 < want[0] / KS[0] < 0.4
+    np.testing.assert_allclose(got, want, rtol=5e-5)
+
+
+def test_phong_factor_is_float64_pow_next_to_the_highlight():
+    """max(R.V, 0)^n against float64 pow for 1 - R.V in [0, 0.02] (both branches of the
+    series switch at 0.01) and n up to 1e6, to 1e-6 relative wherever the power is above
+    1e-300 (below it, a colour's contribution is 0 in every output)."""
+    x = np.concatenate([[0.0], np.geomspace(1e-9, 0.02, 500), np.linspace(0.0095, 0.0105, 101)])
+    t = np.arccos(1.0 - x)
+    R = np.broadcast_to([0.0, 0.0, 1.0], (len(x), 3))
+    V = np.stack([np.sin(t), np.zeros_like(t), np.cos(t)], axis=1)
+    r_dot_v = V[:, 2]
+    for n in (1.0, 2.0, 4.0, 12.0, 100.0, 1e3, 1e4, 1e5, 1e6):
+        got = lighting.phong_factor(R, V, n)
+        want = r_dot_v**n
+        big = want > 1e-300
+        assert big.sum() > 50, n
+        np.testing.assert_allclose(got[big], want[big], rtol=1e-6, atol=0, err_msg=f"n = {n}")
+        assert np.all(got[~big] < 1e-290) and np.all(got >= 0), n
+
+
 # NumPy-only properties of the building blocks ------------------------------------------
 
 
