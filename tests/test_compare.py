@@ -89,9 +89,7 @@ def test_ssim_is_over_all_three_channels():
     c = glshade.compare(image(a), image(b))
     ua, ub = image(a).to_uint8(), image(b).to_uint8()
     want = structural_similarity(ua, ub, channel_axis=2, data_range=255)
-    per_channel = [
-        structural_similarity(ua[..., k], ub[..., k], data_range=255) for k in range(3)
-    ]
+    per_channel = [structural_similarity(ua[..., k], ub[..., k], data_range=255) for k in range(3)]
     assert c.ssim == pytest.approx(want, rel=1e-12)
     assert c.ssim == pytest.approx(np.mean(per_channel), rel=1e-12)
     assert per_channel[0] == 1.0 and c.ssim < 0.7

@@ -43,9 +43,7 @@ def test_painter_order_is_the_mean_not_the_nearest_or_farthest_corner():
     (4 against 5); by the mean, face 1 is drawn first. The min depth orders them the
     other way too (1 against 5)."""
     camera = glshade.Camera.look_at([0, 0, 0], [0, 0, 1], [0, 1, 0], 1.0, 1.0, 1.0, 8, 8)
-    v = np.array(
-        [[0, 0, 1.0], [1, 0, 1.0], [0, 1, 10.0], [0, 0, 5.0], [1, 0, 5.0], [0, 1, 5.0]]
-    )
+    v = np.array([[0, 0, 1.0], [1, 0, 1.0], [0, 1, 10.0], [0, 0, 5.0], [1, 0, 5.0], [0, 1, 5.0]])
     mesh = glshade.Mesh(v, [[0, 1, 2], [3, 4, 5]])
     zc = cam.world_to_camera(v, camera)[:, 2]
     np.testing.assert_allclose(zc, v[:, 2])

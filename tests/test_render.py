@@ -1,5 +1,6 @@
-"""The GPU renderer against closed-form answers: per-pixel Phong on a plane, perspective-
-correct and screen-space interpolation, background, depth, reuse, far-from-origin."""
+"""The GPU renderer against closed-form answers: per-pixel Phong on a plane and at a
+sphere's pole (the reference too), perspective-correct and screen-space interpolation,
+background, depth, reuse, far-from-origin."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ import pytest
 
 import glshade
 from glshade import camera as cam
-from glshade import lighting
+from glshade.demo import icosphere
 
 Z_UP = np.array([0.0, 0.0, 1.0])
 
@@ -39,6 +40,31 @@ def oblique_camera(M=48, N=64):
     return glshade.Camera.look_at([1.0, -3.5, 2.5], [0.2, 0.1, 0.0], [0, 0, 1], 1.2, 1.0, 1.2, M, N)
 
 
+def phong_by_hand(P, N, C, lights, material, Ia, coeffs, blinn):
+    """SPEC section 4 written out once more, independently of glshade.lighting: for each
+    light, L = (S - P)/|S - P|, R = 2(N.L)N - L (or H = (L + V)/|L + V|), and
+    ka Ia + sum fatt I0 (kd max(N.L, 0) + ks [N.L > 0] max(R.V, 0)^n), with plain pow."""
+    c0, c1, c2 = coeffs
+    V = C - P
+    V = V / np.linalg.norm(V, axis=-1, keepdims=True)
+    out = np.asarray(material.ka) * np.asarray(Ia) + np.zeros(P.shape)
+    for light in lights:
+        to_light = light.position - P
+        d = np.linalg.norm(to_light, axis=-1, keepdims=True)
+        L = to_light / d
+        n_dot_l = np.sum(N * L, axis=-1, keepdims=True)
+        if blinn:
+            H = (L + V) / np.linalg.norm(L + V, axis=-1, keepdims=True)
+            cos = np.sum(N * H, axis=-1, keepdims=True)
+        else:
+            cos = np.sum((2.0 * n_dot_l * N - L) * V, axis=-1, keepdims=True)
+        spec = np.where(n_dot_l > 0, np.maximum(cos, 0.0) ** material.ncoeff, 0.0)
+        fatt = 1.0 / (c0 + c1 * d + c2 * d * d)
+        diffuse = material.kd * np.maximum(n_dot_l, 0.0)
+        out = out + fatt * light.intensity * (diffuse + material.ks * spec)
+    return out
+
+
 @pytest.mark.parametrize("reflection", ["phong", "blinn"])
 def test_phong_shading_is_the_lighting_equation_at_each_pixel(renderer, reflection):
     v, f = grid_plane()
@@ -62,24 +88,61 @@ def test_phong_shading_is_the_lighting_equation_at_each_pixel(renderer, reflecti
     inside = (np.abs(P[..., 0]) < 1.95) & (np.abs(P[..., 1]) < 1.95)
     assert inside.sum() > 1000
     assert image.mask[inside].all()
-    want = lighting.phong_light(
-        P,
-        np.broadcast_to(Z_UP, P.shape),
-        material.ka,
-        material.kd,
-        material.ks,
-        Ia=scene.Ia,
-        C=camera.position,
-        ncoeff=12.0,
-        S=scene.S,
-        I0=scene.I0,
-        attenuation=(1.0, 0.2, 0.1),
-        blinn=reflection == "blinn",
+    N = np.broadcast_to(Z_UP, P.shape)
+    want = phong_by_hand(
+        P, N, camera.position, lights, material, scene.Ia, (1.0, 0.2, 0.1), reflection == "blinn"
     )
     err = np.abs(image.color - want)[inside]
     assert err.max() < 2e-4, err.max()
+    assert np.abs(want - want[inside].mean(axis=0))[inside].max() > 0.1  # a real highlight
     depth = cam.world_to_camera(P, camera)[..., 2]
     np.testing.assert_allclose(image.depth[inside], depth[inside], rtol=1e-5)
+
+
+def pole_up_sphere(subdivisions=3):
+    """A unit icosphere turned so that a vertex sits at the pole (0, 0, 1), with its exact
+    normals (the vertex positions)."""
+    v, f = icosphere(subdivisions)
+    a = v[0] / np.linalg.norm(v[0])
+    e1 = np.cross(a, [1.0, 0.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    turn = np.stack([e1, np.cross(a, e1), a])  # a rotation taking a to +z
+    v = v @ turn.T
+    v /= np.linalg.norm(v, axis=1, keepdims=True)
+    assert np.allclose(v[0], [0.0, 0.0, 1.0], atol=1e-15)
+    return v, f
+
+
+@pytest.mark.parametrize("shading", ["gouraud", "phong"])
+@pytest.mark.parametrize("reflection", ["phong", "blinn"])
+def test_closed_form_phong_at_the_pole_of_a_sphere(renderer, shading, reflection):
+    """A unit sphere at the origin seen from C = (0, 0, 5); the centre pixel of a 21 x 21
+    image looks straight down at the pole P = (0, 0, 1), a vertex of the mesh. There
+    N = V = (0, 0, 1). A light at S = (0, 4, 4): S - P = (0, 4, 3), d = 5,
+    L = (0, 0.8, 0.6), N.L = 0.6; R = 2(0.6)N - L = (0, -0.8, 0.6), R.V = 0.6;
+    H = (L + V)/|L + V| = (0, 0.8, 1.6)/sqrt(3.2), N.H = sqrt(0.8). With n = 4:
+    (R.V)^n = 0.1296, (N.H)^n = 0.64; fatt = 1/(1 + 0.2 d + 0.1 d^2) = 1/4.5."""
+    v, f = pole_up_sphere()
+    ka, kd, ks = np.array([0.1, 0.2, 0.3]), np.array([0.5, 0.4, 0.3]), np.array([0.8, 0.7, 0.6])
+    Ia, I0 = np.array([0.5, 0.5, 0.5]), np.array([1.0, 0.9, 0.8])
+    mesh = glshade.Mesh(v, f, glshade.Material(ka, kd, ks, 4.0), normals=v)
+    camera = glshade.Camera.look_at([0, 0, 5.0], [0, 0, 0], [0, 1, 0], 1.0, 1.0, 1.0, 21, 21)
+    scene = glshade.Scene(
+        mesh=mesh, camera=camera, lights=[glshade.PointLight([0, 4.0, 4.0], I0)], Ia=Ia
+    )
+    specular = 0.64 if reflection == "blinn" else 0.1296
+    want = ka * Ia + I0 / 4.5 * (kd * 0.6 + ks * specular)
+    for render in (renderer.render, glshade.render_reference):  # the GPU and the CPU
+        image = render(
+            scene,
+            shading=shading,
+            reflection=reflection,
+            attenuation="quadratic",
+            attenuation_coeffs=(1.0, 0.2, 0.1),
+        )
+        assert image.mask[10, 10]
+        np.testing.assert_allclose(image.depth[10, 10], 4.0, rtol=1e-6)
+        np.testing.assert_allclose(image.color[10, 10], want, atol=2e-6)
 
 
 def _ramp_scene(camera):
