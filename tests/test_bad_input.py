@@ -4,11 +4,12 @@ Renderer that renders the next scene correctly after a failed one."""
 from __future__ import annotations
 
 import io
+import re
 
 import numpy as np
 import pytest
 import scipy.io
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 import glshade
@@ -48,6 +49,26 @@ def _valid_mat() -> bytes:
 
 MAT_FILE = _valid_mat()
 
+MESH_ARGUMENTS = {"path", "vertices", "faces", "normals", "ka", "kd", "ks", "ncoeff"}
+MAT_ARGUMENTS = {"path", *"R F ka kd ks ncoeff Ia S I0 C K u f H W M N bC".split()}
+
+
+def assert_names_the_argument(exc: ValueError, arguments: set[str], path) -> None:
+    """A clean failure: 'argument: why', the argument one of ``arguments``, and a bad
+    file named by its file name."""
+    m = re.match(r"(\w+): ", str(exc))
+    assert m is not None and m.group(1) in arguments, f"unclear error: {exc}"
+    if m.group(1) == "path":
+        assert path.name in str(exc), f"the error does not name the file: {exc}"
+
+
+def assert_valid_mesh(mesh) -> None:
+    assert isinstance(mesh, glshade.Mesh)
+    assert mesh.vertices.ndim == 2 and mesh.vertices.shape[1] == 3
+    assert np.all(np.isfinite(mesh.vertices))
+    assert mesh.faces.ndim == 2 and mesh.faces.shape[1] == 3
+    assert mesh.faces.min(initial=0) >= 0 and mesh.faces.max(initial=-1) < len(mesh.vertices)
+
 
 def corrupt(data: bytes, cut: float, flips: list[tuple[float, int]]) -> bytes:
     b = bytearray(data[: max(1, int(len(data) * cut))])
@@ -70,11 +91,9 @@ def test_corrupted_mesh_files_fail_cleanly(tmp_path_factory, ext, how):
     try:
         mesh = glshade.load_mesh(path)
     except ValueError as exc:
-        assert "path" in str(exc) or any(k in str(exc) for k in ("vertices", "faces", "ka"))
+        assert_names_the_argument(exc, MESH_ARGUMENTS, path)
     else:  # a corruption may still parse: then it is a valid Mesh
-        assert np.all(np.isfinite(mesh.vertices)) and mesh.faces.max(initial=-1) < len(
-            mesh.vertices
-        )
+        assert_valid_mesh(mesh)
 
 
 @SETTINGS
@@ -83,9 +102,11 @@ def test_random_bytes_as_a_mesh_fail_cleanly(tmp_path_factory, data, ext):
     path = tmp_path_factory.mktemp("r") / f"random.{ext}"
     path.write_bytes(data)
     try:
-        glshade.load_mesh(path)
-    except ValueError:
-        pass
+        mesh = glshade.load_mesh(path)
+    except ValueError as exc:
+        assert_names_the_argument(exc, MESH_ARGUMENTS, path)
+    else:  # bytes that happen to parse (OBJ and STL readers skip what they do not know)
+        assert_valid_mesh(mesh)
 
 
 @SETTINGS
@@ -95,19 +116,27 @@ def test_corrupted_mat_files_fail_cleanly(tmp_path_factory, how):
     path.write_bytes(corrupt(MAT_FILE, *how))
     try:
         scene = glshade.load_mat(path)
-    except ValueError:
-        pass
-    else:
+    except ValueError as exc:
+        assert_names_the_argument(exc, MAT_ARGUMENTS, path)
+    else:  # a corruption that still parses is a whole, valid scene
         assert isinstance(scene, glshade.Scene)
+        assert_valid_mesh(scene.mesh)
+        assert scene.camera.rows > 0 and scene.camera.cols > 0
+        assert np.all(np.isfinite(scene.S)) and np.all(np.isfinite(scene.I0))
 
 
 @SETTINGS
 @given(data=st.binary(max_size=2048))
+@example(data=bytes(200))  # long enough, no endian indicator
+@example(data=b"\x89HDF" + bytes(600))  # MATLAB v7.3
+@example(data=MAT_FILE[:128] + bytes(range(256)) * 4)  # a valid header, then garbage
+@example(data=MAT_FILE[: len(MAT_FILE) // 2])  # cut in the middle of a variable
 def test_random_bytes_as_a_mat_file_fail_cleanly(tmp_path_factory, data):
     path = tmp_path_factory.mktemp("matr") / "random.mat"
     path.write_bytes(data)
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError) as info:
         glshade.load_mat(path)
+    assert_names_the_argument(info.value, MAT_ARGUMENTS, path)
 
 
 def test_mat_values_are_validated(tmp_path):

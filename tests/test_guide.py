@@ -6,6 +6,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "scripts"))
 
@@ -27,8 +29,22 @@ def test_the_guide_holds_both_implementations_of_every_term():
 
 
 def test_every_guard_is_found_in_the_shader():
+    """Each guard the guide explains is code in shaders/lighting.glsl (not a comment) and
+    survives into the program the GPU compiles with every term and a light."""
+    from glshade import RenderOptions
+    from glshade.gl.program import shader_sources
+
+    code = [
+        ln.split("//")[0] for ln in (ROOT / "shaders" / "lighting.glsl").read_text().split("\n")
+    ]
+    _, compiled = shader_sources(RenderOptions(shading="phong", terms="all"), 1, False)
+    compiled_code = [ln.split("//")[0] for ln in compiled.split("\n")]
+    assert len(build_guide.GUARDS) >= 7
     for _, fragment, _ in build_guide.GUARDS:
-        assert fragment in build_guide.guard_line(fragment)
+        assert any(fragment in ln for ln in code), f"{fragment!r} is not code in lighting.glsl"
+        assert any(fragment in ln for ln in compiled_code), f"{fragment!r} is not compiled"
+    with pytest.raises(ValueError, match="not in shaders/lighting.glsl"):
+        build_guide.guard_line("if (d < 0.0) discard;")
 
 
 def test_the_readme_links_the_guide_and_the_playground():
