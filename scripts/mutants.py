@@ -1,0 +1,462 @@
+"""Mutation testing: do the tests catch what they claim to?
+
+Python: mutmut mutates the core modules one function at a time and runs, for each mutant,
+only the tests (of the module's related test files) that call the mutated function.
+GLSL: a list of hand-written mutants of shaders/ (comparison flips, dropped clamps and
+guards, swapped operands, sign flips, constant changes), each applied to a copy of the
+tree and run against the lighting, rendering, hard-case and parity tests.
+
+Everything runs in a temporary copy of the working tree; the tree itself is not touched.
+It prints the score per module and over all, and every survivor with its diff. Mutants
+judged equivalent (no test could tell them apart from the original) are listed in
+EQUIVALENT with a one-line reason and left out of the score, never hidden.
+
+    python scripts/mutants.py                          # everything (slow on two cores)
+    python scripts/mutants.py --module compare --module lighting
+    python scripts/mutants.py --module lighting --limit 40    # 40 mutants spread evenly
+    python scripts/mutants.py --glsl-only              # the shader mutants alone
+    python scripts/mutants.py --no-glsl --jobs 2
+
+Not part of CI (too slow); run it before closing an issue that touches these modules.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+PYTHON = sys.executable
+MUTMUT = [PYTHON, "-m", "mutmut"]
+
+RENDER_TESTS = ["tests/test_render.py", "tests/test_hard_cases.py", "tests/test_parity.py"]
+
+# module -> (files mutmut mutates, the test files related to them)
+MODULES: dict[str, tuple[list[str], list[str]]] = {
+    "lighting": (["glshade/lighting.py"], ["tests/test_lighting.py", *RENDER_TESTS]),
+    "normals": (
+        ["glshade/normals.py"],
+        ["tests/test_normals.py", "tests/test_prepare.py", "tests/test_seed.py", *RENDER_TESTS],
+    ),
+    "camera": (
+        ["glshade/camera.py"],
+        ["tests/test_camera.py", "tests/test_prepare.py", "tests/test_scene.py", *RENDER_TESTS],
+    ),
+    "prepare": (
+        ["glshade/prepare.py"],
+        ["tests/test_prepare.py", "tests/test_seed.py", *RENDER_TESTS],
+    ),
+    "reference": (
+        ["glshade/reference/*.py"],
+        ["tests/test_coverage.py", "tests/test_prepare.py", *RENDER_TESTS],
+    ),
+    "compare": (["glshade/compare.py"], ["tests/test_compare.py", "tests/test_parity.py"]),
+    "image": (
+        ["glshade/image.py"],
+        ["tests/test_io.py", "tests/test_compare.py", "tests/test_render.py", "tests/test_cli.py"],
+    ),
+    "matfile": (["glshade/matfile.py"], ["tests/test_io.py", "tests/test_bad_input.py"]),
+    "scene": (
+        ["glshade/scene.py"],
+        ["tests/test_scene.py", "tests/test_bad_input.py", "tests/test_io.py", *RENDER_TESTS],
+    ),
+}
+
+GLSL_TESTS = ["tests/test_lighting.py", *RENDER_TESTS]
+
+
+@dataclass(frozen=True)
+class GlslMutant:
+    name: str
+    file: str  # under shaders/
+    old: str  # must occur exactly once in the file
+    new: str
+
+
+def _m(name: str, file: str, old: str, new: str) -> GlslMutant:
+    return GlslMutant(name, file, old, new)
+
+
+L = "lighting.glsl"
+GLSL_MUTANTS = [
+    # comparison flips
+    _m("normalize: len > EPSILON flipped", L, "len > EPSILON ?", "len < EPSILON ?"),
+    _m("phong_factor: r_dot_v <= 0 flipped", L, "if (r_dot_v <= 0.0)", "if (r_dot_v >= 0.0)"),
+    _m("phong_factor: series branch x < 0.01 flipped", L, "x < 0.01 ?", "x > 0.01 ?"),
+    _m("light_vector: d <= eps flipped", L, "if (d <= u_eps_distance)", "if (d >= u_eps_distance)"),
+    _m("specular: dc <= eps flipped", L, "if (dc <= u_eps_distance)", "if (dc >= u_eps_distance)"),
+    _m(
+        "specular: n_dot_l <= EPS_COS flipped",
+        L,
+        "if (n_dot_l <= EPS_COS)",
+        "if (n_dot_l >= EPS_COS)",
+    ),
+    _m("phong_factor: ncoeff == 0 flipped", L, "if (ncoeff == 0.0)", "if (ncoeff != 0.0)"),
+    # dropped clamps and guards
+    _m("diffuse: max(N.L, 0) dropped", L, "max(dot(N, L), 0.0)", "dot(N, L)"),
+    _m(
+        "normalize: zero-length guard dropped",
+        L,
+        "return len > EPSILON ? v / len : vec3(0.0);",
+        "return v / len;",
+    ),
+    _m("phong_factor: R.V <= 0 guard dropped", L, "if (r_dot_v <= 0.0) return 0.0;", ""),
+    _m("phong_factor: ncoeff == 0 guard dropped", L, "if (ncoeff == 0.0) return 1.0;", ""),
+    _m("specular: N.L > 0 guard dropped", L, "if (n_dot_l <= EPS_COS) continue;", ""),
+    _m("specular: camera-at-P guard dropped", L, "if (dc <= u_eps_distance) return vec3(0.0);", ""),
+    _m(
+        "phong.frag: renormalisation dropped",
+        "phong.frag",
+        "safe_normalize(FROM_VARYING(v_normal_world))",
+        "FROM_VARYING(v_normal_world)",
+    ),
+    _m(
+        "gouraud.vert: normalisation dropped",
+        "gouraud.vert",
+        "safe_normalize(in_normal)",
+        "in_normal",
+    ),
+    # swapped operands
+    _m("light_vector: S - P swapped", L, "vec3 to_light = S - P;", "vec3 to_light = P - S;"),
+    _m("specular: C - P swapped", L, "vec3 to_camera = C - P;", "vec3 to_camera = P - C;"),
+    _m(
+        "attenuation: c1 and c2 swapped",
+        L,
+        "u_attenuation.y * d + u_attenuation.z * d * d",
+        "u_attenuation.z * d + u_attenuation.y * d * d",
+    ),
+    _m("specular: ks for kd", L, "return ks * total;", "return kd * total;"),
+    _m(
+        "phong_light: ambient with kd",
+        L,
+        "ambient_light(ka, u_ambient_intensity)",
+        "ambient_light(kd, u_ambient_intensity)",
+    ),
+    _m("phong.frag: R - V as V - R", L, "vec3 d = R - V;", "vec3 d = V - R;"),
+    _m(
+        "phong.vert: ka from kd",
+        "phong.vert",
+        "v_ka = TO_VARYING(in_ka);",
+        "v_ka = TO_VARYING(in_kd);",
+    ),
+    _m(
+        "gouraud.vert: centroid ignored",
+        "gouraud.vert",
+        "vec3 P = in_centroid;",
+        "vec3 P = in_position;",
+    ),
+    _m(
+        "interpolation: a * w as a / w",
+        "interpolation.glsl",
+        "((a) * gl_Position.w)",
+        "((a) / gl_Position.w)",
+    ),
+    _m(
+        "interpolation: a * 1/w as a / (1/w)",
+        "interpolation.glsl",
+        "((a) * gl_FragCoord.w)",
+        "((a) / gl_FragCoord.w)",
+    ),
+    _m("output: depth 1/w as w", "output.glsl", "1.0 / gl_FragCoord.w", "gl_FragCoord.w"),
+    # sign flips
+    _m("light_vector: L negated", L, "L = to_light / d;", "L = -to_light / d;"),
+    _m("specular: V negated", L, "vec3 V = to_camera / dc;", "vec3 V = -to_camera / dc;"),
+    _m(
+        "specular: R = 2(N.L)N + L",
+        L,
+        "vec3 R = 2.0 * n_dot_l * N - L;",
+        "vec3 R = 2.0 * n_dot_l * N + L;",
+    ),
+    _m("blinn: H from L - V", L, "safe_normalize(L + V)", "safe_normalize(L - V)"),
+    _m("phong_factor: log series negated", L, "? -x * (1.0", "? x * (1.0"),
+    _m(
+        "phong_factor: exponent negated",
+        L,
+        "return exp(ncoeff * log_c);",
+        "return exp(-ncoeff * log_c);",
+    ),
+    _m(
+        "phong.vert: normal negated",
+        "phong.vert",
+        "v_normal_world = TO_VARYING(in_normal);",
+        "v_normal_world = TO_VARYING(-in_normal);",
+    ),
+    # constant changes
+    _m(
+        "phong_factor: x = 2 |R - V|^2",
+        L,
+        "float x = 0.5 * dot(d, d);",
+        "float x = 2.0 * dot(d, d);",
+    ),
+    _m("phong_factor: series 0.5 term dropped", L, "(1.0 + x * (0.5 + x *", "(1.0 + x * (x *"),
+    _m("phong_factor: series 1/3 as 1/4", L, "1.0 / 3.0 + 0.25 * x", "1.0 / 4.0 + 0.25 * x"),
+    _m("phong_factor: series switch at 0.1", L, "x < 0.01 ?", "x < 0.1 ?"),
+    _m(
+        "phong_factor: n = 0 gives 0",
+        L,
+        "if (ncoeff == 0.0) return 1.0;",
+        "if (ncoeff == 0.0) return 0.0;",
+    ),
+    _m(
+        "specular: R = 1(N.L)N - L",
+        L,
+        "vec3 R = 2.0 * n_dot_l * N - L;",
+        "vec3 R = 1.0 * n_dot_l * N - L;",
+    ),
+    _m("attenuation: c2 d^2 as c2 d", L, "u_attenuation.z * d * d", "u_attenuation.z * d"),
+    _m("EPSILON 1e-6 as 1e-2", L, "const float EPSILON = 1e-6;", "const float EPSILON = 1e-2;"),
+    _m("EPS_COS 1e-6 as 1e-2", L, "const float EPS_COS = 1e-6;", "const float EPS_COS = 1e-2;"),
+    _m("camera: w = 0", "camera.glsl", "vec4(position_world, 1.0)", "vec4(position_world, 0.0)"),
+]
+
+# Mutants no test could tell from the original: (mutant name, its changed line) -> why.
+# Keyed by the changed line too, so a renumbered mutant is judged again, not excused.
+EQUIVALENT: dict[tuple[str, str], str] = {}
+
+
+def shared_dir() -> Path | None:
+    env = os.environ.get("GLSHADE_SHARED")
+    path = Path(env) if env else ROOT.parent / "shared"
+    return path.resolve() if (path / "data" / "hw3.mat").is_file() else None
+
+
+def copy_tree(dest: Path) -> None:
+    """The working tree as git sees it (tracked and untracked, not ignored) into dest."""
+    out = subprocess.run(
+        ["git", "ls-files", "-co", "--exclude-standard", "-z"],
+        cwd=ROOT,
+        check=True,
+        capture_output=True,
+    ).stdout.decode()
+    for rel in filter(None, out.split("\0")):
+        src = ROOT / rel
+        if src.is_file():
+            (dest / rel).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dest / rel)
+
+
+def environment(work: Path) -> dict[str, str]:
+    env = dict(os.environ)
+    env.pop("PYTHONPATH", None)
+    shared = shared_dir()
+    if shared is not None:
+        env["GLSHADE_SHARED"] = str(shared)
+    env["PYTHONDONTWRITEBYTECODE"] = "1"
+    return env
+
+
+PYTEST_ARGS = ["-x", "-q", "-p", "no:cacheprovider", "--hypothesis-profile=mutants"]
+
+
+def mutmut_config(sources: list[str], tests: list[str]) -> str:
+    def toml_list(items: list[str]) -> str:
+        return "[" + ", ".join(f'"{x}"' for x in items) + "]"
+
+    return (
+        "\n[tool.mutmut]\n"
+        'source_paths = ["glshade"]\n'
+        f"only_mutate = {toml_list(sources)}\n"
+        f"pytest_add_cli_args_test_selection = {toml_list(tests)}\n"
+        f"pytest_add_cli_args = {toml_list(PYTEST_ARGS)}\n"
+        'also_copy = ["shaders", "scripts", "docs", "README.md"]\n'
+        'process_isolation = "forkserver"\n'  # fork after an EGL context is not safe
+        "use_git_change_detection = false\n"
+    )
+
+
+LIST_MUTANTS = """
+import sys
+from pathlib import Path
+from mutmut.mutation.file_mutation import mutate_file_contents
+from mutmut.utils.format_utils import get_mutant_name
+for pattern in sys.argv[1:]:
+    for path in sorted(Path().glob(pattern)):
+        for name in mutate_file_contents(str(path), path.read_text()).mutant_names:
+            print(get_mutant_name(path, name))
+"""
+
+
+def mutant_names(work: Path, sources: list[str]) -> list[str]:
+    """Every mutant mutmut makes of ``sources``, named as mutmut names them (listed in
+    ``work``, where mutmut reads its configuration)."""
+    out = subprocess.run(
+        [PYTHON, "-c", LIST_MUTANTS, *sources],
+        cwd=work,
+        env=environment(work),
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout
+    return out.split()
+
+
+def spread(items: list[str], limit: int | None) -> list[str]:
+    """``limit`` items evenly spread over the list (every function gets its share)."""
+    if limit is None or limit >= len(items):
+        return items
+    step = len(items) / limit
+    return [items[int(i * step)] for i in range(limit)]
+
+
+@dataclass
+class Outcome:
+    name: str
+    status: str  # killed, survived, timeout, no tests, ...
+    diff: str = ""
+
+
+def changed_line(diff: str) -> str:
+    added = [
+        ln[1:].strip()
+        for ln in diff.splitlines()
+        if ln.startswith("+") and not ln.startswith("+++")
+    ]
+    return added[0] if added else ""
+
+
+def run_python(module: str, tmp: Path, limit: int | None, jobs: int) -> list[Outcome]:
+    sources, tests = MODULES[module]
+    work = tmp / f"py-{module}"
+    copy_tree(work)
+    with open(work / "pyproject.toml", "a") as fh:
+        fh.write(mutmut_config(sources, tests))
+    names = spread(mutant_names(work, sources), limit)
+    print(f"\n== {module}: {len(names)} mutants, tests {' '.join(Path(t).name for t in tests)}")
+    if not names:
+        return []
+    env = environment(work)
+    start = time.perf_counter()
+    run = subprocess.run(
+        [*MUTMUT, "run", "--max-children", str(jobs), *names],
+        cwd=work,
+        env=env,
+        capture_output=True,
+        text=True,
+    )
+    if run.returncode != 0:
+        print(run.stdout[-4000:], run.stderr[-4000:], sep="\n")
+        raise SystemExit(f"mutmut failed on {module} (exit status {run.returncode})")
+    listing = subprocess.run(
+        [*MUTMUT, "results", "--all", "true"], cwd=work, env=env, capture_output=True, text=True
+    ).stdout
+    status = dict(re.findall(r"^\s+(\S+): (.+)$", listing, flags=re.MULTILINE))
+    outcomes = []
+    for name in names:
+        outcome = Outcome(name, status.get(name, "not checked"))
+        if outcome.status not in ("killed", "timeout"):
+            outcome.diff = subprocess.run(
+                [*MUTMUT, "show", name], cwd=work, env=env, capture_output=True, text=True
+            ).stdout
+        outcomes.append(outcome)
+    print(f"   {time.perf_counter() - start:.0f} s")
+    return outcomes
+
+
+def run_glsl(tmp: Path, limit: int | None) -> list[Outcome]:
+    work = tmp / "glsl"
+    copy_tree(work)
+    env = environment(work)
+    env["PYTHONPATH"] = str(work)
+    mutants = GLSL_MUTANTS if limit is None else GLSL_MUTANTS[:limit]
+    tests = " ".join(Path(t).name for t in GLSL_TESTS)
+    print(f"\n== shaders/: {len(mutants)} GLSL mutants, tests {tests}")
+    outcomes = []
+    for m in mutants:
+        path = work / "shaders" / m.file
+        original = path.read_text()
+        if original.count(m.old) != 1:
+            raise SystemExit(f"GLSL mutant {m.name!r}: {m.old!r} is not once in {m.file}")
+        path.write_text(original.replace(m.old, m.new))
+        start = time.perf_counter()
+        try:
+            run = subprocess.run(
+                [PYTHON, "-m", "pytest", *PYTEST_ARGS, *GLSL_TESTS],
+                cwd=work,
+                env=env,
+                capture_output=True,
+                text=True,
+                timeout=600,
+            )
+            status = "survived" if run.returncode == 0 else "killed"
+        except subprocess.TimeoutExpired:
+            status = "timeout"
+        finally:
+            path.write_text(original)
+        diff = f"--- shaders/{m.file}\n-    {m.old}\n+    {m.new}\n"
+        outcomes.append(Outcome(f"glsl: {m.name}", status, diff if status == "survived" else ""))
+        print(f"   {status:8s} {time.perf_counter() - start:5.1f} s  {m.name}")
+    return outcomes
+
+
+def report(results: dict[str, list[Outcome]]) -> float:
+    total_killed = total_judged = 0
+    print("\n== score (killed + timeout) / (mutants - equivalent)")
+    survivors, equivalents = [], []
+    for module, outcomes in results.items():
+        killed = sum(o.status in ("killed", "timeout") for o in outcomes)
+        equivalent = [
+            o
+            for o in outcomes
+            if o.status not in ("killed", "timeout")
+            and (o.name, changed_line(o.diff)) in EQUIVALENT
+        ]
+        judged = len(outcomes) - len(equivalent)
+        total_killed += killed
+        total_judged += judged
+        score = 100.0 * killed / judged if judged else 100.0
+        shown = f"{killed:4d} / {judged:4d}  {score:5.1f}%"
+        print(f"   {module:10s} {shown}  ({len(equivalent)} equivalent)")
+        equivalents += equivalent
+        survivors += [
+            o for o in outcomes if o.status not in ("killed", "timeout") and o not in equivalent
+        ]
+    score = 100.0 * total_killed / total_judged if total_judged else 100.0
+    print(f"   {'all':10s} {total_killed:4d} / {total_judged:4d}  {score:5.1f}%")
+    for o in equivalents:
+        print(f"\nequivalent: {o.name}: {EQUIVALENT[o.name, changed_line(o.diff)]}")
+    for o in survivors:
+        print(f"\nSURVIVED ({o.status}): {o.name}\n{o.diff.strip()}")
+    return score
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument(
+        "--module", action="append", choices=sorted(MODULES), help="repeatable; default: all"
+    )
+    ap.add_argument("--limit", type=int, help="at most this many mutants per module, spread evenly")
+    ap.add_argument("--jobs", type=int, default=1, help="mutants tested at once (default 1)")
+    ap.add_argument("--no-glsl", action="store_true", help="leave out the shader mutants")
+    ap.add_argument("--glsl-only", action="store_true", help="only the shader mutants")
+    ap.add_argument(
+        "--keep", type=Path, help="work in this folder and keep it (default: a temp folder)"
+    )
+    args = ap.parse_args(argv)
+    modules = [] if args.glsl_only else (args.module or list(MODULES))
+    tmp = args.keep or Path(tempfile.mkdtemp(prefix="glshade-mutants-"))
+    tmp.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    results: dict[str, list[Outcome]] = {}
+    try:
+        for module in modules:
+            results[module] = run_python(module, tmp, args.limit, args.jobs)
+        if not args.no_glsl and (args.glsl_only or not args.module):
+            results["shaders"] = run_glsl(tmp, args.limit)
+    finally:
+        if args.keep is None:
+            shutil.rmtree(tmp, ignore_errors=True)
+    score = report(results)
+    print(f"\n{time.perf_counter() - start:.0f} s in all")
+    return 0 if score >= 95.0 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
