@@ -58,7 +58,7 @@ MODULES: dict[str, tuple[list[str], list[str]]] = {
         ["glshade/reference/*.py"],
         ["tests/test_coverage.py", "tests/test_prepare.py", *RENDER_TESTS],
     ),
-    "compare": (["glshade/compare.py"], ["tests/test_compare.py", "tests/test_parity.py"]),
+    "compare": (["glshade/compare.py"], ["tests/test_compare.py"]),
     "image": (
         ["glshade/image.py"],
         ["tests/test_io.py", "tests/test_compare.py", "tests/test_render.py", "tests/test_cli.py"],
@@ -217,9 +217,90 @@ GLSL_MUTANTS = [
     _m("camera: w = 0", "camera.glsl", "vec4(position_world, 1.0)", "vec4(position_world, 0.0)"),
 ]
 
-# Mutants no test could tell from the original: (mutant name, its changed line) -> why.
-# Keyed by the changed line too, so a renumbered mutant is judged again, not excused.
-EQUIVALENT: dict[tuple[str, str], str] = {}
+# Mutants no test could tell from the original: mutant -> (its changed line, why). The
+# line is checked too, so a renumbered mutant is judged again, not excused.
+F64 = "astype(None) is astype(float64)"
+SK_RANGE = "scikit-image takes data_range 255 from the uint8 dtype"
+CLIPPED = "clipped again (or already in range) before use"
+EQUIVALENT: dict[str, tuple[str, str]] = {
+    "glshade.compare.x_compare__mutmut_14": (
+        "diff = np.abs(a.color.astype(None) - b.color.astype(np.float64))[both]",
+        F64,
+    ),
+    "glshade.compare.x_compare__mutmut_15": (
+        "diff = np.abs(a.color.astype(np.float64) - b.color.astype(None))[both]",
+        F64,
+    ),
+    "glshade.compare.x_compare__mutmut_19": (
+        "lsb = np.abs(a.to_uint8().astype(None) - b.to_uint8().astype(np.int16))[both]",
+        "uint8 as float64: the same differences",
+    ),
+    "glshade.compare.x_compare__mutmut_20": (
+        "lsb = np.abs(a.to_uint8().astype(np.int16) - b.to_uint8().astype(None))[both]",
+        "uint8 as float64: the same differences",
+    ),
+    "glshade.compare.x_compare__mutmut_22": (
+        "da, db = a.depth[both].astype(None), b.depth[both].astype(np.float64)",
+        F64,
+    ),
+    "glshade.compare.x_compare__mutmut_23": (
+        "da, db = a.depth[both].astype(np.float64), b.depth[both].astype(None)",
+        F64,
+    ),
+    "glshade.compare.x_compare__mutmut_25": (
+        "with np.errstate(divide=None):",
+        "only whether a warning is shown",
+    ),
+    "glshade.compare.x_compare__mutmut_30": (
+        "if ((ua != ub).any()) or True",
+        "scikit-image's PSNR of equal images is inf too",
+    ),
+    "glshade.compare.x_compare__mutmut_34": (
+        "float(peak_signal_noise_ratio(ua, ub, data_range=None))",
+        SK_RANGE,
+    ),
+    "glshade.compare.x_compare__mutmut_37": ("float(peak_signal_noise_ratio(ua, ub, ))", SK_RANGE),
+    "glshade.compare.x_compare__mutmut_42": ('else float("INF")', 'float("INF") is inf'),
+    "glshade.compare.x_compare__mutmut_50": (
+        "float(structural_similarity(ua, ub, channel_axis=2, data_range=None))",
+        SK_RANGE,
+    ),
+    "glshade.compare.x_compare__mutmut_54": (
+        "float(structural_similarity(ua, ub, channel_axis=2, ))",
+        SK_RANGE,
+    ),
+    "glshade.compare.x_compare__mutmut_62": ('else float("NAN")', 'float("NAN") is nan'),
+    "glshade.compare.x_heatmap__mutmut_5": (
+        "d = np.abs(a.color.astype(None) - b.color.astype(np.float64)).max(axis=2)",
+        F64,
+    ),
+    "glshade.compare.x_heatmap__mutmut_6": (
+        "d = np.abs(a.color.astype(np.float64) - b.color.astype(None)).max(axis=2)",
+        F64,
+    ),
+    "glshade.compare.x_heatmap__mutmut_23": ("t = np.clip(d / top, None, 1.0)", "d >= 0"),
+    "glshade.compare.x_heatmap__mutmut_24": ("t = np.clip(d / top, 0.0, None)", CLIPPED),
+    "glshade.compare.x_heatmap__mutmut_30": ("t = np.clip(d / top, 0.0, 2.0)", CLIPPED),
+    "glshade.compare.x_heatmap__mutmut_37": (
+        "out = np.stack([np.clip(2 * t, None, 1), np.clip(2 * t - 1, 0, 1), "
+        "np.zeros_like(t)], axis=2)",
+        "t >= 0",
+    ),
+    "glshade.compare.x_heatmap__mutmut_48": (
+        "out = np.stack([np.clip(2 * t, 0, 1), np.clip(2 * t - 1, 0, None), "
+        "np.zeros_like(t)], axis=2)",
+        CLIPPED,
+    ),
+    "glshade.compare.x_heatmap__mutmut_57": (
+        "out = np.stack([np.clip(2 * t, 0, 1), np.clip(2 * t - 1, 0, 2), "
+        "np.zeros_like(t)], axis=2)",
+        CLIPPED,
+    ),
+}
+
+
+def is_equivalent(o: Outcome) -> bool:
+    return o.name in EQUIVALENT and EQUIVALENT[o.name][0] == changed_line(o.diff)
 
 
 def shared_dir() -> Path | None:
@@ -334,15 +415,18 @@ def run_python(module: str, tmp: Path, limit: int | None, jobs: int) -> list[Out
         return []
     env = environment(work)
     start = time.perf_counter()
-    run = subprocess.run(
-        [*MUTMUT, "run", "--max-children", str(jobs), *names],
-        cwd=work,
-        env=env,
-        capture_output=True,
-        text=True,
-    )
+    log = work / "mutmut.log"
+    print(f"   mutmut's progress: {log}")
+    with open(log, "w") as fh:
+        run = subprocess.run(
+            [*MUTMUT, "run", "--max-children", str(jobs), *names],
+            cwd=work,
+            env=env,
+            stdout=fh,
+            stderr=subprocess.STDOUT,
+        )
     if run.returncode != 0:
-        print(run.stdout[-4000:], run.stderr[-4000:], sep="\n")
+        print(log.read_text()[-4000:])
         raise SystemExit(f"mutmut failed on {module} (exit status {run.returncode})")
     listing = subprocess.run(
         [*MUTMUT, "results", "--all", "true"], cwd=work, env=env, capture_output=True, text=True
@@ -421,7 +505,7 @@ def report(results: dict[str, list[Outcome]]) -> float:
     score = 100.0 * total_killed / total_judged if total_judged else 100.0
     print(f"   {'all':10s} {total_killed:4d} / {total_judged:4d}  {score:5.1f}%")
     for o in equivalents:
-        print(f"\nequivalent: {o.name}: {EQUIVALENT[o.name, changed_line(o.diff)]}")
+        print(f"\nequivalent: {o.name}: {changed_line(o.diff)}  # {EQUIVALENT[o.name][1]}")
     for o in survivors:
         print(f"\nSURVIVED ({o.status}): {o.name}\n{o.diff.strip()}")
     return score

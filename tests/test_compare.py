@@ -99,6 +99,9 @@ def test_small_images_and_mismatched_shapes():
     a = image(np.zeros((4, 5, 3)))
     c = glshade.compare(a, a)
     assert np.isnan(c.ssim) and c.psnr == float("inf") and c.covered == 20
+    seven = image(np.full((7, 9, 3), 0.5))  # the smallest SSIM window fits
+    assert glshade.compare(seven, seven).ssim == 1.0
+    assert np.isnan(glshade.compare(image(np.zeros((6, 9, 3))), image(np.zeros((6, 9, 3)))).ssim)
     with pytest.raises(ValueError, match="b: shape"):
         glshade.compare(a, image(np.zeros((5, 4, 3))))
     empty = image(np.zeros((8, 8, 3)), mask=np.zeros((8, 8), bool))
@@ -107,19 +110,39 @@ def test_small_images_and_mismatched_shapes():
     assert c.coverage_mismatch_share == 0.0 and c.depth_max_rel == 0.0
 
 
+def test_psnr_when_every_pixel_differs_and_the_default_tolerance():
+    a = np.full((M, N, 3), 100 / 255.0)
+    c = glshade.compare(image(a), image(a + 1 / 255.0))  # 1 LSB everywhere: MSE 1
+    assert c.psnr == pytest.approx(20 * np.log10(255.0), rel=1e-9)
+    assert c.tol == 1e-4 and c.outliers == M * N  # 1/255 > 1e-4 at every pixel
+    c = glshade.compare(image(a), image(a + 5e-5))
+    assert c.outliers == 0 and c.psnr == float("inf")
+
+
 def test_the_table_shows_every_figure():
     a, b, _ = base_pair()
     c = glshade.compare(image(a), image(b))
-    text = c.table()
-    for needle in ("768", "0.156", "40 LSB", "SSIM", "PSNR"):
-        assert needle in text
-    assert set(c.as_dict()) >= {"max_abs", "mean_abs", "rmse", "psnr", "ssim", "max_lsb"}
+    rows = [
+        ("pixels covered (either)", "768"),
+        ("coverage mismatches", "0 (0.0000% of covered)"),
+        ("max |difference|", "0.156"),
+        ("mean |difference|", f"{c.mean_abs:.3g}"),
+        ("RMSE", f"{c.rmse:.3g}"),
+        ("pixels above 0.0001", "18"),
+        ("8-bit max difference", "40 LSB"),
+        ("depth max relative diff.", "0"),
+        ("PSNR (8-bit range)", f"{c.psnr:.2f} dB"),
+        ("SSIM", f"{c.ssim:.6f}"),
+    ]
+    assert c.table() == "\n".join(f"{k:<24}  {v}" for k, v in rows)  # 24: the longest label
+    assert c.as_dict()["max_abs"] == c.max_abs and len(c.as_dict()) == 12
 
 
 def test_heatmap_scales_the_largest_difference_and_marks_coverage():
     a, b, _ = base_pair()
     mask_b = np.ones((M, N), bool)
     mask_b[0, 0] = False
+    b[0, 0] = a[0, 0] + 0.5  # a difference where only one covers: not part of the scale
     h = heatmap(image(a), image(b, mask_b))
     assert h.dtype == np.uint8 and h.shape == (M, N, 3)
     assert tuple(h[3, 4]) == (255, 255, 0)  # the largest difference: yellow
