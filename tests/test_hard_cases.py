@@ -248,3 +248,14 @@ def test_input_dtypes_and_memory_layouts_render_the_same(renderer):
         assert np.abs(out.color - base.color).max() <= tol + 1e-6
     ints = renderer.render(scene_of(np.rint(v * 4).astype(np.int16), f))
     assert ints.mask.sum() > 0
+
+
+@pytest.mark.parametrize("shading", SMOOTH)
+def test_given_normals_of_any_length_are_normalised(renderer, shading):
+    v, f = quad()
+    unit = np.tile([0.0, 0.0, 1.0], (4, 1))
+    long = unit * np.array([[2.0], [3.0], [0.5], [10.0]])  # the same directions, other lengths
+    want, _ = both(renderer, scene_of(v, f, normals=unit), shading=shading)
+    got, cpu = both(renderer, scene_of(v, f, normals=long), shading=shading)
+    assert np.abs(got.color - want.color).max() < 1e-6
+    assert np.abs(cpu.color - want.color).max() < 1e-4
