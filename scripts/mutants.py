@@ -16,6 +16,7 @@ EQUIVALENT with a one-line reason and left out of the score, never hidden.
     python scripts/mutants.py --module lighting --limit 40    # 40 mutants spread evenly
     python scripts/mutants.py --glsl-only              # the shader mutants alone
     python scripts/mutants.py --no-glsl --jobs 2
+    python scripts/mutants.py --glsl-only --only "camera-at-P"     # rerun one survivor
 
 Not part of CI (too slow); run it before closing an issue that touches these modules.
 """
@@ -403,13 +404,15 @@ def changed_line(diff: str) -> str:
     return added[0] if added else ""
 
 
-def run_python(module: str, tmp: Path, limit: int | None, jobs: int) -> list[Outcome]:
+def run_python(
+    module: str, tmp: Path, limit: int | None, jobs: int, only: str | None = None
+) -> list[Outcome]:
     sources, tests = MODULES[module]
     work = tmp / f"py-{module}"
     copy_tree(work)
     with open(work / "pyproject.toml", "a") as fh:
         fh.write(mutmut_config(sources, tests))
-    names = spread(mutant_names(work, sources), limit)
+    names = spread([n for n in mutant_names(work, sources) if not only or only in n], limit)
     print(f"\n== {module}: {len(names)} mutants, tests {' '.join(Path(t).name for t in tests)}")
     if not names:
         return []
@@ -444,12 +447,12 @@ def run_python(module: str, tmp: Path, limit: int | None, jobs: int) -> list[Out
     return outcomes
 
 
-def run_glsl(tmp: Path, limit: int | None) -> list[Outcome]:
+def run_glsl(tmp: Path, limit: int | None, only: str | None = None) -> list[Outcome]:
     work = tmp / "glsl"
     copy_tree(work)
     env = environment(work)
     env["PYTHONPATH"] = str(work)
-    mutants = GLSL_MUTANTS if limit is None else GLSL_MUTANTS[:limit]
+    mutants = [m for m in GLSL_MUTANTS if not only or only in m.name][:limit]
     tests = " ".join(Path(t).name for t in GLSL_TESTS)
     print(f"\n== shaders/: {len(mutants)} GLSL mutants, tests {tests}")
     outcomes = []
@@ -517,6 +520,9 @@ def main(argv: list[str] | None = None) -> int:
         "--module", action="append", choices=sorted(MODULES), help="repeatable; default: all"
     )
     ap.add_argument("--limit", type=int, help="at most this many mutants per module, spread evenly")
+    ap.add_argument(
+        "--only", help="only mutants whose name contains this (e.g. a survivor to rerun)"
+    )
     ap.add_argument("--jobs", type=int, default=1, help="mutants tested at once (default 1)")
     ap.add_argument("--no-glsl", action="store_true", help="leave out the shader mutants")
     ap.add_argument("--glsl-only", action="store_true", help="only the shader mutants")
@@ -531,9 +537,9 @@ def main(argv: list[str] | None = None) -> int:
     results: dict[str, list[Outcome]] = {}
     try:
         for module in modules:
-            results[module] = run_python(module, tmp, args.limit, args.jobs)
+            results[module] = run_python(module, tmp, args.limit, args.jobs, args.only)
         if not args.no_glsl and (args.glsl_only or not args.module):
-            results["shaders"] = run_glsl(tmp, args.limit)
+            results["shaders"] = run_glsl(tmp, args.limit, args.only)
     finally:
         if args.keep is None:
             shutil.rmtree(tmp, ignore_errors=True)
