@@ -141,7 +141,7 @@ GLSL_MUTANTS = [
         "ambient_light(ka, u_ambient_intensity)",
         "ambient_light(kd, u_ambient_intensity)",
     ),
-    _m("phong.frag: R - V as V - R", L, "vec3 d = R - V;", "vec3 d = V - R;"),
+    _m("phong_factor: R - V as V - R", L, "vec3 d = R - V;", "vec3 d = V - R;"),
     _m(
         "phong.vert: ka from kd",
         "phong.vert",
@@ -224,6 +224,13 @@ F64 = "astype(None) is astype(float64)"
 SK_RANGE = "scikit-image takes data_range 255 from the uint8 dtype"
 CLIPPED = "clipped again (or already in range) before use"
 EQUIVALENT: dict[str, tuple[str, str]] = {
+    "glsl: phong_factor: R - V as V - R": ("vec3 d = V - R;", "|V - R|^2 = |R - V|^2"),
+    "glsl: specular: camera-at-P guard dropped": (
+        "",
+        "not observable on llvmpipe: a lighting point within eps (1e-6 x the scene) of the "
+        "camera has zc < near (>= 1e-5 x far), so only clipped-away vertices reach it, and "
+        "llvmpipe's 0/0 there left every image finite and unchanged (measured)",
+    ),
     "glshade.compare.x_compare__mutmut_14": (
         "diff = np.abs(a.color.astype(None) - b.color.astype(np.float64))[both]",
         F64,
