@@ -28,8 +28,8 @@ def test_painter_order_sorts_by_mean_vertex_depth_farthest_first(seed, n_faces, 
     if quantise:  # coarse coordinates: many equal mean depths, where the order is stable
         v = np.round(v)
     f = rng.permutation(3 * n_faces).reshape(n_faces, 3)
-    mesh = glshade.Mesh(v, f)
-    order = prepare.painter_order(mesh, CAMERA)
+    obj, order = prepare.painter_order(glshade.Scene(mesh=glshade.Mesh(v, f), camera=CAMERA))
+    assert np.all(obj == 0)  # one object
     assert sorted(order.tolist()) == list(range(n_faces))  # a permutation of the faces
     zc = cam.world_to_camera(v, CAMERA)[:, 2]
     mean = zc[f].mean(axis=1)[order]
@@ -47,7 +47,7 @@ def test_painter_order_is_the_mean_not_the_nearest_or_farthest_corner():
     mesh = glshade.Mesh(v, [[0, 1, 2], [3, 4, 5]])
     zc = cam.world_to_camera(v, camera)[:, 2]
     np.testing.assert_allclose(zc, v[:, 2])
-    assert prepare.painter_order(mesh, camera).tolist() == [1, 0]
+    assert prepare.painter_order(glshade.Scene(mesh=mesh, camera=camera))[1].tolist() == [1, 0]
 
 
 def test_painter_order_decides_what_both_renderers_show(renderer):
@@ -124,7 +124,6 @@ def test_vertex_attributes_are_relative_to_the_origin():
     corner = prepare.vertex_attributes(mesh, normals, "centroid", origin)
     np.testing.assert_allclose(corner["in_position"], v[f.reshape(-1)], atol=1e-12)
     np.testing.assert_allclose(corner["in_centroid"], np.repeat(v[f].mean(1), 3, 0), atol=1e-12)
-    assert prepare.distance_epsilon(mesh) == pytest.approx(1e-6 * scale)
 
 
 def test_clip_matrix_maps_points_to_their_pixels():
@@ -133,8 +132,9 @@ def test_clip_matrix_maps_points_to_their_pixels():
     scene = glshade.demo_scene(30, 50)
     origin = prepare.origin_and_scale(scene.mesh)[0]
     P = scene.mesh.vertices[::7]
+    near, far = cam.near_far(scene.camera, scene.mesh.bounds)
     for reversed_z in (False, True):
-        clip = prepare.clip_matrix(scene, glshade.RenderOptions(), origin, reversed_z)
+        clip = cam.clip_from_world(scene.camera, origin, near, far, 0.0, reversed_z)
         h = np.concatenate([P - origin, np.ones((len(P), 1))], axis=1) @ clip.T
         ndc = h[:, :3] / h[:, 3:]
         col = (ndc[:, 0] + 1) / 2 * 50
@@ -142,5 +142,4 @@ def test_clip_matrix_maps_points_to_their_pixels():
         want = cam.project(cam.world_to_camera(P, scene.camera), scene.camera)
         np.testing.assert_allclose(np.stack([col, row], 1), want, atol=1e-9)
         np.testing.assert_allclose(h[:, 3], cam.world_to_camera(P, scene.camera)[:, 2])
-        near, far = cam.near_far(scene.camera, scene.mesh.bounds)
         assert np.all(ndc[:, 2] >= (0 if reversed_z else -1) - 1e-9) and np.all(ndc[:, 2] <= 1)
