@@ -131,6 +131,17 @@ def test_specular_next_to_the_mirror_direction_is_cos_power(shade, off_deg, n):
     np.testing.assert_allclose(got, want, rtol=5e-5)
 
 
+@pytest.mark.parametrize("n", [300.0, 700.0])
+def test_specular_at_the_end_of_the_series_is_cos_power(shade, n):
+    """1 - R.V = 0.0097, just below the series' switch at 0.01, where its x^3/3 term
+    counts most: a wrong third coefficient (1/4) moves the result by n x^3/12 = 5e-5
+    relative at n = 700; measured on llvmpipe: 1.8e-6."""
+    S = light_at(30.0, azimuth_deg=0.0)
+    C = light_at(38.0, distance=3.0, azimuth_deg=180.0)  # 8 degrees past the mirror ray
+    got = shade(scene(S, C=C, ncoeff=n), terms="specular")
+    np.testing.assert_allclose(got, KS * I0 * np.cos(np.radians(8.0)) ** n, rtol=1e-5)
+
+
 def test_phong_factor_is_float64_pow_next_to_the_highlight():
     """max(R.V, 0)^n against float64 pow for 1 - R.V in [0, 0.02] (both branches of the
     series switch at 0.01) and n up to 1e6, to 1e-6 relative wherever the power is above
