@@ -268,6 +268,10 @@ EQUIVALENT: dict[str, tuple[str, str]] = {
         SK_RANGE,
     ),
     "glshade.compare.x_compare__mutmut_37": ("float(peak_signal_noise_ratio(ua, ub, ))", SK_RANGE),
+    "glshade.compare.x_compare__mutmut_113": (
+        "outliers=int((diff.max(axis=1) > tol).sum()) if (diff.size) or True else 0,",
+        "an empty (0, 3) diff gives an empty max and a sum of 0 anyway",
+    ),
     "glshade.compare.x_compare__mutmut_42": ('else float("INF")', 'float("INF") is inf'),
     "glshade.compare.x_compare__mutmut_50": (
         "float(structural_similarity(ua, ub, channel_axis=2, data_range=None))",
@@ -412,10 +416,18 @@ def changed_line(diff: str) -> str:
 
 
 def run_python(
-    module: str, tmp: Path, limit: int | None, jobs: int, only: str | None = None
+    module: str,
+    tmp: Path,
+    limit: int | None,
+    jobs: int,
+    only: str | None = None,
+    results_only: bool = False,
 ) -> list[Outcome]:
     sources, tests = MODULES[module]
     work = tmp / f"py-{module}"
+    env = environment(work)
+    if results_only:  # the verdicts a previous run left in --keep's folder
+        return collect(work, env, None)
     copy_tree(work)
     with open(work / "pyproject.toml", "a") as fh:
         fh.write(mutmut_config(sources, tests))
@@ -423,7 +435,6 @@ def run_python(
     print(f"\n== {module}: {len(names)} mutants, tests {' '.join(Path(t).name for t in tests)}")
     if not names:
         return []
-    env = environment(work)
     start = time.perf_counter()
     log = work / "mutmut.log"
     print(f"   mutmut's progress: {log}")
@@ -438,10 +449,20 @@ def run_python(
     if run.returncode != 0:
         print(log.read_text()[-4000:])
         raise SystemExit(f"mutmut failed on {module} (exit status {run.returncode})")
+    outcomes = collect(work, env, names)
+    print(f"   {time.perf_counter() - start:.0f} s")
+    return outcomes
+
+
+def collect(work: Path, env: dict[str, str], names: list[str] | None) -> list[Outcome]:
+    """mutmut's verdicts on ``names`` (None: every mutant it has checked), with the diff
+    of each one not killed."""
     listing = subprocess.run(
         [*MUTMUT, "results", "--all", "true"], cwd=work, env=env, capture_output=True, text=True
     ).stdout
     status = dict(re.findall(r"^\s+(\S+): (.+)$", listing, flags=re.MULTILINE))
+    if names is None:
+        names = [n for n, v in status.items() if v != "not checked"]
     outcomes = []
     for name in names:
         outcome = Outcome(name, status.get(name, "not checked"))
@@ -450,7 +471,6 @@ def run_python(
                 [*MUTMUT, "show", name], cwd=work, env=env, capture_output=True, text=True
             ).stdout
         outcomes.append(outcome)
-    print(f"   {time.perf_counter() - start:.0f} s")
     return outcomes
 
 
@@ -497,10 +517,7 @@ def report(results: dict[str, list[Outcome]]) -> float:
     for module, outcomes in results.items():
         killed = sum(o.status in ("killed", "timeout") for o in outcomes)
         equivalent = [
-            o
-            for o in outcomes
-            if o.status not in ("killed", "timeout")
-            and (o.name, changed_line(o.diff)) in EQUIVALENT
+            o for o in outcomes if o.status not in ("killed", "timeout") and is_equivalent(o)
         ]
         judged = len(outcomes) - len(equivalent)
         total_killed += killed
@@ -536,7 +553,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--keep", type=Path, help="work in this folder and keep it (default: a temp folder)"
     )
+    ap.add_argument(
+        "--results-only",
+        action="store_true",
+        help="print the report of a previous run kept with --keep (Python modules only)",
+    )
     args = ap.parse_args(argv)
+    if args.results_only and args.keep is None:
+        ap.error("--results-only needs --keep DIR")
     modules = [] if args.glsl_only else (args.module or list(MODULES))
     tmp = args.keep or Path(tempfile.mkdtemp(prefix="glshade-mutants-"))
     tmp.mkdir(parents=True, exist_ok=True)
@@ -544,8 +568,10 @@ def main(argv: list[str] | None = None) -> int:
     results: dict[str, list[Outcome]] = {}
     try:
         for module in modules:
-            results[module] = run_python(module, tmp, args.limit, args.jobs, args.only)
-        if not args.no_glsl and (args.glsl_only or not args.module):
+            results[module] = run_python(
+                module, tmp, args.limit, args.jobs, args.only, args.results_only
+            )
+        if not args.no_glsl and not args.results_only and (args.glsl_only or not args.module):
             results["shaders"] = run_glsl(tmp, args.limit, args.only)
     finally:
         if args.keep is None:

@@ -42,6 +42,7 @@ def test_colour_figures_are_their_definitions():
     assert c.rmse == pytest.approx(np.sqrt((d**2).mean()), rel=1e-12)
     assert c.mean_abs < c.rmse < c.max_abs
     assert c.outliers == 2  # the two pixels differing by more than 4/256
+    assert glshade.compare(image(a), image(b), tol=8 / 256.0).outliers == 1  # above, not at
     ua = np.rint(np.clip(a, 0, 1) * 255).astype(int)
     ub = np.rint(np.clip(b, 0, 1) * 255).astype(int)
     assert c.max_lsb == np.abs(ua - ub).max() == 40
@@ -63,6 +64,7 @@ def test_figures_cover_only_pixels_both_renders_cover():
     assert c.covered == M * N  # covered by either: no pixel is left out by both
     assert c.coverage_mismatch == 6 + 3
     assert c.coverage_mismatch_share == pytest.approx(9 / (M * N))
+    assert "9 (1.1719% of covered)" in c.table()
     assert c.max_abs == 8 / 256.0
     assert c.mean_abs == pytest.approx(d.mean(), rel=1e-12)
 
@@ -76,6 +78,10 @@ def test_depth_difference_is_relative_to_the_second_image():
     c = glshade.compare(image(a, depth=depth_a), image(a, depth=depth_b))
     assert c.depth_max_rel == pytest.approx(0.2, rel=1e-6)
     assert c.max_abs == 0.0 and c.psnr == float("inf") and c.ssim == 1.0
+    near_a, near_b = np.full((M, N), 0.25), np.full((M, N), 0.25)
+    near_b[1, 1] = 0.5  # depths below 1: still relative to b's depth
+    c = glshade.compare(image(a, depth=near_a), image(a, depth=near_b))
+    assert c.depth_max_rel == pytest.approx(0.5, rel=1e-6)
 
 
 def test_ssim_is_over_all_three_channels():
