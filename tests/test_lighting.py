@@ -142,6 +142,15 @@ def test_specular_at_the_end_of_the_series_is_cos_power(shade, n):
     np.testing.assert_allclose(got, KS * I0 * np.cos(np.radians(8.0)) ** n, rtol=1e-5)
 
 
+def test_specular_past_the_series_is_cos_power(shade):
+    """1 - R.V = 0.09, past the series' switch: log(R.V) itself; the series there would
+    be off by n x^5/5 = 4e-5 relative at n = 30."""
+    S = light_at(30.0, azimuth_deg=0.0)
+    C = light_at(54.5, distance=3.0, azimuth_deg=180.0)  # 24.5 degrees past the mirror ray
+    got = shade(scene(S, C=C, ncoeff=30.0), terms="specular")
+    np.testing.assert_allclose(got, KS * I0 * np.cos(np.radians(24.5)) ** 30.0, rtol=1e-5)
+
+
 def test_phong_factor_is_float64_pow_next_to_the_highlight():
     """max(R.V, 0)^n against float64 pow for 1 - R.V in [0, 0.02] (both branches of the
     series switch at 0.01) and n up to 1e6, to 1e-6 relative wherever the power is above
