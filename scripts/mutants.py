@@ -268,6 +268,10 @@ EQUIVALENT: dict[str, tuple[str, str]] = {
         SK_RANGE,
     ),
     "glshade.compare.x_compare__mutmut_37": ("float(peak_signal_noise_ratio(ua, ub, ))", SK_RANGE),
+    "glshade.lighting.x_specular_light__mutmut_34": (
+        "to_camera = np.asarray(C, dtype=None) - P",
+        "C minus the float64 P is float64 whatever C's dtype",
+    ),
     "glshade.compare.x_compare__mutmut_113": (
         "outliers=int((diff.max(axis=1) > tol).sum()) if (diff.size) or True else 0,",
         "an empty (0, 3) diff gives an empty max and a sum of 0 anyway",

@@ -62,3 +62,15 @@ def test_unused_vertices_and_empty_meshes():
 def test_bad_weighting_is_named():
     with pytest.raises(ValueError, match="weighting"):
         vertex_normals(np.zeros((3, 3)), np.array([[0, 1, 2]]), "cotangent")
+
+
+def test_uniform_and_angle_weightings_by_hand():
+    """At the origin: face A (z = 0, normal +z, corner angle 90 degrees) and face B
+    (x = 0, normal +x, corner angle 45 degrees). Uniform: (1, 0, 1)/sqrt(2); angle,
+    +z and +x weighted 90:45: (1, 0, 2)/sqrt(5)."""
+    v = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 1, 1]])
+    f = np.array([[0, 1, 2], [0, 2, 3]])
+    uniform = vertex_normals(v, f, weighting="uniform")[0]
+    angle = vertex_normals(v, f, weighting="angle")[0]
+    np.testing.assert_allclose(uniform, np.array([1.0, 0, 1]) / np.sqrt(2), atol=1e-12)
+    np.testing.assert_allclose(angle, np.array([1.0, 0, 2]) / np.sqrt(5), atol=1e-12)
