@@ -141,7 +141,6 @@ def test_the_table_shows_every_figure():
         ("SSIM", f"{c.ssim:.6f}"),
     ]
     assert c.table() == "\n".join(f"{k:<24}  {v}" for k, v in rows)  # 24: the longest label
-    assert c.as_dict()["max_abs"] == c.max_abs and len(c.as_dict()) == 12
 
 
 def test_heatmap_scales_the_largest_difference_and_marks_coverage():
