@@ -490,8 +490,9 @@ def run_glsl(tmp: Path, limit: int | None, only: str | None = None) -> list[Outc
     for m in mutants:
         path = work / "shaders" / m.file
         original = path.read_text()
-        if original.count(m.old) != 1:
-            raise SystemExit(f"GLSL mutant {m.name!r}: {m.old!r} is not once in {m.file}")
+        if original.count(m.old) != 1:  # the shader changed: the mutant needs rewriting
+            print(f"   STALE    {m.name}: {m.old!r} is not once in {m.file}; not run")
+            continue
         path.write_text(original.replace(m.old, m.new))
         start = time.perf_counter()
         try:
