@@ -10,6 +10,7 @@ from .demo import default_lights, demo_scene, make_scene
 from .gl import GLContextError, Renderer
 from .image import Image
 from .io import load_mat, load_mesh
+from .loaders import UnrenderedWarning, load_scene
 from .normals import vertex_normals
 from .reference import render_reference
 from .scene import (
@@ -22,6 +23,7 @@ from .scene import (
     RenderOptions,
     Scene,
     SpotLight,
+    Texture,
 )
 
 __version__ = "0.1.0"
@@ -40,6 +42,7 @@ __all__ = [
     "Renderer",
     "Scene",
     "SpotLight",
+    "Texture",
     "camera",
     "compare",
     "default_lights",
@@ -47,6 +50,7 @@ __all__ = [
     "lighting",
     "load_mat",
     "load_mesh",
+    "load_scene",
     "make_scene",
     "normals",
     "render",

@@ -486,8 +486,14 @@ def cmd_shader(args: argparse.Namespace) -> int:
         if getattr(args, flag) < 0:
             raise ValueError(f"--{flag}: must be >= 0, got {getattr(args, flag)}")
     opts = _options(args)
+    textured = [t for t in args.textured.replace("+", ",").split(",") if t] if args.textured else []
     vert, frag = shader_sources(
-        opts, args.lights, args.per_vertex, n_directional=args.suns, n_spot=args.spots
+        opts,
+        args.lights,
+        args.per_vertex,
+        n_directional=args.suns,
+        n_spot=args.spots,
+        textures=textured,
     )
     if args.stage in ("vertex", "both"):
         print(f"// ---- vertex shader ({opts.shading}) ----\n{vert}")
@@ -617,6 +623,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--suns", type=int, default=0, help="number of directional lights")
     p.add_argument("--spots", type=int, default=0, help="number of spot lights")
     p.add_argument("--per-vertex", action="store_true", help="per-vertex ka/kd/ks")
+    p.add_argument(
+        "--textured",
+        metavar="TERMS",
+        help="textured coefficients, e.g. kd or ka,kd,ks (each its own texture)",
+    )
     p.add_argument(
         "--stage",
         choices=("vertex", "fragment", "both"),

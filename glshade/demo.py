@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from .scene import Camera, Light, Material, Mesh, Object, PointLight, Scene
+from .scene import Camera, Light, Material, Mesh, Object, PointLight, Scene, Texture
 
 __all__ = [
     "icosphere",
@@ -16,6 +16,12 @@ __all__ = [
     "framing_camera",
     "default_lights",
     "make_scene",
+    "pattern_texture",
+    "spherical_uv",
+    "textured_by_longitude",
+    "grazing_plane_scene",
+    "textured_duck",
+    "write_textured_glb",
 ]
 
 
@@ -303,3 +309,121 @@ def demo_scene(rows: int = 512, cols: int = 512) -> Scene:
         Ia=(0.35, 0.35, 0.35),
         bC=(1.0, 1.0, 1.0),
     )
+
+
+def pattern_texture(
+    size: int = 64, seed: int = 0, contrast: float = 0.6, noise: float = 0.02
+) -> np.ndarray:
+    """(size, size, 3) uint8: a seamless colour pattern (sums of periodic waves) plus
+    texel noise of standard deviation ``noise``, for textured tests and figures."""
+    rng = np.random.default_rng(seed)
+    t = (np.arange(size) + 0.5) / size * 2 * np.pi
+    x, y = np.meshgrid(t, t)
+    out = np.full((size, size, 3), 0.5)
+    for c in range(3):
+        for _ in range(3):
+            kx, ky = rng.integers(1, 4, 2)
+            phase = rng.random() * 2 * np.pi
+            out[:, :, c] += contrast / 6 * np.sin(kx * x + ky * y + phase)
+    out += rng.normal(0.0, noise, out.shape)
+    return np.rint(np.clip(out, 0.0, 1.0) * 255).astype(np.uint8)
+
+
+def spherical_uv(vertices: np.ndarray, centre: np.ndarray | None = None) -> np.ndarray:
+    """(V, 2) texture coordinates by longitude and latitude about ``centre`` (default: the
+    box centre): u = atan2(y, x) / 2pi + 0.5, v = 1 - acos(z / r) / pi."""
+    v = np.asarray(vertices, dtype=np.float64)
+    c = (v.min(axis=0) + v.max(axis=0)) / 2 if centre is None else np.asarray(centre, float)
+    d = v - c
+    r = np.maximum(np.linalg.norm(d, axis=1), 1e-30)
+    u = np.arctan2(d[:, 1], d[:, 0]) / (2 * np.pi) + 0.5
+    return np.stack([u, 1.0 - np.arccos(np.clip(d[:, 2] / r, -1, 1)) / np.pi], axis=1)
+
+
+def textured_by_longitude(mesh: Mesh, material: Material) -> Mesh:
+    """``mesh`` with ``material`` and spherical_uv texture coordinates, its vertices split
+    at the seam (u jumps from 1 to 0) as a modelling tool splits them: the corners of a
+    triangle across it get copies with u + 1 (repeat wrapping continues the texture).
+    Normals stay those of the unsplit mesh, so the shading is unchanged."""
+    from .prepare import mesh_normals
+
+    uv = spherical_uv(mesh.vertices)
+    faces = mesh.faces.copy()
+    u = uv[faces][:, :, 0]
+    across = (u.max(axis=1) - u.min(axis=1)) > 0.5
+    low = across[:, None] & (u < 0.5)  # the corners to move to u + 1
+    copies = np.unique(faces[low])
+    index = np.full(len(mesh.vertices), -1)
+    index[copies] = len(mesh.vertices) + np.arange(len(copies))
+    faces[low] = index[faces[low]]
+    keep = np.concatenate([np.arange(len(mesh.vertices)), copies])
+    uv = uv[keep]
+    uv[len(mesh.vertices) :, 0] += 1.0
+    normals = mesh_normals(mesh)[keep]
+    return Mesh(mesh.vertices[keep], faces, material, normals=normals, uv=uv)
+
+
+def grazing_plane_scene(rows: int = 120, cols: int = 160, repeats: float = 8.0) -> Scene:
+    """A textured ground plane seen at a grazing angle, its texture repeated ``repeats``
+    times in u and v (repeat wrapping), lit by one light: perspective and wrapping."""
+    n = 4
+    g = np.linspace(-10.0, 10.0, n + 1)
+    x, y = np.meshgrid(g, g)
+    vertices = np.stack([x.ravel(), y.ravel(), np.zeros(x.size)], axis=1)
+    uv = (vertices[:, :2] + 10.0) / 20.0 * repeats
+    i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    a = (i * (n + 1) + j).ravel()
+    faces = np.concatenate(
+        [np.stack([a, a + 1, a + n + 2], 1), np.stack([a, a + n + 2, a + n + 1], 1)]
+    )
+    texture = Texture(pattern_texture(64), wrap="repeat", name="pattern")
+    material = Material(ka=(0.3, 0.3, 0.3), kd=texture, ks=(0.4, 0.4, 0.4), ncoeff=20.0)
+    mesh = Mesh(vertices, faces, material, uv=uv)
+    camera = Camera.look_at(
+        (0.0, -9.5, 0.6), (0.0, 0.0, 0.0), (0.0, 0.0, 1.0), 1.0, 0.75, 1.0, rows, cols
+    )
+    light = PointLight((2.0, -4.0, 3.0), (0.9, 0.9, 0.9))
+    return Scene(mesh=mesh, camera=camera, lights=[light], Ia=(0.4, 0.4, 0.4), bC=(1, 1, 1))
+
+
+def textured_duck(duck: Scene, noise: float = 0.0) -> Scene:
+    """The seed duck with ka, kd and ks from one generated 256 x 256 texture (factors
+    0.5, 0.8, 0.5), by longitude and latitude, split at the seam; ``noise``: texel noise
+    of the pattern (see pattern_texture)."""
+    mesh = duck.items[0].mesh
+    texture = Texture(pattern_texture(256, seed=3, noise=noise), name="pattern")
+    material = Material(
+        ka=(0.5, 0.5, 0.5), kd=(0.8, 0.8, 0.8), ks=(0.5, 0.5, 0.5), ncoeff=mesh.material.ncoeff,
+        ka_map=texture, kd_map=texture, ks_map=texture,
+    )  # fmt: skip
+    return duck.replace(mesh=textured_by_longitude(mesh, material))
+
+
+def write_textured_glb(path: Any, n: int = 3) -> list[np.ndarray]:
+    """Write a GLB (with trimesh) of ``n`` textured spheres, each a node under its own
+    rotation and translation with its own base colour factor and texture; returns the
+    nodes' poses in order."""
+    import trimesh as _trimesh
+    from PIL import Image
+
+    trimesh: Any = _trimesh  # untyped library calls
+
+    v, f = icosphere(3)
+    sphere = textured_by_longitude(Mesh(v, f), Material())
+    scene = trimesh.Scene()
+    poses = []
+    for k in range(n):
+        image = Image.fromarray(pattern_texture(32, seed=k))
+        material = trimesh.visual.material.PBRMaterial(
+            name=f"m{k}", baseColorFactor=[255, 255 - 60 * k, 200, 255], baseColorTexture=image
+        )
+        visual = trimesh.visual.TextureVisuals(uv=sphere.uv, material=material)
+        mesh = trimesh.Trimesh(
+            sphere.vertices * (0.6 + 0.2 * k), sphere.faces, visual=visual, process=False
+        )
+        pose = trimesh.transformations.rotation_matrix(0.7 * k + 0.3, [1, 0.5 * k, 0.2])
+        pose[:3, 3] = [1.6 * k - 1.6, 0.3 * k, 0.2 * (k % 2)]
+        scene.add_geometry(mesh, node_name=f"ball{k}", geom_name=f"ball{k}", transform=pose)
+        poses.append(pose)
+    scene.export(path)
+    return poses

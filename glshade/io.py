@@ -9,14 +9,7 @@ from typing import Any
 import numpy as np
 
 from ._validate import as_float_array
-from .limits import (
-    DEFAULT_LIMITS,
-    Limits,
-    RefusedInput,
-    check_counts,
-    check_mesh_file,
-    trimesh_resolver,
-)
+from .limits import DEFAULT_LIMITS, Limits
 from .matfile import read_mat
 from .scene import Camera, Material, Mesh, PointLight, Scene
 
@@ -132,80 +125,72 @@ def load_mesh(
     color: Any = (0.8, 0.8, 0.8),
     limits: Limits = DEFAULT_LIMITS,
 ) -> Mesh:
-    """Load a Mesh from any file trimesh reads (OBJ, PLY, STL, OFF, GLB, ...).
+    """Load one Mesh from a mesh file (OBJ + MTL, glTF / GLB, PLY, STL, OFF), read by
+    ``glshade.loaders.load_objects`` as ``glshade.load_scene`` reads it.
 
-    Vertex colours c, when present, give the seed's material ka = 0.5c, kd = 0.75c, ks = c;
-    otherwise ``color`` does. ``ka``, ``kd``, ``ks`` given here override either. The file
-    is treated as untrusted (``glshade.limits``): its announced sizes are checked first,
-    and the files it names must lie beside it.
+    The file's material is kept (MTL, glTF base colour and textures); vertex colours c,
+    when the file has no other material, give the seed's material ka = 0.5c, kd = 0.75c,
+    ks = c; otherwise ``color`` does. ``ka``, ``kd``, ``ks``, ``ncoeff`` given here
+    override either. The objects of a scene file are taken to world space by their poses
+    and merged into one mesh, which needs untextured materials (or one object):
+    ``load_scene`` keeps them apart. The file is treated as untrusted
+    (``glshade.limits``): its announced sizes are checked first, and the files it names
+    must lie beside it.
 
     Parameters
     ----------
     path : str or os.PathLike
         The mesh file.
-    ka, kd, ks : (3,) or (V, 3) float, optional
-        Reflectances that override the colour's.
+    ka, kd, ks : (3,) or (V, 3) float, or Texture, optional
+        Coefficients that override the file's (an overridden one loses its texture).
     ncoeff : float
         The Phong exponent.
     color : (3,) float
-        The colour of a mesh without vertex colours, in [0, 1].
+        The colour of a mesh without a material or vertex colours, in [0, 1].
     limits : Limits
         The bounds an untrusted file must keep within.
 
     Returns
     -------
     Mesh
-        Vertices (V, 3) float64 as in the file, faces (T, 3) int64, the material; normals
-        None (computed at render time).
+        Vertices (V, 3) float64, faces (T, 3) int64, the material, the file's normals (or
+        None: computed at render time) and texture coordinates (V, 2) when textured.
 
     Raises
     ------
     FileNotFoundError
         When ``path`` is not a file.
     ValueError
-        When the file holds no triangle mesh, breaks a limit, or a material value is
-        invalid.
+        When the file holds no triangle mesh, breaks a limit, names a missing file, holds
+        several textured objects, or a material value is invalid.
     """
-    import trimesh
+    from .loaders import load_objects, override_material
 
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"path: no such mesh file: {path}")
-    check_mesh_file(path, limits)
-    resolver = trimesh_resolver(path, limits)
-    try:
-        with open(path, "rb") as fh:
-            loaded = trimesh.load(
-                fh,
-                file_type=path.suffix.lstrip(".").lower(),
-                force="mesh",
-                process=False,
-                resolver=resolver,
-            )
-        resolver.raise_refused()
-    except RefusedInput:
-        raise  # confinement and budgets speak for themselves
-    except Exception as exc:  # trimesh raises many types for corrupt files
-        raise ValueError(f"path: {path.name} could not be read as a mesh ({exc})") from exc
-    if not isinstance(loaded, trimesh.Trimesh):
-        raise ValueError(f"path: {path.name} holds no triangle mesh")
-    check_counts(path.name, len(loaded.vertices), len(loaded.faces), limits)
-    vertices = np.asarray(loaded.vertices, dtype=np.float64)
-    faces = np.asarray(loaded.faces, dtype=np.int64)
-    c: Any = as_float_array(color, "color", (3,))
-    visual = getattr(loaded, "visual", None)
-    if visual is not None and getattr(visual, "kind", None) == "vertex":
-        vc = np.asarray(visual.vertex_colors)
-        if vc.shape[0] == len(vertices):
-            c = vc[:, :3].astype(np.float64) / 255.0
-    base = Material.from_colors(c, ncoeff=ncoeff)
-    material = Material(
-        ka=base.ka if ka is None else ka,
-        kd=base.kd if kd is None else kd,
-        ks=base.ks if ks is None else ks,
-        ncoeff=ncoeff,
+    objects = load_objects(path, color=as_float_array(color, "color", (3,)), limits=limits)
+    overrides = dict(ka=ka, kd=kd, ks=ks, ncoeff=ncoeff)
+    materials = [o.material or Material() for o in objects]
+    if len(objects) == 1 and objects[0].identity:
+        mesh = objects[0].mesh
+        material = override_material(materials[0], **overrides)
+        return Mesh(mesh.vertices, mesh.faces, material, mesh.normals, mesh.uv)
+    if any(m.textured for m in materials):
+        raise ValueError(
+            f"path: {Path(path).name} holds {len(objects)} objects with textures; "
+            "glshade.load_scene keeps them apart"
+        )
+    offsets = np.cumsum([0] + [len(o.mesh.vertices) for o in objects])
+    faces = np.concatenate([o.mesh.faces + k for o, k in zip(objects, offsets, strict=False)])
+    mat = np.concatenate(
+        [m.per_vertex_arrays(len(o.mesh.vertices)) for o, m in zip(objects, materials, strict=True)]
     )
-    return Mesh(vertices, faces, material)
+    uniform = bool(np.all(mat == mat[:1]))  # one material for all: keep it uniform
+    ka, kd, ks = (mat[0, k : k + 3] if uniform else mat[:, k : k + 3] for k in (0, 3, 6))
+    merged = Material(ka, kd, ks, ncoeff=materials[0].ncoeff)
+    normals = None
+    if all(o.mesh.normals is not None for o in objects):
+        normals = np.concatenate([o.mesh.normals @ o.normal_matrix.T for o in objects])
+    vertices = np.concatenate([o.world_vertices() for o in objects])
+    return Mesh(vertices, faces, override_material(merged, **overrides), normals)
 
 
 def load_scene_file(path: str | os.PathLike[str]) -> Scene | Mesh:

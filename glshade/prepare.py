@@ -56,6 +56,8 @@ def corner_attributes(
         mat = material.per_vertex_arrays(len(mesh.vertices))
         per_corner = np.repeat(mat[F].mean(axis=1), 3, axis=0) if flat else mat[corners]
         out["in_ka"], out["in_kd"], out["in_ks"] = np.split(per_corner, 3, axis=1)
+    if material.textured:
+        out["in_uv"] = mesh.uv[corners]  # per corner even when flat: sampled per pixel
     return out
 
 
@@ -75,7 +77,8 @@ def vertex_attributes(
     material: Material | None = None,
 ) -> dict[str, np.ndarray]:
     """The attributes both renderers interpolate, positions relative to ``origin``:
-    (V, 3) per vertex for the 'indexed' layout, (3T, 3) per corner for the others.
+    (V, k) per vertex for the 'indexed' layout, (3T, k) per corner for the others (k = 3,
+    and 2 for the texture coordinates in_uv of a textured material).
     material: the object's (default: the mesh's own)."""
     material = mesh.material if material is None else material
     if kind == "indexed":
@@ -83,6 +86,8 @@ def vertex_attributes(
         if material.per_vertex:
             mat = material.per_vertex_arrays(len(mesh.vertices))
             attrs["in_ka"], attrs["in_kd"], attrs["in_ks"] = np.split(mat, 3, axis=1)
+        if material.textured:
+            attrs["in_uv"] = mesh.uv
     else:
         attrs = corner_attributes(mesh, normals, flat=kind == "flat", material=material)
     for key in ("in_position", "in_centroid"):
@@ -236,6 +241,8 @@ def prepare_frame(scene: Scene, options: RenderOptions, reversed_z: bool = False
             "u_ks": material.ks,
             "u_object_index": index,
         }
+        for unit in range(len(material.maps[0])):  # sampler uniforms: texture units
+            item_uniforms[f"u_map{unit}"] = unit
         items.append(
             DrawItem(
                 index,

@@ -18,6 +18,7 @@ from ._validate import as_float_array, as_scalar, frozen
 from .camera import Camera
 
 __all__ = [
+    "Texture",
     "Material",
     "Mesh",
     "PointLight",
@@ -38,6 +39,56 @@ PRESETS = ("standard", "seed")
 PRESET_FIELDS = ("interpolation", "visibility", "lighting_point")  # what a preset decides
 ATTENUATIONS = ("none", "inverse_square", "quadratic")
 OUTPUTS = ("object_id", "normals")  # per-pixel results beyond colour, depth and mask
+TEXTURED_TERMS = ("ka", "kd", "ks")  # the coefficients a texture may give
+WRAPS = ("repeat", "clamp")  # texture wrapping: GL_REPEAT, GL_CLAMP_TO_EDGE
+
+
+@dataclass(frozen=True, eq=False)
+class Texture:
+    """An RGB image that a material coefficient is sampled from (SPEC section 9).
+
+    image: (H, W, 3) RGB, row 0 the top of the picture (as images are stored); uint8
+    texels are t/255, float texels are taken as they are (linear). Stored as read-only
+    float32, the values the GPU filters. (u, v) = (0, 0) is the bottom-left corner.
+    wrap: 'repeat' or 'clamp' (to the edge), or a pair (u, v).
+    srgb: decode sRGB-encoded texels to linear on construction.
+    name: where the image came from, for errors and warnings.
+    """
+
+    image: Any
+    wrap: Any = "repeat"
+    srgb: bool = False
+    name: str | None = None
+
+    def __post_init__(self) -> None:
+        label = f" ({self.name})" if self.name else ""
+        a = np.asarray(self.image) if not isinstance(self.image, np.ndarray) else self.image
+        if a.ndim != 3 or a.shape[2] != 3 or a.shape[0] < 1 or a.shape[1] < 1:
+            raise ValueError(f"image{label}: expected an (H, W, 3) RGB array, got {a.shape}")
+        if a.dtype == np.uint8:
+            texels = a.astype(np.float32) / np.float32(255.0)
+        elif a.dtype.kind == "f":
+            texels = np.array(a, dtype=np.float32)
+            if not np.all(np.isfinite(texels)):
+                raise ValueError(f"image{label}: contains NaN or Inf")
+        else:
+            raise ValueError(f"image{label}: expected uint8 or float texels, got {a.dtype}")
+        if self.srgb:
+            t = texels.astype(np.float64)
+            linear = np.where(t <= 0.04045, t / 12.92, ((t + 0.055) / 1.055) ** 2.4)
+            texels = linear.astype(np.float32)
+        object.__setattr__(self, "image", frozen(np.ascontiguousarray(texels)))
+        wrap = (self.wrap, self.wrap) if isinstance(self.wrap, str) else tuple(self.wrap)
+        if len(wrap) != 2:
+            raise ValueError(f"wrap{label}: expected a mode or a (u, v) pair, got {self.wrap!r}")
+        for mode in wrap:
+            _choice("wrap", mode, WRAPS)
+        object.__setattr__(self, "wrap", wrap)
+
+    @property
+    def size(self) -> tuple[int, int]:
+        """(height, width) in texels."""
+        return int(self.image.shape[0]), int(self.image.shape[1])
 
 
 def _as_coefficient(value: Any, name: str) -> np.ndarray:
@@ -52,18 +103,41 @@ def _as_coefficient(value: Any, name: str) -> np.ndarray:
 class Material:
     """Phong reflection coefficients.
 
-    ka, kd, ks: (3,) uniform RGB, or (V, 3) per vertex (a scalar means grey).
+    ka, kd, ks: (3,) uniform RGB, or (V, 3) per vertex (a scalar means grey), or a
+    Texture (then the factor is 1).
     ncoeff: Phong exponent n >= 0.
+    ka_map, kd_map, ks_map: optional Textures (SPEC section 9); the coefficient is then
+    its (3,) factor times the texture sampled at the mesh's ``uv``. A textured material
+    takes uniform (3,) coefficients only.
     """
 
     ka: Any = (0.2, 0.2, 0.2)
     kd: Any = (0.7, 0.7, 0.7)
     ks: Any = (0.5, 0.5, 0.5)
     ncoeff: float = 16.0
+    ka_map: Texture | None = None
+    kd_map: Texture | None = None
+    ks_map: Texture | None = None
 
     def __post_init__(self) -> None:
         for name in ("ka", "kd", "ks"):
-            object.__setattr__(self, name, _as_coefficient(getattr(self, name), name))
+            value = getattr(self, name)
+            if isinstance(value, Texture):
+                if getattr(self, f"{name}_map") is not None:
+                    raise ValueError(f"{name}: a Texture given twice ({name} and {name}_map)")
+                object.__setattr__(self, f"{name}_map", value)
+                value = 1.0
+            object.__setattr__(self, name, _as_coefficient(value, name))
+            texture = getattr(self, f"{name}_map")
+            if texture is not None and not isinstance(texture, Texture):
+                raise ValueError(
+                    f"{name}_map: expected a glshade.Texture, got {type(texture).__name__}"
+                )
+        if self.textured and self.per_vertex:
+            raise ValueError(
+                "ka, kd, ks: a textured material takes uniform (3,) coefficients "
+                "(the factors of its textures), not per-vertex arrays"
+            )
         n = as_scalar(self.ncoeff, "ncoeff")
         if n < 0:
             raise ValueError(f"ncoeff: must be >= 0, got {n}")
@@ -73,6 +147,29 @@ class Material:
     def per_vertex(self) -> bool:
         """True when any coefficient is given per vertex."""
         return any(getattr(self, k).ndim == 2 for k in ("ka", "kd", "ks"))
+
+    @property
+    def textures(self) -> dict[str, Texture]:
+        """The textured coefficients: {'ka' | 'kd' | 'ks': Texture}, in that order."""
+        maps = {k: getattr(self, f"{k}_map") for k in TEXTURED_TERMS}
+        return {k: t for k, t in maps.items() if t is not None}
+
+    @property
+    def maps(self) -> tuple[list[Texture], dict[str, int]]:
+        """The distinct textures (each sampled once per fragment, bound to texture unit
+        k in this order) and, per textured coefficient, the index of its texture."""
+        distinct: list[Texture] = []
+        slots: dict[str, int] = {}
+        for name, texture in self.textures.items():
+            if not any(texture is t for t in distinct):
+                distinct.append(texture)
+            slots[name] = next(k for k, t in enumerate(distinct) if t is texture)
+        return distinct, slots
+
+    @property
+    def textured(self) -> bool:
+        """True when any coefficient is sampled from a texture."""
+        return any(getattr(self, f"{k}_map") is not None for k in TEXTURED_TERMS)
 
     def per_vertex_arrays(self, n_vertices: int) -> np.ndarray:
         """(V, 9) float64: ka, kd, ks broadcast to every vertex."""
@@ -96,12 +193,15 @@ class Mesh:
     faces: (T, 3) int, 0-based vertex indices (F).
     material: Material whose per-vertex arrays, if any, have V rows.
     normals: optional (V, 3) vertex normals; computed by glshade.normals when None.
+    uv: optional (V, 2) texture coordinates, (0, 0) the image's bottom-left corner (SPEC
+    9); a textured material needs them. Vertices on a seam are split (one per uv).
     """
 
     vertices: Any
     faces: Any
     material: Material = field(default_factory=Material)
     normals: Any = None
+    uv: Any = None
 
     def __post_init__(self) -> None:
         v = as_float_array(self.vertices, "vertices", (None, 3))
@@ -132,6 +232,9 @@ class Mesh:
             object.__setattr__(
                 self, "normals", as_float_array(self.normals, "normals", (len(v), 3))
             )
+        if self.uv is not None:
+            object.__setattr__(self, "uv", as_float_array(self.uv, "uv", (len(v), 2)))
+        _check_uv(self, self.material, "")
 
     @functools.cached_property
     def bounds(self) -> np.ndarray:
@@ -275,6 +378,7 @@ class Object:
                     f"{name}{label}: per-vertex array has {len(a)} rows, "
                     f"mesh has {len(self.mesh.vertices)}"
                 )
+        _check_uv(self.mesh, material, label)
         object.__setattr__(self, "material", material)
 
     @property
@@ -565,6 +669,12 @@ class RenderOptions:
     def pixel_shift(self) -> float:
         """Pixels the image is moved up and left: the seed's floor + 1-based indexing."""
         return 1.0 if self.preset == "seed" else 0.0
+
+
+def _check_uv(mesh: Mesh, material: Material, label: str) -> None:
+    if material.textured and mesh.uv is None:
+        names = ", ".join(f"{k}_map" for k in material.textures)
+        raise ValueError(f"uv{label}: the material is textured ({names}) but the mesh has no uv")
 
 
 def _choice(name: str, value: Any, allowed: Sequence[str]) -> None:

@@ -24,7 +24,17 @@ uniform vec3 u_ks;
 #define in_ks u_ks
 #endif
 
+#ifdef TEXTURED
+// SPEC 9: each term's light sum per vertex; the fragment multiplies a textured term's
+// sum by its coefficient (an untextured term's coefficient is in its sum already)
+in vec2 in_uv;
+smooth out vec2 v_uv;  // sampled per fragment, flat shading included
+INTERPOLATION out vec3 v_ambient;
+INTERPOLATION out vec3 v_diffuse;
+INTERPOLATION out vec3 v_specular;
+#else
 INTERPOLATION out vec3 v_color;
+#endif
 #ifdef OUTPUT_NORMALS
 INTERPOLATION out vec3 v_normal_world;
 #endif
@@ -37,7 +47,27 @@ void main() {
     vec3 P = world_position(in_position);
 #endif
     vec3 N = safe_normalize(world_normal(in_normal));
+#ifdef TEXTURED
+    v_uv = UV_TO_VARYING(in_uv);
+    vec3 one = vec3(1.0);  // a textured term's sum: its coefficient comes per fragment
+    vec3 ambient = vec3(0.0), diffuse = vec3(0.0), specular = vec3(0.0);
+#if TERM_AMBIENT
+    ambient = ambient_light(TEXTURE_KA > 0 ? one : in_ka, u_ambient_intensity);
+#endif
+#if TERM_DIFFUSE
+    diffuse = diffuse_light(P, N, TEXTURE_KD > 0 ? one : in_kd,
+                            u_light_position, u_light_intensity);
+#endif
+#if TERM_SPECULAR
+    specular = specular_light(P, N, u_camera_position, TEXTURE_KS > 0 ? one : in_ks, u_ncoeff,
+                              u_light_position, u_light_intensity);
+#endif
+    v_ambient = TO_VARYING(ambient);
+    v_diffuse = TO_VARYING(diffuse);
+    v_specular = TO_VARYING(specular);
+#else
     v_color = TO_VARYING(phong_light(P, N, in_ka, in_kd, in_ks));
+#endif
 #ifdef OUTPUT_NORMALS
     v_normal_world = TO_VARYING(N);
 #endif

@@ -3,6 +3,7 @@
 #include "lighting.glsl"
 #include "interpolation.glsl"
 #include "output.glsl"
+#include "texture.glsl"
 
 INTERPOLATION in vec3 v_position_world;
 INTERPOLATION in vec3 v_normal_world;
@@ -18,6 +19,9 @@ uniform vec3 u_ka;
 uniform vec3 u_kd;
 uniform vec3 u_ks;
 #endif
+#ifdef TEXTURED
+smooth in vec2 v_uv;
+#endif
 
 void main() {
 #if LIGHTING_POINT_CENTROID
@@ -29,6 +33,19 @@ void main() {
     vec3 ka = FROM_VARYING(v_ka), kd = FROM_VARYING(v_kd), ks = FROM_VARYING(v_ks);
 #else
     vec3 ka = u_ka, kd = u_kd, ks = u_ks;
+#endif
+#ifdef TEXTURED
+    vec3 texels[TEXTURED];
+    sample_maps(UV_FROM_VARYING(v_uv), texels);
+#if TEXTURE_KA
+    ka *= texels[TEXTURE_KA - 1];
+#endif
+#if TEXTURE_KD
+    kd *= texels[TEXTURE_KD - 1];
+#endif
+#if TEXTURE_KS
+    ks *= texels[TEXTURE_KS - 1];
+#endif
 #endif
     vec3 N = safe_normalize(FROM_VARYING(v_normal_world));
     write_output(phong_light(P, N, ka, kd, ks));

@@ -18,6 +18,11 @@ INTERPOLATION out vec3 v_kd;
 INTERPOLATION out vec3 v_ks;
 #endif
 
+#ifdef TEXTURED
+in vec2 in_uv;
+smooth out vec2 v_uv;
+#endif
+
 INTERPOLATION out vec3 v_position_world;
 INTERPOLATION out vec3 v_normal_world;
 
@@ -38,5 +43,8 @@ void main() {
     v_ka = TO_VARYING(in_ka);
     v_kd = TO_VARYING(in_kd);
     v_ks = TO_VARYING(in_ks);
+#endif
+#ifdef TEXTURED
+    v_uv = UV_TO_VARYING(in_uv);
 #endif
 }

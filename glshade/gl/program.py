@@ -10,6 +10,7 @@ variant a scene needs, so the GLSL that runs models only that scene.
 from __future__ import annotations
 
 import re
+from collections.abc import Iterable, Mapping
 from functools import cache
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -127,17 +128,31 @@ def program_defines(
     per_vertex_material: bool,
     n_directional: int = 0,
     n_spot: int = 0,
+    textures: Iterable[str] | Mapping[str, int] = (),
 ) -> dict[str, Any]:
-    """The #defines of the program one scene needs (SPEC sections 4, 6 and 13 options).
+    """The #defines of the program one scene needs (SPEC sections 4, 6, 9 and 13 options).
 
     n_lights counts point lights; n_directional and n_spot the light casters of SPEC 13,
     whose defines are only present where the scene holds them (and a lit term is on), so
     a scene of point lights gets exactly the point-light program.
+
+    textures: the textured coefficients ('ka', 'kd', 'ks'; SPEC 9), each with the index
+    of its texture among the material's distinct ones (Material.maps; a plain list of
+    names gives each its own). Only a textured material adds TEXTURED (the number of
+    distinct textures, each sampled once) and TEXTURE_KA/KD/KS (1 + that index, 0:
+    untextured): an untextured one compiles no texture code, and its defines (the
+    program cache key) are those it had before textures.
     """
     terms = options.terms
     lit = n_lights > 0  # no light: diffuse and specular are identically zero
     casters = n_directional + n_spot > 0 and bool(terms & {"diffuse", "specular"})
     flat = options.shading == "flat"
+    slots = (
+        dict(textures) if isinstance(textures, Mapping) else {k: i for i, k in enumerate(textures)}
+    )
+    unknown = set(slots) - {"ka", "kd", "ks"}
+    if unknown:
+        raise ValueError(f"textures: unknown coefficients {sorted(unknown)}; use ka, kd, ks")
     defines: dict[str, Any] = {
         "NUM_LIGHTS": n_lights,
         "TERM_AMBIENT": "ambient" in terms,
@@ -160,6 +175,11 @@ def program_defines(
             defines["NUM_DIRECTIONAL_LIGHTS"] = n_directional
         if n_spot:
             defines["NUM_SPOT_LIGHTS"] = n_spot
+    if slots:
+        defines["TEXTURED"] = len(set(slots.values()))
+        for k in ("ka", "kd", "ks"):
+            defines[f"TEXTURE_{k.upper()}"] = slots.get(k, -1) + 1
+        defines["UV_SCREEN_SPACE"] = options.interpolation == "screen"  # flat shading too
     return defines
 
 
@@ -177,10 +197,14 @@ def shader_sources(
     es: bool = False,
     n_directional: int = 0,
     n_spot: int = 0,
+    textures: Iterable[str] | Mapping[str, int] = (),
 ) -> tuple[str, str]:
     """The exact (vertex, fragment) GLSL that runs for these options (es: GLSL ES 3.00);
-    n_lights point lights, n_directional and n_spot light casters."""
-    defines = program_defines(options, n_lights, per_vertex_material, n_directional, n_spot)
+    n_lights point lights, n_directional and n_spot light casters; textures: the textured
+    coefficients, as for program_defines."""
+    defines = program_defines(
+        options, n_lights, per_vertex_material, n_directional, n_spot, textures
+    )
     vert, frag = shader_files(options)
     return assemble(vert, defines, es), assemble(frag, defines, es)
 

@@ -32,13 +32,20 @@ from ..prepare import (
     prepare_frame,
     vertex_attributes,
 )
-from ..scene import OUTPUTS, Material, Mesh, RenderOptions, Scene, make_options
+from ..scene import OUTPUTS, Material, Mesh, RenderOptions, Scene, Texture, make_options
 from .context import create_context
 from .program import ProgramCache, assemble, program_defines, shader_files
 from .rawgl import GL_LOWER_LEFT, GL_ZERO_TO_ONE, FloatDepthBuffer, RawGL
 
 MESH_CACHE_SIZE = 8  # meshes kept beyond those of the last frame; older ones are released
 _EXTRA = {"object_id": (1, "i4"), "normals": (4, "f4")}  # components and dtype per output
+
+
+def _vertex_format(names: list[str], program: moderngl.Program) -> str:
+    """moderngl's format of a vertex buffer of these attributes (vertex_attributes' k: 2
+    floats for in_uv, 3 for the others), skipping those the program does not use."""
+    width = {n: 2 if n == "in_uv" else 3 for n in names}
+    return " ".join(f"{width[n]}f" if n in program else f"{width[n]}x4" for n in names)
 
 
 class _MeshBuffers:
@@ -93,7 +100,7 @@ class _MeshBuffers:
             vbo, names, ibo = self._layout(
                 mesh, mesh.material if material is None else material, kind
             )
-            fmt = " ".join("3f" if n in program else "3x4" for n in names)
+            fmt = _vertex_format(names, program)
             used = [n for n in names if n in program]
             if role is not None:
                 ibo = self._dynamic_ibo.setdefault(
@@ -129,7 +136,7 @@ class _MeshBuffers:
         if self._estimate is None or self._estimate[0] != key:
             self._release_estimate()
             vbo, names, _ = self._layout(mesh, material, kind)
-            fmt = " ".join("3f" if n in corners else "3x4" for n in names)
+            fmt = _vertex_format(names, corners)
             first = self.ctx.vertex_array(
                 corners, [(vbo, fmt, *[n for n in names if n in corners])]
             )
@@ -324,6 +331,7 @@ class Renderer:
         self._estimators: dict[tuple[Any, ...], moderngl.Program] = {}  # by defines
         self._last_split: dict[str, Any] | None = None  # the error budget's last split
         self._meshes: OrderedDict[tuple[int, int], _MeshBuffers] = OrderedDict()
+        self._textures: dict[int, tuple[weakref.ref[Texture], moderngl.Texture]] = {}
         # by (dtype 'f4'|'f1', samples, extra outputs)
         self._targets: dict[tuple[str, int, tuple[str, ...]], _Target] = {}
         self.max_samples = int(self.ctx.max_samples)
@@ -353,13 +361,38 @@ class Renderer:
         material = mesh.material if material is None else material
         for key in [k for k, b in self._meshes.items() if not b.alive()]:
             self._meshes.pop(key).release()  # the mesh is gone: free its GPU buffers
-        key = (id(mesh), id(material) if material.per_vertex else 0)
+        # the layout holds in_uv for a textured material
+        key = (id(mesh), id(material) if material.per_vertex else int(material.textured))
         buffers = self._meshes.get(key)
         if buffers is None:
             buffers = _MeshBuffers(self.ctx, mesh, material)
             self._meshes[key] = buffers
         self._meshes.move_to_end(key)
         return buffers
+
+    def _texture(self, texture: Texture) -> moderngl.Texture:
+        """The GL texture of ``texture``, uploaded once (textures are immutable, cached by
+        identity and released when the Texture is gone): float32 RGB texels, bilinear
+        filtering, no mipmaps, its wrap modes."""
+        for key in [k for k, (ref, _) in self._textures.items() if ref() is None]:
+            self._textures.pop(key)[1].release()
+        entry = self._textures.get(id(texture))
+        if entry is None:
+            rows, cols = texture.size
+            rgba = np.ones((rows, cols, 4), dtype=np.float32)  # RGBA: 16-byte texels
+            rgba[:, :, :3] = texture.image[::-1]  # GL's first row is the image's bottom
+            gl_texture = self.ctx.texture((cols, rows), 4, rgba.tobytes(), dtype="f4")
+            gl_texture.filter = (moderngl.LINEAR, moderngl.LINEAR)
+            gl_texture.repeat_x = texture.wrap[0] == "repeat"  # else CLAMP_TO_EDGE
+            gl_texture.repeat_y = texture.wrap[1] == "repeat"
+            entry = (weakref.ref(texture), gl_texture)
+            self._textures[id(texture)] = entry
+        return entry[1]
+
+    def _bind_textures(self, material: Material) -> None:
+        """Bind a material's textures to the units prepare_frame gave their samplers."""
+        for unit, texture in enumerate(material.maps[0]):
+            self._texture(texture).use(location=unit)
 
     def _evict(self, keep: int) -> None:
         """Release the least recently used meshes beyond the ``keep`` latest."""
@@ -400,6 +433,7 @@ class Renderer:
             "programs": len(self.programs),
             "mesh objects": sum(b.n_objects() for b in self._meshes.values()),
             "meshes": len(self._meshes),
+            "textures": len(self._textures),
             "target objects": sum(3 + 2 * len(t.extras) for t in self._targets.values()),
         }
 
@@ -410,6 +444,9 @@ class Renderer:
         for buffers in self._meshes.values():
             buffers.release()
         self._meshes.clear()
+        for _, gl_texture in self._textures.values():
+            gl_texture.release()
+        self._textures.clear()
 
     def release(self) -> None:
         """Free every GL object and the context."""
@@ -444,7 +481,9 @@ class Renderer:
             material = scene.items[0].material if scene.items else Material()
         assert material is not None
         n_point, n_directional, n_spot = scene.light_counts
-        defines = program_defines(options, n_point, material.per_vertex, n_directional, n_spot)
+        defines = program_defines(
+            options, n_point, material.per_vertex, n_directional, n_spot, material.maps[1]
+        )
         defines.update(output_defines(options.outputs))
         defines.update(extra or {})
         self.make_current()
@@ -597,6 +636,7 @@ class Renderer:
                 count = len(item.mesh.faces) if faces is None else len(faces)
                 if count:
                     self._set_uniforms(program, frame, item, written)
+                    self._bind_textures(item.material)
                     vao.render(moderngl.TRIANGLES, vertices=3 * count)
         else:
             # the painter's order runs over all objects' triangles together: each draw's
@@ -619,6 +659,7 @@ class Renderer:
                 n, k = divmod(run, len(shadings))
                 item, program, vao = draws[n, k]
                 self._set_uniforms(program, frame, item, written)
+                self._bind_textures(item.material)
                 vao.render(moderngl.TRIANGLES, vertices=3 * (b - a), first=3 * start[n, k])
                 start[n, k] += b - a
         target.resolve()

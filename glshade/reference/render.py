@@ -25,6 +25,7 @@ from ..prepare import (
 from ..scene import RenderOptions, Scene, make_options
 from .clip import clip_near_far
 from .raster import ONE, barycentric, rasterize, snap
+from .texture import sample
 
 
 def _window(pos: np.ndarray, rows: int, cols: int) -> tuple[np.ndarray, ...]:
@@ -295,9 +296,17 @@ def _shade(
     """
     uniform = {k: getattr(item.material, k) for k in ("ka", "kd", "ks")}
     lighting_point = "in_centroid" if "in_centroid" in corner else "in_position"
+    textures = item.material.textures
+    if textures:  # texture.glsl: factor times the bilinear sample at the fragment's uv
+        uv = np.einsum("pi,pic->pc", coeff, corner["in_uv"][tri])
+        distinct, slots = item.material.maps
+        texels = [sample(t, uv) for t in distinct]  # each texture sampled once
+        sampled = {k: uniform[k] * texels[slots[k]] for k in textures}
 
     def material(name: str) -> np.ndarray:
-        """The interpolated coefficient of the visible fragments, or the uniform one."""
+        """The coefficient of the visible fragments: sampled, interpolated or uniform."""
+        if name in textures:
+            return sampled[name]
         if f"in_{name}" not in corner:
             return uniform[name]
         return np.einsum("pi,pic->pc", coeff, corner[f"in_{name}"][tri])
@@ -323,12 +332,32 @@ def _shade(
             for k in ("ka", "kd", "ks")
         )
     ]
-    v_color = lighting.phong_light(P, N, *mats, **light).reshape(n_f, 3, 3)[inverse]
     v_normal = N.reshape(n_f, 3, 3)[inverse]
-    if kind == "flat":
-        return v_color[:, 0], lighting.safe_normalize(v_normal[:, 0])
-    normal = lighting.safe_normalize(np.einsum("pi,pic->pc", coeff, v_normal))
-    return np.einsum("pi,pic->pc", coeff, v_color), normal
+    normal = (
+        lighting.safe_normalize(v_normal[:, 0])
+        if kind == "flat"
+        else lighting.safe_normalize(np.einsum("pi,pic->pc", coeff, v_normal))
+    )
+
+    def varying(per_vertex: np.ndarray) -> np.ndarray:
+        """A Gouraud varying at the fragments: the provoking vertex's when flat."""
+        v = per_vertex.reshape(n_f, 3, 3)[inverse]
+        return v[:, 0] if kind == "flat" else np.einsum("pi,pic->pc", coeff, v)
+
+    if not textures:
+        return varying(lighting.phong_light(P, N, *mats, **light)), normal
+    # SPEC 9: each term's light sum per vertex (a textured term's coefficient is 1
+    # there), interpolated, times the textured coefficients per fragment
+    color = np.zeros((len(tri), 3))
+    for term, name in zip(("ambient", "diffuse", "specular"), ("ka", "kd", "ks"), strict=True):
+        coefficients = [
+            np.ones(3) if k == name and k in textures else m
+            for k, m in zip(("ka", "kd", "ks"), mats, strict=True)
+        ]
+        args = {**light, "terms": set(light["terms"]) & {term}}
+        term_sum = varying(lighting.phong_light(P, N, *coefficients, **args))
+        color += material(name) * term_sum if name in textures else term_sum
+    return color, normal
 
 
 def _image(

@@ -1,0 +1,717 @@
+"""Scene files to glshade Objects (SPEC sections 8 and 9): OBJ + MTL, glTF / GLB, PLY,
+STL, OFF, and the seed's .mat.
+
+- OBJ: geometry through trimesh (one object per material, vertices split where their
+  texture coordinates differ); the MTL files it names are read here, so that ``Ka Kd Ks
+  Ns`` keep their exact values and ``map_Ka map_Kd map_Ks`` become textures.
+- glTF 2.0 (.gltf with its buffers and images, or .glb): read here, one Object per
+  primitive of each mesh node, posed by the node's world transform; a base colour c
+  (factor times texture) maps as the seed's vertex colours do (ka = 0.5c, kd = 0.75c,
+  ks = c). Texture coordinates flip from glTF's top-left origin to SPEC 9's bottom-left.
+- PLY / STL / OFF through trimesh: vertex colours c give the same seed material.
+
+Paths inside a file resolve relative to that file, and files are untrusted
+(glshade.limits): sizes are checked from headers first, and every file a file names must
+lie in its folder (or a folder ``limits`` allows). Whatever a file holds that glshade
+cannot render (normal maps, metallic-roughness, emission, transparency, ...) is named in
+one UnrenderedWarning per file; nothing is dropped in silence.
+"""
+
+from __future__ import annotations
+
+import base64
+import io
+import json
+import os
+import struct
+import warnings
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .limits import (
+    DEFAULT_LIMITS,
+    Limits,
+    RefusedInput,
+    check_counts,
+    check_image_file,
+    check_mesh_file,
+    confine,
+    trimesh_resolver,
+)
+from .scene import Material, Mesh, Object, Scene, Texture
+
+__all__ = ["UnrenderedWarning", "load_objects", "load_scene"]
+
+MESH_SUFFIXES = (".obj", ".gltf", ".glb", ".ply", ".stl", ".off")
+
+
+class UnrenderedWarning(UserWarning):
+    """A file holds something glshade cannot render; the message names each thing."""
+
+
+class LoadError(ValueError):
+    """A file that cannot be rendered as it is; the message names the file and argument."""
+
+
+def load_scene(
+    path: str | os.PathLike[str],
+    *,
+    camera: Any = None,
+    lights: Any = None,
+    Ia: Any = None,
+    bC: Any = None,
+    size: tuple[int, int] = (512, 512),
+    ka: Any = None,
+    kd: Any = None,
+    ks: Any = None,
+    ncoeff: float | None = None,
+    srgb: bool = False,
+    limits: Limits = DEFAULT_LIMITS,
+) -> Scene:
+    """Load a file as a Scene: a seed .mat as it is, any other file's objects (see the
+    module's doc) framed by a camera at ``size`` with the default light
+    (``glshade.make_scene``).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A .mat, .obj (with its MTL files), .gltf, .glb, .ply, .stl or .off file.
+    camera, lights, Ia, bC : optional
+        Replace the scene's camera, lights, ambient intensity and background.
+    size : (rows, cols)
+        The framing camera's image size, when no camera is given and the file has none.
+    ka, kd, ks : (3,) float or Texture, optional
+        Replace that coefficient of every object's material (a replaced coefficient loses
+        its texture; a Texture becomes the map with factor 1).
+    ncoeff : float, optional
+        Replaces every material's Phong exponent.
+    srgb : bool
+        Decode the file's 8-bit textures from sRGB (SPEC 9 takes texels as linear).
+    limits : Limits
+        The budgets and allowed folders of ``glshade.limits``.
+
+    Returns
+    -------
+    Scene
+        One Object per mesh node (glTF), material (OBJ) or mesh, posed, with its material
+        and textures.
+
+    Raises
+    ------
+    FileNotFoundError
+        When ``path`` is not a file.
+    ValueError
+        Naming the file and the argument: a missing or unreadable file it names, a
+        textured material without texture coordinates, a corrupt file, a limit exceeded.
+
+    Warns
+    -----
+    UnrenderedWarning
+        Naming each thing the file holds that glshade does not render.
+    """
+    from .demo import make_scene
+    from .io import load_mat
+
+    path = Path(path)
+    if path.suffix.lower() == ".mat":
+        scene = load_mat(path)
+        objects = [Object(scene.items[0].mesh)]
+        defaults: dict[str, Any] = dict(
+            camera=scene.camera, lights=scene.lights, Ia=scene.Ia, bC=scene.bC
+        )
+    else:
+        objects = load_objects(path, srgb=srgb, limits=limits)
+        defaults = dict(camera=None, lights=None, Ia=(0.3, 0.3, 0.3), bC=(1.0, 1.0, 1.0))
+    overrides = dict(ka=ka, kd=kd, ks=ks, ncoeff=ncoeff)
+    if any(v is not None for v in overrides.values()):
+        objects = [
+            Object(
+                o.mesh, o.pose, override_material(o.material, **overrides), o.name, o.allow_scale
+            )
+            for o in objects
+        ]
+    given = dict(camera=camera, lights=lights, Ia=Ia, bC=bC)
+    fields = {k: defaults[k] if v is None else v for k, v in given.items()}
+    return make_scene(objects, size=size, **fields)
+
+
+def override_material(material: Material | None, **overrides: Any) -> Material:
+    """``material`` with some of ka, kd, ks, ncoeff replaced (None: kept). A replaced
+    coefficient drops its texture; a Texture given is the new map with factor 1."""
+    base = material or Material()
+    fields: dict[str, Any] = {"ncoeff": base.ncoeff}
+    for k in ("ka", "kd", "ks"):
+        value = overrides.get(k)
+        if value is None:
+            fields[k], fields[f"{k}_map"] = getattr(base, k), getattr(base, f"{k}_map")
+        else:
+            fields[k] = value
+    if overrides.get("ncoeff") is not None:
+        fields["ncoeff"] = overrides["ncoeff"]
+    return Material(**fields)
+
+
+def load_objects(
+    path: str | os.PathLike[str],
+    srgb: bool = False,
+    color: Any = (0.8, 0.8, 0.8),
+    limits: Limits = DEFAULT_LIMITS,
+) -> list[Object]:
+    """The posed, textured objects of a mesh or scene file (see the module's doc).
+
+    srgb: decode 8-bit textures from sRGB; color: the seed material's colour for an
+    object whose file gives it no material and no vertex colours; limits: the budgets
+    and allowed folders of glshade.limits (a RefusedInput names what is exceeded).
+
+    Raises FileNotFoundError for a missing file, and ValueError naming the file and the
+    argument for anything that cannot be read or rendered as it is.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"path: no such mesh file: {path}")
+    suffix = path.suffix.lower()
+    check_mesh_file(path, limits)
+    unrendered: list[str] = []
+    try:
+        if suffix in (".gltf", ".glb"):
+            objects = _read_gltf(path, unrendered, srgb, limits)
+        elif suffix == ".obj":
+            objects = _read_obj(path, unrendered, srgb, color, limits)
+        else:
+            objects = _read_trimesh(path, unrendered, color, limits)
+    except (LoadError, RefusedInput):
+        raise  # they name the file and the argument, or the budget
+    except Exception as exc:  # corrupt files raise many types in parsers
+        raise ValueError(f"path: {path.name} could not be read as a mesh ({exc})") from exc
+    if unrendered:
+        warnings.warn(
+            f"{path.name}: not rendered: " + "; ".join(dict.fromkeys(unrendered)),
+            UnrenderedWarning,
+            stacklevel=2,
+        )
+    if not objects:
+        raise LoadError(f"path: {path.name} holds no triangle mesh")
+    check_counts(  # the backstop: what was loaded, all objects together
+        path.name,
+        sum(len(o.mesh.vertices) for o in objects),
+        sum(len(o.mesh.faces) for o in objects),
+        limits,
+    )
+    return objects
+
+
+# -- textures --------------------------------------------------------------------------
+
+
+def read_texture(
+    source: Path | bytes,
+    name: str,
+    unrendered: list[str],
+    wrap: Any = "repeat",
+    srgb: bool = False,
+    limits: Limits = DEFAULT_LIMITS,
+) -> Texture:
+    """A Texture from an image file or its bytes (Pillow): 8-bit texels as t/255, 16-bit
+    as t/65535; an alpha channel is left out (named in ``unrendered`` unless opaque).
+    Its width x height is checked against ``limits`` from the header, before decoding."""
+    from PIL import Image
+
+    if isinstance(source, Path):
+        check_image_file(source, limits)
+    try:
+        image = Image.open(io.BytesIO(source) if isinstance(source, bytes) else source)
+    except Exception as exc:
+        raise LoadError(f"{name}: not a readable image ({exc})") from exc
+    width, height = image.size
+    limits.check("max_texture_pixels", width * height, f"{name}: {width} x {height} pixels")
+    try:
+        image.load()
+    except Exception as exc:
+        raise LoadError(f"{name}: not a readable image ({exc})") from exc
+    if image.mode in ("I;16", "I;16B", "I;16L", "I"):
+        a = np.asarray(image, dtype=np.float64) / 65535.0
+        texels = np.repeat(a[:, :, None], 3, axis=2).astype(np.float32)
+    else:
+        if "A" in image.getbands() or "transparency" in image.info:
+            alpha = np.asarray(image.convert("RGBA"))[:, :, 3]
+            if alpha.min() < 255:
+                unrendered.append(f"the alpha channel of {name}")
+        texels = np.asarray(image.convert("RGB"))
+    return Texture(texels, wrap=wrap, srgb=srgb, name=name)
+
+
+# -- OBJ + MTL -------------------------------------------------------------------------
+
+_MTL_RENDERED = {"newmtl", "ka", "kd", "ks", "ns", "map_ka", "map_kd", "map_ks"}
+_MTL_NAMES = {
+    "bump": "bump map",
+    "map_bump": "bump map",
+    "norm": "normal map",
+    "map_kn": "normal map",
+    "disp": "displacement map",
+    "ke": "emission (Ke)",
+    "map_ke": "emission map",
+    "d": "transparency (d)",
+    "tr": "transparency (Tr)",
+    "map_d": "transparency map",
+    "tf": "transmission (Tf)",
+    "ni": "refraction index (Ni)",
+    "map_ns": "specular exponent map",
+    "refl": "reflection map",
+    "pr": "PBR roughness (Pr)",
+    "pm": "PBR metallic (Pm)",
+    "map_pr": "PBR roughness map",
+    "map_pm": "PBR metallic map",
+}
+
+
+def _read_mtl(
+    path: Path, obj: Path, unrendered: list[str], limits: Limits
+) -> dict[str, dict[str, Any]]:
+    """The materials of an MTL file: {name: {'ka' | 'kd' | 'ks': (3,), 'ns': float,
+    'map_kd' | ...: (Path, wrap)}}; what glShade does not render goes to ``unrendered``."""
+    if not path.is_file():
+        raise LoadError(f"mtllib: {obj.name} names material file {path.name}, not found")
+    materials: dict[str, dict[str, Any]] = {}
+    current: dict[str, Any] | None = None
+    where = path.name
+    for number, raw in enumerate(path.read_text(errors="replace").splitlines(), 1):
+        line = raw.split("#", 1)[0].strip()
+        if not line:
+            continue
+        key, _, rest = line.partition(" ")
+        key, rest = key.lower(), rest.strip()
+        if key == "newmtl":
+            current = materials.setdefault(rest, {})
+            continue
+        if current is None:
+            raise LoadError(f"newmtl: {where} line {number}: {key} before any newmtl")
+        if key in ("ka", "kd", "ks"):
+            values = rest.split()
+            if values and values[0] in ("spectral", "xyz"):
+                unrendered.append(f"{key.capitalize()} {values[0]} colours in {where}")
+                continue
+            rgb = [float(x) for x in values[:3]]
+            current[key] = np.array((rgb * 3)[:3] if len(rgb) == 1 else rgb, dtype=np.float64)
+        elif key == "ns":
+            current["ns"] = float(rest.split()[0])
+        elif key in ("map_ka", "map_kd", "map_ks"):
+            current[key] = _map_statement(rest, path, key, unrendered, limits)
+        elif key == "illum":
+            if rest.split()[0] not in ("1", "2"):
+                unrendered.append(f"illum {rest} (glshade renders illum 2, Phong)")
+        elif key in ("d", "tr"):
+            value = float(rest.split()[-1])
+            opaque = value >= 1.0 if key == "d" else value <= 0.0
+            if not opaque:
+                unrendered.append(f"{_MTL_NAMES[key]} of material in {where}")
+        elif key == "ni" or (key == "ke" and not np.any([float(x) for x in rest.split()[:3]])):
+            continue  # a refraction index without transparency, or black emission: no effect
+        else:
+            unrendered.append(f"{_MTL_NAMES.get(key, key)} in {where}")
+    return materials
+
+
+def _map_statement(
+    rest: str, mtl: Path, key: str, unrendered: list[str], limits: Limits
+) -> tuple[Path, str]:
+    """A map_* statement's file (relative to the MTL file, confined to its folder) and
+    wrap (-clamp on/off)."""
+    tokens = rest.split()
+    wrap = "repeat"
+    counts = {"-clamp": 1, "-blendu": 1, "-blendv": 1, "-cc": 1, "-bm": 1, "-imfchan": 1}
+    counts.update({"-o": 3, "-s": 3, "-t": 3, "-mm": 2, "-texres": 1, "-boost": 1})
+    i = 0
+    while i < len(tokens) and tokens[i].startswith("-") and tokens[i].lower() in counts:
+        option = tokens[i].lower()
+        n = counts[option]
+        args = tokens[i + 1 : i + 1 + n]
+        identity = {"-s": ["1", "1", "1"], "-o": ["0", "0", "0"]}.get(option)
+        if option == "-clamp":
+            wrap = "clamp" if args and args[0].lower() == "on" else "repeat"
+        elif identity is None or args != identity[: len(args)]:
+            unrendered.append(f"{key} option {option} {' '.join(args)} in {mtl.name}")
+        i += 1 + n
+    name = " ".join(tokens[i:])
+    if not name:
+        raise LoadError(f"{key}: {mtl.name} gives no texture file")
+    path = confine(mtl, name.replace("\\", "/"), limits)
+    if not path.is_file():
+        raise LoadError(f"{key}: {mtl.name} names texture file {name}, not found at {path}")
+    return path, wrap
+
+
+def _read_obj(
+    path: Path, unrendered: list[str], srgb: bool, color: Any, limits: Limits
+) -> list[Object]:
+    import trimesh
+
+    text = path.read_text(errors="replace")
+    libraries: dict[str, dict[str, Any]] = {}
+    used: list[str] = []
+    has_normals = False
+    for raw in text.splitlines():
+        key, _, rest = raw.strip().partition(" ")
+        if key == "mtllib":
+            for name in rest.split():
+                library = confine(path, name, limits)
+                libraries.update(_read_mtl(library, path, unrendered, limits))
+        elif key == "usemtl":
+            used.append(rest.strip())
+        elif key == "vn":
+            has_normals = True
+    for name in dict.fromkeys(used):
+        if name not in libraries:
+            unrendered.append(f"usemtl {name} (no such material in the MTL files)")
+    resolver = trimesh_resolver(path, limits)  # the files trimesh opens, confined too
+    with open(path, "rb") as fh:
+        loaded: Any = trimesh.load(
+            fh, file_type="obj", force="scene", process=False, resolver=resolver
+        )
+    resolver.raise_refused()
+    textures: dict[tuple[Path, str], Texture] = {}
+    objects = []
+    for node in loaded.graph.nodes_geometry:
+        transform, geometry_name = loaded.graph[node]
+        geometry = loaded.geometry[geometry_name]
+        if not isinstance(geometry, trimesh.Trimesh) or len(geometry.faces) == 0:
+            continue
+        visual = geometry.visual
+        vertices = np.asarray(geometry.vertices, dtype=np.float64)
+        uv = getattr(visual, "uv", None)
+        uv = None if uv is None or len(uv) != len(vertices) else np.asarray(uv, np.float64)
+        material_name = getattr(getattr(visual, "material", None), "name", None)
+        mtl = libraries.get(material_name) if material_name is not None else None
+        if mtl is None:
+            material = _vertex_colour_material(geometry, color)
+        else:
+            if getattr(visual, "kind", None) == "vertex":
+                unrendered.append("vertex colours beside an MTL material")
+            fields: dict[str, Any] = {}
+            defaults = Material()
+            for k in ("ka", "kd", "ks"):
+                fields[k] = mtl.get(k, getattr(defaults, k))
+                if f"map_{k}" in mtl:
+                    if uv is None:
+                        raise LoadError(
+                            f"uv: {path.name}: material {material_name} has map_{k.capitalize()}"
+                            " but its faces have no texture coordinates (vt)"
+                        )
+                    file, wrap = mtl[f"map_{k}"]
+                    if (file, wrap) not in textures:
+                        textures[file, wrap] = read_texture(
+                            file, file.name, unrendered, wrap, srgb, limits
+                        )
+                    fields[f"{k}_map"] = textures[file, wrap]
+            fields["ncoeff"] = mtl.get("ns", defaults.ncoeff)
+            material = Material(**fields)
+        normals = np.asarray(geometry.vertex_normals) if has_normals else None
+        mesh = Mesh(vertices, geometry.faces, material, normals=normals, uv=uv)
+        pose = np.asarray(transform, dtype=np.float64)
+        objects.append(Object(mesh, pose, name=str(node), allow_scale=not _rigid(pose)))
+    return objects
+
+
+# -- PLY, STL, OFF ---------------------------------------------------------------------
+
+
+def _vertex_colour_material(geometry: Any, color: Any) -> Material:
+    """The seed's material from a mesh's vertex colours, else from ``color``."""
+    c: Any = color
+    visual = getattr(geometry, "visual", None)
+    if visual is not None and getattr(visual, "kind", None) == "vertex":
+        vc = np.asarray(visual.vertex_colors)
+        if vc.shape[0] == len(geometry.vertices):
+            c = vc[:, :3].astype(np.float64) / 255.0
+    return Material.from_colors(c, ncoeff=16.0)
+
+
+def _read_trimesh(path: Path, unrendered: list[str], color: Any, limits: Limits) -> list[Object]:
+    import trimesh
+
+    resolver = trimesh_resolver(path, limits)
+    with open(path, "rb") as fh:
+        loaded = trimesh.load(
+            fh, file_type=path.suffix.lstrip(".").lower(), force="mesh", process=False,
+            resolver=resolver,
+        )  # fmt: skip
+    resolver.raise_refused()
+    if not isinstance(loaded, trimesh.Trimesh):
+        raise LoadError(f"path: {path.name} holds no triangle mesh")
+    visual = getattr(loaded, "visual", None)
+    if visual is not None and getattr(visual, "kind", None) == "face":
+        unrendered.append("face colours (glshade's colours are per vertex)")
+    material = _vertex_colour_material(loaded, color)
+    mesh = Mesh(np.asarray(loaded.vertices, np.float64), loaded.faces, material)
+    return [Object(mesh, name=path.stem)]
+
+
+# -- glTF 2.0 --------------------------------------------------------------------------
+
+_COMPONENTS = {5120: "i1", 5121: "u1", 5122: "i2", 5123: "u2", 5125: "u4", 5126: "f4"}
+_WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
+_WRAP = {10497: "repeat", 33071: "clamp", 33648: "mirrored repeat"}
+
+
+def _glb_chunks(data: bytes, name: str) -> tuple[dict[str, Any], bytes | None]:
+    magic, version, _length = struct.unpack_from("<4sII", data, 0)
+    if magic != b"glTF" or version != 2:
+        raise LoadError(f"path: {name} is not a glTF 2.0 binary file")
+    offset, document, binary = 12, None, None
+    while offset + 8 <= len(data):
+        size, kind = struct.unpack_from("<II", data, offset)
+        chunk = data[offset + 8 : offset + 8 + size]
+        if kind == 0x4E4F534A:
+            document = json.loads(chunk.decode("utf-8"))
+        elif kind == 0x004E4942:
+            binary = bytes(chunk)
+        offset += 8 + size
+    if not isinstance(document, dict):
+        raise LoadError(f"path: {name} has no JSON chunk")
+    return document, binary
+
+
+class _Gltf:
+    """A glTF document with its buffers, read lazily (paths relative to the file)."""
+
+    def __init__(self, path: Path, unrendered: list[str], srgb: bool, limits: Limits) -> None:
+        data = path.read_bytes()
+        self.path, self.unrendered, self.srgb, self.limits = path, unrendered, srgb, limits
+        if path.suffix.lower() == ".glb":
+            self.doc, self.binary = _glb_chunks(data, path.name)
+        else:
+            self.doc, self.binary = json.loads(data.decode("utf-8")), None
+        self._buffers: dict[int, bytes] = {}
+        self._textures: dict[int, Texture] = {}
+
+    def uri(self, uri: str, what: str) -> bytes:
+        if uri.startswith("data:"):
+            return base64.b64decode(uri.split(",", 1)[1])
+        from urllib.parse import unquote
+
+        file = confine(self.path, unquote(uri), self.limits)
+        if not file.is_file():
+            raise LoadError(f"{what}: {self.path.name} names file {uri}, not found at {file}")
+        return file.read_bytes()
+
+    def buffer(self, index: int) -> bytes:
+        if index not in self._buffers:
+            spec = self.doc["buffers"][index]
+            if "uri" in spec:
+                self._buffers[index] = self.uri(spec["uri"], f"buffers[{index}].uri")
+            elif self.binary is not None and index == 0:
+                self._buffers[index] = self.binary
+            else:
+                raise LoadError(f"buffers[{index}]: {self.path.name} gives it no data")
+        return self._buffers[index]
+
+    def buffer_view(self, index: int) -> tuple[bytes, int, int, int | None]:
+        view = self.doc["bufferViews"][index]
+        return (
+            self.buffer(view["buffer"]),
+            view.get("byteOffset", 0),
+            view["byteLength"],
+            view.get("byteStride"),
+        )
+
+    def accessor(self, index: int) -> np.ndarray:
+        """(count, width) float64 (or integer for indices), normalised as the file says."""
+        spec = self.doc["accessors"][index]
+        if "sparse" in spec:
+            raise LoadError(f"accessors[{index}]: {self.path.name}: sparse accessors unsupported")
+        dtype = np.dtype(_COMPONENTS[spec["componentType"]]).newbyteorder("<")
+        width, count = _WIDTH[spec["type"]], spec["count"]
+        if "bufferView" not in spec:
+            out = np.zeros((count, width), dtype=dtype)
+        else:
+            data, offset, length, stride = self.buffer_view(spec["bufferView"])
+            offset += spec.get("byteOffset", 0)
+            item = dtype.itemsize * width
+            stride = stride or item
+            if count and offset + stride * (count - 1) + item > len(data):
+                raise LoadError(f"accessors[{index}]: {self.path.name}: data out of range")
+            out = np.ndarray((count, width), dtype, data, offset, (stride, dtype.itemsize))
+        if spec.get("normalized") and dtype.kind in "iu":
+            top = float(np.iinfo(dtype).max)
+            return np.maximum(out.astype(np.float64) / top, -1.0)
+        return out.astype(np.float64) if dtype.kind == "f" else out.astype(np.int64)
+
+    def texture(self, index: int, what: str) -> Texture:
+        if index in self._textures:
+            return self._textures[index]
+        spec = self.doc["textures"][index]
+        if "source" not in spec:
+            raise LoadError(f"textures[{index}]: {self.path.name}: no image source")
+        image = self.doc["images"][spec["source"]]
+        label = (
+            image.get("uri") if "uri" in image and not image["uri"].startswith("data:") else None
+        )
+        name = label or image.get("name") or f"images[{spec['source']}]"
+        if "uri" in image:
+            data = self.uri(image["uri"], f"images[{spec['source']}].uri")
+        else:
+            buffer, offset, length, _ = self.buffer_view(image["bufferView"])
+            data = buffer[offset : offset + length]
+        wrap = ["repeat", "repeat"]
+        if "sampler" in spec:
+            sampler = self.doc["samplers"][spec["sampler"]]
+            for k, key in enumerate(("wrapS", "wrapT")):
+                mode = _WRAP.get(sampler.get(key, 10497), "repeat")
+                if mode == "mirrored repeat":
+                    self.unrendered.append(f"{key} mirrored repeat of {what} (repeat used)")
+                    mode = "repeat"
+                wrap[k] = mode
+            for key in ("magFilter", "minFilter"):
+                if sampler.get(key) in (9728, 9984, 9986):
+                    self.unrendered.append(f"nearest {key} of {what} (bilinear used)")
+        texture = read_texture(
+            data, f"{self.path.name}:{name}", self.unrendered, wrap, self.srgb, self.limits
+        )
+        self._textures[index] = texture
+        return texture
+
+
+def _node_matrix(node: dict[str, Any]) -> np.ndarray:
+    if "matrix" in node:
+        return np.array(node["matrix"], dtype=np.float64).reshape(4, 4).T  # column-major
+    t = np.array(node.get("translation", (0.0, 0.0, 0.0)), dtype=np.float64)
+    x, y, z, w = np.array(node.get("rotation", (0.0, 0.0, 0.0, 1.0)), dtype=np.float64)
+    s = np.array(node.get("scale", (1.0, 1.0, 1.0)), dtype=np.float64)
+    r = np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+    m = np.eye(4)
+    m[:3, :3] = r * s
+    m[:3, 3] = t
+    return m
+
+
+def _gltf_material(gltf: _Gltf, index: int | None, colors: np.ndarray | None) -> Material:
+    """SPEC 9: base colour c = factor x texture (x vertex colour) -> ka 0.5c, kd 0.75c,
+    ks c; everything else the material holds is named as not rendered."""
+    doc, unrendered = gltf.doc, gltf.unrendered
+    spec = doc["materials"][index] if index is not None else {}
+    label = f"material {spec.get('name') or index}"
+    pbr = spec.get("pbrMetallicRoughness", {})
+    factor = np.array(pbr.get("baseColorFactor", (1.0, 1.0, 1.0, 1.0)), dtype=np.float64)
+    for key, what in (
+        ("normalTexture", "normal map"),
+        ("occlusionTexture", "occlusion map"),
+        ("emissiveTexture", "emission map"),
+    ):
+        if key in spec:
+            unrendered.append(f"{what} ({key}) of {label}")
+    if np.any(np.asarray(spec.get("emissiveFactor", (0, 0, 0))) != 0):
+        unrendered.append(f"emission (emissiveFactor) of {label}")
+    if any(k in pbr for k in ("metallicFactor", "roughnessFactor", "metallicRoughnessTexture")):
+        unrendered.append(f"metallic-roughness of {label} (Phong from the base colour)")
+    if spec.get("alphaMode", "OPAQUE") != "OPAQUE" or factor[3] < 1.0:
+        unrendered.append(f"transparency (alphaMode {spec.get('alphaMode', 'OPAQUE')}) of {label}")
+    for extension in spec.get("extensions", {}):
+        unrendered.append(f"{extension} of {label}")
+    rgb = factor[:3]
+    texture = None
+    if "baseColorTexture" in pbr:
+        info = pbr["baseColorTexture"]
+        if info.get("texCoord", 0) != 0:
+            unrendered.append(f"texCoord {info['texCoord']} of {label} (TEXCOORD_0 used)")
+        if "extensions" in info:
+            unrendered.extend(f"{e} of {label}" for e in info["extensions"])
+        texture = gltf.texture(info["index"], f"the base colour texture of {label}")
+    if texture is not None:
+        if colors is not None:
+            unrendered.append(f"vertex colours (COLOR_0) beside the texture of {label}")
+        return Material(
+            ka=0.5 * rgb, kd=0.75 * rgb, ks=rgb, ncoeff=16.0,
+            ka_map=texture, kd_map=texture, ks_map=texture,
+        )  # fmt: skip
+    c = rgb if colors is None else rgb * colors[:, :3]
+    return Material.from_colors(c, ncoeff=16.0)
+
+
+def _read_gltf(path: Path, unrendered: list[str], srgb: bool, limits: Limits) -> list[Object]:
+    gltf = _Gltf(path, unrendered, srgb, limits)
+    doc = gltf.doc
+    required = doc.get("extensionsRequired", [])
+    if required:
+        raise LoadError(f"extensionsRequired: {path.name} needs {', '.join(required)}")
+    for key, what in (("animations", "animations"), ("skins", "skins"), ("cameras", "cameras")):
+        if doc.get(key):
+            unrendered.append(f"{len(doc[key])} {what}")
+    for extension in doc.get("extensionsUsed", []):
+        if extension != "KHR_materials_emissive_strength":
+            unrendered.append(f"extension {extension}")
+    nodes = doc.get("nodes", [])
+    scenes = doc.get("scenes", [])
+    if scenes:
+        roots: Sequence[int] = scenes[doc.get("scene", 0)].get("nodes", [])
+    else:  # no scene: every node that is nobody's child
+        children = {c for n in nodes for c in n.get("children", [])}
+        roots = [i for i in range(len(nodes)) if i not in children]
+    objects: list[Object] = []
+    stack = [(i, np.eye(4)) for i in reversed(list(roots))]
+    seen: set[int] = set()
+    while stack:
+        index, parent = stack.pop()
+        if index in seen:
+            raise LoadError(f"nodes[{index}]: {path.name}: the node graph has a cycle")
+        seen.add(index)
+        node = nodes[index]
+        world = parent @ _node_matrix(node)
+        if "mesh" in node:
+            objects.extend(_gltf_mesh_objects(gltf, node, index, world))
+        stack.extend((c, world) for c in reversed(node.get("children", [])))
+    return objects
+
+
+def _gltf_mesh_objects(
+    gltf: _Gltf, node: dict[str, Any], index: int, world: np.ndarray
+) -> list[Object]:
+    mesh_spec = gltf.doc["meshes"][node["mesh"]]
+    label = node.get("name") or mesh_spec.get("name") or f"node{index}"
+    out = []
+    primitives = mesh_spec["primitives"]
+    for p, primitive in enumerate(primitives):
+        name = label if len(primitives) == 1 else f"{label}/{p}"
+        mode = primitive.get("mode", 4)
+        if mode != 4:
+            gltf.unrendered.append(f"primitive {name} of mode {mode} (not triangles)")
+            continue
+        if primitive.get("targets"):
+            gltf.unrendered.append(f"morph targets of {name}")
+        attributes = primitive["attributes"]
+        vertices = gltf.accessor(attributes["POSITION"])
+        faces = (
+            gltf.accessor(primitive["indices"]).reshape(-1, 3)
+            if "indices" in primitive
+            else np.arange(len(vertices)).reshape(-1, 3)
+        )
+        normals = gltf.accessor(attributes["NORMAL"]) if "NORMAL" in attributes else None
+        uv = None
+        if "TEXCOORD_0" in attributes:
+            st_ = gltf.accessor(attributes["TEXCOORD_0"])
+            uv = np.stack([st_[:, 0], 1.0 - st_[:, 1]], axis=1)  # top-left -> bottom-left
+        colors = gltf.accessor(attributes["COLOR_0"]) if "COLOR_0" in attributes else None
+        material = _gltf_material(gltf, primitive.get("material"), colors)
+        if material.textured and uv is None:
+            raise LoadError(
+                f"uv: {gltf.path.name}: primitive {name} has a base colour texture but no "
+                "TEXCOORD_0"
+            )
+        mesh = Mesh(
+            vertices, faces, material, normals=normals, uv=uv if material.textured else None
+        )
+        out.append(Object(mesh, world, name=name, allow_scale=not _rigid(world)))
+    return out
+
+
+def _rigid(m: np.ndarray) -> bool:
+    a = m[:3, :3]
+    return bool(np.allclose(a @ a.T, np.eye(3), atol=1e-6) and np.linalg.det(a) > 0)
