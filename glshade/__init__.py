@@ -43,6 +43,7 @@ __all__ = [
     "Scene",
     "SpotLight",
     "Texture",
+    "UnrenderedWarning",
     "camera",
     "compare",
     "default_lights",

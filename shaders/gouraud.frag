@@ -2,7 +2,9 @@
 // Gouraud (and flat): the interpolated vertex colour.
 #include "interpolation.glsl"
 #include "output.glsl"
+#ifdef TEXTURED
 #include "texture.glsl"
+#endif
 
 #ifdef TEXTURED
 smooth in vec2 v_uv;
@@ -12,7 +14,8 @@ INTERPOLATION in vec3 v_specular;
 uniform vec3 u_ka;
 uniform vec3 u_kd;
 uniform vec3 u_ks;
-#else
+#endif
+#ifndef TEXTURED
 INTERPOLATION in vec3 v_color;
 #endif
 #ifdef OUTPUT_NORMALS
@@ -35,7 +38,8 @@ void main() {
 #endif
     write_output(ka * FROM_VARYING(v_ambient) + kd * FROM_VARYING(v_diffuse)
                  + ks * FROM_VARYING(v_specular));
-#else
+#endif
+#ifndef TEXTURED
     write_output(FROM_VARYING(v_color));
 #endif
 #ifdef OUTPUT_NORMALS

@@ -32,7 +32,8 @@ smooth out vec2 v_uv;  // sampled per fragment, flat shading included
 INTERPOLATION out vec3 v_ambient;
 INTERPOLATION out vec3 v_diffuse;
 INTERPOLATION out vec3 v_specular;
-#else
+#endif
+#ifndef TEXTURED
 INTERPOLATION out vec3 v_color;
 #endif
 #ifdef OUTPUT_NORMALS
@@ -62,10 +63,22 @@ void main() {
     specular = specular_light(P, N, u_camera_position, TEXTURE_KS > 0 ? one : in_ks, u_ncoeff,
                               u_light_position, u_light_intensity);
 #endif
+#ifdef LIGHT_CASTERS
+    vec3 zero = vec3(0.0);  // the casters' diffuse and specular sums apart
+#ifdef NUM_DIRECTIONAL_LIGHTS
+    diffuse += directional_light(P, N, TEXTURE_KD > 0 ? one : in_kd, zero);
+    specular += directional_light(P, N, zero, TEXTURE_KS > 0 ? one : in_ks);
+#endif
+#ifdef NUM_SPOT_LIGHTS
+    diffuse += spot_light(P, N, TEXTURE_KD > 0 ? one : in_kd, zero);
+    specular += spot_light(P, N, zero, TEXTURE_KS > 0 ? one : in_ks);
+#endif
+#endif
     v_ambient = TO_VARYING(ambient);
     v_diffuse = TO_VARYING(diffuse);
     v_specular = TO_VARYING(specular);
-#else
+#endif
+#ifndef TEXTURED
     v_color = TO_VARYING(phong_light(P, N, in_ka, in_kd, in_ks));
 #endif
 #ifdef OUTPUT_NORMALS

@@ -3,7 +3,9 @@
 #include "lighting.glsl"
 #include "interpolation.glsl"
 #include "output.glsl"
+#ifdef TEXTURED
 #include "texture.glsl"
+#endif
 
 INTERPOLATION in vec3 v_position_world;
 INTERPOLATION in vec3 v_normal_world;

@@ -17,7 +17,6 @@ INTERPOLATION out vec3 v_ka;
 INTERPOLATION out vec3 v_kd;
 INTERPOLATION out vec3 v_ks;
 #endif
-
 #ifdef TEXTURED
 in vec2 in_uv;
 smooth out vec2 v_uv;

@@ -157,6 +157,21 @@ def test_parity_on_a_gltf_scene_of_posed_textured_objects(renderer, tmp_path, sh
     assert c.covered > 2_000
 
 
+@pytest.mark.parametrize("shading", SHADINGS)
+def test_parity_with_textures_under_every_light_type(renderer, shading):
+    """A sun and a spot light beside the point light (SPEC 13): Gouraud's per-term sums
+    take the casters' diffuse and specular apart too."""
+    scene = grazing_plane_scene()
+    lights = [
+        *scene.lights,
+        glshade.DirectionalLight(direction=[0.3, 0.6, -1.0], intensity=(0.5, 0.4, 0.3)),
+        glshade.SpotLight([0.0, -6.0, 2.0], direction=[0, 1, -0.4], inner=15, outer=30),
+    ]
+    lit = scene.replace(lights=lights)
+    for terms in ("all", "diffuse", "specular"):
+        assert_parity(lit, shading=shading, terms=terms, renderer=renderer)
+
+
 # -- Gouraud's per-term sums (SPEC 9) ---------------------------------------------------
 
 
@@ -211,12 +226,15 @@ def test_an_untextured_program_compiles_no_texture_code(renderer):
         options = RenderOptions(shading=shading)
         defines = prog.program_defines(options, 1, False)
         assert not any(k.startswith(("TEXTURE", "UV_")) for k in defines)
-        assert prog.program_defines(options, 1, False, ()) == defines
+        assert prog.program_defines(options, 1, False, textures=()) == defines
         members = set(renderer.program_for(plain, options))
         assert not {"u_map0", "in_uv"} & members
         assert {"u_map0", "in_uv"} <= set(renderer.program_for(textured, options))
-        a = renderer.render(plain, options)
-        np.testing.assert_array_equal(a.color, renderer.render(plain, options).color)
+        vert, frag = prog.shader_sources(options, 1, False)
+        for token in ("TEXTURE", "v_uv", "sampler", "sample_maps"):  # pruned from the text
+            assert token not in vert + frag
+        vert, frag = prog.shader_sources(options, 1, False, textures=["kd"])
+        assert "sample_maps(" in frag and "in vec2 in_uv;" in vert
 
 
 def test_textures_shared_by_coefficients_are_sampled_once():
@@ -224,12 +242,12 @@ def test_textures_shared_by_coefficients_are_sampled_once():
     material = glshade.Material(ka_map=t, kd_map=u, ks_map=t)
     distinct, slots = material.maps
     assert distinct == [t, u] and slots == {"ka": 0, "kd": 1, "ks": 0}
-    d = prog.program_defines(RenderOptions(), 1, False, slots)
+    d = prog.program_defines(RenderOptions(), 1, False, textures=slots)
     assert (d["TEXTURED"], d["TEXTURE_KA"], d["TEXTURE_KD"], d["TEXTURE_KS"]) == (2, 1, 2, 1)
     _, frag = prog.shader_sources(RenderOptions(), 1, False, textures=slots)
     assert "uniform sampler2D u_map1;" in frag
     with pytest.raises(ValueError, match="textures: unknown"):
-        prog.program_defines(RenderOptions(), 1, False, ["kx"])
+        prog.program_defines(RenderOptions(), 1, False, textures=["kx"])
 
 
 TEXTURE_SETS = [{"kd": 0}, {"ka": 0, "kd": 0, "ks": 0}, {"ka": 0, "kd": 1, "ks": 2}, {"ks": 0}]

@@ -55,27 +55,37 @@ def _resolve(name: str, seen: set[str]) -> str:
 _DIRECTIVE = re.compile(r"^[ \t]*#[ \t]*(ifdef|ifndef|if|elif|else|endif)\b[ \t]*(\w*)")
 
 
-# The light casters' #ifdef groups (SPEC 13): left out of the text where undefined, so
-# a scene's program shows only the light types it holds and a scene of point lights gets
-# exactly the point-light source.
-PRUNED_GROUPS = frozenset({"LIGHT_CASTERS", "NUM_DIRECTIONAL_LIGHTS", "NUM_SPOT_LIGHTS"})
+# The light casters' #ifdef groups (SPEC 13) and the textures' (SPEC 9): left out of the
+# text where undefined, so a scene's program shows only the light types and textures it
+# holds, and a scene of point lights and untextured materials gets exactly the source it
+# had before either existed.
+PRUNED_GROUPS = frozenset(
+    {"LIGHT_CASTERS", "NUM_DIRECTIONAL_LIGHTS", "NUM_SPOT_LIGHTS", "TEXTURED"}
+)
 
 
 def _drop_undefined(text: str, defines: dict[str, Any]) -> str:
     """Leave out each ``#ifdef NAME`` ... ``#endif`` group with NAME in PRUNED_GROUPS but
-    not among ``defines``: the compiler would skip it anyway. A group with an #else or
+    not among ``defines``: the compiler would skip it anyway; an ``#ifndef NAME`` group of
+    such a NAME keeps its body without the two directive lines. A group with an #else or
     #elif of its own is kept whole."""
     lines = text.split("\n")
     out: list[str] = []
+    unwrapped: set[int] = set()  # the #endif lines of unwrapped #ifndef groups
     i = 0
     while i < len(lines):
         m = _DIRECTIVE.match(lines[i])
-        if m and m.group(1) == "ifdef" and m.group(2) in PRUNED_GROUPS - defines.keys():
+        if m and m.group(1) in ("ifdef", "ifndef") and m.group(2) in PRUNED_GROUPS - defines.keys():
             end = _group_end(lines, i)
             if end is not None:
-                i = end + 1
+                if m.group(1) == "ifdef":
+                    i = end + 1
+                else:
+                    unwrapped.add(end)
+                    i += 1
                 continue
-        out.append(lines[i])
+        if i not in unwrapped:
+            out.append(lines[i])
         i += 1
     return "\n".join(out)
 
