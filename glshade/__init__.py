@@ -10,6 +10,7 @@ from .demo import default_lights, demo_scene, make_scene
 from .gl import GLContextError, Renderer
 from .image import Image
 from .io import load_mat, load_mesh
+from .loaders import UnrenderedWarning, load_scene
 from .model import ShadingModel
 from .normals import vertex_normals
 from .notebook import probe, show
@@ -24,6 +25,7 @@ from .scene import (
     RenderOptions,
     Scene,
     SpotLight,
+    Texture,
 )
 
 __version__ = "0.1.0"
@@ -43,6 +45,8 @@ __all__ = [
     "Scene",
     "ShadingModel",
     "SpotLight",
+    "Texture",
+    "UnrenderedWarning",
     "camera",
     "compare",
     "default_lights",
@@ -50,6 +54,7 @@ __all__ = [
     "lighting",
     "load_mat",
     "load_mesh",
+    "load_scene",
     "make_scene",
     "normals",
     "probe",

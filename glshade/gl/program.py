@@ -21,6 +21,7 @@ import operator
 import os
 import re
 import time
+from collections.abc import Iterable, Mapping
 from functools import cache
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
@@ -110,31 +111,39 @@ def _resolve(name: str, seen: set[str], model: LightingSource | None) -> list[st
 _GROUP_DIRECTIVE = re.compile(r"^[ \t]*#[ \t]*(ifdef|ifndef|if|elif|else|endif)\b[ \t]*(\w*)")
 
 
-# The light casters' #ifdef groups (SPEC 13): left out of the text where undefined, so
-# a scene's program shows only the light types it holds and a scene of point lights gets
-# exactly the point-light source.
-PRUNED_GROUPS = frozenset({"LIGHT_CASTERS", "NUM_DIRECTIONAL_LIGHTS", "NUM_SPOT_LIGHTS"})
+# The light casters' #ifdef groups (SPEC 13) and the textures' (SPEC 9): left out of the
+# text where undefined, so a scene's program shows only the light types and textures it
+# holds, and a scene of point lights and untextured materials gets exactly the source it
+# had before either existed.
+PRUNED_GROUPS = frozenset(
+    {"LIGHT_CASTERS", "NUM_DIRECTIONAL_LIGHTS", "NUM_SPOT_LIGHTS", "TEXTURED"}
+)
 
 
 DROPPED = "\0dropped"  # a line left out: blank in the compiled text, gone from the readable
 
 
 def _drop_undefined(lines: list[str], defines: dict[str, Any]) -> list[str]:
-    """Mark each line of an ``#ifdef NAME`` ... ``#endif`` group with NAME in
-    PRUNED_GROUPS but not among ``defines`` as DROPPED: the compiler would skip it anyway.
-    A group with an #else or #elif of its own is kept whole; #line directives stay, so
+    """Mark as DROPPED each line of an ``#ifdef NAME`` ... ``#endif`` group with NAME in
+    PRUNED_GROUPS but not among ``defines`` (the compiler would skip it anyway), and the
+    two directive lines of an ``#ifndef NAME`` group of such a NAME (its body stays). A
+    group with an #else or #elif of its own is kept whole; #line directives stay, so
     compiled line numbers keep naming the user's lines."""
     out = list(lines)
     i = 0
     while i < len(lines):
         m = _GROUP_DIRECTIVE.match(lines[i])
-        if m and m.group(1) == "ifdef" and m.group(2) in PRUNED_GROUPS - defines.keys():
+        if m and m.group(1) in ("ifdef", "ifndef") and m.group(2) in PRUNED_GROUPS - defines.keys():
             end = _group_end(lines, i)
             if end is not None:
-                for j in range(i, end + 1):
-                    if not _LINE.match(lines[j]):
-                        out[j] = DROPPED
-                i = end + 1
+                if m.group(1) == "ifdef":
+                    for j in range(i, end + 1):
+                        if not _LINE.match(lines[j]):
+                            out[j] = DROPPED
+                    i = end + 1
+                else:
+                    out[i] = out[end] = DROPPED
+                    i += 1
                 continue
         i += 1
     return out
@@ -252,17 +261,31 @@ def program_defines(
     per_vertex_material: bool,
     n_directional: int = 0,
     n_spot: int = 0,
+    textures: Iterable[str] | Mapping[str, int] = (),
 ) -> dict[str, Any]:
-    """The #defines of the program one scene needs (SPEC sections 4, 6 and 13 options).
+    """The #defines of the program one scene needs (SPEC sections 4, 6, 9 and 13 options).
 
     n_lights counts point lights; n_directional and n_spot the light casters of SPEC 13,
     whose defines are only present where the scene holds them (and a lit term is on), so
     a scene of point lights gets exactly the point-light program.
+
+    textures: the textured coefficients ('ka', 'kd', 'ks'; SPEC 9), each with the index
+    of its texture among the material's distinct ones (Material.maps; a plain list of
+    names gives each its own). Only a textured material adds TEXTURED (the number of
+    distinct textures, each sampled once) and TEXTURE_KA/KD/KS (1 + that index, 0:
+    untextured): an untextured one compiles no texture code, and its defines (the
+    program cache key) are those it had before textures.
     """
     terms = options.terms
     lit = n_lights > 0  # no light: diffuse and specular are identically zero
     casters = n_directional + n_spot > 0 and bool(terms & {"diffuse", "specular"})
     flat = options.shading == "flat"
+    slots = (
+        dict(textures) if isinstance(textures, Mapping) else {k: i for i, k in enumerate(textures)}
+    )
+    unknown = set(slots) - {"ka", "kd", "ks"}
+    if unknown:
+        raise ValueError(f"textures: unknown coefficients {sorted(unknown)}; use ka, kd, ks")
     defines: dict[str, Any] = {
         "NUM_LIGHTS": n_lights,
         "TERM_AMBIENT": "ambient" in terms,
@@ -285,6 +308,11 @@ def program_defines(
             defines["NUM_DIRECTIONAL_LIGHTS"] = n_directional
         if n_spot:
             defines["NUM_SPOT_LIGHTS"] = n_spot
+    if slots:
+        defines["TEXTURED"] = len(set(slots.values()))
+        for k in ("ka", "kd", "ks"):
+            defines[f"TEXTURE_{k.upper()}"] = slots.get(k, -1) + 1
+        defines["UV_SCREEN_SPACE"] = options.interpolation == "screen"  # flat shading too
     return defines
 
 
@@ -302,13 +330,17 @@ def shader_sources(
     es: bool = False,
     n_directional: int = 0,
     n_spot: int = 0,
+    textures: Iterable[str] | Mapping[str, int] = (),
     model: LightingSource | None = None,
     live: bool = False,
 ) -> tuple[str, str]:
     """The exact (vertex, fragment) GLSL that runs for these options (es: GLSL ES 3.00);
-    n_lights point lights, n_directional and n_spot light casters; live: only the
-    branches of each #if that the defines keep (``live_branches``)."""
-    defines = program_defines(options, n_lights, per_vertex_material, n_directional, n_spot)
+    n_lights point lights, n_directional and n_spot light casters; textures: the textured
+    coefficients, as for program_defines; live: only the branches of each #if that the
+    defines keep (``live_branches``)."""
+    defines = program_defines(
+        options, n_lights, per_vertex_material, n_directional, n_spot, textures
+    )
     vert, frag = shader_files(options)
     sources = assemble(vert, defines, es, model), assemble(frag, defines, es, model)
     if live:
