@@ -352,7 +352,7 @@ class Renderer:
         glcontext's ``with ctx:`` is not re-entrant (an inner exit leaves no context
         current), so the renderer enters once per call and never exits.
         """
-        self.ctx.__enter__()
+        self.ctx.__enter__()  # type: ignore[no-untyped-call]  # moderngl leaves it unannotated
 
     # -- resources -------------------------------------------------------------------
     def _buffers(self, mesh: Mesh, material: Material | None = None) -> _MeshBuffers:

@@ -372,7 +372,7 @@ def _image(
     depth: np.ndarray,
     rows: int,
     cols: int,
-    info: dict,
+    info: dict[str, Any],
     extras: dict[str, np.ndarray],
 ) -> Image:
     depth = depth.reshape(rows, cols)
