@@ -191,8 +191,35 @@ class Camera:
         near: float | None = None,
         far: float | None = None,
     ) -> Camera:
-        """The assignment's camera: centre C, target K, up u, focal length f and sensor
-        H x W (same unit), image M rows x N columns."""
+        """The assignment's camera (SPEC section 2).
+
+        Parameters
+        ----------
+        C, K, u : (3,) float
+            Camera centre, target point and up vector, world space.
+        f, H, W : float
+            Focal length and sensor height and width, one unit.
+        M, N : int
+            Image rows and columns.
+        near, far : float, optional
+            Clip planes (camera-space z); from the scene's bounds when None.
+
+        Returns
+        -------
+        Camera
+
+        Raises
+        ------
+        ValueError
+            Naming the argument: K equal to C, u zero or parallel to the view, f, H or W
+            not positive, M or N not a positive integer.
+
+        Examples
+        --------
+        >>> cam = Camera.look_at((0, -5, 0), (0, 0, 0), (0, 0, 1), 1.0, 1.0, 1.0, 100, 100)
+        >>> cam.fx, cam.cx
+        (100.0, 50.0)
+        """
         f = as_scalar(f, "f")
         H = as_scalar(H, "H")
         W = as_scalar(W, "W")
@@ -244,12 +271,42 @@ class Camera:
         near: float | None = None,
         far: float | None = None,
     ) -> Camera:
-        """A camera from OpenCV's (or BOP's) K, R, t: ``x_cam = R @ X_world + t`` with
-        camera x right, y down, z forward, and the first pixel's centre at u = v = 0.
+        """A camera from OpenCV's (or BOP's) K, R, t (SPEC section 11).
 
-        K: (3, 3) intrinsics [[fx, 0, cx], [0, fy, cy], [0, 0, 1]] (no skew); R: (3, 3)
-        world-to-camera rotation (det +1); t: (3,) translation; M, N: image rows and
-        columns. Every point lands on the pixel ``cv2.projectPoints`` gives it.
+        ``x_cam = R @ X_world + t`` with camera x right, y down, z forward, and the first
+        pixel's centre at u = v = 0; every point lands on the pixel ``cv2.projectPoints``
+        gives it.
+
+        Parameters
+        ----------
+        K : (3, 3) float
+            Intrinsics [[fx, 0, cx], [0, fy, cy], [0, 0, 1]] (no skew).
+        R : (3, 3) float
+            World-to-camera rotation (det +1).
+        t : (3,) float
+            Translation.
+        M, N : int
+            Image rows and columns.
+        near, far : float, optional
+            Clip planes (camera-space z).
+
+        Returns
+        -------
+        Camera
+            With ``cx = K[0, 2] + 0.5`` and ``cy = K[1, 2] + 0.5`` (glshade's pixel
+            centres are at +0.5) and y flipped to point up.
+
+        Raises
+        ------
+        ValueError
+            Naming ``K``, ``R`` or ``t``.
+
+        Examples
+        --------
+        >>> K = np.array([[500.0, 0, 319.5], [0, 500.0, 239.5], [0, 0, 1]])
+        >>> cam = Camera.from_opencv(K, np.eye(3), (0, 0, 4), 480, 640)
+        >>> cam.cx, cam.position
+        (320.0, array([ 0.,  0., -4.]))
         """
         K = as_float_array(K, "K", (3, 3))
         R = as_float_array(R, "R", (3, 3))
@@ -278,10 +335,28 @@ class Camera:
         near: float | None = None,
         far: float | None = None,
     ) -> Camera:
-        """A camera from an OpenGL / pyrender pose: the 4 x 4 camera-to-world matrix of a
-        camera that looks down its -z with y up, and intrinsics as pyrender's
-        ``IntrinsicsCamera`` takes them (pixels, top-left origin, pixel centres at +0.5,
-        the same convention as glshade's own cx, cy).
+        """A camera from an OpenGL / pyrender pose (SPEC section 11).
+
+        Parameters
+        ----------
+        camera_to_world : (4, 4) float
+            The pose of a camera that looks down its -z with y up (pyrender's node pose).
+        fx, fy, cx, cy : float
+            Intrinsics as pyrender's ``IntrinsicsCamera`` takes them: pixels, top-left
+            origin, pixel centres at +0.5, the same convention as glshade's own.
+        M, N : int
+            Image rows and columns.
+        near, far : float, optional
+            Clip planes (camera-space z).
+
+        Returns
+        -------
+        Camera
+
+        Raises
+        ------
+        ValueError
+            Naming ``camera_to_world``: not a rigid pose.
         """
         pose = as_float_array(camera_to_world, "camera_to_world", (4, 4))
         Rg = pose[:3, :3]
@@ -293,8 +368,17 @@ class Camera:
         return cls(pose[:3, 3], np.stack([x, y, -z]), fx, fy, cx, cy, M, N, near, far)
 
     def opencv(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(K, R, t) in OpenCV's convention (see from_opencv): K (3, 3), R (3, 3)
-        world-to-camera with y down, t (3,), so that ``x_cam = R @ X_world + t``."""
+        """This camera in OpenCV's convention (see from_opencv).
+
+        Returns
+        -------
+        K : (3, 3) float
+            Intrinsics, the first pixel's centre at 0.
+        R : (3, 3) float
+            World-to-camera rotation, y down.
+        t : (3,) float
+            So that ``x_cam = R @ X_world + t``.
+        """
         R = self.rotation * np.array([[1.0], [-1.0], [1.0]])
         t = -R @ self.position
         K = np.array([[self.fx, 0.0, self.cx - 0.5], [0.0, self.fy, self.cy - 0.5], [0, 0, 1.0]])

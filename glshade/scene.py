@@ -101,14 +101,28 @@ def _as_coefficient(value: Any, name: str) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class Material:
-    """Phong reflection coefficients.
+    """Phong reflection coefficients (SPEC sections 1 and 9).
 
-    ka, kd, ks: (3,) uniform RGB, or (V, 3) per vertex (a scalar means grey), or a
-    Texture (then the factor is 1).
-    ncoeff: Phong exponent n >= 0.
-    ka_map, kd_map, ks_map: optional Textures (SPEC section 9); the coefficient is then
-    its (3,) factor times the texture sampled at the mesh's ``uv``. A textured material
-    takes uniform (3,) coefficients only.
+    Parameters
+    ----------
+    ka, kd, ks : (3,) or (V, 3) float, scalar, or Texture
+        Ambient, diffuse and specular reflectance: uniform RGB, per vertex, a scalar
+        (grey), or a Texture (then the factor is 1).
+    ncoeff : float
+        The Phong exponent n >= 0.
+    ka_map, kd_map, ks_map : Texture, optional
+        Textures; the coefficient is then its (3,) factor times the texture sampled at
+        the mesh's ``uv``. A textured material takes uniform (3,) coefficients only.
+
+    Raises
+    ------
+    ValueError
+        Naming the coefficient: a wrong shape, NaN or Inf, a negative ``ncoeff``.
+
+    Examples
+    --------
+    >>> Material(kd=(0.8, 0.2, 0.2), ncoeff=32).kd
+    array([0.8, 0.2, 0.2])
     """
 
     ka: Any = (0.2, 0.2, 0.2)
@@ -187,14 +201,33 @@ class Material:
 
 @dataclass(frozen=True, eq=False)
 class Mesh:
-    """A triangle mesh in world space.
+    """A triangle mesh, in world space or (under an Object's pose) its own.
 
-    vertices: (V, 3) float64 world positions (R).
-    faces: (T, 3) int, 0-based vertex indices (F).
-    material: Material whose per-vertex arrays, if any, have V rows.
-    normals: optional (V, 3) vertex normals; computed by glshade.normals when None.
-    uv: optional (V, 2) texture coordinates, (0, 0) the image's bottom-left corner (SPEC
-    9); a textured material needs them. Vertices on a seam are split (one per uv).
+    Parameters
+    ----------
+    vertices : (V, 3) float
+        Vertex positions (R), copied to read-only float64.
+    faces : (T, 3) int
+        Triangles, 0-based vertex indices (F).
+    material : Material
+        Its per-vertex arrays, if any, have V rows.
+    normals : (V, 3) float, optional
+        Vertex normals; computed by ``glshade.normals`` (area-weighted) when None.
+    uv : (V, 2) float, optional
+        Texture coordinates, (0, 0) the image's bottom-left corner (SPEC 9); a textured
+        material needs them. Vertices on a seam are split (one per uv).
+
+    Raises
+    ------
+    ValueError
+        Naming the argument: shapes, NaN or Inf, face indices out of range.
+
+    Examples
+    --------
+    >>> m = Mesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]])
+    >>> m.bounds
+    array([[0., 0., 0.],
+           [1., 1., 0.]])
     """
 
     vertices: Any
@@ -263,7 +296,20 @@ def _as_direction(value: Any) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class PointLight:
-    """A point light: position S (3,) world space and RGB intensity I0 (3,)."""
+    """A point light (SPEC section 4).
+
+    Parameters
+    ----------
+    position : (3,) float
+        S, world space.
+    intensity : (3,) float or scalar
+        I0, RGB.
+
+    Raises
+    ------
+    ValueError
+        Naming ``S`` or ``I0``: a wrong shape, NaN or Inf.
+    """
 
     position: Any
     intensity: Any = (1.0, 1.0, 1.0)
@@ -326,12 +372,32 @@ Light = PointLight | DirectionalLight | SpotLight
 class Object:
     """A mesh placed in the world (SPEC section 8).
 
-    mesh: Mesh in its own (object) coordinates.
-    pose: (4, 4) rigid world_from_object (rotation and translation); None is the identity.
-    material: overrides the mesh's own Material (per-vertex arrays need the mesh's V rows).
-    name: a label for reports and errors.
-    allow_scale: accept a pose with scale or shear (any invertible linear part); normals
-    then use the inverse transpose.
+    Parameters
+    ----------
+    mesh : Mesh
+        In its own (object) coordinates.
+    pose : (4, 4) float, optional
+        Rigid ``world_from_object`` (rotation and translation); None is the identity.
+    material : Material, optional
+        Overrides the mesh's own (per-vertex arrays need the mesh's V rows).
+    name : str, optional
+        A label for reports and errors.
+    allow_scale : bool
+        Accept a pose with scale or shear (any invertible linear part); normals then
+        use the inverse transpose, renormalised per vertex.
+
+    Raises
+    ------
+    ValueError
+        Naming the argument and the object: a pose that is not rigid (unless
+        ``allow_scale``), singular, not finite or whose last row is not [0, 0, 0, 1].
+
+    Examples
+    --------
+    >>> pose = np.eye(4); pose[:3, 3] = (1.0, 0.0, 0.0)
+    >>> obj = Object(Mesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]]), pose)
+    >>> obj.world_vertices()[1]
+    array([2., 0., 0.])
     """
 
     mesh: Mesh
@@ -419,12 +485,27 @@ class Object:
 class Scene:
     """Everything one image needs.
 
-    mesh: one Mesh in world space, or objects: a sequence of Object (posed meshes, each
-    with its material); give one of the two. ``Scene(mesh, camera, ...)`` is the scene of
-    one object at the identity pose. lights: any mix of PointLight, DirectionalLight and
-    SpotLight (none or more); Ia: (3,) ambient intensity; camera: Camera; bC: (3,)
-    background colour.
-    After construction ``objects`` always holds the tuple of Objects.
+    Parameters
+    ----------
+    mesh : Mesh, optional
+        One mesh in world space: the scene of one object at the identity pose.
+    camera : Camera
+        Required.
+    lights : sequence of PointLight, DirectionalLight, SpotLight
+        Any mix, none or more.
+    Ia : (3,) float
+        Ambient intensity.
+    bC : (3,) float
+        Background colour.
+    objects : sequence of Object, optional
+        Posed meshes, each with its material; give ``mesh`` or ``objects``, not both.
+        After construction ``objects`` always holds the tuple of Objects.
+
+    Raises
+    ------
+    ValueError
+        Naming the argument: both or neither of mesh and objects, a non-Object among
+        the objects (by index), a missing camera, a light of another type.
     """
 
     mesh: Mesh | None = None

@@ -312,11 +312,25 @@ def _owner(view: np.ndarray, scene: Scene, components: int, dtype: type) -> np.n
 class Renderer:
     """A reusable GPU renderer: one context; mesh buffers uploaded once and kept.
 
-    backend: 'egl' | 'osmesa' | 'auto' | None (GLSHADE_BACKEND); device_index: EGL device.
-    reversed_z: None (default) uses reversed-Z with a float32 depth buffer where the
-    context has glClipControl, else a classic 24-bit depth buffer; True/False force it.
-    render(scene, **options) takes the options of RenderOptions and returns an Image.
-    Meshes are immutable, so their buffers are cached by identity (MESH_CACHE_SIZE kept).
+    Meshes are immutable, so their buffers are cached by identity (those of the last
+    frame and MESH_CACHE_SIZE more are kept); poses, cameras and lights are uniforms.
+
+    Parameters
+    ----------
+    backend : {'egl', 'osmesa', 'auto'}, optional
+        The context's backend; None reads GLSHADE_BACKEND (default 'auto': EGL, then
+        OSMesa).
+    device_index : int, optional
+        The EGL device (GLSHADE_EGL_DEVICE).
+    reversed_z : bool, optional
+        None: reversed-Z with a float32 depth buffer where the context has
+        glClipControl, else a classic 24-bit depth buffer; True or False force it.
+
+    Raises
+    ------
+    GLContextError
+        When no context can be made; the message says what to install
+        (``glshade doctor`` lists the backends).
     """
 
     def __init__(
@@ -500,11 +514,32 @@ class Renderer:
         model: Any = None,
         **kwargs: Any,
     ) -> Image:
-        """Render ``scene``; keyword arguments are RenderOptions fields.
+        """Render ``scene`` on the GPU.
 
-        out: an Image this renderer returned before, of the same size, to render into:
-        its arrays are overwritten and no new ones are allocated (for loops of frames).
-        model: a glshade.ShadingModel, the user's GLSL lighting in place of glshade's.
+        Parameters
+        ----------
+        scene : Scene
+        options : RenderOptions, optional
+            Updated by the keyword arguments, which are RenderOptions fields (shading,
+            terms, preset, attenuation, samples, outputs, max_error, ...).
+        out : Image, optional
+            An Image this renderer returned before, of the same size, to render into: its
+            colour, depth and mask arrays are overwritten, not allocated anew (for loops
+            of frames); extra outputs are new arrays.
+        model : ShadingModel, optional
+            The user's GLSL lighting in place of glshade's.
+
+        Returns
+        -------
+        Image
+            Colour (M, N, 3) float32, mask, depth; object_id and normals when asked for;
+            ``info`` with the options, the backend, timings and, with max_error, the split.
+
+        Raises
+        ------
+        ValueError
+            Naming the argument: a bad option, a size or sample count past the context's
+            limits, ``out`` from another size.
         """
         t0 = time.perf_counter()
         opts = requested = self._begin(scene, options, kwargs)

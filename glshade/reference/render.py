@@ -160,14 +160,30 @@ def render_reference(
     model: Any = None,
     **kwargs: Any,
 ) -> Image:
-    """Render ``scene`` on the CPU; the same arguments and result as glshade.render
-    (one sample per pixel: samples > 1 is refused).
+    """Render ``scene`` on the CPU in float64: the same arguments and result as
+    glshade.render, one sample per pixel.
 
-    split: with max_error, the faces of each object (with faces, in scene order) to shade
-    with Phong, as the GPU's ``Image.info['split']['phong_faces']`` reports them; by
-    default the reference estimates its own (prepare.gouraud_error, float64), which can
-    differ from the GPU's float32 estimate on faces within rounding of the budget.
-    model: a glshade.ShadingModel whose NumPy functions replace glshade.lighting's.
+    Parameters
+    ----------
+    scene : Scene
+    options : RenderOptions, optional
+        Updated by the keyword arguments, which are RenderOptions fields.
+    split : list of (k,) int arrays, optional
+        With max_error, the faces of each scene object to shade with Phong, as the GPU's
+        ``Image.info['split']['phong_faces']`` lists them; by default the reference
+        estimates its own (prepare.gouraud_error, float64), which can differ from the
+        GPU's float32 estimate on faces within rounding of the budget.
+    model : ShadingModel, optional
+        Whose NumPy functions replace glshade.lighting's.
+
+    Returns
+    -------
+    Image
+
+    Raises
+    ------
+    ValueError
+        Naming the argument: a bad option, samples > 1, a split without max_error.
     """
     if not isinstance(scene, Scene):
         raise ValueError("scene: expected a glshade.Scene")
