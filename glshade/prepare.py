@@ -5,6 +5,7 @@ Data flows one way: scene -> these quantities -> the GL renderer or the CPU refe
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 from typing import Any
 
@@ -96,6 +97,114 @@ def vertex_attributes(
     return attrs
 
 
+_ORIENTATION: weakref.WeakKeyDictionary[Mesh, int] = weakref.WeakKeyDictionary()
+
+
+def closed_orientation(mesh: Mesh) -> int:
+    """+1 when the mesh is closed and consistently wound with every connected part
+    enclosing positive volume (counter-clockwise seen from outside), -1 when every part is
+    wound the other way, 0 otherwise (open, a non-manifold or inconsistent edge, a
+    degenerate part). Decided once per mesh (meshes are immutable) and cached.
+
+    Closed and consistent: every directed edge (a, b) occurs once and its reverse (b, a)
+    once, so each edge joins exactly two faces that traverse it in opposite directions.
+    """
+    cached = _ORIENTATION.get(mesh)
+    if cached is not None:
+        return cached
+    F = mesh.faces
+    sign = 0
+    if len(F):
+        n = np.int64(len(mesh.vertices))
+        a, b = F.reshape(-1), F[:, [1, 2, 0]].reshape(-1)
+        directed = a * n + b
+        unique = np.unique(directed)
+        if len(unique) == len(directed) and np.all(a != b):
+            reverse = b * n + a
+            if np.all(np.isin(reverse, unique, assume_unique=False)):
+                sign = _part_volume_sign(mesh, unique_edges=(a, b))
+    _ORIENTATION[mesh] = sign
+    return sign
+
+
+def _part_volume_sign(mesh: Mesh, unique_edges: tuple[np.ndarray, np.ndarray]) -> int:
+    """The common sign of each edge-connected part's signed volume (0: mixed or flat)."""
+    F = mesh.faces
+    T = len(F)
+    a, b = unique_edges
+    # faces sharing an edge: the face of (a, b) and the face of (b, a)
+    n = np.int64(len(mesh.vertices))
+    face_of = np.repeat(np.arange(T), 3)
+    order = np.argsort(a * n + b)
+    key_sorted = (a * n + b)[order]
+    twin = order[np.searchsorted(key_sorted, b * n + a)]
+    labels = np.arange(T)
+    left, right = face_of, face_of[twin]
+    while True:  # label propagation: the least face index of each part
+        new = labels.copy()
+        np.minimum.at(new, left, labels[right])
+        new = new[new]
+        if np.array_equal(new, labels):
+            break
+        labels = new
+    v = mesh.vertices - mesh.vertices.mean(axis=0)
+    p0, p1, p2 = v[F[:, 0]], v[F[:, 1]], v[F[:, 2]]
+    volume = np.einsum("ij,ij->i", p0, np.cross(p1, p2)) / 6.0
+    _, part = np.unique(labels, return_inverse=True)
+    per_part = np.bincount(part, weights=volume)
+    size = np.ptp(mesh.vertices, axis=0).max() if len(mesh.vertices) else 0.0
+    tiny = 1e-9 * float(size) ** 3
+    if np.all(per_part > tiny):
+        return 1
+    if np.all(per_part < -tiny):
+        return -1
+    return 0
+
+
+def winding_number(mesh: Mesh, point: np.ndarray) -> float:
+    """The generalised winding number of ``point`` (object space) with respect to the
+    mesh: the faces' signed solid angles / 4 pi (van Oosterom and Strackee)."""
+    v = mesh.vertices[mesh.faces] - np.asarray(point, dtype=np.float64)
+    a, b, c = v[:, 0], v[:, 1], v[:, 2]
+    la, lb, lc = (np.linalg.norm(x, axis=1) for x in (a, b, c))
+    num = np.einsum("ij,ij->i", a, np.cross(b, c))
+    den = (
+        la * lb * lc
+        + np.einsum("ij,ij->i", a, b) * lc
+        + np.einsum("ij,ij->i", b, c) * la
+        + np.einsum("ij,ij->i", c, a) * lb
+    )
+    return float(np.arctan2(num, den).sum() / (2.0 * np.pi))
+
+
+def cull_sign(obj: Object, camera_position: np.ndarray, options: RenderOptions) -> int:
+    """Which faces of ``obj`` may be culled this frame: +1 those wound clockwise on
+    screen (GL's back faces), -1 those wound counter-clockwise (front), 0 none.
+
+    auto: only a closed, consistently wound mesh (closed_orientation) with the camera
+    outside it (outside its box, else a winding number of 0) under the depth test, where
+    the first surface any view ray meets faces the camera, so culling the others changes
+    no pixel. A pose with negative determinant mirrors the winding; glshade's projection
+    itself does not (the camera frame x = z cross y and GL's y-up window cancel out).
+    """
+    if options.cull == "none" or (options.cull == "auto" and options.visibility == "painter"):
+        return 0
+    mirror = -1 if np.linalg.det(obj.pose[:3, :3]) < 0 else 1
+    if options.cull == "back":
+        return mirror
+    sign = closed_orientation(obj.mesh)
+    if sign == 0:
+        return 0
+    pose = obj.pose
+    C = np.linalg.solve(pose[:3, :3], camera_position - pose[:3, 3])  # object space
+    lo, hi = obj.mesh.bounds
+    pad = 1e-9 * max(float(np.abs(hi - lo).max()), 1e-300)
+    outside_box = bool(np.any(C < lo - pad) or np.any(C > hi + pad))
+    if not outside_box and abs(winding_number(obj.mesh, C)) > 0.25:
+        return 0
+    return sign * mirror
+
+
 def painter_order(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
     """All objects' triangles sorted together by mean vertex depth, farthest first (the
     seed's order): (T,) object index and (T,) face index within that object, stable
@@ -150,6 +259,7 @@ class DrawItem:
     normal_from_local: np.ndarray
     clip_from_local: np.ndarray
     uniforms: dict[str, Any]
+    cull: int = 0  # prepare.cull_sign: +1 cull GL's back faces, -1 its front faces, 0 none
 
     @property
     def mesh(self) -> Mesh:
@@ -243,6 +353,7 @@ def prepare_frame(scene: Scene, options: RenderOptions, reversed_z: bool = False
         }
         for unit in range(len(material.maps[0])):  # sampler uniforms: texture units
             item_uniforms[f"u_map{unit}"] = unit
+        cull = cull_sign(obj, scene.camera.position, options)
         items.append(
             DrawItem(
                 index,
@@ -252,6 +363,7 @@ def prepare_frame(scene: Scene, options: RenderOptions, reversed_z: bool = False
                 normal_from_local,
                 clip_from_local,
                 item_uniforms,
+                cull,
             )
         )
     return Frame(near, far, uniforms, tuple(items))
@@ -260,6 +372,57 @@ def prepare_frame(scene: Scene, options: RenderOptions, reversed_z: bool = False
 def item_defines(item: DrawItem) -> dict[str, int]:
     """#defines one object adds to its programs."""
     return {"NORMALS_RESCALED": 1} if item.rescaled else {}
+
+
+BOX_PAD = 2  # pixels added around a projected box: float32 on the GPU and the snap
+
+
+_HULLS: weakref.WeakKeyDictionary[Mesh, np.ndarray] = weakref.WeakKeyDictionary()
+
+
+def hull_points(mesh: Mesh) -> np.ndarray:
+    """(H, 3) the vertices of the mesh's convex hull (its box corners where the hull is
+    degenerate): projected, they bound every pixel the mesh can cover. Cached per mesh."""
+    hull = _HULLS.get(mesh)
+    if hull is None:
+        from scipy.spatial import ConvexHull, QhullError  # scipy comes with scikit-image
+
+        v = mesh.vertices
+        try:
+            hull = v[ConvexHull(v).vertices] if len(v) >= 4 else v
+        except (QhullError, ValueError):
+            lo, hi = mesh.bounds
+            pick = np.array([[i >> 2 & 1, i >> 1 & 1, i & 1] for i in range(8)], dtype=bool)
+            hull = np.where(pick, hi, lo)
+        _HULLS[mesh] = hull
+    return hull
+
+
+def screen_box(scene: Scene, frame: Frame) -> tuple[int, int, int, int]:
+    """(x, y, width, height) in GL window pixels (y up) holding every pixel the frame's
+    objects can cover: their convex hulls projected, padded by BOX_PAD; the whole image
+    when a hull reaches the camera plane. Width or height 0: nothing can be covered."""
+    rows, cols = scene.camera.rows, scene.camera.cols
+    if not frame.items:
+        return 0, 0, 0, 0
+    clips = []
+    for item in frame.items:
+        points = hull_points(item.mesh) - item.origin
+        clip_from_local = item.clip_from_local
+        clips.append(points @ clip_from_local[:, :3].T + clip_from_local[:, 3])
+    clip = np.concatenate(clips)
+    w = clip[:, 3]
+    if not np.all(w > 0.5 * frame.near):
+        return 0, 0, cols, rows
+    x = (clip[:, 0] / w + 1.0) * (cols / 2.0)
+    y = (clip[:, 1] / w + 1.0) * (rows / 2.0)
+    x0 = int(np.clip(np.floor(x.min()) - BOX_PAD, 0, cols))
+    x1 = int(np.clip(np.ceil(x.max()) + BOX_PAD, 0, cols))
+    y0 = int(np.clip(np.floor(y.min()) - BOX_PAD, 0, rows))
+    y1 = int(np.clip(np.ceil(y.max()) + BOX_PAD, 0, rows))
+    if x1 <= x0 or y1 <= y0:
+        return 0, 0, 0, 0
+    return x0, y0, x1 - x0, y1 - y0
 
 
 def lighting_arguments(frame: Frame, item: DrawItem, options: RenderOptions) -> dict[str, Any]:

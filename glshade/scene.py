@@ -91,6 +91,10 @@ class Texture:
         return int(self.image.shape[0]), int(self.image.shape[1])
 
 
+CULLS = ("auto", "back", "none")
+PREPASSES = ("auto", "on", "off")
+
+
 def _as_coefficient(value: Any, name: str) -> np.ndarray:
     a = np.asarray(value, dtype=np.float64) if not isinstance(value, np.ndarray) else value
     if a.ndim == 0:
@@ -667,6 +671,12 @@ class RenderOptions:
     each frame, triangles whose Gouraud shading is estimated to differ from Phong's by at
     most this much are drawn with Gouraud, the rest with Phong, into one depth buffer
     (Image.info['split'] says how many of each and the estimated worst error).
+    cull: auto (back faces of a closed, consistently oriented mesh seen from outside, where
+    culling changes nothing; never under the painter's order) | back (every object's back
+    faces, by its winding: counter-clockwise seen from outside is the front) | none.
+    depth_prepass: auto (where the renderer's cost model says it pays) | on | off: a
+    depth-only pass first, then shading with an equal depth test, so each covered pixel is
+    shaded once. The image is the same either way; Image.info says what was chosen.
     """
 
     shading: str = "phong"
@@ -681,9 +691,13 @@ class RenderOptions:
     samples: int = 1
     outputs: Any = ()
     max_error: float | None = None
+    cull: str = "auto"
+    depth_prepass: str = "auto"
 
     def __post_init__(self) -> None:
         _choice("shading", self.shading, SHADINGS)
+        _choice("cull", self.cull, CULLS)
+        _choice("depth_prepass", self.depth_prepass, PREPASSES)
         if not isinstance(self.samples, int) or self.samples not in (1, 2, 4, 8, 16):
             raise ValueError(f"samples: expected 1, 2, 4, 8 or 16, got {self.samples!r}")
         _choice("preset", self.preset, PRESETS)

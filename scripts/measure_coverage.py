@@ -16,6 +16,7 @@ import itertools
 import numpy as np
 
 import glshade
+from glshade.prepare import layout_kind, prepare_frame
 from glshade.reference import raster
 from glshade.reference.probe import id_scene, jittered_grid, triangle_ids
 from glshade.reference.render import _triangles
@@ -25,7 +26,7 @@ def cpu_ids(scene: glshade.Scene, bits: int, rule: tuple[bool, bool]) -> np.ndar
     """Triangle index per pixel under a candidate rule (the grid has no overlaps)."""
     rows, cols = scene.camera.rows, scene.camera.cols
     opts = glshade.RenderOptions(shading="flat", terms="ambient")
-    _, src, pos, _ = _triangles(scene, opts)
+    *_, src, pos, _ = _triangles(prepare_frame(scene, opts), layout_kind(opts))
     w = pos[..., 3]
     x_win = (pos[..., 0] / w + 1.0) * (cols / 2.0)
     y_win = (pos[..., 1] / w + 1.0) * (rows / 2.0)

@@ -1,5 +1,6 @@
 """The few OpenGL calls moderngl does not wrap, through ctypes: glClipControl and a
-GL_DEPTH_COMPONENT32F depth buffer, for reversed-Z depth.
+GL_DEPTH_COMPONENT32F depth buffer, for reversed-Z depth; glReadPixels of a rectangle
+into a larger array (GL_PACK_ROW_LENGTH), for reading back the covered box only.
 
 Function addresses come from the context's own loader (glcontext's EGL context or our
 OSMesa loader), so they belong to the context moderngl drives.
@@ -19,6 +20,17 @@ GL_DEPTH_COMPONENT32F = 0x8CAC
 GL_LOWER_LEFT = 0x8CA1
 GL_ZERO_TO_ONE = 0x935F
 GL_DEPTH_BUFFER_BIT = 0x100
+GL_READ_FRAMEBUFFER = 0x8CA8
+GL_COLOR_ATTACHMENT0 = 0x8CE0
+GL_PACK_ROW_LENGTH = 0x0D02
+GL_PACK_ALIGNMENT = 0x0D05
+GL_SCISSOR_TEST = 0x0C11
+# (components, dtype) -> (format, type) for glReadPixels
+READ_FORMATS = {
+    (4, "f4"): (0x1908, 0x1406),  # GL_RGBA, GL_FLOAT
+    (3, "f1"): (0x1907, 0x1401),  # GL_RGB, GL_UNSIGNED_BYTE
+    (1, "i4"): (0x8D94, 0x1404),  # GL_RED_INTEGER, GL_INT
+}
 
 _u = ctypes.c_uint
 _i = ctypes.c_int
@@ -35,6 +47,18 @@ _PROTOTYPES: dict[str, tuple[Any, ...]] = {
     "glClear": (None, _u),
     "glDepthMask": (None, ctypes.c_ubyte),
 }
+_REVERSED_Z = tuple(_PROTOTYPES)
+_PROTOTYPES.update(
+    {
+        "glReadPixels": (None, _i, _i, _i, _i, _u, _u, ctypes.c_void_p),
+        "glPixelStorei": (None, _u, _i),
+        "glReadBuffer": (None, _u),
+        "glColorMask": (None, ctypes.c_ubyte, ctypes.c_ubyte, ctypes.c_ubyte, ctypes.c_ubyte),
+        "glScissor": (None, _i, _i, _i, _i),
+        "glEnable": (None, _u),
+        "glDisable": (None, _u),
+    }
+)
 
 
 class RawGL:
@@ -57,7 +81,34 @@ class RawGL:
     @property
     def has_reversed_z(self) -> bool:
         """glClipControl (GL 4.5 or ARB_clip_control) and float depth are available."""
-        return all(self.functions.values())
+        return all(self.functions[name] for name in _REVERSED_Z)
+
+    def read_rect(
+        self,
+        fbo: moderngl.Framebuffer,
+        attachment: int,
+        box: tuple[int, int, int, int],
+        into: Any,
+        components: int,
+        dtype: str,
+    ) -> None:
+        """Read the window rectangle ``box`` (x, y, w, h) of colour attachment
+        ``attachment`` into the same rectangle of ``into``, a C-contiguous (rows, cols,
+        components) array in GL's row order (first row at the bottom)."""
+        x, y, w, h = box
+        if w <= 0 or h <= 0:
+            return
+        cols = into.shape[1]
+        fmt, typ = READ_FORMATS[components, dtype]
+        offset = (y * cols + x) * components * into.itemsize
+        self.glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo.glo)
+        self.glReadBuffer(GL_COLOR_ATTACHMENT0 + attachment)
+        self.glPixelStorei(GL_PACK_ALIGNMENT, 1)
+        self.glPixelStorei(GL_PACK_ROW_LENGTH, cols)
+        try:
+            self.glReadPixels(x, y, w, h, fmt, typ, ctypes.c_void_p(into.ctypes.data + offset))
+        finally:
+            self.glPixelStorei(GL_PACK_ROW_LENGTH, 0)
 
 
 class FloatDepthBuffer:

@@ -17,7 +17,7 @@ from typing import Any
 import moderngl
 import numpy as np
 
-from ..image import Image
+from ..image import Image, to_uint8
 from ..prepare import (
     DrawItem,
     Frame,
@@ -30,13 +30,15 @@ from ..prepare import (
     painter_order,
     painter_runs,
     prepare_frame,
+    screen_box,
     vertex_attributes,
 )
 from ..scene import OUTPUTS, Material, Mesh, RenderOptions, Scene, Texture, make_options
 from .context import create_context
 from .program import ProgramCache, assemble, program_defines, shader_files
-from .rawgl import GL_LOWER_LEFT, GL_ZERO_TO_ONE, FloatDepthBuffer, RawGL
+from .rawgl import GL_LOWER_LEFT, GL_SCISSOR_TEST, GL_ZERO_TO_ONE, FloatDepthBuffer, RawGL
 
+QUERIES_KEPT = 16  # occlusion queries kept, one per recent (size, objects) of a frame
 MESH_CACHE_SIZE = 8  # meshes kept beyond those of the last frame; older ones are released
 _EXTRA = {"object_id": (1, "i4"), "normals": (4, "f4")}  # components and dtype per output
 
@@ -62,11 +64,12 @@ class _MeshBuffers:
         self._material = weakref.ref(material) if material.per_vertex else None
         self._normals: np.ndarray | None = None
         self._layouts: dict[str, tuple[moderngl.Buffer, list[str], moderngl.Buffer | None]] = {}
-        self._vaos: dict[tuple[int, str, str | None], moderngl.VertexArray] = {}
+        self._vaos: dict[tuple[int, str, str | None, bool], moderngl.VertexArray] = {}
         # index buffers rewritten per frame: a subset of the faces or a new order (the
         # painter's, the error budget's split), by (layout, role)
         self._dynamic_ibo: dict[tuple[str, str], moderngl.Buffer] = {}
         self._estimate: tuple[Any, ...] | None = None  # the error budget's estimate objects
+        self._reverse_ibo: dict[str, moderngl.Buffer] = {}  # the faces in reverse order
 
     def normals(self, mesh: Mesh) -> np.ndarray:
         if self._normals is None:
@@ -91,10 +94,13 @@ class _MeshBuffers:
         program: moderngl.Program,
         role: str | None = None,
         material: Material | None = None,
+        reverse: bool = False,
     ) -> moderngl.VertexArray:
         """A vertex array of ``program`` over this mesh; ``role`` names a dynamic index
-        buffer (see write_faces) instead of the mesh's own faces."""
-        key = (program.glo, kind, role)
+        buffer (see write_faces) instead of the mesh's own faces. reverse: the mesh's faces
+        in reverse order (the depth pre-pass's shading pass: with an equal depth test the
+        last fragment drawn wins a tie, where GL's LESS keeps the first)."""
+        key = (program.glo, kind, role, reverse)
         vao = self._vaos.get(key)
         if vao is None:
             vbo, names, ibo = self._layout(
@@ -106,6 +112,14 @@ class _MeshBuffers:
                 ibo = self._dynamic_ibo.setdefault(
                     (kind, role), self.ctx.buffer(reserve=max(self.n_faces * 12, 4), dynamic=True)
                 )
+            elif reverse:
+                if kind not in self._reverse_ibo:
+                    order = np.arange(self.n_faces)[::-1]
+                    indices = (
+                        mesh.faces[order] if kind == "indexed" else 3 * order[:, None] + [0, 1, 2]
+                    )
+                    self._reverse_ibo[kind] = self.ctx.buffer(indices.astype("u4").tobytes())
+                ibo = self._reverse_ibo[kind]
             vao = self.ctx.vertex_array(
                 program, [(vbo, fmt, *used)], index_buffer=ibo, index_element_size=4
             )
@@ -183,12 +197,13 @@ class _MeshBuffers:
             vbo.release()
             if ibo is not None:
                 ibo.release()
-        for ibo in self._dynamic_ibo.values():
+        for ibo in [*self._dynamic_ibo.values(), *self._reverse_ibo.values()]:
             ibo.release()
         self._release_estimate()
         self._vaos.clear()
         self._layouts.clear()
         self._dynamic_ibo.clear()
+        self._reverse_ibo.clear()
 
     def _release_estimate(self) -> None:
         if self._estimate is not None:
@@ -203,7 +218,8 @@ class _MeshBuffers:
         """GL objects held: vertex and index buffers, vertex arrays."""
         n_ibo = sum(ibo is not None for _, _, ibo in self._layouts.values())
         n_estimate = 0 if self._estimate is None else 6
-        return len(self._layouts) + n_ibo + len(self._vaos) + len(self._dynamic_ibo) + n_estimate
+        n_ibo += len(self._dynamic_ibo) + len(self._reverse_ibo)
+        return len(self._layouts) + n_ibo + len(self._vaos) + n_estimate
 
 
 class _Target:
@@ -256,26 +272,35 @@ class _Target:
         if self.read_fbo is not self.fbo:
             self.ctx.copy_framebuffer(self.read_fbo, self.fbo)
 
-    def clear(self, background: np.ndarray) -> None:
+    def clear(self, background: np.ndarray, box: tuple[int, int, int, int]) -> None:
+        """Clear the window rectangle ``box`` (x, y, w, h) only: nothing is drawn or read
+        outside it."""
         self.fbo.use()
         self.ctx.viewport = (0, 0, self.size[1], self.size[0])
+        if box[2] <= 0 or box[3] <= 0:
+            return
         r, g, b = background.tolist()
-        self.fbo.clear(r, g, b, 0.0, depth=1.0)  # alpha 0: no depth, not covered
+        self.fbo.clear(r, g, b, 0.0, depth=1.0, viewport=box)  # alpha 0: not covered
         if self.extras_fbo is not None:  # after: the clear above reaches every attachment
             self.extras_fbo.use()
-            self.extras_fbo.clear(0.0, 0.0, 0.0, 0.0)  # object 0 (background), normal 0
+            self.extras_fbo.clear(0.0, 0.0, 0.0, 0.0, viewport=box)  # object 0, normal 0
             self.fbo.use()
-        if isinstance(self.depth, FloatDepthBuffer):
-            self.depth.clear(0.0)  # reversed-Z: 0 is the far plane
+        if isinstance(self.depth, FloatDepthBuffer):  # reversed-Z: 0 is the far plane
+            gl = self.depth.gl
+            gl.glEnable(GL_SCISSOR_TEST)
+            gl.glScissor(*box)
+            self.depth.clear(0.0)
+            gl.glDisable(GL_SCISSOR_TEST)
 
-    def read_extra(self, name: str) -> np.ndarray:
+    def read_extra(self, name: str, gl: RawGL, box: tuple[int, int, int, int]) -> np.ndarray:
         """One extra output, row 0 at the top: object index (M, N) int32 (-1 on the
-        background) or normals (M, N, 3) float32."""
+        background) or normals (M, N, 3) float32; only ``box`` is read, the rest is the
+        cleared value (zero bits)."""
         components, dtype = _EXTRA[name]
         rows, cols = self.size
-        raw = np.empty((rows, cols, components), dtype=dtype)
+        raw = np.zeros((rows, cols, components), dtype=dtype)
         location = 1 + list(self.extras).index(name)
-        self.fbo.read_into(raw, components=components, attachment=location, dtype=dtype)
+        gl.read_rect(self.fbo, location, box, raw, components, dtype)
         raw = raw[::-1]  # GL's first row is the bottom, ours the top
         if name == "object_id":
             return raw[:, :, 0] - 1
@@ -292,6 +317,68 @@ class _Target:
         if self.resolved is not None:
             self.read_fbo.release()
             self.resolved.release()
+
+
+# Per-item costs in nanoseconds (scripts/measure_costs.py): a triangle's transform and
+# set-up, a shaded Phong fragment (plus each light), a Gouraud/flat fragment and a
+# depth-only fragment. Only their ratios matter to the depth pre-pass decision.
+COSTS = {
+    "llvmpipe": {  # Mesa 22.3 llvmpipe, 2 loaded cores, 600 x 600
+        "triangle": 2500.0,
+        "fragment": 42.0,
+        "fragment_light": 40.0,
+        "fragment_gouraud": 5.0,
+        "depth_fragment": 13.0,
+    },
+}
+COSTS["default"] = COSTS["llvmpipe"]  # no GPU measured yet: scripts/gpu_check.py prints one
+
+
+def costs_for(gl_renderer: str) -> dict[str, float]:
+    """The cost table of a GL_RENDERER string (llvmpipe's, else the default)."""
+    return COSTS["llvmpipe" if "llvmpipe" in gl_renderer else "default"]
+
+
+def _fill_outside(
+    raw: np.ndarray,
+    value: np.ndarray,
+    box: tuple[int, int, int, int],
+    within: tuple[int, int, int, int],
+) -> None:
+    """Set raw (rows, cols, k), C-contiguous in GL's row order, to ``value`` (k,) on the
+    rectangle ``within`` minus the rectangle ``box`` (both x, y, w, h): at most four
+    strips, each row a contiguous copy of one repeated pattern (10x numpy's (k,)
+    broadcast)."""
+    rows, cols, k = raw.shape
+    flat = raw.reshape(rows, cols * k)
+    pattern = np.tile(value.astype(raw.dtype), cols)
+
+    def fill(r0: int, r1: int, c0: int, c1: int) -> None:
+        if r1 > r0 and c1 > c0:
+            flat[r0:r1, c0 * k : c1 * k] = pattern[: (c1 - c0) * k]
+
+    x, y, w, h = box
+    wx, wy, ww, wh = within
+    wx1, wy1 = wx + ww, wy + wh
+    if w <= 0 or h <= 0:
+        fill(wy, wy1, wx, wx1)
+        return
+    x1, y1 = x + w, y + h
+    fill(wy, min(y, wy1), wx, wx1)  # below the box
+    fill(max(y1, wy), wy1, wx, wx1)  # above
+    r0, r1 = max(y, wy), min(y1, wy1)
+    fill(r0, r1, wx, min(x, wx1))  # left
+    fill(r0, r1, max(x1, wx), wx1)  # right
+
+
+def _union(a: tuple[int, int, int, int], b: tuple[int, int, int, int]) -> tuple[int, int, int, int]:
+    """The least rectangle (x, y, w, h) holding both (an empty one holds nothing)."""
+    boxes = [r for r in (a, b) if r[2] > 0 and r[3] > 0]
+    if not boxes:
+        return 0, 0, 0, 0
+    x0, y0 = min(r[0] for r in boxes), min(r[1] for r in boxes)
+    x1, y1 = max(r[0] + r[2] for r in boxes), max(r[1] + r[3] for r in boxes)
+    return x0, y0, x1 - x0, y1 - y0
 
 
 def _owner(view: np.ndarray, scene: Scene, components: int, dtype: type) -> np.ndarray:
@@ -359,6 +446,12 @@ class Renderer:
             self.gl.glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE)
         info = self.ctx.info
         self.max_size = int(min(info["GL_MAX_RENDERBUFFER_SIZE"], *info["GL_MAX_VIEWPORT_DIMS"]))
+        # the last box read into each out= array; the last frame's fragments per scene
+        self._boxes: dict[
+            int, tuple[weakref.ref[np.ndarray], tuple[int, int, int, int], bytes]
+        ] = {}
+        self._queries: dict[tuple[Any, ...], tuple[moderngl.Query, bool]] = {}
+        self.costs = costs_for(str(info["GL_RENDERER"]))
 
     def make_current(self) -> None:
         """Make this renderer's context current on the calling thread.
@@ -466,6 +559,7 @@ class Renderer:
         """Free every GL object and the context."""
         self.forget()
         self._release_targets()
+        self._queries.clear()
         self.programs.release()
         for program in self._estimators.values():
             program.release()
@@ -525,7 +619,8 @@ class Renderer:
         out : Image, optional
             An Image this renderer returned before, of the same size, to render into: its
             colour, depth and mask arrays are overwritten, not allocated anew (for loops
-            of frames); extra outputs are new arrays.
+            of frames); extra outputs are new arrays. Outside the frame's box only what
+            the previous frame's box held is refilled with the background.
         model : ShadingModel, optional
             The user's GLSL lighting in place of glshade's.
 
@@ -548,23 +643,29 @@ class Renderer:
         if opts.outputs and opts.samples > 1:
             # never a blend: the extras come from a one-sample pass (the pixel centre)
             one = dataclasses.replace(opts, samples=1)
-            target = self._draw(scene, one, "f4", model)
-            extras = {name: target.read_extra(name) for name in sorted(one.outputs)}
+            target, box, _ = self._draw(scene, one, "f4", model)
+            extras = {name: target.read_extra(name, self.gl, box) for name in sorted(one.outputs)}
             opts = dataclasses.replace(opts, outputs=frozenset())
-        target = self._draw(scene, opts, "f4", model)
-        extras.update({name: target.read_extra(name) for name in sorted(opts.outputs)})
-        top_down = self._read(target, 4, np.float32, into)
+        target, box, chosen = self._draw(scene, opts, "f4", model)
+        extras.update(
+            {name: target.read_extra(name, self.gl, box) for name in sorted(opts.outputs)}
+        )
+        background = np.append(scene.bC.astype(np.float32), np.float32(0.0))  # alpha: depth
+        top_down, (x, y, w, h) = self._read(target, 4, np.float32, background, box, into)
         depth = top_down[:, :, 3]
+        mask = np.zeros(depth.shape, dtype=bool) if out is None else out.mask
+        rows = slice(len(depth) - y - h, len(depth) - y)  # the rows read or refilled
+        np.greater(depth[rows, x : x + w], 0.0, out=mask[rows, x : x + w])
         info = {
             "backend": self.backend,
             "options": requested,
             "objects": len(scene.items),
+            **chosen,
             "seconds": time.perf_counter() - t0,
         }
         if self._last_split is not None:
             info["split"] = self._last_split
         if out is not None:
-            np.greater(depth, 0.0, out=out.mask)
             out.info.clear()
             out.info.update(info)
             for name in ("object_id", "normals"):
@@ -572,7 +673,7 @@ class Renderer:
             return out
         return Image(
             color=top_down[:, :, :3],
-            mask=depth > 0.0,
+            mask=mask,
             depth=depth,
             info=info,
             object_id=extras.get("object_id"),
@@ -595,7 +696,9 @@ class Renderer:
         if opts.outputs:
             raise ValueError("outputs: render_uint8 returns colour only; use render()")
         into = None if out is None else _owner(out, scene, 3, np.uint8)
-        return self._read(self._draw(scene, opts, "f1"), 3, np.uint8, into)
+        target, box, _ = self._draw(scene, opts, "f1")
+        background = to_uint8(scene.bC.astype(np.float32))
+        return self._read(target, 3, np.uint8, background, box, into)[0]
 
     def _begin(
         self, scene: Scene, options: RenderOptions | None, kwargs: dict[str, Any]
@@ -609,39 +712,72 @@ class Renderer:
         return opts
 
     def _read(
-        self, target: _Target, components: int, dtype: type, into: np.ndarray | None = None
-    ) -> np.ndarray:
-        """Read the target back, row 0 at the top: the one place the image is flipped."""
+        self,
+        target: _Target,
+        components: int,
+        dtype: type,
+        background: np.ndarray,
+        box: tuple[int, int, int, int],
+        into: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, tuple[int, int, int, int]]:
+        """Read the window rectangle ``box`` back and fill the rest of the image with
+        ``background`` on the CPU (for ``into``, only where its last box was), row 0 at
+        the top: the one place the image is flipped. Also returns the rectangle (x, y, w,
+        h, GL window pixels) holding all that changed: the box and what was refilled."""
         rows, cols = target.size
         raw: np.ndarray = np.empty((rows, cols, components), dtype=dtype) if into is None else into
-        target.read_fbo.read_into(
-            raw, components=components, alignment=1, dtype="f4" if dtype is np.float32 else "f1"
+        # what is not background any more: the last box read into this array, unless the
+        # background itself changed (or this array is new to us): then all of it
+        stale = (0, 0, cols, rows)
+        previous = self._boxes.pop(id(raw), None)
+        if previous is not None and previous[0]() is raw and previous[2] == background.tobytes():
+            stale = previous[1]
+        _fill_outside(raw, background, box, stale)
+        self.gl.read_rect(
+            target.read_fbo, 0, box, raw, components, "f4" if dtype is np.float32 else "f1"
         )
+        if into is not None:
+            self._boxes = {k: v for k, v in self._boxes.items() if v[0]() is not None}
+            self._boxes[id(raw)] = (weakref.ref(raw), box, background.tobytes())
         error = self.ctx.error
         if error != "GL_NO_ERROR":
             raise RuntimeError(f"OpenGL error after rendering: {error}")
-        return raw[::-1]  # GL's first row is the bottom, ours the top
+        return raw[::-1], _union(box, stale)  # GL's first row is the bottom, ours the top
 
-    def _draw(self, scene: Scene, opts: RenderOptions, dtype: str, model: Any = None) -> _Target:
+    def _draw(
+        self, scene: Scene, opts: RenderOptions, dtype: str, model: Any = None
+    ) -> tuple[_Target, tuple[int, int, int, int], dict[str, Any]]:
+        """Clear and draw the frame's box; returns the target, the box (x, y, w, h in GL
+        window pixels) and what was chosen (for Image.info)."""
         camera = scene.camera
         outputs = tuple(name for name in OUTPUTS if name in opts.outputs)
         target = self._framebuffer(camera.rows, camera.cols, dtype, opts.samples, outputs)
         frame = prepare_frame(scene, opts, self.reversed_z)
         self._last_split = None
+        box = screen_box(scene, frame)
+        x, y, w, h = box
+        chosen: dict[str, Any] = {
+            "box": (camera.rows - y - h, x, h, w),  # row, col, rows, cols (top-left origin)
+            "culled": sum(item.cull != 0 for item in frame.items),
+            "depth_prepass": False,
+        }
         buffers = [self._buffers(item.mesh, item.material) for item in frame.items]
         self._evict(len(buffers))
         written: set[int] = set()  # programs holding this frame's scene-wide uniforms
         # each item's shading per face: one for all, or the error budget's split (read
         # back before the clear, which its readback would otherwise wait for)
         split: list[np.ndarray | None] = [None] * len(buffers)
-        if opts.max_error is not None and frame.items:
+        if opts.max_error is not None and frame.items and w and h:
             split = self._split(scene, frame, opts, buffers, written)
-        target.clear(scene.bC)
-        if not frame.items:
+        target.clear(scene.bC, box)
+        if not frame.items or w == 0 or h == 0:
             target.resolve()
-            return target
+            return target, box, chosen
         kind = layout_kind(opts)
         painter = opts.visibility == "painter"
+        key = (camera.rows, camera.cols, tuple((id(i.mesh), i.cull) for i in frame.items))
+        prepass = not painter and self._choose_prepass(scene, opts, frame, box, key)
+        chosen["depth_prepass"] = prepass
         shadings = ("gouraud", "phong") if opts.max_error is not None else (opts.shading,)
         draws: dict[tuple[int, int], tuple[DrawItem, moderngl.Program, Any]] = {}
         faces_of: dict[tuple[int, int], np.ndarray | None] = {}
@@ -657,10 +793,13 @@ class Renderer:
                 # objects may share a mesh (and its buffers): dynamic index buffers are the
                 # item's own
                 role = f"{shading}#{n}" if (painter or faces is not None) else None
-                vao = buffers[n].vertex_array(item.mesh, kind, program, role, item.material)
+                reverse = prepass and role is None
+                vao = buffers[n].vertex_array(
+                    item.mesh, kind, program, role, item.material, reverse
+                )
                 if role is not None and not painter:
-                    assert faces is not None
-                    buffers[n].write_faces(item.mesh, kind, role, faces)
+                    assert faces is not None  # the pre-pass shades them in reverse order
+                    buffers[n].write_faces(item.mesh, kind, role, faces[::-1] if prepass else faces)
                 draws[n, k] = (item, program, vao)
                 faces_of[n, k] = faces
         if painter:
@@ -668,15 +807,28 @@ class Renderer:
         else:
             self.ctx.enable(moderngl.DEPTH_TEST)
             self.ctx.depth_func = ">" if self.reversed_z else "<"
-        self.ctx.disable(moderngl.CULL_FACE)
         if not painter:
-            for nk, (item, program, vao) in draws.items():
-                faces = faces_of[nk]
-                count = len(item.mesh.faces) if faces is None else len(faces)
-                if count:
-                    self._set_uniforms(program, frame, item, written)
-                    self._bind_textures(item.material)
-                    vao.render(moderngl.TRIANGLES, vertices=3 * count)
+            query, _ = self._queries.pop(key, (None, False))
+            if query is None and len(self._queries) >= QUERIES_KEPT:
+                query = self._queries.pop(next(iter(self._queries)))[0]  # moderngl frees none
+            if query is None:
+                query = self.ctx.query(samples=True)
+            order = list(draws)
+            if prepass:  # depth only, then shade where the depth is the stored one, all in
+                # reverse order (draws and their faces), so a tie goes to the earlier face
+                order.reverse()
+                self.gl.glColorMask(0, 0, 0, 0)
+                with query:
+                    self._draw_items(order, draws, faces_of, frame, written)
+                self.gl.glColorMask(1, 1, 1, 1)
+                self.gl.glDepthMask(0)
+                self.ctx.depth_func = "=="
+                self._draw_items(order, draws, faces_of, frame, written)
+                self.gl.glDepthMask(1)
+            else:
+                with query:
+                    self._draw_items(order, draws, faces_of, frame, written)
+            self._queries[key] = (query, True)  # read next frame: it has long finished
         else:
             # the painter's order runs over all objects' triangles together: each draw's
             # index buffer holds its faces in that order, drawn in runs of one draw
@@ -697,12 +849,70 @@ class Renderer:
             for run, a, b in painter_runs(draw_of):
                 n, k = divmod(run, len(shadings))
                 item, program, vao = draws[n, k]
+                self._cull(item)
                 self._set_uniforms(program, frame, item, written)
                 self._bind_textures(item.material)
                 vao.render(moderngl.TRIANGLES, vertices=3 * (b - a), first=3 * start[n, k])
                 start[n, k] += b - a
+        self.ctx.disable(moderngl.CULL_FACE)
         target.resolve()
-        return target
+        return target, box, chosen
+
+    def _draw_items(
+        self,
+        order: list[tuple[int, int]],
+        draws: dict[tuple[int, int], tuple[DrawItem, moderngl.Program, Any]],
+        faces_of: dict[tuple[int, int], np.ndarray | None],
+        frame: Frame,
+        written: set[int],
+    ) -> None:
+        """Draw ``draws`` in ``order``, culling the faces each DrawItem says may go."""
+        for nk in order:
+            item, program, vao = draws[nk]
+            faces = faces_of[nk]
+            count = len(item.mesh.faces) if faces is None else len(faces)
+            if count:
+                self._cull(item)
+                self._set_uniforms(program, frame, item, written)
+                self._bind_textures(item.material)
+                vao.render(moderngl.TRIANGLES, vertices=3 * count)
+
+    def _cull(self, item: DrawItem) -> None:
+        """Cull the faces the item says may go (prepare.cull_sign), or none."""
+        if item.cull:
+            self.ctx.enable(moderngl.CULL_FACE)
+            self.ctx.cull_face = "back" if item.cull > 0 else "front"
+        else:
+            self.ctx.disable(moderngl.CULL_FACE)
+
+    def _choose_prepass(
+        self,
+        scene: Scene,
+        opts: RenderOptions,
+        frame: Frame,
+        box: tuple[int, int, int, int],
+        key: tuple[Any, ...],
+    ) -> bool:
+        """The depth pre-pass where the cost model says it pays (COSTS): it saves shading
+        the fragments that pass the depth test but are later overdrawn, and costs a
+        second transform and rasterisation of every triangle plus a depth-only fragment
+        for each of those fragments. Fragments: the last frame of the same objects and
+        size (an occlusion query); covered pixels: at most the box."""
+        if opts.depth_prepass != "auto":
+            return opts.depth_prepass == "on"
+        query, done = self._queries.get(key, (None, False))
+        if query is None or not done:
+            return False
+        fragments = query.samples
+        covered = min(fragments, box[2] * box[3])
+        costs = self.costs
+        shade = costs["fragment"] + costs["fragment_light"] * len(scene.lights)
+        if opts.shading != "phong":
+            shade = costs["fragment_gouraud"]
+        triangles = sum(len(item.mesh.faces) for item in frame.items)
+        saved = (fragments - covered) * shade * opts.samples
+        spent = triangles * costs["triangle"] + fragments * costs["depth_fragment"] * opts.samples
+        return bool(saved > spent)
 
     def _split(
         self,

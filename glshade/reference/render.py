@@ -84,6 +84,19 @@ def _resolve(
     return covered, best_tri[covered], best_b[covered]
 
 
+def _facing_kept(frame: Frame, owner: np.ndarray, pos: np.ndarray, rows: int, cols: int):
+    """(S,) bool: the sub-triangles their item's culling keeps (DrawItem.cull: +1 drops
+    those wound clockwise in GL's y-up window, -1 the counter-clockwise ones), from the
+    snapped window corners the rasteriser uses."""
+    cull = np.array([item.cull for item in frame.items])[owner]
+    if not np.any(cull):
+        return np.ones(len(owner), dtype=bool)
+    X, Y, *_ = _window(pos, rows, cols)
+    area = (X[:, 1] - X[:, 0]) * (Y[:, 2] - Y[:, 0]) - (X[:, 2] - X[:, 0]) * (Y[:, 1] - Y[:, 0])
+    ccw = area < 0  # rows down: clockwise here is counter-clockwise in GL's window
+    return (cull == 0) | ((cull > 0) & ccw) | ((cull < 0) & ~ccw)
+
+
 def _weights(
     b: np.ndarray, w_sub: np.ndarray, bary: np.ndarray, w_src: np.ndarray, screen: bool
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -216,6 +229,8 @@ def render_reference(
         rank_of_face[order] = np.arange(len(owner))
     else:
         rank_of_face = np.arange(len(owner))  # draw order: object by object
+    keep = _facing_kept(frame, owner[src], pos, rows, cols)
+    src, pos, bary = src[keep], pos[keep], bary[keep]
     pixel, sub, b = _resolve(scene, opts, pos, rank_of_face[src])
     if len(pixel) == 0:
         return _image(color, depth, rows, cols, info, extras)

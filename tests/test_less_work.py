@@ -1,0 +1,226 @@
+"""Less work than the bare draw, the same image: back-face culling only where it is exact,
+the depth pre-pass, and the covered box alone cleared and read back (bit for bit the full
+readback)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import glshade
+from glshade.demo import default_lights, framing_camera, icosphere
+from glshade.gl import renderer as gl_renderer
+from glshade.prepare import closed_orientation, cull_sign, winding_number
+from glshade.reference.render import ambiguous_pixels
+from glshade.testing import assert_parity
+
+from .corpus import corpus
+
+SCENES = corpus()
+
+
+def sphere_scene(faces=None, rows=40, cols=48, **camera_kw) -> glshade.Scene:
+    v, f = icosphere(3)
+    mesh = glshade.Mesh(v, f if faces is None else faces(f), glshade.Material(ks=0.3))
+    camera = framing_camera(mesh, rows, cols, **camera_kw)
+    return glshade.Scene(mesh=mesh, camera=camera, lights=default_lights(camera, mesh))
+
+
+def inside_scene(faces=None) -> glshade.Scene:
+    """A camera at the centre of a closed sphere, looking at its inside."""
+    v, f = icosphere(3)
+    mesh = glshade.Mesh(v, f if faces is None else faces(f))
+    camera = glshade.Camera.look_at([0.0, 0.1, 0.0], [1.0, 0.3, 0.2], [0, 0, 1], 1.0, 1, 1, 40, 48)
+    return glshade.Scene(mesh=mesh, camera=camera, lights=[glshade.PointLight([0.0, 0.0, 0.2])])
+
+
+def test_closedness_and_orientation_are_decided_per_mesh():
+    v, f = icosphere(2)
+    assert closed_orientation(glshade.Mesh(v, f)) == 1
+    assert closed_orientation(glshade.Mesh(v, f[:, ::-1])) == -1
+    assert closed_orientation(glshade.Mesh(v, f[1:])) == 0  # a hole
+    flipped = f.copy()
+    flipped[::2] = flipped[::2, ::-1]
+    assert closed_orientation(glshade.Mesh(v, flipped)) == 0  # inconsistent winding
+    # two closed parts, one inside out: not one orientation
+    both = np.concatenate([f, f[:, ::-1] + len(v)])
+    assert closed_orientation(glshade.Mesh(np.concatenate([v, v + 3.0]), both)) == 0
+    assert closed_orientation(glshade.Mesh(np.concatenate([v, v + 3.0]), both[: len(f)])) == 1
+    mesh = glshade.Mesh(v, f)
+    assert winding_number(mesh, [0.1, 0.0, 0.2]) == pytest.approx(1.0)
+    assert winding_number(mesh, [0.0, 1.5, 0.0]) == pytest.approx(0.0, abs=1e-9)
+
+
+def test_the_seed_duck_is_closed_and_culled(renderer, duck):
+    assert closed_orientation(duck.mesh) == 1
+    small = duck.replace(camera=duck.camera.with_resolution(300, 300))
+    assert renderer.render(small).info["culled"] == 1
+    assert renderer.render(small, preset="seed").info["culled"] == 0  # painter: never
+
+
+def test_a_camera_inside_a_closed_mesh_renders_its_inside(renderer):
+    scene = inside_scene()
+    assert cull_sign(scene.items[0], scene.camera.position, glshade.RenderOptions()) == 0
+    image = renderer.render(scene)
+    assert image.info["culled"] == 0 and image.mask.all()
+    assert_parity(scene, renderer=renderer)
+    # what culling would have done: nothing left to see
+    assert not renderer.render(scene, cull="back").mask.any()
+
+
+@pytest.mark.parametrize(
+    "faces",
+    [
+        lambda f: f[np.abs(np.arange(len(f)) - len(f) // 2) > 40],  # open: a hole
+        lambda f: np.where((np.arange(len(f)) % 3 == 0)[:, None], f[:, ::-1], f),  # mixed
+    ],
+    ids=["open", "inconsistent"],
+)
+def test_an_open_or_inconsistently_wound_mesh_is_never_culled(renderer, faces):
+    for scene in (sphere_scene(faces), inside_scene(faces)):
+        assert cull_sign(scene.items[0], scene.camera.position, glshade.RenderOptions()) == 0
+        auto = renderer.render(scene)
+        none = renderer.render(scene, cull="none")
+        back = renderer.render(scene, cull="back")
+        assert auto.info["culled"] == 0
+        assert np.array_equal(auto.color, none.color) and np.array_equal(auto.mask, none.mask)
+        assert not np.array_equal(back.color, none.color)  # culling would change the image
+        assert_parity(scene, renderer=renderer)
+
+
+@pytest.mark.parametrize("mirror", [False, True])
+def test_culling_a_closed_mesh_from_outside_changes_no_pixel(renderer, mirror):
+    v, f = icosphere(3)
+    mesh = glshade.Mesh(v, f, glshade.Material(ks=0.3))
+    pose = np.diag([-1.0, 1.0, 1.0, 1.0]) if mirror else np.eye(4)  # det < 0 mirrors
+    obj = glshade.Object(mesh, pose=pose, allow_scale=mirror)
+    camera = framing_camera(mesh, 60, 72, direction=np.array([0.4, -1.0, 0.3]))
+    scene = glshade.Scene(objects=[obj], camera=camera, lights=default_lights(camera, mesh))
+    assert cull_sign(obj, camera.position, glshade.RenderOptions()) == (-1 if mirror else 1)
+    culled, none = renderer.render(scene), renderer.render(scene, cull="none")
+    assert culled.info["culled"] == 1 and none.info["culled"] == 0
+    steady = ~ambiguous_pixels(scene)
+    assert np.array_equal(culled.mask, none.mask)
+    assert np.abs(culled.color - none.color)[steady].max() == 0.0
+    # the wrong side culled: the sphere's far half shows, lit from behind
+    wrong = renderer.render(scene, cull="back") if mirror else None
+    if wrong is not None:
+        assert np.array_equal(wrong.color, culled.color)  # 'back' mirrors with the pose
+    assert_parity(scene, renderer=renderer)
+
+
+@pytest.mark.parametrize("name", list(SCENES))
+def test_parity_with_culling_and_the_prepass_on(renderer, name):
+    scene = SCENES[name]
+    for shading in ("flat", "gouraud", "phong"):
+        c = assert_parity(scene, renderer=renderer, shading=shading, depth_prepass="on")
+        assert c.coverage_mismatch == 0
+        on = renderer.render(scene, shading=shading, depth_prepass="on")
+        off = renderer.render(scene, shading=shading, depth_prepass="off")
+        assert on.info["depth_prepass"] and not off.info["depth_prepass"]
+        # ties go to the earlier triangle either way: the shading pass draws in reverse
+        assert np.array_equal(on.color, off.color) and np.array_equal(on.depth, off.depth)
+
+
+def layers(n: int, size: int = 64) -> glshade.Scene:
+    """``n`` squares filling the image, listed far to near: every layer is overdrawn."""
+    v, f = [], []
+    for k in reversed(range(n)):
+        b = len(v)
+        v += [[-1.2, -1.2, -0.1 * k], [1.2, -1.2, -0.1 * k], [1.2, 1.2, -0.1 * k]]
+        v += [[-1.2, 1.2, -0.1 * k]]
+        f += [[b, b + 1, b + 2], [b, b + 2, b + 3]]
+    camera = glshade.Camera.look_at([0, 0, 3], [0, 0, 0], [0, 1, 0], 1.0, 0.5, 0.5, size, size)
+    mesh = glshade.Mesh(np.array(v, float), np.array(f))
+    return glshade.Scene(mesh=mesh, camera=camera, lights=[glshade.PointLight([0, 0.5, 2])])
+
+
+def test_the_cost_model_takes_the_prepass_where_overdraw_is_high(renderer, duck):
+    deep = layers(12)
+    first = renderer.render(deep)
+    assert not first.info["depth_prepass"]  # nothing measured yet
+    second = renderer.render(deep)
+    assert second.info["depth_prepass"]  # 12 layers: 11 of 12 fragments overdrawn
+    assert np.array_equal(first.color, second.color)
+    small = duck.replace(camera=duck.camera.with_resolution(300, 300))
+    for _ in range(2):  # culled, the duck's fragments barely outnumber its box
+        assert not renderer.render(small).info["depth_prepass"]
+    single = layers(1)
+    for _ in range(2):
+        assert not renderer.render(single).info["depth_prepass"]
+
+
+def full_readback(monkeypatch):
+    """Make the renderer clear and read the whole image, as before the box."""
+    monkeypatch.setattr(
+        gl_renderer, "screen_box", lambda scene, frame: (0, 0, scene.camera.cols, scene.camera.rows)
+    )
+
+
+def moved(scene: glshade.Scene, shift) -> glshade.Scene:
+    obj = scene.items[0]
+    pose = np.eye(4)
+    pose[:3, 3] = shift
+    return scene.replace(objects=[glshade.Object(obj.mesh, pose=pose)])
+
+
+@pytest.mark.parametrize("samples", [1, 4])
+def test_the_box_readback_is_the_full_readback_bit_for_bit(renderer, monkeypatch, samples):
+    base = sphere_scene(rows=50, cols=70)
+    scenes = [base, moved(base, [0.9, 0.0, 0.4]), moved(base, [-0.5, 0.3, 0.0])]
+    scenes.append(moved(base, [40.0, 0.0, 0.0]))  # out of view: an empty box
+    scenes.append(base.replace(bC=(0.25, 0.5, 0.7)))  # a background 8 bits cannot hold
+    outputs = ("object_id", "normals")
+    kw = dict(outputs=outputs, samples=samples)
+
+    def frames():
+        fresh = [renderer.render(s, **kw) for s in scenes]
+        held = renderer.render(scenes[0], **kw)
+        series = []  # out= frames one after the other: each refills only the last box
+        for s in scenes + scenes[::-1]:
+            image = renderer.render(s, out=held, **kw)
+            series.append([image.color.copy(), image.depth.copy(), image.mask.copy()])
+            series[-1] += [image.object_id, image.normals]
+        eight = [[renderer.render_uint8(s, samples=samples)] for s in scenes]
+        u_held = renderer.render_uint8(scenes[0], samples=samples)
+        eight += [[renderer.render_uint8(s, out=u_held, samples=samples).copy()] for s in scenes]
+        return fresh, series, eight
+
+    boxed = frames()
+    boxes = [i.info["box"] for i in boxed[0]]
+    assert boxes[0][2] * boxes[0][3] < 0.6 * 50 * 70 and boxes[3][2] == 0
+    full_readback(monkeypatch)
+    full = frames()
+    assert full[0][0].info["box"] == (0, 0, 50, 70)
+    for a, b in zip(boxed[0], full[0], strict=True):
+        for name in ("color", "mask", "depth", "object_id", "normals"):
+            assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    for group in (1, 2):
+        for arrays, want in zip(boxed[group], full[group], strict=True):
+            for x, y in zip(arrays, want, strict=True):
+                assert np.array_equal(x, y)
+    assert boxed[0][0].mask.any() and not boxed[0][3].mask.any()
+    empty = ~boxed[0][4].mask  # the 8-bit background is the float one, rounded
+    assert np.array_equal(boxed[2][4][0][empty], boxed[0][4].to_uint8()[empty])
+
+
+def test_the_box_falls_back_to_the_whole_image_through_the_near_plane(renderer):
+    scene = SCENES["near_plane"]
+    image = renderer.render(scene)
+    assert image.info["box"] == (0, 0, scene.camera.rows, scene.camera.cols)
+
+
+def test_the_prepass_gives_ties_to_the_earlier_triangle(renderer):
+    # two objects on the same plane, the same vertices: every depth ties, the first wins
+    v, f = icosphere(2)
+    mesh = glshade.Mesh(v, f)
+    red, blue = glshade.Material(kd=(0.8, 0.1, 0.1)), glshade.Material(kd=(0.1, 0.1, 0.8))
+    camera = framing_camera(mesh, 40, 48)
+    objects = [glshade.Object(mesh, material=red), glshade.Object(mesh, material=blue)]
+    scene = glshade.Scene(objects=objects, camera=camera, lights=default_lights(camera, mesh))
+    for cull in ("auto", "none"):
+        off = renderer.render(scene, depth_prepass="off", cull=cull, outputs="object_id")
+        on = renderer.render(scene, depth_prepass="on", cull=cull, outputs="object_id")
+        assert set(np.unique(off.object_id)) == {-1, 0}
+        assert np.array_equal(on.object_id, off.object_id)
+        assert np.array_equal(on.color, off.color)
