@@ -74,7 +74,7 @@ def floor_fn(renderer: glshade.Renderer, scene: glshade.Scene, opts: glshade.Ren
     whole = (0, 0, scene.camera.cols, scene.camera.rows)
     buffers = renderer._buffers(scene.mesh)
     program = renderer.program_for(scene, opts)
-    vao = buffers.vertex_array(scene.mesh, "indexed", program, False)
+    vao = buffers.vertex_array(scene.mesh, "indexed", program)  # the mesh's own faces
     rows, cols = target.size
     raw = np.empty((rows, cols, 4), np.float32)
     ctx = renderer.ctx

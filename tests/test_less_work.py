@@ -224,3 +224,12 @@ def test_the_prepass_gives_ties_to_the_earlier_triangle(renderer):
         assert set(np.unique(off.object_id)) == {-1, 0}
         assert np.array_equal(on.object_id, off.object_id)
         assert np.array_equal(on.color, off.color)
+
+
+def test_the_prepass_with_the_error_budget_split(renderer, duck):
+    small = duck.replace(camera=duck.camera.with_resolution(200, 200))
+    off = renderer.render(small, max_error=1 / 255, depth_prepass="off")
+    on = renderer.render(small, max_error=1 / 255, depth_prepass="on")
+    assert 0 < on.info["split"]["triangles_phong"] < len(duck.mesh.faces)
+    assert on.info["depth_prepass"] and on.info["culled"] == 1
+    assert np.array_equal(on.color, off.color) and np.array_equal(on.depth, off.depth)
