@@ -775,7 +775,13 @@ class Renderer:
             return target, box, chosen
         kind = layout_kind(opts)
         painter = opts.visibility == "painter"
-        key = (camera.rows, camera.cols, tuple((id(i.mesh), i.cull) for i in frame.items))
+        # the same objects, size and samples: the last such frame's fragments are comparable
+        key = (
+            camera.rows,
+            camera.cols,
+            opts.samples,
+            tuple((id(i.mesh), i.cull) for i in frame.items),
+        )
         prepass = not painter and self._choose_prepass(scene, opts, frame, box, key)
         chosen["depth_prepass"] = prepass
         shadings = ("gouraud", "phong") if opts.max_error is not None else (opts.shading,)
@@ -897,20 +903,20 @@ class Renderer:
         the fragments that pass the depth test but are later overdrawn, and costs a
         second transform and rasterisation of every triangle plus a depth-only fragment
         for each of those fragments. Fragments: the last frame of the same objects and
-        size (an occlusion query); covered pixels: at most the box."""
+        size and samples (an occlusion query); covered pixels: at most the box."""
         if opts.depth_prepass != "auto":
             return opts.depth_prepass == "on"
         query, done = self._queries.get(key, (None, False))
         if query is None or not done:
             return False
-        fragments = query.samples
+        fragments = query.samples / opts.samples  # samples passed: per sample under MSAA
         covered = min(fragments, box[2] * box[3])
         costs = self.costs
         shade = costs["fragment"] + costs["fragment_light"] * len(scene.lights)
         if opts.shading != "phong":
             shade = costs["fragment_gouraud"]
         triangles = sum(len(item.mesh.faces) for item in frame.items)
-        saved = (fragments - covered) * shade * opts.samples
+        saved = (fragments - covered) * shade  # shaded once per pixel, not per sample
         spent = triangles * costs["triangle"] + fragments * costs["depth_fragment"] * opts.samples
         return bool(saved > spent)
 
