@@ -211,6 +211,10 @@ def main() -> None:
                 fns["before"] = switch(lambda s=b, o=b_opts: old.render(s, o))
                 fns["bx4"] = switch(lambda s=b, o=b_opts4: old.render(s, o))
                 fns["b8"] = switch(lambda s=b, o=b_opts: old.render_uint8(s, o))
+                # each old frame right after its new one: neighbours alike
+                pairs = ("gl", "before"), ("x4", "bx4"), ("u8", "b8")
+                ahead = [k for pair in pairs for k in pair]
+                fns = {k: fns[k] for k in [*ahead, *(k for k in fns if k not in ahead)]}
             t = interleaved(fns, args.repeats)
             ref = (
                 float("nan")
