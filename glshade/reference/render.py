@@ -84,7 +84,9 @@ def _resolve(
     return covered, best_tri[covered], best_b[covered]
 
 
-def _facing_kept(frame: Frame, owner: np.ndarray, pos: np.ndarray, rows: int, cols: int):
+def _facing_kept(
+    frame: Frame, owner: np.ndarray, pos: np.ndarray, rows: int, cols: int
+) -> np.ndarray:
     """(S,) bool: the sub-triangles their item's culling keeps (DrawItem.cull: +1 drops
     those wound clockwise in GL's y-up window, -1 the counter-clockwise ones), from the
     snapped window corners the rasteriser uses."""
