@@ -323,12 +323,12 @@ class _Target:
 # set-up, a shaded Phong fragment (plus each light), a Gouraud/flat fragment and a
 # depth-only fragment. Only their ratios matter to the depth pre-pass decision.
 COSTS = {
-    "llvmpipe": {  # Mesa 22.3 llvmpipe, 2 loaded cores, 600 x 600
-        "triangle": 2500.0,
-        "fragment": 42.0,
-        "fragment_light": 40.0,
-        "fragment_gouraud": 5.0,
-        "depth_fragment": 13.0,
+    "llvmpipe": {  # Mesa 22.3 llvmpipe, 2 cores (lightly loaded), 600 x 600
+        "triangle": 310.0,
+        "fragment": 24.0,
+        "fragment_light": 10.0,
+        "fragment_gouraud": 1.0,
+        "depth_fragment": 4.6,
     },
 }
 COSTS["default"] = COSTS["llvmpipe"]  # no GPU measured yet: scripts/gpu_check.py prints one
