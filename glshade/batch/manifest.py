@@ -120,6 +120,8 @@ class JobSpec:
     reflection: str | None = None
     samples: int | None = None
     max_error: float | None = None
+    cull: str | None = None
+    depth_prepass: str | None = None
 
 
 NOT_OPTIONS = ("outputs",)  # extra per-pixel results: no batch format writes them yet
