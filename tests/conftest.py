@@ -7,15 +7,19 @@ import os
 from pathlib import Path
 
 import pytest
-from hypothesis import Phase, settings
 
 import glshade
 
 REPO = Path(__file__).resolve().parent.parent
 
-# scripts/mutants.py runs the tests with --hypothesis-profile=mutants: a failing example
-# is enough to kill a mutant, so no time is spent shrinking it
-settings.register_profile("mutants", phases=[Phase.explicit, Phase.reuse, Phase.generate])
+try:  # the test extra has hypothesis; CI also runs some tests against the bare wheel
+    from hypothesis import Phase, settings
+except ImportError:
+    pass
+else:
+    # scripts/mutants.py runs the tests with --hypothesis-profile=mutants: a failing
+    # example is enough to kill a mutant, so no time is spent shrinking it
+    settings.register_profile("mutants", phases=[Phase.explicit, Phase.reuse, Phase.generate])
 
 
 def shared_dir() -> Path | None:
