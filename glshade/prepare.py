@@ -380,16 +380,24 @@ BOX_PAD = 2  # pixels added around a projected box: float32 on the GPU and the s
 _HULLS: weakref.WeakKeyDictionary[Mesh, np.ndarray] = weakref.WeakKeyDictionary()
 
 
+HULL_FROM = 20_000  # vertices: fewer are projected as they are (no hull, no scipy import)
+
+
 def hull_points(mesh: Mesh) -> np.ndarray:
-    """(H, 3) the vertices of the mesh's convex hull (its box corners where the hull is
-    degenerate): projected, they bound every pixel the mesh can cover. Cached per mesh."""
+    """(H, 3) points whose projection bounds every pixel the mesh can cover: the vertices
+    themselves for a mesh of fewer than HULL_FROM (projecting them costs less than
+    importing scipy at the first frame), else the vertices of its convex hull (its box
+    corners where the hull is degenerate). Cached per mesh."""
     hull = _HULLS.get(mesh)
     if hull is None:
+        v = mesh.vertices
+        if len(v) < HULL_FROM:
+            _HULLS[mesh] = v
+            return v
         from scipy.spatial import ConvexHull, QhullError  # scipy comes with scikit-image
 
-        v = mesh.vertices
         try:
-            hull = v[ConvexHull(v).vertices] if len(v) >= 4 else v
+            hull = v[ConvexHull(v).vertices]
         except (QhullError, ValueError):
             lo, hi = mesh.bounds
             pick = np.array([[i >> 2 & 1, i >> 1 & 1, i & 1] for i in range(8)], dtype=bool)
