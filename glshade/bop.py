@@ -49,8 +49,33 @@ def render_frame(
     """Render one BOP frame of ``scene``: colour, 16-bit depth, each object's amodal and
     visible masks, and its records for the three JSON files.
 
-    obj_ids: the BOP object id of each scene object (default 1, 2, ...); depth_scale: mm
-    per depth unit of the 16-bit image; a depth beyond its range is a ValueError.
+    Parameters
+    ----------
+    renderer : Renderer
+    scene : Scene
+        Rigid poses only (cam_R_m2c must be a rotation).
+    obj_ids : sequence of int, optional
+        The BOP object id of each scene object (default 1, 2, ...).
+    depth_scale : float
+        Millimetres per unit of the 16-bit depth image.
+    mm_per_unit : float
+        Millimetres per scene unit.
+    **options
+        RenderOptions fields, but ``samples`` and ``outputs`` (BOP masks and depth are of
+        pixel centres).
+
+    Returns
+    -------
+    dict
+        ``rgb`` (M, N, 3) uint8, ``depth`` (M, N) uint16, ``mask`` and ``mask_visib``
+        (lists of (M, N) bool), ``camera`` (the scene_camera record), ``gt`` and
+        ``gt_info`` (lists of records, one per object).
+
+    Raises
+    ------
+    ValueError
+        Naming the argument: ids of another count, depth beyond the 16-bit range at
+        ``depth_scale``, a scaled pose, ``samples`` or ``outputs`` given.
     """
     objects = scene.items
     obj_ids = list(range(1, len(objects) + 1)) if obj_ids is None else list(obj_ids)
@@ -130,8 +155,22 @@ def frame_paths(root: str | os.PathLike[str], im_id: int, n_objects: int) -> lis
 
 
 def write_frame(root: str | os.PathLike[str], im_id: int, frame: dict[str, Any]) -> list[Path]:
-    """Write one frame's images (atomically, each); the JSON records are the caller's to
-    collect for write_scene_json."""
+    """Write one frame's images, each atomically.
+
+    Parameters
+    ----------
+    root : path
+        The scene folder (``.../000001``).
+    im_id : int
+    frame : dict
+        What render_frame returned.
+
+    Returns
+    -------
+    list of Path
+        The files written; the JSON records are the caller's to collect for
+        write_scene_json.
+    """
     paths = frame_paths(root, im_id, len(frame["mask"]))
     images = [frame["rgb"], frame["depth"]]
     images += [(m * 255).astype(np.uint8) for m in (*frame["mask"], *frame["mask_visib"])]
@@ -141,8 +180,16 @@ def write_frame(root: str | os.PathLike[str], im_id: int, frame: dict[str, Any])
 
 
 def write_scene_json(root: str | os.PathLike[str], records: dict[int, dict[str, Any]]) -> None:
-    """Merge ``records`` (image id -> {'camera', 'gt', 'gt_info'}) into the scene's three
-    JSON files, keeping the images already recorded there (resumed runs), atomically."""
+    """Merge records into the scene's three JSON files, atomically.
+
+    Parameters
+    ----------
+    root : path
+        The scene folder.
+    records : dict
+        Image id -> {'camera', 'gt', 'gt_info'} (render_frame's records); images already
+        recorded in the files (a resumed run) are kept.
+    """
     root = Path(root)
     existing = read_scene_json(root)
     for name, key in zip(JSON_FILES, ("camera", "gt", "gt_info"), strict=True):

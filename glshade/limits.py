@@ -80,10 +80,28 @@ DEFAULT_LIMITS = Limits()
 
 
 def confine(asset: str | os.PathLike[str], reference: str, limits: Limits = DEFAULT_LIMITS) -> Path:
-    """The file ``reference`` names inside ``asset``, resolved relative to the asset's
-    folder; a ValueError naming the asset, the reference and the resolved path when it
-    lies outside that folder (after symlinks) and outside ``limits.allow``, or when it is
-    a URI other than ``data:`` (which the caller decodes itself)."""
+    """The file a reference inside an asset names, confined to where it may be read.
+
+    Parameters
+    ----------
+    asset : path
+        The file holding the reference (an OBJ, MTL, glTF, manifest).
+    reference : str
+        The path or URI it names, relative to the asset's folder.
+    limits : Limits
+        ``limits.allow`` lists the other folders that may be read.
+
+    Returns
+    -------
+    Path
+        The resolved path (symlinks followed), inside the asset's folder or an allowed one.
+
+    Raises
+    ------
+    RefusedInput
+        Naming the asset, the reference and the resolved path when it lies outside, or
+        the scheme of a URI other than ``data:`` (which the caller decodes itself).
+    """
     asset = Path(asset)
     match = _SCHEME.match(reference)
     if match and len(match.group(1)) > 1:  # one letter: a Windows drive, not a scheme
@@ -288,9 +306,20 @@ _CHECKS = {
 
 
 def check_mesh_file(path: str | os.PathLike[str], limits: Limits = DEFAULT_LIMITS) -> None:
-    """Check a mesh file's format, size and the counts its header announces against
-    ``limits`` before a loader reads it; a RefusedInput names what is exceeded. Only the
-    formats whose headers are checked are read (archives and others are refused)."""
+    """Check a mesh file before a loader reads it.
+
+    Parameters
+    ----------
+    path : path
+        An OBJ, PLY, STL, OFF, GLB or glTF file; others (archives included) are refused.
+    limits : Limits
+
+    Raises
+    ------
+    RefusedInput
+        Naming the limit, the value and the option that raises it, or the file a
+        reference in it names outside its folder.
+    """
     path = Path(path)
     check = _CHECKS.get(path.suffix.lower())
     if check is None:
@@ -310,7 +339,21 @@ def check_counts(name: str, vertices: int, faces: int, limits: Limits = DEFAULT_
 
 
 def check_image_file(path: str | os.PathLike[str], limits: Limits = DEFAULT_LIMITS) -> None:
-    """Check an image's width x height from its header (nothing is decoded)."""
+    """Check an image's width x height from its header; nothing is decoded.
+
+    Parameters
+    ----------
+    path : path
+    limits : Limits
+
+    Raises
+    ------
+    RefusedInput
+        Past ``max_texture_pixels`` or ``max_bytes``, or a decompression bomb by Pillow's
+        own measure.
+    ValueError
+        A file Pillow does not read as an image.
+    """
     from PIL import Image as PILImage
 
     path = Path(path)

@@ -312,7 +312,21 @@ class Frame:
 
 
 def prepare_frame(scene: Scene, options: RenderOptions, reversed_z: bool = False) -> Frame:
-    """The unit of work both renderers consume (SPEC sections 2, 4 and 8)."""
+    """The unit of work both renderers consume (SPEC sections 2, 4 and 8).
+
+    Parameters
+    ----------
+    scene : Scene
+    options : RenderOptions
+    reversed_z : bool
+        Clip depth for glClipControl's zero-to-one range (the GPU's reversed-Z); the
+        reference uses the classic [-1, 1].
+
+    Returns
+    -------
+    Frame
+        The scene-wide uniforms and one DrawItem per object with faces, in draw order.
+    """
     camera = scene.camera
     near, far = cam.near_far(camera, scene.bounds)
     uniforms: dict[str, Any] = {
@@ -465,9 +479,22 @@ def estimate_options(options: RenderOptions) -> RenderOptions:
 
 
 def gouraud_error(frame: Frame, item: DrawItem, options: RenderOptions) -> np.ndarray:
-    """(T,) the largest channel difference between Gouraud's and Phong's colour of each
-    face over ESTIMATE_POINTS (what shaders/estimate.vert computes on the GPU): the
-    error budget's estimate, in float64."""
+    """The error budget's estimate, in float64 (shaders/estimate.vert on the GPU).
+
+    Parameters
+    ----------
+    frame : Frame
+    item : DrawItem
+        One object of the frame.
+    options : RenderOptions
+        Its terms (ambient left out), reflection, lighting point and attenuation.
+
+    Returns
+    -------
+    numpy.ndarray
+        (T,) the largest channel difference between Gouraud's and Phong's colour of each
+        face over ESTIMATE_POINTS: an estimate at four points, not a bound.
+    """
     from . import lighting
 
     est = estimate_options(options)
