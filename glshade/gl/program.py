@@ -175,12 +175,31 @@ def assemble(
     es: bool = False,
     model: LightingSource | None = None,
 ) -> str:
-    """The full GLSL of shader file ``name``: includes resolved, defines after #version,
-    without #line directives (the text to read; ``assemble_mapped`` gives the one that is
-    compiled).
+    """The full GLSL of a shader file, to read: includes resolved, defines after
+    #version, no #line directives (``assemble_mapped`` gives the text that is compiled).
 
-    es: emit GLSL ES 3.00 (WebGL2) instead: the same text under ``#version 300 es`` with
-    high float precision. model: a ShadingModel whose functions replace lighting.glsl's.
+    Parameters
+    ----------
+    name : str
+        A file of shaders/, e.g. ``"phong.frag"``.
+    defines : dict, optional
+        ``#define NAME value`` lines put after #version (booleans as 1 and 0).
+    es : bool
+        GLSL ES 3.00 (WebGL2) instead: the same text under ``#version 300 es`` with high
+        float precision.
+    model : ShadingModel, optional
+        Whose functions replace lighting.glsl's.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    FileNotFoundError
+        A missing file or include.
+    ValueError
+        A file that does not start with #version.
     """
     lines = _assembled(name, defines, es, model)
     return "\n".join(line for line in lines if line != DROPPED and not _LINE.match(line))
@@ -334,10 +353,30 @@ def shader_sources(
     model: LightingSource | None = None,
     live: bool = False,
 ) -> tuple[str, str]:
-    """The exact (vertex, fragment) GLSL that runs for these options (es: GLSL ES 3.00);
-    n_lights point lights, n_directional and n_spot light casters; textures: the textured
-    coefficients, as for program_defines; live: only the branches of each #if that the
-    defines keep (``live_branches``)."""
+    """The exact GLSL that runs for these options.
+
+    Parameters
+    ----------
+    options : RenderOptions
+    n_lights : int
+        Point lights.
+    per_vertex_material : bool
+    es : bool
+        GLSL ES 3.00 instead (the playground's).
+    n_directional, n_spot : int
+        Light casters (SPEC 13).
+    textures : iterable of str or mapping
+        The textured coefficients, as for program_defines.
+    model : ShadingModel, optional
+        The user's lighting functions.
+    live : bool
+        Only the branches of each #if that the defines keep (``live_branches``).
+
+    Returns
+    -------
+    (str, str)
+        The vertex and fragment shaders.
+    """
     defines = program_defines(
         options, n_lights, per_vertex_material, n_directional, n_spot, textures
     )
