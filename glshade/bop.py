@@ -155,7 +155,8 @@ def frame_paths(root: str | os.PathLike[str], im_id: int, n_objects: int) -> lis
 
 
 def write_frame(root: str | os.PathLike[str], im_id: int, frame: dict[str, Any]) -> list[Path]:
-    """Write one frame's images, each atomically.
+    """Write one frame's images, each atomically: the masks first, then depth, rgb
+    last, so a frame whose rgb image exists is whole.
 
     Parameters
     ----------
@@ -168,13 +169,13 @@ def write_frame(root: str | os.PathLike[str], im_id: int, frame: dict[str, Any])
     Returns
     -------
     list of Path
-        The files written; the JSON records are the caller's to collect for
-        write_scene_json.
+        The files written (rgb, depth, masks); the JSON records are the caller's to
+        collect for write_scene_json.
     """
     paths = frame_paths(root, im_id, len(frame["mask"]))
     images = [frame["rgb"], frame["depth"]]
     images += [(m * 255).astype(np.uint8) for m in (*frame["mask"], *frame["mask_visib"])]
-    for path, pixels in zip(paths, images, strict=True):
+    for path, pixels in reversed(list(zip(paths, images, strict=True))):
         write_png(path, pixels)
     return paths
 

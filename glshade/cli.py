@@ -625,6 +625,13 @@ def build_parser() -> argparse.ArgumentParser:
         default=2,
         help="fresh workers a chunk gets after the worker holding it died (default 2)",
     )
+    p.add_argument(
+        "--allow-path",
+        action="append",
+        metavar="DIR",
+        help="a folder besides the manifest's from which jobs and their assets may read "
+        "files (repeatable)",
+    )
     p.add_argument("--no-write", action="store_true", help="render but write no image")
     p.add_argument("--results", help="results journal, appended to (default: JOBS.results.jsonl)")
     p.add_argument(

@@ -303,7 +303,7 @@ def case_strict_keys(folder: Path, views: int) -> Row:
     """Unknown nested keys, wrong nested types, booleans for numbers: each job fails with
     its path named."""
     cases = {
-        "orbit.up": ({"cameras": {"orbit": {"views": 2, "up": [0, 0, 1]}}}, "cameras.orbit.up"),
+        "orbit.upp": ({"cameras": {"orbit": {"views": 2, "upp": [0, 0, 1]}}}, "cameras.orbit.upp"),
         "material.color": ({"material": {"color": [1, 0, 0]}}, "material.color"),
         "camera up": ({"camera": {"C": [0, -5, 1], "K": [0, 0, 0], "up": [0, 0, 1]}}, "'u'"),
         "elevation": ({"cameras": {"orbit": {"views": 2, "elevation": "high"}}}, "elevation"),

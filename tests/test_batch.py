@@ -134,7 +134,7 @@ camera = {{C = [0, -5, 1], K = [0, 0, 0], intrinsics = {{fx = 30, fy = 30, cx = 
     assert [j["id"] for j in jobs] == ["looks", "intr"]
     s = run_batch(tmp_path / "jobs.toml", workers=1, progress=False)
     assert s.done == 3 and not s.failed_jobs
-    assert {p.name for p in (tmp_path / "looks").iterdir()} == {"0.png", "1.png"}
+    assert {p.name for p in (tmp_path / "looks").iterdir()} == {"0.png", "1.png", "cameras.jsonl"}
     job = parse_job(jobs[1], 1)
     cam = view_camera(load_scene(job.source, {}), job.views[0])
     assert (cam.fx, cam.cx, cam.rows, cam.cols) == (30.0, 16.0, 24, 32)
@@ -144,7 +144,7 @@ def test_the_same_source_is_one_mesh_object(tmp_path, mesh_file):
     cache: dict = {}
     job = parse_job({"mesh": str(mesh_file)}, 0)
     a, b = load_scene(job.source, cache), load_scene(dict(job.source, size=[10, 10]), cache)
-    assert a.mesh is b.mesh  # so each worker uploads it once for all its views and jobs
+    assert a.items[0].mesh is b.items[0].mesh  # so each worker uploads it once for all its views and jobs
 
 
 def test_resume_skips_finished_frames(tmp_path):

@@ -21,8 +21,8 @@ def job(**keys):
     "raw, message",
     [
         (
-            job(cameras={"orbit": {"views": 3, "up": [0, 0, 1]}}),
-            r"^cameras\.orbit\.up: unknown key",
+            job(cameras={"orbit": {"views": 3, "upp": [0, 0, 1]}}),
+            r"^cameras\.orbit\.upp: unknown key; did you mean 'up'\?",
         ),
         (job(material={"color": [1, 0, 0]}), r"^material\.color: unknown key; valid keys: ka"),
         (
@@ -51,7 +51,7 @@ def job(**keys):
         (job(ambient=[0.1, float("nan"), 0.1]), r"^ambient\[1\]: expected a finite number"),
         (job(formats=["png", "tiff"]), r"^formats\[1\]: choose from png"),
         (job(size=[0, 10]), r"^size: expected \[rows, cols\] of positive"),
-        ({"mesh": "a.obj", "scene": "demo"}, r"mesh, mat, scene: give exactly one"),
+        ({"mesh": "a.obj", "scene": "demo"}, r"mesh, mat, scene, objects: give exactly one"),
         (job(shading="toon"), r"shading"),
     ],
 )
@@ -78,7 +78,7 @@ def test_relative_paths_resolve_against_the_manifest(tmp_path):
 
 def test_views_are_lazy_and_shards_are_computed():
     j = parse_job(job(cameras={"orbit": {"views": 1e9}}, output="o/{view}"), 0)
-    assert len(j.views) == 10**9 and j.views[123_456_789]["orbit"] == (123_456_789, 10**9)
+    assert len(j.views) == 10**9 and j.views[123_456_789]["orbit"] == 123_456_789
     frames = list(iter_frames([j], (5, 10**7)))
     assert frames == [(0, v) for v in range(500, 600)]
     small = [

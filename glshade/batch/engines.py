@@ -285,16 +285,16 @@ class _RayRenderer:
         self.cache: dict[str, Any] = {}
 
     def run(self, j: int, views: list[int]) -> list[tuple[Any, ...]]:
-        from .worker import render_chunk, write_outputs
+        from .worker import render_chunk, write_frame
 
         out: list[tuple[Any, ...]] = []
         for item in render_chunk(self.renderer, self.cache, self.jobs[j], views):
             if item[0] == "failed":
                 out.append(("failed", 0, j, item[1], item[2]))
                 continue
-            _, v, image, seconds = item
+            _, v, image, seconds, record = item
             try:
-                paths = write_outputs(self.jobs[j], v, image) if self.write else []
+                paths = write_frame(self.jobs[j], v, image, record) if self.write else []
             except Exception as exc:
                 out.append(("failed", 0, j, [v], f"write: {describe(exc)}"))
                 continue

@@ -9,6 +9,7 @@ costs what one costs until its frames are rendered.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import tomllib
@@ -17,6 +18,9 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
+import numpy as np
+
+from ..limits import Limits, confine
 from ..scene import RenderOptions
 from . import schema
 
@@ -30,6 +34,9 @@ FORMATS = {  # name -> suffix added to the output pattern
 Format = Literal["png", "png16", "npy", "depth", "mask"]
 PNG_LEVEL = 1  # zlib level of the batch's PNGs: fast, and little larger than at 6
 DEFAULT_OUTPUT = "out/batch/{id}/{view:05d}"
+DEFAULT_BOP_OUTPUT = "out/bop/{id}"  # the scene is {output}/{scene_id:06d}
+CAMERAS_FILE = "cameras.jsonl"  # every frame's camera and object poses, beside its outputs
+BOP_RECORDS = ".bop_records.jsonl"  # a BOP scene's per-frame JSON records, merged at the end
 EXACT_OUTPUT_CHECK = 200_000  # up to this many output paths are compared one by one
 Vec3 = tuple[float, float, float]
 
@@ -47,8 +54,34 @@ class MaterialSpec:
 
 @dataclass(frozen=True)
 class LightSpec:
-    position: Vec3
+    """A point light (position), a directional one (direction: the way the light
+    travels) or a spot light (position, direction, inner and outer cone half-angles in
+    degrees), SPEC 13; each takes an RGB intensity."""
+
+    type: Literal["point", "directional", "spot"] = "point"
+    position: Vec3 | None = None
+    direction: Vec3 | None = None
+    inner: float | None = None
+    outer: float | None = None
     intensity: Vec3 = (1.0, 1.0, 1.0)
+
+    def __post_init__(self) -> None:
+        keys = LIGHT_KEYS[self.type]
+        for name in keys:
+            if getattr(self, name) is None:
+                raise ValueError(f"{name}: missing (a {self.type} light has {', '.join(keys)})")
+        for name in ("position", "direction", "inner", "outer"):
+            if name not in keys and getattr(self, name) is not None:
+                raise ValueError(
+                    f"{name}: not a key of a {self.type} light ({', '.join(keys)}, intensity)"
+                )
+
+
+LIGHT_KEYS = {
+    "point": ("position",),
+    "directional": ("direction",),
+    "spot": ("position", "direction", "inner", "outer"),
+}
 
 
 @dataclass(frozen=True)
@@ -59,35 +92,198 @@ class Intrinsics:
     cy: float
 
 
+Mat3 = tuple[Vec3, Vec3, Vec3]
+Row4 = tuple[float, float, float, float]
+Mat4 = tuple[Row4, Row4, Row4, Row4]
+CAMERA_KEYS = {  # each kind of camera: its required keys, then the optional ones
+    "look-at": (("C", "K"), ("u", "f", "H", "W", "intrinsics")),
+    "OpenCV": (("K", "R", "t"), ()),
+    "GL pose": (("gl_pose", "intrinsics"), ()),
+}
+
+
 @dataclass(frozen=True)
 class ViewSpec:
-    """One look-at camera: centre C, target K, up u, focal length f in pixels of an H x W
-    image plane (default: the base camera's); or C, K, u and pixel intrinsics."""
+    """One camera: look-at (centre C, target K, up u, focal length f in pixels of an
+    H x W image plane, default the base camera's; or C, K, u and pixel intrinsics),
+    OpenCV's K (3 x 3), R, t (world to camera, SPEC 11), or an OpenGL camera-to-world
+    ``gl_pose`` (4 x 4) with pixel intrinsics."""
 
-    C: Vec3
-    K: Vec3
-    u: Vec3 = (0.0, 0.0, 1.0)
+    C: Vec3 | None = None
+    K: Vec3 | Mat3 | None = None
+    u: Vec3 | None = None
     f: float | None = None
     H: int | None = None
     W: int | None = None
     intrinsics: Intrinsics | None = None
+    R: Mat3 | None = None
+    t: Vec3 | None = None
+    gl_pose: Mat4 | None = None
+
+    @property
+    def kind(self) -> str:
+        if self.R is not None or self.t is not None:
+            return "OpenCV"
+        return "GL pose" if self.gl_pose is not None else "look-at"
+
+    def __post_init__(self) -> None:
+        required, optional = CAMERA_KEYS[self.kind]
+        for name in required:
+            if getattr(self, name) is None:
+                raise ValueError(f"{name}: missing")
+        for f in dataclasses.fields(self):
+            if f.name not in required + optional and getattr(self, f.name) is not None:
+                raise ValueError(
+                    f"{f.name}: not a key of a{'n' if self.kind[0] == 'O' else ''} "
+                    f"{self.kind} camera ({', '.join(required + optional)})"
+                )
+        matrix = self.K is not None and isinstance(self.K[0], tuple)
+        if self.kind == "look-at" and matrix:
+            raise ValueError("K: a look-at camera's target is 3 numbers (OpenCV's K needs R, t)")
+        if self.kind == "OpenCV" and not matrix:
+            raise ValueError("K: expected OpenCV's 3 x 3 intrinsic matrix")
 
 
 @dataclass(frozen=True)
 class Orbit:
+    """Views around the scene's centre, looking at it: ``views`` of them, at azimuths in
+    ``azimuth`` (degrees, about ``up``) and elevations ``elevation`` (degrees above the
+    plane normal to ``up``: one value or a range). A grid by default (azimuth steps,
+    elevation from the range's low end to its high end); ``hemisphere``: directions
+    spread evenly over the area of the band (a Fibonacci spiral; elevation [0, 90] by
+    default); ``random``: a seed, each view drawn at random, view k from the seed and k
+    alone (area-uniform with ``hemisphere``)."""
+
     views: int
-    elevation: float = 20.0
+    elevation: float | tuple[float, float] | None = None
     radius: float | None = None
     fov: float = 40.0
+    up: Vec3 = (0.0, 0.0, 1.0)
+    azimuth: tuple[float, float] = (0.0, 360.0)
+    hemisphere: bool = False
+    random: int | None = None
 
     def __post_init__(self) -> None:
         if self.views < 1:
             raise ValueError(f"views: a positive integer, got {self.views}")
+        lo, hi = self.elevations
+        if not -90.0 <= lo <= hi <= 90.0:
+            raise ValueError(f"elevation: degrees, low <= high within [-90, 90], got {lo}, {hi}")
+        if self.azimuth[1] < self.azimuth[0]:
+            raise ValueError(f"azimuth: [low, high] in degrees, got {list(self.azimuth)}")
+        if not np.linalg.norm(self.up) > 0:
+            raise ValueError("up: must be a nonzero vector")
+
+    @property
+    def elevations(self) -> tuple[float, float]:
+        e = self.elevation
+        if e is None:
+            return (0.0, 90.0) if self.hemisphere else (20.0, 20.0)
+        return (float(e), float(e)) if isinstance(e, float) else (float(e[0]), float(e[1]))
+
+    def direction(self, k: int) -> list[float]:
+        """The unit direction from the centre to view k's camera."""
+        (a0, a1), (e0, e1) = np.radians(self.azimuth), np.radians(self.elevations)
+        n = self.views
+        if self.random is not None:
+            r1, r2 = np.random.default_rng([self.random, k]).random(2)
+        elif self.hemisphere:
+            r1, r2 = (k * 0.6180339887498949) % 1.0, (k + 0.5) / n
+        else:
+            full = np.isclose(a1 - a0, 2 * np.pi)
+            r1, r2 = k / (n if full else max(n - 1, 1)), k / max(n - 1, 1)
+        az = a0 + (a1 - a0) * r1
+        if self.hemisphere:  # area-uniform: sin(elevation) uniform
+            el = np.arcsin(np.sin(e0) + (np.sin(e1) - np.sin(e0)) * r2)
+        else:
+            el = e0 + (e1 - e0) * r2
+        up = np.asarray(self.up, float) / np.linalg.norm(self.up)
+        e_1 = np.array([1.0, 0.0, 0.0]) - up[0] * up  # x (or y) made normal to up
+        if np.linalg.norm(e_1) < 1e-6:
+            e_1 = np.array([0.0, 1.0, 0.0]) - up[1] * up
+        e_1 /= np.linalg.norm(e_1)
+        e_2 = np.cross(up, e_1)
+        d = np.cos(el) * (np.cos(az) * e_1 + np.sin(az) * e_2) + np.sin(el) * up
+        return [float(x) for x in d]
 
 
 @dataclass(frozen=True)
 class OrbitSet:
     orbit: Orbit
+
+
+@dataclass(frozen=True)
+class PoseSpec:
+    """An object's pose: rotation R (3 x 3) and translation t, or its origin at
+    ``position`` with its +z axis towards ``look_at`` and its +y towards ``up``."""
+
+    R: Mat3 | None = None
+    t: Vec3 | None = None
+    position: Vec3 | None = None
+    look_at: Vec3 | None = None
+    up: Vec3 | None = None
+
+    def __post_init__(self) -> None:
+        given = {f.name for f in dataclasses.fields(self) if getattr(self, f.name) is not None}
+        if given and given <= {"R", "t"}:
+            need = {"R", "t"}
+        elif given and given <= {"position", "look_at", "up"}:
+            need = {"position", "look_at"}
+        else:
+            raise ValueError(f": give R and t, or position, look_at (and up); got {sorted(given)}")
+        if need - given:
+            raise ValueError(f"{sorted(need - given)[0]}: missing")
+
+    def matrix(self) -> list[list[float]]:
+        pose = np.eye(4)
+        if self.R is not None and self.t is not None:
+            pose[:3, :3], pose[:3, 3] = self.R, self.t
+        else:
+            p, target = np.asarray(self.position, float), np.asarray(self.look_at, float)
+            z = target - p
+            if not np.linalg.norm(z) > 0:
+                raise ValueError("look_at: must differ from position")
+            z /= np.linalg.norm(z)
+            x = np.cross(np.asarray(self.up or (0.0, 0.0, 1.0), float), z)
+            if not np.linalg.norm(x) > 1e-9:
+                raise ValueError("up: parallel to look_at - position")
+            x /= np.linalg.norm(x)
+            pose[:3, :3] = np.stack([x, np.cross(z, x), z], axis=1)
+            pose[:3, 3] = p
+        return pose.tolist()
+
+
+@dataclass(frozen=True)
+class ObjectSpec:
+    """One posed object of a job: a mesh or scene file (every object it holds, each
+    moved by ``pose``) or a seed .mat, a material override, a name and a BOP obj_id."""
+
+    mesh: str | None = None
+    mat: str | None = None
+    pose: Mat4 | PoseSpec | None = None
+    material: MaterialSpec | None = None
+    name: str | None = None
+    obj_id: int | None = None
+
+    def __post_init__(self) -> None:
+        if (self.mesh is None) == (self.mat is None):
+            raise ValueError("mesh: give exactly one of mesh, mat")
+
+
+@dataclass(frozen=True)
+class BopSpec:
+    """The BOP layout's scene: depth_scale (mm per unit of the 16-bit depth), mm_per_unit
+    (millimetres a scene unit is), scene_id (the scene folder, %06d)."""
+
+    depth_scale: float = 0.1
+    mm_per_unit: float = 1.0
+    scene_id: int = 0
+
+    def __post_init__(self) -> None:
+        if not self.depth_scale > 0 or not self.mm_per_unit > 0:
+            raise ValueError("depth_scale: depth_scale and mm_per_unit must be > 0")
+        if self.scene_id < 0:
+            raise ValueError(f"scene_id: must be >= 0, got {self.scene_id}")
 
 
 @dataclass(frozen=True)
@@ -98,6 +294,7 @@ class JobSpec:
     mesh: str | None = None
     mat: str | None = None
     scene: Literal["demo"] | None = None
+    objects: list[ObjectSpec] | None = None
     material: MaterialSpec | None = None
     lights: list[LightSpec] | None = None
     ambient: Vec3 | None = None
@@ -105,9 +302,11 @@ class JobSpec:
     camera: ViewSpec | None = None
     cameras: list[ViewSpec] | OrbitSet | None = None
     size: tuple[int, int] | None = None
-    output: str = DEFAULT_OUTPUT
-    formats: list[Format] | Format = field(default_factory=lambda: ["png"])
+    output: str | None = None
+    formats: list[Format] | Format | None = None
     png_level: int = PNG_LEVEL
+    layout: Literal["files", "bop"] = "files"
+    bop: BopSpec | None = None
     # render options, checked by RenderOptions itself
     shading: str | None = None
     terms: str | list[str] | None = None
@@ -189,8 +388,9 @@ class Views:
         if isinstance(self.cameras, OrbitSet):
             o = self.cameras.orbit
             return {
-                "orbit": (k, o.views),
-                "elevation": o.elevation,
+                "orbit": k,
+                "direction": o.direction(k),
+                "up": list(o.up),
                 "radius": o.radius,
                 "fov": o.fov,
             }
@@ -206,7 +406,12 @@ def _drop_none(d: dict[str, Any]) -> dict[str, Any]:
 
 @dataclass
 class Job:
-    """One validated job: everything but the (worker-side) loading of its scene."""
+    """One validated job: everything but the (worker-side) loading of its scene.
+
+    layout "files": each format of a frame at ``output`` (a pattern) plus its suffix;
+    "bop": a BOP scene folder ``root`` (``bop`` its BopSpec), frame k its image k.
+    ``limits``: the budgets and allowed folders the loaders read the job's files with.
+    """
 
     id: str
     source: dict[str, Any]
@@ -215,25 +420,45 @@ class Job:
     output: str
     formats: list[str]
     png_level: int = PNG_LEVEL
+    layout: str = "files"
+    bop: BopSpec | None = None
+    limits: Limits = field(default_factory=Limits)
 
     @property
     def colour_only(self) -> bool:
         """Only 8-bit PNG asked for: render to an 8-bit target (Renderer.render_uint8)."""
-        return self.formats == ["png"]
+        return self.formats == ["png"] and self.layout == "files"
+
+    @property
+    def root(self) -> str:
+        """A BOP job's scene folder."""
+        assert self.bop is not None
+        return os.path.join(self._fill(self.output), f"{self.bop.scene_id:06d}")
+
+    def _fill(self, pattern: str, **view: int) -> str:
+        o = self.options
+        terms = "+".join(sorted(o.terms))
+        return pattern.format(id=self.id, shading=o.shading, terms=terms, preset=o.preset, **view)
 
     def base(self, view: int) -> str:
-        o = self.options
-        return self.output.format(
-            id=self.id,
-            view=view,
-            shading=o.shading,
-            terms="+".join(sorted(o.terms)),
-            preset=o.preset,
-        )
+        if self.layout == "bop":
+            return os.path.join(self.root, "rgb", f"{view:06d}")
+        return self._fill(self.output, view=view)
 
     def outputs(self, view: int) -> list[str]:
+        """The frame's files whose presence says it is done (a BOP frame: its depth and
+        rgb images, written after its masks and records, rgb last)."""
+        if self.layout == "bop":
+            return [os.path.join(self.root, "depth", f"{view:06d}.png"), self.base(view) + ".png"]
         base = self.base(view)
         return [base + FORMATS[f] for f in self.formats]
+
+    def frame_dir(self, view: int) -> str:
+        """The folder whose cameras.jsonl describes the frame: a BOP job's scene folder,
+        else the folder of the frame's first output."""
+        if self.layout == "bop":
+            return self.root
+        return os.path.dirname(self.outputs(view)[0]) or "."
 
 
 def _resolve(path: str, base: Path | None) -> str:
@@ -241,39 +466,121 @@ def _resolve(path: str, base: Path | None) -> str:
     return str(p if p.is_absolute() or base is None else base / p)
 
 
-def parse_job(raw: dict[str, Any], index: int, base: str | os.PathLike[str] | None = None) -> Job:
+def _confined(key: str, path: str, manifest: Path | None, limits: Limits) -> str:
+    """The file a manifest names: resolved against the manifest's folder and, when the
+    manifest is known, confined to it or to a folder ``limits`` allows."""
+    if manifest is None:
+        return path
+    try:
+        confine(manifest, os.path.expanduser(path), limits)
+    except ValueError as exc:
+        raise ValueError(f"{key}: {exc}") from None
+    return _resolve(path, manifest.parent)
+
+
+def _material(spec: MaterialSpec | None) -> dict[str, Any] | None:
+    return None if spec is None else _drop_none(asdict(spec))
+
+
+def make_light(spec: dict[str, Any]) -> Any:
+    """The glshade light of a manifest's light (LightSpec as a dict)."""
+    from ..scene import DirectionalLight, PointLight, SpotLight
+
+    kind, intensity = spec.get("type", "point"), spec.get("intensity", (1.0, 1.0, 1.0))
+    if kind == "directional":
+        return DirectionalLight(spec["direction"], intensity)
+    if kind == "spot":
+        return SpotLight(
+            spec["position"], spec["direction"], spec["inner"], spec["outer"], intensity
+        )
+    return PointLight(spec["position"], intensity)
+
+
+def _check_pose(pose: list[list[float]]) -> None:
+    m = np.asarray(pose, float)
+    R = m[:3, :3]
+    if not np.array_equal(m[3], [0.0, 0.0, 0.0, 1.0]):
+        raise ValueError(f"pose: the last row must be [0, 0, 0, 1], got {m[3].tolist()}")
+    if not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0:
+        raise ValueError("pose: not rigid (its 3 x 3 part must be a rotation, det +1)")
+
+
+def parse_job(
+    raw: dict[str, Any],
+    index: int,
+    base: str | os.PathLike[str] | None = None,
+    manifest: str | os.PathLike[str] | None = None,
+    limits: Limits | None = None,
+) -> Job:
     """Validate one manifest entry; ValueError naming the field's path otherwise.
 
-    Relative mesh, mat and output paths resolve against ``base`` (the manifest's folder).
+    Relative mesh, mat, objects and output paths resolve against ``base`` (the
+    manifest's folder; ``manifest``'s folder when given). With ``manifest`` given, the
+    files a job names must lie, after symlinks, inside the manifest's folder or a
+    folder ``limits.allow`` holds (``--allow-path``); ``limits`` also go to the loaders.
     """
     if "_error" in raw:
         raise ValueError(raw["_error"])
     raw = {k: v for k, v in raw.items() if k != "_line"}
     spec: JobSpec = schema.read(JobSpec, raw, "")
-    folder = None if base is None else Path(base)
+    limits = limits or Limits()
+    where = None if manifest is None else Path(manifest)
+    folder = where.parent if where is not None else None if base is None else Path(base)
     job_id = str(spec.id if spec.id is not None else f"job{index}")
-    given = [k for k in ("mesh", "mat", "scene") if getattr(spec, k) is not None]
+    given = [k for k in ("mesh", "mat", "scene", "objects") if getattr(spec, k) is not None]
     if len(given) != 1:
-        raise ValueError("mesh, mat, scene: give exactly one of them")
+        raise ValueError("mesh, mat, scene, objects: give exactly one of them")
     if spec.camera is not None and spec.cameras is not None:
         raise ValueError("camera, cameras: give one of them")
     if spec.size is not None and min(spec.size) < 1:
         raise ValueError(f"size: expected [rows, cols] of positive integers, got {list(spec.size)}")
     if isinstance(spec.cameras, list) and not spec.cameras:
         raise ValueError("cameras: an empty list")
+    if isinstance(spec.objects, list) and not spec.objects:
+        raise ValueError("objects: an empty list")
     if not 0 <= spec.png_level <= 9:
         raise ValueError(f"png_level: an integer 0-9, got {spec.png_level}")
+
+    def path_of(key: str, path: str) -> str:
+        if where is not None:
+            return _confined(key, path, where, limits)
+        return _resolve(path, folder)
+
     source: dict[str, Any] = {}
-    if spec.mesh is not None:
-        source["mesh"] = _resolve(spec.mesh, folder)
-    if spec.mat is not None:
-        source["mat"] = _resolve(spec.mat, folder)
+    for key in ("mesh", "mat"):
+        if getattr(spec, key) is not None:
+            source[key] = path_of(key, getattr(spec, key))
     if spec.scene is not None:
         source["scene"] = spec.scene
+    if spec.objects is not None:
+        objects = []
+        for k, o in enumerate(spec.objects):
+            at = f"objects[{k}]"
+            kind = "mesh" if o.mesh is not None else "mat"
+            entry: dict[str, Any] = {kind: path_of(f"{at}.{kind}", getattr(o, kind))}
+            try:
+                if isinstance(o.pose, PoseSpec):
+                    entry["pose"] = o.pose.matrix()
+                elif o.pose is not None:
+                    entry["pose"] = [list(row) for row in o.pose]
+                if "pose" in entry:
+                    _check_pose(entry["pose"])
+            except ValueError as exc:
+                raise ValueError(
+                    f"{at}.{'' if str(exc).startswith('pose') else 'pose.'}{exc}"
+                ) from None
+            entry.update(material=_material(o.material), name=o.name, obj_id=o.obj_id)
+            objects.append(_drop_none(entry))
+        source["objects"] = objects
     if spec.material is not None:
-        source["material"] = _drop_none(asdict(spec.material))
+        source["material"] = _material(spec.material)
     if spec.lights is not None:
         source["lights"] = [asdict(light) for light in spec.lights]
+        for k, light in enumerate(source["lights"]):
+            try:
+                make_light(light)
+            except ValueError as exc:
+                raise ValueError(f"lights[{k}].{exc}") from None
     for key in ("ambient", "background"):
         if getattr(spec, key) is not None:
             source[key] = list(getattr(spec, key))
@@ -282,25 +589,46 @@ def parse_job(raw: dict[str, Any], index: int, base: str | os.PathLike[str] | No
     opts = {k: getattr(spec, k) for k in OPTION_KEYS if getattr(spec, k) is not None}
     options = RenderOptions(**opts)
     views = Views([spec.camera] if spec.camera is not None else spec.cameras)
-    output = spec.output
+    bop = layout_checks(spec, options)
+    output = spec.output or (DEFAULT_BOP_OUTPUT if bop else DEFAULT_OUTPUT)
     for ext in (".png", ".npy"):
-        if output.endswith(ext):
+        if output.endswith(ext) and not bop:
             output = output[: -len(ext)]
     output = _resolve(output, folder) if output else output
     try:
         output.format(id="x", view=0, shading="s", terms="t", preset="p")
     except (KeyError, IndexError, ValueError) as exc:
         raise ValueError(f"output: bad pattern {output!r} ({exc})") from exc
-    if len(views) > 1 and "{view" not in output:
+    if bop and "{view" in output:
+        raise ValueError("output: the bop layout's output is the dataset folder, without {view}")
+    if not bop and len(views) > 1 and "{view" not in output:
         raise ValueError("output: a camera set needs {view} in the pattern")
-    formats: list[str] = (
-        [spec.formats] if isinstance(spec.formats, str) else [str(f) for f in spec.formats]
-    )
+    if spec.formats is None:
+        formats = ["png"]
+    else:
+        formats = (
+            [spec.formats] if isinstance(spec.formats, str) else [str(f) for f in spec.formats]
+        )
     if not formats:
         raise ValueError(f"formats: choose from {', '.join(FORMATS)}, got []")
     if len(set(formats)) != len(formats):
         raise ValueError(f"formats: each at most once, got {formats}")
-    return Job(job_id, source, views, options, output, formats, spec.png_level)
+    return Job(
+        job_id, source, views, options, output, formats, spec.png_level, spec.layout, bop, limits
+    )
+
+
+def layout_checks(spec: JobSpec, options: RenderOptions) -> BopSpec | None:
+    """The job's BopSpec under the bop layout (None under "files"), its keys checked."""
+    if spec.layout != "bop":
+        if spec.bop is not None:
+            raise ValueError('bop: only with "layout": "bop"')
+        return None
+    if spec.formats is not None:
+        raise ValueError("formats: the bop layout writes rgb, depth, mask and mask_visib itself")
+    if options.samples != 1:
+        raise ValueError("samples: a BOP frame renders one sample (masks of pixel centres)")
+    return spec.bop or BopSpec()
 
 
 # -- frames -----------------------------------------------------------------------------
@@ -359,7 +687,10 @@ def check_outputs(jobs: list[Job]) -> None:
         pattern = _view_literal(job.output).format(
             id=job.id, shading=o.shading, terms="+".join(sorted(o.terms)), preset=o.preset
         )
-        for suffix in (FORMATS[f] for f in job.formats):
+        suffixes = [FORMATS[f] for f in job.formats]
+        if job.layout == "bop":  # one job a BOP scene folder
+            pattern, suffixes = job.root, [os.sep + "rgb"]
+        for suffix in suffixes:
             key = os.path.normpath(pattern + suffix)
             if key in seen:
                 raise ValueError(

@@ -5,15 +5,17 @@ from __future__ import annotations
 import os
 import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from itertools import groupby
 from pathlib import Path
 from typing import Any
 
+from ..limits import Limits
 from .engines import run_processes, run_ray
 from .journal import Journal, JournalLocked, read_journal
 from .manifest import Job, check_outputs, iter_frames, parse_job, read_manifest, shard_range
 from .tally import Chunk, Progress, Summary, Tally
+from .worker import describe, merge_bop
 
 CHUNK = 32  # consecutive views of one job handed to a worker at a time
 RETRIES = 2  # fresh workers a chunk gets after the one holding it died
@@ -28,14 +30,19 @@ def results_file(
     return Path(results_path or manifest.with_name(manifest.name + suffix + ".results.jsonl"))
 
 
-def load_jobs(manifest: Path) -> tuple[list[Job], list[dict[str, Any]]]:
+def load_jobs(
+    manifest: Path, allow: Sequence[str | os.PathLike[str]] = ()
+) -> tuple[list[Job], list[dict[str, Any]]]:
     """(valid jobs, a record for each job that is not) of a manifest; ValueError when two
-    frames would write one path, FileNotFoundError when there is no manifest."""
+    frames would write one path, FileNotFoundError when there is no manifest. The files
+    a job names must lie in the manifest's folder or a folder of ``allow``
+    (``--allow-path``), and the loaders read them allowing the same folders."""
     jobs: list[Job] = []
     failures = []
+    limits = Limits().allowing(*allow)
     for k, raw in enumerate(read_manifest(manifest)):
         try:
-            jobs.append(parse_job(raw, k, base=manifest.parent))
+            jobs.append(parse_job(raw, k, manifest=manifest, limits=limits))
         except (ValueError, TypeError) as exc:
             job_id = str(raw.get("id", f"job{k}"))
             failures.append(
@@ -108,6 +115,7 @@ def run_batch(
     backend: str | None = None,
     engine: str = "processes",
     retries: int = RETRIES,
+    allow: Sequence[str | os.PathLike[str]] = (),
 ) -> Summary:
     """Render every frame of a manifest (this shard of it); returns the Summary.
 
@@ -115,11 +123,13 @@ def run_batch(
     ``<manifest>.results.jsonl`` (shard: ``.i-of-n``); it is only opened, and appended
     to, once the manifest has been read. engine: "processes" (supervised worker
     processes of this machine) or "ray" (Ray actors). Raises JournalLocked when another
-    batch holds the journal, JournalError when it cannot be written.
+    batch holds the journal, JournalError when it cannot be written. ``allow``: folders
+    besides the manifest's from which its jobs and their assets may read files. A BOP
+    job's scene JSON files are merged from its frames' records at the end.
     """
     workers = _check(shard, workers, retries, engine)
     manifest = Path(manifest)
-    jobs, failures = load_jobs(manifest)
+    jobs, failures = load_jobs(manifest, allow)
     summary = Summary()
     t_start = time.perf_counter()
     with Journal(results_file(manifest, shard, results_path)) as journal:
@@ -147,6 +157,16 @@ def run_batch(
         if summary.frames:
             chunks = _chunks(jobs, shard, summary, journal if resume else None)
             run(jobs, chunks, n, write, backend, tally, retries)
+        if write:
+            for job in jobs:
+                if job.bop is not None:
+                    try:
+                        merge_bop(job)
+                    except Exception as exc:  # the records stay: a resume merges them
+                        journal.write(
+                            {"status": "failed", "id": job.id, "error": f"bop: {describe(exc)}"}
+                        )
+                        summary.failed_jobs.add(job.id)
         bar.finish(summary)
         summary.seconds = time.perf_counter() - t_start
         journal.write(
@@ -168,13 +188,16 @@ def run_batch(
 
 
 def dry_run(
-    manifest: str | os.PathLike[str], shard: tuple[int, int] = (0, 1), out: Any = None
+    manifest: str | os.PathLike[str],
+    shard: tuple[int, int] = (0, 1),
+    out: Any = None,
+    allow: Sequence[str | os.PathLike[str]] = (),
 ) -> int:
     """Print each frame of the shard (job, view, output paths) without rendering;
     0, or 1 when a job is not valid."""
     out = out or sys.stdout
     manifest = Path(manifest)
-    jobs, failures = load_jobs(manifest)
+    jobs, failures = load_jobs(manifest, allow)
     for rec in failures:
         print(f"job {rec['id']} (line {rec['line']}): {rec['error']}", file=out)
     count = existing = 0
@@ -197,13 +220,14 @@ def status(
     results_path: str | os.PathLike[str] | None = None,
     out: Any = None,
     limit: int = 10,
+    allow: Sequence[str | os.PathLike[str]] = (),
 ) -> int:
     """Print what the journal and the outputs say of the shard's frames: done (every
     output on disk), failed (recorded failed, outputs missing) and missing; 0 when every
     frame is done, else 1."""
     out = out or sys.stdout
     manifest = Path(manifest)
-    jobs, failures = load_jobs(manifest)
+    jobs, failures = load_jobs(manifest, allow)
     path = results_file(manifest, shard, results_path)
     records, bad = read_journal(path)
     errors: dict[tuple[str, int | None], str] = {}
@@ -265,10 +289,11 @@ def main(args: Any) -> int:
     of the shard done, 1 a frame or job failed (or the journal could not be written),
     2 bad arguments or manifest (or another batch holds the journal), 130 interrupted."""
     shard = _shard(args.shard)
+    allow = getattr(args, "allow_path", None) or ()
     if getattr(args, "status", False):
-        return status(args.jobs, shard, args.results)
+        return status(args.jobs, shard, args.results, allow=allow)
     if getattr(args, "dry_run", False):
-        return dry_run(args.jobs, shard)
+        return dry_run(args.jobs, shard, allow=allow)
     try:
         summary = run_batch(
             args.jobs,
@@ -281,6 +306,7 @@ def main(args: Any) -> int:
             backend=args.backend,
             engine=args.engine,
             retries=getattr(args, "retries", RETRIES),
+            allow=allow,
         )
     except JournalLocked as exc:
         print(f"glshade batch: {exc}", file=sys.stderr)

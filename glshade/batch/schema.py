@@ -3,7 +3,8 @@
 Each schema node is a dataclass whose field annotations say what a key holds: ``int``,
 ``float`` (booleans refused for both), ``str``, ``Literal[...]``, ``tuple[float, float,
 float]``, ``list[X]``, a nested dataclass, ``X | None`` or a union told apart by the JSON
-kind of the value (a list, an object, a string, a number). A key not in the dataclass is
+kind of the value (a list, an object, a string, a number; of two members of one kind, the
+first that reads the value). A key not in the dataclass is
 rejected with its full path and the nearest valid name; a wrong type is named by path.
 Adding a key to the manifest is adding one field to one dataclass.
 """
@@ -64,7 +65,10 @@ def read(cls: type, value: Any, path: str) -> Any:
     try:
         return cls(**kwargs)
     except ValueError as exc:  # a dataclass's own check names the field; add the path
-        raise ValueError(f"{path}.{exc}" if path else str(exc)) from None
+        text = str(exc)  # "name: ..." is a field's, ": ..." the object's own
+        raise ValueError(
+            f"{path}{'' if text.startswith(':') else '.'}{text}" if path else text.lstrip(": ")
+        ) from None
 
 
 def convert(tp: Any, value: Any, path: str) -> Any:
@@ -74,9 +78,15 @@ def convert(tp: Any, value: Any, path: str) -> Any:
         members = get_args(tp)
         if value is None and type(None) in members:
             return None
-        for member in members:
+        first: ValueError | None = None
+        for member in members:  # the first member of the value's kind that reads it
             if member is not type(None) and _accepts(member, value):
-                return convert(member, value, path)
+                try:
+                    return convert(member, value, path)
+                except ValueError as exc:
+                    first = first or exc
+        if first is not None:
+            raise first
         want = " or ".join(_describe(m) for m in members if m is not type(None))
         raise ValueError(f"{path}: expected {want}, got {_kind(value)} ({value!r})")
     if tp is Any:

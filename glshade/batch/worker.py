@@ -25,8 +25,11 @@ from typing import Any
 import numpy as np
 
 from ..image import Image, atomic_write, write_png
-from ..scene import Camera, Material, Mesh, PointLight, Scene
-from .manifest import PNG_LEVEL, Job
+from ..io import load_mat
+from ..limits import Limits
+from ..loaders import load_scene as load_file
+from ..scene import Camera, Object, Scene
+from .manifest import BOP_RECORDS, CAMERAS_FILE, PNG_LEVEL, Job, make_light
 
 PR_SET_PDEATHSIG = 1  # linux/prctl.h
 
@@ -44,66 +47,116 @@ def die_with_parent(parent_pid: int) -> None:
         os._exit(1)
 
 
-def load_scene(source: dict[str, Any], cache: dict[str, Any]) -> Scene:
-    """The job's base scene (camera and lights may be replaced per view).
-
-    A mesh with no faces, or a file that loads as nothing, is a ValueError.
-    """
-    from ..demo import demo_scene, framing_camera
-    from ..io import load_mat, load_mesh
-
-    size = source.get("size")
-    key = json.dumps(
-        {k: source.get(k) for k in ("mesh", "mat", "scene", "material")}, sort_keys=True
+def _cache_key(source: dict[str, Any], limits: Limits) -> str:
+    keys = ("mesh", "mat", "scene", "material", "objects")
+    return json.dumps(
+        {**{k: source.get(k) for k in keys}, "allow": [str(p) for p in limits.allow]},
+        sort_keys=True,
     )
-    if key not in cache:  # one Mesh object per source: its GPU buffers are reused
-        if "mat" in source:
-            scene = load_mat(source["mat"])
-        elif "mesh" in source:
-            mesh = load_mesh(source["mesh"])
-            camera = framing_camera(mesh, *(size or (512, 512)))
-            scene = Scene(mesh=mesh, camera=camera, Ia=(0.3, 0.3, 0.3), bC=(1.0, 1.0, 1.0))
-        else:
-            scene = demo_scene()
-        name = os.path.basename(source.get("mesh") or source.get("mat") or "demo")
-        mesh = the_mesh(scene)
-        if len(mesh.faces) == 0:
-            raise ValueError(f"mesh: {name} has no faces")
-        if not np.all(np.isfinite(mesh.vertices)):
-            raise ValueError(f"mesh: {name} has vertices that are not finite")
+
+
+def _file_objects(path: str, size: Any, limits: Limits) -> list[Object]:
+    """The objects of a mesh or scene file (glshade.load_scene) or a seed .mat."""
+    return list(load_file(path, size=tuple(size or (512, 512)), limits=limits).items)
+
+
+def _with_material(
+    obj: Object, m: dict[str, Any] | None, pose: Any = None, name: Any = None
+) -> Object:
+    """The object with a material override (its mesh, normals included, kept as it is)
+    and moved by ``pose`` (world_from_file)."""
+    from ..loaders import override_material
+
+    material = override_material(obj.material, **m) if m else obj.material
+    placed = obj.pose if pose is None else np.asarray(pose, float) @ obj.pose
+    return Object(obj.mesh, placed, material, name or obj.name, obj.allow_scale)
+
+
+def load_objects(
+    source: dict[str, Any], cache: dict[str, Any], limits: Limits | None = None
+) -> tuple[Scene, list[int]]:
+    """The job's base scene (camera and lights are set per view, ``frame_scene``) and
+    each object's BOP obj_id (default 1, 2, ...). Every file is read by
+    ``glshade.load_scene`` under ``limits``, the scene built by ``glshade.make_scene``;
+    the base scene is cached, so a worker uploads a mesh once for all its views and jobs.
+
+    A scene with no faces, or vertices that are not finite, is a ValueError.
+    """
+    from ..demo import demo_scene, make_scene
+
+    limits = limits or Limits()
+    size = source.get("size")
+    key = _cache_key(source, limits)
+    if key not in cache:
         m = source.get("material")
-        if m:
-            base = mesh.material
-            mat = Material(
-                ka=m.get("ka", base.ka),
-                kd=m.get("kd", base.kd),
-                ks=m.get("ks", base.ks),
-                ncoeff=m.get("ncoeff", base.ncoeff),
-            )
-            scene = scene.replace(mesh=Mesh(mesh.vertices, mesh.faces, mat))
+        if "objects" in source:
+            objects, ids = [], []
+            for k, entry in enumerate(source["objects"]):
+                path = entry.get("mesh") or entry["mat"]
+                for obj in _file_objects(path, size, limits):
+                    objects.append(
+                        _with_material(
+                            obj, entry.get("material"), entry.get("pose"), entry.get("name")
+                        )
+                    )
+                    ids.append(int(entry.get("obj_id", k + 1)))
+            scene = make_scene(objects, size=tuple(size or (512, 512)))
+        else:
+            if "mat" in source:
+                scene = load_mat(source["mat"])
+            elif "mesh" in source:
+                scene = load_file(source["mesh"], size=tuple(size or (512, 512)), limits=limits)
+            else:
+                scene = demo_scene()
+            if m:
+                scene = scene.replace(objects=[_with_material(o, m) for o in scene.items])
+            ids = list(range(1, len(scene.items) + 1))
+        name = os.path.basename(
+            source.get("mesh") or source.get("mat") or source.get("scene") or "objects"
+        )
+        if scene.n_faces == 0:
+            raise ValueError(f"mesh: {name} has no faces")
+        if not all(np.all(np.isfinite(o.mesh.vertices)) for o in scene.items):
+            raise ValueError(f"mesh: {name} has vertices that are not finite")
         if len(cache) > 16:
             cache.pop(next(iter(cache)))
-        cache[key] = scene
-    scene = cache[key]
+        cache[key] = (scene, ids)
+    scene, ids = cache[key]
     changes: dict[str, Any] = {}
     if size and (scene.camera.rows, scene.camera.cols) != tuple(size):
         changes["camera"] = scene.camera.with_resolution(*size)
     if "lights" in source:
-        changes["lights"] = [
-            PointLight(li["position"], li.get("intensity", (1, 1, 1))) for li in source["lights"]
-        ]
+        changes["lights"] = [make_light(light) for light in source["lights"]]
     if "ambient" in source:
         changes["Ia"] = source["ambient"]
     if "background" in source:
         changes["bC"] = source["background"]
-    return scene.replace(**changes) if changes else scene
+    return (scene.replace(**changes) if changes else scene), ids
 
 
-def the_mesh(scene: Scene) -> Mesh:
-    """The one mesh of a batch job's scene (a job names one mesh, .mat or the demo)."""
-    if scene.mesh is None:
-        raise ValueError("mesh: a batch job's scene holds one mesh")
-    return scene.mesh
+def load_scene(
+    source: dict[str, Any], cache: dict[str, Any], limits: Limits | None = None
+) -> Scene:
+    """The job's base scene (see ``load_objects``)."""
+    return load_objects(source, cache, limits)[0]
+
+
+def own_lights(source: dict[str, Any]) -> bool:
+    """Whether a job's scene keeps the lights it has: a job's ``lights``, a .mat's or the
+    demo's. Otherwise (a mesh or scene file, objects) each view gets the default light
+    from its camera, ``glshade.default_lights``, as ``glshade render`` does."""
+    return any(k in source for k in ("lights", "mat", "scene"))
+
+
+def frame_scene(base: Scene, source: dict[str, Any], view: dict[str, Any]) -> Scene:
+    """The scene of one view: its camera, and the default light from that camera
+    unless the job's scene has its own (``own_lights``)."""
+    from ..demo import default_lights
+
+    camera = view_camera(base, view)
+    if own_lights(source):
+        return base.replace(camera=camera)
+    return base.replace(camera=camera, lights=default_lights(camera, base.bounds))
 
 
 def view_camera(base: Scene, view: dict[str, Any]) -> Camera:
@@ -112,22 +165,26 @@ def view_camera(base: Scene, view: dict[str, Any]) -> Camera:
     rows, cols = camera.rows, camera.cols
     if view.get("default"):
         return camera
-    mesh = the_mesh(base)
-    lo, hi = mesh.bounds
+    lo, hi = base.bounds
     centre = (lo + hi) / 2
     if "orbit" in view:
-        k, n = view["orbit"]
         from ..demo import framing_camera
 
-        az = 2 * np.pi * k / n
-        el = np.radians(view["elevation"])
-        d = np.array([np.cos(az) * np.cos(el), np.sin(az) * np.cos(el), np.sin(el)])
-        c = framing_camera(mesh, rows, cols, direction=d, fov_deg=view["fov"])
+        d = np.asarray(view["direction"], float)
+        up = np.asarray(view.get("up", (0.0, 0.0, 1.0)), float)
+        if abs(float(np.dot(d, up))) > np.linalg.norm(up) * (1 - 1e-9):  # straight along up
+            up = np.cross(d, [1.0, 0.0, 0.0] if abs(d[0]) < 0.9 else [0.0, 1.0, 0.0])
+        c = framing_camera(base.bounds, rows, cols, direction=d, up=up, fov_deg=view["fov"])
         if view.get("radius"):
             c = Camera.look_at(
-                centre + float(view["radius"]) * d, centre, [0, 0, 1], c.fx, rows, cols, rows, cols
+                centre + float(view["radius"]) * d, centre, up, c.fx, rows, cols, rows, cols
             )
         return c
+    if "R" in view:
+        return Camera.from_opencv(view["K"], view["R"], view["t"], rows, cols)
+    if "gl_pose" in view:
+        i = view["intrinsics"]
+        return Camera.from_gl_pose(view["gl_pose"], i["fx"], i["fy"], i["cx"], i["cy"], rows, cols)
     up = view.get("u", [0, 0, 1])
     if "intrinsics" in view:
         i = view["intrinsics"]
@@ -138,6 +195,45 @@ def view_camera(base: Scene, view: dict[str, Any]) -> Camera:
     return Camera.look_at(
         view["C"], view["K"], up, f, view.get("H", rows), view.get("W", cols), rows, cols
     )
+
+
+def camera_record(job: Job, view: int, scene: Scene, ids: list[int]) -> dict[str, Any]:
+    """One line of cameras.jsonl: the frame's camera (K, R, t in OpenCV's convention,
+    SPEC 11; the image size) and each object's pose in that camera (R, t)."""
+    K, R, t = scene.camera.opencv()
+    objects = []
+    for k, obj in enumerate(scene.items):
+        objects.append(
+            {
+                "index": k,
+                "name": obj.name,
+                "obj_id": ids[k],
+                "R": (R @ obj.pose[:3, :3]).tolist(),
+                "t": (R @ obj.pose[:3, 3] + t).tolist(),
+            }
+        )
+    return {
+        "id": job.id,
+        "view": view,
+        "K": K.tolist(),
+        "R": R.tolist(),
+        "t": t.tolist(),
+        "size": [scene.camera.rows, scene.camera.cols],
+        "objects": objects,
+    }
+
+
+def append_line(path: str | os.PathLike[str], record: dict[str, Any]) -> None:
+    """Append one JSON line with one write(2) on an O_APPEND descriptor, so lines of
+    concurrent workers never interleave."""
+    data = (json.dumps(record) + "\n").encode()
+    os.makedirs(os.path.dirname(os.fspath(path)) or ".", exist_ok=True)
+    fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
+    try:
+        if os.write(fd, data) != len(data):
+            raise OSError(28, os.strerror(28))
+    finally:
+        os.close(fd)
 
 
 def save_npy(path: str | os.PathLike[str], array: np.ndarray) -> None:
@@ -185,14 +281,24 @@ def describe(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {exc}"
 
 
+def bop_options(options: Any) -> dict[str, Any]:
+    """A job's RenderOptions as the keywords of glshade.bop.render_frame."""
+    skip = ("outputs", "samples")  # a BOP frame asks for its own, and one sample
+    return {k: getattr(options, k) for k in type(options).__dataclass_fields__ if k not in skip}
+
+
 def render_chunk(
     renderer: Any, cache: dict[str, Any], job: Job, views: list[int], stop: Any = None
 ) -> Iterator[tuple[Any, ...]]:
-    """Render some views of one job; yields ("done", view, image, seconds) or
-    ("failed", views, reason): a bad scene fails the chunk, a bad view that view.
-    ``stop``: anything with a true ``value`` once the batch stops."""
+    """Render some views of one job; yields ("done", view, result, seconds, camera
+    record) or ("failed", views, reason): a bad scene fails the chunk, a bad view that
+    view. The result is an Image (an 8-bit array for a png-only job, a frame dict of
+    glshade.bop.render_frame under the bop layout). ``stop``: anything with a true
+    ``value`` once the batch stops."""
+    from .. import bop
+
     try:
-        base = load_scene(job.source, cache)
+        base, ids = load_objects(job.source, cache, job.limits)
     except Exception as exc:
         yield ("failed", views, describe(exc))
         return
@@ -201,14 +307,57 @@ def render_chunk(
         if stop is not None and stop.value:
             return
         try:
-            scene = base.replace(camera=view_camera(base, job.views[v]))
+            scene = frame_scene(base, job.source, job.views[v])
             t0 = time.perf_counter()
-            image = render(scene, job.options)
+            if job.bop is not None:
+                b = job.bop
+                result: Any = bop.render_frame(
+                    renderer, scene, ids, b.depth_scale, b.mm_per_unit, **bop_options(job.options)
+                )
+            else:
+                result = render(scene, job.options)
             seconds = time.perf_counter() - t0
+            record = camera_record(job, v, scene, ids)
         except Exception as exc:
             yield ("failed", [v], describe(exc))
             continue
-        yield ("done", v, image, seconds)
+        yield ("done", v, result, seconds, record)
+
+
+def write_frame(job: Job, view: int, result: Any, record: dict[str, Any]) -> list[str]:
+    """Write one rendered frame: its line of cameras.jsonl first (a frame rendered again
+    appends another; the last line of a (job, view) is the one), then its outputs."""
+    from .. import bop
+
+    append_line(os.path.join(job.frame_dir(view), CAMERAS_FILE), record)
+    if job.bop is None:
+        return write_outputs(job, view, result)
+    # a BOP frame: its JSON record, then masks and depth, rgb last (its rgb on disk
+    # means the frame is whole); the scene's JSON files are merged from the records
+    # at the end of the run (merge_bop)
+    rec = {"im_id": view, **{k: result[k] for k in ("camera", "gt", "gt_info")}}
+    append_line(os.path.join(job.root, BOP_RECORDS), rec)
+    return [str(p) for p in bop.write_frame(job.root, view, result)]
+
+
+def merge_bop(job: Job) -> int:
+    """Merge a BOP job's per-frame records into its scene's three JSON files (keeping
+    the images already there; the last record of an image wins); how many images."""
+    from .. import bop
+
+    path = os.path.join(job.root, BOP_RECORDS)
+    if not os.path.exists(path):
+        return 0
+    records: dict[int, dict[str, Any]] = {}
+    with open(path) as fh:
+        for line in fh:
+            try:
+                rec = json.loads(line)
+                records[int(rec["im_id"])] = {k: rec[k] for k in ("camera", "gt", "gt_info")}
+            except (ValueError, KeyError, TypeError):
+                continue  # a line cut short by a kill: its frame is rendered again
+    bop.write_scene_json(job.root, records)
+    return len(records)
 
 
 def worker_main(
@@ -258,8 +407,8 @@ def worker_main(
             if item[0] == "failed":
                 conn.send(("failed", cid, j, item[1], item[2]))
             elif write:
-                _, v, image, seconds = item
-                fut = writer.submit(write_outputs, jobs[j], v, image)
+                _, v, image, seconds, record = item
+                fut = writer.submit(write_frame, jobs[j], v, image, record)
                 pending.append((fut, cid, j, v, seconds))
                 drain(2)  # encode and write beside rendering, at most 2 frames behind
             else:

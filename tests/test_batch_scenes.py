@@ -1,0 +1,172 @@
+"""`glshade batch` scenes: one scene path (glshade.load_scene, make_scene) with the
+default light per view, light types, posed objects, OpenCV and GL cameras, orbit
+options, and every frame's camera in cameras.jsonl."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image as PILImage
+
+import glshade
+from glshade.batch import load_scene, parse_job, run_batch, view_camera
+from glshade.batch.worker import frame_scene, load_objects
+from glshade.demo import default_lights, icosphere, write_textured_glb
+
+
+def write_jobs(path: Path, jobs: list) -> Path:
+    path.write_text("\n".join(json.dumps(j) for j in jobs) + "\n")
+    return path
+
+
+def png(path: Path) -> np.ndarray:
+    return np.asarray(PILImage.open(path))
+
+
+@pytest.fixture
+def ball(tmp_path):
+    import trimesh
+
+    v, f = icosphere(2)
+    trimesh.Trimesh(v, f, process=False).export(tmp_path / "ball.ply")
+    return tmp_path / "ball.ply"
+
+
+def cameras_lines(path: Path) -> dict:
+    """The last line of each (id, view) of a cameras.jsonl."""
+    out = {}
+    for line in path.read_text().splitlines():
+        rec = json.loads(line)
+        out[(rec["id"], rec["view"])] = rec
+    return out
+
+
+# -- 1. one scene path, the default light ------------------------------------------
+
+
+def test_a_mesh_without_lights_gets_the_default_light_of_each_view(tmp_path, ball, renderer):
+    glb = tmp_path / "three.glb"
+    write_textured_glb(glb, 3)
+    manifest = write_jobs(
+        tmp_path / "jobs.jsonl",
+        [
+            {
+                "id": "ball",
+                "mesh": "ball.ply",
+                "size": [32, 40],
+                "output": "out/ball/{view}",
+                "cameras": {"orbit": {"views": 2}},
+            },
+            {
+                "id": "glb",
+                "mesh": "three.glb",
+                "size": [32, 40],
+                "output": "out/glb",
+                "formats": ["png", "mask"],
+            },
+        ],
+    )
+    s = run_batch(manifest, workers=1, progress=False)
+    assert s.done == 3 and not s.failed_jobs
+    jobs = [
+        parse_job(json.loads(x), k, manifest=manifest)
+        for k, x in enumerate(manifest.read_text().splitlines())
+    ]
+    for view in (0, 1):
+        job = jobs[0]
+        base = load_scene(job.source, {})
+        scene = frame_scene(base, job.source, job.views[view])
+        camera = view_camera(base, job.views[view])
+        # the CLI's way: glshade.load_scene's objects through make_scene with the camera
+        cli = glshade.make_scene(glshade.load_scene(ball).items, camera=camera)
+        assert np.allclose(scene.lights[0].position, cli.lights[0].position)
+        want = renderer.render(cli, job.options).to_uint8()
+        got = png(tmp_path / "out" / "ball" / f"{view}.png")
+        np.testing.assert_array_equal(got, want)
+        assert got.std() > 5  # lit, not a flat silhouette
+    lights = [frame_scene(base, jobs[0].source, jobs[0].views[v]).lights[0] for v in (0, 1)]
+    assert not np.allclose(lights[0].position, lights[1].position)  # it follows the camera
+    # a glTF of three posed nodes renders whole: three objects, each one in the mask
+    scene = load_scene(jobs[1].source, {})
+    assert len(scene.items) == 3
+    image = renderer.render(scene, outputs=("object_id",))
+    assert set(np.unique(image.object_id)) == {-1, 0, 1, 2}
+    np.testing.assert_array_equal(png(tmp_path / "out" / "glb.mask.png") > 0, image.mask)
+    np.testing.assert_array_equal(png(tmp_path / "out" / "glb.png"), image.to_uint8())
+
+
+def test_a_material_override_keeps_the_mesh_and_its_normals(tmp_path):
+    obj = tmp_path / "quad.obj"
+    lines = ["v 0 0 0", "v 1 0 0", "v 1 1 0", "v 0 1 0", "vn 0 0.6 0.8"]
+    obj.write_text("\n".join(lines + ["f 1//1 2//1 3//1", "f 1//1 3//1 4//1"]) + "\n")
+    job = parse_job({"mesh": str(obj), "material": {"kd": [1, 0, 0], "ncoeff": 3}}, 0)
+    scene = load_scene(job.source, {})
+    mesh = scene.items[0].mesh
+    assert mesh.normals is not None and np.allclose(mesh.normals, [0, 0.6, 0.8])
+    material = scene.items[0].material
+    assert material is not None
+    assert np.allclose(material.kd, [1, 0, 0]) and material.ncoeff == 3
+    assert np.allclose(material.ka, glshade.load_scene(obj).items[0].material.ka)
+
+
+# -- 2. light types -----------------------------------------------------------------
+
+
+def test_light_types_in_the_manifest(tmp_path, renderer):
+    lights = [
+        {"type": "directional", "direction": [0, 1, -1], "intensity": [0.5, 0.5, 0.5]},
+        {"type": "spot", "position": [0, -4, 1], "direction": [0, 1, 0], "inner": 10, "outer": 20},
+        {"position": [3, -3, 3]},
+    ]
+    manifest = write_jobs(
+        tmp_path / "jobs.jsonl",
+        [{"id": "lit", "scene": "demo", "size": [30, 30], "lights": lights, "output": "lit"}],
+    )
+    s = run_batch(manifest, workers=1, progress=False)
+    assert s.done == 1 and not s.failed_jobs
+    job = parse_job({"scene": "demo", "size": [30, 30], "lights": lights}, 0)
+    scene = frame_scene(load_scene(job.source, {}), job.source, job.views[0])
+    assert [type(x) for x in scene.lights] == [
+        glshade.DirectionalLight,
+        glshade.SpotLight,
+        glshade.PointLight,
+    ]
+    assert (scene.lights[1].inner, scene.lights[1].outer) == (10.0, 20.0)
+    np.testing.assert_array_equal(png(tmp_path / "lit.png"), renderer.render(scene).to_uint8())
+
+
+@pytest.mark.parametrize(
+    ("light", "message"),
+    [
+        (
+            {"type": "spot", "position": [0, 0, 1], "direction": [0, 0, -1], "outer": 5},
+            r"^lights\[0\]\.inner: missing",
+        ),
+        ({"type": "directional", "direction": [0, 0, 0]}, r"^lights\[0\]\.direction: must be"),
+        (
+            {"position": [0, 0, 1], "direction": [0, 0, 1]},
+            r"^lights\[0\]\.direction: not a key of a point light",
+        ),
+        ({"type": "sun", "direction": [0, 0, 1]}, r"^lights\[0\]\.type: choose from point"),
+        (
+            {
+                "type": "spot",
+                "position": [0, 0, 1],
+                "direction": [0, 0, -1],
+                "inner": 30,
+                "outer": 20,
+            },
+            r"^lights\[0\]\.inner: cone half-angle",
+        ),
+        (
+            {"type": "directional", "direction": [0, 0, 1], "colour": [1, 1, 1]},
+            r"^lights\[0\]\.colour: unknown key",
+        ),
+    ],
+)
+def test_bad_lights_name_their_path(light, message):
+    with pytest.raises(ValueError, match=message):
+        parse_job({"scene": "demo", "lights": [light]}, 0)
