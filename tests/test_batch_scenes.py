@@ -170,3 +170,78 @@ def test_light_types_in_the_manifest(tmp_path, renderer):
 def test_bad_lights_name_their_path(light, message):
     with pytest.raises(ValueError, match=message):
         parse_job({"scene": "demo", "lights": [light]}, 0)
+
+
+# -- 3. confinement ----------------------------------------------------------------
+
+
+def test_untrusted_assets_through_the_batch(tmp_path, ball):
+    from glshade.cli import main
+
+    from .test_untrusted import SENTINEL, bomb_png, no_sentinel_in, write_obj
+
+    root, secret = tmp_path / "jobs", tmp_path / "secret"
+    for folder in (root / "evil", root / "bombs", secret):
+        folder.mkdir(parents=True)
+    (secret / "secret.png").write_bytes(glshade.image.encode_png(np.zeros((4, 4, 3), np.uint8)))
+    import trimesh
+
+    v, f = icosphere(1)
+    text = trimesh.exchange.obj.export_obj(trimesh.Trimesh(v, f, process=False))
+    (secret / "ball.obj").write_bytes(text.encode() + b"\n# " + SENTINEL + b"\n")
+    (root / "link.obj").symlink_to(secret / "ball.obj")
+    (root / "ball.ply").write_bytes(ball.read_bytes())
+    write_obj(root / "evil", "quad.mtl", "../../secret/secret.png")  # its MTL looks out
+    bomb_png(root / "bombs" / "bomb.png", 12_000)
+    write_obj(root / "bombs", "quad.mtl", "bomb.png")
+    header = (
+        "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
+        "property float y\nproperty float z\nelement face 2147483648\n"
+        "property list uchar int vertex_indices\nend_header\n"
+    )
+    (root / "huge.ply").write_bytes(header.encode() + bytes(1024 - len(header)))
+    names = {
+        "good": "ball.ply",
+        "outside": "../secret/ball.obj",
+        "absolute": str(secret / "ball.obj"),
+        "link": "link.obj",
+        "mtl": "evil/quad.obj",
+        "bomb": "bombs/quad.obj",
+        "huge": "huge.ply",
+    }
+    jobs = [{"id": k, "mesh": v, "size": [16, 16], "output": f"out/{k}"} for k, v in names.items()]
+    manifest = write_jobs(root / "jobs.jsonl", jobs)
+    assert main(["batch", str(manifest), "--workers", "1", "--no-progress"]) == 1
+    records = [json.loads(x) for x in (root / "jobs.jsonl.results.jsonl").read_text().splitlines()]
+    failed = {r["id"]: r["error"] for r in records if r.get("status") == "failed"}
+    done = {r["id"] for r in records if r.get("status") == "done"}
+    assert done == {"good"} and set(failed) == set(names) - {"good"}
+    resolved = str((secret / "ball.obj").resolve())
+    for k in ("outside", "absolute", "link"):  # the manifest, the reference, the path
+        assert failed[k].startswith(f"mesh: jobs.jsonl: refers to {names[k]!r}"), failed[k]
+        assert f"resolves to {resolved}, outside" in failed[k]
+    assert "quad.mtl: refers to '../../secret/secret.png'" in failed["mtl"]
+    assert str((secret / "secret.png").resolve()) in failed["mtl"]
+    assert "bomb.png: 12000 x 12000 pixels" in failed["bomb"]
+    assert "max_texture_pixels" in failed["bomb"]
+    assert "element face': 2,147,483,648 exceeds the limit max_faces" in failed["huge"]
+    assert (root / "out" / "good.png").is_file()
+    no_sentinel_in(root / "out")
+    # --allow-path lets the manifest and its assets read from another folder
+    rc = main(
+        [
+            "batch",
+            str(manifest),
+            "--workers",
+            "1",
+            "--no-progress",
+            "--resume",
+            "--allow-path",
+            str(secret),
+        ]
+    )
+    assert rc == 1
+    records = [json.loads(x) for x in (root / "jobs.jsonl.results.jsonl").read_text().splitlines()]
+    run = records[-1]["run"]
+    done = {r["id"] for r in records if r.get("status") == "done" and r["run"] == run}
+    assert done == {"outside", "absolute", "link", "mtl"}
