@@ -245,3 +245,159 @@ def test_untrusted_assets_through_the_batch(tmp_path, ball):
     run = records[-1]["run"]
     done = {r["id"] for r in records if r.get("status") == "done" and r["run"] == run}
     assert done == {"outside", "absolute", "link", "mtl"}
+
+
+# -- 4. objects, cameras, cameras.jsonl ---------------------------------------------
+
+
+def test_posed_objects_opencv_and_gl_cameras_and_their_records(tmp_path, ball, renderer):
+    turn = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
+    shift = np.eye(4)
+    shift[:3, 3] = [-1.5, 0.0, 0.0]
+    look = glshade.Camera.look_at([1, -8, 3], [0, 0, 0], [0, 0, 1], 1.0, 0.8, 1.0, 32, 40)
+    K, R, t = look.opencv()
+    gl = glshade.Camera.look_at([-2, -7, 1], [0, 0.5, 0], [0, 0, 1], 1.0, 0.8, 1.0, 32, 40)
+    job = {
+        "id": "set",
+        "objects": [
+            {"mesh": "ball.ply", "pose": shift.tolist(), "obj_id": 7, "name": "left"},
+            {
+                "mesh": "ball.ply",
+                "pose": {"R": turn, "t": [1.5, 0, 0]},
+                "material": {"kd": [1, 0, 0]},
+            },
+            {"mesh": "ball.ply", "pose": {"position": [0, 1.5, 0.5], "look_at": [0, 3, 0.5]}},
+        ],
+        "cameras": [
+            {"K": K.tolist(), "R": R.tolist(), "t": t.tolist()},
+            {
+                "gl_pose": gl.gl_pose().tolist(),
+                "intrinsics": {"fx": gl.fx, "fy": gl.fy, "cx": gl.cx, "cy": gl.cy},
+            },
+        ],
+        "size": [32, 40],
+        "output": "out/{view}",
+        "formats": ["png", "mask"],
+    }
+    manifest = write_jobs(tmp_path / "jobs.jsonl", [job])
+    s = run_batch(manifest, workers=1, progress=False)
+    assert s.done == 2 and not s.failed_jobs
+    parsed = parse_job(job, 0, manifest=manifest)
+    base, ids = load_objects(parsed.source, {})
+    assert ids == [7, 2, 3] and [o.name for o in base.items] == ["left", "ball", "ball"]
+    assert np.allclose(base.items[2].pose[:3, 2], [0, 1, 0])  # +z towards look_at
+    assert np.allclose(base.items[1].material.kd, [1, 0, 0])
+    cams = [view_camera(base, parsed.views[v]) for v in (0, 1)]
+    for got, want in zip(cams[0].opencv(), (K, R, t), strict=True):
+        assert np.allclose(got, want, atol=1e-12)
+    assert np.allclose(cams[1].gl_pose(), gl.gl_pose(), atol=1e-12)
+    lines = cameras_lines(tmp_path / "out" / "cameras.jsonl")
+    assert sorted(lines) == [("set", 0), ("set", 1)]
+    for v in (0, 1):
+        rec = lines[("set", v)]
+        mask = png(tmp_path / "out" / f"{v}.mask.png") > 0
+        scene = frame_scene(base, parsed.source, parsed.views[v])
+        np.testing.assert_array_equal(mask, renderer.render(scene).mask)
+        assert rec["size"] == [32, 40] and [o["obj_id"] for o in rec["objects"]] == [7, 2, 3]
+        Kr, Rr, tr = (np.array(rec[k]) for k in ("K", "R", "t"))
+        for o, obj in zip(rec["objects"], base.items, strict=True):
+            # each object's pose in the camera: its centre projects inside its mask
+            R_m2c, t_m2c = np.array(o["R"]), np.array(o["t"])
+            assert np.allclose(R_m2c, Rr @ obj.pose[:3, :3])
+            x = Kr @ (R_m2c @ np.zeros(3) + t_m2c)
+            col, row = np.rint(x[:2] / x[2]).astype(int)
+            assert mask[row, col]
+    rec = lines[("set", 0)]
+    assert np.allclose(rec["K"], K) and np.allclose(rec["R"], R) and np.allclose(rec["t"], t)
+    assert np.allclose(rec["objects"][0]["t"], R @ [-1.5, 0, 0] + t)
+
+
+def orbit(**options):
+    return parse_job({"scene": "demo", "output": "o/{view}", "cameras": {"orbit": options}}, 0)
+
+
+def test_orbit_options():
+    a, b = (
+        orbit(views=50, random=3, azimuth=[0, 90], elevation=[10, 30]),
+        orbit(views=50, random=3, azimuth=[0, 90], elevation=[10, 30]),
+    )
+    dirs = np.array([a.views[k]["direction"] for k in range(50)])
+    assert np.array_equal(dirs, [b.views[k]["direction"] for k in range(50)])  # seeded
+    other = orbit(views=50, random=4, azimuth=[0, 90], elevation=[10, 30])
+    assert not np.allclose(dirs, [other.views[k]["direction"] for k in range(50)])
+    el = np.degrees(np.arcsin(dirs[:, 2]))
+    az = np.degrees(np.arctan2(dirs[:, 1], dirs[:, 0]))
+    assert el.min() >= 10 - 1e-9 and el.max() <= 30 + 1e-9 and np.ptp(el) > 10
+    assert az.min() >= -1e-9 and az.max() <= 90 + 1e-9 and np.ptp(az) > 45
+    for random in (None, 5):  # area-uniform over the hemisphere: sin(elevation) uniform
+        h = orbit(views=2000, hemisphere=True, random=random)
+        z = np.array([h.views[k]["direction"][2] for k in range(2000)])
+        assert z.min() >= 0 and abs(z.mean() - 0.5) < 0.02 and abs((z < 0.25).mean() - 0.25) < 0.03
+    grid = orbit(views=4, elevation=20)  # the default grid: four azimuths, one elevation
+    d = np.array([grid.views[k]["direction"] for k in range(4)])
+    assert np.allclose(d[:, 2], np.sin(np.radians(20)))
+    assert np.allclose(np.degrees(np.arctan2(d[:, 1], d[:, 0])) % 360, [0, 90, 180, 270])
+    up = orbit(views=3, up=[0, 1, 0], elevation=40)
+    scene = load_scene(up.source, {})
+    for k in range(3):
+        d = np.array(up.views[k]["direction"])
+        assert np.isclose(d @ [0, 1, 0], np.sin(np.radians(40)))
+        camera = view_camera(scene, up.views[k])
+        assert camera.rotation[1] @ [0, 1, 0] > 0.5  # the image's up is the orbit's up
+    for bad, message in (
+        ({"elevation": [30, 10]}, r"cameras\.orbit\.elevation: degrees"),
+        ({"azimuth": [90, 0]}, r"cameras\.orbit\.azimuth"),
+        ({"up": [0, 0, 0]}, r"cameras\.orbit\.up: must be a nonzero"),
+        ({"random": 1.5}, r"cameras\.orbit\.random: expected an integer"),
+    ):
+        with pytest.raises(ValueError, match=message):
+            orbit(views=2, **bad)
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "message"),
+    [
+        (
+            "camera",
+            {"K": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "R": np.eye(3).tolist()},
+            r"^camera\.t: missing",
+        ),
+        (
+            "camera",
+            {"K": [0, 0, 0], "R": np.eye(3).tolist(), "t": [0, 0, 1]},
+            r"^camera\.K: expected OpenCV's 3 x 3",
+        ),
+        (
+            "camera",
+            {"C": [0, -5, 0], "K": np.eye(3).tolist(), "R": np.eye(3).tolist(), "t": [0, 0, 1]},
+            r"^camera\.C: not a key of an OpenCV camera",
+        ),
+        ("camera", {"gl_pose": np.eye(4).tolist()}, r"^camera\.intrinsics: missing"),
+        (
+            "objects",
+            [{"mesh": "a.ply", "pose": {"R": np.eye(3).tolist()}}],
+            r"^objects\[0\]\.pose\.t: missing",
+        ),
+        (
+            "objects",
+            [{"mesh": "a.ply", "pose": (2 * np.eye(4)).tolist()}],
+            r"^objects\[0\]\.pose: the last row",
+        ),
+        (
+            "objects",
+            [{"mesh": "a.ply", "pose": np.diag([2.0, 1, 1, 1]).tolist()}],
+            r"^objects\[0\]\.pose: not rigid",
+        ),
+        ("objects", [{"mesh": "a.ply", "mat": "b.mat"}], r"^objects\[0\]\.mesh: give exactly"),
+        (
+            "objects",
+            [{"mesh": "a.ply", "pose": {"position": [0, 0, 0], "look_at": [0, 0, 0]}}],
+            r"^objects\[0\]\.pose\.look_at: must differ",
+        ),
+        ("objects", [], r"^objects: an empty list"),
+    ],
+)
+def test_bad_objects_and_cameras_name_their_path(key, value, message):
+    raw = {key: value} if key == "objects" else {"scene": "demo", key: value}
+    with pytest.raises(ValueError, match=message):
+        parse_job(raw, 0)
