@@ -144,7 +144,7 @@ def test_the_same_source_is_one_mesh_object(tmp_path, mesh_file):
     cache: dict = {}
     job = parse_job({"mesh": str(mesh_file)}, 0)
     a, b = load_scene(job.source, cache), load_scene(dict(job.source, size=[10, 10]), cache)
-    assert a.items[0].mesh is b.items[0].mesh  # so each worker uploads it once for all its views and jobs
+    assert a.items[0].mesh is b.items[0].mesh  # one upload for all its views and jobs
 
 
 def test_resume_skips_finished_frames(tmp_path):

@@ -14,7 +14,7 @@ from PIL import Image as PILImage
 import glshade
 from glshade.batch import load_scene, parse_job, run_batch, view_camera
 from glshade.batch.worker import frame_scene, load_objects
-from glshade.demo import default_lights, icosphere, write_textured_glb
+from glshade.demo import icosphere, write_textured_glb
 
 
 def write_jobs(path: Path, jobs: list) -> Path:
