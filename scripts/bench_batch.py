@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import statistics
 import subprocess
 import sys
@@ -44,7 +45,7 @@ def main() -> None:
         manifest = Path(tmp) / "duck.jsonl"
         job = {
             "id": "duck",
-            "mat": str(args.mat.resolve()),
+            "mat": str(shutil.copy(args.mat, tmp)),  # beside the manifest (confinement)
             "size": [512, 512],
             "cameras": {"orbit": {"views": args.frames}},
             "output": str(Path(tmp) / "out" / "{view:05d}"),
@@ -95,7 +96,7 @@ def against(args: argparse.Namespace) -> None:
         manifest = Path(tmp) / "duck.jsonl"
         job = {
             "id": "duck",
-            "mat": str(args.mat.resolve()),
+            "mat": str(shutil.copy(args.mat, tmp)),  # beside the manifest (confinement)
             "size": [512, 512],
             "cameras": {"orbit": {"views": args.frames}},
             "output": str(Path(tmp) / "out" / "{view:05d}"),

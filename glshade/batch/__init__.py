@@ -1,10 +1,12 @@
 """Headless batch rendering: `glshade batch JOBS`.
 
 A manifest (JSON Lines, one job an object a line; or TOML with [[job]] tables) lists jobs;
-each names a scene (mesh file, seed .mat, or "demo"), overrides, lights, a camera or a
-camera set, render options, an output pattern and formats. Jobs expand, lazily, to frames
-(one per view); frames go, in chunks of one job's consecutive views, to supervised worker
-processes that each hold one GL context and keep meshes uploaded across views and jobs.
+each names a scene (a mesh or scene file, a seed .mat, "demo", or posed objects),
+overrides, lights of three types, a camera or a camera set (look-at, OpenCV, GL pose,
+orbits), render options, an output pattern and formats, or the BOP layout. Jobs expand,
+lazily, to frames (one per view); frames go, in chunks of one job's consecutive views, to
+supervised worker processes that each hold one GL context and keep meshes uploaded
+across views and jobs.
 
 - ``manifest``: reading, the strict job schema (``schema``), frames and output paths
 - ``worker``: scenes, cameras, rendering a chunk, writing a frame; the worker process
@@ -18,7 +20,15 @@ from .journal import Journal, JournalError, JournalLocked, read_journal
 from .manifest import FORMATS, Job, JobSpec, expand, iter_frames, parse_job, read_manifest
 from .run import dry_run, main, run_batch, status
 from .tally import Summary
-from .worker import load_scene, resident_mb, view_camera, write_outputs, write_png16
+from .worker import (
+    frame_scene,
+    load_objects,
+    load_scene,
+    resident_mb,
+    view_camera,
+    write_outputs,
+    write_png16,
+)
 
 __all__ = [
     "FORMATS",
@@ -30,7 +40,9 @@ __all__ = [
     "Summary",
     "dry_run",
     "expand",
+    "frame_scene",
     "iter_frames",
+    "load_objects",
     "load_scene",
     "main",
     "parse_job",
