@@ -110,3 +110,22 @@ def test_bop_layout_keys_are_checked():
             parse_job(raw, 0)
     job = parse_job(dict(base, bop={"scene_id": 12}, output="ds/{id}"), 0)
     assert job.outputs(4) == ["ds/job0/000012/depth/000004.png", "ds/job0/000012/rgb/000004.png"]
+
+
+def test_a_killed_bop_frame_leaves_no_temporary_file(tmp_path):
+    from glshade.batch.engines import remove_frame_temporaries
+
+    job = parse_job({"scene": "demo", "layout": "bop", "output": str(tmp_path)}, 0)
+    root = Path(job.root)
+    left = [
+        root / "rgb" / ".000004.png.abc.png",
+        root / "depth" / ".000004.png.abc.png",
+        root / "mask" / ".000004_000001.png.x1.png",
+        root / "mask_visib" / ".000004_000000.png.x2.png",
+    ]
+    kept = [root / "mask" / ".000014_000001.png.x3.png", root / "mask" / "000004_000001.png"]
+    for path in left + kept:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(b"")
+    remove_frame_temporaries(job, 4)
+    assert not any(p.exists() for p in left) and all(p.exists() for p in kept)

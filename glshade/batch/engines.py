@@ -83,11 +83,23 @@ def remove_temporaries(paths: list[str]) -> None:
     """Remove what atomic_write left beside these outputs (``.NAME.*``) when the process
     writing them was killed."""
     for path in map(Path, paths):
-        for tmp in path.parent.glob(f".{glob.escape(path.name)}.*"):
-            try:
-                tmp.unlink()
-            except OSError:
-                pass
+        _unlink(path.parent.glob(f".{glob.escape(path.name)}.*"))
+
+
+def remove_frame_temporaries(job: Job, view: int) -> None:
+    """The temporary files a killed worker left of one frame (a BOP frame's masks too)."""
+    remove_temporaries(job.outputs(view))
+    if job.bop is not None:
+        for kind in ("mask", "mask_visib"):
+            _unlink(Path(job.root, kind).glob(f".{view:06d}_[0-9]*.png.*"))
+
+
+def _unlink(paths: Iterator[Path]) -> None:
+    for tmp in paths:
+        try:
+            tmp.unlink()
+        except OSError:
+            pass
 
 
 @dataclass
@@ -193,7 +205,7 @@ def run_processes(
         )
         for chunk in held:  # its temporary files: never renamed into place
             for v in chunk.views:
-                remove_temporaries(jobs[chunk.j].outputs(v))
+                remove_frame_temporaries(jobs[chunk.j], v)
         if not stop.value:
             died(tally, queue, held, reason, retries)
 
