@@ -274,6 +274,12 @@ def test_posed_objects_opencv_and_gl_cameras_and_their_records(tmp_path, ball, r
                 "gl_pose": gl.gl_pose().tolist(),
                 "intrinsics": {"fx": gl.fx, "fy": gl.fy, "cx": gl.cx, "cy": gl.cy},
             },
+            {  # this view's own pose of the second object; the others keep theirs
+                "K": K.tolist(),
+                "R": R.tolist(),
+                "t": t.tolist(),
+                "poses": [None, {"R": np.eye(3).tolist(), "t": [1.5, 0, 1.2]}, None],
+            },
         ],
         "size": [32, 40],
         "output": "out/{view}",
@@ -281,9 +287,10 @@ def test_posed_objects_opencv_and_gl_cameras_and_their_records(tmp_path, ball, r
     }
     manifest = write_jobs(tmp_path / "jobs.jsonl", [job])
     s = run_batch(manifest, workers=1, progress=False)
-    assert s.done == 2 and not s.failed_jobs
+    assert s.done == 3 and not s.failed_jobs
     parsed = parse_job(job, 0, manifest=manifest)
-    base, ids = load_objects(parsed.source, {})
+    loaded = load_objects(parsed.source, {})
+    base, ids = loaded.scene, loaded.ids
     assert ids == [7, 2, 3] and [o.name for o in base.items] == ["left", "ball", "ball"]
     assert np.allclose(base.items[2].pose[:3, 2], [0, 1, 0])  # +z towards look_at
     assert np.allclose(base.items[1].material.kd, [1, 0, 0])
@@ -292,15 +299,15 @@ def test_posed_objects_opencv_and_gl_cameras_and_their_records(tmp_path, ball, r
         assert np.allclose(got, want, atol=1e-12)
     assert np.allclose(cams[1].gl_pose(), gl.gl_pose(), atol=1e-12)
     lines = cameras_lines(tmp_path / "out" / "cameras.jsonl")
-    assert sorted(lines) == [("set", 0), ("set", 1)]
-    for v in (0, 1):
+    assert sorted(lines) == [("set", 0), ("set", 1), ("set", 2)]
+    for v in (0, 1, 2):
         rec = lines[("set", v)]
         mask = png(tmp_path / "out" / f"{v}.mask.png") > 0
-        scene = frame_scene(base, parsed.source, parsed.views[v])
+        scene = frame_scene(base, parsed.source, parsed.views[v], loaded)
         np.testing.assert_array_equal(mask, renderer.render(scene).mask)
         assert rec["size"] == [32, 40] and [o["obj_id"] for o in rec["objects"]] == [7, 2, 3]
         Kr, Rr, tr = (np.array(rec[k]) for k in ("K", "R", "t"))
-        for o, obj in zip(rec["objects"], base.items, strict=True):
+        for o, obj in zip(rec["objects"], scene.items, strict=True):
             # each object's pose in the camera: its centre projects inside its mask
             R_m2c, t_m2c = np.array(o["R"]), np.array(o["t"])
             assert np.allclose(R_m2c, Rr @ obj.pose[:3, :3])
@@ -310,6 +317,12 @@ def test_posed_objects_opencv_and_gl_cameras_and_their_records(tmp_path, ball, r
     rec = lines[("set", 0)]
     assert np.allclose(rec["K"], K) and np.allclose(rec["R"], R) and np.allclose(rec["t"], t)
     assert np.allclose(rec["objects"][0]["t"], R @ [-1.5, 0, 0] + t)
+    moved = lines[("set", 2)]["objects"]
+    assert np.allclose(moved[1]["t"], R @ [1.5, 0, 1.2] + t)  # the view's own pose
+    assert np.allclose(moved[0]["t"], R @ [-1.5, 0, 0] + t)
+    assert not np.array_equal(
+        png(tmp_path / "out" / "0.mask.png"), png(tmp_path / "out" / "2.mask.png")
+    )
 
 
 def orbit(**options):
@@ -395,6 +408,11 @@ def test_orbit_options():
             r"^objects\[0\]\.pose\.look_at: must differ",
         ),
         ("objects", [], r"^objects: an empty list"),
+        (
+            "camera",
+            {"C": [0, -5, 0], "K": [0, 0, 0], "poses": [None]},
+            r"^camera\.poses: one pose \(or null\) per object; 0 objects",
+        ),
     ],
 )
 def test_bad_objects_and_cameras_name_their_path(key, value, message):

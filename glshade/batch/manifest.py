@@ -96,9 +96,9 @@ Mat3 = tuple[Vec3, Vec3, Vec3]
 Row4 = tuple[float, float, float, float]
 Mat4 = tuple[Row4, Row4, Row4, Row4]
 CAMERA_KEYS = {  # each kind of camera: its required keys, then the optional ones
-    "look-at": (("C", "K"), ("u", "f", "H", "W", "intrinsics")),
-    "OpenCV": (("K", "R", "t"), ()),
-    "GL pose": (("gl_pose", "intrinsics"), ()),
+    "look-at": (("C", "K"), ("u", "f", "H", "W", "intrinsics", "poses")),
+    "OpenCV": (("K", "R", "t"), ("poses",)),
+    "GL pose": (("gl_pose", "intrinsics"), ("poses",)),
 }
 
 
@@ -119,6 +119,7 @@ class ViewSpec:
     R: Mat3 | None = None
     t: Vec3 | None = None
     gl_pose: Mat4 | None = None
+    poses: list[Mat4 | PoseSpec | None] | None = None  # per entry of objects; None: kept
 
     @property
     def kind(self) -> str:
@@ -394,7 +395,11 @@ class Views:
                 "radius": o.radius,
                 "fov": o.fov,
             }
-        return _drop_none(asdict(self.cameras[k]))
+        view = self.cameras[k]
+        out = _drop_none(asdict(view))
+        if view.poses is not None:
+            out["poses"] = [None if p is None else pose_matrix(p) for p in view.poses]
+        return out
 
     def __iter__(self) -> Iterator[dict[str, Any]]:
         return (self[k] for k in range(len(self)))
@@ -496,6 +501,11 @@ def make_light(spec: dict[str, Any]) -> Any:
     return PointLight(spec["position"], intensity)
 
 
+def pose_matrix(pose: Any) -> list[list[float]]:
+    """A manifest's pose (a 4 x 4 list or a PoseSpec) as a 4 x 4 list."""
+    return pose.matrix() if isinstance(pose, PoseSpec) else [list(row) for row in pose]
+
+
 def _check_pose(pose: list[list[float]]) -> None:
     m = np.asarray(pose, float)
     R = m[:3, :3]
@@ -558,17 +568,8 @@ def parse_job(
             at = f"objects[{k}]"
             kind = "mesh" if o.mesh is not None else "mat"
             entry: dict[str, Any] = {kind: path_of(f"{at}.{kind}", getattr(o, kind))}
-            try:
-                if isinstance(o.pose, PoseSpec):
-                    entry["pose"] = o.pose.matrix()
-                elif o.pose is not None:
-                    entry["pose"] = [list(row) for row in o.pose]
-                if "pose" in entry:
-                    _check_pose(entry["pose"])
-            except ValueError as exc:
-                raise ValueError(
-                    f"{at}.{'' if str(exc).startswith('pose') else 'pose.'}{exc}"
-                ) from None
+            if o.pose is not None:
+                entry["pose"] = _checked_pose(o.pose, f"{at}.pose")
             entry.update(material=_material(o.material), name=o.name, obj_id=o.obj_id)
             objects.append(_drop_none(entry))
         source["objects"] = objects
@@ -589,6 +590,17 @@ def parse_job(
     opts = {k: getattr(spec, k) for k in OPTION_KEYS if getattr(spec, k) is not None}
     options = RenderOptions(**opts)
     views = Views([spec.camera] if spec.camera is not None else spec.cameras)
+    if isinstance(views.cameras, list):
+        for i, view in enumerate(views.cameras):
+            at = "camera" if spec.camera is not None else f"cameras[{i}]"
+            if view.poses is None:
+                continue
+            if spec.objects is None or len(view.poses) != len(spec.objects):
+                n = 0 if spec.objects is None else len(spec.objects)
+                raise ValueError(f"{at}.poses: one pose (or null) per object; {n} objects")
+            for k, pose in enumerate(view.poses):
+                if pose is not None:
+                    _checked_pose(pose, f"{at}.poses[{k}]")
     bop = layout_checks(spec, options)
     output = spec.output or (DEFAULT_BOP_OUTPUT if bop else DEFAULT_OUTPUT)
     for ext in (".png", ".npy"):
@@ -616,6 +628,17 @@ def parse_job(
     return Job(
         job_id, source, views, options, output, formats, spec.png_level, spec.layout, bop, limits
     )
+
+
+def _checked_pose(pose: Any, at: str) -> list[list[float]]:
+    """The 4 x 4 list of a manifest's pose, checked rigid; ValueError naming ``at``."""
+    try:
+        matrix = pose_matrix(pose)
+        _check_pose(matrix)
+    except ValueError as exc:
+        text = str(exc).removeprefix("pose")
+        raise ValueError(f"{at}{text if text.startswith(':') else '.' + text}") from None
+    return matrix
 
 
 def layout_checks(spec: JobSpec, options: RenderOptions) -> BopSpec | None:

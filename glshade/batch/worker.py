@@ -20,7 +20,7 @@ import time
 from collections import deque
 from collections.abc import Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -72,13 +72,24 @@ def _with_material(
     return Object(obj.mesh, placed, material, name or obj.name, obj.allow_scale)
 
 
+class Loaded(NamedTuple):
+    """A job's base scene; per object its BOP obj_id, the entry of the job's
+    ``objects`` it came from (None without objects) and its pose within its file."""
+
+    scene: Scene
+    ids: list[int]
+    entries: list[int | None]
+    local: list[np.ndarray]
+
+
 def load_objects(
     source: dict[str, Any], cache: dict[str, Any], limits: Limits | None = None
-) -> tuple[Scene, list[int]]:
+) -> Loaded:
     """The job's base scene (camera and lights are set per view, ``frame_scene``) and
-    each object's BOP obj_id (default 1, 2, ...). Every file is read by
-    ``glshade.load_scene`` under ``limits``, the scene built by ``glshade.make_scene``;
-    the base scene is cached, so a worker uploads a mesh once for all its views and jobs.
+    each object's BOP obj_id (default 1, 2, ...), its entry and its pose in its file.
+    Every file is read by ``glshade.load_scene`` under ``limits``, the scene built by
+    ``glshade.make_scene``; the base scene is cached, so a worker uploads a mesh once
+    for all its views and jobs.
 
     A scene with no faces, or vertices that are not finite, is a ValueError.
     """
@@ -89,6 +100,8 @@ def load_objects(
     key = _cache_key(source, limits)
     if key not in cache:
         m = source.get("material")
+        local: list[np.ndarray] = []
+        entries: list[int | None] = []
         if "objects" in source:
             objects, ids = [], []
             for k, entry in enumerate(source["objects"]):
@@ -100,6 +113,8 @@ def load_objects(
                         )
                     )
                     ids.append(int(entry.get("obj_id", k + 1)))
+                    entries.append(k)
+                    local.append(obj.pose)
             scene = make_scene(objects, size=tuple(size or (512, 512)))
         else:
             if "mat" in source:
@@ -111,6 +126,7 @@ def load_objects(
             if m:
                 scene = scene.replace(objects=[_with_material(o, m) for o in scene.items])
             ids = list(range(1, len(scene.items) + 1))
+            entries, local = [None] * len(ids), [o.pose for o in scene.items]
         name = os.path.basename(
             source.get("mesh") or source.get("mat") or source.get("scene") or "objects"
         )
@@ -120,8 +136,9 @@ def load_objects(
             raise ValueError(f"mesh: {name} has vertices that are not finite")
         if len(cache) > 16:
             cache.pop(next(iter(cache)))
-        cache[key] = (scene, ids)
-    scene, ids = cache[key]
+        cache[key] = Loaded(scene, ids, entries, local)
+    loaded: Loaded = cache[key]
+    scene = loaded.scene
     changes: dict[str, Any] = {}
     if size and (scene.camera.rows, scene.camera.cols) != tuple(size):
         changes["camera"] = scene.camera.with_resolution(*size)
@@ -131,14 +148,14 @@ def load_objects(
         changes["Ia"] = source["ambient"]
     if "background" in source:
         changes["bC"] = source["background"]
-    return (scene.replace(**changes) if changes else scene), ids
+    return loaded._replace(scene=scene.replace(**changes)) if changes else loaded
 
 
 def load_scene(
     source: dict[str, Any], cache: dict[str, Any], limits: Limits | None = None
 ) -> Scene:
     """The job's base scene (see ``load_objects``)."""
-    return load_objects(source, cache, limits)[0]
+    return load_objects(source, cache, limits).scene
 
 
 def own_lights(source: dict[str, Any]) -> bool:
@@ -148,12 +165,31 @@ def own_lights(source: dict[str, Any]) -> bool:
     return any(k in source for k in ("lights", "mat", "scene"))
 
 
-def frame_scene(base: Scene, source: dict[str, Any], view: dict[str, Any]) -> Scene:
-    """The scene of one view: its camera, and the default light from that camera
-    unless the job's scene has its own (``own_lights``)."""
+def frame_scene(
+    base: Scene, source: dict[str, Any], view: dict[str, Any], loaded: Loaded | None = None
+) -> Scene:
+    """The scene of one view: its camera, the view's own object poses (``poses``, one
+    per entry of the job's objects, needing ``loaded``), and the default light from
+    that camera unless the job's scene has its own (``own_lights``)."""
     from ..demo import default_lights
 
     camera = view_camera(base, view)
+    if view.get("poses"):
+        if loaded is None:
+            raise ValueError("poses: a view's own poses need the job's loaded objects")
+        objects = []
+        for obj, k, local in zip(base.items, loaded.entries, loaded.local, strict=True):
+            pose = None if k is None else view["poses"][k]
+            if pose is not None:
+                obj = Object(
+                    obj.mesh,
+                    np.asarray(pose, float) @ local,
+                    obj.material,
+                    obj.name,
+                    obj.allow_scale,
+                )
+            objects.append(obj)
+        base = base.replace(objects=objects)
     if own_lights(source):
         return base.replace(camera=camera)
     return base.replace(camera=camera, lights=default_lights(camera, base.bounds))
@@ -298,7 +334,8 @@ def render_chunk(
     from .. import bop
 
     try:
-        base, ids = load_objects(job.source, cache, job.limits)
+        loaded = load_objects(job.source, cache, job.limits)
+        base, ids = loaded.scene, loaded.ids
     except Exception as exc:
         yield ("failed", views, describe(exc))
         return
@@ -307,7 +344,7 @@ def render_chunk(
         if stop is not None and stop.value:
             return
         try:
-            scene = frame_scene(base, job.source, job.views[v])
+            scene = frame_scene(base, job.source, job.views[v], loaded)
             t0 = time.perf_counter()
             if job.bop is not None:
                 b = job.bop
