@@ -254,6 +254,31 @@ def guide() -> str:
             "",
         ]
     out += [
+        "## Light casters: the sun and the spot light",
+        "",
+        "Besides point lights, a scene may hold directional and spot lights (SPEC "
+        'section 13; LearnOpenGL\'s "light casters"). A directional light, the sun, has '
+        "a direction D, the way its light travels: L = -D at every point, fatt = 1 and no "
+        "distance. A spot light is a point light at S with an axis D and two cone "
+        "half-angles: inside the inner cone it shines fully, outside the outer not at "
+        "all, and between them it fades with the cone factor "
+        "`clamp((cos(theta) - cos(outer)) / (cos(inner) - cos(outer)), 0, 1)`, where "
+        "`cos(theta) = (-L).D`. Every term sums over the lights of all types, and a "
+        "program holds the loop of a type only when the scene has lights of it "
+        "(`glshade shader --suns 1 --spots 1`). One light's diffuse and specular, seen "
+        "along L, is shared by both loops:",
+        "",
+        side_by_side(glsl_function("caster_light"), python_function("caster_light")),
+        "",
+        side_by_side(glsl_function("cone_factor"), python_function("cone_factor")),
+        "",
+        side_by_side(glsl_function("spot_light"), python_function("spot_light")),
+        "",
+        "A point light, a sun and a spot light on the same scene "
+        "(`python scripts/lights_figure.py`):",
+        "",
+        "![point, directional and spot lights](img/lights.png)",
+        "",
         "## Gouraud and Phong shading",
         "",
         "Both call the same `phong_light`; they differ only in where. Gouraud shading "
