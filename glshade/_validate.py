@@ -52,3 +52,15 @@ def as_positive_int(v: Any, name: str) -> int:
     if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or v < 1:
         raise ValueError(f"{name}: must be a positive integer, got {v!r}")
     return int(v)
+
+
+def is_rotation(a: np.ndarray, atol: float = 1e-6) -> bool:
+    """True when the (3, 3) ``a`` is a rotation: orthonormal within ``atol``, det +1."""
+    return bool(np.allclose(a @ a.T, np.eye(3), atol=atol) and np.linalg.det(a) > 0)
+
+
+def box_corners(bounds: np.ndarray) -> np.ndarray:
+    """(8, 3) the corners of the box ``bounds`` = [min, max] (2, 3)."""
+    lo, hi = np.asarray(bounds, dtype=np.float64)
+    pick = np.array([[i >> 2 & 1, i >> 1 & 1, i & 1] for i in range(8)], dtype=bool)
+    return np.where(pick, hi, lo)

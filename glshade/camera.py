@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from ._validate import as_float_array, as_positive_int, as_scalar
+from ._validate import as_float_array, as_positive_int, as_scalar, box_corners, is_rotation
 
 EPS = 1e-12
 
@@ -63,10 +63,7 @@ def near_far(camera: Camera, bounds: np.ndarray) -> tuple[float, float]:
     by 1%; when the camera is inside the box the near plane is far/1e5.
     """
     lo, hi = bounds
-    corners = np.array(
-        [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
-    )
-    z = world_to_camera(corners, camera)[:, 2]
+    z = world_to_camera(box_corners(bounds), camera)[:, 2]
     extent = float(np.linalg.norm(hi - lo))
     far = camera.far if camera.far is not None else max(float(z.max()) * 1.01, extent, 1e-6)
     if camera.near is not None:
@@ -313,7 +310,7 @@ class Camera:
         t = as_float_array(np.reshape(t, -1) if np.size(t) == 3 else t, "t", (3,))
         if K[0, 1] != 0 or K[1, 0] != 0 or np.any(K[2] != (0.0, 0.0, 1.0)):
             raise ValueError(f"K: expected [[fx, 0, cx], [0, fy, cy], [0, 0, 1]], got {K.tolist()}")
-        if not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0:
+        if not is_rotation(R):
             raise ValueError("R: expected a rotation matrix (orthonormal, det +1)")
         rotation = R * np.array([[1.0], [-1.0], [1.0]])  # OpenCV's y points down, ours up
         centre = -R.T @ t
@@ -362,7 +359,7 @@ class Camera:
         Rg = pose[:3, :3]
         if not np.allclose(pose[3], (0.0, 0.0, 0.0, 1.0)):
             raise ValueError("camera_to_world: the last row must be [0, 0, 0, 1]")
-        if not np.allclose(Rg.T @ Rg, np.eye(3), atol=1e-6) or np.linalg.det(Rg) < 0:
+        if not is_rotation(Rg):
             raise ValueError("camera_to_world: the rotation part must be a rotation (det +1)")
         x, y, z = Rg.T  # the camera's axes in world space (columns of the pose)
         return cls(pose[:3, 3], np.stack([x, y, -z]), fx, fy, cx, cy, M, N, near, far)

@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 
+from ._validate import is_rotation
 from .limits import (
     DEFAULT_LIMITS,
     Limits,
@@ -713,5 +714,4 @@ def _gltf_mesh_objects(
 
 
 def _rigid(m: np.ndarray) -> bool:
-    a = m[:3, :3]
-    return bool(np.allclose(a @ a.T, np.eye(3), atol=1e-6) and np.linalg.det(a) > 0)
+    return is_rotation(m[:3, :3])

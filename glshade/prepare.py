@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from . import camera as cam
+from ._validate import box_corners
 from .normals import face_normals, vertex_normals
 from .scene import OUTPUTS, Material, Mesh, Object, RenderOptions, Scene, make_options
 
@@ -413,9 +414,7 @@ def hull_points(mesh: Mesh) -> np.ndarray:
         try:
             hull = v[ConvexHull(v).vertices]
         except (QhullError, ValueError):
-            lo, hi = mesh.bounds
-            pick = np.array([[i >> 2 & 1, i >> 1 & 1, i & 1] for i in range(8)], dtype=bool)
-            hull = np.where(pick, hi, lo)
+            hull = box_corners(mesh.bounds)
         _HULLS[mesh] = hull
     return hull
 

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ._validate import as_float_array, as_scalar, frozen
+from ._validate import as_float_array, as_scalar, box_corners, frozen, is_rotation
 from .camera import Camera
 
 __all__ = [
@@ -430,9 +430,7 @@ class Object:
         big = float(np.abs(linear).max())
         if not np.isfinite(det) or abs(det) <= 1e-12 * big**3:  # relative: any scale
             raise ValueError(f"pose{label}: singular (determinant {det:.3g})")
-        if not self.allow_scale and (
-            not np.allclose(linear @ linear.T, np.eye(3), atol=1e-6) or det < 0
-        ):
+        if not self.allow_scale and not is_rotation(linear):
             raise ValueError(
                 f"pose{label}: not rigid (the 3 x 3 part is not a rotation); "
                 "pass allow_scale=True for a scaled pose"
@@ -475,13 +473,9 @@ class Object:
     @property
     def bounds(self) -> np.ndarray:
         """(2, 3) world-space box enclosing the mesh's box under the pose."""
-        lo, hi = self.mesh.bounds
         if self.identity:
             return self.mesh.bounds
-        corners = np.array(
-            [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
-        )
-        world = corners @ self.pose[:3, :3].T + self.pose[:3, 3]
+        world = box_corners(self.mesh.bounds) @ self.pose[:3, :3].T + self.pose[:3, 3]
         return np.stack([world.min(axis=0), world.max(axis=0)])
 
 

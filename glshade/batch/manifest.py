@@ -20,6 +20,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from .._validate import is_rotation
 from ..limits import Limits, confine
 from ..scene import RenderOptions
 from . import schema
@@ -511,7 +512,7 @@ def _check_pose(pose: list[list[float]]) -> None:
     R = m[:3, :3]
     if not np.array_equal(m[3], [0.0, 0.0, 0.0, 1.0]):
         raise ValueError(f"pose: the last row must be [0, 0, 0, 1], got {m[3].tolist()}")
-    if not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0:
+    if not is_rotation(R):
         raise ValueError("pose: not rigid (its 3 x 3 part must be a rotation, det +1)")
 
 
