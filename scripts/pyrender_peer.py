@@ -19,14 +19,6 @@ import glshade  # noqa: E402
 from glshade import camera as cam  # noqa: E402
 
 
-def pose(camera: glshade.Camera) -> np.ndarray:
-    """Camera-to-world in OpenGL's convention (x right, y up, looking down -z)."""
-    x, y, z = camera.rotation
-    m = np.eye(4)
-    m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = x, y, -z, camera.position
-    return m
-
-
 def pyrender_scene(scene: glshade.Scene):
     """(pyrender.Scene, near, far) for a glshade Scene."""
     import pyrender
@@ -42,7 +34,9 @@ def pyrender_scene(scene: glshade.Scene):
     ps = pyrender.Scene(bg_color=[*scene.bC.tolist(), 1.0], ambient_light=scene.Ia.tolist())
     ps.add(pyrender.Mesh.from_trimesh(tm, smooth=True))
     c = scene.camera
-    ps.add(pyrender.IntrinsicsCamera(c.fx, c.fy, c.cx, c.cy, znear=near, zfar=far), pose=pose(c))
+    ps.add(
+        pyrender.IntrinsicsCamera(c.fx, c.fy, c.cx, c.cy, znear=near, zfar=far), pose=c.gl_pose()
+    )
     for light in scene.lights:
         lp = np.eye(4)
         lp[:3, 3] = light.position
