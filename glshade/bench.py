@@ -5,12 +5,16 @@ Ground truth is the analytic Phong shading of the exact unit sphere: rays inters
 with the sphere in float64 and lit with its exact normal by glshade.lighting. Each figure
 is measured against what the render estimates:
 
-- interior pixels (every 4 x 4 sub-sample of the pixel and of its 8 neighbours hits the
-  sphere) of one-sample renders against the shading at the *pixel centre*, which is what
-  one sample estimates;
-- interior pixels of MSAA renders, and silhouette pixels (those the sphere covers in part,
-  and their neighbours) of every render, against the *box-filtered* truth, the mean of
-  4 x 4 sub-pixel rays, which is what coverage-weighted samples estimate.
+- one-sample renders, on interior pixels (the ray through the pixel centre, and those
+  through its 8 neighbours' centres, hit the sphere), against the shading at the *pixel
+  centre*, which is what one sample estimates;
+- MSAA renders on their interior pixels (every 4 x 4 sub-sample of the pixel and of its 8
+  neighbours hits the sphere), and every render on its silhouette pixels (those the
+  sphere covers in part, and their neighbours), against the *box-filtered* truth, the
+  mean of 4 x 4 sub-pixel rays, which is what coverage-weighted samples estimate.
+
+RMSE is over every channel of those pixels (as ``skimage.metrics.mean_squared_error``
+counts), max is the largest channel difference.
 """
 
 from __future__ import annotations
@@ -72,19 +76,18 @@ def sphere_scene(subdivision: int, resolution: int) -> Scene:
 
 
 def ground_truth(resolution: int, block: int = 128) -> tuple[np.ndarray, ...]:
-    """(M, N, 3) box-filtered exact image, (M, N) covered fraction and (M, N, 3) exact
-    shading at the pixel centres, float64, computed ``block`` pixel rows at a time."""
+    """(M, N, 3) box-filtered exact image, (M, N) covered fraction, (M, N, 3) exact
+    shading at the pixel centres and (M, N) bool, the pixel centre's ray hits; float64,
+    computed ``block`` pixel rows at a time."""
     parts = [
         _truth_rows(resolution, r, min(r + block, resolution)) for r in range(0, resolution, block)
     ]
     box, coverage = (np.concatenate([p[k] for p in parts]) for k in (0, 1))
-    centre = np.concatenate(
-        [
-            _rays(resolution, r, min(r + block, resolution), 1)[0]
-            for r in range(0, resolution, block)
-        ]
-    )
-    return box, coverage, centre
+    points = [
+        _rays(resolution, r, min(r + block, resolution), 1) for r in range(0, resolution, block)
+    ]
+    centre, hit = (np.concatenate([p[k] for p in points]) for k in (0, 1))
+    return box, coverage, centre, hit
 
 
 def _rays(resolution: int, r0: int, r1: int, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -131,7 +134,8 @@ def _truth_rows(resolution: int, r0: int, r1: int) -> tuple[np.ndarray, np.ndarr
 
 def regions(coverage: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Interior (fully covered, with all 8 neighbours) and silhouette (partly covered,
-    and their neighbours) pixel masks."""
+    and their neighbours) pixel masks of an (M, N) covered fraction; given the pixel
+    centres' hits (bool), the interior is the point-sampled one."""
     full = coverage == 1.0
     part = (coverage > 0.0) & ~full
     interior = full.copy()
@@ -172,8 +176,9 @@ def sweep(
     with Renderer() as renderer:
         usable = [s for s in samples if s <= max(renderer.max_samples, 1)]
         for res in resolutions:
-            truth, coverage, centre = ground_truth(res)
+            truth, coverage, centre, hit = ground_truth(res)
             interior, band = regions(coverage)
+            point_interior, _ = regions(hit)
             for k in subdivisions:
                 scene = sphere_scene(k, res)
                 tris = scene.n_faces
@@ -195,9 +200,11 @@ def sweep(
                                 max(1, repeats // 2),
                             )
                         color = image.color.astype(np.float64)
-                        err = np.abs(color - truth).max(axis=2)  # against the box filter
+                        err = np.abs(color - truth)  # against the box filter
                         # one sample estimates the shading at the pixel centre
-                        inner = np.abs(color - centre).max(axis=2) if s == 1 else err
+                        inner, where = (
+                            (np.abs(color - centre), point_interior) if s == 1 else (err, interior)
+                        )
                         row = Row(
                             who,
                             shading,
@@ -206,8 +213,8 @@ def sweep(
                             s,
                             res,
                             ms,
-                            float(np.sqrt((inner[interior] ** 2).mean())),
-                            float(inner[interior].max()),
+                            float(np.sqrt((inner[where] ** 2).mean())),
+                            float(inner[where].max()),
                             float(np.sqrt((err[band] ** 2).mean())),
                         )
                         rows.append(row)

@@ -11,9 +11,12 @@ from glshade.cli import main
 
 
 def test_ground_truth_regions():
-    truth, coverage, centre = ground_truth(64)
+    truth, coverage, centre, hit = ground_truth(64)
     interior, band = regions(coverage)
     assert interior.sum() > 500 and band.sum() > 50 and not (interior & band).any()
+    point_interior, _ = regions(hit)  # the centres' own interior: a little larger
+    assert (interior & ~point_interior).sum() == 0 and point_interior.sum() > interior.sum()
+    assert hit[point_interior].all() and (coverage[hit] > 0).all()
     assert truth[~(coverage > 0)].max() == 0.0  # background is black
     assert centre[~(coverage > 0)].max() == 0.0
 
@@ -24,14 +27,18 @@ def test_one_sample_renders_are_measured_at_the_pixel_centre():
     from glshade.bench import sphere_scene
     from glshade.reference import render_reference
 
-    truth, coverage, centre = ground_truth(96)
-    interior, _ = regions(coverage)
+    truth, coverage, centre, hit = ground_truth(96)
+    interior, _ = regions(hit)
     image = render_reference(sphere_scene(6, 96)).color.astype(float)
-    at_centre = np.abs(image - centre).max(axis=2)[interior]
-    boxed = np.abs(image - truth).max(axis=2)[interior]
+    at_centre = np.abs(image - centre)[interior]
+    boxed = np.abs(image - truth)[interior]
     assert at_centre.max() < 0.25 * boxed.max()
-    rows = sweep([6], [96], [1], shadings=("phong",), cpu=False, repeats=1)
-    assert abs(rows[0].interior_max - at_centre.max()) < 2e-4
+    rows = sweep([6], [96], [1], shadings=("phong",), cpu=True, repeats=1)
+    gpu, cpu = rows
+    # RMSE over every channel of the point-sampled interior, max over channels
+    assert cpu.interior_rmse == float(np.sqrt((at_centre**2).mean()))
+    assert cpu.interior_max == float(at_centre.max())
+    assert abs(gpu.interior_max - at_centre.max()) < 2e-4
 
 
 def test_sweep_orders_the_shadings_as_expected():
