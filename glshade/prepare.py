@@ -465,7 +465,7 @@ def lighting_arguments(frame: Frame, item: DrawItem, options: RenderOptions) -> 
 
 
 # barycentric points where the error budget compares Gouraud with Phong: the centroid and
-# the three edge midpoints (shaders/estimate.vert holds the same four)
+# the three edge midpoints (shaders/estimate.frag holds the same four)
 ESTIMATE_POINTS = np.array(
     [[1 / 3, 1 / 3, 1 / 3], [0.5, 0.5, 0.0], [0.0, 0.5, 0.5], [0.5, 0.0, 0.5]]
 )
@@ -478,7 +478,7 @@ def estimate_options(options: RenderOptions) -> RenderOptions:
 
 
 def gouraud_error(frame: Frame, item: DrawItem, options: RenderOptions) -> np.ndarray:
-    """The error budget's estimate, in float64 (shaders/estimate.vert on the GPU).
+    """The error budget's estimate, in float64 (shaders/estimate.frag on the GPU).
 
     Parameters
     ----------

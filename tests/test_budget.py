@@ -65,6 +65,25 @@ def test_the_gpu_estimate_is_the_numpy_estimate(renderer):
         assert error.max() > 10 * BUDGET  # the scene has highlights to find
 
 
+def test_meshes_beyond_the_tables_are_estimated_in_numpy(renderer, duck, monkeypatch):
+    # a mesh whose faces fill more table rows than a texture holds is estimated by
+    # prepare.gouraud_error: the same split, up to float32 noise at the budget
+    gpu = renderer.render(duck, max_error=BUDGET).info["split"]
+    monkeypatch.setattr(renderer, "max_table_rows", 0)
+
+    def no_gpu(*args):
+        raise AssertionError("estimated on the GPU")
+
+    monkeypatch.setattr(glshade.gl.renderer._MeshBuffers, "estimate", no_gpu)
+    numpy = renderer.render(duck, max_error=BUDGET).info["split"]
+    opts = make_options(None, max_error=BUDGET)
+    frame = prepare_frame(duck, opts)
+    error = gouraud_error(frame, frame.items[0], opts)
+    assert np.array_equal(numpy["phong_faces"][0], np.flatnonzero(error > BUDGET))
+    differ = np.setxor1d(gpu["phong_faces"][0], numpy["phong_faces"][0])
+    assert np.all(np.abs(error[differ] - BUDGET) < 1e-5)
+
+
 def test_the_budget_spans_gouraud_to_phong(renderer, duck):
     gouraud = renderer.render(duck, shading="gouraud")
     phong = renderer.render(duck)

@@ -170,7 +170,7 @@ def test_parity_with_posed_objects_under_every_light_type(renderer, shading):
 
 
 def test_error_budget_under_every_light_type(renderer):
-    """The budget's GPU estimate (estimate.vert) sees the light casters as the NumPy one
+    """The budget's GPU estimate (estimate.frag) sees the light casters as the NumPy one
     (prepare.gouraud_error) does, and the hybrid render matches the reference."""
     scene = mixed_scene(("directional", "spot"))
     opts = make_options(None, max_error=1 / 255)

@@ -22,6 +22,7 @@ from ..prepare import (
     DrawItem,
     Frame,
     estimate_options,
+    gouraud_error,
     item_defines,
     layout_kind,
     mesh_normals,
@@ -40,6 +41,7 @@ from .rawgl import GL_LOWER_LEFT, GL_SCISSOR_TEST, GL_ZERO_TO_ONE, FloatDepthBuf
 
 QUERIES_KEPT = 16  # occlusion queries kept, one per recent (size, objects) of a frame
 MESH_CACHE_SIZE = 8  # meshes kept beyond those of the last frame; older ones are released
+TABLE_WIDTH = 1024  # texels per row of the error budget's tables (estimate.frag)
 _EXTRA = {"object_id": (1, "i4"), "normals": (4, "f4")}  # components and dtype per output
 
 
@@ -48,6 +50,32 @@ def _vertex_format(names: list[str], program: moderngl.Program) -> str:
     floats for in_uv, 3 for the others), skipping those the program does not use."""
     width = {n: 2 if n == "in_uv" else 3 for n in names}
     return " ".join(f"{width[n]}f" if n in program else f"{width[n]}x4" for n in names)
+
+
+def _uniform(program: moderngl.Program, name: str) -> moderngl.Uniform:
+    uniform = program[name]
+    assert isinstance(uniform, moderngl.Uniform), name
+    return uniform
+
+
+def _table(
+    ctx: moderngl.Context, rows: np.ndarray | None, n: int | None = None
+) -> tuple[moderngl.Buffer | None, moderngl.Texture]:
+    """An (n, 3) array as estimate.frag's table: a TABLE_WIDTH-wide texture whose texel i
+    is row i, nearest-sampled; rows None: an empty float table of n rows and a buffer
+    that fills it whole (Texture.write from it copies on the GPU)."""
+    n = len(rows) if rows is not None else n
+    assert n is not None
+    size = (TABLE_WIDTH, max(1, -(-n // TABLE_WIDTH)))
+    dtype = "f4" if rows is None else rows.dtype.str[1:]
+    texture = ctx.texture(size, 3, dtype="f4" if dtype == "f8" else dtype)
+    texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
+    if rows is None:
+        return ctx.buffer(reserve=size[0] * size[1] * 12), texture
+    padded = np.zeros((size[0] * size[1], 3), dtype=texture.dtype)
+    padded[:n] = rows
+    texture.write(padded.tobytes())
+    return None, texture
 
 
 class _MeshBuffers:
@@ -143,52 +171,50 @@ class _MeshBuffers:
         corners: moderngl.Program,
         faces: moderngl.Program,
     ) -> np.ndarray:
-        """(T,) float32 Gouraud-against-Phong error per face from estimate.vert: the corner
-        colours once per vertex (or corner, for the seed's centroid), then the error once
-        per face, both by transform feedback; the programs' uniforms must be set."""
+        """(T,) float32 Gouraud-against-Phong error per face: the corner colours once per
+        vertex (or corner, for the seed's centroid) by transform feedback, copied on the
+        GPU into a table, then estimate.frag's one fragment per face; the programs'
+        uniforms must be set. None of the mesh's data goes through the CPU per frame."""
         key = (corners.glo, faces.glo, kind)
         if self._estimate is None or self._estimate[0] != key:
             self._release_estimate()
             vbo, names, _ = self._layout(mesh, material, kind)
-            fmt = _vertex_format(names, corners)
             first = self.ctx.vertex_array(
-                corners, [(vbo, fmt, *[n for n in names if n in corners])]
+                corners,
+                [(vbo, _vertex_format(names, corners), *[n for n in names if n in corners])],
             )
             n_points = len(mesh.vertices) if kind == "indexed" else 3 * self.n_faces
-            colors = self.ctx.buffer(reserve=max(12 * n_points, 4))
+            colors, color_table = _table(self.ctx, None, n_points)
             attrs = vertex_attributes(mesh, self.normals(mesh), "indexed", self.origin, material)
-            F = mesh.faces
-            columns = [
-                c for c in ("in_position", "in_normal", "in_ka", "in_kd", "in_ks") if c in attrs
-            ]
-            prefix = {"in_position": "in_p", "in_normal": "in_n"}
-            static_names = [f"{prefix.get(c, c)}{k}" for c in columns for k in range(3)]
-            static = self.ctx.buffer(
-                np.concatenate([attrs[c][F].reshape(len(F), 9) for c in columns], 1)
-                .astype("f4")
-                .tobytes()
-            )
-            corner_colors = self.ctx.buffer(reserve=max(36 * self.n_faces, 4), dynamic=True)
-            second = self.ctx.vertex_array(
-                faces,
-                [
-                    (
-                        static,
-                        " ".join("3f" if n in faces else "3x4" for n in static_names),
-                        *[n for n in static_names if n in faces],
-                    ),
-                    (corner_colors, "3f 3f 3f", "in_c0", "in_c1", "in_c2"),
-                ],
-            )
-            errors = self.ctx.buffer(reserve=max(4 * self.n_faces, 4))
-            self._estimate = (key, first, colors, second, static, corner_colors, errors, n_points)
-        _, first, colors, second, _, corner_colors, errors, n_points = self._estimate
+            tables = {
+                "u_face_vertices": _table(self.ctx, mesh.faces.astype("i4"))[1],
+                "u_vertex_positions": _table(self.ctx, attrs["in_position"])[1],
+                "u_vertex_normals": _table(self.ctx, attrs["in_normal"])[1],
+                "u_corner_colors": color_table,
+                **{
+                    f"u_vertex_{k}": _table(self.ctx, attrs[f"in_{k}"])[1]
+                    for k in ("kd", "ks")
+                    if f"u_vertex_{k}" in faces
+                },
+            }
+            rows = -(-self.n_faces // TABLE_WIDTH)
+            target = self.ctx.texture((TABLE_WIDTH, rows), 1, dtype="f4")
+            fbo = self.ctx.framebuffer(color_attachments=[target])
+            second = self.ctx.vertex_array(faces, [])
+            for unit, name in enumerate(tables):
+                _uniform(faces, name).value = unit
+            self._estimate = (key, first, colors, second, fbo, target, tables, n_points)
+        _, first, colors, second, fbo, target, tables, n_points = self._estimate
         first.transform(colors, moderngl.POINTS, vertices=n_points)
-        c = np.frombuffer(colors.read(), dtype=np.float32).reshape(-1, 3)
-        per_face = c[mesh.faces] if kind == "indexed" else c.reshape(-1, 3, 3)
-        corner_colors.write(np.ascontiguousarray(per_face, dtype=np.float32).tobytes())
-        second.transform(errors, moderngl.POINTS, vertices=self.n_faces)
-        return np.frombuffer(errors.read(), dtype=np.float32)
+        color_table = tables["u_corner_colors"]
+        color_table.write(colors)  # buffer to texture, on the GPU
+        for unit, texture in enumerate(tables.values()):
+            texture.use(unit)
+        _uniform(faces, "u_n_faces").value = self.n_faces
+        fbo.use()
+        self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND)
+        second.render(moderngl.TRIANGLES, vertices=3)
+        return np.frombuffer(fbo.read(components=1, dtype="f4"), dtype=np.float32)[: self.n_faces]
 
     def release(self) -> None:
         for vao in self._vaos.values():
@@ -207,7 +233,8 @@ class _MeshBuffers:
 
     def _release_estimate(self) -> None:
         if self._estimate is not None:
-            for obj in self._estimate[1:-1]:
+            _, first, colors, second, fbo, target, tables, _ = self._estimate
+            for obj in (first, colors, second, fbo, target, *tables.values()):
                 obj.release()
             self._estimate = None
 
@@ -217,7 +244,7 @@ class _MeshBuffers:
     def n_objects(self) -> int:
         """GL objects held: vertex and index buffers, vertex arrays."""
         n_ibo = sum(ibo is not None for _, _, ibo in self._layouts.values())
-        n_estimate = 0 if self._estimate is None else 6
+        n_estimate = 0 if self._estimate is None else 5 + len(self._estimate[6])
         n_ibo += len(self._dynamic_ibo) + len(self._reverse_ibo)
         return len(self._layouts) + n_ibo + len(self._vaos) + n_estimate
 
@@ -436,6 +463,9 @@ class Renderer:
         # by (dtype 'f4'|'f1', samples, extra outputs)
         self._targets: dict[tuple[str, int, tuple[str, ...]], _Target] = {}
         self.max_samples = int(self.ctx.max_samples)
+        # the error budget's tables hold TABLE_WIDTH texels a row: larger meshes are
+        # estimated by the NumPy mirror instead
+        self.max_table_rows = int(self.ctx.info["GL_MAX_TEXTURE_SIZE"])
         self.gl = RawGL(self.ctx)
         # reversed-Z: zero-to-one clip depth, a float32 depth buffer, GREATER (where the
         # context has glClipControl, GL 4.5 or ARB_clip_control); else the classic LESS
@@ -940,7 +970,10 @@ class Renderer:
         worst = 0.0
         for item, b in zip(frame.items, buffers, strict=True):
             error = np.zeros(len(item.mesh.faces), dtype=np.float32)
-            if lit:
+            n_rows = -(-max(3 * len(item.mesh.faces), len(item.mesh.vertices)) // TABLE_WIDTH)
+            if lit and n_rows > self.max_table_rows:
+                error = gouraud_error(frame, item, opts).astype(np.float32)
+            elif lit:
                 corners = self._estimator(scene, opts, item, corners=True)
                 faces_program = self._estimator(scene, opts, item, corners=False)
                 self._set_uniforms(corners, frame, item, written)
@@ -963,20 +996,28 @@ class Renderer:
     def _estimator(
         self, scene: Scene, opts: RenderOptions, item: DrawItem, corners: bool
     ) -> moderngl.Program:
-        """estimate.vert specialised like the Phong program, for transform feedback: the
-        corner-colour pass or the per-face error pass."""
+        """The estimate's programs, specialised like the Phong program: estimate.vert's
+        corner colours (transform feedback), or estimate.frag's error per face."""
         est = estimate_options(opts)
         n_point, n_directional, n_spot = scene.light_counts
         defines = program_defines(est, n_point, item.material.per_vertex, n_directional, n_spot)
         defines.update(item_defines(item))
         defines["ESTIMATE_CORNERS"] = corners
+        if not corners:
+            defines["TABLE_WIDTH"] = TABLE_WIDTH
+            defines["COLORS_PER_CORNER"] = layout_kind(opts) != "indexed"
         key = tuple(sorted(defines.items()))
         program = self._estimators.get(key)
         if program is None:
-            varying = "v_color" if corners else "v_error"
-            program = self.ctx.program(
-                vertex_shader=assemble("estimate.vert", defines), varyings=(varying,)
-            )
+            if corners:
+                program = self.ctx.program(
+                    vertex_shader=assemble("estimate.vert", defines), varyings=("v_color",)
+                )
+            else:
+                program = self.ctx.program(
+                    vertex_shader=assemble("estimate.vert", defines),
+                    fragment_shader=assemble("estimate.frag", defines),
+                )
             self._estimators[key] = program
         return program
 
