@@ -477,7 +477,9 @@ def estimate_options(options: RenderOptions) -> RenderOptions:
     return make_options(options, terms=options.terms - {"ambient"}, max_error=None)
 
 
-def gouraud_error(frame: Frame, item: DrawItem, options: RenderOptions) -> np.ndarray:
+def gouraud_error(
+    frame: Frame, item: DrawItem, options: RenderOptions, points: np.ndarray | None = None
+) -> np.ndarray:
     """The error budget's estimate, in float64 (shaders/estimate.frag on the GPU).
 
     Parameters
@@ -487,15 +489,19 @@ def gouraud_error(frame: Frame, item: DrawItem, options: RenderOptions) -> np.nd
         One object of the frame.
     options : RenderOptions
         Its terms (ambient left out), reflection, lighting point and attenuation.
+    points : numpy.ndarray, optional
+        (S, 3) barycentric points to compare at; default ESTIMATE_POINTS, the budget's
+        four (a denser set measures how often those four underestimate).
 
     Returns
     -------
     numpy.ndarray
         (T,) the largest channel difference between Gouraud's and Phong's colour of each
-        face over ESTIMATE_POINTS: an estimate at four points, not a bound.
+        face over ``points``: an estimate at those points, not a bound.
     """
     from . import lighting
 
+    at = ESTIMATE_POINTS if points is None else np.asarray(points, dtype=np.float64)
     est = estimate_options(options)
     attrs = item.world_attributes("indexed")
     F = item.mesh.faces
@@ -519,7 +525,7 @@ def gouraud_error(frame: Frame, item: DrawItem, options: RenderOptions) -> np.nd
     ).reshape(T, 3, 3)
 
     def at_points(a: np.ndarray) -> np.ndarray:
-        return np.einsum("sk,tkc->tsc", ESTIMATE_POINTS, a).reshape(-1, 3)
+        return np.einsum("sk,tkc->tsc", at, a).reshape(-1, 3)
 
     phong = lighting.phong_light(
         at_points(P),

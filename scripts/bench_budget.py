@@ -1,7 +1,9 @@
 """The error budget on the duck: Phong, Gouraud and ``max_error`` (default 1/255) at
 1200 x 1200, frames taken in turn (medians of --frames); the split, the estimate's share
-of the frame, and the pixels where the budgeted render differs from full Phong by more
-than the budget. Prints a table.
+of the frame, the pixels where the budgeted render differs from full Phong by more than
+the budget, and how often the four-point estimate underestimates: the triangles it keeps
+Gouraud whose error on a dense barycentric grid (91 points, float64) exceeds the budget.
+Prints a table.
 
     python scripts/bench_budget.py [--mat ../shared/data/hw3.mat] [--frames 15] [--budget E]
 """
@@ -16,6 +18,14 @@ from pathlib import Path
 import numpy as np
 
 import glshade
+from glshade.prepare import gouraud_error, prepare_frame
+from glshade.scene import make_options
+
+
+def barycentric_grid(n: int) -> np.ndarray:
+    """(S, 3) the points (i, j, n - i - j) / n: for n divisible by 6, the centroid and the
+    edge midpoints among them."""
+    return np.array([(i, j, n - i - j) for i in range(n + 1) for j in range(n + 1 - i)]) / n
 
 
 def main() -> None:
@@ -62,6 +72,18 @@ def main() -> None:
     print(
         f"against full Phong: {n_off} of {covered} covered pixels ({n_off / covered:.3%}) "
         f"beyond {args.budget:.4g} (target 0.1%), max {off.max():.3g}"
+    )
+    opts = make_options(None, max_error=args.budget)
+    frame = prepare_frame(scene, opts)
+    dense = gouraud_error(frame, frame.items[0], opts, barycentric_grid(12))
+    kept = np.ones(scene.n_faces, dtype=bool)
+    kept[split["phong_faces"][0]] = False  # the estimate's Gouraud triangles
+    missed = kept & (dense > args.budget)
+    worst = float(dense[missed].max(initial=0.0))
+    print(
+        f"underestimates: {int(missed.sum())} of {int(kept.sum())} Gouraud triangles "
+        f"({missed.sum() / kept.sum():.2%}) exceed the budget on the dense grid, by at most "
+        f"{worst:.3g}; {int((dense > args.budget).sum())} triangles exceed it there in all"
     )
 
 

@@ -5,9 +5,12 @@ stage that issued it: Python preparation (prepare_frame, the box, the pre-pass d
 uniforms), the clear, the draw, the readback, and the CPU's fill of the background and
 the mask. Two rows, their frames taken in turn: 'bare' draws as the floor does (no
 culling, the whole image cleared and read back), 'now' as glshade does by default.
-The per-stage fences make both a little slower than an unfenced frame.
+With --budget, two more: 'gouraud', and 'budget' (max_error 1/255), whose error
+estimate is a stage of its own. The per-stage fences make every row a little slower
+than an unfenced frame.
 
-    python scripts/profile_frame.py [--size 1200] [--repeats 9] [--mat ../shared/data/hw3.mat]
+    python scripts/profile_frame.py [--size 1200] [--repeats 9] [--budget]
+                                    [--mat ../shared/data/hw3.mat]
 """
 
 from __future__ import annotations
@@ -22,7 +25,13 @@ import glshade
 from glshade.gl import rawgl
 from glshade.gl import renderer as gl_renderer
 
-STAGES = ("python", "clear", "draw", "readback", "cpu fill + mask")
+STAGES = ("python", "estimate", "clear", "draw", "readback", "cpu fill + mask")
+ROWS = {  # name: render options
+    "bare": {"cull": "none"},
+    "now": {},
+    "gouraud": {"shading": "gouraud"},
+    "budget": {"max_error": 1 / 255},
+}
 
 
 class Stages:
@@ -37,6 +46,7 @@ class Stages:
         gl_renderer.Renderer._draw_items = wrap("draw", gl_renderer.Renderer._draw_items)
         rawgl.RawGL.read_rect = wrap("readback", rawgl.RawGL.read_rect)
         gl_renderer._fill_outside = wrap("cpu fill + mask", gl_renderer._fill_outside)
+        gl_renderer.Renderer._split = wrap("estimate", gl_renderer.Renderer._split)
         box = gl_renderer.screen_box
         gl_renderer.screen_box = lambda scene, frame: (
             (0, 0, scene.camera.cols, scene.camera.rows) if self.full else box(scene, frame)
@@ -53,11 +63,11 @@ class Stages:
 
         return timed
 
-    def frame(self, scene: glshade.Scene, bare: bool) -> dict[str, float]:
-        self.full = bare
+    def frame(self, scene: glshade.Scene, row: str) -> dict[str, float]:
+        self.full = row == "bare"
         self.spent.clear()
         t = time.perf_counter()
-        self.renderer.render(scene, cull="none" if bare else "auto")
+        self.renderer.render(scene, **ROWS[row])
         total = time.perf_counter() - t
         spent = dict(self.spent)
         spent["python"] = total - sum(spent.values())  # the rest: Python, mask included
@@ -71,25 +81,25 @@ def main() -> None:
     parser.add_argument("--mat", type=Path, default=default_mat)
     parser.add_argument("--size", type=int, default=1200)
     parser.add_argument("--repeats", type=int, default=9)
+    parser.add_argument("--budget", action="store_true", help="add the gouraud and budget rows")
     args = parser.parse_args()
     duck = glshade.load_mat(args.mat)
     scene = duck.replace(camera=duck.camera.with_resolution(args.size, args.size))
     renderer = glshade.Renderer()
     stages = Stages(renderer)
-    samples: dict[bool, list[dict[str, float]]] = {True: [], False: []}
-    for bare in (True, False):
-        stages.frame(scene, bare)
+    rows = list(ROWS) if args.budget else ["bare", "now"]
+    samples: dict[str, list[dict[str, float]]] = {row: [] for row in rows}
+    for row in rows:
+        stages.frame(scene, row)
     for _ in range(args.repeats):
-        for bare in (True, False):
-            samples[bare].append(stages.frame(scene, bare))
+        for row in rows:
+            samples[row].append(stages.frame(scene, row))
     print(f"{renderer.ctx.info['GL_RENDERER']}; duck {args.size} x {args.size}, ms, median")
-    print(f"{'':<6}" + "".join(f"{s:>17}" for s in (*STAGES, "total")))
-    for bare in (True, False):
-        med = {k: statistics.median(s[k] for s in samples[bare]) * 1e3 for k in samples[bare][0]}
-        print(
-            f"{'bare' if bare else 'now':<6}"
-            + "".join(f"{med.get(s, 0.0):>17.1f}" for s in (*STAGES, "total"))
-        )
+    print(f"{'':<8}" + "".join(f"{s:>16}" for s in (*STAGES, "total")))
+    for row in rows:
+        med = {k: statistics.median(s.get(k, 0.0) for s in samples[row]) * 1e3 for k in STAGES}
+        med["total"] = statistics.median(s["total"] for s in samples[row]) * 1e3
+        print(f"{row:<8}" + "".join(f"{med[s]:>16.1f}" for s in (*STAGES, "total")))
     renderer.release()
 
 
