@@ -212,7 +212,7 @@ class _MeshBuffers:
             texture.use(unit)
         _uniform(faces, "u_n_faces").value = self.n_faces
         fbo.use()
-        self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND)
+        self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
         second.render(moderngl.TRIANGLES, vertices=3)
         return np.frombuffer(fbo.read(components=1, dtype="f4"), dtype=np.float32)[: self.n_faces]
 
