@@ -28,6 +28,7 @@ import argparse
 import base64
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -54,6 +55,7 @@ def playground_scene(
 ) -> glshade.Scene:
     """The scene the page draws, with uniform material from the slider values."""
     base = glshade.demo_scene(SIZE, SIZE)
+    assert base.mesh is not None
     c = np.array(BASE_COLOR)
     material = glshade.Material(ka * c, kd * c, (ks, ks, ks), n)
     mesh = glshade.Mesh(base.mesh.vertices, base.mesh.faces, material)
@@ -61,9 +63,10 @@ def playground_scene(
     return base.replace(mesh=mesh, lights=lights)
 
 
-def page_data() -> dict:
-    scene = playground_scene(**DEFAULTS)
+def page_data() -> dict[str, Any]:
+    scene = playground_scene(DEFAULTS["ka"], DEFAULTS["kd"], DEFAULTS["ks"], DEFAULTS["n"])
     mesh = scene.mesh
+    assert mesh is not None
     origin, scale = origin_and_scale(mesh)
     opts = glshade.RenderOptions()
     frame = prepare_frame(scene, opts, reversed_z=False)  # WebGL: [-1, 1] depth
@@ -80,7 +83,9 @@ def page_data() -> dict:
         programs[name] = {"text": text, "lighting_block": block}
     flat = vertex_attributes(mesh, mesh_normals(mesh), "flat", origin)
     flat_attrs = np.concatenate([flat[k] for k in ("in_position", "in_normal", "in_centroid")], 1)
-    light = scene.lights[0].position - origin
+    point = scene.lights[0]
+    assert isinstance(point, glshade.PointLight)
+    light = point.position - origin
     return {
         "size": SIZE,
         "vertices": b64(attrs.astype("<f4")),
