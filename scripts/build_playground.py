@@ -3,9 +3,12 @@ with the lighting functions in an editor.
 
 The shaders are the package's own files, emitted as GLSL ES 3.00 by the same
 #include/#define assembly (glshade.gl.program.assemble_mapped(..., es=True)) with the
-text of lighting.glsl left as a slot: the page fills it with the editor's text (yours)
-and with glshade's own (the reference), compiles both as you type, and shows yours, the
-reference and their scaled |difference| with its largest value in LSB. Compile errors
+text of lighting.glsl left as a slot and the light casters' #ifdef groups (SPEC 13) kept:
+the page fills the slot with the editor's text (yours) and with glshade's own (the
+reference), leaves out the #ifdef groups whose defines are unset as
+glshade.gl.program._drop_undefined does (so that its program text is glshade's), compiles
+both as you type, and shows yours, the reference and their scaled |difference| with its
+largest value in LSB. Compile errors
 appear under the canvases with the editor's line numbers (lighting.glsl's lines are
 numbered from LINE_BLOCK, as glshade numbers them). Controls: ka, kd, ks, a logarithmic
 n up to 1e6, the light's position and colour, the terms, Blinn, flat/Gouraud/Phong and
@@ -15,9 +18,9 @@ Every control also reads the query string (?ka=0.2&kd=0.7&ks=0.5&n=24&lx=..&ly=.
 &lr=1&lg=1&lb=1&shading=gouraud&terms=diffuse+specular&reflection=blinn
 &attenuation=quadratic&glsl=<lighting.glsl text>); a value out of range or unknown falls
 back to the default and the page says so. The page writes the canvas pixels of yours,
-base64, into <pre id="pixels">, the largest difference into <span id="maxlsb">, and
-compile errors into <pre id="errors">: tests/test_playground.py reads them in headless
-Chromium.
+base64, into <pre id="pixels">, the reference program's vertex and fragment source (a JSON
+pair) into <pre id="source">, the largest difference into <span id="maxlsb">, and compile
+errors into <pre id="errors">: tests/test_playground.py reads them in headless Chromium.
 
     python scripts/build_playground.py [--out docs/playground.html]
 """
@@ -33,7 +36,7 @@ from typing import Any
 import numpy as np
 
 import glshade
-from glshade.gl.program import LINE_BLOCK, _read, assemble_mapped
+from glshade.gl.program import LINE_BLOCK, PRUNED_GROUPS, _read, assemble_mapped
 from glshade.prepare import mesh_normals, origin_and_scale, prepare_frame, vertex_attributes
 
 SIZE = 256
@@ -41,6 +44,9 @@ BASE_COLOR = (0.85, 0.55, 0.35)  # ka and kd are slider x this; ks is slider x w
 DEFAULTS = {"ka": 0.3, "kd": 0.7, "ks": 0.6, "n": 24.0}
 QUADRATIC = (1.0, 0.02, 0.01)  # the page's attenuation=quadratic coefficients
 SLOT = "@LIGHTING@"
+# defined while the page's programs are assembled, so that their #ifdef groups stay in
+# the text and the page leaves them out per light, as glshade does
+CASTER_GROUPS = {"LIGHT_CASTERS": 1, "NUM_DIRECTIONAL_LIGHTS": 1, "NUM_SPOT_LIGHTS": 1}
 
 
 class _Slot:
@@ -63,6 +69,17 @@ def playground_scene(
     return base.replace(mesh=mesh, lights=lights)
 
 
+def _program(name: str) -> tuple[str, tuple[str, ...]]:
+    """``name`` in GLSL ES with lighting.glsl's slot and the casters' groups kept, but not
+    their #define lines: the page puts its own after #version."""
+    text, files = assemble_mapped(name, CASTER_GROUPS, es=True, model=_Slot())
+    lines = text.split("\n")
+    head = [f"#define {k} 1" for k in sorted(CASTER_GROUPS)]
+    assert lines[1 : 1 + len(head)] == head, lines[:4]
+    del lines[1 : 1 + len(head)]
+    return "\n".join(lines), files
+
+
 def page_data() -> dict[str, Any]:
     scene = playground_scene(DEFAULTS["ka"], DEFAULTS["kd"], DEFAULTS["ks"], DEFAULTS["n"])
     mesh = scene.mesh
@@ -78,7 +95,7 @@ def page_data() -> dict[str, Any]:
 
     programs = {}
     for name in ("gouraud.vert", "gouraud.frag", "phong.vert", "phong.frag"):
-        text, files = assemble_mapped(name, {}, es=True, model=_Slot())
+        text, files = _program(name)
         block = files.index("lighting.glsl") if "lighting.glsl" in files else -1
         programs[name] = {"text": text, "lighting_block": block}
     flat = vertex_attributes(mesh, mesh_normals(mesh), "flat", origin)
@@ -100,6 +117,7 @@ def page_data() -> dict[str, Any]:
         "camera": (scene.camera.position - origin).tolist(),
         "origin": origin.tolist(),
         "light": light.tolist(),
+        "pruned": sorted(PRUNED_GROUPS),  # the groups glshade leaves out when undefined
         "ambient": scene.Ia.tolist(),
         "background": scene.bC.tolist(),
         "eps": 1e-6 * scale,

@@ -1,12 +1,14 @@
 """docs/playground.html: built from shaders/ (no drift), and in headless Chromium's WebGL2
-its canvas matches glshade's render of the same scene within 2 LSB on covered pixels; the
-editor's functions are compiled beside glshade's, with their difference and their
-compile errors on the editor's lines; every query-string value is checked."""
+its canvas matches glshade's render of the same scene within 2 LSB on covered pixels and
+its program's source is the one glshade.gl.program assembles for that scene; the editor's
+functions are compiled beside glshade's, with their difference and their compile errors
+on the editor's lines; every query-string value is checked."""
 
 from __future__ import annotations
 
 import base64
 import html
+import json
 import os
 import re
 import shutil
@@ -22,6 +24,10 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "scripts"))
 
 import build_playground  # noqa: E402
+
+from glshade.gl.program import assemble_mapped, program_defines, shader_files  # noqa: E402
+from glshade.prepare import output_defines  # noqa: E402
+from glshade.scene import make_options  # noqa: E402
 
 PAGE = ROOT / "docs" / "playground.html"
 FLAGS = [
@@ -74,12 +80,32 @@ def page_text(dom: str, element: str) -> str:
     return html.unescape(m.group(1))
 
 
-def page_pixels(chromium: str, tmp_path: Path, **params) -> np.ndarray:
-    dom = page_dom(chromium, tmp_path, **params)
+def dom_pixels(dom: str) -> np.ndarray:
     m = re.search(r'<pre id="pixels">([^<]+)</pre>', dom)
     assert m, f"the page drew nothing: {dom[-400:]}"
     size = build_playground.SIZE
     return np.frombuffer(base64.b64decode(m.group(1)), np.uint8).reshape(size, size, 4)[..., :3]
+
+
+def page_pixels(chromium: str, tmp_path: Path, **params) -> np.ndarray:
+    return dom_pixels(page_dom(chromium, tmp_path, **params))
+
+
+def glshade_sources(scene, **options) -> list[str]:
+    """The vertex and fragment GLSL (ES) that glshade.gl.program assembles for this scene
+    and these options, as the GPU renderer chooses its defines (Renderer.program_for)."""
+    opts = make_options(**options)
+    n_point, n_directional, n_spot = scene.light_counts
+    defines = program_defines(opts, n_point, False, n_directional, n_spot)
+    defines.update(output_defines(opts.outputs))
+    return [assemble_mapped(name, defines, es=True)[0] for name in shader_files(opts)]
+
+
+def assert_same_source(dom: str, scene, **options) -> None:
+    names = shader_files(make_options(**options))
+    page = json.loads(page_text(dom, "source"))
+    for name, got, expected in zip(names, page, glshade_sources(scene, **options), strict=True):
+        assert got == expected, f"{name}: the page's program is not glshade's"
 
 
 OPTIONS = {
@@ -95,7 +121,8 @@ def test_webgl_matches_glshade(renderer, chromium, tmp_path, case):
     values = dict(ka=0.25, kd=0.8, ks=0.6, n=30, lx=-2.5, ly=-3.0, lz=2.0)  # on slider steps
     shading = case.split("_")[0]
     extra = OPTIONS[case]
-    px = page_pixels(chromium, tmp_path, shading=shading, **values, **extra)
+    dom = page_dom(chromium, tmp_path, shading=shading, **values, **extra)
+    px = dom_pixels(dom)
     scene = build_playground.playground_scene(
         values["ka"],
         values["kd"],
@@ -107,6 +134,7 @@ def test_webgl_matches_glshade(renderer, chromium, tmp_path, case):
     if "attenuation" in extra:
         kwargs.update(attenuation="quadratic", attenuation_coeffs=build_playground.QUADRATIC)
     image = renderer.render(scene, shading=shading, **kwargs)
+    assert_same_source(dom, scene, shading=shading, **kwargs)
     background = np.rint(scene.bC * 255).astype(int)
     page_mask = np.any(px.astype(int) != background, axis=2)
     assert image.mask.sum() > 5000
