@@ -10,14 +10,19 @@ glshade.gl.program._drop_undefined does (so that its program text is glshade's),
 both as you type, and shows yours, the reference and their scaled |difference| with its
 largest value in LSB. Compile errors
 appear under the canvases with the editor's line numbers (lighting.glsl's lines are
-numbered from LINE_BLOCK, as glshade numbers them). Controls: ka, kd, ks, a logarithmic
-n up to 1e6, the light's position and colour, the terms, Blinn, flat/Gouraud/Phong and
-attenuation; #defines are chosen as glshade.gl.program.program_defines chooses them.
+numbered from LINE_BLOCK, as glshade numbers them). Controls: the light's type (a point
+light, the sun: glshade.DirectionalLight, or a spot: glshade.SpotLight), position
+(point, spot), direction (sun, spot), cone half-angles (spot) and colour, ka, kd, ks, a
+logarithmic n up to 1e6, the terms, Blinn, flat/Gouraud/Phong and attenuation (of the
+point and the spot light: the sun is not attenuated, SPEC 13); #defines and uniforms are
+chosen as glshade.gl.program.program_defines and glshade.prepare choose them.
 
-Every control also reads the query string (?ka=0.2&kd=0.7&ks=0.5&n=24&lx=..&ly=..&lz=..
-&lr=1&lg=1&lb=1&shading=gouraud&terms=diffuse+specular&reflection=blinn
-&attenuation=quadratic&glsl=<lighting.glsl text>); a value out of range or unknown falls
-back to the default and the page says so. The page writes the canvas pixels of yours,
+Every control also reads the query string (?light=spot&ka=0.2&kd=0.7&ks=0.5&n=24
+&lx=..&ly=..&lz=..&dx=..&dy=..&dz=..&inner=4&outer=8&lr=1&lg=1&lb=1&shading=gouraud
+&terms=diffuse+specular&reflection=blinn&attenuation=quadratic&glsl=<lighting.glsl
+text>: light is point, directional or spot, dx/dy/dz a nonzero direction, normalised,
+and 0 <= inner <= outer < 90 in degrees); a value out of range or unknown falls back to
+the default and the page says so. The page writes the canvas pixels of yours,
 base64, into <pre id="pixels">, the reference program's vertex and fragment source (a JSON
 pair) into <pre id="source">, the largest difference into <span id="maxlsb">, and compile
 errors into <pre id="errors">: tests/test_playground.py reads them in headless Chromium.
@@ -38,12 +43,15 @@ import numpy as np
 import glshade
 from glshade.gl.program import LINE_BLOCK, PRUNED_GROUPS, _read, assemble_mapped
 from glshade.prepare import mesh_normals, origin_and_scale, prepare_frame, vertex_attributes
+from glshade.scene import LIGHT_TYPES, Light
 
 SIZE = 256
 BASE_COLOR = (0.85, 0.55, 0.35)  # ka and kd are slider x this; ks is slider x white
 DEFAULTS = {"ka": 0.3, "kd": 0.7, "ks": 0.6, "n": 24.0}
 QUADRATIC = (1.0, 0.02, 0.01)  # the page's attenuation=quadratic coefficients
 SLOT = "@LIGHTING@"
+DIRECTION = (0.39, 0.65, -0.65)  # the sun's and the spot's default: at the sphere
+CONE = (4.0, 8.0)  # the spot's default inner and outer half-angles, degrees
 # defined while the page's programs are assembled, so that their #ifdef groups stay in
 # the text and the page leaves them out per light, as glshade does
 CASTER_GROUPS = {"LIGHT_CASTERS": 1, "NUM_DIRECTIONAL_LIGHTS": 1, "NUM_SPOT_LIGHTS": 1}
@@ -57,15 +65,21 @@ class _Slot:
 
 
 def playground_scene(
-    ka: float, kd: float, ks: float, n: float, light: np.ndarray | None = None
+    ka: float, kd: float, ks: float, n: float, light: np.ndarray | Light | None = None
 ) -> glshade.Scene:
-    """The scene the page draws, with uniform material from the slider values."""
+    """The scene the page draws, with uniform material from the slider values; ``light``
+    is a point light's position or a light of any type (None: the demo scene's)."""
     base = glshade.demo_scene(SIZE, SIZE)
     assert base.mesh is not None
     c = np.array(BASE_COLOR)
     material = glshade.Material(ka * c, kd * c, (ks, ks, ks), n)
     mesh = glshade.Mesh(base.mesh.vertices, base.mesh.faces, material)
-    lights = base.lights if light is None else [glshade.PointLight(light)]
+    if light is None:
+        lights = list(base.lights)
+    elif isinstance(light, LIGHT_TYPES):
+        lights = [light]
+    else:
+        lights = [glshade.PointLight(light)]
     return base.replace(mesh=mesh, lights=lights)
 
 
@@ -117,6 +131,8 @@ def page_data() -> dict[str, Any]:
         "camera": (scene.camera.position - origin).tolist(),
         "origin": origin.tolist(),
         "light": light.tolist(),
+        "direction": list(DIRECTION),
+        "cone": list(CONE),
         "pruned": sorted(PRUNED_GROUPS),  # the groups glshade leaves out when undefined
         "ambient": scene.Ia.tolist(),
         "background": scene.bC.tolist(),
