@@ -1,8 +1,9 @@
 """docs/playground.html: built from shaders/ (no drift), and in headless Chromium's WebGL2
 its canvas matches glshade's render of the same scene within 2 LSB on covered pixels and
-its program's source is the one glshade.gl.program assembles for that scene; the editor's
-functions are compiled beside glshade's, with their difference and their compile errors
-on the editor's lines; every query-string value is checked."""
+its program's source is the one glshade.gl.program assembles for that scene, for a point
+light (the default), the sun and a spot light; the editor's functions are compiled beside
+glshade's, with their difference and their compile errors on the editor's lines; every
+query-string value is checked, and the spot's cone sliders keep 0 <= inner <= outer."""
 
 from __future__ import annotations
 
@@ -19,6 +20,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
+import glshade
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "scripts"))
@@ -108,33 +111,67 @@ def assert_same_source(dom: str, scene, **options) -> None:
         assert got == expected, f"{name}: the page's program is not glshade's"
 
 
+BLINN_ATTENUATED = {"reflection": "blinn", "attenuation": "quadratic"}
 OPTIONS = {
     "gouraud": {},
     "phong": {},
     "flat": {},
-    "phong_blinn_attenuated": {"reflection": "blinn", "attenuation": "quadratic"},
+    "phong_blinn_attenuated": BLINN_ATTENUATED,
+    **{
+        f"{shading}_{light}": {"light": light}
+        for light in ("directional", "spot")
+        for shading in ("gouraud", "phong", "flat")
+    },
+    # the sun is not attenuated (SPEC 13): the page's quadratic is ignored, as glshade's is
+    "phong_directional_blinn_attenuated": {"light": "directional", **BLINN_ATTENUATED},
+    "gouraud_spot_blinn_attenuated": {"light": "spot", **BLINN_ATTENUATED},
 }
+POSITION = {"lx": -2.5, "ly": -3.0, "lz": 2.0}  # on slider steps
+DIRECTION = {"dx": 0.25, "dy": 0.3, "dz": -0.2}  # from POSITION at the sphere; not unit
+LIGHT_VALUES = {
+    "point": POSITION,
+    "directional": DIRECTION,
+    "spot": {**POSITION, **DIRECTION, "inner": 5.0, "outer": 10.0},  # the sphere: 13 deg
+}
+OTHER = {"point": {"ks": 0.0}, "directional": {"dx": -0.25}, "spot": {"outer": 7.0}}
+
+
+def page_light(
+    kind: str, v: dict
+) -> glshade.PointLight | glshade.DirectionalLight | glshade.SpotLight:
+    """The glshade light of the page's query values ``v`` for light=``kind``."""
+    position = [v.get("lx"), v.get("ly"), v.get("lz")]
+    direction = [v.get("dx"), v.get("dy"), v.get("dz")]
+    color = (v.get("lr", 1.0), v.get("lg", 1.0), v.get("lb", 1.0))
+    if kind == "point":
+        return glshade.PointLight(position, color)
+    if kind == "directional":
+        return glshade.DirectionalLight(direction, color)
+    return glshade.SpotLight(position, direction, v["inner"], v["outer"], color)
 
 
 @pytest.mark.parametrize("case", list(OPTIONS))
 def test_webgl_matches_glshade(renderer, chromium, tmp_path, case):
-    values = dict(ka=0.25, kd=0.8, ks=0.6, n=30, lx=-2.5, ly=-3.0, lz=2.0)  # on slider steps
     shading = case.split("_")[0]
     extra = OPTIONS[case]
+    light = extra.get("light", "point")
+    values = dict(ka=0.25, kd=0.8, ks=0.6, n=30, **LIGHT_VALUES[light])  # on slider steps
     dom = page_dom(chromium, tmp_path, shading=shading, **values, **extra)
     px = dom_pixels(dom)
+    assert page_text(dom, "notes") == "" and page_text(dom, "errors") == ""
+    assert page_text(dom, "maxlsb") == "0"  # the editor holds glshade's own functions
     scene = build_playground.playground_scene(
-        values["ka"],
-        values["kd"],
-        values["ks"],
-        values["n"],
-        np.array([values["lx"], values["ly"], values["lz"]]),
+        values["ka"], values["kd"], values["ks"], values["n"], page_light(light, values)
     )
     kwargs: dict = {"reflection": extra.get("reflection", "phong")}
     if "attenuation" in extra:
         kwargs.update(attenuation="quadratic", attenuation_coeffs=build_playground.QUADRATIC)
     image = renderer.render(scene, shading=shading, **kwargs)
     assert_same_source(dom, scene, shading=shading, **kwargs)
+    if light != "point":  # the case shows its light type: a point light there looks otherwise
+        point = scene.replace(lights=[page_light("point", POSITION)])
+        as_point = renderer.render(point, shading=shading, **kwargs).to_uint8().astype(int)
+        assert np.abs(as_point - image.to_uint8()).max() > 20
     background = np.rint(scene.bC * 255).astype(int)
     page_mask = np.any(px.astype(int) != background, axis=2)
     assert image.mask.sum() > 5000
@@ -154,8 +191,27 @@ def test_webgl_matches_glshade(renderer, chromium, tmp_path, case):
             assert near.min() <= 2, (r, c)
         both &= ~off
     assert diff[both].max() <= 2
-    other = page_pixels(chromium, tmp_path, shading=shading, **dict(values, ks=0.0), **extra)
+    other = page_pixels(chromium, tmp_path, shading=shading, **{**values, **OTHER[light]}, **extra)
     assert np.abs(other.astype(int) - px.astype(int)).max() > 20  # the sliders matter
+
+
+def test_the_default_is_the_point_light(renderer, chromium, tmp_path):
+    """No query: the demo scene's point light, Phong shading, and glshade's point-light
+    program (no light caster's code in it) and pixels."""
+    dom = page_dom(chromium, tmp_path)
+    assert page_text(dom, "notes") == "" and page_text(dom, "errors") == ""
+    d = build_playground.DEFAULTS
+    scene = build_playground.playground_scene(d["ka"], d["kd"], d["ks"], d["n"])
+    assert scene.light_counts == (1, 0, 0)
+    assert_same_source(dom, scene, shading="phong")
+    text = "\n".join(json.loads(page_text(dom, "source")))
+    assert "#define NUM_LIGHTS 1" in text
+    assert "LIGHT_CASTERS" not in text and "u_spot" not in text and "u_directional" not in text
+    image = renderer.render(scene, shading="phong")
+    px = dom_pixels(dom).astype(int)
+    both = image.mask & np.any(px != np.rint(scene.bC * 255), axis=2)
+    assert both.sum() > 0.99 * image.mask.sum()
+    assert np.abs(px - image.to_uint8())[both].max() <= 2
 
 
 def test_the_editor_against_glshade(chromium, tmp_path):
@@ -177,10 +233,127 @@ def test_the_editor_against_glshade(chromium, tmp_path):
     assert f"lighting.glsl:{k}:" in errors, errors
 
 
+def test_the_editor_with_light_casters(chromium, tmp_path):
+    """The casters' functions in the editor: a cone factor that is always 1 differs from
+    glshade's spot; a syntax error in the sun's loop names the editor's line."""
+    from glshade.gl.program import _read
+
+    text = _read("lighting.glsl")
+    cone = "    return clamp((cos_theta - cos_cone.y) / band, 0.0, 1.0);"
+    assert text.count(cone) == 1
+    dom = page_dom(chromium, tmp_path, light="spot", glsl=text.replace(cone, "    return 1.0;"))
+    assert int(page_text(dom, "maxlsb")) > 20 and page_text(dom, "errors") == ""
+    lines = text.split("\n")
+    k = next(i for i, line in enumerate(lines, 1) if "vec3 L = -u_directional_direction" in line)
+    lines[k - 1] = "        vec3 L = -u_directional_direction[i] +* ;"
+    dom = page_dom(chromium, tmp_path, light="directional", glsl="\n".join(lines))
+    errors = page_text(dom, "errors")
+    assert f"lighting.glsl:{k}:" in errors, errors
+
+
 def test_query_values_are_checked(chromium, tmp_path):
-    dom = page_dom(chromium, tmp_path, shading="bogus", n="-3", ka="x", terms="shiny", foo="1")
+    dom = page_dom(
+        chromium,
+        tmp_path,
+        shading="bogus",
+        n="-3",
+        ka="x",
+        terms="shiny",
+        foo="1",
+        light="moon",
+        outer="90",
+        dx="2",
+    )
     notes = page_text(dom, "notes")
-    for expected in ("shading=bogus", "n=-3", "ka=x", "terms=shiny", "foo: unknown"):
+    for expected in (
+        "shading=bogus",
+        "n=-3",
+        "ka=x",
+        "terms=shiny",
+        "foo: unknown",
+        "light=moon",
+        "outer=90: expected a number in [0, 90)",
+        "dx=2",
+    ):
         assert expected in notes, notes
     assert re.search(r'<pre id="pixels">[^<]+</pre>', dom), "the page still draws"
     assert page_text(dom, "errors") == ""
+    # each value in range, but not a cone (inner > outer) nor a direction (zero): the
+    # spot's defaults, as glshade.SpotLight would refuse them
+    dom = page_dom(chromium, tmp_path, light="spot", inner=12, outer=8, dx=0, dy=0, dz=0)
+    notes = page_text(dom, "notes")
+    assert "inner=12 > outer=8" in notes and "dx, dy, dz = 0, 0, 0" in notes, notes
+    assert page_text(dom, "errors") == ""
+    assert np.array_equal(dom_pixels(dom), page_pixels(chromium, tmp_path, light="spot"))
+
+
+CONTROLS = """<!doctype html><html><body><pre id="out"></pre><iframe id="page" src="@PAGE@">
+</iframe><script>
+const frame = document.getElementById("page");
+frame.addEventListener("load", () => {
+  const w = frame.contentWindow, d = w.document, $ = id => d.getElementById(id), out = {};
+  const slide = (id, v) => { $(id).value = v; $(id).dispatchEvent(new w.Event("input")); };
+  const pick = light => {
+    const radio = d.querySelector(`input[name=light][value=${light}]`);
+    radio.checked = true;
+    radio.dispatchEvent(new w.Event("change"));
+  };
+  const seen = () => ({
+    shown: Object.fromEntries(["at", "toward", "cone"].map(
+      c => [c, [...d.querySelectorAll("label." + c)].map(e => !e.hidden)])),
+    attenuation: !$("attenuation").disabled, status: $("status").textContent});
+  const cone = () => ["inner", "outer"].map(
+    id => [$(id).value, $(id).nextElementSibling.textContent]);
+  out.spot = seen();
+  const before = $("pixels").textContent;
+  slide("inner", 20);
+  out.inner20 = cone();
+  out.redrawn = $("pixels").textContent !== before;
+  slide("outer", 3);
+  out.outer3 = cone();
+  for (const id of ["dx", "dy", "dz"]) slide(id, 0);
+  out.direction = ["dx", "dy", "dz"].map(id => Number($(id).value));
+  out.errors = $("errors").textContent;
+  for (const light of ["directional", "point"]) { pick(light); out[light] = seen(); }
+  document.getElementById("out").textContent = JSON.stringify(out);
+});
+</script></body></html>"""
+
+
+def test_the_light_controls(chromium, tmp_path):
+    """In the page itself (an input event on each slider): each light type shows its inputs
+    and no others, the sun has no attenuation; the cone sliders keep inner <= outer, the
+    other one following, and the page redraws; the direction cannot become zero."""
+    wrapper = tmp_path / "controls.html"
+    wrapper.write_text(CONTROLS.replace("@PAGE@", PAGE.as_uri() + "?light=spot"))
+    r = subprocess.run(
+        [
+            chromium,
+            *FLAGS,
+            "--allow-file-access-from-files",  # the wrapper reaches into the page's frame
+            "--virtual-time-budget=30000",
+            f"--user-data-dir={tmp_path / 'profile'}",
+            "--dump-dom",
+            wrapper.as_uri(),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    out = json.loads(page_text(r.stdout, "out") or "null")
+    assert out, r.stderr[-400:]
+    assert out["spot"]["shown"] == {
+        "at": [True] * 3,
+        "toward": [True] * 3,
+        "cone": [True] * 2,
+    }
+    assert out["spot"]["attenuation"] and out["spot"]["status"].startswith("spot light")
+    assert out["inner20"] == [["20", "20"], ["20", "20"]] and out["redrawn"]
+    assert out["outer3"] == [["3", "3"], ["3", "3"]]
+    assert out["direction"] == [0, 0, build_playground.DIRECTION[2]]
+    assert out["errors"] == ""
+    sun, point = out["directional"], out["point"]
+    assert sun["shown"] == {"at": [False] * 3, "toward": [True] * 3, "cone": [False] * 2}
+    assert not sun["attenuation"] and sun["status"].startswith("directional light")
+    assert point["shown"] == {"at": [True] * 3, "toward": [False] * 3, "cone": [False] * 2}
+    assert point["attenuation"] and point["status"].startswith("point light")
