@@ -8,23 +8,23 @@ the page fills the slot with the editor's text (yours) and with glshade's own (t
 reference), leaves out the #ifdef groups whose defines are unset as
 glshade.gl.program._drop_undefined does (so that its program text is glshade's), compiles
 both as you type, and shows yours, the reference and their scaled |difference| with its
-largest value in LSB. Compile errors
-appear under the canvases with the editor's line numbers (lighting.glsl's lines are
-numbered from LINE_BLOCK, as glshade numbers them). Controls: the light's type (a point
-light, the sun: glshade.DirectionalLight, or a spot: glshade.SpotLight), position
-(point, spot), direction (sun, spot), cone half-angles (spot) and colour, ka, kd, ks, a
-logarithmic n up to 1e6, the terms, Blinn, flat/Gouraud/Phong and attenuation (of the
-point and the spot light: the sun is not attenuated, SPEC 13); #defines and uniforms are
-chosen as glshade.gl.program.program_defines and glshade.prepare choose them.
+largest value in LSB. Compile errors appear under the canvases with the editor's line
+numbers (lighting.glsl's lines are numbered from LINE_BLOCK, as glshade numbers them).
+Controls: the light's type (a point light, the sun: glshade.DirectionalLight, or a spot:
+glshade.SpotLight), position (point, spot), direction (sun, spot), cone half-angles
+(spot) and colour, ka, kd, ks, a logarithmic n up to 1e6, the terms, Blinn,
+flat/Gouraud/Phong and attenuation (of the point and the spot light: the sun is not
+attenuated, SPEC 13); #defines and uniforms are chosen as
+glshade.gl.program.program_defines and glshade.prepare choose them.
 
 Every control also reads the query string (?light=spot&ka=0.2&kd=0.7&ks=0.5&n=24
 &lx=..&ly=..&lz=..&dx=..&dy=..&dz=..&inner=4&outer=8&lr=1&lg=1&lb=1&shading=gouraud
 &terms=diffuse+specular&reflection=blinn&attenuation=quadratic&glsl=<lighting.glsl
 text>: light is point, directional or spot, dx/dy/dz a nonzero direction, normalised,
 and 0 <= inner <= outer < 90 in degrees); a value out of range or unknown falls back to
-the default and the page says so. The page writes the canvas pixels of yours,
-base64, into <pre id="pixels">, the reference program's vertex and fragment source (a JSON
-pair) into <pre id="source">, the largest difference into <span id="maxlsb">, and compile
+the default and the page says so. The page writes the canvas pixels of yours, base64,
+into <pre id="pixels">, the reference program's vertex and fragment source (a JSON pair)
+into <pre id="source">, the largest difference into <span id="maxlsb">, and compile
 errors into <pre id="errors">: tests/test_playground.py reads them in headless Chromium.
 
     python scripts/build_playground.py [--out docs/playground.html]
