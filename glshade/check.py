@@ -40,7 +40,28 @@ SHADINGS = ("flat", "gouraud", "phong")
 
 @dataclass(frozen=True)
 class Tolerance:
-    """Named as piglit and CTS name theirs; see the module's table."""
+    """The tolerances a case passes within, named as piglit and CTS name theirs.
+
+    See the module's table.
+
+    Parameters
+    ----------
+    absolute : float
+        Float colour difference allowed per channel (piglit's ``probe`` tolerance).
+    lsb : int
+        8-bit colour difference allowed per channel (CTS's integer threshold compare).
+    pixel_budget : int
+        Pixels allowed past either, coverage mismatches included, per case (CTS's fuzzy
+        error count).
+    edge : bool
+        The edge allowance: a silhouette pixel passes when the reference's 3 x 3
+        neighbourhood holds its colour, and coverage may differ on silhouettes.
+
+    Examples
+    --------
+    >>> Tolerance(lsb=2).table()
+    'absolute 0.0001, lsb 2, pixel budget 0, edge allowance 3 x 3'
+    """
 
     absolute: float = 1e-4  # glshade's own shaders: at most 3.4e-6 off (measured)
     lsb: int = 1
@@ -48,6 +69,12 @@ class Tolerance:
     edge: bool = True
 
     def table(self) -> str:
+        """The tolerances on one line, as the report prints them.
+
+        Returns
+        -------
+        str
+        """
         return (
             f"absolute {self.absolute:g}, lsb {self.lsb}, pixel budget {self.pixel_budget}, "
             f"edge allowance {'3 x 3' if self.edge else 'none'}"
@@ -152,7 +179,30 @@ CASES: dict[str, tuple[Callable[[], Scene], dict[str, Any]]] = {
 
 @dataclass
 class CaseResult:
-    """One case in one shading: the figures the report prints."""
+    """One case in one shading: the figures the report prints.
+
+    Colour figures are over pixels both renders cover.
+
+    Attributes
+    ----------
+    case : str
+        The case's name, a key of ``CASES``.
+    shading : str
+        ``"flat"``, ``"gouraud"`` or ``"phong"``.
+    passed : bool
+        Whether the case is within the tolerances.
+    max_abs, rms : float
+        Largest and root-mean-square float colour difference (the largest channel's per
+        pixel; NaN counts as infinitely far).
+    max_lsb : int
+        Largest 8-bit difference.
+    failing_pixels : int
+        Pixels past the tolerances plus coverage mismatches, the edge allowance applied.
+    coverage_mismatch : int
+        Pixels covered by one render only (no edge allowance).
+    images : (Image, Image) or None
+        The user's render and the reference's, for a failed case when kept.
+    """
 
     case: str
     shading: str
@@ -166,12 +216,34 @@ class CaseResult:
 
     @property
     def key(self) -> str:
+        """``case/shading``, e.g. ``"grazing/phong"``."""
         return f"{self.case}/{self.shading}"
 
 
 @dataclass
 class CheckResult:
-    """The whole check: case results, what was checked, and the diagnosis of a failure."""
+    """The whole check: case results, what was checked, and the diagnosis of a failure.
+
+    Attributes
+    ----------
+    source : str
+        The name of the checked GLSL (its file).
+    results : list of CaseResult
+        One per case and shading; empty after a compile error.
+    tolerance : Tolerance
+    seconds : float
+        How long the check took.
+    mistake : (str, str) or None
+        The name and hint of the known mistake (glshade.mistakes) the failing images
+        match best.
+    functions : dict of str to bool
+        Per term function, when several were checked: whether it passes on its own (the
+        others taken from glshade).
+    todo : list of str
+        Functions whose body still holds a TODO.
+    error : str or None
+        A compile error, mapped to the user's file and line.
+    """
 
     source: str
     results: list[CaseResult]
@@ -184,9 +256,18 @@ class CheckResult:
 
     @property
     def passed(self) -> bool:
+        """True when the GLSL compiled and every case passed."""
         return self.error is None and all(r.passed for r in self.results)
 
     def summary(self) -> str:
+        """The text report: tolerances, a line per case, the diagnosis, and the verdict.
+
+        Returns
+        -------
+        str
+            Lines ending with ``PASS`` or ``FAIL (k of n cases)``; after a compile error,
+            the error and ``FAIL``.
+        """
         lines = [f"glshade check {self.source}: tolerances {self.tolerance.table()}"]
         if self.error is not None:
             return "\n".join([*lines, "compile error:", self.error.strip(), "FAIL"])
@@ -276,7 +357,28 @@ Render = Callable[[Scene, RenderOptions], Image]
 
 
 def corpus(cases: Iterable[str] | None = None) -> list[tuple[str, Scene, RenderOptions]]:
-    """(case/shading, scene, options) of the corpus (all of it, or the cases named)."""
+    """The corpus's scenes: each case in flat, Gouraud and Phong shading.
+
+    Parameters
+    ----------
+    cases : iterable of str, optional
+        Names of ``CASES`` (default: all of them, in their order).
+
+    Returns
+    -------
+    list of (str, Scene, RenderOptions)
+        ``case/shading``, the case's scene (40 x 40 pixels) and its options.
+
+    Raises
+    ------
+    ValueError
+        An unknown case.
+
+    Examples
+    --------
+    >>> [key for key, scene, options in corpus(["grazing"])]
+    ['grazing/flat', 'grazing/gouraud', 'grazing/phong']
+    """
     names = list(CASES) if cases is None else list(cases)
     out = []
     for name in names:
@@ -307,7 +409,31 @@ def compare_renders(
     cases: Iterable[str] | None = None,
     keep_images: bool = True,
 ) -> list[CaseResult]:
-    """Run the corpus through two renderers and compare them case by case."""
+    """Run the corpus through two renderers and compare them case by case.
+
+    Parameters
+    ----------
+    user, reference : callable
+        ``render(scene, options) -> Image``: the renderer checked and the one it is
+        checked against.
+    tolerance : Tolerance, optional
+        Default ``Tolerance()``.
+    cases : iterable of str, optional
+        Names of ``CASES`` (default: all of them).
+    keep_images : bool
+        Keep both images of each failed case in its result (for ``diagnose`` and the
+        report).
+
+    Returns
+    -------
+    list of CaseResult
+        In the corpus's order.
+
+    Raises
+    ------
+    ValueError
+        An unknown case.
+    """
     tol = tolerance or Tolerance()
     results = []
     for key, scene, options in corpus(cases):
@@ -344,9 +470,26 @@ MATCH = 0.1  # a mistake explains a failure when it is this much closer than the
 def diagnose(
     results: list[CaseResult], numpy: dict[str, Any] | None = None
 ) -> tuple[str, str] | None:
-    """(name, hint) of the known mistake whose reference matches the failing images
-    better than the correct reference does (by MATCH at least), the best such; None when
-    none does."""
+    """The known mistake that best explains the failing images, if one does.
+
+    Each mistake of glshade.mistakes is rendered by the NumPy reference on the failed cases
+    and scored by its mean squared difference to the user's images (plus the share of
+    pixels whose coverage differs); it explains the failure when its score is at most
+    ``MATCH`` times the correct reference's.
+
+    Parameters
+    ----------
+    results : list of CaseResult
+        The check's results, failed cases with their images (``keep_images``).
+    numpy : dict of str to callable, optional
+        The model's own NumPy functions, under each mistake's.
+
+    Returns
+    -------
+    (str, str) or None
+        The best mistake's name and hint; None when no case kept images or no mistake is
+        close enough.
+    """
     from .mistakes import MISTAKES
 
     if all(r.images is None for r in results):
@@ -372,7 +515,41 @@ def run_check(
     report: str | Path | None = None,
     diagnose_failures: bool = True,
 ) -> CheckResult:
-    """Check ``model``'s GLSL against its NumPy functions over the corpus."""
+    """Check ``model``'s GLSL against its NumPy functions over the corpus.
+
+    Each case is rendered on the GPU with the model's GLSL and by the NumPy reference with
+    its NumPy functions. When a case fails (and ``diagnose_failures``), the result also
+    says which chosen functions still hold a TODO, which term functions fail on their own,
+    and, without TODOs, the known mistake the failure looks like.
+
+    Parameters
+    ----------
+    model : ShadingModel
+        The user's GLSL and the NumPy functions it should match.
+    renderer : Renderer, optional
+        The GPU renderer to use; default a new one, released at the end.
+    tolerance : Tolerance, optional
+        Default ``Tolerance()``.
+    report : str or pathlib.Path, optional
+        A folder to write the HTML report in (``write_report``).
+    diagnose_failures : bool
+        On a failure, look for TODOs, failing functions and the mistake matched.
+
+    Returns
+    -------
+    CheckResult
+        A compile error is a result too, with ``error`` set and no case results.
+
+    Raises
+    ------
+    GLContextError
+        With no ``renderer``, when no OpenGL context can be made.
+    ValueError
+        From ``model.chosen``: a function asked for that the GLSL does not define, or a
+        GLSL that defines none of lighting.glsl's.
+    OSError
+        The model's file cannot be read.
+    """
     from .gl.program import ShaderCompileError
 
     tol = tolerance or Tolerance()
@@ -432,8 +609,23 @@ def _todo_functions(model: ShadingModel, text: str) -> list[str]:
 
 
 def write_report(result: CheckResult, folder: str | Path) -> Path:
-    """Per failing case the user's image, the reference and a difference heat-map, and
-    index.html with them all and the table. Returns the page's path."""
+    """Write the check's HTML report: index.html with the table, and each failed case's images.
+
+    Per failing case that kept its images: ``<case>_<shading>_user.png`` (NaN shown
+    white), ``_reference.png`` and ``_diff.png``, a difference heat-map
+    (glshade.compare.heatmap).
+
+    Parameters
+    ----------
+    result : CheckResult
+    folder : str or pathlib.Path
+        Made when missing.
+
+    Returns
+    -------
+    pathlib.Path
+        The page, ``folder / "index.html"``.
+    """
     folder = Path(folder)
     rows = []
     for r in result.results:

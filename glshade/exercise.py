@@ -53,7 +53,22 @@ function at a time: `glshade check lighting.glsl --function diffuse_light`.
 
 
 def skeleton() -> str:
-    """glshade's lighting.glsl with the bodies of the term functions replaced by TODOs."""
+    """glshade's lighting.glsl with the bodies of the term functions replaced by TODOs.
+
+    Each of ``ambient_light``, ``diffuse_light`` and ``specular_light`` keeps its
+    signature; its body becomes a ``// TODO:`` comment stating the term and
+    ``return vec3(0.0);``.
+
+    Returns
+    -------
+    str
+        GLSL, the text of the exercise's lighting.glsl.
+
+    Examples
+    --------
+    >>> "// TODO: ambient = ka * Ia" in skeleton()
+    True
+    """
     from .gl.program import _read
 
     text = _read("lighting.glsl")
@@ -79,7 +94,25 @@ def skeleton() -> str:
 
 
 def init(folder: str | Path, force: bool = False) -> list[Path]:
-    """Write the exercise into ``folder``; refuses to overwrite unless ``force``."""
+    """Write the exercise into ``folder``; refuses to overwrite unless ``force``.
+
+    Parameters
+    ----------
+    folder : str or pathlib.Path
+        Made when missing; gets ``lighting.glsl`` (``skeleton()``) and ``README.md``.
+    force : bool
+        Overwrite those files when they exist.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written.
+
+    Raises
+    ------
+    ValueError
+        One of the files exists and ``force`` is false.
+    """
     folder = Path(folder)
     files = {folder / "lighting.glsl": skeleton(), folder / "README.md": README}
     existing = [p for p in files if p.exists()]

@@ -24,7 +24,27 @@ __all__ = ["MISTAKES", "Mistake"]
 
 @dataclass(frozen=True)
 class Mistake:
-    """A known bug: its name, the hint a student gets, and how to reproduce it."""
+    """A known bug: its name, the hint a student gets, and how to reproduce it.
+
+    Parameters
+    ----------
+    name : str
+        A short name, e.g. ``"nl_unclamped"``.
+    hint : str
+        What the check tells a student whose images match this bug.
+    edits : tuple of (str, str)
+        Exact text edits of lighting.glsl: glshade's text, then the bug's.
+    numpy : dict of str to callable
+        The bug in NumPy: functions replacing glshade.lighting's of the same name.
+    shading : dict of str to str
+        A pipeline bug instead: the shading asked for -> the one that ran (e.g.
+        ``{"phong": "gouraud"}``).
+
+    Examples
+    --------
+    >>> [m.name for m in MISTAKES][:2]
+    ['nl_unclamped', 'l_unnormalised']
+    """
 
     name: str
     hint: str
@@ -33,7 +53,17 @@ class Mistake:
     shading: dict[str, str] = field(default_factory=dict)  # asked-for -> what ran
 
     def glsl(self) -> str:
-        """lighting.glsl with this bug (the whole file)."""
+        """lighting.glsl with this bug (the whole file).
+
+        Returns
+        -------
+        str
+
+        Raises
+        ------
+        ValueError
+            An edit whose text is not in lighting.glsl exactly once.
+        """
         from .gl.program import _read
 
         text = _read("lighting.glsl")
@@ -44,7 +74,18 @@ class Mistake:
         return text
 
     def model(self) -> ShadingModel:
-        """The mistake as a shading model: its GLSL and its NumPy."""
+        """The mistake as a shading model: its GLSL and its NumPy.
+
+        Returns
+        -------
+        ShadingModel
+            Named ``<name>.glsl``.
+
+        Raises
+        ------
+        ValueError
+            As ``glsl``.
+        """
         return ShadingModel.from_source(self.glsl(), f"{self.name}.glsl", numpy=self.numpy)
 
 

@@ -58,7 +58,24 @@ def function_spans(text: str) -> dict[str, tuple[int, int]]:
     """Top-level function definitions of GLSL ``text``: name -> (first, last) line, 0-based.
 
     A definition starts at a line-leading ``type name(`` outside any braces and ends at its
-    matching ``}`` (the end of the text when a brace is missing).
+    matching ``}`` (the end of the text when a brace is missing). Comments are ignored;
+    a declaration without a body (``vec3 f(vec3 x);``) is not a definition.
+
+    Parameters
+    ----------
+    text : str
+        GLSL source.
+
+    Returns
+    -------
+    dict of str to (int, int)
+        Each function's name -> its first and last line, 0-based and inclusive, in the
+        order the definitions appear.
+
+    Examples
+    --------
+    >>> function_spans("float f(float x)\\n{\\n    return x; // }\\n}\\nvoid main() {}\\n")
+    {'f': (0, 3), 'main': (4, 4)}
     """
     code = _blank_comments(text)
     line_of = np.cumsum([0] + [c == "\n" for c in code])
@@ -92,8 +109,38 @@ def function_spans(text: str) -> dict[str, tuple[int, int]]:
 
 
 class NumpyLighting:
-    """glshade.lighting with some functions replaced; ``phong_light`` adds up the
-    (replaced) term functions as glshade.lighting.phong_light does."""
+    """glshade.lighting with some functions replaced, for the CPU reference to shade with.
+
+    ``phong_light`` adds up the (replaced) term functions as glshade.lighting.phong_light
+    does, unless ``phong_light`` itself is replaced.
+
+    Parameters
+    ----------
+    overrides : mapping of str to callable, optional
+        Functions by the name of the glshade.lighting function each replaces (one of
+        ``LIGHTING_FUNCTIONS``); default none, glshade's own model.
+
+    Attributes
+    ----------
+    overrides : dict of str to callable
+        A copy of ``overrides``.
+    safe_normalize, ambient_light, diffuse_light, specular_light : callable
+        The replacement where one is given, else glshade.lighting's.
+
+    Raises
+    ------
+    ValueError
+        A name that is not a lighting function.
+
+    Examples
+    --------
+    >>> NumpyLighting().diffuse_light is lighting.diffuse_light
+    True
+    >>> NumpyLighting({"shade": print})  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: numpy: 'shade' is not a lighting function (safe_normalize, ...)
+    """
 
     def __init__(self, overrides: Mapping[str, Callable[..., Any]] | None = None) -> None:
         overrides = dict(overrides or {})
@@ -134,7 +181,43 @@ class NumpyLighting:
         terms: Iterable[str] = ("ambient", "diffuse", "specular"),
         **keywords: Any,
     ) -> np.ndarray:
-        """ambient + diffuse + specular (the terms asked for), unclamped: (..., 3)."""
+        """ambient + diffuse + specular (the terms asked for), unclamped: (..., 3).
+
+        Point lights go through this object's (possibly replaced) term functions;
+        directional and spot lights (SPEC 13), when their keywords are given, through
+        glshade.lighting.phong_light's own loops.
+
+        Parameters
+        ----------
+        P : (..., 3) float
+            Surface points, world space.
+        N : (..., 3) float
+            Unit normals at P, world space (zero: ambient only).
+        ka, kd, ks : (3,) or (..., 3) float
+            Ambient, diffuse and specular reflectance.
+        Ia : (3,) float
+            Ambient light intensity.
+        C : (3,) float
+            The camera position, world space.
+        ncoeff : float
+            The Phong exponent n >= 0.
+        S : (L, 3) float
+            Point light positions, world space.
+        I0 : (L, 3) float
+            Point light intensities (RGB).
+        terms : iterable of str
+            Which of ``"ambient"``, ``"diffuse"``, ``"specular"`` to add.
+        **keywords
+            Passed on to the term functions: ``attenuation``, ``eps``, ``blinn`` (not to
+            diffuse_light), and the light casters' arrays (``directional_direction``,
+            ``directional_intensity``, ``spot_position``, ``spot_direction``,
+            ``spot_cos``, ``spot_intensity``), as glshade.lighting.phong_light takes them.
+
+        Returns
+        -------
+        numpy.ndarray
+            (..., 3) colour, unclamped.
+        """
         terms = set(terms)
         P = np.asarray(P, dtype=np.float64)
         casters = {k: keywords.pop(k) for k in list(keywords) if k in CASTER_KEYWORDS}
@@ -171,10 +254,39 @@ CASTER_KEYWORDS = frozenset(
 class ShadingModel:
     """GLSL lighting functions (a file or a string) and the NumPy functions they mirror.
 
-    path / text: the GLSL, a file (read again at each use) or a string named ``name``.
-    functions: which of the file's functions replace glshade's (default: every function
-    of lighting.glsl the file defines). numpy: NumPy functions replacing
-    glshade.lighting's of the same name (default: none, glshade's own model).
+    Made most often with ``from_file`` or ``from_source``.
+
+    Parameters
+    ----------
+    path : pathlib.Path, optional
+        The GLSL file, read again at each use. Exactly one of ``path`` and ``text``.
+    text : str, optional
+        The GLSL as a string, named ``name``.
+    name : str
+        The file name that ``#line`` directives and compile errors give.
+    functions : tuple of str, optional
+        Which of the file's functions replace glshade's (default: every function of
+        lighting.glsl the file defines).
+    numpy : mapping of str to callable
+        NumPy functions replacing glshade.lighting's of the same name (default: none,
+        glshade's own model).
+
+    Attributes
+    ----------
+    numpy_lighting : NumpyLighting
+        glshade.lighting with ``numpy``'s functions in place, made on construction.
+
+    Raises
+    ------
+    ValueError
+        Both or neither of ``path`` and ``text``; a name in ``functions`` or ``numpy``
+        that is not a lighting function.
+
+    Examples
+    --------
+    >>> m = ShadingModel.from_source("vec3 ambient_light(vec3 ka, vec3 Ia) { return ka; }")
+    >>> m.chosen()
+    ('ambient_light',)
     """
 
     path: Path | None = None
@@ -204,6 +316,28 @@ class ShadingModel:
         functions: Iterable[str] | None = None,
         numpy: Mapping[str, Callable[..., Any]] | None = None,
     ) -> ShadingModel:
+        """A model of the GLSL functions in a file, read again at each compile.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            The GLSL file; also its ``name``.
+        functions : iterable of str, optional
+            Which of the file's functions replace glshade's (default: every function of
+            lighting.glsl the file defines).
+        numpy : mapping of str to callable, optional
+            NumPy functions replacing glshade.lighting's of the same name.
+
+        Returns
+        -------
+        ShadingModel
+
+        Raises
+        ------
+        ValueError
+            No such file; a name in ``functions`` or ``numpy`` that is not a lighting
+            function.
+        """
         path = Path(path)
         if not path.is_file():
             raise ValueError(f"path: no such GLSL file: {path}")
@@ -222,6 +356,29 @@ class ShadingModel:
         functions: Iterable[str] | None = None,
         numpy: Mapping[str, Callable[..., Any]] | None = None,
     ) -> ShadingModel:
+        """A model of the GLSL functions in a string.
+
+        Parameters
+        ----------
+        text : str
+            GLSL source.
+        name : str
+            The file name that ``#line`` directives and compile errors give.
+        functions : iterable of str, optional
+            Which of the text's functions replace glshade's (default: every function of
+            lighting.glsl it defines).
+        numpy : mapping of str to callable, optional
+            NumPy functions replacing glshade.lighting's of the same name.
+
+        Returns
+        -------
+        ShadingModel
+
+        Raises
+        ------
+        ValueError
+            A name in ``functions`` or ``numpy`` that is not a lighting function.
+        """
         return cls(
             text=text,
             name=name,
@@ -230,21 +387,82 @@ class ShadingModel:
         )
 
     def replace(self, **changes: Any) -> ShadingModel:
+        """A copy with some fields changed, checked as on construction.
+
+        Parameters
+        ----------
+        **changes
+            New values of ``path``, ``text``, ``name``, ``functions`` or ``numpy``.
+
+        Returns
+        -------
+        ShadingModel
+
+        Raises
+        ------
+        ValueError
+            As the constructor (e.g. both ``path`` and ``text`` given).
+        TypeError
+            A keyword that is not one of the fields.
+        """
         fields = {k: getattr(self, k) for k in ("path", "text", "name", "functions", "numpy")}
         fields.update(changes)
         return ShadingModel(**fields)
 
     def cache_key(self) -> tuple[Any, ...]:
-        """What the assembled source depends on: the file's text as it is now, and the
-        functions taken from it (glshade.gl.program.ProgramCache keys by it)."""
+        """What the assembled source depends on (glshade.gl.program.ProgramCache keys by it).
+
+        Returns
+        -------
+        tuple
+            The name, the file's text as it is now, and the functions asked for.
+
+        Raises
+        ------
+        OSError
+            The file cannot be read.
+        """
         return self.name, self.source(), self.functions
 
     def source(self) -> str:
-        """The user's GLSL as it is now (a file is read again)."""
+        """The user's GLSL as it is now (a file is read again).
+
+        Returns
+        -------
+        str
+
+        Raises
+        ------
+        OSError
+            The file cannot be read.
+        """
         return self.path.read_text() if self.path is not None else str(self.text)
 
     def chosen(self, text: str | None = None) -> tuple[str, ...]:
-        """The functions taken from the user's GLSL, in lighting.glsl's order."""
+        """The functions taken from the user's GLSL, in lighting.glsl's order.
+
+        Parameters
+        ----------
+        text : str, optional
+            The GLSL to look in (default: ``source()``).
+
+        Returns
+        -------
+        tuple of str
+
+        Raises
+        ------
+        ValueError
+            A function of ``functions`` that the GLSL does not define; with ``functions``
+            None, a GLSL that defines none of lighting.glsl's functions.
+
+        Examples
+        --------
+        >>> ShadingModel.from_source("void helper() {}").chosen()  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        ValueError: path: user.glsl defines none of lighting.glsl's functions (...)
+        """
         spans = function_spans(self.source() if text is None else text)
         if self.functions is not None:
             missing = [f for f in self.functions if f not in spans]
@@ -260,8 +478,22 @@ class ShadingModel:
         return chosen
 
     def lighting_source(self) -> str:
-        """lighting.glsl with the chosen functions (and the file's helpers) spliced in,
-        with symbolic ``#line N "file"`` directives (glshade.gl.program numbers them)."""
+        """lighting.glsl with the chosen functions (and the file's helpers) spliced in.
+
+        The text has symbolic ``#line N "file"`` directives (glshade.gl.program numbers
+        them), so compile errors point at the user's file and lines.
+
+        Returns
+        -------
+        str
+
+        Raises
+        ------
+        ValueError
+            As ``chosen``.
+        OSError
+            The user's file cannot be read.
+        """
         from .gl.program import _read
 
         base = _read("lighting.glsl")
@@ -295,8 +527,33 @@ class ShadingModel:
 
 
 def load_function(spec: str) -> tuple[str, Callable[..., Any]]:
-    """``module:function`` (or ``path/file.py:function``) -> (function name, function); the
-    name must be one of glshade.lighting's, whose function it replaces."""
+    """Import the NumPy function that ``module:function`` (or ``path/file.py:function``) names.
+
+    The function's name must be one of glshade.lighting's, whose function it replaces. A
+    module is imported with the current directory on ``sys.path``; a ``.py`` path is run
+    as a module of its own.
+
+    Parameters
+    ----------
+    spec : str
+        ``module:function`` or ``path/file.py:function``.
+
+    Returns
+    -------
+    (str, callable)
+        The function's name and the function, as ``ShadingModel(numpy=...)`` takes them.
+
+    Raises
+    ------
+    ValueError
+        No ``:``; a name that is not a lighting function; no such file; a module that
+        cannot be imported; no callable of that name in it.
+
+    Examples
+    --------
+    >>> load_function("glshade.lighting:ambient_light")[0]
+    'ambient_light'
+    """
     import importlib
     import importlib.util
     import sys

@@ -24,7 +24,13 @@ __all__ = ["Figure", "Probe", "probe", "show"]
 
 @dataclass(frozen=True, eq=False)
 class Figure:
-    """A grid of images with labels; shown by notebooks (``_repr_png_``)."""
+    """A grid of images with labels; shown by notebooks (``_repr_png_``).
+
+    Parameters
+    ----------
+    pixels : (H, W, 3) uint8
+        The grid, rows top to bottom.
+    """
 
     pixels: np.ndarray  # (H, W, 3) uint8
 
@@ -32,6 +38,18 @@ class Figure:
         return encode_png(self.pixels)
 
     def save(self, path: str | Path) -> Path:
+        """Write the grid as a PNG file, atomically.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            The file; its folder is made when missing.
+
+        Returns
+        -------
+        pathlib.Path
+            ``path``.
+        """
         return write_png(path, self.pixels)
 
 
@@ -50,8 +68,41 @@ def show(
     cell: int = 256,
     columns: int = 4,
 ) -> Figure:
-    """A labelled grid of ``images``; diff: also each image's |difference| from the first
-    (black 0, yellow the largest; cyan where coverage differs)."""
+    """A labelled grid of ``images``, to show in a notebook or save.
+
+    Parameters
+    ----------
+    *images : Image
+        One or more renders; each is shown as its 8-bit colour, scaled down to fit a
+        cell (nearest neighbour) and centred in it.
+    diff : bool
+        Also each later image's |difference| from the first, as a heat-map (black 0,
+        yellow the largest; cyan where coverage differs), labelled with its maximum.
+    labels : sequence of str, optional
+        One per image (default: the shading and backend from ``Image.info``, else
+        ``image i``).
+    cell : int
+        A cell's width and image height in pixels (a 22-pixel label goes above).
+    columns : int
+        Cells a row at most.
+
+    Returns
+    -------
+    Figure
+
+    Raises
+    ------
+    ValueError
+        No images, one that is not a glshade.Image, or ``labels`` of another length.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> grey = Image(np.full((8, 8, 3), 0.5, np.float32), np.ones((8, 8), bool),
+    ...              np.ones((8, 8), np.float32))
+    >>> show(grey, grey, diff=True, cell=64).pixels.shape
+    (86, 192, 3)
+    """
     from PIL import Image as PILImage
     from PIL import ImageDraw, ImageFont
 
@@ -88,8 +139,39 @@ def show(
 
 @dataclass
 class Probe:
-    """The lighting equation's pieces at one pixel (SPEC section 4), world space relative
-    to the scene origin as the shaders see it. Per light i: L[i], R[i], N.L[i], R.V[i]."""
+    """The lighting equation's pieces at one pixel (SPEC section 4), ``probe``'s result.
+
+    Vectors are in world space relative to the scene origin, as the shaders see it;
+    ``str(probe)`` prints them. The pieces are None where the pixel is not covered.
+
+    Attributes
+    ----------
+    row, col : int
+        The pixel, row 0 at the top.
+    covered : bool
+        Whether a surface covers the pixel.
+    color : (3,) float
+        The reference's colour of the pixel (the background where not covered).
+    P : (3,) float or None
+        The lighting point.
+    N : (3,) float or None
+        The unit normal there.
+    V : (3,) float or None
+        The unit direction to the camera.
+    L, R : (L, 3) float or None
+        Per point light i: the unit direction to it, L[i], and its mirror about N,
+        R[i] = 2 (N.L[i]) N - L[i].
+    n_dot_l, r_dot_v : (L,) float or None
+        N.L[i] and R[i].V.
+    terms : dict of str to (3,) float
+        ``"ambient"``, ``"diffuse"``, ``"specular"``: each term at the pixel, from the
+        point lights (directional and spot lights are in neither ``L`` nor the terms),
+        all three whatever the options' ``terms``.
+    shading : str
+        The shading asked for; for flat and Gouraud the pixel's colour comes from its
+        vertices, while the pieces are the equation at the pixel as Phong shading lights
+        it.
+    """
 
     row: int
     col: int
@@ -150,7 +232,39 @@ def probe(
     render: the lighting point P, N, L, V, R, N.L, R.V and each term.
 
     The point and normal are those the reference interpolates for Phong shading there
-    (captured from its call of the lighting, so they are exactly what it uses)."""
+    (captured from its call of the lighting, so they are exactly what it uses).
+
+    Parameters
+    ----------
+    scene : Scene
+    row, col : int
+        The pixel, row 0 at the top.
+    options : RenderOptions, optional
+        Updated by the keyword arguments.
+    model : ShadingModel, optional
+        Whose NumPy functions replace glshade.lighting's.
+    quiet : bool
+        Do not print.
+    **kwargs
+        RenderOptions fields (shading, terms, preset, attenuation, ...).
+
+    Returns
+    -------
+    Probe
+
+    Raises
+    ------
+    ValueError
+        A row or column that is not an integer inside the image; a bad option (the
+        message names it).
+
+    Examples
+    --------
+    >>> from glshade.demo import demo_scene
+    >>> p = probe(demo_scene(24, 32), 12, 16, quiet=True)
+    >>> p.covered, sorted(p.terms), p.L.shape
+    (True, ['ambient', 'diffuse', 'specular'], (1, 3))
+    """
     from .model import NumpyLighting
     from .reference import render_reference
 
