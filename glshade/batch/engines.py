@@ -32,25 +32,66 @@ IN_FLIGHT = 2  # chunks handed to a worker ahead, so it never waits for the next
 
 
 class ChunkQueue:
-    """Chunks to render: requeued ones first, then the lazy source."""
+    """Chunks to render: requeued ones first, then the lazy source.
+
+    Parameters
+    ----------
+    source : iterator of Chunk
+        The shard's chunks, generated as they are taken.
+    """
 
     def __init__(self, source: Iterator[Chunk]) -> None:
         self.source, self.front = source, deque[Chunk]()
 
     def pop(self) -> Chunk | None:
+        """The next chunk: the last one requeued, else the source's next.
+
+        Returns
+        -------
+        Chunk or None
+            None when both are empty.
+        """
         if self.front:
             return self.front.popleft()
         return next(self.source, None)
 
     def requeue(self, chunk: Chunk) -> None:
+        """Put ``chunk`` back at the front: it is the next one popped.
+
+        Parameters
+        ----------
+        chunk : Chunk
+        """
         self.front.appendleft(chunk)
 
     def drain(self) -> Iterator[Chunk]:
+        """Pop every chunk left, the source's included.
+
+        Yields
+        ------
+        Chunk
+        """
         while (c := self.pop()) is not None:
             yield c
 
 
 def exit_reason(exitcode: int | None) -> str:
+    """A dead process's exit status in words.
+
+    Parameters
+    ----------
+    exitcode : int or None
+        ``multiprocessing.Process.exitcode``: negative for a signal.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> exit_reason(-9), exit_reason(3), exit_reason(None)
+    ('killed by SIGKILL', 'exit status 3', 'no exit status')
+    """
     if exitcode is None:
         return "no exit status"
     if exitcode < 0:
@@ -63,7 +104,22 @@ def exit_reason(exitcode: int | None) -> str:
 
 def died(tally: Tally, queue: ChunkQueue, held: list[Chunk], reason: str, retries: int) -> None:
     """Put back what a dead worker held: its first chunk (the one it was rendering) with
-    one more attempt, or failed past ``retries``; the others as they were."""
+    one more attempt, or failed past ``retries``; the others as they were.
+
+    Parameters
+    ----------
+    tally : Tally
+        Records the frames that fail.
+    queue : ChunkQueue
+        Gets the chunks back, at its front.
+    held : list of Chunk
+        The chunks the worker held, the one it was rendering first; only their views not
+        yet reported.
+    reason : str
+        How it died (``exit_reason``), for the failure's record.
+    retries : int
+        Fresh workers a chunk gets before its frames fail.
+    """
     for k, chunk in enumerate(held):
         if not chunk.views:
             continue
@@ -81,13 +137,25 @@ def died(tally: Tally, queue: ChunkQueue, held: list[Chunk], reason: str, retrie
 
 def remove_temporaries(paths: list[str]) -> None:
     """Remove what atomic_write left beside these outputs (``.NAME.*``) when the process
-    writing them was killed."""
+    writing them was killed.
+
+    Parameters
+    ----------
+    paths : list of str
+        Output files; a temporary file that cannot be removed is left.
+    """
     for path in map(Path, paths):
         _unlink(path.parent.glob(f".{glob.escape(path.name)}.*"))
 
 
 def remove_frame_temporaries(job: Job, view: int) -> None:
-    """The temporary files a killed worker left of one frame (a BOP frame's masks too)."""
+    """Remove the temporary files a killed worker left of one frame (a BOP frame's masks too).
+
+    Parameters
+    ----------
+    job : Job
+    view : int
+    """
     remove_temporaries(job.outputs(view))
     if job.bop is not None:
         for kind in ("mask", "mask_visib"):
@@ -120,7 +188,30 @@ def run_processes(
     retries: int,
 ) -> None:
     """Render the chunks on supervised worker processes (spawned: no GL state is
-    inherited). SIGINT or SIGTERM lets each worker finish its frame in hand, then stops."""
+    inherited). SIGINT or SIGTERM lets each worker finish its frame in hand, then stops.
+
+    A worker that dies has its frames put back (``died``) and is replaced. When more than
+    ``retries`` workers fail to start and none is ready, every frame left fails with the
+    reason (``GL context: ...``). The results go to ``tally``; an interruption sets
+    ``tally.summary.interrupted``.
+
+    Parameters
+    ----------
+    jobs : list of Job
+        The manifest's valid jobs, sent to each worker.
+    chunks : iterator of Chunk
+        The shard's chunks, taken as workers need them.
+    n_workers : int
+        Worker processes to keep running.
+    write : bool
+        Whether the workers write the frames' files.
+    backend : str or None
+        The workers' GL context backend.
+    tally : Tally
+    retries : int
+        Fresh workers a chunk gets after the one holding it died; also the workers that
+        may fail to start before the run gives up.
+    """
     ctx = mp.get_context("spawn")
     stop = ctx.RawValue("b", 0)  # lock-free: a worker killed mid-read can hold no lock
     queue = ChunkQueue(chunks)
@@ -334,7 +425,28 @@ def run_ray(
     """The same chunks on Ray actors, one Renderer each (a local Ray instance is started
     when none is running; an existing cluster, ray.init(address=...), is used as it is).
     The actors belong to this driver: Ray kills them when it goes. An actor that dies
-    is replaced and its chunk retried, as with worker processes."""
+    is replaced and its chunk retried, as with worker processes.
+
+    Parameters
+    ----------
+    jobs : list of Job
+    chunks : iterator of Chunk
+    n_actors : int
+        Actors, one CPU each (and the local instance's CPUs when one is started).
+    write : bool
+        Whether the actors write the frames' files.
+    backend : str or None
+        The actors' GL context backend.
+    tally : Tally
+        Gets the results; Ctrl-C sets ``tally.summary.interrupted``.
+    retries : int
+        Fresh actors a chunk gets after the one holding it died.
+
+    Raises
+    ------
+    ImportError
+        Ray is not installed (the ``ray`` extra).
+    """
     import ray
     from ray.exceptions import RayActorError
 

@@ -21,7 +21,7 @@ from typing import Any
 
 
 class JournalError(RuntimeError):
-    """The results file could not be written: the batch stops."""
+    """The results file could not be opened or written: the batch stops."""
 
 
 class JournalLocked(RuntimeError):
@@ -29,7 +29,29 @@ class JournalLocked(RuntimeError):
 
 
 class Journal:
-    """An open, locked results file; ``write`` appends one record."""
+    """An open, locked results file; ``write`` appends one record.
+
+    A context manager: leaving the ``with`` block closes it (``close``).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The results file (JSON Lines), made with its folder when missing and always
+        appended to.
+
+    Attributes
+    ----------
+    path : pathlib.Path
+    run : str
+        This run's id (12 hex digits), added to every record written.
+
+    Raises
+    ------
+    JournalError
+        The file cannot be opened.
+    JournalLocked
+        Another batch holds the file's lock.
+    """
 
     def __init__(self, path: str | os.PathLike[str]) -> None:
         self.path = Path(path)
@@ -49,6 +71,19 @@ class Journal:
             ) from None
 
     def write(self, record: dict[str, Any]) -> None:
+        """Append ``record`` with the run's id as one JSON line, in one write(2).
+
+        Parameters
+        ----------
+        record : dict
+            JSON-serialisable; its ``run`` key, if any, is replaced by the run's id.
+
+        Raises
+        ------
+        JournalError
+            The write failed or was short (the line is cut back off: the file keeps
+            whole lines only).
+        """
         data = (json.dumps(dict(record, run=self.run)) + "\n").encode()
         end = os.lseek(self.fd, 0, os.SEEK_END)
         try:
@@ -65,6 +100,22 @@ class Journal:
             ) from exc
 
     def open_run(self, manifest: Path, args: dict[str, Any]) -> None:
+        """Write the run's opening ``run`` record.
+
+        It holds the start time (UTC), the manifest, the command line, ``args``, the
+        host, the process id and glshade's version.
+
+        Parameters
+        ----------
+        manifest : pathlib.Path
+        args : dict
+            The run's settings (workers, shard, resume, ...), as the record's ``args``.
+
+        Raises
+        ------
+        JournalError
+            As ``write``.
+        """
         from .. import __version__
 
         self.write(
@@ -81,6 +132,7 @@ class Journal:
         )
 
     def close(self) -> None:
+        """Flush the file to disk, unlock and close it; closing again does nothing."""
         if self.fd < 0:
             return
         try:
@@ -99,7 +151,20 @@ class Journal:
 
 
 def read_journal(path: str | os.PathLike[str]) -> tuple[list[dict[str, Any]], int]:
-    """(the records of a results file, the number of lines that are not JSON objects)."""
+    """The records of a results file, and how many of its lines are not JSON objects.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The results file; a missing one has no records.
+
+    Returns
+    -------
+    records : list of dict
+        In the file's order (later records of a frame override earlier ones).
+    bad : int
+        Lines that are not JSON objects (blank lines are not counted).
+    """
     records, bad = [], 0
     try:
         text = Path(path).read_text()

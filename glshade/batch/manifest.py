@@ -47,6 +47,17 @@ Vec3 = tuple[float, float, float]
 
 @dataclass(frozen=True)
 class MaterialSpec:
+    """A job's (or an object's) material override: the coefficients given replace the
+    loaded material's, the mesh and its normals kept.
+
+    Parameters
+    ----------
+    ka, kd, ks : (float, float, float), optional
+        Ambient, diffuse and specular reflectance (RGB).
+    ncoeff : float, optional
+        The Phong exponent.
+    """
+
     ka: Vec3 | None = None
     kd: Vec3 | None = None
     ks: Vec3 | None = None
@@ -57,7 +68,25 @@ class MaterialSpec:
 class LightSpec:
     """A point light (position), a directional one (direction: the way the light
     travels) or a spot light (position, direction, inner and outer cone half-angles in
-    degrees), SPEC 13; each takes an RGB intensity."""
+    degrees), SPEC 13; each takes an RGB intensity.
+
+    Parameters
+    ----------
+    type : {"point", "directional", "spot"}
+    position : (float, float, float), optional
+        World space; point and spot lights.
+    direction : (float, float, float), optional
+        The way the light travels, world space; directional and spot lights.
+    inner, outer : float, optional
+        A spot light's cone half-angles in degrees.
+    intensity : (float, float, float)
+        RGB.
+
+    Raises
+    ------
+    ValueError
+        A key the type needs is missing, or one it does not have is given (named).
+    """
 
     type: Literal["point", "directional", "spot"] = "point"
     position: Vec3 | None = None
@@ -87,6 +116,16 @@ LIGHT_KEYS = {
 
 @dataclass(frozen=True)
 class Intrinsics:
+    """A camera's pixel intrinsics, OpenCV's (SPEC 11).
+
+    Parameters
+    ----------
+    fx, fy : float
+        Focal lengths in pixels.
+    cx, cy : float
+        The principal point in pixels, the first pixel's centre at 0.
+    """
+
     fx: float
     fy: float
     cx: float
@@ -108,7 +147,41 @@ class ViewSpec:
     """One camera: look-at (centre C, target K, up u, focal length f in pixels of an
     H x W image plane, default the base camera's; or C, K, u and pixel intrinsics),
     OpenCV's K (3 x 3), R, t (world to camera, SPEC 11), or an OpenGL camera-to-world
-    ``gl_pose`` (4 x 4) with pixel intrinsics."""
+    ``gl_pose`` (4 x 4) with pixel intrinsics.
+
+    Which kind it is follows from the keys: R or t make it OpenCV's, ``gl_pose`` a GL
+    pose, anything else a look-at. Every camera renders at the job's ``size``.
+
+    Parameters
+    ----------
+    C : (float, float, float), optional
+        A look-at camera's centre, world space.
+    K : (float, float, float) or 3 x 3, optional
+        A look-at camera's target (world space), or OpenCV's intrinsic matrix.
+    u : (float, float, float), optional
+        A look-at camera's up direction.
+    f : float, optional
+        A look-at camera's focal length, in the units of its image plane.
+    H, W : int, optional
+        A look-at camera's image plane height and width.
+    intrinsics : Intrinsics, optional
+        Pixel intrinsics: of a look-at camera (instead of f, H, W) or a GL pose.
+    R : 3 x 3, optional
+        OpenCV's rotation, world to camera.
+    t : (float, float, float), optional
+        OpenCV's translation, world to camera.
+    gl_pose : 4 x 4, optional
+        An OpenGL (pyrender) camera-to-world pose.
+    poses : list of (4 x 4, PoseSpec or None), optional
+        This view's own pose of each entry of the job's ``objects`` (None keeps the
+        job's).
+
+    Raises
+    ------
+    ValueError
+        A key the kind needs is missing, a key it does not have is given, or K is not
+        the kind's shape.
+    """
 
     C: Vec3 | None = None
     K: Vec3 | Mat3 | None = None
@@ -124,6 +197,7 @@ class ViewSpec:
 
     @property
     def kind(self) -> str:
+        """``"look-at"``, ``"OpenCV"`` or ``"GL pose"``."""
         if self.R is not None or self.t is not None:
             return "OpenCV"
         return "GL pose" if self.gl_pose is not None else "look-at"
@@ -154,7 +228,34 @@ class Orbit:
     elevation from the range's low end to its high end); ``hemisphere``: directions
     spread evenly over the area of the band (a Fibonacci spiral; elevation [0, 90] by
     default); ``random``: a seed, each view drawn at random, view k from the seed and k
-    alone (area-uniform with ``hemisphere``)."""
+    alone (area-uniform with ``hemisphere``).
+
+    Parameters
+    ----------
+    views : int
+        How many views, >= 1.
+    elevation : float or (float, float), optional
+        Degrees above the plane normal to ``up``: one value or a [low, high] range
+        (default 20; [0, 90] with ``hemisphere``).
+    radius : float, optional
+        The cameras' distance from the centre (default: each framed to fit the scene).
+    fov : float
+        The field of view in degrees.
+    up : (float, float, float)
+        The axis of the azimuths, also the images' up.
+    azimuth : (float, float)
+        [low, high] in degrees about ``up``.
+    hemisphere : bool
+        Spread the directions evenly over the area of the band.
+    random : int, optional
+        A seed: each view drawn at random.
+
+    Raises
+    ------
+    ValueError
+        ``views`` < 1, an elevation range outside [-90, 90] or reversed, a reversed
+        azimuth range, a zero ``up``.
+    """
 
     views: int
     elevation: float | tuple[float, float] | None = None
@@ -178,13 +279,30 @@ class Orbit:
 
     @property
     def elevations(self) -> tuple[float, float]:
+        """(low, high) elevation in degrees, defaults applied."""
         e = self.elevation
         if e is None:
             return (0.0, 90.0) if self.hemisphere else (20.0, 20.0)
         return (float(e), float(e)) if isinstance(e, float) else (float(e[0]), float(e[1]))
 
     def direction(self, k: int) -> list[float]:
-        """The unit direction from the centre to view k's camera."""
+        """The unit direction from the centre to view k's camera.
+
+        Parameters
+        ----------
+        k : int
+            The view, 0 <= k < ``views``.
+
+        Returns
+        -------
+        list of float
+            3 numbers, world space.
+
+        Examples
+        --------
+        >>> [round(x, 6) for x in Orbit(views=4, elevation=0.0).direction(1)]
+        [0.0, 1.0, 0.0]
+        """
         (a0, a1), (e0, e1) = np.radians(self.azimuth), np.radians(self.elevations)
         n = self.views
         if self.random is not None:
@@ -211,13 +329,41 @@ class Orbit:
 
 @dataclass(frozen=True)
 class OrbitSet:
+    """A job's ``cameras`` given as ``{"orbit": {...}}``.
+
+    Parameters
+    ----------
+    orbit : Orbit
+    """
+
     orbit: Orbit
 
 
 @dataclass(frozen=True)
 class PoseSpec:
     """An object's pose: rotation R (3 x 3) and translation t, or its origin at
-    ``position`` with its +z axis towards ``look_at`` and its +y towards ``up``."""
+    ``position`` with its +z axis towards ``look_at`` and its +y towards ``up``.
+
+    Poses are world_from_object.
+
+    Parameters
+    ----------
+    R : 3 x 3, optional
+        The rotation, with ``t``.
+    t : (float, float, float), optional
+        The translation, world space.
+    position : (float, float, float), optional
+        The object's origin, world space, with ``look_at``.
+    look_at : (float, float, float), optional
+        Where its +z axis points to.
+    up : (float, float, float), optional
+        Where its +y axis points (default +z).
+
+    Raises
+    ------
+    ValueError
+        Keys of both forms, none, or one of a pair missing.
+    """
 
     R: Mat3 | None = None
     t: Vec3 | None = None
@@ -237,6 +383,22 @@ class PoseSpec:
             raise ValueError(f"{sorted(need - given)[0]}: missing")
 
     def matrix(self) -> list[list[float]]:
+        """The pose as a 4 x 4 list, world_from_object.
+
+        Returns
+        -------
+        list of list of float
+
+        Raises
+        ------
+        ValueError
+            ``look_at`` at ``position``, or ``up`` parallel to ``look_at - position``.
+
+        Examples
+        --------
+        >>> PoseSpec(R=((1, 0, 0), (0, 1, 0), (0, 0, 1)), t=(1, 2, 3)).matrix()[0]
+        [1.0, 0.0, 0.0, 1.0]
+        """
         pose = np.eye(4)
         if self.R is not None and self.t is not None:
             pose[:3, :3], pose[:3, 3] = self.R, self.t
@@ -258,7 +420,26 @@ class PoseSpec:
 @dataclass(frozen=True)
 class ObjectSpec:
     """One posed object of a job: a mesh or scene file (every object it holds, each
-    moved by ``pose``) or a seed .mat, a material override, a name and a BOP obj_id."""
+    moved by ``pose``) or a seed .mat, a material override, a name and a BOP obj_id.
+
+    Parameters
+    ----------
+    mesh : str, optional
+        A mesh or scene file (``glshade.load_scene``).
+    mat : str, optional
+        A seed .mat instead.
+    pose : 4 x 4 or PoseSpec, optional
+        world_from_object; must be rigid.
+    material : MaterialSpec, optional
+    name : str, optional
+    obj_id : int, optional
+        The BOP object id (default the entry's place, 1, 2, ...).
+
+    Raises
+    ------
+    ValueError
+        Both or neither of ``mesh`` and ``mat``.
+    """
 
     mesh: str | None = None
     mat: str | None = None
@@ -274,8 +455,22 @@ class ObjectSpec:
 
 @dataclass(frozen=True)
 class BopSpec:
-    """The BOP layout's scene: depth_scale (mm per unit of the 16-bit depth), mm_per_unit
-    (millimetres a scene unit is), scene_id (the scene folder, %06d)."""
+    """The BOP layout's scene.
+
+    Parameters
+    ----------
+    depth_scale : float
+        Millimetres per unit of the 16-bit depth images, > 0.
+    mm_per_unit : float
+        The millimetres a scene unit is, > 0.
+    scene_id : int
+        The scene folder, ``%06d``, >= 0.
+
+    Raises
+    ------
+    ValueError
+        A scale that is not > 0, a negative scene id.
+    """
 
     depth_scale: float = 0.1
     mm_per_unit: float = 1.0
@@ -290,7 +485,53 @@ class BopSpec:
 
 @dataclass(frozen=True)
 class JobSpec:
-    """Every key a job may hold (render options as RenderOptions names them)."""
+    """Every key a job may hold (render options as RenderOptions names them).
+
+    Parameters
+    ----------
+    id : str or int, optional
+        The job's id (default ``job<k>``, k its place in the manifest).
+    mesh : str, optional
+        A mesh or scene file (``glshade.load_scene``). Exactly one of ``mesh``, ``mat``,
+        ``scene`` and ``objects``.
+    mat : str, optional
+        A seed .mat.
+    scene : {"demo"}, optional
+        The built-in demo scene.
+    objects : list of ObjectSpec, optional
+        Posed objects.
+    material : MaterialSpec, optional
+        Replaces coefficients of every object's material.
+    lights : list of LightSpec, optional
+        The scene's lights (default: a .mat's and the demo's own; otherwise
+        ``glshade.default_lights`` from each view's camera).
+    ambient : (float, float, float), optional
+        The ambient light Ia.
+    background : (float, float, float), optional
+        The background colour bC.
+    camera : ViewSpec, optional
+        One view; at most one of ``camera`` and ``cameras``.
+    cameras : list of ViewSpec or OrbitSet, optional
+        A camera set.
+    size : (int, int), optional
+        (rows, cols) of every view.
+    output : str, optional
+        The output pattern, with ``{id}``, ``{view}``, ``{shading}``, ``{terms}``,
+        ``{preset}`` (default ``out/batch/{id}/{view:05d}``; the bop layout: the split
+        folder, default ``out/bop/{id}``).
+    formats : list of str or str, optional
+        Of ``FORMATS`` (default ``png``); not with the bop layout.
+    png_level : int
+        zlib's level of the PNGs, 0 to 9.
+    layout : {"files", "bop"}
+        Files by the pattern, or a BOP scene folder.
+    bop : BopSpec, optional
+        The BOP scene's settings (only with the bop layout).
+    shading, terms, preset, attenuation, attenuation_coeffs, interpolation : optional
+        RenderOptions fields of the same name, checked by RenderOptions itself.
+    visibility, lighting_point, reflection, samples, max_error, cull, depth_prepass : optional
+        RenderOptions fields too.
+    """
 
     id: str | int | None = None
     mesh: str | None = None
@@ -336,8 +577,28 @@ def read_manifest(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
     """Jobs of a .jsonl (one JSON object a line) or .toml ([[job]] tables) manifest.
 
     A line that is not valid JSON becomes a job holding only its parse error, so it is
-    recorded as failed without stopping the batch. A missing file raises
-    FileNotFoundError, a file that is not TOML ValueError.
+    recorded as failed without stopping the batch. Blank lines and lines starting with
+    ``#`` are skipped.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The manifest; ``.toml`` (any case) is read as TOML, anything else as JSON Lines.
+
+    Returns
+    -------
+    list of dict
+        The raw jobs, not yet validated (``parse_job``), each with its ``_line`` (a
+        TOML job: its place, 1, 2, ...); a bad line's ``{"id": "line<i>", "_line": i,
+        "_error": ...}``.
+
+    Raises
+    ------
+    FileNotFoundError
+        No such file.
+    ValueError
+        A .toml file that is not valid TOML, holds a key other than ``job``, or whose
+        ``job`` is not an array of tables.
     """
     path = Path(path)
     if not path.is_file():
@@ -370,7 +631,18 @@ def read_manifest(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
 
 
 class Views:
-    """A job's camera set, view k computed on demand (a dict the worker resolves)."""
+    """A job's camera set, view k computed on demand (a dict the worker resolves).
+
+    ``len(views)`` is the number of views; ``views[k]`` the dict of view k:
+    ``{"default": True}`` (no cameras: the scene's own), an orbit's ``{"orbit": k,
+    "direction", "up", "radius", "fov"}``, or a ViewSpec's keys that are given, with
+    ``poses`` as 4 x 4 lists. An index outside the set raises IndexError.
+
+    Parameters
+    ----------
+    cameras : list of ViewSpec, OrbitSet or None
+        None: one view, the scene's own camera.
+    """
 
     def __init__(self, cameras: list[ViewSpec] | OrbitSet | None) -> None:
         self.cameras = cameras
@@ -416,7 +688,29 @@ class Job:
 
     layout "files": each format of a frame at ``output`` (a pattern) plus its suffix;
     "bop": a BOP scene folder ``root`` (``bop`` its BopSpec), frame k its image k.
-    ``limits``: the budgets and allowed folders the loaders read the job's files with.
+    Made by ``parse_job``.
+
+    Attributes
+    ----------
+    id : str
+    source : dict
+        The scene: ``mesh``, ``mat``, ``scene`` or ``objects`` (paths resolved), and the
+        overrides given (``material``, ``lights``, ``ambient``, ``background``,
+        ``size``), as ``load_objects`` reads them.
+    views : Views
+    options : RenderOptions
+    output : str
+        The output pattern, resolved (the bop layout: the split folder).
+    formats : list of str
+        Of ``FORMATS``.
+    png_level : int
+        zlib's level of the PNGs.
+    layout : str
+        ``"files"`` or ``"bop"``.
+    bop : BopSpec or None
+        Under the bop layout.
+    limits : Limits
+        The budgets and allowed folders the loaders read the job's files with.
     """
 
     id: str
@@ -447,13 +741,40 @@ class Job:
         return pattern.format(id=self.id, shading=o.shading, terms=terms, preset=o.preset, **view)
 
     def base(self, view: int) -> str:
+        """The frame's outputs' path without suffix (a BOP frame: its rgb image's).
+
+        Parameters
+        ----------
+        view : int
+
+        Returns
+        -------
+        str
+        """
         if self.layout == "bop":
             return os.path.join(self.root, "rgb", f"{view:06d}")
         return self._fill(self.output, view=view)
 
     def outputs(self, view: int) -> list[str]:
         """The frame's files whose presence says it is done (a BOP frame: its depth and
-        rgb images, written after its masks and records, rgb last)."""
+        rgb images, written after its masks and records, rgb last).
+
+        Parameters
+        ----------
+        view : int
+
+        Returns
+        -------
+        list of str
+            One path a format, in the order of ``formats``.
+
+        Examples
+        --------
+        >>> job = parse_job({"id": "d", "scene": "demo", "cameras": {"orbit": {"views": 10}},
+        ...                  "output": "out/{id}/{view:03d}", "formats": ["png", "depth"]}, 0)
+        >>> job.outputs(7)
+        ['out/d/007.png', 'out/d/007.depth.npy']
+        """
         if self.layout == "bop":
             return [os.path.join(self.root, "depth", f"{view:06d}.png"), self.base(view) + ".png"]
         base = self.base(view)
@@ -461,7 +782,17 @@ class Job:
 
     def frame_dir(self, view: int) -> str:
         """The folder whose cameras.jsonl describes the frame: a BOP job's scene folder,
-        else the folder of the frame's first output."""
+        else the folder of the frame's first output.
+
+        Parameters
+        ----------
+        view : int
+
+        Returns
+        -------
+        str
+            ``"."`` for outputs in the current folder.
+        """
         if self.layout == "bop":
             return self.root
         return os.path.dirname(self.outputs(view)[0]) or "."
@@ -489,7 +820,28 @@ def _material(spec: MaterialSpec | None) -> dict[str, Any] | None:
 
 
 def make_light(spec: dict[str, Any]) -> Any:
-    """The glshade light of a manifest's light (LightSpec as a dict)."""
+    """The glshade light of a manifest's light (LightSpec as a dict).
+
+    Parameters
+    ----------
+    spec : dict
+        ``type`` (default ``"point"``), ``intensity`` (default white) and the type's
+        keys.
+
+    Returns
+    -------
+    PointLight, DirectionalLight or SpotLight
+
+    Raises
+    ------
+    ValueError
+        From the light's own checks (named by field).
+
+    Examples
+    --------
+    >>> make_light({"type": "directional", "direction": (0, 0, -1)}).direction
+    array([ 0.,  0., -1.])
+    """
     from ..scene import DirectionalLight, PointLight, SpotLight
 
     kind, intensity = spec.get("type", "point"), spec.get("intensity", (1.0, 1.0, 1.0))
@@ -503,7 +855,23 @@ def make_light(spec: dict[str, Any]) -> Any:
 
 
 def pose_matrix(pose: Any) -> list[list[float]]:
-    """A manifest's pose (a 4 x 4 list or a PoseSpec) as a 4 x 4 list."""
+    """A manifest's pose (a 4 x 4 list or a PoseSpec) as a 4 x 4 list.
+
+    Parameters
+    ----------
+    pose : 4 x 4 sequence or PoseSpec
+        world_from_object.
+
+    Returns
+    -------
+    list of list of float
+        Not checked rigid here (``parse_job`` checks).
+
+    Raises
+    ------
+    ValueError
+        As ``PoseSpec.matrix``.
+    """
     return pose.matrix() if isinstance(pose, PoseSpec) else [list(row) for row in pose]
 
 
@@ -529,6 +897,38 @@ def parse_job(
     manifest's folder; ``manifest``'s folder when given). With ``manifest`` given, the
     files a job names must lie, after symlinks, inside the manifest's folder or a
     folder ``limits.allow`` holds (``--allow-path``); ``limits`` also go to the loaders.
+    No file is opened here.
+
+    Parameters
+    ----------
+    raw : dict
+        A job as ``read_manifest`` gives it.
+    index : int
+        Its place among the manifest's jobs (its default id is ``job<index>``).
+    base : str or os.PathLike, optional
+        The folder relative paths resolve against (default: as given).
+    manifest : str or os.PathLike, optional
+        The manifest file: its folder is ``base`` and confines the job's files.
+    limits : Limits, optional
+        Default ``Limits()``.
+
+    Returns
+    -------
+    Job
+
+    Raises
+    ------
+    ValueError
+        Naming the field's path: a line that was not JSON, an unknown key, a wrong type,
+        a missing or conflicting key, a file outside the allowed folders, a pose that is
+        not rigid, a bad output pattern or formats, keys the layout does not take.
+
+    Examples
+    --------
+    >>> parse_job({"scene": "demo", "mesh": "duck.obj"}, 0)
+    Traceback (most recent call last):
+    ...
+    ValueError: mesh, mat, scene, objects: give exactly one of them
     """
     if "_error" in raw:
         raise ValueError(raw["_error"])
@@ -643,7 +1043,24 @@ def _checked_pose(pose: Any, at: str) -> list[list[float]]:
 
 
 def layout_checks(spec: JobSpec, options: RenderOptions) -> BopSpec | None:
-    """The job's BopSpec under the bop layout (None under "files"), its keys checked."""
+    """The job's BopSpec under the bop layout (None under "files"), its keys checked.
+
+    Parameters
+    ----------
+    spec : JobSpec
+    options : RenderOptions
+        The job's.
+
+    Returns
+    -------
+    BopSpec or None
+        The job's ``bop``, default ``BopSpec()``, under the bop layout.
+
+    Raises
+    ------
+    ValueError
+        ``bop`` without the bop layout; under it, ``formats`` or more than one sample.
+    """
     if spec.layout != "bop":
         if spec.bop is not None:
             raise ValueError('bop: only with "layout": "bop"')
@@ -660,14 +1077,50 @@ def layout_checks(spec: JobSpec, options: RenderOptions) -> BopSpec | None:
 
 def shard_range(jobs: list[Job], shard: tuple[int, int] = (0, 1)) -> tuple[int, int]:
     """[lo, hi) of this shard's frames in manifest order: shard i of n takes the i-th of n
-    contiguous, equal slices of all frames (deterministic)."""
+    contiguous, equal slices of all frames (deterministic).
+
+    Parameters
+    ----------
+    jobs : list of Job
+    shard : (int, int)
+        ``(i, n)``, 0 <= i < n (not checked here).
+
+    Returns
+    -------
+    (int, int)
+        Frame numbers over all jobs' views, in order.
+
+    Examples
+    --------
+    >>> job = parse_job({"scene": "demo", "cameras": {"orbit": {"views": 10}}}, 0)
+    >>> shard_range([job, job], (1, 4))
+    (5, 10)
+    """
     total = sum(len(job.views) for job in jobs)
     i, n = shard
     return total * i // n, total * (i + 1) // n
 
 
 def iter_frames(jobs: list[Job], shard: tuple[int, int] = (0, 1)) -> Iterator[tuple[int, int]]:
-    """(job index, view) of every frame in this shard, generated lazily."""
+    """(job index, view) of every frame in this shard, generated lazily.
+
+    Parameters
+    ----------
+    jobs : list of Job
+    shard : (int, int)
+        ``(i, n)``: shard i of n (``shard_range``).
+
+    Yields
+    ------
+    (int, int)
+        The job's index in ``jobs`` and the view, in manifest order.
+
+    Examples
+    --------
+    >>> job = parse_job({"scene": "demo", "cameras": {"orbit": {"views": 10}}}, 0)
+    >>> list(iter_frames([job], (3, 4)))
+    [(0, 7), (0, 8), (0, 9)]
+    """
     lo, hi = shard_range(jobs, shard)
     offset = 0
     for j, job in enumerate(jobs):
@@ -680,7 +1133,19 @@ def iter_frames(jobs: list[Job], shard: tuple[int, int] = (0, 1)) -> Iterator[tu
 
 
 def expand(jobs: list[Job], shard: tuple[int, int] = (0, 1)) -> list[tuple[int, int]]:
-    """iter_frames as a list."""
+    """iter_frames as a list.
+
+    Parameters
+    ----------
+    jobs : list of Job
+    shard : (int, int)
+        ``(i, n)``: shard i of n.
+
+    Returns
+    -------
+    list of (int, int)
+        (job index, view) of every frame in the shard.
+    """
     return list(iter_frames(jobs, shard))
 
 
@@ -690,6 +1155,16 @@ def check_outputs(jobs: list[Job]) -> None:
     Up to EXACT_OUTPUT_CHECK paths are compared one by one; past that, each job's
     pattern (with its id and options filled in, {view} left) must differ from every
     other job's, which within one job {view} already guarantees.
+
+    Parameters
+    ----------
+    jobs : list of Job
+        Every valid job of the manifest.
+
+    Raises
+    ------
+    ValueError
+        Naming the two jobs (and views) and the path.
     """
     total = sum(len(job.views) * len(job.formats) for job in jobs)
     seen: dict[str, tuple[str, int]] = {}

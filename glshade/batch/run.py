@@ -24,7 +24,27 @@ RETRIES = 2  # fresh workers a chunk gets after the one holding it died
 def results_file(
     manifest: Path, shard: tuple[int, int], results_path: str | os.PathLike[str] | None
 ) -> Path:
-    """``<manifest>.results.jsonl`` (shard i of n: ``<manifest>.i-of-n.results.jsonl``)."""
+    """The results journal of a manifest's shard: ``results_path`` or its default.
+
+    Parameters
+    ----------
+    manifest : pathlib.Path
+    shard : (int, int)
+        ``(i, n)``: shard i of n.
+    results_path : str or os.PathLike, optional
+        The file asked for (``--results``); default ``<manifest>.results.jsonl``, for
+        shard i of n > 1 ``<manifest>.i-of-n.results.jsonl``.
+
+    Returns
+    -------
+    pathlib.Path
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> results_file(Path("jobs.jsonl"), (1, 4), None).name
+    'jobs.jsonl.1-of-4.results.jsonl'
+    """
     i, n = shard
     suffix = f".{i}-of-{n}" if n > 1 else ""
     return Path(results_path or manifest.with_name(manifest.name + suffix + ".results.jsonl"))
@@ -33,10 +53,34 @@ def results_file(
 def load_jobs(
     manifest: Path, allow: Sequence[str | os.PathLike[str]] = ()
 ) -> tuple[list[Job], list[dict[str, Any]]]:
-    """(valid jobs, a record for each job that is not) of a manifest; ValueError when two
-    frames would write one path, FileNotFoundError when there is no manifest. The files
-    a job names must lie in the manifest's folder or a folder of ``allow``
-    (``--allow-path``), and the loaders read them allowing the same folders."""
+    """Read and validate a manifest's jobs: the valid ones, and a record for each that is not.
+
+    The files a job names must lie in the manifest's folder or a folder of ``allow``
+    (``--allow-path``), and the loaders read them allowing the same folders.
+
+    Parameters
+    ----------
+    manifest : pathlib.Path
+        A .jsonl or .toml manifest (``read_manifest``).
+    allow : sequence of str or os.PathLike
+        Folders besides the manifest's that jobs may read files from.
+
+    Returns
+    -------
+    jobs : list of Job
+        The valid jobs, in the manifest's order.
+    failures : list of dict
+        Per job that is not valid, its journal record: ``id``, ``status`` ("failed"),
+        ``line`` and ``error``.
+
+    Raises
+    ------
+    FileNotFoundError
+        There is no manifest.
+    ValueError
+        A TOML manifest that is not valid TOML or holds more than ``[[job]]`` tables; two
+        frames that would write one path.
+    """
     jobs: list[Job] = []
     failures = []
     limits = Limits().allowing(*allow)
@@ -119,13 +163,59 @@ def run_batch(
 ) -> Summary:
     """Render every frame of a manifest (this shard of it); returns the Summary.
 
-    The results journal (see journal.py) is ``results_path``, default
-    ``<manifest>.results.jsonl`` (shard: ``.i-of-n``); it is only opened, and appended
-    to, once the manifest has been read. engine: "processes" (supervised worker
-    processes of this machine) or "ray" (Ray actors). Raises JournalLocked when another
-    batch holds the journal, JournalError when it cannot be written. ``allow``: folders
-    besides the manifest's from which its jobs and their assets may read files. A BOP
-    job's scene JSON files are merged from its frames' records at the end.
+    The results journal (see journal.py) is only opened, and appended to, once the
+    manifest has been read. Jobs that are not valid are recorded as failed and the
+    others rendered. A BOP job's scene JSON files are merged from its frames' records at
+    the end.
+
+    Parameters
+    ----------
+    manifest : str or os.PathLike
+        A .jsonl or .toml manifest.
+    workers : int, optional
+        Worker processes (or Ray actors); default the CPU count, never more than there
+        are chunks of frames.
+    shard : (int, int)
+        ``(i, n)``: render only shard i of n, the i-th of n contiguous, equal slices of
+        the manifest's frames.
+    resume : bool
+        Skip frames whose outputs all exist (recording them as done when the journal
+        has no record of them).
+    write : bool
+        Write the outputs (false: render only, to time it).
+    results_path : str or os.PathLike, optional
+        The journal; default ``<manifest>.results.jsonl`` (shard i of n > 1:
+        ``<manifest>.i-of-n.results.jsonl``).
+    progress : bool, optional
+        Draw a progress line on stderr; default when stderr is a terminal.
+    backend : str, optional
+        The workers' GL context backend (``"egl"``, ``"osmesa"``; default automatic).
+    engine : str
+        ``"processes"`` (supervised worker processes of this machine) or ``"ray"`` (Ray
+        actors).
+    retries : int
+        Fresh workers a chunk gets after the one holding it died, before its frames are
+        recorded as failed.
+    allow : sequence of str or os.PathLike
+        Folders besides the manifest's from which its jobs and their assets may read
+        files (``--allow-path``).
+
+    Returns
+    -------
+    Summary
+        Its ``exit_status`` is the command's.
+
+    Raises
+    ------
+    ValueError
+        A bad engine, shard, worker or retry count; a manifest that cannot be read as
+        jobs, or two frames that would write one path.
+    FileNotFoundError
+        There is no manifest.
+    JournalLocked
+        Another batch holds the journal.
+    JournalError
+        The journal cannot be opened or written.
     """
     workers = _check(shard, workers, retries, engine)
     manifest = Path(manifest)
@@ -193,8 +283,33 @@ def dry_run(
     out: Any = None,
     allow: Sequence[str | os.PathLike[str]] = (),
 ) -> int:
-    """Print each frame of the shard (job, view, output paths) without rendering;
-    0, or 1 when a job is not valid."""
+    """Print each frame of the shard (job, view, output paths) without rendering.
+
+    Each job that is not valid gets a line with its error; the last line counts the
+    frames, those already written and the jobs that are not valid.
+
+    Parameters
+    ----------
+    manifest : str or os.PathLike
+    shard : (int, int)
+        ``(i, n)``: shard i of n.
+    out : file-like, optional
+        Where to print (default ``sys.stdout``).
+    allow : sequence of str or os.PathLike
+        Folders besides the manifest's that jobs may read files from.
+
+    Returns
+    -------
+    int
+        0, or 1 when a job is not valid.
+
+    Raises
+    ------
+    FileNotFoundError
+        There is no manifest.
+    ValueError
+        As ``load_jobs``.
+    """
     out = out or sys.stdout
     manifest = Path(manifest)
     jobs, failures = load_jobs(manifest, allow)
@@ -222,9 +337,39 @@ def status(
     limit: int = 10,
     allow: Sequence[str | os.PathLike[str]] = (),
 ) -> int:
-    """Print what the journal and the outputs say of the shard's frames: done (every
-    output on disk), failed (recorded failed, outputs missing) and missing; 0 when every
-    frame is done, else 1."""
+    """Print what the journal and the outputs say of the shard's frames.
+
+    A frame is done when every output is on disk, failed when its outputs are missing
+    and the journal's last word on it is a failure, else missing. The report counts
+    them, describes the journal, lists up to ``limit`` failed or missing frames and every
+    job that is not valid.
+
+    Parameters
+    ----------
+    manifest : str or os.PathLike
+    shard : (int, int)
+        ``(i, n)``: shard i of n.
+    results_path : str or os.PathLike, optional
+        The journal (default as ``run_batch``'s).
+    out : file-like, optional
+        Where to print (default ``sys.stdout``).
+    limit : int
+        Failed or missing frames listed at most.
+    allow : sequence of str or os.PathLike
+        Folders besides the manifest's that jobs may read files from.
+
+    Returns
+    -------
+    int
+        0 when every frame is done and every job valid, else 1.
+
+    Raises
+    ------
+    FileNotFoundError
+        There is no manifest.
+    ValueError
+        As ``load_jobs``.
+    """
     out = out or sys.stdout
     manifest = Path(manifest)
     jobs, failures = load_jobs(manifest, allow)
@@ -285,9 +430,34 @@ def _shard(text: str | None) -> tuple[int, int]:
 
 
 def main(args: Any) -> int:
-    """The `glshade batch` command (see cli.py for its flags). Exit status: 0 every frame
-    of the shard done, 1 a frame or job failed (or the journal could not be written),
-    2 bad arguments or manifest (or another batch holds the journal), 130 interrupted."""
+    """The `glshade batch` command: a run, its ``--dry-run`` or its ``--status``.
+
+    See cli.py for its flags.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: ``jobs``, ``shard`` (``"i/n"`` or None), ``results``,
+        ``workers``, ``resume``, ``no_write``, ``progress``, ``backend``, ``engine``,
+        and optionally ``retries``, ``allow_path``, ``status``, ``dry_run``.
+
+    Returns
+    -------
+    int
+        The exit status: 0 every frame of the shard done, 1 a frame or job failed, 2
+        another batch holds the journal, 130 interrupted; ``--status`` and ``--dry-run``
+        return theirs.
+
+    Raises
+    ------
+    ValueError
+        A bad ``--shard`` or other argument, or a bad manifest (the ``glshade`` command
+        exits 2).
+    FileNotFoundError
+        There is no manifest (exit 2).
+    JournalError
+        The journal cannot be written (exit 1).
+    """
     shard = _shard(args.shard)
     allow = getattr(args, "allow_path", None) or ()
     if getattr(args, "status", False):

@@ -22,7 +22,28 @@ REQUIRED = dataclasses.MISSING
 
 
 def unknown_key(path: str, key: str, valid: list[str]) -> ValueError:
-    """``path.key: unknown key; did you mean ...`` (or the valid names, none close)."""
+    """The error for a key a schema node does not have, with the nearest valid name.
+
+    Parameters
+    ----------
+    path : str
+        Where the node is (``""`` at the top, ``"camera.intrinsics"``).
+    key : str
+        The unknown key.
+    valid : list of str
+        The node's keys.
+
+    Returns
+    -------
+    ValueError
+        ``path.key: unknown key; did you mean ...?``, or the valid keys when none is
+        close; to raise.
+
+    Examples
+    --------
+    >>> unknown_key("camera", "fov", ["C", "K", "u"])
+    ValueError('camera.fov: unknown key; valid keys: C, K, u')
+    """
     near = difflib.get_close_matches(key, valid, n=1, cutoff=0.5)
     hint = f"did you mean {near[0]!r}?" if near else f"valid keys: {', '.join(valid)}"
     return ValueError(f"{_join(path, key)}: unknown key; {hint}")
@@ -47,8 +68,41 @@ def _kind(value: Any) -> str:
 
 
 def read(cls: type, value: Any, path: str) -> Any:
-    """An instance of dataclass ``cls`` read from the mapping ``value`` (ValueError naming
-    the path of the first thing wrong)."""
+    """An instance of dataclass ``cls`` read from the mapping ``value``.
+
+    Parameters
+    ----------
+    cls : type
+        A schema dataclass (its field annotations say what each key holds).
+    value : Any
+        The parsed JSON or TOML: a dict.
+    path : str
+        Where ``value`` is in the job, for errors (``""`` at the top).
+
+    Returns
+    -------
+    object
+        A ``cls``, each value converted (``convert``).
+
+    Raises
+    ------
+    ValueError
+        Naming the path of the first thing wrong: not an object, an unknown key (with the
+        nearest valid one), a missing required key, a wrong type, or the dataclass's own
+        check.
+    TypeError
+        An annotation the schema does not support (a bug in the schema, not the job).
+
+    Examples
+    --------
+    >>> from glshade.batch.manifest import Intrinsics
+    >>> read(Intrinsics, {"fx": 500, "fy": 500, "cx": 320, "cy": 240}, "intrinsics")
+    Intrinsics(fx=500.0, fy=500.0, cx=320.0, cy=240.0)
+    >>> read(Intrinsics, {"fx": 500, "fy": 500, "cx": 320, "cyy": 240}, "camera.intrinsics")
+    Traceback (most recent call last):
+    ...
+    ValueError: camera.intrinsics.cyy: unknown key; did you mean 'cy'?
+    """
     if not isinstance(value, dict):
         raise ValueError(f"{path}: expected an object, got {_kind(value)} ({value!r})")
     hints = typing.get_type_hints(cls)
@@ -72,7 +126,41 @@ def read(cls: type, value: Any, path: str) -> Any:
 
 
 def convert(tp: Any, value: Any, path: str) -> Any:
-    """``value`` checked (and converted: lists to tuples, ints to floats) against ``tp``."""
+    """``value`` checked (and converted: lists to tuples, ints to floats) against ``tp``.
+
+    Parameters
+    ----------
+    tp : type or typing form
+        The annotation: ``int``, ``float``, ``str``, ``bool``, ``Literal[...]``,
+        ``tuple[...]``, ``list[X]``, a schema dataclass, ``Any`` or a union of these.
+    value : Any
+        The parsed JSON or TOML value.
+    path : str
+        Where the value is, for errors.
+
+    Returns
+    -------
+    Any
+        The value as ``tp`` holds it (an integral float read as ``int``, a list as a
+        tuple for ``tuple[...]``, a dict as the dataclass).
+
+    Raises
+    ------
+    ValueError
+        Naming ``path``: the wrong kind of value, a number that is not finite, a choice
+        not in the Literal.
+    TypeError
+        An annotation the schema does not support.
+
+    Examples
+    --------
+    >>> convert(tuple[float, float, float], [1, 2, 3], "ambient")
+    (1.0, 2.0, 3.0)
+    >>> convert(tuple[float, float, float], [1, 2], "ambient")
+    Traceback (most recent call last):
+    ...
+    ValueError: ambient: expected 3 numbers, got [1, 2]
+    """
     origin = get_origin(tp)
     if origin in (Union, types.UnionType):
         members = get_args(tp)

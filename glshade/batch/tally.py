@@ -14,6 +14,37 @@ from .manifest import Job
 
 @dataclass
 class Summary:
+    """What a batch run did: counts of frames, failed jobs, time and workers.
+
+    Attributes
+    ----------
+    frames : int
+        Frames in the shard.
+    done : int
+        Frames rendered (and written) by this run.
+    skipped : int
+        Frames whose outputs were already on disk (``resume``).
+    failed_frames : int
+        Frames recorded as failed.
+    failed_jobs : set of str
+        Ids of jobs that are not valid, had a failed frame or whose BOP scene files could
+        not be merged.
+    seconds : float
+        The run's wall time.
+    render_seconds : float
+        The sum of the frames' render times.
+    interrupted : bool
+        Whether the run was interrupted (SIGINT or SIGTERM; Ctrl-C under Ray).
+    workers_died : int
+        Workers that died: ended with a nonzero exit status or with frames in hand (a
+        Ray actor: lost).
+    workers : list of (int, float, float)
+        Per worker that finished: its pid, its resident MiB after its first chunk and at
+        the end.
+    first_done, last_done : float or None
+        ``time.perf_counter()`` of the first and the last finished frame.
+    """
+
     frames: int = 0
     done: int = 0
     skipped: int = 0
@@ -50,7 +81,17 @@ class Summary:
 
 @dataclass
 class Chunk:
-    """Consecutive views of one job, and how many workers died holding them."""
+    """Consecutive views of one job, and how many workers died holding them.
+
+    Attributes
+    ----------
+    j : int
+        The job's index in the manifest's valid jobs.
+    views : list of int
+        The views, in order.
+    attempts : int
+        Workers that died holding this chunk.
+    """
 
     j: int
     views: list[int]
@@ -58,7 +99,15 @@ class Chunk:
 
 
 class Progress:
-    """One line on stderr, cut to the terminal's width (never wrapping)."""
+    """One line on stderr, cut to the terminal's width (never wrapping).
+
+    Parameters
+    ----------
+    total : int
+        The frames to come.
+    enabled : bool
+        Whether to draw at all (default, in run_batch: when stderr is a terminal).
+    """
 
     def __init__(self, total: int, enabled: bool) -> None:
         self.total, self.enabled = total, enabled
@@ -66,6 +115,15 @@ class Progress:
         self.last = 0.0
 
     def update(self, s: Summary, force: bool = False) -> None:
+        """Redraw the line: a bar, frames finished of the total, frames/s, ETA, failures.
+
+        Parameters
+        ----------
+        s : Summary
+            The counts to show.
+        force : bool
+            Redraw even within half a second of the last time.
+        """
         now = time.perf_counter()
         if not self.enabled or (not force and now - self.last < 0.5):
             return
@@ -82,13 +140,31 @@ class Progress:
         sys.stderr.flush()
 
     def finish(self, s: Summary) -> None:
+        """Draw the line a last time and end it with a newline (when enabled).
+
+        Parameters
+        ----------
+        s : Summary
+        """
         self.update(s, force=True)
         if self.enabled:
             sys.stderr.write("\n")
 
 
 class Tally:
-    """Counts finished and failed frames into the Summary and records them."""
+    """Counts finished and failed frames into the Summary and records them.
+
+    Parameters
+    ----------
+    jobs : list of Job
+        The manifest's valid jobs, indexed as chunks and messages index them.
+    summary : Summary
+        Updated in place.
+    record : callable
+        Takes one journal record (a dict), e.g. ``Journal.write``.
+    progress : Progress
+        Updated after each frame.
+    """
 
     def __init__(
         self,
@@ -100,6 +176,19 @@ class Tally:
         self.jobs, self.summary, self.record, self.progress = jobs, summary, record, progress
 
     def done(self, j: int, v: int, paths: list[str], seconds: float) -> None:
+        """Record a finished frame and count it.
+
+        Parameters
+        ----------
+        j : int
+            The job's index.
+        v : int
+            The view.
+        paths : list of str
+            The files written.
+        seconds : float
+            The frame's render time (recorded as ``render_ms``).
+        """
         s = self.summary
         self.record(
             {
@@ -118,14 +207,31 @@ class Tally:
         self.progress.update(s)
 
     def failed(self, j: int, views: list[int], reason: str) -> None:
+        """Record failed frames and count them; their job counts as failed.
+
+        Parameters
+        ----------
+        j : int
+            The job's index.
+        views : list of int
+            The views that failed.
+        reason : str
+            The error, recorded as the record's ``error``.
+        """
         self.record({"id": self.jobs[j].id, "views": views, "status": "failed", "error": reason})
         self.summary.failed_frames += len(views)
         self.summary.failed_jobs.add(self.jobs[j].id)
         self.progress.update(self.summary)
 
     def message(self, msg: tuple[Any, ...]) -> None:
-        """A worker's ("done", chunk, j, view, paths, seconds) or ("failed", chunk, j,
-        views, reason)."""
+        """Count a worker's message: ``done`` or, for any other kind, ``failed``.
+
+        Parameters
+        ----------
+        msg : tuple
+            ``("done", chunk, j, view, paths, seconds)`` or ``("failed", chunk, j, views,
+            reason)``; the chunk id is not used.
+        """
         if msg[0] == "done":
             self.done(*msg[2:])
         else:

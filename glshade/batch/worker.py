@@ -36,7 +36,14 @@ PR_SET_PDEATHSIG = 1  # linux/prctl.h
 
 def die_with_parent(parent_pid: int) -> None:
     """Ask Linux to SIGKILL this process when the process that started it ends (and end
-    now if it already has). Elsewhere the closed pipe does the same, a little later."""
+    now if it already has). Elsewhere the closed pipe does the same, a little later.
+
+    Parameters
+    ----------
+    parent_pid : int
+        The batch's pid; a parent already gone (another parent pid) ends this process
+        at once with exit status 1.
+    """
     if sys.platform.startswith("linux"):
         try:
             libc = ctypes.CDLL(None, use_errno=True)
@@ -74,7 +81,19 @@ def _with_material(
 
 class Loaded(NamedTuple):
     """A job's base scene; per object its BOP obj_id, the entry of the job's
-    ``objects`` it came from (None without objects) and its pose within its file."""
+    ``objects`` it came from (None without objects) and its pose within its file.
+
+    Attributes
+    ----------
+    scene : Scene
+        The base scene (``load_objects``).
+    ids : list of int
+        Per object of the scene: its BOP obj_id.
+    entries : list of int or None
+        Per object: the index of the job's ``objects`` entry it came from.
+    local : list of (4, 4) float
+        Per object: its pose within its file (file_from_object).
+    """
 
     scene: Scene
     ids: list[int]
@@ -91,7 +110,29 @@ def load_objects(
     ``glshade.make_scene``; the base scene is cached, so a worker uploads a mesh once
     for all its views and jobs.
 
-    A scene with no faces, or vertices that are not finite, is a ValueError.
+    Parameters
+    ----------
+    source : dict
+        A Job's ``source``: ``mesh``, ``mat``, ``scene`` or ``objects``, and overrides
+        (``material``, ``lights``, ``ambient``, ``background``, ``size``).
+    cache : dict
+        Loaded scenes by their source, updated in place (at most 17 kept, the oldest
+        dropped first).
+    limits : Limits, optional
+        The loaders' budgets and allowed folders; default ``Limits()``.
+
+    Returns
+    -------
+    Loaded
+        Its scene with the job's size, lights, ambient and background applied.
+
+    Raises
+    ------
+    FileNotFoundError
+        A file the job names is missing.
+    ValueError
+        A scene with no faces, or vertices that are not finite; a file a loader refuses
+        (``glshade.load_scene``, ``glshade.load_mat``); a bad override.
     """
     from ..demo import demo_scene, make_scene
 
@@ -154,14 +195,47 @@ def load_objects(
 def load_scene(
     source: dict[str, Any], cache: dict[str, Any], limits: Limits | None = None
 ) -> Scene:
-    """The job's base scene (see ``load_objects``)."""
+    """The job's base scene (see ``load_objects``).
+
+    Parameters
+    ----------
+    source : dict
+        A Job's ``source``.
+    cache : dict
+        Loaded scenes, updated in place.
+    limits : Limits, optional
+
+    Returns
+    -------
+    Scene
+
+    Raises
+    ------
+    FileNotFoundError, ValueError
+        As ``load_objects``.
+    """
     return load_objects(source, cache, limits).scene
 
 
 def own_lights(source: dict[str, Any]) -> bool:
     """Whether a job's scene keeps the lights it has: a job's ``lights``, a .mat's or the
     demo's. Otherwise (a mesh or scene file, objects) each view gets the default light
-    from its camera, ``glshade.default_lights``, as ``glshade render`` does."""
+    from its camera, ``glshade.default_lights``, as ``glshade render`` does.
+
+    Parameters
+    ----------
+    source : dict
+        A Job's ``source``.
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> own_lights({"mesh": "duck.obj"}), own_lights({"scene": "demo"})
+    (False, True)
+    """
     return any(k in source for k in ("lights", "mat", "scene"))
 
 
@@ -170,7 +244,29 @@ def frame_scene(
 ) -> Scene:
     """The scene of one view: its camera, the view's own object poses (``poses``, one
     per entry of the job's objects, needing ``loaded``), and the default light from
-    that camera unless the job's scene has its own (``own_lights``)."""
+    that camera unless the job's scene has its own (``own_lights``).
+
+    Parameters
+    ----------
+    base : Scene
+        The job's base scene (``load_objects``).
+    source : dict
+        The Job's ``source``.
+    view : dict
+        One of the Job's ``views``.
+    loaded : Loaded, optional
+        The job's loaded objects; needed when the view has ``poses``.
+
+    Returns
+    -------
+    Scene
+
+    Raises
+    ------
+    ValueError
+        A view with poses and no ``loaded``; a camera the view's numbers cannot make
+        (``view_camera``).
+    """
     from ..demo import default_lights
 
     camera = view_camera(base, view)
@@ -196,7 +292,29 @@ def frame_scene(
 
 
 def view_camera(base: Scene, view: dict[str, Any]) -> Camera:
-    """The Camera of one view spec, at the base scene's resolution."""
+    """The Camera of one view spec, at the base scene's resolution.
+
+    Parameters
+    ----------
+    base : Scene
+        The job's base scene: its camera's size, and its bounds for an orbit (looking at
+        their centre).
+    view : dict
+        One of a Job's ``views``: the default (the base camera), an orbit's view (framed
+        to fit the scene unless it has a radius), OpenCV's K, R, t, a GL pose with
+        intrinsics, or a look-at (f in units of an H x W image plane, default the base
+        camera's fx and size; or pixel intrinsics).
+
+    Returns
+    -------
+    Camera
+
+    Raises
+    ------
+    ValueError
+        From the Camera constructors: e.g. a centre at its target, an up along the view,
+        a rotation that is not one.
+    """
     camera = base.camera
     rows, cols = camera.rows, camera.cols
     if view.get("default"):
@@ -235,7 +353,24 @@ def view_camera(base: Scene, view: dict[str, Any]) -> Camera:
 
 def camera_record(job: Job, view: int, scene: Scene, ids: list[int]) -> dict[str, Any]:
     """One line of cameras.jsonl: the frame's camera (K, R, t in OpenCV's convention,
-    SPEC 11; the image size) and each object's pose in that camera (R, t)."""
+    SPEC 11; the image size) and each object's pose in that camera (R, t).
+
+    Parameters
+    ----------
+    job : Job
+    view : int
+    scene : Scene
+        The frame's scene (``frame_scene``).
+    ids : list of int
+        Per object of the scene: its BOP obj_id.
+
+    Returns
+    -------
+    dict
+        ``id``, ``view``, ``K``, ``R``, ``t`` (``x_cam = R X_world + t``), ``size``
+        ``[rows, cols]`` and ``objects``: per object its ``index``, ``name``,
+        ``obj_id`` and ``R``, ``t`` (``x_cam = R X_object + t``), all as lists.
+    """
     K, R, t = scene.camera.opencv()
     objects = []
     for k, obj in enumerate(scene.items):
@@ -261,7 +396,20 @@ def camera_record(job: Job, view: int, scene: Scene, ids: list[int]) -> dict[str
 
 def append_line(path: str | os.PathLike[str], record: dict[str, Any]) -> None:
     """Append one JSON line with one write(2) on an O_APPEND descriptor, so lines of
-    concurrent workers never interleave."""
+    concurrent workers never interleave.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file; it and its folder are made when missing.
+    record : dict
+        JSON-serialisable.
+
+    Raises
+    ------
+    OSError
+        The file cannot be opened or written, or the write was short (ENOSPC).
+    """
     data = (json.dumps(record) + "\n").encode()
     os.makedirs(os.path.dirname(os.fspath(path)) or ".", exist_ok=True)
     fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
@@ -273,12 +421,35 @@ def append_line(path: str | os.PathLike[str], record: dict[str, Any]) -> None:
 
 
 def save_npy(path: str | os.PathLike[str], array: np.ndarray) -> None:
-    """A .npy file, atomically (a temporary file renamed into place)."""
+    """Write a .npy file, atomically (a temporary file renamed into place).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file; its folder is made when missing.
+    array : numpy.ndarray
+        Saved C-contiguous.
+    """
     atomic_write(path, lambda tmp: np.save(tmp, np.ascontiguousarray(array)), suffix=".npy")
 
 
 def write_outputs(job: Job, view: int, image: Image | np.ndarray) -> list[str]:
-    """Write every format of one frame, each atomically (an array: 8-bit colour only)."""
+    """Write every format of one frame, each atomically (an array: 8-bit colour only).
+
+    Parameters
+    ----------
+    job : Job
+        Its formats, output paths and PNG level.
+    view : int
+    image : Image or numpy.ndarray
+        The render; an (M, N, 3) uint8 array (``Renderer.render_uint8``) for a job
+        whose only format is png.
+
+    Returns
+    -------
+    list of str
+        The files written, in the order of the job's formats.
+    """
     if isinstance(image, np.ndarray):
         (path,) = job.outputs(view)
         write_png(path, image, job.png_level)
@@ -300,12 +471,32 @@ def write_outputs(job: Job, view: int, image: Image | np.ndarray) -> list[str]:
 
 
 def write_png16(path: str | os.PathLike[str], color: np.ndarray, level: int = PNG_LEVEL) -> Any:
-    """16-bit RGB PNG of round(clamp(c, 0, 1) * 65535), atomically."""
+    """Write a 16-bit RGB PNG of round(clamp(c, 0, 1) * 65535), atomically.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file; its folder is made when missing.
+    color : (M, N, 3) float
+        Linear colour, rows top to bottom.
+    level : int
+        zlib's compression level, 0 to 9.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     return write_png(path, np.rint(np.clip(color, 0.0, 1.0) * 65535.0).astype(np.uint16), level)
 
 
 def resident_mb() -> float:
-    """This process's resident memory in MiB (Linux; NaN elsewhere)."""
+    """This process's resident memory in MiB (Linux; NaN elsewhere).
+
+    Returns
+    -------
+    float
+    """
     try:
         with open("/proc/self/statm") as fh:
             return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
@@ -314,11 +505,37 @@ def resident_mb() -> float:
 
 
 def describe(exc: BaseException) -> str:
+    """An exception as a failure's reason: its type's name and message.
+
+    Parameters
+    ----------
+    exc : BaseException
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> describe(ValueError("mesh: no faces"))
+    'ValueError: mesh: no faces'
+    """
     return f"{type(exc).__name__}: {exc}"
 
 
 def bop_options(options: Any) -> dict[str, Any]:
-    """A job's RenderOptions as the keywords of glshade.bop.render_frame."""
+    """A job's RenderOptions as the keywords of glshade.bop.render_frame.
+
+    Parameters
+    ----------
+    options : RenderOptions
+
+    Returns
+    -------
+    dict
+        Every field but ``outputs`` and ``samples`` (a BOP frame asks for its own
+        outputs, and renders one sample).
+    """
     skip = ("outputs", "samples")  # a BOP frame asks for its own, and one sample
     return {k: getattr(options, k) for k in type(options).__dataclass_fields__ if k not in skip}
 
@@ -326,11 +543,28 @@ def bop_options(options: Any) -> dict[str, Any]:
 def render_chunk(
     renderer: Any, cache: dict[str, Any], job: Job, views: list[int], stop: Any = None
 ) -> Iterator[tuple[Any, ...]]:
-    """Render some views of one job; yields ("done", view, result, seconds, camera
-    record) or ("failed", views, reason): a bad scene fails the chunk, a bad view that
-    view. The result is an Image (an 8-bit array for a png-only job, a frame dict of
-    glshade.bop.render_frame under the bop layout). ``stop``: anything with a true
-    ``value`` once the batch stops."""
+    """Render some views of one job, one at a time.
+
+    A bad scene fails the chunk, a bad view that view; no exception escapes.
+
+    Parameters
+    ----------
+    renderer : Renderer
+    cache : dict
+        Loaded scenes (``load_objects``), updated in place.
+    job : Job
+    views : list of int
+    stop : object, optional
+        Anything with a true ``value`` once the batch stops: no further view is begun.
+
+    Yields
+    ------
+    tuple
+        ``("done", view, result, seconds, record)``, the result an Image (an 8-bit
+        array for a png-only job, a frame dict of glshade.bop.render_frame under the
+        bop layout) and the record its line of cameras.jsonl (``camera_record``); or
+        ``("failed", views, reason)``.
+    """
     from .. import bop
 
     try:
@@ -363,7 +597,25 @@ def render_chunk(
 
 def write_frame(job: Job, view: int, result: Any, record: dict[str, Any]) -> list[str]:
     """Write one rendered frame: its line of cameras.jsonl first (a frame rendered again
-    appends another; the last line of a (job, view) is the one), then its outputs."""
+    appends another; the last line of a (job, view) is the one), then its outputs.
+
+    A BOP frame appends its JSON record to the scene's ``.bop_records.jsonl``, then
+    writes its masks and depth, rgb last (its rgb on disk means the frame is whole).
+
+    Parameters
+    ----------
+    job : Job
+    view : int
+    result : Image, numpy.ndarray or dict
+        A ``render_chunk`` result.
+    record : dict
+        The frame's line of cameras.jsonl.
+
+    Returns
+    -------
+    list of str
+        The output files written.
+    """
     from .. import bop
 
     append_line(os.path.join(job.frame_dir(view), CAMERAS_FILE), record)
@@ -379,7 +631,20 @@ def write_frame(job: Job, view: int, result: Any, record: dict[str, Any]) -> lis
 
 def merge_bop(job: Job) -> int:
     """Merge a BOP job's per-frame records into its scene's three JSON files (keeping
-    the images already there; the last record of an image wins); how many images."""
+    the images already there; the last record of an image wins).
+
+    A line cut short (by a kill) is skipped: its frame is rendered again.
+
+    Parameters
+    ----------
+    job : Job
+        A job under the bop layout.
+
+    Returns
+    -------
+    int
+        How many images the records describe (0 without a records file).
+    """
     from .. import bop
 
     path = os.path.join(job.root, BOP_RECORDS)
@@ -405,7 +670,27 @@ def worker_main(
     backend: str | None,
     parent_pid: int,
 ) -> None:
-    """A worker process: one Renderer; chunks in over ``conn``, records out."""
+    """A worker process: one Renderer; chunks in over ``conn``, records out.
+
+    The messages are the module's. SIGINT and SIGTERM are ignored (the batch decides,
+    through ``stop``); frames are written on a thread beside rendering, at most two
+    behind.
+
+    Parameters
+    ----------
+    jobs : list of Job
+        The manifest's valid jobs.
+    conn : multiprocessing.connection.Connection
+        The worker's end of its pipe.
+    stop : object
+        A shared value, true once the batch stops.
+    write : bool
+        Whether to write the frames' files.
+    backend : str or None
+        The GL context backend.
+    parent_pid : int
+        The batch's pid (``die_with_parent``).
+    """
     die_with_parent(parent_pid)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the batch decides when to stop
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
