@@ -40,6 +40,33 @@ BUDGET = 1 / 255  # the error budget's rows: Phong with max_error = 1 LSB
 
 @dataclass
 class Row:
+    """One render of the sweep: what was rendered, how long it took, and its errors.
+
+    Errors are the largest channel's absolute difference from the ground truth, per
+    pixel (see the module's doc for which truth each region is measured against).
+
+    Attributes
+    ----------
+    renderer : str
+        ``"gpu"`` or ``"cpu"`` (the NumPy reference).
+    shading : str
+        ``"flat"``, ``"gouraud"``, ``"phong"`` or ``"budget"`` (Phong with max_error =
+        BUDGET).
+    subdivision : int
+        The icosphere's subdivision.
+    triangles : int
+    samples : int
+        MSAA samples per pixel.
+    resolution : int
+        The image's side in pixels.
+    ms : float
+        Median time of a frame in milliseconds (render and readback), after a warm-up.
+    interior_rmse, interior_max : float
+        RMSE and largest error over interior pixels.
+    silhouette_rmse : float
+        RMSE over silhouette pixels.
+    """
+
     renderer: str  # "gpu" or "cpu"
     shading: str
     subdivision: int
@@ -53,13 +80,49 @@ class Row:
 
 
 def camera(resolution: int) -> Camera:
+    """The sweep's camera: from EYE towards the origin, z up, square.
+
+    Parameters
+    ----------
+    resolution : int
+        The image's side in pixels.
+
+    Returns
+    -------
+    Camera
+
+    Examples
+    --------
+    >>> camera(64).fx
+    83.2
+    """
     return Camera.look_at(
         EYE, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0), 1.3, 1.0, 1.0, resolution, resolution
     )
 
 
 def sphere_scene(subdivision: int, resolution: int) -> Scene:
-    """An icosphere with the exact sphere's normals at its vertices."""
+    """An icosphere with the exact sphere's normals at its vertices.
+
+    The unit sphere at the origin with MATERIAL, one white point light at LIGHT, white
+    ambient light and a black background.
+
+    Parameters
+    ----------
+    subdivision : int
+        The icosphere's subdivision (20 x 4^k triangles).
+    resolution : int
+        The image's side in pixels.
+
+    Returns
+    -------
+    Scene
+
+    Examples
+    --------
+    >>> sphere_scene(1, 16).n_faces
+    80
+    """
     v, f = icosphere(subdivision)
     mesh = Mesh(v, f, Material(**MATERIAL), normals=v)  # unit vertices: exact normals
     return Scene(
@@ -73,7 +136,30 @@ def sphere_scene(subdivision: int, resolution: int) -> Scene:
 
 def ground_truth(resolution: int, block: int = 128) -> tuple[np.ndarray, ...]:
     """(M, N, 3) box-filtered exact image, (M, N) covered fraction and (M, N, 3) exact
-    shading at the pixel centres, float64, computed ``block`` pixel rows at a time."""
+    shading at the pixel centres, float64, computed ``block`` pixel rows at a time.
+
+    Parameters
+    ----------
+    resolution : int
+        The image's side in pixels (M = N).
+    block : int
+        Pixel rows computed at a time (memory).
+
+    Returns
+    -------
+    box : (M, N, 3) float64
+        The mean of SUPER x SUPER sub-pixel rays' colours (0 where a ray misses).
+    coverage : (M, N) float64
+        The share of those rays that hit the sphere.
+    centre : (M, N, 3) float64
+        The colour at each pixel centre's ray (0 where it misses).
+
+    Examples
+    --------
+    >>> box, coverage, centre = ground_truth(8)
+    >>> box.shape, coverage.shape, float(coverage.max())
+    ((8, 8, 3), (8, 8), 1.0)
+    """
     parts = [
         _truth_rows(resolution, r, min(r + block, resolution)) for r in range(0, resolution, block)
     ]
@@ -131,7 +217,19 @@ def _truth_rows(resolution: int, r0: int, r1: int) -> tuple[np.ndarray, np.ndarr
 
 def regions(coverage: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Interior (fully covered, with all 8 neighbours) and silhouette (partly covered,
-    and their neighbours) pixel masks."""
+    and their neighbours) pixel masks.
+
+    Neighbours wrap around the image's edges (``numpy.roll``).
+
+    Parameters
+    ----------
+    coverage : (M, N) float
+        The covered share of each pixel, from ``ground_truth``.
+
+    Returns
+    -------
+    interior, silhouette : (M, N) bool
+    """
     full = coverage == 1.0
     part = (coverage > 0.0) & ~full
     interior = full.copy()
@@ -164,7 +262,36 @@ def sweep(
 ) -> list[Row]:
     """Every (shading, subdivision, samples, resolution) on the GPU, and samples = 1 on the
     CPU reference; returns the rows. Shading 'budget' is Phong with max_error = BUDGET:
-    Gouraud on the triangles within it."""
+    Gouraud on the triangles within it.
+
+    Parameters
+    ----------
+    subdivisions : list of int
+        Icosphere subdivisions.
+    resolutions : list of int
+        Image sides in pixels.
+    samples : list of int
+        MSAA sample counts; those above the GPU's maximum are left out.
+    shadings : tuple of str
+        Of ``"flat"``, ``"gouraud"``, ``"phong"``, ``"budget"``.
+    cpu : bool
+        Also time the CPU reference, one sample.
+    repeats : int
+        Timed renders per row after a warm-up (the CPU reference: half as many, at
+        least 1); the median is taken.
+    progress : callable, optional
+        Called with each Row as it is measured.
+
+    Returns
+    -------
+    list of Row
+        By resolution, subdivision, shading, then renderer and samples.
+
+    Raises
+    ------
+    GLContextError
+        When no OpenGL context can be made.
+    """
     from .gl import Renderer
     from .reference import render_reference
 
@@ -217,7 +344,23 @@ def sweep(
 
 
 def pareto(points: list[tuple[float, float]]) -> list[int]:
-    """Indices of the points no other point beats in both time and error, by time."""
+    """Indices of the points no other point beats in both time and error, by time.
+
+    Parameters
+    ----------
+    points : list of (float, float)
+        (time, error) pairs.
+
+    Returns
+    -------
+    list of int
+        The Pareto front, fastest first.
+
+    Examples
+    --------
+    >>> pareto([(1.0, 5.0), (2.0, 1.0), (3.0, 2.0)])
+    [0, 1]
+    """
     order = sorted(range(len(points)), key=lambda i: (points[i][0], points[i][1]))
     front, best = [], float("inf")
     for i in order:
@@ -228,7 +371,22 @@ def pareto(points: list[tuple[float, float]]) -> list[int]:
 
 
 def findings(rows: list[Row]) -> list[str]:
-    """What the sweep says, in sentences, from the GPU rows."""
+    """What the sweep says, in sentences, from the GPU rows.
+
+    Per resolution: which Gouraud subdivision first matches each Phong one's interior
+    RMSE (and at what cost), the best interior RMSE of each; where the error budget
+    stands (``budget_findings``); and what the most samples do to the silhouette RMSE
+    of Phong at the top subdivision.
+
+    Parameters
+    ----------
+    rows : list of Row
+        From ``sweep``.
+
+    Returns
+    -------
+    list of str
+    """
     out = []
     gpu = [r for r in rows if r.renderer == "gpu" and r.samples == 1]
     for res in sorted({r.resolution for r in gpu}):
@@ -288,7 +446,18 @@ def findings(rows: list[Row]) -> list[str]:
 
 def budget_findings(rows: list[Row]) -> list[str]:
     """Where the error budget's front (time, interior RMSE; GPU, one sample) lies below
-    both pure fronts: the budget rows that no Gouraud or Phong row beats in both."""
+    both pure fronts: the budget rows that no Gouraud or Phong row beats in both.
+
+    Parameters
+    ----------
+    rows : list of Row
+        From ``sweep``.
+
+    Returns
+    -------
+    list of str
+        A sentence per resolution with both budget and pure rows.
+    """
     out = []
     gpu = [r for r in rows if r.renderer == "gpu" and r.samples == 1]
     for res in sorted({r.resolution for r in gpu}):
@@ -317,7 +486,23 @@ def budget_findings(rows: list[Row]) -> list[str]:
 
 
 def write_outputs(rows: list[Row], out: Path) -> dict[str, Path]:
-    """CSV, markdown table and the log-log plot (with the Pareto fronts) under ``out``."""
+    """CSV, markdown table and the log-log plot (with the Pareto fronts) under ``out``.
+
+    The plot needs matplotlib (the ``bench`` extra).
+
+    Parameters
+    ----------
+    rows : list of Row
+        From ``sweep``; at least one.
+    out : pathlib.Path
+        The folder, made when missing.
+
+    Returns
+    -------
+    dict of str to pathlib.Path
+        ``"csv"``, ``"md"`` (the table and the findings) and ``"png"``:
+        ``speed_vs_error.*`` in ``out``.
+    """
     out.mkdir(parents=True, exist_ok=True)
     paths = {
         "csv": out / "speed_vs_error.csv",
@@ -420,7 +605,26 @@ def _plot(rows: list[Row], path: Path) -> None:
 
 
 def main(args: Any) -> int:
-    """`glshade bench`: run the sweep, print the table, write CSV, markdown and plot."""
+    """`glshade bench`: run the sweep, print the table, write CSV, markdown and plot.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: ``subdivisions``, ``resolutions``, ``samples``,
+        ``no_cpu``, ``repeats``, ``out``.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    Raises
+    ------
+    MissingExtraError
+        Without matplotlib (the ``bench`` extra), before any work.
+    GLContextError
+        When no OpenGL context can be made.
+    """
     require_extra("matplotlib", "bench", "glshade bench")  # before any work: the plot needs it
 
     def show(r: Row) -> None:
