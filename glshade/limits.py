@@ -45,12 +45,27 @@ class RefusedInput(ValueError):
 class Limits:
     """Budgets for one asset; exceeding one is a ValueError naming it and its option.
 
-    max_texture_pixels: width x height of one image, from its header (64 megapixels).
-    max_vertices, max_faces: of one mesh, from the file's header or counts.
-    max_bytes: bytes of one asset and every file it names, together.
-    max_depth: nesting of a glTF's JSON and of its node hierarchy.
-    max_json_bytes: a glTF's JSON text (parsing takes some 20 times its size).
-    allow: folders besides the asset's own from which named files may be read.
+    Parameters
+    ----------
+    max_texture_pixels : int
+        Width x height of one image, from its header (64 megapixels).
+    max_vertices, max_faces : int
+        Of one mesh, from the file's header or counts.
+    max_bytes : int
+        Bytes of one asset and every file it names, together.
+    max_depth : int
+        Nesting of a glTF's JSON and of its node hierarchy.
+    max_json_bytes : int
+        A glTF's JSON text (parsing takes some 20 times its size).
+    allow : tuple of pathlib.Path
+        Folders besides the asset's own from which named files may be read.
+
+    Examples
+    --------
+    >>> Limits(max_faces=10).check("max_faces", 12, "duck.obj: faces")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    glshade.limits.RefusedInput: duck.obj: faces: 12 exceeds the limit max_faces=10 (...)
     """
 
     max_texture_pixels: int = 64 * 2**20
@@ -62,7 +77,22 @@ class Limits:
     allow: tuple[Path, ...] = field(default_factory=tuple)
 
     def check(self, name: str, value: int, what: str) -> None:
-        """Raise when ``value`` exceeds the limit ``name`` (a field of this class)."""
+        """Raise when ``value`` exceeds the limit ``name`` (a field of this class).
+
+        Parameters
+        ----------
+        name : str
+            A budget, e.g. ``"max_faces"``.
+        value : int
+            What the asset asks for.
+        what : str
+            What the value is, for the message (``"duck.ply: header 'element face'"``).
+
+        Raises
+        ------
+        RefusedInput
+            ``value`` is past the limit; the message names it and the option raising it.
+        """
         limit = getattr(self, name)
         if value > limit:
             raise RefusedInput(
@@ -71,7 +101,17 @@ class Limits:
             )
 
     def allowing(self, *folders: str | os.PathLike[str]) -> Limits:
-        """The same limits with more allowed folders."""
+        """The same limits with more allowed folders.
+
+        Parameters
+        ----------
+        *folders : str or os.PathLike
+            Resolved (symlinks followed) and added to ``allow``.
+
+        Returns
+        -------
+        Limits
+        """
         extra = tuple(Path(f).resolve() for f in folders)
         return dataclasses.replace(self, allow=self.allow + extra)
 
@@ -333,7 +373,21 @@ def check_mesh_file(path: str | os.PathLike[str], limits: Limits = DEFAULT_LIMIT
 
 
 def check_counts(name: str, vertices: int, faces: int, limits: Limits = DEFAULT_LIMITS) -> None:
-    """The backstop after loading: the counts a loader produced."""
+    """The backstop after loading: the counts a loader produced.
+
+    Parameters
+    ----------
+    name : str
+        The file, for the message.
+    vertices, faces : int
+        What was loaded, all objects together.
+    limits : Limits
+
+    Raises
+    ------
+    RefusedInput
+        Past ``max_vertices`` or ``max_faces``.
+    """
     limits.check("max_vertices", vertices, f"{name}: vertices loaded")
     limits.check("max_faces", faces, f"{name}: faces loaded")
 
@@ -375,7 +429,20 @@ def trimesh_resolver(asset: str | os.PathLike[str], limits: Limits = DEFAULT_LIM
     that confines them (``confine``), checks images' headers, and counts the bytes read
     against ``limits.max_bytes``. trimesh swallows a resolver's errors for textures (it
     warns and drops them), so each refusal is also kept in ``refused``: the caller
-    raises the first after loading (``raise_refused``)."""
+    raises the first after loading (``raise_refused``).
+
+    Parameters
+    ----------
+    asset : str or os.PathLike
+        The file being loaded; named files resolve relative to its folder.
+    limits : Limits
+
+    Returns
+    -------
+    trimesh.resolvers.FilePathResolver
+        Its ``get(name)`` raises RefusedInput for a file refused; ``raise_refused()``
+        raises the first refusal again.
+    """
     from trimesh.resolvers import FilePathResolver
 
     source = Path(asset)

@@ -141,7 +141,32 @@ def load_scene(
 
 def override_material(material: Material | None, **overrides: Any) -> Material:
     """``material`` with some of ka, kd, ks, ncoeff replaced (None: kept). A replaced
-    coefficient drops its texture; a Texture given is the new map with factor 1."""
+    coefficient drops its texture; a Texture given is the new map with factor 1.
+
+    Parameters
+    ----------
+    material : Material or None
+        The material to start from (None: ``Material()``).
+    **overrides
+        ``ka``, ``kd``, ``ks`` ((3,) float, scalar or Texture) and ``ncoeff``; None or
+        absent keeps the material's.
+
+    Returns
+    -------
+    Material
+        A new material.
+
+    Raises
+    ------
+    ValueError
+        A value Material refuses (naming the coefficient).
+
+    Examples
+    --------
+    >>> m = override_material(Material(kd=(0.8, 0.2, 0.2)), ks=0.0, ncoeff=8)
+    >>> m.kd, m.ks, m.ncoeff
+    (array([0.8, 0.2, 0.2]), array([0., 0., 0.]), 8.0)
+    """
     base = material or Material()
     fields: dict[str, Any] = {"ncoeff": base.ncoeff}
     for k in ("ka", "kd", "ks"):
@@ -163,12 +188,38 @@ def load_objects(
 ) -> list[Object]:
     """The posed, textured objects of a mesh or scene file (see the module's doc).
 
-    srgb: decode 8-bit textures from sRGB; color: the seed material's colour for an
-    object whose file gives it no material and no vertex colours; limits: the budgets
-    and allowed folders of glshade.limits (a RefusedInput names what is exceeded).
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A .obj (with its MTL files), .gltf, .glb, .ply, .stl or .off file.
+    srgb : bool
+        Decode 8-bit textures from sRGB.
+    color : (3,) float
+        The seed material's colour for an object whose file gives it no material and no
+        vertex colours.
+    limits : Limits
+        The budgets and allowed folders of glshade.limits.
 
-    Raises FileNotFoundError for a missing file, and ValueError naming the file and the
-    argument for anything that cannot be read or rendered as it is.
+    Returns
+    -------
+    list of Object
+        One per mesh node's primitive (glTF), material (OBJ) or mesh, each posed in
+        world space, with its material and textures; at least one.
+
+    Raises
+    ------
+    FileNotFoundError
+        A missing file.
+    RefusedInput
+        A budget exceeded, or a file it names outside the allowed folders (naming what).
+    ValueError
+        Naming the file and the argument for anything that cannot be read or rendered as
+        it is (LoadError), the file holding no triangle mesh included.
+
+    Warns
+    -----
+    UnrenderedWarning
+        Once per file, naming each thing it holds that glshade does not render.
     """
     path = Path(path)
     if not path.is_file():
@@ -217,7 +268,36 @@ def read_texture(
 ) -> Texture:
     """A Texture from an image file or its bytes (Pillow): 8-bit texels as t/255, 16-bit
     as t/65535; an alpha channel is left out (named in ``unrendered`` unless opaque).
-    Its width x height is checked against ``limits`` from the header, before decoding."""
+    Its width x height is checked against ``limits`` from the header, before decoding.
+
+    Parameters
+    ----------
+    source : pathlib.Path or bytes
+        The image file, or its bytes (an embedded glTF image).
+    name : str
+        What to call it in errors and in ``unrendered``.
+    unrendered : list of str
+        Appended to with what the image holds that glshade does not render.
+    wrap : str or (str, str)
+        The Texture's wrap: ``"repeat"`` or ``"clamp"``, or a (u, v) pair.
+    srgb : bool
+        Decode 8-bit texels from sRGB.
+    limits : Limits
+        ``max_texture_pixels``, and for a file ``max_bytes``.
+
+    Returns
+    -------
+    Texture
+        Grey images as three equal channels.
+
+    Raises
+    ------
+    RefusedInput
+        Past ``max_texture_pixels`` (or a file past ``max_bytes``, or a decompression
+        bomb).
+    ValueError
+        Not an image Pillow reads (LoadError), or a wrap the Texture refuses.
+    """
     from PIL import Image
 
     if isinstance(source, Path):
