@@ -20,6 +20,28 @@ def look_at_rotation(C: np.ndarray, K: np.ndarray, u: np.ndarray) -> np.ndarray:
     """(3, 3) rotation whose rows are the camera's x (right), y (up), z (view) in world space.
 
     z = (K - C)/|K - C|, y = (u - (u.z) z)/|...|, x = z × y (SPEC section 2).
+
+    Parameters
+    ----------
+    C, K, u : (3,) float
+        Camera centre, target point and up vector, world space.
+
+    Returns
+    -------
+    numpy.ndarray
+        (3, 3), det -1 (x = z × y).
+
+    Raises
+    ------
+    ValueError
+        Naming ``K`` (equal to C) or ``u`` (zero, or parallel to the view).
+
+    Examples
+    --------
+    >>> look_at_rotation(np.array([0.0, -5, 0]), np.zeros(3), np.array([0.0, 0, 1]))
+    array([[1., 0., 0.],
+           [0., 0., 1.],
+           [0., 1., 0.]])
     """
     z = K - C
     nz = np.linalg.norm(z)
@@ -39,17 +61,75 @@ def look_at_rotation(C: np.ndarray, K: np.ndarray, u: np.ndarray) -> np.ndarray:
 
 
 def sensor_intrinsics(f: float, H: float, W: float, M: int, N: int) -> tuple[float, ...]:
-    """fx = f N/W, fy = f M/H, cx = N/2, cy = M/2 (pixels, top-left origin)."""
+    """fx = f N/W, fy = f M/H, cx = N/2, cy = M/2 (pixels, top-left origin).
+
+    Parameters
+    ----------
+    f, H, W : float
+        Focal length and sensor height and width, one unit.
+    M, N : int
+        Image rows and columns.
+
+    Returns
+    -------
+    (float, float, float, float)
+        fx, fy, cx, cy in pixels.
+
+    Examples
+    --------
+    >>> sensor_intrinsics(1.0, 1.0, 1.0, 100, 200)
+    (200.0, 100.0, 100.0, 50.0)
+    """
     return f * N / W, f * M / H, N / 2.0, M / 2.0
 
 
 def world_to_camera(P: np.ndarray, camera: Camera) -> np.ndarray:
-    """(..., 3) world points -> (..., 3) camera coordinates (xc right, yc up, zc forward)."""
+    """(..., 3) world points -> (..., 3) camera coordinates (xc right, yc up, zc forward).
+
+    Parameters
+    ----------
+    P : (..., 3) float
+        Points, world space.
+    camera : Camera
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3) float64, camera space.
+
+    Examples
+    --------
+    >>> cam = Camera.look_at((0, -5, 0), (0, 0, 0), (0, 0, 1), 1.0, 1.0, 1.0, 100, 100)
+    >>> world_to_camera([0.0, 0.0, 1.0], cam)
+    array([0., 1., 5.])
+    """
     return (np.asarray(P, dtype=np.float64) - camera.position) @ camera.rotation.T
 
 
 def project(P_camera: np.ndarray, camera: Camera, shift: float = 0.0) -> np.ndarray:
-    """(..., 3) camera coordinates with zc > 0 -> (..., 2) continuous (col, row) pixels."""
+    """(..., 3) camera coordinates with zc > 0 -> (..., 2) continuous (col, row) pixels.
+
+    Pixel (row i, col j)'s centre is at (j + 0.5, i + 0.5); rows grow downwards.
+
+    Parameters
+    ----------
+    P_camera : (..., 3) float
+        Camera space, zc > 0.
+    camera : Camera
+    shift : float
+        Pixels the image moves up and left (the seed preset's 1).
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 2) (col, row).
+
+    Examples
+    --------
+    >>> cam = Camera.look_at((0, -5, 0), (0, 0, 0), (0, 0, 1), 1.0, 1.0, 1.0, 100, 100)
+    >>> project(np.array([0.0, 1.0, 5.0]), cam)
+    array([50., 30.])
+    """
     xc, yc, zc = P_camera[..., 0], P_camera[..., 1], P_camera[..., 2]
     col = (camera.cx - shift) + camera.fx * xc / zc
     row = (camera.cy - shift) - camera.fy * yc / zc
@@ -61,6 +141,17 @@ def near_far(camera: Camera, bounds: np.ndarray) -> tuple[float, float]:
 
     Explicit camera.near/far win. Otherwise the box's corners give the depth range, padded
     by 1%; when the camera is inside the box the near plane is far/1e5.
+
+    Parameters
+    ----------
+    camera : Camera
+    bounds : (2, 3) float
+        World-space box [min, max].
+
+    Returns
+    -------
+    (float, float)
+        near < far.
     """
     lo, hi = bounds
     z = world_to_camera(box_corners(bounds), camera)[:, 2]
@@ -91,6 +182,23 @@ def clip_from_world(
     reversed_z (for glClipControl's zero-to-one depth and a float depth buffer) to [1, 0]:
     the float's precision then follows the depth, and distant surfaces 1e-3 apart do
     not z-fight.
+
+    Parameters
+    ----------
+    camera : Camera
+    origin : (3,) float
+        The scene origin the GPU's positions are relative to, world space.
+    near, far : float
+        Clip planes, camera-space z (``near_far``).
+    shift : float
+        Pixels the image moves up and left (the seed preset's 1).
+    reversed_z : bool
+        Map depth to [1, 0] instead of [-1, 1].
+
+    Returns
+    -------
+    numpy.ndarray
+        (4, 4) float64.
     """
     M, N = camera.rows, camera.cols
     cx, cy = camera.cx - shift, camera.cy - shift
@@ -116,7 +224,30 @@ def orbit(
     n_views: int,
     elevation_deg: float = 20.0,
 ) -> np.ndarray:
-    """(n_views, 3) camera centres on a circle about the world z axis through ``target``."""
+    """(n_views, 3) camera centres on a circle about the world z axis through ``target``.
+
+    Parameters
+    ----------
+    target : (3,) float
+        The circle's centre, world space.
+    radius : float
+        The centres' distance from ``target``.
+    n_views : int
+        Centres, at equal azimuth steps from +x, counter-clockwise seen from +z.
+    elevation_deg : float
+        Degrees above the plane z = target's z.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n_views, 3), world space.
+
+    Examples
+    --------
+    >>> orbit(np.zeros(3), 2.0, 4, 0.0).round(6)[:2]
+    array([[2., 0., 0.],
+           [0., 2., 0.]])
+    """
     az = np.linspace(0.0, 2.0 * np.pi, n_views, endpoint=False)
     el = np.radians(elevation_deg)
     d = np.stack(
@@ -129,11 +260,32 @@ def orbit(
 class Camera:
     """A pinhole camera (SPEC section 2).
 
-    position C (3,), rotation (3, 3) with rows x (right), y (up), z (viewing direction)
-    in world space with x = z × y (det -1: the image is not mirrored), intrinsics fx, fy,
-    cx, cy in pixels (top-left origin, row 0 at the top), resolution rows M x cols N,
-    optional near/far planes (camera-space z).
-    Build one with Camera.look_at(...) or Camera.from_intrinsics(...).
+    Build one with Camera.look_at(...), Camera.from_intrinsics(...),
+    Camera.from_opencv(...) or Camera.from_gl_pose(...).
+
+    Parameters
+    ----------
+    position : (3,) float
+        C, the centre, world space.
+    rotation : (3, 3) float
+        Rows x (right), y (up), z (viewing direction) in world space with x = z × y
+        (det -1: the image is not mirrored).
+    fx, fy : float
+        Focal lengths in pixels, > 0.
+    cx, cy : float
+        The principal point in pixels (top-left origin, row 0 at the top; pixel centres
+        at +0.5).
+    rows, cols : int
+        Resolution M x N.
+    near, far : float, optional
+        Clip planes (camera-space z), 0 < near < far; from the scene's bounds when None.
+
+    Raises
+    ------
+    ValueError
+        Naming the argument: a rotation that is not orthonormal right, up, forward with
+        right = forward x up; a focal length not > 0; M or N not a positive integer;
+        near not > 0 or far not > near; NaN or Inf.
     """
 
     position: Any
@@ -247,7 +399,42 @@ class Camera:
         far: float | None = None,
     ) -> Camera:
         """OpenCV-style intrinsics (pixels, top-left origin) with a pose given either as
-        look-at (K, u) or as a rotation whose rows are right, up, forward."""
+        look-at (K, u) or as a rotation whose rows are right, up, forward.
+
+        Parameters
+        ----------
+        fx, fy : float
+            Focal lengths in pixels.
+        cx, cy : float
+            The principal point in pixels, glshade's convention (pixel centres at +0.5).
+        M, N : int
+            Image rows and columns.
+        C : (3,) float
+            Camera centre, world space.
+        K, u : (3,) float, optional
+            Target point and up vector, world space (both, or ``rotation``).
+        rotation : (3, 3) float, optional
+            Rows right, up, forward in world space (instead of K and u).
+        near, far : float, optional
+            Clip planes (camera-space z).
+
+        Returns
+        -------
+        Camera
+
+        Raises
+        ------
+        ValueError
+            Naming the argument: neither a rotation nor both K and u; as ``look_at`` and
+            the constructor.
+
+        Examples
+        --------
+        >>> cam = Camera.from_intrinsics(500, 500, 320, 240, 480, 640, C=(0, -5, 0),
+        ...                              K=(0, 0, 0), u=(0, 0, 1))
+        >>> cam.fx, cam.rotation[2]
+        (500.0, array([0., 1., 0.]))
+        """
         c = as_float_array(C, "C", (3,))
         if rotation is None:
             if K is None or u is None:
@@ -390,7 +577,28 @@ class Camera:
         return pose
 
     def with_resolution(self, M: int, N: int) -> Camera:
-        """The same view at another resolution (intrinsics scaled)."""
+        """The same view at another resolution (intrinsics scaled).
+
+        Parameters
+        ----------
+        M, N : int
+            The new rows and columns; fy and cy scale by M / rows, fx and cx by N / cols.
+
+        Returns
+        -------
+        Camera
+
+        Raises
+        ------
+        ValueError
+            M or N not a positive integer.
+
+        Examples
+        --------
+        >>> cam = Camera.look_at((0, -5, 0), (0, 0, 0), (0, 0, 1), 1.0, 1.0, 1.0, 100, 100)
+        >>> cam.with_resolution(50, 200).fx, cam.with_resolution(50, 200).fy
+        (200.0, 50.0)
+        """
         sy, sx = as_positive_int(M, "M") / self.rows, as_positive_int(N, "N") / self.cols
         return Camera(
             self.position,

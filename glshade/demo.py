@@ -315,7 +315,29 @@ def pattern_texture(
     size: int = 64, seed: int = 0, contrast: float = 0.6, noise: float = 0.02
 ) -> np.ndarray:
     """(size, size, 3) uint8: a seamless colour pattern (sums of periodic waves) plus
-    texel noise of standard deviation ``noise``, for textured tests and figures."""
+    texel noise of standard deviation ``noise``, for textured tests and figures.
+
+    Parameters
+    ----------
+    size : int
+        Texels a side.
+    seed : int
+        Seeds the waves and the noise: the same seed gives the same pattern.
+    contrast : float
+        The waves' amplitude (three per channel, each ``contrast / 6``, about grey 0.5).
+    noise : float
+        The noise's standard deviation, in colour units (0 to 1).
+
+    Returns
+    -------
+    numpy.ndarray
+        (size, size, 3) uint8, rows top to bottom.
+
+    Examples
+    --------
+    >>> pattern_texture(8).shape
+    (8, 8, 3)
+    """
     rng = np.random.default_rng(seed)
     t = (np.arange(size) + 0.5) / size * 2 * np.pi
     x, y = np.meshgrid(t, t)
@@ -331,7 +353,28 @@ def pattern_texture(
 
 def spherical_uv(vertices: np.ndarray, centre: np.ndarray | None = None) -> np.ndarray:
     """(V, 2) texture coordinates by longitude and latitude about ``centre`` (default: the
-    box centre): u = atan2(y, x) / 2pi + 0.5, v = 1 - acos(z / r) / pi."""
+    box centre): u = atan2(y, x) / 2pi + 0.5, v = 1 - acos(z / r) / pi.
+
+    Parameters
+    ----------
+    vertices : (V, 3) float
+        Positions; x, y, z as given (the poles on the z axis).
+    centre : (3,) float, optional
+        Default: the centre of the vertices' box.
+
+    Returns
+    -------
+    numpy.ndarray
+        (V, 2) float64, u in [0, 1] and v in [0, 1] (1 at +z).
+
+    Examples
+    --------
+    >>> spherical_uv(np.array([[1.0, 0, 0], [-1, 0, 0], [0, 0, 1], [0, 0, -1]]))
+    array([[0.5, 0.5],
+           [1. , 0.5],
+           [0.5, 1. ],
+           [0.5, 0. ]])
+    """
     v = np.asarray(vertices, dtype=np.float64)
     c = (v.min(axis=0) + v.max(axis=0)) / 2 if centre is None else np.asarray(centre, float)
     d = v - c
@@ -344,7 +387,27 @@ def textured_by_longitude(mesh: Mesh, material: Material) -> Mesh:
     """``mesh`` with ``material`` and spherical_uv texture coordinates, its vertices split
     at the seam (u jumps from 1 to 0) as a modelling tool splits them: the corners of a
     triangle across it get copies with u + 1 (repeat wrapping continues the texture).
-    Normals stay those of the unsplit mesh, so the shading is unchanged."""
+    Normals stay those of the unsplit mesh, so the shading is unchanged.
+
+    Parameters
+    ----------
+    mesh : Mesh
+    material : Material
+        Replaces the mesh's (its per-vertex arrays, if any, would need the new vertex
+        count).
+
+    Returns
+    -------
+    Mesh
+        The copies appended after the original vertices.
+
+    Examples
+    --------
+    >>> v, f = icosphere(1)
+    >>> textured = textured_by_longitude(Mesh(v, f), Material())
+    >>> len(v), len(textured.vertices)
+    (42, 46)
+    """
     from .prepare import mesh_normals
 
     uv = spherical_uv(mesh.vertices)
@@ -365,7 +428,25 @@ def textured_by_longitude(mesh: Mesh, material: Material) -> Mesh:
 
 def grazing_plane_scene(rows: int = 120, cols: int = 160, repeats: float = 8.0) -> Scene:
     """A textured ground plane seen at a grazing angle, its texture repeated ``repeats``
-    times in u and v (repeat wrapping), lit by one light: perspective and wrapping."""
+    times in u and v (repeat wrapping), lit by one light: perspective and wrapping.
+
+    Parameters
+    ----------
+    rows, cols : int
+        The image's size.
+    repeats : float
+        How many times the texture repeats across the plane, in u and in v.
+
+    Returns
+    -------
+    Scene
+        A 20 x 20 plane z = 0 of 32 triangles, kd from ``pattern_texture(64)``.
+
+    Examples
+    --------
+    >>> grazing_plane_scene(12, 16).n_faces
+    32
+    """
     n = 4
     g = np.linspace(-10.0, 10.0, n + 1)
     x, y = np.meshgrid(g, g)
@@ -388,8 +469,21 @@ def grazing_plane_scene(rows: int = 120, cols: int = 160, repeats: float = 8.0) 
 
 def textured_duck(duck: Scene, noise: float = 0.0) -> Scene:
     """The seed duck with ka, kd and ks from one generated 256 x 256 texture (factors
-    0.5, 0.8, 0.5), by longitude and latitude, split at the seam; ``noise``: texel noise
-    of the pattern (see pattern_texture)."""
+    0.5, 0.8, 0.5), by longitude and latitude, split at the seam.
+
+    Parameters
+    ----------
+    duck : Scene
+        The seed's scene (``load_mat`` of hw3.mat): its first object's mesh is textured.
+    noise : float
+        Texel noise of the pattern (see pattern_texture).
+
+    Returns
+    -------
+    Scene
+        The duck's scene with the textured mesh (``textured_by_longitude``), the
+        material's ncoeff kept.
+    """
     mesh = duck.items[0].mesh
     texture = Texture(pattern_texture(256, seed=3, noise=noise), name="pattern")
     material = Material(
@@ -402,7 +496,20 @@ def textured_duck(duck: Scene, noise: float = 0.0) -> Scene:
 def write_textured_glb(path: Any, n: int = 3) -> list[np.ndarray]:
     """Write a GLB (with trimesh) of ``n`` textured spheres, each a node under its own
     rotation and translation with its own base colour factor and texture; returns the
-    nodes' poses in order."""
+    nodes' poses in order.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The .glb file to write.
+    n : int
+        Spheres, ``ball0`` ... (the base colour's green is 255 - 60k, so at most 5).
+
+    Returns
+    -------
+    list of (4, 4) float
+        Each node's world_from_object pose.
+    """
     import trimesh as _trimesh
     from PIL import Image
 

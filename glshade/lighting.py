@@ -285,7 +285,32 @@ def specular_light(
 
 def view_vector(P: np.ndarray, C: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray]:
     """The unit direction V (..., 3) from P to the camera C (zero where the camera is at P)
-    and seen (...,) = |C - P| > eps."""
+    and seen (...,) = |C - P| > eps.
+
+    Parameters
+    ----------
+    P : (..., 3) float
+        Surface points, world space.
+    C : (3,) float
+        The camera position, world space.
+    eps : float
+        A camera within this distance of P is "at" P.
+
+    Returns
+    -------
+    V : numpy.ndarray
+        (..., 3) unit vectors, world space (zero where not seen).
+    seen : numpy.ndarray
+        (...,) bool.
+
+    Examples
+    --------
+    >>> V, seen = view_vector(np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 2.0]]),
+    ...                       np.array([0.0, 0.0, 2.0]), 1e-9)
+    >>> V, seen
+    (array([[0., 0., 1.],
+           [0., 0., 0.]]), array([ True, False]))
+    """
     to_camera = np.asarray(C, dtype=np.float64) - P
     dc = np.linalg.norm(to_camera, axis=-1, keepdims=True)
     seen = dc > eps
@@ -306,7 +331,34 @@ def caster_light(
     blinn: bool = False,
 ) -> np.ndarray:
     """Each light seen along unit L (..., L, 3): kd max(N.L, 0) + ks [N.L > 0] max(R.V, 0)^n,
-    R = 2(N.L)N - L; no specular where not seen (the camera at P). Returns (..., L, 3)."""
+    R = 2(N.L)N - L; no specular where not seen (the camera at P). Returns (..., L, 3).
+
+    The intensity and any fall-off are the caller's: this is each light's colour factor.
+
+    Parameters
+    ----------
+    N : (..., 3) float
+        Unit normals, world space.
+    L : (..., L, 3) float
+        Unit directions to each light, world space.
+    V : (..., 3) float
+        Unit directions to the camera (``view_vector``).
+    seen : (...,) bool
+        Where the camera is not at P.
+    kd, ks : (3,) or (..., 3) float
+        Diffuse and specular reflectance.
+    ncoeff : float
+        The Phong exponent n >= 0.
+    terms : iterable of str
+        Which of ``"diffuse"`` and ``"specular"`` to add.
+    blinn : bool
+        (N.H)^n with H the unit half vector of L and V, instead of (R.V)^n.
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., L, 3).
+    """
     terms = set(terms)
     n_dot_l = np.einsum("...j,...lj->...l", N, L)
     color = np.zeros(L.shape)

@@ -47,12 +47,30 @@ WRAPS = ("repeat", "clamp")  # texture wrapping: GL_REPEAT, GL_CLAMP_TO_EDGE
 class Texture:
     """An RGB image that a material coefficient is sampled from (SPEC section 9).
 
-    image: (H, W, 3) RGB, row 0 the top of the picture (as images are stored); uint8
-    texels are t/255, float texels are taken as they are (linear). Stored as read-only
-    float32, the values the GPU filters. (u, v) = (0, 0) is the bottom-left corner.
-    wrap: 'repeat' or 'clamp' (to the edge), or a pair (u, v).
-    srgb: decode sRGB-encoded texels to linear on construction.
-    name: where the image came from, for errors and warnings.
+    Parameters
+    ----------
+    image : (H, W, 3) uint8 or float
+        RGB, row 0 the top of the picture (as images are stored); uint8 texels are
+        t/255, float texels are taken as they are (linear). Stored as read-only float32,
+        the values the GPU filters. (u, v) = (0, 0) is the bottom-left corner.
+    wrap : str or (str, str)
+        ``'repeat'`` or ``'clamp'`` (to the edge), or a pair (u, v); stored as the pair.
+    srgb : bool
+        Decode sRGB-encoded texels to linear on construction.
+    name : str, optional
+        Where the image came from, for errors and warnings.
+
+    Raises
+    ------
+    ValueError
+        Naming ``image`` (and ``name``): not (H, W, 3), another dtype, NaN or Inf; or
+        ``wrap``: an unknown mode, not a mode or a pair.
+
+    Examples
+    --------
+    >>> t = Texture(np.zeros((2, 4, 3), np.uint8), wrap="clamp")
+    >>> t.size, t.wrap, t.image.dtype.name
+    ((2, 4), ('clamp', 'clamp'), 'float32')
     """
 
     image: Any
@@ -190,7 +208,23 @@ class Material:
         return any(getattr(self, f"{k}_map") is not None for k in TEXTURED_TERMS)
 
     def per_vertex_arrays(self, n_vertices: int) -> np.ndarray:
-        """(V, 9) float64: ka, kd, ks broadcast to every vertex."""
+        """(V, 9) float64: ka, kd, ks broadcast to every vertex.
+
+        Parameters
+        ----------
+        n_vertices : int
+            V; a per-vertex material must have V rows.
+
+        Returns
+        -------
+        numpy.ndarray
+            Columns ka (3), kd (3), ks (3).
+
+        Examples
+        --------
+        >>> Material().per_vertex_arrays(2).shape
+        (2, 9)
+        """
         return np.concatenate(
             [np.broadcast_to(getattr(self, k), (n_vertices, 3)) for k in ("ka", "kd", "ks")],
             axis=1,
@@ -198,7 +232,29 @@ class Material:
 
     @classmethod
     def from_colors(cls, colors: Any, ncoeff: float = 4.0) -> Material:
-        """The seed's convention for vertex colour c: ka = 0.5c, kd = 0.75c, ks = c."""
+        """The seed's convention for vertex colour c: ka = 0.5c, kd = 0.75c, ks = c.
+
+        Parameters
+        ----------
+        colors : (3,) or (V, 3) float
+            One colour or one per vertex.
+        ncoeff : float
+            The Phong exponent.
+
+        Returns
+        -------
+        Material
+
+        Raises
+        ------
+        ValueError
+            Naming ``colors`` (a wrong shape, NaN or Inf) or ``ncoeff``.
+
+        Examples
+        --------
+        >>> Material.from_colors((1.0, 0.5, 0.0)).kd
+        array([0.75 , 0.375, 0.   ])
+        """
         c = as_float_array(colors, "colors", (None, 3) if np.ndim(colors) == 2 else (3,))
         return cls(ka=0.5 * c, kd=0.75 * c, ks=c, ncoeff=ncoeff)
 
@@ -325,9 +381,25 @@ class PointLight:
 
 @dataclass(frozen=True, eq=False)
 class DirectionalLight:
-    """A directional light, the sun (SPEC 13): direction D (3,), the way the light travels
-    in world space (normalised on construction), and RGB intensity I0 (3,). L = -D at
-    every point, fatt = 1."""
+    """A directional light, the sun (SPEC 13); L = -D at every point, fatt = 1.
+
+    Parameters
+    ----------
+    direction : (3,) float
+        D, the way the light travels in world space; normalised on construction.
+    intensity : (3,) float or scalar
+        I0, RGB.
+
+    Raises
+    ------
+    ValueError
+        Naming ``direction`` (a wrong shape, NaN, Inf or a zero vector) or ``I0``.
+
+    Examples
+    --------
+    >>> DirectionalLight((0.0, 0.0, -2.0)).direction
+    array([ 0.,  0., -1.])
+    """
 
     direction: Any
     intensity: Any = (1.0, 1.0, 1.0)
@@ -339,10 +411,32 @@ class DirectionalLight:
 
 @dataclass(frozen=True, eq=False)
 class SpotLight:
-    """A spot light (SPEC 13): position S (3,) world space, axis direction D (3,)
-    (normalised on construction), cone half-angles inner <= outer in degrees with
-    0 <= inner <= outer < 90, and RGB intensity I0 (3,). Full light inside the inner cone,
-    none outside the outer, a smooth band between (a hard edge when inner == outer)."""
+    """A spot light (SPEC 13): full light inside the inner cone, none outside the outer,
+    a smooth band between (a hard edge when inner == outer).
+
+    Parameters
+    ----------
+    position : (3,) float
+        S, world space.
+    direction : (3,) float
+        D, the cone's axis, the way the light travels in world space; normalised on
+        construction.
+    inner, outer : float
+        Cone half-angles in degrees, 0 <= inner <= outer < 90.
+    intensity : (3,) float or scalar
+        I0, RGB.
+
+    Raises
+    ------
+    ValueError
+        Naming the argument: a wrong shape, NaN or Inf, a zero direction, an angle out
+        of range.
+
+    Examples
+    --------
+    >>> SpotLight((0, 0, 1), (0, 0, -1), 10, 20).cos_cone
+    array([0.98480775, 0.93969262])
+    """
 
     position: Any
     direction: Any
@@ -561,7 +655,18 @@ class Scene:
         return sum(len(o.mesh.faces) for o in self.items)
 
     def lights_of(self, kind: type) -> tuple[Any, ...]:
-        """The scene's lights of one type (PointLight, DirectionalLight or SpotLight)."""
+        """The scene's lights of one type (PointLight, DirectionalLight or SpotLight).
+
+        Parameters
+        ----------
+        kind : type
+            A light class.
+
+        Returns
+        -------
+        tuple
+            Those lights, in the scene's order.
+        """
         return tuple(light for light in self.lights if isinstance(light, kind))
 
     @property
@@ -606,7 +711,23 @@ class Scene:
 
     def replace(self, **changes: Any) -> Scene:
         """A copy with some fields replaced (arrays are shared, they are read-only).
-        Replacing ``mesh`` drops the objects and replacing ``objects`` drops the mesh."""
+        Replacing ``mesh`` drops the objects and replacing ``objects`` drops the mesh.
+
+        Parameters
+        ----------
+        **changes
+            New values of ``mesh``, ``camera``, ``lights``, ``Ia``, ``bC`` or
+            ``objects``.
+
+        Returns
+        -------
+        Scene
+
+        Raises
+        ------
+        ValueError
+            As the constructor.
+        """
         fields: dict[str, Any] = dict(
             camera=self.camera, lights=self.lights, Ia=self.Ia, bC=self.bC
         )
@@ -623,7 +744,29 @@ class Scene:
 
 
 def parse_terms(terms: str | Iterable[str]) -> frozenset[str]:
-    """'all', 'ambient', 'diffuse+specular', or an iterable of term names."""
+    """The set of lighting terms that a terms option names.
+
+    Parameters
+    ----------
+    terms : str or iterable of str
+        ``'all'``, ``'none'``, one term, a ``'+'``- (or ``','``-) joined combination such
+        as ``'diffuse+specular'``, or an iterable of names; terms are ambient, diffuse,
+        specular.
+
+    Returns
+    -------
+    frozenset of str
+
+    Raises
+    ------
+    ValueError
+        An unknown term.
+
+    Examples
+    --------
+    >>> sorted(parse_terms("diffuse+specular"))
+    ['diffuse', 'specular']
+    """
     if isinstance(terms, str):
         parts = [p.strip() for p in terms.replace(",", "+").split("+") if p.strip()]
     else:
@@ -645,32 +788,63 @@ def parse_terms(terms: str | Iterable[str]) -> frozenset[str]:
 class RenderOptions:
     """How to render (SPEC sections 4 and 6). Fields left None take the preset's value.
 
-    shading: flat | gouraud | phong.
-    terms: 'all', one term, or a '+'-joined combination of ambient, diffuse, specular.
-    preset: standard | seed.
-    attenuation: none | inverse_square | quadratic (then give attenuation_coeffs c0, c1, c2).
-    interpolation: perspective | screen (linear in screen space, as GLSL noperspective).
-    visibility: depth (depth buffer) | painter (sorted by mean vertex depth).
-    lighting_point: surface | centroid (the seed's: the triangle centroid).
-    reflection: phong (R.V) | blinn (N.H).
-    samples: multisample anti-aliasing on the GPU (1: none). With samples > 1 colour is
-    the samples' mean, so silhouettes blend with the background; mask means any sample
-    covered and depth at silhouette pixels is coverage-weighted. The CPU reference
-    renders one sample.
-    outputs: extra per-pixel results, computed only when asked for: 'object_id' (the
-    index of the object seen, -1 on the background; with samples > 1 it comes from a
-    one-sample pass: the object at the pixel centre, never a blend) and 'normals' (the
-    unit world-space normal shading used, zero on the background).
-    max_error: an error budget in colour units (for example 1/255) for shading='phong':
-    each frame, triangles whose Gouraud shading is estimated to differ from Phong's by at
-    most this much are drawn with Gouraud, the rest with Phong, into one depth buffer
-    (Image.info['split'] says how many of each and the estimated worst error).
-    cull: auto (back faces of a closed, consistently oriented mesh seen from outside, where
-    culling changes nothing; never under the painter's order) | back (every object's back
-    faces, by its winding: counter-clockwise seen from outside is the front) | none.
-    depth_prepass: auto (where the renderer's cost model says it pays) | on | off: a
-    depth-only pass first, then shading with an equal depth test, so each covered pixel is
-    shaded once. The image is the same either way; Image.info says what was chosen.
+    Parameters
+    ----------
+    shading : {'flat', 'gouraud', 'phong'}
+    terms : str or iterable of str
+        ``'all'``, one term, or a ``'+'``-joined combination of ambient, diffuse,
+        specular (``parse_terms``); stored as a frozenset.
+    preset : {'standard', 'seed'}
+    attenuation : {'none', 'inverse_square', 'quadratic'}
+        With quadratic, give ``attenuation_coeffs``.
+    attenuation_coeffs : (c0, c1, c2), optional
+        fatt(d) = 1/(c0 + c1 d + c2 d^2), all >= 0 and not all zero; only with
+        quadratic attenuation.
+    interpolation : {'perspective', 'screen'}, optional
+        screen: linear in screen space, as GLSL noperspective.
+    visibility : {'depth', 'painter'}, optional
+        depth: the depth buffer; painter: sorted by mean vertex depth.
+    lighting_point : {'surface', 'centroid'}, optional
+        centroid: the seed's, the triangle centroid.
+    reflection : {'phong', 'blinn'}
+        phong: R.V; blinn: N.H.
+    samples : {1, 2, 4, 8, 16}
+        Multisample anti-aliasing on the GPU (1: none). With samples > 1 colour is the
+        samples' mean, so silhouettes blend with the background; mask means any sample
+        covered and depth at silhouette pixels is coverage-weighted. The CPU reference
+        renders one sample.
+    outputs : str or iterable of str
+        Extra per-pixel results, computed only when asked for: ``'object_id'`` (the
+        index of the object seen, -1 on the background; with samples > 1 it comes from a
+        one-sample pass: the object at the pixel centre, never a blend) and ``'normals'``
+        (the unit world-space normal shading used, zero on the background); stored as a
+        frozenset.
+    max_error : float, optional
+        An error budget in colour units (for example 1/255) for shading='phong': each
+        frame, triangles whose Gouraud shading is estimated to differ from Phong's by at
+        most this much are drawn with Gouraud, the rest with Phong, into one depth buffer
+        (Image.info['split'] says how many of each and the estimated worst error).
+    cull : {'auto', 'back', 'none'}
+        auto: back faces of a closed, consistently oriented mesh seen from outside, where
+        culling changes nothing; never under the painter's order. back: every object's
+        back faces, by its winding (counter-clockwise seen from outside is the front).
+    depth_prepass : {'auto', 'on', 'off'}
+        A depth-only pass first, then shading with an equal depth test, so each covered
+        pixel is shaded once; auto: where the renderer's cost model says it pays. The
+        image is the same either way; Image.info says what was chosen.
+
+    Raises
+    ------
+    ValueError
+        Naming the field: a value not among its choices, an unknown term or output, a
+        negative or non-numeric max_error or one without Phong shading, missing or bad
+        attenuation coefficients, coefficients without quadratic attenuation.
+
+    Examples
+    --------
+    >>> o = RenderOptions(preset="seed", terms="diffuse+specular")
+    >>> o.visibility, o.interpolation, sorted(o.terms)
+    ('painter', 'screen', ['diffuse', 'specular'])
     """
 
     shading: str = "phong"
@@ -772,7 +946,35 @@ def _choice(name: str, value: Any, allowed: Sequence[str]) -> None:
 
 
 def make_options(options: RenderOptions | None = None, **kwargs: Any) -> RenderOptions:
-    """RenderOptions from keyword arguments (or an existing one updated by them)."""
+    """RenderOptions from keyword arguments (or an existing one updated by them).
+
+    A new ``preset`` among the keywords resets the fields a preset decides
+    (interpolation, visibility, lighting_point) unless they are given too.
+
+    Parameters
+    ----------
+    options : RenderOptions, optional
+        The options to update (default: the defaults).
+    **kwargs
+        RenderOptions fields.
+
+    Returns
+    -------
+    RenderOptions
+        ``options`` itself when there are no keywords.
+
+    Raises
+    ------
+    ValueError
+        A bad value (named by field).
+    TypeError
+        A keyword that is not a RenderOptions field.
+
+    Examples
+    --------
+    >>> make_options(RenderOptions(shading="flat"), preset="seed").visibility
+    'painter'
+    """
     if options is None:
         return RenderOptions(**kwargs)
     if not kwargs:
