@@ -146,7 +146,28 @@ def render_frame(
 
 
 def frame_paths(root: str | os.PathLike[str], im_id: int, n_objects: int) -> list[Path]:
-    """Every image file one frame writes."""
+    """Every image file one frame writes.
+
+    Parameters
+    ----------
+    root : str or os.PathLike
+        The scene folder (``.../000001``).
+    im_id : int
+        The image's id.
+    n_objects : int
+        Objects in the frame: one mask and one visible mask each.
+
+    Returns
+    -------
+    list of pathlib.Path
+        ``rgb/{im_id:06d}.png``, ``depth/...``, then ``mask/{im_id:06d}_{k:06d}.png``
+        and ``mask_visib/...`` for each object k.
+
+    Examples
+    --------
+    >>> [str(p) for p in frame_paths("scene", 7, 1)][1:]
+    ['scene/depth/000007.png', 'scene/mask/000007_000000.png', 'scene/mask_visib/000007_000000.png']
+    """
     root = Path(root)
     paths = [root / "rgb" / f"{im_id:06d}.png", root / "depth" / f"{im_id:06d}.png"]
     for kind in ("mask", "mask_visib"):
@@ -201,7 +222,19 @@ def write_scene_json(root: str | os.PathLike[str], records: dict[int, dict[str, 
 
 
 def read_scene_json(root: str | os.PathLike[str]) -> dict[str, dict[str, Any]]:
-    """The three JSON files of a scene directory (empty where absent)."""
+    """The three JSON files of a scene directory (empty where absent).
+
+    Parameters
+    ----------
+    root : str or os.PathLike
+        The scene folder.
+
+    Returns
+    -------
+    dict of str to dict
+        ``scene_camera.json``, ``scene_gt.json`` and ``scene_gt_info.json`` -> their
+        content, keyed by image id as a string.
+    """
     out: dict[str, dict[str, Any]] = {}
     for name in JSON_FILES:
         path = Path(root) / name

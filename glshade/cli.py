@@ -426,6 +426,19 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 def cmd_batch(args: argparse.Namespace) -> int:
+    """``glshade batch``: render a manifest's jobs, or its ``--dry-run`` or ``--status``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        The exit status (glshade.batch.main's): 0 every frame of the shard done, 1 a
+        frame or job failed, 2 another batch holds the results file, 130 interrupted.
+    """
     from .batch import main as batch_main
 
     return batch_main(args)
@@ -523,6 +536,21 @@ def cmd_doctor(args: argparse.Namespace) -> int:
 
 
 def cmd_check(args: argparse.Namespace) -> int:
+    """``glshade check``: a GLSL lighting file against its NumPy functions, case by case.
+
+    Prints the check's summary (and the report's page with ``--report``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        The exit status: 0 every case passed, 1 a case failed or the GLSL did not
+        compile.
+    """
     from .check import run_check
     from .model import ShadingModel, load_function
 
@@ -536,6 +564,18 @@ def cmd_check(args: argparse.Namespace) -> int:
 
 
 def cmd_exercise(args: argparse.Namespace) -> int:
+    """``glshade exercise init DIR``: write the graded exercise and say how to grade it.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+    """
     from .exercise import init
 
     for path in init(args.dir, force=args.force):

@@ -120,7 +120,38 @@ def check_shader(
     renderer: Any = None,
 ) -> CheckResult:
     """Check a GLSL lighting file (or a ShadingModel) against its NumPy functions (default
-    glshade.lighting) over the corpus of glshade.check; see CheckResult.summary()."""
+    glshade.lighting) over the corpus of glshade.check; see CheckResult.summary().
+
+    Parameters
+    ----------
+    glsl : str, pathlib.Path or ShadingModel
+        A GLSL file with lighting.glsl's signatures (all functions or some), or a model.
+    functions : list of str, optional
+        Which of the file's functions replace glshade's (default: every one it defines);
+        ignored for a ShadingModel.
+    numpy : dict of str to callable, optional
+        NumPy functions the GLSL must match, replacing glshade.lighting's of the same
+        name; ignored for a ShadingModel.
+    report : str or pathlib.Path, optional
+        A folder for the HTML report (images, heat-maps, index.html).
+    tolerance : Tolerance, optional
+        Default ``Tolerance()``.
+    renderer : Renderer, optional
+        The GPU renderer to use (default: a new one, released at the end).
+
+    Returns
+    -------
+    CheckResult
+        ``passed`` says whether every case passed; a compile error is a result too.
+
+    Raises
+    ------
+    ValueError
+        No such file; a function or NumPy name that is not a lighting function, or
+        functions the GLSL does not define.
+    GLContextError
+        With no ``renderer``, when no OpenGL context can be made.
+    """
     from .check import run_check
     from .model import ShadingModel
 
@@ -131,7 +162,27 @@ def check_shader(
 
 
 def assert_shader_parity(glsl: str | Path | ShadingModel, **kwargs: Any) -> CheckResult:
-    """check_shader(...), raising AssertionError with the case table when a case fails."""
+    """check_shader(...), raising AssertionError with the case table when a case fails.
+
+    Parameters
+    ----------
+    glsl : str, pathlib.Path or ShadingModel
+        As for ``check_shader``.
+    **kwargs
+        ``check_shader``'s keywords: functions, numpy, report, tolerance, renderer.
+
+    Returns
+    -------
+    CheckResult
+        Of a check that passed.
+
+    Raises
+    ------
+    AssertionError
+        A case failed, or the GLSL did not compile; the message is the result's summary.
+    ValueError, GLContextError
+        As ``check_shader``.
+    """
     result = check_shader(glsl, **kwargs)
     if not result.passed:
         raise AssertionError(result.summary())
