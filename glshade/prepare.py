@@ -20,18 +20,63 @@ EPS_DISTANCE_REL = 1e-6  # lights/camera closer than this x the scene size are "
 
 
 def origin_and_scale(mesh: Mesh) -> tuple[np.ndarray, float]:
-    """The mesh's box centre (the origin the GPU works relative to) and its diagonal."""
+    """The mesh's box centre (the origin the GPU works relative to) and its diagonal.
+
+    Parameters
+    ----------
+    mesh : Mesh
+
+    Returns
+    -------
+    origin : (3,) float64
+        The box centre, the mesh's own coordinates.
+    scale : float
+        The box's diagonal (at least 1e-30).
+
+    Examples
+    --------
+    >>> origin_and_scale(Mesh([[0, 0, 0], [2, 0, 0], [0, 2, 0]], [[0, 1, 2]]))[0]
+    array([1., 1., 0.])
+    """
     lo, hi = mesh.bounds
     return (lo + hi) / 2.0, max(float(np.linalg.norm(hi - lo)), 1e-30)
 
 
 def mesh_normals(mesh: Mesh) -> np.ndarray:
-    """(V, 3) the mesh's own normals, or area-weighted vertex normals."""
+    """(V, 3) the mesh's own normals, or area-weighted vertex normals.
+
+    Parameters
+    ----------
+    mesh : Mesh
+
+    Returns
+    -------
+    numpy.ndarray
+        (V, 3) float64, the mesh's own coordinates.
+    """
     return mesh.normals if mesh.normals is not None else vertex_normals(mesh.vertices, mesh.faces)
 
 
 def unit_face_normals(mesh: Mesh) -> np.ndarray:
-    """(T, 3) unit face normals; zero for zero-area faces."""
+    """(T, 3) unit face normals; zero for zero-area faces.
+
+    Parameters
+    ----------
+    mesh : Mesh
+
+    Returns
+    -------
+    numpy.ndarray
+        (T, 3) float64, the mesh's own coordinates, by the faces' winding
+        (counter-clockwise: towards the viewer).
+
+    Examples
+    --------
+    >>> unit_face_normals(Mesh([[0, 0, 0], [1, 0, 0], [0, 1, 0], [2, 0, 0]],
+    ...                        [[0, 1, 2], [0, 1, 3]]))
+    array([[0., 0., 1.],
+           [0., 0., 0.]])
+    """
     n = face_normals(mesh.vertices, mesh.faces)
     length = np.linalg.norm(n, axis=1, keepdims=True)
     return np.where(length > 0, n / np.where(length > 0, length, 1.0), 0.0)
@@ -42,8 +87,24 @@ def corner_attributes(
 ) -> dict[str, np.ndarray]:
     """Per-corner (3T, k) attributes for the centroid lighting point and flat shading.
 
-    flat: face normals and the face's mean material; else vertex normals and materials.
     Corner 3t + k is corner k of face t.
+
+    Parameters
+    ----------
+    mesh : Mesh
+    normals : (V, 3) float
+        Vertex normals (``mesh_normals``).
+    flat : bool
+        Face normals and the face's mean material; else vertex normals and materials.
+    material : Material, optional
+        The object's (default: the mesh's own).
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        ``in_position``, ``in_centroid`` (the face's), ``in_normal``, and for a
+        per-vertex material ``in_ka``, ``in_kd``, ``in_ks``, for a textured one ``in_uv``
+        (per corner even when flat: sampled per pixel); the mesh's own coordinates.
     """
     F = mesh.faces
     corners = F.reshape(-1)
@@ -65,7 +126,22 @@ def corner_attributes(
 
 def layout_kind(options: RenderOptions) -> str:
     """How a mesh's attributes are laid out for these options: 'indexed' (per vertex),
-    'centroid' (per corner, the seed's lighting point) or 'flat' (per corner, face values)."""
+    'centroid' (per corner, the seed's lighting point) or 'flat' (per corner, face values).
+
+    Parameters
+    ----------
+    options : RenderOptions
+        Its shading and lighting point.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> layout_kind(RenderOptions(shading="flat")), layout_kind(RenderOptions(preset="seed"))
+    ('flat', 'centroid')
+    """
     if options.shading == "flat":
         return "flat"
     return "centroid" if options.lighting_point == "centroid" else "indexed"
@@ -81,7 +157,26 @@ def vertex_attributes(
     """The attributes both renderers interpolate, positions relative to ``origin``:
     (V, k) per vertex for the 'indexed' layout, (3T, k) per corner for the others (k = 3,
     and 2 for the texture coordinates in_uv of a textured material).
-    material: the object's (default: the mesh's own)."""
+
+    Parameters
+    ----------
+    mesh : Mesh
+    normals : (V, 3) float
+        Vertex normals (``mesh_normals``).
+    kind : str
+        ``layout_kind``'s: ``'indexed'``, ``'centroid'`` or ``'flat'``.
+    origin : (3,) float
+        Subtracted from positions and centroids (the mesh's box centre), in float64.
+    material : Material, optional
+        The object's (default: the mesh's own).
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        ``in_position``, ``in_normal``, ``in_centroid`` (per-corner layouts), and
+        ``in_ka``, ``in_kd``, ``in_ks`` and ``in_uv`` where the material needs them; the
+        mesh's own coordinates.
+    """
     material = mesh.material if material is None else material
     if kind == "indexed":
         attrs = {"in_position": mesh.vertices, "in_normal": normals}
@@ -109,6 +204,22 @@ def closed_orientation(mesh: Mesh) -> int:
 
     Closed and consistent: every directed edge (a, b) occurs once and its reverse (b, a)
     once, so each edge joins exactly two faces that traverse it in opposite directions.
+
+    Parameters
+    ----------
+    mesh : Mesh
+
+    Returns
+    -------
+    int
+        +1, -1 or 0.
+
+    Examples
+    --------
+    >>> from glshade.demo import icosphere
+    >>> v, f = icosphere(1)
+    >>> closed_orientation(Mesh(v, f)), closed_orientation(Mesh(v, f[:, ::-1]))
+    (1, -1)
     """
     cached = _ORIENTATION.get(mesh)
     if cached is not None:
@@ -164,7 +275,26 @@ def _part_volume_sign(mesh: Mesh, unique_edges: tuple[np.ndarray, np.ndarray]) -
 
 def winding_number(mesh: Mesh, point: np.ndarray) -> float:
     """The generalised winding number of ``point`` (object space) with respect to the
-    mesh: the faces' signed solid angles / 4 pi (van Oosterom and Strackee)."""
+    mesh: the faces' signed solid angles / 4 pi (van Oosterom and Strackee).
+
+    Parameters
+    ----------
+    mesh : Mesh
+    point : (3,) float
+        Object space.
+
+    Returns
+    -------
+    float
+        1 inside a closed mesh wound counter-clockwise from outside, 0 outside.
+
+    Examples
+    --------
+    >>> from glshade.demo import icosphere
+    >>> sphere = Mesh(*icosphere(1))
+    >>> [round(winding_number(sphere, p), 6) + 0.0 for p in (np.zeros(3), np.full(3, 5.0))]
+    [1.0, 0.0]
+    """
     v = mesh.vertices[mesh.faces] - np.asarray(point, dtype=np.float64)
     a, b, c = v[:, 0], v[:, 1], v[:, 2]
     la, lb, lc = (np.linalg.norm(x, axis=1) for x in (a, b, c))
@@ -187,6 +317,19 @@ def cull_sign(obj: Object, camera_position: np.ndarray, options: RenderOptions) 
     the first surface any view ray meets faces the camera, so culling the others changes
     no pixel. A pose with negative determinant mirrors the winding; glshade's projection
     itself does not (the camera frame x = z cross y and GL's y-up window cancel out).
+
+    Parameters
+    ----------
+    obj : Object
+    camera_position : (3,) float
+        World space.
+    options : RenderOptions
+        Its ``cull`` and ``visibility``.
+
+    Returns
+    -------
+    int
+        +1, -1 or 0.
     """
     if options.cull == "none" or (options.cull == "auto" and options.visibility == "painter"):
         return 0
@@ -209,7 +352,17 @@ def cull_sign(obj: Object, camera_position: np.ndarray, options: RenderOptions) 
 def painter_order(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
     """All objects' triangles sorted together by mean vertex depth, farthest first (the
     seed's order): (T,) object index and (T,) face index within that object, stable
-    (ties keep the objects' order, then the faces')."""
+    (ties keep the objects' order, then the faces').
+
+    Parameters
+    ----------
+    scene : Scene
+        Depth is camera-space z of the posed vertices.
+
+    Returns
+    -------
+    obj, face : (T,) int64
+    """
     camera = scene.camera
     depth = [
         cam.world_to_camera(o.world_vertices(), camera)[:, 2][o.mesh.faces].mean(axis=1)
@@ -223,7 +376,23 @@ def painter_order(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
 
 
 def painter_runs(obj: np.ndarray) -> list[tuple[int, int, int]]:
-    """Runs of one object in the global painter order: (object, start, stop) into it."""
+    """Runs of one object in the global painter order: (object, start, stop) into it.
+
+    Parameters
+    ----------
+    obj : (T,) int
+        ``painter_order``'s object index of each triangle.
+
+    Returns
+    -------
+    list of (int, int, int)
+        The object, and the run's [start, stop) in the order.
+
+    Examples
+    --------
+    >>> painter_runs(np.array([0, 0, 1, 0]))
+    [(0, 0, 2), (1, 2, 3), (0, 3, 4)]
+    """
     if len(obj) == 0:
         return []
     cut = np.flatnonzero(np.diff(obj)) + 1
@@ -233,7 +402,23 @@ def painter_runs(obj: np.ndarray) -> list[tuple[int, int, int]]:
 
 
 def output_defines(outputs: frozenset[str]) -> dict[str, int]:
-    """The extra outputs' #defines, each its fragment output location (none: not asked)."""
+    """The extra outputs' #defines, each its fragment output location (none: not asked).
+
+    Parameters
+    ----------
+    outputs : frozenset of str
+        RenderOptions.outputs.
+
+    Returns
+    -------
+    dict of str to int
+        ``OUTPUT_<NAME>`` -> location 1, 2, ... in OUTPUTS's order (0 is the colour).
+
+    Examples
+    --------
+    >>> output_defines(frozenset({"normals", "object_id"}))
+    {'OUTPUT_OBJECT_ID': 1, 'OUTPUT_NORMALS': 2}
+    """
     names = [name for name in OUTPUTS if name in outputs]
     return {f"OUTPUT_{name.upper()}": location for location, name in enumerate(names, 1)}
 
@@ -243,14 +428,28 @@ class DrawItem:
     """One object of a frame, as both renderers consume it.
 
     Each object is projected and lit relative to its own centre in world space, so far
-    apart objects keep the precision of a scene of one (SPEC sections 5 and 8).
-    origin: (3,) the mesh's box centre in object space: vertex buffers hold P - origin.
-    world_from_local: (4, 4) float64 from those buffer coordinates to world space relative
-    to the object's centre (the pose's linear part); normal_from_local: (3, 3) for
-    normals; clip_from_local: (4, 4) to GL clip coordinates; uniforms: this object's
-    uniform values by their GLSL names (matrices, material, camera and lights relative
-    to its centre, its index); rescaled: the pose has scale or shear, so normals are
-    renormalised per vertex after the transform.
+    apart objects keep the precision of a scene of one (SPEC sections 5 and 8). Made by
+    ``prepare_frame``.
+
+    Attributes
+    ----------
+    index : int
+        The object's index in the scene.
+    obj : Object
+    origin : (3,) float64
+        The mesh's box centre in object space: vertex buffers hold P - origin.
+    world_from_local : (4, 4) float64
+        From those buffer coordinates to world space relative to the object's centre
+        (the pose's linear part).
+    normal_from_local : (3, 3) float64
+        The same for normals.
+    clip_from_local : (4, 4) float64
+        To GL clip coordinates.
+    uniforms : dict of str to Any
+        This object's uniform values by their GLSL names (matrices, material, camera and
+        lights relative to its centre, its index).
+    cull : int
+        ``cull_sign``: +1 cull GL's back faces, -1 its front faces, 0 none.
     """
 
     index: int
@@ -264,20 +463,36 @@ class DrawItem:
 
     @property
     def mesh(self) -> Mesh:
+        """The object's mesh."""
         return self.obj.mesh
 
     @property
     def material(self) -> Material:
+        """The object's material."""
         assert self.obj.material is not None
         return self.obj.material
 
     @property
     def rescaled(self) -> bool:
+        """The pose has scale or shear, so normals are renormalised per vertex after the
+        transform."""
         return self.obj.allow_scale
 
     def world_attributes(self, kind: str) -> dict[str, np.ndarray]:
         """vertex_attributes taken to the object's world space (float64): what the vertex
-        shader computes from the buffers and the model matrices, for the reference."""
+        shader computes from the buffers and the model matrices, for the reference.
+
+        Parameters
+        ----------
+        kind : str
+            ``layout_kind``'s layout.
+
+        Returns
+        -------
+        dict of str to numpy.ndarray
+            As ``vertex_attributes``, positions, centroids and normals in world space
+            relative to the object's centre.
+        """
         from .lighting import safe_normalize
 
         attrs = vertex_attributes(
@@ -297,9 +512,17 @@ class DrawItem:
 class Frame:
     """What one frame of a scene needs, prepared once in float64 for both renderers.
 
-    near, far: the clip planes (from the scene's bounds); uniforms: the scene-wide
-    uniform values (ambient, light intensities, attenuation) by their GLSL names; items:
-    one DrawItem per object with triangles, in the scene's order (the draw order).
+    Made by ``prepare_frame``.
+
+    Attributes
+    ----------
+    near, far : float
+        The clip planes (from the scene's bounds), camera-space z.
+    uniforms : dict of str to Any
+        The scene-wide uniform values (ambient, light intensities, attenuation) by their
+        GLSL names.
+    items : tuple of DrawItem
+        One per object with triangles, in the scene's order (the draw order).
     """
 
     near: float
@@ -308,7 +531,17 @@ class Frame:
     items: tuple[DrawItem, ...]
 
     def item_of(self, index: int) -> DrawItem | None:
-        """The item of scene object ``index`` (None for an object without faces)."""
+        """The item of scene object ``index`` (None for an object without faces).
+
+        Parameters
+        ----------
+        index : int
+            The object's index in the scene.
+
+        Returns
+        -------
+        DrawItem or None
+        """
         return next((item for item in self.items if item.index == index), None)
 
 
@@ -385,7 +618,17 @@ def prepare_frame(scene: Scene, options: RenderOptions, reversed_z: bool = False
 
 
 def item_defines(item: DrawItem) -> dict[str, int]:
-    """#defines one object adds to its programs."""
+    """#defines one object adds to its programs.
+
+    Parameters
+    ----------
+    item : DrawItem
+
+    Returns
+    -------
+    dict of str to int
+        ``NORMALS_RESCALED`` for a pose with scale or shear, else nothing.
+    """
     return {"NORMALS_RESCALED": 1} if item.rescaled else {}
 
 
@@ -402,7 +645,17 @@ def hull_points(mesh: Mesh) -> np.ndarray:
     """(H, 3) points whose projection bounds every pixel the mesh can cover: the vertices
     themselves for a mesh of fewer than HULL_FROM (projecting them costs less than
     importing scipy at the first frame), else the vertices of its convex hull (its box
-    corners where the hull is degenerate). Cached per mesh."""
+    corners where the hull is degenerate). Cached per mesh.
+
+    Parameters
+    ----------
+    mesh : Mesh
+
+    Returns
+    -------
+    numpy.ndarray
+        (H, 3) float64, the mesh's own coordinates.
+    """
     hull = _HULLS.get(mesh)
     if hull is None:
         v = mesh.vertices
@@ -422,7 +675,20 @@ def hull_points(mesh: Mesh) -> np.ndarray:
 def screen_box(scene: Scene, frame: Frame) -> tuple[int, int, int, int]:
     """(x, y, width, height) in GL window pixels (y up) holding every pixel the frame's
     objects can cover: their convex hulls projected, padded by BOX_PAD; the whole image
-    when a hull reaches the camera plane. Width or height 0: nothing can be covered."""
+    when a hull reaches the camera plane. Width or height 0: nothing can be covered.
+
+    Parameters
+    ----------
+    scene : Scene
+        Its image size.
+    frame : Frame
+        ``prepare_frame(scene, ...)``.
+
+    Returns
+    -------
+    (int, int, int, int)
+        Within the image.
+    """
     rows, cols = scene.camera.rows, scene.camera.cols
     if not frame.items:
         return 0, 0, 0, 0
@@ -447,7 +713,23 @@ def screen_box(scene: Scene, frame: Frame) -> tuple[int, int, int, int]:
 
 
 def lighting_arguments(frame: Frame, item: DrawItem, options: RenderOptions) -> dict[str, Any]:
-    """glshade.lighting's keyword arguments from the same uniforms the GPU gets."""
+    """glshade.lighting's keyword arguments from the same uniforms the GPU gets.
+
+    Parameters
+    ----------
+    frame : Frame
+    item : DrawItem
+        One object of the frame: positions are relative to its centre.
+    options : RenderOptions
+        Its terms and reflection.
+
+    Returns
+    -------
+    dict of str to Any
+        ``Ia``, ``C``, ``ncoeff``, ``S``, ``I0``, ``terms``, ``attenuation``, ``eps``,
+        ``blinn`` and the light casters' arrays, as glshade.lighting.phong_light takes
+        them.
+    """
     u, o = frame.uniforms, item.uniforms
     return dict(
         Ia=u["u_ambient_intensity"],
@@ -473,7 +755,22 @@ ESTIMATE_POINTS = np.array(
 
 def estimate_options(options: RenderOptions) -> RenderOptions:
     """The options the estimate is specialised to: ambient left out, since ka * Ia is
-    linear in the interpolated ka and so identical under Gouraud and Phong."""
+    linear in the interpolated ka and so identical under Gouraud and Phong.
+
+    Parameters
+    ----------
+    options : RenderOptions
+
+    Returns
+    -------
+    RenderOptions
+        Without ambient and without max_error.
+
+    Examples
+    --------
+    >>> sorted(estimate_options(RenderOptions(max_error=0.01)).terms)
+    ['diffuse', 'specular']
+    """
     return make_options(options, terms=options.terms - {"ambient"}, max_error=None)
 
 

@@ -39,7 +39,9 @@ class LightingSource(Protocol):
     """What assembly needs of a shading model: the text that replaces lighting.glsl,
     with symbolic ``#line N "file"`` directives where its lines come from."""
 
-    def lighting_source(self) -> str: ...
+    def lighting_source(self) -> str:
+        """The text that replaces lighting.glsl, with symbolic ``#line N "file"`` lines."""
+        ...
 
 
 class ShaderCompileError(RuntimeError):
@@ -215,7 +217,34 @@ def assemble_mapped(
 
     File k's line n is numbered k * LINE_BLOCK + n, source string k: Mesa 22.3 reports
     source 0 for some errors of other strings, but always the right line, so map_log
-    reads the file from the line number."""
+    reads the file from the line number.
+
+    Parameters
+    ----------
+    name : str
+        A file of shaders/, e.g. ``"phong.frag"``.
+    defines : dict, optional
+        ``#define NAME value`` lines put after #version (booleans as 1 and 0).
+    es : bool
+        GLSL ES 3.00 (WebGL2) instead.
+    model : ShadingModel, optional
+        Whose functions replace lighting.glsl's.
+
+    Returns
+    -------
+    source : str
+        The text to compile; lines left out of the readable text are blank, so line
+        numbers hold.
+    files : tuple of str
+        File k of the numbering, in order of appearance.
+
+    Raises
+    ------
+    FileNotFoundError
+        A missing file or include.
+    ValueError
+        A file that does not start with #version.
+    """
     files: list[str] = []
     out = []
     for line in _assembled(name, defines, es, model):
@@ -252,13 +281,50 @@ _ANGLE_LOCATION = re.compile(r"\b(ERROR|WARNING): (\d+):(\d+):")  # ANGLE, glsla
 
 
 def source_line(line: int, files: tuple[str, ...]) -> tuple[str, int]:
-    """(file, line in that file) of a line number of a compiled source."""
+    """(file, line in that file) of a line number of a compiled source.
+
+    Parameters
+    ----------
+    line : int
+        A line number of ``assemble_mapped``'s source, k * LINE_BLOCK + n.
+    files : tuple of str
+        ``assemble_mapped``'s files.
+
+    Returns
+    -------
+    (str, int)
+        The file (``"?"`` past the list) and its line n.
+
+    Examples
+    --------
+    >>> source_line(10081, ("phong.frag", "lighting.glsl"))
+    ('lighting.glsl', 81)
+    """
     number, line_in_file = divmod(line, LINE_BLOCK)
     return (files[number] if number < len(files) else "?"), line_in_file
 
 
 def map_log(log: str, files: tuple[str, ...]) -> str:
-    """A compiler's log with each SOURCE:LINE replaced by FILE:LINE."""
+    """A compiler's log with each SOURCE:LINE replaced by FILE:LINE.
+
+    Reads Mesa's ``0:12(5)`` and ANGLE's or glslang's ``ERROR: 0:12:`` locations.
+
+    Parameters
+    ----------
+    log : str
+        The compile or link log.
+    files : tuple of str
+        ``assemble_mapped``'s files of the failing stage.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> map_log("0:10081(5): error: x", ("phong.frag", "lighting.glsl"))
+    'lighting.glsl:81(5): error: x'
+    """
 
     def where(line: str) -> str:
         file, n = source_line(int(line), files)
@@ -284,16 +350,42 @@ def program_defines(
 ) -> dict[str, Any]:
     """The #defines of the program one scene needs (SPEC sections 4, 6, 9 and 13 options).
 
-    n_lights counts point lights; n_directional and n_spot the light casters of SPEC 13,
-    whose defines are only present where the scene holds them (and a lit term is on), so
-    a scene of point lights gets exactly the point-light program.
+    The light casters' defines are only present where the scene holds them (and a lit
+    term is on), so a scene of point lights gets exactly the point-light program. Only a
+    textured material adds TEXTURED (the number of distinct textures, each sampled once)
+    and TEXTURE_KA/KD/KS (1 + the texture's index, 0: untextured): an untextured one
+    compiles no texture code, and its defines (the program cache key) are those it had
+    before textures.
 
-    textures: the textured coefficients ('ka', 'kd', 'ks'; SPEC 9), each with the index
-    of its texture among the material's distinct ones (Material.maps; a plain list of
-    names gives each its own). Only a textured material adds TEXTURED (the number of
-    distinct textures, each sampled once) and TEXTURE_KA/KD/KS (1 + that index, 0:
-    untextured): an untextured one compiles no texture code, and its defines (the
-    program cache key) are those it had before textures.
+    Parameters
+    ----------
+    options : RenderOptions
+    n_lights : int
+        Point lights.
+    per_vertex_material : bool
+        Whether ka, kd, ks come per vertex.
+    n_directional, n_spot : int
+        The light casters of SPEC 13.
+    textures : iterable of str or mapping of str to int
+        The textured coefficients (``'ka'``, ``'kd'``, ``'ks'``; SPEC 9), each with the
+        index of its texture among the material's distinct ones (Material.maps; a plain
+        list of names gives each its own).
+
+    Returns
+    -------
+    dict of str to bool, int or str
+
+    Raises
+    ------
+    ValueError
+        A textured coefficient other than ka, kd, ks.
+
+    Examples
+    --------
+    >>> from glshade.scene import RenderOptions
+    >>> d = program_defines(RenderOptions(), 2, False)
+    >>> d["NUM_LIGHTS"], d["INTERPOLATION"], "TEXTURED" in d
+    (2, 'smooth', False)
     """
     terms = options.terms
     lit = n_lights > 0  # no light: diffuse and specular are identically zero
@@ -336,7 +428,23 @@ def program_defines(
 
 
 def shader_files(options: RenderOptions) -> tuple[str, str]:
-    """(vertex, fragment) file names for the shading model."""
+    """(vertex, fragment) file names for the shading model.
+
+    Parameters
+    ----------
+    options : RenderOptions
+        Its ``shading``: flat is Gouraud's files with face normals.
+
+    Returns
+    -------
+    (str, str)
+
+    Examples
+    --------
+    >>> from glshade.scene import RenderOptions
+    >>> shader_files(RenderOptions(shading="flat"))
+    ('gouraud.vert', 'gouraud.frag')
+    """
     if options.shading == "phong":
         return "phong.vert", "phong.frag"
     return "gouraud.vert", "gouraud.frag"  # flat is Gouraud with face normals, flat
@@ -424,7 +532,29 @@ def _integer_expression(node: ast.expr) -> int:
 def live_branches(text: str) -> str:
     """GLSL ``text`` with the branches of #if/#ifdef/#elif/#else that its own #defines
     rule out left out, and those directives with them (a small preprocessor for reading;
-    the compiler sees the whole text)."""
+    the compiler sees the whole text).
+
+    Parameters
+    ----------
+    text : str
+        GLSL; an undefined name in a condition counts as 0.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ValueError
+        A condition it cannot evaluate (integers, ``defined``, ``!``, ``&&``, ``||``,
+        comparisons and + - * only).
+
+    Examples
+    --------
+    >>> print(live_branches("#define A 1\\n#if A\\nyes\\n#else\\nno\\n#endif"))
+    #define A 1
+    yes
+    """
     values: dict[str, str] = {}
     stack: list[tuple[bool, bool]] = []  # (this branch is live, some branch was taken)
     out = []
@@ -475,7 +605,14 @@ class ProgramCache:
 
     Assembling costs milliseconds, so the source hash is itself remembered by (files,
     defines, the model's text, the shader files' stamps): an edited file, the user's or
-    glshade's, changes the key and is assembled and compiled afresh."""
+    glshade's, changes the key and is assembled and compiled afresh. ``len(cache)`` is
+    the number of programs held.
+
+    Parameters
+    ----------
+    ctx : moderngl.Context
+        The context the programs are compiled in.
+    """
 
     def __init__(self, ctx: moderngl.Context) -> None:
         self.ctx = ctx
@@ -488,6 +625,32 @@ class ProgramCache:
         defines: dict[str, Any],
         model: LightingSource | None = None,
     ) -> moderngl.Program:
+        """The program of these shader files and defines, compiled on first use.
+
+        Parameters
+        ----------
+        files : (str, str)
+            The vertex and fragment shader files (``shader_files``).
+        defines : dict
+            ``program_defines``.
+        model : ShadingModel, optional
+            The user's lighting functions (keyed by its ``cache_key``, else its
+            ``lighting_source``).
+
+        Returns
+        -------
+        moderngl.Program
+
+        Raises
+        ------
+        ShaderCompileError
+            A compile or link error, the log mapped to the files and lines.
+        FileNotFoundError
+            A missing shader file or include.
+        ValueError
+            A shader that does not start with #version; a model whose functions cannot
+            be chosen.
+        """
         import moderngl
 
         token = None if model is None else getattr(model, "cache_key", model.lighting_source)()
@@ -518,6 +681,7 @@ class ProgramCache:
         return len(self._programs)
 
     def release(self) -> None:
+        """Release every program and forget them all."""
         for program in self._programs.values():
             program.release()
         self._programs.clear()

@@ -62,7 +62,16 @@ _PROTOTYPES.update(
 
 
 class RawGL:
-    """ctypes bindings of _PROTOTYPES for one context; missing functions are None."""
+    """ctypes bindings of _PROTOTYPES for one context; missing functions are None.
+
+    A function is called as an attribute (``gl.glClear(...)``); one the context lacks
+    raises AttributeError.
+
+    Parameters
+    ----------
+    ctx : moderngl.Context
+        Whose loader gives the functions' addresses.
+    """
 
     def __init__(self, ctx: moderngl.Context) -> None:
         load = ctx.mglo._context.load_opengl_function
@@ -94,7 +103,24 @@ class RawGL:
     ) -> None:
         """Read the window rectangle ``box`` (x, y, w, h) of colour attachment
         ``attachment`` into the same rectangle of ``into``, a C-contiguous (rows, cols,
-        components) array in GL's row order (first row at the bottom)."""
+        components) array in GL's row order (first row at the bottom).
+
+        Parameters
+        ----------
+        fbo : moderngl.Framebuffer
+            Read from.
+        attachment : int
+            The colour attachment's index.
+        box : (int, int, int, int)
+            x, y, width, height in GL window pixels (y up); an empty box reads nothing.
+        into : numpy.ndarray
+            (rows, cols, components), C-contiguous, of ``dtype``.
+        components : int
+            4 (RGBA float), 3 (RGB bytes) or 1 (red integer).
+        dtype : str
+            ``"f4"``, ``"f1"`` (unsigned bytes) or ``"i4"``, with ``components`` as
+            READ_FORMATS pairs them.
+        """
         x, y, w, h = box
         if w <= 0 or h <= 0:
             return
@@ -112,7 +138,19 @@ class RawGL:
 
 
 class FloatDepthBuffer:
-    """A GL_DEPTH_COMPONENT32F renderbuffer attached to a moderngl framebuffer."""
+    """A GL_DEPTH_COMPONENT32F renderbuffer attached to a moderngl framebuffer.
+
+    Parameters
+    ----------
+    gl : RawGL
+        The context's bindings (``has_reversed_z``).
+    fbo : moderngl.Framebuffer
+        Gets the renderbuffer as its depth attachment.
+    size : (int, int)
+        Width and height in pixels.
+    samples : int
+        Multisample count (0: none).
+    """
 
     def __init__(
         self, gl: RawGL, fbo: moderngl.Framebuffer, size: tuple[int, int], samples: int = 0
@@ -136,12 +174,18 @@ class FloatDepthBuffer:
 
         moderngl does not know this attachment: its use() turns depth writes off for a
         framebuffer it made without one, so this runs after every use().
+
+        Parameters
+        ----------
+        depth : float
+            The clear value (0 for reversed-Z's far plane).
         """
         self.gl.glDepthMask(1)
         self.gl.glClearDepth(depth)
         self.gl.glClear(GL_DEPTH_BUFFER_BIT)
 
     def release(self) -> None:
+        """Delete the renderbuffer; releasing again does nothing."""
         if self.name:
             self.gl.glDeleteRenderbuffers(1, ctypes.byref(_u(self.name)))
             self.name = 0

@@ -335,7 +335,23 @@ COSTS["default"] = COSTS["llvmpipe"]  # no GPU measured yet: scripts/gpu_check.p
 
 
 def costs_for(gl_renderer: str) -> dict[str, float]:
-    """The cost table of a GL_RENDERER string (llvmpipe's, else the default)."""
+    """The cost table of a GL_RENDERER string (llvmpipe's, else the default).
+
+    Parameters
+    ----------
+    gl_renderer : str
+        The context's GL_RENDERER.
+
+    Returns
+    -------
+    dict of str to float
+        The cost model's constants (the same dict as ``COSTS``'s entry).
+
+    Examples
+    --------
+    >>> costs_for("llvmpipe (LLVM 15.0.7, 256 bits)") is COSTS["llvmpipe"]
+    True
+    """
     return COSTS["llvmpipe" if "llvmpipe" in gl_renderer else "default"]
 
 
@@ -585,8 +601,31 @@ class Renderer:
         model: Any = None,
     ) -> moderngl.Program:
         """The (cached) program specialised to this scene, these options and one object's
-        material (default: the first object's) and defines (prepare.item_defines); model:
-        a glshade.ShadingModel whose GLSL replaces lighting.glsl's functions."""
+        material (default: the first object's) and defines (prepare.item_defines).
+
+        Parameters
+        ----------
+        scene : Scene
+            Its light counts choose the light loops.
+        options : RenderOptions
+        material : Material, optional
+            The object's material (default: the first object's).
+        extra : dict of str to int, optional
+            More defines, e.g. ``prepare.item_defines``.
+        model : ShadingModel, optional
+            Whose GLSL replaces lighting.glsl's functions.
+
+        Returns
+        -------
+        moderngl.Program
+
+        Raises
+        ------
+        ShaderCompileError
+            The GLSL does not compile or link (the user's model's, typically).
+        ValueError
+            As ``program_defines`` and the model's ``chosen``.
+        """
         if material is None:
             material = scene.items[0].material if scene.items else Material()
         assert material is not None
@@ -623,6 +662,8 @@ class Renderer:
             the previous frame's box held is refilled with the background.
         model : ShadingModel, optional
             The user's GLSL lighting in place of glshade's.
+        **kwargs
+            RenderOptions fields that update ``options``.
 
         Returns
         -------
@@ -690,8 +731,29 @@ class Renderer:
     ) -> np.ndarray:
         """Render ``scene`` to (M, N, 3) uint8 colour only: an 8-bit target, a quarter of
         the readback and no conversion on the CPU. Equals ``render(...).to_uint8()``
-        (GL rounds float to 8 bits as SPEC section 4 does). out: an array this method
-        returned before, of the same size, to render into."""
+        (GL rounds float to 8 bits as SPEC section 4 does).
+
+        Parameters
+        ----------
+        scene : Scene
+        options : RenderOptions, optional
+            Updated by the keyword arguments.
+        out : numpy.ndarray, optional
+            An array this method returned before, of the same size, to render into.
+        **kwargs
+            RenderOptions fields; not ``outputs``.
+
+        Returns
+        -------
+        numpy.ndarray
+            (M, N, 3) uint8, row 0 at the top.
+
+        Raises
+        ------
+        ValueError
+            Naming the argument: not a Scene, a bad option, ``outputs`` asked for, ``out``
+            not an array of this renderer of the scene's size.
+        """
         opts = self._begin(scene, options, kwargs)
         if opts.outputs:
             raise ValueError("outputs: render_uint8 returns colour only; use render()")

@@ -60,8 +60,30 @@ def _clip_plane(
 def clip_near_far(pos: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Clip (T, 3, 4) clip-space triangles to the near and far planes.
 
-    Returns src (T',) source triangle of each output triangle, pos (T', 3, 4) and
-    bary (T', 3, 3): each output corner's weights over its source triangle's corners.
+    A triangle wholly inside is kept as it is; one cut by a plane becomes one or two
+    triangles (winding kept); one wholly outside is dropped. Triangles needing no clip
+    come first, in order.
+
+    Parameters
+    ----------
+    pos : (T, 3, 4) float
+        GL clip coordinates (x, y, z, w) of each triangle's corners.
+
+    Returns
+    -------
+    src : (T',) int
+        The source triangle of each output triangle.
+    pos : (T', 3, 4) float
+        The output triangles' corners, clip space.
+    bary : (T', 3, 3) float
+        Each output corner's weights over its source triangle's corners.
+
+    Examples
+    --------
+    >>> pos = np.array([[[0, 0, -2, 1], [1, 0, 0.5, 1], [0, 1, 0.5, 1]]], float)
+    >>> src, clipped, bary = clip_near_far(pos)
+    >>> src, clipped.shape
+    (array([0, 0]), (2, 3, 4))
     """
     src = np.arange(len(pos))
     bary = np.broadcast_to(np.eye(3), (len(pos), 3, 3))

@@ -14,7 +14,13 @@ ROWS = COLS = 64
 
 
 def exact_camera() -> glshade.Camera:
-    """Pixel (col, row) of world point (COLS/2 - col, ROWS/2 - row, 1), exactly."""
+    """Pixel (col, row) of world point (COLS/2 - col, ROWS/2 - row, 1), exactly.
+
+    Returns
+    -------
+    Camera
+        At the origin looking down +z, focal length 1 pixel, ROWS x COLS pixels.
+    """
     rotation = np.array([[-1.0, 0, 0], [0, 1.0, 0], [0, 0, 1.0]])  # right = forward x up
     return glshade.Camera.from_intrinsics(
         1.0, 1.0, COLS / 2, ROWS / 2, ROWS, COLS, C=[0.0, 0.0, 0.0], rotation=rotation
@@ -24,7 +30,28 @@ def exact_camera() -> glshade.Camera:
 def jittered_grid(seed: int = 0, spacing: float = 3.0) -> tuple[np.ndarray, np.ndarray]:
     """(col, row) window positions (V, 2) and faces (T, 3) of a triangulated grid; each
     vertex lands on a pixel centre, a pixel corner, an edge midpoint, or a random
-    1/256-pixel position, with both diagonals and many axis-aligned edges."""
+    1/256-pixel position, with both diagonals and many axis-aligned edges.
+
+    Parameters
+    ----------
+    seed : int
+        Seeds each vertex's kind, the random positions and each cell's diagonal.
+    spacing : float
+        Pixels between grid lines (before the jitter), over a little more than the
+        COLS x ROWS image.
+
+    Returns
+    -------
+    p : (V, 2) float64
+        Window positions (col, row), rows down.
+    faces : (T, 3) int
+
+    Examples
+    --------
+    >>> p, faces = jittered_grid()
+    >>> p.shape, faces.shape
+    ((529, 2), (968, 3))
+    """
     rng = np.random.default_rng(seed)
     n = int((COLS + 4) // spacing) + 1
     base = np.arange(n) * spacing - 2.0
@@ -46,7 +73,20 @@ def jittered_grid(seed: int = 0, spacing: float = 3.0) -> tuple[np.ndarray, np.n
 
 
 def id_scene(p: np.ndarray, faces: np.ndarray) -> glshade.Scene:
-    """Each triangle its own corners, with ka encoding its index (flat shading reads it)."""
+    """Each triangle its own corners, with ka encoding its index (flat shading reads it).
+
+    Parameters
+    ----------
+    p : (V, 2) float
+        Window positions (col, row), from ``jittered_grid``.
+    faces : (T, 3) int
+
+    Returns
+    -------
+    Scene
+        Seen by ``exact_camera``, no lights, white ambient light: a pixel's colour is
+        its triangle's ka (``triangle_ids`` reads it back; up to 64^3 triangles).
+    """
     world = np.stack([COLS / 2 - p[:, 0], ROWS / 2 - p[:, 1], np.ones(len(p))], 1)
     corners = world[faces].reshape(-1, 3)
     ids = np.repeat(np.arange(len(faces)), 3)
@@ -58,7 +98,18 @@ def id_scene(p: np.ndarray, faces: np.ndarray) -> glshade.Scene:
 
 
 def triangle_ids(image: _image.Image) -> np.ndarray:
-    """(M, N) the triangle index each pixel shows, -1 on the background."""
+    """(M, N) the triangle index each pixel shows, -1 on the background.
+
+    Parameters
+    ----------
+    image : Image
+        A flat-shaded render of an ``id_scene``.
+
+    Returns
+    -------
+    numpy.ndarray
+        (M, N) int64.
+    """
     c = np.rint(image.color.astype(np.float64) * 63.0).astype(np.int64)
     ids = c[..., 0] + 64 * c[..., 1] + 4096 * c[..., 2]
     return np.where(image.mask, ids, -1)

@@ -29,7 +29,23 @@ CHUNK_CANDIDATES = 1 << 21  # candidate (triangle, pixel) pairs evaluated at onc
 def snap(v: np.ndarray, bits: int = SUBPIXEL_BITS) -> np.ndarray:
     """Window coordinates (pixels) to 1/256-pixel fixed point, rounded to nearest.
 
-    bits < 8 rounds to a coarser grid first (for scripts/measure_coverage.py).
+    Parameters
+    ----------
+    v : numpy.ndarray
+        Window coordinates in pixels, any shape.
+    bits : int
+        Sub-pixel bits, at most SUBPIXEL_BITS: bits < 8 rounds to a coarser grid first
+        (for scripts/measure_coverage.py).
+
+    Returns
+    -------
+    numpy.ndarray
+        int64 in 1/256 pixel, the shape of ``v``.
+
+    Examples
+    --------
+    >>> snap(np.array([1.5, 0.3])), snap(np.array([0.3]), bits=4)
+    (array([384,  77]), array([80]))
     """
     step = 1 << (SUBPIXEL_BITS - bits)
     return np.rint(v * (ONE // step)).astype(np.int64) * step
@@ -40,10 +56,22 @@ def edge_equations(
 ) -> tuple[np.ndarray, ...]:
     """Edge k (opposite corner k) as E_k(p) = A_k px + B_k py + C_k, positive inside.
 
-    X, Y: (T, 3) int64 fixed-point image coordinates (y down). Returns A, B, C, bias
-    (T, 3) int64 and area2 (T,) = twice the signed area. A centre is covered when
-    E_k >= bias_k for every k; bias is 0 on left and bottom edges, 1 elsewhere (``left``
-    and ``bottom`` False flip the rule to right and top edges, for the measurement script).
+    A centre is covered when E_k >= bias_k for every k; bias is 0 on left and bottom
+    edges, 1 elsewhere.
+
+    Parameters
+    ----------
+    X, Y : (T, 3) int64
+        Fixed-point image coordinates (y down) of each triangle's corners.
+    left, bottom : bool
+        False flips the tie rule to right (and top) edges, for the measurement script.
+
+    Returns
+    -------
+    A, B, C, bias : (T, 3) int64
+        Oriented so that E_k is positive inside whatever the winding.
+    area2 : (T,) int64
+        Twice the triangle's area (its absolute value; 0: degenerate).
     """
     xa, ya = X[:, [1, 2, 0]], Y[:, [1, 2, 0]]
     xb, yb = X[:, [2, 0, 1]], Y[:, [2, 0, 1]]
@@ -70,9 +98,30 @@ def rasterize(
 ) -> Iterator[tuple[np.ndarray, np.ndarray]]:
     """Covered pixels of (T, 3) fixed-point triangles, yielded chunk by chunk.
 
-    Yields (tri, pixel): triangle index (F,) and flat pixel index row * cols + col (F,).
-    margin: move every edge outward by this many fixed-point units (negative: inward);
-    0 is the rasteriser llvmpipe matches. rule: (left, bottom) tie rule, see edge_equations.
+    Parameters
+    ----------
+    X, Y : (T, 3) int64
+        Fixed-point image coordinates (``snap``; y down).
+    rows, cols : int
+        The image's size; pixels outside it are never yielded.
+    margin : float
+        Move every edge outward by this many fixed-point units (negative: inward); 0 is
+        the rasteriser llvmpipe matches.
+    rule : (bool, bool)
+        The (left, bottom) tie rule, see edge_equations.
+
+    Yields
+    ------
+    tri : (F,) int
+        Triangle index of each covered (triangle, pixel) pair.
+    pixel : (F,) int
+        Flat pixel index, row * cols + col.
+
+    Examples
+    --------
+    >>> X, Y = snap(np.array([[0.0, 4.0, 0.0]])), snap(np.array([[0.0, 0.0, 4.0]]))
+    >>> [pixel.tolist() for tri, pixel in rasterize(X, Y, 4, 4)]
+    [[0, 1, 2, 4, 5, 8]]
     """
     A, B, C, bias, area2 = edge_equations(X, Y, *rule)
     if margin:
@@ -114,7 +163,26 @@ def rasterize(
 
 
 def barycentric(x: np.ndarray, y: np.ndarray, px: np.ndarray, py: np.ndarray) -> np.ndarray:
-    """(F, 3) screen-space weights of points (px, py) in triangles x, y (F, 3), float64."""
+    """(F, 3) screen-space weights of points (px, py) in triangles x, y (F, 3), float64.
+
+    Parameters
+    ----------
+    x, y : (F, 3) float
+        Each triangle's corners, screen space.
+    px, py : (F,) float
+        One point per triangle.
+
+    Returns
+    -------
+    numpy.ndarray
+        (F, 3) weights summing to 1; 1/3 each for a triangle of zero area in float64.
+
+    Examples
+    --------
+    >>> barycentric(np.array([[0.0, 1, 0]]), np.array([[0.0, 0, 1]]), np.array([0.25]),
+    ...             np.array([0.25]))
+    array([[0.5 , 0.25, 0.25]])
+    """
 
     def edge(a: int, b: int) -> np.ndarray:
         return (x[:, b] - x[:, a]) * (py - y[:, a]) - (y[:, b] - y[:, a]) * (px - x[:, a])

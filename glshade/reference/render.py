@@ -150,6 +150,25 @@ def ambiguous_pixels(
     The GPU transforms vertices in float32, the reference in float64; where an edge passes
     this close to a pixel centre the two may snap it to different sides, and another
     triangle can win the pixel. Parity checks report such pixels apart.
+
+    Parameters
+    ----------
+    scene : Scene
+    options : RenderOptions, optional
+        Updated by the keyword arguments.
+    **kwargs
+        RenderOptions fields.
+
+    Returns
+    -------
+    numpy.ndarray
+        (M, N) bool, row 0 at the top: where the number of triangles covering the pixel
+        differs between every edge moved 1.5/256 pixel outward and inward.
+
+    Raises
+    ------
+    ValueError
+        A bad option (named by field).
     """
     opts = make_options(options, **kwargs)
     rows, cols = scene.camera.rows, scene.camera.cols
@@ -183,6 +202,8 @@ def render_reference(
     scene : Scene
     options : RenderOptions, optional
         Updated by the keyword arguments, which are RenderOptions fields.
+    **kwargs
+        RenderOptions fields (shading, terms, preset, attenuation, max_error, ...).
     split : list of (k,) int arrays, optional
         With max_error, the faces of each scene object to shade with Phong, as the GPU's
         ``Image.info['split']['phong_faces']`` lists them; by default the reference
