@@ -551,8 +551,10 @@ def load_function(spec: str) -> tuple[str, Callable[..., Any]]:
 
     Examples
     --------
-    >>> load_function("glshade.lighting:ambient_light")[0]
-    'ambient_light'
+    >>> load_function("glshade.lighting")
+    Traceback (most recent call last):
+    ...
+    ValueError: numpy: expected module:function, got 'glshade.lighting'
     """
     import importlib
     import importlib.util
