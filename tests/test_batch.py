@@ -147,6 +147,21 @@ def test_the_same_source_is_one_mesh_object(tmp_path, mesh_file):
     assert a.items[0].mesh is b.items[0].mesh  # one upload for all its views and jobs
 
 
+def test_a_cached_scene_takes_each_jobs_size(tmp_path, mesh_file):
+    # the worker's cache holds the scene of the first job that named the file: a later
+    # job gets the camera that loading afresh gives it, at its own size or the default
+    cache: dict = {}
+    sized = parse_job({"mesh": str(mesh_file), "size": [64, 48]}, 0).source
+    plain = parse_job({"mesh": str(mesh_file)}, 1).source
+    for order in ((sized, plain, sized), (plain, sized, plain)):
+        cache.clear()
+        for source in order:
+            cam, fresh = load_scene(source, cache).camera, load_scene(source, {}).camera
+            assert (cam.rows, cam.cols) == ((64, 48) if "size" in source else (512, 512))
+            assert (cam.fx, cam.fy, cam.cx, cam.cy) == (fresh.fx, fresh.fy, fresh.cx, fresh.cy)
+            assert np.array_equal(cam.position, fresh.position)
+
+
 def test_resume_skips_finished_frames(tmp_path):
     manifest = write_jobs(
         tmp_path / "j.jsonl",
@@ -385,6 +400,11 @@ def test_status_and_dry_run(tmp_path, capsys):
     assert "5 done, 1 failed, 0 missing" in out and "o view 4: boom" in out
     assert main(["batch", str(manifest), "--resume", "--workers", "1"]) == 0
     assert main(["batch", str(manifest), "--status"]) == 0
+    from glshade.batch import dry_run, status
+
+    for call in (dry_run, status):  # a bad shard from Python too, not a silent 0 frames
+        with pytest.raises(ValueError, match="shard: expected i/n with 0 <= i < n, got 3/2"):
+            call(manifest, shard=(3, 2))
 
 
 def test_exit_statuses_agree_with_the_records(tmp_path):

@@ -181,8 +181,19 @@ def load_objects(
     loaded: Loaded = cache[key]
     scene = loaded.scene
     changes: dict[str, Any] = {}
-    if size and (scene.camera.rows, scene.camera.cols) != tuple(size):
-        changes["camera"] = scene.camera.with_resolution(*size)
+    # the cached scene has the size of the job that loaded it: a mesh file's or the
+    # objects' camera frames them at this job's size (512 x 512 by default), as loading
+    # afresh would; a .mat's or the demo's own camera is rescaled to a size given
+    framed = "objects" in source or (
+        "mesh" in source and not str(source["mesh"]).lower().endswith(".mat")
+    )
+    want = tuple(size) if size else (512, 512) if framed else None
+    if want and (scene.camera.rows, scene.camera.cols) != want:
+        changes["camera"] = (
+            make_scene(list(scene.items), size=want).camera
+            if framed
+            else scene.camera.with_resolution(*want)
+        )
     if "lights" in source:
         changes["lights"] = [make_light(light) for light in source["lights"]]
     if "ambient" in source:
