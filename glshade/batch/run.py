@@ -96,12 +96,16 @@ def load_jobs(
     return jobs, failures
 
 
-def _check(shard: tuple[int, int], workers: int | None, retries: int, engine: str) -> int:
-    if engine not in ("processes", "ray"):
-        raise ValueError(f"engine: expected processes or ray, got {engine!r}")
+def _check_shard(shard: tuple[int, int]) -> None:
     i, n = shard
     if not (0 <= i < n):
         raise ValueError(f"shard: expected i/n with 0 <= i < n, got {i}/{n}")
+
+
+def _check(shard: tuple[int, int], workers: int | None, retries: int, engine: str) -> int:
+    if engine not in ("processes", "ray"):
+        raise ValueError(f"engine: expected processes or ray, got {engine!r}")
+    _check_shard(shard)
     workers = workers or os.cpu_count() or 1
     if workers < 1:
         raise ValueError(f"workers: must be >= 1, got {workers}")
@@ -308,8 +312,9 @@ def dry_run(
     FileNotFoundError
         There is no manifest.
     ValueError
-        As ``load_jobs``.
+        A bad shard; as ``load_jobs``.
     """
+    _check_shard(shard)
     out = out or sys.stdout
     manifest = Path(manifest)
     jobs, failures = load_jobs(manifest, allow)
@@ -368,8 +373,9 @@ def status(
     FileNotFoundError
         There is no manifest.
     ValueError
-        As ``load_jobs``.
+        A bad shard; as ``load_jobs``.
     """
+    _check_shard(shard)
     out = out or sys.stdout
     manifest = Path(manifest)
     jobs, failures = load_jobs(manifest, allow)
