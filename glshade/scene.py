@@ -7,6 +7,7 @@ Renderer may cache GPU buffers by object identity. Symbols follow SPEC section 1
 
 from __future__ import annotations
 
+import difflib
 import functools
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
@@ -966,15 +967,20 @@ def make_options(options: RenderOptions | None = None, **kwargs: Any) -> RenderO
     Raises
     ------
     ValueError
-        A bad value (named by field).
-    TypeError
-        A keyword that is not a RenderOptions field.
+        A bad value (named by field), or a keyword that is not a RenderOptions field
+        (named, with the nearest field).
 
     Examples
     --------
     >>> make_options(RenderOptions(shading="flat"), preset="seed").visibility
     'painter'
     """
+    fields = list(RenderOptions.__dataclass_fields__)
+    for key in kwargs:
+        if key not in fields:
+            near = difflib.get_close_matches(key, fields, n=1, cutoff=0.5)
+            hint = f"did you mean {near[0]!r}?" if near else f"options: {', '.join(fields)}"
+            raise ValueError(f"{key}: not a render option; {hint}")
     if options is None:
         return RenderOptions(**kwargs)
     if not kwargs:

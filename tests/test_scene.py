@@ -98,6 +98,17 @@ def test_options():
     assert RenderOptions(attenuation="inverse_square").quadratic == (0.0, 0.0, 1.0)
 
 
+def test_a_misspelt_option_is_named():
+    from glshade.scene import make_options
+
+    with pytest.raises(ValueError, match=r"^shadin: not a render option; did you mean 'shading'\?"):
+        make_options(None, shadin="flat")
+    with pytest.raises(ValueError, match=r"^glow: not a render option; options: shading, "):
+        make_options(RenderOptions(), glow=1)
+    with pytest.raises(ValueError, match="max_eror: .*'max_error'"):
+        glshade.render(glshade.demo_scene(8, 8), max_eror=0.1)
+
+
 def test_arrays_are_copied_read_only():
     v = TRI.copy()
     mesh = glshade.Mesh(v, [[0, 1, 2]])
