@@ -164,9 +164,9 @@ class Probe:
     n_dot_l, r_dot_v : (L,) float or None
         N.L[i] and R[i].V.
     terms : dict of str to (3,) float
-        ``"ambient"``, ``"diffuse"``, ``"specular"``: each term at the pixel, from the
-        point lights (directional and spot lights are in neither ``L`` nor the terms),
-        all three whatever the options' ``terms``.
+        Each term the options ask for (``"ambient"``, ``"diffuse"``, ``"specular"``) at
+        the pixel, from every light: they add up to Phong's colour there. ``L`` and the
+        vectors after it are the point lights' only.
     shading : str
         The shading asked for; for flat and Gouraud the pixel's colour comes from its
         vertices, while the pieces are the equation at the pixel as Phong shading lights
@@ -315,13 +315,26 @@ def probe(
         )
         result.P, result.N, result.V, result.L, result.R = P, N, V, L, R
         result.n_dot_l, result.r_dot_v = n_dot_l, R @ V
-        result.terms = {
+        terms = {
             "ambient": base.ambient_light(at("ka"), Ia),
             "diffuse": base.diffuse_light(P, N, at("kd"), S, I0, **light),
             "specular": base.specular_light(
                 P, N, C, at("ks"), call["ncoeff"], S, I0, blinn=call.get("blinn", False), **light
             ),
         }
+        casters = {
+            k: np.asarray(v, dtype=np.float64)
+            for k, v in call.items()
+            if k.startswith(("directional_", "spot_"))
+        }
+        for term in ("diffuse", "specular"):  # the sun's and the spot lights' share
+            if any(len(v) for v in casters.values()):
+                terms[term] = terms[term] + lighting.phong_light(
+                    P, N, at("ka"), at("kd"), at("ks"), Ia=Ia, C=C, ncoeff=call["ncoeff"],
+                    S=lighting.NO_LIGHTS, I0=lighting.NO_LIGHTS, terms=(term,),
+                    blinn=call.get("blinn", False), **light, **casters,
+                )  # fmt: skip
+        result.terms = {t: terms[t] for t in ("ambient", "diffuse", "specular") if t in opts.terms}
     if not quiet:
         print(result)
     return result

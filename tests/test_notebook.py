@@ -43,6 +43,25 @@ def test_probe_takes_the_equation_apart_at_a_pixel(shading):
     assert "N.L" in str(p) and "specular" in str(p)
 
 
+@pytest.mark.parametrize("terms", ["all", "diffuse+specular"])
+def test_probe_terms_add_up_under_every_light_type(terms):
+    # a sun and a spot light besides the point light: the terms asked for, from all
+    # three, are the pixel's Phong colour
+    base = glshade.demo_scene(48, 48)
+    lights = [
+        *base.lights,
+        glshade.DirectionalLight((0.3, 0.4, -1.0), (0.5, 0.4, 0.3)),
+        glshade.SpotLight(base.camera.position, -base.camera.position, 5.0, 25.0, 0.8),
+    ]
+    scene = base.replace(lights=lights)
+    p = glshade.probe(scene, 24, 22, terms=terms, quiet=True)
+    assert sorted(p.terms) == sorted(glshade.RenderOptions(terms=terms).terms)
+    phong = glshade.render_reference(scene, terms=terms).color[24, 22]
+    assert np.abs(sum(p.terms.values()) - phong).max() < 1e-6
+    point_only = glshade.probe(base, 24, 22, terms=terms, quiet=True)
+    assert np.abs(p.terms["diffuse"] - point_only.terms["diffuse"]).max() > 0.01
+
+
 def test_probe_of_the_background_and_of_bad_pixels(capsys):
     scene = glshade.demo_scene(16, 16)
     p = glshade.probe(scene, 0, 0)
