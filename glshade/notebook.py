@@ -322,7 +322,7 @@ def probe(
                 P, N, C, at("ks"), call["ncoeff"], S, I0, blinn=call.get("blinn", False), **light
             ),
         }
-        casters = {
+        casters: dict[str, Any] = {
             k: np.asarray(v, dtype=np.float64)
             for k, v in call.items()
             if k.startswith(("directional_", "spot_"))
