@@ -53,12 +53,16 @@ def test_an_actor_that_cannot_render_fails_its_frames_with_the_reason(tmp_path, 
         "cameras": {"orbit": {"views": 3}},
         "output": str(tmp_path / "o" / "{view}"),
     }
-    path.write_text(json.dumps(job) + "\n")
+    more = [dict(job, id=f"more{k}", output=str(tmp_path / f"m{k}" / "{view}")) for k in range(4)]
+    path.write_text("".join(json.dumps(j) + "\n" for j in [job, *more]))
     s = run_batch(path, workers=1, engine="ray", backend="egl", retries=1, progress=False)
-    assert (s.done, s.failed_frames, s.exit_status) == (0, 3, 1) and s.workers_died == 2
+    # retries + 1 actors died before rendering anything: no actor can render here, so
+    # every frame left fails at once, not each chunk after its own retries
+    assert (s.done, s.failed_frames, s.exit_status) == (0, 15, 1) and s.workers_died == 2
     records = [
         json.loads(x) for x in (tmp_path / "j.jsonl.results.jsonl").read_text().split("\n") if x
     ]
     failed = [r for r in records if r["status"] == "failed"]
-    assert failed and "2 times" in failed[0]["error"]
+    assert sum(len(r["views"]) for r in failed) == 15
+    assert all(r["error"].startswith("GL context: died: ") for r in failed)
     assert "GLContextError" in failed[0]["error"] and "device index 97" in failed[0]["error"]

@@ -425,7 +425,10 @@ def run_ray(
     """The same chunks on Ray actors, one Renderer each (a local Ray instance is started
     when none is running; an existing cluster, ray.init(address=...), is used as it is).
     The actors belong to this driver: Ray kills them when it goes. An actor that dies
-    is replaced and its chunk retried, as with worker processes.
+    is replaced and its chunk retried, as with worker processes; when more than
+    ``retries`` actors have died before rendering anything and none has rendered, no
+    actor can render here (no GL context, say): every frame left fails at once, with the
+    reason. SIGTERM stops the run as Ctrl-C does.
 
     Parameters
     ----------
@@ -438,7 +441,7 @@ def run_ray(
     backend : str or None
         The actors' GL context backend.
     tally : Tally
-        Gets the results; Ctrl-C sets ``tally.summary.interrupted``.
+        Gets the results; Ctrl-C or SIGTERM sets ``tally.summary.interrupted``.
     retries : int
         Fresh actors a chunk gets after the one holding it died.
 
@@ -454,13 +457,23 @@ def run_ray(
     if started:
         ray.init(num_cpus=n_actors, include_dashboard=False, log_to_driver=False)
     queue = ChunkQueue(chunks)
+
+    def on_sigterm(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt  # as Ctrl-C: the results so far are recorded
+
+    main = threading.current_thread() is threading.main_thread()  # signals: main only
+    old_handler = signal.signal(signal.SIGTERM, on_sigterm) if main else None
     try:
         actor = ray.remote(num_cpus=1, max_restarts=0)(_RayRenderer)
         actors: list[Any] = [actor.remote(jobs, write, backend) for _ in range(n_actors)]
+        served = [False] * n_actors  # the actor in this slot has rendered a chunk
+        rendered = False  # any actor has
+        startup_failures = 0
+        fatal: str | None = None  # no actor can render here: fail what is left
         idle = list(range(n_actors))
         running: dict[Any, tuple[int, Chunk]] = {}
         while True:
-            while idle and (chunk := queue.pop()) is not None:
+            while fatal is None and idle and (chunk := queue.pop()) is not None:
                 a = idle.pop()
                 running[actors[a].run.remote(chunk.j, chunk.views)] = (a, chunk)
             if not running:
@@ -474,15 +487,27 @@ def run_ray(
                     reason = "died: " + _ray_reason(exc)
                     tally.summary.workers_died += 1
                     tally.record({"status": "worker died", "reason": reason})
+                    startup_failures += not served[a]
+                    if fatal is None and startup_failures > retries and not rendered:
+                        fatal = reason
+                    if fatal is not None:
+                        tally.failed(chunk.j, chunk.views, f"GL context: {fatal}")
+                        continue
                     died(tally, queue, [chunk], reason, retries)
-                    actors[a] = actor.remote(jobs, write, backend)
+                    actors[a], served[a] = actor.remote(jobs, write, backend), False
                     idle.append(a)
                     continue
+                served[a] = rendered = True
                 for msg in messages:
                     tally.message(msg)
                 idle.append(a)
+        if fatal is not None:
+            for chunk in queue.drain():
+                tally.failed(chunk.j, chunk.views, f"GL context: {fatal}")
     except KeyboardInterrupt:
         tally.summary.interrupted = True
     finally:
+        if main:
+            signal.signal(signal.SIGTERM, old_handler)
         if started:
             ray.shutdown()
