@@ -66,3 +66,38 @@ def test_an_actor_that_cannot_render_fails_its_frames_with_the_reason(tmp_path, 
     assert sum(len(r["views"]) for r in failed) == 15
     assert all(r["error"].startswith("GL context: died: ") for r in failed)
     assert "GLContextError" in failed[0]["error"] and "device index 97" in failed[0]["error"]
+
+
+def test_sigterm_stops_a_ray_run_cleanly(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "o"
+    job = {
+        "id": "long",
+        "scene": "demo",
+        "size": [128, 128],
+        "cameras": {"orbit": {"views": 3000}},
+        "output": str(out / "{view:05d}"),
+        "formats": ["png", "npy"],
+    }
+    path = tmp_path / "j.jsonl"
+    path.write_text(json.dumps(job) + "\n")
+    command = [sys.executable, "-m", "glshade.cli", "batch", str(path), "--workers", "2"]
+    p = subprocess.Popen(
+        [*command, "--engine", "ray"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    deadline = time.time() + 120
+    while time.time() < deadline and len(list(out.glob("*.npy"))) < 20:
+        time.sleep(0.1)
+    p.send_signal(signal.SIGTERM)
+    stdout, stderr = p.communicate(timeout=120)
+    assert p.returncode == 130, stderr
+    names = [q.name for q in out.iterdir()]
+    assert 20 <= len(names) < 6000 and not [n for n in names if n.startswith(".")]
+    for q in out.glob("*.npy"):
+        assert np.load(q).shape == (128, 128, 3)  # every file that exists is whole
+    summary = json.loads(path.with_name("j.jsonl.results.jsonl").read_text().split("\n")[-2])
+    assert summary["interrupted"] is True
