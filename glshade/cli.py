@@ -252,9 +252,9 @@ def _add_scene_options(p: argparse.ArgumentParser) -> None:
     )
 
 
-def _load(source: str | None) -> Scene | Mesh:
-    if source is None or source == "demo":
-        return demo_scene()
+def _load(source: str | None, size: Any = None) -> Scene | Mesh:
+    if source is None or source == "demo":  # framed at the size asked, not stretched to it
+        return demo_scene(*size) if size else demo_scene()
     if not Path(source).exists():
         raise ValueError(f"INPUT: no such file: {source}")
     return load_scene_file(source)
@@ -346,7 +346,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     int
         The exit status, 0.
     """
-    scene = _scene(_load(args.mat), args)
+    scene = _scene(_load(args.mat, args.size), args)
     out = Path(args.out)
     renderer = _renderer(args)
     images = {}
@@ -382,7 +382,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     int
         The exit status, 0.
     """
-    scene = _scene(_load(args.input), args)
+    scene = _scene(_load(args.input, args.size), args)
     opts = _options(args)
     renderer = _renderer(args)
     t0 = time.perf_counter()
@@ -460,7 +460,7 @@ def cmd_parity(args: argparse.Namespace) -> int:
     from .compare import compare, heatmap
     from .reference import render_reference
 
-    scene = _scene(_load(args.input), args)
+    scene = _scene(_load(args.input, args.size), args)
     opts = _options(args)
     renderer = _renderer(args)
     t0 = time.perf_counter()

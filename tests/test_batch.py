@@ -162,6 +162,13 @@ def test_a_cached_scene_takes_each_jobs_size(tmp_path, mesh_file):
             assert np.array_equal(cam.position, fresh.position)
 
 
+def test_the_demo_is_framed_at_a_jobs_size_not_stretched():
+    scene = load_scene(parse_job({"scene": "demo", "size": [20, 40]}, 0).source, {})
+    cam, want = scene.camera, glshade.demo_scene(20, 40).camera
+    assert (cam.rows, cam.cols, cam.fx, cam.cy) == (20, 40, want.fx, want.cy)
+    assert cam.fx == cam.fy  # square pixels
+
+
 def test_resume_skips_finished_frames(tmp_path):
     manifest = write_jobs(
         tmp_path / "j.jsonl",

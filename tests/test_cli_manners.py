@@ -8,6 +8,7 @@ import re
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 import glshade
@@ -55,6 +56,19 @@ def test_sizes_print_as_width_x_height(tmp_path, capsys):
     from PIL import Image as PILImage
 
     assert PILImage.open(tmp_path / "r.png").size == (36, 20)  # Pillow's (width, height)
+
+
+def test_the_demo_at_a_wide_size_is_framed_not_stretched(tmp_path):
+    # the sphere stays round: as wide as it is tall in the 20 x 60 image
+    out = tmp_path / "wide.npy"
+    assert (
+        main(["render", "-o", str(tmp_path / "w.png"), "--mask", str(out), "--size", "20", "60"])
+        == 0
+    )
+    mask = np.load(out)
+    rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+    height, width = rows[-1] - rows[0] + 1, cols[-1] - cols[0] + 1
+    assert abs(width - height) <= 1, (width, height)
 
 
 def test_a_closed_pipe_ends_quietly():

@@ -183,17 +183,20 @@ def load_objects(
     changes: dict[str, Any] = {}
     # the cached scene has the size of the job that loaded it: a mesh file's or the
     # objects' camera frames them at this job's size (512 x 512 by default), as loading
-    # afresh would; a .mat's or the demo's own camera is rescaled to a size given
+    # afresh would, and so does the demo's at a size given; a .mat's own camera (its
+    # sensor) is rescaled to a size given
     framed = "objects" in source or (
         "mesh" in source and not str(source["mesh"]).lower().endswith(".mat")
     )
+    demo = not framed and "mat" not in source and "mesh" not in source
     want = tuple(size) if size else (512, 512) if framed else None
     if want and (scene.camera.rows, scene.camera.cols) != want:
-        changes["camera"] = (
-            make_scene(list(scene.items), size=want).camera
-            if framed
-            else scene.camera.with_resolution(*want)
-        )
+        if framed:
+            changes["camera"] = make_scene(list(scene.items), size=want).camera
+        elif demo:
+            changes["camera"] = demo_scene(*want).camera
+        else:
+            changes["camera"] = scene.camera.with_resolution(*want)
     if "lights" in source:
         changes["lights"] = [make_light(light) for light in source["lights"]]
     if "ambient" in source:
