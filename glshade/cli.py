@@ -234,6 +234,13 @@ def _add_scene_options(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument("--fov", type=float, default=40.0, help="vertical field of view, degrees")
     g.add_argument(
+        "--up",
+        choices=("z", "y"),
+        default="z",
+        help="the world's up axis for the framing camera: z views from -y, y (glTF's, and "
+        "most OBJ and PLY meshes', such as the Stanford bunny) views from +z",
+    )
+    g.add_argument(
         "--ambient", type=float, nargs=3, metavar=("R", "G", "B"), help="ambient light Ia"
     )
     g.add_argument(
@@ -299,7 +306,8 @@ def _scene(loaded: Scene | Mesh, args: argparse.Namespace) -> Scene:
     bC = args.background if args.background else (base.bC if base else (1.0, 1.0, 1.0))
     single = base is None or base.mesh is not None
     source = objects[0].mesh if single else objects
-    return make_scene(source, camera, lights, Ia, bC, (rows or 512, cols or 512), args.fov)
+    size = (rows or 512, cols or 512)
+    return make_scene(source, camera, lights, Ia, bC, size, args.fov, args.up)
 
 
 def _override(obj: Object, args: argparse.Namespace) -> Object:

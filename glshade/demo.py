@@ -227,6 +227,10 @@ def default_lights(camera: Camera, bounds: Mesh | np.ndarray) -> list[PointLight
     return [PointLight(centre + offset + r * (0.6 * y - 0.5 * x), (1.0, 1.0, 1.0))]
 
 
+# a framed camera's direction (from the centre towards the camera) and up, per up axis
+FRAMING = {"z": ((0.0, -1.0, 0.35), (0.0, 0.0, 1.0)), "y": ((0.0, 0.35, 1.0), (0.0, 1.0, 0.0))}
+
+
 def make_scene(
     source: Mesh | Object | Sequence[Object],
     camera: Camera | None = None,
@@ -235,6 +239,7 @@ def make_scene(
     bC: Any = (1.0, 1.0, 1.0),
     size: tuple[int, int] = (512, 512),
     fov_deg: float = 40.0,
+    up: str = "z",
 ) -> Scene:
     """A Scene from a mesh or objects, as the CLI and batch build one.
 
@@ -253,17 +258,31 @@ def make_scene(
         (rows, cols): the height M and width N of a framed camera's image.
     fov_deg : float
         A framed camera's vertical field of view in degrees.
+    up : {"z", "y"}
+        The world's up axis for a framed camera: ``"z"`` views from -y, a little above;
+        ``"y"`` (the convention of glTF and of most OBJ and PLY meshes, such as the
+        Stanford bunny) views from +z, a little above.
 
     Returns
     -------
     Scene
         One mesh when ``source`` is a Mesh, else objects.
+
+    Raises
+    ------
+    ValueError
+        ``up`` not ``"z"`` or ``"y"``.
     """
+    if up not in FRAMING:
+        raise ValueError(f"up: expected 'z' or 'y', got {up!r}")
     objects = (source,) if isinstance(source, (Mesh, Object)) else tuple(source)
     objects = tuple(Object(o) if isinstance(o, Mesh) else o for o in objects)
     probe = Scene(objects=objects, camera=camera or _unit_camera())
     if camera is None:
-        camera = framing_camera(probe.bounds, size[0], size[1], fov_deg=fov_deg)
+        direction, up_vector = FRAMING[up]
+        camera = framing_camera(
+            probe.bounds, size[0], size[1], np.array(direction), np.array(up_vector), fov_deg
+        )
     if lights is None:
         lights = default_lights(camera, probe.bounds)
     if len(objects) == 1 and isinstance(source, Mesh):

@@ -65,6 +65,7 @@ def load_scene(
     Ia: Any = None,
     bC: Any = None,
     size: tuple[int, int] = (512, 512),
+    up: str = "z",
     ka: Any = None,
     kd: Any = None,
     ks: Any = None,
@@ -84,6 +85,9 @@ def load_scene(
         Replace the scene's camera, lights, ambient intensity and background.
     size : (rows, cols)
         The framing camera's image size, when no camera is given and the file has none.
+    up : {"z", "y"}
+        The world's up axis for that framing camera (``glshade.make_scene``); glTF and
+        most OBJ and PLY meshes are y-up.
     ka, kd, ks : (3,) float or Texture, optional
         Replace that coefficient of every object's material (a replaced coefficient loses
         its texture; a Texture becomes the map with factor 1).
@@ -136,7 +140,7 @@ def load_scene(
         ]
     given = dict(camera=camera, lights=lights, Ia=Ia, bC=bC)
     fields = {k: defaults[k] if v is None else v for k, v in given.items()}
-    return make_scene(objects, size=size, **fields)
+    return make_scene(objects, size=size, up=up, **fields)
 
 
 def override_material(material: Material | None, **overrides: Any) -> Material:

@@ -164,3 +164,35 @@ def test_a_failed_context_points_to_doctor(tmp_path):
     assert r.returncode == 1 and "Traceback" not in r.stderr
     assert "apt-get install libosmesa6" in r.stderr and "glshade doctor" in r.stderr
     assert not (tmp_path / "x.png").exists()
+
+
+def test_up_y_frames_a_y_up_mesh_standing(tmp_path):
+    from glshade.demo import icosphere
+
+    v, f = icosphere(2)
+    v = v * [0.3, 1.0, 0.3]  # a spindle along y, as a y-up file would stand
+    obj = tmp_path / "spindle.obj"
+    obj.write_text(
+        "".join(f"v {a} {b} {c}\n" for a, b, c in v)
+        + "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in f)
+    )
+    sizes = {}
+    for up in ("z", "y"):
+        out = tmp_path / f"{up}.npy"
+        args = [
+            str(obj),
+            "-o",
+            str(tmp_path / f"{up}.png"),
+            "--mask",
+            str(out),
+            "--size",
+            "48",
+            "48",
+        ]
+        assert main(["render", *args, "--up", up]) == 0
+        mask = np.load(out)
+        rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+        sizes[up] = (rows[-1] - rows[0] + 1, cols[-1] - cols[0] + 1)
+    assert sizes["y"][0] > 2 * sizes["y"][1]  # seen from +z: standing
+    # seen from -y, a little above: nearly end-on, much less tall for its width
+    assert sizes["z"][0] / sizes["z"][1] < 0.6 * sizes["y"][0] / sizes["y"][1], sizes

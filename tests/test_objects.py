@@ -326,3 +326,23 @@ def test_the_default_light_is_the_same_everywhere(tmp_path):
     assert len(from_cli.lights) == len(from_api.lights) == 1
     assert np.array_equal(from_cli.lights[0].position, from_api.lights[0].position)
     assert np.array_equal(from_cli.camera.position, from_api.camera.position)
+
+
+def test_framing_a_y_up_world():
+    # a y-up mesh framed with up="y": seen from +z, its +y at the top of the image
+    v, f = icosphere(2)
+    tall = glshade.Mesh(v * [0.3, 1.0, 0.3], f)  # a spindle along y
+    scene = make_scene(tall, size=(64, 64), up="y")
+    cam = scene.camera
+    assert cam.position[2] > 0 and abs(cam.position[0]) < 1e-9
+    from glshade.camera import project, world_to_camera
+
+    top, bottom = project(world_to_camera(np.array([[0.0, 1.0, 0.0], [0.0, -1.0, 0.0]]), cam), cam)
+    assert top[1] < bottom[1]  # row grows downwards: +y is up in the image
+    mask = glshade.render_reference(scene).mask
+    rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+    assert rows[-1] - rows[0] > 2 * (cols[-1] - cols[0])  # standing, not lying
+    z_up = make_scene(tall, size=(64, 64)).camera  # the default views from -y
+    assert z_up.position[1] < 0 and scene.lights  # the default light follows the camera
+    with pytest.raises(ValueError, match="up: expected 'z' or 'y', got 'x'"):
+        make_scene(tall, up="x")
