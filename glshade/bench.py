@@ -46,8 +46,9 @@ BUDGET = 1 / 255  # the error budget's rows: Phong with max_error = 1 LSB
 class Row:
     """One render of the sweep: what was rendered, how long it took, and its errors.
 
-    Errors are the largest channel's absolute difference from the ground truth, per
-    pixel (see the module's doc for which truth each region is measured against).
+    Errors are absolute channel differences from the ground truth: RMSE over every
+    channel of a region's pixels, max the largest (see the module's doc for which truth
+    and which interior each row is measured against).
 
     Attributes
     ----------

@@ -115,3 +115,52 @@ def test_bad_budgets_are_named():
         glshade.RenderOptions(max_error=True)
     with pytest.raises(ValueError, match="max_error: "):
         glshade.RenderOptions(max_error=float("nan"))
+
+
+def test_a_mesh_shared_by_scaled_and_rigid_objects(renderer):
+    # a scaled pose compiles other estimate programs (NORMALS_RESCALED) than a rigid one
+    # on the same mesh: each pair keeps its own tables, made once, not every frame
+    from glshade.demo import icosphere, make_scene
+
+    mesh = glshade.Mesh(*icosphere(2))
+
+    def at(x, scale=1.0):
+        pose = np.diag([scale, scale, scale, 1.0])
+        pose[0, 3] = x
+        return pose
+
+    objects = [
+        glshade.Object(mesh, at(-2.5)),
+        glshade.Object(mesh, at(0.0, 1.3), allow_scale=True),
+        glshade.Object(mesh, at(2.5)),
+    ]
+    scene = make_scene(objects, size=(64, 128))
+    first = renderer.render(scene, max_error=BUDGET)
+    held = renderer.live_objects()["mesh objects"]
+    for _ in range(2):
+        again = renderer.render(scene, max_error=BUDGET)
+    assert renderer.live_objects()["mesh objects"] == held  # nothing made anew
+    assert np.array_equal(again.color, first.color)
+    split = first.info["split"]["phong_faces"]
+    assert any(len(p) for p in split)
+    cpu = render_reference(scene, max_error=BUDGET, split=split)
+    check_parity(first, cpu, ambiguous_pixels(scene))
+
+
+@pytest.mark.parametrize("terms", ["diffuse", "ambient+diffuse", "specular"])
+def test_a_sun_alone_needs_no_positions(renderer, terms):
+    # diffuse light from a sun does not depend on the position: the compiled estimate
+    # reads no position table, and nothing is left behind when a frame is made
+    from glshade.demo import icosphere, make_scene
+
+    base = make_scene(glshade.Mesh(*icosphere(2)), size=(64, 64))
+    scene = base.replace(lights=[glshade.DirectionalLight((0.3, 0.4, -1.0), (0.9, 0.8, 0.7))])
+    image = renderer.render(scene, max_error=BUDGET, terms=terms)
+    held = renderer.live_objects()["mesh objects"]
+    assert renderer.render(scene, max_error=BUDGET, terms=terms).info["split"] is not None
+    assert renderer.live_objects()["mesh objects"] == held
+    cpu = render_reference(scene, max_error=BUDGET, terms=terms)
+    assert np.array_equal(
+        cpu.info["split"]["phong_faces"][0], image.info["split"]["phong_faces"][0]
+    )
+    check_parity(image, cpu, ambiguous_pixels(scene))

@@ -12,7 +12,7 @@ import dataclasses
 import time
 import weakref
 from collections import OrderedDict
-from typing import Any
+from typing import Any, NamedTuple
 
 import moderngl
 import numpy as np
@@ -42,6 +42,7 @@ from .rawgl import GL_LOWER_LEFT, GL_SCISSOR_TEST, GL_ZERO_TO_ONE, FloatDepthBuf
 QUERIES_KEPT = 16  # occlusion queries kept, one per recent (size, objects) of a frame
 MESH_CACHE_SIZE = 8  # meshes kept beyond those of the last frame; older ones are released
 TABLE_WIDTH = 1024  # texels per row of the error budget's tables (estimate.frag)
+ESTIMATES_KEPT = 4  # per mesh: the estimate objects of its most recently used programs
 _EXTRA = {"object_id": (1, "i4"), "normals": (4, "f4")}  # components and dtype per output
 
 
@@ -78,13 +79,48 @@ def _table(
     return None, texture
 
 
+class _Estimate(NamedTuple):
+    """The error budget's GL objects for one pair of estimate programs (see estimate)."""
+
+    first: moderngl.VertexArray  # estimate.vert's corner colours, transform feedback
+    colors: moderngl.Buffer  # their output
+    color_table: moderngl.Texture  # the same, as estimate.frag's table
+    second: moderngl.VertexArray  # estimate.frag's pass
+    fbo: moderngl.Framebuffer  # its target: one float per face
+    target: moderngl.Texture
+    tables: dict[str, moderngl.Texture]  # by sampler name, bound to units in this order
+    n_points: int
+
+    def objects(self) -> list[Any]:
+        """Every GL object, once."""
+        tables = [t for t in self.tables.values() if t is not self.color_table]
+        return [
+            self.first,
+            self.colors,
+            self.color_table,
+            self.second,
+            self.fbo,
+            self.target,
+            *tables,
+        ]
+
+
 class _MeshBuffers:
     """GPU buffers of one mesh (with one object's per-vertex material, if it has one),
     in object space relative to the mesh's centre, built lazily per layout: 'indexed',
     'centroid', 'flat'. Poses are uniforms, so a moved object re-uploads nothing."""
 
-    def __init__(self, ctx: moderngl.Context, mesh: Mesh, material: Material) -> None:
+    def __init__(
+        self,
+        ctx: moderngl.Context,
+        mesh: Mesh,
+        material: Material,
+        unbound: moderngl.Framebuffer,
+    ) -> None:
         self.ctx = ctx
+        # bound after the estimate's pass, so that none of its framebuffers is bound when
+        # one is freed (moderngl rebinds the bound one while it makes another)
+        self._unbound = unbound
         self.origin, self.scale = origin_and_scale(mesh)
         self.n_faces = len(mesh.faces)
         self._mesh = weakref.ref(mesh)
@@ -96,7 +132,8 @@ class _MeshBuffers:
         # index buffers rewritten per frame: a subset of the faces or a new order (the
         # painter's, the error budget's split), by (layout, role)
         self._dynamic_ibo: dict[tuple[str, str], moderngl.Buffer] = {}
-        self._estimate: tuple[Any, ...] | None = None  # the error budget's estimate objects
+        # the error budget's estimate objects, by programs, the most recently used last
+        self._estimates: OrderedDict[tuple[int, int, str], _Estimate] = OrderedDict()
         self._reverse_ibo: dict[str, moderngl.Buffer] = {}  # the faces in reverse order
 
     def normals(self, mesh: Mesh) -> np.ndarray:
@@ -174,47 +211,84 @@ class _MeshBuffers:
         """(T,) float32 Gouraud-against-Phong error per face: the corner colours once per
         vertex (or corner, for the seed's centroid) by transform feedback, copied on the
         GPU into a table, then estimate.frag's one fragment per face; the programs'
-        uniforms must be set. None of the mesh's data goes through the CPU per frame."""
+        uniforms must be set. The tables are made once per pair of programs (objects of
+        one mesh may need several: scaled and rigid poses); per frame, no mesh data goes
+        through the CPU."""
         key = (corners.glo, faces.glo, kind)
-        if self._estimate is None or self._estimate[0] != key:
-            self._release_estimate()
-            vbo, names, _ = self._layout(mesh, material, kind)
-            first = self.ctx.vertex_array(
-                corners,
-                [(vbo, _vertex_format(names, corners), *[n for n in names if n in corners])],
-            )
-            n_points = len(mesh.vertices) if kind == "indexed" else 3 * self.n_faces
-            colors, color_table = _table(self.ctx, None, n_points)
-            attrs = vertex_attributes(mesh, self.normals(mesh), "indexed", self.origin, material)
-            tables = {
-                "u_face_vertices": _table(self.ctx, mesh.faces.astype("i4"))[1],
-                "u_vertex_positions": _table(self.ctx, attrs["in_position"])[1],
-                "u_vertex_normals": _table(self.ctx, attrs["in_normal"])[1],
-                "u_corner_colors": color_table,
-                **{
-                    f"u_vertex_{k}": _table(self.ctx, attrs[f"in_{k}"])[1]
-                    for k in ("kd", "ks")
-                    if f"u_vertex_{k}" in faces
-                },
-            }
-            rows = -(-self.n_faces // TABLE_WIDTH)
-            target = self.ctx.texture((TABLE_WIDTH, rows), 1, dtype="f4")
-            fbo = self.ctx.framebuffer(color_attachments=[target])
-            second = self.ctx.vertex_array(faces, [])
-            for unit, name in enumerate(tables):
-                _uniform(faces, name).value = unit
-            self._estimate = (key, first, colors, second, fbo, target, tables, n_points)
-        _, first, colors, second, fbo, target, tables, n_points = self._estimate
-        first.transform(colors, moderngl.POINTS, vertices=n_points)
-        color_table = tables["u_corner_colors"]
-        color_table.write(colors)  # buffer to texture, on the GPU
-        for unit, texture in enumerate(tables.values()):
+        est = self._estimates.pop(key, None)
+        if est is None:
+            est = self._make_estimate(mesh, material, kind, corners, faces)
+            while len(self._estimates) >= ESTIMATES_KEPT:
+                self._release_estimate(self._estimates.pop(next(iter(self._estimates))))
+        self._estimates[key] = est  # the most recently used last
+        est.first.transform(est.colors, moderngl.POINTS, vertices=est.n_points)
+        if "u_corner_colors" in est.tables:
+            est.color_table.write(est.colors)  # buffer to texture, on the GPU
+        for unit, texture in enumerate(est.tables.values()):
             texture.use(unit)
         _uniform(faces, "u_n_faces").value = self.n_faces
-        fbo.use()
+        est.fbo.use()
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
-        second.render(moderngl.TRIANGLES, vertices=3)
-        return np.frombuffer(fbo.read(components=1, dtype="f4"), dtype=np.float32)[: self.n_faces]
+        est.second.render(moderngl.TRIANGLES, vertices=3)
+        error = np.frombuffer(est.fbo.read(components=1, dtype="f4"), dtype=np.float32)
+        self._unbound.use()  # no framebuffer of ours stays bound: any may be freed now
+        return error[: self.n_faces]
+
+    def _make_estimate(
+        self,
+        mesh: Mesh,
+        material: Material,
+        kind: str,
+        corners: moderngl.Program,
+        faces: moderngl.Program,
+    ) -> _Estimate:
+        """The estimate's GL objects for these programs: the tables estimate.frag reads
+        (those its program uses), its target and vertex arrays; all freed on an error."""
+        made: list[Any] = []
+
+        def keep(obj: Any) -> Any:
+            made.append(obj)
+            return obj
+
+        try:
+            vbo, names, _ = self._layout(mesh, material, kind)
+            first = keep(
+                self.ctx.vertex_array(
+                    corners,
+                    [(vbo, _vertex_format(names, corners), *[n for n in names if n in corners])],
+                )
+            )
+            n_points = len(mesh.vertices) if kind == "indexed" else 3 * self.n_faces
+            colors, color_table = (keep(x) for x in _table(self.ctx, None, n_points))
+            attrs = vertex_attributes(mesh, self.normals(mesh), "indexed", self.origin, material)
+            attrs["in_faces"] = mesh.faces.astype("i4")
+            rows = {
+                "u_face_vertices": "in_faces",
+                "u_vertex_positions": "in_position",
+                "u_vertex_normals": "in_normal",
+                "u_vertex_kd": "in_kd",
+                "u_vertex_ks": "in_ks",
+            }
+            tables = {  # only what the compiled program reads (a sun needs no positions)
+                name: keep(_table(self.ctx, attrs[of])[1])
+                for name, of in rows.items()
+                if name in faces
+            }
+            if "u_corner_colors" in faces:
+                tables["u_corner_colors"] = color_table
+            target = keep(
+                self.ctx.texture((TABLE_WIDTH, -(-self.n_faces // TABLE_WIDTH)), 1, dtype="f4")
+            )
+            fbo = keep(self.ctx.framebuffer(color_attachments=[target]))
+            second = keep(self.ctx.vertex_array(faces, []))
+            for unit, name in enumerate(tables):
+                _uniform(faces, name).value = unit
+        except BaseException:
+            self._unbound.use()
+            for obj in made:
+                obj.release()
+            raise
+        return _Estimate(first, colors, color_table, second, fbo, target, tables, n_points)
 
     def release(self) -> None:
         for vao in self._vaos.values():
@@ -225,26 +299,27 @@ class _MeshBuffers:
                 ibo.release()
         for ibo in [*self._dynamic_ibo.values(), *self._reverse_ibo.values()]:
             ibo.release()
-        self._release_estimate()
+        for est in self._estimates.values():
+            self._release_estimate(est)
+        self._estimates.clear()
         self._vaos.clear()
         self._layouts.clear()
         self._dynamic_ibo.clear()
         self._reverse_ibo.clear()
 
-    def _release_estimate(self) -> None:
-        if self._estimate is not None:
-            _, first, colors, second, fbo, target, tables, _ = self._estimate
-            for obj in (first, colors, second, fbo, target, *tables.values()):
-                obj.release()
-            self._estimate = None
+    def _release_estimate(self, est: _Estimate) -> None:
+        self._unbound.use()
+        for obj in est.objects():
+            obj.release()
 
     def alive(self) -> bool:
         return self._mesh() is not None and (self._material is None or self._material() is not None)
 
     def n_objects(self) -> int:
-        """GL objects held: vertex and index buffers, vertex arrays."""
+        """GL objects held: vertex and index buffers, vertex arrays, and the error
+        budget's buffers, textures and framebuffers."""
         n_ibo = sum(ibo is not None for _, _, ibo in self._layouts.values())
-        n_estimate = 0 if self._estimate is None else 5 + len(self._estimate[6])
+        n_estimate = sum(len(est.objects()) for est in self._estimates.values())
         n_ibo += len(self._dynamic_ibo) + len(self._reverse_ibo)
         return len(self._layouts) + n_ibo + len(self._vaos) + n_estimate
 
@@ -482,6 +557,9 @@ class Renderer:
         # the error budget's tables hold TABLE_WIDTH texels a row: larger meshes are
         # estimated by the NumPy mirror instead
         self.max_table_rows = int(self.ctx.info["GL_MAX_TEXTURE_SIZE"])
+        # a 1 x 1 framebuffer of its own, bound while another may be freed (moderngl
+        # rebinds the bound framebuffer while it makes one: a freed name there is an error)
+        self._unbound = self.ctx.framebuffer(self.ctx.renderbuffer((1, 1)))
         self.gl = RawGL(self.ctx)
         # reversed-Z: zero-to-one clip depth, a float32 depth buffer, GREATER (where the
         # context has glClipControl, GL 4.5 or ARB_clip_control); else the classic LESS
@@ -518,7 +596,7 @@ class Renderer:
         key = (id(mesh), id(material) if material.per_vertex else int(material.textured))
         buffers = self._meshes.get(key)
         if buffers is None:
-            buffers = _MeshBuffers(self.ctx, mesh, material)
+            buffers = _MeshBuffers(self.ctx, mesh, material, self._unbound)
             self._meshes[key] = buffers
         self._meshes.move_to_end(key)
         return buffers
