@@ -576,12 +576,16 @@ def load_function(spec: str) -> tuple[str, Callable[..., Any]]:
         module = importlib.util.module_from_spec(loader)
         loader.loader.exec_module(module)
     else:
-        if "" not in sys.path:
-            sys.path.insert(0, "")  # a module beside the user's files
+        added = "" not in sys.path
+        if added:
+            sys.path.insert(0, "")  # a module beside the user's files, for this import only
         try:
             module = importlib.import_module(module_name)
         except ImportError as exc:
             raise ValueError(f"numpy: cannot import {module_name!r}: {exc}") from None
+        finally:
+            if added and "" in sys.path:
+                sys.path.remove("")
     function = getattr(module, attr, None)
     if not callable(function):
         raise ValueError(f"numpy: {module_name} has no function {attr!r}")

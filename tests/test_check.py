@@ -227,3 +227,21 @@ def test_bad_arguments_name_themselves(tmp_path):
         glshade.ShadingModel.from_file(tmp_path / "missing.glsl")
     with pytest.raises(ValueError, match="cases"):
         check.corpus(["nope"])
+
+
+def test_a_module_beside_the_users_files_is_imported_without_changing_sys_path(
+    tmp_path, monkeypatch
+):
+    import sys
+
+    from glshade.model import load_function
+
+    (tmp_path / "my_lighting.py").write_text(
+        "from glshade.lighting import specular_light as _s\n"
+        "def specular_light(*args, **kwargs):\n    return _s(*args, **kwargs)\n"
+    )
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "path", [p for p in sys.path if p != ""])
+    name, function = load_function("my_lighting:specular_light")
+    assert name == "specular_light" and callable(function)
+    assert "" not in sys.path  # the current folder was on it for that import only
