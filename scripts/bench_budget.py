@@ -1,7 +1,8 @@
 """The error budget on the duck: Phong, Gouraud and ``max_error`` (default 1/255) at
 1200 x 1200, frames taken in turn (medians of --frames); the split, the estimate's share
 of the frame, the pixels where the budgeted render differs from full Phong by more than
-the budget, and how often the four-point estimate underestimates: the triangles it keeps
+the budget, the frame with the split reused (the estimate's floor: the split draw alone),
+and how often the four-point estimate underestimates: the triangles it keeps
 Gouraud whose error on a dense barycentric grid (91 points, float64) exceeds the budget.
 Prints a table.
 
@@ -14,10 +15,12 @@ import argparse
 import statistics
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 import glshade
+from glshade.gl import renderer as gl_renderer
 from glshade.prepare import gouraud_error, prepare_frame
 from glshade.scene import make_options
 
@@ -41,19 +44,32 @@ def main() -> None:
         "gouraud": {"shading": "gouraud"},
         f"max_error={args.budget:.4g}": {"shading": "phong", "max_error": args.budget},
     }
-    samples: dict[str, list[float]] = {k: [] for k in variants}
+    hybrid = list(variants)[2]
+    # the estimate's floor: the budgeted frame with the first frame's split reused, so
+    # what is left is the split draw itself (a measurement, not a mode of the renderer)
+    floor = "split reused"
+    samples: dict[str, list[float]] = {k: [] for k in [*variants, floor]}
     estimate: list[float] = []
+    own_split = gl_renderer.Renderer._split
     with glshade.Renderer() as r:
         images = {k: r.render(scene, **o) for k, o in variants.items()}  # warm
+        held: list[Any] = []
+
+        def reused(self: Any, *a: Any) -> Any:
+            if not held:
+                held.append(own_split(self, *a))
+            return held[0]
+
         for _ in range(args.frames):
-            for name, options in variants.items():
+            for name, options in [*variants.items(), (floor, variants[hybrid])]:
+                gl_renderer.Renderer._split = reused if name == floor else own_split  # type: ignore[method-assign]
                 t = time.perf_counter()
                 image = r.render(scene, **options)
                 samples[name].append(time.perf_counter() - t)
-                if "split" in image.info:
+                if "split" in image.info and name != floor:
                     estimate.append(image.info["split"]["estimate_seconds"])
+        gl_renderer.Renderer._split = own_split  # type: ignore[method-assign]
     ms = {k: statistics.median(v) * 1e3 for k, v in samples.items()}
-    hybrid = list(variants)[2]
     split = images[hybrid].info["split"]
     print(f"duck, {scene.n_faces} triangles, {scene.camera.cols} x {scene.camera.rows}, all terms")
     print(f"{'variant':<20}{'ms/frame':>10}{'/ phong':>9}")
