@@ -674,6 +674,15 @@ def build_parser() -> argparse.ArgumentParser:
         help="fresh workers a chunk gets after the worker holding it died (default 2)",
     )
     p.add_argument(
+        "--frame-timeout",
+        type=float,
+        default=600.0,
+        metavar="SECONDS",
+        help="a worker process that holds frames and sends no result for this long (or "
+        "takes this long to start) is killed as hung and its frames go to a fresh worker; "
+        "0: no limit (default 600)",
+    )
+    p.add_argument(
         "--allow-path",
         action="append",
         metavar="DIR",

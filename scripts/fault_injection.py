@@ -168,6 +168,31 @@ def case_worker_sigkill(folder: Path, views: int) -> Row:
     return row
 
 
+def case_worker_hung(folder: Path, views: int) -> Row:
+    """SIGSTOP one worker mid-run (a hang: alive, silent): after --frame-timeout the
+    supervisor kills it and a fresh worker renders its frames."""
+    manifest = write_manifest(folder, [orbit_job(folder, views)])
+    p = batch(manifest, "--workers", 2, "--frame-timeout", 3)
+    wait_for(folder, views // 10)
+    victims = workers_of(p.pid)
+    if victims:
+        os.kill(victims[0], signal.SIGSTOP)
+    try:
+        rc, out, err = finish(p, timeout=120)
+    except subprocess.TimeoutExpired:  # the hang was not detected
+        os.killpg(p.pid, signal.SIGKILL)
+        rc, out, err = finish(p)
+    records, _ = journal(Path(f"{manifest}.results.jsonl"))
+    hung = [r for r in records if r.get("status") == "worker died" and "hung" in r["reason"]]
+    note = f"{len(hung)} hung worker(s) killed: {hung[0]['reason'] if hung else '-'}"
+    stray = [q.name for q in (folder / "out").iterdir() if q.name.startswith(".")]
+    row = complete(
+        "worker hung (SIGSTOP)", folder, manifest, views, rc, f"{note}; {len(stray)} stray"
+    )
+    row.lost = row.lost or not hung or bool(stray)
+    return row
+
+
 def case_batch_sigkill(folder: Path, views: int) -> Row:
     """kill -9 the batch: its workers go with it; --resume renders the rest."""
     manifest = write_manifest(folder, [orbit_job(folder, views)])
@@ -459,6 +484,7 @@ def case_resume_appends(folder: Path, views: int) -> Row:
 
 CASES: dict[str, Callable[[Path, int], Row]] = {
     "worker_sigkill": case_worker_sigkill,
+    "worker_hung": case_worker_hung,
     "batch_sigkill": case_batch_sigkill,
     "concurrent": case_concurrent,
     "bad_meshes": case_bad_meshes,

@@ -407,6 +407,8 @@ def test_status_and_dry_run(tmp_path, capsys):
     assert "5 done, 1 failed, 0 missing" in out and "o view 4: boom" in out
     assert main(["batch", str(manifest), "--resume", "--workers", "1"]) == 0
     assert main(["batch", str(manifest), "--status"]) == 0
+    with pytest.raises(ValueError, match="frame_timeout: must be >= 0 seconds, got -1"):
+        run_batch(manifest, workers=1, frame_timeout=-1, progress=False)
     from glshade.batch import dry_run, status
 
     for call in (dry_run, status):  # a bad shard from Python too, not a silent 0 frames

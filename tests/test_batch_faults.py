@@ -24,6 +24,7 @@ _spec.loader.exec_module(faults)
     "case",
     [
         "worker_sigkill",
+        "worker_hung",
         "batch_sigkill",
         "concurrent",
         "bad_meshes",

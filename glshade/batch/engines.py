@@ -17,6 +17,7 @@ import pickle
 import re
 import signal
 import threading
+import time
 from collections import deque
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -176,6 +177,8 @@ class _Worker:
     conn: Any
     ready: bool = False
     held: list[tuple[int, Chunk]] = field(default_factory=list)  # (chunk id, views left)
+    heard: float = field(default_factory=time.monotonic)  # its last message, or work given
+    hung: bool = False  # killed by the supervisor: no frame within the frame timeout
 
 
 def run_processes(
@@ -186,14 +189,16 @@ def run_processes(
     backend: str | None,
     tally: Tally,
     retries: int,
+    frame_timeout: float | None = None,
 ) -> None:
     """Render the chunks on supervised worker processes (spawned: no GL state is
     inherited). SIGINT or SIGTERM lets each worker finish its frame in hand, then stops.
 
-    A worker that dies has its frames put back (``died``) and is replaced. When more than
-    ``retries`` workers fail to start and none is ready, every frame left fails with the
-    reason (``GL context: ...``). The results go to ``tally``; an interruption sets
-    ``tally.summary.interrupted``.
+    A worker that dies has its frames put back (``died``) and is replaced; so does one
+    that holds frames, or has not started, and sends nothing for ``frame_timeout``
+    seconds: it is killed as hung. When more than ``retries`` workers fail to start and
+    none is ready, every frame left fails with the reason (``GL context: ...``). The
+    results go to ``tally``; an interruption sets ``tally.summary.interrupted``.
 
     Parameters
     ----------
@@ -211,6 +216,9 @@ def run_processes(
     retries : int
         Fresh workers a chunk gets after the one holding it died; also the workers that
         may fail to start before the run gives up.
+    frame_timeout : float, optional
+        Seconds a worker may go without a result (a frame done or failed) while it holds
+        frames, or without starting; None: forever.
     """
     ctx = mp.get_context("spawn")
     stop = ctx.RawValue("b", 0)  # lock-free: a worker killed mid-read can hold no lock
@@ -240,6 +248,8 @@ def run_processes(
             if chunk is None:
                 return
             next_id += 1
+            if not w.held:  # idle until now: its clock starts with this work
+                w.heard = time.monotonic()
             w.held.append((next_id, Chunk(chunk.j, list(chunk.views), chunk.attempts)))
             try:
                 w.conn.send(("chunk", next_id, chunk.j, chunk.views))
@@ -254,6 +264,7 @@ def run_processes(
 
     def handle(w: _Worker, msg: tuple[Any, ...]) -> None:
         nonlocal fatal, startup_failures
+        w.heard = time.monotonic()
         kind = msg[0]
         if kind in ("done", "failed"):
             tally.message(msg)
@@ -281,7 +292,11 @@ def run_processes(
         held = [c for _, c in w.held]
         if w.proc.exitcode == 0 and not held:
             return
-        reason = exit_reason(w.proc.exitcode)
+        reason = (
+            f"hung: no result in {frame_timeout:g} s, killed"
+            if w.hung
+            else exit_reason(w.proc.exitcode)
+        )
         if not w.ready and fatal is None:
             startup_failures += 1
         summary.workers_died += 1
@@ -341,6 +356,12 @@ def run_processes(
                     w.proc.join(timeout=5)
                 if not w.proc.is_alive():
                     reap(w)
+            now = time.monotonic()
+            for w in workers:  # hung: holds frames (or is starting) and says nothing
+                late = frame_timeout is not None and now - w.heard > frame_timeout
+                if late and not w.hung and (w.held or not w.ready) and w.proc.is_alive():
+                    w.hung = True
+                    w.proc.kill()  # its sentinel fires: reap() puts its frames back
             if finishing or stop.value:
                 continue
             if startup_failures > retries and not any(w.ready for w in workers):

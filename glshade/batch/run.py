@@ -19,6 +19,7 @@ from .worker import describe, merge_bop
 
 CHUNK = 32  # consecutive views of one job handed to a worker at a time
 RETRIES = 2  # fresh workers a chunk gets after the one holding it died
+FRAME_TIMEOUT = 600.0  # seconds a worker may hold frames without a result: then it is hung
 
 
 def results_file(
@@ -164,6 +165,7 @@ def run_batch(
     engine: str = "processes",
     retries: int = RETRIES,
     allow: Sequence[str | os.PathLike[str]] = (),
+    frame_timeout: float | None = FRAME_TIMEOUT,
 ) -> Summary:
     """Render every frame of a manifest (this shard of it); returns the Summary.
 
@@ -203,6 +205,10 @@ def run_batch(
     allow : sequence of str or os.PathLike
         Folders besides the manifest's from which its jobs and their assets may read
         files (``--allow-path``).
+    frame_timeout : float, optional
+        Seconds a worker process may hold frames with no result (or take to start)
+        before it is killed as hung and its frames go to a fresh worker, as a dead
+        worker's do; None or 0: no limit. Worker processes only (not Ray).
 
     Returns
     -------
@@ -222,6 +228,9 @@ def run_batch(
         The journal cannot be opened or written.
     """
     workers = _check(shard, workers, retries, engine)
+    if frame_timeout is not None and not frame_timeout >= 0:
+        raise ValueError(f"frame_timeout: must be >= 0 seconds, got {frame_timeout}")
+    timeout = frame_timeout or None  # 0: no limit
     manifest = Path(manifest)
     jobs, failures = load_jobs(manifest, allow)
     summary = Summary()
@@ -237,6 +246,7 @@ def run_batch(
                 "engine": engine,
                 "backend": backend,
                 "retries": retries,
+                "frame_timeout": timeout,
             },
         )
         for rec in failures:
@@ -246,11 +256,13 @@ def run_batch(
         summary.frames = hi - lo
         bar = Progress(summary.frames, sys.stderr.isatty() if progress is None else progress)
         tally = Tally(jobs, summary, journal.write, bar)
-        run = run_ray if engine == "ray" else run_processes
         n = max(1, min(workers, -(-summary.frames // CHUNK)))
         if summary.frames:
             chunks = _chunks(jobs, shard, summary, journal if resume else None)
-            run(jobs, chunks, n, write, backend, tally, retries)
+            if engine == "ray":
+                run_ray(jobs, chunks, n, write, backend, tally, retries)
+            else:
+                run_processes(jobs, chunks, n, write, backend, tally, retries, timeout)
         if write:
             for job in jobs:
                 if job.bop is not None:
@@ -445,7 +457,8 @@ def main(args: Any) -> int:
     args : argparse.Namespace
         The parsed command line: ``jobs``, ``shard`` (``"i/n"`` or None), ``results``,
         ``workers``, ``resume``, ``no_write``, ``progress``, ``backend``, ``engine``,
-        and optionally ``retries``, ``allow_path``, ``status``, ``dry_run``.
+        and optionally ``retries``, ``frame_timeout``, ``allow_path``, ``status``,
+        ``dry_run``.
 
     Returns
     -------
@@ -483,6 +496,7 @@ def main(args: Any) -> int:
             engine=args.engine,
             retries=getattr(args, "retries", RETRIES),
             allow=allow,
+            frame_timeout=getattr(args, "frame_timeout", FRAME_TIMEOUT),
         )
     except JournalLocked as exc:
         print(f"glshade batch: {exc}", file=sys.stderr)
