@@ -179,6 +179,11 @@ class _Worker:
     held: list[tuple[int, Chunk]] = field(default_factory=list)  # (chunk id, views left)
     heard: float = field(default_factory=time.monotonic)  # its last message, or work given
     hung: bool = False  # killed by the supervisor: no frame within the frame timeout
+    leaving: bool = False  # told to exit: it has the frame timeout to do so
+
+    def leave(self) -> None:
+        self.leaving, self.heard = True, time.monotonic()
+        _send(self.conn, None)
 
 
 def run_processes(
@@ -336,7 +341,7 @@ def run_processes(
                 if stop.value or (c := queue.pop()) is None:
                     finishing = True
                     for w in workers:
-                        _send(w.conn, None)
+                        w.leave()
                 else:
                     queue.requeue(c)
             by_key: dict[Any, _Worker] = {}
@@ -357,9 +362,10 @@ def run_processes(
                 if not w.proc.is_alive():
                     reap(w)
             now = time.monotonic()
-            for w in workers:  # hung: holds frames (or is starting) and says nothing
+            for w in workers:  # hung: holds frames, starts or leaves, and says nothing
                 late = frame_timeout is not None and now - w.heard > frame_timeout
-                if late and not w.hung and (w.held or not w.ready) and w.proc.is_alive():
+                busy = w.held or not w.ready or w.leaving
+                if late and busy and not w.hung and w.proc.is_alive():
                     w.hung = True
                     w.proc.kill()  # its sentinel fires: reap() puts its frames back
             if finishing or stop.value:
@@ -367,7 +373,7 @@ def run_processes(
             if startup_failures > retries and not any(w.ready for w in workers):
                 reason = fatal or "workers died before their GL context was ready"
                 for w in workers:  # no worker can render here: fail what is left
-                    _send(w.conn, None)
+                    w.leave()
                 for chunk in queue.drain():
                     tally.failed(chunk.j, chunk.views, f"GL context: {reason}")
                 finishing = True
