@@ -259,12 +259,26 @@ def _add_scene_options(p: argparse.ArgumentParser) -> None:
     )
 
 
-def _load(source: str | None, size: Any = None) -> Scene | Mesh:
+def _load(source: str | None, args: argparse.Namespace) -> Scene | Mesh:
+    if args.size and min(args.size) < 1:
+        raise ValueError(f"--size: ROWS and COLS must be >= 1, got {args.size[0]} {args.size[1]}")
+    if not 0 < args.fov < 180:
+        raise ValueError(f"--fov: must be in (0, 180) degrees, got {args.fov:g}")
+    size = args.size
     if source is None or source == "demo":  # framed at the size asked, not stretched to it
         return demo_scene(*size) if size else demo_scene()
     if not Path(source).exists():
         raise ValueError(f"INPUT: no such file: {source}")
     return load_scene_file(source)
+
+
+def _flag_light(flag: str, k: int, kind: Any, *values: Any) -> Light:
+    """A light from a command-line flag; its error names the flag and which one."""
+    try:
+        light: Light = kind(*values)
+    except ValueError as exc:
+        raise ValueError(f"{flag} (number {k + 1}): {exc}") from None
+    return light
 
 
 def _scene(loaded: Scene | Mesh, args: argparse.Namespace) -> Scene:
@@ -287,19 +301,23 @@ def _scene(loaded: Scene | Mesh, args: argparse.Namespace) -> Scene:
         lights = []
     elif args.light or args.sun or args.spot:
         lights = []
-        for spec in args.light or []:
+        for k, spec in enumerate(args.light or []):
             if len(spec) not in (3, 6):
                 raise ValueError("--light: give X Y Z or X Y Z R G B")
-            lights.append(PointLight(spec[:3], spec[3:] if len(spec) == 6 else (1.0, 1.0, 1.0)))
-        for spec in args.sun or []:
+            rgb = spec[3:] if len(spec) == 6 else (1.0, 1.0, 1.0)
+            lights.append(_flag_light("--light", k, PointLight, spec[:3], rgb))
+        for k, spec in enumerate(args.sun or []):
             if len(spec) not in (3, 6):
                 raise ValueError("--sun: give DX DY DZ or DX DY DZ R G B")
-            lights.append(DirectionalLight(spec[:3], spec[3:] if len(spec) == 6 else 1.0))
-        for spec in args.spot or []:
+            rgb = spec[3:] if len(spec) == 6 else 1.0
+            lights.append(_flag_light("--sun", k, DirectionalLight, spec[:3], rgb))
+        for k, spec in enumerate(args.spot or []):
             if len(spec) not in (8, 11):
                 raise ValueError("--spot: give X Y Z DX DY DZ INNER OUTER [R G B]")
             rgb = spec[8:] if len(spec) == 11 else 1.0
-            lights.append(SpotLight(spec[:3], spec[3:6], spec[6], spec[7], rgb))
+            lights.append(
+                _flag_light("--spot", k, SpotLight, spec[:3], spec[3:6], spec[6], spec[7], rgb)
+            )
     elif base is not None:
         lights = list(base.lights)
     Ia = args.ambient if args.ambient else (base.Ia if base else (0.3, 0.3, 0.3))
@@ -354,7 +372,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     int
         The exit status, 0.
     """
-    scene = _scene(_load(args.mat, args.size), args)
+    scene = _scene(_load(args.mat, args), args)
     out = Path(args.out)
     renderer = _renderer(args)
     images = {}
@@ -390,7 +408,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     int
         The exit status, 0.
     """
-    scene = _scene(_load(args.input, args.size), args)
+    scene = _scene(_load(args.input, args), args)
     opts = _options(args)
     renderer = _renderer(args)
     t0 = time.perf_counter()
@@ -468,7 +486,7 @@ def cmd_parity(args: argparse.Namespace) -> int:
     from .compare import compare, heatmap
     from .reference import render_reference
 
-    scene = _scene(_load(args.input, args.size), args)
+    scene = _scene(_load(args.input, args), args)
     opts = _options(args)
     renderer = _renderer(args)
     t0 = time.perf_counter()

@@ -204,8 +204,9 @@ def framing_camera(
 def default_lights(camera: Camera, bounds: Mesh | np.ndarray) -> list[PointLight]:
     """The default light of a scene given without lights (the CLI, batch and make_scene).
 
-    One white point light above, to the left of and a little behind the camera, at the
-    camera's distance from the centre of ``bounds``.
+    One white point light beside the camera, in its image plane: moved from it by 0.6 r
+    along the camera's up and 0.5 r to its left, r the camera's distance from the centre
+    of ``bounds`` (so 1.27 r from the centre).
 
     Parameters
     ----------

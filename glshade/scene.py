@@ -115,7 +115,10 @@ PREPASSES = ("auto", "on", "off")
 
 
 def _as_coefficient(value: Any, name: str) -> np.ndarray:
-    a = np.asarray(value, dtype=np.float64) if not isinstance(value, np.ndarray) else value
+    try:
+        a = np.asarray(value, dtype=np.float64) if not isinstance(value, np.ndarray) else value
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: expected numbers, got {value!r}") from None
     if a.ndim == 0:
         a = np.full(3, float(a))
     shape: tuple[int | None, ...] = (3,) if a.ndim == 1 else (None, 3)
@@ -340,9 +343,9 @@ class Mesh:
 
 
 def _as_intensity(value: Any) -> np.ndarray:
-    a = _as_coefficient(value, "I0")
+    a = _as_coefficient(value, "intensity")
     if a.ndim != 1:
-        raise ValueError(f"I0: expected shape (3,), got {a.shape}")
+        raise ValueError(f"intensity: expected shape (3,), got {a.shape}")
     return a
 
 
@@ -376,7 +379,7 @@ class PointLight:
     intensity: Any = (1.0, 1.0, 1.0)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "position", as_float_array(self.position, "S", (3,)))
+        object.__setattr__(self, "position", as_float_array(self.position, "position", (3,)))
         object.__setattr__(self, "intensity", _as_intensity(self.intensity))
 
 
@@ -446,7 +449,7 @@ class SpotLight:
     intensity: Any = (1.0, 1.0, 1.0)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "position", as_float_array(self.position, "S", (3,)))
+        object.__setattr__(self, "position", as_float_array(self.position, "position", (3,)))
         object.__setattr__(self, "direction", _as_direction(self.direction))
         inner, outer = as_scalar(self.inner, "inner"), as_scalar(self.outer, "outer")
         if not 0.0 <= outer < 90.0:

@@ -196,3 +196,19 @@ def test_up_y_frames_a_y_up_mesh_standing(tmp_path):
     assert sizes["y"][0] > 2 * sizes["y"][1]  # seen from +z: standing
     # seen from -y, a little above: nearly end-on, much less tall for its width
     assert sizes["z"][0] / sizes["z"][1] < 0.6 * sizes["y"][0] / sizes["y"][1], sizes
+
+
+@pytest.mark.parametrize(
+    "flags, message",
+    [
+        (["--size", "0", "64"], "--size: ROWS and COLS must be >= 1, got 0 64"),
+        (["--fov", "200"], r"--fov: must be in \(0, 180\) degrees, got 200"),
+        (["--sun", "0", "0", "0"], r"--sun \(number 1\): direction: must be a nonzero vector"),
+        (["--light", "1", "2", "3", "--light", "nan", "2", "3"], r"--light \(number 2\): position"),
+        (["--spot", *"0 0 5 0 0 -1 30 20".split()], r"--spot \(number 1\): inner: "),
+    ],
+)
+def test_bad_scene_flags_are_named(tmp_path, capsys, flags, message):
+    assert main(["render", "-o", str(tmp_path / "x.png"), *flags]) == 2
+    assert re.search(message, capsys.readouterr().err)
+    assert not (tmp_path / "x.png").exists()

@@ -346,3 +346,15 @@ def test_framing_a_y_up_world():
     assert z_up.position[1] < 0 and scene.lights  # the default light follows the camera
     with pytest.raises(ValueError, match="up: expected 'z' or 'y', got 'x'"):
         make_scene(tall, up="x")
+
+
+def test_the_default_light_is_where_its_doc_says():
+    v, f = icosphere(1)
+    scene = make_scene(glshade.Mesh(v, f), size=(32, 32))
+    cam, (light,) = scene.camera, scene.lights
+    from glshade.camera import world_to_camera
+
+    r = np.linalg.norm(cam.position)  # the mesh is centred at the origin
+    xc, yc, zc = world_to_camera(np.asarray(light.position)[None], cam)[0]
+    np.testing.assert_allclose([xc, yc, zc], [-0.5 * r, 0.6 * r, 0.0], atol=1e-9)
+    assert abs(np.linalg.norm(light.position) - np.sqrt(1 + 0.61) * r) < 1e-9

@@ -68,10 +68,14 @@ def test_camera_errors_name_the_argument(kwargs, name):
 
 
 def test_light_and_scene_errors():
-    with pytest.raises(ValueError, match="S"):
+    with pytest.raises(ValueError, match="^position: "):
         glshade.PointLight([0, np.nan, 0])
-    with pytest.raises(ValueError, match="I0"):
+    with pytest.raises(ValueError, match="^intensity: "):
         glshade.PointLight([0, 0, 0], [1, 1])
+    with pytest.raises(ValueError, match="^intensity: expected numbers, got 'red'"):
+        glshade.DirectionalLight([0, 0, -1], "red")
+    with pytest.raises(ValueError, match="^kd: expected numbers"):
+        glshade.Material(kd="blue")
     mesh = glshade.Mesh(TRI, [[0, 1, 2]])
     with pytest.raises(ValueError, match="lights"):
         glshade.Scene(mesh=mesh, camera=cam(), lights=[(0, 0, 1)])
