@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -484,3 +485,19 @@ def test_a_worker_dies_with_the_batch(tmp_path):
     while time.time() < deadline and alive():
         time.sleep(0.02)
     assert not alive()
+
+
+def test_the_summary_says_why_frames_failed(tmp_path, capsys):
+    from glshade.cli import main
+
+    good = {"id": "good", "scene": "demo", "size": [8, 8], "output": str(tmp_path / "g")}
+    typo = {"id": "typo", "scene": "demo", "shadng": "flat", "output": str(tmp_path / "t")}
+    gone = {"id": "gone", "mesh": str(tmp_path / "gone.obj"), "output": str(tmp_path / "m")}
+    manifest = write_jobs(tmp_path / "j.jsonl", [good, typo, gone])
+    assert main(["batch", str(manifest), "--workers", "1"]) == 1
+    out = capsys.readouterr().out
+    assert "1 frames rendered" in out and "1 frames failed, 2 job(s) with a failure" in out
+    assert "nan" not in out  # one frame: no rate after start-up to print
+    assert "failed: job typo (line 2): shadng: unknown key; did you mean 'shading'?" in out
+    assert re.search(r"failed: job gone view\(s\) 0: .*no such mesh file", out)
+    assert f"(every failure: glshade batch {manifest} --status)" in out

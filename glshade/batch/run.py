@@ -251,6 +251,7 @@ def run_batch(
         )
         for rec in failures:
             summary.failed_jobs.add(rec["id"])
+            summary.note_error(f"job {rec['id']} (line {rec['line']})", rec["error"])
             journal.write(rec)
         lo, hi = shard_range(jobs, shard)
         summary.frames = hi - lo
@@ -502,13 +503,19 @@ def main(args: Any) -> int:
         print(f"glshade batch: {exc}", file=sys.stderr)
         return 2
     fps = summary.done / summary.seconds if summary.seconds else 0.0
+    steady = summary.steady_fps
     print(
         f"batch: {summary.done} frames rendered, {summary.skipped} skipped (resume), "
-        f"{summary.failed_frames} failed in {len(summary.failed_jobs)} job(s), "
-        f"{summary.missing} not rendered; {summary.workers_died} worker(s) died; "
-        f"{summary.seconds:.2f} s, {fps:.1f} frames/s ({summary.steady_fps:.1f} after "
-        "start-up)" + (" (interrupted)" if summary.interrupted else "")
+        f"{summary.failed_frames} frames failed, {len(summary.failed_jobs)} job(s) with a "
+        f"failure, {summary.missing} not rendered; {summary.workers_died} worker(s) died; "
+        f"{summary.seconds:.2f} s, {fps:.1f} frames/s"
+        + (f" ({steady:.1f} after start-up)" if steady == steady else "")
+        + (" (interrupted)" if summary.interrupted else "")
     )
+    for what, why in summary.errors:
+        print(f"  failed: {what}: {why}")
+    if summary.errors:
+        print(f"  (every failure: glshade batch {args.jobs} --status)")
     for pid, first, last in summary.workers:
         print(
             f"  worker {pid}: resident {first:.0f} MB after its first chunk, {last:.0f} MB "

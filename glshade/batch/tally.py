@@ -11,6 +11,8 @@ from typing import Any
 
 from .manifest import Job
 
+ERRORS_KEPT = 5  # failures the command's summary lists (the journal has every one)
+
 
 @dataclass
 class Summary:
@@ -43,6 +45,9 @@ class Summary:
         the end.
     first_done, last_done : float or None
         ``time.perf_counter()`` of the first and the last finished frame.
+    errors : list of (str, str)
+        The first ERRORS_KEPT failures, as (what failed, why): for the command's summary;
+        the journal has them all.
     """
 
     frames: int = 0
@@ -57,6 +62,20 @@ class Summary:
     workers: list[tuple[int, float, float]] = field(default_factory=list)
     first_done: float | None = None  # perf_counter of the first and last finished frame
     last_done: float | None = None
+    errors: list[tuple[str, str]] = field(default_factory=list)
+
+    def note_error(self, what: str, why: str) -> None:
+        """Keep a failure for the summary (the first ERRORS_KEPT of them).
+
+        Parameters
+        ----------
+        what : str
+            The job and views that failed.
+        why : str
+            The reason.
+        """
+        if len(self.errors) < ERRORS_KEPT:
+            self.errors.append((what, why))
 
     @property
     def missing(self) -> int:
@@ -219,6 +238,8 @@ class Tally:
             The error, recorded as the record's ``error``.
         """
         self.record({"id": self.jobs[j].id, "views": views, "status": "failed", "error": reason})
+        shown = ", ".join(map(str, views[:5])) + (", ..." if len(views) > 5 else "")
+        self.summary.note_error(f"job {self.jobs[j].id} view(s) {shown}", reason)
         self.summary.failed_frames += len(views)
         self.summary.failed_jobs.add(self.jobs[j].id)
         self.progress.update(self.summary)
