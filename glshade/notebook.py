@@ -153,7 +153,7 @@ class Probe:
     color : (3,) float
         The reference's colour of the pixel (the background where not covered).
     P : (3,) float or None
-        The lighting point.
+        The lighting point, world space.
     N : (3,) float or None
         The unit normal there.
     V : (3,) float or None
@@ -196,7 +196,7 @@ class Probe:
             return f"{head}: background {v(self.color)}"
         lines = [
             f"{head}, {self.shading} shading: colour {v(self.color)}",
-            f"  P (lighting point) {v(self.P)}",
+            f"  P (lighting point, world) {v(self.P)}",
             f"  N (unit normal)    {v(self.N)}",
             f"  V (to the camera)  {v(self.V)}",
         ]
@@ -313,7 +313,10 @@ def probe(
         light = dict(
             attenuation=call.get("attenuation"), eps=call.get("eps", lighting.EPS_DISTANCE)
         )
-        result.P, result.N, result.V, result.L, result.R = P, N, V, L, R
+        # the renderers light each object relative to its own centre (C is the camera
+        # there): the point is reported in world space
+        world_P = P + (np.asarray(scene.camera.position, dtype=np.float64) - C)
+        result.P, result.N, result.V, result.L, result.R = world_P, N, V, L, R
         result.n_dot_l, result.r_dot_v = n_dot_l, R @ V
         terms = {
             "ambient": base.ambient_light(at("ka"), Ia),

@@ -82,3 +82,25 @@ def test_the_notebook_runs():
     assert any("image/png" in o.get("data", {}) for o in outputs)
     text = "".join(o.get("text", "") for o in outputs)
     assert "P (lighting point)" in text and "ambient_light': True" in text
+
+
+def test_probe_reports_the_point_in_world_space():
+    # an object far from the origin: P is where the depth says the pixel's point is
+    base = glshade.demo_scene(40, 40)
+    moved = np.eye(4)
+    moved[:3, 3] = (30.0, -20.0, 10.0)
+    cam = base.camera
+    scene = base.replace(
+        objects=[glshade.Object(base.mesh, moved)],
+        camera=glshade.Camera.look_at(
+            cam.position + moved[:3, 3], moved[:3, 3], (0, 0, 1), 1.0, 1.0, 1.0, 40, 40
+        ),
+        lights=[glshade.PointLight(np.asarray(base.lights[0].position) + moved[:3, 3])],
+    )
+    p = glshade.probe(scene, 20, 20, quiet=True)
+    image = glshade.render_reference(scene)
+    from glshade.camera import world_to_camera
+
+    zc = world_to_camera(p.P[None], scene.camera)[0, 2]
+    assert abs(zc - image.depth[20, 20]) < 1e-6  # on the ray of the pixel, at its depth
+    assert np.linalg.norm(p.P - moved[:3, 3]) < 1.5  # on the unit sphere, moved
