@@ -415,9 +415,16 @@ def cmd_render(args: argparse.Namespace) -> int:
     image = renderer.render(scene, opts)
     dt = time.perf_counter() - t0
     path = image.save(args.out)
+    split = image.info.get("split")
+    budget = (
+        f"  max_error {opts.max_error:g}: {split['triangles_phong']} of "
+        f"{split['triangles_phong'] + split['triangles_gouraud']} triangles Phong"
+        if split
+        else ""
+    )
     print(
         f"{path}  {size_text(image)}  {opts.shading}/{'+'.join(sorted(opts.terms))}"
-        f"  {dt * 1000:.1f} ms  ({renderer.backend})"
+        f"  {dt * 1000:.1f} ms  ({renderer.backend}){budget}"
     )
     for target, array in (
         (args.float, image.color),

@@ -212,3 +212,14 @@ def test_bad_scene_flags_are_named(tmp_path, capsys, flags, message):
     assert main(["render", "-o", str(tmp_path / "x.png"), *flags]) == 2
     assert re.search(message, capsys.readouterr().err)
     assert not (tmp_path / "x.png").exists()
+
+
+def test_render_with_a_budget_prints_its_split(tmp_path, capsys):
+    out = tmp_path / "b.png"
+    assert main(["render", "-o", str(out), "--size", "64", "64", "--max-error", "0.0039"]) == 0
+    split = glshade.render(glshade.demo_scene(64, 64), max_error=0.0039).info["split"]
+    n = split["triangles_phong"]
+    assert f"max_error 0.0039: {n} of 320 triangles Phong" in capsys.readouterr().out
+    assert 0 < n < 320
+    with pytest.raises(SystemExit):  # argparse: not a number
+        main(["render", "-o", str(out), "--max-error", "lots"])
