@@ -24,7 +24,8 @@ from .extras import MissingExtraError, require_extra
 from .figures import FIGURE_SHADINGS, FIGURE_TERMS, figure_grid
 from .gl.context import GLContextError
 from .image import Image, atomic_write, write_png
-from .io import load_scene_file
+from .io import load_mat
+from .loaders import load_scene
 from .normals import WEIGHTINGS, vertex_normals
 from .scene import (
     ATTENUATIONS,
@@ -34,7 +35,6 @@ from .scene import (
     Camera,
     DirectionalLight,
     Light,
-    Material,
     Mesh,
     Object,
     PointLight,
@@ -97,7 +97,8 @@ def _add_input(p: argparse.ArgumentParser) -> None:
         "input",
         nargs="?",
         default="demo",
-        help="'demo' (built-in), a seed .mat, or a mesh file trimesh reads",
+        help="'demo' (built-in), a seed .mat, or a mesh or scene file (OBJ with MTL, "
+        "glTF, GLB, PLY, STL, OFF)",
     )
 
 
@@ -247,6 +248,13 @@ def _add_scene_options(p: argparse.ArgumentParser) -> None:
         "--background", type=float, nargs=3, metavar=("R", "G", "B"), help="background colour"
     )
     g.add_argument(
+        "--weld",
+        action="store_true",
+        help="merge coincident vertices (same position, and texture coordinate and "
+        "per-vertex material where there are some) and compute normals across them: "
+        "for files that repeat vertices along seams, such as npm's utah-teapot",
+    )
+    g.add_argument(
         "--normals",
         choices=WEIGHTINGS,
         help="recompute vertex normals, weighting each face by its area, its corner "
@@ -259,7 +267,7 @@ def _add_scene_options(p: argparse.ArgumentParser) -> None:
     )
 
 
-def _load(source: str | None, args: argparse.Namespace) -> Scene | Mesh:
+def _load(source: str | None, args: argparse.Namespace) -> Scene | list[Object]:
     if args.size and min(args.size) < 1:
         raise ValueError(f"--size: ROWS and COLS must be >= 1, got {args.size[0]} {args.size[1]}")
     if not 0 < args.fov < 180:
@@ -269,7 +277,11 @@ def _load(source: str | None, args: argparse.Namespace) -> Scene | Mesh:
         return demo_scene(*size) if size else demo_scene()
     if not Path(source).exists():
         raise ValueError(f"INPUT: no such file: {source}")
-    return load_scene_file(source)
+    if Path(source).suffix.lower() == ".mat":
+        return load_mat(source)  # the seed's scene: its camera, lights and background
+    # a mesh or scene file: its objects, posed and textured as glshade.load_scene reads
+    # them; the camera frames them and the default light lights them (make_scene)
+    return list(load_scene(source).items)
 
 
 def _flag_light(flag: str, k: int, kind: Any, *values: Any) -> Light:
@@ -281,10 +293,10 @@ def _flag_light(flag: str, k: int, kind: Any, *values: Any) -> Light:
     return light
 
 
-def _scene(loaded: Scene | Mesh, args: argparse.Namespace) -> Scene:
-    """Apply the command line's overrides to a loaded scene or mesh."""
+def _scene(loaded: Scene | list[Object], args: argparse.Namespace) -> Scene:
+    """Apply the command line's overrides to a loaded scene or a file's objects."""
     base = loaded if isinstance(loaded, Scene) else None
-    given = loaded.items if isinstance(loaded, Scene) else (Object(loaded),)
+    given = loaded.items if isinstance(loaded, Scene) else loaded
     objects = [_override(o, args) for o in given]
     rows, cols = args.size if args.size else (None, None)
     if args.camera:
@@ -322,34 +334,32 @@ def _scene(loaded: Scene | Mesh, args: argparse.Namespace) -> Scene:
         lights = list(base.lights)
     Ia = args.ambient if args.ambient else (base.Ia if base else (0.3, 0.3, 0.3))
     bC = args.background if args.background else (base.bC if base else (1.0, 1.0, 1.0))
-    single = base is None or base.mesh is not None
+    # one mesh at the identity pose stays a one-mesh Scene (Scene.mesh), as it was
+    single = base.mesh is not None if base is not None else len(objects) == 1
+    single = single and objects[0].identity and objects[0].name is None
     source = objects[0].mesh if single else objects
     size = (rows or 512, cols or 512)
     return make_scene(source, camera, lights, Ia, bC, size, args.fov, args.up)
 
 
 def _override(obj: Object, args: argparse.Namespace) -> Object:
-    """One object with the command line's material and normals overrides."""
+    """One object with the command line's material, weld and normals overrides (its
+    texture coordinates and the maps of the coefficients not replaced kept)."""
+    from .loaders import override_material
+
     mesh, mat = obj.mesh, obj.material
     assert mat is not None
     if any(v is not None for v in (args.ka, args.kd, args.ks, args.ncoeff)):
-        mat = Material(
-            ka=mat.ka if args.ka is None else args.ka,
-            kd=mat.kd if args.kd is None else args.kd,
-            ks=mat.ks if args.ks is None else args.ks,
-            ncoeff=mat.ncoeff if args.ncoeff is None else args.ncoeff,
-        )
+        mat = override_material(mat, ka=args.ka, kd=args.kd, ks=args.ks, ncoeff=args.ncoeff)
+    if args.weld:
+        mesh = mesh.welded()
     if args.normals:
-        mesh = Mesh(
-            mesh.vertices,
-            mesh.faces,
-            mesh.material,
-            vertex_normals(mesh.vertices, mesh.faces, args.normals),
-        )
+        normals = vertex_normals(mesh.vertices, mesh.faces, args.normals)
+        mesh = Mesh(mesh.vertices, mesh.faces, mesh.material, normals, mesh.uv)
     if obj.identity and mesh is obj.mesh and mat is obj.mesh.material:
         return obj
     if obj.identity and obj.name is None:
-        return Object(Mesh(mesh.vertices, mesh.faces, mat, mesh.normals))
+        return Object(Mesh(mesh.vertices, mesh.faces, mat, mesh.normals, mesh.uv))
     return Object(mesh, obj.pose, mat, obj.name, obj.allow_scale)
 
 

@@ -7,6 +7,7 @@ Renderer may cache GPU buffers by object identity. Symbols follow SPEC section 1
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import functools
 from collections.abc import Iterable, Sequence
@@ -332,6 +333,44 @@ class Mesh:
         if self.uv is not None:
             object.__setattr__(self, "uv", as_float_array(self.uv, "uv", (len(v), 2)))
         _check_uv(self, self.material, "")
+
+    def welded(self) -> Mesh:
+        """This mesh with its coincident vertices merged, so that vertex normals average
+        across seams.
+
+        Vertices merge where they match exactly in position and, if the mesh has them,
+        in texture coordinate and per-vertex ka, kd and ks (a texture seam stays split).
+        The normals are dropped, to be computed again over the merged faces. A file that
+        repeats its vertices along patch seams (npm's ``utah-teapot``) then shades
+        smoothly across them; a hard edge meant by split vertices is smoothed too.
+
+        Returns
+        -------
+        Mesh
+            The first of each set of coincident vertices, in their order; the faces
+            re-indexed.
+
+        Examples
+        --------
+        >>> quad = Mesh([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 0, 0], [1, 1, 0], [0, 1, 0]],
+        ...             [[0, 1, 2], [3, 4, 5]])
+        >>> w = quad.welded()
+        >>> len(w.vertices), w.faces.tolist()
+        (4, [[0, 1, 2], [0, 2, 3]])
+        """
+        m = self.material
+        per_vertex = [n for n in ("ka", "kd", "ks") if getattr(m, n).ndim == 2]
+        columns = [self.vertices, *([] if self.uv is None else [self.uv])]
+        columns += [getattr(m, n) for n in per_vertex]
+        rows = np.ascontiguousarray(np.concatenate(columns, axis=1))
+        _, first, inverse = np.unique(rows, axis=0, return_index=True, return_inverse=True)
+        order = np.argsort(first)  # the merged vertices in the order they first appear
+        rank = np.empty(len(first), dtype=np.int64)
+        rank[order] = np.arange(len(first))
+        keep = first[order]
+        material = dataclasses.replace(m, **{n: getattr(m, n)[keep] for n in per_vertex})
+        uv = None if self.uv is None else self.uv[keep]
+        return Mesh(self.vertices[keep], rank[inverse.ravel()][self.faces], material, uv=uv)
 
     @functools.cached_property
     def bounds(self) -> np.ndarray:

@@ -223,3 +223,58 @@ def test_render_with_a_budget_prints_its_split(tmp_path, capsys):
     assert 0 < n < 320
     with pytest.raises(SystemExit):  # argparse: not a number
         main(["render", "-o", str(out), "--max-error", "lots"])
+
+
+def test_weld_smooths_a_mesh_split_along_seams(tmp_path):
+    from glshade.demo import icosphere
+
+    v, f = icosphere(2)
+
+    def write(name, vertices, faces):
+        path = tmp_path / name
+        path.write_text(
+            "".join(f"v {a:.17g} {b:.17g} {c:.17g}\n" for a, b, c in vertices)
+            + "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in faces)
+        )
+        return path
+
+    split = write("split.obj", v[f].reshape(-1, 3), np.arange(3 * len(f)).reshape(-1, 3))
+    shared = write("shared.obj", v, f)  # every corner its own vertex above; shared here
+
+    def render(path, *flags):
+        out = tmp_path / "c.npy"
+        args = [str(path), "-o", str(tmp_path / "x.png"), "--float", str(out), *flags]
+        assert main(["render", *args, "--size", "64", "64"]) == 0
+        return np.load(out)
+
+    smooth = render(shared)
+    assert np.abs(render(split, "--weld") - smooth).max() < 1e-5  # welded: smooth again
+    assert np.abs(render(split) - smooth).max() > 0.05  # split: faceted
+
+
+def test_overrides_keep_the_textures_and_coordinates_they_do_not_replace(tmp_path):
+    from glshade.demo import write_textured_glb
+
+    glb = tmp_path / "spheres.glb"
+    write_textured_glb(glb)
+    scene = glshade.load_scene(glb, size=(48, 48))
+    assert any(o.material.kd_map is not None for o in scene.items)
+
+    def render(*flags):
+        out = tmp_path / "c.npy"
+        args = [str(glb), "-o", str(tmp_path / "x.png"), "--float", str(out), *flags]
+        assert main(["render", *args, "--size", "48", "48"]) == 0
+        return np.load(out)
+
+    want = glshade.render(
+        scene.replace(
+            objects=[
+                glshade.Object(
+                    o.mesh, o.pose, glshade.loaders.override_material(o.material, ncoeff=8)
+                )
+                for o in scene.items
+            ]
+        )
+    ).color
+    assert np.abs(render("--ncoeff", "8") - want).max() < 1e-6  # the texture is still there
+    assert np.abs(render("--ncoeff", "8", "--normals", "area") - want).max() < 1e-4

@@ -143,3 +143,29 @@ def test_updating_options_with_another_preset_takes_its_choices():
     assert back.shading == "gouraud"
     mixed = make_options(seed, preset="standard", visibility="painter")
     assert mixed.visibility == "painter"
+
+
+def test_welding_merges_coincident_vertices_and_keeps_seams_that_mean_something():
+    from glshade.demo import icosphere
+
+    v, f = icosphere(2)
+    split = glshade.Mesh(v[f].reshape(-1, 3), np.arange(3 * len(f)).reshape(-1, 3))
+    welded = split.welded()  # every corner its own vertex: welded, the icosphere again
+    assert len(welded.vertices) == len(v) and welded.normals is None
+    shared = glshade.Mesh(v, f)
+    for mesh in (welded, shared):  # the same triangles over the same vertices
+        corners = {tuple(map(tuple, np.round(mesh.vertices[t], 12))) for t in mesh.faces}
+        assert len(corners) == len(f)
+    scene = glshade.demo_scene(48, 48)
+    a = glshade.render_reference(scene.replace(mesh=welded))
+    b = glshade.render_reference(scene.replace(mesh=shared))
+    assert np.array_equal(a.mask, b.mask) and np.abs(a.color - b.color).max() < 1e-9
+    # a texture seam and a per-vertex material seam stay split
+    quad = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 0, 0], [1, 1, 0], [0, 1, 0]]
+    faces = [[0, 1, 2], [3, 4, 5]]
+    uv = [[0, 0], [1, 0], [1, 1], [0.5, 0], [1, 1], [0, 1]]
+    assert len(glshade.Mesh(quad, faces, uv=uv).welded().vertices) == 5
+    kd = np.array([[1, 0, 0]] * 3 + [[0, 1, 0]] * 3, dtype=float)
+    welded = glshade.Mesh(quad, faces, glshade.Material(kd=kd)).welded()
+    assert len(welded.vertices) == 6 and welded.material.kd.shape == (6, 3)
+    assert len(glshade.Mesh(quad, faces).welded().vertices) == 4
