@@ -309,6 +309,8 @@ def _scene(loaded: Scene | list[Object], args: argparse.Namespace) -> Scene:
     else:
         camera = None  # make_scene frames it
     lights: list[Light] | None = None
+    if args.no_lights and (args.light or args.sun or args.spot):
+        raise ValueError("--no-lights: given with --light, --sun or --spot; give one or the other")
     if args.no_lights:
         lights = []
     elif args.light or args.sun or args.spot:
@@ -418,6 +420,8 @@ def cmd_render(args: argparse.Namespace) -> int:
     int
         The exit status, 0.
     """
+    if Path(args.out).suffix.lower() != ".png":
+        raise ValueError(f"--out: glshade render writes a PNG: give a .png name, got {args.out}")
     scene = _scene(_load(args.input, args), args)
     opts = _options(args)
     renderer = _renderer(args)

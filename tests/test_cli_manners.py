@@ -206,6 +206,7 @@ def test_up_y_frames_a_y_up_mesh_standing(tmp_path):
         (["--sun", "0", "0", "0"], r"--sun \(number 1\): direction: must be a nonzero vector"),
         (["--light", "1", "2", "3", "--light", "nan", "2", "3"], r"--light \(number 2\): position"),
         (["--spot", *"0 0 5 0 0 -1 30 20".split()], r"--spot \(number 1\): inner: "),
+        (["--no-lights", "--light", "1", "2", "3"], "--no-lights: given with --light"),
     ],
 )
 def test_bad_scene_flags_are_named(tmp_path, capsys, flags, message):
@@ -278,3 +279,9 @@ def test_overrides_keep_the_textures_and_coordinates_they_do_not_replace(tmp_pat
     ).color
     assert np.abs(render("--ncoeff", "8") - want).max() < 1e-6  # the texture is still there
     assert np.abs(render("--ncoeff", "8", "--normals", "area") - want).max() < 1e-4
+
+
+def test_render_writes_png_only(tmp_path, capsys):
+    assert main(["render", "-o", str(tmp_path / "e.jpg")]) == 2
+    assert "--out: glshade render writes a PNG: give a .png name" in capsys.readouterr().err
+    assert not (tmp_path / "e.jpg").exists()
