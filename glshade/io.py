@@ -99,7 +99,8 @@ def load_mat(path: str | os.PathLike[str]) -> Scene:
         ka=columns("ka"), kd=columns("kd"), ks=columns("ks"), ncoeff=scalar("ncoeff")
     )
     mesh = Mesh(columns("R"), faces, material)
-    S, I0 = columns("S"), columns("I0")
+    # the file's names for its lights' positions and intensities, in its errors
+    S, I0 = (as_float_array(columns(k), k, (None, 3)) for k in ("S", "I0"))
     if S.shape != I0.shape:
         raise ValueError(f"I0: {I0.shape[0]} intensities for {S.shape[0]} lights in {path.name}")
     lights = [PointLight(s, i) for s, i in zip(S, I0, strict=True)]

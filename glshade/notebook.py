@@ -196,7 +196,7 @@ class Probe:
             return f"{head}: background {v(self.color)}"
         lines = [
             f"{head}, {self.shading} shading: colour {v(self.color)}",
-            f"  P (lighting point, world) {v(self.P)}",
+            f"  P (lighting point) {v(self.P)}",
             f"  N (unit normal)    {v(self.N)}",
             f"  V (to the camera)  {v(self.V)}",
         ]

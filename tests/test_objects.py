@@ -321,7 +321,7 @@ def test_the_default_light_is_the_same_everywhere(tmp_path):
 
     trimesh.Trimesh(v, f, process=False).export(path)
     args = cli.build_parser().parse_args(["render", str(path), "-o", str(tmp_path / "a.png")])
-    from_cli = cli._scene(cli._load(str(path)), args)
+    from_cli = cli._scene(cli._load(str(path), args), args)
     from_api = make_scene(glshade.load_mesh(path))
     assert len(from_cli.lights) == len(from_api.lights) == 1
     assert np.array_equal(from_cli.lights[0].position, from_api.lights[0].position)
