@@ -330,8 +330,8 @@ def probe(
             for k, v in call.items()
             if k.startswith(("directional_", "spot_"))
         }
-        for term in ("diffuse", "specular"):  # the sun's and the spot lights' share
-            if any(len(v) for v in casters.values()):
+        if any(len(v) for v in casters.values()):  # the sun's and the spot lights' share
+            for term in ("diffuse", "specular"):
                 terms[term] = terms[term] + lighting.phong_light(
                     P, N, at("ka"), at("kd"), at("ks"), Ia=Ia, C=C, ncoeff=call["ncoeff"],
                     S=lighting.NO_LIGHTS, I0=lighting.NO_LIGHTS, terms=(term,),

@@ -59,17 +59,23 @@ def _uniform(program: moderngl.Program, name: str) -> moderngl.Uniform:
     return uniform
 
 
+def _table_size(n: int) -> tuple[int, int]:
+    """(width, height) of a table of n texels, TABLE_WIDTH a row (at least one row)."""
+    return TABLE_WIDTH, max(1, -(-n // TABLE_WIDTH))
+
+
 def _table(
     ctx: moderngl.Context, rows: np.ndarray | None, n: int | None = None
 ) -> tuple[moderngl.Buffer | None, moderngl.Texture]:
     """An (n, 3) array as estimate.frag's table: a TABLE_WIDTH-wide texture whose texel i
-    is row i, nearest-sampled; rows None: an empty float table of n rows and a buffer
-    that fills it whole (Texture.write from it copies on the GPU)."""
+    is row i, nearest-sampled, int32 for integer rows and float32 otherwise; rows None:
+    an empty float table of n rows and a buffer that fills it whole (Texture.write from
+    it copies on the GPU)."""
     n = len(rows) if rows is not None else n
     assert n is not None
-    size = (TABLE_WIDTH, max(1, -(-n // TABLE_WIDTH)))
-    dtype = "f4" if rows is None else rows.dtype.str[1:]
-    texture = ctx.texture(size, 3, dtype="f4" if dtype == "f8" else dtype)
+    size = _table_size(n)
+    integer = rows is not None and rows.dtype.kind in "iu"
+    texture = ctx.texture(size, 3, dtype="i4" if integer else "f4")
     texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
     if rows is None:
         return ctx.buffer(reserve=size[0] * size[1] * 12), texture
@@ -261,7 +267,7 @@ class _MeshBuffers:
             n_points = len(mesh.vertices) if kind == "indexed" else 3 * self.n_faces
             colors, color_table = (keep(x) for x in _table(self.ctx, None, n_points))
             attrs = vertex_attributes(mesh, self.normals(mesh), "indexed", self.origin, material)
-            attrs["in_faces"] = mesh.faces.astype("i4")
+            attrs["in_faces"] = mesh.faces
             rows = {
                 "u_face_vertices": "in_faces",
                 "u_vertex_positions": "in_position",
@@ -276,9 +282,7 @@ class _MeshBuffers:
             }
             if "u_corner_colors" in faces:
                 tables["u_corner_colors"] = color_table
-            target = keep(
-                self.ctx.texture((TABLE_WIDTH, -(-self.n_faces // TABLE_WIDTH)), 1, dtype="f4")
-            )
+            target = keep(self.ctx.texture(_table_size(self.n_faces), 1, dtype="f4"))
             fbo = keep(self.ctx.framebuffer(color_attachments=[target]))
             second = keep(self.ctx.vertex_array(faces, []))
             for unit, name in enumerate(tables):
@@ -1110,7 +1114,7 @@ class Renderer:
         worst = 0.0
         for item, b in zip(frame.items, buffers, strict=True):
             error = np.zeros(len(item.mesh.faces), dtype=np.float32)
-            n_rows = -(-max(3 * len(item.mesh.faces), len(item.mesh.vertices)) // TABLE_WIDTH)
+            _, n_rows = _table_size(max(3 * len(item.mesh.faces), len(item.mesh.vertices)))
             if lit and n_rows > self.max_table_rows:
                 error = gouraud_error(frame, item, opts).astype(np.float32)
             elif lit:
