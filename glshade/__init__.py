@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from . import camera, lighting, normals
+from . import camera, data, lighting, normals
 from .compare import Comparison, compare
 from .demo import default_lights, demo_scene, make_scene
 from .gl import GLContextError, Renderer
@@ -49,6 +49,7 @@ __all__ = [
     "UnrenderedWarning",
     "camera",
     "compare",
+    "data",
     "default_lights",
     "demo_scene",
     "lighting",

@@ -11,7 +11,7 @@ alternating order, each in a fresh process, and prints per run the steady frames
 the CPU time a frame of the batch process and of its workers, then the ratios (this tree
 over DIR's): on a shared machine, CPU a frame is steadier than frames per second.
 
-    python scripts/bench_batch.py [--mat ../shared/data/hw3.mat] [--frames 1000] [--workers 2]
+    python scripts/bench_batch.py [--mat glshade/data/hw3.mat] [--frames 1000] [--workers 2]
     python scripts/bench_batch.py --against /tmp/before [--frames 400] [--rounds 6]
 """
 
@@ -27,11 +27,12 @@ import sys
 import tempfile
 from pathlib import Path
 
+import glshade
 from glshade.batch import run_batch
 
 
 def main() -> None:
-    default_mat = Path(__file__).resolve().parents[2] / "shared" / "data" / "hw3.mat"
+    default_mat = glshade.data.DUCK_MAT
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--mat", type=Path, default=default_mat)
     parser.add_argument("--frames", type=int, default=1000)

@@ -6,7 +6,7 @@ and how often the four-point estimate underestimates: the triangles it keeps
 Gouraud whose error on a dense barycentric grid (91 points, float64) exceeds the budget.
 Prints a table.
 
-    python scripts/bench_budget.py [--mat ../shared/data/hw3.mat] [--frames 15] [--budget E]
+    python scripts/bench_budget.py [--mat glshade/data/hw3.mat] [--frames 15] [--budget E]
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ def barycentric_grid(n: int) -> np.ndarray:
 
 
 def main() -> None:
-    default_mat = Path(__file__).resolve().parents[2] / "shared" / "data" / "hw3.mat"
+    default_mat = glshade.data.DUCK_MAT
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--mat", type=Path, default=default_mat)
     ap.add_argument("--frames", type=int, default=15)

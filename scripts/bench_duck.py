@@ -4,7 +4,7 @@ Prints ms per image (render + readback, median over repeats) for the standard an
 seed presets, and the total for the eight images against the 0.3 s target. The first
 pass (program compilation, buffer upload) is reported separately.
 
-    python scripts/bench_duck.py [--mat ../shared/data/hw3.mat] [--repeats 10] [--backend egl]
+    python scripts/bench_duck.py [--mat glshade/data/hw3.mat] [--repeats 10] [--backend egl]
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ TARGET_S = 0.3
 
 
 def main() -> None:
-    default_mat = Path(__file__).resolve().parents[2] / "shared" / "data" / "hw3.mat"
+    default_mat = glshade.data.DUCK_MAT
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--mat", type=Path, default=default_mat)
     parser.add_argument("--repeats", type=int, default=10)

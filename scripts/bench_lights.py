@@ -9,7 +9,7 @@ Prints the median ms per frame of each version and their ratio, and the CPU time
 per-frame setup where light types add work (prepare_frame and the program lookup).
 ``--base HEAD`` runs the same code twice: the harness's own noise floor.
 
-    python scripts/bench_lights.py [--base main] [--mat ../shared/data/hw3.mat]
+    python scripts/bench_lights.py [--base main] [--mat glshade/data/hw3.mat]
                                    [--rounds 16] [--frames 4] [--backend egl]
 """
 
@@ -74,7 +74,7 @@ def worker(mat: str, backend: str | None) -> None:
 
 
 def main() -> None:
-    default_mat = REPO.parent / "shared" / "data" / "hw3.mat"
+    default_mat = REPO / "glshade" / "data" / "hw3.mat"
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--base", default="main", help="git revision to compare against")
     parser.add_argument("--mat", type=Path, default=default_mat, help="scene; demo if absent")

@@ -1,6 +1,6 @@
 """glshade against its peers and the floor, in one run.
 
-Scenes: the seed duck (../shared) and icospheres of 1,280, 20,480 and 327,680 triangles,
+Scenes: the seed duck (glshade/data/hw3.mat) and icospheres of 1,280, 20,480 and 327,680 triangles,
 at 512 x 512, 1200 x 1200 and 2048 x 2048, rendered by:
   glshade      Renderer.render: float colour, depth and mask read back (Phong, all terms)
   reuse        the same into the previous result (out=)
@@ -16,7 +16,7 @@ ratios; then context creation plus the first frame in a fresh process.
 package), its frames taken in turn with the others; 'before' is its render, 'b/gl' and
 'b8/u8' how many times faster this checkout is (render, render_uint8).
 
-    python scripts/bench_peers.py [--repeats 7] [--mat ../shared/data/hw3.mat] [--quick]
+    python scripts/bench_peers.py [--repeats 7] [--mat glshade/data/hw3.mat] [--quick]
         [--before DIR] [--sizes 1200 ...] [--scenes duck ...] [--no-reference]
 """
 
@@ -152,7 +152,7 @@ print(f"{{(t1 - t0) * 1e3:.0f}} {{(t3 - t2) * 1e3:.0f}}")
 
 
 def main() -> None:
-    default_mat = Path(__file__).resolve().parents[2] / "shared" / "data" / "hw3.mat"
+    default_mat = glshade.data.DUCK_MAT
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--mat", type=Path, default=default_mat)
     parser.add_argument("--repeats", type=int, default=7)

@@ -5,7 +5,7 @@ Prints ms per frame (median of repeats) for the duck at 1200 x 1200, Phong with 
 reference allocates (tracemalloc, which sees NumPy's buffers) for a 1M-triangle torus at
 1024 x 1024 (target: at most 2 GiB).
 
-    python scripts/bench_reference.py [--mat ../shared/data/hw3.mat] [--repeats 5]
+    python scripts/bench_reference.py [--mat glshade/data/hw3.mat] [--repeats 5]
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ def timed(fn, repeats: int) -> list[float]:
 
 
 def main() -> None:
-    default_mat = Path(__file__).resolve().parents[2] / "shared" / "data" / "hw3.mat"
+    default_mat = glshade.data.DUCK_MAT
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--mat", type=Path, default=default_mat)
     parser.add_argument("--repeats", type=int, default=5)

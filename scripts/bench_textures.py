@@ -1,12 +1,12 @@
 """A textured duck against the untextured one: the cost of textures on the GPU.
 
-The seed duck (../shared/data/hw3.mat, 1200 x 1200, Phong, all terms) with uniform
+The seed duck (glshade/data/hw3.mat, 1200 x 1200, Phong, all terms) with uniform
 coefficients, against the same duck with ka, kd and ks sampled from one 256 x 256
 texture (spherical texture coordinates, split at the seam). Frames of the two are taken
 in turn on one Renderer (medians of --frames), so the ratio compares like with like on
 a noisy machine; also the render_uint8 path. Prints a table.
 
-    python scripts/bench_textures.py [--mat ../shared/data/hw3.mat] [--frames 21]
+    python scripts/bench_textures.py [--mat glshade/data/hw3.mat] [--frames 21]
 """
 
 from __future__ import annotations
@@ -18,8 +18,6 @@ from pathlib import Path
 
 import glshade
 from glshade.demo import pattern_texture, textured_by_longitude
-
-SHARED = Path(__file__).resolve().parent.parent.parent / "shared"
 
 
 def duck_scenes(path: Path) -> tuple[glshade.Scene, glshade.Scene]:
@@ -37,7 +35,7 @@ def duck_scenes(path: Path) -> tuple[glshade.Scene, glshade.Scene]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--mat", type=Path, default=SHARED / "data" / "hw3.mat")
+    ap.add_argument("--mat", type=Path, default=glshade.data.DUCK_MAT)
     ap.add_argument("--frames", type=int, default=21)
     ap.add_argument("--shading", default="phong")
     args = ap.parse_args()

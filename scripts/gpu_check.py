@@ -12,7 +12,7 @@
 Prints one table; exits 1 when a check fails. Runs in well under 5 minutes on a GPU
 (about 3 on two loaded llvmpipe cores).
 
-    python scripts/gpu_check.py [--device N] [--mat ../shared/data/hw3.mat] [--quick]
+    python scripts/gpu_check.py [--device N] [--mat glshade/data/hw3.mat] [--quick]
 """
 
 from __future__ import annotations
@@ -110,7 +110,7 @@ def parity(renderer: glshade.Renderer, scene: glshade.Scene, **options) -> tuple
 
 
 def main() -> None:
-    default_mat = ROOT.parent / "shared" / "data" / "hw3.mat"
+    default_mat = glshade.data.DUCK_MAT
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--device", type=int, default=None)
     parser.add_argument("--mat", type=Path, default=default_mat)

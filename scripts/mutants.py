@@ -319,12 +319,6 @@ def is_equivalent(o: Outcome) -> bool:
     return o.name in EQUIVALENT and EQUIVALENT[o.name][0] == changed_line(o.diff)
 
 
-def shared_dir() -> Path | None:
-    env = os.environ.get("GLSHADE_SHARED")
-    path = Path(env) if env else ROOT.parent / "shared"
-    return path.resolve() if (path / "data" / "hw3.mat").is_file() else None
-
-
 def copy_tree(dest: Path) -> None:
     """The working tree as git sees it (tracked and untracked, not ignored) into dest."""
     out = subprocess.run(
@@ -343,9 +337,6 @@ def copy_tree(dest: Path) -> None:
 def environment(work: Path) -> dict[str, str]:
     env = dict(os.environ)
     env.pop("PYTHONPATH", None)
-    shared = shared_dir()
-    if shared is not None:
-        env["GLSHADE_SHARED"] = str(shared)
     env["PYTHONDONTWRITEBYTECODE"] = "1"
     return env
 

@@ -10,7 +10,7 @@ estimate is a stage of its own. The per-stage fences make every row a little slo
 than an unfenced frame.
 
     python scripts/profile_frame.py [--size 1200] [--repeats 9] [--budget]
-                                    [--mat ../shared/data/hw3.mat]
+                                    [--mat glshade/data/hw3.mat]
 """
 
 from __future__ import annotations
@@ -76,7 +76,7 @@ class Stages:
 
 
 def main() -> None:
-    default_mat = Path(__file__).resolve().parents[2] / "shared" / "data" / "hw3.mat"
+    default_mat = glshade.data.DUCK_MAT
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--mat", type=Path, default=default_mat)
     parser.add_argument("--size", type=int, default=1200)

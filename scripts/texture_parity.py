@@ -4,7 +4,7 @@ generated texture; and with texel noise, where the float32 interpolation of text
 coordinates across sliver triangles shows) and a GLB of posed textured spheres, in flat,
 Gouraud and Phong. Prints the largest colour difference of each.
 
-    python scripts/texture_parity.py [--mat ../shared/data/hw3.mat]
+    python scripts/texture_parity.py [--mat glshade/data/hw3.mat]
 """
 
 from __future__ import annotations
@@ -18,8 +18,6 @@ import numpy as np
 import glshade
 from glshade.demo import grazing_plane_scene, textured_duck, write_textured_glb
 from glshade.reference import ambiguous_pixels, render_reference
-
-SHARED = Path(__file__).resolve().parent.parent.parent / "shared"
 
 
 def residual(renderer: glshade.Renderer, scene: glshade.Scene, shading: str) -> str:
@@ -36,7 +34,7 @@ def residual(renderer: glshade.Renderer, scene: glshade.Scene, shading: str) -> 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--mat", type=Path, default=SHARED / "data" / "hw3.mat")
+    ap.add_argument("--mat", type=Path, default=glshade.data.DUCK_MAT)
     args = ap.parse_args()
     duck = glshade.load_mat(args.mat)
     with tempfile.TemporaryDirectory() as folder:

@@ -1,5 +1,6 @@
 """Shared fixtures: one EGL Renderer for the session, GL error state checked around
-each test that uses it (as moderngl's own tests do), and the seed data from ../shared."""
+each test that uses it (as moderngl's own tests do), and the seed data the repository ships
+(``glshade/data/hw3.mat``, the reference renders in ``tests/data/reference/``)."""
 
 from __future__ import annotations
 
@@ -22,26 +23,18 @@ else:
     settings.register_profile("mutants", phases=[Phase.explicit, Phase.reuse, Phase.generate])
 
 
-def shared_dir() -> Path | None:
-    """../shared beside the checkout (or GLSHADE_SHARED); None when absent."""
-    env = os.environ.get("GLSHADE_SHARED")
-    path = Path(env) if env else REPO.parent / "shared"
-    return path if (path / "data" / "hw3.mat").is_file() else None
+DATA = REPO / "tests" / "data"  # the seed's reference renders, with their licence
 
 
 @pytest.fixture(scope="session")
-def shared() -> Path:
-    path = shared_dir()
-    if path is None:
-        if os.environ.get("CI"):
-            pytest.fail("../shared/data/hw3.mat is missing: CI must have the shared data")
-        pytest.skip("../shared with the seed data is not present on this machine")
-    return path
+def reference_dir() -> Path:
+    """The seed's reference renders: seed-duck/ (JPEG) and seed-duck-exact/ (16-bit PNG)."""
+    return DATA / "reference"
 
 
 @pytest.fixture(scope="session")
-def duck(shared: Path) -> glshade.Scene:
-    return glshade.load_mat(shared / "data" / "hw3.mat")
+def duck() -> glshade.Scene:
+    return glshade.data.duck()
 
 
 @pytest.fixture(scope="session")

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from PIL import Image as PILImage
 
+import glshade
 from glshade.cli import main
 
 NAMES = [
@@ -37,8 +38,8 @@ def test_demo_writes_the_eight_images_and_a_grid(tmp_path, capsys):
     assert np.abs(np.minimum(parts, 255) - a)[lit].max() <= 2  # all = sum of terms, in 8 bits
 
 
-def test_demo_on_the_seed_mat(tmp_path, shared, capsys):
-    mat = shared / "data" / "hw3.mat"
+def test_demo_on_the_seed_mat(tmp_path, capsys):
+    mat = glshade.data.DUCK_MAT
     assert main(["demo", "--mat", str(mat), "--preset", "seed", "--out", str(tmp_path)]) == 0
     for name in NAMES:
         assert np.asarray(PILImage.open(tmp_path / name)).shape == (1200, 1200, 3)

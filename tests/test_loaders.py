@@ -259,8 +259,8 @@ def test_corrupt_glb_is_a_value_error_naming_the_path(tmp_path):
         glshade.load_scene(tmp_path / "x.glb")
 
 
-def test_load_scene_overrides_and_the_seed_mat(duck, shared):
-    scene = glshade.load_scene(shared / "data" / "hw3.mat", kd=(0.1, 0.2, 0.3), bC=(0, 0, 0))
+def test_load_scene_overrides_and_the_seed_mat(duck):
+    scene = glshade.load_scene(glshade.data.DUCK_MAT, kd=(0.1, 0.2, 0.3), bC=(0, 0, 0))
     np.testing.assert_array_equal(scene.items[0].material.kd, [0.1, 0.2, 0.3])
     assert scene.camera is duck.camera or np.allclose(scene.camera.position, duck.camera.position)
     assert len(scene.lights) == len(duck.lights)

@@ -26,8 +26,8 @@ MEASURED_IOU = 0.9928  # silhouette IoU, every image
 
 @pytest.mark.parametrize("shading", ["gouraud", "phong"])
 @pytest.mark.parametrize("terms", ["ambient", "diffuse", "specular", "all"])
-def test_seed_preset_matches_the_reference_renders(renderer, duck, shared, shading, terms):
-    ref = np.asarray(PILImage.open(shared / "reference" / "seed-duck" / f"{shading}_{terms}.jpg"))
+def test_seed_preset_matches_the_reference_renders(renderer, duck, reference_dir, shading, terms):
+    ref = np.asarray(PILImage.open(reference_dir / "seed-duck" / f"{shading}_{terms}.jpg"))
     ref = ref.astype(np.float64) / 255.0
     image = renderer.render(duck, shading=shading, terms=terms, preset="seed")
     assert image.shape == (1200, 1200)
