@@ -20,6 +20,7 @@ import os
 import re
 import struct
 import warnings
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -31,7 +32,15 @@ __all__ = [
     "confine",
     "check_mesh_file",
     "check_image_file",
+    "IMAGE_FORMATS",
+    "open_image",
 ]
+
+#: The only image decoders glshade runs on data: Pillow's PNG and JPEG plugins. Pillow's
+#: full plugin set includes formats that run external programs (EPS runs Ghostscript) or
+#: parse far more than a texture needs, so no input is ever opened with it.
+IMAGE_FORMATS: tuple[str, ...] = ("PNG", "JPEG")
+_IMAGE_SIGNATURES = (b"\x89PNG\r\n\x1a\n", b"\xff\xd8\xff")  # PNG, JPEG (SOI + a marker)
 
 _SCHEME = re.compile(r"^([a-zA-Z][a-zA-Z0-9+.-]*):")
 
@@ -223,19 +232,62 @@ def _node_depth(path: Path, nodes: list[Any]) -> int:
     return max(depth, default=0)
 
 
-def _image_header(name: str, data: bytes, limits: Limits) -> None:
-    """Check an embedded image's size from its header bytes."""
+def open_image(source: str | os.PathLike[str] | io.BytesIO) -> Any:
+    """Open an image with the PNG and JPEG decoders only (``IMAGE_FORMATS``).
+
+    Pillow reads the header here; pixels are decoded on ``load()``. A file of any other
+    format, whatever its name says, is not an image to glshade.
+
+    Parameters
+    ----------
+    source : path or io.BytesIO
+        The image file, or its bytes.
+
+    Returns
+    -------
+    PIL.Image.Image
+        Opened, not yet decoded.
+
+    Raises
+    ------
+    RefusedInput
+        A decompression bomb by Pillow's own measure.
+    OSError
+        Not a PNG or JPEG file (``PIL.UnidentifiedImageError``), or unreadable.
+    """
     from PIL import Image as PILImage
 
     try:
-        with warnings.catch_warnings():
+        with warnings.catch_warnings():  # sizes are checked against glshade's own limits
             warnings.simplefilter("ignore", PILImage.DecompressionBombWarning)
-            with PILImage.open(io.BytesIO(data)) as im:
-                width, height = im.size
+            return PILImage.open(source, formats=IMAGE_FORMATS)
     except PILImage.DecompressionBombError as exc:
-        raise RefusedInput(f"{name}: refused as a decompression bomb ({exc})") from exc
+        name = getattr(source, "name", None) or "image"
+        raise RefusedInput(f"{Path(name).name}: refused as a decompression bomb ({exc})") from exc
+
+
+def is_image_data(data: bytes) -> bool:
+    """Whether ``data`` starts with the signature of a format in ``IMAGE_FORMATS``.
+
+    Parameters
+    ----------
+    data : bytes
+        A file's first bytes.
+
+    Returns
+    -------
+    bool
+    """
+    return data.startswith(_IMAGE_SIGNATURES)
+
+
+def _image_header(name: str, data: bytes, limits: Limits) -> None:
+    """Check an embedded image's size from its header bytes."""
+    try:
+        with open_image(io.BytesIO(data)) as im:
+            width, height = im.size
     except OSError:
-        return  # not an image Pillow reads: the loader reports it, or never decodes it
+        return  # not a PNG or JPEG: the loader refuses it when it reads it as a texture
     limits.check("max_texture_pixels", width * height, f"{name}: {width} x {height} pixels")
 
 
@@ -406,36 +458,41 @@ def check_image_file(path: str | os.PathLike[str], limits: Limits = DEFAULT_LIMI
         Past ``max_texture_pixels`` or ``max_bytes``, or a decompression bomb by Pillow's
         own measure.
     ValueError
-        A file Pillow does not read as an image.
+        Not a PNG or JPEG file (the only images glshade decodes).
     """
-    from PIL import Image as PILImage
-
     path = Path(path)
     limits.check("max_bytes", path.stat().st_size, f"{path.name}: file size")
     try:
-        with warnings.catch_warnings():  # the size is checked below, against our limit
-            warnings.simplefilter("ignore", PILImage.DecompressionBombWarning)
-            with PILImage.open(path) as im:  # reads the header only
-                width, height = im.size
-    except PILImage.DecompressionBombError as exc:
-        raise RefusedInput(f"{path.name}: refused as a decompression bomb ({exc})") from exc
+        with open_image(path) as im:  # reads the header only
+            width, height = im.size
+    except RefusedInput:
+        raise
     except OSError as exc:
-        raise ValueError(f"path: {path.name} is not an image Pillow reads ({exc})") from exc
+        raise ValueError(f"path: {path.name} is not a PNG or JPEG image ({exc})") from exc
     limits.check("max_texture_pixels", width * height, f"{path.name}: {width} x {height} pixels")
 
 
-def trimesh_resolver(asset: str | os.PathLike[str], limits: Limits = DEFAULT_LIMITS) -> Any:
-    """A trimesh resolver for the files an asset names (MTL, textures, glTF buffers)
-    that confines them (``confine``), checks images' headers, and counts the bytes read
-    against ``limits.max_bytes``. trimesh swallows a resolver's errors for textures (it
-    warns and drops them), so each refusal is also kept in ``refused``: the caller
-    raises the first after loading (``raise_refused``).
+def trimesh_resolver(
+    asset: str | os.PathLike[str],
+    limits: Limits = DEFAULT_LIMITS,
+    text: Iterable[str | os.PathLike[str]] = (),
+) -> Any:
+    """A trimesh resolver for the files an asset names (MTL libraries, textures) that
+    confines them (``confine``), counts the bytes read against ``limits.max_bytes``, and
+    hands trimesh only PNG and JPEG images (header checked) and the text files in
+    ``text``: trimesh decodes the images it is given with Pillow's full plugin set, so
+    any other file is refused before trimesh sees it. trimesh swallows a resolver's
+    errors for textures (it warns and drops them), so each refusal is also kept in
+    ``refused``: the caller raises the first after loading (``raise_refused``).
 
     Parameters
     ----------
     asset : str or os.PathLike
         The file being loaded; named files resolve relative to its folder.
     limits : Limits
+    text : iterable of paths
+        Files that are not images and may be handed over as they are: an OBJ's MTL
+        libraries, which glshade has confined and read itself.
 
     Returns
     -------
@@ -446,6 +503,7 @@ def trimesh_resolver(asset: str | os.PathLike[str], limits: Limits = DEFAULT_LIM
     from trimesh.resolvers import FilePathResolver
 
     source = Path(asset)
+    texts = {Path(t).resolve() for t in text}
 
     class ConfinedResolver(FilePathResolver):
         def __init__(self) -> None:
@@ -462,7 +520,12 @@ def trimesh_resolver(asset: str | os.PathLike[str], limits: Limits = DEFAULT_LIM
                     "max_bytes", self.total, f"{source.name}: bytes with the files it names"
                 )
                 data = target.read_bytes()
-                _image_header(target.name, data[:4096], limits)  # any image, any suffix
+                if is_image_data(data):
+                    _image_header(target.name, data[:4096], limits)
+                elif target.resolve() not in texts:
+                    raise RefusedInput(
+                        f"{name}: not a PNG or JPEG image (glshade decodes no other format)"
+                    )
             except RefusedInput as exc:
                 self.refused.append(exc)
                 raise

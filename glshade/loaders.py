@@ -40,6 +40,7 @@ from .limits import (
     check_image_file,
     check_mesh_file,
     confine,
+    open_image,
     trimesh_resolver,
 )
 from .scene import Material, Mesh, Object, Scene, Texture
@@ -270,7 +271,8 @@ def read_texture(
     srgb: bool = False,
     limits: Limits = DEFAULT_LIMITS,
 ) -> Texture:
-    """A Texture from an image file or its bytes (Pillow): 8-bit texels as t/255, 16-bit
+    """A Texture from a PNG or JPEG file or its bytes (Pillow's PNG and JPEG decoders only,
+    whatever the name says: ``limits.open_image``): 8-bit texels as t/255, 16-bit
     as t/65535; an alpha channel is left out (named in ``unrendered`` unless opaque).
     Its width x height is checked against ``limits`` from the header, before decoding.
 
@@ -300,16 +302,16 @@ def read_texture(
         Past ``max_texture_pixels`` (or a file past ``max_bytes``, or a decompression
         bomb).
     ValueError
-        Not an image Pillow reads (LoadError), or a wrap the Texture refuses.
+        Not a PNG or JPEG image (LoadError), or a wrap the Texture refuses.
     """
-    from PIL import Image
-
     if isinstance(source, Path):
         check_image_file(source, limits)
     try:
-        image = Image.open(io.BytesIO(source) if isinstance(source, bytes) else source)
+        image = open_image(io.BytesIO(source) if isinstance(source, bytes) else source)
+    except RefusedInput:
+        raise
     except Exception as exc:
-        raise LoadError(f"{name}: not a readable image ({exc})") from exc
+        raise LoadError(f"{name}: not a readable PNG or JPEG image ({exc})") from exc
     width, height = image.size
     limits.check("max_texture_pixels", width * height, f"{name}: {width} x {height} pixels")
     try:
@@ -438,11 +440,13 @@ def _read_obj(
     libraries: dict[str, dict[str, Any]] = {}
     used: list[str] = []
     has_normals = False
+    library_files: list[Path] = []
     for raw in text.splitlines():
         key, _, rest = raw.strip().partition(" ")
         if key == "mtllib":
             for name in rest.split():
                 library = confine(path, name, limits)
+                library_files.append(library)
                 libraries.update(_read_mtl(library, path, unrendered, limits))
         elif key == "usemtl":
             used.append(rest.strip())
@@ -451,7 +455,7 @@ def _read_obj(
     for name in dict.fromkeys(used):
         if name not in libraries:
             unrendered.append(f"usemtl {name} (no such material in the MTL files)")
-    resolver = trimesh_resolver(path, limits)  # the files trimesh opens, confined too
+    resolver = trimesh_resolver(path, limits, text=library_files)  # what trimesh opens
     with open(path, "rb") as fh:
         loaded: Any = trimesh.load(
             fh, file_type="obj", force="scene", process=False, resolver=resolver

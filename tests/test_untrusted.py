@@ -252,3 +252,103 @@ def test_no_pickles_are_loaded():
             call = part[: part.index(")")]
             assert "allow_pickle=False" in call, f"{path.name}: np.load({call})"
         assert "pickle.load" not in text and "eval(" not in text, path.name
+
+
+# -- only PNG and JPEG are decoded: no input runs an external program ---------------------
+
+EPS = b"%!PS-Adobe-3.0 EPSF-3.0\n%%BoundingBox: 0 0 4 4\nnewpath 0 0 moveto 4 4 lineto stroke\n"
+
+RUN_GS = """
+import sys
+from pathlib import Path
+what, path = sys.argv[1], Path(sys.argv[2])
+if what == "pillow":  # the control: Pillow's full plugin set runs gs for an EPS
+    from PIL import Image
+    try:
+        Image.open(path).load()
+    except Exception:
+        pass
+    sys.exit(0)
+import glshade
+try:
+    glshade.load_scene(path)
+except ValueError as exc:
+    print(type(exc).__name__, exc)
+    sys.exit(3)
+sys.exit(0)
+"""
+
+
+def eps_assets(folder: Path) -> dict[str, Path]:
+    """Assets that name an EPS file called tex.png, one per way a texture is named."""
+    folder.mkdir()
+    (folder / "tex.png").write_bytes(EPS)
+    (folder / "quad.mtl").write_text("newmtl m\nKd 1 1 1\nmap_Kd tex.png\n")
+    (folder / "quad.obj").write_text(quad_obj("quad.mtl"))
+    ply = [
+        "ply", "format ascii 1.0", "comment TextureFile tex.png", "element vertex 3",
+        "property float x", "property float y", "property float z", "property float s",
+        "property float t", "element face 1", "property list uchar int vertex_indices",
+        "end_header", "0 0 0 0 0", "1 0 0 1 0", "0 1 0 0 1", "3 0 1 2",
+    ]  # fmt: skip
+    (folder / "tri.ply").write_text("\n".join(ply) + "\n")
+    doc = gltf("tri.bin")
+    doc["accessors"].append({"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC2"})
+    doc["buffers"][0]["byteLength"] = 60
+    doc["bufferViews"].append({"buffer": 0, "byteOffset": 36, "byteLength": 24})
+    doc["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] = 1
+    doc["meshes"][0]["primitives"][0]["material"] = 0
+    doc["materials"] = [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}]
+    doc["textures"] = [{"source": 0}]
+    doc["images"] = [{"uri": "tex.png"}]
+    xyz = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], "<f4").tobytes()
+    (folder / "tri.bin").write_bytes(xyz + np.array([[0, 0], [1, 0], [0, 1]], "<f4").tobytes())
+    (folder / "tri.gltf").write_text(json.dumps(doc))
+    return {"obj": folder / "quad.obj", "ply": folder / "tri.ply", "gltf": folder / "tri.gltf"}
+
+
+@pytest.fixture
+def fake_gs(tmp_path):
+    """A `gs` first on PATH that leaves a sentinel file when anything runs it."""
+    import os
+
+    bin_dir, sentinel = tmp_path / "bin", tmp_path / "gs-ran"
+    bin_dir.mkdir()
+    gs = bin_dir / "gs"
+    gs.write_text(f"#!/bin/sh\ntouch {sentinel}\nexit 1\n")
+    gs.chmod(0o755)
+    env = dict(os.environ, PATH=f"{bin_dir}{os.pathsep}{os.environ.get('PATH', '')}")
+    return env, sentinel
+
+
+def test_the_fake_gs_is_what_pillow_runs_for_an_eps(tmp_path, fake_gs):
+    import subprocess
+    import sys
+
+    env, sentinel = fake_gs
+    assets = eps_assets(tmp_path / "assets")
+    subprocess.run([sys.executable, "-c", RUN_GS, "pillow", assets["obj"].with_name("tex.png")],
+                   env=env, check=True, timeout=120)  # fmt: skip
+    assert sentinel.exists()  # the control: without glshade's decoder list, gs runs
+
+
+@pytest.mark.parametrize("kind", ["obj", "ply", "gltf"])
+def test_no_input_runs_an_external_program(tmp_path, fake_gs, kind):
+    import subprocess
+    import sys
+
+    env, sentinel = fake_gs
+    path = eps_assets(tmp_path / "assets")[kind]
+    done = subprocess.run([sys.executable, "-c", RUN_GS, "glshade", path], env=env,
+                          capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert not sentinel.exists(), f"{kind}: an input ran gs"
+    assert done.returncode == 3, done.stderr  # refused, by a clear error
+    assert "tex.png" in done.stdout and "PNG or JPEG" in done.stdout, done.stdout
+
+
+def test_an_eps_texture_is_refused_in_process(tmp_path):
+    path = eps_assets(tmp_path / "assets")["obj"]
+    with pytest.raises(ValueError, match=r"tex.png.*PNG or JPEG"):
+        glshade.load_scene(path)
+    with pytest.raises(ValueError, match="not a PNG or JPEG image"):
+        check_image_file(path.with_name("tex.png"))
