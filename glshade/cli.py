@@ -528,8 +528,47 @@ def cmd_parity(args: argparse.Namespace) -> int:
     return 0
 
 
+def _shader_keys(args: argparse.Namespace, opts: RenderOptions) -> list[tuple[str, Any]]:
+    """(label, ProgramKey) of each distinct program ``glshade shader`` prints: a scene's
+    objects' programs when INPUT is given, else the one the counting flags describe."""
+    from .gl.program import object_program_keys
+
+    counts = {f: getattr(args, f) for f in ("lights", "suns", "spots")}
+    if args.input is None:
+        for flag, n in counts.items():
+            if n is not None and n < 0:
+                raise ValueError(f"--{flag}: must be >= 0, got {n}")
+        textured = [t for t in (args.textured or "").replace("+", ",").split(",") if t]
+        lights = (
+            1 if counts["lights"] is None else counts["lights"],
+            counts["suns"] or 0,
+            counts["spots"] or 0,
+        )
+        slots = {k: i for i, k in enumerate(textured)}  # each coefficient its own image
+        keys = object_program_keys(opts, lights, args.per_vertex, slots)
+        return [(role, key) for role, key in keys.items()]
+    given = [f"--{f}" for f, n in counts.items() if n is not None]
+    given += ["--per-vertex"] * bool(args.per_vertex) + ["--textured"] * bool(args.textured)
+    if given:
+        raise ValueError(f"{', '.join(given)}: not with INPUT, whose scene says what it holds")
+    scene = _scene(_load(args.input, args), args)
+    users: dict[Any, list[str]] = {}  # each distinct program, and what draws with it
+    for k, obj in enumerate(scene.items):
+        m = obj.material
+        assert m is not None  # an Object's is set on construction
+        lights, rescaled = scene.light_counts, obj.allow_scale
+        programs = object_program_keys(opts, lights, m.per_vertex, m.maps[1], rescaled)
+        for role, key in programs.items():
+            users.setdefault(key, []).append(f"{obj.name or f'object {k}'} {role}")
+    return [(", ".join(names), key) for key, names in users.items()]
+
+
 def cmd_shader(args: argparse.Namespace) -> int:
-    """``glshade shader``: print the specialised GLSL of a scene's program.
+    """``glshade shader``: print the specialised GLSL of a scene's programs.
+
+    Each program's key comes from ``glshade.gl.program.program_key``, as the renderer's
+    does, so the text is that of the program that runs: its live branches (default) or,
+    with ``--compiled``, byte for byte the text handed to the GL compiler.
 
     Parameters
     ----------
@@ -541,26 +580,19 @@ def cmd_shader(args: argparse.Namespace) -> int:
     int
         The exit status, 0.
     """
-    from .gl.program import shader_sources
+    from .model import ShadingModel
 
-    for flag in ("lights", "suns", "spots"):
-        if getattr(args, flag) < 0:
-            raise ValueError(f"--{flag}: must be >= 0, got {getattr(args, flag)}")
-    opts = _options(args)
-    textured = [t for t in args.textured.replace("+", ",").split(",") if t] if args.textured else []
-    vert, frag = shader_sources(
-        opts,
-        args.lights,
-        args.per_vertex,
-        n_directional=args.suns,
-        n_spot=args.spots,
-        textures=textured,
-        live=True,
-    )
-    if args.stage in ("vertex", "both"):
-        print(f"// ---- vertex shader ({opts.shading}) ----\n{vert}")
-    if args.stage in ("fragment", "both"):
-        print(f"// ---- fragment shader ({opts.shading}) ----\n{frag}")
+    opts = _options(args, outputs=tuple(args.outputs.split(",")) if args.outputs else ())
+    model = ShadingModel.from_file(args.model) if args.model else None
+    for label, key in _shader_keys(args, opts):
+        if args.compiled:
+            texts = tuple(text for text, _ in key.compiled_sources(model))
+        else:
+            texts = key.sources(model, live=True)
+        names = dict(zip(("vertex", "fragment"), texts, strict=False))
+        for stage in ("vertex", "fragment"):
+            if args.stage in (stage, "both") and stage in names:
+                print(f"// ---- {stage} shader ({label}) ----\n{names[stage]}")
     return 0
 
 
@@ -782,9 +814,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_parity)
 
     p = sub.add_parser("shader", help="print the specialised GLSL that runs for a scene")
-    p.add_argument("--lights", type=int, default=1, help="number of point lights")
-    p.add_argument("--suns", type=int, default=0, help="number of directional lights")
-    p.add_argument("--spots", type=int, default=0, help="number of spot lights")
+    p.add_argument(
+        "input",
+        nargs="?",
+        help="a scene ('demo', a seed .mat, or a mesh or scene file): print the programs "
+        "its objects render with (default: the one the counting flags below describe)",
+    )
+    p.add_argument("--lights", type=int, help="number of point lights (default 1)")
+    p.add_argument("--suns", type=int, help="number of directional lights (default 0)")
+    p.add_argument("--spots", type=int, help="number of spot lights (default 0)")
     p.add_argument("--per-vertex", action="store_true", help="per-vertex ka/kd/ks")
     p.add_argument(
         "--textured",
@@ -797,7 +835,20 @@ def build_parser() -> argparse.ArgumentParser:
         default="both",
         help="which shader to print",
     )
+    p.add_argument(
+        "--outputs",
+        metavar="NAMES",
+        help="extra outputs the program writes: object_id, normals, or both joined by ','",
+    )
+    p.add_argument("--model", metavar="FILE", help="a GLSL file of your lighting functions")
+    p.add_argument(
+        "--compiled",
+        action="store_true",
+        help="the exact text handed to the GL compiler (#line directives, dead branches "
+        "kept) instead of the live branches",
+    )
     _add_render_options(p)
+    _add_scene_options(p)
     p.set_defaults(func=cmd_shader)
 
     p = sub.add_parser(

@@ -14,7 +14,7 @@ import numpy as np
 from . import camera as cam
 from ._validate import box_corners
 from .normals import face_normals, vertex_normals
-from .scene import OUTPUTS, Material, Mesh, Object, RenderOptions, Scene, make_options
+from .scene import Material, Mesh, Object, RenderOptions, Scene, make_options
 
 EPS_DISTANCE_REL = 1e-6  # lights/camera closer than this x the scene size are "at" P
 
@@ -401,28 +401,6 @@ def painter_runs(obj: np.ndarray) -> list[tuple[int, int, int]]:
     return [(int(obj[a]), int(a), int(b)) for a, b in zip(starts, stops, strict=True)]
 
 
-def output_defines(outputs: frozenset[str]) -> dict[str, int]:
-    """The extra outputs' #defines, each its fragment output location (none: not asked).
-
-    Parameters
-    ----------
-    outputs : frozenset of str
-        RenderOptions.outputs.
-
-    Returns
-    -------
-    dict of str to int
-        ``OUTPUT_<NAME>`` -> location 1, 2, ... in OUTPUTS's order (0 is the colour).
-
-    Examples
-    --------
-    >>> output_defines(frozenset({"normals", "object_id"}))
-    {'OUTPUT_OBJECT_ID': 1, 'OUTPUT_NORMALS': 2}
-    """
-    names = [name for name in OUTPUTS if name in outputs]
-    return {f"OUTPUT_{name.upper()}": location for location, name in enumerate(names, 1)}
-
-
 @dataclass(frozen=True, eq=False)
 class DrawItem:
     """One object of a frame, as both renderers consume it.
@@ -617,21 +595,6 @@ def prepare_frame(scene: Scene, options: RenderOptions, reversed_z: bool = False
     return Frame(near, far, uniforms, tuple(items))
 
 
-def item_defines(item: DrawItem) -> dict[str, int]:
-    """#defines one object adds to its programs.
-
-    Parameters
-    ----------
-    item : DrawItem
-
-    Returns
-    -------
-    dict of str to int
-        ``NORMALS_RESCALED`` for a pose with scale or shear, else nothing.
-    """
-    return {"NORMALS_RESCALED": 1} if item.rescaled else {}
-
-
 BOX_PAD = 2  # pixels added around a projected box: float32 on the GPU and the snap
 
 
@@ -775,7 +738,11 @@ def estimate_options(options: RenderOptions) -> RenderOptions:
 
 
 def gouraud_error(
-    frame: Frame, item: DrawItem, options: RenderOptions, points: np.ndarray | None = None
+    frame: Frame,
+    item: DrawItem,
+    options: RenderOptions,
+    points: np.ndarray | None = None,
+    lighting: Any = None,
 ) -> np.ndarray:
     """The error budget's estimate, in float64 (shaders/estimate.frag on the GPU).
 
@@ -789,6 +756,10 @@ def gouraud_error(
     points : numpy.ndarray, optional
         (S, 3) barycentric points to compare at; default ESTIMATE_POINTS, the budget's
         four (a denser set measures how often those four underestimate).
+    lighting : module or NumpyLighting, optional
+        Whose ``phong_light`` and ``safe_normalize`` light the points: a ShadingModel's
+        ``numpy_lighting``, so the split follows the model's own lighting (default:
+        glshade.lighting).
 
     Returns
     -------
@@ -796,7 +767,8 @@ def gouraud_error(
         (T,) the largest channel difference between Gouraud's and Phong's colour of each
         face over ``points``: an estimate at those points, not a bound.
     """
-    from . import lighting
+    if lighting is None:
+        from . import lighting
 
     at = ESTIMATE_POINTS if points is None else np.asarray(points, dtype=np.float64)
     est = estimate_options(options)

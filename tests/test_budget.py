@@ -164,3 +164,42 @@ def test_a_sun_alone_needs_no_positions(renderer, terms):
         cpu.info["split"]["phong_faces"][0], image.info["split"]["phong_faces"][0]
     )
     check_parity(image, cpu, ambiguous_pixels(scene))
+
+
+NO_DIFFUSE = """vec3 diffuse_light(vec3 P, vec3 N, vec3 kd,
+                   vec3 S[NUM_LIGHTS], vec3 I0[NUM_LIGHTS]) {
+    return vec3(0.0);
+}
+"""
+
+
+def no_diffuse_model() -> glshade.ShadingModel:
+    return glshade.ShadingModel.from_source(
+        NO_DIFFUSE, "no_diffuse.glsl", numpy={"diffuse_light": lambda P, *a, **k: 0.0 * P}
+    )
+
+
+@pytest.mark.parametrize("where", ["reference", "gpu", "gpu beyond the tables"])
+def test_the_split_follows_the_users_model(renderer, where, monkeypatch):
+    # a model with no diffuse term varies less across a triangle than Phong's lighting:
+    # the split must be made by its lighting, not glshade's (on the demo at 0.004, the
+    # model's lighting needs 13 Phong faces; glshade's own needs 158, which it was given)
+    scene, model, budget = glshade.demo_scene(), no_diffuse_model(), 0.004
+    if where == "reference":
+        split = render_reference(scene, max_error=budget, model=model).info["split"]
+        own = render_reference(scene, max_error=budget).info["split"]
+    else:
+        if where == "gpu beyond the tables":
+            monkeypatch.setattr(renderer, "max_table_rows", 0)  # the NumPy estimate
+        split = renderer.render(scene, max_error=budget, model=model).info["split"]
+        own = renderer.render(scene, max_error=budget).info["split"]
+    frame = prepare_frame(scene, make_options(None, max_error=budget))
+    error = gouraud_error(frame, frame.items[0], make_options(None), lighting=model.numpy_lighting)
+    expected = np.flatnonzero(error > budget)
+    got = split["phong_faces"][0]
+    assert len(expected) == 13 and own["triangles_phong"] == 158
+    # the model's own estimate picks the faces, up to float32 noise at the budget on the GPU
+    differ = np.setxor1d(got, expected)
+    assert np.all(np.abs(error[differ] - budget) < 1e-5), error[differ]
+    if where == "reference":
+        assert np.array_equal(got, expected)

@@ -28,8 +28,12 @@ sys.path.insert(0, str(ROOT / "scripts"))
 
 import build_playground  # noqa: E402
 
-from glshade.gl.program import assemble_mapped, program_defines, shader_files  # noqa: E402
-from glshade.prepare import output_defines  # noqa: E402
+from glshade.gl.program import (  # noqa: E402
+    assemble_mapped,
+    output_defines,
+    program_defines,
+    shader_files,
+)
 from glshade.scene import make_options  # noqa: E402
 
 PAGE = ROOT / "docs" / "playground.html"

@@ -22,6 +22,7 @@ import os
 import re
 import time
 from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
@@ -450,6 +451,225 @@ def shader_files(options: RenderOptions) -> tuple[str, str]:
     return "gouraud.vert", "gouraud.frag"  # flat is Gouraud with face normals, flat
 
 
+TABLE_WIDTH = 1024  # texels per row of the error budget's tables (estimate.frag)
+
+#: The roles a program plays in a frame: the shading program, and the error budget's two
+#: estimate programs (estimate.vert's corner colours by transform feedback, then
+#: estimate.frag's error per face).
+ROLES = ("main", "estimate_corners", "estimate_faces")
+
+
+def output_defines(outputs: frozenset[str]) -> dict[str, int]:
+    """The extra outputs' #defines, each its fragment output location (none: not asked).
+
+    Parameters
+    ----------
+    outputs : frozenset of str
+        RenderOptions.outputs.
+
+    Returns
+    -------
+    dict of str to int
+        ``OUTPUT_<NAME>`` -> location 1, 2, ... in OUTPUTS's order (0 is the colour).
+
+    Examples
+    --------
+    >>> output_defines(frozenset({"normals", "object_id"}))
+    {'OUTPUT_OBJECT_ID': 1, 'OUTPUT_NORMALS': 2}
+    """
+    from ..scene import OUTPUTS
+
+    names = [name for name in OUTPUTS if name in outputs]
+    return {f"OUTPUT_{name.upper()}": location for location, name in enumerate(names, 1)}
+
+
+@dataclass(frozen=True)
+class ProgramKey:
+    """Everything that decides a program: its shader files, its #defines and, for a
+    transform-feedback program, the varyings it captures. ``program_key`` makes every
+    one; the renderer's cache compiles it, and ``glshade shader`` prints its source.
+
+    Parameters
+    ----------
+    files : tuple of str
+        The shader files, vertex first (one file: a vertex stage alone).
+    defines : tuple of (str, value)
+        The #defines, sorted by name.
+    varyings : tuple of str
+        Captured by transform feedback; empty for a program with a fragment stage.
+    """
+
+    files: tuple[str, ...]
+    defines: tuple[tuple[str, Any], ...]
+    varyings: tuple[str, ...] = ()
+
+    def define_dict(self) -> dict[str, Any]:
+        """The defines as a dict.
+
+        Returns
+        -------
+        dict of str to bool, int or str
+        """
+        return dict(self.defines)
+
+    def sources(
+        self, model: LightingSource | None = None, es: bool = False, live: bool = False
+    ) -> tuple[str, ...]:
+        """The readable GLSL of each stage (``assemble``), vertex first.
+
+        Parameters
+        ----------
+        model : ShadingModel, optional
+            Whose functions replace lighting.glsl's.
+        es : bool
+            GLSL ES 3.00 (the playground's).
+        live : bool
+            Only the branches of each #if that the defines keep (``live_branches``).
+
+        Returns
+        -------
+        tuple of str
+        """
+        texts = tuple(assemble(f, self.define_dict(), es, model) for f in self.files)
+        return tuple(live_branches(t) for t in texts) if live else texts
+
+    def compiled_sources(
+        self, model: LightingSource | None = None
+    ) -> tuple[tuple[str, tuple[str, ...]], ...]:
+        """The text that is compiled for each stage and its file numbering
+        (``assemble_mapped``), vertex first.
+
+        Parameters
+        ----------
+        model : ShadingModel, optional
+
+        Returns
+        -------
+        tuple of (str, tuple of str)
+        """
+        return tuple(assemble_mapped(f, self.define_dict(), model=model) for f in self.files)
+
+
+def program_key(
+    options: RenderOptions,
+    lights: tuple[int, int, int],
+    per_vertex: bool = False,
+    textures: Mapping[str, int] | None = None,
+    rescaled: bool = False,
+    role: str = "main",
+) -> ProgramKey:
+    """The one place that decides a program's shader files and #defines.
+
+    The shading program, the error budget's estimate programs and ``glshade shader``
+    all take their key from here, so what is printed is what runs.
+
+    Parameters
+    ----------
+    options : RenderOptions
+        The frame's options (for the estimate roles, the budgeted frame's: the estimate
+        leaves out ambient itself, ``prepare.estimate_options``).
+    lights : (int, int, int)
+        Point, directional and spot lights (``Scene.light_counts``).
+    per_vertex : bool
+        The object's ka, kd, ks come per vertex (``Material.per_vertex``).
+    textures : mapping of str to int, optional
+        Its textured coefficients, each with the index of its texture among the
+        material's distinct ones (``Material.maps[1]``); the estimate reads none.
+    rescaled : bool
+        The object's pose has scale or shear (``DrawItem.rescaled``): normals are
+        renormalised after the transform.
+    role : str
+        One of ``ROLES``.
+
+    Returns
+    -------
+    ProgramKey
+
+    Raises
+    ------
+    ValueError
+        An unknown role, or as ``program_defines``.
+
+    Examples
+    --------
+    >>> from glshade.scene import RenderOptions
+    >>> key = program_key(RenderOptions(shading="gouraud", outputs=("object_id",)), (1, 0, 0))
+    >>> key.files, dict(key.defines)["OUTPUT_OBJECT_ID"]
+    (('gouraud.vert', 'gouraud.frag'), 1)
+    """
+    from ..prepare import estimate_options, layout_kind
+
+    n_point, n_directional, n_spot = lights
+    if role == "main":
+        maps = textures or {}
+        defines = program_defines(options, n_point, per_vertex, n_directional, n_spot, maps)
+        defines.update(output_defines(options.outputs))
+        files: tuple[str, ...] = shader_files(options)
+    elif role in ("estimate_corners", "estimate_faces"):
+        est = estimate_options(options)
+        defines = program_defines(est, n_point, per_vertex, n_directional, n_spot)
+        corners = role == "estimate_corners"
+        defines["ESTIMATE_CORNERS"] = corners
+        if not corners:
+            defines["TABLE_WIDTH"] = TABLE_WIDTH
+            defines["COLORS_PER_CORNER"] = layout_kind(options) != "indexed"
+        files = ("estimate.vert",) if corners else ("estimate.vert", "estimate.frag")
+    else:
+        raise ValueError(f"role: {role!r} is not one of {', '.join(ROLES)}")
+    if rescaled:
+        defines["NORMALS_RESCALED"] = 1
+    varyings = ("v_color",) if role == "estimate_corners" else ()
+    return ProgramKey(files, tuple(sorted(defines.items())), varyings)
+
+
+def object_program_keys(
+    options: RenderOptions,
+    lights: tuple[int, int, int],
+    per_vertex: bool = False,
+    textures: Mapping[str, int] | None = None,
+    rescaled: bool = False,
+) -> dict[str, ProgramKey]:
+    """Every program one object of a frame draws with, by what it does: its shading's
+    program, or under an error budget (``options.max_error``) Gouraud's and Phong's and,
+    where a light lights a term that the budget estimates, the two estimate programs.
+
+    Parameters
+    ----------
+    options, lights, per_vertex, textures, rescaled
+        As for ``program_key``.
+
+    Returns
+    -------
+    dict of str to ProgramKey
+        ``"flat"``, ``"gouraud"`` or ``"phong"`` (the shading programs) and
+        ``"estimate_corners"``, ``"estimate_faces"``.
+
+    Examples
+    --------
+    >>> from glshade.scene import RenderOptions
+    >>> sorted(object_program_keys(RenderOptions(max_error=0.01), (1, 0, 0)))
+    ['estimate_corners', 'estimate_faces', 'gouraud', 'phong']
+    """
+    from ..scene import make_options
+
+    if options.max_error is None:
+        return {options.shading: program_key(options, lights, per_vertex, textures, rescaled)}
+    keys = {
+        shading: program_key(
+            make_options(options, shading=shading, max_error=None),
+            lights,
+            per_vertex,
+            textures,
+            rescaled,
+        )
+        for shading in ("gouraud", "phong")
+    }
+    if sum(lights) and options.terms - {"ambient"}:  # else Gouraud is Phong: no estimate
+        for role in ROLES[1:]:
+            keys[role] = program_key(options, lights, per_vertex, textures, rescaled, role)
+    return keys
+
+
 def shader_sources(
     options: RenderOptions,
     n_lights: int,
@@ -461,7 +681,9 @@ def shader_sources(
     model: LightingSource | None = None,
     live: bool = False,
 ) -> tuple[str, str]:
-    """The exact GLSL that runs for these options.
+    """The GLSL of the program for these options and counts, as ``program_key`` would
+    decide it for an object of such a material at a rigid pose (``glshade shader``
+    without a scene; with one, it prints ``program_key``'s own sources).
 
     Parameters
     ----------
@@ -485,14 +707,12 @@ def shader_sources(
     (str, str)
         The vertex and fragment shaders.
     """
-    defines = program_defines(
-        options, n_lights, per_vertex_material, n_directional, n_spot, textures
+    slots = (
+        dict(textures) if isinstance(textures, Mapping) else {k: i for i, k in enumerate(textures)}
     )
-    vert, frag = shader_files(options)
-    sources = assemble(vert, defines, es, model), assemble(frag, defines, es, model)
-    if live:
-        return live_branches(sources[0]), live_branches(sources[1])
-    return sources
+    key = program_key(options, (n_lights, n_directional, n_spot), per_vertex_material, slots)
+    vert, frag = key.sources(model, es, live)
+    return vert, frag
 
 
 _DIRECTIVE = re.compile(r"^[ \t]*#[ \t]*(if|ifdef|ifndef|elif|else|endif|define)\b[ \t]*(.*)$")
@@ -618,21 +838,15 @@ class ProgramCache:
         self.ctx = ctx
         self._programs: dict[str, moderngl.Program] = {}
         self._hashes: dict[tuple[Any, ...], str] = {}
+        self._sources: dict[int, tuple[str, ...]] = {}  # by program.glo
 
-    def get(
-        self,
-        files: tuple[str, str],
-        defines: dict[str, Any],
-        model: LightingSource | None = None,
-    ) -> moderngl.Program:
-        """The program of these shader files and defines, compiled on first use.
+    def get(self, key: ProgramKey, model: LightingSource | None = None) -> moderngl.Program:
+        """The program of this key, compiled on first use.
 
         Parameters
         ----------
-        files : (str, str)
-            The vertex and fragment shader files (``shader_files``).
-        defines : dict
-            ``program_defines``.
+        key : ProgramKey
+            From ``program_key``: the shader files, defines and varyings.
         model : ShadingModel, optional
             The user's lighting functions (keyed by its ``cache_key``, else its
             ``lighting_source``).
@@ -654,28 +868,53 @@ class ProgramCache:
         import moderngl
 
         token = None if model is None else getattr(model, "cache_key", model.lighting_source)()
-        known = (files, tuple(sorted(defines.items())), token, _shader_stamp())
-        key = self._hashes.get(known)
-        program = None if key is None else self._programs.get(key)
+        known = (key, token, _shader_stamp())
+        digest = self._hashes.get(known)
+        program = None if digest is None else self._programs.get(digest)
         if program is not None:
             return program
-        vert, vert_files = assemble_mapped(files[0], defines, model=model)
-        frag, frag_files = assemble_mapped(files[1], defines, model=model)
-        key = hashlib.sha256(f"{vert}\0{frag}".encode()).hexdigest()
-        program = self._programs.get(key)
+        stages = key.compiled_sources(model)
+        texts = tuple(text for text, _ in stages)
+        digest = hashlib.sha256("\0".join((*texts, *key.varyings)).encode()).hexdigest()
+        program = self._programs.get(digest)
         if program is None:
+            vert, vert_files = stages[0]
+            frag, frag_files = stages[1] if len(stages) > 1 else (None, ())
             try:
-                program = self.ctx.program(vertex_shader=vert, fragment_shader=frag)
+                program = self.ctx.program(
+                    vertex_shader=vert, fragment_shader=frag, varyings=key.varyings
+                )
             except moderngl.Error as exc:
                 message = str(exc)
                 stage = "fragment_shader" in message and "vertex_shader" not in message
                 mapped = map_log(message, frag_files if stage else vert_files)
                 raise ShaderCompileError(mapped) from None
-            self._programs[key] = program
+            self._programs[digest] = program
+            self._sources[program.glo] = texts
         if len(self._hashes) > 4096:
             self._hashes.clear()
-        self._hashes[known] = key
+        self._hashes[known] = digest
         return program
+
+    def compiled_source(self, program: moderngl.Program) -> tuple[str, ...]:
+        """The text each stage of a program of this cache was compiled from.
+
+        Parameters
+        ----------
+        program : moderngl.Program
+            One that ``get`` returned.
+
+        Returns
+        -------
+        tuple of str
+            Vertex first, as ``ProgramKey.compiled_sources`` gave it.
+
+        Raises
+        ------
+        KeyError
+            A program this cache did not compile.
+        """
+        return self._sources[program.glo]
 
     def __len__(self) -> int:
         return len(self._programs)
@@ -686,3 +925,4 @@ class ProgramCache:
             program.release()
         self._programs.clear()
         self._hashes.clear()
+        self._sources.clear()

@@ -23,11 +23,9 @@ from ..prepare import (
     Frame,
     estimate_options,
     gouraud_error,
-    item_defines,
     layout_kind,
     mesh_normals,
     origin_and_scale,
-    output_defines,
     painter_order,
     painter_runs,
     prepare_frame,
@@ -36,12 +34,11 @@ from ..prepare import (
 )
 from ..scene import OUTPUTS, Material, Mesh, RenderOptions, Scene, Texture, make_options
 from .context import create_context
-from .program import ProgramCache, assemble, program_defines, shader_files
+from .program import TABLE_WIDTH, ProgramCache, ProgramKey, object_program_keys, program_key
 from .rawgl import GL_LOWER_LEFT, GL_SCISSOR_TEST, GL_ZERO_TO_ONE, FloatDepthBuffer, RawGL
 
 QUERIES_KEPT = 16  # occlusion queries kept, one per recent (size, objects) of a frame
 MESH_CACHE_SIZE = 8  # meshes kept beyond those of the last frame; older ones are released
-TABLE_WIDTH = 1024  # texels per row of the error budget's tables (estimate.frag)
 ESTIMATES_KEPT = 4  # per mesh: the estimate objects of its most recently used programs
 _EXTRA = {"object_id": (1, "i4"), "normals": (4, "f4")}  # components and dtype per output
 
@@ -348,7 +345,7 @@ class _Target:
         self.size = (rows, cols)
         ms = samples if samples > 1 else 0
         self.color = ctx.renderbuffer((cols, rows), components=4, dtype=dtype, samples=ms)
-        # extra outputs, at the locations prepare.output_defines gives them: the object
+        # extra outputs, at the locations program.output_defines gives them: the object
         # index + 1 (0: background) as int32, the normal as RGBA float
         self.extras = {
             name: ctx.renderbuffer(
@@ -551,7 +548,6 @@ class Renderer:
         self.ctx = create_context(backend, device_index)
         self.backend: str = self.ctx.extra["backend"]
         self.programs = ProgramCache(self.ctx)
-        self._estimators: dict[tuple[Any, ...], moderngl.Program] = {}  # by defines
         self._last_split: dict[str, Any] | None = None  # the error budget's last split
         self._meshes: OrderedDict[tuple[int, int], _MeshBuffers] = OrderedDict()
         self._textures: dict[int, tuple[weakref.ref[Texture], moderngl.Texture]] = {}
@@ -689,9 +685,6 @@ class Renderer:
         self._release_targets()
         self._queries.clear()
         self.programs.release()
-        for program in self._estimators.values():
-            program.release()
-        self._estimators.clear()
         loader = self.ctx.extra.get("loader") if isinstance(self.ctx.extra, dict) else None
         self.ctx.release()
         if loader is not None:
@@ -709,11 +702,12 @@ class Renderer:
         scene: Scene,
         options: RenderOptions,
         material: Material | None = None,
-        extra: dict[str, int] | None = None,
+        rescaled: bool = False,
         model: Any = None,
+        role: str = "main",
     ) -> moderngl.Program:
-        """The (cached) program specialised to this scene, these options and one object's
-        material (default: the first object's) and defines (prepare.item_defines).
+        """The (cached) program of ``program_key`` for this scene's lights, these options
+        and one object's material (default: the first object's) and pose.
 
         Parameters
         ----------
@@ -722,10 +716,13 @@ class Renderer:
         options : RenderOptions
         material : Material, optional
             The object's material (default: the first object's).
-        extra : dict of str to int, optional
-            More defines, e.g. ``prepare.item_defines``.
+        rescaled : bool
+            The object's pose has scale or shear (``DrawItem.rescaled``).
         model : ShadingModel, optional
             Whose GLSL replaces lighting.glsl's functions.
+        role : str
+            ``"main"``, or one of the error budget's estimate programs
+            (``glshade.gl.program.ROLES``).
 
         Returns
         -------
@@ -736,19 +733,16 @@ class Renderer:
         ShaderCompileError
             The GLSL does not compile or link (the user's model's, typically).
         ValueError
-            As ``program_defines`` and the model's ``chosen``.
+            As ``program_key`` and the model's ``chosen``.
         """
         if material is None:
             material = scene.items[0].material if scene.items else Material()
-        assert material is not None
-        n_point, n_directional, n_spot = scene.light_counts
-        defines = program_defines(
-            options, n_point, material.per_vertex, n_directional, n_spot, material.maps[1]
-        )
-        defines.update(output_defines(options.outputs))
-        defines.update(extra or {})
+        assert material is not None  # an Object's is set on construction
         self.make_current()
-        return self.programs.get(shader_files(options), defines, model)
+        key = program_key(
+            options, scene.light_counts, material.per_vertex, material.maps[1], rescaled, role
+        )
+        return self.programs.get(key, model)
 
     def render(
         self,
@@ -942,7 +936,7 @@ class Renderer:
         # back before the clear, which its readback would otherwise wait for)
         split: list[np.ndarray | None] = [None] * len(buffers)
         if opts.max_error is not None and frame.items and w and h:
-            split = self._split(scene, frame, opts, buffers, written)
+            split = self._split(scene, frame, opts, buffers, written, model)
         target.clear(scene.bC, box)
         if not frame.items or w == 0 or h == 0:
             target.resolve()
@@ -962,14 +956,10 @@ class Renderer:
         draws: dict[tuple[int, int], tuple[DrawItem, moderngl.Program, Any]] = {}
         faces_of: dict[tuple[int, int], np.ndarray | None] = {}
         for n, item in enumerate(frame.items):
+            keys = self._program_keys(scene, opts, item)
             for k, shading in enumerate(shadings):
                 faces = None if split[n] is None else np.flatnonzero(split[n] == k)
-                o = (
-                    opts
-                    if shading == opts.shading
-                    else make_options(opts, shading=shading, max_error=None)
-                )
-                program = self.program_for(scene, o, item.material, item_defines(item), model)
+                program = self.programs.get(keys[shading], model)
                 # objects may share a mesh (and its buffers): dynamic index buffers are the
                 # item's own
                 role = f"{shading}#{n}" if (painter or faces is not None) else None
@@ -1101,9 +1091,12 @@ class Renderer:
         opts: RenderOptions,
         buffers: list[_MeshBuffers],
         written: set[int],
+        model: Any = None,
     ) -> list[np.ndarray | None]:
         """The error budget: per item, each face's shading, 0 (Gouraud) where its
-        estimated Gouraud error is within ``opts.max_error``, 1 (Phong) elsewhere."""
+        estimated Gouraud error is within ``opts.max_error``, 1 (Phong) elsewhere, by the
+        model's lighting (default: glshade's), its GLSL on the GPU and its NumPy beyond
+        the tables."""
         t0 = time.perf_counter()
         assert opts.max_error is not None
         est = estimate_options(opts)
@@ -1116,10 +1109,14 @@ class Renderer:
             error = np.zeros(len(item.mesh.faces), dtype=np.float32)
             _, n_rows = _table_size(max(3 * len(item.mesh.faces), len(item.mesh.vertices)))
             if lit and n_rows > self.max_table_rows:
-                error = gouraud_error(frame, item, opts).astype(np.float32)
+                functions = None if model is None else model.numpy_lighting
+                error = gouraud_error(frame, item, opts, lighting=functions).astype(np.float32)
             elif lit:
-                corners = self._estimator(scene, opts, item, corners=True)
-                faces_program = self._estimator(scene, opts, item, corners=False)
+                keys = self._program_keys(scene, opts, item)
+                corners, faces_program = (
+                    self.programs.get(keys[role], model)
+                    for role in ("estimate_corners", "estimate_faces")
+                )
                 self._set_uniforms(corners, frame, item, written)
                 self._set_uniforms(faces_program, frame, item, written)
                 error = b.estimate(item.mesh, item.material, kind, corners, faces_program)
@@ -1137,33 +1134,14 @@ class Renderer:
         }
         return out
 
-    def _estimator(
-        self, scene: Scene, opts: RenderOptions, item: DrawItem, corners: bool
-    ) -> moderngl.Program:
-        """The estimate's programs, specialised like the Phong program: estimate.vert's
-        corner colours (transform feedback), or estimate.frag's error per face."""
-        est = estimate_options(opts)
-        n_point, n_directional, n_spot = scene.light_counts
-        defines = program_defines(est, n_point, item.material.per_vertex, n_directional, n_spot)
-        defines.update(item_defines(item))
-        defines["ESTIMATE_CORNERS"] = corners
-        if not corners:
-            defines["TABLE_WIDTH"] = TABLE_WIDTH
-            defines["COLORS_PER_CORNER"] = layout_kind(opts) != "indexed"
-        key = tuple(sorted(defines.items()))
-        program = self._estimators.get(key)
-        if program is None:
-            if corners:
-                program = self.ctx.program(
-                    vertex_shader=assemble("estimate.vert", defines), varyings=("v_color",)
-                )
-            else:
-                program = self.ctx.program(
-                    vertex_shader=assemble("estimate.vert", defines),
-                    fragment_shader=assemble("estimate.frag", defines),
-                )
-            self._estimators[key] = program
-        return program
+    def _program_keys(
+        self, scene: Scene, opts: RenderOptions, item: DrawItem
+    ) -> dict[str, ProgramKey]:
+        """The programs one object draws with in this frame (``object_program_keys``)."""
+        material = item.material
+        return object_program_keys(
+            opts, scene.light_counts, material.per_vertex, material.maps[1], item.rescaled
+        )
 
     def _set_uniforms(
         self, program: moderngl.Program, frame: Frame, item: DrawItem, written: set[int]

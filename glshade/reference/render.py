@@ -265,7 +265,9 @@ def render_reference(
     depth[pixel] = zc
     if split is not None and opts.max_error is None:
         raise ValueError("split: only used with max_error")
-    phong_faces = _split(scene, frame, opts, split, info) if opts.max_error is not None else None
+    phong_faces = (
+        _split(scene, frame, opts, split, info, model) if opts.max_error is not None else None
+    )
     for n, item in enumerate(frame.items):
         mine = owner[tri] == n
         local_all = tri - offsets[n]
@@ -296,9 +298,11 @@ def _split(
     opts: RenderOptions,
     given: list[np.ndarray] | None,
     info: dict[str, Any],
+    model: Any = None,
 ) -> list[np.ndarray]:
-    """Per item, a (T,) bool mask of the faces the error budget shades with Phong.
-    ``given``: the Phong faces of every scene object, as Image.info['split'] lists them."""
+    """Per item, a (T,) bool mask of the faces the error budget shades with Phong, by
+    the model's lighting (default: glshade's). ``given``: the Phong faces of every scene
+    object, as Image.info['split'] lists them."""
     assert opts.max_error is not None
     if given is not None and len(given) != len(scene.items):
         raise ValueError(f"split: {len(given)} arrays for {len(scene.items)} objects")
@@ -309,7 +313,8 @@ def _split(
         if given is not None:
             mask[np.asarray(given[item.index], dtype=np.int64)] = True
         else:
-            error = gouraud_error(frame, item, opts)
+            functions = None if model is None else model.numpy_lighting
+            error = gouraud_error(frame, item, opts, lighting=functions)
             mask = error > opts.max_error
             worst = max(worst, float(error[~mask].max(initial=0.0)))
         masks.append(mask)
