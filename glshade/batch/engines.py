@@ -225,87 +225,104 @@ def run_processes(
         Seconds a worker may go without a result (a frame done or failed) while it holds
         frames, or without starting; None: forever.
     """
-    ctx = mp.get_context("spawn")
-    stop = ctx.RawValue("b", 0)  # lock-free: a worker killed mid-read can hold no lock
-    queue = ChunkQueue(chunks)
-    summary = tally.summary
-    workers: list[_Worker] = []
-    next_id = 0
-    startup_failures = 0
-    fatal: str | None = None
-    interrupted = threading.Event()
+    supervisor = _Supervisor(jobs, chunks, write, backend, tally, retries, frame_timeout)
+    supervisor.run(n_workers)
 
-    def spawn() -> None:
-        parent, child = ctx.Pipe()
-        proc = ctx.Process(
+
+class _Supervisor:
+    """run_processes's state: the workers, the queue of chunks, and what went wrong."""
+
+    def __init__(
+        self,
+        jobs: list[Job],
+        chunks: Iterator[Chunk],
+        write: bool,
+        backend: str | None,
+        tally: Tally,
+        retries: int,
+        frame_timeout: float | None,
+    ) -> None:
+        self.ctx = mp.get_context("spawn")
+        self.stop = self.ctx.RawValue("b", 0)  # lock-free: a worker killed mid-read holds none
+        self.queue = ChunkQueue(chunks)
+        self.jobs, self.write, self.backend = jobs, write, backend
+        self.tally, self.summary = tally, tally.summary
+        self.retries, self.frame_timeout = retries, frame_timeout
+        self.workers: list[_Worker] = []
+        self.next_id = 0
+        self.startup_failures = 0
+        self.fatal: str | None = None
+        self.interrupted = threading.Event()
+
+    def spawn(self) -> None:
+        parent, child = self.ctx.Pipe()
+        proc = self.ctx.Process(
             target=worker_main,
-            args=(jobs, child, stop, write, backend, os.getpid()),
+            args=(self.jobs, child, self.stop, self.write, self.backend, os.getpid()),
             daemon=True,
         )
         proc.start()
         child.close()
-        workers.append(_Worker(proc, parent))
+        self.workers.append(_Worker(proc, parent))
 
-    def feed(w: _Worker) -> None:
-        nonlocal next_id
-        while w.ready and len(w.held) < IN_FLIGHT and not stop.value:
-            chunk = queue.pop()
+    def feed(self, w: _Worker) -> None:
+        while w.ready and len(w.held) < IN_FLIGHT and not self.stop.value:
+            chunk = self.queue.pop()
             if chunk is None:
                 return
-            next_id += 1
+            self.next_id += 1
             if not w.held:  # idle until now: its clock starts with this work
                 w.heard = time.monotonic()
-            w.held.append((next_id, Chunk(chunk.j, list(chunk.views), chunk.attempts)))
+            w.held.append((self.next_id, Chunk(chunk.j, list(chunk.views), chunk.attempts)))
             try:
-                w.conn.send(("chunk", next_id, chunk.j, chunk.views))
+                w.conn.send(("chunk", self.next_id, chunk.j, chunk.views))
             except OSError:  # it died: reap() puts the chunk back with the others it held
                 return
 
-    def settle(w: _Worker, cid: int, j: int, views: list[int]) -> None:
+    @staticmethod
+    def settle(w: _Worker, cid: int, views: list[int]) -> None:
         for held_id, chunk in w.held:
             if held_id == cid:
                 chunk.views = [v for v in chunk.views if v not in views]
         w.held = [(i, c) for i, c in w.held if c.views]
 
-    def handle(w: _Worker, msg: tuple[Any, ...]) -> None:
-        nonlocal fatal, startup_failures
+    def handle(self, w: _Worker, msg: tuple[Any, ...]) -> None:
         w.heard = time.monotonic()
         kind = msg[0]
         if kind in ("done", "failed"):
-            tally.message(msg)
-            settle(w, msg[1], msg[2], [msg[3]] if kind == "done" else msg[3])
+            self.tally.message(msg)
+            self.settle(w, msg[1], [msg[3]] if kind == "done" else msg[3])
         elif kind == "ready":
             w.ready = True
         elif kind == "fatal":
-            startup_failures += 1
-            tally.record({"status": "worker failed", "pid": w.proc.pid, "error": msg[1]})
-            fatal = msg[1]
+            self.startup_failures += 1
+            self.tally.record({"status": "worker failed", "pid": w.proc.pid, "error": msg[1]})
+            self.fatal = msg[1]
         elif kind == "exit":
-            summary.workers.append((msg[1], msg[2], msg[3]))
+            self.summary.workers.append((msg[1], msg[2], msg[3]))
 
-    def reap(w: _Worker) -> None:
+    def reap(self, w: _Worker) -> None:
         """The worker's process has ended: read what it sent, then put back its frames."""
-        nonlocal startup_failures
         try:
             while w.conn.poll():
-                handle(w, w.conn.recv())
+                self.handle(w, w.conn.recv())
         except (EOFError, OSError):
             pass
         w.proc.join()
-        workers.remove(w)
+        self.workers.remove(w)
         w.conn.close()
         held = [c for _, c in w.held]
         if w.proc.exitcode == 0 and not held:
             return
         reason = (
-            f"hung: no result in {frame_timeout:g} s, killed"
+            f"hung: no result in {self.frame_timeout:g} s, killed"
             if w.hung
             else exit_reason(w.proc.exitcode)
         )
-        if not w.ready and fatal is None:
-            startup_failures += 1
-        summary.workers_died += 1
-        tally.record(
+        if not w.ready and self.fatal is None:
+            self.startup_failures += 1
+        self.summary.workers_died += 1
+        self.tally.record(
             {
                 "status": "worker died",
                 "pid": w.proc.pid,
@@ -316,82 +333,99 @@ def run_processes(
         )
         for chunk in held:  # its temporary files: never renamed into place
             for v in chunk.views:
-                remove_frame_temporaries(jobs[chunk.j], v)
-        if not stop.value:
-            died(tally, queue, held, reason, retries)
+                remove_frame_temporaries(self.jobs[chunk.j], v)
+        if not self.stop.value:
+            died(self.tally, self.queue, held, reason, self.retries)
 
-    def on_signal(signum: int, frame: Any) -> None:
-        interrupted.set()
-        stop.value = 1
+    def on_signal(self, signum: int, frame: Any) -> None:
+        self.interrupted.set()
+        self.stop.value = 1
 
-    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        first = queue.pop()
-        if first is None:
-            return
-        queue.requeue(first)
-        for _ in range(n_workers):
-            spawn()
-        finishing = False
-        while workers:
-            for w in workers:
-                feed(w)
-            if not finishing and (stop.value or not any(w.held for w in workers)):
-                # nothing in hand anywhere: done unless the queue still has chunks
-                if stop.value or (c := queue.pop()) is None:
-                    finishing = True
-                    for w in workers:
-                        w.leave()
-                else:
-                    queue.requeue(c)
-            by_key: dict[Any, _Worker] = {}
-            for w in workers:
-                by_key[w.conn] = w
-                by_key[w.proc.sentinel] = w
-            for key in wait(list(by_key), timeout=0.5):
-                w = by_key[key]
-                if w not in workers:
+    def listen(self) -> None:
+        """Wait up to 0.5 s for the workers: handle what they send, reap those that ended."""
+        by_key: dict[Any, _Worker] = {}
+        for w in self.workers:
+            by_key[w.conn] = w
+            by_key[w.proc.sentinel] = w
+        for key in wait(list(by_key), timeout=0.5):
+            w = by_key[key]
+            if w not in self.workers:
+                continue
+            if key != w.proc.sentinel:  # a message, or the pipe closed
+                try:
+                    self.handle(w, w.conn.recv())
                     continue
-                if key != w.proc.sentinel:  # a message, or the pipe closed
-                    try:
-                        handle(w, w.conn.recv())
-                        continue
-                    except (EOFError, OSError, pickle.UnpicklingError):
-                        pass
-                    w.proc.join(timeout=5)
-                if not w.proc.is_alive():
-                    reap(w)
-            now = time.monotonic()
-            for w in workers:  # hung: holds frames, starts or leaves, and says nothing
-                late = frame_timeout is not None and now - w.heard > frame_timeout
-                busy = w.held or not w.ready or w.leaving
-                if late and busy and not w.hung and w.proc.is_alive():
-                    w.hung = True
-                    w.proc.kill()  # its sentinel fires: reap() puts its frames back
-            if finishing or stop.value:
-                continue
-            if startup_failures > retries and not any(w.ready for w in workers):
-                reason = fatal or "workers died before their GL context was ready"
-                for w in workers:  # no worker can render here: fail what is left
-                    w.leave()
-                for chunk in queue.drain():
-                    tally.failed(chunk.j, chunk.views, f"GL context: {reason}")
-                finishing = True
-                continue
-            while len(workers) < n_workers and startup_failures <= retries:
-                spawn()
-    finally:
-        stop.value = 1
-        for w in workers:
-            _send(w.conn, None)
-        for w in workers:
-            w.proc.join(timeout=10)
-            if w.proc.is_alive():
+                except (EOFError, OSError, pickle.UnpicklingError):
+                    pass
+                w.proc.join(timeout=5)
+            if not w.proc.is_alive():
+                self.reap(w)
+
+    def kill_hung(self) -> None:
+        """Kill each worker that holds frames, starts or leaves, and has said nothing for
+        the frame timeout: its sentinel fires, and reap() puts its frames back."""
+        now = time.monotonic()
+        for w in self.workers:
+            late = self.frame_timeout is not None and now - w.heard > self.frame_timeout
+            busy = w.held or not w.ready or w.leaving
+            if late and busy and not w.hung and w.proc.is_alive():
+                w.hung = True
                 w.proc.kill()
-                w.proc.join()
-        for s, handler in old.items():
-            signal.signal(s, handler)
-    summary.interrupted = summary.interrupted or interrupted.is_set()
+
+    def give_up(self) -> bool:
+        """When no worker can start here, fail every frame left with the reason."""
+        if self.startup_failures <= self.retries or any(w.ready for w in self.workers):
+            return False
+        reason = self.fatal or "workers died before their GL context was ready"
+        for w in self.workers:
+            w.leave()
+        for chunk in self.queue.drain():
+            self.tally.failed(chunk.j, chunk.views, f"GL context: {reason}")
+        return True
+
+    def run(self, n_workers: int) -> None:
+        old = {s: signal.signal(s, self.on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            first = self.queue.pop()
+            if first is None:
+                return
+            self.queue.requeue(first)
+            for _ in range(n_workers):
+                self.spawn()
+            finishing = False
+            while self.workers:
+                for w in self.workers:
+                    self.feed(w)
+                if not finishing and (
+                    self.stop.value or not any(w.held for w in self.workers)
+                ):  # nothing in hand anywhere: done unless the queue still has chunks
+                    if self.stop.value or (c := self.queue.pop()) is None:
+                        finishing = True
+                        for w in self.workers:
+                            w.leave()
+                    else:
+                        self.queue.requeue(c)
+                self.listen()
+                self.kill_hung()
+                if finishing or self.stop.value:
+                    continue
+                if self.give_up():
+                    finishing = True
+                    continue
+                while len(self.workers) < n_workers and self.startup_failures <= self.retries:
+                    self.spawn()
+        finally:
+            self.stop.value = 1
+            for w in self.workers:
+                _send(w.conn, None)
+            for w in self.workers:
+                w.proc.join(timeout=10)
+                if w.proc.is_alive():
+                    w.proc.kill()
+                    w.proc.join()
+            for s, handler in old.items():
+                signal.signal(s, handler)
+        self.summary.interrupted = self.summary.interrupted or self.interrupted.is_set()
 
 
 def _send(conn: Any, msg: Any) -> None:

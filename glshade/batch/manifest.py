@@ -938,6 +938,28 @@ def parse_job(
     where = None if manifest is None else Path(manifest)
     folder = where.parent if where is not None else None if base is None else Path(base)
     job_id = str(spec.id if spec.id is not None else f"job{index}")
+    _check_keys(spec)
+
+    def path_of(key: str, path: str) -> str:
+        if where is not None:
+            return _confined(key, path, where, limits)
+        return _resolve(path, folder)
+
+    source = _job_source(spec, path_of)
+    opts = {k: getattr(spec, k) for k in OPTION_KEYS if getattr(spec, k) is not None}
+    options = RenderOptions(**opts)
+    views = Views([spec.camera] if spec.camera is not None else spec.cameras)
+    _check_view_poses(spec, views)
+    bop = layout_checks(spec, options)
+    output = _job_output(spec, bop is not None, len(views), folder)
+    formats = _job_formats(spec)
+    return Job(
+        job_id, source, views, options, output, formats, spec.png_level, spec.layout, bop, limits
+    )
+
+
+def _check_keys(spec: JobSpec) -> None:
+    """The checks across a job's keys that its schema cannot make."""
     given = [k for k in ("mesh", "mat", "scene", "objects") if getattr(spec, k) is not None]
     if len(given) != 1:
         raise ValueError("mesh, mat, scene, objects: give exactly one of them")
@@ -952,11 +974,9 @@ def parse_job(
     if not 0 <= spec.png_level <= 9:
         raise ValueError(f"png_level: an integer 0-9, got {spec.png_level}")
 
-    def path_of(key: str, path: str) -> str:
-        if where is not None:
-            return _confined(key, path, where, limits)
-        return _resolve(path, folder)
 
+def _job_source(spec: JobSpec, path_of: Any) -> dict[str, Any]:
+    """What a job renders (files resolved by ``path_of(key, path)``), lights checked."""
     source: dict[str, Any] = {}
     for key in ("mesh", "mat"):
         if getattr(spec, key) is not None:
@@ -988,21 +1008,27 @@ def parse_job(
             source[key] = list(getattr(spec, key))
     if spec.size is not None:
         source["size"] = list(spec.size)
-    opts = {k: getattr(spec, k) for k in OPTION_KEYS if getattr(spec, k) is not None}
-    options = RenderOptions(**opts)
-    views = Views([spec.camera] if spec.camera is not None else spec.cameras)
-    if isinstance(views.cameras, list):
-        for i, view in enumerate(views.cameras):
-            at = "camera" if spec.camera is not None else f"cameras[{i}]"
-            if view.poses is None:
-                continue
-            if spec.objects is None or len(view.poses) != len(spec.objects):
-                n = 0 if spec.objects is None else len(spec.objects)
-                raise ValueError(f"{at}.poses: one pose (or null) per object; {n} objects")
-            for k, pose in enumerate(view.poses):
-                if pose is not None:
-                    _checked_pose(pose, f"{at}.poses[{k}]")
-    bop = layout_checks(spec, options)
+    return source
+
+
+def _check_view_poses(spec: JobSpec, views: Views) -> None:
+    """Each view's own object poses: one (or null) per object, each rigid."""
+    if not isinstance(views.cameras, list):
+        return
+    for i, view in enumerate(views.cameras):
+        at = "camera" if spec.camera is not None else f"cameras[{i}]"
+        if view.poses is None:
+            continue
+        if spec.objects is None or len(view.poses) != len(spec.objects):
+            n = 0 if spec.objects is None else len(spec.objects)
+            raise ValueError(f"{at}.poses: one pose (or null) per object; {n} objects")
+        for k, pose in enumerate(view.poses):
+            if pose is not None:
+                _checked_pose(pose, f"{at}.poses[{k}]")
+
+
+def _job_output(spec: JobSpec, bop: bool, n_views: int, folder: Path | None) -> str:
+    """The job's output pattern, resolved and checked against its layout and views."""
     output = spec.output or (DEFAULT_BOP_OUTPUT if bop else DEFAULT_OUTPUT)
     for ext in (".png", ".npy"):
         if output.endswith(ext) and not bop:
@@ -1014,8 +1040,13 @@ def parse_job(
         raise ValueError(f"output: bad pattern {output!r} ({exc})") from exc
     if bop and "{view" in output:
         raise ValueError("output: the bop layout's output is the dataset folder, without {view}")
-    if not bop and len(views) > 1 and "{view" not in output:
+    if not bop and n_views > 1 and "{view" not in output:
         raise ValueError("output: a camera set needs {view} in the pattern")
+    return output
+
+
+def _job_formats(spec: JobSpec) -> list[str]:
+    """The job's output formats, each at most once (default png)."""
     if spec.formats is None:
         formats = ["png"]
     else:
@@ -1026,9 +1057,7 @@ def parse_job(
         raise ValueError(f"formats: choose from {', '.join(FORMATS)}, got []")
     if len(set(formats)) != len(formats):
         raise ValueError(f"formats: each at most once, got {formats}")
-    return Job(
-        job_id, source, views, options, output, formats, spec.png_level, spec.layout, bop, limits
-    )
+    return formats
 
 
 def _checked_pose(pose: Any, at: str) -> list[list[float]]:
