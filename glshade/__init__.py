@@ -2,15 +2,15 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from . import camera, data, lighting, normals
+from . import backends, camera, data, lighting, normals
+from ._version import __version__ as __version__
 from .compare import Comparison, compare
-from .demo import default_lights, demo_scene, make_scene
-from .gl import GLContextError, Renderer
+from .compose import default_lights, load_scene, make_scene
+from .demo import demo_scene
 from .image import Image
-from .io import load_mat, load_mesh
-from .loaders import UnrenderedWarning, load_scene
+from .loaders import UnrenderedWarning, load_mat, load_mesh
 from .model import ShadingModel
 from .normals import vertex_normals
 from .notebook import probe, show
@@ -28,7 +28,17 @@ from .scene import (
     Texture,
 )
 
-__version__ = "0.1.0"
+if TYPE_CHECKING:  # loaded on first use, so that "import glshade" does not load moderngl
+    from .gl import GLContextError, Renderer
+
+
+def __getattr__(name: str) -> Any:
+    if name in ("Renderer", "GLContextError"):
+        from . import gl
+
+        return getattr(gl, name)
+    raise AttributeError(f"module 'glshade' has no attribute {name!r}")
+
 
 __all__ = [
     "Camera",
@@ -47,6 +57,7 @@ __all__ = [
     "SpotLight",
     "Texture",
     "UnrenderedWarning",
+    "backends",
     "camera",
     "compare",
     "data",
@@ -64,8 +75,6 @@ __all__ = [
     "show",
     "vertex_normals",
 ]
-
-_default: Renderer | None = None
 
 
 def render(scene: Scene, options: RenderOptions | None = None, **kwargs: Any) -> Image:
@@ -100,7 +109,4 @@ def render(scene: Scene, options: RenderOptions | None = None, **kwargs: Any) ->
     >>> image.shape, image.color.dtype.name, bool(image.mask.any())
     ((24, 32), 'float32', True)
     """
-    global _default
-    if _default is None:
-        _default = Renderer()
-    return _default.render(scene, options, **kwargs)
+    return backends.shared_backend("gl").render(scene, options, **kwargs)

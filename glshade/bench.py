@@ -299,11 +299,11 @@ def sweep(
     GLContextError
         When no OpenGL context can be made.
     """
-    from .gl import Renderer
+    from .backends import make_gl
     from .reference import render_reference
 
     rows: list[Row] = []
-    with Renderer() as renderer:
+    with make_gl() as renderer:
         usable = [s for s in samples if s <= max(renderer.max_samples, 1)]
         for res in resolutions:
             truth, coverage, centre, hit = ground_truth(res)

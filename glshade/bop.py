@@ -24,7 +24,7 @@ import numpy as np
 from .image import atomic_write, write_png
 from .scene import Scene
 
-__all__ = ["render_frame", "write_frame", "write_scene_json", "read_scene_json"]
+__all__ = ["render_frame", "write_bop_frame", "write_scene_json", "read_scene_json"]
 
 JSON_FILES = ("scene_camera.json", "scene_gt.json", "scene_gt_info.json")
 
@@ -175,7 +175,7 @@ def frame_paths(root: str | os.PathLike[str], im_id: int, n_objects: int) -> lis
     return paths
 
 
-def write_frame(root: str | os.PathLike[str], im_id: int, frame: dict[str, Any]) -> list[Path]:
+def write_bop_frame(root: str | os.PathLike[str], im_id: int, frame: dict[str, Any]) -> list[Path]:
     """Write one frame's images, each atomically: the masks first, then depth, rgb
     last, so a frame whose rgb image exists is whole.
 

@@ -555,9 +555,9 @@ def run_check(
     tol = tolerance or Tolerance()
     own = renderer is None
     if own:
-        from .gl import Renderer
+        from .backends import make_gl
 
-        renderer = Renderer()
+        renderer = make_gl()
     t0 = time.perf_counter()
     try:
         reference = _reference(model)

@@ -18,14 +18,14 @@ from typing import Any
 
 import numpy as np
 
-from . import __version__
-from .demo import demo_scene, make_scene
+from ._version import __version__
+from .compose import load_scene, make_scene
+from .demo import demo_scene
 from .extras import MissingExtraError, require_extra
 from .figures import FIGURE_SHADINGS, FIGURE_TERMS, figure_grid
 from .gl.context import GLContextError
 from .image import Image, atomic_write, write_png
-from .io import load_mat
-from .loaders import load_scene
+from .loaders import load_mat
 from .normals import WEIGHTINGS, vertex_normals
 from .scene import (
     ATTENUATIONS,
@@ -53,7 +53,7 @@ then the width (columns), as a scene's M and N."""
 
 EPILOG = """\
 Run 'glshade COMMAND --help' for a command's options. When no OpenGL context can be
-made, 'glshade doctor' says which backends work and what to install."""
+made, 'glshade doctor' says which platforms work and what to install."""
 
 
 class HelpFormatter(argparse.RawDescriptionHelpFormatter):
@@ -260,10 +260,40 @@ def _add_scene_options(p: argparse.ArgumentParser) -> None:
         help="recompute vertex normals, weighting each face by its area, its corner "
         "angle, or equally",
     )
-    g.add_argument(
+    _add_platform(g)
+
+
+def _add_platform(p: Any) -> None:
+    """``--platform``: the OpenGL context's platform, from the GL back end's own list."""
+    from .gl.context import PLATFORMS
+
+    p.add_argument(
+        "--platform",
+        choices=PLATFORMS,
+        help="OpenGL context: auto tries EGL, then OSMesa (default: GLSHADE_PLATFORM, else auto)",
+    )
+
+
+def _backend_name(value: str) -> str:
+    """``--backend``: a registered back end; a platform's name says where it went."""
+    from .backends import names
+    from .gl.context import PLATFORMS
+
+    if value in PLATFORMS:
+        raise argparse.ArgumentTypeError(f"{value!r} is a platform: use --platform {value}")
+    if value not in names():
+        raise argparse.ArgumentTypeError(f"expected one of {', '.join(names())}, got {value!r}")
+    return value
+
+
+def _add_backend(p: argparse.ArgumentParser) -> None:
+    from .backends import names
+
+    p.add_argument(
         "--backend",
-        choices=("auto", "egl", "osmesa"),
-        help="OpenGL context: auto tries EGL, then OSMesa (default: GLSHADE_BACKEND, else auto)",
+        type=_backend_name,
+        default="gl",
+        help=f"the renderer: {' or '.join(names())} (the CPU reference, float64)",
     )
 
 
@@ -365,10 +395,19 @@ def _override(obj: Object, args: argparse.Namespace) -> Object:
     return Object(mesh, obj.pose, mat, obj.name, obj.allow_scale)
 
 
-def _renderer(args: argparse.Namespace) -> Any:
-    from .gl import Renderer
+def _renderer(args: argparse.Namespace, name: str = "gl") -> Any:
+    """The command's back end (``--backend``, else ``name``), on ``--platform`` for GL."""
+    from .backends import make_backend
 
-    return Renderer(backend=getattr(args, "backend", None))
+    name = getattr(args, "backend", None) or name
+    platform = getattr(args, "platform", None)
+    return make_backend(name, platform=platform) if name == "gl" else make_backend(name)
+
+
+def _where(image: Image) -> str:
+    """Which back end (and platform) rendered an image, from its info."""
+    info = image.info
+    return str(info.get("platform") or info.get("backend", ""))
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -424,7 +463,7 @@ def cmd_render(args: argparse.Namespace) -> int:
         raise ValueError(f"--out: glshade render writes a PNG: give a .png name, got {args.out}")
     scene = _scene(_load(args.input, args), args)
     opts = _options(args)
-    renderer = _renderer(args)
+    renderer = _renderer(args, "gl")
     t0 = time.perf_counter()
     image = renderer.render(scene, opts)
     dt = time.perf_counter() - t0
@@ -438,7 +477,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     )
     print(
         f"{path}  {size_text(image)}  {opts.shading}/{'+'.join(sorted(opts.terms))}"
-        f"  {dt * 1000:.1f} ms  ({renderer.backend}){budget}"
+        f"  {dt * 1000:.1f} ms  ({_where(image)}){budget}"
     )
     for target, array in (
         (args.float, image.color),
@@ -509,7 +548,7 @@ def cmd_parity(args: argparse.Namespace) -> int:
 
     scene = _scene(_load(args.input, args), args)
     opts = _options(args)
-    renderer = _renderer(args)
+    renderer = _renderer(args, "gl")
     t0 = time.perf_counter()
     gl = renderer.render(scene, opts)
     t1 = time.perf_counter()
@@ -518,7 +557,7 @@ def cmd_parity(args: argparse.Namespace) -> int:
     c = compare(gl, cpu, tol=args.tol)
     print(
         f"{opts.shading}/{'+'.join(sorted(opts.terms))}, preset {opts.preset}, "
-        f"{size_text(gl)}: GPU ({renderer.backend}) {1e3 * (t1 - t0):.1f} ms, "
+        f"{size_text(gl)}: GPU ({_where(gl)}) {1e3 * (t1 - t0):.1f} ms, "
         f"CPU reference {1e3 * (t2 - t1):.1f} ms"
     )
     print(c.table())
@@ -675,7 +714,7 @@ def _add_check_parsers(sub: Any) -> None:
         help="the NumPy functions it must match (default: glshade.lighting's)",
     )
     p.add_argument("--report", metavar="DIR", help="images, heat-maps and index.html here")
-    p.add_argument("--backend", choices=("auto", "egl", "osmesa"), help="GL context backend")
+    _add_platform(p)
     p.set_defaults(func=cmd_check)
     p = sub.add_parser("exercise", help="graded exercises: 'init DIR' writes a skeleton")
     p.add_argument("action", choices=("init",))
@@ -707,6 +746,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="out/demo", help="output folder")
     _add_render_options(p)
     _add_scene_options(p)
+    _add_backend(p)
     p.set_defaults(func=cmd_demo)
 
     p = sub.add_parser("render", help="render one image")
@@ -717,6 +757,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mask", help="also write the coverage mask as .npy")
     _add_render_options(p)
     _add_scene_options(p)
+    _add_backend(p)
     p.set_defaults(func=cmd_render)
 
     p = sub.add_parser("batch", help="render the jobs of a manifest (JSON Lines or TOML)")
@@ -768,7 +809,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="progress bar (default: when stderr is a terminal)",
     )
-    p.add_argument("--backend", choices=("auto", "egl", "osmesa"), help="GL context backend")
+    _add_platform(p)
     p.add_argument(
         "--engine",
         choices=("processes", "ray"),
@@ -853,7 +894,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser(
         "doctor",
-        help="which OpenGL backends work here (EGL devices, OSMesa), their versions and "
+        help="which OpenGL platforms work here (EGL devices, OSMesa), their versions and "
         "limits, and what to install when one is missing",
     )
     p.set_defaults(func=cmd_doctor)
@@ -900,7 +941,7 @@ def _run(args: argparse.Namespace) -> int:
     except RuntimeError as exc:  # GLContextError and GL errors
         print(f"glshade {args.command}: {exc}", file=sys.stderr)
         if isinstance(exc, GLContextError) and args.command != "doctor":
-            print("glshade doctor says which backends work and what to install", file=sys.stderr)
+            print("glshade doctor says which platforms work and what to install", file=sys.stderr)
         return 1
 
 

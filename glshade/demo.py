@@ -2,20 +2,17 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
-from .scene import Camera, Light, Material, Mesh, Object, PointLight, Scene, Texture
+from .compose import default_lights, framing_camera
+from .scene import Camera, Material, Mesh, PointLight, Scene, Texture
 
 __all__ = [
     "icosphere",
     "torus",
     "demo_scene",
-    "framing_camera",
-    "default_lights",
-    "make_scene",
     "pattern_texture",
     "spherical_uv",
     "textured_by_longitude",
@@ -151,148 +148,6 @@ def torus(
         [np.stack([a, b, c], -1).reshape(-1, 3), np.stack([a, c, d], -1).reshape(-1, 3)]
     )
     return v, f
-
-
-def framing_camera(
-    mesh: Mesh | np.ndarray,
-    rows: int = 512,
-    cols: int = 512,
-    direction: np.ndarray | None = None,
-    up: np.ndarray | None = None,
-    fov_deg: float = 40.0,
-) -> Camera:
-    """A look-at camera that fits a bounding sphere in view from ``direction``.
-
-    Parameters
-    ----------
-    mesh : Mesh or (2, 3) float
-        What to frame: a mesh, or a box (lowest and highest corner), world space.
-    rows, cols : int
-        The image's height M and width N in pixels.
-    direction : (3,) float, optional
-        From the centre towards the camera, world space (default: (0, -1, 0.35)).
-    up : (3,) float, optional
-        The camera's up vector, world space (default: +z).
-    fov_deg : float
-        Vertical field of view in degrees.
-
-    Returns
-    -------
-    Camera
-        Focal length 1, the sensor sized to the field of view and the aspect ratio.
-    """
-    lo, hi = mesh.bounds if isinstance(mesh, Mesh) else np.asarray(mesh, dtype=float)
-    centre, radius = (lo + hi) / 2, max(float(np.linalg.norm(hi - lo)) / 2, 1e-9)
-    d = np.array([0.0, -1.0, 0.35]) if direction is None else np.asarray(direction, float)
-    d = d / np.linalg.norm(d)
-    distance = radius / np.sin(np.radians(fov_deg) / 2) * 1.05
-    H = W = 2 * np.tan(np.radians(fov_deg) / 2)  # sensor of focal length 1
-    if cols != rows:
-        W = H * cols / rows
-    return Camera.look_at(
-        centre + distance * d,
-        centre,
-        np.array([0.0, 0.0, 1.0]) if up is None else up,
-        1.0,
-        H,
-        W,
-        rows,
-        cols,
-    )
-
-
-def default_lights(camera: Camera, bounds: Mesh | np.ndarray) -> list[PointLight]:
-    """The default light of a scene given without lights (the CLI, batch and make_scene).
-
-    One white point light beside the camera, in its image plane: moved from it by 0.6 r
-    along the camera's up and 0.5 r to its left, r the camera's distance from the centre
-    of ``bounds`` (so 1.27 r from the centre).
-
-    Parameters
-    ----------
-    camera : Camera
-        The camera the light is placed from.
-    bounds : Mesh or (2, 3) float
-        The lit mesh, or a box (lowest and highest corner), world space.
-
-    Returns
-    -------
-    list of PointLight
-        One light of intensity (1, 1, 1), world space.
-    """
-    lo, hi = bounds.bounds if isinstance(bounds, Mesh) else np.asarray(bounds, dtype=float)
-    centre = (lo + hi) / 2
-    x, y, _ = camera.rotation
-    offset = camera.position - centre
-    r = np.linalg.norm(offset)
-    return [PointLight(centre + offset + r * (0.6 * y - 0.5 * x), (1.0, 1.0, 1.0))]
-
-
-# a framed camera's direction (from the centre towards the camera) and up, per up axis
-FRAMING = {"z": ((0.0, -1.0, 0.35), (0.0, 0.0, 1.0)), "y": ((0.0, 0.35, 1.0), (0.0, 1.0, 0.0))}
-
-
-def make_scene(
-    source: Mesh | Object | Sequence[Object],
-    camera: Camera | None = None,
-    lights: Sequence[Light] | None = None,
-    Ia: Any = (0.3, 0.3, 0.3),
-    bC: Any = (1.0, 1.0, 1.0),
-    size: tuple[int, int] = (512, 512),
-    fov_deg: float = 40.0,
-    up: str = "z",
-) -> Scene:
-    """A Scene from a mesh or objects, as the CLI and batch build one.
-
-    Parameters
-    ----------
-    source : Mesh, Object or sequence of Object
-        What the scene holds.
-    camera : Camera, optional
-        None frames the scene (``framing_camera``) at ``size`` with a vertical field of
-        view of ``fov_deg``.
-    lights : sequence of PointLight, optional
-        None gives ``default_lights``; an empty list gives none (ambient only).
-    Ia, bC : (3,) float
-        Ambient light and background colour.
-    size : (int, int)
-        (rows, cols): the height M and width N of a framed camera's image.
-    fov_deg : float
-        A framed camera's vertical field of view in degrees.
-    up : {"z", "y"}
-        The world's up axis for a framed camera: ``"z"`` views from -y, a little above;
-        ``"y"`` (the convention of glTF and of most OBJ and PLY meshes, such as the
-        Stanford bunny) views from +z, a little above.
-
-    Returns
-    -------
-    Scene
-        One mesh when ``source`` is a Mesh, else objects.
-
-    Raises
-    ------
-    ValueError
-        ``up`` not ``"z"`` or ``"y"``.
-    """
-    if up not in FRAMING:
-        raise ValueError(f"up: expected 'z' or 'y', got {up!r}")
-    objects = (source,) if isinstance(source, (Mesh, Object)) else tuple(source)
-    objects = tuple(Object(o) if isinstance(o, Mesh) else o for o in objects)
-    probe = Scene(objects=objects, camera=camera or _unit_camera())
-    if camera is None:
-        direction, up_vector = FRAMING[up]
-        camera = framing_camera(
-            probe.bounds, size[0], size[1], np.array(direction), np.array(up_vector), fov_deg
-        )
-    if lights is None:
-        lights = default_lights(camera, probe.bounds)
-    if len(objects) == 1 and isinstance(source, Mesh):
-        return Scene(mesh=source, camera=camera, lights=lights, Ia=Ia, bC=bC)
-    return Scene(objects=objects, camera=camera, lights=lights, Ia=Ia, bC=bC)
-
-
-def _unit_camera() -> Camera:
-    return Camera.look_at((0.0, -1.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 1.0), 1, 1, 1, 1, 1)
 
 
 def demo_scene(rows: int = 512, cols: int = 512) -> Scene:

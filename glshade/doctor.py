@@ -1,4 +1,4 @@
-"""``glshade doctor``: which headless OpenGL backends work here, and what to install."""
+"""``glshade doctor``: which headless OpenGL platforms work here, and what to install."""
 
 from __future__ import annotations
 
@@ -59,12 +59,12 @@ def egl_devices() -> list[str] | None:
     return lines
 
 
-def _probe(backend: str, device_index: int | None = None) -> list[str]:
-    """Make a Renderer on ``backend``, render a small scene, describe the context."""
+def _probe(platform: str, device_index: int | None = None) -> list[str]:
+    """Make a Renderer on ``platform``, render a small scene, describe the context."""
+    from .backends import make_gl
     from .demo import demo_scene
-    from .gl import Renderer
 
-    with Renderer(backend=backend, device_index=device_index) as renderer:
+    with make_gl(platform=platform, device_index=device_index) as renderer:
         info = renderer.ctx.info
         image = renderer.render(demo_scene(32, 32))
         covered = int(image.mask.sum())
@@ -90,12 +90,17 @@ def report(write: Callable[[str], None] = print) -> int:
     Returns
     -------
     int
-        0 when at least one backend renders, 1 when none does.
+        0 when at least one platform renders, 1 when none does.
     """
-    from . import __version__
+    from ._version import __version__
 
     write(f"glshade {__version__}, Python {platform.python_version()}, {platform.platform()}")
-    for variable in ("GLSHADE_BACKEND", "GLSHADE_EGL_DEVICE", "GLSHADE_OSMESA_LIBRARY"):
+    for variable in (
+        "GLSHADE_PLATFORM",
+        "GLSHADE_BACKEND",
+        "GLSHADE_EGL_DEVICE",
+        "GLSHADE_OSMESA_LIBRARY",
+    ):
         if os.environ.get(variable):
             write(f"{variable}={os.environ[variable]}")
     working = 0
@@ -118,7 +123,7 @@ def report(write: Callable[[str], None] = print) -> int:
     write(
         f"{working} working context(s)"
         if working
-        else "no backend works: install one of the above, then run glshade doctor again"
+        else "no platform works: install one of the above, then run glshade doctor again"
     )
     return 0 if working else 1
 

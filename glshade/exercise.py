@@ -69,7 +69,7 @@ def skeleton() -> str:
     >>> "// TODO: ambient = ka * Ia" in skeleton()
     True
     """
-    from .gl.program import _read
+    from .glsl import read_shader as _read
 
     text = _read("lighting.glsl")
     lines = text.split("\n")

@@ -1,5 +1,7 @@
 """Scene files to glshade Objects (SPEC sections 8 and 9): OBJ + MTL, glTF / GLB, PLY,
-STL, OFF, and the seed's .mat.
+STL, OFF, and the seed's .mat: each file read into Objects (``read_objects``), one Mesh
+(``load_mesh``) or, for a .mat, its whole Scene (``load_mat``). Building a Scene from
+them (a framing camera, default lights, overrides) is ``glshade.compose``'s.
 
 - OBJ: geometry through trimesh (one object per material, vertices split where their
   texture coordinates differ); the MTL files it names are read here, so that ``Ka Kd Ks
@@ -31,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from ._validate import is_rotation
+from ._validate import as_float_array, is_rotation
 from .limits import (
     DEFAULT_LIMITS,
     Limits,
@@ -43,11 +45,10 @@ from .limits import (
     open_image,
     trimesh_resolver,
 )
-from .scene import Material, Mesh, Object, Scene, Texture
+from .matfile import read_mat
+from .scene import Camera, Material, Mesh, Object, PointLight, Scene, Texture
 
-__all__ = ["UnrenderedWarning", "load_objects", "load_scene"]
-
-MESH_SUFFIXES = (".obj", ".gltf", ".glb", ".ply", ".stl", ".off")
+__all__ = ["UnrenderedWarning", "LoadError", "load_mat", "load_mesh", "read_objects"]
 
 
 class UnrenderedWarning(UserWarning):
@@ -56,92 +57,6 @@ class UnrenderedWarning(UserWarning):
 
 class LoadError(ValueError):
     """A file that cannot be rendered as it is; the message names the file and argument."""
-
-
-def load_scene(
-    path: str | os.PathLike[str],
-    *,
-    camera: Any = None,
-    lights: Any = None,
-    Ia: Any = None,
-    bC: Any = None,
-    size: tuple[int, int] = (512, 512),
-    up: str = "z",
-    ka: Any = None,
-    kd: Any = None,
-    ks: Any = None,
-    ncoeff: float | None = None,
-    srgb: bool = False,
-    limits: Limits = DEFAULT_LIMITS,
-) -> Scene:
-    """Load a file as a Scene: a seed .mat as it is, any other file's objects (see the
-    module's doc) framed by a camera at ``size`` with the default light
-    (``glshade.make_scene``).
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        A .mat, .obj (with its MTL files), .gltf, .glb, .ply, .stl or .off file.
-    camera, lights, Ia, bC : optional
-        Replace the scene's camera, lights, ambient intensity and background.
-    size : (rows, cols)
-        The framing camera's image size, when no camera is given and the file has none.
-    up : {"z", "y"}
-        The world's up axis for that framing camera (``glshade.make_scene``); glTF and
-        most OBJ and PLY meshes are y-up.
-    ka, kd, ks : (3,) float or Texture, optional
-        Replace that coefficient of every object's material (a replaced coefficient loses
-        its texture; a Texture becomes the map with factor 1).
-    ncoeff : float, optional
-        Replaces every material's Phong exponent.
-    srgb : bool
-        Decode the file's 8-bit textures from sRGB (SPEC 9 takes texels as linear).
-    limits : Limits
-        The budgets and allowed folders of ``glshade.limits``.
-
-    Returns
-    -------
-    Scene
-        One Object per mesh node (glTF), material (OBJ) or mesh, posed, with its material
-        and textures.
-
-    Raises
-    ------
-    FileNotFoundError
-        When ``path`` is not a file.
-    ValueError
-        Naming the file and the argument: a missing or unreadable file it names, a
-        textured material without texture coordinates, a corrupt file, a limit exceeded.
-
-    Warns
-    -----
-    UnrenderedWarning
-        Naming each thing the file holds that glshade does not render.
-    """
-    from .demo import make_scene
-    from .io import load_mat
-
-    path = Path(path)
-    if path.suffix.lower() == ".mat":
-        scene = load_mat(path)
-        objects = [Object(scene.items[0].mesh)]
-        defaults: dict[str, Any] = dict(
-            camera=scene.camera, lights=scene.lights, Ia=scene.Ia, bC=scene.bC
-        )
-    else:
-        objects = load_objects(path, srgb=srgb, limits=limits)
-        defaults = dict(camera=None, lights=None, Ia=(0.3, 0.3, 0.3), bC=(1.0, 1.0, 1.0))
-    overrides = dict(ka=ka, kd=kd, ks=ks, ncoeff=ncoeff)
-    if any(v is not None for v in overrides.values()):
-        objects = [
-            Object(
-                o.mesh, o.pose, override_material(o.material, **overrides), o.name, o.allow_scale
-            )
-            for o in objects
-        ]
-    given = dict(camera=camera, lights=lights, Ia=Ia, bC=bC)
-    fields = {k: defaults[k] if v is None else v for k, v in given.items()}
-    return make_scene(objects, size=size, up=up, **fields)
 
 
 def override_material(material: Material | None, **overrides: Any) -> Material:
@@ -185,7 +100,7 @@ def override_material(material: Material | None, **overrides: Any) -> Material:
     return Material(**fields)
 
 
-def load_objects(
+def read_objects(
     path: str | os.PathLike[str],
     srgb: bool = False,
     color: Any = (0.8, 0.8, 0.8),
@@ -258,6 +173,185 @@ def load_objects(
         limits,
     )
     return objects
+
+
+# -- the seed's .mat, and one merged mesh -----------------------------------------------
+
+_MAT_KEYS = (
+    "R",
+    "F",
+    "ka",
+    "kd",
+    "ks",
+    "ncoeff",
+    "Ia",
+    "S",
+    "I0",
+    "C",
+    "K",
+    "u",
+    "f",
+    "H",
+    "W",
+    "M",
+    "N",
+    "bC",
+)
+
+
+def _mat_array(data: dict[str, Any], key: str, path: Path) -> np.ndarray:
+    if key not in data:
+        raise ValueError(f"{key}: missing from {path.name}")
+    try:
+        # integer-typed scalars (uint8/uint16) become float64 before any arithmetic
+        return np.asarray(data[key]).astype(np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{key}: not numeric in {path.name}") from exc
+
+
+def load_mat(path: str | os.PathLike[str]) -> Scene:
+    """Load a seed .mat file (the assignment's scene format) as a Scene.
+
+    The file holds 3 x n arrays, 1-based faces and integer-typed scalars; they are
+    transposed to n x 3, the faces made 0-based, and everything cast to float64 before any
+    arithmetic. The file is read by ``glshade.matfile``, which fails cleanly on corrupted
+    files.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The .mat file (MAT-5, compressed or not).
+
+    Returns
+    -------
+    Scene
+        Mesh (R, F, ka, kd, ks, ncoeff), camera (C, K, u, f, H, W, M, N), lights (S, I0),
+        Ia and bC, world space.
+
+    Raises
+    ------
+    FileNotFoundError
+        When ``path`` is not a file.
+    ValueError
+        When the file is not a valid .mat, or a variable is missing, not numeric or of the
+        wrong shape (the message names it).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"path: no such .mat file: {path}")
+    data = read_mat(path)
+    a = {k: _mat_array(data, k, path) for k in _MAT_KEYS}
+
+    def columns(key: str) -> np.ndarray:
+        v = a[key]
+        if v.ndim != 2 or 3 not in v.shape:
+            raise ValueError(f"{key}: expected a 3 x n array in {path.name}, got {v.shape}")
+        return v.T if v.shape[0] == 3 else v
+
+    def vector(key: str) -> np.ndarray:
+        return as_float_array(a[key].reshape(-1), key, (3,))
+
+    def scalar(key: str) -> float:
+        if a[key].size != 1:
+            raise ValueError(f"{key}: expected a scalar in {path.name}, got shape {a[key].shape}")
+        return float(a[key].reshape(()))
+
+    faces = columns("F") - 1.0
+    material = Material(
+        ka=columns("ka"), kd=columns("kd"), ks=columns("ks"), ncoeff=scalar("ncoeff")
+    )
+    mesh = Mesh(columns("R"), faces, material)
+    # the file's names for its lights' positions and intensities, in its errors
+    S, I0 = (as_float_array(columns(k), k, (None, 3)) for k in ("S", "I0"))
+    if S.shape != I0.shape:
+        raise ValueError(f"I0: {I0.shape[0]} intensities for {S.shape[0]} lights in {path.name}")
+    lights = [PointLight(s, i) for s, i in zip(S, I0, strict=True)]
+    camera = Camera.look_at(
+        vector("C"),
+        vector("K"),
+        vector("u"),
+        scalar("f"),
+        scalar("H"),
+        scalar("W"),
+        int(scalar("M")),
+        int(scalar("N")),
+    )
+    return Scene(mesh=mesh, camera=camera, lights=lights, Ia=vector("Ia"), bC=vector("bC"))
+
+
+def load_mesh(
+    path: str | os.PathLike[str],
+    ka: Any = None,
+    kd: Any = None,
+    ks: Any = None,
+    ncoeff: float = 16.0,
+    color: Any = (0.8, 0.8, 0.8),
+    limits: Limits = DEFAULT_LIMITS,
+) -> Mesh:
+    """Load one Mesh from a mesh file (OBJ + MTL, glTF / GLB, PLY, STL, OFF), read by
+    ``read_objects`` as ``glshade.load_scene`` reads it.
+
+    The file's material is kept (MTL, glTF base colour and textures); vertex colours c,
+    when the file has no other material, give the seed's material ka = 0.5c, kd = 0.75c,
+    ks = c; otherwise ``color`` does. ``ka``, ``kd``, ``ks``, ``ncoeff`` given here
+    override either. The objects of a scene file are taken to world space by their poses
+    and merged into one mesh, which needs untextured materials (or one object):
+    ``load_scene`` keeps them apart. The file is treated as untrusted
+    (``glshade.limits``): its announced sizes are checked first, and the files it names
+    must lie beside it.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The mesh file.
+    ka, kd, ks : (3,) or (V, 3) float, or Texture, optional
+        Coefficients that override the file's (an overridden one loses its texture).
+    ncoeff : float
+        The Phong exponent.
+    color : (3,) float
+        The colour of a mesh without a material or vertex colours, in [0, 1].
+    limits : Limits
+        The bounds an untrusted file must keep within.
+
+    Returns
+    -------
+    Mesh
+        Vertices (V, 3) float64, faces (T, 3) int64, the material, the file's normals (or
+        None: computed at render time) and texture coordinates (V, 2) when textured.
+
+    Raises
+    ------
+    FileNotFoundError
+        When ``path`` is not a file.
+    ValueError
+        When the file holds no triangle mesh, breaks a limit, names a missing file, holds
+        several textured objects, or a material value is invalid.
+    """
+    objects = read_objects(path, color=as_float_array(color, "color", (3,)), limits=limits)
+    overrides = dict(ka=ka, kd=kd, ks=ks, ncoeff=ncoeff)
+    materials = [o.material or Material() for o in objects]
+    if len(objects) == 1 and objects[0].identity:
+        mesh = objects[0].mesh
+        material = override_material(materials[0], **overrides)
+        return Mesh(mesh.vertices, mesh.faces, material, mesh.normals, mesh.uv)
+    if any(m.textured for m in materials):
+        raise ValueError(
+            f"path: {Path(path).name} holds {len(objects)} objects with textures; "
+            "glshade.load_scene keeps them apart"
+        )
+    offsets = np.cumsum([0] + [len(o.mesh.vertices) for o in objects])
+    faces = np.concatenate([o.mesh.faces + k for o, k in zip(objects, offsets, strict=False)])
+    mat = np.concatenate(
+        [m.per_vertex_arrays(len(o.mesh.vertices)) for o, m in zip(objects, materials, strict=True)]
+    )
+    uniform = bool(np.all(mat == mat[:1]))  # one material for all: keep it uniform
+    ka, kd, ks = (mat[0, k : k + 3] if uniform else mat[:, k : k + 3] for k in (0, 3, 6))
+    merged = Material(ka, kd, ks, ncoeff=materials[0].ncoeff)
+    normals = None
+    if all(o.mesh.normals is not None for o in objects):
+        normals = np.concatenate([o.mesh.normals @ o.normal_matrix.T for o in objects])
+    vertices = np.concatenate([o.world_vertices() for o in objects])
+    return Mesh(vertices, faces, override_material(merged, **overrides), normals)
 
 
 # -- textures --------------------------------------------------------------------------

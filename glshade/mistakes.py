@@ -64,7 +64,7 @@ class Mistake:
         ValueError
             An edit whose text is not in lighting.glsl exactly once.
         """
-        from .gl.program import _read
+        from .glsl import read_shader as _read
 
         text = _read("lighting.glsl")
         for old, new in self.edits:

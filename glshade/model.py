@@ -494,7 +494,7 @@ class ShadingModel:
         OSError
             The user's file cannot be read.
         """
-        from .gl.program import _read
+        from .glsl import read_shader as _read
 
         base = _read("lighting.glsl")
         user = self.source()

@@ -76,10 +76,14 @@ def assert_parity(
     AssertionError
         Naming each check that failed, with the comparison table.
     """
-    from . import render as gpu_render
+    from .backends import shared_backend
     from .reference import ambiguous_pixels, render_reference
 
-    gl = renderer.render(scene, **options) if renderer is not None else gpu_render(scene, **options)
+    gl = (
+        renderer.render(scene, **options)
+        if renderer is not None
+        else shared_backend("gl").render(scene, **options)
+    )
     cpu = render_reference(scene, **options)
     c = compare(gl, cpu, tol=tol)
     ambiguous = ambiguous_pixels(scene, **options)

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import glshade
 from glshade.check import CASES, SHADINGS, run_check
-from glshade.gl.program import shader_dir
+from glshade.glsl import shader_dir
 from glshade.mistakes import MISTAKES
 
 

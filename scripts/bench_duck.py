@@ -4,7 +4,7 @@ Prints ms per image (render + readback, median over repeats) for the standard an
 seed presets, and the total for the eight images against the 0.3 s target. The first
 pass (program compilation, buffer upload) is reported separately.
 
-    python scripts/bench_duck.py [--mat glshade/data/hw3.mat] [--repeats 10] [--backend egl]
+    python scripts/bench_duck.py [--mat glshade/data/hw3.mat] [--repeats 10] [--platform egl]
 """
 
 from __future__ import annotations
@@ -25,15 +25,15 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--mat", type=Path, default=default_mat)
     parser.add_argument("--repeats", type=int, default=10)
-    parser.add_argument("--backend", default=None)
+    parser.add_argument("--platform", default=None)
     args = parser.parse_args()
 
     t0 = time.perf_counter()
-    renderer = glshade.Renderer(backend=args.backend)
+    renderer = glshade.Renderer(platform=args.platform)
     t_ctx = time.perf_counter() - t0
     scene = glshade.load_mat(args.mat)
     info = renderer.ctx.info
-    print(f"renderer: {info['GL_RENDERER']} / {info['GL_VERSION']} via {renderer.backend}")
+    print(f"renderer: {info['GL_RENDERER']} / {info['GL_VERSION']} via {renderer.platform}")
     print(
         f"scene: {len(scene.mesh.vertices)} vertices, {len(scene.mesh.faces)} triangles, "
         f"{scene.camera.rows} x {scene.camera.cols}; context {t_ctx * 1000:.0f} ms"

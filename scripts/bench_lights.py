@@ -27,8 +27,6 @@ import time
 import timeit
 from pathlib import Path
 
-import numpy as np
-
 REPO = Path(__file__).resolve().parents[1]
 # (shading, preset, rows = cols or None for the scene's own size); the small image makes
 # the per-frame CPU work, where light types could cost something, most of the frame
@@ -40,12 +38,13 @@ CASES = [
 ]
 
 
-def worker(mat: str, backend: str | None) -> None:
-    """Answer 'CASE FRAMES' lines with the seconds those frames took."""
+def worker(mat: str) -> None:
+    """Answer 'CASE FRAMES' lines with the seconds those frames took (the platform from
+    the environment, which every version reads)."""
     import glshade
 
     scene = glshade.load_mat(mat) if mat else glshade.demo_scene()
-    renderer = glshade.Renderer(backend=backend)
+    renderer = glshade.Renderer()
     scenes, out = {}, {}
     for case, (shading, preset, size) in enumerate(CASES):  # compile, upload, allocate
         camera = scene.camera if size is None else scene.camera.with_resolution(size, size)
@@ -80,12 +79,12 @@ def main() -> None:
     parser.add_argument("--mat", type=Path, default=default_mat, help="scene; demo if absent")
     parser.add_argument("--rounds", type=int, default=16)
     parser.add_argument("--frames", type=int, default=4)
-    parser.add_argument("--backend", default=None)
+    parser.add_argument("--platform", default=None, help="egl or osmesa (default: auto)")
     parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     mat = str(args.mat) if args.mat.is_file() else ""
     if args.worker:
-        worker(mat, args.backend)
+        worker(mat)
         return
 
     with tempfile.TemporaryDirectory(prefix="glshade-base-") as tmp:
@@ -107,11 +106,11 @@ def main() -> None:
         ).stdout.strip()
         versions = {f"base {args.base} ({commit})": tmp, f"this checkout ({head}+)": str(REPO)}
         argv = [sys.executable, __file__, "--worker", "--mat", str(args.mat)]
-        if args.backend:
-            argv += ["--backend", args.backend]
         workers = {}
         for name, path in versions.items():
             env = dict(os.environ, PYTHONPATH=path)
+            if args.platform:  # the current name and the former one
+                env.update(GLSHADE_PLATFORM=args.platform, GLSHADE_BACKEND=args.platform)
             workers[name] = subprocess.Popen(
                 argv, env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True
             )
@@ -171,12 +170,11 @@ def main() -> None:
     import glshade
 
     scene = glshade.load_mat(mat) if mat else glshade.demo_scene()
-    origin = np.zeros(3)
     n = 20000
     added = (
         min(
             timeit.repeat(
-                lambda: (scene.light_counts, scene.light_arrays(origin), scene.S, scene.I0),
+                lambda: (scene.light_counts, scene.light_arrays(), scene.S, scene.I0),
                 number=n,
                 repeat=5,
             )

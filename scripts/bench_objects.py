@@ -18,7 +18,8 @@ import time
 import numpy as np
 
 import glshade
-from glshade.demo import framing_camera, torus
+from glshade.compose import framing_camera
+from glshade.demo import torus
 
 
 def rotation(rng: np.random.Generator) -> np.ndarray:

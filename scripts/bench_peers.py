@@ -37,7 +37,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from pyrender_peer import PyrenderPeer, pyrender_scene  # noqa: E402
 
 import glshade  # noqa: E402
-from glshade.demo import default_lights, framing_camera, icosphere  # noqa: E402
+from glshade.compose import default_lights, framing_camera  # noqa: E402
+from glshade.demo import icosphere
 
 
 def timed(fn, repeats: int) -> float:

@@ -17,7 +17,8 @@ import tracemalloc
 from pathlib import Path
 
 import glshade
-from glshade.demo import default_lights, framing_camera, torus
+from glshade.compose import default_lights, framing_camera
+from glshade.demo import torus
 
 
 def timed(fn, repeats: int) -> list[float]:

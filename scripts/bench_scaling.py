@@ -19,7 +19,8 @@ import tracemalloc
 import numpy as np
 
 import glshade
-from glshade.demo import default_lights, framing_camera, torus
+from glshade.compose import default_lights, framing_camera
+from glshade.demo import torus
 from glshade.normals import vertex_normals
 
 TORI = {

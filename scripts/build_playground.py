@@ -41,7 +41,8 @@ from typing import Any
 import numpy as np
 
 import glshade
-from glshade.gl.program import LINE_BLOCK, PRUNED_GROUPS, _read, assemble_mapped
+from glshade.gl.program import LINE_BLOCK, PRUNED_GROUPS, assemble_mapped
+from glshade.glsl import read_shader as _read
 from glshade.prepare import mesh_normals, origin_and_scale, prepare_frame, vertex_attributes
 from glshade.scene import LIGHT_TYPES, Light
 

@@ -361,9 +361,9 @@ def case_strict_keys(folder: Path, views: int) -> Row:
 
 
 def case_no_gl_context(folder: Path, views: int) -> Row:
-    """A GL context that cannot be created fails the frames, with the backend's reason."""
+    """A GL context that cannot be created fails the frames, with the platform's reason."""
     manifest = write_manifest(folder, [orbit_job(folder, 4)])
-    env = {"GLSHADE_BACKEND": "egl", "GLSHADE_EGL_DEVICE": "97"}
+    env = {"GLSHADE_PLATFORM": "egl", "GLSHADE_EGL_DEVICE": "97"}
     rc, _, _ = finish(batch(manifest, "--workers", 1, "--retries", 0, env=env))
     on_disk, done, failed, _ = count(folder, manifest, 4)
     records, _ = journal(Path(f"{manifest}.results.jsonl"))

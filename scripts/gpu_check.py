@@ -75,7 +75,7 @@ def egl_device_names() -> list[str]:
 
 def gl_renderer_of(device: int) -> str:
     try:
-        with glshade.Renderer(backend="egl", device_index=device) as r:
+        with glshade.Renderer(platform="egl", device_index=device) as r:
             return str(r.ctx.info["GL_RENDERER"])
     except Exception as exc:  # a device EGL lists but cannot make a context on
         return f"no context ({type(exc).__name__})"
@@ -129,7 +129,7 @@ def main() -> None:
     if device is None:
         soft = ("llvmpipe", "softpipe", "swrast", "no context")
         device = next((i for i, g in enumerate(renderers) if not g.startswith(soft)), 0)
-    renderer = glshade.Renderer(backend="egl", device_index=device)
+    renderer = glshade.Renderer(platform="egl", device_index=device)
     rows.append(("device chosen", True, f"{device}: {renderer.ctx.info['GL_RENDERER']}"))
 
     wrong, pixels = coverage_probe(renderer, 3 if args.quick else 8)

@@ -27,7 +27,8 @@ from typing import Any
 import numpy as np
 
 import glshade
-from glshade.demo import demo_scene, make_scene, write_textured_glb
+from glshade.compose import make_scene
+from glshade.demo import demo_scene, write_textured_glb
 
 DUCK = Path(glshade.__file__).resolve().parent / "data" / "hw3.mat"  # the glshade imported
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/: the posed scene

@@ -5,7 +5,7 @@ midpoints and random 1/256 positions; see glshade/reference/probe.py) it prints,
 candidate rule, how many pixels go to another triangle than on the GPU. The reference's
 rule is 8 sub-pixel bits with left and bottom edges kept.
 
-    python scripts/measure_coverage.py [--seeds 12] [--backend egl]
+    python scripts/measure_coverage.py [--seeds 12] [--platform egl]
 """
 
 from __future__ import annotations
@@ -40,11 +40,11 @@ def cpu_ids(scene: glshade.Scene, bits: int, rule: tuple[bool, bool]) -> np.ndar
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--seeds", type=int, default=12)
-    parser.add_argument("--backend", default=None)
+    parser.add_argument("--platform", default=None)
     args = parser.parse_args()
-    renderer = glshade.Renderer(backend=args.backend)
+    renderer = glshade.Renderer(platform=args.platform)
     print(
-        f"GL: {renderer.ctx.info['GL_RENDERER']} ({renderer.backend}); "
+        f"GL: {renderer.ctx.info['GL_RENDERER']} ({renderer.platform}); "
         f"GL_SUBPIXEL_BITS = {renderer.ctx.info.get('GL_SUBPIXEL_BITS')}"
     )
     rules = list(

@@ -13,7 +13,7 @@ float32 RGBA textures glshade uploads it prints:
   coordinates from -3 to 4 and near 100;
 - a random 2D texture at random coordinates against glshade.reference.texture.sample.
 
-    python scripts/measure_filtering.py [--backend egl]
+    python scripts/measure_filtering.py [--platform egl]
 """
 
 from __future__ import annotations
@@ -114,12 +114,12 @@ def model_1d(
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--backend", default=None)
+    parser.add_argument("--platform", default=None)
     args = parser.parse_args()
-    renderer = glshade.Renderer(backend=args.backend)
+    renderer = glshade.Renderer(platform=args.platform)
     renderer.make_current()
     probe = Probe(renderer.ctx)
-    print(f"GL: {renderer.ctx.info['GL_RENDERER']} ({renderer.backend})")
+    print(f"GL: {renderer.ctx.info['GL_RENDERER']} ({renderer.platform})")
     width = 8
     impulse = np.zeros((1, width, 3))
     impulse[0, 3, 0] = 1.0  # red: a one-texel impulse at texel 3

@@ -12,7 +12,8 @@ from pathlib import Path
 import numpy as np
 
 import glshade
-from glshade.demo import framing_camera, icosphere, torus
+from glshade.compose import framing_camera
+from glshade.demo import icosphere, torus
 from glshade.image import write_png
 
 PALETTE = np.array([[0.90, 0.35, 0.30], [0.30, 0.65, 0.35], [0.30, 0.45, 0.90]])

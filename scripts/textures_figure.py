@@ -18,7 +18,8 @@ from PIL import Image
 
 import glshade
 from glshade.compare import compare, heatmap
-from glshade.demo import framing_camera, pattern_texture
+from glshade.compose import framing_camera
+from glshade.demo import pattern_texture
 from glshade.image import write_png
 from glshade.reference import ambiguous_pixels, render_reference
 

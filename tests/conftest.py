@@ -39,8 +39,8 @@ def duck() -> glshade.Scene:
 
 @pytest.fixture(scope="session")
 def _session_renderer():
-    # No skip: a missing EGL is a failure (GLSHADE_BACKEND may choose another backend).
-    renderer = glshade.Renderer(backend=os.environ.get("GLSHADE_BACKEND") or "egl")
+    # No skip: a missing EGL is a failure (GLSHADE_PLATFORM may choose another platform).
+    renderer = glshade.Renderer(platform=os.environ.get("GLSHADE_PLATFORM") or "egl")
     yield renderer
     renderer.release()
 

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 import glshade
-from glshade.demo import default_lights, framing_camera, icosphere, torus
+from glshade.compose import default_lights, framing_camera
+from glshade.demo import icosphere, torus
 
 SIZE = (72, 88)  # rows, cols: small, not square, so row/column mix-ups show
 

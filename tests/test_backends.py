@@ -1,4 +1,5 @@
-"""EGL and OSMesa give the same float image (each in its own process, and together)."""
+"""The back-end registry (glshade.backends): "gl" and "reference" by name, every renderer
+made through it, and moderngl loaded only when a GL renderer is made."""
 
 from __future__ import annotations
 
@@ -9,70 +10,62 @@ import numpy as np
 import pytest
 
 import glshade
-
-SCRIPT = """
-import sys, numpy as np, glshade
-r = glshade.Renderer(backend=sys.argv[1])
-scene = glshade.demo_scene(96, 128)
-out = [r.render(scene, shading=s).color for s in ("flat", "gouraud", "phong")]
-np.save(sys.argv[2], np.stack(out))
-print(r.ctx.info["GL_RENDERER"])
-"""
+from glshade import backends
+from glshade.cli import main
+from glshade.reference import ambiguous_pixels
 
 
-def test_egl_and_osmesa_agree_in_separate_processes(tmp_path):
-    images = {}
-    for backend in ("egl", "osmesa"):
-        path = tmp_path / f"{backend}.npy"
-        r = subprocess.run(
-            [sys.executable, "-c", SCRIPT, backend, str(path)],
-            capture_output=True,
-            text=True,
-            timeout=120,
-        )
-        assert r.returncode == 0, r.stderr
-        images[backend] = np.load(path)
-    assert np.abs(images["egl"] - images["osmesa"]).max() <= 1e-6
+def test_the_registry_names_both_back_ends():
+    assert backends.names() == ("gl", "reference")
+    with pytest.raises(ValueError, match="backend: expected one of gl, reference, got 'vulkan'"):
+        backends.make_backend("vulkan")
 
 
-def test_egl_and_osmesa_agree_in_one_process():
-    scene = glshade.demo_scene(64, 64)
-    with glshade.Renderer(backend="osmesa") as osmesa:
-        assert osmesa.backend == "osmesa"
-        egl = glshade.Renderer(backend="egl")
-        try:
-            for shading in ("gouraud", "phong"):
-                a, b = egl.render(scene, shading=shading), osmesa.render(scene, shading=shading)
-                assert np.abs(a.color - b.color).max() <= 1e-6
-                np.testing.assert_array_equal(a.mask, b.mask)
-        finally:
-            egl.release()
+def test_both_back_ends_render_the_same_image(renderer):
+    scene = glshade.demo_scene(48, 64)
+    cpu = backends.make_backend("reference")
+    gl, ref = renderer.render(scene), cpu.render(scene)
+    assert (gl.info["backend"], gl.info["platform"]) == ("gl", renderer.platform)
+    assert ref.info["backend"] == "reference" and cpu.name == "reference"
+    ambiguous = ambiguous_pixels(scene)
+    assert not ((gl.mask != ref.mask) & ~ambiguous).any()
+    both = gl.mask & ref.mask & ~ambiguous
+    assert np.abs(gl.color - ref.color).max(axis=2)[both].max() <= 1e-4
+    np.testing.assert_array_equal(cpu.render_uint8(scene), ref.to_uint8())
+    assert cpu.limits() == {"max_samples": 1}
+    limits = renderer.limits()
+    assert limits["max_samples"] == renderer.max_samples and limits["platform"] == renderer.platform
 
 
-def test_backend_choice_is_validated(monkeypatch):
-    with pytest.raises(ValueError, match="backend"):
-        glshade.Renderer(backend="vulkan")
-    monkeypatch.setenv("GLSHADE_EGL_DEVICE", "two")
-    with pytest.raises(ValueError, match="GLSHADE_EGL_DEVICE"):
-        glshade.Renderer(backend="egl")
+def test_import_glshade_loads_no_moderngl():
+    code = (
+        "import sys, glshade\n"
+        "assert 'moderngl' not in sys.modules, 'moderngl at import'\n"
+        "image = glshade.render_reference(glshade.demo_scene(8, 8))\n"
+        "assert 'moderngl' not in sys.modules, 'moderngl for the reference'\n"
+        "glshade.render(glshade.demo_scene(8, 8))\n"
+        "assert 'moderngl' in sys.modules and glshade.Renderer.name == 'gl'\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
 
 
-def test_missing_osmesa_says_what_to_install(monkeypatch):
-    monkeypatch.setenv("GLSHADE_OSMESA_LIBRARY", "libOSMesa-not-here.so")
-    with pytest.raises(glshade.GLContextError, match="apt-get install libosmesa6"):
-        glshade.Renderer(backend="osmesa")
+def test_the_former_backend_argument_still_names_a_platform():
+    with pytest.warns(DeprecationWarning, match="platform"):
+        r = glshade.Renderer(backend="egl")
+    assert r.platform == "egl"
+    r.release()
 
 
-def test_auto_falls_back_to_osmesa_and_names_both_when_neither_works(monkeypatch):
-    from glshade.gl import context
-
-    def no_egl(device_index):
-        raise context.GLContextError(f"no EGL context. {context.EGL_HELP}")
-
-    monkeypatch.setattr(context, "_create_egl", no_egl)
-    with glshade.Renderer(backend="auto") as r:
-        assert r.backend == "osmesa"
-    monkeypatch.setenv("GLSHADE_OSMESA_LIBRARY", "libOSMesa-not-here.so")
-    with pytest.raises(glshade.GLContextError) as err:
-        glshade.Renderer(backend="auto")
-    assert "libegl1" in str(err.value) and "libosmesa6" in str(err.value)
+def test_cli_renders_on_the_reference(tmp_path, capsys):
+    out = tmp_path / "r.png"
+    assert (
+        main(["render", "demo", "--size", "24", "32", "--backend", "reference", "-o", str(out)])
+        == 0
+    )
+    assert "(reference)" in capsys.readouterr().out
+    assert out.stat().st_size > 0
+    with pytest.raises(SystemExit) as exit_info:
+        main(["render", "demo", "--backend", "egl", "-o", str(out)])
+    assert exit_info.value.code == 2
+    assert "'egl' is a platform: use --platform egl" in capsys.readouterr().err

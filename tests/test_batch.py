@@ -17,7 +17,7 @@ import pytest
 from PIL import Image as PILImage
 
 import glshade
-from glshade.batch import expand, load_scene, parse_job, read_manifest, run_batch, view_camera
+from glshade.batch import expand, job_scene, parse_job, read_manifest, run_batch, view_camera
 from glshade.demo import icosphere
 
 
@@ -100,7 +100,7 @@ def test_a_batch_renders_every_format_and_records_failures(tmp_path, mesh_file):
     assert records[-1]["status"] == "summary" and records[-1]["done"] == 6
     # the files hold what a direct render gives
     job = parse_job(json.loads(manifest.read_text().split("\n")[0]), 0)
-    scene = load_scene(job.source, {})
+    scene = job_scene(job.source, {})
     image = glshade.Renderer().render(
         scene.replace(camera=view_camera(scene, job.views[2])), job.options
     )
@@ -137,14 +137,14 @@ camera = {{C = [0, -5, 1], K = [0, 0, 0], intrinsics = {{fx = 30, fy = 30, cx = 
     assert s.done == 3 and not s.failed_jobs
     assert {p.name for p in (tmp_path / "looks").iterdir()} == {"0.png", "1.png", "cameras.jsonl"}
     job = parse_job(jobs[1], 1)
-    cam = view_camera(load_scene(job.source, {}), job.views[0])
+    cam = view_camera(job_scene(job.source, {}), job.views[0])
     assert (cam.fx, cam.cx, cam.rows, cam.cols) == (30.0, 16.0, 24, 32)
 
 
 def test_the_same_source_is_one_mesh_object(tmp_path, mesh_file):
     cache: dict = {}
     job = parse_job({"mesh": str(mesh_file)}, 0)
-    a, b = load_scene(job.source, cache), load_scene(dict(job.source, size=[10, 10]), cache)
+    a, b = job_scene(job.source, cache), job_scene(dict(job.source, size=[10, 10]), cache)
     assert a.items[0].mesh is b.items[0].mesh  # one upload for all its views and jobs
 
 
@@ -157,14 +157,14 @@ def test_a_cached_scene_takes_each_jobs_size(tmp_path, mesh_file):
     for order in ((sized, plain, sized), (plain, sized, plain)):
         cache.clear()
         for source in order:
-            cam, fresh = load_scene(source, cache).camera, load_scene(source, {}).camera
+            cam, fresh = job_scene(source, cache).camera, job_scene(source, {}).camera
             assert (cam.rows, cam.cols) == ((64, 48) if "size" in source else (512, 512))
             assert (cam.fx, cam.fy, cam.cx, cam.cy) == (fresh.fx, fresh.fy, fresh.cx, fresh.cy)
             assert np.array_equal(cam.position, fresh.position)
 
 
 def test_the_demo_is_framed_at_a_jobs_size_not_stretched():
-    scene = load_scene(parse_job({"scene": "demo", "size": [20, 40]}, 0).source, {})
+    scene = job_scene(parse_job({"scene": "demo", "size": [20, 40]}, 0).source, {})
     cam, want = scene.camera, glshade.demo_scene(20, 40).camera
     assert (cam.rows, cam.cols, cam.fx, cam.cy) == (20, 40, want.fx, want.cy)
     assert cam.fx == cam.fy  # square pixels
@@ -314,7 +314,7 @@ def test_npy_and_depth_are_not_written_with_a_direct_np_save(tmp_path, monkeypat
         },
         0,
     )
-    image = glshade.Renderer().render(load_scene(job.source, {}), job.options)
+    image = glshade.Renderer().render(job_scene(job.source, {}), job.options)
     real_save = np.save
 
     def half_then_interrupt(path, array, *args, **kwargs):

@@ -12,7 +12,7 @@ from PIL import Image as PILImage
 
 import glshade
 from glshade.batch import parse_job
-from glshade.batch.worker import frame_scene, load_objects
+from glshade.batch.worker import frame_scene, load_job
 from glshade.cli import main
 from glshade.demo import icosphere
 
@@ -55,7 +55,7 @@ def test_a_bop_scene_written_by_two_workers_reads_back(tmp_path, renderer):
     assert sorted(map(int, cameras)) == sorted(map(int, gts)) == list(range(VIEWS))
     assert len((root / "cameras.jsonl").read_text().splitlines()) == VIEWS
     parsed = parse_job(job, 0, manifest=manifest)
-    base = load_objects(parsed.source, {}).scene
+    base = load_job(parsed.source, {}).scene
     for im_id in (0, 17, VIEWS - 1):
         key = str(im_id)
         K = np.array(cameras[key]["cam_K"]).reshape(3, 3)

@@ -12,8 +12,8 @@ import pytest
 from PIL import Image as PILImage
 
 import glshade
-from glshade.batch import load_scene, parse_job, run_batch, view_camera
-from glshade.batch.worker import frame_scene, load_objects
+from glshade.batch import job_scene, parse_job, run_batch, view_camera
+from glshade.batch.worker import frame_scene, load_job
 from glshade.demo import icosphere, write_textured_glb
 
 
@@ -77,7 +77,7 @@ def test_a_mesh_without_lights_gets_the_default_light_of_each_view(tmp_path, bal
     ]
     for view in (0, 1):
         job = jobs[0]
-        base = load_scene(job.source, {})
+        base = job_scene(job.source, {})
         scene = frame_scene(base, job.source, job.views[view])
         camera = view_camera(base, job.views[view])
         # the CLI's way: glshade.load_scene's objects through make_scene with the camera
@@ -90,7 +90,7 @@ def test_a_mesh_without_lights_gets_the_default_light_of_each_view(tmp_path, bal
     lights = [frame_scene(base, jobs[0].source, jobs[0].views[v]).lights[0] for v in (0, 1)]
     assert not np.allclose(lights[0].position, lights[1].position)  # it follows the camera
     # a glTF of three posed nodes renders whole: three objects, each one in the mask
-    scene = load_scene(jobs[1].source, {})
+    scene = job_scene(jobs[1].source, {})
     assert len(scene.items) == 3
     image = renderer.render(scene, outputs=("object_id",))
     assert set(np.unique(image.object_id)) == {-1, 0, 1, 2}
@@ -103,7 +103,7 @@ def test_a_material_override_keeps_the_mesh_and_its_normals(tmp_path):
     lines = ["v 0 0 0", "v 1 0 0", "v 1 1 0", "v 0 1 0", "vn 0 0.6 0.8"]
     obj.write_text("\n".join(lines + ["f 1//1 2//1 3//1", "f 1//1 3//1 4//1"]) + "\n")
     job = parse_job({"mesh": str(obj), "material": {"kd": [1, 0, 0], "ncoeff": 3}}, 0)
-    scene = load_scene(job.source, {})
+    scene = job_scene(job.source, {})
     mesh = scene.items[0].mesh
     assert mesh.normals is not None and np.allclose(mesh.normals, [0, 0.6, 0.8])
     material = scene.items[0].material
@@ -128,7 +128,7 @@ def test_light_types_in_the_manifest(tmp_path, renderer):
     s = run_batch(manifest, workers=1, progress=False)
     assert s.done == 1 and not s.failed_jobs
     job = parse_job({"scene": "demo", "size": [30, 30], "lights": lights}, 0)
-    scene = frame_scene(load_scene(job.source, {}), job.source, job.views[0])
+    scene = frame_scene(job_scene(job.source, {}), job.source, job.views[0])
     assert [type(x) for x in scene.lights] == [
         glshade.DirectionalLight,
         glshade.SpotLight,
@@ -289,7 +289,7 @@ def test_posed_objects_opencv_and_gl_cameras_and_their_records(tmp_path, ball, r
     s = run_batch(manifest, workers=1, progress=False)
     assert s.done == 3 and not s.failed_jobs
     parsed = parse_job(job, 0, manifest=manifest)
-    loaded = load_objects(parsed.source, {})
+    loaded = load_job(parsed.source, {})
     base, ids = loaded.scene, loaded.ids
     assert ids == [7, 2, 3] and [o.name for o in base.items] == ["left", "ball", "ball"]
     assert np.allclose(base.items[2].pose[:3, 2], [0, 1, 0])  # +z towards look_at
@@ -351,7 +351,7 @@ def test_orbit_options():
     assert np.allclose(d[:, 2], np.sin(np.radians(20)))
     assert np.allclose(np.degrees(np.arctan2(d[:, 1], d[:, 0])) % 360, [0, 90, 180, 270])
     up = orbit(views=3, up=[0, 1, 0], elevation=40)
-    scene = load_scene(up.source, {})
+    scene = job_scene(up.source, {})
     for k in range(3):
         d = np.array(up.views[k]["direction"])
         assert np.isclose(d @ [0, 1, 0], np.sin(np.radians(40)))

@@ -43,7 +43,7 @@ def written(tmp_path_factory, _session_renderer):
             depth_scale=0.1,
             mm_per_unit=MM_PER_UNIT,
         )
-        bop.write_frame(root, im_id, frame)
+        bop.write_bop_frame(root, im_id, frame)
         records[im_id] = frame
         records[im_id]["image"] = _session_renderer.render(scene.replace(camera=camera))
     bop.write_scene_json(root, {k: v for k, v in records.items()})

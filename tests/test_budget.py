@@ -120,7 +120,8 @@ def test_bad_budgets_are_named():
 def test_a_mesh_shared_by_scaled_and_rigid_objects(renderer):
     # a scaled pose compiles other estimate programs (NORMALS_RESCALED) than a rigid one
     # on the same mesh: each pair keeps its own tables, made once, not every frame
-    from glshade.demo import icosphere, make_scene
+    from glshade.compose import make_scene
+    from glshade.demo import icosphere
 
     mesh = glshade.Mesh(*icosphere(2))
 
@@ -151,7 +152,8 @@ def test_a_mesh_shared_by_scaled_and_rigid_objects(renderer):
 def test_a_sun_alone_needs_no_positions(renderer, terms):
     # diffuse light from a sun does not depend on the position: the compiled estimate
     # reads no position table, and nothing is left behind when a frame is made
-    from glshade.demo import icosphere, make_scene
+    from glshade.compose import make_scene
+    from glshade.demo import icosphere
 
     base = make_scene(glshade.Mesh(*icosphere(2)), size=(64, 64))
     scene = base.replace(lights=[glshade.DirectionalLight((0.3, 0.4, -1.0), (0.9, 0.8, 0.7))])

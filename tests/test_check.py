@@ -11,7 +11,9 @@ import pytest
 import glshade
 from glshade import check, exercise
 from glshade.cli import main
-from glshade.gl.program import ShaderCompileError, _read, shader_dir
+from glshade.gl.program import ShaderCompileError
+from glshade.glsl import read_shader as _read
+from glshade.glsl import shader_dir
 from glshade.mistakes import MISTAKES
 from glshade.testing import assert_shader_parity, check_shader
 

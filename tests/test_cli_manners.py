@@ -160,7 +160,7 @@ def test_batch_on_ray_without_its_extra_says_which_and_does_no_work(tmp_path):
 
 def test_a_failed_context_points_to_doctor(tmp_path):
     env = dict(os.environ, GLSHADE_OSMESA_LIBRARY="/nonexistent/libOSMesa.so")
-    r = glshade_cmd("render", "-o", str(tmp_path / "x.png"), "--backend", "osmesa", env=env)
+    r = glshade_cmd("render", "-o", str(tmp_path / "x.png"), "--platform", "osmesa", env=env)
     assert r.returncode == 1 and "Traceback" not in r.stderr
     assert "apt-get install libosmesa6" in r.stderr and "glshade doctor" in r.stderr
     assert not (tmp_path / "x.png").exists()

@@ -161,7 +161,7 @@ def test_the_walk_finds_the_api():
         "glshade.gl.renderer.Renderer.render",
         "glshade.batch.run.run_batch",
         "glshade.model.ShadingModel.from_file",
-        "glshade.loaders.load_scene",
+        "glshade.compose.load_scene",
     ):
         assert name in found, name
     assert not any("._validate." in n for n in found)  # a private module's helpers

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 import glshade
-from glshade.demo import default_lights, framing_camera, icosphere
+from glshade.compose import default_lights, framing_camera
+from glshade.demo import icosphere
 from glshade.gl import renderer as gl_renderer
 from glshade.prepare import closed_orientation, cull_sign, winding_number
 from glshade.reference.render import ambiguous_pixels

@@ -9,7 +9,8 @@ import numpy as np
 
 import glshade
 from glshade.batch import resident_mb as rss_mb
-from glshade.demo import default_lights, framing_camera, icosphere, torus
+from glshade.compose import default_lights, framing_camera
+from glshade.demo import icosphere, torus
 
 RSS_GROWTH_MB = 50
 

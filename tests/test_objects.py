@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 import glshade
-from glshade.demo import framing_camera, icosphere, make_scene, torus
+from glshade.compose import framing_camera, make_scene
+from glshade.demo import icosphere, torus
 from glshade.reference import ambiguous_pixels, render_reference
 from glshade.testing import assert_parity
 

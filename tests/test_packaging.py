@@ -23,7 +23,7 @@ PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())
 def test_one_version_source():
     project = PYPROJECT["project"]
     assert "version" not in project and "version" in project["dynamic"]
-    assert PYPROJECT["tool"]["hatch"]["version"]["path"] == "glshade/__init__.py"
+    assert PYPROJECT["tool"]["hatch"]["version"]["path"] == "glshade/_version.py"
     assert glshade.__version__ == metadata.version("glshade")
     out = subprocess.run(
         [sys.executable, "-m", "glshade", "--version"], capture_output=True, text=True, check=True
@@ -102,11 +102,11 @@ def test_a_user_script_type_checks_strictly(tmp_path):
         "import glshade\n"
         "image = glshade.render(glshade.demo_scene(8, 8))\n"
         "rows: str = image.shape[0]\n"
-        "glshade.Renderer(backend=3)\n"
+        "glshade.Renderer(platform=3)\n"
     )
     r = mypy(bad, tmp_path)
     assert r.returncode == 1
     assert (
         'bad.py:3: error: Incompatible types in assignment (expression has type "int"' in r.stdout
     )
-    assert 'bad.py:4: error: Argument "backend" to "Renderer"' in r.stdout
+    assert 'bad.py:4: error: Argument "platform" to "Renderer"' in r.stdout

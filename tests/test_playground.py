@@ -221,7 +221,7 @@ def test_the_default_is_the_point_light(renderer, chromium, tmp_path):
 def test_the_editor_against_glshade(chromium, tmp_path):
     """The shipped functions differ by 0 LSB, a mutant by more; a syntax error names the
     editor's line."""
-    from glshade.gl.program import _read
+    from glshade.glsl import read_shader as _read
     from glshade.mistakes import MISTAKES
 
     dom = page_dom(chromium, tmp_path)
@@ -240,7 +240,7 @@ def test_the_editor_against_glshade(chromium, tmp_path):
 def test_the_editor_with_light_casters(chromium, tmp_path):
     """The casters' functions in the editor: a cone factor that is always 1 differs from
     glshade's spot; a syntax error in the sun's loop names the editor's line."""
-    from glshade.gl.program import _read
+    from glshade.glsl import read_shader as _read
 
     text = _read("lighting.glsl")
     cone = "    return clamp((cos_theta - cos_cone.y) / band, 0.0, 1.0);"

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import glshade
+from glshade import glsl
 from glshade.demo import icosphere
 from glshade.gl import program as prog
 from glshade.scene import RenderOptions
@@ -31,15 +32,15 @@ def test_an_include_is_pulled_in_once_and_a_missing_one_is_an_error(tmp_path, mo
         '#version 330 core\n#include "a.glsl"\n#include "lighting.glsl"\nvoid main() {}\n'
     )
     (tmp_path / "bad.vert").write_text('#version 330 core\n#include "nope.glsl"\n')
-    monkeypatch.setattr(prog, "shader_dir", lambda: tmp_path)
-    prog._read_file.cache_clear()
+    monkeypatch.setattr(glsl, "shader_dir", lambda: tmp_path)
+    glsl._read_file.cache_clear()
     try:
         src = prog.assemble("main.vert")
         assert src.count("body_of_lighting") == 1 and "already included" in src
         with pytest.raises(FileNotFoundError, match="nope.glsl"):
             prog.assemble("bad.vert")
     finally:
-        prog._read_file.cache_clear()
+        glsl._read_file.cache_clear()
 
 
 def test_program_models_only_what_the_scene_needs():

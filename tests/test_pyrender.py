@@ -14,7 +14,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "scripts"))
 from pyrender_peer import PyrenderPeer, pyrender_scene  # noqa: E402
 
 import glshade  # noqa: E402
-from glshade.demo import default_lights, framing_camera, icosphere, torus  # noqa: E402
+from glshade.compose import default_lights, framing_camera  # noqa: E402
+from glshade.demo import icosphere, torus
 
 
 def silhouette(mask: np.ndarray) -> np.ndarray:

@@ -55,7 +55,7 @@ def test_an_actor_that_cannot_render_fails_its_frames_with_the_reason(tmp_path, 
     }
     more = [dict(job, id=f"more{k}", output=str(tmp_path / f"m{k}" / "{view}")) for k in range(4)]
     path.write_text("".join(json.dumps(j) + "\n" for j in [job, *more]))
-    s = run_batch(path, workers=1, engine="ray", backend="egl", retries=1, progress=False)
+    s = run_batch(path, workers=1, engine="ray", platform="egl", retries=1, progress=False)
     # retries + 1 actors died before rendering anything: no actor can render here, so
     # every frame left fails at once, not each chunk after its own retries
     assert (s.done, s.failed_frames, s.exit_status) == (0, 15, 1) and s.workers_died == 2

@@ -19,7 +19,7 @@ def main(out: Path) -> str:
     assert np.asarray(image).shape == (48, 64, 3) and color.dtype == np.float32
     with glshade.Renderer() as renderer:
         gouraud = renderer.render(scene, glshade.RenderOptions(shading="gouraud"))
-        backend: str = renderer.backend
+        backend: str = renderer.platform
     reference = glshade.render_reference(scene, shading="phong", terms="all")
     report: glshade.Comparison = glshade.compare(image, reference)
     assert report.coverage_mismatch <= 2 and report.max_lsb <= 1, report.table()

@@ -22,8 +22,8 @@ from .run import dry_run, main, run_batch, status
 from .tally import Summary
 from .worker import (
     frame_scene,
-    load_objects,
-    load_scene,
+    job_scene,
+    load_job,
     resident_mb,
     view_camera,
     write_outputs,
@@ -42,8 +42,8 @@ __all__ = [
     "expand",
     "frame_scene",
     "iter_frames",
-    "load_objects",
-    "load_scene",
+    "load_job",
+    "job_scene",
     "main",
     "parse_job",
     "read_journal",

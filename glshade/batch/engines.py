@@ -191,7 +191,7 @@ def run_processes(
     chunks: Iterator[Chunk],
     n_workers: int,
     write: bool,
-    backend: str | None,
+    platform: str | None,
     tally: Tally,
     retries: int,
     frame_timeout: float | None = None,
@@ -215,8 +215,8 @@ def run_processes(
         Worker processes to keep running.
     write : bool
         Whether the workers write the frames' files.
-    backend : str or None
-        The workers' GL context backend.
+    platform : str or None
+        The workers' GL context platform (EGL, OSMesa).
     tally : Tally
     retries : int
         Fresh workers a chunk gets after the one holding it died; also the workers that
@@ -225,7 +225,7 @@ def run_processes(
         Seconds a worker may go without a result (a frame done or failed) while it holds
         frames, or without starting; None: forever.
     """
-    supervisor = _Supervisor(jobs, chunks, write, backend, tally, retries, frame_timeout)
+    supervisor = _Supervisor(jobs, chunks, write, platform, tally, retries, frame_timeout)
     supervisor.run(n_workers)
 
 
@@ -237,7 +237,7 @@ class _Supervisor:
         jobs: list[Job],
         chunks: Iterator[Chunk],
         write: bool,
-        backend: str | None,
+        platform: str | None,
         tally: Tally,
         retries: int,
         frame_timeout: float | None,
@@ -245,7 +245,7 @@ class _Supervisor:
         self.ctx = mp.get_context("spawn")
         self.stop = self.ctx.RawValue("b", 0)  # lock-free: a worker killed mid-read holds none
         self.queue = ChunkQueue(chunks)
-        self.jobs, self.write, self.backend = jobs, write, backend
+        self.jobs, self.write, self.platform = jobs, write, platform
         self.tally, self.summary = tally, tally.summary
         self.retries, self.frame_timeout = retries, frame_timeout
         self.workers: list[_Worker] = []
@@ -258,7 +258,7 @@ class _Supervisor:
         parent, child = self.ctx.Pipe()
         proc = self.ctx.Process(
             target=worker_main,
-            args=(self.jobs, child, self.stop, self.write, self.backend, os.getpid()),
+            args=(self.jobs, child, self.stop, self.write, self.platform, os.getpid()),
             daemon=True,
         )
         proc.start()
@@ -441,15 +441,15 @@ def _send(conn: Any, msg: Any) -> None:
 class _RayRenderer:
     """A Ray actor (made with ray.remote at run time): one Renderer, one scene cache."""
 
-    def __init__(self, jobs: list[Job], write: bool, backend: str | None) -> None:
-        from ..gl import Renderer
+    def __init__(self, jobs: list[Job], write: bool, platform: str | None) -> None:
+        from ..backends import make_gl
 
         self.jobs, self.write = jobs, write
-        self.renderer = Renderer(backend=backend)
+        self.renderer = make_gl(platform=platform)
         self.cache: dict[str, Any] = {}
 
     def run(self, j: int, views: list[int]) -> list[tuple[Any, ...]]:
-        from .worker import render_chunk, write_frame
+        from .worker import render_chunk, write_job_frame
 
         out: list[tuple[Any, ...]] = []
         for item in render_chunk(self.renderer, self.cache, self.jobs[j], views):
@@ -458,7 +458,7 @@ class _RayRenderer:
                 continue
             _, v, image, seconds, record = item
             try:
-                paths = write_frame(self.jobs[j], v, image, record) if self.write else []
+                paths = write_job_frame(self.jobs[j], v, image, record) if self.write else []
             except Exception as exc:
                 out.append(("failed", 0, j, [v], f"write: {describe(exc)}"))
                 continue
@@ -479,7 +479,7 @@ def run_ray(
     chunks: Iterator[Chunk],
     n_actors: int,
     write: bool,
-    backend: str | None,
+    platform: str | None,
     tally: Tally,
     retries: int,
 ) -> None:
@@ -499,8 +499,8 @@ def run_ray(
         Actors, one CPU each (and the local instance's CPUs when one is started).
     write : bool
         Whether the actors write the frames' files.
-    backend : str or None
-        The actors' GL context backend.
+    platform : str or None
+        The actors' GL context platform.
     tally : Tally
         Gets the results; Ctrl-C or SIGTERM sets ``tally.summary.interrupted``.
     retries : int
@@ -526,7 +526,7 @@ def run_ray(
     old_handler = signal.signal(signal.SIGTERM, on_sigterm) if main else None
     try:
         actor = ray.remote(num_cpus=1, max_restarts=0)(_RayRenderer)
-        actors: list[Any] = [actor.remote(jobs, write, backend) for _ in range(n_actors)]
+        actors: list[Any] = [actor.remote(jobs, write, platform) for _ in range(n_actors)]
         served = [False] * n_actors  # the actor in this slot has rendered a chunk
         rendered = False  # any actor has
         startup_failures = 0
@@ -555,7 +555,7 @@ def run_ray(
                         tally.failed(chunk.j, chunk.views, f"GL context: {fatal}")
                         continue
                     died(tally, queue, [chunk], reason, retries)
-                    actors[a], served[a] = actor.remote(jobs, write, backend), False
+                    actors[a], served[a] = actor.remote(jobs, write, platform), False
                     idle.append(a)
                     continue
                 served[a] = rendered = True

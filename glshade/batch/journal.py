@@ -116,7 +116,7 @@ class Journal:
         JournalError
             As ``write``.
         """
-        from .. import __version__
+        from .._version import __version__
 
         self.write(
             {

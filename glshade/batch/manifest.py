@@ -696,7 +696,7 @@ class Job:
     source : dict
         The scene: ``mesh``, ``mat``, ``scene`` or ``objects`` (paths resolved), and the
         overrides given (``material``, ``lights``, ``ambient``, ``background``,
-        ``size``), as ``load_objects`` reads them.
+        ``size``), as ``load_job`` reads them.
     views : Views
     options : RenderOptions
     output : str

@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import sys
 import time
+import warnings
 from collections.abc import Iterator, Sequence
 from itertools import groupby
 from pathlib import Path
@@ -161,11 +162,13 @@ def run_batch(
     write: bool = True,
     results_path: str | os.PathLike[str] | None = None,
     progress: bool | None = None,
-    backend: str | None = None,
+    platform: str | None = None,
     engine: str = "processes",
     retries: int = RETRIES,
     allow: Sequence[str | os.PathLike[str]] = (),
     frame_timeout: float | None = FRAME_TIMEOUT,
+    *,
+    backend: str | None = None,
 ) -> Summary:
     """Render every frame of a manifest (this shard of it); returns the Summary.
 
@@ -194,8 +197,8 @@ def run_batch(
         ``<manifest>.i-of-n.results.jsonl``).
     progress : bool, optional
         Draw a progress line on stderr; default when stderr is a terminal.
-    backend : str, optional
-        The workers' GL context backend (``"egl"``, ``"osmesa"``; default automatic).
+    platform : str, optional
+        The workers' GL context platform (``"egl"``, ``"osmesa"``; default automatic).
     engine : str
         ``"processes"`` (supervised worker processes of this machine) or ``"ray"`` (Ray
         actors).
@@ -209,6 +212,8 @@ def run_batch(
         Seconds a worker process may hold frames with no result (or take to start)
         before it is killed as hung and its frames go to a fresh worker, as a dead
         worker's do; None or 0: no limit. Worker processes only (not Ray).
+    backend : str, optional
+        The former name of ``platform``: still taken, with a DeprecationWarning.
 
     Returns
     -------
@@ -227,6 +232,11 @@ def run_batch(
     JournalError
         The journal cannot be opened or written.
     """
+    if backend is not None:
+        warnings.warn(
+            "run_batch(backend=...) is now run_batch(platform=...)", DeprecationWarning, 2
+        )
+        platform = platform or backend
     workers = _check(shard, workers, retries, engine)
     if frame_timeout is not None and not frame_timeout >= 0:
         raise ValueError(f"frame_timeout: must be >= 0 seconds, got {frame_timeout}")
@@ -244,7 +254,7 @@ def run_batch(
                 "resume": resume,
                 "write": write,
                 "engine": engine,
-                "backend": backend,
+                "platform": platform,
                 "retries": retries,
                 "frame_timeout": timeout,
             },
@@ -261,9 +271,9 @@ def run_batch(
         if summary.frames:
             chunks = _chunks(jobs, shard, summary, journal if resume else None)
             if engine == "ray":
-                run_ray(jobs, chunks, n, write, backend, tally, retries)
+                run_ray(jobs, chunks, n, write, platform, tally, retries)
             else:
-                run_processes(jobs, chunks, n, write, backend, tally, retries, timeout)
+                run_processes(jobs, chunks, n, write, platform, tally, retries, timeout)
         if write:
             for job in jobs:
                 if job.bop is not None:
@@ -457,7 +467,7 @@ def main(args: Any) -> int:
     ----------
     args : argparse.Namespace
         The parsed command line: ``jobs``, ``shard`` (``"i/n"`` or None), ``results``,
-        ``workers``, ``resume``, ``no_write``, ``progress``, ``backend``, ``engine``,
+        ``workers``, ``resume``, ``no_write``, ``progress``, ``platform``, ``engine``,
         and optionally ``retries``, ``frame_timeout``, ``allow_path``, ``status``,
         ``dry_run``.
 
@@ -493,7 +503,7 @@ def main(args: Any) -> int:
             write=not args.no_write,
             results_path=args.results,
             progress=args.progress,
-            backend=args.backend,
+            platform=args.platform,
             engine=args.engine,
             retries=getattr(args, "retries", RETRIES),
             allow=allow,

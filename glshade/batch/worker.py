@@ -24,10 +24,10 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from ..compose import load_scene as load_file
 from ..image import Image, atomic_write, write_png
-from ..io import load_mat
 from ..limits import Limits
-from ..loaders import load_scene as load_file
+from ..loaders import load_mat
 from ..scene import Camera, Object, Scene
 from .manifest import BOP_RECORDS, CAMERAS_FILE, PNG_LEVEL, Job, make_light
 
@@ -86,7 +86,7 @@ class Loaded(NamedTuple):
     Attributes
     ----------
     scene : Scene
-        The base scene (``load_objects``).
+        The base scene (``load_job``).
     ids : list of int
         Per object of the scene: its BOP obj_id.
     entries : list of int or None
@@ -101,9 +101,7 @@ class Loaded(NamedTuple):
     local: list[np.ndarray]
 
 
-def load_objects(
-    source: dict[str, Any], cache: dict[str, Any], limits: Limits | None = None
-) -> Loaded:
+def load_job(source: dict[str, Any], cache: dict[str, Any], limits: Limits | None = None) -> Loaded:
     """The job's base scene (camera and lights are set per view, ``frame_scene``) and
     each object's BOP obj_id (default 1, 2, ...), its entry and its pose in its file.
     Every file is read by ``glshade.load_scene`` under ``limits``, the scene built by
@@ -134,7 +132,8 @@ def load_objects(
         A scene with no faces, or vertices that are not finite; a file a loader refuses
         (``glshade.load_scene``, ``glshade.load_mat``); a bad override.
     """
-    from ..demo import demo_scene, make_scene
+    from ..compose import make_scene
+    from ..demo import demo_scene
 
     limits = limits or Limits()
     size = source.get("size")
@@ -206,10 +205,8 @@ def load_objects(
     return loaded._replace(scene=scene.replace(**changes)) if changes else loaded
 
 
-def load_scene(
-    source: dict[str, Any], cache: dict[str, Any], limits: Limits | None = None
-) -> Scene:
-    """The job's base scene (see ``load_objects``).
+def job_scene(source: dict[str, Any], cache: dict[str, Any], limits: Limits | None = None) -> Scene:
+    """The job's base scene (see ``load_job``).
 
     Parameters
     ----------
@@ -226,9 +223,9 @@ def load_scene(
     Raises
     ------
     FileNotFoundError, ValueError
-        As ``load_objects``.
+        As ``load_job``.
     """
-    return load_objects(source, cache, limits).scene
+    return load_job(source, cache, limits).scene
 
 
 def own_lights(source: dict[str, Any]) -> bool:
@@ -263,7 +260,7 @@ def frame_scene(
     Parameters
     ----------
     base : Scene
-        The job's base scene (``load_objects``).
+        The job's base scene (``load_job``).
     source : dict
         The Job's ``source``.
     view : dict
@@ -281,7 +278,7 @@ def frame_scene(
         A view with poses and no ``loaded``; a camera the view's numbers cannot make
         (``view_camera``).
     """
-    from ..demo import default_lights
+    from ..compose import default_lights
 
     camera = view_camera(base, view)
     if view.get("poses"):
@@ -336,7 +333,7 @@ def view_camera(base: Scene, view: dict[str, Any]) -> Camera:
     lo, hi = base.bounds
     centre = (lo + hi) / 2
     if "orbit" in view:
-        from ..demo import framing_camera
+        from ..compose import framing_camera
 
         d = np.asarray(view["direction"], float)
         up = np.asarray(view.get("up", (0.0, 0.0, 1.0)), float)
@@ -565,7 +562,7 @@ def render_chunk(
     ----------
     renderer : Renderer
     cache : dict
-        Loaded scenes (``load_objects``), updated in place.
+        Loaded scenes (``load_job``), updated in place.
     job : Job
     views : list of int
     stop : object, optional
@@ -582,7 +579,7 @@ def render_chunk(
     from .. import bop
 
     try:
-        loaded = load_objects(job.source, cache, job.limits)
+        loaded = load_job(job.source, cache, job.limits)
         base, ids = loaded.scene, loaded.ids
     except Exception as exc:
         yield ("failed", views, describe(exc))
@@ -609,7 +606,7 @@ def render_chunk(
         yield ("done", v, result, seconds, record)
 
 
-def write_frame(job: Job, view: int, result: Any, record: dict[str, Any]) -> list[str]:
+def write_job_frame(job: Job, view: int, result: Any, record: dict[str, Any]) -> list[str]:
     """Write one rendered frame: its line of cameras.jsonl first (a frame rendered again
     appends another; the last line of a (job, view) is the one), then its outputs.
 
@@ -640,7 +637,7 @@ def write_frame(job: Job, view: int, result: Any, record: dict[str, Any]) -> lis
     # at the end of the run (merge_bop)
     rec = {"im_id": view, **{k: result[k] for k in ("camera", "gt", "gt_info")}}
     append_line(os.path.join(job.root, BOP_RECORDS), rec)
-    return [str(p) for p in bop.write_frame(job.root, view, result)]
+    return [str(p) for p in bop.write_bop_frame(job.root, view, result)]
 
 
 def merge_bop(job: Job) -> int:
@@ -681,7 +678,7 @@ def worker_main(
     conn: Any,
     stop: Any,
     write: bool,
-    backend: str | None,
+    platform: str | None,
     parent_pid: int,
 ) -> None:
     """A worker process: one Renderer; chunks in over ``conn``, records out.
@@ -700,18 +697,18 @@ def worker_main(
         A shared value, true once the batch stops.
     write : bool
         Whether to write the frames' files.
-    backend : str or None
-        The GL context backend.
+    platform : str or None
+        The GL context platform.
     parent_pid : int
         The batch's pid (``die_with_parent``).
     """
     die_with_parent(parent_pid)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the batch decides when to stop
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    from ..gl import Renderer
+    from ..backends import make_gl
 
     try:
-        renderer = Renderer(backend=backend)
+        renderer = make_gl(platform=platform)
     except Exception as exc:
         conn.send(("fatal", describe(exc)))
         return
@@ -744,7 +741,7 @@ def worker_main(
                 conn.send(("failed", cid, j, item[1], item[2]))
             elif write:
                 _, v, image, seconds, record = item
-                fut = writer.submit(write_frame, jobs[j], v, image, record)
+                fut = writer.submit(write_job_frame, jobs[j], v, image, record)
                 pending.append((fut, cid, j, v, seconds))
                 drain(2)  # encode and write beside rendering, at most 2 frames behind
             else:

@@ -34,6 +34,6 @@ def duck() -> Scene:
     >>> scene.mesh.faces.shape
     (17504, 3)
     """
-    from ..io import load_mat
+    from ..loaders import load_mat
 
     return load_mat(DUCK_MAT)

@@ -1,11 +1,11 @@
 """The GPU path: headless contexts, shader assembly and the Renderer."""
 
-from .context import BACKENDS, GLContextError, create_context
+from .context import PLATFORMS, GLContextError, create_context
 from .program import assemble, program_defines, shader_sources
 from .renderer import Renderer
 
 __all__ = [
-    "BACKENDS",
+    "PLATFORMS",
     "GLContextError",
     "Renderer",
     "assemble",

@@ -1,8 +1,10 @@
 """Headless OpenGL contexts: EGL (the default) and OSMesa (the fallback).
 
-The backend is chosen by argument, else by the GLSHADE_BACKEND environment variable
-('egl', 'osmesa' or 'auto'); 'auto' tries EGL, then OSMesa. GLSHADE_EGL_DEVICE picks
-the EGL device on a machine with several GPUs.
+The platform is chosen by argument, else by the GLSHADE_PLATFORM environment variable
+('egl', 'osmesa' or 'auto'; GLSHADE_BACKEND, its former name, is still read); 'auto'
+tries EGL, then OSMesa. GLSHADE_EGL_DEVICE picks the EGL device on a machine with
+several GPUs. (A back end, ``glshade.backends``, is a renderer: "gl" runs on one of
+these platforms.)
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from typing import Any
 
 import moderngl
 
-BACKENDS = ("auto", "egl", "osmesa")
+PLATFORMS = ("auto", "egl", "osmesa")
 GL_VERSION = 330
 
 EGL_HELP = (
@@ -170,32 +172,34 @@ def _create_osmesa() -> moderngl.Context:
     return ctx
 
 
-def create_context(backend: str | None = None, device_index: int | None = None) -> moderngl.Context:
+def create_context(
+    platform: str | None = None, device_index: int | None = None
+) -> moderngl.Context:
     """A standalone moderngl context of at least OpenGL 3.3 core.
 
     Parameters
     ----------
-    backend : {"egl", "osmesa", "auto"}, optional
-        The context's backend; "auto" tries EGL, then OSMesa. None reads GLSHADE_BACKEND
-        (default "auto").
+    platform : {"egl", "osmesa", "auto"}, optional
+        The context's platform; "auto" tries EGL, then OSMesa. None reads
+        GLSHADE_PLATFORM, else GLSHADE_BACKEND (its former name; default "auto").
     device_index : int, optional
         The EGL device (see ``glshade doctor``); None reads GLSHADE_EGL_DEVICE (default 0).
 
     Returns
     -------
     moderngl.Context
-        Its ``extra["backend"]`` names the backend that made it.
+        Its ``extra["platform"]`` names the platform that made it.
 
     Raises
     ------
     ValueError
-        For an unknown backend or a negative or non-integer device index.
+        For an unknown platform or a negative or non-integer device index.
     GLContextError
         When no context can be made; the message says what to install.
     """
-    backend = backend or os.environ.get("GLSHADE_BACKEND") or "auto"
-    if backend not in BACKENDS:
-        raise ValueError(f"backend: expected one of {', '.join(BACKENDS)}, got {backend!r}")
+    platform = platform or platform_from_environment()
+    if platform not in PLATFORMS:
+        raise ValueError(f"platform: expected one of {', '.join(PLATFORMS)}, got {platform!r}")
     if device_index is None:
         raw = os.environ.get("GLSHADE_EGL_DEVICE", "0")
         try:
@@ -204,9 +208,9 @@ def create_context(backend: str | None = None, device_index: int | None = None) 
             raise ValueError(f"GLSHADE_EGL_DEVICE: expected an integer, got {raw!r}") from None
     if device_index < 0:
         raise ValueError(f"device_index: must be >= 0, got {device_index}")
-    if backend == "egl":
+    if platform == "egl":
         return _tag(_create_egl(device_index), "egl")
-    if backend == "osmesa":
+    if platform == "osmesa":
         return _tag(_create_osmesa(), "osmesa")
     errors = []
     makers: tuple[tuple[str, Callable[[], moderngl.Context]], ...] = (
@@ -221,8 +225,18 @@ def create_context(backend: str | None = None, device_index: int | None = None) 
     raise GLContextError("no headless OpenGL context could be made:\n  " + "\n  ".join(errors))
 
 
-def _tag(ctx: moderngl.Context, backend: str) -> moderngl.Context:
+def platform_from_environment() -> str:
+    """GLSHADE_PLATFORM, else GLSHADE_BACKEND (its former name), else ``"auto"``.
+
+    Returns
+    -------
+    str
+    """
+    return os.environ.get("GLSHADE_PLATFORM") or os.environ.get("GLSHADE_BACKEND") or "auto"
+
+
+def _tag(ctx: moderngl.Context, platform: str) -> moderngl.Context:
     extra = ctx.extra if isinstance(ctx.extra, dict) else {}
-    extra["backend"] = backend
+    extra["platform"] = platform
     ctx.extra = extra
     return ctx

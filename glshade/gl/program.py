@@ -18,14 +18,12 @@ from __future__ import annotations
 import ast
 import hashlib
 import operator
-import os
 import re
-import time
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
-from functools import cache
-from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
+
+from ..glsl import read_shader, shader_stamp
 
 if TYPE_CHECKING:
     import moderngl
@@ -49,51 +47,12 @@ class ShaderCompileError(RuntimeError):
     """A GLSL compile or link error; the message names the user's file and line."""
 
 
-@cache
-def shader_dir() -> Path:
-    """Where the .glsl files live: inside the installed package, else the source tree."""
-    here = Path(__file__).resolve().parent.parent
-    for candidate in (here / "shaders", here.parent / "shaders"):
-        if (candidate / "lighting.glsl").is_file():
-            return candidate
-    raise FileNotFoundError(f"glshade shaders not found next to {here}")
-
-
-_STAMP: list[Any] = [0.0, None, ()]  # when, which folder, what it held
-STAMP_SECONDS = 0.5  # how often the shader files are looked at again
-
-
-def _shader_stamp() -> tuple[tuple[str, int, int], ...]:
-    """(name, mtime_ns, size) of every shader file, looked at again every STAMP_SECONDS:
-    it changes when one is edited."""
-    folder = shader_dir()
-    now = time.monotonic()
-    if now - _STAMP[0] > STAMP_SECONDS or _STAMP[1] != folder:
-        with os.scandir(folder) as entries:
-            stats = [(e.name, e.stat()) for e in entries if e.is_file()]
-        _STAMP[:] = [now, folder, tuple(sorted((n, s.st_mtime_ns, s.st_size) for n, s in stats))]
-    return _STAMP[2]
-
-
-def _read(name: str) -> str:
-    path = shader_dir() / name
-    if not path.is_file():
-        raise FileNotFoundError(f"shader file {name!r} not found in {shader_dir()}")
-    stat = path.stat()
-    return _read_file(path, stat.st_mtime_ns, stat.st_size)  # an edited file is read anew
-
-
-@cache
-def _read_file(path: Path, mtime_ns: int, size: int) -> str:
-    return path.read_text()
-
-
 def _resolve(name: str, seen: set[str], model: LightingSource | None) -> list[str]:
     """The lines of ``name`` with its includes pulled in, each file opened by a symbolic
     ``#line 1 "file"`` and the includer's numbering restored after it."""
     text = model.lighting_source() if model is not None and name == "lighting.glsl" else None
     out: list[str] = []
-    for number, line in enumerate((text or _read(name)).split("\n"), start=1):
+    for number, line in enumerate((text or read_shader(name)).split("\n"), start=1):
         match = _INCLUDE.match(line)
         if match is None:
             out.append(line)
@@ -868,7 +827,7 @@ class ProgramCache:
         import moderngl
 
         token = None if model is None else getattr(model, "cache_key", model.lighting_source)()
-        known = (key, token, _shader_stamp())
+        known = (key, token, shader_stamp())
         digest = self._hashes.get(known)
         program = None if digest is None else self._programs.get(digest)
         if program is not None:

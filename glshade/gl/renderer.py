@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+import warnings
 import weakref
 from collections import OrderedDict
 from typing import Any, NamedTuple
@@ -521,32 +522,47 @@ class Renderer:
     Meshes are immutable, so their buffers are cached by identity (those of the last
     frame and MESH_CACHE_SIZE more are kept); poses, cameras and lights are uniforms.
 
+    It is the back end ``"gl"`` of ``glshade.backends``.
+
     Parameters
     ----------
-    backend : {'egl', 'osmesa', 'auto'}, optional
-        The context's backend; None reads GLSHADE_BACKEND (default 'auto': EGL, then
+    platform : {'egl', 'osmesa', 'auto'}, optional
+        The context's platform; None reads GLSHADE_PLATFORM (default 'auto': EGL, then
         OSMesa).
     device_index : int, optional
         The EGL device (GLSHADE_EGL_DEVICE).
     reversed_z : bool, optional
         None: reversed-Z with a float32 depth buffer where the context has
         glClipControl, else a classic 24-bit depth buffer; True or False force it.
+    backend : str, optional
+        The former name of ``platform``: still taken, with a DeprecationWarning.
 
     Raises
     ------
     GLContextError
         When no context can be made; the message says what to install
-        (``glshade doctor`` lists the backends).
+        (``glshade doctor`` lists the platforms).
     """
+
+    name = "gl"
 
     def __init__(
         self,
-        backend: str | None = None,
+        platform: str | None = None,
         device_index: int | None = None,
         reversed_z: bool | None = None,
+        *,
+        backend: str | None = None,
     ) -> None:
-        self.ctx = create_context(backend, device_index)
-        self.backend: str = self.ctx.extra["backend"]
+        if backend is not None:
+            warnings.warn(
+                "Renderer(backend=...) is now Renderer(platform=...)",
+                DeprecationWarning,
+                stacklevel=2,
+            )
+            platform = platform or backend
+        self.ctx = create_context(platform, device_index)
+        self.platform: str = self.ctx.extra["platform"]
         self.programs = ProgramCache(self.ctx)
         self._last_split: dict[str, Any] | None = None  # the error budget's last split
         self._meshes: OrderedDict[tuple[int, int], _MeshBuffers] = OrderedDict()
@@ -690,6 +706,22 @@ class Renderer:
         if loader is not None:
             loader.release()
 
+    def limits(self) -> dict[str, Any]:
+        """The context's limits that a frame meets: its samples, texture size, platform
+        and GL renderer.
+
+        Returns
+        -------
+        dict of str to Any
+        """
+        return {
+            "max_samples": self.max_samples,
+            "max_texture_size": self.max_table_rows,
+            "platform": self.platform,
+            "renderer": self.ctx.info["GL_RENDERER"],
+            "version": self.ctx.info["GL_VERSION"],
+        }
+
     def __enter__(self) -> Renderer:
         return self
 
@@ -804,7 +836,8 @@ class Renderer:
         rows = slice(len(depth) - y - h, len(depth) - y)  # the rows read or refilled
         np.greater(depth[rows, x : x + w], 0.0, out=mask[rows, x : x + w])
         info = {
-            "backend": self.backend,
+            "backend": self.name,
+            "platform": self.platform,
             "options": requested,
             "objects": len(scene.items),
             **chosen,

@@ -445,3 +445,70 @@ def _image(
         object_id=None if object_id is None else object_id.reshape(rows, cols),
         normals=None if normals is None else normals.reshape(rows, cols, 3),
     )
+
+
+class ReferenceRenderer:
+    """The CPU reference as a back end (``glshade.backends``, ``"reference"``):
+    ``render_reference`` behind the methods a Renderer has.
+
+    Examples
+    --------
+    >>> from glshade.demo import demo_scene
+    >>> ReferenceRenderer().render_uint8(demo_scene(12, 16)).shape
+    (12, 16, 3)
+    """
+
+    name = "reference"
+
+    def render(self, scene: Scene, options: RenderOptions | None = None, **kwargs: Any) -> Image:
+        """``render_reference(scene, options, **kwargs)``.
+
+        Parameters
+        ----------
+        scene : Scene
+        options : RenderOptions, optional
+        **kwargs
+            RenderOptions fields, ``split`` and ``model``.
+
+        Returns
+        -------
+        Image
+        """
+        return render_reference(scene, options, **kwargs)
+
+    def render_uint8(
+        self, scene: Scene, options: RenderOptions | None = None, **kwargs: Any
+    ) -> np.ndarray:
+        """The colour of ``render`` in 8 bits (SPEC section 4's rounding).
+
+        Parameters
+        ----------
+        scene : Scene
+        options : RenderOptions, optional
+        **kwargs
+            RenderOptions fields.
+
+        Returns
+        -------
+        numpy.ndarray
+            (M, N, 3) uint8.
+        """
+        return self.render(scene, options, **kwargs).to_uint8()
+
+    def release(self) -> None:
+        """Nothing to free: the reference holds no context."""
+
+    def limits(self) -> dict[str, Any]:
+        """What the reference cannot do: it renders one sample a pixel.
+
+        Returns
+        -------
+        dict of str to Any
+        """
+        return {"max_samples": 1}
+
+    def __enter__(self) -> ReferenceRenderer:
+        return self
+
+    def __exit__(self, *args: Any) -> None:
+        self.release()
