@@ -1,4 +1,10 @@
-"""glshade: Phong lighting, Gouraud and Phong shading, rendered headlessly in GLSL."""
+"""glshade: Phong lighting, Gouraud and Phong shading, rendered headlessly in GLSL.
+
+Both renderers, the GPU's (``glshade.render``) and the CPU reference's
+(``glshade.render_reference``), implement one rendering contract, ``docs/spec.md`` in the
+repository and the sdist. Throughout the package, "SPEC section N" means section N of
+docs/spec.md.
+"""
 
 from __future__ import annotations
 

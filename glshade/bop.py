@@ -7,7 +7,7 @@ amodal), ``mask_visib/{im:06d}_{gt:06d}.png`` (its visible part), and three JSON
 keyed by image id: ``scene_camera.json`` (cam_K, depth_scale, cam_R_w2c, cam_t_w2c),
 ``scene_gt.json`` (per object: obj_id, cam_R_m2c, cam_t_m2c) and ``scene_gt_info.json``
 (bbox_obj, bbox_visib, px_count_all, px_count_valid, px_count_visib, visib_fract).
-Rotations are row-major 3 x 3, translations in mm, in OpenCV's camera frame (SPEC 11):
+Rotations are row-major 3 x 3, translations in mm, in OpenCV's camera frame (SPEC section 11):
 ``mm_per_unit`` says how many millimetres one scene unit is.
 """
 

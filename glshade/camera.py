@@ -302,7 +302,7 @@ class Camera:
     def __post_init__(self) -> None:
         object.__setattr__(self, "position", as_float_array(self.position, "C", (3,)))
         r = as_float_array(self.rotation, "rotation", (3, 3))
-        # rows x, y, z orthonormal with x = z cross y (SPEC 2): a left-handed frame, det -1
+        # rows x, y, z orthonormal with x = z cross y (SPEC section 2): a left-handed frame, det -1
         if not np.allclose(r @ r.T, np.eye(3), atol=1e-9) or np.linalg.det(r) > 0:
             raise ValueError(
                 "rotation: rows must be orthonormal right, up, forward with right = forward x up"

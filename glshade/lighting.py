@@ -7,7 +7,7 @@ CPU reference renderer and the tests call it. Argument order follows the assignm
 
 Shapes: P, N (..., 3) world space (N unit or zero); S, I0 (L, 3); ka, kd, ks (3,) or
 (..., 3); every function returns (..., 3). Point lights come as S, I0; directional and spot
-lights (SPEC 13) as the arrays of Scene.light_arrays and spot_S, named as lighting.glsl's
+lights (SPEC section 13) as the arrays of Scene.light_arrays and spot_S, named as lighting.glsl's
 uniforms.
 """
 
@@ -280,7 +280,7 @@ def specular_light(
     return np.asarray(ks) * (w @ I0)
 
 
-# -- SPEC 13's light casters: directional and spot lights (lighting.glsl's LIGHT_CASTERS) --
+# -- SPEC section 13's light casters: directional and spot lights (lighting.glsl's LIGHT_CASTERS) --
 
 
 def view_vector(P: np.ndarray, C: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray]:
@@ -390,7 +390,7 @@ def directional_light(
     eps: float = EPS_DISTANCE,
     blinn: bool = False,
 ) -> np.ndarray:
-    """The suns of SPEC 13: L = -D at every point, fatt = 1, no distance test, (..., 3).
+    """The suns of SPEC section 13: L = -D at every point, fatt = 1, no distance test, (..., 3).
 
     Parameters
     ----------
@@ -473,7 +473,7 @@ def spot_light(
     eps: float = EPS_DISTANCE,
     blinn: bool = False,
 ) -> np.ndarray:
-    """The spots of SPEC 13: a point light's L and fatt(d) times the cone factor, (..., 3).
+    """The spots of SPEC section 13: a point light's L and fatt(d) times the cone factor, (..., 3).
 
     Parameters
     ----------
@@ -569,7 +569,7 @@ def phong_light(
     blinn : bool
         The Blinn-Phong half-vector form of the specular term.
     directional_direction, directional_intensity : (Ld, 3) float
-        The suns of SPEC 13 (Scene.light_arrays): unit directions the light travels,
+        The suns of SPEC section 13 (Scene.light_arrays): unit directions the light travels,
         intensities; empty for none.
     spot_position, spot_direction, spot_intensity : (Ls, 3) float
         The spot lights (Scene.spot_S and Scene.light_arrays): positions, unit axes,

@@ -7,7 +7,7 @@ STL, OFF, and the seed's .mat.
 - glTF 2.0 (.gltf with its buffers and images, or .glb): read here, one Object per
   primitive of each mesh node, posed by the node's world transform; a base colour c
   (factor times texture) maps as the seed's vertex colours do (ka = 0.5c, kd = 0.75c,
-  ks = c). Texture coordinates flip from glTF's top-left origin to SPEC 9's bottom-left.
+  ks = c). Texture coordinates flip from glTF's top-left origin to SPEC section 9's bottom-left.
 - PLY / STL / OFF through trimesh: vertex colours c give the same seed material.
 
 Paths inside a file resolve relative to that file, and files are untrusted
@@ -95,7 +95,7 @@ def load_scene(
     ncoeff : float, optional
         Replaces every material's Phong exponent.
     srgb : bool
-        Decode the file's 8-bit textures from sRGB (SPEC 9 takes texels as linear).
+        Decode the file's 8-bit textures from sRGB (SPEC section 9 takes texels as linear).
     limits : Limits
         The budgets and allowed folders of ``glshade.limits``.
 
@@ -683,7 +683,7 @@ def _node_matrix(node: dict[str, Any]) -> np.ndarray:
 
 
 def _gltf_material(gltf: _Gltf, index: int | None, colors: np.ndarray | None) -> Material:
-    """SPEC 9: base colour c = factor x texture (x vertex colour) -> ka 0.5c, kd 0.75c,
+    """SPEC section 9: base colour c = factor x texture (x vertex colour) -> ka 0.5c, kd 0.75c,
     ks c; everything else the material holds is named as not rendered."""
     doc, unrendered = gltf.doc, gltf.unrendered
     spec = doc["materials"][index] if index is not None else {}

@@ -184,7 +184,7 @@ class NumpyLighting:
         """ambient + diffuse + specular (the terms asked for), unclamped: (..., 3).
 
         Point lights go through this object's (possibly replaced) term functions;
-        directional and spot lights (SPEC 13), when their keywords are given, through
+        directional and spot lights (SPEC section 13), when their keywords are given, through
         glshade.lighting.phong_light's own loops.
 
         Parameters
@@ -229,7 +229,7 @@ class NumpyLighting:
             color = color + self.diffuse_light(P, N, kd, S, I0, **kw)
         if len(S) and "specular" in terms:
             color = color + self.specular_light(P, N, C, ks, ncoeff, S, I0, **keywords)
-        if casters:  # directional and spot lights (SPEC 13): glshade's own loops
+        if casters:  # directional and spot lights (SPEC section 13): glshade's own loops
             no_point = np.zeros((0, 3))
             color = color + lighting.phong_light(
                 P, N, ka, kd, ks, Ia=Ia, C=C, ncoeff=ncoeff, S=no_point, I0=no_point,

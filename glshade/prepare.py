@@ -566,7 +566,7 @@ def prepare_frame(scene: Scene, options: RenderOptions, reversed_z: bool = False
     uniforms: dict[str, Any] = {
         "u_ambient_intensity": scene.Ia,
         "u_light_intensity": scene.I0,
-        **{f"u_{k}": v for k, v in scene.light_arrays().items()},  # SPEC 13
+        **{f"u_{k}": v for k, v in scene.light_arrays().items()},  # SPEC section 13
         "u_attenuation": options.quadratic,
     }
     items = []
@@ -591,7 +591,7 @@ def prepare_frame(scene: Scene, options: RenderOptions, reversed_z: bool = False
             "u_normal_from_object": normal_from_local.T,
             "u_camera_position": camera.position - origin,
             "u_light_position": scene.S - origin,
-            "u_spot_position": scene.spot_S - origin,  # SPEC 13
+            "u_spot_position": scene.spot_S - origin,  # SPEC section 13
             "u_eps_distance": EPS_DISTANCE_REL * size,
             "u_ncoeff": material.ncoeff,
             "u_ka": material.ka,

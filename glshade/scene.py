@@ -279,7 +279,7 @@ class Mesh:
     normals : (V, 3) float, optional
         Vertex normals; computed by ``glshade.normals`` (area-weighted) when None.
     uv : (V, 2) float, optional
-        Texture coordinates, (0, 0) the image's bottom-left corner (SPEC 9); a textured
+        Texture coordinates, (0, 0) the image's bottom-left corner (SPEC section 9); a textured
         material needs them. Vertices on a seam are split (one per uv).
 
     Raises
@@ -424,7 +424,7 @@ class PointLight:
 
 @dataclass(frozen=True, eq=False)
 class DirectionalLight:
-    """A directional light, the sun (SPEC 13); L = -D at every point, fatt = 1.
+    """A directional light, the sun (SPEC section 13); L = -D at every point, fatt = 1.
 
     Parameters
     ----------
@@ -454,7 +454,7 @@ class DirectionalLight:
 
 @dataclass(frozen=True, eq=False)
 class SpotLight:
-    """A spot light (SPEC 13): full light inside the inner cone, none outside the outer,
+    """A spot light (SPEC section 13): full light inside the inner cone, none outside the outer,
     a smooth band between (a hard edge when inner == outer).
 
     Parameters
@@ -737,7 +737,7 @@ class Scene:
         return np.array([light.position for light in spots]).reshape(-1, 3)
 
     def light_arrays(self) -> dict[str, np.ndarray]:
-        """The directional and spot lights' arrays but positions (SPEC 13; positions are
+        """The directional and spot lights' arrays but positions (SPEC section 13; positions are
         ``spot_S``), named as the shaders' uniforms without ``u_``, only for the types the
         scene holds: directions unit, spot_cos (Ls, 2) = cos(inner), cos(outer)."""
         out: dict[str, np.ndarray] = {}

@@ -1,6 +1,6 @@
 """Benchmark: a point-light scene's frame time, this checkout against another revision.
 
-Light types (SPEC 13) must leave a scene of point lights as fast as before. This script
+Light types (SPEC section 13) must leave a scene of point lights as fast as before. This script
 extracts the base revision's glshade/ and shaders/ (``git archive``) into a temporary
 folder and starts two workers, one importing each version, each with its own Renderer on
 the same scene. Rounds alternate between them (A B B A ...) so that both see the same

@@ -65,7 +65,7 @@ GUARDS = [  # (SPEC section 5 case, a line of shaders/lighting.glsl, why the gua
     (
         "ncoeff = 0",
         "if (ncoeff == 0.0) return 1.0;",
-        "GLSL's pow(0, 0) is undefined; SPEC says max(R.V, 0)^0 = 1 wherever N.L > 0",
+        "GLSL's pow(0, 0) is undefined; SPEC section 5 says max(R.V, 0)^0 = 1 wherever N.L > 0",
     ),
     (
         "R.V <= 0",
@@ -256,8 +256,8 @@ def guide() -> str:
     out += [
         "## Light casters: the sun and the spot light",
         "",
-        "Besides point lights, a scene may hold directional and spot lights (SPEC "
-        'section 13; LearnOpenGL\'s "light casters"). A directional light, the sun, has '
+        "Besides point lights, a scene may hold directional and spot lights "
+        '(SPEC section 13; LearnOpenGL\'s "light casters"). A directional light, the sun, has '
         "a direction D, the way its light travels: L = -D at every point, fatt = 1 and no "
         "distance. A spot light is a point light at S with an axis D and two cone "
         "half-angles: inside the inner cone it shines fully, outside the outer not at "

@@ -3,7 +3,7 @@ with the lighting functions in an editor.
 
 The shaders are the package's own files, emitted as GLSL ES 3.00 by the same
 #include/#define assembly (glshade.gl.program.assemble_mapped(..., es=True)) with the
-text of lighting.glsl left as a slot and the light casters' #ifdef groups (SPEC 13) kept:
+text of lighting.glsl left as a slot and the light casters' #ifdef groups (SPEC section 13) kept:
 the page fills the slot with the editor's text (yours) and with glshade's own (the
 reference), leaves out the #ifdef groups whose defines are unset as
 glshade.gl.program._drop_undefined does (so that its program text is glshade's), compiles
@@ -14,7 +14,7 @@ Controls: the light's type (a point light, the sun: glshade.DirectionalLight, or
 glshade.SpotLight), position (point, spot), direction (sun, spot), cone half-angles
 (spot) and colour, ka, kd, ks, a logarithmic n up to 1e6, the terms, Blinn,
 flat/Gouraud/Phong and attenuation (of the point and the spot light: the sun is not
-attenuated, SPEC 13); #defines and uniforms are chosen as
+attenuated, SPEC section 13); #defines and uniforms are chosen as
 glshade.gl.program.program_defines and glshade.prepare choose them.
 
 Every control also reads the query string (?light=spot&ka=0.2&kd=0.7&ks=0.5&n=24

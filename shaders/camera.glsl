@@ -6,7 +6,7 @@
 // identities and the clip matrix is the scene's.
 
 uniform mat4 u_clip_from_object;    // buffer coordinates -> clip
-uniform mat4 u_world_from_object;   // buffer coordinates -> world (the pose, SPEC 8)
+uniform mat4 u_world_from_object;   // buffer coordinates -> world (the pose, SPEC section 8)
 uniform mat3 u_normal_from_object;  // normals -> world: the rotation, or its inverse transpose
 
 vec4 clip_position(vec3 position_object) {

@@ -25,7 +25,7 @@ uniform vec3 u_ks;
 #endif
 
 #ifdef TEXTURED
-// SPEC 9: each term's light sum per vertex; the fragment multiplies a textured term's
+// SPEC section 9: each term's light sum per vertex; the fragment multiplies a textured term's
 // sum by its coefficient (an untextured term's coefficient is in its sum already)
 in vec2 in_uv;
 smooth out vec2 v_uv;  // sampled per fragment, flat shading included

@@ -14,7 +14,7 @@
 #endif
 #ifdef TEXTURED
 // Texture coordinates (textured programs only) interpolate like every other attribute,
-// under flat shading too, whose colour is flat but whose (u, v) are not (SPEC 9).
+// under flat shading too, whose colour is flat but whose (u, v) are not (SPEC section 9).
 #if UV_SCREEN_SPACE
 #define UV_TO_VARYING(a) ((a) * gl_Position.w)
 #define UV_FROM_VARYING(a) ((a) * gl_FragCoord.w)

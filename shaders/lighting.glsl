@@ -102,7 +102,7 @@ vec3 specular_light(vec3 P, vec3 N, vec3 C, vec3 ks, float ncoeff,
 #endif
 #ifdef LIGHT_CASTERS
 
-// SPEC 13's light casters, compiled only where the scene holds them: for a scene of point
+// SPEC section 13's light casters, compiled only where the scene holds them: for a scene of point
 // lights the assembler leaves every "#ifdef LIGHT_CASTERS" group out, so its program is
 // exactly the point-light one.
 //   NUM_DIRECTIONAL_LIGHTS, NUM_SPOT_LIGHTS   how many of each (undefined: none)

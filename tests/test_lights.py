@@ -100,7 +100,7 @@ def test_spot_band_follows_the_cone_factor(render, attenuation):
     S = np.array([0.0, 0.0, h])
     scene = plane_scene([glshade.SpotLight(S, [0.2, 0, -1], inner, outer, I0)])
     image = render(scene, shading="phong", terms="diffuse", attenuation=attenuation)
-    # SPEC 13 evaluated independently at each pixel's point on the plane
+    # SPEC section 13 evaluated independently at each pixel's point on the plane
     to_light = S - pixel_points()
     d = np.linalg.norm(to_light, axis=-1)
     L = to_light / d[..., None]
@@ -202,8 +202,9 @@ def test_every_term_sums_over_lights_of_all_types(renderer, shading):
 
 # sha256 of the point-light sources (GLSL and GLSL ES) of every option below, as the code
 # assembled them before light types existed: a point-light scene's program is unchanged.
-# A deliberate change of the point-light program updates this figure.
-POINT_SOURCES_SHA256 = "5444ec74840ee7945036b3f54a56e36a53787155321dd16855b806f3ebbb97de"
+# A deliberate change of the point-light program updates this figure (last: camera.glsl's
+# comment citing "SPEC section 8", a comment-only change).
+POINT_SOURCES_SHA256 = "802d43da77dbda0cc3a88368ad0e8fe18d74effffa717016f7e6620f80072908"
 
 
 def _sources(n_directional=0, n_spot=0, n_lights=(0, 1, 3)):

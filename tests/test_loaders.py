@@ -205,7 +205,7 @@ def test_gltf_nodes_give_posed_objects_with_the_base_colour(tmp_path):
     np.testing.assert_allclose(m.ks, c)
     assert m.ka_map is m.kd_map is m.ks_map and m.maps[1] == {"ka": 0, "kd": 0, "ks": 0}
     assert m.kd_map.wrap == ("clamp", "repeat")
-    # glTF's (0, 0) is the image's top-left, SPEC 9's the bottom-left
+    # glTF's (0, 0) is the image's top-left, SPEC section 9's the bottom-left
     np.testing.assert_allclose(a.mesh.uv, [[0, 1], [1, 1], [0, 0]])
     assert a.mesh is not b.mesh and len(scene.items) == 2
     assert glshade.render(scene).mask.sum() > 100

@@ -101,7 +101,7 @@ def test_a_posed_object_renders_as_the_mesh_moved_by_hand(renderer, shading):
 @pytest.mark.parametrize("shading", ["gouraud", "phong"])
 def test_a_scaled_pose_renders_as_the_mesh_scaled_by_hand(renderer, scale, shading):
     """Positions by the pose, normals by the inverse transpose renormalised per vertex
-    (SPEC 8), at any scale: the same image as the mesh scaled in NumPy."""
+    (SPEC section 8), at any scale: the same image as the mesh scaled in NumPy."""
     v, f = icosphere(3)
     pose = np.diag([*scale, 1.0])
     pose[:3, :3] = pose[:3, :3] @ rotation([1, 2, 3], 40)

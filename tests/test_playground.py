@@ -122,7 +122,7 @@ OPTIONS = {
         for light in ("directional", "spot")
         for shading in ("gouraud", "phong", "flat")
     },
-    # the sun is not attenuated (SPEC 13): the page's quadratic is ignored, as glshade's is
+    # the sun is not attenuated (SPEC section 13): the page's quadratic is ignored, as glshade's is
     "phong_directional_blinn_attenuated": {"light": "directional", **BLINN_ATTENUATED},
     "gouraud_spot_blinn_attenuated": {"light": "spot", **BLINN_ATTENUATED},
 }

@@ -159,7 +159,7 @@ def test_parity_on_a_gltf_scene_of_posed_textured_objects(renderer, tmp_path, sh
 
 @pytest.mark.parametrize("shading", SHADINGS)
 def test_parity_with_textures_under_every_light_type(renderer, shading):
-    """A sun and a spot light beside the point light (SPEC 13): Gouraud's per-term sums
+    """A sun and a spot light beside the point light (SPEC section 13): Gouraud's per-term sums
     take the casters' diffuse and specular apart too."""
     scene = grazing_plane_scene()
     lights = [
@@ -172,7 +172,7 @@ def test_parity_with_textures_under_every_light_type(renderer, shading):
         assert_parity(lit, shading=shading, terms=terms, renderer=renderer)
 
 
-# -- Gouraud's per-term sums (SPEC 9) ---------------------------------------------------
+# -- Gouraud's per-term sums (SPEC section 9) ---------------------------------------------------
 
 
 def test_gouraud_with_a_white_texture_is_untextured_gouraud(renderer):

@@ -68,7 +68,7 @@ class MaterialSpec:
 class LightSpec:
     """A point light (position), a directional one (direction: the way the light
     travels) or a spot light (position, direction, inner and outer cone half-angles in
-    degrees), SPEC 13; each takes an RGB intensity.
+    degrees), SPEC section 13; each takes an RGB intensity.
 
     Parameters
     ----------
@@ -116,7 +116,7 @@ LIGHT_KEYS = {
 
 @dataclass(frozen=True)
 class Intrinsics:
-    """A camera's pixel intrinsics, OpenCV's (SPEC 11).
+    """A camera's pixel intrinsics, OpenCV's (SPEC section 11).
 
     Parameters
     ----------
@@ -146,7 +146,7 @@ CAMERA_KEYS = {  # each kind of camera: its required keys, then the optional one
 class ViewSpec:
     """One camera: look-at (centre C, target K, up u, focal length f in pixels of an
     H x W image plane, default the base camera's; or C, K, u and pixel intrinsics),
-    OpenCV's K (3 x 3), R, t (world to camera, SPEC 11), or an OpenGL camera-to-world
+    OpenCV's K (3 x 3), R, t (world to camera, SPEC section 11), or an OpenGL camera-to-world
     ``gl_pose`` (4 x 4) with pixel intrinsics.
 
     Which kind it is follows from the keys: R or t make it OpenCV's, ``gl_pose`` a GL

@@ -367,7 +367,7 @@ def view_camera(base: Scene, view: dict[str, Any]) -> Camera:
 
 def camera_record(job: Job, view: int, scene: Scene, ids: list[int]) -> dict[str, Any]:
     """One line of cameras.jsonl: the frame's camera (K, R, t in OpenCV's convention,
-    SPEC 11; the image size) and each object's pose in that camera (R, t).
+    SPEC section 11; the image size) and each object's pose in that camera (R, t).
 
     Parameters
     ----------

@@ -113,10 +113,10 @@ def _resolve(name: str, seen: set[str], model: LightingSource | None) -> list[st
 _GROUP_DIRECTIVE = re.compile(r"^[ \t]*#[ \t]*(ifdef|ifndef|if|elif|else|endif)\b[ \t]*(\w*)")
 
 
-# The light casters' #ifdef groups (SPEC 13) and the textures' (SPEC 9): left out of the
-# text where undefined, so a scene's program shows only the light types and textures it
-# holds, and a scene of point lights and untextured materials gets exactly the source it
-# had before either existed.
+# The light casters' #ifdef groups (SPEC section 13) and the textures' (SPEC section 9):
+# left out of the text where undefined, so a scene's program shows only the light types and
+# textures it holds, and a scene of point lights and untextured materials gets exactly the
+# source it had before either existed.
 PRUNED_GROUPS = frozenset(
     {"LIGHT_CASTERS", "NUM_DIRECTIONAL_LIGHTS", "NUM_SPOT_LIGHTS", "TEXTURED"}
 )
@@ -365,9 +365,9 @@ def program_defines(
     per_vertex_material : bool
         Whether ka, kd, ks come per vertex.
     n_directional, n_spot : int
-        The light casters of SPEC 13.
+        The light casters of SPEC section 13.
     textures : iterable of str or mapping of str to int
-        The textured coefficients (``'ka'``, ``'kd'``, ``'ks'``; SPEC 9), each with the
+        The textured coefficients (``'ka'``, ``'kd'``, ``'ks'``; SPEC section 9), each with the
         index of its texture among the material's distinct ones (Material.maps; a plain
         list of names gives each its own).
 
@@ -472,7 +472,7 @@ def shader_sources(
     es : bool
         GLSL ES 3.00 instead (the playground's).
     n_directional, n_spot : int
-        Light casters (SPEC 13).
+        Light casters (SPEC section 13).
     textures : iterable of str or mapping
         The textured coefficients, as for program_defines.
     model : ShadingModel, optional

@@ -407,7 +407,7 @@ def _shade(
 
     if not textures:
         return varying(lighting.phong_light(P, N, *mats, **light)), normal
-    # SPEC 9: each term's light sum per vertex (a textured term's coefficient is 1
+    # SPEC section 9: each term's light sum per vertex (a textured term's coefficient is 1
     # there), interpolated, times the textured coefficients per fragment
     color = np.zeros((len(tri), 3))
     for term, name in zip(("ambient", "diffuse", "specular"), ("ka", "kd", "ks"), strict=True):
