@@ -2,7 +2,8 @@
 # Set up a fresh machine for glshade: Mesa's EGL/OSMesa (Debian packages) and a virtual
 # environment .venv with glshade installed editable. Plain: what `glshade demo` needs
 # (no extras). --tests: what the test command and CI need, the extra glshade[dev] (the
-# tests with glshade[bench] and glshade[ray], ruff, mypy, build), and Chromium for the
+# tests with glshade[bench] and glshade[ray], ruff, mypy, build, and glshade[docs], the
+# documentation site's MkDocs), and Chromium for the
 # playground test. Safe to run again: it installs only what is missing.
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -36,7 +36,8 @@ def test_license_is_mit_as_declared_and_shipped():
     assert PYPROJECT["project"]["license-files"] == ["LICENSE"]
     text = (ROOT / "LICENSE").read_text()
     assert text.startswith("MIT License") and "WITHOUT WARRANTY OF ANY KIND" in text
-    assert "docs" in PYPROJECT["tool"]["hatch"]["build"]["targets"]["sdist"]["include"]
+    sdist = PYPROJECT["tool"]["hatch"]["build"]["targets"]["sdist"]["include"]
+    assert "docs" in sdist and "mkdocs.yml" in sdist  # the site builds from the sdist too
 
 
 def test_the_package_is_marked_typed():
@@ -60,6 +61,9 @@ def test_extras_match_the_commands():
         r.split(">")[0] for r in deps["test"] if not r.startswith("glshade[")
     }
     assert "glshade[test]" in deps["dev"] and {"ruff", "mypy"} <= requirement_names("dev")
+    # the documentation site's tools: CI builds it, so the test command's set-up has them
+    assert requirement_names("docs") == {"mkdocs", "mkdocs-material", "mkdocstrings"}
+    assert "glshade[docs]" in deps["dev"]
     runtime = {r.split(">")[0] for r in PYPROJECT["project"]["dependencies"]}
     assert not {"matplotlib", "ray", "pytest", "ruff", "mypy"} & runtime
 
