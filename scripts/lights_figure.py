@@ -1,4 +1,4 @@
-"""The README's figure of the light types (SPEC section 13): one scene under a point light, a sun
+"""The figure of docs/lights.md (SPEC section 13): one scene under a point light, a sun
 and a spot light, each alone, then all three, rendered on the GPU (docs/img/lights.png).
 
     python scripts/lights_figure.py [--out docs/img/lights.png]

@@ -1,4 +1,4 @@
-"""The README's figure of a three-object scene: colour, depth and object index side by
+"""The figure of docs/scenes.md, a three-object scene: colour, depth and object index side by
 side, rendered on the GPU (docs/img/objects.png).
 
     python scripts/objects_figure.py [--out docs/img/objects.png]

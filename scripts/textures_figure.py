@@ -1,4 +1,4 @@
-"""The README's figure of a textured asset loaded from a file: an OBJ + MTL + PNG (a
+"""The figure of docs/textures.md, a textured asset loaded from a file: an OBJ + MTL + PNG (a
 torus whose diffuse and ambient colours come from map_Ka / map_Kd, written by this
 script into a temporary folder) loaded with glshade.load_scene, rendered Gouraud and
 Phong on the GPU, beside the heat-map of each against the CPU reference
