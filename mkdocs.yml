@@ -37,6 +37,9 @@ markdown_extensions:
       use_pygments: true
   - pymdownx.inlinehilite
 
+hooks:
+  - scripts/mkdocs_hooks.py  # "SPEC section N" links to the spec's section N on every page
+
 plugins:
   - search
   - autorefs

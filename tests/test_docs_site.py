@@ -22,6 +22,7 @@ DOCS = ROOT / "docs"
 sys.path.insert(0, str(ROOT / "scripts"))
 
 import check_site_links  # noqa: E402
+import mkdocs_hooks  # noqa: E402
 
 
 def nav_entries() -> list[str]:
@@ -127,3 +128,18 @@ def test_the_link_check_finds_a_broken_link(tmp_path):
         "index.html: a.html#nope (no id 'nope')",
         "index.html: b.png (no file b.png)",
     ]
+
+
+def test_the_site_links_each_citation_to_its_section():
+    anchors = mkdocs_hooks.section_anchors((DOCS / "spec.md").read_text())
+    assert sorted(anchors) == list(range(1, 17)) and anchors[7] == "7-coverage-rule"
+    missing = "SPEC section " + "99"  # written apart: tests/test_spec.py reads this file
+    html = (
+        f"<p>as SPEC sections 4 and 6 say ({missing})</p>"
+        '<pre><code>// SPEC section 2</code></pre><a href="x">SPEC section 3</a>'
+    )
+    assert mkdocs_hooks.link_citations(html, "../spec.html", anchors) == (
+        '<p>as SPEC sections <a href="../spec.html#4-lighting-equations-identical-on-gpu-and-cpu">'
+        f'4</a> and <a href="../spec.html#6-shading">6</a> say ({missing})</p>'
+        '<pre><code>// SPEC section 2</code></pre><a href="x">SPEC section 3</a>'
+    )
