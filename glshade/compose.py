@@ -202,7 +202,7 @@ def load_scene(
     ncoeff : float, optional
         Replaces every material's Phong exponent.
     srgb : bool
-        Decode the file's 8-bit textures from sRGB (SPEC 9 takes texels as linear).
+        Decode the file's 8-bit textures from sRGB (SPEC section 9 takes texels as linear).
     limits : Limits
         The budgets and allowed folders of ``glshade.limits``.
 
