@@ -94,6 +94,8 @@ nav:
       - Lighting: api/lighting.md
       - Normals: api/normals.md
       - Preparation: api/prepare.md
+      - Composing scenes: api/compose.md
+      - Back ends: api/backends.md
       - The GL renderer: api/gl.md
       - The CPU reference: api/reference.md
       - Images: api/image.md

@@ -102,25 +102,25 @@ def corner_attributes(
     Returns
     -------
     dict of str to numpy.ndarray
-        ``in_position``, ``in_centroid`` (the face's), ``in_normal``, and for a
-        per-vertex material ``in_ka``, ``in_kd``, ``in_ks``, for a textured one ``in_uv``
+        ``position``, ``centroid`` (the face's), ``normal``, and for a
+        per-vertex material ``ka``, ``kd``, ``ks``, for a textured one ``uv``
         (per corner even when flat: sampled per pixel); the mesh's own coordinates.
     """
     F = mesh.faces
     corners = F.reshape(-1)
-    out = {"in_position": mesh.vertices[corners]}
-    out["in_centroid"] = np.repeat(mesh.vertices[F].mean(axis=1), 3, axis=0)
+    out = {"position": mesh.vertices[corners]}
+    out["centroid"] = np.repeat(mesh.vertices[F].mean(axis=1), 3, axis=0)
     if flat:
-        out["in_normal"] = np.repeat(unit_face_normals(mesh), 3, axis=0)
+        out["normal"] = np.repeat(unit_face_normals(mesh), 3, axis=0)
     else:
-        out["in_normal"] = normals[corners]
+        out["normal"] = normals[corners]
     material = mesh.material if material is None else material
     if material.per_vertex:
         mat = material.per_vertex_arrays(len(mesh.vertices))
         per_corner = np.repeat(mat[F].mean(axis=1), 3, axis=0) if flat else mat[corners]
-        out["in_ka"], out["in_kd"], out["in_ks"] = np.split(per_corner, 3, axis=1)
+        out["ka"], out["kd"], out["ks"] = np.split(per_corner, 3, axis=1)
     if material.textured:
-        out["in_uv"] = mesh.uv[corners]  # per corner even when flat: sampled per pixel
+        out["uv"] = mesh.uv[corners]  # per corner even when flat: sampled per pixel
     return out
 
 
@@ -156,7 +156,7 @@ def vertex_attributes(
 ) -> dict[str, np.ndarray]:
     """The attributes both renderers interpolate, positions relative to ``origin``:
     (V, k) per vertex for the 'indexed' layout, (3T, k) per corner for the others (k = 3,
-    and 2 for the texture coordinates in_uv of a textured material).
+    and 2 for the texture coordinates uv of a textured material).
 
     Parameters
     ----------
@@ -173,21 +173,21 @@ def vertex_attributes(
     Returns
     -------
     dict of str to numpy.ndarray
-        ``in_position``, ``in_normal``, ``in_centroid`` (per-corner layouts), and
-        ``in_ka``, ``in_kd``, ``in_ks`` and ``in_uv`` where the material needs them; the
+        ``position``, ``normal``, ``centroid`` (per-corner layouts), and
+        ``ka``, ``kd``, ``ks`` and ``uv`` where the material needs them; the
         mesh's own coordinates.
     """
     material = mesh.material if material is None else material
     if kind == "indexed":
-        attrs = {"in_position": mesh.vertices, "in_normal": normals}
+        attrs = {"position": mesh.vertices, "normal": normals}
         if material.per_vertex:
             mat = material.per_vertex_arrays(len(mesh.vertices))
-            attrs["in_ka"], attrs["in_kd"], attrs["in_ks"] = np.split(mat, 3, axis=1)
+            attrs["ka"], attrs["kd"], attrs["ks"] = np.split(mat, 3, axis=1)
         if material.textured:
-            attrs["in_uv"] = mesh.uv
+            attrs["uv"] = mesh.uv
     else:
         attrs = corner_attributes(mesh, normals, flat=kind == "flat", material=material)
-    for key in ("in_position", "in_centroid"):
+    for key in ("position", "centroid"):
         if key in attrs:
             attrs[key] = attrs[key] - origin  # float64; the GPU gets it as float32
     return attrs
@@ -422,10 +422,16 @@ class DrawItem:
     normal_from_local : (3, 3) float64
         The same for normals.
     clip_from_local : (4, 4) float64
-        To GL clip coordinates.
-    uniforms : dict of str to Any
-        This object's uniform values by their GLSL names (matrices, material, camera and
-        lights relative to its centre, its index).
+        To clip coordinates (SPEC section 2's projection, GL's clip space).
+    camera_position : (3,) float64
+        The camera, world space relative to the object's centre.
+    light_position : (L, 3) float64
+        The point lights, likewise.
+    spot_position : (Ls, 3) float64
+        The spot lights, likewise (SPEC section 13).
+    eps_distance : float
+        Lights or the camera closer than this to P are "at" P (SPEC section 5): the
+        object's size times EPS_DISTANCE_REL.
     cull : int
         ``cull_sign``: +1 cull GL's back faces, -1 its front faces, 0 none.
     """
@@ -436,7 +442,10 @@ class DrawItem:
     world_from_local: np.ndarray
     normal_from_local: np.ndarray
     clip_from_local: np.ndarray
-    uniforms: dict[str, Any]
+    camera_position: np.ndarray
+    light_position: np.ndarray
+    spot_position: np.ndarray
+    eps_distance: float
     cull: int = 0  # prepare.cull_sign: +1 cull GL's back faces, -1 its front faces, 0 none
 
     @property
@@ -477,12 +486,12 @@ class DrawItem:
             self.mesh, mesh_normals(self.mesh), kind, self.origin, self.material
         )
         A = self.world_from_local[:3, :3]
-        for key in ("in_position", "in_centroid"):
+        for key in ("position", "centroid"):
             if key in attrs:
                 attrs[key] = attrs[key] @ A.T
-        attrs["in_normal"] = attrs["in_normal"] @ self.normal_from_local.T
-        if self.rescaled:  # as phong.vert's NORMALS_RESCALED
-            attrs["in_normal"] = safe_normalize(attrs["in_normal"])
+        attrs["normal"] = attrs["normal"] @ self.normal_from_local.T
+        if self.rescaled:  # renormalised after the transform, as the vertex shaders do
+            attrs["normal"] = safe_normalize(attrs["normal"])
         return attrs
 
 
@@ -496,17 +505,27 @@ class Frame:
     ----------
     near, far : float
         The clip planes (from the scene's bounds), camera-space z.
-    uniforms : dict of str to Any
-        The scene-wide uniform values (ambient, light intensities, attenuation) by their
-        GLSL names.
     items : tuple of DrawItem
         One per object with triangles, in the scene's order (the draw order).
+    Ia : (3,) float64
+        The ambient intensity.
+    I0 : (L, 3) float64
+        The point lights' intensities.
+    casters : dict of str to numpy.ndarray
+        The directional and spot lights' arrays but positions (``Scene.light_arrays``:
+        directions, intensities, the spots' cone cosines), of the types the scene holds.
+    attenuation : (c0, c1, c2) or None
+        The quadratic attenuation's coefficients (``RenderOptions.quadratic``); None:
+        fatt = 1.
     """
 
     near: float
     far: float
-    uniforms: dict[str, Any]
     items: tuple[DrawItem, ...]
+    Ia: np.ndarray
+    I0: np.ndarray
+    casters: dict[str, np.ndarray]
+    attenuation: tuple[float, float, float] | None
 
     def item_of(self, index: int) -> DrawItem | None:
         """The item of scene object ``index`` (None for an object without faces).
@@ -541,12 +560,6 @@ def prepare_frame(scene: Scene, options: RenderOptions, reversed_z: bool = False
     """
     camera = scene.camera
     near, far = cam.near_far(camera, scene.bounds)
-    uniforms: dict[str, Any] = {
-        "u_ambient_intensity": scene.Ia,
-        "u_light_intensity": scene.I0,
-        **{f"u_{k}": v for k, v in scene.light_arrays().items()},  # SPEC section 13
-        "u_attenuation": options.quadratic,
-    }
     items = []
     for index, obj in enumerate(scene.items):
         if len(obj.mesh.faces) == 0:
@@ -561,24 +574,6 @@ def prepare_frame(scene: Scene, options: RenderOptions, reversed_z: bool = False
         clip_from_local = clip @ world_from_local
         normal_from_local = obj.normal_matrix
         size = diagonal * abs(float(np.linalg.det(linear))) ** (1 / 3)
-        material = obj.material
-        assert material is not None
-        item_uniforms = {
-            "u_clip_from_object": clip_from_local.T,  # GL reads columns
-            "u_world_from_object": world_from_local.T,
-            "u_normal_from_object": normal_from_local.T,
-            "u_camera_position": camera.position - origin,
-            "u_light_position": scene.S - origin,
-            "u_spot_position": scene.spot_S - origin,  # SPEC section 13
-            "u_eps_distance": EPS_DISTANCE_REL * size,
-            "u_ncoeff": material.ncoeff,
-            "u_ka": material.ka,
-            "u_kd": material.kd,
-            "u_ks": material.ks,
-            "u_object_index": index,
-        }
-        for unit in range(len(material.maps[0])):  # sampler uniforms: texture units
-            item_uniforms[f"u_map{unit}"] = unit
         cull = cull_sign(obj, scene.camera.position, options)
         items.append(
             DrawItem(
@@ -588,11 +583,15 @@ def prepare_frame(scene: Scene, options: RenderOptions, reversed_z: bool = False
                 world_from_local,
                 normal_from_local,
                 clip_from_local,
-                item_uniforms,
+                camera.position - origin,
+                scene.S - origin,
+                scene.spot_S - origin,  # SPEC section 13
+                EPS_DISTANCE_REL * size,
                 cull,
             )
         )
-    return Frame(near, far, uniforms, tuple(items))
+    casters = scene.light_arrays()  # SPEC section 13
+    return Frame(near, far, tuple(items), scene.Ia, scene.I0, casters, options.quadratic)
 
 
 BOX_PAD = 2  # pixels added around a projected box: float32 on the GPU and the snap
@@ -676,7 +675,8 @@ def screen_box(scene: Scene, frame: Frame) -> tuple[int, int, int, int]:
 
 
 def lighting_arguments(frame: Frame, item: DrawItem, options: RenderOptions) -> dict[str, Any]:
-    """glshade.lighting's keyword arguments from the same uniforms the GPU gets.
+    """glshade.lighting's keyword arguments from the frame: the same values the GPU's
+    uniforms hold (``glshade.gl.binding``).
 
     Parameters
     ----------
@@ -693,24 +693,23 @@ def lighting_arguments(frame: Frame, item: DrawItem, options: RenderOptions) -> 
         ``blinn`` and the light casters' arrays, as glshade.lighting.phong_light takes
         them.
     """
-    u, o = frame.uniforms, item.uniforms
     return dict(
-        Ia=u["u_ambient_intensity"],
-        C=o["u_camera_position"],
-        ncoeff=o["u_ncoeff"],
-        S=o["u_light_position"],
-        I0=u["u_light_intensity"],
+        Ia=frame.Ia,
+        C=item.camera_position,
+        ncoeff=item.material.ncoeff,
+        S=item.light_position,
+        I0=frame.I0,
         terms=options.terms,
-        attenuation=u["u_attenuation"],
-        eps=o["u_eps_distance"],
+        attenuation=frame.attenuation,
+        eps=item.eps_distance,
         blinn=options.reflection == "blinn",
-        spot_position=o["u_spot_position"],
-        **{k[2:]: v for k, v in u.items() if k.startswith(("u_directional_", "u_spot_"))},
+        spot_position=item.spot_position,
+        **frame.casters,
     )
 
 
 # barycentric points where the error budget compares Gouraud with Phong: the centroid and
-# the three edge midpoints (shaders/estimate.frag holds the same four)
+# the three edge midpoints, defined here once (program_key writes them into estimate.frag)
 ESTIMATE_POINTS = np.array(
     [[1 / 3, 1 / 3, 1 / 3], [0.5, 0.5, 0.0], [0.0, 0.5, 0.5], [0.5, 0.0, 0.5]]
 )
@@ -775,13 +774,13 @@ def gouraud_error(
     attrs = item.world_attributes("indexed")
     F = item.mesh.faces
     light = lighting_arguments(frame, item, est)
-    P = attrs["in_position"][F]  # (T, 3, 3): face, corner, xyz
+    P = attrs["position"][F]  # (T, 3, 3): face, corner, xyz
     if options.lighting_point == "centroid":
         P = np.repeat(P.mean(axis=1, keepdims=True), 3, axis=1)
-    M = attrs["in_normal"][F]
+    M = attrs["normal"][F]
     k = {
-        name: attrs[f"in_{name}"][F]
-        if f"in_{name}" in attrs
+        name: attrs[name][F]
+        if name in attrs
         else np.broadcast_to(getattr(item.material, name), F.shape + (3,))
         for name in ("ka", "kd", "ks")
     }

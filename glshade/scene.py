@@ -737,9 +737,9 @@ class Scene:
         return np.array([light.position for light in spots]).reshape(-1, 3)
 
     def light_arrays(self) -> dict[str, np.ndarray]:
-        """The directional and spot lights' arrays but positions (SPEC section 13; positions are
-        ``spot_S``), named as the shaders' uniforms without ``u_``, only for the types the
-        scene holds: directions unit, spot_cos (Ls, 2) = cos(inner), cos(outer)."""
+        """The directional and spot lights' arrays but positions (SPEC section 13;
+        positions are ``spot_S``), named as glshade.lighting's arguments, for the types
+        the scene holds: directions unit, spot_cos (Ls, 2) = cos(inner), cos(outer)."""
         out: dict[str, np.ndarray] = {}
         suns = self.lights_of(DirectionalLight)
         if suns:

@@ -114,7 +114,7 @@ def page_data() -> dict[str, Any]:
         block = files.index("lighting.glsl") if "lighting.glsl" in files else -1
         programs[name] = {"text": text, "lighting_block": block}
     flat = vertex_attributes(mesh, mesh_normals(mesh), "flat", origin)
-    flat_attrs = np.concatenate([flat[k] for k in ("in_position", "in_normal", "in_centroid")], 1)
+    flat_attrs = np.concatenate([flat[k] for k in ("position", "normal", "centroid")], 1)
     point = scene.lights[0]
     assert isinstance(point, glshade.PointLight)
     light = point.position - origin

@@ -74,10 +74,10 @@ void main() {
     vec3 kd0 = u_kd, kd1 = u_kd, kd2 = u_kd;
     vec3 ks0 = u_ks, ks1 = u_ks, ks2 = u_ks;
 #endif
-    vec3 points[4] = vec3[4](vec3(1.0 / 3.0), vec3(0.5, 0.5, 0.0), vec3(0.0, 0.5, 0.5),
-                             vec3(0.5, 0.0, 0.5));
+    // prepare.ESTIMATE_POINTS, the one definition, as program_key writes it
+    vec3 points[NUM_ESTIMATE_POINTS] = ESTIMATE_POINTS;
     float error = 0.0;
-    for (int i = 0; i < 4; ++i) {
+    for (int i = 0; i < NUM_ESTIMATE_POINTS; ++i) {
         vec3 b = points[i];
         vec3 phong = phong_light(mix3(b, P0, P1, P2), safe_normalize(mix3(b, M0, M1, M2)),
                                  vec3(0.0),  // ambient: TERM_AMBIENT 0 (estimate_options)

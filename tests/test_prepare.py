@@ -84,17 +84,17 @@ def test_corner_attributes_smooth_uses_vertex_normals_flat_uses_face_normals():
     mesh = glshade.Mesh(v, f, glshade.Material(0.5 * c, 0.75 * c, c, 4.0))
     normals = prepare.mesh_normals(mesh)
     smooth = prepare.corner_attributes(mesh, normals, flat=False)
-    np.testing.assert_array_equal(smooth["in_normal"], normals[f.reshape(-1)])
-    np.testing.assert_array_equal(smooth["in_ka"], 0.5 * c[f.reshape(-1)])
+    np.testing.assert_array_equal(smooth["normal"], normals[f.reshape(-1)])
+    np.testing.assert_array_equal(smooth["ka"], 0.5 * c[f.reshape(-1)])
     flat = prepare.corner_attributes(mesh, normals, flat=True)
     face_n = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
     face_n /= np.linalg.norm(face_n, axis=1, keepdims=True)
-    np.testing.assert_allclose(flat["in_normal"], np.repeat(face_n, 3, axis=0), atol=1e-12)
-    np.testing.assert_allclose(flat["in_ks"], np.repeat(c[f].mean(axis=1), 3, axis=0))
+    np.testing.assert_allclose(flat["normal"], np.repeat(face_n, 3, axis=0), atol=1e-12)
+    np.testing.assert_allclose(flat["ks"], np.repeat(c[f].mean(axis=1), 3, axis=0))
     centroid = np.repeat(v[f].mean(axis=1), 3, axis=0)
     for attrs in (smooth, flat):
-        np.testing.assert_allclose(attrs["in_centroid"], centroid)
-        np.testing.assert_array_equal(attrs["in_position"], v[f.reshape(-1)])
+        np.testing.assert_allclose(attrs["centroid"], centroid)
+        np.testing.assert_array_equal(attrs["position"], v[f.reshape(-1)])
 
 
 @pytest.mark.parametrize(
@@ -119,11 +119,11 @@ def test_vertex_attributes_are_relative_to_the_origin():
     assert scale == pytest.approx(np.linalg.norm(np.ptp(v, axis=0)))
     normals = prepare.mesh_normals(mesh)
     indexed = prepare.vertex_attributes(mesh, normals, "indexed", origin)
-    np.testing.assert_allclose(indexed["in_position"], v, atol=1e-12)
-    np.testing.assert_array_equal(indexed["in_normal"], normals)
+    np.testing.assert_allclose(indexed["position"], v, atol=1e-12)
+    np.testing.assert_array_equal(indexed["normal"], normals)
     corner = prepare.vertex_attributes(mesh, normals, "centroid", origin)
-    np.testing.assert_allclose(corner["in_position"], v[f.reshape(-1)], atol=1e-12)
-    np.testing.assert_allclose(corner["in_centroid"], np.repeat(v[f].mean(1), 3, 0), atol=1e-12)
+    np.testing.assert_allclose(corner["position"], v[f.reshape(-1)], atol=1e-12)
+    np.testing.assert_allclose(corner["centroid"], np.repeat(v[f].mean(1), 3, 0), atol=1e-12)
 
 
 def test_clip_matrix_maps_points_to_their_pixels():
@@ -143,3 +143,22 @@ def test_clip_matrix_maps_points_to_their_pixels():
         np.testing.assert_allclose(np.stack([col, row], 1), want, atol=1e-9)
         np.testing.assert_allclose(h[:, 3], cam.world_to_camera(P, scene.camera)[:, 2])
         assert np.all(ndc[:, 2] >= (0 if reversed_z else -1) - 1e-9) and np.all(ndc[:, 2] <= 1)
+
+
+def test_preparation_names_no_glsl_identifier():
+    # the frame is the contract, in its own terms: only glshade.gl names uniforms,
+    # attributes and defines (glshade.gl.binding, glshade.gl.program)
+    import ast
+    import re
+    from pathlib import Path
+
+    import glshade.prepare
+
+    source = Path(glshade.prepare.__file__).read_text()
+    glsl = re.compile(r"^(u|in|v)_[a-z]|^[A-Z_]+_(LIGHTS|RESCALED)$|^#define|\.(vert|frag|glsl)$")
+    strings = [
+        n.value for n in ast.walk(ast.parse(source)) if isinstance(n, ast.Constant)
+        and isinstance(n.value, str) and not n.value.startswith(("\n", " "))  # docstrings
+    ]  # fmt: skip
+    assert strings and not [s for s in strings if glsl.search(s)]
+    assert "NORMALS_RESCALED" not in source and "transpose" not in source.lower()

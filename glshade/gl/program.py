@@ -294,6 +294,12 @@ def map_log(log: str, files: tuple[str, ...]) -> str:
     return _ANGLE_LOCATION.sub(lambda m: f"{m[1]}: {where(m[3])}:", log)
 
 
+def _vec3_array(rows: Any) -> str:
+    """A GLSL vec3 array constructor of (n, 3) floats, each written exactly (repr)."""
+    items = ", ".join(f"vec3({', '.join(repr(float(x)) for x in row)})" for row in rows)
+    return f"vec3[{len(rows)}]({items})"
+
+
 def _glsl_value(v: Any) -> str:
     if isinstance(v, bool):
         return "1" if v else "0"
@@ -556,7 +562,7 @@ def program_key(
     >>> key.files, dict(key.defines)["OUTPUT_OBJECT_ID"]
     (('gouraud.vert', 'gouraud.frag'), 1)
     """
-    from ..prepare import estimate_options, layout_kind
+    from ..prepare import ESTIMATE_POINTS, estimate_options, layout_kind
 
     n_point, n_directional, n_spot = lights
     if role == "main":
@@ -572,6 +578,8 @@ def program_key(
         if not corners:
             defines["TABLE_WIDTH"] = TABLE_WIDTH
             defines["COLORS_PER_CORNER"] = layout_kind(options) != "indexed"
+            defines["NUM_ESTIMATE_POINTS"] = len(ESTIMATE_POINTS)
+            defines["ESTIMATE_POINTS"] = _vec3_array(ESTIMATE_POINTS)
         files = ("estimate.vert",) if corners else ("estimate.vert", "estimate.frag")
     else:
         raise ValueError(f"role: {role!r} is not one of {', '.join(ROLES)}")

@@ -34,6 +34,7 @@ from ..prepare import (
     vertex_attributes,
 )
 from ..scene import OUTPUTS, Material, Mesh, RenderOptions, Scene, Texture, make_options
+from .binding import attribute_name, frame_uniforms, item_uniforms
 from .context import create_context
 from .program import TABLE_WIDTH, ProgramCache, ProgramKey, object_program_keys, program_key
 from .rawgl import GL_LOWER_LEFT, GL_SCISSOR_TEST, GL_ZERO_TO_ONE, FloatDepthBuffer, RawGL
@@ -45,9 +46,9 @@ _EXTRA = {"object_id": (1, "i4"), "normals": (4, "f4")}  # components and dtype 
 
 
 def _vertex_format(names: list[str], program: moderngl.Program) -> str:
-    """moderngl's format of a vertex buffer of these attributes (vertex_attributes' k: 2
-    floats for in_uv, 3 for the others), skipping those the program does not use."""
-    width = {n: 2 if n == "in_uv" else 3 for n in names}
+    """moderngl's format of a vertex buffer of these GLSL attributes (vertex_attributes'
+    k: 2 floats for in_uv, 3 for the others), skipping those the program does not use."""
+    width = {n: 2 if n == attribute_name("uv") else 3 for n in names}
     return " ".join(f"{width[n]}f" if n in program else f"{width[n]}x4" for n in names)
 
 
@@ -151,8 +152,8 @@ class _MeshBuffers:
         if kind not in self._layouts:
             attrs = vertex_attributes(mesh, self.normals(mesh), kind, self.origin, material)
             ibo = self.ctx.buffer(mesh.faces.astype("u4").tobytes()) if kind == "indexed" else None
-            names = list(attrs)
-            data = np.concatenate([attrs[k] for k in names], axis=1).astype("f4")
+            data = np.concatenate(list(attrs.values()), axis=1).astype("f4")
+            names = [attribute_name(k) for k in attrs]  # as the vertex shaders call them
             self._layouts[kind] = (self.ctx.buffer(data.tobytes()), names, ibo)
         return self._layouts[kind]
 
@@ -265,13 +266,13 @@ class _MeshBuffers:
             n_points = len(mesh.vertices) if kind == "indexed" else 3 * self.n_faces
             colors, color_table = (keep(x) for x in _table(self.ctx, None, n_points))
             attrs = vertex_attributes(mesh, self.normals(mesh), "indexed", self.origin, material)
-            attrs["in_faces"] = mesh.faces
+            attrs["faces"] = mesh.faces
             rows = {
-                "u_face_vertices": "in_faces",
-                "u_vertex_positions": "in_position",
-                "u_vertex_normals": "in_normal",
-                "u_vertex_kd": "in_kd",
-                "u_vertex_ks": "in_ks",
+                "u_face_vertices": "faces",
+                "u_vertex_positions": "position",
+                "u_vertex_normals": "normal",
+                "u_vertex_kd": "kd",
+                "u_vertex_ks": "ks",
             }
             tables = {  # only what the compiled program reads (a sun needs no positions)
                 name: keep(_table(self.ctx, attrs[of])[1])
@@ -1180,9 +1181,9 @@ class Renderer:
         self, program: moderngl.Program, frame: Frame, item: DrawItem, written: set[int]
     ) -> None:
         """Write the frame's uniforms (once per program and frame) and the object's."""
-        values = item.uniforms
+        values = item_uniforms(item)
         if program.glo not in written:
-            values = {**frame.uniforms, **values}
+            values = {**frame_uniforms(frame), **values}
             written.add(program.glo)
         for name, value in values.items():
             if name in program and value is not None:

@@ -361,10 +361,10 @@ def _shade(
     glshade.lighting or a shading model's NumPy functions (model.numpy_lighting).
     """
     uniform = {k: getattr(item.material, k) for k in ("ka", "kd", "ks")}
-    lighting_point = "in_centroid" if "in_centroid" in corner else "in_position"
+    lighting_point = "centroid" if "centroid" in corner else "position"
     textures = item.material.textures
     if textures:  # texture.glsl: factor times the bilinear sample at the fragment's uv
-        uv = np.einsum("pi,pic->pc", coeff, corner["in_uv"][tri])
+        uv = np.einsum("pi,pic->pc", coeff, corner["uv"][tri])
         distinct, slots = item.material.maps
         texels = [sample(t, uv) for t in distinct]  # each texture sampled once
         sampled = {k: uniform[k] * texels[slots[k]] for k in textures}
@@ -373,16 +373,16 @@ def _shade(
         """The coefficient of the visible fragments: sampled, interpolated or uniform."""
         if name in textures:
             return sampled[name]
-        if f"in_{name}" not in corner:
+        if name not in corner:
             return uniform[name]
-        return np.einsum("pi,pic->pc", coeff, corner[f"in_{name}"][tri])
+        return np.einsum("pi,pic->pc", coeff, corner[name][tri])
 
     if opts.shading == "phong":  # phong.frag: interpolate, renormalise, light per fragment
-        if lighting_point == "in_centroid":
-            P = corner["in_centroid"][tri, 0]
+        if lighting_point == "centroid":
+            P = corner["centroid"][tri, 0]
         else:
-            P = np.einsum("pi,pic->pc", coeff, corner["in_position"][tri])
-        N = lighting.safe_normalize(np.einsum("pi,pic->pc", coeff, corner["in_normal"][tri]))
+            P = np.einsum("pi,pic->pc", coeff, corner["position"][tri])
+        N = lighting.safe_normalize(np.einsum("pi,pic->pc", coeff, corner["normal"][tri]))
         rgb = lighting.phong_light(P, N, material("ka"), material("kd"), material("ks"), **light)
         return rgb, N
     # gouraud.vert: light each corner of the visible triangles, then interpolate (flat:
@@ -390,13 +390,10 @@ def _shade(
     faces, inverse = np.unique(tri, return_inverse=True)
     n_f = len(faces)
     P = corner[lighting_point][faces].reshape(n_f * 3, 3)
-    N = lighting.safe_normalize(corner["in_normal"][faces].reshape(n_f * 3, 3))
+    N = lighting.safe_normalize(corner["normal"][faces].reshape(n_f * 3, 3))
     mats = [
         m if m.ndim == 1 else m.reshape(n_f * 3, 3)
-        for m in (
-            corner[f"in_{k}"][faces] if f"in_{k}" in corner else uniform[k]
-            for k in ("ka", "kd", "ks")
-        )
+        for m in (corner[k][faces] if k in corner else uniform[k] for k in ("ka", "kd", "ks"))
     ]
     v_normal = N.reshape(n_f, 3, 3)[inverse]
     normal = (

@@ -1,0 +1,93 @@
+"""The GL binding: the one module that gives a frame's values their GLSL names.
+
+``prepare_frame``'s Frame and DrawItems hold the contract's quantities in its own terms
+(matrices in their mathematical layout, positions relative to each object's centre,
+materials, lights); here they become the shaders' uniforms (``u_*``, matrices transposed
+because GL reads columns) and vertex attributes (``in_*``). The CPU reference reads the
+same fields directly, so both renderers consume one frame. Which program runs, its
+files and defines, is ``program.program_key``'s.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from ..prepare import DrawItem, Frame
+
+__all__ = ["attribute_name", "frame_uniforms", "item_uniforms"]
+
+
+def attribute_name(name: str) -> str:
+    """The vertex shaders' name of a vertex attribute of ``prepare.vertex_attributes``.
+
+    Parameters
+    ----------
+    name : str
+        ``"position"``, ``"normal"``, ``"centroid"``, ``"ka"``, ``"kd"``, ``"ks"`` or
+        ``"uv"``.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> attribute_name("position")
+    'in_position'
+    """
+    return f"in_{name}"
+
+
+def frame_uniforms(frame: Frame) -> dict[str, Any]:
+    """The scene-wide uniforms of a frame: ambient, the lights' intensities and the light
+    casters' arrays, attenuation.
+
+    Parameters
+    ----------
+    frame : Frame
+
+    Returns
+    -------
+    dict of str to Any
+        By GLSL name; None where the program has no such uniform to write.
+    """
+    return {
+        "u_ambient_intensity": frame.Ia,
+        "u_light_intensity": frame.I0,
+        **{f"u_{k}": v for k, v in frame.casters.items()},  # SPEC section 13
+        "u_attenuation": frame.attenuation,
+    }
+
+
+def item_uniforms(item: DrawItem) -> dict[str, Any]:
+    """One object's uniforms: its matrices (transposed: GL reads columns), the camera and
+    lights relative to its centre, its material, its index and its texture units.
+
+    Parameters
+    ----------
+    item : DrawItem
+
+    Returns
+    -------
+    dict of str to Any
+        By GLSL name.
+    """
+    material = item.material
+    uniforms: dict[str, Any] = {
+        "u_clip_from_object": item.clip_from_local.T,  # GL reads columns
+        "u_world_from_object": item.world_from_local.T,
+        "u_normal_from_object": item.normal_from_local.T,
+        "u_camera_position": item.camera_position,
+        "u_light_position": item.light_position,
+        "u_spot_position": item.spot_position,  # SPEC section 13
+        "u_eps_distance": item.eps_distance,
+        "u_ncoeff": material.ncoeff,
+        "u_ka": material.ka,
+        "u_kd": material.kd,
+        "u_ks": material.ks,
+        "u_object_index": item.index,
+    }
+    for unit in range(len(material.maps[0])):  # sampler uniforms: texture units
+        uniforms[f"u_map{unit}"] = unit
+    return uniforms
