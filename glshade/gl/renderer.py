@@ -13,6 +13,7 @@ import time
 import warnings
 import weakref
 from collections import OrderedDict
+from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import moderngl
@@ -517,6 +518,51 @@ def _owner(view: np.ndarray, scene: Scene, components: int, dtype: type) -> np.n
     return raw
 
 
+@dataclasses.dataclass(eq=False)
+class _FrameWork:
+    """One frame's state as its passes share it (``Renderer._plan``)."""
+
+    scene: Scene
+    opts: RenderOptions
+    model: Any
+    frame: Frame
+    target: _Target
+    box: tuple[int, int, int, int]
+    buffers: list[_MeshBuffers]
+    chosen: dict[str, Any] = dataclasses.field(default_factory=dict)
+    written: set[int] = dataclasses.field(default_factory=set)  # programs given the frame's
+    split: list[np.ndarray | None] = dataclasses.field(default_factory=list)
+    draws: dict[tuple[int, int], tuple[DrawItem, Any, Any]] = dataclasses.field(
+        default_factory=dict
+    )
+    faces_of: dict[tuple[int, int], np.ndarray | None] = dataclasses.field(default_factory=dict)
+    prepass: bool = False  # the depth pre-pass runs (chosen before the draws are bound)
+
+    def __post_init__(self) -> None:
+        self.split = [None] * len(self.buffers)  # one shading for all, unless split
+
+    @property
+    def drawn(self) -> bool:
+        """Anything to draw: objects with faces, and a box of pixels."""
+        return bool(self.frame.items) and self.box[2] > 0 and self.box[3] > 0
+
+    @property
+    def painter(self) -> bool:
+        return self.opts.visibility == "painter"
+
+    @property
+    def shadings(self) -> tuple[str, ...]:
+        """Each object's shadings: its own, or the budget's Gouraud and Phong."""
+        return ("gouraud", "phong") if self.opts.max_error is not None else (self.opts.shading,)
+
+    @property
+    def query_key(self) -> tuple[Any, ...]:
+        """The same objects, size and samples: the last such frame's fragments compare."""
+        camera = self.scene.camera
+        objects = tuple((id(i.mesh), i.cull) for i in self.frame.items)
+        return (camera.rows, camera.cols, self.opts.samples, objects)
+
+
 class Renderer:
     """A reusable GPU renderer: one context; mesh buffers uploaded once and kept.
 
@@ -949,118 +995,141 @@ class Renderer:
     def _draw(
         self, scene: Scene, opts: RenderOptions, dtype: str, model: Any = None
     ) -> tuple[_Target, tuple[int, int, int, int], dict[str, Any]]:
-        """Clear and draw the frame's box; returns the target, the box (x, y, w, h in GL
-        window pixels) and what was chosen (for Image.info)."""
+        """Run the frame's plan of passes (``_plan``) into its target; returns the target,
+        the box (x, y, w, h in GL window pixels) and what was chosen (for Image.info)."""
         camera = scene.camera
         outputs = tuple(name for name in OUTPUTS if name in opts.outputs)
         target = self._framebuffer(camera.rows, camera.cols, dtype, opts.samples, outputs)
         frame = prepare_frame(scene, opts, self.reversed_z)
         self._last_split = None
         box = screen_box(scene, frame)
-        x, y, w, h = box
-        chosen: dict[str, Any] = {
-            "box": (camera.rows - y - h, x, h, w),  # row, col, rows, cols (top-left origin)
+        buffers = [self._buffers(item.mesh, item.material) for item in frame.items]
+        self._evict(len(buffers))
+        work = _FrameWork(scene, opts, model, frame, target, box, buffers)
+        work.chosen = {
+            "box": (camera.rows - box[1] - box[3], box[0], box[3], box[2]),  # top-left rows
             "culled": sum(item.cull != 0 for item in frame.items),
             "depth_prepass": False,
         }
-        buffers = [self._buffers(item.mesh, item.material) for item in frame.items]
-        self._evict(len(buffers))
-        written: set[int] = set()  # programs holding this frame's scene-wide uniforms
-        # each item's shading per face: one for all, or the error budget's split (read
-        # back before the clear, which its readback would otherwise wait for)
-        split: list[np.ndarray | None] = [None] * len(buffers)
-        if opts.max_error is not None and frame.items and w and h:
-            split = self._split(scene, frame, opts, buffers, written, model)
-        target.clear(scene.bC, box)
-        if not frame.items or w == 0 or h == 0:
-            target.resolve()
-            return target, box, chosen
-        kind = layout_kind(opts)
-        painter = opts.visibility == "painter"
-        # the same objects, size and samples: the last such frame's fragments are comparable
-        key = (
-            camera.rows,
-            camera.cols,
-            opts.samples,
-            tuple((id(i.mesh), i.cull) for i in frame.items),
-        )
-        prepass = not painter and self._choose_prepass(scene, opts, frame, box, key)
-        chosen["depth_prepass"] = prepass
-        shadings = ("gouraud", "phong") if opts.max_error is not None else (opts.shading,)
-        draws: dict[tuple[int, int], tuple[DrawItem, moderngl.Program, Any]] = {}
-        faces_of: dict[tuple[int, int], np.ndarray | None] = {}
-        for n, item in enumerate(frame.items):
-            keys = self._program_keys(scene, opts, item)
-            for k, shading in enumerate(shadings):
-                faces = None if split[n] is None else np.flatnonzero(split[n] == k)
-                program = self.programs.get(keys[shading], model)
+        for step in self._plan(work):
+            step(work)
+        self.ctx.disable(moderngl.CULL_FACE)
+        target.resolve()
+        return target, box, work.chosen
+
+    def _plan(self, work: _FrameWork) -> list[Callable[[_FrameWork], None]]:
+        """The frame's passes, in order: a pass is one method and one line here.
+
+        The error budget's split (its estimate is read back before the clear, which the
+        readback would otherwise wait for), the clear, the programs and vertex arrays of
+        each draw, then the painter's draws, or the depth pre-pass and the shading pass,
+        or the shading pass alone.
+        """
+        plan: list[Callable[[_FrameWork], None]] = []
+        if work.opts.max_error is not None and work.drawn:
+            plan.append(self._split_pass)
+        plan.append(self._clear_pass)
+        if not work.drawn:
+            return plan
+        plan.append(self._bind_pass)
+        if work.painter:
+            plan.append(self._painter_pass)
+        else:
+            work.prepass = self._choose_prepass(
+                work.scene, work.opts, work.frame, work.box, work.query_key
+            )
+            work.chosen["depth_prepass"] = work.prepass
+            plan.append(self._depth_pass)
+        return plan
+
+    def _split_pass(self, work: _FrameWork) -> None:
+        """The error budget: each object's faces, Gouraud or Phong (``_split``)."""
+        args = (work.scene, work.frame, work.opts, work.buffers, work.written, work.model)
+        work.split = self._split(*args)
+
+    def _clear_pass(self, work: _FrameWork) -> None:
+        """The background, inside the frame's box."""
+        work.target.clear(work.scene.bC, work.box)
+
+    def _bind_pass(self, work: _FrameWork) -> None:
+        """Each draw's program and vertex array: one per object and shading (two under
+        the budget), with its own index buffer where it draws a subset or an order."""
+        kind, painter = layout_kind(work.opts), work.painter
+        for n, item in enumerate(work.frame.items):
+            keys = self._program_keys(work.scene, work.opts, item)
+            for k, shading in enumerate(work.shadings):
+                split = work.split[n]
+                faces = None if split is None else np.flatnonzero(split == k)
+                program = self.programs.get(keys[shading], work.model)
                 # objects may share a mesh (and its buffers): dynamic index buffers are the
                 # item's own
                 role = f"{shading}#{n}" if (painter or faces is not None) else None
-                reverse = prepass and role is None
-                vao = buffers[n].vertex_array(
-                    item.mesh, kind, program, role, item.material, reverse
-                )
+                reverse = work.prepass and role is None
+                buffers = work.buffers[n]
+                vao = buffers.vertex_array(item.mesh, kind, program, role, item.material, reverse)
                 if role is not None and not painter:
                     assert faces is not None  # the pre-pass shades them in reverse order
-                    buffers[n].write_faces(item.mesh, kind, role, faces[::-1] if prepass else faces)
-                draws[n, k] = (item, program, vao)
-                faces_of[n, k] = faces
-        if painter:
-            self.ctx.disable(moderngl.DEPTH_TEST)
+                    reverse_faces = faces[::-1] if work.prepass else faces
+                    buffers.write_faces(item.mesh, kind, role, reverse_faces)
+                work.draws[n, k] = (item, program, vao)
+                work.faces_of[n, k] = faces
+
+    def _depth_pass(self, work: _FrameWork) -> None:
+        """The draws under a depth test, counted by an occlusion query (the pre-pass
+        model's measure): depth only first where the pre-pass pays, then shading where
+        the depth is the stored one, all in reverse order (draws and their faces), so a
+        tie goes to the earlier face; else the shading pass alone."""
+        self.ctx.enable(moderngl.DEPTH_TEST)
+        self.ctx.depth_func = ">" if self.reversed_z else "<"
+        key = work.query_key
+        query, _ = self._queries.pop(key, (None, False))
+        if query is None and len(self._queries) >= QUERIES_KEPT:
+            query = self._queries.pop(next(iter(self._queries)))[0]  # moderngl frees none
+        if query is None:
+            query = self.ctx.query(samples=True)
+        order = list(work.draws)
+        if work.prepass:
+            order.reverse()
+            self.gl.glColorMask(0, 0, 0, 0)
+            with query:
+                self._draw_items(order, work.draws, work.faces_of, work.frame, work.written)
+            self.gl.glColorMask(1, 1, 1, 1)
+            self.gl.glDepthMask(0)
+            self.ctx.depth_func = "=="
+            self._draw_items(order, work.draws, work.faces_of, work.frame, work.written)
+            self.gl.glDepthMask(1)
         else:
-            self.ctx.enable(moderngl.DEPTH_TEST)
-            self.ctx.depth_func = ">" if self.reversed_z else "<"
-        if not painter:
-            query, _ = self._queries.pop(key, (None, False))
-            if query is None and len(self._queries) >= QUERIES_KEPT:
-                query = self._queries.pop(next(iter(self._queries)))[0]  # moderngl frees none
-            if query is None:
-                query = self.ctx.query(samples=True)
-            order = list(draws)
-            if prepass:  # depth only, then shade where the depth is the stored one, all in
-                # reverse order (draws and their faces), so a tie goes to the earlier face
-                order.reverse()
-                self.gl.glColorMask(0, 0, 0, 0)
-                with query:
-                    self._draw_items(order, draws, faces_of, frame, written)
-                self.gl.glColorMask(1, 1, 1, 1)
-                self.gl.glDepthMask(0)
-                self.ctx.depth_func = "=="
-                self._draw_items(order, draws, faces_of, frame, written)
-                self.gl.glDepthMask(1)
-            else:
-                with query:
-                    self._draw_items(order, draws, faces_of, frame, written)
-            self._queries[key] = (query, True)  # read next frame: it has long finished
-        else:
-            # the painter's order runs over all objects' triangles together: each draw's
-            # index buffer holds its faces in that order, drawn in runs of one draw
-            obj, face = painter_order(scene)
-            n_of = {item.index: n for n, item in enumerate(frame.items)}
-            item_of = np.array([n_of[o] for o in obj], dtype=np.int64)
-            shading_of = np.zeros(len(obj), dtype=np.int64)
-            for n, s in enumerate(split):
-                if s is not None:
-                    here = item_of == n
-                    shading_of[here] = s[face[here]]
-            draw_of = item_of * len(shadings) + shading_of
-            start: dict[tuple[int, int], int] = {}
-            for (n, k), (item, _, _) in draws.items():
-                mine = draw_of == n * len(shadings) + k
-                buffers[n].write_faces(item.mesh, kind, f"{shadings[k]}#{n}", face[mine])
-                start[n, k] = 0
-            for run, a, b in painter_runs(draw_of):
-                n, k = divmod(run, len(shadings))
-                item, program, vao = draws[n, k]
-                self._cull(item)
-                self._set_uniforms(program, frame, item, written)
-                self._bind_textures(item.material)
-                vao.render(moderngl.TRIANGLES, vertices=3 * (b - a), first=3 * start[n, k])
-                start[n, k] += b - a
-        self.ctx.disable(moderngl.CULL_FACE)
-        target.resolve()
-        return target, box, chosen
+            with query:
+                self._draw_items(order, work.draws, work.faces_of, work.frame, work.written)
+        self._queries[key] = (query, True)  # read next frame: it has long finished
+
+    def _painter_pass(self, work: _FrameWork) -> None:
+        """The painter's order over all objects' triangles together, no depth test: each
+        draw's index buffer holds its faces in that order, drawn in runs of one draw."""
+        self.ctx.disable(moderngl.DEPTH_TEST)
+        kind, shadings = layout_kind(work.opts), work.shadings
+        obj, face = painter_order(work.scene)
+        n_of = {item.index: n for n, item in enumerate(work.frame.items)}
+        item_of = np.array([n_of[o] for o in obj], dtype=np.int64)
+        shading_of = np.zeros(len(obj), dtype=np.int64)
+        for n, s in enumerate(work.split):
+            if s is not None:
+                here = item_of == n
+                shading_of[here] = s[face[here]]
+        draw_of = item_of * len(shadings) + shading_of
+        start: dict[tuple[int, int], int] = {}
+        for (n, k), (item, _, _) in work.draws.items():
+            mine = draw_of == n * len(shadings) + k
+            work.buffers[n].write_faces(item.mesh, kind, f"{shadings[k]}#{n}", face[mine])
+            start[n, k] = 0
+        for run, a, b in painter_runs(draw_of):
+            n, k = divmod(run, len(shadings))
+            item, program, vao = work.draws[n, k]
+            self._cull(item)
+            self._set_uniforms(program, work.frame, item, work.written)
+            self._bind_textures(item.material)
+            vao.render(moderngl.TRIANGLES, vertices=3 * (b - a), first=3 * start[n, k])
+            start[n, k] += b - a
 
     def _draw_items(
         self,
