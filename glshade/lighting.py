@@ -539,8 +539,13 @@ def phong_light(
     spot_direction: np.ndarray = NO_LIGHTS,
     spot_cos: np.ndarray = NO_SPOT_COS,
     spot_intensity: np.ndarray = NO_LIGHTS,
+    functions: Any = None,
 ) -> np.ndarray:
     """ambient + diffuse + specular (the terms asked for), unclamped: (..., 3).
+
+    The one sum of the NumPy side: the reference, a user's ShadingModel
+    (``model.NumpyLighting``, through ``functions``) and the error budget's estimate all
+    add their terms here.
 
     Parameters
     ----------
@@ -576,21 +581,29 @@ def phong_light(
         intensities; empty for none.
     spot_cos : (Ls, 2) float
         cos(inner), cos(outer) of each spot light's cone.
+    functions : object, optional
+        Whose ``ambient_light``, ``diffuse_light`` and ``specular_light`` give the point
+        lights' terms (a user's, ``model.NumpyLighting``); default this module's.
 
     Returns
     -------
     numpy.ndarray
         (..., 3) the colour, unclamped: it can exceed 1 where terms and lights add up.
     """
+    ambient, diffuse, specular = (
+        (ambient_light, diffuse_light, specular_light)
+        if functions is None
+        else (functions.ambient_light, functions.diffuse_light, functions.specular_light)
+    )
     terms = set(terms)
     P = np.asarray(P, dtype=np.float64)
     color = np.zeros(np.broadcast_shapes(P.shape, np.shape(N)))
     if "ambient" in terms:
-        color = color + ambient_light(ka, Ia)
+        color = color + ambient(ka, Ia)
     if len(S) and "diffuse" in terms:
-        color = color + diffuse_light(P, N, kd, S, I0, attenuation=attenuation, eps=eps)
+        color = color + diffuse(P, N, kd, S, I0, attenuation=attenuation, eps=eps)
     if len(S) and "specular" in terms:
-        color = color + specular_light(
+        color = color + specular(
             P, N, C, ks, ncoeff, S, I0, attenuation=attenuation, eps=eps, blinn=blinn
         )
     lit = terms & {"diffuse", "specular"}

@@ -183,9 +183,9 @@ class NumpyLighting:
     ) -> np.ndarray:
         """ambient + diffuse + specular (the terms asked for), unclamped: (..., 3).
 
-        Point lights go through this object's (possibly replaced) term functions;
-        directional and spot lights (SPEC section 13), when their keywords are given, through
-        glshade.lighting.phong_light's own loops.
+        glshade.lighting.phong_light's one sum, with this object's (possibly replaced)
+        term functions for the point lights; directional and spot lights (SPEC section
+        13), when their keywords are given, through glshade.lighting's own loops.
 
         Parameters
         ----------
@@ -218,36 +218,10 @@ class NumpyLighting:
         numpy.ndarray
             (..., 3) colour, unclamped.
         """
-        terms = set(terms)
-        P = np.asarray(P, dtype=np.float64)
-        casters = {k: keywords.pop(k) for k in list(keywords) if k in CASTER_KEYWORDS}
-        color = np.zeros(np.broadcast_shapes(P.shape, np.shape(N)))
-        if "ambient" in terms:
-            color = color + self.ambient_light(ka, Ia)
-        if len(S) and "diffuse" in terms:
-            kw = {k: v for k, v in keywords.items() if k != "blinn"}
-            color = color + self.diffuse_light(P, N, kd, S, I0, **kw)
-        if len(S) and "specular" in terms:
-            color = color + self.specular_light(P, N, C, ks, ncoeff, S, I0, **keywords)
-        if casters:  # directional and spot lights (SPEC section 13): glshade's own loops
-            no_point = np.zeros((0, 3))
-            color = color + lighting.phong_light(
-                P, N, ka, kd, ks, Ia=Ia, C=C, ncoeff=ncoeff, S=no_point, I0=no_point,
-                terms=terms - {"ambient"}, **keywords, **casters,
-            )  # fmt: skip
-        return color
-
-
-CASTER_KEYWORDS = frozenset(
-    {
-        "directional_direction",
-        "directional_intensity",
-        "spot_position",
-        "spot_direction",
-        "spot_cos",
-        "spot_intensity",
-    }
-)
+        return lighting.phong_light(
+            P, N, ka, kd, ks, Ia=Ia, C=C, ncoeff=ncoeff, S=S, I0=I0, terms=terms,
+            functions=self, **keywords,
+        )  # fmt: skip
 
 
 @dataclass(frozen=True, eq=False)
