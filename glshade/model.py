@@ -184,8 +184,9 @@ class NumpyLighting:
         """ambient + diffuse + specular (the terms asked for), unclamped: (..., 3).
 
         glshade.lighting.phong_light's one sum, with this object's (possibly replaced)
-        term functions for the point lights; directional and spot lights (SPEC section
-        13), when their keywords are given, through glshade.lighting's own loops.
+        term functions for the point lights; directional and spot lights
+        (SPEC section 13), when their keywords are given, through glshade.lighting's
+        own loops.
 
         Parameters
         ----------
