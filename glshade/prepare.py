@@ -12,7 +12,6 @@ from typing import Any
 import numpy as np
 
 from . import camera as cam
-from ._validate import box_corners
 from .normals import face_normals, vertex_normals
 from .scene import Material, Mesh, Object, RenderOptions, Scene, make_options
 
@@ -230,39 +229,34 @@ def closed_orientation(mesh: Mesh) -> int:
         n = np.int64(len(mesh.vertices))
         a, b = F.reshape(-1), F[:, [1, 2, 0]].reshape(-1)
         directed = a * n + b
-        unique = np.unique(directed)
-        if len(unique) == len(directed) and np.all(a != b):
-            reverse = b * n + a
-            if np.all(np.isin(reverse, unique, assume_unique=False)):
-                sign = _part_volume_sign(mesh, unique_edges=(a, b))
+        order = np.argsort(directed)  # one sort answers both questions below
+        keys = directed[order]
+        if not np.any(keys[1:] == keys[:-1]) and np.all(a != b):  # each directed edge once
+            at = np.minimum(np.searchsorted(keys, b * n + a), len(keys) - 1)
+            if np.array_equal(keys[at], b * n + a):  # and its reverse too
+                sign = _part_volume_sign(mesh, order[at])
     _ORIENTATION[mesh] = sign
     return sign
 
 
-def _part_volume_sign(mesh: Mesh, unique_edges: tuple[np.ndarray, np.ndarray]) -> int:
-    """The common sign of each edge-connected part's signed volume (0: mixed or flat)."""
+def _part_volume_sign(mesh: Mesh, twin: np.ndarray) -> int:
+    """The common sign of each edge-connected part's signed volume (0: mixed or flat);
+    ``twin[e]`` is the corner edge that runs the other way along corner edge e."""
     F = mesh.faces
     T = len(F)
-    a, b = unique_edges
     # faces sharing an edge: the face of (a, b) and the face of (b, a)
-    n = np.int64(len(mesh.vertices))
     face_of = np.repeat(np.arange(T), 3)
-    order = np.argsort(a * n + b)
-    key_sorted = (a * n + b)[order]
-    twin = order[np.searchsorted(key_sorted, b * n + a)]
-    labels = np.arange(T)
-    left, right = face_of, face_of[twin]
-    while True:  # label propagation: the least face index of each part
-        new = labels.copy()
-        np.minimum.at(new, left, labels[right])
-        new = new[new]
-        if np.array_equal(new, labels):
-            break
-        labels = new
+    # the parts: connected components of the graph of faces joined by an edge, in time
+    # linear in the faces (a label propagation took one pass per hop across the mesh)
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    joined = np.ones(len(face_of), dtype=np.int8)
+    graph = coo_matrix((joined, (face_of, face_of[twin])), shape=(T, T)).tocsr()
+    _, part = connected_components(graph, directed=False)
     v = mesh.vertices - mesh.vertices.mean(axis=0)
     p0, p1, p2 = v[F[:, 0]], v[F[:, 1]], v[F[:, 2]]
     volume = np.einsum("ij,ij->i", p0, np.cross(p1, p2)) / 6.0
-    _, part = np.unique(labels, return_inverse=True)
     per_part = np.bincount(part, weights=volume)
     size = np.ptp(mesh.vertices, axis=0).max() if len(mesh.vertices) else 0.0
     tiny = 1e-9 * float(size) ** 3
@@ -603,11 +597,16 @@ _HULLS: weakref.WeakKeyDictionary[Mesh, np.ndarray] = weakref.WeakKeyDictionary(
 HULL_FROM = 20_000  # vertices: fewer are projected as they are (no hull, no scipy import)
 
 
+HULL_CELLS = 16  # cells a side of the grid whose boxes bound a big mesh (hull_points)
+
+
 def hull_points(mesh: Mesh) -> np.ndarray:
     """(H, 3) points whose projection bounds every pixel the mesh can cover: the vertices
-    themselves for a mesh of fewer than HULL_FROM (projecting them costs less than
-    importing scipy at the first frame), else the vertices of its convex hull (its box
-    corners where the hull is degenerate). Cached per mesh.
+    themselves for a mesh of fewer than HULL_FROM, else the corners of the boxes of its
+    vertices in each cell of a HULL_CELLS^3 grid over its box. Every vertex lies in its
+    cell's box, so the points' convex hull holds the mesh: a conservative bound, a little
+    larger than the convex hull (at most a cell's size), made in one pass over the
+    vertices where scipy's ConvexHull took 22 s on a million triangles. Cached per mesh.
 
     Parameters
     ----------
@@ -624,19 +623,33 @@ def hull_points(mesh: Mesh) -> np.ndarray:
         if len(v) < HULL_FROM:
             _HULLS[mesh] = v
             return v
-        from scipy.spatial import ConvexHull, QhullError  # scipy comes with scikit-image
-
-        try:
-            hull = v[ConvexHull(v).vertices]
-        except (QhullError, ValueError):
-            hull = box_corners(mesh.bounds)
+        hull = _cell_box_corners(v, mesh.bounds, HULL_CELLS)
         _HULLS[mesh] = hull
     return hull
 
 
+def _cell_box_corners(v: np.ndarray, bounds: np.ndarray, cells: int) -> np.ndarray:
+    """The 8 corners of the box of the vertices in each non-empty cell of a cells^3 grid
+    over ``bounds``: (8 C, 3)."""
+    lo, hi = bounds
+    extent = np.where(hi > lo, hi - lo, 1.0)
+    index = np.minimum(((v - lo) / extent * cells).astype(np.int64), cells - 1)
+    cell = (index[:, 0] * cells + index[:, 1]) * cells + index[:, 2]
+    order = np.argsort(cell, kind="stable")
+    sorted_cells = cell[order]
+    starts = np.flatnonzero(np.r_[True, sorted_cells[1:] != sorted_cells[:-1]])
+    ordered = v[order]
+    low = np.minimum.reduceat(ordered, starts, axis=0)
+    high = np.maximum.reduceat(ordered, starts, axis=0)
+    pick = np.array([[i >> 2 & 1, i >> 1 & 1, i & 1] for i in range(8)], dtype=bool)
+    corners = np.where(pick[None, :, :], high[:, None, :], low[:, None, :])
+    return corners.reshape(-1, 3)
+
+
 def screen_box(scene: Scene, frame: Frame) -> tuple[int, int, int, int]:
     """(x, y, width, height) in GL window pixels (y up) holding every pixel the frame's
-    objects can cover: their convex hulls projected, padded by BOX_PAD; the whole image
+    objects can cover: their bounding points (``hull_points``) projected, padded by
+    BOX_PAD; the whole image
     when a hull reaches the camera plane. Width or height 0: nothing can be covered.
 
     Parameters

@@ -1,12 +1,14 @@
 """Posed objects against one merged mesh, and the cost of the object-index output.
 
-100 tori of 2,000 triangles each, each under its own rigid pose and material, at
-512 x 512 (Phong, all terms), against the same triangles moved into world space and
-merged into one mesh; then the same scene with ``outputs=("object_id",)``. Frames of the
+100 tori of 2,000 triangles each (--objects, --triangles: 400 or 2,000), each under its
+own rigid pose and material, sharing one mesh or each its own (--distinct), at 512 x 512
+(Phong, all terms), against the same triangles moved into world space and merged into
+one mesh; then the same scene with ``outputs=("object_id",)``. Frames of the
 variants are taken in turn (medians of --frames), so the ratios compare like with like
 on a noisy machine. Prints a table.
 
-    python scripts/bench_objects.py [--frames 15] [--objects 100] [--size 512]
+    python scripts/bench_objects.py [--frames 15] [--objects 100] [--triangles 2000]
+                                    [--distinct] [--size 512]
 """
 
 from __future__ import annotations
@@ -28,17 +30,24 @@ def rotation(rng: np.random.Generator) -> np.ndarray:
     return q if np.linalg.det(q) > 0 else -q
 
 
-def scenes(n_objects: int, size: int) -> tuple[glshade.Scene, glshade.Scene]:
+TORI = {400: (20, 10), 2000: (40, 25)}  # triangles: (n_major, n_minor)
+
+
+def scenes(
+    n_objects: int, size: int, triangles: int = 2000, distinct: bool = False
+) -> tuple[glshade.Scene, glshade.Scene]:
     """(posed objects, the same triangles as one merged world-space mesh)."""
     rng = np.random.default_rng(0)
-    v, f = torus(n_major=40, n_minor=25)  # 2,000 triangles
-    mesh = glshade.Mesh(v, f)
+    n_major, n_minor = TORI[triangles]
+    v, f = torus(n_major=n_major, n_minor=n_minor)
+    shared = glshade.Mesh(v, f)
     side = int(np.ceil(np.sqrt(n_objects)))
     objects, vertices, faces = [], [], []
     for k in range(n_objects):
         pose = np.eye(4)
         pose[:3, :3] = rotation(rng)
         pose[:3, 3] = [3.0 * (k % side), 3.0 * (k // side), rng.uniform(-0.5, 0.5)]
+        mesh = glshade.Mesh(v, f) if distinct else shared
         objects.append(glshade.Object(mesh, pose, glshade.Material(kd=rng.uniform(0.2, 0.9, 3))))
         vertices.append(v @ pose[:3, :3].T + pose[:3, 3])
         faces.append(f + k * len(v))
@@ -54,8 +63,10 @@ def main() -> None:
     ap.add_argument("--frames", type=int, default=15)
     ap.add_argument("--objects", type=int, default=100)
     ap.add_argument("--size", type=int, default=512)
+    ap.add_argument("--triangles", type=int, choices=sorted(TORI), default=2000)
+    ap.add_argument("--distinct", action="store_true", help="each object its own mesh")
     args = ap.parse_args()
-    posed, merged = scenes(args.objects, args.size)
+    posed, merged = scenes(args.objects, args.size, args.triangles, args.distinct)
     variants = {
         "merged mesh": (merged, {}),
         f"{args.objects} posed objects": (posed, {}),
@@ -72,7 +83,8 @@ def main() -> None:
                 samples[name].append(time.perf_counter() - t)
     ms = {k: statistics.median(v) * 1e3 for k, v in samples.items()}
     base = ms["merged mesh"]
-    print(f"{posed.n_faces} triangles at {args.size} x {args.size}, Phong, all terms")
+    kind = "distinct meshes" if args.distinct else "one shared mesh"
+    print(f"{posed.n_faces} triangles at {args.size} x {args.size}, Phong, all terms, {kind}")
     print(f"{'variant':<24}{'ms/frame':>10}{'ratio':>8}")
     for name, t in ms.items():
         print(f"{name:<24}{t:>10.1f}{t / base:>8.2f}")

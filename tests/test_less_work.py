@@ -234,3 +234,48 @@ def test_the_prepass_with_the_error_budget_split(renderer, duck):
     assert 0 < on.info["split"]["triangles_phong"] < len(duck.mesh.faces)
     assert on.info["depth_prepass"] and on.info["culled"] == 1
     assert np.array_equal(on.color, off.color) and np.array_equal(on.depth, off.depth)
+
+
+def test_closed_orientation_grows_linearly_with_the_mesh():
+    # a graph computation (connected components), not a label propagation of one pass
+    # per hop across the mesh, whose passes grow with the mesh's diameter: on tori, 16x
+    # the faces took about 64x the time that way, and takes about 16x to 20x now. The
+    # bound is a ratio of this process's CPU time in one test, best of three, so a slow
+    # or loaded machine scales both sides alike
+    import time
+
+    from glshade.demo import torus
+
+    def seconds(n_major: int, n_minor: int) -> float:
+        v, f = torus(n_major=n_major, n_minor=n_minor)
+        best = np.inf
+        for _ in range(3):
+            mesh = glshade.Mesh(v, f)  # a fresh mesh: the result is cached per mesh
+            t = time.process_time()
+            assert closed_orientation(mesh) == 1
+            best = min(best, time.process_time() - t)
+        return best
+
+    small, large = seconds(100, 50), seconds(400, 200)  # 10k and 160k faces
+    assert large <= 32 * small, (small, large)
+
+
+def test_a_big_meshs_bounding_points_hold_it_and_change_no_pixel(renderer, monkeypatch):
+    from glshade import prepare
+
+    v, f = icosphere(6)  # 40,962 vertices: past HULL_FROM
+    assert len(v) >= prepare.HULL_FROM
+    mesh = glshade.Mesh(v * [1.0, 0.6, 0.3], f)
+    points = prepare.hull_points(mesh)
+    assert len(points) < len(v) / 4
+    # conservative: every vertex inside the points' box in every direction tried
+    rng = np.random.default_rng(1)
+    for d in rng.normal(size=(64, 3)):
+        assert (mesh.vertices @ d).max() <= (points @ d).max() + 1e-12
+    camera = glshade.Camera.look_at([0.4, -2.5, 0.9], [0, 0, 0], [0, 0, 1], 1.0, 1, 1, 96, 128)
+    scene = glshade.Scene(mesh=mesh, camera=camera, lights=[glshade.PointLight([1, -2, 2])])
+    image = renderer.render(scene)
+    monkeypatch.setattr(prepare, "hull_points", lambda m: m.vertices)  # every vertex
+    exact = renderer.render(scene)
+    for name in ("color", "depth", "mask"):
+        np.testing.assert_array_equal(getattr(image, name), getattr(exact, name))

@@ -319,6 +319,13 @@ class _MeshBuffers:
     def alive(self) -> bool:
         return self._mesh() is not None and (self._material is None or self._material() is not None)
 
+    def holds(self, mesh: Mesh, material: Material) -> bool:
+        """Whether these are the buffers of this mesh (and per-vertex material): an id
+        in the cache's key may be a dead object's, reused."""
+        if self._mesh() is not mesh:
+            return False
+        return self._material is None or self._material() is material
+
     def n_objects(self) -> int:
         """GL objects held: vertex and index buffers, vertex arrays, and the error
         budget's buffers, textures and framebuffers."""
@@ -653,11 +660,12 @@ class Renderer:
         """The buffers of ``mesh``; a per-vertex ``material`` (an object's own) is part of
         the vertex data, so it is part of the key."""
         material = mesh.material if material is None else material
-        for key in [k for k, b in self._meshes.items() if not b.alive()]:
-            self._meshes.pop(key).release()  # the mesh is gone: free its GPU buffers
         # the layout holds in_uv for a textured material
         key = (id(mesh), id(material) if material.per_vertex else int(material.textured))
-        buffers = self._meshes.get(key)
+        buffers = self._meshes.get(key)  # O(1): a frame of many objects looks up each once
+        if buffers is not None and not buffers.holds(mesh, material):
+            self._meshes.pop(key).release()  # a dead mesh's id, reused by a new one
+            buffers = None
         if buffers is None:
             buffers = _MeshBuffers(self.ctx, mesh, material, self._unbound)
             self._meshes[key] = buffers
@@ -687,6 +695,12 @@ class Renderer:
         """Bind a material's textures to the units prepare_frame gave their samplers."""
         for unit, texture in enumerate(material.maps[0]):
             self._texture(texture).use(location=unit)
+
+    def _sweep(self) -> None:
+        """Free the GPU buffers of meshes that are gone (once a frame, before its
+        lookups)."""
+        for key in [k for k, b in self._meshes.items() if not b.alive()]:
+            self._meshes.pop(key).release()
 
     def _evict(self, keep: int) -> None:
         """Release the least recently used meshes beyond the ``keep`` latest."""
@@ -1003,6 +1017,7 @@ class Renderer:
         frame = prepare_frame(scene, opts, self.reversed_z)
         self._last_split = None
         box = screen_box(scene, frame)
+        self._sweep()
         buffers = [self._buffers(item.mesh, item.material) for item in frame.items]
         self._evict(len(buffers))
         work = _FrameWork(scene, opts, model, frame, target, box, buffers)
