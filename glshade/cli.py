@@ -120,8 +120,9 @@ def _add_render_options(p: argparse.ArgumentParser) -> None:
         "--preset",
         choices=PRESETS,
         default="standard",
-        help="seed: the original assignment's choices (lighting at the triangle centroid, "
-        "painter's algorithm, screen-space interpolation)",
+        help="seed: the seed's own program, exactly (its scanline fill; Gouraud or Phong, "
+        "point lights); seed-approx: its choices (lighting at the triangle centroid, "
+        "painter's algorithm, screen-space interpolation) on the standard pipeline",
     )
     g.add_argument(
         "--attenuation",

@@ -37,7 +37,8 @@ __all__ = [
 
 TERMS = ("ambient", "diffuse", "specular")
 SHADINGS = ("flat", "gouraud", "phong")
-PRESETS = ("standard", "seed")
+PRESETS = ("standard", "seed", "seed-approx")
+SEED_PRESETS = ("seed", "seed-approx")  # the seed's choices: centroid, painter, screen space
 PRESET_FIELDS = ("interpolation", "visibility", "lighting_point")  # what a preset decides
 ATTENUATIONS = ("none", "inverse_square", "quadratic")
 OUTPUTS = ("object_id", "normals")  # per-pixel results beyond colour, depth and mask
@@ -837,7 +838,13 @@ class RenderOptions:
     terms : str or iterable of str
         ``'all'``, one term, or a ``'+'``-joined combination of ambient, diffuse,
         specular (``parse_terms``); stored as a frozenset.
-    preset : {'standard', 'seed'}
+    preset : {'standard', 'seed', 'seed-approx'}
+        seed: the seed's own program, exactly (SPEC 6: its scanline fill along image
+        columns, unnormalised Phong normal, ungated specular); Gouraud or Phong, point
+        lights, no textures, one sample, fatt = 1, and nothing else (a ValueError names
+        the option). seed-approx: the seed's choices (centroid lighting, painter's
+        order, screen-space interpolation, its pixel placement) on the standard
+        pipeline, which every other option composes with.
     attenuation : {'none', 'inverse_square', 'quadratic'}
         With quadratic, give ``attenuation_coeffs``.
     attenuation_coeffs : (c0, c1, c2), optional
@@ -935,7 +942,7 @@ class RenderOptions:
                     f"it needs shading='phong', got {self.shading!r}"
                 )
             object.__setattr__(self, "max_error", e)
-        seed = self.preset == "seed"
+        seed = self.preset in SEED_PRESETS
         defaults = {
             "interpolation": "screen" if seed else "perspective",
             "visibility": "painter" if seed else "depth",
@@ -952,6 +959,8 @@ class RenderOptions:
                 object.__setattr__(self, name, default)
             else:
                 _choice(name, value, allowed[name])
+        if self.preset == "seed":
+            self._check_seed(defaults)
         if self.attenuation == "quadratic":
             if self.attenuation_coeffs is None:
                 raise ValueError("attenuation_coeffs: quadratic attenuation needs (c0, c1, c2)")
@@ -961,6 +970,29 @@ class RenderOptions:
             object.__setattr__(self, "attenuation_coeffs", tuple(float(x) for x in c))
         elif self.attenuation_coeffs is not None:
             raise ValueError("attenuation_coeffs: only used with attenuation='quadratic'")
+
+    def _check_seed(self, program: dict[str, str]) -> None:
+        """The seed's program has one way to do each of these: refuse any other."""
+        fixed: dict[str, tuple[Any, Any]] = {
+            "interpolation": (self.interpolation, program["interpolation"]),
+            "visibility": (self.visibility, program["visibility"]),
+            "lighting_point": (self.lighting_point, program["lighting_point"]),
+            "attenuation": (self.attenuation, "none"),
+            "reflection": (self.reflection, "phong"),
+            "samples": (self.samples, 1),
+            "max_error": (self.max_error, None),
+            "outputs": (self.outputs, frozenset()),
+        }
+        if self.shading not in ("gouraud", "phong"):
+            fixed["shading"] = (self.shading, "gouraud or phong")
+        for name, (value, allowed) in fixed.items():
+            if value != allowed:
+                shown = sorted(value) if isinstance(value, frozenset) else value
+                raise ValueError(
+                    f"{name}: preset 'seed' is the seed's program exactly, which has "
+                    f"{name} {allowed!r} only, got {shown!r}; preset 'seed-approx' "
+                    "takes every option"
+                )
 
     @property
     def quadratic(self) -> tuple[float, float, float] | None:
@@ -974,7 +1006,7 @@ class RenderOptions:
     @property
     def pixel_shift(self) -> float:
         """Pixels the image is moved up and left: the seed's floor + 1-based indexing."""
-        return 1.0 if self.preset == "seed" else 0.0
+        return 1.0 if self.preset in SEED_PRESETS else 0.0
 
 
 def _check_uv(mesh: Mesh, material: Material, label: str) -> None:
@@ -1014,7 +1046,7 @@ def make_options(options: RenderOptions | None = None, **kwargs: Any) -> RenderO
 
     Examples
     --------
-    >>> make_options(RenderOptions(shading="flat"), preset="seed").visibility
+    >>> make_options(RenderOptions(shading="flat"), preset="seed-approx").visibility
     'painter'
     """
     fields = list(RenderOptions.__dataclass_fields__)

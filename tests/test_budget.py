@@ -22,7 +22,7 @@ def check_parity(gl, cpu, ambiguous, tol=1e-4):
     assert np.abs(gl.color - cpu.color).max(axis=2)[both].max() <= tol
 
 
-@pytest.mark.parametrize("preset", ["standard", "seed"])
+@pytest.mark.parametrize("preset", ["standard", "seed-approx"])
 def test_hybrid_parity_on_the_duck(renderer, duck, preset):
     gl = renderer.render(duck, max_error=BUDGET, preset=preset)
     split = gl.info["split"]
@@ -34,7 +34,7 @@ def test_hybrid_parity_on_the_duck(renderer, duck, preset):
     assert np.array_equal(own.info["split"]["phong_faces"][0], split["phong_faces"][0])
 
 
-@pytest.mark.parametrize("preset", ["standard", "seed"])
+@pytest.mark.parametrize("preset", ["standard", "seed-approx"])
 def test_hybrid_parity_on_posed_objects(renderer, preset):
     scene = posed_scene(4)
     options = dict(max_error=BUDGET, preset=preset, outputs=("object_id", "normals"))

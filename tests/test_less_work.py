@@ -55,7 +55,7 @@ def test_the_seed_duck_is_closed_and_culled(renderer, duck):
     assert closed_orientation(duck.mesh) == 1
     small = duck.replace(camera=duck.camera.with_resolution(300, 300))
     assert renderer.render(small).info["culled"] == 1
-    assert renderer.render(small, preset="seed").info["culled"] == 0  # painter: never
+    assert renderer.render(small, preset="seed-approx").info["culled"] == 0  # painter: never
 
 
 def test_a_camera_inside_a_closed_mesh_renders_its_inside(renderer):

@@ -56,7 +56,7 @@ def pixel_points():
 
 
 @pytest.mark.parametrize("shading", ["flat", "gouraud", "phong"])
-@pytest.mark.parametrize("preset", ["standard", "seed"])
+@pytest.mark.parametrize("preset", ["standard", "seed-approx"])
 def test_sun_straight_down_gives_kd_i0_everywhere(render, shading, preset):
     scene = plane_scene([glshade.DirectionalLight([0, 0, -5], I0)])
     image = render(scene, shading=shading, preset=preset, terms="diffuse")
@@ -146,7 +146,7 @@ def mixed_scene(kinds=("point", "directional", "spot")):
 
 
 @pytest.mark.parametrize("shading", ["flat", "gouraud", "phong"])
-@pytest.mark.parametrize("preset", ["standard", "seed"])
+@pytest.mark.parametrize("preset", ["standard", "seed-approx"])
 def test_parity_with_one_light_of_each_type(renderer, shading, preset):
     scene = mixed_scene()
     for extra in ({}, {"attenuation": "inverse_square", "reflection": "blinn"}):

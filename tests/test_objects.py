@@ -139,7 +139,7 @@ def test_objects_sharing_a_mesh_keep_their_own_faces(renderer):
         ),
     ]
     scene = make_scene(objects, size=(64, 96))
-    for options in ({"visibility": "painter"}, {"max_error": 1 / 255}, {"preset": "seed"}):
+    for options in ({"visibility": "painter"}, {"max_error": 1 / 255}, {"preset": "seed-approx"}):
         gl = renderer.render(scene, outputs=("object_id",), **options)
         split = gl.info.get("split", {}).get("phong_faces")
         cpu = render_reference(scene, outputs=("object_id",), split=split, **options)
@@ -175,7 +175,7 @@ CASES = [
     (n, shading, preset, inside)
     for n, inside in ((2, False), (4, False), (5, True))
     for shading in SHADINGS
-    for preset in ("standard", "seed")
+    for preset in ("standard", "seed-approx")
 ]
 
 
@@ -202,11 +202,11 @@ def test_painter_sorts_all_objects_triangles_together(renderer):
     near_half = glshade.Object(glshade.Mesh(v, f), pose([0, 0, 1], 0, [0.0, -0.5, 0.0]))
     far_half = glshade.Object(glshade.Mesh(v, f), pose([0, 0, 1], 0, [0.0, 0.5, 0.0]))
     scene = make_scene([near_half, far_half], size=(64, 64))
-    image = renderer.render(scene, preset="seed", outputs=("object_id",))
+    image = renderer.render(scene, preset="seed-approx", outputs=("object_id",))
     seen = np.unique(image.object_id)
     assert set(seen) == {-1, 0, 1}
-    cpu = render_reference(scene, preset="seed", outputs=("object_id",))
-    amb = ambiguous_pixels(scene, preset="seed")
+    cpu = render_reference(scene, preset="seed-approx", outputs=("object_id",))
+    amb = ambiguous_pixels(scene, preset="seed-approx")
     assert not ((image.object_id != cpu.object_id) & ~amb).any()
 
 

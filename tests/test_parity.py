@@ -17,7 +17,7 @@ from .corpus import corpus
 SCENES = corpus()
 SHADINGS = ("flat", "gouraud", "phong")
 TERMS = ("ambient", "diffuse", "specular", "all")
-PRESETS = ("standard", "seed")
+PRESETS = ("standard", "seed-approx")
 
 
 @pytest.mark.parametrize("name", list(SCENES))
@@ -66,7 +66,7 @@ def test_parity_on_the_seed_duck(renderer, duck):
 def test_parity_on_the_full_size_duck(renderer, duck, preset):
     c = assert_parity(duck, renderer=renderer, shading="phong", preset=preset)
     assert c.coverage_mismatch == 0
-    assert c.outliers <= 3  # measured: 2 (seed), 1 (standard) of 195,146 pixels
+    assert c.outliers <= 3  # measured: 2 (seed-approx), 1 (standard) of 195,146 pixels
     assert c.ssim > 0.9999
 
 

@@ -104,7 +104,7 @@ def test_corner_attributes_smooth_uses_vertex_normals_flat_uses_face_normals():
         (dict(shading="flat", lighting_point="centroid"), "flat"),
         (dict(shading="phong"), "indexed"),
         (dict(shading="gouraud", lighting_point="centroid"), "centroid"),
-        (dict(preset="seed"), "centroid"),
+        (dict(preset="seed-approx"), "centroid"),
     ],
 )
 def test_layout_kind(options, kind):

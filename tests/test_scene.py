@@ -98,7 +98,29 @@ def test_options():
         "painter",
         "centroid",
     )
-    assert RenderOptions(preset="seed", visibility="depth").visibility == "depth"
+    approx = RenderOptions(preset="seed-approx")
+    assert (approx.interpolation, approx.visibility, approx.lighting_point) == (
+        "screen",
+        "painter",
+        "centroid",
+    )
+    assert RenderOptions(preset="seed-approx", visibility="depth").visibility == "depth"
+    assert approx.pixel_shift == seed.pixel_shift == 1.0
+    # the seed's program has one way to do each of these: another is refused, by name
+    for bad in (
+        dict(visibility="depth"),
+        dict(interpolation="perspective"),
+        dict(lighting_point="surface"),
+        dict(shading="flat"),
+        dict(samples=4),
+        dict(max_error=0.01),
+        dict(attenuation="inverse_square"),
+        dict(reflection="blinn"),
+        dict(outputs=("object_id",)),
+    ):
+        name = next(iter(bad))
+        with pytest.raises(ValueError, match=rf"^{name}: preset 'seed' is the seed's program"):
+            RenderOptions(preset="seed", **bad)
     assert RenderOptions(attenuation="inverse_square").quadratic == (0.0, 0.0, 1.0)
 
 

@@ -102,7 +102,7 @@ def test_wrap_modes_are_checked():
 # -- parity -------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("preset", ["standard", "seed"])
+@pytest.mark.parametrize("preset", ["standard", "seed-approx"])
 @pytest.mark.parametrize("shading", SHADINGS)
 def test_parity_on_a_grazing_plane_with_repeat_wrapping(renderer, shading, preset):
     """8 repeats of a noisy 64 x 64 texture seen at a grazing angle: far texels shrink

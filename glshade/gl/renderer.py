@@ -35,6 +35,7 @@ from ..prepare import (
     vertex_attributes,
 )
 from ..scene import OUTPUTS, Material, Mesh, RenderOptions, Scene, Texture, make_options
+from . import seed
 from .context import create_context
 from .program import ProgramCache, assemble, program_defines, shader_files
 from .rawgl import GL_LOWER_LEFT, GL_SCISSOR_TEST, GL_ZERO_TO_ONE, FloatDepthBuffer, RawGL
@@ -791,6 +792,8 @@ class Renderer:
         """
         t0 = time.perf_counter()
         opts = requested = self._begin(scene, options, kwargs)
+        if opts.preset == "seed":  # the seed's own program: its scanline fill (SPEC 6)
+            return seed.render_seed(self, scene, opts, out=out, model=model)
         into = None if out is None else _owner(out.color, scene, 4, np.float32)
         extras: dict[str, np.ndarray] = {}
         if opts.outputs and opts.samples > 1:
@@ -870,6 +873,11 @@ class Renderer:
         if opts.outputs:
             raise ValueError("outputs: render_uint8 returns colour only; use render()")
         into = None if out is None else _owner(out, scene, 3, np.uint8)
+        if opts.preset == "seed":  # the seed's own program (SPEC 6)
+            rows, cols = scene.camera.rows, scene.camera.cols
+            raw = np.empty((rows, cols, 3), dtype=np.uint8) if into is None else into
+            raw[::-1] = to_uint8(seed.render_seed(self, scene, opts).color)
+            return raw[::-1]
         target, box, _ = self._draw(scene, opts, "f1")
         background = to_uint8(scene.bC.astype(np.float32))
         return self._read(target, 3, np.uint8, background, box, into)[0]

@@ -25,6 +25,7 @@ from ..prepare import (
 from ..scene import RenderOptions, Scene, make_options
 from .clip import clip_near_far
 from .raster import ONE, barycentric, rasterize, snap
+from .seedscan import render_seed, seed_ambiguous
 from .texture import sample
 
 
@@ -171,6 +172,8 @@ def ambiguous_pixels(
         A bad option (named by field).
     """
     opts = make_options(options, **kwargs)
+    if opts.preset == "seed":  # its spans with an end on x.5 (seedscan.seed_ambiguous)
+        return seed_ambiguous(scene, opts)
     rows, cols = scene.camera.rows, scene.camera.cols
     frame = prepare_frame(scene, opts)
     if not frame.items:
@@ -226,6 +229,11 @@ def render_reference(
     opts = make_options(options, **kwargs)
     if opts.samples != 1:
         raise ValueError(f"samples: the CPU reference renders one sample, got {opts.samples}")
+    if opts.preset == "seed":  # the seed's own program: its scanline fill (SPEC 6)
+        for name, value in (("model", model), ("split", split)):
+            if value is not None:
+                raise ValueError(f"{name}: preset 'seed' is the seed's program; it takes none")
+        return render_seed(scene, opts)
     camera = scene.camera
     rows, cols = camera.rows, camera.cols
     color = np.empty((rows * cols, 3), dtype=np.float32)
