@@ -19,36 +19,39 @@ uniform int u_rows;
 
 flat in int v_tri;
 #if !SHADING_PHONG
-flat in vec3 v_color[3];
+flat in vec3 v_color0, v_color1, v_color2;  // per sorted corner
 #endif
 
 out vec4 out_color;  // rgb: colour, unclamped; a: the triangle's mean depth (> 0: covered)
 
-int floor_div(int a, int b) {  // b > 0
-    return a >= 0 ? a / b : -((b - 1 - a) / b);
-}
-
-// num / den (den > 0) rounded half away from zero; tie: exactly on x.5
+// num / den (den > 0) rounded half away from zero (MATLAB's round); tie: exactly on
+// x.5. r = floor((2 num + den) / (2 den)) rounds half up: a float guess within one of it,
+// corrected by integer products (llvmpipe scalarises integer division)
 int round_ratio(int num, int den, out bool tie) {
     int twice = 2 * num + den;
-    tie = twice - 2 * den * floor_div(twice, 2 * den) == 0;
-    return num >= 0 ? floor_div(twice, 2 * den) : -floor_div(den - 2 * num, 2 * den);
+    int r = int(floor(float(num) / float(den) + 0.5));
+    if (2 * den * r > twice) {
+        r -= 1;
+    } else if (2 * den * (r + 1) <= twice) {
+        r += 1;
+    }
+    tie = 2 * den * r == twice;
+    return (tie && num < 0) ? r - 1 : r;  // half away from zero below zero too
 }
 
-// the crossing of the edge from corner a to corner b (ya < yb) at scan y, rounded
-int crossing(ivec3 y, ivec3 x, int a, int b, int scan, int edge) {
-    int dy = y[b] - y[a];
-    int j = scan - y[a];
+// the crossing at scan of the edge from corner (xa, ya) to (xb, yb), ya < yb, rounded;
+// edge: 0, 1, 2 for corners 1-2, 1-3, 2-3 (its slope in the table)
+int crossing(int xa, int ya, int xb, int yb, int scan, int edge) {
+    int dy = yb - ya;
+    int j = scan - ya;
     bool tie;
-    int r = round_ratio(x[a] * dy + j * (x[b] - x[a]), dy, tie);
+    int r = round_ratio(xa * dy + j * (xb - xa), dy, tie);
 #if SEED_FP64
-    ivec4 flags = int_texel(4 * v_tri);
-    if (tie && (flags.w & (1 << edge)) == 0) {  // a slope whose float64 sums are not exact
+    if (tie && (int_texel(4 * v_tri).w & (1 << edge)) == 0) {  // float64 sums not exact
         ivec4 s = int_texel(4 * v_tri + 2 + edge / 2);
-        int lo = (edge % 2 == 0) ? s.x : s.z;
-        int hi = (edge % 2 == 0) ? s.y : s.w;
-        double slope = packDouble2x32(uvec2(uint(lo), uint(hi)));
-        double v = double(x[a]);
+        ivec2 halves = (edge % 2 == 0) ? s.xy : s.zw;
+        double slope = packDouble2x32(uvec2(halves));
+        double v = double(xa);
         for (int i = 0; i < j; ++i) v += slope;  // as the program adds, one step at a time
         double t = trunc(v);
         r = int(t) + ((abs(v - t) >= 0.5lf) ? int(sign(v)) : 0);
@@ -57,11 +60,11 @@ int crossing(ivec3 y, ivec3 x, int a, int b, int scan, int edge) {
     return r;
 }
 
-vec3 value_at(int tri, int k, int j) {
+vec3 value_at(int tri, int k, int j) {  // corner k's value j
 #if SHADING_PHONG
     return corner_value(tri, k, j);
 #else
-    return v_color[k];
+    return k == 0 ? v_color0 : (k == 1 ? v_color1 : v_color2);
 #endif
 }
 
@@ -71,29 +74,29 @@ void main() {
     ivec3 x = corner_x(tri);
     int scan = int(gl_FragCoord.x) + 1;  // 1-based column
     int here = u_rows - int(gl_FragCoord.y);  // 1-based row (GL's rows are bottom-up)
-    if (scan < y[0] || scan > y[2]) discard;
+    if (scan < y.x || scan > y.z) discard;
     const int N_VALUES = SHADING_PHONG == 1 ? 4 : 1;
     int a, b;  // the rounded crossings of edge 1 (corner 1-2, then 2-3) and edge 2 (1-3)
     float w1, w2;  // their weights along their edges, from the first corner to the second
     int k1a, k1b, k2a, k2b;  // the edges' corners
-    if (y[0] == y[2]) {  // one scanline: corner 1 to corner 3
-        a = x[0]; b = x[2]; k1a = 0; k1b = 0; k2a = 2; k2b = 2; w1 = 0.0; w2 = 0.0;
+    if (y.x == y.z) {  // one scanline: corner 1 to corner 3
+        a = x.x; b = x.z; k1a = 0; k1b = 0; k2a = 2; k2b = 2; w1 = 0.0; w2 = 0.0;
     } else {
         k2a = 0; k2b = 2;
-        if (y[1] == y[2] && scan == y[2]) {  // flat bottom, last scanline: corner 3 itself
-            b = x[2]; w2 = 1.0;
+        if (y.y == y.z && scan == y.z) {  // flat bottom, last scanline: corner 3 itself
+            b = x.z; w2 = 1.0;
         } else {
-            b = crossing(y, x, 0, 2, scan, 1);
-            w2 = float(scan - y[0]) / float(y[2] - y[0]);
+            b = crossing(x.x, y.x, x.z, y.z, scan, 1);
+            w2 = float(scan - y.x) / float(y.z - y.x);
         }
-        if (scan < y[1]) {
-            a = crossing(y, x, 0, 1, scan, 0); k1a = 0; k1b = 1;
-            w1 = float(scan - y[0]) / float(y[1] - y[0]);
-        } else if (y[1] == y[2]) {  // on the second corner's scanline, the last one
-            a = x[1]; k1a = 1; k1b = 1; w1 = 0.0;
+        if (scan < y.y) {
+            a = crossing(x.x, y.x, x.y, y.y, scan, 0); k1a = 0; k1b = 1;
+            w1 = float(scan - y.x) / float(y.y - y.x);
+        } else if (y.y == y.z) {  // on the second corner's scanline, the last one
+            a = x.y; k1a = 1; k1b = 1; w1 = 0.0;
         } else {
-            a = crossing(y, x, 1, 2, scan, 2); k1a = 1; k1b = 2;
-            w1 = float(scan - y[1]) / float(y[2] - y[1]);
+            a = crossing(x.y, y.y, x.z, y.z, scan, 2); k1a = 1; k1b = 2;
+            w1 = float(scan - y.y) / float(y.z - y.y);
         }
     }
     if (here < min(a, b) || here > max(a, b)) discard;

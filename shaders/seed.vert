@@ -1,8 +1,9 @@
 #version 330 core
-// seed.vert: the seed's own program (SPEC section 6), one instance per triangle in the
-// painter's order (farthest first; instances are drawn in order, no depth test). Each
-// instance is its triangle's pixel box; seed.frag decides, by the program's scanline
-// rule, which of the box's pixels the triangle writes and with what.
+// seed.vert: the seed's own program (SPEC section 6), triangles in the painter's order
+// (farthest first; GL keeps the order of a draw's primitives, no depth test). Each
+// triangle is drawn as two quads holding every pixel it may write, one per part of its
+// scan (before and after its second corner); seed.frag decides, by the program's
+// scanline rule, which of their pixels the triangle writes and with what.
 //   SHADING_PHONG 1: seed.frag interpolates normal, ka, kd, ks and lights each pixel
 //                 0: Gouraud, the corner colours lit here, interpolated there
 //   N_LIGHTS      point lights
@@ -13,24 +14,54 @@ uniform vec2 u_size;  // image columns, rows
 
 flat out int v_tri;
 #if !SHADING_PHONG
-flat out vec3 v_color[3];  // per sorted corner
+flat out vec3 v_color0, v_color1, v_color2;  // per sorted corner
 #endif
 
+#if !SHADING_PHONG
+vec3 corner_light(int tri, int k, vec4 pc) {  // Gouraud: the colour at corner k
+    return seed_light(corner_value(tri, k, 0), corner_value(tri, k, 1), corner_value(tri, k, 2),
+                      corner_value(tri, k, 3), pc.xyz, pc.w);
+}
+#endif
+
+// the quad of part (0: scan positions y1..y2, 1: y2..y3) as a vertex of corner c (bit 0:
+// the part's last column, bit 1: its upper row edge), in image pixels (col, row, row 0 at
+// the top). A part's spans lie between two edges of the triangle that meet at a corner,
+// and a rounded end is within 0.5 of its crossing: pixel x (1-based row) is written only
+// if lo - 0.5 <= x <= hi + 0.5, its centre x - 0.5 in [lo - 1, hi]; the quad takes a
+// quarter pixel more on each side
+vec2 part_corner(ivec3 y, ivec3 x, int part, int c) {
+    float q2 = (y.z == y.x) ? float(x.x)  // edge 1-3 at the second corner's scan position
+                            : float(x.x) + float(y.y - y.x) * float(x.z - x.x) / float(y.z - y.x);
+    float ya = float(part == 0 ? y.x : y.y);
+    float yb = float(part == 0 ? y.y : y.z);
+    float lo_a = part == 0 ? float(x.x) : min(float(x.y), q2);
+    float hi_a = part == 0 ? float(x.x) : max(float(x.y), q2);
+    float lo_b = part == 0 ? min(float(x.y), q2) : float(x.z);
+    float hi_b = part == 0 ? max(float(x.y), q2) : float(x.z);
+    if (ya == yb) {  // one column: a box
+        lo_a = lo_b = min(lo_a, lo_b);
+        hi_a = hi_b = max(hi_a, hi_b);
+    }
+    // the columns' pixel edges, y - 1 and y, at index coordinates y - 0.5 and y + 0.5
+    float t = (c & 1) == 1 ? 0.5 : -0.5;
+    float y_edge = ((c & 1) == 1 ? yb : ya) + t;
+    float s = ya == yb ? 0.0 : (y_edge - ya) / (yb - ya);
+    float row = (c & 2) == 2 ? mix(hi_a, hi_b, s) + 0.25 : mix(lo_a, lo_b, s) - 1.25;
+    return vec2(y_edge - 0.5, row);
+}
+
 void main() {
-    int tri = gl_InstanceID;
+    int tri = gl_VertexID / 12;  // two quads (parts) a triangle, two GL triangles a quad
+    int part = (gl_VertexID / 6) % 2;
+    int c = (0x312210 >> (4 * (gl_VertexID % 6))) & 3;  // corners 0 1 2, 2 1 3
     v_tri = tri;
-    ivec3 y = corner_y(tri);
-    ivec3 x = corner_x(tri);
-    // the box in pixel edges: 1-based index i is the pixel [i - 1, i)
-    int corner = gl_VertexID;  // triangle strip: (lo, lo) (hi, lo) (lo, hi) (hi, hi)
-    float col = float((corner & 1) == 1 ? y.z : y.x - 1);  // y sorted: y.x least
-    float row = float((corner & 2) == 2 ? max(x.x, max(x.y, x.z)) : min(x.x, min(x.y, x.z)) - 1);
-    gl_Position = vec4(2.0 * col / u_size.x - 1.0, 1.0 - 2.0 * row / u_size.y, 0.0, 1.0);
+    vec2 p = part_corner(corner_y(tri), corner_x(tri), part, c);
+    gl_Position = vec4(2.0 * p.x / u_size.x - 1.0, 1.0 - 2.0 * p.y / u_size.y, 0.0, 1.0);
 #if !SHADING_PHONG
     vec4 pc = centroid_ncoeff(tri);
-    for (int k = 0; k < 3; ++k) {
-        v_color[k] = seed_light(corner_value(tri, k, 0), corner_value(tri, k, 1),
-                                corner_value(tri, k, 2), corner_value(tri, k, 3), pc.xyz, pc.w);
-    }
+    v_color0 = corner_light(tri, 0, pc);
+    v_color1 = corner_light(tri, 1, pc);
+    v_color2 = corner_light(tri, 2, pc);
 #endif
 }

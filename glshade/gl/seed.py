@@ -2,9 +2,10 @@
 
 The program fills each triangle by scanlines that run along image columns, with span
 ends rounded from incrementally summed crossings; GL's rasteriser has no such rule. So
-each triangle is drawn as the quad of its pixel box, one instance per triangle in the
-painter's order with no depth test (GL draws instances in order), and seed.frag decides
-coverage and interpolation by the program's rule (see its header for what is exact).
+each triangle is drawn as two quads that hold every pixel it may write (seed.vert), in
+the painter's order with no depth test (GL keeps the order of a draw's primitives), and
+seed.frag decides coverage and interpolation by the program's rule (see its header for
+what is exact).
 The program's input (snapped corners, painter's order, slopes, per-corner values) is
 ``glshade.seed.prepare_seed``'s, shared with the CPU reference; it travels in two tables
 (textures), fetched by the instance's triangle index.
@@ -206,7 +207,7 @@ def render_seed(
         _write(program, "u_I0", frame.I0)
         vao = ctx.vertex_array(program, [])
         made.append(vao)
-        vao.render(moderngl.TRIANGLE_STRIP, vertices=4, instances=frame.n_triangles)
+        vao.render(moderngl.TRIANGLES, vertices=12 * frame.n_triangles)  # two quads each
     raw = np.empty((rows, cols, 4), dtype=np.float32) if into is None else into
     fbo.read_into(raw, components=4, dtype="f4")
     for obj in made:
