@@ -1,5 +1,5 @@
 #version 330 core
-// seed.frag: which pixels of its box a triangle writes, by the seed's program (SPEC 6),
+// seed.frag: which pixels of its quads a triangle writes, by the seed's program (SPEC 6),
 // and their colour. The image's column is the scan position y, its row the span
 // coordinate x, both 1-based as the program indexes. At scan y the active edges cross
 // at x1, x2; the pixels written are round(x1) : round(x2), both ends included, with
@@ -18,8 +18,13 @@
 uniform int u_rows;
 
 flat in int v_tri;
-#if !SHADING_PHONG
-flat in vec3 v_color0, v_color1, v_color2;  // per sorted corner
+flat in ivec3 v_y, v_x;
+flat in vec4 v_centroid_ncoeff;
+flat in float v_depth;
+#if SHADING_PHONG
+flat in mat3 v_normal, v_ka, v_kd, v_ks;
+#else
+flat in mat3 v_color;
 #endif
 
 out vec4 out_color;  // rgb: colour, unclamped; a: the triangle's mean depth (> 0: covered)
@@ -60,22 +65,16 @@ int crossing(int xa, int ya, int xb, int yb, int scan, int edge) {
     return r;
 }
 
-vec3 value_at(int tri, int k, int j) {  // corner k's value j
-#if SHADING_PHONG
-    return corner_value(tri, k, j);
-#else
-    return k == 0 ? v_color0 : (k == 1 ? v_color1 : v_color2);
-#endif
+vec3 at_corner(int k) {  // weight 1 on sorted corner k
+    return vec3(equal(ivec3(0, 1, 2), ivec3(k)));
 }
 
 void main() {
-    int tri = v_tri;
-    ivec3 y = corner_y(tri);
-    ivec3 x = corner_x(tri);
+    ivec3 y = v_y;
+    ivec3 x = v_x;
     int scan = int(gl_FragCoord.x) + 1;  // 1-based column
     int here = u_rows - int(gl_FragCoord.y);  // 1-based row (GL's rows are bottom-up)
     if (scan < y.x || scan > y.z) discard;
-    const int N_VALUES = SHADING_PHONG == 1 ? 4 : 1;
     int a, b;  // the rounded crossings of edge 1 (corner 1-2, then 2-3) and edge 2 (1-3)
     float w1, w2;  // their weights along their edges, from the first corner to the second
     int k1a, k1b, k2a, k2b;  // the edges' corners
@@ -101,17 +100,14 @@ void main() {
     }
     if (here < min(a, b) || here > max(a, b)) discard;
     float t = (a == b) ? 0.0 : float(a - here) / float(a - b);  // v = v1 - (v1 - v2) t
-    vec3 v[4];
-    for (int j = 0; j < N_VALUES; ++j) {
-        vec3 v1 = mix(value_at(tri, k1a, j), value_at(tri, k1b, j), w1);
-        vec3 v2 = mix(value_at(tri, k2a, j), value_at(tri, k2b, j), w2);
-        v[j] = v1 - (v1 - v2) * t;
-    }
+    // v1 = mix(corner k1a, corner k1b, w1), v2 likewise: v as weights on the corners
+    vec3 weight = (1.0 - t) * mix(at_corner(k1a), at_corner(k1b), w1)
+                + t * mix(at_corner(k2a), at_corner(k2b), w2);
 #if SHADING_PHONG
-    vec4 pc = centroid_ncoeff(tri);
-    vec3 color = seed_light(v[0], v[1], v[2], v[3], pc.xyz, pc.w);
+    vec3 color = seed_light(v_normal * weight, v_ka * weight, v_kd * weight, v_ks * weight,
+                            v_centroid_ncoeff.xyz, v_centroid_ncoeff.w);
 #else
-    vec3 color = v[0];
+    vec3 color = v_color * weight;
 #endif
-    out_color = vec4(color, mean_depth(tri));
+    out_color = vec4(color, v_depth);
 }

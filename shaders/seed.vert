@@ -6,6 +6,7 @@
 // scanline rule, which of their pixels the triangle writes and with what.
 //   SHADING_PHONG 1: seed.frag interpolates normal, ka, kd, ks and lights each pixel
 //                 0: Gouraud, the corner colours lit here, interpolated there
+// The triangle's corners and values go to seed.frag flat (fetched once a vertex).
 //   N_LIGHTS      point lights
 //   TABLE_WIDTH   texels per row of the tables (glshade.gl.seed)
 #include "seed_common.glsl"
@@ -13,15 +14,13 @@
 uniform vec2 u_size;  // image columns, rows
 
 flat out int v_tri;
-#if !SHADING_PHONG
-flat out vec3 v_color0, v_color1, v_color2;  // per sorted corner
-#endif
-
-#if !SHADING_PHONG
-vec3 corner_light(int tri, int k, vec4 pc) {  // Gouraud: the colour at corner k
-    return seed_light(corner_value(tri, k, 0), corner_value(tri, k, 1), corner_value(tri, k, 2),
-                      corner_value(tri, k, 3), pc.xyz, pc.w);
-}
+flat out ivec3 v_y, v_x;  // the sorted corners' scan positions and span coordinates
+flat out vec4 v_centroid_ncoeff;
+flat out float v_depth;
+#if SHADING_PHONG
+flat out mat3 v_normal, v_ka, v_kd, v_ks;  // column k: sorted corner k's
+#else
+flat out mat3 v_color;  // column k: sorted corner k's colour, lit at the centroid
 #endif
 
 // the quad of part (0: scan positions y1..y2, 1: y2..y3) as a vertex of corner c (bit 0:
@@ -56,12 +55,26 @@ void main() {
     int part = (gl_VertexID / 6) % 2;
     int c = (0x312210 >> (4 * (gl_VertexID % 6))) & 3;  // corners 0 1 2, 2 1 3
     v_tri = tri;
-    vec2 p = part_corner(corner_y(tri), corner_x(tri), part, c);
+    v_y = corner_y(tri);
+    v_x = corner_x(tri);
+    vec2 p = part_corner(v_y, v_x, part, c);
     gl_Position = vec4(2.0 * p.x / u_size.x - 1.0, 1.0 - 2.0 * p.y / u_size.y, 0.0, 1.0);
-#if !SHADING_PHONG
-    vec4 pc = centroid_ncoeff(tri);
-    v_color0 = corner_light(tri, 0, pc);
-    v_color1 = corner_light(tri, 1, pc);
-    v_color2 = corner_light(tri, 2, pc);
+    v_centroid_ncoeff = centroid_ncoeff(tri);
+    v_depth = mean_depth(tri);
+    mat3 value[4];  // normal, ka, kd, ks; column k: corner k
+    for (int j = 0; j < 4; ++j) {
+        value[j] = mat3(corner_value(tri, 0, j), corner_value(tri, 1, j), corner_value(tri, 2, j));
+    }
+#if SHADING_PHONG
+    v_normal = value[0];
+    v_ka = value[1];
+    v_kd = value[2];
+    v_ks = value[3];
+#else
+    vec3 pc = v_centroid_ncoeff.xyz;
+    float n = v_centroid_ncoeff.w;
+    for (int k = 0; k < 3; ++k) {  // Gouraud: the colours at the corners
+        v_color[k] = seed_light(value[0][k], value[1][k], value[2][k], value[3][k], pc, n);
+    }
 #endif
 }
