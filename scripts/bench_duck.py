@@ -1,8 +1,8 @@
 """Benchmark: the seed duck's eight-image figure on one reused Renderer.
 
-Prints ms per image (render + readback, median over repeats) for the standard and the
-seed presets, and the total for the eight images against the 0.3 s target. The first
-pass (program compilation, buffer upload) is reported separately.
+Prints ms per image (render + readback, median over repeats) for the standard, the
+seed-approx and the seed presets, and the total for the eight images against the 0.3 s
+target. The first pass (program compilation, buffer upload) is reported separately.
 
     python scripts/bench_duck.py [--mat glshade/data/hw3.mat] [--repeats 10] [--backend egl]
 """
@@ -39,7 +39,7 @@ def main() -> None:
         f"{scene.camera.rows} x {scene.camera.cols}; context {t_ctx * 1000:.0f} ms"
     )
 
-    for preset in ("standard", "seed"):
+    for preset in ("standard", "seed-approx", "seed"):
         t0 = time.perf_counter()
         for shading, terms in FIGURE:
             renderer.render(scene, shading=shading, terms=terms, preset=preset)

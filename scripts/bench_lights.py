@@ -35,7 +35,7 @@ REPO = Path(__file__).resolve().parents[1]
 CASES = [
     ("phong", "standard", None),
     ("gouraud", "standard", None),
-    ("phong", "seed", None),
+    ("phong", "seed-approx", None),
     ("phong", "standard", 96),
 ]
 

@@ -41,7 +41,9 @@ def main() -> None:
     print(f"duck: {len(duck.mesh.faces)} triangles at {duck.camera.rows} x {duck.camera.cols}")
     print(f"{'shading':<9}{'preset':<10}{'reference ms':>13}{'GPU ms':>9}{'ratio':>8}")
     for shading in ("flat", "gouraud", "phong"):
-        for preset in ("standard", "seed"):
+        for preset in ("standard", "seed-approx", "seed"):
+            if preset == "seed" and shading == "flat":
+                continue  # the seed's program has no flat shading
             kw = dict(shading=shading, preset=preset)
             renderer.render(duck, **kw)
             cpu = statistics.median(

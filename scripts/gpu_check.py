@@ -142,7 +142,7 @@ def main() -> None:
     for name, scene in scenes.items():
         verdicts, detail = [], ""
         for shading in ("flat", "gouraud", "phong"):
-            for preset in ("standard", "seed"):
+            for preset in ("standard", "seed-approx"):
                 for prepass in ("on", "off"):
                     ok, figures = parity(
                         renderer, scene, shading=shading, preset=preset, depth_prepass=prepass
@@ -154,6 +154,9 @@ def main() -> None:
     if duck is not None:
         ok, figures = parity(renderer, duck, depth_prepass="auto")
         rows.append(("parity duck 1200", ok, figures))
+        for shading in ("gouraud", "phong"):  # the seed's program: its own scanline rule
+            ok, figures = parity(renderer, duck, shading=shading, preset="seed")
+            rows.append((f"parity duck 1200, seed, {shading}", ok, figures))
         info = renderer.render(duck).info
         rows.append(
             ("duck frame", None, f"culled {info['culled']}, pre-pass {info['depth_prepass']}")
