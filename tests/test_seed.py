@@ -176,6 +176,20 @@ def test_seed_preset_special_cases_agree(renderer, shading):
     assert np.abs(gl.color - cpu.color).max() <= 1e-4
 
 
+def test_seed_preset_to_uint8_and_into_out(renderer, duck):
+    small = duck.replace(camera=duck.camera.with_resolution(300, 300))
+    image = renderer.render(small, preset="seed")
+    pixels = renderer.render_uint8(small, preset="seed")
+    assert np.array_equal(pixels, image.to_uint8())
+    assert renderer.render_uint8(small, preset="seed", out=pixels) is not None
+    gouraud = renderer.render(small, shading="gouraud", preset="seed")
+    again = renderer.render(small, preset="seed", out=gouraud)
+    assert again is gouraud and np.array_equal(again.color, image.color)
+    assert np.array_equal(again.mask, image.mask)
+    standard = renderer.render(small, out=again)  # and back to the standard pipeline
+    assert np.array_equal(standard.color, renderer.render(small).color)
+
+
 def test_seed_preset_refuses_what_the_program_lacks(duck, renderer):
     sun = duck.replace(lights=[glshade.DirectionalLight([0, 0, -1])])
     for render in (renderer.render, render_reference):
