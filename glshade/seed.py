@@ -265,5 +265,18 @@ def seed_light(
 
 
 def spec_power(cos_b: np.ndarray, ncoeff: np.ndarray) -> np.ndarray:
-    """The program's ``cosab .^ ncoeff``."""
+    """The program's ``cosab .^ ncoeff`` as its images show it: ``max(cos_b, 0)^ncoeff``
+    (measured: the specular images match this, not a signed power of a negative cosine).
+
+    Parameters
+    ----------
+    cos_b : (P,) float64
+        normc(R).normc(V).
+    ncoeff : (P,) float64
+
+    Returns
+    -------
+    numpy.ndarray
+        (P,) float64.
+    """
     return np.power(np.maximum(cos_b, 0.0), ncoeff)

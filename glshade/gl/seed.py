@@ -33,7 +33,16 @@ _STATE: weakref.WeakKeyDictionary[Renderer, _SeedGL] = weakref.WeakKeyDictionary
 
 
 def has_fp64(ctx: moderngl.Context) -> bool:
-    """Whether the context's GLSL has doubles (GL 4.0 or GL_ARB_gpu_shader_fp64)."""
+    """Whether the context's GLSL has doubles (GL 4.0 or GL_ARB_gpu_shader_fp64).
+
+    Parameters
+    ----------
+    ctx : moderngl.Context
+
+    Returns
+    -------
+    bool
+    """
     return ctx.version_code >= 400 or "GL_ARB_gpu_shader_fp64" in ctx.extensions
 
 
@@ -41,7 +50,17 @@ def slope_exact(frame: SeedFrame) -> np.ndarray:
     """(T,) int: bit e set where edge e's (1-2, 1-3, 2-3) float64 sums are exact, so that
     the program lands exactly on a tie and rounds it up: its slope dx/dy has a
     power-of-two denominator and the program's ``1 / (dy / dx)`` is exactly it (every
-    partial sum is then exact: corners are small integers)."""
+    partial sum is then exact: corners are small integers).
+
+    Parameters
+    ----------
+    frame : SeedFrame
+
+    Returns
+    -------
+    numpy.ndarray
+        (T,) int64 bit masks.
+    """
     bits = np.zeros(frame.n_triangles, dtype=np.int64)
     for e, (a, b) in enumerate(((0, 1), (0, 2), (1, 2))):
         dy = frame.y[:, b] - frame.y[:, a]
@@ -58,7 +77,16 @@ def slope_exact(frame: SeedFrame) -> np.ndarray:
 
 def program_slopes(frame: SeedFrame) -> np.ndarray:
     """(T, 3) float64: the program's slopes, ``1 / ((ya - yb) / (xa - xb))``, of edges
-    1-2, 1-3, 2-3 (infinite or NaN on flat edges, which are never summed)."""
+    1-2, 1-3, 2-3 (infinite or NaN on flat edges, which are never summed).
+
+    Parameters
+    ----------
+    frame : SeedFrame
+
+    Returns
+    -------
+    numpy.ndarray
+    """
     y, x = frame.y.astype(np.float64), frame.x.astype(np.float64)
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.stack(
@@ -71,7 +99,17 @@ def program_slopes(frame: SeedFrame) -> np.ndarray:
 
 
 def tables(frame: SeedFrame) -> tuple[np.ndarray, np.ndarray]:
-    """seed_common.glsl's tables: (4T, 4) int32 and (14T, 4) float32 texels."""
+    """seed_common.glsl's tables.
+
+    Parameters
+    ----------
+    frame : SeedFrame
+
+    Returns
+    -------
+    ints, values : numpy.ndarray
+        (4T, 4) int32 and (14T, 4) float32 texels.
+    """
     n = frame.n_triangles
     ints = np.zeros((n, 4, 4), dtype=np.int32)
     ints[:, 0, :3] = frame.y

@@ -30,23 +30,47 @@ from ..seed import SeedFrame, prepare_seed, seed_light
 
 
 class Spans(NamedTuple):
-    """One span per (triangle, scan step): arrays of length K (records), in drawing
-    order of their triangles."""
+    """One span per (triangle, scan step), K in all, by triangle in drawing order.
 
-    tri: np.ndarray  # (K,) int64 triangle (drawing order)
-    y: np.ndarray  # (K,) int64 scan position (1-based column)
-    x1: np.ndarray  # (K,) float64 the crossings as the program sums them
+    Attributes
+    ----------
+    tri : (K,) int64
+        The triangle (index in drawing order).
+    y : (K,) int64
+        Scan position (1-based column).
+    x1, x2 : (K,) float64
+        The active edges' crossings as the program sums them.
+    v1, v2 : (K, C) float64
+        The attribute values at the crossings.
+    tie1, tie2 : (K,) bool
+        The exact crossing is on x.5.
+    exact1, exact2 : (K,) int64
+        The exact crossings rounded half away from zero.
+    """
+
+    tri: np.ndarray
+    y: np.ndarray
+    x1: np.ndarray
     x2: np.ndarray
-    v1: np.ndarray  # (K, C) float64 attribute values at the crossings
+    v1: np.ndarray
     v2: np.ndarray
-    tie1: np.ndarray  # (K,) bool: the exact crossing x1 (x2) is on x.5
+    tie1: np.ndarray
     tie2: np.ndarray
-    exact1: np.ndarray  # (K,) int64 the exact crossings rounded half away from zero
+    exact1: np.ndarray
     exact2: np.ndarray
 
 
 def mround(v: np.ndarray) -> np.ndarray:
     """MATLAB's round: half away from zero, exact in float64.
+
+    Parameters
+    ----------
+    v : float array
+
+    Returns
+    -------
+    numpy.ndarray
+        The same shape, float64, integral.
 
     Examples
     --------
@@ -188,18 +212,43 @@ def _exact_ends(
 
 
 class Fragments(NamedTuple):
-    """The pixels each span writes: (F,) arrays, in drawing order."""
+    """The pixels the spans write, F in all, in drawing order.
 
-    pixel: np.ndarray  # (F,) int64 row * cols + col, 0-based
-    span: np.ndarray  # (F,) int64 index into Spans
-    x: np.ndarray  # (F,) float64 span coordinate (1-based row)
-    a: np.ndarray  # (F,) float64 round(x1), round(x2) of the span
+    Attributes
+    ----------
+    pixel : (F,) int64
+        row * cols + col, 0-based.
+    span : (F,) int64
+        Index into Spans.
+    x : (F,) float64
+        Span coordinate (1-based row).
+    a, b : (F,) float64
+        round(x1), round(x2) of the span.
+    """
+
+    pixel: np.ndarray
+    span: np.ndarray
+    x: np.ndarray
+    a: np.ndarray
     b: np.ndarray
 
 
 def fragments(spans: Spans, rows: int, cols: int, a: np.ndarray, b: np.ndarray) -> Fragments:
     """Expand spans with rounded ends ``a``, ``b`` (the span is a : sign : b, both ends
-    included) to the image's pixels; those outside the image are dropped."""
+    included) to the image's pixels; those outside the image are dropped.
+
+    Parameters
+    ----------
+    spans : Spans
+    rows, cols : int
+        The image's size.
+    a, b : (K,) float or int
+        Each span's rounded ends.
+
+    Returns
+    -------
+    Fragments
+    """
     lo, hi = np.minimum(a, b).astype(np.int64), np.maximum(a, b).astype(np.int64)
     length = hi - lo + 1
     span = np.repeat(np.arange(len(lo)), length)
@@ -213,7 +262,18 @@ def fragments(spans: Spans, rows: int, cols: int, a: np.ndarray, b: np.ndarray) 
 
 
 def last_writer(pixel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per covered pixel, the index of the last fragment (in drawing order) writing it."""
+    """Per covered pixel, the index of the last fragment (in drawing order) writing it.
+
+    Parameters
+    ----------
+    pixel : (F,) int
+        Fragments' pixels, in drawing order.
+
+    Returns
+    -------
+    covered, last : (P,) int64
+        The pixels written, sorted, and the index of the fragment each shows.
+    """
     covered, first = np.unique(pixel[::-1], return_index=True)
     return covered, len(pixel) - 1 - first
 
@@ -221,15 +281,41 @@ def last_writer(pixel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def interpolate(
     v1: np.ndarray, v2: np.ndarray, a: np.ndarray, b: np.ndarray, x: np.ndarray
 ) -> np.ndarray:
-    """The program's colorInterp: v1 - (v1 - v2) / (a - b) * (a - x); v1 where a == b."""
+    """The program's colorInterp: v1 - (v1 - v2) / (a - b) * (a - x); v1 where a == b.
+
+    Parameters
+    ----------
+    v1, v2 : (F, C) float64
+        Values at the span's crossings.
+    a, b : (F,) float64
+        The span's rounded ends.
+    x : (F,) float64
+        Where along the span.
+
+    Returns
+    -------
+    numpy.ndarray
+        (F, C) float64.
+    """
     one = a == b
     d = (v1 - v2) / np.where(one, 1.0, a - b)[:, None]
     return np.where(one[:, None], v1, v1 - d * (a - x)[:, None])
 
 
 def corner_values(frame: SeedFrame, shading: str) -> np.ndarray:
-    """(T, 3, C) what is interpolated: Phong the normal, ka, kd, ks (C = 12); Gouraud the
-    colour at each corner, lit at the centroid with the vertex normal (C = 3)."""
+    """What is interpolated, per sorted corner.
+
+    Parameters
+    ----------
+    frame : SeedFrame
+    shading : {'gouraud', 'phong'}
+
+    Returns
+    -------
+    numpy.ndarray
+        (T, 3, C) float64: Phong the normal, ka, kd, ks (C = 12); Gouraud the colour at
+        each corner, lit at the centroid with the vertex normal (C = 3).
+    """
     if shading == "phong":
         return frame.values
     v = frame.values.reshape(-1, 12)
@@ -241,7 +327,21 @@ def corner_values(frame: SeedFrame, shading: str) -> np.ndarray:
 
 
 def shade(frame: SeedFrame, shading: str, spans: Spans, frags: Fragments) -> np.ndarray:
-    """(F, 3) float64 colour of ``frags``."""
+    """The colour of ``frags``: Gouraud's interpolated, Phong's lit from its values.
+
+    Parameters
+    ----------
+    frame : SeedFrame
+    shading : {'gouraud', 'phong'}
+    spans : Spans
+        Their values ``corner_values``'.
+    frags : Fragments
+
+    Returns
+    -------
+    numpy.ndarray
+        (F, 3) float64.
+    """
     v = interpolate(spans.v1[frags.span], spans.v2[frags.span], frags.a, frags.b, frags.x)
     if shading != "phong":
         return v
@@ -302,7 +402,17 @@ def float_ties(spans: Spans) -> tuple[np.ndarray, np.ndarray]:
     """(K,) bool each: span ends whose exact crossing is on x.5 but whose float64 sum is
     not: the program's rounding there follows its rounding errors, and another order of
     arithmetic can round the other way (where the sum is exactly on x.5, as it is for
-    slopes of a power-of-two denominator, every rule rounds it up, as MATLAB does)."""
+    slopes of a power-of-two denominator, every rule rounds it up, as MATLAB does).
+
+    Parameters
+    ----------
+    spans : Spans
+
+    Returns
+    -------
+    off1, off2 : (K,) bool
+        For edge 1's and edge 2's crossing.
+    """
 
     def off(x: np.ndarray) -> np.ndarray:
         return np.asarray(x - np.floor(x) != 0.5)
@@ -313,7 +423,19 @@ def float_ties(spans: Spans) -> tuple[np.ndarray, np.ndarray]:
 def tie_counts(spans: Spans, a: np.ndarray, b: np.ndarray) -> dict[str, int]:
     """Span ends whose exact crossing is on x.5; those whose float64 sum is off x.5
     (``float_ties``); those the program rounds otherwise than the exact crossing (half
-    away from zero, the GPU's rule)."""
+    away from zero, the GPU's rule).
+
+    Parameters
+    ----------
+    spans : Spans
+    a, b : (K,) float
+        The ends as the program rounds them.
+
+    Returns
+    -------
+    dict
+        tie_ends, tie_ends_off_half, tie_ends_rounded_otherwise.
+    """
     off1, off2 = float_ties(spans)
     return {
         "tie_ends": int(spans.tie1.sum() + spans.tie2.sum()),
@@ -336,6 +458,8 @@ def seed_ambiguous(scene: Scene, options: RenderOptions | None = None, **kwargs:
     scene : Scene
     options : RenderOptions, optional
         Updated by the keyword arguments; preset 'seed' whatever they say.
+    **kwargs
+        RenderOptions fields.
 
     Returns
     -------
