@@ -4,7 +4,7 @@ Both renderers of ``preset="seed"`` start here (float64, NumPy): vertices projec
 snapped to the program's integer pixel grid, vertex normals and the per-vertex material
 (terms not asked for zeroed, as the seed's demo does), triangles in the painter's order
 (farthest first) with their corners sorted by scan position as ``sortrows`` sorts them,
-and ``seed_light``, the program's lighting, which the shader ``shaders/seed.frag`` mirrors.
+and ``seed_light``, the program's lighting, which ``shaders/seed_common.glsl`` mirrors.
 The scan itself is ``glshade.reference.seedscan`` (CPU) and ``glshade.gl.seed`` (GPU).
 
 The program's image coordinates: a vertex's scan position ``y`` is ``floor(col)`` and its
@@ -12,7 +12,9 @@ span coordinate ``x`` is ``floor(row)`` of SPEC section 2's continuous (col, row
 MATLAB's 1-based indices: it writes ``X(x, y)``, pixel (row x - 1, column y - 1) of the
 image, so its scanlines run along image columns and its image lies one pixel up and left
 of section 2's (measured against the program's images: silhouette IoU 1.0 on all eight,
-``scripts/seed_exact.py``).
+``scripts/seed_exact.py``). The continuous coordinates are section 2's, from the camera's
+intrinsics; the program scales both axes by M/H and N/W in the other order and centres
+columns on M/2, which is the same for its square sensor and image and is not copied.
 """
 
 from __future__ import annotations
@@ -143,6 +145,8 @@ def snap(scene: Scene, points_world: np.ndarray) -> tuple[np.ndarray, np.ndarray
 def prepare_seed(scene: Scene, options: RenderOptions) -> SeedFrame:
     """The program's input for ``scene``: all objects' triangles together.
 
+    Vertex normals are the program's (``findVertNormals``: the faces' cross products
+    summed, then normalised), from the posed geometry; a mesh's own normals are not used.
     Triangles with a corner behind the camera, or snapped more than ``COORD_LIMIT``
     pixels outside the image, are dropped (the program would index outside its image).
 
