@@ -841,8 +841,8 @@ class RenderOptions:
     preset : {'standard', 'seed', 'seed-approx'}
         seed: the seed's own program, exactly (SPEC 6: its scanline fill along image
         columns, unnormalised Phong normal, ungated specular); Gouraud or Phong, point
-        lights, no textures, one sample, fatt = 1, and nothing else (a ValueError names
-        the option). seed-approx: the seed's choices (centroid lighting, painter's
+        lights, no textures, one sample, fatt = 1, no culling, and nothing else (a
+        ValueError names the option). seed-approx: the seed's choices (centroid lighting, painter's
         order, screen-space interpolation, its pixel placement) on the standard
         pipeline, which every other option composes with.
     attenuation : {'none', 'inverse_square', 'quadratic'}
@@ -985,11 +985,15 @@ class RenderOptions:
         }
         if self.shading not in ("gouraud", "phong"):
             fixed["shading"] = (self.shading, "gouraud or phong")
+        if self.cull == "back":  # it draws every face
+            fixed["cull"] = (self.cull, "auto or none")
+        if self.depth_prepass == "on":  # it has no depth buffer
+            fixed["depth_prepass"] = (self.depth_prepass, "auto or off")
         for name, (value, allowed) in fixed.items():
             if value != allowed:
                 shown = sorted(value) if isinstance(value, frozenset) else value
                 raise ValueError(
-                    f"{name}: preset 'seed' is the seed's program exactly, which has "
+                    f"{name}: preset 'seed' is the seed's program exactly, which takes "
                     f"{name} {allowed!r} only, got {shown!r}; preset 'seed-approx' "
                     "takes every option"
                 )

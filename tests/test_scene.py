@@ -117,6 +117,8 @@ def test_options():
         dict(attenuation="inverse_square"),
         dict(reflection="blinn"),
         dict(outputs=("object_id",)),
+        dict(cull="back"),
+        dict(depth_prepass="on"),
     ):
         name = next(iter(bad))
         with pytest.raises(ValueError, match=rf"^{name}: preset 'seed' is the seed's program"):
