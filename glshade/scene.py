@@ -839,12 +839,12 @@ class RenderOptions:
         ``'all'``, one term, or a ``'+'``-joined combination of ambient, diffuse,
         specular (``parse_terms``); stored as a frozenset.
     preset : {'standard', 'seed', 'seed-approx'}
-        seed: the seed's own program, exactly (SPEC 6: its scanline fill along image
-        columns, unnormalised Phong normal, ungated specular); Gouraud or Phong, point
-        lights, no textures, one sample, fatt = 1, no culling, and nothing else (a
-        ValueError names the option). seed-approx: the seed's choices (centroid lighting, painter's
-        order, screen-space interpolation, its pixel placement) on the standard
-        pipeline, which every other option composes with.
+        seed: the seed's own program, exactly (SPEC section 6: its scanline fill along
+        image columns, unnormalised Phong normal, ungated specular); Gouraud or Phong,
+        point lights, no textures, one sample, fatt = 1, no culling, and nothing else (a
+        ValueError names the option). seed-approx: the seed's choices (centroid
+        lighting, painter's order, screen-space interpolation, its pixel placement) on
+        the standard pipeline, which every other option composes with.
     attenuation : {'none', 'inverse_square', 'quadratic'}
         With quadratic, give ``attenuation_coeffs``.
     attenuation_coeffs : (c0, c1, c2), optional

@@ -1,7 +1,7 @@
 #version 330 core
-// seed.frag: which pixels of its quads a triangle writes, by the seed's program (SPEC 6),
-// and their colour. The image's column is the scan position y, its row the span
-// coordinate x, both 1-based as the program indexes. At scan y the active edges cross
+// seed.frag: which pixels of its quads a triangle writes, by the seed's program (SPEC
+// section 6), and their colour. The image's column is the scan position y, its row the
+// span coordinate x, both 1-based as the program indexes. At scan y the active edges cross
 // at x1, x2; the pixels written are round(x1) : round(x2), both ends included, with
 // MATLAB's round (half away from zero) and v(x) = v1 - (v1 - v2) / (a - b) * (a - x)
 // between the rounded ends a, b (v1 where a == b).

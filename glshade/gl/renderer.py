@@ -792,7 +792,7 @@ class Renderer:
         """
         t0 = time.perf_counter()
         opts = requested = self._begin(scene, options, kwargs)
-        if opts.preset == "seed":  # the seed's own program: its scanline fill (SPEC 6)
+        if opts.preset == "seed":  # the seed's own program: its scanline fill (SPEC section 6)
             return seed.render_seed(self, scene, opts, out=out, model=model)
         into = None if out is None else _owner(out.color, scene, 4, np.float32)
         extras: dict[str, np.ndarray] = {}
@@ -873,7 +873,7 @@ class Renderer:
         if opts.outputs:
             raise ValueError("outputs: render_uint8 returns colour only; use render()")
         into = None if out is None else _owner(out, scene, 3, np.uint8)
-        if opts.preset == "seed":  # the seed's own program (SPEC 6)
+        if opts.preset == "seed":  # the seed's own program (SPEC section 6)
             rows, cols = scene.camera.rows, scene.camera.cols
             raw = np.empty((rows, cols, 3), dtype=np.uint8) if into is None else into
             raw[::-1] = to_uint8(seed.render_seed(self, scene, opts).color)

@@ -229,7 +229,7 @@ def render_reference(
     opts = make_options(options, **kwargs)
     if opts.samples != 1:
         raise ValueError(f"samples: the CPU reference renders one sample, got {opts.samples}")
-    if opts.preset == "seed":  # the seed's own program: its scanline fill (SPEC 6)
+    if opts.preset == "seed":  # the seed's own program: its scanline fill (SPEC section 6)
         for name, value in (("model", model), ("split", split)):
             if value is not None:
                 raise ValueError(f"{name}: preset 'seed' is the seed's program; it takes none")
