@@ -18,14 +18,14 @@ from typing import Any
 
 import numpy as np
 
-from . import __version__
-from .demo import demo_scene, make_scene
+from ._version import __version__
+from .compose import load_scene, make_scene
+from .demo import demo_scene
 from .extras import MissingExtraError, require_extra
 from .figures import FIGURE_SHADINGS, FIGURE_TERMS, figure_grid
 from .gl.context import GLContextError
 from .image import Image, atomic_write, write_png
-from .io import load_mat
-from .loaders import load_scene
+from .loaders import load_mat
 from .normals import WEIGHTINGS, vertex_normals
 from .scene import (
     ATTENUATIONS,
@@ -53,7 +53,7 @@ then the width (columns), as a scene's M and N."""
 
 EPILOG = """\
 Run 'glshade COMMAND --help' for a command's options. When no OpenGL context can be
-made, 'glshade doctor' says which backends work and what to install."""
+made, 'glshade doctor' says which platforms work and what to install."""
 
 
 class HelpFormatter(argparse.RawDescriptionHelpFormatter):
@@ -261,10 +261,40 @@ def _add_scene_options(p: argparse.ArgumentParser) -> None:
         help="recompute vertex normals, weighting each face by its area, its corner "
         "angle, or equally",
     )
-    g.add_argument(
+    _add_platform(g)
+
+
+def _add_platform(p: Any) -> None:
+    """``--platform``: the OpenGL context's platform, from the GL back end's own list."""
+    from .gl.context import PLATFORMS
+
+    p.add_argument(
+        "--platform",
+        choices=PLATFORMS,
+        help="OpenGL context: auto tries EGL, then OSMesa (default: GLSHADE_PLATFORM, else auto)",
+    )
+
+
+def _backend_name(value: str) -> str:
+    """``--backend``: a registered back end; a platform's name says where it went."""
+    from .backends import names
+    from .gl.context import PLATFORMS
+
+    if value in PLATFORMS:
+        raise argparse.ArgumentTypeError(f"{value!r} is a platform: use --platform {value}")
+    if value not in names():
+        raise argparse.ArgumentTypeError(f"expected one of {', '.join(names())}, got {value!r}")
+    return value
+
+
+def _add_backend(p: argparse.ArgumentParser) -> None:
+    from .backends import names
+
+    p.add_argument(
         "--backend",
-        choices=("auto", "egl", "osmesa"),
-        help="OpenGL context: auto tries EGL, then OSMesa (default: GLSHADE_BACKEND, else auto)",
+        type=_backend_name,
+        default="gl",
+        help=f"the renderer: {' or '.join(names())} (the CPU reference, float64)",
     )
 
 
@@ -366,10 +396,19 @@ def _override(obj: Object, args: argparse.Namespace) -> Object:
     return Object(mesh, obj.pose, mat, obj.name, obj.allow_scale)
 
 
-def _renderer(args: argparse.Namespace) -> Any:
-    from .gl import Renderer
+def _renderer(args: argparse.Namespace, name: str = "gl") -> Any:
+    """The command's back end (``--backend``, else ``name``), on ``--platform`` for GL."""
+    from .backends import make_backend
 
-    return Renderer(backend=getattr(args, "backend", None))
+    name = getattr(args, "backend", None) or name
+    platform = getattr(args, "platform", None)
+    return make_backend(name, platform=platform) if name == "gl" else make_backend(name)
+
+
+def _where(image: Image) -> str:
+    """Which back end (and platform) rendered an image, from its info."""
+    info = image.info
+    return str(info.get("platform") or info.get("backend", ""))
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -425,7 +464,7 @@ def cmd_render(args: argparse.Namespace) -> int:
         raise ValueError(f"--out: glshade render writes a PNG: give a .png name, got {args.out}")
     scene = _scene(_load(args.input, args), args)
     opts = _options(args)
-    renderer = _renderer(args)
+    renderer = _renderer(args, "gl")
     t0 = time.perf_counter()
     image = renderer.render(scene, opts)
     dt = time.perf_counter() - t0
@@ -439,7 +478,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     )
     print(
         f"{path}  {size_text(image)}  {opts.shading}/{'+'.join(sorted(opts.terms))}"
-        f"  {dt * 1000:.1f} ms  ({renderer.backend}){budget}"
+        f"  {dt * 1000:.1f} ms  ({_where(image)}){budget}"
     )
     for target, array in (
         (args.float, image.color),
@@ -510,7 +549,7 @@ def cmd_parity(args: argparse.Namespace) -> int:
 
     scene = _scene(_load(args.input, args), args)
     opts = _options(args)
-    renderer = _renderer(args)
+    renderer = _renderer(args, "gl")
     t0 = time.perf_counter()
     gl = renderer.render(scene, opts)
     t1 = time.perf_counter()
@@ -519,7 +558,7 @@ def cmd_parity(args: argparse.Namespace) -> int:
     c = compare(gl, cpu, tol=args.tol)
     print(
         f"{opts.shading}/{'+'.join(sorted(opts.terms))}, preset {opts.preset}, "
-        f"{size_text(gl)}: GPU ({renderer.backend}) {1e3 * (t1 - t0):.1f} ms, "
+        f"{size_text(gl)}: GPU ({_where(gl)}) {1e3 * (t1 - t0):.1f} ms, "
         f"CPU reference {1e3 * (t2 - t1):.1f} ms"
     )
     print(c.table())
@@ -529,8 +568,47 @@ def cmd_parity(args: argparse.Namespace) -> int:
     return 0
 
 
+def _shader_keys(args: argparse.Namespace, opts: RenderOptions) -> list[tuple[str, Any]]:
+    """(label, ProgramKey) of each distinct program ``glshade shader`` prints: a scene's
+    objects' programs when INPUT is given, else the one the counting flags describe."""
+    from .gl.program import object_program_keys
+
+    counts = {f: getattr(args, f) for f in ("lights", "suns", "spots")}
+    if args.input is None:
+        for flag, n in counts.items():
+            if n is not None and n < 0:
+                raise ValueError(f"--{flag}: must be >= 0, got {n}")
+        textured = [t for t in (args.textured or "").replace("+", ",").split(",") if t]
+        lights = (
+            1 if counts["lights"] is None else counts["lights"],
+            counts["suns"] or 0,
+            counts["spots"] or 0,
+        )
+        slots = {k: i for i, k in enumerate(textured)}  # each coefficient its own image
+        keys = object_program_keys(opts, lights, args.per_vertex, slots)
+        return [(role, key) for role, key in keys.items()]
+    given = [f"--{f}" for f, n in counts.items() if n is not None]
+    given += ["--per-vertex"] * bool(args.per_vertex) + ["--textured"] * bool(args.textured)
+    if given:
+        raise ValueError(f"{', '.join(given)}: not with INPUT, whose scene says what it holds")
+    scene = _scene(_load(args.input, args), args)
+    users: dict[Any, list[str]] = {}  # each distinct program, and what draws with it
+    for k, obj in enumerate(scene.items):
+        m = obj.material
+        assert m is not None  # an Object's is set on construction
+        lights, rescaled = scene.light_counts, obj.allow_scale
+        programs = object_program_keys(opts, lights, m.per_vertex, m.maps[1], rescaled)
+        for role, key in programs.items():
+            users.setdefault(key, []).append(f"{obj.name or f'object {k}'} {role}")
+    return [(", ".join(names), key) for key, names in users.items()]
+
+
 def cmd_shader(args: argparse.Namespace) -> int:
-    """``glshade shader``: print the specialised GLSL of a scene's program.
+    """``glshade shader``: print the specialised GLSL of a scene's programs.
+
+    Each program's key comes from ``glshade.gl.program.program_key``, as the renderer's
+    does, so the text is that of the program that runs: its live branches (default) or,
+    with ``--compiled``, byte for byte the text handed to the GL compiler.
 
     Parameters
     ----------
@@ -542,26 +620,19 @@ def cmd_shader(args: argparse.Namespace) -> int:
     int
         The exit status, 0.
     """
-    from .gl.program import shader_sources
+    from .model import ShadingModel
 
-    for flag in ("lights", "suns", "spots"):
-        if getattr(args, flag) < 0:
-            raise ValueError(f"--{flag}: must be >= 0, got {getattr(args, flag)}")
-    opts = _options(args)
-    textured = [t for t in args.textured.replace("+", ",").split(",") if t] if args.textured else []
-    vert, frag = shader_sources(
-        opts,
-        args.lights,
-        args.per_vertex,
-        n_directional=args.suns,
-        n_spot=args.spots,
-        textures=textured,
-        live=True,
-    )
-    if args.stage in ("vertex", "both"):
-        print(f"// ---- vertex shader ({opts.shading}) ----\n{vert}")
-    if args.stage in ("fragment", "both"):
-        print(f"// ---- fragment shader ({opts.shading}) ----\n{frag}")
+    opts = _options(args, outputs=tuple(args.outputs.split(",")) if args.outputs else ())
+    model = ShadingModel.from_file(args.model) if args.model else None
+    for label, key in _shader_keys(args, opts):
+        if args.compiled:
+            texts = tuple(text for text, _ in key.compiled_sources(model))
+        else:
+            texts = key.sources(model, live=True)
+        names = dict(zip(("vertex", "fragment"), texts, strict=False))
+        for stage in ("vertex", "fragment"):
+            if args.stage in (stage, "both") and stage in names:
+                print(f"// ---- {stage} shader ({label}) ----\n{names[stage]}")
     return 0
 
 
@@ -644,7 +715,7 @@ def _add_check_parsers(sub: Any) -> None:
         help="the NumPy functions it must match (default: glshade.lighting's)",
     )
     p.add_argument("--report", metavar="DIR", help="images, heat-maps and index.html here")
-    p.add_argument("--backend", choices=("auto", "egl", "osmesa"), help="GL context backend")
+    _add_platform(p)
     p.set_defaults(func=cmd_check)
     p = sub.add_parser("exercise", help="graded exercises: 'init DIR' writes a skeleton")
     p.add_argument("action", choices=("init",))
@@ -676,6 +747,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="out/demo", help="output folder")
     _add_render_options(p)
     _add_scene_options(p)
+    _add_backend(p)
     p.set_defaults(func=cmd_demo)
 
     p = sub.add_parser("render", help="render one image")
@@ -686,6 +758,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mask", help="also write the coverage mask as .npy")
     _add_render_options(p)
     _add_scene_options(p)
+    _add_backend(p)
     p.set_defaults(func=cmd_render)
 
     p = sub.add_parser("batch", help="render the jobs of a manifest (JSON Lines or TOML)")
@@ -737,7 +810,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="progress bar (default: when stderr is a terminal)",
     )
-    p.add_argument("--backend", choices=("auto", "egl", "osmesa"), help="GL context backend")
+    _add_platform(p)
     p.add_argument(
         "--engine",
         choices=("processes", "ray"),
@@ -783,9 +856,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_parity)
 
     p = sub.add_parser("shader", help="print the specialised GLSL that runs for a scene")
-    p.add_argument("--lights", type=int, default=1, help="number of point lights")
-    p.add_argument("--suns", type=int, default=0, help="number of directional lights")
-    p.add_argument("--spots", type=int, default=0, help="number of spot lights")
+    p.add_argument(
+        "input",
+        nargs="?",
+        help="a scene ('demo', a seed .mat, or a mesh or scene file): print the programs "
+        "its objects render with (default: the one the counting flags below describe)",
+    )
+    p.add_argument("--lights", type=int, help="number of point lights (default 1)")
+    p.add_argument("--suns", type=int, help="number of directional lights (default 0)")
+    p.add_argument("--spots", type=int, help="number of spot lights (default 0)")
     p.add_argument("--per-vertex", action="store_true", help="per-vertex ka/kd/ks")
     p.add_argument(
         "--textured",
@@ -798,12 +877,25 @@ def build_parser() -> argparse.ArgumentParser:
         default="both",
         help="which shader to print",
     )
+    p.add_argument(
+        "--outputs",
+        metavar="NAMES",
+        help="extra outputs the program writes: object_id, normals, or both joined by ','",
+    )
+    p.add_argument("--model", metavar="FILE", help="a GLSL file of your lighting functions")
+    p.add_argument(
+        "--compiled",
+        action="store_true",
+        help="the exact text handed to the GL compiler (#line directives, dead branches "
+        "kept) instead of the live branches",
+    )
     _add_render_options(p)
+    _add_scene_options(p)
     p.set_defaults(func=cmd_shader)
 
     p = sub.add_parser(
         "doctor",
-        help="which OpenGL backends work here (EGL devices, OSMesa), their versions and "
+        help="which OpenGL platforms work here (EGL devices, OSMesa), their versions and "
         "limits, and what to install when one is missing",
     )
     p.set_defaults(func=cmd_doctor)
@@ -850,7 +942,7 @@ def _run(args: argparse.Namespace) -> int:
     except RuntimeError as exc:  # GLContextError and GL errors
         print(f"glshade {args.command}: {exc}", file=sys.stderr)
         if isinstance(exc, GLContextError) and args.command != "doctor":
-            print("glshade doctor says which backends work and what to install", file=sys.stderr)
+            print("glshade doctor says which platforms work and what to install", file=sys.stderr)
         return 1
 
 

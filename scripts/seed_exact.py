@@ -8,7 +8,7 @@ the program's 16-bit PNG holds it). Then GPU against the CPU reference on ``seed
 duck's span ends on a tie, what float32 crossings would round otherwise, and the time of
 one 1200 x 1200 frame on each renderer.
 
-    python scripts/seed_exact.py [--backend egl] [--repeats 3] [--quick]
+    python scripts/seed_exact.py [--platform egl] [--repeats 3] [--quick]
 """
 
 from __future__ import annotations
@@ -104,12 +104,12 @@ def seconds(render, scene, repeats: int, **options) -> float:  # type: ignore[no
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--backend", default="egl")
+    parser.add_argument("--platform", default="egl")
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--quick", action="store_true", help="Phong, all terms only")
     args = parser.parse_args()
     duck = glshade.data.duck()
-    renderer = glshade.Renderer(backend=args.backend)
+    renderer = glshade.Renderer(platform=args.platform)
     renderers = {"gpu": renderer.render, "cpu": render_reference}
     images = [("phong", "all")] if args.quick else [(s, t) for s in SHADINGS for t in TERMS]
     print(f"GPU: {renderer.ctx.info['GL_RENDERER']}")

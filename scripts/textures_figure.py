@@ -1,4 +1,4 @@
-"""The README's figure of a textured asset loaded from a file: an OBJ + MTL + PNG (a
+"""The figure of docs/textures.md, a textured asset loaded from a file: an OBJ + MTL + PNG (a
 torus whose diffuse and ambient colours come from map_Ka / map_Kd, written by this
 script into a temporary folder) loaded with glshade.load_scene, rendered Gouraud and
 Phong on the GPU, beside the heat-map of each against the CPU reference
@@ -18,7 +18,8 @@ from PIL import Image
 
 import glshade
 from glshade.compare import compare, heatmap
-from glshade.demo import framing_camera, pattern_texture
+from glshade.compose import framing_camera
+from glshade.demo import pattern_texture
 from glshade.image import write_png
 from glshade.reference import ambiguous_pixels, render_reference
 

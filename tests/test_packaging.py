@@ -23,7 +23,7 @@ PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())
 def test_one_version_source():
     project = PYPROJECT["project"]
     assert "version" not in project and "version" in project["dynamic"]
-    assert PYPROJECT["tool"]["hatch"]["version"]["path"] == "glshade/__init__.py"
+    assert PYPROJECT["tool"]["hatch"]["version"]["path"] == "glshade/_version.py"
     assert glshade.__version__ == metadata.version("glshade")
     out = subprocess.run(
         [sys.executable, "-m", "glshade", "--version"], capture_output=True, text=True, check=True
@@ -36,7 +36,8 @@ def test_license_is_mit_as_declared_and_shipped():
     assert PYPROJECT["project"]["license-files"] == ["LICENSE"]
     text = (ROOT / "LICENSE").read_text()
     assert text.startswith("MIT License") and "WITHOUT WARRANTY OF ANY KIND" in text
-    assert "docs" in PYPROJECT["tool"]["hatch"]["build"]["targets"]["sdist"]["include"]
+    sdist = PYPROJECT["tool"]["hatch"]["build"]["targets"]["sdist"]["include"]
+    assert "docs" in sdist and "mkdocs.yml" in sdist  # the site builds from the sdist too
 
 
 def test_the_package_is_marked_typed():
@@ -60,6 +61,9 @@ def test_extras_match_the_commands():
         r.split(">")[0] for r in deps["test"] if not r.startswith("glshade[")
     }
     assert "glshade[test]" in deps["dev"] and {"ruff", "mypy"} <= requirement_names("dev")
+    # the documentation site's tools: CI builds it, so the test command's set-up has them
+    assert requirement_names("docs") == {"mkdocs", "mkdocs-material", "mkdocstrings"}
+    assert "glshade[docs]" in deps["dev"]
     runtime = {r.split(">")[0] for r in PYPROJECT["project"]["dependencies"]}
     assert not {"matplotlib", "ray", "pytest", "ruff", "mypy"} & runtime
 
@@ -102,11 +106,11 @@ def test_a_user_script_type_checks_strictly(tmp_path):
         "import glshade\n"
         "image = glshade.render(glshade.demo_scene(8, 8))\n"
         "rows: str = image.shape[0]\n"
-        "glshade.Renderer(backend=3)\n"
+        "glshade.Renderer(platform=3)\n"
     )
     r = mypy(bad, tmp_path)
     assert r.returncode == 1
     assert (
         'bad.py:3: error: Incompatible types in assignment (expression has type "int"' in r.stdout
     )
-    assert 'bad.py:4: error: Argument "backend" to "Renderer"' in r.stdout
+    assert 'bad.py:4: error: Argument "platform" to "Renderer"' in r.stdout

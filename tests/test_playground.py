@@ -28,8 +28,12 @@ sys.path.insert(0, str(ROOT / "scripts"))
 
 import build_playground  # noqa: E402
 
-from glshade.gl.program import assemble_mapped, program_defines, shader_files  # noqa: E402
-from glshade.prepare import output_defines  # noqa: E402
+from glshade.gl.program import (  # noqa: E402
+    assemble_mapped,
+    output_defines,
+    program_defines,
+    shader_files,
+)
 from glshade.scene import make_options  # noqa: E402
 
 PAGE = ROOT / "docs" / "playground.html"
@@ -122,7 +126,7 @@ OPTIONS = {
         for light in ("directional", "spot")
         for shading in ("gouraud", "phong", "flat")
     },
-    # the sun is not attenuated (SPEC 13): the page's quadratic is ignored, as glshade's is
+    # the sun is not attenuated (SPEC section 13): the page's quadratic is ignored, as glshade's is
     "phong_directional_blinn_attenuated": {"light": "directional", **BLINN_ATTENUATED},
     "gouraud_spot_blinn_attenuated": {"light": "spot", **BLINN_ATTENUATED},
 }
@@ -217,7 +221,7 @@ def test_the_default_is_the_point_light(renderer, chromium, tmp_path):
 def test_the_editor_against_glshade(chromium, tmp_path):
     """The shipped functions differ by 0 LSB, a mutant by more; a syntax error names the
     editor's line."""
-    from glshade.gl.program import _read
+    from glshade.glsl import read_shader as _read
     from glshade.mistakes import MISTAKES
 
     dom = page_dom(chromium, tmp_path)
@@ -236,7 +240,7 @@ def test_the_editor_against_glshade(chromium, tmp_path):
 def test_the_editor_with_light_casters(chromium, tmp_path):
     """The casters' functions in the editor: a cone factor that is always 1 differs from
     glshade's spot; a syntax error in the sun's loop names the editor's line."""
-    from glshade.gl.program import _read
+    from glshade.glsl import read_shader as _read
 
     text = _read("lighting.glsl")
     cone = "    return clamp((cos_theta - cos_cone.y) / band, 0.0, 1.0);"

@@ -10,8 +10,10 @@ from __future__ import annotations
 
 import dataclasses
 import time
+import warnings
 import weakref
 from collections import OrderedDict
+from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import moderngl
@@ -23,11 +25,9 @@ from ..prepare import (
     Frame,
     estimate_options,
     gouraud_error,
-    item_defines,
     layout_kind,
     mesh_normals,
     origin_and_scale,
-    output_defines,
     painter_order,
     painter_runs,
     prepare_frame,
@@ -36,21 +36,21 @@ from ..prepare import (
 )
 from ..scene import OUTPUTS, Material, Mesh, RenderOptions, Scene, Texture, make_options
 from . import seed
+from .binding import attribute_name, frame_uniforms, item_uniforms
 from .context import create_context
-from .program import ProgramCache, assemble, program_defines, shader_files
+from .program import TABLE_WIDTH, ProgramCache, ProgramKey, object_program_keys, program_key
 from .rawgl import GL_LOWER_LEFT, GL_SCISSOR_TEST, GL_ZERO_TO_ONE, FloatDepthBuffer, RawGL
 
 QUERIES_KEPT = 16  # occlusion queries kept, one per recent (size, objects) of a frame
 MESH_CACHE_SIZE = 8  # meshes kept beyond those of the last frame; older ones are released
-TABLE_WIDTH = 1024  # texels per row of the error budget's tables (estimate.frag)
 ESTIMATES_KEPT = 4  # per mesh: the estimate objects of its most recently used programs
 _EXTRA = {"object_id": (1, "i4"), "normals": (4, "f4")}  # components and dtype per output
 
 
 def _vertex_format(names: list[str], program: moderngl.Program) -> str:
-    """moderngl's format of a vertex buffer of these attributes (vertex_attributes' k: 2
-    floats for in_uv, 3 for the others), skipping those the program does not use."""
-    width = {n: 2 if n == "in_uv" else 3 for n in names}
+    """moderngl's format of a vertex buffer of these GLSL attributes (vertex_attributes'
+    k: 2 floats for in_uv, 3 for the others), skipping those the program does not use."""
+    width = {n: 2 if n == attribute_name("uv") else 3 for n in names}
     return " ".join(f"{width[n]}f" if n in program else f"{width[n]}x4" for n in names)
 
 
@@ -154,8 +154,8 @@ class _MeshBuffers:
         if kind not in self._layouts:
             attrs = vertex_attributes(mesh, self.normals(mesh), kind, self.origin, material)
             ibo = self.ctx.buffer(mesh.faces.astype("u4").tobytes()) if kind == "indexed" else None
-            names = list(attrs)
-            data = np.concatenate([attrs[k] for k in names], axis=1).astype("f4")
+            data = np.concatenate(list(attrs.values()), axis=1).astype("f4")
+            names = [attribute_name(k) for k in attrs]  # as the vertex shaders call them
             self._layouts[kind] = (self.ctx.buffer(data.tobytes()), names, ibo)
         return self._layouts[kind]
 
@@ -268,13 +268,13 @@ class _MeshBuffers:
             n_points = len(mesh.vertices) if kind == "indexed" else 3 * self.n_faces
             colors, color_table = (keep(x) for x in _table(self.ctx, None, n_points))
             attrs = vertex_attributes(mesh, self.normals(mesh), "indexed", self.origin, material)
-            attrs["in_faces"] = mesh.faces
+            attrs["faces"] = mesh.faces
             rows = {
-                "u_face_vertices": "in_faces",
-                "u_vertex_positions": "in_position",
-                "u_vertex_normals": "in_normal",
-                "u_vertex_kd": "in_kd",
-                "u_vertex_ks": "in_ks",
+                "u_face_vertices": "faces",
+                "u_vertex_positions": "position",
+                "u_vertex_normals": "normal",
+                "u_vertex_kd": "kd",
+                "u_vertex_ks": "ks",
             }
             tables = {  # only what the compiled program reads (a sun needs no positions)
                 name: keep(_table(self.ctx, attrs[of])[1])
@@ -349,7 +349,7 @@ class _Target:
         self.size = (rows, cols)
         ms = samples if samples > 1 else 0
         self.color = ctx.renderbuffer((cols, rows), components=4, dtype=dtype, samples=ms)
-        # extra outputs, at the locations prepare.output_defines gives them: the object
+        # extra outputs, at the locations program.output_defines gives them: the object
         # index + 1 (0: background) as int32, the normal as RGBA float
         self.extras = {
             name: ctx.renderbuffer(
@@ -519,40 +519,99 @@ def _owner(view: np.ndarray, scene: Scene, components: int, dtype: type) -> np.n
     return raw
 
 
+@dataclasses.dataclass(eq=False)
+class _FrameWork:
+    """One frame's state as its passes share it (``Renderer._plan``)."""
+
+    scene: Scene
+    opts: RenderOptions
+    model: Any
+    frame: Frame
+    target: _Target
+    box: tuple[int, int, int, int]
+    buffers: list[_MeshBuffers]
+    chosen: dict[str, Any] = dataclasses.field(default_factory=dict)
+    written: set[int] = dataclasses.field(default_factory=set)  # programs given the frame's
+    split: list[np.ndarray | None] = dataclasses.field(default_factory=list)
+    draws: dict[tuple[int, int], tuple[DrawItem, Any, Any]] = dataclasses.field(
+        default_factory=dict
+    )
+    faces_of: dict[tuple[int, int], np.ndarray | None] = dataclasses.field(default_factory=dict)
+    prepass: bool = False  # the depth pre-pass runs (chosen before the draws are bound)
+
+    def __post_init__(self) -> None:
+        self.split = [None] * len(self.buffers)  # one shading for all, unless split
+
+    @property
+    def drawn(self) -> bool:
+        """Anything to draw: objects with faces, and a box of pixels."""
+        return bool(self.frame.items) and self.box[2] > 0 and self.box[3] > 0
+
+    @property
+    def painter(self) -> bool:
+        return self.opts.visibility == "painter"
+
+    @property
+    def shadings(self) -> tuple[str, ...]:
+        """Each object's shadings: its own, or the budget's Gouraud and Phong."""
+        return ("gouraud", "phong") if self.opts.max_error is not None else (self.opts.shading,)
+
+    @property
+    def query_key(self) -> tuple[Any, ...]:
+        """The same objects, size and samples: the last such frame's fragments compare."""
+        camera = self.scene.camera
+        objects = tuple((id(i.mesh), i.cull) for i in self.frame.items)
+        return (camera.rows, camera.cols, self.opts.samples, objects)
+
+
 class Renderer:
     """A reusable GPU renderer: one context; mesh buffers uploaded once and kept.
 
     Meshes are immutable, so their buffers are cached by identity (those of the last
     frame and MESH_CACHE_SIZE more are kept); poses, cameras and lights are uniforms.
 
+    It is the back end ``"gl"`` of ``glshade.backends``.
+
     Parameters
     ----------
-    backend : {'egl', 'osmesa', 'auto'}, optional
-        The context's backend; None reads GLSHADE_BACKEND (default 'auto': EGL, then
+    platform : {'egl', 'osmesa', 'auto'}, optional
+        The context's platform; None reads GLSHADE_PLATFORM (default 'auto': EGL, then
         OSMesa).
     device_index : int, optional
         The EGL device (GLSHADE_EGL_DEVICE).
     reversed_z : bool, optional
         None: reversed-Z with a float32 depth buffer where the context has
         glClipControl, else a classic 24-bit depth buffer; True or False force it.
+    backend : str, optional
+        The former name of ``platform``: still taken, with a DeprecationWarning.
 
     Raises
     ------
     GLContextError
         When no context can be made; the message says what to install
-        (``glshade doctor`` lists the backends).
+        (``glshade doctor`` lists the platforms).
     """
+
+    name = "gl"
 
     def __init__(
         self,
-        backend: str | None = None,
+        platform: str | None = None,
         device_index: int | None = None,
         reversed_z: bool | None = None,
+        *,
+        backend: str | None = None,
     ) -> None:
-        self.ctx = create_context(backend, device_index)
-        self.backend: str = self.ctx.extra["backend"]
+        if backend is not None:
+            warnings.warn(
+                "Renderer(backend=...) is now Renderer(platform=...)",
+                DeprecationWarning,
+                stacklevel=2,
+            )
+            platform = platform or backend
+        self.ctx = create_context(platform, device_index)
+        self.platform: str = self.ctx.extra["platform"]
         self.programs = ProgramCache(self.ctx)
-        self._estimators: dict[tuple[Any, ...], moderngl.Program] = {}  # by defines
         self._last_split: dict[str, Any] | None = None  # the error budget's last split
         self._meshes: OrderedDict[tuple[int, int], _MeshBuffers] = OrderedDict()
         self._textures: dict[int, tuple[weakref.ref[Texture], moderngl.Texture]] = {}
@@ -690,13 +749,26 @@ class Renderer:
         self._release_targets()
         self._queries.clear()
         self.programs.release()
-        for program in self._estimators.values():
-            program.release()
-        self._estimators.clear()
         loader = self.ctx.extra.get("loader") if isinstance(self.ctx.extra, dict) else None
         self.ctx.release()
         if loader is not None:
             loader.release()
+
+    def limits(self) -> dict[str, Any]:
+        """The context's limits that a frame meets: its samples, texture size, platform
+        and GL renderer.
+
+        Returns
+        -------
+        dict of str to Any
+        """
+        return {
+            "max_samples": self.max_samples,
+            "max_texture_size": self.max_table_rows,
+            "platform": self.platform,
+            "renderer": self.ctx.info["GL_RENDERER"],
+            "version": self.ctx.info["GL_VERSION"],
+        }
 
     def __enter__(self) -> Renderer:
         return self
@@ -710,11 +782,12 @@ class Renderer:
         scene: Scene,
         options: RenderOptions,
         material: Material | None = None,
-        extra: dict[str, int] | None = None,
+        rescaled: bool = False,
         model: Any = None,
+        role: str = "main",
     ) -> moderngl.Program:
-        """The (cached) program specialised to this scene, these options and one object's
-        material (default: the first object's) and defines (prepare.item_defines).
+        """The (cached) program of ``program_key`` for this scene's lights, these options
+        and one object's material (default: the first object's) and pose.
 
         Parameters
         ----------
@@ -723,10 +796,13 @@ class Renderer:
         options : RenderOptions
         material : Material, optional
             The object's material (default: the first object's).
-        extra : dict of str to int, optional
-            More defines, e.g. ``prepare.item_defines``.
+        rescaled : bool
+            The object's pose has scale or shear (``DrawItem.rescaled``).
         model : ShadingModel, optional
             Whose GLSL replaces lighting.glsl's functions.
+        role : str
+            ``"main"``, or one of the error budget's estimate programs
+            (``glshade.gl.program.ROLES``).
 
         Returns
         -------
@@ -737,19 +813,16 @@ class Renderer:
         ShaderCompileError
             The GLSL does not compile or link (the user's model's, typically).
         ValueError
-            As ``program_defines`` and the model's ``chosen``.
+            As ``program_key`` and the model's ``chosen``.
         """
         if material is None:
             material = scene.items[0].material if scene.items else Material()
-        assert material is not None
-        n_point, n_directional, n_spot = scene.light_counts
-        defines = program_defines(
-            options, n_point, material.per_vertex, n_directional, n_spot, material.maps[1]
-        )
-        defines.update(output_defines(options.outputs))
-        defines.update(extra or {})
+        assert material is not None  # an Object's is set on construction
         self.make_current()
-        return self.programs.get(shader_files(options), defines, model)
+        key = program_key(
+            options, scene.light_counts, material.per_vertex, material.maps[1], rescaled, role
+        )
+        return self.programs.get(key, model)
 
     def render(
         self,
@@ -813,7 +886,8 @@ class Renderer:
         rows = slice(len(depth) - y - h, len(depth) - y)  # the rows read or refilled
         np.greater(depth[rows, x : x + w], 0.0, out=mask[rows, x : x + w])
         info = {
-            "backend": self.backend,
+            "backend": self.name,
+            "platform": self.platform,
             "options": requested,
             "objects": len(scene.items),
             **chosen,
@@ -929,122 +1003,141 @@ class Renderer:
     def _draw(
         self, scene: Scene, opts: RenderOptions, dtype: str, model: Any = None
     ) -> tuple[_Target, tuple[int, int, int, int], dict[str, Any]]:
-        """Clear and draw the frame's box; returns the target, the box (x, y, w, h in GL
-        window pixels) and what was chosen (for Image.info)."""
+        """Run the frame's plan of passes (``_plan``) into its target; returns the target,
+        the box (x, y, w, h in GL window pixels) and what was chosen (for Image.info)."""
         camera = scene.camera
         outputs = tuple(name for name in OUTPUTS if name in opts.outputs)
         target = self._framebuffer(camera.rows, camera.cols, dtype, opts.samples, outputs)
         frame = prepare_frame(scene, opts, self.reversed_z)
         self._last_split = None
         box = screen_box(scene, frame)
-        x, y, w, h = box
-        chosen: dict[str, Any] = {
-            "box": (camera.rows - y - h, x, h, w),  # row, col, rows, cols (top-left origin)
+        buffers = [self._buffers(item.mesh, item.material) for item in frame.items]
+        self._evict(len(buffers))
+        work = _FrameWork(scene, opts, model, frame, target, box, buffers)
+        work.chosen = {
+            "box": (camera.rows - box[1] - box[3], box[0], box[3], box[2]),  # top-left rows
             "culled": sum(item.cull != 0 for item in frame.items),
             "depth_prepass": False,
         }
-        buffers = [self._buffers(item.mesh, item.material) for item in frame.items]
-        self._evict(len(buffers))
-        written: set[int] = set()  # programs holding this frame's scene-wide uniforms
-        # each item's shading per face: one for all, or the error budget's split (read
-        # back before the clear, which its readback would otherwise wait for)
-        split: list[np.ndarray | None] = [None] * len(buffers)
-        if opts.max_error is not None and frame.items and w and h:
-            split = self._split(scene, frame, opts, buffers, written)
-        target.clear(scene.bC, box)
-        if not frame.items or w == 0 or h == 0:
-            target.resolve()
-            return target, box, chosen
-        kind = layout_kind(opts)
-        painter = opts.visibility == "painter"
-        # the same objects, size and samples: the last such frame's fragments are comparable
-        key = (
-            camera.rows,
-            camera.cols,
-            opts.samples,
-            tuple((id(i.mesh), i.cull) for i in frame.items),
-        )
-        prepass = not painter and self._choose_prepass(scene, opts, frame, box, key)
-        chosen["depth_prepass"] = prepass
-        shadings = ("gouraud", "phong") if opts.max_error is not None else (opts.shading,)
-        draws: dict[tuple[int, int], tuple[DrawItem, moderngl.Program, Any]] = {}
-        faces_of: dict[tuple[int, int], np.ndarray | None] = {}
-        for n, item in enumerate(frame.items):
-            for k, shading in enumerate(shadings):
-                faces = None if split[n] is None else np.flatnonzero(split[n] == k)
-                o = (
-                    opts
-                    if shading == opts.shading
-                    else make_options(opts, shading=shading, max_error=None)
-                )
-                program = self.program_for(scene, o, item.material, item_defines(item), model)
+        for step in self._plan(work):
+            step(work)
+        self.ctx.disable(moderngl.CULL_FACE)
+        target.resolve()
+        return target, box, work.chosen
+
+    def _plan(self, work: _FrameWork) -> list[Callable[[_FrameWork], None]]:
+        """The frame's passes, in order: a pass is one method and one line here.
+
+        The error budget's split (its estimate is read back before the clear, which the
+        readback would otherwise wait for), the clear, the programs and vertex arrays of
+        each draw, then the painter's draws, or the depth pre-pass and the shading pass,
+        or the shading pass alone.
+        """
+        plan: list[Callable[[_FrameWork], None]] = []
+        if work.opts.max_error is not None and work.drawn:
+            plan.append(self._split_pass)
+        plan.append(self._clear_pass)
+        if not work.drawn:
+            return plan
+        plan.append(self._bind_pass)
+        if work.painter:
+            plan.append(self._painter_pass)
+        else:
+            work.prepass = self._choose_prepass(
+                work.scene, work.opts, work.frame, work.box, work.query_key
+            )
+            work.chosen["depth_prepass"] = work.prepass
+            plan.append(self._depth_pass)
+        return plan
+
+    def _split_pass(self, work: _FrameWork) -> None:
+        """The error budget: each object's faces, Gouraud or Phong (``_split``)."""
+        args = (work.scene, work.frame, work.opts, work.buffers, work.written, work.model)
+        work.split = self._split(*args)
+
+    def _clear_pass(self, work: _FrameWork) -> None:
+        """The background, inside the frame's box."""
+        work.target.clear(work.scene.bC, work.box)
+
+    def _bind_pass(self, work: _FrameWork) -> None:
+        """Each draw's program and vertex array: one per object and shading (two under
+        the budget), with its own index buffer where it draws a subset or an order."""
+        kind, painter = layout_kind(work.opts), work.painter
+        for n, item in enumerate(work.frame.items):
+            keys = self._program_keys(work.scene, work.opts, item)
+            for k, shading in enumerate(work.shadings):
+                split = work.split[n]
+                faces = None if split is None else np.flatnonzero(split == k)
+                program = self.programs.get(keys[shading], work.model)
                 # objects may share a mesh (and its buffers): dynamic index buffers are the
                 # item's own
                 role = f"{shading}#{n}" if (painter or faces is not None) else None
-                reverse = prepass and role is None
-                vao = buffers[n].vertex_array(
-                    item.mesh, kind, program, role, item.material, reverse
-                )
+                reverse = work.prepass and role is None
+                buffers = work.buffers[n]
+                vao = buffers.vertex_array(item.mesh, kind, program, role, item.material, reverse)
                 if role is not None and not painter:
                     assert faces is not None  # the pre-pass shades them in reverse order
-                    buffers[n].write_faces(item.mesh, kind, role, faces[::-1] if prepass else faces)
-                draws[n, k] = (item, program, vao)
-                faces_of[n, k] = faces
-        if painter:
-            self.ctx.disable(moderngl.DEPTH_TEST)
+                    reverse_faces = faces[::-1] if work.prepass else faces
+                    buffers.write_faces(item.mesh, kind, role, reverse_faces)
+                work.draws[n, k] = (item, program, vao)
+                work.faces_of[n, k] = faces
+
+    def _depth_pass(self, work: _FrameWork) -> None:
+        """The draws under a depth test, counted by an occlusion query (the pre-pass
+        model's measure): depth only first where the pre-pass pays, then shading where
+        the depth is the stored one, all in reverse order (draws and their faces), so a
+        tie goes to the earlier face; else the shading pass alone."""
+        self.ctx.enable(moderngl.DEPTH_TEST)
+        self.ctx.depth_func = ">" if self.reversed_z else "<"
+        key = work.query_key
+        query, _ = self._queries.pop(key, (None, False))
+        if query is None and len(self._queries) >= QUERIES_KEPT:
+            query = self._queries.pop(next(iter(self._queries)))[0]  # moderngl frees none
+        if query is None:
+            query = self.ctx.query(samples=True)
+        order = list(work.draws)
+        if work.prepass:
+            order.reverse()
+            self.gl.glColorMask(0, 0, 0, 0)
+            with query:
+                self._draw_items(order, work.draws, work.faces_of, work.frame, work.written)
+            self.gl.glColorMask(1, 1, 1, 1)
+            self.gl.glDepthMask(0)
+            self.ctx.depth_func = "=="
+            self._draw_items(order, work.draws, work.faces_of, work.frame, work.written)
+            self.gl.glDepthMask(1)
         else:
-            self.ctx.enable(moderngl.DEPTH_TEST)
-            self.ctx.depth_func = ">" if self.reversed_z else "<"
-        if not painter:
-            query, _ = self._queries.pop(key, (None, False))
-            if query is None and len(self._queries) >= QUERIES_KEPT:
-                query = self._queries.pop(next(iter(self._queries)))[0]  # moderngl frees none
-            if query is None:
-                query = self.ctx.query(samples=True)
-            order = list(draws)
-            if prepass:  # depth only, then shade where the depth is the stored one, all in
-                # reverse order (draws and their faces), so a tie goes to the earlier face
-                order.reverse()
-                self.gl.glColorMask(0, 0, 0, 0)
-                with query:
-                    self._draw_items(order, draws, faces_of, frame, written)
-                self.gl.glColorMask(1, 1, 1, 1)
-                self.gl.glDepthMask(0)
-                self.ctx.depth_func = "=="
-                self._draw_items(order, draws, faces_of, frame, written)
-                self.gl.glDepthMask(1)
-            else:
-                with query:
-                    self._draw_items(order, draws, faces_of, frame, written)
-            self._queries[key] = (query, True)  # read next frame: it has long finished
-        else:
-            # the painter's order runs over all objects' triangles together: each draw's
-            # index buffer holds its faces in that order, drawn in runs of one draw
-            obj, face = painter_order(scene)
-            n_of = {item.index: n for n, item in enumerate(frame.items)}
-            item_of = np.array([n_of[o] for o in obj], dtype=np.int64)
-            shading_of = np.zeros(len(obj), dtype=np.int64)
-            for n, s in enumerate(split):
-                if s is not None:
-                    here = item_of == n
-                    shading_of[here] = s[face[here]]
-            draw_of = item_of * len(shadings) + shading_of
-            start: dict[tuple[int, int], int] = {}
-            for (n, k), (item, _, _) in draws.items():
-                mine = draw_of == n * len(shadings) + k
-                buffers[n].write_faces(item.mesh, kind, f"{shadings[k]}#{n}", face[mine])
-                start[n, k] = 0
-            for run, a, b in painter_runs(draw_of):
-                n, k = divmod(run, len(shadings))
-                item, program, vao = draws[n, k]
-                self._cull(item)
-                self._set_uniforms(program, frame, item, written)
-                self._bind_textures(item.material)
-                vao.render(moderngl.TRIANGLES, vertices=3 * (b - a), first=3 * start[n, k])
-                start[n, k] += b - a
-        self.ctx.disable(moderngl.CULL_FACE)
-        target.resolve()
-        return target, box, chosen
+            with query:
+                self._draw_items(order, work.draws, work.faces_of, work.frame, work.written)
+        self._queries[key] = (query, True)  # read next frame: it has long finished
+
+    def _painter_pass(self, work: _FrameWork) -> None:
+        """The painter's order over all objects' triangles together, no depth test: each
+        draw's index buffer holds its faces in that order, drawn in runs of one draw."""
+        self.ctx.disable(moderngl.DEPTH_TEST)
+        kind, shadings = layout_kind(work.opts), work.shadings
+        obj, face = painter_order(work.scene)
+        n_of = {item.index: n for n, item in enumerate(work.frame.items)}
+        item_of = np.array([n_of[o] for o in obj], dtype=np.int64)
+        shading_of = np.zeros(len(obj), dtype=np.int64)
+        for n, s in enumerate(work.split):
+            if s is not None:
+                here = item_of == n
+                shading_of[here] = s[face[here]]
+        draw_of = item_of * len(shadings) + shading_of
+        start: dict[tuple[int, int], int] = {}
+        for (n, k), (item, _, _) in work.draws.items():
+            mine = draw_of == n * len(shadings) + k
+            work.buffers[n].write_faces(item.mesh, kind, f"{shadings[k]}#{n}", face[mine])
+            start[n, k] = 0
+        for run, a, b in painter_runs(draw_of):
+            n, k = divmod(run, len(shadings))
+            item, program, vao = work.draws[n, k]
+            self._cull(item)
+            self._set_uniforms(program, work.frame, item, work.written)
+            self._bind_textures(item.material)
+            vao.render(moderngl.TRIANGLES, vertices=3 * (b - a), first=3 * start[n, k])
+            start[n, k] += b - a
 
     def _draw_items(
         self,
@@ -1109,9 +1202,12 @@ class Renderer:
         opts: RenderOptions,
         buffers: list[_MeshBuffers],
         written: set[int],
+        model: Any = None,
     ) -> list[np.ndarray | None]:
         """The error budget: per item, each face's shading, 0 (Gouraud) where its
-        estimated Gouraud error is within ``opts.max_error``, 1 (Phong) elsewhere."""
+        estimated Gouraud error is within ``opts.max_error``, 1 (Phong) elsewhere, by the
+        model's lighting (default: glshade's), its GLSL on the GPU and its NumPy beyond
+        the tables."""
         t0 = time.perf_counter()
         assert opts.max_error is not None
         est = estimate_options(opts)
@@ -1124,10 +1220,14 @@ class Renderer:
             error = np.zeros(len(item.mesh.faces), dtype=np.float32)
             _, n_rows = _table_size(max(3 * len(item.mesh.faces), len(item.mesh.vertices)))
             if lit and n_rows > self.max_table_rows:
-                error = gouraud_error(frame, item, opts).astype(np.float32)
+                functions = None if model is None else model.numpy_lighting
+                error = gouraud_error(frame, item, opts, lighting=functions).astype(np.float32)
             elif lit:
-                corners = self._estimator(scene, opts, item, corners=True)
-                faces_program = self._estimator(scene, opts, item, corners=False)
+                keys = self._program_keys(scene, opts, item)
+                corners, faces_program = (
+                    self.programs.get(keys[role], model)
+                    for role in ("estimate_corners", "estimate_faces")
+                )
                 self._set_uniforms(corners, frame, item, written)
                 self._set_uniforms(faces_program, frame, item, written)
                 error = b.estimate(item.mesh, item.material, kind, corners, faces_program)
@@ -1145,41 +1245,22 @@ class Renderer:
         }
         return out
 
-    def _estimator(
-        self, scene: Scene, opts: RenderOptions, item: DrawItem, corners: bool
-    ) -> moderngl.Program:
-        """The estimate's programs, specialised like the Phong program: estimate.vert's
-        corner colours (transform feedback), or estimate.frag's error per face."""
-        est = estimate_options(opts)
-        n_point, n_directional, n_spot = scene.light_counts
-        defines = program_defines(est, n_point, item.material.per_vertex, n_directional, n_spot)
-        defines.update(item_defines(item))
-        defines["ESTIMATE_CORNERS"] = corners
-        if not corners:
-            defines["TABLE_WIDTH"] = TABLE_WIDTH
-            defines["COLORS_PER_CORNER"] = layout_kind(opts) != "indexed"
-        key = tuple(sorted(defines.items()))
-        program = self._estimators.get(key)
-        if program is None:
-            if corners:
-                program = self.ctx.program(
-                    vertex_shader=assemble("estimate.vert", defines), varyings=("v_color",)
-                )
-            else:
-                program = self.ctx.program(
-                    vertex_shader=assemble("estimate.vert", defines),
-                    fragment_shader=assemble("estimate.frag", defines),
-                )
-            self._estimators[key] = program
-        return program
+    def _program_keys(
+        self, scene: Scene, opts: RenderOptions, item: DrawItem
+    ) -> dict[str, ProgramKey]:
+        """The programs one object draws with in this frame (``object_program_keys``)."""
+        material = item.material
+        return object_program_keys(
+            opts, scene.light_counts, material.per_vertex, material.maps[1], item.rescaled
+        )
 
     def _set_uniforms(
         self, program: moderngl.Program, frame: Frame, item: DrawItem, written: set[int]
     ) -> None:
         """Write the frame's uniforms (once per program and frame) and the object's."""
-        values = item.uniforms
+        values = item_uniforms(item)
         if program.glo not in written:
-            values = {**frame.uniforms, **values}
+            values = {**frame_uniforms(frame), **values}
             written.add(program.glo)
         for name, value in values.items():
             if name in program and value is not None:

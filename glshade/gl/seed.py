@@ -256,7 +256,8 @@ def render_seed(
     top_down = raw[::-1]  # GL's first row is the bottom, ours the top
     depth = top_down[:, :, 3]
     info = {
-        "backend": renderer.backend,
+        "backend": renderer.name,
+        "platform": renderer.platform,
         "options": opts,
         "objects": len(scene.items),
         "seed": {"fp64_ties": state.fp64},

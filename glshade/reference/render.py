@@ -273,7 +273,9 @@ def render_reference(
     depth[pixel] = zc
     if split is not None and opts.max_error is None:
         raise ValueError("split: only used with max_error")
-    phong_faces = _split(scene, frame, opts, split, info) if opts.max_error is not None else None
+    phong_faces = (
+        _split(scene, frame, opts, split, info, model) if opts.max_error is not None else None
+    )
     for n, item in enumerate(frame.items):
         mine = owner[tri] == n
         local_all = tri - offsets[n]
@@ -304,9 +306,11 @@ def _split(
     opts: RenderOptions,
     given: list[np.ndarray] | None,
     info: dict[str, Any],
+    model: Any = None,
 ) -> list[np.ndarray]:
-    """Per item, a (T,) bool mask of the faces the error budget shades with Phong.
-    ``given``: the Phong faces of every scene object, as Image.info['split'] lists them."""
+    """Per item, a (T,) bool mask of the faces the error budget shades with Phong, by
+    the model's lighting (default: glshade's). ``given``: the Phong faces of every scene
+    object, as Image.info['split'] lists them."""
     assert opts.max_error is not None
     if given is not None and len(given) != len(scene.items):
         raise ValueError(f"split: {len(given)} arrays for {len(scene.items)} objects")
@@ -317,7 +321,8 @@ def _split(
         if given is not None:
             mask[np.asarray(given[item.index], dtype=np.int64)] = True
         else:
-            error = gouraud_error(frame, item, opts)
+            functions = None if model is None else model.numpy_lighting
+            error = gouraud_error(frame, item, opts, lighting=functions)
             mask = error > opts.max_error
             worst = max(worst, float(error[~mask].max(initial=0.0)))
         masks.append(mask)
@@ -364,10 +369,10 @@ def _shade(
     glshade.lighting or a shading model's NumPy functions (model.numpy_lighting).
     """
     uniform = {k: getattr(item.material, k) for k in ("ka", "kd", "ks")}
-    lighting_point = "in_centroid" if "in_centroid" in corner else "in_position"
+    lighting_point = "centroid" if "centroid" in corner else "position"
     textures = item.material.textures
     if textures:  # texture.glsl: factor times the bilinear sample at the fragment's uv
-        uv = np.einsum("pi,pic->pc", coeff, corner["in_uv"][tri])
+        uv = np.einsum("pi,pic->pc", coeff, corner["uv"][tri])
         distinct, slots = item.material.maps
         texels = [sample(t, uv) for t in distinct]  # each texture sampled once
         sampled = {k: uniform[k] * texels[slots[k]] for k in textures}
@@ -376,16 +381,16 @@ def _shade(
         """The coefficient of the visible fragments: sampled, interpolated or uniform."""
         if name in textures:
             return sampled[name]
-        if f"in_{name}" not in corner:
+        if name not in corner:
             return uniform[name]
-        return np.einsum("pi,pic->pc", coeff, corner[f"in_{name}"][tri])
+        return np.einsum("pi,pic->pc", coeff, corner[name][tri])
 
     if opts.shading == "phong":  # phong.frag: interpolate, renormalise, light per fragment
-        if lighting_point == "in_centroid":
-            P = corner["in_centroid"][tri, 0]
+        if lighting_point == "centroid":
+            P = corner["centroid"][tri, 0]
         else:
-            P = np.einsum("pi,pic->pc", coeff, corner["in_position"][tri])
-        N = lighting.safe_normalize(np.einsum("pi,pic->pc", coeff, corner["in_normal"][tri]))
+            P = np.einsum("pi,pic->pc", coeff, corner["position"][tri])
+        N = lighting.safe_normalize(np.einsum("pi,pic->pc", coeff, corner["normal"][tri]))
         rgb = lighting.phong_light(P, N, material("ka"), material("kd"), material("ks"), **light)
         return rgb, N
     # gouraud.vert: light each corner of the visible triangles, then interpolate (flat:
@@ -393,13 +398,10 @@ def _shade(
     faces, inverse = np.unique(tri, return_inverse=True)
     n_f = len(faces)
     P = corner[lighting_point][faces].reshape(n_f * 3, 3)
-    N = lighting.safe_normalize(corner["in_normal"][faces].reshape(n_f * 3, 3))
+    N = lighting.safe_normalize(corner["normal"][faces].reshape(n_f * 3, 3))
     mats = [
         m if m.ndim == 1 else m.reshape(n_f * 3, 3)
-        for m in (
-            corner[f"in_{k}"][faces] if f"in_{k}" in corner else uniform[k]
-            for k in ("ka", "kd", "ks")
-        )
+        for m in (corner[k][faces] if k in corner else uniform[k] for k in ("ka", "kd", "ks"))
     ]
     v_normal = N.reshape(n_f, 3, 3)[inverse]
     normal = (
@@ -415,7 +417,7 @@ def _shade(
 
     if not textures:
         return varying(lighting.phong_light(P, N, *mats, **light)), normal
-    # SPEC 9: each term's light sum per vertex (a textured term's coefficient is 1
+    # SPEC section 9: each term's light sum per vertex (a textured term's coefficient is 1
     # there), interpolated, times the textured coefficients per fragment
     color = np.zeros((len(tri), 3))
     for term, name in zip(("ambient", "diffuse", "specular"), ("ka", "kd", "ks"), strict=True):
@@ -448,3 +450,70 @@ def _image(
         object_id=None if object_id is None else object_id.reshape(rows, cols),
         normals=None if normals is None else normals.reshape(rows, cols, 3),
     )
+
+
+class ReferenceRenderer:
+    """The CPU reference as a back end (``glshade.backends``, ``"reference"``):
+    ``render_reference`` behind the methods a Renderer has.
+
+    Examples
+    --------
+    >>> from glshade.demo import demo_scene
+    >>> ReferenceRenderer().render_uint8(demo_scene(12, 16)).shape
+    (12, 16, 3)
+    """
+
+    name = "reference"
+
+    def render(self, scene: Scene, options: RenderOptions | None = None, **kwargs: Any) -> Image:
+        """``render_reference(scene, options, **kwargs)``.
+
+        Parameters
+        ----------
+        scene : Scene
+        options : RenderOptions, optional
+        **kwargs
+            RenderOptions fields, ``split`` and ``model``.
+
+        Returns
+        -------
+        Image
+        """
+        return render_reference(scene, options, **kwargs)
+
+    def render_uint8(
+        self, scene: Scene, options: RenderOptions | None = None, **kwargs: Any
+    ) -> np.ndarray:
+        """The colour of ``render`` in 8 bits (SPEC section 4's rounding).
+
+        Parameters
+        ----------
+        scene : Scene
+        options : RenderOptions, optional
+        **kwargs
+            RenderOptions fields.
+
+        Returns
+        -------
+        numpy.ndarray
+            (M, N, 3) uint8.
+        """
+        return self.render(scene, options, **kwargs).to_uint8()
+
+    def release(self) -> None:
+        """Nothing to free: the reference holds no context."""
+
+    def limits(self) -> dict[str, Any]:
+        """What the reference cannot do: it renders one sample a pixel.
+
+        Returns
+        -------
+        dict of str to Any
+        """
+        return {"max_samples": 1}
+
+    def __enter__(self) -> ReferenceRenderer:
+        return self
+
+    def __exit__(self, *args: Any) -> None:
+        self.release()
