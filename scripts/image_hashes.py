@@ -75,7 +75,9 @@ def cases(tmp: Path) -> Iterator[tuple[str, glshade.Scene, dict[str, Any], bool]
     duck = glshade.load_mat(DUCK)
     for shading in ("gouraud", "phong"):
         for terms in TERMS:
-            opts = dict(shading=shading, terms=terms, preset="seed")
+            # labels as before preset 'seed' became the program's: seed-approx renders
+            # what 'seed' did, so hashes from either side of that rename compare
+            opts = dict(shading=shading, terms=terms, preset="seed-approx")
             yield f"duck seed {shading} {terms}", duck, opts, terms == "all"
     yield "duck phong", duck, {}, False
     yield "duck budget", duck, dict(max_error=1 / 255), False
@@ -88,7 +90,7 @@ def cases(tmp: Path) -> Iterator[tuple[str, glshade.Scene, dict[str, Any], bool]
     for shading in ("flat", "gouraud", "phong"):
         opts = dict(shading=shading, outputs=("object_id", "normals"))
         yield f"posed {shading}", posed, opts, True
-    yield "posed painter", posed, dict(preset="seed", outputs=("object_id",)), True
+    yield "posed painter", posed, dict(preset="seed-approx", outputs=("object_id",)), True
     write_textured_glb(tmp / "balls.glb")
     balls = make_scene(list(glshade.load_scene(tmp / "balls.glb").items), size=(96, 128))
     for shading in ("gouraud", "phong"):
