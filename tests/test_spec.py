@@ -62,8 +62,8 @@ def test_the_planned_sections_say_so():
     body = {int(parts[i]): parts[i + 2] for i in range(1, len(parts), 3)}
     for n in (14, 15, 16):
         assert body[n].lstrip().startswith("**Status: planned.**"), n
-    assert "**Status: planned.**" in body[6].split("### The seed's own program, exactly")[1]
-    assert "Status: planned" not in "".join(body[n] for n in range(1, 14) if n != 6)
+    # the seed's own program is implemented (preset "seed"): nothing below 14 is planned
+    assert "Status: planned" not in "".join(body[n] for n in range(1, 14))
 
 
 def test_every_citation_names_a_section_that_exists():
