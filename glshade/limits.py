@@ -18,6 +18,7 @@ import io
 import json
 import os
 import re
+import stat
 import struct
 import warnings
 from collections.abc import Iterable
@@ -34,6 +35,7 @@ __all__ = [
     "check_image_file",
     "IMAGE_FORMATS",
     "open_image",
+    "check_input_file",
 ]
 
 #: The only image decoders glshade runs on data: Pillow's PNG and JPEG plugins. Pillow's
@@ -143,13 +145,17 @@ def confine(asset: str | os.PathLike[str], reference: str, limits: Limits = DEFA
     Returns
     -------
     Path
-        The resolved path (symlinks followed), inside the asset's folder or an allowed one.
+        The resolved path (symlinks followed), inside the asset's folder or an allowed one:
+        a regular file, or nothing yet (the caller says it is not found).
 
     Raises
     ------
     RefusedInput
         Naming the asset, the reference and the resolved path when it lies outside, or
-        the scheme of a URI other than ``data:`` (which the caller decodes itself).
+        the scheme of a URI other than ``data:`` (which the caller decodes itself); a
+        name past ``NAME_MAX`` or ``PATH_MAX`` bytes, a symlink loop, or something that
+        is not a regular file (a FIFO, which would block its reader forever, a device such
+        as /dev/zero, a directory, a socket).
     """
     asset = Path(asset)
     match = _SCHEME.match(reference)
@@ -159,14 +165,76 @@ def confine(asset: str | os.PathLike[str], reference: str, limits: Limits = DEFA
             f"{asset.name}: refers to {reference[:80]!r}: {scheme}: URIs are not read "
             "(only files beside the asset and data: URIs)"
         )
-    resolved = (asset.resolve().parent / reference).resolve()
+    encoded = os.fsencode(reference)
+    if len(encoded) > PATH_MAX or any(len(part) > NAME_MAX for part in encoded.split(b"/")):
+        raise RefusedInput(
+            f"{asset.name}: refers to {reference[:80]!r}... ({len(encoded):,} bytes): a name "
+            f"longer than {NAME_MAX} bytes or a path longer than {PATH_MAX}"
+        )
+    try:
+        resolved = (asset.resolve().parent / reference).resolve()
+    except (RuntimeError, OSError) as exc:  # a symlink loop (RuntimeError before 3.13)
+        raise RefusedInput(
+            f"{asset.name}: refers to {reference!r}, which cannot be resolved ({exc})"
+        ) from None
     roots = [asset.resolve().parent, *limits.allow]
     if not any(resolved.is_relative_to(root) for root in roots):
         raise RefusedInput(
             f"{asset.name}: refers to {reference!r}, which resolves to {resolved}, outside "
             f"the asset's folder (allow a folder with --allow-path)"
         )
+    try:
+        mode = resolved.stat().st_mode
+    except (FileNotFoundError, NotADirectoryError):
+        return resolved  # not there: the caller names what is missing
+    except OSError as exc:  # a symlink loop, a name too long, no permission
+        raise RefusedInput(
+            f"{asset.name}: refers to {reference!r}, which cannot be read ({exc.strerror})"
+        ) from None
+    if not stat.S_ISREG(mode):
+        raise RefusedInput(
+            f"{asset.name}: refers to {reference!r}, which resolves to {resolved}, "
+            f"{_file_kind(mode)}, not a regular file"
+        )
     return resolved
+
+
+#: Bounds on the names a reference may hold (Linux's): one component, and the whole.
+NAME_MAX, PATH_MAX = 255, 4096
+
+
+def check_input_file(path: str | os.PathLike[str]) -> None:
+    """The file a user asked to load: a regular file, or missing (the caller says so).
+
+    Parameters
+    ----------
+    path : path
+
+    Raises
+    ------
+    RefusedInput
+        Naming the path when it cannot be looked at (a name too long, a symlink loop, no
+        permission) or is not a regular file (a FIFO, a device, a directory).
+    """
+    shown = str(path) if len(str(path)) <= 160 else f"{str(path)[:160]}..."
+    try:
+        mode = os.stat(path).st_mode
+    except (FileNotFoundError, NotADirectoryError):
+        return
+    except OSError as exc:
+        raise RefusedInput(f"path: {shown}: cannot be read ({exc.strerror})") from None
+    if not stat.S_ISREG(mode):
+        raise RefusedInput(f"path: {shown} is {_file_kind(mode)}, not a regular file")
+
+
+def _file_kind(mode: int) -> str:
+    """What a non-regular file is, for a message."""
+    kinds = [
+        (stat.S_ISFIFO, "a FIFO"), (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"), (stat.S_ISDIR, "a directory"),
+        (stat.S_ISSOCK, "a socket"),
+    ]  # fmt: skip
+    return next((name for test, name in kinds if test(mode)), "a special file")
 
 
 def _depth(value: Any, limit: int) -> int:

@@ -38,6 +38,7 @@ from .limits import (
     RefusedInput,
     check_counts,
     check_image_file,
+    check_input_file,
     check_mesh_file,
     confine,
     open_image,
@@ -122,6 +123,7 @@ def load_scene(
     from .io import load_mat
 
     path = Path(path)
+    check_input_file(path)
     if path.suffix.lower() == ".mat":
         scene = load_mat(path)
         objects = [Object(scene.items[0].mesh)]
@@ -227,6 +229,7 @@ def load_objects(
         Once per file, naming each thing it holds that glshade does not render.
     """
     path = Path(path)
+    check_input_file(path)
     if not path.is_file():
         raise FileNotFoundError(f"path: no such mesh file: {path}")
     suffix = path.suffix.lower()

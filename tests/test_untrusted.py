@@ -352,3 +352,96 @@ def test_an_eps_texture_is_refused_in_process(tmp_path):
         glshade.load_scene(path)
     with pytest.raises(ValueError, match="not a PNG or JPEG image"):
         check_image_file(path.with_name("tex.png"))
+
+
+# -- every file a reference names is a regular file ---------------------------------------
+
+PLY_NAMING = """ply
+format ascii 1.0
+comment TextureFile {name}
+element vertex 3
+property float x
+property float y
+property float z
+property float s
+property float t
+element face 1
+property list uchar int vertex_indices
+end_header
+0 0 0 0 0
+1 0 0 1 0
+0 1 0 0 1
+3 0 1 2
+"""
+
+LOAD = """
+import sys, warnings
+import glshade
+from glshade.limits import Limits
+try:
+    glshade.load_scene(sys.argv[1], limits=Limits().allowing(*sys.argv[2:]))
+    print("loaded")
+except ValueError as exc:
+    print(type(exc).__name__, exc)
+"""
+
+
+def load_with_timeout(path: Path, *allow: str) -> str:
+    """Load in a child process that may not hang: a FIFO blocks its reader forever."""
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", LOAD, path, *allow], capture_output=True,
+                          text=True, timeout=60, check=True)  # fmt: skip
+    return done.stdout.strip()
+
+
+@pytest.mark.parametrize("kind", ["ply", "obj", "gltf"])
+def test_a_fifo_named_by_an_asset_is_refused_not_opened(tmp_path, kind):
+    import os
+
+    os.mkfifo(tmp_path / "fifo.png")  # trimesh's resolver opened it and blocked forever
+    if kind == "ply":
+        path = tmp_path / "tri.ply"
+        path.write_text(PLY_NAMING.format(name="fifo.png"))
+    elif kind == "obj":
+        path = write_obj(tmp_path, "quad.mtl", "fifo.png")
+    else:
+        (tmp_path / "tri.bin").write_bytes(bytes(36))
+        doc = gltf("tri.bin")
+        doc["images"] = [{"uri": "fifo.png"}]
+        path = tmp_path / "tri.gltf"
+        path.write_text(json.dumps(doc))
+    said = load_with_timeout(path)
+    assert said.startswith("RefusedInput"), said
+    assert "'fifo.png'" in said and "a FIFO, not a regular file" in said, said
+
+
+@pytest.mark.parametrize("device", ["/dev/zero", "/dev/null"])
+def test_a_device_named_by_an_asset_is_refused_even_in_an_allowed_folder(tmp_path, device):
+    path = tmp_path / "tri.ply"
+    path.write_text(PLY_NAMING.format(name=device))
+    said = load_with_timeout(path, "/dev")
+    assert said.startswith("RefusedInput"), said
+    assert f"resolves to {device}, a character device, not a regular file" in said, said
+    obj = write_obj(tmp_path, "quad.mtl", device)
+    said = load_with_timeout(obj, "/dev")
+    assert "a character device, not a regular file" in said, said
+
+
+def test_a_symlink_loop_or_a_long_name_is_refused_by_name(tmp_path):
+    (tmp_path / "loop1").symlink_to("loop2")
+    (tmp_path / "loop2").symlink_to("loop1")
+    obj = write_obj(tmp_path, "quad.mtl", "loop1")
+    with pytest.raises(RefusedInput, match=r"quad.mtl: refers to 'loop1', which cannot be"):
+        glshade.load_scene(obj)  # was "could not be read as a mesh (Symlink loop ...)"
+    long = "a" * 300 + ".png"
+    obj = write_obj(tmp_path, "quad.mtl", long)
+    with pytest.raises(RefusedInput, match=r"a name longer than 255 bytes"):
+        glshade.load_scene(obj)  # was "could not be read as a mesh (File name too long)"
+    with pytest.raises(RefusedInput, match=r"cannot be read \(File name too long\)"):
+        glshade.load_scene(tmp_path / ("b" * 300 + ".obj"))  # was OSError
+    with pytest.raises(RefusedInput, match=r"loop1: cannot be read \(Too many levels"):
+        glshade.load_scene(tmp_path / "loop1")
+    with pytest.raises(RefusedInput, match=r"is a directory, not a regular file"):
+        glshade.load_scene(tmp_path)
