@@ -846,6 +846,9 @@ def _run(args: argparse.Namespace) -> int:
     except (MissingExtraError, ValueError, FileNotFoundError) as exc:
         print(f"glshade {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except MemoryError as exc:  # a file within the limits that this machine cannot hold
+        print(f"glshade {args.command}: {exc or 'memory ran out'}", file=sys.stderr)
+        return 1
     except RuntimeError as exc:  # GLContextError and GL errors
         print(f"glshade {args.command}: {exc}", file=sys.stderr)
         if isinstance(exc, GLContextError) and args.command != "doctor":

@@ -94,6 +94,12 @@ def load_mat(path: str | os.PathLike[str]) -> Scene:
             raise ValueError(f"{key}: expected a scalar in {path.name}, got shape {a[key].shape}")
         return float(a[key].reshape(()))
 
+    def whole(key: str) -> int:
+        value = scalar(key)
+        if not np.isfinite(value) or value != round(value):
+            raise ValueError(f"{key}: expected a whole number in {path.name}, got {value}")
+        return int(value)
+
     faces = columns("F") - 1.0
     material = Material(
         ka=columns("ka"), kd=columns("kd"), ks=columns("ks"), ncoeff=scalar("ncoeff")
@@ -111,8 +117,8 @@ def load_mat(path: str | os.PathLike[str]) -> Scene:
         scalar("f"),
         scalar("H"),
         scalar("W"),
-        int(scalar("M")),
-        int(scalar("N")),
+        whole("M"),
+        whole("N"),
     )
     return Scene(mesh=mesh, camera=camera, lights=lights, Ia=vector("Ia"), bC=vector("bC"))
 

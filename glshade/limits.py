@@ -35,6 +35,7 @@ __all__ = [
     "check_image_file",
     "IMAGE_FORMATS",
     "open_image",
+    "AssetBudget",
     "check_input_file",
 ]
 
@@ -60,6 +61,10 @@ class Limits:
     ----------
     max_texture_pixels : int
         Width x height of one image, from its header (64 megapixels).
+    max_asset_texture_pixels : int
+        Width x height of all the images one asset names, together, from their headers
+        (128 megapixels). Loading costs some 20 bytes a pixel (the decoded image, its RGB
+        copy and the float32 texels), so the default keeps an asset's textures near 2.6 GB.
     max_vertices, max_faces : int
         Of one mesh, from the file's header or counts.
     max_bytes : int
@@ -80,6 +85,7 @@ class Limits:
     """
 
     max_texture_pixels: int = 64 * 2**20
+    max_asset_texture_pixels: int = 128 * 2**20
     max_vertices: int = 2**25
     max_faces: int = 2**25
     max_bytes: int = 2**30
@@ -349,14 +355,160 @@ def is_image_data(data: bytes) -> bool:
     return data.startswith(_IMAGE_SIGNATURES)
 
 
-def _image_header(name: str, data: bytes, limits: Limits) -> None:
-    """Check an embedded image's size from its header bytes."""
+class AssetBudget:
+    """What one asset reads, all its files and images together.
+
+    Every file it names counts once (by its resolved path) against ``max_bytes``, with
+    the asset itself; every image's width x height, from its header, against
+    ``max_texture_pixels`` and, summed over the asset's distinct images, against
+    ``max_asset_texture_pixels``. Each is checked before the file is read or decoded.
+
+    Parameters
+    ----------
+    asset : path
+        The file being loaded (its size is counted at once).
+    limits : Limits
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.NamedTemporaryFile(suffix=".obj") as f:
+    ...     budget = AssetBudget(f.name, Limits(max_asset_texture_pixels=100))
+    ...     budget.add_image("a.png", "a.png", 8, 8)
+    ...     budget.add_image("b.png", "b.png", 8, 8)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    glshade.limits.RefusedInput: ...: 128 exceeds the limit max_asset_texture_pixels=100 (...)
+    """
+
+    def __init__(self, asset: str | os.PathLike[str], limits: Limits = DEFAULT_LIMITS) -> None:
+        self.asset, self.limits = Path(asset), limits
+        self.bytes = self.asset.stat().st_size
+        self.pixels = 0
+        self._files: set[Path] = {self.asset.resolve()}
+        self._images: set[object] = set()
+        limits.check("max_bytes", self.bytes, f"{self.asset.name}: file size")
+
+    def add_file(self, path: Path) -> int:
+        """Count a file the asset names (once), before it is read.
+
+        Parameters
+        ----------
+        path : pathlib.Path
+            Resolved (``confine``'s result), an existing regular file.
+
+        Returns
+        -------
+        int
+            Its size in bytes.
+
+        Raises
+        ------
+        RefusedInput
+            The asset's files together are past ``max_bytes``.
+        """
+        size = path.stat().st_size
+        if path not in self._files:
+            self._files.add(path)
+            self.bytes += size
+            self.limits.check(
+                "max_bytes", self.bytes, f"{self.asset.name}: bytes with the files it names "
+                f"(at {path.name}, {size:,} bytes)"
+            )  # fmt: skip
+        return size
+
+    def add_image(self, key: object, name: str, width: int, height: int) -> None:
+        """Count an image's pixels (once per ``key``), from its header, before decoding.
+
+        Parameters
+        ----------
+        key : hashable
+            What identifies the image (its resolved path, or its place in the asset).
+        name : str
+            What to call it in the message.
+        width, height : int
+            From its header.
+
+        Raises
+        ------
+        RefusedInput
+            Past ``max_texture_pixels``, or the asset's images together past
+            ``max_asset_texture_pixels``.
+        """
+        pixels = width * height
+        self.limits.check("max_texture_pixels", pixels, f"{name}: {width} x {height} pixels")
+        if key not in self._images:
+            self._images.add(key)
+            self.pixels += pixels
+            self.limits.check(
+                "max_asset_texture_pixels", self.pixels,
+                f"{self.asset.name}: pixels of all its images (at {name}, {width} x {height})",
+            )  # fmt: skip
+
+
+def image_size(data: bytes | Path) -> tuple[int, int] | None:
+    """An image's (width, height) from its header, or None when it is not a PNG or JPEG.
+
+    Parameters
+    ----------
+    data : bytes or pathlib.Path
+        The image's first bytes (4 kB hold a PNG or JPEG header), or its file.
+
+    Returns
+    -------
+    (int, int) or None
+    """
     try:
-        with open_image(io.BytesIO(data)) as im:
+        with open_image(io.BytesIO(data) if isinstance(data, bytes) else data) as im:
             width, height = im.size
+    except RefusedInput:
+        raise
     except OSError:
-        return  # not a PNG or JPEG: the loader refuses it when it reads it as a texture
-    limits.check("max_texture_pixels", width * height, f"{name}: {width} x {height} pixels")
+        return None  # not a PNG or JPEG: the loader refuses it when it reads it as a texture
+    return int(width), int(height)
+
+
+def _image_header(name: str, data: bytes, budget: AssetBudget, key: object) -> None:
+    """Check an embedded image's size from its header bytes."""
+    size = image_size(data)
+    if size is not None:
+        budget.add_image(key, name, *size)
+
+
+def gltf_uri_file(asset: Path, uri: str, limits: Limits) -> Path:
+    """The file a glTF ``uri`` names: percent-decoded (as the loader reads it), then
+    confined (``confine``).
+
+    Parameters
+    ----------
+    asset : pathlib.Path
+        The glTF file.
+    uri : str
+        Not a ``data:`` URI.
+    limits : Limits
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    from urllib.parse import unquote
+
+    return confine(asset, unquote(uri), limits)
+
+
+#: An accessor without a bufferView is all zeros (glTF 2.0 3.6.2.3): it costs memory no
+#: file bytes back, so glshade reads at most this many of its elements.
+ZERO_ACCESSOR_MAX = 2**16
+
+_COMPONENT_SIZE = {5120: 1, 5121: 1, 5122: 2, 5123: 2, 5125: 4, 5126: 4}
+_TYPE_WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
+
+
+def _whole(value: Any, what: str) -> int:
+    """A glTF integer property: a non-negative JSON integer (not Infinity, 1e30 or -1)."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise RefusedInput(f"{what}: {value!r} is not a non-negative integer")
+    return value
 
 
 def _check_gltf(path: Path, data: bytes, limits: Limits) -> None:
@@ -369,50 +521,98 @@ def _check_gltf(path: Path, data: bytes, limits: Limits) -> None:
     if not isinstance(doc, dict):
         raise RefusedInput(f"path: {path.name} holds no glTF object")
     try:
-        _check_gltf_doc(path, doc, binary, len(data), limits)
-    except (TypeError, AttributeError, KeyError, IndexError, ValueError) as exc:
+        _check_gltf_doc(path, doc, binary, data[:4] == b"glTF", limits)
+    except (TypeError, AttributeError, KeyError, IndexError, ValueError, OverflowError) as exc:
         if isinstance(exc, RefusedInput):
             raise
         raise RefusedInput(f"path: {path.name}: malformed glTF ({exc})") from exc
 
 
 def _check_gltf_doc(
-    path: Path, doc: dict[str, Any], binary: bytes, size: int, limits: Limits
+    path: Path, doc: dict[str, Any], binary: bytes, glb: bool, limits: Limits
 ) -> None:
     limits.check("max_depth", _depth(doc, limits.max_depth), f"{path.name}: JSON nesting")
     limits.check(
         "max_depth", _node_depth(path, list(doc.get("nodes", []))), f"{path.name}: node nesting"
     )
-    total = size
-    for entry in doc.get("buffers", []):
+    budget = AssetBudget(path, limits)
+    sizes: list[int | None] = []  # the bytes each buffer really holds (None: not found)
+    for b, entry in enumerate(doc.get("buffers", [])):
+        _whole(entry.get("byteLength", 0), f"{path.name}: buffers[{b}].byteLength")
         uri = entry.get("uri")
-        if isinstance(uri, str) and not uri.startswith("data:"):
-            target = confine(path, uri, limits)
-            if target.is_file():
-                total += target.stat().st_size
-        total = max(total, int(entry.get("byteLength", 0)))
+        if isinstance(uri, str) and uri.startswith("data:"):
+            sizes.append(len(base64.b64decode(uri.split(",", 1)[1])) if "," in uri else 0)
+        elif isinstance(uri, str):
+            target = gltf_uri_file(path, uri, limits)
+            sizes.append(budget.add_file(target) if target.is_file() else None)
+        else:
+            sizes.append(len(binary) if glb and b == 0 else 0)
     views = doc.get("bufferViews", [])
+    for v, view in enumerate(views):
+        what = f"{path.name}: bufferViews[{v}]"
+        buffer = _whole(view["buffer"], f"{what}.buffer")
+        end = _whole(view.get("byteOffset", 0), f"{what}.byteOffset") + _whole(
+            view["byteLength"], f"{what}.byteLength"
+        )
+        if "byteStride" in view and _whole(view["byteStride"], f"{what}.byteStride") == 0:
+            raise RefusedInput(f"{what}.byteStride: 0 is not a stride")
+        held = sizes[buffer]
+        if held is not None and end > held:
+            raise RefusedInput(
+                f"{what}: ends at byte {end:,}, past the {held:,} bytes buffers[{buffer}] holds"
+            )
+    for a, accessor in enumerate(doc.get("accessors", [])):
+        _check_accessor(path, a, accessor, views, limits)
     for k, image in enumerate(doc.get("images", [])):
         name = f"{path.name}: images[{k}]"
         uri = image.get("uri")
         if isinstance(uri, str) and uri.startswith("data:"):
             head = uri.split(",", 1)[1] if "," in uri else ""
-            _image_header(
-                name, base64.b64decode(head[:4096] + "=" * (-len(head[:4096]) % 4)), limits
-            )
+            head = head[:4096]
+            _image_header(name, base64.b64decode(head + "=" * (-len(head) % 4)), budget, k)
         elif isinstance(uri, str):
-            target = confine(path, uri, limits)
+            target = gltf_uri_file(path, uri, limits)
             if target.is_file():
-                total += target.stat().st_size
-                check_image_file(target, limits)
+                budget.add_file(target)
+                size = image_size(target)
+                if size is None:
+                    raise RefusedInput(f"{name}: {target.name} is not a PNG or JPEG image")
+                budget.add_image(target, target.name, *size)
         elif "bufferView" in image:
-            view = views[int(image["bufferView"])]
+            view = views[_whole(image["bufferView"], f"{name}.bufferView")]
             start = int(view.get("byteOffset", 0))
-            _image_header(name, binary[start : start + min(int(view["byteLength"]), 4096)], limits)
-    limits.check("max_bytes", total, f"{path.name}: bytes with the files it names")
-    for accessor in doc.get("accessors", []):
-        limits.check(
-            "max_vertices", int(accessor.get("count", 0)), f"{path.name}: an accessor's count"
+            embedded = binary[start : start + min(int(view["byteLength"]), 4096)]
+            _image_header(name, embedded, budget, k)
+
+
+def _check_accessor(
+    path: Path, index: int, accessor: dict[str, Any], views: list[Any], limits: Limits
+) -> None:
+    """An accessor's elements lie inside its bufferView, or are few zeros (no bufferView)."""
+    what = f"{path.name}: accessors[{index}]"
+    count = _whole(accessor["count"], f"{what}.count")
+    limits.check("max_vertices", count, f"{path.name}: an accessor's count")
+    if "sparse" in accessor:
+        return  # the loader refuses sparse accessors before it allocates
+    if "bufferView" not in accessor:
+        if count > ZERO_ACCESSOR_MAX:
+            raise RefusedInput(
+                f"{what}: {count:,} elements and no bufferView (all zeros, no data behind "
+                f"them): glshade reads at most {ZERO_ACCESSOR_MAX:,}"
+            )
+        return
+    view = views[_whole(accessor["bufferView"], f"{what}.bufferView")]
+    size = _COMPONENT_SIZE[accessor["componentType"]]
+    item = size * _TYPE_WIDTH[accessor["type"]]
+    stride = view.get("byteStride") or item
+    if stride < item:
+        raise RefusedInput(f"{what}: byteStride {stride} is less than its element's {item} bytes")
+    offset = _whole(accessor.get("byteOffset", 0), f"{what}.byteOffset")
+    end = offset + stride * (count - 1) + item if count else 0
+    if end > view["byteLength"]:
+        raise RefusedInput(
+            f"{what}: {count:,} elements of {item} bytes need {end:,} bytes, past its "
+            f"bufferView's {view['byteLength']:,}"
         )
 
 
@@ -512,13 +712,20 @@ def check_counts(name: str, vertices: int, faces: int, limits: Limits = DEFAULT_
     limits.check("max_faces", faces, f"{name}: faces loaded")
 
 
-def check_image_file(path: str | os.PathLike[str], limits: Limits = DEFAULT_LIMITS) -> None:
+def check_image_file(
+    path: str | os.PathLike[str], limits: Limits = DEFAULT_LIMITS
+) -> tuple[int, int]:
     """Check an image's width x height from its header; nothing is decoded.
 
     Parameters
     ----------
     path : path
     limits : Limits
+
+    Returns
+    -------
+    (int, int)
+        Its width and height.
 
     Raises
     ------
@@ -530,28 +737,28 @@ def check_image_file(path: str | os.PathLike[str], limits: Limits = DEFAULT_LIMI
     """
     path = Path(path)
     limits.check("max_bytes", path.stat().st_size, f"{path.name}: file size")
-    try:
-        with open_image(path) as im:  # reads the header only
-            width, height = im.size
-    except RefusedInput:
-        raise
-    except OSError as exc:
-        raise ValueError(f"path: {path.name} is not a PNG or JPEG image ({exc})") from exc
+    size = image_size(path)  # reads the header only
+    if size is None:
+        raise ValueError(f"path: {path.name} is not a PNG or JPEG image")
+    width, height = size
     limits.check("max_texture_pixels", width * height, f"{path.name}: {width} x {height} pixels")
+    return size
 
 
 def trimesh_resolver(
     asset: str | os.PathLike[str],
     limits: Limits = DEFAULT_LIMITS,
     text: Iterable[str | os.PathLike[str]] = (),
+    budget: AssetBudget | None = None,
 ) -> Any:
     """A trimesh resolver for the files an asset names (MTL libraries, textures) that
-    confines them (``confine``), counts the bytes read against ``limits.max_bytes``, and
-    hands trimesh only PNG and JPEG images (header checked) and the text files in
-    ``text``: trimesh decodes the images it is given with Pillow's full plugin set, so
-    any other file is refused before trimesh sees it. trimesh swallows a resolver's
-    errors for textures (it warns and drops them), so each refusal is also kept in
-    ``refused``: the caller raises the first after loading (``raise_refused``).
+    confines them (``confine``), counts their bytes and their images' pixels against
+    ``limits`` (``AssetBudget``), and hands trimesh only PNG and JPEG images (header
+    checked) and the text files in ``text``: trimesh decodes the images it is given with
+    Pillow's full plugin set, so any other file is refused before trimesh sees it.
+    trimesh swallows a resolver's errors for textures (it warns and drops them), so each
+    refusal is also kept in ``refused``: the caller raises the first after loading
+    (``raise_refused``).
 
     Parameters
     ----------
@@ -561,6 +768,9 @@ def trimesh_resolver(
     text : iterable of paths
         Files that are not images and may be handed over as they are: an OBJ's MTL
         libraries, which glshade has confined and read itself.
+    budget : AssetBudget, optional
+        What the asset has read so far (a new one by default); a file counted there
+        already is not counted again.
 
     Returns
     -------
@@ -572,25 +782,23 @@ def trimesh_resolver(
 
     source = Path(asset)
     texts = {Path(t).resolve() for t in text}
+    spent = budget if budget is not None else AssetBudget(source, limits)
 
     class ConfinedResolver(FilePathResolver):
         def __init__(self) -> None:
             super().__init__(str(source))
-            self.total = source.stat().st_size
-
+            self.budget = spent
             self.refused: list[RefusedInput] = []
 
         def get(self, name: str) -> bytes:
             try:
                 target = confine(source, name, limits)
-                self.total += target.stat().st_size
-                limits.check(
-                    "max_bytes", self.total, f"{source.name}: bytes with the files it names"
-                )
+                self.budget.add_file(target)
                 data = target.read_bytes()
-                if is_image_data(data):
-                    _image_header(target.name, data[:4096], limits)
-                elif target.resolve() not in texts:
+                size = image_size(data[:4096]) if is_image_data(data) else None
+                if size is not None:
+                    self.budget.add_image(target, target.name, *size)
+                elif target not in texts:
                     raise RefusedInput(
                         f"{name}: not a PNG or JPEG image (glshade decodes no other format)"
                     )

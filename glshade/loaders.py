@@ -34,6 +34,7 @@ import numpy as np
 from ._validate import is_rotation
 from .limits import (
     DEFAULT_LIMITS,
+    AssetBudget,
     Limits,
     RefusedInput,
     check_counts,
@@ -41,6 +42,7 @@ from .limits import (
     check_input_file,
     check_mesh_file,
     confine,
+    gltf_uri_file,
     open_image,
     trimesh_resolver,
 )
@@ -244,6 +246,8 @@ def load_objects(
             objects = _read_trimesh(path, unrendered, color, limits)
     except (LoadError, RefusedInput):
         raise  # they name the file and the argument, or the budget
+    except MemoryError as exc:
+        raise _out_of_memory(path) from exc
     except Exception as exc:  # corrupt files raise many types in parsers
         raise ValueError(f"path: {path.name} could not be read as a mesh ({exc})") from exc
     if unrendered:
@@ -261,6 +265,13 @@ def load_objects(
         limits,
     )
     return objects
+
+
+def _out_of_memory(path: Path) -> MemoryError:
+    return MemoryError(
+        f"path: {path.name}: memory ran out while loading it (within glshade.limits; "
+        "lower them, e.g. Limits(max_asset_texture_pixels=...), or give it more memory)"
+    )
 
 
 # -- textures --------------------------------------------------------------------------
@@ -319,6 +330,8 @@ def read_texture(
     limits.check("max_texture_pixels", width * height, f"{name}: {width} x {height} pixels")
     try:
         image.load()
+    except MemoryError:
+        raise
     except Exception as exc:
         raise LoadError(f"{name}: not a readable image ({exc})") from exc
     if image.mode in ("I;16", "I;16B", "I;16L", "I"):
@@ -444,12 +457,15 @@ def _read_obj(
     used: list[str] = []
     has_normals = False
     library_files: list[Path] = []
+    budget = AssetBudget(path, limits)  # the OBJ, its MTL files and their textures
     for raw in text.splitlines():
         key, _, rest = raw.strip().partition(" ")
         if key == "mtllib":
             for name in rest.split():
                 library = confine(path, name, limits)
                 library_files.append(library)
+                if library.is_file():
+                    budget.add_file(library)  # before it is read
                 libraries.update(_read_mtl(library, path, unrendered, limits))
         elif key == "usemtl":
             used.append(rest.strip())
@@ -458,7 +474,11 @@ def _read_obj(
     for name in dict.fromkeys(used):
         if name not in libraries:
             unrendered.append(f"usemtl {name} (no such material in the MTL files)")
-    resolver = trimesh_resolver(path, limits, text=library_files)  # what trimesh opens
+    maps = {m[0] for mtl in libraries.values() for k, m in mtl.items() if k.startswith("map_")}
+    for file in sorted(maps):  # every texture's bytes and pixels before any is decoded
+        budget.add_file(file)
+        budget.add_image(file, file.name, *check_image_file(file, limits))
+    resolver = trimesh_resolver(path, limits, text=library_files, budget=budget)
     with open(path, "rb") as fh:
         loaded: Any = trimesh.load(
             fh, file_type="obj", force="scene", process=False, resolver=resolver
@@ -582,9 +602,7 @@ class _Gltf:
     def uri(self, uri: str, what: str) -> bytes:
         if uri.startswith("data:"):
             return base64.b64decode(uri.split(",", 1)[1])
-        from urllib.parse import unquote
-
-        file = confine(self.path, unquote(uri), self.limits)
+        file = gltf_uri_file(self.path, uri, self.limits)
         if not file.is_file():
             raise LoadError(f"{what}: {self.path.name} names file {uri}, not found at {file}")
         return file.read_bytes()

@@ -146,6 +146,8 @@ def test_mat_values_are_validated(tmp_path):
         ("ncoeff", -1, "ncoeff"),
         ("S", np.inf, "S"),
         ("M", 0, "M"),
+        ("M", np.inf, "M: expected a whole number"),  # was OverflowError from int(inf)
+        ("N", 2.5, "N: expected a whole number"),
     ):
         data = {
             k: v for k, v in scipy.io.loadmat(tmp_path / "s.mat").items() if not k.startswith("__")

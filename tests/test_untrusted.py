@@ -354,6 +354,213 @@ def test_an_eps_texture_is_refused_in_process(tmp_path):
         check_image_file(path.with_name("tex.png"))
 
 
+# -- memory bombs under the limits: memory only for bytes the asset holds ------------------
+
+PEAK_RSS = """
+import resource, sys, warnings
+import glshade
+before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+try:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        glshade.load_scene(sys.argv[1])
+    print("loaded")
+except ValueError as exc:
+    print(type(exc).__name__, exc)
+grown = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before
+print("grown_mb", grown // 1024)
+"""
+
+
+def load_in_child(path: Path, *, timeout: float = 120) -> tuple[str, int]:
+    """What loading ``path`` in a fresh process says, and how far its peak RSS grew (MB):
+    Pillow's and NumPy's buffers are not seen by tracemalloc."""
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", PEAK_RSS, str(path)], capture_output=True,
+                          text=True, timeout=timeout, check=True)  # fmt: skip
+    said, grown = done.stdout.rsplit("grown_mb ", 1)
+    return said.strip(), int(grown)
+
+
+def test_an_accessor_without_a_buffer_view_is_refused_before_allocating(tmp_path):
+    # 200 bytes announcing 33,554,430 zero vertices: was 139 s and 5.8 GB
+    doc = {
+        "asset": {"version": "2.0"},
+        "accessors": [{"componentType": 5126, "count": 33_554_430, "type": "VEC3"}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+        "nodes": [{"mesh": 0}],
+        "scenes": [{"nodes": [0]}],
+    }
+    path = tmp_path / "zeros.gltf"
+    path.write_text(json.dumps(doc, separators=(",", ":")))
+    assert path.stat().st_size <= 200
+    tracemalloc.start()
+    with pytest.raises(
+        RefusedInput, match=r"accessors\[0\]: 33,554,430 elements and no bufferView"
+    ):
+        glshade.load_scene(path)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    assert peak < 50 * 2**20
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (lambda d: d["accessors"][0].update(count=3_000_000), r"past its bufferView's 36"),
+        (lambda d: d["bufferViews"][0].update(byteLength=36_000_000), "past the 36 bytes"),
+        (lambda d: d["bufferViews"][0].update(byteStride=4), "byteStride 4 is less than"),
+        (lambda d: d["accessors"][0].update(count=1e30), r"count: 1e\+30 is not a non-negative"),
+    ],
+)
+def test_an_accessor_needs_the_bytes_it_announces(tmp_path, change, message):
+    data = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], "<f4").tobytes()
+    (tmp_path / "tri.bin").write_bytes(data)
+    doc = gltf("tri.bin")
+    change(doc)
+    path = tmp_path / "scene.gltf"
+    path.write_text(json.dumps(doc))
+    with pytest.raises(RefusedInput, match=message):
+        glshade.load_scene(path)
+
+
+@pytest.mark.parametrize("where", ["byteLength", "count", "bufferView"])
+def test_infinity_in_a_gltf_is_refused_by_name(tmp_path, where):
+    # JSON's Infinity (Python's json reads it): was OverflowError from int(inf)
+    (tmp_path / "tri.bin").write_bytes(bytes(36))
+    doc = gltf("tri.bin")
+    target = doc["buffers"][0] if where == "byteLength" else doc["accessors"][0]
+    target[where] = float("inf")
+    path = tmp_path / "inf.gltf"
+    path.write_text(json.dumps(doc))
+    with pytest.raises(RefusedInput, match=rf"inf.gltf: \w+\[0\]\.{where}: inf is not"):
+        glshade.load_scene(path)
+
+
+@pytest.fixture(scope="module")
+def big_png(tmp_path_factory) -> bytes:
+    """An 8000 x 8000 grey PNG of zeros (64 million pixels, under max_texture_pixels) in
+    some 63 kB."""
+    path = tmp_path_factory.mktemp("png") / "big.png"
+    bomb_png(path, 8000)
+    return path.read_bytes()
+
+
+def three_maps(folder: Path, png: bytes) -> dict[str, Path]:
+    """An OBJ whose MTL names three such PNGs as map_Ka, map_Kd, map_Ks, and a glTF
+    naming the same three images."""
+    for k in ("ka", "kd", "ks"):
+        (folder / f"{k}.png").write_bytes(png)
+    maps = "".join(f"map_{k} {k.lower()}.png\n" for k in ("Ka", "Kd", "Ks"))
+    (folder / "quad.mtl").write_text("newmtl m\nKd 1 1 1\n" + maps)
+    (folder / "quad.obj").write_text(quad_obj("quad.mtl"))
+    (folder / "tri.bin").write_bytes(bytes(36))
+    doc = gltf("tri.bin")
+    doc["images"] = [{"uri": f"{k}.png"} for k in ("ka", "kd", "ks")]
+    (folder / "tri.gltf").write_text(json.dumps(doc))
+    return {"obj": folder / "quad.obj", "gltf": folder / "tri.gltf"}
+
+
+@pytest.mark.parametrize("kind", ["obj", "gltf"])
+def test_an_assets_textures_together_are_budgeted_before_decoding(tmp_path, big_png, kind):
+    # each image is under max_texture_pixels; the three together took 7.6 GB
+    path = three_maps(tmp_path, big_png)[kind]
+    said, grown = load_in_child(path)
+    assert said.startswith("RefusedInput"), said
+    assert "pixels of all its images" in said and "max_asset_texture_pixels" in said, said
+    assert "192,000,000" in said, said
+    assert grown < 150, f"{grown} MB to refuse"  # from the headers: nothing decoded
+
+
+def test_the_asset_texture_budget_can_be_raised(tmp_path):
+    png = encode_png(np.full((4, 4, 3), 200, np.uint8))
+    path = three_maps(tmp_path, png)["obj"]
+    with pytest.raises(RefusedInput, match="max_asset_texture_pixels=32"):
+        glshade.load_scene(path, limits=Limits(max_asset_texture_pixels=32))
+    scene = glshade.load_scene(path, limits=Limits(max_asset_texture_pixels=48))
+    assert scene.items[0].material.kd_map is not None
+
+
+def jpeg_claiming(width: int, height: int) -> bytes:
+    """A few hundred bytes of JPEG whose frame header claims width x height."""
+    import io
+
+    from PIL import Image as PILImage
+
+    out = io.BytesIO()
+    PILImage.new("RGB", (16, 16), (200, 10, 10)).save(out, "JPEG")
+    data = bytearray(out.getvalue())
+    sof = data.find(b"\xff\xc0")
+    struct.pack_into(">HH", data, sof + 5, height, width)
+    return bytes(data)
+
+
+def test_a_small_jpeg_claiming_many_pixels_is_refused_from_its_header(tmp_path):
+    (tmp_path / "big.jpg").write_bytes(jpeg_claiming(9000, 9000))
+    assert (tmp_path / "big.jpg").stat().st_size < 700
+    obj = write_obj(tmp_path, "quad.mtl", "big.jpg")
+    said, grown = load_in_child(obj)
+    assert "big.jpg: 9000 x 9000 pixels: 81,000,000 exceeds the limit max_texture_pixels" in said
+    assert grown < 100, f"{grown} MB to refuse"
+
+
+def sparse_file(path: Path, size: int) -> Path:
+    with open(path, "wb") as fh:
+        fh.truncate(size)  # no blocks written: the size is what is checked
+    return path
+
+
+def test_an_mtl_counts_against_max_bytes_before_it_is_read(tmp_path):
+    sparse_file(tmp_path / "quad.mtl", 2**31)  # 2 GB: was read whole
+    (tmp_path / "quad.obj").write_text(quad_obj("quad.mtl"))
+    tracemalloc.start()
+    with pytest.raises(RefusedInput, match=r"quad.obj: bytes with the files it names \(at quad"):
+        glshade.load_scene(tmp_path / "quad.obj")
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    assert peak < 50 * 2**20
+
+
+@pytest.mark.parametrize("what", ["buffer", "image"])
+def test_a_percent_encoded_uri_is_counted_as_it_is_read(tmp_path, what):
+    # "%62ig.bin" is big.bin to the loader: the size check must look at the same file
+    sparse_file(tmp_path / f"big.{'bin' if what == 'buffer' else 'png'}", 2**30 + 1)
+    (tmp_path / "tri.bin").write_bytes(bytes(36))
+    doc = gltf("%62ig.bin" if what == "buffer" else "tri.bin")
+    if what == "image":
+        doc["images"] = [{"uri": "%62ig.png"}]
+    path = tmp_path / "scene.gltf"
+    path.write_text(json.dumps(doc))
+    with pytest.raises(RefusedInput, match=r"scene.gltf: bytes with the files it names .*big"):
+        check_mesh_file(path)
+
+
+OUT_OF_MEMORY = """
+import resource, sys
+import glshade.cli
+vm = int([l for l in open("/proc/self/status") if l.startswith("VmSize")][0].split()[1])
+cap = vm * 1024 + 400 * 2**20  # 400 MB more than it has: a texture of 64 megapixels needs more
+resource.setrlimit(resource.RLIMIT_AS, (cap, cap))
+sys.exit(glshade.cli.main(["render", sys.argv[1], "-o", sys.argv[2]]))
+"""
+
+
+def test_running_out_of_memory_is_said_as_such(tmp_path, big_png):
+    import subprocess
+    import sys
+
+    (tmp_path / "big.png").write_bytes(big_png)
+    obj = write_obj(tmp_path, "quad.mtl", "big.png")
+    done = subprocess.run([sys.executable, "-c", OUT_OF_MEMORY, obj, tmp_path / "out.png"],
+                          capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert done.returncode == 1, done.stderr
+    assert "Traceback" not in done.stderr, done.stderr
+    assert "quad.obj: memory ran out while loading it" in done.stderr, done.stderr
+    assert "could not be read as a mesh" not in done.stderr
+
+
 # -- every file a reference names is a regular file ---------------------------------------
 
 PLY_NAMING = """ply
