@@ -31,6 +31,7 @@ import numpy as np
 from . import lighting
 from .demo import icosphere
 from .extras import require_extra
+from .image import atomic_write
 from .scene import Camera, Material, Mesh, PointLight, RenderOptions, Scene
 
 MATERIAL: dict[str, Any] = dict(
@@ -519,11 +520,15 @@ def write_outputs(rows: list[Row], out: Path) -> dict[str, Path]:
         "md": out / "speed_vs_error.md",
         "png": out / "speed_vs_error.png",
     }
-    with open(paths["csv"], "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(asdict(rows[0])))
-        w.writeheader()
-        for r in rows:
-            w.writerow(asdict(r))
+
+    def write_csv(tmp: str) -> None:
+        with open(tmp, "w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=list(asdict(rows[0])))
+            w.writeheader()
+            for r in rows:
+                w.writerow(asdict(r))
+
+    atomic_write(paths["csv"], write_csv)
     lines = [
         "| renderer | shading | subdivision | triangles | MSAA | resolution | ms | "
         "interior RMSE | interior max | silhouette RMSE |",
@@ -536,7 +541,7 @@ def write_outputs(rows: list[Row], out: Path) -> dict[str, Path]:
             f"{r.interior_max:.3e} | {r.silhouette_rmse:.3e} |"
         )
     lines += ["", *[f"- {s}" for s in findings(rows)], ""]
-    paths["md"].write_text("\n".join(lines))
+    atomic_write(paths["md"], lambda tmp: Path(tmp).write_text("\n".join(lines)))
     _plot(rows, paths["png"])
     return paths
 
@@ -610,7 +615,7 @@ def _plot(rows: list[Row], path: Path) -> None:
     axes[1].legend(handles=handles, fontsize=8, loc="lower left")
     fig.suptitle("icospheres against the exact sphere; marker size grows with subdivision")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110))
     plt.close(fig)
 
 

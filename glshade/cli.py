@@ -854,6 +854,11 @@ def _run(args: argparse.Namespace) -> int:
         if isinstance(exc, GLContextError) and args.command != "doctor":
             print("glshade doctor says which backends work and what to install", file=sys.stderr)
         return 1
+    except BrokenPipeError:
+        raise  # main's: the reader has gone
+    except OSError as exc:  # a file that could not be written (OutputError names it)
+        print(f"glshade {args.command}: {exc}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

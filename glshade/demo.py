@@ -552,5 +552,7 @@ def write_textured_glb(path: Any, n: int = 3) -> list[np.ndarray]:
         pose[:3, 3] = [1.6 * k - 1.6, 0.3 * k, 0.2 * (k % 2)]
         scene.add_geometry(mesh, node_name=f"ball{k}", geom_name=f"ball{k}", transform=pose)
         poses.append(pose)
-    scene.export(path)
+    from .image import atomic_write
+
+    atomic_write(path, lambda tmp: scene.export(tmp, file_type="glb"))
     return poses

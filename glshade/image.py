@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+import shutil
+import stat
 import struct
 import tempfile
 import zlib
@@ -12,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Image", "atomic_write", "encode_png", "to_uint8", "write_png"]
+__all__ = ["Image", "OutputError", "atomic_write", "encode_png", "to_uint8", "write_png"]
 
 
 def to_uint8(color: np.ndarray) -> np.ndarray:
@@ -127,11 +129,20 @@ class Image:
         return write_png(path, self.to_uint8())
 
 
+class OutputError(OSError):
+    """A file glshade was asked to write could not be written; the message names the path
+    as it was given (never a temporary file), and ``errno`` is the system's."""
+
+
 def atomic_write(path: str | os.PathLike[str], write: Any, suffix: str = "") -> Path:
     """Call ``write(tmp_path)`` for a temporary file beside ``path``, then rename it into place.
 
     A failure or interruption leaves no partial file at ``path``; the file gets the usual
-    mode (0666 less the umask).
+    mode (0666 less the umask). Only a regular file (or a new one) is replaced so: a
+    device, FIFO or socket at ``path`` (``/dev/null``, a pipe another program reads) is
+    written to as it is, the whole file in one stream once it is complete, because
+    renaming over it would replace the device node itself (as root) and a reader of the
+    FIFO would never see the data. This is every glshade writer's one way to write a file.
 
     Parameters
     ----------
@@ -146,22 +157,53 @@ def atomic_write(path: str | os.PathLike[str], write: Any, suffix: str = "") -> 
     -------
     pathlib.Path
         ``path``.
+
+    Raises
+    ------
+    ValueError
+        ``path`` is a directory (naming it).
+    OutputError
+        The file could not be written (no permission, a read-only or full file system, a
+        socket, ...), naming ``path`` and the reason.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(
-        prefix=f".{path.name}.", suffix=suffix or path.suffix, dir=path.parent
-    )
-    os.close(fd)
     try:
+        mode: int | None = os.stat(path).st_mode  # follows a symlink to what it names
+    except (FileNotFoundError, NotADirectoryError):
+        mode = None
+    except OSError as exc:
+        raise _output_error(path, exc) from None
+    if mode is not None and stat.S_ISDIR(mode):
+        raise ValueError(f"{path}: is a directory; give the name of a file to write")
+    direct = mode is not None and not stat.S_ISREG(mode)
+    tmp = None
+    try:
+        if not direct:
+            path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(  # a device's folder (/dev) is no place for it
+            prefix=f".{path.name}.", suffix=suffix or path.suffix,
+            dir=None if direct else path.parent,
+        )  # fmt: skip
+        os.close(fd)
         write(tmp)
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp made it 0600; give it the usual mode
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
+        if direct:
+            with open(tmp, "rb") as src, open(path, "wb") as dst:
+                shutil.copyfileobj(src, dst)
+        else:
+            os.chmod(tmp, 0o666 & ~_umask())  # mkstemp made it 0600; give it the usual mode
+            os.replace(tmp, path)
+    except OSError as exc:
+        raise _output_error(path, exc) from exc
+    finally:
+        if tmp is not None and os.path.lexists(tmp):
             os.unlink(tmp)
-        raise
     return path
+
+
+def _output_error(path: Path, exc: OSError) -> OutputError:
+    error = OutputError(f"{path}: could not be written ({exc.strerror or exc})")
+    error.errno = exc.errno
+    return error
 
 
 def encode_png(pixels: np.ndarray, level: int = 6) -> bytes:

@@ -285,3 +285,54 @@ def test_render_writes_png_only(tmp_path, capsys):
     assert main(["render", "-o", str(tmp_path / "e.jpg")]) == 2
     assert "--out: glshade render writes a PNG: give a .png name" in capsys.readouterr().err
     assert not (tmp_path / "e.jpg").exists()
+
+
+# -- writing: only regular files are replaced; errors name the path given -------------------
+
+
+def test_a_fifo_as_an_output_is_written_to_not_replaced(tmp_path):
+    # the rename of the temporary file replaced the FIFO (as root: /dev/null itself)
+    import stat
+    import threading
+
+    fifo = tmp_path / "depth.fifo"
+    os.mkfifo(fifo)
+    got: list[bytes] = []
+    reader = threading.Thread(target=lambda: got.append(fifo.read_bytes()), daemon=True)
+    reader.start()
+    assert main(["render", "-o", str(tmp_path / "r.png"), "--size", "8", "8",
+                 "--depth", str(fifo)]) == 0  # fmt: skip
+    reader.join(timeout=60)
+    assert stat.S_ISFIFO(os.stat(fifo).st_mode), "the FIFO was replaced by a file"
+    assert got and got[0].startswith(b"\x93NUMPY"), "the reader got no .npy"
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temporary left
+
+
+def test_a_device_as_an_output_stays_a_device(tmp_path):
+    import stat
+
+    before = os.stat(os.devnull)
+    assert main(["render", "-o", str(tmp_path / "r.png"), "--size", "8", "8",
+                 "--depth", os.devnull, "--mask", os.devnull]) == 0  # fmt: skip
+    after = os.stat(os.devnull)
+    assert stat.S_ISCHR(after.st_mode) and after.st_ino == before.st_ino
+    assert not [p for p in os.listdir("/dev") if p.startswith(".null.")]
+
+
+@pytest.mark.parametrize("which", ["-o", "--depth"])
+def test_a_folder_as_an_output_is_bad_input_naming_it(tmp_path, capsys, which):
+    folder = tmp_path / ("out.png" if which == "-o" else "d.npy")
+    folder.mkdir()
+    out = [] if which == "-o" else ["-o", str(tmp_path / "r.png")]
+    assert main(["render", *out, which, str(folder), "--size", "8", "8"]) == 2
+    err = capsys.readouterr().err
+    assert f"{folder}: is a directory; give the name of a file" in err, err
+    assert "Traceback" not in err
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="needs /proc")
+def test_a_write_error_names_the_path_given_and_exits_1(capsys):
+    assert main(["render", "-o", "/proc/r.png", "--size", "8", "8"]) == 1
+    err = capsys.readouterr().err
+    assert "/proc/r.png: could not be written (" in err, err
+    assert ".r.png." not in err and "Traceback" not in err  # not the temporary file's name
