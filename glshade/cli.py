@@ -726,7 +726,13 @@ def build_parser() -> argparse.ArgumentParser:
         action="append",
         metavar="DIR",
         help="a folder besides the manifest's from which jobs and their assets may read "
-        "files (repeatable)",
+        "files, and to which they may write (repeatable)",
+    )
+    p.add_argument(
+        "--output-root",
+        metavar="DIR",
+        help="the folder jobs write in: every output must lie in it, after symlinks "
+        "(default: the manifest's folder)",
     )
     p.add_argument("--no-write", action="store_true", help="render but write no image")
     p.add_argument("--results", help="results journal, appended to (default: JOBS.results.jsonl)")

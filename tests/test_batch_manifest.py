@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+from pathlib import Path
 
 import pytest
 
@@ -122,3 +123,46 @@ def test_toml_top_level_keys_are_checked(tmp_path):
     (tmp_path / "j.toml").write_text('[[jobs]]\nscene = "demo"\n')
     with pytest.raises(ValueError, match="jobs: unknown key; did you mean 'job'"):
         read_manifest(tmp_path / "j.toml")
+
+
+# -- outputs are confined as inputs are ------------------------------------------------------
+
+
+def escaping_jobs(root: Path, elsewhere: Path) -> list[dict]:
+    """Jobs whose outputs leave the manifest's folder each way; and one that stays."""
+    (root / "linkdir").symlink_to(elsewhere, target_is_directory=True)
+    scene = {"scene": "demo", "size": [8, 8]}
+    return [
+        {"id": "good", **scene, "output": "out/{id}"},
+        {"id": "absolute", **scene, "output": str(elsewhere / "abs_{view}")},  # "/etc/..."
+        {"id": "dotdot", **scene, "output": f"../{elsewhere.name}/dd_{{view}}"},
+        {"id": f"../../../{elsewhere.name}/byid", **scene},  # the default out/batch/{id}/...
+        {"id": "link", **scene, "output": "linkdir/{id}"},
+        {"id": "pad", **scene, "output": f"..{{view:/>2}}/../{elsewhere.name}/pad"},  # "../0/"
+    ]
+
+
+def test_outputs_outside_the_manifests_folder_are_refused_before_rendering(tmp_path, capsys):
+    from glshade.cli import main
+
+    root, elsewhere = tmp_path / "root", tmp_path / "elsewhere"
+    root.mkdir()
+    elsewhere.mkdir()
+    manifest = root / "jobs.jsonl"
+    manifest.write_text("\n".join(json.dumps(j) for j in escaping_jobs(root, elsewhere)) + "\n")
+    assert main(["batch", str(manifest), "--workers", "1", "--no-progress"]) == 1
+    assert list(elsewhere.iterdir()) == [], "a job wrote outside the manifest's folder"
+    records = [json.loads(x) for x in (root / "jobs.jsonl.results.jsonl").read_text().splitlines()]
+    failed = {r["id"]: r["error"] for r in records if r.get("status") == "failed"}
+    done = {r["id"] for r in records if r.get("status") == "done"}
+    assert done == {"good"} and (root / "out" / "good.png").is_file()
+    assert set(failed) == {"absolute", "dotdot", "../../../elsewhere/byid", "link", "pad"}
+    for job_id, error in failed.items():
+        assert error.startswith(f"output: job {job_id!r} would write "), error
+        assert "outside the manifest's folder" in error and "--output-root" in error, error
+    assert f"resolves to {elsewhere.resolve()}/link" in failed["link"]  # symlinks resolved
+    capsys.readouterr()
+    # --output-root (or --allow-path) widens where jobs may write, as --allow-path does reads
+    for wider in (["--output-root", str(tmp_path)], ["--allow-path", str(elsewhere)]):
+        assert main(["batch", str(manifest), "--dry-run", *wider]) == 0
+        assert "output: job" not in capsys.readouterr().out

@@ -13,7 +13,7 @@ import dataclasses
 import json
 import os
 import tomllib
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -1196,6 +1196,48 @@ def check_outputs(jobs: list[Job]) -> None:
                     f"output: jobs {seen[key][0]!r} and {job.id!r} would both write {key}"
                 )
             seen[key] = (job.id, -1)
+
+
+def confine_outputs(job: Job, roots: Sequence[Path], where: str = "the manifest's folder") -> None:
+    """ValueError when a frame of the job would write outside ``roots``, its output paths
+    resolved (symlinks followed) as the input files a manifest names are (``_confined``):
+    an absolute ``output``, ``..`` that leaves the folder, an ``id`` such as ``../../x``.
+
+    The outputs of one view for each count of digits in the view number are checked (a
+    format spec such as ``{view:/>5}`` pads by the number of digits, so views of as many
+    digits fall in the same folder); a BOP job's scene folder holds all its files.
+
+    Parameters
+    ----------
+    job : Job
+    roots : sequence of pathlib.Path
+        Resolved folders the outputs may lie in (the manifest's, or ``--output-root``,
+        then the ``--allow-path`` folders).
+    where : str
+        What the first root is, for the message.
+
+    Raises
+    ------
+    ValueError
+        Naming the job, the path its pattern gives and where it resolves.
+    """
+    n = len(job.views)
+    if job.layout == "bop":
+        paths = [job.root]
+    else:
+        views = {0, n - 1} | {10**d - 1 for d in range(1, len(str(n)))}
+        views |= {10**d for d in range(1, len(str(n)))}
+        paths = [p for v in sorted(views) if 0 <= v < n for p in job.outputs(v)]
+    for path in paths:
+        try:
+            resolved = Path(path).resolve()
+        except (RuntimeError, OSError) as exc:  # a symlink loop
+            raise ValueError(f"output: {path} cannot be resolved ({exc})") from None
+        if not any(resolved.is_relative_to(root) for root in roots):
+            raise ValueError(
+                f"output: job {job.id!r} would write {path}, which resolves to {resolved}, "
+                f"outside {where} {roots[0]} (widen with --output-root DIR or --allow-path DIR)"
+            )
 
 
 def _view_literal(pattern: str) -> str:

@@ -13,7 +13,15 @@ from typing import Any
 from ..limits import Limits
 from .engines import run_processes, run_ray
 from .journal import Journal, JournalLocked, read_journal
-from .manifest import Job, check_outputs, iter_frames, parse_job, read_manifest, shard_range
+from .manifest import (
+    Job,
+    check_outputs,
+    confine_outputs,
+    iter_frames,
+    parse_job,
+    read_manifest,
+    shard_range,
+)
 from .tally import Chunk, Progress, Summary, Tally
 from .worker import describe, merge_bop
 
@@ -52,19 +60,26 @@ def results_file(
 
 
 def load_jobs(
-    manifest: Path, allow: Sequence[str | os.PathLike[str]] = ()
+    manifest: Path,
+    allow: Sequence[str | os.PathLike[str]] = (),
+    output_root: str | os.PathLike[str] | None = None,
 ) -> tuple[list[Job], list[dict[str, Any]]]:
     """Read and validate a manifest's jobs: the valid ones, and a record for each that is not.
 
     The files a job names must lie in the manifest's folder or a folder of ``allow``
-    (``--allow-path``), and the loaders read them allowing the same folders.
+    (``--allow-path``), and the loaders read them allowing the same folders. The files
+    a job writes must lie, after symlinks, in ``output_root`` (default the manifest's
+    folder) or a folder of ``allow`` (``manifest.confine_outputs``): a job that would
+    write elsewhere is not valid, so nothing of it is rendered.
 
     Parameters
     ----------
     manifest : pathlib.Path
         A .jsonl or .toml manifest (``read_manifest``).
     allow : sequence of str or os.PathLike
-        Folders besides the manifest's that jobs may read files from.
+        Folders besides the manifest's that jobs may read files from and write to.
+    output_root : str or os.PathLike, optional
+        The folder jobs write in (``--output-root``); default the manifest's.
 
     Returns
     -------
@@ -85,9 +100,13 @@ def load_jobs(
     jobs: list[Job] = []
     failures = []
     limits = Limits().allowing(*allow)
+    root = Path(manifest).resolve().parent if output_root is None else Path(output_root).resolve()
+    where = "the manifest's folder" if output_root is None else "the output root"
     for k, raw in enumerate(read_manifest(manifest)):
         try:
-            jobs.append(parse_job(raw, k, manifest=manifest, limits=limits))
+            job = parse_job(raw, k, manifest=manifest, limits=limits)
+            confine_outputs(job, [root, *limits.allow], where)
+            jobs.append(job)
         except (ValueError, TypeError) as exc:
             job_id = str(raw.get("id", f"job{k}"))
             failures.append(
@@ -166,6 +185,7 @@ def run_batch(
     retries: int = RETRIES,
     allow: Sequence[str | os.PathLike[str]] = (),
     frame_timeout: float | None = FRAME_TIMEOUT,
+    output_root: str | os.PathLike[str] | None = None,
 ) -> Summary:
     """Render every frame of a manifest (this shard of it); returns the Summary.
 
@@ -204,7 +224,9 @@ def run_batch(
         recorded as failed.
     allow : sequence of str or os.PathLike
         Folders besides the manifest's from which its jobs and their assets may read
-        files (``--allow-path``).
+        files, and to which they may write (``--allow-path``).
+    output_root : str or os.PathLike, optional
+        The folder jobs write in (``--output-root``); default the manifest's.
     frame_timeout : float, optional
         Seconds a worker process may hold frames with no result (or take to start)
         before it is killed as hung and its frames go to a fresh worker, as a dead
@@ -232,7 +254,7 @@ def run_batch(
         raise ValueError(f"frame_timeout: must be >= 0 seconds, got {frame_timeout}")
     timeout = frame_timeout or None  # 0: no limit
     manifest = Path(manifest)
-    jobs, failures = load_jobs(manifest, allow)
+    jobs, failures = load_jobs(manifest, allow, output_root)
     summary = Summary()
     t_start = time.perf_counter()
     with Journal(results_file(manifest, shard, results_path)) as journal:
@@ -299,6 +321,7 @@ def dry_run(
     shard: tuple[int, int] = (0, 1),
     out: Any = None,
     allow: Sequence[str | os.PathLike[str]] = (),
+    output_root: str | os.PathLike[str] | None = None,
 ) -> int:
     """Print each frame of the shard (job, view, output paths) without rendering.
 
@@ -313,7 +336,9 @@ def dry_run(
     out : file-like, optional
         Where to print (default ``sys.stdout``).
     allow : sequence of str or os.PathLike
-        Folders besides the manifest's that jobs may read files from.
+        Folders besides the manifest's that jobs may read files from and write to.
+    output_root : str or os.PathLike, optional
+        The folder jobs write in (``--output-root``); default the manifest's.
 
     Returns
     -------
@@ -330,7 +355,7 @@ def dry_run(
     _check_shard(shard)
     out = out or sys.stdout
     manifest = Path(manifest)
-    jobs, failures = load_jobs(manifest, allow)
+    jobs, failures = load_jobs(manifest, allow, output_root)
     for rec in failures:
         print(f"job {rec['id']} (line {rec['line']}): {rec['error']}", file=out)
     count = existing = 0
@@ -354,6 +379,7 @@ def status(
     out: Any = None,
     limit: int = 10,
     allow: Sequence[str | os.PathLike[str]] = (),
+    output_root: str | os.PathLike[str] | None = None,
 ) -> int:
     """Print what the journal and the outputs say of the shard's frames.
 
@@ -374,7 +400,9 @@ def status(
     limit : int
         Failed or missing frames listed at most.
     allow : sequence of str or os.PathLike
-        Folders besides the manifest's that jobs may read files from.
+        Folders besides the manifest's that jobs may read files from and write to.
+    output_root : str or os.PathLike, optional
+        The folder jobs write in (``--output-root``); default the manifest's.
 
     Returns
     -------
@@ -391,7 +419,7 @@ def status(
     _check_shard(shard)
     out = out or sys.stdout
     manifest = Path(manifest)
-    jobs, failures = load_jobs(manifest, allow)
+    jobs, failures = load_jobs(manifest, allow, output_root)
     path = results_file(manifest, shard, results_path)
     records, bad = read_journal(path)
     errors: dict[tuple[str, int | None], str] = {}
@@ -458,7 +486,7 @@ def main(args: Any) -> int:
     args : argparse.Namespace
         The parsed command line: ``jobs``, ``shard`` (``"i/n"`` or None), ``results``,
         ``workers``, ``resume``, ``no_write``, ``progress``, ``backend``, ``engine``,
-        and optionally ``retries``, ``frame_timeout``, ``allow_path``, ``status``,
+        and optionally ``retries``, ``frame_timeout``, ``allow_path``, ``output_root``, ``status``,
         ``dry_run``.
 
     Returns
@@ -480,10 +508,11 @@ def main(args: Any) -> int:
     """
     shard = _shard(args.shard)
     allow = getattr(args, "allow_path", None) or ()
+    root = getattr(args, "output_root", None)
     if getattr(args, "status", False):
-        return status(args.jobs, shard, args.results, allow=allow)
+        return status(args.jobs, shard, args.results, allow=allow, output_root=root)
     if getattr(args, "dry_run", False):
-        return dry_run(args.jobs, shard, allow=allow)
+        return dry_run(args.jobs, shard, allow=allow, output_root=root)
     try:
         summary = run_batch(
             args.jobs,
@@ -498,6 +527,7 @@ def main(args: Any) -> int:
             retries=getattr(args, "retries", RETRIES),
             allow=allow,
             frame_timeout=getattr(args, "frame_timeout", FRAME_TIMEOUT),
+            output_root=root,
         )
     except JournalLocked as exc:
         print(f"glshade batch: {exc}", file=sys.stderr)
