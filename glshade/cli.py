@@ -9,6 +9,7 @@ extra; a closed output pipe ends it quietly.
 from __future__ import annotations
 
 import argparse
+import errno
 import os
 import sys
 import time
@@ -23,7 +24,7 @@ from .demo import demo_scene, make_scene
 from .extras import MissingExtraError, require_extra
 from .figures import FIGURE_SHADINGS, FIGURE_TERMS, figure_grid
 from .gl.context import GLContextError
-from .image import Image, atomic_write, write_png
+from .image import Image, OutputError, atomic_write, write_png
 from .io import load_mat
 from .loaders import load_scene
 from .normals import WEIGHTINGS, vertex_normals
@@ -832,16 +833,43 @@ def main(argv: Sequence[str] | None = None) -> int:
         failed batch job); 2 bad input, or a missing extra (said before any work);
         141 the output pipe was closed (``glshade shader | head``), quietly.
     """
+    args = build_parser().parse_args(argv)
+    if sys.stdout is None:  # started with stdout closed (`glshade render >&-`)
+        print(f"glshade {args.command}: stdout is closed (redirect it, e.g. >/dev/null)",
+              file=sys.stderr)  # fmt: skip
+        return 1
     try:
-        status = _run(build_parser().parse_args(argv))
+        status = _run(args)
         sys.stdout.flush()  # a closed pipe shows here, not at exit
         return status
     except BrokenPipeError:
         # the reader has gone (head, less): stop quietly, and let the exit flush go nowhere
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
-        os.close(devnull)
+        _stdout_to_devnull()
         return 128 + 13  # as a process killed by SIGPIPE
+    except OSError as exc:  # stdout on a full disk (/dev/full), a bad descriptor
+        print(f"glshade {args.command}: could not write to stdout ({exc.strerror or exc})",
+              file=sys.stderr)  # fmt: skip
+        _stdout_to_devnull()
+        return 1
+
+
+def _stdout_to_devnull() -> None:
+    """Point stdout's descriptor at /dev/null, so the interpreter's flush at exit is quiet."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+    os.close(devnull)
+
+
+def _stdout_failed(exc: OSError) -> bool:
+    """Whether ``exc`` is stdout's (a full disk, a bad descriptor): an error writing a file
+    is an OutputError naming it, and the system's errors carry a file name; then stdout
+    goes to /dev/null, so the interpreter's flush at exit is quiet."""
+    if isinstance(exc, OutputError) or exc.filename is not None:
+        return False
+    if exc.errno not in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO, errno.EBADF):
+        return False
+    _stdout_to_devnull()
+    return True
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -863,6 +891,8 @@ def _run(args: argparse.Namespace) -> int:
     except BrokenPipeError:
         raise  # main's: the reader has gone
     except OSError as exc:  # a file that could not be written (OutputError names it)
+        if _stdout_failed(exc):
+            exc = OSError(f"could not write to stdout ({exc.strerror or exc})")
         print(f"glshade {args.command}: {exc}", file=sys.stderr)
         return 1
 

@@ -111,9 +111,11 @@ def init(folder: str | Path, force: bool = False) -> list[Path]:
     Raises
     ------
     ValueError
-        One of the files exists and ``force`` is false.
+        One of the files exists and ``force`` is false, or ``folder`` is not a folder.
     """
     folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise ValueError(f"DIR: {folder} exists and is not a folder (give a folder to make)")
     files = {folder / "lighting.glsl": skeleton(), folder / "README.md": README}
     existing = [p for p in files if p.exists()]
     if existing and not force:

@@ -54,6 +54,11 @@ def job(**keys):
         (job(size=[0, 10]), r"^size: expected \[rows, cols\] of positive"),
         ({"mesh": "a.obj", "scene": "demo"}, r"mesh, mat, scene, objects: give exactly one"),
         (job(shading="toon"), r"shading"),
+        # degenerate frames, which rendered and were recorded done
+        (job(cameras={"orbit": {"views": 2, "radius": 0}}), r"^cameras\.orbit\.radius: a dist"),
+        (job(cameras={"orbit": {"views": 2, "radius": -3}}), r"^cameras\.orbit\.radius: a dis"),
+        (job(cameras={"orbit": {"views": 2, "fov": 180}}), r"^cameras\.orbit\.fov: degrees, mo"),
+        (job(cameras={"orbit": {"views": 2, "fov": 0}}), r"^cameras\.orbit\.fov: degrees, more"),
     ],
 )
 def test_bad_jobs_name_their_path(raw, message):
@@ -166,3 +171,20 @@ def test_outputs_outside_the_manifests_folder_are_refused_before_rendering(tmp_p
     for wider in (["--output-root", str(tmp_path)], ["--allow-path", str(elsewhere)]):
         assert main(["batch", str(manifest), "--dry-run", *wider]) == 0
         assert "output: job" not in capsys.readouterr().out
+
+
+def test_a_deeply_nested_manifest_names_its_file_and_line(tmp_path, capsys):
+    # json's RecursionError is a RuntimeError: the batch stopped, exit 1, naming no file
+    from glshade.cli import main
+
+    deep = "[" * 100_000 + "]" * 100_000
+    manifest = tmp_path / "deep.jsonl"
+    manifest.write_text(json.dumps(job(id="ok")) + "\n" + '{"id": ' + deep + "}\n")
+    assert main(["batch", str(manifest), "--dry-run"]) == 1  # one job not valid, as a bad line
+    said = capsys.readouterr().out
+    assert "deep.jsonl line 2: JSON nested too deeply to read" in said, said
+    assert "1 frames in shard" in said  # the other job stands
+    toml = tmp_path / "deep.toml"
+    toml.write_text("[[job]]\nid = " + deep + "\n")
+    assert main(["batch", str(toml), "--dry-run"]) == 2  # the whole file unreadable: bad input
+    assert "deep.toml: TOML nested too deeply to read" in capsys.readouterr().err

@@ -336,3 +336,41 @@ def test_a_write_error_names_the_path_given_and_exits_1(capsys):
     err = capsys.readouterr().err
     assert "/proc/r.png: could not be written (" in err, err
     assert ".r.png." not in err and "Traceback" not in err  # not the temporary file's name
+
+
+# -- no tracebacks: a closed or full stdout, a file for a folder -----------------------------
+
+
+@pytest.mark.parametrize("command", ["render", "shader", "batch"])
+def test_a_closed_stdout_is_said_not_a_traceback(tmp_path, command):
+    # Python starts with sys.stdout None: was AttributeError: 'NoneType' ... 'flush'
+    args = {
+        "render": ["render", "-o", str(tmp_path / "r.png"), "--size", "8", "8"],
+        "shader": ["shader"],
+        "batch": ["batch", str(tmp_path / "jobs.jsonl"), "--dry-run"],
+    }[command]
+    (tmp_path / "jobs.jsonl").write_text('{"scene": "demo", "size": [8, 8]}\n')
+    r = subprocess.run([sys.executable, "-m", "glshade", *args], stderr=subprocess.PIPE,
+                       text=True, timeout=300, preexec_fn=lambda: os.close(1))  # fmt: skip
+    assert r.returncode == 1, r.stderr
+    assert "Traceback" not in r.stderr
+    assert f"glshade {command}: stdout is closed" in r.stderr
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="needs /dev/full")
+@pytest.mark.parametrize("command", ["shader", "render"])
+def test_stdout_on_a_full_disk_is_said_not_a_traceback(tmp_path, command):
+    args = ["shader"] if command == "shader" else ["render", "-o", str(tmp_path / "r.png")]
+    with open("/dev/full", "w") as full:
+        r = subprocess.run([sys.executable, "-m", "glshade", *args], stdout=full,
+                           stderr=subprocess.PIPE, text=True, timeout=300)  # fmt: skip
+    assert r.returncode == 1, r.stderr
+    assert r.stderr == f"glshade {command}: could not write to stdout (No space left on device)\n"
+
+
+def test_exercise_init_on_a_file_is_bad_input(tmp_path, capsys):
+    (tmp_path / "afile").write_text("mine\n")
+    assert main(["exercise", "init", str(tmp_path / "afile")]) == 2  # was FileExistsError
+    err = capsys.readouterr().err
+    assert f"{tmp_path / 'afile'} exists and is not a folder" in err
+    assert (tmp_path / "afile").read_text() == "mine\n"

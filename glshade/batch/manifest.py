@@ -254,7 +254,8 @@ class Orbit:
     ------
     ValueError
         ``views`` < 1, an elevation range outside [-90, 90] or reversed, a reversed
-        azimuth range, a zero ``up``.
+        azimuth range, a zero ``up``, a ``radius`` <= 0 or a ``fov`` outside (0, 180)
+        (degenerate frames).
     """
 
     views: int
@@ -276,6 +277,12 @@ class Orbit:
             raise ValueError(f"azimuth: [low, high] in degrees, got {list(self.azimuth)}")
         if not np.linalg.norm(self.up) > 0:
             raise ValueError("up: must be a nonzero vector")
+        if self.radius is not None and not 0.0 < self.radius < np.inf:
+            raise ValueError(
+                f"radius: a distance > 0 (the camera off the centre), got {self.radius}"
+            )
+        if not 0.0 < self.fov < 180.0:
+            raise ValueError(f"fov: degrees, more than 0 and less than 180, got {self.fov}")
 
     @property
     def elevations(self) -> tuple[float, float]:
@@ -609,6 +616,8 @@ def read_manifest(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
             raise ValueError(f"JOBS: {path.name} is not valid TOML ({exc})") from exc
+        except RecursionError:  # a RuntimeError, which would read as a failed render
+            raise ValueError(f"JOBS: {path.name}: TOML nested too deeply to read") from None
         unknown = set(data) - {"job"}
         if unknown:
             raise schema.unknown_key("", sorted(unknown)[0], ["job"])
@@ -627,6 +636,9 @@ def read_manifest(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
             out.append(dict(job, _line=i))
         except ValueError as exc:
             out.append({"id": f"line{i}", "_line": i, "_error": f"line {i}: {exc}"})
+        except RecursionError:  # a RuntimeError, which would read as a failed render
+            error = f"{path.name} line {i}: JSON nested too deeply to read"
+            out.append({"id": f"line{i}", "_line": i, "_error": error})
     return out
 
 
