@@ -487,9 +487,16 @@ def cmd_batch(args: argparse.Namespace) -> int:
         The exit status (glshade.batch.main's): 0 every frame of the shard done, 1 a
         frame or job failed, 2 another batch holds the results file, 130 interrupted.
     """
+    import warnings
+
     from .batch import main as batch_main
 
-    return batch_main(args)
+    def say(message: Warning | str, category: type[Warning], *_: Any, **__: Any) -> None:
+        print(f"glshade batch: warning: {message}", file=sys.stderr)
+
+    with warnings.catch_warnings():
+        warnings.showwarning = say  # the journal's skipped lines, said as the command says
+        return batch_main(args)
 
 
 def cmd_parity(args: argparse.Namespace) -> int:

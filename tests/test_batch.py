@@ -501,3 +501,56 @@ def test_the_summary_says_why_frames_failed(tmp_path, capsys):
     assert "failed: job typo (line 2): shadng: unknown key; did you mean 'shading'?" in out
     assert re.search(r"failed: job gone view\(s\) 0: .*no such mesh file", out)
     assert f"(every failure: glshade batch {manifest} --status)" in out
+
+
+# -- the journal read back as untrusted text -------------------------------------------------
+
+
+def test_a_journals_bad_lines_are_skipped_with_a_warning_naming_them(tmp_path, capsys):
+    from glshade.batch import JournalWarning, read_journal
+    from glshade.cli import main
+
+    manifest = demo_manifest(tmp_path)
+    assert main(["batch", str(manifest), "--workers", "1"]) == 0
+    journal = tmp_path / "j.jsonl.results.jsonl"
+    whole = journal.read_bytes()
+    (tmp_path / "o" / "4.png").unlink()
+    bad = [
+        b'{"id": "o", "view": 4, "status": "failed", "error": "\xff"}',  # invalid UTF-8
+        json.dumps({"id": ["demo"], "view": 4, "status": "done"}).encode(),  # was TypeError
+        json.dumps({"id": "o", "views": 4, "status": "failed"}).encode(),
+        json.dumps({"id": "o", "view": [4], "status": "done"}).encode(),
+        b"[1, 2]",
+    ]
+    journal.write_bytes(whole + b"\n".join(bad) + b"\n")
+    n = whole.count(b"\n")
+    with pytest.warns(JournalWarning, match=rf"j.jsonl.results.jsonl: 5 line\(s\) skipped.*"
+                      rf"line {n + 1}, {n + 2}, {n + 3}, {n + 4}, {n + 5}"):  # fmt: skip
+        records, skipped = read_journal(journal)
+    assert skipped == 5 and len(records) == n
+    capsys.readouterr()
+    assert main(["batch", str(manifest), "--status"]) == 1  # was exit 2, naming no file
+    said = capsys.readouterr()
+    assert "5 done, 0 failed, 1 missing" in said.out and "5 unreadable line(s)" in said.out
+    assert f"glshade batch: warning: results file {journal}: 5 line(s) skipped" in said.err
+    assert main(["batch", str(manifest), "--resume", "--workers", "1"]) == 0  # was TypeError
+    assert (tmp_path / "o" / "4.png").is_file()
+
+
+@pytest.mark.parametrize("tail", [b'{"id": "o", "view": 3, "sta', b'{"id": "o", "view": 3}'])
+def test_a_torn_last_line_is_cut_before_appending(tmp_path, tail):
+    from glshade.batch import Journal, JournalWarning, read_journal
+
+    journal = tmp_path / "r.jsonl"
+    journal.write_bytes(b'{"id": "o", "view": 0, "status": "done"}\n' + tail)  # a crash mid-line
+    whole = tail.endswith(b"}")
+    if whole:  # a whole record that lost only its newline keeps it
+        with Journal(journal) as j:
+            j.write({"id": "o", "view": 1, "status": "done"})
+    else:
+        with pytest.warns(JournalWarning, match=r"r.jsonl: line 2 was cut short .*removed"):
+            with Journal(journal) as j:
+                j.write({"id": "o", "view": 1, "status": "done"})
+    records, bad = read_journal(journal)  # no record was glued onto the torn line
+    assert bad == 0
+    assert [r["view"] for r in records] == ([0, 3, 1] if whole else [0, 1])

@@ -16,7 +16,7 @@ across views and jobs.
 - ``run``: run_batch, dry_run, status and the command's main
 """
 
-from .journal import Journal, JournalError, JournalLocked, read_journal
+from .journal import Journal, JournalError, JournalLocked, JournalWarning, read_journal
 from .manifest import FORMATS, Job, JobSpec, expand, iter_frames, parse_job, read_manifest
 from .run import dry_run, main, run_batch, status
 from .tally import Summary
@@ -37,6 +37,7 @@ __all__ = [
     "Journal",
     "JournalError",
     "JournalLocked",
+    "JournalWarning",
     "Summary",
     "dry_run",
     "expand",

@@ -5,6 +5,12 @@ opens with a ``run`` record and closes with a ``summary``; every record carries 
 id. Lines are written with one write(2) each; a failed write is cut back off, so the file
 holds only whole lines, and raises JournalError (the batch stops). An exclusive
 ``fcntl`` lock on the file keeps a second batch from writing the same journal.
+
+A journal is read back as untrusted text: a line that is not valid UTF-8, not JSON, or
+not a record of the journal's shape (``id`` a string, ``view`` an integer, ``views`` a
+list of integers, ``status`` and ``error`` strings) is skipped with a JournalWarning
+naming the file and the line; a last line cut short (a write torn by a crash) is cut
+off, with a warning, before a run appends, so no record is glued onto it.
 """
 
 from __future__ import annotations
@@ -16,6 +22,7 @@ import socket
 import sys
 import time
 import uuid
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +33,11 @@ class JournalError(RuntimeError):
 
 class JournalLocked(RuntimeError):
     """Another batch holds the results file."""
+
+
+class JournalWarning(UserWarning):
+    """A line of the results file was skipped or cut off; the message names the file and
+    the line."""
 
 
 class Journal:
@@ -69,6 +81,43 @@ class Journal:
                 f"results file {self.path} is held by another batch still running; "
                 "wait for it to finish (or give --results another file)"
             ) from None
+        try:
+            self._trim_torn_line()
+        except OSError as exc:
+            os.close(self.fd)
+            raise JournalError(f"results file {self.path}: cannot read ({exc.strerror})") from exc
+
+    def _trim_torn_line(self) -> None:
+        """End the file with a whole line before appending: a last line without its
+        newline is given one when it is a whole record, else cut off (a torn write)."""
+        size = os.lseek(self.fd, 0, os.SEEK_END)
+        if size == 0:
+            return
+        with open(self.path, "rb") as fh:
+            start, tail = size, b""
+            while start > 0:  # back to the last newline, a block at a time
+                step = min(start, 1 << 16)
+                start -= step
+                fh.seek(start)
+                tail = fh.read(step) + tail
+                cut = tail.rfind(b"\n")
+                if cut >= 0:
+                    start, tail = start + cut + 1, tail[cut + 1 :]
+                    break
+            if not tail:
+                return
+            fh.seek(0)
+            line = fh.read(start).count(b"\n") + 1
+        if _record(tail) is not None:
+            os.write(self.fd, b"\n")
+            return
+        os.ftruncate(self.fd, start)
+        warnings.warn(
+            f"results file {self.path}: line {line} was cut short (a torn write, "
+            f"{len(tail)} bytes); removed before appending",
+            JournalWarning,
+            stacklevel=3,
+        )
 
     def write(self, record: dict[str, Any]) -> None:
         """Append ``record`` with the run's id as one JSON line, in one write(2).
@@ -150,8 +199,38 @@ class Journal:
         self.close()
 
 
+#: The types a record's keys must have when present (the keys the batch reads back).
+_RECORD_TYPES: dict[str, type] = {"id": str, "view": int, "status": str, "error": str}
+
+
+def _record(line: bytes) -> dict[str, Any] | None:
+    """A journal line as a record, or None when it is not one (not UTF-8, not JSON, not an
+    object, or a key of the wrong type)."""
+    try:
+        rec = json.loads(line.decode("utf-8"))
+    except (ValueError, RecursionError):  # UnicodeDecodeError is a ValueError
+        return None
+    if not isinstance(rec, dict):
+        return None
+    for key, kind in _RECORD_TYPES.items():
+        value = rec.get(key)
+        if value is not None and (not isinstance(value, kind) or isinstance(value, bool)):
+            return None
+    views = rec.get("views")
+    if views is not None and not (
+        isinstance(views, list)
+        and all(isinstance(v, int) and not isinstance(v, bool) for v in views)
+    ):
+        return None
+    return rec
+
+
 def read_journal(path: str | os.PathLike[str]) -> tuple[list[dict[str, Any]], int]:
-    """The records of a results file, and how many of its lines are not JSON objects.
+    """The records of a results file, and how many of its lines are not records.
+
+    Each line that is not a record (not UTF-8, not JSON, not an object, a key of the
+    wrong type: ``_record``) is skipped, and one JournalWarning names the file and the
+    first such lines.
 
     Parameters
     ----------
@@ -163,23 +242,27 @@ def read_journal(path: str | os.PathLike[str]) -> tuple[list[dict[str, Any]], in
     records : list of dict
         In the file's order (later records of a frame override earlier ones).
     bad : int
-        Lines that are not JSON objects (blank lines are not counted).
+        Lines that are not records (blank lines are not counted).
     """
-    records, bad = [], 0
+    records, bad = [], []
     try:
-        text = Path(path).read_text()
+        data = Path(path).read_bytes()
     except FileNotFoundError:
         return [], 0
-    for line in text.splitlines():
+    for number, line in enumerate(data.split(b"\n"), start=1):
         if not line.strip():
             continue
-        try:
-            rec = json.loads(line)
-        except ValueError:
-            bad += 1
-            continue
-        if isinstance(rec, dict):
-            records.append(rec)
+        rec = _record(line)
+        if rec is None:
+            bad.append(number)
         else:
-            bad += 1
-    return records, bad
+            records.append(rec)
+    if bad:
+        shown = ", ".join(str(n) for n in bad[:5]) + (", ..." if len(bad) > 5 else "")
+        warnings.warn(
+            f"results file {path}: {len(bad)} line(s) skipped, not records of a journal "
+            f"(invalid UTF-8 or JSON, or a key of the wrong type): line {shown}",
+            JournalWarning,
+            stacklevel=2,
+        )
+    return records, len(bad)
