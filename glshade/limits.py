@@ -537,16 +537,19 @@ def _check_gltf_doc(
     )
     budget = AssetBudget(path, limits)
     sizes: list[int | None] = []  # the bytes each buffer really holds (None: not found)
+    held: list[bytes | Path | None] = []  # where they are: in memory, in a file
     for b, entry in enumerate(doc.get("buffers", [])):
         _whole(entry.get("byteLength", 0), f"{path.name}: buffers[{b}].byteLength")
         uri = entry.get("uri")
-        if isinstance(uri, str) and uri.startswith("data:"):
-            sizes.append(len(base64.b64decode(uri.split(",", 1)[1])) if "," in uri else 0)
+        if isinstance(uri, str) and uri.startswith("data:"):  # within max_json_bytes
+            held.append(base64.b64decode(uri.split(",", 1)[1]) if "," in uri else b"")
         elif isinstance(uri, str):
             target = gltf_uri_file(path, uri, limits)
-            sizes.append(budget.add_file(target) if target.is_file() else None)
+            held.append(target if target.is_file() else None)
         else:
-            sizes.append(len(binary) if glb and b == 0 else 0)
+            held.append(binary if glb and b == 0 else b"")
+        source = held[-1]
+        sizes.append(budget.add_file(source) if isinstance(source, Path) else _size_of(source))
     views = doc.get("bufferViews", [])
     for v, view in enumerate(views):
         what = f"{path.name}: bufferViews[{v}]"
@@ -556,20 +559,19 @@ def _check_gltf_doc(
         )
         if "byteStride" in view and _whole(view["byteStride"], f"{what}.byteStride") == 0:
             raise RefusedInput(f"{what}.byteStride: 0 is not a stride")
-        held = sizes[buffer]
-        if held is not None and end > held:
+        holds = sizes[buffer]
+        if holds is not None and end > holds:
             raise RefusedInput(
-                f"{what}: ends at byte {end:,}, past the {held:,} bytes buffers[{buffer}] holds"
+                f"{what}: ends at byte {end:,}, past the {holds:,} bytes buffers[{buffer}] holds"
             )
     for a, accessor in enumerate(doc.get("accessors", [])):
         _check_accessor(path, a, accessor, views, limits)
     for k, image in enumerate(doc.get("images", [])):
         name = f"{path.name}: images[{k}]"
         uri = image.get("uri")
-        if isinstance(uri, str) and uri.startswith("data:"):
-            head = uri.split(",", 1)[1] if "," in uri else ""
-            head = head[:4096]
-            _image_header(name, base64.b64decode(head + "=" * (-len(head) % 4)), budget, k)
+        if isinstance(uri, str) and uri.startswith("data:"):  # within max_json_bytes
+            data = uri.split(",", 1)[1] if "," in uri else ""
+            _image_header(name, base64.b64decode(data + "=" * (-len(data) % 4)), budget, k)
         elif isinstance(uri, str):
             target = gltf_uri_file(path, uri, limits)
             if target.is_file():
@@ -580,9 +582,27 @@ def _check_gltf_doc(
                 budget.add_image(target, target.name, *size)
         elif "bufferView" in image:
             view = views[_whole(image["bufferView"], f"{name}.bufferView")]
-            start = int(view.get("byteOffset", 0))
-            embedded = binary[start : start + min(int(view["byteLength"]), 4096)]
+            source = held[view["buffer"]]
+            start, length = int(view.get("byteOffset", 0)), int(view["byteLength"])
+            embedded = _read_range(source, start, min(length, 1 << 16))
+            if is_image_data(embedded) and image_size(embedded) is None:
+                embedded = _read_range(source, start, length)  # a JPEG's markers run long
             _image_header(name, embedded, budget, k)
+
+
+def _size_of(source: bytes | None) -> int | None:
+    return None if source is None else len(source)
+
+
+def _read_range(source: bytes | Path | None, start: int, length: int) -> bytes:
+    """Bytes [start, start + length) of a buffer in memory or in a file."""
+    if source is None:
+        return b""
+    if isinstance(source, bytes):
+        return source[start : start + length]
+    with open(source, "rb") as fh:
+        fh.seek(start)
+        return fh.read(length)
 
 
 def _check_accessor(
@@ -795,7 +815,7 @@ def trimesh_resolver(
                 target = confine(source, name, limits)
                 self.budget.add_file(target)
                 data = target.read_bytes()
-                size = image_size(data[:4096]) if is_image_data(data) else None
+                size = image_size(data) if is_image_data(data) else None  # headers only
                 if size is not None:
                     self.budget.add_image(target, target.name, *size)
                 elif target not in texts:

@@ -43,6 +43,7 @@ from .limits import (
     check_mesh_file,
     confine,
     gltf_uri_file,
+    image_size,
     open_image,
     trimesh_resolver,
 )
@@ -598,6 +599,7 @@ class _Gltf:
             self.doc, self.binary = json.loads(data.decode("utf-8")), None
         self._buffers: dict[int, bytes] = {}
         self._textures: dict[int, Texture] = {}
+        self.budget = AssetBudget(path, limits)  # the images decoded, all together
 
     def uri(self, uri: str, what: str) -> bytes:
         if uri.startswith("data:"):
@@ -677,6 +679,9 @@ class _Gltf:
             for key in ("magFilter", "minFilter"):
                 if sampler.get(key) in (9728, 9984, 9986):
                     self.unrendered.append(f"nearest {key} of {what} (bilinear used)")
+        size = image_size(data)  # from the header, before decoding
+        if size is not None:
+            self.budget.add_image(("images", spec["source"]), f"{self.path.name}:{name}", *size)
         texture = read_texture(
             data, f"{self.path.name}:{name}", self.unrendered, wrap, self.srgb, self.limits
         )

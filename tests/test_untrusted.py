@@ -652,3 +652,40 @@ def test_a_symlink_loop_or_a_long_name_is_refused_by_name(tmp_path):
         glshade.load_scene(tmp_path / "loop1")
     with pytest.raises(RefusedInput, match=r"is a directory, not a regular file"):
         glshade.load_scene(tmp_path)
+
+
+@pytest.mark.parametrize("where", ["buffer file", "data uri"])
+def test_images_in_buffer_views_count_against_the_asset_budget(tmp_path, where):
+    # images held in a buffer rather than named: their headers are read from that buffer
+    import base64
+
+    pngs = [encode_png(np.full((4, 4, 3), 50 * k, np.uint8)) for k in range(3)]
+    xyz = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], "<f4").tobytes()
+    st = np.array([[0, 0], [1, 0], [0, 1]], "<f4").tobytes()
+    blob = xyz + st + b"".join(pngs)
+    doc = gltf("tri.bin")
+    doc["buffers"][0]["byteLength"] = len(blob)
+    if where == "buffer file":
+        (tmp_path / "tri.bin").write_bytes(blob)
+    else:
+        doc["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64.b64encode(
+            blob
+        ).decode("ascii")
+    doc["bufferViews"].append({"buffer": 0, "byteOffset": 36, "byteLength": 24})
+    doc["accessors"].append({"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC2"})
+    offset = 60
+    for png in pngs:
+        doc["bufferViews"].append({"buffer": 0, "byteOffset": offset, "byteLength": len(png)})
+        offset += len(png)
+    doc["images"] = [{"bufferView": 2 + k, "mimeType": "image/png"} for k in range(3)]
+    doc["textures"] = [{"source": k} for k in range(3)]
+    doc["materials"] = [
+        {"pbrMetallicRoughness": {"baseColorTexture": {"index": k}}} for k in range(3)
+    ]
+    primitive = {"attributes": {"POSITION": 0, "TEXCOORD_0": 1}}
+    doc["meshes"] = [{"primitives": [dict(primitive, material=k) for k in range(3)]}]
+    path = tmp_path / "tri.gltf"
+    path.write_text(json.dumps(doc))
+    assert len(glshade.load_scene(path).items) == 3
+    with pytest.raises(RefusedInput, match=r"tri.gltf: pixels of all its images .*: 48 exceeds"):
+        glshade.load_scene(path, limits=Limits(max_asset_texture_pixels=40))
