@@ -335,15 +335,21 @@ def read_texture(
         raise
     except Exception as exc:
         raise LoadError(f"{name}: not a readable image ({exc})") from exc
+    # one copy of the texels alive at a time: some 15 bytes a pixel at the peak
     if image.mode in ("I;16", "I;16B", "I;16L", "I"):
-        a = np.asarray(image, dtype=np.float64) / 65535.0
-        texels = np.repeat(a[:, :, None], 3, axis=2).astype(np.float32)
+        grey = (np.asarray(image).astype(np.float64) / 65535.0).astype(np.float32)
+        image = None
+        texels = np.repeat(grey[:, :, None], 3, axis=2)
+        del grey
     else:
         if "A" in image.getbands() or "transparency" in image.info:
-            alpha = np.asarray(image.convert("RGBA"))[:, :, 3]
+            alpha = np.asarray(image.getchannel("A") if "A" in image.getbands()
+                               else image.convert("RGBA").getchannel("A"))  # fmt: skip
             if alpha.min() < 255:
                 unrendered.append(f"the alpha channel of {name}")
-        texels = np.asarray(image.convert("RGB"))
+            del alpha
+        texels = np.asarray(image if image.mode == "RGB" else image.convert("RGB"))
+        image = None
     return Texture(texels, wrap=wrap, srgb=srgb, name=name)
 
 

@@ -276,3 +276,28 @@ def test_a_required_extension_is_an_error_naming_it(tmp_path):
     path.write_text(json.dumps(doc))
     with pytest.raises(ValueError, match="extensionsRequired: scene.gltf needs KHR_draco"):
         glshade.load_scene(path)
+
+
+def test_texels_are_read_exactly_16_bit_grey_and_alpha_named(tmp_path):
+    # read_texture keeps one copy of the texels at a time; the values are as before
+    from PIL import Image as PILImage
+
+    from glshade.loaders import read_texture
+
+    grey = (np.arange(12, dtype=np.uint16).reshape(3, 4) * 5957).astype(np.uint16)
+    PILImage.fromarray(grey).save(tmp_path / "g16.png")
+    unrendered: list[str] = []
+    texture = read_texture(tmp_path / "g16.png", "g16.png", unrendered)
+    want = (np.asarray(grey, np.float64) / 65535.0).astype(np.float32)
+    assert np.array_equal(texture.image, np.repeat(want[:, :, None], 3, axis=2))
+    rgba = np.zeros((2, 2, 4), np.uint8)
+    rgba[..., :3], rgba[..., 3] = 200, 255
+    PILImage.fromarray(rgba).save(tmp_path / "opaque.png")
+    rgba[0, 0, 3] = 10
+    PILImage.fromarray(rgba).save(tmp_path / "clear.png")
+    PILImage.fromarray(rgba[..., [0, 3]]).convert("LA").save(tmp_path / "la.png")
+    for name, named in (("opaque.png", False), ("clear.png", True), ("la.png", True)):
+        unrendered = []
+        texture = read_texture(tmp_path / name, name, unrendered)
+        assert np.allclose(texture.image, 200 / 255)
+        assert (f"the alpha channel of {name}" in unrendered) == named, name
