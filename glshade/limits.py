@@ -63,8 +63,9 @@ class Limits:
         Width x height of one image, from its header (64 megapixels).
     max_asset_texture_pixels : int
         Width x height of all the images one asset names, together, from their headers
-        (128 megapixels). Loading costs some 20 bytes a pixel (the decoded image, its RGB
-        copy and the float32 texels), so the default keeps an asset's textures near 2.6 GB.
+        (128 megapixels). Loading an image peaks near 15 bytes a pixel (its 8-bit texels
+        and their float32 copy; 1 GB resident for 64 megapixels, measured), and the float32
+        texels (12 bytes a pixel) stay, so the default holds an asset's textures to 1.5 GB.
     max_vertices, max_faces : int
         Of one mesh, from the file's header or counts.
     max_bytes : int
