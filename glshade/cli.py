@@ -840,12 +840,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         failed batch job); 2 bad input, or a missing extra (said before any work);
         141 the output pipe was closed (``glshade shader | head``), quietly.
     """
-    args = build_parser().parse_args(argv)
-    if sys.stdout is None:  # started with stdout closed (`glshade render >&-`)
-        print(f"glshade {args.command}: stdout is closed (redirect it, e.g. >/dev/null)",
-              file=sys.stderr)  # fmt: skip
-        return 1
+    name = "glshade"
     try:
+        args = build_parser().parse_args(argv)  # --help writes to stdout too
+        name = f"glshade {args.command}"
+        if sys.stdout is None:  # started with stdout closed (`glshade render >&-`)
+            print(f"{name}: stdout is closed (redirect it, e.g. >/dev/null)", file=sys.stderr)
+            return 1
         status = _run(args)
         sys.stdout.flush()  # a closed pipe shows here, not at exit
         return status
@@ -854,8 +855,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         _stdout_to_devnull()
         return 128 + 13  # as a process killed by SIGPIPE
     except OSError as exc:  # stdout on a full disk (/dev/full), a bad descriptor
-        print(f"glshade {args.command}: could not write to stdout ({exc.strerror or exc})",
-              file=sys.stderr)  # fmt: skip
+        print(f"{name}: could not write to stdout ({exc.strerror or exc})", file=sys.stderr)
         _stdout_to_devnull()
         return 1
 
