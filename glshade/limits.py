@@ -453,7 +453,9 @@ def image_size(data: bytes | Path) -> tuple[int, int] | None:
     Parameters
     ----------
     data : bytes or pathlib.Path
-        The image's first bytes (4 kB hold a PNG or JPEG header), or its file.
+        The image's bytes, or its file: only the header is read (a PNG's first 33
+        bytes; a JPEG's markers up to its frame header, which EXIF or ICC data can put
+        past the first 64 kB).
 
     Returns
     -------
