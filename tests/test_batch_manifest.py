@@ -188,3 +188,13 @@ def test_a_deeply_nested_manifest_names_its_file_and_line(tmp_path, capsys):
     toml.write_text("[[job]]\nid = " + deep + "\n")
     assert main(["batch", str(toml), "--dry-run"]) == 2  # the whole file unreadable: bad input
     assert "deep.toml: TOML nested too deeply to read" in capsys.readouterr().err
+
+
+def test_a_manifest_that_cannot_be_looked_at_is_bad_input(tmp_path, capsys):
+    from glshade.cli import main
+
+    long = tmp_path / ("a" * 300 + ".jsonl")
+    assert main(["batch", str(long), "--dry-run"]) == 2  # was OSError: File name too long
+    assert "JOBS: " in (err := capsys.readouterr().err) and "File name too long" in err
+    assert main(["batch", str(tmp_path), "--dry-run"]) == 2
+    assert "is a directory, not a regular file" in capsys.readouterr().err

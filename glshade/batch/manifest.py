@@ -21,7 +21,7 @@ from typing import Any, Literal
 import numpy as np
 
 from .._validate import is_rotation
-from ..limits import Limits, confine
+from ..limits import Limits, check_input_file, confine
 from ..scene import RenderOptions
 from . import schema
 
@@ -608,6 +608,10 @@ def read_manifest(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
         ``job`` is not an array of tables.
     """
     path = Path(path)
+    try:
+        check_input_file(path)  # a name too long, a symlink loop, a FIFO or a folder
+    except ValueError as exc:
+        raise ValueError(f"JOBS: {str(exc).removeprefix('path: ')}") from None
     if not path.is_file():
         raise FileNotFoundError(f"JOBS: no such manifest: {path}")
     text = path.read_text()
