@@ -24,7 +24,7 @@ import warnings
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 __all__ = [
     "Limits",
@@ -234,6 +234,56 @@ def check_input_file(path: str | os.PathLike[str]) -> None:
         raise RefusedInput(f"path: {shown} is {_file_kind(mode)}, not a regular file")
 
 
+def open_regular(path: str | os.PathLike[str]) -> BinaryIO:
+    """Open a file for reading only if it is a regular file when it is opened.
+
+    ``confine`` looked at the file by its name; between that and the read, something
+    else could be put there. Opened without blocking (a FIFO put there does not wait
+    for a writer) and checked on the open descriptor (``fstat``), it is what is read.
+
+    Parameters
+    ----------
+    path : path
+
+    Returns
+    -------
+    BinaryIO
+        Open for reading (blocking reads, as any file).
+
+    Raises
+    ------
+    RefusedInput
+        It is not a regular file (naming what it is).
+    OSError
+        It cannot be opened.
+    """
+    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC)
+    try:
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):
+            raise RefusedInput(f"{Path(path).name} is {_file_kind(mode)}, not a regular file")
+        os.set_blocking(fd, True)
+        return os.fdopen(fd, "rb")
+    except BaseException:
+        os.close(fd)
+        raise
+
+
+def read_regular(path: str | os.PathLike[str]) -> bytes:
+    """The bytes of a file that is regular when it is opened (``open_regular``).
+
+    Parameters
+    ----------
+    path : path
+
+    Returns
+    -------
+    bytes
+    """
+    with open_regular(path) as fh:
+        return fh.read()
+
+
 def _file_kind(mode: int) -> str:
     """What a non-regular file is, for a message."""
     kinds = [
@@ -307,7 +357,7 @@ def _node_depth(path: Path, nodes: list[Any]) -> int:
     return max(depth, default=0)
 
 
-def open_image(source: str | os.PathLike[str] | io.BytesIO) -> Any:
+def open_image(source: str | os.PathLike[str] | BinaryIO) -> Any:
     """Open an image with the PNG and JPEG decoders only (``IMAGE_FORMATS``).
 
     Pillow reads the header here; pixels are decoded on ``load()``. A file of any other
@@ -315,8 +365,8 @@ def open_image(source: str | os.PathLike[str] | io.BytesIO) -> Any:
 
     Parameters
     ----------
-    source : path or io.BytesIO
-        The image file, or its bytes.
+    source : path or binary file object
+        The image file, or its bytes (``io.BytesIO``).
 
     Returns
     -------
@@ -337,8 +387,9 @@ def open_image(source: str | os.PathLike[str] | io.BytesIO) -> Any:
             warnings.simplefilter("ignore", PILImage.DecompressionBombWarning)
             return PILImage.open(source, formats=IMAGE_FORMATS)
     except PILImage.DecompressionBombError as exc:
-        name = getattr(source, "name", None) or "image"
-        raise RefusedInput(f"{Path(name).name}: refused as a decompression bomb ({exc})") from exc
+        name = getattr(source, "name", source)  # a path, a file's name or its descriptor
+        shown = Path(name).name if isinstance(name, (str, os.PathLike)) else "image"
+        raise RefusedInput(f"{shown}: refused as a decompression bomb ({exc})") from exc
 
 
 def is_image_data(data: bytes) -> bool:
@@ -462,8 +513,9 @@ def image_size(data: bytes | Path) -> tuple[int, int] | None:
     (int, int) or None
     """
     try:
-        with open_image(io.BytesIO(data) if isinstance(data, bytes) else data) as im:
-            width, height = im.size
+        with io.BytesIO(data) if isinstance(data, bytes) else open_regular(data) as fh:
+            with open_image(fh) as im:
+                width, height = im.size
     except RefusedInput:
         raise
     except OSError:
@@ -603,7 +655,7 @@ def _read_range(source: bytes | Path | None, start: int, length: int) -> bytes:
         return b""
     if isinstance(source, bytes):
         return source[start : start + length]
-    with open(source, "rb") as fh:
+    with open_regular(source) as fh:
         fh.seek(start)
         return fh.read(length)
 
@@ -817,7 +869,7 @@ def trimesh_resolver(
             try:
                 target = confine(source, name, limits)
                 self.budget.add_file(target)
-                data = target.read_bytes()
+                data = read_regular(target)
                 size = image_size(data) if is_image_data(data) else None  # headers only
                 if size is not None:
                     self.budget.add_image(target, target.name, *size)

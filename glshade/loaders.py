@@ -45,6 +45,7 @@ from .limits import (
     gltf_uri_file,
     image_size,
     open_image,
+    read_regular,
     trimesh_resolver,
 )
 from .scene import Material, Mesh, Object, Scene, Texture
@@ -321,6 +322,7 @@ def read_texture(
     """
     if isinstance(source, Path):
         check_image_file(source, limits)
+        source = read_regular(source)  # the file, still regular when read
     try:
         image = open_image(io.BytesIO(source) if isinstance(source, bytes) else source)
     except RefusedInput:
@@ -388,7 +390,8 @@ def _read_mtl(
     materials: dict[str, dict[str, Any]] = {}
     current: dict[str, Any] | None = None
     where = path.name
-    for number, raw in enumerate(path.read_text(errors="replace").splitlines(), 1):
+    text = read_regular(path).decode("utf-8", "replace")
+    for number, raw in enumerate(text.splitlines(), 1):
         line = raw.split("#", 1)[0].strip()
         if not line:
             continue
@@ -613,7 +616,7 @@ class _Gltf:
         file = gltf_uri_file(self.path, uri, self.limits)
         if not file.is_file():
             raise LoadError(f"{what}: {self.path.name} names file {uri}, not found at {file}")
-        return file.read_bytes()
+        return read_regular(file)
 
     def buffer(self, index: int) -> bytes:
         if index not in self._buffers:

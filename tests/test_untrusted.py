@@ -689,3 +689,47 @@ def test_images_in_buffer_views_count_against_the_asset_budget(tmp_path, where):
     assert len(glshade.load_scene(path).items) == 3
     with pytest.raises(RefusedInput, match=r"tri.gltf: pixels of all its images .*: 48 exceeds"):
         glshade.load_scene(path, limits=Limits(max_asset_texture_pixels=40))
+
+
+SWAP_AFTER_CONFINE = """
+import os, sys
+from pathlib import Path
+import glshade, glshade.limits as limits
+real = limits.confine
+looks = []
+
+def confine_then_swap(asset, reference, *args, **kwargs):
+    # the race: the file is regular when confine looks, a FIFO when it is read
+    resolved = real(asset, reference, *args, **kwargs)
+    if resolved.name == "tex.png":
+        looks.append(resolved)
+        if len(looks) == int(sys.argv[2]):
+            resolved.unlink()
+            os.mkfifo(resolved)
+    return resolved
+
+limits.confine = confine_then_swap
+glshade.loaders.confine = confine_then_swap
+try:
+    glshade.load_scene(sys.argv[1])
+    print("loaded")
+except ValueError as exc:
+    print(type(exc).__name__, exc)
+"""
+
+
+@pytest.mark.parametrize("kind", ["ply", "obj"])
+def test_a_file_swapped_for_a_fifo_after_confine_is_not_waited_on(tmp_path, kind):
+    import subprocess
+    import sys
+
+    (tmp_path / "tex.png").write_bytes(encode_png(np.full((4, 4, 3), 9, np.uint8)))
+    if kind == "ply":
+        path = tmp_path / "tri.ply"
+        path.write_text(PLY_NAMING.format(name="tex.png"))
+    else:
+        path = write_obj(tmp_path, "quad.mtl", "tex.png")
+    look = {"ply": "1", "obj": "2"}[kind]  # obj: after glshade's MTL read, at trimesh's
+    done = subprocess.run([sys.executable, "-c", SWAP_AFTER_CONFINE, path, look],
+                          capture_output=True, text=True, timeout=60, check=True)  # fmt: skip
+    assert "tex.png is a FIFO, not a regular file" in done.stdout, done.stdout + done.stderr
