@@ -308,15 +308,32 @@ def test_a_fifo_as_an_output_is_written_to_not_replaced(tmp_path):
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temporary left
 
 
+def null_device(folder) -> str:
+    """A null device of the test's own when it may make one (root), else /dev/null: the
+    failure this guards against renamed a file over the device node."""
+    import stat
+
+    try:
+        path = folder / "null"
+        os.mknod(path, 0o666 | stat.S_IFCHR, os.makedev(1, 3))
+        with open(path, "wb") as fh:  # a filesystem mounted nodev refuses to open it
+            fh.write(b"")
+        return str(path)
+    except OSError:
+        return os.devnull
+
+
 def test_a_device_as_an_output_stays_a_device(tmp_path):
     import stat
 
-    before = os.stat(os.devnull)
+    device = null_device(tmp_path)
+    before = os.stat(device)
     assert main(["render", "-o", str(tmp_path / "r.png"), "--size", "8", "8",
-                 "--depth", os.devnull, "--mask", os.devnull]) == 0  # fmt: skip
-    after = os.stat(os.devnull)
+                 "--depth", device, "--mask", device]) == 0  # fmt: skip
+    after = os.stat(device)
     assert stat.S_ISCHR(after.st_mode) and after.st_ino == before.st_ino
-    assert not [p for p in os.listdir("/dev") if p.startswith(".null.")]
+    folder = os.path.dirname(device)
+    assert not [p for p in os.listdir(folder) if p.startswith(".null.")]  # no temporary left
 
 
 @pytest.mark.parametrize("which", ["-o", "--depth"])
