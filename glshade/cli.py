@@ -739,8 +739,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--output-root",
         metavar="DIR",
-        help="the folder jobs write in: every output must lie in it, after symlinks "
-        "(default: the manifest's folder)",
+        help="the folder jobs may write in, instead of the manifest's: every output must "
+        "lie in it after symlinks (relative outputs still resolve against the manifest's "
+        "folder)",
     )
     p.add_argument("--no-write", action="store_true", help="render but write no image")
     p.add_argument("--results", help="results journal, appended to (default: JOBS.results.jsonl)")
