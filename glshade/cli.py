@@ -9,6 +9,7 @@ extra; a closed output pipe ends it quietly.
 from __future__ import annotations
 
 import argparse
+import errno
 import os
 import sys
 import time
@@ -24,7 +25,7 @@ from .demo import demo_scene
 from .extras import MissingExtraError, require_extra
 from .figures import FIGURE_SHADINGS, FIGURE_TERMS, figure_grid
 from .gl.context import GLContextError
-from .image import Image, atomic_write, write_png
+from .image import Image, OutputError, atomic_write, write_png
 from .loaders import load_mat
 from .normals import WEIGHTINGS, vertex_normals
 from .scene import (
@@ -526,9 +527,16 @@ def cmd_batch(args: argparse.Namespace) -> int:
         The exit status (glshade.batch.main's): 0 every frame of the shard done, 1 a
         frame or job failed, 2 another batch holds the results file, 130 interrupted.
     """
+    import warnings
+
     from .batch import main as batch_main
 
-    return batch_main(args)
+    def say(message: Warning | str, category: type[Warning], *_: Any, **__: Any) -> None:
+        print(f"glshade batch: warning: {message}", file=sys.stderr)
+
+    with warnings.catch_warnings():
+        warnings.showwarning = say  # the journal's skipped lines, said as the command says
+        return batch_main(args)
 
 
 def cmd_parity(args: argparse.Namespace) -> int:
@@ -800,7 +808,14 @@ def build_parser() -> argparse.ArgumentParser:
         action="append",
         metavar="DIR",
         help="a folder besides the manifest's from which jobs and their assets may read "
-        "files (repeatable)",
+        "files, and to which they may write (repeatable)",
+    )
+    p.add_argument(
+        "--output-root",
+        metavar="DIR",
+        help="the folder jobs may write in, instead of the manifest's: every output must "
+        "lie in it after symlinks (relative outputs still resolve against the manifest's "
+        "folder)",
     )
     p.add_argument("--no-write", action="store_true", help="render but write no image")
     p.add_argument("--results", help="results journal, appended to (default: JOBS.results.jsonl)")
@@ -919,16 +934,43 @@ def main(argv: Sequence[str] | None = None) -> int:
         failed batch job); 2 bad input, or a missing extra (said before any work);
         141 the output pipe was closed (``glshade shader | head``), quietly.
     """
+    name = "glshade"
     try:
-        status = _run(build_parser().parse_args(argv))
+        args = build_parser().parse_args(argv)  # --help writes to stdout too
+        name = f"glshade {args.command}"
+        if sys.stdout is None:  # started with stdout closed (`glshade render >&-`)
+            print(f"{name}: stdout is closed (redirect it, e.g. >/dev/null)", file=sys.stderr)
+            return 1
+        status = _run(args)
         sys.stdout.flush()  # a closed pipe shows here, not at exit
         return status
     except BrokenPipeError:
         # the reader has gone (head, less): stop quietly, and let the exit flush go nowhere
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
-        os.close(devnull)
+        _stdout_to_devnull()
         return 128 + 13  # as a process killed by SIGPIPE
+    except OSError as exc:  # stdout on a full disk (/dev/full), a bad descriptor
+        print(f"{name}: could not write to stdout ({exc.strerror or exc})", file=sys.stderr)
+        _stdout_to_devnull()
+        return 1
+
+
+def _stdout_to_devnull() -> None:
+    """Point stdout's descriptor at /dev/null, so the interpreter's flush at exit is quiet."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+    os.close(devnull)
+
+
+def _stdout_failed(exc: OSError) -> bool:
+    """Whether ``exc`` is stdout's (a full disk, a bad descriptor): an error writing a file
+    is an OutputError naming it, and the system's errors carry a file name; then stdout
+    goes to /dev/null, so the interpreter's flush at exit is quiet."""
+    if isinstance(exc, OutputError) or exc.filename is not None:
+        return False
+    if exc.errno not in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO, errno.EBADF):
+        return False
+    _stdout_to_devnull()
+    return True
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -939,10 +981,20 @@ def _run(args: argparse.Namespace) -> int:
     except (MissingExtraError, ValueError, FileNotFoundError) as exc:
         print(f"glshade {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except MemoryError as exc:  # a file within the limits that this machine cannot hold
+        print(f"glshade {args.command}: {exc or 'memory ran out'}", file=sys.stderr)
+        return 1
     except RuntimeError as exc:  # GLContextError and GL errors
         print(f"glshade {args.command}: {exc}", file=sys.stderr)
         if isinstance(exc, GLContextError) and args.command != "doctor":
             print("glshade doctor says which platforms work and what to install", file=sys.stderr)
+        return 1
+    except BrokenPipeError:
+        raise  # main's: the reader has gone
+    except OSError as exc:  # a file that could not be written (OutputError names it)
+        if _stdout_failed(exc):
+            exc = OSError(f"could not write to stdout ({exc.strerror or exc})")
+        print(f"glshade {args.command}: {exc}", file=sys.stderr)
         return 1
 
 

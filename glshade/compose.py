@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from .limits import DEFAULT_LIMITS, Limits
+from .limits import DEFAULT_LIMITS, Limits, check_input_file
 from .loaders import load_mat, override_material, read_objects
 from .scene import Camera, Light, Mesh, Object, PointLight, Scene
 
@@ -226,6 +226,7 @@ def load_scene(
         Naming each thing the file holds that glshade does not render.
     """
     path = Path(path)
+    check_input_file(path)
     if path.suffix.lower() == ".mat":
         scene = load_mat(path)
         objects = [Object(scene.items[0].mesh)]

@@ -18,12 +18,13 @@ import io
 import json
 import os
 import re
+import stat
 import struct
 import warnings
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 __all__ = [
     "Limits",
@@ -34,6 +35,8 @@ __all__ = [
     "check_image_file",
     "IMAGE_FORMATS",
     "open_image",
+    "AssetBudget",
+    "check_input_file",
 ]
 
 #: The only image decoders glshade runs on data: Pillow's PNG and JPEG plugins. Pillow's
@@ -58,6 +61,11 @@ class Limits:
     ----------
     max_texture_pixels : int
         Width x height of one image, from its header (64 megapixels).
+    max_asset_texture_pixels : int
+        Width x height of all the images one asset names, together, from their headers
+        (128 megapixels). Loading an image peaks near 15 bytes a pixel (its 8-bit texels
+        and their float32 copy; 1 GB resident for 64 megapixels, measured), and the float32
+        texels (12 bytes a pixel) stay, so the default holds an asset's textures to 1.5 GB.
     max_vertices, max_faces : int
         Of one mesh, from the file's header or counts.
     max_bytes : int
@@ -78,6 +86,7 @@ class Limits:
     """
 
     max_texture_pixels: int = 64 * 2**20
+    max_asset_texture_pixels: int = 128 * 2**20
     max_vertices: int = 2**25
     max_faces: int = 2**25
     max_bytes: int = 2**30
@@ -143,13 +152,17 @@ def confine(asset: str | os.PathLike[str], reference: str, limits: Limits = DEFA
     Returns
     -------
     Path
-        The resolved path (symlinks followed), inside the asset's folder or an allowed one.
+        The resolved path (symlinks followed), inside the asset's folder or an allowed one:
+        a regular file, or nothing yet (the caller says it is not found).
 
     Raises
     ------
     RefusedInput
         Naming the asset, the reference and the resolved path when it lies outside, or
-        the scheme of a URI other than ``data:`` (which the caller decodes itself).
+        the scheme of a URI other than ``data:`` (which the caller decodes itself); a
+        name past ``NAME_MAX`` or ``PATH_MAX`` bytes, a symlink loop, or something that
+        is not a regular file (a FIFO, which would block its reader forever, a device such
+        as /dev/zero, a directory, a socket).
     """
     asset = Path(asset)
     match = _SCHEME.match(reference)
@@ -159,14 +172,126 @@ def confine(asset: str | os.PathLike[str], reference: str, limits: Limits = DEFA
             f"{asset.name}: refers to {reference[:80]!r}: {scheme}: URIs are not read "
             "(only files beside the asset and data: URIs)"
         )
-    resolved = (asset.resolve().parent / reference).resolve()
+    encoded = os.fsencode(reference)
+    if len(encoded) > PATH_MAX or any(len(part) > NAME_MAX for part in encoded.split(b"/")):
+        raise RefusedInput(
+            f"{asset.name}: refers to {reference[:80]!r}... ({len(encoded):,} bytes): a name "
+            f"longer than {NAME_MAX} bytes or a path longer than {PATH_MAX}"
+        )
+    try:
+        resolved = (asset.resolve().parent / reference).resolve()
+    except (RuntimeError, OSError) as exc:  # a symlink loop (RuntimeError before 3.13)
+        raise RefusedInput(
+            f"{asset.name}: refers to {reference!r}, which cannot be resolved ({exc})"
+        ) from None
     roots = [asset.resolve().parent, *limits.allow]
     if not any(resolved.is_relative_to(root) for root in roots):
         raise RefusedInput(
             f"{asset.name}: refers to {reference!r}, which resolves to {resolved}, outside "
             f"the asset's folder (allow a folder with --allow-path)"
         )
+    try:
+        mode = resolved.stat().st_mode
+    except (FileNotFoundError, NotADirectoryError):
+        return resolved  # not there: the caller names what is missing
+    except OSError as exc:  # a symlink loop, a name too long, no permission
+        raise RefusedInput(
+            f"{asset.name}: refers to {reference!r}, which cannot be read ({exc.strerror})"
+        ) from None
+    if not stat.S_ISREG(mode):
+        raise RefusedInput(
+            f"{asset.name}: refers to {reference!r}, which resolves to {resolved}, "
+            f"{_file_kind(mode)}, not a regular file"
+        )
     return resolved
+
+
+#: Bounds on the names a reference may hold (Linux's): one component, and the whole.
+NAME_MAX, PATH_MAX = 255, 4096
+
+
+def check_input_file(path: str | os.PathLike[str]) -> None:
+    """The file a user asked to load: a regular file, or missing (the caller says so).
+
+    Parameters
+    ----------
+    path : path
+
+    Raises
+    ------
+    RefusedInput
+        Naming the path when it cannot be looked at (a name too long, a symlink loop, no
+        permission) or is not a regular file (a FIFO, a device, a directory).
+    """
+    shown = str(path) if len(str(path)) <= 160 else f"{str(path)[:160]}..."
+    try:
+        mode = os.stat(path).st_mode
+    except (FileNotFoundError, NotADirectoryError):
+        return
+    except OSError as exc:
+        raise RefusedInput(f"path: {shown}: cannot be read ({exc.strerror})") from None
+    if not stat.S_ISREG(mode):
+        raise RefusedInput(f"path: {shown} is {_file_kind(mode)}, not a regular file")
+
+
+def open_regular(path: str | os.PathLike[str]) -> BinaryIO:
+    """Open a file for reading only if it is a regular file when it is opened.
+
+    ``confine`` looked at the file by its name; between that and the read, something
+    else could be put there. Opened without blocking (a FIFO put there does not wait
+    for a writer) and checked on the open descriptor (``fstat``), it is what is read.
+
+    Parameters
+    ----------
+    path : path
+
+    Returns
+    -------
+    BinaryIO
+        Open for reading (blocking reads, as any file).
+
+    Raises
+    ------
+    RefusedInput
+        It is not a regular file (naming what it is).
+    OSError
+        It cannot be opened.
+    """
+    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC)
+    try:
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):
+            raise RefusedInput(f"{Path(path).name} is {_file_kind(mode)}, not a regular file")
+        os.set_blocking(fd, True)
+        return os.fdopen(fd, "rb")
+    except BaseException:
+        os.close(fd)
+        raise
+
+
+def read_regular(path: str | os.PathLike[str]) -> bytes:
+    """The bytes of a file that is regular when it is opened (``open_regular``).
+
+    Parameters
+    ----------
+    path : path
+
+    Returns
+    -------
+    bytes
+    """
+    with open_regular(path) as fh:
+        return fh.read()
+
+
+def _file_kind(mode: int) -> str:
+    """What a non-regular file is, for a message."""
+    kinds = [
+        (stat.S_ISFIFO, "a FIFO"), (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"), (stat.S_ISDIR, "a directory"),
+        (stat.S_ISSOCK, "a socket"),
+    ]  # fmt: skip
+    return next((name for test, name in kinds if test(mode)), "a special file")
 
 
 def _depth(value: Any, limit: int) -> int:
@@ -232,7 +357,7 @@ def _node_depth(path: Path, nodes: list[Any]) -> int:
     return max(depth, default=0)
 
 
-def open_image(source: str | os.PathLike[str] | io.BytesIO) -> Any:
+def open_image(source: str | os.PathLike[str] | BinaryIO) -> Any:
     """Open an image with the PNG and JPEG decoders only (``IMAGE_FORMATS``).
 
     Pillow reads the header here; pixels are decoded on ``load()``. A file of any other
@@ -240,8 +365,8 @@ def open_image(source: str | os.PathLike[str] | io.BytesIO) -> Any:
 
     Parameters
     ----------
-    source : path or io.BytesIO
-        The image file, or its bytes.
+    source : path or binary file object
+        The image file, or its bytes (``io.BytesIO``).
 
     Returns
     -------
@@ -262,8 +387,9 @@ def open_image(source: str | os.PathLike[str] | io.BytesIO) -> Any:
             warnings.simplefilter("ignore", PILImage.DecompressionBombWarning)
             return PILImage.open(source, formats=IMAGE_FORMATS)
     except PILImage.DecompressionBombError as exc:
-        name = getattr(source, "name", None) or "image"
-        raise RefusedInput(f"{Path(name).name}: refused as a decompression bomb ({exc})") from exc
+        name = getattr(source, "name", source)  # a path, a file's name or its descriptor
+        shown = Path(name).name if isinstance(name, (str, os.PathLike)) else "image"
+        raise RefusedInput(f"{shown}: refused as a decompression bomb ({exc})") from exc
 
 
 def is_image_data(data: bytes) -> bool:
@@ -281,14 +407,163 @@ def is_image_data(data: bytes) -> bool:
     return data.startswith(_IMAGE_SIGNATURES)
 
 
-def _image_header(name: str, data: bytes, limits: Limits) -> None:
-    """Check an embedded image's size from its header bytes."""
+class AssetBudget:
+    """What one asset reads, all its files and images together.
+
+    Every file it names counts once (by its resolved path) against ``max_bytes``, with
+    the asset itself; every image's width x height, from its header, against
+    ``max_texture_pixels`` and, summed over the asset's distinct images, against
+    ``max_asset_texture_pixels``. Each is checked before the file is read or decoded.
+
+    Parameters
+    ----------
+    asset : path
+        The file being loaded (its size is counted at once).
+    limits : Limits
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.NamedTemporaryFile(suffix=".obj") as f:
+    ...     budget = AssetBudget(f.name, Limits(max_asset_texture_pixels=100))
+    ...     budget.add_image("a.png", "a.png", 8, 8)
+    ...     budget.add_image("b.png", "b.png", 8, 8)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    glshade.limits.RefusedInput: ...: 128 exceeds the limit max_asset_texture_pixels=100 (...)
+    """
+
+    def __init__(self, asset: str | os.PathLike[str], limits: Limits = DEFAULT_LIMITS) -> None:
+        self.asset, self.limits = Path(asset), limits
+        self.bytes = self.asset.stat().st_size
+        self.pixels = 0
+        self._files: set[Path] = {self.asset.resolve()}
+        self._images: set[object] = set()
+        limits.check("max_bytes", self.bytes, f"{self.asset.name}: file size")
+
+    def add_file(self, path: Path) -> int:
+        """Count a file the asset names (once), before it is read.
+
+        Parameters
+        ----------
+        path : pathlib.Path
+            Resolved (``confine``'s result), an existing regular file.
+
+        Returns
+        -------
+        int
+            Its size in bytes.
+
+        Raises
+        ------
+        RefusedInput
+            The asset's files together are past ``max_bytes``.
+        """
+        size = path.stat().st_size
+        if path not in self._files:
+            self._files.add(path)
+            self.bytes += size
+            self.limits.check(
+                "max_bytes", self.bytes, f"{self.asset.name}: bytes with the files it names "
+                f"(at {path.name}, {size:,} bytes)"
+            )  # fmt: skip
+        return size
+
+    def add_image(self, key: object, name: str, width: int, height: int) -> None:
+        """Count an image's pixels (once per ``key``), from its header, before decoding.
+
+        Parameters
+        ----------
+        key : hashable
+            What identifies the image (its resolved path, or its place in the asset).
+        name : str
+            What to call it in the message.
+        width, height : int
+            From its header.
+
+        Raises
+        ------
+        RefusedInput
+            Past ``max_texture_pixels``, or the asset's images together past
+            ``max_asset_texture_pixels``.
+        """
+        pixels = width * height
+        self.limits.check("max_texture_pixels", pixels, f"{name}: {width} x {height} pixels")
+        if key not in self._images:
+            self._images.add(key)
+            self.pixels += pixels
+            self.limits.check(
+                "max_asset_texture_pixels", self.pixels,
+                f"{self.asset.name}: pixels of all its images (at {name}, {width} x {height})",
+            )  # fmt: skip
+
+
+def image_size(data: bytes | Path) -> tuple[int, int] | None:
+    """An image's (width, height) from its header, or None when it is not a PNG or JPEG.
+
+    Parameters
+    ----------
+    data : bytes or pathlib.Path
+        The image's bytes, or its file: only the header is read (a PNG's first 33
+        bytes; a JPEG's markers up to its frame header, which EXIF or ICC data can put
+        past the first 64 kB).
+
+    Returns
+    -------
+    (int, int) or None
+    """
     try:
-        with open_image(io.BytesIO(data)) as im:
-            width, height = im.size
+        with io.BytesIO(data) if isinstance(data, bytes) else open_regular(data) as fh:
+            with open_image(fh) as im:
+                width, height = im.size
+    except RefusedInput:
+        raise
     except OSError:
-        return  # not a PNG or JPEG: the loader refuses it when it reads it as a texture
-    limits.check("max_texture_pixels", width * height, f"{name}: {width} x {height} pixels")
+        return None  # not a PNG or JPEG: the loader refuses it when it reads it as a texture
+    return int(width), int(height)
+
+
+def _image_header(name: str, data: bytes, budget: AssetBudget, key: object) -> None:
+    """Check an embedded image's size from its header bytes."""
+    size = image_size(data)
+    if size is not None:
+        budget.add_image(key, name, *size)
+
+
+def gltf_uri_file(asset: Path, uri: str, limits: Limits) -> Path:
+    """The file a glTF ``uri`` names: percent-decoded (as the loader reads it), then
+    confined (``confine``).
+
+    Parameters
+    ----------
+    asset : pathlib.Path
+        The glTF file.
+    uri : str
+        Not a ``data:`` URI.
+    limits : Limits
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    from urllib.parse import unquote
+
+    return confine(asset, unquote(uri), limits)
+
+
+#: An accessor without a bufferView is all zeros (glTF 2.0 3.6.2.3): it costs memory no
+#: file bytes back, so glshade reads at most this many of its elements.
+ZERO_ACCESSOR_MAX = 2**16
+
+_COMPONENT_SIZE = {5120: 1, 5121: 1, 5122: 2, 5123: 2, 5125: 4, 5126: 4}
+_TYPE_WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
+
+
+def _whole(value: Any, what: str) -> int:
+    """A glTF integer property: a non-negative JSON integer (not Infinity, 1e30 or -1)."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise RefusedInput(f"{what}: {value!r} is not a non-negative integer")
+    return value
 
 
 def _check_gltf(path: Path, data: bytes, limits: Limits) -> None:
@@ -301,50 +576,118 @@ def _check_gltf(path: Path, data: bytes, limits: Limits) -> None:
     if not isinstance(doc, dict):
         raise RefusedInput(f"path: {path.name} holds no glTF object")
     try:
-        _check_gltf_doc(path, doc, binary, len(data), limits)
-    except (TypeError, AttributeError, KeyError, IndexError, ValueError) as exc:
+        _check_gltf_doc(path, doc, binary, data[:4] == b"glTF", limits)
+    except (TypeError, AttributeError, KeyError, IndexError, ValueError, OverflowError) as exc:
         if isinstance(exc, RefusedInput):
             raise
         raise RefusedInput(f"path: {path.name}: malformed glTF ({exc})") from exc
 
 
 def _check_gltf_doc(
-    path: Path, doc: dict[str, Any], binary: bytes, size: int, limits: Limits
+    path: Path, doc: dict[str, Any], binary: bytes, glb: bool, limits: Limits
 ) -> None:
     limits.check("max_depth", _depth(doc, limits.max_depth), f"{path.name}: JSON nesting")
     limits.check(
         "max_depth", _node_depth(path, list(doc.get("nodes", []))), f"{path.name}: node nesting"
     )
-    total = size
-    for entry in doc.get("buffers", []):
+    budget = AssetBudget(path, limits)
+    sizes: list[int | None] = []  # the bytes each buffer really holds (None: not found)
+    held: list[bytes | Path | None] = []  # where they are: in memory, in a file
+    for b, entry in enumerate(doc.get("buffers", [])):
+        _whole(entry.get("byteLength", 0), f"{path.name}: buffers[{b}].byteLength")
         uri = entry.get("uri")
-        if isinstance(uri, str) and not uri.startswith("data:"):
-            target = confine(path, uri, limits)
-            if target.is_file():
-                total += target.stat().st_size
-        total = max(total, int(entry.get("byteLength", 0)))
+        if isinstance(uri, str) and uri.startswith("data:"):  # within max_json_bytes
+            held.append(base64.b64decode(uri.split(",", 1)[1]) if "," in uri else b"")
+        elif isinstance(uri, str):
+            target = gltf_uri_file(path, uri, limits)
+            held.append(target if target.is_file() else None)
+        else:
+            held.append(binary if glb and b == 0 else b"")
+        source = held[-1]
+        sizes.append(budget.add_file(source) if isinstance(source, Path) else _size_of(source))
     views = doc.get("bufferViews", [])
+    for v, view in enumerate(views):
+        what = f"{path.name}: bufferViews[{v}]"
+        buffer = _whole(view["buffer"], f"{what}.buffer")
+        end = _whole(view.get("byteOffset", 0), f"{what}.byteOffset") + _whole(
+            view["byteLength"], f"{what}.byteLength"
+        )
+        if "byteStride" in view and _whole(view["byteStride"], f"{what}.byteStride") == 0:
+            raise RefusedInput(f"{what}.byteStride: 0 is not a stride")
+        holds = sizes[buffer]
+        if holds is not None and end > holds:
+            raise RefusedInput(
+                f"{what}: ends at byte {end:,}, past the {holds:,} bytes buffers[{buffer}] holds"
+            )
+    for a, accessor in enumerate(doc.get("accessors", [])):
+        _check_accessor(path, a, accessor, views, limits)
     for k, image in enumerate(doc.get("images", [])):
         name = f"{path.name}: images[{k}]"
         uri = image.get("uri")
-        if isinstance(uri, str) and uri.startswith("data:"):
-            head = uri.split(",", 1)[1] if "," in uri else ""
-            _image_header(
-                name, base64.b64decode(head[:4096] + "=" * (-len(head[:4096]) % 4)), limits
-            )
+        if isinstance(uri, str) and uri.startswith("data:"):  # within max_json_bytes
+            data = uri.split(",", 1)[1] if "," in uri else ""
+            _image_header(name, base64.b64decode(data + "=" * (-len(data) % 4)), budget, k)
         elif isinstance(uri, str):
-            target = confine(path, uri, limits)
+            target = gltf_uri_file(path, uri, limits)
             if target.is_file():
-                total += target.stat().st_size
-                check_image_file(target, limits)
+                budget.add_file(target)
+                size = image_size(target)
+                if size is None:
+                    raise RefusedInput(f"{name}: {target.name} is not a PNG or JPEG image")
+                budget.add_image(target, target.name, *size)
         elif "bufferView" in image:
-            view = views[int(image["bufferView"])]
-            start = int(view.get("byteOffset", 0))
-            _image_header(name, binary[start : start + min(int(view["byteLength"]), 4096)], limits)
-    limits.check("max_bytes", total, f"{path.name}: bytes with the files it names")
-    for accessor in doc.get("accessors", []):
-        limits.check(
-            "max_vertices", int(accessor.get("count", 0)), f"{path.name}: an accessor's count"
+            view = views[_whole(image["bufferView"], f"{name}.bufferView")]
+            source = held[view["buffer"]]
+            start, length = int(view.get("byteOffset", 0)), int(view["byteLength"])
+            embedded = _read_range(source, start, min(length, 1 << 16))
+            if is_image_data(embedded) and image_size(embedded) is None:
+                embedded = _read_range(source, start, length)  # a JPEG's markers run long
+            _image_header(name, embedded, budget, k)
+
+
+def _size_of(source: bytes | None) -> int | None:
+    return None if source is None else len(source)
+
+
+def _read_range(source: bytes | Path | None, start: int, length: int) -> bytes:
+    """Bytes [start, start + length) of a buffer in memory or in a file."""
+    if source is None:
+        return b""
+    if isinstance(source, bytes):
+        return source[start : start + length]
+    with open_regular(source) as fh:
+        fh.seek(start)
+        return fh.read(length)
+
+
+def _check_accessor(
+    path: Path, index: int, accessor: dict[str, Any], views: list[Any], limits: Limits
+) -> None:
+    """An accessor's elements lie inside its bufferView, or are few zeros (no bufferView)."""
+    what = f"{path.name}: accessors[{index}]"
+    count = _whole(accessor["count"], f"{what}.count")
+    limits.check("max_vertices", count, f"{path.name}: an accessor's count")
+    if "sparse" in accessor:
+        return  # the loader refuses sparse accessors before it allocates
+    if "bufferView" not in accessor:
+        if count > ZERO_ACCESSOR_MAX:
+            raise RefusedInput(
+                f"{what}: {count:,} elements and no bufferView (all zeros, no data behind "
+                f"them): glshade reads at most {ZERO_ACCESSOR_MAX:,}"
+            )
+        return
+    view = views[_whole(accessor["bufferView"], f"{what}.bufferView")]
+    size = _COMPONENT_SIZE[accessor["componentType"]]
+    item = size * _TYPE_WIDTH[accessor["type"]]
+    stride = view.get("byteStride") or item
+    if stride < item:
+        raise RefusedInput(f"{what}: byteStride {stride} is less than its element's {item} bytes")
+    offset = _whole(accessor.get("byteOffset", 0), f"{what}.byteOffset")
+    end = offset + stride * (count - 1) + item if count else 0
+    if end > view["byteLength"]:
+        raise RefusedInput(
+            f"{what}: {count:,} elements of {item} bytes need {end:,} bytes, past its "
+            f"bufferView's {view['byteLength']:,}"
         )
 
 
@@ -444,13 +787,20 @@ def check_counts(name: str, vertices: int, faces: int, limits: Limits = DEFAULT_
     limits.check("max_faces", faces, f"{name}: faces loaded")
 
 
-def check_image_file(path: str | os.PathLike[str], limits: Limits = DEFAULT_LIMITS) -> None:
+def check_image_file(
+    path: str | os.PathLike[str], limits: Limits = DEFAULT_LIMITS
+) -> tuple[int, int]:
     """Check an image's width x height from its header; nothing is decoded.
 
     Parameters
     ----------
     path : path
     limits : Limits
+
+    Returns
+    -------
+    (int, int)
+        Its width and height.
 
     Raises
     ------
@@ -462,28 +812,28 @@ def check_image_file(path: str | os.PathLike[str], limits: Limits = DEFAULT_LIMI
     """
     path = Path(path)
     limits.check("max_bytes", path.stat().st_size, f"{path.name}: file size")
-    try:
-        with open_image(path) as im:  # reads the header only
-            width, height = im.size
-    except RefusedInput:
-        raise
-    except OSError as exc:
-        raise ValueError(f"path: {path.name} is not a PNG or JPEG image ({exc})") from exc
+    size = image_size(path)  # reads the header only
+    if size is None:
+        raise ValueError(f"path: {path.name} is not a PNG or JPEG image")
+    width, height = size
     limits.check("max_texture_pixels", width * height, f"{path.name}: {width} x {height} pixels")
+    return size
 
 
 def trimesh_resolver(
     asset: str | os.PathLike[str],
     limits: Limits = DEFAULT_LIMITS,
     text: Iterable[str | os.PathLike[str]] = (),
+    budget: AssetBudget | None = None,
 ) -> Any:
     """A trimesh resolver for the files an asset names (MTL libraries, textures) that
-    confines them (``confine``), counts the bytes read against ``limits.max_bytes``, and
-    hands trimesh only PNG and JPEG images (header checked) and the text files in
-    ``text``: trimesh decodes the images it is given with Pillow's full plugin set, so
-    any other file is refused before trimesh sees it. trimesh swallows a resolver's
-    errors for textures (it warns and drops them), so each refusal is also kept in
-    ``refused``: the caller raises the first after loading (``raise_refused``).
+    confines them (``confine``), counts their bytes and their images' pixels against
+    ``limits`` (``AssetBudget``), and hands trimesh only PNG and JPEG images (header
+    checked) and the text files in ``text``: trimesh decodes the images it is given with
+    Pillow's full plugin set, so any other file is refused before trimesh sees it.
+    trimesh swallows a resolver's errors for textures (it warns and drops them), so each
+    refusal is also kept in ``refused``: the caller raises the first after loading
+    (``raise_refused``).
 
     Parameters
     ----------
@@ -493,6 +843,9 @@ def trimesh_resolver(
     text : iterable of paths
         Files that are not images and may be handed over as they are: an OBJ's MTL
         libraries, which glshade has confined and read itself.
+    budget : AssetBudget, optional
+        What the asset has read so far (a new one by default); a file counted there
+        already is not counted again.
 
     Returns
     -------
@@ -504,25 +857,23 @@ def trimesh_resolver(
 
     source = Path(asset)
     texts = {Path(t).resolve() for t in text}
+    spent = budget if budget is not None else AssetBudget(source, limits)
 
     class ConfinedResolver(FilePathResolver):
         def __init__(self) -> None:
             super().__init__(str(source))
-            self.total = source.stat().st_size
-
+            self.budget = spent
             self.refused: list[RefusedInput] = []
 
         def get(self, name: str) -> bytes:
             try:
                 target = confine(source, name, limits)
-                self.total += target.stat().st_size
-                limits.check(
-                    "max_bytes", self.total, f"{source.name}: bytes with the files it names"
-                )
-                data = target.read_bytes()
-                if is_image_data(data):
-                    _image_header(target.name, data[:4096], limits)
-                elif target.resolve() not in texts:
+                self.budget.add_file(target)
+                data = read_regular(target)
+                size = image_size(data) if is_image_data(data) else None  # headers only
+                if size is not None:
+                    self.budget.add_image(target, target.name, *size)
+                elif target not in texts:
                     raise RefusedInput(
                         f"{name}: not a PNG or JPEG image (glshade decodes no other format)"
                     )

@@ -36,13 +36,18 @@ import numpy as np
 from ._validate import as_float_array, is_rotation
 from .limits import (
     DEFAULT_LIMITS,
+    AssetBudget,
     Limits,
     RefusedInput,
     check_counts,
     check_image_file,
+    check_input_file,
     check_mesh_file,
     confine,
+    gltf_uri_file,
+    image_size,
     open_image,
+    read_regular,
     trimesh_resolver,
 )
 from .matfile import read_mat
@@ -142,6 +147,7 @@ def read_objects(
         Once per file, naming each thing it holds that glshade does not render.
     """
     path = Path(path)
+    check_input_file(path)
     if not path.is_file():
         raise FileNotFoundError(f"path: no such mesh file: {path}")
     suffix = path.suffix.lower()
@@ -156,6 +162,8 @@ def read_objects(
             objects = _read_trimesh(path, unrendered, color, limits)
     except (LoadError, RefusedInput):
         raise  # they name the file and the argument, or the budget
+    except MemoryError as exc:
+        raise _out_of_memory(path) from exc
     except Exception as exc:  # corrupt files raise many types in parsers
         raise ValueError(f"path: {path.name} could not be read as a mesh ({exc})") from exc
     if unrendered:
@@ -256,6 +264,12 @@ def load_mat(path: str | os.PathLike[str]) -> Scene:
             raise ValueError(f"{key}: expected a scalar in {path.name}, got shape {a[key].shape}")
         return float(a[key].reshape(()))
 
+    def whole(key: str) -> int:
+        value = scalar(key)
+        if not np.isfinite(value) or value != round(value):
+            raise ValueError(f"{key}: expected a whole number in {path.name}, got {value}")
+        return int(value)
+
     faces = columns("F") - 1.0
     material = Material(
         ka=columns("ka"), kd=columns("kd"), ks=columns("ks"), ncoeff=scalar("ncoeff")
@@ -273,8 +287,8 @@ def load_mat(path: str | os.PathLike[str]) -> Scene:
         scalar("f"),
         scalar("H"),
         scalar("W"),
-        int(scalar("M")),
-        int(scalar("N")),
+        whole("M"),
+        whole("N"),
     )
     return Scene(mesh=mesh, camera=camera, lights=lights, Ia=vector("Ia"), bC=vector("bC"))
 
@@ -354,6 +368,13 @@ def load_mesh(
     return Mesh(vertices, faces, override_material(merged, **overrides), normals)
 
 
+def _out_of_memory(path: Path) -> MemoryError:
+    return MemoryError(
+        f"path: {path.name}: memory ran out while loading it (within glshade.limits; "
+        "lower them, e.g. Limits(max_asset_texture_pixels=...), or give it more memory)"
+    )
+
+
 # -- textures --------------------------------------------------------------------------
 
 
@@ -400,6 +421,7 @@ def read_texture(
     """
     if isinstance(source, Path):
         check_image_file(source, limits)
+        source = read_regular(source)  # the file, still regular when read
     try:
         image = open_image(io.BytesIO(source) if isinstance(source, bytes) else source)
     except RefusedInput:
@@ -410,17 +432,25 @@ def read_texture(
     limits.check("max_texture_pixels", width * height, f"{name}: {width} x {height} pixels")
     try:
         image.load()
+    except MemoryError:
+        raise
     except Exception as exc:
         raise LoadError(f"{name}: not a readable image ({exc})") from exc
+    # one copy of the texels alive at a time: some 15 bytes a pixel at the peak
     if image.mode in ("I;16", "I;16B", "I;16L", "I"):
-        a = np.asarray(image, dtype=np.float64) / 65535.0
-        texels = np.repeat(a[:, :, None], 3, axis=2).astype(np.float32)
+        grey = (np.asarray(image).astype(np.float64) / 65535.0).astype(np.float32)
+        image = None
+        texels = np.repeat(grey[:, :, None], 3, axis=2)
+        del grey
     else:
         if "A" in image.getbands() or "transparency" in image.info:
-            alpha = np.asarray(image.convert("RGBA"))[:, :, 3]
+            alpha = np.asarray(image.getchannel("A") if "A" in image.getbands()
+                               else image.convert("RGBA").getchannel("A"))  # fmt: skip
             if alpha.min() < 255:
                 unrendered.append(f"the alpha channel of {name}")
-        texels = np.asarray(image.convert("RGB"))
+            del alpha
+        texels = np.asarray(image if image.mode == "RGB" else image.convert("RGB"))
+        image = None
     return Texture(texels, wrap=wrap, srgb=srgb, name=name)
 
 
@@ -459,7 +489,8 @@ def _read_mtl(
     materials: dict[str, dict[str, Any]] = {}
     current: dict[str, Any] | None = None
     where = path.name
-    for number, raw in enumerate(path.read_text(errors="replace").splitlines(), 1):
+    text = read_regular(path).decode("utf-8", "replace")
+    for number, raw in enumerate(text.splitlines(), 1):
         line = raw.split("#", 1)[0].strip()
         if not line:
             continue
@@ -535,12 +566,15 @@ def _read_obj(
     used: list[str] = []
     has_normals = False
     library_files: list[Path] = []
+    budget = AssetBudget(path, limits)  # the OBJ, its MTL files and their textures
     for raw in text.splitlines():
         key, _, rest = raw.strip().partition(" ")
         if key == "mtllib":
             for name in rest.split():
                 library = confine(path, name, limits)
                 library_files.append(library)
+                if library.is_file():
+                    budget.add_file(library)  # before it is read
                 libraries.update(_read_mtl(library, path, unrendered, limits))
         elif key == "usemtl":
             used.append(rest.strip())
@@ -549,7 +583,11 @@ def _read_obj(
     for name in dict.fromkeys(used):
         if name not in libraries:
             unrendered.append(f"usemtl {name} (no such material in the MTL files)")
-    resolver = trimesh_resolver(path, limits, text=library_files)  # what trimesh opens
+    maps = {m[0] for mtl in libraries.values() for k, m in mtl.items() if k.startswith("map_")}
+    for file in sorted(maps):  # every texture's bytes and pixels before any is decoded
+        budget.add_file(file)
+        budget.add_image(file, file.name, *check_image_file(file, limits))
+    resolver = trimesh_resolver(path, limits, text=library_files, budget=budget)
     with open(path, "rb") as fh:
         loaded: Any = trimesh.load(
             fh, file_type="obj", force="scene", process=False, resolver=resolver
@@ -669,16 +707,15 @@ class _Gltf:
             self.doc, self.binary = json.loads(data.decode("utf-8")), None
         self._buffers: dict[int, bytes] = {}
         self._textures: dict[int, Texture] = {}
+        self.budget = AssetBudget(path, limits)  # the images decoded, all together
 
     def uri(self, uri: str, what: str) -> bytes:
         if uri.startswith("data:"):
             return base64.b64decode(uri.split(",", 1)[1])
-        from urllib.parse import unquote
-
-        file = confine(self.path, unquote(uri), self.limits)
+        file = gltf_uri_file(self.path, uri, self.limits)
         if not file.is_file():
             raise LoadError(f"{what}: {self.path.name} names file {uri}, not found at {file}")
-        return file.read_bytes()
+        return read_regular(file)
 
     def buffer(self, index: int) -> bytes:
         if index not in self._buffers:
@@ -750,6 +787,9 @@ class _Gltf:
             for key in ("magFilter", "minFilter"):
                 if sampler.get(key) in (9728, 9984, 9986):
                     self.unrendered.append(f"nearest {key} of {what} (bilinear used)")
+        size = image_size(data)  # from the header, before decoding
+        if size is not None:
+            self.budget.add_image(("images", spec["source"]), f"{self.path.name}:{name}", *size)
         texture = read_texture(
             data, f"{self.path.name}:{name}", self.unrendered, wrap, self.srgb, self.limits
         )

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+from pathlib import Path
 
 import pytest
 
@@ -53,6 +54,11 @@ def job(**keys):
         (job(size=[0, 10]), r"^size: expected \[rows, cols\] of positive"),
         ({"mesh": "a.obj", "scene": "demo"}, r"mesh, mat, scene, objects: give exactly one"),
         (job(shading="toon"), r"shading"),
+        # degenerate frames, which rendered and were recorded done
+        (job(cameras={"orbit": {"views": 2, "radius": 0}}), r"^cameras\.orbit\.radius: a dist"),
+        (job(cameras={"orbit": {"views": 2, "radius": -3}}), r"^cameras\.orbit\.radius: a dis"),
+        (job(cameras={"orbit": {"views": 2, "fov": 180}}), r"^cameras\.orbit\.fov: degrees, mo"),
+        (job(cameras={"orbit": {"views": 2, "fov": 0}}), r"^cameras\.orbit\.fov: degrees, more"),
     ],
 )
 def test_bad_jobs_name_their_path(raw, message):
@@ -122,3 +128,73 @@ def test_toml_top_level_keys_are_checked(tmp_path):
     (tmp_path / "j.toml").write_text('[[jobs]]\nscene = "demo"\n')
     with pytest.raises(ValueError, match="jobs: unknown key; did you mean 'job'"):
         read_manifest(tmp_path / "j.toml")
+
+
+# -- outputs are confined as inputs are ------------------------------------------------------
+
+
+def escaping_jobs(root: Path, elsewhere: Path) -> list[dict]:
+    """Jobs whose outputs leave the manifest's folder each way; and one that stays."""
+    (root / "linkdir").symlink_to(elsewhere, target_is_directory=True)
+    scene = {"scene": "demo", "size": [8, 8]}
+    return [
+        {"id": "good", **scene, "output": "out/{id}"},
+        {"id": "absolute", **scene, "output": str(elsewhere / "abs_{view}")},  # "/etc/..."
+        {"id": "dotdot", **scene, "output": f"../{elsewhere.name}/dd_{{view}}"},
+        {"id": f"../../../{elsewhere.name}/byid", **scene},  # the default out/batch/{id}/...
+        {"id": "link", **scene, "output": "linkdir/{id}"},
+        {"id": "pad", **scene, "output": f"..{{view:/>2}}/../{elsewhere.name}/pad"},  # "../0/"
+    ]
+
+
+def test_outputs_outside_the_manifests_folder_are_refused_before_rendering(tmp_path, capsys):
+    from glshade.cli import main
+
+    root, elsewhere = tmp_path / "root", tmp_path / "elsewhere"
+    root.mkdir()
+    elsewhere.mkdir()
+    manifest = root / "jobs.jsonl"
+    manifest.write_text("\n".join(json.dumps(j) for j in escaping_jobs(root, elsewhere)) + "\n")
+    assert main(["batch", str(manifest), "--workers", "1", "--no-progress"]) == 1
+    assert list(elsewhere.iterdir()) == [], "a job wrote outside the manifest's folder"
+    records = [json.loads(x) for x in (root / "jobs.jsonl.results.jsonl").read_text().splitlines()]
+    failed = {r["id"]: r["error"] for r in records if r.get("status") == "failed"}
+    done = {r["id"] for r in records if r.get("status") == "done"}
+    assert done == {"good"} and (root / "out" / "good.png").is_file()
+    assert set(failed) == {"absolute", "dotdot", "../../../elsewhere/byid", "link", "pad"}
+    for job_id, error in failed.items():
+        assert error.startswith(f"output: job {job_id!r} would write "), error
+        assert "outside the manifest's folder" in error and "--output-root" in error, error
+    assert f"resolves to {elsewhere.resolve()}/link" in failed["link"]  # symlinks resolved
+    capsys.readouterr()
+    # --output-root (or --allow-path) widens where jobs may write, as --allow-path does reads
+    for wider in (["--output-root", str(tmp_path)], ["--allow-path", str(elsewhere)]):
+        assert main(["batch", str(manifest), "--dry-run", *wider]) == 0
+        assert "output: job" not in capsys.readouterr().out
+
+
+def test_a_deeply_nested_manifest_names_its_file_and_line(tmp_path, capsys):
+    # json's RecursionError is a RuntimeError: the batch stopped, exit 1, naming no file
+    from glshade.cli import main
+
+    deep = "[" * 100_000 + "]" * 100_000
+    manifest = tmp_path / "deep.jsonl"
+    manifest.write_text(json.dumps(job(id="ok")) + "\n" + '{"id": ' + deep + "}\n")
+    assert main(["batch", str(manifest), "--dry-run"]) == 1  # one job not valid, as a bad line
+    said = capsys.readouterr().out
+    assert "deep.jsonl line 2: JSON nested too deeply to read" in said, said
+    assert "1 frames in shard" in said  # the other job stands
+    toml = tmp_path / "deep.toml"
+    toml.write_text("[[job]]\nid = " + deep + "\n")
+    assert main(["batch", str(toml), "--dry-run"]) == 2  # the whole file unreadable: bad input
+    assert "deep.toml: TOML nested too deeply to read" in capsys.readouterr().err
+
+
+def test_a_manifest_that_cannot_be_looked_at_is_bad_input(tmp_path, capsys):
+    from glshade.cli import main
+
+    long = tmp_path / ("a" * 300 + ".jsonl")
+    assert main(["batch", str(long), "--dry-run"]) == 2  # was OSError: File name too long
+    assert "JOBS: " in (err := capsys.readouterr().err) and "File name too long" in err
+    assert main(["batch", str(tmp_path), "--dry-run"]) == 2
+    assert "is a directory, not a regular file" in capsys.readouterr().err

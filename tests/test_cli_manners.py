@@ -285,3 +285,109 @@ def test_render_writes_png_only(tmp_path, capsys):
     assert main(["render", "-o", str(tmp_path / "e.jpg")]) == 2
     assert "--out: glshade render writes a PNG: give a .png name" in capsys.readouterr().err
     assert not (tmp_path / "e.jpg").exists()
+
+
+# -- writing: only regular files are replaced; errors name the path given -------------------
+
+
+def test_a_fifo_as_an_output_is_written_to_not_replaced(tmp_path):
+    # the rename of the temporary file replaced the FIFO (as root: /dev/null itself)
+    import stat
+    import threading
+
+    fifo = tmp_path / "depth.fifo"
+    os.mkfifo(fifo)
+    got: list[bytes] = []
+    reader = threading.Thread(target=lambda: got.append(fifo.read_bytes()), daemon=True)
+    reader.start()
+    assert main(["render", "-o", str(tmp_path / "r.png"), "--size", "8", "8",
+                 "--depth", str(fifo)]) == 0  # fmt: skip
+    reader.join(timeout=60)
+    assert stat.S_ISFIFO(os.stat(fifo).st_mode), "the FIFO was replaced by a file"
+    assert got and got[0].startswith(b"\x93NUMPY"), "the reader got no .npy"
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temporary left
+
+
+def null_device(folder) -> str:
+    """A null device of the test's own when it may make one (root), else /dev/null: the
+    failure this guards against renamed a file over the device node."""
+    import stat
+
+    try:
+        path = folder / "null"
+        os.mknod(path, 0o666 | stat.S_IFCHR, os.makedev(1, 3))
+        with open(path, "wb") as fh:  # a filesystem mounted nodev refuses to open it
+            fh.write(b"")
+        return str(path)
+    except OSError:
+        return os.devnull
+
+
+def test_a_device_as_an_output_stays_a_device(tmp_path):
+    import stat
+
+    device = null_device(tmp_path)
+    before = os.stat(device)
+    assert main(["render", "-o", str(tmp_path / "r.png"), "--size", "8", "8",
+                 "--depth", device, "--mask", device]) == 0  # fmt: skip
+    after = os.stat(device)
+    assert stat.S_ISCHR(after.st_mode) and after.st_ino == before.st_ino
+    folder = os.path.dirname(device)
+    assert not [p for p in os.listdir(folder) if p.startswith(".null.")]  # no temporary left
+
+
+@pytest.mark.parametrize("which", ["-o", "--depth"])
+def test_a_folder_as_an_output_is_bad_input_naming_it(tmp_path, capsys, which):
+    folder = tmp_path / ("out.png" if which == "-o" else "d.npy")
+    folder.mkdir()
+    out = [] if which == "-o" else ["-o", str(tmp_path / "r.png")]
+    assert main(["render", *out, which, str(folder), "--size", "8", "8"]) == 2
+    err = capsys.readouterr().err
+    assert f"{folder}: is a directory; give the name of a file" in err, err
+    assert "Traceback" not in err
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="needs /proc")
+def test_a_write_error_names_the_path_given_and_exits_1(capsys):
+    assert main(["render", "-o", "/proc/r.png", "--size", "8", "8"]) == 1
+    err = capsys.readouterr().err
+    assert "/proc/r.png: could not be written (" in err, err
+    assert ".r.png." not in err and "Traceback" not in err  # not the temporary file's name
+
+
+# -- no tracebacks: a closed or full stdout, a file for a folder -----------------------------
+
+
+@pytest.mark.parametrize("command", ["render", "shader", "batch"])
+def test_a_closed_stdout_is_said_not_a_traceback(tmp_path, command):
+    # Python starts with sys.stdout None: was AttributeError: 'NoneType' ... 'flush'
+    args = {
+        "render": ["render", "-o", str(tmp_path / "r.png"), "--size", "8", "8"],
+        "shader": ["shader"],
+        "batch": ["batch", str(tmp_path / "jobs.jsonl"), "--dry-run"],
+    }[command]
+    (tmp_path / "jobs.jsonl").write_text('{"scene": "demo", "size": [8, 8]}\n')
+    r = subprocess.run([sys.executable, "-m", "glshade", *args], stderr=subprocess.PIPE,
+                       text=True, timeout=300, preexec_fn=lambda: os.close(1))  # fmt: skip
+    assert r.returncode == 1, r.stderr
+    assert "Traceback" not in r.stderr
+    assert f"glshade {command}: stdout is closed" in r.stderr
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="needs /dev/full")
+@pytest.mark.parametrize("command", ["shader", "render"])
+def test_stdout_on_a_full_disk_is_said_not_a_traceback(tmp_path, command):
+    args = ["shader"] if command == "shader" else ["render", "-o", str(tmp_path / "r.png")]
+    with open("/dev/full", "w") as full:
+        r = subprocess.run([sys.executable, "-m", "glshade", *args], stdout=full,
+                           stderr=subprocess.PIPE, text=True, timeout=300)  # fmt: skip
+    assert r.returncode == 1, r.stderr
+    assert r.stderr == f"glshade {command}: could not write to stdout (No space left on device)\n"
+
+
+def test_exercise_init_on_a_file_is_bad_input(tmp_path, capsys):
+    (tmp_path / "afile").write_text("mine\n")
+    assert main(["exercise", "init", str(tmp_path / "afile")]) == 2  # was FileExistsError
+    err = capsys.readouterr().err
+    assert f"{tmp_path / 'afile'} exists and is not a folder" in err
+    assert (tmp_path / "afile").read_text() == "mine\n"

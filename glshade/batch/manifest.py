@@ -13,7 +13,7 @@ import dataclasses
 import json
 import os
 import tomllib
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -21,7 +21,7 @@ from typing import Any, Literal
 import numpy as np
 
 from .._validate import is_rotation
-from ..limits import Limits, confine
+from ..limits import Limits, check_input_file, confine
 from ..scene import RenderOptions
 from . import schema
 
@@ -254,7 +254,8 @@ class Orbit:
     ------
     ValueError
         ``views`` < 1, an elevation range outside [-90, 90] or reversed, a reversed
-        azimuth range, a zero ``up``.
+        azimuth range, a zero ``up``, a ``radius`` <= 0 or a ``fov`` outside (0, 180)
+        (degenerate frames).
     """
 
     views: int
@@ -276,6 +277,12 @@ class Orbit:
             raise ValueError(f"azimuth: [low, high] in degrees, got {list(self.azimuth)}")
         if not np.linalg.norm(self.up) > 0:
             raise ValueError("up: must be a nonzero vector")
+        if self.radius is not None and not 0.0 < self.radius < np.inf:
+            raise ValueError(
+                f"radius: a distance > 0 (the camera off the centre), got {self.radius}"
+            )
+        if not 0.0 < self.fov < 180.0:
+            raise ValueError(f"fov: degrees, more than 0 and less than 180, got {self.fov}")
 
     @property
     def elevations(self) -> tuple[float, float]:
@@ -601,6 +608,10 @@ def read_manifest(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
         ``job`` is not an array of tables.
     """
     path = Path(path)
+    try:
+        check_input_file(path)  # a name too long, a symlink loop, a FIFO or a folder
+    except ValueError as exc:
+        raise ValueError(f"JOBS: {str(exc).removeprefix('path: ')}") from None
     if not path.is_file():
         raise FileNotFoundError(f"JOBS: no such manifest: {path}")
     text = path.read_text()
@@ -609,6 +620,8 @@ def read_manifest(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
             raise ValueError(f"JOBS: {path.name} is not valid TOML ({exc})") from exc
+        except RecursionError:  # a RuntimeError, which would read as a failed render
+            raise ValueError(f"JOBS: {path.name}: TOML nested too deeply to read") from None
         unknown = set(data) - {"job"}
         if unknown:
             raise schema.unknown_key("", sorted(unknown)[0], ["job"])
@@ -627,6 +640,9 @@ def read_manifest(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
             out.append(dict(job, _line=i))
         except ValueError as exc:
             out.append({"id": f"line{i}", "_line": i, "_error": f"line {i}: {exc}"})
+        except RecursionError:  # a RuntimeError, which would read as a failed render
+            error = f"{path.name} line {i}: JSON nested too deeply to read"
+            out.append({"id": f"line{i}", "_line": i, "_error": error})
     return out
 
 
@@ -1225,6 +1241,48 @@ def check_outputs(jobs: list[Job]) -> None:
                     f"output: jobs {seen[key][0]!r} and {job.id!r} would both write {key}"
                 )
             seen[key] = (job.id, -1)
+
+
+def confine_outputs(job: Job, roots: Sequence[Path], where: str = "the manifest's folder") -> None:
+    """ValueError when a frame of the job would write outside ``roots``, its output paths
+    resolved (symlinks followed) as the input files a manifest names are (``_confined``):
+    an absolute ``output``, ``..`` that leaves the folder, an ``id`` such as ``../../x``.
+
+    The outputs of one view for each count of digits in the view number are checked (a
+    format spec such as ``{view:/>5}`` pads by the number of digits, so views of as many
+    digits fall in the same folder); a BOP job's scene folder holds all its files.
+
+    Parameters
+    ----------
+    job : Job
+    roots : sequence of pathlib.Path
+        Resolved folders the outputs may lie in (the manifest's, or ``--output-root``,
+        then the ``--allow-path`` folders).
+    where : str
+        What the first root is, for the message.
+
+    Raises
+    ------
+    ValueError
+        Naming the job, the path its pattern gives and where it resolves.
+    """
+    n = len(job.views)
+    if job.layout == "bop":
+        paths = [job.root]
+    else:
+        views = {0, n - 1} | {10**d - 1 for d in range(1, len(str(n)))}
+        views |= {10**d for d in range(1, len(str(n)))}
+        paths = [p for v in sorted(views) if 0 <= v < n for p in job.outputs(v)]
+    for path in paths:
+        try:
+            resolved = Path(path).resolve()
+        except (RuntimeError, OSError) as exc:  # a symlink loop
+            raise ValueError(f"output: {path} cannot be resolved ({exc})") from None
+        if not any(resolved.is_relative_to(root) for root in roots):
+            raise ValueError(
+                f"output: job {job.id!r} would write {path}, which resolves to {resolved}, "
+                f"outside {where} {roots[0]} (widen with --output-root DIR or --allow-path DIR)"
+            )
 
 
 def _view_literal(pattern: str) -> str:
