@@ -711,8 +711,8 @@ class Job:
     id : str
     source : dict
         The scene: ``mesh``, ``mat``, ``scene`` or ``objects`` (paths resolved), and the
-        overrides given (``material``, ``lights``, ``ambient``, ``background``,
-        ``size``), as ``load_job`` reads them.
+        overrides given (``material``, ``lights`` as glshade lights, made once here,
+        ``ambient``, ``background``, ``size``), as ``load_job`` reads them.
     views : Views
     options : RenderOptions
     output : str
@@ -1012,13 +1012,14 @@ def _job_source(spec: JobSpec, path_of: Any) -> dict[str, Any]:
         source["objects"] = objects
     if spec.material is not None:
         source["material"] = _material(spec.material)
-    if spec.lights is not None:
-        source["lights"] = [asdict(light) for light in spec.lights]
-        for k, light in enumerate(source["lights"]):
+    if spec.lights is not None:  # made here, once: the worker takes them as they are
+        lights = []
+        for k, light in enumerate(spec.lights):
             try:
-                make_light(light)
+                lights.append(make_light(asdict(light)))
             except ValueError as exc:
                 raise ValueError(f"lights[{k}].{exc}") from None
+        source["lights"] = lights
     for key in ("ambient", "background"):
         if getattr(spec, key) is not None:
             source[key] = list(getattr(spec, key))

@@ -33,8 +33,6 @@ class Summary:
         not be merged.
     seconds : float
         The run's wall time.
-    render_seconds : float
-        The sum of the frames' render times.
     interrupted : bool
         Whether the run was interrupted (SIGINT or SIGTERM; Ctrl-C under Ray).
     workers_died : int
@@ -56,7 +54,6 @@ class Summary:
     failed_frames: int = 0
     failed_jobs: set[str] = field(default_factory=set)
     seconds: float = 0.0
-    render_seconds: float = 0.0
     interrupted: bool = False
     workers_died: int = 0
     workers: list[tuple[int, float, float]] = field(default_factory=list)
@@ -222,7 +219,6 @@ class Tally:
         s.last_done = time.perf_counter()
         if s.first_done is None:
             s.first_done = s.last_done
-        s.render_seconds += seconds
         self.progress.update(s)
 
     def failed(self, j: int, views: list[int], reason: str) -> None:

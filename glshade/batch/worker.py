@@ -29,7 +29,7 @@ from ..image import Image, atomic_write, write_png
 from ..limits import Limits
 from ..loaders import load_mat
 from ..scene import Camera, Object, Scene
-from .manifest import BOP_RECORDS, CAMERAS_FILE, PNG_LEVEL, Job, make_light
+from .manifest import BOP_RECORDS, CAMERAS_FILE, PNG_LEVEL, Job
 
 PR_SET_PDEATHSIG = 1  # linux/prctl.h
 
@@ -197,7 +197,7 @@ def load_job(source: dict[str, Any], cache: dict[str, Any], limits: Limits | Non
         else:
             changes["camera"] = scene.camera.with_resolution(*want)
     if "lights" in source:
-        changes["lights"] = [make_light(light) for light in source["lights"]]
+        changes["lights"] = list(source["lights"])  # made by the manifest, once
     if "ambient" in source:
         changes["Ia"] = source["ambient"]
     if "background" in source:
