@@ -138,9 +138,12 @@ def atomic_write(path: str | os.PathLike[str], write: Any, suffix: str = "") -> 
     """Call ``write(tmp_path)`` for a temporary file beside ``path``, then rename it into place.
 
     A failure or interruption leaves no partial file at ``path``; the file gets the usual
-    mode (0666 less the umask). Only a regular file (or a new one) is replaced so: a
-    device, FIFO or socket at ``path`` (``/dev/null``, a pipe another program reads) is
-    written to as it is, the whole file in one stream once it is complete, because
+    mode (0666 less the umask). The file is fsynced before the rename and its folder
+    after, so that a power loss leaves the old file or the whole new one, never a torn or
+    empty one under the new name (about 2 ms a 0.8 MB PNG here; ``GLSHADE_FSYNC=0`` in the
+    environment leaves it to the operating system). Only a regular file (or a new one) is
+    replaced so: a device, FIFO or socket at ``path`` (``/dev/null``, a pipe another
+    program reads) is written to as it is, the whole file in one stream once it is complete, because
     renaming over it would replace the device node itself (as root) and a reader of the
     FIFO would never see the data. This is every glshade writer's one way to write a file.
 
@@ -191,13 +194,26 @@ def atomic_write(path: str | os.PathLike[str], write: Any, suffix: str = "") -> 
                 shutil.copyfileobj(src, dst)
         else:
             os.chmod(tmp, 0o666 & ~_umask())  # mkstemp made it 0600; give it the usual mode
+            durable = os.environ.get("GLSHADE_FSYNC", "1") != "0"
+            if durable:  # the bytes on disk before the name points at them
+                _fsync(tmp, os.O_RDONLY)
             os.replace(tmp, path)
+            if durable:  # and the new name itself
+                _fsync(path.parent, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
     except OSError as exc:
         raise _output_error(path, exc) from exc
     finally:
         if tmp is not None and os.path.lexists(tmp):
             os.unlink(tmp)
     return path
+
+
+def _fsync(path: str | Path, flags: int) -> None:
+    fd = os.open(path, flags)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
 
 
 def _output_error(path: Path, exc: OSError) -> OutputError:

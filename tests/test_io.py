@@ -128,3 +128,31 @@ def test_png_writing_is_atomic(tmp_path, monkeypatch):
     with pytest.raises(OSError):
         write_png(tmp_path / "b.png", np.zeros((4, 5, 3), np.uint8))
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a"]  # no partial or temp file
+
+
+def test_writes_are_durable_before_their_name_points_at_them(tmp_path, monkeypatch):
+    # a power loss must leave the old file or the whole new one: the temporary file is
+    # fsynced before the rename, the folder after it
+    import os
+
+    from glshade.image import write_png
+
+    events: list[str] = []
+    real_fsync, real_replace = os.fsync, os.replace
+
+    def fsync(fd: int) -> None:
+        events.append("fsync dir" if os.path.isdir(f"/proc/self/fd/{fd}") else "fsync file")
+        real_fsync(fd)
+
+    def replace(src, dst) -> None:
+        events.append("replace")
+        real_replace(src, dst)
+
+    monkeypatch.setattr(os, "fsync", fsync)
+    monkeypatch.setattr(os, "replace", replace)
+    write_png(tmp_path / "x.png", np.zeros((4, 5, 3), np.uint8))
+    assert events == ["fsync file", "replace", "fsync dir"]
+    events.clear()
+    monkeypatch.setenv("GLSHADE_FSYNC", "0")  # left to the operating system
+    write_png(tmp_path / "y.png", np.zeros((4, 5, 3), np.uint8))
+    assert events == ["replace"]
