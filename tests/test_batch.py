@@ -554,3 +554,33 @@ def test_a_torn_last_line_is_cut_before_appending(tmp_path, tail):
     records, bad = read_journal(journal)  # no record was glued onto the torn line
     assert bad == 0
     assert [r["view"] for r in records] == ([0, 3, 1] if whole else [0, 1])
+
+
+def test_two_batches_cannot_write_one_output_folder(tmp_path):
+    # two manifests writing one folder at once overwrote each other's frames while both
+    # journals said done: a run holds its output folders for its manifest (its shards
+    # share them) for the whole run
+    import fcntl
+
+    from glshade.batch import OutputsLocked, output_folders
+    from glshade.cli import main
+
+    job = {"scene": "demo", "size": [16, 16], "output": "out/{view}", "id": "a",
+           "cameras": {"orbit": {"views": 2}}}  # fmt: skip
+    first = write_jobs(tmp_path / "first.jsonl", [job])
+    second = write_jobs(tmp_path / "second.jsonl", [job])
+    jobs = [parse_job(job, 0, manifest=first)]
+    assert output_folders(jobs) == [tmp_path / "out"]  # the deepest folder of all views
+    assert run_batch(first, workers=1, progress=False).done == 2
+    assert not list((tmp_path / "out").glob(".*"))  # no file of the lock's in the outputs
+    folder = os.open(tmp_path / "out", os.O_RDONLY)  # as a run of first.jsonl holds it
+    try:
+        fcntl.flock(folder, fcntl.LOCK_SH)
+        with pytest.raises(OutputsLocked, match=r"out is being written by another batch"):
+            run_batch(second, workers=1, progress=False)
+        assert main(["batch", str(second), "--workers", "1"]) == 2
+        # the same manifest's other shards (or a resume) share the folder
+        assert run_batch(first, workers=1, progress=False, resume=True).skipped == 2
+    finally:
+        os.close(folder)
+    assert run_batch(second, workers=1, progress=False).done == 2  # released: it may now

@@ -18,7 +18,7 @@ across views and jobs.
 
 from .journal import Journal, JournalError, JournalLocked, JournalWarning, read_journal
 from .manifest import FORMATS, Job, JobSpec, expand, iter_frames, parse_job, read_manifest
-from .run import dry_run, main, run_batch, status
+from .run import OutputsLocked, dry_run, locked_outputs, main, output_folders, run_batch, status
 from .tally import Summary
 from .worker import (
     frame_scene,
@@ -31,6 +31,9 @@ from .worker import (
 )
 
 __all__ = [
+    "OutputsLocked",
+    "locked_outputs",
+    "output_folders",
     "FORMATS",
     "Job",
     "JobSpec",

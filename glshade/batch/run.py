@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import os
 import sys
 import time
@@ -25,6 +27,102 @@ from .manifest import (
 )
 from .tally import Chunk, Progress, Summary, Tally
 from .worker import describe, merge_bop
+
+
+class OutputsLocked(JournalLocked):
+    """Another batch still running writes into one of this run's output folders."""
+
+
+def output_folders(jobs: Sequence[Job]) -> list[Path]:
+    """The folders a run writes its frames into: each job's deepest folder that holds all
+    its views (a BOP job's dataset folder).
+
+    Parameters
+    ----------
+    jobs : sequence of Job
+
+    Returns
+    -------
+    list of pathlib.Path
+        Sorted, each once.
+    """
+    folders = set()
+    for job in jobs:
+        first, second = (Path(job.base(view)).parent for view in (0, 1))
+        folder = Path(os.path.commonpath([first, second]))
+        if job.bop is not None:
+            folder = Path(job.root).parent
+        folders.add(folder)
+    return sorted(folders)
+
+
+OWNER = "user.glshade.batch"  # each output folder's extended attribute: its manifest
+
+
+@contextlib.contextmanager
+def locked_outputs(jobs: Sequence[Job], manifest: str | os.PathLike[str]) -> Iterator[None]:
+    """Hold each output folder for the whole run, for this manifest alone: two manifests
+    writing one folder at once overwrote each other's frames while both journals said
+    done. The shards of one manifest (and its resumes) share its folders: a shared flock
+    on the folder itself; the folder's extended attribute ``user.glshade.batch`` names the
+    manifest, and another manifest's run is refused while any run holds the folder. No
+    file is added to the folder. On a file system without extended attributes the
+    folders are still shared, but another manifest is not told apart.
+
+    Parameters
+    ----------
+    jobs : sequence of Job
+    manifest : str or os.PathLike
+        The manifest the run reads.
+
+    Yields
+    ------
+    None
+        While every folder is held.
+
+    Raises
+    ------
+    OutputsLocked
+        Another manifest's batch still running holds one of them (naming it).
+    """
+    me = os.fsencode(Path(manifest).resolve())
+    held: list[int] = []
+    try:
+        for folder in output_folders(jobs):
+            folder.mkdir(parents=True, exist_ok=True)
+            fd = os.open(folder, os.O_RDONLY)
+            held.append(fd)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)  # no run holds it: ours
+                _set_owner(folder, me)
+            except BlockingIOError:  # runs hold it: ours (shards) may share it
+                named = _owner(folder)
+                if named is not None and named != me:
+                    raise OutputsLocked(
+                        f"output folder {folder} is being written by another batch still "
+                        f"running ({os.fsdecode(named)}); wait for it to finish, or give "
+                        "this manifest other outputs"
+                    ) from None
+            fcntl.flock(fd, fcntl.LOCK_SH)
+        yield
+    finally:
+        for fd in held:
+            os.close(fd)
+
+
+def _owner(folder: Path) -> bytes | None:
+    try:
+        return os.getxattr(folder, OWNER)
+    except OSError:  # none set, or no extended attributes here
+        return None
+
+
+def _set_owner(folder: Path, manifest: bytes) -> None:
+    try:
+        os.setxattr(folder, OWNER, manifest)
+    except OSError:
+        pass  # no extended attributes here: shared, not told apart
+
 
 CHUNK = 32  # consecutive views of one job handed to a worker at a time
 RETRIES = 2  # fresh workers a chunk gets after the one holding it died
@@ -250,7 +348,7 @@ def run_batch(
     FileNotFoundError
         There is no manifest.
     JournalLocked
-        Another batch holds the journal.
+        Another batch holds the journal, or one of the output folders (OutputsLocked).
     JournalError
         The journal cannot be opened or written.
     """
@@ -267,7 +365,8 @@ def run_batch(
     jobs, failures = load_jobs(manifest, allow, output_root)
     summary = Summary()
     t_start = time.perf_counter()
-    with Journal(results_file(manifest, shard, results_path)) as journal:
+    outputs_held = locked_outputs(jobs, manifest) if write else contextlib.nullcontext()
+    with outputs_held, Journal(results_file(manifest, shard, results_path)) as journal:
         journal.open_run(
             manifest,
             {
