@@ -584,3 +584,26 @@ def test_two_batches_cannot_write_one_output_folder(tmp_path):
     finally:
         os.close(folder)
     assert run_batch(second, workers=1, progress=False).done == 2  # released: it may now
+
+
+def test_resume_and_status_render_again_what_is_torn_or_empty(tmp_path, capsys):
+    # a kill or a power loss mid-write leaves zero-byte and torn files: they were "done"
+    # for --resume and --status because they existed
+    from glshade.batch import output_whole, status
+
+    job = {"id": "t", "scene": "demo", "size": [16, 16], "output": "out/{view}",
+           "cameras": {"orbit": {"views": 4}}, "formats": ["png", "depth"]}  # fmt: skip
+    manifest = write_jobs(tmp_path / "jobs.jsonl", [job])
+    assert run_batch(manifest, workers=1, progress=False).done == 4
+    out = tmp_path / "out"
+    whole = {p: p.read_bytes() for p in out.iterdir() if p.suffix in (".png", ".npy")}
+    assert len(whole) == 8 and all(output_whole(p) for p in whole)
+    (out / "0.png").write_bytes(whole[out / "0.png"][:-5])  # torn: no whole IEND
+    (out / "1.depth.npy").write_bytes(whole[out / "1.depth.npy"][:-4])  # torn array
+    (out / "2.png").write_bytes(b"")  # zero bytes
+    assert not any(output_whole(out / n) for n in ("0.png", "1.depth.npy", "2.png"))
+    assert status(manifest) == 1  # three frames not done
+    assert "1 done" in capsys.readouterr().out
+    summary = run_batch(manifest, workers=1, progress=False, resume=True)
+    assert (summary.skipped, summary.done) == (1, 3)
+    assert {p: p.read_bytes() for p in whole} == whole  # rendered again, the same

@@ -18,7 +18,17 @@ across views and jobs.
 
 from .journal import Journal, JournalError, JournalLocked, JournalWarning, read_journal
 from .manifest import FORMATS, Job, JobSpec, expand, iter_frames, parse_job, read_manifest
-from .run import OutputsLocked, dry_run, locked_outputs, main, output_folders, run_batch, status
+from .run import (
+    OutputsLocked,
+    dry_run,
+    frame_done,
+    locked_outputs,
+    main,
+    output_folders,
+    output_whole,
+    run_batch,
+    status,
+)
 from .tally import Summary
 from .worker import (
     frame_scene,
@@ -32,6 +42,8 @@ from .worker import (
 
 __all__ = [
     "OutputsLocked",
+    "frame_done",
+    "output_whole",
     "locked_outputs",
     "output_folders",
     "FORMATS",

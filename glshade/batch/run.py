@@ -124,6 +124,65 @@ def _set_owner(folder: Path, manifest: bytes) -> None:
         pass  # no extended attributes here: shared, not told apart
 
 
+_PNG_END = b"\x00\x00\x00\x00IEND\xaeB`\x82"  # a PNG's last chunk, whole
+
+
+def output_whole(path: str | os.PathLike[str]) -> bool:
+    """Whether an output file is there whole, from its size and its ends alone (no
+    decoding): a PNG from its signature and its closing IEND chunk, an NPY from its
+    header and the size its shape and type give; any other file from being non-empty.
+    Zero-byte and torn files (a kill or a power loss mid-write) are not whole.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+
+    Returns
+    -------
+    bool
+    """
+    import numpy as np
+
+    path = Path(path)
+    try:
+        size = path.stat().st_size
+        if size == 0:
+            return False
+        with open(path, "rb") as fh:
+            if path.suffix == ".png":
+                head = fh.read(8)
+                fh.seek(max(size - len(_PNG_END), 0))
+                return head == b"\x89PNG\r\n\x1a\n" and fh.read() == _PNG_END
+            if path.suffix == ".npy":
+                version = np.lib.format.read_magic(fh)
+                readers = {
+                    (1, 0): np.lib.format.read_array_header_1_0,
+                    (2, 0): np.lib.format.read_array_header_2_0,
+                }
+                if version not in readers:
+                    return True  # a later format: non-empty is all that is known
+                shape, _, dtype = readers[version](fh)
+                return fh.tell() + int(np.prod(shape)) * dtype.itemsize == size
+    except (OSError, ValueError):
+        return False
+    return True
+
+
+def frame_done(job: Job, view: int) -> bool:
+    """Whether every output of a frame is there whole (``output_whole``).
+
+    Parameters
+    ----------
+    job : Job
+    view : int
+
+    Returns
+    -------
+    bool
+    """
+    return all(output_whole(p) for p in job.outputs(view))
+
+
 CHUNK = 32  # consecutive views of one job handed to a worker at a time
 RETRIES = 2  # fresh workers a chunk gets after the one holding it died
 FRAME_TIMEOUT = 600.0  # seconds a worker may hold frames without a result: then it is hung
@@ -250,7 +309,7 @@ def _chunks(
     for j, frames in groupby(iter_frames(jobs, shard), key=lambda f: f[0]):
         views: list[int] = []
         for _, v in frames:
-            if resume is not None and all(os.path.exists(p) for p in jobs[j].outputs(v)):
+            if resume is not None and frame_done(jobs[j], v):
                 summary.skipped += 1
                 if (jobs[j].id, v) not in known:
                     resume.write(
@@ -470,7 +529,7 @@ def dry_run(
     count = existing = 0
     for j, v in iter_frames(jobs, shard):
         paths = jobs[j].outputs(v)
-        existing += all(os.path.exists(p) for p in paths)
+        existing += frame_done(jobs[j], v)
         count += 1
         print(f"{jobs[j].id}\t{v}\t" + "\t".join(paths), file=out)
     print(
@@ -542,7 +601,7 @@ def status(
     shown: list[str] = []
     for j, v in iter_frames(jobs, shard):
         job = jobs[j]
-        if all(os.path.exists(p) for p in job.outputs(v)):
+        if frame_done(job, v):
             done += 1
             continue
         reason = errors.get((job.id, v), errors.get((job.id, None)))
