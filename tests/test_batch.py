@@ -607,3 +607,23 @@ def test_resume_and_status_render_again_what_is_torn_or_empty(tmp_path, capsys):
     summary = run_batch(manifest, workers=1, progress=False, resume=True)
     assert (summary.skipped, summary.done) == (1, 3)
     assert {p: p.read_bytes() for p in whole} == whole  # rendered again, the same
+
+
+def test_a_job_edited_before_a_resume_is_rendered_again(tmp_path, capsys):
+    # a manifest edited between a killed run and --resume (size 48 to 64) kept its stale
+    # frames, and --status said done: each frame's record carries its job's digest
+    from glshade.batch import status
+
+    job = {"id": "e", "scene": "demo", "size": [48, 48], "output": "out/{view}",
+           "cameras": {"orbit": {"views": 3}}}  # fmt: skip
+    manifest = write_jobs(tmp_path / "jobs.jsonl", [job])
+    assert run_batch(manifest, workers=1, progress=False).done == 3
+    assert run_batch(manifest, workers=1, progress=False, resume=True).skipped == 3
+    write_jobs(manifest, [{**job, "size": [64, 64]}])  # edited
+    assert status(manifest) == 1
+    assert "3 changed since rendered" in capsys.readouterr().out
+    summary = run_batch(manifest, workers=1, progress=False, resume=True)
+    assert (summary.skipped, summary.done) == (0, 3)
+    assert PILImage.open(tmp_path / "out" / "0.png").size == (64, 64)
+    assert status(manifest) == 0
+    assert run_batch(manifest, workers=1, progress=False, resume=True).skipped == 3

@@ -10,6 +10,7 @@ costs what one costs until its frames are rendered.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import os
 import tomllib
@@ -727,6 +728,9 @@ class Job:
         Under the bop layout.
     limits : Limits
         The budgets and allowed folders the loaders read the job's files with.
+    digest : str
+        A hash of the job's manifest entry (16 hex digits): a resume renders again the
+        frames recorded under another (the entry was edited since).
     """
 
     id: str
@@ -739,6 +743,7 @@ class Job:
     layout: str = "files"
     bop: BopSpec | None = None
     limits: Limits = field(default_factory=Limits)
+    digest: str = ""  # the manifest entry's content hash: its frames' records carry it
 
     @property
     def colour_only(self) -> bool:
@@ -969,9 +974,11 @@ def parse_job(
     bop = layout_checks(spec, options)
     output = _job_output(spec, bop is not None, len(views), folder)
     formats = _job_formats(spec)
+    digest = hashlib.sha256(json.dumps(raw, sort_keys=True, default=str).encode()).hexdigest()
     return Job(
-        job_id, source, views, options, output, formats, spec.png_level, spec.layout, bop, limits
-    )
+        job_id, source, views, options, output, formats, spec.png_level, spec.layout, bop, limits,
+        digest[:16],
+    )  # fmt: skip
 
 
 def _check_keys(spec: JobSpec) -> None:

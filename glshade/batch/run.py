@@ -168,6 +168,27 @@ def output_whole(path: str | os.PathLike[str]) -> bool:
     return True
 
 
+_NONE = object()  # no record of the frame
+
+
+def done_records(records: Sequence[dict[str, Any]]) -> dict[tuple[Any, Any], Any]:
+    """(id, view) of each frame a journal records done, to the job digest of its last
+    such record (None: a record from before digests were kept).
+
+    Parameters
+    ----------
+    records : sequence of dict
+        ``read_journal``'s records.
+
+    Returns
+    -------
+    dict of (id, view) to str or None
+    """
+    return {
+        (r.get("id"), r.get("view")): r.get("job") for r in records if r.get("status") == "done"
+    }
+
+
 def frame_done(job: Job, view: int) -> bool:
     """Whether every output of a frame is there whole (``output_whole``).
 
@@ -302,26 +323,30 @@ def _chunks(
     journal to ``resume``, a frame whose outputs all exist is counted as skipped instead,
     and recorded as done (found on disk) when the journal has no record of it (its run
     was killed between writing it and recording it)."""
-    known: set[tuple[Any, Any]] = set()
+    known: dict[tuple[Any, Any], Any] = {}
     if resume is not None:
         records, _ = read_journal(resume.path)
-        known = {(r.get("id"), r.get("view")) for r in records if r.get("status") == "done"}
+        known = done_records(records)
     for j, frames in groupby(iter_frames(jobs, shard), key=lambda f: f[0]):
         views: list[int] = []
+        job = jobs[j]
         for _, v in frames:
-            if resume is not None and frame_done(jobs[j], v):
-                summary.skipped += 1
-                if (jobs[j].id, v) not in known:
-                    resume.write(
-                        {
-                            "id": jobs[j].id,
-                            "view": v,
-                            "status": "done",
-                            "outputs": jobs[j].outputs(v),
-                            "found_on_disk": True,
-                        }
-                    )
-                continue
+            recorded = known.get((job.id, v), _NONE)
+            if resume is not None and recorded in (_NONE, None, job.digest):
+                if frame_done(job, v):
+                    summary.skipped += 1
+                    if recorded is _NONE:
+                        resume.write(
+                            {
+                                "id": job.id,
+                                "view": v,
+                                "status": "done",
+                                "outputs": job.outputs(v),
+                                "found_on_disk": True,
+                                "job": job.digest,
+                            }
+                        )
+                    continue
             views.append(v)
             if len(views) == CHUNK:
                 yield Chunk(j, views)
@@ -551,7 +576,9 @@ def status(
 ) -> int:
     """Print what the journal and the outputs say of the shard's frames.
 
-    A frame is done when every output is on disk, failed when its outputs are missing
+    A frame is changed when the journal's last record of it was rendered for another
+    version of its job's manifest entry (a resume renders it again); else done when
+    every output is on disk whole, failed when its outputs are missing
     and the journal's last word on it is a failure, else missing. The report counts
     them, describes the journal, lists up to ``limit`` failed or missing frames and every
     job that is not valid.
@@ -597,10 +624,16 @@ def status(
                 errors[(str(rec.get("id")), v)] = rec.get("error", "")
         elif rec.get("status") == "done":
             errors.pop((str(rec.get("id")), rec.get("view")), None)
-    done = failed = missing = 0
+    known = done_records(records)
+    done = failed = missing = changed = 0
     shown: list[str] = []
     for j, v in iter_frames(jobs, shard):
         job = jobs[j]
+        if known.get((job.id, v), job.digest) not in (None, job.digest):
+            changed += 1  # rendered for another version of the job's entry
+            if len(shown) < limit:
+                shown.append(f"  changed: {job.id} view {v}: its manifest entry was edited")
+            continue
         if frame_done(job, v):
             done += 1
             continue
@@ -615,9 +648,11 @@ def status(
                 shown.append(f"  missing: {job.id} view {v}")
     runs = [r for r in records if r.get("status") == "run"]
     print(
-        f"{manifest.name} shard {shard[0]}/{shard[1]}: {done + failed + missing} frames: "
-        f"{done} done, {failed} failed, {missing} missing; "
-        f"{len(failures)} job(s) not valid",
+        f"{manifest.name} shard {shard[0]}/{shard[1]}: "
+        f"{done + failed + missing + changed} frames: "
+        f"{done} done, {failed} failed, {missing} missing"
+        + (f", {changed} changed since rendered" if changed else "")
+        + f"; {len(failures)} job(s) not valid",
         file=out,
     )
     print(
@@ -629,7 +664,7 @@ def status(
         print(line, file=out)
     for rec in failures:
         print(f"  not valid: job {rec['id']} (line {rec['line']}): {rec['error']}", file=out)
-    return 0 if failed == missing == 0 and not failures else 1
+    return 0 if failed == missing == changed == 0 and not failures else 1
 
 
 def _shard(text: str | None) -> tuple[int, int]:

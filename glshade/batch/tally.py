@@ -213,6 +213,7 @@ class Tally:
                 "status": "done",
                 "outputs": paths,
                 "render_ms": round(seconds * 1e3, 3),
+                "job": self.jobs[j].digest,
             }
         )
         s.done += 1
