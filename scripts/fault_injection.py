@@ -393,6 +393,43 @@ def case_signal(sig: signal.Signals) -> Callable[[Path, int], Row]:
     return run
 
 
+def case_sigterm_stopped_worker(folder: Path, views: int) -> Row:
+    """SIGSTOP one worker, then SIGTERM the batch: the workers get the grace period
+    (engines.STOP_GRACE, 10 s) to leave, then are killed, so the batch stops within the
+    grace plus 5 s, not the 600 s frame timeout; --resume renders the rest."""
+    from glshade.batch.engines import STOP_GRACE
+
+    manifest = write_manifest(folder, [orbit_job(folder, views)])
+    p = batch(manifest, "--workers", 2)
+    wait_for(folder, views // 10)
+    victims = workers_of(p.pid)
+    if victims:
+        os.kill(victims[0], signal.SIGSTOP)
+    t0 = time.monotonic()
+    os.kill(p.pid, signal.SIGTERM)
+    try:
+        rc, _, _ = finish(p, timeout=STOP_GRACE + 5)
+        took = time.monotonic() - t0
+    except subprocess.TimeoutExpired:
+        os.killpg(p.pid, signal.SIGKILL)
+        rc, _, _ = finish(p)
+        took = float("inf")
+    for w in victims:  # a stopped worker that outlived the batch: let it go
+        if alive(w):
+            os.kill(w, signal.SIGKILL)
+    on_disk, done, _, bad = count(folder, manifest, views)
+    stray = [q for q in (folder / "out").iterdir() if q.name.startswith(".")]
+    first_ok = rc == 130 and on_disk == done and not stray and bad == 0
+    rc2, _, _ = finish(batch(manifest, "--workers", 2, "--resume"))
+    row = complete("SIGTERM, a worker stopped", folder, manifest, views, rc2)
+    row.status = f"{rc}, {rc2}"
+    row.note = (
+        f"stopped in {took:.1f} s (grace {STOP_GRACE:g} s); {on_disk} on disk, {done} recorded"
+    )
+    row.lost = row.lost or not first_ok or took > STOP_GRACE + 5
+    return row
+
+
 def mount_tmpfs(path: Path, size: str, ro: bool = False) -> bool:
     path.mkdir(parents=True, exist_ok=True)
     opts = f"size={size}" + (",ro" if ro else "")
@@ -497,6 +534,7 @@ CASES: dict[str, Callable[[Path, int], Row]] = {
     "resume_appends": case_resume_appends,
     "sigint": case_signal(signal.SIGINT),
     "sigterm": case_signal(signal.SIGTERM),
+    "sigterm_stopped_worker": case_sigterm_stopped_worker,
     "disk_full": case_disk_full,
     "read_only": case_read_only,
 }

@@ -34,6 +34,7 @@ _spec.loader.exec_module(faults)
         "bad_manifest",
         "no_gl_context",
         "sigterm",
+        "sigterm_stopped_worker",
     ],
 )
 def test_nothing_lost(case):

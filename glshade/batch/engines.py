@@ -29,6 +29,7 @@ from .manifest import Job
 from .tally import Chunk, Tally
 from .worker import describe, worker_main
 
+STOP_GRACE = 10.0  # seconds workers get to leave after SIGINT or SIGTERM, then SIGKILL
 IN_FLIGHT = 2  # chunks handed to a worker ahead, so it never waits for the next
 
 
@@ -180,6 +181,7 @@ class _Worker:
     heard: float = field(default_factory=time.monotonic)  # its last message, or work given
     hung: bool = False  # killed by the supervisor: no frame within the frame timeout
     leaving: bool = False  # told to exit: it has the frame timeout to do so
+    killed: str | None = None  # why the supervisor killed it after a stop signal
 
     def leave(self) -> None:
         self.leaving, self.heard = True, time.monotonic()
@@ -253,6 +255,9 @@ class _Supervisor:
         self.startup_failures = 0
         self.fatal: str | None = None
         self.interrupted = threading.Event()
+        self.grace = STOP_GRACE  # seconds the workers get to leave after a stop signal
+        self.stopping_since: float | None = None
+        self.signals = 0
 
     def spawn(self) -> None:
         parent, child = self.ctx.Pipe()
@@ -314,7 +319,7 @@ class _Supervisor:
         held = [c for _, c in w.held]
         if w.proc.exitcode == 0 and not held:
             return
-        reason = (
+        reason = w.killed or (
             f"hung: no result in {self.frame_timeout:g} s, killed"
             if w.hung
             else exit_reason(w.proc.exitcode)
@@ -340,6 +345,23 @@ class _Supervisor:
     def on_signal(self, signum: int, frame: Any) -> None:
         self.interrupted.set()
         self.stop.value = 1
+        self.signals += 1
+        if self.stopping_since is None:
+            self.stopping_since = time.monotonic()
+
+    def kill_when_stopped(self) -> None:
+        """After a stop signal, the workers have ``grace`` seconds to finish the frame in
+        hand and leave (as SLURM's KillWait), then are killed; a second signal kills them
+        at once. A stopped (SIGSTOP) or hung worker no longer holds the exit."""
+        if self.stopping_since is None:
+            return
+        late = time.monotonic() - self.stopping_since > self.grace
+        if late or self.signals > 1:
+            for w in self.workers:
+                if w.proc.is_alive() and w.killed is None:
+                    after = "a second signal" if self.signals > 1 else f"{self.grace:g} s"
+                    w.killed = f"killed after the stop signal ({after})"
+                    w.proc.kill()
 
     def listen(self) -> None:
         """Wait up to 0.5 s for the workers: handle what they send, reap those that ended."""
@@ -407,6 +429,7 @@ class _Supervisor:
                         self.queue.requeue(c)
                 self.listen()
                 self.kill_hung()
+                self.kill_when_stopped()
                 if finishing or self.stop.value:
                     continue
                 if self.give_up():
