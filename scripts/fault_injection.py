@@ -419,7 +419,9 @@ def case_sigterm_stopped_worker(folder: Path, views: int) -> Row:
             os.kill(w, signal.SIGKILL)
     on_disk, done, _, bad = count(folder, manifest, views)
     stray = [q for q in (folder / "out").iterdir() if q.name.startswith(".")]
-    first_ok = rc == 130 and on_disk == done and not stray and bad == 0
+    # the stopped worker may have renamed a frame into place and not yet said so: on disk,
+    # not recorded, and recorded by the resume as found on disk
+    first_ok = rc == 130 and 0 <= on_disk - done <= len(victims) and not stray and bad == 0
     rc2, _, _ = finish(batch(manifest, "--workers", 2, "--resume"))
     row = complete("SIGTERM, a worker stopped", folder, manifest, views, rc2)
     row.status = f"{rc}, {rc2}"
