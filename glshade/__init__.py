@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 from . import backends, camera, data, lighting, normals
 from ._version import __version__ as __version__
 from .compare import Comparison, compare
-from .compose import default_lights, load_scene, make_scene
+from .compose import default_lights, from_pyrender, load_scene, make_scene
 from .demo import demo_scene
 from .image import Image
 from .loaders import UnrenderedWarning, load_mat, load_mesh
@@ -69,6 +69,7 @@ __all__ = [
     "data",
     "default_lights",
     "demo_scene",
+    "from_pyrender",
     "lighting",
     "load_mat",
     "load_mesh",

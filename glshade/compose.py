@@ -16,11 +16,19 @@ from typing import Any
 
 import numpy as np
 
+from .adapters import as_objects, is_foreign, pyrender_parts
 from .limits import DEFAULT_LIMITS, Limits, check_input_file
 from .loaders import load_mat, override_material, read_objects
 from .scene import Camera, Light, Mesh, Object, PointLight, Scene
 
-__all__ = ["framing_camera", "default_lights", "make_scene", "load_scene", "FRAMING"]
+__all__ = [
+    "framing_camera",
+    "default_lights",
+    "make_scene",
+    "load_scene",
+    "from_pyrender",
+    "FRAMING",
+]
 
 
 def framing_camera(
@@ -103,7 +111,7 @@ FRAMING = {"z": ((0.0, -1.0, 0.35), (0.0, 0.0, 1.0)), "y": ((0.0, 0.35, 1.0), (0
 
 
 def make_scene(
-    source: Mesh | Object | Sequence[Object],
+    source: Mesh | Object | Sequence[Object | Mesh] | Any,
     camera: Camera | None = None,
     lights: Sequence[Light] | None = None,
     Ia: Any = (0.3, 0.3, 0.3),
@@ -117,7 +125,9 @@ def make_scene(
     Parameters
     ----------
     source : Mesh, Object or sequence of Object
-        What the scene holds.
+        What the scene holds; also a ``trimesh.Trimesh``, a ``trimesh.Scene`` (its
+        posed nodes), an open3d ``TriangleMesh`` or a sequence of them
+        (``glshade.adapters``).
     camera : Camera, optional
         None frames the scene (``framing_camera``) at ``size`` with a vertical field of
         view of ``fov_deg``.
@@ -146,6 +156,7 @@ def make_scene(
     """
     if up not in FRAMING:
         raise ValueError(f"up: expected 'z' or 'y', got {up!r}")
+    source = as_objects(source)
     objects = (source,) if isinstance(source, (Mesh, Object)) else tuple(source)
     objects = tuple(Object(o) if isinstance(o, Mesh) else o for o in objects)
     probe = Scene(objects=objects, camera=camera or _unit_camera())
@@ -166,7 +177,7 @@ def _unit_camera() -> Camera:
 
 
 def load_scene(
-    path: str | os.PathLike[str],
+    path: str | os.PathLike[str] | Any,
     *,
     camera: Any = None,
     lights: Any = None,
@@ -188,7 +199,9 @@ def load_scene(
     Parameters
     ----------
     path : str or os.PathLike
-        A .mat, .obj (with its MTL files), .gltf, .glb, .ply, .stl or .off file.
+        A .mat, .obj (with its MTL files), .gltf, .glb, .ply, .stl or .off file; or,
+        in place of a file, a ``trimesh.Trimesh``, a ``trimesh.Scene`` or an open3d
+        ``TriangleMesh`` (``glshade.adapters``), composed as a file's objects are.
     camera, lights, Ia, bC : optional
         Replace the scene's camera, lights, ambient intensity and background.
     size : (rows, cols)
@@ -225,17 +238,37 @@ def load_scene(
     UnrenderedWarning
         Naming each thing the file holds that glshade does not render.
     """
+    if is_foreign(path):
+        converted = as_objects(path)
+        objects = [Object(converted)] if isinstance(converted, Mesh) else list(converted)
+        defaults: dict[str, Any] = dict(
+            camera=None, lights=None, Ia=(0.3, 0.3, 0.3), bC=(1.0, 1.0, 1.0)
+        )
+        return _compose(objects, defaults, (ka, kd, ks, ncoeff), (camera, lights, Ia, bC),
+                        size, up)  # fmt: skip
     path = Path(path)
     check_input_file(path)
     if path.suffix.lower() == ".mat":
         scene = load_mat(path)
         objects = [Object(scene.items[0].mesh)]
-        defaults: dict[str, Any] = dict(
-            camera=scene.camera, lights=scene.lights, Ia=scene.Ia, bC=scene.bC
-        )
+        defaults = dict(camera=scene.camera, lights=scene.lights, Ia=scene.Ia, bC=scene.bC)
     else:
         objects = read_objects(path, srgb=srgb, limits=limits)
         defaults = dict(camera=None, lights=None, Ia=(0.3, 0.3, 0.3), bC=(1.0, 1.0, 1.0))
+    return _compose(objects, defaults, (ka, kd, ks, ncoeff), (camera, lights, Ia, bC), size, up)
+
+
+def _compose(
+    objects: list[Object],
+    defaults: dict[str, Any],
+    material: tuple[Any, Any, Any, float | None],
+    scene: tuple[Any, Any, Any, Any],
+    size: tuple[int, int],
+    up: str,
+) -> Scene:
+    """load_scene's last step: the material overrides, then the scene's."""
+    ka, kd, ks, ncoeff = material
+    camera, lights, Ia, bC = scene
     overrides = dict(ka=ka, kd=kd, ks=ks, ncoeff=ncoeff)
     if any(v is not None for v in overrides.values()):
         objects = [
@@ -247,3 +280,50 @@ def load_scene(
     given = dict(camera=camera, lights=lights, Ia=Ia, bC=bC)
     fields = {k: defaults[k] if v is None else v for k, v in given.items()}
     return make_scene(objects, size=size, up=up, **fields)
+
+
+def from_pyrender(
+    scene: Any,
+    size: tuple[int, int] = (512, 512),
+    *,
+    camera: Camera | None = None,
+    lights: Sequence[Light] | None = None,
+) -> Scene:
+    """A Scene from a ``pyrender.Scene``: its posed mesh nodes, main camera and lights,
+    mapped as ``glshade.adapters.pyrender_parts`` says.
+
+    Parameters
+    ----------
+    scene : pyrender.Scene
+        Mesh, camera and light nodes, ambient light and background colour.
+    size : (int, int)
+        (rows, cols) of the image (pyrender gives it to its renderer, not its camera).
+    camera : Camera, optional
+        Replaces the scene's camera; with neither, the scene is framed (``make_scene``).
+    lights : sequence of light, optional
+        Replace the scene's lights; a scene with none gets none (ambient only).
+
+    Returns
+    -------
+    Scene
+
+    Raises
+    ------
+    ValueError
+        Not a pyrender Scene, no triangle mesh, an orthographic camera.
+
+    Warns
+    -----
+    UnrenderedWarning
+        Naming what is not carried over (PBR factors beyond the base colour, textures
+        other than it, light ranges).
+    """
+    objects, own_camera, own_lights, Ia, bC = pyrender_parts(scene, size)
+    return make_scene(
+        objects,
+        camera=camera or own_camera,
+        lights=own_lights if lights is None else lights,
+        Ia=Ia,
+        bC=bC,
+        size=size,
+    )

@@ -10,7 +10,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import functools
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -110,6 +110,30 @@ class Texture:
     def size(self) -> tuple[int, int]:
         """(height, width) in texels."""
         return int(self.image.shape[0]), int(self.image.shape[1])
+
+
+# Converters of other libraries' meshes (glshade.adapters registers its own on import):
+# each returns a Mesh, or None for a value it does not convert.
+_MESH_ADAPTERS: list[Callable[[Any], Mesh | None]] = []
+
+
+def register_mesh_adapter(adapter: Callable[[Any], Mesh | None]) -> None:
+    """Let ``Object(mesh=...)`` and ``Mesh.from_trimesh`` take another library's mesh.
+
+    Parameters
+    ----------
+    adapter : callable
+        Takes a value, returns a glshade Mesh or None (not one it converts).
+    """
+    _MESH_ADAPTERS.append(adapter)
+
+
+def _adapted(value: Any) -> Mesh | None:
+    for adapter in _MESH_ADAPTERS:
+        mesh = adapter(value)
+        if mesh is not None:
+            return mesh
+    return None
 
 
 CULLS = ("auto", "back", "none")
@@ -373,6 +397,36 @@ class Mesh:
         uv = None if self.uv is None else self.uv[keep]
         return Mesh(self.vertices[keep], rank[inverse.ravel()][self.faces], material, uv=uv)
 
+    @classmethod
+    def from_trimesh(cls, mesh: Any) -> Mesh:
+        """A Mesh from a ``trimesh.Trimesh``: its vertex colours or texture and uv, and
+        its normals only if it carries its own (``glshade.adapters``).
+
+        Parameters
+        ----------
+        mesh : trimesh.Trimesh
+            The mesh to convert.
+
+        Returns
+        -------
+        Mesh
+
+        Raises
+        ------
+        ValueError
+            ``mesh`` not a Trimesh.
+
+        Examples
+        --------
+        >>> import trimesh
+        >>> Mesh.from_trimesh(trimesh.creation.icosphere(1)).faces.shape
+        (80, 3)
+        """
+        converted = _adapted(mesh) if type(mesh).__name__ == "Trimesh" else None
+        if converted is None:
+            raise ValueError(f"mesh: expected a trimesh.Trimesh, got {type(mesh).__name__}")
+        return converted
+
     @functools.cached_property
     def bounds(self) -> np.ndarray:
         """(2, 3) axis-aligned box [min, max]; zeros for an empty mesh (computed once:
@@ -517,7 +571,8 @@ class Object:
     Parameters
     ----------
     mesh : Mesh
-        In its own (object) coordinates.
+        In its own (object) coordinates; a ``trimesh.Trimesh`` or an open3d
+        ``TriangleMesh`` is converted (``glshade.adapters``).
     pose : (4, 4) float, optional
         Rigid ``world_from_object`` (rotation and translation); None is the identity.
     material : Material, optional
@@ -551,9 +606,12 @@ class Object:
     def __post_init__(self) -> None:
         label = f" of object {self.name!r}" if self.name else ""
         if not isinstance(self.mesh, Mesh):
-            raise ValueError(
-                f"mesh{label}: expected a glshade.Mesh, got {type(self.mesh).__name__}"
-            )
+            converted = _adapted(self.mesh)  # a trimesh or open3d mesh (glshade.adapters)
+            if converted is None:
+                raise ValueError(
+                    f"mesh{label}: expected a glshade.Mesh, got {type(self.mesh).__name__}"
+                )
+            object.__setattr__(self, "mesh", converted)
         pose = np.eye(4) if self.pose is None else as_float_array(self.pose, f"pose{label}", (4, 4))
         if not np.array_equal(pose[3], (0.0, 0.0, 0.0, 1.0)):
             raise ValueError(

@@ -67,14 +67,15 @@ class PyrenderPeer:
 
             module.glRenderbufferStorageMultisample = one_sample
 
-    def render(self, pscene, rows: int, cols: int) -> tuple[np.ndarray, np.ndarray]:
-        """(colour uint8 (M, N, 3), depth float32 (M, N), 0 on the background)."""
+    def render(self, pscene, rows: int, cols: int, **kwargs) -> tuple[np.ndarray, np.ndarray]:
+        """(colour uint8 (M, N, 3), depth float32 (M, N), 0 on the background); keywords
+        go to pyrender's render (flags, seg_node_map)."""
         import pyrender
 
         key = (rows, cols)
         if key not in self._renderers:
             self._renderers[key] = pyrender.OffscreenRenderer(cols, rows)
-        return self._renderers[key].render(pscene)
+        return self._renderers[key].render(pscene, **kwargs)
 
     def release(self) -> None:
         """Undo the patch. The renderers stay referenced until the process exits: deleting
