@@ -8,7 +8,7 @@ docs/spec.md.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Unpack
 
 from . import backends, camera, data, lighting, normals
 from ._version import __version__ as __version__
@@ -28,6 +28,7 @@ from .scene import (
     Mesh,
     Object,
     PointLight,
+    RenderKwargs,
     RenderOptions,
     Scene,
     SpotLight,
@@ -56,6 +57,7 @@ __all__ = [
     "Mesh",
     "Object",
     "PointLight",
+    "RenderKwargs",
     "RenderOptions",
     "Renderer",
     "Scene",
@@ -84,7 +86,13 @@ __all__ = [
 ]
 
 
-def render(scene: Scene, options: RenderOptions | None = None, **kwargs: Any) -> Image:
+def render(
+    scene: Scene,
+    options: RenderOptions | None = None,
+    *,
+    model: ShadingModel | None = None,
+    **kwargs: Unpack[RenderKwargs],
+) -> Image:
     """Render ``scene`` on the GPU with a process-wide Renderer made on first use.
 
     Parameters
@@ -93,9 +101,11 @@ def render(scene: Scene, options: RenderOptions | None = None, **kwargs: Any) ->
         Mesh, camera, lights, ambient light and background, world space.
     options : RenderOptions, optional
         How to render; default ``RenderOptions()`` (Phong shading, all terms).
+    model : ShadingModel, optional
+        The user's GLSL lighting in place of glshade's.
     **kwargs
         RenderOptions fields that override ``options``: shading, terms, preset,
-        attenuation, ...
+        attenuation, ... (typed as ``RenderKwargs``: mypy names a misspelt one).
 
     Returns
     -------
@@ -116,4 +126,4 @@ def render(scene: Scene, options: RenderOptions | None = None, **kwargs: Any) ->
     >>> image.shape, image.color.dtype.name, bool(image.mask.any())
     ((24, 32), 'float32', True)
     """
-    return backends.shared_backend("gl").render(scene, options, **kwargs)
+    return backends.shared_backend("gl").render(scene, options, model=model, **kwargs)

@@ -12,14 +12,14 @@ pixels, section 4's colours), so parity is a comparison of two of them.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol, Unpack
 
 if TYPE_CHECKING:
     import numpy as np
 
     from .gl.renderer import Renderer
     from .image import Image
-    from .scene import RenderOptions, Scene
+    from .scene import RenderKwargs, RenderOptions, Scene
 
 __all__ = ["Backend", "register", "names", "make_backend", "make_gl", "shared_backend"]
 
@@ -30,15 +30,25 @@ class Backend(Protocol):
 
     name: str
 
-    def render(self, scene: Scene, options: RenderOptions | None = None, **kwargs: Any) -> Image:
+    def render(
+        self,
+        scene: Scene,
+        options: RenderOptions | None = None,
+        *,
+        model: Any = None,
+        **kwargs: Unpack[RenderKwargs],
+    ) -> Image:
         """Render a scene (RenderOptions fields as keyword arguments).
 
         Parameters
         ----------
         scene : Scene
         options : RenderOptions, optional
+        model : ShadingModel, optional
+            The user's GLSL lighting in place of glshade's.
         **kwargs
-            RenderOptions fields, ``model`` and the back end's own (``out``, ``split``).
+            RenderOptions fields, typed (``glshade.scene.RenderKwargs``); a back end may
+            take its own too (``out``, ``split``).
 
         Returns
         -------
@@ -47,7 +57,7 @@ class Backend(Protocol):
         ...
 
     def render_uint8(
-        self, scene: Scene, options: RenderOptions | None = None, **kwargs: Any
+        self, scene: Scene, options: RenderOptions | None = None, **kwargs: Unpack[RenderKwargs]
     ) -> np.ndarray:
         """Render a scene's colour as (M, N, 3) uint8: ``render(...).to_uint8()``.
 

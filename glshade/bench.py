@@ -32,7 +32,7 @@ from . import lighting
 from .demo import icosphere
 from .extras import require_extra
 from .image import atomic_write
-from .scene import Camera, Material, Mesh, PointLight, RenderOptions, Scene
+from .scene import Camera, Material, Mesh, PointLight, Scene, make_options
 
 MATERIAL: dict[str, Any] = dict(
     ka=(0.15, 0.1, 0.1), kd=(0.7, 0.45, 0.3), ks=(0.6, 0.6, 0.6), ncoeff=32.0
@@ -317,9 +317,9 @@ def sweep(
                     runs = [("gpu", s) for s in usable] + ([("cpu", 1)] if cpu else [])
                     for who, s in runs:
                         opts = (
-                            RenderOptions(samples=s, max_error=BUDGET)
+                            make_options(samples=s, max_error=BUDGET)
                             if shading == "budget"
-                            else RenderOptions(shading=shading, samples=s)
+                            else make_options(shading=shading, samples=s)
                         )
                         if who == "gpu":
                             ms, image = _time(

@@ -30,12 +30,11 @@ import numpy as np
 from .compare import heatmap
 from .image import Image, atomic_write, to_uint8, write_png
 from .model import TERM_FUNCTIONS, ShadingModel
-from .scene import Camera, Material, Mesh, PointLight, RenderOptions, Scene
+from .scene import SHADINGS, Camera, Material, Mesh, PointLight, RenderOptions, Scene, make_options
 
 __all__ = ["CASES", "SHADINGS", "Tolerance", "CaseResult", "CheckResult", "run_check"]
 
 SIZE = 40  # pixels a side: the corpus is small scenes
-SHADINGS = ("flat", "gouraud", "phong")
 
 
 @dataclass(frozen=True)
@@ -391,7 +390,7 @@ def corpus(cases: Iterable[str] | None = None) -> list[tuple[str, Scene, RenderO
     return out
 
 
-def _reference(model: ShadingModel | None, shading_map: dict[str, str] | None = None) -> Render:
+def _reference(model: ShadingModel | None, shading_map: dict[str, Any] | None = None) -> Render:
     from .reference import render_reference
 
     def render(scene: Scene, options: RenderOptions) -> Image:
@@ -453,7 +452,7 @@ def _distance(results: list[CaseResult], candidate: Render) -> float:
             continue
         case, options = CASES[r.case]
         mine = r.images[0]
-        other = candidate(case(), RenderOptions(shading=r.shading, **options))
+        other = candidate(case(), make_options(shading=r.shading, **options))
         both = mine.mask & other.mask
         a, b = mine.color.astype(np.float64)[both], other.color.astype(np.float64)[both]
         with np.errstate(invalid="ignore"):

@@ -746,7 +746,7 @@ def estimate_options(options: RenderOptions) -> RenderOptions:
     >>> sorted(estimate_options(RenderOptions(max_error=0.01)).terms)
     ['diffuse', 'specular']
     """
-    return make_options(options, terms=options.terms - {"ambient"}, max_error=None)
+    return make_options(options, terms=options.term_set - {"ambient"}, max_error=None)
 
 
 def gouraud_error(

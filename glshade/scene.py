@@ -12,7 +12,7 @@ import difflib
 import functools
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal, TypedDict, get_args
 
 import numpy as np
 
@@ -30,18 +30,34 @@ __all__ = [
     "Camera",
     "Scene",
     "RenderOptions",
+    "RenderKwargs",
     "TERMS",
     "SHADINGS",
     "PRESETS",
 ]
 
-TERMS = ("ambient", "diffuse", "specular")
-SHADINGS = ("flat", "gouraud", "phong")
-PRESETS = ("standard", "seed", "seed-approx")
+# The options' values, as types (mypy checks a literal against them) and as tuples (the
+# runtime check and its did-you-mean message): one list of values per option.
+Term = Literal["ambient", "diffuse", "specular"]
+Shading = Literal["flat", "gouraud", "phong"]
+Preset = Literal["standard", "seed", "seed-approx"]
+Attenuation = Literal["none", "inverse_square", "quadratic"]
+Interpolation = Literal["perspective", "screen"]
+Visibility = Literal["depth", "painter"]
+LightingPoint = Literal["surface", "centroid"]
+Reflection = Literal["phong", "blinn"]
+Samples = Literal[1, 2, 4, 8, 16]
+Output = Literal["object_id", "normals"]
+Cull = Literal["auto", "back", "none"]
+DepthPrepass = Literal["auto", "on", "off"]
+
+TERMS: tuple[Term, ...] = get_args(Term)
+SHADINGS: tuple[Shading, ...] = get_args(Shading)
+PRESETS: tuple[Preset, ...] = get_args(Preset)
 SEED_PRESETS = ("seed", "seed-approx")  # the seed's choices: centroid, painter, screen space
 PRESET_FIELDS = ("interpolation", "visibility", "lighting_point")  # what a preset decides
-ATTENUATIONS = ("none", "inverse_square", "quadratic")
-OUTPUTS = ("object_id", "normals")  # per-pixel results beyond colour, depth and mask
+ATTENUATIONS: tuple[Attenuation, ...] = get_args(Attenuation)
+OUTPUTS: tuple[Output, ...] = get_args(Output)  # per-pixel results beyond colour, depth, mask
 TEXTURED_TERMS = ("ka", "kd", "ks")  # the coefficients a texture may give
 WRAPS = ("repeat", "clamp")  # texture wrapping: GL_REPEAT, GL_CLAMP_TO_EDGE
 
@@ -136,8 +152,8 @@ def _adapted(value: Any) -> Mesh | None:
     return None
 
 
-CULLS = ("auto", "back", "none")
-PREPASSES = ("auto", "on", "off")
+CULLS: tuple[Cull, ...] = get_args(Cull)
+PREPASSES: tuple[DepthPrepass, ...] = get_args(DepthPrepass)
 
 
 def _as_coefficient(value: Any, name: str) -> np.ndarray:
@@ -955,20 +971,30 @@ class RenderOptions:
     ('painter', 'screen', ['diffuse', 'specular'])
     """
 
-    shading: str = "phong"
-    terms: Any = "all"
-    preset: str = "standard"
-    attenuation: str = "none"
+    shading: Shading = "phong"
+    terms: str | Iterable[Term] = "all"  # a string joins terms: its spelling is checked at run time
+    preset: Preset = "standard"
+    attenuation: Attenuation = "none"
     attenuation_coeffs: tuple[float, float, float] | None = None
-    interpolation: str | None = None
-    visibility: str | None = None
-    lighting_point: str | None = None
-    reflection: str = "phong"
-    samples: int = 1
-    outputs: Any = ()
+    interpolation: Interpolation | None = None
+    visibility: Visibility | None = None
+    lighting_point: LightingPoint | None = None
+    reflection: Reflection = "phong"
+    samples: Samples = 1
+    outputs: Output | Iterable[Output] = ()
     max_error: float | None = None
-    cull: str = "auto"
-    depth_prepass: str = "auto"
+    cull: Cull = "auto"
+    depth_prepass: DepthPrepass = "auto"
+
+    @property
+    def term_set(self) -> frozenset[str]:
+        """The lighting terms, as the frozenset ``terms`` holds after construction."""
+        return frozenset(self.terms)
+
+    @property
+    def output_set(self) -> frozenset[str]:
+        """The extra outputs, as the frozenset ``outputs`` holds after construction."""
+        return frozenset(self.outputs)
 
     def __post_init__(self) -> None:
         _choice("shading", self.shading, SHADINGS)
@@ -985,8 +1011,8 @@ class RenderOptions:
             outputs = frozenset(outputs)
         except TypeError as exc:
             raise ValueError(f"outputs: expected names, got {self.outputs!r}") from exc
-        for name in outputs:
-            _choice("outputs", name, OUTPUTS)
+        for output in outputs:
+            _choice("outputs", output, OUTPUTS)
         object.__setattr__(self, "outputs", outputs)
         if self.max_error is not None:
             if isinstance(self.max_error, bool):
@@ -1069,6 +1095,26 @@ class RenderOptions:
     def pixel_shift(self) -> float:
         """Pixels the image is moved up and left: the seed's floor + 1-based indexing."""
         return 1.0 if self.preset in SEED_PRESETS else 0.0
+
+
+class RenderKwargs(TypedDict, total=False):
+    """The keyword arguments of ``render`` and its kin: RenderOptions' fields, typed, so
+    that mypy names a misspelt option or a value not among its choices."""
+
+    shading: Shading
+    terms: str | Iterable[Term]
+    preset: Preset
+    attenuation: Attenuation
+    attenuation_coeffs: tuple[float, float, float] | None
+    interpolation: Interpolation | None
+    visibility: Visibility | None
+    lighting_point: LightingPoint | None
+    reflection: Reflection
+    samples: Samples
+    outputs: Output | Iterable[Output]
+    max_error: float | None
+    cull: Cull
+    depth_prepass: DepthPrepass
 
 
 def _check_uv(mesh: Mesh, material: Material, label: str) -> None:

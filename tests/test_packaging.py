@@ -114,3 +114,26 @@ def test_a_user_script_type_checks_strictly(tmp_path):
         'bad.py:3: error: Incompatible types in assignment (expression has type "int"' in r.stdout
     )
     assert 'bad.py:4: error: Argument "platform" to "Renderer"' in r.stdout
+
+
+TYPO_ERRORS = {  # line of tests/user_script_typos.py -> what mypy --strict says there
+    11: 'Unexpected keyword argument "shadng" for "render"',
+    12: 'Argument "shading" to "RenderOptions" has incompatible type "Literal[\'phongg\']"',
+    13: 'Argument "preset" to "render_reference" has incompatible type',
+    14: 'Argument "samples" to "render_uint8" of "Renderer" has incompatible type',
+}
+
+
+def test_misspelt_render_options_fail_strict_type_checking(tmp_path):
+    script = tmp_path / "user_script_typos.py"
+    shutil.copy(ROOT / "tests" / "user_script_typos.py", script)
+    r = mypy(script, tmp_path)
+    assert r.returncode == 1, r.stdout + r.stderr
+    errors = {
+        int(line.split(":")[1]): line
+        for line in r.stdout.splitlines()
+        if line.startswith("user_script_typos.py:") and ": error: " in line
+    }
+    assert set(errors) == set(TYPO_ERRORS), r.stdout  # each typo, and the good line passes
+    for line, message in TYPO_ERRORS.items():
+        assert message in errors[line], (line, errors[line])

@@ -353,7 +353,7 @@ def program_defines(
     >>> d["NUM_LIGHTS"], d["INTERPOLATION"], "TEXTURED" in d
     (2, 'smooth', False)
     """
-    terms = options.terms
+    terms = options.term_set
     lit = n_lights > 0  # no light: diffuse and specular are identically zero
     casters = n_directional + n_spot > 0 and bool(terms & {"diffuse", "specular"})
     flat = options.shading == "flat"
@@ -568,7 +568,7 @@ def program_key(
     if role == "main":
         maps = textures or {}
         defines = program_defines(options, n_point, per_vertex, n_directional, n_spot, maps)
-        defines.update(output_defines(options.outputs))
+        defines.update(output_defines(options.output_set))
         files: tuple[str, ...] = shader_files(options)
     elif role in ("estimate_corners", "estimate_faces"):
         est = estimate_options(options)
@@ -631,7 +631,7 @@ def object_program_keys(
         )
         for shading in ("gouraud", "phong")
     }
-    if sum(lights) and options.terms - {"ambient"}:  # else Gouraud is Phong: no estimate
+    if sum(lights) and options.term_set - {"ambient"}:  # else Gouraud is Phong: no estimate
         for role in ROLES[1:]:
             keys[role] = program_key(options, lights, per_vertex, textures, rescaled, role)
     return keys

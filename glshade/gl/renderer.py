@@ -14,7 +14,7 @@ import warnings
 import weakref
 from collections import OrderedDict
 from collections.abc import Callable
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, Unpack
 
 import moderngl
 import numpy as np
@@ -34,7 +34,16 @@ from ..prepare import (
     screen_box,
     vertex_attributes,
 )
-from ..scene import OUTPUTS, Material, Mesh, RenderOptions, Scene, Texture, make_options
+from ..scene import (
+    OUTPUTS,
+    Material,
+    Mesh,
+    RenderKwargs,
+    RenderOptions,
+    Scene,
+    Texture,
+    make_options,
+)
 from . import seed
 from .binding import attribute_name, frame_uniforms, item_uniforms
 from .context import create_context
@@ -845,7 +854,7 @@ class Renderer:
         *,
         out: Image | None = None,
         model: Any = None,
-        **kwargs: Any,
+        **kwargs: Unpack[RenderKwargs],
     ) -> Image:
         """Render ``scene`` on the GPU.
 
@@ -930,7 +939,7 @@ class Renderer:
         options: RenderOptions | None = None,
         *,
         out: np.ndarray | None = None,
-        **kwargs: Any,
+        **kwargs: Unpack[RenderKwargs],
     ) -> np.ndarray:
         """Render ``scene`` to (M, N, 3) uint8 colour only: an 8-bit target, a quarter of
         the readback and no conversion on the CPU. Equals ``render(...).to_uint8()``
@@ -971,7 +980,7 @@ class Renderer:
         return self._read(target, 3, np.uint8, background, box, into)[0]
 
     def _begin(
-        self, scene: Scene, options: RenderOptions | None, kwargs: dict[str, Any]
+        self, scene: Scene, options: RenderOptions | None, kwargs: RenderKwargs
     ) -> RenderOptions:
         """Check the scene, settle the options, make the context current, clear errors."""
         if not isinstance(scene, Scene):

@@ -7,7 +7,7 @@ glshade.lighting, the one lighting implementation in Python. Names follow the sh
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Unpack
 
 import numpy as np
 
@@ -22,7 +22,7 @@ from ..prepare import (
     painter_order,
     prepare_frame,
 )
-from ..scene import RenderOptions, Scene, make_options
+from ..scene import RenderKwargs, RenderOptions, Scene, make_options
 from .clip import clip_near_far
 from .raster import ONE, barycentric, rasterize, snap
 from .seedscan import render_seed, seed_ambiguous
@@ -195,7 +195,7 @@ def render_reference(
     *,
     split: list[np.ndarray] | None = None,
     model: Any = None,
-    **kwargs: Any,
+    **kwargs: Unpack[RenderKwargs],
 ) -> Image:
     """Render ``scene`` on the CPU in float64: the same arguments and result as
     glshade.render, one sample per pixel.
@@ -465,24 +465,36 @@ class ReferenceRenderer:
 
     name = "reference"
 
-    def render(self, scene: Scene, options: RenderOptions | None = None, **kwargs: Any) -> Image:
-        """``render_reference(scene, options, **kwargs)``.
+    def render(
+        self,
+        scene: Scene,
+        options: RenderOptions | None = None,
+        *,
+        split: list[np.ndarray] | None = None,
+        model: Any = None,
+        **kwargs: Unpack[RenderKwargs],
+    ) -> Image:
+        """``render_reference(scene, options, split=split, model=model, **kwargs)``.
 
         Parameters
         ----------
         scene : Scene
         options : RenderOptions, optional
+        split : list of (k,) int arrays, optional
+            As ``render_reference``'s.
+        model : ShadingModel, optional
+            The user's lighting.
         **kwargs
-            RenderOptions fields, ``split`` and ``model``.
+            RenderOptions fields.
 
         Returns
         -------
         Image
         """
-        return render_reference(scene, options, **kwargs)
+        return render_reference(scene, options, split=split, model=model, **kwargs)
 
     def render_uint8(
-        self, scene: Scene, options: RenderOptions | None = None, **kwargs: Any
+        self, scene: Scene, options: RenderOptions | None = None, **kwargs: Unpack[RenderKwargs]
     ) -> np.ndarray:
         """The colour of ``render`` in 8 bits (SPEC section 4's rounding).
 
