@@ -1,4 +1,9 @@
-"""Parity metrics between two renders of one scene, and a difference heat-map."""
+"""Parity metrics between two renders of one scene, and a difference heat-map.
+
+SSIM comes from scikit-image, the ``compare`` extra (``pip install 'glshade[compare]'``),
+imported when a comparison is made; without it ``Comparison.ssim`` is None and the
+report says how to install it. Every other figure, PSNR included, is NumPy's.
+"""
 
 from __future__ import annotations
 
@@ -8,7 +13,9 @@ import numpy as np
 
 from .image import Image
 
-__all__ = ["Comparison", "compare"]
+__all__ = ["Comparison", "compare", "SSIM_MISSING"]
+
+SSIM_MISSING = "unavailable: needs scikit-image, pip install 'glshade[compare]'"
 
 
 @dataclass(frozen=True)
@@ -38,8 +45,9 @@ class Comparison:
         Largest camera-space depth difference relative to the second image's depth.
     psnr : float
         PSNR of the 8-bit images in dB (inf when identical).
-    ssim : float
-        SSIM of the 8-bit images (nan below 7 x 7 pixels).
+    ssim : float or None
+        SSIM of the 8-bit images (nan below 7 x 7 pixels); None when scikit-image, the
+        ``compare`` extra, is not installed.
     """
 
     covered: int  # pixels covered by either
@@ -53,7 +61,7 @@ class Comparison:
     tol: float
     depth_max_rel: float
     psnr: float
-    ssim: float
+    ssim: float | None
 
     def table(self) -> str:
         """The figures as a two-column text table, one figure a line.
@@ -75,7 +83,7 @@ class Comparison:
             ("8-bit max difference", f"{self.max_lsb} LSB"),
             ("depth max relative diff.", f"{self.depth_max_rel:.3g}"),
             ("PSNR (8-bit range)", f"{self.psnr:.2f} dB"),
-            ("SSIM", f"{self.ssim:.6f}"),
+            ("SSIM", SSIM_MISSING if self.ssim is None else f"{self.ssim:.6f}"),
         ]
         width = max(len(r[0]) for r in rows)
         return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
@@ -94,6 +102,8 @@ def compare(a: Image, b: Image, tol: float = 1e-4) -> Comparison:
     Returns
     -------
     Comparison
+        Its ``ssim`` None when scikit-image (``pip install 'glshade[compare]'``) is not
+        installed.
 
     Raises
     ------
@@ -111,8 +121,6 @@ def compare(a: Image, b: Image, tol: float = 1e-4) -> Comparison:
     >>> c.coverage_mismatch, c.max_lsb, round(c.max_abs, 4)
     (0, 1, 0.0039)
     """
-    from skimage.metrics import peak_signal_noise_ratio, structural_similarity
-
     if a.shape != b.shape:
         raise ValueError(f"b: shape {b.shape} differs from a's {a.shape}")
     both = a.mask & b.mask
@@ -122,17 +130,9 @@ def compare(a: Image, b: Image, tol: float = 1e-4) -> Comparison:
     lsb = np.abs(a.to_uint8().astype(np.int16) - b.to_uint8().astype(np.int16))[both]
     da, db = a.depth[both].astype(np.float64), b.depth[both].astype(np.float64)
     ua, ub = a.to_uint8(), b.to_uint8()
-    with np.errstate(divide="ignore"):
-        psnr = (
-            float(peak_signal_noise_ratio(ua, ub, data_range=255))  # type: ignore[no-untyped-call]
-            if (ua != ub).any()
-            else float("inf")
-        )
-    ssim = (
-        float(structural_similarity(ua, ub, channel_axis=2, data_range=255))  # type: ignore[no-untyped-call]
-        if min(a.shape) >= 7
-        else float("nan")
-    )
+    mse = float(np.mean((ua.astype(np.float64) - ub.astype(np.float64)) ** 2))
+    psnr = 10.0 * np.log10(255.0**2 / mse) if mse > 0 else float("inf")  # as skimage's
+    ssim = _ssim(ua, ub) if min(a.shape) >= 7 else float("nan")
     n = int(either.sum())
     return Comparison(
         covered=n,
@@ -147,9 +147,18 @@ def compare(a: Image, b: Image, tol: float = 1e-4) -> Comparison:
         depth_max_rel=float((np.abs(da - db) / np.maximum(np.abs(db), 1e-30)).max())
         if da.size
         else 0.0,
-        psnr=psnr,
+        psnr=float(psnr),
         ssim=ssim,
     )
+
+
+def _ssim(ua: np.ndarray, ub: np.ndarray) -> float | None:
+    """scikit-image's SSIM over the three channels, or None without the extra."""
+    try:
+        from skimage.metrics import structural_similarity
+    except ImportError:  # also a module set to None in sys.modules
+        return None
+    return float(structural_similarity(ua, ub, channel_axis=2, data_range=255))  # type: ignore[no-untyped-call]
 
 
 def heatmap(a: Image, b: Image, scale: float | None = None) -> np.ndarray:

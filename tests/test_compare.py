@@ -4,6 +4,8 @@ against scikit-image called directly."""
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 import pytest
 from skimage.metrics import structural_similarity
@@ -156,3 +158,15 @@ def test_heatmap_scales_the_largest_difference_and_marks_coverage():
     assert tuple(h[10, 20]) == (102, 0, 0)  # 8/40 of the top: 2 * 0.2 red
     half = heatmap(image(a), image(b), scale=80 / 256.0)
     assert tuple(half[3, 4]) == (255, 0, 0)  # half the scale: full red, no green
+
+
+def test_without_scikit_image_ssim_is_reported_unavailable(monkeypatch):
+    """The base install has no scikit-image (the compare extra): every other figure, PSNR
+    included, is still computed, and the report names the extra."""
+    for name in ("skimage", "skimage.metrics"):
+        monkeypatch.setitem(sys.modules, name, None)  # import raises ImportError
+    a, b = image(np.full((16, 16, 3), 0.25)), image(np.full((16, 16, 3), 0.25 + 2 / 255))
+    c = glshade.compare(a, b)
+    assert c.ssim is None and c.max_lsb == 2
+    assert c.psnr == pytest.approx(10 * np.log10(255.0**2 / 4.0), rel=1e-12)
+    assert "SSIM" in c.table() and "pip install 'glshade[compare]'" in c.table()

@@ -38,18 +38,21 @@ def test_repr_png_decodes_to_the_8_bit_image():
     assert decoded.dtype == np.uint8 and np.array_equal(decoded, image.to_uint8())
 
 
-def test_to_float_is_clamped_and_matches_scikit_image_and_pillow():
-    from skimage import img_as_ubyte
-
+def test_to_float_is_clamped_and_matches_pillow():
     image = synthetic(32, 48)
     assert image.color.max() > 1.0 and image.color.min() < 0.0
     f = image.to_float()
     assert f.dtype == np.float32 and f.min() >= 0.0 and f.max() <= 1.0
-    assert np.array_equal(img_as_ubyte(f), image.to_uint8())  # scikit-image's rounding
-    with pytest.raises(ValueError):
-        img_as_ubyte(image.color)  # why to_float exists: colour is unclamped
     pil = PILImage.fromarray(image.to_uint8())
     assert pil.mode == "RGB" and pil.size == (48, 32)  # Pillow: (width, height)
+
+
+def test_to_float_matches_scikit_image():
+    skimage = pytest.importorskip("skimage", reason="scikit-image is the compare extra")
+    image = synthetic(32, 48)
+    assert np.array_equal(skimage.img_as_ubyte(image.to_float()), image.to_uint8())  # rounding
+    with pytest.raises(ValueError):
+        skimage.img_as_ubyte(image.color)  # why to_float exists: colour is unclamped
 
 
 def test_a_render_obeys_the_protocol(renderer):

@@ -55,7 +55,8 @@ def test_extras_match_the_commands():
     deps = PYPROJECT["project"]["optional-dependencies"]
     assert requirement_names("bench") == {"matplotlib"}
     assert requirement_names("ray") == {"ray"}
-    assert "glshade[bench,ray]" in deps["test"]  # the tests run glshade bench and Ray
+    assert "glshade[bench,ray,compare]" in deps["test"]  # bench, Ray and SSIM
+    assert requirement_names("compare") == {"scikit-image"}
     assert {"pytest", "hypothesis", "scipy", "pyrender"} <= requirement_names("test")
     assert not {"ruff", "mypy", "ray", "matplotlib"} & {
         r.split(">")[0] for r in deps["test"] if not r.startswith("glshade[")
@@ -65,7 +66,8 @@ def test_extras_match_the_commands():
     assert requirement_names("docs") == {"mkdocs", "mkdocs-material", "mkdocstrings"}
     assert "glshade[docs]" in deps["dev"]
     runtime = {r.split(">")[0] for r in PYPROJECT["project"]["dependencies"]}
-    assert not {"matplotlib", "ray", "pytest", "ruff", "mypy"} & runtime
+    assert not {"matplotlib", "ray", "pytest", "ruff", "mypy", "scikit-image"} & runtime
+    assert "scipy" in runtime  # glshade.prepare's connected components
 
 
 def test_setup_installs_what_the_readme_commands_need():

@@ -4,6 +4,7 @@ mismatch), through glshade.testing.assert_parity."""
 
 from __future__ import annotations
 
+import importlib.util
 import itertools
 
 import numpy as np
@@ -67,7 +68,10 @@ def test_parity_on_the_full_size_duck(renderer, duck, preset):
     c = assert_parity(duck, renderer=renderer, shading="phong", preset=preset)
     assert c.coverage_mismatch == 0
     assert c.outliers <= 3  # measured: 2 (seed-approx), 1 (standard) of 195,146 pixels
-    assert c.ssim > 0.9999
+    if importlib.util.find_spec("skimage") is None:  # the base install (.ci/run)
+        assert c.ssim is None
+    else:
+        assert c.ssim is not None and c.ssim > 0.9999
 
 
 def test_the_reference_returns_the_same_result_type(duck):
