@@ -99,7 +99,8 @@ def test_make_scene_and_load_scene_take_a_trimesh_scene():
 
 @pytest.mark.skipif(
     importlib.util.find_spec("open3d") is None,
-    reason="open3d is not installed (it has wheels for this Python; not a test extra)",
+    reason="open3d is not installed: it has wheels for Python 3.11 (0.20.0), but 400 MB and a "
+    "dash stack are not a test extra; run with it on the path to check the adapter",
 )
 def test_open3d_triangle_mesh():
     import open3d as o3d
@@ -108,6 +109,18 @@ def test_open3d_triangle_mesh():
     m.paint_uniform_color([0.0, 0.0, 1.0])
     scene = glshade.make_scene(m, size=(32, 32))
     np.testing.assert_allclose(scene.items[0].material.kd[0], (0, 0, 0.75))
+    assert scene.items[0].mesh.normals is None  # open3d computes none unless asked
+    m.compute_vertex_normals()
+    np.testing.assert_allclose(glshade.Object(m).mesh.normals, np.asarray(m.vertex_normals))
+    textured = o3d.geometry.TriangleMesh.create_box(create_uv_map=True)
+    texels = np.zeros((4, 4, 3), np.uint8)
+    texels[..., 0] = 255
+    textured.textures = [o3d.geometry.Image(texels)]
+    mesh = glshade.make_scene(textured, size=(32, 32)).items[0].mesh
+    assert len(mesh.vertices) == 3 * len(np.asarray(textured.triangles))  # split per corner
+    np.testing.assert_allclose(mesh.uv, np.asarray(textured.triangle_uvs))
+    np.testing.assert_allclose(mesh.material.kd_map.image[0, 0], (1, 0, 0))
+    assert glshade.render_reference(glshade.make_scene(textured, size=(32, 32))).mask.any()
 
 
 # -- pyrender ---------------------------------------------------------------------------
