@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from ._version import __version__
-from .compose import load_scene, make_scene
+from .compose import AMBIENT, BACKGROUND, load_scene, make_scene
 from .demo import demo_scene
 from .extras import MissingExtraError, require_extra
 from .figures import FIGURE_SHADINGS, FIGURE_TERMS, figure_grid
@@ -366,8 +366,8 @@ def _scene(loaded: Scene | list[Object], args: argparse.Namespace) -> Scene:
             )
     elif base is not None:
         lights = list(base.lights)
-    Ia = args.ambient if args.ambient else (base.Ia if base else (0.3, 0.3, 0.3))
-    bC = args.background if args.background else (base.bC if base else (1.0, 1.0, 1.0))
+    Ia = args.ambient if args.ambient else (base.Ia if base else AMBIENT)
+    bC = args.background if args.background else (base.bC if base else BACKGROUND)
     # one mesh at the identity pose stays a one-mesh Scene (Scene.mesh), as it was
     single = base.mesh is not None if base is not None else len(objects) == 1
     single = single and objects[0].identity and objects[0].name is None

@@ -28,6 +28,8 @@ __all__ = [
     "load_scene",
     "from_pyrender",
     "FRAMING",
+    "AMBIENT",
+    "BACKGROUND",
 ]
 
 
@@ -106,6 +108,12 @@ def default_lights(camera: Camera, bounds: Mesh | np.ndarray) -> list[PointLight
     return [PointLight(centre + offset + r * (0.6 * y - 0.5 * x), (1.0, 1.0, 1.0))]
 
 
+# A composed scene's ambient light and background: soft ambient under the default light, on
+# white as the seed's figures are. A Scene's own defaults (scene.SCENE_IA, SCENE_BC) differ
+# on purpose: see Scene's notes.
+AMBIENT = (0.3, 0.3, 0.3)
+BACKGROUND = (1.0, 1.0, 1.0)
+
 # a framed camera's direction (from the centre towards the camera) and up, per up axis
 FRAMING = {"z": ((0.0, -1.0, 0.35), (0.0, 0.0, 1.0)), "y": ((0.0, 0.35, 1.0), (0.0, 1.0, 0.0))}
 
@@ -114,8 +122,8 @@ def make_scene(
     source: Mesh | Object | Sequence[Object | Mesh] | Any,
     camera: Camera | None = None,
     lights: Sequence[Light] | None = None,
-    Ia: Any = (0.3, 0.3, 0.3),
-    bC: Any = (1.0, 1.0, 1.0),
+    Ia: Any = AMBIENT,
+    bC: Any = BACKGROUND,
     size: tuple[int, int] = (512, 512),
     fov_deg: float = 40.0,
     up: str = "z",
@@ -134,7 +142,8 @@ def make_scene(
     lights : sequence of PointLight, optional
         None gives ``default_lights``; an empty list gives none (ambient only).
     Ia, bC : (3,) float
-        Ambient light and background colour.
+        Ambient light and background colour; default 0.3 on white (``AMBIENT``,
+        ``BACKGROUND``), where a bare ``Scene`` defaults to 1 on black (see its notes).
     size : (int, int)
         (rows, cols): the height M and width N of a framed camera's image.
     fov_deg : float
@@ -241,9 +250,7 @@ def load_scene(
     if is_foreign(path):
         converted = as_objects(path)
         objects = [Object(converted)] if isinstance(converted, Mesh) else list(converted)
-        defaults: dict[str, Any] = dict(
-            camera=None, lights=None, Ia=(0.3, 0.3, 0.3), bC=(1.0, 1.0, 1.0)
-        )
+        defaults: dict[str, Any] = dict(camera=None, lights=None, Ia=AMBIENT, bC=BACKGROUND)
         return _compose(objects, defaults, (ka, kd, ks, ncoeff), (camera, lights, Ia, bC),
                         size, up)  # fmt: skip
     path = Path(path)
@@ -254,7 +261,7 @@ def load_scene(
         defaults = dict(camera=scene.camera, lights=scene.lights, Ia=scene.Ia, bC=scene.bC)
     else:
         objects = read_objects(path, srgb=srgb, limits=limits)
-        defaults = dict(camera=None, lights=None, Ia=(0.3, 0.3, 0.3), bC=(1.0, 1.0, 1.0))
+        defaults = dict(camera=None, lights=None, Ia=AMBIENT, bC=BACKGROUND)
     return _compose(objects, defaults, (ka, kd, ks, ncoeff), (camera, lights, Ia, bC), size, up)
 
 

@@ -87,6 +87,18 @@ class Image:
         out = np.asarray(self.color, dtype=np.float32 if dtype is None else dtype)
         return out.copy() if copy and out is self.color else out
 
+    def __repr__(self) -> str:
+        """A short text (Jupyter shows the PNG; a console or a log this): the size, the
+        pixels covered, the colour's range and the extra outputs, never the arrays."""
+        rows, cols = self.shape
+        covered = self.color[self.mask]
+        span = f", colour {covered.min():.3g} to {covered.max():.3g}" if covered.size else ""
+        extras = [n for n in ("object_id", "normals") if getattr(self, n) is not None]
+        more = f", with {' and '.join(extras)}" if extras else ""
+        return (
+            f"<glshade.Image: {rows} x {cols}, {int(self.mask.sum())} pixels covered{span}{more}>"
+        )
+
     def _repr_png_(self) -> bytes:
         """PNG bytes of ``to_uint8()``, for IPython and Jupyter."""
         return encode_png(self.to_uint8())

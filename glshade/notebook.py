@@ -187,6 +187,10 @@ class Probe:
     terms: dict[str, np.ndarray] = field(default_factory=dict)
     shading: str = "phong"
 
+    def __repr__(self) -> str:
+        """The table ``str`` gives: a notebook cell that ends in ``probe(...)`` shows it."""
+        return str(self)
+
     def __str__(self) -> str:
         def v(a: Any) -> str:
             return "(" + ", ".join(f"{x: .4f}" for x in np.atleast_1d(a)) + ")"
@@ -225,11 +229,16 @@ def probe(
     options: RenderOptions | None = None,
     *,
     model: Any = None,
-    quiet: bool = False,
+    echo: bool = False,
+    quiet: bool | None = None,
     **kwargs: Any,
 ) -> Probe:
-    """Print (unless quiet) and return the lighting at pixel (row, col) of the reference
-    render: the lighting point P, N, L, V, R, N.L, R.V and each term.
+    """The lighting at pixel (row, col) of the reference render: the lighting point P, N,
+    L, V, R, N.L, R.V and each term (printed only with ``echo``).
+
+    A Probe shows itself as that table (its repr), so a notebook cell that ends in
+    ``glshade.probe(...)`` displays it once; printing by default showed it twice there,
+    and printed into logs and scripts that only wanted the numbers.
 
     The point and normal are those the reference interpolates for Phong shading there
     (captured from its call of the lighting, so they are exactly what it uses).
@@ -243,8 +252,10 @@ def probe(
         Updated by the keyword arguments.
     model : ShadingModel, optional
         Whose NumPy functions replace glshade.lighting's.
-    quiet : bool
-        Do not print.
+    echo : bool
+        Also print the table.
+    quiet : bool, optional
+        The old switch, kept for old code: ``quiet=False`` is ``echo=True``.
     **kwargs
         RenderOptions fields (shading, terms, preset, attenuation, ...).
 
@@ -338,6 +349,6 @@ def probe(
                     blinn=call.get("blinn", False), **light, **casters,
                 )  # fmt: skip
         result.terms = {t: terms[t] for t in ("ambient", "diffuse", "specular") if t in opts.terms}
-    if not quiet:
+    if echo or quiet is False:
         print(result)
     return result

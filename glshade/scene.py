@@ -413,6 +413,17 @@ class Mesh:
         uv = None if self.uv is None else self.uv[keep]
         return Mesh(self.vertices[keep], rank[inverse.ravel()][self.faces], material, uv=uv)
 
+    def __repr__(self) -> str:
+        """A short text for a notebook or a log: counts and kinds, never the arrays."""
+        m = self.material
+        kind = "textured" if m.textured else "per-vertex" if m.per_vertex else "uniform"
+        normals = "given normals" if self.normals is not None else "computed normals"
+        uv = ", uv" if self.uv is not None else ""
+        return (
+            f"<glshade.Mesh: {len(self.vertices)} vertices, {len(self.faces)} faces, "
+            f"{kind} material, {normals}{uv}>"
+        )
+
     @classmethod
     def from_trimesh(cls, mesh: Any) -> Mesh:
         """A Mesh from a ``trimesh.Trimesh``: its vertex colours or texture and uv, and
@@ -691,7 +702,11 @@ class Object:
         return np.stack([world.min(axis=0), world.max(axis=0)])
 
 
-@dataclass(frozen=True, eq=False)
+SCENE_IA = (1.0, 1.0, 1.0)  # a Scene's own defaults: ambient = ka, as SPEC section 4 writes it
+SCENE_BC = (0.0, 0.0, 0.0)  # ... on black
+
+
+@dataclass(frozen=True, eq=False, init=False)  # __init__ below: camera is required
 class Scene:
     """Everything one image needs.
 
@@ -700,16 +715,26 @@ class Scene:
     mesh : Mesh, optional
         One mesh in world space: the scene of one object at the identity pose.
     camera : Camera
-        Required.
-    lights : sequence of PointLight, DirectionalLight, SpotLight
-        Any mix, none or more.
+        Required: None (the default, so that ``mesh`` may be left out for ``objects``)
+        raises. After construction ``camera`` is always a Camera.
+    lights : light or sequence of PointLight, DirectionalLight, SpotLight
+        Any mix, none or more; stored as a tuple.
     Ia : (3,) float
-        Ambient intensity.
+        Ambient intensity; default (1, 1, 1), so that the ambient term is ka itself.
     bC : (3,) float
-        Background colour.
-    objects : sequence of Object, optional
+        Background colour; default black.
+    objects : Object or sequence of Object, optional
         Posed meshes, each with its material; give ``mesh`` or ``objects``, not both.
         After construction ``objects`` always holds the tuple of Objects.
+
+    Notes
+    -----
+    A Scene's defaults differ on purpose from ``make_scene``'s and ``load_scene``'s
+    (ambient 0.3 on white, ``glshade.compose.AMBIENT`` and ``BACKGROUND``): a Scene is
+    the contract's data, whose ambient term reads as SPEC section 4 writes it (Ia = 1:
+    ambient = ka) on a background that shows the mask; the composers frame a mesh for
+    viewing, with a soft ambient light under the default light, on white as the seed's
+    figures are. Give ``Ia`` and ``bC`` to either for the other's look.
 
     Raises
     ------
@@ -718,18 +743,33 @@ class Scene:
         the objects (by index), a missing camera, a light of another type.
     """
 
-    mesh: Mesh | None = None
-    camera: Camera = None  # type: ignore[assignment]  # required: checked below
-    lights: Sequence[Light] = ()
-    Ia: Any = (1.0, 1.0, 1.0)
-    bC: Any = (0.0, 0.0, 0.0)
-    objects: Sequence[Object] | None = None
+    mesh: Mesh | None
+    camera: Camera
+    lights: tuple[Light, ...]
+    Ia: np.ndarray
+    bC: np.ndarray
+    objects: tuple[Object, ...]
+
+    def __init__(
+        self,
+        mesh: Mesh | None = None,
+        camera: Camera | None = None,
+        lights: Light | Sequence[Light] = (),
+        Ia: Any = SCENE_IA,
+        bC: Any = SCENE_BC,
+        objects: Object | Sequence[Object] | None = None,
+    ) -> None:
+        given = dict(mesh=mesh, camera=camera, lights=lights, Ia=Ia, bC=bC, objects=objects)
+        for name, value in given.items():
+            object.__setattr__(self, name, value)
+        self.__post_init__()
 
     def __post_init__(self) -> None:
-        if self.objects is not None:
+        given: Any = self.objects  # what was passed, before it becomes the tuple
+        if given is not None:
             if self.mesh is not None:
                 raise ValueError("mesh: give either mesh or objects, not both")
-            objects = (self.objects,) if isinstance(self.objects, Object) else tuple(self.objects)
+            objects = (given,) if isinstance(given, Object) else tuple(given)
             for i, obj in enumerate(objects):
                 if not isinstance(obj, Object):
                     raise ValueError(
@@ -742,7 +782,8 @@ class Scene:
         object.__setattr__(self, "objects", objects)
         if not isinstance(self.camera, Camera):
             raise ValueError("camera: expected a glshade.Camera")
-        lights = (self.lights,) if isinstance(self.lights, LIGHT_TYPES) else tuple(self.lights)
+        lights_given: Any = self.lights
+        lights = (lights_given,) if isinstance(lights_given, LIGHT_TYPES) else tuple(lights_given)
         for i, light in enumerate(lights):
             if not isinstance(light, LIGHT_TYPES):
                 raise ValueError(
@@ -753,6 +794,21 @@ class Scene:
         object.__setattr__(self, "bC", _as_coefficient(self.bC, "bC"))
         if self.Ia.ndim != 1 or self.bC.ndim != 1:
             raise ValueError("Ia, bC: expected shape (3,)")
+
+    def __repr__(self) -> str:
+        """A short text for a notebook or a log: counts, the camera's size, the lights."""
+        n_point, n_sun, n_spot = self.light_counts
+        lights = ", ".join(
+            f"{n} {kind}" for n, kind in ((n_point, "point"), (n_sun, "directional"),
+                                          (n_spot, "spot")) if n
+        ) or "no"  # fmt: skip
+        objects = len(self.items)
+        return (
+            f"<glshade.Scene: {objects} object{'s' if objects != 1 else ''}, "
+            f"{self.n_faces} faces, {self.camera.rows} x {self.camera.cols} camera, "
+            f"{lights} light{'s' if len(self.lights) != 1 else ''}, "
+            f"Ia {_short(self.Ia)}, bC {_short(self.bC)}>"
+        )
 
     @property
     def items(self) -> tuple[Object, ...]:
@@ -1115,6 +1171,11 @@ class RenderKwargs(TypedDict, total=False):
     max_error: float | None
     cull: Cull
     depth_prepass: DepthPrepass
+
+
+def _short(v: np.ndarray) -> str:
+    """(3,) as '0.3' when its entries are equal, else '(r, g, b)', 3 significant digits."""
+    return f"{v[0]:.3g}" if np.all(v == v[0]) else "(" + ", ".join(f"{x:.3g}" for x in v) + ")"
 
 
 def _check_uv(mesh: Mesh, material: Material, label: str) -> None:

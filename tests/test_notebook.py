@@ -65,7 +65,12 @@ def test_probe_terms_add_up_under_every_light_type(terms):
 def test_probe_of_the_background_and_of_bad_pixels(capsys):
     scene = glshade.demo_scene(16, 16)
     p = glshade.probe(scene, 0, 0)
-    assert not p.covered and "background" in capsys.readouterr().out
+    assert not p.covered and capsys.readouterr().out == ""  # printing is opt-in
+    assert "background" in repr(p)  # a notebook shows the table
+    glshade.probe(scene, 0, 0, echo=True)
+    assert "background" in capsys.readouterr().out
+    glshade.probe(scene, 0, 0, quiet=False)  # the old switch still works
+    assert "background" in capsys.readouterr().out
     with pytest.raises(ValueError, match="row"):
         glshade.probe(scene, 16, 0)
     with pytest.raises(ValueError, match="col"):
@@ -80,8 +85,9 @@ def test_the_notebook_runs():
     NotebookClient(nb, timeout=300, kernel_name="python3").execute()
     outputs = [o for cell in nb.cells if cell.cell_type == "code" for o in cell.outputs]
     assert any("image/png" in o.get("data", {}) for o in outputs)
-    text = "".join(o.get("text", "") for o in outputs)
-    assert "P (lighting point)" in text and "ambient_light': True" in text
+    text = "".join(o.get("text", "") + o.get("data", {}).get("text/plain", "") for o in outputs)
+    assert "P (lighting point)" in text  # the probe's table, shown as the cell's result
+    assert "ambient_light': True" in text
 
 
 def test_probe_reports_the_point_in_world_space():

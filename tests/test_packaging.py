@@ -77,6 +77,32 @@ def test_setup_installs_what_the_readme_commands_need():
     assert "bash scripts/setup.sh --tests && .venv/bin/python -m pytest" in readme
 
 
+def test_setup_waits_for_the_dpkg_lock(tmp_path):
+    """Each apt-get of scripts/setup.sh waits for a held lock: run with stand-ins for
+    dpkg-query (nothing installed), sudo and apt-get that record their arguments."""
+    bin_ = tmp_path / "bin"
+    bin_.mkdir()
+    log = tmp_path / "apt.log"
+    stubs = {
+        "dpkg-query": "exit 1",
+        "apt-get": f'echo "$*" >> {log}; exit 0',
+        "sudo": 'exec "$@"',
+        "id": "echo 1000",
+    }
+    for name, body in stubs.items():
+        (bin_ / name).write_text(f"#!/bin/sh\n{body}\n")
+        (bin_ / name).chmod(0o755)
+    # a copy of the script whose venv step cannot run: it stops after the packages
+    script = tmp_path / "scripts" / "setup.sh"
+    script.parent.mkdir()
+    script.write_text((ROOT / "scripts" / "setup.sh").read_text())
+    env = dict(os.environ, PATH=f"{bin_}:{os.environ['PATH']}", PYTHON="false")
+    subprocess.run(["bash", str(script)], cwd=tmp_path, env=env, capture_output=True, timeout=60)
+    calls = log.read_text().splitlines()
+    assert [c.split()[2] for c in calls] == ["update", "install"], calls
+    assert all(c.startswith("-o DPkg::Lock::Timeout=300 ") for c in calls), calls
+
+
 def mypy(script: Path, cwd: Path) -> subprocess.CompletedProcess[str]:
     if shutil.which("mypy") is None and not _has_module("mypy"):
         pytest.fail("mypy is not installed: pip install 'glshade[dev]'")

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import glshade
-from glshade.scene import RenderOptions, parse_terms
+from glshade.scene import Camera, Mesh, RenderOptions, Scene, parse_terms
 
 TRI = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], dtype=float)
 
@@ -193,3 +193,55 @@ def test_welding_merges_coincident_vertices_and_keeps_seams_that_mean_something(
     welded = glshade.Mesh(quad, faces, glshade.Material(kd=kd)).welded()
     assert len(welded.vertices) == 6 and welded.material.kd.shape == (6, 3)
     assert len(glshade.Mesh(quad, faces).welded().vertices) == 4
+
+
+def test_scene_defaults_and_the_composers_are_two_named_choices():
+    """A bare Scene lights ambient as ka (Ia = 1) on black; make_scene and load_scene
+    compose 0.3 on white. Both are named, and each docstring says why they differ."""
+    from glshade.compose import AMBIENT, BACKGROUND
+    from glshade.scene import SCENE_BC, SCENE_IA
+
+    mesh = Mesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]])
+    camera = Camera.look_at((0, 0, 3), (0, 0, 0), (0, 1, 0), 1.0, 1.0, 1.0, 8, 8)
+    bare = Scene(mesh, camera)
+    np.testing.assert_array_equal(bare.Ia, SCENE_IA)
+    np.testing.assert_array_equal(bare.bC, SCENE_BC)
+    composed = glshade.make_scene(mesh, size=(8, 8))
+    np.testing.assert_array_equal(composed.Ia, AMBIENT)
+    np.testing.assert_array_equal(composed.bC, BACKGROUND)
+    assert "make_scene" in (Scene.__doc__ or "") and "differ on purpose" in (Scene.__doc__ or "")
+    assert "a bare ``Scene`` defaults to 1 on black" in (glshade.make_scene.__doc__ or "")
+
+
+def test_scene_types_say_what_is_optional():
+    """camera may be left out of the call (mesh or objects come first) but is required:
+    the constructor says Optional and raises; the attribute is always a Camera."""
+    import inspect
+    import typing
+
+    import glshade.scene as scene_module
+
+    parameters = inspect.signature(Scene).parameters
+    assert parameters["camera"].annotation == "Camera | None"
+    hints = typing.get_type_hints(Scene, vars(scene_module))
+    assert hints["camera"] is Camera and hints["objects"] == tuple[scene_module.Object, ...]
+    mesh = Mesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]])
+    with pytest.raises(ValueError, match="^camera: expected a glshade.Camera"):
+        Scene(mesh)
+    camera = Camera.look_at((0, 0, 3), (0, 0, 0), (0, 1, 0), 1.0, 1.0, 1.0, 8, 8)
+    scene = Scene(mesh, camera, glshade.PointLight((0, 0, 2)))
+    assert isinstance(scene.lights, tuple) and isinstance(scene.objects, tuple)
+    moved = scene.replace(Ia=0.5)  # replace still constructs
+    assert moved.camera is camera and moved.Ia[0] == 0.5
+
+
+def test_short_text_reprs_for_a_notebook():
+    scene = glshade.demo_scene(64, 80)
+    text = repr(scene)
+    assert text.startswith("<glshade.Scene: 1 object, ") and "64 x 80 camera" in text
+    assert "1 point light" in text and "array" not in text and len(text) < 200
+    mesh = repr(scene.items[0].mesh)
+    assert mesh.startswith("<glshade.Mesh: ") and "vertices" in mesh and "array" not in mesh
+    image = repr(glshade.render_reference(scene, outputs="object_id"))
+    assert image.startswith("<glshade.Image: 64 x 80, ") and "with object_id" in image
+    assert "array" not in image and len(image) < 200
