@@ -127,7 +127,8 @@ def _trimesh_normals(mesh: Any) -> np.ndarray | None:
     """The mesh's own vertex normals, or None for trimesh's lazily computed ones."""
     import trimesh
 
-    cached = mesh._cache.cache.get("vertex_normals")  # filled by a file, a user or access
+    cache = getattr(getattr(mesh, "_cache", None), "cache", {})  # trimesh 4 and 5
+    cached = cache.get("vertex_normals")  # filled by a file, a user or an access
     if cached is None:
         return None
     own = trimesh.Trimesh(np.array(mesh.vertices), np.array(mesh.faces), process=False)
