@@ -591,7 +591,7 @@ LIGHT_TYPES = (PointLight, DirectionalLight, SpotLight)
 Light = PointLight | DirectionalLight | SpotLight
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, init=False)  # __init__ below: what is given, what is held
 class Object:
     """A mesh placed in the world (SPEC section 8).
 
@@ -625,10 +625,23 @@ class Object:
     """
 
     mesh: Mesh
-    pose: Any = None
-    material: Material | None = None
-    name: str | None = None
-    allow_scale: bool = False
+    pose: np.ndarray  # (4, 4) read-only float64, the identity when None was given
+    material: Material  # the mesh's own when None was given
+    name: str | None
+    allow_scale: bool
+
+    def __init__(
+        self,
+        mesh: Mesh,
+        pose: Any = None,
+        material: Material | None = None,
+        name: str | None = None,
+        allow_scale: bool = False,
+    ) -> None:
+        given = dict(mesh=mesh, pose=pose, material=material, name=name, allow_scale=allow_scale)
+        for key, value in given.items():
+            object.__setattr__(self, key, value)
+        self.__post_init__()
 
     def __post_init__(self) -> None:
         label = f" of object {self.name!r}" if self.name else ""

@@ -225,6 +225,12 @@ def test_scene_types_say_what_is_optional():
     assert parameters["camera"].annotation == "Camera | None"
     hints = typing.get_type_hints(Scene, vars(scene_module))
     assert hints["camera"] is Camera and hints["objects"] == tuple[scene_module.Object, ...]
+    # an Object is given an optional material and holds one (the mesh's own by default)
+    assert inspect.signature(scene_module.Object).parameters["material"].annotation == (
+        "Material | None"
+    )
+    object_hints = typing.get_type_hints(scene_module.Object, vars(scene_module))
+    assert object_hints["material"] is scene_module.Material
     mesh = Mesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]])
     with pytest.raises(ValueError, match="^camera: expected a glshade.Camera"):
         Scene(mesh)
