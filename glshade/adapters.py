@@ -323,6 +323,11 @@ def as_objects(source: Any) -> Any:
     -------
     object
         A Mesh, a list of Object, or ``source`` itself when nothing needed converting.
+
+    Raises
+    ------
+    ValueError
+        A pyrender Scene (``glshade.from_pyrender`` keeps its camera and lights).
     """
     if _is_trimesh(source):
         return from_trimesh(source)
@@ -330,6 +335,8 @@ def as_objects(source: Any) -> Any:
         return from_open3d(source)
     if _is_trimesh_scene(source):
         return trimesh_scene_objects(source)
+    if _is_pyrender_scene(source):  # its camera and lights would be lost in silence
+        raise ValueError("source: a pyrender.Scene goes in through glshade.from_pyrender")
     if isinstance(source, (list, tuple)) and any(is_foreign(s) for s in source):
         out: list[Any] = []
         for s in source:

@@ -182,6 +182,9 @@ def test_from_pyrender_maps_camera_lights_and_materials():
 def test_pyrender_parts_refuse_other_things():
     with pytest.raises(ValueError, match="pyrender.Scene"):
         pyrender_parts(trimesh.Scene())
+    ps, _ = _pyrender_sphere_and_box(8, 8)
+    with pytest.raises(ValueError, match="from_pyrender"):
+        glshade.make_scene(ps)
 
 
 @pytest.fixture(scope="module")
