@@ -8,12 +8,12 @@ docs/spec.md.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Unpack
 
 from . import backends, camera, data, lighting, normals
 from ._version import __version__ as __version__
 from .compare import Comparison, compare
-from .compose import default_lights, load_scene, make_scene
+from .compose import default_lights, from_pyrender, load_scene, make_scene
 from .demo import demo_scene
 from .image import Image
 from .loaders import UnrenderedWarning, load_mat, load_mesh
@@ -28,6 +28,7 @@ from .scene import (
     Mesh,
     Object,
     PointLight,
+    RenderKwargs,
     RenderOptions,
     Scene,
     SpotLight,
@@ -56,6 +57,7 @@ __all__ = [
     "Mesh",
     "Object",
     "PointLight",
+    "RenderKwargs",
     "RenderOptions",
     "Renderer",
     "Scene",
@@ -69,6 +71,7 @@ __all__ = [
     "data",
     "default_lights",
     "demo_scene",
+    "from_pyrender",
     "lighting",
     "load_mat",
     "load_mesh",
@@ -83,7 +86,13 @@ __all__ = [
 ]
 
 
-def render(scene: Scene, options: RenderOptions | None = None, **kwargs: Any) -> Image:
+def render(
+    scene: Scene,
+    options: RenderOptions | None = None,
+    *,
+    model: ShadingModel | None = None,
+    **kwargs: Unpack[RenderKwargs],
+) -> Image:
     """Render ``scene`` on the GPU with a process-wide Renderer made on first use.
 
     Parameters
@@ -92,9 +101,11 @@ def render(scene: Scene, options: RenderOptions | None = None, **kwargs: Any) ->
         Mesh, camera, lights, ambient light and background, world space.
     options : RenderOptions, optional
         How to render; default ``RenderOptions()`` (Phong shading, all terms).
+    model : ShadingModel, optional
+        The user's GLSL lighting in place of glshade's.
     **kwargs
         RenderOptions fields that override ``options``: shading, terms, preset,
-        attenuation, ...
+        attenuation, ... (typed as ``RenderKwargs``: mypy names a misspelt one).
 
     Returns
     -------
@@ -115,4 +126,4 @@ def render(scene: Scene, options: RenderOptions | None = None, **kwargs: Any) ->
     >>> image.shape, image.color.dtype.name, bool(image.mask.any())
     ((24, 32), 'float32', True)
     """
-    return backends.shared_backend("gl").render(scene, options, **kwargs)
+    return backends.shared_backend("gl").render(scene, options, model=model, **kwargs)

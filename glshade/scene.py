@@ -10,9 +10,9 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import functools
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal, TypedDict, get_args
 
 import numpy as np
 
@@ -30,18 +30,34 @@ __all__ = [
     "Camera",
     "Scene",
     "RenderOptions",
+    "RenderKwargs",
     "TERMS",
     "SHADINGS",
     "PRESETS",
 ]
 
-TERMS = ("ambient", "diffuse", "specular")
-SHADINGS = ("flat", "gouraud", "phong")
-PRESETS = ("standard", "seed", "seed-approx")
+# The options' values, as types (mypy checks a literal against them) and as tuples (the
+# runtime check and its did-you-mean message): one list of values per option.
+Term = Literal["ambient", "diffuse", "specular"]
+Shading = Literal["flat", "gouraud", "phong"]
+Preset = Literal["standard", "seed", "seed-approx"]
+Attenuation = Literal["none", "inverse_square", "quadratic"]
+Interpolation = Literal["perspective", "screen"]
+Visibility = Literal["depth", "painter"]
+LightingPoint = Literal["surface", "centroid"]
+Reflection = Literal["phong", "blinn"]
+Samples = Literal[1, 2, 4, 8, 16]
+Output = Literal["object_id", "normals"]
+Cull = Literal["auto", "back", "none"]
+DepthPrepass = Literal["auto", "on", "off"]
+
+TERMS: tuple[Term, ...] = get_args(Term)
+SHADINGS: tuple[Shading, ...] = get_args(Shading)
+PRESETS: tuple[Preset, ...] = get_args(Preset)
 SEED_PRESETS = ("seed", "seed-approx")  # the seed's choices: centroid, painter, screen space
 PRESET_FIELDS = ("interpolation", "visibility", "lighting_point")  # what a preset decides
-ATTENUATIONS = ("none", "inverse_square", "quadratic")
-OUTPUTS = ("object_id", "normals")  # per-pixel results beyond colour, depth and mask
+ATTENUATIONS: tuple[Attenuation, ...] = get_args(Attenuation)
+OUTPUTS: tuple[Output, ...] = get_args(Output)  # per-pixel results beyond colour, depth, mask
 TEXTURED_TERMS = ("ka", "kd", "ks")  # the coefficients a texture may give
 WRAPS = ("repeat", "clamp")  # texture wrapping: GL_REPEAT, GL_CLAMP_TO_EDGE
 
@@ -112,8 +128,32 @@ class Texture:
         return int(self.image.shape[0]), int(self.image.shape[1])
 
 
-CULLS = ("auto", "back", "none")
-PREPASSES = ("auto", "on", "off")
+# Converters of other libraries' meshes (glshade.adapters registers its own on import):
+# each returns a Mesh, or None for a value it does not convert.
+_MESH_ADAPTERS: list[Callable[[Any], Mesh | None]] = []
+
+
+def register_mesh_adapter(adapter: Callable[[Any], Mesh | None]) -> None:
+    """Let ``Object(mesh=...)`` and ``Mesh.from_trimesh`` take another library's mesh.
+
+    Parameters
+    ----------
+    adapter : callable
+        Takes a value, returns a glshade Mesh or None (not one it converts).
+    """
+    _MESH_ADAPTERS.append(adapter)
+
+
+def _adapted(value: Any) -> Mesh | None:
+    for adapter in _MESH_ADAPTERS:
+        mesh = adapter(value)
+        if mesh is not None:
+            return mesh
+    return None
+
+
+CULLS: tuple[Cull, ...] = get_args(Cull)
+PREPASSES: tuple[DepthPrepass, ...] = get_args(DepthPrepass)
 
 
 def _as_coefficient(value: Any, name: str) -> np.ndarray:
@@ -373,6 +413,47 @@ class Mesh:
         uv = None if self.uv is None else self.uv[keep]
         return Mesh(self.vertices[keep], rank[inverse.ravel()][self.faces], material, uv=uv)
 
+    def __repr__(self) -> str:
+        """A short text for a notebook or a log: counts and kinds, never the arrays."""
+        m = self.material
+        kind = "textured" if m.textured else "per-vertex" if m.per_vertex else "uniform"
+        normals = "given normals" if self.normals is not None else "computed normals"
+        uv = ", uv" if self.uv is not None else ""
+        return (
+            f"<glshade.Mesh: {len(self.vertices)} vertices, {len(self.faces)} faces, "
+            f"{kind} material, {normals}{uv}>"
+        )
+
+    @classmethod
+    def from_trimesh(cls, mesh: Any) -> Mesh:
+        """A Mesh from a ``trimesh.Trimesh``: its vertex colours or texture and uv, and
+        its normals only if it carries its own (``glshade.adapters``).
+
+        Parameters
+        ----------
+        mesh : trimesh.Trimesh
+            The mesh to convert.
+
+        Returns
+        -------
+        Mesh
+
+        Raises
+        ------
+        ValueError
+            ``mesh`` not a Trimesh.
+
+        Examples
+        --------
+        >>> import trimesh
+        >>> Mesh.from_trimesh(trimesh.creation.icosphere(1)).faces.shape
+        (80, 3)
+        """
+        converted = _adapted(mesh) if type(mesh).__name__ == "Trimesh" else None
+        if converted is None:
+            raise ValueError(f"mesh: expected a trimesh.Trimesh, got {type(mesh).__name__}")
+        return converted
+
     @functools.cached_property
     def bounds(self) -> np.ndarray:
         """(2, 3) axis-aligned box [min, max]; zeros for an empty mesh (computed once:
@@ -510,14 +591,15 @@ LIGHT_TYPES = (PointLight, DirectionalLight, SpotLight)
 Light = PointLight | DirectionalLight | SpotLight
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, init=False)  # __init__ below: what is given, what is held
 class Object:
     """A mesh placed in the world (SPEC section 8).
 
     Parameters
     ----------
     mesh : Mesh
-        In its own (object) coordinates.
+        In its own (object) coordinates; a ``trimesh.Trimesh`` or an open3d
+        ``TriangleMesh`` is converted (``glshade.adapters``).
     pose : (4, 4) float, optional
         Rigid ``world_from_object`` (rotation and translation); None is the identity.
     material : Material, optional
@@ -543,17 +625,33 @@ class Object:
     """
 
     mesh: Mesh
-    pose: Any = None
-    material: Material | None = None
-    name: str | None = None
-    allow_scale: bool = False
+    pose: np.ndarray  # (4, 4) read-only float64, the identity when None was given
+    material: Material  # the mesh's own when None was given
+    name: str | None
+    allow_scale: bool
+
+    def __init__(
+        self,
+        mesh: Mesh,
+        pose: Any = None,
+        material: Material | None = None,
+        name: str | None = None,
+        allow_scale: bool = False,
+    ) -> None:
+        given = dict(mesh=mesh, pose=pose, material=material, name=name, allow_scale=allow_scale)
+        for key, value in given.items():
+            object.__setattr__(self, key, value)
+        self.__post_init__()
 
     def __post_init__(self) -> None:
         label = f" of object {self.name!r}" if self.name else ""
         if not isinstance(self.mesh, Mesh):
-            raise ValueError(
-                f"mesh{label}: expected a glshade.Mesh, got {type(self.mesh).__name__}"
-            )
+            converted = _adapted(self.mesh)  # a trimesh or open3d mesh (glshade.adapters)
+            if converted is None:
+                raise ValueError(
+                    f"mesh{label}: expected a glshade.Mesh, got {type(self.mesh).__name__}"
+                )
+            object.__setattr__(self, "mesh", converted)
         pose = np.eye(4) if self.pose is None else as_float_array(self.pose, f"pose{label}", (4, 4))
         if not np.array_equal(pose[3], (0.0, 0.0, 0.0, 1.0)):
             raise ValueError(
@@ -617,7 +715,11 @@ class Object:
         return np.stack([world.min(axis=0), world.max(axis=0)])
 
 
-@dataclass(frozen=True, eq=False)
+SCENE_IA = (1.0, 1.0, 1.0)  # a Scene's own defaults: ambient = ka, as SPEC section 4 writes it
+SCENE_BC = (0.0, 0.0, 0.0)  # ... on black
+
+
+@dataclass(frozen=True, eq=False, init=False)  # __init__ below: camera is required
 class Scene:
     """Everything one image needs.
 
@@ -626,16 +728,26 @@ class Scene:
     mesh : Mesh, optional
         One mesh in world space: the scene of one object at the identity pose.
     camera : Camera
-        Required.
-    lights : sequence of PointLight, DirectionalLight, SpotLight
-        Any mix, none or more.
+        Required: None (the default, so that ``mesh`` may be left out for ``objects``)
+        raises. After construction ``camera`` is always a Camera.
+    lights : light or sequence of PointLight, DirectionalLight, SpotLight
+        Any mix, none or more; stored as a tuple.
     Ia : (3,) float
-        Ambient intensity.
+        Ambient intensity; default (1, 1, 1), so that the ambient term is ka itself.
     bC : (3,) float
-        Background colour.
-    objects : sequence of Object, optional
+        Background colour; default black.
+    objects : Object or sequence of Object, optional
         Posed meshes, each with its material; give ``mesh`` or ``objects``, not both.
         After construction ``objects`` always holds the tuple of Objects.
+
+    Notes
+    -----
+    A Scene's defaults differ on purpose from ``make_scene``'s and ``load_scene``'s
+    (ambient 0.3 on white, ``glshade.compose.AMBIENT`` and ``BACKGROUND``): a Scene is
+    the contract's data, whose ambient term reads as SPEC section 4 writes it (Ia = 1:
+    ambient = ka) on a background that shows the mask; the composers frame a mesh for
+    viewing, with a soft ambient light under the default light, on white as the seed's
+    figures are. Give ``Ia`` and ``bC`` to either for the other's look.
 
     Raises
     ------
@@ -644,18 +756,33 @@ class Scene:
         the objects (by index), a missing camera, a light of another type.
     """
 
-    mesh: Mesh | None = None
-    camera: Camera = None  # type: ignore[assignment]  # required: checked below
-    lights: Sequence[Light] = ()
-    Ia: Any = (1.0, 1.0, 1.0)
-    bC: Any = (0.0, 0.0, 0.0)
-    objects: Sequence[Object] | None = None
+    mesh: Mesh | None
+    camera: Camera
+    lights: tuple[Light, ...]
+    Ia: np.ndarray
+    bC: np.ndarray
+    objects: tuple[Object, ...]
+
+    def __init__(
+        self,
+        mesh: Mesh | None = None,
+        camera: Camera | None = None,
+        lights: Light | Sequence[Light] = (),
+        Ia: Any = SCENE_IA,
+        bC: Any = SCENE_BC,
+        objects: Object | Sequence[Object] | None = None,
+    ) -> None:
+        given = dict(mesh=mesh, camera=camera, lights=lights, Ia=Ia, bC=bC, objects=objects)
+        for name, value in given.items():
+            object.__setattr__(self, name, value)
+        self.__post_init__()
 
     def __post_init__(self) -> None:
-        if self.objects is not None:
+        given: Any = self.objects  # what was passed, before it becomes the tuple
+        if given is not None:
             if self.mesh is not None:
                 raise ValueError("mesh: give either mesh or objects, not both")
-            objects = (self.objects,) if isinstance(self.objects, Object) else tuple(self.objects)
+            objects = (given,) if isinstance(given, Object) else tuple(given)
             for i, obj in enumerate(objects):
                 if not isinstance(obj, Object):
                     raise ValueError(
@@ -668,7 +795,8 @@ class Scene:
         object.__setattr__(self, "objects", objects)
         if not isinstance(self.camera, Camera):
             raise ValueError("camera: expected a glshade.Camera")
-        lights = (self.lights,) if isinstance(self.lights, LIGHT_TYPES) else tuple(self.lights)
+        lights_given: Any = self.lights
+        lights = (lights_given,) if isinstance(lights_given, LIGHT_TYPES) else tuple(lights_given)
         for i, light in enumerate(lights):
             if not isinstance(light, LIGHT_TYPES):
                 raise ValueError(
@@ -679,6 +807,21 @@ class Scene:
         object.__setattr__(self, "bC", _as_coefficient(self.bC, "bC"))
         if self.Ia.ndim != 1 or self.bC.ndim != 1:
             raise ValueError("Ia, bC: expected shape (3,)")
+
+    def __repr__(self) -> str:
+        """A short text for a notebook or a log: counts, the camera's size, the lights."""
+        n_point, n_sun, n_spot = self.light_counts
+        lights = ", ".join(
+            f"{n} {kind}" for n, kind in ((n_point, "point"), (n_sun, "directional"),
+                                          (n_spot, "spot")) if n
+        ) or "no"  # fmt: skip
+        objects = len(self.items)
+        return (
+            f"<glshade.Scene: {objects} object{'s' if objects != 1 else ''}, "
+            f"{self.n_faces} faces, {self.camera.rows} x {self.camera.cols} camera, "
+            f"{lights} light{'s' if len(self.lights) != 1 else ''}, "
+            f"Ia {_short(self.Ia)}, bC {_short(self.bC)}>"
+        )
 
     @property
     def items(self) -> tuple[Object, ...]:
@@ -897,20 +1040,30 @@ class RenderOptions:
     ('painter', 'screen', ['diffuse', 'specular'])
     """
 
-    shading: str = "phong"
-    terms: Any = "all"
-    preset: str = "standard"
-    attenuation: str = "none"
+    shading: Shading = "phong"
+    terms: str | Iterable[Term] = "all"  # a string joins terms: its spelling is checked at run time
+    preset: Preset = "standard"
+    attenuation: Attenuation = "none"
     attenuation_coeffs: tuple[float, float, float] | None = None
-    interpolation: str | None = None
-    visibility: str | None = None
-    lighting_point: str | None = None
-    reflection: str = "phong"
-    samples: int = 1
-    outputs: Any = ()
+    interpolation: Interpolation | None = None
+    visibility: Visibility | None = None
+    lighting_point: LightingPoint | None = None
+    reflection: Reflection = "phong"
+    samples: Samples = 1
+    outputs: Output | Iterable[Output] = ()
     max_error: float | None = None
-    cull: str = "auto"
-    depth_prepass: str = "auto"
+    cull: Cull = "auto"
+    depth_prepass: DepthPrepass = "auto"
+
+    @property
+    def term_set(self) -> frozenset[str]:
+        """The lighting terms, as the frozenset ``terms`` holds after construction."""
+        return frozenset(self.terms)
+
+    @property
+    def output_set(self) -> frozenset[str]:
+        """The extra outputs, as the frozenset ``outputs`` holds after construction."""
+        return frozenset(self.outputs)
 
     def __post_init__(self) -> None:
         _choice("shading", self.shading, SHADINGS)
@@ -927,8 +1080,8 @@ class RenderOptions:
             outputs = frozenset(outputs)
         except TypeError as exc:
             raise ValueError(f"outputs: expected names, got {self.outputs!r}") from exc
-        for name in outputs:
-            _choice("outputs", name, OUTPUTS)
+        for output in outputs:
+            _choice("outputs", output, OUTPUTS)
         object.__setattr__(self, "outputs", outputs)
         if self.max_error is not None:
             if isinstance(self.max_error, bool):
@@ -1011,6 +1164,31 @@ class RenderOptions:
     def pixel_shift(self) -> float:
         """Pixels the image is moved up and left: the seed's floor + 1-based indexing."""
         return 1.0 if self.preset in SEED_PRESETS else 0.0
+
+
+class RenderKwargs(TypedDict, total=False):
+    """The keyword arguments of ``render`` and its kin: RenderOptions' fields, typed, so
+    that mypy names a misspelt option or a value not among its choices."""
+
+    shading: Shading
+    terms: str | Iterable[Term]
+    preset: Preset
+    attenuation: Attenuation
+    attenuation_coeffs: tuple[float, float, float] | None
+    interpolation: Interpolation | None
+    visibility: Visibility | None
+    lighting_point: LightingPoint | None
+    reflection: Reflection
+    samples: Samples
+    outputs: Output | Iterable[Output]
+    max_error: float | None
+    cull: Cull
+    depth_prepass: DepthPrepass
+
+
+def _short(v: np.ndarray) -> str:
+    """(3,) as '0.3' when its entries are equal, else '(r, g, b)', 3 significant digits."""
+    return f"{v[0]:.3g}" if np.all(v == v[0]) else "(" + ", ".join(f"{x:.3g}" for x in v) + ")"
 
 
 def _check_uv(mesh: Mesh, material: Material, label: str) -> None:

@@ -55,7 +55,8 @@ def test_extras_match_the_commands():
     deps = PYPROJECT["project"]["optional-dependencies"]
     assert requirement_names("bench") == {"matplotlib"}
     assert requirement_names("ray") == {"ray"}
-    assert "glshade[bench,ray]" in deps["test"]  # the tests run glshade bench and Ray
+    assert "glshade[bench,ray,compare]" in deps["test"]  # bench, Ray and SSIM
+    assert requirement_names("compare") == {"scikit-image"}
     assert {"pytest", "hypothesis", "scipy", "pyrender"} <= requirement_names("test")
     assert not {"ruff", "mypy", "ray", "matplotlib"} & {
         r.split(">")[0] for r in deps["test"] if not r.startswith("glshade[")
@@ -65,7 +66,8 @@ def test_extras_match_the_commands():
     assert requirement_names("docs") == {"mkdocs", "mkdocs-material", "mkdocstrings"}
     assert "glshade[docs]" in deps["dev"]
     runtime = {r.split(">")[0] for r in PYPROJECT["project"]["dependencies"]}
-    assert not {"matplotlib", "ray", "pytest", "ruff", "mypy"} & runtime
+    assert not {"matplotlib", "ray", "pytest", "ruff", "mypy", "scikit-image"} & runtime
+    assert "scipy" in runtime  # glshade.prepare's connected components
 
 
 def test_setup_installs_what_the_readme_commands_need():
@@ -73,6 +75,32 @@ def test_setup_installs_what_the_readme_commands_need():
     assert '-e ".[dev]"' in setup  # the test command: tests, lint and types, as CI runs them
     readme = (ROOT / "README.md").read_text()
     assert "bash scripts/setup.sh --tests && .venv/bin/python -m pytest" in readme
+
+
+def test_setup_waits_for_the_dpkg_lock(tmp_path):
+    """Each apt-get of scripts/setup.sh waits for a held lock: run with stand-ins for
+    dpkg-query (nothing installed), sudo and apt-get that record their arguments."""
+    bin_ = tmp_path / "bin"
+    bin_.mkdir()
+    log = tmp_path / "apt.log"
+    stubs = {
+        "dpkg-query": "exit 1",
+        "apt-get": f'echo "$*" >> {log}; exit 0',
+        "sudo": 'exec "$@"',
+        "id": "echo 1000",
+    }
+    for name, body in stubs.items():
+        (bin_ / name).write_text(f"#!/bin/sh\n{body}\n")
+        (bin_ / name).chmod(0o755)
+    # a copy of the script whose venv step cannot run: it stops after the packages
+    script = tmp_path / "scripts" / "setup.sh"
+    script.parent.mkdir()
+    script.write_text((ROOT / "scripts" / "setup.sh").read_text())
+    env = dict(os.environ, PATH=f"{bin_}:{os.environ['PATH']}", PYTHON="false")
+    subprocess.run(["bash", str(script)], cwd=tmp_path, env=env, capture_output=True, timeout=60)
+    calls = log.read_text().splitlines()
+    assert [c.split()[2] for c in calls] == ["update", "install"], calls
+    assert all(c.startswith("-o DPkg::Lock::Timeout=300 ") for c in calls), calls
 
 
 def mypy(script: Path, cwd: Path) -> subprocess.CompletedProcess[str]:
@@ -114,3 +142,26 @@ def test_a_user_script_type_checks_strictly(tmp_path):
         'bad.py:3: error: Incompatible types in assignment (expression has type "int"' in r.stdout
     )
     assert 'bad.py:4: error: Argument "platform" to "Renderer"' in r.stdout
+
+
+TYPO_ERRORS = {  # line of tests/user_script_typos.py -> what mypy --strict says there
+    11: 'Unexpected keyword argument "shadng" for "render"',
+    12: 'Argument "shading" to "RenderOptions" has incompatible type "Literal[\'phongg\']"',
+    13: 'Argument "preset" to "render_reference" has incompatible type',
+    14: 'Argument "samples" to "render_uint8" of "Renderer" has incompatible type',
+}
+
+
+def test_misspelt_render_options_fail_strict_type_checking(tmp_path):
+    script = tmp_path / "user_script_typos.py"
+    shutil.copy(ROOT / "tests" / "user_script_typos.py", script)
+    r = mypy(script, tmp_path)
+    assert r.returncode == 1, r.stdout + r.stderr
+    errors = {
+        int(line.split(":")[1]): line
+        for line in r.stdout.splitlines()
+        if line.startswith("user_script_typos.py:") and ": error: " in line
+    }
+    assert set(errors) == set(TYPO_ERRORS), r.stdout  # each typo, and the good line passes
+    for line, message in TYPO_ERRORS.items():
+        assert message in errors[line], (line, errors[line])
