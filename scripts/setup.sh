@@ -11,6 +11,7 @@ cd "$(dirname "$0")/.."
 PACKAGES=(libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri libgles2 libosmesa6)
 if [ "${1:-}" = "--tests" ]; then
   PACKAGES+=(chromium)  # the playground test runs docs/playground.html in headless WebGL2
+  PACKAGES+=(libusb-1.0-0)  # open3d (the open3d adapter's test) links it
 fi
 missing=()
 for p in "${PACKAGES[@]}"; do

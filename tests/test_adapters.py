@@ -5,6 +5,7 @@ from_pyrender, and a pyrender scene renders with pyrender's geometry."""
 from __future__ import annotations
 
 import importlib.util
+import os
 import sys
 import warnings
 from pathlib import Path
@@ -98,9 +99,8 @@ def test_make_scene_and_load_scene_take_a_trimesh_scene():
 
 
 @pytest.mark.skipif(
-    importlib.util.find_spec("open3d") is None,
-    reason="open3d is not installed: it has wheels for Python 3.11 (0.20.0), but 400 MB and a "
-    "dash stack are not a test extra; run with it on the path to check the adapter",
+    importlib.util.find_spec("open3d") is None and not os.environ.get("CI"),
+    reason="open3d is not installed (glshade[test] installs it; in CI its absence fails)",
 )
 def test_open3d_triangle_mesh():
     import open3d as o3d
