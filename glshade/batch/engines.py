@@ -547,6 +547,7 @@ def run_ray(
 
     main = threading.current_thread() is threading.main_thread()  # signals: main only
     old_handler = signal.signal(signal.SIGTERM, on_sigterm) if main else None
+    running: dict[Any, tuple[int, Chunk]] = {}
     try:
         actor = ray.remote(num_cpus=1, max_restarts=0)(_RayRenderer)
         actors: list[Any] = [actor.remote(jobs, write, platform) for _ in range(n_actors)]
@@ -555,7 +556,6 @@ def run_ray(
         startup_failures = 0
         fatal: str | None = None  # no actor can render here: fail what is left
         idle = list(range(n_actors))
-        running: dict[Any, tuple[int, Chunk]] = {}
         while True:
             while fatal is None and idle and (chunk := queue.pop()) is not None:
                 a = idle.pop()
@@ -595,3 +595,6 @@ def run_ray(
             signal.signal(signal.SIGTERM, old_handler)
         if started:
             ray.shutdown()
+        for _, chunk in running.values():  # stopped mid-chunk: what their writes left
+            for v in chunk.views:
+                remove_frame_temporaries(jobs[chunk.j], v)
