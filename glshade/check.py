@@ -11,6 +11,10 @@ A case passes when every pixel both cover is within the tolerances (named as pig
 - ``edge``: a silhouette pixel passes when the reference's 3 x 3 neighbourhood holds its
   colour, and coverage may differ on silhouettes (the autograders' edge allowance).
 
+Every light type of SPEC section 13 is checked on its own: the ``sun_*`` cases hold one
+directional light, the ``spot_*`` cases one spot light, the others point lights only
+(``LIGHT_TYPES``); a report names the light type whose cases fail.
+
 When a case fails, the check renders the reference again with each known mistake
 (glshade.mistakes) and names the one the submission matches best, with its hint.
 """
@@ -30,9 +34,27 @@ import numpy as np
 from .compare import heatmap
 from .image import Image, atomic_write, to_uint8, write_png
 from .model import TERM_FUNCTIONS, ShadingModel
-from .scene import Camera, Material, Mesh, PointLight, RenderOptions, Scene
+from .scene import (
+    Camera,
+    DirectionalLight,
+    Material,
+    Mesh,
+    PointLight,
+    RenderOptions,
+    Scene,
+    SpotLight,
+)
 
-__all__ = ["CASES", "SHADINGS", "Tolerance", "CaseResult", "CheckResult", "run_check"]
+__all__ = [
+    "CASES",
+    "LIGHT_TYPES",
+    "SHADINGS",
+    "Tolerance",
+    "CaseResult",
+    "CheckResult",
+    "light_type",
+    "run_check",
+]
 
 SIZE = 40  # pixels a side: the corpus is small scenes
 SHADINGS = ("flat", "gouraud", "phong")
@@ -101,7 +123,10 @@ ABOVE = (0.0, -2.2, 1.6)  # camera above the quad
 BACKGROUND = (0.45, 0.5, 0.55)
 
 
-def _quad(lights: Sequence[PointLight], ncoeff: float = 16.0, **kw: Any) -> Scene:
+Light = PointLight | DirectionalLight | SpotLight
+
+
+def _quad(lights: Sequence[Light], ncoeff: float = 16.0, **kw: Any) -> Scene:
     v, f = _grid()
     m = Material(MATERIAL.ka, MATERIAL.kd, MATERIAL.ks, ncoeff)
     return Scene(
@@ -114,7 +139,7 @@ def _mirror(ncoeff: float) -> Scene:
     return _quad([PointLight((0.0, 2.2, 1.6))], ncoeff)
 
 
-def _sphere(lights: Sequence[PointLight] | None = None, subdivisions: int = 1) -> Scene:
+def _sphere(lights: Sequence[Light] | None = None, subdivisions: int = 1) -> Scene:
     from .demo import icosphere
 
     v, f = icosphere(subdivisions)
@@ -174,7 +199,46 @@ CASES: dict[str, tuple[Callable[[], Scene], dict[str, Any]]] = {
         {"attenuation": "quadratic", "attenuation_coeffs": (0.5, 0.3, 0.4)},
     ),
     "sphere": (_sphere, {}),
+    # SPEC section 13's light types, each on its own: a sun whose L = -D lights the quad
+    # from one side (reversed, it lights only the back), a sun on the sphere (its
+    # terminator), and a spot whose cone and smooth band cover part of the quad only.
+    "sun": (lambda: _quad([DirectionalLight((0.15, -0.8, -0.6))], 8.0), {}),
+    "sun_sphere": (lambda: _sphere([DirectionalLight((0.6, 0.8, -0.5), (0.9, 0.8, 0.7))]), {}),
+    "spot": (lambda: _quad([SpotLight((0.1, 1.1, 0.8), (-0.2, -1.3, -0.8), 14.0, 28.0)], 8.0), {}),
+    "spot_sphere": (
+        lambda: _sphere([SpotLight((-1.2, -2.0, 1.6), (0.5, 0.85, -0.6), 8.0, 16.0, 1.6)]),
+        {"attenuation": "quadratic", "attenuation_coeffs": (0.5, 0.3, 0.2)},
+    ),
 }
+LIGHT_TYPES: dict[str, str] = {
+    name: "sun" if name.startswith("sun") else "spot" if name.startswith("spot") else "point"
+    for name in CASES
+}  # each case's one light type: "point", "sun" (directional) or "spot"
+LIGHT_FUNCTIONS = {
+    "point": "ambient_light, diffuse_light, specular_light",
+    "sun": "directional_light and caster_light",
+    "spot": "spot_light, cone_factor and caster_light",
+}  # where each light type's lighting is in lighting.glsl
+
+
+def light_type(case: str) -> str:
+    """The light type a case holds (SPEC section 13): ``"point"``, ``"sun"`` or ``"spot"``.
+
+    Parameters
+    ----------
+    case : str
+        A name of ``CASES``, or ``case/shading``.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> light_type("spot/phong"), light_type("grazing")
+    ('spot', 'point')
+    """
+    return LIGHT_TYPES.get(case.split("/")[0], "point")
 
 
 @dataclass
@@ -259,6 +323,42 @@ class CheckResult:
         """True when the GLSL compiled and every case passed."""
         return self.error is None and all(r.passed for r in self.results)
 
+    def light_types(self) -> dict[str, tuple[int, int]]:
+        """Per light type (SPEC section 13), its cases failed and run.
+
+        Returns
+        -------
+        dict of str to (int, int)
+            ``"point"``, ``"sun"``, ``"spot"`` (those run) -> (failed, run).
+        """
+        out: dict[str, tuple[int, int]] = {}
+        for r in self.results:
+            failed, run = out.get(light_type(r.case), (0, 0))
+            out[light_type(r.case)] = (failed + (not r.passed), run + 1)
+        return out
+
+    def light_notes(self) -> list[str]:
+        """The report's lines on light types: one overview, then one per failing type.
+
+        Returns
+        -------
+        list of str
+            Empty without case results.
+        """
+        types = self.light_types()
+        if not types:
+            return []
+        cells = [f"{t} {'pass' if k == 0 else f'FAIL ({k} of {n})'}" for t, (k, n) in types.items()]
+        lines = ["light types: " + ", ".join(cells)]
+        for t, (k, _) in types.items():
+            if k and t != "point":
+                where = "SPEC section 13"
+                lines.append(
+                    f"{t} light cases fail: look at {LIGHT_FUNCTIONS[t]} ({where}: "
+                    + ("L = -D at every point, fatt = 1)" if t == "sun" else "the cone factor)")
+                )
+        return lines
+
     def summary(self) -> str:
         """The text report: tolerances, a line per case, the diagnosis, and the verdict.
 
@@ -279,6 +379,7 @@ class CheckResult:
                 f"{r.rms:>9.2e} {r.max_lsb:>4d} {r.failing_pixels:>8d}"
             )
         n_fail = sum(not r.passed for r in self.results)
+        lines += self.light_notes()
         for name in self.todo:
             lines.append(f"{name}: still a TODO in the file")
         for name, ok in self.functions.items():
@@ -646,7 +747,7 @@ def write_report(result: CheckResult, folder: str | Path) -> Path:
             f"<td>{r.rms:.2e}</td><td>{r.max_lsb}</td><td>{r.failing_pixels}</td>"
             f"<td>{cells}</td></tr>"
         )
-    notes = []
+    notes = [f"<p>{html.escape(line)}</p>" for line in result.light_notes()]
     if result.error:
         notes.append(f"<h2>Compile error</h2><pre>{html.escape(result.error)}</pre>")
     if result.mistake:

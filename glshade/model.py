@@ -30,7 +30,14 @@ import numpy as np
 
 from . import lighting
 
-__all__ = ["LIGHTING_FUNCTIONS", "TERM_FUNCTIONS", "NumpyLighting", "ShadingModel"]
+__all__ = [
+    "CASTER_FUNCTIONS",
+    "LIGHTING_FUNCTIONS",
+    "SPLICED_FUNCTIONS",
+    "TERM_FUNCTIONS",
+    "NumpyLighting",
+    "ShadingModel",
+]
 
 LIGHTING_FUNCTIONS = (
     "safe_normalize",
@@ -43,6 +50,11 @@ LIGHTING_FUNCTIONS = (
     "phong_light",
 )
 TERM_FUNCTIONS = ("ambient_light", "diffuse_light", "specular_light")  # SPEC section 12
+# SPEC section 13's light casters: a user's GLSL may replace them too (the check's sun and
+# spot cases test them), but their NumPy mirror is always glshade.lighting's own loops.
+CASTER_FUNCTIONS = ("view_vector", "caster_light", "directional_light", "cone_factor", "spot_light")
+# Every function a user's GLSL may replace, in lighting.glsl's order.
+SPLICED_FUNCTIONS = (*LIGHTING_FUNCTIONS[:-1], *CASTER_FUNCTIONS, LIGHTING_FUNCTIONS[-1])
 _NOT_TYPES = {"return", "uniform", "const", "in", "out", "else", "if", "for", "while", "layout"}
 _SIGNATURE = re.compile(r"(\w+)\s+(\w+)\s*\(")
 
@@ -274,11 +286,11 @@ class ShadingModel:
         if (self.path is None) == (self.text is None):
             raise ValueError("path: give a GLSL file or text, exactly one of them")
         if self.functions is not None:
-            bad = [f for f in self.functions if f not in LIGHTING_FUNCTIONS]
+            bad = [f for f in self.functions if f not in SPLICED_FUNCTIONS]
             if bad:
                 raise ValueError(
                     f"functions: {', '.join(bad)} not in lighting.glsl "
-                    f"({', '.join(LIGHTING_FUNCTIONS)})"
+                    f"({', '.join(SPLICED_FUNCTIONS)})"
                 )
         object.__setattr__(self, "numpy_lighting", NumpyLighting(self.numpy))
 
@@ -443,12 +455,12 @@ class ShadingModel:
             missing = [f for f in self.functions if f not in spans]
             if missing:
                 raise ValueError(f"functions: {', '.join(missing)} not defined in {self.name}")
-            return tuple(f for f in LIGHTING_FUNCTIONS if f in self.functions)
-        chosen = tuple(f for f in LIGHTING_FUNCTIONS if f in spans)
+            return tuple(f for f in SPLICED_FUNCTIONS if f in self.functions)
+        chosen = tuple(f for f in SPLICED_FUNCTIONS if f in spans)
         if not chosen:
             raise ValueError(
                 f"path: {self.name} defines none of lighting.glsl's functions "
-                f"({', '.join(LIGHTING_FUNCTIONS)})"
+                f"({', '.join(SPLICED_FUNCTIONS)})"
             )
         return chosen
 

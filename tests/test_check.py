@@ -38,7 +38,8 @@ vec3 specular_light(vec3 P, vec3 N, vec3 C, vec3 ks, float ncoeff,
 def test_glshades_own_lighting_passes_every_case(renderer):
     result = check_shader(LIGHTING, renderer=renderer)
     assert result.passed, result.summary()
-    assert len(result.results) == 3 * len(check.CASES) == 36
+    assert len(result.results) == 3 * len(check.CASES) == 48
+    assert result.light_types() == {"point": (0, 36), "sun": (0, 6), "spot": (0, 6)}
     assert {r.shading for r in result.results} == {"flat", "gouraud", "phong"}
     assert max(r.max_abs for r in result.results) < check.Tolerance().absolute / 10
 
@@ -51,6 +52,68 @@ def test_each_mistakes_glsl_fails_and_is_named(renderer, mistake, tmp_path):
     assert not result.passed
     assert result.mistake is not None and result.mistake[0] == mistake.name, result.summary()
     assert mistake.name in result.summary() and mistake.hint in result.summary()
+
+
+CONE = """    float band = cos_cone.x - cos_cone.y;
+    if (band <= 0.0) return cos_theta >= cos_cone.y ? 1.0 : 0.0;
+    return clamp((cos_theta - cos_cone.y) / band, 0.0, 1.0);"""
+SUN = "vec3 L = -u_directional_direction[i];"
+# The issue's student: their own cone factor (none) and sun (reversed), nothing else.
+CASTERS_ONLY = """float cone_factor(float cos_theta, vec2 cos_cone) {
+    return 1.0;
+}
+
+vec3 directional_light(vec3 P, vec3 N, vec3 kd, vec3 ks) {
+    vec3 V;
+    bool seen = view_vector(P, u_camera_position, V);
+    vec3 total = vec3(0.0);
+    for (int i = 0; i < NUM_DIRECTIONAL_LIGHTS; ++i) {
+        total += u_directional_intensity[i]
+                 * caster_light(N, u_directional_direction[i], V, seen, kd, ks);
+    }
+    return total;
+}
+"""
+
+
+def test_every_light_type_is_checked_on_its_own_in_every_shading():
+    for light in ("point", "sun", "spot"):
+        cases = [c for c in check.CASES if check.light_type(c) == light]
+        assert len(cases) >= 2, light
+        for case in cases:
+            kinds = {type(x).__name__ for x in check.CASES[case][0]().lights}
+            assert len(kinds) == 1, (case, kinds)
+    assert [k for k, _, _ in check.corpus(["sun"])] == ["sun/flat", "sun/gouraud", "sun/phong"]
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "light"),
+    [(CONE, "    return 1.0;  // no cone", "spot"), (SUN, SUN.replace("-", ""), "sun")],
+    ids=["cone_removed", "sun_reversed"],
+)
+def test_a_broken_light_type_fails_and_is_named(renderer, tmp_path, old, new, light):
+    text = _read("lighting.glsl")
+    assert text.count(old) == 1
+    path = tmp_path / "student.glsl"
+    path.write_text(text.replace(old, new))
+    result = check_shader(path, renderer=renderer)
+    failed = {r.key for r in result.results if not r.passed}
+    assert failed == {f"{c}/{s}" for c in check.CASES if check.light_type(c) == light
+                      for s in check.SHADINGS}  # fmt: skip
+    summary = result.summary()
+    assert f"{light} light cases fail" in summary and f"{light} FAIL (6 of 6)" in summary
+    other = "sun" if light == "spot" else "spot"
+    assert f"{other} pass" in summary and "point pass" in summary
+
+
+def test_the_issues_sun_and_cone_file_fails_the_cli(tmp_path, capsys):
+    path = tmp_path / "casters.glsl"
+    path.write_text(CASTERS_ONLY)
+    assert glshade.ShadingModel.from_file(path).chosen() == ("directional_light", "cone_factor")
+    assert main(["check", str(path), "--report", str(tmp_path / "r")]) == 1
+    out = capsys.readouterr().out
+    assert "sun light cases fail" in out and "spot light cases fail" in out
+    assert "spot light cases fail" in (tmp_path / "r" / "index.html").read_text()
 
 
 def test_a_mistakes_glsl_matches_its_own_numpy(renderer):
