@@ -306,7 +306,8 @@ class CheckResult:
     todo : list of str
         Functions whose body still holds a TODO.
     error : str or None
-        A compile error, mapped to the user's file and line.
+        A compile error, mapped to the user's file and line, or why glshade refused the
+        file before compiling it (model.UserSourceError).
     """
 
     source: str
@@ -652,6 +653,7 @@ def run_check(
         The model's file cannot be read.
     """
     from .gl.program import ShaderCompileError
+    from .model import UserSourceError
 
     tol = tolerance or Tolerance()
     own = renderer is None
@@ -665,7 +667,7 @@ def run_check(
 
         try:
             results = compare_renders(_gpu(renderer, model), reference, tol)
-        except ShaderCompileError as exc:
+        except (ShaderCompileError, UserSourceError) as exc:
             result = CheckResult(model.name, [], tol, time.perf_counter() - t0, error=str(exc))
             if report is not None:
                 write_report(result, report)

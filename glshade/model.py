@@ -13,8 +13,11 @@ all three call the same lighting.
 The file is read again at each compile, so an edited file is picked up by a live
 Renderer. Splicing: each chosen function of the user's file replaces glshade's definition
 of the same name, and the file's own helper functions (names lighting.glsl does not
-define) go in before the first of them; the rest of the file (uniforms, constants) is
-glshade's. ``#line`` directives keep the user's file name and line numbers, so compile
+define) go in before the first of them, after the file's own top-level ``const``
+declarations and ``#define`` lines; the rest of the file (uniforms, ``#if`` groups) is
+glshade's. A constant or macro whose name lighting.glsl already uses is refused
+(``UserSourceError``), unless it is glshade's own line, as in a copy of the whole file.
+``#line`` directives keep the user's file name and line numbers, so compile
 errors point at them.
 """
 
@@ -37,6 +40,7 @@ __all__ = [
     "TERM_FUNCTIONS",
     "NumpyLighting",
     "ShadingModel",
+    "UserSourceError",
 ]
 
 LIGHTING_FUNCTIONS = (
@@ -57,6 +61,56 @@ CASTER_FUNCTIONS = ("view_vector", "caster_light", "directional_light", "cone_fa
 SPLICED_FUNCTIONS = (*LIGHTING_FUNCTIONS[:-1], *CASTER_FUNCTIONS, LIGHTING_FUNCTIONS[-1])
 _NOT_TYPES = {"return", "uniform", "const", "in", "out", "else", "if", "for", "while", "layout"}
 _SIGNATURE = re.compile(r"(\w+)\s+(\w+)\s*\(")
+
+
+class UserSourceError(ValueError):
+    """A user's GLSL that glshade refuses before compiling it (the message says why).
+
+    Examples
+    --------
+    >>> issubclass(UserSourceError, ValueError)
+    True
+    """
+
+
+_DECLARATION = re.compile(
+    r"^[ \t]*(?:const\s+(?:(?:highp|mediump|lowp)\s+)?\w+\s*(?:\[[^\]]*\]\s*)?(?P<const>\w+)"
+    r"[^;]*;|#[ \t]*define[ \t]+(?P<macro>\w+)(?:[^\n]*\\\n)*[^\n]*)",
+    re.M,
+)
+
+
+def declarations(text: str) -> list[tuple[str, int, str]]:
+    """Top-level ``const`` declarations and ``#define`` lines of GLSL ``text``.
+
+    Comments are ignored, and so is anything inside a function's body.
+
+    Parameters
+    ----------
+    text : str
+        GLSL source.
+
+    Returns
+    -------
+    list of (str, int, str)
+        Each one's name, first line (0-based) and text, in the file's order.
+
+    Examples
+    --------
+    >>> declarations("const float K = 1.0;\\n#define TWO 2.0\\nfloat f() { const int j = 1; }")
+    [('K', 0, 'const float K = 1.0;'), ('TWO', 1, '#define TWO 2.0')]
+    """
+    code = _blank_comments(text)
+    inside: set[int] = set()
+    for first, last in function_spans(text).values():
+        inside.update(range(first, last + 1))
+    out = []
+    for m in _DECLARATION.finditer(code):
+        line = code.count("\n", 0, m.start())
+        if line in inside:
+            continue
+        out.append((m["const"] or m["macro"], line, text[m.start() : m.end()].strip()))
+    return out
 
 
 def _blank_comments(text: str) -> str:
@@ -476,6 +530,9 @@ class ShadingModel:
 
         Raises
         ------
+        UserSourceError
+            A top-level constant or macro of the user's whose name lighting.glsl uses
+            (other than glshade's own line, as in a copy of the file).
         ValueError
             As ``chosen``.
         OSError
@@ -489,6 +546,19 @@ class ShadingModel:
         base_spans, user_spans = function_spans(base), function_spans(user)
         base_lines, user_lines = base.split("\n"), user.split("\n")
         helpers = [n for n in user_spans if n not in base_spans]
+        own = {" ".join(t.split()) for _, _, t in declarations(base)}
+        used = set(re.findall(r"\w+", _blank_comments(base)))
+        kept = []
+        for name, line, text in declarations(user):
+            if " ".join(text.split()) in own:
+                continue  # glshade's own line, in a copy of lighting.glsl
+            if name in used or name.startswith(("gl_", "GL_")):
+                raise UserSourceError(
+                    f"{self.name}:{line + 1}: '{name}' is a name of glshade's lighting.glsl "
+                    "(a constant, macro, uniform or function the program defines); "
+                    "a file may not redefine it: give yours another name"
+                )
+            kept.append((line, text))
 
         def chunk(name: str) -> list[str]:
             first, last = user_spans[name]
@@ -504,6 +574,8 @@ class ShadingModel:
                 continue
             last, name = replace[i]
             if not helpers_done:
+                for line, text in kept:
+                    out += [f'#line {line + 1} "{self.name}"', *text.split("\n")]
                 for helper in helpers:
                     out += chunk(helper)
                 helpers_done = True

@@ -310,3 +310,34 @@ def test_a_module_beside_the_users_files_is_imported_without_changing_sys_path(
     name, function = load_function("my_lighting:specular_light")
     assert name == "specular_light" and callable(function)
     assert "" not in sys.path  # the current folder was on it for that import only
+
+
+KEPT = """const float K = 0.5;
+const vec3 GAIN = vec3(2.0,
+                       2.0, 2.0);  // over two lines
+#define HALF(x) (0.5 * (x))
+vec3 ambient_light(vec3 ka, vec3 Ia) {
+    return HALF(GAIN * K * 2.0) * ka * Ia;
+}
+"""
+
+
+def test_a_files_own_constants_and_macros_are_kept(renderer, tmp_path):
+    path = tmp_path / "consts.glsl"
+    path.write_text(KEPT)
+    result = check_shader(path, renderer=renderer)
+    assert result.passed, result.summary()
+    source = glshade.ShadingModel.from_file(path).lighting_source()
+    assert source.index("const float K = 0.5;") < source.index("vec3 ambient_light")
+
+
+@pytest.mark.parametrize(
+    ("line", "name"),
+    [("#define NUM_LIGHTS 4", "NUM_LIGHTS"), ("const float EPSILON = 1e-3;", "EPSILON")],
+)
+def test_redefining_glshades_own_names_is_refused_with_a_reason(renderer, line, name):
+    model = glshade.ShadingModel.from_source(f"{line}\n{KEPT}", "mine.glsl")
+    result = check.run_check(model, renderer)
+    assert not result.passed and result.error is not None
+    assert f"mine.glsl:1: '{name}'" in result.error and "may not redefine" in result.error
+    assert "FAIL" in result.summary()
