@@ -43,7 +43,7 @@ class Mistake:
     Examples
     --------
     >>> [m.name for m in MISTAKES][:2]
-    ['nl_unclamped', 'l_unnormalised']
+    ['ambient_without_ka', 'nl_unclamped']
     """
 
     name: str
@@ -174,7 +174,19 @@ _EYE = (  # specular_light's own (view_vector, of the light casters, has the sam
     "    vec3 to_camera = -P;\n    float dc = length(to_camera);\n    if (dc <= u_eps_distance)",
 )
 
+
+def _ambient_without_ka(ka: Any, Ia: Any) -> np.ndarray:
+    return np.broadcast_to(np.asarray(Ia, dtype=np.float64), np.shape(ka)).copy()
+
+
 MISTAKES = (
+    Mistake(
+        "ambient_without_ka",
+        "The ambient term lacks ka: ambient = ka * Ia, the material's ambient reflectance "
+        "times the light's ambient intensity (SPEC section 4), not Ia alone.",
+        (("    return ka * Ia;", "    return Ia;"),),
+        {"ambient_light": _ambient_without_ka},
+    ),
     Mistake(
         "nl_unclamped",
         "N.L is not clamped: a light behind the surface subtracts light. "
