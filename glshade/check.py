@@ -493,13 +493,33 @@ def corpus(cases: Iterable[str] | None = None) -> list[tuple[str, Scene, RenderO
     return out
 
 
-def _reference(model: ShadingModel | None, shading_map: dict[str, str] | None = None) -> Render:
+def _reference(
+    model: ShadingModel | None,
+    shading_map: dict[str, str] | None = None,
+    cache: dict[Any, Image] | None = None,
+) -> Render:
+    """The NumPy reference with ``model``'s functions; its images kept in ``cache`` when
+    given, keyed by the functions' identities and the scene's and options' bytes (the
+    grader's workers reuse them from student to student: the corpus and the mistakes
+    are the same for all)."""
+    import hashlib
+    import pickle
+
     from .reference import render_reference
+
+    functions = tuple(sorted((k, id(f)) for k, f in (model.numpy if model else {}).items()))
+    pinned = tuple((model.numpy if model else {}).values())  # the ids stay theirs
 
     def render(scene: Scene, options: RenderOptions) -> Image:
         if shading_map and options.shading in shading_map:
             options = dataclasses.replace(options, shading=shading_map[options.shading])
-        return render_reference(scene, options, model=model)
+        if cache is None:
+            return render_reference(scene, options, model=model)
+        key = (functions, hashlib.sha256(pickle.dumps((scene, options))).hexdigest())
+        if key not in cache:
+            cache[key] = render_reference(scene, options, model=model)
+            cache[("pinned", functions)] = pinned  # type: ignore[assignment]
+        return cache[key]
 
     return render
 
@@ -570,7 +590,9 @@ MATCH = 0.1  # a mistake explains a failure when it is this much closer than the
 
 
 def diagnose(
-    results: list[CaseResult], numpy: dict[str, Any] | None = None
+    results: list[CaseResult],
+    numpy: dict[str, Any] | None = None,
+    cache: dict[Any, Image] | None = None,
 ) -> tuple[str, str] | None:
     """The known mistake that best explains the failing images, if one does.
 
@@ -585,6 +607,8 @@ def diagnose(
         The check's results, failed cases with their images (``keep_images``).
     numpy : dict of str to callable, optional
         The model's own NumPy functions, under each mistake's.
+    cache : dict, optional
+        The reference's images, kept across calls (with the same function objects).
 
     Returns
     -------
@@ -597,12 +621,12 @@ def diagnose(
     if all(r.images is None for r in results):
         return None
     base = ShadingModel.from_source("", numpy=numpy) if numpy else None
-    reference = _distance(results, _reference(base))
+    reference = _distance(results, _reference(base, cache=cache))
     best: tuple[float, Any] = (reference, None)
     with np.errstate(all="ignore"):  # a mistake may overflow, as the submission did
         for mistake in MISTAKES:
             model = ShadingModel.from_source("", numpy={**(numpy or {}), **mistake.numpy})
-            score = _distance(results, _reference(model, mistake.shading))
+            score = _distance(results, _reference(model, mistake.shading, cache))
             if score < best[0]:
                 best = (score, mistake)
     if best[1] is None or best[0] > MATCH * reference:
@@ -616,6 +640,7 @@ def run_check(
     tolerance: Tolerance | None = None,
     report: str | Path | None = None,
     diagnose_failures: bool = True,
+    cache: dict[Any, Image] | None = None,
 ) -> CheckResult:
     """Check ``model``'s GLSL against its NumPy functions over the corpus.
 
@@ -636,6 +661,9 @@ def run_check(
         A folder to write the HTML report in (``write_report``).
     diagnose_failures : bool
         On a failure, look for TODOs, failing functions and the mistake matched.
+    cache : dict, optional
+        The NumPy reference's images, kept across checks of models with the same NumPy
+        function objects (glshade.grade's workers pass one).
 
     Returns
     -------
@@ -663,7 +691,7 @@ def run_check(
         renderer = make_gl()
     t0 = time.perf_counter()
     try:
-        reference = _reference(model)
+        reference = _reference(model, cache=cache)
 
         try:
             results = compare_renders(_gpu(renderer, model), reference, tol)
@@ -683,7 +711,7 @@ def run_check(
                     part = compare_renders(_gpu(renderer, alone), reference, tol, keep_images=False)
                     result.functions[name] = all(r.passed for r in part)
             if not result.todo:  # a TODO is its own hint
-                result.mistake = diagnose(results, dict(model.numpy))
+                result.mistake = diagnose(results, dict(model.numpy), cache)
     finally:
         if own:
             renderer.release()

@@ -1,5 +1,5 @@
-"""The ``glshade`` command: demo, render, batch, parity, bench, shader, doctor, check and
-exercise.
+"""The ``glshade`` command: demo, render, batch, parity, bench, shader, doctor, check,
+grade and exercise.
 
 ``main(argv)`` runs it and returns the exit status: 0 on success, 1 when rendering
 failed (no GL context, a GL error, a failed batch job), 2 for bad input or a missing
@@ -675,19 +675,92 @@ def cmd_check(args: argparse.Namespace) -> int:
     Returns
     -------
     int
-        The exit status: 0 every case passed, 1 a case failed or the GLSL did not
-        compile.
+        The exit status: 0 every case passed; 1 a case failed, the GLSL did not
+        compile, or the check ran past ``--timeout`` or crashed (the GPU part runs in a
+        worker process with a time and a memory limit: glshade.grade.Worker).
     """
-    from .check import run_check
+    from .grade import Job, check_isolated
     from .model import ShadingModel, load_function
 
     numpy = dict(load_function(spec) for spec in args.numpy or [])
     model = ShadingModel.from_file(args.file, args.function, numpy)
-    result = run_check(model, renderer=_renderer(args), report=args.report)
+    model.chosen()  # its errors here: bad input, exit 2
+    job = Job(
+        model.name,
+        str(args.file),
+        None if args.function is None else tuple(args.function),
+        tuple(args.numpy or ()),
+        report=args.report,
+        grade=False,
+    )
+    memory = args.memory or None
+    kind, result = check_isolated(job, args.timeout, memory, getattr(args, "platform", None))
+    if kind != "done":
+        what = "timed out" if kind == "timeout" else "crashed"
+        print(f"glshade check {model.name}: the check {what}: {result}\nFAIL")
+        return 1
     print(result.summary())
     if args.report:
         print(f"{Path(args.report) / 'index.html'}  report")
     return 0 if result.passed else 1
+
+
+def cmd_grade(args: argparse.Namespace) -> int:
+    """``glshade grade FOLDER``: every student's GLSL checked and scored.
+
+    Prints one line per student and the counts per status; writes ``--json`` and
+    ``--csv``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        The exit status: 0 every student graded; 1 some student ended as
+        ``compile_error``, ``timeout`` or ``crash`` (scored 0; the outputs are
+        complete); 2 bad input (no folder, no students, a bad rubric or reference),
+        nothing graded; 3 no OpenGL context, nothing graded.
+    """
+    from .grade import STATUSES, Rubric, grade_folder, write_csv, write_json
+
+    rubric = Rubric.load(args.rubric)
+
+    def line(g: Any) -> None:
+        why = (g.message.strip().splitlines() or [""])[-1][:100]
+        mistakes = ",".join(g.mistakes) or "-"
+        print(f"{g.student:<24} {g.status:<13} {g.score:>5.1f}  {mistakes:<18} {why}".rstrip())
+
+    t0 = time.perf_counter()
+    print(f"{'student':<24} {'status':<13} {'score':>5}  {'mistakes':<18} message")
+    try:
+        grades = grade_folder(
+            args.folder,
+            rubric,
+            reference=args.reference,
+            functions=args.function,
+            workers=args.workers,
+            timeout=args.timeout,
+            memory=args.memory or None,
+            report=args.report,
+            platform=getattr(args, "platform", None),
+            progress=line,
+        )
+    except GLContextError as exc:
+        print(f"glshade grade: {exc}", file=sys.stderr)
+        return 3
+    counts = {s: sum(g.status == s for g in grades) for s in STATUSES}
+    print(
+        f"{len(grades)} students in {time.perf_counter() - t0:.1f} s: "
+        + ", ".join(f"{n} {s}" for s, n in counts.items())
+    )
+    if args.json:
+        print(f"{write_json(grades, args.json)}  json")
+    if args.csv:
+        print(f"{write_csv(grades, args.csv)}  csv")
+    return 0 if counts["graded"] == len(grades) else 1
 
 
 def cmd_exercise(args: argparse.Namespace) -> int:
@@ -711,6 +784,42 @@ def cmd_exercise(args: argparse.Namespace) -> int:
     return 0
 
 
+def _positive_int(text: str) -> int:
+    """An argparse type: an integer >= 1."""
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text}")
+    return value
+
+
+def _positive_float(text: str) -> float:
+    """An argparse type: a finite number > 0."""
+    value = float(text)
+    if not 0 < value < float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text}")
+    return value
+
+
+def _add_limits(p: Any, timeout: float | None) -> None:
+    """``--timeout`` and ``--memory``: the worker process's limits (glshade.grade)."""
+    from .grade import MEMORY, TIMEOUT
+
+    p.add_argument(
+        "--timeout",
+        type=_positive_float,
+        default=timeout or TIMEOUT,
+        metavar="S",
+        help="seconds the check may take (per student)",
+    )
+    p.add_argument(
+        "--memory",
+        type=int,
+        default=MEMORY,
+        metavar="MIB",
+        help="address space of the worker process, MiB; 0: no limit",
+    )
+
+
 def _add_check_parsers(sub: Any) -> None:
     p = sub.add_parser("check", help="check your GLSL lighting against the NumPy reference")
     p.add_argument("file", help="GLSL with lighting.glsl's signatures (all or some functions)")
@@ -723,8 +832,25 @@ def _add_check_parsers(sub: Any) -> None:
         help="the NumPy functions it must match (default: glshade.lighting's)",
     )
     p.add_argument("--report", metavar="DIR", help="images, heat-maps and index.html here")
+    _add_limits(p, 60.0)
     _add_platform(p)
     p.set_defaults(func=cmd_check)
+    p = sub.add_parser("grade", help="grade a class: one student per .glsl file or subfolder")
+    p.add_argument("folder", metavar="FOLDER", help="one student per .glsl file or subfolder")
+    p.add_argument("--rubric", metavar="FILE", help="weights, TOML or JSON (default: the built-in)")
+    p.add_argument(
+        "--reference",
+        metavar="FILE",
+        help="the instructor's NumPy functions, a .py file (default: glshade's model)",
+    )
+    p.add_argument("--function", action="extend", nargs="+", metavar="NAME", help="take only these")
+    p.add_argument("--json", metavar="FILE", help="one object per student")
+    p.add_argument("--csv", metavar="FILE", help="one row per student")
+    p.add_argument("--report", metavar="DIR", help="one HTML report per student, DIR/STUDENT/")
+    p.add_argument("--workers", type=_positive_int, help="worker processes (default: 2)")
+    _add_limits(p, None)
+    _add_platform(p)
+    p.set_defaults(func=cmd_grade)
     p = sub.add_parser("exercise", help="graded exercises: 'init DIR' writes a skeleton")
     p.add_argument("action", choices=("init",))
     p.add_argument("dir", metavar="DIR")
