@@ -800,16 +800,16 @@ def _positive_float(text: str) -> float:
     return value
 
 
-def _add_limits(p: Any, timeout: float | None) -> None:
+def _add_limits(p: Any) -> None:
     """``--timeout`` and ``--memory``: the worker process's limits (glshade.grade)."""
     from .grade import MEMORY, TIMEOUT
 
     p.add_argument(
         "--timeout",
         type=_positive_float,
-        default=timeout or TIMEOUT,
+        default=TIMEOUT,
         metavar="S",
-        help="seconds the check may take (per student)",
+        help="seconds the check may take, per student",
     )
     p.add_argument(
         "--memory",
@@ -832,7 +832,7 @@ def _add_check_parsers(sub: Any) -> None:
         help="the NumPy functions it must match (default: glshade.lighting's)",
     )
     p.add_argument("--report", metavar="DIR", help="images, heat-maps and index.html here")
-    _add_limits(p, 60.0)
+    _add_limits(p)
     _add_platform(p)
     p.set_defaults(func=cmd_check)
     p = sub.add_parser("grade", help="grade a class: one student per .glsl file or subfolder")
@@ -847,8 +847,10 @@ def _add_check_parsers(sub: Any) -> None:
     p.add_argument("--json", metavar="FILE", help="one object per student")
     p.add_argument("--csv", metavar="FILE", help="one row per student")
     p.add_argument("--report", metavar="DIR", help="one HTML report per student, DIR/STUDENT/")
-    p.add_argument("--workers", type=_positive_int, help="worker processes (default: 2)")
-    _add_limits(p, None)
+    p.add_argument(
+        "--workers", type=_positive_int, metavar="N", help="worker processes (default: 2)"
+    )
+    _add_limits(p)
     _add_platform(p)
     p.set_defaults(func=cmd_grade)
     p = sub.add_parser("exercise", help="graded exercises: 'init DIR' writes a skeleton")
