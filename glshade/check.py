@@ -53,6 +53,7 @@ __all__ = [
     "CaseResult",
     "CheckResult",
     "light_type",
+    "precision_hint",
     "run_check",
 ]
 
@@ -264,6 +265,8 @@ class CaseResult:
         Pixels past the tolerances plus coverage mismatches, the edge allowance applied.
     coverage_mismatch : int
         Pixels covered by one render only (no edge allowance).
+    nan_pixels : int
+        Pixels both cover where the user's colour is NaN (the report says NaN, not inf).
     images : (Image, Image) or None
         The user's render and the reference's, for a failed case when kept.
     """
@@ -276,6 +279,7 @@ class CaseResult:
     max_lsb: int
     failing_pixels: int
     coverage_mismatch: int
+    nan_pixels: int = 0
     images: tuple[Image, Image] | None = None  # (the user's, the reference), when failed
 
     @property
@@ -308,6 +312,9 @@ class CheckResult:
     error : str or None
         A compile error, mapped to the user's file and line, or why glshade refused the
         file before compiling it (model.UserSourceError).
+    precision : str or None
+        When only the huge-exponent cases fail, by a few LSB: the hint that it is
+        float32 precision, and how ``phong_factor`` keeps the digits.
     """
 
     source: str
@@ -318,6 +325,7 @@ class CheckResult:
     functions: dict[str, bool] = field(default_factory=dict)  # per term function: passes
     todo: list[str] = field(default_factory=list)  # functions still holding a TODO
     error: str | None = None  # a compile error, mapped to the user's file and line
+    precision: str | None = None  # a precision hint, when only the huge-n cases fail
 
     @property
     def passed(self) -> bool:
@@ -376,11 +384,16 @@ class CheckResult:
         lines.append(head)
         for r in self.results:
             lines.append(
-                f"{r.key:<28} {'pass' if r.passed else 'FAIL':<6} {r.max_abs:>9.2e} "
-                f"{r.rms:>9.2e} {r.max_lsb:>4d} {r.failing_pixels:>8d}"
+                f"{r.key:<28} {'pass' if r.passed else 'FAIL':<6} {_figure(r, r.max_abs):>9} "
+                f"{_figure(r, r.rms):>9} {r.max_lsb:>4d} {r.failing_pixels:>8d}"
             )
         n_fail = sum(not r.passed for r in self.results)
         lines += self.light_notes()
+        nan = sum(r.nan_pixels for r in self.results)
+        if nan:
+            lines.append(f"NaN: {nan} pixels of yours are NaN (no colour), shown as NaN above")
+        if self.precision is not None:
+            lines.append(self.precision)
         for name in self.todo:
             lines.append(f"{name}: still a TODO in the file")
         for name, ok in self.functions.items():
@@ -391,6 +404,42 @@ class CheckResult:
         verdict = "PASS" if self.passed else f"FAIL ({n_fail} of {len(self.results)} cases)"
         lines.append(f"{verdict}  [{len(self.results)} renders each side, {self.seconds:.2f} s]")
         return "\n".join(lines)
+
+
+def _figure(r: CaseResult, value: float) -> str:
+    """A difference as the report prints it: NaN where the user's image holds NaN."""
+    return "NaN" if r.nan_pixels else f"{value:.2e}"
+
+
+HUGE_N = ("n_1e4", "n_1e6")  # the cases whose exponent magnifies float32's rounding
+
+
+def precision_hint(results: Sequence[CaseResult]) -> str | None:
+    """The hint for a failure that is float32 precision at a huge exponent, if it is one.
+
+    Parameters
+    ----------
+    results : sequence of CaseResult
+
+    Returns
+    -------
+    str or None
+        The hint, when every failing case is one of ``HUGE_N``, none is NaN, and each
+        is off by at most 32 LSB; else None.
+    """
+    failed = [r for r in results if not r.passed]
+    if not failed or any(r.case not in HUGE_N or r.nan_pixels for r in failed):
+        return None
+    if max(r.max_lsb for r in failed) > 32:
+        return None
+    worst = max(r.max_lsb for r in failed)
+    keys = ", ".join(r.key for r in failed)
+    return (
+        f"precision: only the huge-exponent cases fail ({keys}),"
+        f" by {worst} LSB at most: float32 rounding, not the model. pow(max(dot(R, V), 0.0), n)"
+        " raises R.V's rounding near the highlight to the n-th power; lighting.glsl's"
+        " phong_factor(R, V, n) takes 1 - R.V as |R - V|^2 / 2 and keeps the digits."
+    )
 
 
 def _compare(user: Image, ref: Image, tol: Tolerance) -> tuple[bool, dict[str, Any]]:
@@ -417,6 +466,7 @@ def _compare(user: Image, ref: Image, tol: Tolerance) -> tuple[bool, dict[str, A
         max_lsb=int(lsb[both].max()) if dm.size else 0,
         failing_pixels=failing,
         coverage_mismatch=int((user.mask != ref.mask).sum()),
+        nan_pixels=int((np.isnan(a).any(axis=2) & both).sum()),
     )
     return failing <= tol.pixel_budget, figures
 
@@ -701,6 +751,7 @@ def run_check(
                 write_report(result, report)
             return result
         result = CheckResult(model.name, results, tol, time.perf_counter() - t0)
+        result.precision = precision_hint(results)
         if not result.passed and diagnose_failures:
             text = model.source()
             result.todo = _todo_functions(model, text)
@@ -773,11 +824,13 @@ def write_report(result: CheckResult, folder: str | Path) -> Path:
             )
         rows.append(
             f"<tr class={'pass' if r.passed else 'fail'}><td>{r.key}</td>"
-            f"<td>{'pass' if r.passed else 'FAIL'}</td><td>{r.max_abs:.2e}</td>"
-            f"<td>{r.rms:.2e}</td><td>{r.max_lsb}</td><td>{r.failing_pixels}</td>"
+            f"<td>{'pass' if r.passed else 'FAIL'}</td><td>{_figure(r, r.max_abs)}</td>"
+            f"<td>{_figure(r, r.rms)}</td><td>{r.max_lsb}</td><td>{r.failing_pixels}</td>"
             f"<td>{cells}</td></tr>"
         )
     notes = [f"<p>{html.escape(line)}</p>" for line in result.light_notes()]
+    if result.precision:
+        notes.append(f"<p>{html.escape(result.precision)}</p>")
     if result.error:
         notes.append(f"<h2>Compile error</h2><pre>{html.escape(result.error)}</pre>")
     if result.mistake:

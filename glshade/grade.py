@@ -430,7 +430,7 @@ def _grade(job: Job, renderer: Any) -> StudentGrade:
     if job.report is not None:
         write_report(result, job.report)
     rubric = job.rubric or Rubric.load()
-    done.status, done.message = "graded", ""
+    done.status, done.message = "graded", result.precision or ""
     done.score = rubric.score(cells)
     done.mistakes = [result.mistake[0]] if result.mistake else []
     done.todo = list(result.todo)

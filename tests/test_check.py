@@ -154,6 +154,21 @@ def test_a_naive_pow_misses_at_huge_n(renderer):
         glshade.ShadingModel.from_source(naive, "naive.glsl"), renderer, diagnose_failures=False
     )
     assert {r.case for r in result.results if not r.passed} == {"n_1e4", "n_1e6"}
+    assert result.precision is not None and "phong_factor" in result.precision
+    assert "float32 rounding" in result.summary()  # never a bare failure
+    assert check.precision_hint(result.results[:3]) is None  # nothing failing, no hint
+
+
+def test_nan_is_reported_as_nan_not_inf(renderer, tmp_path):
+    model = glshade.ShadingModel.from_source(
+        "vec3 ambient_light(vec3 ka, vec3 Ia) {\n    return sqrt(-1.0 - ka) * Ia;\n}\n",
+        "nan.glsl",
+    )
+    result = check.run_check(model, renderer, report=tmp_path, diagnose_failures=False)
+    assert not result.passed and all(r.nan_pixels for r in result.results)
+    summary = result.summary()
+    assert "NaN" in summary and "inf" not in summary and result.precision is None
+    assert "inf" not in (tmp_path / "index.html").read_text()
 
 
 def test_numpy_functions_given_by_module_and_function(renderer, tmp_path, capsys):
