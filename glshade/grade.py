@@ -506,6 +506,12 @@ def _serve(fd: int, memory: int | None, platform: str | None) -> None:
     from multiprocessing.connection import Connection
 
     conn = Connection(fd)
+    try:  # Linux: die with the parent, so a hung worker never outlives the grading
+        import ctypes
+
+        ctypes.CDLL(None).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
     if memory is not None:
         limit = memory * 2**20
         _, hard = resource.getrlimit(resource.RLIMIT_AS)
@@ -613,7 +619,15 @@ class Worker:
             kind, message = "no_context", f"the worker died starting ({self._why()})"
         if kind != "ready":
             self.close()
-            raise GLContextError(f"a grading worker could not make an OpenGL context: {message}")
+            limit = (
+                f" (under its memory limit of {self.memory} MiB: a GPU driver may reserve "
+                "more address space; try --memory 0)"
+                if self.memory
+                else ""
+            )
+            raise GLContextError(
+                f"a grading worker could not make an OpenGL context: {message}{limit}"
+            )
 
     def _why(self) -> str:
         """How the process ended: a signal's name or the exit status."""

@@ -58,7 +58,7 @@ def graded(small_class, tmp_path_factory):
     out = tmp_path_factory.mktemp("out")
     status = main(
         ["grade", str(small_class), "--json", str(out / "g.json"), "--csv", str(out / "g.csv")]
-        + ["--timeout", "30", "--memory", "2048"]
+        + ["--timeout", "30", "--memory", "2048", "--report", str(out / "reports")]
     )
     return status, out
 
@@ -86,6 +86,8 @@ def test_a_small_class_ends_with_the_right_statuses(graded):
     assert "runaway loop" in rows["dan.glsl"]["message"]
     assert "eve.glsl:3" in rows["eve.glsl"]["message"]  # the line of the missing ';'
     assert "defines none" in rows["fay.glsl"]["message"]
+    page = (out / "reports" / "bob" / "index.html").read_text()  # each student's report
+    assert "nl_unclamped" in page and (out / "reports" / "ann.glsl" / "index.html").is_file()
 
 
 def test_a_student_past_a_limit_costs_only_that_student(tmp_path):
