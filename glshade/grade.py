@@ -80,7 +80,7 @@ __all__ = [
 ]
 
 STATUSES = ("graded", "compile_error", "timeout", "crash")
-TIMEOUT = 60.0  # seconds per student: a passing one takes 1-2 s, a failing one 5-16 s (measured)
+TIMEOUT = 60.0  # seconds per student: a passing one takes 0.2-2 s, a failing one 0.6-6 s
 MEMORY = 4096  # MiB of address space per worker: a check peaks near 1.1 GiB (measured)
 START_TIMEOUT = 120.0  # seconds a new worker may take to import and make its context
 

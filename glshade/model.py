@@ -23,6 +23,7 @@ errors point at them.
 
 from __future__ import annotations
 
+import functools
 import re
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
@@ -540,8 +541,10 @@ class ShadingModel:
         """
         from .glsl import read_shader as _read
 
-        base = _read("lighting.glsl")
-        user = self.source()
+        return _spliced(self, _read("lighting.glsl"), self.source())
+
+    def _splice(self, base: str, user: str) -> str:
+        """lighting_source's work on the texts given."""
         chosen = self.chosen(user)
         base_spans, user_spans = function_spans(base), function_spans(user)
         base_lines, user_lines = base.split("\n"), user.split("\n")
@@ -583,6 +586,14 @@ class ShadingModel:
             out.append(f'#line {last + 2} "lighting.glsl"')
             i = last + 1
         return "\n".join(out)
+
+
+@functools.lru_cache(maxsize=32)
+def _spliced(model: ShadingModel, base: str, user: str) -> str:
+    """``model._splice``, once per model and texts: a check asks for it for every program
+    variant and stage, and parsing the functions in Python is what costs (0.7 s a
+    check, measured, before this cache)."""
+    return model._splice(base, user)
 
 
 def load_function(spec: str) -> tuple[str, Callable[..., Any]]:
