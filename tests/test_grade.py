@@ -184,3 +184,16 @@ def test_no_shader_crashes_or_hangs_the_check(tmp_path, capsys, text, limits, sa
     assert any(f"the check {s}" in captured.out for s in said), captured.out
     assert captured.out.rstrip().endswith("FAIL")
     assert "Traceback" not in captured.out + captured.err
+
+
+@pytest.mark.parametrize("command", ["check", "grade"])
+def test_the_limits_are_options_with_their_defaults(command, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main([command, "--help"])
+    assert exit_.value.code == 0
+    text = " ".join(capsys.readouterr().out.split())  # unwrapped
+    assert "SPEC" not in text and "`" not in text
+    assert f"(default: {grade.TIMEOUT})" in text and f"(default: {grade.MEMORY})" in text
+    with pytest.raises(SystemExit) as exit_:
+        main([command, "nowhere", "--timeout", "0"])
+    assert exit_.value.code == 2 and "expected a number > 0" in capsys.readouterr().err
