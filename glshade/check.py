@@ -11,6 +11,10 @@ A case passes when every pixel both cover is within the tolerances (named as pig
 - ``edge``: a silhouette pixel passes when the reference's 3 x 3 neighbourhood holds its
   colour, and coverage may differ on silhouettes (the autograders' edge allowance).
 
+Every light type of SPEC section 13 is checked on its own: the ``sun_*`` cases hold one
+directional light, the ``spot_*`` cases one spot light, the others point lights only
+(``LIGHT_TYPES``); a report names the light type whose cases fail.
+
 When a case fails, the check renders the reference again with each known mistake
 (glshade.mistakes) and names the one the submission matches best, with its hint.
 """
@@ -30,9 +34,30 @@ import numpy as np
 from .compare import heatmap
 from .image import Image, atomic_write, to_uint8, write_png
 from .model import TERM_FUNCTIONS, ShadingModel
-from .scene import SHADINGS, Camera, Material, Mesh, PointLight, RenderOptions, Scene, make_options
+from .scene import (
+    SHADINGS,
+    Camera,
+    DirectionalLight,
+    Material,
+    Mesh,
+    PointLight,
+    RenderOptions,
+    Scene,
+    SpotLight,
+    make_options,
+)
 
-__all__ = ["CASES", "SHADINGS", "Tolerance", "CaseResult", "CheckResult", "run_check"]
+__all__ = [
+    "CASES",
+    "LIGHT_TYPES",
+    "SHADINGS",
+    "Tolerance",
+    "CaseResult",
+    "CheckResult",
+    "light_type",
+    "precision_hint",
+    "run_check",
+]
 
 SIZE = 40  # pixels a side: the corpus is small scenes
 
@@ -100,7 +125,10 @@ ABOVE = (0.0, -2.2, 1.6)  # camera above the quad
 BACKGROUND = (0.45, 0.5, 0.55)
 
 
-def _quad(lights: Sequence[PointLight], ncoeff: float = 16.0, **kw: Any) -> Scene:
+Light = PointLight | DirectionalLight | SpotLight
+
+
+def _quad(lights: Sequence[Light], ncoeff: float = 16.0, **kw: Any) -> Scene:
     v, f = _grid()
     m = Material(MATERIAL.ka, MATERIAL.kd, MATERIAL.ks, ncoeff)
     return Scene(
@@ -113,7 +141,7 @@ def _mirror(ncoeff: float) -> Scene:
     return _quad([PointLight((0.0, 2.2, 1.6))], ncoeff)
 
 
-def _sphere(lights: Sequence[PointLight] | None = None, subdivisions: int = 1) -> Scene:
+def _sphere(lights: Sequence[Light] | None = None, subdivisions: int = 1) -> Scene:
     from .demo import icosphere
 
     v, f = icosphere(subdivisions)
@@ -173,7 +201,46 @@ CASES: dict[str, tuple[Callable[[], Scene], dict[str, Any]]] = {
         {"attenuation": "quadratic", "attenuation_coeffs": (0.5, 0.3, 0.4)},
     ),
     "sphere": (_sphere, {}),
+    # SPEC section 13's light types, each on its own: a sun whose L = -D lights the quad
+    # from one side (reversed, it lights only the back), a sun on the sphere (its
+    # terminator), and a spot whose cone and smooth band cover part of the quad only.
+    "sun": (lambda: _quad([DirectionalLight((0.15, -0.8, -0.6))], 8.0), {}),
+    "sun_sphere": (lambda: _sphere([DirectionalLight((0.6, 0.8, -0.5), (0.9, 0.8, 0.7))]), {}),
+    "spot": (lambda: _quad([SpotLight((0.1, 1.1, 0.8), (-0.2, -1.3, -0.8), 14.0, 28.0)], 8.0), {}),
+    "spot_sphere": (
+        lambda: _sphere([SpotLight((-1.2, -2.0, 1.6), (0.5, 0.85, -0.6), 8.0, 16.0, 1.6)]),
+        {"attenuation": "quadratic", "attenuation_coeffs": (0.5, 0.3, 0.2)},
+    ),
 }
+LIGHT_TYPES: dict[str, str] = {
+    name: "sun" if name.startswith("sun") else "spot" if name.startswith("spot") else "point"
+    for name in CASES
+}  # each case's one light type: "point", "sun" (directional) or "spot"
+LIGHT_FUNCTIONS = {
+    "point": "ambient_light, diffuse_light, specular_light",
+    "sun": "directional_light and caster_light",
+    "spot": "spot_light, cone_factor and caster_light",
+}  # where each light type's lighting is in lighting.glsl
+
+
+def light_type(case: str) -> str:
+    """The light type a case holds (SPEC section 13): ``"point"``, ``"sun"`` or ``"spot"``.
+
+    Parameters
+    ----------
+    case : str
+        A name of ``CASES``, or ``case/shading``.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> light_type("spot/phong"), light_type("grazing")
+    ('spot', 'point')
+    """
+    return LIGHT_TYPES.get(case.split("/")[0], "point")
 
 
 @dataclass
@@ -199,6 +266,8 @@ class CaseResult:
         Pixels past the tolerances plus coverage mismatches, the edge allowance applied.
     coverage_mismatch : int
         Pixels covered by one render only (no edge allowance).
+    nan_pixels : int
+        Pixels both cover where the user's colour is NaN (the report says NaN, not inf).
     images : (Image, Image) or None
         The user's render and the reference's, for a failed case when kept.
     """
@@ -211,6 +280,7 @@ class CaseResult:
     max_lsb: int
     failing_pixels: int
     coverage_mismatch: int
+    nan_pixels: int = 0
     images: tuple[Image, Image] | None = None  # (the user's, the reference), when failed
 
     @property
@@ -241,7 +311,11 @@ class CheckResult:
     todo : list of str
         Functions whose body still holds a TODO.
     error : str or None
-        A compile error, mapped to the user's file and line.
+        A compile error, mapped to the user's file and line, or why glshade refused the
+        file before compiling it (model.UserSourceError).
+    precision : str or None
+        When only the huge-exponent cases fail, by a few LSB: the hint that it is
+        float32 precision, and how ``phong_factor`` keeps the digits.
     """
 
     source: str
@@ -252,11 +326,48 @@ class CheckResult:
     functions: dict[str, bool] = field(default_factory=dict)  # per term function: passes
     todo: list[str] = field(default_factory=list)  # functions still holding a TODO
     error: str | None = None  # a compile error, mapped to the user's file and line
+    precision: str | None = None  # a precision hint, when only the huge-n cases fail
 
     @property
     def passed(self) -> bool:
         """True when the GLSL compiled and every case passed."""
         return self.error is None and all(r.passed for r in self.results)
+
+    def light_types(self) -> dict[str, tuple[int, int]]:
+        """Per light type (SPEC section 13), its cases failed and run.
+
+        Returns
+        -------
+        dict of str to (int, int)
+            ``"point"``, ``"sun"``, ``"spot"`` (those run) -> (failed, run).
+        """
+        out: dict[str, tuple[int, int]] = {}
+        for r in self.results:
+            failed, run = out.get(light_type(r.case), (0, 0))
+            out[light_type(r.case)] = (failed + (not r.passed), run + 1)
+        return out
+
+    def light_notes(self) -> list[str]:
+        """The report's lines on light types: one overview, then one per failing type.
+
+        Returns
+        -------
+        list of str
+            Empty without case results.
+        """
+        types = self.light_types()
+        if not types:
+            return []
+        cells = [f"{t} {'pass' if k == 0 else f'FAIL ({k} of {n})'}" for t, (k, n) in types.items()]
+        lines = ["light types: " + ", ".join(cells)]
+        for t, (k, _) in types.items():
+            if k and t != "point":
+                where = "SPEC section 13"
+                lines.append(
+                    f"{t} light cases fail: look at {LIGHT_FUNCTIONS[t]} ({where}: "
+                    + ("L = -D at every point, fatt = 1)" if t == "sun" else "the cone factor)")
+                )
+        return lines
 
     def summary(self) -> str:
         """The text report: tolerances, a line per case, the diagnosis, and the verdict.
@@ -274,10 +385,16 @@ class CheckResult:
         lines.append(head)
         for r in self.results:
             lines.append(
-                f"{r.key:<28} {'pass' if r.passed else 'FAIL':<6} {r.max_abs:>9.2e} "
-                f"{r.rms:>9.2e} {r.max_lsb:>4d} {r.failing_pixels:>8d}"
+                f"{r.key:<28} {'pass' if r.passed else 'FAIL':<6} {_figure(r, r.max_abs):>9} "
+                f"{_figure(r, r.rms):>9} {r.max_lsb:>4d} {r.failing_pixels:>8d}"
             )
         n_fail = sum(not r.passed for r in self.results)
+        lines += self.light_notes()
+        nan = sum(r.nan_pixels for r in self.results)
+        if nan:
+            lines.append(f"NaN: {nan} pixels of yours are NaN (no colour), shown as NaN above")
+        if self.precision is not None:
+            lines.append(self.precision)
         for name in self.todo:
             lines.append(f"{name}: still a TODO in the file")
         for name, ok in self.functions.items():
@@ -288,6 +405,42 @@ class CheckResult:
         verdict = "PASS" if self.passed else f"FAIL ({n_fail} of {len(self.results)} cases)"
         lines.append(f"{verdict}  [{len(self.results)} renders each side, {self.seconds:.2f} s]")
         return "\n".join(lines)
+
+
+def _figure(r: CaseResult, value: float) -> str:
+    """A difference as the report prints it: NaN where the user's image holds NaN."""
+    return "NaN" if r.nan_pixels else f"{value:.2e}"
+
+
+HUGE_N = ("n_1e4", "n_1e6")  # the cases whose exponent magnifies float32's rounding
+
+
+def precision_hint(results: Sequence[CaseResult]) -> str | None:
+    """The hint for a failure that is float32 precision at a huge exponent, if it is one.
+
+    Parameters
+    ----------
+    results : sequence of CaseResult
+
+    Returns
+    -------
+    str or None
+        The hint, when every failing case is one of ``HUGE_N``, none is NaN, and each
+        is off by at most 32 LSB; else None.
+    """
+    failed = [r for r in results if not r.passed]
+    if not failed or any(r.case not in HUGE_N or r.nan_pixels for r in failed):
+        return None
+    if max(r.max_lsb for r in failed) > 32:
+        return None
+    worst = max(r.max_lsb for r in failed)
+    keys = ", ".join(r.key for r in failed)
+    return (
+        f"precision: only the huge-exponent cases fail ({keys}),"
+        f" by {worst} LSB at most: float32 rounding, not the model. pow(max(dot(R, V), 0.0), n)"
+        " raises R.V's rounding near the highlight to the n-th power; lighting.glsl's"
+        " phong_factor(R, V, n) takes 1 - R.V as |R - V|^2 / 2 and keeps the digits."
+    )
 
 
 def _compare(user: Image, ref: Image, tol: Tolerance) -> tuple[bool, dict[str, Any]]:
@@ -314,6 +467,7 @@ def _compare(user: Image, ref: Image, tol: Tolerance) -> tuple[bool, dict[str, A
         max_lsb=int(lsb[both].max()) if dm.size else 0,
         failing_pixels=failing,
         coverage_mismatch=int((user.mask != ref.mask).sum()),
+        nan_pixels=int((np.isnan(a).any(axis=2) & both).sum()),
     )
     return failing <= tol.pixel_budget, figures
 
@@ -390,13 +544,33 @@ def corpus(cases: Iterable[str] | None = None) -> list[tuple[str, Scene, RenderO
     return out
 
 
-def _reference(model: ShadingModel | None, shading_map: dict[str, Any] | None = None) -> Render:
+def _reference(
+    model: ShadingModel | None,
+    shading_map: dict[str, Any] | None = None,
+    cache: dict[Any, Image] | None = None,
+) -> Render:
+    """The NumPy reference with ``model``'s functions; its images kept in ``cache`` when
+    given, keyed by the functions' identities and the scene's and options' bytes (the
+    grader's workers reuse them from student to student: the corpus and the mistakes
+    are the same for all)."""
+    import hashlib
+    import pickle
+
     from .reference import render_reference
+
+    functions = tuple(sorted((k, id(f)) for k, f in (model.numpy if model else {}).items()))
+    pinned = tuple((model.numpy if model else {}).values())  # the ids stay theirs
 
     def render(scene: Scene, options: RenderOptions) -> Image:
         if shading_map and options.shading in shading_map:
             options = dataclasses.replace(options, shading=shading_map[options.shading])
-        return render_reference(scene, options, model=model)
+        if cache is None:
+            return render_reference(scene, options, model=model)
+        key = (functions, hashlib.sha256(pickle.dumps((scene, options))).hexdigest())
+        if key not in cache:
+            cache[key] = render_reference(scene, options, model=model)
+            cache[("pinned", functions)] = pinned  # type: ignore[assignment]
+        return cache[key]
 
     return render
 
@@ -467,7 +641,9 @@ MATCH = 0.1  # a mistake explains a failure when it is this much closer than the
 
 
 def diagnose(
-    results: list[CaseResult], numpy: dict[str, Any] | None = None
+    results: list[CaseResult],
+    numpy: dict[str, Any] | None = None,
+    cache: dict[Any, Image] | None = None,
 ) -> tuple[str, str] | None:
     """The known mistake that best explains the failing images, if one does.
 
@@ -482,6 +658,8 @@ def diagnose(
         The check's results, failed cases with their images (``keep_images``).
     numpy : dict of str to callable, optional
         The model's own NumPy functions, under each mistake's.
+    cache : dict, optional
+        The reference's images, kept across calls (with the same function objects).
 
     Returns
     -------
@@ -494,12 +672,12 @@ def diagnose(
     if all(r.images is None for r in results):
         return None
     base = ShadingModel.from_source("", numpy=numpy) if numpy else None
-    reference = _distance(results, _reference(base))
+    reference = _distance(results, _reference(base, cache=cache))
     best: tuple[float, Any] = (reference, None)
     with np.errstate(all="ignore"):  # a mistake may overflow, as the submission did
         for mistake in MISTAKES:
             model = ShadingModel.from_source("", numpy={**(numpy or {}), **mistake.numpy})
-            score = _distance(results, _reference(model, mistake.shading))
+            score = _distance(results, _reference(model, mistake.shading, cache))
             if score < best[0]:
                 best = (score, mistake)
     if best[1] is None or best[0] > MATCH * reference:
@@ -513,6 +691,7 @@ def run_check(
     tolerance: Tolerance | None = None,
     report: str | Path | None = None,
     diagnose_failures: bool = True,
+    cache: dict[Any, Image] | None = None,
 ) -> CheckResult:
     """Check ``model``'s GLSL against its NumPy functions over the corpus.
 
@@ -533,6 +712,9 @@ def run_check(
         A folder to write the HTML report in (``write_report``).
     diagnose_failures : bool
         On a failure, look for TODOs, failing functions and the mistake matched.
+    cache : dict, optional
+        The NumPy reference's images, kept across checks of models with the same NumPy
+        function objects (glshade.grade's workers pass one).
 
     Returns
     -------
@@ -550,6 +732,7 @@ def run_check(
         The model's file cannot be read.
     """
     from .gl.program import ShaderCompileError
+    from .model import UserSourceError
 
     tol = tolerance or Tolerance()
     own = renderer is None
@@ -559,16 +742,17 @@ def run_check(
         renderer = make_gl()
     t0 = time.perf_counter()
     try:
-        reference = _reference(model)
+        reference = _reference(model, cache=cache)
 
         try:
             results = compare_renders(_gpu(renderer, model), reference, tol)
-        except ShaderCompileError as exc:
+        except (ShaderCompileError, UserSourceError) as exc:
             result = CheckResult(model.name, [], tol, time.perf_counter() - t0, error=str(exc))
             if report is not None:
                 write_report(result, report)
             return result
         result = CheckResult(model.name, results, tol, time.perf_counter() - t0)
+        result.precision = precision_hint(results)
         if not result.passed and diagnose_failures:
             text = model.source()
             result.todo = _todo_functions(model, text)
@@ -579,7 +763,7 @@ def run_check(
                     part = compare_renders(_gpu(renderer, alone), reference, tol, keep_images=False)
                     result.functions[name] = all(r.passed for r in part)
             if not result.todo:  # a TODO is its own hint
-                result.mistake = diagnose(results, dict(model.numpy))
+                result.mistake = diagnose(results, dict(model.numpy), cache)
     finally:
         if own:
             renderer.release()
@@ -641,11 +825,13 @@ def write_report(result: CheckResult, folder: str | Path) -> Path:
             )
         rows.append(
             f"<tr class={'pass' if r.passed else 'fail'}><td>{r.key}</td>"
-            f"<td>{'pass' if r.passed else 'FAIL'}</td><td>{r.max_abs:.2e}</td>"
-            f"<td>{r.rms:.2e}</td><td>{r.max_lsb}</td><td>{r.failing_pixels}</td>"
+            f"<td>{'pass' if r.passed else 'FAIL'}</td><td>{_figure(r, r.max_abs)}</td>"
+            f"<td>{_figure(r, r.rms)}</td><td>{r.max_lsb}</td><td>{r.failing_pixels}</td>"
             f"<td>{cells}</td></tr>"
         )
-    notes = []
+    notes = [f"<p>{html.escape(line)}</p>" for line in result.light_notes()]
+    if result.precision:
+        notes.append(f"<p>{html.escape(result.precision)}</p>")
     if result.error:
         notes.append(f"<h2>Compile error</h2><pre>{html.escape(result.error)}</pre>")
     if result.mistake:

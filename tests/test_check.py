@@ -38,7 +38,8 @@ vec3 specular_light(vec3 P, vec3 N, vec3 C, vec3 ks, float ncoeff,
 def test_glshades_own_lighting_passes_every_case(renderer):
     result = check_shader(LIGHTING, renderer=renderer)
     assert result.passed, result.summary()
-    assert len(result.results) == 3 * len(check.CASES) == 36
+    assert len(result.results) == 3 * len(check.CASES) == 48
+    assert result.light_types() == {"point": (0, 36), "sun": (0, 6), "spot": (0, 6)}
     assert {r.shading for r in result.results} == {"flat", "gouraud", "phong"}
     assert max(r.max_abs for r in result.results) < check.Tolerance().absolute / 10
 
@@ -51,6 +52,68 @@ def test_each_mistakes_glsl_fails_and_is_named(renderer, mistake, tmp_path):
     assert not result.passed
     assert result.mistake is not None and result.mistake[0] == mistake.name, result.summary()
     assert mistake.name in result.summary() and mistake.hint in result.summary()
+
+
+CONE = """    float band = cos_cone.x - cos_cone.y;
+    if (band <= 0.0) return cos_theta >= cos_cone.y ? 1.0 : 0.0;
+    return clamp((cos_theta - cos_cone.y) / band, 0.0, 1.0);"""
+SUN = "vec3 L = -u_directional_direction[i];"
+# The issue's student: their own cone factor (none) and sun (reversed), nothing else.
+CASTERS_ONLY = """float cone_factor(float cos_theta, vec2 cos_cone) {
+    return 1.0;
+}
+
+vec3 directional_light(vec3 P, vec3 N, vec3 kd, vec3 ks) {
+    vec3 V;
+    bool seen = view_vector(P, u_camera_position, V);
+    vec3 total = vec3(0.0);
+    for (int i = 0; i < NUM_DIRECTIONAL_LIGHTS; ++i) {
+        total += u_directional_intensity[i]
+                 * caster_light(N, u_directional_direction[i], V, seen, kd, ks);
+    }
+    return total;
+}
+"""
+
+
+def test_every_light_type_is_checked_on_its_own_in_every_shading():
+    for light in ("point", "sun", "spot"):
+        cases = [c for c in check.CASES if check.light_type(c) == light]
+        assert len(cases) >= 2, light
+        for case in cases:
+            kinds = {type(x).__name__ for x in check.CASES[case][0]().lights}
+            assert len(kinds) == 1, (case, kinds)
+    assert [k for k, _, _ in check.corpus(["sun"])] == ["sun/flat", "sun/gouraud", "sun/phong"]
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "light"),
+    [(CONE, "    return 1.0;  // no cone", "spot"), (SUN, SUN.replace("-", ""), "sun")],
+    ids=["cone_removed", "sun_reversed"],
+)
+def test_a_broken_light_type_fails_and_is_named(renderer, tmp_path, old, new, light):
+    text = _read("lighting.glsl")
+    assert text.count(old) == 1
+    path = tmp_path / "student.glsl"
+    path.write_text(text.replace(old, new))
+    result = check_shader(path, renderer=renderer)
+    failed = {r.key for r in result.results if not r.passed}
+    assert failed == {f"{c}/{s}" for c in check.CASES if check.light_type(c) == light
+                      for s in check.SHADINGS}  # fmt: skip
+    summary = result.summary()
+    assert f"{light} light cases fail" in summary and f"{light} FAIL (6 of 6)" in summary
+    other = "sun" if light == "spot" else "spot"
+    assert f"{other} pass" in summary and "point pass" in summary
+
+
+def test_the_issues_sun_and_cone_file_fails_the_cli(tmp_path, capsys):
+    path = tmp_path / "casters.glsl"
+    path.write_text(CASTERS_ONLY)
+    assert glshade.ShadingModel.from_file(path).chosen() == ("directional_light", "cone_factor")
+    assert main(["check", str(path), "--report", str(tmp_path / "r")]) == 1
+    out = capsys.readouterr().out
+    assert "sun light cases fail" in out and "spot light cases fail" in out
+    assert "spot light cases fail" in (tmp_path / "r" / "index.html").read_text()
 
 
 def test_a_mistakes_glsl_matches_its_own_numpy(renderer):
@@ -91,6 +154,21 @@ def test_a_naive_pow_misses_at_huge_n(renderer):
         glshade.ShadingModel.from_source(naive, "naive.glsl"), renderer, diagnose_failures=False
     )
     assert {r.case for r in result.results if not r.passed} == {"n_1e4", "n_1e6"}
+    assert result.precision is not None and "phong_factor" in result.precision
+    assert "float32 rounding" in result.summary()  # never a bare failure
+    assert check.precision_hint(result.results[:3]) is None  # nothing failing, no hint
+
+
+def test_nan_is_reported_as_nan_not_inf(renderer, tmp_path):
+    model = glshade.ShadingModel.from_source(
+        "vec3 ambient_light(vec3 ka, vec3 Ia) {\n    return sqrt(-1.0 - ka) * Ia;\n}\n",
+        "nan.glsl",
+    )
+    result = check.run_check(model, renderer, report=tmp_path, diagnose_failures=False)
+    assert not result.passed and all(r.nan_pixels for r in result.results)
+    summary = result.summary()
+    assert "NaN" in summary and "inf" not in summary and result.precision is None
+    assert "inf" not in (tmp_path / "index.html").read_text()
 
 
 def test_numpy_functions_given_by_module_and_function(renderer, tmp_path, capsys):
@@ -247,3 +325,34 @@ def test_a_module_beside_the_users_files_is_imported_without_changing_sys_path(
     name, function = load_function("my_lighting:specular_light")
     assert name == "specular_light" and callable(function)
     assert "" not in sys.path  # the current folder was on it for that import only
+
+
+KEPT = """const float K = 0.5;
+const vec3 GAIN = vec3(2.0,
+                       2.0, 2.0);  // over two lines
+#define HALF(x) (0.5 * (x))
+vec3 ambient_light(vec3 ka, vec3 Ia) {
+    return HALF(GAIN * K * 2.0) * ka * Ia;
+}
+"""
+
+
+def test_a_files_own_constants_and_macros_are_kept(renderer, tmp_path):
+    path = tmp_path / "consts.glsl"
+    path.write_text(KEPT)
+    result = check_shader(path, renderer=renderer)
+    assert result.passed, result.summary()
+    source = glshade.ShadingModel.from_file(path).lighting_source()
+    assert source.index("const float K = 0.5;") < source.index("vec3 ambient_light")
+
+
+@pytest.mark.parametrize(
+    ("line", "name"),
+    [("#define NUM_LIGHTS 4", "NUM_LIGHTS"), ("const float EPSILON = 1e-3;", "EPSILON")],
+)
+def test_redefining_glshades_own_names_is_refused_with_a_reason(renderer, line, name):
+    model = glshade.ShadingModel.from_source(f"{line}\n{KEPT}", "mine.glsl")
+    result = check.run_check(model, renderer)
+    assert not result.passed and result.error is not None
+    assert f"mine.glsl:1: '{name}'" in result.error and "may not redefine" in result.error
+    assert "FAIL" in result.summary()
