@@ -182,8 +182,10 @@ def atomic_write(path: str | os.PathLike[str], write: Any, suffix: str = "") -> 
         socket, ...), naming ``path`` and the reason.
     """
     path = Path(path)
+    if path.is_symlink():  # write what it names: a rename would replace the link itself
+        path = Path(os.path.realpath(path))
     try:
-        mode: int | None = os.stat(path).st_mode  # follows a symlink to what it names
+        mode: int | None = os.stat(path).st_mode
     except (FileNotFoundError, NotADirectoryError):
         mode = None
     except OSError as exc:

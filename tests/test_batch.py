@@ -627,3 +627,42 @@ def test_a_job_edited_before_a_resume_is_rendered_again(tmp_path, capsys):
     assert PILImage.open(tmp_path / "out" / "0.png").size == (64, 64)
     assert status(manifest) == 0
     assert run_batch(manifest, workers=1, progress=False, resume=True).skipped == 3
+
+
+def test_a_claim_made_while_a_run_waits_is_seen(tmp_path):
+    # a run that finds the folder held waits for a shared lock, then reads the owner
+    # again: a stale owner naming its own manifest (left by an earlier run) cannot let it
+    # in beside another manifest's run that holds the folder and has not yet named itself
+    import fcntl
+    import threading
+
+    from glshade.batch import OutputsLocked, locked_outputs
+
+    job = {"scene": "demo", "size": [16, 16], "output": "out/{view}", "id": "a",
+           "cameras": {"orbit": {"views": 2}}}  # fmt: skip
+    mine = write_jobs(tmp_path / "mine.jsonl", [job])
+    theirs = write_jobs(tmp_path / "theirs.jsonl", [job])
+    jobs = [parse_job(job, 0, manifest=mine)]
+    folder = tmp_path / "out"
+    folder.mkdir()
+    os.setxattr(folder, "user.glshade.batch", os.fsencode(mine.resolve()))  # stale: mine
+    holder = os.open(folder, os.O_RDONLY)
+    fcntl.flock(holder, fcntl.LOCK_EX)  # their run has the folder, not yet named itself
+    outcome: list[str] = []
+
+    def run() -> None:
+        try:
+            with locked_outputs(jobs, mine):
+                outcome.append("held")
+        except OutputsLocked:
+            outcome.append("refused")
+
+    thread = threading.Thread(target=run)
+    thread.start()
+    thread.join(0.5)
+    assert thread.is_alive() and not outcome  # it waits: it did not take the stale word
+    os.setxattr(folder, "user.glshade.batch", os.fsencode(theirs.resolve()))
+    fcntl.flock(holder, fcntl.LOCK_SH)  # their run, named, goes on sharing it
+    thread.join(10)
+    os.close(holder)
+    assert outcome == ["refused"]

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 import scipy.io
@@ -156,3 +158,17 @@ def test_writes_are_durable_before_their_name_points_at_them(tmp_path, monkeypat
     monkeypatch.setenv("GLSHADE_FSYNC", "0")  # left to the operating system
     write_png(tmp_path / "y.png", np.zeros((4, 5, 3), np.uint8))
     assert events == ["replace"]
+
+
+def test_a_write_through_a_symlink_writes_what_it_names(tmp_path):
+    # the rename replaced the link itself: link.png became a file, real.png kept the old
+    from glshade.image import write_png
+
+    real, link = tmp_path / "real.png", tmp_path / "link.png"
+    write_png(real, np.zeros((4, 5, 3), np.uint8))
+    link.symlink_to(real.name)
+    write_png(link, np.full((6, 7, 3), 200, np.uint8))
+    assert link.is_symlink() and os.readlink(link) == "real.png"
+    from PIL import Image as PILImage
+
+    assert PILImage.open(real).size == (7, 6)

@@ -93,17 +93,29 @@ def locked_outputs(jobs: Sequence[Job], manifest: str | os.PathLike[str]) -> Ite
             fd = os.open(folder, os.O_RDONLY)
             held.append(fd)
             try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)  # no run holds it: ours
-                _set_owner(folder, me)
-            except BlockingIOError:  # runs hold it: ours (shards) may share it
-                named = _owner(folder)
-                if named is not None and named != me:
-                    raise OutputsLocked(
-                        f"output folder {folder} is being written by another batch still "
-                        f"running ({os.fsdecode(named)}); wait for it to finish, or give "
-                        "this manifest other outputs"
-                    ) from None
-            fcntl.flock(fd, fcntl.LOCK_SH)
+                try:
+                    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)  # no run holds it: ours
+                    _set_owner(folder, me)
+                except BlockingIOError:
+                    pass  # runs hold it: this manifest's (its shards) may share it
+                # shared, then the owner read again: a claim made while this run waited
+                # (or while an exclusive lock turned shared, which flock does not do at
+                # once) is seen here, so two manifests never both hold the folder
+                fcntl.flock(fd, fcntl.LOCK_SH)
+            except OSError as exc:  # a file system without flock on folders (NFS)
+                warnings.warn(
+                    f"output folder {folder}: not locked ({exc.strerror}); another "
+                    "manifest writing it at the same time would not be refused",
+                    stacklevel=3,
+                )
+                continue
+            named = _owner(folder)
+            if named is not None and named != me:
+                raise OutputsLocked(
+                    f"output folder {folder} is being written by another batch still "
+                    f"running ({os.fsdecode(named)}); wait for it to finish, or give "
+                    "this manifest other outputs"
+                )
         yield
     finally:
         for fd in held:
