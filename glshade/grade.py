@@ -571,8 +571,11 @@ class Worker:
 
     Examples
     --------
-    >>> worker = Worker()  # doctest: +SKIP
-    >>> status, payload, seconds = worker.run(Job("ann", "ann.glsl"), timeout=30)  # doctest: +SKIP
+    A worker process that grades one student's file (not run as a doc test: it needs
+    the student's file)::
+
+        worker = Worker()
+        status, payload, seconds = worker.run(Job("ann", "ann.glsl"), timeout=30)
     """
 
     def __init__(
