@@ -39,8 +39,11 @@ def test_image_is_not_mirrored_and_row_zero_is_the_top(renderer):
     rows, cols = np.nonzero(image.mask)
     assert len(rows) > 0
     assert cols.min() > 32 and rows.max() < 32  # right half, top half
-    want = cam.project(cam.world_to_camera(centre, c), c)
-    np.testing.assert_allclose([cols.mean() + 0.5, rows.mean() + 0.5], want, atol=3.0)
+    # the covered pixels' centres average to the projected triangle's centroid: measured
+    # 0.20 px off in x and 0.21 px in y (36 pixels, deterministic): a half-pixel shift either
+    # way leaves at least 0.29 px
+    want = cam.project(cam.world_to_camera(tri, c), c).mean(axis=0)
+    np.testing.assert_allclose([cols.mean() + 0.5, rows.mean() + 0.5], want, atol=0.25)
 
 
 def test_depth_is_camera_space_z(renderer):

@@ -344,7 +344,7 @@ def test_bad_lights_name_the_argument(make, name):
 def test_lights_are_normalised_and_scenes_take_any_mix():
     sun = glshade.DirectionalLight([0, 0, -4])
     np.testing.assert_array_equal(sun.direction, [0, 0, -1])
-    spot = glshade.SpotLight([1, 2, 3], [3, 0, 4], 10, 10)
+    spot = glshade.SpotLight([1, 2, 3], [3, 0, 4], 10, 25)  # inner != outer: a swap shows
     np.testing.assert_allclose(spot.direction, [0.6, 0, 0.8])
     point = glshade.PointLight([1, 1, 1])
     scene = plane_scene([sun, point, spot])
@@ -353,7 +353,7 @@ def test_lights_are_normalised_and_scenes_take_any_mix():
     arrays = scene.light_arrays()
     np.testing.assert_array_equal(scene.spot_S, [[1, 2, 3]])
     np.testing.assert_array_equal(arrays["spot_direction"], [spot.direction])
-    np.testing.assert_allclose(arrays["spot_cos"], [np.cos(np.radians([10, 10]))])
+    np.testing.assert_allclose(arrays["spot_cos"], [np.cos(np.radians([10, 25]))])  # in, out
     assert set(plane_scene([point]).light_arrays()) == set()
     assert plane_scene(sun).lights == (sun,)
 
@@ -363,8 +363,13 @@ def test_cli_sun_and_spot(tmp_path, capsys):
     argv = ["render", "demo", "-o", str(png), "--size", "48", "48", "--sun", "0", "0", "-1"]
     argv += ["--spot", "0", "-3", "2", "0", "1", "-0.6", "10", "25", "1", "0.5", "0.5"]
     assert main(argv) == 0
-    img = np.asarray(PILImage.open(png)).astype(int)
-    assert img.shape == (48, 48, 3) and (img.min(axis=2) < 250).mean() > 0.1
+    img = np.asarray(PILImage.open(png))
+    # the flags' lights, built by hand: the CLI's image is this scene's, to the bit
+    sun = glshade.DirectionalLight([0, 0, -1])
+    spot = glshade.SpotLight([0, -3, 2], [0, 1, -0.6], 10, 25, [1, 0.5, 0.5])
+    scene = glshade.demo_scene(48, 48).replace(lights=[sun, spot])
+    np.testing.assert_array_equal(img, glshade.render(scene).to_uint8())
+    assert (img.min(axis=2) < 250).mean() > 0.1
     bad = ["render", "demo", "-o", str(tmp_path / "b.png"), "--spot", "0", "0", "1", "0", "0"]
     assert main([*bad, "-1", "40", "30"]) == 2
     assert "inner" in capsys.readouterr().err

@@ -228,6 +228,13 @@ def test_outputs_are_computed_only_when_asked(renderer):
     only = renderer.render(scene, outputs="normals")
     assert only.object_id is None and only.normals.shape == (120, 160, 3)
     assert np.array_equal(only.color, image.color)
+    # the normals alone are those asked beside the object ids: unit where covered, zero
+    # on the background (SPEC section 10)
+    both = renderer.render(scene, outputs=("object_id", "normals"))
+    assert np.array_equal(only.normals, both.normals)
+    lengths = np.linalg.norm(only.normals[image.mask], axis=1)
+    np.testing.assert_allclose(lengths, 1.0, atol=1e-5)
+    assert not only.normals[~image.mask].any()
     with pytest.raises(ValueError, match="outputs"):
         renderer.render(scene, outputs=("depth_of_field",))
     with pytest.raises(ValueError, match="outputs"):
