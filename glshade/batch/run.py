@@ -180,7 +180,23 @@ def output_whole(path: str | os.PathLike[str]) -> bool:
     return True
 
 
-_NONE = object()  # no record of the frame
+def changed_since(known: dict[tuple[Any, Any], Any], job: Job, view: int) -> bool:
+    """Whether the journal's last done record of the frame was rendered for another
+    version of its job's manifest entry (a record without a digest, from before digests
+    were kept, or no record at all, is not).
+
+    Parameters
+    ----------
+    known : dict
+        ``done_records``'s.
+    job : Job
+    view : int
+
+    Returns
+    -------
+    bool
+    """
+    return known.get((job.id, view), job.digest) not in (None, job.digest)
 
 
 def done_records(records: Sequence[dict[str, Any]]) -> dict[tuple[Any, Any], Any]:
@@ -343,11 +359,10 @@ def _chunks(
         views: list[int] = []
         job = jobs[j]
         for _, v in frames:
-            recorded = known.get((job.id, v), _NONE)
-            if resume is not None and recorded in (_NONE, None, job.digest):
+            if resume is not None and not changed_since(known, job, v):
                 if frame_done(job, v):
                     summary.skipped += 1
-                    if recorded is _NONE:
+                    if (job.id, v) not in known:
                         resume.write(
                             {
                                 "id": job.id,
@@ -641,7 +656,7 @@ def status(
     shown: list[str] = []
     for j, v in iter_frames(jobs, shard):
         job = jobs[j]
-        if known.get((job.id, v), job.digest) not in (None, job.digest):
+        if changed_since(known, job, v):
             changed += 1  # rendered for another version of the job's entry
             if len(shown) < limit:
                 shown.append(f"  changed: {job.id} view {v}: its manifest entry was edited")

@@ -10,6 +10,7 @@ files and defines, is ``program.program_key``'s.
 
 from __future__ import annotations
 
+import weakref
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
@@ -60,9 +61,15 @@ def frame_uniforms(frame: Frame) -> dict[str, Any]:
     }
 
 
+# an item's uniforms, made once: a frame writes them for each of its programs and, in the
+# painter's order, for each run of its faces (items are immutable and live for a frame)
+_ITEM_UNIFORMS: weakref.WeakKeyDictionary[DrawItem, dict[str, Any]] = weakref.WeakKeyDictionary()
+
+
 def item_uniforms(item: DrawItem) -> dict[str, Any]:
     """One object's uniforms: its matrices (transposed: GL reads columns), the camera and
-    lights relative to its centre, its material, its index and its texture units.
+    lights relative to its centre, its material, its index and its texture units; made
+    once per item, read only.
 
     Parameters
     ----------
@@ -73,6 +80,9 @@ def item_uniforms(item: DrawItem) -> dict[str, Any]:
     dict of str to Any
         By GLSL name.
     """
+    cached = _ITEM_UNIFORMS.get(item)
+    if cached is not None:
+        return cached
     material = item.material
     uniforms: dict[str, Any] = {
         "u_clip_from_object": item.clip_from_local.T,  # GL reads columns
@@ -90,4 +100,5 @@ def item_uniforms(item: DrawItem) -> dict[str, Any]:
     }
     for unit in range(len(material.maps[0])):  # sampler uniforms: texture units
         uniforms[f"u_map{unit}"] = unit
+    _ITEM_UNIFORMS[item] = uniforms
     return uniforms

@@ -9,6 +9,7 @@ mesh's centre, so coordinates far from the world origin lose nothing.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 import warnings
 import weakref
@@ -23,7 +24,6 @@ from ..image import Image, to_uint8
 from ..prepare import (
     DrawItem,
     Frame,
-    estimate_options,
     gouraud_error,
     layout_kind,
     mesh_normals,
@@ -572,7 +572,7 @@ class _FrameWork:
         """Each object's shadings: its own, or the budget's Gouraud and Phong."""
         return ("gouraud", "phong") if self.opts.max_error is not None else (self.opts.shading,)
 
-    @property
+    @functools.cached_property
     def query_key(self) -> tuple[Any, ...]:
         """The same objects, size and samples: the last such frame's fragments compare."""
         camera = self.scene.camera
@@ -1234,20 +1234,19 @@ class Renderer:
         the tables."""
         t0 = time.perf_counter()
         assert opts.max_error is not None
-        est = estimate_options(opts)
-        lit = bool(scene.lights) and bool(est.terms)  # else Gouraud is Phong: no estimate
         kind = layout_kind(opts)
         out: list[np.ndarray | None] = []
         phong_faces = [np.zeros(0, dtype=np.int64) for _ in scene.items]
         worst = 0.0
         for item, b in zip(frame.items, buffers, strict=True):
             error = np.zeros(len(item.mesh.faces), dtype=np.float32)
+            keys = self._program_keys(scene, opts, item)
+            lit = "estimate_faces" in keys  # else Gouraud is Phong: no estimate
             _, n_rows = _table_size(max(3 * len(item.mesh.faces), len(item.mesh.vertices)))
             if lit and n_rows > self.max_table_rows:
                 functions = None if model is None else model.numpy_lighting
                 error = gouraud_error(frame, item, opts, lighting=functions).astype(np.float32)
             elif lit:
-                keys = self._program_keys(scene, opts, item)
                 corners, faces_program = (
                     self.programs.get(keys[role], model)
                     for role in ("estimate_corners", "estimate_faces")
