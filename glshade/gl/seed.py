@@ -46,7 +46,10 @@ def has_fp64(ctx: moderngl.Context) -> bool:
     return ctx.version_code >= 400 or "GL_ARB_gpu_shader_fp64" in ctx.extensions
 
 
-def slope_exact(frame: SeedFrame) -> np.ndarray:
+EDGES = ((0, 1), (0, 2), (1, 2))  # the program's edges 1-2, 1-3, 2-3 (sorted corners)
+
+
+def slope_exact(frame: SeedFrame, slopes: np.ndarray) -> np.ndarray:
     """(T,) int: bit e set where edge e's (1-2, 1-3, 2-3) float64 sums are exact, so that
     the program lands exactly on a tie and rounds it up: its slope dx/dy has a
     power-of-two denominator and the program's ``1 / (dy / dx)`` is exactly it (every
@@ -55,6 +58,8 @@ def slope_exact(frame: SeedFrame) -> np.ndarray:
     Parameters
     ----------
     frame : SeedFrame
+    slopes : (T, 3) float
+        The program's slopes of the three edges (``program_slopes``).
 
     Returns
     -------
@@ -62,15 +67,14 @@ def slope_exact(frame: SeedFrame) -> np.ndarray:
         (T,) int64 bit masks.
     """
     bits = np.zeros(frame.n_triangles, dtype=np.int64)
-    for e, (a, b) in enumerate(((0, 1), (0, 2), (1, 2))):
+    for e, (a, b) in enumerate(EDGES):
         dy = frame.y[:, b] - frame.y[:, a]
         dx = frame.x[:, b] - frame.x[:, a]
         g = np.gcd(dx, dy)
         den = dy // np.where(g == 0, 1, g)
-        power_of_two = (den > 0) & ((den & (den - 1)) == 0)
+        power_of_two = (den > 0) & ((den & (den - 1)) == 0)  # flat edges: never
         with np.errstate(divide="ignore", invalid="ignore"):
-            slope = 1.0 / (dy.astype(np.float64) / dx)
-            exact = power_of_two & (slope == dx / np.where(dy == 0, 1, dy))
+            exact = power_of_two & (slopes[:, e] == dx / np.where(dy == 0, 1, dy))
         bits |= np.where(exact, 1 << e, 0)
     return bits
 
@@ -90,10 +94,7 @@ def program_slopes(frame: SeedFrame) -> np.ndarray:
     y, x = frame.y.astype(np.float64), frame.x.astype(np.float64)
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.stack(
-            [
-                1.0 / ((y[:, a] - y[:, b]) / (x[:, a] - x[:, b]))
-                for a, b in ((0, 1), (0, 2), (1, 2))
-            ],
+            [1.0 / ((y[:, a] - y[:, b]) / (x[:, a] - x[:, b])) for a, b in EDGES],
             axis=1,
         )
 
@@ -113,9 +114,10 @@ def tables(frame: SeedFrame) -> tuple[np.ndarray, np.ndarray]:
     n = frame.n_triangles
     ints = np.zeros((n, 4, 4), dtype=np.int32)
     ints[:, 0, :3] = frame.y
-    ints[:, 0, 3] = slope_exact(frame)
+    slopes = program_slopes(frame)  # the program's, once: tie exactness and the shader
+    ints[:, 0, 3] = slope_exact(frame, slopes)
     ints[:, 1, :3] = frame.x
-    halves = np.ascontiguousarray(program_slopes(frame)).view(np.int32).reshape(n, 6)
+    halves = np.ascontiguousarray(slopes).view(np.int32).reshape(n, 6)
     ints[:, 2, :] = halves[:, :4]  # (low, high) of edges 1-2 and 1-3 (little-endian)
     ints[:, 3, :2] = halves[:, 4:]
     values = np.zeros((n, 14, 4), dtype=np.float32)
