@@ -98,6 +98,7 @@ nav:
       - Back ends: api/backends.md
       - The GL renderer: api/gl.md
       - The CPU reference: api/reference.md
+      - Shadows: api/shadows.md
       - Images: api/image.md
       - Comparison and testing: api/compare.md
       - Loading files: api/loading.md

@@ -218,6 +218,56 @@ def clip_from_world(
     return proj @ view
 
 
+def orthographic_clip_matrix(
+    left: float,
+    right: float,
+    bottom: float,
+    top: float,
+    near: float,
+    far: float,
+    reversed_z: bool = False,
+) -> np.ndarray:
+    """(4, 4) float64 parallel projection of camera coordinates to GL clip coordinates.
+
+    Camera coordinates are SPEC section 2's (x right, y up, z the depth along the viewing
+    direction, forward positive): x in [left, right] and y in [bottom, top] map to NDC
+    [-1, 1], depth [near, far] to [-1, 1], or with ``reversed_z`` to [1, 0] as
+    ``clip_from_world`` maps it; clip w is 1.
+
+    Parameters
+    ----------
+    left, right, bottom, top : float
+        The view's extent, camera units.
+    near, far : float
+        The depth range, near < far.
+    reversed_z : bool
+        Map depth to [1, 0] instead of [-1, 1].
+
+    Returns
+    -------
+    numpy.ndarray
+        (4, 4) float64.
+
+    Examples
+    --------
+    >>> orthographic_clip_matrix(-2, 2, -1, 1, 1, 3) @ np.array([2.0, -1.0, 3.0, 1.0])
+    array([ 1., -1.,  1.,  1.])
+    """
+    sx, sy = 2.0 / (right - left), 2.0 / (top - bottom)
+    if reversed_z:
+        z_row = [0.0, 0.0, -1.0 / (far - near), far / (far - near)]
+    else:
+        z_row = [0.0, 0.0, 2.0 / (far - near), -(far + near) / (far - near)]
+    return np.array(
+        [
+            [sx, 0.0, 0.0, -(right + left) / (right - left)],
+            [0.0, sy, 0.0, -(top + bottom) / (top - bottom)],
+            z_row,
+            [0.0, 0.0, 0.0, 1.0],
+        ]
+    )
+
+
 def orbit(
     target: np.ndarray,
     radius: float,

@@ -13,7 +13,7 @@ uniforms.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from typing import Any
 
 import numpy as np
@@ -540,6 +540,7 @@ def phong_light(
     spot_cos: np.ndarray = NO_SPOT_COS,
     spot_intensity: np.ndarray = NO_LIGHTS,
     functions: Any = None,
+    visibility: Mapping[str, np.ndarray] | None = None,
 ) -> np.ndarray:
     """ambient + diffuse + specular (the terms asked for), unclamped: (..., 3).
 
@@ -584,12 +585,25 @@ def phong_light(
     functions : object, optional
         Whose ``ambient_light``, ``diffuse_light`` and ``specular_light`` give the point
         lights' terms (a user's, ``model.NumpyLighting``); default this module's.
+    visibility : mapping of str to (..., L) float, optional
+        SPEC section 14: per light kind (``"point"``, ``"directional"``, ``"spot"``),
+        each light's visibility at P; each light's diffuse and specular share is
+        multiplied by it (lighting.glsl multiplies its I0), ambient never. None: all 1.
 
     Returns
     -------
     numpy.ndarray
         (..., 3) the colour, unclamped: it can exceed 1 where terms and lights add up.
     """
+    if visibility is not None:
+        return _shadowed(
+            P, N, ka, kd, ks, visibility, Ia=Ia, C=C, ncoeff=ncoeff, S=S, I0=I0,
+            terms=terms, attenuation=attenuation, eps=eps, blinn=blinn,
+            directional_direction=directional_direction,
+            directional_intensity=directional_intensity, spot_position=spot_position,
+            spot_direction=spot_direction, spot_cos=spot_cos, spot_intensity=spot_intensity,
+            functions=functions,
+        )  # fmt: skip
     ambient, diffuse, specular = (
         (ambient_light, diffuse_light, specular_light)
         if functions is None
@@ -617,4 +631,40 @@ def phong_light(
             P, N, kd, ks, spot_position, spot_direction, spot_cos, spot_intensity,
             attenuation=attenuation, **view,
         )  # fmt: skip
+    return color
+
+
+def _shadowed(
+    P: np.ndarray,
+    N: np.ndarray,
+    ka: np.ndarray,
+    kd: np.ndarray,
+    ks: np.ndarray,
+    visibility: Mapping[str, np.ndarray],
+    **light: Any,
+) -> np.ndarray:
+    """phong_light with each light's diffuse and specular share times its visibility
+    (SPEC section 14): the ambient term, then each light on its own, scaled."""
+    terms = set(light.pop("terms"))
+    none = {
+        "S": NO_LIGHTS, "I0": NO_LIGHTS, "directional_direction": NO_LIGHTS,
+        "directional_intensity": NO_LIGHTS, "spot_position": NO_LIGHTS,
+        "spot_direction": NO_LIGHTS, "spot_cos": NO_SPOT_COS, "spot_intensity": NO_LIGHTS,
+    }  # fmt: skip
+    color = phong_light(P, N, ka, kd, ks, **{**light, **none, "terms": terms & {"ambient"}})
+    lit = terms - {"ambient"}
+    if not lit:
+        return color
+    kinds = {
+        "point": ("S", "I0"),
+        "directional": ("directional_direction", "directional_intensity"),
+        "spot": ("spot_position", "spot_direction", "spot_cos", "spot_intensity"),
+    }
+    for kind, names in kinds.items():
+        arrays = [np.asarray(light[name]) for name in names]
+        vis = visibility.get(kind)
+        for i in range(len(arrays[0])):
+            one = {name: a[i : i + 1] for name, a in zip(names, arrays, strict=True)}
+            share = phong_light(P, N, ka, kd, ks, **{**light, **none, **one, "terms": lit})
+            color = color + (share if vis is None else vis[..., i, None] * share)
     return color

@@ -5,6 +5,7 @@ Data flows one way: scene -> these quantities -> the GL renderer or the CPU refe
 
 from __future__ import annotations
 
+import dataclasses
 import weakref
 from dataclasses import dataclass
 from typing import Any
@@ -14,6 +15,7 @@ import numpy as np
 from . import camera as cam
 from .normals import face_normals, vertex_normals
 from .scene import Material, Mesh, Object, RenderOptions, Scene, make_options
+from .shadows import ShadowMaps, shadow_maps
 
 EPS_DISTANCE_REL = 1e-6  # lights/camera closer than this x the scene size are "at" P
 
@@ -428,6 +430,8 @@ class DrawItem:
         object's size times EPS_DISTANCE_REL.
     cull : int
         ``cull_sign``: +1 cull GL's back faces, -1 its front faces, 0 none.
+    centre : (3,) float64
+        The object's centre in world space: what its positions are relative to.
     """
 
     index: int
@@ -441,6 +445,7 @@ class DrawItem:
     spot_position: np.ndarray
     eps_distance: float
     cull: int = 0  # prepare.cull_sign: +1 cull GL's back faces, -1 its front faces, 0 none
+    centre: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
 
     @property
     def mesh(self) -> Mesh:
@@ -511,6 +516,8 @@ class Frame:
     attenuation : (c0, c1, c2) or None
         The quadratic attenuation's coefficients (``RenderOptions.quadratic``); None:
         fatt = 1.
+    shadows : ShadowMaps or None
+        The casting lights' shadow maps (SPEC section 14), with ``shadows="map"``.
     """
 
     near: float
@@ -520,6 +527,7 @@ class Frame:
     I0: np.ndarray
     casters: dict[str, np.ndarray]
     attenuation: tuple[float, float, float] | None
+    shadows: ShadowMaps | None = None
 
     def item_of(self, index: int) -> DrawItem | None:
         """The item of scene object ``index`` (None for an object without faces).
@@ -582,10 +590,12 @@ def prepare_frame(scene: Scene, options: RenderOptions, reversed_z: bool = False
                 scene.spot_S - origin,  # SPEC section 13
                 EPS_DISTANCE_REL * size,
                 cull,
+                origin,
             )
         )
     casters = scene.light_arrays()  # SPEC section 13
-    return Frame(near, far, tuple(items), scene.Ia, scene.I0, casters, options.quadratic)
+    maps = shadow_maps(scene, options, reversed_z) if items else None  # SPEC section 14
+    return Frame(near, far, tuple(items), scene.Ia, scene.I0, casters, options.quadratic, maps)
 
 
 BOX_PAD = 2  # pixels added around a projected box: float32 on the GPU and the snap

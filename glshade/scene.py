@@ -50,6 +50,7 @@ Samples = Literal[1, 2, 4, 8, 16]
 Output = Literal["object_id", "normals"]
 Cull = Literal["auto", "back", "none"]
 DepthPrepass = Literal["auto", "on", "off"]
+Shadows = Literal["off", "map", "exact"]
 
 TERMS: tuple[Term, ...] = get_args(Term)
 SHADINGS: tuple[Shading, ...] = get_args(Shading)
@@ -58,6 +59,8 @@ SEED_PRESETS = ("seed", "seed-approx")  # the seed's choices: centroid, painter,
 PRESET_FIELDS = ("interpolation", "visibility", "lighting_point")  # what a preset decides
 ATTENUATIONS: tuple[Attenuation, ...] = get_args(Attenuation)
 OUTPUTS: tuple[Output, ...] = get_args(Output)  # per-pixel results beyond colour, depth, mask
+SHADOWS: tuple[Shadows, ...] = get_args(Shadows)  # SPEC section 14
+SHADOW_KERNELS = (1, 3, 5, 7, 9)  # percentage-closer filter widths, texels (1: hard)
 TEXTURED_TERMS = ("ka", "kd", "ks")  # the coefficients a texture may give
 WRAPS = ("repeat", "clamp")  # texture wrapping: GL_REPEAT, GL_CLAMP_TO_EDGE
 
@@ -489,6 +492,8 @@ class PointLight:
         S, world space.
     intensity : (3,) float or scalar
         I0, RGB.
+    cast_shadows : bool
+        Whether the light casts shadows when a render asks for them (SPEC section 14).
 
     Raises
     ------
@@ -498,10 +503,12 @@ class PointLight:
 
     position: Any
     intensity: Any = (1.0, 1.0, 1.0)
+    cast_shadows: bool = True
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "position", as_float_array(self.position, "position", (3,)))
         object.__setattr__(self, "intensity", _as_intensity(self.intensity))
+        _check_cast(self.cast_shadows)
 
 
 @dataclass(frozen=True, eq=False)
@@ -514,6 +521,8 @@ class DirectionalLight:
         D, the way the light travels in world space; normalised on construction.
     intensity : (3,) float or scalar
         I0, RGB.
+    cast_shadows : bool
+        Whether the light casts shadows when a render asks for them (SPEC section 14).
 
     Raises
     ------
@@ -528,10 +537,12 @@ class DirectionalLight:
 
     direction: Any
     intensity: Any = (1.0, 1.0, 1.0)
+    cast_shadows: bool = True
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "direction", _as_direction(self.direction))
         object.__setattr__(self, "intensity", _as_intensity(self.intensity))
+        _check_cast(self.cast_shadows)
 
 
 @dataclass(frozen=True, eq=False)
@@ -550,6 +561,8 @@ class SpotLight:
         Cone half-angles in degrees, 0 <= inner <= outer < 90.
     intensity : (3,) float or scalar
         I0, RGB.
+    cast_shadows : bool
+        Whether the light casts shadows when a render asks for them (SPEC section 14).
 
     Raises
     ------
@@ -568,6 +581,7 @@ class SpotLight:
     inner: float
     outer: float
     intensity: Any = (1.0, 1.0, 1.0)
+    cast_shadows: bool = True
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "position", as_float_array(self.position, "position", (3,)))
@@ -580,11 +594,17 @@ class SpotLight:
         object.__setattr__(self, "inner", inner)
         object.__setattr__(self, "outer", outer)
         object.__setattr__(self, "intensity", _as_intensity(self.intensity))
+        _check_cast(self.cast_shadows)
 
     @property
     def cos_cone(self) -> np.ndarray:
         """(2,) cos(inner), cos(outer)."""
         return np.cos(np.radians([self.inner, self.outer]))
+
+
+def _check_cast(value: Any) -> None:
+    if not isinstance(value, bool | np.bool_):
+        raise ValueError(f"cast_shadows: expected True or False, got {value!r}")
 
 
 LIGHT_TYPES = (PointLight, DirectionalLight, SpotLight)
@@ -1025,6 +1045,20 @@ class RenderOptions:
         A depth-only pass first, then shading with an equal depth test, so each covered
         pixel is shaded once; auto: where the renderer's cost model says it pays. The
         image is the same either way; Image.info says what was chosen.
+    shadows : {'off', 'map', 'exact'}
+        SPEC section 14. off: no light casts a shadow (the programs and images of a
+        scene without shadows). map: each light whose ``cast_shadows`` is set renders a
+        depth map (a cube for a point light), sampled with a percentage-closer filter,
+        on both renderers. exact: the CPU reference only, visibility by ray casting.
+    shadow_map_size : int
+        Texels a side of each shadow map (16 to 8192).
+    shadow_kernel : {1, 3, 5, 7, 9}
+        The percentage-closer filter's width in texels; 1 is a hard shadow.
+    shadow_bias : float
+        The depth bias, in texels of the map at the point, scaled by the slope
+        (``glshade.shadows.shadow_bias``); >= 0.
+    shadow_normal_offset : float
+        How far the point is moved along its normal before the lookup, in texels; >= 0.
 
     Raises
     ------
@@ -1054,6 +1088,11 @@ class RenderOptions:
     max_error: float | None = None
     cull: Cull = "auto"
     depth_prepass: DepthPrepass = "auto"
+    shadows: Shadows = "off"
+    shadow_map_size: int = 2048
+    shadow_kernel: int = 3
+    shadow_bias: float = 1.0
+    shadow_normal_offset: float = 1.0
 
     @property
     def term_set(self) -> frozenset[str]:
@@ -1123,6 +1162,36 @@ class RenderOptions:
             object.__setattr__(self, "attenuation_coeffs", tuple(float(x) for x in c))
         elif self.attenuation_coeffs is not None:
             raise ValueError("attenuation_coeffs: only used with attenuation='quadratic'")
+        self._check_shadows()
+
+    def _check_shadows(self) -> None:
+        """SPEC section 14's options."""
+        _choice("shadows", self.shadows, SHADOWS)
+        size = self.shadow_map_size
+        integer = isinstance(size, int | np.integer) and not isinstance(size, bool)
+        if not integer or not 16 <= size <= 8192:
+            raise ValueError(f"shadow_map_size: expected an integer in [16, 8192], got {size!r}")
+        object.__setattr__(self, "shadow_map_size", int(size))
+        kernel = self.shadow_kernel
+        if isinstance(kernel, bool) or kernel not in SHADOW_KERNELS:
+            raise ValueError(
+                f"shadow_kernel: expected one of {', '.join(map(str, SHADOW_KERNELS))}, "
+                f"got {kernel!r}"
+            )
+        object.__setattr__(self, "shadow_kernel", int(kernel))
+        for name in ("shadow_bias", "shadow_normal_offset"):
+            value = getattr(self, name)
+            if isinstance(value, bool):
+                raise ValueError(f"{name}: expected a number, got {value!r}")
+            v = as_scalar(value, name)
+            if v < 0:
+                raise ValueError(f"{name}: must be >= 0, got {v}")
+            object.__setattr__(self, name, v)
+        if self.shadows != "off" and self.max_error is not None:
+            raise ValueError(
+                "shadows: the error budget (max_error) estimates unshadowed light; "
+                "use one or the other"
+            )
 
     def _check_seed(self, program: dict[str, str]) -> None:
         """The seed's program has one way to do each of these: refuse any other."""
@@ -1135,6 +1204,7 @@ class RenderOptions:
             "samples": (self.samples, 1),
             "max_error": (self.max_error, None),
             "outputs": (self.outputs, frozenset()),
+            "shadows": (self.shadows, "off"),
         }
         if self.shading not in ("gouraud", "phong"):
             fixed["shading"] = (self.shading, "gouraud or phong")
@@ -1184,6 +1254,11 @@ class RenderKwargs(TypedDict, total=False):
     max_error: float | None
     cull: Cull
     depth_prepass: DepthPrepass
+    shadows: Shadows
+    shadow_map_size: int
+    shadow_kernel: int
+    shadow_bias: float
+    shadow_normal_offset: float
 
 
 def _short(v: np.ndarray) -> str:

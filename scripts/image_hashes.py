@@ -121,6 +121,15 @@ def main(argv: list[str] | None = None) -> int:
                 cpu = render_reference(scene, **opts, **extra)
                 print(f"{name:28s} cpu {describe(cpu)}")
             sys.stdout.flush()
+    # every program those renders compiled, as a reader sees it: without the blank lines
+    # and #line directives that only keep compile errors' line numbers
+    texts = []
+    for program in renderer.programs._programs.values():
+        for text in renderer.programs.compiled_source(program):
+            lines = text.split("\n")
+            texts.append("\n".join(x for x in lines if x.strip() and not x.startswith("#line")))
+    joined = np.frombuffer("\0".join(sorted(texts)).encode(), dtype=np.uint8)
+    print(f"{'programs':28s} gl  {len(texts)} stages={digest(joined)}")
     renderer.release()
     return 0
 

@@ -48,6 +48,9 @@ void main() {
     vec3 P = world_position(in_position);
 #endif
     vec3 N = safe_normalize(world_normal(in_normal));
+#ifdef SHADOWS
+    shadow_lights(P, N);  // SPEC section 14: each casting light's I0 times its visibility at P
+#endif
 #ifdef TEXTURED
     v_uv = UV_TO_VARYING(in_uv);
     vec3 one = vec3(1.0);  // a textured term's sum: its coefficient comes per fragment

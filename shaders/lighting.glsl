@@ -17,7 +17,16 @@ uniform float u_ncoeff;             // Phong exponent n >= 0
 uniform float u_eps_distance;       // a light or the camera this close to P is "at" P
 #if NUM_LIGHTS > 0
 uniform vec3 u_light_position[NUM_LIGHTS];   // S
+#ifndef SHADOWS
 uniform vec3 u_light_intensity[NUM_LIGHTS];  // I0
+#endif
+#ifdef SHADOWS
+// SPEC section 14: the light functions read each light's I0 times its visibility at the
+// point being lit (shadow_lights sets it), so every function, a user's too, shadows the
+// diffuse and specular share of each light that casts, and never ambient
+uniform vec3 u_light_intensity_unshadowed[NUM_LIGHTS];  // I0
+vec3 u_light_intensity[NUM_LIGHTS];  // I0 vis
+#endif
 #endif
 #if ATTENUATION
 uniform vec3 u_attenuation;         // c0, c1, c2
@@ -109,13 +118,25 @@ vec3 specular_light(vec3 P, vec3 N, vec3 C, vec3 ks, float ncoeff,
 //   CASTER_DIFFUSE, CASTER_SPECULAR           which of the two terms they add
 #ifdef NUM_DIRECTIONAL_LIGHTS
 uniform vec3 u_directional_direction[NUM_DIRECTIONAL_LIGHTS];  // D: the way the light travels
+#ifndef SHADOWS
 uniform vec3 u_directional_intensity[NUM_DIRECTIONAL_LIGHTS];  // I0
+#endif
+#ifdef SHADOWS
+uniform vec3 u_directional_intensity_unshadowed[NUM_DIRECTIONAL_LIGHTS];  // I0
+vec3 u_directional_intensity[NUM_DIRECTIONAL_LIGHTS];  // I0 vis, as u_light_intensity
+#endif
 #endif
 #ifdef NUM_SPOT_LIGHTS
 uniform vec3 u_spot_position[NUM_SPOT_LIGHTS];   // S
 uniform vec3 u_spot_direction[NUM_SPOT_LIGHTS];  // D: the cone's axis, unit
 uniform vec2 u_spot_cos[NUM_SPOT_LIGHTS];        // cos(inner), cos(outer)
+#ifndef SHADOWS
 uniform vec3 u_spot_intensity[NUM_SPOT_LIGHTS];  // I0
+#endif
+#ifdef SHADOWS
+uniform vec3 u_spot_intensity_unshadowed[NUM_SPOT_LIGHTS];  // I0
+vec3 u_spot_intensity[NUM_SPOT_LIGHTS];  // I0 vis, as u_light_intensity
+#endif
 #endif
 
 // The unit direction V from P to the camera C; false when the camera is at P.
@@ -211,3 +232,7 @@ vec3 phong_light(vec3 P, vec3 N, vec3 ka, vec3 kd, vec3 ks) {
 #endif
     return color;
 }
+#ifdef SHADOWS
+// SHADOWS is defined where some light casts a shadow (SPEC section 14): the maps' lookup
+#include "shadow.glsl"
+#endif

@@ -50,6 +50,9 @@ void main() {
 #endif
 #endif
     vec3 N = safe_normalize(FROM_VARYING(v_normal_world));
+#ifdef SHADOWS
+    shadow_lights(P, N);  // SPEC section 14: each casting light's I0 times its visibility at P
+#endif
     write_output(phong_light(P, N, ka, kd, ks));
 #ifdef OUTPUT_NORMALS
     out_normal = vec4(N, 0.0);

@@ -10,13 +10,50 @@ files and defines, is ``program.program_key``'s.
 
 from __future__ import annotations
 
+import math
 import weakref
 from typing import TYPE_CHECKING, Any
+
+import numpy as np
 
 if TYPE_CHECKING:
     from ..prepare import DrawItem, Frame
 
-__all__ = ["attribute_name", "frame_uniforms", "item_uniforms"]
+__all__ = [
+    "SHADOW_UNIT",
+    "atlas_origins",
+    "attribute_name",
+    "frame_uniforms",
+    "item_uniforms",
+    "item_shadow_uniforms",
+    "shadow_tile_uniforms",
+]
+
+SHADOW_UNIT = 7  # the texture unit of the shadow atlas (materials use units 0 to 2)
+
+
+def atlas_origins(n_tiles: int, size: int) -> np.ndarray:
+    """(T, 2) int32: each shadow tile's first texel (x, y) in the atlas, the tiles laid
+    out in rows of ceil(sqrt(T)).
+
+    Parameters
+    ----------
+    n_tiles : int
+    size : int
+        Texels a side of a tile.
+
+    Returns
+    -------
+    numpy.ndarray
+
+    Examples
+    --------
+    >>> atlas_origins(3, 16).tolist()
+    [[0, 0], [16, 0], [0, 16]]
+    """
+    columns = max(1, math.ceil(math.sqrt(n_tiles)))
+    t = np.arange(n_tiles)
+    return (np.stack([t % columns, t // columns], axis=1) * size).astype(np.int32)
 
 
 def attribute_name(name: str) -> str:
@@ -53,12 +90,23 @@ def frame_uniforms(frame: Frame) -> dict[str, Any]:
     dict of str to Any
         By GLSL name; None where the program has no such uniform to write.
     """
-    return {
+    uniforms: dict[str, Any] = {
         "u_ambient_intensity": frame.Ia,
         "u_light_intensity": frame.I0,
         **{f"u_{k}": v for k, v in frame.casters.items()},  # SPEC section 13
         "u_attenuation": frame.attenuation,
     }
+    maps = frame.shadows
+    if maps is not None and maps.tiles:  # SPEC section 14: shadow.glsl's uniforms
+        for name in ("u_light_intensity", "u_directional_intensity", "u_spot_intensity"):
+            uniforms[f"{name}_unshadowed"] = uniforms.get(name)  # the lookup scales it
+        uniforms["u_shadow_atlas"] = SHADOW_UNIT
+        uniforms["u_shadow_bias"] = np.array([maps.bias, maps.normal_offset])
+        uniforms["u_shadow_texel_size"] = np.array([tile.texel_size for tile in maps.tiles])
+        uniforms["u_shadow_tile_origin"] = atlas_origins(len(maps.tiles), maps.size)
+        for kind, first in maps.first.items():
+            uniforms[f"u_{'light' if kind == 'point' else kind}_shadow"] = first.astype(np.int32)
+    return uniforms
 
 
 # an item's uniforms, made once: a frame writes them for each of its programs and, in the
@@ -102,3 +150,49 @@ def item_uniforms(item: DrawItem) -> dict[str, Any]:
         uniforms[f"u_map{unit}"] = unit
     _ITEM_UNIFORMS[item] = uniforms
     return uniforms
+
+
+def shadow_tile_uniforms(item: DrawItem, tile: Any) -> dict[str, Any]:
+    """The depth pass's uniforms for one object and one shadow tile (SPEC section 14).
+
+    Parameters
+    ----------
+    item : DrawItem
+    tile : glshade.shadows.ShadowTile
+
+    Returns
+    -------
+    dict of str to Any
+        By GLSL name.
+    """
+    clip, texel = tile.relative(item.centre)
+    return {
+        "u_shadow_clip_from_object": (clip @ item.world_from_local).T,  # GL reads columns
+        "u_shadow_depth_from_object": (texel @ item.world_from_local)[2],
+    }
+
+
+def item_shadow_uniforms(item: DrawItem, maps: Any) -> dict[str, Any]:
+    """The lookup's per-object uniform: each tile's texel_from_world relative to the
+    object's centre (shadow.glsl).
+
+    Parameters
+    ----------
+    item : DrawItem
+    maps : glshade.shadows.ShadowMaps
+
+    Returns
+    -------
+    dict of str to Any
+    """
+    cached = _ITEM_SHADOW_UNIFORMS.get(item)
+    if cached is None:
+        matrices = np.array([tile.relative(item.centre)[1].T for tile in maps.tiles])
+        cached = {"u_shadow_texel_from_world": matrices}  # GL reads columns
+        _ITEM_SHADOW_UNIFORMS[item] = cached
+    return cached
+
+
+_ITEM_SHADOW_UNIFORMS: weakref.WeakKeyDictionary[DrawItem, dict[str, Any]] = (
+    weakref.WeakKeyDictionary()
+)

@@ -78,7 +78,7 @@ _GROUP_DIRECTIVE = re.compile(r"^[ \t]*#[ \t]*(ifdef|ifndef|if|elif|else|endif)\
 # textures it holds, and a scene of point lights and untextured materials gets exactly the
 # source it had before either existed.
 PRUNED_GROUPS = frozenset(
-    {"LIGHT_CASTERS", "NUM_DIRECTIONAL_LIGHTS", "NUM_SPOT_LIGHTS", "TEXTURED"}
+    {"LIGHT_CASTERS", "NUM_DIRECTIONAL_LIGHTS", "NUM_SPOT_LIGHTS", "TEXTURED", "SHADOWS"}
 )
 
 
@@ -420,8 +420,45 @@ TABLE_WIDTH = 1024  # texels per row of the error budget's tables (estimate.frag
 
 #: The roles a program plays in a frame: the shading program, and the error budget's two
 #: estimate programs (estimate.vert's corner colours by transform feedback, then
-#: estimate.frag's error per face).
-ROLES = ("main", "estimate_corners", "estimate_faces")
+#: estimate.frag's error per face), and the shadow maps' depth pass (SPEC section 14).
+ROLES = ("main", "estimate_corners", "estimate_faces", "shadow_depth")
+
+
+def shadow_defines(
+    options: RenderOptions, shadow_tiles: int, defines: Mapping[str, Any]
+) -> dict[str, int]:
+    """The shadow lookup's #defines (shaders/shadow.glsl, SPEC section 14): none without
+    tiles or without a lit term, so such a program is exactly the one without shadows.
+
+    Parameters
+    ----------
+    options : RenderOptions
+        Its map size and filter.
+    shadow_tiles : int
+        The frame's tiles (``glshade.shadows.tile_count``).
+    defines : mapping
+        The program's other defines (``program_defines``): whether a light lights a term.
+
+    Returns
+    -------
+    dict of str to int
+
+    Examples
+    --------
+    >>> from glshade.scene import RenderOptions
+    >>> d = program_defines(RenderOptions(shadows="map"), 1, False)
+    >>> shadow_defines(RenderOptions(shadows="map"), 6, d)["NUM_SHADOW_TILES"]
+    6
+    """
+    lit = defines.get("TERM_DIFFUSE") or defines.get("TERM_SPECULAR") or "LIGHT_CASTERS" in defines
+    if not shadow_tiles or not lit:
+        return {}
+    return {
+        "SHADOWS": 1,
+        "NUM_SHADOW_TILES": shadow_tiles,
+        "SHADOW_KERNEL": options.shadow_kernel,
+        "SHADOW_SIZE": options.shadow_map_size,
+    }
 
 
 def output_defines(outputs: frozenset[str]) -> dict[str, int]:
@@ -522,6 +559,7 @@ def program_key(
     textures: Mapping[str, int] | None = None,
     rescaled: bool = False,
     role: str = "main",
+    shadow_tiles: int = 0,
 ) -> ProgramKey:
     """The one place that decides a program's shader files and #defines.
 
@@ -545,6 +583,9 @@ def program_key(
         renormalised after the transform.
     role : str
         One of ``ROLES``.
+    shadow_tiles : int
+        The frame's shadow-map tiles (``glshade.shadows.tile_count``; SPEC section 14):
+        0 compiles no shadow code.
 
     Returns
     -------
@@ -569,7 +610,10 @@ def program_key(
         maps = textures or {}
         defines = program_defines(options, n_point, per_vertex, n_directional, n_spot, maps)
         defines.update(output_defines(options.output_set))
+        defines.update(shadow_defines(options, shadow_tiles, defines))
         files: tuple[str, ...] = shader_files(options)
+    elif role == "shadow_depth":  # SPEC section 14: the maps' depth pass
+        defines, files = {}, ("shadow.vert", "shadow.frag")
     elif role in ("estimate_corners", "estimate_faces"):
         est = estimate_options(options)
         defines = program_defines(est, n_point, per_vertex, n_directional, n_spot)
@@ -595,6 +639,7 @@ def object_program_keys(
     per_vertex: bool = False,
     textures: Mapping[str, int] | None = None,
     rescaled: bool = False,
+    shadow_tiles: int = 0,
 ) -> dict[str, ProgramKey]:
     """Every program one object of a frame draws with, by what it does: its shading's
     program, or under an error budget (``options.max_error``) Gouraud's and Phong's and,
@@ -602,7 +647,7 @@ def object_program_keys(
 
     Parameters
     ----------
-    options, lights, per_vertex, textures, rescaled
+    options, lights, per_vertex, textures, rescaled, shadow_tiles
         As for ``program_key``.
 
     Returns
@@ -620,7 +665,11 @@ def object_program_keys(
     from ..scene import make_options
 
     if options.max_error is None:
-        return {options.shading: program_key(options, lights, per_vertex, textures, rescaled)}
+        return {
+            options.shading: program_key(
+                options, lights, per_vertex, textures, rescaled, shadow_tiles=shadow_tiles
+            )
+        }
     keys = {
         shading: program_key(
             make_options(options, shading=shading, max_error=None),
@@ -632,7 +681,7 @@ def object_program_keys(
         for shading in ("gouraud", "phong")
     }
     if sum(lights) and options.term_set - {"ambient"}:  # else Gouraud is Phong: no estimate
-        for role in ROLES[1:]:
+        for role in ("estimate_corners", "estimate_faces"):
             keys[role] = program_key(options, lights, per_vertex, textures, rescaled, role)
     return keys
 

@@ -44,8 +44,17 @@ from ..scene import (
     Texture,
     make_options,
 )
+from ..shadows import CLEAR_DEPTH, tile_count
 from . import seed
-from .binding import attribute_name, frame_uniforms, item_uniforms
+from .binding import (
+    SHADOW_UNIT,
+    atlas_origins,
+    attribute_name,
+    frame_uniforms,
+    item_shadow_uniforms,
+    item_uniforms,
+    shadow_tile_uniforms,
+)
 from .context import create_context
 from .program import TABLE_WIDTH, ProgramCache, ProgramKey, object_program_keys, program_key
 from .rawgl import GL_LOWER_LEFT, GL_SCISSOR_TEST, GL_ZERO_TO_ONE, FloatDepthBuffer, RawGL
@@ -656,6 +665,8 @@ class Renderer:
         ] = {}
         self._queries: dict[tuple[Any, ...], tuple[moderngl.Query, bool]] = {}
         self.costs = costs_for(str(info["GL_RENDERER"]))
+        # SPEC section 14: the shadow maps' R32F atlas and its framebuffer, kept by size
+        self._atlas: tuple[tuple[int, int], moderngl.Texture, moderngl.Framebuffer] | None = None
 
     def make_current(self) -> None:
         """Make this renderer's context current on the calling thread.
@@ -744,6 +755,11 @@ class Renderer:
         for target in self._targets.values():
             target.release()
         self._targets.clear()
+        if self._atlas is not None:
+            self._unbound.use()
+            self._atlas[2].release()
+            self._atlas[1].release()
+            self._atlas = None
 
     def live_objects(self) -> dict[str, int]:
         """GL objects this renderer holds, by kind (programs are kept for reuse)."""
@@ -843,8 +859,9 @@ class Renderer:
         assert material is not None  # an Object's is set on construction
         self.make_current()
         key = program_key(
-            options, scene.light_counts, material.per_vertex, material.maps[1], rescaled, role
-        )
+            options, scene.light_counts, material.per_vertex, material.maps[1], rescaled, role,
+            tile_count(scene, options),
+        )  # fmt: skip
         return self.programs.get(key, model)
 
     def render(
@@ -986,6 +1003,11 @@ class Renderer:
         if not isinstance(scene, Scene):
             raise ValueError("scene: expected a glshade.Scene")
         opts = make_options(options, **kwargs)
+        if opts.shadows == "exact":
+            raise ValueError(
+                "shadows: 'exact' (visibility by ray casting) is the CPU reference's only; "
+                "the GPU renders shadows='map'"
+            )
         self.make_current()
         self.ctx.error  # noqa: B018  (reading it clears a stale error)
         return opts
@@ -1060,6 +1082,8 @@ class Renderer:
         plan: list[Callable[[_FrameWork], None]] = []
         if work.opts.max_error is not None and work.drawn:
             plan.append(self._split_pass)
+        if work.frame.shadows is not None and work.frame.shadows.tiles and work.drawn:
+            plan.append(self._shadow_pass)
         plan.append(self._clear_pass)
         if not work.drawn:
             return plan
@@ -1078,6 +1102,64 @@ class Renderer:
         """The error budget: each object's faces, Gouraud or Phong (``_split``)."""
         args = (work.scene, work.frame, work.opts, work.buffers, work.written, work.model)
         work.split = self._split(*args)
+
+    def _shadow_pass(self, work: _FrameWork) -> None:
+        """SPEC section 14's depth pass: every object into each casting light's tiles of
+        the R32F atlas, no culling and no depth test, blended with MIN so each texel keeps
+        the least light depth covering its centre; then the atlas is bound for the
+        lookups."""
+        maps = work.frame.shadows
+        assert maps is not None
+        origins = atlas_origins(len(maps.tiles), maps.size)
+        extent = (int(origins[:, 0].max()) + maps.size, int(origins[:, 1].max()) + maps.size)
+        texture, fbo = self._shadow_atlas(extent)
+        ctx = self.ctx
+        fbo.use()
+        ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+        ctx.enable(moderngl.BLEND)
+        ctx.blend_func = moderngl.ONE, moderngl.ONE
+        ctx.blend_equation = moderngl.MIN  # type: ignore[assignment]
+        fbo.clear(CLEAR_DEPTH, 0.0, 0.0, 0.0)
+        kind = layout_kind(work.opts)
+        key = program_key(work.opts, work.scene.light_counts, role="shadow_depth")
+        program = self.programs.get(key)
+        self.gl.glEnable(GL_SCISSOR_TEST)
+        for tile, (x, y) in zip(maps.tiles, origins.tolist(), strict=True):
+            ctx.viewport = (x, y, maps.size, maps.size)
+            self.gl.glScissor(x, y, maps.size, maps.size)
+            for item, buffers in zip(work.frame.items, work.buffers, strict=True):
+                for name, value in shadow_tile_uniforms(item, tile).items():
+                    _write_uniform(program, name, value)
+                vao = buffers.vertex_array(item.mesh, kind, program, None, item.material)
+                vao.render(moderngl.TRIANGLES, vertices=3 * len(item.mesh.faces))
+        self.gl.glDisable(GL_SCISSOR_TEST)
+        ctx.blend_equation = moderngl.FUNC_ADD  # type: ignore[assignment]
+        ctx.disable(moderngl.BLEND)
+        texture.use(location=SHADOW_UNIT)
+        work.target.fbo.use()
+
+    def _shadow_atlas(
+        self, extent: tuple[int, int]
+    ) -> tuple[moderngl.Texture, moderngl.Framebuffer]:
+        """The R32F atlas of this size (kept between frames) and its framebuffer."""
+        if self._atlas is not None and self._atlas[0] == extent:
+            return self._atlas[1], self._atlas[2]
+        limit = int(self.ctx.info["GL_MAX_TEXTURE_SIZE"])
+        if max(extent) > min(limit, self.max_size):
+            raise ValueError(
+                f"shadow_map_size: the shadow maps' atlas needs {extent[0]} x {extent[1]} "
+                f"texels, past this context's limit of {min(limit, self.max_size)}; use a "
+                "smaller shadow_map_size or fewer casting lights"
+            )
+        texture = self.ctx.texture(extent, 1, dtype="f4")
+        texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        fbo = self.ctx.framebuffer(color_attachments=[texture])
+        if self._atlas is not None:
+            self._unbound.use()
+            self._atlas[2].release()
+            self._atlas[1].release()
+        self._atlas = (extent, texture, fbo)
+        return texture, fbo
 
     def _clear_pass(self, work: _FrameWork) -> None:
         """The background, inside the frame's box."""
@@ -1274,20 +1356,30 @@ class Renderer:
         """The programs one object draws with in this frame (``object_program_keys``)."""
         material = item.material
         return object_program_keys(
-            opts, scene.light_counts, material.per_vertex, material.maps[1], item.rescaled
-        )
+            opts, scene.light_counts, material.per_vertex, material.maps[1], item.rescaled,
+            tile_count(scene, opts),
+        )  # fmt: skip
 
     def _set_uniforms(
         self, program: moderngl.Program, frame: Frame, item: DrawItem, written: set[int]
     ) -> None:
         """Write the frame's uniforms (once per program and frame) and the object's."""
         values = item_uniforms(item)
+        if frame.shadows is not None and frame.shadows.tiles:
+            values = {**values, **item_shadow_uniforms(item, frame.shadows)}
         if program.glo not in written:
             values = {**frame_uniforms(frame), **values}
             written.add(program.glo)
         for name, value in values.items():
-            if name in program and value is not None:
-                uniform = program[name]
-                assert isinstance(uniform, moderngl.Uniform)
-                dtype = "i4" if isinstance(value, int) else "f4"
-                uniform.write(np.asarray(value, dtype=dtype).tobytes())
+            _write_uniform(program, name, value)
+
+
+def _write_uniform(program: moderngl.Program, name: str, value: Any) -> None:
+    """Write ``value`` to the program's uniform ``name``, if it has one (ints as int32)."""
+    if name in program and value is not None:
+        uniform = program[name]
+        assert isinstance(uniform, moderngl.Uniform)
+        integer = isinstance(value, int) or (
+            isinstance(value, np.ndarray) and value.dtype.kind in "iu"
+        )
+        uniform.write(np.asarray(value, dtype="i4" if integer else "f4").tobytes())

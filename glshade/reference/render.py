@@ -7,6 +7,8 @@ glshade.lighting, the one lighting implementation in Python. Names follow the sh
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
 from typing import Any, Unpack
 
 import numpy as np
@@ -23,6 +25,7 @@ from ..prepare import (
     prepare_frame,
 )
 from ..scene import RenderKwargs, RenderOptions, Scene, make_options
+from . import shadow
 from .clip import clip_near_far
 from .raster import ONE, barycentric, rasterize, snap
 from .seedscan import render_seed, seed_ambiguous
@@ -276,6 +279,7 @@ def render_reference(
     phong_faces = (
         _split(scene, frame, opts, split, info, model) if opts.max_error is not None else None
     )
+    shadow = _shadow_function(scene, frame, opts)
     for n, item in enumerate(frame.items):
         mine = owner[tri] == n
         local_all = tri - offsets[n]
@@ -290,14 +294,31 @@ def render_reference(
             )
             functions = lighting if model is None else model.numpy_lighting  # a ShadingModel's
             rgb, normal = _shade(
-                corners[n], item, args, o, kind, local_all[here], coeff[here], functions
-            )
+                corners[n], item, args, o, kind, local_all[here], coeff[here], functions,
+                None if shadow is None else functools.partial(shadow, item),
+            )  # fmt: skip
             color[pixel[here]] = rgb
             if "object_id" in extras:
                 extras["object_id"][pixel[here]] = item.index
             if "normals" in extras:
                 extras["normals"][pixel[here]] = normal
     return _image(color, depth, rows, cols, info, extras)
+
+
+def _shadow_function(
+    scene: Scene, frame: Frame, opts: RenderOptions
+) -> Callable[[DrawItem, np.ndarray, np.ndarray], dict[str, np.ndarray]] | None:
+    """SPEC section 14: (item, P, N) -> each light's visibility at the points, by the
+    shadow maps or by ray casting; None when no light casts."""
+    if opts.shadows == "map" and frame.shadows is not None and frame.shadows.tiles:
+        depth = shadow.depth_maps(frame)
+        return lambda item, P, N: shadow.map_visibility(scene, frame, depth, item, P, N)
+    if opts.shadows == "exact" and any(light.cast_shadows for light in scene.lights):
+        from .raycast import RayCaster
+
+        caster = RayCaster(shadow.scene_triangles(frame))
+        return lambda item, P, N: shadow.exact_visibility(scene, item, P, N, caster.blocked)
+    return None
 
 
 def _split(
@@ -361,12 +382,14 @@ def _shade(
     tri: np.ndarray,
     coeff: np.ndarray,
     lighting: Any = lighting,
+    shadow: Callable[[np.ndarray, np.ndarray], dict[str, np.ndarray]] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Colours (P, 3) of one object's visible fragments, and the normals shading used.
 
     corner: the object's (T, 3, k) attributes in world space; tri: (P,) its faces;
     coeff: (P, 3) each fragment's weights over its face's corners; lighting:
-    glshade.lighting or a shading model's NumPy functions (model.numpy_lighting).
+    glshade.lighting or a shading model's NumPy functions (model.numpy_lighting);
+    shadow: (P, N) -> each light's visibility where it lights (SPEC section 14).
     """
     uniform = {k: getattr(item.material, k) for k in ("ka", "kd", "ks")}
     lighting_point = "centroid" if "centroid" in corner else "position"
@@ -391,6 +414,8 @@ def _shade(
         else:
             P = np.einsum("pi,pic->pc", coeff, corner["position"][tri])
         N = lighting.safe_normalize(np.einsum("pi,pic->pc", coeff, corner["normal"][tri]))
+        if shadow is not None:  # shadow.glsl's shadow_lights, where phong.frag lights
+            light = {**light, "visibility": shadow(P, N)}
         rgb = lighting.phong_light(P, N, material("ka"), material("kd"), material("ks"), **light)
         return rgb, N
     # gouraud.vert: light each corner of the visible triangles, then interpolate (flat:
@@ -399,6 +424,8 @@ def _shade(
     n_f = len(faces)
     P = corner[lighting_point][faces].reshape(n_f * 3, 3)
     N = lighting.safe_normalize(corner["normal"][faces].reshape(n_f * 3, 3))
+    if shadow is not None:  # at the vertices, where gouraud.vert lights
+        light = {**light, "visibility": shadow(P, N)}
     mats = [
         m if m.ndim == 1 else m.reshape(n_f * 3, 3)
         for m in (corner[k][faces] if k in corner else uniform[k] for k in ("ka", "kd", "ks"))

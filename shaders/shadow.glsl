@@ -1,0 +1,100 @@
+// shadow.glsl: SPEC section 14's shadow-map lookup, included by lighting.glsl when some
+// light casts. glshade/reference/shadow.py mirrors it function by function; the tiles'
+// matrices come from glshade/shadows.py.
+//
+// Specialised by the program's #defines:
+//   NUM_SHADOW_TILES   the frame's tiles: one per sun and spot that casts, six per point light
+//   SHADOW_KERNEL      the percentage-closer filter's width in texels, odd (1: hard)
+//   SHADOW_SIZE        texels a side of every tile
+
+uniform sampler2D u_shadow_atlas;  // R32F, the tiles side by side: the least light depth per texel
+uniform mat4 u_shadow_texel_from_world[NUM_SHADOW_TILES];  // [P, 1] -> (x w, y w, depth, w)
+uniform vec2 u_shadow_texel_size[NUM_SHADOW_TILES];  // a texel's side at light depth z: x + y z
+uniform ivec2 u_shadow_tile_origin[NUM_SHADOW_TILES];  // the tile's first texel in the atlas
+uniform vec2 u_shadow_bias;  // the depth bias and the normal offset, in texels
+#if NUM_LIGHTS > 0
+uniform int u_light_shadow[NUM_LIGHTS];  // each light's first of six tiles; -1: casts none
+#endif
+#ifdef NUM_DIRECTIONAL_LIGHTS
+uniform int u_directional_shadow[NUM_DIRECTIONAL_LIGHTS];  // each sun's tile; -1: none
+#endif
+#ifdef NUM_SPOT_LIGHTS
+uniform int u_spot_shadow[NUM_SPOT_LIGHTS];  // each spot's tile; -1: none
+#endif
+
+const float SLOPE_MAX = 8.0;  // tan(theta) where the slope-scaled bias stops growing
+const int SHADOW_RADIUS = (SHADOW_KERNEL - 1) / 2;
+
+// The fraction of the k x k texels around P's (P moved along N by the normal offset) whose
+// stored depth is no nearer the light than P's depth less the slope-scaled bias. Texels
+// past a map's edge see nothing that casts (lit), except on a cube's faces, which clamp.
+float tile_visibility(int tile, vec3 P, vec3 N, vec3 L, bool cube) {
+    mat4 T = u_shadow_texel_from_world[tile];
+    vec2 size = u_shadow_texel_size[tile];
+    float texel = size.x + size.y * (T * vec4(P, 1.0)).z;  // world units at P
+    vec4 h = T * vec4(P + N * (u_shadow_bias.y * texel), 1.0);
+    if (h.w <= 0.0) return 1.0;  // behind a perspective map's light
+    float c = dot(N, L);
+    float slope = c > 0.0 ? min(sqrt(max(1.0 - c * c, 0.0)) / c, SLOPE_MAX) : SLOPE_MAX;
+    float bias = u_shadow_bias.x * texel * (1.0 + 0.5 * float(SHADOW_KERNEL + 1) * slope);
+    float depth = h.z - bias;
+    float reach = float(SHADOW_SIZE + SHADOW_KERNEL);
+    vec2 st = clamp(h.xy / h.w, vec2(-reach), vec2(reach));  // no int overflow below
+    ivec2 centre = ivec2(floor(st));
+    float lit = 0.0;
+    for (int dy = -SHADOW_RADIUS; dy <= SHADOW_RADIUS; ++dy) {
+        for (int dx = -SHADOW_RADIUS; dx <= SHADOW_RADIUS; ++dx) {
+            ivec2 t = centre + ivec2(dx, dy);
+            if (cube) {
+                t = clamp(t, ivec2(0), ivec2(SHADOW_SIZE - 1));
+            } else if (any(lessThan(t, ivec2(0))) || any(greaterThanEqual(t, ivec2(SHADOW_SIZE)))) {
+                lit += 1.0;
+                continue;
+            }
+            float stored = texelFetch(u_shadow_atlas, u_shadow_tile_origin[tile] + t, 0).r;
+            lit += depth <= stored ? 1.0 : 0.0;
+        }
+    }
+    return lit / float(SHADOW_KERNEL * SHADOW_KERNEL);
+}
+
+// The cube face (+x, -x, +y, -y, +z, -z) that sees v = P - S: its largest component,
+// ties to the earlier axis.
+int cube_face(vec3 v) {
+    vec3 a = abs(v);
+    if (a.x >= a.y && a.x >= a.z) return v.x >= 0.0 ? 0 : 1;
+    if (a.y >= a.z) return v.y >= 0.0 ? 2 : 3;
+    return v.z >= 0.0 ? 4 : 5;
+}
+
+// Each light's intensity at P: I0 times its visibility there (1 for a light that casts
+// none, or one at P). Called once per lit point, before any light function.
+void shadow_lights(vec3 P, vec3 N) {
+    vec3 L;
+    float d;
+#if NUM_LIGHTS > 0
+    for (int i = 0; i < NUM_LIGHTS; ++i) {
+        float vis = 1.0;
+        int first = u_light_shadow[i];
+        if (first >= 0 && light_vector(P, u_light_position[i], L, d))
+            vis = tile_visibility(first + cube_face(P - u_light_position[i]), P, N, L, true);
+        u_light_intensity[i] = u_light_intensity_unshadowed[i] * vis;
+    }
+#endif
+#ifdef NUM_DIRECTIONAL_LIGHTS
+    for (int i = 0; i < NUM_DIRECTIONAL_LIGHTS; ++i) {
+        int tile = u_directional_shadow[i];
+        float vis = tile >= 0 ? tile_visibility(tile, P, N, -u_directional_direction[i], false) : 1.0;
+        u_directional_intensity[i] = u_directional_intensity_unshadowed[i] * vis;
+    }
+#endif
+#ifdef NUM_SPOT_LIGHTS
+    for (int i = 0; i < NUM_SPOT_LIGHTS; ++i) {
+        float vis = 1.0;
+        int tile = u_spot_shadow[i];
+        if (tile >= 0 && light_vector(P, u_spot_position[i], L, d))
+            vis = tile_visibility(tile, P, N, L, false);
+        u_spot_intensity[i] = u_spot_intensity_unshadowed[i] * vis;
+    }
+#endif
+}
