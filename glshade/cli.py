@@ -32,6 +32,7 @@ from .scene import (
     ATTENUATIONS,
     PRESETS,
     SHADINGS,
+    SHADOWS,
     TERMS,
     Camera,
     DirectionalLight,
@@ -166,6 +167,24 @@ def _add_render_options(p: argparse.ArgumentParser) -> None:
         help="error budget (colour units, e.g. 0.0039 for 1/255): Gouraud on the triangles "
         "whose estimated error against Phong is at most E, Phong on the rest",
     )
+    g.add_argument(
+        "--shadows",
+        choices=SHADOWS,
+        default="off",
+        help="shadows of the lights that cast (SPEC section 14): shadow maps on both "
+        "renderers, or exact ray-cast visibility on the reference (default: off)",
+    )
+    for flag, kind, help_text in (
+        ("--shadow-map-size", int, "texels a side of each shadow map"),
+        ("--shadow-kernel", int, "the percentage-closer filter's width in texels (1: hard)"),
+        ("--shadow-bias", float, "the slope-scaled depth bias, in texels"),
+        ("--shadow-normal-offset", float, "the lookup's offset along the normal, in texels"),
+    ):
+        default = RenderOptions.__dataclass_fields__[flag[2:].replace("-", "_")].default
+        g.add_argument(flag, type=kind, help=f"{help_text} (default {default})")
+
+
+SHADOW_FLAGS = ("shadow_map_size", "shadow_kernel", "shadow_bias", "shadow_normal_offset")
 
 
 def _options(args: argparse.Namespace, **override: Any) -> RenderOptions:
@@ -180,7 +199,9 @@ def _options(args: argparse.Namespace, **override: Any) -> RenderOptions:
         lighting_point=args.lighting_point,
         reflection=args.reflection,
         max_error=args.max_error,
+        shadows=args.shadows,
     )
+    fields.update({k: getattr(args, k) for k in SHADOW_FLAGS if getattr(args, k) is not None})
     fields.update(override)
     return RenderOptions(**fields)
 

@@ -82,6 +82,8 @@ class LightSpec:
         A spot light's cone half-angles in degrees.
     intensity : (float, float, float)
         RGB.
+    cast_shadows : bool
+        Whether it casts shadows under the ``shadows`` option (SPEC section 14).
 
     Raises
     ------
@@ -95,6 +97,7 @@ class LightSpec:
     inner: float | None = None
     outer: float | None = None
     intensity: Vec3 = (1.0, 1.0, 1.0)
+    cast_shadows: bool = True
 
     def __post_init__(self) -> None:
         keys = LIGHT_KEYS[self.type]
@@ -539,6 +542,8 @@ class JobSpec:
         RenderOptions fields of the same name, checked by RenderOptions itself.
     visibility, lighting_point, reflection, samples, max_error, cull, depth_prepass : optional
         RenderOptions fields too.
+    shadows, shadow_map_size, shadow_kernel, shadow_bias, shadow_normal_offset : optional
+        RenderOptions fields too (SPEC section 14; shadows change RGB only).
     """
 
     id: str | int | None = None
@@ -572,6 +577,11 @@ class JobSpec:
     max_error: float | None = None
     cull: str | None = None
     depth_prepass: str | None = None
+    shadows: str | None = None
+    shadow_map_size: int | None = None
+    shadow_kernel: int | None = None
+    shadow_bias: float | None = None
+    shadow_normal_offset: float | None = None
 
 
 NOT_OPTIONS = ("outputs",)  # extra per-pixel results: no batch format writes them yet
@@ -866,13 +876,14 @@ def make_light(spec: dict[str, Any]) -> Any:
     from ..scene import DirectionalLight, PointLight, SpotLight
 
     kind, intensity = spec.get("type", "point"), spec.get("intensity", (1.0, 1.0, 1.0))
+    cast = spec.get("cast_shadows", True)
     if kind == "directional":
-        return DirectionalLight(spec["direction"], intensity)
+        return DirectionalLight(spec["direction"], intensity, cast)
     if kind == "spot":
         return SpotLight(
-            spec["position"], spec["direction"], spec["inner"], spec["outer"], intensity
+            spec["position"], spec["direction"], spec["inner"], spec["outer"], intensity, cast
         )
-    return PointLight(spec["position"], intensity)
+    return PointLight(spec["position"], intensity, cast)
 
 
 def pose_matrix(pose: Any) -> list[list[float]]:

@@ -280,6 +280,8 @@ def render_reference(
         _split(scene, frame, opts, split, info, model) if opts.max_error is not None else None
     )
     shadow = _shadow_function(scene, frame, opts)
+    if shadow is not None and opts.shadows == "map":
+        extras["shadow_ambiguous"] = np.zeros(rows * cols, dtype=bool)
     for n, item in enumerate(frame.items):
         mine = owner[tri] == n
         local_all = tri - offsets[n]
@@ -293,11 +295,13 @@ def render_reference(
                 else make_options(opts, shading=shading, max_error=None)
             )
             functions = lighting if model is None else model.numpy_lighting  # a ShadingModel's
-            rgb, normal = _shade(
+            rgb, normal, unsure = _shade(
                 corners[n], item, args, o, kind, local_all[here], coeff[here], functions,
                 None if shadow is None else functools.partial(shadow, item),
             )  # fmt: skip
             color[pixel[here]] = rgb
+            if unsure is not None and "shadow_ambiguous" in extras:
+                extras["shadow_ambiguous"][pixel[here]] = unsure
             if "object_id" in extras:
                 extras["object_id"][pixel[here]] = item.index
             if "normals" in extras:
@@ -305,19 +309,31 @@ def render_reference(
     return _image(color, depth, rows, cols, info, extras)
 
 
+Visibility = tuple[dict[str, np.ndarray], np.ndarray | None]
+
+
 def _shadow_function(
     scene: Scene, frame: Frame, opts: RenderOptions
-) -> Callable[[DrawItem, np.ndarray, np.ndarray], dict[str, np.ndarray]] | None:
+) -> Callable[[DrawItem, np.ndarray, np.ndarray], Visibility] | None:
     """SPEC section 14: (item, P, N) -> each light's visibility at the points, by the
-    shadow maps or by ray casting; None when no light casts."""
+    shadow maps or by ray casting, and (maps only) which points are ambiguous; None when
+    no light casts."""
     if opts.shadows == "map" and frame.shadows is not None and frame.shadows.tiles:
         depth = shadow.depth_maps(frame)
-        return lambda item, P, N: shadow.map_visibility(scene, frame, depth, item, P, N)
+
+        def by_map(item: DrawItem, P: np.ndarray, N: np.ndarray) -> Visibility:
+            vis = shadow.map_visibility(scene, frame, depth, item, P, N)
+            return vis, shadow.ambiguous_points(scene, frame, depth, item, P, N, vis)
+
+        return by_map
     if opts.shadows == "exact" and any(light.cast_shadows for light in scene.lights):
         from .raycast import RayCaster
 
         caster = RayCaster(shadow.scene_triangles(frame))
-        return lambda item, P, N: shadow.exact_visibility(scene, item, P, N, caster.blocked)
+        return lambda item, P, N: (
+            shadow.exact_visibility(scene, item, P, N, caster.blocked),
+            None,
+        )
     return None
 
 
@@ -382,14 +398,16 @@ def _shade(
     tri: np.ndarray,
     coeff: np.ndarray,
     lighting: Any = lighting,
-    shadow: Callable[[np.ndarray, np.ndarray], dict[str, np.ndarray]] | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Colours (P, 3) of one object's visible fragments, and the normals shading used.
+    shadow: Callable[[np.ndarray, np.ndarray], Visibility] | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """Colours (P, 3) of one object's visible fragments, the normals shading used, and
+    (with shadow maps) which fragments' shadows are ambiguous.
 
     corner: the object's (T, 3, k) attributes in world space; tri: (P,) its faces;
     coeff: (P, 3) each fragment's weights over its face's corners; lighting:
     glshade.lighting or a shading model's NumPy functions (model.numpy_lighting);
-    shadow: (P, N) -> each light's visibility where it lights (SPEC section 14).
+    shadow: (P, N) -> each light's visibility where it lights and which points are
+    ambiguous (SPEC section 14).
     """
     uniform = {k: getattr(item.material, k) for k in ("ka", "kd", "ks")}
     lighting_point = "centroid" if "centroid" in corner else "position"
@@ -414,18 +432,24 @@ def _shade(
         else:
             P = np.einsum("pi,pic->pc", coeff, corner["position"][tri])
         N = lighting.safe_normalize(np.einsum("pi,pic->pc", coeff, corner["normal"][tri]))
+        unsure = None
         if shadow is not None:  # shadow.glsl's shadow_lights, where phong.frag lights
-            light = {**light, "visibility": shadow(P, N)}
+            vis, unsure = shadow(P, N)
+            light = {**light, "visibility": vis}
         rgb = lighting.phong_light(P, N, material("ka"), material("kd"), material("ks"), **light)
-        return rgb, N
+        return rgb, N, unsure
     # gouraud.vert: light each corner of the visible triangles, then interpolate (flat:
     # the corners agree, and the first one is the provoking vertex)
     faces, inverse = np.unique(tri, return_inverse=True)
     n_f = len(faces)
     P = corner[lighting_point][faces].reshape(n_f * 3, 3)
     N = lighting.safe_normalize(corner["normal"][faces].reshape(n_f * 3, 3))
+    unsure = None
     if shadow is not None:  # at the vertices, where gouraud.vert lights
-        light = {**light, "visibility": shadow(P, N)}
+        vis, at_vertices = shadow(P, N)
+        light = {**light, "visibility": vis}
+        if at_vertices is not None:  # a fragment is unsure where any corner of it is
+            unsure = at_vertices.reshape(n_f, 3)[inverse].any(axis=1)
     mats = [
         m if m.ndim == 1 else m.reshape(n_f * 3, 3)
         for m in (corner[k][faces] if k in corner else uniform[k] for k in ("ka", "kd", "ks"))
@@ -443,7 +467,7 @@ def _shade(
         return v[:, 0] if kind == "flat" else np.einsum("pi,pic->pc", coeff, v)
 
     if not textures:
-        return varying(lighting.phong_light(P, N, *mats, **light)), normal
+        return varying(lighting.phong_light(P, N, *mats, **light)), normal, unsure
     # SPEC section 9: each term's light sum per vertex (a textured term's coefficient is 1
     # there), interpolated, times the textured coefficients per fragment
     color = np.zeros((len(tri), 3))
@@ -455,7 +479,7 @@ def _shade(
         args = {**light, "terms": set(light["terms"]) & {term}}
         term_sum = varying(lighting.phong_light(P, N, *coefficients, **args))
         color += material(name) * term_sum if name in textures else term_sum
-    return color, normal
+    return color, normal, unsure
 
 
 def _image(
@@ -467,6 +491,8 @@ def _image(
     extras: dict[str, np.ndarray],
 ) -> Image:
     depth = depth.reshape(rows, cols)
+    if "shadow_ambiguous" in extras:  # SPEC section 14: ambiguous_points, per pixel
+        info["shadow_ambiguous"] = extras["shadow_ambiguous"].reshape(rows, cols)
     object_id = extras.get("object_id")
     normals = extras.get("normals")
     return Image(

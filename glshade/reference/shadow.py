@@ -33,6 +33,7 @@ __all__ = [
     "map_visibility",
     "scene_triangles",
     "tile_visibility",
+    "ambiguous_points",
 ]
 
 TEXEL_EPS = 0.02  # texels: float32 lookups on the GPU may land this far from float64's
@@ -184,6 +185,44 @@ def _lights(scene: Scene) -> dict[str, list[Any]]:
         "directional": list(scene.lights_of(DirectionalLight)),
         "spot": list(scene.lights_of(SpotLight)),
     }
+
+
+NUDGES = (
+    (TEXEL_EPS, 0.0, 0.0), (-TEXEL_EPS, 0.0, 0.0), (0.0, TEXEL_EPS, 0.0),
+    (0.0, -TEXEL_EPS, 0.0), (0.0, 0.0, DEPTH_EPS), (0.0, 0.0, -DEPTH_EPS),
+)  # fmt: skip
+
+
+def ambiguous_points(
+    scene: Scene,
+    frame: Frame,
+    depth: np.ndarray,
+    item: DrawItem,
+    P: np.ndarray,
+    N: np.ndarray,
+    visibility: dict[str, np.ndarray],
+) -> np.ndarray:
+    """(n,) bool: points whose visibility changes when the lookup moves TEXEL_EPS texels
+    in x or y, or its depth by DEPTH_EPS (relative): where float32 on the GPU may decide
+    a tap the other way. Parity checks report them apart, as ``ambiguous_pixels``.
+
+    Parameters
+    ----------
+    scene, frame, depth, item, P, N
+        As for ``map_visibility``.
+    visibility : dict
+        ``map_visibility``'s result at these points.
+
+    Returns
+    -------
+    numpy.ndarray
+    """
+    out = np.zeros(len(P), dtype=bool)
+    for nudge in NUDGES:
+        moved = map_visibility(scene, frame, depth, item, P, N, nudge)
+        for kind, vis in visibility.items():
+            out |= np.any(moved[kind] != vis, axis=1)
+    return out
 
 
 def map_visibility(

@@ -1,0 +1,256 @@
+"""Shadows (SPEC section 14): options, programs, GPU-vs-reference parity of the maps, the
+analytic disc under a sphere, the hard cases."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+import glshade
+from glshade.demo import icosphere
+from glshade.gl.program import program_key
+from glshade.reference import ambiguous_pixels, render_reference
+from glshade.scene import (
+    DirectionalLight,
+    Material,
+    Mesh,
+    Object,
+    PointLight,
+    RenderOptions,
+    Scene,
+    SpotLight,
+)
+from glshade.shadows import shadow_maps, tile_count
+
+MATERIAL = Material(ka=(0.2, 0.2, 0.2), kd=(0.7, 0.7, 0.7), ks=(0.3, 0.3, 0.3), ncoeff=20)
+SUN = DirectionalLight((0.3, 0.2, -1.0))
+POINT = PointLight((0.5, -0.3, 2.5))
+SPOT = SpotLight((0.3, -0.2, 2.8), (-0.1, 0.05, -1.0), 20, 35)
+
+
+def plane(half: float = 2.0, z: float = 0.0) -> Mesh:
+    v = np.array([[-half, -half, z], [half, -half, z], [half, half, z], [-half, half, z]])
+    return Mesh(v, np.array([[0, 1, 2], [0, 2, 3]]))
+
+
+def sphere_over_plane(
+    lights: list, r: float = 0.5, h: float = 1.0, size: int = 128, sub: int = 3,
+    offset: tuple[float, float, float] = (0.0, 0.0, 0.0),
+) -> Scene:  # fmt: skip
+    """A ball of radius r, centre at height h over a 4 x 4 plane, seen from above."""
+    v, f = icosphere(sub, r)
+    o = np.asarray(offset, dtype=float)
+    pose = np.eye(4)
+    pose[:3, 3] = o + (0.0, 0.0, h)
+    ground = np.eye(4)
+    ground[:3, 3] = o
+    objects = [Object(Mesh(v, f), pose, MATERIAL), Object(plane(), ground, MATERIAL)]
+    camera = glshade.Camera.look_at(
+        o + (0.0, -3.0, 5.0), o + (0.0, 0.0, 0.3), (0, 0, 1), 1.0, 0.8, 0.8, size, size
+    )
+    lights = [_moved(light, o) for light in lights]
+    return Scene(objects=objects, camera=camera, lights=lights, Ia=(1.0, 1.0, 1.0), bC=(0, 0, 0))
+
+
+def _moved(light, o):
+    if isinstance(light, DirectionalLight):
+        return light
+    if isinstance(light, SpotLight):
+        return SpotLight(light.position + o, light.direction, light.inner, light.outer,
+                         light.intensity, light.cast_shadows)  # fmt: skip
+    return PointLight(light.position + o, light.intensity, light.cast_shadows)
+
+
+# -- options and programs ---------------------------------------------------------------
+
+
+def test_options_are_checked_by_name():
+    for kwargs, name in (
+        (dict(shadows="maps"), "shadows"),
+        (dict(shadow_map_size=8), "shadow_map_size"),
+        (dict(shadow_map_size=True), "shadow_map_size"),
+        (dict(shadow_kernel=2), "shadow_kernel"),
+        (dict(shadow_bias=-1.0), "shadow_bias"),
+        (dict(shadow_normal_offset=float("nan")), "shadow_normal_offset"),
+        (dict(shadows="map", max_error=0.01), "shadows"),
+        (dict(shadows="map", preset="seed"), "shadows"),
+    ):
+        with pytest.raises(ValueError, match=f"^{name}"):
+            RenderOptions(**kwargs)
+    with pytest.raises(ValueError, match="^cast_shadows"):
+        PointLight((0, 0, 1), cast_shadows="yes")
+
+
+def test_off_compiles_no_shadow_code_and_tiles_count_casting_lights():
+    scene = sphere_over_plane([POINT, SUN, SPOT, PointLight((1, 1, 3), cast_shadows=False)])
+    assert tile_count(scene, RenderOptions()) == 0
+    assert tile_count(scene, RenderOptions(shadows="exact")) == 0
+    assert tile_count(scene, RenderOptions(shadows="map")) == 6 + 1 + 1
+    counts = scene.light_counts
+    off = dict(program_key(RenderOptions(), counts).defines)
+    assert "SHADOWS" not in off
+    on = dict(program_key(RenderOptions(shadows="map"), counts, shadow_tiles=8).defines)
+    assert on["SHADOWS"] == 1 and on["NUM_SHADOW_TILES"] == 8
+    # ambient alone lights nothing a shadow could darken: no shadow code
+    ambient = RenderOptions(shadows="map", terms="ambient")
+    assert "SHADOWS" not in dict(program_key(ambient, counts, shadow_tiles=8).defines)
+    maps = shadow_maps(scene, RenderOptions(shadows="map"))
+    assert maps is not None
+    assert maps.first["point"].tolist() == [0, -1] and maps.first["directional"].tolist() == [6]
+    assert maps.first["spot"].tolist() == [7]
+
+
+def test_the_gpu_refuses_exact(renderer):
+    with pytest.raises(ValueError, match="^shadows: 'exact'"):
+        renderer.render(sphere_over_plane([SUN]), shadows="exact")
+
+
+# -- parity ---------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("light", [SUN, POINT, SPOT], ids=["sun", "point", "spot"])
+@pytest.mark.parametrize("shading", ["phong", "gouraud", "flat"])
+def test_maps_agree_with_the_reference(renderer, light, shading):
+    """Measured at 128 x 128 with 512-texel maps: max 4.1e-5 off ambiguous pixels (Gouraud;
+    Phong 1.2e-5), none above 1e-4; at most 30 pixels are shadow-ambiguous."""
+    scene = sphere_over_plane([light])
+    kw = dict(shadows="map", shadow_map_size=512, shading=shading)
+    gpu = renderer.render(scene, **kw)
+    cpu = render_reference(scene, **kw)
+    unsure = ambiguous_pixels(scene, **kw) | cpu.info["shadow_ambiguous"]
+    assert cpu.info["shadow_ambiguous"].sum() <= 0.01 * cpu.mask.sum()
+    diff = np.abs(gpu.color - cpu.color).max(axis=2)
+    assert diff[~unsure].max() <= 1e-4
+    np.testing.assert_array_equal(gpu.mask, cpu.mask)
+    # and the light is shadowed: the ball's shadow darkens the plane (Phong, per pixel)
+    off = render_reference(scene, shading=shading)
+    darker = (off.color - cpu.color).max(axis=2) > 0.05
+    if shading == "phong":
+        assert darker.sum() > 100
+    assert np.all(cpu.color <= off.color + 1e-6)  # a shadow only ever takes light away
+
+
+def test_a_light_that_casts_none_and_ambient_are_never_shadowed(renderer):
+    scene = sphere_over_plane([DirectionalLight((0.3, 0.2, -1.0), cast_shadows=False)])
+    np.testing.assert_array_equal(
+        renderer.render(scene, shadows="map").color, renderer.render(scene).color
+    )
+    scene = sphere_over_plane([SUN])
+    for render in (renderer.render, render_reference):
+        np.testing.assert_array_equal(
+            render(scene, shadows="map", terms="ambient").color,
+            render(scene, terms="ambient").color,
+        )
+
+
+def _disc_truth(scene: Scene, r: float) -> np.ndarray:
+    """Per pixel, |Q_xy| - r for the point Q where the pixel centre's ray meets z = 0."""
+    cam = scene.camera
+    rows, cols = np.mgrid[0 : cam.rows, 0 : cam.cols] + 0.5
+    d = np.stack([(cols - cam.cx) / cam.fx, -(rows - cam.cy) / cam.fy, np.ones_like(rows)], -1)
+    world = d @ cam.rotation  # rows of rotation are the camera's axes in world space
+    t = -cam.position[2] / world[..., 2]
+    Q = cam.position + t[..., None] * world
+    return np.hypot(Q[..., 0], Q[..., 1]) - r
+
+
+def test_a_sphere_under_a_sun_straight_down_casts_its_disc(renderer):
+    """The shadow on the plane is the disc of radius r under the ball, to within 1 pixel
+    of its edge, at the default map size (and on the reference at 512 texels)."""
+    r = 0.5
+    scene = sphere_over_plane([DirectionalLight((0.0, 0.0, -1.0))], r=r, size=160, sub=5)
+    truth = _disc_truth(scene, r) < 0
+    # pixels whose 3 x 3 neighbourhood crosses the disc's edge: "within 1 pixel"
+    pad = np.pad(truth, 1, mode="edge")
+    near = np.zeros_like(truth)
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            near |= pad[1 + dy : 1 + dy + truth.shape[0], 1 + dx : 1 + dx + truth.shape[1]] != truth
+    off = renderer.render(scene, outputs=("object_id",))
+    ground = off.object_id == 1
+    for image in (
+        renderer.render(scene, shadows="map"),
+        render_reference(scene, shadows="map", shadow_map_size=512),
+    ):
+        shadowed = (off.color - image.color).max(axis=2) > 0.1
+        wrong = (shadowed != truth) & ground & ~near
+        assert wrong.sum() == 0, np.argwhere(wrong)[:5]
+        assert (shadowed & ground).sum() > 0.9 * (truth & ground).sum()
+
+
+# -- hard cases -------------------------------------------------------------------------
+
+
+def test_a_light_inside_a_closed_object_lights_nothing_outside(renderer):
+    scene = sphere_over_plane([PointLight((0.0, 0.0, 1.0))])  # the ball's centre
+    kw = dict(shadows="map", shadow_map_size=256, terms="diffuse")
+    for image in (renderer.render(scene, **kw), render_reference(scene, **kw)):
+        lit = image.color.max(axis=2) > 1e-3
+        assert not lit.any(), "the ball's inside faces away and its outside is shadowed"
+
+
+def test_a_sun_parallel_to_the_ground_and_a_wide_spot_give_finite_images(renderer):
+    for light in (DirectionalLight((1.0, 0.0, 0.0)), SpotLight((0, 0, 3), (0, 0, -1), 80, 89)):
+        scene = sphere_over_plane([light])
+        kw = dict(shadows="map", shadow_map_size=256)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            gpu, cpu = renderer.render(scene, **kw), render_reference(scene, **kw)
+            unsure = ambiguous_pixels(scene, **kw) | cpu.info["shadow_ambiguous"]
+        # an 89-degree cone spreads 256 texels over 2 x tan(89) = 115 depths: it warns
+        assert bool(caught) == isinstance(light, SpotLight)
+        assert np.isfinite(gpu.color).all() and np.isfinite(cpu.color).all()
+        assert np.abs(gpu.color - cpu.color).max(axis=2)[~unsure].max() <= 1e-4
+
+
+def test_a_scene_larger_than_the_map_resolves_warns():
+    scene = sphere_over_plane([SUN], size=512)
+    big = scene.replace(objects=[*scene.objects, Object(plane(500.0, -0.5), None, MATERIAL)])
+    with pytest.warns(UserWarning, match="larger than the map resolves"):
+        shadow_maps(big, RenderOptions(shadows="map", shadow_map_size=64))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        shadow_maps(scene, RenderOptions(shadows="map"))
+
+
+def test_degenerate_triangles_cast_nothing(renderer):
+    scene = sphere_over_plane([SUN])
+    # collinear corners, inside the scene's box so the sun's map is fitted the same
+    flat = Mesh(np.array([[0.0, 0, 1.6], [0.5, 0, 1.6], [1, 0, 1.6]]), np.array([[0, 1, 2]]))
+    more = scene.replace(objects=[*scene.objects, Object(flat, None, MATERIAL)])
+    kw = dict(shadows="map", shadow_map_size=256)
+    with_it, without = renderer.render(more, **kw), renderer.render(scene, **kw)
+    np.testing.assert_array_equal(with_it.color, without.color)
+
+
+def test_objects_far_from_the_origin_shadow_as_at_the_origin(renderer):
+    """Per-object origins (SPEC section 8): the same scene 1e5 away casts the same shadow
+    (measured: 0 pixels differ by more than 1e-3)."""
+    kw = dict(shadows="map", shadow_map_size=512)
+    near = renderer.render(sphere_over_plane([POINT]), **kw)
+    far = renderer.render(sphere_over_plane([POINT], offset=(1e5, -1e5, 0.0)), **kw)
+    assert (np.abs(near.color - far.color).max(axis=2) > 1e-3).sum() <= 5
+
+
+def test_many_lights_few_casting_and_msaa(renderer):
+    rng = np.random.default_rng(3)
+    lights = [
+        PointLight(rng.uniform(-2, 2, 3) + (0, 0, 3), 0.05, cast_shadows=k < 8) for k in range(32)
+    ]
+    scene = sphere_over_plane(lights)
+    kw = dict(shadows="map", shadow_map_size=128, shadow_kernel=1)
+    gpu, cpu = renderer.render(scene, **kw), render_reference(scene, **kw)
+    unsure = ambiguous_pixels(scene, **kw) | cpu.info["shadow_ambiguous"]
+    assert np.abs(gpu.color - cpu.color).max(axis=2)[~unsure].max() <= 1e-4
+    msaa = renderer.render(scene, samples=4, **kw)
+    ids = renderer.render(scene, outputs=("object_id",), **kw).object_id
+    pad = np.pad(ids, 1, constant_values=-1)
+    inside = ids == 1  # the plane: flat, so its two triangles shade alike at any centre
+    for dy in (-1, 0, 1):  # pixels whose neighbours all show the same object: no edge
+        for dx in (-1, 0, 1):
+            inside &= pad[1 + dy : 1 + dy + ids.shape[0], 1 + dx : 1 + dx + ids.shape[1]] == ids
+    # there every sample of a pixel is covered and shaded at its centre, shadows included
+    assert inside.sum() > 1000
+    assert np.abs(msaa.color - gpu.color).max(axis=2)[inside].max() <= 1e-5
