@@ -449,7 +449,7 @@ def _shade(
         vis, at_vertices = shadow(P, N)
         light = {**light, "visibility": vis}
         if at_vertices is not None:  # a fragment is unsure where any corner of it is
-            unsure = at_vertices.reshape(n_f, 3)[inverse].any(axis=1)
+            unsure = np.asarray(at_vertices.reshape(n_f, 3)[inverse].any(axis=1))
     mats = [
         m if m.ndim == 1 else m.reshape(n_f * 3, 3)
         for m in (corner[k][faces] if k in corner else uniform[k] for k in ("ka", "kd", "ks"))
