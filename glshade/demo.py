@@ -7,7 +7,18 @@ from typing import Any
 import numpy as np
 
 from .compose import default_lights, framing_camera
-from .scene import Camera, Material, Mesh, PointLight, Scene, Texture
+from .scene import (
+    Camera,
+    DirectionalLight,
+    Light,
+    Material,
+    Mesh,
+    Object,
+    PointLight,
+    Scene,
+    SpotLight,
+    Texture,
+)
 
 __all__ = [
     "icosphere",
@@ -19,6 +30,9 @@ __all__ = [
     "grazing_plane_scene",
     "textured_duck",
     "write_textured_glb",
+    "box_mesh",
+    "SHADOW_SCENES",
+    "shadow_scene",
 ]
 
 
@@ -411,3 +425,108 @@ def write_textured_glb(path: Any, n: int = 3) -> list[np.ndarray]:
 
     atomic_write(path, lambda tmp: scene.export(tmp, file_type="glb"))
     return poses
+
+
+def box_mesh(lo: Any, hi: Any) -> Mesh:
+    """An axis-aligned box from corner ``lo`` to corner ``hi``: 12 triangles, wound
+    counter-clockwise seen from outside.
+
+    Parameters
+    ----------
+    lo, hi : (3,) float
+        Opposite corners, lo < hi.
+
+    Returns
+    -------
+    Mesh
+
+    Examples
+    --------
+    >>> box_mesh((0, 0, 0), (1, 2, 3)).bounds.tolist()
+    [[0.0, 0.0, 0.0], [1.0, 2.0, 3.0]]
+    """
+    lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
+    corners = np.array([[x, y, z] for z in (0, 1) for y in (0, 1) for x in (0, 1)])
+    vertices = lo + corners * (hi - lo)
+    quads = [(0, 2, 3, 1), (4, 5, 7, 6), (0, 1, 5, 4), (2, 6, 7, 3), (0, 4, 6, 2), (1, 3, 7, 5)]
+    faces = [f for a, b, c, d in quads for f in ((a, b, c), (a, c, d))]
+    return Mesh(vertices, np.array(faces))
+
+
+#: The shadow corpus of SPEC section 14's measurements (scripts/bench_shadows.py): each
+#: scene has one light that casts.
+SHADOW_SCENES = ("sphere", "duck", "pole", "box", "between")
+
+
+def shadow_scene(name: str, rows: int = 240, cols: int = 240) -> Scene:
+    """One scene of the shadow corpus (SHADOW_SCENES), on a ground plane z = 0.
+
+    - ``sphere``: a ball of radius 0.5 at height 1, a sun straight down and a little
+      aslant;
+    - ``duck``: the seed's duck standing on the ground, a sun from above and behind;
+    - ``pole``: a thin pole (0.04 wide, 1.5 tall) under a sun 12 degrees over the
+      horizon: a long, thin shadow;
+    - ``box``: a box resting on the ground (its contact edges: peter-panning) under a
+      spot light;
+    - ``between``: a point light between two balls, shadows cast both ways (a cube map's
+      faces).
+
+    Parameters
+    ----------
+    name : str
+        One of SHADOW_SCENES.
+    rows, cols : int
+        The image's size.
+
+    Returns
+    -------
+    Scene
+
+    Raises
+    ------
+    ValueError
+        An unknown name.
+
+    Examples
+    --------
+    >>> shadow_scene("box", 24, 24).light_counts
+    (0, 0, 1)
+    """
+    if name not in SHADOW_SCENES:
+        raise ValueError(f"name: expected one of {', '.join(SHADOW_SCENES)}, got {name!r}")
+    material = Material(ka=(0.15,) * 3, kd=(0.7,) * 3, ks=(0.25,) * 3, ncoeff=16)
+    ground = box_mesh((-2.0, -2.0, -0.05), (2.0, 2.0, 0.0))  # a slab: closed, its top z = 0
+    objects: list[Object] = [Object(ground, None, material)]
+    lights: list[Light]
+    C, K = (0.0, -3.2, 3.2), (0.0, 0.0, 0.3)
+    if name in ("sphere", "between"):
+        v, f = icosphere(4, 0.5)
+        ball = Mesh(v, f)
+        for x in (-0.9, 0.9) if name == "between" else (0.0,):
+            pose = np.eye(4)
+            pose[:3, 3] = (x, 0.0, 1.0 if name == "sphere" else 0.6)
+            objects.append(Object(ball, pose, material))
+        light = PointLight((0.0, 0.2, 0.7)) if name == "between" else None
+        lights = [light] if light else [DirectionalLight((0.25, 0.15, -1.0))]
+    elif name == "pole":
+        objects.append(Object(box_mesh((-0.02, -0.02, 0.0), (0.02, 0.02, 1.5)), None, material))
+        elevation = np.radians(12.0)
+        lights = [DirectionalLight((-np.cos(elevation), -0.3, -np.sin(elevation)))]
+        C, K = (1.2, -3.4, 2.6), (-1.0, 0.0, 0.4)
+    elif name == "box":
+        objects.append(Object(box_mesh((-0.4, -0.3, 0.0), (0.4, 0.3, 0.6)), None, material))
+        lights = [SpotLight((1.0, -0.6, 2.4), (-0.4, 0.25, -1.0), 25.0, 40.0)]
+    else:  # the duck, scaled to about 1.2 high and stood on the ground
+        from .data import duck
+
+        seed = duck()
+        mesh = seed.items[0].mesh
+        lo, hi = mesh.bounds
+        scale = 1.2 / float(hi[2] - lo[2])
+        pose = np.diag([scale, scale, scale, 1.0])
+        pose[:3, 3] = -scale * np.array([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, lo[2]])
+        objects.append(Object(mesh, pose, material, allow_scale=True))
+        lights = [DirectionalLight((0.35, 0.45, -1.0))]
+        C, K = (-2.2, -2.6, 2.2), (0.0, 0.0, 0.5)
+    camera = Camera.look_at(C, K, (0, 0, 1), 1.0, 0.9, 0.9 * cols / rows, rows, cols)
+    return Scene(objects=objects, camera=camera, lights=lights, Ia=(1.0,) * 3, bC=(0.0,) * 3)

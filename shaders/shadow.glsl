@@ -41,18 +41,15 @@ float tile_visibility(int tile, vec3 P, vec3 N, vec3 L, bool cube) {
     float reach = float(SHADOW_SIZE + SHADOW_KERNEL);
     vec2 st = clamp(h.xy / h.w, vec2(-reach), vec2(reach));  // no int overflow below
     ivec2 centre = ivec2(floor(st));
+    ivec2 origin = u_shadow_tile_origin[tile];
     float lit = 0.0;
     for (int dy = -SHADOW_RADIUS; dy <= SHADOW_RADIUS; ++dy) {
         for (int dx = -SHADOW_RADIUS; dx <= SHADOW_RADIUS; ++dx) {
             ivec2 t = centre + ivec2(dx, dy);
-            if (cube) {
-                t = clamp(t, ivec2(0), ivec2(SHADOW_SIZE - 1));
-            } else if (any(lessThan(t, ivec2(0))) || any(greaterThanEqual(t, ivec2(SHADOW_SIZE)))) {
-                lit += 1.0;
-                continue;
-            }
-            float stored = texelFetch(u_shadow_atlas, u_shadow_tile_origin[tile] + t, 0).r;
-            lit += depth <= stored ? 1.0 : 0.0;
+            ivec2 edge = clamp(t, ivec2(0), ivec2(SHADOW_SIZE - 1));
+            float stored = texelFetch(u_shadow_atlas, origin + edge, 0).r;
+            bool past = !cube && any(notEqual(t, edge));  // nothing past a map's edge casts
+            lit += (past || depth <= stored) ? 1.0 : 0.0;
         }
     }
     return lit / float(SHADOW_KERNEL * SHADOW_KERNEL);
@@ -67,8 +64,10 @@ int cube_face(vec3 v) {
     return v.z >= 0.0 ? 4 : 5;
 }
 
-// Each light's intensity at P: I0 times its visibility there (1 for a light that casts
-// none, or one at P). Called once per lit point, before any light function.
+// Each light's intensity at P: I0 times its visibility there. A light that casts none,
+// one at P, one behind the surface (N.L <= EPS_COS) or a spot's outside its outer cone
+// adds nothing a shadow could take away (SPEC section 4, 13): it is not looked up, and
+// its visibility is 1. Called once per lit point, before any light function.
 void shadow_lights(vec3 P, vec3 N) {
     vec3 L;
     float d;
@@ -76,7 +75,7 @@ void shadow_lights(vec3 P, vec3 N) {
     for (int i = 0; i < NUM_LIGHTS; ++i) {
         float vis = 1.0;
         int first = u_light_shadow[i];
-        if (first >= 0 && light_vector(P, u_light_position[i], L, d))
+        if (first >= 0 && light_vector(P, u_light_position[i], L, d) && dot(N, L) > EPS_COS)
             vis = tile_visibility(first + cube_face(P - u_light_position[i]), P, N, L, true);
         u_light_intensity[i] = u_light_intensity_unshadowed[i] * vis;
     }
@@ -84,7 +83,8 @@ void shadow_lights(vec3 P, vec3 N) {
 #ifdef NUM_DIRECTIONAL_LIGHTS
     for (int i = 0; i < NUM_DIRECTIONAL_LIGHTS; ++i) {
         int tile = u_directional_shadow[i];
-        float vis = tile >= 0 ? tile_visibility(tile, P, N, -u_directional_direction[i], false) : 1.0;
+        vec3 L_sun = -u_directional_direction[i];
+        float vis = tile >= 0 && dot(N, L_sun) > EPS_COS ? tile_visibility(tile, P, N, L_sun, false) : 1.0;
         u_directional_intensity[i] = u_directional_intensity_unshadowed[i] * vis;
     }
 #endif
@@ -92,7 +92,8 @@ void shadow_lights(vec3 P, vec3 N) {
     for (int i = 0; i < NUM_SPOT_LIGHTS; ++i) {
         float vis = 1.0;
         int tile = u_spot_shadow[i];
-        if (tile >= 0 && light_vector(P, u_spot_position[i], L, d))
+        if (tile >= 0 && light_vector(P, u_spot_position[i], L, d) && dot(N, L) > EPS_COS
+            && dot(-L, u_spot_direction[i]) >= u_spot_cos[i].y)
             vis = tile_visibility(tile, P, N, L, false);
         u_spot_intensity[i] = u_spot_intensity_unshadowed[i] * vis;
     }

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from ..lighting import EPS_COS
 from ..prepare import DrawItem, Frame
 from ..scene import DirectionalLight, PointLight, Scene, SpotLight
 from ..shadows import CLEAR_DEPTH, SLOPE_MAX, ShadowMaps
@@ -273,17 +274,21 @@ def map_visibility(
             if kind == "directional":
                 L = np.broadcast_to(-light.direction, P.shape)
                 tiles = np.full(len(P), first)
-                vis[:, i] = tile_visibility(maps, depth, texel_from, tiles, P, N, L, False, nudge)
+                v = tile_visibility(maps, depth, texel_from, tiles, P, N, L, False, nudge)
+                vis[:, i] = np.where(np.einsum("nj,nj->n", N, L) > EPS_COS, v, 1.0)
                 continue
             S = light.position - item.centre
             to_light = S - P
             d = np.linalg.norm(to_light, axis=1)
-            at = d <= item.eps_distance  # a light at P adds nothing: leave it 1
-            L = to_light / np.where(at, 1.0, d)[:, None]
+            L = to_light / np.where(d <= item.eps_distance, 1.0, d)[:, None]
+            # not looked up (1): a light at P, behind the surface, or outside a spot's cone
+            skip = (d <= item.eps_distance) | (np.einsum("nj,nj->n", N, L) <= EPS_COS)
+            if kind == "spot":
+                skip |= np.einsum("nj,j->n", -L, light.direction) < light.cos_cone[1]
             cube = kind == "point"
             tiles = first + (cube_face(P - S) if cube else np.zeros(len(P), dtype=np.int64))
             v = tile_visibility(maps, depth, texel_from, tiles, P, N, L, cube, nudge)
-            vis[:, i] = np.where(at, 1.0, v)
+            vis[:, i] = np.where(skip, 1.0, v)
         out[kind] = vis
     return out
 
