@@ -161,8 +161,15 @@ def sweep(truths: list[Truth], renderer: glshade.Renderer, settings: list[dict])
             image = renderer.render(truth.scene, **kw).color
             seconds = best_time(lambda t=truth, k=kw: renderer.render(t.scene, **k))
             m = truth.measure(image)
-            rows.append({**setting, "scene": truth.name, **m, "seconds": seconds,
-                         "ratio": seconds / truth.off_seconds})  # fmt: skip
+            rows.append(
+                {
+                    **setting,
+                    "scene": truth.name,
+                    **m,
+                    "seconds": seconds,
+                    "ratio": seconds / truth.off_seconds,
+                }
+            )
     return rows
 
 
@@ -171,8 +178,10 @@ def summary(rows: list[dict], keys: tuple[str, ...]) -> list[dict]:
     out: dict[tuple, dict] = {}
     for r in rows:
         k = tuple(r[key] for key in keys)
-        s = out.setdefault(k, {**{key: r[key] for key in keys}, "mismatch": 0.0, "acne": 0,
-                               "gap": 0.0, "ratios": []})  # fmt: skip
+        s = out.setdefault(
+            k,
+            {**{key: r[key] for key in keys}, "mismatch": 0.0, "acne": 0, "gap": 0.0, "ratios": []},
+        )
         s["mismatch"] = max(s["mismatch"], r["mismatch"])
         s["acne"] += r["acne"]
         if not np.isnan(r["gap"]):
@@ -185,14 +194,15 @@ def summary(rows: list[dict], keys: tuple[str, ...]) -> list[dict]:
 
 def print_rows(rows: list[dict], keys: tuple[str, ...]) -> None:
     head = "".join(f"{k:>9s}" for k in keys)
-    print(
-        f"{head} {'scene':>8s} {'mismatch%':>10s} {'acne':>6s} {'gap px':>7s} {'ms':>8s} {'x off':>6s}"
-    )
+    columns = f"{'mismatch%':>10s} {'acne':>6s} {'gap px':>7s} {'ms':>8s} {'x off':>6s}"
+    print(f"{head} {'scene':>8s} {columns}")
     for r in rows:
         lead = "".join(f"{r[k]:>9g}" for k in keys)
         gap = "-" if np.isnan(r["gap"]) else f"{r['gap']:.2f}"
-        print(f"{lead} {r['scene']:>8s} {r['mismatch']:10.3f} {r['acne']:6d} {gap:>7s} "
-              f"{1e3 * r['seconds']:8.1f} {r['ratio']:6.2f}")  # fmt: skip
+        print(
+            f"{lead} {r['scene']:>8s} {r['mismatch']:10.3f} {r['acne']:6d} {gap:>7s} "
+            f"{1e3 * r['seconds']:8.1f} {r['ratio']:6.2f}"
+        )
 
 
 def print_summary(rows: list[dict], keys: tuple[str, ...]) -> None:
@@ -210,8 +220,11 @@ def meets(s: dict) -> bool:
 def duck_cost(renderer: glshade.Renderer, settings: dict, size: int) -> None:
     """The duck over a plane, Phong, 1 to 3 casting suns: frame time against none."""
     base = shadow_scene("duck", size, size)
-    suns = [DirectionalLight((0.35, 0.45, -1.0)), DirectionalLight((-0.5, 0.3, -1.0)),
-            DirectionalLight((0.2, -0.6, -1.0))]  # fmt: skip
+    suns = [
+        DirectionalLight((0.35, 0.45, -1.0)),
+        DirectionalLight((-0.5, 0.3, -1.0)),
+        DirectionalLight((0.2, -0.6, -1.0)),
+    ]
     print(f"\nduck over a plane, {size} x {size}, Phong: GPU frame time (best of 3)")
     fns = {"off": lambda: renderer.render(base.replace(lights=suns[:1]))}
     for n in (1, 2, 3):
@@ -238,8 +251,9 @@ def pyrender_cost(scene: glshade.Scene, size: int) -> None:
         tm = trimesh.Trimesh(obj.mesh.vertices, obj.mesh.faces, process=False)
         ps.add(pyrender.Mesh.from_trimesh(tm, smooth=True), pose=obj.pose)
     c = scene.camera
-    ps.add(pyrender.IntrinsicsCamera(c.fx, c.fy, c.cx, c.cy, znear=0.05, zfar=50.0),
-           pose=c.gl_pose())  # fmt: skip
+    ps.add(
+        pyrender.IntrinsicsCamera(c.fx, c.fy, c.cx, c.cy, znear=0.05, zfar=50.0), pose=c.gl_pose()
+    )
     sun = scene.lights[0]
     z = -sun.direction  # pyrender's light shines down its -z
     x = np.cross([0.0, 0.0, 1.0], z)
@@ -273,8 +287,10 @@ def pyrender_cost(scene: glshade.Scene, size: int) -> None:
         & ~band
         & (lit.sum(axis=-1) > ambient.sum(axis=-1) + 3)
     )
-    print(f"  pyrender 4x MSAA     {1e3 * t_plain:8.1f} ms unshadowed, {1e3 * t_shadow:8.1f} ms "
-          f"shadowed ({t_shadow / t_plain:4.2f} x); acne {int(acne.sum())} pixels")  # fmt: skip
+    print(
+        f"  pyrender 4x MSAA     {1e3 * t_plain:8.1f} ms unshadowed, {1e3 * t_shadow:8.1f} ms "
+        f"shadowed ({t_shadow / t_plain:4.2f} x); acne {int(acne.sum())} pixels"
+    )
 
 
 def svg_front(rows: list[dict], path: str) -> None:
@@ -288,15 +304,17 @@ def svg_front(rows: list[dict], path: str) -> None:
     def px(x: float, y: float) -> tuple[float, float]:
         return m + (x - x0) / (x1 - x0) * (w - 2 * m), h - m - y / y1 * (h - 2 * m)
 
-    parts = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" '
-             'font-family="sans-serif" font-size="11">',
-             f'<rect width="{w}" height="{h}" fill="white"/>',
-             f'<line x1="{m}" y1="{h - m}" x2="{w - m}" y2="{h - m}" stroke="black"/>',
-             f'<line x1="{m}" y1="{m}" x2="{m}" y2="{h - m}" stroke="black"/>',
-             f'<text x="{w / 2}" y="{h - 12}" text-anchor="middle">frame time, x the frame '
-             'without shadows (mean over the corpus)</text>',
-             f'<text x="14" y="{h / 2}" transform="rotate(-90 14 {h / 2})" text-anchor="middle">'
-             'worst mismatch against exact, %</text>']  # fmt: skip
+    parts = [
+        f'<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" '
+        'font-family="sans-serif" font-size="11">',
+        f'<rect width="{w}" height="{h}" fill="white"/>',
+        f'<line x1="{m}" y1="{h - m}" x2="{w - m}" y2="{h - m}" stroke="black"/>',
+        f'<line x1="{m}" y1="{m}" x2="{m}" y2="{h - m}" stroke="black"/>',
+        f'<text x="{w / 2}" y="{h - 12}" text-anchor="middle">frame time, x the frame '
+        "without shadows (mean over the corpus)</text>",
+        f'<text x="14" y="{h / 2}" transform="rotate(-90 14 {h / 2})" text-anchor="middle">'
+        "worst mismatch against exact, %</text>",
+    ]
     ty, tx = px(0, 0.5)[1], px(x1, 0)[0]
     parts.append(
         f'<line x1="{m}" y1="{ty}" x2="{tx}" y2="{ty}" stroke="grey" stroke-dasharray="4"/>'
@@ -329,19 +347,27 @@ def main() -> None:
     parser.add_argument("--plot", help="write the size/kernel front as SVG here")
     args = parser.parse_args()
     renderer = glshade.Renderer()
-    print(f"glshade {glshade.__version__}, {renderer.limits()['renderer']}; images "
-          f"{args.size} x {args.size}")  # fmt: skip
+    print(
+        f"glshade {glshade.__version__}, {renderer.limits()['renderer']}; images "
+        f"{args.size} x {args.size}"
+    )
     truths = []
     for name in SHADOW_SCENES:
         truth = Truth(name, args.size, renderer)
         truths.append(truth)
-        print(f"  {name:8s} exact (ray cast, reference) {truth.exact_seconds:6.2f} s; GPU frame "
-              f"without shadows {1e3 * truth.off_seconds:6.1f} ms; covered "
-              f"{int(truth.covered.sum())} px, shadowed in truth {int(truth.shadowed.sum())}")  # fmt: skip
+        print(
+            f"  {name:8s} exact (ray cast, reference) {truth.exact_seconds:6.2f} s; GPU frame "
+            f"without shadows {1e3 * truth.off_seconds:6.1f} ms; covered "
+            f"{int(truth.covered.sum())} px, shadowed in truth "
+            f"{int(truth.shadowed.sum())}"
+        )
     biases = (0.5, 1.0) if args.quick else BIASES
     offsets = (0.5, 1.0) if args.quick else OFFSETS
-    stage1 = [dict(shadow_map_size=2048, shadow_kernel=3, shadow_bias=b, shadow_normal_offset=o)
-              for b in biases for o in offsets]  # fmt: skip
+    stage1 = [
+        dict(shadow_map_size=2048, shadow_kernel=3, shadow_bias=b, shadow_normal_offset=o)
+        for b in biases
+        for o in offsets
+    ]
     keys1 = ("shadow_bias", "shadow_normal_offset")
     print("\n1. bias and normal offset (texels), 2048-texel maps, 3 x 3 PCF")
     rows1 = sweep(truths, renderer, stage1)
@@ -354,8 +380,8 @@ def main() -> None:
     bias, offset = pick["shadow_bias"], pick["shadow_normal_offset"]
     print(f"\n   least error without acne: bias {bias:g}, normal offset {offset:g}")
     sizes = (512, 2048) if args.quick else SIZES
-    stage2 = [dict(shadow_map_size=n, shadow_kernel=k, shadow_bias=bias, shadow_normal_offset=offset)
-              for n in sizes for k in KERNELS]  # fmt: skip
+    fixed = dict(shadow_bias=bias, shadow_normal_offset=offset)
+    stage2 = [dict(shadow_map_size=n, shadow_kernel=k, **fixed) for n in sizes for k in KERNELS]
     keys2 = ("shadow_map_size", "shadow_kernel")
     print(f"\n2. map size and PCF kernel, bias {bias:g}, normal offset {offset:g}")
     rows2 = sweep(truths, renderer, stage2)
@@ -366,9 +392,11 @@ def main() -> None:
     passing = [s for s in s2 if meets(s)]
     if passing:
         best = min(passing, key=lambda s: s["ratio"])
-        print(f"\n   fastest meeting the targets (mismatch <= 0.5%, no acne, gap <= 1 px): "
-              f"size {best['shadow_map_size']}, kernel {best['shadow_kernel']} "
-              f"({best['ratio']:.2f} x the frame without shadows)")  # fmt: skip
+        print(
+            f"\n   fastest meeting the targets (mismatch <= 0.5%, no acne, gap <= 1 px): "
+            f"size {best['shadow_map_size']}, kernel {best['shadow_kernel']} "
+            f"({best['ratio']:.2f} x the frame without shadows)"
+        )
     else:
         print("\n   no setting meets every target")
     if args.plot:
@@ -376,9 +404,8 @@ def main() -> None:
         print(f"   front written to {args.plot}")
     if not args.quick:
         default = glshade.RenderOptions()
-        settings = dict(shadow_map_size=default.shadow_map_size, shadow_kernel=default.shadow_kernel,
-                        shadow_bias=default.shadow_bias,
-                        shadow_normal_offset=default.shadow_normal_offset)  # fmt: skip
+        names = ("shadow_map_size", "shadow_kernel", "shadow_bias", "shadow_normal_offset")
+        settings = {name: getattr(default, name) for name in names}
         print(f"\n3. the defaults {settings}")
         duck_cost(renderer, settings, args.cost_size)
     renderer.release()
