@@ -171,6 +171,10 @@ class Probe:
         The shading asked for; for flat and Gouraud the pixel's colour comes from its
         vertices, while the pieces are the equation at the pixel as Phong shading lights
         it.
+    visibility : dict of str to (L,) float or None
+        With shadows (SPEC section 14): per light kind (``"point"``, ``"directional"``,
+        ``"spot"``), each light's visibility at the pixel's point, by which ``terms``
+        are shadowed; None without shadows.
     """
 
     row: int
@@ -186,6 +190,7 @@ class Probe:
     r_dot_v: np.ndarray | None = None
     terms: dict[str, np.ndarray] = field(default_factory=dict)
     shading: str = "phong"
+    visibility: dict[str, np.ndarray] | None = None
 
     def __repr__(self) -> str:
         """The table ``str`` gives: a notebook cell that ends in ``probe(...)`` shows it."""
@@ -212,6 +217,9 @@ class Probe:
                 f"  light {i}: L {v(self.L[i])}  R {v(self.R[i])}",
                 f"           N.L {self.n_dot_l[i]: .5f} ({gate})  R.V {self.r_dot_v[i]: .5f}",
             ]
+        for kind, vis in (self.visibility or {}).items():
+            shown = ", ".join(f"{x:.3f}" for x in vis)
+            lines.append(f"  visibility of the {kind} lights (1: lit, 0: shadowed): {shown}")
         for name, value in self.terms.items():
             lines.append(f"  {name:<9} {v(value)}")
         if self.shading != "phong":
@@ -341,7 +349,18 @@ def probe(
             for k, v in call.items()
             if k.startswith(("directional_", "spot_"))
         }
-        if any(len(v) for v in casters.values()):  # the sun's and the spot lights' share
+        if "visibility" in call:  # SPEC section 14: each light's share times its visibility
+            vis = {
+                kind: np.asarray(a, dtype=np.float64)[k] for kind, a in call["visibility"].items()
+            }
+            result.visibility = vis
+            for term in ("diffuse", "specular"):
+                terms[term] = base.phong_light(
+                    P, N, at("ka"), at("kd"), at("ks"), Ia=Ia, C=C, ncoeff=call["ncoeff"],
+                    S=S, I0=I0, terms=(term,), blinn=call.get("blinn", False), visibility=vis,
+                    **light, **casters,
+                )  # fmt: skip
+        elif any(len(v) for v in casters.values()):  # the sun's and the spot lights' share
             for term in ("diffuse", "specular"):
                 terms[term] = terms[term] + lighting.phong_light(
                     P, N, at("ka"), at("kd"), at("ks"), Ia=Ia, C=C, ncoeff=call["ncoeff"],

@@ -254,3 +254,21 @@ def test_many_lights_few_casting_and_msaa(renderer):
     # there every sample of a pixel is covered and shaded at its centre, shadows included
     assert inside.sum() > 1000
     assert np.abs(msaa.color - gpu.color).max(axis=2)[inside].max() <= 1e-5
+
+
+def test_probe_reports_each_lights_visibility():
+    scene = sphere_over_plane([SUN, PointLight((0.0, 0.0, 4.0), 0.3, cast_shadows=False)])
+    kw = dict(shadows="map", shadow_map_size=512)
+    image = render_reference(scene, **kw)
+    dark = (render_reference(scene).color - image.color).max(axis=2) > 0.1
+    for (row, col), expected in (
+        (np.argwhere(dark)[0], 0.0),
+        (np.argwhere(image.mask & ~dark)[-1], 1.0),
+    ):
+        p = glshade.probe(scene, int(row), int(col), **kw)
+        assert p.visibility is not None
+        assert p.visibility["directional"].tolist() == [expected]
+        assert p.visibility["point"].tolist() == [1.0]  # it casts none
+        np.testing.assert_allclose(sum(p.terms.values()), image.color[row, col], atol=1e-6)
+        assert "visibility of the directional lights" in str(p)
+    assert glshade.probe(scene, 60, 60).visibility is None
