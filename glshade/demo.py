@@ -428,8 +428,9 @@ def write_textured_glb(path: Any, n: int = 3) -> list[np.ndarray]:
 
 
 def box_mesh(lo: Any, hi: Any) -> Mesh:
-    """An axis-aligned box from corner ``lo`` to corner ``hi``: 12 triangles, wound
-    counter-clockwise seen from outside.
+    """An axis-aligned box from corner ``lo`` to corner ``hi``: 12 triangles wound
+    counter-clockwise seen from outside, each face with its own four vertices, so its
+    vertex normals are the faces' (flat faces, sharp edges).
 
     Parameters
     ----------
@@ -442,14 +443,17 @@ def box_mesh(lo: Any, hi: Any) -> Mesh:
 
     Examples
     --------
-    >>> box_mesh((0, 0, 0), (1, 2, 3)).bounds.tolist()
-    [[0.0, 0.0, 0.0], [1.0, 2.0, 3.0]]
+    >>> box = box_mesh((0, 0, 0), (1, 2, 3))
+    >>> box.bounds.tolist(), box.vertices.shape
+    ([[0.0, 0.0, 0.0], [1.0, 2.0, 3.0]], (24, 3))
     """
     lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
     corners = np.array([[x, y, z] for z in (0, 1) for y in (0, 1) for x in (0, 1)])
-    vertices = lo + corners * (hi - lo)
+    points = lo + corners * (hi - lo)
     quads = [(0, 2, 3, 1), (4, 5, 7, 6), (0, 1, 5, 4), (2, 6, 7, 3), (0, 4, 6, 2), (1, 3, 7, 5)]
-    faces = [f for a, b, c, d in quads for f in ((a, b, c), (a, c, d))]
+    vertices = np.array([points[i] for quad in quads for i in quad])
+    faces = [(4 * q, 4 * q + 1, 4 * q + 2) for q in range(6)]
+    faces += [(4 * q, 4 * q + 2, 4 * q + 3) for q in range(6)]
     return Mesh(vertices, np.array(faces))
 
 

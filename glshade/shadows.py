@@ -40,7 +40,7 @@ __all__ = [
 ]
 
 CLEAR_DEPTH = 3.0e38  # a texel no surface covers: farther than any point (float32-safe)
-SLOPE_MAX = 8.0  # tan(theta) at which the slope-scaled bias stops growing (83 degrees)
+SLOPE_MAX = 20.0  # the receiver's depth step per texel (texels) where the bias stops growing
 FIT_PAD = 0.01  # a sun's map is fitted to the scene's box seen from the light, padded 1%
 NEAR_REL = 1e-4  # a point or spot map's least near plane, times the scene's size
 COARSE_WARNING = 8.0  # warn when a map's texel is this many times a pixel's footprint

@@ -12,7 +12,12 @@ pyrender's). A pixel is shadowed when vis < 0.5. It prints, per setting and scen
 
 - mismatch: covered pixels whose shadow state differs from exact, outside a band of 1
   pixel (3 x 3) at an exact shadow's edge, as a percentage of covered pixels;
-- acne: pixels with N.L >= 0.05, lit in truth, that the map shadows (outside the band);
+- acne: pixels with N.L >= 0.05, lit in truth, that the map darkens (vis < 0.99) though
+  no texel around the lookup holds anything nearer the light than the surface itself
+  could be: the GPU's own maps, read back, looked up over a kernel two texels wider with
+  a bias four times larger (at least 4 texels) find nothing (``far_visibility``). A
+  darkened pixel that fails this test is a real occluder's soft edge (the filter's
+  reach), which may lie where the camera cannot see it (under the caster);
 - gap (peter-panning): ground pixels within 4 pixels of an object that stands on it,
   shadowed in truth but lit by the map, per pixel of contact line (ground pixels
   shadowed in truth next to the object): the mean width of the gap, in pixels;
@@ -28,6 +33,7 @@ the same measure; ``--plot FILE`` writes the mismatch-against-time front as SVG.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import time
 from collections.abc import Callable
@@ -39,7 +45,10 @@ import numpy as np  # noqa: E402
 
 import glshade  # noqa: E402
 from glshade.demo import SHADOW_SCENES, shadow_scene  # noqa: E402
+from glshade.gl.binding import atlas_origins  # noqa: E402
+from glshade.reference.shadow import cube_face, tile_visibility  # noqa: E402
 from glshade.scene import DirectionalLight  # noqa: E402
+from glshade.shadows import shadow_maps  # noqa: E402
 
 STANDING = ("duck", "pole", "box")  # scenes whose object touches the ground
 BIASES = (0.25, 0.5, 1.0, 2.0)
@@ -130,6 +139,9 @@ class Truth:
         P = pixel_points(self.scene, gpu.depth)
         n_dot_l = np.einsum("...j,...j->...", gpu.normals, to_light(self.scene, P))
         self.facing = (n_dot_l >= 0.05) & self.contributing
+        self.normals = gpu.normals.astype(np.float64)
+        self.points = P
+        self.pixel_size = gpu.depth / min(self.scene.camera.fx, self.scene.camera.fy)
         ground = gpu.object_id == 0
         objects = gpu.object_id > 0
         self.contact_zone = ground & dilate(objects, 4) & self.shadowed
@@ -138,11 +150,35 @@ class Truth:
         self.ambient = renderer.render(self.scene, terms="ambient").color
         self.off_seconds = best_time(lambda: renderer.render(self.scene))
 
-    def measure(self, color: np.ndarray) -> dict[str, float]:
-        shadowed = (visibility(color, self.off, self.ambient) < 0.5) & self.contributing
+    def far_visibility(self, renderer: glshade.Renderer, setting: dict) -> np.ndarray:
+        """(M, N): the lookup at each pixel's point over the GPU's maps of the frame just
+        rendered with ``setting``, with a kernel two texels wider and four times the bias
+        (at least 4 texels): 1 where nothing but the surface itself is near (acne there
+        is self-shadowing), < 1 where a real occluder is within the filter's reach."""
+        opts = glshade.RenderOptions(shadows="map", **setting)
+        maps = shadow_maps(self.scene, opts)
+        assert maps is not None and renderer._atlas is not None
+        _, texture, _ = renderer._atlas  # the maps the GPU looked up, R32F, bottom row first
+        atlas = np.frombuffer(texture.read(), dtype=np.float32).reshape(texture.height, -1)
+        size = maps.size
+        origins = atlas_origins(len(maps.tiles), size)
+        depth = np.stack([atlas[y : y + size, x : x + size] for x, y in origins])
+        wide = dataclasses.replace(maps, kernel=maps.kernel + 2, bias=4.0 * max(maps.bias, 1.0))
+        P = self.points[self.contributing]
+        N = self.normals[self.contributing]
+        cube = len(maps.tiles) == 6
+        tiles = cube_face(P - maps.tiles[0].anchor) if cube else np.zeros(len(P), dtype=np.int64)
+        texel_from = np.array([tile.relative(np.zeros(3))[1] for tile in maps.tiles])
+        out = np.ones(self.covered.shape)
+        out[self.contributing] = tile_visibility(wide, depth, texel_from, tiles, P, N, cube)
+        return out
+
+    def measure(self, color: np.ndarray, far: np.ndarray) -> dict[str, float]:
+        vis = visibility(color, self.off, self.ambient)
+        shadowed = (vis < 0.5) & self.contributing
         outside = self.covered & ~self.band
         wrong = (shadowed != self.shadowed) & outside
-        acne = shadowed & ~self.shadowed & self.facing & ~self.band
+        acne = (vis < 0.99) & self.contributing & ~self.shadowed & self.facing & (far >= 1.0)
         gap = float("nan")
         if self.name in STANDING and self.contact_line.any():
             gap = float((self.contact_zone & ~shadowed).sum() / self.contact_line.sum())
@@ -160,7 +196,7 @@ def sweep(truths: list[Truth], renderer: glshade.Renderer, settings: list[dict])
             kw = dict(shadows="map", **setting)
             image = renderer.render(truth.scene, **kw).color
             seconds = best_time(lambda t=truth, k=kw: renderer.render(t.scene, **k))
-            m = truth.measure(image)
+            m = truth.measure(image, truth.far_visibility(renderer, setting))
             rows.append(
                 {
                     **setting,

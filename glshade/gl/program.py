@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Protocol
 
 from ..glsl import read_shader, shader_stamp
+from ..shadows import SLOPE_MAX
 
 if TYPE_CHECKING:
     import moderngl
@@ -426,7 +427,7 @@ ROLES = ("main", "estimate_corners", "estimate_faces", "shadow_depth")
 
 def shadow_defines(
     options: RenderOptions, shadow_tiles: int, defines: Mapping[str, Any]
-) -> dict[str, int]:
+) -> dict[str, Any]:
     """The shadow lookup's #defines (shaders/shadow.glsl, SPEC section 14): none without
     tiles or without a lit term, so such a program is exactly the one without shadows.
 
@@ -458,6 +459,7 @@ def shadow_defines(
         "NUM_SHADOW_TILES": shadow_tiles,
         "SHADOW_KERNEL": options.shadow_kernel,
         "SHADOW_SIZE": options.shadow_map_size,
+        "SHADOW_SLOPE_MAX": SLOPE_MAX,
     }
 
 

@@ -34,6 +34,7 @@ __all__ = [
     "map_visibility",
     "scene_triangles",
     "tile_visibility",
+    "receiver_slope",
     "ambiguous_points",
 ]
 
@@ -107,6 +108,44 @@ def cube_face(v: np.ndarray) -> np.ndarray:
     return 2 * axis + negative
 
 
+def receiver_slope(
+    M: np.ndarray, N: np.ndarray, st: np.ndarray, size: int, ray_step: np.ndarray
+) -> np.ndarray:
+    """(n,) shadow.glsl's receiver_slope: the depth step per texel of the plane through
+    each point with normal N, |N_x| + |N_y| over |N.r| in the tile's frame, r = (x, y, 1)
+    the texel's ray (for a sun (0, 0, 1)), at most SLOPE_MAX.
+
+    Parameters
+    ----------
+    M : (n, 4, 4) float
+        Each point's tile's texel_from_world.
+    N : (n, 3) float
+        Unit (or zero) normals.
+    st : (n, 2) float
+        The lookups' texel coordinates.
+    size : int
+        Texels a side of a tile.
+    ray_step : (n,) float
+        The tiles' ``texel_size[1]`` (0 for a sun).
+
+    Returns
+    -------
+    numpy.ndarray
+    """
+    z_axis = M[:, 2, :3]
+
+    def along(row: np.ndarray) -> np.ndarray:
+        v = row - np.einsum("nj,nj->n", row, z_axis)[:, None] * z_axis
+        return np.einsum("nj,nj->n", N, v / np.linalg.norm(v, axis=1, keepdims=True))
+
+    Nv = np.stack([along(M[:, 0, :3]), along(M[:, 1, :3]), np.einsum("nj,nj->n", N, z_axis)], 1)
+    r = np.concatenate([(st - 0.5 * size) * ray_step[:, None], np.ones((len(st), 1))], axis=1)
+    across = np.abs(Nv[:, 0]) + np.abs(Nv[:, 1])
+    facing = np.abs(np.einsum("nj,nj->n", Nv, r))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(across < SLOPE_MAX * facing, across / facing, SLOPE_MAX)
+
+
 def tile_visibility(
     maps: ShadowMaps,
     depth: np.ndarray,
@@ -114,7 +153,6 @@ def tile_visibility(
     tiles: np.ndarray,
     P: np.ndarray,
     N: np.ndarray,
-    L: np.ndarray,
     cube: bool,
     nudge: tuple[float, float, float] = (0.0, 0.0, 0.0),
 ) -> np.ndarray:
@@ -129,13 +167,13 @@ def tile_visibility(
         Each tile's texel_from_world relative to the points' frame.
     tiles : (n,) int
         Each point's tile.
-    P, N, L : (n, 3) float
-        Points, unit (or zero) normals and unit directions to the light.
+    P, N : (n, 3) float
+        Points and unit (or zero) normals.
     cube : bool
         The tiles are a cube's faces: texels past an edge clamp to it.
     nudge : (float, float, float)
         Texels added to the lookup's x and y and the relative change of its depth
-        (``ambiguous``); zero for the lookup itself.
+        (``ambiguous_points``); zero for the lookup itself.
 
     Returns
     -------
@@ -153,16 +191,12 @@ def tile_visibility(
     Q = P + N * (maps.normal_offset * texel)[:, None]
     h = np.einsum("nij,nj->ni", M, np.concatenate([Q, ones], axis=1))
     behind = h[:, 3] <= 0.0
-    c = np.einsum("nj,nj->n", N, L)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        slope = np.where(
-            c > 0.0, np.minimum(np.sqrt(np.maximum(1.0 - c * c, 0.0)) / c, SLOPE_MAX), SLOPE_MAX
-        )
-        bias = maps.bias * texel * (1.0 + 0.5 * (k + 1) * slope)
-        lookup_depth = (h[:, 2] - bias) * (1.0 + nudge[2])
-        w = np.where(behind, 1.0, h[:, 3])
-        reach = float(size + k)
-        st = np.clip(h[:, :2] / w[:, None] + np.array(nudge[:2]), -reach, reach)
+    w = np.where(behind, 1.0, h[:, 3])
+    reach = float(size + k)
+    st = np.clip(h[:, :2] / w[:, None] + np.array(nudge[:2]), -reach, reach)
+    slope = receiver_slope(M, N, st, size, texel_size[:, 1])
+    bias = maps.bias * texel * (1.0 + 0.5 * (k + 1) * slope)
+    lookup_depth = (h[:, 2] - bias) * (1.0 + nudge[2])
     centre = np.floor(st).astype(np.int64)
     radius = (k - 1) // 2
     lit = np.zeros(n)
@@ -274,7 +308,7 @@ def map_visibility(
             if kind == "directional":
                 L = np.broadcast_to(-light.direction, P.shape)
                 tiles = np.full(len(P), first)
-                v = tile_visibility(maps, depth, texel_from, tiles, P, N, L, False, nudge)
+                v = tile_visibility(maps, depth, texel_from, tiles, P, N, False, nudge)
                 vis[:, i] = np.where(np.einsum("nj,nj->n", N, L) > EPS_COS, v, 1.0)
                 continue
             S = light.position - item.centre
@@ -287,7 +321,7 @@ def map_visibility(
                 skip |= np.einsum("nj,j->n", -L, light.direction) < light.cos_cone[1]
             cube = kind == "point"
             tiles = first + (cube_face(P - S) if cube else np.zeros(len(P), dtype=np.int64))
-            v = tile_visibility(maps, depth, texel_from, tiles, P, N, L, cube, nudge)
+            v = tile_visibility(maps, depth, texel_from, tiles, P, N, cube, nudge)
             vis[:, i] = np.where(skip, 1.0, v)
         out[kind] = vis
     return out
