@@ -173,6 +173,7 @@ def test_a_sphere_under_a_sun_straight_down_casts_its_disc(renderer):
     for image in (
         renderer.render(scene, shadows="map"),
         render_reference(scene, shadows="map", shadow_map_size=512),
+        render_reference(scene, shadows="exact"),
     ):
         shadowed = (off.color - image.color).max(axis=2) > 0.1
         wrong = (shadowed != truth) & ground & ~near
@@ -186,7 +187,8 @@ def test_a_sphere_under_a_sun_straight_down_casts_its_disc(renderer):
 def test_a_light_inside_a_closed_object_lights_nothing_outside(renderer):
     scene = sphere_over_plane([PointLight((0.0, 0.0, 1.0))])  # the ball's centre
     kw = dict(shadows="map", shadow_map_size=256, terms="diffuse")
-    for image in (renderer.render(scene, **kw), render_reference(scene, **kw)):
+    exact = render_reference(scene, shadows="exact", terms="diffuse")
+    for image in (renderer.render(scene, **kw), render_reference(scene, **kw), exact):
         lit = image.color.max(axis=2) > 1e-3
         assert not lit.any(), "the ball's inside faces away and its outside is shadowed"
 
@@ -272,3 +274,23 @@ def test_probe_reports_each_lights_visibility():
         np.testing.assert_allclose(sum(p.terms.values()), image.color[row, col], atol=1e-6)
         assert "visibility of the directional lights" in str(p)
     assert glshade.probe(scene, 60, 60).visibility is None
+
+
+def test_exact_and_the_maps_agree_off_the_edges(renderer):
+    """The corpus's box under a spot: the default map's shadow state differs from the ray
+    cast's on at most 0.5% of covered pixels (measured: see docs/shadows.md)."""
+    from glshade.demo import shadow_scene
+
+    scene = shadow_scene("box", 160, 160)
+    off, ambient = render_reference(scene), render_reference(scene, terms="ambient")
+    lit = (off.color - ambient.color).sum(axis=2)
+    exact = render_reference(scene, shadows="exact")
+    gpu = renderer.render(scene, shadows="map")
+    with np.errstate(divide="ignore", invalid="ignore"):
+        states = [((image.color - ambient.color).sum(axis=2) / lit < 0.5) & (lit > 1e-4)
+                  for image in (exact, gpu)]  # fmt: skip
+    assert states[0].sum() > 200  # the box's shadow
+    assert (states[0] != states[1]).sum() <= 0.005 * off.mask.sum()
+    # exact visibility is 0 or 1: the exact image takes each light's share whole or not at all
+    assert np.isin(np.round((exact.color - ambient.color).sum(axis=2)[lit > 1e-3] /
+                            lit[lit > 1e-3], 6), (0.0, 1.0)).all()  # fmt: skip
