@@ -75,8 +75,13 @@ def render_frame(
     ------
     ValueError
         Naming the argument: ids of another count, depth beyond the 16-bit range at
-        ``depth_scale``, a scaled pose, ``samples`` or ``outputs`` given.
+        ``depth_scale``, a scaled pose, ``samples`` or ``outputs`` given, a camera that
+        BOP's pinhole ``cam_K`` cannot describe (orthographic or distorted).
     """
+    if scene.camera.projection == "orthographic":
+        raise ValueError("camera: BOP's camera is a pinhole (cam_K); this one is orthographic")
+    if scene.camera.dist is not None:
+        raise ValueError("camera: BOP's cam_K has no lens distortion; this camera has dist")
     objects = scene.items
     obj_ids = list(range(1, len(objects) + 1)) if obj_ids is None else list(obj_ids)
     if len(obj_ids) != len(objects):

@@ -15,6 +15,8 @@ from ._validate import as_float_array, as_positive_int, as_scalar, box_corners, 
 
 EPS = 1e-12
 
+PROJECTIONS = ("perspective", "orthographic")  # SPEC sections 2 and 15
+
 
 def look_at_rotation(C: np.ndarray, K: np.ndarray, u: np.ndarray) -> np.ndarray:
     """(3, 3) rotation whose rows are the camera's x (right), y (up), z (view) in world space.
@@ -131,9 +133,102 @@ def project(P_camera: np.ndarray, camera: Camera, shift: float = 0.0) -> np.ndar
     array([50., 30.])
     """
     xc, yc, zc = P_camera[..., 0], P_camera[..., 1], P_camera[..., 2]
-    col = (camera.cx - shift) + camera.fx * xc / zc
-    row = (camera.cy - shift) - camera.fy * yc / zc
+    if camera.projection == "orthographic":  # SPEC section 15: fx, fy in pixels per unit
+        x, y = xc, yc
+    else:
+        x, y = xc / zc, yc / zc
+        if camera.dist is not None:  # SPEC section 16, in OpenCV's y-down normalised frame
+            x, y_down = distort(x, -y, camera.dist)
+            y = -y_down
+    col = (camera.cx - shift) + camera.fx * x
+    row = (camera.cy - shift) - camera.fy * y
     return np.stack([col, row], axis=-1)
+
+
+def distort(x: np.ndarray, y: np.ndarray, dist: Any) -> tuple[np.ndarray, np.ndarray]:
+    """OpenCV's lens distortion of normalised image coordinates (SPEC section 16).
+
+    x' = x (1 + k1 r^2 + k2 r^4 + k3 r^6) + 2 p1 x y + p2 (r^2 + 2 x^2), y' likewise, with
+    OpenCV's y pointing down, as ``cv2.projectPoints`` applies it.
+
+    Parameters
+    ----------
+    x, y : numpy.ndarray
+        Normalised coordinates X/Z and Y/Z, OpenCV's camera frame (y down).
+    dist : (5,) float
+        k1, k2, p1, p2, k3.
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        x', y', float64.
+
+    Examples
+    --------
+    >>> distort(np.array([0.5]), np.array([0.0]), (0.1, 0.0, 0.0, 0.0, 0.0))
+    (array([0.5125]), array([0.]))
+    """
+    k1, k2, p1, p2, k3 = (float(c) for c in dist)
+    x, y = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
+    r2 = x * x + y * y
+    radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
+    xd = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x)
+    yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y
+    return xd, yd
+
+
+UNDISTORT_ITERATIONS = 100  # the fixed-point inverse's most steps (it stops when it has converged)
+
+
+def undistort(
+    xd: np.ndarray, yd: np.ndarray, dist: Any, tol: float = 1e-12
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The inverse of ``distort``, iterated as ``cv2.undistortPoints`` iterates it.
+
+    x = (x' - tangential(x, y)) / radial(x, y), from x = x', until no point moves by more
+    than ``tol`` or UNDISTORT_ITERATIONS steps; a point counts as converged when its
+    distortion lands within 1e-9 of (x', y') (SPEC section 16).
+
+    Parameters
+    ----------
+    xd, yd : numpy.ndarray
+        Distorted normalised coordinates, OpenCV's frame (y down).
+    dist : (5,) float
+        k1, k2, p1, p2, k3.
+    tol : float
+        The step below which the iteration stops.
+
+    Returns
+    -------
+    x, y : numpy.ndarray
+        Undistorted normalised coordinates, float64.
+    converged : numpy.ndarray
+        bool: where distort(x, y) is within 1e-9 of (xd, yd) (a strong distortion has no
+        inverse far from the centre).
+
+    Examples
+    --------
+    >>> x, y, ok = undistort(np.array([0.5125]), np.array([0.0]), (0.1, 0, 0, 0, 0))
+    >>> round(float(x[0]), 9), bool(ok[0])
+    (0.5, True)
+    """
+    k1, k2, p1, p2, k3 = (float(c) for c in dist)
+    xd, yd = np.asarray(xd, dtype=np.float64), np.asarray(yd, dtype=np.float64)
+    x, y = xd.copy(), yd.copy()
+    with np.errstate(all="ignore"):  # a diverging point is caught by the residual below
+        for _ in range(UNDISTORT_ITERATIONS):
+            r2 = x * x + y * y
+            radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
+            dx = 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x)
+            dy = p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y
+            nx, ny = (xd - dx) / radial, (yd - dy) / radial
+            step = np.hypot(nx - x, ny - y)
+            x, y = nx, ny
+            if not np.any(step[np.isfinite(step)] > tol):  # diverged points don't count
+                break
+        ex, ey = distort(x, y, dist)
+        converged = np.isfinite(x) & np.isfinite(y) & (np.hypot(ex - xd, ey - yd) <= 1e-9)
+    return x, y, converged
 
 
 def near_far(camera: Camera, bounds: np.ndarray) -> tuple[float, float]:
@@ -202,6 +297,20 @@ def clip_from_world(
     """
     M, N = camera.rows, camera.cols
     cx, cy = camera.cx - shift, camera.cy - shift
+    view = np.eye(4)
+    view[:3, :3] = camera.rotation
+    view[:3, 3] = -camera.rotation @ (camera.position - origin)  # camera-relative, float64
+    if camera.projection == "orthographic":
+        # SPEC section 15: the same pixel mapping, with a parallel projection. The view's
+        # edges in camera x, y are where columns 0 and N, rows M and 0 fall; GL's eye space
+        # looks down -z, so the camera's z (forward) is flipped to meet glOrtho's.
+        to_eye = np.diag([1.0, 1.0, -1.0, 1.0])
+        left, right = -cx / camera.fx, (N - cx) / camera.fx
+        bottom, top = (cy - M) / camera.fy, cy / camera.fy
+        ortho = orthographic_clip_matrix(left, right, bottom, top, near, far)
+        if reversed_z:  # NDC z from [-1, 1] to [1, 0], as the perspective branch maps it
+            ortho[2] = 0.5 * (ortho[3] - ortho[2])  # w = 1: z' = (1 - z) / 2
+        return ortho @ to_eye @ view
     proj = np.array(
         [
             [2.0 * camera.fx / N, 0.0, 2.0 * cx / N - 1.0, 0.0],
@@ -212,10 +321,57 @@ def clip_from_world(
             [0.0, 0.0, 1.0, 0.0],
         ]
     )
-    view = np.eye(4)
-    view[:3, :3] = camera.rotation
-    view[:3, 3] = -camera.rotation @ (camera.position - origin)  # camera-relative, float64
     return proj @ view
+
+
+def orthographic_clip_matrix(
+    left: float, right: float, bottom: float, top: float, near: float, far: float
+) -> np.ndarray:
+    """(4, 4) float64 parallel projection in GL's convention (glOrtho's matrix).
+
+    GL's eye space looks down its -z: eye points with x in [left, right], y in [bottom,
+    top] and -z in [near, far] map to NDC [-1, 1]^3, near to -1; clip w is 1, so every
+    attribute interpolates affinely in screen space (SPEC section 15).
+
+    Parameters
+    ----------
+    left, right, bottom, top : float
+        The view's edges in eye-space x and y, left != right, bottom != top.
+    near, far : float
+        Distances to the clip planes along the viewing direction, near != far (either may
+        be negative: nothing is divided by depth).
+
+    Returns
+    -------
+    numpy.ndarray
+        (4, 4) float64.
+
+    Raises
+    ------
+    ValueError
+        Naming ``right``, ``top`` or ``far`` when the interval it closes is empty, or an
+        argument that is NaN or Inf.
+
+    Examples
+    --------
+    >>> m = orthographic_clip_matrix(-2, 2, -1, 1, 1, 3)
+    >>> m @ [2.0, 1.0, -1.0, 1.0]
+    array([ 1.,  1., -1.,  1.])
+    """
+    lt, r = as_scalar(left, "left"), as_scalar(right, "right")
+    b, t = as_scalar(bottom, "bottom"), as_scalar(top, "top")
+    n, f = as_scalar(near, "near"), as_scalar(far, "far")
+    for name, lo, hi in (("right", lt, r), ("top", b, t), ("far", n, f)):
+        if hi == lo:
+            raise ValueError(f"{name}: must differ from its opposite plane, got {hi} for both")
+    return np.array(
+        [
+            [2.0 / (r - lt), 0.0, 0.0, -(r + lt) / (r - lt)],
+            [0.0, 2.0 / (t - b), 0.0, -(t + b) / (t - b)],
+            [0.0, 0.0, -2.0 / (f - n), -(f + n) / (f - n)],
+            [0.0, 0.0, 0.0, 1.0],
+        ]
+    )
 
 
 def orbit(
@@ -258,10 +414,10 @@ def orbit(
 
 @dataclass(frozen=True, eq=False)
 class Camera:
-    """A pinhole camera (SPEC section 2).
+    """A pinhole camera (SPEC section 2), or a parallel projection (SPEC section 15).
 
-    Build one with Camera.look_at(...), Camera.from_intrinsics(...),
-    Camera.from_opencv(...) or Camera.from_gl_pose(...).
+    Build one with Camera.look_at(...), Camera.orthographic(...),
+    Camera.from_intrinsics(...), Camera.from_opencv(...) or Camera.from_gl_pose(...).
 
     Parameters
     ----------
@@ -279,13 +435,22 @@ class Camera:
         Resolution M x N.
     near, far : float, optional
         Clip planes (camera-space z), 0 < near < far; from the scene's bounds when None.
+    projection : str
+        ``"perspective"`` (SPEC section 2), or ``"orthographic"``: a parallel projection
+        (SPEC section 15, ``Camera.orthographic``), whose fx and fy are pixels per world
+        unit and whose viewer is at infinity.
+    dist : (5,) float, optional
+        OpenCV's lens distortion k1, k2, p1, p2, k3 (SPEC section 16,
+        ``Camera.from_opencv``); None: none.
 
     Raises
     ------
     ValueError
         Naming the argument: a rotation that is not orthonormal right, up, forward with
         right = forward x up; a focal length not > 0; M or N not a positive integer;
-        near not > 0 or far not > near; NaN or Inf.
+        near not > 0 or far not > near; ``projection`` not one of PROJECTIONS;
+        ``dist`` not 5 finite numbers, or given with an orthographic projection; NaN or
+        Inf.
     """
 
     position: Any
@@ -298,6 +463,8 @@ class Camera:
     cols: int
     near: float | None = None
     far: float | None = None
+    projection: str = "perspective"
+    dist: Any = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "position", as_float_array(self.position, "C", (3,)))
@@ -325,6 +492,18 @@ class Camera:
             raise ValueError(f"far: must be > near ({near}), got {far}")
         object.__setattr__(self, "near", near)
         object.__setattr__(self, "far", far)
+        if self.projection not in PROJECTIONS:
+            raise ValueError(
+                f"projection: expected one of {', '.join(PROJECTIONS)}, got {self.projection!r}"
+            )
+        if self.dist is not None:
+            if self.projection == "orthographic":
+                raise ValueError("dist: lens distortion is a pinhole camera's (SPEC section 16)")
+            dist = as_float_array(self.dist, "dist", (None,) * np.ndim(self.dist)).reshape(-1)
+            if dist.size != 5:
+                raise ValueError(f"dist: expected k1, k2, p1, p2, k3, got {dist.size} numbers")
+            # all zero is no distortion: the plain camera, its images and programs unchanged
+            object.__setattr__(self, "dist", None if not dist.any() else tuple(map(float, dist)))
 
     @classmethod
     def look_at(
@@ -381,6 +560,66 @@ class Camera:
             f, H, W, as_positive_int(M, "M"), as_positive_int(N, "N")
         )
         return cls(c, rot, fx, fy, cx, cy, M, N, near, far)
+
+    @classmethod
+    def orthographic(
+        cls,
+        C: Any,
+        K: Any,
+        u: Any,
+        H: float,
+        W: float,
+        M: int,
+        N: int,
+        near: float | None = None,
+        far: float | None = None,
+    ) -> Camera:
+        """A parallel projection in SPEC section 2's frame (SPEC section 15).
+
+        The view is H high and W wide in world units, centred on the line through C along
+        the viewing direction; every pixel sees along that direction, so an object's image
+        keeps its size whatever its distance.
+
+        Parameters
+        ----------
+        C, K, u : (3,) float
+            A point on the optical axis (the clip planes' depths are measured from it), the
+            point it looks at and the up vector, world space.
+        H, W : float
+            The view's height and width, world units.
+        M, N : int
+            Image rows and columns.
+        near, far : float, optional
+            Clip planes (depth along the viewing direction from C); from the scene's bounds
+            when None.
+
+        Returns
+        -------
+        Camera
+            With ``projection`` ``"orthographic"``, ``fx = N / W`` and ``fy = M / H`` in
+            pixels per world unit, ``cx = N / 2``, ``cy = M / 2``.
+
+        Raises
+        ------
+        ValueError
+            Naming the argument: K equal to C, u zero or parallel to the view, H or W not
+            positive, M or N not a positive integer.
+
+        Examples
+        --------
+        >>> cam = Camera.orthographic((0, -5, 0), (0, 0, 0), (0, 0, 1), 2.0, 4.0, 100, 200)
+        >>> cam.fx, cam.fy, cam.projection
+        (50.0, 50.0, 'orthographic')
+        """
+        H = as_scalar(H, "H")
+        W = as_scalar(W, "W")
+        for name, v in (("H", H), ("W", W)):
+            if v <= 0:
+                raise ValueError(f"{name}: the view's extent in world units must be > 0, got {v}")
+        c = as_float_array(C, "C", (3,))
+        rot = look_at_rotation(c, as_float_array(K, "K", (3,)), as_float_array(u, "u", (3,)))
+        M, N = as_positive_int(M, "M"), as_positive_int(N, "N")
+        return cls(c, rot, N / W, M / H, N / 2.0, M / 2.0, M, N, near, far, "orthographic")
 
     @classmethod
     def from_intrinsics(
@@ -454,12 +693,14 @@ class Camera:
         N: int,
         near: float | None = None,
         far: float | None = None,
+        dist: Any = None,
     ) -> Camera:
-        """A camera from OpenCV's (or BOP's) K, R, t (SPEC section 11).
+        """A camera from OpenCV's (or BOP's) K, R, t (SPEC section 11), and optionally its
+        lens distortion (SPEC section 16).
 
         ``x_cam = R @ X_world + t`` with camera x right, y down, z forward, and the first
         pixel's centre at u = v = 0; every point lands on the pixel ``cv2.projectPoints``
-        gives it.
+        gives it, with ``dist`` as its distortion coefficients.
 
         Parameters
         ----------
@@ -473,6 +714,9 @@ class Camera:
             Image rows and columns.
         near, far : float, optional
             Clip planes (camera-space z).
+        dist : (5,) float, optional
+            OpenCV's distortion coefficients k1, k2, p1, p2, k3 (any shape holding 5,
+            as ``cv2.calibrateCamera`` returns them); None or all zero: none.
 
         Returns
         -------
@@ -483,7 +727,7 @@ class Camera:
         Raises
         ------
         ValueError
-            Naming ``K``, ``R`` or ``t``.
+            Naming ``K``, ``R``, ``t`` or ``dist``.
 
         Examples
         --------
@@ -503,7 +747,17 @@ class Camera:
         centre = -R.T @ t
         # OpenCV's first pixel centre is at 0, ours at 0.5 (SPEC section 11)
         return cls(
-            centre, rotation, K[0, 0], K[1, 1], K[0, 2] + 0.5, K[1, 2] + 0.5, M, N, near, far
+            centre,
+            rotation,
+            K[0, 0],
+            K[1, 1],
+            K[0, 2] + 0.5,
+            K[1, 2] + 0.5,
+            M,
+            N,
+            near,
+            far,
+            dist=dist,
         )
 
     @classmethod
@@ -552,7 +806,7 @@ class Camera:
         return cls(pose[:3, 3], np.stack([x, y, -z]), fx, fy, cx, cy, M, N, near, far)
 
     def opencv(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """This camera in OpenCV's convention (see from_opencv).
+        """This camera in OpenCV's convention (see from_opencv); its ``dist`` apart.
 
         Returns
         -------
@@ -562,11 +816,33 @@ class Camera:
             World-to-camera rotation, y down.
         t : (3,) float
             So that ``x_cam = R @ X_world + t``.
+
+        Raises
+        ------
+        ValueError
+            Naming ``camera``: an orthographic camera has no pinhole K (SPEC section 15).
         """
-        R = self.rotation * np.array([[1.0], [-1.0], [1.0]])
-        t = -R @ self.position
+        if self.projection == "orthographic":
+            raise ValueError(
+                "camera: an orthographic camera has no pinhole intrinsics K (SPEC section 15)"
+            )
+        R, t = self.opencv_pose()
         K = np.array([[self.fx, 0.0, self.cx - 0.5], [0.0, self.fy, self.cy - 0.5], [0, 0, 1.0]])
         return K, R, t
+
+    def opencv_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """This camera's pose in OpenCV's convention (x right, y down, z forward), of
+        either projection.
+
+        Returns
+        -------
+        R : (3, 3) float
+            World-to-camera rotation, y down.
+        t : (3,) float
+            So that ``x_cam = R @ X_world + t``.
+        """
+        R = self.rotation * np.array([[1.0], [-1.0], [1.0]])
+        return R, -R @ self.position
 
     def gl_pose(self) -> np.ndarray:
         """(4, 4) camera-to-world pose in OpenGL's convention (looks down -z, y up)."""
@@ -611,4 +887,6 @@ class Camera:
             N,
             self.near,
             self.far,
+            self.projection,
+            self.dist,
         )

@@ -277,6 +277,7 @@ def probe(
     (True, ['ambient', 'diffuse', 'specular'], (1, 3))
     """
     from .model import NumpyLighting
+    from .prepare import prepare_frame
     from .reference import render_reference
 
     opts = make_options(options, **kwargs)
@@ -313,7 +314,8 @@ def probe(
             return a[k] if a.ndim == 2 else a
 
         P, N = at("P"), at("N")
-        C, Ia = (np.asarray(call[k], dtype=np.float64) for k in ("C", "Ia"))
+        C = at("C")  # per point under an orthographic camera (SPEC section 15)
+        Ia = np.asarray(call["Ia"], dtype=np.float64)
         S, I0 = (np.asarray(call[k], dtype=np.float64).reshape(-1, 3) for k in ("S", "I0"))
         to_light = S - P
         d = np.linalg.norm(to_light, axis=1, keepdims=True)
@@ -324,9 +326,11 @@ def probe(
         light = dict(
             attenuation=call.get("attenuation"), eps=call.get("eps", lighting.EPS_DISTANCE)
         )
-        # the renderers light each object relative to its own centre (C is the camera
-        # there): the point is reported in world space
-        world_P = P + (np.asarray(scene.camera.position, dtype=np.float64) - C)
+        # the renderers light each object relative to its own centre: the point is
+        # reported in world space
+        item = prepare_frame(scene, phong).item_of(int(flat_ids[p]))
+        assert item is not None
+        world_P = P + (scene.camera.position - item.camera_position)
         result.P, result.N, result.V, result.L, result.R = world_P, N, V, L, R
         result.n_dot_l, result.r_dot_v = n_dot_l, R @ V
         terms = {

@@ -428,6 +428,11 @@ class DrawItem:
         object's size times EPS_DISTANCE_REL.
     cull : int
         ``cull_sign``: +1 cull GL's back faces, -1 its front faces, 0 none.
+    view_offset : (3,) float64 or None
+        Under an orthographic camera (SPEC section 15), the camera point of each P is
+        P + view_offset: minus the viewing direction times the object's size, so V is
+        the constant -z; None for a perspective camera, whose camera point is
+        ``camera_position`` (``viewer``).
     """
 
     index: int
@@ -441,6 +446,26 @@ class DrawItem:
     spot_position: np.ndarray
     eps_distance: float
     cull: int = 0  # prepare.cull_sign: +1 cull GL's back faces, -1 its front faces, 0 none
+    view_offset: np.ndarray | None = None  # orthographic: the camera point is P + this
+
+    def viewer(self, P: np.ndarray) -> np.ndarray:
+        """The camera point the lighting's V looks towards from P (SPEC sections 4 and 15):
+        the camera centre, or P + view_offset under a parallel projection (as
+        shaders/lighting.glsl defines u_camera_position for ORTHOGRAPHIC).
+
+        Parameters
+        ----------
+        P : (..., 3) float
+            Surface points, world space relative to the object's centre.
+
+        Returns
+        -------
+        numpy.ndarray
+            (3,) or (..., 3) float64.
+        """
+        if self.view_offset is None:
+            return self.camera_position
+        return np.asarray(P, dtype=np.float64) + self.view_offset
 
     @property
     def mesh(self) -> Mesh:
@@ -511,6 +536,10 @@ class Frame:
     attenuation : (c0, c1, c2) or None
         The quadratic attenuation's coefficients (``RenderOptions.quadratic``); None:
         fatt = 1.
+    depth_from_window : (a, b) or None
+        Under an orthographic camera (SPEC section 15), depth zc = a + b * window z (GL's
+        gl_FragCoord.z, in [0, 1], for this frame's depth mapping); None for a
+        perspective camera, whose depth is clip w.
     """
 
     near: float
@@ -520,6 +549,12 @@ class Frame:
     I0: np.ndarray
     casters: dict[str, np.ndarray]
     attenuation: tuple[float, float, float] | None
+    depth_from_window: tuple[float, float] | None = None
+
+    @property
+    def orthographic(self) -> bool:
+        """The frame's camera is a parallel projection (SPEC section 15)."""
+        return self.depth_from_window is not None
 
     def item_of(self, index: int) -> DrawItem | None:
         """The item of scene object ``index`` (None for an object without faces).
@@ -554,6 +589,7 @@ def prepare_frame(scene: Scene, options: RenderOptions, reversed_z: bool = False
     """
     camera = scene.camera
     near, far = cam.near_far(camera, scene.bounds)
+    orthographic = camera.projection == "orthographic"  # SPEC section 15
     items = []
     for index, obj in enumerate(scene.items):
         if len(obj.mesh.faces) == 0:
@@ -569,6 +605,8 @@ def prepare_frame(scene: Scene, options: RenderOptions, reversed_z: bool = False
         normal_from_local = obj.normal_matrix
         size = diagonal * abs(float(np.linalg.det(linear))) ** (1 / 3)
         cull = cull_sign(obj, scene.camera.position, options)
+        if orthographic and cull and options.cull == "auto":
+            cull = _parallel_cull(obj, camera, near, cull)
         items.append(
             DrawItem(
                 index,
@@ -582,10 +620,22 @@ def prepare_frame(scene: Scene, options: RenderOptions, reversed_z: bool = False
                 scene.spot_S - origin,  # SPEC section 13
                 EPS_DISTANCE_REL * size,
                 cull,
+                -camera.rotation[2] * max(size, 1e-30) if orthographic else None,  # -z
             )
         )
     casters = scene.light_arrays()  # SPEC section 13
-    return Frame(near, far, tuple(items), scene.Ia, scene.I0, casters, options.quadratic)
+    depth: tuple[float, float] | None = None
+    if orthographic:  # window z is linear in zc (SPEC section 15)
+        depth = (far, near - far) if reversed_z else (near, far - near)
+    return Frame(near, far, tuple(items), scene.Ia, scene.I0, casters, options.quadratic, depth)
+
+
+def _parallel_cull(obj: Object, camera: cam.Camera, near: float, sign: int) -> int:
+    """``cull_sign``'s auto decision under a parallel projection (SPEC section 15): the
+    view rays start on the near plane, not at C, so culling is safe only when the whole
+    object lies beyond it (no ray starts inside the closed mesh)."""
+    z = cam.world_to_camera(obj.world_vertices(), camera)[:, 2]
+    return sign if float(z.min()) > near else 0
 
 
 BOX_PAD = 2  # pixels added around a projected box: float32 on the GPU and the snap
@@ -673,8 +723,8 @@ def screen_box(scene: Scene, frame: Frame) -> tuple[int, int, int, int]:
         clip_from_local = item.clip_from_local
         clips.append(points @ clip_from_local[:, :3].T + clip_from_local[:, 3])
     clip = np.concatenate(clips)
-    w = clip[:, 3]
-    if not np.all(w > 0.5 * frame.near):
+    w = clip[:, 3]  # 1 under a parallel projection, where every point projects
+    if not frame.orthographic and not np.all(w > 0.5 * frame.near):
         return 0, 0, cols, rows
     x = (clip[:, 0] / w + 1.0) * (cols / 2.0)
     y = (clip[:, 1] / w + 1.0) * (rows / 2.0)
@@ -719,6 +769,28 @@ def lighting_arguments(frame: Frame, item: DrawItem, options: RenderOptions) -> 
         spot_position=item.spot_position,
         **frame.casters,
     )
+
+
+def viewed(light: dict[str, Any], item: DrawItem, P: np.ndarray) -> dict[str, Any]:
+    """``lighting_arguments``' dict with the camera point C of the points P
+    (``DrawItem.viewer``): unchanged for a perspective camera, P + view_offset per point
+    under a parallel projection (SPEC section 15).
+
+    Parameters
+    ----------
+    light : dict of str to Any
+        ``lighting_arguments(frame, item, options)``.
+    item : DrawItem
+    P : (..., 3) float
+        The points about to be lit, world space relative to the object's centre.
+
+    Returns
+    -------
+    dict of str to Any
+    """
+    if item.view_offset is None:
+        return light
+    return {**light, "C": item.viewer(P)}
 
 
 # barycentric points where the error budget compares Gouraud with Phong: the centroid and
@@ -802,7 +874,7 @@ def gouraud_error(
         P.reshape(-1, 3),
         lighting.safe_normalize(M.reshape(-1, 3)),
         *(k[n].reshape(-1, 3) for n in ("ka", "kd", "ks")),
-        **light,
+        **viewed(light, item, P.reshape(-1, 3)),
     ).reshape(T, 3, 3)
 
     def at_points(a: np.ndarray) -> np.ndarray:
@@ -812,7 +884,7 @@ def gouraud_error(
         at_points(P),
         lighting.safe_normalize(at_points(M)),
         *(at_points(k[n]) for n in ("ka", "kd", "ks")),
-        **light,
+        **viewed(light, item, at_points(P)),
     )
     gouraud = at_points(corner)
     return np.abs(phong - gouraud).reshape(T, -1).max(axis=1)

@@ -85,7 +85,7 @@ class SeedFrame:
 
 def check_scene(scene: Scene) -> None:
     """Raise for what the seed's program cannot draw: lights other than point lights,
-    textures.
+    textures, an orthographic or distorted camera.
 
     Parameters
     ----------
@@ -96,6 +96,12 @@ def check_scene(scene: Scene) -> None:
     ValueError
         Naming the argument, and the preset that can.
     """
+    camera = scene.camera
+    if camera.projection == "orthographic" or camera.dist is not None:
+        raise ValueError(
+            "camera: preset 'seed' is the seed's program, whose camera is a pinhole without "
+            "distortion; preset 'seed-approx' takes an orthographic or distorted camera"
+        )
     other = [type(light).__name__ for light in scene.lights if not isinstance(light, PointLight)]
     if other:
         raise ValueError(

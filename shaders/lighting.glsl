@@ -13,6 +13,14 @@ const float EPS_COS = 1e-6;         // N.L this small is 0: the light grazes the
 
 uniform vec3 u_ambient_intensity;   // Ia
 uniform vec3 u_camera_position;     // C
+#ifdef ORTHOGRAPHIC
+// SPEC section 15: a parallel projection's viewer is at infinity, so V = -z at every P.
+// Each use of C below (all inside functions of P) then means the camera point P plus
+// u_view_offset (-z times the object's size): V = (C - P)/|C - P| keeps its form, and a
+// user's specular_light(P, N, C, ...) sees this C too (prepare.DrawItem.viewer).
+uniform vec3 u_view_offset;
+#define u_camera_position (P + u_view_offset)
+#endif
 uniform float u_ncoeff;             // Phong exponent n >= 0
 uniform float u_eps_distance;       // a light or the camera this close to P is "at" P
 #if NUM_LIGHTS > 0

@@ -12,9 +12,17 @@ layout(location = OUTPUT_OBJECT_ID) out int out_object_id;
 #ifdef OUTPUT_NORMALS
 layout(location = OUTPUT_NORMALS) out vec4 out_normal;
 #endif
+#ifdef ORTHOGRAPHIC
+uniform vec2 u_depth_from_window;  // SPEC section 15: zc = x + y * window z (clip w is 1)
+#endif
 
 void write_output(vec3 color) {
+#ifndef ORTHOGRAPHIC
     out_color = vec4(color, 1.0 / gl_FragCoord.w);  // gl_FragCoord.w = 1 / zc
+#endif
+#ifdef ORTHOGRAPHIC
+    out_color = vec4(color, u_depth_from_window.x + u_depth_from_window.y * gl_FragCoord.z);
+#endif
 #ifdef OUTPUT_OBJECT_ID
     out_object_id = u_object_index + 1;  // 0 is the background
 #endif

@@ -60,10 +60,10 @@ def test_the_planned_sections_say_so():
     text = SPEC.read_text()
     parts = HEADING.split(text)
     body = {int(parts[i]): parts[i + 2] for i in range(1, len(parts), 3)}
-    for n in (14, 15, 16):
-        assert body[n].lstrip().startswith("**Status: planned.**"), n
-    # the seed's own program is implemented (preset "seed"): nothing below 14 is planned
-    assert "Status: planned" not in "".join(body[n] for n in range(1, 14))
+    assert body[14].lstrip().startswith("**Status: planned.**")
+    # the seed's own program is implemented (preset "seed"), and so are the orthographic
+    # camera and lens distortion (15 and 16): only 14 is planned
+    assert "Status: planned" not in "".join(body[n] for n in (*range(1, 14), 15, 16))
 
 
 def test_every_citation_names_a_section_that_exists():

@@ -58,6 +58,7 @@ def frame_uniforms(frame: Frame) -> dict[str, Any]:
         "u_light_intensity": frame.I0,
         **{f"u_{k}": v for k, v in frame.casters.items()},  # SPEC section 13
         "u_attenuation": frame.attenuation,
+        "u_depth_from_window": frame.depth_from_window,  # SPEC section 15 (orthographic)
     }
 
 
@@ -97,6 +98,7 @@ def item_uniforms(item: DrawItem) -> dict[str, Any]:
         "u_kd": material.kd,
         "u_ks": material.ks,
         "u_object_index": item.index,
+        "u_view_offset": item.view_offset,  # SPEC section 15 (orthographic)
     }
     for unit in range(len(material.maps[0])):  # sampler uniforms: texture units
         uniforms[f"u_map{unit}"] = unit

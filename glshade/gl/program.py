@@ -78,7 +78,7 @@ _GROUP_DIRECTIVE = re.compile(r"^[ \t]*#[ \t]*(ifdef|ifndef|if|elif|else|endif)\
 # textures it holds, and a scene of point lights and untextured materials gets exactly the
 # source it had before either existed.
 PRUNED_GROUPS = frozenset(
-    {"LIGHT_CASTERS", "NUM_DIRECTIONAL_LIGHTS", "NUM_SPOT_LIGHTS", "TEXTURED"}
+    {"LIGHT_CASTERS", "NUM_DIRECTIONAL_LIGHTS", "NUM_SPOT_LIGHTS", "TEXTURED", "ORTHOGRAPHIC"}
 )
 
 
@@ -522,6 +522,7 @@ def program_key(
     textures: Mapping[str, int] | None = None,
     rescaled: bool = False,
     role: str = "main",
+    orthographic: bool = False,
 ) -> ProgramKey:
     """The one place that decides a program's shader files and #defines.
 
@@ -545,6 +546,9 @@ def program_key(
         renormalised after the transform.
     role : str
         One of ``ROLES``.
+    orthographic : bool
+        The frame's camera is a parallel projection (SPEC section 15): ``ORTHOGRAPHIC``
+        gives the lighting its viewer at infinity and the output its linear depth.
 
     Returns
     -------
@@ -585,6 +589,8 @@ def program_key(
         raise ValueError(f"role: {role!r} is not one of {', '.join(ROLES)}")
     if rescaled:
         defines["NORMALS_RESCALED"] = 1
+    if orthographic:
+        defines["ORTHOGRAPHIC"] = 1
     varyings = ("v_color",) if role == "estimate_corners" else ()
     return ProgramKey(files, tuple(sorted(defines.items())), varyings)
 
@@ -595,6 +601,7 @@ def object_program_keys(
     per_vertex: bool = False,
     textures: Mapping[str, int] | None = None,
     rescaled: bool = False,
+    orthographic: bool = False,
 ) -> dict[str, ProgramKey]:
     """Every program one object of a frame draws with, by what it does: its shading's
     program, or under an error budget (``options.max_error``) Gouraud's and Phong's and,
@@ -602,7 +609,7 @@ def object_program_keys(
 
     Parameters
     ----------
-    options, lights, per_vertex, textures, rescaled
+    options, lights, per_vertex, textures, rescaled, orthographic
         As for ``program_key``.
 
     Returns
@@ -619,21 +626,21 @@ def object_program_keys(
     """
     from ..scene import make_options
 
+    shape = (per_vertex, textures, rescaled)
     if options.max_error is None:
-        return {options.shading: program_key(options, lights, per_vertex, textures, rescaled)}
+        return {options.shading: program_key(options, lights, *shape, orthographic=orthographic)}
     keys = {
         shading: program_key(
             make_options(options, shading=shading, max_error=None),
             lights,
-            per_vertex,
-            textures,
-            rescaled,
+            *shape,
+            orthographic=orthographic,
         )
         for shading in ("gouraud", "phong")
     }
     if sum(lights) and options.term_set - {"ambient"}:  # else Gouraud is Phong: no estimate
         for role in ROLES[1:]:
-            keys[role] = program_key(options, lights, per_vertex, textures, rescaled, role)
+            keys[role] = program_key(options, lights, *shape, role, orthographic)
     return keys
 
 

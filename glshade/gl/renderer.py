@@ -20,6 +20,7 @@ from typing import Any, NamedTuple, Unpack
 import moderngl
 import numpy as np
 
+from ..distortion import render_distorted
 from ..image import Image, to_uint8
 from ..prepare import (
     DrawItem,
@@ -890,6 +891,10 @@ class Renderer:
         opts = requested = self._begin(scene, options, kwargs)
         if opts.preset == "seed":  # the seed's own program: its scanline fill (SPEC section 6)
             return seed.render_seed(self, scene, opts, out=out, model=model)
+        if scene.camera.dist is not None:  # SPEC section 16: undistorted at a margin, remapped
+            if out is not None:
+                raise ValueError("out: a distorted camera's image is remapped into a new Image")
+            return render_distorted(self.render, scene, options=opts, model=model)
         into = None if out is None else _owner(out.color, scene, 4, np.float32)
         extras: dict[str, np.ndarray] = {}
         if opts.outputs and opts.samples > 1:
@@ -974,6 +979,11 @@ class Renderer:
             rows, cols = scene.camera.rows, scene.camera.cols
             raw = np.empty((rows, cols, 3), dtype=np.uint8) if into is None else into
             raw[::-1] = to_uint8(seed.render_seed(self, scene, opts).color)
+            return raw[::-1]
+        if scene.camera.dist is not None:  # SPEC section 16: the float image, remapped
+            rows, cols = scene.camera.rows, scene.camera.cols
+            raw = np.empty((rows, cols, 3), dtype=np.uint8) if into is None else into
+            raw[::-1] = to_uint8(render_distorted(self.render, scene, options=opts).color)
             return raw[::-1]
         target, box, _ = self._draw(scene, opts, "f1")
         background = to_uint8(scene.bC.astype(np.float32))
@@ -1274,7 +1284,12 @@ class Renderer:
         """The programs one object draws with in this frame (``object_program_keys``)."""
         material = item.material
         return object_program_keys(
-            opts, scene.light_counts, material.per_vertex, material.maps[1], item.rescaled
+            opts,
+            scene.light_counts,
+            material.per_vertex,
+            material.maps[1],
+            item.rescaled,
+            orthographic=item.view_offset is not None,  # SPEC section 15
         )
 
     def _set_uniforms(

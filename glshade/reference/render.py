@@ -12,6 +12,7 @@ from typing import Any, Unpack
 import numpy as np
 
 from .. import lighting
+from ..distortion import distortion_map, render_distorted, sample_nearest
 from ..image import Image
 from ..prepare import (
     DrawItem,
@@ -21,6 +22,7 @@ from ..prepare import (
     lighting_arguments,
     painter_order,
     prepare_frame,
+    viewed,
 )
 from ..scene import RenderKwargs, RenderOptions, Scene, make_options
 from .clip import clip_near_far
@@ -174,6 +176,10 @@ def ambiguous_pixels(
     opts = make_options(options, **kwargs)
     if opts.preset == "seed":  # its spans with an end on x.5 (seedscan.seed_ambiguous)
         return seed_ambiguous(scene, opts)
+    if scene.camera.dist is not None:  # the undistorted render's, remapped (SPEC section 16)
+        dmap = distortion_map(scene.camera)
+        undistorted = ambiguous_pixels(scene.replace(camera=dmap.camera), opts)
+        return sample_nearest(undistorted, dmap, False)
     rows, cols = scene.camera.rows, scene.camera.cols
     frame = prepare_frame(scene, opts)
     if not frame.items:
@@ -234,6 +240,8 @@ def render_reference(
             if value is not None:
                 raise ValueError(f"{name}: preset 'seed' is the seed's program; it takes none")
         return render_seed(scene, opts)
+    if scene.camera.dist is not None:  # SPEC section 16: undistorted at a margin, remapped
+        return render_distorted(render_reference, scene, options=opts, split=split, model=model)
     camera = scene.camera
     rows, cols = camera.rows, camera.cols
     color = np.empty((rows * cols, 3), dtype=np.float32)
@@ -270,6 +278,10 @@ def render_reference(
     coeff, zc = _weights(
         b, pos[sub, :, 3], bary[sub], corner_clip[tri, :, 3], screen=opts.interpolation == "screen"
     )
+    if frame.depth_from_window is not None:  # a parallel projection: zc from window z
+        a, scale = frame.depth_from_window  # SPEC section 15, as output.glsl computes it
+        z_ndc = pos[sub, :, 2] / pos[sub, :, 3]
+        zc = a + scale * ((b * z_ndc).sum(axis=1) + 1.0) / 2.0  # window z, linear on screen
     depth[pixel] = zc
     if split is not None and opts.max_error is None:
         raise ValueError("split: only used with max_error")
@@ -391,7 +403,9 @@ def _shade(
         else:
             P = np.einsum("pi,pic->pc", coeff, corner["position"][tri])
         N = lighting.safe_normalize(np.einsum("pi,pic->pc", coeff, corner["normal"][tri]))
-        rgb = lighting.phong_light(P, N, material("ka"), material("kd"), material("ks"), **light)
+        rgb = lighting.phong_light(
+            P, N, material("ka"), material("kd"), material("ks"), **viewed(light, item, P)
+        )
         return rgb, N
     # gouraud.vert: light each corner of the visible triangles, then interpolate (flat:
     # the corners agree, and the first one is the provoking vertex)
@@ -416,7 +430,7 @@ def _shade(
         return v[:, 0] if kind == "flat" else np.einsum("pi,pic->pc", coeff, v)
 
     if not textures:
-        return varying(lighting.phong_light(P, N, *mats, **light)), normal
+        return varying(lighting.phong_light(P, N, *mats, **viewed(light, item, P))), normal
     # SPEC section 9: each term's light sum per vertex (a textured term's coefficient is 1
     # there), interpolated, times the textured coefficients per fragment
     color = np.zeros((len(tri), 3))
@@ -425,7 +439,7 @@ def _shade(
             np.ones(3) if k == name and k in textures else m
             for k, m in zip(("ka", "kd", "ks"), mats, strict=True)
         ]
-        args = {**light, "terms": set(light["terms"]) & {term}}
+        args = {**viewed(light, item, P), "terms": set(light["terms"]) & {term}}
         term_sum = varying(lighting.phong_light(P, N, *coefficients, **args))
         color += material(name) * term_sum if name in textures else term_sum
     return color, normal
