@@ -67,6 +67,7 @@ nav:
   - "User's guide":
       - Python and the command line: usage.md
       - Scenes and cameras: scenes.md
+      - Orthographic and distorted cameras: cameras.md
       - Light types: lights.md
       - Textures and file materials: textures.md
       - Batch rendering: batch.md

@@ -237,6 +237,13 @@ def _add_scene_options(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument("--fov", type=float, default=40.0, help="vertical field of view, degrees")
     g.add_argument(
+        "--ortho",
+        type=float,
+        metavar="H",
+        help="an orthographic camera whose view is H world units high (its width from the "
+        "image's aspect), from --camera's pose or the framing camera's (SPEC section 15)",
+    )
+    g.add_argument(
         "--up",
         choices=("z", "y"),
         default="z",
@@ -373,7 +380,16 @@ def _scene(loaded: Scene | list[Object], args: argparse.Namespace) -> Scene:
     single = single and objects[0].identity and objects[0].name is None
     source = objects[0].mesh if single else objects
     size = (rows or 512, cols or 512)
-    return make_scene(source, camera, lights, Ia, bC, size, args.fov, args.up)
+    scene = make_scene(source, camera, lights, Ia, bC, size, args.fov, args.up)
+    if args.ortho is None:
+        return scene
+    if not args.ortho > 0:
+        raise ValueError(f"--ortho: the view's height must be > 0 world units, got {args.ortho:g}")
+    pinhole = scene.camera  # its pose: --camera's or the framing camera's
+    C, (_, up, forward) = pinhole.position, pinhole.rotation
+    H, W = args.ortho, args.ortho * pinhole.cols / pinhole.rows
+    ortho = Camera.orthographic(C, C + forward, up, H, W, pinhole.rows, pinhole.cols)
+    return scene.replace(camera=ortho)
 
 
 def _override(obj: Object, args: argparse.Namespace) -> Object:

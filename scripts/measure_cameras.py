@@ -1,4 +1,4 @@
-"""The errors of SPEC sections 15 and 16, as docs/spec.md states them.
+"""The errors of SPEC sections 15 and 16, as docs/spec.md and docs/cameras.md state them.
 
 Orthographic camera: a ball's image size (rows and columns of its mask) at distances from
 3 to 1e4 of its radius, and the largest colour difference between the GPU and the CPU

@@ -4,6 +4,8 @@ parity, and OpenCV's distortion against cv2.projectPoints."""
 
 from __future__ import annotations
 
+import json
+
 import cv2
 import numpy as np
 import pytest
@@ -236,6 +238,75 @@ def test_strong_distortion(renderer, monkeypatch):
     monkeypatch.setattr(glshade.distortion, "MAX_GROWTH", 1.0)
     with pytest.raises(ValueError, match="^dist: the undistorted view needs"):
         distortion_map(distorted_scene(dist=(-0.5, 0, 0, 0, 0)).camera)
+
+
+# -- in the batch manifest ----------------------------------------------------------------
+
+
+def test_batch_orthographic_and_distorted_views(tmp_path, renderer):
+    from PIL import Image as PILImage
+
+    from glshade.batch import parse_job, run_batch
+    from glshade.batch.worker import frame_scene, load_job
+
+    job = {
+        "id": "cams",
+        "scene": "demo",
+        "size": [48, 64],
+        "output": "out/{view}",
+        "formats": ["png", "mask"],
+        "cameras": [
+            {"C": [0, -6, 1], "K": [0, 0, 0], "u": [0, 0, 1], "orthographic": True, "H": 3, "W": 4},
+            {"K": K_CV.tolist(), "R": np.eye(3).tolist(), "t": [0, 0, 5], "dist": DIST.tolist()},
+        ],
+    }
+    manifest = tmp_path / "jobs.jsonl"
+    manifest.write_text(json.dumps(job) + "\n")
+    summary = run_batch(manifest, workers=1, progress=False)
+    assert summary.done == 2 and not summary.failed_jobs
+    parsed = parse_job(job, 0, manifest=manifest)
+    loaded = load_job(parsed.source, {})
+    lines = (tmp_path / "out" / "cameras.jsonl").read_text().splitlines()
+    scenes = [frame_scene(loaded.scene, parsed.source, parsed.views[v], loaded) for v in (0, 1)]
+    for v, scene in enumerate(scenes):
+        mask = np.asarray(PILImage.open(tmp_path / "out" / f"{v}.mask.png")) > 0
+        assert mask.any() and np.array_equal(mask, renderer.render(scene).mask)
+    assert scenes[0].camera.projection == "orthographic" and scenes[0].camera.fx == 16.0
+    assert scenes[1].camera.dist == tuple(DIST)
+    by_view = {r["view"]: r for r in map(json.loads, lines)}
+    assert by_view[0]["K"] is None and by_view[0]["projection"] == "orthographic"
+    assert by_view[0]["pixels_per_unit"] == [16.0, 16.0]
+    assert by_view[0]["principal_point"] == [31.5, 23.5]
+    assert by_view[1]["dist"] == DIST.tolist() and "projection" not in by_view[1]
+    for bad, message in (
+        ({"orthographic": False, "C": [0, -6, 1], "K": [0, 0, 0]}, r"^cameras\[0\]\.orthographic"),
+        ({"orthographic": True, "C": [0, -6, 1], "K": [0, 0, 0], "H": 3}, r"^cameras\[0\]\.W: mi"),
+        ({"C": [0, -6, 1], "K": [0, 0, 0], "dist": [0, 0, 0, 0, 0]}, r"^cameras\[0\]\.dist: not"),
+    ):
+        with pytest.raises(ValueError, match=message):
+            parse_job({**job, "cameras": [bad]}, 0)
+    for view, message in ((job["cameras"][0], "orthographic"), (job["cameras"][1], "distortion")):
+        with pytest.raises(ValueError, match=message):
+            parse_job({**job, "layout": "bop", "formats": None, "cameras": [view]}, 0)
+
+
+def test_cli_ortho(tmp_path, renderer):
+    from PIL import Image as PILImage
+
+    from glshade.cli import main
+
+    out = tmp_path / "top.png"
+    args = ["render", "demo", "-o", str(out), "--size", "48", "64", "--camera"]
+    args += ["0", "-6", "0", "0", "0", "0", "0", "0", "1", "--ortho", "3"]
+    assert main(args) == 0
+    camera = glshade.Camera.orthographic([0, -6, 0], [0, 0, 0], [0, 0, 1], 3.0, 4.0, 48, 64)
+    scene = glshade.demo.demo_scene(48, 64)
+    from glshade.compose import make_scene
+
+    want = make_scene(list(scene.items), camera, list(scene.lights), scene.Ia, scene.bC)
+    expected = renderer.render(want).to_uint8()
+    assert np.array_equal(np.asarray(PILImage.open(out)), expected)
+    assert main(["render", "demo", "-o", str(out), "--ortho", "-1"]) == 2
 
 
 def test_orthographic_culling_and_probe(renderer):

@@ -136,9 +136,11 @@ class Intrinsics:
 Mat3 = tuple[Vec3, Vec3, Vec3]
 Row4 = tuple[float, float, float, float]
 Mat4 = tuple[Row4, Row4, Row4, Row4]
+Dist = tuple[float, float, float, float, float]
 CAMERA_KEYS = {  # each kind of camera: its required keys, then the optional ones
     "look-at": (("C", "K"), ("u", "f", "H", "W", "intrinsics", "poses")),
-    "OpenCV": (("K", "R", "t"), ("poses",)),
+    "orthographic": (("C", "K", "H", "W", "orthographic"), ("u", "poses")),
+    "OpenCV": (("K", "R", "t"), ("dist", "poses")),
     "GL pose": (("gl_pose", "intrinsics"), ("poses",)),
 }
 
@@ -147,11 +149,14 @@ CAMERA_KEYS = {  # each kind of camera: its required keys, then the optional one
 class ViewSpec:
     """One camera: look-at (centre C, target K, up u, focal length f in pixels of an
     H x W image plane, default the base camera's; or C, K, u and pixel intrinsics),
-    OpenCV's K (3 x 3), R, t (world to camera, SPEC section 11), or an OpenGL camera-to-world
-    ``gl_pose`` (4 x 4) with pixel intrinsics.
+    orthographic (C, K, u and a view H x W world units, SPEC section 15), OpenCV's K
+    (3 x 3), R, t (world to camera, SPEC section 11) with optional distortion ``dist``
+    (SPEC section 16), or an OpenGL camera-to-world ``gl_pose`` (4 x 4) with pixel
+    intrinsics.
 
     Which kind it is follows from the keys: R or t make it OpenCV's, ``gl_pose`` a GL
-    pose, anything else a look-at. Every camera renders at the job's ``size``.
+    pose, ``"orthographic": true`` an orthographic camera, anything else a look-at. Every
+    camera renders at the job's ``size``.
 
     Parameters
     ----------
@@ -163,8 +168,13 @@ class ViewSpec:
         A look-at camera's up direction.
     f : float, optional
         A look-at camera's focal length, in the units of its image plane.
-    H, W : int, optional
-        A look-at camera's image plane height and width.
+    H, W : float, optional
+        A look-at camera's image plane height and width; an orthographic camera's view,
+        world units.
+    orthographic : bool, optional
+        true: an orthographic camera (C, K, u, H, W).
+    dist : (float, float, float, float, float), optional
+        An OpenCV camera's distortion coefficients k1, k2, p1, p2, k3.
     intrinsics : Intrinsics, optional
         Pixel intrinsics: of a look-at camera (instead of f, H, W) or a GL pose.
     R : 3 x 3, optional
@@ -188,22 +198,28 @@ class ViewSpec:
     K: Vec3 | Mat3 | None = None
     u: Vec3 | None = None
     f: float | None = None
-    H: int | None = None
-    W: int | None = None
+    H: int | float | None = None  # an integer stays one (a job's digest is unchanged)
+    W: int | float | None = None
     intrinsics: Intrinsics | None = None
     R: Mat3 | None = None
     t: Vec3 | None = None
     gl_pose: Mat4 | None = None
+    orthographic: bool | None = None
+    dist: Dist | None = None
     poses: list[Mat4 | PoseSpec | None] | None = None  # per entry of objects; None: kept
 
     @property
     def kind(self) -> str:
-        """``"look-at"``, ``"OpenCV"`` or ``"GL pose"``."""
+        """``"look-at"``, ``"orthographic"``, ``"OpenCV"`` or ``"GL pose"``."""
         if self.R is not None or self.t is not None:
             return "OpenCV"
-        return "GL pose" if self.gl_pose is not None else "look-at"
+        if self.gl_pose is not None:
+            return "GL pose"
+        return "orthographic" if self.orthographic is not None else "look-at"
 
     def __post_init__(self) -> None:
+        if self.orthographic is False:
+            raise ValueError("orthographic: true, or leave the key out for a look-at camera")
         required, optional = CAMERA_KEYS[self.kind]
         for name in required:
             if getattr(self, name) is None:
@@ -211,12 +227,15 @@ class ViewSpec:
         for f in dataclasses.fields(self):
             if f.name not in required + optional and getattr(self, f.name) is not None:
                 raise ValueError(
-                    f"{f.name}: not a key of a{'n' if self.kind[0] == 'O' else ''} "
+                    f"{f.name}: not a key of a{'n' if self.kind[0] in 'Oo' else ''} "
                     f"{self.kind} camera ({', '.join(required + optional)})"
                 )
         matrix = self.K is not None and isinstance(self.K[0], tuple)
-        if self.kind == "look-at" and matrix:
-            raise ValueError("K: a look-at camera's target is 3 numbers (OpenCV's K needs R, t)")
+        if self.kind in ("look-at", "orthographic") and matrix:
+            raise ValueError(
+                f"K: a{'n' if self.kind[0] == 'o' else ''} {self.kind} camera's target is 3 "
+                "numbers (OpenCV's K needs R, t)"
+            )
         if self.kind == "OpenCV" and not matrix:
             raise ValueError("K: expected OpenCV's 3 x 3 intrinsic matrix")
 
@@ -1112,7 +1131,8 @@ def layout_checks(spec: JobSpec, options: RenderOptions) -> BopSpec | None:
     Raises
     ------
     ValueError
-        ``bop`` without the bop layout; under it, ``formats`` or more than one sample.
+        ``bop`` without the bop layout; under it, ``formats``, more than one sample, or
+        an orthographic or distorted camera.
     """
     if spec.layout != "bop":
         if spec.bop is not None:
@@ -1122,6 +1142,13 @@ def layout_checks(spec: JobSpec, options: RenderOptions) -> BopSpec | None:
         raise ValueError("formats: the bop layout writes rgb, depth, mask and mask_visib itself")
     if options.samples != 1:
         raise ValueError("samples: a BOP frame renders one sample (masks of pixel centres)")
+    cameras = [spec.camera] if spec.camera is not None else spec.cameras
+    for i, view in enumerate(cameras if isinstance(cameras, list) else []):
+        at = "camera" if spec.camera is not None else f"cameras[{i}]"
+        if view.kind == "orthographic":
+            raise ValueError(f"{at}: BOP's camera is a pinhole (cam_K); this one is orthographic")
+        if view.dist is not None and any(view.dist):
+            raise ValueError(f"{at}.dist: BOP's camera is a pinhole without distortion (cam_K)")
     return spec.bop or BopSpec()
 
 

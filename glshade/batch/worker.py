@@ -346,11 +346,15 @@ def view_camera(base: Scene, view: dict[str, Any]) -> Camera:
             )
         return c
     if "R" in view:
-        return Camera.from_opencv(view["K"], view["R"], view["t"], rows, cols)
+        return Camera.from_opencv(
+            view["K"], view["R"], view["t"], rows, cols, dist=view.get("dist")
+        )
     if "gl_pose" in view:
         i = view["intrinsics"]
         return Camera.from_gl_pose(view["gl_pose"], i["fx"], i["fy"], i["cx"], i["cy"], rows, cols)
     up = view.get("u", [0, 0, 1])
+    if view.get("orthographic"):  # SPEC section 15: H x W world units
+        return Camera.orthographic(view["C"], view["K"], up, view["H"], view["W"], rows, cols)
     if "intrinsics" in view:
         i = view["intrinsics"]
         return Camera.from_intrinsics(
@@ -380,9 +384,15 @@ def camera_record(job: Job, view: int, scene: Scene, ids: list[int]) -> dict[str
     dict
         ``id``, ``view``, ``K``, ``R``, ``t`` (``x_cam = R X_world + t``), ``size``
         ``[rows, cols]`` and ``objects``: per object its ``index``, ``name``,
-        ``obj_id`` and ``R``, ``t`` (``x_cam = R X_object + t``), all as lists.
+        ``obj_id`` and ``R``, ``t`` (``x_cam = R X_object + t``), all as lists. An
+        orthographic camera (SPEC section 15) has no K: ``K`` is null, and
+        ``"projection": "orthographic"``, ``pixels_per_unit`` [fx, fy] and
+        ``principal_point`` [cx, cy] (OpenCV's pixels) say where a camera-space point
+        (x, y) lands: u = fx x + cx, v = fy y + cy. A distorted camera (SPEC section 16)
+        adds its ``dist``.
     """
-    K, R, t = scene.camera.opencv()
+    camera = scene.camera
+    R, t = camera.opencv_pose()
     objects = []
     for k, obj in enumerate(scene.items):
         objects.append(
@@ -394,15 +404,23 @@ def camera_record(job: Job, view: int, scene: Scene, ids: list[int]) -> dict[str
                 "t": (R @ obj.pose[:3, 3] + t).tolist(),
             }
         )
-    return {
+    orthographic = camera.projection == "orthographic"
+    record: dict[str, Any] = {
         "id": job.id,
         "view": view,
-        "K": K.tolist(),
+        "K": None if orthographic else camera.opencv()[0].tolist(),
         "R": R.tolist(),
         "t": t.tolist(),
-        "size": [scene.camera.rows, scene.camera.cols],
+        "size": [camera.rows, camera.cols],
         "objects": objects,
     }
+    if orthographic:
+        record["projection"] = camera.projection
+        record["pixels_per_unit"] = [camera.fx, camera.fy]
+        record["principal_point"] = [camera.cx - 0.5, camera.cy - 0.5]
+    if camera.dist is not None:
+        record["dist"] = list(camera.dist)
+    return record
 
 
 def append_line(path: str | os.PathLike[str], record: dict[str, Any]) -> None:
