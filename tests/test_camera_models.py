@@ -199,8 +199,15 @@ def test_distorted_outputs_are_nearest_samples(renderer):
     assert np.array_equal(image.object_id == 0, image.mask)
     length = np.linalg.norm(image.normals, axis=2)
     assert np.allclose(length[image.mask], 1.0, atol=1e-5) and np.all(length[~image.mask] == 0)
-    # colour is bilinear: silhouette pixels blend the ball with the background
-    assert image.info["distortion"]["render_size"][0] > 120
+    assert image.info["distortion"]["render_size"][0] > 120  # the margin
+    # colour is bilinear: pixels just off the mask blend the ball with the background
+    scene = distorted_scene()
+    blended = ~image.mask & np.any(image.color != scene.bC.astype(np.float32), axis=2)
+    assert blended.sum() > 20
+    plain = renderer.render(scene)
+    assert np.array_equal(renderer.render_uint8(distorted_scene()), plain.to_uint8())
+    with pytest.raises(ValueError, match="^out:"):
+        renderer.render(distorted_scene(), out=plain)
 
 
 def test_zero_distortion_is_the_plain_camera(renderer):
