@@ -453,10 +453,17 @@ def _pyrender_camera(scene: Any, size: tuple[int, int]) -> Camera | None:
         t = np.tan(camera.yfov / 2.0)
         aspect = camera.aspectRatio or cols / rows
         fx, fy, cx, cy = cols / (2.0 * aspect * t), rows / (2.0 * t), cols / 2.0, rows / 2.0
-    else:
-        raise ValueError(f"camera: a pyrender {kind} has no glshade equivalent (perspective)")
+    elif kind != "OrthographicCamera":
+        raise ValueError(
+            f"camera: a pyrender {kind} has no glshade equivalent (perspective, orthographic)"
+        )
     far = camera.zfar if camera.zfar is not None and np.isfinite(camera.zfar) else None
-    return Camera.from_gl_pose(scene.get_pose(node), fx, fy, cx, cy, rows, cols, camera.znear, far)
+    pose = np.asarray(scene.get_pose(node), dtype=np.float64)
+    if kind == "OrthographicCamera":  # SPEC section 15: xmag, ymag are half the view's extent
+        C, up, forward = pose[:3, 3], pose[:3, 1], -pose[:3, 2]  # it looks down its -z
+        H, W = 2.0 * camera.ymag, 2.0 * camera.xmag
+        return Camera.orthographic(C, C + forward, up, H, W, rows, cols, camera.znear, far)
+    return Camera.from_gl_pose(pose, fx, fy, cx, cy, rows, cols, camera.znear, far)
 
 
 def _pyrender_lights(scene: Any, unrendered: list[str]) -> list[Light]:
@@ -496,7 +503,9 @@ def pyrender_parts(
       seed's Phong material ka = 0.5c, kd = 0.75c, ks = c, exponent 16.
     - The main camera: an IntrinsicsCamera's fx, fy, cx, cy as they are, a
       PerspectiveCamera's yfov (and aspect ratio) as pixels at ``size``;
-      ``Camera.from_gl_pose`` turns its pose (looking down -z, y up) into glshade's.
+      ``Camera.from_gl_pose`` turns its pose (looking down -z, y up) into glshade's. An
+      OrthographicCamera's xmag, ymag give ``Camera.orthographic``'s view, 2 xmag by
+      2 ymag world units, stretched to ``size`` as pyrender stretches it.
     - Lights: I0 = colour x intensity / pi, the radiance pyrender's Lambert term
       (c / pi) gives a surface lit head-on, so kd = c would match it; direction -z of
       the node. pyrender attenuates point and spot lights by 1/d^2: render with

@@ -1,8 +1,9 @@
 """The errors of SPEC sections 15 and 16, as docs/spec.md and docs/cameras.md state them.
 
 Orthographic camera: a ball's image size (rows and columns of its mask) at distances from
-3 to 1e4 of its radius, and the largest colour difference between the GPU and the CPU
-reference in each shading under each light type.
+3 to 1e4 of its radius; its masks against pyrender's own render of an OrthographicCamera;
+the largest colour difference between the GPU and the CPU reference in each shading under
+each light type.
 
 Lens distortion: for a ball imaged by an OpenCV camera with distortion coefficients, the
 distance from ``cv2.projectPoints`` of its silhouette vertices (normals within 20 degrees
@@ -35,6 +36,8 @@ from tests.test_camera_models import (  # noqa: E402
     ball_scene,
     distance_to_mask,
     distorted_scene,
+    pyrender_masks,
+    pyrender_orthographic_scene,
     silhouette_vertices,
 )
 
@@ -50,6 +53,13 @@ def orthographic(renderer: glshade.Renderer) -> None:
         print(
             f"  ball of diameter 40 px at distance {distance:g}: "
             f"{np.ptp(rows) + 1} x {np.ptp(cols) + 1} px, {mask.sum()} covered"
+        )
+    ps, nodes = pyrender_orthographic_scene()
+    for name, (theirs, mine) in pyrender_masks(renderer, ps, nodes, 90, 120).items():
+        iou = (mine & theirs).sum() / (mine | theirs).sum()
+        print(
+            f"  pyrender's OrthographicCamera, the {name}'s mask: IoU {iou:.4f}, "
+            f"{(mine != theirs).sum()} of {theirs.sum()} pixels differ"
         )
     camera = glshade.Camera.orthographic([1, -6, 2], [0, 0, 0], [0, 0, 1], 3.0, 4.0, 48, 64)
     for light in sorted(LIGHTS):

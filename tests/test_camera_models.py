@@ -5,6 +5,8 @@ parity, and OpenCV's distortion against cv2.projectPoints."""
 from __future__ import annotations
 
 import json
+import sys
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -331,3 +333,55 @@ def test_orthographic_culling_and_probe(renderer):
     p = probe(ball_scene(camera), 24, 32, quiet=True)
     assert p.covered and np.allclose(p.V, -camera.rotation[2], atol=1e-12)
     assert np.allclose(sum(p.terms.values()), p.color, atol=1e-5)
+
+
+def pyrender_orthographic_scene():
+    """A pyrender scene of a ball and a box farther away, under an OrthographicCamera of
+    4 x 3 world units, and its two mesh nodes."""
+    import pyrender
+    import trimesh
+
+    ps = pyrender.Scene(bg_color=[0.0, 0.0, 0.0, 1.0], ambient_light=[0.2, 0.2, 0.2])
+    ball = pyrender.Mesh.from_trimesh(trimesh.creation.icosphere(3))
+    box = pyrender.Mesh.from_trimesh(trimesh.creation.box((1.0, 1.0, 1.0)))
+    box_pose = trimesh.transformations.rotation_matrix(0.6, [0.3, 1.0, 0.2])
+    box_pose[:3, 3] = (1.8, 0.3, -2.0)  # farther than the ball: no perspective shrinks it
+    nodes = [ps.add(ball, name="ball"), ps.add(box, name="box", pose=box_pose)]
+    pose = np.eye(4)
+    pose[:3, 3] = (0.4, 0.2, 6.0)  # looking down -z
+    ps.add(pyrender.OrthographicCamera(xmag=2.0, ymag=1.5, znear=1.0, zfar=20.0), pose=pose)
+    return ps, nodes
+
+
+def pyrender_masks(renderer, ps, nodes, rows, cols):
+    """Per mesh node: (pyrender's mask, glshade's mask) of the scene at rows x cols."""
+    import pyrender
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "scripts"))
+    from pyrender_peer import PyrenderPeer
+
+    with pytest.warns(glshade.UnrenderedWarning):
+        scene = glshade.from_pyrender(ps, size=(rows, cols))
+    assert scene.camera.projection == "orthographic" and scene.camera.fx == cols / 4.0
+    ours = renderer.render(scene, outputs=("object_id",))
+    peer = PyrenderPeer(multisample=False)
+    try:
+        seg_map = {node: (50 * (k + 1),) * 3 for k, node in enumerate(nodes)}
+        seg, _ = peer.render(ps, rows, cols, flags=pyrender.RenderFlags.SEG, seg_node_map=seg_map)
+    finally:
+        peer.release()
+    renderer.make_current()
+    names = [o.name for o in scene.items]
+    return {
+        node.name: (seg[:, :, 0] == 50 * (k + 1), ours.object_id == names.index(node.name))
+        for k, node in enumerate(nodes)
+    }
+
+
+def test_pyrenders_orthographic_camera(renderer):
+    # pyrender's own image of an orthographic view: its masks are glshade's. (Its depth is
+    # not compared: pyrender 0.1.45 linearises every depth buffer as a perspective one's.)
+    ps, nodes = pyrender_orthographic_scene()
+    for name, (theirs, mine) in pyrender_masks(renderer, ps, nodes, 90, 120).items():
+        assert theirs.sum() > 300
+        assert (mine & theirs).sum() / (mine | theirs).sum() >= 0.98, name
