@@ -210,6 +210,10 @@ def test_distorted_outputs_are_nearest_samples(renderer):
     assert np.array_equal(renderer.render_uint8(distorted_scene()), plain.to_uint8())
     with pytest.raises(ValueError, match="^out:"):
         renderer.render(distorted_scene(), out=plain)
+    # MSAA: colour resolved in the undistorted render, object_id from its pixel centres
+    msaa = renderer.render(scene, samples=4, outputs=("object_id",))
+    assert np.array_equal(msaa.object_id, image.object_id)
+    assert msaa.mask[image.mask].all() and msaa.mask.sum() > image.mask.sum()
 
 
 def test_zero_distortion_is_the_plain_camera(renderer):
