@@ -94,7 +94,7 @@ def distortion_map(camera: Camera) -> DistortionMap:
     # the render's first and last pixel: every valid centre's four bilinear neighbours
     c0, c1 = math.floor(col[valid].min()), math.ceil(col[valid].max())
     r0, r1 = math.floor(row[valid].min()), math.ceil(row[valid].max())
-    width, height = c1 - c0 + 1, r1 - r0 + 1
+    width, height = max(c1 - c0, 1) + 1, max(r1 - r0, 1) + 1  # two a side, for bilinear
     if width > MAX_GROWTH * cols or height > MAX_GROWTH * rows:
         raise ValueError(
             f"dist: the undistorted view needs {height} x {width} pixels, more than "
@@ -160,10 +160,6 @@ def remap(image: Image, dmap: DistortionMap, background: np.ndarray) -> Image:
     """
     h, w = dmap.camera.rows, dmap.camera.cols
     valid = dmap.valid
-
-    def nearest(a: np.ndarray, fill: Any) -> np.ndarray:
-        return sample_nearest(a, dmap, fill)
-
     c0 = np.clip(np.floor(dmap.col).astype(np.int64), 0, w - 2)
     r0 = np.clip(np.floor(dmap.row).astype(np.int64), 0, h - 2)
     fc = (dmap.col - c0)[..., None]
@@ -177,11 +173,11 @@ def remap(image: Image, dmap: DistortionMap, background: np.ndarray) -> Image:
     info["distortion"] = {"render_size": (h, w), "unconverged": int((~valid).sum())}
     return Image(
         color=color,
-        mask=nearest(image.mask, False),
-        depth=nearest(image.depth, 0.0),
+        mask=sample_nearest(image.mask, dmap, False),
+        depth=sample_nearest(image.depth, dmap, 0.0),
         info=info,
-        object_id=None if image.object_id is None else nearest(image.object_id, -1),
-        normals=None if image.normals is None else nearest(image.normals, 0.0),
+        object_id=None if image.object_id is None else sample_nearest(image.object_id, dmap, -1),
+        normals=None if image.normals is None else sample_nearest(image.normals, dmap, 0.0),
     )
 
 
