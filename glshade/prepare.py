@@ -633,8 +633,12 @@ def prepare_frame(scene: Scene, options: RenderOptions, reversed_z: bool = False
 def _parallel_cull(obj: Object, camera: cam.Camera, near: float, sign: int) -> int:
     """``cull_sign``'s auto decision under a parallel projection (SPEC section 15): the
     view rays start on the near plane, not at C, so culling is safe only when the whole
-    object lies beyond it (no ray starts inside the closed mesh)."""
-    z = cam.world_to_camera(obj.world_vertices(), camera)[:, 2]
+    object lies beyond it (no ray starts inside the closed mesh). Its ``hull_points``
+    stand for its vertices: a bound, cached per mesh."""
+    points = hull_points(obj.mesh)
+    if not obj.identity:
+        points = points @ obj.pose[:3, :3].T + obj.pose[:3, 3]
+    z = cam.world_to_camera(points, camera)[:, 2]
     return sign if float(z.min()) > near else 0
 
 
