@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from . import camera as cam
+from ._validate import box_corners
 from .normals import face_normals, vertex_normals
 from .scene import Material, Mesh, Object, RenderOptions, Scene, make_options
 
@@ -605,8 +606,8 @@ def prepare_frame(scene: Scene, options: RenderOptions, reversed_z: bool = False
         normal_from_local = obj.normal_matrix
         size = diagonal * abs(float(np.linalg.det(linear))) ** (1 / 3)
         cull = cull_sign(obj, scene.camera.position, options)
-        if orthographic and cull and options.cull == "auto":
-            cull = _parallel_cull(obj, camera, near, cull)
+        if cull and options.cull == "auto":
+            cull = _near_plane_cull(obj, camera, near, cull)
         items.append(
             DrawItem(
                 index,
@@ -630,15 +631,13 @@ def prepare_frame(scene: Scene, options: RenderOptions, reversed_z: bool = False
     return Frame(near, far, tuple(items), scene.Ia, scene.I0, casters, options.quadratic, depth)
 
 
-def _parallel_cull(obj: Object, camera: cam.Camera, near: float, sign: int) -> int:
-    """``cull_sign``'s auto decision under a parallel projection (SPEC section 15): the
-    view rays start on the near plane, not at C, so culling is safe only when the whole
-    object lies beyond it (no ray starts inside the closed mesh). Its ``hull_points``
-    stand for its vertices: a bound, cached per mesh."""
-    points = hull_points(obj.mesh)
-    if not obj.identity:
-        points = points @ obj.pose[:3, :3].T + obj.pose[:3, 3]
-    z = cam.world_to_camera(points, camera)[:, 2]
+def _near_plane_cull(obj: Object, camera: cam.Camera, near: float, sign: int) -> int:
+    """``cull_sign``'s auto decision, kept only when the whole object lies beyond the near
+    plane: the visible part of every view ray starts on that plane (under a parallel
+    projection, SPEC section 15, it starts nowhere else), so where the plane cuts a closed
+    mesh some rays start inside it and meet back faces first. The corners of the object's
+    world box stand for its vertices: a bound, eight points a frame."""
+    z = cam.world_to_camera(box_corners(obj.bounds), camera)[:, 2]
     return sign if float(z.min()) > near else 0
 
 

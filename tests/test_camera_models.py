@@ -332,6 +332,11 @@ def test_orthographic_culling_and_probe(renderer):
     auto, none = renderer.render(scene), renderer.render(scene, cull="none")
     assert auto.mask.sum() > 700 and np.array_equal(auto.color, none.color)
     assert abs(auto.depth[auto.mask].max() - 7.0) < 0.01  # the far pole, faceted
+    # the same holds for a pinhole camera whose near plane cuts the ball (it culled: 0 px)
+    pinhole = glshade.Camera.look_at([0, -6, 0], [0, 0, 0], [0, 0, 1], 2, 1, 1, 48, 64, 6.0)
+    auto = renderer.render(ball_scene(pinhole))
+    assert auto.mask.sum() > 700
+    assert np.array_equal(auto.color, renderer.render(ball_scene(pinhole), cull="none").color)
     # probe takes the equation apart with the viewer at infinity: V = -z
     camera = glshade.Camera.orthographic([1, -6, 2], [0, 0, 0], [0, 0, 1], 3.0, 4.0, 48, 64)
     p = probe(ball_scene(camera), 24, 32, quiet=True)
