@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from . import camera as cam
+from ._validate import box_corners
 from .normals import face_normals, vertex_normals
 from .scene import Material, Mesh, Object, RenderOptions, Scene, make_options
 from .shadows import ShadowMaps, shadow_maps
@@ -432,6 +433,11 @@ class DrawItem:
         ``cull_sign``: +1 cull GL's back faces, -1 its front faces, 0 none.
     centre : (3,) float64
         The object's centre in world space: what its positions are relative to.
+    view_offset : (3,) float64 or None
+        Under an orthographic camera (SPEC section 15), the camera point of each P is
+        P + view_offset: minus the viewing direction times the object's size, so V is
+        the constant -z; None for a perspective camera, whose camera point is
+        ``camera_position`` (``viewer``).
     """
 
     index: int
@@ -446,6 +452,26 @@ class DrawItem:
     eps_distance: float
     cull: int = 0  # prepare.cull_sign: +1 cull GL's back faces, -1 its front faces, 0 none
     centre: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
+    view_offset: np.ndarray | None = None  # orthographic: the camera point is P + this
+
+    def viewer(self, P: np.ndarray) -> np.ndarray:
+        """The camera point the lighting's V looks towards from P (SPEC sections 4 and 15):
+        the camera centre, or P + view_offset under a parallel projection (as
+        shaders/lighting.glsl defines u_camera_position for ORTHOGRAPHIC).
+
+        Parameters
+        ----------
+        P : (..., 3) float
+            Surface points, world space relative to the object's centre.
+
+        Returns
+        -------
+        numpy.ndarray
+            (3,) or (..., 3) float64.
+        """
+        if self.view_offset is None:
+            return self.camera_position
+        return np.asarray(P, dtype=np.float64) + self.view_offset
 
     @property
     def mesh(self) -> Mesh:
@@ -518,6 +544,10 @@ class Frame:
         fatt = 1.
     shadows : ShadowMaps or None
         The casting lights' shadow maps (SPEC section 14), with ``shadows="map"``.
+    depth_from_window : (a, b) or None
+        Under an orthographic camera (SPEC section 15), depth zc = a + b * window z (GL's
+        gl_FragCoord.z, in [0, 1], for this frame's depth mapping); None for a
+        perspective camera, whose depth is clip w.
     """
 
     near: float
@@ -528,6 +558,12 @@ class Frame:
     casters: dict[str, np.ndarray]
     attenuation: tuple[float, float, float] | None
     shadows: ShadowMaps | None = None
+    depth_from_window: tuple[float, float] | None = None
+
+    @property
+    def orthographic(self) -> bool:
+        """The frame's camera is a parallel projection (SPEC section 15)."""
+        return self.depth_from_window is not None
 
     def item_of(self, index: int) -> DrawItem | None:
         """The item of scene object ``index`` (None for an object without faces).
@@ -562,6 +598,7 @@ def prepare_frame(scene: Scene, options: RenderOptions, reversed_z: bool = False
     """
     camera = scene.camera
     near, far = cam.near_far(camera, scene.bounds)
+    orthographic = camera.projection == "orthographic"  # SPEC section 15
     items = []
     for index, obj in enumerate(scene.items):
         if len(obj.mesh.faces) == 0:
@@ -577,6 +614,8 @@ def prepare_frame(scene: Scene, options: RenderOptions, reversed_z: bool = False
         normal_from_local = obj.normal_matrix
         size = diagonal * abs(float(np.linalg.det(linear))) ** (1 / 3)
         cull = cull_sign(obj, scene.camera.position, options)
+        if cull and options.cull == "auto":
+            cull = _near_plane_cull(obj, camera, near, cull)
         items.append(
             DrawItem(
                 index,
@@ -591,11 +630,28 @@ def prepare_frame(scene: Scene, options: RenderOptions, reversed_z: bool = False
                 EPS_DISTANCE_REL * size,
                 cull,
                 origin,
+                -camera.rotation[2] * max(size, 1e-30) if orthographic else None,  # -z
             )
         )
     casters = scene.light_arrays()  # SPEC section 13
+    depth: tuple[float, float] | None = None
+    if orthographic:  # window z is linear in zc (SPEC section 15)
+        depth = (far, near - far) if reversed_z else (near, far - near)
     maps = shadow_maps(scene, options, reversed_z) if items else None  # SPEC section 14
-    return Frame(near, far, tuple(items), scene.Ia, scene.I0, casters, options.quadratic, maps)
+    return Frame(
+        near, far, tuple(items), scene.Ia, scene.I0, casters, options.quadratic,
+        shadows=maps, depth_from_window=depth,
+    )  # fmt: skip
+
+
+def _near_plane_cull(obj: Object, camera: cam.Camera, near: float, sign: int) -> int:
+    """``cull_sign``'s auto decision, kept only when the whole object lies beyond the near
+    plane: the visible part of every view ray starts on that plane (under a parallel
+    projection, SPEC section 15, it starts nowhere else), so where the plane cuts a closed
+    mesh some rays start inside it and meet back faces first. The corners of the object's
+    world box stand for its vertices: a bound, eight points a frame."""
+    z = cam.world_to_camera(box_corners(obj.bounds), camera)[:, 2]
+    return sign if float(z.min()) > near else 0
 
 
 BOX_PAD = 2  # pixels added around a projected box: float32 on the GPU and the snap
@@ -683,8 +739,8 @@ def screen_box(scene: Scene, frame: Frame) -> tuple[int, int, int, int]:
         clip_from_local = item.clip_from_local
         clips.append(points @ clip_from_local[:, :3].T + clip_from_local[:, 3])
     clip = np.concatenate(clips)
-    w = clip[:, 3]
-    if not np.all(w > 0.5 * frame.near):
+    w = clip[:, 3]  # 1 under a parallel projection, where every point projects
+    if not frame.orthographic and not np.all(w > 0.5 * frame.near):
         return 0, 0, cols, rows
     x = (clip[:, 0] / w + 1.0) * (cols / 2.0)
     y = (clip[:, 1] / w + 1.0) * (rows / 2.0)
@@ -729,6 +785,28 @@ def lighting_arguments(frame: Frame, item: DrawItem, options: RenderOptions) -> 
         spot_position=item.spot_position,
         **frame.casters,
     )
+
+
+def viewed(light: dict[str, Any], item: DrawItem, P: np.ndarray) -> dict[str, Any]:
+    """``lighting_arguments``' dict with the camera point C of the points P
+    (``DrawItem.viewer``): unchanged for a perspective camera, P + view_offset per point
+    under a parallel projection (SPEC section 15).
+
+    Parameters
+    ----------
+    light : dict of str to Any
+        ``lighting_arguments(frame, item, options)``.
+    item : DrawItem
+    P : (..., 3) float
+        The points about to be lit, world space relative to the object's centre.
+
+    Returns
+    -------
+    dict of str to Any
+    """
+    if item.view_offset is None:
+        return light
+    return {**light, "C": item.viewer(P)}
 
 
 # barycentric points where the error budget compares Gouraud with Phong: the centroid and
@@ -812,7 +890,7 @@ def gouraud_error(
         P.reshape(-1, 3),
         lighting.safe_normalize(M.reshape(-1, 3)),
         *(k[n].reshape(-1, 3) for n in ("ka", "kd", "ks")),
-        **light,
+        **viewed(light, item, P.reshape(-1, 3)),
     ).reshape(T, 3, 3)
 
     def at_points(a: np.ndarray) -> np.ndarray:
@@ -822,7 +900,7 @@ def gouraud_error(
         at_points(P),
         lighting.safe_normalize(at_points(M)),
         *(at_points(k[n]) for n in ("ka", "kd", "ks")),
-        **light,
+        **viewed(light, item, at_points(P)),
     )
     gouraud = at_points(corner)
     return np.abs(phong - gouraud).reshape(T, -1).max(axis=1)

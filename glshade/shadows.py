@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._validate import box_corners
-from .camera import orthographic_clip_matrix, world_to_camera
+from .camera import parallel_projection, world_to_camera
 from .scene import DirectionalLight, PointLight, RenderOptions, Scene, SpotLight
 
 __all__ = [
@@ -310,7 +310,7 @@ def _sun_tile(
     mid = (lo + hi) / 2.0
     half = max(float((hi - lo)[:2].max()) / 2.0, 1e-12) * (1.0 + FIT_PAD)
     pad = max(float(hi[2] - lo[2]), half) * FIT_PAD
-    clip = orthographic_clip_matrix(
+    clip = parallel_projection(
         mid[0] - half, mid[0] + half, mid[1] - half, mid[1] + half,
         lo[2] - pad, hi[2] + pad, reversed_z,
     )  # fmt: skip
@@ -348,7 +348,8 @@ def _warn_coarse(scene: Scene, maps: ShadowMaps, centre: np.ndarray) -> None:
     zc = float(world_to_camera(centre[None], camera)[0, 2])
     if zc <= 0:
         return
-    pixel = zc / max(camera.fx, camera.fy)
+    scale = 1.0 if camera.projection == "orthographic" else zc  # SPEC section 15: px / unit
+    pixel = scale / max(camera.fx, camera.fy)
     for tile in maps.tiles:
         h = tile.texel_from_world @ np.append(centre - tile.anchor, 1.0)
         texel = float(tile.texel_size[0] + tile.texel_size[1] * h[2])

@@ -56,14 +56,13 @@ def test_the_spec_has_sections_1_to_16_in_order():
     assert list(spec_sections()) == list(range(1, 17))
 
 
-def test_the_planned_sections_say_so():
+def test_no_section_is_planned_any_more():
     text = SPEC.read_text()
     parts = HEADING.split(text)
     body = {int(parts[i]): parts[i + 2] for i in range(1, len(parts), 3)}
-    for n in (15, 16):
-        assert body[n].lstrip().startswith("**Status: planned.**"), n
-    # shadows are implemented (RenderOptions.shadows): nothing below 15 is planned
-    assert "Status: planned" not in "".join(body[n] for n in range(1, 15))
+    # every section is implemented: shadows (14), the orthographic camera (15) and lens
+    # distortion (16) included
+    assert "Status: planned" not in "".join(body.values())
 
 
 def test_every_citation_names_a_section_that_exists():
