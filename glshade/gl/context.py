@@ -225,6 +225,61 @@ def create_context(
     raise GLContextError("no headless OpenGL context could be made:\n  " + "\n  ".join(errors))
 
 
+def adopt_context(
+    context: Any, platform: str | None = None, device_index: int | None = None
+) -> moderngl.Context:
+    """A caller's moderngl context, checked for what a Renderer needs of it; glshade
+    draws on it and never releases it.
+
+    Parameters
+    ----------
+    context : moderngl.Context
+        Of OpenGL 3.3 core or later, not released.
+    platform, device_index : None
+        They choose a context glshade makes, so with ``context`` they must be None.
+
+    Returns
+    -------
+    moderngl.Context
+        ``context`` itself.
+
+    Raises
+    ------
+    ValueError
+        ``context`` is not a live moderngl Context of GL 3.3 or later, or a platform or
+        device index was given with it.
+    """
+    if platform is not None or device_index is not None:
+        raise ValueError(
+            "context: a caller's context has its own platform and device; "
+            "give context or platform/device_index, not both"
+        )
+    if not isinstance(context, moderngl.Context):
+        raise ValueError(f"context: expected a moderngl.Context, got {type(context).__name__}")
+    if isinstance(context.mglo, moderngl.InvalidObject):  # what release() leaves
+        raise ValueError("context: it has been released")
+    version = int(context.version_code)
+    if version < GL_VERSION:
+        raise ValueError(f"context: OpenGL {version} is older than the {GL_VERSION} glshade needs")
+    return context
+
+
+def platform_of(ctx: moderngl.Context) -> str:
+    """The platform of a context: the one that made it (``create_context``), or
+    ``"caller"`` for a context glshade was given.
+
+    Parameters
+    ----------
+    ctx : moderngl.Context
+
+    Returns
+    -------
+    str
+    """
+    extra = ctx.extra
+    return str(extra["platform"]) if isinstance(extra, dict) and "platform" in extra else "caller"
+
+
 def platform_from_environment() -> str:
     """GLSHADE_PLATFORM, else GLSHADE_BACKEND (its former name), else ``"auto"``.
 

@@ -1,6 +1,7 @@
 """The few OpenGL calls moderngl does not wrap, through ctypes: glClipControl and a
 GL_DEPTH_COMPONENT32F depth buffer, for reversed-Z depth; glReadPixels of a rectangle
-into a larger array (GL_PACK_ROW_LENGTH), for reading back the covered box only.
+into a larger array (GL_PACK_ROW_LENGTH), for reading back the covered box only; the
+glGet and state calls that keep a caller's context as it was (``glshade.gl.caller``).
 
 Function addresses come from the context's own loader (glcontext's EGL context or our
 OSMesa loader), so they belong to the context moderngl drives.
@@ -57,6 +58,33 @@ _PROTOTYPES.update(
         "glScissor": (None, _i, _i, _i, _i),
         "glEnable": (None, _u),
         "glDisable": (None, _u),
+    }
+)
+# what a caller's context's state is read and restored with (glshade.gl.caller.GLState)
+_PROTOTYPES.update(
+    {
+        "glGetIntegerv": (None, _u, ctypes.POINTER(_i)),
+        "glGetFloatv": (None, _u, ctypes.POINTER(ctypes.c_float)),
+        "glGetDoublev": (None, _u, ctypes.POINTER(ctypes.c_double)),
+        "glGetBooleanv": (None, _u, ctypes.POINTER(ctypes.c_ubyte)),
+        "glIsEnabled": (ctypes.c_ubyte, _u),
+        "glViewport": (None, _i, _i, _i, _i),
+        "glDepthFunc": (None, _u),
+        "glDepthRange": (None, ctypes.c_double, ctypes.c_double),
+        "glClearColor": (None, ctypes.c_float, ctypes.c_float, ctypes.c_float, ctypes.c_float),
+        "glFrontFace": (None, _u),
+        "glCullFace": (None, _u),
+        "glPolygonMode": (None, _u, _u),
+        "glProvokingVertex": (None, _u),
+        "glUseProgram": (None, _u),
+        "glBindVertexArray": (None, _u),
+        "glBindBuffer": (None, _u, _u),
+        "glActiveTexture": (None, _u),
+        "glBindTexture": (None, _u, _u),
+        "glIsProgram": (ctypes.c_ubyte, _u),
+        "glIsFramebuffer": (ctypes.c_ubyte, _u),
+        "glIsBuffer": (ctypes.c_ubyte, _u),
+        "glIsTexture": (ctypes.c_ubyte, _u),
     }
 )
 

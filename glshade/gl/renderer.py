@@ -46,9 +46,10 @@ from ..scene import (
 )
 from . import seed
 from .binding import attribute_name, frame_uniforms, item_uniforms
-from .context import create_context
+from .caller import image_texture, keeps_caller_state, set_clip_control, write_framebuffer
+from .context import adopt_context, create_context, platform_of
 from .program import TABLE_WIDTH, ProgramCache, ProgramKey, object_program_keys, program_key
-from .rawgl import GL_LOWER_LEFT, GL_SCISSOR_TEST, GL_ZERO_TO_ONE, FloatDepthBuffer, RawGL
+from .rawgl import GL_SCISSOR_TEST, FloatDepthBuffer, RawGL
 
 QUERIES_KEPT = 16  # occlusion queries kept, one per recent (size, objects) of a frame
 MESH_CACHE_SIZE = 8  # meshes kept beyond those of the last frame; older ones are released
@@ -598,14 +599,27 @@ class Renderer:
     reversed_z : bool, optional
         None: reversed-Z with a float32 depth buffer where the context has
         glClipControl, else a classic 24-bit depth buffer; True or False force it.
+    context : moderngl.Context, optional
+        A caller's context (a window's, a simulator's) to draw on instead of one of
+        glshade's: never released by glshade, and each call leaves its GL state as it
+        found it (``glshade.gl.caller`` lists that state). With it, ``platform`` and
+        ``device_index`` must be None.
     backend : str, optional
         The former name of ``platform``: still taken, with a DeprecationWarning.
+
+    Attributes
+    ----------
+    owns_context : bool
+        False for a caller's ``context``.
 
     Raises
     ------
     GLContextError
         When no context can be made; the message says what to install
         (``glshade doctor`` lists the platforms).
+    ValueError
+        ``context`` is not a live moderngl Context of GL 3.3 or later, or comes with a
+        platform or device index.
     """
 
     name = "gl"
@@ -616,6 +630,7 @@ class Renderer:
         device_index: int | None = None,
         reversed_z: bool | None = None,
         *,
+        context: moderngl.Context | None = None,
         backend: str | None = None,
     ) -> None:
         if backend is not None:
@@ -625,8 +640,25 @@ class Renderer:
                 stacklevel=2,
             )
             platform = platform or backend
-        self.ctx = create_context(platform, device_index)
-        self.platform: str = self.ctx.extra["platform"]
+        self.owns_context = context is None
+        if context is None:
+            self.ctx = create_context(platform, device_index)
+        else:
+            self.ctx = adopt_context(context, platform, device_index)
+        self.platform: str = platform_of(self.ctx)
+        self.make_current()
+        self.gl = RawGL(self.ctx)
+        # reversed-Z: zero-to-one clip depth, a float32 depth buffer, GREATER (where the
+        # context has glClipControl, GL 4.5 or ARB_clip_control); else the classic LESS
+        if reversed_z and not self.gl.has_reversed_z:
+            raise ValueError("reversed_z: this context has no glClipControl (GL 4.5)")
+        self.reversed_z = self.gl.has_reversed_z if reversed_z is None else reversed_z
+        self._init_gl()
+
+    @keeps_caller_state
+    def _init_gl(self) -> None:
+        """The renderer's caches, limits and first GL objects (on a caller's context, its
+        state kept); the clip convention, set here once on a context of glshade's own."""
         self.programs = ProgramCache(self.ctx)
         self._last_split: dict[str, Any] | None = None  # the error budget's last split
         self._meshes: OrderedDict[tuple[int, int], _MeshBuffers] = OrderedDict()
@@ -639,15 +671,10 @@ class Renderer:
         self.max_table_rows = int(self.ctx.info["GL_MAX_TEXTURE_SIZE"])
         # a 1 x 1 framebuffer of its own, bound while another may be freed (moderngl
         # rebinds the bound framebuffer while it makes one: a freed name there is an error)
-        self._unbound = self.ctx.framebuffer(self.ctx.renderbuffer((1, 1)))
-        self.gl = RawGL(self.ctx)
-        # reversed-Z: zero-to-one clip depth, a float32 depth buffer, GREATER (where the
-        # context has glClipControl, GL 4.5 or ARB_clip_control); else the classic LESS
-        if reversed_z and not self.gl.has_reversed_z:
-            raise ValueError("reversed_z: this context has no glClipControl (GL 4.5)")
-        self.reversed_z = self.gl.has_reversed_z if reversed_z is None else reversed_z
-        if self.reversed_z:
-            self.gl.glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE)
+        self._unbound_color = self.ctx.renderbuffer((1, 1))
+        self._unbound = self.ctx.framebuffer(self._unbound_color)
+        if self.owns_context:  # a caller's is set per call (keeps_caller_state)
+            set_clip_control(self.gl, self.reversed_z)
         info = self.ctx.info
         self.max_size = int(min(info["GL_MAX_RENDERBUFFER_SIZE"], *info["GL_MAX_VIEWPORT_DIMS"]))
         # the last box read into each out= array; the last frame's fragments per scene
@@ -755,6 +782,7 @@ class Renderer:
             "target objects": sum(3 + 2 * len(t.extras) for t in self._targets.values()),
         }
 
+    @keeps_caller_state
     def forget(self) -> None:
         """Release every mesh's buffers; keep the programs and the render target (freeing
         the bound framebuffer would leave moderngl rebinding a dead name)."""
@@ -766,12 +794,23 @@ class Renderer:
             gl_texture.release()
         self._textures.clear()
 
+    @keeps_caller_state
     def release(self) -> None:
-        """Free every GL object and the context."""
+        """Free every GL object and the context; a caller's context (``context=``) is
+        left alive, with every GL object of glshade's on it freed but its occlusion
+        queries (at most QUERIES_KEPT: moderngl has no call that frees a query)."""
         self.forget()
+        if not self.owns_context:  # on glshade's own, releasing the context frees these
+            self._unbound.use()  # no target of ours stays bound while it is freed
         self._release_targets()
+        if not self.owns_context:
+            seed.release(self)
+            self._unbound.release()
+            self._unbound_color.release()
         self._queries.clear()
         self.programs.release()
+        if not self.owns_context:
+            return
         loader = self.ctx.extra.get("loader") if isinstance(self.ctx.extra, dict) else None
         self.ctx.release()
         if loader is not None:
@@ -799,7 +838,77 @@ class Renderer:
     def __exit__(self, *args: Any) -> None:
         self.release()
 
+    @keeps_caller_state
+    def render_to(
+        self,
+        framebuffer: moderngl.Framebuffer,
+        scene: Scene,
+        options: RenderOptions | None = None,
+        *,
+        model: Any = None,
+        **kwargs: Unpack[RenderKwargs],
+    ) -> Image:
+        """Render ``scene`` into a framebuffer of this renderer's context (a caller's
+        window or their own), as ``glshade.gl.caller.write_framebuffer`` copies it.
+
+        Parameters
+        ----------
+        framebuffer : moderngl.Framebuffer
+            Of the camera's size; RGB gets the colour, A the coverage.
+        scene : Scene
+        options : RenderOptions, optional
+        model : ShadingModel, optional
+        **kwargs
+            RenderOptions fields, as for ``render``.
+
+        Returns
+        -------
+        Image
+            What ``render`` returns, the same values the framebuffer got.
+
+        Raises
+        ------
+        ValueError
+            As ``render``, and a framebuffer of another context or size.
+        """
+        image = self.render(scene, options, model=model, **kwargs)
+        write_framebuffer(self.ctx, framebuffer, image)
+        return image
+
+    @keeps_caller_state
+    def render_texture(
+        self,
+        scene: Scene,
+        options: RenderOptions | None = None,
+        *,
+        model: Any = None,
+        **kwargs: Unpack[RenderKwargs],
+    ) -> moderngl.Texture:
+        """Render ``scene`` to a new texture of this renderer's context, which the caller
+        owns: RGBA float32, as ``glshade.gl.caller.image_texture`` makes it.
+
+        Parameters
+        ----------
+        scene : Scene
+        options : RenderOptions, optional
+        model : ShadingModel, optional
+        **kwargs
+            RenderOptions fields, as for ``render``.
+
+        Returns
+        -------
+        moderngl.Texture
+            (N, M) texels, GL's rows (the bottom first); RGB the colour, A the coverage.
+
+        Raises
+        ------
+        ValueError
+            As ``render``.
+        """
+        return image_texture(self.ctx, self.render(scene, options, model=model, **kwargs))
+
     # -- rendering -------------------------------------------------------------------
+    @keeps_caller_state
     def program_for(
         self,
         scene: Scene,
@@ -847,6 +956,7 @@ class Renderer:
         )
         return self.programs.get(key, model)
 
+    @keeps_caller_state
     def render(
         self,
         scene: Scene,
@@ -933,6 +1043,7 @@ class Renderer:
             normals=extras.get("normals"),
         )
 
+    @keeps_caller_state
     def render_uint8(
         self,
         scene: Scene,

@@ -173,6 +173,26 @@ class _SeedGL:
         return texture
 
 
+def release(renderer: Renderer) -> None:
+    """Free the programs and framebuffers ``render_seed`` kept for ``renderer`` (on a
+    caller's context, which outlives the renderer); nothing if it kept none.
+
+    Parameters
+    ----------
+    renderer : Renderer
+    """
+    state = _STATE.pop(renderer, None)
+    if state is None:
+        return
+    for program in state.programs.values():
+        program.release()
+    for fbo in state.targets.values():
+        attachments = list(fbo.color_attachments)
+        fbo.release()
+        for attachment in attachments:
+            attachment.release()
+
+
 def _write(program: moderngl.Program, name: str, value: Any, dtype: str = "f4") -> None:
     if name in program:
         uniform = program[name]
