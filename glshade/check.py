@@ -25,7 +25,7 @@ import dataclasses
 import html
 import time
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -346,6 +346,36 @@ class CheckResult:
             failed, run = out.get(light_type(r.case), (0, 0))
             out[light_type(r.case)] = (failed + (not r.passed), run + 1)
         return out
+
+    def as_dict(self) -> dict[str, Any]:
+        """The result's figures as plain values (``glshade check --json``): ``source``,
+        ``passed``, ``seconds``, ``tolerance`` (its fields), ``cases`` (one object per case
+        and shading: the CaseResult fields but its images), ``light_types`` (type ->
+        ``{"failed", "run"}``), ``mistake`` (``{"name", "hint"}`` or None),
+        ``functions``, ``todo``, ``error`` and ``precision``.
+
+        Returns
+        -------
+        dict of str to Any
+        """
+        return {
+            "source": self.source,
+            "passed": self.passed,
+            "seconds": self.seconds,
+            "tolerance": asdict(self.tolerance),
+            "cases": [
+                {k: v for k, v in asdict(replace(r, images=None)).items() if k != "images"}
+                for r in self.results
+            ],
+            "light_types": {t: {"failed": k, "run": n} for t, (k, n) in self.light_types().items()},
+            "mistake": None
+            if self.mistake is None
+            else {"name": self.mistake[0], "hint": self.mistake[1]},
+            "functions": dict(self.functions),
+            "todo": list(self.todo),
+            "error": self.error,
+            "precision": self.precision,
+        }
 
     def light_notes(self) -> list[str]:
         """The report's lines on light types: one overview, then one per failing type.

@@ -9,7 +9,10 @@ extra; a closed output pipe ends it quietly.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import errno
+import json
+import math
 import os
 import sys
 import time
@@ -91,6 +94,77 @@ def size_text(image: Image) -> str:
     """
     rows, cols = image.shape
     return f"{cols} x {rows}"
+
+
+def _add_json(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--json",
+        action="store_true",
+        help="print one JSON object on stdout instead of the text: what the command found "
+        "or wrote, or the error (its keys: the usage page, 'JSON output')",
+    )
+
+
+def to_json(value: Any) -> Any:
+    """``value`` as JSON's types: dataclasses and mappings as objects, sequences and sets
+    (sorted) as arrays, NumPy scalars and paths as what they hold, and a float that is
+    not finite as the string ``"inf"``, ``"-inf"`` or ``"nan"`` (strict JSON has none).
+
+    Parameters
+    ----------
+    value : Any
+
+    Returns
+    -------
+    Any
+        Of str, int, float, bool, None, list and dict only.
+    """
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        value = dataclasses.asdict(value)
+    if isinstance(value, dict):
+        return {str(k): to_json(v) for k, v in value.items()}
+    if isinstance(value, set | frozenset):
+        return [to_json(v) for v in sorted(value)]
+    if isinstance(value, list | tuple):
+        return [to_json(v) for v in value]
+    if isinstance(value, np.generic | np.ndarray):
+        return to_json(value.tolist())
+    if isinstance(value, Path):
+        return str(value)
+    if isinstance(value, float) and not math.isfinite(value):
+        return str(value)
+    return value
+
+
+def emit(args: argparse.Namespace, status: int, result: dict[str, Any], lines: Any = ()) -> int:
+    """The one way ``render``, ``parity``, ``doctor`` and ``check`` print what they did
+    (and ``main`` their errors): with ``--json`` one JSON object on stdout,
+    ``{"command", "status", **result}`` (``to_json``'s types, one line); else the text
+    ``lines``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: ``command`` and ``json``.
+    status : int
+        The exit status the command returns.
+    result : dict
+        The command's keys (the usage page lists them).
+    lines : iterable of str
+        The text printed without ``--json``.
+
+    Returns
+    -------
+    int
+        ``status``.
+    """
+    if getattr(args, "json", False):
+        whole = {"command": args.command, "status": status, **result}
+        print(json.dumps(to_json(whole), allow_nan=False))
+    else:
+        for line in lines:
+            print(line)
+    return status
 
 
 def _add_input(p: argparse.ArgumentParser) -> None:
@@ -477,22 +551,39 @@ def cmd_render(args: argparse.Namespace) -> int:
         if split
         else ""
     )
-    print(
+    lines = [
         f"{path}  {size_text(image)}  {opts.shading}/{'+'.join(sorted(opts.terms))}"
         f"  {dt * 1000:.1f} ms  ({_where(image)}){budget}"
-    )
-    for target, array in (
-        (args.float, image.color),
-        (args.depth, image.depth),
-        (args.mask, image.mask),
+    ]
+    arrays = {}
+    for name, target, array in (
+        ("float", args.float, image.color),
+        ("depth", args.depth, image.depth),
+        ("mask", args.mask, image.mask),
     ):
         if target:
             atomic_write(
                 target, lambda tmp, a=array: np.save(tmp, np.ascontiguousarray(a)), suffix=".npy"
             )
-            print(f"{target}")
+            lines.append(f"{target}")
+            arrays[name] = target
     renderer.release()
-    return 0
+    rows, cols = image.mask.shape
+    result = {
+        "output": path,
+        "arrays": arrays,
+        "width": cols,
+        "height": rows,
+        "shading": opts.shading,
+        "terms": opts.terms,
+        "preset": opts.preset,
+        "milliseconds": dt * 1000,
+        "backend": image.info["backend"],
+        "platform": image.info.get("platform"),
+        "covered": int(image.mask.sum()),
+        "split": split,
+    }
+    return emit(args, 0, result, lines)
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
@@ -564,16 +655,29 @@ def cmd_parity(args: argparse.Namespace) -> int:
     cpu = render_reference(scene, opts)
     t2 = time.perf_counter()
     c = compare(gl, cpu, tol=args.tol)
-    print(
+    path = write_png(args.out, heatmap(gl, cpu))
+    renderer.release()
+    lines = [
         f"{opts.shading}/{'+'.join(sorted(opts.terms))}, preset {opts.preset}, "
         f"{size_text(gl)}: GPU ({_where(gl)}) {1e3 * (t1 - t0):.1f} ms, "
-        f"CPU reference {1e3 * (t2 - t1):.1f} ms"
-    )
-    print(c.table())
-    path = write_png(args.out, heatmap(gl, cpu))
-    print(f"{path}  difference heat-map (black 0, yellow {c.max_abs:.3g}; cyan: coverage)")
-    renderer.release()
-    return 0
+        f"CPU reference {1e3 * (t2 - t1):.1f} ms",
+        c.table(),
+        f"{path}  difference heat-map (black 0, yellow {c.max_abs:.3g}; cyan: coverage)",
+    ]
+    rows, cols = gl.mask.shape
+    result = {
+        "heatmap": path,
+        "width": cols,
+        "height": rows,
+        "shading": opts.shading,
+        "terms": opts.terms,
+        "preset": opts.preset,
+        "gpu_milliseconds": 1e3 * (t1 - t0),
+        "cpu_milliseconds": 1e3 * (t2 - t1),
+        "platform": gl.info.get("platform"),
+        "comparison": c,
+    }
+    return emit(args, 0, result, lines)
 
 
 def _shader_keys(args: argparse.Namespace, opts: RenderOptions) -> list[tuple[str, Any]]:
@@ -657,9 +761,12 @@ def cmd_doctor(args: argparse.Namespace) -> int:
     int
         0 when a backend renders, 1 when none does.
     """
-    from .doctor import report
+    from .doctor import inspect, report, status
 
-    return report()
+    found = inspect()
+    lines: list[str] = []
+    report(lines.append, found)
+    return emit(args, status(found), found, lines)
 
 
 def cmd_check(args: argparse.Namespace) -> int:
@@ -697,12 +804,14 @@ def cmd_check(args: argparse.Namespace) -> int:
     kind, result = check_isolated(job, args.timeout, memory, getattr(args, "platform", None))
     if kind != "done":
         what = "timed out" if kind == "timeout" else "crashed"
-        print(f"glshade check {model.name}: the check {what}: {result}\nFAIL")
-        return 1
-    print(result.summary())
-    if args.report:
-        print(f"{Path(args.report) / 'index.html'}  report")
-    return 0 if result.passed else 1
+        lines = [f"glshade check {model.name}: the check {what}: {result}", "FAIL"]
+        return emit(args, 1, {"outcome": kind, "passed": False, "error": str(result)}, lines)
+    lines = [result.summary()]
+    report = None if not args.report else Path(args.report) / "index.html"
+    if report is not None:
+        lines.append(f"{report}  report")
+    found = {"outcome": kind, **result.as_dict(), "report": report}
+    return emit(args, 0 if result.passed else 1, found, lines)
 
 
 def cmd_grade(args: argparse.Namespace) -> int:
@@ -834,6 +943,7 @@ def _add_check_parsers(sub: Any) -> None:
     p.add_argument("--report", metavar="DIR", help="images, heat-maps and index.html here")
     _add_limits(p)
     _add_platform(p)
+    _add_json(p)
     p.set_defaults(func=cmd_check)
     p = sub.add_parser("grade", help="grade a class: one student per .glsl file or subfolder")
     p.add_argument("folder", metavar="FOLDER", help="one student per .glsl file or subfolder")
@@ -895,6 +1005,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_render_options(p)
     _add_scene_options(p)
     _add_backend(p)
+    _add_json(p)
     p.set_defaults(func=cmd_render)
 
     p = sub.add_parser("batch", help="render the jobs of a manifest (JSON Lines or TOML)")
@@ -996,6 +1107,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tol", type=float, default=1e-4, help="colour difference counted as off")
     _add_render_options(p)
     _add_scene_options(p)
+    _add_json(p)
     p.set_defaults(func=cmd_parity)
 
     p = sub.add_parser("shader", help="print the specialised GLSL that runs for a scene")
@@ -1041,6 +1153,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="which OpenGL platforms work here (EGL devices, OSMesa), their versions and "
         "limits, and what to install when one is missing",
     )
+    _add_json(p)
     p.set_defaults(func=cmd_doctor)
 
     _add_check_parsers(sub)
@@ -1107,23 +1220,35 @@ def _run(args: argparse.Namespace) -> int:
             require_extra("ray", "ray", "glshade batch --engine ray")
         return int(args.func(args))
     except (MissingExtraError, ValueError, FileNotFoundError) as exc:
-        print(f"glshade {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+        return _failed(args, 2, f"error: {exc}", "input")
     except MemoryError as exc:  # a file within the limits that this machine cannot hold
-        print(f"glshade {args.command}: {exc or 'memory ran out'}", file=sys.stderr)
-        return 1
+        return _failed(args, 1, str(exc) or "memory ran out", "memory")
     except RuntimeError as exc:  # GLContextError and GL errors
-        print(f"glshade {args.command}: {exc}", file=sys.stderr)
+        hint = None
         if isinstance(exc, GLContextError) and args.command != "doctor":
-            print("glshade doctor says which platforms work and what to install", file=sys.stderr)
-        return 1
+            hint = "glshade doctor says which platforms work and what to install"
+        kind = "context" if isinstance(exc, GLContextError) else "render"
+        return _failed(args, 1, str(exc), kind, hint)
     except BrokenPipeError:
         raise  # main's: the reader has gone
     except OSError as exc:  # a file that could not be written (OutputError names it)
         if _stdout_failed(exc):
             exc = OSError(f"could not write to stdout ({exc.strerror or exc})")
-        print(f"glshade {args.command}: {exc}", file=sys.stderr)
-        return 1
+            args.json = False  # stdout is what failed: the message goes to stderr alone
+        return _failed(args, 1, str(exc), "output")
+
+
+def _failed(
+    args: argparse.Namespace, status: int, message: str, kind: str, hint: str | None = None
+) -> int:
+    """Say why the command failed on stderr (and the hint on a line of its own); with
+    ``--json`` also as ``emit``'s object on stdout: ``error`` ``{"kind", "message",
+    "hint"}``, kind one of input, memory, context, render and output."""
+    print(f"glshade {args.command}: {message}", file=sys.stderr)
+    if hint:
+        print(hint, file=sys.stderr)
+    text = message.removeprefix("error: ")
+    return emit(args, status, {"error": {"kind": kind, "message": text, "hint": hint}})
 
 
 if __name__ == "__main__":

@@ -8,10 +8,11 @@ import os
 import platform
 from collections.abc import Callable
 from functools import partial
+from typing import Any
 
 from .gl.context import EGL_HELP, OSMESA_HELP, GLContextError
 
-__all__ = ["egl_devices", "report"]
+__all__ = ["egl_devices", "inspect", "report", "status"]
 
 _EGL_EXTENSIONS = 0x3055
 _EGL_DRM_DEVICE_FILE_EXT = 0x3233
@@ -59,85 +60,149 @@ def egl_devices() -> list[str] | None:
     return lines
 
 
-def _probe(platform: str, device_index: int | None = None) -> list[str]:
+def _probe(platform: str, device_index: int | None = None) -> dict[str, Any]:
     """Make a Renderer on ``platform``, render a small scene, describe the context."""
     from .backends import make_gl
     from .demo import demo_scene
 
     with make_gl(platform=platform, device_index=device_index) as renderer:
         info = renderer.ctx.info
-        image = renderer.render(demo_scene(32, 32))
-        covered = int(image.mask.sum())
-        return [
-            f"GL renderer   {info['GL_RENDERER']}",
-            f"GL version    {info['GL_VERSION']}",
-            f"max size      {renderer.max_size} x {renderer.max_size} pixels",
-            f"max samples   {renderer.max_samples} (MSAA)",
-            f"depth         {'reversed-Z, 32-bit float' if renderer.reversed_z else '24-bit'}",
-            f"test render   32 x 32, {covered} pixels covered: "
-            + ("ok" if covered else "NOTHING DRAWN"),
+        covered = int(renderer.render(demo_scene(32, 32)).mask.sum())
+        return {
+            "working": covered > 0,
+            "renderer": str(info["GL_RENDERER"]),
+            "version": str(info["GL_VERSION"]),
+            "max_size": int(renderer.max_size),
+            "max_samples": int(renderer.max_samples),
+            "reversed_z": bool(renderer.reversed_z),
+            "test_render_covered": covered,
+        }
+
+
+def _attempt(probe: Callable[[], dict[str, Any]], help: str) -> dict[str, Any]:
+    """The probe's description, or ``{"working": False, "error", "help"}``."""
+    try:
+        return probe()
+    except (GLContextError, RuntimeError, ValueError) as exc:
+        return {"working": False, "error": str(exc), "help": help}
+
+
+def inspect() -> dict[str, Any]:
+    """Probe EGL (every device) and OSMesa (``glshade doctor --json``).
+
+    Returns
+    -------
+    dict of str to Any
+        ``glshade`` (version), ``python``, ``system``, ``environment`` (the GLSHADE_
+        variables set), ``egl`` (``devices``: None when libEGL or its device extension is
+        missing, else one object per device: ``index``, ``device`` and what ``osmesa``
+        holds; ``help``), ``osmesa`` (``working``; when working ``renderer``,
+        ``version``, ``max_size``, ``max_samples``, ``reversed_z``,
+        ``test_render_covered``; else ``error`` and ``help``) and ``working`` (how many
+        contexts render).
+    """
+    from ._version import __version__
+
+    variables = [
+        "GLSHADE_PLATFORM",
+        "GLSHADE_BACKEND",
+        "GLSHADE_EGL_DEVICE",
+        "GLSHADE_OSMESA_LIBRARY",
+    ]
+    names = egl_devices()
+    devices = None
+    if names is not None:
+        devices = [
+            {"index": k, "device": name, **_attempt(partial(_probe, "egl", k), EGL_HELP)}
+            for k, name in enumerate(names)
         ]
+    osmesa = _attempt(partial(_probe, "osmesa"), OSMESA_HELP)
+    working = sum(d["working"] for d in devices or []) + osmesa["working"]
+    return {
+        "glshade": __version__,
+        "python": platform.python_version(),
+        "system": platform.platform(),
+        "environment": {v: os.environ[v] for v in variables if os.environ.get(v)},
+        "egl": {"devices": devices, "help": EGL_HELP},
+        "osmesa": osmesa,
+        "working": working,
+    }
 
 
-def report(write: Callable[[str], None] = print) -> int:
+def report(write: Callable[[str], None] = print, found: dict[str, Any] | None = None) -> int:
     """Probe EGL (every device) and OSMesa, writing one section each through ``write``.
 
     Parameters
     ----------
     write : callable
         Takes one line of the report (default: print).
+    found : dict, optional
+        What ``inspect`` returned (default: probe now).
 
     Returns
     -------
     int
         0 when at least one platform renders, 1 when none does.
     """
-    from ._version import __version__
-
-    write(f"glshade {__version__}, Python {platform.python_version()}, {platform.platform()}")
-    for variable in (
-        "GLSHADE_PLATFORM",
-        "GLSHADE_BACKEND",
-        "GLSHADE_EGL_DEVICE",
-        "GLSHADE_OSMESA_LIBRARY",
-    ):
-        if os.environ.get(variable):
-            write(f"{variable}={os.environ[variable]}")
-    working = 0
-    devices = egl_devices()
+    found = inspect() if found is None else found
+    write(f"glshade {found['glshade']}, Python {found['python']}, {found['system']}")
+    for variable, value in found["environment"].items():
+        write(f"{variable}={value}")
+    devices = found["egl"]["devices"]
     write("")
     if devices is None:
         write("EGL: libEGL or its device extension (EGL_EXT_device_enumeration) not found")
         write(f"  {EGL_HELP}")
     else:
         write(f"EGL: {len(devices)} device(s)")
-        for index, device in enumerate(devices):
-            write(f"  device {index}: {device}")
-            working += _section(write, partial(_probe, "egl", index), EGL_HELP, "    ")
+        for device in devices:
+            write(f"  device {device['index']}: {device['device']}")
+            _section(write, device, "    ")
         if not devices:
             write(f"  {EGL_HELP}")
     write("")
     write("OSMesa:")
-    working += _section(write, partial(_probe, "osmesa"), OSMESA_HELP, "  ")
+    _section(write, found["osmesa"], "  ")
     write("")
+    working = found["working"]
     write(
         f"{working} working context(s)"
         if working
         else "no platform works: install one of the above, then run glshade doctor again"
     )
-    return 0 if working else 1
+    return status(found)
 
 
-def _section(
-    write: Callable[[str], None], probe: Callable[[], list[str]], help: str, indent: str
-) -> int:
-    try:
-        lines = probe()
-    except (GLContextError, RuntimeError, ValueError) as exc:
-        write(f"{indent}not working: {exc}")
-        if help not in str(exc):
-            write(f"{indent}{help}")
-        return 0
-    for line in lines:
+def status(found: dict[str, Any]) -> int:
+    """``glshade doctor``'s exit status for what ``inspect`` found: 0 when a context
+    renders, 1 when none does.
+
+    Parameters
+    ----------
+    found : dict
+
+    Returns
+    -------
+    int
+    """
+    return 0 if found["working"] else 1
+
+
+def _section(write: Callable[[str], None], found: dict[str, Any], indent: str) -> None:
+    if "error" in found:
+        write(f"{indent}not working: {found['error']}")
+        if found["help"] not in found["error"]:
+            write(f"{indent}{found['help']}")
+        return
+    rows, depth = found["max_size"], found["reversed_z"]
+    covered = found["test_render_covered"]
+    drawn = "ok" if covered else "NOTHING DRAWN"
+    for line in (
+        f"GL renderer   {found['renderer']}",
+        f"GL version    {found['version']}",
+        f"max size      {rows} x {rows} pixels",
+        f"max samples   {found['max_samples']} (MSAA)",
+        f"depth         {'reversed-Z, 32-bit float' if depth else '24-bit'}",
+        f"test render   32 x 32, {covered} pixels covered: {drawn}",
+    ):
         write(f"{indent}{line}")
-    return 1 if lines[-1].endswith("ok") else 0
