@@ -893,6 +893,29 @@ def cmd_exercise(args: argparse.Namespace) -> int:
     return 0
 
 
+COMPLETION_SHELLS = ("bash", "zsh")  # shtab's shells that complete each command's options
+
+
+def cmd_completion(args: argparse.Namespace) -> int:
+    """``glshade completion SHELL``: the shell's completion script for every command and
+    option, generated from this parser by shtab.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: ``shell``.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+    """
+    import shtab
+
+    print(shtab.complete(build_parser(), shell=args.shell), end="")
+    return 0
+
+
 def _positive_int(text: str) -> int:
     """An argparse type: an integer >= 1."""
     value = int(text)
@@ -1157,6 +1180,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_doctor)
 
     _add_check_parsers(sub)
+
+    p = sub.add_parser(
+        "completion",
+        help="print a shell completion script for every command and option",
+        description="Print a completion script of every command and option.\n"
+        'bash: add  eval "$(glshade completion bash)"  to ~/.bashrc\n'
+        "zsh:  glshade completion zsh > ~/.zfunc/_glshade, with ~/.zfunc on fpath before "
+        "compinit",
+    )
+    p.add_argument("shell", choices=COMPLETION_SHELLS)
+    p.set_defaults(func=cmd_completion)
     return parser
 
 
