@@ -605,7 +605,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 def cmd_batch(args: argparse.Namespace) -> int:
-    """``glshade batch``: render a manifest's jobs, or its ``--dry-run`` or ``--status``.
+    """``glshade batch``: render a manifest's jobs, or its ``--dry-run`` or ``--status``;
+    or print the manifest's JSON Schema (``--schema``).
 
     Parameters
     ----------
@@ -621,6 +622,13 @@ def cmd_batch(args: argparse.Namespace) -> int:
     import warnings
 
     from .batch import main as batch_main
+    from .batch.manifest import manifest_schema
+
+    if args.schema is not None:
+        print(json.dumps(manifest_schema(args.schema), indent=2))
+        return 0
+    if args.jobs is None:
+        raise ValueError("JOBS: give a manifest (or --schema)")
 
     def say(message: Warning | str, category: type[Warning], *_: Any, **__: Any) -> None:
         print(f"glshade batch: warning: {message}", file=sys.stderr)
@@ -1032,7 +1040,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_render)
 
     p = sub.add_parser("batch", help="render the jobs of a manifest (JSON Lines or TOML)")
-    p.add_argument("jobs", help="manifest: .jsonl (one job a line) or .toml ([[job]] tables)")
+    p.add_argument(
+        "jobs",
+        nargs="?",
+        help="manifest: .jsonl (one job a line) or .toml ([[job]] tables)",
+    )
+    p.add_argument(
+        "--schema",
+        nargs="?",
+        const="jsonl",
+        choices=("jsonl", "toml"),
+        help="render nothing: print the JSON Schema of a job (jsonl, the default: each line "
+        "of a JSON Lines manifest) or of a TOML manifest (toml), for editors and CI",
+    )
     p.add_argument(
         "--workers",
         type=int,

@@ -53,3 +53,50 @@ def renderer(_session_renderer):
     yield _session_renderer
     _session_renderer.make_current()
     assert ctx.error == "GL_NO_ERROR", "this test left a GL error behind"
+
+
+@pytest.fixture(scope="session")
+def job_validator():
+    """A jsonschema validator of one manifest job, from what ``glshade batch --schema``
+    prints (its draft 2020-12 schema checked first)."""
+    import jsonschema
+
+    from glshade.batch.manifest import manifest_schema
+
+    found = manifest_schema()
+    jsonschema.Draft202012Validator.check_schema(found)
+    return jsonschema.Draft202012Validator(found)
+
+
+@pytest.fixture(autouse=True)
+def _batch_jobs_meet_the_schema(request, monkeypatch):
+    """In the batch tests, every job the manifest parser reads is one the JSON Schema of
+    ``glshade batch --schema`` accepts too: the schema is never stricter than the parser
+    (tests/test_batch_schema.py holds the other way, on a table of bad jobs). A job the
+    schema refuses is parsed again after the test: the parser must refuse it as well."""
+    if not request.module.__name__.rpartition(".")[2].startswith("test_batch"):
+        yield
+        return
+    from glshade.batch import schema
+    from glshade.batch.manifest import JobSpec, parse_job
+
+    validator = request.getfixturevalue("job_validator")
+    read = schema.read
+    refused: list[tuple[dict, list[str]]] = []
+
+    def read_and_validate(cls, value, path):
+        if cls is JobSpec and path == "":
+            errors = [e.message for e in validator.iter_errors(value)]
+            if errors:
+                refused.append((dict(value), errors))
+        return read(cls, value, path)
+
+    monkeypatch.setattr(schema, "read", read_and_validate)
+    yield
+    monkeypatch.undo()
+    for job, errors in refused:
+        try:
+            parse_job(job, 0)
+        except ValueError:
+            continue  # refused by both
+        pytest.fail(f"the parser reads a job the schema refuses: {job}: {errors}")

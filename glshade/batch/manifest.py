@@ -14,10 +14,11 @@ import hashlib
 import json
 import os
 import tomllib
+import typing
 from collections.abc import Iterator, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, get_args, get_origin
 
 import numpy as np
 
@@ -576,6 +577,53 @@ class JobSpec:
 
 NOT_OPTIONS = ("outputs",)  # extra per-pixel results: no batch format writes them yet
 OPTION_KEYS = tuple(k for k in RenderOptions.__dataclass_fields__ if k not in NOT_OPTIONS)
+
+
+SCHEMA_FORMS = ("jsonl", "toml")  # glshade batch --schema FORM
+
+
+def manifest_schema(form: str = "jsonl") -> dict[str, Any]:
+    """The JSON Schema (draft 2020-12) of a manifest, generated from ``JobSpec`` and what
+    it holds (``schema.json_schema``), the render options' choices taken from
+    RenderOptions' own Literal types (which it checks them against).
+
+    Parameters
+    ----------
+    form : {"jsonl", "toml"}
+        ``"jsonl"``: the schema of one job, which each line of a JSON Lines manifest
+        meets; ``"toml"``: of a TOML manifest's document, ``{"job": [job, ...]}``.
+
+    Returns
+    -------
+    dict of str to Any
+
+    Raises
+    ------
+    ValueError
+        An unknown ``form``.
+    """
+    if form not in SCHEMA_FORMS:
+        raise ValueError(f"form: choose from {', '.join(SCHEMA_FORMS)}, got {form!r}")
+    found = schema.json_schema(
+        JobSpec,
+        "glshade batch manifest" + (" (TOML)" if form == "toml" else " job"),
+        "A job of a glshade batch manifest: one line of a JSON Lines manifest, or one "
+        "[[job]] table of a TOML manifest (docs/batch.md). Paths resolve against the "
+        "manifest's folder.",
+    )
+    properties = found["$defs"]["JobSpec"]["properties"]
+    hints = typing.get_type_hints(RenderOptions)
+    for key in OPTION_KEYS:
+        hint = hints[key]
+        literals = [t for t in (hint, *get_args(hint)) if get_origin(t) is Literal]
+        if literals:  # the option's fixed values: a Literal, or an Optional one
+            properties[key]["anyOf"] = [{"enum": list(get_args(literals[0]))}, {"type": "null"}]
+    if form == "toml":
+        defs = found.pop("$defs")
+        job = {"type": "array", "items": {"$ref": found.pop("$ref")}}
+        found.update(type="object", properties={"job": job}, additionalProperties=False)
+        found["$defs"] = defs
+    return found
 
 
 # -- reading ----------------------------------------------------------------------------

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import inspect
 import math
 import types
 import typing
@@ -246,3 +247,150 @@ def _describe(tp: Any) -> str:
     if origin is Literal:
         return "one of " + ", ".join(map(str, get_args(tp)))
     return {int: "an integer", float: "a number", str: "a string"}.get(tp, str(tp))
+
+
+# -- the same dataclasses as a JSON Schema ------------------------------------------------
+
+JSON_SCHEMA_DIALECT = "https://json-schema.org/draft/2020-12/schema"
+
+
+def json_schema(cls: type, title: str, description: str = "") -> dict[str, Any]:
+    """A JSON Schema (draft 2020-12) of what ``read(cls, ...)`` reads, generated from the
+    same dataclasses: one ``$defs`` entry per dataclass (its keys, their types, which are
+    required, no others: ``additionalProperties`` false), each key described from the
+    dataclass's numpydoc Parameters, and its default where the field has a plain one.
+
+    What the schema cannot say is left to the reader: a dataclass's own checks (which keys
+    a light type needs, a rigid rotation) and the checks across keys (exactly one of
+    ``mesh``, ``mat``, ``scene`` and ``objects``). An annotation kind added to ``convert``
+    is added to ``_type_schema`` too (both raise TypeError on one they lack).
+
+    Parameters
+    ----------
+    cls : type
+        The top schema dataclass (a batch job: ``manifest.JobSpec``).
+    title : str
+        The schema's title.
+    description : str, optional
+        Its description.
+
+    Returns
+    -------
+    dict of str to Any
+        ``$schema``, ``title``, ``description``, ``$ref`` to ``cls``'s entry, ``$defs``.
+
+    Raises
+    ------
+    TypeError
+        An annotation the schema does not support.
+
+    Examples
+    --------
+    >>> from glshade.batch.manifest import Intrinsics
+    >>> s = json_schema(Intrinsics, "intrinsics")
+    >>> s["$ref"], s["$defs"]["Intrinsics"]["required"]
+    ('#/$defs/Intrinsics', ['fx', 'fy', 'cx', 'cy'])
+    >>> s["$defs"]["Intrinsics"]["properties"]["fx"]["type"]
+    'number'
+    """
+    defs: dict[str, Any] = {}
+    top = _type_schema(cls, defs)
+    return {
+        "$schema": JSON_SCHEMA_DIALECT,
+        "title": title,
+        "description": description,
+        **top,
+        "$defs": dict(sorted(defs.items())),
+    }
+
+
+def _object_schema(cls: type, defs: dict[str, Any]) -> None:
+    """Add ``cls`` (and the dataclasses it holds) to ``defs``."""
+    defs[cls.__name__] = {}  # a placeholder first: a dataclass may hold itself
+    hints = typing.get_type_hints(cls)
+    described = _parameters(cls.__doc__ or "")
+    properties: dict[str, Any] = {}
+    required = []
+    for f in dataclasses.fields(cls):
+        if not f.init:
+            continue
+        prop = dict(_type_schema(hints[f.name], defs))
+        if f.name in described:
+            prop["description"] = described[f.name]
+        if f.default is REQUIRED and f.default_factory is REQUIRED:
+            required.append(f.name)
+        elif f.default is not REQUIRED and f.default is not None:
+            prop["default"] = _plain(f.default)
+        properties[f.name] = prop
+    summary = (cls.__doc__ or "").strip().split("\n\n")[0]
+    node: dict[str, Any] = {
+        "type": "object",
+        "description": " ".join(summary.split()),
+        "properties": properties,
+        "additionalProperties": False,
+    }
+    if required:
+        node["required"] = required
+    defs[cls.__name__] = node
+
+
+def _type_schema(tp: Any, defs: dict[str, Any]) -> dict[str, Any]:
+    """The schema of one annotation, as ``convert`` reads it."""
+    origin = get_origin(tp)
+    if origin in (Union, types.UnionType):
+        members = [_type_schema(m, defs) for m in get_args(tp)]
+        return {"anyOf": members}
+    if tp is type(None):
+        return {"type": "null"}
+    if tp is Any:
+        return {}
+    if origin is Literal:
+        return {"enum": list(get_args(tp))}
+    simple = {bool: "boolean", int: "integer", float: "number", str: "string"}
+    if tp in simple:
+        return {"type": simple[tp]}
+    if origin is tuple:
+        items = [_type_schema(a, defs) for a in get_args(tp)]
+        n = len(items)
+        return {"type": "array", "prefixItems": items, "items": False, "minItems": n}
+    if origin is list:
+        (item,) = get_args(tp)
+        return {"type": "array", "items": _type_schema(item, defs)}
+    if isinstance(tp, type) and dataclasses.is_dataclass(tp):
+        if tp.__name__ not in defs:
+            _object_schema(tp, defs)
+        return {"$ref": f"#/$defs/{tp.__name__}"}
+    raise TypeError(f"schema: unsupported annotation {tp!r}")
+
+
+def _parameters(doc: str) -> dict[str, str]:
+    """A numpydoc Parameters section as name -> its description (names listed together,
+    ``a, b : float``, share one), the type put first."""
+    lines = inspect.cleandoc(doc).splitlines()
+    out: dict[str, str] = {}
+    if "Parameters" not in lines:
+        return out
+    names: list[str] = []
+    kind = ""
+    text: list[str] = []
+    for line in lines[lines.index("Parameters") + 2 :]:
+        if line.strip() and set(line.strip()) == {"-"}:  # the next section's underline
+            names = []  # (its title, read as a name; what came before is kept)
+            break
+        if line and not line[0].isspace():  # "name : type", or the next section's title
+            for name in names:
+                out[name] = f"{kind}: {' '.join(text)}" if text else kind
+            head, _, kind = line.partition(" : ")
+            names, text = [n.strip() for n in head.split(",")], []
+        elif line.strip():
+            text.append(line.strip())
+    for name in names:  # the section's last entry
+        out.setdefault(name, f"{kind}: {' '.join(text)}" if text else kind)
+    return out
+
+
+def _plain(value: Any) -> Any:
+    """A field's default as JSON holds it (tuples as arrays)."""
+    if isinstance(value, tuple):
+        return [_plain(v) for v in value]
+    return value
