@@ -59,7 +59,7 @@ from .check import (
     write_report,
 )
 from .image import atomic_write
-from .model import LIGHTING_FUNCTIONS, ShadingModel
+from .model import NUMPY_FUNCTIONS, ShadingModel
 from .scene import TERMS, make_options
 
 __all__ = [
@@ -351,7 +351,7 @@ def load_reference(path: str | Path) -> dict[str, Callable[..., Any]]:
     Parameters
     ----------
     path : str or pathlib.Path
-        A Python file defining some of ``model.LIGHTING_FUNCTIONS`` (e.g. its own
+        A Python file defining some of ``model.NUMPY_FUNCTIONS`` (e.g. its own
         ``specular_light``).
 
     Returns
@@ -371,7 +371,7 @@ def load_reference(path: str | Path) -> dict[str, Callable[..., Any]]:
         raise ValueError(f"reference: expected a .py file of NumPy functions, got {path}")
     text = path.read_text()
     found: dict[str, Callable[..., Any]] = {}
-    for name in LIGHTING_FUNCTIONS:
+    for name in NUMPY_FUNCTIONS:
         if f"def {name}" in text or f"{name} =" in text:
             try:
                 found.update([load_function(f"{path}:{name}")])
@@ -379,8 +379,7 @@ def load_reference(path: str | Path) -> dict[str, Callable[..., Any]]:
                 continue
     if not found:
         raise ValueError(
-            f"reference: {path} defines none of lighting's functions "
-            f"({', '.join(LIGHTING_FUNCTIONS)})"
+            f"reference: {path} defines none of lighting's functions ({', '.join(NUMPY_FUNCTIONS)})"
         )
     return found
 

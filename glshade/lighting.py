@@ -583,7 +583,9 @@ def phong_light(
         cos(inner), cos(outer) of each spot light's cone.
     functions : object, optional
         Whose ``ambient_light``, ``diffuse_light`` and ``specular_light`` give the point
-        lights' terms (a user's, ``model.NumpyLighting``); default this module's.
+        lights' terms (a user's, ``model.NumpyLighting``), and whose
+        ``directional_light`` and ``spot_light``, where it has them, the casters'; default
+        this module's.
 
     Returns
     -------
@@ -595,6 +597,8 @@ def phong_light(
         if functions is None
         else (functions.ambient_light, functions.diffuse_light, functions.specular_light)
     )
+    suns = getattr(functions, "directional_light", directional_light)
+    spots = getattr(functions, "spot_light", spot_light)
     terms = set(terms)
     P = np.asarray(P, dtype=np.float64)
     color = np.zeros(np.broadcast_shapes(P.shape, np.shape(N)))
@@ -609,11 +613,9 @@ def phong_light(
     lit = terms & {"diffuse", "specular"}
     view: dict[str, Any] = dict(C=C, ncoeff=ncoeff, terms=terms, eps=eps, blinn=blinn)
     if len(directional_direction) and lit:
-        color = color + directional_light(
-            P, N, kd, ks, directional_direction, directional_intensity, **view
-        )
+        color = color + suns(P, N, kd, ks, directional_direction, directional_intensity, **view)
     if len(spot_position) and lit:
-        color = color + spot_light(
+        color = color + spots(
             P, N, kd, ks, spot_position, spot_direction, spot_cos, spot_intensity,
             attenuation=attenuation, **view,
         )  # fmt: skip

@@ -99,7 +99,20 @@ def _light_vector(
     return L, d, lit
 
 
-def _diffuse(clamp: bool = True, normalise: bool = True) -> Callable[..., np.ndarray]:
+def _attenuation_by_d(d: np.ndarray, attenuation: Quadratic = None) -> np.ndarray:
+    """fatt = 1/(c0 + c1 d + c2 d): the quadratic's last term by d, not d^2."""
+    if attenuation is None:
+        return np.ones_like(d)
+    c0, c1, c2 = attenuation
+    return 1.0 / (c0 + c1 * d + c2 * d)
+
+
+Fatt = Callable[[np.ndarray, Quadratic], np.ndarray]
+
+
+def _diffuse(
+    clamp: bool = True, normalise: bool = True, fatt: Fatt = attenuation_factor
+) -> Callable[..., np.ndarray]:
     def diffuse_light(
         P: Any,
         N: Any,
@@ -115,7 +128,7 @@ def _diffuse(clamp: bool = True, normalise: bool = True) -> Callable[..., np.nda
         L, d, lit = _light_vector(P, S, eps, normalise)
         n_dot_l = np.einsum("...j,...lj->...l", N, L)
         cos = np.maximum(n_dot_l, 0.0) if clamp else n_dot_l
-        w = np.where(lit, attenuation_factor(d, attenuation) * cos, 0.0)
+        w = np.where(lit, fatt(d, attenuation) * cos, 0.0)
         return np.asarray(kd) * (w @ I0)
 
     return diffuse_light
@@ -127,6 +140,7 @@ def _specular(
     halfway: bool = False,
     normalise: bool = True,
     eye_space: bool = False,
+    fatt: Fatt = attenuation_factor,
 ) -> Callable[..., np.ndarray]:
     def specular_light(
         P: Any,
@@ -157,10 +171,49 @@ def _specular(
             R = reflect_sign * (2.0 * n_dot_l[..., None] * N[..., None, :] - L)
             factor = lighting.phong_factor(R, Vl, ncoeff)
         on = lit & seen & ((n_dot_l > EPS_COS) if gate else True)
-        w = np.where(on, attenuation_factor(d, attenuation) * factor, 0.0)
+        w = np.where(on, fatt(d, attenuation) * factor, 0.0)
         return np.asarray(ks) * (w @ I0)
 
     return specular_light
+
+
+def _sun_unnegated(P: Any, N: Any, kd: Any, ks: Any, D: Any, I0: Any, **view: Any) -> np.ndarray:
+    """glshade.lighting.directional_light with L = D, the way the light travels, not -D."""
+    return lighting.directional_light(P, N, kd, ks, -np.asarray(D, dtype=np.float64), I0, **view)
+
+
+def _spot(cone: bool = True, fatt: Fatt = attenuation_factor) -> Callable[..., np.ndarray]:
+    """glshade.lighting.spot_light with its cone factor 1 everywhere (``cone`` False) or
+    another fall-off ``fatt``."""
+
+    def spot_light(
+        P: Any,
+        N: Any,
+        kd: Any,
+        ks: Any,
+        S: Any,
+        D: Any,
+        cos_cone: Any,
+        I0: Any,
+        *,
+        C: Any,
+        ncoeff: float,
+        terms: Any = ("diffuse", "specular"),
+        attenuation: Quadratic = None,
+        eps: float = EPS_DISTANCE,
+        blinn: bool = False,
+    ) -> np.ndarray:
+        P, N = np.asarray(P, dtype=np.float64), np.asarray(N, dtype=np.float64)
+        V, seen = lighting.view_vector(P, C, eps)
+        L, d, lit = lighting.light_vector(P, np.asarray(S, dtype=np.float64).reshape(-1, 3), eps)
+        factor = lighting.cone_factor(
+            np.einsum("...lj,lj->...l", -L, D), np.reshape(cos_cone, (-1, 2))
+        )
+        w = np.where(lit, fatt(d, attenuation) * (factor if cone else 1.0), 0.0)
+        color = lighting.caster_light(N, L, V, seen, kd, ks, ncoeff, terms=terms, blinn=blinn)
+        return np.einsum("...l,...lc,lc->...c", w, color, np.reshape(I0, (-1, 3)))
+
+    return spot_light
 
 
 def _no_normalize(v: np.ndarray) -> np.ndarray:
@@ -249,6 +302,43 @@ MISTAKES = (
         "origin), but glshade lights in world space: V = normalize(C - P).",
         (_EYE,),
         {"specular_light": _specular(eye_space=True)},
+    ),
+    Mistake(
+        "attenuation_by_d",
+        "The attenuation divides by c0 + c1 d + c2 d, not c0 + c1 d + c2 d^2: the light falls "
+        "off too slowly. fatt = 1/(c0 + c1 d + c2 d^2) in attenuation_factor "
+        "(SPEC section 4).",
+        (("u_attenuation.z * d * d", "u_attenuation.z * d"),),
+        {
+            "diffuse_light": _diffuse(fatt=_attenuation_by_d),
+            "specular_light": _specular(fatt=_attenuation_by_d),
+            "spot_light": _spot(fatt=_attenuation_by_d),
+        },
+    ),
+    Mistake(
+        "spot_cone_ignored",
+        "The spot light has no cone: it lights every direction as a point light would. "
+        "cone_factor must be clamp((cos(theta) - cos(outer)) / (cos(inner) - cos(outer)), "
+        "0, 1), with cos(theta) = (-L).D (SPEC section 13).",
+        (
+            (
+                "    return clamp((cos_theta - cos_cone.y) / band, 0.0, 1.0);",
+                "    return 1.0;",
+            ),
+            (
+                "    if (band <= 0.0) return cos_theta >= cos_cone.y ? 1.0 : 0.0;\n",
+                "",
+            ),
+        ),
+        {"spot_light": _spot(cone=False)},
+    ),
+    Mistake(
+        "sun_direction_unnegated",
+        "The sun's L is its direction D, the way the light travels: it lights the backs of "
+        "the surfaces. L points towards the light: L = -D in directional_light "
+        "(SPEC section 13).",
+        (("vec3 L = -u_directional_direction[i];", "vec3 L = u_directional_direction[i];"),),
+        {"directional_light": _sun_unnegated},
     ),
     Mistake(
         "gouraud_for_phong",

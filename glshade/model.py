@@ -37,6 +37,7 @@ from . import lighting
 __all__ = [
     "CASTER_FUNCTIONS",
     "LIGHTING_FUNCTIONS",
+    "NUMPY_FUNCTIONS",
     "SPLICED_FUNCTIONS",
     "TERM_FUNCTIONS",
     "NumpyLighting",
@@ -56,8 +57,10 @@ LIGHTING_FUNCTIONS = (
 )
 TERM_FUNCTIONS = ("ambient_light", "diffuse_light", "specular_light")  # SPEC section 12
 # SPEC section 13's light casters: a user's GLSL may replace them too (the check's sun and
-# spot cases test them), but their NumPy mirror is always glshade.lighting's own loops.
+# spot cases test them); a NumPy mirror may replace their two loops (the known mistakes
+# of glshade.mistakes do), else it is glshade.lighting's own.
 CASTER_FUNCTIONS = ("view_vector", "caster_light", "directional_light", "cone_factor", "spot_light")
+NUMPY_FUNCTIONS = (*LIGHTING_FUNCTIONS, "directional_light", "spot_light")  # a NumPy mirror's
 # Every function a user's GLSL may replace, in lighting.glsl's order.
 SPLICED_FUNCTIONS = (*LIGHTING_FUNCTIONS[:-1], *CASTER_FUNCTIONS, LIGHTING_FUNCTIONS[-1])
 _NOT_TYPES = {"return", "uniform", "const", "in", "out", "else", "if", "for", "while", "layout"}
@@ -185,7 +188,7 @@ class NumpyLighting:
     ----------
     overrides : mapping of str to callable, optional
         Functions by the name of the glshade.lighting function each replaces (one of
-        ``LIGHTING_FUNCTIONS``); default none, glshade's own model.
+        ``NUMPY_FUNCTIONS``); default none, glshade's own model.
 
     Attributes
     ----------
@@ -193,6 +196,8 @@ class NumpyLighting:
         A copy of ``overrides``.
     safe_normalize, ambient_light, diffuse_light, specular_light : callable
         The replacement where one is given, else glshade.lighting's.
+    directional_light, spot_light : callable
+        The light casters' loops (SPEC section 13): the replacement, else glshade's.
 
     Raises
     ------
@@ -212,9 +217,9 @@ class NumpyLighting:
     def __init__(self, overrides: Mapping[str, Callable[..., Any]] | None = None) -> None:
         overrides = dict(overrides or {})
         for name in overrides:
-            if name not in LIGHTING_FUNCTIONS:
+            if name not in NUMPY_FUNCTIONS:
                 raise ValueError(
-                    f"numpy: {name!r} is not a lighting function ({', '.join(LIGHTING_FUNCTIONS)})"
+                    f"numpy: {name!r} is not a lighting function ({', '.join(NUMPY_FUNCTIONS)})"
                 )
         self.overrides = overrides
         self.safe_normalize: Callable[..., Any] = overrides.get(
@@ -229,6 +234,10 @@ class NumpyLighting:
         self.specular_light: Callable[..., Any] = overrides.get(
             "specular_light", lighting.specular_light
         )
+        self.directional_light: Callable[..., Any] = overrides.get(
+            "directional_light", lighting.directional_light
+        )
+        self.spot_light: Callable[..., Any] = overrides.get("spot_light", lighting.spot_light)
         if "phong_light" in overrides:
             self.phong_light = overrides["phong_light"]  # type: ignore[method-assign]
 
@@ -633,9 +642,9 @@ def load_function(spec: str) -> tuple[str, Callable[..., Any]]:
     module_name, _, attr = spec.rpartition(":")
     if not module_name or not attr:
         raise ValueError(f"numpy: expected module:function, got {spec!r}")
-    if attr not in LIGHTING_FUNCTIONS:
+    if attr not in NUMPY_FUNCTIONS:
         raise ValueError(
-            f"numpy: {attr!r} is not a lighting function ({', '.join(LIGHTING_FUNCTIONS)})"
+            f"numpy: {attr!r} is not a lighting function ({', '.join(NUMPY_FUNCTIONS)})"
         )
     if module_name.endswith(".py"):
         path = Path(module_name)
