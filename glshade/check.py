@@ -333,6 +333,33 @@ class CheckResult:
         """True when the GLSL compiled and every case passed."""
         return self.error is None and all(r.passed for r in self.results)
 
+    def __repr__(self) -> str:
+        """One line: the source, the verdict, cases failed of run, the mistake matched."""
+        failed = sum(not r.passed for r in self.results)
+        verdict = "compile error" if self.error else "PASS" if self.passed else "FAIL"
+        counts = f", {failed} of {len(self.results)} cases failed" if failed else ""
+        mistake = f", looks like {self.mistake[0]!r}" if self.mistake else ""
+        return f"<CheckResult {self.source}: {verdict}{counts}{mistake}>"
+
+    def _repr_html_(self) -> str:
+        """The report as a notebook shows it: the table and notes of ``write_report``'s
+        page, each failed case's images inline (PNG data URIs), at 120 px."""
+        import base64
+
+        from .image import encode_png
+
+        def inline(r: CaseResult) -> dict[str, str]:
+            return {
+                kind: "data:image/png;base64," + base64.b64encode(encode_png(px)).decode()
+                for kind, px in case_images(r).items()
+            }
+
+        style = (
+            "<style>.glshade-check img { width: 120px; height: 120px; "
+            "image-rendering: pixelated; margin-right: 4px; }</style>"
+        )
+        return f'{style}<div class="glshade-check">{report_body(self, inline)}</div>'
+
     def light_types(self) -> dict[str, tuple[int, int]]:
         """Per light type (SPEC section 13), its cases failed and run.
 
@@ -821,38 +848,51 @@ def _todo_functions(model: ShadingModel, text: str) -> list[str]:
     ]
 
 
-def write_report(result: CheckResult, folder: str | Path) -> Path:
-    """Write the check's HTML report: index.html with the table, and each failed case's images.
+IMAGE_KINDS = ("user", "reference", "diff")  # a failed case's images, in the report's order
 
-    Per failing case that kept its images: ``<case>_<shading>_user.png`` (NaN shown
-    white), ``_reference.png`` and ``_diff.png``, a difference heat-map
-    (glshade.compare.heatmap).
+
+def case_images(r: CaseResult) -> dict[str, np.ndarray]:
+    """A failed case's kept images as 8-bit RGB, by IMAGE_KINDS: the user's (NaN shown
+    white), the reference's, and their difference heat-map (glshade.compare.heatmap);
+    empty when none were kept.
+
+    Parameters
+    ----------
+    r : CaseResult
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        (M, N, 3) uint8 each.
+    """
+    if r.images is None:
+        return {}
+    mine, ref = r.images
+    safe = Image(np.nan_to_num(mine.color, nan=1.0), mine.mask, mine.depth)
+    return {"user": safe.to_uint8(), "reference": ref.to_uint8(), "diff": heatmap(safe, ref)}
+
+
+def report_body(result: CheckResult, sources: Callable[[CaseResult], dict[str, str]]) -> str:
+    """The report's HTML body: the verdict, the notes (light types, precision, compile
+    error, mistake, TODOs, functions on their own) and the table of cases, each failed
+    case's images shown from ``sources(case)`` (kind -> an ``img`` src).
 
     Parameters
     ----------
     result : CheckResult
-    folder : str or pathlib.Path
-        Made when missing.
+    sources : callable
+        CaseResult -> {kind: src} for its kept images (see ``case_images``).
 
     Returns
     -------
-    pathlib.Path
-        The page, ``folder / "index.html"``.
+    str
+        HTML, from ``<h1>`` to ``</table>``.
     """
-    folder = Path(folder)
     rows = []
     for r in result.results:
-        cells = ""
-        if r.images is not None:
-            mine, ref = r.images
-            stem = f"{r.case}_{r.shading}"
-            safe = Image(np.nan_to_num(mine.color, nan=1.0), mine.mask, mine.depth)
-            write_png(folder / f"{stem}_user.png", safe.to_uint8())
-            write_png(folder / f"{stem}_reference.png", ref.to_uint8())
-            write_png(folder / f"{stem}_diff.png", heatmap(safe, ref))
-            cells = "".join(
-                f'<img src="{stem}_{k}.png" title="{k}">' for k in ("user", "reference", "diff")
-            )
+        cells = "".join(
+            f'<img src="{html.escape(src)}" title="{k}">' for k, src in sources(r).items()
+        )
         rows.append(
             f"<tr class={'pass' if r.passed else 'fail'}><td>{r.key}</td>"
             f"<td>{'pass' if r.passed else 'FAIL'}</td><td>{_figure(r, r.max_abs)}</td>"
@@ -874,6 +914,45 @@ def write_report(result: CheckResult, folder: str | Path) -> Path:
     for name, ok in result.functions.items():
         notes.append(f"<p><code>{name}</code> {'passes' if ok else 'fails'} on its own.</p>")
     verdict = "PASS" if result.passed else "FAIL"
+    return f"""<h1>glshade check {html.escape(result.source)}: {verdict}</h1>
+<p>Tolerances: {html.escape(result.tolerance.table())}. Images: yours, the reference,
+|difference| (black 0, yellow the largest; cyan: coverage differs).</p>
+{"".join(notes)}
+<table><tr><th>case</th><th>result</th><th>max</th><th>rms</th><th>LSB</th>
+<th>failing px</th><th>images</th></tr>
+{chr(10).join(rows)}
+</table>"""
+
+
+def write_report(result: CheckResult, folder: str | Path) -> Path:
+    """Write the check's HTML report: index.html with the table, and each failed case's images.
+
+    Per failing case that kept its images: ``<case>_<shading>_user.png`` (NaN shown
+    white), ``_reference.png`` and ``_diff.png``, a difference heat-map
+    (glshade.compare.heatmap).
+
+    Parameters
+    ----------
+    result : CheckResult
+    folder : str or pathlib.Path
+        Made when missing.
+
+    Returns
+    -------
+    pathlib.Path
+        The page, ``folder / "index.html"``.
+    """
+    folder = Path(folder)
+
+    def files(r: CaseResult) -> dict[str, str]:
+        names = {}
+        for kind, pixels in case_images(r).items():
+            names[kind] = f"{r.case}_{r.shading}_{kind}.png"
+            write_png(folder / names[kind], pixels)
+        return names
+
+    body = report_body(result, files)
+    verdict = "PASS" if result.passed else "FAIL"
     page = f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>glshade check: {verdict}</title>
 <style>
@@ -882,13 +961,7 @@ td, th {{ padding: 0.2em 0.6em; text-align: right; }}
 tr.fail td:nth-child(2) {{ color: #b00; font-weight: bold; }}
 img {{ width: 120px; height: 120px; image-rendering: pixelated; margin-right: 4px; }}
 </style></head><body>
-<h1>glshade check {html.escape(result.source)}: {verdict}</h1>
-<p>Tolerances: {html.escape(result.tolerance.table())}. Images: yours, the reference,
-|difference| (black 0, yellow the largest; cyan: coverage differs).</p>
-{"".join(notes)}
-<table><tr><th>case</th><th>result</th><th>max</th><th>rms</th><th>LSB</th>
-<th>failing px</th><th>images</th></tr>
-{chr(10).join(rows)}
-</table></body></html>
+{body}
+</body></html>
 """
     return atomic_write(folder / "index.html", lambda tmp: Path(tmp).write_text(page))

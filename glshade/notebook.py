@@ -171,6 +171,14 @@ class Probe:
         The shading asked for; for flat and Gouraud the pixel's colour comes from its
         vertices, while the pieces are the equation at the pixel as Phong shading lights
         it.
+    model : str or None
+        The name of the ShadingModel probed (``probe(model=)``), else None.
+    model_color : (3,) float or None
+        The model's GLSL's colour of the pixel, rendered on the GPU in the shading asked
+        for: beside ``color``, the NumPy reference's.
+    model_terms : dict of str to (3,) float
+        The model's GLSL's terms at the pixel, each rendered alone on the GPU with Phong
+        shading: beside ``terms``.
     """
 
     row: int
@@ -186,6 +194,9 @@ class Probe:
     r_dot_v: np.ndarray | None = None
     terms: dict[str, np.ndarray] = field(default_factory=dict)
     shading: str = "phong"
+    model: str | None = None
+    model_color: np.ndarray | None = None
+    model_terms: dict[str, np.ndarray] = field(default_factory=dict)
 
     def __repr__(self) -> str:
         """The table ``str`` gives: a notebook cell that ends in ``probe(...)`` shows it."""
@@ -214,12 +225,36 @@ class Probe:
             ]
         for name, value in self.terms.items():
             lines.append(f"  {name:<9} {v(value)}")
+        if self.model_color is not None:
+            lines.append(f"  yours ({self.model}, its GLSL on the GPU), beside the reference:")
+            lines.append(f"    colour    {v(self.model_color)}  reference {v(self.color)}")
+            for name, value in self.model_terms.items():
+                lines.append(f"    {name:<9} {v(value)}  reference {v(self.terms[name])}")
         if self.shading != "phong":
             lines.append(
                 f"  ({self.shading} shading: the pixel's colour comes from its vertices; the "
                 "terms above are the equation at the pixel, as Phong shading lights it)"
             )
         return "\n".join(lines)
+
+
+def _probe_model(
+    result: Probe, scene: Scene, opts: RenderOptions, model: Any, renderer: Any
+) -> None:
+    """Fill ``result``'s model fields from the model's GLSL on a GL renderer."""
+    from .backends import make_gl
+
+    gl = make_gl() if renderer is None else renderer
+    try:
+        at = (result.row, result.col)
+        result.model = getattr(model, "name", None) or "model"
+        result.model_color = gl.render(scene, opts, model=model).color[at]
+        for term in result.terms:
+            alone = make_options(opts, shading="phong", terms=term)
+            result.model_terms[term] = gl.render(scene, alone, model=model).color[at]
+    finally:
+        if renderer is None:
+            gl.release()
 
 
 def probe(
@@ -229,12 +264,14 @@ def probe(
     options: RenderOptions | None = None,
     *,
     model: Any = None,
+    renderer: Any = None,
     echo: bool = False,
     quiet: bool | None = None,
     **kwargs: Any,
 ) -> Probe:
     """The lighting at pixel (row, col) of the reference render: the lighting point P, N,
-    L, V, R, N.L, R.V and each term (printed only with ``echo``).
+    L, V, R, N.L, R.V and each term (printed only with ``echo``); with a ``model``, also
+    its GLSL's colour and terms there, rendered on the GPU, beside the reference's.
 
     A Probe shows itself as that table (its repr), so a notebook cell that ends in
     ``glshade.probe(...)`` displays it once; printing by default showed it twice there,
@@ -251,7 +288,10 @@ def probe(
     options : RenderOptions, optional
         Updated by the keyword arguments.
     model : ShadingModel, optional
-        Whose NumPy functions replace glshade.lighting's.
+        Whose NumPy functions replace glshade.lighting's in the reference, and whose GLSL
+        gives ``model_color`` and ``model_terms`` (the student's own values).
+    renderer : Renderer, optional
+        The GL renderer the model's GLSL runs on (default: one made for the call).
     echo : bool
         Also print the table.
     quiet : bool, optional
@@ -349,6 +389,8 @@ def probe(
                     blinn=call.get("blinn", False), **light, **casters,
                 )  # fmt: skip
         result.terms = {t: terms[t] for t in ("ambient", "diffuse", "specular") if t in opts.terms}
+        if model is not None:
+            _probe_model(result, scene, opts, model, renderer)
     if echo or quiet is False:
         print(result)
     return result

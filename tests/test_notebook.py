@@ -110,3 +110,49 @@ def test_probe_reports_the_point_in_world_space():
     zc = world_to_camera(p.P[None], scene.camera)[0, 2]
     assert abs(zc - image.depth[20, 20]) < 1e-6  # on the ray of the pixel, at its depth
     assert np.linalg.norm(p.P - moved[:3, 3]) < 1.5  # on the unit sphere, moved
+
+
+def test_probe_of_a_model_shows_its_own_glsl_beside_the_reference(renderer):
+    """probe(model=) reads the student's values from their GLSL on the GPU: glshade's own
+    lighting as a model agrees with the reference; a model without ka shows Ia there."""
+    from glshade.glsl import read_shader
+    from glshade.mistakes import MISTAKES
+    from glshade.model import ShadingModel
+
+    scene = glshade.demo_scene(48, 48)
+    own = ShadingModel.from_source(read_shader("lighting.glsl"), "own.glsl")
+    p = glshade.probe(scene, 24, 22, model=own, renderer=renderer)
+    assert p.model == "own.glsl" and set(p.model_terms) == set(p.terms)
+    assert np.abs(p.model_color - p.color).max() < 1e-4
+    for name, value in p.model_terms.items():
+        assert np.abs(value - p.terms[name]).max() < 1e-4, name
+    without_ka = next(m for m in MISTAKES if m.name == "ambient_without_ka")
+    # its GLSL only: the reference side keeps glshade's NumPy, so the two differ
+    model = ShadingModel.from_source(without_ka.glsl(), "student.glsl")
+    q = glshade.probe(scene, 24, 22, model=model)  # a renderer made for the call
+    Ia = np.asarray(scene.Ia, dtype=np.float32)
+    assert np.abs(q.model_terms["ambient"] - Ia).max() < 1e-6
+    assert np.abs(q.terms["ambient"] - Ia).max() > 0.01  # the reference's is ka * Ia
+    assert np.abs(q.model_color - q.color).max() > 0.01
+    assert "yours (student.glsl" in str(q) and "reference" in str(q)
+    assert glshade.probe(scene, 24, 22).model_color is None  # no model: the reference only
+
+
+def test_a_check_result_shows_itself_in_a_notebook(renderer, tmp_path):
+    from glshade.mistakes import MISTAKES
+    from glshade.testing import check_shader
+
+    mistake = next(m for m in MISTAKES if m.name == "ambient_without_ka")
+    path = tmp_path / "student.glsl"
+    path.write_text(mistake.glsl())
+    result = check_shader(path, renderer=renderer)
+    page = result._repr_html_()
+    failed = [r for r in result.results if not r.passed]
+    assert failed and page.count("<tr class=fail>") == len(failed)
+    kept = sum(r.images is not None for r in failed)
+    assert kept and page.count('src="data:image/png;base64,') == 3 * kept
+    assert "Looks like: ambient_without_ka" in page and "FAIL" in page
+    text = repr(result)
+    assert text.startswith("<CheckResult ") and "ambient_without_ka" in text
+    assert f"{len(failed)} of {len(result.results)} cases failed" in text
+    assert len(text) < 200  # not the dataclass's dump of every case and image
