@@ -25,6 +25,7 @@ import numpy as np
 from ._version import __version__
 from .compose import AMBIENT, BACKGROUND, load_scene, make_scene
 from .demo import demo_scene
+from .exercise import EXERCISES
 from .extras import MissingExtraError, require_extra
 from .figures import FIGURE_SHADINGS, FIGURE_TERMS, figure_grid
 from .gl.context import GLContextError
@@ -895,7 +896,7 @@ def cmd_exercise(args: argparse.Namespace) -> int:
     """
     from .exercise import init
 
-    for path in init(args.dir, force=args.force):
+    for path in init(args.dir, force=args.force, number=args.number):
         print(path)
     print(f"grade it: glshade check {Path(args.dir) / 'lighting.glsl'} --report report")
     return 0
@@ -998,6 +999,13 @@ def _add_check_parsers(sub: Any) -> None:
     p.add_argument("action", choices=("init",))
     p.add_argument("dir", metavar="DIR")
     p.add_argument("--force", action="store_true", help="overwrite existing files")
+    p.add_argument(
+        "--number",
+        type=int,
+        default=1,
+        choices=sorted(EXERCISES),
+        help="which: " + "; ".join(f"{k}, {e.title.lower()}" for k, e in sorted(EXERCISES.items())),
+    )
     p.set_defaults(func=cmd_exercise)
 
 
