@@ -3,6 +3,7 @@ left as it was, and the context never released by glshade (glshade.gl.caller).""
 
 from __future__ import annotations
 
+import ctypes
 from dataclasses import dataclass
 from typing import Any
 
@@ -68,6 +69,7 @@ def _odd_state(caller: Caller, gl: Any) -> None:
     gl.glBindVertexArray(caller.vao.glo)
     caller.textures[0].use(location=0)
     caller.textures[1].use(location=3)  # and unit 3 stays the active one
+    caller.textures[0].use(location=40)  # past the units glshade binds
     if gl.functions["glClipControl"]:
         gl.glClipControl(0x8CA2, 0x935F)  # GL_UPPER_LEFT, GL_ZERO_TO_ONE
 
@@ -100,8 +102,22 @@ def scene():
 
 
 def _state(caller: Caller, renderer: glshade.Renderer) -> dict[str, tuple[Any, ...]]:
+    """GLState's values, and the 2D texture bound on every unit of the context (GLState
+    keeps those glshade binds: this shows it binds no other)."""
     caller.use()
-    return GLState(caller.ctx, renderer.gl).values
+    gl = renderer.gl
+    state = dict(GLState(caller.ctx, gl).values)
+    active, units, bound = ctypes.c_int(), ctypes.c_int(), ctypes.c_int()
+    gl.glGetIntegerv(0x84E0, ctypes.byref(active))  # GL_ACTIVE_TEXTURE
+    gl.glGetIntegerv(0x8B4D, ctypes.byref(units))  # GL_MAX_COMBINED_TEXTURE_IMAGE_UNITS
+    every = []
+    for unit in range(units.value):
+        gl.glActiveTexture(0x84C0 + unit)
+        gl.glGetIntegerv(0x8069, ctypes.byref(bound))  # GL_TEXTURE_BINDING_2D
+        every.append(bound.value)
+    gl.glActiveTexture(active.value)
+    state["every_unit"] = tuple(every)
+    return state
 
 
 @pytest.mark.parametrize(

@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import os
 import subprocess
 import sys
 
@@ -92,6 +93,18 @@ def test_render_json_errors_are_json_too(tmp_path, capsys, argv, status, kind, s
     assert got == status and set(found) == {"command", "status", "error"}
     assert found["error"]["kind"] == kind and says in found["error"]["message"]
     assert says in captured.err  # and said on stderr as without --json
+
+
+def test_a_failed_context_is_json_with_the_doctors_hint(tmp_path):
+    env = dict(os.environ, GLSHADE_OSMESA_LIBRARY="/nonexistent/libOSMesa.so")
+    argv = [sys.executable, "-m", "glshade", "render", "--json", "--platform", "osmesa"]
+    r = subprocess.run(
+        [*argv, "-o", str(tmp_path / "x.png")], capture_output=True, text=True, env=env
+    )
+    found = one_object(r.stdout)
+    assert r.returncode == found["status"] == 1 and found["error"]["kind"] == "context"
+    assert "apt-get install libosmesa6" in found["error"]["message"]
+    assert "glshade doctor" in found["error"]["hint"] and "Traceback" not in r.stderr
 
 
 def test_parity_json_holds_the_comparison(tmp_path, capsys):

@@ -2,19 +2,22 @@
 
 ``Renderer(context=ctx)`` draws on a context glshade did not make (a viewer's window, a
 simulator's EGL context). Every public call of such a renderer reads the context's state
-listed in :class:`GLState` first, sets the values glshade's frames assume (GL's defaults,
-``GLState.ENTRY``), and puts every one of them back as it was when it returns or raises.
-moderngl's record of the bound framebuffer (``ctx.fbo``) is put back too. The context
-is left current on the calling thread. The frame is drawn in glshade's own framebuffers
-and read back, as ``Renderer.render`` does; ``render_to`` and ``render_texture`` then
-upload that image (a round trip through the CPU, so the caller gets exactly its values).
+listed in :class:`GLState` first, sets the values glshade's frames assume (GL's defaults:
+each table's entry value, ``GLState.enter``), and puts every one of them back as it was
+when it returns or raises. moderngl's record of the bound framebuffer (``ctx.fbo``) is
+put back too. The context is left current on the calling thread. The frame is drawn in
+glshade's own framebuffers and read back, as ``Renderer.render`` does; ``render_to`` and
+``render_texture`` then upload that image (a round trip through the CPU, so the caller
+gets exactly its values).
 
-Not kept, because glshade never changes it while the caps that use it are off: the stencil
-functions and operations, the blend functions, equations and colour, the logic op, the
-line width and point size, sampler objects, image units, indexed buffer bindings (uniform
-and transform feedback bases), the bound transform feedback object and texture bindings
-other than ``GL_TEXTURE_2D``. moderngl's cached enable flags (``ctx.enable_only``'s
-record) are left as glshade's calls last set them; GL's own are restored.
+Not kept, because glshade never changes it (or only while the caps that use it are off):
+the stencil functions and operations, the blend functions, equations and colour, the
+logic op, the line width and point size, sampler objects, image units, indexed buffer
+bindings (uniform and transform feedback bases), the bound transform feedback object,
+texture bindings other than ``GL_TEXTURE_2D``, and units glshade never binds (past
+``TEXTURE_UNITS``, but moderngl's default unit). moderngl's cached enable flags
+(``ctx.enable_only``'s record) are left as glshade's calls last set them; GL's own are
+restored.
 """
 
 from __future__ import annotations
@@ -102,7 +105,11 @@ DOUBLES: dict[str, tuple[int, int, tuple[float, ...] | None]] = {
 _PIXEL_STORE = {  # glPixelStorei's names are the glGet enums
     name: INTEGERS[name][0] for name in INTEGERS if name.startswith(("pack_", "unpack_"))
 }
-MAX_TEXTURE_UNITS = 0x8B4D  # GL_MAX_COMBINED_TEXTURE_IMAGE_UNITS
+# the texture units a glshade call binds: below TEXTURE_UNITS (a material's maps, the
+# error budget's tables, the seed's two: 7 at most in one program), and moderngl's
+# ctx.default_texture_unit, which its uploads and reads use; reading all of a context's
+# units (192 on llvmpipe) cost 10 ms a call
+TEXTURE_UNITS = 16
 
 
 class GLState:
@@ -119,8 +126,10 @@ class GLState:
     ----------
     values : dict of str to tuple
         By the names of CAPS, INTEGERS, BOOLEANS and DOUBLES, plus ``"textures_2d"`` (the
-        GL_TEXTURE_2D bound on each texture unit) and, where the context has
+        GL_TEXTURE_2D bound on each unit of ``units``) and, where the context has
         glClipControl, ``"clip_control"`` (origin, depth mode).
+    units : tuple of int
+        The texture units kept: those below TEXTURE_UNITS and moderngl's default one.
     """
 
     def __init__(self, ctx: moderngl.Context, gl: RawGL) -> None:
@@ -146,9 +155,9 @@ class GLState:
             self.values["clip_control"] = (self._integer(GL_CLIP_ORIGIN),) + (
                 self._integer(GL_CLIP_DEPTH_MODE),
             )
-        units = self._integer(MAX_TEXTURE_UNITS)
+        self.units = tuple(sorted({*range(TEXTURE_UNITS), int(ctx.default_texture_unit)}))
         textures = []
-        for unit in range(units):
+        for unit in self.units:
             gl.glActiveTexture(GL_TEXTURE0 + unit)
             textures.append(self._integer(0x8069))  # GL_TEXTURE_BINDING_2D
         gl.glActiveTexture(self.values["active_texture"][0])
@@ -181,7 +190,7 @@ class GLState:
         self.ctx.fbo, self.ctx.mglo.fbo = self.fbo  # the raw values below are what GL holds
         self._apply(self.values)
         gl = self.gl
-        for unit, texture in enumerate(self.values["textures_2d"]):
+        for unit, texture in zip(self.units, self.values["textures_2d"], strict=True):
             gl.glActiveTexture(GL_TEXTURE0 + unit)
             gl.glBindTexture(GL_TEXTURE_2D, texture)
         gl.glActiveTexture(self.values["active_texture"][0])
