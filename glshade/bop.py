@@ -27,6 +27,7 @@ from .scene import Scene
 __all__ = ["render_frame", "write_bop_frame", "write_scene_json", "read_scene_json"]
 
 JSON_FILES = ("scene_camera.json", "scene_gt.json", "scene_gt_info.json")
+MASK_FOLDERS = ("mask", "mask_visib")  # one mask an object: alone (amodal), its visible part
 
 
 def _bbox(mask: np.ndarray) -> list[int]:
@@ -170,7 +171,7 @@ def frame_paths(root: str | os.PathLike[str], im_id: int, n_objects: int) -> lis
     """
     root = Path(root)
     paths = [root / "rgb" / f"{im_id:06d}.png", root / "depth" / f"{im_id:06d}.png"]
-    for kind in ("mask", "mask_visib"):
+    for kind in MASK_FOLDERS:
         paths += [root / kind / f"{im_id:06d}_{k:06d}.png" for k in range(n_objects)]
     return paths
 

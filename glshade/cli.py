@@ -897,7 +897,14 @@ def build_parser() -> argparse.ArgumentParser:
     _add_backend(p)
     p.set_defaults(func=cmd_render)
 
-    p = sub.add_parser("batch", help="render the jobs of a manifest (JSON Lines or TOML)")
+    from .batch.manifest import manifest_help
+
+    p = sub.add_parser(
+        "batch",
+        help="render the jobs of a manifest (JSON Lines or TOML)",
+        description="Render the jobs of a manifest.",
+        epilog=manifest_help(),
+    )
     p.add_argument("jobs", help="manifest: .jsonl (one job a line) or .toml ([[job]] tables)")
     p.add_argument(
         "--workers",
@@ -946,7 +953,11 @@ def build_parser() -> argparse.ArgumentParser:
         "folder)",
     )
     p.add_argument("--no-write", action="store_true", help="render but write no image")
-    p.add_argument("--results", help="results journal, appended to (default: JOBS.results.jsonl)")
+    p.add_argument(
+        "--results",
+        help="results journal, appended to (default: the manifest's name + .results.jsonl, "
+        "jobs.jsonl.results.jsonl for jobs.jsonl)",
+    )
     p.add_argument(
         "--progress",
         action=argparse.BooleanOptionalAction,

@@ -251,7 +251,10 @@ def test_shards_run_as_separate_processes(tmp_path):
         assert (tmp_path / f"j.jsonl.{i}-of-3.results.jsonl").is_file()
 
 
-def test_sigterm_stops_cleanly(tmp_path):
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
+def test_a_stop_signal_stops_cleanly_and_no_worker_died(tmp_path, signum):
+    """SIGINT (Ctrl-C) or SIGTERM: whole files, exit 130, and the workers that left as
+    asked are not journalled as dead (Ctrl-C said "worker died", "exit status 0")."""
     out = tmp_path / "o"
     manifest = write_jobs(
         tmp_path / "j.jsonl",
@@ -275,16 +278,20 @@ def test_sigterm_stops_cleanly(tmp_path):
     deadline = time.time() + 120
     while time.time() < deadline and len(list(out.glob("*.npy"))) < 20:
         time.sleep(0.1)
-    p.send_signal(signal.SIGTERM)
+    p.send_signal(signum)
     stdout, stderr = p.communicate(timeout=120)
     assert p.returncode == 130, stderr
-    assert "interrupted" in stdout
+    assert "interrupted" in stdout and "0 worker(s) died" in stdout
     names = [q.name for q in out.iterdir()]
     assert 20 <= len(names) < 8000 and not [n for n in names if n.startswith(".")]
     for q in out.glob("*.npy"):
         assert np.load(q).shape == (256, 256, 3)  # every file that exists is whole
-    summary = json.loads((tmp_path / "j.jsonl.results.jsonl").read_text().split("\n")[-2])
-    assert summary["interrupted"] is True
+    records = [
+        json.loads(x) for x in (tmp_path / "j.jsonl.results.jsonl").read_text().split("\n")[:-1]
+    ]
+    summary = records[-1]
+    assert summary["interrupted"] is True and summary["workers_died"] == 0
+    assert not [r for r in records if r["status"] == "worker died"]
 
 
 def test_cli_exit_status_and_bad_manifest(tmp_path, capsys):

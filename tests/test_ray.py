@@ -41,6 +41,9 @@ def test_ray_actors_render_what_processes_render(tmp_path):
         )
     records = (tmp_path / "ray.jsonl.results.jsonl").read_text()
     assert '"status": "failed"' in records and "no such mesh file" in records
+    # two actors render at most twice the rate of the fastest frame (it said 75709 fps)
+    fastest = min(json.loads(x).get("render_ms", 1e9) for x in records.splitlines())
+    assert 0 < s.steady_fps <= 2 * 1e3 / fastest
 
 
 def test_an_actor_that_cannot_render_fails_its_frames_with_the_reason(tmp_path, monkeypatch):

@@ -25,6 +25,7 @@ from multiprocessing.connection import wait
 from pathlib import Path
 from typing import Any
 
+from ..bop import MASK_FOLDERS
 from .manifest import Job
 from .tally import Chunk, Tally
 from .worker import describe, worker_main
@@ -160,7 +161,7 @@ def remove_frame_temporaries(job: Job, view: int) -> None:
     """
     remove_temporaries(job.outputs(view))
     if job.bop is not None:
-        for kind in ("mask", "mask_visib"):
+        for kind in MASK_FOLDERS:
             _unlink(Path(job.root, kind).glob(f".{view:06d}_[0-9]*.png.*"))
 
 
@@ -317,8 +318,8 @@ class _Supervisor:
         self.workers.remove(w)
         w.conn.close()
         held = [c for _, c in w.held]
-        if w.proc.exitcode == 0 and not held:
-            return
+        if w.proc.exitcode == 0 and (not held or self.stop.value):
+            return  # it left as asked: after a stop, the frames it held are not rendered
         reason = w.killed or (
             f"hung: no result in {self.frame_timeout:g} s, killed"
             if w.hung
@@ -471,9 +472,11 @@ class _RayRenderer:
         self.renderer = make_gl(platform=platform)
         self.cache: dict[str, Any] = {}
 
-    def run(self, j: int, views: list[int]) -> list[tuple[Any, ...]]:
+    def run(self, j: int, views: list[int]) -> tuple[float, list[tuple[Any, ...]]]:
+        """Render and write views of job j: the seconds it took, and its messages."""
         from .worker import render_chunk, write_job_frame
 
+        t0 = time.perf_counter()
         out: list[tuple[Any, ...]] = []
         for item in render_chunk(self.renderer, self.cache, self.jobs[j], views):
             if item[0] == "failed":
@@ -486,7 +489,7 @@ class _RayRenderer:
                 out.append(("failed", 0, j, [v], f"write: {describe(exc)}"))
                 continue
             out.append(("done", 0, j, v, paths, seconds))
-        return out
+        return time.perf_counter() - t0, out
 
 
 def _ray_reason(exc: BaseException) -> str:
@@ -566,7 +569,7 @@ def run_ray(
             for ref in ready:
                 a, chunk = running.pop(ref)
                 try:
-                    messages = ray.get(ref)
+                    took, messages = ray.get(ref)
                 except RayActorError as exc:
                     reason = "died: " + _ray_reason(exc)
                     tally.summary.workers_died += 1
@@ -582,8 +585,7 @@ def run_ray(
                     idle.append(a)
                     continue
                 served[a] = rendered = True
-                for msg in messages:
-                    tally.message(msg)
+                tally.messages(messages, took)
                 idle.append(a)
         if fatal is not None:
             for chunk in queue.drain():

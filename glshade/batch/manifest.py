@@ -13,6 +13,7 @@ import dataclasses
 import hashlib
 import json
 import os
+import textwrap
 import tomllib
 from collections.abc import Iterator, Sequence
 from dataclasses import asdict, dataclass, field
@@ -22,6 +23,7 @@ from typing import Any, Literal
 import numpy as np
 
 from .._validate import is_rotation
+from ..bop import MASK_FOLDERS
 from ..limits import Limits, check_input_file, confine
 from ..scene import RenderOptions
 from . import schema
@@ -574,6 +576,39 @@ class JobSpec:
     depth_prepass: str | None = None
 
 
+def manifest_help() -> str:
+    """What ``glshade batch --help`` says of the manifest: its form, an example, every
+    key of a job (JobSpec's fields, so the list follows the schema) and the ``K`` trap.
+
+    Returns
+    -------
+    str
+        Lines of at most 88 characters.
+
+    Examples
+    --------
+    >>> "cameras" in manifest_help() and "intrinsic matrix" in manifest_help()
+    True
+    """
+    keys = ", ".join(f.name for f in dataclasses.fields(JobSpec))
+    return "\n".join(
+        [
+            "The manifest: JSON Lines (one job an object a line) or TOML ([[job]] tables).",
+            "A job, for example:",
+            '  {"id": "duck", "mesh": "duck.glb", "size": [480, 640],',
+            '   "cameras": {"orbit": {"views": 100, "elevation": 20}},',
+            '   "output": "out/{id}/{view:05d}", "formats": ["png", "depth"]}',
+            "",
+            *textwrap.wrap(f"A job's keys: {keys}.", 88),
+            "",
+            "A camera is a look-at {C, K, u, f, H, W}: there K is the point looked at;",
+            "or OpenCV's {K, R, t}: there K is the 3 x 3 intrinsic matrix; or",
+            "{gl_pose, intrinsics}. Every key, with what it holds: the batch page of the",
+            "docs (docs/batch.md), whose table lists them all.",
+        ]
+    )
+
+
 NOT_OPTIONS = ("outputs",)  # extra per-pixel results: no batch format writes them yet
 OPTION_KEYS = tuple(k for k in RenderOptions.__dataclass_fields__ if k not in NOT_OPTIONS)
 
@@ -800,6 +835,30 @@ class Job:
             return [os.path.join(self.root, "depth", f"{view:06d}.png"), self.base(view) + ".png"]
         base = self.base(view)
         return [base + FORMATS[f] for f in self.formats]
+
+    def planned(self, view: int) -> list[str]:
+        """Every file the frame writes, for ``--dry-run``: ``outputs`` and, for a BOP
+        frame, its masks, one pattern a folder (``mask/{view:06d}_*.png``: one file an
+        object, counted only once the job's files are read).
+
+        Parameters
+        ----------
+        view : int
+
+        Returns
+        -------
+        list of str
+
+        Examples
+        --------
+        >>> job = parse_job({"id": "d", "scene": "demo", "layout": "bop", "output": "ds"}, 0)
+        >>> [p.split("000000/")[1] for p in job.planned(3)]
+        ['depth/000003.png', 'rgb/000003.png', 'mask/000003_*.png', 'mask_visib/000003_*.png']
+        """
+        paths = self.outputs(view)
+        if self.layout == "bop":
+            paths += [os.path.join(self.root, k, f"{view:06d}_*.png") for k in MASK_FOLDERS]
+        return paths
 
     def frame_dir(self, view: int) -> str:
         """The folder whose cameras.jsonl describes the frame: a BOP job's scene folder,

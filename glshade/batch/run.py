@@ -580,10 +580,9 @@ def dry_run(
         print(f"job {rec['id']} (line {rec['line']}): {rec['error']}", file=out)
     count = existing = 0
     for j, v in iter_frames(jobs, shard):
-        paths = jobs[j].outputs(v)
         existing += frame_done(jobs[j], v)
         count += 1
-        print(f"{jobs[j].id}\t{v}\t" + "\t".join(paths), file=out)
+        print(f"{jobs[j].id}\t{v}\t" + "\t".join(jobs[j].planned(v)), file=out)
     print(
         f"dry run: {count} frames in shard {shard[0]}/{shard[1]}, {existing} already "
         f"written, {len(failures)} job(s) not valid",

@@ -42,7 +42,11 @@ class Summary:
         Per worker that finished: its pid, its resident MiB after its first chunk and at
         the end.
     first_done, last_done : float or None
-        ``time.perf_counter()`` of the first and the last finished frame.
+        ``time.perf_counter()`` of the first and the last finished frame (under Ray,
+        the first is its chunk's start).
+    done_at_first : int
+        Frames of the first delivery of results left out of ``steady_fps`` (a worker
+        process's first frame; none of a Ray chunk, dated from its start).
     errors : list of (str, str)
         The first ERRORS_KEPT failures, as (what failed, why): for the command's summary;
         the journal has them all.
@@ -59,6 +63,7 @@ class Summary:
     workers: list[tuple[int, float, float]] = field(default_factory=list)
     first_done: float | None = None  # perf_counter of the first and last finished frame
     last_done: float | None = None
+    done_at_first: int = 0  # frames counted in the first delivery (a Ray chunk: all)
     errors: list[tuple[str, str]] = field(default_factory=list)
 
     def note_error(self, what: str, why: str) -> None:
@@ -88,11 +93,13 @@ class Summary:
 
     @property
     def steady_fps(self) -> float:
-        """Frames per second between the first and the last finished frame (the workers'
-        start-up left out)."""
-        if self.first_done is None or self.last_done is None or self.done < 2:
+        """Frames per second with the workers' start-up left out: the frames finished
+        after ``done_at_first`` over the time from ``first_done`` to ``last_done``
+        (``Tally.messages`` sets both); NaN with no such frames or time."""
+        if self.first_done is None or self.last_done is None:
             return float("nan")
-        return (self.done - 1) / max(self.last_done - self.first_done, 1e-9)
+        later, seconds = self.done - self.done_at_first, self.last_done - self.first_done
+        return later / seconds if later > 0 and seconds > 0 else float("nan")
 
 
 @dataclass
@@ -250,7 +257,32 @@ class Tally:
             ``("done", chunk, j, view, paths, seconds)`` or ``("failed", chunk, j, views,
             reason)``; the chunk id is not used.
         """
-        if msg[0] == "done":
-            self.done(*msg[2:])
-        else:
-            self.failed(*msg[2:])
+        self.messages([msg])
+
+    def messages(self, msgs: list[tuple[Any, ...]], seconds: float | None = None) -> None:
+        """Count messages that arrived together, as ``message`` does each.
+
+        The first delivery with a finished frame starts ``Summary.steady_fps``'s clock:
+        one frame from a worker process is left out of it; a Ray chunk, whose results
+        all arrive at its end, is counted from when its actor began it (``seconds``
+        before now), since timing its frames by their arrival gave 75709 frames/s.
+
+        Parameters
+        ----------
+        msgs : list of tuple
+            Messages as ``message`` takes them.
+        seconds : float, optional
+            How long the sender took over them (a Ray chunk's render and write time).
+        """
+        s = self.summary
+        first = s.first_done is None
+        for msg in msgs:
+            if msg[0] == "done":
+                self.done(*msg[2:])
+            else:
+                self.failed(*msg[2:])
+        if first and s.first_done is not None:
+            if seconds is None:
+                s.done_at_first = s.done
+            else:
+                s.first_done, s.done_at_first = s.first_done - seconds, 0
