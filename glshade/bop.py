@@ -45,10 +45,17 @@ def render_frame(
     obj_ids: Sequence[int] | None = None,
     depth_scale: float = 0.1,
     mm_per_unit: float = 1.0,
+    samples: int = 1,
+    normals: bool = False,
     **options: Any,
 ) -> dict[str, Any]:
     """Render one BOP frame of ``scene``: colour, 16-bit depth, each object's amodal and
     visible masks, and its records for the three JSON files.
+
+    Depth, the masks, the object ids and the normals are of the pixel centre (a
+    one-sample pass), never blended, whatever ``samples`` is: with ``samples`` > 1 only
+    the colour is anti-aliased, in a pass of its own (as ``Renderer.render`` makes the
+    extra outputs under MSAA).
 
     Parameters
     ----------
@@ -61,22 +68,27 @@ def render_frame(
         Millimetres per unit of the 16-bit depth image.
     mm_per_unit : float
         Millimetres per scene unit.
+    samples : int
+        Samples per pixel of the colour (MSAA); 1: one pass for everything.
+    normals : bool
+        Also return the normals at the pixel centres.
     **options
-        RenderOptions fields, but ``samples`` and ``outputs`` (BOP masks and depth are of
-        pixel centres).
+        RenderOptions fields, but ``outputs`` (a BOP frame asks for its own).
 
     Returns
     -------
     dict
         ``rgb`` (M, N, 3) uint8, ``depth`` (M, N) uint16, ``mask`` and ``mask_visib``
-        (lists of (M, N) bool), ``camera`` (the scene_camera record), ``gt`` and
-        ``gt_info`` (lists of records, one per object).
+        (lists of (M, N) bool), ``object_id`` ((M, N) int32, the index into the scene's
+        objects, -1 on the background), ``normals`` ((M, N, 3) float32, with
+        ``normals``), ``camera`` (the scene_camera record), ``gt`` and ``gt_info``
+        (lists of records, one per object).
 
     Raises
     ------
     ValueError
         Naming the argument: ids of another count, depth beyond the 16-bit range at
-        ``depth_scale``, a scaled pose, ``samples`` or ``outputs`` given.
+        ``depth_scale``, a scaled pose, ``outputs`` given, ``samples`` < 1.
     """
     objects = scene.items
     obj_ids = list(range(1, len(objects) + 1)) if obj_ids is None else list(obj_ids)
@@ -84,16 +96,25 @@ def render_frame(
         raise ValueError(f"obj_ids: {len(obj_ids)} ids for {len(objects)} objects")
     if not depth_scale > 0:
         raise ValueError(f"depth_scale: must be > 0, got {depth_scale}")
-    for name in ("outputs", "samples"):
-        if name in options:  # BOP's masks and depth are of pixel centres, never blended
-            raise ValueError(f"{name}: a BOP frame renders one sample with its own outputs")
+    if "outputs" in options:
+        raise ValueError("outputs: a BOP frame asks for its own (object_id, normals)")
+    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
+        raise ValueError(f"samples: a positive integer, got {samples!r}")
     for k, obj in enumerate(objects):
         if obj.allow_scale:
             raise ValueError(
                 f"objects[{k}]: BOP poses are rigid (cam_R_m2c a rotation); this object "
                 "allows a scaled pose"
             )
-    image = renderer.render(scene, outputs=("object_id",), **options)
+    # the pixel centres: depth, masks, ids (and normals); the colour's own pass under MSAA
+    image = renderer.render(
+        scene, outputs=("object_id", "normals") if normals else ("object_id",), **options
+    )
+    rgb = (
+        image.to_uint8()
+        if samples == 1
+        else renderer.render_uint8(scene, samples=samples, **options)
+    )
     depth_mm = image.depth.astype(np.float64) * mm_per_unit
     depth = np.rint(depth_mm / depth_scale)
     if depth.max(initial=0) > 65535:
@@ -135,11 +156,14 @@ def render_frame(
         "cam_R_w2c": R_w2c.ravel().tolist(),
         "cam_t_w2c": (t_w2c * mm_per_unit).tolist(),
     }
+    extras = {"normals": image.normals} if normals else {}
     return {
-        "rgb": image.to_uint8(),
+        "rgb": rgb,
         "depth": depth.astype(np.uint16),
         "mask": masks,
         "mask_visib": visible,
+        "object_id": image.object_id,
+        **extras,
         "camera": camera,
         "gt": gt,
         "gt_info": info,

@@ -100,7 +100,7 @@ def test_bop_layout_keys_are_checked():
     base = {"scene": "demo", "layout": "bop"}
     for raw, message in (
         (dict(base, formats=["png"]), r"^formats: the bop layout writes"),
-        (dict(base, samples=4), r"^samples: a BOP frame renders one sample"),
+        (dict(base, formats=["object_id", "depth"]), r"^formats: .* got 'depth'"),
         (dict(base, output="x/{view}"), r"^output: the bop layout's output"),
         ({"scene": "demo", "bop": {"scene_id": 1}}, r'^bop: only with "layout": "bop"'),
         (dict(base, bop={"depth_scale": 0}), r"^bop\.depth_scale: .* must be > 0"),

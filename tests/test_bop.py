@@ -158,8 +158,8 @@ def test_the_camera_record_is_the_camera_rendered(written):
 
 def test_blended_or_scaled_frames_are_refused(_session_renderer):
     scene = posed_scene(2)
-    with pytest.raises(ValueError, match="samples: a BOP frame renders one sample"):
-        bop.render_frame(_session_renderer, scene, samples=4)
+    with pytest.raises(ValueError, match="samples: a positive integer, got 0"):
+        bop.render_frame(_session_renderer, scene, samples=0)
     with pytest.raises(ValueError, match="outputs: "):
         bop.render_frame(_session_renderer, scene, outputs=("normals",))
     obj = scene.objects[0]

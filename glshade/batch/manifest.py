@@ -34,8 +34,13 @@ FORMATS = {  # name -> suffix added to the output pattern
     "npy": ".npy",
     "depth": ".depth.npy",
     "mask": ".mask.png",
+    "object_id": ".object_id.png",  # 16-bit: the object's index, 65535 the background
+    "normals": ".normals.npy",  # float32 (M, N, 3): unit world-space normals, 0 off
 }
-Format = Literal["png", "png16", "npy", "depth", "mask"]
+Format = Literal["png", "png16", "npy", "depth", "mask", "object_id", "normals"]
+GEOMETRY = ("mask", "depth", "object_id", "normals")  # of the pixel centre, never blended
+EXTRA_OUTPUTS = ("object_id", "normals")  # the renderer's extra outputs a format asks for
+BOP_FORMATS = EXTRA_OUTPUTS  # what a BOP scene writes on request, a folder each
 PNG_LEVEL = 1  # zlib level of the batch's PNGs: fast, and little larger than at 6
 DEFAULT_OUTPUT = "out/batch/{id}/{view:05d}"
 DEFAULT_BOP_OUTPUT = "out/bop/{id}"  # the scene is {output}/{scene_id:06d}
@@ -530,7 +535,7 @@ class JobSpec:
         ``{preset}`` (default ``out/batch/{id}/{view:05d}``; the bop layout: the split
         folder, default ``out/bop/{id}``).
     formats : list of str or str, optional
-        Of ``FORMATS`` (default ``png``); not with the bop layout.
+        Of ``FORMATS`` (default ``png``); the bop layout: of ``BOP_FORMATS``, on request.
     png_level : int
         zlib's level of the PNGs, 0 to 9.
     layout : {"files", "bop"}
@@ -754,7 +759,7 @@ class Job:
     output : str
         The output pattern, resolved (the bop layout: the split folder).
     formats : list of str
-        Of ``FORMATS``.
+        Of ``FORMATS`` (the bop layout: of ``BOP_FORMATS``, those asked for, or none).
     png_level : int
         zlib's level of the PNGs.
     layout : str
@@ -831,10 +836,28 @@ class Job:
         >>> job.outputs(7)
         ['out/d/007.png', 'out/d/007.depth.npy']
         """
-        if self.layout == "bop":
-            return [os.path.join(self.root, "depth", f"{view:06d}.png"), self.base(view) + ".png"]
+        if self.layout == "bop":  # the formats asked for, depth, then rgb (written last)
+            extras = [self.bop_extra(f, view) for f in self.formats]
+            depth = os.path.join(self.root, "depth", f"{view:06d}.png")
+            return [*extras, depth, self.base(view) + ".png"]
         base = self.base(view)
         return [base + FORMATS[f] for f in self.formats]
+
+    def bop_extra(self, fmt: str, view: int) -> str:
+        """A BOP frame's file of an extra format: ``{scene}/{fmt}/{view:06d}`` with the
+        format's extension (``object_id/000007.png``, ``normals/000007.npy``).
+
+        Parameters
+        ----------
+        fmt : str
+            Of ``BOP_FORMATS``.
+        view : int
+
+        Returns
+        -------
+        str
+        """
+        return os.path.join(self.root, fmt, f"{view:06d}{Path(FORMATS[fmt]).suffix}")
 
     def planned(self, view: int) -> list[str]:
         """Every file the frame writes, for ``--dry-run``: ``outputs`` and, for a BOP
@@ -1032,7 +1055,7 @@ def parse_job(
     _check_view_poses(spec, views)
     bop = layout_checks(spec, options)
     output = _job_output(spec, bop is not None, len(views), folder)
-    formats = _job_formats(spec)
+    formats = _job_formats(spec) if bop is None or spec.formats is not None else []
     digest = hashlib.sha256(json.dumps(raw, sort_keys=True, default=str).encode()).hexdigest()
     return Job(
         job_id, source, views, options, output, formats, spec.png_level, spec.layout, bop, limits,
@@ -1171,16 +1194,18 @@ def layout_checks(spec: JobSpec, options: RenderOptions) -> BopSpec | None:
     Raises
     ------
     ValueError
-        ``bop`` without the bop layout; under it, ``formats`` or more than one sample.
+        ``bop`` without the bop layout; under it, a format not of ``BOP_FORMATS``.
     """
     if spec.layout != "bop":
         if spec.bop is not None:
             raise ValueError('bop: only with "layout": "bop"')
         return None
-    if spec.formats is not None:
-        raise ValueError("formats: the bop layout writes rgb, depth, mask and mask_visib itself")
-    if options.samples != 1:
-        raise ValueError("samples: a BOP frame renders one sample (masks of pixel centres)")
+    extra = [f for f in _job_formats(spec) if f not in BOP_FORMATS] if spec.formats else []
+    if extra:
+        raise ValueError(
+            f"formats: the bop layout writes rgb, depth, mask and mask_visib itself, and "
+            f"{' and '.join(BOP_FORMATS)} on request; got {extra[0]!r}"
+        )
     return spec.bop or BopSpec()
 
 

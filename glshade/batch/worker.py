@@ -12,6 +12,7 @@ batch (PR_SET_PDEATHSIG) and stops when its pipe closes.
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 import json
 import os
 import signal
@@ -29,7 +30,7 @@ from ..image import Image, atomic_write, write_png
 from ..limits import Limits
 from ..loaders import load_mat
 from ..scene import Camera, Object, Scene
-from .manifest import BOP_RECORDS, CAMERAS_FILE, PNG_LEVEL, Job
+from .manifest import BOP_RECORDS, CAMERAS_FILE, EXTRA_OUTPUTS, GEOMETRY, PNG_LEVEL, Job
 
 PR_SET_PDEATHSIG = 1  # linux/prctl.h
 
@@ -477,8 +478,58 @@ def write_outputs(job: Job, view: int, image: Image | np.ndarray) -> list[str]:
             save_npy(path, image.depth)
         elif fmt == "mask":
             write_png(path, image.mask.astype(np.uint8) * 255)
+        else:
+            write_extra(path, fmt, getattr(image, fmt), job.png_level)
         paths.append(path)
     return paths
+
+
+def write_extra(path: str | os.PathLike[str], fmt: str, array: Any, level: int = PNG_LEVEL) -> None:
+    """Write an extra output, atomically: ``object_id`` as a 16-bit grey PNG
+    (``object_id_png``), ``normals`` as a float32 (M, N, 3) NPY.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+    fmt : {"object_id", "normals"}
+    array : numpy.ndarray
+        The Image's ``object_id`` (int32, -1 background) or ``normals``.
+    level : int
+        zlib's level of the PNG.
+    """
+    if fmt == "object_id":
+        write_png(path, object_id_png(array), level)
+    else:
+        save_npy(path, np.asarray(array, np.float32))
+
+
+def object_id_png(object_id: np.ndarray) -> np.ndarray:
+    """The 16-bit PNG pixels of an object-id image: each pixel the index of its object
+    in the scene's objects (``cameras.jsonl``'s ``objects[].index``), the background
+    (-1) 65535: the int32 ids cast to uint16.
+
+    Parameters
+    ----------
+    object_id : (M, N) int
+        -1 on the background.
+
+    Returns
+    -------
+    (M, N) uint16
+
+    Raises
+    ------
+    ValueError
+        An index of 65535 or more (it would read as the background).
+
+    Examples
+    --------
+    >>> object_id_png(np.array([[-1, 0, 3]])).tolist()
+    [[65535, 0, 3]]
+    """
+    if object_id.max(initial=-1) >= 65535:
+        raise ValueError(f"object_id: index {object_id.max()} does not fit 16 bits below 65535")
+    return object_id.astype(np.uint16)
 
 
 def write_png16(path: str | os.PathLike[str], color: np.ndarray, level: int = PNG_LEVEL) -> Any:
@@ -544,11 +595,56 @@ def bop_options(options: Any) -> dict[str, Any]:
     Returns
     -------
     dict
-        Every field but ``outputs`` and ``samples`` (a BOP frame asks for its own
-        outputs, and renders one sample).
+        Every field but ``outputs`` (a BOP frame asks for its own).
     """
-    skip = ("outputs", "samples")  # a BOP frame asks for its own, and one sample
-    return {k: getattr(options, k) for k in type(options).__dataclass_fields__ if k not in skip}
+    return {k: getattr(options, k) for k in type(options).__dataclass_fields__ if k != "outputs"}
+
+
+def render_frame(renderer: Any, job: Job, scene: Scene, ids: list[int]) -> Any:
+    """Render one frame of a job as its layout and formats ask.
+
+    Under MSAA (``samples`` > 1) only the colour is anti-aliased: the mask, depth,
+    object ids and normals come from a one-sample pass, of the pixel centre, never
+    blended (as ``Renderer.render`` makes its extra outputs).
+
+    Parameters
+    ----------
+    renderer : Renderer
+    job : Job
+    scene : Scene
+        The frame's (``frame_scene``).
+    ids : list of int
+        Per object of the scene: its BOP obj_id.
+
+    Returns
+    -------
+    Image, numpy.ndarray or dict
+        An (M, N, 3) uint8 array for a png-only job (``Renderer.render_uint8``), a
+        frame dict of ``glshade.bop.render_frame`` under the bop layout, else an Image.
+    """
+    from .. import bop
+
+    options = job.options
+    if job.bop is not None:
+        b = job.bop
+        return bop.render_frame(
+            renderer, scene, ids, b.depth_scale, b.mm_per_unit,
+            normals="normals" in job.formats, **bop_options(options),
+        )  # fmt: skip
+    if job.colour_only:
+        return renderer.render_uint8(scene, options)
+    extras = tuple(f for f in EXTRA_OUTPUTS if f in job.formats)
+    if options.samples == 1 or not any(f in GEOMETRY for f in job.formats):
+        return renderer.render(scene, options, outputs=extras)
+    colour = renderer.render(scene, options)
+    centres = renderer.render(scene, options, samples=1, outputs=extras)
+    return dataclasses.replace(
+        colour,
+        mask=centres.mask,
+        depth=centres.depth,
+        object_id=centres.object_id,
+        normals=centres.normals,
+    )
 
 
 def render_chunk(
@@ -576,28 +672,19 @@ def render_chunk(
         bop layout) and the record its line of cameras.jsonl (``camera_record``); or
         ``("failed", views, reason)``.
     """
-    from .. import bop
-
     try:
         loaded = load_job(job.source, cache, job.limits)
         base, ids = loaded.scene, loaded.ids
     except Exception as exc:
         yield ("failed", views, describe(exc))
         return
-    render = renderer.render_uint8 if job.colour_only else renderer.render
     for v in views:
         if stop is not None and stop.value:
             return
         try:
             scene = frame_scene(base, job.source, job.views[v], loaded)
             t0 = time.perf_counter()
-            if job.bop is not None:
-                b = job.bop
-                result: Any = bop.render_frame(
-                    renderer, scene, ids, b.depth_scale, b.mm_per_unit, **bop_options(job.options)
-                )
-            else:
-                result = render(scene, job.options)
+            result = render_frame(renderer, job, scene, ids)
             seconds = time.perf_counter() - t0
             record = camera_record(job, v, scene, ids)
         except Exception as exc:
@@ -637,7 +724,10 @@ def write_job_frame(job: Job, view: int, result: Any, record: dict[str, Any]) ->
     # at the end of the run (merge_bop)
     rec = {"im_id": view, **{k: result[k] for k in ("camera", "gt", "gt_info")}}
     append_line(os.path.join(job.root, BOP_RECORDS), rec)
-    return [str(p) for p in bop.write_bop_frame(job.root, view, result)]
+    extras = [job.bop_extra(fmt, view) for fmt in job.formats]
+    for fmt, path in zip(job.formats, extras, strict=True):  # before rgb, which is last
+        write_extra(path, fmt, result[fmt], job.png_level)
+    return extras + [str(p) for p in bop.write_bop_frame(job.root, view, result)]
 
 
 def merge_bop(job: Job) -> int:
