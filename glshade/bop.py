@@ -9,6 +9,12 @@ keyed by image id: ``scene_camera.json`` (cam_K, depth_scale, cam_R_w2c, cam_t_w
 (bbox_obj, bbox_visib, px_count_all, px_count_valid, px_count_visib, visib_fract).
 Rotations are row-major 3 x 3, translations in mm, in OpenCV's camera frame (SPEC section 11):
 ``mm_per_unit`` says how many millimetres one scene unit is.
+
+A dataset folder (the split folder's parent) holds, once for all its scenes,
+``camera.json`` (cx, cy, depth_scale, fx, fy, height, width), ``models/obj_{id:06d}.ply``
+(each object's mesh in mm, in its own frame: the frame cam_R_m2c and cam_t_m2c map from)
+and ``models/models_info.json`` (per obj_id: diameter, min_x/y/z, size_x/y/z in mm, and
+symmetries_discrete / symmetries_continuous when given).
 """
 
 from __future__ import annotations
@@ -24,7 +30,16 @@ import numpy as np
 from .image import atomic_write, write_png
 from .scene import Scene
 
-__all__ = ["render_frame", "write_bop_frame", "write_scene_json", "read_scene_json"]
+__all__ = [
+    "render_frame",
+    "write_bop_frame",
+    "write_scene_json",
+    "read_scene_json",
+    "write_camera",
+    "write_models",
+    "model_info",
+    "write_ply",
+]
 
 JSON_FILES = ("scene_camera.json", "scene_gt.json", "scene_gt_info.json")
 MASK_FOLDERS = ("mask", "mask_visib")  # one mask an object: alone (amodal), its visible part
@@ -265,3 +280,163 @@ def read_scene_json(root: str | os.PathLike[str]) -> dict[str, dict[str, Any]]:
         path = Path(root) / name
         out[name] = json.loads(path.read_text()) if path.is_file() else {}
     return out
+
+
+def write_camera(
+    dataset: str | os.PathLike[str], K: np.ndarray, rows: int, cols: int, depth_scale: float
+) -> Path:
+    """Write the dataset's ``camera.json`` (its nominal camera; each image's own cam_K is
+    in its scene_camera.json), atomically.
+
+    Parameters
+    ----------
+    dataset : path
+        The dataset folder.
+    K : (3, 3) float
+        OpenCV's intrinsic matrix.
+    rows, cols : int
+        The image size.
+    depth_scale : float
+        Millimetres per unit of the 16-bit depth images.
+
+    Returns
+    -------
+    pathlib.Path
+        The file.
+    """
+    K = np.asarray(K, float)
+    record = {
+        "cx": float(K[0, 2]),
+        "cy": float(K[1, 2]),
+        "depth_scale": float(depth_scale),
+        "fx": float(K[0, 0]),
+        "fy": float(K[1, 1]),
+        "height": int(rows),
+        "width": int(cols),
+    }
+    return _write_json(Path(dataset) / "camera.json", record)
+
+
+def _write_json(path: Path, record: Any) -> Path:
+    text = json.dumps(record, indent=1) + "\n"
+    atomic_write(path, lambda p: Path(p).write_text(text))
+    return path
+
+
+def model_info(vertices_mm: np.ndarray, symmetries: dict[str, Any] | None = None) -> dict[str, Any]:
+    """One object's entry of models_info.json.
+
+    Parameters
+    ----------
+    vertices_mm : (V, 3) float
+        The model's vertices in mm, in its own frame.
+    symmetries : dict, optional
+        ``symmetries_discrete`` (a list of 4 x 4 matrices, row-major, translation in mm)
+        and ``symmetries_continuous`` (a list of ``{"axis", "offset"}``, offset in mm),
+        written as given.
+
+    Returns
+    -------
+    dict
+        ``diameter`` (the largest distance between two vertices), ``min_x``, ``min_y``,
+        ``min_z``, ``size_x``, ``size_y``, ``size_z``, and the symmetries given.
+
+    Examples
+    --------
+    >>> info = model_info(np.array([[0, 0, 0], [30, 0, 0], [0, 40, 0.0]]))
+    >>> info["diameter"], info["size_y"]
+    (50.0, 40.0)
+    """
+    v = np.asarray(vertices_mm, float)
+    lo, hi = v.min(axis=0), v.max(axis=0)
+    info: dict[str, Any] = {"diameter": _diameter(v)}
+    info.update({f"min_{a}": float(x) for a, x in zip("xyz", lo, strict=True)})
+    info.update({f"size_{a}": float(x) for a, x in zip("xyz", hi - lo, strict=True)})
+    for key, value in (symmetries or {}).items():
+        if value:
+            info[key] = value
+    return info
+
+
+def _diameter(v: np.ndarray) -> float:
+    """The largest distance between two of the points: over their convex hull's vertices
+    (the farthest pair lies on it), all points when the hull is degenerate (flat)."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    points = np.unique(v, axis=0)
+    if len(points) < 2:
+        return 0.0
+    try:
+        points = points[ConvexHull(points).vertices]
+    except (QhullError, ValueError):
+        pass  # coplanar or collinear: the points themselves
+    best = 0.0
+    for start in range(0, len(points), 2048):  # rows of the distance matrix, bounded memory
+        block = points[start : start + 2048]
+        d = np.sqrt(((block[:, None, :] - points[None, :, :]) ** 2).sum(-1)).max()
+        best = max(best, float(d))
+    return best
+
+
+def write_ply(
+    path: str | os.PathLike[str], vertices: np.ndarray, normals: np.ndarray, faces: np.ndarray
+) -> Path:
+    """Write a binary little-endian PLY (vertex x y z nx ny nz as float; face
+    vertex_indices as a uchar count and int indices), as BOP's models are, atomically.
+
+    Parameters
+    ----------
+    path : path
+    vertices, normals : (V, 3) float
+    faces : (T, 3) int
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
+    v = np.ascontiguousarray(np.hstack([vertices, normals]), "<f4")
+    f = np.zeros(len(faces), dtype=[("n", "u1"), ("i", "<i4", (3,))])
+    f["n"], f["i"] = 3, faces
+    header = (
+        "ply\nformat binary_little_endian 1.0\ncomment written by glshade\n"
+        f"element vertex {len(v)}\nproperty float x\nproperty float y\nproperty float z\n"
+        "property float nx\nproperty float ny\nproperty float nz\n"
+        f"element face {len(f)}\nproperty list uchar int vertex_indices\nend_header\n"
+    )
+    data = header.encode("ascii") + v.tobytes() + f.tobytes()
+    atomic_write(path, lambda p: Path(p).write_bytes(data))
+    return Path(path)
+
+
+def write_models(
+    dataset: str | os.PathLike[str],
+    models: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]],
+    symmetries: dict[int, dict[str, Any]] | None = None,
+) -> Path:
+    """Write ``models/obj_{id:06d}.ply`` for each object and merge their entries into
+    ``models/models_info.json`` (the entries of other ids already there are kept, so
+    the jobs of one dataset each add theirs), each file atomically.
+
+    Parameters
+    ----------
+    dataset : path
+        The dataset folder.
+    models : dict
+        obj_id -> (vertices in mm, unit vertex normals, faces), in the object's frame.
+    symmetries : dict, optional
+        obj_id -> its symmetries (``model_info``).
+
+    Returns
+    -------
+    pathlib.Path
+        The models_info.json file.
+    """
+    folder = Path(dataset) / "models"
+    for obj_id, (vertices, normals, faces) in sorted(models.items()):
+        write_ply(folder / f"obj_{obj_id:06d}.ply", vertices, normals, faces)
+    path = folder / "models_info.json"
+    info = json.loads(path.read_text()) if path.is_file() else {}
+    for obj_id, (vertices, _, _) in models.items():
+        info[str(obj_id)] = model_info(vertices, (symmetries or {}).get(obj_id))
+    return _write_json(path, {k: info[k] for k in sorted(info, key=int)})

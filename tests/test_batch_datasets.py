@@ -131,3 +131,80 @@ def test_one_sample_files_are_what_they_were(tmp_path, balls, renderer):
         image = renderer.render(scene)
         np.testing.assert_array_equal(read(tmp_path / "out" / f"{v:02d}.png"), image.to_uint8())
         np.testing.assert_array_equal(np.load(tmp_path / "out" / f"{v:02d}.depth.npy"), image.depth)
+
+
+def read_ply(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(vertices, normals, faces) of a binary little-endian PLY of x y z nx ny nz floats
+    and uchar-counted int faces, read by its header alone (not glshade's writer)."""
+    data = path.read_bytes()
+    end = data.index(b"end_header\n") + len(b"end_header\n")
+    header = data[:end].decode("ascii").splitlines()
+    assert header[:2] == ["ply", "format binary_little_endian 1.0"]
+    counts = {w[1]: int(w[2]) for w in (x.split() for x in header) if w[0] == "element"}
+    props = [x.split()[-1] for x in header if x.startswith("property float")]
+    assert props == ["x", "y", "z", "nx", "ny", "nz"]
+    assert "property list uchar int vertex_indices" in header
+    nv, nf = counts["vertex"], counts["face"]
+    v = np.frombuffer(data, "<f4", nv * 6, end).reshape(nv, 6)
+    f = np.frombuffer(data, [("n", "u1"), ("i", "<i4", (3,))], nf, end + nv * 24)
+    assert np.all(f["n"] == 3) and len(data) == end + nv * 24 + nf * 13
+    return v[:, :3].astype(float), v[:, 3:].astype(float), f["i"].astype(int)
+
+
+def test_a_bop_dataset_has_its_camera_models_and_models_info(tmp_path, balls):
+    import trimesh
+
+    half_turn = [[-1, 0, 0, 0], [0, -1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]
+    balls[0]["symmetries"] = {"continuous": [{"axis": [0, 0, 1]}], "discrete": [half_turn]}
+    common = {"size": SIZE, "layout": "bop", "output": "ds/train_pbr"}
+    cameras = {"orbit": {"views": VIEWS, "elevation": 25}}
+    jobs = [
+        {"id": "s1", "objects": balls, "cameras": cameras, **common},
+        {"id": "s2", "objects": balls[1:], "cameras": cameras, "bop": {"scene_id": 2}, **common},
+    ]
+    for job in jobs:
+        job["bop"] = {"mm_per_unit": 50.0, "depth_scale": 0.5, **job.get("bop", {})}
+    manifest = tmp_path / "jobs.jsonl"
+    manifest.write_text("".join(json.dumps(j) + "\n" for j in jobs))
+    assert run_batch(manifest, workers=1, progress=False).exit_status == 0
+    dataset = tmp_path / "ds"
+    camera = json.loads((dataset / "camera.json").read_text())
+    scene_camera = json.loads((dataset / "train_pbr" / "000000" / "scene_camera.json").read_text())
+    K = np.array(scene_camera["0"]["cam_K"]).reshape(3, 3)
+    assert camera == {
+        "cx": K[0, 2], "cy": K[1, 2], "depth_scale": 0.5, "fx": K[0, 0], "fy": K[1, 1],
+        "height": SIZE[0], "width": SIZE[1],
+    }  # fmt: skip
+    ball = trimesh.load(tmp_path / "ball.ply", process=False)
+    info = json.loads((dataset / "models" / "models_info.json").read_text())
+    assert sorted(info) == ["5", "9"]  # the two jobs' ids, merged
+    for obj_id in (5, 9):
+        v, n, f = read_ply(dataset / "models" / f"obj_{obj_id:06d}.ply")
+        np.testing.assert_allclose(v, ball.vertices * 50.0, rtol=1e-6, atol=1e-4)  # mm
+        np.testing.assert_array_equal(f, ball.faces)
+        np.testing.assert_allclose(np.linalg.norm(n, axis=1), 1.0, atol=1e-5)
+        entry = info[str(obj_id)]
+        d = np.sqrt(((v[:, None] - v[None]) ** 2).sum(-1)).max()
+        assert entry["diameter"] == pytest.approx(d, rel=1e-6)
+        for k, axis in enumerate("xyz"):
+            assert entry[f"min_{axis}"] == pytest.approx(v[:, k].min(), abs=1e-4)
+            assert entry[f"size_{axis}"] == pytest.approx(np.ptp(v[:, k]), abs=1e-4)
+    assert info["5"]["symmetries_continuous"] == [{"axis": [0, 0, 1], "offset": [0, 0, 0]}]
+    assert info["5"]["symmetries_discrete"] == [[x for row in half_turn for x in row]]
+    assert "symmetries_continuous" not in info["9"] and "symmetries_discrete" not in info["9"]
+    files = sorted(p for p in dataset.rglob("*") if p.is_file() and "train_pbr" not in p.parts)
+    before = {p: p.read_bytes() for p in files}
+    assert run_batch(manifest, workers=1, resume=True, progress=False).exit_status == 0
+    assert {p: p.read_bytes() for p in files} == before  # a resume writes them again, alike
+    assert not [p for p in (dataset / "models").iterdir() if p.name.startswith(".")]
+
+
+def test_symmetries_are_checked_and_only_for_bop():
+    objects = [{"mesh": "m.ply", "symmetries": {"discrete": [np.diag([2, 1, 1, 1]).tolist()]}}]
+    with pytest.raises(ValueError, match=r"^objects\[0\]\.symmetries\.discrete\[0\]: not rigid"):
+        parse_job({"objects": objects, "layout": "bop"}, 0)
+    axis = [{"mesh": "m.ply", "symmetries": {"continuous": [{"axis": [0, 0, 0]}]}}]
+    with pytest.raises(ValueError, match=r"continuous\[0\]\.axis: must be a nonzero"):
+        parse_job({"objects": axis, "layout": "bop"}, 0)
+    with pytest.raises(ValueError, match=r'^objects\[0\]\.symmetries: only with "layout": "bop"'):
+        parse_job({"objects": [{"mesh": "m.ply", "symmetries": {}}]}, 0)

@@ -433,6 +433,73 @@ class PoseSpec:
 
 
 @dataclass(frozen=True)
+class ContinuousSymmetry:
+    """A continuous symmetry of an object, as BOP's models_info.json writes it.
+
+    Parameters
+    ----------
+    axis : (float, float, float)
+        The axis of rotation, in the object's frame; nonzero.
+    offset : (float, float, float)
+        A point on the axis, in mm.
+    """
+
+    axis: Vec3
+    offset: Vec3 = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        if not np.linalg.norm(self.axis) > 0:
+            raise ValueError("axis: must be a nonzero vector")
+
+
+@dataclass(frozen=True)
+class SymmetrySpec:
+    """An object's symmetries for BOP's models_info.json (its pose error metrics read
+    them), in the object's frame, lengths in mm.
+
+    Parameters
+    ----------
+    discrete : list of 4 x 4
+        Rigid transforms that leave the object's look unchanged (translation in mm).
+    continuous : list of ContinuousSymmetry
+        Axes of rotation that do.
+
+    Raises
+    ------
+    ValueError
+        A discrete symmetry that is not rigid.
+    """
+
+    discrete: list[Mat4] = field(default_factory=list)
+    continuous: list[ContinuousSymmetry] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        for k, m in enumerate(self.discrete):
+            try:
+                _check_pose([list(row) for row in m])
+            except ValueError as exc:
+                raise ValueError(f"discrete[{k}]{str(exc).removeprefix('pose')}") from None
+
+    def bop(self) -> dict[str, Any]:
+        """The symmetries as models_info.json's keys.
+
+        Returns
+        -------
+        dict
+            ``symmetries_discrete`` (each matrix's 16 numbers, row-major) and
+            ``symmetries_continuous`` (``axis``, ``offset``), the empty ones left out.
+        """
+        out: dict[str, Any] = {}
+        if self.discrete:
+            out["symmetries_discrete"] = [[x for row in m for x in row] for m in self.discrete]
+        if self.continuous:
+            out["symmetries_continuous"] = [
+                {"axis": list(c.axis), "offset": list(c.offset)} for c in self.continuous
+            ]
+        return out
+
+
+@dataclass(frozen=True)
 class ObjectSpec:
     """One posed object of a job: a mesh or scene file (every object it holds, each
     moved by ``pose``) or a seed .mat, a material override, a name and a BOP obj_id.
@@ -449,6 +516,8 @@ class ObjectSpec:
     name : str, optional
     obj_id : int, optional
         The BOP object id (default the entry's place, 1, 2, ...).
+    symmetries : SymmetrySpec, optional
+        For the BOP dataset's models_info.json (the bop layout only).
 
     Raises
     ------
@@ -462,6 +531,7 @@ class ObjectSpec:
     material: MaterialSpec | None = None
     name: str | None = None
     obj_id: int | None = None
+    symmetries: SymmetrySpec | None = None
 
     def __post_init__(self) -> None:
         if (self.mesh is None) == (self.mat is None):
@@ -796,6 +866,12 @@ class Job:
         assert self.bop is not None
         return os.path.join(self._fill(self.output), f"{self.bop.scene_id:06d}")
 
+    @property
+    def dataset(self) -> str:
+        """A BOP job's dataset folder, the split folder's parent: its camera.json and
+        models/ (``glshade.bop.write_camera``, ``write_models``)."""
+        return os.path.dirname(os.path.normpath(self._fill(self.output))) or "."
+
     def _fill(self, pattern: str, **view: int) -> str:
         o = self.options
         terms = "+".join(sorted(o.terms))
@@ -1097,6 +1173,8 @@ def _job_source(spec: JobSpec, path_of: Any) -> dict[str, Any]:
             if o.pose is not None:
                 entry["pose"] = _checked_pose(o.pose, f"{at}.pose")
             entry.update(material=_material(o.material), name=o.name, obj_id=o.obj_id)
+            if o.symmetries is not None:
+                entry["symmetries"] = o.symmetries.bop()
             objects.append(_drop_none(entry))
         source["objects"] = objects
     if spec.material is not None:
@@ -1199,6 +1277,9 @@ def layout_checks(spec: JobSpec, options: RenderOptions) -> BopSpec | None:
     if spec.layout != "bop":
         if spec.bop is not None:
             raise ValueError('bop: only with "layout": "bop"')
+        for k, o in enumerate(spec.objects or []):
+            if o.symmetries is not None:
+                raise ValueError(f'objects[{k}].symmetries: only with "layout": "bop"')
         return None
     extra = [f for f in _job_formats(spec) if f not in BOP_FORMATS] if spec.formats else []
     if extra:
@@ -1359,8 +1440,9 @@ def confine_outputs(job: Job, roots: Sequence[Path], where: str = "the manifest'
         Naming the job, the path its pattern gives and where it resolves.
     """
     n = len(job.views)
-    if job.layout == "bop":
-        paths = [job.root]
+    if job.layout == "bop":  # the scene folder, and the dataset's camera.json and models/
+        paths = [job.root, os.path.join(job.dataset, "camera.json")]
+        paths.append(os.path.join(job.dataset, "models", "models_info.json"))
     else:
         views = {0, n - 1} | {10**d - 1 for d in range(1, len(str(n)))}
         views |= {10**d for d in range(1, len(str(n)))}

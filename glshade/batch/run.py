@@ -26,7 +26,7 @@ from .manifest import (
     shard_range,
 )
 from .tally import Chunk, Progress, Summary, Tally
-from .worker import describe, merge_bop
+from .worker import describe, merge_bop, write_bop_dataset
 
 
 class OutputsLocked(JournalLocked):
@@ -511,6 +511,7 @@ def run_batch(
                 if job.bop is not None:
                     try:
                         merge_bop(job)
+                        write_bop_dataset(job)
                     except Exception as exc:  # the records stay: a resume merges them
                         journal.write(
                             {"status": "failed", "id": job.id, "error": f"bop: {describe(exc)}"}

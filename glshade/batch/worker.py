@@ -21,6 +21,7 @@ import time
 from collections import deque
 from collections.abc import Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
+from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -761,6 +762,66 @@ def merge_bop(job: Job) -> int:
                 continue  # a line cut short by a kill: its frame is rendered again
     bop.write_scene_json(job.root, records)
     return len(records)
+
+
+def write_bop_dataset(job: Job, cache: dict[str, Any] | None = None) -> list[str]:
+    """Write a BOP job's dataset files, once per run, each atomically: ``camera.json``
+    (view 0's intrinsics, the image size and the depth scale), ``models/obj_{id:06d}.ply``
+    (each obj_id's mesh in mm, in its own frame, with its vertex normals) and
+    ``models/models_info.json`` (merged with the ids other jobs of the dataset wrote).
+
+    The same content is written again by a resume or another shard, so a run stopped
+    between them leaves whole files. Run after the frames, in the batch's process (the
+    scene is loaded without a GL context).
+
+    Parameters
+    ----------
+    job : Job
+        A job under the bop layout.
+    cache : dict, optional
+        Loaded scenes (``load_job``).
+
+    Returns
+    -------
+    list of str
+        The files written.
+
+    Raises
+    ------
+    ValueError
+        One obj_id given two different meshes (two objects of one file, or two entries
+        naming different files under one id): BOP has one model an id.
+    """
+    from .. import bop
+    from ..normals import vertex_normals
+
+    assert job.bop is not None
+    loaded = load_job(job.source, {} if cache is None else cache, job.limits)
+    scale = job.bop.mm_per_unit
+    models: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+    symmetries: dict[int, dict[str, Any]] = {}
+    entries = job.source.get("objects", [])
+    for obj, obj_id, entry in zip(loaded.scene.items, loaded.ids, loaded.entries, strict=True):
+        mesh = obj.mesh
+        v, f = np.asarray(mesh.vertices, float), np.asarray(mesh.faces)
+        if obj_id in models:
+            seen = models[obj_id]
+            if seen[0].shape != v.shape or not np.array_equal(seen[0], v * scale):
+                raise ValueError(
+                    f"obj_id {obj_id}: given two different meshes; a BOP dataset has one "
+                    "model an id (give each object its own obj_id)"
+                )
+            continue
+        n = mesh.normals if mesh.normals is not None else vertex_normals(v, f)
+        models[obj_id] = (v * scale, np.asarray(n, float), f)
+        if entry is not None and "symmetries" in entries[entry]:
+            symmetries[obj_id] = entries[entry]["symmetries"]
+    camera = view_camera(loaded.scene, job.views[0])
+    K, _, _ = camera.opencv()
+    paths = [bop.write_camera(job.dataset, K, camera.rows, camera.cols, job.bop.depth_scale)]
+    paths.append(bop.write_models(job.dataset, models, symmetries))
+    paths += [Path(job.dataset, "models", f"obj_{i:06d}.ply") for i in sorted(models)]
+    return [str(p) for p in paths]
 
 
 def worker_main(
