@@ -99,6 +99,7 @@ nav:
       - The GL renderer: api/gl.md
       - The CPU reference: api/reference.md
       - Images: api/image.md
+      - Image backgrounds: api/backdrop.md
       - Comparison and testing: api/compare.md
       - Loading files: api/loading.md
       - Untrusted input: api/limits.md

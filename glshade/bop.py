@@ -27,7 +27,8 @@ from typing import Any
 
 import numpy as np
 
-from .image import atomic_write, write_png
+from . import backdrop
+from .image import atomic_write, to_uint8, write_png
 from .scene import Scene
 
 __all__ = [
@@ -62,6 +63,7 @@ def render_frame(
     mm_per_unit: float = 1.0,
     samples: int = 1,
     normals: bool = False,
+    background: np.ndarray | None = None,
     **options: Any,
 ) -> dict[str, Any]:
     """Render one BOP frame of ``scene``: colour, 16-bit depth, each object's amodal and
@@ -87,6 +89,8 @@ def render_frame(
         Samples per pixel of the colour (MSAA); 1: one pass for everything.
     normals : bool
         Also return the normals at the pixel centres.
+    background : (M, N, 3) float, optional
+        An image behind the objects (``glshade.backdrop.over``).
     **options
         RenderOptions fields, but ``outputs`` (a BOP frame asks for its own).
 
@@ -125,11 +129,14 @@ def render_frame(
     image = renderer.render(
         scene, outputs=("object_id", "normals") if normals else ("object_id",), **options
     )
-    rgb = (
-        image.to_uint8()
-        if samples == 1
-        else renderer.render_uint8(scene, samples=samples, **options)
-    )
+    if background is not None:
+        rgb = to_uint8(
+            backdrop.over(renderer, scene, background, image, samples=samples, **options)
+        )
+    elif samples == 1:
+        rgb = image.to_uint8()
+    else:
+        rgb = renderer.render_uint8(scene, samples=samples, **options)
     depth_mm = image.depth.astype(np.float64) * mm_per_unit
     depth = np.rint(depth_mm / depth_scale)
     if depth.max(initial=0) > 65535:

@@ -10,6 +10,10 @@ from PIL import Image as PILImage
 
 from glshade.batch import run_batch
 
+from . import test_batch_random
+
+folder = test_batch_random.folder  # a fixture: the meshes and backgrounds of a dataset
+
 
 def test_ray_actors_render_what_processes_render(tmp_path):
     def manifest(out):
@@ -104,3 +108,12 @@ def test_sigterm_stops_a_ray_run_cleanly(tmp_path):
         assert np.load(q).shape == (128, 128, 3)  # every file that exists is whole
     summary = json.loads(path.with_name("j.jsonl.results.jsonl").read_text().split("\n")[-2])
     assert summary["interrupted"] is True
+
+
+def test_ray_draws_the_randomised_dataset_the_processes_draw(folder):
+    """One seed, one dataset: Ray actors and worker processes write the same bytes."""
+    copy_of, snapshot = test_batch_random.copy_of, test_batch_random.snapshot
+    by_ray, by_processes = copy_of(folder, "ray"), copy_of(folder, "processes")
+    assert run_batch(by_ray / "j.jsonl", workers=2, engine="ray", progress=False).exit_status == 0
+    assert run_batch(by_processes / "j.jsonl", workers=2, progress=False).exit_status == 0
+    assert snapshot(by_ray) == snapshot(by_processes)

@@ -143,11 +143,13 @@ class Intrinsics:
 Mat3 = tuple[Vec3, Vec3, Vec3]
 Row4 = tuple[float, float, float, float]
 Mat4 = tuple[Row4, Row4, Row4, Row4]
+VIEW_DATA = ("poses", "lights", "materials", "background")  # a view's own scene data
 CAMERA_KEYS = {  # each kind of camera: its required keys, then the optional ones
-    "look-at": (("C", "K"), ("u", "f", "H", "W", "intrinsics", "poses")),
-    "OpenCV": (("K", "R", "t"), ("poses",)),
-    "GL pose": (("gl_pose", "intrinsics"), ("poses",)),
+    "look-at": (("C", "K"), ("u", "f", "H", "W", "intrinsics", *VIEW_DATA)),
+    "OpenCV": (("K", "R", "t"), VIEW_DATA),
+    "GL pose": (("gl_pose", "intrinsics"), VIEW_DATA),
 }
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")  # a background image: PNG or JPEG only
 
 
 @dataclass(frozen=True)
@@ -183,6 +185,13 @@ class ViewSpec:
     poses : list of (4 x 4, PoseSpec or None), optional
         This view's own pose of each entry of the job's ``objects`` (None keeps the
         job's).
+    lights : list of LightSpec, optional
+        This view's own lights (instead of the job's).
+    materials : list of (MaterialSpec or None), optional
+        This view's material override of each entry of the job's ``objects`` (None
+        keeps the job's), over the job's.
+    background : (float, float, float) or str, optional
+        This view's background: a colour, or a PNG or JPEG image file.
 
     Raises
     ------
@@ -202,6 +211,9 @@ class ViewSpec:
     t: Vec3 | None = None
     gl_pose: Mat4 | None = None
     poses: list[Mat4 | PoseSpec | None] | None = None  # per entry of objects; None: kept
+    lights: list[LightSpec] | None = None
+    materials: list[MaterialSpec | None] | None = None  # per entry of objects; None: kept
+    background: Vec3 | str | None = None
 
     @property
     def kind(self) -> str:
@@ -569,6 +581,182 @@ class BopSpec:
 
 
 @dataclass(frozen=True)
+class PlacementSpec:
+    """Objects placed at random on a support plane, each resting on it (its lowest point
+    on the plane), turned about the plane's normal by a random angle, its centre drawn
+    uniformly in a rectangle of the plane; no two bounding spheres overlap (redrawn up to
+    ``tries`` times an object).
+
+    Parameters
+    ----------
+    centre : (float, float, float)
+        A point of the plane, the rectangle's centre.
+    normal : (float, float, float)
+        The plane's normal (up); nonzero.
+    extent : (float, float)
+        The rectangle's half-sizes along the plane's two axes, >= 0.
+    rotate : bool
+        Turn each object about the normal by an angle drawn in [0, 360) degrees.
+    gap : float
+        The least distance between two bounding spheres, >= 0.
+    tries : int
+        Draws an object gets before the view fails, >= 1.
+
+    Raises
+    ------
+    ValueError
+        A zero normal, a negative extent or gap, tries < 1.
+    """
+
+    centre: Vec3 = (0.0, 0.0, 0.0)
+    normal: Vec3 = (0.0, 0.0, 1.0)
+    extent: tuple[float, float] = (0.5, 0.5)
+    rotate: bool = True
+    gap: float = 0.0
+    tries: int = 100
+
+    def __post_init__(self) -> None:
+        if not np.linalg.norm(self.normal) > 0:
+            raise ValueError("normal: must be a nonzero vector")
+        if min(self.extent) < 0:
+            raise ValueError(f"extent: half-sizes >= 0, got {list(self.extent)}")
+        if self.gap < 0:
+            raise ValueError(f"gap: a distance >= 0, got {self.gap}")
+        if self.tries < 1:
+            raise ValueError(f"tries: a positive integer, got {self.tries}")
+
+
+def _check_range(name: str, lo: float, hi: float, least: float = -np.inf) -> None:
+    if not least <= lo <= hi:
+        raise ValueError(f"{name}: [low, high] with {least:g} <= low <= high, got [{lo}, {hi}]")
+
+
+@dataclass(frozen=True)
+class LightDraw:
+    """Lights drawn at random: how many, of which types, where, of which colour.
+
+    A light's direction from ``target`` has an azimuth drawn in [0, 360) degrees about
+    ``up`` and an elevation in ``elevation``; a point or spot light stands at a distance
+    drawn in ``distance`` along it (a spot light aimed at ``target``); a directional
+    light travels the other way. Its intensity is a colour drawn per channel between
+    ``colour``'s two ends, times a factor drawn in ``intensity``.
+
+    Parameters
+    ----------
+    count : (int, int)
+        [low, high] lights, each number as likely; low >= 1.
+    types : list of {"point", "directional", "spot"}
+        Drawn from, each as likely.
+    target : (float, float, float)
+        What the lights face.
+    up : (float, float, float)
+        The axis of the azimuths; nonzero.
+    distance : (float, float)
+        [low, high] from ``target``, > 0.
+    elevation : (float, float)
+        [low, high] degrees above the plane normal to ``up``, within [-90, 90].
+    colour : ((float, float, float), (float, float, float))
+        The ends of each channel's range.
+    intensity : (float, float)
+        [low, high] factor, >= 0.
+    cone : (float, float)
+        A spot light's inner and outer half-angles in degrees.
+
+    Raises
+    ------
+    ValueError
+        A reversed or out-of-range range, no types, a zero ``up``.
+    """
+
+    count: tuple[int, int] = (1, 1)
+    types: list[Literal["point", "directional", "spot"]] = field(default_factory=lambda: ["point"])
+    target: Vec3 = (0.0, 0.0, 0.0)
+    up: Vec3 = (0.0, 0.0, 1.0)
+    distance: tuple[float, float] = (2.0, 4.0)
+    elevation: tuple[float, float] = (20.0, 80.0)
+    colour: tuple[Vec3, Vec3] = ((1.0, 1.0, 1.0), (1.0, 1.0, 1.0))
+    intensity: tuple[float, float] = (1.0, 1.0)
+    cone: tuple[float, float] = (15.0, 25.0)
+
+    def __post_init__(self) -> None:
+        _check_range("count", *self.count, least=1)
+        if not self.types:
+            raise ValueError("types: at least one light type")
+        if not np.linalg.norm(self.up) > 0:
+            raise ValueError("up: must be a nonzero vector")
+        _check_range("distance", *self.distance, least=1e-12)
+        _check_range("elevation", *self.elevation, least=-90.0)
+        if self.elevation[1] > 90.0:
+            raise ValueError(f"elevation: degrees within [-90, 90], got {list(self.elevation)}")
+        _check_range("intensity", *self.intensity, least=0.0)
+        for lo, hi in zip(*self.colour, strict=True):
+            _check_range("colour", lo, hi, least=0.0)
+
+
+@dataclass(frozen=True)
+class MaterialJitter:
+    """Each object's material drawn about its own: every RGB channel of ka, kd and ks
+    times a factor drawn in [1 - j, 1 + j] (clamped to [0, 1]), ncoeff times one in
+    [1 - j, 1 + j]; a coefficient with a texture map is kept as it is.
+
+    Parameters
+    ----------
+    ka, kd, ks, ncoeff : float
+        The relative amplitude j of each, in [0, 1].
+
+    Raises
+    ------
+    ValueError
+        An amplitude outside [0, 1].
+    """
+
+    ka: float = 0.0
+    kd: float = 0.0
+    ks: float = 0.0
+    ncoeff: float = 0.0
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            if not 0.0 <= getattr(self, f.name) <= 1.0:
+                raise ValueError(f"{f.name}: an amplitude in [0, 1], got {getattr(self, f.name)}")
+
+
+@dataclass(frozen=True)
+class RandomizeSpec:
+    """A job's domain randomisation: each view's object placement, lights, materials and
+    background drawn from ``seed`` and the view's number alone (numpy's Generator seeded
+    with ``[seed, view, part]``), so any worker, engine, shard or resume draws the same.
+
+    Parameters
+    ----------
+    seed : int
+        >= 0.
+    placement : PlacementSpec, optional
+        Objects on a support plane (needs ``objects``).
+    lights : LightDraw, optional
+    materials : MaterialJitter, optional
+        Needs ``objects``.
+    backgrounds : str, optional
+        A folder of PNG and JPEG images, one drawn a view.
+
+    Raises
+    ------
+    ValueError
+        A negative seed.
+    """
+
+    seed: int
+    placement: PlacementSpec | None = None
+    lights: LightDraw | None = None
+    materials: MaterialJitter | None = None
+    backgrounds: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.seed < 0:
+            raise ValueError(f"seed: an integer >= 0, got {self.seed}")
+
+
+@dataclass(frozen=True)
 class JobSpec:
     """Every key a job may hold (render options as RenderOptions names them).
 
@@ -592,8 +780,10 @@ class JobSpec:
         ``glshade.default_lights`` from each view's camera).
     ambient : (float, float, float), optional
         The ambient light Ia.
-    background : (float, float, float), optional
-        The background colour bC.
+    background : (float, float, float) or str, optional
+        The background colour bC, or a PNG or JPEG image file behind the objects.
+    randomize : RandomizeSpec, optional
+        Each view's placement, lights, materials and background drawn from a seed.
     camera : ViewSpec, optional
         One view; at most one of ``camera`` and ``cameras``.
     cameras : list of ViewSpec or OrbitSet, optional
@@ -626,7 +816,8 @@ class JobSpec:
     material: MaterialSpec | None = None
     lights: list[LightSpec] | None = None
     ambient: Vec3 | None = None
-    background: Vec3 | None = None
+    background: Vec3 | str | None = None
+    randomize: RandomizeSpec | None = None
     camera: ViewSpec | None = None
     cameras: list[ViewSpec] | OrbitSet | None = None
     size: tuple[int, int] | None = None
@@ -773,6 +964,7 @@ class Views:
 
     def __init__(self, cameras: list[ViewSpec] | OrbitSet | None) -> None:
         self.cameras = cameras
+        self.paths: dict[str, str] = {}  # a view's background image -> resolved (parse_job)
 
     def __len__(self) -> int:
         if self.cameras is None:
@@ -799,6 +991,14 @@ class Views:
         out = _drop_none(asdict(view))
         if view.poses is not None:
             out["poses"] = [None if p is None else pose_matrix(p) for p in view.poses]
+        if view.materials is not None:
+            out["materials"] = [_material(m) for m in view.materials]
+        if view.lights is not None:
+            out["lights"] = [_drop_none(asdict(light)) for light in view.lights]
+        if isinstance(view.background, str):
+            out["background"] = self.paths.get(view.background, view.background)
+        elif view.background is not None:
+            out["background"] = list(view.background)
         return out
 
     def __iter__(self) -> Iterator[dict[str, Any]]:
@@ -841,6 +1041,10 @@ class Job:
     digest : str
         A hash of the job's manifest entry (16 hex digits): a resume renders again the
         frames recorded under another (the entry was edited since).
+    randomize : RandomizeSpec or None
+        What each view draws (``glshade.batch.randomize.draw``).
+    backgrounds : tuple of str
+        The images ``randomize.backgrounds`` holds, resolved, in name order.
     """
 
     id: str
@@ -854,6 +1058,8 @@ class Job:
     bop: BopSpec | None = None
     limits: Limits = field(default_factory=Limits)
     digest: str = ""  # the manifest entry's content hash: its frames' records carry it
+    randomize: RandomizeSpec | None = None
+    backgrounds: tuple[str, ...] = ()  # randomize.backgrounds' images, resolved, sorted
 
     @property
     def colour_only(self) -> bool:
@@ -998,6 +1204,36 @@ def _material(spec: MaterialSpec | None) -> dict[str, Any] | None:
     return None if spec is None else _drop_none(asdict(spec))
 
 
+def make_lights(specs: Sequence[LightSpec | dict[str, Any]], at: str) -> list[Any]:
+    """The glshade lights of a manifest's lights (a job's, a view's or a drawn view's):
+    the one place a manifest light becomes a light, so a new light field is one line
+    here and one in LightSpec.
+
+    Parameters
+    ----------
+    specs : sequence of LightSpec or dict
+        LightSpecs, or their dicts (``cameras.jsonl``'s drawn lights).
+    at : str
+        Where they are, for errors (``"lights"``, ``"cameras[3].lights"``).
+
+    Returns
+    -------
+    list of PointLight, DirectionalLight or SpotLight
+
+    Raises
+    ------
+    ValueError
+        Naming ``at[k].field``: from the light's own checks.
+    """
+    out = []
+    for k, light in enumerate(specs):
+        try:
+            out.append(make_light(light if isinstance(light, dict) else asdict(light)))
+        except ValueError as exc:
+            raise ValueError(f"{at}[{k}].{exc}") from None
+    return out
+
+
 def make_light(spec: dict[str, Any]) -> Any:
     """The glshade light of a manifest's light (LightSpec as a dict).
 
@@ -1128,14 +1364,15 @@ def parse_job(
     opts = {k: getattr(spec, k) for k in OPTION_KEYS if getattr(spec, k) is not None}
     options = RenderOptions(**opts)
     views = Views([spec.camera] if spec.camera is not None else spec.cameras)
-    _check_view_poses(spec, views)
+    _check_view_data(spec, views, path_of)
+    backgrounds = _randomize(spec, path_of, folder)
     bop = layout_checks(spec, options)
     output = _job_output(spec, bop is not None, len(views), folder)
     formats = _job_formats(spec) if bop is None or spec.formats is not None else []
     digest = hashlib.sha256(json.dumps(raw, sort_keys=True, default=str).encode()).hexdigest()
     return Job(
         job_id, source, views, options, output, formats, spec.png_level, spec.layout, bop, limits,
-        digest[:16],
+        digest[:16], spec.randomize, backgrounds,
     )  # fmt: skip
 
 
@@ -1180,35 +1417,66 @@ def _job_source(spec: JobSpec, path_of: Any) -> dict[str, Any]:
     if spec.material is not None:
         source["material"] = _material(spec.material)
     if spec.lights is not None:  # made here, once: the worker takes them as they are
-        lights = []
-        for k, light in enumerate(spec.lights):
-            try:
-                lights.append(make_light(asdict(light)))
-            except ValueError as exc:
-                raise ValueError(f"lights[{k}].{exc}") from None
-        source["lights"] = lights
-    for key in ("ambient", "background"):
-        if getattr(spec, key) is not None:
-            source[key] = list(getattr(spec, key))
+        source["lights"] = make_lights(spec.lights, "lights")
+    if spec.ambient is not None:
+        source["ambient"] = list(spec.ambient)
+    if spec.background is not None:
+        source["background"] = _background(spec.background, "background", path_of)
     if spec.size is not None:
         source["size"] = list(spec.size)
     return source
 
 
-def _check_view_poses(spec: JobSpec, views: Views) -> None:
-    """Each view's own object poses: one (or null) per object, each rigid."""
+def _background(value: Any, at: str, path_of: Any) -> Any:
+    """A background as the worker takes it: a colour as a list, an image file's path
+    resolved and confined (``path_of``), PNG or JPEG by its name (its decoder checks the
+    content when it is read)."""
+    if not isinstance(value, str):
+        return list(value)
+    if not value.lower().endswith(IMAGE_SUFFIXES):
+        raise ValueError(f"{at}: a colour or a PNG or JPEG image, got {value!r}")
+    return path_of(at, value)
+
+
+def _check_view_data(spec: JobSpec, views: Views, path_of: Any) -> None:
+    """Each view's own scene data: one pose (rigid) and one material override (or null)
+    per object, lights a glshade light accepts; background images resolved into
+    ``views.paths``."""
     if not isinstance(views.cameras, list):
         return
+    n = 0 if spec.objects is None else len(spec.objects)
     for i, view in enumerate(views.cameras):
         at = "camera" if spec.camera is not None else f"cameras[{i}]"
-        if view.poses is None:
-            continue
-        if spec.objects is None or len(view.poses) != len(spec.objects):
-            n = 0 if spec.objects is None else len(spec.objects)
-            raise ValueError(f"{at}.poses: one pose (or null) per object; {n} objects")
-        for k, pose in enumerate(view.poses):
+        for key in ("poses", "materials"):
+            given = getattr(view, key)
+            if given is not None and len(given) != n:
+                raise ValueError(f"{at}.{key}: one (or null) per object; {n} objects")
+        for k, pose in enumerate(view.poses or []):
             if pose is not None:
                 _checked_pose(pose, f"{at}.poses[{k}]")
+        make_lights(view.lights or [], f"{at}.lights")
+        if isinstance(view.background, str):
+            views.paths[view.background] = _background(view.background, f"{at}.background", path_of)
+
+
+def _randomize(spec: JobSpec, path_of: Any, base: Path | None) -> tuple[str, ...]:
+    """The randomize block checked against the job; its background images, sorted, each
+    confined (``path_of``) as a file the manifest names."""
+    r = spec.randomize
+    if r is None:
+        return ()
+    for key in ("placement", "materials"):
+        if getattr(r, key) is not None and spec.objects is None:
+            raise ValueError(f"randomize.{key}: needs the job's objects")
+    if r.backgrounds is None:
+        return ()
+    folder = Path(_resolve(os.path.expanduser(r.backgrounds), base))
+    if not folder.is_dir():
+        raise ValueError(f"randomize.backgrounds: {r.backgrounds!r} is not a folder")
+    names = sorted(p.name for p in folder.iterdir() if p.name.lower().endswith(IMAGE_SUFFIXES))
+    if not names:
+        raise ValueError(f"randomize.backgrounds: no PNG or JPEG image in {r.backgrounds!r}")
+    return tuple(path_of("randomize.backgrounds", os.path.join(r.backgrounds, n)) for n in names)
 
 
 def _job_output(spec: JobSpec, bop: bool, n_views: int, folder: Path | None) -> str:

@@ -31,7 +31,15 @@ from ..image import Image, atomic_write, write_png
 from ..limits import Limits
 from ..loaders import load_mat
 from ..scene import Camera, Object, Scene
-from .manifest import BOP_RECORDS, CAMERAS_FILE, EXTRA_OUTPUTS, GEOMETRY, PNG_LEVEL, Job
+from .manifest import (
+    BOP_RECORDS,
+    CAMERAS_FILE,
+    EXTRA_OUTPUTS,
+    GEOMETRY,
+    PNG_LEVEL,
+    Job,
+    make_lights,
+)
 
 PR_SET_PDEATHSIG = 1  # linux/prctl.h
 
@@ -202,7 +210,7 @@ def load_job(source: dict[str, Any], cache: dict[str, Any], limits: Limits | Non
         changes["lights"] = list(source["lights"])  # made by the manifest, once
     if "ambient" in source:
         changes["Ia"] = source["ambient"]
-    if "background" in source:
+    if isinstance(source.get("background"), list):  # a colour; an image is drawn over
         changes["bC"] = source["background"]
     return loaded._replace(scene=scene.replace(**changes)) if changes else loaded
 
@@ -283,25 +291,29 @@ def frame_scene(
     from ..compose import default_lights
 
     camera = view_camera(base, view)
-    if view.get("poses"):
+    if view.get("poses") or view.get("materials"):
         if loaded is None:
             raise ValueError("poses: a view's own poses need the job's loaded objects")
+        poses = view.get("poses") or [None] * len(source["objects"])
+        materials = view.get("materials") or [None] * len(source["objects"])
         objects = []
         for obj, k, local in zip(base.items, loaded.entries, loaded.local, strict=True):
-            pose = None if k is None else view["poses"][k]
-            if pose is not None:
-                obj = Object(
-                    obj.mesh,
-                    np.asarray(pose, float) @ local,
-                    obj.material,
-                    obj.name,
-                    obj.allow_scale,
-                )
+            pose = None if k is None else poses[k]
+            if pose is not None or (k is not None and materials[k]):
+                placed = None if pose is None else np.asarray(pose, float) @ local
+                obj = _with_material(obj, None if k is None else materials[k])
+                if placed is not None:
+                    obj = Object(obj.mesh, placed, obj.material, obj.name, obj.allow_scale)
             objects.append(obj)
         base = base.replace(objects=objects)
-    if own_lights(source):
-        return base.replace(camera=camera)
-    return base.replace(camera=camera, lights=default_lights(camera, base.bounds))
+    changes: dict[str, Any] = {"camera": camera}
+    if isinstance(view.get("background"), list):
+        changes["bC"] = view["background"]
+    if "lights" in view:  # the view's own, or drawn: made as a job's are
+        changes["lights"] = make_lights(view["lights"], "lights")
+    elif not own_lights(source):
+        changes["lights"] = default_lights(camera, base.bounds)
+    return base.replace(**changes)
 
 
 def view_camera(base: Scene, view: dict[str, Any]) -> Camera:
@@ -601,7 +613,9 @@ def bop_options(options: Any) -> dict[str, Any]:
     return {k: getattr(options, k) for k in type(options).__dataclass_fields__ if k != "outputs"}
 
 
-def render_frame(renderer: Any, job: Job, scene: Scene, ids: list[int]) -> Any:
+def render_frame(
+    renderer: Any, job: Job, scene: Scene, ids: list[int], background: np.ndarray | None = None
+) -> Any:
     """Render one frame of a job as its layout and formats ask.
 
     Under MSAA (``samples`` > 1) only the colour is anti-aliased: the mask, depth,
@@ -616,6 +630,8 @@ def render_frame(renderer: Any, job: Job, scene: Scene, ids: list[int]) -> Any:
         The frame's (``frame_scene``).
     ids : list of int
         Per object of the scene: its BOP obj_id.
+    background : (M, N, 3) float, optional
+        An image behind the objects (``glshade.backdrop``); None: the scene's colour.
 
     Returns
     -------
@@ -623,29 +639,116 @@ def render_frame(renderer: Any, job: Job, scene: Scene, ids: list[int]) -> Any:
         An (M, N, 3) uint8 array for a png-only job (``Renderer.render_uint8``), a
         frame dict of ``glshade.bop.render_frame`` under the bop layout, else an Image.
     """
-    from .. import bop
+    from .. import backdrop, bop
 
     options = job.options
     if job.bop is not None:
         b = job.bop
         return bop.render_frame(
             renderer, scene, ids, b.depth_scale, b.mm_per_unit,
-            normals="normals" in job.formats, **bop_options(options),
+            normals="normals" in job.formats, background=background, **bop_options(options),
         )  # fmt: skip
-    if job.colour_only:
+    if job.colour_only and background is None:
         return renderer.render_uint8(scene, options)
     extras = tuple(f for f in EXTRA_OUTPUTS if f in job.formats)
-    if options.samples == 1 or not any(f in GEOMETRY for f in job.formats):
-        return renderer.render(scene, options, outputs=extras)
-    colour = renderer.render(scene, options)
-    centres = renderer.render(scene, options, samples=1, outputs=extras)
-    return dataclasses.replace(
-        colour,
-        mask=centres.mask,
-        depth=centres.depth,
-        object_id=centres.object_id,
-        normals=centres.normals,
-    )
+    one = options.samples == 1
+    if one or not any(f in GEOMETRY for f in job.formats):
+        image = renderer.render(scene, options, outputs=extras)
+    else:
+        colour = renderer.render(scene, options)
+        centres = renderer.render(scene, options, samples=1, outputs=extras)
+        image = dataclasses.replace(
+            colour,
+            mask=centres.mask,
+            depth=centres.depth,
+            object_id=centres.object_id,
+            normals=centres.normals,
+        )
+    if background is not None:
+        fields = bop_options(options)
+        color = backdrop.over(renderer, scene, background, image if one else None, **fields)
+        image = dataclasses.replace(image, color=color)
+    return image.to_uint8() if job.colour_only else image
+
+
+def frame_background(job: Job, view: dict[str, Any], scene: Scene, cache: dict[str, Any]) -> Any:
+    """The frame's background image (the view's, else the job's), at its size; None for
+    a colour. The last 8 images read are kept.
+
+    Parameters
+    ----------
+    job : Job
+    view : dict
+        The view with its draw.
+    scene : Scene
+        The frame's: its camera's size.
+    cache : dict
+        Updated in place (keys ``"background\\0PATH\\0ROWSxCOLS"``).
+
+    Returns
+    -------
+    (M, N, 3) float32 or None
+    """
+    from ..backdrop import load_background
+
+    path = view.get("background", job.source.get("background"))
+    if not isinstance(path, str):
+        return None
+    key = f"background\0{path}\0{scene.camera.rows}x{scene.camera.cols}"
+    if key not in cache:
+        held = [k for k in cache if k.startswith("background\0")]
+        for old in held[: max(0, len(held) - 7)]:
+            cache.pop(old)
+        cache[key] = load_background(path, scene.camera.rows, scene.camera.cols, job.limits)
+    return cache[key]
+
+
+def job_draw(job: Job, view: int, loaded: Loaded, cache: dict[str, Any]) -> dict[str, Any]:
+    """View ``view``'s randomisation (``glshade.batch.randomize.draw``); {} without a
+    ``randomize`` block. The entries' shapes are computed once a job and kept in
+    ``cache``.
+
+    Parameters
+    ----------
+    job : Job
+    view : int
+    loaded : Loaded
+        The job's objects (``load_job``).
+    cache : dict
+        Updated in place.
+
+    Returns
+    -------
+    dict
+        The view keys drawn: ``poses``, ``lights``, ``materials``, ``background``.
+    """
+    from . import randomize
+
+    spec = job.randomize
+    if spec is None:
+        return {}
+    entries = job.source.get("objects", [])
+    first = [loaded.entries.index(k) for k in range(len(entries))]
+    bases = [loaded.scene.items[i].material for i in first]
+    shapes = None
+    if spec.placement is not None:
+        key = f"shapes\0{job.digest}\0{job.id}"
+        if key not in cache:
+            vertices = []
+            for k in range(len(entries)):
+                parts = [
+                    np.asarray(o.mesh.vertices, float) @ local[:3, :3].T + local[:3, 3]
+                    for o, e, local in zip(
+                        loaded.scene.items, loaded.entries, loaded.local, strict=True
+                    )
+                    if e == k
+                ]
+                vertices.append(np.concatenate(parts))
+            rotations = [np.asarray(e.get("pose", np.eye(4)), float)[:3, :3] for e in entries]
+            normal = np.asarray(spec.placement.normal, float)
+            cache[key] = randomize.shapes(vertices, rotations, normal / np.linalg.norm(normal))
+        shapes = cache[key]
+    return randomize.draw(spec, view, shapes, bases, job.backgrounds)
 
 
 def render_chunk(
@@ -683,11 +786,16 @@ def render_chunk(
         if stop is not None and stop.value:
             return
         try:
-            scene = frame_scene(base, job.source, job.views[v], loaded)
+            drawn = job_draw(job, v, loaded, cache)
+            view = {**job.views[v], **drawn}
+            scene = frame_scene(base, job.source, view, loaded)
+            background = frame_background(job, view, scene, cache)
             t0 = time.perf_counter()
-            result = render_frame(renderer, job, scene, ids)
+            result = render_frame(renderer, job, scene, ids, background)
             seconds = time.perf_counter() - t0
             record = camera_record(job, v, scene, ids)
+            if job.randomize is not None:
+                record["draw"] = drawn  # the frame renders again from this alone
         except Exception as exc:
             yield ("failed", [v], describe(exc))
             continue
