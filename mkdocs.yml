@@ -105,4 +105,5 @@ nav:
       - Untrusted input: api/limits.md
       - "Users' shaders": api/shaders.md
       - Batch rendering: api/batch.md
+      - COCO annotations: api/coco.md
       - Tools: api/tools.md

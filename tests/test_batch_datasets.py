@@ -208,3 +208,44 @@ def test_symmetries_are_checked_and_only_for_bop():
         parse_job({"objects": axis, "layout": "bop"}, 0)
     with pytest.raises(ValueError, match=r'^objects\[0\]\.symmetries: only with "layout": "bop"'):
         parse_job({"objects": [{"mesh": "m.ply", "symmetries": {}}]}, 0)
+
+
+def test_coco_annotations_decode_to_the_object_ids_with_pycocotools(tmp_path, balls):
+    from pycocotools.coco import COCO
+
+    orbit = {"orbit": {"views": VIEWS, "elevation": 25}}
+    common = {"objects": balls, "cameras": orbit, "size": SIZE, "samples": 4}
+    jobs = [
+        {"id": "c", **common, "layout": "coco", "formats": ["object_id"], "output": "coco"},
+        {"id": "b", **common, "layout": "bop", "bop": {"coco": True}, "output": "bop/train"},
+    ]
+    manifest = tmp_path / "jobs.jsonl"
+    manifest.write_text("".join(json.dumps(j) + "\n" for j in jobs))
+    assert run_batch(manifest, workers=1, progress=False).exit_status == 0
+    for path, ids_of in (
+        (tmp_path / "coco" / "annotations.json", lambda im: tmp_path / "coco" / im["file_name"]),
+        (tmp_path / "bop" / "train" / "000000" / "scene_gt_coco.json", None),
+    ):
+        api = COCO(str(path))
+        assert {c["id"]: c["name"] for c in api.loadCats(api.getCatIds())} == {5: "a", 9: "b"}
+        assert sorted(api.getImgIds()) == list(range(VIEWS))
+        for im in api.loadImgs(api.getImgIds()):
+            assert (im["height"], im["width"]) == tuple(SIZE)
+            rgb = read(path.parent / im["file_name"])  # the image the record names
+            assert rgb.shape == (*SIZE, 3)
+            anns = api.loadAnns(api.getAnnIds(imgIds=[im["id"]]))
+            assert [a["category_id"] for a in anns] == [5, 9]
+            for k, a in enumerate(anns):
+                if ids_of is None:  # BOP: the visible mask of object k
+                    visible = read(path.parent / "mask_visib" / f"{im['id']:06d}_{k:06d}.png") > 0
+                else:
+                    name = str(ids_of(im)).replace(".png", ".object_id.png")
+                    visible = read(Path(name)) == k
+                decoded = api.annToMask(a).astype(bool)
+                np.testing.assert_array_equal(decoded, visible)
+                rows, cols = np.nonzero(visible)
+                x, y = cols.min(), rows.min()
+                assert a["bbox"] == [x, y, cols.max() - x + 1, rows.max() - y + 1]
+                assert a["area"] == visible.sum() and a["iscrowd"] == 0
+    coco = json.loads((tmp_path / "coco" / "annotations.json").read_text())
+    assert [a["id"] for a in coco["annotations"]] == list(range(1, 2 * VIEWS + 1))

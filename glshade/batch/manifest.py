@@ -44,6 +44,9 @@ BOP_FORMATS = EXTRA_OUTPUTS  # what a BOP scene writes on request, a folder each
 PNG_LEVEL = 1  # zlib level of the batch's PNGs: fast, and little larger than at 6
 DEFAULT_OUTPUT = "out/batch/{id}/{view:05d}"
 DEFAULT_BOP_OUTPUT = "out/bop/{id}"  # the scene is {output}/{scene_id:06d}
+DEFAULT_COCO_OUTPUT = "out/coco/{id}"  # images/{view:06d}.png and annotations.json
+COCO_FILE = "annotations.json"  # a coco layout's dataset; beside BOP: scene_gt_coco.json
+COCO_RECORDS = ".coco_records.jsonl"  # a COCO dataset's per-frame records, merged at the end
 CAMERAS_FILE = "cameras.jsonl"  # every frame's camera and object poses, beside its outputs
 BOP_RECORDS = ".bop_records.jsonl"  # a BOP scene's per-frame JSON records, merged at the end
 EXACT_OUTPUT_CHECK = 200_000  # up to this many output paths are compared one by one
@@ -562,6 +565,9 @@ class BopSpec:
         The millimetres a scene unit is, > 0.
     scene_id : int
         The scene folder, ``%06d``, >= 0.
+    coco : bool
+        Also write the scene's COCO annotations, ``scene_gt_coco.json`` (as the BOP
+        toolkit's ``calc_gt_coco.py`` names them; images ``rgb/{im:06d}.png``).
 
     Raises
     ------
@@ -572,6 +578,7 @@ class BopSpec:
     depth_scale: float = 0.1
     mm_per_unit: float = 1.0
     scene_id: int = 0
+    coco: bool = False
 
     def __post_init__(self) -> None:
         if not self.depth_scale > 0 or not self.mm_per_unit > 0:
@@ -798,8 +805,8 @@ class JobSpec:
         Of ``FORMATS`` (default ``png``); the bop layout: of ``BOP_FORMATS``, on request.
     png_level : int
         zlib's level of the PNGs, 0 to 9.
-    layout : {"files", "bop"}
-        Files by the pattern, or a BOP scene folder.
+    layout : {"files", "bop", "coco"}
+        Files by the pattern, a BOP scene folder, or a COCO dataset folder.
     bop : BopSpec, optional
         The BOP scene's settings (only with the bop layout).
     shading, terms, preset, attenuation, attenuation_coeffs, interpolation : optional
@@ -824,7 +831,7 @@ class JobSpec:
     output: str | None = None
     formats: list[Format] | Format | None = None
     png_level: int = PNG_LEVEL
-    layout: Literal["files", "bop"] = "files"
+    layout: Literal["files", "bop", "coco"] = "files"
     bop: BopSpec | None = None
     # render options, checked by RenderOptions itself
     shading: str | None = None
@@ -1096,6 +1103,8 @@ class Job:
         """
         if self.layout == "bop":
             return os.path.join(self.root, "rgb", f"{view:06d}")
+        if self.layout == "coco":
+            return os.path.join(self._fill(self.output), "images", f"{view:06d}")
         return self._fill(self.output, view=view)
 
     def outputs(self, view: int) -> list[str]:
@@ -1180,6 +1189,8 @@ class Job:
         """
         if self.layout == "bop":
             return self.root
+        if self.layout == "coco":
+            return self._fill(self.output)
         return os.path.dirname(self.outputs(view)[0]) or "."
 
 
@@ -1367,8 +1378,11 @@ def parse_job(
     _check_view_data(spec, views, path_of)
     backgrounds = _randomize(spec, path_of, folder)
     bop = layout_checks(spec, options)
-    output = _job_output(spec, bop is not None, len(views), folder)
-    formats = _job_formats(spec) if bop is None or spec.formats is not None else []
+    output = _job_output(spec, len(views), folder)
+    if spec.layout == "files":
+        formats = _job_formats(spec)
+    else:  # a dataset: its own images (coco: png), and the extras asked for
+        formats = (["png"] if spec.layout == "coco" else []) + _dataset_formats(spec)
     digest = hashlib.sha256(json.dumps(raw, sort_keys=True, default=str).encode()).hexdigest()
     return Job(
         job_id, source, views, options, output, formats, spec.png_level, spec.layout, bop, limits,
@@ -1479,9 +1493,11 @@ def _randomize(spec: JobSpec, path_of: Any, base: Path | None) -> tuple[str, ...
     return tuple(path_of("randomize.backgrounds", os.path.join(r.backgrounds, n)) for n in names)
 
 
-def _job_output(spec: JobSpec, bop: bool, n_views: int, folder: Path | None) -> str:
+def _job_output(spec: JobSpec, n_views: int, folder: Path | None) -> str:
     """The job's output pattern, resolved and checked against its layout and views."""
-    output = spec.output or (DEFAULT_BOP_OUTPUT if bop else DEFAULT_OUTPUT)
+    default = {"files": DEFAULT_OUTPUT, "bop": DEFAULT_BOP_OUTPUT, "coco": DEFAULT_COCO_OUTPUT}
+    output = spec.output or default[spec.layout]
+    bop = spec.layout != "files"  # a dataset folder
     for ext in (".png", ".npy"):
         if output.endswith(ext) and not bop:
             output = output[: -len(ext)]
@@ -1491,7 +1507,9 @@ def _job_output(spec: JobSpec, bop: bool, n_views: int, folder: Path | None) -> 
     except (KeyError, IndexError, ValueError) as exc:
         raise ValueError(f"output: bad pattern {output!r} ({exc})") from exc
     if bop and "{view" in output:
-        raise ValueError("output: the bop layout's output is the dataset folder, without {view}")
+        raise ValueError(
+            f"output: the {spec.layout} layout's output is the dataset folder, without {{view}}"
+        )
     if not bop and n_views > 1 and "{view" not in output:
         raise ValueError("output: a camera set needs {view} in the pattern")
     return output
@@ -1549,13 +1567,22 @@ def layout_checks(spec: JobSpec, options: RenderOptions) -> BopSpec | None:
             if o.symmetries is not None:
                 raise ValueError(f'objects[{k}].symmetries: only with "layout": "bop"')
         return None
-    extra = [f for f in _job_formats(spec) if f not in BOP_FORMATS] if spec.formats else []
+    return spec.bop or BopSpec()
+
+
+def _dataset_formats(spec: JobSpec) -> list[str]:
+    """A dataset layout's formats: those asked for, of BOP_FORMATS (the layout writes
+    its images itself)."""
+    if spec.formats is None:
+        return []
+    extra = [f for f in _job_formats(spec) if f not in BOP_FORMATS]
     if extra:
+        own = {"bop": "rgb, depth, mask and mask_visib", "coco": "images and annotations"}
         raise ValueError(
-            f"formats: the bop layout writes rgb, depth, mask and mask_visib itself, and "
+            f"formats: the {spec.layout} layout writes {own[spec.layout]} itself, and "
             f"{' and '.join(BOP_FORMATS)} on request; got {extra[0]!r}"
         )
-    return spec.bop or BopSpec()
+    return _job_formats(spec)
 
 
 # -- frames -----------------------------------------------------------------------------
@@ -1673,8 +1700,8 @@ def check_outputs(jobs: list[Job]) -> None:
             id=job.id, shading=o.shading, terms="+".join(sorted(o.terms)), preset=o.preset
         )
         suffixes = [FORMATS[f] for f in job.formats]
-        if job.layout == "bop":  # one job a BOP scene folder
-            pattern, suffixes = job.root, [os.sep + "rgb"]
+        if job.layout != "files":  # one job a dataset (a BOP scene) folder
+            pattern, suffixes = job.frame_dir(0), [os.sep + "images"]
         for suffix in suffixes:
             key = os.path.normpath(pattern + suffix)
             if key in seen:
@@ -1711,6 +1738,8 @@ def confine_outputs(job: Job, roots: Sequence[Path], where: str = "the manifest'
     if job.layout == "bop":  # the scene folder, and the dataset's camera.json and models/
         paths = [job.root, os.path.join(job.dataset, "camera.json")]
         paths.append(os.path.join(job.dataset, "models", "models_info.json"))
+    elif job.layout == "coco":  # the dataset folder: its images and annotations
+        paths = [job.outputs(0)[0], os.path.join(job.frame_dir(0), COCO_FILE)]
     else:
         views = {0, n - 1} | {10**d - 1 for d in range(1, len(str(n)))}
         views |= {10**d for d in range(1, len(str(n)))}

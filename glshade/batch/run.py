@@ -26,7 +26,7 @@ from .manifest import (
     shard_range,
 )
 from .tally import Chunk, Progress, Summary, Tally
-from .worker import describe, merge_bop, write_bop_dataset
+from .worker import describe, merge_bop, merge_coco, write_bop_dataset
 
 
 class OutputsLocked(JournalLocked):
@@ -52,6 +52,8 @@ def output_folders(jobs: Sequence[Job]) -> list[Path]:
         folder = Path(os.path.commonpath([first, second]))
         if job.bop is not None:
             folder = Path(job.root).parent
+        elif job.layout == "coco":
+            folder = Path(job.frame_dir(0))
         folders.add(folder)
     return sorted(folders)
 
@@ -508,13 +510,19 @@ def run_batch(
                 run_processes(jobs, chunks, n, write, platform, tally, retries, timeout)
         if write:
             for job in jobs:
-                if job.bop is not None:
+                if job.layout != "files":
                     try:
-                        merge_bop(job)
-                        write_bop_dataset(job)
+                        merge_coco(job)  # the COCO file of a coco job, or a BOP scene's
+                        if job.bop is not None:
+                            merge_bop(job)
+                            write_bop_dataset(job)
                     except Exception as exc:  # the records stay: a resume merges them
                         journal.write(
-                            {"status": "failed", "id": job.id, "error": f"bop: {describe(exc)}"}
+                            {
+                                "status": "failed",
+                                "id": job.id,
+                                "error": f"{job.layout}: {describe(exc)}",
+                            }
                         )
                         summary.failed_jobs.add(job.id)
         bar.finish(summary)

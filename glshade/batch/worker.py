@@ -26,6 +26,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from ..coco import frame_annotations
 from ..compose import load_scene as load_file
 from ..image import Image, atomic_write, write_png
 from ..limits import Limits
@@ -34,6 +35,8 @@ from ..scene import Camera, Object, Scene
 from .manifest import (
     BOP_RECORDS,
     CAMERAS_FILE,
+    COCO_FILE,
+    COCO_RECORDS,
     EXTRA_OUTPUTS,
     GEOMETRY,
     PNG_LEVEL,
@@ -644,15 +647,19 @@ def render_frame(
     options = job.options
     if job.bop is not None:
         b = job.bop
-        return bop.render_frame(
+        frame = bop.render_frame(
             renderer, scene, ids, b.depth_scale, b.mm_per_unit,
             normals="normals" in job.formats, background=background, **bop_options(options),
         )  # fmt: skip
+        if b.coco:
+            frame["coco"] = frame_annotations(frame["object_id"], ids)
+        return frame
     if job.colour_only and background is None:
         return renderer.render_uint8(scene, options)
-    extras = tuple(f for f in EXTRA_OUTPUTS if f in job.formats)
+    wanted = set(job.formats) | ({"object_id"} if job.layout == "coco" else set())
+    extras = tuple(f for f in EXTRA_OUTPUTS if f in wanted)  # coco: its annotations' ids
     one = options.samples == 1
-    if one or not any(f in GEOMETRY for f in job.formats):
+    if one or not any(f in GEOMETRY for f in wanted):
         image = renderer.render(scene, options, outputs=extras)
     else:
         colour = renderer.render(scene, options)
@@ -826,17 +833,84 @@ def write_job_frame(job: Job, view: int, result: Any, record: dict[str, Any]) ->
     from .. import bop
 
     append_line(os.path.join(job.frame_dir(view), CAMERAS_FILE), record)
+    if job.layout == "coco":  # its annotations, then its images (the record first, as BOP's)
+        rows, cols = result.color.shape[:2]
+        rec = {
+            "im_id": view,
+            "file_name": os.path.relpath(job.outputs(view)[0], job.frame_dir(view)),
+            "width": cols,
+            "height": rows,
+            "annotations": frame_annotations(
+                result.object_id, [o["obj_id"] for o in record["objects"]]
+            ),
+            "categories": _categories(record),
+        }
+        append_line(os.path.join(job.frame_dir(view), COCO_RECORDS), rec)
     if job.bop is None:
         return write_outputs(job, view, result)
     # a BOP frame: its JSON record, then masks and depth, rgb last (its rgb on disk
     # means the frame is whole); the scene's JSON files are merged from the records
     # at the end of the run (merge_bop)
     rec = {"im_id": view, **{k: result[k] for k in ("camera", "gt", "gt_info")}}
+    if "coco" in result:
+        rows, cols = result["rgb"].shape[:2]
+        rec["coco"] = {
+            "file_name": f"rgb/{view:06d}.png",
+            "width": cols,
+            "height": rows,
+            "annotations": result["coco"],
+            "categories": _categories(record),
+        }
     append_line(os.path.join(job.root, BOP_RECORDS), rec)
     extras = [job.bop_extra(fmt, view) for fmt in job.formats]
     for fmt, path in zip(job.formats, extras, strict=True):  # before rgb, which is last
         write_extra(path, fmt, result[fmt], job.png_level)
     return extras + [str(p) for p in bop.write_bop_frame(job.root, view, result)]
+
+
+def _categories(record: dict[str, Any]) -> dict[str, str]:
+    """A frame's COCO categories from its cameras.jsonl record: obj_id -> the object's
+    name (``obj_{id:06d}`` when it has none)."""
+    return {str(o["obj_id"]): o["name"] or f"obj_{o['obj_id']:06d}" for o in record["objects"]}
+
+
+def merge_coco(job: Job) -> int:
+    """Write a COCO dataset from its per-frame records, atomically: a coco job's
+    ``annotations.json``, a BOP scene's ``scene_gt_coco.json`` (when its ``bop.coco``);
+    the last record of an image wins, a line cut short by a kill is skipped.
+
+    Parameters
+    ----------
+    job : Job
+
+    Returns
+    -------
+    int
+        The images written (0: no records, or no COCO output).
+    """
+    from .. import coco
+
+    if job.layout == "files" or (job.bop is not None and not job.bop.coco):
+        return 0
+    bop = job.bop is not None
+    folder = job.root if bop else job.frame_dir(0)
+    path = os.path.join(folder, BOP_RECORDS if bop else COCO_RECORDS)
+    if not os.path.exists(path):
+        return 0
+    images: dict[int, dict[str, Any]] = {}
+    categories: dict[int, str] = {}
+    with open(path) as fh:
+        for line in fh:
+            try:
+                rec = json.loads(line)
+                image = rec["coco"] if bop else rec
+                images[int(rec["im_id"])] = image
+                categories.update({int(k): v for k, v in image["categories"].items()})
+            except (ValueError, KeyError, TypeError):
+                continue  # cut short by a kill: its frame is rendered again
+    data = coco.dataset(images, categories)
+    coco.write(os.path.join(folder, "scene_gt_coco.json" if bop else COCO_FILE), data)
+    return len(images)
 
 
 def merge_bop(job: Job) -> int:
