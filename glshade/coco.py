@@ -40,8 +40,8 @@ def rle(mask: np.ndarray) -> dict[str, Any]:
 
     Examples
     --------
-    >>> rle(np.array([[0, 1], [1, 1]], bool))
-    {'size': [2, 2], 'counts': '112'}
+    >>> rle(np.array([[0, 1], [1, 1]], bool))  # column-major: one 0, then three 1s
+    {'size': [2, 2], 'counts': '13'}
     """
     m = np.asarray(mask, bool)
     flat = m.ravel(order="F")
