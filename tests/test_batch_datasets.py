@@ -249,3 +249,66 @@ def test_coco_annotations_decode_to_the_object_ids_with_pycocotools(tmp_path, ba
                 assert a["area"] == visible.sum() and a["iscrowd"] == 0
     coco = json.loads((tmp_path / "coco" / "annotations.json").read_text())
     assert [a["id"] for a in coco["annotations"]] == list(range(1, 2 * VIEWS + 1))
+
+
+def _bench_datasets():
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "scripts" / "bench_datasets.py"
+    spec = importlib.util.spec_from_file_location("bench_datasets", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_docs_example_is_the_benchmarks_job(tmp_path):
+    text = (Path(__file__).resolve().parents[1] / "docs" / "batch.md").read_text()
+    block = text.split("### A dataset from end to end", 1)[1].split("```json\n", 1)[1]
+    documented = json.loads(block.split("```", 1)[0])
+    assert documented == _bench_datasets().job(tmp_path, 50, [480, 640], 4, True)
+
+
+def test_the_end_to_end_dataset_reads_back_by_bop_and_pycocotools(tmp_path, renderer):
+    """The docs' job, small (6 views, 96 x 128): four objects placed at random, random
+    lights and materials, image backgrounds, MSAA; BOP and COCO read back."""
+    from pycocotools.coco import COCO
+
+    views, size = 6, [96, 128]
+    manifest = _bench_datasets().build(tmp_path, views, size, 4, True)
+    assert run_batch(manifest, workers=2, progress=False).exit_status == 0
+    root = tmp_path / "dataset" / "train_pbr" / "000000"
+    records = {}
+    for line in (root / "cameras.jsonl").read_text().splitlines():
+        record = json.loads(line)
+        records[record["view"]] = record
+    raw = json.loads(manifest.read_text())
+    parsed = parse_job(raw, 0, manifest=manifest)
+    loaded = load_job(parsed.source, {})
+    gts = json.loads((root / "scene_gt.json").read_text())
+    api = COCO(str(root / "scene_gt_coco.json"))
+    blended = 0
+    for v in range(views):
+        view = {**parsed.views[v], **records[v]["draw"]}
+        scene = frame_scene(loaded.scene, parsed.source, view, loaded)
+        one = renderer.render(scene, outputs=("object_id",))
+        anns = {a["category_id"]: a for a in api.loadAnns(api.getAnnIds(imgIds=[v]))}
+        for k, (gt, obj) in enumerate(zip(gts[str(v)], scene.items, strict=True)):
+            name = f"{v:06d}_{k:06d}.png"
+            mask, visib = read(root / "mask" / name), read(root / "mask_visib" / name)
+            assert set(np.unique(mask)) <= {0, 255} and set(np.unique(visib)) <= {0, 255}
+            alone = renderer.render(scene.replace(objects=[obj])).mask  # each object alone
+            np.testing.assert_array_equal(mask > 0, alone)
+            np.testing.assert_array_equal(visib > 0, one.object_id == k)
+            K, R, t = scene.camera.opencv()
+            np.testing.assert_allclose(
+                np.reshape(gt["cam_R_m2c"], (3, 3)), R @ obj.pose[:3, :3], atol=1e-12
+            )
+            np.testing.assert_allclose(gt["cam_t_m2c"], (R @ obj.pose[:3, 3] + t) * 1000, atol=1e-9)
+            if visib.any():
+                decoded = api.annToMask(anns[gt["obj_id"]]).astype(bool)
+                np.testing.assert_array_equal(decoded, visib > 0)
+        rgb = read(root / "rgb" / f"{v:06d}.png").astype(int)
+        edge = one.mask != np.roll(one.mask, 1, axis=1)
+        sharp = np.where(one.mask[..., None], one.to_uint8(), 0).astype(int)
+        blended += int((np.abs(rgb - sharp).max(axis=2)[edge & one.mask] > 2).sum())
+    assert blended > 20  # silhouettes anti-aliased: neither the object's colour nor the image's

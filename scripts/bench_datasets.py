@@ -1,0 +1,185 @@
+"""Benchmark a training dataset from `glshade batch`: four 10 cm objects, 50 views at
+480 x 640, BOP and COCO in one manifest (docs/batch.md, "A dataset from end to end").
+
+Builds the job's inputs in a temporary folder (four meshes made with trimesh, three
+background images), then renders the job four ways, each in a fresh output folder, and
+prints per way the frames per second over the run and after the workers' start-up:
+
+- fixed poses and the default light, one sample;
+- randomised (placement on the table, 1 to 3 random lights, material jitter, an image
+  background a view), one sample;
+- fixed, MSAA (samples 4);
+- randomised and MSAA: the issue's job.
+
+Then what the randomisation costs: the draw alone (``job_draw``, milliseconds a view,
+in this process) against a frame's time, and each randomised way's throughput over its
+fixed one's (the image background's compositing included: under MSAA it renders the
+colour twice more).
+
+    python scripts/bench_datasets.py [--views 50] [--size 480 640] [--workers 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+TABLE = 0.12  # half-size of the table's square the objects are placed in, metres
+
+
+def meshes(folder: Path) -> list[dict[str, Any]]:
+    """Write four 10 cm meshes (PLY, metres, origin at their middle); their entries."""
+    import trimesh
+
+    (folder / "meshes").mkdir(parents=True, exist_ok=True)
+    made = {
+        "ball": trimesh.creation.icosphere(subdivisions=3, radius=0.05),
+        "torus": trimesh.creation.torus(major_radius=0.04, minor_radius=0.015),
+        "box": trimesh.creation.box(extents=(0.08, 0.06, 0.05)),
+        "capsule": trimesh.creation.capsule(height=0.06, radius=0.025),
+    }
+    half_turn = [[-1, 0, 0, 0], [0, -1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]
+    symmetries = {
+        "ball": {"continuous": [{"axis": [0, 0, 1]}, {"axis": [1, 0, 0]}]},
+        "torus": {"continuous": [{"axis": [0, 0, 1]}]},
+        "box": {"discrete": [half_turn]},
+        "capsule": {"continuous": [{"axis": [0, 0, 1]}]},
+    }
+    places = [(-0.07, -0.05), (0.07, -0.05), (-0.07, 0.06), (0.07, 0.06)]
+    entries = []
+    for k, (name, mesh) in enumerate(made.items()):
+        mesh.export(folder / "meshes" / f"{name}.ply")
+        low = float(mesh.vertices[:, 2].min())
+        x, y = places[k]
+        entries.append(
+            {
+                "mesh": f"meshes/{name}.ply",
+                "obj_id": k + 1,
+                "name": name,
+                "pose": {"R": np.eye(3).tolist(), "t": [x, y, -low]},  # on the table
+                "symmetries": symmetries[name],
+            }
+        )
+    return entries
+
+
+def backgrounds(folder: Path) -> None:
+    """Three smooth random textures, PNG and JPEG, of other sizes than the frames."""
+    from PIL import Image as PILImage
+
+    (folder / "backgrounds").mkdir(parents=True, exist_ok=True)
+    rng = np.random.default_rng(5)
+    for k, (size, suffix) in enumerate(
+        (((240, 320), "png"), ((300, 300), "jpg"), ((200, 400), "png"))
+    ):
+        coarse = rng.integers(0, 256, (size[0] // 20, size[1] // 20, 3), dtype=np.uint8)
+        image = PILImage.fromarray(coarse).resize(size[::-1], PILImage.Resampling.BICUBIC)
+        image.save(folder / "backgrounds" / f"texture{k}.{suffix}")
+
+
+RANDOMIZE = {
+    "seed": 27,
+    "placement": {"extent": [TABLE, TABLE], "gap": 0.005},
+    "lights": {
+        "count": [1, 3],
+        "types": ["point", "spot", "directional"],
+        "distance": [0.5, 1.0],
+        "elevation": [30, 80],
+        "colour": [[0.7, 0.7, 0.7], [1.0, 1.0, 1.0]],
+        "intensity": [0.6, 1.1],
+    },
+    "materials": {"kd": 0.3, "ks": 0.3, "ncoeff": 0.5},
+    "backgrounds": "backgrounds",
+}
+
+
+def job(folder: Path, views: int, size: list[int], samples: int, randomize: bool) -> dict[str, Any]:
+    """The dataset job (its inputs written into ``folder``)."""
+    entry: dict[str, Any] = {
+        "id": "tabletop",
+        "objects": meshes(folder),
+        "cameras": {"orbit": {"views": views, "elevation": [30, 60], "random": 1, "radius": 0.6}},
+        "size": size,
+        "samples": samples,
+        "layout": "bop",
+        "bop": {"mm_per_unit": 1000, "depth_scale": 0.1, "coco": True},
+        "output": "dataset/train_pbr",
+    }
+    if randomize:
+        backgrounds(folder)
+        entry["randomize"] = RANDOMIZE
+    return entry
+
+
+def build(folder: Path, views: int, size: list[int], samples: int, randomize: bool) -> Path:
+    """Write the job's inputs and its manifest into ``folder``; the manifest."""
+    folder.mkdir(parents=True, exist_ok=True)
+    manifest = folder / "jobs.jsonl"
+    manifest.write_text(json.dumps(job(folder, views, size, samples, randomize)) + "\n")
+    return manifest
+
+
+def draw_ms(manifest: Path, views: int) -> float:
+    """Milliseconds a view of the job's draw takes (``job_draw``), in this process."""
+    from glshade.batch import parse_job, read_manifest
+    from glshade.batch.worker import frame_background, frame_scene, job_draw, load_job
+
+    parsed = parse_job(read_manifest(manifest)[0], 0, manifest=manifest)
+    loaded = load_job(parsed.source, {})
+    cache: dict[str, Any] = {}
+    job_draw(parsed, 0, loaded, cache)  # the shapes, once a job
+    t0 = time.perf_counter()
+    for v in range(views):
+        view = {**parsed.views[v], **job_draw(parsed, v, loaded, cache)}
+        scene = frame_scene(loaded.scene, parsed.source, view, loaded)
+        frame_background(parsed, view, scene, cache)
+    return (time.perf_counter() - t0) / views * 1e3
+
+
+def main() -> None:
+    from glshade.batch import run_batch
+
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--views", type=int, default=50)
+    parser.add_argument("--size", type=int, nargs=2, default=[480, 640])
+    parser.add_argument("--workers", type=int, default=2)
+    args = parser.parse_args()
+    rates = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for samples in (1, 4):
+            for randomize in (False, True):
+                name = f"{'randomised' if randomize else 'fixed'}, samples {samples}"
+                folder = Path(tmp) / name.replace(", ", "-").replace(" ", "")
+                manifest = build(folder, args.views, list(args.size), samples, randomize)
+                s = run_batch(manifest, workers=args.workers, progress=False)
+                assert s.exit_status == 0, f"{name}: {s.errors}"
+                rates[randomize, samples] = s.steady_fps
+                print(
+                    f"{name:<24} {s.done} frames in {s.seconds:6.2f} s: "
+                    f"{s.done / s.seconds:5.2f} frames/s overall, {s.steady_fps:5.2f} after "
+                    f"start-up ({args.workers} workers, {args.size[0]} x {args.size[1]})"
+                )
+                if randomize and samples == 4:
+                    ms = draw_ms(manifest, args.views)
+                    frame = args.workers / s.steady_fps * 1e3
+                    print(
+                        f"the draw: {ms:.2f} ms a view (placement, lights, materials, reading "
+                        f"the background image) against {frame:.0f} ms a frame a worker: "
+                        f"{ms / frame:.1%} of a frame (target <= 10%)"
+                    )
+    for samples in (1, 4):
+        ratio = rates[True, samples] / rates[False, samples]
+        print(
+            f"samples {samples}: randomised keeps {ratio:.0%} of the fixed throughput "
+            "(the image background's compositing included)"
+        )
+
+
+if __name__ == "__main__":
+    main()
