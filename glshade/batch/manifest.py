@@ -1464,7 +1464,8 @@ def _check_view_data(spec: JobSpec, views: Views, path_of: Any) -> None:
         for key in ("poses", "materials"):
             given = getattr(view, key)
             if given is not None and len(given) != n:
-                raise ValueError(f"{at}.{key}: one (or null) per object; {n} objects")
+                what = "pose" if key == "poses" else "material"
+                raise ValueError(f"{at}.{key}: one {what} (or null) per object; {n} objects")
         for k, pose in enumerate(view.poses or []):
             if pose is not None:
                 _checked_pose(pose, f"{at}.poses[{k}]")
