@@ -106,7 +106,10 @@ def test_a_views_own_lights_materials_and_background_are_the_jobs_keys_per_view(
     spot = {"type": "spot", "position": [0, 0, 1], "direction": [0, 0, -1]}
     spot.update(inner=40, outer=20)  # inner past outer: the light refuses it
     for bad, message in (
-        (dict(CAMERA, materials=[material]), r"cameras\[0\]\.materials: one material \(or null\) per"),
+        (
+            dict(CAMERA, materials=[material]),
+            r"cameras\[0\]\.materials: one material \(or null\) per",
+        ),
         (dict(CAMERA, lights=[spot]), r"cameras\[0\]\.lights\[0\]\."),
         (dict(CAMERA, background="sky.gif"), r"cameras\[0\]\.background: a colour or a PNG"),
     ):
