@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-TABLE = 0.12  # half-size of the table's square the objects are placed in, metres
+TABLE = 0.18  # half-size of the table's square the objects are placed in, metres
 
 
 def meshes(folder: Path) -> list[dict[str, Any]]:
@@ -142,6 +142,43 @@ def draw_ms(manifest: Path, views: int) -> float:
     return (time.perf_counter() - t0) / views * 1e3
 
 
+def parts_ms(manifest: Path, views: int) -> dict[str, float]:
+    """Median milliseconds of a whole frame (draw, scene, render, no writing) in this
+    process, one renderer, with the whole draw, without its background image, and with
+    nothing drawn; the three interleaved view by view, so that a busy machine slows
+    each alike."""
+    from glshade.backends import make_gl
+    from glshade.batch import parse_job, read_manifest
+    from glshade.batch.worker import (
+        frame_background,
+        frame_scene,
+        job_draw,
+        load_job,
+        render_frame,
+    )
+
+    parsed = parse_job(read_manifest(manifest)[0], 0, manifest=manifest)
+    loaded = load_job(parsed.source, {})
+    renderer, cache = make_gl(), {}
+    ways = {"the whole draw": (), "no background image": ("background",)}
+    ways["nothing drawn"] = ("poses", "lights", "materials", "background")
+    times: dict[str, list[float]] = {way: [] for way in ways}
+    for v in range(views):
+        for way, dropped in ways.items():
+            t0 = time.perf_counter()
+            drawn = {
+                k: x for k, x in job_draw(parsed, v, loaded, cache).items() if k not in dropped
+            }
+            view = {**parsed.views[v], **drawn}
+            scene = frame_scene(loaded.scene, parsed.source, view, loaded)
+            background = frame_background(parsed, view, scene, cache)
+            render_frame(renderer, parsed, scene, loaded.ids, background)
+            if v >= 2:  # the first views compile the programs their lights need
+                times[way].append(time.perf_counter() - t0)
+    renderer.release()
+    return {way: float(np.median(x) * 1e3) for way, x in times.items()}
+
+
 def main() -> None:
     from glshade.batch import run_batch
 
@@ -179,6 +216,15 @@ def main() -> None:
             f"samples {samples}: randomised keeps {ratio:.0%} of the fixed throughput "
             "(the image background's compositing included)"
         )
+    with tempfile.TemporaryDirectory() as tmp:
+        for samples in (1, 4):
+            manifest = build(
+                Path(tmp) / f"parts{samples}", args.views, list(args.size), samples, True
+            )
+            ms = parts_ms(manifest, min(args.views, 24))
+            base = ms["nothing drawn"]
+            shown = ", ".join(f"{way} {t:.0f} ms ({t / base - 1:+.0%})" for way, t in ms.items())
+            print(f"a frame in one process, samples {samples}: {shown}")
 
 
 if __name__ == "__main__":

@@ -876,8 +876,8 @@ def manifest_help() -> str:
             "",
             "A camera is a look-at {C, K, u, f, H, W}: there K is the point looked at;",
             "or OpenCV's {K, R, t}: there K is the 3 x 3 intrinsic matrix; or",
-            "{gl_pose, intrinsics}. Every key, with what it holds: the batch page of the",
-            "docs (docs/batch.md), whose table lists them all.",
+            "{gl_pose, intrinsics}. Every key, with what it holds, is in one table on the",
+            "Batch rendering page of glshade's documentation.",
         ]
     )
 
