@@ -101,9 +101,11 @@ nav:
       - The CPU reference: api/reference.md
       - Shadows: api/shadows.md
       - Images: api/image.md
+      - Image backgrounds: api/backdrop.md
       - Comparison and testing: api/compare.md
       - Loading files: api/loading.md
       - Untrusted input: api/limits.md
       - "Users' shaders": api/shaders.md
       - Batch rendering: api/batch.md
+      - COCO annotations: api/coco.md
       - Tools: api/tools.md

@@ -9,6 +9,12 @@ keyed by image id: ``scene_camera.json`` (cam_K, depth_scale, cam_R_w2c, cam_t_w
 (bbox_obj, bbox_visib, px_count_all, px_count_valid, px_count_visib, visib_fract).
 Rotations are row-major 3 x 3, translations in mm, in OpenCV's camera frame (SPEC section 11):
 ``mm_per_unit`` says how many millimetres one scene unit is.
+
+A dataset folder (the split folder's parent) holds, once for all its scenes,
+``camera.json`` (cx, cy, depth_scale, fx, fy, height, width), ``models/obj_{id:06d}.ply``
+(each object's mesh in mm, in its own frame: the frame cam_R_m2c and cam_t_m2c map from)
+and ``models/models_info.json`` (per obj_id: diameter, min_x/y/z, size_x/y/z in mm, and
+symmetries_discrete / symmetries_continuous when given).
 """
 
 from __future__ import annotations
@@ -21,12 +27,23 @@ from typing import Any
 
 import numpy as np
 
-from .image import atomic_write, write_png
+from . import backdrop
+from .image import atomic_write, to_uint8, write_png
 from .scene import Scene
 
-__all__ = ["render_frame", "write_bop_frame", "write_scene_json", "read_scene_json"]
+__all__ = [
+    "render_frame",
+    "write_bop_frame",
+    "write_scene_json",
+    "read_scene_json",
+    "write_camera",
+    "write_models",
+    "model_info",
+    "write_ply",
+]
 
 JSON_FILES = ("scene_camera.json", "scene_gt.json", "scene_gt_info.json")
+MASK_FOLDERS = ("mask", "mask_visib")  # one mask an object: alone (amodal), its visible part
 
 
 def _bbox(mask: np.ndarray) -> list[int]:
@@ -44,10 +61,18 @@ def render_frame(
     obj_ids: Sequence[int] | None = None,
     depth_scale: float = 0.1,
     mm_per_unit: float = 1.0,
+    samples: int = 1,
+    normals: bool = False,
+    background: np.ndarray | None = None,
     **options: Any,
 ) -> dict[str, Any]:
     """Render one BOP frame of ``scene``: colour, 16-bit depth, each object's amodal and
     visible masks, and its records for the three JSON files.
+
+    Depth, the masks, the object ids and the normals are of the pixel centre (a
+    one-sample pass), never blended, whatever ``samples`` is: with ``samples`` > 1 only
+    the colour is anti-aliased, in a pass of its own (as ``Renderer.render`` makes the
+    extra outputs under MSAA).
 
     Parameters
     ----------
@@ -60,22 +85,29 @@ def render_frame(
         Millimetres per unit of the 16-bit depth image.
     mm_per_unit : float
         Millimetres per scene unit.
+    samples : int
+        Samples per pixel of the colour (MSAA); 1: one pass for everything.
+    normals : bool
+        Also return the normals at the pixel centres.
+    background : (M, N, 3) float, optional
+        An image behind the objects (``glshade.backdrop.over``).
     **options
-        RenderOptions fields, but ``samples`` and ``outputs`` (BOP masks and depth are of
-        pixel centres).
+        RenderOptions fields, but ``outputs`` (a BOP frame asks for its own).
 
     Returns
     -------
     dict
         ``rgb`` (M, N, 3) uint8, ``depth`` (M, N) uint16, ``mask`` and ``mask_visib``
-        (lists of (M, N) bool), ``camera`` (the scene_camera record), ``gt`` and
-        ``gt_info`` (lists of records, one per object).
+        (lists of (M, N) bool), ``object_id`` ((M, N) int32, the index into the scene's
+        objects, -1 on the background), ``normals`` ((M, N, 3) float32, with
+        ``normals``), ``camera`` (the scene_camera record), ``gt`` and ``gt_info``
+        (lists of records, one per object).
 
     Raises
     ------
     ValueError
         Naming the argument: ids of another count, depth beyond the 16-bit range at
-        ``depth_scale``, a scaled pose, ``samples`` or ``outputs`` given, a camera that
+        ``depth_scale``, a scaled pose, ``outputs`` given, ``samples`` < 1, a camera that
         BOP's pinhole ``cam_K`` cannot describe (orthographic or distorted).
     """
     if scene.camera.projection == "orthographic":
@@ -88,16 +120,28 @@ def render_frame(
         raise ValueError(f"obj_ids: {len(obj_ids)} ids for {len(objects)} objects")
     if not depth_scale > 0:
         raise ValueError(f"depth_scale: must be > 0, got {depth_scale}")
-    for name in ("outputs", "samples"):
-        if name in options:  # BOP's masks and depth are of pixel centres, never blended
-            raise ValueError(f"{name}: a BOP frame renders one sample with its own outputs")
+    if "outputs" in options:
+        raise ValueError("outputs: a BOP frame asks for its own (object_id, normals)")
+    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
+        raise ValueError(f"samples: a positive integer, got {samples!r}")
     for k, obj in enumerate(objects):
         if obj.allow_scale:
             raise ValueError(
                 f"objects[{k}]: BOP poses are rigid (cam_R_m2c a rotation); this object "
                 "allows a scaled pose"
             )
-    image = renderer.render(scene, outputs=("object_id",), **options)
+    # the pixel centres: depth, masks, ids (and normals); the colour's own pass under MSAA
+    image = renderer.render(
+        scene, outputs=("object_id", "normals") if normals else ("object_id",), **options
+    )
+    if background is not None:
+        rgb = to_uint8(
+            backdrop.over(renderer, scene, background, image, samples=samples, **options)
+        )
+    elif samples == 1:
+        rgb = image.to_uint8()
+    else:
+        rgb = renderer.render_uint8(scene, samples=samples, **options)
     depth_mm = image.depth.astype(np.float64) * mm_per_unit
     depth = np.rint(depth_mm / depth_scale)
     if depth.max(initial=0) > 65535:
@@ -139,11 +183,14 @@ def render_frame(
         "cam_R_w2c": R_w2c.ravel().tolist(),
         "cam_t_w2c": (t_w2c * mm_per_unit).tolist(),
     }
+    extras = {"normals": image.normals} if normals else {}
     return {
-        "rgb": image.to_uint8(),
+        "rgb": rgb,
         "depth": depth.astype(np.uint16),
         "mask": masks,
         "mask_visib": visible,
+        "object_id": image.object_id,
+        **extras,
         "camera": camera,
         "gt": gt,
         "gt_info": info,
@@ -175,7 +222,7 @@ def frame_paths(root: str | os.PathLike[str], im_id: int, n_objects: int) -> lis
     """
     root = Path(root)
     paths = [root / "rgb" / f"{im_id:06d}.png", root / "depth" / f"{im_id:06d}.png"]
-    for kind in ("mask", "mask_visib"):
+    for kind in MASK_FOLDERS:
         paths += [root / kind / f"{im_id:06d}_{k:06d}.png" for k in range(n_objects)]
     return paths
 
@@ -245,3 +292,163 @@ def read_scene_json(root: str | os.PathLike[str]) -> dict[str, dict[str, Any]]:
         path = Path(root) / name
         out[name] = json.loads(path.read_text()) if path.is_file() else {}
     return out
+
+
+def write_camera(
+    dataset: str | os.PathLike[str], K: np.ndarray, rows: int, cols: int, depth_scale: float
+) -> Path:
+    """Write the dataset's ``camera.json`` (its nominal camera; each image's own cam_K is
+    in its scene_camera.json), atomically.
+
+    Parameters
+    ----------
+    dataset : path
+        The dataset folder.
+    K : (3, 3) float
+        OpenCV's intrinsic matrix.
+    rows, cols : int
+        The image size.
+    depth_scale : float
+        Millimetres per unit of the 16-bit depth images.
+
+    Returns
+    -------
+    pathlib.Path
+        The file.
+    """
+    K = np.asarray(K, float)
+    record = {
+        "cx": float(K[0, 2]),
+        "cy": float(K[1, 2]),
+        "depth_scale": float(depth_scale),
+        "fx": float(K[0, 0]),
+        "fy": float(K[1, 1]),
+        "height": int(rows),
+        "width": int(cols),
+    }
+    return _write_json(Path(dataset) / "camera.json", record)
+
+
+def _write_json(path: Path, record: Any) -> Path:
+    text = json.dumps(record, indent=1) + "\n"
+    atomic_write(path, lambda p: Path(p).write_text(text))
+    return path
+
+
+def model_info(vertices_mm: np.ndarray, symmetries: dict[str, Any] | None = None) -> dict[str, Any]:
+    """One object's entry of models_info.json.
+
+    Parameters
+    ----------
+    vertices_mm : (V, 3) float
+        The model's vertices in mm, in its own frame.
+    symmetries : dict, optional
+        ``symmetries_discrete`` (a list of 4 x 4 matrices, row-major, translation in mm)
+        and ``symmetries_continuous`` (a list of ``{"axis", "offset"}``, offset in mm),
+        written as given.
+
+    Returns
+    -------
+    dict
+        ``diameter`` (the largest distance between two vertices), ``min_x``, ``min_y``,
+        ``min_z``, ``size_x``, ``size_y``, ``size_z``, and the symmetries given.
+
+    Examples
+    --------
+    >>> info = model_info(np.array([[0, 0, 0], [30, 0, 0], [0, 40, 0.0]]))
+    >>> info["diameter"], info["size_y"]
+    (50.0, 40.0)
+    """
+    v = np.asarray(vertices_mm, float)
+    lo, hi = v.min(axis=0), v.max(axis=0)
+    info: dict[str, Any] = {"diameter": _diameter(v)}
+    info.update({f"min_{a}": float(x) for a, x in zip("xyz", lo, strict=True)})
+    info.update({f"size_{a}": float(x) for a, x in zip("xyz", hi - lo, strict=True)})
+    for key, value in (symmetries or {}).items():
+        if value:
+            info[key] = value
+    return info
+
+
+def _diameter(v: np.ndarray) -> float:
+    """The largest distance between two of the points: over their convex hull's vertices
+    (the farthest pair lies on it), all points when the hull is degenerate (flat)."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    points = np.unique(v, axis=0)
+    if len(points) < 2:
+        return 0.0
+    try:
+        points = points[ConvexHull(points).vertices]
+    except (QhullError, ValueError):
+        pass  # coplanar or collinear: the points themselves
+    best = 0.0
+    for start in range(0, len(points), 2048):  # rows of the distance matrix, bounded memory
+        block = points[start : start + 2048]
+        d = np.sqrt(((block[:, None, :] - points[None, :, :]) ** 2).sum(-1)).max()
+        best = max(best, float(d))
+    return best
+
+
+def write_ply(
+    path: str | os.PathLike[str], vertices: np.ndarray, normals: np.ndarray, faces: np.ndarray
+) -> Path:
+    """Write a binary little-endian PLY (vertex x y z nx ny nz as float; face
+    vertex_indices as a uchar count and int indices), as BOP's models are, atomically.
+
+    Parameters
+    ----------
+    path : path
+    vertices, normals : (V, 3) float
+    faces : (T, 3) int
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
+    v = np.ascontiguousarray(np.hstack([vertices, normals]), "<f4")
+    f = np.zeros(len(faces), dtype=[("n", "u1"), ("i", "<i4", (3,))])
+    f["n"], f["i"] = 3, faces
+    header = (
+        "ply\nformat binary_little_endian 1.0\ncomment written by glshade\n"
+        f"element vertex {len(v)}\nproperty float x\nproperty float y\nproperty float z\n"
+        "property float nx\nproperty float ny\nproperty float nz\n"
+        f"element face {len(f)}\nproperty list uchar int vertex_indices\nend_header\n"
+    )
+    data = header.encode("ascii") + v.tobytes() + f.tobytes()
+    atomic_write(path, lambda p: Path(p).write_bytes(data))
+    return Path(path)
+
+
+def write_models(
+    dataset: str | os.PathLike[str],
+    models: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]],
+    symmetries: dict[int, dict[str, Any]] | None = None,
+) -> Path:
+    """Write ``models/obj_{id:06d}.ply`` for each object and merge their entries into
+    ``models/models_info.json`` (the entries of other ids already there are kept, so
+    the jobs of one dataset each add theirs), each file atomically.
+
+    Parameters
+    ----------
+    dataset : path
+        The dataset folder.
+    models : dict
+        obj_id -> (vertices in mm, unit vertex normals, faces), in the object's frame.
+    symmetries : dict, optional
+        obj_id -> its symmetries (``model_info``).
+
+    Returns
+    -------
+    pathlib.Path
+        The models_info.json file.
+    """
+    folder = Path(dataset) / "models"
+    for obj_id, (vertices, normals, faces) in sorted(models.items()):
+        write_ply(folder / f"obj_{obj_id:06d}.ply", vertices, normals, faces)
+    path = folder / "models_info.json"
+    info = json.loads(path.read_text()) if path.is_file() else {}
+    for obj_id, (vertices, _, _) in models.items():
+        info[str(obj_id)] = model_info(vertices, (symmetries or {}).get(obj_id))
+    return _write_json(path, {k: info[k] for k in sorted(info, key=int)})

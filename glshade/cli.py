@@ -1084,7 +1084,14 @@ def build_parser() -> argparse.ArgumentParser:
     _add_json(p)
     p.set_defaults(func=cmd_render)
 
-    p = sub.add_parser("batch", help="render the jobs of a manifest (JSON Lines or TOML)")
+    from .batch.manifest import manifest_help
+
+    p = sub.add_parser(
+        "batch",
+        help="render the jobs of a manifest (JSON Lines or TOML)",
+        description="Render the jobs of a manifest.",
+        epilog=manifest_help(),
+    )
     p.add_argument(
         "jobs",
         nargs="?",
@@ -1145,7 +1152,11 @@ def build_parser() -> argparse.ArgumentParser:
         "folder)",
     )
     p.add_argument("--no-write", action="store_true", help="render but write no image")
-    p.add_argument("--results", help="results journal, appended to (default: JOBS.results.jsonl)")
+    p.add_argument(
+        "--results",
+        help="results journal, appended to (default: the manifest's name + .results.jsonl, "
+        "jobs.jsonl.results.jsonl for jobs.jsonl)",
+    )
     p.add_argument(
         "--progress",
         action=argparse.BooleanOptionalAction,

@@ -13,6 +13,7 @@ import dataclasses
 import hashlib
 import json
 import os
+import textwrap
 import tomllib
 import typing
 from collections.abc import Iterator, Sequence
@@ -23,6 +24,7 @@ from typing import Any, Literal, get_args, get_origin
 import numpy as np
 
 from .._validate import is_rotation
+from ..bop import MASK_FOLDERS
 from ..limits import Limits, check_input_file, confine
 from ..scene import RenderOptions
 from . import schema
@@ -33,11 +35,19 @@ FORMATS = {  # name -> suffix added to the output pattern
     "npy": ".npy",
     "depth": ".depth.npy",
     "mask": ".mask.png",
+    "object_id": ".object_id.png",  # 16-bit: the object's index, 65535 the background
+    "normals": ".normals.npy",  # float32 (M, N, 3): unit world-space normals, 0 off
 }
-Format = Literal["png", "png16", "npy", "depth", "mask"]
+Format = Literal["png", "png16", "npy", "depth", "mask", "object_id", "normals"]
+GEOMETRY = ("mask", "depth", "object_id", "normals")  # of the pixel centre, never blended
+EXTRA_OUTPUTS = ("object_id", "normals")  # the renderer's extra outputs a format asks for
+BOP_FORMATS = EXTRA_OUTPUTS  # what a BOP scene writes on request, a folder each
 PNG_LEVEL = 1  # zlib level of the batch's PNGs: fast, and little larger than at 6
 DEFAULT_OUTPUT = "out/batch/{id}/{view:05d}"
 DEFAULT_BOP_OUTPUT = "out/bop/{id}"  # the scene is {output}/{scene_id:06d}
+DEFAULT_COCO_OUTPUT = "out/coco/{id}"  # images/{view:06d}.png and annotations.json
+COCO_FILE = "annotations.json"  # a coco layout's dataset; beside BOP: scene_gt_coco.json
+COCO_RECORDS = ".coco_records.jsonl"  # a COCO dataset's per-frame records, merged at the end
 CAMERAS_FILE = "cameras.jsonl"  # every frame's camera and object poses, beside its outputs
 BOP_RECORDS = ".bop_records.jsonl"  # a BOP scene's per-frame JSON records, merged at the end
 EXACT_OUTPUT_CHECK = 200_000  # up to this many output paths are compared one by one
@@ -141,12 +151,14 @@ Mat3 = tuple[Vec3, Vec3, Vec3]
 Row4 = tuple[float, float, float, float]
 Mat4 = tuple[Row4, Row4, Row4, Row4]
 Dist = tuple[float, float, float, float, float]
+VIEW_DATA = ("poses", "lights", "materials", "background")  # a view's own scene data
 CAMERA_KEYS = {  # each kind of camera: its required keys, then the optional ones
-    "look-at": (("C", "K"), ("u", "f", "H", "W", "intrinsics", "poses")),
-    "orthographic": (("C", "K", "H", "W", "orthographic"), ("u", "poses")),
-    "OpenCV": (("K", "R", "t"), ("dist", "poses")),
-    "GL pose": (("gl_pose", "intrinsics"), ("poses",)),
+    "look-at": (("C", "K"), ("u", "f", "H", "W", "intrinsics", *VIEW_DATA)),
+    "orthographic": (("C", "K", "H", "W", "orthographic"), ("u", *VIEW_DATA)),
+    "OpenCV": (("K", "R", "t"), ("dist", *VIEW_DATA)),
+    "GL pose": (("gl_pose", "intrinsics"), VIEW_DATA),
 }
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")  # a background image: PNG or JPEG only
 
 
 @dataclass(frozen=True)
@@ -190,6 +202,13 @@ class ViewSpec:
     poses : list of (4 x 4, PoseSpec or None), optional
         This view's own pose of each entry of the job's ``objects`` (None keeps the
         job's).
+    lights : list of LightSpec, optional
+        This view's own lights (instead of the job's).
+    materials : list of (MaterialSpec or None), optional
+        This view's material override of each entry of the job's ``objects`` (None
+        keeps the job's), over the job's.
+    background : (float, float, float) or str, optional
+        This view's background: a colour, or a PNG or JPEG image file.
 
     Raises
     ------
@@ -211,6 +230,9 @@ class ViewSpec:
     orthographic: bool | None = None
     dist: Dist | None = None
     poses: list[Mat4 | PoseSpec | None] | None = None  # per entry of objects; None: kept
+    lights: list[LightSpec] | None = None
+    materials: list[MaterialSpec | None] | None = None  # per entry of objects; None: kept
+    background: Vec3 | str | None = None
 
     @property
     def kind(self) -> str:
@@ -449,6 +471,73 @@ class PoseSpec:
 
 
 @dataclass(frozen=True)
+class ContinuousSymmetry:
+    """A continuous symmetry of an object, as BOP's models_info.json writes it.
+
+    Parameters
+    ----------
+    axis : (float, float, float)
+        The axis of rotation, in the object's frame; nonzero.
+    offset : (float, float, float)
+        A point on the axis, in mm.
+    """
+
+    axis: Vec3
+    offset: Vec3 = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        if not np.linalg.norm(self.axis) > 0:
+            raise ValueError("axis: must be a nonzero vector")
+
+
+@dataclass(frozen=True)
+class SymmetrySpec:
+    """An object's symmetries for BOP's models_info.json (its pose error metrics read
+    them), in the object's frame, lengths in mm.
+
+    Parameters
+    ----------
+    discrete : list of 4 x 4
+        Rigid transforms that leave the object's look unchanged (translation in mm).
+    continuous : list of ContinuousSymmetry
+        Axes of rotation that do.
+
+    Raises
+    ------
+    ValueError
+        A discrete symmetry that is not rigid.
+    """
+
+    discrete: list[Mat4] = field(default_factory=list)
+    continuous: list[ContinuousSymmetry] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        for k, m in enumerate(self.discrete):
+            try:
+                _check_pose([list(row) for row in m])
+            except ValueError as exc:
+                raise ValueError(f"discrete[{k}]{str(exc).removeprefix('pose')}") from None
+
+    def bop(self) -> dict[str, Any]:
+        """The symmetries as models_info.json's keys.
+
+        Returns
+        -------
+        dict
+            ``symmetries_discrete`` (each matrix's 16 numbers, row-major) and
+            ``symmetries_continuous`` (``axis``, ``offset``), the empty ones left out.
+        """
+        out: dict[str, Any] = {}
+        if self.discrete:
+            out["symmetries_discrete"] = [[x for row in m for x in row] for m in self.discrete]
+        if self.continuous:
+            out["symmetries_continuous"] = [
+                {"axis": list(c.axis), "offset": list(c.offset)} for c in self.continuous
+            ]
+        return out
+
+
+@dataclass(frozen=True)
 class ObjectSpec:
     """One posed object of a job: a mesh or scene file (every object it holds, each
     moved by ``pose``) or a seed .mat, a material override, a name and a BOP obj_id.
@@ -465,6 +554,8 @@ class ObjectSpec:
     name : str, optional
     obj_id : int, optional
         The BOP object id (default the entry's place, 1, 2, ...).
+    symmetries : SymmetrySpec, optional
+        For the BOP dataset's models_info.json (the bop layout only).
 
     Raises
     ------
@@ -478,6 +569,7 @@ class ObjectSpec:
     material: MaterialSpec | None = None
     name: str | None = None
     obj_id: int | None = None
+    symmetries: SymmetrySpec | None = None
 
     def __post_init__(self) -> None:
         if (self.mesh is None) == (self.mat is None):
@@ -496,6 +588,9 @@ class BopSpec:
         The millimetres a scene unit is, > 0.
     scene_id : int
         The scene folder, ``%06d``, >= 0.
+    coco : bool
+        Also write the scene's COCO annotations, ``scene_gt_coco.json`` (as the BOP
+        toolkit's ``calc_gt_coco.py`` names them; images ``rgb/{im:06d}.png``).
 
     Raises
     ------
@@ -506,12 +601,189 @@ class BopSpec:
     depth_scale: float = 0.1
     mm_per_unit: float = 1.0
     scene_id: int = 0
+    coco: bool = False
 
     def __post_init__(self) -> None:
         if not self.depth_scale > 0 or not self.mm_per_unit > 0:
             raise ValueError("depth_scale: depth_scale and mm_per_unit must be > 0")
         if self.scene_id < 0:
             raise ValueError(f"scene_id: must be >= 0, got {self.scene_id}")
+
+
+@dataclass(frozen=True)
+class PlacementSpec:
+    """Objects placed at random on a support plane, each resting on it (its lowest point
+    on the plane), turned about the plane's normal by a random angle, its centre drawn
+    uniformly in a rectangle of the plane; no two bounding spheres overlap (redrawn up to
+    ``tries`` times an object).
+
+    Parameters
+    ----------
+    centre : (float, float, float)
+        A point of the plane, the rectangle's centre.
+    normal : (float, float, float)
+        The plane's normal (up); nonzero.
+    extent : (float, float)
+        The rectangle's half-sizes along the plane's two axes, >= 0.
+    rotate : bool
+        Turn each object about the normal by an angle drawn in [0, 360) degrees.
+    gap : float
+        The least distance between two bounding spheres, >= 0.
+    tries : int
+        Draws an object gets before the view fails, >= 1.
+
+    Raises
+    ------
+    ValueError
+        A zero normal, a negative extent or gap, tries < 1.
+    """
+
+    centre: Vec3 = (0.0, 0.0, 0.0)
+    normal: Vec3 = (0.0, 0.0, 1.0)
+    extent: tuple[float, float] = (0.5, 0.5)
+    rotate: bool = True
+    gap: float = 0.0
+    tries: int = 100
+
+    def __post_init__(self) -> None:
+        if not np.linalg.norm(self.normal) > 0:
+            raise ValueError("normal: must be a nonzero vector")
+        if min(self.extent) < 0:
+            raise ValueError(f"extent: half-sizes >= 0, got {list(self.extent)}")
+        if self.gap < 0:
+            raise ValueError(f"gap: a distance >= 0, got {self.gap}")
+        if self.tries < 1:
+            raise ValueError(f"tries: a positive integer, got {self.tries}")
+
+
+def _check_range(name: str, lo: float, hi: float, least: float = -np.inf) -> None:
+    if not least <= lo <= hi:
+        raise ValueError(f"{name}: [low, high] with {least:g} <= low <= high, got [{lo}, {hi}]")
+
+
+@dataclass(frozen=True)
+class LightDraw:
+    """Lights drawn at random: how many, of which types, where, of which colour.
+
+    A light's direction from ``target`` has an azimuth drawn in [0, 360) degrees about
+    ``up`` and an elevation in ``elevation``; a point or spot light stands at a distance
+    drawn in ``distance`` along it (a spot light aimed at ``target``); a directional
+    light travels the other way. Its intensity is a colour drawn per channel between
+    ``colour``'s two ends, times a factor drawn in ``intensity``.
+
+    Parameters
+    ----------
+    count : (int, int)
+        [low, high] lights, each number as likely; low >= 1.
+    types : list of {"point", "directional", "spot"}
+        Drawn from, each as likely.
+    target : (float, float, float)
+        What the lights face.
+    up : (float, float, float)
+        The axis of the azimuths; nonzero.
+    distance : (float, float)
+        [low, high] from ``target``, > 0.
+    elevation : (float, float)
+        [low, high] degrees above the plane normal to ``up``, within [-90, 90].
+    colour : ((float, float, float), (float, float, float))
+        The ends of each channel's range.
+    intensity : (float, float)
+        [low, high] factor, >= 0.
+    cone : (float, float)
+        A spot light's inner and outer half-angles in degrees.
+
+    Raises
+    ------
+    ValueError
+        A reversed or out-of-range range, no types, a zero ``up``.
+    """
+
+    count: tuple[int, int] = (1, 1)
+    types: list[Literal["point", "directional", "spot"]] = field(default_factory=lambda: ["point"])
+    target: Vec3 = (0.0, 0.0, 0.0)
+    up: Vec3 = (0.0, 0.0, 1.0)
+    distance: tuple[float, float] = (2.0, 4.0)
+    elevation: tuple[float, float] = (20.0, 80.0)
+    colour: tuple[Vec3, Vec3] = ((1.0, 1.0, 1.0), (1.0, 1.0, 1.0))
+    intensity: tuple[float, float] = (1.0, 1.0)
+    cone: tuple[float, float] = (15.0, 25.0)
+
+    def __post_init__(self) -> None:
+        _check_range("count", *self.count, least=1)
+        if not self.types:
+            raise ValueError("types: at least one light type")
+        if not np.linalg.norm(self.up) > 0:
+            raise ValueError("up: must be a nonzero vector")
+        _check_range("distance", *self.distance, least=1e-12)
+        _check_range("elevation", *self.elevation, least=-90.0)
+        if self.elevation[1] > 90.0:
+            raise ValueError(f"elevation: degrees within [-90, 90], got {list(self.elevation)}")
+        _check_range("intensity", *self.intensity, least=0.0)
+        for lo, hi in zip(*self.colour, strict=True):
+            _check_range("colour", lo, hi, least=0.0)
+
+
+@dataclass(frozen=True)
+class MaterialJitter:
+    """Each object's material drawn about its own: every RGB channel of ka, kd and ks
+    times a factor drawn in [1 - j, 1 + j] (clamped to [0, 1]), ncoeff times one in
+    [1 - j, 1 + j]; a coefficient with a texture map is kept as it is.
+
+    Parameters
+    ----------
+    ka, kd, ks, ncoeff : float
+        The relative amplitude j of each, in [0, 1].
+
+    Raises
+    ------
+    ValueError
+        An amplitude outside [0, 1].
+    """
+
+    ka: float = 0.0
+    kd: float = 0.0
+    ks: float = 0.0
+    ncoeff: float = 0.0
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            if not 0.0 <= getattr(self, f.name) <= 1.0:
+                raise ValueError(f"{f.name}: an amplitude in [0, 1], got {getattr(self, f.name)}")
+
+
+@dataclass(frozen=True)
+class RandomizeSpec:
+    """A job's domain randomisation: each view's object placement, lights, materials and
+    background drawn from ``seed`` and the view's number alone (numpy's Generator seeded
+    with ``[seed, view, part]``), so any worker, engine, shard or resume draws the same.
+
+    Parameters
+    ----------
+    seed : int
+        >= 0.
+    placement : PlacementSpec, optional
+        Objects on a support plane (needs ``objects``).
+    lights : LightDraw, optional
+    materials : MaterialJitter, optional
+        Needs ``objects``.
+    backgrounds : str, optional
+        A folder of PNG and JPEG images, one drawn a view.
+
+    Raises
+    ------
+    ValueError
+        A negative seed.
+    """
+
+    seed: int
+    placement: PlacementSpec | None = None
+    lights: LightDraw | None = None
+    materials: MaterialJitter | None = None
+    backgrounds: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.seed < 0:
+            raise ValueError(f"seed: an integer >= 0, got {self.seed}")
 
 
 @dataclass(frozen=True)
@@ -538,8 +810,10 @@ class JobSpec:
         ``glshade.default_lights`` from each view's camera).
     ambient : (float, float, float), optional
         The ambient light Ia.
-    background : (float, float, float), optional
-        The background colour bC.
+    background : (float, float, float) or str, optional
+        The background colour bC, or a PNG or JPEG image file behind the objects.
+    randomize : RandomizeSpec, optional
+        Each view's placement, lights, materials and background drawn from a seed.
     camera : ViewSpec, optional
         One view; at most one of ``camera`` and ``cameras``.
     cameras : list of ViewSpec or OrbitSet, optional
@@ -551,11 +825,11 @@ class JobSpec:
         ``{preset}`` (default ``out/batch/{id}/{view:05d}``; the bop layout: the split
         folder, default ``out/bop/{id}``).
     formats : list of str or str, optional
-        Of ``FORMATS`` (default ``png``); not with the bop layout.
+        Of ``FORMATS`` (default ``png``); the bop layout: of ``BOP_FORMATS``, on request.
     png_level : int
         zlib's level of the PNGs, 0 to 9.
-    layout : {"files", "bop"}
-        Files by the pattern, or a BOP scene folder.
+    layout : {"files", "bop", "coco"}
+        Files by the pattern, a BOP scene folder, or a COCO dataset folder.
     bop : BopSpec, optional
         The BOP scene's settings (only with the bop layout).
     shading, terms, preset, attenuation, attenuation_coeffs, interpolation : optional
@@ -574,14 +848,15 @@ class JobSpec:
     material: MaterialSpec | None = None
     lights: list[LightSpec] | None = None
     ambient: Vec3 | None = None
-    background: Vec3 | None = None
+    background: Vec3 | str | None = None
+    randomize: RandomizeSpec | None = None
     camera: ViewSpec | None = None
     cameras: list[ViewSpec] | OrbitSet | None = None
     size: tuple[int, int] | None = None
     output: str | None = None
     formats: list[Format] | Format | None = None
     png_level: int = PNG_LEVEL
-    layout: Literal["files", "bop"] = "files"
+    layout: Literal["files", "bop", "coco"] = "files"
     bop: BopSpec | None = None
     # render options, checked by RenderOptions itself
     shading: str | None = None
@@ -602,6 +877,39 @@ class JobSpec:
     shadow_kernel: int | None = None
     shadow_bias: float | None = None
     shadow_normal_offset: float | None = None
+
+
+def manifest_help() -> str:
+    """What ``glshade batch --help`` says of the manifest: its form, an example, every
+    key of a job (JobSpec's fields, so the list follows the schema) and the ``K`` trap.
+
+    Returns
+    -------
+    str
+        Lines of at most 88 characters.
+
+    Examples
+    --------
+    >>> "cameras" in manifest_help() and "intrinsic matrix" in manifest_help()
+    True
+    """
+    keys = ", ".join(f.name for f in dataclasses.fields(JobSpec))
+    return "\n".join(
+        [
+            "The manifest: JSON Lines (one job an object a line) or TOML ([[job]] tables).",
+            "A job, for example:",
+            '  {"id": "duck", "mesh": "duck.glb", "size": [480, 640],',
+            '   "cameras": {"orbit": {"views": 100, "elevation": 20}},',
+            '   "output": "out/{id}/{view:05d}", "formats": ["png", "depth"]}',
+            "",
+            *textwrap.wrap(f"A job's keys: {keys}.", 88),
+            "",
+            "A camera is a look-at {C, K, u, f, H, W}: there K is the point looked at;",
+            "or OpenCV's {K, R, t}: there K is the 3 x 3 intrinsic matrix; or",
+            "{gl_pose, intrinsics}. Every key, with what it holds, is in one table on the",
+            "Batch rendering page of glshade's documentation.",
+        ]
+    )
 
 
 NOT_OPTIONS = ("outputs",)  # extra per-pixel results: no batch format writes them yet
@@ -740,6 +1048,7 @@ class Views:
 
     def __init__(self, cameras: list[ViewSpec] | OrbitSet | None) -> None:
         self.cameras = cameras
+        self.paths: dict[str, str] = {}  # a view's background image -> resolved (parse_job)
 
     def __len__(self) -> int:
         if self.cameras is None:
@@ -766,6 +1075,14 @@ class Views:
         out = _drop_none(asdict(view))
         if view.poses is not None:
             out["poses"] = [None if p is None else pose_matrix(p) for p in view.poses]
+        if view.materials is not None:
+            out["materials"] = [_material(m) for m in view.materials]
+        if view.lights is not None:
+            out["lights"] = [_drop_none(asdict(light)) for light in view.lights]
+        if isinstance(view.background, str):
+            out["background"] = self.paths.get(view.background, view.background)
+        elif view.background is not None:
+            out["background"] = list(view.background)
         return out
 
     def __iter__(self) -> Iterator[dict[str, Any]]:
@@ -796,7 +1113,7 @@ class Job:
     output : str
         The output pattern, resolved (the bop layout: the split folder).
     formats : list of str
-        Of ``FORMATS``.
+        Of ``FORMATS`` (the bop layout: of ``BOP_FORMATS``, those asked for, or none).
     png_level : int
         zlib's level of the PNGs.
     layout : str
@@ -808,6 +1125,10 @@ class Job:
     digest : str
         A hash of the job's manifest entry (16 hex digits): a resume renders again the
         frames recorded under another (the entry was edited since).
+    randomize : RandomizeSpec or None
+        What each view draws (``glshade.batch.randomize.draw``).
+    backgrounds : tuple of str
+        The images ``randomize.backgrounds`` holds, resolved, in name order.
     """
 
     id: str
@@ -821,6 +1142,8 @@ class Job:
     bop: BopSpec | None = None
     limits: Limits = field(default_factory=Limits)
     digest: str = ""  # the manifest entry's content hash: its frames' records carry it
+    randomize: RandomizeSpec | None = None
+    backgrounds: tuple[str, ...] = ()  # randomize.backgrounds' images, resolved, sorted
 
     @property
     def colour_only(self) -> bool:
@@ -832,6 +1155,12 @@ class Job:
         """A BOP job's scene folder."""
         assert self.bop is not None
         return os.path.join(self._fill(self.output), f"{self.bop.scene_id:06d}")
+
+    @property
+    def dataset(self) -> str:
+        """A BOP job's dataset folder, the split folder's parent: its camera.json and
+        models/ (``glshade.bop.write_camera``, ``write_models``)."""
+        return os.path.dirname(os.path.normpath(self._fill(self.output))) or "."
 
     def _fill(self, pattern: str, **view: int) -> str:
         o = self.options
@@ -851,6 +1180,8 @@ class Job:
         """
         if self.layout == "bop":
             return os.path.join(self.root, "rgb", f"{view:06d}")
+        if self.layout == "coco":
+            return os.path.join(self._fill(self.output), "images", f"{view:06d}")
         return self._fill(self.output, view=view)
 
     def outputs(self, view: int) -> list[str]:
@@ -873,10 +1204,52 @@ class Job:
         >>> job.outputs(7)
         ['out/d/007.png', 'out/d/007.depth.npy']
         """
-        if self.layout == "bop":
-            return [os.path.join(self.root, "depth", f"{view:06d}.png"), self.base(view) + ".png"]
+        if self.layout == "bop":  # the formats asked for, depth, then rgb (written last)
+            extras = [self.bop_extra(f, view) for f in self.formats]
+            depth = os.path.join(self.root, "depth", f"{view:06d}.png")
+            return [*extras, depth, self.base(view) + ".png"]
         base = self.base(view)
         return [base + FORMATS[f] for f in self.formats]
+
+    def bop_extra(self, fmt: str, view: int) -> str:
+        """A BOP frame's file of an extra format: ``{scene}/{fmt}/{view:06d}`` with the
+        format's extension (``object_id/000007.png``, ``normals/000007.npy``).
+
+        Parameters
+        ----------
+        fmt : str
+            Of ``BOP_FORMATS``.
+        view : int
+
+        Returns
+        -------
+        str
+        """
+        return os.path.join(self.root, fmt, f"{view:06d}{Path(FORMATS[fmt]).suffix}")
+
+    def planned(self, view: int) -> list[str]:
+        """Every file the frame writes, for ``--dry-run``: ``outputs`` and, for a BOP
+        frame, its masks, one pattern a folder (``mask/{view:06d}_*.png``: one file an
+        object, counted only once the job's files are read).
+
+        Parameters
+        ----------
+        view : int
+
+        Returns
+        -------
+        list of str
+
+        Examples
+        --------
+        >>> job = parse_job({"id": "d", "scene": "demo", "layout": "bop", "output": "ds"}, 0)
+        >>> [p.split("000000/")[1] for p in job.planned(3)]
+        ['depth/000003.png', 'rgb/000003.png', 'mask/000003_*.png', 'mask_visib/000003_*.png']
+        """
+        paths = self.outputs(view)
+        if self.layout == "bop":
+            paths += [os.path.join(self.root, k, f"{view:06d}_*.png") for k in MASK_FOLDERS]
+        return paths
 
     def frame_dir(self, view: int) -> str:
         """The folder whose cameras.jsonl describes the frame: a BOP job's scene folder,
@@ -893,6 +1266,8 @@ class Job:
         """
         if self.layout == "bop":
             return self.root
+        if self.layout == "coco":
+            return self._fill(self.output)
         return os.path.dirname(self.outputs(view)[0]) or "."
 
 
@@ -915,6 +1290,36 @@ def _confined(key: str, path: str, manifest: Path | None, limits: Limits) -> str
 
 def _material(spec: MaterialSpec | None) -> dict[str, Any] | None:
     return None if spec is None else _drop_none(asdict(spec))
+
+
+def make_lights(specs: Sequence[LightSpec | dict[str, Any]], at: str) -> list[Any]:
+    """The glshade lights of a manifest's lights (a job's, a view's or a drawn view's):
+    the one place a manifest light becomes a light, so a new light field is one line
+    here and one in LightSpec.
+
+    Parameters
+    ----------
+    specs : sequence of LightSpec or dict
+        LightSpecs, or their dicts (``cameras.jsonl``'s drawn lights).
+    at : str
+        Where they are, for errors (``"lights"``, ``"cameras[3].lights"``).
+
+    Returns
+    -------
+    list of PointLight, DirectionalLight or SpotLight
+
+    Raises
+    ------
+    ValueError
+        Naming ``at[k].field``: from the light's own checks.
+    """
+    out = []
+    for k, light in enumerate(specs):
+        try:
+            out.append(make_light(light if isinstance(light, dict) else asdict(light)))
+        except ValueError as exc:
+            raise ValueError(f"{at}[{k}].{exc}") from None
+    return out
 
 
 def make_light(spec: dict[str, Any]) -> Any:
@@ -1048,14 +1453,18 @@ def parse_job(
     opts = {k: getattr(spec, k) for k in OPTION_KEYS if getattr(spec, k) is not None}
     options = RenderOptions(**opts)
     views = Views([spec.camera] if spec.camera is not None else spec.cameras)
-    _check_view_poses(spec, views)
+    _check_view_data(spec, views, path_of)
+    backgrounds = _randomize(spec, path_of, folder)
     bop = layout_checks(spec, options)
-    output = _job_output(spec, bop is not None, len(views), folder)
-    formats = _job_formats(spec)
+    output = _job_output(spec, len(views), folder)
+    if spec.layout == "files":
+        formats = _job_formats(spec)
+    else:  # a dataset: its own images (coco: png), and the extras asked for
+        formats = (["png"] if spec.layout == "coco" else []) + _dataset_formats(spec)
     digest = hashlib.sha256(json.dumps(raw, sort_keys=True, default=str).encode()).hexdigest()
     return Job(
         job_id, source, views, options, output, formats, spec.png_level, spec.layout, bop, limits,
-        digest[:16],
+        digest[:16], spec.randomize, backgrounds,
     )  # fmt: skip
 
 
@@ -1093,45 +1502,81 @@ def _job_source(spec: JobSpec, path_of: Any) -> dict[str, Any]:
             if o.pose is not None:
                 entry["pose"] = _checked_pose(o.pose, f"{at}.pose")
             entry.update(material=_material(o.material), name=o.name, obj_id=o.obj_id)
+            if o.symmetries is not None:
+                entry["symmetries"] = o.symmetries.bop()
             objects.append(_drop_none(entry))
         source["objects"] = objects
     if spec.material is not None:
         source["material"] = _material(spec.material)
     if spec.lights is not None:  # made here, once: the worker takes them as they are
-        lights = []
-        for k, light in enumerate(spec.lights):
-            try:
-                lights.append(make_light(asdict(light)))
-            except ValueError as exc:
-                raise ValueError(f"lights[{k}].{exc}") from None
-        source["lights"] = lights
-    for key in ("ambient", "background"):
-        if getattr(spec, key) is not None:
-            source[key] = list(getattr(spec, key))
+        source["lights"] = make_lights(spec.lights, "lights")
+    if spec.ambient is not None:
+        source["ambient"] = list(spec.ambient)
+    if spec.background is not None:
+        source["background"] = _background(spec.background, "background", path_of)
     if spec.size is not None:
         source["size"] = list(spec.size)
     return source
 
 
-def _check_view_poses(spec: JobSpec, views: Views) -> None:
-    """Each view's own object poses: one (or null) per object, each rigid."""
+def _background(value: Any, at: str, path_of: Any) -> Any:
+    """A background as the worker takes it: a colour as a list, an image file's path
+    resolved and confined (``path_of``), PNG or JPEG by its name (its decoder checks the
+    content when it is read)."""
+    if not isinstance(value, str):
+        return list(value)
+    if not value.lower().endswith(IMAGE_SUFFIXES):
+        raise ValueError(f"{at}: a colour or a PNG or JPEG image, got {value!r}")
+    return path_of(at, value)
+
+
+def _check_view_data(spec: JobSpec, views: Views, path_of: Any) -> None:
+    """Each view's own scene data: one pose (rigid) and one material override (or null)
+    per object, lights a glshade light accepts; background images resolved into
+    ``views.paths``."""
     if not isinstance(views.cameras, list):
         return
+    n = 0 if spec.objects is None else len(spec.objects)
     for i, view in enumerate(views.cameras):
         at = "camera" if spec.camera is not None else f"cameras[{i}]"
-        if view.poses is None:
-            continue
-        if spec.objects is None or len(view.poses) != len(spec.objects):
-            n = 0 if spec.objects is None else len(spec.objects)
-            raise ValueError(f"{at}.poses: one pose (or null) per object; {n} objects")
-        for k, pose in enumerate(view.poses):
+        for key in ("poses", "materials"):
+            given = getattr(view, key)
+            if given is not None and len(given) != n:
+                what = "pose" if key == "poses" else "material"
+                raise ValueError(f"{at}.{key}: one {what} (or null) per object; {n} objects")
+        for k, pose in enumerate(view.poses or []):
             if pose is not None:
                 _checked_pose(pose, f"{at}.poses[{k}]")
+        make_lights(view.lights or [], f"{at}.lights")
+        if isinstance(view.background, str):
+            views.paths[view.background] = _background(view.background, f"{at}.background", path_of)
 
 
-def _job_output(spec: JobSpec, bop: bool, n_views: int, folder: Path | None) -> str:
+def _randomize(spec: JobSpec, path_of: Any, base: Path | None) -> tuple[str, ...]:
+    """The randomize block checked against the job; its background images, sorted, each
+    confined (``path_of``) as a file the manifest names."""
+    r = spec.randomize
+    if r is None:
+        return ()
+    for key in ("placement", "materials"):
+        if getattr(r, key) is not None and spec.objects is None:
+            raise ValueError(f"randomize.{key}: needs the job's objects")
+    if r.backgrounds is None:
+        return ()
+    folder = Path(_resolve(os.path.expanduser(r.backgrounds), base))
+    if not folder.is_dir():
+        raise ValueError(f"randomize.backgrounds: {r.backgrounds!r} is not a folder")
+    names = sorted(p.name for p in folder.iterdir() if p.name.lower().endswith(IMAGE_SUFFIXES))
+    if not names:
+        raise ValueError(f"randomize.backgrounds: no PNG or JPEG image in {r.backgrounds!r}")
+    return tuple(path_of("randomize.backgrounds", os.path.join(r.backgrounds, n)) for n in names)
+
+
+def _job_output(spec: JobSpec, n_views: int, folder: Path | None) -> str:
     """The job's output pattern, resolved and checked against its layout and views."""
-    output = spec.output or (DEFAULT_BOP_OUTPUT if bop else DEFAULT_OUTPUT)
+    default = {"files": DEFAULT_OUTPUT, "bop": DEFAULT_BOP_OUTPUT, "coco": DEFAULT_COCO_OUTPUT}
+    output = spec.output or default[spec.layout]
+    bop = spec.layout != "files"  # a dataset folder
     for ext in (".png", ".npy"):
         if output.endswith(ext) and not bop:
             output = output[: -len(ext)]
@@ -1141,7 +1586,9 @@ def _job_output(spec: JobSpec, bop: bool, n_views: int, folder: Path | None) -> 
     except (KeyError, IndexError, ValueError) as exc:
         raise ValueError(f"output: bad pattern {output!r} ({exc})") from exc
     if bop and "{view" in output:
-        raise ValueError("output: the bop layout's output is the dataset folder, without {view}")
+        raise ValueError(
+            f"output: the {spec.layout} layout's output is the dataset folder, without {{view}}"
+        )
     if not bop and n_views > 1 and "{view" not in output:
         raise ValueError("output: a camera set needs {view} in the pattern")
     return output
@@ -1190,17 +1637,16 @@ def layout_checks(spec: JobSpec, options: RenderOptions) -> BopSpec | None:
     Raises
     ------
     ValueError
-        ``bop`` without the bop layout; under it, ``formats``, more than one sample, or
-        an orthographic or distorted camera.
+        ``bop`` without the bop layout; under it, a format not of ``BOP_FORMATS``, or an
+        orthographic or distorted camera.
     """
     if spec.layout != "bop":
         if spec.bop is not None:
             raise ValueError('bop: only with "layout": "bop"')
+        for k, o in enumerate(spec.objects or []):
+            if o.symmetries is not None:
+                raise ValueError(f'objects[{k}].symmetries: only with "layout": "bop"')
         return None
-    if spec.formats is not None:
-        raise ValueError("formats: the bop layout writes rgb, depth, mask and mask_visib itself")
-    if options.samples != 1:
-        raise ValueError("samples: a BOP frame renders one sample (masks of pixel centres)")
     cameras = [spec.camera] if spec.camera is not None else spec.cameras
     for i, view in enumerate(cameras if isinstance(cameras, list) else []):
         at = "camera" if spec.camera is not None else f"cameras[{i}]"
@@ -1209,6 +1655,21 @@ def layout_checks(spec: JobSpec, options: RenderOptions) -> BopSpec | None:
         if view.dist is not None and any(view.dist):
             raise ValueError(f"{at}.dist: BOP's camera is a pinhole without distortion (cam_K)")
     return spec.bop or BopSpec()
+
+
+def _dataset_formats(spec: JobSpec) -> list[str]:
+    """A dataset layout's formats: those asked for, of BOP_FORMATS (the layout writes
+    its images itself)."""
+    if spec.formats is None:
+        return []
+    extra = [f for f in _job_formats(spec) if f not in BOP_FORMATS]
+    if extra:
+        own = {"bop": "rgb, depth, mask and mask_visib", "coco": "images and annotations"}
+        raise ValueError(
+            f"formats: the {spec.layout} layout writes {own[spec.layout]} itself, and "
+            f"{' and '.join(BOP_FORMATS)} on request; got {extra[0]!r}"
+        )
+    return _job_formats(spec)
 
 
 # -- frames -----------------------------------------------------------------------------
@@ -1326,8 +1787,8 @@ def check_outputs(jobs: list[Job]) -> None:
             id=job.id, shading=o.shading, terms="+".join(sorted(o.terms)), preset=o.preset
         )
         suffixes = [FORMATS[f] for f in job.formats]
-        if job.layout == "bop":  # one job a BOP scene folder
-            pattern, suffixes = job.root, [os.sep + "rgb"]
+        if job.layout != "files":  # one job a dataset (a BOP scene) folder
+            pattern, suffixes = job.frame_dir(0), [os.sep + "images"]
         for suffix in suffixes:
             key = os.path.normpath(pattern + suffix)
             if key in seen:
@@ -1361,8 +1822,11 @@ def confine_outputs(job: Job, roots: Sequence[Path], where: str = "the manifest'
         Naming the job, the path its pattern gives and where it resolves.
     """
     n = len(job.views)
-    if job.layout == "bop":
-        paths = [job.root]
+    if job.layout == "bop":  # the scene folder, and the dataset's camera.json and models/
+        paths = [job.root, os.path.join(job.dataset, "camera.json")]
+        paths.append(os.path.join(job.dataset, "models", "models_info.json"))
+    elif job.layout == "coco":  # the dataset folder: its images and annotations
+        paths = [job.outputs(0)[0], os.path.join(job.frame_dir(0), COCO_FILE)]
     else:
         views = {0, n - 1} | {10**d - 1 for d in range(1, len(str(n)))}
         views |= {10**d for d in range(1, len(str(n)))}

@@ -12,6 +12,7 @@ batch (PR_SET_PDEATHSIG) and stops when its pipe closes.
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 import json
 import os
 import signal
@@ -20,16 +21,28 @@ import time
 from collections import deque
 from collections.abc import Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
+from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
 
+from ..coco import frame_annotations
 from ..compose import load_scene as load_file
 from ..image import Image, atomic_write, write_png
 from ..limits import Limits
 from ..loaders import load_mat
 from ..scene import Camera, Object, Scene
-from .manifest import BOP_RECORDS, CAMERAS_FILE, PNG_LEVEL, Job
+from .manifest import (
+    BOP_RECORDS,
+    CAMERAS_FILE,
+    COCO_FILE,
+    COCO_RECORDS,
+    EXTRA_OUTPUTS,
+    GEOMETRY,
+    PNG_LEVEL,
+    Job,
+    make_lights,
+)
 
 PR_SET_PDEATHSIG = 1  # linux/prctl.h
 
@@ -200,7 +213,7 @@ def load_job(source: dict[str, Any], cache: dict[str, Any], limits: Limits | Non
         changes["lights"] = list(source["lights"])  # made by the manifest, once
     if "ambient" in source:
         changes["Ia"] = source["ambient"]
-    if "background" in source:
+    if isinstance(source.get("background"), list):  # a colour; an image is drawn over
         changes["bC"] = source["background"]
     return loaded._replace(scene=scene.replace(**changes)) if changes else loaded
 
@@ -281,25 +294,29 @@ def frame_scene(
     from ..compose import default_lights
 
     camera = view_camera(base, view)
-    if view.get("poses"):
+    if view.get("poses") or view.get("materials"):
         if loaded is None:
             raise ValueError("poses: a view's own poses need the job's loaded objects")
+        poses = view.get("poses") or [None] * len(source["objects"])
+        materials = view.get("materials") or [None] * len(source["objects"])
         objects = []
         for obj, k, local in zip(base.items, loaded.entries, loaded.local, strict=True):
-            pose = None if k is None else view["poses"][k]
-            if pose is not None:
-                obj = Object(
-                    obj.mesh,
-                    np.asarray(pose, float) @ local,
-                    obj.material,
-                    obj.name,
-                    obj.allow_scale,
-                )
+            pose = None if k is None else poses[k]
+            if pose is not None or (k is not None and materials[k]):
+                placed = None if pose is None else np.asarray(pose, float) @ local
+                obj = _with_material(obj, None if k is None else materials[k])
+                if placed is not None:
+                    obj = Object(obj.mesh, placed, obj.material, obj.name, obj.allow_scale)
             objects.append(obj)
         base = base.replace(objects=objects)
-    if own_lights(source):
-        return base.replace(camera=camera)
-    return base.replace(camera=camera, lights=default_lights(camera, base.bounds))
+    changes: dict[str, Any] = {"camera": camera}
+    if isinstance(view.get("background"), list):
+        changes["bC"] = view["background"]
+    if "lights" in view:  # the view's own, or drawn: made as a job's are
+        changes["lights"] = make_lights(view["lights"], "lights")
+    elif not own_lights(source):
+        changes["lights"] = default_lights(camera, base.bounds)
+    return base.replace(**changes)
 
 
 def view_camera(base: Scene, view: dict[str, Any]) -> Camera:
@@ -495,8 +512,58 @@ def write_outputs(job: Job, view: int, image: Image | np.ndarray) -> list[str]:
             save_npy(path, image.depth)
         elif fmt == "mask":
             write_png(path, image.mask.astype(np.uint8) * 255)
+        else:
+            write_extra(path, fmt, getattr(image, fmt), job.png_level)
         paths.append(path)
     return paths
+
+
+def write_extra(path: str | os.PathLike[str], fmt: str, array: Any, level: int = PNG_LEVEL) -> None:
+    """Write an extra output, atomically: ``object_id`` as a 16-bit grey PNG
+    (``object_id_png``), ``normals`` as a float32 (M, N, 3) NPY.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+    fmt : {"object_id", "normals"}
+    array : numpy.ndarray
+        The Image's ``object_id`` (int32, -1 background) or ``normals``.
+    level : int
+        zlib's level of the PNG.
+    """
+    if fmt == "object_id":
+        write_png(path, object_id_png(array), level)
+    else:
+        save_npy(path, np.asarray(array, np.float32))
+
+
+def object_id_png(object_id: np.ndarray) -> np.ndarray:
+    """The 16-bit PNG pixels of an object-id image: each pixel the index of its object
+    in the scene's objects (``cameras.jsonl``'s ``objects[].index``), the background
+    (-1) 65535: the int32 ids cast to uint16.
+
+    Parameters
+    ----------
+    object_id : (M, N) int
+        -1 on the background.
+
+    Returns
+    -------
+    (M, N) uint16
+
+    Raises
+    ------
+    ValueError
+        An index of 65535 or more (it would read as the background).
+
+    Examples
+    --------
+    >>> object_id_png(np.array([[-1, 0, 3]])).tolist()
+    [[65535, 0, 3]]
+    """
+    if object_id.max(initial=-1) >= 65535:
+        raise ValueError(f"object_id: index {object_id.max()} does not fit 16 bits below 65535")
+    return object_id.astype(np.uint16)
 
 
 def write_png16(path: str | os.PathLike[str], color: np.ndarray, level: int = PNG_LEVEL) -> Any:
@@ -562,11 +629,151 @@ def bop_options(options: Any) -> dict[str, Any]:
     Returns
     -------
     dict
-        Every field but ``outputs`` and ``samples`` (a BOP frame asks for its own
-        outputs, and renders one sample).
+        Every field but ``outputs`` (a BOP frame asks for its own).
     """
-    skip = ("outputs", "samples")  # a BOP frame asks for its own, and one sample
-    return {k: getattr(options, k) for k in type(options).__dataclass_fields__ if k not in skip}
+    return {k: getattr(options, k) for k in type(options).__dataclass_fields__ if k != "outputs"}
+
+
+def render_frame(
+    renderer: Any, job: Job, scene: Scene, ids: list[int], background: np.ndarray | None = None
+) -> Any:
+    """Render one frame of a job as its layout and formats ask.
+
+    Under MSAA (``samples`` > 1) only the colour is anti-aliased: the mask, depth,
+    object ids and normals come from a one-sample pass, of the pixel centre, never
+    blended (as ``Renderer.render`` makes its extra outputs).
+
+    Parameters
+    ----------
+    renderer : Renderer
+    job : Job
+    scene : Scene
+        The frame's (``frame_scene``).
+    ids : list of int
+        Per object of the scene: its BOP obj_id.
+    background : (M, N, 3) float, optional
+        An image behind the objects (``glshade.backdrop``); None: the scene's colour.
+
+    Returns
+    -------
+    Image, numpy.ndarray or dict
+        An (M, N, 3) uint8 array for a png-only job (``Renderer.render_uint8``), a
+        frame dict of ``glshade.bop.render_frame`` under the bop layout, else an Image.
+    """
+    from .. import backdrop, bop
+
+    options = job.options
+    if job.bop is not None:
+        b = job.bop
+        frame = bop.render_frame(
+            renderer, scene, ids, b.depth_scale, b.mm_per_unit,
+            normals="normals" in job.formats, background=background, **bop_options(options),
+        )  # fmt: skip
+        if b.coco:
+            frame["coco"] = frame_annotations(frame["object_id"], ids)
+        return frame
+    if job.colour_only and background is None:
+        return renderer.render_uint8(scene, options)
+    wanted = set(job.formats) | ({"object_id"} if job.layout == "coco" else set())
+    extras = tuple(f for f in EXTRA_OUTPUTS if f in wanted)  # coco: its annotations' ids
+    one = options.samples == 1
+    if one or not any(f in GEOMETRY for f in wanted):
+        image = renderer.render(scene, options, outputs=extras)
+    else:
+        colour = renderer.render(scene, options)
+        centres = renderer.render(scene, options, samples=1, outputs=extras)
+        image = dataclasses.replace(
+            colour,
+            mask=centres.mask,
+            depth=centres.depth,
+            object_id=centres.object_id,
+            normals=centres.normals,
+        )
+    if background is not None:
+        fields = bop_options(options)
+        color = backdrop.over(renderer, scene, background, image if one else None, **fields)
+        image = dataclasses.replace(image, color=color)
+    return image.to_uint8() if job.colour_only else image
+
+
+def frame_background(job: Job, view: dict[str, Any], scene: Scene, cache: dict[str, Any]) -> Any:
+    """The frame's background image (the view's, else the job's), at its size; None for
+    a colour. The last 8 images read are kept.
+
+    Parameters
+    ----------
+    job : Job
+    view : dict
+        The view with its draw.
+    scene : Scene
+        The frame's: its camera's size.
+    cache : dict
+        Updated in place (keys ``"background\\0PATH\\0ROWSxCOLS"``).
+
+    Returns
+    -------
+    (M, N, 3) float32 or None
+    """
+    from ..backdrop import load_background
+
+    path = view.get("background", job.source.get("background"))
+    if not isinstance(path, str):
+        return None
+    key = f"background\0{path}\0{scene.camera.rows}x{scene.camera.cols}"
+    if key not in cache:
+        held = [k for k in cache if k.startswith("background\0")]
+        for old in held[: max(0, len(held) - 7)]:
+            cache.pop(old)
+        cache[key] = load_background(path, scene.camera.rows, scene.camera.cols, job.limits)
+    return cache[key]
+
+
+def job_draw(job: Job, view: int, loaded: Loaded, cache: dict[str, Any]) -> dict[str, Any]:
+    """View ``view``'s randomisation (``glshade.batch.randomize.draw``); {} without a
+    ``randomize`` block. The entries' shapes are computed once a job and kept in
+    ``cache``.
+
+    Parameters
+    ----------
+    job : Job
+    view : int
+    loaded : Loaded
+        The job's objects (``load_job``).
+    cache : dict
+        Updated in place.
+
+    Returns
+    -------
+    dict
+        The view keys drawn: ``poses``, ``lights``, ``materials``, ``background``.
+    """
+    from . import randomize
+
+    spec = job.randomize
+    if spec is None:
+        return {}
+    entries = job.source.get("objects", [])
+    first = [loaded.entries.index(k) for k in range(len(entries))]
+    bases = [loaded.scene.items[i].material for i in first]
+    shapes = None
+    if spec.placement is not None:
+        key = f"shapes\0{job.digest}\0{job.id}"
+        if key not in cache:
+            vertices = []
+            for k in range(len(entries)):
+                parts = [
+                    np.asarray(o.mesh.vertices, float) @ local[:3, :3].T + local[:3, 3]
+                    for o, e, local in zip(
+                        loaded.scene.items, loaded.entries, loaded.local, strict=True
+                    )
+                    if e == k
+                ]
+                vertices.append(np.concatenate(parts))
+            rotations = [np.asarray(e.get("pose", np.eye(4)), float)[:3, :3] for e in entries]
+            normal = np.asarray(spec.placement.normal, float)
+            cache[key] = randomize.shapes(vertices, rotations, normal / np.linalg.norm(normal))
+        shapes = cache[key]
+    return randomize.draw(spec, view, shapes, bases, job.backgrounds)
 
 
 def render_chunk(
@@ -594,30 +801,26 @@ def render_chunk(
         bop layout) and the record its line of cameras.jsonl (``camera_record``); or
         ``("failed", views, reason)``.
     """
-    from .. import bop
-
     try:
         loaded = load_job(job.source, cache, job.limits)
         base, ids = loaded.scene, loaded.ids
     except Exception as exc:
         yield ("failed", views, describe(exc))
         return
-    render = renderer.render_uint8 if job.colour_only else renderer.render
     for v in views:
         if stop is not None and stop.value:
             return
         try:
-            scene = frame_scene(base, job.source, job.views[v], loaded)
+            drawn = job_draw(job, v, loaded, cache)
+            view = {**job.views[v], **drawn}
+            scene = frame_scene(base, job.source, view, loaded)
+            background = frame_background(job, view, scene, cache)
             t0 = time.perf_counter()
-            if job.bop is not None:
-                b = job.bop
-                result: Any = bop.render_frame(
-                    renderer, scene, ids, b.depth_scale, b.mm_per_unit, **bop_options(job.options)
-                )
-            else:
-                result = render(scene, job.options)
+            result = render_frame(renderer, job, scene, ids, background)
             seconds = time.perf_counter() - t0
             record = camera_record(job, v, scene, ids)
+            if job.randomize is not None:
+                record["draw"] = drawn  # the frame renders again from this alone
         except Exception as exc:
             yield ("failed", [v], describe(exc))
             continue
@@ -648,14 +851,84 @@ def write_job_frame(job: Job, view: int, result: Any, record: dict[str, Any]) ->
     from .. import bop
 
     append_line(os.path.join(job.frame_dir(view), CAMERAS_FILE), record)
+    if job.layout == "coco":  # its annotations, then its images (the record first, as BOP's)
+        rows, cols = result.color.shape[:2]
+        rec = {
+            "im_id": view,
+            "file_name": os.path.relpath(job.outputs(view)[0], job.frame_dir(view)),
+            "width": cols,
+            "height": rows,
+            "annotations": frame_annotations(
+                result.object_id, [o["obj_id"] for o in record["objects"]]
+            ),
+            "categories": _categories(record),
+        }
+        append_line(os.path.join(job.frame_dir(view), COCO_RECORDS), rec)
     if job.bop is None:
         return write_outputs(job, view, result)
     # a BOP frame: its JSON record, then masks and depth, rgb last (its rgb on disk
     # means the frame is whole); the scene's JSON files are merged from the records
     # at the end of the run (merge_bop)
     rec = {"im_id": view, **{k: result[k] for k in ("camera", "gt", "gt_info")}}
+    if "coco" in result:
+        rows, cols = result["rgb"].shape[:2]
+        rec["coco"] = {
+            "file_name": f"rgb/{view:06d}.png",
+            "width": cols,
+            "height": rows,
+            "annotations": result["coco"],
+            "categories": _categories(record),
+        }
     append_line(os.path.join(job.root, BOP_RECORDS), rec)
-    return [str(p) for p in bop.write_bop_frame(job.root, view, result)]
+    extras = [job.bop_extra(fmt, view) for fmt in job.formats]
+    for fmt, path in zip(job.formats, extras, strict=True):  # before rgb, which is last
+        write_extra(path, fmt, result[fmt], job.png_level)
+    return extras + [str(p) for p in bop.write_bop_frame(job.root, view, result)]
+
+
+def _categories(record: dict[str, Any]) -> dict[str, str]:
+    """A frame's COCO categories from its cameras.jsonl record: obj_id -> the object's
+    name (``obj_{id:06d}`` when it has none)."""
+    return {str(o["obj_id"]): o["name"] or f"obj_{o['obj_id']:06d}" for o in record["objects"]}
+
+
+def merge_coco(job: Job) -> int:
+    """Write a COCO dataset from its per-frame records, atomically: a coco job's
+    ``annotations.json``, a BOP scene's ``scene_gt_coco.json`` (when its ``bop.coco``);
+    the last record of an image wins, a line cut short by a kill is skipped.
+
+    Parameters
+    ----------
+    job : Job
+
+    Returns
+    -------
+    int
+        The images written (0: no records, or no COCO output).
+    """
+    from .. import coco
+
+    if job.layout == "files" or (job.bop is not None and not job.bop.coco):
+        return 0
+    bop = job.bop is not None
+    folder = job.root if bop else job.frame_dir(0)
+    path = os.path.join(folder, BOP_RECORDS if bop else COCO_RECORDS)
+    if not os.path.exists(path):
+        return 0
+    images: dict[int, dict[str, Any]] = {}
+    categories: dict[int, str] = {}
+    with open(path) as fh:
+        for line in fh:
+            try:
+                rec = json.loads(line)
+                image = rec["coco"] if bop else rec
+                images[int(rec["im_id"])] = image
+                categories.update({int(k): v for k, v in image["categories"].items()})
+            except (ValueError, KeyError, TypeError):
+                continue  # cut short by a kill: its frame is rendered again
+    data = coco.dataset(images, categories)
+    coco.write(os.path.join(folder, "scene_gt_coco.json" if bop else COCO_FILE), data)
+    return len(images)
 
 
 def merge_bop(job: Job) -> int:
@@ -689,6 +962,66 @@ def merge_bop(job: Job) -> int:
                 continue  # a line cut short by a kill: its frame is rendered again
     bop.write_scene_json(job.root, records)
     return len(records)
+
+
+def write_bop_dataset(job: Job, cache: dict[str, Any] | None = None) -> list[str]:
+    """Write a BOP job's dataset files, once per run, each atomically: ``camera.json``
+    (view 0's intrinsics, the image size and the depth scale), ``models/obj_{id:06d}.ply``
+    (each obj_id's mesh in mm, in its own frame, with its vertex normals) and
+    ``models/models_info.json`` (merged with the ids other jobs of the dataset wrote).
+
+    The same content is written again by a resume or another shard, so a run stopped
+    between them leaves whole files. Run after the frames, in the batch's process (the
+    scene is loaded without a GL context).
+
+    Parameters
+    ----------
+    job : Job
+        A job under the bop layout.
+    cache : dict, optional
+        Loaded scenes (``load_job``).
+
+    Returns
+    -------
+    list of str
+        The files written.
+
+    Raises
+    ------
+    ValueError
+        One obj_id given two different meshes (two objects of one file, or two entries
+        naming different files under one id): BOP has one model an id.
+    """
+    from .. import bop
+    from ..normals import vertex_normals
+
+    assert job.bop is not None
+    loaded = load_job(job.source, {} if cache is None else cache, job.limits)
+    scale = job.bop.mm_per_unit
+    models: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+    symmetries: dict[int, dict[str, Any]] = {}
+    entries = job.source.get("objects", [])
+    for obj, obj_id, entry in zip(loaded.scene.items, loaded.ids, loaded.entries, strict=True):
+        mesh = obj.mesh
+        v, f = np.asarray(mesh.vertices, float), np.asarray(mesh.faces)
+        if obj_id in models:
+            seen = models[obj_id]
+            if seen[0].shape != v.shape or not np.array_equal(seen[0], v * scale):
+                raise ValueError(
+                    f"obj_id {obj_id}: given two different meshes; a BOP dataset has one "
+                    "model an id (give each object its own obj_id)"
+                )
+            continue
+        n = mesh.normals if mesh.normals is not None else vertex_normals(v, f)
+        models[obj_id] = (v * scale, np.asarray(n, float), f)
+        if entry is not None and "symmetries" in entries[entry]:
+            symmetries[obj_id] = entries[entry]["symmetries"]
+    camera = view_camera(loaded.scene, job.views[0])
+    K, _, _ = camera.opencv()
+    paths = [bop.write_camera(job.dataset, K, camera.rows, camera.cols, job.bop.depth_scale)]
+    paths.append(bop.write_models(job.dataset, models, symmetries))
+    paths += [Path(job.dataset, "models", f"obj_{i:06d}.ply") for i in sorted(models)]
+    return [str(p) for p in paths]
 
 
 def worker_main(
