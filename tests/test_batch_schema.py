@@ -13,11 +13,13 @@ import typing
 from pathlib import Path
 
 import jsonschema
+import numpy as np
 import pytest
 
 from glshade.batch import schema
 from glshade.batch.manifest import JobSpec, manifest_schema, parse_job, read_manifest
 from glshade.cli import main
+from glshade.image import write_png
 
 ROOT = Path(__file__).resolve().parent.parent
 SOURCES = ("mesh", "mat", "scene", "objects")  # a job holds exactly one
@@ -182,13 +184,19 @@ def _json(line: str) -> bool:
     return True
 
 
-def test_every_documented_job_meets_the_schema_and_the_parser(job_validator):
+def test_every_documented_job_meets_the_schema_and_the_parser(job_validator, tmp_path):
     jobs = documented_jobs()
     assert len(jobs) >= 2, "docs/batch.md's examples are jobs"
     for where, job in jobs:
         errors = [e.message for e in job_validator.iter_errors(job)]
         assert not errors, (where, errors)
-        parse_job(dict(job), 0)  # and the parser reads it
+        # the parser reads it, beside the folders it names (randomize's backgrounds): the
+        # examples' files are the reader's, so the parser is given a folder that has them
+        folder = (job.get("randomize") or {}).get("backgrounds")
+        if folder:
+            (tmp_path / folder).mkdir(parents=True, exist_ok=True)
+            write_png(tmp_path / folder / "one.png", np.zeros((2, 2, 3), dtype=np.uint8))
+        parse_job(dict(job), 0, base=tmp_path)
 
 
 def test_a_toml_manifest_meets_the_toml_schema(tmp_path):
