@@ -294,3 +294,66 @@ def test_exact_and_the_maps_agree_off_the_edges(renderer):
     # exact visibility is 0 or 1: the exact image takes each light's share whole or not at all
     assert np.isin(np.round((exact.color - ambient.color).sum(axis=2)[lit > 1e-3] /
                             lit[lit > 1e-3], 6), (0.0, 1.0)).all()  # fmt: skip
+
+
+def test_a_bop_job_with_shadows_changes_rgb_only(tmp_path):
+    """The manifest's shadows keys and a light's cast_shadows; BOP's depth and masks are
+    those of the job without shadows, byte for byte, and its RGB is darker where the
+    ball's shadow falls."""
+    import json
+
+    import trimesh
+
+    from glshade.cli import main
+    from glshade.demo import box_mesh
+
+    v, f = icosphere(2)
+    trimesh.Trimesh(v * 0.4, f, process=False).export(tmp_path / "ball.ply")
+    ground = box_mesh((-2, -2, -0.1), (2, 2, 0))
+    trimesh.Trimesh(ground.vertices, ground.faces, process=False).export(tmp_path / "ground.ply")
+    eye = np.eye(3).tolist()
+    base = {
+        "objects": [
+            {"mesh": "ball.ply", "pose": {"R": eye, "t": [0, 0, 0.8]}, "obj_id": 1},
+            {"mesh": "ground.ply", "pose": {"R": eye, "t": [0, 0, 0]}, "obj_id": 2},
+        ],
+        "lights": [
+            {"type": "directional", "direction": [0.2, 0.1, -1]},
+            {
+                "type": "point",
+                "position": [0, 0, 5],
+                "intensity": [0.1, 0.1, 0.1],
+                "cast_shadows": False,
+            },
+        ],  # fmt: skip
+        "camera": {"C": [0, -3, 3], "K": [0, 0, 0.3], "u": [0, 0, 1]},
+        "size": [48, 64],
+        "layout": "bop",
+        "bop": {"mm_per_unit": 100.0},
+    }
+    jobs = [
+        {**base, "id": "plain", "output": "plain"},
+        {
+            **base,
+            "id": "shadowed",
+            "output": "shadowed",
+            "shadows": "map",
+            "shadow_map_size": 512,
+        },  # fmt: skip
+    ]
+    manifest = tmp_path / "jobs.jsonl"
+    manifest.write_text("".join(json.dumps(job) + "\n" for job in jobs))
+    assert main(["batch", str(manifest), "--workers", "1", "--no-progress"]) == 0
+    plain, shadowed = (tmp_path / name / "000000" for name in ("plain", "shadowed"))
+    for folder in ("depth", "mask", "mask_visib"):
+        names = sorted(p.name for p in (plain / folder).iterdir())
+        assert names and names == sorted(p.name for p in (shadowed / folder).iterdir())
+        for name in names:
+            assert (plain / folder / name).read_bytes() == (shadowed / folder / name).read_bytes()
+    from PIL import Image as PILImage
+
+    a, b = (
+        np.asarray(PILImage.open(root / "rgb" / "000000.png"), dtype=int)
+        for root in (plain, shadowed)
+    )
+    assert (b <= a).all() and ((a - b).max(axis=2) > 40).sum() > 20  # the ball's shadow
