@@ -20,6 +20,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 SHADERS = ROOT / "shaders"
 LIGHTING_PY = ROOT / "glshade" / "lighting.py"
+SHADOW_PY = ROOT / "glshade" / "reference" / "shadow.py"
 
 PAIRS = [  # (GLSL function, NumPy function, what it is)
     ("ambient_light", "ambient_light", "Ambient: ka Ia, light from everywhere."),
@@ -122,11 +123,15 @@ def guard_line(fragment: str) -> str:
     return lines[0]
 
 
-def side_by_side(left: str, right: str) -> str:
+def side_by_side(
+    left: str,
+    right: str,
+    files: tuple[str, str] = ("shaders/lighting.glsl", "glshade/lighting.py"),
+) -> str:
     cell = '<td valign="top"><pre lang="{}">{}</pre></td>'
     return (
-        "<table><tr><th>GLSL (shaders/lighting.glsl)</th>"
-        "<th>NumPy (glshade/lighting.py)</th></tr>\n<tr>"
+        f"<table><tr><th>GLSL ({files[0]})</th>"
+        f"<th>NumPy ({files[1]})</th></tr>\n<tr>"
         + cell.format("glsl", html.escape(left))
         + cell.format("python", html.escape(right))
         + "</tr></table>"
@@ -278,6 +283,30 @@ def guide() -> str:
         "(`python scripts/lights_figure.py`):",
         "",
         "![point, directional and spot lights](img/lights.png)",
+        "",
+        "## Shadows",
+        "",
+        "A light that casts (SPEC section 14) renders a depth map of the scene as it sees "
+        "it: for each texel, the least depth along the light's axis of the surfaces there. "
+        "A point is lit where its own depth, less a bias, is no deeper than the texels "
+        "around it store: percentage-closer filtering over k x k texels "
+        '(`shadows="map"`, `shadow_kernel=k`). Before any light function runs, '
+        "`shadow_lights` sets each casting light's intensity to I0 times that visibility, "
+        "so the functions above shadow diffuse and specular, and never ambient, with no "
+        "change of signature. The lookup, in both languages:",
+        "",
+        side_by_side(
+            glsl_function("tile_visibility", SHADERS / "shadow.glsl"),
+            python_function("tile_visibility", SHADOW_PY),
+            ("shaders/shadow.glsl", "glshade/reference/shadow.py"),
+        ),
+        "",
+        "Too little bias and a lit surface shadows itself (acne); too much and a shadow "
+        "leaves the foot of what casts it (peter-panning); a coarse map with a hard lookup "
+        "is blocky, and the filter softens it (`python scripts/shadows_figure.py`; "
+        "[shadows](shadows.md) has the measurements):",
+        "",
+        "![acne, peter-panning, a hard shadow and PCF, the defaults](img/shadows.png)",
         "",
         "## Gouraud and Phong shading",
         "",
