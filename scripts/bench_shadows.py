@@ -16,8 +16,9 @@ pyrender's). A pixel is shadowed when vis < 0.5. It prints, per setting and scen
   no texel around the lookup holds anything nearer the light than the surface itself
   could be: the GPU's own maps, read back, looked up over a kernel two texels wider with
   a bias four times larger (at least 4 texels) find nothing (``far_visibility``). A
-  darkened pixel that fails this test is a real occluder's soft edge (the filter's
-  reach), which may lie where the camera cannot see it (under the caster);
+  darkened pixel that fails this test, or lies within 2 pixels of a true shadow (a
+  contact shadow's occluder touches the receiver, so passes it), is a real occluder's
+  soft edge (the filter's reach), which may lie where the camera cannot see it;
 - gap (peter-panning): ground pixels within 4 pixels of an object that stands on it,
   shadowed in truth but lit by the map, per pixel of contact line (ground pixels
   shadowed in truth next to the object): the mean width of the gap, in pixels;
@@ -178,7 +179,10 @@ class Truth:
         shadowed = (vis < 0.5) & self.contributing
         outside = self.covered & ~self.band
         wrong = (shadowed != self.shadowed) & outside
-        acne = (vis < 0.99) & self.contributing & ~self.shadowed & self.facing & (far >= 1.0)
+        # beyond 2 pixels of a true shadow (the band, and a contact shadow's soft edge,
+        # whose occluder touches the receiver and so passes the far test)
+        near = dilate(self.shadowed, 2)
+        acne = (vis < 0.99) & self.contributing & ~near & self.facing & (far >= 1.0)
         gap = float("nan")
         if self.name in STANDING and self.contact_line.any():
             gap = float((self.contact_zone & ~shadowed).sum() / self.contact_line.sum())
@@ -411,10 +415,9 @@ def main() -> None:
     s1 = summary(rows1, keys1)
     print()
     print_summary(s1, keys1)
-    good = [s for s in s1 if s["acne"] == 0] or s1
-    pick = min(good, key=lambda s: (s["gap"] > 1.0, s["mismatch"] + s["gap"], s["ratio"]))
+    pick = min(s1, key=lambda s: (s["acne"], s["gap"] > 1.0, s["mismatch"] + s["gap"], s["ratio"]))
     bias, offset = pick["shadow_bias"], pick["shadow_normal_offset"]
-    print(f"\n   least error without acne: bias {bias:g}, normal offset {offset:g}")
+    print(f"\n   least acne, then least error: bias {bias:g}, normal offset {offset:g}")
     sizes = (512, 2048) if args.quick else SIZES
     fixed = dict(shadow_bias=bias, shadow_normal_offset=offset)
     stage2 = [dict(shadow_map_size=n, shadow_kernel=k, **fixed) for n in sizes for k in KERNELS]
