@@ -1089,10 +1089,10 @@ class RenderOptions:
     cull: Cull = "auto"
     depth_prepass: DepthPrepass = "auto"
     shadows: Shadows = "off"
-    shadow_map_size: int = 2048
-    shadow_kernel: int = 3
+    shadow_map_size: int = 1024  # the defaults: scripts/bench_shadows.py's front (docs/shadows.md)
+    shadow_kernel: int = 1
     shadow_bias: float = 1.0
-    shadow_normal_offset: float = 1.0
+    shadow_normal_offset: float = 2.0
 
     @property
     def term_set(self) -> frozenset[str]:

@@ -284,8 +284,8 @@ def pyrender_cost(scene: glshade.Scene, size: int) -> None:
     except ImportError as exc:  # a peer, not a dependency
         print(f"  pyrender: not installed ({exc})")
         return
-    if not hasattr(np, "infty"):  # pyrender 0.1.45's shadow maps read np.infty (NumPy < 2)
-        np.inf = np.inf  # type: ignore[attr-defined]
+    if "infty" not in vars(np):  # pyrender 0.1.45's shadow maps read np.infty (NumPy < 2)
+        setattr(np, "infty", np.inf)  # noqa: B010  (NumPy 2 has no np.infty to assign)
     ps = pyrender.Scene(bg_color=[0, 0, 0, 1], ambient_light=[0.15, 0.15, 0.15])
     for obj in scene.items:
         tm = trimesh.Trimesh(obj.mesh.vertices, obj.mesh.faces, process=False)
@@ -385,6 +385,10 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="a smaller sweep, no duck cost")
     parser.add_argument("--cost-size", type=int, default=1200, help="the duck's image size")
     parser.add_argument("--plot", help="write the size/kernel front as SVG here")
+    parser.add_argument(
+        "--bias", nargs=2, type=float, metavar=("BIAS", "OFFSET"),
+        help="skip stage 1: sweep sizes and kernels at this bias and normal offset",
+    )  # fmt: skip
     args = parser.parse_args()
     renderer = glshade.Renderer()
     print(
@@ -409,15 +413,21 @@ def main() -> None:
         for o in offsets
     ]
     keys1 = ("shadow_bias", "shadow_normal_offset")
+    if args.bias:
+        stage1 = []
     print("\n1. bias and normal offset (texels), 2048-texel maps, 3 x 3 PCF")
     rows1 = sweep(truths, renderer, stage1)
     print_rows(rows1, keys1)
     s1 = summary(rows1, keys1)
     print()
     print_summary(s1, keys1)
-    pick = min(s1, key=lambda s: (s["acne"], s["gap"] > 1.0, s["mismatch"] + s["gap"], s["ratio"]))
+    if args.bias:
+        s1 = [{"shadow_bias": args.bias[0], "shadow_normal_offset": args.bias[1], "acne": 0,
+               "gap": 0.0, "mismatch": 0.0, "ratio": 0.0}]  # fmt: skip
+    # the gap in texels grows on coarser maps: half the 1-pixel target is kept in hand
+    pick = min(s1, key=lambda s: (s["gap"] > 0.5, s["acne"], s["mismatch"] + s["gap"], s["ratio"]))
     bias, offset = pick["shadow_bias"], pick["shadow_normal_offset"]
-    print(f"\n   least acne, then least error: bias {bias:g}, normal offset {offset:g}")
+    print(f"\n   least acne with a gap within 0.5 px: bias {bias:g}, normal offset {offset:g}")
     sizes = (512, 2048) if args.quick else SIZES
     fixed = dict(shadow_bias=bias, shadow_normal_offset=offset)
     stage2 = [dict(shadow_map_size=n, shadow_kernel=k, **fixed) for n in sizes for k in KERNELS]
