@@ -16,8 +16,9 @@ pyrender's). A pixel is shadowed when vis < 0.5. It prints, per setting and scen
   no texel around the lookup holds anything nearer the light than the surface itself
   could be: the GPU's own maps, read back, looked up over a kernel two texels wider with
   a bias four times larger (at least 4 texels) find nothing (``far_visibility``). A
-  darkened pixel that fails this test is a real occluder's soft edge (the filter's
-  reach), which may lie where the camera cannot see it (under the caster);
+  darkened pixel that fails this test, or lies within 2 pixels of a true shadow (a
+  contact shadow's occluder touches the receiver, so passes it), is a real occluder's
+  soft edge (the filter's reach), which may lie where the camera cannot see it;
 - gap (peter-panning): ground pixels within 4 pixels of an object that stands on it,
   shadowed in truth but lit by the map, per pixel of contact line (ground pixels
   shadowed in truth next to the object): the mean width of the gap, in pixels;
@@ -178,7 +179,10 @@ class Truth:
         shadowed = (vis < 0.5) & self.contributing
         outside = self.covered & ~self.band
         wrong = (shadowed != self.shadowed) & outside
-        acne = (vis < 0.99) & self.contributing & ~self.shadowed & self.facing & (far >= 1.0)
+        # beyond 2 pixels of a true shadow (the band, and a contact shadow's soft edge,
+        # whose occluder touches the receiver and so passes the far test)
+        near = dilate(self.shadowed, 2)
+        acne = (vis < 0.99) & self.contributing & ~near & self.facing & (far >= 1.0)
         gap = float("nan")
         if self.name in STANDING and self.contact_line.any():
             gap = float((self.contact_zone & ~shadowed).sum() / self.contact_line.sum())
@@ -280,8 +284,8 @@ def pyrender_cost(scene: glshade.Scene, size: int) -> None:
     except ImportError as exc:  # a peer, not a dependency
         print(f"  pyrender: not installed ({exc})")
         return
-    if not hasattr(np, "infty"):  # pyrender 0.1.45's shadow maps read np.infty (NumPy < 2)
-        np.inf = np.inf  # type: ignore[attr-defined]
+    if "infty" not in vars(np):  # pyrender 0.1.45's shadow maps read np.infty (NumPy < 2)
+        setattr(np, "infty", np.inf)  # noqa: B010  (NumPy 2 has no np.infty to assign)
     ps = pyrender.Scene(bg_color=[0, 0, 0, 1], ambient_light=[0.15, 0.15, 0.15])
     for obj in scene.items:
         tm = trimesh.Trimesh(obj.mesh.vertices, obj.mesh.faces, process=False)
@@ -381,6 +385,10 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="a smaller sweep, no duck cost")
     parser.add_argument("--cost-size", type=int, default=1200, help="the duck's image size")
     parser.add_argument("--plot", help="write the size/kernel front as SVG here")
+    parser.add_argument(
+        "--bias", nargs=2, type=float, metavar=("BIAS", "OFFSET"),
+        help="skip stage 1: sweep sizes and kernels at this bias and normal offset",
+    )  # fmt: skip
     args = parser.parse_args()
     renderer = glshade.Renderer()
     print(
@@ -405,16 +413,21 @@ def main() -> None:
         for o in offsets
     ]
     keys1 = ("shadow_bias", "shadow_normal_offset")
+    if args.bias:
+        stage1 = []
     print("\n1. bias and normal offset (texels), 2048-texel maps, 3 x 3 PCF")
     rows1 = sweep(truths, renderer, stage1)
     print_rows(rows1, keys1)
     s1 = summary(rows1, keys1)
     print()
     print_summary(s1, keys1)
-    good = [s for s in s1 if s["acne"] == 0] or s1
-    pick = min(good, key=lambda s: (s["gap"] > 1.0, s["mismatch"] + s["gap"], s["ratio"]))
+    if args.bias:
+        s1 = [{"shadow_bias": args.bias[0], "shadow_normal_offset": args.bias[1], "acne": 0,
+               "gap": 0.0, "mismatch": 0.0, "ratio": 0.0}]  # fmt: skip
+    # the gap in texels grows on coarser maps: half the 1-pixel target is kept in hand
+    pick = min(s1, key=lambda s: (s["gap"] > 0.5, s["acne"], s["mismatch"] + s["gap"], s["ratio"]))
     bias, offset = pick["shadow_bias"], pick["shadow_normal_offset"]
-    print(f"\n   least error without acne: bias {bias:g}, normal offset {offset:g}")
+    print(f"\n   least acne with a gap within 0.5 px: bias {bias:g}, normal offset {offset:g}")
     sizes = (512, 2048) if args.quick else SIZES
     fixed = dict(shadow_bias=bias, shadow_normal_offset=offset)
     stage2 = [dict(shadow_map_size=n, shadow_kernel=k, **fixed) for n in sizes for k in KERNELS]
