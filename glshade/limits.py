@@ -21,7 +21,7 @@ import re
 import stat
 import struct
 import warnings
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, BinaryIO
@@ -825,6 +825,7 @@ def trimesh_resolver(
     limits: Limits = DEFAULT_LIMITS,
     text: Iterable[str | os.PathLike[str]] = (),
     budget: AssetBudget | None = None,
+    rewrite: Callable[[bytes], bytes] | None = None,
 ) -> Any:
     """A trimesh resolver for the files an asset names (MTL libraries, textures) that
     confines them (``confine``), counts their bytes and their images' pixels against
@@ -846,6 +847,8 @@ def trimesh_resolver(
     budget : AssetBudget, optional
         What the asset has read so far (a new one by default); a file counted there
         already is not counted again.
+    rewrite : callable, optional
+        What trimesh is handed of each file of ``text``: ``rewrite(its bytes)``.
 
     Returns
     -------
@@ -877,6 +880,8 @@ def trimesh_resolver(
                     raise RefusedInput(
                         f"{name}: not a PNG or JPEG image (glshade decodes no other format)"
                     )
+                elif rewrite is not None:
+                    data = rewrite(data)
             except RefusedInput as exc:
                 self.refused.append(exc)
                 raise

@@ -587,7 +587,9 @@ def _read_obj(
     for file in sorted(maps):  # every texture's bytes and pixels before any is decoded
         budget.add_file(file)
         budget.add_image(file, file.name, *check_image_file(file, limits))
-    resolver = trimesh_resolver(path, limits, text=library_files, budget=budget)
+    resolver = trimesh_resolver(
+        path, limits, text=library_files, budget=budget, rewrite=_mtl_for_trimesh
+    )
     with open(path, "rb") as fh:
         loaded: Any = trimesh.load(
             fh, file_type="obj", force="scene", process=False, resolver=resolver
@@ -634,6 +636,19 @@ def _read_obj(
         pose = np.asarray(transform, dtype=np.float64)
         objects.append(Object(mesh, pose, name=str(node), allow_scale=not _rigid(pose)))
     return objects
+
+
+def _mtl_for_trimesh(data: bytes) -> bytes:
+    """An MTL library as trimesh is handed it: without its Ka, Kd and Ks statements.
+    glshade reads those itself (``_read_mtl``); trimesh needs only the names and maps,
+    and drops a whole material, silently, over a colour of one value (MTL's grey,
+    ``Kd 0.5``; trimesh 5.2)."""
+
+    def kept(line: bytes) -> bool:
+        words = line.split(None, 1)
+        return not words or words[0].lower() not in (b"ka", b"kd", b"ks")
+
+    return b"\n".join(line for line in data.split(b"\n") if kept(line))
 
 
 # -- PLY, STL, OFF ---------------------------------------------------------------------

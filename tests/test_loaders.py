@@ -301,3 +301,44 @@ def test_texels_are_read_exactly_16_bit_grey_and_alpha_named(tmp_path):
         texture = read_texture(tmp_path / name, name, unrendered)
         assert np.allclose(texture.image, 200 / 255)
         assert (f"the alpha channel of {name}" in unrendered) == named, name
+
+
+def test_an_mtl_colour_of_one_value_is_grey(tmp_path):
+    """MTL's "Ka r [g b]": g and b default to r."""
+    path, _ = write_obj(tmp_path, mtl_extra="Ka 0.3\nKs 0.2\n")
+    textured = by_name(glshade.load_scene(path))["textured"].material
+    np.testing.assert_array_equal(textured.ka, [0.3, 0.3, 0.3])
+    np.testing.assert_array_equal(textured.ks, [0.2, 0.2, 0.2])
+
+
+def test_gltf_attributes_interleaved_in_one_buffer_view_are_read_by_stride(tmp_path):
+    """POSITION and NORMAL interleaved in one bufferView (byteStride 24, the normal at
+    byteOffset 12), as exporters write them: each read by its stride, not as if packed."""
+    import base64
+
+    positions = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32)
+    normals = np.array([[0, 0, 1], [0, 0.6, 0.8], [0.6, 0, 0.8]], np.float32)
+    blob = np.concatenate([positions, normals], axis=1).tobytes()
+    doc = {
+        "asset": {"version": "2.0"},
+        "buffers": [
+            {
+                "uri": "data:application/octet-stream;base64," + base64.b64encode(blob).decode(),
+                "byteLength": len(blob),
+            }
+        ],
+        "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": len(blob), "byteStride": 24}],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3"},
+            {"bufferView": 0, "byteOffset": 12, "componentType": 5126, "count": 3, "type": "VEC3"},
+        ],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1}}]}],
+        "nodes": [{"mesh": 0}],
+        "scenes": [{"nodes": [0]}],
+        "scene": 0,
+    }
+    path = tmp_path / "interleaved.gltf"
+    path.write_text(json.dumps(doc))
+    mesh = glshade.load_scene(path).items[0].mesh
+    np.testing.assert_array_equal(mesh.vertices, positions)
+    np.testing.assert_array_equal(mesh.normals, normals)
