@@ -521,18 +521,19 @@ def test_a_journals_bad_lines_are_skipped_with_a_warning_naming_them(tmp_path, c
         json.dumps({"id": "o", "views": 4, "status": "failed"}).encode(),
         json.dumps({"id": "o", "view": [4], "status": "done"}).encode(),
         b"[1, 2]",
+        json.dumps({"id": "o", "view": True, "status": "done"}).encode(),  # a bool, not 1
     ]
     journal.write_bytes(whole + b"\n".join(bad) + b"\n")
     n = whole.count(b"\n")
-    with pytest.warns(JournalWarning, match=rf"j.jsonl.results.jsonl: 5 line\(s\) skipped.*"
+    with pytest.warns(JournalWarning, match=rf"j.jsonl.results.jsonl: 6 line\(s\) skipped.*"
                       rf"line {n + 1}, {n + 2}, {n + 3}, {n + 4}, {n + 5}"):  # fmt: skip
         records, skipped = read_journal(journal)
-    assert skipped == 5 and len(records) == n
+    assert skipped == 6 and len(records) == n
     capsys.readouterr()
     assert main(["batch", str(manifest), "--status"]) == 1  # was exit 2, naming no file
     said = capsys.readouterr()
-    assert "5 done, 0 failed, 1 missing" in said.out and "5 unreadable line(s)" in said.out
-    assert f"glshade batch: warning: results file {journal}: 5 line(s) skipped" in said.err
+    assert "5 done, 0 failed, 1 missing" in said.out and "6 unreadable line(s)" in said.out
+    assert f"glshade batch: warning: results file {journal}: 6 line(s) skipped" in said.err
     assert main(["batch", str(manifest), "--resume", "--workers", "1"]) == 0  # was TypeError
     assert (tmp_path / "o" / "4.png").is_file()
 
@@ -666,3 +667,48 @@ def test_a_claim_made_while_a_run_waits_is_seen(tmp_path):
     thread.join(10)
     os.close(holder)
     assert outcome == ["refused"]
+
+
+def test_an_npy_is_whole_at_its_exact_size_only(tmp_path):
+    """An NPY is whole when its header's shape and dtype account for every byte: one
+    byte short is torn, one byte over is not the array its header says either."""
+    from glshade.batch import output_whole
+
+    path = tmp_path / "a.npy"
+    np.save(path, np.arange(12, dtype=np.float32).reshape(3, 4))
+    data = path.read_bytes()
+    assert output_whole(path)
+    for changed in (data[:-1], data + b"\0"):
+        path.write_bytes(changed)
+        assert not output_whole(path), len(changed) - len(data)
+
+
+def test_which_records_say_a_frame_is_done_and_changed(tmp_path):
+    """done_records keeps only the frames recorded "done" (a failed record of the same
+    frame does not make it done); changed_since is true only for a digest of another
+    version of the job: a record from before digests were kept (None) is not changed,
+    and neither is a frame never recorded."""
+    from glshade.batch.run import changed_since, done_records
+
+    job = parse_job({"id": "j", "scene": "demo", "output": str(tmp_path / "{view}")}, 0)
+    records = [
+        {"id": "j", "view": 0, "status": "done", "job": job.digest},
+        {"id": "j", "view": 1, "status": "done", "job": None},
+        {"id": "j", "view": 2, "status": "done", "job": "another version"},
+        {"id": "j", "view": 3, "status": "failed", "job": job.digest},
+    ]
+    known = done_records(records)
+    assert known == {("j", 0): job.digest, ("j", 1): None, ("j", 2): "another version"}
+    assert [changed_since(known, job, v) for v in range(4)] == [False, False, True, False]
+
+
+def test_an_interrupted_run_exits_130_whatever_else_happened():
+    """130 (128 + SIGINT) for a stopped run, failures or not; 1 for failed or missing
+    frames; 0 when every frame is done or skipped."""
+    from glshade.batch.tally import Summary
+
+    assert Summary(frames=3, done=1, skipped=2).exit_status == 0
+    assert Summary(frames=3, done=2, skipped=0).exit_status == 1  # one missing
+    assert Summary(frames=3, done=2, failed_frames=1).exit_status == 1
+    assert Summary(frames=3, done=1, interrupted=True).exit_status == 130
+    assert Summary(frames=3, done=2, failed_frames=1, interrupted=True).exit_status == 130

@@ -419,3 +419,25 @@ def test_bad_objects_and_cameras_name_their_path(key, value, message):
     raw = {key: value} if key == "objects" else {"scene": "demo", key: value}
     with pytest.raises(ValueError, match=message):
         parse_job(raw, 0)
+
+
+def test_an_entrys_pose_moves_the_files_own_pose(tmp_path):
+    """An objects entry's pose is world_from_file: it applies after the pose the file
+    gives its node (entry @ node). The node turns 90 degrees about z and the entry moves
+    along x, so the other order would move the object along y instead."""
+    from .test_loaders import BASE, write_gltf
+
+    path = write_gltf(
+        tmp_path / "g",
+        BASE,
+        nodes=[{"name": "a", "mesh": 0, "rotation": [0, 0, 0.7071068, 0.7071068]}],
+    )
+    move = np.eye(4)
+    move[:3, 3] = [5.0, 0.0, 0.0]
+    job = {"id": "p", "objects": [{"mesh": str(path), "pose": move.tolist()}], "size": [8, 8]}
+    parsed = parse_job(job, 0, manifest=write_jobs(tmp_path / "j.jsonl", [job]))
+    pose = load_job(parsed.source, {}).scene.items[0].pose
+    expected = np.eye(4)
+    expected[:3, :3] = [[0, -1, 0], [1, 0, 0], [0, 0, 1]]
+    expected[:3, 3] = [5.0, 0.0, 0.0]
+    np.testing.assert_allclose(pose, expected, atol=1e-6)

@@ -130,9 +130,37 @@ def test_rewriting_keeps_earlier_images(written, tmp_path):
     assert json.loads((root / "scene_gt.json").read_text()) == before
 
 
+def test_gt_info_counts_come_from_renders_of_each_object(_session_renderer):
+    """The counts against truth from elsewhere, not from the masks the writer derived
+    them from: px_count_all is a render of the object alone, px_count_visib its pixels
+    in a render's object ids; an object alone in its frame is all visible (1.0)."""
+    scene = posed_scene(4)
+    frame = bop.render_frame(_session_renderer, scene, mm_per_unit=MM_PER_UNIT)
+    ids = _session_renderer.render(scene, outputs=("object_id",)).object_id
+    for k, info in enumerate(frame["gt_info"]):
+        alone = _session_renderer.render(scene.replace(objects=[scene.objects[k]])).mask
+        assert info["px_count_all"] == alone.sum() > 0
+        assert info["px_count_visib"] == (ids == k).sum()
+        assert info["visib_fract"] == pytest.approx((ids == k).sum() / alone.sum(), rel=1e-12)
+    one = scene.replace(objects=[scene.objects[0]])
+    (info,) = bop.render_frame(_session_renderer, one, mm_per_unit=MM_PER_UNIT)["gt_info"]
+    assert info["px_count_visib"] == info["px_count_all"] > 0 and info["visib_fract"] == 1.0
+
+
 def test_depth_out_of_range_is_refused(_session_renderer):
     with pytest.raises(ValueError, match="depth_scale: depth .* exceeds the 16-bit range"):
         bop.render_frame(_session_renderer, posed_scene(2), depth_scale=1e-3, mm_per_unit=1e4)
+
+
+def test_depth_at_the_16_bit_limit_exactly_is_written(_session_renderer):
+    """The farthest pixel at 65535 depth units exactly is written (as 65535); one unit
+    past it, 65536, is refused."""
+    scene = posed_scene(2)
+    far = float(_session_renderer.render(scene).depth.astype(np.float64).max())
+    frame = bop.render_frame(_session_renderer, scene, depth_scale=far / 65535)
+    assert frame["depth"].max() == 65535
+    with pytest.raises(ValueError, match="exceeds the 16-bit range"):
+        bop.render_frame(_session_renderer, scene, depth_scale=far / 65536)
 
 
 def test_the_camera_record_is_the_camera_rendered(written):

@@ -106,6 +106,24 @@ def test_the_budget_holds_on_the_duck(renderer, duck):
     assert np.array_equal(renderer.render_uint8(duck, max_error=BUDGET), hybrid.to_uint8())
 
 
+@pytest.mark.parametrize("where", ["gpu", "reference"])
+def test_a_face_exactly_at_the_budget_stays_gouraud(renderer, duck, where):
+    """SPEC section 7: Phong where the estimate is above max_error. The largest estimate
+    among Gouraud faces is one face's own; as the budget, exactly, it keeps that face
+    Gouraud (the split unchanged), one float32 step below it makes it Phong."""
+    render = renderer.render if where == "gpu" else render_reference
+    first = render(duck, max_error=BUDGET).info["split"]
+    worst = first["estimated_max_error"]
+    assert 0 < worst <= BUDGET
+    at = render(duck, max_error=worst).info["split"]
+    assert at["estimated_max_error"] == worst
+    np.testing.assert_array_equal(at["phong_faces"][0], first["phong_faces"][0])
+    below = float(np.nextafter(np.float32(worst), np.float32(0)))
+    under = render(duck, max_error=below).info["split"]
+    assert under["triangles_phong"] > first["triangles_phong"]
+    assert under["estimated_max_error"] < worst
+
+
 def test_bad_budgets_are_named():
     with pytest.raises(ValueError, match="max_error: .* needs shading='phong'"):
         glshade.RenderOptions(shading="gouraud", max_error=0.01)

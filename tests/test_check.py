@@ -356,3 +356,68 @@ def test_redefining_glshades_own_names_is_refused_with_a_reason(renderer, line, 
     assert not result.passed and result.error is not None
     assert f"mine.glsl:1: '{name}'" in result.error and "may not redefine" in result.error
     assert "FAIL" in result.summary()
+
+
+# -- a case's verdict at each tolerance: exactly at it passes, one step past it fails --
+
+
+def flat_image(value, size=8, mask=None) -> glshade.Image:
+    color = np.full((size, size, 3), value, np.float32)
+    mask = np.ones((size, size), bool) if mask is None else mask
+    return glshade.Image(color, mask, mask.astype(np.float32))
+
+
+def with_pixel(image, value, at=(4, 4)) -> glshade.Image:
+    color = image.color.copy()
+    color[at] = value
+    return dataclasses.replace(image, color=color)
+
+
+def test_a_colour_exactly_at_the_absolute_tolerance_passes():
+    ref = flat_image(0.5)
+    tol = check.Tolerance(absolute=2.0**-10, lsb=1, edge=False)  # exact in float32
+    assert check._compare(with_pixel(ref, 0.5 + 2.0**-10), ref, tol)[0]
+    assert not check._compare(with_pixel(ref, 0.5 + 2.0**-9), ref, tol)[0]
+
+
+def test_a_colour_exactly_at_the_lsb_tolerance_passes():
+    ref = flat_image(128 / 255)
+    tol = check.Tolerance(absolute=1.0, lsb=1, edge=False)
+    assert check._compare(with_pixel(ref, 129 / 255), ref, tol)[0]
+    passed, figures = check._compare(with_pixel(ref, 130 / 255), ref, tol)
+    assert not passed and figures["max_lsb"] == 2
+
+
+def test_failing_pixels_exactly_at_the_pixel_budget_pass():
+    ref = flat_image(0.5)
+    tol = check.Tolerance(absolute=0.0, lsb=0, pixel_budget=2, edge=False)
+    two = with_pixel(with_pixel(ref, 0.9, (1, 1)), 0.9, (2, 2))
+    assert check._compare(two, ref, tol)[0]
+    passed, figures = check._compare(with_pixel(two, 0.9, (3, 3)), ref, tol)
+    assert not passed and figures["failing_pixels"] == 3
+
+
+def test_a_coverage_mismatch_counts_against_the_budget():
+    ref = flat_image(0.5)
+    hole = ref.mask.copy()
+    hole[4, 4] = False  # inside the silhouette: no edge allowance applies
+    user = flat_image(0.5, mask=hole)
+    for edge in (False, True):
+        passed, figures = check._compare(user, ref, check.Tolerance(edge=edge))
+        assert not passed and figures["failing_pixels"] == figures["coverage_mismatch"] == 1
+
+
+def test_the_edge_allowance_is_for_silhouette_pixels_only():
+    """A pixel coloured as its neighbour is, not as itself: inside the silhouette it fails
+    (the allowance is for edges), on the silhouette it passes."""
+    ramp = np.linspace(0.0, 0.7, 8, dtype=np.float32)
+    mask = np.zeros((8, 8), bool)
+    mask[:, :6] = True  # the silhouette: columns 5 and 6
+    color = np.broadcast_to(ramp[None, :, None], (8, 8, 3)).copy()
+    ref = glshade.Image(color, mask, mask.astype(np.float32))
+    tol = check.Tolerance()
+    inside = with_pixel(ref, color[4, 3], at=(4, 2))
+    passed, figures = check._compare(inside, ref, tol)
+    assert not passed and figures["failing_pixels"] == 1
+    edge = with_pixel(ref, color[4, 4], at=(4, 5))
+    assert check._compare(edge, ref, tol)[0]

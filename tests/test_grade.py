@@ -197,3 +197,31 @@ def test_the_limits_are_options_with_their_defaults(command, capsys):
     with pytest.raises(SystemExit) as exit_:
         main([command, "nowhere", "--timeout", "0"])
     assert exit_.value.code == 2 and "expected a number > 0" in capsys.readouterr().err
+
+
+def test_a_score_by_hand_weighted_per_term_and_averaged_per_group():
+    """Two point-light cases of one group, Gouraud only, ambient (weight 1) and diffuse
+    (weight 2): ambient passes in one case of two (the group's mean: 0.5), diffuse in
+    none (0). The score is (1 x 0.5 + 2 x 0) / 3 = 16.67, shown to one decimal: 16.7
+    (unweighted it would be 25.0, the group's best case 33.3, whole points 17.0)."""
+    import dataclasses
+
+    from glshade.check import LIGHT_TYPES
+    from glshade.grade import Rubric
+
+    default = Rubric.load()
+    a, b = [c for c, g in default.cases.items() if g == "hard" and LIGHT_TYPES[c] == "point"][:2]
+    rubric = dataclasses.replace(
+        default,
+        terms={"ambient": 1, "diffuse": 2, "specular": 0},
+        shadings={"flat": 0, "gouraud": 1, "phong": 0},
+        lights={"point": 1, "sun": 0, "spot": 0},
+    )
+    cells = {
+        (a, "gouraud", "ambient"): True,
+        (b, "gouraud", "ambient"): False,
+        (a, "gouraud", "diffuse"): False,
+        (b, "gouraud", "diffuse"): False,
+    }
+    assert rubric.score(cells) == 16.7
+    assert rubric.score({**cells, (b, "gouraud", "ambient"): True}) == 33.3  # (1 + 0) / 3

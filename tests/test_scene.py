@@ -251,3 +251,16 @@ def test_short_text_reprs_for_a_notebook():
     image = repr(glshade.render_reference(scene, outputs="object_id"))
     assert image.startswith("<glshade.Image: 64 x 80, ") and "with object_id" in image
     assert "array" not in image and len(image) < 200
+
+
+def test_a_pose_moves_column_vectors_rotation_then_translation():
+    """Object.world_vertices is pose @ [x, 1] for each vertex, written out by hand for a
+    rotation that is not its own transpose (90 degrees about z) and a translation, so
+    that R and R^T, and translating before or after rotating, all give other points."""
+    pose = np.eye(4)
+    pose[:3, :3] = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]  # x -> y, y -> -x
+    pose[:3, 3] = [10.0, 20.0, 30.0]
+    v = np.array([[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 3.0]])
+    obj = glshade.Object(Mesh(v, [[0, 1, 2]]), pose)
+    expected = [[10.0, 21.0, 30.0], [8.0, 20.0, 30.0], [10.0, 20.0, 33.0]]
+    np.testing.assert_array_equal(obj.world_vertices(), expected)

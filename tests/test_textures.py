@@ -59,6 +59,42 @@ def test_sampling_is_bilinear_between_texel_centres_and_wraps():
     np.testing.assert_allclose(sample(t, uv[:1] + [1 / 4 / 1000, 0], bits=8)[:, 0], 0)
 
 
+@pytest.mark.parametrize("where", ["gl", "reference"])
+def test_each_axis_wraps_by_its_own_mode(renderer, where):
+    """wrap = (u's mode, v's mode), on both renderers: a quad facing the camera with uv
+    from (0, 0) to (2, 2), ka textured by a 4 x 4 texture whose red grows with u and
+    green with v, ambient light only. Past u = 1 + 1/8 (the last texel centre) u clamps:
+    red is the last column's, 1, exactly; past v = 1 v repeats: green sweeps its range
+    again. The pixels' (u, v) come from the quad's projected corners (the plane faces
+    the camera, so uv is affine in the pixel coordinates)."""
+    ramp = np.linspace(0.0, 1.0, 4)
+    image = np.zeros((4, 4, 3), np.float32)
+    image[..., 0] = ramp[None, :]  # red: u, left to right
+    image[..., 1] = ramp[::-1, None]  # green: v, bottom (row 3) to top (row 0)
+    texture = glshade.Texture(image, wrap=("clamp", "repeat"))
+    v = np.array([[-1.0, 0, -1], [1.0, 0, -1], [1.0, 0, 1], [-1.0, 0, 1]])
+    uv = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.0, 2.0]])
+    mesh = glshade.Mesh(v, [[0, 1, 2], [0, 2, 3]], glshade.Material(ka=texture, kd=0, ks=0), uv=uv)
+    camera = glshade.Camera.look_at([0, -3, 0], [0, 0, 0], [0, 0, 1], 1.0, 1.0, 1.0, 60, 60)
+    scene = glshade.Scene(mesh, camera, [glshade.PointLight([0, -3, 0])], Ia=1.0)
+    render = renderer.render if where == "gl" else render_reference
+    image_out = render(scene, terms="ambient", shading="phong")
+    (c0, r1), (c1, r0) = glshade.camera.project(
+        glshade.camera.world_to_camera(v[[0, 2]], camera), camera
+    )
+    cols, rows = np.meshgrid(np.arange(60) + 0.5, np.arange(60) + 0.5)
+    u_px = 2.0 * (cols - c0) / (c1 - c0)
+    v_px = 2.0 * (r1 - rows) / (r1 - r0)
+    inside = image_out.mask & (u_px > 0.05) & (u_px < 1.95) & (v_px > 0.05) & (v_px < 1.95)
+    red, green = image_out.color[..., 0], image_out.color[..., 1]
+    clamped = inside & (u_px > 1.2)
+    assert clamped.sum() > 100
+    np.testing.assert_allclose(red[clamped], 1.0, atol=1e-6)
+    again = inside & (v_px > 1.2) & (v_px < 1.5)  # v 0.2 to 0.5 again: green 0.1 to 0.5
+    assert again.sum() > 100
+    np.testing.assert_allclose(green[again], (v_px[again] - 1.0) * 4 / 3 - 0.5 / 3, atol=2e-3)
+
+
 def test_textured_coefficients_need_uv_and_uniform_factors():
     v, f = icosphere(0)
     t = glshade.Texture(pattern_texture(8), name="brick.png")

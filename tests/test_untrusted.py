@@ -5,6 +5,7 @@ never appear in any output), and refusing stays within a small memory budget."""
 
 from __future__ import annotations
 
+import base64
 import json
 import struct
 import tracemalloc
@@ -221,6 +222,48 @@ def test_deep_gltf_nesting_is_refused(tmp_path):
         glshade.load_mesh(path)
 
 
+def json_depth(value) -> int:
+    """A JSON value's nesting depth, counted here: a scalar is 1, a container 1 + its
+    deepest element (an empty one 1)."""
+    items = (
+        value.values() if isinstance(value, dict) else value if isinstance(value, list) else None
+    )
+    return 1 + max(map(json_depth, items), default=0) if items is not None else 1
+
+
+TRIANGLE_URI = (
+    "data:application/octet-stream;base64,"
+    + base64.b64encode(np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], "<f4").tobytes()).decode()
+)
+
+
+def test_json_nesting_at_max_depth_is_read_and_one_deeper_refused(tmp_path):
+    doc = gltf(TRIANGLE_URI)
+    depth = json_depth(doc)
+    path = tmp_path / "scene.gltf"
+    path.write_text(json.dumps(doc))
+    glshade.load_mesh(path, limits=Limits(max_depth=depth))
+    with pytest.raises(RefusedInput, match=f"JSON nesting: {depth} exceeds the limit max_depth"):
+        glshade.load_mesh(path, limits=Limits(max_depth=depth - 1))
+
+
+def test_a_glb_json_chunk_one_byte_past_the_file_is_refused(tmp_path):
+    """A GLB whose JSON chunk fits the file exactly is read; one announcing a byte more
+    than the file holds is refused."""
+    text = json.dumps(gltf(TRIANGLE_URI)).encode()
+    text += b" " * (-len(text) % 4)
+    for extra in (0, 1):
+        header = struct.pack("<4sII", b"glTF", 2, 20 + len(text))
+        chunk = struct.pack("<I4s", len(text) + extra, b"JSON")
+        path = tmp_path / "scene.glb"
+        path.write_bytes(header + chunk + text)
+        if extra == 0:
+            assert len(glshade.load_mesh(path).vertices) == 3
+        else:
+            with pytest.raises(RefusedInput, match="scene.glb has no valid GLB JSON chunk"):
+                glshade.load_mesh(path)
+
+
 def test_confine_names_the_asset_the_reference_and_the_path(tmp_path):
     asset = tmp_path / "a" / "x.obj"
     asset.parent.mkdir()
@@ -406,10 +449,29 @@ def test_an_accessor_without_a_buffer_view_is_refused_before_allocating(tmp_path
     assert peak < 50 * 2**20
 
 
+def test_a_zero_accessor_at_the_limit_is_read_and_one_past_it_refused(tmp_path):
+    """An accessor without a bufferView (all zeros) of ZERO_ACCESSOR_MAX elements is
+    read; one element more is refused, by name, before anything is allocated."""
+    from glshade.limits import ZERO_ACCESSOR_MAX
+
+    (tmp_path / "tri.bin").write_bytes(np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], "<f4").tobytes())
+    for count in (ZERO_ACCESSOR_MAX, ZERO_ACCESSOR_MAX + 1):
+        doc = gltf("tri.bin")
+        doc["accessors"].append({"componentType": 5126, "count": count, "type": "SCALAR"})
+        path = tmp_path / "scene.gltf"
+        path.write_text(json.dumps(doc))
+        if count == ZERO_ACCESSOR_MAX:
+            assert len(glshade.load_scene(path).items[0].mesh.vertices) == 3
+        else:
+            with pytest.raises(RefusedInput, match=rf"accessors\[1\]: {count:,} elements and no"):
+                glshade.load_scene(path)
+
+
 @pytest.mark.parametrize(
     ("change", "message"),
     [
         (lambda d: d["accessors"][0].update(count=3_000_000), r"past its bufferView's 36"),
+        (lambda d: d["accessors"][0].update(count=4), r"need 48 bytes, past its bufferView's 36"),
         (lambda d: d["bufferViews"][0].update(byteLength=36_000_000), "past the 36 bytes"),
         (lambda d: d["bufferViews"][0].update(byteStride=4), "byteStride 4 is less than"),
         (lambda d: d["accessors"][0].update(count=1e30), r"count: 1e\+30 is not a non-negative"),
