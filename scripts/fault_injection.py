@@ -111,9 +111,16 @@ def count(folder: Path, manifest: Path, expected: int) -> tuple[int, int, int, i
     return on_disk, len(done), failed, bad
 
 
-def wait_for(folder: Path, n: int, timeout: float = 120) -> None:
-    deadline = time.time() + timeout
-    while time.time() < deadline and len(list((folder / "out").glob("[!.]*.png"))) < n:
+def wait_for(manifest: Path, n: int, p: subprocess.Popen[str], guard: float = 600) -> None:
+    """Until the batch's journal records ``n`` frames done (the event the batch writes once
+    a frame's outputs are whole), however long the machine takes; a batch that exits
+    first, or a hang past ``guard`` seconds, ends the wait with nothing asserted about
+    the time (it used to give up after 120 s and go on with fewer frames)."""
+    t0 = time.monotonic()
+    while p.poll() is None and time.monotonic() - t0 < guard:
+        records, _ = journal(Path(f"{manifest}.results.jsonl"))
+        if sum(r.get("status") == "done" for r in records) >= n:
+            return
         time.sleep(0.05)
 
 
@@ -154,7 +161,7 @@ def case_worker_sigkill(folder: Path, views: int) -> Row:
     """kill -9 one worker mid-run: its frames are rendered again by a fresh worker."""
     manifest = write_manifest(folder, [orbit_job(folder, views)])
     p = batch(manifest, "--workers", 2)
-    wait_for(folder, views // 10)
+    wait_for(manifest, views // 10, p)
     victims = workers_of(p.pid)
     if victims:
         os.kill(victims[0], signal.SIGKILL)
@@ -173,7 +180,7 @@ def case_worker_hung(folder: Path, views: int) -> Row:
     supervisor kills it and a fresh worker renders its frames."""
     manifest = write_manifest(folder, [orbit_job(folder, views)])
     p = batch(manifest, "--workers", 2, "--frame-timeout", 3)
-    wait_for(folder, views // 10)
+    wait_for(manifest, views // 10, p)
     victims = workers_of(p.pid)
     if victims:
         os.kill(victims[0], signal.SIGSTOP)
@@ -197,7 +204,7 @@ def case_batch_sigkill(folder: Path, views: int) -> Row:
     """kill -9 the batch: its workers go with it; --resume renders the rest."""
     manifest = write_manifest(folder, [orbit_job(folder, views)])
     p = batch(manifest, "--workers", 2)
-    wait_for(folder, views // 10)
+    wait_for(manifest, views // 10, p)
     victims = workers_of(p.pid)
     os.kill(p.pid, signal.SIGKILL)
     finish(p)
@@ -377,7 +384,7 @@ def case_signal(sig: signal.Signals) -> Callable[[Path, int], Row]:
     def run(folder: Path, views: int) -> Row:
         manifest = write_manifest(folder, [orbit_job(folder, views)])
         p = batch(manifest, "--workers", 2)
-        wait_for(folder, views // 10)
+        wait_for(manifest, views // 10, p)
         os.kill(p.pid, sig)
         rc, _, _ = finish(p)
         on_disk, done, _, bad = count(folder, manifest, views)
@@ -401,7 +408,7 @@ def case_sigterm_stopped_worker(folder: Path, views: int) -> Row:
 
     manifest = write_manifest(folder, [orbit_job(folder, views)])
     p = batch(manifest, "--workers", 2)
-    wait_for(folder, views // 10)
+    wait_for(manifest, views // 10, p)
     victims = workers_of(p.pid)
     if victims:
         os.kill(victims[0], signal.SIGSTOP)

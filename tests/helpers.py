@@ -73,3 +73,28 @@ def shade_gl(renderer):
         return c[0].astype(np.float64)
 
     return shade
+
+
+def wait_for_done_frames(journal, n, process, guard=600.0):
+    """Block until the batch's journal (its results file) records ``n`` frames done: the
+    event the batch itself writes, after each frame's outputs are whole in place (so
+    the test never depends on how fast the machine renders). Fails when the process
+    exits first, or after ``guard`` seconds (a hang, not a slow machine: nothing is
+    asserted about the time taken)."""
+    import json
+    import time
+    from pathlib import Path
+
+    journal = Path(journal)
+    t0 = time.monotonic()
+    while True:
+        text = journal.read_text() if journal.is_file() else ""
+        lines = text.split("\n")[:-1]  # the last, if unterminated, is still being written
+        done = sum(json.loads(x).get("status") == "done" for x in lines if x.strip())
+        if done >= n:
+            return done
+        if process.poll() is not None:
+            raise AssertionError(f"the batch exited ({process.returncode}) after {done} frames")
+        if time.monotonic() - t0 > guard:
+            raise AssertionError(f"hung: {done} of {n} frames recorded in {guard:g} s")
+        time.sleep(0.05)

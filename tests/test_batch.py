@@ -5,10 +5,10 @@ from __future__ import annotations
 import json
 import os
 import re
+import select
 import signal
 import subprocess
 import sys
-import time
 import zlib
 from pathlib import Path
 
@@ -19,6 +19,8 @@ from PIL import Image as PILImage
 import glshade
 from glshade.batch import expand, job_scene, parse_job, read_manifest, run_batch, view_camera
 from glshade.demo import icosphere
+
+from .helpers import wait_for_done_frames
 
 
 def decode_png16(path: Path) -> np.ndarray:
@@ -272,11 +274,10 @@ def test_sigterm_stops_cleanly(tmp_path):
         stderr=subprocess.PIPE,
         text=True,
     )
-    deadline = time.time() + 120
-    while time.time() < deadline and len(list(out.glob("*.npy"))) < 20:
-        time.sleep(0.1)
+    # 20 frames recorded done (the journal is the batch's own event), then the signal
+    wait_for_done_frames(tmp_path / "j.jsonl.results.jsonl", 20, p)
     p.send_signal(signal.SIGTERM)
-    stdout, stderr = p.communicate(timeout=120)
+    stdout, stderr = p.communicate()
     assert p.returncode == 130, stderr
     assert "interrupted" in stdout
     names = [q.name for q in out.iterdir()]
@@ -472,19 +473,18 @@ def test_a_worker_dies_with_the_batch(tmp_path):
     )
     p = subprocess.Popen([sys.executable, "-c", parent], stdout=subprocess.PIPE, text=True)
     pid = int(p.stdout.readline())
-    p.kill()
-    p.wait()
-
-    def alive() -> bool:
-        try:
-            return Path(f"/proc/{pid}/stat").read_text().rsplit(") ", 1)[1][0] != "Z"
-        except OSError:
-            return False
-
-    deadline = time.time() + 5
-    while time.time() < deadline and alive():
-        time.sleep(0.02)
-    assert not alive()
+    exited = os.pidfd_open(pid)  # readable once the child has exited: the event itself
+    try:
+        p.kill()
+        p.wait()
+        # the wait's bound is a hang guard only: the child's own sleep is 120 s, so only
+        # the parent's death can end it before then, however slow the machine
+        readable, _, _ = select.select([exited], [], [], 110)
+        assert readable, "the worker outlived its parent"
+    finally:
+        os.close(exited)
+    stat = Path(f"/proc/{pid}/stat")
+    assert not stat.exists() or stat.read_text().rsplit(") ", 1)[1][0] in "ZX"
 
 
 def test_the_summary_says_why_frames_failed(tmp_path, capsys):

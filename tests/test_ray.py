@@ -10,6 +10,8 @@ from PIL import Image as PILImage
 
 from glshade.batch import run_batch
 
+from .helpers import wait_for_done_frames
+
 
 def test_ray_actors_render_what_processes_render(tmp_path):
     def manifest(out):
@@ -72,7 +74,6 @@ def test_sigterm_stops_a_ray_run_cleanly(tmp_path):
     import signal
     import subprocess
     import sys
-    import time
 
     out = tmp_path / "o"
     job = {
@@ -89,11 +90,10 @@ def test_sigterm_stops_a_ray_run_cleanly(tmp_path):
     p = subprocess.Popen(
         [*command, "--engine", "ray"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
     )
-    deadline = time.time() + 120
-    while time.time() < deadline and len(list(out.glob("*.npy"))) < 20:
-        time.sleep(0.1)
+    # 20 frames recorded done (the journal is the batch's own event), then the signal
+    wait_for_done_frames(path.with_name("j.jsonl.results.jsonl"), 20, p)
     p.send_signal(signal.SIGTERM)
-    stdout, stderr = p.communicate(timeout=120)
+    stdout, stderr = p.communicate()
     assert p.returncode == 130, stderr
     names = [q.name for q in out.iterdir()]
     assert 20 <= len(names) < 6000 and not [n for n in names if n.startswith(".")]
