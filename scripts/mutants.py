@@ -1,38 +1,49 @@
 """Mutation testing: do the tests catch what they claim to?
 
-Python: mutmut mutates the core modules one function at a time and runs, for each mutant,
-only the tests (of the module's related test files) that call the mutated function.
-GLSL: a list of hand-written mutants of shaders/ (comparison flips, dropped clamps and
-guards, swapped operands, sign flips, constant changes), each applied to a copy of the
-tree and run against the lighting, rendering, hard-case and parity tests.
+The hand-written mutants (by default): scripts/mutant_list.py's rows, one or more edits
+each, over every module and shader (the same mistake in the GLSL and the NumPy at once
+among them), and the first round's GLSL mutants of shaders/. Each is applied to one of
+``--jobs`` temporary copies of the tree and run against only the tests its row names
+(``pytest -x``); its files are put back in ``finally``. The working tree is never
+written. A mutant whose text is no longer in its file is reported STALE and not run.
 
-Everything runs in a temporary copy of the working tree; the tree itself is not touched.
-It prints the score per module and over all, and every survivor with its diff. Mutants
-judged equivalent (no test could tell them apart from the original) are listed in
-EQUIVALENT with a one-line reason and left out of the score, never hidden.
+With ``--mutmut``, also mutmut's generated mutants of the core modules (MODULES), each
+run against the tests of the module's related test files that call the mutated
+function (hours on two cores).
 
-    python scripts/mutants.py                          # everything (slow on two cores)
-    python scripts/mutants.py --module compare --module lighting
-    python scripts/mutants.py --module lighting --limit 40    # 40 mutants spread evenly
-    python scripts/mutants.py --glsl-only              # the shader mutants alone
-    python scripts/mutants.py --no-glsl --jobs 2
-    python scripts/mutants.py --glsl-only --only "camera-at-P"     # rerun one survivor
+It prints the mutants by kind, the score per module and over all, and every survivor
+with its diff, and exits 1 under ``--threshold`` (95%). Mutants judged equivalent (no
+test could tell them apart from the original) are listed in EQUIVALENT with a one-line
+reason and left out of the score, never hidden.
 
-Not part of CI (too slow); run it before closing an issue that touches these modules.
+    python scripts/mutants.py --jobs 2                 # every hand-written mutant
+    python scripts/mutants.py --fast                   # CI's fixed subset (FAST)
+    python scripts/mutants.py --changed origin/main    # those of the files a change touches
+    python scripts/mutants.py --module batch --module bop
+    python scripts/mutants.py --only "camera-at-P"     # rerun one survivor
+    python scripts/mutants.py --list                   # the mutants and their tests, no run
+    python scripts/mutants.py --mutmut --module lighting --limit 40   # mutmut's, spread
+
+CI (.ci/run) runs ``--fast``; docs/testing.md has the figures.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import queue
 import re
 import shutil
 import subprocess
 import sys
 import tempfile
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from mutant_list import KINDS, MUTANTS, Mutant  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 PYTHON = sys.executable
@@ -74,18 +85,18 @@ MODULES: dict[str, tuple[list[str], list[str]]] = {
 GLSL_TESTS = ["tests/test_lighting.py", *RENDER_TESTS]
 
 
-@dataclass(frozen=True)
-class GlslMutant:
-    name: str
-    file: str  # under shaders/
-    old: str  # must occur exactly once in the file
-    new: str
+def _m(name: str, file: str, old: str, new: str) -> Mutant:
+    """One of the first round's GLSL mutants: shaders/``file``, run against GLSL_TESTS."""
+    kind = next((k for k, words in _GLSL_KINDS.items() if any(w in name for w in words)), "swap")
+    return Mutant("shaders", kind, name, GLSL_TESTS, ((f"shaders/{file}", old, new),))
 
 
-def _m(name: str, file: str, old: str, new: str) -> GlslMutant:
-    return GlslMutant(name, file, old, new)
-
-
+_GLSL_KINDS = {
+    "flip": ("flipped",),
+    "guard": ("dropped", "ignored"),
+    "sign": ("negated", "+ L", "V - R", "L - V"),
+    "constant": ("as 1e-2", "0.1", "1/4", "x = 2", "gives 0", "1(N.L)", "c2 d", "w = 0"),
+}
 L = "lighting.glsl"
 GLSL_MUTANTS = [
     # comparison flips
@@ -93,7 +104,12 @@ GLSL_MUTANTS = [
     _m("phong_factor: r_dot_v <= 0 flipped", L, "if (r_dot_v <= 0.0)", "if (r_dot_v >= 0.0)"),
     _m("phong_factor: series branch x < 0.01 flipped", L, "x < 0.01 ?", "x > 0.01 ?"),
     _m("light_vector: d <= eps flipped", L, "if (d <= u_eps_distance)", "if (d >= u_eps_distance)"),
-    _m("specular: dc <= eps flipped", L, "if (dc <= u_eps_distance)", "if (dc >= u_eps_distance)"),
+    _m(
+        "specular: dc <= eps flipped",
+        L,
+        "if (dc <= u_eps_distance) return vec3(0.0);",
+        "if (dc >= u_eps_distance) return vec3(0.0);",
+    ),
     _m(
         "specular: n_dot_l <= EPS_COS flipped",
         L,
@@ -122,12 +138,19 @@ GLSL_MUTANTS = [
     _m(
         "gouraud.vert: normalisation dropped",
         "gouraud.vert",
-        "safe_normalize(in_normal)",
-        "in_normal",
+        "vec3 N = safe_normalize(world_normal(in_normal));",
+        "vec3 N = world_normal(in_normal);",
     ),
     # swapped operands
     _m("light_vector: S - P swapped", L, "vec3 to_light = S - P;", "vec3 to_light = P - S;"),
-    _m("specular: C - P swapped", L, "vec3 to_camera = C - P;", "vec3 to_camera = P - C;"),
+    _m(
+        "specular: C - P swapped",
+        L,
+        "vec3 to_camera = C - P;\n    float dc = length(to_camera);\n"
+        "    if (dc <= u_eps_distance) return vec3",
+        "vec3 to_camera = P - C;\n    float dc = length(to_camera);\n"
+        "    if (dc <= u_eps_distance) return vec3",
+    ),
     _m(
         "attenuation: c1 and c2 swapped",
         L,
@@ -151,20 +174,20 @@ GLSL_MUTANTS = [
     _m(
         "gouraud.vert: centroid ignored",
         "gouraud.vert",
-        "vec3 P = in_centroid;",
-        "vec3 P = in_position;",
+        "vec3 P = world_position(in_centroid);",
+        "vec3 P = world_position(in_position);",
     ),
     _m(
         "interpolation: a * w as a / w",
         "interpolation.glsl",
-        "((a) * gl_Position.w)",
-        "((a) / gl_Position.w)",
+        "#define TO_VARYING(a) ((a) * gl_Position.w)",
+        "#define TO_VARYING(a) ((a) / gl_Position.w)",
     ),
     _m(
         "interpolation: a * 1/w as a / (1/w)",
         "interpolation.glsl",
-        "((a) * gl_FragCoord.w)",
-        "((a) / gl_FragCoord.w)",
+        "#define FROM_VARYING(a) ((a) * gl_FragCoord.w)",
+        "#define FROM_VARYING(a) ((a) / gl_FragCoord.w)",
     ),
     _m("output: depth 1/w as w", "output.glsl", "1.0 / gl_FragCoord.w", "gl_FragCoord.w"),
     # sign flips
@@ -176,7 +199,12 @@ GLSL_MUTANTS = [
         "vec3 R = 2.0 * n_dot_l * N - L;",
         "vec3 R = 2.0 * n_dot_l * N + L;",
     ),
-    _m("blinn: H from L - V", L, "safe_normalize(L + V)", "safe_normalize(L - V)"),
+    _m(
+        "casters: blinn H from L - V",
+        L,
+        "color += ks * phong_factor(N, safe_normalize(L + V), u_ncoeff);",
+        "color += ks * phong_factor(N, safe_normalize(L - V), u_ncoeff);",
+    ),
     _m("phong_factor: log series negated", L, "? -x * (1.0", "? x * (1.0"),
     _m(
         "phong_factor: exponent negated",
@@ -187,8 +215,8 @@ GLSL_MUTANTS = [
     _m(
         "phong.vert: normal negated",
         "phong.vert",
-        "v_normal_world = TO_VARYING(in_normal);",
-        "v_normal_world = TO_VARYING(-in_normal);",
+        "v_normal_world = TO_VARYING(world_normal(in_normal));",
+        "v_normal_world = TO_VARYING(-world_normal(in_normal));",
     ),
     # constant changes
     _m(
@@ -215,7 +243,12 @@ GLSL_MUTANTS = [
     _m("attenuation: c2 d^2 as c2 d", L, "u_attenuation.z * d * d", "u_attenuation.z * d"),
     _m("EPSILON 1e-6 as 1e-2", L, "const float EPSILON = 1e-6;", "const float EPSILON = 1e-2;"),
     _m("EPS_COS 1e-6 as 1e-2", L, "const float EPS_COS = 1e-6;", "const float EPS_COS = 1e-2;"),
-    _m("camera: w = 0", "camera.glsl", "vec4(position_world, 1.0)", "vec4(position_world, 0.0)"),
+    _m(
+        "camera: w = 0",
+        "camera.glsl",
+        "u_clip_from_object * vec4(position_object, 1.0)",
+        "u_clip_from_object * vec4(position_object, 0.0)",
+    ),
 ]
 
 # Mutants no test could tell from the original: mutant -> (its changed line, why). The
@@ -224,8 +257,13 @@ F64 = "astype(None) is astype(float64)"
 SK_RANGE = "scikit-image takes data_range 255 from the uint8 dtype"
 CLIPPED = "clipped again (or already in range) before use"
 EQUIVALENT: dict[str, tuple[str, str]] = {
-    "glsl: phong_factor: R - V as V - R": ("vec3 d = V - R;", "|V - R|^2 = |R - V|^2"),
-    "glsl: specular: camera-at-P guard dropped": (
+    "textures: sRGB: linear segment below 0.04045 only": (
+        "np.where(t < 0.04045, t / 12.92",
+        "texels are float32 before the decode, and no float32 is 0.04045 (the nearest is "
+        "0.0404499993): <= and < agree on every texel",
+    ),
+    "shaders: phong_factor: R - V as V - R": ("vec3 d = V - R;", "|V - R|^2 = |R - V|^2"),
+    "shaders: specular: camera-at-P guard dropped": (
         "",
         "not observable on llvmpipe: a lighting point within eps (1e-6 x the scene) of the "
         "camera has zc < near (>= 1e-5 x far), so only clipped-away vertices reach it, and "
@@ -469,41 +507,107 @@ def collect(work: Path, env: dict[str, str], names: list[str] | None) -> list[Ou
     return outcomes
 
 
-def run_glsl(tmp: Path, limit: int | None, only: str | None = None) -> list[Outcome]:
-    work = tmp / "glsl"
-    copy_tree(work)
-    env = environment(work)
-    env["PYTHONPATH"] = str(work)
-    mutants = [m for m in GLSL_MUTANTS if not only or only in m.name][:limit]
-    tests = " ".join(Path(t).name for t in GLSL_TESTS)
-    print(f"\n== shaders/: {len(mutants)} GLSL mutants, tests {tests}")
-    outcomes = []
+def hand_mutants() -> list[Mutant]:
+    """Every hand-written mutant: scripts/mutant_list.py's rows, then the first round's
+    GLSL mutants of shaders/."""
+    return [*MUTANTS, *GLSL_MUTANTS]
+
+
+def diff_of(m: Mutant) -> str:
+    return "".join(f"--- {f}\n-    {old}\n+    {new}\n" for f, old, new in m.edits)
+
+
+def stale(m: Mutant, root: Path) -> str | None:
+    """Why the mutant cannot be applied to the tree at ``root`` (None: it can)."""
+    for f, old, _ in m.edits:
+        path = root / f
+        n = path.read_text().count(old) if path.is_file() else 0
+        if n != 1:
+            return f"{old!r} is {n} times in {f}, not once"
+    return None
+
+
+def apply_and_test(m: Mutant, work: Path, timeout: float) -> str:
+    """Apply ``m`` to the copy at ``work``, run its tests there, put the files back (also
+    when the run is interrupted), and say killed, survived or timeout."""
+    originals = {f: (work / f).read_text() for f, _, _ in m.edits}
+    try:
+        for f, old, new in m.edits:
+            path = work / f
+            path.write_text(path.read_text().replace(old, new))
+        run = subprocess.run(
+            [PYTHON, "-m", "pytest", *PYTEST_ARGS, *m.tests],
+            cwd=work,
+            env=dict(environment(work), PYTHONPATH=str(work)),
+            capture_output=True,
+            text=True,
+            timeout=timeout,
+        )
+        if run.returncode not in (0, 1):  # 2: interrupted or a collection error, ...
+            tail = (run.stdout + run.stderr).strip().splitlines()[-3:]
+            return "error: " + " / ".join(tail)
+        return "survived" if run.returncode == 0 else "killed"
+    except subprocess.TimeoutExpired:
+        return "timeout"
+    finally:
+        for f, text in originals.items():
+            (work / f).write_text(text)
+
+
+def run_hand(
+    mutants: list[Mutant], tmp: Path, jobs: int, timeout: float
+) -> dict[str, list[Outcome]]:
+    """Each mutant applied to one of ``jobs`` copies of the tree and run against its own
+    tests; the outcomes by module. The working tree itself is never written."""
+    results: dict[str, list[Outcome]] = {}
+    runnable = []
     for m in mutants:
-        path = work / "shaders" / m.file
-        original = path.read_text()
-        if original.count(m.old) != 1:  # the shader changed: the mutant needs rewriting
-            print(f"   STALE    {m.name}: {m.old!r} is not once in {m.file}; not run")
-            continue
-        path.write_text(original.replace(m.old, m.new))
+        why = stale(m, ROOT)
+        if why:
+            print(f"   STALE    {m.module}: {m.name}: {why}; not run")
+        else:
+            runnable.append(m)
+    print(f"\n== {len(runnable)} hand-written mutants, {jobs} at a time")
+    copies: queue.Queue[Path] = queue.Queue()
+    for k in range(max(1, jobs)):
+        work = tmp / f"hand-{k}"
+        copy_tree(work)
+        copies.put(work)
+
+    def one(m: Mutant) -> Outcome:
+        work = copies.get()
         start = time.perf_counter()
         try:
-            run = subprocess.run(
-                [PYTHON, "-m", "pytest", *PYTEST_ARGS, *GLSL_TESTS],
-                cwd=work,
-                env=env,
-                capture_output=True,
-                text=True,
-                timeout=600,
-            )
-            status = "survived" if run.returncode == 0 else "killed"
-        except subprocess.TimeoutExpired:
-            status = "timeout"
+            status = apply_and_test(m, work, timeout)
         finally:
-            path.write_text(original)
-        diff = f"--- shaders/{m.file}\n-    {m.old}\n+    {m.new}\n"
-        outcomes.append(Outcome(f"glsl: {m.name}", status, diff if status == "survived" else ""))
-        print(f"   {status:8s} {time.perf_counter() - start:5.1f} s  {m.name}")
-    return outcomes
+            copies.put(work)
+        print(f"   {status[:8]:8s} {time.perf_counter() - start:5.1f} s  {m.module}: {m.name}")
+        if status.startswith("error"):
+            print(f"            {status}")
+        return Outcome(f"{m.module}: {m.name}", status, diff_of(m))
+
+    with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
+        outcomes = list(pool.map(one, runnable))
+    for m, o in zip(runnable, outcomes, strict=True):
+        results.setdefault(m.module, []).append(o)
+    return results
+
+
+def changed_files(ref: str) -> set[str]:
+    """Files that differ between ``ref`` and the working tree (committed or not)."""
+    out = subprocess.run(
+        ["git", "diff", "--name-only", ref], cwd=ROOT, check=True, capture_output=True, text=True
+    ).stdout
+    return set(out.split())
+
+
+def touching(mutants: list[Mutant], files: set[str]) -> list[Mutant]:
+    """The mutants that edit one of ``files`` or whose tests are among them."""
+    return [
+        m
+        for m in mutants
+        if {f for f, _, _ in m.edits} & files or {t.split("::")[0] for t in m.tests} & files
+    ]
 
 
 def report(results: dict[str, list[Outcome]]) -> float:
@@ -534,47 +638,103 @@ def report(results: dict[str, list[Outcome]]) -> float:
     return score
 
 
+# CI's fixed subset (--fast): quick to run (one test file or less each, about 3 minutes in
+# all on two shared cores) and one of each kind of gap: both languages at once, what a test
+# compares against, layouts and orders, thresholds.
+FAST = (
+    "lighting: diffuse: max(N.L, 0) dropped",
+    "lighting: specular: R = 2(N.L)N + L",
+    "lights: sun: L = +D",
+    "lights: spot: band as outer - inner",
+    "textures: texture rows not flipped (top for bottom)",
+    "budget: budget: Phong where error >= max_error",
+    "camera: OpenCV: cx without the half pixel",
+    "bop: bbox width without + 1",
+    "batch: a frame done when any output is whole",
+    "batch: journal: torn line cut keeps its newline",
+    "limits: a value equal to its limit refused",
+    "check: the pixel budget itself fails",
+    "grade: rubric: unweighted mean",
+)
+
+
+def kinds_table(mutants: list[Mutant]) -> None:
+    print("\n== mutants by kind")
+    for kind, what in KINDS.items():
+        n = sum(m.kind == kind for m in mutants)
+        print(f"   {kind:10s} {n:4d}  {what}")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument(
-        "--module", action="append", choices=sorted(MODULES), help="repeatable; default: all"
+        "--module", action="append", help="repeatable (a row of the score); default: all"
     )
-    ap.add_argument("--limit", type=int, help="at most this many mutants per module, spread evenly")
+    ap.add_argument("--only", help="only mutants whose name contains this (e.g. a survivor)")
+    ap.add_argument("--fast", action="store_true", help="CI's fixed subset (FAST)")
     ap.add_argument(
-        "--only", help="only mutants whose name contains this (e.g. a survivor to rerun)"
+        "--changed", metavar="REF", help="the mutants of files that differ from git REF"
     )
     ap.add_argument("--jobs", type=int, default=1, help="mutants tested at once (default 1)")
-    ap.add_argument("--no-glsl", action="store_true", help="leave out the shader mutants")
-    ap.add_argument("--glsl-only", action="store_true", help="only the shader mutants")
+    ap.add_argument("--timeout", type=float, default=600.0, help="seconds a mutant's tests get")
+    ap.add_argument("--threshold", type=float, default=95.0, help="the score to reach, percent")
+    ap.add_argument("--list", action="store_true", help="print the mutants, run nothing")
+    ap.add_argument(
+        "--mutmut",
+        action="store_true",
+        help="also mutmut's generated mutants of the core modules (hours on two cores)",
+    )
+    ap.add_argument("--limit", type=int, help="with --mutmut: at most this many per module")
     ap.add_argument(
         "--keep", type=Path, help="work in this folder and keep it (default: a temp folder)"
     )
     ap.add_argument(
         "--results-only",
         action="store_true",
-        help="print the report of a previous run kept with --keep (Python modules only)",
+        help="print the report of a previous --mutmut run kept with --keep",
     )
     args = ap.parse_args(argv)
     if args.results_only and args.keep is None:
         ap.error("--results-only needs --keep DIR")
-    modules = [] if args.glsl_only else (args.module or list(MODULES))
+    chosen = hand_mutants()
+    if args.module:
+        unknown = set(args.module) - {m.module for m in chosen} - set(MODULES)
+        if unknown:
+            ap.error(f"--module: no mutants of {sorted(unknown)}")
+        chosen = [m for m in chosen if m.module in args.module]
+    if args.only:
+        chosen = [m for m in chosen if args.only in m.name]
+    if args.fast or args.changed:
+        picked = [m for m in chosen if args.fast and f"{m.module}: {m.name}" in FAST]
+        if args.changed:
+            picked += [m for m in touching(chosen, changed_files(args.changed)) if m not in picked]
+        chosen = picked
+    if args.list:
+        for m in chosen:
+            files = " ".join(sorted({f for f, _, _ in m.edits}))
+            print(f"{m.module:9s} {m.kind:10s} {m.name}  [{files}]  tests: {' '.join(m.tests)}")
+        kinds_table(chosen)
+        return 0
     tmp = args.keep or Path(tempfile.mkdtemp(prefix="glshade-mutants-"))
     tmp.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     results: dict[str, list[Outcome]] = {}
     try:
-        for module in modules:
-            results[module] = run_python(
-                module, tmp, args.limit, args.jobs, args.only, args.results_only
-            )
-        if not args.no_glsl and not args.results_only and (args.glsl_only or not args.module):
-            results["shaders"] = run_glsl(tmp, args.limit, args.only)
+        if not args.results_only:
+            results = run_hand(chosen, tmp, args.jobs, args.timeout)
+        if args.mutmut:
+            modules = [x for x in args.module or list(MODULES) if x in MODULES]
+            for module in modules:
+                results[f"mutmut {module}"] = run_python(
+                    module, tmp, args.limit, args.jobs, args.only, args.results_only
+                )
     finally:
         if args.keep is None:
             shutil.rmtree(tmp, ignore_errors=True)
+    kinds_table(chosen)
     score = report(results)
     print(f"\n{time.perf_counter() - start:.0f} s in all")
-    return 0 if score >= 95.0 else 1
+    return 0 if score >= args.threshold else 1
 
 
 if __name__ == "__main__":
