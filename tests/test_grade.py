@@ -93,7 +93,9 @@ def test_a_small_class_ends_with_the_right_statuses(graded):
 def test_a_student_past_a_limit_costs_only_that_student(tmp_path):
     (tmp_path / "a_bomb.glsl").write_text(BOMB)
     (tmp_path / "b_fine.glsl").write_text(LIGHTING)
-    first, second = grade.grade_folder(tmp_path, workers=1, timeout=5, memory=2048)
+    # the time limit is what the bomb meets, so it is far past what the fine student takes
+    # on a loaded machine (timeout=5 was past it here with six engineers on two cores)
+    first, second = grade.grade_folder(tmp_path, workers=1, timeout=60, memory=2048)
     assert first.status in ("timeout", "crash") and first.score == 0 and first.message
     assert (second.status, second.score) == ("graded", 100)  # a new worker took over
 
