@@ -69,7 +69,11 @@ TEX = ("tests/test_textures.py",)
 BUDGET = ("tests/test_budget.py",)
 BOP = ("tests/test_bop.py", "tests/test_batch_bop.py")
 BATCH = ("tests/test_batch.py", "-k", "not sigterm and not shards_run_as and not dies_with")
-JOURNAL = ("tests/test_batch.py", "-k", "journal or torn or resume or status or edited")
+JOURNAL = (
+    "tests/test_batch.py",
+    "-k",
+    "journal or torn or resume or status or edited or whole or records_say",
+)
 SCENES = ("tests/test_batch_scenes.py",)
 CAMERA = ("tests/test_camera.py", "tests/test_cameras.py")
 # the untrusted-input tests that need no subprocess, FIFO, device or memory limit (those
