@@ -82,7 +82,7 @@ MODULES: dict[str, tuple[list[str], list[str]]] = {
     ),
 }
 
-GLSL_TESTS = ["tests/test_lighting.py", *RENDER_TESTS]
+GLSL_TESTS = ("tests/test_lighting.py", *RENDER_TESTS, "tests/test_lights.py")  # lights last
 
 
 def _m(name: str, file: str, old: str, new: str) -> Mutant:
