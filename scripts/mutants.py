@@ -704,6 +704,9 @@ def main(argv: list[str] | None = None) -> int:
         chosen = [m for m in chosen if m.module in args.module]
     if args.only:
         chosen = [m for m in chosen if args.only in m.name]
+    unknown_fast = set(FAST) - {f"{m.module}: {m.name}" for m in hand_mutants()}
+    if unknown_fast:  # a renamed or removed mutant must not shrink CI's subset unseen
+        ap.error(f"FAST names no mutant: {sorted(unknown_fast)}")
     if args.fast or args.changed:
         picked = [m for m in chosen if args.fast and f"{m.module}: {m.name}" in FAST]
         if args.changed:
