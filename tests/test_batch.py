@@ -5,10 +5,10 @@ from __future__ import annotations
 import json
 import os
 import re
+import select
 import signal
 import subprocess
 import sys
-import time
 import zlib
 from pathlib import Path
 
@@ -19,6 +19,8 @@ from PIL import Image as PILImage
 import glshade
 from glshade.batch import expand, job_scene, parse_job, read_manifest, run_batch, view_camera
 from glshade.demo import icosphere
+
+from .helpers import wait_for_done_frames
 
 
 def decode_png16(path: Path) -> np.ndarray:
@@ -275,11 +277,10 @@ def test_a_stop_signal_stops_cleanly_and_no_worker_died(tmp_path, signum):
         stderr=subprocess.PIPE,
         text=True,
     )
-    deadline = time.time() + 120
-    while time.time() < deadline and len(list(out.glob("*.npy"))) < 20:
-        time.sleep(0.1)
+    # 20 frames recorded done (the journal is the batch's own event), then the signal
+    wait_for_done_frames(tmp_path / "j.jsonl.results.jsonl", 20, p)
     p.send_signal(signum)
-    stdout, stderr = p.communicate(timeout=120)
+    stdout, stderr = p.communicate()
     assert p.returncode == 130, stderr
     assert "interrupted" in stdout and "0 worker(s) died" in stdout
     names = [q.name for q in out.iterdir()]
@@ -479,19 +480,18 @@ def test_a_worker_dies_with_the_batch(tmp_path):
     )
     p = subprocess.Popen([sys.executable, "-c", parent], stdout=subprocess.PIPE, text=True)
     pid = int(p.stdout.readline())
-    p.kill()
-    p.wait()
-
-    def alive() -> bool:
-        try:
-            return Path(f"/proc/{pid}/stat").read_text().rsplit(") ", 1)[1][0] != "Z"
-        except OSError:
-            return False
-
-    deadline = time.time() + 5
-    while time.time() < deadline and alive():
-        time.sleep(0.02)
-    assert not alive()
+    exited = os.pidfd_open(pid)  # readable once the child has exited: the event itself
+    try:
+        p.kill()
+        p.wait()
+        # the wait's bound is a hang guard only: the child's own sleep is 120 s, so only
+        # the parent's death can end it before then, however slow the machine
+        readable, _, _ = select.select([exited], [], [], 110)
+        assert readable, "the worker outlived its parent"
+    finally:
+        os.close(exited)
+    stat = Path(f"/proc/{pid}/stat")
+    assert not stat.exists() or stat.read_text().rsplit(") ", 1)[1][0] in "ZX"
 
 
 def test_the_summary_says_why_frames_failed(tmp_path, capsys):
@@ -528,18 +528,19 @@ def test_a_journals_bad_lines_are_skipped_with_a_warning_naming_them(tmp_path, c
         json.dumps({"id": "o", "views": 4, "status": "failed"}).encode(),
         json.dumps({"id": "o", "view": [4], "status": "done"}).encode(),
         b"[1, 2]",
+        json.dumps({"id": "o", "view": True, "status": "done"}).encode(),  # a bool, not 1
     ]
     journal.write_bytes(whole + b"\n".join(bad) + b"\n")
     n = whole.count(b"\n")
-    with pytest.warns(JournalWarning, match=rf"j.jsonl.results.jsonl: 5 line\(s\) skipped.*"
+    with pytest.warns(JournalWarning, match=rf"j.jsonl.results.jsonl: 6 line\(s\) skipped.*"
                       rf"line {n + 1}, {n + 2}, {n + 3}, {n + 4}, {n + 5}"):  # fmt: skip
         records, skipped = read_journal(journal)
-    assert skipped == 5 and len(records) == n
+    assert skipped == 6 and len(records) == n
     capsys.readouterr()
     assert main(["batch", str(manifest), "--status"]) == 1  # was exit 2, naming no file
     said = capsys.readouterr()
-    assert "5 done, 0 failed, 1 missing" in said.out and "5 unreadable line(s)" in said.out
-    assert f"glshade batch: warning: results file {journal}: 5 line(s) skipped" in said.err
+    assert "5 done, 0 failed, 1 missing" in said.out and "6 unreadable line(s)" in said.out
+    assert f"glshade batch: warning: results file {journal}: 6 line(s) skipped" in said.err
     assert main(["batch", str(manifest), "--resume", "--workers", "1"]) == 0  # was TypeError
     assert (tmp_path / "o" / "4.png").is_file()
 
@@ -673,3 +674,48 @@ def test_a_claim_made_while_a_run_waits_is_seen(tmp_path):
     thread.join(10)
     os.close(holder)
     assert outcome == ["refused"]
+
+
+def test_an_npy_is_whole_at_its_exact_size_only(tmp_path):
+    """An NPY is whole when its header's shape and dtype account for every byte: one
+    byte short is torn, one byte over is not the array its header says either."""
+    from glshade.batch import output_whole
+
+    path = tmp_path / "a.npy"
+    np.save(path, np.arange(12, dtype=np.float32).reshape(3, 4))
+    data = path.read_bytes()
+    assert output_whole(path)
+    for changed in (data[:-1], data + b"\0"):
+        path.write_bytes(changed)
+        assert not output_whole(path), len(changed) - len(data)
+
+
+def test_which_records_say_a_frame_is_done_and_changed(tmp_path):
+    """done_records keeps only the frames recorded "done" (a failed record of the same
+    frame does not make it done); changed_since is true only for a digest of another
+    version of the job: a record from before digests were kept (None) is not changed,
+    and neither is a frame never recorded."""
+    from glshade.batch.run import changed_since, done_records
+
+    job = parse_job({"id": "j", "scene": "demo", "output": str(tmp_path / "{view}")}, 0)
+    records = [
+        {"id": "j", "view": 0, "status": "done", "job": job.digest},
+        {"id": "j", "view": 1, "status": "done", "job": None},
+        {"id": "j", "view": 2, "status": "done", "job": "another version"},
+        {"id": "j", "view": 3, "status": "failed", "job": job.digest},
+    ]
+    known = done_records(records)
+    assert known == {("j", 0): job.digest, ("j", 1): None, ("j", 2): "another version"}
+    assert [changed_since(known, job, v) for v in range(4)] == [False, False, True, False]
+
+
+def test_an_interrupted_run_exits_130_whatever_else_happened():
+    """130 (128 + SIGINT) for a stopped run, failures or not; 1 for failed or missing
+    frames; 0 when every frame is done or skipped."""
+    from glshade.batch.tally import Summary
+
+    assert Summary(frames=3, done=1, skipped=2).exit_status == 0
+    assert Summary(frames=3, done=2, skipped=0).exit_status == 1  # one missing
+    assert Summary(frames=3, done=2, failed_frames=1).exit_status == 1
+    assert Summary(frames=3, done=1, interrupted=True).exit_status == 130
+    assert Summary(frames=3, done=2, failed_frames=1, interrupted=True).exit_status == 130
