@@ -50,6 +50,7 @@ def M(
     return Mutant(module, kind, name, tests, edits)
 
 
+SHADOWS = ("tests/test_shadows.py",)
 LG = "shaders/lighting.glsl"
 LP = "glshade/lighting.py"
 # the tests with values known in closed form for each light type, term and shading
@@ -368,8 +369,8 @@ MUTANTS: list[Mutant] = [
         CAMERA + SCENES,
         (
             "glshade/camera.py",
-            "K[0, 0], K[1, 1], K[0, 2] + 0.5, K[1, 2] + 0.5",
-            "K[0, 0], K[1, 1], K[0, 2], K[1, 2] + 0.5",
+            "            K[0, 2] + 0.5,\n            K[1, 2] + 0.5,",
+            "            K[0, 2],\n            K[1, 2] + 0.5,",
         ),
     ),
     M(
@@ -404,8 +405,8 @@ MUTANTS: list[Mutant] = [
         CAMERA,
         (
             "glshade/camera.py",
-            "row = (camera.cy - shift) - camera.fy * yc / zc",
-            "row = (camera.cy - shift) + camera.fy * yc / zc",
+            "row = (camera.cy - shift) - camera.fy * y",
+            "row = (camera.cy - shift) + camera.fy * y",
         ),
     ),
     M(
@@ -893,6 +894,77 @@ MUTANTS: list[Mutant] = [
             "glshade/seed.py",
             "x = np.where(front, np.floor(row), 0.0)",
             "x = np.where(front, np.ceil(row), 0.0)",
+        ),
+    ),
+    # ---- shadows (SPEC section 14): the lookup in both languages, the tiles, the sum ------
+    M(
+        "shadows",
+        "both",
+        "no constant bias (the slope term alone)",
+        SHADOWS,
+        (
+            "shaders/shadow.glsl",
+            "u_shadow_bias.x * texel * (1.0 + 0.5 * float(SHADOW_KERNEL + 1) * slope)",
+            "u_shadow_bias.x * texel * (0.0 + 0.5 * float(SHADOW_KERNEL + 1) * slope)",
+        ),
+        (
+            "glshade/reference/shadow.py",
+            "maps.bias * texel * (1.0 + 0.5 * (k + 1) * slope)",
+            "maps.bias * texel * (0.0 + 0.5 * (k + 1) * slope)",
+        ),
+    ),
+    M(
+        "shadows",
+        "both",
+        "cube faces: -x looked up in +x",
+        SHADOWS,
+        (
+            "shaders/shadow.glsl",
+            "if (a.x >= a.y && a.x >= a.z) return v.x >= 0.0 ? 0 : 1;",
+            "if (a.x >= a.y && a.x >= a.z) return 0;",
+        ),
+        (
+            "glshade/reference/shadow.py",
+            "    negative = v[np.arange(len(v)), axis] < 0.0\n",
+            "    negative = (v[np.arange(len(v)), axis] < 0.0) & (axis != 0)\n",
+        ),
+    ),
+    M(
+        "shadows",
+        "both",
+        "the normal offset along -N",
+        SHADOWS,
+        (
+            "shaders/shadow.glsl",
+            "vec4 h = T * vec4(P + N * (u_shadow_bias.y * texel), 1.0);",
+            "vec4 h = T * vec4(P - N * (u_shadow_bias.y * texel), 1.0);",
+        ),
+        (
+            "glshade/reference/shadow.py",
+            "Q = P + N * (maps.normal_offset * texel)[:, None]",
+            "Q = P - N * (maps.normal_offset * texel)[:, None]",
+        ),
+    ),
+    M(
+        "shadows",
+        "guard",
+        "ambient shadowed too",
+        SHADOWS,
+        (
+            "glshade/lighting.py",
+            'color = phong_light(P, N, ka, kd, ks, **{**light, **none, "terms": terms & {',
+            'color = 0.0 * phong_light(P, N, ka, kd, ks, **{**light, **none, "terms": terms & {',
+        ),
+    ),
+    M(
+        "shadows",
+        "sign",
+        "a sun's map fitted without its padding",
+        SHADOWS,
+        (
+            "glshade/shadows.py",
+            "half = max(float((hi - lo)[:2].max()) / 2.0, 1e-12) * (1.0 + FIT_PAD)",
+            "half = max(float((hi - lo)[:2].max()) / 2.0, 1e-12) * (1.0 - FIT_PAD)",
         ),
     ),
     # ---- image ---------------------------------------------------------------------------

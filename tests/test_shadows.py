@@ -357,3 +357,40 @@ def test_a_bop_job_with_shadows_changes_rgb_only(tmp_path):
         for root in (plain, shadowed)
     )
     assert (b <= a).all() and ((a - b).max(axis=2) > 40).sum() > 20  # the ball's shadow
+
+
+def test_the_bias_alone_keeps_a_curved_surface_lit(renderer):
+    """No normal offset: the bias alone must keep the ball's faceted, smoothly shaded
+    surface from shadowing itself. Its slope term follows the shading normal, which is
+    not the facets'; the constant term covers the difference. Off a 1-pixel band at the
+    true shadow's edge, no pixel that the ray cast lights is darkened by the map."""
+    scene = sphere_over_plane([DirectionalLight((0.5, 0.3, -1.0))], size=128)
+    kw = dict(shadows="map", shadow_normal_offset=0.0, shadow_kernel=1)
+    exact = render_reference(scene, shadows="exact")
+    off = render_reference(scene)
+    truth_dark = (off.color - exact.color).max(axis=2) > 1e-3
+    pad = np.pad(truth_dark, 1)
+    band = np.zeros_like(truth_dark)
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            band |= pad[1 + dy : 129 + dy, 1 + dx : 129 + dx]
+    for render in (renderer.render, render_reference):
+        dark = (off.color - render(scene, **kw).color).max(axis=2) > 1e-3
+        assert not (dark & ~band).any(), np.argwhere(dark & ~band)[:5]
+
+
+def test_a_suns_map_holds_every_objects_box():
+    """Every corner of every object's box lands inside the sun's tile (the fit's padding
+    keeps them off its edge, where a texel past the map casts nothing)."""
+    from glshade._validate import box_corners
+
+    scene = sphere_over_plane([DirectionalLight((0.4, -0.3, -1.0))])
+    maps = shadow_maps(scene, RenderOptions(shadows="map", shadow_map_size=512))
+    assert maps is not None
+    (tile,) = maps.tiles
+    corners = np.concatenate([box_corners(obj.bounds) for obj in scene.items]) - tile.anchor
+    h = np.concatenate([corners, np.ones((len(corners), 1))], axis=1) @ tile.texel_from_world.T
+    st = h[:, :2] / h[:, 3:]
+    assert (st > 0).all() and (st < 512).all(), st
+    # and fitted tight: the larger extent fills the map but for its 1% padding
+    assert max(st.min(axis=0).min(), 512 - st.max(axis=0).max()) < 512 * 0.01
