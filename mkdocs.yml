@@ -72,6 +72,7 @@ nav:
       - Batch rendering: batch.md
       - Untrusted input: untrusted.md
       - The CPU reference and parity: parity.md
+      - Shadows: shadows.md
       - Teaching: teaching.md
       - Learning GLSL lighting: guide.md
       - The playground: playground.html
@@ -99,6 +100,7 @@ nav:
       - The GL renderer: api/gl.md
       - The CPU reference: api/reference.md
       - Shadows: api/shadows.md
+      - Exact visibility: api/raycast.md
       - Images: api/image.md
       - Comparison and testing: api/compare.md
       - Loading files: api/loading.md
