@@ -198,3 +198,48 @@ def test_a_manifest_that_cannot_be_looked_at_is_bad_input(tmp_path, capsys):
     assert "JOBS: " in (err := capsys.readouterr().err) and "File name too long" in err
     assert main(["batch", str(tmp_path), "--dry-run"]) == 2
     assert "is a directory, not a regular file" in capsys.readouterr().err
+
+
+def test_a_manifest_line_that_is_not_utf8_fails_alone_and_toml_names_its_file(tmp_path):
+    """Found by scripts/fuzz_inputs.py: a bad byte gave a bare UnicodeDecodeError."""
+    good = json.dumps({"id": "a", "scene": "demo", "size": [16, 16]}).encode()
+    path = tmp_path / "jobs.jsonl"
+    path.write_bytes(good + b"\n" + b'{"id": "b\xff"}\n' + good.replace(b'"a"', b'"c"') + b"\n")
+    jobs = read_manifest(path)
+    assert [j["id"] for j in jobs] == ["a", "line2", "c"]
+    assert jobs[1]["_error"] == "line 2: not UTF-8 text"
+    toml = tmp_path / "jobs.toml"
+    toml.write_bytes(b'[[job]]\nid = "\xff"\n')
+    with pytest.raises(
+        ValueError, match=r"^JOBS: jobs.toml is not UTF-8 text \(invalid start byte at byte 14\)"
+    ):
+        read_manifest(toml)
+
+
+def test_an_integer_too_large_for_a_float_is_named_not_an_overflow(tmp_path):
+    """Found by scripts/fuzz_inputs.py: 10**400 gave OverflowError from math.isfinite."""
+    path = tmp_path / "jobs.jsonl"
+    path.write_text(
+        '{"id": "a", "scene": "demo", "size": [16, 16], "ambient": [1' + "0" * 400 + ", 0, 0]}\n"
+    )
+    with pytest.raises(
+        ValueError, match=r"^ambient\[0\]: expected a finite number, got an integer of 1329 bits"
+    ):
+        parse_job(read_manifest(path)[0], 0)
+
+
+def test_a_schema_class_s_annotations_are_evaluated_once_not_per_job(monkeypatch):
+    """Found by scripts/fuzz_inputs.py: typing.get_type_hints per job was 94% of a
+    20,000-job manifest's parse (60 s, now 1.3 s under the same load)."""
+    import typing
+
+    from glshade.batch import schema
+
+    calls = []
+    real = typing.get_type_hints
+    monkeypatch.setattr(typing, "get_type_hints", lambda cls: calls.append(cls) or real(cls))
+    schema._type_hints.cache_clear()
+    for k in range(50):
+        parse_job({"id": f"j{k}", "scene": "demo", "size": [16, 16]}, k)
+    assert calls and len(calls) == len(set(calls))  # each class once, not once a job
+    schema._type_hints.cache_clear()

@@ -594,9 +594,9 @@ OPTION_KEYS = tuple(k for k in RenderOptions.__dataclass_fields__ if k not in NO
 def read_manifest(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
     """Jobs of a .jsonl (one JSON object a line) or .toml ([[job]] tables) manifest.
 
-    A line that is not valid JSON becomes a job holding only its parse error, so it is
-    recorded as failed without stopping the batch. Blank lines and lines starting with
-    ``#`` are skipped.
+    A line that is not valid JSON (or not UTF-8) becomes a job holding only its parse
+    error, so it is recorded as failed without stopping the batch. Blank lines and lines
+    starting with ``#`` are skipped.
 
     Parameters
     ----------
@@ -615,8 +615,8 @@ def read_manifest(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
     FileNotFoundError
         No such file.
     ValueError
-        A .toml file that is not valid TOML, holds a key other than ``job``, or whose
-        ``job`` is not an array of tables.
+        A .toml file that is not UTF-8 or not valid TOML, holds a key other than
+        ``job``, or whose ``job`` is not an array of tables.
     """
     path = Path(path)
     try:
@@ -625,10 +625,14 @@ def read_manifest(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
         raise ValueError(f"JOBS: {str(exc).removeprefix('path: ')}") from None
     if not path.is_file():
         raise FileNotFoundError(f"JOBS: no such manifest: {path}")
-    text = path.read_text()
+    raw = path.read_bytes()
     if path.suffix.lower() == ".toml":
         try:
-            data = tomllib.loads(text)
+            data = tomllib.loads(raw.decode("utf-8"))
+        except UnicodeDecodeError as exc:  # a ValueError, but Python's words name no file
+            raise ValueError(
+                f"JOBS: {path.name} is not UTF-8 text ({exc.reason} at byte {exc.start})"
+            ) from None
         except tomllib.TOMLDecodeError as exc:
             raise ValueError(f"JOBS: {path.name} is not valid TOML ({exc})") from exc
         except RecursionError:  # a RuntimeError, which would read as a failed render
@@ -641,8 +645,12 @@ def read_manifest(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
             raise ValueError("JOBS: a TOML manifest holds [[job]] tables")
         return [dict(j, _line=i + 1) for i, j in enumerate(jobs)]
     out = []
+    text = raw.decode("utf-8", errors="surrogateescape")  # a bad byte fails its line only
     for i, line in enumerate(text.splitlines(), start=1):
         if not line.strip() or line.lstrip().startswith("#"):
+            continue
+        if not line.isascii() and not _is_utf8(line):
+            out.append({"id": f"line{i}", "_line": i, "_error": f"line {i}: not UTF-8 text"})
             continue
         try:
             job = json.loads(line)
@@ -655,6 +663,15 @@ def read_manifest(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
             error = f"{path.name} line {i}: JSON nested too deeply to read"
             out.append({"id": f"line{i}", "_line": i, "_error": error})
     return out
+
+
+def _is_utf8(line: str) -> bool:
+    """Whether ``line`` (decoded with surrogateescape) held only valid UTF-8."""
+    try:
+        line.encode("utf-8")
+    except UnicodeEncodeError:
+        return False
+    return True
 
 
 class Views:

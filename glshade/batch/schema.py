@@ -13,7 +13,9 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import functools
 import math
+import sys
 import types
 import typing
 from typing import Any, Literal, Union, get_args, get_origin
@@ -67,6 +69,14 @@ def _kind(value: Any) -> str:
     return type(value).__name__
 
 
+@functools.cache
+def _type_hints(cls: type) -> dict[str, Any]:
+    """``typing.get_type_hints(cls)``, once per class: it evaluates each annotation's
+    text, and read once per job it took 94% of a 20,000-job manifest's parse (found by
+    scripts/fuzz_inputs.py)."""
+    return typing.get_type_hints(cls)
+
+
 def read(cls: type, value: Any, path: str) -> Any:
     """An instance of dataclass ``cls`` read from the mapping ``value``.
 
@@ -105,7 +115,7 @@ def read(cls: type, value: Any, path: str) -> Any:
     """
     if not isinstance(value, dict):
         raise ValueError(f"{path}: expected an object, got {_kind(value)} ({value!r})")
-    hints = typing.get_type_hints(cls)
+    hints = _type_hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
     for key in value:
         if key not in fields:
@@ -123,6 +133,19 @@ def read(cls: type, value: Any, path: str) -> Any:
         raise ValueError(
             f"{path}{'' if text.startswith(':') else '.'}{text}" if path else text.lstrip(": ")
         ) from None
+
+
+def _finite_float(value: Any, path: str) -> float:
+    """A JSON or TOML number as a finite float, or a ValueError naming ``path``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f"{path}: expected a number, got {_kind(value)} ({value!r})")
+    if isinstance(value, int) and not -sys.float_info.max <= value <= sys.float_info.max:
+        raise ValueError(  # math.isfinite would raise OverflowError, naming nothing
+            f"{path}: expected a finite number, got an integer of {value.bit_length()} bits"
+        )
+    if not math.isfinite(value):
+        raise ValueError(f"{path}: expected a finite number, got {value!r}")
+    return float(value)
 
 
 def convert(tp: Any, value: Any, path: str) -> Any:
@@ -195,11 +218,7 @@ def convert(tp: Any, value: Any, path: str) -> Any:
             raise ValueError(f"{path}: expected an integer, got {_kind(value)} ({value!r})")
         return value
     if tp is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ValueError(f"{path}: expected a number, got {_kind(value)} ({value!r})")
-        if not math.isfinite(value):
-            raise ValueError(f"{path}: expected a finite number, got {value!r}")
-        return float(value)
+        return _finite_float(value, path)
     if tp is str:
         if not isinstance(value, str):
             raise ValueError(f"{path}: expected a string, got {_kind(value)} ({value!r})")
