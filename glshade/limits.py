@@ -74,6 +74,11 @@ class Limits:
         Nesting of a glTF's JSON and of its node hierarchy.
     max_json_bytes : int
         A glTF's JSON text (parsing takes some 20 times its size).
+    max_references : int
+        File names one asset gives, with repeats, over its files together (an OBJ's
+        ``mtllib`` names, its MTL files' maps, a glTF's buffers and images): each costs a
+        path resolution and a header read, in glshade and again in trimesh (about 1 ms),
+        so 20,000 repeats of one name in a 300 kB MTL took 25 s.
     allow : tuple of pathlib.Path
         Folders besides the asset's own from which named files may be read.
 
@@ -92,6 +97,7 @@ class Limits:
     max_bytes: int = 2**30
     max_depth: int = 64
     max_json_bytes: int = 2**23
+    max_references: int = 4096
     allow: tuple[Path, ...] = field(default_factory=tuple)
 
     def check(self, name: str, value: int, what: str) -> None:
@@ -160,9 +166,9 @@ def confine(asset: str | os.PathLike[str], reference: str, limits: Limits = DEFA
     RefusedInput
         Naming the asset, the reference and the resolved path when it lies outside, or
         the scheme of a URI other than ``data:`` (which the caller decodes itself); a
-        name past ``NAME_MAX`` or ``PATH_MAX`` bytes, a symlink loop, or something that
-        is not a regular file (a FIFO, which would block its reader forever, a device such
-        as /dev/zero, a directory, a socket).
+        name with a NUL byte or past ``NAME_MAX`` or ``PATH_MAX`` bytes, a symlink loop,
+        or something that is not a regular file (a FIFO, which would block its reader
+        forever, a device such as /dev/zero, a directory, a socket).
     """
     asset = Path(asset)
     match = _SCHEME.match(reference)
@@ -172,6 +178,8 @@ def confine(asset: str | os.PathLike[str], reference: str, limits: Limits = DEFA
             f"{asset.name}: refers to {reference[:80]!r}: {scheme}: URIs are not read "
             "(only files beside the asset and data: URIs)"
         )
+    if "\x00" in reference:  # os.path would raise a bare ValueError naming nothing
+        raise RefusedInput(f"{asset.name}: refers to {reference[:80]!r}: a name with a NUL byte")
     encoded = os.fsencode(reference)
     if len(encoded) > PATH_MAX or any(len(part) > NAME_MAX for part in encoded.split(b"/")):
         raise RefusedInput(
@@ -437,9 +445,30 @@ class AssetBudget:
         self.asset, self.limits = Path(asset), limits
         self.bytes = self.asset.stat().st_size
         self.pixels = 0
+        self.references = 0
         self._files: set[Path] = {self.asset.resolve()}
         self._images: set[object] = set()
         limits.check("max_bytes", self.bytes, f"{self.asset.name}: file size")
+
+    def add_references(self, count: int, where: str) -> None:
+        """Count file names the asset gives (each, repeats too), before any is resolved.
+
+        Parameters
+        ----------
+        count : int
+            Names given at ``where``.
+        where : str
+            The file that gives them, for the message.
+
+        Raises
+        ------
+        RefusedInput
+            The asset's names together are past ``max_references``.
+        """
+        self.references += count
+        self.limits.check(
+            "max_references", self.references, f"{self.asset.name}: file names (at {where})"
+        )
 
     def add_file(self, path: Path) -> int:
         """Count a file the asset names (once), before it is read.
@@ -591,6 +620,7 @@ def _check_gltf_doc(
         "max_depth", _node_depth(path, list(doc.get("nodes", []))), f"{path.name}: node nesting"
     )
     budget = AssetBudget(path, limits)
+    budget.add_references(len(doc.get("buffers", [])) + len(doc.get("images", [])), path.name)
     sizes: list[int | None] = []  # the bytes each buffer really holds (None: not found)
     held: list[bytes | Path | None] = []  # where they are: in memory, in a file
     for b, entry in enumerate(doc.get("buffers", [])):
@@ -726,7 +756,9 @@ def _check_obj(path: Path, data: bytes, limits: Limits) -> None:
         max(len(m.group(1).split()) - 2, 0) for m in re.finditer(rb"\nf[ \t]+([^\n]*)", data)
     )  # a polygon of k corners is k - 2 triangles
     limits.check("max_faces", triangles, f"{path.name}: triangles of its 'f' lines")
-    for match in re.finditer(rb"^[ \t]*mtllib[ \t]+(.+?)[ \t]*$", data, re.MULTILINE):
+    libraries = list(re.finditer(rb"^[ \t]*mtllib[ \t]+(.+?)[ \t]*$", data, re.MULTILINE))
+    limits.check("max_references", len(libraries), f"{path.name}: mtllib lines")
+    for match in libraries:
         confine(path, match.group(1).decode("utf-8", "replace"), limits)
 
 

@@ -25,6 +25,7 @@ import base64
 import io
 import json
 import os
+import re
 import struct
 import warnings
 from collections.abc import Sequence
@@ -479,17 +480,23 @@ _MTL_NAMES = {
 }
 
 
+_MAP_LINE = re.compile(r"^[ \t]*(?:map_\w+|bump|disp|decal|refl|norm)[ \t]", re.M | re.I)
+
+
 def _read_mtl(
-    path: Path, obj: Path, unrendered: list[str], limits: Limits
+    path: Path, obj: Path, unrendered: list[str], budget: AssetBudget
 ) -> dict[str, dict[str, Any]]:
     """The materials of an MTL file: {name: {'ka' | 'kd' | 'ks': (3,), 'ns': float,
     'map_kd' | ...: (Path, wrap)}}; what glShade does not render goes to ``unrendered``."""
     if not path.is_file():
         raise LoadError(f"mtllib: {obj.name} names material file {path.name}, not found")
+    limits = budget.limits
     materials: dict[str, dict[str, Any]] = {}
     current: dict[str, Any] | None = None
     where = path.name
     text = read_regular(path).decode("utf-8", "replace")
+    # every map statement names a file, which trimesh's resolver opens again
+    budget.add_references(len(_MAP_LINE.findall(text)), where)
     for number, raw in enumerate(text.splitlines(), 1):
         line = raw.split("#", 1)[0].strip()
         if not line:
@@ -575,7 +582,8 @@ def _read_obj(
                 library_files.append(library)
                 if library.is_file():
                     budget.add_file(library)  # before it is read
-                libraries.update(_read_mtl(library, path, unrendered, limits))
+                budget.add_references(1, path.name)
+                libraries.update(_read_mtl(library, path, unrendered, budget))
         elif key == "usemtl":
             used.append(rest.strip())
         elif key == "vn":

@@ -733,3 +733,38 @@ def test_a_file_swapped_for_a_fifo_after_confine_is_not_waited_on(tmp_path, kind
     done = subprocess.run([sys.executable, "-c", SWAP_AFTER_CONFINE, path, look],
                           capture_output=True, text=True, timeout=60, check=True)  # fmt: skip
     assert "tex.png is a FIFO, not a regular file" in done.stdout, done.stdout + done.stderr
+
+
+# Found by scripts/fuzz_inputs.py (issue 24's mutation fuzzer); one test per finding.
+
+
+@pytest.mark.parametrize("where", ["mtllib", "map_Kd"])
+def test_a_name_with_a_nul_byte_is_refused_by_name(tmp_path, where):
+    """It was a bare ValueError ("embedded null byte") from os.path."""
+    (tmp_path / "tex.png").write_bytes(encode_png(np.full((4, 4, 3), 9, np.uint8)))
+    obj = write_obj(tmp_path, "m.mtl", "tex.png\x00.jpg")
+    if where == "mtllib":
+        obj.write_text(quad_obj("bad\x00.mtl"))
+    with pytest.raises(RefusedInput, match=r"refers to '(bad|tex\.png)\\x00.*a name with a NUL"):
+        glshade.load_scene(obj)
+
+
+def test_file_names_repeated_past_the_limit_are_refused_before_any_is_resolved(tmp_path):
+    """20,000 'map_Kd tex.png' lines in a 300 kB MTL took 25 s (a path resolution and a
+    header read each, in glshade and again in trimesh); the names are counted first."""
+    (tmp_path / "tex.png").write_bytes(encode_png(np.full((4, 4, 3), 9, np.uint8)))
+    obj = write_obj(tmp_path, "m.mtl", "tex.png")
+    mtl = tmp_path / "m.mtl"
+    mtl.write_text(mtl.read_text() + "map_Kd tex.png\n" * 20_000)
+    with pytest.raises(RefusedInput, match=r"file names \(at m\.mtl\): 20,002 exceeds .*max_refe"):
+        glshade.load_scene(obj)
+    mtl.write_text(mtl.read_text().replace("map_Kd tex.png\n" * 19_990, ""))
+    assert glshade.load_scene(obj).items  # 12 names: well within the limit
+    with pytest.raises(RefusedInput, match=r"quad\.obj: mtllib lines: 3 exceeds"):
+        (tmp_path / "quad.obj").write_text(quad_obj("m.mtl m.mtl") + "mtllib m.mtl\nmtllib m.mtl\n")
+        glshade.load_scene(obj, limits=Limits(max_references=2))
+    doc = gltf("data:application/octet-stream;base64," + "A" * 48)
+    doc["images"] = [{"uri": "tex.png"}] * 3
+    (tmp_path / "many.gltf").write_text(json.dumps(doc))
+    with pytest.raises(RefusedInput, match=r"many\.gltf: file names \(at many\.gltf\): 4 exceeds"):
+        glshade.load_scene(tmp_path / "many.gltf", limits=Limits(max_references=3))
