@@ -18,6 +18,7 @@ are offset towards the light by 1e-6 of the scene's size (a stand-in for the sha
 point's eps). Timings are one run each on a shared machine: compare within a run.
 
     python scripts/bench_raycast.py [--size 1200] [--subdivisions 8] [--grid 1000]
+    python scripts/bench_raycast.py --leaf-sizes   # LEAF_SIZE 2, 4, 8, 16 on the duck
 """
 
 from __future__ import annotations
@@ -163,6 +164,9 @@ def main() -> None:
     parser.add_argument("--subdivisions", type=int, default=8)
     parser.add_argument("--grid", type=int, default=1000)
     parser.add_argument("--sample", type=int, default=200, help="rays for brute force")
+    parser.add_argument(
+        "--leaf-sizes", action="store_true", help="only the duck's point light per LEAF_SIZE"
+    )
     args = parser.parse_args()
 
     duck = glshade.data.duck()
@@ -173,14 +177,12 @@ def main() -> None:
     up = duck.camera.rotation[1]
     sun = -(up + 0.5 * duck.camera.rotation[0])  # travelling down, from the side
     lights = {"point": (np.asarray(duck.lights[0].position), None), "sun": (None, sun)}
-    run(
-        f"duck over a plane, {args.size} x {args.size}",
-        tri,
-        points,
-        lights,
-        1e-6 * size,
-        args.sample,
-    )
+    if args.leaf_sizes:
+        print(f"duck over a plane, {args.size} x {args.size}: the leaf size")
+        leaf_sizes(tri, points, lights["point"][0], 1e-6 * size)
+        return
+    label = f"duck over a plane, {args.size} x {args.size}"
+    run(label, tri, points, lights, 1e-6 * size, args.sample)
 
     v, f = icosphere(args.subdivisions)
     s = np.linspace(-3, 3, args.grid)

@@ -27,9 +27,9 @@ scripts/bench_raycast.py):
   over a plane. A uniform grid would cost a 3D-DDA walk per ray (a loop over cells of
   varying count) and degrade on a small object over a large ground plane, the usual
   shadow scene.
-- **What it costs**: about 40 times open3d's time (Embree, float32, multithreaded) and
-  far less than brute force; on the duck over a plane at 1200 x 1200 a few seconds a
-  light on two shared cores, against the reference frame's quarter of a second.
+- **What it costs**: 18 to 37 times open3d's time (Embree, float32) and over 100 times
+  less than brute force; on the duck over a plane at 1200 x 1200 (464,516 rays), 3 to 5
+  s a light on two shared cores, against the reference frame's quarter of a second.
 
 The rules (each one decided here, once):
 
@@ -72,7 +72,7 @@ import numpy as np
 
 from .._validate import frozen
 
-LEAF_SIZE = 4  # triangles per leaf (scripts/bench_raycast.py times 2, 4, 8 and 16)
+LEAF_SIZE = 4  # per leaf: 2.9 s on the duck against 2.8 at 2, 4.2 at 8 (bench_raycast.py)
 CHUNK_RAYS = 1 << 15  # rays traversed together; bounds the (ray, node) pairs held at once
 CHUNK_PAIRS = 1 << 18  # (ray, leaf) pairs whose triangles are tested at once
 BOX_PAD = 1e-9  # boxes grow by this much of the scene's scale: they never cull a hit
