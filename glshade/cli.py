@@ -246,8 +246,8 @@ def _add_render_options(p: argparse.ArgumentParser) -> None:
         "--shadows",
         choices=SHADOWS,
         default="off",
-        help="shadows of the lights that cast (SPEC section 14): shadow maps on both "
-        "renderers, or exact ray-cast visibility on the reference (default: off)",
+        help="shadows of the lights that cast: shadow maps on both renderers, or exact "
+        "ray-cast visibility on the CPU reference (default: off)",
     )
     for flag, kind, help_text in (
         ("--shadow-map-size", int, "texels a side of each shadow map"),
@@ -337,7 +337,7 @@ def _add_scene_options(p: argparse.ArgumentParser) -> None:
         type=float,
         metavar="H",
         help="an orthographic camera whose view is H world units high (its width from the "
-        "image's aspect), from --camera's pose or the framing camera's (SPEC section 15)",
+        "image's aspect), from --camera's pose or the framing camera's",
     )
     g.add_argument(
         "--up",

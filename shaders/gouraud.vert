@@ -4,6 +4,9 @@
 // triangle centroid as the lighting point (LIGHTING_POINT_CENTROID).
 #include "camera.glsl"
 #include "lighting.glsl"
+#ifdef SHADOWS
+#include "shadow.glsl"
+#endif
 #include "interpolation.glsl"
 
 in vec3 in_position;  // object space, relative to the mesh's centre

@@ -240,7 +240,3 @@ vec3 phong_light(vec3 P, vec3 N, vec3 ka, vec3 kd, vec3 ks) {
 #endif
     return color;
 }
-#ifdef SHADOWS
-// SHADOWS is defined where some light casts a shadow (SPEC section 14): the maps' lookup
-#include "shadow.glsl"
-#endif

@@ -1,6 +1,9 @@
 #version 330 core
 // Phong: SPEC section 4 per fragment, with the interpolated normal renormalised.
 #include "lighting.glsl"
+#ifdef SHADOWS
+#include "shadow.glsl"
+#endif
 #include "interpolation.glsl"
 #include "output.glsl"
 #ifdef TEXTURED

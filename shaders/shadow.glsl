@@ -1,4 +1,4 @@
-// shadow.glsl: SPEC section 14's shadow-map lookup, included by lighting.glsl when some
+// shadow.glsl: SPEC section 14's shadow-map lookup, included after lighting.glsl when some
 // light casts. glshade/reference/shadow.py mirrors it function by function; the tiles'
 // matrices come from glshade/shadows.py.
 //
