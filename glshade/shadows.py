@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -35,6 +36,7 @@ __all__ = [
     "ShadowMaps",
     "ShadowTile",
     "light_frame",
+    "lights_by_kind",
     "shadow_maps",
     "tile_count",
 ]
@@ -192,6 +194,23 @@ def _range_from(point: np.ndarray, corners: np.ndarray, size: float) -> tuple[fl
     return near, max(farthest * 1.01, near * 2.0)
 
 
+def lights_by_kind(scene: Scene) -> dict[str, tuple[Any, ...]]:
+    """The scene's lights by kind, in LIGHT_KINDS' order, each kind's in the scene's order:
+    the order of ``ShadowMaps.first`` and of a frame's visibility arrays.
+
+    Parameters
+    ----------
+    scene : Scene
+
+    Returns
+    -------
+    dict of str to tuple of lights
+        ``"point"``, ``"directional"``, ``"spot"`` (empty where the scene has none).
+    """
+    classes = (PointLight, DirectionalLight, SpotLight)
+    return {kind: scene.lights_of(cls) for kind, cls in zip(LIGHT_KINDS, classes, strict=True)}
+
+
 def tile_count(scene: Scene, options: RenderOptions) -> int:
     """How many tiles ``shadow_maps`` makes: six per casting point light, one per casting
     sun or spot; 0 unless ``options.shadows == "map"``.
@@ -216,7 +235,9 @@ def tile_count(scene: Scene, options: RenderOptions) -> int:
     if options.shadows != "map":
         return 0
     return sum(
-        (6 if isinstance(light, PointLight) else 1) for light in scene.lights if light.cast_shadows
+        (len(CUBE_AXES) if isinstance(light, PointLight) else 1)
+        for light in scene.lights
+        if light.cast_shadows
     )
 
 
@@ -258,8 +279,7 @@ def shadow_maps(
     extent = float(np.linalg.norm(bounds[1] - bounds[0])) or 1.0
     tiles: list[ShadowTile] = []
     first: dict[str, np.ndarray] = {}
-    for kind, cls in zip(LIGHT_KINDS, (PointLight, DirectionalLight, SpotLight), strict=True):
-        lights = scene.lights_of(cls)
+    for kind, lights in lights_by_kind(scene).items():
         if not lights:
             continue
         firsts = np.full(len(lights), -1, dtype=np.int64)

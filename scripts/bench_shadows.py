@@ -142,7 +142,6 @@ class Truth:
         self.facing = (n_dot_l >= 0.05) & self.contributing
         self.normals = gpu.normals.astype(np.float64)
         self.points = P
-        self.pixel_size = gpu.depth / min(self.scene.camera.fx, self.scene.camera.fy)
         ground = gpu.object_id == 0
         objects = gpu.object_id > 0
         self.contact_zone = ground & dilate(objects, 4) & self.shadowed

@@ -783,11 +783,7 @@ class Renderer:
         for target in self._targets.values():
             target.release()
         self._targets.clear()
-        if self._atlas is not None:
-            self._unbound.use()
-            self._atlas[2].release()
-            self._atlas[1].release()
-            self._atlas = None
+        self._release_atlas()
 
     def live_objects(self) -> dict[str, int]:
         """GL objects this renderer holds, by kind (programs are kept for reuse)."""
@@ -1260,6 +1256,15 @@ class Renderer:
         texture.use(location=SHADOW_UNIT)
         work.target.fbo.use()
 
+    def _release_atlas(self) -> None:
+        """Free the shadow atlas and its framebuffer (bound elsewhere first: moderngl
+        rebinds the bound framebuffer, and a freed name there is a GL error)."""
+        if self._atlas is not None:
+            self._unbound.use()
+            self._atlas[2].release()
+            self._atlas[1].release()
+            self._atlas = None
+
     def _shadow_atlas(
         self, extent: tuple[int, int]
     ) -> tuple[moderngl.Texture, moderngl.Framebuffer]:
@@ -1276,10 +1281,7 @@ class Renderer:
         texture = self.ctx.texture(extent, 1, dtype="f4")
         texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
         fbo = self.ctx.framebuffer(color_attachments=[texture])
-        if self._atlas is not None:
-            self._unbound.use()
-            self._atlas[2].release()
-            self._atlas[1].release()
+        self._release_atlas()
         self._atlas = (extent, texture, fbo)
         return texture, fbo
 

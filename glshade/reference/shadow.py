@@ -13,14 +13,13 @@ float64; where float32 rounding on the GPU could change a tap's outcome (a depth
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
 
 import numpy as np
 
 from ..lighting import EPS_COS
 from ..prepare import DrawItem, Frame
-from ..scene import DirectionalLight, PointLight, Scene, SpotLight
-from ..shadows import CLEAR_DEPTH, SLOPE_MAX, ShadowMaps
+from ..scene import Scene
+from ..shadows import CLEAR_DEPTH, SLOPE_MAX, ShadowMaps, lights_by_kind
 from .clip import clip_near_far
 from .raster import barycentric, rasterize
 
@@ -214,14 +213,6 @@ def tile_visibility(
     return np.where(behind, 1.0, lit / (k * k))
 
 
-def _lights(scene: Scene) -> dict[str, list[Any]]:
-    return {
-        "point": list(scene.lights_of(PointLight)),
-        "directional": list(scene.lights_of(DirectionalLight)),
-        "spot": list(scene.lights_of(SpotLight)),
-    }
-
-
 NUDGES = (
     (TEXEL_EPS, 0.0, 0.0), (-TEXEL_EPS, 0.0, 0.0), (0.0, TEXEL_EPS, 0.0),
     (0.0, -TEXEL_EPS, 0.0), (0.0, 0.0, DEPTH_EPS), (0.0, 0.0, -DEPTH_EPS),
@@ -297,7 +288,7 @@ def map_visibility(
     assert maps is not None
     texel_from = np.array([tile.relative(item.centre)[1] for tile in maps.tiles])
     out: dict[str, np.ndarray] = {}
-    for kind, lights in _lights(scene).items():
+    for kind, lights in lights_by_kind(scene).items():
         if not lights:
             continue
         vis = np.ones((len(P), len(lights)))
@@ -376,7 +367,7 @@ def exact_visibility(
     eps = EXACT_OFFSET_REL * float(np.linalg.norm(bounds[1] - bounds[0]))
     origin = P + item.centre + N * eps
     out: dict[str, np.ndarray] = {}
-    for kind, lights in _lights(scene).items():
+    for kind, lights in lights_by_kind(scene).items():
         if not lights:
             continue
         vis = np.ones((len(P), len(lights)))
