@@ -279,7 +279,10 @@ def _clear(exc: BaseException) -> bool:
     tb = exc.__traceback__
     while tb is not None and tb.tb_next is not None:
         tb = tb.tb_next
-    return tb is not None and f"{os.sep}glshade{os.sep}" in tb.tb_frame.f_code.co_filename
+    # by the frame's module, not its file's path: a checkout in a folder named glshade
+    # (the usual clone) would make every frame under it glshade's
+    module = "" if tb is None else str(tb.tb_frame.f_globals.get("__name__", ""))
+    return module == "glshade" or module.startswith("glshade.")
 
 
 def _innermost(exc: BaseException) -> str:
