@@ -226,41 +226,70 @@ def closed_orientation(mesh: Mesh) -> int:
     cached = _ORIENTATION.get(mesh)
     if cached is not None:
         return cached
-    F = mesh.faces
-    sign = 0
-    if len(F):
-        n = np.int64(len(mesh.vertices))
-        a, b = F.reshape(-1), F[:, [1, 2, 0]].reshape(-1)
-        directed = a * n + b
-        order = np.argsort(directed)  # one sort answers both questions below
-        keys = directed[order]
-        if not np.any(keys[1:] == keys[:-1]) and np.all(a != b):  # each directed edge once
-            at = np.minimum(np.searchsorted(keys, b * n + a), len(keys) - 1)
-            if np.array_equal(keys[at], b * n + a):  # and its reverse too
-                sign = _part_volume_sign(mesh, order[at])
+    twins = _edge_twins(mesh)
+    sign = 0 if twins is None else _part_volume_sign(mesh, _face_parts(mesh, *twins))
     _ORIENTATION[mesh] = sign
     return sign
 
 
-def _part_volume_sign(mesh: Mesh, twin: np.ndarray) -> int:
-    """The common sign of each edge-connected part's signed volume (0: mixed or flat);
-    ``twin[e]`` is the corner edge that runs the other way along corner edge e."""
-    F = mesh.faces
-    T = len(F)
-    # faces sharing an edge: the face of (a, b) and the face of (b, a)
-    face_of = np.repeat(np.arange(T), 3)
-    # the parts: connected components of the graph of faces joined by an edge, in time
-    # linear in the faces (a label propagation took one pass per hop across the mesh)
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
+def _edge_twins(mesh: Mesh) -> tuple[np.ndarray, np.ndarray] | None:
+    """The faces on either side of each edge, (E,) and (E,), when every directed edge
+    (a, b) of the mesh occurs once and its reverse (b, a) once; else None.
 
-    joined = np.ones(len(face_of), dtype=np.int8)
-    graph = coo_matrix((joined, (face_of, face_of[twin])), shape=(T, T)).tocsr()
-    _, part = connected_components(graph, directed=False)
-    v = mesh.vertices - mesh.vertices.mean(axis=0)
-    p0, p1, p2 = v[F[:, 0]], v[F[:, 1]], v[F[:, 2]]
-    volume = np.einsum("ij,ij->i", p0, np.cross(p1, p2)) / 6.0
-    per_part = np.bincount(part, weights=volume)
+    One argsort of the corner edges keyed (min, max, direction): sorted, a closed and
+    consistent mesh's keys come in pairs (2 k, 2 k + 1), each edge once in each direction.
+    A degenerate edge (a, a) has direction bit 0 and no partner, so it fails the test too.
+    """
+    F = mesh.faces
+    if len(F) == 0 or len(F) % 2:  # 3 T corner edges pair up only when T is even
+        return None
+    n = np.int64(len(mesh.vertices))
+    a, b = F.reshape(-1), F[:, [1, 2, 0]].reshape(-1)  # corner edge c of face c // 3
+    key = np.minimum(a, b)
+    key *= 2 * n
+    key += 2 * np.maximum(a, b)
+    key += a > b
+    order = np.argsort(key)
+    keys = key[order]
+    if np.any(keys[0::2] & 1) or not np.array_equal(keys[1::2], keys[0::2] + 1):
+        return None
+    return order[0::2] // 3, order[1::2] // 3
+
+
+def _face_parts(mesh: Mesh, u: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """(T,) each face's part: the least face index of its connected component in the
+    graph of faces joined by an edge (faces u[e] and w[e]). A vectorised union-find: each
+    round hooks every root to the least root it shares an edge with, then compresses the
+    trees to their roots. A root left alone in a round (its neighbours all hooked to lesser
+    roots) hooks in the next, so every two rounds each unfinished tree at least doubles:
+    at most 2 log2 T rounds, 7 to 9 on the meshes measured (a label propagation took one
+    pass per hop across the mesh, 469 on a 328k-face sphere). Edges whose faces share a
+    root drop out of later rounds."""
+    label = np.arange(len(mesh.faces))
+    while len(u):
+        lu, lw = label[u], label[w]
+        apart = lu != lw
+        u, w, lu, lw = u[apart], w[apart], lu[apart], lw[apart]
+        np.minimum.at(label, np.maximum(lu, lw), np.minimum(lu, lw))
+        while True:  # to the roots: the trees' depth at least halves each pass
+            up = label[label]
+            if np.array_equal(up, label):
+                break
+            label = up
+    return label
+
+
+def _part_volume_sign(mesh: Mesh, part: np.ndarray) -> int:
+    """The common sign of each part's signed volume (0: mixed or flat); ``part`` is
+    ``_face_parts``'s label of each face (the part's least face)."""
+    F = mesh.faces
+    # each face's p0 . (p1 x p2) / 6, relative to the vertices' mean, column by column
+    x, y, z = (np.ascontiguousarray(c - c.mean()) for c in mesh.vertices.T)
+    x0, y0, z0, x1, y1, z1, x2, y2, z2 = (c[F[:, k]] for k in range(3) for c in (x, y, z))
+    volume = x0 * (y1 * z2 - z1 * y2) + y0 * (z1 * x2 - x1 * z2) + z0 * (x1 * y2 - y1 * x2)
+    volume /= 6.0
+    roots = part == np.arange(len(F))
+    per_part = np.bincount(part, weights=volume, minlength=len(F))[roots]
     size = np.ptp(mesh.vertices, axis=0).max() if len(mesh.vertices) else 0.0
     tiny = 1e-9 * float(size) ** 3
     if np.all(per_part > tiny):

@@ -52,6 +52,32 @@ def test_closedness_and_orientation_are_decided_per_mesh():
     assert winding_number(mesh, [0.0, 1.5, 0.0]) == pytest.approx(0.0, abs=1e-9)
 
 
+def test_the_parts_are_joined_by_edges_whatever_the_faces_order():
+    # many parts, faces and vertices shuffled: the union-find's rounds, not the order, find
+    # them; a part touching another only at a vertex is a part of its own
+    rng = np.random.default_rng(5)
+    v, f = icosphere(1)
+    shifts = rng.normal(size=(40, 1, 3)) * 10.0
+    vertices = (v[None] + shifts).reshape(-1, 3)
+    faces = (f[None] + len(v) * np.arange(40)[:, None, None]).reshape(-1, 3)
+    relabel = rng.permutation(len(vertices))
+    shuffled = np.argsort(relabel)[faces][rng.permutation(len(faces))]
+    assert closed_orientation(glshade.Mesh(vertices[relabel], shuffled)) == 1
+    one_flipped = faces.copy()
+    one_flipped[-len(f) :] = one_flipped[-len(f) :, ::-1]  # the last sphere inside out
+    order = rng.permutation(len(faces))
+    assert closed_orientation(glshade.Mesh(vertices, one_flipped[order])) == 0
+    # two spheres sharing vertex 0, the second the first reflected through it (a point
+    # reflection turns the winding inside out): two parts, of opposite signs unless the
+    # second's faces are reversed too
+    mirror = np.arange(len(v)) + len(v)
+    mirror[0] = 0
+    points = np.concatenate([v, 2.0 * v[0] - v])
+    inside_out = np.concatenate([f, mirror[f]])
+    assert closed_orientation(glshade.Mesh(points, inside_out)) == 0
+    assert closed_orientation(glshade.Mesh(points, np.concatenate([f, mirror[f][:, ::-1]]))) == 1
+
+
 def test_the_seed_duck_is_closed_and_culled(renderer, duck):
     assert closed_orientation(duck.mesh) == 1
     small = duck.replace(camera=duck.camera.with_resolution(300, 300))
@@ -237,11 +263,12 @@ def test_the_prepass_with_the_error_budget_split(renderer, duck):
 
 
 def test_closed_orientation_grows_linearly_with_the_mesh():
-    # a graph computation (connected components), not a label propagation of one pass
-    # per hop across the mesh, whose passes grow with the mesh's diameter: on tori, 16x
-    # the faces took about 64x the time that way, and takes about 16x to 20x now. The
-    # bound is a ratio of this process's CPU time in one test, best of three, so a slow
-    # or loaded machine scales both sides alike
+    # a graph computation (a vectorised union-find over the faces joined by an edge), not
+    # a label propagation of one pass per hop across the mesh, whose passes grow with the
+    # mesh's diameter: 4x the faces took about 8x the time that way, and takes about 4x now
+    # (one sort, n log n, and at most 2 log2 T rounds). Tori of 250k and 1M faces (about
+    # 80 ms and 320 ms here, long enough to time); the bound is a ratio of this process's
+    # CPU time, best of three each, so a slow or loaded machine scales both sides alike
     import time
 
     from glshade.demo import torus
@@ -256,8 +283,8 @@ def test_closed_orientation_grows_linearly_with_the_mesh():
             best = min(best, time.process_time() - t)
         return best
 
-    small, large = seconds(100, 50), seconds(400, 200)  # 10k and 160k faces
-    assert large <= 32 * small, (small, large)
+    small, large = seconds(500, 250), seconds(1000, 500)
+    assert large <= 5 * small, (small, large)
 
 
 def test_a_big_meshs_bounding_points_hold_it_and_change_no_pixel(renderer, monkeypatch):
