@@ -306,3 +306,22 @@ def test_a_big_meshs_bounding_points_hold_it_and_change_no_pixel(renderer, monke
     exact = renderer.render(scene)
     for name in ("color", "depth", "mask"):
         np.testing.assert_array_equal(getattr(image, name), getattr(exact, name))
+
+
+def test_a_culled_frame_imports_no_scipy():
+    # scipy.sparse's import alone took 0.2 to 0.45 s of a big mesh's first frame; the
+    # closed-orientation test that culling reads is NumPy's alone
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, glshade\n"
+        "from glshade.data import duck\n"
+        "s = duck()\n"
+        "s = s.replace(camera=s.camera.with_resolution(48, 64))\n"
+        "glshade.render_reference(s)\n"  # prepare_frame's culling decision on the CPU too
+        "culled = glshade.render(s).info['culled']\n"
+        "print(culled, sorted(m for m in sys.modules if m.split('.')[0] == 'scipy'))\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.stdout.split("\n")[0] == "1 []", done.stdout + done.stderr
