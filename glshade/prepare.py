@@ -290,8 +290,8 @@ def _part_volume_sign(mesh: Mesh, part: np.ndarray) -> int:
     volume /= 6.0
     roots = part == np.arange(len(F))
     per_part = np.bincount(part, weights=volume, minlength=len(F))[roots]
-    size = np.ptp(mesh.vertices, axis=0).max() if len(mesh.vertices) else 0.0
-    tiny = 1e-9 * float(size) ** 3
+    lo, hi = mesh.bounds
+    tiny = 1e-9 * float((hi - lo).max()) ** 3
     if np.all(per_part > tiny):
         return 1
     if np.all(per_part < -tiny):
