@@ -1,13 +1,21 @@
-"""The first frame of a big mesh against its steady frames, each mesh in a fresh process.
+"""The first frame of a big mesh against its steady frames, each run in a fresh process.
 
-From arrays to image: the Mesh and Scene are made, then the first frame is rendered
+From arrays to image (the renderer and its GL context are made before the clock starts):
+the Mesh and Scene are made, then the first frame is rendered
 (normals, the closed-orientation test that culling reads, the bounding points of the
-screen box, the upload, the compile), then --frames more (the steady frame: the median).
-Tori of --triangles, at 512 x 512, Phong; the GPU path and the CPU reference. Prints a
-table: first frame, steady frame, their ratio (targets: 3x on the GPU path, 2x on the
-reference), and the stages of the first frame that preparation owns.
+screen box, the upload, the compile), then --frames more (the steady frame: their
+median). A torus or an icosphere of --triangles, at 512 x 512, Phong; the GPU path and
+the CPU reference, each --runs times, each run in its own process. Prints one row a run
+(first frame, steady frame, their ratio in wall-clock time and in the process's CPU time,
+all threads, llvmpipe's included: the steadier figure where other work shares the
+machine, and the stages of the first frame that preparation owns, timed alone on a fresh
+mesh afterwards), then per mesh and renderer the ratio's range against its target (3x on
+the GPU path, 2x on the reference; judged on wall-clock time).
+--profile N adds, per renderer, the top N entries (cumulative) of cProfile over the
+first frame of one more run of its own (not in the table: the profiler slows it).
 
-    python scripts/bench_first_frame.py [--triangles 250000 1000000] [--frames 3] [--no-cpu]
+    python scripts/bench_first_frame.py [--mesh torus|icosphere] [--triangles 1000000]
+        [--frames 3] [--runs 3] [--no-cpu] [--profile 25]
 """
 
 from __future__ import annotations
@@ -17,30 +25,35 @@ import json
 import subprocess
 import sys
 
-CHILD = """
-import json, sys, time
+CHILD = r"""
+import cProfile, io, json, os, pstats, re, sys, time
 import numpy as np
 import glshade
 from glshade.compose import default_lights, framing_camera
-from glshade.demo import torus
+from glshade.demo import icosphere, torus
 from glshade import prepare
 
-n_major, n_minor, frames = int(sys.argv[1]), int(sys.argv[2]), int(sys.argv[4])
-backend = sys.argv[3]
-v, f = torus(n_major=n_major, n_minor=n_minor)
-t0 = time.perf_counter()
+kind, size, backend = sys.argv[1], json.loads(sys.argv[2]), sys.argv[3]
+frames, profile = int(sys.argv[4]), int(sys.argv[5])
+v, f = torus(n_major=size[0], n_minor=size[1]) if kind == "torus" else icosphere(size)
+renderer = glshade.backends.make_backend(backend)
+profiler = cProfile.Profile() if profile else None
+if profiler:
+    profiler.enable()
+t0, c0 = time.perf_counter(), time.process_time()
 mesh = glshade.Mesh(v, f, glshade.Material((0.1, 0.1, 0.1), (0.6, 0.5, 0.4), 0.5, 20))
 camera = framing_camera(mesh, 512, 512, direction=[0.3, -1.0, 0.8])
 scene = glshade.Scene(mesh=mesh, camera=camera, lights=default_lights(camera, mesh))
-renderer = glshade.backends.make_backend(backend)
-t1 = time.perf_counter()
 renderer.render(scene)
-t2 = time.perf_counter()
-steady = []
+first, first_cpu = time.perf_counter() - t0, time.process_time() - c0
+if profiler:
+    profiler.disable()
+steady, steady_cpu = [], []
 for _ in range(frames):
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     renderer.render(scene)
     steady.append(time.perf_counter() - t)
+    steady_cpu.append(time.process_time() - c)
 # the stages preparation owns, timed alone on a fresh mesh of the same arrays
 fresh = glshade.Mesh(v, f)
 stages = {}
@@ -52,33 +65,79 @@ for name, call in (
     t = time.perf_counter()
     call()
     stages[name] = time.perf_counter() - t
-print(json.dumps({"triangles": len(f), "scene": t1 - t0, "first": t2 - t1,
-                  "steady": float(np.median(steady)), "stages": stages}))
+text = ""
+if profiler:
+    out = io.StringIO()
+    pstats.Stats(profiler, stream=out).sort_stats("cumulative").print_stats(profile)
+    # paths as the package and module names, not this machine's folders
+    text = out.getvalue().replace(os.path.dirname(os.path.dirname(glshade.__file__)) + os.sep, "")
+    text = re.sub(r"\S*/(site-packages|lib/python3\.\d+)/", "", text)
+print(json.dumps({"triangles": len(f), "first": first, "steady": float(np.median(steady)),
+                  "first_cpu": first_cpu, "steady_cpu": float(np.median(steady_cpu)),
+                  "stages": stages, "profile": text}))
 """
 
-# triangles: (n_major, n_minor) of demo.torus, 2 n_major n_minor triangles
-TORI = {250_000: (500, 250), 1_000_000: (1000, 500), 2_000_000: (1000, 1000)}
+# triangles: the mesh's size argument (demo.torus's (n_major, n_minor), making
+# 2 n_major n_minor triangles; demo.icosphere's subdivisions, making 20 4^s triangles)
+MESHES: dict[str, dict[int, object]] = {
+    "torus": {250_000: (500, 250), 1_000_000: (1000, 500), 2_000_000: (1000, 1000)},
+    "icosphere": {327_680: 7, 1_310_720: 8},
+}
+TARGETS = {"gl": 3.0, "reference": 2.0}  # first frame / steady frame (issue 25)
+
+
+def run(kind: str, triangles: int, backend: str, frames: int, profile: int) -> dict:
+    """One fresh process's figures."""
+    size = json.dumps(MESHES[kind][triangles])
+    argv = [sys.executable, "-c", CHILD, kind, size, backend, str(frames), str(profile)]
+    out = subprocess.run(argv, capture_output=True, text=True, check=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--triangles", type=int, nargs="+", choices=sorted(TORI), default=[1_000_000])
-    ap.add_argument("--frames", type=int, default=3)
+    ap.add_argument("--mesh", choices=sorted(MESHES), default="torus")
+    ap.add_argument("--triangles", type=int, nargs="+", default=[1_000_000])
+    ap.add_argument("--frames", type=int, default=3, help="steady frames after the first")
+    ap.add_argument("--runs", type=int, default=3, help="fresh processes per renderer")
     ap.add_argument("--no-cpu", action="store_true", help="the GPU path only")
+    ap.add_argument("--profile", type=int, default=0, metavar="N", help="cProfile's top N")
     args = ap.parse_args()
+    for n in args.triangles:
+        if n not in MESHES[args.mesh]:
+            ap.error(f"--triangles: {args.mesh} takes one of {sorted(MESHES[args.mesh])}")
+    if args.frames < 1 or args.runs < 1:
+        ap.error("--frames and --runs: at least 1")
     backends = ["gl"] if args.no_cpu else ["gl", "reference"]
-    print(f"{'triangles':>10} {'backend':>10} {'scene s':>8} {'first s':>8} {'steady s':>9}"
-          f" {'ratio':>6}  first-frame stages of preparation (s)")  # fmt: skip
+    print(f"{'triangles':>10} {'backend':>10} {'run':>4} {'first s':>8} {'steady s':>9}"
+          f" {'ratio':>6} {'CPU ratio':>9}  first-frame stages of preparation (s)")  # fmt: skip
+    ratios: dict[tuple[int, str], list[tuple[float, float]]] = {}
+    profiles: list[tuple[int, str, dict]] = []
     for n in args.triangles:
         for backend in backends:
-            argv = [sys.executable, "-c", CHILD, *map(str, TORI[n]), backend, str(args.frames)]
-            out = subprocess.run(argv, capture_output=True, text=True, check=True).stdout
-            r = json.loads(out.strip().splitlines()[-1])
-            stages = ", ".join(f"{k} {v:.2f}" for k, v in r["stages"].items())
-            print(
-                f"{r['triangles']:>10,} {backend:>10} {r['scene']:>8.2f} {r['first']:>8.2f}"
-                f" {r['steady']:>9.3f} {r['first'] / r['steady']:>6.1f}  {stages}"
-            )
+            if args.profile:  # a run of its own: the profiler slows the frame it times
+                profiles.append((n, backend, run(args.mesh, n, backend, 1, args.profile)))
+            for i in range(args.runs):
+                r = run(args.mesh, n, backend, args.frames, 0)
+                ratio, cpu = r["first"] / r["steady"], r["first_cpu"] / r["steady_cpu"]
+                ratios.setdefault((n, backend), []).append((ratio, cpu))
+                stages = ", ".join(f"{k} {v:.2f}" for k, v in r["stages"].items())
+                print(
+                    f"{r['triangles']:>10,} {backend:>10} {i + 1:>4} {r['first']:>8.2f}"
+                    f" {r['steady']:>9.3f} {ratio:>6.1f} {cpu:>9.1f}  {stages}"
+                )
+    print()
+    for (n, backend), rs in ratios.items():
+        wall, cpu = [r[0] for r in rs], [r[1] for r in rs]
+        verdict = "met" if max(wall) <= TARGETS[backend] else "missed"
+        print(
+            f"{args.mesh} {n:,} {backend}: first / steady {min(wall):.1f} to {max(wall):.1f}"
+            f" (CPU time {min(cpu):.1f} to {max(cpu):.1f}) in {len(rs)} runs,"
+            f" target {TARGETS[backend]:g}x: {verdict}"
+        )
+    for n, backend, r in profiles:
+        print(f"\n{args.mesh} {n:,} {backend}: a profiled run's first frame, {r['first']:.2f} s")
+        print(r["profile"])
 
 
 if __name__ == "__main__":
