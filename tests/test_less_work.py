@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import glshade
+from glshade import prepare
 from glshade.compose import default_lights, framing_camera
 from glshade.demo import icosphere
 from glshade.gl import renderer as gl_renderer
@@ -35,7 +36,16 @@ def inside_scene(faces=None) -> glshade.Scene:
     return glshade.Scene(mesh=mesh, camera=camera, lights=[glshade.PointLight([0.0, 0.0, 0.2])])
 
 
-def test_closedness_and_orientation_are_decided_per_mesh():
+# the edge keys sorted packed with their faces (every mesh here) and by an argsort (the
+# path of meshes whose key and face index do not fit in an int64)
+SORTS = pytest.mark.parametrize(
+    "sort_bits", [prepare.PACKED_SORT_BITS, 0], ids=["packed", "argsort"]
+)
+
+
+@SORTS
+def test_closedness_and_orientation_are_decided_per_mesh(sort_bits, monkeypatch):
+    monkeypatch.setattr(prepare, "PACKED_SORT_BITS", sort_bits)
     v, f = icosphere(2)
     assert closed_orientation(glshade.Mesh(v, f)) == 1
     assert closed_orientation(glshade.Mesh(v, f[:, ::-1])) == -1
@@ -52,9 +62,11 @@ def test_closedness_and_orientation_are_decided_per_mesh():
     assert winding_number(mesh, [0.0, 1.5, 0.0]) == pytest.approx(0.0, abs=1e-9)
 
 
-def test_the_parts_are_joined_by_edges_whatever_the_faces_order():
+@SORTS
+def test_the_parts_are_joined_by_edges_whatever_the_faces_order(sort_bits, monkeypatch):
     # many parts, faces and vertices shuffled: the union-find's rounds, not the order, find
     # them; a part touching another only at a vertex is a part of its own
+    monkeypatch.setattr(prepare, "PACKED_SORT_BITS", sort_bits)
     rng = np.random.default_rng(5)
     v, f = icosphere(1)
     shifts = rng.normal(size=(40, 1, 3)) * 10.0
@@ -288,8 +300,6 @@ def test_closed_orientation_grows_linearly_with_the_mesh():
 
 
 def test_a_big_meshs_bounding_points_hold_it_and_change_no_pixel(renderer, monkeypatch):
-    from glshade import prepare
-
     v, f = icosphere(6)  # 40,962 vertices: past HULL_FROM
     assert len(v) >= prepare.HULL_FROM
     mesh = glshade.Mesh(v * [1.0, 0.6, 0.3], f)
