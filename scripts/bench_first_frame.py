@@ -1,21 +1,24 @@
 """The first frame of a big mesh against its steady frames, each run in a fresh process.
 
-From arrays to image (the renderer and its GL context are made before the clock starts):
-the Mesh and Scene are made, then the first frame is rendered
-(normals, the closed-orientation test that culling reads, the bounding points of the
-screen box, the upload, the compile), then --frames more (the steady frame: their
-median). A torus or an icosphere of --triangles, at 512 x 512, Phong; the GPU path and
-the CPU reference, each --runs times, each run in its own process. Prints one row a run
-(first frame, steady frame, their ratio in wall-clock time and in the process's CPU time,
-all threads, llvmpipe's included: the steadier figure where other work shares the
-machine, and the stages of the first frame that preparation owns, timed alone on a fresh
-mesh afterwards), then per mesh and renderer the ratio's range against its target (3x on
-the GPU path, 2x on the reference; judged on wall-clock time).
---profile N adds, per renderer, the top N entries (cumulative) of cProfile over the
-first frame of one more run of its own (not in the table: the profiler slows it).
+From arrays to image (the renderer and its GL context are made before the clock
+starts): the Mesh and Scene are made, then the first frame is rendered (normals, the
+closed-orientation test that culling reads, the bounding points of the screen box, the
+upload, the compile), then --frames more (the steady frame: their median). A torus or an
+icosphere of --triangles, at 512 x 512, Phong; the GPU path and the CPU reference, each
+--runs times, each run in its own process.
+
+Prints one row a run: first frame, steady frame, their ratio in wall-clock time and in
+the process's CPU time (all its threads, llvmpipe's included: the steadier figure where
+other work shares the machine), and the stages of the first frame that preparation owns,
+timed alone afterwards (CPU time, best of three fresh meshes). Then per mesh and renderer
+the ratio's range against its target (3x on the GPU path, 2x on the reference; judged on
+wall-clock time). --profile N adds, per renderer, the top N entries (cumulative) of
+cProfile over the first frame of one more run of its own (not in the table: the profiler
+slows it). --unculled adds the steady frame with cull="none" (one after each steady
+frame): what culling, and so the closed-orientation test, buys.
 
     python scripts/bench_first_frame.py [--mesh torus|icosphere] [--triangles 1000000]
-        [--frames 3] [--runs 3] [--no-cpu] [--profile 25]
+        [--frames 3] [--runs 3] [--no-cpu] [--profile 25] [--unculled]
 """
 
 from __future__ import annotations
@@ -34,7 +37,7 @@ from glshade.demo import icosphere, torus
 from glshade import prepare
 
 kind, size, backend = sys.argv[1], json.loads(sys.argv[2]), sys.argv[3]
-frames, profile = int(sys.argv[4]), int(sys.argv[5])
+frames, profile, unculled = int(sys.argv[4]), int(sys.argv[5]), sys.argv[6] == "1"
 v, f = torus(n_major=size[0], n_minor=size[1]) if kind == "torus" else icosphere(size)
 renderer = glshade.backends.make_backend(backend)
 profiler = cProfile.Profile() if profile else None
@@ -48,23 +51,31 @@ renderer.render(scene)
 first, first_cpu = time.perf_counter() - t0, time.process_time() - c0
 if profiler:
     profiler.disable()
-steady, steady_cpu = [], []
+steady, steady_cpu, no_cull = [], [], []
 for _ in range(frames):
     t, c = time.perf_counter(), time.process_time()
     renderer.render(scene)
     steady.append(time.perf_counter() - t)
     steady_cpu.append(time.process_time() - c)
-# the stages preparation owns, timed alone on a fresh mesh of the same arrays
-fresh = glshade.Mesh(v, f)
+    if unculled:  # what the closed-orientation test buys: a frame with no culling, between
+        t = time.perf_counter()
+        renderer.render(scene, cull="none")
+        no_cull.append(time.perf_counter() - t)
+# the stages preparation owns, timed alone: CPU time, best of three fresh meshes of the
+# same arrays (each result is cached per mesh)
 stages = {}
 for name, call in (
-    ("normals", lambda: prepare.mesh_normals(fresh)),
-    ("closed orientation", lambda: prepare.closed_orientation(fresh)),
-    ("bounding points", lambda: prepare.hull_points(fresh)),
+    ("normals", prepare.mesh_normals),
+    ("closed orientation", prepare.closed_orientation),
+    ("bounding points", prepare.hull_points),
 ):
-    t = time.perf_counter()
-    call()
-    stages[name] = time.perf_counter() - t
+    best = float("inf")
+    for _ in range(3):
+        fresh = glshade.Mesh(v, f)
+        c = time.process_time()
+        call(fresh)
+        best = min(best, time.process_time() - c)
+    stages[name] = best
 text = ""
 if profiler:
     out = io.StringIO()
@@ -74,6 +85,7 @@ if profiler:
     text = re.sub(r"\S*/(site-packages|lib/python3\.\d+)/", "", text)
 print(json.dumps({"triangles": len(f), "first": first, "steady": float(np.median(steady)),
                   "first_cpu": first_cpu, "steady_cpu": float(np.median(steady_cpu)),
+                  "unculled": float(np.median(no_cull)) if no_cull else None,
                   "stages": stages, "profile": text}))
 """
 
@@ -86,10 +98,13 @@ MESHES: dict[str, dict[int, object]] = {
 TARGETS = {"gl": 3.0, "reference": 2.0}  # first frame / steady frame (issue 25)
 
 
-def run(kind: str, triangles: int, backend: str, frames: int, profile: int) -> dict:
+def run(
+    kind: str, triangles: int, backend: str, frames: int, profile: int, unculled: bool = False
+) -> dict:
     """One fresh process's figures."""
     size = json.dumps(MESHES[kind][triangles])
     argv = [sys.executable, "-c", CHILD, kind, size, backend, str(frames), str(profile)]
+    argv.append("1" if unculled else "0")
     out = subprocess.run(argv, capture_output=True, text=True, check=True).stdout
     return json.loads(out.strip().splitlines()[-1])
 
@@ -102,6 +117,9 @@ def main() -> None:
     ap.add_argument("--runs", type=int, default=3, help="fresh processes per renderer")
     ap.add_argument("--no-cpu", action="store_true", help="the GPU path only")
     ap.add_argument("--profile", type=int, default=0, metavar="N", help="cProfile's top N")
+    ap.add_argument(
+        "--unculled", action="store_true", help="also the steady frame with cull='none'"
+    )
     args = ap.parse_args()
     for n in args.triangles:
         if n not in MESHES[args.mesh]:
@@ -110,7 +128,7 @@ def main() -> None:
         ap.error("--frames and --runs: at least 1")
     backends = ["gl"] if args.no_cpu else ["gl", "reference"]
     print(f"{'triangles':>10} {'backend':>10} {'run':>4} {'first s':>8} {'steady s':>9}"
-          f" {'ratio':>6} {'CPU ratio':>9}  first-frame stages of preparation (s)")  # fmt: skip
+          f" {'ratio':>6} {'CPU ratio':>9}  preparation's stages, CPU s")  # fmt: skip
     ratios: dict[tuple[int, str], list[tuple[float, float]]] = {}
     profiles: list[tuple[int, str, dict]] = []
     for n in args.triangles:
@@ -118,13 +136,14 @@ def main() -> None:
             if args.profile:  # a run of its own: the profiler slows the frame it times
                 profiles.append((n, backend, run(args.mesh, n, backend, 1, args.profile)))
             for i in range(args.runs):
-                r = run(args.mesh, n, backend, args.frames, 0)
+                r = run(args.mesh, n, backend, args.frames, 0, args.unculled)
                 ratio, cpu = r["first"] / r["steady"], r["first_cpu"] / r["steady_cpu"]
                 ratios.setdefault((n, backend), []).append((ratio, cpu))
                 stages = ", ".join(f"{k} {v:.2f}" for k, v in r["stages"].items())
                 print(
                     f"{r['triangles']:>10,} {backend:>10} {i + 1:>4} {r['first']:>8.2f}"
                     f" {r['steady']:>9.3f} {ratio:>6.1f} {cpu:>9.1f}  {stages}"
+                    + (f"; steady unculled {r['unculled']:.3f} s" if args.unculled else "")
                 )
     print()
     for (n, backend), rs in ratios.items():
