@@ -243,8 +243,8 @@ def _edge_twins(mesh: Mesh) -> tuple[np.ndarray, np.ndarray] | None:
     consistent mesh's keys come in pairs (2 k, 2 k + 1), each edge once in each direction.
     A degenerate edge (a, a) has direction bit 0 and no partner, so it fails the test too.
     Where the key and the corner's face fit in PACKED_SORT_BITS, they are packed into one
-    int64 and sorted by value (about 4x faster than an argsort and its gathers on a
-    shuffled million-face mesh); else an argsort.
+    int64 and sorted by value: faster than an argsort, whose keys and faces are then
+    gathered at random through the whole array; else an argsort.
     """
     F = mesh.faces
     if len(F) == 0 or len(F) % 2:  # 3 T corner edges pair up only when T is even
@@ -274,10 +274,10 @@ def _face_parts(mesh: Mesh, u: np.ndarray, w: np.ndarray) -> np.ndarray:
     graph of faces joined by an edge (faces u[e] and w[e]). A vectorised union-find: each
     round hooks every root to the least root it shares an edge with, then compresses the
     trees to their roots. A root left alone in a round (its neighbours all hooked to lesser
-    roots) hooks in the next, so every two rounds each unfinished tree at least doubles:
-    at most 2 log2 T rounds, 7 to 9 on the meshes measured (a label propagation took one
-    pass per hop across the mesh, 469 on a 328k-face sphere). Edges whose faces share a
-    root drop out of later rounds."""
+    roots) hooks in the next, so within two rounds every tree with an edge out merges with
+    another: the unfinished trees at least halve, at most 2 log2 T rounds (2 to 9 on the
+    meshes measured, where a label propagation took one pass per hop across the mesh, 469
+    on a 328k-face sphere). Edges whose faces share a root drop out of later rounds."""
     label = np.arange(len(mesh.faces))
     while len(u):
         lu, lw = label[u], label[w]
