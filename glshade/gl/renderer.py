@@ -106,6 +106,54 @@ def _table(
     return None, texture
 
 
+def provoking_layout(faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Flat shading's indexed layout: which corners of the per-corner layout (corner 3t + k
+    is corner k of face t) become vertex rows, and each face's three rows.
+
+    GL takes a flat varying from a triangle's provoking vertex, its last (GL's default,
+    which a caller's context is set to as well: ``glshade.gl.caller``), so only corner 2
+    of a face needs that face's own values (its normal, centroid and mean material);
+    corners 0 and 1 need only what every corner of their vertex shares (position, texture
+    coordinates). One row per used vertex, copied from a corner of it: from the first
+    face whose last corner it is, which takes it as its provoking vertex; each other face
+    gets a row of its own, a copy of its corner 2: V + T - D rows (D: the distinct last
+    vertices) where the per-corner layout has 3T (the duck: 21,054 for 52,512). The faces
+    keep their corners' order, so each vertex a face is drawn with carries the per-corner
+    layout's values, and the image is that layout's bit for bit.
+
+    Parameters
+    ----------
+    faces : (T, 3) int
+        A mesh's faces.
+
+    Returns
+    -------
+    rows : (R,) int64
+        The per-corner layout's corner of each row.
+    index : (T, 3) uint32
+        Each face's rows, corner by corner.
+
+    Examples
+    --------
+    >>> rows, index = provoking_layout(np.array([[0, 1, 2], [2, 1, 3], [3, 1, 2]]))
+    >>> rows.tolist(), index.tolist()
+    ([0, 1, 2, 5, 8], [[0, 1, 2], [2, 1, 3], [3, 1, 4]])
+    """
+    corners = faces.reshape(-1)
+    used, first_corner = np.unique(corners, return_index=True)
+    row_of = np.zeros(int(used[-1]) + 1 if len(used) else 0, dtype=np.int64)
+    row_of[used] = np.arange(len(used))
+    source = first_corner.astype(np.int64)  # a corner of each used vertex
+    last, first_face = np.unique(faces[:, 2], return_index=True)
+    source[row_of[last]] = 3 * first_face + 2  # ... a face's last corner where it is one
+    index = row_of[faces]
+    own = np.ones(len(faces), dtype=bool)
+    own[first_face] = False  # faces whose provoking vertex is a row of its own
+    index[own, 2] = len(used) + np.arange(int(own.sum()))
+    rows = np.concatenate([source, 3 * np.flatnonzero(own) + 2])
+    return rows, index.astype(np.uint32)
+
+
 class _Estimate(NamedTuple):
     """The error budget's GL objects for one pair of estimate programs (see estimate)."""
 
@@ -162,6 +210,7 @@ class _MeshBuffers:
         # the error budget's estimate objects, by programs, the most recently used last
         self._estimates: OrderedDict[tuple[int, int, str], _Estimate] = OrderedDict()
         self._reverse_ibo: dict[str, moderngl.Buffer] = {}  # the faces in reverse order
+        self._flat: tuple[np.ndarray, np.ndarray] | None = None  # provoking_layout's
 
     def normals(self, mesh: Mesh) -> np.ndarray:
         if self._normals is None:
@@ -173,11 +222,31 @@ class _MeshBuffers:
     ) -> tuple[moderngl.Buffer, list[str], Any]:
         if kind not in self._layouts:
             attrs = vertex_attributes(mesh, self.normals(mesh), kind, self.origin, material)
-            ibo = self.ctx.buffer(mesh.faces.astype("u4").tobytes()) if kind == "indexed" else None
             data = np.concatenate(list(attrs.values()), axis=1).astype("f4")
             names = [attribute_name(k) for k in attrs]  # as the vertex shaders call them
+            ibo = None  # the seed's centroid layout is drawn as it is laid out
+            if kind != "centroid":
+                if kind == "flat":  # per corner -> the rows provoking_layout keeps
+                    data = data[self._flat_layout(mesh)[0]]
+                ibo = self.ctx.buffer(self.faces(mesh, kind).tobytes())
             self._layouts[kind] = (self.ctx.buffer(data.tobytes()), names, ibo)
         return self._layouts[kind]
+
+    def _flat_layout(self, mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:
+        """``provoking_layout`` of the mesh's faces, made once."""
+        if self._flat is None:
+            self._flat = provoking_layout(mesh.faces)
+        return self._flat
+
+    def faces(self, mesh: Mesh, kind: str) -> np.ndarray:
+        """(T, 3) uint32: each face's three rows of the layout's vertex buffer, corner k
+        of face t at [t, k]: the mesh's faces ('indexed'), ``provoking_layout``'s
+        ('flat') or rows 3t + k (the per-corner 'centroid')."""
+        if kind == "indexed":
+            return mesh.faces.astype("u4")
+        if kind == "flat":
+            return self._flat_layout(mesh)[1]
+        return (3 * np.arange(self.n_faces)[:, None] + np.arange(3)).astype("u4")
 
     def vertex_array(
         self,
@@ -206,11 +275,8 @@ class _MeshBuffers:
                 )
             elif reverse:
                 if kind not in self._reverse_ibo:
-                    order = np.arange(self.n_faces)[::-1]
-                    indices = (
-                        mesh.faces[order] if kind == "indexed" else 3 * order[:, None] + [0, 1, 2]
-                    )
-                    self._reverse_ibo[kind] = self.ctx.buffer(indices.astype("u4").tobytes())
+                    indices = self.faces(mesh, kind)[::-1]
+                    self._reverse_ibo[kind] = self.ctx.buffer(indices.tobytes())
                 ibo = self._reverse_ibo[kind]
             vao = self.ctx.vertex_array(
                 program, [(vbo, fmt, *used)], index_buffer=ibo, index_element_size=4
@@ -221,11 +287,7 @@ class _MeshBuffers:
     def write_faces(self, mesh: Mesh, kind: str, role: str, faces: np.ndarray) -> None:
         """The mesh's faces ``faces`` (indices, in drawing order) into the index buffer of
         ``role`` (the painter's order across all objects, or one side of a split)."""
-        if kind == "indexed":
-            indices = mesh.faces[faces]
-        else:
-            indices = faces[:, None] * 3 + np.arange(3)
-        self._dynamic_ibo[kind, role].write(indices.astype("u4").tobytes())
+        self._dynamic_ibo[kind, role].write(self.faces(mesh, kind)[faces].tobytes())
 
     def estimate(
         self,
