@@ -59,8 +59,10 @@ def is_rotation(a: np.ndarray, atol: float = 1e-6) -> bool:
     return bool(np.allclose(a @ a.T, np.eye(3), atol=atol) and np.linalg.det(a) > 0)
 
 
+_CORNER_PICK = np.array([[i >> 2 & 1, i >> 1 & 1, i & 1] for i in range(8)], dtype=bool)
+
+
 def box_corners(bounds: np.ndarray) -> np.ndarray:
-    """(8, 3) the corners of the box ``bounds`` = [min, max] (2, 3)."""
-    lo, hi = np.asarray(bounds, dtype=np.float64)
-    pick = np.array([[i >> 2 & 1, i >> 1 & 1, i & 1] for i in range(8)], dtype=bool)
-    return np.where(pick, hi, lo)
+    """(..., 8, 3) the corners of each box ``bounds`` = [min, max] (..., 2, 3)."""
+    b = np.asarray(bounds, dtype=np.float64)
+    return np.where(_CORNER_PICK, b[..., 1:2, :], b[..., 0:1, :])

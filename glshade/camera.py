@@ -270,7 +270,8 @@ def clip_from_world(
     shift: float = 0.0,
     reversed_z: bool = False,
 ) -> np.ndarray:
-    """(4, 4) float64 matrix taking [P - origin, 1] to GL clip coordinates.
+    """(4, 4) float64 matrix taking [P - origin, 1] to GL clip coordinates; (n, 4, 4),
+    one per origin, for (n, 3) origins (each the matrix its origin alone gives).
 
     Clip x, y reproduce SPEC section 2's pixel mapping (GL window y points up, the one
     flip happens at readback); clip w = zc. z maps [near, far] to NDC [-1, 1], or with
@@ -281,8 +282,8 @@ def clip_from_world(
     Parameters
     ----------
     camera : Camera
-    origin : (3,) float
-        The scene origin the GPU's positions are relative to, world space.
+    origin : (3,) or (n, 3) float
+        The origin the GPU's positions are relative to, world space.
     near, far : float
         Clip planes, camera-space z (``near_far``).
     shift : float
@@ -293,13 +294,16 @@ def clip_from_world(
     Returns
     -------
     numpy.ndarray
-        (4, 4) float64.
+        (4, 4) or (n, 4, 4) float64.
     """
     M, N = camera.rows, camera.cols
     cx, cy = camera.cx - shift, camera.cy - shift
-    view = np.eye(4)
-    view[:3, :3] = camera.rotation
-    view[:3, 3] = -camera.rotation @ (camera.position - origin)  # camera-relative, float64
+    offset = camera.position - np.asarray(origin, dtype=np.float64)
+    view = np.zeros(offset.shape[:-1] + (4, 4))
+    view[..., :3, :3] = camera.rotation
+    view[..., 3, 3] = 1.0
+    # camera-relative, float64: one (3, 3) @ (3, 1) product per origin
+    view[..., :3, 3] = ((-camera.rotation) @ offset[..., None])[..., 0]
     if camera.projection == "orthographic":
         # SPEC section 15: the same pixel mapping, with a parallel projection. The view's
         # edges in camera x, y are where columns 0 and N, rows M and 0 fall; GL's eye space

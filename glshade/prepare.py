@@ -15,7 +15,17 @@ import numpy as np
 from . import camera as cam
 from ._validate import box_corners
 from .normals import face_normals, vertex_normals
-from .scene import Material, Mesh, Object, RenderOptions, Scene, make_options
+from .scene import (
+    Material,
+    Mesh,
+    Object,
+    RenderOptions,
+    Scene,
+    identity_poses,
+    make_options,
+    union_box,
+    world_boxes,
+)
 from .shadows import ShadowMaps, shadow_maps
 
 EPS_DISTANCE_REL = 1e-6  # lights/camera closer than this x the scene size are "at" P
@@ -307,13 +317,8 @@ def winding_number(mesh: Mesh, point: np.ndarray) -> float:
 
 def cull_sign(obj: Object, camera_position: np.ndarray, options: RenderOptions) -> int:
     """Which faces of ``obj`` may be culled this frame: +1 those wound clockwise on
-    screen (GL's back faces), -1 those wound counter-clockwise (front), 0 none.
-
-    auto: only a closed, consistently wound mesh (closed_orientation) with the camera
-    outside it (outside its box, else a winding number of 0) under the depth test, where
-    the first surface any view ray meets faces the camera, so culling the others changes
-    no pixel. A pose with negative determinant mirrors the winding; glshade's projection
-    itself does not (the camera frame x = z cross y and GL's y-up window cancel out).
+    screen (GL's back faces), -1 those wound counter-clockwise (front), 0 none
+    (``cull_signs`` of one object).
 
     Parameters
     ----------
@@ -328,21 +333,61 @@ def cull_sign(obj: Object, camera_position: np.ndarray, options: RenderOptions) 
     int
         +1, -1 or 0.
     """
+    return int(cull_signs([obj], camera_position, options)[0])
+
+
+def cull_signs(
+    objects: list[Object],
+    camera_position: np.ndarray,
+    options: RenderOptions,
+    determinants: np.ndarray | None = None,
+) -> np.ndarray:
+    """``cull_sign`` of each object, the per-object arithmetic in one pass over them all.
+
+    auto: only a closed, consistently wound mesh (closed_orientation) with the camera
+    outside it (outside its box, else a winding number of 0) under the depth test, where
+    the first surface any view ray meets faces the camera, so culling the others changes
+    no pixel. A pose with negative determinant mirrors the winding; glshade's projection
+    itself does not (the camera frame x = z cross y and GL's y-up window cancel out).
+
+    Parameters
+    ----------
+    objects : list of Object
+    camera_position : (3,) float
+        World space.
+    options : RenderOptions
+        Its ``cull`` and ``visibility``.
+    determinants : (n,) float, optional
+        The determinants of the poses' linear parts, if the caller has them.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n,) int64: +1, -1 or 0 per object.
+    """
+    n = len(objects)
     if options.cull == "none" or (options.cull == "auto" and options.visibility == "painter"):
-        return 0
-    mirror = -1 if np.linalg.det(obj.pose[:3, :3]) < 0 else 1
+        return np.zeros(n, dtype=np.int64)
+    poses = np.stack([o.pose for o in objects]) if n else np.zeros((0, 4, 4))
+    if determinants is None:
+        determinants = np.linalg.det(poses[:, :3, :3])
+    mirror = np.where(determinants < 0, -1, 1)
     if options.cull == "back":
         return mirror
-    sign = closed_orientation(obj.mesh)
-    if sign == 0:
-        return 0
-    pose = obj.pose
-    C = np.linalg.solve(pose[:3, :3], camera_position - pose[:3, 3])  # object space
-    lo, hi = obj.mesh.bounds
-    pad = 1e-9 * max(float(np.abs(hi - lo).max()), 1e-300)
-    outside_box = bool(np.any(C < lo - pad) or np.any(C > hi + pad))
-    if not outside_box and abs(winding_number(obj.mesh, C)) > 0.25:
-        return 0
+    sign = np.array([closed_orientation(o.mesh) for o in objects], dtype=np.int64)
+    closed = np.flatnonzero(sign)
+    if len(closed) == 0:
+        return sign
+    pose = poses[closed]
+    offset = np.asarray(camera_position, dtype=np.float64) - pose[:, :3, 3]
+    C = np.linalg.solve(pose[:, :3, :3], offset[:, :, None])[:, :, 0]  # object space
+    boxes = np.stack([objects[k].mesh.bounds for k in closed])
+    lo, hi = boxes[:, 0], boxes[:, 1]
+    pad = 1e-9 * np.maximum(np.abs(hi - lo).max(axis=1), 1e-300)[:, None]
+    outside_box = np.any(C < lo - pad, axis=1) | np.any(C > hi + pad, axis=1)
+    for j in np.flatnonzero(~outside_box):  # the camera in an object's box: rare
+        if abs(winding_number(objects[closed[j]].mesh, C[j])) > 0.25:
+            sign[closed[j]] = 0
     return sign * mirror
 
 
@@ -597,39 +642,49 @@ def prepare_frame(scene: Scene, options: RenderOptions, reversed_z: bool = False
         The scene-wide uniforms and one DrawItem per object with faces, in draw order.
     """
     camera = scene.camera
-    near, far = cam.near_far(camera, scene.bounds)
+    drawn = [(index, obj) for index, obj in enumerate(scene.items) if len(obj.mesh.faces)]
+    objects = [obj for _, obj in drawn]
+    boxes = world_boxes(objects)  # each object's world box, as Object.bounds gives it
+    near, far = cam.near_far(camera, union_box(boxes))  # scene.bounds
     orthographic = camera.projection == "orthographic"  # SPEC section 15
+    # each object's arithmetic for all objects at once (numpy's stacked products compute
+    # each object's as its own product would): a crowd costs one pass, not one per object
+    poses = np.stack([o.pose for o in objects]) if objects else np.zeros((0, 4, 4))
+    linear = poses[:, :3, :3]
+    mesh_origin, diagonal = _origins_and_scales(objects)
+    moved = (linear @ mesh_origin[:, :, None])[:, :, 0]
+    # the object's centre in world space: its frame's origin (exact at the identity)
+    identity = identity_poses(poses)[:, None]
+    origin = poses[:, :3, 3] + np.where(identity, mesh_origin, moved)
+    world_from_local = np.zeros_like(poses)
+    world_from_local[:, :3, :3] = linear
+    world_from_local[:, 3, 3] = 1.0
+    clip = cam.clip_from_world(camera, origin, near, far, options.pixel_shift, reversed_z)
+    clip_from_local = clip @ world_from_local
+    determinant = np.linalg.det(linear)
+    cull = cull_signs(objects, camera.position, options, determinant)
+    if options.cull == "auto":
+        cull = _near_plane_cull(boxes, camera, near, cull)
+    camera_position = camera.position - origin
+    light_position = scene.S[None] - origin[:, None]
+    spot_position = scene.spot_S[None] - origin[:, None]  # SPEC section 13
     items = []
-    for index, obj in enumerate(scene.items):
-        if len(obj.mesh.faces) == 0:
-            continue
-        mesh_origin, diagonal = origin_and_scale(obj.mesh)
-        linear = obj.pose[:3, :3]
-        # the object's centre in world space: its frame's origin (exact at the identity)
-        origin = obj.pose[:3, 3] + (mesh_origin if obj.identity else linear @ mesh_origin)
-        world_from_local = np.eye(4)
-        world_from_local[:3, :3] = linear
-        clip = cam.clip_from_world(camera, origin, near, far, options.pixel_shift, reversed_z)
-        clip_from_local = clip @ world_from_local
-        normal_from_local = obj.normal_matrix
-        size = diagonal * abs(float(np.linalg.det(linear))) ** (1 / 3)
-        cull = cull_sign(obj, scene.camera.position, options)
-        if cull and options.cull == "auto":
-            cull = _near_plane_cull(obj, camera, near, cull)
+    for k, (index, obj) in enumerate(drawn):
+        size = float(diagonal[k]) * abs(float(determinant[k])) ** (1 / 3)
         items.append(
             DrawItem(
                 index,
                 obj,
-                mesh_origin,
-                world_from_local,
-                normal_from_local,
-                clip_from_local,
-                camera.position - origin,
-                scene.S - origin,
-                scene.spot_S - origin,  # SPEC section 13
+                mesh_origin[k],
+                world_from_local[k],
+                obj.normal_matrix,
+                clip_from_local[k],
+                camera_position[k],
+                light_position[k],
+                spot_position[k],
                 EPS_DISTANCE_REL * size,
-                cull,
-                origin,
+                int(cull[k]),
+                origin[k],
                 -camera.rotation[2] * max(size, 1e-30) if orthographic else None,  # -z
             )
         )
@@ -644,14 +699,34 @@ def prepare_frame(scene: Scene, options: RenderOptions, reversed_z: bool = False
     )  # fmt: skip
 
 
-def _near_plane_cull(obj: Object, camera: cam.Camera, near: float, sign: int) -> int:
-    """``cull_sign``'s auto decision, kept only when the whole object lies beyond the near
-    plane: the visible part of every view ray starts on that plane (under a parallel
-    projection, SPEC section 15, it starts nowhere else), so where the plane cuts a closed
-    mesh some rays start inside it and meet back faces first. The corners of the object's
-    world box stand for its vertices: a bound, eight points a frame."""
-    z = cam.world_to_camera(box_corners(obj.bounds), camera)[:, 2]
-    return sign if float(z.min()) > near else 0
+def _near_plane_cull(
+    boxes: np.ndarray, camera: cam.Camera, near: float, sign: np.ndarray
+) -> np.ndarray:
+    """``cull_signs``' auto decisions, each kept only where the whole object lies beyond
+    the near plane: the visible part of every view ray starts on that plane (under a
+    parallel projection, SPEC section 15, it starts nowhere else), so where the plane cuts
+    a closed mesh some rays start inside it and meet back faces first. The corners of each
+    object's world box (``boxes``, (n, 2, 3)) stand for its vertices: a bound, eight
+    points an object."""
+    z = cam.world_to_camera(box_corners(boxes), camera)[:, :, 2]
+    return np.where(z.min(axis=1, initial=np.inf) > near, sign, 0)
+
+
+_ORIGINS: weakref.WeakKeyDictionary[Mesh, tuple[np.ndarray, float]] = weakref.WeakKeyDictionary()
+
+
+def _origins_and_scales(objects: list[Object]) -> tuple[np.ndarray, np.ndarray]:
+    """(n, 3) each object's mesh's origin and (n,) its diagonal (``origin_and_scale``,
+    once per mesh: meshes outlive the objects that pose them)."""
+    pairs = []
+    for obj in objects:
+        pair = _ORIGINS.get(obj.mesh)
+        if pair is None:
+            pair = _ORIGINS[obj.mesh] = origin_and_scale(obj.mesh)
+        pairs.append(pair)
+    if not pairs:
+        return np.zeros((0, 3)), np.zeros(0)
+    return np.stack([p[0] for p in pairs]), np.array([p[1] for p in pairs])
 
 
 BOX_PAD = 2  # pixels added around a projected box: float32 on the GPU and the snap
@@ -733,11 +808,16 @@ def screen_box(scene: Scene, frame: Frame) -> tuple[int, int, int, int]:
     rows, cols = scene.camera.rows, scene.camera.cols
     if not frame.items:
         return 0, 0, 0, 0
-    clips = []
+    by_mesh: dict[int, list[DrawItem]] = {}  # objects sharing a mesh: one product
     for item in frame.items:
-        points = hull_points(item.mesh) - item.origin
-        clip_from_local = item.clip_from_local
-        clips.append(points @ clip_from_local[:, :3].T + clip_from_local[:, 3])
+        by_mesh.setdefault(id(item.mesh), []).append(item)
+    clips = []
+    for items in by_mesh.values():
+        points = hull_points(items[0].mesh) - items[0].origin
+        clip_from_local = np.stack([item.clip_from_local for item in items])
+        # one (H, 3) @ (3, 4) product per object
+        clip = points @ np.swapaxes(clip_from_local[:, :, :3], 1, 2)
+        clips.append((clip + clip_from_local[:, None, :, 3]).reshape(-1, 4))
     clip = np.concatenate(clips)
     w = clip[:, 3]  # 1 under a parallel projection, where every point projects
     if not frame.orthographic and not np.all(w > 0.5 * frame.near):

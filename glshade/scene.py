@@ -228,7 +228,7 @@ class Material:
             raise ValueError(f"ncoeff: must be >= 0, got {n}")
         object.__setattr__(self, "ncoeff", n)
 
-    @property
+    @functools.cached_property  # a Material is immutable
     def per_vertex(self) -> bool:
         """True when any coefficient is given per vertex."""
         return any(getattr(self, k).ndim == 2 for k in ("ka", "kd", "ks"))
@@ -239,7 +239,7 @@ class Material:
         maps = {k: getattr(self, f"{k}_map") for k in TEXTURED_TERMS}
         return {k: t for k, t in maps.items() if t is not None}
 
-    @property
+    @functools.cached_property  # a Material is immutable
     def maps(self) -> tuple[list[Texture], dict[str, int]]:
         """The distinct textures (each sampled once per fragment, bound to texture unit
         k in this order) and, per textured coefficient, the index of its texture."""
@@ -251,7 +251,7 @@ class Material:
             slots[name] = next(k for k, t in enumerate(distinct) if t is texture)
         return distinct, slots
 
-    @property
+    @functools.cached_property  # a Material is immutable
     def textured(self) -> bool:
         """True when any coefficient is sampled from a texture."""
         return any(getattr(self, f"{k}_map") is not None for k in TEXTURED_TERMS)
@@ -708,7 +708,7 @@ class Object:
     @property
     def identity(self) -> bool:
         """True when the pose is exactly the identity (object space is world space)."""
-        return bool(np.array_equal(self.pose, np.eye(4)))
+        return bool(identity_poses(self.pose[None])[0])
 
     def world_vertices(self) -> np.ndarray:
         """(V, 3) float64 vertex positions in world space (the mesh's own at the identity)."""
@@ -731,8 +731,73 @@ class Object:
         """(2, 3) world-space box enclosing the mesh's box under the pose."""
         if self.identity:
             return self.mesh.bounds
-        world = box_corners(self.mesh.bounds) @ self.pose[:3, :3].T + self.pose[:3, 3]
-        return np.stack([world.min(axis=0), world.max(axis=0)])
+        return world_boxes([self])[0]
+
+
+def identity_poses(poses: np.ndarray) -> np.ndarray:
+    """(n,) bool: which of the (n, 4, 4) poses are exactly the identity.
+
+    Parameters
+    ----------
+    poses : (n, 4, 4) float
+
+    Returns
+    -------
+    numpy.ndarray
+
+    Examples
+    --------
+    >>> identity_poses(np.stack([np.eye(4), 2 * np.eye(4)])).tolist()
+    [True, False]
+    """
+    return np.all(poses == np.eye(4), axis=(1, 2))
+
+
+def world_boxes(objects: Sequence[Object]) -> np.ndarray:
+    """(n, 2, 3) each object's world-space box: its mesh's box (``Mesh.bounds``) at the
+    identity, else the box of that box's corners under the pose; all objects in one pass
+    (a crowd's frame needs them all), each the value its own ``Object.bounds`` gives.
+
+    Parameters
+    ----------
+    objects : sequence of Object
+
+    Returns
+    -------
+    numpy.ndarray
+        (n, 2, 3) float64: [min, max] per object.
+    """
+    if not objects:
+        return np.zeros((0, 2, 3))
+    mesh_boxes = np.stack([o.mesh.bounds for o in objects])
+    poses = np.stack([o.pose for o in objects])
+    # one (8, 3) @ (3, 3) product per object, as numpy's stacked matmul computes it
+    world = box_corners(mesh_boxes) @ poses[:, :3, :3].transpose(0, 2, 1) + poses[:, None, :3, 3]
+    boxes = np.stack([world.min(axis=1), world.max(axis=1)], axis=1)
+    identity = identity_poses(poses)
+    boxes[identity] = mesh_boxes[identity]
+    return boxes
+
+
+def union_box(boxes: np.ndarray) -> np.ndarray:
+    """(2, 3) the box holding every one of the (n, 2, 3) ``boxes``; zeros for none.
+
+    Parameters
+    ----------
+    boxes : (n, 2, 3) float
+
+    Returns
+    -------
+    numpy.ndarray
+
+    Examples
+    --------
+    >>> union_box(np.array([[[0, 0, 0], [1, 1, 1]], [[-1, 0, 0], [0, 2, 0]]])).tolist()
+    [[-1, 0, 0], [1, 2, 1]]
+    """
+    if len(boxes) == 0:
+        return np.zeros((2, 3))
+    return np.stack([boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)])
 
 
 SCENE_IA = (1.0, 1.0, 1.0)  # a Scene's own defaults: ambient = ka, as SPEC section 4 writes it
@@ -851,10 +916,7 @@ class Scene:
     @property
     def bounds(self) -> np.ndarray:
         """(2, 3) world-space box of every object with faces; zeros when there is none."""
-        boxes = [o.bounds for o in self.items if len(o.mesh.faces)]
-        if not boxes:
-            return np.zeros((2, 3))
-        return np.stack([np.min([b[0] for b in boxes], 0), np.max([b[1] for b in boxes], 0)])
+        return union_box(world_boxes([o for o in self.items if len(o.mesh.faces)]))
 
     @property
     def n_faces(self) -> int:

@@ -11,8 +11,11 @@ import numpy as np
 import pytest
 
 import glshade
+from glshade._validate import box_corners
 from glshade.demo import textured_by_longitude
 from glshade.gl import renderer as gl_renderer
+from glshade.prepare import cull_sign, cull_signs, prepare_frame
+from glshade.scene import make_options
 
 from .corpus import corpus
 
@@ -72,3 +75,126 @@ def test_flat_shading_indexed_is_the_per_corner_image_bit_for_bit(
     assert indexed.mask.any()
     for field in ("color", "depth", "mask"):
         assert np.array_equal(getattr(indexed, field), getattr(per_corner, field)), field
+
+
+def _crowd(n: int, seed: int = 0, orthographic: bool = False) -> glshade.Scene:
+    """n posed objects 1e5 apart, some sharing a mesh: rigid, mirrored, scaled and
+    identity poses, the camera among them."""
+    from glshade.demo import icosphere, torus
+
+    rng = np.random.default_rng(seed)
+    meshes = [glshade.Mesh(*icosphere(1)), glshade.Mesh(*torus(n_major=12, n_minor=6))]
+    objects = []
+    for k in range(n):
+        q, r = np.linalg.qr(rng.normal(size=(3, 3)))
+        q = q * np.sign(np.diag(r))
+        q = q if np.linalg.det(q) > 0 else -q
+        scaled = k % 4 == 3
+        pose = np.eye(4)
+        pose[:3, :3] = q * rng.uniform(0.5, 2.0, 3) if scaled else q
+        if k % 8 == 7:
+            pose[:3, 0] *= -1.0  # mirrored
+        pose[:3, 3] = rng.uniform(-1e5, 1e5, 3)
+        if k % 5 == 0:
+            pose = np.eye(4)
+        mesh = meshes[k % 2] if k % 3 else glshade.Mesh(*icosphere(1))
+        objects.append(glshade.Object(mesh, pose, allow_scale=scaled or k % 8 == 7))
+    at, to = objects[1].pose[:3, 3], objects[2].pose[:3, 3]
+    if orthographic:
+        camera = glshade.Camera.orthographic(at + 10.0, to, [0, 0, 1], 2e5, 2e5, 64, 64)
+    else:
+        camera = glshade.Camera.look_at(at + 10.0, to, [0, 0, 1], 1.0, 1, 1, 64, 64)
+    lights = [glshade.PointLight(at + 50.0), glshade.PointLight(to - 50.0)]
+    return glshade.Scene(objects=objects, camera=camera, lights=lights)
+
+
+def _clip_one_by_one(camera, origin, near, far, reversed_z):
+    """camera.clip_from_world as it was, for one origin (its code, verbatim)."""
+    from glshade.camera import parallel_projection
+
+    M, N = camera.rows, camera.cols
+    cx, cy = camera.cx, camera.cy
+    view = np.eye(4)
+    view[:3, :3] = camera.rotation
+    view[:3, 3] = -camera.rotation @ (camera.position - origin)
+    if camera.projection == "orthographic":
+        left, right = -cx / camera.fx, (N - cx) / camera.fx
+        bottom, top = (cy - M) / camera.fy, cy / camera.fy
+        return parallel_projection(left, right, bottom, top, near, far, reversed_z) @ view
+    proj = np.array(
+        [
+            [2.0 * camera.fx / N, 0.0, 2.0 * cx / N - 1.0, 0.0],
+            [0.0, 2.0 * camera.fy / M, 1.0 - 2.0 * cy / M, 0.0],
+            [0.0, 0.0, -near / (far - near), far * near / (far - near)]
+            if reversed_z
+            else [0.0, 0.0, (far + near) / (far - near), -2.0 * far * near / (far - near)],
+            [0.0, 0.0, 1.0, 0.0],
+        ]
+    )
+    return proj @ view
+
+
+def _items_one_by_one(scene, reversed_z):
+    """DrawItem's matrices and vectors as prepare_frame built them, one object at a time,
+    before a crowd's arithmetic went into one pass (its code, verbatim)."""
+    from glshade import camera as cam
+    from glshade.prepare import origin_and_scale
+
+    boxes = []
+    for o in scene.items:
+        if np.array_equal(o.pose, np.eye(4)):
+            boxes.append(o.mesh.bounds)
+            continue
+        world = box_corners(o.mesh.bounds) @ o.pose[:3, :3].T + o.pose[:3, 3]
+        boxes.append(np.stack([world.min(axis=0), world.max(axis=0)]))
+    bounds = np.stack([np.min([b[0] for b in boxes], 0), np.max([b[1] for b in boxes], 0)])
+    near, far = cam.near_far(scene.camera, bounds)
+    out = []
+    for obj in scene.items:
+        mesh_origin, diagonal = origin_and_scale(obj.mesh)
+        linear = obj.pose[:3, :3]
+        identity = np.array_equal(obj.pose, np.eye(4))
+        origin = obj.pose[:3, 3] + (mesh_origin if identity else linear @ mesh_origin)
+        world_from_local = np.eye(4)
+        world_from_local[:3, :3] = linear
+        clip = _clip_one_by_one(scene.camera, origin, near, far, reversed_z)
+        size = diagonal * abs(float(np.linalg.det(linear))) ** (1 / 3)
+        out.append(
+            {
+                "origin": mesh_origin,
+                "centre": origin,
+                "world_from_local": world_from_local,
+                "normal_from_local": obj.normal_matrix,
+                "clip_from_local": clip @ world_from_local,
+                "camera_position": scene.camera.position - origin,
+                "light_position": scene.S - origin,
+                "spot_position": scene.spot_S - origin,
+                "eps_distance": 1e-6 * size,
+            }
+        )
+    return (near, far), out
+
+
+@pytest.mark.parametrize("orthographic", [False, True])
+@pytest.mark.parametrize("reversed_z", [False, True])
+def test_a_crowds_frame_is_each_objects_own_arithmetic_bit_for_bit(orthographic, reversed_z):
+    scene = _crowd(40, orthographic=orthographic)
+    frame = prepare_frame(scene, make_options(None), reversed_z)
+    planes, expected = _items_one_by_one(scene, reversed_z)
+    assert (frame.near, frame.far) == planes
+    assert len(frame.items) == len(expected) == 40
+    assert len({id(item.mesh) for item in frame.items}) < 40  # some share a mesh
+    for item, want in zip(frame.items, expected, strict=True):
+        for name, value in want.items():
+            assert np.array_equal(getattr(item, name), value), name
+
+
+def test_a_crowds_culls_are_each_objects_own():
+    scene = _crowd(30)
+    for cull in ("auto", "back", "none"):
+        options = make_options(None, cull=cull)
+        signs = cull_signs(list(scene.items), scene.camera.position, options)
+        one_by_one = [cull_sign(o, scene.camera.position, options) for o in scene.items]
+        assert signs.tolist() == one_by_one
+    auto = cull_signs(list(scene.items), scene.camera.position, make_options(None))
+    assert set(auto.tolist()) >= {-1, 1}  # mirrored poses cull front faces
