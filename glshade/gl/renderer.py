@@ -1355,8 +1355,9 @@ class Renderer:
         """Each draw's program and vertex array: one per object and shading (two under
         the budget), with its own index buffer where it draws a subset or an order."""
         kind, painter = layout_kind(work.opts), work.painter
+        memo: dict[tuple[Any, ...], dict[str, ProgramKey]] = {}
         for n, item in enumerate(work.frame.items):
-            keys = self._program_keys(work.scene, work.opts, item)
+            keys = self._program_keys(work.scene, work.opts, item, memo)
             for k, shading in enumerate(work.shadings):
                 split = work.split[n]
                 faces = None if split is None else np.flatnonzero(split == k)
@@ -1537,19 +1538,32 @@ class Renderer:
         return out
 
     def _program_keys(
-        self, scene: Scene, opts: RenderOptions, item: DrawItem
+        self,
+        scene: Scene,
+        opts: RenderOptions,
+        item: DrawItem,
+        memo: dict[tuple[Any, ...], dict[str, ProgramKey]] | None = None,
     ) -> dict[str, ProgramKey]:
-        """The programs one object draws with in this frame (``object_program_keys``)."""
+        """The programs one object draws with in this frame (``object_program_keys``);
+        ``memo``: the frame's keys by what they depend on (a crowd has few such)."""
         material = item.material
-        return object_program_keys(
-            opts,
-            scene.light_counts,
-            material.per_vertex,
-            material.maps[1],
-            item.rescaled,
-            orthographic=item.view_offset is not None,  # SPEC section 15
-            shadow_tiles=tile_count(scene, opts),  # SPEC section 14
-        )
+        textures = material.maps[1]
+        orthographic = item.view_offset is not None  # SPEC section 15
+        shape = (material.per_vertex, tuple(textures.items()), item.rescaled, orthographic)
+        keys = None if memo is None else memo.get(shape)
+        if keys is None:
+            keys = object_program_keys(
+                opts,
+                scene.light_counts,
+                material.per_vertex,
+                textures,
+                item.rescaled,
+                orthographic=orthographic,
+                shadow_tiles=tile_count(scene, opts),  # SPEC section 14
+            )
+            if memo is not None:
+                memo[shape] = keys
+        return keys
 
     def _set_uniforms(
         self, program: moderngl.Program, frame: Frame, item: DrawItem, written: set[int]
@@ -1567,8 +1581,8 @@ class Renderer:
 
 def _write_uniform(program: moderngl.Program, name: str, value: Any) -> None:
     """Write ``value`` to the program's uniform ``name``, if it has one (ints as int32)."""
-    if name in program and value is not None:
-        uniform = program[name]
+    uniform = program.get(name, None)  # a dict lookup ('name in program' walks them all)
+    if uniform is not None and value is not None:
         assert isinstance(uniform, moderngl.Uniform)
         integer = isinstance(value, int) or (
             isinstance(value, np.ndarray) and value.dtype.kind in "iu"
