@@ -7,8 +7,12 @@ one mesh; then the same scene with ``outputs=("object_id",)``. Frames of the
 variants are taken in turn (medians of --frames), so the ratios compare like with like
 on a noisy machine. Prints a table.
 
+--sweep: the crowd table instead, in one run: 10, 100 and 1,000 objects of 400
+triangles, one shared mesh and distinct meshes, three runs each (posed / merged, and what
+object_id adds), then flat against Gouraud on the seed duck at 256 x 256, three runs.
+
     python scripts/bench_objects.py [--frames 15] [--objects 100] [--triangles 2000]
-                                    [--distinct] [--size 512]
+                                    [--distinct] [--size 512] [--sweep]
 """
 
 from __future__ import annotations
@@ -58,6 +62,58 @@ def scenes(
     return posed, glshade.Scene(mesh=merged, camera=camera, lights=lights, Ia=(0.3,) * 3)
 
 
+def interleaved(renderer, variants: dict, frames: int) -> dict[str, float]:
+    """Median ms per frame of each (scene, options) variant, frames taken in turn."""
+    for scene, options in variants.values():
+        renderer.render(scene, **options)  # compile and upload
+    samples: dict[str, list[float]] = {k: [] for k in variants}
+    for _ in range(frames):
+        for name, (scene, options) in variants.items():
+            t = time.perf_counter()
+            renderer.render(scene, **options)
+            samples[name].append(time.perf_counter() - t)
+    return {k: statistics.median(v) * 1e3 for k, v in samples.items()}
+
+
+def sweep(frames: int, size: int) -> None:
+    """The crowd table and flat against Gouraud (--sweep)."""
+    from pathlib import Path
+
+    print(f"posed objects of 400 triangles / the same triangles merged, {size} x {size}, Phong")
+    print("three runs each, medians of", frames, "frames; object_id: what asking for it adds")
+    header = f"{'objects':>8} {'meshes':<9}{'merged ms':>10}"
+    print(f"{header}{'posed / merged':>22}{'object_id adds':>24}")
+    with glshade.Renderer() as r:
+        for n in (10, 100, 1000):
+            for distinct in (False, True):
+                posed, merged = scenes(n, size, 400, distinct)
+                variants = {
+                    "merged": (merged, {}),
+                    "posed": (posed, {}),
+                    "id": (posed, {"outputs": ("object_id",)}),
+                }
+                runs = [interleaved(r, variants, frames) for _ in range(3)]
+                ratio = "  ".join(f"{m['posed'] / m['merged']:.2f}" for m in runs)
+                adds = "  ".join(f"{m['id'] / m['posed'] - 1:+.0%}" for m in runs)
+                base = statistics.median(m["merged"] for m in runs)
+                kind = "distinct" if distinct else "shared"
+                print(f"{n:>8} {kind:<9}{base:>10.1f}{ratio:>22}{adds:>24}")
+                r.forget()  # the next scene's meshes only
+        duck = glshade.load_mat(Path(glshade.__file__).parent / "data" / "hw3.mat")
+        camera = framing_camera(duck.items[0].mesh, 256, 256)
+        small = glshade.Scene(
+            objects=list(duck.items), camera=camera, lights=duck.lights, Ia=duck.Ia
+        )
+        shadings = {s: (small, {"shading": s}) for s in ("flat", "gouraud", "phong")}
+        runs = [interleaved(r, shadings, 4 * frames) for _ in range(3)]
+    print(f"the seed duck ({duck.n_faces} triangles) at 256 x 256, three runs:")
+    for s in ("flat", "gouraud"):
+        times = "  ".join(f"{m[s]:.2f}" for m in runs)
+        ratios = "  ".join(f"{m[s] / m['phong']:.2f}" for m in runs)
+        print(f"  {s:<8} ms {times}   / Phong {ratios}")
+    print("  flat / Gouraud " + "  ".join(f"{m['flat'] / m['gouraud']:.2f}" for m in runs))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=15)
@@ -65,7 +121,11 @@ def main() -> None:
     ap.add_argument("--size", type=int, default=512)
     ap.add_argument("--triangles", type=int, choices=sorted(TORI), default=2000)
     ap.add_argument("--distinct", action="store_true", help="each object its own mesh")
+    ap.add_argument("--sweep", action="store_true", help="the crowd table (see above)")
     args = ap.parse_args()
+    if args.sweep:
+        sweep(args.frames, args.size)
+        return
     posed, merged = scenes(args.objects, args.size, args.triangles, args.distinct)
     variants = {
         "merged mesh": (merged, {}),
