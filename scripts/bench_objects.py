@@ -10,9 +10,11 @@ on a noisy machine. Prints a table.
 --sweep: the crowd table instead, in one run: 10, 100 and 1,000 objects of 400
 triangles, one shared mesh and distinct meshes, three runs each (posed / merged, and what
 object_id adds), then flat against Gouraud on the seed duck at 256 x 256, three runs.
+--reference: the CPU reference's frame of 100 and 1,000 objects of 400 triangles at
+256 x 256 against the same triangles merged (medians of three frames).
 
     python scripts/bench_objects.py [--frames 15] [--objects 100] [--triangles 2000]
-                                    [--distinct] [--size 512] [--sweep]
+                                    [--distinct] [--size 512] [--sweep] [--reference]
 """
 
 from __future__ import annotations
@@ -114,6 +116,23 @@ def sweep(frames: int, size: int) -> None:
     print("  flat / Gouraud " + "  ".join(f"{m['flat'] / m['gouraud']:.2f}" for m in runs))
 
 
+def reference() -> None:
+    """The CPU reference on crowds (--reference)."""
+    print("CPU reference, 256 x 256, Phong, objects of 400 triangles (one shared mesh)")
+    for n in (100, 1000):
+        posed, merged = scenes(n, 256, 400)
+        ms = {}
+        for name, scene in (("merged", merged), ("posed", posed)):
+            times = []
+            for _ in range(3):
+                t = time.perf_counter()
+                glshade.render_reference(scene)
+                times.append(time.perf_counter() - t)
+            ms[name] = statistics.median(times) * 1e3
+        print(f"{n:>6} objects: {ms['posed']:8.0f} ms, merged {ms['merged']:6.0f} ms, "
+              f"ratio {ms['posed'] / ms['merged']:.2f}")  # fmt: skip
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=15)
@@ -122,9 +141,13 @@ def main() -> None:
     ap.add_argument("--triangles", type=int, choices=sorted(TORI), default=2000)
     ap.add_argument("--distinct", action="store_true", help="each object its own mesh")
     ap.add_argument("--sweep", action="store_true", help="the crowd table (see above)")
+    ap.add_argument("--reference", action="store_true", help="the CPU reference on crowds")
     args = ap.parse_args()
     if args.sweep:
         sweep(args.frames, args.size)
+        return
+    if args.reference:
+        reference()
         return
     posed, merged = scenes(args.objects, args.size, args.triangles, args.distinct)
     variants = {

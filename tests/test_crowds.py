@@ -15,7 +15,9 @@ from glshade._validate import box_corners
 from glshade.demo import textured_by_longitude
 from glshade.gl import renderer as gl_renderer
 from glshade.prepare import cull_sign, cull_signs, prepare_frame
+from glshade.reference.render import ReferenceRenderer
 from glshade.scene import make_options
+from glshade.testing import assert_parity
 
 from .corpus import corpus
 
@@ -198,3 +200,25 @@ def test_a_crowds_culls_are_each_objects_own():
         assert signs.tolist() == one_by_one
     auto = cull_signs(list(scene.items), scene.camera.position, make_options(None))
     assert set(auto.tolist()) >= {-1, 1}  # mirrored poses cull front faces
+
+
+def _grid(n: int, size: int = 96) -> glshade.Scene:
+    """n small posed objects in a grid filling the image, sharing two meshes."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).parents[1] / "scripts"))
+    from bench_objects import scenes
+
+    return scenes(n, size, 400)[0]
+
+
+@pytest.mark.parametrize("preset", ["default", "painter"])
+def test_the_reference_shades_a_crowd_as_the_gpu_does(renderer, preset):
+    scene = _grid(64)
+    options = {"outputs": ("object_id",)}
+    if preset == "painter":
+        options["visibility"] = "painter"
+    assert_parity(scene, renderer=renderer, **options)
+    image = ReferenceRenderer().render(scene, **options)
+    assert len(np.unique(image.object_id)) > 40  # most objects are seen

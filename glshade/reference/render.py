@@ -294,13 +294,17 @@ def render_reference(
     shadow = _shadow_function(scene, frame, opts)
     if shadow is not None and opts.shadows == "map":
         extras["shadow_ambiguous"] = np.zeros(rows * cols, dtype=bool)
+    # each object's fragments, in their order, from one stable sort (not a mask per object)
+    by_object = np.argsort(owner[tri], kind="stable")
+    starts = np.searchsorted(owner[tri][by_object], np.arange(len(frame.items) + 1))
     for n, item in enumerate(frame.items):
-        mine = owner[tri] == n
-        local_all = tri - offsets[n]
+        mine = by_object[starts[n] : starts[n + 1]]
+        local = tri[mine] - offsets[n]
         args = lighting_arguments(frame, item, opts)
-        for shading, here in _by_shading(opts, mine, local_all, phong_faces, n):
-            if not np.any(here):
+        for shading, which in _by_shading(opts, local, phong_faces, n):
+            if len(which) == 0:
                 continue
+            here = mine[which]
             o = (
                 opts
                 if shading == opts.shading
@@ -308,7 +312,7 @@ def render_reference(
             )
             functions = lighting if model is None else model.numpy_lighting  # a ShadingModel's
             rgb, normal, unsure = _shade(
-                corners[n], item, args, o, kind, local_all[here], coeff[here], functions,
+                corners[n], item, args, o, kind, local[which], coeff[here], functions,
                 None if shadow is None else functools.partial(shadow, item),
             )  # fmt: skip
             color[pixel[here]] = rgb
@@ -388,17 +392,16 @@ def _split(
 
 def _by_shading(
     opts: RenderOptions,
-    mine: np.ndarray,
     local: np.ndarray,
     phong_faces: list[np.ndarray] | None,
     n: int,
 ) -> list[tuple[str, np.ndarray]]:
-    """(shading, fragment mask) pairs for object n: one shading, or the budget's split."""
+    """(shading, fragments) pairs for object n, whose fragments' faces are ``local``: one
+    shading, or the budget's split; fragments as positions in ``local``, in its order."""
     if phong_faces is None:
-        return [(opts.shading, mine)]
-    phong = np.zeros(len(mine), dtype=bool)
-    phong[mine] = phong_faces[n][local[mine]]
-    return [("gouraud", mine & ~phong), ("phong", phong)]
+        return [(opts.shading, np.arange(len(local)))]
+    phong = phong_faces[n][local].astype(bool)
+    return [("gouraud", np.flatnonzero(~phong)), ("phong", np.flatnonzero(phong))]
 
 
 def _shade(
