@@ -787,6 +787,38 @@ def _cell_box_corners(v: np.ndarray, bounds: np.ndarray, cells: int) -> np.ndarr
     return corners.reshape(-1, 3)
 
 
+BOX_BATCH_POINTS = 4_000_000  # points projected in one product at most (memory)
+
+
+def _bounding_clips(items: tuple[DrawItem, ...]) -> np.ndarray:
+    """(P, 4) clip coordinates of every item's bounding points (``hull_points``): one
+    (H, 3) @ (3, 4) product per object, in one stacked product for all objects, each
+    mesh's points repeated up to the largest count (a repeated point moves no bound);
+    per mesh, its objects together, where that would hold too many points."""
+    by_mesh: dict[int, list[int]] = {}
+    for k, item in enumerate(items):
+        by_mesh.setdefault(id(item.mesh), []).append(k)
+    points = {
+        key: hull_points(items[rows[0]].mesh) - items[rows[0]].origin
+        for key, rows in by_mesh.items()
+    }
+    clip_from_local = np.stack([item.clip_from_local for item in items])
+    linear = np.swapaxes(clip_from_local[:, :, :3], 1, 2)  # (n, 3, 4): GL's x @ M^T
+    most = max(len(p) for p in points.values())
+    if most * len(items) > BOX_BATCH_POINTS:
+        clips = [
+            (points[key] @ linear[rows] + clip_from_local[rows, None, :, 3]).reshape(-1, 4)
+            for key, rows in by_mesh.items()
+        ]
+        return np.concatenate(clips)
+    padded = np.empty((len(items), most, 3))
+    for key, rows in by_mesh.items():
+        p = points[key]
+        padded[rows, : len(p)] = p
+        padded[rows, len(p) :] = p[0]
+    return (padded @ linear + clip_from_local[:, None, :, 3]).reshape(-1, 4)
+
+
 def screen_box(scene: Scene, frame: Frame) -> tuple[int, int, int, int]:
     """(x, y, width, height) in GL window pixels (y up) holding every pixel the frame's
     objects can cover: their bounding points (``hull_points``) projected, padded by
@@ -808,17 +840,7 @@ def screen_box(scene: Scene, frame: Frame) -> tuple[int, int, int, int]:
     rows, cols = scene.camera.rows, scene.camera.cols
     if not frame.items:
         return 0, 0, 0, 0
-    by_mesh: dict[int, list[DrawItem]] = {}  # objects sharing a mesh: one product
-    for item in frame.items:
-        by_mesh.setdefault(id(item.mesh), []).append(item)
-    clips = []
-    for items in by_mesh.values():
-        points = hull_points(items[0].mesh) - items[0].origin
-        clip_from_local = np.stack([item.clip_from_local for item in items])
-        # one (H, 3) @ (3, 4) product per object
-        clip = points @ np.swapaxes(clip_from_local[:, :, :3], 1, 2)
-        clips.append((clip + clip_from_local[:, None, :, 3]).reshape(-1, 4))
-    clip = np.concatenate(clips)
+    clip = _bounding_clips(frame.items)
     w = clip[:, 3]  # 1 under a parallel projection, where every point projects
     if not frame.orthographic and not np.all(w > 0.5 * frame.near):
         return 0, 0, cols, rows

@@ -222,3 +222,22 @@ def test_the_reference_shades_a_crowd_as_the_gpu_does(renderer, preset):
     assert_parity(scene, renderer=renderer, **options)
     image = ReferenceRenderer().render(scene, **options)
     assert len(np.unique(image.object_id)) > 40  # most objects are seen
+
+
+@pytest.mark.parametrize("batch", [True, False])
+def test_a_crowds_bounding_points_are_each_objects_own_product(monkeypatch, batch):
+    from glshade import prepare
+
+    if not batch:  # per mesh, as past BOX_BATCH_POINTS
+        monkeypatch.setattr(prepare, "BOX_BATCH_POINTS", 0)
+    scene = _crowd(30)
+    frame = prepare_frame(scene, make_options(None))
+    one_by_one = []
+    for item in frame.items:  # the per-object product, as screen_box computed it before
+        points = prepare.hull_points(item.mesh) - item.origin
+        one_by_one.append(points @ item.clip_from_local[:, :3].T + item.clip_from_local[:, 3])
+    clips = prepare._bounding_clips(frame.items)
+    expected = np.concatenate(one_by_one)
+    # the same points, batched ones padded by repeats of a mesh's first: the same set
+    assert set(map(tuple, clips.tolist())) == set(map(tuple, expected.tolist()))
+    assert prepare.screen_box(scene, frame)[2] > 0
