@@ -733,6 +733,8 @@ class Renderer:
         state kept); the clip convention, set here once on a context of glshade's own."""
         self.programs = ProgramCache(self.ctx)
         self._last_split: dict[str, Any] | None = None  # the error budget's last split
+        # the frame's item uniforms as bytes, by the item's id (_set_uniforms)
+        self._item_bytes: dict[int, dict[str, bytes]] = {}
         self._meshes: OrderedDict[tuple[int, int], _MeshBuffers] = OrderedDict()
         self._textures: dict[int, tuple[weakref.ref[Texture], moderngl.Texture]] = {}
         # by (dtype 'f4'|'f1', samples, extra outputs)
@@ -1234,6 +1236,7 @@ class Renderer:
         outputs = tuple(name for name in OUTPUTS if name in opts.outputs)
         target = self._framebuffer(camera.rows, camera.cols, dtype, opts.samples, outputs)
         frame = prepare_frame(scene, opts, self.reversed_z)
+        self._item_bytes = {}  # made anew per frame: ids of items that are gone repeat
         self._last_split = None
         box = screen_box(scene, frame)
         self._sweep()
@@ -1569,14 +1572,27 @@ class Renderer:
         self, program: moderngl.Program, frame: Frame, item: DrawItem, written: set[int]
     ) -> None:
         """Write the frame's uniforms (once per program and frame) and the object's."""
-        values = item_uniforms(item)
-        if frame.shadows is not None and frame.shadows.tiles:
-            values = {**values, **item_shadow_uniforms(item, frame.shadows)}
         if program.glo not in written:
-            values = {**frame_uniforms(frame), **values}
+            for name, value in frame_uniforms(frame).items():
+                _write_uniform(program, name, value)
             written.add(program.glo)
-        for name, value in values.items():
-            _write_uniform(program, name, value)
+        if frame.shadows is not None and frame.shadows.tiles:
+            for name, value in item_shadow_uniforms(item, frame.shadows).items():
+                _write_uniform(program, name, value)
+        data = self._item_bytes.get(id(item))  # the frame's items live through the frame
+        if data is None:
+            self._item_bytes = _items_bytes(frame.items)
+            data = self._item_bytes[id(item)]
+        for name, raw in data.items():
+            uniform = program.get(name, None)  # a dict lookup ('in' walks every member)
+            if isinstance(uniform, moderngl.Uniform):
+                uniform.write(raw)
+
+
+def _uniform_bytes(value: Any) -> bytes:
+    """A uniform's value as GL reads it: ints as int32, the rest float32."""
+    integer = isinstance(value, int) or (isinstance(value, np.ndarray) and value.dtype.kind in "iu")
+    return np.asarray(value, dtype="i4" if integer else "f4").tobytes()
 
 
 def _write_uniform(program: moderngl.Program, name: str, value: Any) -> None:
@@ -1584,7 +1600,25 @@ def _write_uniform(program: moderngl.Program, name: str, value: Any) -> None:
     uniform = program.get(name, None)  # a dict lookup ('name in program' walks them all)
     if uniform is not None and value is not None:
         assert isinstance(uniform, moderngl.Uniform)
-        integer = isinstance(value, int) or (
-            isinstance(value, np.ndarray) and value.dtype.kind in "iu"
-        )
-        uniform.write(np.asarray(value, dtype="i4" if integer else "f4").tobytes())
+        uniform.write(_uniform_bytes(value))
+
+
+def _items_bytes(items: tuple[DrawItem, ...]) -> dict[int, dict[str, bytes]]:
+    """``item_uniforms`` of every item as bytes (``_uniform_bytes``), by the item's id: a
+    float array of the same shape in every item (the matrices, the relative camera and
+    lights) is cast to float32 for all items in one stacked cast, the same bytes as item
+    by item."""
+    values = [item_uniforms(item) for item in items]
+    names = {name: None for v in values for name in v}  # every item's, in order
+    columns: dict[str, list[bytes | None]] = {}
+    for name in names:
+        column = [v.get(name) for v in values]
+        arrays = [c for c in column if isinstance(c, np.ndarray) and c.dtype.kind == "f"]
+        if len(arrays) == len(column) and all(a.shape == arrays[0].shape for a in arrays):
+            columns[name] = [row.tobytes() for row in np.stack(arrays).astype("f4")]
+        else:
+            columns[name] = [None if c is None else _uniform_bytes(c) for c in column]
+    return {
+        id(item): {n: raw for n, c in columns.items() if (raw := c[k]) is not None}
+        for k, item in enumerate(items)
+    }
