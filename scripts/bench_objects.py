@@ -64,15 +64,18 @@ def scenes(
     return posed, glshade.Scene(mesh=merged, camera=camera, lights=lights, Ia=(0.3,) * 3)
 
 
-def interleaved(renderer, variants: dict, frames: int) -> dict[str, float]:
-    """Median ms per frame of each (scene, options) variant, frames taken in turn."""
-    for scene, options in variants.values():
-        renderer.render(scene, **options)  # compile and upload
+def interleaved(renderers: dict, variants: dict, frames: int) -> dict[str, float]:
+    """Median ms per frame of each (scene, options) variant, frames taken in turn, each
+    variant on a renderer of its own (``renderers``, by variant): one renderer would
+    release a crowd's distinct meshes while it draws the merged mesh (it keeps the last
+    frame's meshes and MESH_CACHE_SIZE more) and upload them again on the next frame."""
+    for name, (scene, options) in variants.items():
+        renderers[name].render(scene, **options)  # compile and upload
     samples: dict[str, list[float]] = {k: [] for k in variants}
     for _ in range(frames):
         for name, (scene, options) in variants.items():
             t = time.perf_counter()
-            renderer.render(scene, **options)
+            renderers[name].render(scene, **options)
             samples[name].append(time.perf_counter() - t)
     return {k: statistics.median(v) * 1e3 for k, v in samples.items()}
 
@@ -85,29 +88,31 @@ def sweep(frames: int, size: int) -> None:
     print("three runs each, medians of", frames, "frames; object_id: what asking for it adds")
     header = f"{'objects':>8} {'meshes':<9}{'merged ms':>10}"
     print(f"{header}{'posed / merged':>22}{'object_id adds':>24}")
-    with glshade.Renderer() as r:
-        for n in (10, 100, 1000):
-            for distinct in (False, True):
-                posed, merged = scenes(n, size, 400, distinct)
-                variants = {
-                    "merged": (merged, {}),
-                    "posed": (posed, {}),
-                    "id": (posed, {"outputs": ("object_id",)}),
-                }
-                runs = [interleaved(r, variants, frames) for _ in range(3)]
-                ratio = "  ".join(f"{m['posed'] / m['merged']:.2f}" for m in runs)
-                adds = "  ".join(f"{m['id'] / m['posed'] - 1:+.0%}" for m in runs)
-                base = statistics.median(m["merged"] for m in runs)
-                kind = "distinct" if distinct else "shared"
-                print(f"{n:>8} {kind:<9}{base:>10.1f}{ratio:>22}{adds:>24}")
+    renderers = {name: glshade.Renderer() for name in ("merged", "posed", "id")}
+    for n in (10, 100, 1000):
+        for distinct in (False, True):
+            posed, merged = scenes(n, size, 400, distinct)
+            variants = {
+                "merged": (merged, {}),
+                "posed": (posed, {}),
+                "id": (posed, {"outputs": ("object_id",)}),
+            }
+            runs = [interleaved(renderers, variants, frames) for _ in range(3)]
+            ratio = "  ".join(f"{m['posed'] / m['merged']:.2f}" for m in runs)
+            adds = "  ".join(f"{m['id'] / m['posed'] - 1:+.0%}" for m in runs)
+            base = statistics.median(m["merged"] for m in runs)
+            kind = "distinct" if distinct else "shared"
+            print(f"{n:>8} {kind:<9}{base:>10.1f}{ratio:>22}{adds:>24}")
+            for r in renderers.values():
                 r.forget()  # the next scene's meshes only
-        duck = glshade.load_mat(Path(glshade.__file__).parent / "data" / "hw3.mat")
-        camera = framing_camera(duck.items[0].mesh, 256, 256)
-        small = glshade.Scene(
-            objects=list(duck.items), camera=camera, lights=duck.lights, Ia=duck.Ia
-        )
-        shadings = {s: (small, {"shading": s}) for s in ("flat", "gouraud", "phong")}
-        runs = [interleaved(r, shadings, 4 * frames) for _ in range(3)]
+    duck = glshade.load_mat(Path(glshade.__file__).parent / "data" / "hw3.mat")
+    camera = framing_camera(duck.items[0].mesh, 256, 256)
+    small = glshade.Scene(objects=list(duck.items), camera=camera, lights=duck.lights, Ia=duck.Ia)
+    shadings = {s: (small, {"shading": s}) for s in ("flat", "gouraud", "phong")}
+    one = renderers["merged"]
+    runs = [interleaved(dict.fromkeys(shadings, one), shadings, 4 * frames) for _ in range(3)]
+    for r in renderers.values():
+        r.release()
     print(f"the seed duck ({duck.n_faces} triangles) at 256 x 256, three runs:")
     for s in ("flat", "gouraud"):
         times = "  ".join(f"{m[s]:.2f}" for m in runs)
@@ -155,16 +160,10 @@ def main() -> None:
         f"{args.objects} posed objects": (posed, {}),
         "posed + object_id": (posed, {"outputs": ("object_id",)}),
     }
-    samples: dict[str, list[float]] = {k: [] for k in variants}
-    with glshade.Renderer() as r:
-        for scene, options in variants.values():
-            r.render(scene, **options)  # compile and upload
-        for _ in range(args.frames):
-            for name, (scene, options) in variants.items():
-                t = time.perf_counter()
-                r.render(scene, **options)
-                samples[name].append(time.perf_counter() - t)
-    ms = {k: statistics.median(v) * 1e3 for k, v in samples.items()}
+    renderers = {name: glshade.Renderer() for name in variants}
+    ms = interleaved(renderers, variants, args.frames)
+    for r in renderers.values():
+        r.release()
     base = ms["merged mesh"]
     kind = "distinct meshes" if args.distinct else "one shared mesh"
     print(f"{posed.n_faces} triangles at {args.size} x {args.size}, Phong, all terms, {kind}")
