@@ -2,7 +2,10 @@
 
 Flat shading draws an indexed layout whose provoking vertices carry their faces' values
 (``glshade.gl.renderer.provoking_layout``); it is checked bit for bit against the
-per-corner layout (three vertices a face) it replaced.
+per-corner layout (three vertices a face) it replaced. A crowd's frame is prepared for
+all objects at once (``prepare_frame``, ``cull_signs``, the screen box's bounding
+points): checked bit for bit against the per-object code it replaced. The CPU reference
+shades a crowd in parity with the GPU.
 """
 
 from __future__ import annotations
@@ -203,7 +206,8 @@ def test_a_crowds_culls_are_each_objects_own():
 
 
 def _grid(n: int, size: int = 96) -> glshade.Scene:
-    """n small posed objects in a grid filling the image, sharing two meshes."""
+    """The benchmark's crowd (scripts/bench_objects.py): n tori of 400 triangles in a grid
+    filling the image, one shared mesh, each its own pose and material."""
     import sys
     from pathlib import Path
 
