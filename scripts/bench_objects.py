@@ -12,9 +12,12 @@ triangles, one shared mesh and distinct meshes, three runs each (posed / merged,
 object_id adds), then flat against Gouraud on the seed duck at 256 x 256, three runs.
 --reference: the CPU reference's frame of 100 and 1,000 objects of 400 triangles at
 256 x 256 against the same triangles merged (medians of three frames).
+--prepare: the preparation both renderers share, for 1,000 objects of 400 triangles:
+``prepare_frame`` and ``screen_box`` (medians of 7).
 
     python scripts/bench_objects.py [--frames 15] [--objects 100] [--triangles 2000]
                                     [--distinct] [--size 512] [--sweep] [--reference]
+                                    [--prepare]
 """
 
 from __future__ import annotations
@@ -138,6 +141,28 @@ def reference() -> None:
               f"ratio {ms['posed'] / ms['merged']:.2f}")  # fmt: skip
 
 
+def prepare() -> None:
+    """The shared preparation of a crowd's frame (--prepare)."""
+    from glshade.prepare import prepare_frame, screen_box
+    from glshade.scene import make_options
+
+    options = make_options(None)
+    for distinct in (False, True):
+        posed, _ = scenes(1000, 512, 400, distinct)
+        frame = prepare_frame(posed, options, True)  # the meshes' cached facts made
+        ms: dict[str, list[float]] = {"prepare_frame": [], "screen_box": []}
+        for _ in range(7):
+            t = time.perf_counter()
+            frame = prepare_frame(posed, options, True)
+            ms["prepare_frame"].append(time.perf_counter() - t)
+            t = time.perf_counter()
+            screen_box(posed, frame)
+            ms["screen_box"].append(time.perf_counter() - t)
+        kind = "distinct meshes" if distinct else "one shared mesh"
+        figures = ", ".join(f"{k} {statistics.median(v) * 1e3:.1f} ms" for k, v in ms.items())
+        print(f"1,000 objects, {kind}: {figures}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=15)
@@ -147,12 +172,16 @@ def main() -> None:
     ap.add_argument("--distinct", action="store_true", help="each object its own mesh")
     ap.add_argument("--sweep", action="store_true", help="the crowd table (see above)")
     ap.add_argument("--reference", action="store_true", help="the CPU reference on crowds")
+    ap.add_argument("--prepare", action="store_true", help="a crowd's shared preparation")
     args = ap.parse_args()
     if args.sweep:
         sweep(args.frames, args.size)
         return
     if args.reference:
         reference()
+        return
+    if args.prepare:
+        prepare()
         return
     posed, merged = scenes(args.objects, args.size, args.triangles, args.distinct)
     variants = {
