@@ -7,8 +7,17 @@ one mesh; then the same scene with ``outputs=("object_id",)``. Frames of the
 variants are taken in turn (medians of --frames), so the ratios compare like with like
 on a noisy machine. Prints a table.
 
+--sweep: the crowd table instead, in one run: 10, 100 and 1,000 objects of 400
+triangles, one shared mesh and distinct meshes, three runs each (posed / merged, and what
+object_id adds), then flat against Gouraud on the seed duck at 256 x 256, three runs.
+--reference: the CPU reference's frame of 100 and 1,000 objects of 400 triangles at
+256 x 256 against the same triangles merged (medians of three frames).
+--prepare: the preparation both renderers share, for 1,000 objects of 400 triangles:
+``prepare_frame`` and ``screen_box`` (medians of 7).
+
     python scripts/bench_objects.py [--frames 15] [--objects 100] [--triangles 2000]
-                                    [--distinct] [--size 512]
+                                    [--distinct] [--size 512] [--sweep] [--reference]
+                                    [--prepare]
 """
 
 from __future__ import annotations
@@ -58,6 +67,102 @@ def scenes(
     return posed, glshade.Scene(mesh=merged, camera=camera, lights=lights, Ia=(0.3,) * 3)
 
 
+def interleaved(renderers: dict, variants: dict, frames: int) -> dict[str, float]:
+    """Median ms per frame of each (scene, options) variant, frames taken in turn, each
+    variant on a renderer of its own (``renderers``, by variant): one renderer would
+    release a crowd's distinct meshes while it draws the merged mesh (it keeps the last
+    frame's meshes and MESH_CACHE_SIZE more) and upload them again on the next frame."""
+    for name, (scene, options) in variants.items():
+        renderers[name].render(scene, **options)  # compile and upload
+    samples: dict[str, list[float]] = {k: [] for k in variants}
+    for _ in range(frames):
+        for name, (scene, options) in variants.items():
+            t = time.perf_counter()
+            renderers[name].render(scene, **options)
+            samples[name].append(time.perf_counter() - t)
+    return {k: statistics.median(v) * 1e3 for k, v in samples.items()}
+
+
+def sweep(frames: int, size: int) -> None:
+    """The crowd table and flat against Gouraud (--sweep)."""
+    from pathlib import Path
+
+    print(f"posed objects of 400 triangles / the same triangles merged, {size} x {size}, Phong")
+    print("three runs each, medians of", frames, "frames; object_id: what asking for it adds")
+    header = f"{'objects':>8} {'meshes':<9}{'merged ms':>10}"
+    print(f"{header}{'posed / merged':>22}{'object_id adds':>24}")
+    renderers = {name: glshade.Renderer() for name in ("merged", "posed", "id")}
+    for n in (10, 100, 1000):
+        for distinct in (False, True):
+            posed, merged = scenes(n, size, 400, distinct)
+            variants = {
+                "merged": (merged, {}),
+                "posed": (posed, {}),
+                "id": (posed, {"outputs": ("object_id",)}),
+            }
+            runs = [interleaved(renderers, variants, frames) for _ in range(3)]
+            ratio = "  ".join(f"{m['posed'] / m['merged']:.2f}" for m in runs)
+            adds = "  ".join(f"{m['id'] / m['posed'] - 1:+.0%}" for m in runs)
+            base = statistics.median(m["merged"] for m in runs)
+            kind = "distinct" if distinct else "shared"
+            print(f"{n:>8} {kind:<9}{base:>10.1f}{ratio:>22}{adds:>24}")
+            for r in renderers.values():
+                r.forget()  # the next scene's meshes only
+    duck = glshade.load_mat(Path(glshade.__file__).parent / "data" / "hw3.mat")
+    camera = framing_camera(duck.items[0].mesh, 256, 256)
+    small = glshade.Scene(objects=list(duck.items), camera=camera, lights=duck.lights, Ia=duck.Ia)
+    shadings = {s: (small, {"shading": s}) for s in ("flat", "gouraud", "phong")}
+    one = renderers["merged"]
+    runs = [interleaved(dict.fromkeys(shadings, one), shadings, 4 * frames) for _ in range(3)]
+    for r in renderers.values():
+        r.release()
+    print(f"the seed duck ({duck.n_faces} triangles) at 256 x 256, three runs:")
+    for s in ("flat", "gouraud"):
+        times = "  ".join(f"{m[s]:.2f}" for m in runs)
+        ratios = "  ".join(f"{m[s] / m['phong']:.2f}" for m in runs)
+        print(f"  {s:<8} ms {times}   / Phong {ratios}")
+    print("  flat / Gouraud " + "  ".join(f"{m['flat'] / m['gouraud']:.2f}" for m in runs))
+
+
+def reference() -> None:
+    """The CPU reference on crowds (--reference)."""
+    print("CPU reference, 256 x 256, Phong, objects of 400 triangles (one shared mesh)")
+    for n in (100, 1000):
+        posed, merged = scenes(n, 256, 400)
+        ms = {}
+        for name, scene in (("merged", merged), ("posed", posed)):
+            times = []
+            for _ in range(3):
+                t = time.perf_counter()
+                glshade.render_reference(scene)
+                times.append(time.perf_counter() - t)
+            ms[name] = statistics.median(times) * 1e3
+        print(f"{n:>6} objects: {ms['posed']:8.0f} ms, merged {ms['merged']:6.0f} ms, "
+              f"ratio {ms['posed'] / ms['merged']:.2f}")  # fmt: skip
+
+
+def prepare() -> None:
+    """The shared preparation of a crowd's frame (--prepare)."""
+    from glshade.prepare import prepare_frame, screen_box
+    from glshade.scene import make_options
+
+    options = make_options(None)
+    for distinct in (False, True):
+        posed, _ = scenes(1000, 512, 400, distinct)
+        frame = prepare_frame(posed, options, True)  # the meshes' cached facts made
+        ms: dict[str, list[float]] = {"prepare_frame": [], "screen_box": []}
+        for _ in range(7):
+            t = time.perf_counter()
+            frame = prepare_frame(posed, options, True)
+            ms["prepare_frame"].append(time.perf_counter() - t)
+            t = time.perf_counter()
+            screen_box(posed, frame)
+            ms["screen_box"].append(time.perf_counter() - t)
+        kind = "distinct meshes" if distinct else "one shared mesh"
+        figures = ", ".join(f"{k} {statistics.median(v) * 1e3:.1f} ms" for k, v in ms.items())
+        print(f"1,000 objects, {kind}: {figures}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=15)
@@ -65,23 +170,29 @@ def main() -> None:
     ap.add_argument("--size", type=int, default=512)
     ap.add_argument("--triangles", type=int, choices=sorted(TORI), default=2000)
     ap.add_argument("--distinct", action="store_true", help="each object its own mesh")
+    ap.add_argument("--sweep", action="store_true", help="the crowd table (see above)")
+    ap.add_argument("--reference", action="store_true", help="the CPU reference on crowds")
+    ap.add_argument("--prepare", action="store_true", help="a crowd's shared preparation")
     args = ap.parse_args()
+    if args.sweep:
+        sweep(args.frames, args.size)
+        return
+    if args.reference:
+        reference()
+        return
+    if args.prepare:
+        prepare()
+        return
     posed, merged = scenes(args.objects, args.size, args.triangles, args.distinct)
     variants = {
         "merged mesh": (merged, {}),
         f"{args.objects} posed objects": (posed, {}),
         "posed + object_id": (posed, {"outputs": ("object_id",)}),
     }
-    samples: dict[str, list[float]] = {k: [] for k in variants}
-    with glshade.Renderer() as r:
-        for scene, options in variants.values():
-            r.render(scene, **options)  # compile and upload
-        for _ in range(args.frames):
-            for name, (scene, options) in variants.items():
-                t = time.perf_counter()
-                r.render(scene, **options)
-                samples[name].append(time.perf_counter() - t)
-    ms = {k: statistics.median(v) * 1e3 for k, v in samples.items()}
+    renderers = {name: glshade.Renderer() for name in variants}
+    ms = interleaved(renderers, variants, args.frames)
+    for r in renderers.values():
+        r.release()
     base = ms["merged mesh"]
     kind = "distinct meshes" if args.distinct else "one shared mesh"
     print(f"{posed.n_faces} triangles at {args.size} x {args.size}, Phong, all terms, {kind}")
