@@ -21,6 +21,7 @@ GL_DEPTH_COMPONENT32F = 0x8CAC
 GL_LOWER_LEFT = 0x8CA1
 GL_ZERO_TO_ONE = 0x935F
 GL_DEPTH_BUFFER_BIT = 0x100
+GL_COLOR_BUFFER_BIT = 0x4000
 GL_READ_FRAMEBUFFER = 0x8CA8
 GL_COLOR_ATTACHMENT0 = 0x8CE0
 GL_PACK_ROW_LENGTH = 0x0D02
@@ -197,20 +198,32 @@ class FloatDepthBuffer:
             GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, self.name
         )
 
-    def clear(self, depth: float) -> None:
-        """Enable depth writes and clear the bound framebuffer's depth.
+    def clear(self, depth: float, color: tuple[float, float, float, float] | None = None) -> None:
+        """Enable depth writes and clear the bound framebuffer's depth and, given
+        ``color``, its colour attachments too, in the same glClear.
 
         moderngl does not know this attachment: its use() turns depth writes off for a
-        framebuffer it made without one, so this runs after every use().
+        framebuffer it made without one, so this runs after every use() (or
+        ``write_depth`` does).
 
         Parameters
         ----------
         depth : float
             The clear value (0 for reversed-Z's far plane).
+        color : (float, float, float, float), optional
+            RGBA for every colour attachment; None: colour is left as it is.
         """
-        self.gl.glDepthMask(1)
+        self.write_depth()
         self.gl.glClearDepth(depth)
-        self.gl.glClear(GL_DEPTH_BUFFER_BIT)
+        bits = GL_DEPTH_BUFFER_BIT
+        if color is not None:
+            self.gl.glClearColor(*color)
+            bits |= GL_COLOR_BUFFER_BIT
+        self.gl.glClear(bits)
+
+    def write_depth(self) -> None:
+        """Turn depth writes back on (after a moderngl use() turned them off)."""
+        self.gl.glDepthMask(1)
 
     def release(self) -> None:
         """Delete the renderbuffer; releasing again does nothing."""

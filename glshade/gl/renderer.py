@@ -414,17 +414,21 @@ class _Target:
         if box[2] <= 0 or box[3] <= 0:
             return
         r, g, b = background.tolist()
-        self.fbo.clear(r, g, b, 0.0, depth=1.0, viewport=box)  # alpha 0: not covered
+        depth = self.depth
+        if isinstance(depth, FloatDepthBuffer):  # reversed-Z: 0 is the far plane
+            # moderngl's clear knows no depth attachment here: one glClear of both
+            depth.gl.glEnable(GL_SCISSOR_TEST)
+            depth.gl.glScissor(*box)
+            depth.clear(0.0, (r, g, b, 0.0))  # alpha 0: not covered
+            depth.gl.glDisable(GL_SCISSOR_TEST)
+        else:
+            self.fbo.clear(r, g, b, 0.0, depth=1.0, viewport=box)  # alpha 0: not covered
         if self.extras_fbo is not None:  # after: the clear above reaches every attachment
             self.extras_fbo.use()
             self.extras_fbo.clear(0.0, 0.0, 0.0, 0.0, viewport=box)  # object 0, normal 0
             self.fbo.use()
-        if isinstance(self.depth, FloatDepthBuffer):  # reversed-Z: 0 is the far plane
-            gl = self.depth.gl
-            gl.glEnable(GL_SCISSOR_TEST)
-            gl.glScissor(*box)
-            self.depth.clear(0.0)
-            gl.glDisable(GL_SCISSOR_TEST)
+            if isinstance(depth, FloatDepthBuffer):
+                depth.write_depth()  # use() turned depth writes off
 
     def read_extra(self, name: str, gl: RawGL, box: tuple[int, int, int, int]) -> np.ndarray:
         """One extra output, row 0 at the top: object index (M, N) int32 (-1 on the
