@@ -42,6 +42,9 @@ def to_uint8(color: np.ndarray) -> np.ndarray:
 class Image:
     """A rendered image, row 0 at the top; both renderers return one.
 
+    Every array a renderer returns is C-contiguous, so ``torch.from_numpy`` and DLPack
+    (``np.from_dlpack``, ``torch.from_dlpack``) take it with no copy.
+
     ``np.asarray(image)`` is ``color`` as float32, (M, N, 3). In a notebook the image
     shows itself as its 8-bit PNG.
 

@@ -181,7 +181,7 @@ def test_the_box_readback_is_the_full_readback_bit_for_bit(renderer, monkeypatch
         for s in scenes + scenes[::-1]:
             image = renderer.render(s, out=held, **kw)
             series.append([image.color.copy(), image.depth.copy(), image.mask.copy()])
-            series[-1] += [image.object_id, image.normals]
+            series[-1] += [image.object_id.copy(), image.normals.copy()]  # reused too
         eight = [[renderer.render_uint8(s, samples=samples)] for s in scenes]
         u_held = renderer.render_uint8(scenes[0], samples=samples)
         eight += [[renderer.render_uint8(s, out=u_held, samples=samples).copy()] for s in scenes]

@@ -298,7 +298,7 @@ def test_render_into_a_previous_result(renderer):
     np.testing.assert_array_equal(image.depth, fresh.depth)
     u = renderer.render_uint8(a)
     v = renderer.render_uint8(b, out=u)
-    assert v.base is u.base
+    assert v is u  # the same array: C-contiguous, no view
     np.testing.assert_array_equal(v, fresh.to_uint8())
     with pytest.raises(ValueError, match="out:"):
         renderer.render(glshade.demo_scene(24, 24), out=image)

@@ -396,6 +396,7 @@ class _Target:
         self.extras_fbo = ctx.framebuffer(list(self.extras.values())) if self.extras else None
         self.resolved: Any = None
         self.read_fbo = self.fbo
+        self._scratch: dict[tuple[int, int, str], np.ndarray] = {}
         if ms:
             self.resolved = ctx.renderbuffer((cols, rows), components=4, dtype=dtype)
             self.read_fbo = ctx.framebuffer(color_attachments=[self.resolved])
@@ -430,19 +431,18 @@ class _Target:
             if isinstance(depth, FloatDepthBuffer):
                 depth.write_depth()  # use() turned depth writes off
 
-    def read_extra(self, name: str, gl: RawGL, box: tuple[int, int, int, int]) -> np.ndarray:
-        """One extra output, row 0 at the top: object index (M, N) int32 (-1 on the
-        background) or normals (M, N, 3) float32; only ``box`` is read, the rest is the
-        cleared value (zero bits)."""
-        components, dtype = _EXTRA[name]
-        rows, cols = self.size
-        raw = np.zeros((rows, cols, components), dtype=dtype)
-        location = 1 + list(self.extras).index(name)
-        gl.read_rect(self.fbo, location, box, raw, components, dtype)
-        raw = raw[::-1]  # GL's first row is the bottom, ours the top
-        if name == "object_id":
-            return raw[:, :, 0] - 1
-        return np.ascontiguousarray(raw[:, :, :3])
+    def scratch(self, location: int, components: int, dtype: str) -> np.ndarray:
+        """The array attachment ``location`` is read into, (rows, cols, components) in
+        GL's row order (the first row at the bottom), kept with the target: a frame
+        reads its box there and copies it, flipped, into the arrays it returns."""
+        key = (location, components, dtype)
+        if key not in self._scratch:
+            self._scratch[key] = np.empty((*self.size, components), dtype=np.dtype(dtype))
+        return self._scratch[key]
+
+    def extra_location(self, name: str) -> int:
+        """The colour attachment of an extra output (1, 2, ...: 0 is the colour)."""
+        return 1 + list(self.extras).index(name)
 
     def release(self) -> None:
         if self.extras_fbo is not None:
@@ -499,8 +499,8 @@ def _fill_outside(
     box: tuple[int, int, int, int],
     within: tuple[int, int, int, int],
 ) -> None:
-    """Set raw (rows, cols, k), C-contiguous in GL's row order, to ``value`` (k,) on the
-    rectangle ``within`` minus the rectangle ``box`` (both x, y, w, h): at most four
+    """Set raw (rows, cols, k), C-contiguous, to ``value`` (k,) on the rectangle
+    ``within`` minus the rectangle ``box`` (both x, y, w, h, y the row): at most four
     strips, each row a contiguous copy of one repeated pattern (10x numpy's (k,)
     broadcast)."""
     rows, cols, k = raw.shape
@@ -525,6 +525,12 @@ def _fill_outside(
     fill(r0, r1, max(x1, wx), wx1)  # right
 
 
+def _flip(box: tuple[int, int, int, int], rows: int) -> tuple[int, int, int, int]:
+    """The rectangle (x, y, w, h) with its rows counted from the other end."""
+    x, y, w, h = box
+    return x, rows - y - h, w, h
+
+
 def _union(a: tuple[int, int, int, int], b: tuple[int, int, int, int]) -> tuple[int, int, int, int]:
     """The least rectangle (x, y, w, h) holding both (an empty one holds nothing)."""
     boxes = [r for r in (a, b) if r[2] > 0 and r[3] > 0]
@@ -535,19 +541,63 @@ def _union(a: tuple[int, int, int, int], b: tuple[int, int, int, int]) -> tuple[
     return x0, y0, x1 - x0, y1 - y0
 
 
-def _owner(view: np.ndarray, scene: Scene, components: int, dtype: type) -> np.ndarray:
-    """The readback buffer behind an array a Renderer returned, checked against the scene."""
-    raw = view.base
-    want = (scene.camera.rows, scene.camera.cols, components)
-    if not (
-        isinstance(raw, np.ndarray)
-        and raw.shape == want
-        and raw.dtype == dtype
-        and raw.flags.c_contiguous
-        and raw.flags.writeable
+# each array of an Image a frame writes: its shape after (M, N) and its dtype
+_ARRAYS: dict[str, tuple[tuple[int, ...], type]] = {
+    "color": ((3,), np.float32),
+    "depth": ((), np.float32),
+    "mask": ((), np.bool_),
+    "object_id": ((), np.int32),
+    "normals": ((3,), np.float32),
+    "pixels": ((3,), np.uint8),  # render_uint8's
+}
+
+
+def _out_array(array: Any, rows: int, cols: int, name: str, label: str) -> np.ndarray | None:
+    """``array`` where a frame can write into it in place (of the frame's shape and
+    ``_ARRAYS``' dtype for ``name``, C-contiguous, writeable); None for None; else a
+    ValueError naming ``out`` (then ``label``: what of it is wrong)."""
+    if array is None:
+        return None
+    tail, dtype = _ARRAYS[name]
+    shape = (rows, cols, *tail)
+    if (
+        isinstance(array, np.ndarray)
+        and array.shape == shape
+        and array.dtype == dtype
+        and array.flags.c_contiguous
+        and array.flags.writeable
     ):
-        raise ValueError(f"out: expected a result of this renderer of shape {want[:2]}")
-    return raw
+        return array
+    got = (
+        f"{array.dtype} {array.shape}{'' if array.flags.c_contiguous else ', not C-contiguous'}"
+        f"{'' if array.flags.writeable else ', read-only'}"
+        if isinstance(array, np.ndarray)
+        else type(array).__name__
+    )
+    raise ValueError(
+        f"out: {label}{got}; expected a writeable C-contiguous "
+        f"{np.dtype(dtype)} array of shape {shape}"
+    )
+
+
+def _out_arrays(out: Any, scene: Scene, names: tuple[str, ...]) -> dict[str, np.ndarray | None]:
+    """The arrays of ``out`` (an Image) that a frame of ``scene`` writes into, by name:
+    colour, depth and mask must fit, and the extra outputs of ``names`` that ``out``
+    holds (a ValueError naming ``out`` otherwise); an extra ``out`` lacks is None (made
+    anew)."""
+    rows, cols = scene.camera.rows, scene.camera.cols
+    if out is None:
+        return dict.fromkeys(("color", "depth", "mask", *names))
+    if not isinstance(out, Image):
+        raise ValueError(f"out: expected a glshade.Image, got {type(out).__name__}")
+    arrays = {
+        name: _out_array(getattr(out, name), rows, cols, name, f"its {name} is ")
+        for name in ("color", "depth", "mask", *names)
+    }
+    for name in ("color", "depth", "mask"):
+        if arrays[name] is None:
+            raise ValueError(f"out: its {name} is None; expected an Image a render returned")
+    return arrays
 
 
 @dataclasses.dataclass(eq=False)
@@ -994,10 +1044,12 @@ class Renderer:
             Updated by the keyword arguments, which are RenderOptions fields (shading,
             terms, preset, attenuation, samples, outputs, max_error, ...).
         out : Image, optional
-            An Image this renderer returned before, of the same size, to render into: its
-            colour, depth and mask arrays are overwritten, not allocated anew (for loops
-            of frames); extra outputs are new arrays. Outside the frame's box only what
-            the previous frame's box held is refilled with the background.
+            An Image of the scene's size (one a render returned) to render into, as
+            numpy's ``out=``: its colour, depth and mask arrays, and those of the extra
+            outputs asked for that it holds, are overwritten in place, not allocated
+            anew (for loops of frames); an extra output it lacks is made and set on it.
+            Outside the frame's box only what the previous frame's box held is refilled
+            with the background.
         model : ShadingModel, optional
             The user's GLSL lighting in place of glshade's.
         **kwargs
@@ -1006,14 +1058,16 @@ class Renderer:
         Returns
         -------
         Image
-            Colour (M, N, 3) float32, mask, depth; object_id and normals when asked for;
-            ``info`` with the options, the backend, timings and, with max_error, the split.
+            Colour (M, N, 3) float32, mask, depth; object_id and normals when asked for,
+            each C-contiguous; ``info`` with the options, the backend, timings and, with
+            max_error, the split (``out`` itself, given one).
 
         Raises
         ------
         ValueError
             Naming the argument: a bad option, a size or sample count past the context's
-            limits, ``out`` from another size.
+            limits; ``out`` not an Image, or an array of it of another shape or dtype,
+            not C-contiguous or read-only.
         """
         t0 = time.perf_counter()
         opts = requested = self._begin(scene, options, kwargs)
@@ -1023,22 +1077,22 @@ class Renderer:
             if out is not None:
                 raise ValueError("out: a distorted camera's image is remapped into a new Image")
             return render_distorted(self.render, scene, options=opts, model=model)
-        into = None if out is None else _owner(out.color, scene, 4, np.float32)
-        extras: dict[str, np.ndarray] = {}
+        arrays = _out_arrays(out, scene, tuple(sorted(opts.outputs)))
         if opts.outputs and opts.samples > 1:
             # never a blend: the extras come from a one-sample pass (the pixel centre)
             one = dataclasses.replace(opts, samples=1)
             target, box, _ = self._draw(scene, one, "f4", model)
-            extras = {name: target.read_extra(name, self.gl, box) for name in sorted(one.outputs)}
+            self._read_extras(target, box, arrays, one.outputs)
             opts = dataclasses.replace(opts, outputs=frozenset())
         target, box, chosen = self._draw(scene, opts, "f4", model)
-        extras.update(
-            {name: target.read_extra(name, self.gl, box) for name in sorted(opts.outputs)}
-        )
-        background = np.append(scene.bC.astype(np.float32), np.float32(0.0))  # alpha: depth
-        top_down, (x, y, w, h) = self._read(target, 4, np.float32, background, box, into)
-        depth = top_down[:, :, 3]
-        mask = np.zeros(depth.shape, dtype=bool) if out is None else out.mask
+        self._read_extras(target, box, arrays, opts.outputs)
+        raw = self._read(target, 0, 4, np.float32, box)
+        background = scene.bC.astype(np.float32)
+        color, (x, y, w, h) = self._place(raw, slice(0, 3), arrays["color"], background, box)
+        depth, _ = self._place(raw, slice(3, 4), arrays["depth"], np.zeros(1, np.float32), box)
+        mask = arrays["mask"]
+        if mask is None:
+            mask = np.zeros(depth.shape, dtype=bool)
         rows = slice(len(depth) - y - h, len(depth) - y)  # the rows read or refilled
         np.greater(depth[rows, x : x + w], 0.0, out=mask[rows, x : x + w])
         info = {
@@ -1055,15 +1109,15 @@ class Renderer:
             out.info.clear()
             out.info.update(info)
             for name in ("object_id", "normals"):
-                object.__setattr__(out, name, extras.get(name))
+                object.__setattr__(out, name, arrays.get(name))
             return out
         return Image(
-            color=top_down[:, :, :3],
+            color=color,
             mask=mask,
             depth=depth,
             info=info,
-            object_id=extras.get("object_id"),
-            normals=extras.get("normals"),
+            object_id=arrays.get("object_id"),
+            normals=arrays.get("normals"),
         )
 
     @keeps_caller_state
@@ -1085,7 +1139,8 @@ class Renderer:
         options : RenderOptions, optional
             Updated by the keyword arguments.
         out : numpy.ndarray, optional
-            An array this method returned before, of the same size, to render into.
+            An (M, N, 3) uint8 C-contiguous array (one this method returned) to render
+            into.
         **kwargs
             RenderOptions fields; not ``outputs``.
 
@@ -1103,20 +1158,23 @@ class Renderer:
         opts = self._begin(scene, options, kwargs)
         if opts.outputs:
             raise ValueError("outputs: render_uint8 returns colour only; use render()")
-        into = None if out is None else _owner(out, scene, 3, np.uint8)
-        if opts.preset == "seed":  # the seed's own program (SPEC section 6)
-            rows, cols = scene.camera.rows, scene.camera.cols
-            raw = np.empty((rows, cols, 3), dtype=np.uint8) if into is None else into
-            raw[::-1] = to_uint8(seed.render_seed(self, scene, opts).color)
-            return raw[::-1]
-        if scene.camera.dist is not None:  # SPEC section 16: the float image, remapped
-            rows, cols = scene.camera.rows, scene.camera.cols
-            raw = np.empty((rows, cols, 3), dtype=np.uint8) if into is None else into
-            raw[::-1] = to_uint8(render_distorted(self.render, scene, options=opts).color)
-            return raw[::-1]
+        into = _out_array(out, scene.camera.rows, scene.camera.cols, "pixels", "")
+        if opts.preset == "seed" or scene.camera.dist is not None:
+            # the seed's own program (SPEC section 6); a distorted camera's float image,
+            # remapped (SPEC section 16)
+            image = (
+                seed.render_seed(self, scene, opts)
+                if opts.preset == "seed"
+                else render_distorted(self.render, scene, options=opts)
+            )
+            pixels = to_uint8(image.color)
+            if into is None:
+                return pixels
+            np.copyto(into, pixels)
+            return into
         target, box, _ = self._draw(scene, opts, "f1")
-        background = to_uint8(scene.bC.astype(np.float32))
-        return self._read(target, 3, np.uint8, background, box, into)[0]
+        raw = self._read(target, 0, 3, np.uint8, box)
+        return self._place(raw, slice(0, 3), into, to_uint8(scene.bC.astype(np.float32)), box)[0]
 
     def _begin(
         self, scene: Scene, options: RenderOptions | None, kwargs: RenderKwargs
@@ -1137,35 +1195,82 @@ class Renderer:
     def _read(
         self,
         target: _Target,
+        location: int,
         components: int,
-        dtype: type,
-        background: np.ndarray,
+        dtype: Any,
         box: tuple[int, int, int, int],
-        into: np.ndarray | None = None,
-    ) -> tuple[np.ndarray, tuple[int, int, int, int]]:
-        """Read the window rectangle ``box`` back and fill the rest of the image with
-        ``background`` on the CPU (for ``into``, only where its last box was), row 0 at
-        the top: the one place the image is flipped. Also returns the rectangle (x, y, w,
-        h, GL window pixels) holding all that changed: the box and what was refilled."""
-        rows, cols = target.size
-        raw: np.ndarray = np.empty((rows, cols, components), dtype=dtype) if into is None else into
-        # what is not background any more: the last box read into this array, unless the
-        # background itself changed (or this array is new to us): then all of it
-        stale = (0, 0, cols, rows)
-        previous = self._boxes.pop(id(raw), None)
-        if previous is not None and previous[0]() is raw and previous[2] == background.tobytes():
-            stale = previous[1]
-        _fill_outside(raw, background, box, stale)
-        self.gl.read_rect(
-            target.read_fbo, 0, box, raw, components, "f4" if dtype is np.float32 else "f1"
-        )
-        if into is not None:
-            self._boxes = {k: v for k, v in self._boxes.items() if v[0]() is not None}
-            self._boxes[id(raw)] = (weakref.ref(raw), box, background.tobytes())
+    ) -> np.ndarray:
+        """Read the window rectangle ``box`` of colour attachment ``location`` into the
+        target's scratch array (``_Target.scratch``, GL's row order; only ``box`` is
+        this frame's) and return that array."""
+        name = np.dtype(dtype).str[1:]  # 'f4', 'u1', 'i4'
+        gl_type = "f1" if name == "u1" else name
+        raw = target.scratch(location, components, name)
+        self.gl.read_rect(target.read_fbo, location, box, raw, components, gl_type)
         error = self.ctx.error
         if error != "GL_NO_ERROR":
             raise RuntimeError(f"OpenGL error after rendering: {error}")
-        return raw[::-1], _union(box, stale)  # GL's first row is the bottom, ours the top
+        return raw
+
+    def _place(
+        self,
+        raw: np.ndarray,
+        channels: slice,
+        into: np.ndarray | None,
+        background: np.ndarray,
+        box: tuple[int, int, int, int],
+        offset: int = 0,
+    ) -> tuple[np.ndarray, tuple[int, int, int, int]]:
+        """Copy ``channels`` of the window rectangle ``box`` of ``raw`` (GL's row order)
+        into ``into`` (a new array for None), row 0 at the top, plus ``offset``: the one
+        place the image is flipped, so that the result is C-contiguous (what
+        ``torch.from_numpy`` and DLPack take). The rest of it gets ``background``, only
+        where this array's last box was when it is one of ours and the background is the
+        same. Returns the array (its channel axis dropped where ``channels`` is one) and
+        the rectangle (x, y, w, h, GL window pixels) holding all that changed."""
+        rows, cols = raw.shape[:2]
+        k = len(range(*channels.indices(raw.shape[2])))
+        if into is None:
+            into = np.empty((rows, cols, k) if k > 1 else (rows, cols), dtype=raw.dtype)
+        # what is not background any more: the last box written into this array, unless
+        # the background itself changed (or the array is new to us): then all of it
+        stale = (0, 0, cols, rows)
+        previous = self._boxes.pop(id(into), None)
+        if previous is not None and previous[0]() is into and previous[2] == background.tobytes():
+            stale = previous[1]
+        view = into.reshape(rows, cols, k)
+        _fill_outside(view, background, _flip(box, rows), _flip(stale, rows))
+        x, y, w, h = box
+        if w > 0 and h > 0:
+            top = rows - y - h
+            source = raw[y : y + h, x : x + w, channels][::-1]  # GL's first row is the bottom
+            if offset:
+                np.add(source, offset, out=view[top : top + h, x : x + w])
+            else:
+                np.copyto(view[top : top + h, x : x + w], source)
+        self._boxes = {key: v for key, v in self._boxes.items() if v[0]() is not None}
+        self._boxes[id(into)] = (weakref.ref(into), box, background.tobytes())
+        return into, _union(box, stale)
+
+    def _read_extras(
+        self,
+        target: _Target,
+        box: tuple[int, int, int, int],
+        arrays: dict[str, np.ndarray | None],
+        names: Any,
+    ) -> None:
+        """Read the extra outputs ``names`` of ``target`` into ``arrays`` (each array
+        given there, or a new one): the object index (M, N) int32, -1 on the
+        background; the normals (M, N, 3) float32, zero there."""
+        for name in sorted(names):
+            components, dtype = _EXTRA[name]
+            raw = self._read(target, target.extra_location(name), components, np.dtype(dtype), box)
+            if name == "object_id":  # stored as the index + 1: 0 is the background
+                fill, offset = np.full(1, -1, np.int32), -1
+            else:
+                fill, offset = np.zeros(3, np.float32), 0
+            channels = slice(0, min(components, 3))
+            arrays[name] = self._place(raw, channels, arrays[name], fill, box, offset)[0]
 
     def _draw(
         self, scene: Scene, opts: RenderOptions, dtype: str, model: Any = None

@@ -137,6 +137,7 @@ class _SeedGL:
         self.programs: dict[tuple[str, int], moderngl.Program] = {}
         self.targets: dict[tuple[int, int], moderngl.Framebuffer] = {}
         self.max_rows = int(ctx.info["GL_MAX_TEXTURE_SIZE"])
+        self._scratch = np.empty((0, 0, 4), dtype=np.float32)
 
     def program(self, shading: str, n_lights: int) -> moderngl.Program:
         key = (shading, n_lights)
@@ -158,6 +159,13 @@ class _SeedGL:
             color = self.ctx.texture((cols, rows), 4, dtype="f4")
             self.targets[rows, cols] = self.ctx.framebuffer(color_attachments=[color])
         return self.targets[rows, cols]
+
+    def scratch(self, rows: int, cols: int) -> np.ndarray:
+        """The (rows, cols, 4) float32 array a frame of this size is read into (GL's
+        row order), kept (the last size's only)."""
+        if self._scratch.shape[:2] != (rows, cols):
+            self._scratch = np.empty((rows, cols, 4), dtype=np.float32)
+        return self._scratch
 
     def table(self, texels: np.ndarray, dtype: str) -> moderngl.Texture:
         height = max(1, -(-len(texels) // TABLE_WIDTH))
@@ -231,12 +239,12 @@ def render_seed(
     ValueError
         A model, an ``out`` of another size, what ``prepare_seed`` refuses.
     """
-    from .renderer import _owner
+    from .renderer import _out_arrays
 
     t0 = time.perf_counter()
     if model is not None:
         raise ValueError("model: preset 'seed' is the seed's program, with its own lighting")
-    into = None if out is None else _owner(out.color, scene, 4, np.float32)
+    arrays = _out_arrays(out, scene, ())
     state = _STATE.get(renderer)
     if state is None:
         state = _STATE[renderer] = _SeedGL(renderer.ctx)
@@ -268,15 +276,16 @@ def render_seed(
         vao = ctx.vertex_array(program, [])
         made.append(vao)
         vao.render(moderngl.TRIANGLES, vertices=12 * frame.n_triangles)  # two quads each
-    raw = np.empty((rows, cols, 4), dtype=np.float32) if into is None else into
+    raw = state.scratch(rows, cols)
     fbo.read_into(raw, components=4, dtype="f4")
     for obj in made:
         obj.release()
     error = ctx.error
     if error != "GL_NO_ERROR":
         raise RuntimeError(f"OpenGL error after rendering: {error}")
-    top_down = raw[::-1]  # GL's first row is the bottom, ours the top
-    depth = top_down[:, :, 3]
+    whole = (0, 0, cols, rows)  # flipped into C-contiguous arrays, row 0 at the top
+    color, _ = renderer._place(raw, slice(0, 3), arrays["color"], frame.bC.astype("f4"), whole)
+    depth, _ = renderer._place(raw, slice(3, 4), arrays["depth"], np.zeros(1, "f4"), whole)
     info = {
         "backend": renderer.name,
         "platform": renderer.platform,
@@ -292,4 +301,4 @@ def render_seed(
         for name in ("object_id", "normals"):
             object.__setattr__(out, name, None)
         return out
-    return Image(color=top_down[:, :, :3], mask=depth > 0.0, depth=depth, info=info)
+    return Image(color=color, mask=depth > 0.0, depth=depth, info=info)
