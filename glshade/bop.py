@@ -28,7 +28,8 @@ from typing import Any
 import numpy as np
 
 from . import backdrop
-from .image import atomic_write, to_uint8, write_png
+from .camera import near_far, project, world_to_camera
+from .image import Image, atomic_write, to_uint8, write_png
 from .scene import Scene
 
 __all__ = [
@@ -48,11 +49,36 @@ MASK_FOLDERS = ("mask", "mask_visib")  # one mask an object: alone (amodal), its
 
 def _bbox(mask: np.ndarray) -> list[int]:
     """[x, y, width, height] of the mask's pixels; [-1, -1, -1, -1] when empty."""
-    rows, cols = np.nonzero(mask)
+    rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
     if len(rows) == 0:
         return [-1, -1, -1, -1]
-    x, y = int(cols.min()), int(rows.min())
-    return [x, y, int(cols.max()) - x + 1, int(rows.max()) - y + 1]
+    x, y = int(cols[0]), int(rows[0])
+    return [x, y, int(cols[-1]) - x + 1, int(rows[-1]) - y + 1]
+
+
+def _seen_whole(scene: Scene, k: int, planes: tuple[float, float], object_id: np.ndarray) -> bool:
+    """Whether object ``k``'s amodal mask (it rendered alone) is exactly its visible one
+    (``object_id == k`` of ``scene``'s render, whose near and far are ``planes``), so
+    that it needs no render of its own: no other object shows anywhere inside a window
+    that holds every pixel ``k`` may cover. Then nothing hides any of ``k``'s pixels,
+    and each shows ``k`` (a covered pixel shows an object that covers it). The window:
+    the bounding box of its projected vertices, padded by 2 pixels, where every vertex
+    is strictly between both renders' near and far planes (so neither clips a triangle:
+    the coverage of a pixel centre does not depend on the planes otherwise); else
+    False."""
+    camera, obj = scene.camera, scene.items[k]
+    if not len(obj.mesh.faces):  # it covers nothing, and nothing shows it
+        return True
+    at_camera = world_to_camera(obj.world_vertices(), camera)
+    z = at_camera[:, 2]
+    for near, far in (planes, near_far(camera, obj.bounds)):
+        if not (z.min() > near and z.max() < far):
+            return False
+    at = project(at_camera, camera)  # (col, row), pixel centres at + 0.5
+    c0, r0 = (max(int(np.floor(v)) - 2, 0) for v in at.min(axis=0))
+    c1, r1 = (int(np.ceil(v)) + 2 for v in at.max(axis=0))
+    window = object_id[r0 : min(r1, camera.rows), c0 : min(c1, camera.cols)]
+    return not bool(np.any((window != k) & (window >= 0)))
 
 
 def render_frame(
@@ -64,10 +90,15 @@ def render_frame(
     samples: int = 1,
     normals: bool = False,
     background: np.ndarray | None = None,
+    out: Image | None = None,
     **options: Any,
 ) -> dict[str, Any]:
     """Render one BOP frame of ``scene``: colour, 16-bit depth, each object's amodal and
     visible masks, and its records for the three JSON files.
+
+    One render with object ids gives the depth, the visible masks and the amodal mask of
+    every object nothing hides (exactly: nothing else shows where it may be); only an
+    object another may hide is rendered alone for its amodal mask.
 
     Depth, the masks, the object ids and the normals are of the pixel centre (a
     one-sample pass), never blended, whatever ``samples`` is: with ``samples`` > 1 only
@@ -91,6 +122,10 @@ def render_frame(
         Also return the normals at the pixel centres.
     background : (M, N, 3) float, optional
         An image behind the objects (``glshade.backdrop.over``).
+    out : Image, optional
+        An Image of the scene's size to render the pixel centres' pass into
+        (``Renderer.render``'s ``out``): the returned ``object_id`` (and ``normals``)
+        are its arrays then.
     **options
         RenderOptions fields, but ``outputs`` (a BOP frame asks for its own).
 
@@ -132,8 +167,9 @@ def render_frame(
             )
     # the pixel centres: depth, masks, ids (and normals); the colour's own pass under MSAA
     image = renderer.render(
-        scene, outputs=("object_id", "normals") if normals else ("object_id",), **options
-    )
+        scene, outputs=("object_id", "normals") if normals else ("object_id",), out=out,
+        **options,
+    )  # fmt: skip
     if background is not None:
         rgb = to_uint8(
             backdrop.over(renderer, scene, background, image, samples=samples, **options)
@@ -151,9 +187,15 @@ def render_frame(
         )
     K, R_w2c, t_w2c = scene.camera.opencv()
     gt, info, masks, visible = [], [], [], []
+    held: Image | None = None  # the renders of one object alone, each into the last's
+    planes = near_far(scene.camera, scene.bounds)
     for k, (obj, obj_id) in enumerate(zip(objects, obj_ids, strict=True)):
-        alone = renderer.render(scene.replace(objects=[obj]), **options).mask  # amodal
         seen = image.object_id == k
+        if _seen_whole(scene, k, planes, image.object_id):
+            alone = seen.copy()  # amodal: its own array, as a render's would be
+        else:
+            held = renderer.render(scene.replace(objects=[obj]), out=held, **options)
+            alone = held.mask.copy()
         pose = obj.pose
         R_m2c = R_w2c @ pose[:3, :3]
         t_m2c = (R_w2c @ pose[:3, 3] + t_w2c) * mm_per_unit

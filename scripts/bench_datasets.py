@@ -16,7 +16,11 @@ in this process) against a frame's time, and each randomised way's throughput ov
 fixed one's (the image background's compositing included: under MSAA it renders the
 colour twice more).
 
+--bop-frame instead prints a BOP frame's CPU time in a worker (render and write, in
+this process) against the same frame as colour only (issue 25: at most 1.4x).
+
     python scripts/bench_datasets.py [--views 50] [--size 480 640] [--workers 2]
+    python scripts/bench_datasets.py --bop-frame [--views 50]
 """
 
 from __future__ import annotations
@@ -172,9 +176,47 @@ def parts_ms(manifest: Path, views: int) -> dict[str, float]:
             view = {**parsed.views[v], **drawn}
             scene = frame_scene(loaded.scene, parsed.source, view, loaded)
             background = frame_background(parsed, view, scene, cache)
-            render_frame(renderer, parsed, scene, loaded.ids, background)
+            render_frame(renderer, parsed, scene, loaded.ids, background, cache)
             if v >= 2:  # the first views compile the programs their lights need
                 times[way].append(time.perf_counter() - t0)
+    renderer.release()
+    return {way: float(np.median(x) * 1e3) for way, x in times.items()}
+
+
+def bop_frame_ms(folder: Path, views: int, size: list[int]) -> dict[str, float]:
+    """Median CPU milliseconds (this process's, ``time.process_time``) of a worker's
+    frame of the fixed job, render and write, as a BOP frame (colour, depth, each
+    object's two masks, the COCO records), as the same frame colour only (one PNG), and
+    the BOP frame with writing off; the three interleaved view by view."""
+    from glshade.backends import make_gl
+    from glshade.batch import parse_job, read_manifest
+    from glshade.batch.worker import frame_scene, load_job, render_frame, write_job_frame
+
+    manifest = build(folder / "bop", views, size, 1, False)
+    bop_entry = read_manifest(manifest)[0]
+    rgb_entry = {k: v for k, v in bop_entry.items() if k not in ("layout", "bop")}
+    rgb_entry["objects"] = [
+        {k: v for k, v in o.items() if k not in ("symmetries", "obj_id")}
+        for o in bop_entry["objects"]
+    ]  # BOP's own fields
+    rgb_entry["output"] = "rgb_only/{view:06d}.png"
+    ways = {
+        "bop": (parse_job(bop_entry, 0, manifest=manifest), True),
+        "rgb only": (parse_job(rgb_entry, 0, manifest=manifest), True),
+        "bop, no writing": (parse_job(bop_entry, 0, manifest=manifest), False),
+    }
+    renderer, cache = make_gl(), {}
+    times: dict[str, list[float]] = {way: [] for way in ways}
+    for v in range(views):
+        for way, (job, write) in ways.items():
+            loaded = load_job(job.source, cache)
+            t0 = time.process_time()
+            scene = frame_scene(loaded.scene, job.source, job.views[v], loaded)
+            result = render_frame(renderer, job, scene, loaded.ids, None, cache)
+            if write:
+                write_job_frame(job, v, result, {"objects": []})
+            if v >= 2:  # the first views compile the programs
+                times[way].append(time.process_time() - t0)
     renderer.release()
     return {way: float(np.median(x) * 1e3) for way, x in times.items()}
 
@@ -186,7 +228,22 @@ def main() -> None:
     parser.add_argument("--views", type=int, default=50)
     parser.add_argument("--size", type=int, nargs=2, default=[480, 640])
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument(
+        "--bop-frame",
+        action="store_true",
+        help="only a BOP frame's worker CPU time against the RGB-only frame's",
+    )
     args = parser.parse_args()
+    if args.bop_frame:
+        with tempfile.TemporaryDirectory() as tmp:
+            ms = bop_frame_ms(Path(tmp), args.views, list(args.size))
+        shown = ", ".join(f"{way} {t:.1f} ms" for way, t in ms.items())
+        print(f"a frame's CPU time, 4 objects, {args.size[0]} x {args.size[1]}: {shown}")
+        print(
+            f"bop / rgb only: {ms['bop'] / ms['rgb only']:.2f}x (target <= 1.4x); "
+            f"with writing off {ms['bop, no writing'] / ms['rgb only']:.2f}x"
+        )
+        return
     rates = {}
     with tempfile.TemporaryDirectory() as tmp:
         for samples in (1, 4):

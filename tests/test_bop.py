@@ -12,6 +12,7 @@ from PIL import Image as PILImage
 
 import glshade
 from glshade import bop
+from glshade.compose import make_scene
 
 from .test_objects import posed_scene
 
@@ -194,3 +195,47 @@ def test_blended_or_scaled_frames_are_refused(_session_renderer):
     scaled = glshade.Object(obj.mesh, obj.pose @ np.diag([2.0, 2.0, 2.0, 1.0]), allow_scale=True)
     with pytest.raises(ValueError, match=r"objects\[0\]: BOP poses are rigid"):
         bop.render_frame(_session_renderer, scene.replace(objects=[scaled]))
+
+
+def test_amodal_masks_are_each_object_rendered_alone_byte_for_byte(_session_renderer):
+    """The amodal masks come from the frame's one render with object ids where nothing
+    can hide an object, from a render of it alone elsewhere: byte for byte each object
+    rendered alone (as every mask was made before), both ways taken."""
+    renderer = _session_renderer
+    calls = []
+    own = renderer.render
+
+    def counted(scene, *args, **kwargs):
+        calls.append(len(scene.items))
+        return own(scene, *args, **kwargs)
+
+    crowded = posed_scene(4)
+    apart = []  # the same objects, two of them moved apart: nothing can hide those
+    for k, obj in enumerate(crowded.items):
+        pose = obj.pose.copy()
+        pose[0, 3] += (0.0, 0.0, -8.0, 8.0)[k]
+        apart.append(glshade.Object(obj.mesh, pose, obj.material))
+    scene = make_scene(apart, size=(120, 320))
+    alone_renders = 0
+    for angle, distance in ((0.0, 1.0), (25.0, 1.0), (70.0, 0.6), (140.0, 1.6), (200.0, 3.0)):
+        c = scene.camera
+        turn = np.radians(angle)
+        R = np.array([[np.cos(turn), -np.sin(turn), 0], [np.sin(turn), np.cos(turn), 0], [0, 0, 1]])
+        position = R @ c.position * distance
+        camera = glshade.Camera(position, c.rotation @ R.T, c.fx, c.fy, c.cx, c.cy, 120, 320)
+        view = scene.replace(camera=camera)
+        calls.clear()
+        renderer.render = counted  # type: ignore[method-assign]
+        try:
+            frame = bop.render_frame(renderer, view, depth_scale=1.0, mm_per_unit=MM_PER_UNIT)
+        finally:
+            del renderer.render
+        alone_renders += calls.count(1)
+        for k, obj in enumerate(view.items):
+            want = renderer.render(view.replace(objects=[obj])).mask
+            assert (
+                frame["mask"][k].dtype == want.dtype
+                and frame["mask"][k].tobytes() == want.tobytes()
+            ), k
+            assert np.array_equal(frame["mask_visib"][k], frame["object_id"] == k)
+    assert 0 < alone_renders < 5 * 4  # some objects needed their own render, not all

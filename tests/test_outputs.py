@@ -112,3 +112,49 @@ def test_a_wrong_out_is_refused_naming_it(renderer):
         renderer.render_uint8(scene, out=image.color)
     with pytest.raises(ValueError, match=r"^out: uint8 \(4, 4, 3\); .* shape \(120, 160, 3\)"):
         renderer.render_uint8(scene, out=np.zeros((4, 4, 3), np.uint8))
+
+
+def test_the_batch_worker_renders_into_earlier_frames_arrays(tmp_path, renderer):
+    """A worker's frames go into HELD_IMAGES Images in turn (the writer thread may still
+    hold the frames just before): the same memory every HELD_IMAGES frames, the values
+    a fresh render's, for the files layout (an Image) and the BOP layout (its ids)."""
+    import trimesh
+
+    from glshade.batch import parse_job
+    from glshade.batch.worker import HELD_IMAGES, WRITES_BEHIND, frame_scene, load_job
+    from glshade.batch.worker import render_frame as worker_frame
+    from glshade.demo import icosphere
+
+    assert HELD_IMAGES > WRITES_BEHIND + 1  # those being written, and the one rendered
+    v, f = icosphere(2)
+    trimesh.Trimesh(v * 0.7, f, process=False).export(tmp_path / "ball.ply")
+    views = 2 * HELD_IMAGES + 1
+    base = {
+        "id": "reuse",
+        "objects": [
+            {"mesh": "ball.ply", "pose": {"R": np.eye(3).tolist(), "t": [-1, 0, 0]}},
+            {"mesh": "ball.ply", "pose": {"R": np.eye(3).tolist(), "t": [1, 0.3, 0]}},
+        ],
+        "cameras": {"orbit": {"views": views, "elevation": [10, 40], "random": 1}},
+        "size": [24, 32],
+        "formats": ["png", "depth", "object_id"],
+        "output": "frames/{view:04d}.png",
+    }
+    bop_job = {**base, "layout": "bop", "output": "bop"}
+    bop_job.pop("formats")
+    bop_job["bop"] = {"depth_scale": 1.0, "mm_per_unit": 100.0}
+    for entry, ids_of in ((base, lambda r: r.object_id), (bop_job, lambda r: r["object_id"])):
+        job = parse_job(entry, 0, manifest=tmp_path / "jobs.jsonl")
+        loaded = load_job(job.source, {})
+        cache: dict = {}
+        memory = []
+        for v in range(views):
+            scene = frame_scene(loaded.scene, job.source, job.views[v], loaded)
+            result = worker_frame(renderer, job, scene, loaded.ids, None, cache)
+            fresh = worker_frame(renderer, job, scene, loaded.ids)
+            ids = ids_of(result)
+            assert np.array_equal(ids, ids_of(fresh)), (entry["id"], v)
+            memory.append(ids.ctypes.data)
+            if v >= HELD_IMAGES:
+                assert memory[v] == memory[v - HELD_IMAGES], v  # reused
+        assert len(set(memory)) == HELD_IMAGES  # and never one a writer may still hold

@@ -45,6 +45,10 @@ from .manifest import (
 )
 
 PR_SET_PDEATHSIG = 1  # linux/prctl.h
+WRITES_BEHIND = 2  # frames the writer thread may be behind the renderer
+# the Images a job's frames are rendered into in turn (Renderer.render's out): more than
+# the writer can hold (those behind, the one it writes) and the one being rendered
+HELD_IMAGES = WRITES_BEHIND + 2
 
 
 def die_with_parent(parent_pid: int) -> None:
@@ -634,8 +638,35 @@ def bop_options(options: Any) -> dict[str, Any]:
     return {k: getattr(options, k) for k in type(options).__dataclass_fields__ if k != "outputs"}
 
 
+def _out_image(cache: dict[str, Any] | None, scene: Scene, what: str) -> Image | None:
+    """The Image to render this frame into (``Renderer.render``'s ``out``): a new one
+    until the job has ``HELD_IMAGES`` of this size and kind (``what``: the outputs and
+    samples), then the oldest, which no writer holds any more (the writer thread is at
+    most ``WRITES_BEHIND`` frames behind); None without a ``cache`` or for a distorted
+    camera (new arrays)."""
+    if cache is None or scene.camera.dist is not None:  # a distorted camera's is remapped
+        return None
+    rows, cols = scene.camera.rows, scene.camera.cols
+    ring = cache.setdefault(f"held\0{rows}x{cols}\0{what}", [])
+    if len(ring) < HELD_IMAGES:
+        image = Image(
+            color=np.empty((rows, cols, 3), np.float32),
+            mask=np.empty((rows, cols), bool),
+            depth=np.empty((rows, cols), np.float32),
+        )
+    else:
+        image = ring.pop(0)
+    ring.append(image)
+    return image
+
+
 def render_frame(
-    renderer: Any, job: Job, scene: Scene, ids: list[int], background: np.ndarray | None = None
+    renderer: Any,
+    job: Job,
+    scene: Scene,
+    ids: list[int],
+    background: np.ndarray | None = None,
+    cache: dict[str, Any] | None = None,
 ) -> Any:
     """Render one frame of a job as its layout and formats ask.
 
@@ -653,6 +684,10 @@ def render_frame(
         Per object of the scene: its BOP obj_id.
     background : (M, N, 3) float, optional
         An image behind the objects (``glshade.backdrop``); None: the scene's colour.
+    cache : dict, optional
+        The worker's (``render_chunk``'s): the frame is rendered into an Image of an
+        earlier frame that no writer holds any more (``HELD_IMAGES``), its arrays
+        reused; None: new arrays.
 
     Returns
     -------
@@ -665,9 +700,11 @@ def render_frame(
     options = job.options
     if job.bop is not None:
         b = job.bop
+        normals = "normals" in job.formats
         frame = bop.render_frame(
-            renderer, scene, ids, b.depth_scale, b.mm_per_unit,
-            normals="normals" in job.formats, background=background, **bop_options(options),
+            renderer, scene, ids, b.depth_scale, b.mm_per_unit, normals=normals,
+            background=background, out=_out_image(cache, scene, f"bop {normals}"),
+            **bop_options(options),
         )  # fmt: skip
         if b.coco:
             frame["coco"] = frame_annotations(frame["object_id"], ids)
@@ -678,7 +715,8 @@ def render_frame(
     extras = tuple(f for f in EXTRA_OUTPUTS if f in wanted)  # coco: its annotations' ids
     one = options.samples == 1
     if one or not any(f in GEOMETRY for f in wanted):
-        image = renderer.render(scene, options, outputs=extras)
+        out = _out_image(cache, scene, f"{extras} {options.samples}")
+        image = renderer.render(scene, options, outputs=extras, out=out)
     else:
         colour = renderer.render(scene, options)
         centres = renderer.render(scene, options, samples=1, outputs=extras)
@@ -816,7 +854,7 @@ def render_chunk(
             scene = frame_scene(base, job.source, view, loaded)
             background = frame_background(job, view, scene, cache)
             t0 = time.perf_counter()
-            result = render_frame(renderer, job, scene, ids, background)
+            result = render_frame(renderer, job, scene, ids, background, cache)
             seconds = time.perf_counter() - t0
             record = camera_record(job, v, scene, ids)
             if job.randomize is not None:
@@ -1094,7 +1132,7 @@ def worker_main(
                 _, v, image, seconds, record = item
                 fut = writer.submit(write_job_frame, jobs[j], v, image, record)
                 pending.append((fut, cid, j, v, seconds))
-                drain(2)  # encode and write beside rendering, at most 2 frames behind
+                drain(WRITES_BEHIND)  # encode and write beside rendering
             else:
                 conn.send(("done", cid, j, item[1], [], item[3]))
         if rss_first is None:
