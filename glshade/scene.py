@@ -1036,7 +1036,10 @@ class RenderOptions:
         An error budget in colour units (for example 1/255) for shading='phong': each
         frame, triangles whose Gouraud shading is estimated to differ from Phong's by at
         most this much are drawn with Gouraud, the rest with Phong, into one depth buffer
-        (Image.info['split'] says how many of each and the estimated worst error).
+        (Image.info['split'] says how many of each and the estimated worst error). The
+        GPU renderer splits only where its cost model says the split costs less than the
+        plain Phong frame, and renders plain Phong otherwise (Image.info['budget'] says
+        which: 'split' or 'phong').
     cull : {'auto', 'back', 'none'}
         auto: back faces of a closed, consistently oriented mesh seen from outside, where
         culling changes nothing; never under the painter's order. back: every object's

@@ -29,6 +29,7 @@ import numpy as np
 import glshade
 from glshade.compose import make_scene
 from glshade.demo import demo_scene, write_textured_glb
+from glshade.gl.renderer import SPLIT_ALWAYS
 
 DUCK = Path(glshade.__file__).resolve().parent / "data" / "hw3.mat"  # the glshade imported
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/: the posed scene
@@ -111,6 +112,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-reference", action="store_true", help="the GPU renders only")
     args = parser.parse_args(argv)
     renderer = glshade.Renderer()
+    # the budget's cases render its split, as before the cost model chose where it pays
+    renderer.costs = {**renderer.costs, **SPLIT_ALWAYS}
     render_reference: Callable[..., glshade.Image] = glshade.render_reference
     with tempfile.TemporaryDirectory() as tmp:
         for name, scene, opts, reference in cases(Path(tmp)):

@@ -11,6 +11,12 @@ adds; the configurations' frames taken in turn), and the costs are fitted by lea
 (P pixels, n triangles; shade = fragment + lights x fragment_light for Phong,
 fragment_gouraud for Gouraud). Prints the table in nanoseconds, as COSTS holds it.
 
+Then the error budget's costs (its split where they say it pays): spheres of n
+triangles and L lights in a 48 x 48 image (so that what Gouraud saves is next to
+nothing), the split forced (SPLIT_ALWAYS) against plain Phong, fitted to
+
+    split - phong: t = estimate_base + n estimate_triangle + n L estimate_triangle_light
+
     python scripts/measure_costs.py [--size 600] [--repeats 5]
 """
 
@@ -22,8 +28,10 @@ import time
 import numpy as np
 
 import glshade
+from glshade.gl.renderer import SPLIT_ALWAYS
 
 NAMES = ("base", "triangle", "fragment", "fragment_light", "fragment_gouraud", "depth_fragment")
+BUDGET = tuple(SPLIT_ALWAYS)  # estimate_base, estimate_triangle, estimate_triangle_light
 
 
 def stack(layers: int, size: int, lights: int) -> glshade.Scene:
@@ -100,7 +108,41 @@ def main() -> None:
     for name, value in zip(NAMES, fit, strict=True):
         print(f"  {name:<17} {value:12.2f}")
     print(f"  largest residual {np.abs(A @ fit - t).max() / 1e6:.1f} ms of {t.max() / 1e6:.1f}")
+    budget_costs(renderer, args.repeats)
     renderer.release()
+
+
+def budget_costs(renderer: glshade.Renderer, repeats: int) -> None:
+    """Fit and print BUDGET: the split's frame less plain Phong's, least of ``repeats``
+    (the two taken in turn), over sphere sizes and light counts."""
+    from glshade.demo import icosphere
+
+    own = renderer.costs
+    rows, diffs = [], []
+    for level in (3, 4, 5):
+        vertices, faces = icosphere(level)
+        n = len(faces)
+        for lights in (1, 3):
+            scene = _scene(glshade.Mesh(vertices * 0.8, faces), 48, lights)
+            times: dict[bool, list[float]] = {False: [], True: []}
+            for k in range(repeats + 1):
+                for split in (False, True):
+                    renderer.costs = {**own, **SPLIT_ALWAYS} if split else own
+                    t = time.perf_counter()
+                    image = renderer.render(scene, max_error=1 / 255)
+                    if k:  # the first: compiling and uploading
+                        times[split].append(time.perf_counter() - t)
+                    assert image.info["budget"] == ("split" if split else "phong")
+            rows.append([1.0, n, n * lights])
+            diffs.append((min(times[True]) - min(times[False])) * 1e9)
+            print(f"    {n} triangles, {lights} lights: {diffs[-1] / 1e6:.2f} ms", flush=True)
+    renderer.costs = own
+    A, t = np.array(rows), np.array(diffs)
+    fit, *_ = np.linalg.lstsq(A, t, rcond=None)
+    print("  the error budget's split, less plain Phong, 48 x 48, ns:")
+    for name, value in zip(BUDGET, fit, strict=True):
+        print(f"  {name:<23} {value:12.2f}")
+    print(f"  largest residual {np.abs(A @ fit - t).max() / 1e6:.2f} ms of {t.max() / 1e6:.2f}")
 
 
 if __name__ == "__main__":

@@ -100,3 +100,15 @@ def _batch_jobs_meet_the_schema(request, monkeypatch):
         except ValueError:
             continue  # refused by both
         pytest.fail(f"the parser reads a job the schema refuses: {job}: {errors}")
+
+
+@pytest.fixture
+def split_always(monkeypatch):
+    """The error budget's split in every frame, as before its cost model chose where it
+    pays (glshade.gl.renderer.SPLIT_ALWAYS in the cost tables every Renderer reads,
+    the session's and the CLI's): for the tests of the split itself."""
+    from glshade.gl.renderer import COSTS, SPLIT_ALWAYS
+
+    for table in COSTS.values():
+        for name, value in SPLIT_ALWAYS.items():
+            monkeypatch.setitem(table, name, value)

@@ -13,6 +13,9 @@ from glshade.scene import make_options
 
 from .test_objects import posed_scene
 
+# the split itself, in every frame (the cost model's choice: tests/test_budget_choice.py)
+pytestmark = pytest.mark.usefixtures("split_always")
+
 BUDGET = 1 / 255
 
 

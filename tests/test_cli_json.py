@@ -63,7 +63,7 @@ def test_render_json(tmp_path, capsys):
     assert found["backend"] == "gl" and found["split"] is None and found["milliseconds"] > 0
 
 
-def test_render_json_with_a_budget_reports_its_split(tmp_path, capsys):
+def test_render_json_with_a_budget_reports_its_split(tmp_path, capsys, split_always):
     main(["render", "--json", "-o", str(tmp_path / "r.png"), "--size", "24", "24"])
     plain = one_object(capsys.readouterr().out)
     argv = ["render", "--json", "-o", str(tmp_path / "r.png"), "--size", "24", "24"]

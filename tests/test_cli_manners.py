@@ -215,7 +215,7 @@ def test_bad_scene_flags_are_named(tmp_path, capsys, flags, message):
     assert not (tmp_path / "x.png").exists()
 
 
-def test_render_with_a_budget_prints_its_split(tmp_path, capsys):
+def test_render_with_a_budget_prints_its_split(tmp_path, capsys, split_always):
     out = tmp_path / "b.png"
     assert main(["render", "-o", str(out), "--size", "64", "64", "--max-error", "0.0039"]) == 0
     split = glshade.render(glshade.demo_scene(64, 64), max_error=0.0039).info["split"]

@@ -227,7 +227,7 @@ def test_the_prepass_gives_ties_to_the_earlier_triangle(renderer):
         assert np.array_equal(on.color, off.color)
 
 
-def test_the_prepass_with_the_error_budget_split(renderer, duck):
+def test_the_prepass_with_the_error_budget_split(renderer, duck, split_always):
     small = duck.replace(camera=duck.camera.with_resolution(200, 200))
     off = renderer.render(small, max_error=1 / 255, depth_prepass="off")
     on = renderer.render(small, max_error=1 / 255, depth_prepass="on")

@@ -169,7 +169,7 @@ def test_parity_with_posed_objects_under_every_light_type(renderer, shading):
     assert_parity(scene, renderer=renderer, shading=shading, reflection="blinn")
 
 
-def test_error_budget_under_every_light_type(renderer):
+def test_error_budget_under_every_light_type(renderer, split_always):
     """The budget's GPU estimate (estimate.frag) sees the light casters as the NumPy one
     (prepare.gouraud_error) does, and the hybrid render matches the reference."""
     scene = mixed_scene(("directional", "spot"))

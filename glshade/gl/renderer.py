@@ -467,9 +467,19 @@ COSTS = {
         "fragment_light": 10.0,
         "fragment_gouraud": 1.0,
         "depth_fragment": 4.6,
+        # the error budget's split (_split_pays): what its frame costs beyond the plain
+        # one (the estimate, the second draw, the index writes), a fixed part, per
+        # triangle, per triangle and light (scripts/measure_costs.py, 48 x 48, least of
+        # 25, the machine under load: 12 on 2 cores)
+        "estimate_base": 815000.0,
+        "estimate_triangle": 236.0,
+        "estimate_triangle_light": 85.0,
     },
 }
 COSTS["default"] = COSTS["llvmpipe"]  # no GPU measured yet: scripts/gpu_check.py prints one
+# cost entries under which the error budget's split always pays: for measuring and
+# testing the split where this machine's model would not choose it
+SPLIT_ALWAYS = {"estimate_base": 0.0, "estimate_triangle": 0.0, "estimate_triangle_light": 0.0}
 
 
 def costs_for(gl_renderer: str) -> dict[str, float]:
@@ -619,6 +629,7 @@ class _FrameWork:
     )
     faces_of: dict[tuple[int, int], np.ndarray | None] = dataclasses.field(default_factory=dict)
     prepass: bool = False  # the depth pre-pass runs (chosen before the draws are bound)
+    budget: bool = False  # the error budget's split runs (_split_pays), else plain shading
 
     def __post_init__(self) -> None:
         self.split = [None] * len(self.buffers)  # one shading for all, unless split
@@ -635,7 +646,7 @@ class _FrameWork:
     @property
     def shadings(self) -> tuple[str, ...]:
         """Each object's shadings: its own, or the budget's Gouraud and Phong."""
-        return ("gouraud", "phong") if self.opts.max_error is not None else (self.opts.shading,)
+        return ("gouraud", "phong") if self.budget else (self.opts.shading,)
 
     @functools.cached_property
     def query_key(self) -> tuple[Any, ...]:
@@ -746,6 +757,8 @@ class Renderer:
             int, tuple[weakref.ref[np.ndarray], tuple[int, int, int, int], bytes]
         ] = {}
         self._queries: dict[tuple[Any, ...], tuple[moderngl.Query, bool]] = {}
+        # the error budget's last share of triangles kept Gouraud, by the same key
+        self._kept_gouraud: dict[tuple[Any, ...], float] = {}
         self.costs = costs_for(str(info["GL_RENDERER"]))
         # SPEC section 14: the shadow maps' R32F atlas and its framebuffer, kept by size
         self._atlas: tuple[tuple[int, int], moderngl.Texture, moderngl.Framebuffer] | None = None
@@ -1308,6 +1321,11 @@ class Renderer:
         """
         plan: list[Callable[[_FrameWork], None]] = []
         if work.opts.max_error is not None and work.drawn:
+            work.budget = self._split_pays(work)
+            work.chosen["budget"] = "split" if work.budget else work.opts.shading
+            if not work.budget:  # the plain frame: its programs, no estimate's
+                work.opts = dataclasses.replace(work.opts, max_error=None)
+        if work.budget:
             plan.append(self._split_pass)
         if work.frame.shadows is not None and work.frame.shadows.tiles and work.drawn:
             plan.append(self._shadow_pass)
@@ -1328,7 +1346,7 @@ class Renderer:
     def _split_pass(self, work: _FrameWork) -> None:
         """The error budget: each object's faces, Gouraud or Phong (``_split``)."""
         args = (work.scene, work.frame, work.opts, work.buffers, work.written, work.model)
-        work.split = self._split(*args)
+        work.split = self._split(*args, query_key=work.query_key)
 
     def _shadow_pass(self, work: _FrameWork) -> None:
         """SPEC section 14's depth pass: every object into each casting light's tiles of
@@ -1534,6 +1552,29 @@ class Renderer:
         spent = triangles * costs["triangle"] + fragments * costs["depth_fragment"] * opts.samples
         return bool(saved > spent)
 
+    def _split_pays(self, work: _FrameWork) -> bool:
+        """The error budget's split where the cost model says it pays (COSTS), else the
+        plain frame (Phong everywhere: never less accurate). It saves, on each fragment
+        of a triangle kept Gouraud, Phong's shading less Gouraud's; it costs the
+        estimate: a fixed part and a part per triangle (and per triangle and light),
+        the split's second draw and index writes included. Fragments: the last frame's
+        of the same objects and size (the pre-pass model's occlusion query), else the
+        box's pixels; the share kept Gouraud: the last split's of the same objects,
+        else all of them (the most it can save)."""
+        costs, lights = self.costs, len(work.scene.lights)
+        query, done = self._queries.get(work.query_key, (None, False))
+        box = work.box
+        fragments = query.samples / work.opts.samples if query is not None and done else None
+        if fragments is None:
+            fragments = box[2] * box[3]
+        kept = self._kept_gouraud.get(work.query_key, 1.0)
+        shade = costs["fragment"] + costs["fragment_light"] * lights - costs["fragment_gouraud"]
+        saved = fragments * kept * shade
+        triangles = sum(len(item.mesh.faces) for item in work.frame.items)
+        per_triangle = costs["estimate_triangle"] + costs["estimate_triangle_light"] * lights
+        spent = costs["estimate_base"] + triangles * per_triangle
+        return bool(saved >= spent)
+
     def _split(
         self,
         scene: Scene,
@@ -1542,6 +1583,7 @@ class Renderer:
         buffers: list[_MeshBuffers],
         written: set[int],
         model: Any = None,
+        query_key: tuple[Any, ...] = (),
     ) -> list[np.ndarray | None]:
         """The error budget: per item, each face's shading, 0 (Gouraud) where its
         estimated Gouraud error is within ``opts.max_error``, 1 (Phong) elsewhere, by the
@@ -1574,6 +1616,9 @@ class Renderer:
             out.append(phong.astype(np.int64))
             phong_faces[item.index] = np.flatnonzero(phong)
         n_phong = sum(len(f) for f in phong_faces)
+        if len(self._kept_gouraud) >= QUERIES_KEPT:  # the oldest goes
+            self._kept_gouraud.pop(next(iter(self._kept_gouraud)))
+        self._kept_gouraud[query_key] = 1.0 - n_phong / max(scene.n_faces, 1)
         self._last_split = {
             "phong_faces": phong_faces,
             "triangles_phong": n_phong,
