@@ -49,6 +49,10 @@ def test_the_split_runs_where_the_model_says_it_pays(renderer, small_duck, own_c
 
 
 def test_every_cost_table_holds_the_budget_entries():
+    """llvmpipe's are measured; an unmeasured renderer (a GPU) splits as before."""
     for name, table in COSTS.items():
         assert set(SPLIT_ALWAYS) <= set(table), name
-        assert all(table[k] > 0 for k in SPLIT_ALWAYS), name
+    assert all(COSTS["llvmpipe"][k] > 0 for k in SPLIT_ALWAYS)
+    assert costs_for("NVIDIA H100/PCIe/SSE2") is COSTS["default"]
+    assert all(COSTS["default"][k] == 0 for k in SPLIT_ALWAYS)
+    assert COSTS["default"]["fragment"] == COSTS["llvmpipe"]["fragment"]  # the pre-pass's

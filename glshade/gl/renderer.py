@@ -476,10 +476,13 @@ COSTS = {
         "estimate_triangle_light": 85.0,
     },
 }
-COSTS["default"] = COSTS["llvmpipe"]  # no GPU measured yet: scripts/gpu_check.py prints one
 # cost entries under which the error budget's split always pays: for measuring and
 # testing the split where this machine's model would not choose it
 SPLIT_ALWAYS = {"estimate_base": 0.0, "estimate_triangle": 0.0, "estimate_triangle_light": 0.0}
+# no GPU measured yet (scripts/gpu_check.py prints a table): llvmpipe's pre-pass costs,
+# and the error budget's split always, as before its cost model (on a GPU the estimate
+# is cheap and the draw's saving large; llvmpipe's budget entries would refuse it)
+COSTS["default"] = {**COSTS["llvmpipe"], **SPLIT_ALWAYS}
 
 
 def costs_for(gl_renderer: str) -> dict[str, float]:
