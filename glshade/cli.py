@@ -690,7 +690,7 @@ def cmd_parity(args: argparse.Namespace) -> int:
         The exit status, 0.
     """
     from .compare import compare, heatmap
-    from .reference import render_reference
+    from .reference import as_rendered, render_reference
 
     scene = _scene(_load(args.input, args), args)
     opts = _options(args)
@@ -698,7 +698,7 @@ def cmd_parity(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     gl = renderer.render(scene, opts)
     t1 = time.perf_counter()
-    cpu = render_reference(scene, opts)
+    cpu = render_reference(scene, opts, **as_rendered(gl))
     t2 = time.perf_counter()
     c = compare(gl, cpu, tol=args.tol)
     path = write_png(args.out, heatmap(gl, cpu))

@@ -77,14 +77,14 @@ def assert_parity(
         Naming each check that failed, with the comparison table.
     """
     from .backends import shared_backend
-    from .reference import ambiguous_pixels, render_reference
+    from .reference import ambiguous_pixels, as_rendered, render_reference
 
     gl = (
         renderer.render(scene, **options)
         if renderer is not None
         else shared_backend("gl").render(scene, **options)
     )
-    cpu = render_reference(scene, **options)
+    cpu = render_reference(scene, **{**options, **as_rendered(gl)})
     c = compare(gl, cpu, tol=tol)
     ambiguous = ambiguous_pixels(scene, **options)
     both = gl.mask & cpu.mask

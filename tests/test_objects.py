@@ -128,7 +128,7 @@ def test_a_scaled_pose_renders_as_the_mesh_scaled_by_hand(renderer, scale, shadi
     assert np.abs(gl.color - cpu.color)[both].max() < 1e-4
 
 
-def test_objects_sharing_a_mesh_keep_their_own_faces(renderer):
+def test_objects_sharing_a_mesh_keep_their_own_faces(renderer, split_always):
     # one Mesh under two poses: each object's index buffers (painter's order, the error
     # budget's split) are its own
     v, f = torus(n_major=24, n_minor=12)

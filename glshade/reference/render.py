@@ -496,6 +496,32 @@ def _shade(
     return color, normal, unsure
 
 
+def as_rendered(image: Image) -> dict[str, Any]:
+    """The RenderOptions fields that make ``render_reference`` render what a GPU Image
+    rendered, where the GPU renderer chose (``Image.info``): ``max_error`` None where its
+    cost model chose plain shading over the error budget's split (``info['budget']``).
+
+    Parameters
+    ----------
+    image : Image
+        A GPU renderer's.
+
+    Returns
+    -------
+    dict
+        Keyword arguments for ``render_reference``, on top of the same options.
+
+    Examples
+    --------
+    >>> grey = Image(np.zeros((1, 1, 3), np.float32), np.ones((1, 1), bool),
+    ...              np.ones((1, 1), np.float32), info={"budget": "phong"})
+    >>> as_rendered(grey)
+    {'max_error': None}
+    """
+    budget = image.info.get("budget")
+    return {"max_error": None} if budget is not None and budget != "split" else {}
+
+
 def _image(
     color: np.ndarray,
     depth: np.ndarray,
