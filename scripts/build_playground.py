@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import argparse
 import base64
+import hashlib
 import json
 from pathlib import Path
 from typing import Any
@@ -41,10 +42,25 @@ from typing import Any
 import numpy as np
 
 import glshade
-from glshade.gl.program import LINE_BLOCK, PRUNED_GROUPS, assemble_mapped
+from glshade import check
+from glshade.gl.binding import attribute_name, frame_uniforms, item_uniforms
+from glshade.gl.program import (
+    LINE_BLOCK,
+    PRUNED_GROUPS,
+    _glsl_value,
+    assemble_mapped,
+    program_key,
+)
 from glshade.glsl import read_shader as _read
-from glshade.prepare import mesh_normals, origin_and_scale, prepare_frame, vertex_attributes
-from glshade.scene import LIGHT_TYPES, Light
+from glshade.prepare import (
+    layout_kind,
+    mesh_normals,
+    origin_and_scale,
+    prepare_frame,
+    vertex_attributes,
+)
+from glshade.scene import LIGHT_TYPES, Light, RenderOptions, Scene
+from glshade.shadows import tile_count
 
 SIZE = 256
 BASE_COLOR = (0.85, 0.55, 0.35)  # ka and kd are slider x this; ks is slider x white
@@ -56,6 +72,14 @@ CONE = (4.0, 8.0)  # the spot's default inner and outer half-angles, degrees
 # defined while the page's programs are assembled, so that their #ifdef groups stay in
 # the text and the page leaves them out per light, as glshade does
 CASTER_GROUPS = {"LIGHT_CASTERS": 1, "NUM_DIRECTIONAL_LIGHTS": 1, "NUM_SPOT_LIGHTS": 1}
+PROGRAMS = ("gouraud.vert", "gouraud.frag", "phong.vert", "phong.frag")  # the page's files
+# why a program needing one of the other pruned groups cannot run in the page: its
+# programs are assembled without that group's code (and the page has no such pass)
+MISSING_GROUP = {
+    "SHADOWS": "shadow maps (SPEC section 14): the page's programs hold no shadow lookup",
+    "TEXTURED": "textures: the page binds none",
+    "ORTHOGRAPHIC": "an orthographic camera (SPEC section 15): not in the page's programs",
+}
 
 
 class _Slot:
@@ -95,6 +119,83 @@ def _program(name: str) -> tuple[str, tuple[str, ...]]:
     return "\n".join(lines), files
 
 
+def _b64(a: np.ndarray) -> str:
+    return base64.b64encode(np.ascontiguousarray(a).tobytes()).decode()
+
+
+def _json_value(v: Any) -> Any:
+    """A uniform's value as JSON: numbers, or a flat list (matrices already as GL reads
+    them, binding's transposes)."""
+    a = np.asarray(v)
+    return a.item() if a.ndim == 0 else a.ravel().tolist()
+
+
+def why_not_in_webgl(scene: Scene, options: RenderOptions, defines: dict[str, Any]) -> list[str]:
+    """Why the page cannot draw this case as glshade does (empty: it can)."""
+    reasons = []
+    if options.samples != 1:
+        reasons.append(f"{options.samples}x MSAA: the page draws one sample a pixel")
+    if options.visibility == "painter" or options.max_error is not None:
+        reasons.append(
+            "the painter's order or an error budget: the page draws one depth-tested pass"
+        )
+    if len([o for o in scene.items if len(o.mesh.faces)]) != 1:
+        reasons.append("several objects: the page draws one")
+    for group in sorted((PRUNED_GROUPS - CASTER_GROUPS.keys()) & defines.keys()):
+        reasons.append(MISSING_GROUP.get(group, f"{group}: not in the page's programs"))
+    return reasons
+
+
+def check_cases() -> dict[str, Any]:
+    """``glshade check``'s corpus (glshade.check.corpus, whatever CASES holds), each case
+    with what the page needs to draw it as glshade's renderer does: its program's files
+    and defines (program_key, as Renderer.program_for asks), its uniforms (binding's
+    frame_uniforms and item_uniforms) and its vertex attributes (in ``geometry``, shared
+    by the shadings of one layout); or, for a case the page cannot draw, why."""
+    cases, geometry = [], {}
+    for key, scene, options in check.corpus():
+        frame = prepare_frame(scene, options, reversed_z=False)  # WebGL: [-1, 1] depth
+        item = frame.items[0]
+        material = item.material
+        program = program_key(
+            options, scene.light_counts, material.per_vertex, material.maps[1], item.rescaled,
+            orthographic=scene.camera.projection == "orthographic",
+            shadow_tiles=tile_count(scene, options),
+        )  # fmt: skip
+        defines = dict(program.defines)
+        case: dict[str, Any] = {"case": key, "light": check.light_type(key)}
+        reasons = why_not_in_webgl(scene, options, defines)
+        if set(program.files) - set(PROGRAMS):
+            reasons.append(f"its program's files {', '.join(program.files)}")
+        if reasons:
+            cases.append({**case, "skipped": "; ".join(reasons)})
+            continue
+        kind, mesh = layout_kind(options), item.mesh
+        attrs = vertex_attributes(mesh, mesh_normals(mesh), kind, item.origin, material)
+        shape = {
+            "attributes": [[attribute_name(k), a.shape[1]] for k, a in attrs.items()],
+            "vertices": _b64(np.concatenate(list(attrs.values()), 1).astype("<f4")),
+            "indices": _b64(mesh.faces.astype("<u2")) if kind == "indexed" else None,
+            "count": int(mesh.faces.size),
+        }  # many cases draw one mesh: each distinct one is kept once, by its content
+        name = hashlib.sha256(json.dumps(shape).encode()).hexdigest()[:12]
+        geometry[name] = shape
+        uniforms = {**frame_uniforms(frame), **item_uniforms(item)}
+        cases.append(
+            {
+                **case,
+                "files": list(program.files),
+                "defines": {k: _glsl_value(v) for k, v in defines.items()},
+                "uniforms": {k: _json_value(v) for k, v in uniforms.items() if v is not None},
+                "geometry": name,
+                "cull": item.cull,
+                "size": [scene.camera.rows, scene.camera.cols],
+                "background": np.asarray(scene.bC).tolist(),
+            }
+        )
+    return {"cases": cases, "geometry": geometry}
+
+
 def page_data() -> dict[str, Any]:
     scene = playground_scene(DEFAULTS["ka"], DEFAULTS["kd"], DEFAULTS["ks"], DEFAULTS["n"])
     mesh = scene.mesh
@@ -105,11 +206,9 @@ def page_data() -> dict[str, Any]:
     clip = frame.items[0].clip_from_local  # one object, at the identity pose
     attrs = np.concatenate([mesh.vertices - origin, mesh_normals(mesh)], axis=1)
 
-    def b64(a: np.ndarray) -> str:
-        return base64.b64encode(np.ascontiguousarray(a).tobytes()).decode()
-
+    b64 = _b64
     programs = {}
-    for name in ("gouraud.vert", "gouraud.frag", "phong.vert", "phong.frag"):
+    for name in PROGRAMS:
         text, files = _program(name)
         block = files.index("lighting.glsl") if "lighting.glsl" in files else -1
         programs[name] = {"text": text, "lighting_block": block}
@@ -141,6 +240,11 @@ def page_data() -> dict[str, Any]:
         "base": list(BASE_COLOR),
         "defaults": DEFAULTS,
         "programs": programs,
+        "check": {
+            **check_cases(),
+            "lsb": check.Tolerance().lsb,
+            "pixel_budget": check.Tolerance().pixel_budget,
+        },
     }
 
 

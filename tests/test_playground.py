@@ -3,7 +3,11 @@ its canvas matches glshade's render of the same scene within 2 LSB on covered pi
 its program's source is the one glshade.gl.program assembles for that scene, for a point
 light (the default), the sun and a spot light; the editor's functions are compiled beside
 glshade's, with their difference and their compile errors on the editor's lines; every
-query-string value is checked, and the spot's cone sliders keep 0 <= inner <= outer."""
+query-string value is checked, and the spot's cone sliders keep 0 <= inner <= outer.
+Driven through the DevTools protocol (tests/devtools.py), with keys typed: a syntax error
+marks its editor line and empties the difference panel, an edit survives a reload and
+reset restores glshade's functions, a share link round-trips, and the check view runs
+glshade check's cases, its glshade images glshade's renders."""
 
 from __future__ import annotations
 
@@ -36,6 +40,8 @@ from glshade.gl.program import (  # noqa: E402
 )
 from glshade.scene import make_options  # noqa: E402
 
+from .devtools import Browser  # noqa: E402
+
 PAGE = ROOT / "docs" / "playground.html"
 FLAGS = [
     "--headless",
@@ -54,10 +60,8 @@ FLAGS = [
 @pytest.fixture(scope="module")
 def chromium() -> str:
     exe = os.environ.get("GLSHADE_CHROMIUM") or shutil.which("chromium")
-    if exe is None:
-        if os.environ.get("CI"):
-            pytest.fail("chromium is missing: scripts/setup.sh --tests installs it")
-        pytest.skip("chromium is not installed (scripts/setup.sh --tests installs it)")
+    if exe is None:  # a missing browser is a failure, as a missing EGL is
+        pytest.fail("chromium is missing: scripts/setup.sh --tests installs it")
     return exe
 
 
@@ -361,3 +365,224 @@ def test_the_light_controls(chromium, tmp_path):
     assert not sun["attenuation"] and sun["status"].startswith("directional light")
     assert point["shown"] == {"at": [True] * 3, "toward": [False] * 3, "cone": [False] * 2}
     assert point["attenuation"] and point["status"].startswith("point light")
+
+
+# -- the editor driven through the DevTools protocol (tests/devtools.py): keys typed ------
+def browser(chromium: str, profile: Path, url: str) -> Browser:
+    """Chromium on ``url`` with the profile ``profile`` (its localStorage)."""
+    return Browser(chromium, [*FLAGS, "--window-size=1600,1400"], profile, url)
+
+
+def drawn(b: Browser) -> str:
+    """Wait until the page has drawn (or failed to compile); the largest difference."""
+    b.wait_for(
+        "document.getElementById('pixels').textContent"
+        " || document.getElementById('errors').textContent"
+    )
+    return str(b.evaluate("document.getElementById('maxlsb').textContent"))
+
+
+def caret_after(b: Browser, text: str) -> None:
+    """Focus the editor with the caret just after the first ``text`` in it."""
+    at = b.evaluate(
+        "(() => { const e = document.getElementById('editor'); e.focus(); "
+        f"const i = e.value.indexOf({json.dumps(text)}); "
+        f"if (i >= 0) e.setSelectionRange(i + {len(text)}, i + {len(text)}); return i; }})()"
+    )
+    assert at >= 0, text
+
+
+def editor(b: Browser) -> str:
+    return str(b.evaluate("document.getElementById('editor').value"))
+
+
+def drawing(b: Browser) -> None:
+    """Note the page's pixels, for ``changed``."""
+    b.evaluate("window.__before = document.getElementById('pixels').textContent")
+
+
+def changed(b: Browser) -> str:
+    """Wait until the page has redrawn since ``drawing`` (after an edit and its
+    debounce): the new difference."""
+    b.wait_for(
+        "document.getElementById('pixels').textContent !== window.__before "
+        "|| document.getElementById('errors').textContent"
+    )
+    return drawn(b)
+
+
+def assert_matches_glshade(shot: np.ndarray, image) -> None:
+    """A screenshot of a canvas against glshade's render, as test_webgl_matches_glshade
+    compares the page's pixels: within 2 LSB where both cover."""
+    ours = image.to_uint8().astype(int)
+    assert shot.shape == ours.shape
+    page_mask = np.any(shot.astype(int) != np.rint(image_background * 255), axis=2)
+    both = image.mask & page_mask
+    assert both.sum() > 0.99 * image.mask.sum()
+    assert np.abs(shot.astype(int) - ours)[both].max() <= 2
+
+
+image_background = np.asarray(glshade.demo_scene(8, 8).bC)
+
+
+def default_render(renderer):
+    d = build_playground.DEFAULTS
+    return renderer.render(build_playground.playground_scene(d["ka"], d["kd"], d["ks"], d["n"]))
+
+
+def test_a_typed_syntax_error_marks_its_line_and_clears_the_difference(
+    renderer, chromium, tmp_path
+):
+    """A mutant's difference is shown; then a syntax error typed into the editor names its
+    editor line, marks it in the gutter and over the text, and empties the difference
+    panel and its figure (screenshots: the panel shows the page behind it)."""
+    from glshade.mistakes import MISTAKES
+
+    mutant = next(m for m in MISTAKES if m.name == "reflection_sign").glsl()
+    url = PAGE.as_uri() + "?" + urllib.parse.urlencode({"glsl": mutant})
+    with browser(chromium, tmp_path / "profile", url) as b:
+        assert int(drawn(b)) > 20
+        shown = b.screenshot("#difference")
+        assert (shown[..., 0] > 200).any() and (shown.max(axis=2) == 0).any()  # red on black
+        assert_matches_glshade(b.screenshot("#reference"), default_render(renderer))
+        drawing(b)
+        caret_after(b, "return ka * Ia")
+        b.type_text(" +")
+        b.press("*", "Digit8", 56, text="*")  # shift-8 on a US keyboard
+        assert changed(b) == "\u2013"
+        k = next(i for i, line in enumerate(editor(b).split("\n"), 1) if "ka * Ia +*" in line)
+        errors = b.evaluate("document.getElementById('errors').textContent")
+        assert f"lighting.glsl:{k}:" in errors, errors
+        marked = b.evaluate(
+            "[...document.querySelectorAll('#gutter span.error')].map(s => s.textContent)"
+        )
+        assert marked == [str(k)]
+        assert b.evaluate("document.getElementById('editor-box').dataset.errorLines") == str(k)
+        band = b.evaluate(
+            "(() => { const m = document.querySelector('#marks div').getBoundingClientRect(), "
+            "g = document.querySelectorAll('#gutter span')[" + str(k - 1) + "]"
+            ".getBoundingClientRect(); return [m.top, g.top, m.height]; })()"
+        )
+        assert abs(band[0] - band[1]) < 1 and band[2] > 0  # the band is on line k's row
+        assert b.evaluate("document.getElementById('pixels').textContent") == ""
+        shot = b.screenshot("#difference")
+        assert (shot == shot[0, 0]).all() and (shot[0, 0] == 255).all()  # empty: the page
+        yours = b.screenshot("#yours")
+        assert (yours == yours[0, 0]).all()  # one grey: no image of yours
+        b.press("Backspace", "Backspace", 8)  # the error typed away: the difference is back
+        b.press("Backspace", "Backspace", 8)
+        b.wait_for("document.getElementById('pixels').textContent")
+        assert (
+            int(drawn(b)) > 20 and b.evaluate("document.getElementById('errors').textContent") == ""
+        )
+        assert b.evaluate("document.querySelectorAll('#gutter span.error').length") == 0
+
+
+def test_an_edit_survives_a_reload_and_reset_restores_glshades(renderer, chromium, tmp_path):
+    from glshade.glsl import read_shader as _read
+
+    shipped = _read("lighting.glsl")
+    with browser(chromium, tmp_path / "profile", PAGE.as_uri()) as b:
+        assert drawn(b) == "0" and editor(b) == shipped
+        drawing(b)
+        caret_after(b, "return ka * Ia")  # ambient_light's
+        b.type_text(" * 0.25")
+        assert int(changed(b)) > 5
+        edited = editor(b)
+        assert edited != shipped and "ka * Ia * 0.25;" in edited
+        b.reload()
+        assert editor(b) == edited and int(drawn(b)) > 5
+        b.evaluate("document.getElementById('reset').click()")
+        b.wait_for("document.getElementById('maxlsb').textContent === '0'")
+        assert editor(b) == shipped
+        assert b.evaluate("localStorage.getItem('glshade.playground.lighting')") is None
+        b.reload()
+        assert editor(b) == shipped and drawn(b) == "0"
+        assert_matches_glshade(b.screenshot("#yours"), default_render(renderer))
+
+
+def test_a_share_link_round_trips(chromium, tmp_path):
+    """The link holds the editor's text as base64url of UTF-8 in #src=; it opens with that
+    text in a fresh browser, and beats the edit a browser keeps; a bad one is noted."""
+    with browser(chromium, tmp_path / "a", PAGE.as_uri()) as b:
+        drawn(b)
+        caret_after(b, "return ka * Ia")
+        b.type_text(" * 0.5 /* \u00e9t\u00e9 */")  # not ASCII: UTF-8 in the link
+        b.evaluate("document.getElementById('share').click()")
+        link = b.evaluate("document.getElementById('share-link').value")
+        shared = editor(b)
+        fragment = urllib.parse.urlsplit(link).fragment
+        assert fragment.startswith("src=") and re.fullmatch(r"src=[A-Za-z0-9_-]+", fragment)
+        raw = fragment[4:]
+        assert base64.urlsafe_b64decode(raw + "=" * (-len(raw) % 4)).decode() == shared
+        caret_after(b, "return ka * Ia")
+        b.type_text(" * 0.75")  # kept in this browser's localStorage
+        b.wait_for("localStorage.getItem('glshade.playground.lighting')?.includes('* 0.75')")
+        b.navigate(PAGE.as_uri())
+        assert "* 0.75" in editor(b)
+        drawing(b)
+        b.evaluate(f"location.href = {json.dumps(link)}")  # the same page: a hashchange
+        b.wait_for(f"document.getElementById('editor').value === {json.dumps(shared)}")
+        assert int(changed(b)) > 5
+        b.reload()  # opened with a fragment: it beats localStorage
+        assert editor(b) == shared and int(drawn(b)) > 5
+    with browser(chromium, tmp_path / "b", link) as b:
+        assert editor(b) == shared
+    with browser(chromium, tmp_path / "c", PAGE.as_uri() + "#src=%%%") as b:
+        assert "#src=: expected base64url" in b.evaluate(
+            "document.getElementById('notes').textContent"
+        )
+        assert editor(b) == glshade.glsl.read_shader("lighting.glsl")
+
+
+def check_view(b: Browser) -> dict:
+    b.evaluate("document.getElementById('run-check').click()")
+    return b.evaluate(
+        "Object.fromEntries([...document.querySelectorAll('#check-table tbody tr')].map(r => ["
+        "r.dataset.case, {pass: r.dataset.pass === '1', "
+        "cells: [...r.cells].map(c => c.textContent), "
+        "reference: [...r.cells[3].firstChild.getContext('2d').getImageData(0, 0, "
+        "r.cells[3].firstChild.width, r.cells[3].firstChild.height).data]}]))"
+    )
+
+
+def test_the_check_view_runs_glshade_checks_cases(renderer, chromium, tmp_path):
+    """The check view's cases are glshade.check.corpus's (all of them run here); each one's
+    glshade image is glshade's render of that case; the shipped functions pass every case,
+    and a known mistake fails some, of each light type it breaks."""
+    from glshade import check
+    from glshade.mistakes import MISTAKES
+
+    corpus = check.corpus()
+    with browser(chromium, tmp_path / "profile", PAGE.as_uri()) as b:
+        drawn(b)
+        assert b.evaluate("document.getElementById('check-skipped').textContent") == ""
+        rows = check_view(b)
+        assert list(rows) == [key for key, _, _ in corpus]
+        assert all(r["pass"] and r["cells"][4] == "0" for r in rows.values()), rows
+        summary = b.evaluate("document.getElementById('check-summary').textContent")
+        assert summary == f"{len(corpus)} of {len(corpus)} cases pass"
+        for key, scene, options in corpus:
+            image = renderer.render(scene, options)
+            size = (scene.camera.rows, scene.camera.cols, 4)
+            px = np.array(rows[key]["reference"], np.uint8).reshape(size)[..., :3].astype(int)
+            page_mask = np.any(px != np.rint(np.asarray(scene.bC) * 255), axis=2)
+            both = image.mask & page_mask
+            assert (page_mask != image.mask).sum() <= 2 + 0.01 * image.mask.sum(), key
+            close = np.abs(px - image.to_uint8()).max(axis=2) <= 2
+            assert close[both].mean() >= 0.98, key  # flat's shared edges: as above
+    from glshade.glsl import read_shader as _read
+
+    cone = "    return clamp((cos_theta - cos_cone.y) / band, 0.0, 1.0);"
+    mutants = {  # each with the light types whose cases it fails
+        "point": next(m for m in MISTAKES if m.name == "reflection_sign").glsl(),
+        "spot": _read("lighting.glsl").replace(cone, "    return 1.0;"),
+    }
+    for kind, mutant in mutants.items():
+        url = PAGE.as_uri() + "?" + urllib.parse.urlencode({"glsl": mutant})
+        with browser(chromium, tmp_path / kind, url) as b:
+            drawn(b)
+            rows = check_view(b)
+        failed = [key for key, r in rows.items() if not r["pass"]]
+        assert failed and {check.light_type(key) for key in failed} == {kind}, failed
+        assert all(int(rows[key]["cells"][5]) > 0 for key in failed)
