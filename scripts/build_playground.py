@@ -1,31 +1,43 @@
-"""Build docs/playground.html: the GLSL of shaders/ in WebGL2, on the built-in demo scene,
-with the lighting functions in an editor.
+"""Build docs/playground.html: the GLSL of shaders/ in WebGL2, on the built-in demo scene's
+sphere on a floor, with the lighting functions in an editor.
 
 The shaders are the package's own files, emitted as GLSL ES 3.00 by the same
 #include/#define assembly (glshade.gl.program.assemble_mapped(..., es=True)) with the
-text of lighting.glsl left as a slot and the light casters' #ifdef groups (SPEC section 13) kept:
-the page fills the slot with the editor's text (yours) and with glshade's own (the
-reference), leaves out the #ifdef groups whose defines are unset as
+text of lighting.glsl left as a slot and the light casters' #ifdef groups (SPEC section 13)
+kept (and, for the programs with shadows, SHADOWS's, which includes shadow.glsl as
+glshade does): the page fills the slot with the editor's text (yours) and with glshade's
+own (the reference), leaves out the #ifdef groups whose defines are unset as
 glshade.gl.program._drop_undefined does (so that its program text is glshade's), compiles
 both as you type, and shows yours, the reference and their scaled |difference| with its
-largest value in LSB. Compile errors appear under the canvases with the editor's line
-numbers (lighting.glsl's lines are numbered from LINE_BLOCK, as glshade numbers them).
-Controls: the light's type (a point light, the sun: glshade.DirectionalLight, or a spot:
-glshade.SpotLight), position (point, spot), direction (sun, spot), cone half-angles
-(spot) and colour, ka, kd, ks, a logarithmic n up to 1e6, the terms, Blinn,
-flat/Gouraud/Phong and attenuation (of the point and the spot light: the sun is not
-attenuated, SPEC section 13); #defines and uniforms are chosen as
-glshade.gl.program.program_defines and glshade.prepare choose them.
+largest value in LSB (cleared on a compile error). The editor numbers its lines; compile
+errors appear under the canvases with the editor's line numbers (lighting.glsl's lines
+are numbered from LINE_BLOCK, as glshade numbers them), and the lines they name are marked.
+Edits are kept in localStorage (a reset button restores glshade's functions); a share
+link carries the text in the URL fragment, #src=<base64url of UTF-8>, which beats
+?glsl=, which beats localStorage. Controls: the light's type (a point light, the sun:
+glshade.DirectionalLight, or a spot: glshade.SpotLight), position (point, spot),
+direction (sun, spot), cone half-angles (spot) and colour, ka, kd, ks, a logarithmic n
+up to 1e6, the terms, Blinn, flat/Gouraud/Phong, attenuation (of the point and the spot
+light: the sun is not attenuated, SPEC section 13), and shadows (SPEC section 14: the
+light's shadow map, its tiles fitted as glshade.shadows fits them, rendered by
+shaders/shadow.vert and .frag and looked up by shaders/shadow.glsl) with the map's size;
+#defines and uniforms are chosen as glshade.gl.program.program_key and glshade.prepare
+choose them. The check view draws glshade check's corpus (glshade.check.corpus, so every
+case of CASES) with your functions and glshade's, each case's program key, uniforms and
+buffers made here by glshade's own functions; a case the page cannot draw is listed with
+the reason.
 
 Every control also reads the query string (?light=spot&ka=0.2&kd=0.7&ks=0.5&n=24
 &lx=..&ly=..&lz=..&dx=..&dy=..&dz=..&inner=4&outer=8&lr=1&lg=1&lb=1&shading=gouraud
-&terms=diffuse+specular&reflection=blinn&attenuation=quadratic&glsl=<lighting.glsl
-text>: light is point, directional or spot, dx/dy/dz a nonzero direction, normalised,
-and 0 <= inner <= outer < 90 in degrees); a value out of range or unknown falls back to
-the default and the page says so. The page writes the canvas pixels of yours, base64,
-into <pre id="pixels">, the reference program's vertex and fragment source (a JSON pair)
-into <pre id="source">, the largest difference into <span id="maxlsb">, and compile
-errors into <pre id="errors">: tests/test_playground.py reads them in headless Chromium.
+&terms=diffuse+specular&reflection=blinn&attenuation=quadratic&shadows=map&map=512
+&glsl=<lighting.glsl text>: light is point, directional or spot, dx/dy/dz a nonzero
+direction, normalised, 0 <= inner <= outer < 90 in degrees, and map one of MAP_SIZES); a
+value out of range or unknown falls back to the default and the page says so. The page
+writes the canvas pixels of yours, base64, into <pre id="pixels">, the reference
+program's vertex and fragment source (a JSON pair) into <pre id="source">, the shadow
+tiles' texel_from_world matrices (relative to the object, JSON) into <pre id="tiles">,
+the largest difference into <span id="maxlsb">, and compile errors into <pre
+id="errors">: tests/test_playground.py reads them in headless Chromium.
 
     python scripts/build_playground.py [--out docs/playground.html]
 """
@@ -43,7 +55,15 @@ import numpy as np
 
 import glshade
 from glshade import check
-from glshade.gl.binding import attribute_name, frame_uniforms, item_uniforms
+from glshade._validate import box_corners
+from glshade.gl.binding import (
+    SHADOW_UNIT,
+    attribute_name,
+    frame_uniforms,
+    item_shadow_uniforms,
+    item_uniforms,
+    shadow_tile_uniforms,
+)
 from glshade.gl.program import (
     LINE_BLOCK,
     PRUNED_GROUPS,
@@ -60,7 +80,14 @@ from glshade.prepare import (
     vertex_attributes,
 )
 from glshade.scene import LIGHT_TYPES, Light, RenderOptions, Scene
-from glshade.shadows import tile_count
+from glshade.shadows import (
+    CLEAR_DEPTH,
+    CUBE_AXES,
+    FIT_PAD,
+    NEAR_REL,
+    SLOPE_MAX,
+    tile_count,
+)
 
 SIZE = 256
 BASE_COLOR = (0.85, 0.55, 0.35)  # ka and kd are slider x this; ks is slider x white
@@ -69,6 +96,8 @@ QUADRATIC = (1.0, 0.02, 0.01)  # the page's attenuation=quadratic coefficients
 SLOT = "@LIGHTING@"
 DIRECTION = (0.39, 0.65, -0.65)  # the sun's and the spot's default: at the sphere
 CONE = (4.0, 8.0)  # the spot's default inner and outer half-angles, degrees
+FLOOR = 2.5  # the floor under the sphere, to catch its shadow: a square this far each way
+MAP_SIZES = (256, 512, 1024, 2048)  # the page's shadow-map sizes (a point light's 6 tiles fit)
 # defined while the page's programs are assembled, so that their #ifdef groups stay in
 # the text and the page leaves them out per light, as glshade does
 CASTER_GROUPS = {"LIGHT_CASTERS": 1, "NUM_DIRECTIONAL_LIGHTS": 1, "NUM_SPOT_LIGHTS": 1}
@@ -76,7 +105,6 @@ PROGRAMS = ("gouraud.vert", "gouraud.frag", "phong.vert", "phong.frag")  # the p
 # why a program needing one of the other pruned groups cannot run in the page: its
 # programs are assembled without that group's code (and the page has no such pass)
 MISSING_GROUP = {
-    "SHADOWS": "shadow maps (SPEC section 14): the page's programs hold no shadow lookup",
     "TEXTURED": "textures: the page binds none",
     "ORTHOGRAPHIC": "an orthographic camera (SPEC section 15): not in the page's programs",
 }
@@ -92,13 +120,19 @@ class _Slot:
 def playground_scene(
     ka: float, kd: float, ks: float, n: float, light: np.ndarray | Light | None = None
 ) -> glshade.Scene:
-    """The scene the page draws, with uniform material from the slider values; ``light``
-    is a point light's position or a light of any type (None: the demo scene's)."""
+    """The scene the page draws: the demo scene's sphere on a floor (one mesh), with
+    uniform material from the slider values; ``light`` is a point light's position or a
+    light of any type (None: the demo scene's)."""
     base = glshade.demo_scene(SIZE, SIZE)
     assert base.mesh is not None
     c = np.array(BASE_COLOR)
     material = glshade.Material(ka * c, kd * c, (ks, ks, ks), n)
-    mesh = glshade.Mesh(base.mesh.vertices, base.mesh.faces, material)
+    v = base.mesh.vertices
+    low = float(v[:, 2].min())  # the floor touches the sphere's lowest point
+    floor = np.array([[-FLOOR, -FLOOR, low], [FLOOR, -FLOOR, low], [FLOOR, FLOOR, low],
+                      [-FLOOR, FLOOR, low]])  # fmt: skip
+    faces = np.concatenate([base.mesh.faces, len(v) + np.array([[0, 1, 2], [0, 2, 3]])])
+    mesh = glshade.Mesh(np.concatenate([v, floor]), faces, material)
     if light is None:
         lights = list(base.lights)
     elif isinstance(light, LIGHT_TYPES):
@@ -108,12 +142,13 @@ def playground_scene(
     return base.replace(mesh=mesh, lights=lights)
 
 
-def _program(name: str) -> tuple[str, tuple[str, ...]]:
-    """``name`` in GLSL ES with lighting.glsl's slot and the casters' groups kept, but not
-    their #define lines: the page puts its own after #version."""
-    text, files = assemble_mapped(name, CASTER_GROUPS, es=True, model=_Slot())
+def _program(name: str, groups: dict[str, int] = CASTER_GROUPS) -> tuple[str, tuple[str, ...]]:
+    """``name`` in GLSL ES with lighting.glsl's slot and the ``groups`` kept (the casters',
+    and for the shadows' programs SHADOWS), but not their #define lines: the page puts its
+    own after #version."""
+    text, files = assemble_mapped(name, groups, es=True, model=_Slot())
     lines = text.split("\n")
-    head = [f"#define {k} 1" for k in sorted(CASTER_GROUPS)]
+    head = [f"#define {k} 1" for k in sorted(groups)]
     assert lines[1 : 1 + len(head)] == head, lines[:4]
     del lines[1 : 1 + len(head)]
     return "\n".join(lines), files
@@ -141,7 +176,7 @@ def why_not_in_webgl(scene: Scene, options: RenderOptions, defines: dict[str, An
         )
     if len([o for o in scene.items if len(o.mesh.faces)]) != 1:
         reasons.append("several objects: the page draws one")
-    for group in sorted((PRUNED_GROUPS - CASTER_GROUPS.keys()) & defines.keys()):
+    for group in sorted((PRUNED_GROUPS - CASTER_GROUPS.keys() - {"SHADOWS"}) & defines.keys()):
         reasons.append(MISSING_GROUP.get(group, f"{group}: not in the page's programs"))
     return reasons
 
@@ -181,6 +216,16 @@ def check_cases() -> dict[str, Any]:
         name = hashlib.sha256(json.dumps(shape).encode()).hexdigest()[:12]
         geometry[name] = shape
         uniforms = {**frame_uniforms(frame), **item_uniforms(item)}
+        maps = frame.shadows
+        if maps is not None and maps.tiles:  # SPEC section 14: the depth pass's and lookup's
+            uniforms.update(item_shadow_uniforms(item, maps))
+            case["shadow"] = {
+                "size": maps.size,
+                "tiles": [
+                    {k: _json_value(v) for k, v in shadow_tile_uniforms(item, tile).items()}
+                    for tile in maps.tiles
+                ],
+            }
         cases.append(
             {
                 **case,
@@ -207,11 +252,15 @@ def page_data() -> dict[str, Any]:
     attrs = np.concatenate([mesh.vertices - origin, mesh_normals(mesh)], axis=1)
 
     b64 = _b64
-    programs = {}
-    for name in PROGRAMS:
-        text, files = _program(name)
-        block = files.index("lighting.glsl") if "lighting.glsl" in files else -1
-        programs[name] = {"text": text, "lighting_block": block}
+    programs: dict[str, dict[str, Any]] = {"off": {}, "map": {}}  # by RenderOptions.shadows
+    for shadows, groups in (("off", CASTER_GROUPS), ("map", {**CASTER_GROUPS, "SHADOWS": 1})):
+        for name in PROGRAMS:
+            text, files = _program(name, groups)
+            block = files.index("lighting.glsl") if "lighting.glsl" in files else -1
+            programs[shadows][name] = {"text": text, "lighting_block": block}
+    depth_pass = program_key(RenderOptions(), (1, 0, 0), role="shadow_depth").files
+    shadow = RenderOptions(shadows="map")  # its defaults: docs/shadows.md's choice
+    corners = box_corners(mesh.bounds) - origin  # shadows.shadow_maps' box, one object
     flat = vertex_attributes(mesh, mesh_normals(mesh), "flat", origin)
     flat_attrs = np.concatenate([flat[k] for k in ("position", "normal", "centroid")], 1)
     point = scene.lights[0]
@@ -240,6 +289,20 @@ def page_data() -> dict[str, Any]:
         "base": list(BASE_COLOR),
         "defaults": DEFAULTS,
         "programs": programs,
+        "shadow": {  # glshade.shadows' constants and RenderOptions' defaults, for its tiles
+            "sizes": list(MAP_SIZES),
+            "size": shadow.shadow_map_size,
+            "kernel": shadow.shadow_kernel,
+            "bias": [shadow.shadow_bias, shadow.shadow_normal_offset],
+            "slope_max": _glsl_value(SLOPE_MAX),
+            "clear": CLEAR_DEPTH,
+            "fit_pad": FIT_PAD,
+            "near_rel": NEAR_REL,
+            "cube_axes": CUBE_AXES.tolist(),
+            "unit": SHADOW_UNIT,
+            "corners": corners.tolist(),
+            "depth_pass": {n: assemble_mapped(n, {}, es=True)[0] for n in depth_pass},
+        },
         "check": {
             **check_cases(),
             "lsb": check.Tolerance().lsb,

@@ -32,13 +32,10 @@ sys.path.insert(0, str(ROOT / "scripts"))
 
 import build_playground  # noqa: E402
 
-from glshade.gl.program import (  # noqa: E402
-    assemble_mapped,
-    output_defines,
-    program_defines,
-    shader_files,
-)
+from glshade.gl.program import assemble_mapped, program_key, shader_files  # noqa: E402
+from glshade.prepare import prepare_frame  # noqa: E402
 from glshade.scene import make_options  # noqa: E402
+from glshade.shadows import tile_count  # noqa: E402
 
 from .devtools import Browser  # noqa: E402
 
@@ -104,12 +101,11 @@ def page_pixels(chromium: str, tmp_path: Path, **params) -> np.ndarray:
 
 def glshade_sources(scene, **options) -> list[str]:
     """The vertex and fragment GLSL (ES) that glshade.gl.program assembles for this scene
-    and these options, as the GPU renderer chooses its defines (Renderer.program_for)."""
+    and these options, with program_key's defines as the GPU renderer asks for them
+    (Renderer.program_for)."""
     opts = make_options(**options)
-    n_point, n_directional, n_spot = scene.light_counts
-    defines = program_defines(opts, n_point, False, n_directional, n_spot)
-    defines.update(output_defines(opts.outputs))
-    return [assemble_mapped(name, defines, es=True)[0] for name in shader_files(opts)]
+    key = program_key(opts, scene.light_counts, shadow_tiles=tile_count(scene, opts))
+    return [assemble_mapped(name, dict(key.defines), es=True)[0] for name in key.files]
 
 
 def assert_same_source(dom: str, scene, **options) -> None:
@@ -142,6 +138,39 @@ LIGHT_VALUES = {
     "spot": {**POSITION, **DIRECTION, "inner": 5.0, "outer": 10.0},  # the sphere: 13 deg
 }
 OTHER = {"point": {"ks": 0.0}, "directional": {"dx": -0.25}, "spot": {"outer": 7.0}}
+
+
+def depth_edges(image) -> np.ndarray:
+    """(M, N) bool: pixels of glshade's image whose 3 x 3 neighbourhood holds a depth step
+    of more than 5% (a silhouette: against the background, or the sphere's against the
+    floor behind it)."""
+    z = np.where(image.mask, image.depth, 0.0)
+    padded = np.pad(z, 1, mode="edge")
+    near = np.stack(
+        [padded[r : r + z.shape[0], c : c + z.shape[1]] for r in range(3) for c in range(3)]
+    )
+    return near.max(axis=0) - near.min(axis=0) > 0.05 * np.abs(z)
+
+
+def assert_matches(px: np.ndarray, image, background) -> None:
+    """The page's pixels against glshade's render: coverage within 0.2% of the covered
+    pixels, and within 2 LSB where both cover, but for a rare pixel (0.3% at most) that
+    the two rasterisers give to another surface: on a silhouette (a pixel centre on a
+    triangle's edge that SwiftShader gives to the other side), or one that holds a
+    neighbour's colour in glshade's image (flat faces' shared edges, a shadow's edge where
+    a texel's depth ties its bias)."""
+    px = px.astype(int)
+    ours = image.to_uint8().astype(int)
+    page_mask = np.any(px != np.rint(np.asarray(background) * 255), axis=2)
+    assert (page_mask != image.mask).sum() <= 0.002 * image.mask.sum()
+    both = image.mask & page_mask
+    assert both.sum() > 0.99 * image.mask.sum()
+    off = both & (np.abs(px - ours).max(axis=2) > 2)
+    assert off.sum() <= 0.003 * both.sum(), off.sum()
+    padded = np.pad(ours, ((1, 1), (1, 1), (0, 0)), mode="edge")
+    for r, c in np.argwhere(off & ~depth_edges(image)):
+        near = np.abs(padded[r : r + 3, c : c + 3] - px[r, c]).max(axis=2)
+        assert near.min() <= 2, (r, c)
 
 
 def page_light(
@@ -180,25 +209,8 @@ def test_webgl_matches_glshade(renderer, chromium, tmp_path, case):
         point = scene.replace(lights=[page_light("point", POSITION)])
         as_point = renderer.render(point, shading=shading, **kwargs).to_uint8().astype(int)
         assert np.abs(as_point - image.to_uint8()).max() > 20
-    background = np.rint(scene.bC * 255).astype(int)
-    page_mask = np.any(px.astype(int) != background, axis=2)
     assert image.mask.sum() > 5000
-    assert (page_mask != image.mask).sum() <= 0.002 * image.mask.sum()
-    both = image.mask & page_mask
-    ours = image.to_uint8().astype(int)
-    diff = np.abs(px.astype(int) - ours).max(axis=2)
-    if shading == "flat":
-        # flat faces differ a lot from their neighbours, so a pixel centre on a shared
-        # edge that SwiftShader gives to the other triangle shows; it must be rare and
-        # hold a neighbour's colour
-        off = both & (diff > 2)
-        assert off.sum() <= 0.003 * both.sum()
-        padded = np.pad(ours, ((1, 1), (1, 1), (0, 0)), mode="edge")
-        for r, c in np.argwhere(off):
-            near = np.abs(padded[r : r + 3, c : c + 3] - px[r, c].astype(int)).max(axis=2)
-            assert near.min() <= 2, (r, c)
-        both &= ~off
-    assert diff[both].max() <= 2
+    assert_matches(px, image, scene.bC)
     other = page_pixels(chromium, tmp_path, shading=shading, **{**values, **OTHER[light]}, **extra)
     assert np.abs(other.astype(int) - px.astype(int)).max() > 20  # the sliders matter
 
@@ -215,11 +227,7 @@ def test_the_default_is_the_point_light(renderer, chromium, tmp_path):
     text = "\n".join(json.loads(page_text(dom, "source")))
     assert "#define NUM_LIGHTS 1" in text
     assert "LIGHT_CASTERS" not in text and "u_spot" not in text and "u_directional" not in text
-    image = renderer.render(scene, shading="phong")
-    px = dom_pixels(dom).astype(int)
-    both = image.mask & np.any(px != np.rint(scene.bC * 255), axis=2)
-    assert both.sum() > 0.99 * image.mask.sum()
-    assert np.abs(px - image.to_uint8())[both].max() <= 2
+    assert_matches(dom_pixels(dom), renderer.render(scene, shading="phong"), scene.bC)
 
 
 def test_the_editor_against_glshade(chromium, tmp_path):
@@ -413,16 +421,9 @@ def changed(b: Browser) -> str:
 
 def assert_matches_glshade(shot: np.ndarray, image) -> None:
     """A screenshot of a canvas against glshade's render, as test_webgl_matches_glshade
-    compares the page's pixels: within 2 LSB where both cover."""
-    ours = image.to_uint8().astype(int)
-    assert shot.shape == ours.shape
-    page_mask = np.any(shot.astype(int) != np.rint(image_background * 255), axis=2)
-    both = image.mask & page_mask
-    assert both.sum() > 0.99 * image.mask.sum()
-    assert np.abs(shot.astype(int) - ours)[both].max() <= 2
-
-
-image_background = np.asarray(glshade.demo_scene(8, 8).bC)
+    compares the page's pixels."""
+    assert shot.shape == image.color.shape
+    assert_matches(shot, image, glshade.demo_scene(8, 8).bC)
 
 
 def default_render(renderer):
@@ -586,3 +587,103 @@ def test_the_check_view_runs_glshade_checks_cases(renderer, chromium, tmp_path):
         failed = [key for key, r in rows.items() if not r["pass"]]
         assert failed and {check.light_type(key) for key in failed} == {kind}, failed
         assert all(int(rows[key]["cells"][5]) > 0 for key in failed)
+
+
+SHADOW_CASES = {  # the page's light types with shadows on, each at a map size of the page's
+    "directional": {"light": "directional", **DIRECTION, "map": 1024},
+    "spot": {"light": "spot", **LIGHT_VALUES["spot"], "outer": 30.0, "map": 512},
+    "point": {**POSITION, "map": 256},
+}
+
+
+@pytest.mark.parametrize("shading", ["phong", "gouraud"])
+@pytest.mark.parametrize("kind", list(SHADOW_CASES))
+def test_shadows_match_glshades_shadow_maps(renderer, chromium, tmp_path, kind, shading):
+    """shadows=map: the page's tiles are glshade.shadows.shadow_maps' (its texel matrices,
+    relative to the object), its program is glshade's, and its canvas matches glshade's
+    render with shadows="map" as the unshadowed one does; the floor holds a shadow (the
+    image differs from shadows off)."""
+    values = {**SHADOW_CASES[kind]}
+    size = values.pop("map")
+    light = values.pop("light", "point")
+    dom = page_dom(chromium, tmp_path, shading=shading, shadows="map", map=size, light=light,
+                   ka=0.25, kd=0.8, ks=0.6, n=30, **values)  # fmt: skip
+    assert page_text(dom, "notes") == "" and page_text(dom, "errors") == ""
+    scene = build_playground.playground_scene(0.25, 0.8, 0.6, 30, page_light(light, values))
+    kwargs = {"shading": shading, "shadows": "map", "shadow_map_size": size}
+    assert_same_source(dom, scene, **kwargs)
+    frame = prepare_frame(scene, make_options(**kwargs))
+    assert frame.shadows is not None
+    expected = [t.relative(frame.items[0].centre)[1] for t in frame.shadows.tiles]
+    tiles = np.array(json.loads(page_text(dom, "tiles")))
+    assert tiles.shape == (len(expected), 4, 4)
+    np.testing.assert_allclose(tiles, expected, rtol=1e-9, atol=1e-9 * size)
+    image = renderer.render(scene, **kwargs)
+    unshadowed = renderer.render(scene, shading=shading).to_uint8().astype(int)
+    ours = image.to_uint8().astype(int)
+    assert np.abs(ours - unshadowed).max() > 40  # a shadow on the floor
+    assert_matches(dom_pixels(dom), image, scene.bC)
+
+
+def test_the_check_view_runs_a_shadow_case(renderer, chromium, tmp_path, monkeypatch):
+    """A case of CASES with shadows="map" (as glshade check's shadow cases are) runs in the
+    check view, through the page's depth pass and shadow.glsl's lookup, with the tiles'
+    uniforms glshade's binding gives: its glshade image is glshade's shadowed render."""
+    from glshade import check
+
+    def sun_on_floor():
+        scene = build_playground.playground_scene(
+            0.25, 0.8, 0.6, 30, glshade.DirectionalLight((0.3, 0.6, -0.75))
+        )
+        return scene.replace(camera=check._camera((0.5, -4.0, 2.5)))
+
+    options = {"shadows": "map", "shadow_map_size": 256}
+    monkeypatch.setitem(check.CASES, "sun_shadow", (sun_on_floor, options))
+    monkeypatch.setitem(check.LIGHT_TYPES, "sun_shadow", "sun")
+    page = tmp_path / "playground.html"
+    page.write_text(build_playground.build())
+    with browser(chromium, tmp_path / "profile", page.as_uri()) as b:
+        drawn(b)
+        rows = check_view(b)
+    for key, scene, opts in check.corpus(["sun_shadow"]):
+        assert rows[key]["pass"] and rows[key]["cells"][1] == "sun", rows[key]["cells"]
+        image = renderer.render(scene, opts)
+        plain = renderer.render(scene, shading=opts.shading).to_uint8().astype(int)
+        if opts.shading == "phong":  # per pixel: the floor's shadow (flat lights the floor's
+            # two faces at their centroids, Gouraud at its four corners, all in the sun)
+            assert np.abs(image.to_uint8().astype(int) - plain).max() > 40
+        size = (scene.camera.rows, scene.camera.cols, 4)
+        px = np.array(rows[key]["reference"], np.uint8).reshape(size)[..., :3].astype(int)
+        close = np.abs(px - image.to_uint8()).max(axis=2) <= 2
+        assert close[image.mask].mean() >= 0.97, key
+
+
+def test_the_shadows_switch_and_the_map_size(chromium, tmp_path):
+    """In the page: the switch draws the light's shadow (on the floor) and off restores the
+    unshadowed image; the map size control rebuilds the tiles at that size."""
+    url = PAGE.as_uri() + "?light=directional"
+    with browser(chromium, tmp_path / "profile", url) as b:
+        drawn(b)
+        plain = b.evaluate("document.getElementById('pixels').textContent")
+        assert b.evaluate("document.getElementById('tiles').textContent") == ""
+        assert b.evaluate("document.getElementById('mapsize').value") == str(
+            glshade.RenderOptions().shadow_map_size
+        )
+        drawing(b)
+        b.evaluate("document.getElementById('shadows').click()")
+        assert changed(b) == "0"  # glshade's functions, shadowed as glshade shadows
+        tiles = json.loads(b.evaluate("document.getElementById('tiles').textContent"))
+        shadowed = b.evaluate("document.getElementById('pixels').textContent")
+        drawing(b)
+        b.evaluate(
+            "(() => { const s = document.getElementById('mapsize'); s.value = '256'; "
+            "s.dispatchEvent(new Event('change')); })()"
+        )
+        assert changed(b) == "0"
+        small = json.loads(b.evaluate("document.getElementById('tiles').textContent"))
+        ratio = np.array(small)[0][:2] / np.array(tiles)[0][:2]  # texel rows scale with size
+        np.testing.assert_allclose(ratio[np.isfinite(ratio)], 256 / 1024, rtol=1e-9)
+        assert b.evaluate("document.getElementById('pixels').textContent") != shadowed
+        b.evaluate("document.getElementById('shadows').click()")
+        b.wait_for(f"document.getElementById('pixels').textContent === {json.dumps(plain)}")
+        assert b.evaluate("document.getElementById('tiles').textContent") == ""
