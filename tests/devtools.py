@@ -88,9 +88,14 @@ class Browser:
         self.close()
 
     def close(self) -> None:
-        """End Chromium (this process only) and close the pipes."""
+        """End Chromium (Browser.close, then a kill of this process if it is still there
+        after 10 s) and close the pipes."""
         if self.proc.poll() is None:
-            self.proc.kill()
+            try:
+                self.send("Browser.close", session="")
+                self.proc.wait(timeout=10)
+            except (OSError, DevToolsError, TimeoutError, subprocess.TimeoutExpired):
+                self.proc.kill()
         self.proc.wait(timeout=TIMEOUT)
         for fd in (self._commands, self._replies):
             try:
