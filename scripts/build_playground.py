@@ -165,7 +165,7 @@ def _json_value(v: Any) -> Any:
     return a.item() if a.ndim == 0 else a.ravel().tolist()
 
 
-def why_not_in_webgl(scene: Scene, options: RenderOptions, defines: dict[str, Any]) -> list[str]:
+def why_not_in_webgl(options: RenderOptions, defines: dict[str, Any]) -> list[str]:
     """Why the page cannot draw this case as glshade does (empty: it can)."""
     reasons = []
     if options.samples != 1:
@@ -174,66 +174,91 @@ def why_not_in_webgl(scene: Scene, options: RenderOptions, defines: dict[str, An
         reasons.append(
             "the painter's order or an error budget: the page draws one depth-tested pass"
         )
-    if len([o for o in scene.items if len(o.mesh.faces)]) != 1:
-        reasons.append("several objects: the page draws one")
     for group in sorted((PRUNED_GROUPS - CASTER_GROUPS.keys() - {"SHADOWS"}) & defines.keys()):
         reasons.append(MISSING_GROUP.get(group, f"{group}: not in the page's programs"))
     return reasons
 
 
+def _item_program(scene: Scene, options: RenderOptions, item: Any) -> Any:
+    """The ProgramKey of one object, as Renderer.program_for asks program_key for it."""
+    material = item.material
+    return program_key(
+        options, scene.light_counts, material.per_vertex, material.maps[1], item.rescaled,
+        orthographic=scene.camera.projection == "orthographic",
+        shadow_tiles=tile_count(scene, options),
+    )  # fmt: skip
+
+
+def _geometry(item: Any, options: RenderOptions, geometry: dict[str, Any]) -> str:
+    """The object's vertex buffer as glshade's renderer lays it out, kept in ``geometry``
+    once by its content (many cases draw one mesh); its key there."""
+    kind, mesh = layout_kind(options), item.mesh
+    attrs = vertex_attributes(mesh, mesh_normals(mesh), kind, item.origin, item.material)
+    shape = {
+        "attributes": [[attribute_name(k), a.shape[1]] for k, a in attrs.items()],
+        "vertices": _b64(np.concatenate(list(attrs.values()), 1).astype("<f4")),
+        "indices": _b64(mesh.faces.astype("<u2")) if kind == "indexed" else None,
+        "count": int(mesh.faces.size),
+    }
+    name = hashlib.sha256(json.dumps(shape).encode()).hexdigest()[:12]
+    geometry[name] = shape
+    return name
+
+
+def _uniforms(values: dict[str, Any]) -> dict[str, Any]:
+    return {k: _json_value(v) for k, v in values.items() if v is not None}
+
+
 def check_cases() -> dict[str, Any]:
     """``glshade check``'s corpus (glshade.check.corpus, whatever CASES holds), each case
-    with what the page needs to draw it as glshade's renderer does: its program's files
-    and defines (program_key, as Renderer.program_for asks), its uniforms (binding's
-    frame_uniforms and item_uniforms) and its vertex attributes (in ``geometry``, shared
-    by the shadings of one layout); or, for a case the page cannot draw, why."""
+    with what the page needs to draw it as glshade's renderer does: its frame's uniforms
+    (binding.frame_uniforms) and per object its program's files and defines (program_key,
+    as Renderer.program_for asks), its uniforms (binding.item_uniforms and, with shadow
+    maps, item_shadow_uniforms), its cull sign and its vertex attributes (in ``geometry``,
+    shared by the cases that draw one mesh); with shadow maps, each tile's depth-pass
+    uniforms per object (binding.shadow_tile_uniforms). A case the page cannot draw has
+    only why."""
     cases, geometry = [], {}
     for key, scene, options in check.corpus():
         frame = prepare_frame(scene, options, reversed_z=False)  # WebGL: [-1, 1] depth
-        item = frame.items[0]
-        material = item.material
-        program = program_key(
-            options, scene.light_counts, material.per_vertex, material.maps[1], item.rescaled,
-            orthographic=scene.camera.projection == "orthographic",
-            shadow_tiles=tile_count(scene, options),
-        )  # fmt: skip
-        defines = dict(program.defines)
+        programs = [_item_program(scene, options, item) for item in frame.items]
         case: dict[str, Any] = {"case": key, "light": check.light_type(key)}
-        reasons = why_not_in_webgl(scene, options, defines)
-        if set(program.files) - set(PROGRAMS):
-            reasons.append(f"its program's files {', '.join(program.files)}")
+        reasons = []
+        for program in {p.files: p for p in programs}.values():
+            reasons += why_not_in_webgl(options, dict(program.defines))
+            if set(program.files) - set(PROGRAMS):
+                reasons.append(f"its program's files {', '.join(program.files)}")
         if reasons:
-            cases.append({**case, "skipped": "; ".join(reasons)})
+            cases.append({**case, "skipped": "; ".join(dict.fromkeys(reasons))})
             continue
-        kind, mesh = layout_kind(options), item.mesh
-        attrs = vertex_attributes(mesh, mesh_normals(mesh), kind, item.origin, material)
-        shape = {
-            "attributes": [[attribute_name(k), a.shape[1]] for k, a in attrs.items()],
-            "vertices": _b64(np.concatenate(list(attrs.values()), 1).astype("<f4")),
-            "indices": _b64(mesh.faces.astype("<u2")) if kind == "indexed" else None,
-            "count": int(mesh.faces.size),
-        }  # many cases draw one mesh: each distinct one is kept once, by its content
-        name = hashlib.sha256(json.dumps(shape).encode()).hexdigest()[:12]
-        geometry[name] = shape
-        uniforms = {**frame_uniforms(frame), **item_uniforms(item)}
-        maps = frame.shadows
-        if maps is not None and maps.tiles:  # SPEC section 14: the depth pass's and lookup's
-            uniforms.update(item_shadow_uniforms(item, maps))
+        maps = frame.shadows if frame.shadows is not None and frame.shadows.tiles else None
+        items = []
+        for item, program in zip(frame.items, programs, strict=True):
+            uniforms = dict(item_uniforms(item))
+            if maps is not None:  # SPEC section 14: the lookup's matrices
+                uniforms.update(item_shadow_uniforms(item, maps))
+            items.append(
+                {
+                    "files": list(program.files),
+                    "defines": {k: _glsl_value(v) for k, v in program.defines},
+                    "uniforms": _uniforms(uniforms),
+                    "geometry": _geometry(item, options, geometry),
+                    "cull": item.cull,
+                }
+            )
+        if maps is not None:  # the depth pass's, per tile, per object
             case["shadow"] = {
                 "size": maps.size,
                 "tiles": [
-                    {k: _json_value(v) for k, v in shadow_tile_uniforms(item, tile).items()}
+                    [_uniforms(shadow_tile_uniforms(item, tile)) for item in frame.items]
                     for tile in maps.tiles
                 ],
             }
         cases.append(
             {
                 **case,
-                "files": list(program.files),
-                "defines": {k: _glsl_value(v) for k, v in defines.items()},
-                "uniforms": {k: _json_value(v) for k, v in uniforms.items() if v is not None},
-                "geometry": name,
-                "cull": item.cull,
+                "uniforms": _uniforms(frame_uniforms(frame)),
+                "items": items,
                 "size": [scene.camera.rows, scene.camera.cols],
                 "background": np.asarray(scene.bC).tolist(),
             }

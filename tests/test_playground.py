@@ -626,17 +626,25 @@ def test_shadows_match_glshades_shadow_maps(renderer, chromium, tmp_path, kind, 
 
 
 def test_the_check_view_runs_a_shadow_case(renderer, chromium, tmp_path, monkeypatch):
-    """A case of CASES with shadows="map" (as glshade check's shadow cases are) runs in the
-    check view, through the page's depth pass and shadow.glsl's lookup, with the tiles'
-    uniforms glshade's binding gives: its glshade image is glshade's shadowed render."""
+    """A case of CASES with shadows="map" (as glshade check's shadow cases are) and two
+    objects, one posed, runs in the check view, through the page's depth pass and
+    shadow.glsl's lookup, with the uniforms glshade's binding gives: its glshade image is
+    glshade's shadowed render."""
     from glshade import check
 
-    def sun_on_floor():
+    def sun_on_floor():  # the page's sphere and floor, as two objects, the sphere posed
         scene = build_playground.playground_scene(
             0.25, 0.8, 0.6, 30, glshade.DirectionalLight((0.3, 0.6, -0.75))
         )
-        return scene.replace(camera=check._camera((0.5, -4.0, 2.5)))
+        mesh = scene.mesh
+        sphere = glshade.Mesh(mesh.vertices, mesh.faces[:-2], mesh.material)
+        floor = glshade.Mesh(mesh.vertices, mesh.faces[-2:], glshade.Material())
+        pose = np.eye(4)
+        pose[:3, 3] = (0.0, 0.0, 0.25)  # lifted off the floor: a gap under it
+        objects = [glshade.Object(sphere, pose), glshade.Object(floor)]
+        return scene.replace(mesh=None, objects=objects, camera=check._camera((0.5, -4.0, 2.5)))
 
+    assert len(sun_on_floor().items) == 2
     options = {"shadows": "map", "shadow_map_size": 256}
     monkeypatch.setitem(check.CASES, "sun_shadow", (sun_on_floor, options))
     monkeypatch.setitem(check.LIGHT_TYPES, "sun_shadow", "sun")
