@@ -277,26 +277,32 @@ def test_the_prepass_with_the_error_budget_split(renderer, duck, split_always):
 def test_closed_orientation_grows_linearly_with_the_mesh():
     # a graph computation (a vectorised union-find over the faces joined by an edge), not
     # a label propagation of one pass per hop across the mesh, whose passes grow with the
-    # mesh's diameter: 4x the faces took about 8x the time that way, and takes about 4x now
-    # (one sort, n log n, and at most 2 log2 T rounds). Tori of 250k and 1M faces (about
-    # 80 ms and 320 ms here, long enough to time); the bound is a ratio of this process's
-    # CPU time, best of three each, so a slow or loaded machine scales both sides alike
+    # mesh's diameter: 4x the faces took about 8x the time that way. Now it is one sort of
+    # the 3T corner edges and at most 2 log2 T rounds, so its time follows numpy's sort of
+    # 3T keys. Each size's time is divided by that sort's on this machine (best of five,
+    # interleaved, CPU time): the memory hierarchy's cost at 1M faces, which alone made
+    # the raw ratio 3.8x to 5.3x over tori of 250k and 1M faces, divides out. Measured:
+    # 0.85 to 1.08; the label propagation would give about 1.8 (8x against the sort's 4.4x)
     import time
 
     from glshade.demo import torus
 
-    def seconds(n_major: int, n_minor: int) -> float:
+    def per_sort(n_major: int, n_minor: int) -> float:
         v, f = torus(n_major=n_major, n_minor=n_minor)
-        best = np.inf
-        for _ in range(3):
+        keys = np.random.default_rng(0).integers(0, 2**62, 3 * len(f))
+        ours = sort = np.inf
+        for _ in range(5):
             mesh = glshade.Mesh(v, f)  # a fresh mesh: the result is cached per mesh
             t = time.process_time()
             assert closed_orientation(mesh) == 1
-            best = min(best, time.process_time() - t)
-        return best
+            ours = min(ours, time.process_time() - t)
+            t = time.process_time()
+            np.sort(keys)
+            sort = min(sort, time.process_time() - t)
+        return ours / sort
 
-    small, large = seconds(500, 250), seconds(1000, 500)
-    assert large <= 5 * small, (small, large)
+    small, large = per_sort(500, 250), per_sort(1000, 500)
+    assert large <= 1.5 * small, (small, large)
 
 
 def test_a_big_meshs_bounding_points_hold_it_and_change_no_pixel(renderer, monkeypatch):
