@@ -111,7 +111,7 @@ def test_two_frames_writing_one_path_are_an_error(tmp_path):
         for k in "ef"
     ]
     with pytest.raises(ValueError, match="would both write"):
-        check_outputs(big)  # past the one-by-one limit: the patterns are compared
+        check_outputs(big)  # two million paths, hashed
     manifest = tmp_path / "j.jsonl"
     manifest.write_text(
         json.dumps(job(id="a", output=str(tmp_path / "x")))
@@ -122,6 +122,25 @@ def test_two_frames_writing_one_path_are_an_error(tmp_path):
     with pytest.raises(ValueError, match="would both write"):
         run_batch(manifest, workers=1, progress=False)
     assert not (tmp_path / "x.png").exists() and not (tmp_path / "j.jsonl.results.jsonl").exists()
+
+
+def test_paths_past_the_old_limit_are_compared_exactly(tmp_path):
+    # above 200,000 output paths only the patterns were compared: out/{view} and
+    # out/1{view} both write out/12.png, and the check said nothing
+    def jobs(second: str) -> list:
+        return [
+            parse_job(job(id=k, cameras={"orbit": {"views": 150_000}}, output=out), i)
+            for i, (k, out) in enumerate([("a", "out/{view}"), ("b", second)])
+        ]
+
+    first = r"job 'a' view 10 and job 'b' view 0 would both write out/10.png"  # the first of many
+    with pytest.raises(ValueError, match=first):
+        check_outputs(jobs("out/1{view}"))
+    with pytest.raises(
+        ValueError, match="job .a. view 0 and job .b. view 0 would both write out/0.png"
+    ):
+        check_outputs(jobs("out/./{view}"))  # the same paths once normalised
+    check_outputs(jobs("out/x{view}"))  # 300,000 distinct paths: no error
 
 
 def test_toml_top_level_keys_are_checked(tmp_path):

@@ -50,7 +50,7 @@ COCO_FILE = "annotations.json"  # a coco layout's dataset; beside BOP: scene_gt_
 COCO_RECORDS = ".coco_records.jsonl"  # a COCO dataset's per-frame records, merged at the end
 CAMERAS_FILE = "cameras.jsonl"  # every frame's camera and object poses, beside its outputs
 BOP_RECORDS = ".bop_records.jsonl"  # a BOP scene's per-frame JSON records, merged at the end
-EXACT_OUTPUT_CHECK = 200_000  # up to this many output paths are compared one by one
+EXACT_OUTPUT_CHECK = 10_000_000  # up to this many output paths are compared exactly (hashed)
 Vec3 = tuple[float, float, float]
 
 
@@ -1769,9 +1769,12 @@ def expand(jobs: list[Job], shard: tuple[int, int] = (0, 1)) -> list[tuple[int, 
 def check_outputs(jobs: list[Job]) -> None:
     """ValueError when two frames of the manifest would write one path.
 
-    Up to EXACT_OUTPUT_CHECK paths are compared one by one; past that, each job's
-    pattern (with its id and options filled in, {view} left) must differ from every
-    other job's, which within one job {view} already guarantees.
+    Up to EXACT_OUTPUT_CHECK paths every path is compared with every other, in bounded
+    memory: each normalised path's 64-bit hash goes into one NumPy array (8 bytes a
+    path), sorted; a hash seen twice is settled by a second pass comparing those paths
+    themselves, so two paths whose hashes collide are never taken for one. Past that,
+    each job's pattern (with its id and options filled in, {view} left) must differ
+    from every other job's, which within one job {view} already guarantees.
 
     Parameters
     ----------
@@ -1784,20 +1787,25 @@ def check_outputs(jobs: list[Job]) -> None:
         Naming the two jobs (and views) and the path.
     """
     total = sum(len(job.views) * len(job.formats) for job in jobs)
-    seen: dict[str, tuple[str, int]] = {}
     if total <= EXACT_OUTPUT_CHECK:
-        for job in jobs:
-            for v in range(len(job.views)):
-                for path in job.outputs(v):
-                    key = os.path.normpath(path)
-                    if key in seen:
-                        other, w = seen[key]
-                        raise ValueError(
-                            f"output: job {other!r} view {w} and job {job.id!r} view {v} "
-                            f"would both write {path}"
-                        )
-                    seen[key] = (job.id, v)
+        hashes = np.fromiter((hash(key) for key, _, _ in _output_keys(jobs)), np.int64, total)
+        hashes.sort()
+        repeated = set(hashes[1:][hashes[1:] == hashes[:-1]].tolist())
+        del hashes
+        if repeated:
+            seen: dict[str, tuple[str, int]] = {}
+            for key, job, v in _output_keys(jobs):
+                if hash(key) not in repeated:
+                    continue
+                if key in seen:
+                    other, w = seen[key]
+                    raise ValueError(
+                        f"output: job {other!r} view {w} and job {job.id!r} view {v} "
+                        f"would both write {key}"
+                    )
+                seen[key] = (job.id, v)
         return
+    seen = {}
     for job in jobs:
         o = job.options
         pattern = _view_literal(job.output).format(
@@ -1813,6 +1821,35 @@ def check_outputs(jobs: list[Job]) -> None:
                     f"output: jobs {seen[key][0]!r} and {job.id!r} would both write {key}"
                 )
             seen[key] = (job.id, -1)
+
+
+def _output_keys(jobs: list[Job]) -> Iterator[tuple[str, Job, int]]:
+    """(normalised path, job, view) of every output of every frame, in order: a files
+    job's paths from its pattern with the id and options filled in once (about 1 us a
+    path), normalised only where normpath would change them."""
+    for job in jobs:
+        n = len(job.views)
+        if job.layout != "files":
+            for v in range(n):
+                for path in job.outputs(v):
+                    yield os.path.normpath(path), job, v
+            continue
+        o, escaped = job.options, job.id.replace("{", "{{").replace("}", "}}")
+        fill = (
+            _view_literal(job.output)
+            .format(  # {view} left, the id's braces escaped
+                id=escaped, shading=o.shading, terms="+".join(sorted(o.terms)), preset=o.preset
+            )
+            .format
+        )
+        suffixes = [FORMATS[f] for f in job.formats]
+        for v in range(n):
+            base = fill(view=v)
+            for suffix in suffixes:
+                path = base + suffix
+                if "//" in path or "/." in path or path.startswith("./") or path == ".":
+                    path = os.path.normpath(path)
+                yield path, job, v
 
 
 def confine_outputs(job: Job, roots: Sequence[Path], where: str = "the manifest's folder") -> None:
