@@ -425,6 +425,48 @@ def test_status_and_dry_run(tmp_path, capsys):
             call(manifest, shard=(3, 2))
 
 
+def test_status_is_lazy_over_views(tmp_path, monkeypatch):
+    # --status over 10^9 views printed nothing in 60 s: it read every frame's files
+    # before its first line; now what is known up front comes first, then each frame
+    import glshade.batch.run as batch_run
+
+    manifest = demo_manifest(tmp_path, views=10**9)
+    reads: list[int] = []
+    real_frame_done = batch_run.frame_done
+
+    def frame_done(job, view):
+        reads.append(view)
+        assert len(reads) <= 100, "100 frames read and no line printed yet"
+        return real_frame_done(job, view)
+
+    class Enough(Exception):
+        pass
+
+    class Lines:  # a stdout that ends the report after its first frame's line
+        def __init__(self) -> None:
+            self.text = ""
+            self.reads_at: list[int] = []
+
+        def write(self, text: str) -> None:
+            self.text += text
+            if text == "\n":
+                self.reads_at.append(len(reads))
+                if self.text.count("\n") == 3:
+                    raise Enough
+
+        def flush(self) -> None:
+            pass
+
+    monkeypatch.setattr(batch_run, "frame_done", frame_done)
+    out = Lines()
+    with pytest.raises(Enough):
+        batch_run.status(manifest, out=out)
+    first, journal, frame = out.text.splitlines()
+    assert first == "j.jsonl shard 0/1: 1000000000 frames; 0 job(s) not valid"
+    assert journal.startswith("journal ") and frame == "  missing: o view 0"
+    assert out.reads_at == [0, 0, 1]  # the first two lines before any frame was read
+
+
 def test_exit_statuses_agree_with_the_records(tmp_path):
     from glshade.cli import main
 

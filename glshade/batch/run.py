@@ -614,9 +614,10 @@ def status(
     A frame is changed when the journal's last record of it was rendered for another
     version of its job's manifest entry (a resume renders it again); else done when
     every output is on disk whole, failed when its outputs are missing
-    and the journal's last word on it is a failure, else missing. The report counts
-    them, describes the journal, lists up to ``limit`` failed or missing frames and every
-    job that is not valid.
+    and the journal's last word on it is a failure, else missing. The report is lazy
+    over views, as a run is: first the shard's frame count, the journal and every job
+    that is not valid (printed before any frame is read), then up to ``limit`` failed,
+    missing or changed frames as they are found, and last the count of each.
 
     Parameters
     ----------
@@ -660,14 +661,37 @@ def status(
         elif rec.get("status") == "done":
             errors.pop((str(rec.get("id")), rec.get("view")), None)
     known = done_records(records)
-    done = failed = missing = changed = 0
-    shown: list[str] = []
+    runs = [r for r in records if r.get("status") == "run"]
+    lo, hi = shard_range(jobs, shard)
+    # what is known before the frames are read, printed at once: the frames are read
+    # as they are generated (10^9 views take hours to read), their count comes last
+    print(
+        f"{manifest.name} shard {shard[0]}/{shard[1]}: {hi - lo} frames; "
+        f"{len(failures)} job(s) not valid",
+        file=out,
+        flush=True,
+    )
+    print(
+        f"journal {path}: {len(runs)} run(s), {len(records)} records"
+        + (f", {bad} unreadable line(s)" if bad else ""),
+        file=out,
+        flush=True,
+    )
+    for rec in failures:
+        print(f"  not valid: job {rec['id']} (line {rec['line']}): {rec['error']}", file=out)
+    done = failed = missing = changed = shown = 0
+
+    def show(line: str) -> None:
+        nonlocal shown
+        if shown < limit:
+            shown += 1
+            print(line, file=out, flush=True)
+
     for j, v in iter_frames(jobs, shard):
         job = jobs[j]
         if changed_since(known, job, v):
             changed += 1  # rendered for another version of the job's entry
-            if len(shown) < limit:
-                shown.append(f"  changed: {job.id} view {v}: its manifest entry was edited")
+            show(f"  changed: {job.id} view {v}: its manifest entry was edited")
             continue
         if frame_done(job, v):
             done += 1
@@ -675,30 +699,16 @@ def status(
         reason = errors.get((job.id, v), errors.get((job.id, None)))
         if reason is not None:
             failed += 1
-            if len(shown) < limit:
-                shown.append(f"  failed: {job.id} view {v}: {reason}")
+            show(f"  failed: {job.id} view {v}: {reason}")
         else:
             missing += 1
-            if len(shown) < limit:
-                shown.append(f"  missing: {job.id} view {v}")
-    runs = [r for r in records if r.get("status") == "run"]
+            show(f"  missing: {job.id} view {v}")
     print(
-        f"{manifest.name} shard {shard[0]}/{shard[1]}: "
         f"{done + failed + missing + changed} frames: "
         f"{done} done, {failed} failed, {missing} missing"
-        + (f", {changed} changed since rendered" if changed else "")
-        + f"; {len(failures)} job(s) not valid",
+        + (f", {changed} changed since rendered" if changed else ""),
         file=out,
     )
-    print(
-        f"journal {path}: {len(runs)} run(s), {len(records)} records"
-        + (f", {bad} unreadable line(s)" if bad else ""),
-        file=out,
-    )
-    for line in shown:
-        print(line, file=out)
-    for rec in failures:
-        print(f"  not valid: job {rec['id']} (line {rec['line']}): {rec['error']}", file=out)
     return 0 if failed == missing == changed == 0 and not failures else 1
 
 
