@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import stat
 import struct
@@ -197,8 +198,8 @@ def atomic_write(path: str | os.PathLike[str], write: Any, suffix: str = "") -> 
     try:
         if not direct:
             path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(  # a device's folder (/dev) is no place for it
-            prefix=f".{path.name}.", suffix=suffix or path.suffix,
+        fd, tmp = tempfile.mkstemp(  # a device's folder (/dev) is no place for it; the name
+            prefix=f".{path.name}.", suffix=suffix or path.suffix,  # is _TEMPORARY's
             dir=None if direct else path.parent,
         )  # fmt: skip
         os.close(fd)
@@ -220,6 +221,34 @@ def atomic_write(path: str | os.PathLike[str], write: Any, suffix: str = "") -> 
         if tmp is not None and os.path.lexists(tmp):
             os.unlink(tmp)
     return path
+
+
+# atomic_write's temporary file of NAME.EXT: ".NAME.EXT." + mkstemp's 8 random characters
+# (its alphabet: a-z, 0-9, _) + ".EXT"
+_TEMPORARY = re.compile(r"\.(?P<name>.+(?P<ext>\.[^./]+))\.[a-z0-9_]{8}(?P=ext)")
+
+
+def is_temporary_name(name: str) -> bool:
+    """Whether a file name is that of a temporary file ``atomic_write`` makes (and leaves
+    behind when its process is killed between making it and renaming it into place).
+
+    Parameters
+    ----------
+    name : str
+        A file's name (no folder).
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> is_temporary_name(".00007.png.k2_9zq0a.png"), is_temporary_name(".00007.png")
+    (True, False)
+    >>> is_temporary_name(".7.depth.npy.ab12cd34.npy"), is_temporary_name(".7.png.ab12cd34.npy")
+    (True, False)
+    """
+    return _TEMPORARY.fullmatch(name) is not None
 
 
 def _fsync(path: str | Path, flags: int) -> None:

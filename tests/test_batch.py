@@ -679,6 +679,41 @@ def test_a_job_edited_before_a_resume_is_rendered_again(tmp_path, capsys):
     assert run_batch(manifest, workers=1, progress=False, resume=True).skipped == 3
 
 
+def test_a_run_removes_the_temporaries_killed_runs_left(tmp_path):
+    # temporary files left by kills were never removed; only atomic_write's own names
+    # go, only in folders no other run holds
+    import fcntl
+
+    job = {"id": "s", "scene": "demo", "size": [16, 16], "output": "out/{view}/rgb",
+           "cameras": {"orbit": {"views": 3}}}  # fmt: skip
+    manifest = write_jobs(tmp_path / "jobs.jsonl", [job])
+    out = tmp_path / "out"
+    stale = [out / ".rgb.png.k2_9zq0a.png", out / "1" / ".rgb.png.ab12cd34.png"]
+    stale.append(out / "2" / ".cameras.jsonl.zz00zz00.jsonl")
+    kept = [out / ".rgb.png", out / ".rgb.png.ab12cd34.npy", out / "1" / "notes.txt"]
+    kept.append(out / "held" / ".x.png.ab12cd34.png")  # another run's folder: live
+    for path in stale + kept:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(b"x")
+    (out / ".y.png.ab12cd34.png").symlink_to(tmp_path / "jobs.jsonl")  # not a regular file
+    other = os.open(out / "held", os.O_RDONLY)
+    fcntl.flock(other, fcntl.LOCK_SH)
+    try:
+        assert run_batch(manifest, workers=1, progress=False).done == 3
+    finally:
+        os.close(other)
+    assert not any(p.exists() for p in stale)
+    assert all(p.exists() for p in kept) and (out / ".y.png.ab12cd34.png").is_symlink()
+    stale[0].write_bytes(b"x")  # while a shard of the manifest holds the folder: kept
+    shard = os.open(out, os.O_RDONLY)
+    fcntl.flock(shard, fcntl.LOCK_SH)
+    try:
+        assert run_batch(manifest, workers=1, progress=False, resume=True).skipped == 3
+    finally:
+        os.close(shard)
+    assert stale[0].exists()
+
+
 def test_a_claim_made_while_a_run_waits_is_seen(tmp_path):
     # a run that finds the folder held waits for a shared lock, then reads the owner
     # again: a stale owner naming its own manifest (left by an earlier run) cannot let it

@@ -13,6 +13,7 @@ from itertools import groupby
 from pathlib import Path
 from typing import Any
 
+from ..image import is_temporary_name
 from ..limits import Limits
 from .engines import run_processes, run_ray
 from .journal import Journal, JournalLocked, read_journal
@@ -71,6 +72,9 @@ def locked_outputs(jobs: Sequence[Job], manifest: str | os.PathLike[str]) -> Ite
     file is added to the folder. On a file system without extended attributes the
     folders are still shared, but another manifest is not told apart.
 
+    A run that finds a folder held by no run (it gets the flock exclusively) first removes
+    the temporary files earlier, killed runs left in it (``remove_stale_temporaries``).
+
     Parameters
     ----------
     jobs : sequence of Job
@@ -98,6 +102,7 @@ def locked_outputs(jobs: Sequence[Job], manifest: str | os.PathLike[str]) -> Ite
                 try:
                     fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)  # no run holds it: ours
                     _set_owner(folder, me)
+                    remove_stale_temporaries(folder)  # no live run's, held as we are
                 except BlockingIOError:
                     pass  # runs hold it: this manifest's (its shards) may share it
                 # shared, then the owner read again: a claim made while this run waited
@@ -122,6 +127,69 @@ def locked_outputs(jobs: Sequence[Job], manifest: str | os.PathLike[str]) -> Ite
     finally:
         for fd in held:
             os.close(fd)
+
+
+def remove_stale_temporaries(folder: Path) -> int:
+    """Remove the temporary files killed runs left in an output folder and the folders
+    below it: regular files named as ``atomic_write``'s temporaries
+    (``glshade.image.is_temporary_name``: ``.NAME.EXT.xxxxxxxx.EXT``), nothing else.
+
+    The caller holds ``folder`` exclusively, so no run of its own writes there. A folder
+    above or below it that another run holds (its own flock) may be that run's output
+    folder, with live temporaries: with one above, nothing is removed; one below is left
+    as it is. Each folder below is held exclusively while it is swept. Symlinks are not
+    followed.
+
+    Parameters
+    ----------
+    folder : pathlib.Path
+
+    Returns
+    -------
+    int
+        The files removed.
+    """
+    folder = folder.resolve()
+    if any(_held_by_a_run(above) for above in folder.parents):
+        return 0
+    removed, todo = 0, [os.fspath(folder)]
+    while todo:
+        path = todo.pop()
+        fd = None
+        try:
+            if path != os.fspath(folder):  # below: held while it is swept
+                fd = os.open(path, os.O_RDONLY | os.O_DIRECTORY | os.O_NOFOLLOW)
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            with os.scandir(path) as entries:
+                for entry in entries:
+                    if entry.is_dir(follow_symlinks=False):
+                        todo.append(entry.path)
+                    elif entry.is_file(follow_symlinks=False) and is_temporary_name(entry.name):
+                        with contextlib.suppress(OSError):
+                            os.unlink(entry.path)
+                            removed += 1
+        except OSError:  # held by another run (its files are live), or gone
+            pass
+        finally:
+            if fd is not None:
+                os.close(fd)
+    return removed
+
+
+def _held_by_a_run(folder: Path) -> bool:
+    """Whether some open file description holds a flock on the folder (a run's, or this
+    one's on a folder it locked before: whose sweep then already covered this one)."""
+    try:
+        fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY)
+    except OSError:
+        return False
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        return False
+    except OSError:
+        return True
+    finally:
+        os.close(fd)
 
 
 def _owner(folder: Path) -> bytes | None:
