@@ -1123,6 +1123,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--dry-run", action="store_true", help="print each frame and its output paths only"
     )
     p.add_argument(
+        "--verify",
+        action="store_true",
+        help="with --resume or --status: decode every output in full (PNG, NPY) before a "
+        "frame counts done, so one corrupt inside is rendered again",
+    )
+    p.add_argument(
         "--retries",
         type=int,
         default=2,

@@ -659,6 +659,40 @@ def test_resume_and_status_render_again_what_is_torn_or_empty(tmp_path, capsys):
     assert {p: p.read_bytes() for p in whole} == whole  # rendered again, the same
 
 
+def test_verify_decodes_every_output_and_renders_again_what_does_not(tmp_path, capsys):
+    # --resume and --status look at a file's size and ends: a PNG with a byte flipped
+    # inside, or an NPY a pickle could hide in, stayed done; --verify decodes them
+    from glshade.batch import output_decodes, output_whole, status
+    from glshade.cli import main
+
+    job = {"id": "v", "scene": "demo", "size": [16, 16], "output": "out/{view}",
+           "cameras": {"orbit": {"views": 4}}, "formats": ["png", "depth"]}  # fmt: skip
+    manifest = write_jobs(tmp_path / "jobs.jsonl", [job])
+    assert run_batch(manifest, workers=1, progress=False).done == 4
+    out = tmp_path / "out"
+    whole = {p: p.read_bytes() for p in out.iterdir() if p.suffix in (".png", ".npy")}
+    png = bytearray(whole[out / "0.png"])
+    png[len(png) // 2] ^= 0xFF  # inside the image data: signature and IEND intact
+    (out / "0.png").write_bytes(png)
+    np.save(out / "1.depth.npy", np.zeros((16, 8)))  # as many bytes as the depth's
+    npy = (out / "1.depth.npy").read_bytes().replace(b"'<f8'", b"'|O' ")  # objects
+    (out / "1.depth.npy").write_bytes(npy)
+    for name in ("0.png", "1.depth.npy"):
+        assert output_whole(out / name) and not output_decodes(out / name)
+    assert all(output_decodes(p) for p in whole if p.name not in ("0.png", "1.depth.npy"))
+    assert status(manifest) == 0  # by size and ends, done
+    capsys.readouterr()
+    assert main(["batch", str(manifest), "--status", "--verify"]) == 1
+    assert "2 done, 0 failed, 2 missing" in capsys.readouterr().out
+    assert main(["batch", str(manifest), "--verify"]) == 2  # only with --resume or --status
+    assert "--verify: only with --resume or --status" in capsys.readouterr().err
+    summary = run_batch(manifest, workers=1, progress=False, resume=True, verify=True)
+    assert (summary.skipped, summary.done) == (2, 2)
+    assert {p: p.read_bytes() for p in whole} == whole  # rendered again, the same
+    with pytest.raises(ValueError, match="verify: only with resume"):
+        run_batch(manifest, workers=1, progress=False, verify=True)
+
+
 def test_a_job_edited_before_a_resume_is_rendered_again(tmp_path, capsys):
     # a manifest edited between a killed run and --resume (size 48 to 64) kept its stale
     # frames, and --status said done: each frame's record carries its job's digest

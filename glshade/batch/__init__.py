@@ -24,6 +24,7 @@ from .run import (
     frame_done,
     locked_outputs,
     main,
+    output_decodes,
     output_folders,
     output_whole,
     run_batch,
@@ -43,6 +44,7 @@ from .worker import (
 __all__ = [
     "OutputsLocked",
     "frame_done",
+    "output_decodes",
     "output_whole",
     "locked_outputs",
     "output_folders",

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from ..image import is_temporary_name
-from ..limits import Limits
+from ..limits import Limits, open_image
 from .engines import run_processes, run_ray
 from .journal import Journal, JournalLocked, read_journal
 from .manifest import (
@@ -287,19 +287,54 @@ def done_records(records: Sequence[dict[str, Any]]) -> dict[tuple[Any, Any], Any
     }
 
 
-def frame_done(job: Job, view: int) -> bool:
-    """Whether every output of a frame is there whole (``output_whole``).
+def output_decodes(path: str | os.PathLike[str]) -> bool:
+    """Whether an output file is whole by a full decode (``--verify``): ``output_whole``
+    first, then a PNG decoded to its last pixel by glshade's own decoders
+    (``limits.open_image``, which checks each chunk's CRC as it goes), an NPY read in
+    full by NumPy with ``allow_pickle=False``. A bit flipped inside a PNG's data, or an
+    NPY whose header lies, is caught here and not by the size and ends alone.
 
     Parameters
     ----------
-    job : Job
-    view : int
+    path : str or os.PathLike
 
     Returns
     -------
     bool
     """
-    return all(output_whole(p) for p in job.outputs(view))
+    import numpy as np
+
+    if not output_whole(path):
+        return False
+    path = Path(path)
+    try:
+        if path.suffix == ".png":
+            with open_image(path) as im:
+                im.load()
+        elif path.suffix == ".npy":
+            np.load(path, allow_pickle=False)
+    except Exception:  # any failure to decode (Pillow and NumPy raise many kinds)
+        return False
+    return True
+
+
+def frame_done(job: Job, view: int, verify: bool = False) -> bool:
+    """Whether every output of a frame is there whole (``output_whole``; with ``verify``,
+    ``output_decodes``).
+
+    Parameters
+    ----------
+    job : Job
+    view : int
+    verify : bool
+        Decode each output in full.
+
+    Returns
+    -------
+    bool
+    """
+    whole = output_decodes if verify else output_whole
+    return all(whole(p) for p in job.outputs(view))
 
 
 CHUNK = 32  # consecutive views of one job handed to a worker at a time
@@ -416,11 +451,12 @@ def _chunks(
     shard: tuple[int, int],
     summary: Summary,
     resume: Journal | None = None,
+    verify: bool = False,
 ) -> Iterator[Chunk]:
     """This shard's frames in chunks of one job's consecutive views, lazily. With a
-    journal to ``resume``, a frame whose outputs all exist is counted as skipped instead,
-    and recorded as done (found on disk) when the journal has no record of it (its run
-    was killed between writing it and recording it)."""
+    journal to ``resume``, a frame whose outputs are all whole (with ``verify``: decode)
+    is counted as skipped instead, and recorded as done (found on disk) when the journal
+    has no record of it (its run was killed between writing it and recording it)."""
     known: dict[tuple[Any, Any], Any] = {}
     if resume is not None:
         records, _ = read_journal(resume.path)
@@ -430,7 +466,7 @@ def _chunks(
         job = jobs[j]
         for _, v in frames:
             if resume is not None and not changed_since(known, job, v):
-                if frame_done(job, v):
+                if frame_done(job, v, verify):
                     summary.skipped += 1
                     if (job.id, v) not in known:
                         resume.write(
@@ -466,6 +502,7 @@ def run_batch(
     allow: Sequence[str | os.PathLike[str]] = (),
     frame_timeout: float | None = FRAME_TIMEOUT,
     output_root: str | os.PathLike[str] | None = None,
+    verify: bool = False,
     *,
     backend: str | None = None,
 ) -> Summary:
@@ -487,7 +524,7 @@ def run_batch(
         ``(i, n)``: render only shard i of n, the i-th of n contiguous, equal slices of
         the manifest's frames.
     resume : bool
-        Skip frames whose outputs all exist (recording them as done when the journal
+        Skip frames whose outputs are all whole (recording them as done when the journal
         has no record of them).
     write : bool
         Write the outputs (false: render only, to time it).
@@ -513,6 +550,9 @@ def run_batch(
         Seconds a worker process may hold frames with no result (or take to start)
         before it is killed as hung and its frames go to a fresh worker, as a dead
         worker's do; None or 0: no limit. Worker processes only (not Ray).
+    verify : bool
+        With ``resume``: decode every output in full (``output_decodes``) before a frame
+        is skipped, so a frame whose file is corrupt inside is rendered again.
     backend : str, optional
         The former name of ``platform``: still taken, with a DeprecationWarning.
 
@@ -542,6 +582,8 @@ def run_batch(
     if frame_timeout is not None and not frame_timeout >= 0:
         raise ValueError(f"frame_timeout: must be >= 0 seconds, got {frame_timeout}")
     timeout = frame_timeout or None  # 0: no limit
+    if verify and not resume:
+        raise ValueError("verify: only with resume (it decodes the outputs a resume skips)")
     manifest = Path(manifest)
     jobs, failures = load_jobs(manifest, allow, output_root)
     summary = Summary()
@@ -559,6 +601,7 @@ def run_batch(
                 "platform": platform,
                 "retries": retries,
                 "frame_timeout": timeout,
+                "verify": verify,
             },
         )
         for rec in failures:
@@ -571,7 +614,7 @@ def run_batch(
         tally = Tally(jobs, summary, journal.write, bar)
         n = max(1, min(workers, -(-summary.frames // CHUNK)))
         if summary.frames:
-            chunks = _chunks(jobs, shard, summary, journal if resume else None)
+            chunks = _chunks(jobs, shard, summary, journal if resume else None, verify)
             if engine == "ray":
                 run_ray(jobs, chunks, n, write, platform, tally, retries)
             else:
@@ -676,6 +719,7 @@ def status(
     limit: int = 10,
     allow: Sequence[str | os.PathLike[str]] = (),
     output_root: str | os.PathLike[str] | None = None,
+    verify: bool = False,
 ) -> int:
     """Print what the journal and the outputs say of the shard's frames.
 
@@ -702,6 +746,9 @@ def status(
         Folders besides the manifest's that jobs may read files from and write to.
     output_root : str or os.PathLike, optional
         The folder jobs write in (``--output-root``); default the manifest's.
+    verify : bool
+        Decode every output in full (``output_decodes``): a frame is done only when each
+        decodes.
 
     Returns
     -------
@@ -761,7 +808,7 @@ def status(
             changed += 1  # rendered for another version of the job's entry
             show(f"  changed: {job.id} view {v}: its manifest entry was edited")
             continue
-        if frame_done(job, v):
+        if frame_done(job, v, verify):
             done += 1
             continue
         reason = errors.get((job.id, v), errors.get((job.id, None)))
@@ -803,8 +850,7 @@ def main(args: Any) -> int:
         The parsed command line: ``jobs``, ``shard`` (``"i/n"`` or None), ``results``,
         ``workers``, ``resume``, ``no_write``, ``progress``, ``platform``, ``engine``,
         and optionally ``retries``, ``frame_timeout``, ``allow_path``, ``output_root``,
-        ``status``,
-        ``dry_run``.
+        ``status``, ``dry_run``, ``verify``.
 
     Returns
     -------
@@ -826,8 +872,13 @@ def main(args: Any) -> int:
     shard = _shard(args.shard)
     allow = getattr(args, "allow_path", None) or ()
     root = getattr(args, "output_root", None)
+    verify = getattr(args, "verify", False)
     if getattr(args, "status", False):
-        return status(args.jobs, shard, args.results, allow=allow, output_root=root)
+        return status(args.jobs, shard, args.results, allow=allow, output_root=root, verify=verify)
+    if verify and not args.resume:
+        raise ValueError(
+            "--verify: only with --resume or --status (it decodes the outputs they count done)"
+        )
     if getattr(args, "dry_run", False):
         return dry_run(args.jobs, shard, allow=allow, output_root=root)
     try:
@@ -845,6 +896,7 @@ def main(args: Any) -> int:
             allow=allow,
             frame_timeout=getattr(args, "frame_timeout", FRAME_TIMEOUT),
             output_root=root,
+            verify=verify,
         )
     except JournalLocked as exc:
         print(f"glshade batch: {exc}", file=sys.stderr)
