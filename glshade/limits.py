@@ -365,16 +365,21 @@ def _node_depth(path: Path, nodes: list[Any]) -> int:
     return max(depth, default=0)
 
 
-def open_image(source: str | os.PathLike[str] | BinaryIO) -> Any:
+def open_image(source: str | os.PathLike[str] | BinaryIO, name: str | None = None) -> Any:
     """Open an image with the PNG and JPEG decoders only (``IMAGE_FORMATS``).
 
     Pillow reads the header here; pixels are decoded on ``load()``. A file of any other
-    format, whatever its name says, is not an image to glshade.
+    format, whatever its name says, is not an image to glshade. A JPEG must hold at least
+    one byte for every 64 of its 8 x 8 blocks (``jpeg_least_bytes``): the bytes its
+    header's pixels need, at least, to be coded; fewer is a header without its data,
+    which the decoder would fill in (629 bytes claiming 8000 x 8000 pixels took 950 MB).
 
     Parameters
     ----------
     source : path or binary file object
         The image file, or its bytes (``io.BytesIO``).
+    name : str, optional
+        What to call it in errors (default: the file's name, else "image").
 
     Returns
     -------
@@ -384,20 +389,66 @@ def open_image(source: str | os.PathLike[str] | BinaryIO) -> Any:
     Raises
     ------
     RefusedInput
-        A decompression bomb by Pillow's own measure.
+        A decompression bomb by Pillow's own measure; a JPEG of fewer bytes than its
+        pixels need.
     OSError
         Not a PNG or JPEG file (``PIL.UnidentifiedImageError``), or unreadable.
     """
     from PIL import Image as PILImage
 
+    given = getattr(source, "name", source)  # a path, a file's name or its descriptor
+    shown = name or (Path(given).name if isinstance(given, (str, os.PathLike)) else "image")
     try:
         with warnings.catch_warnings():  # sizes are checked against glshade's own limits
             warnings.simplefilter("ignore", PILImage.DecompressionBombWarning)
-            return PILImage.open(source, formats=IMAGE_FORMATS)
+            image = PILImage.open(source, formats=IMAGE_FORMATS)
     except PILImage.DecompressionBombError as exc:
-        name = getattr(source, "name", source)  # a path, a file's name or its descriptor
-        shown = Path(name).name if isinstance(name, (str, os.PathLike)) else "image"
         raise RefusedInput(f"{shown}: refused as a decompression bomb ({exc})") from exc
+    if image.format == "JPEG":
+        width, height = image.size
+        least, held = jpeg_least_bytes(width, height), _source_bytes(source)
+        if held < least:
+            image.close()
+            raise RefusedInput(
+                f"{shown}: a JPEG of {width} x {height} pixels holds {held:,} bytes, fewer "
+                f"than the {least:,} its pixels need at least (one byte for 64 blocks of "
+                "8 x 8): a header without its image data"
+            )
+    return image
+
+
+def jpeg_least_bytes(width: int, height: int) -> int:
+    """The fewest bytes a JPEG of width x height pixels can hold: one bit for each 8 x 8
+    block of its full-resolution component, which Huffman coding, baseline or
+    progressive, spends at least on each block's DC term (a flat 8000 x 8000 image at
+    quality 1, progressive and optimised, takes 375,283 bytes; this bound is 125,000).
+
+    Parameters
+    ----------
+    width, height : int
+        From the header.
+
+    Returns
+    -------
+    int
+
+    Examples
+    --------
+    >>> jpeg_least_bytes(8000, 8000)
+    125000
+    """
+    return (-(-width // 8) * -(-height // 8)) // 8
+
+
+def _source_bytes(source: str | os.PathLike[str] | BinaryIO) -> int:
+    """The size of an image file, or of a file object's bytes (its place kept)."""
+    if isinstance(source, (str, os.PathLike)):
+        return os.stat(source).st_size
+    at = source.tell()
+    try:
+        return source.seek(0, os.SEEK_END)
+    finally:
+        source.seek(at)
 
 
 def is_image_data(data: bytes) -> bool:
@@ -527,7 +578,7 @@ class AssetBudget:
             )  # fmt: skip
 
 
-def image_size(data: bytes | Path) -> tuple[int, int] | None:
+def image_size(data: bytes | Path, name: str | None = None) -> tuple[int, int] | None:
     """An image's (width, height) from its header, or None when it is not a PNG or JPEG.
 
     Parameters
@@ -536,14 +587,18 @@ def image_size(data: bytes | Path) -> tuple[int, int] | None:
         The image's bytes, or its file: only the header is read (a PNG's first 33
         bytes; a JPEG's markers up to its frame header, which EXIF or ICC data can put
         past the first 64 kB).
+    name : str, optional
+        What to call it in errors (default: a file's name, else "image").
 
     Returns
     -------
     (int, int) or None
     """
+    if name is None and isinstance(data, Path):
+        name = data.name
     try:
         with io.BytesIO(data) if isinstance(data, bytes) else open_regular(data) as fh:
-            with open_image(fh) as im:
+            with open_image(fh, name) as im:
                 width, height = im.size
     except RefusedInput:
         raise
@@ -554,7 +609,7 @@ def image_size(data: bytes | Path) -> tuple[int, int] | None:
 
 def _image_header(name: str, data: bytes, budget: AssetBudget, key: object) -> None:
     """Check an embedded image's size from its header bytes."""
-    size = image_size(data)
+    size = image_size(data, name)
     if size is not None:
         budget.add_image(key, name, *size)
 

@@ -545,8 +545,9 @@ def test_the_asset_texture_budget_can_be_raised(tmp_path):
     assert scene.items[0].material.kd_map is not None
 
 
-def jpeg_claiming(width: int, height: int) -> bytes:
-    """A few hundred bytes of JPEG whose frame header claims width x height."""
+def jpeg_claiming(width: int, height: int, padded: bool = False) -> bytes:
+    """A few hundred bytes of JPEG whose frame header claims width x height (``padded``:
+    zeros after it, up to the fewest bytes such a JPEG can hold, ``jpeg_least_bytes``)."""
     import io
 
     from PIL import Image as PILImage
@@ -556,16 +557,54 @@ def jpeg_claiming(width: int, height: int) -> bytes:
     data = bytearray(out.getvalue())
     sof = data.find(b"\xff\xc0")
     struct.pack_into(">HH", data, sof + 5, height, width)
+    if padded:
+        from glshade.limits import jpeg_least_bytes
+
+        data += bytes(max(0, jpeg_least_bytes(width, height) - len(data)))
     return bytes(data)
 
 
 def test_a_small_jpeg_claiming_many_pixels_is_refused_from_its_header(tmp_path):
-    (tmp_path / "big.jpg").write_bytes(jpeg_claiming(9000, 9000))
-    assert (tmp_path / "big.jpg").stat().st_size < 700
+    # padded to the bytes its pixels need at least: a JPEG of fewer is refused for that
+    (tmp_path / "big.jpg").write_bytes(jpeg_claiming(9000, 9000, padded=True))
+    assert (tmp_path / "big.jpg").stat().st_size == 158_203
     obj = write_obj(tmp_path, "quad.mtl", "big.jpg")
     said, grown = load_in_child(obj)
     assert "big.jpg: 9000 x 9000 pixels: 81,000,000 exceeds the limit max_texture_pixels" in said
     assert grown < 100, f"{grown} MB to refuse"
+
+
+def test_a_small_jpeg_claiming_64_megapixels_under_the_limit_is_refused(tmp_path):
+    # 8000 x 8000 is 64.0 Mpx, under max_texture_pixels: 629 bytes were decoded (the
+    # missing data filled in) to 8000 x 8000 texels, 950 MB at the peak
+    (tmp_path / "big.jpg").write_bytes(jpeg_claiming(8000, 8000))
+    held = (tmp_path / "big.jpg").stat().st_size
+    obj = write_obj(tmp_path, "quad.mtl", "big.jpg")
+    said, grown = load_in_child(obj)
+    assert f"big.jpg: a JPEG of 8000 x 8000 pixels holds {held:,} bytes, fewer than" in said
+    assert "125,000 its pixels need at least" in said, said
+    assert grown < 100, f"{grown} MB to refuse"
+
+
+def test_the_smallest_real_jpegs_hold_more_than_their_pixels_need_at_least():
+    # the bound above is one bit an 8 x 8 block: JPEG's smallest codings of a flat
+    # image, baseline and progressive, grey and colour, hold more
+    import io
+
+    from PIL import Image as PILImage
+
+    from glshade.limits import jpeg_least_bytes, open_image
+
+    for mode, options in [("L", {}), ("RGB", {"progressive": True, "optimize": True})]:
+        out = io.BytesIO()
+        PILImage.new(mode, (2000, 1000)).save(out, "JPEG", quality=1, **options)
+        assert len(out.getvalue()) > 2 * jpeg_least_bytes(2000, 1000)
+        with open_image(out) as im:
+            im.load()
+            assert im.size == (2000, 1000)
+        short = io.BytesIO(out.getvalue()[: jpeg_least_bytes(2000, 1000) - 1])
+        with pytest.raises(RefusedInput, match="a header without its image data"):
+            open_image(short)
 
 
 def sparse_file(path: Path, size: int) -> Path:
