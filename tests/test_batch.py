@@ -434,10 +434,10 @@ def test_status_is_lazy_over_views(tmp_path, monkeypatch):
     reads: list[int] = []
     real_frame_done = batch_run.frame_done
 
-    def frame_done(job, view):
+    def frame_done(job, view, verify=False):
         reads.append(view)
         assert len(reads) <= 100, "100 frames read and no line printed yet"
-        return real_frame_done(job, view)
+        return real_frame_done(job, view, verify)
 
     class Enough(Exception):
         pass
@@ -805,8 +805,10 @@ def test_which_records_say_a_frame_is_done_and_changed(tmp_path):
     """done_records keeps only the frames recorded "done" (a failed record of the same
     frame does not make it done); changed_since is true only for a digest of another
     version of the job: a record from before digests were kept (None) is not changed,
-    and neither is a frame never recorded."""
-    from glshade.batch.run import changed_since, done_records
+    and neither is a frame never recorded, unless another frame of its job was recorded
+    under another digest (a run killed before recording it may have written the old
+    version's file: a manifest edited after such a kill kept those frames)."""
+    from glshade.batch.run import changed_since, done_records, edited_jobs
 
     job = parse_job({"id": "j", "scene": "demo", "output": str(tmp_path / "{view}")}, 0)
     records = [
@@ -818,6 +820,10 @@ def test_which_records_say_a_frame_is_done_and_changed(tmp_path):
     known = done_records(records)
     assert known == {("j", 0): job.digest, ("j", 1): None, ("j", 2): "another version"}
     assert [changed_since(known, job, v) for v in range(4)] == [False, False, True, False]
+    edited = edited_jobs(known, [job])
+    assert edited == {"j"}
+    assert [changed_since(known, job, v, edited) for v in range(4)] == [False, False, True, True]
+    assert edited_jobs(done_records(records[:2]), [job]) == set()
 
 
 def test_an_interrupted_run_exits_130_whatever_else_happened():

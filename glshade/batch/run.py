@@ -8,7 +8,7 @@ import os
 import sys
 import time
 import warnings
-from collections.abc import Iterator, Sequence
+from collections.abc import Collection, Iterator, Sequence
 from itertools import groupby
 from pathlib import Path
 from typing import Any
@@ -250,10 +250,15 @@ def output_whole(path: str | os.PathLike[str]) -> bool:
     return True
 
 
-def changed_since(known: dict[tuple[Any, Any], Any], job: Job, view: int) -> bool:
-    """Whether the journal's last done record of the frame was rendered for another
-    version of its job's manifest entry (a record without a digest, from before digests
-    were kept, or no record at all, is not).
+def changed_since(
+    known: dict[tuple[Any, Any], Any], job: Job, view: int, edited: Collection[str] = ()
+) -> bool:
+    """Whether the frame may have been rendered for another version of its job's
+    manifest entry: the journal's last done record of it carries another digest (a record
+    without a digest, from before digests were kept, does not); or the journal has none
+    and the job is ``edited`` (another of its frames was recorded under another digest),
+    so a file of the frame on disk, written by a run killed before it recorded it, may be
+    the old version's.
 
     Parameters
     ----------
@@ -261,12 +266,34 @@ def changed_since(known: dict[tuple[Any, Any], Any], job: Job, view: int) -> boo
         ``done_records``'s.
     job : Job
     view : int
+    edited : collection of str
+        ``edited_jobs``'s.
 
     Returns
     -------
     bool
     """
-    return known.get((job.id, view), job.digest) not in (None, job.digest)
+    if (job.id, view) not in known:
+        return job.id in edited
+    return known[(job.id, view)] not in (None, job.digest)
+
+
+def edited_jobs(known: dict[tuple[Any, Any], Any], jobs: Sequence[Job]) -> set[str]:
+    """The ids of the jobs of which the journal records a frame done under a digest other
+    than the job's now: jobs whose manifest entry was edited since.
+
+    Parameters
+    ----------
+    known : dict
+        ``done_records``'s.
+    jobs : sequence of Job
+
+    Returns
+    -------
+    set of str
+    """
+    digest = {job.id: job.digest for job in jobs}
+    return {i for (i, _), d in known.items() if d is not None and i in digest and d != digest[i]}
 
 
 def done_records(records: Sequence[dict[str, Any]]) -> dict[tuple[Any, Any], Any]:
@@ -458,14 +485,16 @@ def _chunks(
     is counted as skipped instead, and recorded as done (found on disk) when the journal
     has no record of it (its run was killed between writing it and recording it)."""
     known: dict[tuple[Any, Any], Any] = {}
+    edited: set[str] = set()
     if resume is not None:
         records, _ = read_journal(resume.path)
         known = done_records(records)
+        edited = edited_jobs(known, jobs)
     for j, frames in groupby(iter_frames(jobs, shard), key=lambda f: f[0]):
         views: list[int] = []
         job = jobs[j]
         for _, v in frames:
-            if resume is not None and not changed_since(known, job, v):
+            if resume is not None and not changed_since(known, job, v, edited):
                 if frame_done(job, v, verify):
                     summary.skipped += 1
                     if (job.id, v) not in known:
@@ -776,6 +805,7 @@ def status(
         elif rec.get("status") == "done":
             errors.pop((str(rec.get("id")), rec.get("view")), None)
     known = done_records(records)
+    edited = edited_jobs(known, jobs)
     runs = [r for r in records if r.get("status") == "run"]
     lo, hi = shard_range(jobs, shard)
     # what is known before the frames are read, printed at once: the frames are read
@@ -804,7 +834,7 @@ def status(
 
     for j, v in iter_frames(jobs, shard):
         job = jobs[j]
-        if changed_since(known, job, v):
+        if changed_since(known, job, v, edited):
             changed += 1  # rendered for another version of the job's entry
             show(f"  changed: {job.id} view {v}: its manifest entry was edited")
             continue
