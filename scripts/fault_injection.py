@@ -82,10 +82,10 @@ def journal(path: Path) -> tuple[list[dict[str, Any]], int]:
     """(records, lines that are not JSON)."""
     records, bad = [], 0
     if path.exists():
-        for line in path.read_text().splitlines():
+        for line in path.read_bytes().splitlines():
             try:
                 records.append(json.loads(line))
-            except ValueError:
+            except ValueError:  # UnicodeDecodeError included: a bad byte is a bad line
                 bad += 1
     return records, bad
 
@@ -106,7 +106,11 @@ def count(folder: Path, manifest: Path, expected: int) -> tuple[int, int, int, i
     failed, journal lines that are not JSON)."""
     on_disk = sum(decodes(p) for p in (folder / "out").glob("[!.]*.png"))
     records, bad = journal(Path(f"{manifest}.results.jsonl"))
-    done = {(r["id"], r["view"]) for r in records if r.get("status") == "done"}
+    done = {
+        (r["id"], r["view"])
+        for r in records
+        if r.get("status") == "done" and isinstance(r.get("id"), str)  # not ["demo"]
+    }
     failed = sum(len(r.get("views", [0])) for r in records if r.get("status") == "failed")
     return on_disk, len(done), failed, bad
 
@@ -528,6 +532,191 @@ def case_resume_appends(folder: Path, views: int) -> Row:
     return row
 
 
+def kill_mid_run(manifest: Path, views: int) -> None:
+    """A batch of the manifest, killed (-9) once a tenth of its frames are recorded."""
+    p = batch(manifest, "--workers", 2)
+    wait_for(manifest, views // 10, p)
+    os.kill(p.pid, signal.SIGKILL)
+    finish(p)
+
+
+def frames_of(folder: Path) -> dict[str, bytes]:
+    return {q.name: q.read_bytes() for q in (folder / "out").glob("[!.]*.png")}
+
+
+def case_two_manifests(folder: Path, views: int) -> Row:
+    """Two manifests writing one output folder at once: the second is refused before it
+    renders (the folder is held for the first manifest), and the first's frames are its
+    own (before: 259 of 300 became the other's and both journals said done)."""
+    first = write_manifest(folder, [orbit_job(folder, views)])
+    other = orbit_job(folder, views, size=[32, 32])  # other frames, under the same names
+    second = write_manifest(folder, [other], name="other.jsonl")
+    a = batch(first, "--workers", 1)
+    wait_for(first, 1, a)
+    rb, _, eb = finish(batch(second, "--workers", 1))
+    ra, _, _ = finish(a)
+    row = complete("two manifests, one folder", folder, first, views, ra)
+    from PIL import Image
+
+    sizes = {Image.open(q).size for q in (folder / "out").glob("[!.]*.png")}
+    refused = "being written by another batch" in eb
+    row.status = f"{ra}, {rb}"
+    row.note = f"second refused: {'yes' if refused else 'no'}; frame sizes {sorted(sizes)}"
+    row.lost = row.lost or rb != 2 or not refused or sizes != {tuple(SIZE)}
+    return row
+
+
+def case_manifest_edited(folder: Path, views: int) -> Row:
+    """The manifest edited (size 48 to 64) between a killed run and --resume: the frames
+    rendered for the old entry are rendered again, none stays 48 x 48."""
+    from PIL import Image
+
+    manifest = write_manifest(folder, [orbit_job(folder, views)])
+    kill_mid_run(manifest, views)
+    stale = len(frames_of(folder))
+    write_manifest(folder, [orbit_job(folder, views, size=[64, 64])])
+    rc, _, _ = finish(batch(manifest, "--workers", 2, "--resume"))
+    rs, said, _ = finish(batch(manifest, "--status"))
+    sizes = {Image.open(q).size for q in (folder / "out").glob("[!.]*.png")}
+    row = complete("manifest edited, --resume", folder, manifest, views, rc)
+    row.status = f"{rc}, status {rs}"
+    row.note = f"{stale} frames of 48 x 48 before the resume; after: sizes {sorted(sizes)}"
+    row.lost = row.lost or rs != 0 or sizes != {(64, 64)}
+    return row
+
+
+def case_torn_outputs(folder: Path, views: int) -> Row:
+    """Outputs torn, emptied or corrupted inside (a kill or a power loss mid-write, a bad
+    sector) before a --resume --verify: each such frame is rendered again, the same."""
+    manifest = write_manifest(folder, [orbit_job(folder, views)])
+    finish(batch(manifest, "--workers", 2))
+    whole = frames_of(folder)
+    names = sorted(whole)
+    torn, empty, flipped = names[0:3], names[3:5], names[5:7]
+    for name in torn:
+        (folder / "out" / name).write_bytes(whole[name][: len(whole[name]) // 2])
+    for name in empty:
+        (folder / "out" / name).write_bytes(b"")
+    for name in flipped:  # inside the image data: signature and IEND intact
+        data = bytearray(whole[name])
+        data[len(data) // 2] ^= 0xFF
+        (folder / "out" / name).write_bytes(data)
+    rc, out, _ = finish(batch(manifest, "--workers", 2, "--resume", "--verify"))
+    same = frames_of(folder) == whole
+    row = complete("torn outputs, --resume --verify", folder, manifest, views, rc)
+    row.note = (
+        f"{len(torn)} torn, {len(empty)} empty, {len(flipped)} with a byte flipped: "
+        f"rendered again, {'identical' if same else 'DIFFERENT'}"
+    )
+    row.lost = row.lost or not same
+    return row
+
+
+def case_bad_journal_bytes(folder: Path, views: int) -> Row:
+    """A bad byte (invalid UTF-8), a record of the wrong shape and a torn line in the
+    results file of a killed run: --resume warns naming the file and lines, and goes on."""
+    manifest = write_manifest(folder, [orbit_job(folder, views)])
+    kill_mid_run(manifest, views)
+    results = Path(f"{manifest}.results.jsonl")
+    with open(results, "ab") as fh:
+        fh.write(b'{"status": "done", "id": "orbit", "view": 9\xff}\n')
+        fh.write(b'{"status": "done", "id": ["demo"], "view": 1}\n{"status": "do')
+    rc, _, err = finish(batch(manifest, "--workers", 2, "--resume"))
+    warned = results.name in err and "line" in err
+    on_disk, done, failed, bad = count(folder, manifest, views)
+    # the bad byte's line stays in the file (the history is not rewritten), skipped
+    lost = not (rc == 0 and on_disk == done == views and failed == 0 and warned)
+    note = f"warned naming the file and lines: {'yes' if warned else 'no'}; "
+    note += f"{bad} unreadable line kept, skipped"
+    return Row("bad bytes in the results file", views, on_disk, done, failed, rc, lost, note)
+
+
+def case_outputs_outside(folder: Path, views: int) -> Row:
+    """Outputs aimed outside the manifest's folder (an absolute path, ``..``, an id of
+    ``../../x``): those jobs are not valid and write nothing; the others render."""
+    outside = folder.parent / f"{folder.name}-outside"
+    jobs = [
+        orbit_job(folder, views),
+        orbit_job(folder, 2, id="absolute", output=str(outside / "{view}")),
+        orbit_job(folder, 2, id="dots", output="../" + outside.name + "/{view}"),
+        orbit_job(folder, 2, id="../../x", output="{id}/{view}"),
+    ]
+    manifest = write_manifest(folder, jobs)
+    rc, _, _ = finish(batch(manifest, "--workers", 2))
+    records, _ = journal(Path(f"{manifest}.results.jsonl"))
+    refused = {r["id"] for r in records if r.get("status") == "failed" and "outside" in r["error"]}
+    escaped = outside.exists() or (folder.parent.parent / "x").exists()
+    on_disk, done, _, bad = count(folder, manifest, views)
+    lost = not (rc == 1 and on_disk == done == views and len(refused) == 3 and not escaped)
+    note = f"{len(refused)} of 3 jobs refused as outside; "
+    note += f"written outside: {'yes' if escaped else 'no'}"
+    return Row("outputs aimed outside", views, on_disk, done, len(refused), rc, lost, note)
+
+
+def case_stale_temporaries(folder: Path, views: int) -> Row:
+    """The temporary files of a killed run (and some planted) are removed when the next
+    run starts; files of other names stay."""
+    manifest = write_manifest(folder, [orbit_job(folder, views)])
+    kill_mid_run(manifest, views)
+    planted = [folder / "out" / f".{k:05d}.png.dead{k:04d}.png" for k in range(5)]
+    for q in planted:
+        q.write_bytes(b"partial")
+    keep = folder / "out" / ".notes.txt"
+    keep.write_text("mine")
+    rc, _, _ = finish(batch(manifest, "--workers", 2, "--resume"))
+    stray = [q.name for q in (folder / "out").iterdir() if q.name.startswith(".") and q != keep]
+    row = complete("temporaries of a killed run", folder, manifest, views, rc)
+    row.note = f"{len(planted)} planted; {len(stray)} temporaries left; other files kept"
+    row.lost = row.lost or bool(stray) or not keep.exists()
+    return row
+
+
+def case_tracker_stopped(folder: Path, views: int) -> Row:
+    """multiprocessing's resource tracker stopped (SIGSTOP) as the batch starts: it holds
+    the batch's stderr, so a caller reading that waited for ever after the summary. The
+    batch now stops the tracker it started, killing it after engines.TRACKER_GRACE, and
+    its caller sees it exit within that bound after the work."""
+    from glshade.batch.engines import TRACKER_GRACE
+
+    manifest = write_manifest(folder, [orbit_job(folder, views)])
+    p = batch(manifest, "--workers", 2)
+    tracker, t0 = None, time.monotonic()
+    while tracker is None and p.poll() is None and time.monotonic() - t0 < 600:
+        try:
+            kids = Path(f"/proc/{p.pid}/task/{p.pid}/children").read_text().split()
+        except OSError:
+            kids = []
+        for k in kids:
+            try:
+                if b"resource_tracker" in Path(f"/proc/{k}/cmdline").read_bytes():
+                    tracker = int(k)
+            except OSError:
+                pass
+        time.sleep(0.01)
+    if tracker is not None:
+        os.kill(tracker, signal.SIGSTOP)
+    wait_for(manifest, views, p)  # the work done (or the batch gone): the bound starts
+    t1 = time.monotonic()
+    try:
+        rc, _, _ = finish(p, timeout=TRACKER_GRACE + 30)
+        took = time.monotonic() - t1
+    except subprocess.TimeoutExpired:  # its stderr still held open
+        os.killpg(p.pid, signal.SIGKILL)
+        rc, _, _ = finish(p)
+        took = float("inf")
+    outlived = tracker is not None and alive(tracker)
+    if outlived:
+        os.kill(tracker, signal.SIGKILL)
+    row = complete("resource tracker stopped", folder, manifest, views, rc)
+    row.note = (
+        f"tracker {'found' if tracker else 'NOT found'}; the caller saw the exit "
+        f"{took:.1f} s after the last frame (grace {TRACKER_GRACE:g} s); "
+        f"tracker outlived the batch: {'yes' if outlived else 'no'}"
+    )
+    row.lost = row.lost or tracker is None or outlived or took > TRACKER_GRACE + 30
+    return row
+
+
 CASES: dict[str, Callable[[Path, int], Row]] = {
     "worker_sigkill": case_worker_sigkill,
     "worker_hung": case_worker_hung,
@@ -544,6 +733,13 @@ CASES: dict[str, Callable[[Path, int], Row]] = {
     "sigint": case_signal(signal.SIGINT),
     "sigterm": case_signal(signal.SIGTERM),
     "sigterm_stopped_worker": case_sigterm_stopped_worker,
+    "two_manifests": case_two_manifests,
+    "manifest_edited": case_manifest_edited,
+    "torn_outputs": case_torn_outputs,
+    "bad_journal_bytes": case_bad_journal_bytes,
+    "outputs_outside": case_outputs_outside,
+    "stale_temporaries": case_stale_temporaries,
+    "tracker_stopped": case_tracker_stopped,
     "disk_full": case_disk_full,
     "read_only": case_read_only,
 }

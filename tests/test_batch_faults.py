@@ -35,6 +35,13 @@ _spec.loader.exec_module(faults)
         "no_gl_context",
         "sigterm",
         "sigterm_stopped_worker",
+        "two_manifests",
+        "manifest_edited",
+        "torn_outputs",
+        "bad_journal_bytes",
+        "outputs_outside",
+        "stale_temporaries",
+        "tracker_stopped",
     ],
 )
 def test_nothing_lost(case):

@@ -31,6 +31,7 @@ from .tally import Chunk, Tally
 from .worker import describe, worker_main
 
 STOP_GRACE = 10.0  # seconds workers get to leave after SIGINT or SIGTERM, then SIGKILL
+TRACKER_GRACE = 5.0  # seconds the resource tracker a run started gets to exit, then SIGKILL
 IN_FLIGHT = 2  # chunks handed to a worker ahead, so it never waits for the next
 
 
@@ -228,8 +229,54 @@ def run_processes(
         Seconds a worker may go without a result (a frame done or failed) while it holds
         frames, or without starting; None: forever.
     """
+    from multiprocessing import resource_tracker
+
+    tracker: Any = resource_tracker._resource_tracker  # its state is private: read with care
+    ours = getattr(tracker, "_fd", None) is None  # the first worker's spawn starts it
     supervisor = _Supervisor(jobs, chunks, write, platform, tally, retries, frame_timeout)
-    supervisor.run(n_workers)
+    try:
+        supervisor.run(n_workers)
+    finally:
+        if ours:
+            stop_resource_tracker()
+
+
+def stop_resource_tracker(grace: float = TRACKER_GRACE) -> None:
+    """Stop multiprocessing's resource tracker, within ``grace`` seconds: told to exit
+    (its pipe closed, as multiprocessing does), then killed if it has not.
+
+    Spawning the workers starts the tracker, which holds this process's stderr; left
+    running, a stopped (SIGSTOP) or stuck tracker outlived the batch and held its stderr
+    open, so a caller reading it (a pipe, ``subprocess``) waited for ever after the
+    summary. ``run_processes`` calls this only for a tracker its own workers started
+    (one already running is the caller's, with resources of its own). The workers
+    register nothing with it (pipes, no semaphores nor shared memory), so it has nothing
+    to clean up when killed.
+
+    Parameters
+    ----------
+    grace : float
+        Seconds it gets to exit by itself.
+    """
+    from multiprocessing import resource_tracker
+
+    tracker: Any = resource_tracker._resource_tracker  # its state is private: read with care
+    with tracker._lock:
+        fd, pid = getattr(tracker, "_fd", None), getattr(tracker, "_pid", None)
+        if fd is None or pid is None:
+            return
+        tracker._fd = tracker._pid = None  # a later spawn starts a fresh one
+        os.close(fd)  # end of file: a healthy tracker exits
+        deadline = time.monotonic() + grace
+        try:
+            while os.waitpid(pid, os.WNOHANG) == (0, 0):
+                if time.monotonic() > deadline:
+                    os.kill(pid, signal.SIGKILL)  # a stopped process dies of it too
+                    os.waitpid(pid, 0)
+                    return
+                time.sleep(0.02)
+        except (ChildProcessError, ProcessLookupError):
+            pass  # reaped already
 
 
 class _Supervisor:
