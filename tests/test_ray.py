@@ -4,6 +4,7 @@ tested against a local Ray instance; the frames equal those of worker processes.
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 from PIL import Image as PILImage
@@ -116,3 +117,73 @@ def test_ray_draws_the_randomised_dataset_the_processes_draw(folder):
     assert run_batch(by_ray / "j.jsonl", workers=2, engine="ray", progress=False).exit_status == 0
     assert run_batch(by_processes / "j.jsonl", workers=2, progress=False).exit_status == 0
     assert snapshot(by_ray) == snapshot(by_processes)
+
+
+def test_a_hung_actor_is_killed_after_the_frame_timeout(tmp_path, monkeypatch):
+    # Ray actors had no frame timeout: a stopped (SIGSTOP) or deadlocked actor held its
+    # chunk for ever. Now a chunk gets the timeout a frame; past it the actor is killed
+    # and its chunk goes to a fresh one
+    import os
+    import signal
+    import threading
+
+    import glshade.batch.run as batch_run
+
+    monkeypatch.setattr(batch_run, "CHUNK", 4)  # a chunk's bound: 5 s a frame of 4
+    out = tmp_path / "o"
+    job = {"id": "orbit", "scene": "demo", "size": [16, 16],
+           "cameras": {"orbit": {"views": 40}}, "output": str(out / "{view:02d}")}  # fmt: skip
+    path = tmp_path / "j.jsonl"
+    path.write_text(json.dumps(job) + "\n")
+    summaries = []
+
+    def run() -> None:
+        summaries.append(run_batch(path, workers=2, engine="ray", frame_timeout=5, progress=False))
+
+    thread = threading.Thread(target=run)
+    thread.start()
+
+    class Running:  # what wait_for_done_frames polls: the thread, as a process
+        returncode = None
+
+        def poll(self):
+            return None if thread.is_alive() else 0
+
+    wait_for_done_frames(tmp_path / "j.jsonl.results.jsonl", 4, Running())
+    actors = []  # this test's actors only: the machine may run other Ray instances
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            named = Path(f"/proc/{pid}/cmdline").read_bytes().startswith(b"ray::_RayRenderer")
+        except OSError:
+            continue
+        if named and os.getpid() in ancestors(int(pid)):
+            actors.append(int(pid))
+    assert actors, "no actor process found"
+    os.kill(actors[0], signal.SIGSTOP)
+    thread.join(180)  # a hang guard, far past the bound (5 s a frame, 4 frames a chunk)
+    if thread.is_alive():  # let the run end, then fail
+        os.kill(actors[0], signal.SIGKILL)
+        thread.join()
+        raise AssertionError("the stopped actor held the run past 180 s")
+    (summary,) = summaries
+    assert (summary.done, summary.failed_frames, summary.exit_status) == (40, 0, 0)
+    records = [
+        json.loads(x) for x in path.with_name("j.jsonl.results.jsonl").read_text().split("\n") if x
+    ]
+    hung = [r for r in records if r["status"] == "worker died"]
+    assert hung and all(r["reason"] == "hung: no result in 5 s a frame, killed" for r in hung)
+    assert len({r["view"] for r in records if r["status"] == "done"}) == 40
+    for k in range(40):
+        assert PILImage.open(out / f"{k:02d}.png").size == (16, 16)
+
+
+def ancestors(pid: int) -> list[int]:
+    """The process's parent, its parent's parent, and so on (from /proc)."""
+    out = []
+    while pid > 1:
+        try:
+            pid = int(Path(f"/proc/{pid}/stat").read_text().rsplit(") ", 1)[1].split()[1])
+        except (OSError, IndexError, ValueError):
+            break
+        out.append(pid)
+    return out

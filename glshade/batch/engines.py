@@ -555,6 +555,7 @@ def run_ray(
     platform: str | None,
     tally: Tally,
     retries: int,
+    frame_timeout: float | None = None,
 ) -> None:
     """The same chunks on Ray actors, one Renderer each (a local Ray instance is started
     when none is running; an existing cluster, ray.init(address=...), is used as it is).
@@ -563,6 +564,12 @@ def run_ray(
     ``retries`` actors have died before rendering anything and none has rendered, no
     actor can render here (no GL context, say): every frame left fails at once, with the
     reason. SIGTERM stops the run as Ctrl-C does.
+
+    An actor returns a chunk's frames together, so the frame timeout bounds a chunk:
+    ``frame_timeout`` seconds a frame it holds, and one more for an actor's start. Past
+    that the actor is hung: it is killed (``ray.kill``: ``ray.cancel(force=True)`` is
+    refused for actor tasks) and recorded as a worker process would be, ``hung: no
+    result in N s, killed``, and its chunk goes to a fresh actor.
 
     Parameters
     ----------
@@ -578,6 +585,8 @@ def run_ray(
         Gets the results; Ctrl-C or SIGTERM sets ``tally.summary.interrupted``.
     retries : int
         Fresh actors a chunk gets after the one holding it died.
+    frame_timeout : float, optional
+        Seconds a frame; None: no limit.
 
     Raises
     ------
@@ -598,6 +607,7 @@ def run_ray(
     main = threading.current_thread() is threading.main_thread()  # signals: main only
     old_handler = signal.signal(signal.SIGTERM, on_sigterm) if main else None
     running: dict[Any, tuple[int, Chunk]] = {}
+    deadline: dict[Any, float] = {}  # monotonic seconds by which each chunk must return
     try:
         actor = ray.remote(num_cpus=1, max_restarts=0)(_RayRenderer)
         actors: list[Any] = [actor.remote(jobs, write, platform) for _ in range(n_actors)]
@@ -609,12 +619,31 @@ def run_ray(
         while True:
             while fatal is None and idle and (chunk := queue.pop()) is not None:
                 a = idle.pop()
-                running[actors[a].run.remote(chunk.j, chunk.views)] = (a, chunk)
+                ref = actors[a].run.remote(chunk.j, chunk.views)
+                running[ref] = (a, chunk)
+                if frame_timeout is not None:
+                    frames = len(chunk.views) + (not served[a])  # and its start
+                    deadline[ref] = time.monotonic() + frame_timeout * frames
             if not running:
                 break
+            for ref in [r for r, t in deadline.items() if t < time.monotonic()]:
+                a, chunk = running.pop(ref)
+                del deadline[ref]
+                ray.kill(actors[a], no_restart=True)
+                reason = f"hung: no result in {frame_timeout:g} s a frame, killed"
+                tally.summary.workers_died += 1
+                tally.record({"status": "worker died", "reason": reason})
+                for v in chunk.views:  # what its writes left
+                    remove_frame_temporaries(jobs[chunk.j], v)
+                died(tally, queue, [chunk], reason, retries)
+                actors[a], served[a] = actor.remote(jobs, write, platform), False
+                idle.append(a)
+            if not running:
+                continue
             ready, _ = ray.wait(list(running), num_returns=1, timeout=0.5)
             for ref in ready:
                 a, chunk = running.pop(ref)
+                deadline.pop(ref, None)
                 try:
                     took, messages = ray.get(ref)
                 except RayActorError as exc:

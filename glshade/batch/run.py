@@ -578,7 +578,8 @@ def run_batch(
     frame_timeout : float, optional
         Seconds a worker process may hold frames with no result (or take to start)
         before it is killed as hung and its frames go to a fresh worker, as a dead
-        worker's do; None or 0: no limit. Worker processes only (not Ray).
+        worker's do; None or 0: no limit. Ray actors return a chunk at a time: a chunk
+        gets this a frame (``engines.run_ray``).
     verify : bool
         With ``resume``: decode every output in full (``output_decodes``) before a frame
         is skipped, so a frame whose file is corrupt inside is rendered again.
@@ -645,7 +646,7 @@ def run_batch(
         if summary.frames:
             chunks = _chunks(jobs, shard, summary, journal if resume else None, verify)
             if engine == "ray":
-                run_ray(jobs, chunks, n, write, platform, tally, retries)
+                run_ray(jobs, chunks, n, write, platform, tally, retries, timeout)
             else:
                 run_processes(jobs, chunks, n, write, platform, tally, retries, timeout)
         if write:
