@@ -679,6 +679,10 @@ def test_verify_decodes_every_output_and_renders_again_what_does_not(tmp_path, c
     (out / "1.depth.npy").write_bytes(npy)
     for name in ("0.png", "1.depth.npy"):
         assert output_whole(out / name) and not output_decodes(out / name)
+    data, probe = whole[out / "2.png"], tmp_path / "probe.png"
+    for at in range(8, len(data)):  # any one byte flipped after the signature is seen
+        probe.write_bytes(data[:at] + bytes([data[at] ^ 0xFF]) + data[at + 1 :])
+        assert not output_decodes(probe), f"byte {at} of {len(data)} flipped, not seen"
     assert all(output_decodes(p) for p in whole if p.name not in ("0.png", "1.depth.npy"))
     assert status(manifest) == 0  # by size and ends, done
     capsys.readouterr()

@@ -316,10 +316,12 @@ def done_records(records: Sequence[dict[str, Any]]) -> dict[tuple[Any, Any], Any
 
 def output_decodes(path: str | os.PathLike[str]) -> bool:
     """Whether an output file is whole by a full decode (``--verify``): ``output_whole``
-    first, then a PNG decoded to its last pixel by glshade's own decoders
-    (``limits.open_image``, which checks each chunk's CRC as it goes), an NPY read in
-    full by NumPy with ``allow_pickle=False``. A bit flipped inside a PNG's data, or an
-    NPY whose header lies, is caught here and not by the size and ends alone.
+    first, then a PNG's every chunk checked against its CRC (Pillow's ``verify``; its
+    decoder alone skips the image data's CRCs and missed 19 of 4,672 one-byte flips of a
+    48 x 48 frame) and decoded to its last pixel, both by glshade's own decoders
+    (``limits.open_image``); an NPY read in full by NumPy with ``allow_pickle=False``.
+    A byte flipped anywhere in a PNG, or an NPY whose header names objects, is caught
+    here and not by the size and ends alone.
 
     Parameters
     ----------
@@ -336,6 +338,8 @@ def output_decodes(path: str | os.PathLike[str]) -> bool:
     path = Path(path)
     try:
         if path.suffix == ".png":
+            with open_image(path) as im:
+                im.verify()  # every chunk's CRC; the image is unusable after it
             with open_image(path) as im:
                 im.load()
         elif path.suffix == ".npy":
