@@ -752,6 +752,29 @@ def test_a_run_removes_the_temporaries_killed_runs_left(tmp_path):
     assert stale[0].exists()
 
 
+def test_an_unrecorded_frame_of_an_edited_job_is_changed_not_done(tmp_path, capsys):
+    # a run killed between writing a frame and recording it, then the manifest edited:
+    # the frame's file carries no digest, and --resume kept it as "found on disk"
+    from glshade.batch import status
+
+    job = {"id": "e", "scene": "demo", "size": [48, 48], "output": "out/{view}",
+           "cameras": {"orbit": {"views": 3}}}  # fmt: skip
+    manifest = write_jobs(tmp_path / "jobs.jsonl", [job])
+    assert run_batch(manifest, workers=1, progress=False).done == 3
+    results = tmp_path / "jobs.jsonl.results.jsonl"
+    kept = [x for x in results.read_text().splitlines() if '"view": 0' in x or "view" not in x]
+    results.write_text("\n".join(kept) + "\n")  # views 1 and 2 never recorded
+    (tmp_path / "out" / "2.png").unlink()  # view 2 never written
+    write_jobs(manifest, [{**job, "size": [64, 64]}])  # edited
+    capsys.readouterr()
+    assert status(manifest) == 1
+    said = capsys.readouterr().out
+    assert "0 done, 0 failed, 1 missing, 2 changed since rendered" in said, said
+    summary = run_batch(manifest, workers=1, progress=False, resume=True)
+    assert (summary.skipped, summary.done) == (0, 3)
+    assert {PILImage.open(tmp_path / "out" / f"{v}.png").size for v in range(3)} == {(64, 64)}
+
+
 def test_a_claim_made_while_a_run_waits_is_seen(tmp_path):
     # a run that finds the folder held waits for a shared lock, then reads the owner
     # again: a stale owner naming its own manifest (left by an earlier run) cannot let it

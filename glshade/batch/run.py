@@ -102,7 +102,8 @@ def locked_outputs(jobs: Sequence[Job], manifest: str | os.PathLike[str]) -> Ite
                 try:
                     fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)  # no run holds it: ours
                     _set_owner(folder, me)
-                    remove_stale_temporaries(folder)  # no live run's, held as we are
+                    with contextlib.suppress(OSError):  # a sweep never costs the lock
+                        remove_stale_temporaries(folder)  # no live run's, held as we are
                 except BlockingIOError:
                     pass  # runs hold it: this manifest's (its shards) may share it
                 # shared, then the owner read again: a claim made while this run waited
@@ -839,12 +840,16 @@ def status(
 
     for j, v in iter_frames(jobs, shard):
         job = jobs[j]
-        if changed_since(known, job, v, edited):
+        if changed_since(known, job, v):
             changed += 1  # rendered for another version of the job's entry
             show(f"  changed: {job.id} view {v}: its manifest entry was edited")
             continue
         if frame_done(job, v, verify):
-            done += 1
+            if changed_since(known, job, v, edited):  # unrecorded: maybe the old version's
+                changed += 1
+                show(f"  changed: {job.id} view {v}: its manifest entry was edited")
+            else:
+                done += 1
             continue
         reason = errors.get((job.id, v), errors.get((job.id, None)))
         if reason is not None:
