@@ -9,7 +9,7 @@ mount a small tmpfs (disk full, read-only output) need root; elsewhere they say 
 
     python scripts/fault_injection.py [--only NAME ...] [--views 300]
 
-tests/test_faults.py runs the core cases in CI.
+tests/test_batch_faults.py runs the core cases in CI.
 """
 
 from __future__ import annotations

@@ -568,8 +568,8 @@ def run_ray(
     An actor returns a chunk's frames together, so the frame timeout bounds a chunk:
     ``frame_timeout`` seconds a frame it holds, and one more for an actor's start. Past
     that the actor is hung: it is killed (``ray.kill``: ``ray.cancel(force=True)`` is
-    refused for actor tasks) and recorded as a worker process would be, ``hung: no
-    result in N s, killed``, and its chunk goes to a fresh actor.
+    refused for actor tasks) and recorded as a worker process would be (``hung: no
+    result in N s a frame, killed``), and its chunk goes to a fresh actor.
 
     Parameters
     ----------
