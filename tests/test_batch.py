@@ -425,6 +425,48 @@ def test_status_and_dry_run(tmp_path, capsys):
             call(manifest, shard=(3, 2))
 
 
+def test_status_is_lazy_over_views(tmp_path, monkeypatch):
+    # --status over 10^9 views printed nothing in 60 s: it read every frame's files
+    # before its first line; now what is known up front comes first, then each frame
+    import glshade.batch.run as batch_run
+
+    manifest = demo_manifest(tmp_path, views=10**9)
+    reads: list[int] = []
+    real_frame_done = batch_run.frame_done
+
+    def frame_done(job, view, verify=False):
+        reads.append(view)
+        assert len(reads) <= 100, "100 frames read and no line printed yet"
+        return real_frame_done(job, view, verify)
+
+    class Enough(Exception):
+        pass
+
+    class Lines:  # a stdout that ends the report after its first frame's line
+        def __init__(self) -> None:
+            self.text = ""
+            self.reads_at: list[int] = []
+
+        def write(self, text: str) -> None:
+            self.text += text
+            if text == "\n":
+                self.reads_at.append(len(reads))
+                if self.text.count("\n") == 3:
+                    raise Enough
+
+        def flush(self) -> None:
+            pass
+
+    monkeypatch.setattr(batch_run, "frame_done", frame_done)
+    out = Lines()
+    with pytest.raises(Enough):
+        batch_run.status(manifest, out=out)
+    first, journal, frame = out.text.splitlines()
+    assert first == "j.jsonl shard 0/1: 1000000000 frames; 0 job(s) not valid"
+    assert journal.startswith("journal ") and frame == "  missing: o view 0"
+    assert out.reads_at == [0, 0, 1]  # the first two lines before any frame was read
+
+
 def test_exit_statuses_agree_with_the_records(tmp_path):
     from glshade.cli import main
 
@@ -617,6 +659,44 @@ def test_resume_and_status_render_again_what_is_torn_or_empty(tmp_path, capsys):
     assert {p: p.read_bytes() for p in whole} == whole  # rendered again, the same
 
 
+def test_verify_decodes_every_output_and_renders_again_what_does_not(tmp_path, capsys):
+    # --resume and --status look at a file's size and ends: a PNG with a byte flipped
+    # inside, or an NPY a pickle could hide in, stayed done; --verify decodes them
+    from glshade.batch import output_decodes, output_whole, status
+    from glshade.cli import main
+
+    job = {"id": "v", "scene": "demo", "size": [16, 16], "output": "out/{view}",
+           "cameras": {"orbit": {"views": 4}}, "formats": ["png", "depth"]}  # fmt: skip
+    manifest = write_jobs(tmp_path / "jobs.jsonl", [job])
+    assert run_batch(manifest, workers=1, progress=False).done == 4
+    out = tmp_path / "out"
+    whole = {p: p.read_bytes() for p in out.iterdir() if p.suffix in (".png", ".npy")}
+    png = bytearray(whole[out / "0.png"])
+    png[len(png) // 2] ^= 0xFF  # inside the image data: signature and IEND intact
+    (out / "0.png").write_bytes(png)
+    np.save(out / "1.depth.npy", np.zeros((16, 8)))  # as many bytes as the depth's
+    npy = (out / "1.depth.npy").read_bytes().replace(b"'<f8'", b"'|O' ")  # objects
+    (out / "1.depth.npy").write_bytes(npy)
+    for name in ("0.png", "1.depth.npy"):
+        assert output_whole(out / name) and not output_decodes(out / name)
+    data, probe = whole[out / "2.png"], tmp_path / "probe.png"
+    for at in range(8, len(data)):  # any one byte flipped after the signature is seen
+        probe.write_bytes(data[:at] + bytes([data[at] ^ 0xFF]) + data[at + 1 :])
+        assert not output_decodes(probe), f"byte {at} of {len(data)} flipped, not seen"
+    assert all(output_decodes(p) for p in whole if p.name not in ("0.png", "1.depth.npy"))
+    assert status(manifest) == 0  # by size and ends, done
+    capsys.readouterr()
+    assert main(["batch", str(manifest), "--status", "--verify"]) == 1
+    assert "2 done, 0 failed, 2 missing" in capsys.readouterr().out
+    assert main(["batch", str(manifest), "--verify"]) == 2  # only with --resume or --status
+    assert "--verify: only with --resume or --status" in capsys.readouterr().err
+    summary = run_batch(manifest, workers=1, progress=False, resume=True, verify=True)
+    assert (summary.skipped, summary.done) == (2, 2)
+    assert {p: p.read_bytes() for p in whole} == whole  # rendered again, the same
+    with pytest.raises(ValueError, match="verify: only with resume"):
+        run_batch(manifest, workers=1, progress=False, verify=True)
+
+
 def test_a_job_edited_before_a_resume_is_rendered_again(tmp_path, capsys):
     # a manifest edited between a killed run and --resume (size 48 to 64) kept its stale
     # frames, and --status said done: each frame's record carries its job's digest
@@ -635,6 +715,64 @@ def test_a_job_edited_before_a_resume_is_rendered_again(tmp_path, capsys):
     assert PILImage.open(tmp_path / "out" / "0.png").size == (64, 64)
     assert status(manifest) == 0
     assert run_batch(manifest, workers=1, progress=False, resume=True).skipped == 3
+
+
+def test_a_run_removes_the_temporaries_killed_runs_left(tmp_path):
+    # temporary files left by kills were never removed; only atomic_write's own names
+    # go, only in folders no other run holds
+    import fcntl
+
+    job = {"id": "s", "scene": "demo", "size": [16, 16], "output": "out/{view}/rgb",
+           "cameras": {"orbit": {"views": 3}}}  # fmt: skip
+    manifest = write_jobs(tmp_path / "jobs.jsonl", [job])
+    out = tmp_path / "out"
+    stale = [out / ".rgb.png.k2_9zq0a.png", out / "1" / ".rgb.png.ab12cd34.png"]
+    stale.append(out / "2" / ".cameras.jsonl.zz00zz00.jsonl")
+    kept = [out / ".rgb.png", out / ".rgb.png.ab12cd34.npy", out / "1" / "notes.txt"]
+    kept.append(out / "held" / ".x.png.ab12cd34.png")  # another run's folder: live
+    for path in stale + kept:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(b"x")
+    (out / ".y.png.ab12cd34.png").symlink_to(tmp_path / "jobs.jsonl")  # not a regular file
+    other = os.open(out / "held", os.O_RDONLY)
+    fcntl.flock(other, fcntl.LOCK_SH)
+    try:
+        assert run_batch(manifest, workers=1, progress=False).done == 3
+    finally:
+        os.close(other)
+    assert not any(p.exists() for p in stale)
+    assert all(p.exists() for p in kept) and (out / ".y.png.ab12cd34.png").is_symlink()
+    stale[0].write_bytes(b"x")  # while a shard of the manifest holds the folder: kept
+    shard = os.open(out, os.O_RDONLY)
+    fcntl.flock(shard, fcntl.LOCK_SH)
+    try:
+        assert run_batch(manifest, workers=1, progress=False, resume=True).skipped == 3
+    finally:
+        os.close(shard)
+    assert stale[0].exists()
+
+
+def test_an_unrecorded_frame_of_an_edited_job_is_changed_not_done(tmp_path, capsys):
+    # a run killed between writing a frame and recording it, then the manifest edited:
+    # the frame's file carries no digest, and --resume kept it as "found on disk"
+    from glshade.batch import status
+
+    job = {"id": "e", "scene": "demo", "size": [48, 48], "output": "out/{view}",
+           "cameras": {"orbit": {"views": 3}}}  # fmt: skip
+    manifest = write_jobs(tmp_path / "jobs.jsonl", [job])
+    assert run_batch(manifest, workers=1, progress=False).done == 3
+    results = tmp_path / "jobs.jsonl.results.jsonl"
+    kept = [x for x in results.read_text().splitlines() if '"view": 0' in x or "view" not in x]
+    results.write_text("\n".join(kept) + "\n")  # views 1 and 2 never recorded
+    (tmp_path / "out" / "2.png").unlink()  # view 2 never written
+    write_jobs(manifest, [{**job, "size": [64, 64]}])  # edited
+    capsys.readouterr()
+    assert status(manifest) == 1
+    said = capsys.readouterr().out
+    assert "0 done, 0 failed, 1 missing, 2 changed since rendered" in said, said
+    summary = run_batch(manifest, workers=1, progress=False, resume=True)
+    assert (summary.skipped, summary.done) == (0, 3)
+    assert {PILImage.open(tmp_path / "out" / f"{v}.png").size for v in range(3)} == {(64, 64)}
 
 
 def test_a_claim_made_while_a_run_waits_is_seen(tmp_path):
@@ -694,8 +832,10 @@ def test_which_records_say_a_frame_is_done_and_changed(tmp_path):
     """done_records keeps only the frames recorded "done" (a failed record of the same
     frame does not make it done); changed_since is true only for a digest of another
     version of the job: a record from before digests were kept (None) is not changed,
-    and neither is a frame never recorded."""
-    from glshade.batch.run import changed_since, done_records
+    and neither is a frame never recorded, unless another frame of its job was recorded
+    under another digest (a run killed before recording it may have written the old
+    version's file: a manifest edited after such a kill kept those frames)."""
+    from glshade.batch.run import changed_since, done_records, edited_jobs
 
     job = parse_job({"id": "j", "scene": "demo", "output": str(tmp_path / "{view}")}, 0)
     records = [
@@ -707,6 +847,10 @@ def test_which_records_say_a_frame_is_done_and_changed(tmp_path):
     known = done_records(records)
     assert known == {("j", 0): job.digest, ("j", 1): None, ("j", 2): "another version"}
     assert [changed_since(known, job, v) for v in range(4)] == [False, False, True, False]
+    edited = edited_jobs(known, [job])
+    assert edited == {"j"}
+    assert [changed_since(known, job, v, edited) for v in range(4)] == [False, False, True, True]
+    assert edited_jobs(done_records(records[:2]), [job]) == set()
 
 
 def test_an_interrupted_run_exits_130_whatever_else_happened():

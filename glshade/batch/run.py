@@ -8,12 +8,13 @@ import os
 import sys
 import time
 import warnings
-from collections.abc import Iterator, Sequence
+from collections.abc import Collection, Iterator, Sequence
 from itertools import groupby
 from pathlib import Path
 from typing import Any
 
-from ..limits import Limits
+from ..image import is_temporary_name
+from ..limits import Limits, open_image
 from .engines import run_processes, run_ray
 from .journal import Journal, JournalLocked, read_journal
 from .manifest import (
@@ -71,6 +72,9 @@ def locked_outputs(jobs: Sequence[Job], manifest: str | os.PathLike[str]) -> Ite
     file is added to the folder. On a file system without extended attributes the
     folders are still shared, but another manifest is not told apart.
 
+    A run that finds a folder held by no run (it gets the flock exclusively) first removes
+    the temporary files earlier, killed runs left in it (``remove_stale_temporaries``).
+
     Parameters
     ----------
     jobs : sequence of Job
@@ -98,6 +102,8 @@ def locked_outputs(jobs: Sequence[Job], manifest: str | os.PathLike[str]) -> Ite
                 try:
                     fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)  # no run holds it: ours
                     _set_owner(folder, me)
+                    with contextlib.suppress(OSError):  # a sweep never costs the lock
+                        remove_stale_temporaries(folder)  # no live run's, held as we are
                 except BlockingIOError:
                     pass  # runs hold it: this manifest's (its shards) may share it
                 # shared, then the owner read again: a claim made while this run waited
@@ -122,6 +128,69 @@ def locked_outputs(jobs: Sequence[Job], manifest: str | os.PathLike[str]) -> Ite
     finally:
         for fd in held:
             os.close(fd)
+
+
+def remove_stale_temporaries(folder: Path) -> int:
+    """Remove the temporary files killed runs left in an output folder and the folders
+    below it: regular files named as ``atomic_write``'s temporaries
+    (``glshade.image.is_temporary_name``: ``.NAME.EXT.xxxxxxxx.EXT``), nothing else.
+
+    The caller holds ``folder`` exclusively, so no run of its own writes there. A folder
+    above or below it that another run holds (its own flock) may be that run's output
+    folder, with live temporaries: with one above, nothing is removed; one below is left
+    as it is. Each folder below is held exclusively while it is swept. Symlinks are not
+    followed.
+
+    Parameters
+    ----------
+    folder : pathlib.Path
+
+    Returns
+    -------
+    int
+        The files removed.
+    """
+    folder = folder.resolve()
+    if any(_held_by_a_run(above) for above in folder.parents):
+        return 0
+    removed, todo = 0, [os.fspath(folder)]
+    while todo:
+        path = todo.pop()
+        fd = None
+        try:
+            if path != os.fspath(folder):  # below: held while it is swept
+                fd = os.open(path, os.O_RDONLY | os.O_DIRECTORY | os.O_NOFOLLOW)
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            with os.scandir(path) as entries:
+                for entry in entries:
+                    if entry.is_dir(follow_symlinks=False):
+                        todo.append(entry.path)
+                    elif entry.is_file(follow_symlinks=False) and is_temporary_name(entry.name):
+                        with contextlib.suppress(OSError):
+                            os.unlink(entry.path)
+                            removed += 1
+        except OSError:  # held by another run (its files are live), or gone
+            pass
+        finally:
+            if fd is not None:
+                os.close(fd)
+    return removed
+
+
+def _held_by_a_run(folder: Path) -> bool:
+    """Whether some open file description holds a flock on the folder (a run's, or this
+    one's on a folder it locked before: whose sweep then already covered this one)."""
+    try:
+        fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY)
+    except OSError:
+        return False
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        return False
+    except OSError:
+        return True
+    finally:
+        os.close(fd)
 
 
 def _owner(folder: Path) -> bytes | None:
@@ -182,10 +251,15 @@ def output_whole(path: str | os.PathLike[str]) -> bool:
     return True
 
 
-def changed_since(known: dict[tuple[Any, Any], Any], job: Job, view: int) -> bool:
-    """Whether the journal's last done record of the frame was rendered for another
-    version of its job's manifest entry (a record without a digest, from before digests
-    were kept, or no record at all, is not).
+def changed_since(
+    known: dict[tuple[Any, Any], Any], job: Job, view: int, edited: Collection[str] = ()
+) -> bool:
+    """Whether the frame may have been rendered for another version of its job's
+    manifest entry: the journal's last done record of it carries another digest (a record
+    without a digest, from before digests were kept, does not); or the journal has none
+    and the job is ``edited`` (another of its frames was recorded under another digest),
+    so a file of the frame on disk, written by a run killed before it recorded it, may be
+    the old version's.
 
     Parameters
     ----------
@@ -193,12 +267,34 @@ def changed_since(known: dict[tuple[Any, Any], Any], job: Job, view: int) -> boo
         ``done_records``'s.
     job : Job
     view : int
+    edited : collection of str
+        ``edited_jobs``'s.
 
     Returns
     -------
     bool
     """
-    return known.get((job.id, view), job.digest) not in (None, job.digest)
+    if (job.id, view) not in known:
+        return job.id in edited
+    return known[(job.id, view)] not in (None, job.digest)
+
+
+def edited_jobs(known: dict[tuple[Any, Any], Any], jobs: Sequence[Job]) -> set[str]:
+    """The ids of the jobs of which the journal records a frame done under a digest other
+    than the job's now: jobs whose manifest entry was edited since.
+
+    Parameters
+    ----------
+    known : dict
+        ``done_records``'s.
+    jobs : sequence of Job
+
+    Returns
+    -------
+    set of str
+    """
+    digest = {job.id: job.digest for job in jobs}
+    return {i for (i, _), d in known.items() if d is not None and i in digest and d != digest[i]}
 
 
 def done_records(records: Sequence[dict[str, Any]]) -> dict[tuple[Any, Any], Any]:
@@ -219,19 +315,58 @@ def done_records(records: Sequence[dict[str, Any]]) -> dict[tuple[Any, Any], Any
     }
 
 
-def frame_done(job: Job, view: int) -> bool:
-    """Whether every output of a frame is there whole (``output_whole``).
+def output_decodes(path: str | os.PathLike[str]) -> bool:
+    """Whether an output file is whole by a full decode (``--verify``): ``output_whole``
+    first, then a PNG's every chunk checked against its CRC (Pillow's ``verify``; its
+    decoder alone skips the image data's CRCs and missed 19 of 4,672 one-byte flips of a
+    48 x 48 frame) and decoded to its last pixel, both by glshade's own decoders
+    (``limits.open_image``); an NPY read in full by NumPy with ``allow_pickle=False``.
+    A byte flipped anywhere in a PNG, or an NPY whose header names objects, is caught
+    here and not by the size and ends alone.
 
     Parameters
     ----------
-    job : Job
-    view : int
+    path : str or os.PathLike
 
     Returns
     -------
     bool
     """
-    return all(output_whole(p) for p in job.outputs(view))
+    import numpy as np
+
+    if not output_whole(path):
+        return False
+    path = Path(path)
+    try:
+        if path.suffix == ".png":
+            with open_image(path) as im:
+                im.verify()  # every chunk's CRC; the image is unusable after it
+            with open_image(path) as im:
+                im.load()
+        elif path.suffix == ".npy":
+            np.load(path, allow_pickle=False)
+    except Exception:  # any failure to decode (Pillow and NumPy raise many kinds)
+        return False
+    return True
+
+
+def frame_done(job: Job, view: int, verify: bool = False) -> bool:
+    """Whether every output of a frame is there whole (``output_whole``; with ``verify``,
+    ``output_decodes``).
+
+    Parameters
+    ----------
+    job : Job
+    view : int
+    verify : bool
+        Decode each output in full.
+
+    Returns
+    -------
+    bool
+    """
+    whole = output_decodes if verify else output_whole
+    return all(whole(p) for p in job.outputs(view))
 
 
 CHUNK = 32  # consecutive views of one job handed to a worker at a time
@@ -348,21 +483,24 @@ def _chunks(
     shard: tuple[int, int],
     summary: Summary,
     resume: Journal | None = None,
+    verify: bool = False,
 ) -> Iterator[Chunk]:
     """This shard's frames in chunks of one job's consecutive views, lazily. With a
-    journal to ``resume``, a frame whose outputs all exist is counted as skipped instead,
-    and recorded as done (found on disk) when the journal has no record of it (its run
-    was killed between writing it and recording it)."""
+    journal to ``resume``, a frame whose outputs are all whole (with ``verify``: decode)
+    is counted as skipped instead, and recorded as done (found on disk) when the journal
+    has no record of it (its run was killed between writing it and recording it)."""
     known: dict[tuple[Any, Any], Any] = {}
+    edited: set[str] = set()
     if resume is not None:
         records, _ = read_journal(resume.path)
         known = done_records(records)
+        edited = edited_jobs(known, jobs)
     for j, frames in groupby(iter_frames(jobs, shard), key=lambda f: f[0]):
         views: list[int] = []
         job = jobs[j]
         for _, v in frames:
-            if resume is not None and not changed_since(known, job, v):
-                if frame_done(job, v):
+            if resume is not None and not changed_since(known, job, v, edited):
+                if frame_done(job, v, verify):
                     summary.skipped += 1
                     if (job.id, v) not in known:
                         resume.write(
@@ -398,6 +536,7 @@ def run_batch(
     allow: Sequence[str | os.PathLike[str]] = (),
     frame_timeout: float | None = FRAME_TIMEOUT,
     output_root: str | os.PathLike[str] | None = None,
+    verify: bool = False,
     *,
     backend: str | None = None,
 ) -> Summary:
@@ -419,7 +558,7 @@ def run_batch(
         ``(i, n)``: render only shard i of n, the i-th of n contiguous, equal slices of
         the manifest's frames.
     resume : bool
-        Skip frames whose outputs all exist (recording them as done when the journal
+        Skip frames whose outputs are all whole (recording them as done when the journal
         has no record of them).
     write : bool
         Write the outputs (false: render only, to time it).
@@ -444,7 +583,11 @@ def run_batch(
     frame_timeout : float, optional
         Seconds a worker process may hold frames with no result (or take to start)
         before it is killed as hung and its frames go to a fresh worker, as a dead
-        worker's do; None or 0: no limit. Worker processes only (not Ray).
+        worker's do; None or 0: no limit. Ray actors return a chunk at a time: a chunk
+        gets this a frame (``engines.run_ray``).
+    verify : bool
+        With ``resume``: decode every output in full (``output_decodes``) before a frame
+        is skipped, so a frame whose file is corrupt inside is rendered again.
     backend : str, optional
         The former name of ``platform``: still taken, with a DeprecationWarning.
 
@@ -474,6 +617,8 @@ def run_batch(
     if frame_timeout is not None and not frame_timeout >= 0:
         raise ValueError(f"frame_timeout: must be >= 0 seconds, got {frame_timeout}")
     timeout = frame_timeout or None  # 0: no limit
+    if verify and not resume:
+        raise ValueError("verify: only with resume (it decodes the outputs a resume skips)")
     manifest = Path(manifest)
     jobs, failures = load_jobs(manifest, allow, output_root)
     summary = Summary()
@@ -491,6 +636,7 @@ def run_batch(
                 "platform": platform,
                 "retries": retries,
                 "frame_timeout": timeout,
+                "verify": verify,
             },
         )
         for rec in failures:
@@ -503,9 +649,9 @@ def run_batch(
         tally = Tally(jobs, summary, journal.write, bar)
         n = max(1, min(workers, -(-summary.frames // CHUNK)))
         if summary.frames:
-            chunks = _chunks(jobs, shard, summary, journal if resume else None)
+            chunks = _chunks(jobs, shard, summary, journal if resume else None, verify)
             if engine == "ray":
-                run_ray(jobs, chunks, n, write, platform, tally, retries)
+                run_ray(jobs, chunks, n, write, platform, tally, retries, timeout)
             else:
                 run_processes(jobs, chunks, n, write, platform, tally, retries, timeout)
         if write:
@@ -608,15 +754,17 @@ def status(
     limit: int = 10,
     allow: Sequence[str | os.PathLike[str]] = (),
     output_root: str | os.PathLike[str] | None = None,
+    verify: bool = False,
 ) -> int:
     """Print what the journal and the outputs say of the shard's frames.
 
     A frame is changed when the journal's last record of it was rendered for another
     version of its job's manifest entry (a resume renders it again); else done when
     every output is on disk whole, failed when its outputs are missing
-    and the journal's last word on it is a failure, else missing. The report counts
-    them, describes the journal, lists up to ``limit`` failed or missing frames and every
-    job that is not valid.
+    and the journal's last word on it is a failure, else missing. The report is lazy
+    over views, as a run is: first the shard's frame count, the journal and every job
+    that is not valid (printed before any frame is read), then up to ``limit`` failed,
+    missing or changed frames as they are found, and last the count of each.
 
     Parameters
     ----------
@@ -633,6 +781,9 @@ def status(
         Folders besides the manifest's that jobs may read files from and write to.
     output_root : str or os.PathLike, optional
         The folder jobs write in (``--output-root``); default the manifest's.
+    verify : bool
+        Decode every output in full (``output_decodes``): a frame is done only when each
+        decodes.
 
     Returns
     -------
@@ -660,45 +811,59 @@ def status(
         elif rec.get("status") == "done":
             errors.pop((str(rec.get("id")), rec.get("view")), None)
     known = done_records(records)
-    done = failed = missing = changed = 0
-    shown: list[str] = []
-    for j, v in iter_frames(jobs, shard):
-        job = jobs[j]
-        if changed_since(known, job, v):
-            changed += 1  # rendered for another version of the job's entry
-            if len(shown) < limit:
-                shown.append(f"  changed: {job.id} view {v}: its manifest entry was edited")
-            continue
-        if frame_done(job, v):
-            done += 1
-            continue
-        reason = errors.get((job.id, v), errors.get((job.id, None)))
-        if reason is not None:
-            failed += 1
-            if len(shown) < limit:
-                shown.append(f"  failed: {job.id} view {v}: {reason}")
-        else:
-            missing += 1
-            if len(shown) < limit:
-                shown.append(f"  missing: {job.id} view {v}")
+    edited = edited_jobs(known, jobs)
     runs = [r for r in records if r.get("status") == "run"]
+    lo, hi = shard_range(jobs, shard)
+    # what is known before the frames are read, printed at once: the frames are read
+    # as they are generated (10^9 views take hours to read), their count comes last
     print(
-        f"{manifest.name} shard {shard[0]}/{shard[1]}: "
-        f"{done + failed + missing + changed} frames: "
-        f"{done} done, {failed} failed, {missing} missing"
-        + (f", {changed} changed since rendered" if changed else "")
-        + f"; {len(failures)} job(s) not valid",
+        f"{manifest.name} shard {shard[0]}/{shard[1]}: {hi - lo} frames; "
+        f"{len(failures)} job(s) not valid",
         file=out,
+        flush=True,
     )
     print(
         f"journal {path}: {len(runs)} run(s), {len(records)} records"
         + (f", {bad} unreadable line(s)" if bad else ""),
         file=out,
+        flush=True,
     )
-    for line in shown:
-        print(line, file=out)
     for rec in failures:
         print(f"  not valid: job {rec['id']} (line {rec['line']}): {rec['error']}", file=out)
+    done = failed = missing = changed = shown = 0
+
+    def show(line: str) -> None:
+        nonlocal shown
+        if shown < limit:
+            shown += 1
+            print(line, file=out, flush=True)
+
+    for j, v in iter_frames(jobs, shard):
+        job = jobs[j]
+        if changed_since(known, job, v):
+            changed += 1  # rendered for another version of the job's entry
+            show(f"  changed: {job.id} view {v}: its manifest entry was edited")
+            continue
+        if frame_done(job, v, verify):
+            if changed_since(known, job, v, edited):  # unrecorded: maybe the old version's
+                changed += 1
+                show(f"  changed: {job.id} view {v}: its manifest entry was edited")
+            else:
+                done += 1
+            continue
+        reason = errors.get((job.id, v), errors.get((job.id, None)))
+        if reason is not None:
+            failed += 1
+            show(f"  failed: {job.id} view {v}: {reason}")
+        else:
+            missing += 1
+            show(f"  missing: {job.id} view {v}")
+    print(
+        f"{done + failed + missing + changed} frames: "
+        f"{done} done, {failed} failed, {missing} missing"
+        + (f", {changed} changed since rendered" if changed else ""),
+        file=out,
+    )
     return 0 if failed == missing == changed == 0 and not failures else 1
 
 
@@ -725,8 +890,7 @@ def main(args: Any) -> int:
         The parsed command line: ``jobs``, ``shard`` (``"i/n"`` or None), ``results``,
         ``workers``, ``resume``, ``no_write``, ``progress``, ``platform``, ``engine``,
         and optionally ``retries``, ``frame_timeout``, ``allow_path``, ``output_root``,
-        ``status``,
-        ``dry_run``.
+        ``status``, ``dry_run``, ``verify``.
 
     Returns
     -------
@@ -748,8 +912,13 @@ def main(args: Any) -> int:
     shard = _shard(args.shard)
     allow = getattr(args, "allow_path", None) or ()
     root = getattr(args, "output_root", None)
+    verify = getattr(args, "verify", False)
     if getattr(args, "status", False):
-        return status(args.jobs, shard, args.results, allow=allow, output_root=root)
+        return status(args.jobs, shard, args.results, allow=allow, output_root=root, verify=verify)
+    if verify and not args.resume:
+        raise ValueError(
+            "--verify: only with --resume or --status (it decodes the outputs they count done)"
+        )
     if getattr(args, "dry_run", False):
         return dry_run(args.jobs, shard, allow=allow, output_root=root)
     try:
@@ -767,6 +936,7 @@ def main(args: Any) -> int:
             allow=allow,
             frame_timeout=getattr(args, "frame_timeout", FRAME_TIMEOUT),
             output_root=root,
+            verify=verify,
         )
     except JournalLocked as exc:
         print(f"glshade batch: {exc}", file=sys.stderr)
