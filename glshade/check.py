@@ -176,6 +176,22 @@ def _camera_on_surface() -> Scene:
     return Scene(Mesh(v, f, MATERIAL), camera, [PointLight((0.0, 0.0, 1.5))], Ia=0.4, bC=BACKGROUND)
 
 
+def _ball_over_quad(lights: Sequence[Light]) -> Scene:
+    """A ball standing over the quad, one mesh: the light's shadow of it on the quad, and
+    the ball's own dark side, where only ambient light is left."""
+    from .demo import icosphere
+
+    quad, quad_faces = _grid(extent=1.2)
+    ball, ball_faces = icosphere(1, 0.35)
+    v = np.concatenate([quad, ball + (0.1, 0.1, 0.5)])
+    f = np.concatenate([quad_faces, ball_faces + len(quad)])
+    return Scene(Mesh(v, f, MATERIAL), _camera(ABOVE), list(lights), Ia=0.4, bC=BACKGROUND)
+
+
+# SPEC section 14's shadow maps, small (the 40 x 40 images need no more) and filtered
+# 3 x 3, so that the visibility takes values between 0 and 1 at the shadow's edge.
+SHADOWS = {"shadows": "map", "shadow_map_size": 256, "shadow_kernel": 3}
+
 CASES: dict[str, tuple[Callable[[], Scene], dict[str, Any]]] = {
     "light_behind": (lambda: _quad([PointLight((0.3, 3.0, -0.3))]), {}),  # R.V > 0 behind
     "grazing": (lambda: _quad([PointLight((3.0, 0.4, 0.04))]), {}),
@@ -210,6 +226,17 @@ CASES: dict[str, tuple[Callable[[], Scene], dict[str, Any]]] = {
     "spot_sphere": (
         lambda: _sphere([SpotLight((-1.2, -2.0, 1.6), (0.5, 0.85, -0.6), 8.0, 16.0, 1.6)]),
         {"attenuation": "quadratic", "attenuation_coeffs": (0.5, 0.3, 0.2)},
+    ),
+    # SPEC section 4's Blinn-Phong option: (N.H)^n, H = (L + V)/|L + V|, for R.V.
+    "blinn": (_sphere, {"reflection": "blinn"}),
+    # SPEC section 14: a ball's shadow on the quad under each light type. The lights'
+    # functions see I0 vis (shadow.glsl's shadow_lights sets it before they run), so the
+    # diffuse and specular shares fall in the shadow and the ambient term stays.
+    "shadow": (lambda: _ball_over_quad([PointLight((-0.6, 0.5, 2.0))]), SHADOWS),
+    "sun_shadow": (lambda: _ball_over_quad([DirectionalLight((0.35, 0.25, -1.0))]), SHADOWS),
+    "spot_shadow": (
+        lambda: _ball_over_quad([SpotLight((0.5, -0.4, 2.2), (-0.25, 0.25, -1.0), 22.0, 32.0)]),
+        SHADOWS,
     ),
 }
 LIGHT_TYPES: dict[str, str] = {

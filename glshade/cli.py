@@ -935,7 +935,8 @@ def cmd_exercise(args: argparse.Namespace) -> int:
 
     for path in init(args.dir, force=args.force, number=args.number):
         print(path)
-    print(f"grade it: glshade check {Path(args.dir) / 'lighting.glsl'} --report report")
+    file = EXERCISES[args.number].file  # init took the number: it is one of them
+    print(f"grade it: glshade check {Path(args.dir) / file} --report report")
     return 0
 
 

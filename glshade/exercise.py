@@ -1,15 +1,17 @@
 """Graded exercises: ``glshade exercise init DIR [--number N]`` writes a lighting.glsl
-whose functions for exercise N are TODOs, a README that states the task in the words of
-the spec, and the command that grades it (``glshade check lighting.glsl``).
+(or, for exercise 5, a shadow.glsl) whose functions for exercise N are TODOs, a README
+that states the task in the words of the spec, and the command that grades it
+(``glshade check lighting.glsl``).
 
 The sequence (``EXERCISES``): 1, the three term functions of SPEC section 4; 3, the sun
-and spot lights of SPEC section 13; 4, attenuation. ``LEFT`` says why 2, 5 and exercise
-4's Blinn half are not here yet.
+and spot lights of SPEC section 13; 4, attenuation and Blinn's half-vector (SPEC section
+4); 5, applying each light's shadow-map visibility (SPEC section 14). ``LEFT`` says why 2
+is not here yet.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from .image import atomic_write
@@ -82,20 +84,51 @@ the start; the `light types:` line says whether the sun and spot cases do, and a
 mistake (a spot without its cone, a sun's D used as L) is named with a hint.
 """
 
-ATTENUATION_README = """# Exercise 4: attenuation in GLSL
+ATTENUATION_README = """# Exercise 4: attenuation and Blinn in GLSL
 
-Write `attenuation_factor` of `lighting.glsl` (marked TODO): the fall-off of a point or
-spot light at distance `d` (SPEC section 4):
+Write `attenuation_factor` of `lighting.glsl` and the Blinn branch of `specular_light`
+(both marked TODO). The fall-off of a point or spot light at distance `d`, and
+Blinn-Phong's highlight, which replaces max(R.V, 0)^n (SPEC section 4):
 
 ```
 fatt(d) = 1 / (c0 + c1 d + c2 d^2),   (c0, c1, c2) = u_attenuation   when ATTENUATION is 1
 fatt(d) = 1                                                          when it is 0 (the seed's)
+H = (L + V)/|L + V|,   factor = max(N.H, 0)^n             when REFLECTION_BLINN is 1
 ```
 
-`ATTENUATION` is a define (`#if ATTENUATION ... #else ... #endif`): the program is built
-with or without it. Grade it: `glshade check lighting.glsl --report report`; the
-`attenuation` and `spot_sphere` cases light with it, and dividing by d instead of d^2 is
-a known mistake the check names.
+`ATTENUATION` and `REFLECTION_BLINN` are defines (`#if ... #else ... #endif`): the program
+is built with or without each. `safe_normalize` makes H, and `phong_factor(N, H, n)` is
+max(N.H, 0)^n for unit vectors. Grade it: `glshade check lighting.glsl --report report`;
+the `attenuation` and `spot_sphere` cases light with attenuation, the `blinn` case with
+Blinn's highlight. Dividing by d instead of d^2 is a known mistake the check names, and
+so is Blinn's N.H where Phong's R.V was asked.
+"""
+
+SHADOWS_README = """# Exercise 5: shadows in GLSL
+
+Write `shadow_lights` of `shadow.glsl` (marked TODO). glshade renders each casting
+light's shadow map and looks it up for you (`tile_visibility(tile, P, N, cube)`: the
+share of the k x k texels around P's whose stored depth is no nearer the light, 1 where
+lit, 0 in shadow). Your part is where the visibility goes (SPEC section 14):
+
+```
+vis_i = tile_visibility(tile of light i, P, N, cube)    where light i casts (tile >= 0),
+                                                        lights P (light_vector true) and
+                                                        faces it (N.L > EPS_COS), and for
+                                                        a spot, P is inside the outer cone
+vis_i = 1                                               everywhere else
+I0_i  <- I0_i * vis_i  (u_light_intensity[i] = u_light_intensity_unshadowed[i] * vis)
+```
+
+Each light function reads I0_i, so a shadow takes the diffuse and specular share of
+that light, and never the ambient term. A point light's tile is its first of six
+(`u_light_shadow[i]`) plus `cube_face(P - S_i)`; a sun's is `u_directional_shadow[i]`
+(L = -D), a spot's `u_spot_shadow[i]`. Until written, the skeleton lights every point as
+if nothing cast a shadow.
+
+Grade it: `glshade check shadow.glsl --report report`. The `shadow`, `sun_shadow` and
+`spot_shadow` cases (a ball over a quad, one light of each type) fail until it works; an
+inverted visibility (I0 (1 - vis)) is a known mistake the check names.
 """
 
 
@@ -109,16 +142,28 @@ class Exercise:
         Its place in the sequence.
     title : str
     todo : dict of str to (str, str)
-        Each function of lighting.glsl to write -> (its TODO comment, the statement its
+        Each function of ``file`` to write -> (its TODO comment, the statements its
         body holds until written, e.g. ``return vec3(0.0);``).
     readme : str
         The task, as README.md.
+    parts : dict of str to (str, str)
+        Each function of which only a part is to write -> (glshade's text of that part,
+        exactly once in the file; the skeleton's, holding a TODO).
+    file : str
+        The shader file the student writes, one of glshade.model.SPLICED_FILES.
     """
 
     number: int
     title: str
     todo: dict[str, tuple[str, str]]
     readme: str
+    parts: dict[str, tuple[str, str]] = field(default_factory=dict)
+    file: str = "lighting.glsl"
+
+    @property
+    def functions(self) -> tuple[str, ...]:
+        """The functions that hold a TODO in the skeleton: ``todo``'s, then ``parts``'."""
+        return (*self.todo, *self.parts)
 
 
 EXERCISES = {
@@ -161,22 +206,52 @@ EXERCISES = {
             )
         },
         ATTENUATION_README,
+        parts={
+            "specular_light": (
+                "        float factor = phong_factor(N, safe_normalize(L + V), ncoeff);"
+                "  // (N.H)^n\n",
+                "        // TODO: Blinn: factor = max(N.H, 0)^ncoeff, H = (L + V)/|L + V|\n"
+                "        float factor = 0.0;\n",
+            )
+        },
+    ),
+    5: Exercise(
+        5,
+        "Shadows: each light's visibility",
+        {
+            "shadow_lights": (
+                "each casting light's I0 times its visibility at P (1 where it is not looked"
+                " up):\n    //       u_light_intensity[i] = u_light_intensity_unshadowed[i]"
+                " * vis,\n    //       and the suns' and the spots' alike",
+                "#if NUM_LIGHTS > 0\n"
+                "for (int i = 0; i < NUM_LIGHTS; ++i) u_light_intensity[i] = "
+                "u_light_intensity_unshadowed[i];\n#endif\n"
+                "#ifdef NUM_DIRECTIONAL_LIGHTS\n"
+                "for (int i = 0; i < NUM_DIRECTIONAL_LIGHTS; ++i)\n"
+                "    u_directional_intensity[i] = u_directional_intensity_unshadowed[i];\n"
+                "#endif\n#ifdef NUM_SPOT_LIGHTS\n"
+                "for (int i = 0; i < NUM_SPOT_LIGHTS; ++i) u_spot_intensity[i] = "
+                "u_spot_intensity_unshadowed[i];\n#endif",
+            )
+        },
+        SHADOWS_README,
+        file="shadow.glsl",
     ),
 }
 LEFT = {
     2: "the vertex and fragment shaders of Gouraud and Phong: the check replaces "
-    "lighting.glsl's functions, not whole shaders, so it cannot grade them yet",
-    4: "its Blinn half: the check has no Blinn case yet (exercise 4 grades attenuation)",
-    5: "shadows: not in the renderer yet",
+    "functions of lighting.glsl and shadow.glsl, not whole shaders, so it cannot grade "
+    "them yet",
 }
 
 
 def skeleton(number: int = 1) -> str:
-    """glshade's lighting.glsl with the bodies of exercise ``number``'s functions replaced
-    by TODOs.
+    """glshade's lighting.glsl (or the exercise's ``file``) with the bodies of exercise
+    ``number``'s functions replaced by TODOs.
 
     Each keeps its signature; its body becomes a ``// TODO:`` comment stating what it
-    computes and a placeholder return (``return vec3(0.0);`` for exercise 1's terms).
+    computes and a placeholder (``return vec3(0.0);`` for exercise 1's terms). Each of
+    its ``parts`` is replaced by the skeleton's text.
 
     Parameters
     ----------
@@ -191,7 +266,8 @@ def skeleton(number: int = 1) -> str:
     Raises
     ------
     ValueError
-        An exercise that is not in ``EXERCISES``.
+        An exercise that is not in ``EXERCISES``; a part whose text is not once in the
+        file.
 
     Examples
     --------
@@ -203,25 +279,32 @@ def skeleton(number: int = 1) -> str:
     from .glsl import read_shader as _read
 
     exercise = _exercise(number)
-    text = _read("lighting.glsl")
+    text = _read(exercise.file)
+    for name, (old, new) in exercise.parts.items():
+        if text.count(old) != 1:
+            raise ValueError(
+                f"number: exercise {number}'s part of {name} is not once in {exercise.file}"
+            )
+        text = text.replace(old, new)
     lines = text.split("\n")
     spans = function_spans(text)
     out: list[str] = []
     i = 0
     starts = {spans[name][0]: name for name in exercise.todo}
     while i < len(lines):
-        name = starts.get(i)
-        if name is None:
+        if i not in starts:
             out.append(lines[i])
             i += 1
             continue
+        name = starts[i]
         first, last = spans[name]
         head = first
         while "{" not in lines[head]:
             head += 1
         out += lines[first : head + 1]
         comment, placeholder = exercise.todo[name]
-        out += [f"    // TODO: {comment}", f"    {placeholder}", "}"]
+        body = [line if line.startswith("#") else f"    {line}" for line in placeholder.split("\n")]
+        out += [f"    // TODO: {comment}", *body, "}"]
         i = last + 1
     return "\n".join(out)
 
@@ -240,8 +323,8 @@ def init(folder: str | Path, force: bool = False, number: int = 1) -> list[Path]
     Parameters
     ----------
     folder : str or pathlib.Path
-        Made when missing; gets ``lighting.glsl`` (``skeleton(number)``) and
-        ``README.md``.
+        Made when missing; gets the exercise's ``file`` (``skeleton(number)``: a
+        ``lighting.glsl``, or exercise 5's ``shadow.glsl``) and ``README.md``.
     force : bool
         Overwrite those files when they exist.
     number : int
@@ -262,7 +345,7 @@ def init(folder: str | Path, force: bool = False, number: int = 1) -> list[Path]
     folder = Path(folder)
     if folder.exists() and not folder.is_dir():
         raise ValueError(f"DIR: {folder} exists and is not a folder (give a folder to make)")
-    files = {folder / "lighting.glsl": skeleton(number), folder / "README.md": exercise.readme}
+    files = {folder / exercise.file: skeleton(number), folder / "README.md": exercise.readme}
     existing = [p for p in files if p.exists()]
     if existing and not force:
         raise ValueError(f"DIR: {existing[0]} exists (--force overwrites)")

@@ -109,6 +109,7 @@ plain = 40       # the lit sphere and quad: the equations themselves
 hard = 25        # SPEC section 5's light behind, grazing, on the surface, zero normal
 exponent = 15    # n = 0, 1, 1e4, 1e6
 attenuation = 20 # fatt = 1 / (c0 + c1 d + c2 d^2)
+shadow = 20      # SPEC section 14: a shadow takes each light's diffuse and specular share
 
 [cases]          # each case's group
 light_behind = "hard"
@@ -127,6 +128,10 @@ sun = "plain"
 sun_sphere = "plain"
 spot = "plain"
 spot_sphere = "attenuation"
+blinn = "plain"
+shadow = "shadow"
+sun_shadow = "shadow"
+spot_shadow = "shadow"
 """
 
 

@@ -1,8 +1,9 @@
 """Mistake models: glshade's lighting with a known student bug, in GLSL and in NumPy.
 
-Each Mistake changes lighting.glsl by a few exact text edits (its GLSL, for tests and
-for teachers) and glshade.lighting by the same bug (its NumPy, what the check compares a
-failing submission with); ``gouraud_for_phong`` changes the pipeline instead. When a
+Each Mistake changes lighting.glsl (or shadow.glsl, its ``file``) by a few exact text
+edits (its GLSL, for tests and for teachers) and glshade.lighting by the same bug (its
+NumPy, what the check compares a failing submission with); ``gouraud_for_phong`` changes
+the pipeline instead. When a
 submission matches a mistake better than the reference, the check names it and gives
 its hint (after the course autograders that keep images of known mistakes).
 """
@@ -39,6 +40,8 @@ class Mistake:
     shading : dict of str to str
         A pipeline bug instead: the shading asked for -> the one that ran (e.g.
         ``{"phong": "gouraud"}``).
+    file : str
+        The shader file ``edits`` change, one of glshade.model.SPLICED_FILES.
 
     Examples
     --------
@@ -51,9 +54,10 @@ class Mistake:
     edits: tuple[tuple[str, str], ...] = ()  # (glshade's text, the bug's) in lighting.glsl
     numpy: dict[str, Callable[..., Any]] = field(default_factory=dict)
     shading: dict[str, str] = field(default_factory=dict)  # asked-for -> what ran
+    file: str = "lighting.glsl"  # the file the edits change
 
     def glsl(self) -> str:
-        """lighting.glsl with this bug (the whole file).
+        """The file (lighting.glsl, or ``file``) with this bug, whole.
 
         Returns
         -------
@@ -62,14 +66,14 @@ class Mistake:
         Raises
         ------
         ValueError
-            An edit whose text is not in lighting.glsl exactly once.
+            An edit whose text is not in the file exactly once.
         """
         from .glsl import read_shader as _read
 
-        text = _read("lighting.glsl")
+        text = _read(self.file)
         for old, new in self.edits:
             if text.count(old) != 1:
-                raise ValueError(f"mistake {self.name}: {old!r} is not once in lighting.glsl")
+                raise ValueError(f"mistake {self.name}: {old!r} is not once in {self.file}")
             text = text.replace(old, new)
         return text
 
@@ -228,6 +232,15 @@ _EYE = (  # specular_light's own (view_vector, of the light casters, has the sam
 )
 
 
+def _shadow_inverted(
+    P: Any, N: Any, ka: Any, kd: Any, ks: Any, *, visibility: Any = None, **light: Any
+) -> np.ndarray:
+    """glshade.lighting.phong_light with each light's visibility v taken as 1 - v."""
+    if visibility is not None:
+        visibility = {kind: 1.0 - v for kind, v in visibility.items()}
+    return lighting.phong_light(P, N, ka, kd, ks, visibility=visibility, **light)
+
+
 def _ambient_without_ka(ka: Any, Ia: Any) -> np.ndarray:
     return np.broadcast_to(np.asarray(Ia, dtype=np.float64), np.shape(ka)).copy()
 
@@ -339,6 +352,19 @@ MISTAKES = (
         "(SPEC section 13).",
         (("vec3 L = -u_directional_direction[i];", "vec3 L = u_directional_direction[i];"),),
         {"directional_light": _sun_unnegated},
+    ),
+    Mistake(
+        "shadow_inverted",
+        "The shadow is inverted: lit points are dark and shadowed ones lit. The visibility is "
+        "1 where the light reaches P (tile_visibility: the share of texels no nearer the "
+        "light), so each casting light's intensity is I0 * vis, not I0 * (1 - vis) "
+        "(LearnOpenGL's 'shadow' is 1 - vis; SPEC section 14).",
+        tuple(
+            (f"{u}[i] = {u}_unshadowed[i] * vis;", f"{u}[i] = {u}_unshadowed[i] * (1.0 - vis);")
+            for u in ("u_light_intensity", "u_directional_intensity", "u_spot_intensity")
+        ),
+        {"phong_light": _shadow_inverted},
+        file="shadow.glsl",
     ),
     Mistake(
         "gouraud_for_phong",

@@ -18,7 +18,8 @@ declarations and ``#define`` lines; the rest of the file (uniforms, ``#if`` grou
 glshade's. A constant or macro whose name lighting.glsl already uses is refused
 (``UserSourceError``), unless it is glshade's own line, as in a copy of the whole file.
 ``#line`` directives keep the user's file name and line numbers, so compile
-errors point at them.
+errors point at them. The functions of shadow.glsl (SPEC section 14's lookup,
+``SHADOW_FUNCTIONS``) are spliced into it the same way, where a light casts.
 """
 
 from __future__ import annotations
@@ -38,6 +39,8 @@ __all__ = [
     "CASTER_FUNCTIONS",
     "LIGHTING_FUNCTIONS",
     "NUMPY_FUNCTIONS",
+    "SHADOW_FUNCTIONS",
+    "SPLICED_FILES",
     "SPLICED_FUNCTIONS",
     "TERM_FUNCTIONS",
     "NumpyLighting",
@@ -61,8 +64,17 @@ TERM_FUNCTIONS = ("ambient_light", "diffuse_light", "specular_light")  # SPEC se
 # of glshade.mistakes do), else it is glshade.lighting's own.
 CASTER_FUNCTIONS = ("view_vector", "caster_light", "directional_light", "cone_factor", "spot_light")
 NUMPY_FUNCTIONS = (*LIGHTING_FUNCTIONS, "directional_light", "spot_light")  # a NumPy mirror's
-# Every function a user's GLSL may replace, in lighting.glsl's order.
-SPLICED_FUNCTIONS = (*LIGHTING_FUNCTIONS[:-1], *CASTER_FUNCTIONS, LIGHTING_FUNCTIONS[-1])
+# SPEC section 14's lookup (shadow.glsl, compiled only where a light casts): a user's GLSL
+# may replace it too (exercise 5 writes shadow_lights); its NumPy side stays glshade's
+# (glshade.reference.shadow), which a NumPy phong_light sees as ``visibility``.
+SHADOW_FUNCTIONS = ("receiver_slope", "tile_visibility", "cube_face", "shadow_lights")
+# Each shader file a user's functions are spliced into -> its functions, in its order.
+SPLICED_FILES = {
+    "lighting.glsl": (*LIGHTING_FUNCTIONS[:-1], *CASTER_FUNCTIONS, LIGHTING_FUNCTIONS[-1]),
+    "shadow.glsl": SHADOW_FUNCTIONS,
+}
+# Every function a user's GLSL may replace, in lighting.glsl's order, then shadow.glsl's.
+SPLICED_FUNCTIONS = tuple(f for functions in SPLICED_FILES.values() for f in functions)
 _NOT_TYPES = {"return", "uniform", "const", "in", "out", "else", "if", "for", "while", "layout"}
 _SIGNATURE = re.compile(r"(\w+)\s+(\w+)\s*\(")
 
@@ -353,7 +365,7 @@ class ShadingModel:
             bad = [f for f in self.functions if f not in SPLICED_FUNCTIONS]
             if bad:
                 raise ValueError(
-                    f"functions: {', '.join(bad)} not in lighting.glsl "
+                    f"functions: {', '.join(bad)} not in lighting.glsl or shadow.glsl "
                     f"({', '.join(SPLICED_FUNCTIONS)})"
                 )
         object.__setattr__(self, "numpy_lighting", NumpyLighting(self.numpy))
@@ -490,7 +502,7 @@ class ShadingModel:
         return self.path.read_text() if self.path is not None else str(self.text)
 
     def chosen(self, text: str | None = None) -> tuple[str, ...]:
-        """The functions taken from the user's GLSL, in lighting.glsl's order.
+        """The functions taken from the user's GLSL, in ``SPLICED_FUNCTIONS``' order.
 
         Parameters
         ----------
@@ -548,18 +560,47 @@ class ShadingModel:
         OSError
             The user's file cannot be read.
         """
+        return self.spliced_source("lighting.glsl")
+
+    def spliced_source(self, file: str) -> str:
+        """A shader file of ``SPLICED_FILES`` with the chosen functions of it spliced in.
+
+        The file's helpers and top-level declarations go into the first file (in
+        ``SPLICED_FILES``' order, the order the shaders include them) that gets a chosen
+        function; a file that gets none is glshade's text.
+
+        Parameters
+        ----------
+        file : str
+            ``"lighting.glsl"`` or ``"shadow.glsl"``.
+
+        Returns
+        -------
+        str
+            As ``lighting_source``.
+
+        Raises
+        ------
+        ValueError
+            A file not in ``SPLICED_FILES``; as ``lighting_source``.
+        """
         from .glsl import read_shader as _read
 
-        return _spliced(self, _read("lighting.glsl"), self.source())
+        if file not in SPLICED_FILES:
+            raise ValueError(f"file: {file!r} is not one of {', '.join(SPLICED_FILES)}")
+        bases = tuple(_read(name) for name in SPLICED_FILES)
+        return _spliced(self, file, bases, self.source())
 
-    def _splice(self, base: str, user: str) -> str:
-        """lighting_source's work on the texts given."""
+    def _splice(self, file: str, bases: tuple[str, ...], user: str) -> str:
+        """spliced_source's work on the texts given (``bases``: SPLICED_FILES' texts)."""
+        names = list(SPLICED_FILES)
+        base = bases[names.index(file)]
         chosen = self.chosen(user)
         base_spans, user_spans = function_spans(base), function_spans(user)
         base_lines, user_lines = base.split("\n"), user.split("\n")
-        helpers = [n for n in user_spans if n not in base_spans]
-        own = {" ".join(t.split()) for _, _, t in declarations(base)}
-        used = set(re.findall(r"\w+", _blank_comments(base)))
+        helpers = [n for n in user_spans if n not in SPLICED_FUNCTIONS]
+        own = {" ".join(t.split()) for b in bases for _, _, t in declarations(b)}
+        used = {w for b in bases for w in re.findall(r"\w+", _blank_comments(b))}
         kept = []
         for name, line, text in declarations(user):
             if " ".join(text.split()) in own:
@@ -576,9 +617,10 @@ class ShadingModel:
             first, last = user_spans[name]
             return [f'#line {first + 1} "{self.name}"', *user_lines[first : last + 1]]
 
-        replace = {base_spans[n][0]: (base_spans[n][1], n) for n in chosen}
+        replace = {base_spans[n][0]: (base_spans[n][1], n) for n in chosen if n in base_spans}
+        first = next((f for f in names if any(n in SPLICED_FILES[f] for n in chosen)), file)
         out: list[str] = []
-        i, helpers_done = 0, False
+        i, helpers_done = 0, first != file  # helpers and declarations: the first file's
         while i < len(base_lines):
             if i not in replace:
                 out.append(base_lines[i])
@@ -592,17 +634,17 @@ class ShadingModel:
                     out += chunk(helper)
                 helpers_done = True
             out += chunk(name)
-            out.append(f'#line {last + 2} "lighting.glsl"')
+            out.append(f'#line {last + 2} "{file}"')
             i = last + 1
         return "\n".join(out)
 
 
 @functools.lru_cache(maxsize=32)
-def _spliced(model: ShadingModel, base: str, user: str) -> str:
-    """``model._splice``, once per model and texts: a check asks for it for every program
-    variant and stage, and parsing the functions in Python is what costs (0.7 s a
+def _spliced(model: ShadingModel, file: str, bases: tuple[str, ...], user: str) -> str:
+    """``model._splice``, once per model, file and texts: a check asks for it for every
+    program variant and stage, and parsing the functions in Python is what costs (0.7 s a
     check, measured, before this cache)."""
-    return model._splice(base, user)
+    return model._splice(file, bases, user)
 
 
 def load_function(spec: str) -> tuple[str, Callable[..., Any]]:

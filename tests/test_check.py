@@ -38,8 +38,8 @@ vec3 specular_light(vec3 P, vec3 N, vec3 C, vec3 ks, float ncoeff,
 def test_glshades_own_lighting_passes_every_case(renderer):
     result = check_shader(LIGHTING, renderer=renderer)
     assert result.passed, result.summary()
-    assert len(result.results) == 3 * len(check.CASES) == 48
-    assert result.light_types() == {"point": (0, 36), "sun": (0, 6), "spot": (0, 6)}
+    assert len(result.results) == 3 * len(check.CASES) == 60
+    assert result.light_types() == {"point": (0, 42), "sun": (0, 9), "spot": (0, 9)}
     assert {r.shading for r in result.results} == {"flat", "gouraud", "phong"}
     assert max(r.max_abs for r in result.results) < check.Tolerance().absolute / 10
 
@@ -74,6 +74,32 @@ vec3 directional_light(vec3 P, vec3 N, vec3 kd, vec3 ks) {
     return total;
 }
 """
+
+
+@pytest.mark.parametrize("case", ["shadow", "sun_shadow", "spot_shadow"])
+def test_a_shadow_case_darkens_the_lit_terms_and_never_ambient(case):
+    """SPEC section 14, in each light type's shadow case: the shadow takes pixels' diffuse
+    light (a student whose shadow does nothing fails there) and never adds specular
+    light, and the ambient term, rendered alone, is the same with shadows on and off."""
+    from glshade.reference import render_reference
+    from glshade.scene import make_options
+
+    build, options = check.CASES[case]
+    scene = build()
+    for shading in check.SHADINGS:
+        on = make_options(shading=shading, **options)
+        off = dataclasses.replace(on, shadows="off")
+        for terms in ("diffuse", "specular"):
+            lit, unlit = (
+                render_reference(scene, dataclasses.replace(o, terms=terms)) for o in (on, off)
+            )
+            assert (lit.color <= unlit.color + 1e-6).all(), (shading, terms)
+            darkened = (lit.color < unlit.color - 1e-3).any(axis=2).sum()
+            assert terms == "specular" or darkened >= 10, (shading, darkened)
+        ambient = [
+            render_reference(scene, dataclasses.replace(o, terms="ambient")) for o in (on, off)
+        ]
+        assert np.array_equal(ambient[0].color, ambient[1].color)
 
 
 def test_every_light_type_is_checked_on_its_own_in_every_shading():

@@ -51,7 +51,11 @@ class ShaderCompileError(RuntimeError):
 def _resolve(name: str, seen: set[str], model: LightingSource | None) -> list[str]:
     """The lines of ``name`` with its includes pulled in, each file opened by a symbolic
     ``#line 1 "file"`` and the includer's numbering restored after it."""
-    text = model.lighting_source() if model is not None and name == "lighting.glsl" else None
+    text = None
+    if model is not None and name == "lighting.glsl":
+        text = model.lighting_source()
+    elif model is not None and name == "shadow.glsl" and hasattr(model, "spliced_source"):
+        text = model.spliced_source(name)  # a ShadingModel's shadow functions (SPEC section 14)
     out: list[str] = []
     for number, line in enumerate((text or read_shader(name)).split("\n"), start=1):
         match = _INCLUDE.match(line)
