@@ -148,7 +148,7 @@ def vectors_svg() -> str:
     origin, scale = np.array([200.0, 200.0]), 150.0
     colours = {"N": "#000", "L": "#d80", "R": "#c00", "V": "#06c", "H": "#080"}
     parts = [
-        '<svg xmlns="http://www.w3.org/2000/svg" width="400" height="240" '
+        '<svg xmlns="http://www.w3.org/2000/svg" width="400" height="272" '
         'font-family="sans-serif" font-size="16">',
         '<defs><marker id="a" viewBox="0 0 10 10" refX="9" refY="5" markerWidth="7" '
         'markerHeight="7" orient="auto"><path d="M0,0 L10,5 L0,10 z"/></marker></defs>',
@@ -167,8 +167,8 @@ def vectors_svg() -> str:
         parts.append(
             f'<text x="{tx - 6:.1f}" y="{ty + 5:.1f}" fill="{colours[name]}">{name}</text>'
         )
-    parts.append(
-        '<text x="20" y="30" fill="#444">R = 2(N.L)N - L;  H = (L + V)/|L + V|</text></svg>'
+    parts.append(  # under the surface's labels: above it, N's label would overlap it
+        '<text x="20" y="258" fill="#444">R = 2(N.L)N - L;  H = (L + V)/|L + V|</text></svg>'
     )
     return "\n".join(parts) + "\n"
 

@@ -29,6 +29,21 @@ def test_the_guide_holds_both_implementations_of_every_term():
     assert (ROOT / "docs" / "img" / "vectors.svg").read_text() == build_guide.vectors_svg()
 
 
+def test_the_vectors_figures_formula_overlaps_no_label_or_arrow():
+    """The formula's line (16 px text: its top 16 px above its baseline) lies below every
+    other text's baseline and every arrow's end, so nothing overlaps it."""
+    import re
+
+    svg = build_guide.vectors_svg()
+    texts = re.findall(r'<text x="[\d.]+" y="([\d.]+)"[^>]*>([^<]*)</text>', svg)
+    formula = [float(y) for y, t in texts if t.startswith("R = ")]
+    others = [float(y) for y, t in texts if not t.startswith("R = ")]
+    ends = [float(y) for y in re.findall(r'y2="([\d.]+)"', svg)]
+    assert len(formula) == 1 and len(others) == 7 and len(ends) == 6
+    assert formula[0] - 16 > max(others + ends)
+    assert formula[0] <= float(re.search(r'height="(\d+)"', svg)[1])
+
+
 def test_the_guide_explains_what_a_student_meets():
     text = build_guide.guide()
     for word in ("TO_VARYING", "FROM_VARYING", "INTERPOLATION", "halfway", "fatt", "clamp"):
