@@ -190,7 +190,7 @@ def _ball_over_quad(lights: Sequence[Light]) -> Scene:
 
 # SPEC section 14's shadow maps, small (the 40 x 40 images need no more) and filtered
 # 3 x 3, so that the visibility takes values between 0 and 1 at the shadow's edge.
-SHADOWS = {"shadows": "map", "shadow_map_size": 256, "shadow_kernel": 3}
+SHADOWS = {"shadows": "map", "shadow_map_size": 128, "shadow_kernel": 3}
 
 CASES: dict[str, tuple[Callable[[], Scene], dict[str, Any]]] = {
     "light_behind": (lambda: _quad([PointLight((0.3, 3.0, -0.3))]), {}),  # R.V > 0 behind
@@ -702,15 +702,20 @@ def compare_renders(
     return results
 
 
-def _distance(results: list[CaseResult], candidate: Render) -> float:
-    """Mean squared difference between the submission's failing images and ``candidate``."""
+def _distance(
+    results: list[CaseResult], candidate: Render, scenes: dict[str, Scene] | None = None
+) -> float:
+    """Mean squared difference between the submission's failing images and ``candidate``
+    (``scenes``: the cases' scenes, built once for every candidate)."""
+    scenes = {} if scenes is None else scenes
     total = 0.0
     for r in results:
         if r.images is None:
             continue
-        case, options = CASES[r.case]
+        build, options = CASES[r.case]
         mine = r.images[0]
-        other = candidate(case(), make_options(shading=r.shading, **options))
+        scene = scenes.setdefault(r.case, build())
+        other = candidate(scene, make_options(shading=r.shading, **options))
         both = mine.mask & other.mask
         a, b = mine.color.astype(np.float64)[both], other.color.astype(np.float64)[both]
         with np.errstate(invalid="ignore"):
@@ -756,12 +761,13 @@ def diagnose(
     if all(r.images is None for r in results):
         return None
     base = ShadingModel.from_source("", numpy=numpy) if numpy else None
-    reference = _distance(results, _reference(base, cache=cache))
+    scenes: dict[str, Scene] = {}
+    reference = _distance(results, _reference(base, cache=cache), scenes)
     best: tuple[float, Any] = (reference, None)
     with np.errstate(all="ignore"):  # a mistake may overflow, as the submission did
         for mistake in MISTAKES:
             model = ShadingModel.from_source("", numpy={**(numpy or {}), **mistake.numpy})
-            score = _distance(results, _reference(model, mistake.shading, cache))
+            score = _distance(results, _reference(model, mistake.shading, cache), scenes)
             if score < best[0]:
                 best = (score, mistake)
     if best[1] is None or best[0] > MATCH * reference:
@@ -825,6 +831,8 @@ def run_check(
 
         renderer = make_gl()
     t0 = time.perf_counter()
+    if cache is None:  # the reference's images, for the functions-alone checks too
+        cache = {}
     try:
         reference = _reference(model, cache=cache)
 

@@ -145,6 +145,7 @@ def _specular(
     normalise: bool = True,
     eye_space: bool = False,
     fatt: Fatt = attenuation_factor,
+    normalize: Callable[[np.ndarray], np.ndarray] = lighting.safe_normalize,
 ) -> Callable[..., np.ndarray]:
     def specular_light(
         P: Any,
@@ -170,7 +171,7 @@ def _specular(
         Vl = np.broadcast_to(V[..., None, :], L.shape)
         if blinn or halfway:
             Nl = np.broadcast_to(N[..., None, :], L.shape)
-            factor = lighting.phong_factor(Nl, lighting.safe_normalize(L + Vl), ncoeff)
+            factor = lighting.phong_factor(Nl, normalize(L + Vl), ncoeff)  # Blinn's H
         else:
             R = reflect_sign * (2.0 * n_dot_l[..., None] * N[..., None, :] - L)
             factor = lighting.phong_factor(R, Vl, ncoeff)
@@ -275,7 +276,10 @@ MISTAKES = (
         "N is not renormalised: an interpolated normal is shorter than 1 inside a "
         "triangle. safe_normalize must return v / length(v) (and 0 for a zero vector).",
         (("return len > EPSILON ? v / len : vec3(0.0);", "return len > EPSILON ? v : vec3(0.0);"),),
-        {"safe_normalize": _no_normalize},
+        {  # lighting.glsl's safe_normalize also makes Blinn's H
+            "safe_normalize": _no_normalize,
+            "specular_light": _specular(normalize=_no_normalize),
+        },
     ),
     Mistake(
         "no_specular_gate",
