@@ -727,6 +727,19 @@ def _distance(
 
 
 MATCH = 0.1  # a mistake explains a failure when it is this much closer than the reference
+DIAGNOSED = 16  # failed cases the mistakes are rendered on, at most
+
+
+def _few(results: list[CaseResult], most: int = DIAGNOSED) -> list[CaseResult]:
+    """The results, with images kept on at most ``most`` failing ones, taken in turn
+    from each shading (what the diagnosis compares the mistakes on)."""
+    failed = {s: [r for r in results if r.images is not None and r.shading == s] for s in SHADINGS}
+    chosen: set[int] = set()
+    while len(chosen) < most and any(failed.values()):
+        for s in SHADINGS:
+            if failed[s] and len(chosen) < most:
+                chosen.add(id(failed[s].pop(0)))
+    return [r if id(r) in chosen else replace(r, images=None) for r in results]
 
 
 def diagnose(
@@ -737,9 +750,10 @@ def diagnose(
     """The known mistake that best explains the failing images, if one does.
 
     Each mistake of glshade.mistakes is rendered by the NumPy reference on the failed cases
-    and scored by its mean squared difference to the user's images (plus the share of
-    pixels whose coverage differs); it explains the failure when its score is at most
-    ``MATCH`` times the correct reference's.
+    (``DIAGNOSED`` of them at most, taken in turn from each shading) and scored by its
+    mean squared difference to the user's images (plus the share of pixels whose coverage
+    differs); it explains the failure when its score is at most ``MATCH`` times the
+    correct reference's.
 
     Parameters
     ----------
@@ -760,6 +774,7 @@ def diagnose(
 
     if all(r.images is None for r in results):
         return None
+    results = _few(results)
     base = ShadingModel.from_source("", numpy=numpy) if numpy else None
     scenes: dict[str, Scene] = {}
     reference = _distance(results, _reference(base, cache=cache), scenes)

@@ -47,7 +47,6 @@ from .check import (
     CASES,
     LIGHT_TYPES,
     SHADINGS,
-    CaseResult,
     CheckResult,
     Tolerance,
     _compare,
@@ -430,7 +429,7 @@ def _grade(job: Job, renderer: Any) -> StudentGrade:
     if not result.passed:
         result.todo = _todo_functions(model, model.source())
         if not result.todo:
-            result.mistake = diagnose(_few(result.results), dict(model.numpy), _CACHE)
+            result.mistake = diagnose(result.results, dict(model.numpy), _CACHE)
     if job.report is not None:
         write_report(result, job.report)
     rubric = job.rubric or Rubric.load()
@@ -441,18 +440,6 @@ def _grade(job: Job, renderer: Any) -> StudentGrade:
     done.failed = [r.key for r in result.results if not r.passed]
     done.seconds = time.perf_counter() - t0
     return done
-
-
-def _few(results: list[CaseResult], most: int = 16) -> list[CaseResult]:
-    """The results, with images kept on at most ``most`` failing ones, taken in turn
-    from each shading (what the diagnosis compares the mistakes on)."""
-    failed = {s: [r for r in results if r.images is not None and r.shading == s] for s in SHADINGS}
-    chosen: set[int] = set()
-    while len(chosen) < most and any(failed.values()):
-        for s in SHADINGS:
-            if failed[s] and len(chosen) < most:
-                chosen.add(id(failed[s].pop(0)))
-    return [r if id(r) in chosen else replace(r, images=None) for r in results]
 
 
 def _cells(

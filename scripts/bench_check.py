@@ -1,5 +1,5 @@
-"""How long `glshade check` takes: the corpus (12 cases x flat, Gouraud, Phong) rendered
-by the GPU with a user's model and by the NumPy reference, compared case by case.
+"""How long `glshade check` takes: the corpus (``check.CASES`` x flat, Gouraud, Phong)
+rendered by the GPU with a user's model and by the NumPy reference, compared case by case.
 
 Prints the first check in a fresh process (context made, programs compiled) and the
 next ones (programs cached), on glshade's own shaders/lighting.glsl, and the time of a

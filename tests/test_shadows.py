@@ -394,3 +394,25 @@ def test_a_suns_map_holds_every_objects_box():
     assert (st > 0).all() and (st < 512).all(), st
     # and fitted tight: the larger extent fills the map but for its 1% padding
     assert max(st.min(axis=0).min(), 512 - st.max(axis=0).max()) < 512 * 0.01
+
+
+def test_the_references_depth_maps_are_kept_for_the_same_tiles_and_triangles():
+    """A frame of the same tiles and triangles reuses its maps (the check renders each
+    shadow case with many lighting models); another light, or the ball moved, renders
+    new ones; the kept maps are read-only and equal to freshly rendered ones."""
+    from glshade.prepare import prepare_frame
+    from glshade.reference import shadow
+    from glshade.scene import make_options
+
+    def frame(scene, **options):
+        opts = make_options(shadows="map", shadow_map_size=64, **options)
+        return prepare_frame(scene, opts)
+
+    scene = sphere_over_plane([SUN], size=32, sub=1)
+    first = shadow.depth_maps(frame(scene))
+    assert not first.flags.writeable
+    assert shadow.depth_maps(frame(scene, shading="gouraud", terms="diffuse")) is first
+    assert np.array_equal(first, shadow._render_depth_maps(frame(scene)))
+    other = shadow.depth_maps(frame(sphere_over_plane([SPOT], size=32, sub=1)))
+    moved = shadow.depth_maps(frame(sphere_over_plane([SUN], h=1.2, size=32, sub=1)))
+    assert other is not first and moved is not first and not np.array_equal(moved, first)

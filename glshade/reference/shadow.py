@@ -12,6 +12,8 @@ float64; where float32 rounding on the GPU could change a tap's outcome (a depth
 
 from __future__ import annotations
 
+import hashlib
+from collections import OrderedDict
 from collections.abc import Callable
 
 import numpy as np
@@ -42,9 +44,33 @@ DEPTH_EPS = 1e-5  # relative: a comparison this close to its bias may go either 
 EXACT_OFFSET_REL = 1e-5  # "exact": rays start this far along N, times the scene's size
 
 
+KEPT_BYTES = 64 << 20  # depth maps kept for frames of the same tiles and triangles
+_KEPT: OrderedDict[str, np.ndarray] = OrderedDict()
+
+
+def _maps_key(frame: Frame) -> str:
+    """What depth_maps reads of ``frame``, hashed: the tiles' size and matrices, and each
+    item's triangles and frame (not its material, the lights' colours or the shading)."""
+    maps = frame.shadows
+    assert maps is not None
+    h = hashlib.sha256(str(maps.size).encode())
+    for tile in maps.tiles:
+        for a in (tile.anchor, tile.clip_from_world, tile.texel_from_world):
+            h.update(np.ascontiguousarray(a, dtype=np.float64).tobytes())
+    for item in frame.items:
+        for a in (item.centre, item.origin, item.world_from_local, item.mesh.vertices):
+            h.update(np.ascontiguousarray(a, dtype=np.float64).tobytes())
+        h.update(np.ascontiguousarray(item.mesh.faces, dtype=np.int64).tobytes())
+    return h.hexdigest()
+
+
 def depth_maps(frame: Frame) -> np.ndarray:
     """(T, S, S) float32: each tile's least light depth per texel, row 0 at the bottom
     (GL's texel rows), CLEAR_DEPTH where no triangle covers a texel's centre.
+
+    The maps of a frame whose tiles and triangles were seen lately are not rendered
+    again (``KEPT_BYTES`` of them, the latest kept): the check renders each of its
+    shadow cases with many lighting models, and the maps do not depend on the lighting.
 
     Parameters
     ----------
@@ -54,7 +80,23 @@ def depth_maps(frame: Frame) -> np.ndarray:
     Returns
     -------
     numpy.ndarray
+        Read-only (it may be a kept one).
     """
+    key = _maps_key(frame)
+    if key in _KEPT:
+        _KEPT.move_to_end(key)
+        return _KEPT[key]
+    out = _render_depth_maps(frame)
+    out.flags.writeable = False
+    if out.nbytes <= KEPT_BYTES:
+        _KEPT[key] = out
+        while sum(a.nbytes for a in _KEPT.values()) > KEPT_BYTES:
+            _KEPT.popitem(last=False)
+    return out
+
+
+def _render_depth_maps(frame: Frame) -> np.ndarray:
+    """depth_maps' work: the tiles rasterised."""
     from .render import _weights, _window  # the image's own window mapping and weights
 
     maps = frame.shadows
