@@ -4,9 +4,9 @@ that states the task in the words of the spec, and the command that grades it
 (``glshade check lighting.glsl``).
 
 The sequence (``EXERCISES``): 1, the three term functions of SPEC section 4; 3, the sun
-and spot lights of SPEC section 13; 4, attenuation and Blinn's half-vector (SPEC section
-4); 5, applying each light's shadow-map visibility (SPEC section 14). ``LEFT`` says why 2
-is not here yet.
+and spot lights of SPEC section 13; 4, attenuation and Blinn's half-vector (both of
+SPEC section 4); 5, applying each light's shadow-map visibility (SPEC section 14).
+``LEFT`` says why 2 is not here yet.
 """
 
 from __future__ import annotations

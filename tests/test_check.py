@@ -127,7 +127,9 @@ def test_a_broken_light_type_fails_and_is_named(renderer, tmp_path, old, new, li
     assert failed == {f"{c}/{s}" for c in check.CASES if check.light_type(c) == light
                       for s in check.SHADINGS}  # fmt: skip
     summary = result.summary()
-    assert f"{light} light cases fail" in summary and f"{light} FAIL (6 of 6)" in summary
+    n = len(failed)  # every case of the light type, in each shading
+    assert f"{light} light cases fail" in summary and f"{light} FAIL ({n} of {n})" in summary
+    assert n == 9  # the sun's and the spot's three cases: on a quad, on the ball, shadowed
     other = "sun" if light == "spot" else "spot"
     assert f"{other} pass" in summary and "point pass" in summary
 

@@ -129,7 +129,7 @@ def _score(renderer, text, tmp_path, **job):
 
 def test_the_default_rubric_is_meaningful(renderer, tmp_path):
     """Forgetting ka loses the ambient term's share (not every case); attenuation by d
-    loses the attenuation group's share of the lit terms (not 3 cases in 48)."""
+    loses the attenuation group's share of the lit terms (not 3 cases in 60)."""
     assert _score(renderer, LIGHTING, tmp_path).score == 100
     assert _score(renderer, _mistake("ambient_without_ka"), tmp_path).score == 80
     linear = _score(renderer, LINEAR, tmp_path)
