@@ -449,3 +449,33 @@ def test_the_edge_allowance_is_for_silhouette_pixels_only():
     assert not passed and figures["failing_pixels"] == 1
     edge = with_pixel(ref, color[4, 4], at=(4, 5))
     assert check._compare(edge, ref, tol)[0]
+
+
+def test_a_files_shadow_and_lighting_functions_each_go_into_their_file(renderer):
+    """A file holding functions of lighting.glsl and of shadow.glsl: each replaces
+    glshade's in its own file, its helper goes in once, before the first of them (in
+    lighting.glsl, which the shaders include first), and the program compiles and
+    renders a shadow case as glshade's own file does."""
+    shadow_lights = _read("shadow.glsl")
+    first, last = glshade.model.function_spans(shadow_lights)["shadow_lights"]
+    body = "\n".join(shadow_lights.split("\n")[first : last + 1])
+    text = (
+        "vec3 twice(vec3 v) { return 2.0 * v; }\n"
+        "vec3 ambient_light(vec3 ka, vec3 Ia) {\n    return 0.5 * twice(ka * Ia);\n}\n"
+        + body.replace("* vis;", "* twice(vec3(0.5 * vis));")
+    )
+    model = glshade.ShadingModel.from_source(text, "mine.glsl")
+    assert model.chosen() == ("ambient_light", "shadow_lights")
+    lighting, shadows = model.lighting_source(), model.spliced_source("shadow.glsl")
+    assert lighting.count("vec3 twice(") == 1 and "0.5 * twice(ka * Ia)" in lighting
+    assert "vec3 twice(" not in shadows and shadows.count("twice(vec3(0.5 * vis))") == 3
+    assert '#line 5 "mine.glsl"' in shadows  # the user's lines, for compile errors
+    with pytest.raises(ValueError, match="^file: 'phong.frag' is not one of"):
+        model.spliced_source("phong.frag")
+    build, options = check.CASES["sun_shadow"]
+    scene = build()
+    mine = renderer.render(scene, model=model, **options)
+    ours = renderer.render(scene, **options)
+    assert np.abs(mine.color - ours.color).max() < 1e-6
+    dark = model.replace(text=text.replace("0.5 * vis", "0.0 * vis"))  # the GPU runs it
+    assert np.abs(renderer.render(scene, model=dark, **options).color - ours.color).max() > 0.1
