@@ -176,6 +176,22 @@ def _camera_on_surface() -> Scene:
     return Scene(Mesh(v, f, MATERIAL), camera, [PointLight((0.0, 0.0, 1.5))], Ia=0.4, bC=BACKGROUND)
 
 
+def _ball_over_quad(lights: Sequence[Light]) -> Scene:
+    """A ball standing over the quad, one mesh: the light's shadow of it on the quad, and
+    the ball's own dark side, where only ambient light is left."""
+    from .demo import icosphere
+
+    quad, quad_faces = _grid(extent=1.2)
+    ball, ball_faces = icosphere(1, 0.35)
+    v = np.concatenate([quad, ball + (0.1, 0.1, 0.5)])
+    f = np.concatenate([quad_faces, ball_faces + len(quad)])
+    return Scene(Mesh(v, f, MATERIAL), _camera(ABOVE), list(lights), Ia=0.4, bC=BACKGROUND)
+
+
+# SPEC section 14's shadow maps, small (the 40 x 40 images need no more) and filtered
+# 3 x 3, so that the visibility takes values between 0 and 1 at the shadow's edge.
+SHADOWS = {"shadows": "map", "shadow_map_size": 128, "shadow_kernel": 3}
+
 CASES: dict[str, tuple[Callable[[], Scene], dict[str, Any]]] = {
     "light_behind": (lambda: _quad([PointLight((0.3, 3.0, -0.3))]), {}),  # R.V > 0 behind
     "grazing": (lambda: _quad([PointLight((3.0, 0.4, 0.04))]), {}),
@@ -210,6 +226,17 @@ CASES: dict[str, tuple[Callable[[], Scene], dict[str, Any]]] = {
     "spot_sphere": (
         lambda: _sphere([SpotLight((-1.2, -2.0, 1.6), (0.5, 0.85, -0.6), 8.0, 16.0, 1.6)]),
         {"attenuation": "quadratic", "attenuation_coeffs": (0.5, 0.3, 0.2)},
+    ),
+    # SPEC section 4's Blinn-Phong option: (N.H)^n, H = (L + V)/|L + V|, for R.V.
+    "blinn": (_sphere, {"reflection": "blinn"}),
+    # SPEC section 14: a ball's shadow on the quad under each light type. The lights'
+    # functions see I0 vis (shadow.glsl's shadow_lights sets it before they run), so the
+    # diffuse and specular shares fall in the shadow and the ambient term stays.
+    "shadow": (lambda: _ball_over_quad([PointLight((-0.6, 0.5, 2.0))]), SHADOWS),
+    "sun_shadow": (lambda: _ball_over_quad([DirectionalLight((0.35, 0.25, -1.0))]), SHADOWS),
+    "spot_shadow": (
+        lambda: _ball_over_quad([SpotLight((0.5, -0.4, 2.2), (-0.25, 0.25, -1.0), 22.0, 32.0)]),
+        SHADOWS,
     ),
 }
 LIGHT_TYPES: dict[str, str] = {
@@ -675,15 +702,20 @@ def compare_renders(
     return results
 
 
-def _distance(results: list[CaseResult], candidate: Render) -> float:
-    """Mean squared difference between the submission's failing images and ``candidate``."""
+def _distance(
+    results: list[CaseResult], candidate: Render, scenes: dict[str, Scene] | None = None
+) -> float:
+    """Mean squared difference between the submission's failing images and ``candidate``
+    (``scenes``: the cases' scenes, built once for every candidate)."""
+    scenes = {} if scenes is None else scenes
     total = 0.0
     for r in results:
         if r.images is None:
             continue
-        case, options = CASES[r.case]
+        build, options = CASES[r.case]
         mine = r.images[0]
-        other = candidate(case(), make_options(shading=r.shading, **options))
+        scene = scenes.setdefault(r.case, build())
+        other = candidate(scene, make_options(shading=r.shading, **options))
         both = mine.mask & other.mask
         a, b = mine.color.astype(np.float64)[both], other.color.astype(np.float64)[both]
         with np.errstate(invalid="ignore"):
@@ -695,6 +727,19 @@ def _distance(results: list[CaseResult], candidate: Render) -> float:
 
 
 MATCH = 0.1  # a mistake explains a failure when it is this much closer than the reference
+DIAGNOSED = 16  # failed cases the mistakes are rendered on, at most
+
+
+def _few(results: list[CaseResult], most: int = DIAGNOSED) -> list[CaseResult]:
+    """The results, with images kept on at most ``most`` failing ones, taken in turn
+    from each shading (what the diagnosis compares the mistakes on)."""
+    failed = {s: [r for r in results if r.images is not None and r.shading == s] for s in SHADINGS}
+    chosen: set[int] = set()
+    while len(chosen) < most and any(failed.values()):
+        for s in SHADINGS:
+            if failed[s] and len(chosen) < most:
+                chosen.add(id(failed[s].pop(0)))
+    return [r if id(r) in chosen else replace(r, images=None) for r in results]
 
 
 def diagnose(
@@ -705,9 +750,10 @@ def diagnose(
     """The known mistake that best explains the failing images, if one does.
 
     Each mistake of glshade.mistakes is rendered by the NumPy reference on the failed cases
-    and scored by its mean squared difference to the user's images (plus the share of
-    pixels whose coverage differs); it explains the failure when its score is at most
-    ``MATCH`` times the correct reference's.
+    (``DIAGNOSED`` of them at most, taken in turn from each shading) and scored by its
+    mean squared difference to the user's images (plus the share of pixels whose coverage
+    differs); it explains the failure when its score is at most ``MATCH`` times the
+    correct reference's.
 
     Parameters
     ----------
@@ -728,13 +774,15 @@ def diagnose(
 
     if all(r.images is None for r in results):
         return None
+    results = _few(results)
     base = ShadingModel.from_source("", numpy=numpy) if numpy else None
-    reference = _distance(results, _reference(base, cache=cache))
+    scenes: dict[str, Scene] = {}
+    reference = _distance(results, _reference(base, cache=cache), scenes)
     best: tuple[float, Any] = (reference, None)
     with np.errstate(all="ignore"):  # a mistake may overflow, as the submission did
         for mistake in MISTAKES:
             model = ShadingModel.from_source("", numpy={**(numpy or {}), **mistake.numpy})
-            score = _distance(results, _reference(model, mistake.shading, cache))
+            score = _distance(results, _reference(model, mistake.shading, cache), scenes)
             if score < best[0]:
                 best = (score, mistake)
     if best[1] is None or best[0] > MATCH * reference:
@@ -798,6 +846,8 @@ def run_check(
 
         renderer = make_gl()
     t0 = time.perf_counter()
+    if cache is None:  # the reference's images, for the functions-alone checks too
+        cache = {}
     try:
         reference = _reference(model, cache=cache)
 

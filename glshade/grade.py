@@ -47,7 +47,6 @@ from .check import (
     CASES,
     LIGHT_TYPES,
     SHADINGS,
-    CaseResult,
     CheckResult,
     Tolerance,
     _compare,
@@ -109,6 +108,7 @@ plain = 40       # the lit sphere and quad: the equations themselves
 hard = 25        # SPEC section 5's light behind, grazing, on the surface, zero normal
 exponent = 15    # n = 0, 1, 1e4, 1e6
 attenuation = 20 # fatt = 1 / (c0 + c1 d + c2 d^2)
+shadow = 20      # SPEC section 14: a shadow takes each light's diffuse and specular share
 
 [cases]          # each case's group
 light_behind = "hard"
@@ -127,6 +127,10 @@ sun = "plain"
 sun_sphere = "plain"
 spot = "plain"
 spot_sphere = "attenuation"
+blinn = "plain"
+shadow = "shadow"
+sun_shadow = "shadow"
+spot_shadow = "shadow"
 """
 
 
@@ -425,7 +429,7 @@ def _grade(job: Job, renderer: Any) -> StudentGrade:
     if not result.passed:
         result.todo = _todo_functions(model, model.source())
         if not result.todo:
-            result.mistake = diagnose(_few(result.results), dict(model.numpy), _CACHE)
+            result.mistake = diagnose(result.results, dict(model.numpy), _CACHE)
     if job.report is not None:
         write_report(result, job.report)
     rubric = job.rubric or Rubric.load()
@@ -436,18 +440,6 @@ def _grade(job: Job, renderer: Any) -> StudentGrade:
     done.failed = [r.key for r in result.results if not r.passed]
     done.seconds = time.perf_counter() - t0
     return done
-
-
-def _few(results: list[CaseResult], most: int = 16) -> list[CaseResult]:
-    """The results, with images kept on at most ``most`` failing ones, taken in turn
-    from each shading (what the diagnosis compares the mistakes on)."""
-    failed = {s: [r for r in results if r.images is not None and r.shading == s] for s in SHADINGS}
-    chosen: set[int] = set()
-    while len(chosen) < most and any(failed.values()):
-        for s in SHADINGS:
-            if failed[s] and len(chosen) < most:
-                chosen.add(id(failed[s].pop(0)))
-    return [r if id(r) in chosen else replace(r, images=None) for r in results]
 
 
 def _cells(

@@ -38,8 +38,8 @@ vec3 specular_light(vec3 P, vec3 N, vec3 C, vec3 ks, float ncoeff,
 def test_glshades_own_lighting_passes_every_case(renderer):
     result = check_shader(LIGHTING, renderer=renderer)
     assert result.passed, result.summary()
-    assert len(result.results) == 3 * len(check.CASES) == 48
-    assert result.light_types() == {"point": (0, 36), "sun": (0, 6), "spot": (0, 6)}
+    assert len(result.results) == 3 * len(check.CASES) == 60
+    assert result.light_types() == {"point": (0, 42), "sun": (0, 9), "spot": (0, 9)}
     assert {r.shading for r in result.results} == {"flat", "gouraud", "phong"}
     assert max(r.max_abs for r in result.results) < check.Tolerance().absolute / 10
 
@@ -76,6 +76,32 @@ vec3 directional_light(vec3 P, vec3 N, vec3 kd, vec3 ks) {
 """
 
 
+@pytest.mark.parametrize("case", ["shadow", "sun_shadow", "spot_shadow"])
+def test_a_shadow_case_darkens_the_lit_terms_and_never_ambient(case):
+    """SPEC section 14, in each light type's shadow case: the shadow takes pixels' diffuse
+    light (a student whose shadow does nothing fails there) and never adds specular
+    light, and the ambient term, rendered alone, is the same with shadows on and off."""
+    from glshade.reference import render_reference
+    from glshade.scene import make_options
+
+    build, options = check.CASES[case]
+    scene = build()
+    for shading in check.SHADINGS:
+        on = make_options(shading=shading, **options)
+        off = dataclasses.replace(on, shadows="off")
+        for terms in ("diffuse", "specular"):
+            lit, unlit = (
+                render_reference(scene, dataclasses.replace(o, terms=terms)) for o in (on, off)
+            )
+            assert (lit.color <= unlit.color + 1e-6).all(), (shading, terms)
+            darkened = (lit.color < unlit.color - 1e-3).any(axis=2).sum()
+            assert terms == "specular" or darkened >= 10, (shading, darkened)
+        ambient = [
+            render_reference(scene, dataclasses.replace(o, terms="ambient")) for o in (on, off)
+        ]
+        assert np.array_equal(ambient[0].color, ambient[1].color)
+
+
 def test_every_light_type_is_checked_on_its_own_in_every_shading():
     for light in ("point", "sun", "spot"):
         cases = [c for c in check.CASES if check.light_type(c) == light]
@@ -101,7 +127,9 @@ def test_a_broken_light_type_fails_and_is_named(renderer, tmp_path, old, new, li
     assert failed == {f"{c}/{s}" for c in check.CASES if check.light_type(c) == light
                       for s in check.SHADINGS}  # fmt: skip
     summary = result.summary()
-    assert f"{light} light cases fail" in summary and f"{light} FAIL (6 of 6)" in summary
+    n = len(failed)  # every case of the light type, in each shading
+    assert f"{light} light cases fail" in summary and f"{light} FAIL ({n} of {n})" in summary
+    assert n == 9  # the sun's and the spot's three cases: on a quad, on the ball, shadowed
     other = "sun" if light == "spot" else "spot"
     assert f"{other} pass" in summary and "point pass" in summary
 
@@ -421,3 +449,33 @@ def test_the_edge_allowance_is_for_silhouette_pixels_only():
     assert not passed and figures["failing_pixels"] == 1
     edge = with_pixel(ref, color[4, 4], at=(4, 5))
     assert check._compare(edge, ref, tol)[0]
+
+
+def test_a_files_shadow_and_lighting_functions_each_go_into_their_file(renderer):
+    """A file holding functions of lighting.glsl and of shadow.glsl: each replaces
+    glshade's in its own file, its helper goes in once, before the first of them (in
+    lighting.glsl, which the shaders include first), and the program compiles and
+    renders a shadow case as glshade's own file does."""
+    shadow_lights = _read("shadow.glsl")
+    first, last = glshade.model.function_spans(shadow_lights)["shadow_lights"]
+    body = "\n".join(shadow_lights.split("\n")[first : last + 1])
+    text = (
+        "vec3 twice(vec3 v) { return 2.0 * v; }\n"
+        "vec3 ambient_light(vec3 ka, vec3 Ia) {\n    return 0.5 * twice(ka * Ia);\n}\n"
+        + body.replace("* vis;", "* twice(vec3(0.5 * vis));")
+    )
+    model = glshade.ShadingModel.from_source(text, "mine.glsl")
+    assert model.chosen() == ("ambient_light", "shadow_lights")
+    lighting, shadows = model.lighting_source(), model.spliced_source("shadow.glsl")
+    assert lighting.count("vec3 twice(") == 1 and "0.5 * twice(ka * Ia)" in lighting
+    assert "vec3 twice(" not in shadows and shadows.count("twice(vec3(0.5 * vis))") == 3
+    assert '#line 5 "mine.glsl"' in shadows  # the user's lines, for compile errors
+    with pytest.raises(ValueError, match="^file: 'phong.frag' is not one of"):
+        model.spliced_source("phong.frag")
+    build, options = check.CASES["sun_shadow"]
+    scene = build()
+    mine = renderer.render(scene, model=model, **options)
+    ours = renderer.render(scene, **options)
+    assert np.abs(mine.color - ours.color).max() < 1e-6
+    dark = model.replace(text=text.replace("0.5 * vis", "0.0 * vis"))  # the GPU runs it
+    assert np.abs(renderer.render(scene, model=dark, **options).color - ours.color).max() > 0.1
