@@ -239,9 +239,9 @@ EXERCISES = {
     ),
 }
 LEFT = {
-    2: "the vertex and fragment shaders of Gouraud and Phong: the check replaces "
-    "functions of lighting.glsl and shadow.glsl, not whole shaders, so it cannot grade "
-    "them yet",
+    2: "the vertex and fragment shaders of Gouraud and Phong: of their steps only "
+    "phong.frag's renormalised normal is a function the check replaces (fragment_normal "
+    "of lighting.glsl); the normal transformation and Gouraud's spaces are not yet",
 }
 
 

@@ -13,7 +13,7 @@ uniforms.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
 import numpy as np
@@ -634,6 +634,33 @@ def phong_light(
             attenuation=attenuation, **view,
         )  # fmt: skip
     return color
+
+
+def fragment_normal(
+    interpolated: np.ndarray, normalize: Callable[[np.ndarray], np.ndarray] = safe_normalize
+) -> np.ndarray:
+    """phong.frag's N at each fragment: the interpolated world normal, renormalised
+    (SPEC section 6); a zero one stays zero.
+
+    Parameters
+    ----------
+    interpolated : (..., 3) float
+        The normals interpolated across the triangle, world space (shorter than 1 inside
+        it).
+    normalize : callable
+        The ``safe_normalize`` to use (a shading model's NumPy may replace it).
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3) unit normals, or zero where ``interpolated`` has no direction.
+
+    Examples
+    --------
+    >>> fragment_normal(np.array([[0.0, 0.0, 0.5]]))
+    array([[0., 0., 1.]])
+    """
+    return normalize(interpolated)
 
 
 def _shadowed(

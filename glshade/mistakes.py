@@ -93,6 +93,11 @@ class Mistake:
         return ShadingModel.from_source(self.glsl(), f"{self.name}.glsl", numpy=self.numpy)
 
 
+def _interpolated(v: np.ndarray) -> np.ndarray:
+    """phong.frag's N as interpolated, not renormalised (fragment_normal returning it)."""
+    return np.asarray(v, dtype=np.float64)
+
+
 def _light_vector(
     P: np.ndarray, S: np.ndarray, eps: float, normalise: bool
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -280,6 +285,14 @@ MISTAKES = (
             "safe_normalize": _no_normalize,
             "specular_light": _specular(normalize=_no_normalize),
         },
+    ),
+    Mistake(
+        "normal_not_renormalised",
+        "Phong's normal is not renormalised per fragment: the normal interpolated across a "
+        "triangle is shorter than 1 inside it, so the shading dims between the vertices. "
+        "fragment_normal must return safe_normalize(interpolated) (SPEC section 6).",
+        (("    return safe_normalize(interpolated);", "    return interpolated;"),),
+        {"fragment_normal": _interpolated},
     ),
     Mistake(
         "no_specular_gate",

@@ -42,6 +42,7 @@ __all__ = [
     "SHADOW_FUNCTIONS",
     "SPLICED_FILES",
     "SPLICED_FUNCTIONS",
+    "STAGE_FUNCTIONS",
     "TERM_FUNCTIONS",
     "NumpyLighting",
     "ShadingModel",
@@ -63,14 +64,22 @@ TERM_FUNCTIONS = ("ambient_light", "diffuse_light", "specular_light")  # SPEC se
 # spot cases test them); a NumPy mirror may replace their two loops (the known mistakes
 # of glshade.mistakes do), else it is glshade.lighting's own.
 CASTER_FUNCTIONS = ("view_vector", "caster_light", "directional_light", "cone_factor", "spot_light")
-NUMPY_FUNCTIONS = (*LIGHTING_FUNCTIONS, "directional_light", "spot_light")  # a NumPy mirror's
+# The shaders' own steps around the lighting: phong.frag's renormalised normal
+# (SPEC section 6), so a user's GLSL and a NumPy mirror (a known mistake's) may replace it.
+STAGE_FUNCTIONS = ("fragment_normal",)
+NUMPY_FUNCTIONS = (*LIGHTING_FUNCTIONS, "directional_light", "spot_light", *STAGE_FUNCTIONS)
 # SPEC section 14's lookup (shadow.glsl, compiled only where a light casts): a user's GLSL
 # may replace it too (exercise 5 writes shadow_lights); its NumPy side stays glshade's
 # (glshade.reference.shadow), which a NumPy phong_light sees as ``visibility``.
 SHADOW_FUNCTIONS = ("receiver_slope", "tile_visibility", "cube_face", "shadow_lights")
 # Each shader file a user's functions are spliced into -> its functions, in its order.
 SPLICED_FILES = {
-    "lighting.glsl": (*LIGHTING_FUNCTIONS[:-1], *CASTER_FUNCTIONS, LIGHTING_FUNCTIONS[-1]),
+    "lighting.glsl": (
+        *LIGHTING_FUNCTIONS[:-1],
+        *CASTER_FUNCTIONS,
+        LIGHTING_FUNCTIONS[-1],
+        *STAGE_FUNCTIONS,
+    ),
     "shadow.glsl": SHADOW_FUNCTIONS,
 }
 # Every function a user's GLSL may replace, in lighting.glsl's order, then shadow.glsl's.
@@ -210,6 +219,9 @@ class NumpyLighting:
         The replacement where one is given, else glshade.lighting's.
     directional_light, spot_light : callable
         The light casters' loops (SPEC section 13): the replacement, else glshade's.
+    fragment_normal : callable
+        phong.frag's normal at a fragment: the replacement, else glshade's (with this
+        object's ``safe_normalize``).
 
     Raises
     ------
@@ -250,8 +262,25 @@ class NumpyLighting:
             "directional_light", lighting.directional_light
         )
         self.spot_light: Callable[..., Any] = overrides.get("spot_light", lighting.spot_light)
+        if "fragment_normal" in overrides:
+            self.fragment_normal = overrides["fragment_normal"]  # type: ignore[method-assign]
         if "phong_light" in overrides:
             self.phong_light = overrides["phong_light"]  # type: ignore[method-assign]
+
+    def fragment_normal(self, interpolated: np.ndarray) -> np.ndarray:
+        """glshade.lighting.fragment_normal with this object's ``safe_normalize``.
+
+        Parameters
+        ----------
+        interpolated : (..., 3) float
+            Normals interpolated across a triangle, world space.
+
+        Returns
+        -------
+        numpy.ndarray
+            (..., 3) unit normals, or zero where ``interpolated`` has no direction.
+        """
+        return lighting.fragment_normal(interpolated, self.safe_normalize)
 
     def phong_light(
         self,

@@ -240,3 +240,9 @@ vec3 phong_light(vec3 P, vec3 N, vec3 ka, vec3 kd, vec3 ks) {
 #endif
     return color;
 }
+
+// phong.frag's N at a fragment (SPEC section 6: N is renormalised at each pixel): the
+// interpolated world normal is shorter than 1 inside a triangle; a zero one stays zero
+vec3 fragment_normal(vec3 interpolated) {
+    return safe_normalize(interpolated);
+}

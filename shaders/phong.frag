@@ -52,7 +52,7 @@ void main() {
     ks *= texels[TEXTURE_KS - 1];
 #endif
 #endif
-    vec3 N = safe_normalize(FROM_VARYING(v_normal_world));
+    vec3 N = fragment_normal(FROM_VARYING(v_normal_world));
 #ifdef SHADOWS
     shadow_lights(P, N);  // SPEC section 14: each casting light's I0 times its visibility at P
 #endif

@@ -151,6 +151,21 @@ def test_a_mistakes_glsl_matches_its_own_numpy(renderer):
     assert check.run_check(mistake.model(), renderer=renderer).passed
 
 
+def test_an_unrenormalised_fragment_normal_fails_in_phong_only(renderer):
+    """phong.frag's normal is lighting.glsl's fragment_normal, which a file may replace:
+    returned as interpolated, the Phong cases fail and no flat or Gouraud one does (their
+    normals are the vertices' own, unit); its GLSL and its NumPy (the reference's
+    fragment_normal hook) agree with each other."""
+    mistake = next(m for m in MISTAKES if m.name == "normal_not_renormalised")
+    assert "fragment_normal" in glshade.ShadingModel.from_source(mistake.glsl()).chosen()
+    user = glshade.ShadingModel.from_source(mistake.glsl(), "mine.glsl")  # glshade's NumPy
+    result = check.run_check(user, renderer=renderer)
+    failed = {(r.case, r.shading) for r in result.results if not r.passed}
+    assert failed and {shading for _, shading in failed} == {"phong"}, result.summary()
+    assert ("sphere", "phong") in failed and result.mistake[0] == mistake.name
+    assert check.run_check(mistake.model(), renderer=renderer, diagnose_failures=False).passed
+
+
 def test_gouraud_where_phong_was_asked_is_named(renderer):
     """A pipeline mistake, not a lighting one: Phong asked, Gouraud drawn."""
 

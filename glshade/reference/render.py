@@ -446,7 +446,7 @@ def _shade(
             P = corner["centroid"][tri, 0]
         else:
             P = np.einsum("pi,pic->pc", coeff, corner["position"][tri])
-        N = lighting.safe_normalize(np.einsum("pi,pic->pc", coeff, corner["normal"][tri]))
+        N = lighting.fragment_normal(np.einsum("pi,pic->pc", coeff, corner["normal"][tri]))
         unsure = None
         if shadow is not None:  # shadow.glsl's shadow_lights, where phong.frag lights
             vis, unsure = shadow(P, N)
