@@ -81,6 +81,23 @@ def _seen_whole(scene: Scene, k: int, planes: tuple[float, float], object_id: np
     return not bool(np.any((window != k) & (window >= 0)))
 
 
+def _alone_masks(
+    renderer: Any, scene: Scene, indices: list[int], options: dict[str, Any]
+) -> list[np.ndarray]:
+    """The masks of objects ``indices`` of ``scene``, each that of a render of it alone
+    (amodal): from the renderer's one coverage pass where it has one that applies
+    (``Renderer.coverage_masks``, the same masks bit for bit), else a render each."""
+    coverage = getattr(renderer, "coverage_masks", None)  # the CPU reference has none
+    masks = coverage(scene, indices, **options) if coverage is not None and indices else None
+    if masks is not None:
+        return list(masks)
+    out, held = [], None  # the renders of one object alone, each into the last's
+    for k in indices:
+        held = renderer.render(scene.replace(objects=[scene.items[k]]), out=held, **options)
+        out.append(held.mask.copy())
+    return out
+
+
 def render_frame(
     renderer: Any,
     scene: Scene,
@@ -97,8 +114,10 @@ def render_frame(
     visible masks, and its records for the three JSON files.
 
     One render with object ids gives the depth, the visible masks and the amodal mask of
-    every object nothing hides (exactly: nothing else shows where it may be); only an
-    object another may hide is rendered alone for its amodal mask.
+    every object nothing hides (exactly: nothing else shows where it may be); the amodal
+    masks of objects another may hide come from the renderer's coverage pass (all of
+    them in one, ``Renderer.coverage_masks``), or where it has none from a render of
+    each alone: the masks of those renders either way, bit for bit.
 
     Depth, the masks, the object ids and the normals are of the pixel centre (a
     one-sample pass), never blended, whatever ``samples`` is: with ``samples`` > 1 only
@@ -187,15 +206,13 @@ def render_frame(
         )
     K, R_w2c, t_w2c = scene.camera.opencv()
     gt, info, masks, visible = [], [], [], []
-    held: Image | None = None  # the renders of one object alone, each into the last's
     planes = near_far(scene.camera, scene.bounds)
+    hidden = [k for k in range(len(objects)) if not _seen_whole(scene, k, planes, image.object_id)]
+    alone_masks = dict(zip(hidden, _alone_masks(renderer, scene, hidden, options), strict=True))
     for k, (obj, obj_id) in enumerate(zip(objects, obj_ids, strict=True)):
         seen = image.object_id == k
-        if _seen_whole(scene, k, planes, image.object_id):
-            alone = seen.copy()  # amodal: its own array, as a render's would be
-        else:
-            held = renderer.render(scene.replace(objects=[obj]), out=held, **options)
-            alone = held.mask.copy()
+        # amodal: its own array, as a render's would be
+        alone = alone_masks[k] if k in alone_masks else seen.copy()
         pose = obj.pose
         R_m2c = R_w2c @ pose[:3, :3]
         t_m2c = (R_w2c @ pose[:3, 3] + t_w2c) * mm_per_unit

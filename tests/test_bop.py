@@ -14,7 +14,7 @@ import glshade
 from glshade import bop
 from glshade.compose import make_scene
 
-from .test_objects import posed_scene
+from .test_objects import posed_objects, posed_scene
 
 MM_PER_UNIT = 100.0  # scene units are decimetres
 
@@ -199,15 +199,20 @@ def test_blended_or_scaled_frames_are_refused(_session_renderer):
 
 def test_amodal_masks_are_each_object_rendered_alone_byte_for_byte(_session_renderer):
     """The amodal masks come from the frame's one render with object ids where nothing
-    can hide an object, from a render of it alone elsewhere: byte for byte each object
-    rendered alone (as every mask was made before), both ways taken."""
+    can hide an object, from the coverage pass elsewhere: byte for byte each object
+    rendered alone (as every mask was made before), both ways taken, and no render of
+    one object alone."""
     renderer = _session_renderer
-    calls = []
-    own = renderer.render
+    calls, passes = [], []
+    own, own_pass = renderer.render, renderer.coverage_masks
 
     def counted(scene, *args, **kwargs):
         calls.append(len(scene.items))
         return own(scene, *args, **kwargs)
+
+    def counted_pass(scene, indices, *args, **kwargs):
+        passes.append(list(indices))
+        return own_pass(scene, indices, *args, **kwargs)
 
     crowded = posed_scene(4)
     apart = []  # the same objects, two of them moved apart: nothing can hide those
@@ -216,26 +221,106 @@ def test_amodal_masks_are_each_object_rendered_alone_byte_for_byte(_session_rend
         pose[0, 3] += (0.0, 0.0, -8.0, 8.0)[k]
         apart.append(glshade.Object(obj.mesh, pose, obj.material))
     scene = make_scene(apart, size=(120, 320))
-    alone_renders = 0
     for angle, distance in ((0.0, 1.0), (25.0, 1.0), (70.0, 0.6), (140.0, 1.6), (200.0, 3.0)):
-        c = scene.camera
-        turn = np.radians(angle)
-        R = np.array([[np.cos(turn), -np.sin(turn), 0], [np.sin(turn), np.cos(turn), 0], [0, 0, 1]])
-        position = R @ c.position * distance
-        camera = glshade.Camera(position, c.rotation @ R.T, c.fx, c.fy, c.cx, c.cy, 120, 320)
-        view = scene.replace(camera=camera)
-        calls.clear()
+        view = scene.replace(camera=_turned(scene.camera, angle, distance))
         renderer.render = counted  # type: ignore[method-assign]
+        renderer.coverage_masks = counted_pass  # type: ignore[method-assign]
         try:
             frame = bop.render_frame(renderer, view, depth_scale=1.0, mm_per_unit=MM_PER_UNIT)
         finally:
-            del renderer.render
-        alone_renders += calls.count(1)
-        for k, obj in enumerate(view.items):
-            want = renderer.render(view.replace(objects=[obj])).mask
-            assert (
-                frame["mask"][k].dtype == want.dtype
-                and frame["mask"][k].tobytes() == want.tobytes()
-            ), k
-            assert np.array_equal(frame["mask_visib"][k], frame["object_id"] == k)
-    assert 0 < alone_renders < 5 * 4  # some objects needed their own render, not all
+            del renderer.render, renderer.coverage_masks
+        _assert_masks_alone(renderer, view, frame)
+    assert 1 not in calls  # no object rendered alone
+    drawn = sum(len(p) for p in passes)
+    assert 0 < drawn < 5 * 4  # some objects needed the pass, not all
+    assert all(len(p) > 0 for p in passes)  # no pass for nothing
+
+
+def _turned(c: glshade.Camera, angle: float, distance: float) -> glshade.Camera:
+    """The camera turned about the vertical axis by ``angle`` degrees, ``distance`` times
+    as far from the origin."""
+    turn = np.radians(angle)
+    R = np.array([[np.cos(turn), -np.sin(turn), 0], [np.sin(turn), np.cos(turn), 0], [0, 0, 1]])
+    return glshade.Camera(
+        R @ c.position * distance, c.rotation @ R.T, c.fx, c.fy, c.cx, c.cy, c.rows, c.cols
+    )
+
+
+def _assert_masks_alone(renderer, view, frame, **options):
+    """Each amodal mask is the mask of a render of its object alone, byte for byte; each
+    visible mask the frame's object ids."""
+    for k, obj in enumerate(view.items):
+        want = renderer.render(view.replace(objects=[obj]), **options).mask
+        got = frame["mask"][k]
+        assert got.dtype == want.dtype and got.tobytes() == want.tobytes(), k
+        assert got.flags.c_contiguous and got.shape == want.shape, k
+        assert np.array_equal(frame["mask_visib"][k], frame["object_id"] == k)
+
+
+@pytest.mark.parametrize(
+    "options",
+    [{}, {"shading": "flat"}, {"visibility": "painter"}, {"cull": "back"}, {"max_error": 0.01}],
+)
+def test_overlapping_objects_masks_from_the_pass_are_renders_alone(_session_renderer, options):
+    """Objects through and behind each other (every one another may hide), the camera
+    also inside the scene (near planes that clip some objects) and close (objects partly
+    outside the image): the coverage pass gives every amodal mask a render alone gives."""
+    renderer = _session_renderer
+    hidden, clipped = 0, 0
+    for inside in (False, True):
+        scene = posed_scene(5, inside=inside)
+        for angle, distance in ((0.0, 1.0), (70.0, 0.6), (200.0, 0.35)):
+            view = scene.replace(camera=_turned(scene.camera, angle, distance))
+            frame = bop.render_frame(renderer, view, mm_per_unit=MM_PER_UNIT, **options)
+            _assert_masks_alone(renderer, view, frame, **options)
+            for k, mask in enumerate(frame["mask"]):
+                hidden += int(mask.sum() > frame["mask_visib"][k].sum())
+                border = mask[0].any() or mask[-1].any() or mask[:, 0].any() or mask[:, -1].any()
+                clipped += int(border)
+    assert hidden > 0 and clipped > 0  # the cases this test is for did occur
+
+
+def test_more_objects_than_one_pass_holds(_session_renderer):
+    """More objects than one pass's bits (glshade.gl.coverage.BITS): each group of them
+    its own pass, every mask still a render alone."""
+    from glshade.gl.coverage import BITS
+
+    renderer = _session_renderer
+    objects = posed_objects(5)
+    crowd = []
+    for k in range(BITS + 6):  # each shape again, shifted along a row, overlapping
+        obj = objects[k % len(objects)]
+        pose = obj.pose.copy()
+        pose[:3, 3] += [0.35 * (k - BITS / 2), 0.1 * (k % 3), 0.0]
+        crowd.append(glshade.Object(obj.mesh, pose, obj.material))
+    scene = make_scene(crowd, size=(96, 200))
+    indices = list(range(len(crowd)))[::-1]  # any order
+    masks = renderer.coverage_masks(scene, indices)
+    assert len(masks) == len(crowd) > BITS
+    for k, mask in zip(indices, masks, strict=True):
+        want = renderer.render(scene.replace(objects=[crowd[k]])).mask
+        assert mask.tobytes() == want.tobytes() and want.any(), k
+    with pytest.raises(ValueError, match="indices"):
+        renderer.coverage_masks(scene, [len(crowd)])
+
+
+def test_without_a_coverage_pass_objects_are_rendered_alone(_session_renderer):
+    """A back end with no coverage pass (only ``render``): the amodal masks come from
+    renders alone, the same bytes; and the seed preset has no pass (its own scanline
+    program)."""
+    renderer = _session_renderer
+
+    class RenderOnly:
+        def __init__(self):
+            self.alone = 0
+
+        def render(self, scene, *args, **kwargs):
+            self.alone += len(scene.items) == 1
+            return renderer.render(scene, *args, **kwargs)
+
+    view = posed_scene(4).replace(camera=_turned(posed_scene(4).camera, 25.0, 1.0))
+    plain = RenderOnly()
+    frame = bop.render_frame(plain, view, mm_per_unit=MM_PER_UNIT)
+    assert plain.alone > 0
+    _assert_masks_alone(renderer, view, frame)
+    assert renderer.coverage_masks(view, [0], preset="seed") is None

@@ -432,8 +432,9 @@ TABLE_WIDTH = 1024  # texels per row of the error budget's tables (estimate.frag
 
 #: The roles a program plays in a frame: the shading program, and the error budget's two
 #: estimate programs (estimate.vert's corner colours by transform feedback, then
-#: estimate.frag's error per face), and the shadow maps' depth pass (SPEC section 14).
-ROLES = ("main", "estimate_corners", "estimate_faces", "shadow_depth")
+#: estimate.frag's error per face), the shadow maps' depth pass (SPEC section 14), and the
+#: coverage pass's bit per object (``glshade.gl.coverage``).
+ROLES = ("main", "estimate_corners", "estimate_faces", "shadow_depth", "coverage")
 
 
 def shadow_defines(
@@ -631,6 +632,8 @@ def program_key(
         files: tuple[str, ...] = shader_files(options)
     elif role == "shadow_depth":  # SPEC section 14: the maps' depth pass
         defines, files = {}, ("shadow.vert", "shadow.frag")
+    elif role == "coverage":  # each object's bit where it covers a pixel centre
+        defines, files = {}, ("coverage.vert", "coverage.frag")
     elif role in ("estimate_corners", "estimate_faces"):
         est = estimate_options(options)
         defines = program_defines(est, n_point, per_vertex, n_directional, n_spot)

@@ -27,11 +27,14 @@ GL_COLOR_ATTACHMENT0 = 0x8CE0
 GL_PACK_ROW_LENGTH = 0x0D02
 GL_PACK_ALIGNMENT = 0x0D05
 GL_SCISSOR_TEST = 0x0C11
+GL_COLOR_LOGIC_OP = 0x0BF2
+GL_OR = 0x1507
 # (components, dtype) -> (format, type) for glReadPixels
 READ_FORMATS = {
     (4, "f4"): (0x1908, 0x1406),  # GL_RGBA, GL_FLOAT
     (3, "f1"): (0x1907, 0x1401),  # GL_RGB, GL_UNSIGNED_BYTE
     (1, "i4"): (0x8D94, 0x1404),  # GL_RED_INTEGER, GL_INT
+    (1, "u4"): (0x8D94, 0x1405),  # GL_RED_INTEGER, GL_UNSIGNED_INT
 }
 
 _u = ctypes.c_uint
@@ -59,6 +62,7 @@ _PROTOTYPES.update(
         "glScissor": (None, _i, _i, _i, _i),
         "glEnable": (None, _u),
         "glDisable": (None, _u),
+        "glLogicOp": (None, _u),
     }
 )
 # what a caller's context's state is read and restored with (glshade.gl.caller.GLState)
@@ -147,7 +151,7 @@ class RawGL:
         components : int
             4 (RGBA float), 3 (RGB bytes) or 1 (red integer).
         dtype : str
-            ``"f4"``, ``"f1"`` (unsigned bytes) or ``"i4"``, with ``components`` as
+            ``"f4"``, ``"f1"`` (unsigned bytes), ``"i4"`` or ``"u4"``, with ``components`` as
             READ_FORMATS pairs them.
         """
         x, y, w, h = box

@@ -14,7 +14,7 @@ import time
 import warnings
 import weakref
 from collections import OrderedDict
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any, NamedTuple, Unpack
 
 import moderngl
@@ -46,7 +46,7 @@ from ..scene import (
     make_options,
 )
 from ..shadows import CLEAR_DEPTH, tile_count
-from . import seed
+from . import coverage, seed
 from .binding import (
     SHADOW_UNIT,
     atlas_origins,
@@ -1255,6 +1255,48 @@ class Renderer:
         target, box, _ = self._draw(scene, opts, "f1")
         raw = self._read(target, 0, 3, np.uint8, box)
         return self._place(raw, slice(0, 3), into, to_uint8(scene.bC.astype(np.float32)), box)[0]
+
+    @keeps_caller_state
+    def coverage_masks(
+        self,
+        scene: Scene,
+        indices: Sequence[int],
+        options: RenderOptions | None = None,
+        **kwargs: Unpack[RenderKwargs],
+    ) -> list[np.ndarray] | None:
+        """The masks of objects ``indices`` of ``scene``, each exactly the ``mask`` of a
+        render of that object alone with these options, from one coverage pass
+        (``glshade.gl.coverage``) instead of a render each.
+
+        Parameters
+        ----------
+        scene : Scene
+        indices : sequence of int
+            Objects of ``scene``.
+        options : RenderOptions, optional
+            Updated by the keyword arguments.
+        **kwargs
+            RenderOptions fields, as ``render`` takes them.
+
+        Returns
+        -------
+        list of (M, N) bool, or None
+            One new array per index; None where the pass would not give a render's
+            masks: the seed preset (its own scanline program, SPEC section 6) or a
+            distorted camera (its render is remapped, SPEC section 16).
+
+        Raises
+        ------
+        ValueError
+            Naming the argument: a bad option, an index out of range.
+        """
+        opts = self._begin(scene, options, kwargs)
+        for k in indices:
+            if not 0 <= k < len(scene.items):
+                raise ValueError(f"indices: {k} is not an object of this scene")
+        if opts.preset == "seed" or scene.camera.dist is not None:
+            return None
+        return coverage.coverage_masks(self, scene, indices, opts)
 
     def _begin(
         self, scene: Scene, options: RenderOptions | None, kwargs: RenderKwargs
