@@ -306,7 +306,7 @@ def write_bop_frame(root: str | os.PathLike[str], im_id: int, frame: dict[str, A
     """
     paths = frame_paths(root, im_id, len(frame["mask"]))
     images = [frame["rgb"], frame["depth"]]
-    images += [(m * 255).astype(np.uint8) for m in (*frame["mask"], *frame["mask_visib"])]
+    images += [np.multiply(m, 255, dtype=np.uint8) for m in (*frame["mask"], *frame["mask_visib"])]
     for path, pixels in reversed(list(zip(paths, images, strict=True))):
         write_png(path, pixels)
     return paths

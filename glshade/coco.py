@@ -47,25 +47,42 @@ def rle(mask: np.ndarray) -> dict[str, Any]:
     flat = m.ravel(order="F")
     edges = np.flatnonzero(flat[1:] != flat[:-1]) + 1
     bounds = np.concatenate([[0], edges, [flat.size]])
-    counts = np.diff(bounds).tolist()
+    counts = np.diff(bounds)
     if flat.size and flat[0]:
-        counts = [0, *counts]  # the first run is of 0s
-    out = []
-    for i, count in enumerate(counts):
-        x = count - counts[i - 2] if i > 2 else count
-        more = True
-        while more:
-            c = x & 0x1F
-            x >>= 5
-            more = x != -1 if c & 0x10 else x != 0
-            out.append(chr(c + 48 + (0x20 if more else 0)))
-    return {"size": [int(m.shape[0]), int(m.shape[1])], "counts": "".join(out)}
+        counts = np.concatenate([[0], counts])  # the first run is of 0s
+    return {"size": [int(m.shape[0]), int(m.shape[1])], "counts": _encode(counts)}
+
+
+def _encode(counts: np.ndarray) -> str:
+    """COCO's string of run lengths (pycocotools' rleToString), all runs at once: each
+    run from the third on as its difference from the run two before, in groups of 5
+    bits, low first, each a character 48 + the group (+ 32 where another group
+    follows); a value ends once the rest is its sign extension (0, or -1 with the
+    group's sign bit 0x10 set)."""
+    x = np.asarray(counts, dtype=np.int64).copy()
+    x[3:] -= counts[1:-2]
+    chars = np.zeros((len(x), 13), dtype=np.uint8)  # 13 groups hold any int64
+    length = np.zeros(len(x), dtype=np.int64)
+    going = np.ones(len(x), dtype=bool)
+    for group in range(chars.shape[1]):
+        if not going.any():
+            break
+        c = x & 0x1F
+        x >>= 5
+        more = np.where(c & 0x10, x != -1, x != 0)
+        chars[going, group] = (c + 48 + 0x20 * more)[going]
+        length += going
+        going &= more
+    used = np.arange(chars.shape[1]) < length[:, None]
+    return chars[used].tobytes().decode("ascii")
 
 
 def _bbox(mask: np.ndarray) -> list[int]:
-    rows, cols = np.nonzero(mask)
-    x, y = int(cols.min()), int(rows.min())
-    return [x, y, int(cols.max()) - x + 1, int(rows.max()) - y + 1]
+    """[x, y, width, height] of a mask with pixels: from its rows' and columns' any
+    (not every pixel's coordinates)."""
+    rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+    x, y = int(cols[0]), int(rows[0])
+    return [x, y, int(cols[-1]) - x + 1, int(rows[-1]) - y + 1]
 
 
 def frame_annotations(object_id: np.ndarray, obj_ids: Sequence[int]) -> list[dict[str, Any]]:
