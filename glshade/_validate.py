@@ -54,6 +54,17 @@ def as_positive_int(v: Any, name: str) -> int:
     return int(v)
 
 
+def object_indices(indices: Any, n: int, name: str = "indices") -> list[int]:
+    """``indices`` as a list of ints, each one of ``n`` objects; else ValueError naming
+    ``name``."""
+    out = []
+    for k in indices:
+        if isinstance(k, bool) or not isinstance(k, int | np.integer) or not 0 <= k < n:
+            raise ValueError(f"{name}: {k!r} is not an object of this scene (it has {n})")
+        out.append(int(k))
+    return out
+
+
 def is_rotation(a: np.ndarray, atol: float = 1e-6) -> bool:
     """True when the (3, 3) ``a`` is a rotation: orthonormal within ``atol``, det +1."""
     return bool(np.allclose(a @ a.T, np.eye(3), atol=atol) and np.linalg.det(a) > 0)

@@ -87,15 +87,13 @@ def _alone_masks(
     """The masks of objects ``indices`` of ``scene``, each that of a render of it alone
     (amodal): from the renderer's one coverage pass where it has one that applies
     (``Renderer.coverage_masks``, the same masks bit for bit), else a render each."""
-    coverage = getattr(renderer, "coverage_masks", None)  # the CPU reference has none
+    coverage = getattr(renderer, "coverage_masks", None)  # a Backend need not have one
     masks = coverage(scene, indices, **options) if coverage is not None and indices else None
     if masks is not None:
         return list(masks)
-    out, held = [], None  # the renders of one object alone, each into the last's
-    for k in indices:
-        held = renderer.render(scene.replace(objects=[scene.items[k]]), out=held, **options)
-        out.append(held.mask.copy())
-    return out
+    return [
+        renderer.render(scene.replace(objects=[scene.items[k]]), **options).mask for k in indices
+    ]
 
 
 def render_frame(
@@ -116,8 +114,9 @@ def render_frame(
     One render with object ids gives the depth, the visible masks and the amodal mask of
     every object nothing hides (exactly: nothing else shows where it may be); the amodal
     masks of objects another may hide come from the renderer's coverage pass (all of
-    them in one, ``Renderer.coverage_masks``), or where it has none from a render of
-    each alone: the masks of those renders either way, bit for bit.
+    them in one, ``Renderer.coverage_masks``; the CPU reference's rasterised fragments
+    of each, unshaded), or where it has none from a render of each alone: the masks of
+    those renders either way, bit for bit.
 
     Depth, the masks, the object ids and the normals are of the pixel centre (a
     one-sample pass), never blended, whatever ``samples`` is: with ``samples`` > 1 only
@@ -185,8 +184,9 @@ def render_frame(
                 "allows a scaled pose"
             )
     # the pixel centres: depth, masks, ids (and normals); the colour's own pass under MSAA
+    into = {} if out is None else {"out": out}  # a back end without out= (the reference)
     image = renderer.render(
-        scene, outputs=("object_id", "normals") if normals else ("object_id",), out=out,
+        scene, outputs=("object_id", "normals") if normals else ("object_id",), **into,
         **options,
     )  # fmt: skip
     if background is not None:

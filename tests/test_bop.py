@@ -324,3 +324,35 @@ def test_without_a_coverage_pass_objects_are_rendered_alone(_session_renderer):
     assert plain.alone > 0
     _assert_masks_alone(renderer, view, frame)
     assert renderer.coverage_masks(view, [0], preset="seed") is None
+
+
+def test_the_cpu_reference_gives_its_renders_alone_masks_without_them():
+    """On the CPU reference the amodal masks come from its rasteriser's fragments of
+    each object (``ReferenceRenderer.coverage_masks``), not a shaded render each: byte
+    for byte its renders alone, overlapping objects and the camera inside the scene."""
+    from glshade.reference.render import ReferenceRenderer
+
+    reference = ReferenceRenderer()
+    alone = []
+    own = reference.render
+
+    def counted(scene, *args, **kwargs):
+        alone.append(len(scene.items) == 1)
+        return own(scene, *args, **kwargs)
+
+    for inside in (False, True):
+        scene = posed_scene(4, inside=inside)
+        view = scene.replace(camera=_turned(scene.camera, 70.0, 0.6))
+        reference.render = counted  # type: ignore[method-assign]
+        try:
+            frame = bop.render_frame(reference, view, mm_per_unit=MM_PER_UNIT)
+        finally:
+            del reference.render
+        assert not any(alone)
+        _assert_masks_alone(reference, view, frame)
+        assert any(
+            m.sum() > v.sum() for m, v in zip(frame["mask"], frame["mask_visib"], strict=True)
+        )
+    with pytest.raises(ValueError, match="indices"):
+        reference.coverage_masks(view, [-1])
+    assert reference.coverage_masks(view, [0], preset="seed") is None

@@ -20,6 +20,7 @@ from typing import Any, NamedTuple, Unpack
 import moderngl
 import numpy as np
 
+from .._validate import object_indices
 from ..distortion import render_distorted
 from ..image import Image, to_uint8
 from ..prepare import (
@@ -1291,9 +1292,7 @@ class Renderer:
             Naming the argument: a bad option, an index out of range.
         """
         opts = self._begin(scene, options, kwargs)
-        for k in indices:
-            if not 0 <= k < len(scene.items):
-                raise ValueError(f"indices: {k} is not an object of this scene")
+        indices = object_indices(indices, len(scene.items))
         if opts.preset == "seed" or scene.camera.dist is not None:
             return None
         return coverage.coverage_masks(self, scene, indices, opts)

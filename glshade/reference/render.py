@@ -8,12 +8,13 @@ glshade.lighting, the one lighting implementation in Python. Names follow the sh
 from __future__ import annotations
 
 import functools
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any, Unpack
 
 import numpy as np
 
 from .. import lighting
+from .._validate import object_indices
 from ..distortion import distortion_map, render_distorted, sample_nearest
 from ..image import Image
 from ..prepare import (
@@ -260,31 +261,10 @@ def render_reference(
     if not frame.items:
         return _image(color, depth, rows, cols, info, extras)
 
-    kind = layout_kind(opts)
-    corners, corner_clip, owner, src, pos, bary = _triangles(frame, kind)
-    offsets = np.cumsum([0] + [len(item.mesh.faces) for item in frame.items])
-    if opts.visibility == "painter":  # all objects' triangles sorted together
-        obj, face = painter_order(scene)
-        item_of_object = {item.index: n for n, item in enumerate(frame.items)}
-        order = offsets[[item_of_object[o] for o in obj]] + face
-        rank_of_face = np.empty(len(owner), dtype=np.int64)
-        rank_of_face[order] = np.arange(len(owner))
-    else:
-        rank_of_face = np.arange(len(owner))  # draw order: object by object
-    keep = _facing_kept(frame, owner[src], pos, rows, cols)
-    src, pos, bary = src[keep], pos[keep], bary[keep]
-    pixel, sub, b = _resolve(scene, opts, pos, rank_of_face[src])
-    if len(pixel) == 0:
+    fragments = _fragments(scene, opts, frame)
+    if fragments is None:
         return _image(color, depth, rows, cols, info, extras)
-
-    tri = src[sub]
-    coeff, zc = _weights(
-        b, pos[sub, :, 3], bary[sub], corner_clip[tri, :, 3], screen=opts.interpolation == "screen"
-    )
-    if frame.depth_from_window is not None:  # a parallel projection: zc from window z
-        a, scale = frame.depth_from_window  # SPEC section 15, as output.glsl computes it
-        z_ndc = pos[sub, :, 2] / pos[sub, :, 3]
-        zc = a + scale * ((b * z_ndc).sum(axis=1) + 1.0) / 2.0  # window z, linear on screen
+    kind, corners, owner, offsets, tri, pixel, coeff, zc = fragments
     depth[pixel] = zc
     if split is not None and opts.max_error is None:
         raise ValueError("split: only used with max_error")
@@ -323,6 +303,40 @@ def render_reference(
             if "normals" in extras:
                 extras["normals"][pixel[here]] = normal
     return _image(color, depth, rows, cols, info, extras)
+
+
+def _fragments(scene: Scene, opts: RenderOptions, frame: Frame) -> tuple[Any, ...] | None:
+    """The frame's visible fragments, one a covered pixel centre (rasterised, culled,
+    resolved by depth or the painter's order), for ``render_reference`` to shade and for
+    ``ReferenceRenderer.coverage_masks``: the layout kind, each item's corners, each
+    triangle's owner, the items' first faces, then per fragment its triangle, pixel,
+    interpolation weights and camera depth zc; None when no pixel centre is covered."""
+    rows, cols = scene.camera.rows, scene.camera.cols
+    kind = layout_kind(opts)
+    corners, corner_clip, owner, src, pos, bary = _triangles(frame, kind)
+    offsets = np.cumsum([0] + [len(item.mesh.faces) for item in frame.items])
+    if opts.visibility == "painter":  # all objects' triangles sorted together
+        obj, face = painter_order(scene)
+        item_of_object = {item.index: n for n, item in enumerate(frame.items)}
+        order = offsets[[item_of_object[o] for o in obj]] + face
+        rank_of_face = np.empty(len(owner), dtype=np.int64)
+        rank_of_face[order] = np.arange(len(owner))
+    else:
+        rank_of_face = np.arange(len(owner))  # draw order: object by object
+    keep = _facing_kept(frame, owner[src], pos, rows, cols)
+    src, pos, bary = src[keep], pos[keep], bary[keep]
+    pixel, sub, b = _resolve(scene, opts, pos, rank_of_face[src])
+    if len(pixel) == 0:
+        return None
+    tri = src[sub]
+    coeff, zc = _weights(
+        b, pos[sub, :, 3], bary[sub], corner_clip[tri, :, 3], screen=opts.interpolation == "screen"
+    )
+    if frame.depth_from_window is not None:  # a parallel projection: zc from window z
+        a, scale = frame.depth_from_window  # SPEC section 15, as output.glsl computes it
+        z_ndc = pos[sub, :, 2] / pos[sub, :, 3]
+        zc = a + scale * ((b * z_ndc).sum(axis=1) + 1.0) / 2.0  # window z, linear on screen
+    return kind, corners, owner, offsets, tri, pixel, coeff, zc
 
 
 Visibility = tuple[dict[str, np.ndarray], np.ndarray | None]
@@ -588,6 +602,59 @@ class ReferenceRenderer:
         Image
         """
         return render_reference(scene, options, split=split, model=model, **kwargs)
+
+    def coverage_masks(
+        self,
+        scene: Scene,
+        indices: Sequence[int],
+        options: RenderOptions | None = None,
+        **kwargs: Unpack[RenderKwargs],
+    ) -> list[np.ndarray] | None:
+        """The masks of objects ``indices`` of ``scene``, each exactly the ``mask`` of a
+        render of that object alone with these options: its rasterised and resolved
+        fragments (``_fragments``), not shaded.
+
+        Parameters
+        ----------
+        scene : Scene
+        indices : sequence of int
+            Objects of ``scene``.
+        options : RenderOptions, optional
+            Updated by the keyword arguments.
+        **kwargs
+            RenderOptions fields, as ``render`` takes them.
+
+        Returns
+        -------
+        list of (M, N) bool, or None
+            One new array per index; None where the renders are not the rasteriser's:
+            the seed preset (its own scanline fill, SPEC section 6) or a distorted camera
+            (remapped, SPEC section 16).
+
+        Raises
+        ------
+        ValueError
+            Naming the argument: a bad option, an index out of range, samples > 1.
+        """
+        if not isinstance(scene, Scene):
+            raise ValueError("scene: expected a glshade.Scene")
+        opts = make_options(options, **kwargs)
+        indices = object_indices(indices, len(scene.items))
+        if opts.samples != 1:
+            raise ValueError(f"samples: the CPU reference renders one sample, got {opts.samples}")
+        if opts.preset == "seed" or scene.camera.dist is not None:
+            return None
+        rows, cols = scene.camera.rows, scene.camera.cols
+        masks = []
+        for k in indices:
+            alone = scene.replace(objects=[scene.items[k]])
+            frame = prepare_frame(alone, opts)
+            depth = np.zeros(rows * cols, dtype=np.float32)  # as render_reference's
+            fragments = _fragments(alone, opts, frame) if frame.items else None
+            if fragments is not None:
+                depth[fragments[5]] = fragments[7]  # zc at each covered pixel
+            masks.append((depth > 0).reshape(rows, cols))
+        return masks
 
     def render_uint8(
         self, scene: Scene, options: RenderOptions | None = None, **kwargs: Unpack[RenderKwargs]
