@@ -17,7 +17,8 @@ fixed one's (the image background's compositing included: under MSAA it renders 
 colour twice more).
 
 --bop-frame instead prints a BOP frame's CPU time in a worker (render and write, in
-this process) against the same frame as colour only (issue 25: at most 1.4x).
+this process) against the same frame as colour only (issue 25: at most 1.4x), and its
+ten PNGs' encoding time and size at zlib levels 6 and 1.
 
     python scripts/bench_datasets.py [--views 50] [--size 480 640] [--workers 2]
     python scripts/bench_datasets.py --bop-frame [--views 50]
@@ -217,8 +218,31 @@ def bop_frame_ms(folder: Path, views: int, size: list[int]) -> dict[str, float]:
                 write_job_frame(job, v, result, {"objects": []})
             if v >= 2:  # the first views compile the programs
                 times[way].append(time.process_time() - t0)
+    scene = frame_scene(loaded.scene, job.source, job.views[views - 1], loaded)
+    last = render_frame(renderer, ways["bop"][0], scene, loaded.ids, None, cache)
     renderer.release()
-    return {way: float(np.median(x) * 1e3) for way, x in times.items()}
+    out = {way: float(np.median(x) * 1e3) for way, x in times.items()}
+    return out | png_levels(last)
+
+
+def png_levels(frame: dict[str, Any]) -> dict[str, float]:
+    """The CPU milliseconds (median of 5) and kilobytes of one BOP frame's ten PNGs
+    (``glshade.image.encode_png``, as ``write_bop_frame`` makes them) at zlib levels 6
+    (what it writes) and 1 (the batch's other images)."""
+    from glshade.image import encode_png
+
+    images = [frame["rgb"], frame["depth"]]
+    images += [np.multiply(m, 255, dtype=np.uint8) for m in (*frame["mask"], *frame["mask_visib"])]
+    out = {}
+    for level in (6, 1):
+        runs = []
+        for _ in range(5):
+            t0 = time.process_time()
+            size = sum(len(encode_png(pixels, level)) for pixels in images)
+            runs.append(time.process_time() - t0)
+        out[f"png level {level} ms"] = float(np.median(runs) * 1e3)
+        out[f"png level {level} kB"] = size / 1e3
+    return out
 
 
 def main() -> None:
@@ -237,11 +261,19 @@ def main() -> None:
     if args.bop_frame:
         with tempfile.TemporaryDirectory() as tmp:
             ms = bop_frame_ms(Path(tmp), args.views, list(args.size))
-        shown = ", ".join(f"{way} {t:.1f} ms" for way, t in ms.items())
+        shown = ", ".join(f"{way} {t:.1f} ms" for way, t in ms.items() if "png" not in way)
         print(f"a frame's CPU time, 4 objects, {args.size[0]} x {args.size[1]}: {shown}")
         print(
             f"bop / rgb only: {ms['bop'] / ms['rgb only']:.2f}x (target <= 1.4x); "
             f"with writing off {ms['bop, no writing'] / ms['rgb only']:.2f}x"
+        )
+        print(
+            "the frame's ten PNGs encoded: "
+            + ", ".join(
+                f"zlib level {lv} {ms[f'png level {lv} ms']:.1f} ms, "
+                f"{ms[f'png level {lv} kB']:.1f} kB"
+                for lv in (6, 1)
+            )
         )
         return
     rates = {}
