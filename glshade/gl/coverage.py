@@ -91,7 +91,15 @@ def coverage_masks(
                 renderer._cull(item)
                 vao.render(moderngl.TRIANGLES, vertices=3 * len(item.mesh.faces))
             ctx.disable(moderngl.CULL_FACE)
-            gl.read_rect(fbo, 0, (0, 0, cols, rows), raw, 1, "u4")
+            drawn = [box for box in boxes if box[2] > 0 and box[3] > 0]
+            if not drawn:
+                continue
+            x0, y0 = min(b[0] for b in drawn), min(b[1] for b in drawn)
+            x1, y1 = max(b[0] + b[2] for b in drawn), max(b[1] + b[3] for b in drawn)
+            gl.read_rect(fbo, 0, (x0, y0, x1 - x0, y1 - y0), raw, 1, "u4")  # the boxes' only
+            error = ctx.error
+            if error != "GL_NO_ERROR":
+                raise RuntimeError(f"OpenGL error after the coverage pass: {error}")
             bits = raw[::-1, :, 0]  # GL's first row is the bottom
             for j, (x, y, w, h) in enumerate(boxes):
                 if w > 0 and h > 0:
