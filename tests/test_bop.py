@@ -356,3 +356,31 @@ def test_the_cpu_reference_gives_its_renders_alone_masks_without_them():
     with pytest.raises(ValueError, match="indices"):
         reference.coverage_masks(view, [-1])
     assert reference.coverage_masks(view, [0], preset="seed") is None
+
+
+def test_an_object_cut_by_its_own_near_plane_keeps_its_own_cut(_session_renderer):
+    """A floor just below the camera reaching behind it, and a far object that makes the
+    scene's far plane (so its near plane, far * 1e-5) 20 times the floor's own: the
+    floor's near plane cuts it inside the image, at a row that depends on which near
+    plane it is. Its amodal mask is its render alone's (its own planes), not cut where
+    the scene's planes would cut it, on the GPU and on the CPU reference."""
+    renderer = _session_renderer
+    floor = glshade.Mesh(
+        np.array([[-5.0, -5.0, 0.0], [5.0, -5.0, 0.0], [5.0, 5.0, 0.0], [-5.0, 5.0, 0.0]]),
+        np.array([[0, 1, 2], [0, 2, 3]]),
+    )
+    far_ball = posed_objects(2)[1]
+    pose = far_ball.pose.copy()
+    pose[:3, 3] = [0.0, 300.0, 0.0]
+    objects = [glshade.Object(floor, np.eye(4)), glshade.Object(far_ball.mesh, pose)]
+    camera = glshade.Camera.look_at(
+        [0.0, 0.0, 1e-3], [0.0, 1.0, 1e-3], [0, 0, 1], 1.0, 1.2, 1.6, 96, 128
+    )
+    scene = make_scene(objects, size=(96, 128)).replace(camera=camera)
+    from glshade.reference.render import ReferenceRenderer
+
+    for each in (renderer, ReferenceRenderer()):  # the GL pass, the reference's fragments
+        frame = bop.render_frame(each, scene, mm_per_unit=MM_PER_UNIT, depth_scale=10.0)
+        _assert_masks_alone(each, scene, frame)
+        in_scene = each.render(scene).mask  # the floor cut at the scene's near plane
+        assert frame["mask"][0][-1].all() and not in_scene[-1].any()
