@@ -61,6 +61,11 @@ def _odd_state(caller: Caller, gl: Any) -> None:
     gl.glDepthMask(0)
     gl.glClearColor(0.25, 0.5, 0.125, 0.75)
     gl.glDepthRange(0.25, 0.75)
+    gl.glBlendFuncSeparate(
+        0x0302, 0x0303, 0x0306, 0x0307
+    )  # SRC_ALPHA, ONE_MINUS_..., DST_COLOR, ...
+    gl.glBlendEquationSeparate(0x800A, 0x800B)  # GL_FUNC_SUBTRACT, GL_FUNC_REVERSE_SUBTRACT
+    gl.glLogicOp(0x1506)  # GL_XOR
     gl.glPolygonMode(0x0408, 0x1B01)  # GL_FRONT_AND_BACK, GL_LINE
     gl.glPixelStorei(0x0D05, 8)  # GL_PACK_ALIGNMENT
     gl.glPixelStorei(0x0CF5, 2)  # GL_UNPACK_ALIGNMENT
@@ -127,8 +132,9 @@ def _state(caller: Caller, renderer: glshade.Renderer) -> dict[str, tuple[Any, .
         {"shading": "gouraud"},
         {"shading": "flat", "max_error": None},
         {"preset": "seed"},
+        {"shadows": "map"},  # the shadow pass sets the blend function and equation (MIN)
     ],
-    ids=["phong-msaa", "gouraud", "flat", "seed"],
+    ids=["phong-msaa", "gouraud", "flat", "seed", "shadows"],
 )
 def test_caller_framebuffer_gets_glshades_image_bit_for_bit(renderer, caller, scene, options):
     own = renderer.render(scene, **options)
@@ -235,3 +241,19 @@ def test_a_callers_context_is_named_as_such(caller):
     mine = glshade.Renderer(platform="egl")
     assert (mine.owns_context, mine.platform) == (True, "egl")
     mine.release()
+
+
+def test_the_coverage_pass_keeps_the_callers_state(renderer, caller, scene):
+    """The BOP frame's coverage pass ORs each object's bit with GL's logic op: on a
+    caller's context the logic op mode, like every kept value, is as it was after it."""
+    own = renderer.coverage_masks(scene, [0])
+    ours = glshade.Renderer(context=caller.ctx)
+    _odd_state(caller, ours.gl)
+    before = _state(caller, ours)
+    masks = ours.coverage_masks(scene, [0])
+    assert _state(caller, ours) == before
+    assert own is not None and masks is not None
+    assert np.array_equal(masks[0], own[0]) and masks[0].any()
+    assert caller.ctx.error == "GL_NO_ERROR"
+    ours.release()
+    renderer.make_current()

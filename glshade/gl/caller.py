@@ -11,13 +11,12 @@ glshade's own framebuffers and read back, as ``Renderer.render`` does; ``render_
 gets exactly its values).
 
 Not kept, because glshade never changes it (or only while the caps that use it are off):
-the stencil functions and operations, the blend functions, equations and colour, the
-logic op, the line width and point size, sampler objects, image units, indexed buffer
-bindings (uniform and transform feedback bases), the bound transform feedback object,
-texture bindings other than ``GL_TEXTURE_2D``, and units glshade never binds (past
-``TEXTURE_UNITS``, but moderngl's default unit). moderngl's cached enable flags
-(``ctx.enable_only``'s record) are left as glshade's calls last set them; GL's own are
-restored.
+the stencil functions and operations, the blend colour, the line width and point size,
+sampler objects, image units, indexed buffer bindings (uniform and transform feedback
+bases), the bound transform feedback object, texture bindings other than
+``GL_TEXTURE_2D``, and units glshade never binds (past ``TEXTURE_UNITS``, but moderngl's
+default unit). moderngl's cached enable flags (``ctx.enable_only``'s record) are left as
+glshade's calls last set them; GL's own are restored.
 """
 
 from __future__ import annotations
@@ -93,6 +92,14 @@ INTEGERS: dict[str, tuple[int, int, tuple[int, ...] | None]] = {
     "unpack_skip_rows": (0x0CF3, 1, (0,)),
     "unpack_skip_pixels": (0x0CF4, 1, (0,)),
 }
+# state read with one glGet per value and set with one call: (the glGet enums, the value on
+# entry or None); the shadow pass blends with MIN, the coverage pass ORs (logic op)
+SEPARATE: dict[str, tuple[tuple[int, ...], tuple[int, ...] | None]] = {
+    # GL_BLEND_SRC_RGB, GL_BLEND_DST_RGB, GL_BLEND_SRC_ALPHA, GL_BLEND_DST_ALPHA
+    "blend_func": ((0x80C9, 0x80C8, 0x80CB, 0x80CA), None),
+    "blend_equation": ((0x8009, 0x883D), None),  # GL_BLEND_EQUATION_RGB, _ALPHA
+    "logic_op_mode": ((0x0BF0,), None),  # GL_LOGIC_OP_MODE
+}
 BOOLEANS: dict[str, tuple[int, int, tuple[int, ...] | None]] = {
     "depth_writemask": (0x0B72, 1, (1,)),
     "color_writemask": (0x0C23, 4, (1, 1, 1, 1)),
@@ -125,7 +132,7 @@ class GLState:
     Attributes
     ----------
     values : dict of str to tuple
-        By the names of CAPS, INTEGERS, BOOLEANS and DOUBLES, plus ``"textures_2d"`` (the
+        By the names of CAPS, INTEGERS, SEPARATE, BOOLEANS and DOUBLES, plus ``"textures_2d"`` (the
         GL_TEXTURE_2D bound on each unit of ``units``) and, where the context has
         glClipControl, ``"clip_control"`` (origin, depth mode).
     units : tuple of int
@@ -147,6 +154,8 @@ class GLState:
                 buffer = (kind * n)()
                 getter(enum, buffer)
                 self.values[name] = tuple(int(v) for v in buffer)
+        for name, (enums, _) in SEPARATE.items():
+            self.values[name] = tuple(self._integer(enum) for enum in enums)
         for name, (enum, n, _) in DOUBLES.items():
             doubles = (ctypes.c_double * n)()
             gl.glGetDoublev(enum, doubles)
@@ -182,6 +191,7 @@ class GLState:
         tables = (INTEGERS, BOOLEANS, DOUBLES)
         for table in tables:
             state.update({n: entry for n, (_, _, entry) in table.items() if entry is not None})
+        state.update({n: entry for n, (_, entry) in SEPARATE.items() if entry is not None})
         self._apply(state)
         set_clip_control(self.gl, reversed_z)
 
@@ -226,6 +236,9 @@ class GLState:
             "color_clear_value": lambda v: gl.glClearColor(*v),
             "depth_clear_value": lambda v: gl.glClearDepth(v[0]),
             "depth_range": lambda v: gl.glDepthRange(*v),
+            "blend_func": lambda v: gl.glBlendFuncSeparate(*v),
+            "blend_equation": lambda v: gl.glBlendEquationSeparate(*v),
+            "logic_op_mode": lambda v: gl.glLogicOp(v[0]),
         }
         setters.update(
             {name: functools.partial(_pixel_store, gl, enum) for name, enum in _PIXEL_STORE.items()}

@@ -75,6 +75,8 @@ _PROTOTYPES.update(
         "glIsEnabled": (ctypes.c_ubyte, _u),
         "glViewport": (None, _i, _i, _i, _i),
         "glDepthFunc": (None, _u),
+        "glBlendFuncSeparate": (None, _u, _u, _u, _u),
+        "glBlendEquationSeparate": (None, _u, _u),
         "glDepthRange": (None, ctypes.c_double, ctypes.c_double),
         "glClearColor": (None, ctypes.c_float, ctypes.c_float, ctypes.c_float, ctypes.c_float),
         "glFrontFace": (None, _u),
