@@ -9,8 +9,11 @@ variant a scene needs, so the GLSL that runs models only that scene.
 Compiled sources carry ``#line`` directives, one source-string number per file, so a
 compile error names its file and line (``lighting.glsl:81(5): error: ...``); a
 ShadingModel (glshade.model) replaces lighting.glsl with the user's functions, whose
-lines keep the user's file and numbering. Programs are cached by the hash of their
-assembled source, so an edited file is compiled afresh.
+lines keep the user's file and numbering. An INSTANCED program (glshade.gl.instancing)
+is its shader's text with the per-instance uniforms' declarations left out and its
+stage's shaders/instancing_*.glsl ahead of it; every other program's text is untouched.
+Programs are cached by the hash of their assembled source, so an edited file is compiled
+afresh.
 """
 
 from __future__ import annotations
@@ -234,6 +237,46 @@ def assemble_mapped(
     return "\n".join(out), tuple(files)
 
 
+#: The uniforms an INSTANCED program reads per instance (glshade/gl/instancing.py's
+#: table): their declarations are left out of its text, and shaders/instancing_*.glsl
+#: declare globals of the same names, set per instance before the shader's main.
+INSTANCE_UNIFORMS = (
+    "u_clip_from_object",
+    "u_world_from_object",
+    "u_normal_from_object",
+    "u_camera_position",
+    "u_eps_distance",
+    "u_ncoeff",
+    "u_ka",
+    "u_kd",
+    "u_ks",
+    "u_light_position",
+    "u_object_index",
+)
+_INSTANCE_DECLARATION = re.compile(
+    rf"^[ \t]*uniform[ \t]+\w+[ \t]+({'|'.join(INSTANCE_UNIFORMS)})[ \t]*(\[\w+\])?[ \t]*;"
+)
+
+
+def _instanced(name: str, lines: list[str], model: LightingSource | None) -> list[str]:
+    """An INSTANCED program's stage: ``lines`` with each INSTANCE_UNIFORMS declaration
+    left out (a comment in its place, so line numbers hold), after the stage's
+    instancing file (shaders/instancing_vertex.glsl or instancing_fragment.glsl), which
+    declares those names as globals and renames the stage's main."""
+    include = "instancing_vertex.glsl" if name.endswith(".vert") else "instancing_fragment.glsl"
+    body = [
+        f"// {m.group(1)}: per instance ({include})"
+        if (m := _INSTANCE_DECLARATION.match(line))
+        else line
+        for line in lines[1:]
+    ]
+    prelude = _resolve(include, {include}, model)
+    while prelude and not prelude[-1].strip():
+        prelude.pop()
+    begin = [f"// begin {include}", f'#line 1 "{include}"']
+    return [*begin, *prelude, f"// end {include}", f'#line 2 "{name}"', *body]
+
+
 def _assembled(
     name: str, defines: dict[str, Any] | None, es: bool, model: LightingSource | None
 ) -> list[str]:
@@ -241,6 +284,8 @@ def _assembled(
     if not lines[0].startswith("#version"):
         raise ValueError(f"shader {name!r} must start with a #version line")
     head = [f"#define {k} {_glsl_value(v)}" for k, v in sorted((defines or {}).items())]
+    if "INSTANCED" in (defines or {}):
+        lines = [lines[0], *_instanced(name, lines, model)]
     start = f'#line 2 "{name}"'
     if es:
         return ["#version 300 es", *head, "precision highp float;", start, *lines[1:]]
@@ -574,6 +619,7 @@ def program_key(
     role: str = "main",
     orthographic: bool = False,
     shadow_tiles: int = 0,
+    instanced: bool = False,
 ) -> ProgramKey:
     """The one place that decides a program's shader files and #defines.
 
@@ -603,6 +649,10 @@ def program_key(
     shadow_tiles : int
         The frame's shadow-map tiles (``glshade.shadows.tile_count``; SPEC section 14):
         0 compiles no shadow code.
+    instanced : bool
+        A main program that draws many objects in one instanced draw, each object's
+        INSTANCE_UNIFORMS read from a table (``glshade.gl.instancing``); only without
+        textures, per-vertex material, shadows, spot lights and an orthographic camera.
 
     Returns
     -------
@@ -648,6 +698,20 @@ def program_key(
         defines["NORMALS_RESCALED"] = 1
     if orthographic:
         defines["ORTHOGRAPHIC"] = 1
+    if instanced:
+        if (
+            role != "main"
+            or per_vertex
+            or textures
+            or orthographic
+            or n_spot
+            or "SHADOWS" in defines
+        ):
+            raise ValueError(
+                "instanced: only a main program without textures, per-vertex material, "
+                "shadows, spot lights or an orthographic camera draws instanced"
+            )
+        defines["INSTANCED"] = 1
     varyings = ("v_color",) if role == "estimate_corners" else ()
     return ProgramKey(files, tuple(sorted(defines.items())), varyings)
 
@@ -660,6 +724,7 @@ def object_program_keys(
     rescaled: bool = False,
     orthographic: bool = False,
     shadow_tiles: int = 0,
+    instanced: bool = False,
 ) -> dict[str, ProgramKey]:
     """Every program one object of a frame draws with, by what it does: its shading's
     program, or under an error budget (``options.max_error``) Gouraud's and Phong's and,
@@ -667,8 +732,8 @@ def object_program_keys(
 
     Parameters
     ----------
-    options, lights, per_vertex, textures, rescaled, orthographic, shadow_tiles
-        As for ``program_key``.
+    options, lights, per_vertex, textures, rescaled, orthographic, shadow_tiles, instanced
+        As for ``program_key`` (an error budget's programs are never instanced).
 
     Returns
     -------
@@ -688,9 +753,16 @@ def object_program_keys(
     if options.max_error is None:
         return {
             options.shading: program_key(
-                options, lights, *shape, orthographic=orthographic, shadow_tiles=shadow_tiles
+                options,
+                lights,
+                *shape,
+                orthographic=orthographic,
+                shadow_tiles=shadow_tiles,
+                instanced=instanced,
             )
         }
+    if instanced:
+        raise ValueError("instanced: an error budget's programs are never instanced")
     keys = {
         shading: program_key(
             make_options(options, shading=shading, max_error=None),

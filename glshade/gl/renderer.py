@@ -58,6 +58,13 @@ from .binding import (
 )
 from .caller import image_texture, keeps_caller_state, set_clip_control, write_framebuffer
 from .context import adopt_context, create_context, platform_of
+from .instancing import (
+    INSTANCE_UNIT,
+    frame_instanceable,
+    instance_table,
+    item_instanceable,
+    runs,
+)
 from .program import TABLE_WIDTH, ProgramCache, ProgramKey, object_program_keys, program_key
 from .rawgl import GL_SCISSOR_TEST, FloatDepthBuffer, RawGL
 
@@ -694,6 +701,8 @@ class _FrameWork:
     )
     faces_of: dict[tuple[int, int], np.ndarray | None] = dataclasses.field(default_factory=dict)
     prepass: bool = False  # the depth pre-pass runs (chosen before the draws are bound)
+    # an instanced draw's first (n, k): its first row of the instance table and instances
+    instanced: dict[tuple[int, int], tuple[int, int]] = dataclasses.field(default_factory=dict)
     budget: bool = False  # the error budget's split runs (_split_pays), else plain shading
 
     def __post_init__(self) -> None:
@@ -751,6 +760,10 @@ class Renderer:
     ----------
     owns_context : bool
         False for a caller's ``context``.
+    instancing : bool
+        Neighbouring objects that share a mesh and a program are drawn in one instanced
+        draw (``glshade.gl.instancing``; default True). False draws each object alone:
+        the same pixels, bit for bit.
 
     Raises
     ------
@@ -829,6 +842,10 @@ class Renderer:
         self.costs = costs_for(str(info["GL_RENDERER"]))
         # SPEC section 14: the shadow maps' R32F atlas and its framebuffer, kept by size
         self._atlas: tuple[tuple[int, int], moderngl.Texture, moderngl.Framebuffer] | None = None
+        # glshade.gl.instancing: whether neighbours sharing a mesh and program are drawn
+        # instanced (False: one draw per object, the same pixels), and their table
+        self.instancing = True
+        self._instances: moderngl.Texture | None = None
 
     def make_current(self) -> None:
         """Make this renderer's context current on the calling thread.
@@ -918,6 +935,9 @@ class Renderer:
             target.release()
         self._targets.clear()
         self._release_atlas()
+        if self._instances is not None:
+            self._instances.release()
+            self._instances = None
 
     def live_objects(self) -> dict[str, int]:
         """GL objects this renderer holds, by kind (programs are kept for reuse)."""
@@ -1372,6 +1392,7 @@ class Renderer:
             "box": (camera.rows - box[1] - box[3], box[0], box[3], box[2]),  # top-left rows
             "culled": sum(item.cull != 0 for item in frame.items),
             "depth_prepass": False,
+            "instanced": 0,  # objects drawn in instanced draws (glshade.gl.instancing)
         }
         for step in self._plan(work):
             step(work)
@@ -1507,6 +1528,60 @@ class Renderer:
                     buffers.write_faces(item.mesh, kind, role, reverse_faces)
                 work.draws[n, k] = (item, program, vao)
                 work.faces_of[n, k] = faces
+        if self.instancing and frame_instanceable(work.scene, work.opts, work.frame, work.model):
+            self._instance_runs(work, memo)
+
+    def _instance_runs(
+        self, work: _FrameWork, memo: dict[tuple[Any, ...], dict[str, ProgramKey]]
+    ) -> None:
+        """Each run of neighbouring draws that share a vertex array and a culling sign
+        becomes one instanced draw (glshade.gl.instancing): its first draw's entry holds
+        the INSTANCED program and its vertex array, the others' go, and their rows (in
+        the order drawn) go into the frame's instance table, uploaded once; runs past
+        the table's most rows (the context's texture size) are drawn object by object.
+        A frame that may be instanced has one shading, so each object one draw (n, 0)."""
+        kind, items = layout_kind(work.opts), work.frame.items
+        keys = [
+            (id(draw[2]), draw[0].cull) if item_instanceable(draw[0]) else None
+            for draw in work.draws.values()
+        ]
+        found, total = [], 0
+        for start, stop in runs(keys):
+            if total + stop - start <= self.max_table_rows:
+                found.append((start, stop))
+                total += stop - start
+        rows: list[DrawItem] = []
+        for start, stop in found:
+            item = items[start]
+            shading = work.shadings[0]
+            key = self._program_keys(work.scene, work.opts, item, memo, instanced=True)[shading]
+            program = self.programs.get(key, work.model)
+            vao = work.buffers[start].vertex_array(
+                item.mesh, kind, program, None, item.material, work.prepass
+            )
+            members = list(items[start:stop])
+            rows += members[::-1] if work.prepass else members  # as drawn
+            first = stop - 1 if work.prepass else start  # the run's first draw in that order
+            for n in range(start, stop):
+                del work.draws[n, 0], work.faces_of[n, 0]
+            work.draws[first, 0] = (items[first], program, vao)
+            work.faces_of[first, 0] = None
+            work.instanced[first, 0] = (len(rows) - (stop - start), stop - start)
+        work.draws = dict(sorted(work.draws.items()))  # the draw order
+        work.chosen["instanced"] = sum(stop - start for start, stop in found)
+        if rows:
+            self._upload_instances(instance_table(rows))
+
+    def _upload_instances(self, table: np.ndarray) -> None:
+        """The frame's instance table into its RGBA32F texture (kept while its size
+        holds)."""
+        size = (table.shape[1], table.shape[0])
+        if self._instances is None or self._instances.size != size:
+            if self._instances is not None:
+                self._instances.release()
+            self._instances = self.ctx.texture(size, 4, dtype="f4")
+            self._instances.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        self._instances.write(np.ascontiguousarray(table))
 
     def _depth_pass(self, work: _FrameWork) -> None:
         """The draws under a depth test, counted by an occlusion query (the pre-pass
@@ -1522,19 +1597,20 @@ class Renderer:
         if query is None:
             query = self.ctx.query(samples=True)
         order = list(work.draws)
+        draw_args = (order, work.draws, work.faces_of, work.frame, work.written, work.instanced)
         if work.prepass:
             order.reverse()
             self.gl.glColorMask(0, 0, 0, 0)
             with query:
-                self._draw_items(order, work.draws, work.faces_of, work.frame, work.written)
+                self._draw_items(*draw_args)
             self.gl.glColorMask(1, 1, 1, 1)
             self.gl.glDepthMask(0)
             self.ctx.depth_func = "=="
-            self._draw_items(order, work.draws, work.faces_of, work.frame, work.written)
+            self._draw_items(*draw_args)
             self.gl.glDepthMask(1)
         else:
             with query:
-                self._draw_items(order, work.draws, work.faces_of, work.frame, work.written)
+                self._draw_items(*draw_args)
         self._queries[key] = (query, True)  # read next frame: it has long finished
 
     def _painter_pass(self, work: _FrameWork) -> None:
@@ -1572,13 +1648,24 @@ class Renderer:
         faces_of: dict[tuple[int, int], np.ndarray | None],
         frame: Frame,
         written: set[int],
+        instanced: dict[tuple[int, int], tuple[int, int]],
     ) -> None:
-        """Draw ``draws`` in ``order``, culling the faces each DrawItem says may go."""
+        """Draw ``draws`` in ``order``, culling the faces each DrawItem says may go; a
+        draw of ``instanced`` draws its (first row, instances) of the instance table."""
         for nk in order:
             item, program, vao = draws[nk]
             faces = faces_of[nk]
             count = len(item.mesh.faces) if faces is None else len(faces)
-            if count:
+            first, instances = instanced.get(nk, (0, 0))
+            if count and instances:  # glshade.gl.instancing: the run's objects in one
+                self._cull(item)
+                self._set_frame_uniforms(program, frame, written)  # the object's: the table
+                assert self._instances is not None
+                self._instances.use(location=INSTANCE_UNIT)
+                _write_uniform(program, "u_instances", INSTANCE_UNIT)
+                _write_uniform(program, "u_instance_first", first)
+                vao.render(moderngl.TRIANGLES, vertices=3 * count, instances=instances)
+            elif count:
                 self._cull(item)
                 self._set_uniforms(program, frame, item, written)
                 self._bind_textures(item.material)
@@ -1703,13 +1790,20 @@ class Renderer:
         opts: RenderOptions,
         item: DrawItem,
         memo: dict[tuple[Any, ...], dict[str, ProgramKey]] | None = None,
+        instanced: bool = False,
     ) -> dict[str, ProgramKey]:
         """The programs one object draws with in this frame (``object_program_keys``);
         ``memo``: the frame's keys by what they depend on (a crowd has few such)."""
         material = item.material
         textures = material.maps[1]
         orthographic = item.view_offset is not None  # SPEC section 15
-        shape = (material.per_vertex, tuple(textures.items()), item.rescaled, orthographic)
+        shape = (
+            material.per_vertex,
+            tuple(textures.items()),
+            item.rescaled,
+            orthographic,
+            instanced,
+        )
         keys = None if memo is None else memo.get(shape)
         if keys is None:
             keys = object_program_keys(
@@ -1720,19 +1814,26 @@ class Renderer:
                 item.rescaled,
                 orthographic=orthographic,
                 shadow_tiles=tile_count(scene, opts),  # SPEC section 14
+                instanced=instanced,
             )
             if memo is not None:
                 memo[shape] = keys
         return keys
 
-    def _set_uniforms(
-        self, program: moderngl.Program, frame: Frame, item: DrawItem, written: set[int]
+    def _set_frame_uniforms(
+        self, program: moderngl.Program, frame: Frame, written: set[int]
     ) -> None:
-        """Write the frame's uniforms (once per program and frame) and the object's."""
+        """Write the frame's uniforms, once per program and frame."""
         if program.glo not in written:
             for name, value in frame_uniforms(frame).items():
                 _write_uniform(program, name, value)
             written.add(program.glo)
+
+    def _set_uniforms(
+        self, program: moderngl.Program, frame: Frame, item: DrawItem, written: set[int]
+    ) -> None:
+        """Write the frame's uniforms (once per program and frame) and the object's."""
+        self._set_frame_uniforms(program, frame, written)
         if frame.shadows is not None and frame.shadows.tiles:
             for name, value in item_shadow_uniforms(item, frame.shadows).items():
                 _write_uniform(program, name, value)

@@ -1,0 +1,40 @@
+// instancing_fragment.glsl: an instanced draw's per-object values in the fragment stage.
+// Put by glshade/gl/program.py ahead of an INSTANCED program's fragment shader, whose own
+// declarations of these uniforms it leaves out: each becomes a global of the same name,
+// set from instancing_vertex.glsl's flat varyings before the shader's main (renamed
+// shaded_main) runs.
+
+vec3 u_camera_position;
+float u_eps_distance;
+float u_ncoeff;
+vec3 u_ka;
+vec3 u_kd;
+vec3 u_ks;
+int u_object_index;
+#if NUM_LIGHTS > 0
+vec3 u_light_position[NUM_LIGHTS];
+flat in vec3 vi_light_position[NUM_LIGHTS];
+#endif
+flat in vec3 vi_camera_position;
+flat in vec4 vi_eps_ncoeff_index;  // eps_distance, ncoeff, the object's index
+flat in vec3 vi_ka;
+flat in vec3 vi_kd;
+flat in vec3 vi_ks;
+
+void shaded_main();
+
+void main() {
+    u_camera_position = vi_camera_position;
+    u_eps_distance = vi_eps_ncoeff_index.x;
+    u_ncoeff = vi_eps_ncoeff_index.y;
+    u_object_index = int(vi_eps_ncoeff_index.z);
+    u_ka = vi_ka;
+    u_kd = vi_kd;
+    u_ks = vi_ks;
+#if NUM_LIGHTS > 0
+    u_light_position = vi_light_position;
+#endif
+    shaded_main();
+}
+
+#define main shaded_main

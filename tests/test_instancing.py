@@ -1,0 +1,191 @@
+"""Instanced draws (glshade.gl.instancing): neighbours that share a mesh and a program
+are drawn in one instanced draw, each object's uniforms read from a table; the pixels
+are those of the same objects drawn one by one, bit for bit."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import glshade
+from glshade.compose import make_scene
+from glshade.gl.instancing import MAX_INSTANCED_LIGHTS, instance_table, runs
+from glshade.gl.program import INSTANCE_UNIFORMS, program_key
+from glshade.gl.renderer import SPLIT_ALWAYS
+from glshade.prepare import prepare_frame
+from glshade.scene import RenderOptions, make_options
+
+from .test_objects import icosphere, pose
+
+OUTPUTS = ("object_id", "normals")
+
+
+def crowd(n: int = 12, offset: float = 0.0, mirrored: range = range(4, 8)) -> glshade.Scene:
+    """``n`` objects of one mesh in a grid ``offset`` along x from the origin, each its
+    own material, those of ``mirrored`` mirrored (a negative determinant: the other
+    culling sign, and a rescaled pose's program)."""
+    v, f = icosphere(2)
+    mesh = glshade.Mesh(v, f)
+    rng = np.random.default_rng(n)
+    objects = []
+    for i in range(n):
+        p = pose([0, 0, 1], 17.0 * i, [offset + (i % 4) * 2.5 - 4.0, (i // 4) * 2.5 - 2.5, 0.0])
+        if i in mirrored:
+            p[:3, 0] *= -1.0
+        material = glshade.Material(
+            ka=rng.random(3), kd=rng.random(3), ks=rng.random(3), ncoeff=float(rng.integers(1, 90))
+        )
+        objects.append(glshade.Object(mesh, p, material, allow_scale=i in mirrored))
+    scene = make_scene(objects, size=(96, 128), Ia=(0.3, 0.3, 0.3))
+    lights = [glshade.PointLight([offset + 2.0, -3.0, 4.0]), glshade.PointLight([offset, 3, 2])]
+    return scene.replace(lights=lights)
+
+
+def one_by_one(renderer, scene, **options):
+    renderer.instancing = False
+    try:
+        return renderer.render(scene, **options)
+    finally:
+        renderer.instancing = True
+
+
+def assert_same(a, b):
+    assert np.array_equal(a.color, b.color)
+    assert np.array_equal(a.depth, b.depth)
+    assert np.array_equal(a.mask, b.mask)
+    for name in OUTPUTS:
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+
+
+@pytest.mark.parametrize("shading", ["phong", "gouraud", "flat"])
+@pytest.mark.parametrize("depth_prepass", ["off", "on"])
+def test_an_instanced_crowd_is_the_crowd_drawn_object_by_object(renderer, shading, depth_prepass):
+    scene = crowd()
+    options = dict(shading=shading, outputs=OUTPUTS, depth_prepass=depth_prepass)
+    a = renderer.render(scene, **options)
+    b = one_by_one(renderer, scene, **options)
+    assert a.info["instanced"] == 12 and b.info["instanced"] == 0  # runs of 4, 4 and 4
+    assert a.info["culled"] == 12  # each run culls: the mirrored ones the other faces
+    assert len(np.unique(a.object_id)) == 13  # every object shows, and the background
+    assert_same(a, b)
+
+
+def test_far_from_the_origin_an_instanced_crowd_keeps_its_precision(renderer):
+    near, far = crowd(), crowd(offset=1e5)
+    a, b = renderer.render(far, outputs=OUTPUTS), one_by_one(renderer, far, outputs=OUTPUTS)
+    assert a.info["instanced"] == 12
+    assert_same(a, b)
+    # relative to each object's own centre, 1e5 away renders as at the origin (the
+    # camera and the lights moved with the crowd)
+    camera = dataclasses.replace(far.camera, position=near.camera.position + [1e5, 0.0, 0.0])
+    c = renderer.render(near, outputs=OUTPUTS)
+    a = renderer.render(far.replace(camera=camera), outputs=OUTPUTS)
+    m = a.mask & c.mask
+    assert m.sum() > 1000 and np.abs(a.color - c.color)[m].max() < 1e-4
+
+
+def test_objects_1e5_apart_share_one_instanced_draw(renderer):
+    v, f = icosphere(3)
+    mesh = glshade.Mesh(v, f)
+    near = glshade.Object(mesh, material=glshade.Material(ncoeff=200))
+    far = glshade.Object(mesh, pose([0, 0, 1], 0, [1e5, 0.0, 0.0]))
+    camera = glshade.Camera.look_at([0.0, -4.0, 1.0], [0, 0, 0], [0, 0, 1], 1, 1, 1, 64, 64)
+    lights = [glshade.PointLight([2.0, -3.0, 3.0])]
+    both = glshade.Scene(objects=[near, far], camera=camera, lights=lights)
+    alone = glshade.Scene(objects=[near], camera=camera, lights=lights)
+    a = renderer.render(both, outputs=OUTPUTS)
+    assert a.info["instanced"] == 2
+    assert_same(a, one_by_one(renderer, both, outputs=OUTPUTS))
+    b = renderer.render(alone)
+    m = a.mask & b.mask
+    assert m.sum() > 500 and np.abs(a.color - b.color)[m].max() < 1e-5
+
+
+@pytest.mark.parametrize(
+    "options", [{"visibility": "painter"}, {"max_error": 1 / 255}, {"preset": "seed-approx"}]
+)
+def test_ordered_and_split_frames_are_not_instanced(renderer, monkeypatch, options):
+    monkeypatch.setattr(renderer, "costs", {**renderer.costs, **SPLIT_ALWAYS})
+    scene = crowd(4, mirrored=range(0))
+    a = renderer.render(scene, outputs=("object_id",), **options)
+    assert a.info["instanced"] == 0 and a.info.get("budget", "split") == "split"
+    b = one_by_one(renderer, scene, outputs=("object_id",), **options)
+    assert np.array_equal(a.color, b.color) and np.array_equal(a.object_id, b.object_id)
+
+
+def test_only_neighbours_in_the_draw_order_are_grouped(renderer):
+    # a, b, a: the first a and the last are apart in the draw order, so each is drawn
+    # alone (a depth tie keeps going to the object drawn first)
+    scene = crowd(3, mirrored=range(1, 2))
+    assert renderer.render(scene).info["instanced"] == 0
+    assert renderer.render(crowd(3, mirrored=range(2, 3))).info["instanced"] == 2
+
+
+def test_the_table_holds_the_uniforms_in_float32():
+    scene = crowd(3, offset=1e5)
+    items = prepare_frame(scene, RenderOptions()).items
+    table = instance_table(items)
+    assert table.dtype == np.float32 and table.shape == (3, 15 + 2, 4)
+    for row, item in zip(table, items, strict=True):
+        assert np.array_equal(row[0:4], item.clip_from_local.T.astype(np.float32))
+        assert np.array_equal(row[11, :3], item.camera_position.astype(np.float32))
+        assert np.array_equal(row[15:, :3], item.light_position.astype(np.float32))
+        assert row[13, 3] == item.index
+    # in float32 after the float64 subtraction: 1e5 away, still a small number
+    assert np.abs(table[:, 11, :3]).max() < 100
+
+
+def test_runs_group_equal_neighbours_only():
+    assert runs(["a", "a", "b", None, None, "a", "a", "a"]) == [(0, 2), (5, 8)]
+    assert runs(["a", "b", "a"]) == [] and runs([None, None]) == []
+
+
+def test_only_instanced_programs_change_their_text():
+    opts = make_options(RenderOptions(), outputs=("object_id",))
+    plain = program_key(opts, (2, 0, 0))
+    instanced = program_key(opts, (2, 0, 0), instanced=True)
+    assert dict(instanced.defines) == {**dict(plain.defines), "INSTANCED": 1}
+    for (text, _), (plain_text, _) in zip(
+        instanced.compiled_sources(), plain.compiled_sources(), strict=True
+    ):
+        assert "shaded_main" in text and "shaded_main" not in plain_text
+        assert not any(
+            line.startswith("uniform") and name in line.split()[-1]
+            for line in text.split("\n")
+            for name in INSTANCE_UNIFORMS
+        )
+        assert text.count("\n") > plain_text.count("\n")
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        dict(textures={"kd": 0}),
+        dict(per_vertex=True),
+        dict(orthographic=True),
+        dict(role="estimate_faces"),
+    ],
+)
+def test_an_instanced_program_of_what_the_table_does_not_hold_is_refused(kwargs):
+    with pytest.raises(ValueError, match="instanced"):
+        program_key(RenderOptions(), (1, 0, 0), instanced=True, **kwargs)
+
+
+def test_runs_past_the_table_rows_or_lights_past_the_varyings_are_drawn_alone(
+    renderer, monkeypatch
+):
+    scene = crowd()  # runs of 4, 4 and 4
+    monkeypatch.setattr(renderer, "max_table_rows", 9)
+    a = renderer.render(scene, outputs=OUTPUTS)
+    assert a.info["instanced"] == 8
+    assert_same(a, one_by_one(renderer, scene, outputs=OUTPUTS))
+    monkeypatch.undo()
+    lights = [glshade.PointLight([x, -3.0, 4.0]) for x in range(MAX_INSTANCED_LIGHTS + 1)]
+    assert renderer.render(scene.replace(lights=lights)).info["instanced"] == 0
+    for n_lights in (MAX_INSTANCED_LIGHTS, 0):  # no light: no light's texel nor varying
+        lit = scene.replace(lights=lights[:n_lights])
+        a = renderer.render(lit, outputs=OUTPUTS)
+        assert a.info["instanced"] == 12
+        assert_same(a, one_by_one(renderer, lit, outputs=OUTPUTS))
