@@ -36,19 +36,17 @@ void shaded_main();
 
 void main() {
     int row = u_instance_first + gl_InstanceID;
-    vec4 t[15];
-    for (int i = 0; i < 15; ++i) {
-        t[i] = texelFetch(u_instances, ivec2(i, row), 0);
-    }
-    u_clip_from_object = mat4(t[0], t[1], t[2], t[3]);
-    u_world_from_object = mat4(t[4], t[5], t[6], t[7]);
-    u_normal_from_object = mat3(t[8].xyz, t[9].xyz, t[10].xyz);
-    u_camera_position = t[11].xyz;
-    u_eps_distance = t[11].w;
-    u_ka = t[12].xyz;
-    u_ncoeff = t[12].w;
-    u_kd = t[13].xyz;
-    u_ks = t[14].xyz;
+#define TEXEL(i) texelFetch(u_instances, ivec2(i, row), 0)
+    u_clip_from_object = mat4(TEXEL(0), TEXEL(1), TEXEL(2), TEXEL(3));
+    u_world_from_object = mat4(TEXEL(4), TEXEL(5), TEXEL(6), TEXEL(7));
+    u_normal_from_object = mat3(TEXEL(8).xyz, TEXEL(9).xyz, TEXEL(10).xyz);
+    vec4 camera_eps = TEXEL(11), ka_n = TEXEL(12), kd_index = TEXEL(13);
+    u_camera_position = camera_eps.xyz;
+    u_eps_distance = camera_eps.w;
+    u_ka = ka_n.xyz;
+    u_ncoeff = ka_n.w;
+    u_kd = kd_index.xyz;
+    u_ks = TEXEL(14).xyz;
 #if NUM_LIGHTS > 0
     for (int i = 0; i < NUM_LIGHTS; ++i) {
         u_light_position[i] = texelFetch(u_instances, ivec2(15 + i, row), 0).xyz;
@@ -56,7 +54,7 @@ void main() {
     }
 #endif
     vi_camera_position = u_camera_position;
-    vi_eps_ncoeff_index = vec4(u_eps_distance, u_ncoeff, t[13].w, 0.0);
+    vi_eps_ncoeff_index = vec4(u_eps_distance, u_ncoeff, kd_index.w, 0.0);
     vi_ka = u_ka;
     vi_kd = u_kd;
     vi_ks = u_ks;
