@@ -16,7 +16,8 @@ vec3 u_light_position[NUM_LIGHTS];
 flat in vec3 vi_light_position[NUM_LIGHTS];
 #endif
 flat in vec3 vi_camera_position;
-flat in vec4 vi_eps_ncoeff_index;  // eps_distance, ncoeff, the object's index
+flat in vec2 vi_eps_ncoeff;  // eps_distance, ncoeff
+flat in int vi_object_index;
 flat in vec3 vi_ka;
 flat in vec3 vi_kd;
 flat in vec3 vi_ks;
@@ -25,9 +26,9 @@ void shaded_main();
 
 void main() {
     u_camera_position = vi_camera_position;
-    u_eps_distance = vi_eps_ncoeff_index.x;
-    u_ncoeff = vi_eps_ncoeff_index.y;
-    u_object_index = int(vi_eps_ncoeff_index.z);
+    u_eps_distance = vi_eps_ncoeff.x;
+    u_ncoeff = vi_eps_ncoeff.y;
+    u_object_index = vi_object_index;
     u_ka = vi_ka;
     u_kd = vi_kd;
     u_ks = vi_ks;

@@ -27,7 +27,8 @@ vec3 u_light_position[NUM_LIGHTS];
 flat out vec3 vi_light_position[NUM_LIGHTS];
 #endif
 flat out vec3 vi_camera_position;
-flat out vec4 vi_eps_ncoeff_index;  // eps_distance, ncoeff, the object's index
+flat out vec2 vi_eps_ncoeff;  // eps_distance, ncoeff
+flat out int vi_object_index;
 flat out vec3 vi_ka;
 flat out vec3 vi_kd;
 flat out vec3 vi_ks;
@@ -54,7 +55,8 @@ void main() {
     }
 #endif
     vi_camera_position = u_camera_position;
-    vi_eps_ncoeff_index = vec4(u_eps_distance, u_ncoeff, kd_index.w, 0.0);
+    vi_eps_ncoeff = vec2(u_eps_distance, u_ncoeff);
+    vi_object_index = int(kd_index.w);
     vi_ka = u_ka;
     vi_kd = u_kd;
     vi_ks = u_ks;
