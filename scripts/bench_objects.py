@@ -8,8 +8,9 @@ variants are taken in turn (medians of --frames), so the ratios compare like wit
 on a noisy machine. Prints a table.
 
 --sweep: the crowd table instead, in one run: 10, 100 and 1,000 objects of 400
-triangles, one shared mesh and distinct meshes, three runs each (posed / merged, and what
-object_id adds), then flat against Gouraud on the seed duck at 256 x 256, three runs.
+triangles, one shared mesh and distinct meshes, three runs each (posed / merged, what
+object_id adds, and the posed objects drawn one by one, instancing off / merged), then
+flat against Gouraud on the seed duck at 256 x 256, three runs.
 --reference: the CPU reference's frame of 100 and 1,000 objects of 400 triangles at
 256 x 256 against the same triangles merged (medians of three frames).
 --prepare: the preparation both renderers share, for 1,000 objects of 400 triangles:
@@ -89,9 +90,11 @@ def sweep(frames: int, size: int) -> None:
 
     print(f"posed objects of 400 triangles / the same triangles merged, {size} x {size}, Phong")
     print("three runs each, medians of", frames, "frames; object_id: what asking for it adds")
+    print("one by one: the posed objects with instancing off (Renderer.instancing = False)")
     header = f"{'objects':>8} {'meshes':<9}{'merged ms':>10}"
-    print(f"{header}{'posed / merged':>22}{'object_id adds':>24}")
-    renderers = {name: glshade.Renderer() for name in ("merged", "posed", "id")}
+    print(f"{header}{'posed / merged':>22}{'object_id adds':>24}{'one by one / merged':>24}")
+    renderers = {name: glshade.Renderer() for name in ("merged", "posed", "id", "alone")}
+    renderers["alone"].instancing = False
     for n in (10, 100, 1000):
         for distinct in (False, True):
             posed, merged = scenes(n, size, 400, distinct)
@@ -99,13 +102,15 @@ def sweep(frames: int, size: int) -> None:
                 "merged": (merged, {}),
                 "posed": (posed, {}),
                 "id": (posed, {"outputs": ("object_id",)}),
+                "alone": (posed, {}),
             }
             runs = [interleaved(renderers, variants, frames) for _ in range(3)]
             ratio = "  ".join(f"{m['posed'] / m['merged']:.2f}" for m in runs)
             adds = "  ".join(f"{m['id'] / m['posed'] - 1:+.0%}" for m in runs)
+            alone = "  ".join(f"{m['alone'] / m['merged']:.2f}" for m in runs)
             base = statistics.median(m["merged"] for m in runs)
             kind = "distinct" if distinct else "shared"
-            print(f"{n:>8} {kind:<9}{base:>10.1f}{ratio:>22}{adds:>24}")
+            print(f"{n:>8} {kind:<9}{base:>10.1f}{ratio:>22}{adds:>24}{alone:>24}")
             for r in renderers.values():
                 r.forget()  # the next scene's meshes only
     duck = glshade.load_mat(Path(glshade.__file__).parent / "data" / "hw3.mat")
