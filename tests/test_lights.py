@@ -202,9 +202,10 @@ def test_every_term_sums_over_lights_of_all_types(renderer, shading):
 
 # sha256 of the point-light sources (GLSL and GLSL ES) of every option below, as the code
 # assembled them before light types existed: a point-light scene's program is unchanged.
-# A deliberate change of the point-light program updates this figure (last: camera.glsl's
-# comment citing "SPEC section 8", a comment-only change).
-POINT_SOURCES_SHA256 = "802d43da77dbda0cc3a88368ad0e8fe18d74effffa717016f7e6620f80072908"
+# A deliberate change of the point-light program updates this figure (last: lighting.glsl's
+# fragment_normal, which phong.frag now calls where it called safe_normalize, so that a
+# student's file may replace it; the only lines that differ, over all 5,760 sources).
+POINT_SOURCES_SHA256 = "ae085e3740924f3223eeddff6dba7db10f95021149582dd7399dc907c456b34b"
 
 
 def _sources(n_directional=0, n_spot=0, n_lights=(0, 1, 3)):
