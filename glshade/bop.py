@@ -29,7 +29,7 @@ import numpy as np
 
 from . import backdrop
 from .camera import near_far, project, world_to_camera
-from .image import Image, atomic_write, to_uint8, write_png
+from .image import Image, atomic_write, mask_box, to_uint8, write_png
 from .scene import Scene
 
 __all__ = [
@@ -45,15 +45,6 @@ __all__ = [
 
 JSON_FILES = ("scene_camera.json", "scene_gt.json", "scene_gt_info.json")
 MASK_FOLDERS = ("mask", "mask_visib")  # one mask an object: alone (amodal), its visible part
-
-
-def _bbox(mask: np.ndarray) -> list[int]:
-    """[x, y, width, height] of the mask's pixels; [-1, -1, -1, -1] when empty."""
-    rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
-    if len(rows) == 0:
-        return [-1, -1, -1, -1]
-    x, y = int(cols[0]), int(rows[0])
-    return [x, y, int(cols[-1]) - x + 1, int(rows[-1]) - y + 1]
 
 
 def _seen_whole(scene: Scene, k: int, planes: tuple[float, float], object_id: np.ndarray) -> bool:
@@ -226,8 +217,8 @@ def render_frame(
         n_all, n_visib = int(alone.sum()), int(seen.sum())
         info.append(
             {
-                "bbox_obj": _bbox(alone),
-                "bbox_visib": _bbox(seen),
+                "bbox_obj": mask_box(alone),
+                "bbox_visib": mask_box(seen),
                 "px_count_all": n_all,
                 "px_count_valid": n_all,  # rendered depth is valid wherever the object is
                 "px_count_visib": n_visib,

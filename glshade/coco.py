@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from .image import atomic_write
+from .image import atomic_write, mask_box
 
 __all__ = ["rle", "frame_annotations", "dataset"]
 
@@ -77,14 +77,6 @@ def _encode(counts: np.ndarray) -> str:
     return chars[used].tobytes().decode("ascii")
 
 
-def _bbox(mask: np.ndarray) -> list[int]:
-    """[x, y, width, height] of a mask with pixels: from its rows' and columns' any
-    (not every pixel's coordinates)."""
-    rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
-    x, y = int(cols[0]), int(rows[0])
-    return [x, y, int(cols[-1]) - x + 1, int(rows[-1]) - y + 1]
-
-
 def frame_annotations(object_id: np.ndarray, obj_ids: Sequence[int]) -> list[dict[str, Any]]:
     """The annotations of one frame's visible objects (an object it does not show has
     none), without their ``id`` and ``image_id`` (``dataset`` numbers them).
@@ -114,7 +106,7 @@ def frame_annotations(object_id: np.ndarray, obj_ids: Sequence[int]) -> list[dic
                     "category_id": int(category),
                     "segmentation": rle(mask),
                     "area": area,
-                    "bbox": _bbox(mask),
+                    "bbox": mask_box(mask),
                     "iscrowd": 0,
                 }
             )

@@ -358,3 +358,30 @@ def write_png(path: str | os.PathLike[str], pixels: np.ndarray, level: int = 6) 
     """
     png = encode_png(np.asarray(pixels), level)
     return atomic_write(path, lambda tmp: Path(tmp).write_bytes(png))
+
+
+def mask_box(mask: np.ndarray) -> list[int]:
+    """``[x, y, width, height]`` of a mask's pixels, from its rows' and columns' any (not
+    every pixel's coordinates); ``[-1, -1, -1, -1]`` when it has none (BOP's and COCO's
+    boxes).
+
+    Parameters
+    ----------
+    mask : (M, N) bool
+
+    Returns
+    -------
+    list of int
+
+    Examples
+    --------
+    >>> mask_box(np.array([[0, 0, 0], [0, 1, 1]], dtype=bool))
+    [1, 1, 2, 1]
+    >>> mask_box(np.zeros((2, 2), dtype=bool))
+    [-1, -1, -1, -1]
+    """
+    rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+    if len(rows) == 0:
+        return [-1, -1, -1, -1]
+    x, y = int(cols[0]), int(rows[0])
+    return [x, y, int(cols[-1]) - x + 1, int(rows[-1]) - y + 1]
