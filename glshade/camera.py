@@ -62,6 +62,14 @@ def look_at_rotation(C: np.ndarray, K: np.ndarray, u: np.ndarray) -> np.ndarray:
     return np.stack([x, y, z])
 
 
+def _look_at_pose(C: Any, K: Any, u: Any) -> tuple[np.ndarray, np.ndarray]:
+    """The centre C as (3,) float64 and ``look_at_rotation``'s rotation toward K with up u:
+    the pose that ``Camera.look_at``, ``Camera.orthographic`` and
+    ``Camera.from_intrinsics`` take from C, K and u, each checked under its own name."""
+    c = as_float_array(C, "C", (3,))
+    return c, look_at_rotation(c, as_float_array(K, "K", (3,)), as_float_array(u, "u", (3,)))
+
+
 def sensor_intrinsics(f: float, H: float, W: float, M: int, N: int) -> tuple[float, ...]:
     """fx = f N/W, fy = f M/H, cx = N/2, cy = M/2 (pixels, top-left origin).
 
@@ -593,8 +601,7 @@ class Camera:
         for name, v in (("f", f), ("H", H), ("W", W)):
             if v <= 0:
                 raise ValueError(f"{name}: must be > 0, got {v}")
-        c = as_float_array(C, "C", (3,))
-        rot = look_at_rotation(c, as_float_array(K, "K", (3,)), as_float_array(u, "u", (3,)))
+        c, rot = _look_at_pose(C, K, u)
         fx, fy, cx, cy = sensor_intrinsics(
             f, H, W, as_positive_int(M, "M"), as_positive_int(N, "N")
         )
@@ -655,8 +662,7 @@ class Camera:
         for name, v in (("H", H), ("W", W)):
             if v <= 0:
                 raise ValueError(f"{name}: the view's extent in world units must be > 0, got {v}")
-        c = as_float_array(C, "C", (3,))
-        rot = look_at_rotation(c, as_float_array(K, "K", (3,)), as_float_array(u, "u", (3,)))
+        c, rot = _look_at_pose(C, K, u)
         M, N = as_positive_int(M, "M"), as_positive_int(N, "N")
         return cls(c, rot, N / W, M / H, N / 2.0, M / 2.0, M, N, near, far, "orthographic")
 
@@ -713,14 +719,11 @@ class Camera:
         >>> cam.fx, cam.rotation[2]
         (500.0, array([0., 1., 0.]))
         """
-        c = as_float_array(C, "C", (3,))
         if rotation is None:
             if K is None or u is None:
                 raise ValueError("rotation: give either rotation or both K and u")
-            rotation = look_at_rotation(
-                c, as_float_array(K, "K", (3,)), as_float_array(u, "u", (3,))
-            )
-        return cls(c, rotation, fx, fy, cx, cy, M, N, near, far)
+            C, rotation = _look_at_pose(C, K, u)
+        return cls(C, rotation, fx, fy, cx, cy, M, N, near, far)
 
     @classmethod
     def from_opencv(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 import glshade
 from glshade import camera as cam
@@ -54,3 +55,29 @@ def test_depth_is_camera_space_z(renderer):
     assert image.mask.all()
     np.testing.assert_allclose(image.depth, 8.5, rtol=1e-6)
     assert image.color.dtype == np.float32 and image.color.shape == (32, 32, 3)
+
+
+POSES = {  # the constructors that take a pose as C, K and u (camera._look_at_pose)
+    "look_at": lambda C, K, u: glshade.Camera.look_at(C, K, u, 1.0, 1.0, 1.0, 8, 8),
+    "orthographic": lambda C, K, u: glshade.Camera.orthographic(C, K, u, 1.0, 1.0, 8, 8),
+    "from_intrinsics": lambda C, K, u: glshade.Camera.from_intrinsics(8, 8, 4, 4, 8, 8, C, K, u),
+}
+
+
+@pytest.mark.parametrize("make", list(POSES))
+def test_a_bad_pose_names_its_argument(make):
+    """Each constructor refuses C, K or u under that argument's name, and builds the same
+    rotation from a good pose."""
+    C, K, u = (0.0, -5.0, 1.0), (0.0, 0.0, 0.0), (0.0, 0.0, 1.0)
+    for bad, message in (
+        ((C[:2], K, u), "^C: expected shape"),
+        ((C, K[:2], u), "^K: expected shape"),
+        ((C, C, u), "^K: the target must differ"),
+        ((C, K, (0, 0, 0)), "^u: the up vector must be non-zero"),
+        ((C, K, (0.0, 5.0, -1.0)), "^u: the up vector must not be parallel"),
+        ((C, K, "up"), "^u: expected numbers"),
+    ):
+        with pytest.raises(ValueError, match=message):
+            POSES[make](*bad)
+    rotation = cam.look_at_rotation(np.array(C), np.array(K), np.array(u))
+    np.testing.assert_array_equal(POSES[make](C, K, u).rotation, rotation)
