@@ -20,19 +20,21 @@ direction (sun, spot), cone half-angles (spot) and colour, ka, kd, ks, a logarit
 up to 1e6, the terms, Blinn, flat/Gouraud/Phong, attenuation (of the point and the spot
 light: the sun is not attenuated, SPEC section 13), and shadows (SPEC section 14: the
 light's shadow map, its tiles fitted as glshade.shadows fits them, rendered by
-shaders/shadow.vert and .frag and looked up by shaders/shadow.glsl) with the map's size;
-#defines and uniforms are chosen as glshade.gl.program.program_key and glshade.prepare
-choose them. The check view draws glshade check's corpus (glshade.check.corpus, so every
-case of CASES) with your functions and glshade's, each case's program key, uniforms and
-buffers made here by glshade's own functions; a case the page cannot draw is listed with
-the reason.
+shaders/shadow.vert and .frag and looked up by shaders/shadow.glsl) with the map's size
+and the percentage-closer filter's width (RenderOptions.shadow_kernel, one of
+glshade.scene.SHADOW_KERNELS); #defines and uniforms are chosen as
+glshade.gl.program.program_key and glshade.prepare choose them. The check view draws
+glshade check's corpus (glshade.check.corpus, so every case of CASES) with your
+functions and glshade's, each case's program key, uniforms and buffers made here by
+glshade's own functions; a case the page cannot draw is listed with the reason.
 
 Every control also reads the query string (?light=spot&ka=0.2&kd=0.7&ks=0.5&n=24
 &lx=..&ly=..&lz=..&dx=..&dy=..&dz=..&inner=4&outer=8&lr=1&lg=1&lb=1&shading=gouraud
 &terms=diffuse+specular&reflection=blinn&attenuation=quadratic&shadows=map&map=512
-&glsl=<lighting.glsl text>: light is point, directional or spot, dx/dy/dz a nonzero
-direction, normalised, 0 <= inner <= outer < 90 in degrees, and map one of MAP_SIZES); a
-value out of range or unknown falls back to the default and the page says so. The page
+&kernel=3&glsl=<lighting.glsl text>: light is point, directional or spot, dx/dy/dz a
+nonzero direction, normalised, 0 <= inner <= outer < 90 in degrees, map one of MAP_SIZES
+and kernel one of SHADOW_KERNELS); a value out of range or unknown falls back to the
+default and the page says so. The page
 writes the canvas pixels of yours, base64, into <pre id="pixels">, the reference
 program's vertex and fragment source (a JSON pair) into <pre id="source">, the shadow
 tiles' texel_from_world matrices (relative to the object, JSON) into <pre id="tiles">,
@@ -79,7 +81,7 @@ from glshade.prepare import (
     prepare_frame,
     vertex_attributes,
 )
-from glshade.scene import LIGHT_TYPES, Light, RenderOptions, Scene
+from glshade.scene import LIGHT_TYPES, SHADOW_KERNELS, Light, RenderOptions, Scene
 from glshade.shadows import (
     CLEAR_DEPTH,
     CUBE_AXES,
@@ -318,6 +320,7 @@ def page_data() -> dict[str, Any]:
             "sizes": list(MAP_SIZES),
             "size": shadow.shadow_map_size,
             "kernel": shadow.shadow_kernel,
+            "kernels": list(SHADOW_KERNELS),  # the filter control's: RenderOptions' own
             "bias": [shadow.shadow_bias, shadow.shadow_normal_offset],
             "slope_max": _glsl_value(SLOPE_MAX),
             "clear": CLEAR_DEPTH,

@@ -6,8 +6,9 @@ glshade's, with their difference and their compile errors on the editor's lines;
 query-string value is checked, and the spot's cone sliders keep 0 <= inner <= outer.
 Driven through the DevTools protocol (tests/devtools.py), with keys typed: a syntax error
 marks its editor line and empties the difference panel, an edit survives a reload and
-reset restores glshade's functions, a share link round-trips, and the check view runs
-glshade check's cases, its glshade images glshade's renders."""
+reset restores glshade's functions, a share link round-trips, the check view runs
+glshade check's cases, its glshade images glshade's renders, and the shadow filter
+control offers glshade's kernel widths and redraws with the one chosen."""
 
 from __future__ import annotations
 
@@ -34,7 +35,7 @@ import build_playground  # noqa: E402
 
 from glshade.gl.program import assemble_mapped, program_key, shader_files  # noqa: E402
 from glshade.prepare import prepare_frame  # noqa: E402
-from glshade.scene import make_options  # noqa: E402
+from glshade.scene import SHADOW_KERNELS, make_options  # noqa: E402
 from glshade.shadows import tile_count  # noqa: E402
 
 from .devtools import Browser  # noqa: E402
@@ -152,13 +153,16 @@ def depth_edges(image) -> np.ndarray:
     return near.max(axis=0) - near.min(axis=0) > 0.05 * np.abs(z)
 
 
-def assert_matches(px: np.ndarray, image, background) -> None:
+def assert_matches(px: np.ndarray, image, background, tap: np.ndarray | None = None) -> None:
     """The page's pixels against glshade's render: coverage within 0.2% of the covered
     pixels, and within 2 LSB where both cover, but for a rare pixel (0.3% at most) that
     the two rasterisers give to another surface: on a silhouette (a pixel centre on a
     triangle's edge that SwiftShader gives to the other side), or one that holds a
     neighbour's colour in glshade's image (flat faces' shared edges, a shadow's edge where
-    a texel's depth ties its bias)."""
+    a texel's depth ties its bias), or, with ``tap`` ((M, N, 3): one filter tap's share of
+    the light's term in 8-bit units), one that differs by a whole number of taps within
+    2 LSB (a shadow's soft edge, where the two rasterisers' depth passes cover a caster's
+    edge texel differently: measured within 0.9 LSB of 1 to 10 taps)."""
     px = px.astype(int)
     ours = image.to_uint8().astype(int)
     page_mask = np.any(px != np.rint(np.asarray(background) * 255), axis=2)
@@ -170,7 +174,12 @@ def assert_matches(px: np.ndarray, image, background) -> None:
     padded = np.pad(ours, ((1, 1), (1, 1), (0, 0)), mode="edge")
     for r, c in np.argwhere(off & ~depth_edges(image)):
         near = np.abs(padded[r : r + 3, c : c + 3] - px[r, c]).max(axis=2)
-        assert near.min() <= 2, (r, c)
+        if near.min() <= 2:
+            continue
+        assert tap is not None, (r, c)
+        t, d = tap[r, c], px[r, c] - ours[r, c]
+        taps = round(float(d @ t) / max(float(t @ t), 1e-12))  # the nearest whole number
+        assert taps != 0 and np.abs(d - taps * t).max() <= 2, (r, c, taps)
 
 
 def page_light(
@@ -279,6 +288,7 @@ def test_query_values_are_checked(chromium, tmp_path):
         light="moon",
         outer="90",
         dx="2",
+        kernel="4",
     )
     notes = page_text(dom, "notes")
     for expected in (
@@ -290,6 +300,7 @@ def test_query_values_are_checked(chromium, tmp_path):
         "light=moon",
         "outer=90: expected a number in [0, 90)",
         "dx=2",
+        f"kernel=4: expected one of {', '.join(map(str, SHADOW_KERNELS))}",
     ):
         assert expected in notes, notes
     assert re.search(r'<pre id="pixels">[^<]+</pre>', dom), "the page still draws"
@@ -590,27 +601,30 @@ def test_the_check_view_runs_glshade_checks_cases(renderer, chromium, tmp_path):
 
 
 SHADOW_CASES = {  # the page's light types with shadows on, each at a map size of the page's
-    "directional": {"light": "directional", **DIRECTION, "map": 1024},
-    "spot": {"light": "spot", **LIGHT_VALUES["spot"], "outer": 30.0, "map": 512},
-    "point": {**POSITION, "map": 256},
+    # and a filter width (shadow_kernel) of glshade's
+    "directional": {"light": "directional", **DIRECTION, "map": 1024, "kernel": 1},
+    "spot": {"light": "spot", **LIGHT_VALUES["spot"], "outer": 30.0, "map": 512, "kernel": 5},
+    "point": {**POSITION, "map": 256, "kernel": 3},
 }
 
 
 @pytest.mark.parametrize("shading", ["phong", "gouraud"])
 @pytest.mark.parametrize("kind", list(SHADOW_CASES))
 def test_shadows_match_glshades_shadow_maps(renderer, chromium, tmp_path, kind, shading):
-    """shadows=map: the page's tiles are glshade.shadows.shadow_maps' (its texel matrices,
-    relative to the object), its program is glshade's, and its canvas matches glshade's
-    render with shadows="map" as the unshadowed one does; the floor holds a shadow (the
-    image differs from shadows off)."""
+    """shadows=map at a map size and a filter width: the page's tiles are
+    glshade.shadows.shadow_maps' (its texel matrices, relative to the object), its program
+    is glshade's, and its canvas matches glshade's render with shadows="map" as the
+    unshadowed one does (a soft edge's pixel may differ by whole filter taps); the floor
+    holds a shadow (the image differs from shadows off)."""
     values = {**SHADOW_CASES[kind]}
-    size = values.pop("map")
+    size, kernel = values.pop("map"), values.pop("kernel")
     light = values.pop("light", "point")
     dom = page_dom(chromium, tmp_path, shading=shading, shadows="map", map=size, light=light,
-                   ka=0.25, kd=0.8, ks=0.6, n=30, **values)  # fmt: skip
+                   kernel=kernel, ka=0.25, kd=0.8, ks=0.6, n=30, **values)  # fmt: skip
     assert page_text(dom, "notes") == "" and page_text(dom, "errors") == ""
     scene = build_playground.playground_scene(0.25, 0.8, 0.6, 30, page_light(light, values))
-    kwargs = {"shading": shading, "shadows": "map", "shadow_map_size": size}
+    kwargs = {"shading": shading, "shadows": "map", "shadow_map_size": size,
+              "shadow_kernel": kernel}  # fmt: skip
     assert_same_source(dom, scene, **kwargs)
     frame = prepare_frame(scene, make_options(**kwargs))
     assert frame.shadows is not None
@@ -622,7 +636,9 @@ def test_shadows_match_glshades_shadow_maps(renderer, chromium, tmp_path, kind, 
     unshadowed = renderer.render(scene, shading=shading).to_uint8().astype(int)
     ours = image.to_uint8().astype(int)
     assert np.abs(ours - unshadowed).max() > 40  # a shadow on the floor
-    assert_matches(dom_pixels(dom), image, scene.bC)
+    unlit = renderer.render(scene, shading=shading, terms="ambient").to_uint8().astype(int)
+    tap = (unshadowed - unlit) / kernel**2  # one filter tap's share of the light's term
+    assert_matches(dom_pixels(dom), image, scene.bC, tap)
 
 
 def test_the_check_view_runs_a_shadow_case(renderer, chromium, tmp_path, monkeypatch):
@@ -695,3 +711,35 @@ def test_the_shadows_switch_and_the_map_size(chromium, tmp_path):
         b.evaluate("document.getElementById('shadows').click()")
         b.wait_for(f"document.getElementById('pixels').textContent === {json.dumps(plain)}")
         assert b.evaluate("document.getElementById('tiles').textContent") == ""
+
+
+def test_the_shadow_filter_control(chromium, tmp_path):
+    """In the page: the filter control offers glshade's kernel widths
+    (glshade.scene.SHADOW_KERNELS, which RenderOptions.shadow_kernel accepts), starts at
+    RenderOptions' default, and a wider kernel redraws the shadow (softer: the image
+    changes) with glshade's program for that kernel, its functions still 0 LSB from
+    glshade's."""
+    url = PAGE.as_uri() + "?light=directional&shadows=map"
+    select = "document.getElementById('kernel')"
+    with browser(chromium, tmp_path / "profile", url) as b:
+        assert drawn(b) == "0"
+        offered = b.evaluate(f"[...{select}.options].map(o => o.value)")
+        assert offered == [str(k) for k in SHADOW_KERNELS]
+        default = glshade.RenderOptions(shadows="map").shadow_kernel
+        assert b.evaluate(f"{select}.value") == str(default)
+        source = json.loads(b.evaluate("document.getElementById('source').textContent"))
+        assert f"#define SHADOW_KERNEL {default}\n" in source[1]
+        hard = b.evaluate("document.getElementById('pixels').textContent")
+        wide = max(SHADOW_KERNELS)
+        drawing(b)
+        b.evaluate(
+            f"(() => {{ const s = {select}; s.value = '{wide}'; "
+            "s.dispatchEvent(new Event('change')); })()"
+        )
+        assert changed(b) == "0"  # glshade's functions, filtered as glshade filters
+        source = json.loads(b.evaluate("document.getElementById('source').textContent"))
+        assert f"#define SHADOW_KERNEL {wide}\n" in source[1]
+        soft = b.evaluate("document.getElementById('pixels').textContent")
+        assert soft != hard
+        px = [np.frombuffer(base64.b64decode(t), np.uint8).astype(int) for t in (hard, soft)]
+        assert np.abs(px[1] - px[0]).max() > 20  # the shadow's edge, softened
