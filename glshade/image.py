@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import os
 import re
 import shutil
@@ -274,6 +275,10 @@ def encode_png(pixels: np.ndarray, level: int = 6) -> bytes:
     Every row uses PNG's Sub filter and zlib's run-length strategy: on rendered images
     (flat background, smooth shading) that is smaller and about 2.7 times faster than
     Pillow's adaptive filtering at its level 1 (measured on the duck at 512 x 512).
+    Runs of rows that are all zero (a black background, a mask's or a depth image's
+    rows that miss every object) are not compressed again: their deflate blocks are
+    made once per row length and run length and spliced in (``_deflate``), so an
+    image costs zlib's time for its other rows only.
 
     Parameters
     ----------
@@ -321,11 +326,84 @@ def encode_png(pixels: np.ndarray, level: int = 6) -> bytes:
 
     color_type = 0 if channels == 1 else 2
     header = struct.pack(">IIBBBBB", cols, rows, depth, color_type, 0, 0, 0)
-    deflate = zlib.compressobj(level, zlib.DEFLATED, 15, 9, zlib.Z_RLE)
-    idat = deflate.compress(raw.tobytes()) + deflate.flush()
     return (
-        b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", idat) + chunk(b"IEND", b"")
+        b"\x89PNG\r\n\x1a\n"
+        + chunk(b"IHDR", header)
+        + chunk(b"IDAT", _deflate(raw, level))
+        + chunk(b"IEND", b"")
     )
+
+
+ZERO_RUN = 8  # rows: a run of at least this many all-zero rows is spliced, not compressed
+_ADLER = 65521  # the modulus of zlib's Adler-32
+
+
+def _deflate(raw: np.ndarray, level: int) -> bytes:
+    """The zlib stream (RFC 1950) of ``raw``'s rows (PNG's filtered scanlines: the Sub
+    filter byte 1, then the row's bytes), at zlib's ``level`` with its run-length
+    strategy.
+
+    Each run of at least ``ZERO_RUN`` rows whose bytes after the filter byte are all
+    zero is written as deflate blocks made once for that row length and a power-of-two
+    count of rows (``_zero_rows``), spliced where the run lies. Before each splice the
+    rest is flushed with ``Z_FULL_FLUSH``, which aligns it to a byte and resets the
+    compressor's window, so no later match refers back across the splice; the blocks
+    themselves refer only within themselves. The Adler-32 check of the whole is
+    zlib's over the compressed rows, carried across each run of zero rows by its
+    closed form. The stream decodes to exactly ``raw``'s bytes."""
+    rows, width = raw.shape
+    zero = (raw[:, 1:].max(axis=1, initial=0) == 0) if rows else np.zeros(0, dtype=bool)
+    edges = np.flatnonzero(np.diff(zero.astype(np.int8), prepend=0, append=0))
+    runs = [(int(a), int(b)) for a, b in edges.reshape(-1, 2) if b - a >= ZERO_RUN]
+    deflate = zlib.compressobj(level, zlib.DEFLATED, -15, 9, zlib.Z_RLE)
+    parts = [_zlib_header(level)]
+    adler, done = 1, 0
+    for start, stop in runs:
+        if start > done:
+            block = raw[done:start].tobytes()
+            parts.append(deflate.compress(block))
+            adler = zlib.adler32(block, adler)
+        parts.append(deflate.flush(zlib.Z_FULL_FLUSH))
+        count = stop - start
+        parts += [
+            _zero_rows(width, 1 << j, level) for j in range(count.bit_length()) if count >> j & 1
+        ]
+        adler = _adler_zero_rows(adler, width, count)
+        done = stop
+    if done < rows:
+        block = raw[done:].tobytes()
+        parts.append(deflate.compress(block))
+        adler = zlib.adler32(block, adler)
+    parts.append(deflate.flush(zlib.Z_FINISH))
+    parts.append(adler.to_bytes(4, "big"))
+    return b"".join(parts)
+
+
+@functools.lru_cache(maxsize=16)
+def _zlib_header(level: int) -> bytes:
+    """The two bytes zlib starts its stream with at ``level`` (and the run-length
+    strategy), taken from zlib itself."""
+    return zlib.compressobj(level, zlib.DEFLATED, 15, 9, zlib.Z_RLE).flush()[:2]
+
+
+@functools.lru_cache(maxsize=256)
+def _zero_rows(width: int, count: int, level: int) -> bytes:
+    """Raw deflate blocks of ``count`` filtered rows of ``width`` bytes, each the Sub
+    filter byte 1 and zeros, ending on a byte (``Z_FULL_FLUSH``) and not the last
+    block."""
+    row = b"\x01" + bytes(width - 1)
+    deflate = zlib.compressobj(level, zlib.DEFLATED, -15, 9, zlib.Z_RLE)
+    return deflate.compress(row * count) + deflate.flush(zlib.Z_FULL_FLUSH)
+
+
+def _adler_zero_rows(adler: int, width: int, count: int) -> int:
+    """Adler-32 ``adler`` carried over ``count`` rows of ``width`` bytes, each a 1 then
+    zeros: byte i of n adds itself to A and (n - i) times itself to B."""
+    a, b = adler & 0xFFFF, adler >> 16
+    n = width * count
+    b = (b + n * a + count * n - width * count * (count - 1) // 2) % _ADLER
+    a = (a + count) % _ADLER
+    return b << 16 | a
 
 
 def _umask() -> int:
