@@ -1,7 +1,7 @@
 """glshade.image.encode_png against an independent decoder (this file's: chunk CRCs,
 zlib's inflate, which checks the Adler-32, and PNG's Sub filter undone) and Pillow, on
 images with runs of all-zero rows of every length and place (spliced from cached
-deflate blocks) and rows between them that are not."""
+deflate blocks) and rows between them that are not; and to_uint8 against its formula."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from PIL import Image as PILImage
 
-from glshade.image import ZERO_RUN, _deflate, encode_png
+from glshade.image import ZERO_RUN, _deflate, encode_png, to_uint8
 
 
 def decode(png: bytes) -> np.ndarray:
@@ -83,3 +83,19 @@ def test_zero_rows_are_spliced_not_compressed_again(level):
     # short runs of zero rows are compressed with the rest
     short = raw[: 170 + ZERO_RUN - 1][-(ZERO_RUN - 1) - 5 :]
     assert zlib.decompress(_deflate(np.ascontiguousarray(short), level)) == short.tobytes()
+
+
+@pytest.mark.parametrize("dtype", [np.float16, np.float32, np.float64])
+def test_to_uint8_is_its_formula_in_one_scratch_array(dtype):
+    rng = np.random.default_rng(5)
+    color = rng.normal(0.5, 0.6, (37, 23, 3)).astype(dtype)
+    ties = (np.arange(256) + 0.5) / 255  # x * 255 near k + 0.5: rint rounds half to even
+    color.flat[:256] = ties.astype(dtype)
+    color.flat[256:260] = [np.inf, -np.inf, -0.0, 1.0]
+    want = np.rint(np.clip(color, 0.0, 1.0) * 255.0).astype(np.uint8)
+    got = to_uint8(color)
+    assert got.dtype == np.uint8 and got.flags.c_contiguous
+    assert np.array_equal(got, want)
+    assert np.array_equal(to_uint8(color[:, ::-2]), want[:, ::-2])  # a strided view
+    assert to_uint8(dtype(0.5)) == np.uint8(128) and np.ndim(to_uint8(dtype(0.5))) == 0
+    assert to_uint8([0.2, 0.7]).tolist() == [51, 178]
