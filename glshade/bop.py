@@ -29,7 +29,7 @@ import numpy as np
 
 from . import backdrop
 from .camera import near_far, project, world_to_camera
-from .image import Image, atomic_write, mask_box, to_uint8, write_png
+from .image import Image, atomic_write, id_windows, mask_box, to_uint8, write_png
 from .scene import Scene
 
 __all__ = [
@@ -188,11 +188,14 @@ def render_frame(
         rgb = image.to_uint8()
     else:
         rgb = renderer.render_uint8(scene, samples=samples, **options)
-    depth_mm = image.depth.astype(np.float64) * mm_per_unit
-    depth = np.rint(depth_mm / depth_scale)
+    depth = image.depth.astype(np.float64)  # rint(depth * mm_per_unit / depth_scale)
+    np.multiply(depth, mm_per_unit, out=depth)
+    np.divide(depth, depth_scale, out=depth)
+    np.rint(depth, out=depth)
     if depth.max(initial=0) > 65535:
+        depth_mm = float(image.depth.max()) * mm_per_unit
         raise ValueError(
-            f"depth_scale: depth {depth_mm.max():.1f} mm exceeds the 16-bit range at "
+            f"depth_scale: depth {depth_mm:.1f} mm exceeds the 16-bit range at "
             f"depth_scale {depth_scale} (largest {65535 * depth_scale:.1f} mm); raise it"
         )
     K, R_w2c, t_w2c = scene.camera.opencv()
@@ -200,10 +203,19 @@ def render_frame(
     planes = near_far(scene.camera, scene.bounds)
     hidden = [k for k in range(len(objects)) if not _seen_whole(scene, k, planes, image.object_id)]
     alone_masks = dict(zip(hidden, _alone_masks(renderer, scene, hidden, options), strict=True))
-    for k, (obj, obj_id) in enumerate(zip(objects, obj_ids, strict=True)):
-        seen = image.object_id == k
-        # amodal: its own array, as a render's would be
-        alone = alone_masks[k] if k in alone_masks else seen.copy()
+    shape = image.object_id.shape
+    for k, (obj, obj_id, (box, window)) in enumerate(
+        zip(objects, obj_ids, id_windows(image.object_id, len(objects)), strict=True)
+    ):
+        seen = np.zeros(shape, dtype=bool)  # its visible mask, set inside its box only
+        x, y, w, h = box
+        seen[y : y + h, x : x + w] = window
+        n_visib = int(np.count_nonzero(window))
+        if k in alone_masks:
+            alone = alone_masks[k]
+            n_all, box_obj = int(np.count_nonzero(alone)), mask_box(alone)
+        else:  # amodal: its own array, as a render's would be
+            alone, n_all, box_obj = seen.copy(), n_visib, box
         pose = obj.pose
         R_m2c = R_w2c @ pose[:3, :3]
         t_m2c = (R_w2c @ pose[:3, 3] + t_w2c) * mm_per_unit
@@ -214,11 +226,10 @@ def render_frame(
                 "cam_t_m2c": t_m2c.tolist(),
             }
         )
-        n_all, n_visib = int(alone.sum()), int(seen.sum())
         info.append(
             {
-                "bbox_obj": mask_box(alone),
-                "bbox_visib": mask_box(seen),
+                "bbox_obj": box_obj,
+                "bbox_visib": box,
                 "px_count_all": n_all,
                 "px_count_valid": n_all,  # rendered depth is valid wherever the object is
                 "px_count_visib": n_visib,

@@ -21,9 +21,9 @@ from typing import Any
 
 import numpy as np
 
-from .image import atomic_write, mask_box
+from .image import atomic_write, id_windows, mask_box
 
-__all__ = ["rle", "frame_annotations", "dataset"]
+__all__ = ["rle", "window_rle", "frame_annotations", "dataset"]
 
 
 def rle(mask: np.ndarray) -> dict[str, Any]:
@@ -44,13 +44,64 @@ def rle(mask: np.ndarray) -> dict[str, Any]:
     {'size': [2, 2], 'counts': '13'}
     """
     m = np.asarray(mask, bool)
-    flat = m.ravel(order="F")
-    edges = np.flatnonzero(flat[1:] != flat[:-1]) + 1
-    bounds = np.concatenate([[0], edges, [flat.size]])
-    counts = np.diff(bounds)
-    if flat.size and flat[0]:
-        counts = np.concatenate([[0], counts])  # the first run is of 0s
-    return {"size": [int(m.shape[0]), int(m.shape[1])], "counts": _encode(counts)}
+    x, y, w, h = mask_box(m)
+    window = m[y : y + h, x : x + w] if w > 0 else m[:0, :0]
+    return window_rle(window, (x, y), m.shape)
+
+
+def window_rle(window: np.ndarray, at: tuple[int, int], shape: tuple[int, ...]) -> dict[str, Any]:
+    """COCO's compressed RLE of an (M, N) mask that is False outside a window, from the
+    window alone (``rle`` of the whole mask, without making it).
+
+    Parameters
+    ----------
+    window : (h, w) bool
+        The mask inside the window; (0, 0) for an empty mask.
+    at : (int, int)
+        The window's first column and row in the mask (x, y).
+    shape : (int, int)
+        The mask's (M, N).
+
+    Returns
+    -------
+    dict
+        ``{"size": [M, N], "counts": str}``.
+
+    Examples
+    --------
+    >>> window_rle(np.array([[1, 1]], bool), (1, 1), (2, 3))  # runs 3 0s, 1, 1 0, 1
+    {'size': [2, 3], 'counts': '3110'}
+    """
+    rows, cols = int(shape[0]), int(shape[1])
+    counts = _window_counts(np.asarray(window, bool), int(at[0]), int(at[1]), rows, cols)
+    return {"size": [rows, cols], "counts": _encode(counts)}
+
+
+def _window_counts(window: np.ndarray, x: int, y: int, rows: int, cols: int) -> np.ndarray:
+    """The run lengths of the whole mask in column-major order, first a run of 0s
+    (pycocotools'), from the window at (x, y): the window's columns in order, each
+    between one 0 standing for the rows above it and one for those below (where there
+    are any), after one 0 standing for the columns left of it and before one for those
+    right of it; a run is the sum of the weights (pixels stood for) of its elements."""
+    h, w = window.shape
+    if h == 0 or w == 0:
+        return np.array([rows * cols], dtype=np.int64)
+    above, below = y, rows - y - h
+    pad = np.zeros((h + (above > 0) + (below > 0), w), dtype=bool)
+    pad[int(above > 0) : int(above > 0) + h] = window
+    weights = np.ones(len(pad), dtype=np.int64)
+    if above:
+        weights[0] = above
+    if below:
+        weights[-1] = below
+    values = np.concatenate([[False], pad.ravel(order="F"), [False]])
+    weight = np.concatenate([[x * rows], np.tile(weights, w), [(cols - x - w) * rows]])
+    edges = np.flatnonzero(values[1:] != values[:-1]) + 1
+    ends = np.cumsum(weight)[np.concatenate([edges, [len(values)]]) - 1]
+    counts = np.diff(ends, prepend=0)
+    if counts[-1] == 0:  # the last column reaches the mask's end: no 0s after it
+        counts = counts[:-1]
+    return counts
 
 
 def _encode(counts: np.ndarray) -> str:
@@ -96,17 +147,17 @@ def frame_annotations(object_id: np.ndarray, obj_ids: Sequence[int]) -> list[dic
         ``object`` (the index into the scene's objects), in object order.
     """
     out = []
-    for k, category in enumerate(obj_ids):
-        mask = object_id == k
-        area = int(mask.sum())
+    windows = id_windows(object_id, len(obj_ids))
+    for k, (category, (box, window)) in enumerate(zip(obj_ids, windows, strict=True)):
+        area = int(np.count_nonzero(window))
         if area:
             out.append(
                 {
                     "object": k,
                     "category_id": int(category),
-                    "segmentation": rle(mask),
+                    "segmentation": window_rle(window, (box[0], box[1]), object_id.shape),
                     "area": area,
-                    "bbox": mask_box(mask),
+                    "bbox": box,
                     "iscrowd": 0,
                 }
             )

@@ -16,7 +16,16 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Image", "OutputError", "atomic_write", "encode_png", "to_uint8", "write_png"]
+__all__ = [
+    "Image",
+    "OutputError",
+    "atomic_write",
+    "encode_png",
+    "id_windows",
+    "mask_box",
+    "to_uint8",
+    "write_png",
+]
 
 
 def to_uint8(color: np.ndarray) -> np.ndarray:
@@ -469,3 +478,41 @@ def mask_box(mask: np.ndarray) -> list[int]:
         return [-1, -1, -1, -1]
     x, y = int(cols[0]), int(rows[0])
     return [x, y, int(cols[-1]) - x + 1, int(rows[-1]) - y + 1]
+
+
+def id_windows(object_id: np.ndarray, count: int) -> list[tuple[list[int], np.ndarray]]:
+    """Each object's visible mask (``object_id == k``) as its box and the mask inside
+    it, compared only inside the box of all covered pixels (``object_id >= 0``), never
+    as a full-size array an object.
+
+    Parameters
+    ----------
+    object_id : (M, N) int
+        ``Image.object_id``: the index into the scene's objects, -1 on the background.
+    count : int
+        Objects: k = 0 .. count - 1.
+
+    Returns
+    -------
+    list of (list of int, (h, w) bool)
+        Per object: ``mask_box(object_id == k)`` and that mask's pixels inside the box
+        (an empty array where the object shows nowhere).
+
+    Examples
+    --------
+    >>> ids = np.array([[-1, 0, 0], [1, -1, 0]])
+    >>> [(box, window.astype(int).tolist()) for box, window in id_windows(ids, 3)]
+    [([1, 0, 2, 2], [[1, 1], [0, 1]]), ([0, 1, 1, 1], [[1]]), ([-1, -1, -1, -1], [])]
+    """
+    ids = np.asarray(object_id)
+    x, y, w, h = mask_box(ids >= 0)
+    crop = ids[y : y + h, x : x + w] if w > 0 else ids[:0, :0]
+    out = []
+    for k in range(count):
+        mask = crop == k
+        bx, by, bw, bh = mask_box(mask)
+        if bw < 0:
+            out.append(([-1, -1, -1, -1], mask[:0, :0]))
+        else:
+            out.append(([x + bx, y + by, bw, bh], mask[by : by + bh, bx : bx + bw]))
+    return out
