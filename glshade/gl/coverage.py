@@ -75,13 +75,20 @@ def coverage_masks(
         gl.glLogicOp(GL_OR)
         for start in range(0, len(indices), BITS):
             group = list(indices)[start : start + BITS]
-            fbo.clear(0.0, 0.0, 0.0, 0.0)
-            boxes = []
-            for j, k in enumerate(group):
+            frames, boxes = [], []
+            for k in group:
                 alone = scene.replace(objects=[scene.items[k]])
-                frame = prepare_frame(alone, opts, renderer.reversed_z)
-                boxes.append(screen_box(alone, frame))
-                if not frame.items or boxes[-1][2] <= 0 or boxes[-1][3] <= 0:
+                frames.append(prepare_frame(alone, opts, renderer.reversed_z))
+                boxes.append(screen_box(alone, frames[-1]))
+            drawn = [box for box in boxes if box[2] > 0 and box[3] > 0]
+            if not drawn:
+                continue  # none covers anything (as their renders' empty boxes read nothing)
+            x0, y0 = min(b[0] for b in drawn), min(b[1] for b in drawn)
+            x1, y1 = max(b[0] + b[2] for b in drawn), max(b[1] + b[3] for b in drawn)
+            union = (x0, y0, x1 - x0, y1 - y0)  # all that is read: all that need be cleared
+            fbo.clear(0.0, 0.0, 0.0, 0.0, viewport=union)
+            for j, (frame, box) in enumerate(zip(frames, boxes, strict=True)):
+                if not frame.items or box[2] <= 0 or box[3] <= 0:
                     continue  # it covers nothing (as its render's empty box reads nothing)
                 item = frame.items[0]
                 buffers = renderer._buffers(item.mesh, item.material)
@@ -91,12 +98,7 @@ def coverage_masks(
                 renderer._cull(item)
                 vao.render(moderngl.TRIANGLES, vertices=3 * len(item.mesh.faces))
             ctx.disable(moderngl.CULL_FACE)
-            drawn = [box for box in boxes if box[2] > 0 and box[3] > 0]
-            if not drawn:
-                continue
-            x0, y0 = min(b[0] for b in drawn), min(b[1] for b in drawn)
-            x1, y1 = max(b[0] + b[2] for b in drawn), max(b[1] + b[3] for b in drawn)
-            gl.read_rect(fbo, 0, (x0, y0, x1 - x0, y1 - y0), raw, 1, "u4")  # the boxes' only
+            gl.read_rect(fbo, 0, union, raw, 1, "u4")  # the boxes' only
             error = ctx.error
             if error != "GL_NO_ERROR":
                 raise RuntimeError(f"OpenGL error after the coverage pass: {error}")
