@@ -17,8 +17,9 @@ fixed one's (the image background's compositing included: under MSAA it renders 
 colour twice more).
 
 --bop-frame instead prints a BOP frame's CPU time in a worker (render and write, in
-this process) against the same frame as colour only (issue 25: at most 1.4x), and its
-ten PNGs' encoding time and size at zlib levels 6 and 1.
+this process) against the same frame as colour only (issue 25: at most 1.4x), its
+ten PNGs' encoding time and size at zlib levels 6 and 1, and where the BOP frame's CPU
+time goes, stage by stage (each stage's functions timed where the worker calls them).
 
     python scripts/bench_datasets.py [--views 50] [--size 480 640] [--workers 2]
     python scripts/bench_datasets.py --bop-frame [--views 50]
@@ -27,9 +28,12 @@ ten PNGs' encoding time and size at zlib levels 6 and 1.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import os
 import tempfile
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -187,8 +191,10 @@ def parts_ms(manifest: Path, views: int) -> dict[str, float]:
 def bop_frame_ms(folder: Path, views: int, size: list[int]) -> dict[str, float]:
     """Median CPU milliseconds (this process's, ``time.process_time``) of a worker's
     frame of the fixed job, render and write, as a BOP frame (colour, depth, each
-    object's two masks, the COCO records), as the same frame colour only (one PNG), and
-    the BOP frame with writing off; the three interleaved view by view."""
+    object's two masks, the COCO records), as the same frame colour only (one PNG), the
+    BOP frame with writing off, and both with fsync off (``GLSHADE_FSYNC=0``), the five
+    interleaved view by view; then, over the
+    views again, each stage of the BOP frame (``stage_timers``), as ``stage NAME``."""
     from glshade.backends import make_gl
     from glshade.batch import parse_job, read_manifest
     from glshade.batch.worker import frame_scene, load_job, render_frame, write_job_frame
@@ -201,15 +207,23 @@ def bop_frame_ms(folder: Path, views: int, size: list[int]) -> dict[str, float]:
         for o in bop_entry["objects"]
     ]  # BOP's own fields
     rgb_entry["output"] = "rgb_only/{view:06d}.png"
-    ways = {
-        "bop": (parse_job(bop_entry, 0, manifest=manifest), True),
-        "rgb only": (parse_job(rgb_entry, 0, manifest=manifest), True),
-        "bop, no writing": (parse_job(bop_entry, 0, manifest=manifest), False),
+    bop, rgb = (
+        parse_job(bop_entry, 0, manifest=manifest),
+        parse_job(rgb_entry, 0, manifest=manifest),
+    )
+    ways = {  # job, writing, fsync (atomic_write's GLSHADE_FSYNC)
+        "bop": (bop, True, "1"),
+        "rgb only": (rgb, True, "1"),
+        "bop, no writing": (bop, False, "1"),
+        "bop, fsync off": (bop, True, "0"),
+        "rgb only, fsync off": (rgb, True, "0"),
     }
     renderer, cache = make_gl(), {}
     times: dict[str, list[float]] = {way: [] for way in ways}
+    fsync = os.environ.get("GLSHADE_FSYNC")
     for v in range(views):
-        for way, (job, write) in ways.items():
+        for way, (job, write, durable) in ways.items():
+            os.environ["GLSHADE_FSYNC"] = durable  # atomic_write reads it at each call
             loaded = load_job(job.source, cache)
             t0 = time.process_time()
             scene = frame_scene(loaded.scene, job.source, job.views[v], loaded)
@@ -218,11 +232,81 @@ def bop_frame_ms(folder: Path, views: int, size: list[int]) -> dict[str, float]:
                 write_job_frame(job, v, result, {"objects": []})
             if v >= 2:  # the first views compile the programs
                 times[way].append(time.process_time() - t0)
+    if fsync is None:
+        os.environ.pop("GLSHADE_FSYNC")
+    else:
+        os.environ["GLSHADE_FSYNC"] = fsync
     scene = frame_scene(loaded.scene, job.source, job.views[views - 1], loaded)
-    last = render_frame(renderer, ways["bop"][0], scene, loaded.ids, None, cache)
+    last = render_frame(renderer, bop, scene, loaded.ids, None, cache)
+    job = bop
+    loaded = load_job(job.source, cache)
+    frames: list[dict[str, float]] = []
+    with stage_timers(renderer) as spent:
+        for v in range(2, views):
+            spent.clear()
+            t0 = time.process_time()
+            with timed(spent, "the frame's scene"):
+                scene = frame_scene(loaded.scene, job.source, job.views[v], loaded)
+            result = render_frame(renderer, job, scene, loaded.ids, None, cache)
+            write_job_frame(job, v, result, {"objects": []})
+            total = time.process_time() - t0
+            frames.append({**spent, "the rest": total - sum(spent.values()), "total": total})
     renderer.release()
     out = {way: float(np.median(x) * 1e3) for way, x in times.items()}
-    return out | png_levels(last)
+    names = list(dict.fromkeys(k for f in frames for k in f))  # every stage, first seen first
+    parts = {f"stage {k}": float(np.median([f.get(k, 0.0) for f in frames]) * 1e3) for k in names}
+    return out | png_levels(last) | parts
+
+
+@contextlib.contextmanager
+def timed(spent: dict[str, float], stage: str) -> Iterator[None]:
+    """Add the CPU seconds the block takes to ``spent[stage]``."""
+    t0 = time.process_time()
+    try:
+        yield
+    finally:
+        spent[stage] = spent.get(stage, 0.0) + time.process_time() - t0
+
+
+@contextlib.contextmanager
+def stage_timers(renderer: Any) -> Iterator[dict[str, float]]:
+    """Time (CPU seconds, summed) each stage of a BOP frame while the block runs: the
+    functions a worker's frame calls, each wrapped where its caller looks it up (none
+    nested in another: write_png encodes, then calls atomic_write); restored after."""
+    from glshade import bop, image
+    from glshade.batch import worker
+
+    spent: dict[str, float] = {}
+    wrapped = [
+        (renderer, "render", "the render: draw and readback of colour, depth, ids"),
+        (renderer, "coverage_masks", "the coverage pass (amodal masks of hidden objects)"),
+        (bop, "_seen_whole", "which objects nothing hides (amodal = visible)"),
+        (image, "to_uint8", "the colour to 8 bits"),
+        (bop, "id_windows", "visible masks from the ids (BOP)"),
+        (worker, "frame_annotations", "COCO annotations (masks from the ids, RLE)"),
+        (image, "encode_png", "PNG encoding (ten images)"),
+        (image, "atomic_write", "file writes (ten, atomic, fsync)"),
+        (worker, "append_line", "JSON records"),
+    ]
+    saved = [(owner, name, getattr(owner, name)) for owner, name, _ in wrapped]
+
+    def wrap(function: Any, stage: str) -> Any:
+        def timed_call(*args: Any, **kwargs: Any) -> Any:
+            with timed(spent, stage):
+                return function(*args, **kwargs)
+
+        return timed_call
+
+    try:
+        for (owner, name, stage), (_, _, function) in zip(wrapped, saved, strict=True):
+            setattr(owner, name, wrap(function, stage))
+        yield spent
+    finally:
+        for owner, name, function in saved:
+            if owner is renderer:
+                delattr(owner, name)  # the instance's wrapper: the class's method again
+            else:
+                setattr(owner, name, function)
 
 
 def png_levels(frame: dict[str, Any]) -> dict[str, float]:
@@ -261,11 +345,17 @@ def main() -> None:
     if args.bop_frame:
         with tempfile.TemporaryDirectory() as tmp:
             ms = bop_frame_ms(Path(tmp), args.views, list(args.size))
-        shown = ", ".join(f"{way} {t:.1f} ms" for way, t in ms.items() if "png" not in way)
+        shown = ", ".join(
+            f"{way} {t:.1f} ms"
+            for way, t in ms.items()
+            if way in ("bop", "rgb only", "bop, no writing")
+        )
         print(f"a frame's CPU time, 4 objects, {args.size[0]} x {args.size[1]}: {shown}")
         print(
             f"bop / rgb only: {ms['bop'] / ms['rgb only']:.2f}x (target <= 1.4x); "
-            f"with writing off {ms['bop, no writing'] / ms['rgb only']:.2f}x"
+            f"with writing off {ms['bop, no writing'] / ms['rgb only']:.2f}x; "
+            f"both with fsync off {ms['bop, fsync off'] / ms['rgb only, fsync off']:.2f}x "
+            f"({ms['bop, fsync off']:.1f} against {ms['rgb only, fsync off']:.1f} ms)"
         )
         print(
             "the frame's ten PNGs encoded: "
@@ -275,6 +365,13 @@ def main() -> None:
                 for lv in (6, 1)
             )
         )
+        print(
+            f"where the BOP frame's CPU time goes (medians a frame, timed; their frame "
+            f"{ms['stage total']:.1f} ms):"
+        )
+        for way, t in ms.items():
+            if way.startswith("stage ") and way != "stage total":  # the rest: its own median
+                print(f"  {way[6:]:<52} {t:5.1f} ms  {t / ms['stage total']:4.0%}")
         return
     rates = {}
     with tempfile.TemporaryDirectory() as tmp:
