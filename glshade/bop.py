@@ -29,7 +29,7 @@ import numpy as np
 
 from . import backdrop
 from .camera import near_far, project, world_to_camera
-from .image import Image, atomic_write, id_windows, mask_box, to_uint8, write_png
+from .image import Image, atomic_write, encode_png, id_windows, mask_box, to_uint8
 from .scene import Scene
 
 __all__ = [
@@ -307,11 +307,33 @@ def write_bop_frame(root: str | os.PathLike[str], im_id: int, frame: dict[str, A
         collect for write_scene_json.
     """
     paths = frame_paths(root, im_id, len(frame["mask"]))
-    images = [frame["rgb"], frame["depth"]]
-    images += [np.multiply(m, 255, dtype=np.uint8) for m in (*frame["mask"], *frame["mask_visib"])]
-    for path, pixels in reversed(list(zip(paths, images, strict=True))):
-        write_png(path, pixels)
+    boxes = [r["bbox_obj"] for r in frame["gt_info"]] + [r["bbox_visib"] for r in frame["gt_info"]]
+    pngs = [
+        _mask_png(mask, box)
+        for mask, box in zip((*frame["mask"], *frame["mask_visib"]), boxes, strict=True)
+    ]
+    pngs = [encode_png(frame["rgb"]), encode_png(frame["depth"]), *pngs]
+    for path, png in reversed(list(zip(paths, pngs, strict=True))):
+        atomic_write(path, lambda tmp, png=png: Path(tmp).write_bytes(png))
     return paths
+
+
+def _mask_png(mask: np.ndarray, box: Sequence[int], level: int = 6) -> bytes:
+    """The PNG of a mask, 255 where it is True, 0 elsewhere (BOP's masks), at zlib's
+    ``level``, with only
+    ``box`` (x, y, width, height: its gt_info record's, ``[-1] * 4`` for none) filtered
+    and compressed (``encode_png``'s window) when the box holds every pixel of the
+    mask, else the mask's own box (``mask_box``)."""
+    mask = np.asarray(mask, dtype=bool)
+    rows, cols = mask.shape
+    x, y, w, h = (int(v) for v in box) if list(box) != [-1] * 4 else (0, 0, 0, 0)
+    fits = 0 <= x and 0 <= y and 0 <= w and 0 <= h and x + w <= cols and y + h <= rows
+    inside = mask[y : y + h, x : x + w] if fits else mask[:0, :0]
+    if not fits or np.count_nonzero(inside) != np.count_nonzero(mask):
+        x, y, w, h = (max(v, 0) for v in mask_box(mask))  # [-1] * 4: the empty window
+        inside = mask[y : y + h, x : x + w]
+    pixels = np.multiply(inside, 255, dtype=np.uint8)
+    return encode_png(pixels, level, canvas=(rows, cols), at=(x, y))
 
 
 def write_scene_json(root: str | os.PathLike[str], records: dict[int, dict[str, Any]]) -> None:

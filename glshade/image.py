@@ -284,7 +284,13 @@ def _output_error(path: Path, exc: OSError) -> OutputError:
     return error
 
 
-def encode_png(pixels: np.ndarray, level: int = 6) -> bytes:
+def encode_png(
+    pixels: np.ndarray,
+    level: int = 6,
+    *,
+    canvas: tuple[int, int] | None = None,
+    at: tuple[int, int] = (0, 0),
+) -> bytes:
     """Encode pixels as PNG bytes, 8 or 16 bits, grey or RGB.
 
     Every row uses PNG's Sub filter and zlib's run-length strategy: on rendered images
@@ -301,6 +307,12 @@ def encode_png(pixels: np.ndarray, level: int = 6) -> bytes:
         Rows top to bottom.
     level : int
         zlib's compression level, 0 to 9.
+    canvas : (int, int), optional
+        The image's (M, N) when ``pixels`` is only a window of it, the image zero
+        elsewhere (a mask inside its box): only the window's rows are filtered and
+        compressed, and the PNG is that of the whole image.
+    at : (int, int)
+        The window's first column and row in ``canvas``.
 
     Returns
     -------
@@ -310,7 +322,8 @@ def encode_png(pixels: np.ndarray, level: int = 6) -> bytes:
     Raises
     ------
     ValueError
-        For another dtype or shape.
+        For another dtype or shape, or a window that ``canvas`` does not hold (naming
+        ``canvas`` or ``at``).
 
     Examples
     --------
@@ -324,13 +337,22 @@ def encode_png(pixels: np.ndarray, level: int = 6) -> bytes:
         )
     if pixels.ndim == 3 and pixels.shape[2] != 3:
         raise ValueError(f"pixels: expected 3 channels, got {pixels.shape[2]}")
-    rows, cols = pixels.shape[:2]
+    h, w = pixels.shape[:2]
+    rows, cols = (h, w) if canvas is None else (int(canvas[0]), int(canvas[1]))
+    x, y = int(at[0]), int(at[1])
+    if not (0 <= x and 0 <= y and x + w <= cols and y + h <= rows):
+        raise ValueError(
+            f"at: a {h} x {w} window at column {x}, row {y} does not fit canvas {rows} x {cols}"
+        )
     channels = 1 if pixels.ndim == 2 else 3
     depth = 8 * pixels.dtype.itemsize
     data = np.ascontiguousarray(pixels, dtype=">u2" if depth == 16 else np.uint8)
-    line = data.view(np.uint8).reshape(rows, -1)
     bpp = channels * pixels.dtype.itemsize
-    raw = np.empty((rows, 1 + line.shape[1]), dtype=np.uint8)
+    line = data.view(np.uint8).reshape(h, w * bpp)
+    if (w, x) != (cols, 0):  # the window's rows, whole
+        line, window = np.zeros((h, cols * bpp), dtype=np.uint8), line
+        line[:, x * bpp : (x + w) * bpp] = window
+    raw = np.empty((h, 1 + line.shape[1]), dtype=np.uint8)
     raw[:, 0] = 1  # Sub: each byte minus the byte one pixel to its left, modulo 256
     raw[:, 1 : 1 + bpp] = line[:, :bpp]
     np.subtract(line[:, bpp:], line[:, :-bpp], out=raw[:, 1 + bpp :])
@@ -344,7 +366,7 @@ def encode_png(pixels: np.ndarray, level: int = 6) -> bytes:
     return (
         b"\x89PNG\r\n\x1a\n"
         + chunk(b"IHDR", header)
-        + chunk(b"IDAT", _deflate(raw, level))
+        + chunk(b"IDAT", _deflate(raw, level, y, rows - y - h))
         + chunk(b"IEND", b"")
     )
 
@@ -353,10 +375,11 @@ ZERO_RUN = 8  # rows: a run of at least this many all-zero rows is spliced, not 
 _ADLER = 65521  # the modulus of zlib's Adler-32
 
 
-def _deflate(raw: np.ndarray, level: int) -> bytes:
+def _deflate(raw: np.ndarray, level: int, above: int = 0, below: int = 0) -> bytes:
     """The zlib stream (RFC 1950) of ``raw``'s rows (PNG's filtered scanlines: the Sub
-    filter byte 1, then the row's bytes), at zlib's ``level`` with its run-length
-    strategy.
+    filter byte 1, then the row's bytes), after ``above`` and before ``below`` rows of
+    its length that are all zero after their filter byte, at zlib's ``level`` with its
+    run-length strategy.
 
     Each run of at least ``ZERO_RUN`` rows whose bytes after the filter byte are all
     zero is written as deflate blocks made once for that row length and a power-of-two
@@ -370,9 +393,11 @@ def _deflate(raw: np.ndarray, level: int) -> bytes:
     zero = (raw[:, 1:].max(axis=1, initial=0) == 0) if rows else np.zeros(0, dtype=bool)
     edges = np.flatnonzero(np.diff(zero.astype(np.int8), prepend=0, append=0))
     runs = [(int(a), int(b)) for a, b in edges.reshape(-1, 2) if b - a >= ZERO_RUN]
+    around = [(-above, 0)] if above else []  # the rows around raw's, in its numbering
+    runs = around + runs + ([(rows, rows + below)] if below else [])
     deflate = zlib.compressobj(level, zlib.DEFLATED, -15, 9, zlib.Z_RLE)
     parts = [_zlib_header(level)]
-    adler, done = 1, 0
+    adler, done = 1, -above
     for start, stop in runs:
         if start > done:
             block = raw[done:start].tobytes()

@@ -272,7 +272,8 @@ def timed(spent: dict[str, float], stage: str) -> Iterator[None]:
 def stage_timers(renderer: Any) -> Iterator[dict[str, float]]:
     """Time (CPU seconds, summed) each stage of a BOP frame while the block runs: the
     functions a worker's frame calls, each wrapped where its caller looks it up (none
-    nested in another: write_png encodes, then calls atomic_write); restored after."""
+    nested in another: write_bop_frame encodes all ten, then writes them); restored
+    after."""
     from glshade import bop, image
     from glshade.batch import worker
 
@@ -284,8 +285,8 @@ def stage_timers(renderer: Any) -> Iterator[dict[str, float]]:
         (image, "to_uint8", "the colour to 8 bits"),
         (bop, "id_windows", "visible masks from the ids (BOP)"),
         (worker, "frame_annotations", "COCO annotations (masks from the ids, RLE)"),
-        (image, "encode_png", "PNG encoding (ten images)"),
-        (image, "atomic_write", "file writes (ten, atomic, fsync)"),
+        (bop, "encode_png", "PNG encoding (ten images)"),
+        (bop, "atomic_write", "file writes (ten, atomic, fsync)"),
         (worker, "append_line", "JSON records"),
     ]
     saved = [(owner, name, getattr(owner, name)) for owner, name, _ in wrapped]
@@ -311,18 +312,20 @@ def stage_timers(renderer: Any) -> Iterator[dict[str, float]]:
 
 def png_levels(frame: dict[str, Any]) -> dict[str, float]:
     """The CPU milliseconds (median of 5) and kilobytes of one BOP frame's ten PNGs
-    (``glshade.image.encode_png``, as ``write_bop_frame`` makes them) at zlib levels 6
-    (what it writes) and 1 (the batch's other images)."""
+    (as ``write_bop_frame`` makes them: each mask's box only) at zlib levels 6 (what it
+    writes) and 1 (the batch's other images)."""
+    from glshade.bop import _mask_png
     from glshade.image import encode_png
 
-    images = [frame["rgb"], frame["depth"]]
-    images += [np.multiply(m, 255, dtype=np.uint8) for m in (*frame["mask"], *frame["mask_visib"])]
+    boxes = [r["bbox_obj"] for r in frame["gt_info"]] + [r["bbox_visib"] for r in frame["gt_info"]]
+    masks = list(zip((*frame["mask"], *frame["mask_visib"]), boxes, strict=True))
     out = {}
     for level in (6, 1):
         runs = []
         for _ in range(5):
             t0 = time.process_time()
-            size = sum(len(encode_png(pixels, level)) for pixels in images)
+            size = len(encode_png(frame["rgb"], level)) + len(encode_png(frame["depth"], level))
+            size += sum(len(_mask_png(mask, box, level)) for mask, box in masks)
             runs.append(time.process_time() - t0)
         out[f"png level {level} ms"] = float(np.median(runs) * 1e3)
         out[f"png level {level} kB"] = size / 1e3

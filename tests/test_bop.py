@@ -124,6 +124,39 @@ def test_gt_info_counts_and_boxes(written):
         assert rgb.shape == (120, 160, 3)
 
 
+def test_mask_files_read_back_as_the_frames_masks_in_0_and_255(written):
+    """What BOP's readers get (bop_toolkit's inout.load_im is imageio's, Pillow's here):
+    8-bit grey, 255 on the mask, 0 elsewhere, pixel for pixel the frame's masks,
+    though only each mask's box was compressed."""
+    root, _, records = written
+    for im_id, frame in records.items():
+        for folder in bop.MASK_FOLDERS:
+            for gt_id, mask in enumerate(frame[folder]):
+                png = PILImage.open(root / folder / f"{im_id:06d}_{gt_id:06d}.png")
+                assert png.mode == "L"
+                pixels = np.array(png)
+                assert pixels.dtype == np.uint8 and pixels.shape == mask.shape
+                assert np.array_equal(pixels, np.where(mask, 255, 0).astype(np.uint8))
+
+
+@pytest.mark.parametrize(
+    "box", [[3, 2, 4, 3], [-1, -1, -1, -1], [0, 0, 2, 2], [5, 4, 9, 9], [-2, 0, 8, 6]]
+)
+def test_a_mask_whose_box_misses_its_pixels_is_written_whole(box):
+    """write_bop_frame encodes a mask's gt_info box only when the box holds every pixel
+    of it (checked); a box that does not (an edited frame), or does not fit, gives way
+    to the mask's own."""
+    from .test_png import decode
+
+    mask = np.zeros((6, 8), dtype=bool)
+    mask[2:5, 3:7] = True
+    mask[0, 7] = box != [3, 2, 4, 3]  # outside the first box only when the box is wrong
+    png = bop._mask_png(mask, box)
+    assert np.array_equal(decode(png), np.where(mask, 255, 0).astype(np.uint8))
+    empty = bop._mask_png(np.zeros((6, 8), dtype=bool), box)
+    assert np.array_equal(decode(empty), np.zeros((6, 8), np.uint8))
+
+
 def test_rewriting_keeps_earlier_images(written, tmp_path):
     root, _, records = written
     before = json.loads((root / "scene_gt.json").read_text())

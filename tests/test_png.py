@@ -99,3 +99,30 @@ def test_to_uint8_is_its_formula_in_one_scratch_array(dtype):
     assert np.array_equal(to_uint8(color[:, ::-2]), want[:, ::-2])  # a strided view
     assert to_uint8(dtype(0.5)) == np.uint8(128) and np.ndim(to_uint8(dtype(0.5))) == 0
     assert to_uint8([0.2, 0.7]).tolist() == [51, 178]
+
+
+@pytest.mark.parametrize("k", range(83))
+def test_a_window_on_a_zero_canvas_is_the_whole_image(k):
+    pixels = list(images())[k]
+    rng = np.random.default_rng(k)
+    rows, cols = (
+        pixels.shape[0] + int(rng.integers(0, 20)),
+        pixels.shape[1] + int(rng.integers(0, 9)),
+    )
+    x, y = (
+        int(rng.integers(0, cols - pixels.shape[1] + 1)),
+        int(rng.integers(0, rows - pixels.shape[0] + 1)),
+    )
+    whole = np.zeros((rows, cols, *pixels.shape[2:]), pixels.dtype)
+    whole[y : y + pixels.shape[0], x : x + pixels.shape[1]] = pixels
+    png = encode_png(pixels, int(rng.choice([1, 6])), canvas=(rows, cols), at=(x, y))
+    assert np.array_equal(decode(png), whole)
+    empty = encode_png(pixels[:0, :0], canvas=(rows, cols))  # an empty mask: no window
+    assert np.array_equal(decode(empty), np.zeros_like(whole))
+
+
+def test_a_window_the_canvas_does_not_hold_is_refused():
+    with pytest.raises(ValueError, match="at: a 2 x 3 window at column 2, row 0"):
+        encode_png(np.zeros((2, 3), np.uint8), canvas=(4, 4), at=(2, 0))
+    with pytest.raises(ValueError, match="at:"):
+        encode_png(np.zeros((2, 3), np.uint8), at=(0, 1))  # no canvas: the window is all
