@@ -194,7 +194,8 @@ def bop_frame_ms(folder: Path, views: int, size: list[int]) -> dict[str, float]:
     object's two masks, the COCO records), as the same frame colour only (one PNG), the
     BOP frame with writing off, and both with fsync off (``GLSHADE_FSYNC=0``), the five
     interleaved view by view; then, over the
-    views again, each stage of the BOP frame (``stage_timers``), as ``stage NAME``."""
+    views again, each stage of the BOP and the colour-only frame (``stage_timers``), as
+    ``stage bop: NAME`` and ``stage rgb only: NAME``."""
     from glshade.backends import make_gl
     from glshade.batch import parse_job, read_manifest
     from glshade.batch.worker import frame_scene, load_job, render_frame, write_job_frame
@@ -238,24 +239,45 @@ def bop_frame_ms(folder: Path, views: int, size: list[int]) -> dict[str, float]:
         os.environ["GLSHADE_FSYNC"] = fsync
     scene = frame_scene(loaded.scene, job.source, job.views[views - 1], loaded)
     last = render_frame(renderer, bop, scene, loaded.ids, None, cache)
-    job = bop
-    loaded = load_job(job.source, cache)
-    frames: list[dict[str, float]] = []
+    frames: dict[str, list[dict[str, float]]] = {"bop": [], "rgb only": []}
     with stage_timers(renderer) as spent:
         for v in range(2, views):
-            spent.clear()
-            t0 = time.process_time()
-            with timed(spent, "the frame's scene"):
-                scene = frame_scene(loaded.scene, job.source, job.views[v], loaded)
-            result = render_frame(renderer, job, scene, loaded.ids, None, cache)
-            write_job_frame(job, v, result, {"objects": []})
-            total = time.process_time() - t0
-            frames.append({**spent, "the rest": total - sum(spent.values()), "total": total})
+            for way, job in (("bop", bop), ("rgb only", rgb)):
+                loaded = load_job(job.source, cache)
+                spent.clear()
+                t0 = time.process_time()
+                with timed(spent, "the frame's scene"):
+                    scene = frame_scene(loaded.scene, job.source, job.views[v], loaded)
+                result = render_frame(renderer, job, scene, loaded.ids, None, cache)
+                write_job_frame(job, v, result, {"objects": []})
+                total = time.process_time() - t0
+                frames[way].append(
+                    {**spent, "the rest": total - sum(spent.values()), "total": total}
+                )
     renderer.release()
     out = {way: float(np.median(x) * 1e3) for way, x in times.items()}
-    names = list(dict.fromkeys(k for f in frames for k in f))  # every stage, first seen first
-    parts = {f"stage {k}": float(np.median([f.get(k, 0.0) for f in frames]) * 1e3) for k in names}
-    return out | png_levels(last) | parts
+    for way, rows in frames.items():  # every stage, first seen first
+        for k in dict.fromkeys(k for f in rows for k in f):
+            out[f"stage {way}: {k}"] = float(np.median([f.get(k, 0.0) for f in rows]) * 1e3)
+    return out | png_levels(last)
+
+
+# a frame's stages: (whose, function, stage), each function wrapped where its caller
+# looks it up, none nested in another (write_bop_frame encodes all ten, then writes them)
+STAGES = [
+    ("renderer", "render", "the render: draw and readback (float colour, depth, ids)"),
+    ("renderer", "render_uint8", "the render: draw and readback (8-bit colour)"),
+    ("image", "to_uint8", "the colour to 8 bits"),
+    ("bop", "_seen_whole", "which objects nothing hides (amodal = visible)"),
+    ("renderer", "coverage_masks", "the coverage pass (amodal masks of hidden objects)"),
+    ("bop", "id_windows", "visible masks from the ids (BOP)"),
+    ("worker", "frame_annotations", "COCO annotations (masks from the ids, RLE)"),
+    ("worker", "append_line", "JSON records"),
+    ("bop", "encode_png", "PNG encoding"),
+    ("image", "encode_png", "PNG encoding"),  # write_png's, the colour-only frame's
+    ("bop", "atomic_write", "file writes (atomic, fsync)"),
+    ("image", "atomic_write", "file writes (atomic, fsync)"),
+]
 
 
 @contextlib.contextmanager
@@ -270,25 +292,14 @@ def timed(spent: dict[str, float], stage: str) -> Iterator[None]:
 
 @contextlib.contextmanager
 def stage_timers(renderer: Any) -> Iterator[dict[str, float]]:
-    """Time (CPU seconds, summed) each stage of a BOP frame while the block runs: the
-    functions a worker's frame calls, each wrapped where its caller looks it up (none
-    nested in another: write_bop_frame encodes all ten, then writes them); restored
-    after."""
+    """Time (CPU seconds, summed by stage) the functions of STAGES while the block
+    runs, each wrapped where its caller looks it up; restored after."""
     from glshade import bop, image
     from glshade.batch import worker
 
     spent: dict[str, float] = {}
-    wrapped = [
-        (renderer, "render", "the render: draw and readback of colour, depth, ids"),
-        (renderer, "coverage_masks", "the coverage pass (amodal masks of hidden objects)"),
-        (bop, "_seen_whole", "which objects nothing hides (amodal = visible)"),
-        (image, "to_uint8", "the colour to 8 bits"),
-        (bop, "id_windows", "visible masks from the ids (BOP)"),
-        (worker, "frame_annotations", "COCO annotations (masks from the ids, RLE)"),
-        (bop, "encode_png", "PNG encoding (ten images)"),
-        (bop, "atomic_write", "file writes (ten, atomic, fsync)"),
-        (worker, "append_line", "JSON records"),
-    ]
+    owners = {"renderer": renderer, "bop": bop, "image": image, "worker": worker}
+    wrapped = [(owners[owner], name, stage) for owner, name, stage in STAGES]
     saved = [(owner, name, getattr(owner, name)) for owner, name, _ in wrapped]
 
     def wrap(function: Any, stage: str) -> Any:
@@ -368,13 +379,13 @@ def main() -> None:
                 for lv in (6, 1)
             )
         )
-        print(
-            f"where the BOP frame's CPU time goes (medians a frame, timed; their frame "
-            f"{ms['stage total']:.1f} ms):"
-        )
-        for way, t in ms.items():
-            if way.startswith("stage ") and way != "stage total":  # the rest: its own median
-                print(f"  {way[6:]:<52} {t:5.1f} ms  {t / ms['stage total']:4.0%}")
+        print("where a frame's CPU time goes (ms, medians a frame, timed): BOP, colour only")
+        names = ["the frame's scene", *dict.fromkeys(stage for *_, stage in STAGES), "the rest"]
+        for name in names:
+            bop_ms, rgb_ms = (ms.get(f"stage {way}: {name}", 0.0) for way in ("bop", "rgb only"))
+            print(f"  {name:<58} {bop_ms:5.1f} {rgb_ms:5.1f}")
+        bop_ms, rgb_ms = (ms[f"stage {way}: total"] for way in ("bop", "rgb only"))
+        print(f"  {'their frame':<58} {bop_ms:5.1f} {rgb_ms:5.1f}")
         return
     rates = {}
     with tempfile.TemporaryDirectory() as tmp:
