@@ -320,10 +320,9 @@ def write_bop_frame(root: str | os.PathLike[str], im_id: int, frame: dict[str, A
 
 def _mask_png(mask: np.ndarray, box: Sequence[int], level: int = 6) -> bytes:
     """The PNG of a mask, 255 where it is True, 0 elsewhere (BOP's masks), at zlib's
-    ``level``, with only
-    ``box`` (x, y, width, height: its gt_info record's, ``[-1] * 4`` for none) filtered
-    and compressed (``encode_png``'s window) when the box holds every pixel of the
-    mask, else the mask's own box (``mask_box``)."""
+    ``level``, with only ``box`` (x, y, width, height: its gt_info record's, ``[-1] *
+    4`` for none) filtered and compressed (``encode_png``'s window) when the box holds
+    every pixel of the mask (counted), else the mask's own box (``mask_box``)."""
     mask = np.asarray(mask, dtype=bool)
     rows, cols = mask.shape
     x, y, w, h = (int(v) for v in box) if list(box) != [-1] * 4 else (0, 0, 0, 0)

@@ -322,8 +322,8 @@ def encode_png(
     Raises
     ------
     ValueError
-        For another dtype or shape, or a window that ``canvas`` does not hold (naming
-        ``canvas`` or ``at``).
+        For another dtype or shape, or a window that ``canvas`` does not hold at ``at``
+        (naming ``at``).
 
     Examples
     --------
