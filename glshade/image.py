@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import os
 import re
 import shutil
@@ -15,7 +16,16 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Image", "OutputError", "atomic_write", "encode_png", "to_uint8", "write_png"]
+__all__ = [
+    "Image",
+    "OutputError",
+    "atomic_write",
+    "encode_png",
+    "id_windows",
+    "mask_box",
+    "to_uint8",
+    "write_png",
+]
 
 
 def to_uint8(color: np.ndarray) -> np.ndarray:
@@ -36,7 +46,13 @@ def to_uint8(color: np.ndarray) -> np.ndarray:
     >>> to_uint8(np.array([-0.5, 0.0, 0.5, 1.0, 1.07]))
     array([  0,   0, 128, 255, 255], dtype=uint8)
     """
-    return np.rint(np.clip(color, 0.0, 1.0) * 255.0).astype(np.uint8)
+    # the same three steps in one scratch array, rounded straight into the result: a
+    # fresh array a step costs more than the arithmetic (0.48 against 9.5 ms at 480 x 640)
+    scratch = np.asarray(np.clip(color, 0.0, 1.0))
+    np.multiply(scratch, 255.0, out=scratch)
+    pixels = np.empty(scratch.shape, dtype=np.uint8)
+    np.rint(scratch, out=pixels, casting="unsafe")
+    return pixels if pixels.ndim else pixels[()]
 
 
 @dataclass(frozen=True, eq=False)
@@ -268,12 +284,22 @@ def _output_error(path: Path, exc: OSError) -> OutputError:
     return error
 
 
-def encode_png(pixels: np.ndarray, level: int = 6) -> bytes:
+def encode_png(
+    pixels: np.ndarray,
+    level: int = 6,
+    *,
+    canvas: tuple[int, int] | None = None,
+    at: tuple[int, int] = (0, 0),
+) -> bytes:
     """Encode pixels as PNG bytes, 8 or 16 bits, grey or RGB.
 
     Every row uses PNG's Sub filter and zlib's run-length strategy: on rendered images
     (flat background, smooth shading) that is smaller and about 2.7 times faster than
     Pillow's adaptive filtering at its level 1 (measured on the duck at 512 x 512).
+    Runs of rows that are all zero (a black background, a mask's or a depth image's
+    rows that miss every object) are not compressed again: their deflate blocks are
+    made once per row length and run length and spliced in (``_deflate``), so an
+    image costs zlib's time for its other rows only.
 
     Parameters
     ----------
@@ -281,6 +307,12 @@ def encode_png(pixels: np.ndarray, level: int = 6) -> bytes:
         Rows top to bottom.
     level : int
         zlib's compression level, 0 to 9.
+    canvas : (int, int), optional
+        The image's (M, N) when ``pixels`` is only a window of it, the image zero
+        elsewhere (a mask inside its box): only the window's rows are filtered and
+        compressed, and the PNG is that of the whole image.
+    at : (int, int)
+        The window's first column and row in ``canvas``.
 
     Returns
     -------
@@ -290,7 +322,8 @@ def encode_png(pixels: np.ndarray, level: int = 6) -> bytes:
     Raises
     ------
     ValueError
-        For another dtype or shape.
+        For another dtype or shape, or a window that ``canvas`` does not hold at ``at``
+        (naming ``at``).
 
     Examples
     --------
@@ -304,13 +337,22 @@ def encode_png(pixels: np.ndarray, level: int = 6) -> bytes:
         )
     if pixels.ndim == 3 and pixels.shape[2] != 3:
         raise ValueError(f"pixels: expected 3 channels, got {pixels.shape[2]}")
-    rows, cols = pixels.shape[:2]
+    h, w = pixels.shape[:2]
+    rows, cols = (h, w) if canvas is None else (int(canvas[0]), int(canvas[1]))
+    x, y = int(at[0]), int(at[1])
+    if not (0 <= x and 0 <= y and x + w <= cols and y + h <= rows):
+        raise ValueError(
+            f"at: a {h} x {w} window at column {x}, row {y} does not fit canvas {rows} x {cols}"
+        )
     channels = 1 if pixels.ndim == 2 else 3
     depth = 8 * pixels.dtype.itemsize
     data = np.ascontiguousarray(pixels, dtype=">u2" if depth == 16 else np.uint8)
-    line = data.view(np.uint8).reshape(rows, -1)
     bpp = channels * pixels.dtype.itemsize
-    raw = np.empty((rows, 1 + line.shape[1]), dtype=np.uint8)
+    line = data.view(np.uint8).reshape(h, w * bpp)
+    if (w, x) != (cols, 0):  # the window's rows, whole
+        line, window = np.zeros((h, cols * bpp), dtype=np.uint8), line
+        line[:, x * bpp : (x + w) * bpp] = window
+    raw = np.empty((h, 1 + line.shape[1]), dtype=np.uint8)
     raw[:, 0] = 1  # Sub: each byte minus the byte one pixel to its left, modulo 256
     raw[:, 1 : 1 + bpp] = line[:, :bpp]
     np.subtract(line[:, bpp:], line[:, :-bpp], out=raw[:, 1 + bpp :])
@@ -321,11 +363,87 @@ def encode_png(pixels: np.ndarray, level: int = 6) -> bytes:
 
     color_type = 0 if channels == 1 else 2
     header = struct.pack(">IIBBBBB", cols, rows, depth, color_type, 0, 0, 0)
-    deflate = zlib.compressobj(level, zlib.DEFLATED, 15, 9, zlib.Z_RLE)
-    idat = deflate.compress(raw.tobytes()) + deflate.flush()
     return (
-        b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", idat) + chunk(b"IEND", b"")
+        b"\x89PNG\r\n\x1a\n"
+        + chunk(b"IHDR", header)
+        + chunk(b"IDAT", _deflate(raw, level, y, rows - y - h))
+        + chunk(b"IEND", b"")
     )
+
+
+ZERO_RUN = 8  # rows: a run of at least this many all-zero rows is spliced, not compressed
+_ADLER = 65521  # the modulus of zlib's Adler-32
+
+
+def _deflate(raw: np.ndarray, level: int, above: int = 0, below: int = 0) -> bytes:
+    """The zlib stream (RFC 1950) of ``raw``'s rows (PNG's filtered scanlines: the Sub
+    filter byte 1, then the row's bytes), after ``above`` and before ``below`` rows of
+    its length that are all zero after their filter byte, at zlib's ``level`` with its
+    run-length strategy.
+
+    Each run of at least ``ZERO_RUN`` rows whose bytes after the filter byte are all
+    zero is written as deflate blocks made once for that row length and a power-of-two
+    count of rows (``_zero_rows``), spliced where the run lies. Before each splice the
+    rest is flushed with ``Z_FULL_FLUSH``, which aligns it to a byte and resets the
+    compressor's window, so no later match refers back across the splice; the blocks
+    themselves refer only within themselves. The Adler-32 check of the whole is
+    zlib's over the compressed rows, carried across each run of zero rows by its
+    closed form. The stream decodes to exactly ``raw``'s bytes."""
+    rows, width = raw.shape
+    zero = (raw[:, 1:].max(axis=1, initial=0) == 0) if rows else np.zeros(0, dtype=bool)
+    edges = np.flatnonzero(np.diff(zero.astype(np.int8), prepend=0, append=0))
+    runs = [(int(a), int(b)) for a, b in edges.reshape(-1, 2) if b - a >= ZERO_RUN]
+    around = [(-above, 0)] if above else []  # the rows around raw's, in its numbering
+    runs = around + runs + ([(rows, rows + below)] if below else [])
+    deflate = zlib.compressobj(level, zlib.DEFLATED, -15, 9, zlib.Z_RLE)
+    parts = [_zlib_header(level)]
+    adler, done = 1, -above
+    for start, stop in runs:
+        if start > done:
+            block = raw[done:start].tobytes()
+            parts.append(deflate.compress(block))
+            adler = zlib.adler32(block, adler)
+        parts.append(deflate.flush(zlib.Z_FULL_FLUSH))
+        count = stop - start
+        parts += [
+            _zero_rows(width, 1 << j, level) for j in range(count.bit_length()) if count >> j & 1
+        ]
+        adler = _adler_zero_rows(adler, width, count)
+        done = stop
+    if done < rows:
+        block = raw[done:].tobytes()
+        parts.append(deflate.compress(block))
+        adler = zlib.adler32(block, adler)
+    parts.append(deflate.flush(zlib.Z_FINISH))
+    parts.append(adler.to_bytes(4, "big"))
+    return b"".join(parts)
+
+
+@functools.lru_cache(maxsize=16)
+def _zlib_header(level: int) -> bytes:
+    """The two bytes zlib starts its stream with at ``level`` (and the run-length
+    strategy), taken from zlib itself."""
+    return zlib.compressobj(level, zlib.DEFLATED, 15, 9, zlib.Z_RLE).flush()[:2]
+
+
+@functools.lru_cache(maxsize=256)
+def _zero_rows(width: int, count: int, level: int) -> bytes:
+    """Raw deflate blocks of ``count`` filtered rows of ``width`` bytes, each the Sub
+    filter byte 1 and zeros, ending on a byte (``Z_FULL_FLUSH``) and not the last
+    block."""
+    row = b"\x01" + bytes(width - 1)
+    deflate = zlib.compressobj(level, zlib.DEFLATED, -15, 9, zlib.Z_RLE)
+    return deflate.compress(row * count) + deflate.flush(zlib.Z_FULL_FLUSH)
+
+
+def _adler_zero_rows(adler: int, width: int, count: int) -> int:
+    """Adler-32 ``adler`` carried over ``count`` rows of ``width`` bytes, each a 1 then
+    zeros: byte i of n adds itself to A and (n - i) times itself to B."""
+    a, b = adler & 0xFFFF, adler >> 16
+    n = width * count
+    b = (b + n * a + count * n - width * count * (count - 1) // 2) % _ADLER
+    a = (a + count) % _ADLER
+    return b << 16 | a
 
 
 def _umask() -> int:
@@ -385,3 +503,41 @@ def mask_box(mask: np.ndarray) -> list[int]:
         return [-1, -1, -1, -1]
     x, y = int(cols[0]), int(rows[0])
     return [x, y, int(cols[-1]) - x + 1, int(rows[-1]) - y + 1]
+
+
+def id_windows(object_id: np.ndarray, count: int) -> list[tuple[list[int], np.ndarray]]:
+    """Each object's visible mask (``object_id == k``) as its box and the mask inside
+    it, compared only inside the box of all covered pixels (``object_id >= 0``), never
+    as a full-size array an object.
+
+    Parameters
+    ----------
+    object_id : (M, N) int
+        ``Image.object_id``: the index into the scene's objects, -1 on the background.
+    count : int
+        Objects: k = 0 .. count - 1.
+
+    Returns
+    -------
+    list of (list of int, (h, w) bool)
+        Per object: ``mask_box(object_id == k)`` and that mask's pixels inside the box
+        (an empty array where the object shows nowhere).
+
+    Examples
+    --------
+    >>> ids = np.array([[-1, 0, 0], [1, -1, 0]])
+    >>> [(box, window.astype(int).tolist()) for box, window in id_windows(ids, 3)]
+    [([1, 0, 2, 2], [[1, 1], [0, 1]]), ([0, 1, 1, 1], [[1]]), ([-1, -1, -1, -1], [])]
+    """
+    ids = np.asarray(object_id)
+    x, y, w, h = mask_box(ids >= 0)
+    crop = ids[y : y + h, x : x + w] if w > 0 else ids[:0, :0]
+    out = []
+    for k in range(count):
+        mask = crop == k
+        bx, by, bw, bh = mask_box(mask)
+        if bw < 0:
+            out.append(([-1, -1, -1, -1], mask[:0, :0]))
+        else:
+            out.append(([x + bx, y + by, bw, bh], mask[by : by + bh, bx : bx + bw]))
+    return out
