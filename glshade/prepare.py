@@ -7,13 +7,14 @@ from __future__ import annotations
 
 import dataclasses
 import weakref
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Generic, TypeVar
 
 import numpy as np
 
 from . import camera as cam
-from ._validate import box_corners
+from ._validate import box_corners, frozen
 from .normals import face_normals, vertex_normals
 from .scene import (
     Material,
@@ -23,8 +24,9 @@ from .scene import (
     Scene,
     identity_poses,
     make_options,
+    normal_matrices,
+    posed_boxes,
     union_box,
-    world_boxes,
 )
 from .shadows import ShadowMaps, shadow_maps
 
@@ -407,30 +409,7 @@ def cull_signs(
     numpy.ndarray
         (n,) int64: +1, -1 or 0 per object.
     """
-    n = len(objects)
-    if options.cull == "none" or (options.cull == "auto" and options.visibility == "painter"):
-        return np.zeros(n, dtype=np.int64)
-    poses = np.stack([o.pose for o in objects]) if n else np.zeros((0, 4, 4))
-    if determinants is None:
-        determinants = np.linalg.det(poses[:, :3, :3])
-    mirror = np.where(determinants < 0, -1, 1)
-    if options.cull == "back":
-        return mirror
-    sign = np.array([closed_orientation(o.mesh) for o in objects], dtype=np.int64)
-    closed = np.flatnonzero(sign)
-    if len(closed) == 0:
-        return sign
-    pose = poses[closed]
-    offset = np.asarray(camera_position, dtype=np.float64) - pose[:, :3, 3]
-    C = np.linalg.solve(pose[:, :3, :3], offset[:, :, None])[:, :, 0]  # object space
-    boxes = np.stack([objects[k].mesh.bounds for k in closed])
-    lo, hi = boxes[:, 0], boxes[:, 1]
-    pad = 1e-9 * np.maximum(np.abs(hi - lo).max(axis=1), 1e-300)[:, None]
-    outside_box = np.any(C < lo - pad, axis=1) | np.any(C > hi + pad, axis=1)
-    for j in np.flatnonzero(~outside_box):  # the camera in an object's box: rare
-        if abs(winding_number(objects[closed[j]].mesh, C[j])) > 0.25:
-            sign[closed[j]] = 0
-    return sign * mirror
+    return _Crowd(objects).cull_signs(objects, camera_position, options, determinants)
 
 
 def painter_order(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
@@ -608,6 +587,42 @@ class DrawItem:
 
 
 @dataclass(frozen=True, eq=False)
+class Stacked:
+    """A frame's per-object arrays, stacked in its items' order: row k of each is item
+    k's field of that name (each DrawItem holds a view of its row; scalars as Python
+    numbers), so a renderer may take all objects' values at once. Made by
+    ``prepare_frame``; the arrays are read-only where they are kept for frames to come.
+
+    Attributes (n items)
+    --------------------
+    origin, camera_position, centre : (n, 3) float64
+    world_from_local, clip_from_local : (n, 4, 4) float64
+    normal_from_local : (n, 3, 3) float64
+    light_position, spot_position : (n, L, 3), (n, Ls, 3) float64
+    eps_distance : (n,) float64
+    cull : (n,) int64
+    view_offset : (n, 3) float64 or None
+        None for a perspective camera.
+    mesh_of : (n,) int64
+        Each item's mesh, numbered in the order the items first meet it: items with the
+        same number share a mesh.
+    """
+
+    origin: np.ndarray
+    world_from_local: np.ndarray
+    normal_from_local: np.ndarray
+    clip_from_local: np.ndarray
+    camera_position: np.ndarray
+    light_position: np.ndarray
+    spot_position: np.ndarray
+    eps_distance: np.ndarray
+    cull: np.ndarray
+    centre: np.ndarray
+    view_offset: np.ndarray | None
+    mesh_of: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
 class Frame:
     """What one frame of a scene needs, prepared once in float64 for both renderers.
 
@@ -635,6 +650,8 @@ class Frame:
         Under an orthographic camera (SPEC section 15), depth zc = a + b * window z (GL's
         gl_FragCoord.z, in [0, 1], for this frame's depth mapping); None for a
         perspective camera, whose depth is clip w.
+    stacked : Stacked or None
+        The items' per-object arrays, stacked (``prepare_frame`` always gives them).
     """
 
     near: float
@@ -646,6 +663,7 @@ class Frame:
     attenuation: tuple[float, float, float] | None
     shadows: ShadowMaps | None = None
     depth_from_window: tuple[float, float] | None = None
+    stacked: Stacked | None = None
 
     @property
     def orthographic(self) -> bool:
@@ -686,89 +704,273 @@ def prepare_frame(scene: Scene, options: RenderOptions, reversed_z: bool = False
     camera = scene.camera
     drawn = [(index, obj) for index, obj in enumerate(scene.items) if len(obj.mesh.faces)]
     objects = [obj for _, obj in drawn]
-    boxes = world_boxes(objects)  # each object's world box, as Object.bounds gives it
-    near, far = cam.near_far(camera, union_box(boxes))  # scene.bounds
+    crowd = _crowd(objects)  # the objects' own facts, kept for frames to come
+    near, far = cam.near_far(camera, union_box(crowd.boxes))  # scene.bounds
     orthographic = camera.projection == "orthographic"  # SPEC section 15
     # each object's arithmetic for all objects at once (numpy's stacked products compute
     # each object's as its own product would): a crowd costs one pass, not one per object
-    poses = np.stack([o.pose for o in objects]) if objects else np.zeros((0, 4, 4))
-    linear = poses[:, :3, :3]
-    mesh_origin, diagonal = _origins_and_scales(objects)
-    moved = (linear @ mesh_origin[:, :, None])[:, :, 0]
-    # the object's centre in world space: its frame's origin (exact at the identity)
-    identity = identity_poses(poses)[:, None]
-    origin = poses[:, :3, 3] + np.where(identity, mesh_origin, moved)
-    world_from_local = np.zeros_like(poses)
-    world_from_local[:, :3, :3] = linear
-    world_from_local[:, 3, 3] = 1.0
-    clip = cam.clip_from_world(camera, origin, near, far, options.pixel_shift, reversed_z)
-    clip_from_local = clip @ world_from_local
-    determinant = np.linalg.det(linear)
-    cull = cull_signs(objects, camera.position, options, determinant)
+    clip = cam.clip_from_world(camera, crowd.centre, near, far, options.pixel_shift, reversed_z)
+    cull = crowd.cull_signs(objects, camera.position, options)
     if options.cull == "auto":
-        cull = _near_plane_cull(boxes, camera, near, cull)
-    camera_position = camera.position - origin
-    light_position = scene.S[None] - origin[:, None]
-    spot_position = scene.spot_S[None] - origin[:, None]  # SPEC section 13
-    items = []
-    for k, (index, obj) in enumerate(drawn):
-        size = float(diagonal[k]) * abs(float(determinant[k])) ** (1 / 3)
-        items.append(
-            DrawItem(
-                index,
-                obj,
-                mesh_origin[k],
-                world_from_local[k],
-                obj.normal_matrix,
-                clip_from_local[k],
-                camera_position[k],
-                light_position[k],
-                spot_position[k],
-                EPS_DISTANCE_REL * size,
-                int(cull[k]),
-                origin[k],
-                -camera.rotation[2] * max(size, 1e-30) if orthographic else None,  # -z
-            )
-        )
+        cull = _near_plane_cull(crowd.corners, camera, near, cull)
+    view_offset = None
+    if orthographic:  # -z times the object's size
+        view_offset = -camera.rotation[2] * np.maximum(crowd.size, 1e-30)[:, None]
+    stacked = Stacked(
+        crowd.origin,
+        crowd.world_from_local,
+        crowd.normal_from_local,
+        clip @ crowd.world_from_local,
+        camera.position - crowd.centre,
+        scene.S[None] - crowd.centre[:, None],
+        scene.spot_S[None] - crowd.centre[:, None],  # SPEC section 13
+        crowd.eps_distance,
+        cull,
+        crowd.centre,
+        view_offset,
+        crowd.mesh_of,
+    )
+    items = _draw_items(drawn, stacked, crowd.rows)
     casters = scene.light_arrays()  # SPEC section 13
     depth: tuple[float, float] | None = None
     if orthographic:  # window z is linear in zc (SPEC section 15)
         depth = (far, near - far) if reversed_z else (near, far - near)
     maps = shadow_maps(scene, options, reversed_z) if items else None  # SPEC section 14
     return Frame(
-        near, far, tuple(items), scene.Ia, scene.I0, casters, options.quadratic,
-        shadows=maps, depth_from_window=depth,
+        near, far, items, scene.Ia, scene.I0, casters, options.quadratic,
+        shadows=maps, depth_from_window=depth, stacked=stacked,
     )  # fmt: skip
 
 
+_ITEM_FIELDS = tuple(f.name for f in dataclasses.fields(DrawItem))
+
+
+def _draw_items(
+    drawn: list[tuple[int, Object]], stacked: Stacked, rows: dict[str, list[Any]]
+) -> tuple[DrawItem, ...]:
+    """The frame's DrawItems: row k of each of ``stacked``'s arrays (a view; scalars as
+    Python numbers) is item k's field, ``rows`` the views a crowd keeps of its own
+    arrays. Each item is the one DrawItem(...) makes of those values (it has no
+    __post_init__), filled with one update of its __dict__: the frozen dataclass's
+    __init__ sets its 13 fields one object.__setattr__ at a time, about twice as long
+    (3.8 against 2.0 ms for 1,000 objects)."""
+    n = len(drawn)
+    columns: dict[str, Any] = {
+        "index": [index for index, _ in drawn],
+        "obj": [obj for _, obj in drawn],
+        "clip_from_local": list(stacked.clip_from_local),
+        "camera_position": list(stacked.camera_position),
+        "light_position": list(stacked.light_position),
+        "spot_position": list(stacked.spot_position),
+        "cull": stacked.cull.tolist(),
+        "view_offset": [None] * n if stacked.view_offset is None else list(stacked.view_offset),
+        **rows,
+    }
+    new = object.__new__
+    items = []
+    for values in zip(*(columns[name] for name in _ITEM_FIELDS), strict=True):
+        item = new(DrawItem)
+        item.__dict__.update(zip(_ITEM_FIELDS, values, strict=True))
+        items.append(item)
+    return tuple(items)
+
+
 def _near_plane_cull(
-    boxes: np.ndarray, camera: cam.Camera, near: float, sign: np.ndarray
+    corners: np.ndarray, camera: cam.Camera, near: float, sign: np.ndarray
 ) -> np.ndarray:
     """``cull_signs``' auto decisions, each kept only where the whole object lies beyond
     the near plane: the visible part of every view ray starts on that plane (under a
     parallel projection, SPEC section 15, it starts nowhere else), so where the plane cuts
     a closed mesh some rays start inside it and meet back faces first. The corners of each
-    object's world box (``boxes``, (n, 2, 3)) stand for its vertices: a bound, eight
+    object's world box (``corners``, (n, 8, 3)) stand for its vertices: a bound, eight
     points an object."""
-    z = cam.world_to_camera(box_corners(boxes), camera)[:, :, 2]
+    z = cam.world_to_camera(corners, camera)[:, :, 2]
     return np.where(z.min(axis=1, initial=np.inf) > near, sign, 0)
 
 
-_ORIGINS: weakref.WeakKeyDictionary[Mesh, tuple[np.ndarray, float]] = weakref.WeakKeyDictionary()
+T = TypeVar("T")
 
 
-def _origins_and_scales(objects: list[Object]) -> tuple[np.ndarray, np.ndarray]:
-    """(n, 3) each object's mesh's origin and (n,) its diagonal (``origin_and_scale``,
-    once per mesh: meshes outlive the objects that pose them)."""
-    pairs = []
-    for obj in objects:
-        pair = _ORIGINS.get(obj.mesh)
-        if pair is None:
-            pair = _ORIGINS[obj.mesh] = origin_and_scale(obj.mesh)
-        pairs.append(pair)
-    if not pairs:
-        return np.zeros((0, 3)), np.zeros(0)
-    return np.stack([p[0] for p in pairs]), np.array([p[1] for p in pairs])
+class _PerMesh(Generic[T]):
+    """A value computed once per mesh (a Mesh is immutable) and held while the mesh lives,
+    in a dict by ``id(mesh)`` whose entry's weak reference says it is that mesh's: one
+    dict lookup a call, where a WeakKeyDictionary makes a weak reference at every get
+    (about 1 us a call, paid per mesh per frame by a crowd of distinct meshes). The
+    value must not hold the mesh, or it would never go."""
+
+    def __init__(self, make: Callable[[Mesh], T]) -> None:
+        self._make = make
+        self._held: dict[int, tuple[weakref.ref[Mesh], T]] = {}
+
+    def __call__(self, mesh: Mesh) -> T:
+        held = self._held.get(id(mesh))
+        if held is not None and held[0]() is mesh:
+            return held[1]
+        value = self._make(mesh)
+        key, values = id(mesh), self._held
+        values[key] = (weakref.ref(mesh, lambda _: values.pop(key, None)), value)
+        return value
+
+
+_MESH_ORIGIN = _PerMesh(origin_and_scale)
+
+
+def _local_points(mesh: Mesh) -> np.ndarray:
+    """(H, 3) the mesh's bounding points (``hull_points``) relative to its origin, as
+    its vertex buffers hold positions."""
+    return frozen(hull_points(mesh) - _MESH_ORIGIN(mesh)[0])
+
+
+_LOCAL_POINTS = _PerMesh(_local_points)
+
+
+CROWD_CACHE_FROM = 32  # objects: fewer are stacked afresh each frame (cheap)
+
+
+CROWDS_KEPT = 4  # crowds whose stacked facts are kept (the latest used)
+
+
+_CROWDS: dict[tuple[int, int], _Crowd] = {}
+
+
+def _crowd(objects: list[Object]) -> _Crowd:
+    """The objects' ``_Crowd``, made again only when they are not those of one of the
+    last CROWDS_KEPT crowds (the same Objects, in the same order: exact, since Objects
+    and their meshes are immutable). A crowd of fewer than CROWD_CACHE_FROM objects is
+    made afresh (a scene of one object per mask, as the BOP masks make, would otherwise
+    push a crowd out)."""
+    if len(objects) < CROWD_CACHE_FROM:
+        return _Crowd(objects)
+    key = (len(objects), id(objects[0]))
+    crowd = _CROWDS.pop(key, None)
+    if crowd is None or not crowd.holds(objects):
+        crowd = _Crowd(objects)
+    _CROWDS[key] = crowd  # the latest last
+    while len(_CROWDS) > CROWDS_KEPT:
+        del _CROWDS[next(iter(_CROWDS))]
+    return crowd
+
+
+class _Crowd:
+    """What a frame needs of its objects alone (not of the camera, the lights or the
+    options), stacked in the objects' order, each row the value the per-object code
+    gives (numpy's stacked products compute each object's as its own product would):
+    their poses, centres, matrices and world boxes, and their meshes' origins and sizes.
+    Its arrays are read-only, since a crowd is kept for frames to come (``_crowd``) and
+    each frame's DrawItems hold views of its rows (``rows``). It holds weak references to
+    its objects, never the objects or their meshes, so it keeps neither alive.
+
+    Attributes (n objects)
+    ----------------------
+    mesh_of : (n,) int64
+        Each object's mesh, by the order the crowd first meets it (``Stacked.mesh_of``).
+    poses, world_from_local, normal_from_local : (n, 4, 4), (n, 4, 4), (n, 3, 3)
+    determinant, size, eps_distance : (n,)
+        The linear parts' determinants; the object's size, its mesh's box diagonal times
+        the cube root of the determinant's magnitude, times EPS_DISTANCE_REL.
+    origin, centre : (n, 3)
+        The mesh's box centre (object space) and the object's centre (world space).
+    mesh_boxes, boxes, corners : (n, 2, 3), (n, 2, 3), (n, 8, 3)
+        The mesh's box, the object's world box and that box's corners.
+    rows : dict of str to list
+        The object-only DrawItem fields, one value an object.
+    """
+
+    def __init__(self, objects: Sequence[Object]) -> None:
+        self._refs = [weakref.ref(o) for o in objects]
+        meshes = [o.mesh for o in objects]
+        slot: dict[int, int] = {}
+        self.mesh_of = frozen(
+            np.array([slot.setdefault(id(m), len(slot)) for m in meshes], dtype=np.int64)
+        )
+        unique = list({id(m): m for m in meshes}.values())  # in the order of mesh_of
+        self._orientation: np.ndarray | None = None
+        n = len(objects)
+        self.poses = frozen(np.array([o.pose for o in objects]) if n else np.zeros((0, 4, 4)))
+        linear = self.poses[:, :3, :3]
+        facts = [_MESH_ORIGIN(m) for m in unique]
+        origins = np.array([f[0] for f in facts]).reshape(-1, 3)
+        diagonals = np.array([f[1] for f in facts])
+        self.origin = frozen(origins[self.mesh_of])
+        self.mesh_boxes = frozen(
+            np.array([m.bounds for m in unique]).reshape(-1, 2, 3)[self.mesh_of]
+        )
+        identity = identity_poses(self.poses)
+        self.boxes = frozen(posed_boxes(self.mesh_boxes, self.poses, identity))
+        self.corners = frozen(box_corners(self.boxes))
+        moved = (linear @ self.origin[:, :, None])[:, :, 0]
+        # the object's centre in world space: its frame's origin (exact at the identity)
+        self.centre = frozen(self.poses[:, :3, 3] + np.where(identity[:, None], self.origin, moved))
+        world_from_local = np.zeros_like(self.poses)
+        world_from_local[:, :3, :3] = linear
+        world_from_local[:, 3, 3] = 1.0
+        self.world_from_local = frozen(world_from_local)
+        self.normal_from_local = frozen(
+            normal_matrices(linear, np.array([o.allow_scale for o in objects], dtype=bool))
+        )
+        self.determinant = frozen(np.linalg.det(linear))
+        size = [
+            d * abs(t) ** (1 / 3)
+            for d, t in zip(
+                diagonals[self.mesh_of].tolist(), self.determinant.tolist(), strict=True
+            )
+        ]
+        self.size = frozen(np.array(size))
+        eps = [EPS_DISTANCE_REL * s for s in size]
+        self.eps_distance = frozen(np.array(eps))
+        self.rows: dict[str, list[Any]] = {
+            "origin": list(self.origin),
+            "world_from_local": list(self.world_from_local),
+            "normal_from_local": list(self.normal_from_local),
+            "eps_distance": eps,
+            "centre": list(self.centre),
+        }
+
+    def holds(self, objects: Sequence[Object]) -> bool:
+        """Whether these are the crowd's objects, in its order."""
+        return len(objects) == len(self._refs) and all(
+            ref() is obj for ref, obj in zip(self._refs, objects, strict=True)
+        )
+
+    def orientation(self, objects: Sequence[Object]) -> np.ndarray:
+        """(n,) each object's mesh's ``closed_orientation`` (once per mesh)."""
+        if self._orientation is None:
+            first = np.unique(self.mesh_of, return_index=True)[1]
+            signs = np.array([closed_orientation(objects[k].mesh) for k in first], dtype=np.int64)
+            self._orientation = frozen(signs[self.mesh_of])
+        return self._orientation
+
+    def cull_signs(
+        self,
+        objects: Sequence[Object],
+        camera_position: np.ndarray,
+        options: RenderOptions,
+        determinants: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """``cull_signs`` of the crowd's ``objects``."""
+        n = len(objects)
+        if options.cull == "none" or (options.cull == "auto" and options.visibility == "painter"):
+            return np.zeros(n, dtype=np.int64)
+        if determinants is None:
+            determinants = self.determinant
+        mirror = np.where(determinants < 0, -1, 1)
+        if options.cull == "back":
+            return mirror
+        sign = self.orientation(objects).copy()
+        closed = np.flatnonzero(sign)
+        if len(closed) == 0:
+            return sign
+        pose = self.poses[closed]
+        offset = np.asarray(camera_position, dtype=np.float64) - pose[:, :3, 3]
+        C = np.linalg.solve(pose[:, :3, :3], offset[:, :, None])[:, :, 0]  # object space
+        boxes = self.mesh_boxes[closed]
+        lo, hi = boxes[:, 0], boxes[:, 1]
+        pad = 1e-9 * np.maximum(np.abs(hi - lo).max(axis=1), 1e-300)[:, None]
+        outside_box = np.any(C < lo - pad, axis=1) | np.any(C > hi + pad, axis=1)
+        for j in np.flatnonzero(~outside_box):  # the camera in an object's box: rare
+            if abs(winding_number(objects[closed[j]].mesh, C[j])) > 0.25:
+                sign[closed[j]] = 0
+        return sign * mirror
 
 
 BOX_PAD = 2  # pixels added around a projected box: float32 on the GPU and the snap
@@ -832,33 +1034,42 @@ def _cell_box_corners(v: np.ndarray, bounds: np.ndarray, cells: int) -> np.ndarr
 BOX_BATCH_POINTS = 4_000_000  # points projected in one product at most (memory)
 
 
-def _bounding_clips(items: tuple[DrawItem, ...]) -> np.ndarray:
+def _bounding_clips(frame: Frame) -> np.ndarray:
     """(P, 4) clip coordinates of every item's bounding points (``hull_points``): one
     (H, 3) @ (3, 4) product per object, in one stacked product for all objects, each
     mesh's points repeated up to the largest count (a repeated point moves no bound);
-    per mesh, its objects together, where that would hold too many points."""
-    by_mesh: dict[int, list[int]] = {}
-    for k, item in enumerate(items):
-        by_mesh.setdefault(id(item.mesh), []).append(k)
-    points = {
-        key: hull_points(items[rows[0]].mesh) - items[rows[0]].origin
-        for key, rows in by_mesh.items()
-    }
-    clip_from_local = np.stack([item.clip_from_local for item in items])
+    per mesh, its objects together, where that would hold too many points. Objects that
+    all share one mesh take its points as they are, broadcast (the same products)."""
+    assert frame.stacked is not None  # prepare_frame's frames have it
+    clip_from_local, mesh_of = frame.stacked.clip_from_local, frame.stacked.mesh_of
+    first = np.unique(mesh_of, return_index=True)[1]  # an item of each mesh, in order
+    points = [_LOCAL_POINTS(frame.items[k].mesh) for k in first.tolist()]
     linear = np.swapaxes(clip_from_local[:, :, :3], 1, 2)  # (n, 3, 4): GL's x @ M^T
-    most = max(len(p) for p in points.values())
-    if most * len(items) > BOX_BATCH_POINTS:
+    shift = clip_from_local[:, None, :, 3]
+    counts = [len(p) for p in points]
+    most = max(counts)
+    if len(points) > 1 and most * len(mesh_of) > BOX_BATCH_POINTS:
+        order = np.argsort(mesh_of, kind="stable")
+        groups = np.split(order, np.cumsum(np.bincount(mesh_of))[:-1])
         clips = [
-            (points[key] @ linear[rows] + clip_from_local[rows, None, :, 3]).reshape(-1, 4)
-            for key, rows in by_mesh.items()
+            (p @ linear[rows] + shift[rows]).reshape(-1, 4)
+            for p, rows in zip(points, groups, strict=True)
         ]
         return np.concatenate(clips)
-    padded = np.empty((len(items), most, 3))
-    for key, rows in by_mesh.items():
-        p = points[key]
-        padded[rows, : len(p)] = p
-        padded[rows, len(p) :] = p[0]
-    return (padded @ linear + clip_from_local[:, None, :, 3]).reshape(-1, 4)
+    if len(points) == 1:
+        clip = points[0] @ linear
+    else:
+        if min(counts) == most:
+            by_mesh = np.concatenate(points).reshape(len(points), most, 3)
+        else:  # each mesh's points, then its first repeated, from all meshes' points
+            start = np.concatenate([[0], np.cumsum(counts)[:-1]])
+            at = np.arange(most)[None, :]
+            gather = start[:, None] + np.where(at < np.array(counts)[:, None], at, 0)
+            by_mesh = np.concatenate(points)[gather]
+        # each object its own mesh: numbered in order, so object k's is mesh k
+        clip = (by_mesh if len(points) == len(mesh_of) else by_mesh[mesh_of]) @ linear
+    clip += shift
+    return clip.reshape(-1, 4)
 
 
 def screen_box(scene: Scene, frame: Frame) -> tuple[int, int, int, int]:
@@ -882,16 +1093,19 @@ def screen_box(scene: Scene, frame: Frame) -> tuple[int, int, int, int]:
     rows, cols = scene.camera.rows, scene.camera.cols
     if not frame.items:
         return 0, 0, 0, 0
-    clip = _bounding_clips(frame.items)
+    clip = _bounding_clips(frame)
     w = clip[:, 3]  # 1 under a parallel projection, where every point projects
     if not frame.orthographic and not np.all(w > 0.5 * frame.near):
         return 0, 0, cols, rows
-    x = (clip[:, 0] / w + 1.0) * (cols / 2.0)
-    y = (clip[:, 1] / w + 1.0) * (rows / 2.0)
-    x0 = int(np.clip(np.floor(x.min()) - BOX_PAD, 0, cols))
-    x1 = int(np.clip(np.ceil(x.max()) + BOX_PAD, 0, cols))
-    y0 = int(np.clip(np.floor(y.min()) - BOX_PAD, 0, rows))
-    y1 = int(np.clip(np.ceil(y.max()) + BOX_PAD, 0, rows))
+    # a pixel is (t + 1) * size / 2 of t = clip / w: monotonic in t, each of its roundings
+    # too, so the extreme points' pixels are the extreme pixels, bit for bit
+    tx, ty = clip[:, 0] / w, clip[:, 1] / w
+    x_lo, x_hi = ((np.array([tx.min(), tx.max()]) + 1.0) * (cols / 2.0)).tolist()
+    y_lo, y_hi = ((np.array([ty.min(), ty.max()]) + 1.0) * (rows / 2.0)).tolist()
+    x0 = int(np.clip(np.floor(x_lo) - BOX_PAD, 0, cols))
+    x1 = int(np.clip(np.ceil(x_hi) + BOX_PAD, 0, cols))
+    y0 = int(np.clip(np.floor(y_lo) - BOX_PAD, 0, rows))
+    y1 = int(np.clip(np.ceil(y_hi) + BOX_PAD, 0, rows))
     if x1 <= x0 or y1 <= y0:
         return 0, 0, 0, 0
     return x0, y0, x1 - x0, y1 - y0

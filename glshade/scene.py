@@ -724,7 +724,7 @@ class Object:
         linear = self.pose[:3, :3]
         if not self.allow_scale:
             return linear
-        return np.linalg.inv(linear).T * abs(float(np.linalg.det(linear))) ** (1 / 3)
+        return normal_matrices(linear[None], np.ones(1, dtype=bool))[0]
 
     @property
     def bounds(self) -> np.ndarray:
@@ -753,6 +753,64 @@ def identity_poses(poses: np.ndarray) -> np.ndarray:
     return np.all(poses == np.eye(4), axis=(1, 2))
 
 
+def normal_matrices(linear: np.ndarray, scaled: np.ndarray) -> np.ndarray:
+    """(n, 3, 3) ``Object.normal_matrix`` of each of the (n, 3, 3) linear parts, all in
+    one pass: the part itself where ``scaled`` (n,) is False, else its inverse transpose
+    times the cube root of its absolute determinant (numpy's stacked inverse and
+    determinant compute each matrix's as its own call would; the root is Python's, per
+    object).
+
+    Parameters
+    ----------
+    linear : (n, 3, 3) float
+        The poses' linear parts.
+    scaled : (n,) bool
+        Which poses allow scale (``Object.allow_scale``).
+
+    Returns
+    -------
+    numpy.ndarray
+        (n, 3, 3) float64, a new array.
+
+    Examples
+    --------
+    >>> normal_matrices(np.stack([np.eye(3), 2 * np.eye(3)]), np.array([False, True]))[1]
+    array([[1., 0., 0.],
+           [0., 1., 0.],
+           [0., 0., 1.]])
+    """
+    out = np.array(linear, dtype=np.float64)
+    if np.any(scaled):
+        part = out[scaled]
+        root = [abs(d) ** (1 / 3) for d in np.linalg.det(part).tolist()]
+        out[scaled] = np.linalg.inv(part).transpose(0, 2, 1) * np.array(root)[:, None, None]
+    return out
+
+
+def posed_boxes(mesh_boxes: np.ndarray, poses: np.ndarray, identity: np.ndarray) -> np.ndarray:
+    """(n, 2, 3) the world-space box of each of the (n, 2, 3) ``mesh_boxes`` under its
+    pose: the box itself where ``identity`` (``identity_poses(poses)``), else the box of
+    its corners under the pose (``world_boxes``' arithmetic, on stacked arrays).
+
+    Parameters
+    ----------
+    mesh_boxes : (n, 2, 3) float
+        Each object's mesh's box (``Mesh.bounds``).
+    poses : (n, 4, 4) float
+    identity : (n,) bool
+
+    Returns
+    -------
+    numpy.ndarray
+        (n, 2, 3) float64: [min, max] per object.
+    """
+    # one (8, 3) @ (3, 3) product per object, as numpy's stacked matmul computes it
+    world = box_corners(mesh_boxes) @ poses[:, :3, :3].transpose(0, 2, 1) + poses[:, None, :3, 3]
+    boxes = np.stack([world.min(axis=1), world.max(axis=1)], axis=1)
+    boxes[identity] = mesh_boxes[identity]
+    return boxes
+
+
 def world_boxes(objects: Sequence[Object]) -> np.ndarray:
     """(n, 2, 3) each object's world-space box: its mesh's box (``Mesh.bounds``) at the
     identity, else the box of that box's corners under the pose; all objects in one pass
@@ -771,12 +829,7 @@ def world_boxes(objects: Sequence[Object]) -> np.ndarray:
         return np.zeros((0, 2, 3))
     mesh_boxes = np.stack([o.mesh.bounds for o in objects])
     poses = np.stack([o.pose for o in objects])
-    # one (8, 3) @ (3, 3) product per object, as numpy's stacked matmul computes it
-    world = box_corners(mesh_boxes) @ poses[:, :3, :3].transpose(0, 2, 1) + poses[:, None, :3, 3]
-    boxes = np.stack([world.min(axis=1), world.max(axis=1)], axis=1)
-    identity = identity_poses(poses)
-    boxes[identity] = mesh_boxes[identity]
-    return boxes
+    return posed_boxes(mesh_boxes, poses, identity_poses(poses))
 
 
 def union_box(boxes: np.ndarray) -> np.ndarray:

@@ -10,6 +10,9 @@ shades a crowd in parity with the GPU.
 
 from __future__ import annotations
 
+import dataclasses
+import itertools
+
 import numpy as np
 import pytest
 
@@ -205,16 +208,21 @@ def test_a_crowds_culls_are_each_objects_own():
     assert set(auto.tolist()) >= {-1, 1}  # mirrored poses cull front faces
 
 
-def _grid(n: int, size: int = 96) -> glshade.Scene:
+def _bench_scene(n: int, size: int, distinct: bool = False) -> glshade.Scene:
     """The benchmark's crowd (scripts/bench_objects.py): n tori of 400 triangles in a grid
-    filling the image, one shared mesh, each its own pose and material."""
+    filling the image, each its own pose and material, one shared mesh or each its own."""
     import sys
     from pathlib import Path
 
     sys.path.insert(0, str(Path(__file__).parents[1] / "scripts"))
     from bench_objects import scenes
 
-    return scenes(n, size, 400)[0]
+    return scenes(n, size, 400, distinct)[0]
+
+
+def _grid(n: int, size: int = 96) -> glshade.Scene:
+    """The benchmark's crowd of one shared mesh."""
+    return _bench_scene(n, size)
 
 
 @pytest.mark.parametrize("preset", ["default", "painter"])
@@ -228,20 +236,130 @@ def test_the_reference_shades_a_crowd_as_the_gpu_does(renderer, preset):
     assert len(np.unique(image.object_id)) > 40  # most objects are seen
 
 
+def _old_box(scene, frame, clip):
+    """screen_box's arithmetic before it took the extreme points only (its code)."""
+    rows, cols = scene.camera.rows, scene.camera.cols
+    w = clip[:, 3]
+    if not frame.orthographic and not np.all(w > 0.5 * frame.near):
+        return 0, 0, cols, rows
+    x = (clip[:, 0] / w + 1.0) * (cols / 2.0)
+    y = (clip[:, 1] / w + 1.0) * (rows / 2.0)
+    x0 = int(np.clip(np.floor(x.min()) - 2, 0, cols))
+    x1 = int(np.clip(np.ceil(x.max()) + 2, 0, cols))
+    y0 = int(np.clip(np.floor(y.min()) - 2, 0, rows))
+    y1 = int(np.clip(np.ceil(y.max()) + 2, 0, rows))
+    if x1 <= x0 or y1 <= y0:
+        return 0, 0, 0, 0
+    return x0, y0, x1 - x0, y1 - y0
+
+
+def _box_scene(kind: str) -> glshade.Scene:
+    """Meshes of different sizes, some shared (padded); one mesh each, all the same size;
+    one mesh for all (broadcast)."""
+    return _crowd(30) if kind == "mixed" else _bench_scene(12, 64, kind == "distinct")
+
+
+@pytest.mark.parametrize("kind", ["mixed", "distinct", "shared"])
 @pytest.mark.parametrize("batch", [True, False])
-def test_a_crowds_bounding_points_are_each_objects_own_product(monkeypatch, batch):
+def test_a_crowds_bounding_points_are_each_objects_own_product(monkeypatch, batch, kind):
     from glshade import prepare
 
     if not batch:  # per mesh, as past BOX_BATCH_POINTS
         monkeypatch.setattr(prepare, "BOX_BATCH_POINTS", 0)
-    scene = _crowd(30)
+    scene = _box_scene(kind)
     frame = prepare_frame(scene, make_options(None))
     one_by_one = []
     for item in frame.items:  # the per-object product, as screen_box computed it before
         points = prepare.hull_points(item.mesh) - item.origin
         one_by_one.append(points @ item.clip_from_local[:, :3].T + item.clip_from_local[:, 3])
-    clips = prepare._bounding_clips(frame.items)
+    clips = prepare._bounding_clips(frame)
     expected = np.concatenate(one_by_one)
     # the same points, batched ones padded by repeats of a mesh's first: the same set
     assert set(map(tuple, clips.tolist())) == set(map(tuple, expected.tolist()))
-    assert prepare.screen_box(scene, frame)[2] > 0
+    box = prepare.screen_box(scene, frame)
+    assert box[2] > 0 and box == _old_box(scene, frame, expected)
+
+
+def test_a_frames_stacked_rows_are_its_items_fields():
+    scene = _crowd(40, orthographic=True)
+    frame = prepare_frame(scene, make_options(None))
+    stacked = frame.stacked
+    names = [f.name for f in dataclasses.fields(stacked) if f.name != "mesh_of"]
+    for k, item in enumerate(frame.items):
+        for name in names:
+            assert np.array_equal(getattr(stacked, name)[k], getattr(item, name)), name
+    meshes = [id(item.mesh) for item in frame.items]
+    for j, k in itertools.combinations(range(len(meshes)), 2):
+        assert (stacked.mesh_of[j] == stacked.mesh_of[k]) == (meshes[j] == meshes[k])
+
+
+def test_a_frames_items_are_what_drawitems_constructor_makes():
+    from glshade.prepare import DrawItem
+
+    assert not hasattr(DrawItem, "__post_init__")  # _draw_items relies on it
+    frame = prepare_frame(_crowd(40, orthographic=True), make_options(None))
+    names = [f.name for f in dataclasses.fields(DrawItem)]
+    for item in frame.items:
+        made = DrawItem(**{name: getattr(item, name) for name in names})
+        assert vars(made).keys() == vars(item).keys()
+        assert all(getattr(made, name) is getattr(item, name) for name in names)
+        assert type(item.eps_distance) is float and type(item.cull) is int
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            item.cull = 0
+    assert dataclasses.replace(frame.items[0], cull=0).cull == 0
+
+
+def test_a_crowds_kept_facts_serve_only_the_same_objects(monkeypatch):
+    from glshade import prepare
+
+    scene = _crowd(40)
+    objects = list(scene.items)
+    first = prepare._crowd(objects)
+    assert prepare._crowd(list(scene.items)) is first  # the same objects: kept
+    # another crowd of the same length and first object: the key matches, not the objects
+    other = [objects[0], *_crowd(39, seed=1).items]
+    assert prepare._crowd(other) is not first
+    moved = scene.replace(objects=other, camera=scene.camera)
+    kept = prepare_frame(moved, make_options(None))
+    monkeypatch.setattr(prepare, "CROWD_CACHE_FROM", 10**9)  # every crowd made afresh
+    fresh = prepare_frame(moved, make_options(None))
+    for a, b in zip(kept.items, fresh.items, strict=True):
+        for name in ("clip_from_local", "world_from_local", "centre", "eps_distance"):
+            assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    assert not kept.items[0].world_from_local.flags.writeable  # kept arrays are read-only
+    monkeypatch.undo()
+    for seed in range(prepare.CROWDS_KEPT):  # as many other crowds push it out
+        prepare._crowd(list(_crowd(40, seed=seed + 2).items))
+    assert len(prepare._CROWDS) == prepare.CROWDS_KEPT
+    assert prepare._crowd(objects) is not first
+
+
+def test_a_meshes_kept_facts_go_with_it():
+    import gc
+    import weakref
+
+    from glshade import prepare
+    from glshade.demo import icosphere
+
+    mesh = glshade.Mesh(*icosphere(1))
+    held = len(prepare._MESH_ORIGIN._held)
+    origin = prepare._MESH_ORIGIN(mesh)
+    assert prepare._MESH_ORIGIN(mesh) is origin  # once per mesh
+    assert len(prepare._MESH_ORIGIN._held) == held + 1
+    gone = weakref.ref(mesh)
+    del mesh
+    gc.collect()
+    assert gone() is None and len(prepare._MESH_ORIGIN._held) == held
+
+
+def test_normal_matrices_are_each_objects_own():
+    from glshade.scene import normal_matrices
+
+    rng = np.random.default_rng(3)
+    linear = rng.normal(size=(50, 3, 3))
+    scaled = rng.random(50) < 0.7
+    stacked = normal_matrices(linear, scaled)
+    for k in range(50):
+        a = linear[k]  # Object.normal_matrix's arithmetic before, verbatim
+        want = np.linalg.inv(a).T * abs(float(np.linalg.det(a))) ** (1 / 3) if scaled[k] else a
+        assert np.array_equal(stacked[k], want)
