@@ -592,9 +592,10 @@ class Stacked:
     k's field of that name (each DrawItem holds a view of its row; scalars as Python
     numbers), so a renderer may take all objects' values at once. Made by
     ``prepare_frame``; the arrays are read-only where they are kept for frames to come.
+    Of n items:
 
-    Attributes (n items)
-    --------------------
+    Attributes
+    ----------
     origin, camera_position, centre : (n, 3) float64
     world_from_local, clip_from_local : (n, 4, 4) float64
     normal_from_local : (n, 3, 3) float64
@@ -847,7 +848,7 @@ def _crowd(objects: list[Object]) -> _Crowd:
         crowd = _Crowd(objects)
     _CROWDS[key] = crowd  # the latest last
     while len(_CROWDS) > CROWDS_KEPT:
-        del _CROWDS[next(iter(_CROWDS))]
+        _CROWDS.pop(next(iter(_CROWDS)), None)
     return crowd
 
 
@@ -858,10 +859,11 @@ class _Crowd:
     their poses, centres, matrices and world boxes, and their meshes' origins and sizes.
     Its arrays are read-only, since a crowd is kept for frames to come (``_crowd``) and
     each frame's DrawItems hold views of its rows (``rows``). It holds weak references to
-    its objects, never the objects or their meshes, so it keeps neither alive.
+    its objects, never the objects or their meshes, so it keeps neither alive. Of n
+    objects:
 
-    Attributes (n objects)
-    ----------------------
+    Attributes
+    ----------
     mesh_of : (n,) int64
         Each object's mesh, by the order the crowd first meets it (``Stacked.mesh_of``).
     poses, world_from_local, normal_from_local : (n, 4, 4), (n, 4, 4), (n, 3, 3)

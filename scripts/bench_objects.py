@@ -14,7 +14,9 @@ flat against Gouraud on the seed duck at 256 x 256, three runs.
 --reference: the CPU reference's frame of 100 and 1,000 objects of 400 triangles at
 256 x 256 against the same triangles merged (medians of three frames).
 --prepare: the preparation both renderers share, for 1,000 objects of 400 triangles:
-``prepare_frame`` and ``screen_box`` (medians of 7).
+``prepare_frame`` and ``screen_box`` (medians of 7), the same scene each frame (a crowd's
+own facts are kept between frames) and, last, the same poses as Objects made anew each
+frame (those facts made again).
 
     python scripts/bench_objects.py [--frames 15] [--objects 100] [--triangles 2000]
                                     [--distinct] [--size 512] [--sweep] [--reference]
@@ -152,18 +154,25 @@ def prepare() -> None:
     from glshade.scene import make_options
 
     options = make_options(None)
-    for distinct in (False, True):
+    rows = (("one shared mesh", False, False), ("distinct meshes", True, False))
+    for kind, distinct, anew in (*rows, ("one shared mesh, new Objects each frame", False, True)):
         posed, _ = scenes(1000, 512, 400, distinct)
         frame = prepare_frame(posed, options, True)  # the meshes' cached facts made
+        # the same poses as Objects made anew: a crowd's kept facts never serve them
+        frames = [
+            posed.replace(objects=[glshade.Object(o.mesh, o.pose, o.material) for o in posed.items])
+            if anew
+            else posed
+            for _ in range(7)
+        ]
         ms: dict[str, list[float]] = {"prepare_frame": [], "screen_box": []}
-        for _ in range(7):
+        for scene in frames:
             t = time.perf_counter()
-            frame = prepare_frame(posed, options, True)
+            frame = prepare_frame(scene, options, True)
             ms["prepare_frame"].append(time.perf_counter() - t)
             t = time.perf_counter()
-            screen_box(posed, frame)
+            screen_box(scene, frame)
             ms["screen_box"].append(time.perf_counter() - t)
-        kind = "distinct meshes" if distinct else "one shared mesh"
         figures = ", ".join(f"{k} {statistics.median(v) * 1e3:.1f} ms" for k, v in ms.items())
         print(f"1,000 objects, {kind}: {figures}")
 
