@@ -470,7 +470,9 @@ class DrawItem:
 
     Each object is projected and lit relative to its own centre in world space, so far
     apart objects keep the precision of a scene of one (SPEC sections 5 and 8). Made by
-    ``prepare_frame``.
+    ``prepare_frame``: its arrays are views of the rows of the frame's ``Stacked``
+    (``Frame.stacked``), read-only where they are the objects' own (kept for frames to
+    come).
 
     Attributes
     ----------
