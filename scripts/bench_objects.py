@@ -10,7 +10,7 @@ on a noisy machine. Prints a table.
 --sweep: the crowd table instead, in one run: 10, 100 and 1,000 objects of 400
 triangles, one shared mesh and distinct meshes, three runs each (posed / merged, what
 object_id adds, and the posed objects drawn one by one, instancing off / merged), then
-flat against Gouraud on the seed duck at 256 x 256, three runs.
+flat against Gouraud on the seed duck at 256 x 256, three runs (--flat: that row alone).
 --reference: the CPU reference's frame of 100 and 1,000 objects of 400 triangles at
 256 x 256 against the same triangles merged (medians of three frames).
 --prepare: the preparation both renderers share, for 1,000 objects of 400 triangles:
@@ -18,7 +18,7 @@ flat against Gouraud on the seed duck at 256 x 256, three runs.
 
     python scripts/bench_objects.py [--frames 15] [--objects 100] [--triangles 2000]
                                     [--distinct] [--size 512] [--sweep] [--reference]
-                                    [--prepare]
+                                    [--prepare] [--flat]
 """
 
 from __future__ import annotations
@@ -86,8 +86,6 @@ def interleaved(renderers: dict, variants: dict, frames: int) -> dict[str, float
 
 def sweep(frames: int, size: int) -> None:
     """The crowd table and flat against Gouraud (--sweep)."""
-    from pathlib import Path
-
     print(f"posed objects of 400 triangles / the same triangles merged, {size} x {size}, Phong")
     print("three runs each, medians of", frames, "frames; object_id: what asking for it adds")
     print("one by one: the posed objects with instancing off (Renderer.instancing = False)")
@@ -113,14 +111,23 @@ def sweep(frames: int, size: int) -> None:
             print(f"{n:>8} {kind:<9}{base:>10.1f}{ratio:>22}{adds:>24}{alone:>24}")
             for r in renderers.values():
                 r.forget()  # the next scene's meshes only
+    for r in renderers.values():
+        r.release()
+    flat_against_gouraud(frames)
+
+
+def flat_against_gouraud(frames: int) -> None:
+    """Flat and Gouraud against Phong on the seed duck at 256 x 256, three runs (the end
+    of --sweep, and --flat alone)."""
+    from pathlib import Path
+
     duck = glshade.load_mat(Path(glshade.__file__).parent / "data" / "hw3.mat")
     camera = framing_camera(duck.items[0].mesh, 256, 256)
     small = glshade.Scene(objects=list(duck.items), camera=camera, lights=duck.lights, Ia=duck.Ia)
     shadings = {s: (small, {"shading": s}) for s in ("flat", "gouraud", "phong")}
-    one = renderers["merged"]
+    one = glshade.Renderer()
     runs = [interleaved(dict.fromkeys(shadings, one), shadings, 4 * frames) for _ in range(3)]
-    for r in renderers.values():
-        r.release()
+    one.release()
     print(f"the seed duck ({duck.n_faces} triangles) at 256 x 256, three runs:")
     for s in ("flat", "gouraud"):
         times = "  ".join(f"{m[s]:.2f}" for m in runs)
@@ -178,7 +185,11 @@ def main() -> None:
     ap.add_argument("--sweep", action="store_true", help="the crowd table (see above)")
     ap.add_argument("--reference", action="store_true", help="the CPU reference on crowds")
     ap.add_argument("--prepare", action="store_true", help="a crowd's shared preparation")
+    ap.add_argument("--flat", action="store_true", help="--sweep's flat against Gouraud only")
     args = ap.parse_args()
+    if args.flat:
+        flat_against_gouraud(args.frames)
+        return
     if args.sweep:
         sweep(args.frames, args.size)
         return
