@@ -8,9 +8,24 @@ WEIGHTINGS = ("area", "angle", "uniform")
 RTOL = 1e-12  # a sum cancelled below this share of its terms' length counts as zero
 
 
-def _face_normal_columns(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, ...]:
-    """The face normals' x, y, z as three (T,) arrays, computed column by column: no
-    (T, 3, 3) temporaries, about twice as fast as np.cross on gathered corners."""
+def face_normal_columns(
+    vertices: np.ndarray, faces: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The unnormalised face normals' x, y, z as three (T,) arrays, computed column by
+    column: no (T, 3, 3) temporaries, about twice as fast as np.cross on gathered corners.
+
+    Parameters
+    ----------
+    vertices : (V, 3) float64
+        Vertex positions.
+    faces : (T, 3) int
+        0-based vertex indices.
+
+    Returns
+    -------
+    (nx, ny, nz) : three (T,) float64
+        (R[b] - R[a]) x (R[c] - R[a]), column by column.
+    """
     x, y, z = (np.ascontiguousarray(vertices[:, k]) for k in range(3))
     a, b, c = (np.ascontiguousarray(faces[:, k]) for k in range(3))
     e1x, e1y, e1z = x[b] - x[a], y[b] - y[a], z[b] - z[a]
@@ -38,10 +53,15 @@ def face_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     >>> face_normals(np.eye(3), np.array([[0, 1, 2]]))
     array([[1., 1., 1.]])
     """
-    return np.stack(_face_normal_columns(np.asarray(vertices, np.float64), faces), axis=1)
+    return np.stack(face_normal_columns(np.asarray(vertices, np.float64), faces), axis=1)
 
 
-def vertex_normals(vertices: np.ndarray, faces: np.ndarray, weighting: str = "area") -> np.ndarray:
+def vertex_normals(
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    weighting: str = "area",
+    face_columns: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+) -> np.ndarray:
     """Unit vertex normals, world space; zero where a vertex has no orientation.
 
     Zero-area faces add nothing; a vertex whose sum cancels to (near) zero, or that no face
@@ -56,6 +76,10 @@ def vertex_normals(vertices: np.ndarray, faces: np.ndarray, weighting: str = "ar
     weighting : {"area", "angle", "uniform"}
         How each face's normal counts at its corners: by the face's area (the default), by
         the corner angle, or once.
+    face_columns : (nx, ny, nz), optional
+        The unnormalised face normals' columns of these vertices and faces, where the
+        caller has them already (``glshade.prepare.closed_orientation`` makes them for
+        its volumes); computed here otherwise, with the same arithmetic.
 
     Returns
     -------
@@ -82,7 +106,7 @@ def vertex_normals(vertices: np.ndarray, faces: np.ndarray, weighting: str = "ar
     n_vertices = len(vertices)
     if len(faces) == 0:
         return np.zeros((n_vertices, 3))
-    nx, ny, nz = _face_normal_columns(vertices, faces)
+    nx, ny, nz = face_columns if face_columns is not None else face_normal_columns(vertices, faces)
     area2 = np.sqrt(nx * nx + ny * ny + nz * nz)
     if weighting == "area":  # the face normal as it is, at each of its three corners
         weights = None

@@ -14,7 +14,7 @@ import numpy as np
 
 from . import camera as cam
 from ._validate import box_corners
-from .normals import face_normals, vertex_normals
+from .normals import face_normal_columns, face_normals, vertex_normals
 from .scene import (
     Material,
     Mesh,
@@ -66,7 +66,10 @@ def mesh_normals(mesh: Mesh) -> np.ndarray:
     numpy.ndarray
         (V, 3) float64, the mesh's own coordinates.
     """
-    return mesh.normals if mesh.normals is not None else vertex_normals(mesh.vertices, mesh.faces)
+    if mesh.normals is not None:
+        return mesh.normals
+    columns = _FACE_COLUMNS.pop(mesh, None)  # closed_orientation's, where it made them
+    return vertex_normals(mesh.vertices, mesh.faces, face_columns=columns)
 
 
 def unit_face_normals(mesh: Mesh) -> np.ndarray:
@@ -206,6 +209,11 @@ def vertex_attributes(
 
 
 _ORIENTATION: weakref.WeakKeyDictionary[Mesh, int] = weakref.WeakKeyDictionary()
+# the face normals' columns closed_orientation's volumes were made from, kept for the
+# mesh's vertex normals (mesh_normals takes them out) when the mesh has no normals of its own
+_FACE_COLUMNS: weakref.WeakKeyDictionary[Mesh, tuple[np.ndarray, np.ndarray, np.ndarray]] = (
+    weakref.WeakKeyDictionary()
+)
 
 
 def closed_orientation(mesh: Mesh) -> int:
@@ -260,7 +268,8 @@ def _edge_twins(mesh: Mesh) -> tuple[np.ndarray, np.ndarray] | None:
     if len(F) == 0 or len(F) % 2:  # 3 T corner edges pair up only when T is even
         return None
     n = np.int64(len(mesh.vertices))
-    a, b = F.reshape(-1), F[:, [1, 2, 0]].reshape(-1)  # corner edge c of face c // 3
+    # corner edge c of face c // 3; np.roll copies half as slowly as F[:, [1, 2, 0]]
+    a, b = F.reshape(-1), np.roll(F, -1, axis=1).reshape(-1)
     key = np.minimum(a, b)
     key *= 2 * n
     key += 2 * np.maximum(a, b)
@@ -304,12 +313,20 @@ def _face_parts(mesh: Mesh, u: np.ndarray, w: np.ndarray) -> np.ndarray:
 
 def _part_volume_sign(mesh: Mesh, part: np.ndarray) -> int:
     """The common sign of each part's signed volume (0: mixed or flat); ``part`` is
-    ``_face_parts``'s label of each face (the part's least face)."""
+    ``_face_parts``'s label of each face (the part's least face).
+
+    Each face's volume is p0 . ((p1 - p0) x (p2 - p0)) / 6 (equal to p0 . (p1 x p2) / 6),
+    p0 relative to the vertices' mean: the face normals' columns the vertex normals are
+    made from, so they are made once (kept for ``mesh_normals``)."""
     F = mesh.faces
-    # each face's p0 . (p1 x p2) / 6, relative to the vertices' mean, column by column
+    nx, ny, nz = columns = face_normal_columns(mesh.vertices, F)
+    if mesh.normals is None:
+        _FACE_COLUMNS[mesh] = columns
     x, y, z = (np.ascontiguousarray(c - c.mean()) for c in mesh.vertices.T)
-    x0, y0, z0, x1, y1, z1, x2, y2, z2 = (c[F[:, k]] for k in range(3) for c in (x, y, z))
-    volume = x0 * (y1 * z2 - z1 * y2) + y0 * (z1 * x2 - x1 * z2) + z0 * (x1 * y2 - y1 * x2)
+    first = F[:, 0]
+    volume = x[first] * nx
+    volume += y[first] * ny
+    volume += z[first] * nz
     volume /= 6.0
     roots = part == np.arange(len(F))
     per_part = np.bincount(part, weights=volume, minlength=len(F))[roots]
