@@ -93,7 +93,8 @@ print(json.dumps({"triangles": len(f), "first": first, "steady": float(np.median
 # 2 n_major n_minor triangles; demo.icosphere's subdivisions, making 20 4^s triangles)
 MESHES: dict[str, dict[int, object]] = {
     "torus": {250_000: (500, 250), 1_000_000: (1000, 500), 2_000_000: (1000, 1000)},
-    "icosphere": {327_680: 7, 1_310_720: 8},
+    # 80: a first frame that is almost all the process's start (compile, first clear)
+    "icosphere": {80: 1, 327_680: 7, 1_310_720: 8},
 }
 TARGETS = {"gl": 3.0, "reference": 2.0}  # first frame / steady frame (issue 25)
 

@@ -230,14 +230,16 @@ class _MeshBuffers:
     ) -> tuple[moderngl.Buffer, list[str], Any]:
         if kind not in self._layouts:
             attrs = vertex_attributes(mesh, self.normals(mesh), kind, self.origin, material)
-            data = np.concatenate(list(attrs.values()), axis=1).astype("f4")
+            # cast as they are joined, and handed to GL as arrays: no float64 (V, k) copy
+            # and no bytes copies (a million triangles: about 20 ms of a first frame)
+            data = np.concatenate(list(attrs.values()), axis=1, dtype="f4")
             names = [attribute_name(k) for k in attrs]  # as the vertex shaders call them
             ibo = None  # the seed's centroid layout is drawn as it is laid out
             if kind != "centroid":
                 if kind == "flat":  # per corner -> the rows provoking_layout keeps
                     data = data[self._flat_layout(mesh)[0]]
-                ibo = self.ctx.buffer(self.faces(mesh, kind).tobytes())
-            self._layouts[kind] = (self.ctx.buffer(data.tobytes()), names, ibo)
+                ibo = self.ctx.buffer(self.faces(mesh, kind))
+            self._layouts[kind] = (self.ctx.buffer(data), names, ibo)
         return self._layouts[kind]
 
     def _flat_layout(self, mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:
