@@ -12,19 +12,23 @@ the process's CPU time (all its threads, llvmpipe's included: the steadier figur
 other work shares the machine), and the stages of the first frame that preparation owns,
 timed alone afterwards (CPU time, best of three fresh meshes). Then per mesh and renderer
 the ratio's range against its target (3x on the GPU path, 2x on the reference; judged on
-wall-clock time). --profile N adds, per renderer, the top N entries (cumulative) of
+wall-clock time), and the first frame's CPU time beyond a steady frame's ("once": what the
+first frame pays once). --profile N adds, per renderer, the top N entries (cumulative) of
 cProfile over the first frame of one more run of its own (not in the table: the profiler
 slows it). --unculled adds the steady frame with cull="none" (one after each steady
-frame): what culling, and so the closed-orientation test, buys.
+frame): what culling, and so the closed-orientation test, buys. --against TREE runs
+another checkout's glshade too (main's, say), one of its processes just before each of
+this one's, so that before and after share the machine's load.
 
     python scripts/bench_first_frame.py [--mesh torus|icosphere] [--triangles 1000000]
-        [--frames 3] [--runs 3] [--no-cpu] [--profile 25] [--unculled]
+        [--frames 3] [--runs 3] [--no-cpu] [--profile 25] [--unculled] [--against TREE]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 
@@ -100,14 +104,22 @@ TARGETS = {"gl": 3.0, "reference": 2.0}  # first frame / steady frame (issue 25)
 
 
 def run(
-    kind: str, triangles: int, backend: str, frames: int, profile: int, unculled: bool = False
+    kind: str,
+    triangles: int,
+    backend: str,
+    frames: int,
+    profile: int,
+    unculled: bool = False,
+    tree: str | None = None,
 ) -> dict:
-    """One fresh process's figures."""
+    """One fresh process's figures; ``tree``: a checkout whose glshade it imports (run
+    in that folder, on PYTHONPATH) instead of the one this process imports."""
     size = json.dumps(MESHES[kind][triangles])
     argv = [sys.executable, "-c", CHILD, kind, size, backend, str(frames), str(profile)]
     argv.append("1" if unculled else "0")
-    out = subprocess.run(argv, capture_output=True, text=True, check=True).stdout
-    return json.loads(out.strip().splitlines()[-1])
+    env = None if tree is None else {**os.environ, "PYTHONPATH": tree}
+    out = subprocess.run(argv, capture_output=True, text=True, check=True, cwd=tree, env=env)
+    return json.loads(out.stdout.strip().splitlines()[-1])
 
 
 def main() -> None:
@@ -121,6 +133,11 @@ def main() -> None:
     ap.add_argument(
         "--unculled", action="store_true", help="also the steady frame with cull='none'"
     )
+    ap.add_argument(
+        "--against",
+        metavar="TREE",
+        help="another checkout (main, say): each of its runs just before this one's",
+    )
     args = ap.parse_args()
     for n in args.triangles:
         if n not in MESHES[args.mesh]:
@@ -128,31 +145,41 @@ def main() -> None:
     if args.frames < 1 or args.runs < 1:
         ap.error("--frames and --runs: at least 1")
     backends = ["gl"] if args.no_cpu else ["gl", "reference"]
-    print(f"{'triangles':>10} {'backend':>10} {'run':>4} {'first s':>8} {'steady s':>9}"
-          f" {'ratio':>6} {'CPU ratio':>9}  preparation's stages, CPU s")  # fmt: skip
-    ratios: dict[tuple[int, str], list[tuple[float, float]]] = {}
+    # which checkouts, by label: "against" (--against) runs just before "here" each time
+    trees: dict[str, str | None] = {"here": None}
+    if args.against:
+        trees = {"against": os.path.abspath(args.against), **trees}
+    print(f"{'triangles':>10} {'backend':>10} {'tree':>8} {'run':>4} {'first s':>8}"
+          f" {'steady s':>9} {'ratio':>6} {'CPU ratio':>9} {'once CPU s':>10}"
+          "  preparation's stages, CPU s")  # fmt: skip
+    ratios: dict[tuple[int, str, str], list[tuple[float, float, float]]] = {}
     profiles: list[tuple[int, str, dict]] = []
     for n in args.triangles:
         for backend in backends:
             if args.profile:  # a run of its own: the profiler slows the frame it times
                 profiles.append((n, backend, run(args.mesh, n, backend, 1, args.profile)))
             for i in range(args.runs):
-                r = run(args.mesh, n, backend, args.frames, 0, args.unculled)
-                ratio, cpu = r["first"] / r["steady"], r["first_cpu"] / r["steady_cpu"]
-                ratios.setdefault((n, backend), []).append((ratio, cpu))
-                stages = ", ".join(f"{k} {v:.2f}" for k, v in r["stages"].items())
-                print(
-                    f"{r['triangles']:>10,} {backend:>10} {i + 1:>4} {r['first']:>8.2f}"
-                    f" {r['steady']:>9.3f} {ratio:>6.1f} {cpu:>9.1f}  {stages}"
-                    + (f"; steady unculled {r['unculled']:.3f} s" if args.unculled else "")
-                )
+                for label, tree in trees.items():
+                    r = run(args.mesh, n, backend, args.frames, 0, args.unculled, tree)
+                    ratio, cpu = r["first"] / r["steady"], r["first_cpu"] / r["steady_cpu"]
+                    once = r["first_cpu"] - r["steady_cpu"]  # the first frame's extra CPU
+                    ratios.setdefault((n, backend, label), []).append((ratio, cpu, once))
+                    stages = ", ".join(f"{k} {v:.2f}" for k, v in r["stages"].items())
+                    print(
+                        f"{r['triangles']:>10,} {backend:>10} {label:>8} {i + 1:>4}"
+                        f" {r['first']:>8.2f} {r['steady']:>9.3f} {ratio:>6.1f} {cpu:>9.1f}"
+                        f" {once:>10.2f}  {stages}"
+                        + (f"; steady unculled {r['unculled']:.3f} s" if args.unculled else "")
+                    )
     print()
-    for (n, backend), rs in ratios.items():
-        wall, cpu = [r[0] for r in rs], [r[1] for r in rs]
+    for (n, backend, label), rs in ratios.items():
+        wall, cpu, once = ([r[k] for r in rs] for k in range(3))
         verdict = "met" if max(wall) <= TARGETS[backend] else "missed"
         print(
-            f"{args.mesh} {n:,} {backend}: first / steady {min(wall):.1f} to {max(wall):.1f}"
-            f" (CPU time {min(cpu):.1f} to {max(cpu):.1f}) in {len(rs)} runs,"
+            f"{args.mesh} {n:,} {backend}{'' if label == 'here' else ' (against)'}:"
+            f" first / steady {min(wall):.1f} to {max(wall):.1f}"
+            f" (CPU time {min(cpu):.1f} to {max(cpu):.1f}; the first frame's extra CPU"
+            f" {min(once):.2f} to {max(once):.2f} s) in {len(rs)} runs,"
             f" target {TARGETS[backend]:g}x: {verdict}"
         )
     for n, backend, r in profiles:
