@@ -268,7 +268,7 @@ def _edge_twins(mesh: Mesh) -> tuple[np.ndarray, np.ndarray] | None:
     if len(F) == 0 or len(F) % 2:  # 3 T corner edges pair up only when T is even
         return None
     n = np.int64(len(mesh.vertices))
-    # corner edge c of face c // 3; np.roll copies half as slowly as F[:, [1, 2, 0]]
+    # corner edge c of face c // 3 (np.roll: about half the time of F[:, [1, 2, 0]])
     a, b = F.reshape(-1), np.roll(F, -1, axis=1).reshape(-1)
     key = np.minimum(a, b)
     key *= 2 * n
