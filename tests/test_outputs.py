@@ -158,3 +158,23 @@ def test_the_batch_worker_renders_into_earlier_frames_arrays(tmp_path, renderer)
             if v >= HELD_IMAGES:
                 assert memory[v] == memory[v - HELD_IMAGES], v  # reused
         assert len(set(memory)) == HELD_IMAGES  # and never one a writer may still hold
+
+
+@pytest.mark.parametrize("reversed_z", [True, False])
+@pytest.mark.parametrize("samples", [1, 4])
+def test_the_extras_are_cleared_between_frames(reversed_z, samples):
+    """object_id and normals are cleared with the colour and depth, in the frame's own
+    framebuffer and scissor: a frame of fewer objects after one of more keeps none of the
+    first frame's ids or normals, under either depth convention, one sample or four."""
+    both = ("object_id", "normals")
+    many, few = posed_scene(4), posed_scene(2)
+    with glshade.Renderer(reversed_z=reversed_z) as renderer:
+        first = renderer.render(many, outputs=both, samples=samples)
+        after = renderer.render(few, outputs=both, samples=samples)
+    with glshade.Renderer(reversed_z=reversed_z) as fresh:
+        alone = fresh.render(few, outputs=both, samples=samples)
+    assert (first.object_id > 2).any()  # the first frame drew objects the second lacks
+    assert after.object_id.max() <= 2
+    np.testing.assert_array_equal(after.object_id, alone.object_id)
+    np.testing.assert_array_equal(after.normals, alone.normals)
+    np.testing.assert_array_equal(after.color, alone.color)

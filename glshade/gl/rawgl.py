@@ -29,6 +29,7 @@ GL_PACK_ALIGNMENT = 0x0D05
 GL_SCISSOR_TEST = 0x0C11
 GL_COLOR_LOGIC_OP = 0x0BF2
 GL_OR = 0x1507
+GL_COLOR = 0x1800
 # (components, dtype) -> (format, type) for glReadPixels
 READ_FORMATS = {
     (4, "f4"): (0x1908, 0x1406),  # GL_RGBA, GL_FLOAT
@@ -63,6 +64,9 @@ _PROTOTYPES.update(
         "glEnable": (None, _u),
         "glDisable": (None, _u),
         "glLogicOp": (None, _u),
+        # an extra output cleared on the frame's own framebuffer, inside its scissor
+        "glClearBufferiv": (None, _u, _i, ctypes.POINTER(_i)),
+        "glClearBufferfv": (None, _u, _i, ctypes.POINTER(ctypes.c_float)),
     }
 )
 # what a caller's context's state is read and restored with (glshade.gl.caller.GLState)

@@ -8,6 +8,7 @@ mesh's centre, so coordinates far from the world origin lose nothing.
 
 from __future__ import annotations
 
+import ctypes
 import dataclasses
 import functools
 import time
@@ -67,7 +68,7 @@ from .instancing import (
     runs,
 )
 from .program import TABLE_WIDTH, ProgramCache, ProgramKey, object_program_keys, program_key
-from .rawgl import GL_SCISSOR_TEST, FloatDepthBuffer, RawGL
+from .rawgl import GL_COLOR, GL_SCISSOR_TEST, FloatDepthBuffer, RawGL
 
 QUERIES_KEPT = 16  # occlusion queries kept, one per recent (size, objects) of a frame
 MESH_CACHE_SIZE = 8  # meshes kept beyond those of the last frame; older ones are released
@@ -435,7 +436,8 @@ class _Target:
     def __init__(
         self,
         ctx: moderngl.Context,
-        gl: RawGL | None,
+        gl: RawGL,
+        reversed_z: bool,
         rows: int,
         cols: int,
         dtype: str,
@@ -443,6 +445,7 @@ class _Target:
         outputs: tuple[str, ...] = (),
     ) -> None:
         self.ctx = ctx
+        self.gl = gl
         self.size = (rows, cols)
         ms = samples if samples > 1 else 0
         self.color = ctx.renderbuffer((cols, rows), components=4, dtype=dtype, samples=ms)
@@ -456,14 +459,12 @@ class _Target:
         }
         attachments = [self.color, *self.extras.values()]
         self.depth: Any
-        if gl is not None:
+        if reversed_z:
             self.fbo = ctx.framebuffer(color_attachments=attachments)
             self.depth = FloatDepthBuffer(gl, self.fbo, (cols, rows), ms)
         else:
             self.depth = ctx.depth_renderbuffer((cols, rows), samples=ms)
             self.fbo = ctx.framebuffer(color_attachments=attachments, depth_attachment=self.depth)
-        # the extras are cleared to zero bits through a framebuffer of their own
-        self.extras_fbo = ctx.framebuffer(list(self.extras.values())) if self.extras else None
         self.resolved: Any = None
         self.read_fbo = self.fbo
         self._scratch: dict[tuple[int, int, str], np.ndarray] = {}
@@ -486,20 +487,24 @@ class _Target:
             return
         r, g, b = background.tolist()
         depth = self.depth
+        if not isinstance(depth, FloatDepthBuffer):  # moderngl's clear, in its own scissor
+            self.fbo.clear(r, g, b, 0.0, depth=1.0, viewport=box)  # alpha 0: not covered
+        gl = self.gl
+        gl.glEnable(GL_SCISSOR_TEST)
+        gl.glScissor(*box)
         if isinstance(depth, FloatDepthBuffer):  # reversed-Z: 0 is the far plane
             # moderngl's clear knows no depth attachment here: one glClear of both
-            depth.gl.glEnable(GL_SCISSOR_TEST)
-            depth.gl.glScissor(*box)
             depth.clear(0.0, (r, g, b, 0.0))  # alpha 0: not covered
-            depth.gl.glDisable(GL_SCISSOR_TEST)
-        else:
-            self.fbo.clear(r, g, b, 0.0, depth=1.0, viewport=box)  # alpha 0: not covered
-        if self.extras_fbo is not None:  # after: the clear above reaches every attachment
-            self.extras_fbo.use()
-            self.extras_fbo.clear(0.0, 0.0, 0.0, 0.0, viewport=box)  # object 0, normal 0
-            self.fbo.use()
-            if isinstance(depth, FloatDepthBuffer):
-                depth.write_depth()  # use() turned depth writes off
+        # after: the clear above reaches every attachment, with a float colour the integer
+        # one cannot take. Each extra to zero bits (object 0, normal 0) in the same fbo and
+        # scissor: a framebuffer of their own cost 5 to 7 ms a frame here, the switch and
+        # its clear, against 0.2 ms for the colour and depth
+        for location, name in enumerate(self.extras, start=1):
+            if _EXTRA[name][1] == "i4":
+                gl.glClearBufferiv(GL_COLOR, location, (ctypes.c_int * 4)())
+            else:
+                gl.glClearBufferfv(GL_COLOR, location, (ctypes.c_float * 4)())
+        gl.glDisable(GL_SCISSOR_TEST)
 
     def scratch(self, location: int, components: int, dtype: str) -> np.ndarray:
         """The array attachment ``location`` is read into, (rows, cols, components) in
@@ -515,8 +520,6 @@ class _Target:
         return 1 + list(self.extras).index(name)
 
     def release(self) -> None:
-        if self.extras_fbo is not None:
-            self.extras_fbo.release()
         for extra in self.extras.values():
             extra.release()
         self.fbo.release()
@@ -925,8 +928,9 @@ class Renderer:
         if old is None or old.size != (rows, cols):
             # make the new target before freeing the old: moderngl rebinds the framebuffer
             # that was bound while it makes one, and a freed name there is a GL error
-            gl = self.gl if self.reversed_z else None
-            self._targets[key] = _Target(self.ctx, gl, rows, cols, dtype, samples, outputs)
+            self._targets[key] = _Target(
+                self.ctx, self.gl, self.reversed_z, rows, cols, dtype, samples, outputs
+            )
             if old is not None:
                 old.release()
         return self._targets[key]
