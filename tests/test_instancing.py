@@ -1,6 +1,6 @@
-"""Instanced draws (glshade.gl.instancing): neighbours that share a mesh and a program
-are drawn in one instanced draw, each object's uniforms read from a table; the pixels
-are those of the same objects drawn one by one, bit for bit."""
+"""Instanced draws (glshade.gl.instancing): neighbours drawn with one program are drawn in
+one multi-draw over their meshes' shared buffers, each object's uniforms read from a
+table; the pixels are those of the same objects drawn one by one, bit for bit."""
 
 from __future__ import annotations
 
@@ -11,9 +11,20 @@ import pytest
 
 import glshade
 from glshade.compose import make_scene
-from glshade.gl.instancing import MAX_INSTANCED_LIGHTS, instance_table, runs
-from glshade.gl.program import INSTANCE_UNIFORMS, program_key
+from glshade.demo import torus
+from glshade.gl.instancing import (
+    FIXED_TEXELS,
+    INSTANCE_UNIFORMS,
+    MAX_INSTANCED_LIGHTS,
+    ROW_LAYOUT,
+    RowField,
+    instance_table,
+    row_layout,
+    runs,
+)
+from glshade.gl.program import program_key
 from glshade.gl.renderer import SPLIT_ALWAYS
+from glshade.glsl import read_shader
 from glshade.prepare import prepare_frame
 from glshade.scene import RenderOptions, make_options
 
@@ -22,15 +33,32 @@ from .test_objects import icosphere, pose
 OUTPUTS = ("object_id", "normals")
 
 
-def crowd(n: int = 12, offset: float = 0.0, mirrored: range = range(4, 8)) -> glshade.Scene:
-    """``n`` objects of one mesh in a grid ``offset`` along x from the origin, each its
-    own material, those of ``mirrored`` mirrored (a negative determinant: the other
-    culling sign, and a rescaled pose's program)."""
+MESHES = ("shared", "distinct", "mixed")
+
+
+def meshes(n: int, kind: str = "shared") -> list[glshade.Mesh]:
+    """``n`` meshes: one shared by all, each its own (spheres and tori of other sizes and
+    subdivisions, in turn), or pairs of neighbours sharing one of those ('mixed')."""
     v, f = icosphere(2)
-    mesh = glshade.Mesh(v, f)
+    if kind == "shared":
+        return [glshade.Mesh(v, f)] * n
+    shapes = [icosphere(1), icosphere(2), torus(n_major=12, n_minor=6)]
+    own = []
+    for i in range(n if kind == "distinct" else (n + 1) // 2):
+        v, f = shapes[i % len(shapes)]
+        own.append(glshade.Mesh(v * (0.8 + 0.05 * i), f))
+    return own if kind == "distinct" else [own[i // 2] for i in range(n)]
+
+
+def crowd(
+    n: int = 12, offset: float = 0.0, mirrored: range = range(4, 8), kind: str = "shared"
+) -> glshade.Scene:
+    """``n`` objects of ``meshes(n, kind)`` in a grid ``offset`` along x from the origin,
+    each its own material, those of ``mirrored`` mirrored (a negative determinant: the
+    other culling sign, and a rescaled pose's program)."""
     rng = np.random.default_rng(n)
     objects = []
-    for i in range(n):
+    for i, mesh in enumerate(meshes(n, kind)):
         p = pose([0, 0, 1], 17.0 * i, [offset + (i % 4) * 2.5 - 4.0, (i // 4) * 2.5 - 2.5, 0.0])
         if i in mirrored:
             p[:3, 0] *= -1.0
@@ -59,21 +87,26 @@ def assert_same(a, b):
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
 
 
+@pytest.mark.parametrize("kind", MESHES)
 @pytest.mark.parametrize("shading", ["phong", "gouraud", "flat"])
 @pytest.mark.parametrize("depth_prepass", ["off", "on"])
-def test_an_instanced_crowd_is_the_crowd_drawn_object_by_object(renderer, shading, depth_prepass):
-    scene = crowd()
+def test_an_instanced_crowd_is_the_crowd_drawn_object_by_object(
+    renderer, shading, depth_prepass, kind
+):
+    scene = crowd(kind=kind)
     options = dict(shading=shading, outputs=OUTPUTS, depth_prepass=depth_prepass)
     a = renderer.render(scene, **options)
     b = one_by_one(renderer, scene, **options)
-    assert a.info["instanced"] == 12 and b.info["instanced"] == 0  # runs of 4, 4 and 4
+    assert (a.info["instanced"], a.info["alone"]) == (12, 0)  # runs of 4, 4 and 4
+    assert (b.info["instanced"], b.info["alone"]) == (0, 12)
     assert a.info["culled"] == 12  # each run culls: the mirrored ones the other faces
     assert len(np.unique(a.object_id)) == 13  # every object shows, and the background
     assert_same(a, b)
 
 
-def test_far_from_the_origin_an_instanced_crowd_keeps_its_precision(renderer):
-    near, far = crowd(), crowd(offset=1e5)
+@pytest.mark.parametrize("kind", MESHES)
+def test_far_from_the_origin_an_instanced_crowd_keeps_its_precision(renderer, kind):
+    near, far = crowd(kind=kind), crowd(offset=1e5, kind=kind)
     a, b = renderer.render(far, outputs=OUTPUTS), one_by_one(renderer, far, outputs=OUTPUTS)
     assert a.info["instanced"] == 12
     assert_same(a, b)
@@ -83,7 +116,7 @@ def test_far_from_the_origin_an_instanced_crowd_keeps_its_precision(renderer):
     c = renderer.render(near, outputs=OUTPUTS)
     a = renderer.render(far.replace(camera=camera), outputs=OUTPUTS)
     m = a.mask & c.mask
-    assert m.sum() > 1000 and np.abs(a.color - c.color)[m].max() < 1e-4
+    assert m.sum() > 500 and np.abs(a.color - c.color)[m].max() < 1e-4
 
 
 def test_objects_1e5_apart_share_one_instanced_draw(renderer):
@@ -108,9 +141,10 @@ def test_objects_1e5_apart_share_one_instanced_draw(renderer):
 )
 def test_ordered_and_split_frames_are_not_instanced(renderer, monkeypatch, options):
     monkeypatch.setattr(renderer, "costs", {**renderer.costs, **SPLIT_ALWAYS})
-    scene = crowd(4, mirrored=range(0))
+    scene = crowd(4, mirrored=range(0), kind="distinct")
     a = renderer.render(scene, outputs=("object_id",), **options)
-    assert a.info["instanced"] == 0 and a.info.get("budget", "split") == "split"
+    assert (a.info["instanced"], a.info["alone"]) == (0, 4)
+    assert a.info.get("budget", "split") == "split"
     b = one_by_one(renderer, scene, outputs=("object_id",), **options)
     assert np.array_equal(a.color, b.color) and np.array_equal(a.object_id, b.object_id)
 
@@ -121,6 +155,45 @@ def test_only_neighbours_in_the_draw_order_are_grouped(renderer):
     scene = crowd(3, mirrored=range(1, 2))
     assert renderer.render(scene).info["instanced"] == 0
     assert renderer.render(crowd(3, mirrored=range(2, 3))).info["instanced"] == 2
+
+
+def test_the_row_layout_is_read_from_the_vertex_prelude():
+    layout = row_layout(read_shader("instancing_vertex.glsl"))
+    assert layout == ROW_LAYOUT and tuple(layout) == INSTANCE_UNIFORMS
+    assert layout["u_clip_from_object"] == RowField(0, 4, (0, 4))
+    assert layout["u_normal_from_object"] == RowField(8, 3, (0, 3))
+    assert layout["u_object_index"] == RowField(13, 1, (3, 4))
+    assert layout["u_light_position"] == RowField(FIXED_TEXELS, None, (0, 3))
+    # every texel component of a row is one uniform's, once
+    owner = {}
+    for name, field in layout.items():
+        for texel in range(field.first, field.first + (field.texels or 1)):
+            for channel in range(*field.channels):
+                assert (texel, channel) not in owner, (name, owner.get((texel, channel)))
+                owner[texel, channel] = name
+    assert len(owner) == 4 * 4 + 4 * 4 + 3 * 3 + 4 * 3 + 3 + 3
+
+
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        ("u_a = TEXEL(0);", "no"),
+        (
+            "// row layout\nu_a = mat2(TEXEL(0).xy, TEXEL(2).xy);\n// end of the row layout",
+            "consecutive texels",
+        ),
+        ("// row layout\nu_a = TEXEL(0).xz;\n// end of the row layout", "components"),
+        ("// row layout\nu_a = 1.0;\n// end of the row layout", "consecutive texels"),
+        (
+            "// row layout\nu_a = TEXEL(0);\nu_light_position[i] = TEXEL(2 + i).xyz;\n"
+            "// end of the row layout",
+            "start at texel 1",
+        ),
+    ],
+)
+def test_a_row_layout_that_cannot_be_read_is_refused(text, match):
+    with pytest.raises(ValueError, match=match):
+        row_layout(text)
 
 
 def test_the_table_holds_the_uniforms_in_float32():
@@ -189,3 +262,65 @@ def test_runs_past_the_table_rows_or_lights_past_the_varyings_are_drawn_alone(
         a = renderer.render(lit, outputs=OUTPUTS)
         assert a.info["instanced"] == 12
         assert_same(a, one_by_one(renderer, lit, outputs=OUTPUTS))
+
+
+def moved(scene: glshade.Scene, dx: float) -> glshade.Scene:
+    """The same objects (the same meshes) moved ``dx`` along x."""
+    objects = []
+    for o in scene.objects:
+        p = o.pose.copy()
+        p[0, 3] += dx
+        objects.append(glshade.Object(o.mesh, p, o.material, allow_scale=o.allow_scale))
+    return scene.replace(objects=objects)
+
+
+def test_a_moving_crowd_uploads_its_meshes_once(renderer):
+    renderer.forget()
+    scene = crowd(kind="distinct")
+    a = renderer.render(scene)
+    assert len(renderer._pools) == 1
+    pool = next(iter(renderer._pools.values()))
+    # its vertex and index buffers, and a vertex array per program (rigid, mirrored)
+    assert len(pool.n_faces) == 12 and renderer.live_objects()["pool objects"] == 4
+    # no object's own buffers: its mesh is in the pool alone
+    assert renderer.live_objects()["mesh objects"] == 0
+    b = renderer.render(moved(scene, 0.3))
+    assert next(iter(renderer._pools.values())) is pool and len(renderer._pools) == 1
+    assert not np.array_equal(a.color, b.color)
+    # the same meshes in another order: the same set, the same pool
+    renderer.render(scene.replace(objects=scene.objects[::-1]))
+    assert next(iter(renderer._pools.values())) is pool
+    # another crowd's meshes: its own pool, both kept, the oldest released past POOLS_KEPT
+    others = [crowd(kind="distinct") for _ in range(2)]
+    renderer.render(others[0])
+    assert len(renderer._pools) == 2
+    renderer.render(others[1])
+    assert len(renderer._pools) == 2 and pool not in renderer._pools.values()
+    del others
+    renderer.render(scene)  # a frame sweeps the pools whose meshes are gone
+    assert len(renderer._pools) == 1
+    renderer.forget()
+    assert renderer.live_objects()["pool objects"] == 0
+
+
+def test_without_multi_draw_every_object_is_drawn_alone(renderer, monkeypatch):
+    scene = crowd(kind="mixed")
+    a = renderer.render(scene, outputs=OUTPUTS)
+    monkeypatch.setattr(renderer, "_multi_draw", False)  # a context older than GL 4.3
+    b = renderer.render(scene, outputs=OUTPUTS)
+    assert (a.info["instanced"], b.info["instanced"], b.info["alone"]) == (12, 0, 12)
+    assert_same(a, b)
+
+
+def test_a_crowd_of_some_instanceable_objects_draws_the_others_alone(renderer):
+    scene = crowd(6, mirrored=range(0), kind="distinct")
+    texture = glshade.Texture(np.random.default_rng(1).random((8, 8, 3)))
+    objects = list(scene.objects)
+    o = objects[2]  # a textured material is bound per object: drawn alone, between runs
+    uv = np.random.default_rng(2).random((len(o.mesh.vertices), 2))
+    mesh = glshade.Mesh(o.mesh.vertices, o.mesh.faces, uv=uv)
+    objects[2] = glshade.Object(mesh, o.pose, glshade.Material(kd=texture))
+    scene = scene.replace(objects=objects)
+    a = renderer.render(scene, outputs=OUTPUTS)
+    assert (a.info["instanced"], a.info["alone"]) == (5, 1)  # runs of 2 and 3
+    assert_same(a, one_by_one(renderer, scene, outputs=OUTPUTS))

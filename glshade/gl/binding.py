@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import weakref
+from collections.abc import Callable, Iterable, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -110,6 +111,23 @@ def frame_uniforms(frame: Frame) -> dict[str, Any]:
     return uniforms
 
 
+# each per-object uniform's value, by GLSL name (matrices transposed: GL reads columns)
+_ITEM_VALUES: dict[str, Callable[[DrawItem], Any]] = {
+    "u_clip_from_object": lambda item: item.clip_from_local.T,
+    "u_world_from_object": lambda item: item.world_from_local.T,
+    "u_normal_from_object": lambda item: item.normal_from_local.T,
+    "u_camera_position": lambda item: item.camera_position,
+    "u_light_position": lambda item: item.light_position,
+    "u_spot_position": lambda item: item.spot_position,  # SPEC section 13
+    "u_eps_distance": lambda item: item.eps_distance,
+    "u_ncoeff": lambda item: item.material.ncoeff,
+    "u_ka": lambda item: item.material.ka,
+    "u_kd": lambda item: item.material.kd,
+    "u_ks": lambda item: item.material.ks,
+    "u_object_index": lambda item: item.index,
+    "u_view_offset": lambda item: item.view_offset,  # SPEC section 15 (orthographic)
+}
+
 # an item's uniforms, made once: a frame writes them for each of its programs and, in the
 # painter's order, for each run of its faces (items are immutable and live for a frame)
 _ITEM_UNIFORMS: weakref.WeakKeyDictionary[DrawItem, dict[str, Any]] = weakref.WeakKeyDictionary()
@@ -132,26 +150,34 @@ def item_uniforms(item: DrawItem) -> dict[str, Any]:
     cached = _ITEM_UNIFORMS.get(item)
     if cached is not None:
         return cached
-    material = item.material
-    uniforms: dict[str, Any] = {
-        "u_clip_from_object": item.clip_from_local.T,  # GL reads columns
-        "u_world_from_object": item.world_from_local.T,
-        "u_normal_from_object": item.normal_from_local.T,
-        "u_camera_position": item.camera_position,
-        "u_light_position": item.light_position,
-        "u_spot_position": item.spot_position,  # SPEC section 13
-        "u_eps_distance": item.eps_distance,
-        "u_ncoeff": material.ncoeff,
-        "u_ka": material.ka,
-        "u_kd": material.kd,
-        "u_ks": material.ks,
-        "u_object_index": item.index,
-        "u_view_offset": item.view_offset,  # SPEC section 15 (orthographic)
-    }
-    for unit in range(len(material.maps[0])):  # sampler uniforms: texture units
+    uniforms = {name: value(item) for name, value in _ITEM_VALUES.items()}
+    for unit in range(len(item.material.maps[0])):  # sampler uniforms: texture units
         uniforms[f"u_map{unit}"] = unit
     _ITEM_UNIFORMS[item] = uniforms
     return uniforms
+
+
+def uniform_columns(items: Sequence[DrawItem], names: Iterable[str]) -> dict[str, np.ndarray]:
+    """Per-object uniforms ``names`` of many objects, each stacked over ``items``: the
+    values ``item_uniforms`` gives, without making each object's dict.
+
+    Parameters
+    ----------
+    items : sequence of DrawItem
+        Of one frame (each uniform of the same shape in all).
+    names : iterable of str
+        Per-object uniforms of ``item_uniforms`` (not the samplers').
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        By name: (len(items), ...) float64.
+    """
+    return {
+        name: np.array([value(item) for item in items], dtype=np.float64)
+        for name in names
+        for value in (_ITEM_VALUES[name],)
+    }
 
 
 def shadow_tile_uniforms(item: DrawItem, tile: Any) -> dict[str, Any]:

@@ -1,49 +1,169 @@
-"""Instanced draws: many objects that share a mesh and a program in one draw call.
+"""Instanced draws: many objects drawn with one program in one multi-draw call.
 
 Each object of a crowd otherwise costs a program bind, a dozen uniform writes and a draw.
-Objects next to each other in the draw order that share a vertex array (one mesh, one
-program) and a culling sign are drawn as one instanced draw instead; their per-object
-uniforms (``binding.item_uniforms``: the matrices, the camera and the point lights
-relative to the object's own centre, its material and index) go into one RGBA32F table
-uploaded once per frame, one row per instance, which an INSTANCED program
-(``program.program_key(..., instanced=True)``, shaders/instancing_vertex.glsl) reads by
-``texelFetch`` at ``gl_InstanceID``. The table holds the float32 values the uniforms
-would, so an instanced draw's pixels are those of the objects drawn one by one: only
-neighbours in the draw order are grouped (the first drawn keeps winning a depth tie), and
-precision is the same (each object's positions are still relative to its own centre,
-subtracted in float64, SPEC section 8).
+Objects next to each other in the draw order that are drawn with one program (their
+meshes' uniform, untextured materials) and one culling sign are drawn as one multi-draw
+instead (``glMultiDrawElementsIndirect``, GL 4.3): their meshes live in one shared vertex
+and index buffer (a ``MeshPool``, kept while the crowd's set of meshes is drawn, so a
+moving crowd uploads its meshes once), each command draws one mesh's faces at its base
+vertex, as many instances as there are neighbours of that mesh, from its base instance.
+Their per-object uniforms (``binding.item_uniforms``: the matrices, the camera and the
+point lights relative to the object's own centre, its material and index) go into one
+RGBA32F table uploaded once per frame, one row per object; an INSTANCED program
+(``program.program_key(..., instanced=True)``, shaders/instancing_vertex.glsl) reads its
+row by ``texelFetch`` at an instanced attribute that counts from the command's base
+instance. The table holds the float32 values the uniforms would, so a multi-draw's pixels
+are those of the objects drawn one by one: only neighbours in the draw order are grouped,
+drawn in that order (the first drawn keeps winning a depth tie), and precision is the
+same (each object's positions are still relative to its own centre, subtracted in
+float64, SPEC section 8).
+
+The row's layout is stated once, by the lines of shaders/instancing_vertex.glsl that read
+it (``ROW_LAYOUT``).
 """
 
 from __future__ import annotations
 
+import dataclasses
+import re
+import weakref
 from collections.abc import Hashable, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .binding import item_uniforms
+from ..glsl import read_shader
+from .binding import uniform_columns
 
 if TYPE_CHECKING:
+    import moderngl
+
     from ..prepare import DrawItem, Frame
-    from ..scene import RenderOptions, Scene
+    from ..scene import Mesh, RenderOptions, Scene
 
 __all__ = [
+    "COMMAND_WORDS",
     "FIXED_TEXELS",
+    "INSTANCE_UNIFORMS",
     "INSTANCE_UNIT",
     "MAX_INSTANCED_LIGHTS",
     "MIN_INSTANCES",
+    "ROW_LAYOUT",
+    "MeshPool",
+    "RowField",
+    "commands",
     "frame_instanceable",
     "instance_table",
     "item_instanceable",
+    "row_layout",
     "runs",
 ]
 
 INSTANCE_UNIT = 6  # the table's texture unit (materials use units 0 to 2, shadows 7)
-MIN_INSTANCES = 2  # a run this long is drawn instanced: one object gains nothing
-FIXED_TEXELS = 15  # texels of a row before the point lights (shaders/instancing_vertex.glsl)
+MIN_INSTANCES = 2  # a run this long is drawn as one: one object gains nothing
 # point lights an instanced draw takes: each is a flat varying of the fragment stage, and
 # 16 + 3 x 8 components leave room for the shaders' own within GL 3.3's least 64
 MAX_INSTANCED_LIGHTS = 8
+# a draw command of glMultiDrawElementsIndirect: count, instanceCount, firstIndex,
+# baseVertex, baseInstance (uint32 each)
+COMMAND_WORDS = 5
+
+
+@dataclasses.dataclass(frozen=True)
+class RowField:
+    """Where one uniform lies in an object's row of the instance table.
+
+    Attributes
+    ----------
+    first : int
+        Its first texel.
+    texels : int or None
+        How many texels it takes (a matrix's columns: 4 or 3), None for one per point
+        light.
+    channels : (int, int)
+        The components of each texel it takes, as a slice: (0, 4), (0, 3) or (3, 4).
+    """
+
+    first: int
+    texels: int | None
+    channels: tuple[int, int]
+
+
+_LAYOUT_BEGIN, _LAYOUT_END = "// row layout", "// end of the row layout"
+_FIELD = re.compile(r"^\s*(u_\w+)(\[i\])?\s*=\s*(.+);\s*$")
+_TEXEL = re.compile(r"TEXEL\((\d+)( \+ i)?\)(\.[xyzw]+)?")
+
+
+def row_layout(text: str) -> dict[str, RowField]:
+    """The row layout a vertex prelude's lines between ``// row layout`` and ``// end of
+    the row layout`` read: each ``u_name = ...TEXEL(i)...;`` line, its texels in order
+    (``TEXEL(k + i)`` in a loop over the point lights: one texel per light).
+
+    Parameters
+    ----------
+    text : str
+        The text of shaders/instancing_vertex.glsl.
+
+    Returns
+    -------
+    dict of str to RowField
+        By uniform name, in the order of the lines.
+
+    Raises
+    ------
+    ValueError
+        No layout, a line that reads no texel, texels out of order or with different
+        components, or point lights' texels that do not follow the others.
+
+    Examples
+    --------
+    >>> row_layout('''// row layout
+    ...     u_m = mat2(TEXEL(0).xy, TEXEL(1).xy);
+    ...     u_s = TEXEL(0).w;
+    ...     u_light_position[i] = TEXEL(2 + i).xyz;
+    ... // end of the row layout''')["u_s"]
+    RowField(first=0, texels=1, channels=(3, 4))
+    """
+    lines = [line.strip() for line in text.split("\n")]
+    if _LAYOUT_BEGIN not in lines or _LAYOUT_END not in lines:
+        raise ValueError(f"text: no {_LAYOUT_BEGIN!r} ... {_LAYOUT_END!r} lines")
+    layout: dict[str, RowField] = {}
+    for line in lines[lines.index(_LAYOUT_BEGIN) + 1 : lines.index(_LAYOUT_END)]:
+        match = _FIELD.match(line)
+        if match is None:
+            continue  # a loop, a brace or a preprocessor line
+        name, per_light, expression = match.groups()
+        texels = _TEXEL.findall(expression)
+        indices = [int(t[0]) for t in texels]
+        swizzles = {t[2] or ".xyzw" for t in texels}
+        if (
+            not texels
+            or len(swizzles) != 1
+            or indices != list(range(indices[0], indices[0] + len(indices)))
+        ):
+            raise ValueError(
+                f"text: {line!r} must read consecutive texels, each the same components"
+            )
+        swizzle = swizzles.pop()[1:]
+        lo = "xyzw".index(swizzle[0])
+        if "xyzw"[lo : lo + len(swizzle)] != swizzle:
+            raise ValueError(f"text: {line!r} must read consecutive components")
+        layout[name] = RowField(
+            indices[0], None if per_light else len(indices), (lo, lo + len(swizzle))
+        )
+    fixed = max((f.first + f.texels for f in layout.values() if f.texels is not None), default=0)
+    if any(f.texels is None and f.first != fixed for f in layout.values()):
+        raise ValueError(f"text: the point lights' texels must start at texel {fixed}")
+    return layout
+
+
+#: Each per-object uniform's place in a row, read from shaders/instancing_vertex.glsl.
+ROW_LAYOUT = row_layout(read_shader("instancing_vertex.glsl"))
+#: The uniforms an INSTANCED program reads per object: their declarations are left out of
+#: its text (program.py), and shaders/instancing_*.glsl declare globals of the same names.
+INSTANCE_UNIFORMS = tuple(ROW_LAYOUT)
+#: Texels of a row before the point lights'.
+FIXED_TEXELS = max(f.first + f.texels for f in ROW_LAYOUT.values() if f.texels is not None)
 
 
 def frame_instanceable(scene: Scene, opts: RenderOptions, frame: Frame, model: Any) -> bool:
@@ -93,8 +213,8 @@ def item_instanceable(item: DrawItem) -> bool:
 
 
 def instance_table(items: Sequence[DrawItem]) -> np.ndarray:
-    """The rows of ``items``' instances: each its ``item_uniforms`` cast to float32, the
-    texels shaders/instancing_vertex.glsl reads.
+    """The rows of ``items``' instances: each its ``item_uniforms`` (``uniform_columns``)
+    cast to float32, laid out as ROW_LAYOUT says (the texels shaders/instancing_vertex.glsl reads).
 
     Parameters
     ----------
@@ -111,27 +231,17 @@ def instance_table(items: Sequence[DrawItem]) -> np.ndarray:
     >>> instance_table([]).shape
     (0, 15, 4)
     """
-    n_lights = len(items[0].light_position) if items else 0
-    table = np.zeros((len(items), FIXED_TEXELS + n_lights, 4), dtype=np.float64)
+    n, n_lights = len(items), len(items[0].light_position) if items else 0
+    table = np.zeros((n, FIXED_TEXELS + n_lights, 4), dtype=np.float64)
     if not items:
         return table.astype(np.float32)
-    values = [item_uniforms(item) for item in items]
-
-    def column(name: str) -> np.ndarray:
-        """Every item's value of uniform ``name``, stacked (float64)."""
-        return np.array([v[name] for v in values], dtype=np.float64)
-
-    table[:, 0:4] = column("u_clip_from_object")  # transposed: row i is GL's column i
-    table[:, 4:8] = column("u_world_from_object")
-    table[:, 8:11, :3] = column("u_normal_from_object")
-    for texel, (xyz, w) in enumerate(
-        (("u_camera_position", "u_eps_distance"), ("u_ka", "u_ncoeff"), ("u_kd", "u_object_index")),
-        start=11,
-    ):
-        table[:, texel, :3] = column(xyz)
-        table[:, texel, 3] = column(w)
-    table[:, 14, :3] = column("u_ks")
-    table[:, FIXED_TEXELS:, :3] = column("u_light_position")
+    columns = uniform_columns(items, ROW_LAYOUT)  # matrices transposed: row i is GL's column i
+    for name, field in ROW_LAYOUT.items():
+        lo, hi = field.channels
+        texels = n_lights if field.texels is None else field.texels
+        table[:, field.first : field.first + texels, lo:hi] = columns[name].reshape(
+            n, texels, hi - lo
+        )
     return table.astype(np.float32)
 
 
@@ -161,3 +271,148 @@ def runs(keys: Sequence[Hashable | None]) -> list[tuple[int, int]]:
                 out.append((start, k))
             start = k
     return out
+
+
+class MeshPool:
+    """Meshes of one vertex layout in one vertex buffer and one index buffer, each at its
+    base vertex and first index; the faces are the meshes' own (not offset: each draw
+    command adds its mesh's base vertex). Its vertex arrays read the row of each instance
+    from an instanced attribute over ``rows`` (0, 1, 2, ...), which GL starts at the
+    command's base instance.
+
+    Parameters
+    ----------
+    ctx : moderngl.Context
+    meshes : sequence of Mesh
+        Distinct meshes (kept by weak reference: the pool is dead once one is gone).
+    parts : sequence of (numpy.ndarray, numpy.ndarray)
+        Per mesh, its layout's vertex rows (V, k) float32 and its faces (T, 3), rows of
+        those.
+    names : sequence of str
+        The vertex rows' attributes, as the vertex shaders call them.
+    """
+
+    def __init__(
+        self,
+        ctx: moderngl.Context,
+        meshes: Sequence[Mesh],
+        parts: Sequence[tuple[np.ndarray, np.ndarray]],
+        names: Sequence[str],
+    ) -> None:
+        self.ctx = ctx
+        self.names = list(names)
+        self._meshes = [weakref.ref(mesh) for mesh in meshes]
+        self._slots = {id(mesh): k for k, mesh in enumerate(meshes)}
+        self.n_faces = np.array([len(faces) for _, faces in parts], dtype=np.int64)
+        n_vertices = np.array([len(data) for data, _ in parts], dtype=np.int64)
+        self.base_vertex = np.concatenate([[0], np.cumsum(n_vertices)[:-1]])
+        self.first_index = 3 * np.concatenate([[0], np.cumsum(self.n_faces)[:-1]])
+        data = np.concatenate([data for data, _ in parts]).astype("f4")
+        self._faces = [np.asarray(faces, dtype="u4") for _, faces in parts]
+        self.vbo = ctx.buffer(data.tobytes())
+        self._ibo: dict[bool, moderngl.Buffer] = {}  # by reverse
+        self._vaos: dict[tuple[int, bool], moderngl.VertexArray] = {}
+
+    def slots(self, meshes: Sequence[Mesh]) -> np.ndarray:
+        """Each mesh's index in the pool.
+
+        Parameters
+        ----------
+        meshes : sequence of Mesh
+            Meshes of the pool.
+
+        Returns
+        -------
+        numpy.ndarray
+            int64.
+        """
+        return np.array([self._slots[id(mesh)] for mesh in meshes], dtype=np.int64)
+
+    def vertex_array(
+        self,
+        program: moderngl.Program,
+        fmt: str,
+        names: Sequence[str],
+        rows: moderngl.Buffer,
+        reverse: bool = False,
+    ) -> moderngl.VertexArray:
+        """A vertex array of ``program`` over the pool, made once per program.
+
+        Parameters
+        ----------
+        program : moderngl.Program
+            An INSTANCED program.
+        fmt : str
+            moderngl's format of the vertex rows for this program.
+        names : sequence of str
+            The attributes it reads of them.
+        rows : moderngl.Buffer
+            int32 0, 1, 2, ...: the instanced attribute ``in_instance_row``.
+        reverse : bool
+            Each mesh's faces in reverse order, at the same first index (the depth
+            pre-pass's draws: see the renderer's vertex arrays).
+
+        Returns
+        -------
+        moderngl.VertexArray
+        """
+        key = (program.glo, reverse)
+        vao = self._vaos.get(key)
+        if vao is None:
+            if reverse not in self._ibo:
+                faces = [f[::-1] for f in self._faces] if reverse else self._faces
+                self._ibo[reverse] = self.ctx.buffer(np.concatenate(faces).tobytes())
+            content = [(self.vbo, fmt, *names), (rows, "1i/i", "in_instance_row")]
+            vao = self.ctx.vertex_array(
+                program, content, index_buffer=self._ibo[reverse], index_element_size=4
+            )
+            self._vaos[key] = vao
+        return vao
+
+    def alive(self) -> bool:
+        """Whether every mesh of the pool is still there (its ids are then theirs)."""
+        return all(ref() is not None for ref in self._meshes)
+
+    def n_objects(self) -> int:
+        """GL objects held: the vertex buffer, index buffers and vertex arrays."""
+        return 1 + len(self._ibo) + len(self._vaos)
+
+    def release(self) -> None:
+        """Free the pool's GL objects."""
+        for vao in self._vaos.values():
+            vao.release()
+        for buffer in [*self._ibo.values(), self.vbo]:
+            buffer.release()
+        self._vaos.clear()
+        self._ibo.clear()
+
+
+def commands(slots: np.ndarray, pool: MeshPool, first_row: int) -> np.ndarray:
+    """The multi-draw's commands of objects drawn in this order: one per run of
+    neighbours of one mesh, its instances the run's objects, at rows ``first_row`` on.
+
+    Parameters
+    ----------
+    slots : (n,) int64
+        Each object's mesh in the pool (``MeshPool.slots``), in the order drawn.
+    pool : MeshPool
+    first_row : int
+        The first object's row of the instance table.
+
+    Returns
+    -------
+    numpy.ndarray
+        (commands, COMMAND_WORDS) uint32: count, instances, first index, base vertex,
+        base instance.
+    """
+    starts = np.flatnonzero(np.concatenate([[True], slots[1:] != slots[:-1]]))
+    instances = np.diff(np.concatenate([starts, [len(slots)]]))
+    mesh = slots[starts]
+    words = (
+        3 * pool.n_faces[mesh],
+        instances,
+        pool.first_index[mesh],
+        pool.base_vertex[mesh],
+        first_row + starts,
+    )
+    return np.stack(words, axis=1).astype(np.uint32)

@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 from ..glsl import read_shader, shader_stamp
 from ..shadows import SLOPE_MAX
+from .instancing import INSTANCE_UNIFORMS
 
 if TYPE_CHECKING:
     import moderngl
@@ -237,22 +238,8 @@ def assemble_mapped(
     return "\n".join(out), tuple(files)
 
 
-#: The uniforms an INSTANCED program reads per instance (glshade/gl/instancing.py's
-#: table): their declarations are left out of its text, and shaders/instancing_*.glsl
-#: declare globals of the same names, set per instance before the shader's main.
-INSTANCE_UNIFORMS = (
-    "u_clip_from_object",
-    "u_world_from_object",
-    "u_normal_from_object",
-    "u_camera_position",
-    "u_eps_distance",
-    "u_ncoeff",
-    "u_ka",
-    "u_kd",
-    "u_ks",
-    "u_light_position",
-    "u_object_index",
-)
+# an INSTANCED program's per-object uniforms' declarations, left out of its text (their
+# names: glshade.gl.instancing's, read from shaders/instancing_vertex.glsl's row layout)
 _INSTANCE_DECLARATION = re.compile(
     rf"^[ \t]*uniform[ \t]+\w+[ \t]+({'|'.join(INSTANCE_UNIFORMS)})[ \t]*(\[\w+\])?[ \t]*;"
 )

@@ -61,6 +61,8 @@ from .caller import image_texture, keeps_caller_state, set_clip_control, write_f
 from .context import adopt_context, create_context, platform_of
 from .instancing import (
     INSTANCE_UNIT,
+    MeshPool,
+    commands,
     frame_instanceable,
     instance_table,
     item_instanceable,
@@ -72,6 +74,7 @@ from .rawgl import GL_SCISSOR_TEST, FloatDepthBuffer, RawGL
 QUERIES_KEPT = 16  # occlusion queries kept, one per recent (size, objects) of a frame
 MESH_CACHE_SIZE = 8  # meshes kept beyond those of the last frame; older ones are released
 ESTIMATES_KEPT = 4  # per mesh: the estimate objects of its most recently used programs
+POOLS_KEPT = 2  # crowds' shared mesh buffers (glshade.gl.instancing.MeshPool) kept
 _EXTRA = {"object_id": (1, "i4"), "normals": (4, "f4")}  # components and dtype per output
 
 
@@ -225,17 +228,24 @@ class _MeshBuffers:
             self._normals = mesh_normals(mesh)
         return self._normals
 
+    def layout_rows(
+        self, mesh: Mesh, material: Material, kind: str
+    ) -> tuple[np.ndarray, list[str]]:
+        """The layout's vertex rows, float32, as its vertex buffer holds them (``faces``
+        index them), and their attributes' names, as the vertex shaders call them."""
+        attrs = vertex_attributes(mesh, self.normals(mesh), kind, self.origin, material)
+        data = np.concatenate(list(attrs.values()), axis=1).astype("f4")
+        if kind == "flat":  # per corner -> the rows provoking_layout keeps
+            data = data[self._flat_layout(mesh)[0]]
+        return data, [attribute_name(k) for k in attrs]
+
     def _layout(
         self, mesh: Mesh, material: Material, kind: str
     ) -> tuple[moderngl.Buffer, list[str], Any]:
         if kind not in self._layouts:
-            attrs = vertex_attributes(mesh, self.normals(mesh), kind, self.origin, material)
-            data = np.concatenate(list(attrs.values()), axis=1).astype("f4")
-            names = [attribute_name(k) for k in attrs]  # as the vertex shaders call them
+            data, names = self.layout_rows(mesh, material, kind)
             ibo = None  # the seed's centroid layout is drawn as it is laid out
             if kind != "centroid":
-                if kind == "flat":  # per corner -> the rows provoking_layout keeps
-                    data = data[self._flat_layout(mesh)[0]]
                 ibo = self.ctx.buffer(self.faces(mesh, kind).tobytes())
             self._layouts[kind] = (self.ctx.buffer(data.tobytes()), names, ibo)
         return self._layouts[kind]
@@ -702,7 +712,7 @@ class _FrameWork:
     )
     faces_of: dict[tuple[int, int], np.ndarray | None] = dataclasses.field(default_factory=dict)
     prepass: bool = False  # the depth pre-pass runs (chosen before the draws are bound)
-    # an instanced draw's first (n, k): its first row of the instance table and instances
+    # a multi-draw's first (n, k): its first command of the frame's and how many
     instanced: dict[tuple[int, int], tuple[int, int]] = dataclasses.field(default_factory=dict)
     budget: bool = False  # the error budget's split runs (_split_pays), else plain shading
 
@@ -843,10 +853,16 @@ class Renderer:
         self.costs = costs_for(str(info["GL_RENDERER"]))
         # SPEC section 14: the shadow maps' R32F atlas and its framebuffer, kept by size
         self._atlas: tuple[tuple[int, int], moderngl.Texture, moderngl.Framebuffer] | None = None
-        # glshade.gl.instancing: whether neighbours sharing a mesh and program are drawn
-        # instanced (False: one draw per object, the same pixels), and their table
+        # glshade.gl.instancing: whether neighbours drawn with one program are drawn in one
+        # multi-draw (False: one draw per object, the same pixels); it needs GL 4.3's
+        # glMultiDrawElementsIndirect (and 4.2's base instance), else each is drawn alone
         self.instancing = True
-        self._instances: moderngl.Texture | None = None
+        self._multi_draw = self.ctx.version_code >= 430
+        self._instances: moderngl.Texture | None = None  # the frame's instance table
+        self._commands: moderngl.Buffer | None = None  # the frame's draw commands
+        self._rows: moderngl.Buffer | None = None  # 0, 1, 2, ...: in_instance_row
+        # crowds' meshes in shared buffers, by layout and set of meshes, the latest last
+        self._pools: OrderedDict[tuple[str, frozenset[int]], MeshPool] = OrderedDict()
 
     def make_current(self) -> None:
         """Make this renderer's context current on the calling thread.
@@ -902,6 +918,8 @@ class Renderer:
         lookups)."""
         for key in [k for k, b in self._meshes.items() if not b.alive()]:
             self._meshes.pop(key).release()
+        for pool_key in [k for k, p in self._pools.items() if not p.alive()]:
+            self._pools.pop(pool_key).release()
 
     def _evict(self, keep: int) -> None:
         """Release the least recently used meshes beyond the ``keep`` latest."""
@@ -936,15 +954,17 @@ class Renderer:
             target.release()
         self._targets.clear()
         self._release_atlas()
-        if self._instances is not None:
-            self._instances.release()
-            self._instances = None
+        for obj in (self._instances, self._commands, self._rows):
+            if obj is not None:
+                obj.release()
+        self._instances = self._commands = self._rows = None
 
     def live_objects(self) -> dict[str, int]:
         """GL objects this renderer holds, by kind (programs are kept for reuse)."""
         return {
             "programs": len(self.programs),
             "mesh objects": sum(b.n_objects() for b in self._meshes.values()),
+            "pool objects": sum(p.n_objects() for p in self._pools.values()),
             "meshes": len(self._meshes),
             "textures": len(self._textures),
             "target objects": sum(3 + 2 * len(t.extras) for t in self._targets.values()),
@@ -957,7 +977,10 @@ class Renderer:
         self.make_current()
         for buffers in self._meshes.values():
             buffers.release()
+        for pool in self._pools.values():
+            pool.release()
         self._meshes.clear()
+        self._pools.clear()
         for _, gl_texture in self._textures.values():
             gl_texture.release()
         self._textures.clear()
@@ -1433,7 +1456,8 @@ class Renderer:
             "box": (camera.rows - box[1] - box[3], box[0], box[3], box[2]),  # top-left rows
             "culled": sum(item.cull != 0 for item in frame.items),
             "depth_prepass": False,
-            "instanced": 0,  # objects drawn in instanced draws (glshade.gl.instancing)
+            "instanced": 0,  # objects drawn in multi-draws (glshade.gl.instancing)
+            "alone": 0,  # objects drawn one by one, a draw each (and shading)
         }
         for step in self._plan(work):
             step(work)
@@ -1547,11 +1571,19 @@ class Renderer:
         work.target.clear(work.scene.bC, work.box)
 
     def _bind_pass(self, work: _FrameWork) -> None:
-        """Each draw's program and vertex array: one per object and shading (two under
-        the budget), with its own index buffer where it draws a subset or an order."""
+        """Each draw's program and vertex array: the multi-draws of neighbours drawn with
+        one program (``_instance_runs``), then one per other object and shading (two
+        under the budget), with its own index buffer where it draws a subset or an
+        order."""
         kind, painter = layout_kind(work.opts), work.painter
         memo: dict[tuple[Any, ...], dict[str, ProgramKey]] = {}
+        grouped: set[int] = set()
+        multi_draw = self.instancing and self._multi_draw
+        if multi_draw and frame_instanceable(work.scene, work.opts, work.frame, work.model):
+            grouped = self._instance_runs(work, memo)
         for n, item in enumerate(work.frame.items):
+            if n in grouped:
+                continue
             keys = self._program_keys(work.scene, work.opts, item, memo)
             for k, shading in enumerate(work.shadings):
                 split = work.split[n]
@@ -1569,53 +1601,91 @@ class Renderer:
                     buffers.write_faces(item.mesh, kind, role, reverse_faces)
                 work.draws[n, k] = (item, program, vao)
                 work.faces_of[n, k] = faces
-        if self.instancing and frame_instanceable(work.scene, work.opts, work.frame, work.model):
-            self._instance_runs(work, memo)
+        work.draws = dict(sorted(work.draws.items()))  # the draw order
+        work.chosen["alone"] = len(work.frame.items) - len(grouped)
 
     def _instance_runs(
         self, work: _FrameWork, memo: dict[tuple[Any, ...], dict[str, ProgramKey]]
-    ) -> None:
-        """Each run of neighbouring draws that share a vertex array and a culling sign
-        becomes one instanced draw (glshade.gl.instancing): its first draw's entry holds
-        the INSTANCED program and its vertex array, the others' go, and their rows (in
-        the order drawn) go into the frame's instance table, uploaded once; runs past
-        the table's most rows (the context's texture size) are drawn object by object.
-        A frame that may be instanced has one shading, so each object one draw (n, 0)."""
+    ) -> set[int]:
+        """Each run of neighbouring objects drawn with one program and culling sign
+        becomes one multi-draw (glshade.gl.instancing) over the shared buffers of their
+        meshes (``_pool``): its first draw's entry holds the INSTANCED program and the
+        pool's vertex array, its commands (one per run of neighbours of one mesh) and
+        rows (in the order drawn) go into the frame's command buffer and instance table,
+        uploaded once; runs past the table's most rows (the context's texture size) are
+        drawn object by object. A frame that may be instanced has one shading, so each
+        object one draw (n, 0). Returns the objects drawn so."""
         kind, items = layout_kind(work.opts), work.frame.items
         keys = [
-            (id(draw[2]), draw[0].cull) if item_instanceable(draw[0]) else None
-            for draw in work.draws.values()
+            (self._program_shape(item, instanced=True), item.cull)
+            if item_instanceable(item)
+            else None
+            for item in items
         ]
         found, total = [], 0
         for start, stop in runs(keys):
             if total + stop - start <= self.max_table_rows:
                 found.append((start, stop))
                 total += stop - start
+        if not found:
+            return set()
+        grouped = [n for start, stop in found for n in range(start, stop)]
+        pool = self._pool(kind, [items[n] for n in grouped], [work.buffers[n] for n in grouped])
+        if self._rows is None:  # one row a texel row of the table, at most
+            rows_of = np.arange(int(self.ctx.info["GL_MAX_TEXTURE_SIZE"]), dtype="i4")
+            self._rows = self.ctx.buffer(rows_of.tobytes())
         rows: list[DrawItem] = []
+        drawn: list[np.ndarray] = []
+        n_commands = 0
         for start, stop in found:
             item = items[start]
-            shading = work.shadings[0]
-            key = self._program_keys(work.scene, work.opts, item, memo, instanced=True)[shading]
-            program = self.programs.get(key, work.model)
-            vao = work.buffers[start].vertex_array(
-                item.mesh, kind, program, None, item.material, work.prepass
-            )
+            key = self._program_keys(work.scene, work.opts, item, memo, instanced=True)
+            program = self.programs.get(key[work.shadings[0]], work.model)
+            used = [name for name in pool.names if name in program]
+            fmt = _vertex_format(pool.names, program)
+            vao = pool.vertex_array(program, fmt, used, self._rows, work.prepass)
             members = list(items[start:stop])
-            rows += members[::-1] if work.prepass else members  # as drawn
+            if work.prepass:
+                members.reverse()  # as drawn
+            drawn.append(commands(pool.slots([m.mesh for m in members]), pool, len(rows)))
+            rows += members
             first = stop - 1 if work.prepass else start  # the run's first draw in that order
-            for n in range(start, stop):
-                del work.draws[n, 0], work.faces_of[n, 0]
             work.draws[first, 0] = (items[first], program, vao)
             work.faces_of[first, 0] = None
-            work.instanced[first, 0] = (len(rows) - (stop - start), stop - start)
-        work.draws = dict(sorted(work.draws.items()))  # the draw order
-        work.chosen["instanced"] = sum(stop - start for start, stop in found)
-        if rows:
-            self._upload_instances(instance_table(rows))
+            work.instanced[first, 0] = (n_commands, len(drawn[-1]))
+            n_commands += len(drawn[-1])
+        work.chosen["instanced"] = len(rows)
+        self._upload_instances(instance_table(rows), np.concatenate(drawn))
+        return set(grouped)
 
-    def _upload_instances(self, table: np.ndarray) -> None:
+    def _pool(self, kind: str, items: list[DrawItem], buffers: list[_MeshBuffers]) -> MeshPool:
+        """The shared vertex and index buffers of these objects' meshes in layout
+        ``kind``, made once per set of meshes (a moving crowd uploads nothing); the
+        latest POOLS_KEPT are kept."""
+        unique = {id(item.mesh): (item, b) for item, b in zip(items, buffers, strict=True)}
+        key = (kind, frozenset(unique))
+        pool = self._pools.get(key)
+        if pool is not None and not pool.alive():  # a gone mesh's id, reused by a new one
+            self._pools.pop(key).release()
+            pool = None
+        if pool is None:
+            parts, names = [], set()
+            for item, b in unique.values():
+                data, attributes = b.layout_rows(item.mesh, item.material, kind)
+                parts.append((data, b.faces(item.mesh, kind)))
+                names.add(tuple(attributes))
+            assert len(names) == 1, names  # uniform, untextured materials: one layout
+            meshes = [item.mesh for item, _ in unique.values()]
+            pool = MeshPool(self.ctx, meshes, parts, list(names.pop()))
+            self._pools[key] = pool
+            while len(self._pools) > POOLS_KEPT:
+                self._pools.popitem(last=False)[1].release()
+        self._pools.move_to_end(key)
+        return pool
+
+    def _upload_instances(self, table: np.ndarray, drawn: np.ndarray) -> None:
         """The frame's instance table into its RGBA32F texture (kept while its size
-        holds)."""
+        holds) and its draw commands into their buffer (kept while they fit)."""
         size = (table.shape[1], table.shape[0])
         if self._instances is None or self._instances.size != size:
             if self._instances is not None:
@@ -1623,6 +1693,17 @@ class Renderer:
             self._instances = self.ctx.texture(size, 4, dtype="f4")
             self._instances.filter = (moderngl.NEAREST, moderngl.NEAREST)
         self._instances.write(np.ascontiguousarray(table))
+        self._commands = self._write_buffer(self._commands, drawn.astype(np.uint32).tobytes())
+
+    def _write_buffer(self, buffer: moderngl.Buffer | None, raw: bytes) -> moderngl.Buffer:
+        """``raw`` into ``buffer``, grown (the same GL name: vertex arrays keep it) or made
+        where it is too small or None."""
+        if buffer is None:
+            buffer = self.ctx.buffer(reserve=max(len(raw), 4096), dynamic=True)
+        elif buffer.size < len(raw):
+            buffer.orphan(len(raw))
+        buffer.write(raw)
+        return buffer
 
     def _depth_pass(self, work: _FrameWork) -> None:
         """The draws under a depth test, counted by an occlusion query (the pre-pass
@@ -1692,20 +1773,20 @@ class Renderer:
         instanced: dict[tuple[int, int], tuple[int, int]],
     ) -> None:
         """Draw ``draws`` in ``order``, culling the faces each DrawItem says may go; a
-        draw of ``instanced`` draws its (first row, instances) of the instance table."""
+        draw of ``instanced`` is a multi-draw of its (first, count) of the frame's draw
+        commands."""
         for nk in order:
             item, program, vao = draws[nk]
             faces = faces_of[nk]
             count = len(item.mesh.faces) if faces is None else len(faces)
-            first, instances = instanced.get(nk, (0, 0))
-            if count and instances:  # glshade.gl.instancing: the run's objects in one
+            first, n_commands = instanced.get(nk, (0, 0))
+            if n_commands:  # glshade.gl.instancing: the run's objects in one
                 self._cull(item)
                 self._set_frame_uniforms(program, frame, written)  # the object's: the table
-                assert self._instances is not None
+                assert self._instances is not None and self._commands is not None
                 self._instances.use(location=INSTANCE_UNIT)
                 _write_uniform(program, "u_instances", INSTANCE_UNIT)
-                _write_uniform(program, "u_instance_first", first)
-                vao.render(moderngl.TRIANGLES, vertices=3 * count, instances=instances)
+                vao.render_indirect(self._commands, moderngl.TRIANGLES, n_commands, first)
             elif count:
                 self._cull(item)
                 self._set_uniforms(program, frame, item, written)
@@ -1838,13 +1919,7 @@ class Renderer:
         material = item.material
         textures = material.maps[1]
         orthographic = item.view_offset is not None  # SPEC section 15
-        shape = (
-            material.per_vertex,
-            tuple(textures.items()),
-            item.rescaled,
-            orthographic,
-            instanced,
-        )
+        shape = self._program_shape(item, instanced)
         keys = None if memo is None else memo.get(shape)
         if keys is None:
             keys = object_program_keys(
@@ -1860,6 +1935,15 @@ class Renderer:
             if memo is not None:
                 memo[shape] = keys
         return keys
+
+    @staticmethod
+    def _program_shape(item: DrawItem, instanced: bool = False) -> tuple[Any, ...]:
+        """What of an object its programs depend on in a frame (``_program_keys``): objects
+        of one shape draw with the same programs."""
+        material = item.material
+        orthographic = item.view_offset is not None  # SPEC section 15
+        textures = tuple(material.maps[1].items())
+        return (material.per_vertex, textures, item.rescaled, orthographic, instanced)
 
     def _set_frame_uniforms(
         self, program: moderngl.Program, frame: Frame, written: set[int]
