@@ -15,6 +15,12 @@ uniform sampler2D u_instances;  // one row per object of the frame's instanced d
 // the object's row, per instance: a draw command's base instance plus gl_InstanceID
 // (an instanced attribute, so it needs no shader extension)
 in int in_instance_row;
+// The row's first ROW_ATTRIBUTES texels (the matrices) come as instanced attributes over
+// the same table, the others by texelFetch: each vertex fetches its object's values, and
+// on llvmpipe's one-threaded vertex stage a texture fetch costs far more than an
+// attribute. GL's least 16 attributes leave 4 for the mesh's own and in_instance_row.
+#define ROW_ATTRIBUTES 11
+in vec4 in_row[ROW_ATTRIBUTES];
 
 mat4 u_clip_from_object;
 mat4 u_world_from_object;
@@ -40,7 +46,8 @@ flat out vec3 vi_ks;
 void shaded_main();
 
 void main() {
-#define TEXEL(i) texelFetch(u_instances, ivec2(i, in_instance_row), 0)
+    // texel i of the row (i a constant once loops are unrolled: one of the two is read)
+#define TEXEL(i) ((i) < ROW_ATTRIBUTES ? in_row[min(i, ROW_ATTRIBUTES - 1)] : texelFetch(u_instances, ivec2(i, in_instance_row), 0))
     // row layout
     u_clip_from_object = mat4(TEXEL(0), TEXEL(1), TEXEL(2), TEXEL(3));
     u_world_from_object = mat4(TEXEL(4), TEXEL(5), TEXEL(6), TEXEL(7));

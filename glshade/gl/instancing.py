@@ -30,14 +30,13 @@ import weakref
 from collections.abc import Hashable, Sequence
 from typing import TYPE_CHECKING, Any
 
+import moderngl
 import numpy as np
 
 from ..glsl import read_shader
 from .binding import uniform_columns
 
 if TYPE_CHECKING:
-    import moderngl
-
     from ..prepare import DrawItem, Frame
     from ..scene import Mesh, RenderOptions, Scene
 
@@ -48,6 +47,7 @@ __all__ = [
     "INSTANCE_UNIT",
     "MAX_INSTANCED_LIGHTS",
     "MIN_INSTANCES",
+    "ROW_ATTRIBUTES",
     "ROW_LAYOUT",
     "MeshPool",
     "RowField",
@@ -157,8 +157,12 @@ def row_layout(text: str) -> dict[str, RowField]:
     return layout
 
 
+_VERTEX_PRELUDE = read_shader("instancing_vertex.glsl")
 #: Each per-object uniform's place in a row, read from shaders/instancing_vertex.glsl.
-ROW_LAYOUT = row_layout(read_shader("instancing_vertex.glsl"))
+ROW_LAYOUT = row_layout(_VERTEX_PRELUDE)
+#: The row's first texels that an INSTANCED program reads as instanced attributes
+#: (``in_row``, over the table's buffer), not by texelFetch (instancing_vertex.glsl's).
+ROW_ATTRIBUTES = int(re.findall(r"^#define ROW_ATTRIBUTES (\d+)$", _VERTEX_PRELUDE, re.M)[0])
 #: The uniforms an INSTANCED program reads per object: their declarations are left out of
 #: its text (program.py), and shaders/instancing_*.glsl declare globals of the same names.
 INSTANCE_UNIFORMS = tuple(ROW_LAYOUT)
@@ -334,6 +338,8 @@ class MeshPool:
         fmt: str,
         names: Sequence[str],
         rows: moderngl.Buffer,
+        table: moderngl.Buffer,
+        row_texels: int,
         reverse: bool = False,
     ) -> moderngl.VertexArray:
         """A vertex array of ``program`` over the pool, made once per program.
@@ -348,6 +354,11 @@ class MeshPool:
             The attributes it reads of them.
         rows : moderngl.Buffer
             int32 0, 1, 2, ...: the instanced attribute ``in_instance_row``.
+        table : moderngl.Buffer
+            The frame's instance table (its GL name kept across frames): the instanced
+            attribute ``in_row``, each row's first texels.
+        row_texels : int
+            The texels of a row (the program's number of point lights fixes it).
         reverse : bool
             Each mesh's faces in reverse order, at the same first index (the depth
             pre-pass's draws: see the renderer's vertex arrays).
@@ -362,7 +373,15 @@ class MeshPool:
             if reverse not in self._ibo:
                 faces = [f[::-1] for f in self._faces] if reverse else self._faces
                 self._ibo[reverse] = self.ctx.buffer(np.concatenate(faces).tobytes())
-            content = [(self.vbo, fmt, *names), (rows, "1i/i", "in_instance_row")]
+            attribute = program["in_row"]
+            assert isinstance(attribute, moderngl.Attribute)
+            n = attribute.array_length  # ROW_ATTRIBUTES, or the first ones used
+            row = f"{4 * n}f {16 * (row_texels - n)}x/i" if row_texels > n else f"{4 * n}f/i"
+            content = [
+                (self.vbo, fmt, *names),
+                (rows, "1i/i", "in_instance_row"),
+                (table, row, "in_row"),
+            ]
             vao = self.ctx.vertex_array(
                 program, content, index_buffer=self._ibo[reverse], index_element_size=4
             )

@@ -60,6 +60,7 @@ from .binding import (
 from .caller import image_texture, keeps_caller_state, set_clip_control, write_framebuffer
 from .context import adopt_context, create_context, platform_of
 from .instancing import (
+    FIXED_TEXELS,
     INSTANCE_UNIT,
     MeshPool,
     commands,
@@ -859,6 +860,7 @@ class Renderer:
         self.instancing = True
         self._multi_draw = self.ctx.version_code >= 430
         self._instances: moderngl.Texture | None = None  # the frame's instance table
+        self._table: moderngl.Buffer | None = None  # the same, its buffer (in_row)
         self._commands: moderngl.Buffer | None = None  # the frame's draw commands
         self._rows: moderngl.Buffer | None = None  # 0, 1, 2, ...: in_instance_row
         # crowds' meshes in shared buffers, by layout and set of meshes, the latest last
@@ -954,10 +956,10 @@ class Renderer:
             target.release()
         self._targets.clear()
         self._release_atlas()
-        for obj in (self._instances, self._commands, self._rows):
+        for obj in (self._instances, self._table, self._commands, self._rows):
             if obj is not None:
                 obj.release()
-        self._instances = self._commands = self._rows = None
+        self._instances = self._table = self._commands = self._rows = None
 
     def live_objects(self) -> dict[str, int]:
         """GL objects this renderer holds, by kind (programs are kept for reuse)."""
@@ -1634,6 +1636,9 @@ class Renderer:
         if self._rows is None:  # one row a texel row of the table, at most
             rows_of = np.arange(int(self.ctx.info["GL_MAX_TEXTURE_SIZE"]), dtype="i4")
             self._rows = self.ctx.buffer(rows_of.tobytes())
+        if self._table is None:  # its GL name is kept: the pool's vertex arrays read it
+            self._table = self.ctx.buffer(reserve=4096, dynamic=True)
+        row_texels = FIXED_TEXELS + len(items[grouped[0]].light_position)
         rows: list[DrawItem] = []
         drawn: list[np.ndarray] = []
         n_commands = 0
@@ -1643,7 +1648,8 @@ class Renderer:
             program = self.programs.get(key[work.shadings[0]], work.model)
             used = [name for name in pool.names if name in program]
             fmt = _vertex_format(pool.names, program)
-            vao = pool.vertex_array(program, fmt, used, self._rows, work.prepass)
+            buffers = (self._rows, self._table, row_texels)
+            vao = pool.vertex_array(program, fmt, used, *buffers, work.prepass)
             members = list(items[start:stop])
             if work.prepass:
                 members.reverse()  # as drawn
@@ -1685,14 +1691,16 @@ class Renderer:
 
     def _upload_instances(self, table: np.ndarray, drawn: np.ndarray) -> None:
         """The frame's instance table into its RGBA32F texture (kept while its size
-        holds) and its draw commands into their buffer (kept while they fit)."""
+        holds) and its buffer, and its draw commands into theirs (kept while they fit)."""
         size = (table.shape[1], table.shape[0])
         if self._instances is None or self._instances.size != size:
             if self._instances is not None:
                 self._instances.release()
             self._instances = self.ctx.texture(size, 4, dtype="f4")
             self._instances.filter = (moderngl.NEAREST, moderngl.NEAREST)
-        self._instances.write(np.ascontiguousarray(table))
+        raw = np.ascontiguousarray(table).tobytes()
+        self._instances.write(raw)
+        self._table = self._write_buffer(self._table, raw)
         self._commands = self._write_buffer(self._commands, drawn.astype(np.uint32).tobytes())
 
     def _write_buffer(self, buffer: moderngl.Buffer | None, raw: bytes) -> moderngl.Buffer:
