@@ -257,3 +257,24 @@ def test_the_coverage_pass_keeps_the_callers_state(renderer, caller, scene):
     assert caller.ctx.error == "GL_NO_ERROR"
     ours.release()
     renderer.make_current()
+
+
+def test_a_crowds_multi_draw_keeps_the_callers_indirect_buffer(renderer, caller):
+    from .test_instancing import crowd
+
+    scene = crowd(kind="mixed")
+    own = renderer.render(scene, outputs=("object_id",))
+    ours = glshade.Renderer(context=caller.ctx)
+    _odd_state(caller, ours.gl)
+    commands = caller.ctx.buffer(reserve=64)
+    ours.gl.glBindBuffer(0x8F3F, commands.glo)  # GL_DRAW_INDIRECT_BUFFER: the caller's
+    before = _state(caller, ours)
+    assert before["draw_indirect_buffer"] == (commands.glo,)
+    image = ours.render(scene, outputs=("object_id",))
+    assert image.info["instanced"] == 12  # drawn by multi-draws, which bind their commands
+    assert _state(caller, ours) == before
+    assert np.array_equal(image.color, own.color)
+    assert np.array_equal(image.object_id, own.object_id)
+    assert caller.ctx.error == "GL_NO_ERROR"
+    ours.release()
+    renderer.make_current()

@@ -42,6 +42,8 @@ GL_TRANSFORM_FEEDBACK_BUFFER = 0x8C8E
 GL_DRAW_FRAMEBUFFER = 0x8CA9
 GL_READ_FRAMEBUFFER = 0x8CA8
 GL_RENDERBUFFER = 0x8D41
+GL_DRAW_INDIRECT_BUFFER = 0x8F3F
+GL_DRAW_INDIRECT_BUFFER_BINDING = 0x8F43
 GL_FRONT_AND_BACK = 0x0408
 
 # caps (glIsEnabled) and the value each has on entry to a glshade call: GL's default
@@ -133,8 +135,9 @@ class GLState:
     ----------
     values : dict of str to tuple
         By the names of CAPS, INTEGERS, SEPARATE, BOOLEANS and DOUBLES, plus ``"textures_2d"`` (the
-        GL_TEXTURE_2D bound on each unit of ``units``) and, where the context has
-        glClipControl, ``"clip_control"`` (origin, depth mode).
+        GL_TEXTURE_2D bound on each unit of ``units``), where the context has
+        glClipControl, ``"clip_control"`` (origin, depth mode), and from GL 4.0 on,
+        ``"draw_indirect_buffer"`` (the multi-draws' commands are read from one).
     units : tuple of int
         The texture units kept: those below TEXTURE_UNITS and moderngl's default one.
     """
@@ -164,6 +167,9 @@ class GLState:
             self.values["clip_control"] = (self._integer(GL_CLIP_ORIGIN),) + (
                 self._integer(GL_CLIP_DEPTH_MODE),
             )
+        if ctx.version_code >= 400:  # GL 4.0's indirect draws (glshade.gl.instancing's)
+            binding = self._integer(GL_DRAW_INDIRECT_BUFFER_BINDING)
+            self.values["draw_indirect_buffer"] = (binding,)
         self.units = tuple(sorted({*range(TEXTURE_UNITS), int(ctx.default_texture_unit)}))
         textures = []
         for unit in self.units:
@@ -206,6 +212,8 @@ class GLState:
         gl.glActiveTexture(self.values["active_texture"][0])
         if "clip_control" in self.values:
             gl.glClipControl(*self.values["clip_control"])
+        if "draw_indirect_buffer" in self.values:
+            gl.glBindBuffer(GL_DRAW_INDIRECT_BUFFER, self.values["draw_indirect_buffer"][0])
 
     def _apply(self, values: dict[str, tuple[Any, ...]]) -> None:
         """Set the named values (any subset of the tables' names) with GL's setters."""
