@@ -15,10 +15,15 @@ flat against Gouraud on the seed duck at 256 x 256, three runs.
 256 x 256 against the same triangles merged (medians of three frames).
 --prepare: the preparation both renderers share, for 1,000 objects of 400 triangles:
 ``prepare_frame`` and ``screen_box`` (medians of 7).
+--stages: where a GL frame of 100 and 1,000 objects of 400 triangles goes, against the
+merged mesh's, frames in turn (medians of --frames): ``prepare_frame``, ``screen_box``,
+the bind pass (programs, vertex arrays, the instance table and draw commands), the
+draws (between two ``ctx.finish``, so they include llvmpipe's rasterisation) and the
+rest (clear, readback, Image); the stages are timed by wrapping the renderer's methods.
 
     python scripts/bench_objects.py [--frames 15] [--objects 100] [--triangles 2000]
                                     [--distinct] [--size 512] [--sweep] [--reference]
-                                    [--prepare]
+                                    [--prepare] [--stages]
 """
 
 from __future__ import annotations
@@ -168,6 +173,76 @@ def prepare() -> None:
         print(f"1,000 objects, {kind}: {figures}")
 
 
+def stages(frames: int, size: int) -> None:
+    """Where a crowd's GL frame goes (--stages)."""
+    from glshade.gl import renderer as gl_renderer
+
+    spent: dict[str, float] = {}
+
+    def timed(name: str, fn, finish: bool = False):
+        def wrapper(*args, **kwargs):
+            if finish:
+                args[0].ctx.finish()
+            t = time.perf_counter()
+            out = fn(*args, **kwargs)
+            if finish:
+                args[0].ctx.finish()
+            spent[name] = spent.get(name, 0.0) + time.perf_counter() - t
+            return out
+
+        return wrapper
+
+    patched = {
+        "prepare_frame": (gl_renderer, False),
+        "screen_box": (gl_renderer, False),
+        "_bind_pass": (gl_renderer.Renderer, False),
+        "_depth_pass": (gl_renderer.Renderer, True),
+    }
+    saved = {name: getattr(owner, name) for name, (owner, _) in patched.items()}
+    for name, (owner, finish) in patched.items():
+        setattr(owner, name, timed(name, saved[name], finish))
+    names = ("prepare_frame", "screen_box", "_bind_pass", "_depth_pass", "rest")
+    print(f"GL frame stages, ms (medians of {frames}), {size} x {size}, Phong, objects of 400")
+    print(f"{'':<40}" + "".join(f"{n.strip('_'):>15}" for n in (*names, "frame")))
+    try:
+        for n in (100, 1000):
+            for distinct in (False, True):
+                posed, merged = scenes(n, size, 400, distinct)
+                renderers = {"posed": glshade.Renderer(), "merged": glshade.Renderer()}
+                scenes_of = {"posed": posed, "merged": merged}
+                for name, r in renderers.items():
+                    r.render(scenes_of[name])  # compile and upload
+                samples: dict[str, list[dict[str, float]]] = {k: [] for k in renderers}
+                info: dict = {}
+                for _ in range(frames):
+                    for name, r in renderers.items():
+                        spent.clear()
+                        t = time.perf_counter()
+                        image = r.render(scenes_of[name])
+                        total = time.perf_counter() - t
+                        sample = {k: spent.get(k, 0.0) for k in names[:-1]}
+                        sample["rest"] = total - sum(sample.values())
+                        sample["frame"] = total
+                        samples[name].append(sample)
+                        if name == "posed":
+                            info = image.info
+                for r in renderers.values():
+                    r.release()
+                kind = "distinct" if distinct else "shared"
+                for name in renderers:
+                    label = f"{n} {kind}, {name}" + (
+                        f" ({info['instanced']} instanced)" if name == "posed" else ""
+                    )
+                    med = [
+                        statistics.median(s[k] for s in samples[name]) * 1e3
+                        for k in (*names, "frame")
+                    ]
+                    print(f"{label:<40}" + "".join(f"{m:>15.1f}" for m in med))
+    finally:
+        for name, (owner, _) in patched.items():
+            setattr(owner, name, saved[name])
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=15)
@@ -178,6 +253,7 @@ def main() -> None:
     ap.add_argument("--sweep", action="store_true", help="the crowd table (see above)")
     ap.add_argument("--reference", action="store_true", help="the CPU reference on crowds")
     ap.add_argument("--prepare", action="store_true", help="a crowd's shared preparation")
+    ap.add_argument("--stages", action="store_true", help="where a crowd's GL frame goes")
     args = ap.parse_args()
     if args.sweep:
         sweep(args.frames, args.size)
@@ -187,6 +263,9 @@ def main() -> None:
         return
     if args.prepare:
         prepare()
+        return
+    if args.stages:
+        stages(args.frames, args.size)
         return
     posed, merged = scenes(args.objects, args.size, args.triangles, args.distinct)
     variants = {
