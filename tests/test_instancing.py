@@ -16,6 +16,7 @@ from glshade.gl.instancing import (
     FIXED_TEXELS,
     INSTANCE_UNIFORMS,
     MAX_INSTANCED_LIGHTS,
+    ROW_ATTRIBUTES,
     ROW_LAYOUT,
     RowField,
     instance_table,
@@ -194,6 +195,16 @@ def test_the_row_layout_is_read_from_the_vertex_prelude():
 def test_a_row_layout_that_cannot_be_read_is_refused(text, match):
     with pytest.raises(ValueError, match=match):
         row_layout(text)
+
+
+def test_the_rows_matrices_are_attributes_and_the_rest_fetched(renderer):
+    key = program_key(make_options(RenderOptions()), (2, 0, 0), instanced=True)
+    program = renderer.programs.get(key)
+    assert program["in_row"].array_length == ROW_ATTRIBUTES
+    matrices = [f for n, f in ROW_LAYOUT.items() if n.endswith("_from_object")]
+    assert ROW_ATTRIBUTES == max(f.first + f.texels for f in matrices) < FIXED_TEXELS
+    vertex = key.compiled_sources()[0][0]
+    assert "texelFetch(u_instances" in vertex and "in_row[" in vertex
 
 
 def test_the_table_holds_the_uniforms_in_float32():

@@ -11,12 +11,14 @@ Their per-object uniforms (``binding.item_uniforms``: the matrices, the camera a
 point lights relative to the object's own centre, its material and index) go into one
 RGBA32F table uploaded once per frame, one row per object; an INSTANCED program
 (``program.program_key(..., instanced=True)``, shaders/instancing_vertex.glsl) reads its
-row by ``texelFetch`` at an instanced attribute that counts from the command's base
-instance. The table holds the float32 values the uniforms would, so a multi-draw's pixels
-are those of the objects drawn one by one: only neighbours in the draw order are grouped,
-drawn in that order (the first drawn keeps winning a depth tie), and precision is the
-same (each object's positions are still relative to its own centre, subtracted in
-float64, SPEC section 8).
+row's first ROW_ATTRIBUTES texels (the matrices) as instanced attributes over the table's
+buffer and the others by ``texelFetch``, at an instanced attribute that counts from the
+command's base instance (on llvmpipe's one-threaded vertex stage a texture fetch per
+vertex costs far more than an attribute). The table holds the float32 values the
+uniforms would, so a multi-draw's pixels are those of the objects drawn one by one: only
+neighbours in the draw order are grouped, drawn in that order (the first drawn keeps
+winning a depth tie), and precision is the same (each object's positions are still
+relative to its own centre, subtracted in float64, SPEC section 8).
 
 The row's layout is stated once, by the lines of shaders/instancing_vertex.glsl that read
 it (``ROW_LAYOUT``).

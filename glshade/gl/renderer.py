@@ -1704,8 +1704,8 @@ class Renderer:
         self._commands = self._write_buffer(self._commands, drawn.astype(np.uint32).tobytes())
 
     def _write_buffer(self, buffer: moderngl.Buffer | None, raw: bytes) -> moderngl.Buffer:
-        """``raw`` into ``buffer``, grown (the same GL name: vertex arrays keep it) or made
-        where it is too small or None."""
+        """``raw`` into ``buffer``: grown where it is too small (orphaned, so its GL name,
+        which vertex arrays hold, stays), made where it is None."""
         if buffer is None:
             buffer = self.ctx.buffer(reserve=max(len(raw), 4096), dynamic=True)
         elif buffer.size < len(raw):
