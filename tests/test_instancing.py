@@ -12,6 +12,7 @@ import pytest
 import glshade
 from glshade.compose import make_scene
 from glshade.demo import torus
+from glshade.gl.binding import item_uniforms, uniform_columns
 from glshade.gl.instancing import (
     FIXED_TEXELS,
     INSTANCE_UNIFORMS,
@@ -205,6 +206,18 @@ def test_the_rows_matrices_are_attributes_and_the_rest_fetched(renderer):
     assert ROW_ATTRIBUTES == max(f.first + f.texels for f in matrices) < FIXED_TEXELS
     vertex = key.compiled_sources()[0][0]
     assert "texelFetch(u_instances" in vertex and "in_row[" in vertex
+
+
+def test_the_columns_are_each_objects_uniforms_stacked():
+    scene = crowd(5, offset=1e5, kind="distinct")
+    items = prepare_frame(scene, RenderOptions()).items
+    names = [n for n, v in item_uniforms(items[0]).items() if v is not None]
+    columns = uniform_columns(items, names)
+    for name in names:
+        stacked = np.array([item_uniforms(item)[name] for item in items], dtype=np.float64)
+        assert np.array_equal(columns[name], stacked), name
+    assert uniform_columns(items, ["u_ka"])["u_ka"].shape == (5, 3)
+    assert uniform_columns([], ["u_ka"])["u_ka"].shape == (0,)
 
 
 def test_the_table_holds_the_uniforms_in_float32():

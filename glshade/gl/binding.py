@@ -11,8 +11,9 @@ files and defines, is ``program.program_key``'s.
 from __future__ import annotations
 
 import math
+import operator
 import weakref
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Iterable, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -111,21 +112,22 @@ def frame_uniforms(frame: Frame) -> dict[str, Any]:
     return uniforms
 
 
-# each per-object uniform's value, by GLSL name (matrices transposed: GL reads columns)
-_ITEM_VALUES: dict[str, Callable[[DrawItem], Any]] = {
-    "u_clip_from_object": lambda item: item.clip_from_local.T,
-    "u_world_from_object": lambda item: item.world_from_local.T,
-    "u_normal_from_object": lambda item: item.normal_from_local.T,
-    "u_camera_position": lambda item: item.camera_position,
-    "u_light_position": lambda item: item.light_position,
-    "u_spot_position": lambda item: item.spot_position,  # SPEC section 13
-    "u_eps_distance": lambda item: item.eps_distance,
-    "u_ncoeff": lambda item: item.material.ncoeff,
-    "u_ka": lambda item: item.material.ka,
-    "u_kd": lambda item: item.material.kd,
-    "u_ks": lambda item: item.material.ks,
-    "u_object_index": lambda item: item.index,
-    "u_view_offset": lambda item: item.view_offset,  # SPEC section 15 (orthographic)
+# each per-object uniform's value, by GLSL name: the DrawItem's attribute (a dotted path)
+# and whether it is a matrix, transposed for GL (which reads columns)
+_ITEM_VALUES: dict[str, tuple[str, bool]] = {
+    "u_clip_from_object": ("clip_from_local", True),
+    "u_world_from_object": ("world_from_local", True),
+    "u_normal_from_object": ("normal_from_local", True),
+    "u_camera_position": ("camera_position", False),
+    "u_light_position": ("light_position", False),
+    "u_spot_position": ("spot_position", False),  # SPEC section 13
+    "u_eps_distance": ("eps_distance", False),
+    "u_ncoeff": ("material.ncoeff", False),
+    "u_ka": ("material.ka", False),
+    "u_kd": ("material.kd", False),
+    "u_ks": ("material.ks", False),
+    "u_object_index": ("index", False),
+    "u_view_offset": ("view_offset", False),  # SPEC section 15 (orthographic)
 }
 
 # an item's uniforms, made once: a frame writes them for each of its programs and, in the
@@ -150,7 +152,11 @@ def item_uniforms(item: DrawItem) -> dict[str, Any]:
     cached = _ITEM_UNIFORMS.get(item)
     if cached is not None:
         return cached
-    uniforms = {name: value(item) for name, value in _ITEM_VALUES.items()}
+    values = operator.attrgetter(*(path for path, _ in _ITEM_VALUES.values()))(item)
+    uniforms = {
+        name: value.T if transposed else value
+        for (name, (_, transposed)), value in zip(_ITEM_VALUES.items(), values, strict=True)
+    }
     for unit in range(len(item.material.maps[0])):  # sampler uniforms: texture units
         uniforms[f"u_map{unit}"] = unit
     _ITEM_UNIFORMS[item] = uniforms
@@ -173,14 +179,22 @@ def uniform_columns(items: Sequence[DrawItem], names: Iterable[str]) -> dict[str
     dict of str to numpy.ndarray
         By name: (len(items), ...) float64.
     """
+    names = list(names)
+    if not items or not names:
+        return {name: np.zeros(0) for name in names}
+    get = operator.attrgetter(*(_ITEM_VALUES[name][0] for name in names))
+    rows = [get(item) for item in items]  # one call per item: every value at once
+    if len(names) == 1:
+        rows = [(row,) for row in rows]
     columns = {}
-    for name in names:
-        values = [_ITEM_VALUES[name](item) for item in items]
-        if values and isinstance(values[0], np.ndarray):  # one concatenation: 4x np.array's speed
+    for name, values in zip(names, zip(*rows, strict=True), strict=True):
+        if isinstance(values[0], np.ndarray):  # one concatenation: 4x np.array's speed
             shape = (len(values), *values[0].shape)
-            columns[name] = np.concatenate(values).reshape(shape).astype(np.float64, copy=False)
+            column = np.concatenate(values).reshape(shape).astype(np.float64, copy=False)
         else:
-            columns[name] = np.array(values, dtype=np.float64)
+            column = np.array(values, dtype=np.float64)
+        columns[name] = column.swapaxes(1, 2) if _ITEM_VALUES[name][1] else column
+    return columns
     return columns
 
 
