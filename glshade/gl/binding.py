@@ -11,7 +11,9 @@ files and defines, is ``program.program_key``'s.
 from __future__ import annotations
 
 import math
+import operator
 import weakref
+from collections.abc import Iterable, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -110,6 +112,24 @@ def frame_uniforms(frame: Frame) -> dict[str, Any]:
     return uniforms
 
 
+# each per-object uniform's value, by GLSL name: the DrawItem's attribute (a dotted path)
+# and whether it is a matrix, transposed for GL (which reads columns)
+_ITEM_VALUES: dict[str, tuple[str, bool]] = {
+    "u_clip_from_object": ("clip_from_local", True),
+    "u_world_from_object": ("world_from_local", True),
+    "u_normal_from_object": ("normal_from_local", True),
+    "u_camera_position": ("camera_position", False),
+    "u_light_position": ("light_position", False),
+    "u_spot_position": ("spot_position", False),  # SPEC section 13
+    "u_eps_distance": ("eps_distance", False),
+    "u_ncoeff": ("material.ncoeff", False),
+    "u_ka": ("material.ka", False),
+    "u_kd": ("material.kd", False),
+    "u_ks": ("material.ks", False),
+    "u_object_index": ("index", False),
+    "u_view_offset": ("view_offset", False),  # SPEC section 15 (orthographic)
+}
+
 # an item's uniforms, made once: a frame writes them for each of its programs and, in the
 # painter's order, for each run of its faces (items are immutable and live for a frame)
 _ITEM_UNIFORMS: weakref.WeakKeyDictionary[DrawItem, dict[str, Any]] = weakref.WeakKeyDictionary()
@@ -132,26 +152,50 @@ def item_uniforms(item: DrawItem) -> dict[str, Any]:
     cached = _ITEM_UNIFORMS.get(item)
     if cached is not None:
         return cached
-    material = item.material
-    uniforms: dict[str, Any] = {
-        "u_clip_from_object": item.clip_from_local.T,  # GL reads columns
-        "u_world_from_object": item.world_from_local.T,
-        "u_normal_from_object": item.normal_from_local.T,
-        "u_camera_position": item.camera_position,
-        "u_light_position": item.light_position,
-        "u_spot_position": item.spot_position,  # SPEC section 13
-        "u_eps_distance": item.eps_distance,
-        "u_ncoeff": material.ncoeff,
-        "u_ka": material.ka,
-        "u_kd": material.kd,
-        "u_ks": material.ks,
-        "u_object_index": item.index,
-        "u_view_offset": item.view_offset,  # SPEC section 15 (orthographic)
+    values = operator.attrgetter(*(path for path, _ in _ITEM_VALUES.values()))(item)
+    uniforms = {
+        name: value.T if transposed else value
+        for (name, (_, transposed)), value in zip(_ITEM_VALUES.items(), values, strict=True)
     }
-    for unit in range(len(material.maps[0])):  # sampler uniforms: texture units
+    for unit in range(len(item.material.maps[0])):  # sampler uniforms: texture units
         uniforms[f"u_map{unit}"] = unit
     _ITEM_UNIFORMS[item] = uniforms
     return uniforms
+
+
+def uniform_columns(items: Sequence[DrawItem], names: Iterable[str]) -> dict[str, np.ndarray]:
+    """Per-object uniforms ``names`` of many objects, each stacked over ``items``: the
+    values ``item_uniforms`` gives, without making each object's dict.
+
+    Parameters
+    ----------
+    items : sequence of DrawItem
+        Of one frame (each uniform of the same shape in all).
+    names : iterable of str
+        Per-object uniforms of ``item_uniforms`` (not the samplers').
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        By name: (len(items), ...) float64.
+    """
+    names = list(names)
+    if not items or not names:
+        return {name: np.zeros(0) for name in names}
+    get = operator.attrgetter(*(_ITEM_VALUES[name][0] for name in names))
+    rows = [get(item) for item in items]  # one call per item: every value at once
+    if len(names) == 1:
+        rows = [(row,) for row in rows]
+    columns = {}
+    for name, values in zip(names, zip(*rows, strict=True), strict=True):
+        if isinstance(values[0], np.ndarray):  # one concatenation: 4x np.array's speed
+            shape = (len(values), *values[0].shape)
+            column = np.concatenate(values).reshape(shape).astype(np.float64, copy=False)
+        else:
+            column = np.array(values, dtype=np.float64)
+        columns[name] = column.swapaxes(1, 2) if _ITEM_VALUES[name][1] else column
+    return columns
+    return columns
 
 
 def shadow_tile_uniforms(item: DrawItem, tile: Any) -> dict[str, Any]:
