@@ -66,3 +66,28 @@ def test_dropped_meshes_release_their_buffers(renderer):
     gc.collect()
     renderer.render(glshade.Scene(mesh=glshade.Mesh(v, f), camera=camera))
     assert renderer.live_objects()["meshes"] == 1  # the three dropped ones were freed
+
+
+def test_a_crowd_seen_in_turn_with_another_scene_keeps_its_buffers(renderer, monkeypatch):
+    """Older meshes are kept while their buffers fit MESH_CACHE_BYTES, not only
+    MESH_CACHE_SIZE of them: a crowd of 20 distinct meshes drawn one by one (instancing
+    off: a multi-draw keeps its meshes in a pool of its own), then a scene of one other
+    mesh, keeps the crowd's buffers. With a budget of no bytes, only MESH_CACHE_SIZE
+    older meshes stay."""
+    from glshade.gl import renderer as gl_renderer
+
+    renderer.forget()
+    monkeypatch.setattr(renderer, "instancing", False)
+    v, f = icosphere(1)
+    meshes = [glshade.Mesh(v * (1 + 0.01 * k), f) for k in range(20)]
+    objects = [
+        glshade.Object(m, pose=np.eye(4) + np.eye(4, k=3) * (k - 10)) for k, m in enumerate(meshes)
+    ]
+    crowd = glshade.Scene(objects=objects, camera=framing_camera(glshade.Mesh(v * 12, f), 48, 64))
+    other = glshade.Scene(mesh=glshade.Mesh(v * 2, f), camera=crowd.camera)
+    renderer.render(crowd)
+    renderer.render(other)
+    assert renderer.live_objects()["meshes"] == 21
+    monkeypatch.setattr(gl_renderer, "MESH_CACHE_BYTES", 0)
+    renderer.render(other)
+    assert renderer.live_objects()["meshes"] == 1 + gl_renderer.MESH_CACHE_SIZE

@@ -11,6 +11,7 @@ from __future__ import annotations
 import ctypes
 import dataclasses
 import functools
+import itertools
 import time
 import warnings
 import weakref
@@ -74,7 +75,11 @@ from .program import TABLE_WIDTH, ProgramCache, ProgramKey, object_program_keys,
 from .rawgl import GL_COLOR, GL_SCISSOR_TEST, FloatDepthBuffer, RawGL
 
 QUERIES_KEPT = 16  # occlusion queries kept, one per recent (size, objects) of a frame
-MESH_CACHE_SIZE = 8  # meshes kept beyond those of the last frame; older ones are released
+# meshes kept beyond those of the last frame: at least MESH_CACHE_SIZE of them, and more
+# while all their buffers come to at most MESH_CACHE_BYTES (a crowd of distinct meshes
+# seen in turn with another scene is not uploaded again each time); older ones released
+MESH_CACHE_SIZE = 8
+MESH_CACHE_BYTES = 256 << 20
 ESTIMATES_KEPT = 4  # per mesh: the estimate objects of its most recently used programs
 POOLS_KEPT = 2  # crowds' shared mesh buffers (glshade.gl.instancing.MeshPool) kept
 _EXTRA = {"object_id": (1, "i4"), "normals": (4, "f4")}  # components and dtype per output
@@ -432,6 +437,14 @@ class _MeshBuffers:
             return False
         return self._material is None or self._material() is material
 
+    def nbytes(self) -> int:
+        """Bytes of the vertex and index buffers and the normals held (the error
+        budget's are not counted)."""
+        held = [b for vbo, _, ibo in self._layouts.values() for b in (vbo, ibo) if b]
+        held += [*self._dynamic_ibo.values(), *self._reverse_ibo.values()]
+        normals = 0 if self._normals is None else self._normals.nbytes
+        return normals + sum(b.size for b in held)
+
     def n_objects(self) -> int:
         """GL objects held: vertex and index buffers, vertex arrays, and the error
         budget's buffers, textures and framebuffers."""
@@ -752,7 +765,8 @@ class Renderer:
     """A reusable GPU renderer: one context; mesh buffers uploaded once and kept.
 
     Meshes are immutable, so their buffers are cached by identity (those of the last
-    frame and MESH_CACHE_SIZE more are kept); poses, cameras and lights are uniforms.
+    frame and older ones up to MESH_CACHE_SIZE, or MESH_CACHE_BYTES of buffers, are
+    kept); poses, cameras and lights are uniforms.
 
     It is the back end ``"gl"`` of ``glshade.backends``.
 
@@ -930,9 +944,19 @@ class Renderer:
             self._pools.pop(pool_key).release()
 
     def _evict(self, keep: int) -> None:
-        """Release the least recently used meshes beyond the ``keep`` latest."""
-        while len(self._meshes) > max(keep, MESH_CACHE_SIZE):
+        """Release the least recently used meshes beyond the ``keep`` latest (the
+        frame's own) and MESH_CACHE_SIZE more, while the older ones' buffers come to more
+        than MESH_CACHE_BYTES."""
+        older = len(self._meshes) - keep
+        if older <= MESH_CACHE_SIZE:
+            return
+        sizes = [b.nbytes() for b in itertools.islice(self._meshes.values(), older)]
+        total = sum(sizes)
+        for size in sizes:  # the least recently used first
+            if older <= MESH_CACHE_SIZE or total <= MESH_CACHE_BYTES:
+                break
             self._meshes.popitem(last=False)[1].release()
+            older, total = older - 1, total - size
 
     def _framebuffer(
         self, rows: int, cols: int, dtype: str, samples: int, outputs: tuple[str, ...] = ()
@@ -1459,7 +1483,7 @@ class Renderer:
         box = screen_box(scene, frame)
         self._sweep()
         buffers = [self._buffers(item.mesh, item.material) for item in frame.items]
-        self._evict(len(buffers))
+        self._evict(len({id(b) for b in buffers}))  # the frame's meshes, each once
         work = _FrameWork(scene, opts, model, frame, target, box, buffers)
         work.chosen = {
             "box": (camera.rows - box[1] - box[3], box[0], box[3], box[2]),  # top-left rows
