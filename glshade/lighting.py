@@ -1,9 +1,11 @@
 """The Phong reflection model of SPEC section 4 in NumPy, float64.
 
-This module mirrors shaders/lighting.glsl function by function and line by line; the
-CPU reference renderer and the tests call it. Argument order follows the assignment
-(ambientLight, diffuseLight, specularLight). What the shaders read from uniforms
-(attenuation, the distance epsilon, Blinn) comes in here as keywords.
+This module mirrors shaders/lighting.glsl function by function and line by line, and
+the two vertex steps of shaders/camera.glsl that a user may replace (``world_position``,
+``world_normal``: SPEC section 8); the CPU reference renderer and the tests call it.
+Argument order follows the assignment (ambientLight, diffuseLight, specularLight). What
+the shaders read from uniforms (attenuation, the distance epsilon, Blinn) comes in here
+as keywords.
 
 Shapes: P, N (..., 3) world space (N unit or zero); S, I0 (L, 3); ka, kd, ks (3,) or
 (..., 3); every function returns (..., 3). Point lights come as S, I0; directional and spot
@@ -661,6 +663,62 @@ def fragment_normal(
     array([[0., 0., 1.]])
     """
     return normalize(interpolated)
+
+
+def world_position(position: np.ndarray, world_from_object: np.ndarray) -> np.ndarray:
+    """camera.glsl's lighting point: a vertex buffer's position taken to world space by
+    the pose (SPEC section 8), ``(u_world_from_object * vec4(p, 1.0)).xyz``.
+
+    Parameters
+    ----------
+    position : (..., 3) float
+        Buffer coordinates: object space, relative to the mesh's centre.
+    world_from_object : (4, 4) float
+        The pose as the shaders get it (``prepare.DrawItem.world_from_local``: its linear
+        part; world space is relative to the object's centre, so its translation is 0).
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3) float64, world space relative to the object's centre.
+
+    Examples
+    --------
+    >>> world_position(np.array([[1.0, 2.0, 3.0]]), np.diag([2.0, 1.0, 1.0, 1.0]))
+    array([[2., 2., 3.]])
+    """
+    M = np.asarray(world_from_object, dtype=np.float64)
+    return np.asarray(position, dtype=np.float64) @ M[:3, :3].T + M[:3, 3]
+
+
+def world_normal(
+    normal: np.ndarray, world_from_object: np.ndarray, normal_from_object: np.ndarray
+) -> np.ndarray:
+    """camera.glsl's normal transform: a buffer's normal taken to world space by the
+    normal matrix, ``u_normal_from_object * n``, not by the pose (SPEC section 8).
+
+    Parameters
+    ----------
+    normal : (..., 3) float
+        Object-space normals, unit or zero.
+    world_from_object : (4, 4) float
+        The pose (``world_position``'s): unused here, given so that a replacement (a
+        known mistake's) may transform by it.
+    normal_from_object : (3, 3) float
+        The normal matrix (``scene.Object.normal_matrix``): the rotation of a rigid pose,
+        the inverse transpose of a scaled one's linear part.
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3) float64 world-space normals, not renormalised (the shaders renormalise).
+
+    Examples
+    --------
+    >>> world_normal(np.array([[1.0, 1.0, 0.0]]), np.eye(4), np.diag([0.5, 1.0, 1.0]))
+    array([[0.5, 1. , 0. ]])
+    """
+    return np.asarray(normal, dtype=np.float64) @ np.asarray(normal_from_object).T
 
 
 def _shadowed(

@@ -19,7 +19,11 @@ glshade's. A constant or macro whose name lighting.glsl already uses is refused
 (``UserSourceError``), unless it is glshade's own line, as in a copy of the whole file.
 ``#line`` directives keep the user's file name and line numbers, so compile
 errors point at them. The functions of shadow.glsl (SPEC section 14's lookup,
-``SHADOW_FUNCTIONS``) are spliced into it the same way, where a light casts.
+``SHADOW_FUNCTIONS``) are spliced into it the same way, where a light casts, and so are
+camera.glsl's vertex steps (``CAMERA_FUNCTIONS``: the lighting point in world space and
+the normal transform, which gouraud.vert and phong.vert call). A shader stage gets the
+file's helpers and declarations once, in the first spliced file it includes that gets a
+chosen function (camera.glsl comes first in the vertex stages, before lighting.glsl).
 """
 
 from __future__ import annotations
@@ -36,6 +40,7 @@ import numpy as np
 from . import lighting
 
 __all__ = [
+    "CAMERA_FUNCTIONS",
     "CASTER_FUNCTIONS",
     "LIGHTING_FUNCTIONS",
     "NUMPY_FUNCTIONS",
@@ -67,13 +72,26 @@ CASTER_FUNCTIONS = ("view_vector", "caster_light", "directional_light", "cone_fa
 # The shaders' own steps around the lighting: phong.frag's renormalised normal
 # (SPEC section 6), so a user's GLSL and a NumPy mirror (a known mistake's) may replace it.
 STAGE_FUNCTIONS = ("fragment_normal",)
-NUMPY_FUNCTIONS = (*LIGHTING_FUNCTIONS, "directional_light", "spot_light", *STAGE_FUNCTIONS)
+# camera.glsl's steps of the vertex shaders (SPEC section 8): the lighting point taken to
+# world space by the pose, and the normal by the normal matrix. A user's GLSL may replace
+# them (exercise 2); their NumPy mirrors (glshade.lighting's, or a known mistake's) get
+# the pose and the normal matrix. camera.glsl's clip_position stays glshade's.
+CAMERA_FUNCTIONS = ("world_position", "world_normal")
+NUMPY_FUNCTIONS = (
+    *LIGHTING_FUNCTIONS,
+    "directional_light",
+    "spot_light",
+    *STAGE_FUNCTIONS,
+    *CAMERA_FUNCTIONS,
+)
 # SPEC section 14's lookup (shadow.glsl, compiled only where a light casts): a user's GLSL
 # may replace it too (exercise 5 writes shadow_lights); its NumPy side stays glshade's
 # (glshade.reference.shadow), which a NumPy phong_light sees as ``visibility``.
 SHADOW_FUNCTIONS = ("receiver_slope", "tile_visibility", "cube_face", "shadow_lights")
-# Each shader file a user's functions are spliced into -> its functions, in its order.
+# Each shader file a user's functions are spliced into -> its functions, in its order;
+# the files in the order the shaders include them.
 SPLICED_FILES = {
+    "camera.glsl": CAMERA_FUNCTIONS,
     "lighting.glsl": (
         *LIGHTING_FUNCTIONS[:-1],
         *CASTER_FUNCTIONS,
@@ -82,7 +100,7 @@ SPLICED_FILES = {
     ),
     "shadow.glsl": SHADOW_FUNCTIONS,
 }
-# Every function a user's GLSL may replace, in lighting.glsl's order, then shadow.glsl's.
+# Every function a user's GLSL may replace, in SPLICED_FILES' order and each file's.
 SPLICED_FUNCTIONS = tuple(f for functions in SPLICED_FILES.values() for f in functions)
 _NOT_TYPES = {"return", "uniform", "const", "in", "out", "else", "if", "for", "while", "layout"}
 _SIGNATURE = re.compile(r"(\w+)\s+(\w+)\s*\(")
@@ -222,6 +240,9 @@ class NumpyLighting:
     fragment_normal : callable
         phong.frag's normal at a fragment: the replacement, else glshade's (with this
         object's ``safe_normalize``).
+    world_position, world_normal : callable
+        camera.glsl's vertex steps (the reference's ``DrawItem.world_attributes`` calls
+        them with the pose and the normal matrix): the replacement, else glshade's.
 
     Raises
     ------
@@ -262,6 +283,10 @@ class NumpyLighting:
             "directional_light", lighting.directional_light
         )
         self.spot_light: Callable[..., Any] = overrides.get("spot_light", lighting.spot_light)
+        self.world_position: Callable[..., Any] = overrides.get(
+            "world_position", lighting.world_position
+        )
+        self.world_normal: Callable[..., Any] = overrides.get("world_normal", lighting.world_normal)
         if "fragment_normal" in overrides:
             self.fragment_normal = overrides["fragment_normal"]  # type: ignore[method-assign]
         if "phong_light" in overrides:
@@ -394,7 +419,7 @@ class ShadingModel:
             bad = [f for f in self.functions if f not in SPLICED_FUNCTIONS]
             if bad:
                 raise ValueError(
-                    f"functions: {', '.join(bad)} not in lighting.glsl or shadow.glsl "
+                    f"functions: {', '.join(bad)} not in {', '.join(SPLICED_FILES)} "
                     f"({', '.join(SPLICED_FUNCTIONS)})"
                 )
         object.__setattr__(self, "numpy_lighting", NumpyLighting(self.numpy))
@@ -591,17 +616,23 @@ class ShadingModel:
         """
         return self.spliced_source("lighting.glsl")
 
-    def spliced_source(self, file: str) -> str:
+    def spliced_source(self, file: str, included: Iterable[str] | None = None) -> str:
         """A shader file of ``SPLICED_FILES`` with the chosen functions of it spliced in.
 
-        The file's helpers and top-level declarations go into the first file (in
-        ``SPLICED_FILES``' order, the order the shaders include them) that gets a chosen
-        function; a file that gets none is glshade's text.
+        The file's helpers and top-level declarations go into the first spliced file of a
+        shader stage that gets a chosen function: into this one, unless one of
+        ``included`` got one. A file that gets none is glshade's text. A function of
+        glshade's that is not to be replaced (camera.glsl's ``clip_position``) is left
+        out when the file holds glshade's own text of it, as a copy of the file does.
 
         Parameters
         ----------
         file : str
-            ``"lighting.glsl"`` or ``"shadow.glsl"``.
+            One of ``SPLICED_FILES``.
+        included : iterable of str, optional
+            The spliced files the shader stage included before ``file``
+            (glshade.gl.program passes them); default: those before it in
+            ``SPLICED_FILES``' order.
 
         Returns
         -------
@@ -612,22 +643,43 @@ class ShadingModel:
         ------
         ValueError
             A file not in ``SPLICED_FILES``; as ``lighting_source``.
+        UserSourceError
+            As ``lighting_source``; also a function of glshade's that is not one to
+            replace, with a text other than glshade's.
         """
         from .glsl import read_shader as _read
 
         if file not in SPLICED_FILES:
             raise ValueError(f"file: {file!r} is not one of {', '.join(SPLICED_FILES)}")
+        names = list(SPLICED_FILES)
+        if included is None:
+            before = tuple(names[: names.index(file)])
+        else:
+            before = tuple(f for f in names if f in set(included) and f != file)
         bases = tuple(_read(name) for name in SPLICED_FILES)
-        return _spliced(self, file, bases, self.source())
+        return _spliced(self, file, bases, self.source(), before)
 
-    def _splice(self, file: str, bases: tuple[str, ...], user: str) -> str:
-        """spliced_source's work on the texts given (``bases``: SPLICED_FILES' texts)."""
+    def _splice(self, file: str, bases: tuple[str, ...], user: str, before: tuple[str, ...]) -> str:
+        """spliced_source's work on the texts given (``bases``: SPLICED_FILES' texts;
+        ``before``: the spliced files the stage included before ``file``)."""
         names = list(SPLICED_FILES)
         base = bases[names.index(file)]
         chosen = self.chosen(user)
         base_spans, user_spans = function_spans(base), function_spans(user)
         base_lines, user_lines = base.split("\n"), user.split("\n")
-        helpers = [n for n in user_spans if n not in SPLICED_FUNCTIONS]
+        kept_own = _own_functions(bases)  # glshade's functions that are not to replace
+        helpers = []
+        for name in (n for n in user_spans if n not in SPLICED_FUNCTIONS):
+            first, last = user_spans[name]
+            if name not in kept_own:
+                helpers.append(name)
+            elif _normalised("\n".join(user_lines[first : last + 1])) != kept_own[name][1]:
+                raise UserSourceError(
+                    f"{self.name}:{first + 1}: '{name}' is a function of glshade's "
+                    f"{kept_own[name][0]}, not one a file may replace "
+                    f"({', '.join(SPLICED_FUNCTIONS)}): leave it as glshade's or give "
+                    "yours another name"
+                )
         own = {" ".join(t.split()) for b in bases for _, _, t in declarations(b)}
         used = {w for b in bases for w in re.findall(r"\w+", _blank_comments(b))}
         kept = []
@@ -647,9 +699,10 @@ class ShadingModel:
             return [f'#line {first + 1} "{self.name}"', *user_lines[first : last + 1]]
 
         replace = {base_spans[n][0]: (base_spans[n][1], n) for n in chosen if n in base_spans}
-        first = next((f for f in names if any(n in SPLICED_FILES[f] for n in chosen)), file)
+        # helpers and declarations: in the stage's first spliced file with a chosen function
+        helpers_done = any(n in SPLICED_FILES[f] for f in before for n in chosen)
         out: list[str] = []
-        i, helpers_done = 0, first != file  # helpers and declarations: the first file's
+        i = 0
         while i < len(base_lines):
             if i not in replace:
                 out.append(base_lines[i])
@@ -668,12 +721,32 @@ class ShadingModel:
         return "\n".join(out)
 
 
-@functools.lru_cache(maxsize=32)
-def _spliced(model: ShadingModel, file: str, bases: tuple[str, ...], user: str) -> str:
-    """``model._splice``, once per model, file and texts: a check asks for it for every
-    program variant and stage, and parsing the functions in Python is what costs (0.7 s a
-    check, measured, before this cache)."""
-    return model._splice(file, bases, user)
+@functools.lru_cache(maxsize=64)
+def _spliced(
+    model: ShadingModel, file: str, bases: tuple[str, ...], user: str, before: tuple[str, ...]
+) -> str:
+    """``model._splice``, once per model, file, texts and stage: a check asks for it for
+    every program variant and stage, and parsing the functions in Python is what costs
+    (0.7 s a check, measured, before this cache)."""
+    return model._splice(file, bases, user, before)
+
+
+def _normalised(text: str) -> str:
+    """GLSL text without comments, its whitespace runs as one space (to compare)."""
+    return " ".join(_blank_comments(text).split())
+
+
+@functools.lru_cache(maxsize=4)
+def _own_functions(bases: tuple[str, ...]) -> dict[str, tuple[str, str]]:
+    """The functions of SPLICED_FILES' texts ``bases`` that a user's file may not replace:
+    name -> (its file, its text normalised)."""
+    out = {}
+    for file, base in zip(SPLICED_FILES, bases, strict=True):
+        lines = base.split("\n")
+        for name, (first, last) in function_spans(base).items():
+            if name not in SPLICED_FUNCTIONS:
+                out[name] = (file, _normalised("\n".join(lines[first : last + 1])))
+    return out
 
 
 def load_function(spec: str) -> tuple[str, Callable[..., Any]]:

@@ -577,7 +577,7 @@ class DrawItem:
         transform."""
         return self.obj.allow_scale
 
-    def world_attributes(self, kind: str) -> dict[str, np.ndarray]:
+    def world_attributes(self, kind: str, functions: Any = None) -> dict[str, np.ndarray]:
         """vertex_attributes taken to the object's world space (float64): what the vertex
         shader computes from the buffers and the model matrices, for the reference.
 
@@ -585,6 +585,9 @@ class DrawItem:
         ----------
         kind : str
             ``layout_kind``'s layout.
+        functions : module or NumpyLighting, optional
+            Whose ``world_position`` and ``world_normal`` (camera.glsl's steps) transform
+            the buffers: a shading model's ``numpy_lighting`` (default: glshade.lighting's).
 
         Returns
         -------
@@ -592,16 +595,19 @@ class DrawItem:
             As ``vertex_attributes``, positions, centroids and normals in world space
             relative to the object's centre.
         """
+        from . import lighting
         from .lighting import safe_normalize
 
+        functions = lighting if functions is None else functions
         attrs = vertex_attributes(
             self.mesh, mesh_normals(self.mesh), kind, self.origin, self.material
         )
-        A = self.world_from_local[:3, :3]
         for key in ("position", "centroid"):
             if key in attrs:
-                attrs[key] = attrs[key] @ A.T
-        attrs["normal"] = attrs["normal"] @ self.normal_from_local.T
+                attrs[key] = functions.world_position(attrs[key], self.world_from_local)
+        attrs["normal"] = functions.world_normal(
+            attrs["normal"], self.world_from_local, self.normal_from_local
+        )
         if self.rescaled:  # renormalised after the transform, as the vertex shaders do
             attrs["normal"] = safe_normalize(attrs["normal"])
         return attrs
@@ -1016,7 +1022,7 @@ def gouraud_error(
 
     at = ESTIMATE_POINTS if points is None else np.asarray(points, dtype=np.float64)
     est = estimate_options(options)
-    attrs = item.world_attributes("indexed")
+    attrs = item.world_attributes("indexed", lighting)
     F = item.mesh.faces
     light = lighting_arguments(frame, item, est)
     P = attrs["position"][F]  # (T, 3, 3): face, corner, xyz

@@ -8,8 +8,9 @@ variant a scene needs, so the GLSL that runs models only that scene.
 
 Compiled sources carry ``#line`` directives, one source-string number per file, so a
 compile error names its file and line (``lighting.glsl:81(5): error: ...``); a
-ShadingModel (glshade.model) replaces lighting.glsl with the user's functions, whose
-lines keep the user's file and numbering. An INSTANCED program (glshade.gl.instancing)
+ShadingModel (glshade.model) splices the user's functions into the files of
+``model.SPLICED_FILES`` (camera.glsl, lighting.glsl, shadow.glsl), whose lines keep the
+user's file and numbering. An INSTANCED program (glshade.gl.instancing)
 is its shader's text with the per-instance uniforms' declarations left out and its
 stage's shaders/instancing_*.glsl ahead of it; every other program's text is untouched.
 Programs are cached by the hash of their assembled source, so an edited file is compiled
@@ -27,6 +28,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Protocol
 
 from ..glsl import read_shader, shader_stamp
+from ..model import SPLICED_FILES
 from ..shadows import SLOPE_MAX
 
 if TYPE_CHECKING:
@@ -55,10 +57,13 @@ def _resolve(name: str, seen: set[str], model: LightingSource | None) -> list[st
     """The lines of ``name`` with its includes pulled in, each file opened by a symbolic
     ``#line 1 "file"`` and the includer's numbering restored after it."""
     text = None
-    if model is not None and name == "lighting.glsl":
+    spliced = getattr(model, "spliced_source", None)
+    if spliced is not None and name in SPLICED_FILES:
+        # a ShadingModel's functions of camera.glsl, lighting.glsl or shadow.glsl (SPEC
+        # sections 12 and 14); its helpers go into the first of them this stage includes
+        text = spliced(name, included=seen - {name})
+    elif model is not None and name == "lighting.glsl":
         text = model.lighting_source()
-    elif model is not None and name == "shadow.glsl" and hasattr(model, "spliced_source"):
-        text = model.spliced_source(name)  # a ShadingModel's shadow functions (SPEC section 14)
     out: list[str] = []
     for number, line in enumerate((text or read_shader(name)).split("\n"), start=1):
         match = _INCLUDE.match(line)

@@ -123,18 +123,19 @@ def _weights(
     return coeff, 1.0 / inv_w
 
 
-def _triangles(frame: Frame, kind: str) -> tuple[Any, ...]:
+def _triangles(frame: Frame, kind: str, functions: Any = None) -> tuple[Any, ...]:
     """All objects' triangles, in draw order (object by object).
 
     Returns each item's attributes gathered per corner (T_i, 3, k) in the frame's world
-    space, the corner clip coordinates (T, 3, 4) like gl_Position, the item of each
-    triangle (T,), and the near/far-clipped sub-triangles (src, pos, bary).
+    space (by ``functions``' world_position and world_normal: a shading model's NumPy,
+    default glshade.lighting's), the corner clip coordinates (T, 3, 4) like gl_Position,
+    the item of each triangle (T,), and the near/far-clipped sub-triangles (src, pos, bary).
     """
     corners: list[dict[str, np.ndarray]] = []
     clips, owner = [], []
     for n, item in enumerate(frame.items):
         F = item.mesh.faces
-        attrs = item.world_attributes(kind)
+        attrs = item.world_attributes(kind, functions)
         corners.append(
             {k: v[F] if kind == "indexed" else v.reshape(len(F), 3, -1) for k, v in attrs.items()}
         )
@@ -261,7 +262,7 @@ def render_reference(
     if not frame.items:
         return _image(color, depth, rows, cols, info, extras)
 
-    fragments = _fragments(scene, opts, frame)
+    fragments = _fragments(scene, opts, frame, None if model is None else model.numpy_lighting)
     if fragments is None:
         return _image(color, depth, rows, cols, info, extras)
     kind, corners, owner, offsets, tri, pixel, coeff, zc = fragments
@@ -305,15 +306,18 @@ def render_reference(
     return _image(color, depth, rows, cols, info, extras)
 
 
-def _fragments(scene: Scene, opts: RenderOptions, frame: Frame) -> tuple[Any, ...] | None:
+def _fragments(
+    scene: Scene, opts: RenderOptions, frame: Frame, functions: Any = None
+) -> tuple[Any, ...] | None:
     """The frame's visible fragments, one a covered pixel centre (rasterised, culled,
     resolved by depth or the painter's order), for ``render_reference`` to shade and for
-    ``ReferenceRenderer.coverage_masks``: the layout kind, each item's corners, each
-    triangle's owner, the items' first faces, then per fragment its triangle, pixel,
-    interpolation weights and camera depth zc; None when no pixel centre is covered."""
+    ``ReferenceRenderer.coverage_masks``: the layout kind, each item's corners (in world
+    space by ``functions``, a shading model's NumPy), each triangle's owner, the items'
+    first faces, then per fragment its triangle, pixel, interpolation weights and camera
+    depth zc; None when no pixel centre is covered."""
     rows, cols = scene.camera.rows, scene.camera.cols
     kind = layout_kind(opts)
-    corners, corner_clip, owner, src, pos, bary = _triangles(frame, kind)
+    corners, corner_clip, owner, src, pos, bary = _triangles(frame, kind, functions)
     offsets = np.cumsum([0] + [len(item.mesh.faces) for item in frame.items])
     if opts.visibility == "painter":  # all objects' triangles sorted together
         obj, face = painter_order(scene)
