@@ -40,6 +40,7 @@ from .scene import (
     DirectionalLight,
     Material,
     Mesh,
+    Object,
     PointLight,
     RenderOptions,
     Scene,
@@ -188,6 +189,28 @@ def _ball_over_quad(lights: Sequence[Light]) -> Scene:
     return Scene(Mesh(v, f, MATERIAL), _camera(ABOVE), list(lights), Ia=0.4, bC=BACKGROUND)
 
 
+def _posed() -> Scene:
+    """An ellipsoid: a sphere posed with a non-uniform scale, a rotation and a translation
+    (SPEC section 8), so that the lighting point must be taken to world space by the pose
+    and the normal by the normal matrix (the inverse transpose), not by the pose."""
+    from .demo import icosphere
+
+    v, f = icosphere(2)
+    turn = np.radians(35.0)
+    c, s = np.cos(turn), np.sin(turn)
+    pose = np.eye(4)
+    pose[:3, :3] = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ np.diag([1.4, 0.5, 0.8])
+    pose[:3, 3] = (0.2, 0.1, -0.1)
+    obj = Object(Mesh(v, f, MATERIAL), pose, allow_scale=True)
+    return Scene(
+        camera=_camera((0.4, -3.2, 1.2)),
+        lights=[PointLight((-1.5, -2.5, 2.0))],
+        Ia=0.3,
+        bC=BACKGROUND,
+        objects=[obj],
+    )
+
+
 # SPEC section 14's shadow maps, small (the 40 x 40 images need no more) and filtered
 # 3 x 3, so that the visibility takes values between 0 and 1 at the shadow's edge.
 SHADOWS = {"shadows": "map", "shadow_map_size": 128, "shadow_kernel": 3}
@@ -229,6 +252,10 @@ CASES: dict[str, tuple[Callable[[], Scene], dict[str, Any]]] = {
     ),
     # SPEC section 4's Blinn-Phong option: (N.H)^n, H = (L + V)/|L + V|, for R.V.
     "blinn": (_sphere, {"reflection": "blinn"}),
+    # SPEC section 8: an object posed with a non-uniform scale, a rotation and a
+    # translation: the vertex shaders' spaces (camera.glsl's world_position and
+    # world_normal: the pose for the point, the normal matrix for the normal)
+    "posed": (_posed, {}),
     # SPEC section 14: a ball's shadow on the quad under each light type. The lights'
     # functions see I0 vis (shadow.glsl's shadow_lights sets it before they run), so the
     # diffuse and specular shares fall in the shadow and the ambient term stays.

@@ -109,6 +109,7 @@ hard = 25        # SPEC section 5's light behind, grazing, on the surface, zero 
 exponent = 15    # n = 0, 1, 1e4, 1e6
 attenuation = 20 # fatt = 1 / (c0 + c1 d + c2 d^2)
 shadow = 20      # SPEC section 14: a shadow takes each light's diffuse and specular share
+pose = 20        # SPEC section 8: a posed, scaled object: world space, the normal matrix
 
 [cases]          # each case's group
 light_behind = "hard"
@@ -128,6 +129,7 @@ sun_sphere = "plain"
 spot = "plain"
 spot_sphere = "attenuation"
 blinn = "plain"
+posed = "pose"
 shadow = "shadow"
 sun_shadow = "shadow"
 spot_shadow = "shadow"

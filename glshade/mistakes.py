@@ -1,11 +1,11 @@
 """Mistake models: glshade's lighting with a known student bug, in GLSL and in NumPy.
 
-Each Mistake changes lighting.glsl (or shadow.glsl, its ``file``) by a few exact text
-edits (its GLSL, for tests and for teachers) and glshade.lighting by the same bug (its
-NumPy, what the check compares a failing submission with); ``gouraud_for_phong`` changes
-the pipeline instead. When a
-submission matches a mistake better than the reference, the check names it and gives
-its hint (after the course autograders that keep images of known mistakes).
+Each Mistake changes lighting.glsl (or camera.glsl or shadow.glsl, its ``file``) by a
+few exact text edits (its GLSL, for tests and for teachers) and glshade.lighting by the
+same bug (its NumPy, what the check compares a failing submission with);
+``gouraud_for_phong`` changes the pipeline instead. When a submission matches a mistake
+better than the reference, the check names it and gives its hint (after the course
+autograders that keep images of known mistakes).
 """
 
 from __future__ import annotations
@@ -96,6 +96,19 @@ class Mistake:
 def _interpolated(v: np.ndarray) -> np.ndarray:
     """phong.frag's N as interpolated, not renormalised (fragment_normal returning it)."""
     return np.asarray(v, dtype=np.float64)
+
+
+def _object_space_point(position: np.ndarray, world_from_object: np.ndarray) -> np.ndarray:
+    """camera.glsl's world_position returning the buffer's object-space position: the
+    pose left out."""
+    return np.asarray(position, dtype=np.float64)
+
+
+def _normal_by_pose(
+    normal: np.ndarray, world_from_object: np.ndarray, normal_from_object: np.ndarray
+) -> np.ndarray:
+    """camera.glsl's world_normal by the pose's linear part, not the normal matrix."""
+    return np.asarray(normal, dtype=np.float64) @ np.asarray(world_from_object)[:3, :3].T
 
 
 def _light_vector(
@@ -293,6 +306,43 @@ MISTAKES = (
         "fragment_normal must return safe_normalize(interpolated) (SPEC section 6).",
         (("    return safe_normalize(interpolated);", "    return interpolated;"),),
         {"fragment_normal": _interpolated},
+    ),
+    Mistake(
+        "gouraud_specular_wrong_space",
+        "The lighting point is in object space: world_position returns the vertex "
+        "buffer's position, while the lights and the camera are in world space, so a posed "
+        "object is lit as if it stood unposed (Gouraud's vertex highlights, and Phong's, "
+        "sit where the unposed object would have them). world_position must apply the "
+        "pose: (u_world_from_object * vec4(position_object, 1.0)).xyz (SPEC section 8). "
+        "This is the commonest space error in students' vertex shaders: LearnOpenGL's "
+        "FragPos = vec3(model * vec4(aPos, 1.0)) written as aPos. It shows only on a "
+        "posed object (the posed case), since at the identity the two spaces are one.",
+        (
+            (
+                "    return (u_world_from_object * vec4(position_object, 1.0)).xyz;",
+                "    return position_object;",
+            ),
+        ),
+        {"world_position": _object_space_point},
+        file="camera.glsl",
+    ),
+    Mistake(
+        "normal_matrix_wrong",
+        "The normal is transformed by the pose, not by the normal matrix: under a "
+        "non-uniform scale the pose tilts a normal off the surface (a sphere stretched "
+        "along x gets normals leaning towards x). Normals take the inverse transpose of "
+        "the pose's 3 x 3 part: u_normal_from_object * normal_object, or "
+        "transpose(inverse(mat3(u_world_from_object))) * normal_object (SPEC section 8). "
+        "For a rotation, or a uniform scale once renormalised, the two agree, so only "
+        "the posed case's non-uniform scale shows it.",
+        (
+            (
+                "    return u_normal_from_object * normal_object;",
+                "    return mat3(u_world_from_object) * normal_object;",
+            ),
+        ),
+        {"world_normal": _normal_by_pose},
+        file="camera.glsl",
     ),
     Mistake(
         "no_specular_gate",

@@ -595,7 +595,8 @@ class ShadingModel:
         return chosen
 
     def lighting_source(self) -> str:
-        """lighting.glsl with the chosen functions (and the file's helpers) spliced in.
+        """lighting.glsl with the chosen functions (and the file's helpers, unless a
+        function of camera.glsl took them) spliced in: ``spliced_source("lighting.glsl")``.
 
         The text has symbolic ``#line N "file"`` directives (glshade.gl.program numbers
         them), so compile errors point at the user's file and lines.

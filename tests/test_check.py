@@ -38,8 +38,8 @@ vec3 specular_light(vec3 P, vec3 N, vec3 C, vec3 ks, float ncoeff,
 def test_glshades_own_lighting_passes_every_case(renderer):
     result = check_shader(LIGHTING, renderer=renderer)
     assert result.passed, result.summary()
-    assert len(result.results) == 3 * len(check.CASES) == 60
-    assert result.light_types() == {"point": (0, 42), "sun": (0, 9), "spot": (0, 9)}
+    assert len(result.results) == 3 * len(check.CASES) == 63
+    assert result.light_types() == {"point": (0, 45), "sun": (0, 9), "spot": (0, 9)}
     assert {r.shading for r in result.results} == {"flat", "gouraud", "phong"}
     assert max(r.max_abs for r in result.results) < check.Tolerance().absolute / 10
 
@@ -164,6 +164,79 @@ def test_an_unrenormalised_fragment_normal_fails_in_phong_only(renderer):
     assert failed and {shading for _, shading in failed} == {"phong"}, result.summary()
     assert ("sphere", "phong") in failed and result.mistake[0] == mistake.name
     assert check.run_check(mistake.model(), renderer=renderer, diagnose_failures=False).passed
+
+
+@pytest.mark.parametrize("name", ["gouraud_specular_wrong_space", "normal_matrix_wrong"])
+def test_a_vertex_stage_mistake_fails_the_posed_case_only(renderer, tmp_path, name):
+    """camera.glsl's world_position and world_normal, which gouraud.vert and phong.vert
+    call, are a file's to replace: the lighting point left in object space, or the normal
+    transformed by the pose, fails the posed case in every shading and no other (at the
+    identity pose the spaces are one), and is named; its NumPy, given the pose and the
+    normal matrix by the reference, renders what its GLSL does."""
+    mistake = next(m for m in MISTAKES if m.name == name)
+    assert mistake.file == "camera.glsl"
+    path = tmp_path / "camera.glsl"
+    path.write_text(mistake.glsl())
+    result = check_shader(path, renderer=renderer)
+    failed = {r.key for r in result.results if not r.passed}
+    assert failed == {f"posed/{s}" for s in check.SHADINGS}, result.summary()
+    assert result.mistake is not None and result.mistake[0] == name
+    assert check.run_check(mistake.model(), renderer=renderer, diagnose_failures=False).passed
+
+
+def test_the_pose_as_normal_matrix_is_wrong_only_under_a_non_uniform_scale(renderer):
+    """A normal transformed by the pose's 3 x 3 part points as the normal matrix's does
+    for a rotation and, once renormalised, for a uniform scale; a non-uniform scale tilts
+    it, in every shading. Both renderers agree on each."""
+    from glshade.reference import render_reference
+
+    wrong = next(m for m in MISTAKES if m.name == "normal_matrix_wrong").model()
+    scene = check.CASES["posed"][0]()
+    obj = scene.items[0]
+    turn = np.linalg.qr(obj.pose[:3, :3])[0]  # a rotation
+    for scale, tilted in (((1.4, 0.5, 0.8), True), ((0.7, 0.7, 0.7), False), ((1, 1, 1), False)):
+        pose = obj.pose.copy()
+        pose[:3, :3] = turn @ np.diag(scale)
+        posed = scene.replace(objects=[glshade.Object(obj.mesh, pose, allow_scale=True)])
+        for shading in check.SHADINGS:
+            mine = renderer.render(posed, shading=shading, model=wrong)
+            ours = renderer.render(posed, shading=shading)
+            cpu = render_reference(posed, shading=shading, model=wrong)
+            both = mine.mask & ours.mask & cpu.mask
+            off = np.abs(mine.color - ours.color)[both].max()
+            assert (off > 0.02) if tilted else (off < 1e-4), (scale, shading, off)
+            assert np.abs(mine.color - cpu.color)[both].max() < 1e-4
+
+
+NORMALISING_HELPER = """vec3 unit(vec3 v) {
+    float len = length(v);
+    return len > 1e-6 ? v / len : vec3(0.0);
+}
+
+vec3 world_normal(vec3 normal_object) {
+    return unit(u_normal_from_object * normal_object);
+}
+
+vec3 fragment_normal(vec3 interpolated) {
+    return unit(interpolated);
+}
+"""
+
+
+def test_a_helper_goes_into_each_shader_stage_once(renderer):
+    """A file's helper, used by a function of camera.glsl and one of lighting.glsl, goes
+    into the first of them each stage includes: camera.glsl in the vertex stages (before
+    lighting.glsl in gouraud.vert), lighting.glsl in phong.frag; the program compiles
+    and passes."""
+    model = glshade.ShadingModel.from_source(NORMALISING_HELPER, "mine.glsl")
+    assert model.chosen() == ("world_normal", "fragment_normal")
+    first = model.spliced_source("camera.glsl", included=())
+    after = model.spliced_source("lighting.glsl", included=("camera.glsl",))
+    alone = model.spliced_source("lighting.glsl", included=())
+    assert first.count("vec3 unit(") == alone.count("vec3 unit(") == 1
+    assert "vec3 unit(" not in after and "return unit(interpolated);" in after
+    result = check.run_check(model, renderer, diagnose_failures=False)
+    assert result.passed, result.summary()
 
 
 def test_gouraud_where_phong_was_asked_is_named(renderer):

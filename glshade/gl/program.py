@@ -59,8 +59,8 @@ def _resolve(name: str, seen: set[str], model: LightingSource | None) -> list[st
     text = None
     spliced = getattr(model, "spliced_source", None)
     if spliced is not None and name in SPLICED_FILES:
-        # a ShadingModel's functions of camera.glsl, lighting.glsl or shadow.glsl (SPEC
-        # sections 12 and 14); its helpers go into the first of them this stage includes
+        # a ShadingModel's functions of camera.glsl, lighting.glsl or shadow.glsl
+        # (SPEC section 12); its helpers go into the first of them this stage includes
         text = spliced(name, included=seen - {name})
     elif model is not None and name == "lighting.glsl":
         text = model.lighting_source()
