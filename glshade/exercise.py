@@ -1,12 +1,15 @@
 """Graded exercises: ``glshade exercise init DIR [--number N]`` writes a lighting.glsl
-(or, for exercise 5, a shadow.glsl) whose functions for exercise N are TODOs, a README
-that states the task in the words of the spec, and the command that grades it
-(``glshade check lighting.glsl``).
+(or, for exercise 2, a camera.glsl, for exercise 5 a shadow.glsl) whose functions for
+exercise N are TODOs, a README that states the task in the words of the spec, with
+hints, and the command that grades it (``glshade check lighting.glsl``).
 
-The sequence (``EXERCISES``): 1, the three term functions of SPEC section 4; 3, the sun
-and spot lights of SPEC section 13; 4, attenuation and Blinn's half-vector (both of
-SPEC section 4); 5, applying each light's shadow-map visibility (SPEC section 14).
-``LEFT`` says why 2 is not here yet.
+The sequence (``EXERCISES``): 1, the three term functions of SPEC section 4; 2, the
+vertex and fragment shaders' own steps (the lighting point in world space and the
+normal matrix of SPEC section 8, the normal renormalised per fragment of SPEC section 6);
+3, the sun and spot lights of SPEC section 13; 4, attenuation and Blinn's half-vector
+(both of SPEC section 4); 5, applying each light's shadow-map visibility
+(SPEC section 14). ``LEFT`` names any exercise of the sequence not built yet, and why
+(none today).
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .image import atomic_write
-from .model import TERM_FUNCTIONS, function_spans
+from .model import SPLICED_FILES, TERM_FUNCTIONS, function_spans
 
 TODO = {
     "ambient_light": "ambient = ka * Ia",
@@ -104,6 +107,51 @@ Blinn's highlight. Dividing by d instead of d^2 is a known mistake the check nam
 so is Blinn's N.H where Phong's R.V was asked.
 """
 
+VERTEX_README = """# Exercise 2: the vertex and fragment shaders of Gouraud and Phong
+
+The lighting functions are done; this exercise is the shaders' own steps around them
+(SPEC sections 6 and 8). Write the three functions of `camera.glsl` marked TODO: the
+first two are camera.glsl's, which `gouraud.vert` and `phong.vert` call for every vertex;
+the third is lighting.glsl's `fragment_normal`, which `phong.frag` calls for every pixel
+(`glshade check` puts each function into its own file).
+
+```
+P = M p              the lighting point in world space: M = u_world_from_object, the pose
+                     (its 3 x 3 part: positions are relative to the object's centre)
+N = (M^-1)^T n       the normal in world space by the normal matrix: u_normal_from_object
+                     (glshade makes it in float64), or transpose(inverse(mat3(M))) * n
+N = N / |N|          Phong, per fragment: the interpolated normal is shorter than 1
+                     inside a triangle; a zero one stays zero (safe_normalize)
+```
+
+Gouraud lights each vertex with `P` and `N` (`gouraud.vert`: `safe_normalize(world_normal(n))`)
+and interpolates the colour; Phong interpolates `P` and `N` and lights each fragment with
+`fragment_normal(N)`. The lights and the camera (`S_i`, `C`) are in world space, so `P`
+and `N` must be too.
+
+Grade it: `glshade check camera.glsl --report report`. Until written, the skeleton passes
+each value through unchanged (object space as world space, the interpolated normal as
+it is): the `posed` case (an ellipsoid: a sphere under a non-uniform scale, a rotation
+and a translation) fails in every shading, and the Phong cases of curved meshes fail.
+
+## Hints
+
+- At the identity pose the two spaces are one, so only the `posed` case tells them
+  apart: if only it fails, look at `world_position` and `world_normal`.
+- The pose stretches the ellipsoid along its first axis; transformed by the pose, its
+  normals lean along that axis too, off the surface. The normal matrix undoes that: a
+  rotation's is itself, and a uniform scale changes only the length, which the shaders
+  renormalise, so only a non-uniform scale shows the difference.
+- If the Phong cases of the sphere dim between the vertices and only those fail,
+  `fragment_normal` does not renormalise.
+- Three mistakes are named with a hint: `gouraud_specular_wrong_space` (the lighting
+  point left in object space), `normal_matrix_wrong` (the normal transformed by the
+  pose) and `normal_not_renormalised`.
+- These functions run in the vertex stage before lighting.glsl: they may use GLSL's
+  built-ins and camera.glsl's uniforms, not lighting.glsl's functions (write
+  `normalize`, not `safe_normalize`, there). `clip_position` is glshade's: leave it.
+"""
+
 SHADOWS_README = """# Exercise 5: shadows in GLSL
 
 Write `shadow_lights` of `shadow.glsl` (marked TODO). glshade renders each casting
@@ -151,6 +199,10 @@ class Exercise:
         exactly once in the file; the skeleton's, holding a TODO).
     file : str
         The shader file the student writes, one of glshade.model.SPLICED_FILES.
+    borrowed : tuple of (str, str)
+        Functions of other spliced files that the student writes in ``file`` too: (the
+        file, the function), appended to ``file``'s text with their comment lines
+        (the check splices each into its own file).
     """
 
     number: int
@@ -159,6 +211,7 @@ class Exercise:
     readme: str
     parts: dict[str, tuple[str, str]] = field(default_factory=dict)
     file: str = "lighting.glsl"
+    borrowed: tuple[tuple[str, str], ...] = ()
 
     @property
     def functions(self) -> tuple[str, ...]:
@@ -172,6 +225,31 @@ EXERCISES = {
         "Phong lighting: ambient, diffuse and specular",
         {name: (TODO[name], "return vec3(0.0);") for name in TERM_FUNCTIONS},
         README,
+    ),
+    2: Exercise(
+        2,
+        "The vertex and fragment shaders: spaces, the normal matrix, renormalisation",
+        {
+            "world_position": (
+                "the lighting point in world space: P = M [p, 1], M = "
+                "u_world_from_object\n    //       (the pose, a mat4)",
+                "return position_object;",
+            ),
+            "world_normal": (
+                "the normal in world space by the normal matrix (M^-1)^T of the pose's "
+                "3 x 3 part,\n    //       not by the pose M (u_normal_from_object holds "
+                "it)",
+                "return normal_object;",
+            ),
+            "fragment_normal": (
+                "phong.frag's N: the interpolated normal renormalised (a zero one stays "
+                "zero),\n    //       safe_normalize(interpolated)",
+                "return interpolated;",
+            ),
+        },
+        VERTEX_README,
+        file="camera.glsl",
+        borrowed=(("lighting.glsl", "fragment_normal"),),
     ),
     3: Exercise(
         3,
@@ -238,16 +316,58 @@ EXERCISES = {
         file="shadow.glsl",
     ),
 }
-LEFT = {
-    2: "the vertex and fragment shaders of Gouraud and Phong: of their steps only "
-    "phong.frag's renormalised normal is a function the check replaces (fragment_normal "
-    "of lighting.glsl); the normal transformation and Gouraud's spaces are not yet",
-}
+LEFT: dict[int, str] = {}  # an exercise of the sequence not built yet -> why (none today)
+
+
+def solution(number: int = 1) -> str:
+    """glshade's own text of exercise ``number``'s file: its ``file``, with each of its
+    ``borrowed`` functions appended (with its comment lines). What the skeleton's TODOs
+    stand for; it passes the check.
+
+    Parameters
+    ----------
+    number : int
+        A key of ``EXERCISES``.
+
+    Returns
+    -------
+    str
+        GLSL.
+
+    Raises
+    ------
+    ValueError
+        An exercise that is not in ``EXERCISES``.
+
+    Examples
+    --------
+    >>> "vec3 fragment_normal(vec3 interpolated)" in solution(2)
+    True
+    """
+    from .glsl import read_shader as _read
+
+    exercise = _exercise(number)
+    text = _read(exercise.file)
+    for file, name in exercise.borrowed:
+        if file not in SPLICED_FILES or name not in SPLICED_FILES[file]:
+            raise ValueError(f"number: exercise {number} borrows {name!r} of {file!r}")
+        lines = _read(file).split("\n")
+        first, last = function_spans("\n".join(lines))[name]
+        while first > 0 and lines[first - 1].startswith("//"):
+            first -= 1  # the function's own comment lines
+        text = (
+            text.rstrip("\n")
+            + f"\n\n// {file}'s {name}: written here too; glshade check puts it into {file}.\n"
+            + "\n".join(lines[first : last + 1])
+            + "\n"
+        )
+    return text
 
 
 def skeleton(number: int = 1) -> str:
-    """glshade's lighting.glsl (or the exercise's ``file``) with the bodies of exercise
-    ``number``'s functions replaced by TODOs.
+    """glshade's lighting.glsl (or the exercise's ``file``, with its ``borrowed``
+    functions: ``solution``) with the bodies of exercise ``number``'s functions replaced
+    by TODOs.
 
     Each keeps its signature; its body becomes a ``// TODO:`` comment stating what it
     computes and a placeholder (``return vec3(0.0);`` for exercise 1's terms). Each of
@@ -276,10 +396,8 @@ def skeleton(number: int = 1) -> str:
     >>> skeleton(3).count("TODO")
     3
     """
-    from .glsl import read_shader as _read
-
     exercise = _exercise(number)
-    text = _read(exercise.file)
+    text = solution(number)
     for name, (old, new) in exercise.parts.items():
         if text.count(old) != 1:
             raise ValueError(
@@ -324,7 +442,8 @@ def init(folder: str | Path, force: bool = False, number: int = 1) -> list[Path]
     ----------
     folder : str or pathlib.Path
         Made when missing; gets the exercise's ``file`` (``skeleton(number)``: a
-        ``lighting.glsl``, or exercise 5's ``shadow.glsl``) and ``README.md``.
+        ``lighting.glsl``, exercise 2's ``camera.glsl`` or exercise 5's ``shadow.glsl``)
+        and ``README.md``.
     force : bool
         Overwrite those files when they exist.
     number : int
