@@ -186,6 +186,15 @@ def function_spans(text: str) -> dict[str, tuple[int, int]]:
     >>> function_spans("float f(float x)\\n{\\n    return x; // }\\n}\\nvoid main() {}\\n")
     {'f': (0, 3), 'main': (4, 4)}
     """
+    return dict(_function_spans(text))
+
+
+@functools.lru_cache(maxsize=64)
+def _function_spans(text: str) -> tuple[tuple[str, tuple[int, int]], ...]:
+    """function_spans' work, once per text: the splicing asks for the spans of glshade's
+    files and the user's for every file, stage and model, and this loop over characters
+    in Python is what costs (profiled under load: 2.3 s of a 16.5 s failing check, before
+    this cache)."""
     code = _blank_comments(text)
     line_of = np.cumsum([0] + [c == "\n" for c in code])
     spans: dict[str, tuple[int, int]] = {}
@@ -214,7 +223,7 @@ def function_spans(text: str) -> dict[str, tuple[int, int]]:
                     i = j + 1
                     continue
         i += 1
-    return spans
+    return tuple(spans.items())
 
 
 class NumpyLighting:
