@@ -56,9 +56,11 @@ def small_class(tmp_path_factory):
 @pytest.fixture(scope="module")
 def graded(small_class, tmp_path_factory):
     out = tmp_path_factory.mktemp("out")
+    # 60 s: a failing student's diagnosis took 9 s alone and once passed 30 s in a full
+    # run on two loaded cores; the time limit is what gus's bomb may meet, not the others
     status = main(
         ["grade", str(small_class), "--json", str(out / "g.json"), "--csv", str(out / "g.csv")]
-        + ["--timeout", "30", "--memory", "2048", "--report", str(out / "reports")]
+        + ["--timeout", "60", "--memory", "2048", "--report", str(out / "reports")]
     )
     return status, out
 
