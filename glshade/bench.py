@@ -31,7 +31,7 @@ import numpy as np
 from . import lighting
 from .demo import icosphere
 from .extras import require_extra
-from .image import atomic_write
+from .image import atomic_write, write_text
 from .scene import Camera, Material, Mesh, PointLight, Scene, make_options
 
 MATERIAL: dict[str, Any] = dict(
@@ -541,7 +541,7 @@ def write_outputs(rows: list[Row], out: Path) -> dict[str, Path]:
             f"{r.interior_max:.3e} | {r.silhouette_rmse:.3e} |"
         )
     lines += ["", *[f"- {s}" for s in findings(rows)], ""]
-    atomic_write(paths["md"], lambda tmp: Path(tmp).write_text("\n".join(lines)))
+    write_text(paths["md"], "\n".join(lines))
     _plot(rows, paths["png"])
     return paths
 

@@ -29,7 +29,7 @@ import numpy as np
 
 from . import backdrop
 from .camera import near_far, project, world_to_camera
-from .image import Image, atomic_write, encode_png, id_windows, mask_box, to_uint8
+from .image import Image, atomic_write, encode_png, id_windows, mask_box, to_uint8, write_text
 from .scene import Scene
 
 __all__ = [
@@ -352,7 +352,7 @@ def write_scene_json(root: str | os.PathLike[str], records: dict[int, dict[str, 
         merged = {int(k): v for k, v in existing[name].items()}
         merged.update({int(im): r[key] for im, r in records.items()})
         text = json.dumps({str(k): merged[k] for k in sorted(merged)}, indent=1)
-        atomic_write(root / name, lambda p, text=text: Path(p).write_text(text + "\n"))
+        write_text(root / name, text + "\n")
 
 
 def read_scene_json(root: str | os.PathLike[str]) -> dict[str, dict[str, Any]]:
@@ -413,7 +413,7 @@ def write_camera(
 
 def _write_json(path: Path, record: Any) -> Path:
     text = json.dumps(record, indent=1) + "\n"
-    atomic_write(path, lambda p: Path(p).write_text(text))
+    write_text(path, text)
     return path
 
 

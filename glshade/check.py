@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from .compare import heatmap
-from .image import Image, atomic_write, to_uint8, write_png
+from .image import Image, to_uint8, write_png, write_text
 from .model import TERM_FUNCTIONS, ShadingModel
 from .scene import (
     SHADINGS,
@@ -1041,4 +1041,4 @@ img {{ width: 120px; height: 120px; image-rendering: pixelated; margin-right: 4p
 {body}
 </body></html>
 """
-    return atomic_write(folder / "index.html", lambda tmp: Path(tmp).write_text(page))
+    return write_text(folder / "index.html", page)

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from .image import atomic_write, id_windows, mask_box
+from .image import id_windows, mask_box, write_text
 
 __all__ = ["rle", "window_rle", "frame_annotations", "dataset"]
 
@@ -213,4 +213,4 @@ def write(path: str | os.PathLike[str], data: dict[str, Any]) -> Path:
     pathlib.Path
     """
     text = json.dumps(data) + "\n"
-    return atomic_write(path, lambda p: Path(p).write_text(text))
+    return write_text(path, text)

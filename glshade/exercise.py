@@ -17,7 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .image import atomic_write
+from .image import write_text
 from .model import SPLICED_FILES, TERM_FUNCTIONS, function_spans
 
 TODO = {
@@ -468,4 +468,4 @@ def init(folder: str | Path, force: bool = False, number: int = 1) -> list[Path]
     existing = [p for p in files if p.exists()]
     if existing and not force:
         raise ValueError(f"DIR: {existing[0]} exists (--force overwrites)")
-    return [atomic_write(p, lambda tmp, t=t: Path(tmp).write_text(t)) for p, t in files.items()]
+    return [write_text(p, t) for p, t in files.items()]

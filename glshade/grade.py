@@ -57,7 +57,7 @@ from .check import (
     run_check,
     write_report,
 )
-from .image import atomic_write
+from .image import write_text
 from .model import NUMPY_FUNCTIONS, ShadingModel
 from .scene import TERMS, make_options
 
@@ -871,7 +871,7 @@ def write_json(grades: Sequence[StudentGrade], path: str | Path) -> Path:
         ``todo``, ``failed``, ``message`` and ``seconds``.
     """
     text = json.dumps([_row(g) for g in grades], indent=2) + "\n"
-    return atomic_write(Path(path), lambda tmp: Path(tmp).write_text(text))
+    return write_text(path, text)
 
 
 def write_csv(grades: Sequence[StudentGrade], path: str | Path) -> Path:
@@ -896,7 +896,7 @@ def write_csv(grades: Sequence[StudentGrade], path: str | Path) -> Path:
         row = _row(g)
         writer.writerow({k: ";".join(v) if isinstance(v, list) else v for k, v in row.items()})
     text = out.getvalue()
-    return atomic_write(Path(path), lambda tmp: Path(tmp).write_text(text))
+    return write_text(path, text)
 
 
 def check_isolated(

@@ -25,6 +25,7 @@ __all__ = [
     "mask_box",
     "to_uint8",
     "write_png",
+    "write_text",
 ]
 
 
@@ -476,6 +477,33 @@ def write_png(path: str | os.PathLike[str], pixels: np.ndarray, level: int = 6) 
     """
     png = encode_png(np.asarray(pixels), level)
     return atomic_write(path, lambda tmp: Path(tmp).write_bytes(png))
+
+
+def write_text(path: str | os.PathLike[str], text: str) -> Path:
+    """Write ``text`` as a UTF-8 file, atomically (``atomic_write``): every glshade
+    writer of a text file (reports, results, annotations, exercises) calls this.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file; its folder is made when missing.
+    text : str
+        The whole file.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     written = write_text(Path(folder) / "a" / "note.txt", "caf\u00e9")
+    ...     written.read_bytes()
+    b'caf\\xc3\\xa9'
+    """
+    return atomic_write(path, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
 
 
 def mask_box(mask: np.ndarray) -> list[int]:

@@ -395,10 +395,10 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=ROOT / "docs")
     parser.add_argument("--no-images", action="store_true")
     args = parser.parse_args()
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "guide.md").write_text(guide())
-    (args.out / "img").mkdir(parents=True, exist_ok=True)
-    (args.out / "img" / "vectors.svg").write_text(vectors_svg())
+    from glshade.image import write_text  # atomic: a page is never left half written
+
+    write_text(args.out / "guide.md", guide())
+    write_text(args.out / "img" / "vectors.svg", vectors_svg())
     if not args.no_images:
         render_images(args.out / "img")
     print(args.out / "guide.md")

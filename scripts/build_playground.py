@@ -74,6 +74,7 @@ from glshade.gl.program import (
     program_key,
 )
 from glshade.glsl import read_shader as _read
+from glshade.image import write_text
 from glshade.prepare import (
     layout_kind,
     mesh_normals,
@@ -353,7 +354,7 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=default)
     args = parser.parse_args()
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(build())
+    write_text(args.out, build())
     print(args.out)
 
 
