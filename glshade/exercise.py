@@ -435,6 +435,32 @@ def _exercise(number: int) -> Exercise:
     return EXERCISES[number]
 
 
+SPEC_NOTE = """
+The citations ("SPEC section 4") are the sections of `spec.md`, glshade's rendering
+contract, written beside this file.
+"""
+
+
+def spec_path() -> Path:
+    """glshade's rendering contract, which "SPEC section N" cites: ``docs/spec.md`` of a
+    checkout, or the copy a wheel ships as ``glshade/spec.md``.
+
+    Returns
+    -------
+    pathlib.Path
+
+    Raises
+    ------
+    FileNotFoundError
+        Neither is there.
+    """
+    here = Path(__file__).resolve().parent
+    for candidate in (here / "spec.md", here.parent / "docs" / "spec.md"):
+        if candidate.is_file():
+            return candidate
+    raise FileNotFoundError(f"glshade's spec.md not found next to {here}")
+
+
 def init(folder: str | Path, force: bool = False, number: int = 1) -> list[Path]:
     """Write exercise ``number`` into ``folder``; refuses to overwrite unless ``force``.
 
@@ -442,8 +468,8 @@ def init(folder: str | Path, force: bool = False, number: int = 1) -> list[Path]
     ----------
     folder : str or pathlib.Path
         Made when missing; gets the exercise's ``file`` (``skeleton(number)``: a
-        ``lighting.glsl``, exercise 2's ``camera.glsl`` or exercise 5's ``shadow.glsl``)
-        and ``README.md``.
+        ``lighting.glsl``, exercise 2's ``camera.glsl`` or exercise 5's ``shadow.glsl``),
+        ``README.md`` and ``spec.md`` (the contract its README cites).
     force : bool
         Overwrite those files when they exist.
     number : int
@@ -464,7 +490,11 @@ def init(folder: str | Path, force: bool = False, number: int = 1) -> list[Path]
     folder = Path(folder)
     if folder.exists() and not folder.is_dir():
         raise ValueError(f"DIR: {folder} exists and is not a folder (give a folder to make)")
-    files = {folder / exercise.file: skeleton(number), folder / "README.md": exercise.readme}
+    files = {
+        folder / exercise.file: skeleton(number),
+        folder / "README.md": exercise.readme + SPEC_NOTE,
+        folder / "spec.md": spec_path().read_text(encoding="utf-8"),
+    }
     existing = [p for p in files if p.exists()]
     if existing and not force:
         raise ValueError(f"DIR: {existing[0]} exists (--force overwrites)")

@@ -48,7 +48,7 @@ def test_each_skeleton_fails_on_its_own_functions_only(renderer, tmp_path, numbe
     ex = exercise.EXERCISES[number]
     assert main(["exercise", "init", str(tmp_path), "--number", str(number)]) == 0
     readme = (tmp_path / "README.md").read_text()
-    assert readme == ex.readme and f"glshade check {ex.file}" in readme
+    assert readme == ex.readme + exercise.SPEC_NOTE and f"glshade check {ex.file}" in readme
     text = (tmp_path / ex.file).read_text()
     assert text == exercise.skeleton(number) and text.count("// TODO: ") == len(ex.functions)
     result = check_shader(tmp_path / ex.file, renderer=renderer)
@@ -102,3 +102,18 @@ def test_exercise_2s_functions_go_into_their_own_files():
     assert changed != text
     with pytest.raises(UserSourceError, match="camera.glsl:12: 'clip_position' is a function"):
         glshade.ShadingModel.from_source(changed, "camera.glsl").spliced_source("camera.glsl")
+
+
+@pytest.mark.parametrize("number", sorted(exercise.EXERCISES))
+def test_the_readmes_citations_resolve_in_the_spec_beside_it(tmp_path, number):
+    """The folder holds the contract its README cites: spec.md, docs/spec.md's text, and
+    each "SPEC section N" of the README is one of its sections."""
+    from tests.test_spec import HEADING, SPEC, cited_sections
+
+    exercise.init(tmp_path, number=number)
+    spec = (tmp_path / "spec.md").read_text()
+    assert spec == SPEC.read_text()
+    sections = {int(n) for n, _ in HEADING.findall(spec)}
+    readme = (tmp_path / "README.md").read_text()
+    numbers = {n for _, n, _ in cited_sections(readme)}
+    assert numbers and numbers <= sections, sorted(numbers - sections)
