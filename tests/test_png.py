@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from PIL import Image as PILImage
 
-from glshade.image import ZERO_RUN, _deflate, encode_png, to_uint8
+from glshade.image import ZERO_RUN, _deflate, encode_png, id_windows, mask_box, to_uint8
 
 
 def decode(png: bytes) -> np.ndarray:
@@ -126,3 +126,27 @@ def test_a_window_the_canvas_does_not_hold_is_refused():
         encode_png(np.zeros((2, 3), np.uint8), canvas=(4, 4), at=(2, 0))
     with pytest.raises(ValueError, match="at:"):
         encode_png(np.zeros((2, 3), np.uint8), at=(0, 1))  # no canvas: the window is all
+
+
+@pytest.mark.parametrize("count", [3, 40])
+def test_id_windows_are_each_objects_box_and_mask(count):
+    """Both ways id_windows takes (a compare per object up to WINDOWS_BY_COMPARE, one
+    pass over the pixels past it) give each object's mask_box and its mask in it: objects
+    at the image's edges, ones that show nowhere, ids past count ignored."""
+    rng = np.random.default_rng(count)
+    ids = np.full((60, 80), -1, dtype=np.int32)
+    for k in range(count + 5):  # the last five are past count
+        r, c = rng.integers(-5, 60), rng.integers(-5, 80)
+        ids[max(r, 0) : r + rng.integers(1, 15), max(c, 0) : c + rng.integers(1, 15)] = k
+    ids[ids == 1] = -1  # object 1 shows nowhere
+    windows = id_windows(ids, count)
+    assert len(windows) == count and windows[1][0] == [-1, -1, -1, -1]
+    assert (ids >= count).any() and sum(w.size > 0 for _, w in windows) > count // 2
+    for k, (box, window) in enumerate(windows):
+        mask = ids == k
+        assert box == mask_box(mask)
+        x, y, w, h = box
+        if w < 0:
+            assert window.size == 0 and not mask.any()
+        else:
+            np.testing.assert_array_equal(window, mask[y : y + h, x : x + w])
