@@ -29,7 +29,7 @@ import numpy as np
 
 from . import backdrop
 from .camera import near_far, project, world_to_camera
-from .image import Image, atomic_write, encode_png, id_windows, mask_box, to_uint8, write_text
+from .image import Image, encode_png, id_windows, mask_box, to_uint8, write_bytes, write_text
 from .scene import Scene
 
 __all__ = [
@@ -314,7 +314,7 @@ def write_bop_frame(root: str | os.PathLike[str], im_id: int, frame: dict[str, A
     ]
     pngs = [encode_png(frame["rgb"]), encode_png(frame["depth"]), *pngs]
     for path, png in reversed(list(zip(paths, pngs, strict=True))):
-        atomic_write(path, lambda tmp, png=png: Path(tmp).write_bytes(png))
+        write_bytes(path, png)
     return paths
 
 
@@ -499,7 +499,7 @@ def write_ply(
         f"element face {len(f)}\nproperty list uchar int vertex_indices\nend_header\n"
     )
     data = header.encode("ascii") + v.tobytes() + f.tobytes()
-    atomic_write(path, lambda p: Path(p).write_bytes(data))
+    write_bytes(path, data)
     return Path(path)
 
 

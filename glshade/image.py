@@ -24,6 +24,7 @@ __all__ = [
     "id_windows",
     "mask_box",
     "to_uint8",
+    "write_bytes",
     "write_png",
     "write_text",
 ]
@@ -341,6 +342,8 @@ def encode_png(
     h, w = pixels.shape[:2]
     rows, cols = (h, w) if canvas is None else (int(canvas[0]), int(canvas[1]))
     x, y = int(at[0]), int(at[1])
+    if w > cols or h > rows:
+        raise ValueError(f"canvas: {rows} x {cols} is smaller than the {h} x {w} pixels")
     if not (0 <= x and 0 <= y and x + w <= cols and y + h <= rows):
         raise ValueError(
             f"at: a {h} x {w} window at column {x}, row {y} does not fit canvas {rows} x {cols}"
@@ -475,8 +478,26 @@ def write_png(path: str | os.PathLike[str], pixels: np.ndarray, level: int = 6) 
     ValueError
         For another dtype or shape.
     """
-    png = encode_png(np.asarray(pixels), level)
-    return atomic_write(path, lambda tmp: Path(tmp).write_bytes(png))
+    return write_bytes(path, encode_png(np.asarray(pixels), level))
+
+
+def write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
+    """Write ``data`` as the whole file, atomically (``atomic_write``): every glshade
+    writer of a finished binary file (PNG, PLY) calls this.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file; its folder is made when missing.
+    data : bytes
+        The whole file.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
+    return atomic_write(path, lambda tmp: Path(tmp).write_bytes(data))
 
 
 def write_text(path: str | os.PathLike[str], text: str) -> Path:
@@ -575,14 +596,14 @@ def id_windows(object_id: np.ndarray, count: int) -> list[tuple[list[int], np.nd
     # more objects: every box from one pass over the covered pixels, then each mask
     # compared inside its own box only (1,000 objects of 20 x 20 at 480 x 640: 22 ms,
     # where a compare per object took 520 ms)
-    rows, cols = np.nonzero((crop >= 0) & (crop < count))
-    k = crop[rows, cols]
+    at_row, at_col = np.nonzero((crop >= 0) & (crop < count))
+    label = crop[at_row, at_col]
     top, left = np.full(count, h), np.full(count, w)
     bottom, right = np.full(count, -1), np.full(count, -1)
-    np.minimum.at(top, k, rows)
-    np.maximum.at(bottom, k, rows)
-    np.minimum.at(left, k, cols)
-    np.maximum.at(right, k, cols)
+    np.minimum.at(top, label, at_row)
+    np.maximum.at(bottom, label, at_row)
+    np.minimum.at(left, label, at_col)
+    np.maximum.at(right, label, at_col)
     for j, (r0, r1, c0, c1) in enumerate(zip(top, bottom, left, right, strict=True)):
         if r1 < 0:
             out.append(none)

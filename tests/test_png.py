@@ -126,6 +126,8 @@ def test_a_window_the_canvas_does_not_hold_is_refused():
         encode_png(np.zeros((2, 3), np.uint8), canvas=(4, 4), at=(2, 0))
     with pytest.raises(ValueError, match="at:"):
         encode_png(np.zeros((2, 3), np.uint8), at=(0, 1))  # no canvas: the window is all
+    with pytest.raises(ValueError, match="canvas: 4 x 2 is smaller than the 2 x 3 pixels"):
+        encode_png(np.zeros((2, 3), np.uint8), canvas=(4, 2))
 
 
 @pytest.mark.parametrize("count", [3, 40])
