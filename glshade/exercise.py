@@ -1,7 +1,7 @@
 """Graded exercises: ``glshade exercise init DIR [--number N]`` writes a lighting.glsl
 (or, for exercise 2, a camera.glsl, for exercise 5 a shadow.glsl) whose functions for
 exercise N are TODOs, a README that states the task in the words of the spec, with
-hints, and the command that grades it (``glshade check lighting.glsl``).
+hints, and the command that grades it (``glshade check`` of that file).
 
 The sequence (``EXERCISES``): 1, the three term functions of SPEC section 4; 2, the
 vertex and fragment shaders' own steps (the lighting point in world space and the
@@ -144,7 +144,7 @@ and a translation) fails in every shading, and the Phong cases of curved meshes 
   renormalise, so only a non-uniform scale shows the difference.
 - If the Phong cases of the sphere dim between the vertices and only those fail,
   `fragment_normal` does not renormalise.
-- Three mistakes are named with a hint: `gouraud_specular_wrong_space` (the lighting
+- Three mistakes are named with a hint: `lighting_point_object_space` (the lighting
   point left in object space), `normal_matrix_wrong` (the normal transformed by the
   pose) and `normal_not_renormalised`.
 - These functions run in the vertex stage before lighting.glsl: they may use GLSL's

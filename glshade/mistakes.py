@@ -308,7 +308,7 @@ MISTAKES = (
         {"fragment_normal": _interpolated},
     ),
     Mistake(
-        "gouraud_specular_wrong_space",
+        "lighting_point_object_space",
         "The lighting point is in object space: world_position returns the vertex "
         "buffer's position, while the lights and the camera are in world space, so a posed "
         "object is lit as if it stood unposed (Gouraud's vertex highlights, and Phong's, "

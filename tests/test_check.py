@@ -166,7 +166,7 @@ def test_an_unrenormalised_fragment_normal_fails_in_phong_only(renderer):
     assert check.run_check(mistake.model(), renderer=renderer, diagnose_failures=False).passed
 
 
-@pytest.mark.parametrize("name", ["gouraud_specular_wrong_space", "normal_matrix_wrong"])
+@pytest.mark.parametrize("name", ["lighting_point_object_space", "normal_matrix_wrong"])
 def test_a_vertex_stage_mistake_fails_the_posed_case_only(renderer, tmp_path, name):
     """camera.glsl's world_position and world_normal, which gouraud.vert and phong.vert
     call, are a file's to replace: the lighting point left in object space, or the normal
