@@ -212,7 +212,9 @@ def vertex_attributes(
 
 _ORIENTATION: weakref.WeakKeyDictionary[Mesh, int] = weakref.WeakKeyDictionary()
 # the face normals' columns closed_orientation's volumes were made from, kept for the
-# mesh's vertex normals (mesh_normals takes them out) when the mesh has no normals of its own
+# mesh's vertex normals (mesh_normals takes them out) when the mesh has no normals of its
+# own: for the latest such mesh only (a mesh whose normals are never made, or were made
+# first, would hold them for its life)
 _FACE_COLUMNS: weakref.WeakKeyDictionary[Mesh, tuple[np.ndarray, np.ndarray, np.ndarray]] = (
     weakref.WeakKeyDictionary()
 )
@@ -322,7 +324,8 @@ def _part_volume_sign(mesh: Mesh, part: np.ndarray) -> int:
     made from, so they are made once (kept for ``mesh_normals``)."""
     F = mesh.faces
     nx, ny, nz = columns = face_normal_columns(mesh.vertices, F)
-    if mesh.normals is None:
+    if mesh.normals is None:  # the latest mesh's only: 24 bytes a face, kept until used
+        _FACE_COLUMNS.clear()
         _FACE_COLUMNS[mesh] = columns
     x, y, z = (np.ascontiguousarray(c - c.mean()) for c in mesh.vertices.T)
     first = F[:, 0]

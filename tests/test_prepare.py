@@ -162,3 +162,18 @@ def test_preparation_names_no_glsl_identifier():
     ]  # fmt: skip
     assert strings and not [s for s in strings if glsl.search(s)]
     assert "NORMALS_RESCALED" not in source and "transpose" not in source.lower()
+
+
+def test_the_face_columns_kept_for_vertex_normals_are_the_latest_meshs_only():
+    """closed_orientation keeps its face-normal columns for the mesh's vertex normals;
+    a mesh whose normals are never made must not hold them (24 bytes a face) for its
+    life, so only the latest mesh's are kept."""
+    v, f = icosphere(2)
+    meshes = [glshade.Mesh(v * (1 + k), f) for k in range(3)]
+    for mesh in meshes:
+        assert prepare.closed_orientation(mesh) == 1
+    assert list(prepare._FACE_COLUMNS.keys()) == [meshes[-1]]
+    np.testing.assert_array_equal(  # and they are the ones the normals would be made from
+        prepare.mesh_normals(meshes[-1]), glshade.vertex_normals(meshes[-1].vertices, f)
+    )
+    assert len(prepare._FACE_COLUMNS) == 0  # taken out by the normals
