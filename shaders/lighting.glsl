@@ -6,7 +6,7 @@
 //   ATTENUATION         0: fatt = 1; 1: fatt = 1/(c0 + c1 d + c2 d^2) from u_attenuation
 //   REFLECTION_BLINN    0: Phong's R.V; 1: Blinn's N.H
 //   TERM_AMBIENT, TERM_DIFFUSE, TERM_SPECULAR   which terms phong_light adds up
-// All positions are world space relative to the scene origin (see glshade/camera.py).
+// All positions are world space relative to the object's posed centre (see camera.glsl).
 
 const float EPSILON = 1e-6;         // a shorter normal has no orientation
 const float EPS_COS = 1e-6;         // N.L this small is 0: the light grazes the surface

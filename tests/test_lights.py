@@ -202,10 +202,10 @@ def test_every_term_sums_over_lights_of_all_types(renderer, shading):
 
 # sha256 of the point-light sources (GLSL and GLSL ES) of every option below, as the code
 # assembled them before light types existed: a point-light scene's program is unchanged.
-# A deliberate change of the point-light program updates this figure (last: lighting.glsl's
-# fragment_normal, which phong.frag now calls where it called safe_normalize, so that a
-# student's file may replace it; the only lines that differ, over all 5,760 sources).
-POINT_SOURCES_SHA256 = "ae085e3740924f3223eeddff6dba7db10f95021149582dd7399dc907c456b34b"
+# A deliberate change of the point-light program updates this figure (last: the header
+# comments of camera.glsl and lighting.glsl, which said world space was relative to the
+# scene's origin where it is relative to the object's posed centre; comments only).
+POINT_SOURCES_SHA256 = "bfb014c83b8ead9379dc2e67f74d17e38d0e532e208a91d0481be95d890b85ea"
 
 
 def _sources(n_directional=0, n_spot=0, n_lights=(0, 1, 3)):
