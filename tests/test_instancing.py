@@ -234,6 +234,69 @@ def test_the_table_holds_the_uniforms_in_float32():
     assert np.abs(table[:, 11, :3]).max() < 100
 
 
+@pytest.mark.parametrize("kind", MESHES)
+def test_the_table_from_the_stacked_rows_is_the_items_table(kind):
+    frame = prepare_frame(crowd(9, offset=1e5, kind=kind), RenderOptions())
+    order = np.array([4, 3, 2, 1, 0, 6, 7, 8])  # a run reversed (the pre-pass), then one
+    items = [frame.items[k] for k in order]
+    table = instance_table(items, frame.stacked, order)
+    assert table.dtype == np.float32
+    assert np.array_equal(table.view(np.uint32), instance_table(items).view(np.uint32))
+    names = list(ROW_LAYOUT)
+    gathered = uniform_columns(items, names, frame.stacked, order)
+    for name, column in uniform_columns(items, names).items():
+        assert np.array_equal(gathered[name], column), name
+
+
+def test_a_crowds_next_frame_looks_up_no_buffers(renderer, monkeypatch):
+    renderer.forget()
+    scene = crowd(40, kind="distinct")  # kept facts from 32 objects (prepare's crowds)
+    looked_up = []
+    lookup = renderer._buffers
+    monkeypatch.setattr(renderer, "_buffers", lambda *a: looked_up.append(a) or lookup(*a))
+    a = renderer.render(scene, outputs=OUTPUTS)
+    assert len(looked_up) == 40
+    b = renderer.render(scene, outputs=OUTPUTS)  # the same crowd, the cache unchanged
+    assert len(looked_up) == 40
+    assert_same(a, b)
+    renderer.render(crowd(40))  # another crowd's lookups: this one's are made again
+    assert len(looked_up) == 80
+    renderer.render(scene)
+    assert len(looked_up) == 120
+    renderer.forget()  # its buffers released: looked up (and uploaded) again
+    c = renderer.render(scene, outputs=OUTPUTS)
+    assert len(looked_up) == 160
+    assert_same(a, c)
+    # the same Objects drawn again in a new Scene: still the same crowd
+    renderer.render(scene.replace(Ia=(0.2, 0.2, 0.2)))
+    assert len(looked_up) == 160
+
+
+def test_the_frames_query_key_and_triangles_are_each_objects():
+    from glshade.gl.renderer import _frame_meshes, _FrameWork, _triangles
+
+    def key(scene, **options):
+        opts = make_options(None, **options)
+        frame = prepare_frame(scene, opts)
+        return _FrameWork(scene, opts, None, frame, None, (0, 0, 1, 1), []).query_key
+
+    scene = crowd(9, kind="mixed")
+    frame = prepare_frame(scene, RenderOptions())
+    assert _triangles(frame) == sum(len(item.mesh.faces) for item in frame.items)
+    assert [id(m) for m in _frame_meshes(frame)] == list({id(i.mesh): 0 for i in frame.items})
+    # the same objects' meshes and culls, in order: the same key; anything else, not
+    assert key(scene) == key(scene.replace(Ia=(0.1, 0.1, 0.1)))
+    assert key(scene) != key(scene, cull="none")
+    objects = list(scene.objects)
+    objects[1], objects[2] = objects[2], objects[1]  # meshes (a, a, b) -> (a, b, a)
+    assert key(scene) != key(scene.replace(objects=objects))
+    objects = list(scene.objects)
+    o = objects[5]  # an equal mesh, but another one: its buffers are others
+    mesh = glshade.Mesh(o.mesh.vertices, o.mesh.faces)
+    objects[5] = glshade.Object(mesh, o.pose, o.material, allow_scale=o.allow_scale)
+    assert key(scene) != key(scene.replace(objects=objects))
+
+
 def test_runs_group_equal_neighbours_only():
     assert runs(["a", "a", "b", None, None, "a", "a", "a"]) == [(0, 2), (5, 8)]
     assert runs(["a", "b", "a"]) == [] and runs([None, None]) == []

@@ -10,6 +10,7 @@ files and defines, is ``program.program_key``'s.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import operator
 import weakref
@@ -19,7 +20,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:
-    from ..prepare import DrawItem, Frame
+    from ..prepare import DrawItem, Frame, Stacked
 
 __all__ = [
     "SHADOW_UNIT",
@@ -163,7 +164,12 @@ def item_uniforms(item: DrawItem) -> dict[str, Any]:
     return uniforms
 
 
-def uniform_columns(items: Sequence[DrawItem], names: Iterable[str]) -> dict[str, np.ndarray]:
+def uniform_columns(
+    items: Sequence[DrawItem],
+    names: Iterable[str],
+    stacked: Stacked | None = None,
+    rows: np.ndarray | None = None,
+) -> dict[str, np.ndarray]:
     """Per-object uniforms ``names`` of many objects, each stacked over ``items``: the
     values ``item_uniforms`` gives, without making each object's dict.
 
@@ -173,6 +179,13 @@ def uniform_columns(items: Sequence[DrawItem], names: Iterable[str]) -> dict[str
         Of one frame (each uniform of the same shape in all).
     names : iterable of str
         Per-object uniforms of ``item_uniforms`` (not the samplers').
+    stacked : Stacked, optional
+        The frame's stacked arrays (``Frame.stacked``), of which ``items`` are the rows
+        ``rows``: a uniform whose value is a field of it is that field's rows, one
+        gather for all objects (the same float64 values each item holds a view of),
+        not read object by object.
+    rows : (len(items),) int, optional
+        Each item's row of ``stacked`` (with ``stacked``).
 
     Returns
     -------
@@ -182,20 +195,31 @@ def uniform_columns(items: Sequence[DrawItem], names: Iterable[str]) -> dict[str
     names = list(names)
     if not items or not names:
         return {name: np.zeros(0) for name in names}
-    get = operator.attrgetter(*(_ITEM_VALUES[name][0] for name in names))
-    rows = [get(item) for item in items]  # one call per item: every value at once
-    if len(names) == 1:
-        rows = [(row,) for row in rows]
-    columns = {}
-    for name, values in zip(names, zip(*rows, strict=True), strict=True):
-        if isinstance(values[0], np.ndarray):  # one concatenation: 4x np.array's speed
-            shape = (len(values), *values[0].shape)
-            column = np.concatenate(values).reshape(shape).astype(np.float64, copy=False)
-        else:
-            column = np.array(values, dtype=np.float64)
-        columns[name] = column.swapaxes(1, 2) if _ITEM_VALUES[name][1] else column
-    return columns
-    return columns
+    columns: dict[str, np.ndarray] = {}
+    if stacked is not None:
+        assert rows is not None and len(rows) == len(items)
+        fields = {field.name for field in dataclasses.fields(stacked)}
+        for name in names:
+            path = _ITEM_VALUES[name][0]
+            value = getattr(stacked, path) if path in fields else None
+            if value is not None:
+                columns[name] = value[rows].astype(np.float64, copy=False)
+    read = [name for name in names if name not in columns]
+    if read:
+        get = operator.attrgetter(*(_ITEM_VALUES[name][0] for name in read))
+        values = [get(item) for item in items]  # one call per item: every value at once
+        if len(read) == 1:
+            values = [(value,) for value in values]
+        for name, column in zip(read, zip(*values, strict=True), strict=True):
+            if isinstance(column[0], np.ndarray):  # one concatenation: 4x np.array's speed
+                shape = (len(column), *column[0].shape)
+                columns[name] = np.concatenate(column).reshape(shape).astype(np.float64, copy=False)
+            else:
+                columns[name] = np.array(column, dtype=np.float64)
+    return {
+        name: columns[name].swapaxes(1, 2) if _ITEM_VALUES[name][1] else columns[name]
+        for name in names
+    }
 
 
 def shadow_tile_uniforms(item: DrawItem, tile: Any) -> dict[str, Any]:

@@ -39,7 +39,7 @@ from ..glsl import read_shader
 from .binding import uniform_columns
 
 if TYPE_CHECKING:
-    from ..prepare import DrawItem, Frame
+    from ..prepare import DrawItem, Frame, Stacked
     from ..scene import Mesh, RenderOptions, Scene
 
 __all__ = [
@@ -218,7 +218,9 @@ def item_instanceable(item: DrawItem) -> bool:
     return not material.per_vertex and not material.maps[0]
 
 
-def instance_table(items: Sequence[DrawItem]) -> np.ndarray:
+def instance_table(
+    items: Sequence[DrawItem], stacked: Stacked | None = None, rows: np.ndarray | None = None
+) -> np.ndarray:
     """The rows of ``items``' instances: each its ``item_uniforms`` (``uniform_columns``)
     cast to float32, laid out as ROW_LAYOUT says (the texels shaders/instancing_vertex.glsl reads).
 
@@ -226,6 +228,10 @@ def instance_table(items: Sequence[DrawItem]) -> np.ndarray:
     ----------
     items : sequence of DrawItem
         Of one frame (the same number of point lights), in the order drawn.
+    stacked : Stacked, optional
+        The frame's stacked arrays, of which ``items`` are the rows ``rows``: the values
+        it holds are gathered from it for all items at once (``uniform_columns``).
+    rows : (len(items),) int, optional
 
     Returns
     -------
@@ -238,17 +244,20 @@ def instance_table(items: Sequence[DrawItem]) -> np.ndarray:
     (0, 15, 4)
     """
     n, n_lights = len(items), len(items[0].light_position) if items else 0
-    table = np.zeros((n, FIXED_TEXELS + n_lights, 4), dtype=np.float64)
+    # float32 at once: each value is cast as it is placed, the bits a float64 table's
+    # cast would give
+    table = np.zeros((n, FIXED_TEXELS + n_lights, 4), dtype=np.float32)
     if not items:
-        return table.astype(np.float32)
-    columns = uniform_columns(items, ROW_LAYOUT)  # matrices transposed: row i is GL's column i
+        return table
+    # matrices transposed: row i is GL's column i
+    columns = uniform_columns(items, ROW_LAYOUT, stacked, rows)
     for name, field in ROW_LAYOUT.items():
         lo, hi = field.channels
         texels = n_lights if field.texels is None else field.texels
         table[:, field.first : field.first + texels, lo:hi] = columns[name].reshape(
             n, texels, hi - lo
         )
-    return table.astype(np.float32)
+    return table
 
 
 def runs(keys: Sequence[Hashable | None]) -> list[tuple[int, int]]:

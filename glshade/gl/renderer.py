@@ -654,6 +654,21 @@ def _union(a: tuple[int, int, int, int], b: tuple[int, int, int, int]) -> tuple[
     return x0, y0, x1 - x0, y1 - y0
 
 
+def _frame_meshes(frame: Frame) -> list[Mesh]:
+    """The frame's meshes, each once, numbered as its ``Stacked.mesh_of`` numbers them
+    (the order its items first meet them)."""
+    assert frame.stacked is not None  # prepare_frame's frames have it
+    first = np.unique(frame.stacked.mesh_of, return_index=True)[1]
+    return [frame.items[k].mesh for k in first.tolist()]
+
+
+def _triangles(frame: Frame) -> int:
+    """The triangles the frame's items draw: each mesh's faces, times its objects."""
+    assert frame.stacked is not None  # prepare_frame's frames have it
+    faces = np.array([len(mesh.faces) for mesh in _frame_meshes(frame)], dtype=np.int64)
+    return int(np.bincount(frame.stacked.mesh_of, minlength=len(faces)) @ faces)
+
+
 # each array of an Image a frame writes: its shape after (M, N) and its dtype
 _ARRAYS: dict[str, tuple[tuple[int, ...], type]] = {
     "color": ((3,), np.float32),
@@ -756,8 +771,11 @@ class _FrameWork:
     @functools.cached_property
     def query_key(self) -> tuple[Any, ...]:
         """The same objects, size and samples: the last such frame's fragments compare."""
-        camera = self.scene.camera
-        objects = tuple((id(i.mesh), i.cull) for i in self.frame.items)
+        camera, stacked = self.scene.camera, self.frame.stacked
+        assert stacked is not None  # prepare_frame's frames have it
+        # each object's (mesh, cull) as each mesh once and the objects' numbers of them
+        meshes = tuple(id(mesh) for mesh in _frame_meshes(self.frame))
+        objects = (meshes, stacked.mesh_of.tobytes(), stacked.cull.tobytes())
         return (camera.rows, camera.cols, self.opts.samples, objects)
 
 
@@ -849,6 +867,10 @@ class Renderer:
         # the frame's item uniforms as bytes, by the item's id (_set_uniforms)
         self._item_bytes: dict[int, dict[str, bytes]] = {}
         self._meshes: OrderedDict[tuple[int, int], _MeshBuffers] = OrderedDict()
+        # lookups, releases and uploads of _meshes so far, and the last frame's mesh_of
+        # (weakly), that count after its lookups, and its buffers (_frame_buffers)
+        self._cache_changes = 0
+        self._last_buffers: tuple[weakref.ref[np.ndarray], int, list[_MeshBuffers]] | None = None
         self._textures: dict[int, tuple[weakref.ref[Texture], moderngl.Texture]] = {}
         # by (dtype 'f4'|'f1', samples, extra outputs)
         self._targets: dict[tuple[str, int, tuple[str, ...]], _Target] = {}
@@ -898,6 +920,7 @@ class Renderer:
     def _buffers(self, mesh: Mesh, material: Material | None = None) -> _MeshBuffers:
         """The buffers of ``mesh``; a per-vertex ``material`` (an object's own) is part of
         the vertex data, so it is part of the key."""
+        self._cache_changes += 1  # its order, at least (_frame_buffers)
         material = mesh.material if material is None else material
         # the layout holds in_uv for a textured material
         key = (id(mesh), id(material) if material.per_vertex else int(material.textured))
@@ -909,6 +932,21 @@ class Renderer:
             buffers = _MeshBuffers(self.ctx, mesh, material, self._unbound)
             self._meshes[key] = buffers
         self._meshes.move_to_end(key)
+        return buffers
+
+    def _frame_buffers(self, frame: Frame) -> list[_MeshBuffers]:
+        """Each item's buffers (``_buffers``), then the older meshes evicted (``_evict``).
+        The last frame's list serves again, with no lookup, where that frame drew the
+        same crowd (its ``Stacked.mesh_of``, which the crowd's kept facts hold: the same
+        Objects, so the same meshes and materials) and the cache has not changed since
+        (no lookup, release or upload: the frame's meshes are still the latest used)."""
+        assert frame.stacked is not None  # prepare_frame's frames have it
+        mesh_of, last = frame.stacked.mesh_of, self._last_buffers
+        if last is not None and last[0]() is mesh_of and last[1] == self._cache_changes:
+            return last[2]
+        buffers = [self._buffers(item.mesh, item.material) for item in frame.items]
+        self._evict(len({id(b) for b in buffers}))  # the frame's meshes, each once
+        self._last_buffers = (weakref.ref(mesh_of), self._cache_changes, buffers)
         return buffers
 
     def _texture(self, texture: Texture) -> moderngl.Texture:
@@ -940,6 +978,7 @@ class Renderer:
         lookups)."""
         for key in [k for k, b in self._meshes.items() if not b.alive()]:
             self._meshes.pop(key).release()
+            self._cache_changes += 1
         for pool_key in [k for k, p in self._pools.items() if not p.alive()]:
             self._pools.pop(pool_key).release()
 
@@ -956,6 +995,7 @@ class Renderer:
             if older <= MESH_CACHE_SIZE or total <= MESH_CACHE_BYTES:
                 break
             self._meshes.popitem(last=False)[1].release()
+            self._cache_changes += 1
             older, total = older - 1, total - size
 
     def _framebuffer(
@@ -1013,6 +1053,7 @@ class Renderer:
         for pool in self._pools.values():
             pool.release()
         self._meshes.clear()
+        self._cache_changes += 1
         self._pools.clear()
         for _, gl_texture in self._textures.values():
             gl_texture.release()
@@ -1482,12 +1523,12 @@ class Renderer:
         self._last_split = None
         box = screen_box(scene, frame)
         self._sweep()
-        buffers = [self._buffers(item.mesh, item.material) for item in frame.items]
-        self._evict(len({id(b) for b in buffers}))  # the frame's meshes, each once
+        buffers = self._frame_buffers(frame)
         work = _FrameWork(scene, opts, model, frame, target, box, buffers)
+        assert frame.stacked is not None  # prepare_frame's frames have it
         work.chosen = {
             "box": (camera.rows - box[1] - box[3], box[0], box[3], box[2]),  # top-left rows
-            "culled": sum(item.cull != 0 for item in frame.items),
+            "culled": int(np.count_nonzero(frame.stacked.cull)),
             "depth_prepass": False,
             "instanced": 0,  # objects drawn in multi-draws (glshade.gl.instancing)
             "alone": 0,  # objects drawn one by one, a draw each (and shading)
@@ -1648,22 +1689,30 @@ class Renderer:
         uploaded once; runs past the table's most rows (the context's texture size) are
         drawn object by object. A frame that may be instanced has one shading, so each
         object one draw (n, 0). Returns the objects drawn so."""
-        kind, items = layout_kind(work.opts), work.frame.items
+        kind, items, stacked = layout_kind(work.opts), work.frame.items, work.frame.stacked
+        assert stacked is not None  # prepare_frame's frames have it
+        found, total = [], 0
         keys = [
             (self._program_shape(item, instanced=True), item.cull)
             if item_instanceable(item)
             else None
             for item in items
         ]
-        found, total = [], 0
         for start, stop in runs(keys):
             if total + stop - start <= self.max_table_rows:
                 found.append((start, stop))
                 total += stop - start
         if not found:
             return set()
-        grouped = [n for start, stop in found for n in range(start, stop)]
-        pool = self._pool(kind, [items[n] for n in grouped], [work.buffers[n] for n in grouped])
+        grouped = np.concatenate([np.arange(start, stop) for start, stop in found])
+        # each mesh once, where the grouped objects first meet it (Stacked.mesh_of)
+        firsts = np.sort(grouped[np.unique(stacked.mesh_of[grouped], return_index=True)[1]])
+        firsts_list = firsts.tolist()
+        pool = self._pool(
+            kind, [items[n] for n in firsts_list], [work.buffers[n] for n in firsts_list]
+        )
+        slot_of = np.zeros(len(stacked.mesh_of), dtype=np.int64)  # by mesh number
+        slot_of[stacked.mesh_of[firsts]] = pool.slots([items[n].mesh for n in firsts_list])
         if self._rows is None:  # one row a texel row of the table, at most
             rows_of = np.arange(int(self.ctx.info["GL_MAX_TEXTURE_SIZE"]), dtype="i4")
             self._rows = self.ctx.buffer(rows_of.tobytes())
@@ -1671,6 +1720,7 @@ class Renderer:
             self._table = self.ctx.buffer(reserve=4096, dynamic=True)
         row_texels = FIXED_TEXELS + len(items[grouped[0]].light_position)
         rows: list[DrawItem] = []
+        orders: list[np.ndarray] = []  # the rows' items, by position in the frame
         drawn: list[np.ndarray] = []
         n_commands = 0
         for start, stop in found:
@@ -1682,18 +1732,22 @@ class Renderer:
             buffers = (self._rows, self._table, row_texels)
             vao = pool.vertex_array(program, fmt, used, *buffers, work.prepass)
             members = list(items[start:stop])
+            order = np.arange(start, stop)
             if work.prepass:
                 members.reverse()  # as drawn
-            drawn.append(commands(pool.slots([m.mesh for m in members]), pool, len(rows)))
+                order = order[::-1]
+            drawn.append(commands(slot_of[stacked.mesh_of[order]], pool, len(rows)))
             rows += members
+            orders.append(order)
             first = stop - 1 if work.prepass else start  # the run's first draw in that order
             work.draws[first, 0] = (items[first], program, vao)
             work.faces_of[first, 0] = None
             work.instanced[first, 0] = (n_commands, len(drawn[-1]))
             n_commands += len(drawn[-1])
         work.chosen["instanced"] = len(rows)
-        self._upload_instances(instance_table(rows), np.concatenate(drawn))
-        return set(grouped)
+        table = instance_table(rows, stacked, np.concatenate(orders))
+        self._upload_instances(table, np.concatenate(drawn))
+        return set(grouped.tolist())
 
     def _pool(self, kind: str, items: list[DrawItem], buffers: list[_MeshBuffers]) -> MeshPool:
         """The shared vertex and index buffers of these objects' meshes in layout
@@ -1864,7 +1918,7 @@ class Renderer:
         shade = costs["fragment"] + costs["fragment_light"] * len(scene.lights)
         if opts.shading != "phong":
             shade = costs["fragment_gouraud"]
-        triangles = sum(len(item.mesh.faces) for item in frame.items)
+        triangles = _triangles(frame)
         saved = (fragments - covered) * shade  # shaded once per pixel, not per sample
         spent = triangles * costs["triangle"] + fragments * costs["depth_fragment"] * opts.samples
         return bool(saved > spent)
@@ -1887,7 +1941,7 @@ class Renderer:
         kept = self._kept_gouraud.get(work.query_key, 1.0)
         shade = costs["fragment"] + costs["fragment_light"] * lights - costs["fragment_gouraud"]
         saved = fragments * kept * shade
-        triangles = sum(len(item.mesh.faces) for item in work.frame.items)
+        triangles = _triangles(work.frame)
         per_triangle = costs["estimate_triangle"] + costs["estimate_triangle_light"] * lights
         spent = costs["estimate_base"] + triangles * per_triangle
         return bool(saved >= spent)
