@@ -629,6 +629,8 @@ class Stacked:
     cull : (n,) int64
     view_offset : (n, 3) float64 or None
         None for a perspective camera.
+    index : (n,) int64
+        Each item's object's index in the scene.
     mesh_of : (n,) int64
         Each item's mesh, numbered in the order the items first meet it: items with the
         same number share a mesh.
@@ -645,6 +647,7 @@ class Stacked:
     cull: np.ndarray
     centre: np.ndarray
     view_offset: np.ndarray | None
+    index: np.ndarray
     mesh_of: np.ndarray
 
 
@@ -754,6 +757,7 @@ def prepare_frame(scene: Scene, options: RenderOptions, reversed_z: bool = False
         cull,
         crowd.centre,
         view_offset,
+        np.array([index for index, _ in drawn], dtype=np.int64),
         crowd.mesh_of,
     )
     items = _draw_items(drawn, stacked, crowd.rows)

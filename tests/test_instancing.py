@@ -270,6 +270,25 @@ def test_a_crowds_next_frame_looks_up_no_buffers(renderer, monkeypatch):
     # the same Objects drawn again in a new Scene: still the same crowd
     renderer.render(scene.replace(Ia=(0.2, 0.2, 0.2)))
     assert len(looked_up) == 160
+    # the pre-pass draws the runs reversed: the kept materials' columns are made again
+    # for that order, and each frame is the one-by-one frame
+    for prepass in ("on", "off", "on"):
+        a = renderer.render(scene, outputs=OUTPUTS, depth_prepass=prepass)
+        assert a.info["instanced"] == 40
+        assert_same(a, one_by_one(renderer, scene, outputs=OUTPUTS, depth_prepass=prepass))
+
+
+def test_the_materials_columns_are_kept_and_read_back():
+    frame = prepare_frame(crowd(6, kind="distinct"), RenderOptions())
+    order, kept = np.arange(6)[::-1], {}
+    items = [frame.items[k] for k in order]
+    first = uniform_columns(items, ROW_LAYOUT, frame.stacked, order, kept)
+    assert sorted(kept) == ["u_ka", "u_kd", "u_ks", "u_ncoeff"]
+    assert not any(column.flags.writeable for column in kept.values())
+    kept["u_ka"] = np.full_like(kept["u_ka"], 7.0)  # read from it, not the materials
+    again = uniform_columns(items, ROW_LAYOUT, frame.stacked, order, kept)
+    assert (again["u_ka"] == 7.0).all() and np.array_equal(again["u_kd"], first["u_kd"])
+    assert np.array_equal(first["u_ka"], [item.material.ka for item in items])
 
 
 def test_the_frames_query_key_and_triangles_are_each_objects():

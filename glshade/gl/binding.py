@@ -169,6 +169,7 @@ def uniform_columns(
     names: Iterable[str],
     stacked: Stacked | None = None,
     rows: np.ndarray | None = None,
+    kept: dict[str, np.ndarray] | None = None,
 ) -> dict[str, np.ndarray]:
     """Per-object uniforms ``names`` of many objects, each stacked over ``items``: the
     values ``item_uniforms`` gives, without making each object's dict.
@@ -186,6 +187,10 @@ def uniform_columns(
         not read object by object.
     rows : (len(items),) int, optional
         Each item's row of ``stacked`` (with ``stacked``).
+    kept : dict of str to numpy.ndarray, optional
+        Columns of the objects' materials (``material.*``: their own, immutable) for
+        these items' objects in this order, kept by the caller: taken from it where it
+        holds them, else made and put in it.
 
     Returns
     -------
@@ -204,6 +209,8 @@ def uniform_columns(
             value = getattr(stacked, path) if path in fields else None
             if value is not None:
                 columns[name] = value[rows].astype(np.float64, copy=False)
+    if kept is not None:
+        columns.update((name, kept[name]) for name in names if name in kept)
     read = [name for name in names if name not in columns]
     if read:
         get = operator.attrgetter(*(_ITEM_VALUES[name][0] for name in read))
@@ -216,6 +223,9 @@ def uniform_columns(
                 columns[name] = np.concatenate(column).reshape(shape).astype(np.float64, copy=False)
             else:
                 columns[name] = np.array(column, dtype=np.float64)
+            if kept is not None and _ITEM_VALUES[name][0].startswith("material."):
+                columns[name].flags.writeable = False  # kept for frames to come
+                kept[name] = columns[name]
     return {
         name: columns[name].swapaxes(1, 2) if _ITEM_VALUES[name][1] else columns[name]
         for name in names

@@ -219,7 +219,10 @@ def item_instanceable(item: DrawItem) -> bool:
 
 
 def instance_table(
-    items: Sequence[DrawItem], stacked: Stacked | None = None, rows: np.ndarray | None = None
+    items: Sequence[DrawItem],
+    stacked: Stacked | None = None,
+    rows: np.ndarray | None = None,
+    kept: dict[str, np.ndarray] | None = None,
 ) -> np.ndarray:
     """The rows of ``items``' instances: each its ``item_uniforms`` (``uniform_columns``)
     cast to float32, laid out as ROW_LAYOUT says (the texels shaders/instancing_vertex.glsl reads).
@@ -232,6 +235,9 @@ def instance_table(
         The frame's stacked arrays, of which ``items`` are the rows ``rows``: the values
         it holds are gathered from it for all items at once (``uniform_columns``).
     rows : (len(items),) int, optional
+    kept : dict, optional
+        The materials' columns of the same objects in the same order, kept by the
+        caller between frames (``uniform_columns``).
 
     Returns
     -------
@@ -250,7 +256,7 @@ def instance_table(
     if not items:
         return table
     # matrices transposed: row i is GL's column i
-    columns = uniform_columns(items, ROW_LAYOUT, stacked, rows)
+    columns = uniform_columns(items, ROW_LAYOUT, stacked, rows, kept)
     for name, field in ROW_LAYOUT.items():
         lo, hi = field.channels
         texels = n_lights if field.texels is None else field.texels

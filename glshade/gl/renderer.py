@@ -867,10 +867,10 @@ class Renderer:
         # the frame's item uniforms as bytes, by the item's id (_set_uniforms)
         self._item_bytes: dict[int, dict[str, bytes]] = {}
         self._meshes: OrderedDict[tuple[int, int], _MeshBuffers] = OrderedDict()
-        # lookups, releases and uploads of _meshes so far, and the last frame's mesh_of
-        # (weakly), that count after its lookups, and its buffers (_frame_buffers)
+        # lookups, releases and uploads of _meshes so far (_frame_buffers)
         self._cache_changes = 0
-        self._last_buffers: tuple[weakref.ref[np.ndarray], int, list[_MeshBuffers]] | None = None
+        # the last crowd's mesh_of (weakly) and what was derived of its objects
+        self._crowd: tuple[weakref.ref[np.ndarray], dict[Any, Any]] | None = None
         self._textures: dict[int, tuple[weakref.ref[Texture], moderngl.Texture]] = {}
         # by (dtype 'f4'|'f1', samples, extra outputs)
         self._targets: dict[tuple[str, int, tuple[str, ...]], _Target] = {}
@@ -934,19 +934,30 @@ class Renderer:
         self._meshes.move_to_end(key)
         return buffers
 
+    def _crowd_facts(self, frame: Frame) -> dict[Any, Any]:
+        """What this renderer derives from the frame's objects alone (their buffers,
+        instancing keys, materials' columns), kept while frames bring the same
+        ``Stacked.mesh_of`` array: prepare's kept crowd, made only for the same Objects
+        in the same order (immutable, so their meshes and materials are the same too).
+        Held for the last crowd drawn, weakly: a new crowd starts an empty dict."""
+        assert frame.stacked is not None  # prepare_frame's frames have it
+        mesh_of = frame.stacked.mesh_of
+        if self._crowd is None or self._crowd[0]() is not mesh_of:
+            self._crowd = (weakref.ref(mesh_of), {})
+        return self._crowd[1]
+
     def _frame_buffers(self, frame: Frame) -> list[_MeshBuffers]:
         """Each item's buffers (``_buffers``), then the older meshes evicted (``_evict``).
         The last frame's list serves again, with no lookup, where that frame drew the
-        same crowd (its ``Stacked.mesh_of``, which the crowd's kept facts hold: the same
-        Objects, so the same meshes and materials) and the cache has not changed since
-        (no lookup, release or upload: the frame's meshes are still the latest used)."""
-        assert frame.stacked is not None  # prepare_frame's frames have it
-        mesh_of, last = frame.stacked.mesh_of, self._last_buffers
-        if last is not None and last[0]() is mesh_of and last[1] == self._cache_changes:
-            return last[2]
+        same crowd (``_crowd_facts``) and the cache has not changed since (no lookup,
+        release or upload: the frame's meshes are still the latest used)."""
+        facts = self._crowd_facts(frame)
+        last = facts.get("buffers")
+        if last is not None and last[0] == self._cache_changes:
+            return last[1]
         buffers = [self._buffers(item.mesh, item.material) for item in frame.items]
         self._evict(len({id(b) for b in buffers}))  # the frame's meshes, each once
-        self._last_buffers = (weakref.ref(mesh_of), self._cache_changes, buffers)
+        facts["buffers"] = (self._cache_changes, buffers)
         return buffers
 
     def _texture(self, texture: Texture) -> moderngl.Texture:
@@ -1692,12 +1703,16 @@ class Renderer:
         kind, items, stacked = layout_kind(work.opts), work.frame.items, work.frame.stacked
         assert stacked is not None  # prepare_frame's frames have it
         found, total = [], 0
-        keys = [
-            (self._program_shape(item, instanced=True), item.cull)
-            if item_instanceable(item)
-            else None
-            for item in items
-        ]
+        facts = self._crowd_facts(work.frame)
+        shapes = facts.get(("shapes", work.frame.orthographic))  # the objects' alone
+        if shapes is None:
+            shapes = [
+                self._program_shape(item, instanced=True) if item_instanceable(item) else None
+                for item in items
+            ]
+            facts["shapes", work.frame.orthographic] = shapes
+        culls = stacked.cull.tolist()
+        keys = [None if s is None else (s, c) for s, c in zip(shapes, culls, strict=True)]
         for start, stop in runs(keys):
             if total + stop - start <= self.max_table_rows:
                 found.append((start, stop))
@@ -1745,7 +1760,13 @@ class Renderer:
             work.instanced[first, 0] = (n_commands, len(drawn[-1]))
             n_commands += len(drawn[-1])
         work.chosen["instanced"] = len(rows)
-        table = instance_table(rows, stacked, np.concatenate(orders))
+        order = np.concatenate(orders)
+        # the materials' columns in this order (the objects' own), kept with the crowd
+        # for the last order drawn (the runs change with the culling signs)
+        materials = facts.get("materials")
+        if materials is None or materials[0] != order.tobytes():
+            materials = facts["materials"] = (order.tobytes(), {})
+        table = instance_table(rows, stacked, order, materials[1])
         self._upload_instances(table, np.concatenate(drawn))
         return set(grouped.tolist())
 
