@@ -5,6 +5,7 @@ table; the pixels are those of the same objects drawn one by one, bit for bit.""
 from __future__ import annotations
 
 import dataclasses
+import gc
 
 import numpy as np
 import pytest
@@ -302,7 +303,11 @@ def test_the_frames_query_key_and_triangles_are_each_objects():
     scene = crowd(9, kind="mixed")
     frame = prepare_frame(scene, RenderOptions())
     assert _triangles(frame) == sum(len(item.mesh.faces) for item in frame.items)
-    assert [id(m) for m in _frame_meshes(frame)] == list({id(i.mesh): 0 for i in frame.items})
+    ids, faces = _frame_meshes(frame)
+    assert list(ids) == list({id(i.mesh): 0 for i in frame.items})
+    assert faces.tolist() == [len({id(i.mesh): i.mesh for i in frame.items}[k].faces) for k in ids]
+    facts: dict = {}
+    assert _triangles(frame, facts) == _triangles(frame) and facts["meshes"][0] == ids
     # the same objects' meshes and culls, in order: the same key; anything else, not
     assert key(scene) == key(scene.replace(Ia=(0.1, 0.1, 0.1)))
     assert key(scene) != key(scene, cull="none")
@@ -430,3 +435,23 @@ def test_a_crowd_of_some_instanceable_objects_draws_the_others_alone(renderer):
     a = renderer.render(scene, outputs=OUTPUTS)
     assert (a.info["instanced"], a.info["alone"]) == (5, 1)  # runs of 2 and 3
     assert_same(a, one_by_one(renderer, scene, outputs=OUTPUTS))
+
+
+def test_the_sweep_looks_for_gone_buffers_only_after_a_mesh_goes(renderer, monkeypatch):
+    from glshade.gl.renderer import _MeshBuffers
+
+    renderer.forget()
+    scene = crowd(12, kind="distinct")
+    renderer.render(scene)
+    asked = []
+    alive = _MeshBuffers.alive
+    monkeypatch.setattr(_MeshBuffers, "alive", lambda self: asked.append(self) or alive(self))
+    renderer.render(scene)
+    assert asked == []  # nothing went: nothing looked at
+    other = crowd(3, kind="distinct")
+    renderer.render(other)
+    assert len(renderer._meshes) == 15 and len(renderer._pools) == 2
+    del other
+    gc.collect()
+    renderer.render(scene)  # its three meshes went: their buffers and pool are freed
+    assert len(asked) >= 15 and len(renderer._meshes) == 12 and len(renderer._pools) == 1

@@ -29,7 +29,7 @@ from __future__ import annotations
 import dataclasses
 import re
 import weakref
-from collections.abc import Hashable, Sequence
+from collections.abc import Callable, Hashable, Sequence
 from typing import TYPE_CHECKING, Any
 
 import moderngl
@@ -311,6 +311,8 @@ class MeshPool:
         those.
     names : sequence of str
         The vertex rows' attributes, as the vertex shaders call them.
+    gone : callable, optional
+        Called (with the weak reference) as a mesh of the pool goes.
     """
 
     def __init__(
@@ -319,10 +321,11 @@ class MeshPool:
         meshes: Sequence[Mesh],
         parts: Sequence[tuple[np.ndarray, np.ndarray]],
         names: Sequence[str],
+        gone: Callable[[Any], None] | None = None,
     ) -> None:
         self.ctx = ctx
         self.names = list(names)
-        self._meshes = [weakref.ref(mesh) for mesh in meshes]
+        self._meshes = [weakref.ref(mesh, gone) for mesh in meshes]
         self._slots = {id(mesh): k for k, mesh in enumerate(meshes)}
         self.n_faces = np.array([len(faces) for _, faces in parts], dtype=np.int64)
         n_vertices = np.array([len(data) for data, _ in parts], dtype=np.int64)

@@ -209,6 +209,7 @@ class _MeshBuffers:
         mesh: Mesh,
         material: Material,
         unbound: moderngl.Framebuffer,
+        gone: Callable[[Any], None] | None = None,
     ) -> None:
         self.ctx = ctx
         # bound after the estimate's pass, so that none of its framebuffers is bound when
@@ -216,9 +217,10 @@ class _MeshBuffers:
         self._unbound = unbound
         self.origin, self.scale = origin_and_scale(mesh)
         self.n_faces = len(mesh.faces)
-        self._mesh = weakref.ref(mesh)
+        # gone: called as either goes (the renderer's sweep then looks for dead buffers)
+        self._mesh = weakref.ref(mesh, gone)
         # a per-vertex material is part of the vertex data, a uniform one is not
-        self._material = weakref.ref(material) if material.per_vertex else None
+        self._material = weakref.ref(material, gone) if material.per_vertex else None
         self._normals: np.ndarray | None = None
         self._layouts: dict[str, tuple[moderngl.Buffer, list[str], moderngl.Buffer | None]] = {}
         self._vaos: dict[tuple[int, str, str | None, bool], moderngl.VertexArray] = {}
@@ -654,18 +656,29 @@ def _union(a: tuple[int, int, int, int], b: tuple[int, int, int, int]) -> tuple[
     return x0, y0, x1 - x0, y1 - y0
 
 
-def _frame_meshes(frame: Frame) -> list[Mesh]:
-    """The frame's meshes, each once, numbered as its ``Stacked.mesh_of`` numbers them
-    (the order its items first meet them)."""
+def _frame_meshes(
+    frame: Frame, facts: dict[Any, Any] | None = None
+) -> tuple[tuple[int, ...], np.ndarray]:
+    """The ids of the frame's meshes, each once, numbered as its ``Stacked.mesh_of``
+    numbers them (the order its items first meet them), and each one's faces; kept in
+    ``facts`` (a crowd's, ``Renderer._crowd_facts``: its objects, alive while it is
+    drawn, hold the meshes) once made."""
+    if facts is not None and "meshes" in facts:
+        return facts["meshes"]
     assert frame.stacked is not None  # prepare_frame's frames have it
     first = np.unique(frame.stacked.mesh_of, return_index=True)[1]
-    return [frame.items[k].mesh for k in first.tolist()]
+    meshes = [frame.items[k].mesh for k in first.tolist()]
+    found = tuple(id(m) for m in meshes), np.array([len(m.faces) for m in meshes], np.int64)
+    if facts is not None:
+        facts["meshes"] = found
+    return found
 
 
-def _triangles(frame: Frame) -> int:
-    """The triangles the frame's items draw: each mesh's faces, times its objects."""
+def _triangles(frame: Frame, facts: dict[Any, Any] | None = None) -> int:
+    """The triangles the frame's items draw: each mesh's faces, times its objects
+    (``facts``: as ``_frame_meshes``)."""
     assert frame.stacked is not None  # prepare_frame's frames have it
-    faces = np.array([len(mesh.faces) for mesh in _frame_meshes(frame)], dtype=np.int64)
+    faces = _frame_meshes(frame, facts)[1]
     return int(np.bincount(frame.stacked.mesh_of, minlength=len(faces)) @ faces)
 
 
@@ -750,6 +763,8 @@ class _FrameWork:
     # a multi-draw's first (n, k): its first command of the frame's and how many
     instanced: dict[tuple[int, int], tuple[int, int]] = dataclasses.field(default_factory=dict)
     budget: bool = False  # the error budget's split runs (_split_pays), else plain shading
+    # what the renderer keeps of the frame's crowd (Renderer._crowd_facts)
+    facts: dict[Any, Any] = dataclasses.field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.split = [None] * len(self.buffers)  # one shading for all, unless split
@@ -774,7 +789,7 @@ class _FrameWork:
         camera, stacked = self.scene.camera, self.frame.stacked
         assert stacked is not None  # prepare_frame's frames have it
         # each object's (mesh, cull) as each mesh once and the objects' numbers of them
-        meshes = tuple(id(mesh) for mesh in _frame_meshes(self.frame))
+        meshes = _frame_meshes(self.frame, self.facts)[0]
         objects = (meshes, stacked.mesh_of.tobytes(), stacked.cull.tobytes())
         return (camera.rows, camera.cols, self.opts.samples, objects)
 
@@ -869,6 +884,16 @@ class Renderer:
         self._meshes: OrderedDict[tuple[int, int], _MeshBuffers] = OrderedDict()
         # lookups, releases and uploads of _meshes so far (_frame_buffers)
         self._cache_changes = 0
+        # meshes and materials of buffers and pools gone, counted as they go (a weak
+        # reference's callback, holding the list, not the renderer), and that count at
+        # the last sweep (_sweep)
+        deaths = self._deaths = [0]
+
+        def gone(_: Any) -> None:
+            deaths[0] += 1
+
+        self._gone = gone
+        self._swept = 0
         # the last crowd's mesh_of (weakly) and what was derived of its objects
         self._crowd: tuple[weakref.ref[np.ndarray], dict[Any, Any]] | None = None
         self._textures: dict[int, tuple[weakref.ref[Texture], moderngl.Texture]] = {}
@@ -929,7 +954,7 @@ class Renderer:
             self._meshes.pop(key).release()  # a dead mesh's id, reused by a new one
             buffers = None
         if buffers is None:
-            buffers = _MeshBuffers(self.ctx, mesh, material, self._unbound)
+            buffers = _MeshBuffers(self.ctx, mesh, material, self._unbound, self._gone)
             self._meshes[key] = buffers
         self._meshes.move_to_end(key)
         return buffers
@@ -986,7 +1011,10 @@ class Renderer:
 
     def _sweep(self) -> None:
         """Free the GPU buffers of meshes that are gone (once a frame, before its
-        lookups)."""
+        lookups), where any mesh or material they hold has gone since the last sweep."""
+        if self._deaths[0] == self._swept:
+            return
+        self._swept = self._deaths[0]  # one that goes during the scan: the next sweep's
         for key in [k for k, b in self._meshes.items() if not b.alive()]:
             self._meshes.pop(key).release()
             self._cache_changes += 1
@@ -1536,6 +1564,7 @@ class Renderer:
         self._sweep()
         buffers = self._frame_buffers(frame)
         work = _FrameWork(scene, opts, model, frame, target, box, buffers)
+        work.facts = self._crowd_facts(frame)
         assert frame.stacked is not None  # prepare_frame's frames have it
         work.chosen = {
             "box": (camera.rows - box[1] - box[3], box[0], box[3], box[2]),  # top-left rows
@@ -1576,7 +1605,7 @@ class Renderer:
             plan.append(self._painter_pass)
         else:
             work.prepass = self._choose_prepass(
-                work.scene, work.opts, work.frame, work.box, work.query_key
+                work.scene, work.opts, work.frame, work.box, work.query_key, work.facts
             )
             work.chosen["depth_prepass"] = work.prepass
             plan.append(self._depth_pass)
@@ -1777,7 +1806,9 @@ class Renderer:
         unique = {id(item.mesh): (item, b) for item, b in zip(items, buffers, strict=True)}
         key = (kind, frozenset(unique))
         pool = self._pools.get(key)
-        if pool is not None and not pool.alive():  # a gone mesh's id, reused by a new one
+        # a gone mesh's id, reused by a new one; none can be where no mesh went since the
+        # frame's sweep, which released every pool of a gone mesh
+        if pool is not None and self._deaths[0] != self._swept and not pool.alive():
             self._pools.pop(key).release()
             pool = None
         if pool is None:
@@ -1788,7 +1819,7 @@ class Renderer:
                 names.add(tuple(attributes))
             assert len(names) == 1, names  # uniform, untextured materials: one layout
             meshes = [item.mesh for item, _ in unique.values()]
-            pool = MeshPool(self.ctx, meshes, parts, list(names.pop()))
+            pool = MeshPool(self.ctx, meshes, parts, list(names.pop()), self._gone)
             self._pools[key] = pool
             while len(self._pools) > POOLS_KEPT:
                 self._pools.popitem(last=False)[1].release()
@@ -1922,6 +1953,7 @@ class Renderer:
         frame: Frame,
         box: tuple[int, int, int, int],
         key: tuple[Any, ...],
+        facts: dict[Any, Any] | None = None,
     ) -> bool:
         """The depth pre-pass where the cost model says it pays (COSTS): it saves shading
         the fragments that pass the depth test but are later overdrawn, and costs a
@@ -1939,7 +1971,7 @@ class Renderer:
         shade = costs["fragment"] + costs["fragment_light"] * len(scene.lights)
         if opts.shading != "phong":
             shade = costs["fragment_gouraud"]
-        triangles = _triangles(frame)
+        triangles = _triangles(frame, facts)
         saved = (fragments - covered) * shade  # shaded once per pixel, not per sample
         spent = triangles * costs["triangle"] + fragments * costs["depth_fragment"] * opts.samples
         return bool(saved > spent)
@@ -1962,7 +1994,7 @@ class Renderer:
         kept = self._kept_gouraud.get(work.query_key, 1.0)
         shade = costs["fragment"] + costs["fragment_light"] * lights - costs["fragment_gouraud"]
         saved = fragments * kept * shade
-        triangles = _triangles(work.frame)
+        triangles = _triangles(work.frame, work.facts)
         per_triangle = costs["estimate_triangle"] + costs["estimate_triangle_light"] * lights
         spent = costs["estimate_base"] + triangles * per_triangle
         return bool(saved >= spent)
