@@ -1564,7 +1564,7 @@ class Renderer:
         self._sweep()
         buffers = self._frame_buffers(frame)
         work = _FrameWork(scene, opts, model, frame, target, box, buffers)
-        work.facts = self._crowd_facts(frame)
+        work.facts = self._crowd_facts(frame)  # the dict _frame_buffers kept its list in
         assert frame.stacked is not None  # prepare_frame's frames have it
         work.chosen = {
             "box": (camera.rows - box[1] - box[3], box[0], box[3], box[2]),  # top-left rows
@@ -1731,8 +1731,7 @@ class Renderer:
         object one draw (n, 0). Returns the objects drawn so."""
         kind, items, stacked = layout_kind(work.opts), work.frame.items, work.frame.stacked
         assert stacked is not None  # prepare_frame's frames have it
-        found, total = [], 0
-        facts = self._crowd_facts(work.frame)
+        found, total, facts = [], 0, work.facts
         shapes = facts.get(("shapes", work.frame.orthographic))  # the objects' alone
         if shapes is None:
             shapes = [
