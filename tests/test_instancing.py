@@ -5,6 +5,7 @@ table; the pixels are those of the same objects drawn one by one, bit for bit.""
 from __future__ import annotations
 
 import dataclasses
+import gc
 
 import numpy as np
 import pytest
@@ -234,6 +235,92 @@ def test_the_table_holds_the_uniforms_in_float32():
     assert np.abs(table[:, 11, :3]).max() < 100
 
 
+@pytest.mark.parametrize("kind", MESHES)
+def test_the_table_from_the_stacked_rows_is_the_items_table(kind):
+    frame = prepare_frame(crowd(9, offset=1e5, kind=kind), RenderOptions())
+    order = np.array([4, 3, 2, 1, 0, 6, 7, 8])  # a run reversed (the pre-pass), then one
+    items = [frame.items[k] for k in order]
+    table = instance_table(items, frame.stacked, order)
+    assert table.dtype == np.float32
+    assert np.array_equal(table.view(np.uint32), instance_table(items).view(np.uint32))
+    names = list(ROW_LAYOUT)
+    gathered = uniform_columns(items, names, frame.stacked, order)
+    for name, column in uniform_columns(items, names).items():
+        assert np.array_equal(gathered[name], column), name
+
+
+def test_a_crowds_next_frame_looks_up_no_buffers(renderer, monkeypatch):
+    renderer.forget()
+    scene = crowd(40, kind="distinct")  # kept facts from 32 objects (prepare's crowds)
+    looked_up = []
+    lookup = renderer._buffers
+    monkeypatch.setattr(renderer, "_buffers", lambda *a: looked_up.append(a) or lookup(*a))
+    a = renderer.render(scene, outputs=OUTPUTS)
+    assert len(looked_up) == 40
+    b = renderer.render(scene, outputs=OUTPUTS)  # the same crowd, the cache unchanged
+    assert len(looked_up) == 40
+    assert_same(a, b)
+    renderer.render(crowd(40))  # another crowd's lookups: this one's are made again
+    assert len(looked_up) == 80
+    renderer.render(scene)
+    assert len(looked_up) == 120
+    renderer.forget()  # its buffers released: looked up (and uploaded) again
+    c = renderer.render(scene, outputs=OUTPUTS)
+    assert len(looked_up) == 160
+    assert_same(a, c)
+    # the same Objects drawn again in a new Scene: still the same crowd
+    renderer.render(scene.replace(Ia=(0.2, 0.2, 0.2)))
+    assert len(looked_up) == 160
+    # the pre-pass draws the runs reversed: the kept materials' columns are made again
+    # for that order, and each frame is the one-by-one frame
+    for prepass in ("on", "off", "on"):
+        a = renderer.render(scene, outputs=OUTPUTS, depth_prepass=prepass)
+        assert a.info["instanced"] == 40
+        assert_same(a, one_by_one(renderer, scene, outputs=OUTPUTS, depth_prepass=prepass))
+
+
+def test_the_materials_columns_are_kept_and_read_back():
+    frame = prepare_frame(crowd(6, kind="distinct"), RenderOptions())
+    order, kept = np.arange(6)[::-1], {}
+    items = [frame.items[k] for k in order]
+    first = uniform_columns(items, ROW_LAYOUT, frame.stacked, order, kept)
+    assert sorted(kept) == ["u_ka", "u_kd", "u_ks", "u_ncoeff"]
+    assert not any(column.flags.writeable for column in kept.values())
+    kept["u_ka"] = np.full_like(kept["u_ka"], 7.0)  # read from it, not the materials
+    again = uniform_columns(items, ROW_LAYOUT, frame.stacked, order, kept)
+    assert (again["u_ka"] == 7.0).all() and np.array_equal(again["u_kd"], first["u_kd"])
+    assert np.array_equal(first["u_ka"], [item.material.ka for item in items])
+
+
+def test_the_frames_query_key_and_triangles_are_each_objects():
+    from glshade.gl.renderer import _frame_meshes, _FrameWork, _triangles
+
+    def key(scene, **options):
+        opts = make_options(None, **options)
+        frame = prepare_frame(scene, opts)
+        return _FrameWork(scene, opts, None, frame, None, (0, 0, 1, 1), []).query_key
+
+    scene = crowd(9, kind="mixed")
+    frame = prepare_frame(scene, RenderOptions())
+    assert _triangles(frame) == sum(len(item.mesh.faces) for item in frame.items)
+    ids, faces = _frame_meshes(frame)
+    assert list(ids) == list({id(i.mesh): 0 for i in frame.items})
+    assert faces.tolist() == [len({id(i.mesh): i.mesh for i in frame.items}[k].faces) for k in ids]
+    facts: dict = {}
+    assert _triangles(frame, facts) == _triangles(frame) and facts["meshes"][0] == ids
+    # the same objects' meshes and culls, in order: the same key; anything else, not
+    assert key(scene) == key(scene.replace(Ia=(0.1, 0.1, 0.1)))
+    assert key(scene) != key(scene, cull="none")
+    objects = list(scene.objects)
+    objects[1], objects[2] = objects[2], objects[1]  # meshes (a, a, b) -> (a, b, a)
+    assert key(scene) != key(scene.replace(objects=objects))
+    objects = list(scene.objects)
+    o = objects[5]  # an equal mesh, but another one: its buffers are others
+    mesh = glshade.Mesh(o.mesh.vertices, o.mesh.faces)
+    objects[5] = glshade.Object(mesh, o.pose, o.material, allow_scale=o.allow_scale)
+    assert key(scene) != key(scene.replace(objects=objects))
+
+
 def test_runs_group_equal_neighbours_only():
     assert runs(["a", "a", "b", None, None, "a", "a", "a"]) == [(0, 2), (5, 8)]
     assert runs(["a", "b", "a"]) == [] and runs([None, None]) == []
@@ -348,3 +435,23 @@ def test_a_crowd_of_some_instanceable_objects_draws_the_others_alone(renderer):
     a = renderer.render(scene, outputs=OUTPUTS)
     assert (a.info["instanced"], a.info["alone"]) == (5, 1)  # runs of 2 and 3
     assert_same(a, one_by_one(renderer, scene, outputs=OUTPUTS))
+
+
+def test_the_sweep_looks_for_gone_buffers_only_after_a_mesh_goes(renderer, monkeypatch):
+    from glshade.gl.renderer import _MeshBuffers
+
+    renderer.forget()
+    scene = crowd(12, kind="distinct")
+    renderer.render(scene)
+    asked = []
+    alive = _MeshBuffers.alive
+    monkeypatch.setattr(_MeshBuffers, "alive", lambda self: asked.append(self) or alive(self))
+    renderer.render(scene)
+    assert asked == []  # nothing went: nothing looked at
+    other = crowd(3, kind="distinct")
+    renderer.render(other)
+    assert len(renderer._meshes) == 15 and len(renderer._pools) == 2
+    del other
+    gc.collect()
+    renderer.render(scene)  # its three meshes went: their buffers and pool are freed
+    assert len(asked) >= 15 and len(renderer._meshes) == 12 and len(renderer._pools) == 1

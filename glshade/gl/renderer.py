@@ -209,6 +209,7 @@ class _MeshBuffers:
         mesh: Mesh,
         material: Material,
         unbound: moderngl.Framebuffer,
+        gone: Callable[[Any], None] | None = None,
     ) -> None:
         self.ctx = ctx
         # bound after the estimate's pass, so that none of its framebuffers is bound when
@@ -216,9 +217,10 @@ class _MeshBuffers:
         self._unbound = unbound
         self.origin, self.scale = origin_and_scale(mesh)
         self.n_faces = len(mesh.faces)
-        self._mesh = weakref.ref(mesh)
+        # gone: called as either goes (the renderer's sweep then looks for dead buffers)
+        self._mesh = weakref.ref(mesh, gone)
         # a per-vertex material is part of the vertex data, a uniform one is not
-        self._material = weakref.ref(material) if material.per_vertex else None
+        self._material = weakref.ref(material, gone) if material.per_vertex else None
         self._normals: np.ndarray | None = None
         self._layouts: dict[str, tuple[moderngl.Buffer, list[str], moderngl.Buffer | None]] = {}
         self._vaos: dict[tuple[int, str, str | None, bool], moderngl.VertexArray] = {}
@@ -654,6 +656,32 @@ def _union(a: tuple[int, int, int, int], b: tuple[int, int, int, int]) -> tuple[
     return x0, y0, x1 - x0, y1 - y0
 
 
+def _frame_meshes(
+    frame: Frame, facts: dict[Any, Any] | None = None
+) -> tuple[tuple[int, ...], np.ndarray]:
+    """The ids of the frame's meshes, each once, numbered as its ``Stacked.mesh_of``
+    numbers them (the order its items first meet them), and each one's faces; kept in
+    ``facts`` (a crowd's, ``Renderer._crowd_facts``: its objects, alive while it is
+    drawn, hold the meshes) once made."""
+    if facts is not None and "meshes" in facts:
+        return facts["meshes"]
+    assert frame.stacked is not None  # prepare_frame's frames have it
+    first = np.unique(frame.stacked.mesh_of, return_index=True)[1]
+    meshes = [frame.items[k].mesh for k in first.tolist()]
+    found = tuple(id(m) for m in meshes), np.array([len(m.faces) for m in meshes], np.int64)
+    if facts is not None:
+        facts["meshes"] = found
+    return found
+
+
+def _triangles(frame: Frame, facts: dict[Any, Any] | None = None) -> int:
+    """The triangles the frame's items draw: each mesh's faces, times its objects
+    (``facts``: as ``_frame_meshes``)."""
+    assert frame.stacked is not None  # prepare_frame's frames have it
+    faces = _frame_meshes(frame, facts)[1]
+    return int(np.bincount(frame.stacked.mesh_of, minlength=len(faces)) @ faces)
+
+
 # each array of an Image a frame writes: its shape after (M, N) and its dtype
 _ARRAYS: dict[str, tuple[tuple[int, ...], type]] = {
     "color": ((3,), np.float32),
@@ -735,6 +763,8 @@ class _FrameWork:
     # a multi-draw's first (n, k): its first command of the frame's and how many
     instanced: dict[tuple[int, int], tuple[int, int]] = dataclasses.field(default_factory=dict)
     budget: bool = False  # the error budget's split runs (_split_pays), else plain shading
+    # what the renderer keeps of the frame's crowd (Renderer._crowd_facts)
+    facts: dict[Any, Any] = dataclasses.field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.split = [None] * len(self.buffers)  # one shading for all, unless split
@@ -756,8 +786,11 @@ class _FrameWork:
     @functools.cached_property
     def query_key(self) -> tuple[Any, ...]:
         """The same objects, size and samples: the last such frame's fragments compare."""
-        camera = self.scene.camera
-        objects = tuple((id(i.mesh), i.cull) for i in self.frame.items)
+        camera, stacked = self.scene.camera, self.frame.stacked
+        assert stacked is not None  # prepare_frame's frames have it
+        # each object's (mesh, cull) as each mesh once and the objects' numbers of them
+        meshes = _frame_meshes(self.frame, self.facts)[0]
+        objects = (meshes, stacked.mesh_of.tobytes(), stacked.cull.tobytes())
         return (camera.rows, camera.cols, self.opts.samples, objects)
 
 
@@ -849,6 +882,20 @@ class Renderer:
         # the frame's item uniforms as bytes, by the item's id (_set_uniforms)
         self._item_bytes: dict[int, dict[str, bytes]] = {}
         self._meshes: OrderedDict[tuple[int, int], _MeshBuffers] = OrderedDict()
+        # lookups, releases and uploads of _meshes so far (_frame_buffers)
+        self._cache_changes = 0
+        # meshes and materials of buffers and pools gone, counted as they go (a weak
+        # reference's callback, holding the list, not the renderer), and that count at
+        # the last sweep (_sweep)
+        deaths = self._deaths = [0]
+
+        def gone(_: Any) -> None:
+            deaths[0] += 1
+
+        self._gone = gone
+        self._swept = 0
+        # the last crowd's mesh_of (weakly) and what was derived of its objects
+        self._crowd: tuple[weakref.ref[np.ndarray], dict[Any, Any]] | None = None
         self._textures: dict[int, tuple[weakref.ref[Texture], moderngl.Texture]] = {}
         # by (dtype 'f4'|'f1', samples, extra outputs)
         self._targets: dict[tuple[str, int, tuple[str, ...]], _Target] = {}
@@ -898,6 +945,7 @@ class Renderer:
     def _buffers(self, mesh: Mesh, material: Material | None = None) -> _MeshBuffers:
         """The buffers of ``mesh``; a per-vertex ``material`` (an object's own) is part of
         the vertex data, so it is part of the key."""
+        self._cache_changes += 1  # its order, at least (_frame_buffers)
         material = mesh.material if material is None else material
         # the layout holds in_uv for a textured material
         key = (id(mesh), id(material) if material.per_vertex else int(material.textured))
@@ -906,9 +954,35 @@ class Renderer:
             self._meshes.pop(key).release()  # a dead mesh's id, reused by a new one
             buffers = None
         if buffers is None:
-            buffers = _MeshBuffers(self.ctx, mesh, material, self._unbound)
+            buffers = _MeshBuffers(self.ctx, mesh, material, self._unbound, self._gone)
             self._meshes[key] = buffers
         self._meshes.move_to_end(key)
+        return buffers
+
+    def _crowd_facts(self, frame: Frame) -> dict[Any, Any]:
+        """What this renderer derives from the frame's objects alone (their buffers,
+        instancing keys, materials' columns), kept while frames bring the same
+        ``Stacked.mesh_of`` array: prepare's kept crowd, made only for the same Objects
+        in the same order (immutable, so their meshes and materials are the same too).
+        Held for the last crowd drawn, weakly: a new crowd starts an empty dict."""
+        assert frame.stacked is not None  # prepare_frame's frames have it
+        mesh_of = frame.stacked.mesh_of
+        if self._crowd is None or self._crowd[0]() is not mesh_of:
+            self._crowd = (weakref.ref(mesh_of), {})
+        return self._crowd[1]
+
+    def _frame_buffers(self, frame: Frame) -> list[_MeshBuffers]:
+        """Each item's buffers (``_buffers``), then the older meshes evicted (``_evict``).
+        The last frame's list serves again, with no lookup, where that frame drew the
+        same crowd (``_crowd_facts``) and the cache has not changed since (no lookup,
+        release or upload: the frame's meshes are still the latest used)."""
+        facts = self._crowd_facts(frame)
+        last = facts.get("buffers")
+        if last is not None and last[0] == self._cache_changes:
+            return last[1]
+        buffers = [self._buffers(item.mesh, item.material) for item in frame.items]
+        self._evict(len({id(b) for b in buffers}))  # the frame's meshes, each once
+        facts["buffers"] = (self._cache_changes, buffers)
         return buffers
 
     def _texture(self, texture: Texture) -> moderngl.Texture:
@@ -937,9 +1011,13 @@ class Renderer:
 
     def _sweep(self) -> None:
         """Free the GPU buffers of meshes that are gone (once a frame, before its
-        lookups)."""
+        lookups), where any mesh or material they hold has gone since the last sweep."""
+        if self._deaths[0] == self._swept:
+            return
+        self._swept = self._deaths[0]  # one that goes during the scan: the next sweep's
         for key in [k for k, b in self._meshes.items() if not b.alive()]:
             self._meshes.pop(key).release()
+            self._cache_changes += 1
         for pool_key in [k for k, p in self._pools.items() if not p.alive()]:
             self._pools.pop(pool_key).release()
 
@@ -956,6 +1034,7 @@ class Renderer:
             if older <= MESH_CACHE_SIZE or total <= MESH_CACHE_BYTES:
                 break
             self._meshes.popitem(last=False)[1].release()
+            self._cache_changes += 1
             older, total = older - 1, total - size
 
     def _framebuffer(
@@ -1013,6 +1092,7 @@ class Renderer:
         for pool in self._pools.values():
             pool.release()
         self._meshes.clear()
+        self._cache_changes += 1
         self._pools.clear()
         for _, gl_texture in self._textures.values():
             gl_texture.release()
@@ -1482,12 +1562,13 @@ class Renderer:
         self._last_split = None
         box = screen_box(scene, frame)
         self._sweep()
-        buffers = [self._buffers(item.mesh, item.material) for item in frame.items]
-        self._evict(len({id(b) for b in buffers}))  # the frame's meshes, each once
+        buffers = self._frame_buffers(frame)
         work = _FrameWork(scene, opts, model, frame, target, box, buffers)
+        work.facts = self._crowd_facts(frame)  # the dict _frame_buffers kept its list in
+        assert frame.stacked is not None  # prepare_frame's frames have it
         work.chosen = {
             "box": (camera.rows - box[1] - box[3], box[0], box[3], box[2]),  # top-left rows
-            "culled": sum(item.cull != 0 for item in frame.items),
+            "culled": int(np.count_nonzero(frame.stacked.cull)),
             "depth_prepass": False,
             "instanced": 0,  # objects drawn in multi-draws (glshade.gl.instancing)
             "alone": 0,  # objects drawn one by one, a draw each (and shading)
@@ -1524,7 +1605,7 @@ class Renderer:
             plan.append(self._painter_pass)
         else:
             work.prepass = self._choose_prepass(
-                work.scene, work.opts, work.frame, work.box, work.query_key
+                work.scene, work.opts, work.frame, work.box, work.query_key, work.facts
             )
             work.chosen["depth_prepass"] = work.prepass
             plan.append(self._depth_pass)
@@ -1648,22 +1729,33 @@ class Renderer:
         uploaded once; runs past the table's most rows (the context's texture size) are
         drawn object by object. A frame that may be instanced has one shading, so each
         object one draw (n, 0). Returns the objects drawn so."""
-        kind, items = layout_kind(work.opts), work.frame.items
-        keys = [
-            (self._program_shape(item, instanced=True), item.cull)
-            if item_instanceable(item)
-            else None
-            for item in items
-        ]
-        found, total = [], 0
+        kind, items, stacked = layout_kind(work.opts), work.frame.items, work.frame.stacked
+        assert stacked is not None  # prepare_frame's frames have it
+        found, total, facts = [], 0, work.facts
+        shapes = facts.get(("shapes", work.frame.orthographic))  # the objects' alone
+        if shapes is None:
+            shapes = [
+                self._program_shape(item, instanced=True) if item_instanceable(item) else None
+                for item in items
+            ]
+            facts["shapes", work.frame.orthographic] = shapes
+        culls = stacked.cull.tolist()
+        keys = [None if s is None else (s, c) for s, c in zip(shapes, culls, strict=True)]
         for start, stop in runs(keys):
             if total + stop - start <= self.max_table_rows:
                 found.append((start, stop))
                 total += stop - start
         if not found:
             return set()
-        grouped = [n for start, stop in found for n in range(start, stop)]
-        pool = self._pool(kind, [items[n] for n in grouped], [work.buffers[n] for n in grouped])
+        grouped = np.concatenate([np.arange(start, stop) for start, stop in found])
+        # each mesh once, where the grouped objects first meet it (Stacked.mesh_of)
+        firsts = np.sort(grouped[np.unique(stacked.mesh_of[grouped], return_index=True)[1]])
+        firsts_list = firsts.tolist()
+        pool = self._pool(
+            kind, [items[n] for n in firsts_list], [work.buffers[n] for n in firsts_list]
+        )
+        slot_of = np.zeros(len(stacked.mesh_of), dtype=np.int64)  # by mesh number
+        slot_of[stacked.mesh_of[firsts]] = pool.slots([items[n].mesh for n in firsts_list])
         if self._rows is None:  # one row a texel row of the table, at most
             rows_of = np.arange(int(self.ctx.info["GL_MAX_TEXTURE_SIZE"]), dtype="i4")
             self._rows = self.ctx.buffer(rows_of.tobytes())
@@ -1671,6 +1763,7 @@ class Renderer:
             self._table = self.ctx.buffer(reserve=4096, dynamic=True)
         row_texels = FIXED_TEXELS + len(items[grouped[0]].light_position)
         rows: list[DrawItem] = []
+        orders: list[np.ndarray] = []  # the rows' items, by position in the frame
         drawn: list[np.ndarray] = []
         n_commands = 0
         for start, stop in found:
@@ -1682,18 +1775,28 @@ class Renderer:
             buffers = (self._rows, self._table, row_texels)
             vao = pool.vertex_array(program, fmt, used, *buffers, work.prepass)
             members = list(items[start:stop])
+            order = np.arange(start, stop)
             if work.prepass:
                 members.reverse()  # as drawn
-            drawn.append(commands(pool.slots([m.mesh for m in members]), pool, len(rows)))
+                order = order[::-1]
+            drawn.append(commands(slot_of[stacked.mesh_of[order]], pool, len(rows)))
             rows += members
+            orders.append(order)
             first = stop - 1 if work.prepass else start  # the run's first draw in that order
             work.draws[first, 0] = (items[first], program, vao)
             work.faces_of[first, 0] = None
             work.instanced[first, 0] = (n_commands, len(drawn[-1]))
             n_commands += len(drawn[-1])
         work.chosen["instanced"] = len(rows)
-        self._upload_instances(instance_table(rows), np.concatenate(drawn))
-        return set(grouped)
+        order = np.concatenate(orders)
+        # the materials' columns in this order (the objects' own), kept with the crowd
+        # for the last order drawn (the runs change with the culling signs)
+        materials = facts.get("materials")
+        if materials is None or materials[0] != order.tobytes():
+            materials = facts["materials"] = (order.tobytes(), {})
+        table = instance_table(rows, stacked, order, materials[1])
+        self._upload_instances(table, np.concatenate(drawn))
+        return set(grouped.tolist())
 
     def _pool(self, kind: str, items: list[DrawItem], buffers: list[_MeshBuffers]) -> MeshPool:
         """The shared vertex and index buffers of these objects' meshes in layout
@@ -1702,7 +1805,9 @@ class Renderer:
         unique = {id(item.mesh): (item, b) for item, b in zip(items, buffers, strict=True)}
         key = (kind, frozenset(unique))
         pool = self._pools.get(key)
-        if pool is not None and not pool.alive():  # a gone mesh's id, reused by a new one
+        # a gone mesh's id, reused by a new one; none can be where no mesh went since the
+        # frame's sweep, which released every pool of a gone mesh
+        if pool is not None and self._deaths[0] != self._swept and not pool.alive():
             self._pools.pop(key).release()
             pool = None
         if pool is None:
@@ -1713,7 +1818,7 @@ class Renderer:
                 names.add(tuple(attributes))
             assert len(names) == 1, names  # uniform, untextured materials: one layout
             meshes = [item.mesh for item, _ in unique.values()]
-            pool = MeshPool(self.ctx, meshes, parts, list(names.pop()))
+            pool = MeshPool(self.ctx, meshes, parts, list(names.pop()), self._gone)
             self._pools[key] = pool
             while len(self._pools) > POOLS_KEPT:
                 self._pools.popitem(last=False)[1].release()
@@ -1847,6 +1952,7 @@ class Renderer:
         frame: Frame,
         box: tuple[int, int, int, int],
         key: tuple[Any, ...],
+        facts: dict[Any, Any] | None = None,
     ) -> bool:
         """The depth pre-pass where the cost model says it pays (COSTS): it saves shading
         the fragments that pass the depth test but are later overdrawn, and costs a
@@ -1864,7 +1970,7 @@ class Renderer:
         shade = costs["fragment"] + costs["fragment_light"] * len(scene.lights)
         if opts.shading != "phong":
             shade = costs["fragment_gouraud"]
-        triangles = sum(len(item.mesh.faces) for item in frame.items)
+        triangles = _triangles(frame, facts)
         saved = (fragments - covered) * shade  # shaded once per pixel, not per sample
         spent = triangles * costs["triangle"] + fragments * costs["depth_fragment"] * opts.samples
         return bool(saved > spent)
@@ -1887,7 +1993,7 @@ class Renderer:
         kept = self._kept_gouraud.get(work.query_key, 1.0)
         shade = costs["fragment"] + costs["fragment_light"] * lights - costs["fragment_gouraud"]
         saved = fragments * kept * shade
-        triangles = sum(len(item.mesh.faces) for item in work.frame.items)
+        triangles = _triangles(work.frame, work.facts)
         per_triangle = costs["estimate_triangle"] + costs["estimate_triangle_light"] * lights
         spent = costs["estimate_base"] + triangles * per_triangle
         return bool(saved >= spent)
