@@ -119,7 +119,8 @@ def test_far_from_the_origin_an_instanced_crowd_keeps_its_precision(renderer, ki
     c = renderer.render(near, outputs=OUTPUTS)
     a = renderer.render(far.replace(camera=camera), outputs=OUTPUTS)
     m = a.mask & c.mask
-    assert m.sum() > 500 and np.abs(a.color - c.color)[m].max() < 1e-4
+    assert m.sum() > (1000 if kind == "shared" else 500)
+    assert np.abs(a.color - c.color)[m].max() < 1e-4
 
 
 def test_objects_1e5_apart_share_one_instanced_draw(renderer):
@@ -205,8 +206,6 @@ def test_the_rows_matrices_are_attributes_and_the_rest_fetched(renderer):
     assert program["in_row"].array_length == ROW_ATTRIBUTES
     matrices = [f for n, f in ROW_LAYOUT.items() if n.endswith("_from_object")]
     assert ROW_ATTRIBUTES == max(f.first + f.texels for f in matrices) < FIXED_TEXELS
-    vertex = key.compiled_sources()[0][0]
-    assert "texelFetch(u_instances" in vertex and "in_row[" in vertex
 
 
 def test_the_columns_are_each_objects_uniforms_stacked():

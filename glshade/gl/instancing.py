@@ -331,9 +331,10 @@ class MeshPool:
         n_vertices = np.array([len(data) for data, _ in parts], dtype=np.int64)
         self.base_vertex = np.concatenate([[0], np.cumsum(n_vertices)[:-1]])
         self.first_index = 3 * np.concatenate([[0], np.cumsum(self.n_faces)[:-1]])
-        data = np.concatenate([data for data, _ in parts]).astype("f4")
+        # joined as float32 and handed to GL as an array: no copy more
+        data = np.concatenate([data for data, _ in parts], dtype="f4")
         self._faces = [np.asarray(faces, dtype="u4") for _, faces in parts]
-        self.vbo = ctx.buffer(data.tobytes())
+        self.vbo = ctx.buffer(data)
         self._ibo: dict[bool, moderngl.Buffer] = {}  # by reverse
         self._vaos: dict[tuple[int, bool], moderngl.VertexArray] = {}
 
@@ -392,7 +393,7 @@ class MeshPool:
         if vao is None:
             if reverse not in self._ibo:
                 faces = [f[::-1] for f in self._faces] if reverse else self._faces
-                self._ibo[reverse] = self.ctx.buffer(np.concatenate(faces).tobytes())
+                self._ibo[reverse] = self.ctx.buffer(np.concatenate(faces))
             attribute = program["in_row"]
             assert isinstance(attribute, moderngl.Attribute)
             n = attribute.array_length  # ROW_ATTRIBUTES, or the first ones used
