@@ -3,9 +3,9 @@
 // positions relative to the mesh's own centre; world space here is the world moved so
 // that the object's posed centre is at 0 (the camera and the lights come relative to it
 // too, so float32 keeps its precision far from the scene's origin, and lighting, which
-// takes only differences, is unchanged); the clip matrix holds the intrinsics of SPEC
-// section 2 and clip w is the camera-space depth zc. For one mesh at the identity pose
-// both model matrices are identities and the clip matrix is the scene's.
+// takes only differences, is unchanged); the clip matrix holds the intrinsics of
+// SPEC section 2 and clip w is the camera-space depth zc. For one mesh at the identity
+// pose both model matrices are identities and the clip matrix is the scene's.
 
 uniform mat4 u_clip_from_object;    // buffer coordinates -> clip
 uniform mat4 u_world_from_object;   // buffer coordinates -> world (the pose, SPEC section 8)

@@ -205,7 +205,7 @@ def test_every_term_sums_over_lights_of_all_types(renderer, shading):
 # A deliberate change of the point-light program updates this figure (last: the header
 # comments of camera.glsl and lighting.glsl, which said world space was relative to the
 # scene's origin where it is relative to the object's posed centre; comments only).
-POINT_SOURCES_SHA256 = "bfb014c83b8ead9379dc2e67f74d17e38d0e532e208a91d0481be95d890b85ea"
+POINT_SOURCES_SHA256 = "7fdf98ff0d04b568263731f87d2421f85779d08b817c992814daf50450483c66"
 
 
 def _sources(n_directional=0, n_spot=0, n_lights=(0, 1, 3)):
