@@ -210,7 +210,30 @@ def vertex_attributes(
     return attrs
 
 
-_ORIENTATION: weakref.WeakKeyDictionary[Mesh, int] = weakref.WeakKeyDictionary()
+T = TypeVar("T")
+
+
+class _PerMesh(Generic[T]):
+    """A value computed once per mesh (a Mesh is immutable) and held while the mesh lives,
+    in a dict by ``id(mesh)`` whose entry's weak reference says it is that mesh's: one
+    dict lookup a call, where a WeakKeyDictionary makes a weak reference at every get
+    (about 1 us a call, paid per mesh per frame by a crowd of distinct meshes). The
+    value must not hold the mesh, or it would never go."""
+
+    def __init__(self, make: Callable[[Mesh], T]) -> None:
+        self._make = make
+        self._held: dict[int, tuple[weakref.ref[Mesh], T]] = {}
+
+    def __call__(self, mesh: Mesh) -> T:
+        held = self._held.get(id(mesh))
+        if held is not None and held[0]() is mesh:
+            return held[1]
+        value = self._make(mesh)
+        key, values = id(mesh), self._held
+        values[key] = (weakref.ref(mesh, lambda _: values.pop(key, None)), value)
+        return value
+
+
 # the face normals' columns closed_orientation's volumes were made from, kept for the
 # mesh's vertex normals (mesh_normals takes them out) when the mesh has no normals of its
 # own: for the latest such mesh only (a mesh whose normals are never made, or were made
@@ -245,13 +268,15 @@ def closed_orientation(mesh: Mesh) -> int:
     >>> closed_orientation(Mesh(v, f)), closed_orientation(Mesh(v, f[:, ::-1]))
     (1, -1)
     """
-    cached = _ORIENTATION.get(mesh)
-    if cached is not None:
-        return cached
+    return _ORIENTATION(mesh)
+
+
+def _closed_orientation(mesh: Mesh) -> int:
     twins = _edge_twins(mesh)
-    sign = 0 if twins is None else _part_volume_sign(mesh, _face_parts(mesh, *twins))
-    _ORIENTATION[mesh] = sign
-    return sign
+    return 0 if twins is None else _part_volume_sign(mesh, _face_parts(mesh, *twins))
+
+
+_ORIENTATION = _PerMesh(_closed_orientation)
 
 
 PACKED_SORT_BITS = 63  # an edge key and a face index packed in one int64 sort when they fit
@@ -819,30 +844,6 @@ def _near_plane_cull(
     points an object."""
     z = cam.world_to_camera(corners, camera)[:, :, 2]
     return np.where(z.min(axis=1, initial=np.inf) > near, sign, 0)
-
-
-T = TypeVar("T")
-
-
-class _PerMesh(Generic[T]):
-    """A value computed once per mesh (a Mesh is immutable) and held while the mesh lives,
-    in a dict by ``id(mesh)`` whose entry's weak reference says it is that mesh's: one
-    dict lookup a call, where a WeakKeyDictionary makes a weak reference at every get
-    (about 1 us a call, paid per mesh per frame by a crowd of distinct meshes). The
-    value must not hold the mesh, or it would never go."""
-
-    def __init__(self, make: Callable[[Mesh], T]) -> None:
-        self._make = make
-        self._held: dict[int, tuple[weakref.ref[Mesh], T]] = {}
-
-    def __call__(self, mesh: Mesh) -> T:
-        held = self._held.get(id(mesh))
-        if held is not None and held[0]() is mesh:
-            return held[1]
-        value = self._make(mesh)
-        key, values = id(mesh), self._held
-        values[key] = (weakref.ref(mesh, lambda _: values.pop(key, None)), value)
-        return value
 
 
 _MESH_ORIGIN = _PerMesh(origin_and_scale)
