@@ -11,15 +11,33 @@
 // to fill the table and program.py to leave out the uniforms' declarations, so a field
 // is added here alone (and forwarded below where the fragment stage reads it).
 
+// The row comes as instanced attributes over the table's buffer (in_row, its first
+// ROW_ATTRIBUTES texels) as far as GL's least 16 attributes leave room beside the mesh's
+// own, the rest by texelFetch from the same table at in_instance_row: on llvmpipe's
+// one-threaded vertex stage a texture fetch per vertex costs far more than an attribute.
+// An INSTANCED program reads no per-vertex material nor uv (program_key refuses them):
+// the mesh's attributes are in_position, in_normal and, where the lighting point is the
+// triangle's centroid (flat shading, the seed's), in_centroid.
+#define VERTEX_ATTRIBUTES 16
+#if LIGHTING_POINT_CENTROID
+#define MESH_ATTRIBUTES 3
+#else
+#define MESH_ATTRIBUTES 2
+#endif
+#define FIXED_TEXELS 13  // the row's texels before the point lights' (checked: instancing.py)
+#define ROW_TEXELS (FIXED_TEXELS + NUM_LIGHTS)
+#if ROW_TEXELS <= VERTEX_ATTRIBUTES - MESH_ATTRIBUTES
+// the whole row as attributes: no fetch, no row number
+#define ROW_ATTRIBUTES ROW_TEXELS
+#else
+// the rest fetched: one attribute is the row's number
+#define ROW_FETCHED 1
+#define ROW_ATTRIBUTES (VERTEX_ATTRIBUTES - MESH_ATTRIBUTES - 1)
 uniform sampler2D u_instances;  // one row per object of the frame's instanced draws
 // the object's row, per instance: a draw command's base instance plus gl_InstanceID
 // (an instanced attribute, so it needs no shader extension)
 in int in_instance_row;
-// The row's first ROW_ATTRIBUTES texels (the matrices) come as instanced attributes over
-// the same table, the others by texelFetch: each vertex fetches its object's values, and
-// on llvmpipe's one-threaded vertex stage a texture fetch costs far more than an
-// attribute. GL's least 16 attributes leave 4 for the mesh's own and in_instance_row.
-#define ROW_ATTRIBUTES 11
+#endif
 in vec4 in_row[ROW_ATTRIBUTES];
 
 mat4 u_clip_from_object;
@@ -47,21 +65,29 @@ void shaded_main();
 
 void main() {
     // texel i of the row (i a constant once loops are unrolled: one of the two is read)
+#ifdef ROW_FETCHED
 #define TEXEL(i) ((i) < ROW_ATTRIBUTES ? in_row[min(i, ROW_ATTRIBUTES - 1)] : texelFetch(u_instances, ivec2(i, in_instance_row), 0))
+#else
+#define TEXEL(i) in_row[i]
+#endif
+    // Packed so that a crowd's row (13 texels and a light's) fits as attributes:
+    // world_from_object is affine, its 3 rows held (its 4th, 0 0 0 1, is the identity's,
+    // which mat4 of a mat4x3 fills in: exact), and normal_from_object's columns' spare w
+    // hold the camera.
     // row layout
     u_clip_from_object = mat4(TEXEL(0), TEXEL(1), TEXEL(2), TEXEL(3));
-    u_world_from_object = mat4(TEXEL(4), TEXEL(5), TEXEL(6), TEXEL(7));
-    u_normal_from_object = mat3(TEXEL(8).xyz, TEXEL(9).xyz, TEXEL(10).xyz);
-    u_camera_position = TEXEL(11).xyz;
-    u_eps_distance = TEXEL(11).w;
-    u_ka = TEXEL(12).xyz;
-    u_ncoeff = TEXEL(12).w;
-    u_kd = TEXEL(13).xyz;
-    u_object_index = int(TEXEL(13).w);
-    u_ks = TEXEL(14).xyz;
+    u_world_from_object = mat4(transpose(mat3x4(TEXEL(4), TEXEL(5), TEXEL(6))));
+    u_normal_from_object = mat3(TEXEL(7).xyz, TEXEL(8).xyz, TEXEL(9).xyz);
+    u_camera_position = vec3(TEXEL(7).w, TEXEL(8).w, TEXEL(9).w);
+    u_ka = TEXEL(10).xyz;
+    u_ncoeff = TEXEL(10).w;
+    u_kd = TEXEL(11).xyz;
+    u_object_index = int(TEXEL(11).w);
+    u_ks = TEXEL(12).xyz;
+    u_eps_distance = TEXEL(12).w;
 #if NUM_LIGHTS > 0
     for (int i = 0; i < NUM_LIGHTS; ++i) {
-        u_light_position[i] = TEXEL(15 + i).xyz;
+        u_light_position[i] = TEXEL(13 + i).xyz;
     }
 #endif
     // end of the row layout

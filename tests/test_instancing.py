@@ -18,9 +18,10 @@ from glshade.gl.instancing import (
     FIXED_TEXELS,
     INSTANCE_UNIFORMS,
     MAX_INSTANCED_LIGHTS,
-    ROW_ATTRIBUTES,
     ROW_LAYOUT,
+    VERTEX_ATTRIBUTES,
     RowField,
+    fetches,
     instance_table,
     row_layout,
     runs,
@@ -165,9 +166,13 @@ def test_the_row_layout_is_read_from_the_vertex_prelude():
     layout = row_layout(read_shader("instancing_vertex.glsl"))
     assert layout == ROW_LAYOUT and tuple(layout) == INSTANCE_UNIFORMS
     assert layout["u_clip_from_object"] == RowField(0, 4, (0, 4))
-    assert layout["u_normal_from_object"] == RowField(8, 3, (0, 3))
-    assert layout["u_object_index"] == RowField(13, 1, (3, 4))
+    # affine: its first 3 rows (the 4th is the identity's, filled in by the prelude)
+    assert layout["u_world_from_object"] == RowField(4, 3, (0, 4), rows=True)
+    assert layout["u_normal_from_object"] == RowField(7, 3, (0, 3))
+    assert layout["u_camera_position"] == RowField(7, 3, (3, 4))  # the normal matrix's w
+    assert layout["u_object_index"] == RowField(11, 1, (3, 4))
     assert layout["u_light_position"] == RowField(FIXED_TEXELS, None, (0, 3))
+    assert FIXED_TEXELS == 13
     # every texel component of a row is one uniform's, once
     owner = {}
     for name, field in layout.items():
@@ -175,7 +180,8 @@ def test_the_row_layout_is_read_from_the_vertex_prelude():
             for channel in range(*field.channels):
                 assert (texel, channel) not in owner, (name, owner.get((texel, channel)))
                 owner[texel, channel] = name
-    assert len(owner) == 4 * 4 + 4 * 4 + 3 * 3 + 4 * 3 + 3 + 3
+    # packed: every component of the texels before the lights' is taken
+    assert len(owner) == 4 * 4 + 4 * 3 + 3 * 3 + 3 + 3 * 4 + 3 == 4 * FIXED_TEXELS + 3
 
 
 @pytest.mark.parametrize(
@@ -200,12 +206,43 @@ def test_a_row_layout_that_cannot_be_read_is_refused(text, match):
         row_layout(text)
 
 
-def test_the_rows_matrices_are_attributes_and_the_rest_fetched(renderer):
-    key = program_key(make_options(RenderOptions()), (2, 0, 0), instanced=True)
-    program = renderer.programs.get(key)
-    assert program["in_row"].array_length == ROW_ATTRIBUTES
-    matrices = [f for n, f in ROW_LAYOUT.items() if n.endswith("_from_object")]
-    assert ROW_ATTRIBUTES == max(f.first + f.texels for f in matrices) < FIXED_TEXELS
+# the mesh's attributes an INSTANCED program reads: its position and normal, and the
+# triangle's centroid where it lights there (flat shading, lighting_point='centroid')
+MESH_ATTRIBUTES = {"in_position", "in_normal", "in_centroid"}
+
+
+@pytest.mark.parametrize("n_lights", [0, 1, 2, MAX_INSTANCED_LIGHTS])
+@pytest.mark.parametrize(
+    "options",
+    [{}, {"shading": "gouraud"}, {"shading": "flat"}, {"lighting_point": "centroid"}],
+)
+def test_the_row_is_read_as_attributes_where_it_fits(renderer, options, n_lights):
+    opts = make_options(RenderOptions(), outputs=OUTPUTS, **options)
+    program = renderer.programs.get(program_key(opts, (n_lights, 0, 0), instanced=True))
+    mesh = 3 if opts.shading == "flat" or opts.lighting_point == "centroid" else 2
+    texels = FIXED_TEXELS + n_lights
+    fits = texels + mesh <= VERTEX_ATTRIBUTES  # one light at most, none with a centroid
+    assert fits == (n_lights <= (0 if mesh == 3 else 1))
+    inputs = {name: program[name] for name in program if name.startswith("in_")}
+    assert set(inputs) - {"in_row", "in_instance_row"} <= MESH_ATTRIBUTES
+    # the whole row, or all the attributes left but the row's number, the rest fetched
+    assert inputs["in_row"].array_length == (texels if fits else VERTEX_ATTRIBUTES - mesh - 1)
+    assert fetches(program) == ("in_instance_row" in inputs) == (not fits)
+    locations = sum(getattr(a, "array_length", 1) for a in inputs.values())
+    assert locations <= VERTEX_ATTRIBUTES == 16 <= renderer.ctx.info["GL_MAX_VERTEX_ATTRIBS"]
+
+
+@pytest.mark.parametrize("n_lights", [0, 1, 2])
+@pytest.mark.parametrize(
+    "options",
+    [{}, {"shading": "gouraud"}, {"shading": "flat"}, {"lighting_point": "centroid"}],
+)
+def test_a_row_read_as_attributes_or_fetched_draws_the_same(renderer, options, n_lights):
+    scene = crowd(kind="mixed")
+    scene = scene.replace(lights=[*scene.lights, glshade.PointLight([1.0, 0.0, 5.0])][:n_lights])
+    a = renderer.render(scene, outputs=OUTPUTS, **options)
+    assert a.info["instanced"] == 12
+    assert_same(a, one_by_one(renderer, scene, outputs=OUTPUTS, **options))
 
 
 def test_the_columns_are_each_objects_uniforms_stacked():
@@ -224,14 +261,18 @@ def test_the_table_holds_the_uniforms_in_float32():
     scene = crowd(3, offset=1e5)
     items = prepare_frame(scene, RenderOptions()).items
     table = instance_table(items)
-    assert table.dtype == np.float32 and table.shape == (3, 15 + 2, 4)
+    assert table.dtype == np.float32 and table.shape == (3, 13 + 2, 4)
     for row, item in zip(table, items, strict=True):
         assert np.array_equal(row[0:4], item.clip_from_local.T.astype(np.float32))
-        assert np.array_equal(row[11, :3], item.camera_position.astype(np.float32))
-        assert np.array_equal(row[15:, :3], item.light_position.astype(np.float32))
-        assert row[13, 3] == item.index
+        # the world matrix's rows: its last, left out, is the identity's
+        assert np.array_equal(row[4:7], item.world_from_local[:3].astype(np.float32))
+        assert np.array_equal(item.world_from_local[3], [0.0, 0.0, 0.0, 1.0])
+        assert np.array_equal(row[7:10, :3], item.normal_from_local.T.astype(np.float32))
+        assert np.array_equal(row[7:10, 3], item.camera_position.astype(np.float32))
+        assert np.array_equal(row[13:, :3], item.light_position.astype(np.float32))
+        assert row[11, 3] == item.index
     # in float32 after the float64 subtraction: 1e5 away, still a small number
-    assert np.abs(table[:, 11, :3]).max() < 100
+    assert np.abs(table[:, 7:10, 3]).max() < 100
 
 
 @pytest.mark.parametrize("kind", MESHES)

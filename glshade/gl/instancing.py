@@ -9,12 +9,17 @@ moving crowd uploads its meshes once), each command draws one mesh's faces at it
 vertex, as many instances as there are neighbours of that mesh, from its base instance.
 Their per-object uniforms (``binding.item_uniforms``: the matrices, the camera and the
 point lights relative to the object's own centre, its material and index) go into one
-RGBA32F table uploaded once per frame, one row per object; an INSTANCED program
+RGBA32F table uploaded once per frame, one row per object, packed into FIXED_TEXELS
+texels (13) and one per point light. An INSTANCED program
 (``program.program_key(..., instanced=True)``, shaders/instancing_vertex.glsl) reads its
-row's first ROW_ATTRIBUTES texels (the matrices) as instanced attributes over the table's
-buffer and the others by ``texelFetch``, at an instanced attribute that counts from the
-command's base instance (on llvmpipe's one-threaded vertex stage a texture fetch per
-vertex costs far more than an attribute). The table holds the float32 values the
+row as instanced attributes over the table's buffer (``in_row``) as far as GL's least
+VERTEX_ATTRIBUTES (16) attributes leave room beside the mesh's own (its position and
+normal, and the centroid where it lights there): the whole row where it fits (a crowd's
+Phong or Gouraud under one point light, or flat shading under none), else all but one of
+the attributes left, the rest read by ``texelFetch`` at an instanced attribute that
+counts from the command's base instance (on llvmpipe's one-threaded vertex stage a
+texture fetch per vertex costs far more than an attribute). The table holds the float32
+values the
 uniforms would, so a multi-draw's pixels are those of the objects drawn one by one: only
 neighbours in the draw order are grouped, drawn in that order (the first drawn keeps
 winning a depth tie), and precision is the same (each object's positions are still
@@ -49,11 +54,12 @@ __all__ = [
     "INSTANCE_UNIT",
     "MAX_INSTANCED_LIGHTS",
     "MIN_INSTANCES",
-    "ROW_ATTRIBUTES",
     "ROW_LAYOUT",
+    "VERTEX_ATTRIBUTES",
     "MeshPool",
     "RowField",
     "commands",
+    "fetches",
     "frame_instanceable",
     "instance_table",
     "item_instanceable",
@@ -80,15 +86,19 @@ class RowField:
     first : int
         Its first texel.
     texels : int or None
-        How many texels it takes (a matrix's columns: 4 or 3), None for one per point
-        light.
+        How many texels it takes (a matrix's columns: 4 or 3, or its rows), None for one
+        per point light.
     channels : (int, int)
         The components of each texel it takes, as a slice: (0, 4), (0, 3) or (3, 4).
+    rows : bool
+        A matrix's first ``texels`` rows (read through ``transpose``; the rows left out
+        are the identity's, which the prelude fills in), not its columns.
     """
 
     first: int
     texels: int | None
     channels: tuple[int, int]
+    rows: bool = False
 
 
 _LAYOUT_BEGIN, _LAYOUT_END = "// row layout", "// end of the row layout"
@@ -99,7 +109,8 @@ _TEXEL = re.compile(r"TEXEL\((\d+)( \+ i)?\)(\.[xyzw]+)?")
 def row_layout(text: str) -> dict[str, RowField]:
     """The row layout a vertex prelude's lines between ``// row layout`` and ``// end of
     the row layout`` read: each ``u_name = ...TEXEL(i)...;`` line, its texels in order
-    (``TEXEL(k + i)`` in a loop over the point lights: one texel per light).
+    (``TEXEL(k + i)`` in a loop over the point lights: one texel per light; a matrix read
+    through ``transpose(``: its rows).
 
     Parameters
     ----------
@@ -122,9 +133,10 @@ def row_layout(text: str) -> dict[str, RowField]:
     >>> row_layout('''// row layout
     ...     u_m = mat2(TEXEL(0).xy, TEXEL(1).xy);
     ...     u_s = TEXEL(0).w;
-    ...     u_light_position[i] = TEXEL(2 + i).xyz;
-    ... // end of the row layout''')["u_s"]
-    RowField(first=0, texels=1, channels=(3, 4))
+    ...     u_a = mat4(transpose(mat3x4(TEXEL(2), TEXEL(3), TEXEL(4))));
+    ...     u_light_position[i] = TEXEL(5 + i).xyz;
+    ... // end of the row layout''')["u_a"]
+    RowField(first=2, texels=3, channels=(0, 4), rows=True)
     """
     lines = [line.strip() for line in text.split("\n")]
     if _LAYOUT_BEGIN not in lines or _LAYOUT_END not in lines:
@@ -151,7 +163,10 @@ def row_layout(text: str) -> dict[str, RowField]:
         if "xyzw"[lo : lo + len(swizzle)] != swizzle:
             raise ValueError(f"text: {line!r} must read consecutive components")
         layout[name] = RowField(
-            indices[0], None if per_light else len(indices), (lo, lo + len(swizzle))
+            indices[0],
+            None if per_light else len(indices),
+            (lo, lo + len(swizzle)),
+            "transpose(" in expression,
         )
     fixed = max((f.first + f.texels for f in layout.values() if f.texels is not None), default=0)
     if any(f.texels is None and f.first != fixed for f in layout.values()):
@@ -159,17 +174,25 @@ def row_layout(text: str) -> dict[str, RowField]:
     return layout
 
 
+def _define(text: str, name: str) -> int:
+    """The integer a ``#define name k`` line of ``text`` gives."""
+    return int(re.findall(rf"^#define {name} (\d+)\b", text, re.M)[0])
+
+
 _VERTEX_PRELUDE = read_shader("instancing_vertex.glsl")
 #: Each per-object uniform's place in a row, read from shaders/instancing_vertex.glsl.
 ROW_LAYOUT = row_layout(_VERTEX_PRELUDE)
-#: The row's first texels that an INSTANCED program reads as instanced attributes
-#: (``in_row``, over the table's buffer), not by texelFetch (instancing_vertex.glsl's).
-ROW_ATTRIBUTES = int(re.findall(r"^#define ROW_ATTRIBUTES (\d+)$", _VERTEX_PRELUDE, re.M)[0])
 #: The uniforms an INSTANCED program reads per object: their declarations are left out of
 #: its text (program.py), and shaders/instancing_*.glsl declare globals of the same names.
 INSTANCE_UNIFORMS = tuple(ROW_LAYOUT)
 #: Texels of a row before the point lights'.
 FIXED_TEXELS = max(f.first + f.texels for f in ROW_LAYOUT.values() if f.texels is not None)
+if _define(_VERTEX_PRELUDE, "FIXED_TEXELS") != FIXED_TEXELS:
+    raise ValueError(f"instancing_vertex.glsl: FIXED_TEXELS must be its layout's {FIXED_TEXELS}")
+#: The vertex attributes an INSTANCED program shares out between its mesh's and its row's
+#: (GL's least GL_MAX_VERTEX_ATTRIBS): how many of the row's texels it reads as
+#: attributes, not by texelFetch, is its own (``in_row``'s length; instancing_vertex.glsl).
+VERTEX_ATTRIBUTES = _define(_VERTEX_PRELUDE, "VERTEX_ATTRIBUTES")
 
 
 def frame_instanceable(scene: Scene, opts: RenderOptions, frame: Frame, model: Any) -> bool:
@@ -247,7 +270,7 @@ def instance_table(
     Examples
     --------
     >>> instance_table([]).shape
-    (0, 15, 4)
+    (0, 13, 4)
     """
     n, n_lights = len(items), len(items[0].light_position) if items else 0
     # float32 at once: each value is cast as it is placed, the bits a float64 table's
@@ -260,9 +283,10 @@ def instance_table(
     for name, field in ROW_LAYOUT.items():
         lo, hi = field.channels
         texels = n_lights if field.texels is None else field.texels
-        table[:, field.first : field.first + texels, lo:hi] = columns[name].reshape(
-            n, texels, hi - lo
-        )
+        values = columns[name]
+        if field.rows:  # the matrix's first rows (the others are the identity's)
+            values = values.swapaxes(1, 2)[:, :texels]
+        table[:, field.first : field.first + texels, lo:hi] = values.reshape(n, texels, hi - lo)
     return table
 
 
@@ -374,10 +398,11 @@ class MeshPool:
         names : sequence of str
             The attributes it reads of them.
         rows : moderngl.Buffer
-            int32 0, 1, 2, ...: the instanced attribute ``in_instance_row``.
+            int32 0, 1, 2, ...: the instanced attribute ``in_instance_row`` (of a program
+            that fetches the rest of its row).
         table : moderngl.Buffer
             The frame's instance table (its GL name kept across frames): the instanced
-            attribute ``in_row``, each row's first texels.
+            attribute ``in_row``, each row's first texels or all of them.
         row_texels : int
             The texels of a row (the program's number of point lights fixes it).
         reverse : bool
@@ -396,13 +421,11 @@ class MeshPool:
                 self._ibo[reverse] = self.ctx.buffer(np.concatenate(faces))
             attribute = program["in_row"]
             assert isinstance(attribute, moderngl.Attribute)
-            n = attribute.array_length  # ROW_ATTRIBUTES, or the first ones used
+            n = attribute.array_length  # the program's ROW_ATTRIBUTES, or the first used
             row = f"{4 * n}f {16 * (row_texels - n)}x/i" if row_texels > n else f"{4 * n}f/i"
-            content = [
-                (self.vbo, fmt, *names),
-                (rows, "1i/i", "in_instance_row"),
-                (table, row, "in_row"),
-            ]
+            content = [(self.vbo, fmt, *names), (table, row, "in_row")]
+            if fetches(program):
+                content.append((rows, "1i/i", "in_instance_row"))
             vao = self.ctx.vertex_array(
                 program, content, index_buffer=self._ibo[reverse], index_element_size=4
             )
@@ -425,6 +448,22 @@ class MeshPool:
             buffer.release()
         self._vaos.clear()
         self._ibo.clear()
+
+
+def fetches(program: moderngl.Program) -> bool:
+    """Whether an INSTANCED program reads part of its row by texelFetch (the row did not
+    fit in its attributes): it reads the table's texture ``u_instances`` at its
+    ``in_instance_row``.
+
+    Parameters
+    ----------
+    program : moderngl.Program
+
+    Returns
+    -------
+    bool
+    """
+    return program.get("u_instances", None) is not None
 
 
 def commands(slots: np.ndarray, pool: MeshPool, first_row: int) -> np.ndarray:

@@ -64,8 +64,10 @@ from .context import adopt_context, create_context, platform_of
 from .instancing import (
     FIXED_TEXELS,
     INSTANCE_UNIT,
+    VERTEX_ATTRIBUTES,
     MeshPool,
     commands,
+    fetches,
     frame_instanceable,
     instance_table,
     item_instanceable,
@@ -923,9 +925,11 @@ class Renderer:
         self._atlas: tuple[tuple[int, int], moderngl.Texture, moderngl.Framebuffer] | None = None
         # glshade.gl.instancing: whether neighbours drawn with one program are drawn in one
         # multi-draw (False: one draw per object, the same pixels); it needs GL 4.3's
-        # glMultiDrawElementsIndirect (and 4.2's base instance), else each is drawn alone
+        # glMultiDrawElementsIndirect (and 4.2's base instance), else each is drawn alone;
+        # an INSTANCED program's attributes are at most GL's least 16 (VERTEX_ATTRIBUTES)
         self.instancing = True
-        self._multi_draw = self.ctx.version_code >= 430
+        attributes = int(info["GL_MAX_VERTEX_ATTRIBS"])
+        self._multi_draw = self.ctx.version_code >= 430 and attributes >= VERTEX_ATTRIBUTES
         self._instances: moderngl.Texture | None = None  # the frame's instance table
         self._table: moderngl.Buffer | None = None  # the same, its buffer (in_row)
         self._commands: moderngl.Buffer | None = None  # the frame's draw commands
@@ -1765,7 +1769,7 @@ class Renderer:
         rows: list[DrawItem] = []
         orders: list[np.ndarray] = []  # the rows' items, by position in the frame
         drawn: list[np.ndarray] = []
-        n_commands = 0
+        n_commands, fetched = 0, False
         for start, stop in found:
             item = items[start]
             key = self._program_keys(work.scene, work.opts, item, memo, instanced=True)
@@ -1774,6 +1778,7 @@ class Renderer:
             fmt = _vertex_format(pool.names, program)
             buffers = (self._rows, self._table, row_texels)
             vao = pool.vertex_array(program, fmt, used, *buffers, work.prepass)
+            fetched = fetched or fetches(program)
             members = list(items[start:stop])
             order = np.arange(start, stop)
             if work.prepass:
@@ -1795,7 +1800,7 @@ class Renderer:
         if materials is None or materials[0] != order.tobytes():
             materials = facts["materials"] = (order.tobytes(), {})
         table = instance_table(rows, stacked, order, materials[1])
-        self._upload_instances(table, np.concatenate(drawn))
+        self._upload_instances(table, np.concatenate(drawn), fetched)
         return set(grouped.tolist())
 
     def _pool(self, kind: str, items: list[DrawItem], buffers: list[_MeshBuffers]) -> MeshPool:
@@ -1825,17 +1830,19 @@ class Renderer:
         self._pools.move_to_end(key)
         return pool
 
-    def _upload_instances(self, table: np.ndarray, drawn: np.ndarray) -> None:
-        """The frame's instance table into its RGBA32F texture (kept while its size
-        holds) and its buffer, and its draw commands into theirs (kept while they fit)."""
-        size = (table.shape[1], table.shape[0])
-        if self._instances is None or self._instances.size != size:
-            if self._instances is not None:
-                self._instances.release()
-            self._instances = self.ctx.texture(size, 4, dtype="f4")
-            self._instances.filter = (moderngl.NEAREST, moderngl.NEAREST)
+    def _upload_instances(self, table: np.ndarray, drawn: np.ndarray, fetched: bool) -> None:
+        """The frame's instance table into its buffer and, where a program ``fetched``
+        part of its row, its RGBA32F texture (kept while its size holds), and its draw
+        commands into theirs (kept while they fit)."""
         raw = np.ascontiguousarray(table).tobytes()
-        self._instances.write(raw)
+        if fetched:
+            size = (table.shape[1], table.shape[0])
+            if self._instances is None or self._instances.size != size:
+                if self._instances is not None:
+                    self._instances.release()
+                self._instances = self.ctx.texture(size, 4, dtype="f4")
+                self._instances.filter = (moderngl.NEAREST, moderngl.NEAREST)
+            self._instances.write(raw)
         self._table = self._write_buffer(self._table, raw)
         self._commands = self._write_buffer(self._commands, drawn.astype(np.uint32).tobytes())
 
@@ -1927,9 +1934,11 @@ class Renderer:
             if n_commands:  # glshade.gl.instancing: the run's objects in one
                 self._cull(item)
                 self._set_frame_uniforms(program, frame, written)  # the object's: the table
-                assert self._instances is not None and self._commands is not None
-                self._instances.use(location=INSTANCE_UNIT)
-                _write_uniform(program, "u_instances", INSTANCE_UNIT)
+                assert self._commands is not None
+                if fetches(program):  # the rest of its row, past its attributes
+                    assert self._instances is not None
+                    self._instances.use(location=INSTANCE_UNIT)
+                    _write_uniform(program, "u_instances", INSTANCE_UNIT)
                 vao.render_indirect(self._commands, moderngl.TRIANGLES, n_commands, first)
             elif count:
                 self._cull(item)
