@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 import gc
+import re
 
 import numpy as np
 import pytest
@@ -19,6 +20,7 @@ from glshade.gl.instancing import (
     INSTANCE_UNIFORMS,
     MAX_INSTANCED_LIGHTS,
     ROW_LAYOUT,
+    ROW_LINES,
     VERTEX_ATTRIBUTES,
     RowField,
     fetches,
@@ -216,20 +218,35 @@ MESH_ATTRIBUTES = {"in_position", "in_normal", "in_centroid"}
     "options",
     [{}, {"shading": "gouraud"}, {"shading": "flat"}, {"lighting_point": "centroid"}],
 )
-def test_the_row_is_read_as_attributes_where_it_fits(renderer, options, n_lights):
+def test_the_row_is_read_as_attributes_as_far_as_they_go(renderer, options, n_lights):
     opts = make_options(RenderOptions(), outputs=OUTPUTS, **options)
     program = renderer.programs.get(program_key(opts, (n_lights, 0, 0), instanced=True))
     mesh = 3 if opts.shading == "flat" or opts.lighting_point == "centroid" else 2
-    texels = FIXED_TEXELS + n_lights
-    fits = texels + mesh <= VERTEX_ATTRIBUTES  # one light at most, none with a centroid
-    assert fits == (n_lights <= (0 if mesh == 3 else 1))
     inputs = {name: program[name] for name in program if name.startswith("in_")}
     assert set(inputs) - {"in_row", "in_instance_row"} <= MESH_ATTRIBUTES
-    # the whole row, or all the attributes left but the row's number, the rest fetched
-    assert inputs["in_row"].array_length == (texels if fits else VERTEX_ATTRIBUTES - mesh - 1)
-    assert fetches(program) == ("in_instance_row" in inputs) == (not fits)
+    # the row's texels up to what GL's least 16 leave beside the mesh's and the row's
+    # number (all but the lights: 13 of them, or 12 beside a centroid)
+    room = VERTEX_ATTRIBUTES - mesh - 1
+    assert inputs["in_row"].array_length == min(FIXED_TEXELS + n_lights, room)
+    assert room == (12 if mesh == 3 else 13) and FIXED_TEXELS == 13
+    # the fragment stage fetches what it reads at the row's number (object_id's index)
+    assert fetches(program) and "in_instance_row" in inputs
     locations = sum(getattr(a, "array_length", 1) for a in inputs.values())
     assert locations <= VERTEX_ATTRIBUTES == 16 <= renderer.ctx.info["GL_MAX_VERTEX_ATTRIBS"]
+
+
+def test_the_fragment_stage_reads_the_vertex_stages_row_layout():
+    # stated once: instancing_fragment.glsl holds no texel of its own, program.py puts
+    # the vertex prelude's row layout lines in its place
+    fragment = read_shader("instancing_fragment.glsl")
+    assert "TEXEL(" in fragment and not re.search(r"TEXEL\(\d", fragment)
+    first, lines = ROW_LINES
+    vertex = read_shader("instancing_vertex.glsl").split("\n")
+    assert vertex[first - 1 : first - 1 + len(lines)] == lines and len(lines) > len(ROW_LAYOUT)
+    key = program_key(make_options(RenderOptions()), (2, 0, 0), instanced=True)
+    for text, _ in key.compiled_sources():
+        assert "\n".join(lines) in text  # both stages
+        assert text.count("// row layout") == 1
 
 
 @pytest.mark.parametrize("n_lights", [0, 1, 2])
@@ -243,6 +260,9 @@ def test_a_row_read_as_attributes_or_fetched_draws_the_same(renderer, options, n
     a = renderer.render(scene, outputs=OUTPUTS, **options)
     assert a.info["instanced"] == 12
     assert_same(a, one_by_one(renderer, scene, outputs=OUTPUTS, **options))
+    # no extra output: Gouraud without a light reads nothing of the row per fragment
+    a, b = renderer.render(scene, **options), one_by_one(renderer, scene, **options)
+    assert a.info["instanced"] == 12 and np.array_equal(a.color, b.color)
 
 
 def test_the_columns_are_each_objects_uniforms_stacked():

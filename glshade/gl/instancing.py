@@ -55,6 +55,7 @@ __all__ = [
     "MAX_INSTANCED_LIGHTS",
     "MIN_INSTANCES",
     "ROW_LAYOUT",
+    "ROW_LINES",
     "VERTEX_ATTRIBUTES",
     "MeshPool",
     "RowField",
@@ -63,6 +64,7 @@ __all__ = [
     "frame_instanceable",
     "instance_table",
     "item_instanceable",
+    "layout_lines",
     "row_layout",
     "runs",
 ]
@@ -106,6 +108,32 @@ _FIELD = re.compile(r"^\s*(u_\w+)(\[i\])?\s*=\s*(.+);\s*$")
 _TEXEL = re.compile(r"TEXEL\((\d+)( \+ i)?\)(\.[xyzw]+)?")
 
 
+def layout_lines(text: str) -> tuple[int, list[str]]:
+    """A vertex prelude's row layout lines, ``// row layout`` to ``// end of the row
+    layout``, and the number of the first.
+
+    Parameters
+    ----------
+    text : str
+        The text of shaders/instancing_vertex.glsl.
+
+    Returns
+    -------
+    (int, list of str)
+        The first line's number (from 1) and the lines, as they are.
+
+    Raises
+    ------
+    ValueError
+        No such lines.
+    """
+    lines = [line.strip() for line in text.split("\n")]
+    if _LAYOUT_BEGIN not in lines or _LAYOUT_END not in lines:
+        raise ValueError(f"text: no {_LAYOUT_BEGIN!r} ... {_LAYOUT_END!r} lines")
+    first, last = lines.index(_LAYOUT_BEGIN), lines.index(_LAYOUT_END)
+    return first + 1, text.split("\n")[first : last + 1]
+
+
 def row_layout(text: str) -> dict[str, RowField]:
     """The row layout a vertex prelude's lines between ``// row layout`` and ``// end of
     the row layout`` read: each ``u_name = ...TEXEL(i)...;`` line, its texels in order
@@ -138,11 +166,9 @@ def row_layout(text: str) -> dict[str, RowField]:
     ... // end of the row layout''')["u_a"]
     RowField(first=2, texels=3, channels=(0, 4), rows=True)
     """
-    lines = [line.strip() for line in text.split("\n")]
-    if _LAYOUT_BEGIN not in lines or _LAYOUT_END not in lines:
-        raise ValueError(f"text: no {_LAYOUT_BEGIN!r} ... {_LAYOUT_END!r} lines")
     layout: dict[str, RowField] = {}
-    for line in lines[lines.index(_LAYOUT_BEGIN) + 1 : lines.index(_LAYOUT_END)]:
+    for line in layout_lines(text)[1][1:-1]:
+        line = line.strip()
         match = _FIELD.match(line)
         if match is None:
             continue  # a loop, a brace or a preprocessor line
@@ -182,6 +208,9 @@ def _define(text: str, name: str) -> int:
 _VERTEX_PRELUDE = read_shader("instancing_vertex.glsl")
 #: Each per-object uniform's place in a row, read from shaders/instancing_vertex.glsl.
 ROW_LAYOUT = row_layout(_VERTEX_PRELUDE)
+#: The lines that read it (``layout_lines``), which program.py puts in the fragment
+#: stage's prelude too: the layout is stated once.
+ROW_LINES = layout_lines(_VERTEX_PRELUDE)
 #: The uniforms an INSTANCED program reads per object: their declarations are left out of
 #: its text (program.py), and shaders/instancing_*.glsl declare globals of the same names.
 INSTANCE_UNIFORMS = tuple(ROW_LAYOUT)
@@ -424,7 +453,7 @@ class MeshPool:
             n = attribute.array_length  # the program's ROW_ATTRIBUTES, or the first used
             row = f"{4 * n}f {16 * (row_texels - n)}x/i" if row_texels > n else f"{4 * n}f/i"
             content = [(self.vbo, fmt, *names), (table, row, "in_row")]
-            if fetches(program):
+            if program.get("in_instance_row", None) is not None:  # it fetches
                 content.append((rows, "1i/i", "in_instance_row"))
             vao = self.ctx.vertex_array(
                 program, content, index_buffer=self._ibo[reverse], index_element_size=4
@@ -451,9 +480,9 @@ class MeshPool:
 
 
 def fetches(program: moderngl.Program) -> bool:
-    """Whether an INSTANCED program reads part of its row by texelFetch (the row did not
-    fit in its attributes): it reads the table's texture ``u_instances`` at its
-    ``in_instance_row``.
+    """Whether an INSTANCED program reads part of its row by texelFetch: its fragment
+    stage's values, or its vertex stage's beyond its attributes (the table's texture
+    ``u_instances`` at the row's number, ``in_instance_row``).
 
     Parameters
     ----------

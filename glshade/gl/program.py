@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 from ..glsl import read_shader, shader_stamp
 from ..model import SPLICED_FILES
 from ..shadows import SLOPE_MAX
-from .instancing import INSTANCE_UNIFORMS
+from .instancing import INSTANCE_UNIFORMS, ROW_LINES
 
 if TYPE_CHECKING:
     import moderngl
@@ -250,11 +250,16 @@ _INSTANCE_DECLARATION = re.compile(
 )
 
 
+# where instancing_fragment.glsl takes instancing_vertex.glsl's row layout lines
+_ROW_LINES_HERE = "// the row layout: instancing_vertex.glsl's"
+
+
 def _instanced(name: str, lines: list[str], model: LightingSource | None) -> list[str]:
     """An INSTANCED program's stage: ``lines`` with each INSTANCE_UNIFORMS declaration
     left out (a comment in its place, so line numbers hold), after the stage's
-    instancing file (shaders/instancing_vertex.glsl or instancing_fragment.glsl), which
-    declares those names as globals and renames the stage's main."""
+    instancing file (shaders/instancing_vertex.glsl or instancing_fragment.glsl, which
+    takes the former's row layout lines), which declares those names as globals, sets
+    them from the object's row and renames the stage's main."""
     include = "instancing_vertex.glsl" if name.endswith(".vert") else "instancing_fragment.glsl"
     body = [
         f"// {m.group(1)}: per instance ({include})"
@@ -265,6 +270,14 @@ def _instanced(name: str, lines: list[str], model: LightingSource | None) -> lis
     prelude = _resolve(include, {include}, model)
     while prelude and not prelude[-1].strip():
         prelude.pop()
+    if include == "instancing_fragment.glsl":  # the row layout's lines, stated once
+        at = [line.strip() for line in prelude].index(_ROW_LINES_HERE)
+        first, lines = ROW_LINES
+        prelude[at : at + 1] = [
+            f'#line {first} "instancing_vertex.glsl"',
+            *lines,
+            f'#line {at + 2} "{include}"',
+        ]
     begin = [f"// begin {include}", f'#line 1 "{include}"']
     return [*begin, *prelude, f"// end {include}", f'#line 2 "{name}"', *body]
 
