@@ -17,10 +17,12 @@ from glshade.demo import torus
 from glshade.gl.binding import item_uniforms, uniform_columns
 from glshade.gl.instancing import (
     FIXED_TEXELS,
+    FRAGMENT_FETCHES,
     INSTANCE_UNIFORMS,
     MAX_INSTANCED_LIGHTS,
     ROW_LAYOUT,
     ROW_LINES,
+    VARYINGS,
     VERTEX_ATTRIBUTES,
     RowField,
     fetches,
@@ -93,16 +95,28 @@ def assert_same(a, b):
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
 
 
+MODES = {VARYINGS: "varyings", FRAGMENT_FETCHES: "fragment fetches"}
+
+
+def force(renderer, monkeypatch, mode: int) -> None:
+    """The renderer's multi-draws get their fragment stage's values so (``MODES``)."""
+    fetch = mode == FRAGMENT_FETCHES
+    monkeypatch.setattr(renderer, "_fragment_fetches_pay", lambda work: fetch)
+
+
+@pytest.mark.parametrize("mode", MODES)
 @pytest.mark.parametrize("kind", MESHES)
 @pytest.mark.parametrize("shading", ["phong", "gouraud", "flat"])
 @pytest.mark.parametrize("depth_prepass", ["off", "on"])
 def test_an_instanced_crowd_is_the_crowd_drawn_object_by_object(
-    renderer, shading, depth_prepass, kind
+    renderer, monkeypatch, shading, depth_prepass, kind, mode
 ):
+    force(renderer, monkeypatch, mode)
     scene = crowd(kind=kind)
     options = dict(shading=shading, outputs=OUTPUTS, depth_prepass=depth_prepass)
     a = renderer.render(scene, **options)
     b = one_by_one(renderer, scene, **options)
+    assert a.info["instancing"] == MODES[mode] and "instancing" not in b.info
     assert (a.info["instanced"], a.info["alone"]) == (12, 0)  # runs of 4, 4 and 4
     assert (b.info["instanced"], b.info["alone"]) == (0, 12)
     assert a.info["culled"] == 12  # each run culls: the mirrored ones the other faces
@@ -110,8 +124,12 @@ def test_an_instanced_crowd_is_the_crowd_drawn_object_by_object(
     assert_same(a, b)
 
 
+@pytest.mark.parametrize("mode", MODES)
 @pytest.mark.parametrize("kind", MESHES)
-def test_far_from_the_origin_an_instanced_crowd_keeps_its_precision(renderer, kind):
+def test_far_from_the_origin_an_instanced_crowd_keeps_its_precision(
+    renderer, monkeypatch, kind, mode
+):
+    force(renderer, monkeypatch, mode)
     near, far = crowd(kind=kind), crowd(offset=1e5, kind=kind)
     a, b = renderer.render(far, outputs=OUTPUTS), one_by_one(renderer, far, outputs=OUTPUTS)
     assert a.info["instanced"] == 12
@@ -213,24 +231,29 @@ def test_a_row_layout_that_cannot_be_read_is_refused(text, match):
 MESH_ATTRIBUTES = {"in_position", "in_normal", "in_centroid"}
 
 
+@pytest.mark.parametrize("mode", MODES)
 @pytest.mark.parametrize("n_lights", [0, 1, 2, MAX_INSTANCED_LIGHTS])
 @pytest.mark.parametrize(
     "options",
     [{}, {"shading": "gouraud"}, {"shading": "flat"}, {"lighting_point": "centroid"}],
 )
-def test_the_row_is_read_as_attributes_as_far_as_they_go(renderer, options, n_lights):
+def test_the_row_is_read_as_attributes_as_far_as_they_go(renderer, options, n_lights, mode):
     opts = make_options(RenderOptions(), outputs=OUTPUTS, **options)
-    program = renderer.programs.get(program_key(opts, (n_lights, 0, 0), instanced=True))
+    program = renderer.programs.get(program_key(opts, (n_lights, 0, 0), instanced=mode))
     mesh = 3 if opts.shading == "flat" or opts.lighting_point == "centroid" else 2
+    texels = FIXED_TEXELS + n_lights
     inputs = {name: program[name] for name in program if name.startswith("in_")}
     assert set(inputs) - {"in_row", "in_instance_row"} <= MESH_ATTRIBUTES
     # the row's texels up to what GL's least 16 leave beside the mesh's and the row's
-    # number (all but the lights: 13 of them, or 12 beside a centroid)
-    room = VERTEX_ATTRIBUTES - mesh - 1
-    assert inputs["in_row"].array_length == min(FIXED_TEXELS + n_lights, room)
-    assert room == (12 if mesh == 3 else 13) and FIXED_TEXELS == 13
-    # the fragment stage fetches what it reads at the row's number (object_id's index)
-    assert fetches(program) and "in_instance_row" in inputs
+    # number, which is left out where the whole row fits and the fragment stage takes
+    # flat varyings (one light at most, none beside a centroid)
+    whole = mode == VARYINGS and texels + mesh <= VERTEX_ATTRIBUTES
+    assert whole == (mode == VARYINGS and n_lights <= (0 if mesh == 3 else 1))
+    room = VERTEX_ATTRIBUTES - mesh - (0 if whole else 1)
+    assert inputs["in_row"].array_length == min(texels, room)
+    # fetched: the rest of the row (the lights) or, with FRAGMENT_FETCHES, the fragment
+    # stage's values (object_id's index at least)
+    assert fetches(program) == ("in_instance_row" in inputs) == (not whole)
     locations = sum(getattr(a, "array_length", 1) for a in inputs.values())
     assert locations <= VERTEX_ATTRIBUTES == 16 <= renderer.ctx.info["GL_MAX_VERTEX_ATTRIBS"]
 
@@ -243,18 +266,47 @@ def test_the_fragment_stage_reads_the_vertex_stages_row_layout():
     first, lines = ROW_LINES
     vertex = read_shader("instancing_vertex.glsl").split("\n")
     assert vertex[first - 1 : first - 1 + len(lines)] == lines and len(lines) > len(ROW_LAYOUT)
-    key = program_key(make_options(RenderOptions()), (2, 0, 0), instanced=True)
+    key = program_key(make_options(RenderOptions()), (2, 0, 0), instanced=FRAGMENT_FETCHES)
     for text, _ in key.compiled_sources():
         assert "\n".join(lines) in text  # both stages
         assert text.count("// row layout") == 1
 
 
+def test_the_fragment_stage_fetches_where_the_cost_model_says_it_pays(renderer, monkeypatch):
+    # per triangle (the varyings) against per fragment (the fetches): the first frame
+    # counts the box's pixels, the next the last frame's fragments
+    monkeypatch.setattr(renderer, "_queries", {})  # no frame of it yet
+    scene = crowd()
+    triangles = sum(len(o.mesh.faces) for o in scene.objects)
+    first = renderer.render(scene)
+    assert first.info["instancing"] == "varyings"  # a small crowd: few triangles
+    box = first.info["box"][2] * first.info["box"][3]
+    fragments = next(q for q, done in renderer._queries.values() if done).samples
+    assert 0 < fragments < box
+
+    def priced(fetch: float) -> str:
+        costs = {"instance_varyings": 1.0, "instance_fetch": fetch}
+        monkeypatch.setattr(renderer, "costs", {**renderer.costs, **costs})
+        return renderer.render(scene).info["instancing"]
+
+    assert priced(0.99 * triangles / fragments) == "fragment fetches"
+    assert priced(1.01 * triangles / fragments) == "varyings"
+    monkeypatch.setattr(renderer, "_queries", {})  # no query: the box's pixels
+    assert priced(1.01 * triangles / box) == "varyings"
+    monkeypatch.setattr(renderer, "_queries", {})
+    assert priced(0.99 * triangles / box) == "fragment fetches"
+
+
+@pytest.mark.parametrize("mode", MODES)
 @pytest.mark.parametrize("n_lights", [0, 1, 2])
 @pytest.mark.parametrize(
     "options",
     [{}, {"shading": "gouraud"}, {"shading": "flat"}, {"lighting_point": "centroid"}],
 )
-def test_a_row_read_as_attributes_or_fetched_draws_the_same(renderer, options, n_lights):
+def test_a_row_read_as_attributes_or_fetched_draws_the_same(
+    renderer, monkeypatch, options, n_lights, mode
+):
+    force(renderer, monkeypatch, mode)
     scene = crowd(kind="mixed")
     scene = scene.replace(lights=[*scene.lights, glshade.PointLight([1.0, 0.0, 5.0])][:n_lights])
     a = renderer.render(scene, outputs=OUTPUTS, **options)

@@ -9,24 +9,31 @@ moving crowd uploads its meshes once), each command draws one mesh's faces at it
 vertex, as many instances as there are neighbours of that mesh, from its base instance.
 Their per-object uniforms (``binding.item_uniforms``: the matrices, the camera and the
 point lights relative to the object's own centre, its material and index) go into one
-RGBA32F table uploaded once per frame, one row per object, packed into FIXED_TEXELS
-texels (13) and one per point light. An INSTANCED program
-(``program.program_key(..., instanced=True)``, shaders/instancing_vertex.glsl) reads its
-row as instanced attributes over the table's buffer (``in_row``) as far as GL's least
-VERTEX_ATTRIBUTES (16) attributes leave room beside the mesh's own (its position and
-normal, and the centroid where it lights there): the whole row where it fits (a crowd's
-Phong or Gouraud under one point light, or flat shading under none), else all but one of
-the attributes left, the rest read by ``texelFetch`` at an instanced attribute that
-counts from the command's base instance (on llvmpipe's one-threaded vertex stage a
-texture fetch per vertex costs far more than an attribute). The table holds the float32
-values the
-uniforms would, so a multi-draw's pixels are those of the objects drawn one by one: only
-neighbours in the draw order are grouped, drawn in that order (the first drawn keeps
-winning a depth tie), and precision is the same (each object's positions are still
-relative to its own centre, subtracted in float64, SPEC section 8).
+RGBA32F table uploaded once per frame (a buffer, and the same bytes as a texture where a
+program fetches), one row per object, packed into FIXED_TEXELS texels (13) and one per
+point light. An INSTANCED program (``program.program_key(..., instanced=True)``,
+shaders/instancing_*.glsl) reads its row in its vertex stage as instanced attributes over
+the table's buffer (``in_row``), as many texels as GL's least VERTEX_ATTRIBUTES (16)
+attributes leave beside the mesh's own (its position and normal, and the centroid where
+it lights there) and, where it needs one, the row's number (an instanced attribute that
+counts from the command's base instance), and the rest (the point lights, and the last
+fixed texel beside a centroid) by ``texelFetch`` at that number: on llvmpipe's
+one-threaded vertex stage a texture fetch per vertex costs more than an attribute. Its
+fragment stage (the camera, material, index and lights) takes the values as flat
+varyings (VARYINGS), or fetches them from the table at the row's number, its one flat
+varying (FRAGMENT_FETCHES): flat varyings cost per vertex and triangle (llvmpipe stores
+them per vertex and sets them up per triangle: a 1,000-object crowd's draws took 1.2 to
+1.3 times the merged mesh's), fetches per fragment (10 objects filling the frame's box
+draw slower so), and the renderer takes the cheaper per frame by its cost model. The
+table holds the float32 values the uniforms would, so
+a multi-draw's pixels are those of the objects drawn one by one: only neighbours in the
+draw order are grouped, drawn in that order (the first drawn keeps winning a depth tie),
+and precision is the same (each object's positions are still relative to its own centre,
+subtracted in float64, SPEC section 8).
 
 The row's layout is stated once, by the lines of shaders/instancing_vertex.glsl that read
-it (``ROW_LAYOUT``).
+it (``ROW_LAYOUT``, ``ROW_LINES``), which program.py puts in the fragment stage's prelude
+too.
 """
 
 from __future__ import annotations
@@ -50,12 +57,14 @@ if TYPE_CHECKING:
 __all__ = [
     "COMMAND_WORDS",
     "FIXED_TEXELS",
+    "FRAGMENT_FETCHES",
     "INSTANCE_UNIFORMS",
     "INSTANCE_UNIT",
     "MAX_INSTANCED_LIGHTS",
     "MIN_INSTANCES",
     "ROW_LAYOUT",
     "ROW_LINES",
+    "VARYINGS",
     "VERTEX_ATTRIBUTES",
     "MeshPool",
     "RowField",
@@ -69,6 +78,9 @@ __all__ = [
     "runs",
 ]
 
+#: INSTANCED's values (``program_key``'s ``instanced``): the fragment stage's per-object
+#: values come as flat varyings, or it fetches them from the table at the row's number
+VARYINGS, FRAGMENT_FETCHES = 1, 2
 INSTANCE_UNIT = 6  # the table's texture unit (materials use units 0 to 2, shadows 7)
 MIN_INSTANCES = 2  # a run this long is drawn as one: one object gains nothing
 # point lights an instanced draw takes: each is a flat varying of the fragment stage, and

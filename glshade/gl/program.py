@@ -625,7 +625,7 @@ def program_key(
     role: str = "main",
     orthographic: bool = False,
     shadow_tiles: int = 0,
-    instanced: bool = False,
+    instanced: bool | int = False,
 ) -> ProgramKey:
     """The one place that decides a program's shader files and #defines.
 
@@ -655,10 +655,12 @@ def program_key(
     shadow_tiles : int
         The frame's shadow-map tiles (``glshade.shadows.tile_count``; SPEC section 14):
         0 compiles no shadow code.
-    instanced : bool
+    instanced : bool or int
         A main program that draws many objects in one instanced draw, each object's
         INSTANCE_UNIFORMS read from a table (``glshade.gl.instancing``); only without
         textures, per-vertex material, shadows, spot lights and an orthographic camera.
+        True or 1: its fragment stage's values come as flat varyings; 2
+        (``instancing.FRAGMENT_FETCHES``): it fetches them from the table.
 
     Returns
     -------
@@ -719,7 +721,7 @@ def program_key(
                 "instanced: only a main program without textures, per-vertex material, "
                 "shadows, spot lights or an orthographic camera draws instanced"
             )
-        defines["INSTANCED"] = 1
+        defines["INSTANCED"] = int(instanced)
     varyings = ("v_color",) if role == "estimate_corners" else ()
     return ProgramKey(files, tuple(sorted(defines.items())), varyings)
 
@@ -732,7 +734,7 @@ def object_program_keys(
     rescaled: bool = False,
     orthographic: bool = False,
     shadow_tiles: int = 0,
-    instanced: bool = False,
+    instanced: bool | int = False,
 ) -> dict[str, ProgramKey]:
     """Every program one object of a frame draws with, by what it does: its shading's
     program, or under an error budget (``options.max_error``) Gouraud's and Phong's and,

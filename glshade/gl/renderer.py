@@ -63,7 +63,9 @@ from .caller import image_texture, keeps_caller_state, set_clip_control, write_f
 from .context import adopt_context, create_context, platform_of
 from .instancing import (
     FIXED_TEXELS,
+    FRAGMENT_FETCHES,
     INSTANCE_UNIT,
+    VARYINGS,
     VERTEX_ATTRIBUTES,
     MeshPool,
     commands,
@@ -578,6 +580,12 @@ COSTS = {
         "estimate_base": 815000.0,
         "estimate_triangle": 236.0,
         "estimate_triangle_light": 85.0,
+        # a crowd's multi-draws (_fragment_fetches_pay): the per-object values as flat
+        # varyings, per triangle, or fetched by the fragment stage, per shaded fragment
+        # (fitted to the draws of 10, 100 and 1,000 tori of 400 triangles at 512 x 512,
+        # 33,000 to 40,000 fragments, each way, load 1.1)
+        "instance_varyings": 15.0,
+        "instance_fetch": 53.0,
     },
 }
 # cost entries under which the error budget's split always pays: for measuring and
@@ -1770,9 +1778,11 @@ class Renderer:
         orders: list[np.ndarray] = []  # the rows' items, by position in the frame
         drawn: list[np.ndarray] = []
         n_commands, fetched = 0, False
+        mode = FRAGMENT_FETCHES if self._fragment_fetches_pay(work) else VARYINGS
+        work.chosen["instancing"] = "fragment fetches" if mode == FRAGMENT_FETCHES else "varyings"
         for start, stop in found:
             item = items[start]
-            key = self._program_keys(work.scene, work.opts, item, memo, instanced=True)
+            key = self._program_keys(work.scene, work.opts, item, memo, instanced=mode)
             program = self.programs.get(key[work.shadings[0]], work.model)
             used = [name for name in pool.names if name in program]
             fmt = _vertex_format(pool.names, program)
@@ -1802,6 +1812,23 @@ class Renderer:
         table = instance_table(rows, stacked, order, materials[1])
         self._upload_instances(table, np.concatenate(drawn), fetched)
         return set(grouped.tolist())
+
+    def _fragment_fetches_pay(self, work: _FrameWork) -> bool:
+        """Whether a frame's multi-draws take the programs whose fragment stage fetches
+        its per-object values from the instance table (``instancing.FRAGMENT_FETCHES``)
+        over those that get them as flat varyings, where the cost model says it pays
+        (COSTS): the varyings cost per triangle (stored per vertex, set up per
+        triangle), the fetches per shaded fragment. Triangles: the frame's; fragments:
+        the last frame's of the same objects and size (the pre-pass model's occlusion
+        query), else the box's pixels."""
+        costs = self.costs
+        query, done = self._queries.get(work.query_key, (None, False))
+        if query is not None and done:
+            fragments = query.samples / work.opts.samples
+        else:
+            fragments = work.box[2] * work.box[3]
+        varyings = _triangles(work.frame, work.facts) * costs["instance_varyings"]
+        return bool(varyings > fragments * costs["instance_fetch"])
 
     def _pool(self, kind: str, items: list[DrawItem], buffers: list[_MeshBuffers]) -> MeshPool:
         """The shared vertex and index buffers of these objects' meshes in layout
@@ -2066,7 +2093,7 @@ class Renderer:
         opts: RenderOptions,
         item: DrawItem,
         memo: dict[tuple[Any, ...], dict[str, ProgramKey]] | None = None,
-        instanced: bool = False,
+        instanced: bool | int = False,
     ) -> dict[str, ProgramKey]:
         """The programs one object draws with in this frame (``object_program_keys``);
         ``memo``: the frame's keys by what they depend on (a crowd has few such)."""
@@ -2091,7 +2118,7 @@ class Renderer:
         return keys
 
     @staticmethod
-    def _program_shape(item: DrawItem, instanced: bool = False) -> tuple[Any, ...]:
+    def _program_shape(item: DrawItem, instanced: bool | int = False) -> tuple[Any, ...]:
         """What of an object its programs depend on in a frame (``_program_keys``): objects
         of one shape draw with the same programs."""
         material = item.material
