@@ -1962,7 +1962,7 @@ class Renderer:
                 self._cull(item)
                 self._set_frame_uniforms(program, frame, written)  # the object's: the table
                 assert self._commands is not None
-                if fetches(program):  # the rest of its row, past its attributes
+                if fetches(program):  # some of its row by texelFetch (either stage)
                     assert self._instances is not None
                     self._instances.use(location=INSTANCE_UNIT)
                     _write_uniform(program, "u_instances", INSTANCE_UNIT)
