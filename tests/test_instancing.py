@@ -6,6 +6,11 @@ from __future__ import annotations
 
 import dataclasses
 import gc
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,6 +18,7 @@ import pytest
 import glshade
 from glshade.compose import make_scene
 from glshade.demo import torus
+from glshade.gl import renderer as renderer_module
 from glshade.gl.binding import item_uniforms, uniform_columns
 from glshade.gl.instancing import (
     FIXED_TEXELS,
@@ -21,6 +27,7 @@ from glshade.gl.instancing import (
     ROW_ATTRIBUTES,
     ROW_LAYOUT,
     RowField,
+    draw_commands,
     instance_table,
     row_layout,
     runs,
@@ -413,13 +420,61 @@ def test_a_moving_crowd_uploads_its_meshes_once(renderer):
     assert renderer.live_objects()["pool objects"] == 0
 
 
-def test_without_multi_draw_every_object_is_drawn_alone(renderer, monkeypatch):
+@pytest.mark.parametrize("depth_prepass", ["off", "on"])
+def test_without_multi_draw_the_commands_are_drawn_one_at_a_time(
+    renderer, monkeypatch, depth_prepass
+):
     scene = crowd(kind="mixed")
-    a = renderer.render(scene, outputs=OUTPUTS)
+    a = renderer.render(scene, outputs=OUTPUTS, depth_prepass=depth_prepass)
     monkeypatch.setattr(renderer, "_multi_draw", False)  # a context older than GL 4.3
-    b = renderer.render(scene, outputs=OUTPUTS)
-    assert (a.info["instanced"], b.info["instanced"], b.info["alone"]) == (12, 0, 12)
+    drawn = []
+
+    def counted(*args):
+        drawn.append(len(args[3]))  # the commands drawn
+        draw_commands(*args)
+
+    monkeypatch.setattr(renderer_module, "draw_commands", counted)
+    b = renderer.render(scene, outputs=OUTPUTS, depth_prepass=depth_prepass)
+    assert (a.info["instanced"], b.info["instanced"], b.info["alone"]) == (12, 12, 0)
+    # runs of one mesh only (re-pointing the attributes costs what an object drawn alone
+    # does): the 6 pairs, a command each, drawn once a pass (the pre-pass's, then shading)
+    assert drawn == [1] * 6 * (2 if depth_prepass == "on" else 1)
     assert_same(a, b)
+    assert_same(b, one_by_one(renderer, scene, outputs=OUTPUTS, depth_prepass=depth_prepass))
+
+
+ON_OLDER_GL = """
+import json, sys
+import numpy as np
+sys.path.insert(0, {root!r})
+from tests.test_instancing import OUTPUTS, assert_same, crowd, one_by_one
+import glshade
+renderer = glshade.Renderer()
+scene = crowd(kind="mixed")
+a = renderer.render(scene, outputs=OUTPUTS)
+assert_same(a, one_by_one(renderer, scene, outputs=OUTPUTS))
+print(json.dumps([renderer.ctx.version_code, a.info["instanced"], int(a.mask.sum())]))
+"""
+
+
+@pytest.mark.parametrize("version", ["3.3", "4.1"])
+def test_a_context_below_gl_4_3_draws_a_crowd_instanced(renderer, version):
+    """A real context of an older GL (Mesa's version override: llvmpipe, as in CI)."""
+    if "Mesa" not in renderer.ctx.info["GL_VERSION"]:
+        pytest.skip("MESA_GL_VERSION_OVERRIDE is Mesa's")
+    root = str(Path(__file__).resolve().parents[1])
+    env = {**os.environ, "MESA_GL_VERSION_OVERRIDE": version, "GLSHADE_PLATFORM": "egl"}
+    done = subprocess.run(
+        [sys.executable, "-c", ON_OLDER_GL.format(root=root)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=env,
+    )
+    assert done.returncode == 0, done.stderr
+    code, instanced, covered = json.loads(done.stdout.splitlines()[-1])
+    assert (code, instanced) == (int(version.replace(".", "")) * 10, 12)
+    assert covered == int(renderer.render(crowd(kind="mixed")).mask.sum()) > 0
 
 
 def test_a_crowd_of_some_instanceable_objects_draws_the_others_alone(renderer):

@@ -3,7 +3,8 @@
 Each object of a crowd otherwise costs a program bind, a dozen uniform writes and a draw.
 Objects next to each other in the draw order that are drawn with one program (their
 meshes' uniform, untextured materials) and one culling sign are drawn as one multi-draw
-instead (``glMultiDrawElementsIndirect``, GL 4.3): their meshes live in one shared vertex
+instead (``glMultiDrawElementsIndirect``, GL 4.3; below it, runs of one mesh, one
+instanced draw each: ``draw_commands``): their meshes live in one shared vertex
 and index buffer (a ``MeshPool``, kept while the crowd's set of meshes is drawn, so a
 moving crowd uploads its meshes once), each command draws one mesh's faces at its base
 vertex, as many instances as there are neighbours of that mesh, from its base instance.
@@ -26,17 +27,19 @@ it (``ROW_LAYOUT``).
 
 from __future__ import annotations
 
+import ctypes
 import dataclasses
 import re
 import weakref
 from collections.abc import Callable, Hashable, Sequence
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import moderngl
 import numpy as np
 
 from ..glsl import read_shader
 from .binding import uniform_columns
+from .rawgl import GL_ARRAY_BUFFER, GL_FLOAT, GL_INT, GL_TRIANGLES, GL_UNSIGNED_INT, RawGL
 
 if TYPE_CHECKING:
     from ..prepare import DrawItem, Frame, Stacked
@@ -54,6 +57,7 @@ __all__ = [
     "MeshPool",
     "RowField",
     "commands",
+    "draw_commands",
     "frame_instanceable",
     "instance_table",
     "item_instanceable",
@@ -456,3 +460,68 @@ def commands(slots: np.ndarray, pool: MeshPool, first_row: int) -> np.ndarray:
         first_row + starts,
     )
     return np.stack(words, axis=1).astype(np.uint32)
+
+
+def draw_commands(
+    gl: RawGL,
+    program: moderngl.Program,
+    vao: moderngl.VertexArray,
+    words: np.ndarray,
+    rows: moderngl.Buffer,
+    table: moderngl.Buffer,
+    row_texels: int,
+) -> None:
+    """A multi-draw's commands (``commands``) one instanced draw each, for a context
+    below GL 4.3: ``glDrawElementsInstancedBaseVertex`` (GL 3.2) per command, the base
+    instance (GL 4.2's) being the offset of the instanced attributes, which are set back
+    to the vertex array's own after. The same draws in the same order as the multi-draw,
+    so the same pixels. Re-pointing the attributes costs about what an object drawn alone
+    does (on llvmpipe, 0.11 ms a command against 0.12 ms an object, 1,000 distinct
+    meshes), so below GL 4.3 the renderer groups runs of one mesh only: one command each.
+
+    Parameters
+    ----------
+    gl : RawGL
+        The context's functions.
+    program : moderngl.Program
+        An INSTANCED program.
+    vao : moderngl.VertexArray
+        Its vertex array over the pool (``MeshPool.vertex_array``).
+    words : numpy.ndarray
+        (commands, COMMAND_WORDS) uint32, the commands drawn.
+    rows, table : moderngl.Buffer
+        The buffers of ``in_instance_row`` and ``in_row`` (``MeshPool.vertex_array``'s).
+    row_texels : int
+        The texels of a row of ``table``.
+    """
+    stride = 16 * row_texels
+    pointers = []  # (buffer, location, integer, components, stride, offset of row 0)
+    if "in_instance_row" in program:
+        location = int(cast(moderngl.Attribute, program["in_instance_row"]).location)
+        pointers.append((rows.glo, location, True, 1, 4, 0))
+    if "in_row" in program:
+        attribute = cast(moderngl.Attribute, program["in_row"])
+        location = int(attribute.location)
+        for i in range(attribute.array_length):
+            pointers.append((table.glo, location + i, False, 4, stride, 16 * i))
+
+    def point(base: int) -> None:
+        for buffer, location, integer, components, step, offset in pointers:
+            gl.glBindBuffer(GL_ARRAY_BUFFER, buffer)
+            at = ctypes.c_void_p(offset + base * step)
+            if integer:
+                gl.glVertexAttribIPointer(location, components, GL_INT, step, at)
+            else:
+                gl.glVertexAttribPointer(location, components, GL_FLOAT, 0, step, at)
+
+    gl.glUseProgram(program.glo)
+    gl.glBindVertexArray(vao.glo)
+    try:
+        for count, instances, first_index, base_vertex, base in words.tolist():
+            point(base)
+            at = ctypes.c_void_p(4 * first_index)
+            gl.glDrawElementsInstancedBaseVertex(
+                GL_TRIANGLES, count, GL_UNSIGNED_INT, at, instances, base_vertex
+            )
+    finally:
+        point(0)

@@ -30,6 +30,11 @@ GL_SCISSOR_TEST = 0x0C11
 GL_COLOR_LOGIC_OP = 0x0BF2
 GL_OR = 0x1507
 GL_COLOR = 0x1800
+GL_ARRAY_BUFFER = 0x8892
+GL_TRIANGLES = 0x0004
+GL_INT = 0x1404
+GL_UNSIGNED_INT = 0x1405
+GL_FLOAT = 0x1406
 # (components, dtype) -> (format, type) for glReadPixels
 READ_FORMATS = {
     (4, "f4"): (0x1908, 0x1406),  # GL_RGBA, GL_FLOAT
@@ -67,6 +72,11 @@ _PROTOTYPES.update(
         # an extra output cleared on the frame's own framebuffer, inside its scissor
         "glClearBufferiv": (None, _u, _i, ctypes.POINTER(_i)),
         "glClearBufferfv": (None, _u, _i, ctypes.POINTER(ctypes.c_float)),
+        # a crowd's draw commands one at a time below GL 4.3 (glshade.gl.instancing): the
+        # base instance is the offset of the instanced attributes
+        "glVertexAttribPointer": (None, _u, _i, _u, ctypes.c_ubyte, _i, ctypes.c_void_p),
+        "glVertexAttribIPointer": (None, _u, _i, _u, _i, ctypes.c_void_p),
+        "glDrawElementsInstancedBaseVertex": (None, _u, _i, _u, ctypes.c_void_p, _i, _i),
     }
 )
 # what a caller's context's state is read and restored with (glshade.gl.caller.GLState)

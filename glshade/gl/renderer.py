@@ -16,7 +16,7 @@ import time
 import warnings
 import weakref
 from collections import OrderedDict
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Hashable, Sequence
 from typing import Any, NamedTuple, Unpack
 
 import moderngl
@@ -62,10 +62,12 @@ from .binding import (
 from .caller import image_texture, keeps_caller_state, set_clip_control, write_framebuffer
 from .context import adopt_context, create_context, platform_of
 from .instancing import (
+    COMMAND_WORDS,
     FIXED_TEXELS,
     INSTANCE_UNIT,
     MeshPool,
     commands,
+    draw_commands,
     frame_instanceable,
     instance_table,
     item_instanceable,
@@ -922,10 +924,12 @@ class Renderer:
         # SPEC section 14: the shadow maps' R32F atlas and its framebuffer, kept by size
         self._atlas: tuple[tuple[int, int], moderngl.Texture, moderngl.Framebuffer] | None = None
         # glshade.gl.instancing: whether neighbours drawn with one program are drawn in one
-        # multi-draw (False: one draw per object, the same pixels); it needs GL 4.3's
-        # glMultiDrawElementsIndirect (and 4.2's base instance), else each is drawn alone
+        # multi-draw (False: one draw per object, the same pixels): GL 4.3's
+        # glMultiDrawElementsIndirect, else its commands one instanced draw each
         self.instancing = True
         self._multi_draw = self.ctx.version_code >= 430
+        self._command_words = np.zeros((0, COMMAND_WORDS), np.uint32)  # the same, here
+        self._row_texels = 0  # of the frame's instance table
         self._instances: moderngl.Texture | None = None  # the frame's instance table
         self._table: moderngl.Buffer | None = None  # the same, its buffer (in_row)
         self._commands: moderngl.Buffer | None = None  # the frame's draw commands
@@ -1692,8 +1696,7 @@ class Renderer:
         kind, painter = layout_kind(work.opts), work.painter
         memo: dict[tuple[Any, ...], dict[str, ProgramKey]] = {}
         grouped: set[int] = set()
-        multi_draw = self.instancing and self._multi_draw
-        if multi_draw and frame_instanceable(work.scene, work.opts, work.frame, work.model):
+        if self.instancing and frame_instanceable(work.scene, work.opts, work.frame, work.model):
             grouped = self._instance_runs(work, memo)
         for n, item in enumerate(work.frame.items):
             if n in grouped:
@@ -1740,7 +1743,11 @@ class Renderer:
             ]
             facts["shapes", work.frame.orthographic] = shapes
         culls = stacked.cull.tolist()
+        keys: list[Hashable | None]
         keys = [None if s is None else (s, c) for s, c in zip(shapes, culls, strict=True)]
+        if not self._multi_draw:  # one draw a command: runs of one mesh (draw_commands)
+            meshes = stacked.mesh_of.tolist()
+            keys = [None if k is None else (k, m) for k, m in zip(keys, meshes, strict=True)]
         for start, stop in runs(keys):
             if total + stop - start <= self.max_table_rows:
                 found.append((start, stop))
@@ -1837,7 +1844,8 @@ class Renderer:
         raw = np.ascontiguousarray(table).tobytes()
         self._instances.write(raw)
         self._table = self._write_buffer(self._table, raw)
-        self._commands = self._write_buffer(self._commands, drawn.astype(np.uint32).tobytes())
+        self._command_words, self._row_texels = drawn.astype(np.uint32), table.shape[1]
+        self._commands = self._write_buffer(self._commands, self._command_words.tobytes())
 
     def _write_buffer(self, buffer: moderngl.Buffer | None, raw: bytes) -> moderngl.Buffer:
         """``raw`` into ``buffer``: grown where it is too small (orphaned, so its GL name,
@@ -1930,7 +1938,13 @@ class Renderer:
                 assert self._instances is not None and self._commands is not None
                 self._instances.use(location=INSTANCE_UNIT)
                 _write_uniform(program, "u_instances", INSTANCE_UNIT)
-                vao.render_indirect(self._commands, moderngl.TRIANGLES, n_commands, first)
+                if self._multi_draw:
+                    vao.render_indirect(self._commands, moderngl.TRIANGLES, n_commands, first)
+                else:  # below GL 4.3: the same commands, one instanced draw each
+                    assert self._rows is not None and self._table is not None
+                    words = self._command_words[first : first + n_commands]
+                    buffers = (self._rows, self._table, self._row_texels)
+                    draw_commands(self.gl, program, vao, words, *buffers)
             elif count:
                 self._cull(item)
                 self._set_uniforms(program, frame, item, written)
