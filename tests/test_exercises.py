@@ -100,7 +100,8 @@ def test_exercise_2s_functions_go_into_their_own_files():
     assert lighting.count("vec3 fragment_normal(") == 1 and "return interpolated;" in lighting
     changed = text.replace("vec4(position_object, 1.0);\n}", "vec4(2.0 * position_object, 1.0);\n}")
     assert changed != text
-    with pytest.raises(UserSourceError, match="camera.glsl:12: 'clip_position' is a function"):
+    line = 1 + text[: text.index("vec4 clip_position(")].count("\n")  # where it is defined
+    with pytest.raises(UserSourceError, match=f"camera.glsl:{line}: 'clip_position' is a "):
         glshade.ShadingModel.from_source(changed, "camera.glsl").spliced_source("camera.glsl")
 
 
