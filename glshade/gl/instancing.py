@@ -4,15 +4,15 @@ Each object of a crowd otherwise costs a program bind, a dozen uniform writes an
 Objects next to each other in the draw order that are drawn with one program (their
 meshes' uniform, untextured materials) and one culling sign are drawn as one multi-draw
 instead (``glMultiDrawElementsIndirect``, GL 4.3; below it, runs of one mesh, one
-instanced draw each: ``draw_commands``): their meshes live in one shared vertex
-and index buffer (a ``MeshPool``, kept while the crowd's set of meshes is drawn, so a
-moving crowd uploads its meshes once), each command draws one mesh's faces at its base
-vertex, as many instances as there are neighbours of that mesh, from its base instance.
-Their per-object uniforms (``binding.item_uniforms``: the matrices, the camera and the
-point lights relative to the object's own centre, its material and index) go into one
-RGBA32F table uploaded once per frame (a buffer, and the same bytes as a texture where a
-program fetches), one row per object, packed into FIXED_TEXELS texels (13) and one per
-point light. An INSTANCED program (``program.program_key(..., instanced=True)``,
+instanced draw each: ``draw_commands``): their meshes live in one shared vertex and index
+buffer (a ``MeshPool``, kept while the crowd's set of meshes is drawn, so a moving crowd
+uploads its meshes once), each command draws one mesh's faces at its base vertex, as many
+instances as there are neighbours of that mesh, from its base instance. Their per-object
+uniforms (``binding.item_uniforms``: the matrices, the camera and the point lights
+relative to the object's own centre, its material and index) go into one RGBA32F table
+uploaded once per frame (a buffer, and the same bytes as a texture where a program
+fetches), one row per object, packed into FIXED_TEXELS texels (13) and one per point
+light. An INSTANCED program (``program.program_key(..., instanced=True)``,
 shaders/instancing_*.glsl) reads its row in its vertex stage as instanced attributes over
 the table's buffer (``in_row``), as many texels as GL's least VERTEX_ATTRIBUTES (16)
 attributes leave beside the mesh's own (its position and normal, and the centroid where
@@ -20,17 +20,16 @@ it lights there) and, where it needs one, the row's number (an instanced attribu
 counts from the command's base instance), and the rest (the point lights, and the last
 fixed texel beside a centroid) by ``texelFetch`` at that number: on llvmpipe's
 one-threaded vertex stage a texture fetch per vertex costs more than an attribute. Its
-fragment stage (the camera, material, index and lights) takes the values as flat
-varyings (VARYINGS), or fetches them from the table at the row's number, its one flat
-varying (FRAGMENT_FETCHES): flat varyings cost per vertex and triangle (llvmpipe stores
-them per vertex and sets them up per triangle: a 1,000-object crowd's draws took 1.2 to
-1.3 times the merged mesh's), fetches per fragment (10 objects filling the frame's box
-draw slower so), and the renderer takes the cheaper per frame by its cost model. The
-table holds the float32 values the uniforms would, so
-a multi-draw's pixels are those of the objects drawn one by one: only neighbours in the
-draw order are grouped, drawn in that order (the first drawn keeps winning a depth tie),
-and precision is the same (each object's positions are still relative to its own centre,
-subtracted in float64, SPEC section 8).
+fragment stage (the camera, material, index and lights) takes the values as flat varyings
+(VARYINGS), or fetches them from the table at the row's number, its one flat varying
+(FRAGMENT_FETCHES): flat varyings cost per vertex and triangle (llvmpipe stores them per
+vertex and sets them up per triangle: a 1,000-object crowd's draws took 1.2 to 1.3 times
+the merged mesh's), fetches per fragment (10 objects filling the frame's box draw slower
+so), and the renderer takes the cheaper per frame by its cost model. The table holds the
+float32 values the uniforms would, so a multi-draw's pixels are those of the objects
+drawn one by one: only neighbours in the draw order are grouped, drawn in that order (the
+first drawn keeps winning a depth tie), and precision is the same (each object's
+positions are still relative to its own centre, subtracted in float64, SPEC section 8).
 
 The row's layout is stated once, by the lines of shaders/instancing_vertex.glsl that read
 it (``ROW_LAYOUT``, ``ROW_LINES``), which program.py puts in the fragment stage's prelude
