@@ -17,8 +17,8 @@
 // The row comes as instanced attributes over the table's buffer (in_row, its first
 // ROW_ATTRIBUTES texels) as far as GL's least 16 attributes leave room beside the mesh's
 // own and the row's number where one is read, the rest by texelFetch from the table's
-// texture: on llvmpipe's one-threaded vertex stage a texture fetch per vertex costs more
-// than an attribute. An INSTANCED program reads no per-vertex material nor uv (program_key
+// texture (on llvmpipe, all of the row as attributes measured within the noise of
+// fetching part of it). An INSTANCED program reads no per-vertex material nor uv (program_key
 // refuses them): the mesh's attributes are in_position, in_normal and, where the
 // lighting point is the triangle's centroid (flat shading, the seed's), in_centroid.
 #define VERTEX_ATTRIBUTES 16
@@ -27,7 +27,8 @@
 #else
 #define MESH_ATTRIBUTES 2
 #endif
-#define FIXED_TEXELS 13  // the row's texels before the point lights' (checked: instancing.py)
+// FIXED_TEXELS, the row's texels before the point lights', is defined by program.py from
+// the row layout below (glshade.gl.instancing.FIXED_TEXELS)
 #define ROW_TEXELS (FIXED_TEXELS + NUM_LIGHTS)
 #if INSTANCED == 1 && ROW_TEXELS <= VERTEX_ATTRIBUTES - MESH_ATTRIBUTES
 #define ROW_ATTRIBUTES ROW_TEXELS  // the whole row: no fetch, no row number

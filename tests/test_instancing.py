@@ -94,21 +94,32 @@ def one_by_one(renderer, scene, **options):
         renderer.instancing = True
 
 
-def assert_same(a, b):
+def assert_same(a, b, outputs=OUTPUTS):
     assert np.array_equal(a.color, b.color)
     assert np.array_equal(a.depth, b.depth)
     assert np.array_equal(a.mask, b.mask)
-    for name in OUTPUTS:
+    for name in outputs:
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
 
 
 MODES = {VARYINGS: "varyings", FRAGMENT_FETCHES: "fragment fetches"}
 
 
-def force(renderer, monkeypatch, mode: int) -> None:
-    """The renderer's multi-draws get their fragment stage's values so (``MODES``)."""
+def force(renderer, monkeypatch, mode: int) -> list[int | None]:
+    """The renderer's multi-draws get their fragment stage's values so (``MODES``);
+    returns the INSTANCED define of each program the renderer is asked for from now on
+    (None: not instanced)."""
     fetch = mode == FRAGMENT_FETCHES
     monkeypatch.setattr(renderer, "_fragment_fetches_pay", lambda work: fetch)
+    asked: list[int | None] = []
+    get = renderer.programs.get
+
+    def recorded(key, *args, **kwargs):
+        asked.append(dict(key.defines).get("INSTANCED"))
+        return get(key, *args, **kwargs)
+
+    monkeypatch.setattr(renderer.programs, "get", recorded)
+    return asked
 
 
 @pytest.mark.parametrize("mode", MODES)
@@ -118,10 +129,11 @@ def force(renderer, monkeypatch, mode: int) -> None:
 def test_an_instanced_crowd_is_the_crowd_drawn_object_by_object(
     renderer, monkeypatch, shading, depth_prepass, kind, mode
 ):
-    force(renderer, monkeypatch, mode)
+    asked = force(renderer, monkeypatch, mode)
     scene = crowd(kind=kind)
     options = dict(shading=shading, outputs=OUTPUTS, depth_prepass=depth_prepass)
     a = renderer.render(scene, **options)
+    assert set(asked) == {mode}  # every program drawn is of that mode's
     b = one_by_one(renderer, scene, **options)
     assert a.info["instancing"] == MODES[mode] and "instancing" not in b.info
     assert (a.info["instanced"], a.info["alone"]) == (12, 0)  # runs of 4, 4 and 4
@@ -262,7 +274,7 @@ def test_the_row_is_read_as_attributes_as_far_as_they_go(renderer, options, n_li
     # stage's values (object_id's index at least)
     assert fetches(program) == ("in_instance_row" in inputs) == (not whole)
     locations = sum(getattr(a, "array_length", 1) for a in inputs.values())
-    assert locations <= VERTEX_ATTRIBUTES == 16 <= renderer.ctx.info["GL_MAX_VERTEX_ATTRIBS"]
+    assert locations <= VERTEX_ATTRIBUTES == 16  # GL's least GL_MAX_VERTEX_ATTRIBS
 
 
 def test_the_fragment_stage_reads_the_vertex_stages_row_layout():
@@ -449,7 +461,8 @@ def test_only_instanced_programs_change_their_text():
     opts = make_options(RenderOptions(), outputs=("object_id",))
     plain = program_key(opts, (2, 0, 0))
     instanced = program_key(opts, (2, 0, 0), instanced=True)
-    assert dict(instanced.defines) == {**dict(plain.defines), "INSTANCED": 1}
+    fixed = {"INSTANCED": 1, "FIXED_TEXELS": FIXED_TEXELS}  # the parsed layout's
+    assert dict(instanced.defines) == {**dict(plain.defines), **fixed}
     for (text, _), (plain_text, _) in zip(
         instanced.compiled_sources(), plain.compiled_sources(), strict=True
     ):
@@ -474,6 +487,14 @@ def test_only_instanced_programs_change_their_text():
 def test_an_instanced_program_of_what_the_table_does_not_hold_is_refused(kwargs):
     with pytest.raises(ValueError, match="instanced"):
         program_key(RenderOptions(), (1, 0, 0), instanced=True, **kwargs)
+
+
+@pytest.mark.parametrize("instanced", [3, -1, 2.5, "2", None])
+def test_an_instanced_value_that_is_no_mode_is_refused(instanced):
+    with pytest.raises(ValueError, match="instanced: .* is not False, True, VARYINGS"):
+        program_key(RenderOptions(), (1, 0, 0), instanced=instanced)
+    for good in (False, True, VARYINGS, FRAGMENT_FETCHES):  # each a program
+        program_key(RenderOptions(), (1, 0, 0), instanced=good)
 
 
 def test_runs_past_the_table_rows_or_lights_past_the_varyings_are_drawn_alone(
@@ -556,6 +577,24 @@ def test_without_multi_draw_the_commands_are_drawn_one_at_a_time(
     assert drawn == [1] * 6 * (2 if depth_prepass == "on" else 1)
     assert_same(a, b)
     assert_same(b, one_by_one(renderer, scene, outputs=OUTPUTS, depth_prepass=depth_prepass))
+    # the same vertex arrays in a multi-draw again: draw_commands set their attributes back
+    monkeypatch.setattr(renderer, "_multi_draw", True)
+    assert_same(a, renderer.render(scene, outputs=OUTPUTS, depth_prepass=depth_prepass))
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_the_tables_texture_is_made_only_for_a_program_that_fetches(monkeypatch, mode):
+    renderer = glshade.Renderer()  # its own: no texture from an earlier frame
+    try:
+        force(renderer, monkeypatch, mode)
+        scene = crowd()
+        scene = scene.replace(lights=scene.lights[:1])  # one light: the whole row fits
+        a = renderer.render(scene, outputs=("normals",))
+        assert a.info["instanced"] == 12
+        assert (renderer._instances is None) == (mode == VARYINGS)
+        assert_same(a, one_by_one(renderer, scene, outputs=("normals",)), outputs=("normals",))
+    finally:
+        renderer.release()
 
 
 ON_OLDER_GL = """

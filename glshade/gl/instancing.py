@@ -18,14 +18,15 @@ the table's buffer (``in_row``), as many texels as GL's least VERTEX_ATTRIBUTES 
 attributes leave beside the mesh's own (its position and normal, and the centroid where
 it lights there) and, where it needs one, the row's number (an instanced attribute that
 counts from the command's base instance), and the rest (the point lights, and the last
-fixed texel beside a centroid) by ``texelFetch`` at that number: on llvmpipe's
-one-threaded vertex stage a texture fetch per vertex costs more than an attribute. Its
+fixed texel beside a centroid) by ``texelFetch`` at that number (reading all of the row
+as attributes, where it fits, measured within the noise of fetching part of it). Its
 fragment stage (the camera, material, index and lights) takes the values as flat varyings
 (VARYINGS), or fetches them from the table at the row's number, its one flat varying
 (FRAGMENT_FETCHES): flat varyings cost per vertex and triangle (llvmpipe stores them per
 vertex and sets them up per triangle: a 1,000-object crowd's draws took 1.2 to 1.3 times
 the merged mesh's), fetches per fragment (10 objects filling the frame's box draw slower
-so), and the renderer takes the cheaper per frame by its cost model. The table holds the
+so), and the renderer takes the cheaper per frame by its cost model, from a crowd's second
+frame on (the first has no fragment count yet and takes the box's pixels). The table holds the
 float32 values the uniforms would, so a multi-draw's pixels are those of the objects
 drawn one by one: only neighbours in the draw order are grouped, drawn in that order (the
 first drawn keeps winning a depth tie), and precision is the same (each object's
@@ -229,10 +230,8 @@ ROW_LINES = layout_lines(_VERTEX_PRELUDE)
 #: The uniforms an INSTANCED program reads per object: their declarations are left out of
 #: its text (program.py), and shaders/instancing_*.glsl declare globals of the same names.
 INSTANCE_UNIFORMS = tuple(ROW_LAYOUT)
-#: Texels of a row before the point lights'.
+#: Texels of a row before the point lights' (program.py defines it for the shaders).
 FIXED_TEXELS = max(f.first + f.texels for f in ROW_LAYOUT.values() if f.texels is not None)
-if _define(_VERTEX_PRELUDE, "FIXED_TEXELS") != FIXED_TEXELS:
-    raise ValueError(f"instancing_vertex.glsl: FIXED_TEXELS must be its layout's {FIXED_TEXELS}")
 #: The vertex attributes an INSTANCED program shares out between its mesh's and its row's
 #: (GL's least GL_MAX_VERTEX_ATTRIBS): how many of the row's texels it reads as
 #: attributes, not by texelFetch, is its own (``in_row``'s length; instancing_vertex.glsl).
@@ -468,7 +467,7 @@ class MeshPool:
             n = attribute.array_length  # the program's ROW_ATTRIBUTES, or the first used
             row = f"{4 * n}f {16 * (row_texels - n)}x/i" if row_texels > n else f"{4 * n}f/i"
             content = [(self.vbo, fmt, *names), (table, row, "in_row")]
-            if program.get("in_instance_row", None) is not None:  # it fetches
+            if program.get("in_instance_row", None) is not None:  # it reads its row number
                 content.append((rows, "1i/i", "in_instance_row"))
             vao = self.ctx.vertex_array(
                 program, content, index_buffer=self._ibo[reverse], index_element_size=4
@@ -575,11 +574,13 @@ def draw_commands(
     """
     stride = 16 * row_texels
     pointers = []  # (buffer, location, integer, components, stride, offset of row 0)
-    if "in_instance_row" in program:
-        location = int(cast(moderngl.Attribute, program["in_instance_row"]).location)
+    number = program.get("in_instance_row", None)  # where it reads its row number
+    if number is not None:
+        location = int(cast(moderngl.Attribute, number).location)
         pointers.append((rows.glo, location, True, 1, 4, 0))
-    if "in_row" in program:
-        attribute = cast(moderngl.Attribute, program["in_row"])
+    row = program.get("in_row", None)
+    if row is not None:
+        attribute = cast(moderngl.Attribute, row)
         location = int(attribute.location)
         for i in range(attribute.array_length):
             pointers.append((table.glo, location + i, False, 4, stride, 16 * i))

@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 from ..glsl import read_shader, shader_stamp
 from ..model import SPLICED_FILES
 from ..shadows import SLOPE_MAX
-from .instancing import INSTANCE_UNIFORMS, ROW_LINES
+from .instancing import FIXED_TEXELS, FRAGMENT_FETCHES, INSTANCE_UNIFORMS, ROW_LINES, VARYINGS
 
 if TYPE_CHECKING:
     import moderngl
@@ -708,6 +708,11 @@ def program_key(
         defines["NORMALS_RESCALED"] = 1
     if orthographic:
         defines["ORTHOGRAPHIC"] = 1
+    if not (isinstance(instanced, bool) or instanced in (VARYINGS, FRAGMENT_FETCHES)):
+        raise ValueError(
+            f"instanced: {instanced!r} is not False, True, VARYINGS ({VARYINGS}) or "
+            f"FRAGMENT_FETCHES ({FRAGMENT_FETCHES})"
+        )
     if instanced:
         if (
             role != "main"
@@ -722,6 +727,7 @@ def program_key(
                 "shadows, spot lights or an orthographic camera draws instanced"
             )
         defines["INSTANCED"] = int(instanced)
+        defines["FIXED_TEXELS"] = FIXED_TEXELS  # the row layout's, parsed (instancing.py)
     varyings = ("v_color",) if role == "estimate_corners" else ()
     return ProgramKey(files, tuple(sorted(defines.items())), varyings)
 

@@ -67,7 +67,6 @@ from .instancing import (
     FRAGMENT_FETCHES,
     INSTANCE_UNIT,
     VARYINGS,
-    VERTEX_ATTRIBUTES,
     MeshPool,
     commands,
     draw_commands,
@@ -584,8 +583,9 @@ COSTS = {
         "estimate_triangle_light": 85.0,
         # a crowd's multi-draws (_fragment_fetches_pay): the per-object values as flat
         # varyings, per triangle, or fetched by the fragment stage, per shaded fragment
-        # (fitted to the draws of 10, 100 and 1,000 tori of 400 triangles at 512 x 512,
-        # 33,000 to 40,000 fragments, each way, load 1.1)
+        # (fitted by hand to the draws of 10, 100 and 1,000 tori of 400 triangles at
+        # 512 x 512, 33,000 to 40,000 fragments, each way, load 1.1; unlike the entries
+        # above, scripts/measure_costs.py does not measure them)
         "instance_varyings": 15.0,
         "instance_fetch": 53.0,
     },
@@ -938,7 +938,6 @@ class Renderer:
         # glMultiDrawElementsIndirect, else its commands one instanced draw each; an
         # INSTANCED program's attributes are at most GL's least 16 (VERTEX_ATTRIBUTES)
         self.instancing = True
-        self._attributes_fit = int(info["GL_MAX_VERTEX_ATTRIBS"]) >= VERTEX_ATTRIBUTES
         self._multi_draw = self.ctx.version_code >= 430
         self._command_words = np.zeros((0, COMMAND_WORDS), np.uint32)  # the same, here
         self._row_texels = 0  # of the frame's instance table
@@ -1708,8 +1707,7 @@ class Renderer:
         kind, painter = layout_kind(work.opts), work.painter
         memo: dict[tuple[Any, ...], dict[str, ProgramKey]] = {}
         grouped: set[int] = set()
-        instancing = self.instancing and self._attributes_fit
-        if instancing and frame_instanceable(work.scene, work.opts, work.frame, work.model):
+        if self.instancing and frame_instanceable(work.scene, work.opts, work.frame, work.model):
             grouped = self._instance_runs(work, memo)
         for n, item in enumerate(work.frame.items):
             if n in grouped:
@@ -1828,7 +1826,8 @@ class Renderer:
         (COSTS): the varyings cost per triangle (stored per vertex, set up per
         triangle), the fetches per shaded fragment. Triangles: the frame's; fragments:
         the last frame's of the same objects and size (the pre-pass model's occlusion
-        query), else the box's pixels."""
+        query), else the box's pixels (so a crowd's first frame takes varyings); both
+        count the objects drawn alone too."""
         costs = self.costs
         query, done = self._queries.get(work.query_key, (None, False))
         if query is not None and done:
