@@ -1829,10 +1829,8 @@ class Renderer:
         query), else the box's pixels (so a crowd's first frame takes varyings); both
         count the objects drawn alone too."""
         costs = self.costs
-        query, done = self._queries.get(work.query_key, (None, False))
-        if query is not None and done:
-            fragments = query.samples / work.opts.samples
-        else:
+        fragments = self._last_fragments(work.query_key, work.opts.samples)
+        if fragments is None:
             fragments = work.box[2] * work.box[3]
         varyings = _triangles(work.frame, work.facts) * costs["instance_varyings"]
         return bool(varyings > fragments * costs["instance_fetch"])
@@ -2011,10 +2009,9 @@ class Renderer:
         size and samples (an occlusion query); covered pixels: at most the box."""
         if opts.depth_prepass != "auto":
             return opts.depth_prepass == "on"
-        query, done = self._queries.get(key, (None, False))
-        if query is None or not done:
+        fragments = self._last_fragments(key, opts.samples)
+        if fragments is None:
             return False
-        fragments = query.samples / opts.samples  # samples passed: per sample under MSAA
         covered = min(fragments, box[2] * box[3])
         costs = self.costs
         shade = costs["fragment"] + costs["fragment_light"] * len(scene.lights)
@@ -2024,6 +2021,13 @@ class Renderer:
         saved = (fragments - covered) * shade  # shaded once per pixel, not per sample
         spent = triangles * costs["triangle"] + fragments * costs["depth_fragment"] * opts.samples
         return bool(saved > spent)
+
+    def _last_fragments(self, key: tuple[Any, ...], samples: int) -> float | None:
+        """The fragments the last frame of ``key`` (the same objects and size) shaded, by
+        its occlusion query (samples passed, per sample under MSAA), or None where none
+        has come back: what the cost models (pre-pass, split, fragment fetches) count."""
+        query, done = self._queries.get(key, (None, False))
+        return query.samples / samples if query is not None and done else None
 
     def _split_pays(self, work: _FrameWork) -> bool:
         """The error budget's split where the cost model says it pays (COSTS), else the
@@ -2035,9 +2039,8 @@ class Renderer:
         box's pixels; the share kept Gouraud: the last split's of the same objects,
         else all of them (the most it can save)."""
         costs, lights = self.costs, len(work.scene.lights)
-        query, done = self._queries.get(work.query_key, (None, False))
         box = work.box
-        fragments = query.samples / work.opts.samples if query is not None and done else None
+        fragments = self._last_fragments(work.query_key, work.opts.samples)
         if fragments is None:
             fragments = box[2] * box[3]
         kept = self._kept_gouraud.get(work.query_key, 1.0)
