@@ -304,8 +304,9 @@ def main() -> None:
     for name, t in ms.items():
         print(f"{name:<24}{t:>10.1f}{t / base:>8.2f}")
     posed_ms = ms[f"{args.objects} posed objects"]
-    print(f"posed / merged: {posed_ms / base:.2f} (target <= 1.3)")
-    print(f"object_id adds: {ms['posed + object_id'] / posed_ms - 1:+.1%} (target <= 15%)")
+    target = 1.2 if args.objects <= 100 else 1.5  # the targets at 100 and at 1,000 objects
+    print(f"posed / merged: {posed_ms / base:.2f} (target <= {target})")
+    print(f"object_id adds: {ms['posed + object_id'] / posed_ms - 1:+.1%} (target <= 10%)")
 
 
 if __name__ == "__main__":

@@ -24,6 +24,6 @@ void write_output(vec3 color) {
     out_color = vec4(color, u_depth_from_window.x + u_depth_from_window.y * gl_FragCoord.z);
 #endif
 #ifdef OUTPUT_OBJECT_ID
-    out_object_id = u_object_index + 1;  // 0 is the background
+    out_object_id = u_object_index;  // the background is cleared to -1
 #endif
 }

@@ -484,7 +484,7 @@ class _Target:
         ms = samples if samples > 1 else 0
         self.color = ctx.renderbuffer((cols, rows), components=4, dtype=dtype, samples=ms)
         # extra outputs, at the locations program.output_defines gives them: the object
-        # index + 1 (0: background) as int32, the normal as RGBA float
+        # index as int32 (-1: background), the normal as RGBA float
         self.extras = {
             name: ctx.renderbuffer(
                 (cols, rows), components=_EXTRA[name][0], dtype=_EXTRA[name][1], samples=ms
@@ -530,12 +530,13 @@ class _Target:
             # moderngl's clear knows no depth attachment here: one glClear of both
             depth.clear(0.0, (r, g, b, 0.0))  # alpha 0: not covered
         # after: the clear above reaches every attachment, with a float colour the integer
-        # one cannot take. Each extra to zero bits (object 0, normal 0) in the same fbo and
-        # scissor: a framebuffer of their own cost 5 to 7 ms a frame here, the switch and
-        # its clear, against 0.2 ms for the colour and depth
+        # one cannot take. Each extra to its background (object -1, so that the readback
+        # is a plain copy; normal 0) in the same fbo and scissor: a framebuffer of their
+        # own cost 5 to 7 ms a frame here, the switch and its clear, against 0.2 ms for
+        # the colour and depth
         for location, name in enumerate(self.extras, start=1):
             if _EXTRA[name][1] == "i4":
-                gl.glClearBufferiv(GL_COLOR, location, (ctypes.c_int * 4)())
+                gl.glClearBufferiv(GL_COLOR, location, (ctypes.c_int * 4)(-1, -1, -1, -1))
             else:
                 gl.glClearBufferfv(GL_COLOR, location, (ctypes.c_float * 4)())
         gl.glDisable(GL_SCISSOR_TEST)
@@ -1511,15 +1512,14 @@ class Renderer:
         into: np.ndarray | None,
         background: np.ndarray,
         box: tuple[int, int, int, int],
-        offset: int = 0,
     ) -> tuple[np.ndarray, tuple[int, int, int, int]]:
         """Copy ``channels`` of the window rectangle ``box`` of ``raw`` (GL's row order)
-        into ``into`` (a new array for None), row 0 at the top, plus ``offset``: the one
-        place the image is flipped, so that the result is C-contiguous (what
-        ``torch.from_numpy`` and DLPack take). The rest of it gets ``background``, only
-        where this array's last box was when it is one of ours and the background is the
-        same. Returns the array (its channel axis dropped where ``channels`` is one) and
-        the rectangle (x, y, w, h, GL window pixels) holding all that changed."""
+        into ``into`` (a new array for None), row 0 at the top: the one place the image is
+        flipped, so that the result is C-contiguous (what ``torch.from_numpy`` and DLPack
+        take). The rest of it gets ``background``, only where this array's last box was
+        when it is one of ours and the background is the same. Returns the array (its
+        channel axis dropped where ``channels`` is one) and the rectangle (x, y, w, h, GL
+        window pixels) holding all that changed."""
         rows, cols = raw.shape[:2]
         k = len(range(*channels.indices(raw.shape[2])))
         if into is None:
@@ -1536,10 +1536,7 @@ class Renderer:
         if w > 0 and h > 0:
             top = rows - y - h
             source = raw[y : y + h, x : x + w, channels][::-1]  # GL's first row is the bottom
-            if offset:
-                np.add(source, offset, out=view[top : top + h, x : x + w])
-            else:
-                np.copyto(view[top : top + h, x : x + w], source)
+            np.copyto(view[top : top + h, x : x + w], source)
         self._boxes = {key: v for key, v in self._boxes.items() if v[0]() is not None}
         self._boxes[id(into)] = (weakref.ref(into), box, background.tobytes())
         return into, _union(box, stale)
@@ -1557,12 +1554,10 @@ class Renderer:
         for name in sorted(names):
             components, dtype = _EXTRA[name]
             raw = self._read(target, target.extra_location(name), components, np.dtype(dtype), box)
-            if name == "object_id":  # stored as the index + 1: 0 is the background
-                fill, offset = np.full(1, -1, np.int32), -1
-            else:
-                fill, offset = np.zeros(3, np.float32), 0
+            # the backgrounds the target's clear gives them: object -1, normal 0
+            fill = np.full(1, -1, np.int32) if name == "object_id" else np.zeros(3, np.float32)
             channels = slice(0, min(components, 3))
-            arrays[name] = self._place(raw, channels, arrays[name], fill, box, offset)[0]
+            arrays[name] = self._place(raw, channels, arrays[name], fill, box)[0]
 
     def _draw(
         self, scene: Scene, opts: RenderOptions, dtype: str, model: Any = None
