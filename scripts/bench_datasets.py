@@ -275,8 +275,7 @@ STAGES = [
     ("worker", "append_line", "JSON records"),
     ("bop", "encode_png", "PNG encoding"),
     ("image", "encode_png", "PNG encoding"),  # write_png's, the colour-only frame's
-    ("bop", "atomic_write", "file writes (atomic, fsync)"),
-    ("image", "atomic_write", "file writes (atomic, fsync)"),
+    ("image", "atomic_write", "file writes (atomic, fsync)"),  # bop's write_bytes calls it
 ]
 
 

@@ -312,3 +312,15 @@ def test_the_end_to_end_dataset_reads_back_by_bop_and_pycocotools(tmp_path, rend
         sharp = np.where(one.mask[..., None], one.to_uint8(), 0).astype(int)
         blended += int((np.abs(rgb - sharp).max(axis=2)[edge & one.mask] > 2).sum())
     assert blended > 20  # silhouettes anti-aliased: neither the object's colour nor the image's
+
+
+def test_the_bop_frame_benchmarks_stages_name_functions_that_exist(renderer):
+    """bench_datasets.py --bop-frame wraps each stage's function where its caller looks it
+    up: a function renamed or moved would stop the script (it once did), so each must be
+    there."""
+    from glshade import bop, image
+    from glshade.batch import worker
+
+    owners = {"renderer": renderer, "bop": bop, "image": image, "worker": worker}
+    for owner, name, _ in _bench_datasets().STAGES:
+        assert callable(getattr(owners[owner], name, None)), f"{owner}.{name}"
