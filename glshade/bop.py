@@ -29,7 +29,16 @@ import numpy as np
 
 from . import backdrop
 from .camera import near_far, project, world_to_camera
-from .image import Image, encode_png, id_windows, mask_box, to_uint8, write_bytes, write_text
+from .image import (
+    Image,
+    encode_png,
+    id_windows,
+    mask_box,
+    to_uint8,
+    write_bytes,
+    write_text,
+    written_together,
+)
 from .scene import Scene
 
 __all__ = [
@@ -289,8 +298,8 @@ def frame_paths(root: str | os.PathLike[str], im_id: int, n_objects: int) -> lis
 
 
 def write_bop_frame(root: str | os.PathLike[str], im_id: int, frame: dict[str, Any]) -> list[Path]:
-    """Write one frame's images, each atomically: the masks first, then depth, rgb
-    last, so a frame whose rgb image exists is whole.
+    """Write one frame's images, atomically and together (``written_together``): the
+    masks first, then depth, rgb last, so a frame whose rgb image exists is whole.
 
     Parameters
     ----------
@@ -313,8 +322,9 @@ def write_bop_frame(root: str | os.PathLike[str], im_id: int, frame: dict[str, A
         for mask, box in zip((*frame["mask"], *frame["mask_visib"]), boxes, strict=True)
     ]
     pngs = [encode_png(frame["rgb"]), encode_png(frame["depth"]), *pngs]
-    for path, png in reversed(list(zip(paths, pngs, strict=True))):
-        write_bytes(path, png)
+    with written_together():  # renamed in this order at the end, each folder fsynced once
+        for path, png in reversed(list(zip(paths, pngs, strict=True))):
+            write_bytes(path, png)
     return paths
 
 

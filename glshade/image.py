@@ -2,14 +2,19 @@
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import functools
 import os
+import random
 import re
 import shutil
 import stat
 import struct
 import tempfile
+import threading
 import zlib
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -27,6 +32,7 @@ __all__ = [
     "write_bytes",
     "write_png",
     "write_text",
+    "written_together",
 ]
 
 
@@ -172,14 +178,16 @@ def atomic_write(path: str | os.PathLike[str], write: Any, suffix: str = "") -> 
     """Call ``write(tmp_path)`` for a temporary file beside ``path``, then rename it into place.
 
     A failure or interruption leaves no partial file at ``path``; the file gets the usual
-    mode (0666 less the umask). The file is fsynced before the rename and its folder
-    after, so that a power loss leaves the old file or the whole new one, never a torn or
-    empty one under the new name (about 2 ms a 0.8 MB PNG here; ``GLSHADE_FSYNC=0`` in the
-    environment leaves it to the operating system). Only a regular file (or a new one) is
-    replaced so: a device, FIFO or socket at ``path`` (``/dev/null``, a pipe another
-    program reads) is written to as it is, the whole file in one stream once it is complete, because
-    renaming over it would replace the device node itself (as root) and a reader of the
-    FIFO would never see the data. This is every glshade writer's one way to write a file.
+    mode (0666 less the umask: the temporary file is made so). The file is fsynced before
+    the rename and its folder after, so that a power loss leaves the old file or the whole
+    new one, never a torn or empty one under the new name (about 2 ms a 0.8 MB PNG here;
+    ``GLSHADE_FSYNC=0`` in the environment leaves it to the operating system). Inside
+    ``written_together()`` the rename waits for the block's end, where all its files are
+    renamed in order. Only a regular file (or a new one) is replaced so: a device, FIFO or
+    socket at ``path`` (``/dev/null``, a pipe another program reads) is written to as it
+    is, the whole file in one stream once it is complete, because renaming over it would
+    replace the device node itself (as root) and a reader of the FIFO would never see the
+    data. This is every glshade writer's one way to write a file.
 
     Parameters
     ----------
@@ -203,7 +211,75 @@ def atomic_write(path: str | os.PathLike[str], write: Any, suffix: str = "") -> 
         The file could not be written (no permission, a read-only or full file system, a
         socket, ...), naming ``path`` and the reason.
     """
-    path = Path(path)
+    return _write_file(Path(path), write, suffix)
+
+
+def _write_file(path: Path, content: bytes | Any, suffix: str = "") -> Path:
+    """atomic_write's work, ``content`` the file's bytes or a function writing it."""
+    group: list[_Staged] | None = getattr(_GROUP, "files", None)
+    staged = _stage(path, content, suffix)
+    if group is None:
+        _commit([staged])
+    else:
+        group.append(staged)
+    return staged.path
+
+
+class _Staged:
+    """A file written to its temporary name and not yet renamed into place."""
+
+    __slots__ = ("direct", "path", "tmp")
+
+    def __init__(self, path: Path, tmp: str, direct: bool) -> None:
+        self.path, self.tmp, self.direct = path, tmp, direct
+
+
+_GROUP = threading.local()  # .files: the staged files of this thread's written_together
+_DURABLE = "GLSHADE_FSYNC"  # "0": no fsync (read at each write)
+_DIRECTORY = os.O_RDONLY | getattr(os, "O_DIRECTORY", 0)
+_NAME_CHARS = "abcdefghijklmnopqrstuvwxyz0123456789_"  # mkstemp's alphabet (_TEMPORARY)
+
+
+@contextlib.contextmanager
+def written_together() -> Iterator[None]:
+    """Every ``atomic_write`` in the block (this thread's) writes and fsyncs its file, and
+    the renames wait for the block's end: there the files are renamed into place in the
+    order written, each folder fsynced once, the other files' folders before the last
+    file's rename. So the last file written is in place only when all the others are (a
+    BOP frame's rgb image, written last), and a frame of ten files in four folders pays
+    four folder fsyncs, not ten. An exception in the block renames none of them and
+    leaves no temporary file; a block inside another is part of it.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     with written_together():
+    ...         _ = write_text(f"{folder}/a.txt", "a")
+    ...         _ = write_text(f"{folder}/b.txt", "b")
+    ...         there = sorted(os.listdir(folder))  # written, not yet in place
+    ...     [is_temporary_name(name) for name in there], sorted(os.listdir(folder))
+    ([True, True], ['a.txt', 'b.txt'])
+    """
+    if getattr(_GROUP, "files", None) is not None:  # part of the outer block
+        yield
+        return
+    files: list[_Staged] = []
+    _GROUP.files = files
+    try:
+        yield
+    except BaseException:
+        _GROUP.files = None
+        _discard(files)
+        raise
+    _GROUP.files = None
+    _commit(files)
+
+
+def _stage(path: Path, content: bytes | Any, suffix: str) -> _Staged:
+    """Write ``path``'s file under a new temporary name (fsynced unless GLSHADE_FSYNC=0):
+    ``content`` its bytes (written through the descriptor the name was made with) or a
+    function that writes the file at the temporary path."""
     if path.is_symlink():  # write what it names: a rename would replace the link itself
         path = Path(os.path.realpath(path))
     try:
@@ -216,32 +292,88 @@ def atomic_write(path: str | os.PathLike[str], write: Any, suffix: str = "") -> 
         raise ValueError(f"{path}: is a directory; give the name of a file to write")
     direct = mode is not None and not stat.S_ISREG(mode)
     tmp = None
+    durable = not direct and os.environ.get(_DURABLE, "1") != "0"
     try:
         if not direct:
             path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(  # a device's folder (/dev) is no place for it; the name
-            prefix=f".{path.name}.", suffix=suffix or path.suffix,  # is _TEMPORARY's
-            dir=None if direct else path.parent,
-        )  # fmt: skip
-        os.close(fd)
-        write(tmp)
-        if direct:
-            with open(tmp, "rb") as src, open(path, "wb") as dst:
-                shutil.copyfileobj(src, dst)
-        else:
-            os.chmod(tmp, 0o666 & ~_umask())  # mkstemp made it 0600; give it the usual mode
-            durable = os.environ.get("GLSHADE_FSYNC", "1") != "0"
-            if durable:  # the bytes on disk before the name points at them
+        # a device's folder (/dev) is no place for it
+        folder = tempfile.gettempdir() if direct else str(path.parent)
+        tmp, fd = _temporary(folder, f".{path.name}.", suffix or path.suffix)
+        try:
+            if isinstance(content, bytes | bytearray | memoryview):
+                with memoryview(content) as left:
+                    while len(left):
+                        left = left[os.write(fd, left) :]
+                if durable:  # the bytes on disk before the name points at them
+                    os.fsync(fd)
+        finally:
+            os.close(fd)
+        if not isinstance(content, bytes | bytearray | memoryview):
+            content(tmp)
+            if durable:
                 _fsync(tmp, os.O_RDONLY)
-            os.replace(tmp, path)
-            if durable:  # and the new name itself
-                _fsync(path.parent, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
     except OSError as exc:
-        raise _output_error(path, exc) from exc
-    finally:
         if tmp is not None and os.path.lexists(tmp):
             os.unlink(tmp)
-    return path
+        raise _output_error(path, exc) from exc
+    except BaseException:
+        if tmp is not None and os.path.lexists(tmp):
+            os.unlink(tmp)
+        raise
+    return _Staged(path, tmp, direct)
+
+
+def _temporary(folder: str, prefix: str, suffix: str) -> tuple[str, int]:
+    """Make a new empty file PREFIX + 8 random characters + SUFFIX in ``folder`` (as
+    ``tempfile.mkstemp`` names them), with the usual mode: 0666 less the umask, which the
+    system applies as it makes it (no chmod, and no reading of the umask, which would
+    change it for the process's other threads for a moment). Returns its path and a
+    descriptor open for writing, the caller's to close."""
+    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0)
+    for _ in range(100):
+        name = os.path.join(folder, prefix + "".join(random.choices(_NAME_CHARS, k=8)) + suffix)
+        try:
+            return name, os.open(name, flags, 0o666)
+        except FileExistsError:
+            continue
+    raise FileExistsError(errno.EEXIST, "no free temporary name", folder)
+
+
+def _commit(files: list[_Staged]) -> None:
+    """Rename staged files into place in order; with fsync, each folder once, the others'
+    before the last file's rename and the last's after it."""
+    durable = os.environ.get(_DURABLE, "1") != "0"
+    folders: dict[Path, None] = {}
+    try:
+        for k, staged in enumerate(files):
+            path = staged.path
+            try:
+                if staged.direct:
+                    with open(staged.tmp, "rb") as src, open(path, "wb") as dst:
+                        shutil.copyfileobj(src, dst)
+                    continue
+                if durable and k == len(files) - 1:
+                    for folder in folders:  # the others' names first
+                        _fsync(folder, _DIRECTORY)
+                    folders.clear()
+                os.replace(staged.tmp, path)
+                folders[path.parent] = None
+            except OSError as exc:
+                raise _output_error(path, exc) from exc
+        for folder in folders if durable else ():  # and the last's name
+            try:
+                _fsync(folder, _DIRECTORY)
+            except OSError as exc:
+                raise _output_error(files[-1].path, exc) from exc
+    finally:
+        _discard(files)
+
+
+def _discard(files: list[_Staged]) -> None:
+    """Remove the temporary files still there (those not renamed into place)."""
+    for staged in files:
+        if os.path.lexists(staged.tmp):
+            os.unlink(staged.tmp)
 
 
 # atomic_write's temporary file of NAME.EXT: ".NAME.EXT." + mkstemp's 8 random characters
@@ -450,12 +582,6 @@ def _adler_zero_rows(adler: int, width: int, count: int) -> int:
     return b << 16 | a
 
 
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
 def write_png(path: str | os.PathLike[str], pixels: np.ndarray, level: int = 6) -> Path:
     """Write pixels as a PNG file, atomically.
 
@@ -497,7 +623,7 @@ def write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
     pathlib.Path
         ``path``.
     """
-    return atomic_write(path, lambda tmp: Path(tmp).write_bytes(data))
+    return _write_file(Path(path), bytes(data) if not isinstance(data, bytes) else data)
 
 
 def write_text(path: str | os.PathLike[str], text: str) -> Path:
@@ -524,7 +650,7 @@ def write_text(path: str | os.PathLike[str], text: str) -> Path:
     ...     written.read_bytes()
     b'caf\\xc3\\xa9'
     """
-    return atomic_write(path, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
+    return _write_file(Path(path), text.encode("utf-8"))
 
 
 def mask_box(mask: np.ndarray) -> list[int]:

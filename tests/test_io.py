@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import os
 
 import numpy as np
@@ -114,20 +115,19 @@ def test_load_mesh_errors(tmp_path):
 
 
 def test_png_writing_is_atomic(tmp_path, monkeypatch):
-    from pathlib import Path
 
     from glshade.image import write_png
 
     path = write_png(tmp_path / "a" / "x.png", np.zeros((4, 5, 3), np.uint8))
     assert path.is_file()
-    real = Path.write_bytes
+    real = os.write
 
-    def half_then_fail(self, data):
-        real(self, data[: len(data) // 2])
-        raise OSError("disk full")
+    def half_then_fail(fd, data):
+        real(fd, data[: len(data) // 2])
+        raise OSError(errno.ENOSPC, "No space left on device")
 
-    monkeypatch.setattr(Path, "write_bytes", half_then_fail)
-    with pytest.raises(OSError):
+    monkeypatch.setattr(os, "write", half_then_fail)
+    with pytest.raises(OSError, match="b.png: could not be written"):
         write_png(tmp_path / "b.png", np.zeros((4, 5, 3), np.uint8))
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a"]  # no partial or temp file
 
@@ -172,3 +172,66 @@ def test_a_write_through_a_symlink_writes_what_it_names(tmp_path):
     from PIL import Image as PILImage
 
     assert PILImage.open(real).size == (7, 6)
+
+
+def test_files_written_together_are_renamed_in_order_at_the_end(tmp_path, monkeypatch):
+    # each file's bytes fsynced as it is written; at the block's end the renames in
+    # order, each folder fsynced once, the others' before the last file's rename
+    from glshade.image import is_temporary_name, write_text, written_together
+
+    events: list[str] = []
+    real_fsync, real_replace = os.fsync, os.replace
+
+    def fsync(fd: int) -> None:
+        target = os.readlink(f"/proc/self/fd/{fd}")
+        kind = "dir" if os.path.isdir(target) else "file"
+        events.append(f"fsync {kind} {os.path.basename(target)}")
+        real_fsync(fd)
+
+    def replace(src, dst) -> None:
+        events.append(f"replace {os.path.relpath(dst, tmp_path)}")
+        real_replace(src, dst)
+
+    monkeypatch.setattr(os, "fsync", fsync)
+    monkeypatch.setattr(os, "replace", replace)
+    with written_together():
+        write_text(tmp_path / "a" / "1.txt", "one")
+        with written_together():  # part of the outer block
+            write_text(tmp_path / "b" / "2.txt", "two")
+        write_text(tmp_path / "a" / "3.txt", "three")
+        assert all(is_temporary_name(p.name) for p in tmp_path.glob("*/*"))
+        assert len(list(tmp_path.glob("*/*"))) == 3  # written, none in place yet
+    assert all(e.startswith("fsync file .") for e in events[:3])  # the temporary files
+    assert events[3:] == [
+        "replace a/1.txt",
+        "replace b/2.txt",
+        "fsync dir a",
+        "fsync dir b",
+        "replace a/3.txt",
+        "fsync dir a",
+    ]
+    assert (tmp_path / "a" / "3.txt").read_text() == "three"
+    assert sorted(p.name for p in tmp_path.glob("*/*")) == ["1.txt", "2.txt", "3.txt"]
+
+
+def test_an_error_inside_written_together_renames_nothing(tmp_path):
+    from glshade.image import write_text, written_together
+
+    write_text(tmp_path / "old.txt", "old")
+    with pytest.raises(RuntimeError, match="stop"), written_together():
+        write_text(tmp_path / "old.txt", "new")
+        write_text(tmp_path / "new.txt", "new")
+        raise RuntimeError("stop")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["old.txt"]  # no temporary left
+    assert (tmp_path / "old.txt").read_text() == "old"
+
+
+def test_a_written_file_gets_the_usual_mode(tmp_path):
+    from glshade.image import write_text
+
+    old = os.umask(0o027)
+    try:
+        path = write_text(tmp_path / "x.txt", "x")
+    finally:
+        os.umask(old)
+    assert (path.stat().st_mode & 0o777) == 0o640

@@ -28,7 +28,7 @@ import numpy as np
 
 from ..coco import frame_annotations
 from ..compose import load_scene as load_file
-from ..image import Image, atomic_write, write_png
+from ..image import Image, atomic_write, write_png, written_together
 from ..limits import Limits
 from ..loaders import load_mat
 from ..scene import Camera, Object, Scene
@@ -903,7 +903,8 @@ def write_job_frame(job: Job, view: int, result: Any, record: dict[str, Any]) ->
         }
         append_line(os.path.join(job.frame_dir(view), COCO_RECORDS), rec)
     if job.bop is None:
-        return write_outputs(job, view, result)
+        with written_together():  # renamed into place together, each folder fsynced once
+            return write_outputs(job, view, result)
     # a BOP frame: its JSON record, then masks and depth, rgb last (its rgb on disk
     # means the frame is whole); the scene's JSON files are merged from the records
     # at the end of the run (merge_bop)
@@ -919,9 +920,11 @@ def write_job_frame(job: Job, view: int, result: Any, record: dict[str, Any]) ->
         }
     append_line(os.path.join(job.root, BOP_RECORDS), rec)
     extras = [job.bop_extra(fmt, view) for fmt in job.formats]
-    for fmt, path in zip(job.formats, extras, strict=True):  # before rgb, which is last
-        write_extra(path, fmt, result[fmt], job.png_level)
-    return extras + [str(p) for p in bop.write_bop_frame(job.root, view, result)]
+    with written_together():  # renamed in order at the end: rgb last
+        for fmt, path in zip(job.formats, extras, strict=True):  # before rgb, which is last
+            write_extra(path, fmt, result[fmt], job.png_level)
+        written = bop.write_bop_frame(job.root, view, result)
+    return extras + [str(p) for p in written]
 
 
 def _categories(record: dict[str, Any]) -> dict[str, str]:
