@@ -275,7 +275,10 @@ STAGES = [
     ("worker", "append_line", "JSON records"),
     ("bop", "encode_png", "PNG encoding"),
     ("image", "encode_png", "PNG encoding"),  # write_png's, the colour-only frame's
-    ("image", "atomic_write", "file writes (atomic, fsync)"),  # bop's write_bytes calls it
+    # every atomic write: its file written and fsynced, then renamed, its folder fsynced
+    # (a frame's files together: image.written_together)
+    ("image", "_stage", "file writes (atomic, fsync)"),
+    ("image", "_commit", "file writes (atomic, fsync)"),
 ]
 
 
