@@ -322,7 +322,7 @@ def write_bop_frame(root: str | os.PathLike[str], im_id: int, frame: dict[str, A
         for mask, box in zip((*frame["mask"], *frame["mask_visib"]), boxes, strict=True)
     ]
     pngs = [encode_png(frame["rgb"]), encode_png(frame["depth"]), *pngs]
-    with written_together():  # renamed in this order at the end, each folder fsynced once
+    with written_together():  # renamed in this order at the end: rgb's last
         for path, png in reversed(list(zip(paths, pngs, strict=True))):
             write_bytes(path, png)
     return paths

@@ -6,7 +6,6 @@ import contextlib
 import errno
 import functools
 import os
-import random
 import re
 import shutil
 import stat
@@ -169,6 +168,17 @@ class Image:
         return write_png(path, self.to_uint8())
 
 
+def fsync_wanted() -> bool:
+    """Whether glshade's writes are fsynced: yes unless ``GLSHADE_FSYNC=0`` is in the
+    environment (read at each write), which leaves it to the operating system.
+
+    Returns
+    -------
+    bool
+    """
+    return os.environ.get("GLSHADE_FSYNC", "1") != "0"
+
+
 class OutputError(OSError):
     """A file glshade was asked to write could not be written; the message names the path
     as it was given (never a temporary file), and ``errno`` is the system's."""
@@ -214,7 +224,7 @@ def atomic_write(path: str | os.PathLike[str], write: Any, suffix: str = "") -> 
     return _write_file(Path(path), write, suffix)
 
 
-def _write_file(path: Path, content: bytes | Any, suffix: str = "") -> Path:
+def _write_file(path: Path, content: Any, suffix: str = "") -> Path:
     """atomic_write's work, ``content`` the file's bytes or a function writing it."""
     group: list[_Staged] | None = getattr(_GROUP, "files", None)
     staged = _stage(path, content, suffix)
@@ -226,16 +236,16 @@ def _write_file(path: Path, content: bytes | Any, suffix: str = "") -> Path:
 
 
 class _Staged:
-    """A file written to its temporary name and not yet renamed into place."""
+    """A file written to its temporary name and not yet renamed into place; ``durable``:
+    fsynced (GLSHADE_FSYNC as it was written), so its folder is fsynced too."""
 
-    __slots__ = ("direct", "path", "tmp")
+    __slots__ = ("direct", "durable", "path", "tmp")
 
-    def __init__(self, path: Path, tmp: str, direct: bool) -> None:
-        self.path, self.tmp, self.direct = path, tmp, direct
+    def __init__(self, path: Path, tmp: str, direct: bool, durable: bool) -> None:
+        self.path, self.tmp, self.direct, self.durable = path, tmp, direct, durable
 
 
 _GROUP = threading.local()  # .files: the staged files of this thread's written_together
-_DURABLE = "GLSHADE_FSYNC"  # "0": no fsync (read at each write)
 _DIRECTORY = os.O_RDONLY | getattr(os, "O_DIRECTORY", 0)
 _NAME_CHARS = "abcdefghijklmnopqrstuvwxyz0123456789_"  # mkstemp's alphabet (_TEMPORARY)
 
@@ -244,11 +254,12 @@ _NAME_CHARS = "abcdefghijklmnopqrstuvwxyz0123456789_"  # mkstemp's alphabet (_TE
 def written_together() -> Iterator[None]:
     """Every ``atomic_write`` in the block (this thread's) writes and fsyncs its file, and
     the renames wait for the block's end: there the files are renamed into place in the
-    order written, each folder fsynced once, the other files' folders before the last
-    file's rename. So the last file written is in place only when all the others are (a
-    BOP frame's rgb image, written last), and a frame of ten files in four folders pays
-    four folder fsyncs, not ten. An exception in the block renames none of them and
-    leaves no temporary file; a block inside another is part of it.
+    order written, the other files' folders fsynced (each once) before the last file's
+    rename and the last file's folder after it. So the last file written is in place only
+    when all the others are (a BOP frame's rgb image, written last), and a frame of ten
+    files in four folders pays four folder fsyncs, not ten (a frame in one folder, two).
+    An exception in the block renames none of its files and leaves no temporary file; a
+    block inside another is part of it, and an exception out of it drops its own files.
 
     Examples
     --------
@@ -261,8 +272,15 @@ def written_together() -> Iterator[None]:
     ...     [is_temporary_name(name) for name in there], sorted(os.listdir(folder))
     ([True, True], ['a.txt', 'b.txt'])
     """
-    if getattr(_GROUP, "files", None) is not None:  # part of the outer block
-        yield
+    outer: list[_Staged] | None = getattr(_GROUP, "files", None)
+    if outer is not None:  # part of the outer block
+        start = len(outer)
+        try:
+            yield
+        except BaseException:
+            _discard(outer[start:])
+            del outer[start:]
+            raise
         return
     files: list[_Staged] = []
     _GROUP.files = files
@@ -276,7 +294,7 @@ def written_together() -> Iterator[None]:
     _commit(files)
 
 
-def _stage(path: Path, content: bytes | Any, suffix: str) -> _Staged:
+def _stage(path: Path, content: Any, suffix: str) -> _Staged:
     """Write ``path``'s file under a new temporary name (fsynced unless GLSHADE_FSYNC=0):
     ``content`` its bytes (written through the descriptor the name was made with) or a
     function that writes the file at the temporary path."""
@@ -291,16 +309,18 @@ def _stage(path: Path, content: bytes | Any, suffix: str) -> _Staged:
     if mode is not None and stat.S_ISDIR(mode):
         raise ValueError(f"{path}: is a directory; give the name of a file to write")
     direct = mode is not None and not stat.S_ISREG(mode)
+    durable = not direct and fsync_wanted()
+    raw = isinstance(content, bytes | bytearray | memoryview)
     tmp = None
-    durable = not direct and os.environ.get(_DURABLE, "1") != "0"
     try:
         if not direct:
             path.parent.mkdir(parents=True, exist_ok=True)
-        # a device's folder (/dev) is no place for it
+        # a device's folder (/dev) is no place for it: the system's temporary folder,
+        # where the file is the process's alone (0600) while it waits to be copied
         folder = tempfile.gettempdir() if direct else str(path.parent)
-        tmp, fd = _temporary(folder, f".{path.name}.", suffix or path.suffix)
+        tmp, fd = _temporary(folder, f".{path.name}.", suffix or path.suffix, private=direct)
         try:
-            if isinstance(content, bytes | bytearray | memoryview):
+            if raw:
                 with memoryview(content) as left:
                     while len(left):
                         left = left[os.write(fd, left) :]
@@ -308,71 +328,77 @@ def _stage(path: Path, content: bytes | Any, suffix: str) -> _Staged:
                     os.fsync(fd)
         finally:
             os.close(fd)
-        if not isinstance(content, bytes | bytearray | memoryview):
+        if not raw:
             content(tmp)
             if durable:
                 _fsync(tmp, os.O_RDONLY)
-    except OSError as exc:
-        if tmp is not None and os.path.lexists(tmp):
-            os.unlink(tmp)
-        raise _output_error(path, exc) from exc
-    except BaseException:
-        if tmp is not None and os.path.lexists(tmp):
-            os.unlink(tmp)
+    except BaseException as exc:
+        if tmp is not None:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+        if isinstance(exc, OSError):
+            raise _output_error(path, exc) from exc
         raise
-    return _Staged(path, tmp, direct)
+    return _Staged(path, tmp, direct, durable)
 
 
-def _temporary(folder: str, prefix: str, suffix: str) -> tuple[str, int]:
+def _temporary(folder: str, prefix: str, suffix: str, private: bool) -> tuple[str, int]:
     """Make a new empty file PREFIX + 8 random characters + SUFFIX in ``folder`` (as
-    ``tempfile.mkstemp`` names them), with the usual mode: 0666 less the umask, which the
+    ``tempfile.mkstemp`` names them, from ``os.urandom``: Python's ``random`` is the
+    caller's, its state untouched), with the usual mode, 0666 less the umask, which the
     system applies as it makes it (no chmod, and no reading of the umask, which would
-    change it for the process's other threads for a moment). Returns its path and a
-    descriptor open for writing, the caller's to close."""
+    change it for the process's other threads for a moment); 0600 when ``private``.
+    Returns its path and a descriptor open for writing, the caller's to close."""
     flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0)
     for _ in range(100):
-        name = os.path.join(folder, prefix + "".join(random.choices(_NAME_CHARS, k=8)) + suffix)
+        name = "".join(_NAME_CHARS[b % len(_NAME_CHARS)] for b in os.urandom(8))
+        path = os.path.join(folder, prefix + name + suffix)
         try:
-            return name, os.open(name, flags, 0o666)
+            return path, os.open(path, flags, 0o600 if private else 0o666)
         except FileExistsError:
             continue
     raise FileExistsError(errno.EEXIST, "no free temporary name", folder)
 
 
 def _commit(files: list[_Staged]) -> None:
-    """Rename staged files into place in order; with fsync, each folder once, the others'
-    before the last file's rename and the last's after it."""
-    durable = os.environ.get(_DURABLE, "1") != "0"
-    folders: dict[Path, None] = {}
+    """Rename staged files into place in order; the folders of the durable ones fsynced,
+    the others' (each once) before the last file's rename and the last's after it. An
+    error names the file being renamed, or one whose folder could not be fsynced."""
+    folders: dict[Path, Path] = {}  # a durable file's folder: the file (for an error)
+
+    def sync_folders() -> None:
+        for folder, path in folders.items():
+            try:
+                _fsync(folder, _DIRECTORY)
+            except OSError as exc:
+                raise _output_error(path, exc) from exc
+        folders.clear()
+
     try:
         for k, staged in enumerate(files):
+            if k == len(files) - 1:
+                sync_folders()  # the others' names first
             path = staged.path
             try:
                 if staged.direct:
                     with open(staged.tmp, "rb") as src, open(path, "wb") as dst:
                         shutil.copyfileobj(src, dst)
                     continue
-                if durable and k == len(files) - 1:
-                    for folder in folders:  # the others' names first
-                        _fsync(folder, _DIRECTORY)
-                    folders.clear()
                 os.replace(staged.tmp, path)
-                folders[path.parent] = None
             except OSError as exc:
                 raise _output_error(path, exc) from exc
-        for folder in folders if durable else ():  # and the last's name
-            try:
-                _fsync(folder, _DIRECTORY)
-            except OSError as exc:
-                raise _output_error(files[-1].path, exc) from exc
+            if staged.durable:
+                folders[path.parent] = path
+        sync_folders()  # and the last's
     finally:
         _discard(files)
 
 
 def _discard(files: list[_Staged]) -> None:
-    """Remove the temporary files still there (those not renamed into place)."""
+    """Remove the temporary files still there (those not renamed into place), each as
+    far as it can be: one that cannot be removed hides no error and stops no other."""
     for staged in files:
-        if os.path.lexists(staged.tmp):
+        with contextlib.suppress(OSError):
             os.unlink(staged.tmp)
 
 
@@ -623,7 +649,8 @@ def write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
     pathlib.Path
         ``path``.
     """
-    return _write_file(Path(path), bytes(data) if not isinstance(data, bytes) else data)
+    raw = data if isinstance(data, bytes | bytearray | memoryview) else bytes(data)
+    return _write_file(Path(path), raw)
 
 
 def write_text(path: str | os.PathLike[str], text: str) -> Path:

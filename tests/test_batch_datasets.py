@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from PIL import Image as PILImage
 
+import glshade
 from glshade.batch import parse_job, run_batch
 from glshade.batch.worker import frame_scene, load_job
 from glshade.demo import icosphere
@@ -314,13 +315,13 @@ def test_the_end_to_end_dataset_reads_back_by_bop_and_pycocotools(tmp_path, rend
     assert blended > 20  # silhouettes anti-aliased: neither the object's colour nor the image's
 
 
-def test_the_bop_frame_benchmarks_stages_name_functions_that_exist(renderer):
+def test_the_bop_frame_benchmarks_stages_name_functions_that_exist():
     """bench_datasets.py --bop-frame wraps each stage's function where its caller looks it
     up: a function renamed or moved would stop the script (it once did), so each must be
     there."""
     from glshade import bop, image
     from glshade.batch import worker
 
-    owners = {"renderer": renderer, "bop": bop, "image": image, "worker": worker}
+    owners = {"renderer": glshade.Renderer, "bop": bop, "image": image, "worker": worker}
     for owner, name, _ in _bench_datasets().STAGES:
         assert callable(getattr(owners[owner], name, None)), f"{owner}.{name}"

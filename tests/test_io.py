@@ -235,3 +235,73 @@ def test_a_written_file_gets_the_usual_mode(tmp_path):
     finally:
         os.umask(old)
     assert (path.stat().st_mode & 0o777) == 0o640
+
+
+def test_an_inner_block_that_fails_drops_only_its_own_files(tmp_path):
+    from glshade.image import write_text, written_together
+
+    with written_together():
+        write_text(tmp_path / "kept.txt", "kept")
+        with pytest.raises(RuntimeError), written_together():
+            write_text(tmp_path / "dropped.txt", "dropped")
+            raise RuntimeError("inner")
+        write_text(tmp_path / "last.txt", "last")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["kept.txt", "last.txt"]
+
+
+def test_writing_leaves_pythons_random_state_alone(tmp_path):
+    import random
+
+    from glshade.image import write_text
+
+    random.seed(0)
+    expected = random.random()
+    random.seed(0)
+    write_text(tmp_path / "x.txt", "x")
+    assert random.random() == expected
+
+
+def test_a_devices_temporary_file_is_the_process_s_alone(tmp_path, monkeypatch):
+    # written to the system's temporary folder, then copied to the device: 0600 meanwhile
+    import shutil
+    import stat
+
+    from glshade.image import write_text
+
+    modes = []
+    real = shutil.copyfileobj
+
+    def copy(src, dst, *args):
+        modes.append(stat.S_IMODE(os.fstat(src.fileno()).st_mode))
+        real(src, dst, *args)
+
+    monkeypatch.setattr(shutil, "copyfileobj", copy)
+    old = os.umask(0o022)
+    try:
+        write_text("/dev/null", "private")
+    finally:
+        os.umask(old)
+    assert modes == [0o600]
+
+
+def test_a_frames_record_line_is_fsynced_as_its_files_are(tmp_path, monkeypatch):
+    # a frame the journal calls done has its cameras.jsonl line on disk too
+    from glshade.batch.worker import append_line
+
+    events: list[str] = []
+    real_fsync = os.fsync
+
+    def fsync(fd: int) -> None:
+        events.append("dir" if os.path.isdir(f"/proc/self/fd/{fd}") else "file")
+        real_fsync(fd)
+
+    monkeypatch.setattr(os, "fsync", fsync)
+    path = tmp_path / "frames" / "cameras.jsonl"
+    append_line(path, {"view": 0})
+    append_line(path, {"view": 1})
+    assert events == ["file", "dir", "file"]  # the new file's name once
+    assert path.read_text() == '{"view": 0}\n{"view": 1}\n'
+    events.clear()
+    monkeypatch.setenv("GLSHADE_FSYNC", "0")
+    append_line(path, {"view": 2})
+    assert events == []

@@ -28,7 +28,7 @@ import numpy as np
 
 from ..coco import frame_annotations
 from ..compose import load_scene as load_file
-from ..image import Image, atomic_write, write_png, written_together
+from ..image import Image, atomic_write, fsync_wanted, write_png, written_together
 from ..limits import Limits
 from ..loaders import load_mat
 from ..scene import Camera, Object, Scene
@@ -446,7 +446,9 @@ def camera_record(job: Job, view: int, scene: Scene, ids: list[int]) -> dict[str
 
 def append_line(path: str | os.PathLike[str], record: dict[str, Any]) -> None:
     """Append one JSON line with one write(2) on an O_APPEND descriptor, so lines of
-    concurrent workers never interleave.
+    concurrent workers never interleave; fsynced (and a new file's folder too) unless
+    ``GLSHADE_FSYNC=0``, as the frame's outputs are, so that a frame the journal calls
+    done has its records on disk as well as its files.
 
     Parameters
     ----------
@@ -461,13 +463,24 @@ def append_line(path: str | os.PathLike[str], record: dict[str, Any]) -> None:
         The file cannot be opened or written, or the write was short (ENOSPC).
     """
     data = (json.dumps(record) + "\n").encode()
-    os.makedirs(os.path.dirname(os.fspath(path)) or ".", exist_ok=True)
+    folder = os.path.dirname(os.fspath(path)) or "."
+    os.makedirs(folder, exist_ok=True)
+    durable = fsync_wanted()
+    new = durable and not os.path.exists(path)
     fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
     try:
         if os.write(fd, data) != len(data):
             raise OSError(28, os.strerror(28))
+        if durable:
+            os.fsync(fd)
     finally:
         os.close(fd)
+    if new:  # its name too
+        dir_fd = os.open(folder, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+        try:
+            os.fsync(dir_fd)
+        finally:
+            os.close(dir_fd)
 
 
 def save_npy(path: str | os.PathLike[str], array: np.ndarray) -> None:
@@ -903,7 +916,7 @@ def write_job_frame(job: Job, view: int, result: Any, record: dict[str, Any]) ->
         }
         append_line(os.path.join(job.frame_dir(view), COCO_RECORDS), rec)
     if job.bop is None:
-        with written_together():  # renamed into place together, each folder fsynced once
+        with written_together():  # renamed into place together at the end
             return write_outputs(job, view, result)
     # a BOP frame: its JSON record, then masks and depth, rgb last (its rgb on disk
     # means the frame is whole); the scene's JSON files are merged from the records
