@@ -202,10 +202,10 @@ def test_every_term_sums_over_lights_of_all_types(renderer, shading):
 
 # sha256 of the point-light sources (GLSL and GLSL ES) of every option below, as the code
 # assembled them before light types existed: a point-light scene's program is unchanged.
-# A deliberate change of the point-light program updates this figure (last: the header
-# comments of camera.glsl and lighting.glsl, which said world space was relative to the
-# scene's origin where it is relative to the object's posed centre; comments only).
-POINT_SOURCES_SHA256 = "7fdf98ff0d04b568263731f87d2421f85779d08b817c992814daf50450483c66"
+# A deliberate change of the point-light program updates this figure (last: output.glsl
+# writes the object's index to the object_id target, cleared to -1, where it wrote the
+# index + 1 onto a target cleared to 0; the colour and depth lines unchanged).
+POINT_SOURCES_SHA256 = "e17374aa4de9eb30ff2385a101332ac4eaa3f072b6b5a249dbf6a02d184802b9"
 
 
 def _sources(n_directional=0, n_spot=0, n_lights=(0, 1, 3)):
