@@ -304,9 +304,15 @@ def main() -> None:
     for name, t in ms.items():
         print(f"{name:<24}{t:>10.1f}{t / base:>8.2f}")
     posed_ms = ms[f"{args.objects} posed objects"]
-    target = 1.2 if args.objects <= 100 else 1.5  # the targets at 100 and at 1,000 objects
+    # the targets: crowds of 400-triangle objects (1.2 up to 100 objects, 1.5 at 1,000,
+    # object_id 10%); 100 tori of 2,000 triangles, the posed-objects figure (1.3, 15%)
+    if args.triangles == 400:
+        target, id_target = (1.2 if args.objects <= 100 else 1.5), 0.10
+    else:
+        target, id_target = 1.3, 0.15
     print(f"posed / merged: {posed_ms / base:.2f} (target <= {target})")
-    print(f"object_id adds: {ms['posed + object_id'] / posed_ms - 1:+.1%} (target <= 10%)")
+    adds = ms["posed + object_id"] / posed_ms - 1
+    print(f"object_id adds: {adds:+.1%} (target <= {id_target:.0%})")
 
 
 if __name__ == "__main__":
