@@ -314,7 +314,7 @@ def _stage(path: Path, content: Any, suffix: str) -> _Staged:
     tmp = None
     try:
         if not direct:
-            path.parent.mkdir(parents=True, exist_ok=True)
+            _make_folder(path.parent, durable)
         # a device's folder (/dev) is no place for it: the system's temporary folder,
         # where the file is the process's alone (0600) while it waits to be copied
         folder = tempfile.gettempdir() if direct else str(path.parent)
@@ -340,6 +340,22 @@ def _stage(path: Path, content: Any, suffix: str) -> _Staged:
             raise _output_error(path, exc) from exc
         raise
     return _Staged(path, tmp, direct, durable)
+
+
+def _make_folder(folder: Path, durable: bool) -> None:
+    """Make ``folder`` and its missing parents; when ``durable``, fsync the folder above
+    each one made, so that a power loss keeps the new folders' names as well as the files
+    renamed into them (a folder there already costs one stat)."""
+    if folder.is_dir():
+        return
+    made = []
+    up = folder
+    while not up.exists() and up != up.parent:
+        made.append(up)
+        up = up.parent
+    folder.mkdir(parents=True, exist_ok=True)
+    for new in reversed(made) if durable else ():
+        _fsync(new.parent, _DIRECTORY)
 
 
 def _temporary(folder: str, prefix: str, suffix: str, private: bool) -> tuple[str, int]:

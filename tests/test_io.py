@@ -192,6 +192,8 @@ def test_files_written_together_are_renamed_in_order_at_the_end(tmp_path, monkey
         events.append(f"replace {os.path.relpath(dst, tmp_path)}")
         real_replace(src, dst)
 
+    (tmp_path / "a").mkdir()  # (the folders a write makes: the test below)
+    (tmp_path / "b").mkdir()
     monkeypatch.setattr(os, "fsync", fsync)
     monkeypatch.setattr(os, "replace", replace)
     with written_together():
@@ -305,3 +307,23 @@ def test_a_frames_record_line_is_fsynced_as_its_files_are(tmp_path, monkeypatch)
     monkeypatch.setenv("GLSHADE_FSYNC", "0")
     append_line(path, {"view": 2})
     assert events == []
+
+
+def test_the_folders_a_write_makes_are_fsynced_in_their_parents(tmp_path, monkeypatch):
+    from glshade.image import write_text
+
+    synced: list[str] = []
+    real_fsync = os.fsync
+
+    def fsync(fd: int) -> None:
+        target = os.readlink(f"/proc/self/fd/{fd}")
+        if os.path.isdir(target):
+            synced.append(os.path.relpath(target, tmp_path))
+        real_fsync(fd)
+
+    monkeypatch.setattr(os, "fsync", fsync)
+    write_text(tmp_path / "a" / "b" / "x.txt", "x")
+    assert synced == [".", "a", "a/b"]  # a's name in tmp_path, b's in a; then x's in b
+    synced.clear()
+    write_text(tmp_path / "a" / "b" / "y.txt", "y")
+    assert synced == ["a/b"]  # the folders are there: only the new file's name
