@@ -23,6 +23,7 @@ import numpy as np
 __all__ = [
     "Image",
     "OutputError",
+    "append_bytes",
     "atomic_write",
     "encode_png",
     "id_windows",
@@ -248,6 +249,7 @@ class _Staged:
 _GROUP = threading.local()  # .files: the staged files of this thread's written_together
 _DIRECTORY = os.O_RDONLY | getattr(os, "O_DIRECTORY", 0)
 _NAME_CHARS = "abcdefghijklmnopqrstuvwxyz0123456789_"  # mkstemp's alphabet (_TEMPORARY)
+_BYTES = (bytes, bytearray, memoryview)  # a file's content written as it is
 
 
 @contextlib.contextmanager
@@ -310,7 +312,7 @@ def _stage(path: Path, content: Any, suffix: str) -> _Staged:
         raise ValueError(f"{path}: is a directory; give the name of a file to write")
     direct = mode is not None and not stat.S_ISREG(mode)
     durable = not direct and fsync_wanted()
-    raw = isinstance(content, bytes | bytearray | memoryview)
+    raw = isinstance(content, _BYTES)
     tmp = None
     try:
         if not direct:
@@ -408,6 +410,39 @@ def _commit(files: list[_Staged]) -> None:
         sync_folders()  # and the last's
     finally:
         _discard(files)
+
+
+def append_bytes(path: str | os.PathLike[str], data: bytes) -> None:
+    """Append ``data`` to a file with one write(2) on an O_APPEND descriptor (so that the
+    lines of concurrent writers never interleave), made with its folder when missing; as
+    durable as ``atomic_write``'s files: fsynced, with a new file's and new folders'
+    names, unless ``GLSHADE_FSYNC=0``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+    data : bytes
+
+    Raises
+    ------
+    OSError
+        The file cannot be opened or written, or the write was short (ENOSPC).
+    """
+    durable = fsync_wanted()
+    folder = Path(os.path.dirname(os.fspath(path)) or ".")
+    _make_folder(folder, durable)
+    new = durable and not os.path.exists(path)
+    fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
+    try:
+        if os.write(fd, data) != len(data):
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        if durable:
+            os.fsync(fd)
+    finally:
+        os.close(fd)
+    if new:  # its name too
+        _fsync(folder, _DIRECTORY)
 
 
 def _discard(files: list[_Staged]) -> None:
@@ -665,7 +700,7 @@ def write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
     pathlib.Path
         ``path``.
     """
-    raw = data if isinstance(data, bytes | bytearray | memoryview) else bytes(data)
+    raw = data if isinstance(data, _BYTES) else bytes(data)
     return _write_file(Path(path), raw)
 
 

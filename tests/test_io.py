@@ -301,7 +301,8 @@ def test_a_frames_record_line_is_fsynced_as_its_files_are(tmp_path, monkeypatch)
     path = tmp_path / "frames" / "cameras.jsonl"
     append_line(path, {"view": 0})
     append_line(path, {"view": 1})
-    assert events == ["file", "dir", "file"]  # the new file's name once
+    # the new folder's name in its parent, the line, the new file's name; then the line
+    assert events == ["dir", "file", "dir", "file"]
     assert path.read_text() == '{"view": 0}\n{"view": 1}\n'
     events.clear()
     monkeypatch.setenv("GLSHADE_FSYNC", "0")

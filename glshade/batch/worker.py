@@ -28,7 +28,7 @@ import numpy as np
 
 from ..coco import frame_annotations
 from ..compose import load_scene as load_file
-from ..image import Image, atomic_write, fsync_wanted, write_png, written_together
+from ..image import Image, append_bytes, atomic_write, write_png, written_together
 from ..limits import Limits
 from ..loaders import load_mat
 from ..scene import Camera, Object, Scene
@@ -448,7 +448,7 @@ def append_line(path: str | os.PathLike[str], record: dict[str, Any]) -> None:
     """Append one JSON line with one write(2) on an O_APPEND descriptor, so lines of
     concurrent workers never interleave; fsynced (and a new file's folder too) unless
     ``GLSHADE_FSYNC=0``, as the frame's outputs are, so that a frame the journal calls
-    done has its records on disk as well as its files.
+    done has its records on disk as well as its files (``image.append_bytes``).
 
     Parameters
     ----------
@@ -462,25 +462,7 @@ def append_line(path: str | os.PathLike[str], record: dict[str, Any]) -> None:
     OSError
         The file cannot be opened or written, or the write was short (ENOSPC).
     """
-    data = (json.dumps(record) + "\n").encode()
-    folder = os.path.dirname(os.fspath(path)) or "."
-    os.makedirs(folder, exist_ok=True)
-    durable = fsync_wanted()
-    new = durable and not os.path.exists(path)
-    fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
-    try:
-        if os.write(fd, data) != len(data):
-            raise OSError(28, os.strerror(28))
-        if durable:
-            os.fsync(fd)
-    finally:
-        os.close(fd)
-    if new:  # its name too
-        dir_fd = os.open(folder, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
-        try:
-            os.fsync(dir_fd)
-        finally:
-            os.close(dir_fd)
+    append_bytes(path, (json.dumps(record) + "\n").encode())
 
 
 def save_npy(path: str | os.PathLike[str], array: np.ndarray) -> None:
